@@ -1,0 +1,26 @@
+# Metzger & Donahue (PRL 2005), "Elegance of disordered granular packings": the whole study.
+#
+#   snakemake --cores 2                      # the paper scene: every figure and the report
+#   snakemake --cores 2 --config scene=smoke # a quick look (about a minute)
+#
+# Stages, one rules file each: pack (DEM) -> tables (boundary layer, loads, merge)
+# -> theory (transport equation per loading) -> figures and report.
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/pack.smk"
+include: "workflow/rules/tables.smk"
+include: "workflow/rules/theory.smk"
+
+
+rule all:
+    input:
+        all_targets(SCENE),
+    default_target: True

@@ -1,0 +1,161 @@
+"""The packing file: one blocked DEM packing in HDF5, written atomically, read with checks.
+
+Format version 1 (``attrs['format_version'] == 1``). Lengths in units where the smallest
+configured diameter is the configured ``diameter_min`` (1.0 in the paper); forces in units of
+the spring constant times length (k = 1); the cell is centred on the origin.
+
+Datasets
+--------
+``positions``        (N, 2) float64   grain centres x, y
+``radii``            (N,)   float64   grain radii (diameter / 2)
+``walls``            (4,)   float64   x_min, x_max, y_min, y_max of the hard walls
+``residual_force``   (N, 2) float64   net force on each grain (contacts and walls)
+``z``                (N,)   int32    contacts per grain: counted contacts (overlap >
+                                      ``contact_threshold``), walls included; for a
+                                      non-rattler only contacts with non-rattlers
+``rattler``          (N,)   bool     fewer than 3 contacts after iterative removal
+``contacts/i``       (M,)   int64    first grain of the contact
+``contacts/j``       (M,)   int64    second grain (> i), or a wall: -1 x_min, -2 x_max,
+                                      -3 y_min, -4 y_max
+``contacts/overlap`` (M,)   float64   r_i + r_j - |x_i - x_j| (or r_i - distance to the wall) > 0
+``contacts/force``   (M,)   float64   normal force magnitude k * overlap
+``contacts/angle``   (M,)   float64   direction from the centre of i towards j (or towards
+                                      the wall), radians in (-pi, pi]
+
+Every overlapping pair appears once (i < j). A contact counts toward Z only if its overlap
+exceeds ``contact_threshold``.
+
+Attributes
+----------
+``format_version``, ``seed``, ``n_grains``, ``pressure_target``, ``pressure`` (virial, wall
+contacts included), ``packing_fraction`` (grain area / cell area), ``max_force_ratio``
+(max |net force| / mean contact force), ``force_tolerance``, ``pressure_tolerance``,
+``fire_steps``, ``newton_steps``, ``wall_seconds``, ``spring_constant``, ``grain_mass``,
+``protocol`` (text), ``diameter_min``, ``diameter_max``, ``contact_threshold``,
+``mean_contact_force``, ``n_rattlers``, ``package_version``, ``versions`` (JSON),
+``git_commit``, ``parameters`` (JSON).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+FORMAT_VERSION = 1
+
+DATASETS = ("positions", "radii", "walls", "residual_force", "z", "rattler")
+CONTACT_DATASETS = ("i", "j", "overlap", "force", "angle")
+ATTRS = ("format_version", "seed", "n_grains", "pressure_target", "pressure",
+         "packing_fraction", "max_force_ratio", "force_tolerance", "pressure_tolerance",
+         "fire_steps", "wall_seconds", "spring_constant", "protocol", "diameter_min",
+         "diameter_max", "contact_threshold", "package_version")
+
+#: Wall ids used in ``contacts/j``.
+WALL_IDS = {"x_min": -1, "x_max": -2, "y_min": -3, "y_max": -4}
+
+
+class PackingFormatError(ValueError):
+    """A packing file that is missing, truncated, corrupted or of another format version."""
+
+
+@dataclass
+class Packing:
+    """A blocked packing as held in memory. Shapes as in the module docstring."""
+
+    positions: np.ndarray
+    radii: np.ndarray
+    walls: np.ndarray
+    residual_force: np.ndarray
+    z: np.ndarray
+    rattler: np.ndarray
+    contact_i: np.ndarray
+    contact_j: np.ndarray
+    contact_overlap: np.ndarray
+    contact_force: np.ndarray
+    contact_angle: np.ndarray
+    attrs: dict = field(default_factory=dict)
+
+    @property
+    def n_grains(self) -> int:
+        return int(self.radii.shape[0])
+
+
+def write_packing(path: str | Path, packing: Packing) -> None:
+    """Write ``packing`` to ``path`` atomically (temporary file in the same folder, then rename).
+
+    An interrupted write leaves no file at ``path``. ``packing.attrs`` must hold every name in
+    :data:`ATTRS` except ``format_version``, which is set here.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        with h5py.File(tmp, "w") as f:
+            for name in DATASETS:
+                f.create_dataset(name, data=getattr(packing, name))
+            g = f.create_group("contacts")
+            for name in CONTACT_DATASETS:
+                g.create_dataset(name, data=getattr(packing, f"contact_{name}"))
+            f.attrs["format_version"] = FORMAT_VERSION
+            for k, v in packing.attrs.items():
+                if k != "format_version":
+                    f.attrs[k] = v
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def read_packing(path: str | Path) -> Packing:
+    """Read a packing file, checking the format version and every documented field.
+
+    Raises :class:`PackingFormatError` naming the file and the first missing or bad field.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise PackingFormatError(f"{path}: no such packing file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise PackingFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
+    with f:
+        version = f.attrs.get("format_version")
+        if version is None:
+            raise PackingFormatError(f"{path}: attribute 'format_version' is missing")
+        if int(version) != FORMAT_VERSION:
+            raise PackingFormatError(
+                f"{path}: format_version {int(version)} is not the supported {FORMAT_VERSION}; "
+                f"regenerate it with this version of the package")
+        for name in ATTRS:
+            if name not in f.attrs:
+                raise PackingFormatError(f"{path}: attribute {name!r} is missing")
+        data = {}
+        try:
+            for name in DATASETS:
+                if name not in f:
+                    raise PackingFormatError(f"{path}: dataset {name!r} is missing")
+                data[name] = f[name][()]
+            for name in CONTACT_DATASETS:
+                if f"contacts/{name}" not in f:
+                    raise PackingFormatError(f"{path}: dataset 'contacts/{name}' is missing")
+                data[f"contact_{name}"] = f[f"contacts/{name}"][()]
+        except (OSError, KeyError) as exc:
+            raise PackingFormatError(f"{path}: truncated or corrupted ({exc})") from exc
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    n = int(attrs["n_grains"])
+    shapes = {"positions": (n, 2), "radii": (n,), "walls": (4,), "residual_force": (n, 2),
+              "z": (n,), "rattler": (n,)}
+    for name, shape in shapes.items():
+        if data[name].shape != shape:
+            raise PackingFormatError(
+                f"{path}: dataset {name!r} has shape {data[name].shape}, expected {shape}")
+    m = data["contact_i"].shape
+    for name in CONTACT_DATASETS:
+        if data[f"contact_{name}"].shape != m:
+            raise PackingFormatError(f"{path}: dataset 'contacts/{name}' has shape "
+                                     f"{data[f'contact_{name}'].shape}, expected {m}")
+    return Packing(attrs=attrs, **data)

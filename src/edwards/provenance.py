@@ -1,0 +1,51 @@
+"""What every output records about how it was made: versions, git commit, parameters."""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+from . import __version__
+
+#: Packages whose versions are recorded in every output.
+TRACKED = ("numpy", "scipy", "numba", "llvmlite", "pandas", "h5py", "matplotlib",
+           "seaborn", "snakemake")
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python, this package and the tracked dependencies, as strings."""
+    out = {"python": platform.python_version(), "edwards": __version__}
+    for name in TRACKED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def git_commit(path: str | Path | None = None) -> str:
+    """The git commit of the checkout holding ``path`` (default: this file), or ``"unknown"``.
+
+    A ``+dirty`` suffix marks uncommitted changes to tracked files.
+    """
+    where = Path(path) if path is not None else Path(__file__).resolve().parent
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True,
+                             text=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=where, capture_output=True, text=True, timeout=10).stdout.strip()
+        return sha + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def h5_attrs(h5obj, params: dict | None = None) -> None:
+    """Write versions, git commit and ``params`` (as JSON) into the attributes of ``h5obj``."""
+    h5obj.attrs["package_version"] = __version__
+    h5obj.attrs["versions"] = json.dumps(versions(), sort_keys=True)
+    h5obj.attrs["git_commit"] = git_commit()
+    if params is not None:
+        h5obj.attrs["parameters"] = json.dumps(params, sort_keys=True, default=str)

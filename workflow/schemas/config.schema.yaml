@@ -1,0 +1,94 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  Configuration of the Metzger & Donahue (2005) reproduction. Validated before any job starts;
+  defaults below are filled in by snakemake.utils.validate. Cross-field checks (min <= max,
+  duplicate seeds, pressure limits, the scene's existence) live in edwards.config.
+type: object
+required: [scene, scenes]
+additionalProperties: false
+properties:
+  scene:
+    type: string
+    description: Name of the scene to build (a key of `scenes`).
+    default: paper
+  scenes:
+    type: object
+    minProperties: 1
+    additionalProperties:
+      $ref: "#/$defs/scene"
+  loadings:
+    type: object
+    default: {isotropic: {ratio: 1.0}}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [ratio]
+      properties:
+        ratio:
+          type: number
+          exclusiveMinimum: 0
+          description: Target <w_x>/<w_y> of the transport solution; 1 is isotropic.
+  dem:
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      dt_max:
+        type: number
+        exclusiveMinimum: 0
+        default: 0.5
+        description: Largest FIRE time step (grain mass 1, spring constant 1); must stay below the stability limit 2/sqrt(12) = 0.577.
+      max_steps:
+        type: integer
+        minimum: 1
+        default: 3000000
+        description: Step budget of one packing; a packing that is not blocked by then fails.
+  tradeoff:
+    type: object
+    default: {}
+    description: Settings of the speed-accuracy study (target `tradeoff`).
+$defs:
+  scene:
+    type: object
+    additionalProperties: false
+    required: [n_grains, seeds]
+    properties:
+      n_grains: {type: integer, description: Grains per packing (the paper has 17000).}
+      diameter_min: {type: number, default: 1.0, description: "Smallest diameter (diameters are uniform in [min, max])."}
+      diameter_max: {type: number, default: 1.5, description: Largest diameter.}
+      seeds:
+        type: array
+        minItems: 1
+        items: {type: integer, minimum: 0}
+        description: One packing per seed.
+      pressure: {type: number, default: 1.0e-4, description: Target pressure P/k.}
+      force_tolerance: {type: number, default: 1.0e-9, description: "Blocked: max |net force| / mean contact force."}
+      pressure_tolerance: {type: number, default: 1.0e-6, description: "Blocked: |P/pressure - 1|."}
+      boundary_width: {type: number, minimum: 0, default: 4.0, description: Discarded layer along each wall, in mean diameters.}
+      loadings:
+        type: array
+        items: {type: string}
+        default: [isotropic]
+        description: Names of loadings (keys of the top-level `loadings`) to solve the theory for.
+      theory:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          mode: {type: string, enum: [full, separable], default: full, description: "full fixed point of eqs. (2)-(3), or the separable approximation of eq. (4)."}
+          fabric: {type: string, enum: [packings, synthetic], default: packings, description: Fabric source for the theory.}
+          min_separation_deg: {type: number, minimum: 0, maximum: 90, default: 60.0, description: Minimum contact separation of the synthetic fabric.}
+          n_fabrics: {type: integer, minimum: 1, default: 20000}
+          n_loads: {type: integer, minimum: 1, default: 64}
+          seed: {type: integer, minimum: 0, default: 0}
+          max_iterations: {type: integer, minimum: 1, default: 200}
+          tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
+          tolerance_params: {type: number, exclusiveMinimum: 0, default: 1.0e-3}
+      fit:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          n_bootstrap: {type: integer, minimum: 10, default: 1000}
+          seed: {type: integer, minimum: 0, default: 0}
+          min_samples: {type: integer, minimum: 2, default: 20, description: A population smaller than this is reported as not fitted.}
