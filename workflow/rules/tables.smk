@@ -1,0 +1,71 @@
+# Stage 2: packings -> per-seed grain and contact tables -> ensemble tables -> DEM fits
+# (boundary layer, Cartesian loads of eq. 1, Z populations; see edwards.loads, edwards.tables,
+# edwards.stats).
+
+
+def _n_rows(scene):
+    """Grains of all packings of a scene (sizes memory and time of merge and dem_fits)."""
+    return scene_cfg(scene)["n_grains"] * len(scene_seeds(scene))
+
+
+rule grains:
+    input:
+        "results/{scene}/packings/seed{seed}.h5",
+    output:
+        "results/{scene}/tables/seed{seed}.h5",
+    log:
+        "logs/{scene}/grains/seed{seed}.log",
+    benchmark:
+        "benchmarks/{scene}/grains/seed{seed}.tsv"
+    params:
+        boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
+    threads: 1
+    resources:
+        mem_mb=lambda w: 400 + scene_cfg(w.scene)["n_grains"] // 50,
+        runtime=lambda w: 2 + scene_cfg(w.scene)["n_grains"] // 50000,
+    script:
+        "../scripts/grains.py"
+
+
+rule merge:
+    input:
+        lambda w: expand("results/{scene}/tables/seed{seed}.h5", scene=w.scene,
+                         seed=scene_seeds(w.scene)),
+    output:
+        "results/{scene}/tables/ensemble.h5",
+    log:
+        "logs/{scene}/merge/ensemble.log",
+    benchmark:
+        "benchmarks/{scene}/merge/ensemble.tsv"
+    threads: 1
+    resources:
+        mem_mb=lambda w: 400 + _n_rows(w.scene) // 500,
+        runtime=lambda w: 2 + _n_rows(w.scene) // 200000,
+    script:
+        "../scripts/merge.py"
+
+
+rule dem_fits:
+    input:
+        "results/{scene}/tables/ensemble.h5",
+    output:
+        "results/{scene}/tables/dem_fits.json",
+    log:
+        "logs/{scene}/dem_fits/dem_fits.log",
+    benchmark:
+        "benchmarks/{scene}/dem_fits/dem_fits.tsv"
+    params:
+        fit=lambda w: scene_cfg(w.scene)["fit"],
+    threads: 1
+    resources:
+        mem_mb=lambda w: 600 + _n_rows(w.scene) // 500,
+        # measured ~55 ms per bootstrap replicate at 10^5 grains on one idle core (MLE and
+        # least squares for ~5 populations, P_f features); x3 for a loaded machine
+        runtime=lambda w: 3 + scene_cfg(w.scene)["fit"]["n_bootstrap"] * _n_rows(w.scene) // 40_000_000,
+    script:
+        "../scripts/dem_fits.py"
+
+
+TARGET_HOOKS.append(
+    lambda scene: [f"results/{scene}/tables/ensemble.h5", f"results/{scene}/tables/dem_fits.json"]
+)

@@ -1,0 +1,565 @@
+r"""Distributions, fits and their uncertainties for the DEM tables.
+
+Everything the report and the figures need from the ensemble tables
+(:func:`edwards.tables.read_tables`):
+
+- :func:`density_histogram` -- probability-density histograms with per-bin standard errors
+  from resampling packings;
+- :func:`ps_density`, :func:`pt_density` -- the paper's fit forms, normalised;
+- :func:`fit_sigma_mle`, :func:`fit_sigma_lsq`, :func:`fit_beta_mle`, :func:`fit_beta_lsq`,
+  :func:`fit_beta_moments` -- estimators of :math:`\sigma` and :math:`\beta`;
+- :func:`pf_features` -- :math:`P_f(0)`, the peak position and the exponential tail slope;
+- :func:`populations` -- the Z populations of the interior grains;
+- :func:`distributions` -- every histogram of the paper's figures;
+- :func:`dem_summary` -- all of it with bootstrap 95% intervals, as a JSON-able dict.
+
+Populations. The fits and P_s, P_t use the interior (kept) **non-rattler** grains, overall
+(key ``"all"``) and by coordination number Z. P_f and P_x use the ``unique`` contact rows of
+non-rattler grains (each force-bearing contact once). Forces are normalised by their mean
+over the sample at hand, t by its mean within the population at hand (both recomputed in
+every bootstrap replicate).
+
+Resampling. Uncertainties come from the bootstrap over packings (seeds) when the sample
+holds at least ``min_packings`` packings (default :data:`MIN_PACKINGS`), otherwise over
+individual grains (and, independently, contact rows). With fewer than ~5 packings a
+bootstrap over packings has too few distinct resamples (3 for 2 packings) to give an
+interval; the grain bootstrap then ignores correlations between grains of one packing.
+Intervals are percentile intervals (2.5 %, 97.5 %).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import optimize, special
+
+#: Fewest packings for which the bootstrap resamples packings rather than grains.
+MIN_PACKINGS = 5
+#: Bins of the histograms (s on [-1, 1]; t/<t> on [0, 4]; f/<f> and f_x/<f_x> on [0, 6]).
+PS_BINS = np.linspace(-1.0, 1.0, 41)
+PT_BINS = np.linspace(0.0, 4.0, 41)
+PF_BINS = np.linspace(0.0, 6.0, 61)
+PX_BINS = np.linspace(0.0, 6.0, 61)
+#: Search ranges of the fits.
+SIGMA_BOUNDS = (0.02, 20.0)
+BETA_BOUNDS = (0.05, 500.0)
+#: P_f(0): quadratic least-squares extrapolation of the density on bins of width P0_BIN
+#: over [0, P0_RANGE) (a straight line is biased by the curvature of P_f near 0).
+P0_BIN, P0_RANGE = 0.05, 0.4
+#: Peak of P_f: the highest bin of width PEAK_BIN on [0, PEAK_RANGE).
+PEAK_BIN, PEAK_RANGE = 0.1, 3.0
+#: Exponential tail of P_f: maximum-likelihood slope of f/<f> beyond TAIL_START.
+TAIL_START = 1.5
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(1024)
+
+
+# ----------------------------------------------------------------------------- histograms
+def _group_codes(groups, n: int) -> tuple[np.ndarray, int]:
+    if groups is None:
+        return np.zeros(n, np.int64), 1
+    _, codes = np.unique(np.asarray(groups), return_inverse=True)
+    return codes.ravel(), int(codes.max()) + 1 if n else 0
+
+
+def density_histogram(values, bins, groups=None, *, n_resample: int = 200, seed: int = 0,
+                      min_packings: int = MIN_PACKINGS
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Probability-density histogram with resampling errors.
+
+    Parameters
+    ----------
+    values : (n,) samples (non-finite values are ignored).
+    bins : (B+1,) bin edges.
+    groups : (n,) packing id of each sample (e.g. the seed), or None for one packing.
+    n_resample : bootstrap replicates for the standard error.
+    seed : seed of the ``numpy.random.Generator``.
+    min_packings : resample packings if there are at least this many, else samples.
+
+    Returns
+    -------
+    centers (B,), density (B,), stderr (B,). The density is normalised by *all* finite
+    samples, including those outside the bins,
+
+    .. math:: P_b = \frac{n_b}{n\,\Delta_b},
+
+    so the histogram integrates to the fraction of samples inside the bins. ``stderr`` is the
+    standard deviation of :math:`P_b` over bootstrap replicates (packings resampled with
+    replacement, or samples when there are fewer than ``min_packings`` packings).
+    """
+    values = np.asarray(values, dtype=np.float64).ravel()
+    bins = np.asarray(bins, dtype=np.float64)
+    finite = np.isfinite(values)
+    codes, n_groups = _group_codes(None if groups is None else np.asarray(groups).ravel()[finite],
+                                   int(finite.sum()))
+    v = values[finite]
+    widths = np.diff(bins)
+    centers = 0.5 * (bins[1:] + bins[:-1])
+    nb = widths.size
+    if v.size == 0:
+        return centers, np.zeros(nb), np.zeros(nb)
+    b = np.searchsorted(bins, v, side="right") - 1
+    b[v == bins[-1]] = nb - 1
+    b = np.where((b >= 0) & (b < nb), b, nb)          # bin nb = outside the range
+    counts = np.bincount(codes * (nb + 1) + b, minlength=n_groups * (nb + 1))
+    counts = counts.reshape(n_groups, nb + 1)
+    totals = counts.sum(axis=1)
+    density = counts[:, :nb].sum(axis=0) / (v.size * widths)
+    rng = np.random.default_rng(seed)
+    if n_groups >= min_packings:
+        m = rng.multinomial(n_groups, np.full(n_groups, 1.0 / n_groups), size=n_resample)
+        c = m @ counts[:, :nb]
+        t = m @ totals
+    else:
+        pooled = counts.sum(axis=0)
+        c = rng.multinomial(v.size, pooled / v.size, size=n_resample)[:, :nb]
+        t = np.full(n_resample, v.size)
+    reps = c / (t[:, None] * widths[None, :])
+    stderr = reps.std(axis=0, ddof=1) if n_resample > 1 else np.zeros(nb)
+    return centers, density, stderr
+
+
+# ----------------------------------------------------------------------------- fit forms
+def _ps_norm_m2(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Normalisation and second moment of cos(pi s/2) exp(-s^2/2 sigma^2) on [-1, 1]."""
+    sigma = np.atleast_1d(np.asarray(sigma, dtype=np.float64))
+    x = _GL_X[None, :]
+    w = _GL_W[None, :] * np.cos(0.5 * np.pi * x) * np.exp(-0.5 * x**2 / sigma[:, None] ** 2)
+    norm = w.sum(axis=1)
+    return norm, (w * x**2).sum(axis=1) / norm
+
+
+def ps_density(s, sigma: float) -> np.ndarray:
+    r"""The paper's fit form for :math:`P_s`, normalised on :math:`[-1, 1]` (zero outside).
+
+    .. math:: P_s(s) = \frac{\cos(\pi s/2)\, e^{-s^2/(2\sigma^2)}}
+                            {\int_{-1}^{1} \cos(\pi u/2)\, e^{-u^2/(2\sigma^2)}\,du}
+    """
+    s = np.asarray(s, dtype=np.float64)
+    norm = _ps_norm_m2(sigma)[0][0]
+    inside = np.abs(s) <= 1.0
+    return np.where(inside, np.cos(0.5 * np.pi * s) * np.exp(-0.5 * s**2 / sigma**2) / norm, 0.0)
+
+
+def pt_density(t, beta: float) -> np.ndarray:
+    r"""Eq. (5), normalised, for t in units of its mean (a Gamma law of shape and rate beta):
+
+    .. math:: P_t(t) = \frac{\beta^\beta}{\Gamma(\beta)}\, t^{\beta-1} e^{-\beta t}, \quad t > 0.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    pos = t > 0
+    tt = np.where(pos, t, 1.0)
+    logp = beta * np.log(beta) - special.gammaln(beta) + (beta - 1.0) * np.log(tt) - beta * tt
+    return np.where(pos, np.exp(logp), 0.0)
+
+
+# ----------------------------------------------------------------------------- estimators
+def fit_sigma_mle(s) -> float:
+    r"""Maximum-likelihood :math:`\sigma` of :func:`ps_density` from raw samples s (n,).
+
+    The form is an exponential family in :math:`1/\sigma^2`, so the likelihood equation is
+    :math:`E_\sigma[s^2] = \overline{s^2}`, solved with ``scipy.optimize.brentq`` for
+    :math:`\ln\sigma` in :data:`SIGMA_BOUNDS`. NaN if the root lies outside (e.g.
+    :math:`\overline{s^2} \ge 1 - 8/\pi^2`, the limit :math:`\sigma\to\infty`) or n = 0.
+    """
+    s = np.asarray(s, dtype=np.float64)
+    s = s[np.isfinite(s)]
+    if s.size == 0:
+        return float("nan")
+    target = float(np.mean(s**2))
+    lo, hi = np.log(SIGMA_BOUNDS[0]), np.log(SIGMA_BOUNDS[1])
+
+    def score(log_sigma):
+        return _ps_norm_m2(np.exp(log_sigma))[1][0] - target
+
+    if score(lo) > 0 or score(hi) < 0:
+        return float("nan")
+    return float(np.exp(optimize.brentq(score, lo, hi, xtol=1e-12, rtol=1e-12)))
+
+
+def _beta_from_c(c: float) -> float:
+    """Root of ln(beta) - digamma(beta) = c (the Gamma shape likelihood equation), or NaN."""
+    lo, hi = BETA_BOUNDS
+    if not np.isfinite(c) or c <= 0:
+        return float("nan")
+
+    def f(b):
+        return np.log(b) - special.digamma(b) - c
+
+    if f(lo) < 0 or f(hi) > 0:
+        return float("nan")
+    return float(optimize.brentq(f, lo, hi, xtol=1e-12, rtol=1e-12))
+
+
+def fit_beta_mle(t) -> float:
+    r"""Maximum-likelihood :math:`\beta` of eq. (5) from raw loads t (n,), any units.
+
+    t is normalised by its sample mean, :math:`u = t/\bar t`; the likelihood of
+    :func:`pt_density` is maximal where
+
+    .. math:: \ln\beta - \psi(\beta) = \ln \bar t - \overline{\ln t},
+
+    solved with ``scipy.optimize.brentq`` in :data:`BETA_BOUNDS`. Samples with t <= 0
+    (impossible under eq. 5) are left out. NaN if no root in range or fewer than 2 samples.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    t = t[np.isfinite(t) & (t > 0)]
+    if t.size < 2:
+        return float("nan")
+    return _beta_from_c(float(np.log(t.mean()) - np.mean(np.log(t))))
+
+
+def fit_beta_moments(t) -> float:
+    r"""Moment estimator :math:`\beta = \bar t^2/\mathrm{Var}(t)` (eq. 5 has variance 1/beta)."""
+    t = np.asarray(t, dtype=np.float64)
+    t = t[np.isfinite(t)]
+    if t.size < 2 or np.var(t) == 0:
+        return float("nan")
+    return float(t.mean() ** 2 / np.var(t))
+
+
+def _lsq(model: Callable, centers, density, p0: float, bounds) -> float:
+    ok = np.isfinite(density)
+    try:
+        popt, _ = optimize.curve_fit(model, centers[ok], density[ok], p0=[p0], bounds=bounds)
+    except (RuntimeError, ValueError):
+        return float("nan")
+    v = float(popt[0])
+    if np.isclose(v, bounds[0], rtol=1e-6) or np.isclose(v, bounds[1], rtol=1e-6):
+        return float("nan")
+    return v
+
+
+def fit_sigma_lsq(s, bins=PS_BINS) -> float:
+    r"""Least-squares :math:`\sigma`: ``scipy.optimize.curve_fit`` of :func:`ps_density` at the
+    bin centres to the (unweighted) density histogram of s. NaN if the fit fails."""
+    s = np.asarray(s, dtype=np.float64)
+    s = s[np.isfinite(s)]
+    if s.size == 0:
+        return float("nan")
+    c, d, _ = density_histogram(s, bins, n_resample=0)
+    return _lsq(lambda x, sig: ps_density(x, sig), c, d, 0.25, SIGMA_BOUNDS)
+
+
+def fit_beta_lsq(t, bins=PT_BINS) -> float:
+    r"""Least-squares :math:`\beta`: ``curve_fit`` of :func:`pt_density` at the bin centres to
+    the (unweighted) density histogram of :math:`t/\bar t`. NaN if the fit fails."""
+    t = np.asarray(t, dtype=np.float64)
+    t = t[np.isfinite(t)]
+    if t.size < 2 or t.mean() <= 0:
+        return float("nan")
+    c, d, _ = density_histogram(t / t.mean(), bins, n_resample=0)
+    return _lsq(lambda x, b: pt_density(x, b), c, d, 4.0, BETA_BOUNDS)
+
+
+def pf_features(forces) -> dict[str, float]:
+    r"""Features of :math:`P_f` named by the paper, from contact forces (n,), any units.
+
+    With :math:`x = f/\langle f\rangle`:
+
+    - ``p0``: :math:`P_f(0)`, intercept of a least-squares quadratic through the density on
+      bins of width :data:`P0_BIN` over :math:`[0, ` :data:`P0_RANGE` :math:`)`;
+    - ``peak``: centre of the highest bin of width :data:`PEAK_BIN` on [0, :data:`PEAK_RANGE`)
+      (equal to PEAK_BIN/2 if the density is highest at the origin: no interior peak);
+    - ``tail_slope``: slope of :math:`\ln P_f` beyond :data:`TAIL_START`, by maximum likelihood
+      for an exponential tail, :math:`-1/(\overline{x - x_0})` over :math:`x > x_0`;
+    - ``n``, ``n_tail``: sample sizes.
+    """
+    f = np.asarray(forces, dtype=np.float64)
+    f = f[np.isfinite(f)]
+    nan = float("nan")
+    if f.size < 2 or f.mean() <= 0:
+        return {"p0": nan, "peak": nan, "tail_slope": nan, "n": int(f.size), "n_tail": 0}
+    x = f / f.mean()
+    e0 = np.arange(0.0, P0_RANGE + 1e-12, P0_BIN)
+    c0 = np.histogram(x, e0)[0] / (x.size * P0_BIN)
+    p0 = float(np.polyfit(0.5 * (e0[1:] + e0[:-1]), c0, 2)[2])
+    ep = np.arange(0.0, PEAK_RANGE + 1e-12, PEAK_BIN)
+    cp = np.histogram(x, ep)[0]
+    peak = float(0.5 * (ep[:-1] + ep[1:])[np.argmax(cp)])
+    tail = x[x > TAIL_START] - TAIL_START
+    slope = float(-1.0 / tail.mean()) if tail.size >= 2 and tail.mean() > 0 else nan
+    return {"p0": p0, "peak": peak, "tail_slope": slope, "n": int(x.size), "n_tail": int(tail.size)}
+
+
+# ----------------------------------------------------------------------------- populations
+def populations(grains: pd.DataFrame) -> dict:
+    """Z populations of the grains of a table (which holds interior grains only).
+
+    Returns ``n_interior_grains``, ``n_rattlers``, ``rattler_fraction`` (of interior
+    grains), ``n_nonrattlers``, ``mean_Z_nonrattler``, and ``Z_count`` / ``Z_fraction``
+    keyed by str(Z) for every Z among interior non-rattlers (fractions of non-rattlers).
+    """
+    n = int(len(grains))
+    ratt = grains["rattler"].to_numpy(bool)
+    z = grains["z"].to_numpy(np.int64)[~ratt]
+    zs, counts = np.unique(z, return_counts=True)
+    nn = int(z.size)
+    return {
+        "n_interior_grains": n,
+        "n_rattlers": int(ratt.sum()),
+        "rattler_fraction": float(ratt.mean()) if n else None,
+        "n_nonrattlers": nn,
+        "mean_Z_nonrattler": float(z.mean()) if nn else None,
+        "Z_count": {str(int(k)): int(c) for k, c in zip(zs, counts)},
+        "Z_fraction": {str(int(k)): float(c / nn) for k, c in zip(zs, counts)},
+    }
+
+
+def _population_keys(grains: pd.DataFrame) -> list[str]:
+    z = grains.loc[~grains["rattler"].to_numpy(bool), "z"].to_numpy(np.int64)
+    return ["all"] + [str(k) for k in sorted(set(np.unique(z).tolist()) | {3, 4, 5})]
+
+
+def _force_rows(grains: pd.DataFrame, contacts: pd.DataFrame) -> np.ndarray:
+    """Mask of the contact rows used by P_f and P_x: unique rows of non-rattler grains."""
+    key = pd.MultiIndex.from_arrays([grains["seed"].to_numpy(), grains["grain"].to_numpy()])
+    ratt = pd.Series(grains["rattler"].to_numpy(bool), index=key)
+    ckey = pd.MultiIndex.from_arrays([contacts["seed"].to_numpy(), contacts["grain"].to_numpy()])
+    r = ratt.reindex(ckey).to_numpy()
+    if pd.isna(r).any():
+        raise ValueError("contacts table holds rows of grains that are not in the grains table")
+    return contacts["unique"].to_numpy(bool) & ~r.astype(bool)
+
+
+def distributions(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_resample: int = 200,
+                  seed: int = 0, min_packings: int = MIN_PACKINGS) -> dict:
+    """Every histogram of the paper's figures, as JSON-able lists.
+
+    Keys: ``P_f`` (f/<f>), ``P_x`` (f_x/<f_x>), each ``{"centers", "density", "stderr",
+    "n"}``; ``P_s`` and ``P_t`` (t/<t> within the population) keyed by ``"all"`` and str(Z),
+    each the same mapping. Groups for the errors are the seeds.
+    """
+    def pack(c, d, e, n):
+        return {"centers": c.tolist(), "density": d.tolist(), "stderr": e.tolist(), "n": int(n)}
+
+    kw = dict(n_resample=n_resample, seed=seed, min_packings=min_packings)
+    out = {}
+    rows = _force_rows(grains, contacts)
+    cs = contacts.loc[rows]
+    for name, col, bins in (("P_f", "force", PF_BINS), ("P_x", "f_x", PX_BINS)):
+        v = cs[col].to_numpy(np.float64)
+        v = v / v.mean() if v.size and v.mean() > 0 else v
+        out[name] = pack(*density_histogram(v, bins, cs["seed"].to_numpy(), **kw), v.size)
+    nr = grains.loc[~grains["rattler"].to_numpy(bool)]
+    out["P_s"], out["P_t"] = {}, {}
+    for key in _population_keys(grains):
+        g = nr if key == "all" else nr.loc[nr["z"].to_numpy() == int(key)]
+        seeds = g["seed"].to_numpy()
+        out["P_s"][key] = pack(*density_histogram(g["s"].to_numpy(), PS_BINS, seeds, **kw), len(g))
+        t = g["t"].to_numpy(np.float64)
+        t = t / t.mean() if t.size and t.mean() > 0 else t
+        out["P_t"][key] = pack(*density_histogram(t, PT_BINS, seeds, **kw), len(g))
+    return out
+
+
+# ----------------------------------------------------------------------------- bootstrap
+class _Resampler:
+    """Joint bootstrap of grain rows and contact rows: whole packings, or single rows."""
+
+    def __init__(self, grain_seeds, contact_seeds, rng, min_packings):
+        self.rng = rng
+        seeds = np.unique(np.concatenate([grain_seeds, contact_seeds]))
+        self.by_packing = seeds.size >= min_packings
+        self.ng, self.nc = len(grain_seeds), len(contact_seeds)
+        if self.by_packing:
+            self.seeds = seeds
+            self.g_idx = self._split(grain_seeds, seeds)
+            self.c_idx = self._split(contact_seeds, seeds)
+
+    @staticmethod
+    def _split(values, seeds):
+        code = np.searchsorted(seeds, values)
+        order = np.argsort(code, kind="stable")
+        bounds = np.cumsum(np.bincount(code, minlength=seeds.size))[:-1]
+        return np.split(order, bounds)
+
+    def draw(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.by_packing:
+            pick = self.rng.integers(0, self.seeds.size, self.seeds.size)
+            return (np.concatenate([self.g_idx[k] for k in pick]),
+                    np.concatenate([self.c_idx[k] for k in pick]))
+        gi = self.rng.integers(0, self.ng, self.ng) if self.ng else np.zeros(0, np.int64)
+        ci = self.rng.integers(0, self.nc, self.nc) if self.nc else np.zeros(0, np.int64)
+        return gi, ci
+
+
+def bootstrap_interval(values, estimator: Callable[[np.ndarray], float], groups=None, *,
+                       n_bootstrap: int = 1000, seed: int = 0,
+                       min_packings: int = MIN_PACKINGS) -> tuple[float, list[float] | None]:
+    """Estimate and bootstrap 95% percentile interval of ``estimator(values)``.
+
+    ``values`` (n,), ``groups`` (n,) packing ids or None. Packings are resampled with
+    replacement when there are at least ``min_packings`` of them, values otherwise.
+    Returns ``(estimate, [lo, hi])``; the interval is None if fewer than 2 replicates are
+    finite. Replicates where the estimator gives NaN are left out.
+    """
+    values = np.asarray(values)
+    groups = np.zeros(values.shape[0], np.int64) if groups is None else np.asarray(groups)
+    res = _Resampler(groups, groups[:0], np.random.default_rng(seed), min_packings)
+    reps = np.array([estimator(values[res.draw()[0]]) for _ in range(n_bootstrap)], float)
+    return float(estimator(values)), _ci(reps)
+
+
+def _ci(reps: np.ndarray) -> list[float] | None:
+    reps = reps[np.isfinite(reps)]
+    if reps.size < 2:
+        return None
+    return [float(v) for v in np.percentile(reps, [2.5, 97.5])]
+
+
+def _num(v) -> float | None:
+    return float(v) if v is not None and np.isfinite(v) else None
+
+
+def _population_stats(s: np.ndarray, t: np.ndarray, min_samples: int) -> dict[str, float]:
+    nan = float("nan")
+    if s.size < min_samples:
+        return {k: nan for k in ("sigma", "sigma_lsq", "beta", "beta_lsq", "beta_moments")}
+    u = t / t.mean() if t.mean() > 0 else t
+    return {"sigma": fit_sigma_mle(s), "sigma_lsq": fit_sigma_lsq(s),
+            "beta": fit_beta_mle(t), "beta_lsq": fit_beta_lsq(t),
+            "beta_moments": fit_beta_moments(u)}
+
+
+def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: int = 1000,
+                seed: int = 0, min_samples: int = 20, min_packings: int = MIN_PACKINGS,
+                histograms: bool = True) -> dict:
+    r"""Everything the report needs from the DEM tables, as a plain JSON-able dict.
+
+    Parameters
+    ----------
+    grains, contacts : tables from :func:`edwards.tables.read_tables` (interior grains only).
+    n_bootstrap : bootstrap replicates for the 95% intervals and histogram errors.
+    seed : seed of the ``numpy.random.Generator`` (same seed, same numbers).
+    min_samples : a population with fewer grains is "not fitted (n = ...)".
+    min_packings : resample packings if the tables hold at least this many, else grains.
+    histograms : include :func:`distributions` under ``"histograms"``.
+
+    Returns
+    -------
+    dict with
+
+    - ``n_packings``, ``seeds``, ``resampled`` ("packings" or "grains"), ``n_bootstrap``;
+    - ``n_interior_grains``, ``n_rattlers``, ``rattler_fraction``, ``n_nonrattlers``,
+      ``mean_Z_nonrattler``, ``Z_count`` and ``Z_fraction`` {str(Z): ...} over interior
+      non-rattlers (every Z that occurs);
+    - ``sigma`` and ``beta``: {key: entry} for key "all" and str(Z) of every Z that occurs
+      among non-rattlers (always "3", "4", "5"). Entry: ``value`` (maximum likelihood),
+      ``ci95`` [lo, hi] (bootstrap percentile), ``n`` (grains), ``method`` "mle",
+      ``lsq`` {``value``, ``ci95``} (least squares on the histogram), ``paper`` (sigma: 1/4 for
+      "all", 1/Z; beta: 2Z - 4, and for "all" the theory's beta = 5 of eq. 5), ``status``
+      ("fitted", or "not fitted (n = ...)" with ``value`` null). beta entries also carry
+      ``moments`` {``value``, ``ci95``} (1/Var(t/<t>)) and, for "all", ``paper_2Z_minus_4``
+      = 2<Z> - 4 over non-rattlers with a ``paper_note``;
+    - ``pf_features``: {``p0``, ``peak``, ``tail_slope``} each {``value``, ``ci95``}, plus
+      ``n_contacts``, ``n_tail`` and the definitions (``p0_fit_range``, ``peak_bin``,
+      ``tail_start``) -- see :func:`pf_features`; ``p0_positive`` is True iff the lower
+      end of the P_f(0) interval is above 0;
+    - ``histograms``: :func:`distributions` (if requested);
+    - ``settings``: bins and bounds used.
+
+    Every number is a Python float/int; a value that cannot be estimated is null (never NaN),
+    with a status or a null interval.
+    """
+    if len(grains) == 0:
+        raise ValueError("dem_summary: the grains table is empty")
+    rng = np.random.default_rng(seed)
+    pops = populations(grains)
+    keys = _population_keys(grains)
+    nr = grains.loc[~grains["rattler"].to_numpy(bool)]
+    g_seed = grains["seed"].to_numpy()
+    g_rat = grains["rattler"].to_numpy(bool)
+    g_z = grains["z"].to_numpy(np.int64)
+    g_s = grains["s"].to_numpy(np.float64)
+    g_t = grains["t"].to_numpy(np.float64)
+    frows = _force_rows(grains, contacts)
+    c_seed = contacts["seed"].to_numpy()
+    c_f = contacts["force"].to_numpy(np.float64)
+
+    def stats_of(gi, ci):
+        rat, z, s, t = g_rat[gi], g_z[gi], g_s[gi], g_t[gi]
+        out = {}
+        for key in keys:
+            m = ~rat if key == "all" else (~rat) & (z == int(key))
+            out[key] = _population_stats(s[m], t[m], min_samples)
+        out["pf"] = pf_features(c_f[ci][frows[ci]])
+        return out
+
+    point = stats_of(np.arange(len(grains)), np.arange(len(contacts)))
+    res = _Resampler(g_seed, c_seed, rng, min_packings)
+    names = ("sigma", "sigma_lsq", "beta", "beta_lsq", "beta_moments")
+    reps = {key: {n: np.full(n_bootstrap, np.nan) for n in names} for key in keys}
+    pf_reps = {n: np.full(n_bootstrap, np.nan) for n in ("p0", "peak", "tail_slope")}
+    for r in range(n_bootstrap):
+        st = stats_of(*res.draw())
+        for key in keys:
+            for n in names:
+                reps[key][n][r] = st[key][n]
+        for n in pf_reps:
+            pf_reps[n][r] = st["pf"][n]
+
+    n_by_key = {"all": int(len(nr))}
+    n_by_key.update({k: int((nr["z"].to_numpy() == int(k)).sum()) for k in keys if k != "all"})
+    mean_z = pops["mean_Z_nonrattler"]
+
+    def entry(key, name):
+        n = n_by_key[key]
+        v = point[key][name]
+        e = {"value": None, "ci95": None, "n": n, "method": "mle",
+             "lsq": {"value": None, "ci95": None}}
+        if name == "sigma":
+            e["paper"] = 0.25 if key == "all" else 1.0 / int(key)
+        else:
+            e["paper"] = 5.0 if key == "all" else float(2 * int(key) - 4)
+            e["moments"] = {"value": _num(point[key]["beta_moments"]),
+                            "ci95": _ci(reps[key]["beta_moments"]) if n >= min_samples else None}
+            if key == "all":
+                e["paper_2Z_minus_4"] = _num(2.0 * mean_z - 4.0) if mean_z is not None else None
+                e["paper_note"] = ("the paper gives beta = 5 for t/<t> over all grains from the "
+                                   "theory (eq. 5) and beta = 2Z - 4 per Z population of the DEM; "
+                                   "'paper' holds 5, 'paper_2Z_minus_4' uses <Z> of non-rattlers")
+        if n < min_samples:
+            e["status"] = f"not fitted (n = {n})"
+            return e
+        if not np.isfinite(v):
+            lo, hi = SIGMA_BOUNDS if name == "sigma" else BETA_BOUNDS
+            e["status"] = f"not fitted (n = {n}; no likelihood maximum in [{lo}, {hi}])"
+            return e
+        e["value"], e["ci95"], e["status"] = float(v), _ci(reps[key][name]), "fitted"
+        e["lsq"] = {"value": _num(point[key][f"{name}_lsq"]), "ci95": _ci(reps[key][f"{name}_lsq"])}
+        return e
+
+    pf = point["pf"]
+    ci_p0 = _ci(pf_reps["p0"])
+    out = {
+        "n_packings": int(np.unique(g_seed).size),
+        "seeds": [int(s) for s in np.unique(g_seed)],
+        "resampled": "packings" if res.by_packing else "grains",
+        "n_bootstrap": int(n_bootstrap),
+        "bootstrap_seed": int(seed),
+        "min_samples": int(min_samples),
+        **pops,
+        "sigma": {k: entry(k, "sigma") for k in keys},
+        "beta": {k: entry(k, "beta") for k in keys},
+        "pf_features": {
+            "p0": {"value": _num(pf["p0"]), "ci95": ci_p0},
+            "p0_positive": bool(ci_p0 is not None and ci_p0[0] > 0),
+            "peak": {"value": _num(pf["peak"]), "ci95": _ci(pf_reps["peak"])},
+            "tail_slope": {"value": _num(pf["tail_slope"]), "ci95": _ci(pf_reps["tail_slope"])},
+            "n_contacts": int(pf["n"]), "n_tail": int(pf["n_tail"]),
+            "p0_fit_range": [0.0, P0_RANGE], "p0_bin": P0_BIN, "peak_bin": PEAK_BIN,
+            "tail_start": TAIL_START,
+            "units": "f / <f> over unique contact rows of non-rattler interior grains",
+        },
+        "settings": {"ps_bins": PS_BINS.tolist(), "pt_bins": PT_BINS.tolist(),
+                     "pf_bins": PF_BINS.tolist(), "px_bins": PX_BINS.tolist(),
+                     "sigma_bounds": list(SIGMA_BOUNDS), "beta_bounds": list(BETA_BOUNDS),
+                     "min_packings": int(min_packings)},
+    }
+    if histograms:
+        out["histograms"] = distributions(grains, contacts, n_resample=max(n_bootstrap, 2),
+                                          seed=seed, min_packings=min_packings)
+    return out

@@ -1,0 +1,183 @@
+"""Grain and contact tables in HDF5: per-seed files, the merged ensemble, pandas readers.
+
+Format version 1. Files ``results/<scene>/tables/seed<seed>.h5`` (one packing) and
+``results/<scene>/tables/ensemble.h5`` (all seeds of a scene) share one layout:
+
+Groups ``grains`` and ``contacts``, one 1-D dataset per column (columns and dtypes in
+:data:`edwards.loads.GRAIN_COLUMNS` and :data:`edwards.loads.CONTACT_COLUMNS`):
+
+- grains: seed, grain (int64), x, y, diameter (float64), z (int64), rattler (bool),
+  w_x, w_y, t, s, residual_force (float64; magnitude of the net force on the grain).
+- contacts: seed, grain, other (int64; other < 0 is a wall, -1 x_min, -2 x_max, -3 y_min,
+  -4 y_max), force, angle (radians in (-pi, pi], from the grain's centre), f_x, f_y
+  (float64), unique (bool; see :mod:`edwards.loads`).
+
+Root attributes: ``format_version`` (1), ``scene``, ``seeds`` (int64 array), ``sources``
+(JSON list of input file names), ``boundary_width`` (mean diameters), ``boundary_lengths``
+(JSON {seed: width in length units}), and provenance (``package_version``, ``versions``,
+``git_commit``, ``parameters``) from :func:`edwards.provenance.h5_attrs`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from .loads import CONTACT_COLUMNS, GRAIN_COLUMNS
+from .provenance import h5_attrs
+
+FORMAT_VERSION = 1
+TABLES = {"grains": GRAIN_COLUMNS, "contacts": CONTACT_COLUMNS}
+ATTRS = ("format_version", "scene", "seeds", "sources", "boundary_width")
+
+
+class TablesFormatError(ValueError):
+    """A tables file that is missing, of another format version, or lacks a column."""
+
+
+def _source_name(p) -> str:
+    p = Path(p)
+    return p.name if p.is_absolute() else p.as_posix()
+
+
+def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
+                 contacts: Mapping[str, np.ndarray], *, scene: str, seeds: Sequence[int],
+                 sources: Sequence[str | Path], boundary_width: float,
+                 boundary_lengths: Mapping | None = None, params: dict | None = None) -> None:
+    """Write the two tables to ``path`` atomically (temporary file in the same folder, rename).
+
+    ``grains`` and ``contacts`` map every column name to a 1-D array (or pandas Series) of
+    equal length within a table; values are cast to the documented dtypes. ``sources`` are
+    stored as given when relative, by file name when absolute.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        with h5py.File(tmp, "w") as f:
+            for gname, data in (("grains", grains), ("contacts", contacts)):
+                g = f.create_group(gname)
+                n = None
+                for col, dt in TABLES[gname].items():
+                    if col not in data:
+                        raise KeyError(f"{path}: table {gname!r} lacks column {col!r}")
+                    arr = np.asarray(data[col], dtype=dt)
+                    if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
+                        raise ValueError(f"{path}: column {gname}/{col} has shape {arr.shape}, "
+                                         f"expected ({n},)")
+                    n = arr.shape[0]
+                    g.create_dataset(col, data=arr)
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["scene"] = str(scene)
+            f.attrs["seeds"] = np.asarray(list(seeds), dtype=np.int64)
+            f.attrs["sources"] = json.dumps([_source_name(s) for s in sources])
+            f.attrs["boundary_width"] = float(boundary_width)
+            f.attrs["boundary_lengths"] = json.dumps(
+                {str(k): float(v) for k, v in (boundary_lengths or {}).items()}, sort_keys=True)
+            h5_attrs(f, params)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def read_attrs(path: str | Path) -> dict:
+    """Root attributes of a tables file, checked; ``seeds`` as a list of int, ``sources`` decoded."""
+    path = Path(path)
+    with _open(path) as f:
+        return _attrs(path, f)
+
+
+def _open(path: Path) -> h5py.File:
+    if not path.exists():
+        raise TablesFormatError(f"{path}: no such tables file")
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        raise TablesFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
+
+
+def _attrs(path: Path, f: h5py.File) -> dict:
+    version = f.attrs.get("format_version")
+    if version is None:
+        raise TablesFormatError(f"{path}: attribute 'format_version' is missing")
+    if int(version) != FORMAT_VERSION:
+        raise TablesFormatError(f"{path}: format_version {int(version)} is not the supported "
+                                f"{FORMAT_VERSION}; rebuild the tables with this package")
+    for name in ATTRS:
+        if name not in f.attrs:
+            raise TablesFormatError(f"{path}: attribute {name!r} is missing")
+    out = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    out["seeds"] = [int(s) for s in np.atleast_1d(out["seeds"])]
+    out["sources"] = json.loads(out["sources"])
+    out["boundary_width"] = float(out["boundary_width"])
+    out["boundary_lengths"] = json.loads(out.get("boundary_lengths", "{}"))
+    return out
+
+
+def read_tables(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Read a per-seed or ensemble tables file: ``(grains_df, contacts_df)``.
+
+    Columns in the documented order and dtypes. Raises :class:`TablesFormatError` naming the
+    file and the offending attribute, group or column.
+    """
+    path = Path(path)
+    with _open(path) as f:
+        _attrs(path, f)
+        frames = []
+        for gname, cols in TABLES.items():
+            if gname not in f:
+                raise TablesFormatError(f"{path}: group {gname!r} is missing")
+            data, n = {}, None
+            for col, dt in cols.items():
+                if col not in f[gname]:
+                    raise TablesFormatError(f"{path}: column '{gname}/{col}' is missing")
+                arr = f[gname][col][()]
+                if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
+                    raise TablesFormatError(f"{path}: column '{gname}/{col}' has shape "
+                                            f"{arr.shape}, expected ({n},)")
+                if np.dtype(dt).kind != arr.dtype.kind:
+                    raise TablesFormatError(f"{path}: column '{gname}/{col}' has dtype "
+                                            f"{arr.dtype}, expected {np.dtype(dt)}")
+                n = arr.shape[0]
+                data[col] = arr.astype(dt, copy=False)
+            frames.append(pd.DataFrame(data, columns=list(cols)))
+    return frames[0], frames[1]
+
+
+def merge_tables(paths: Sequence[str | Path], out: str | Path, *, scene: str,
+                 params: dict | None = None) -> dict:
+    """Concatenate per-seed tables files into the ensemble file ``out``; return its attributes.
+
+    Every input must be format version 1 with the same ``boundary_width``; seeds must not
+    repeat. Rows keep their per-seed order, seeds in the order of ``paths``.
+    """
+    if not paths:
+        raise ValueError(f"{out}: no tables files to merge")
+    grains, contacts, seeds, lengths, width = [], [], [], {}, None
+    for p in paths:
+        g, c = read_tables(p)
+        a = read_attrs(p)
+        if width is None:
+            width = a["boundary_width"]
+        elif a["boundary_width"] != width:
+            raise TablesFormatError(f"{p}: boundary_width {a['boundary_width']} differs from "
+                                    f"{width} of {paths[0]}")
+        dup = sorted(set(a["seeds"]) & set(seeds))
+        if dup:
+            raise TablesFormatError(f"{p}: seeds {dup} already merged from another file")
+        seeds += a["seeds"]
+        lengths.update(a["boundary_lengths"])
+        grains.append(g)
+        contacts.append(c)
+    g = pd.concat(grains, ignore_index=True)
+    c = pd.concat(contacts, ignore_index=True)
+    write_tables(out, g, c, scene=scene, seeds=seeds, sources=list(paths),
+                 boundary_width=width, boundary_lengths=lengths, params=params)
+    return read_attrs(out)

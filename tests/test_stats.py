@@ -1,0 +1,214 @@
+"""Histograms, sigma and beta fits, P_f features, populations and the DEM summary."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import integrate
+
+from edwards import stats
+
+
+def sample_s(sigma, n, rng):
+    """Exact samples of cos(pi s/2) exp(-s^2/2 sigma^2) on [-1, 1] (rejection from a normal)."""
+    out, have = [], 0
+    while have < n:
+        x = rng.normal(0.0, sigma, 4 * n)
+        x = x[np.abs(x) <= 1]
+        x = x[rng.random(x.size) < np.cos(0.5 * np.pi * x)]
+        out.append(x)
+        have += x.size
+    return np.concatenate(out)[:n] if out else np.zeros(0)
+
+
+def sample_t(beta, n, rng, scale=3.0):
+    """Exact samples of eq. (5) (Gamma, shape = rate = beta) in arbitrary units."""
+    return scale * rng.gamma(beta, 1.0 / beta, n)
+
+
+@pytest.mark.parametrize("sigma", [0.1, 0.25, 0.5, 1.0])
+def test_ps_density_is_normalised(sigma):
+    assert integrate.quad(stats.ps_density, -1, 1, args=(sigma,))[0] == pytest.approx(1, abs=1e-9)
+
+
+@pytest.mark.parametrize("beta", [0.7, 1.5, 5.0, 8.0])
+def test_pt_density_is_normalised_with_mean_one(beta):
+    assert integrate.quad(stats.pt_density, 0, 60, args=(beta,))[0] == pytest.approx(1, abs=1e-8)
+    mean = integrate.quad(lambda t: t * stats.pt_density(t, beta), 0, 60)[0]
+    assert mean == pytest.approx(1.0, abs=1e-8)
+
+
+def _coverage(draw, truth, estimators, n_sets=20, n=1000, n_bootstrap=40):
+    """How often the bootstrap 95% interval of each estimator holds ``truth`` (of n_sets)."""
+    groups = np.repeat(np.arange(10), n // 10)
+    hits = dict.fromkeys(estimators, 0)
+    for k in range(n_sets):
+        x = draw(n, k)
+        for est in estimators:
+            _, (lo, hi) = stats.bootstrap_interval(x, est, groups, n_bootstrap=n_bootstrap, seed=k)
+            hits[est] += lo <= truth <= hi
+    return {est.__name__: h for est, h in hits.items()}
+
+
+@pytest.mark.parametrize("sigma", [0.1, 0.25, 0.5])
+def test_sigma_is_recovered_within_its_interval(sigma):
+    rng = np.random.default_rng(11)
+    s = sample_s(sigma, 20000, rng)
+    assert stats.fit_sigma_mle(s) == pytest.approx(sigma, rel=0.04)
+    assert stats.fit_sigma_lsq(s) == pytest.approx(sigma, rel=0.04)
+    # 95% intervals hold the true value in most of 20 independent ensembles; a biased or
+    # too narrow interval (coverage <= 0.6) fails this with probability > 0.99
+    hits = _coverage(lambda n, k: sample_s(sigma, n, np.random.default_rng(100 + k)), sigma,
+                     (stats.fit_sigma_mle, stats.fit_sigma_lsq))
+    assert min(hits.values()) >= 15, hits
+
+
+@pytest.mark.parametrize("beta", [1.5, 4.0, 8.0])
+def test_beta_is_recovered_within_its_interval(beta):
+    rng = np.random.default_rng(12)
+    t = sample_t(beta, 20000, rng)
+    for est in (stats.fit_beta_mle, stats.fit_beta_lsq):
+        assert est(t) == pytest.approx(beta, rel=0.05), est.__name__
+    assert stats.fit_beta_moments(t / t.mean()) == pytest.approx(beta, rel=0.05)
+    hits = _coverage(lambda n, k: sample_t(beta, n, np.random.default_rng(200 + k)), beta,
+                     (stats.fit_beta_mle, stats.fit_beta_lsq))
+    assert min(hits.values()) >= 15, hits
+
+
+def test_fits_refuse_to_invent_numbers():
+    assert np.isnan(stats.fit_sigma_mle(np.array([])))
+    # s uniform on +-1 has E[s^2] = 1/3 > 1 - 8/pi^2: no finite sigma maximises the likelihood
+    assert np.isnan(stats.fit_sigma_mle(np.linspace(-1, 1, 101)))
+    assert np.isnan(stats.fit_beta_mle(np.array([1.0])))
+
+
+def test_density_histogram_normalisation_and_binomial_errors():
+    rng = np.random.default_rng(0)
+    v = rng.normal(0, 1, 20000)
+    groups = np.repeat(np.arange(20), 1000)
+    bins = np.linspace(-2, 2, 21)
+    c, d, e = stats.density_histogram(v, bins, groups, n_resample=300, seed=4)
+    np.testing.assert_allclose(c, 0.5 * (bins[1:] + bins[:-1]))
+    inside = np.mean(np.abs(v) <= 2)
+    assert np.sum(d * np.diff(bins)) == pytest.approx(inside, rel=1e-12)
+    exact = np.exp(-0.5 * c**2) / np.sqrt(2 * np.pi)
+    assert np.all(np.abs(d - exact) < 5 * e)
+    p = d * 0.2
+    binomial = np.sqrt(p * (1 - p) / v.size) / 0.2
+    # iid packings: the bootstrap over 20 packings estimates the binomial error
+    assert np.mean(e / binomial) == pytest.approx(1.0, abs=0.1)
+    np.testing.assert_allclose(e, binomial, rtol=0.5)
+    # same seed, same numbers; one packing resamples samples
+    assert np.array_equal(e, stats.density_histogram(v, bins, groups, n_resample=300, seed=4)[2])
+    e1 = stats.density_histogram(v, bins, None, n_resample=300, seed=4)[2]
+    assert np.mean(e1 / binomial) == pytest.approx(1.0, abs=0.1)
+
+
+def test_pf_features_of_known_laws():
+    rng = np.random.default_rng(8)
+    f = rng.exponential(2.0, 200_000)            # P(x) = e^-x: P(0) = 1, tail slope -1
+    feat = stats.pf_features(f)
+    assert feat["p0"] == pytest.approx(1.0, abs=0.03)
+    assert feat["tail_slope"] == pytest.approx(-1.0, abs=0.02)
+    assert feat["peak"] == pytest.approx(0.05)   # no interior peak
+    g = rng.gamma(2.0, 0.5, 200_000)             # P(x) = 4x e^-2x: P(0) = 0, mode 0.5
+    feat = stats.pf_features(g)
+    assert feat["p0"] == pytest.approx(0.0, abs=0.05)
+    assert feat["peak"] == pytest.approx(0.5, abs=0.11)
+    assert stats.pf_features(rng.gamma(4.0, 0.25, 200_000))["peak"] == pytest.approx(0.75, abs=0.11)
+
+
+def synthetic_tables(n_per_seed=(400, 600, 300, 8), n_seeds=6, seed=0):
+    """Tables whose grains follow the paper's laws exactly: sigma = 1/Z, beta = 2Z - 4.
+
+    n_per_seed: grains per packing with Z = 3, 4, 5, 6 (Z = 6 too few for a fit). Each seed
+    also has 20 rattlers. Contact forces are exponential (P_f(0) = 1, tail slope -1).
+    """
+    rng = np.random.default_rng(seed)
+    rows = []
+    for sd in range(1, n_seeds + 1):
+        for zz, n in zip((3, 4, 5, 6), n_per_seed):
+            beta = max(2 * zz - 4, 1.0)
+            rows.append(pd.DataFrame({"seed": sd, "z": zz, "rattler": False,
+                                      "s": sample_s(1.0 / zz, n, rng),
+                                      "t": sample_t(beta, n, rng)}))
+        rows.append(pd.DataFrame({"seed": sd, "z": 1, "rattler": True, "s": np.nan,
+                                  "t": 0.0}, index=range(20)))
+    g = pd.concat(rows, ignore_index=True)
+    g["grain"] = g.groupby("seed").cumcount()
+    c = pd.DataFrame({"seed": g["seed"].repeat(2).to_numpy(), "grain": g["grain"].repeat(2).to_numpy()})
+    c["force"] = rng.exponential(1.0, len(c))
+    c["f_x"] = c["force"] * np.abs(np.cos(rng.uniform(-np.pi, np.pi, len(c))))
+    c["unique"] = np.tile([True, False], len(g))
+    return g, c
+
+
+def test_dem_summary_recovers_the_paper_laws_and_is_json():
+    g, c = synthetic_tables()
+    out = stats.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=20)
+    text = json.dumps(out, allow_nan=False)       # JSON-able, no NaN anywhere
+    assert json.loads(text)["n_packings"] == 6
+    assert out["resampled"] == "packings"
+    assert out["Z_count"] == {"3": 2400, "4": 3600, "5": 1800, "6": 48}
+    assert out["Z_fraction"]["4"] == pytest.approx(3600 / 7848)
+    assert out["rattler_fraction"] == pytest.approx(120 / (7848 + 120))
+    assert out["mean_Z_nonrattler"] == pytest.approx((3 * 2400 + 4 * 3600 + 5 * 1800 + 6 * 48) / 7848)
+    for zz in (3, 4, 5):
+        sig, bet = out["sigma"][str(zz)], out["beta"][str(zz)]
+        assert sig["status"] == "fitted" and sig["paper"] == pytest.approx(1 / zz)
+        # within ~3 standard errors (1.5 x the 95% width) of the truth, interval holds estimate
+        for e, truth in ((sig, 1 / zz), (sig["lsq"], 1 / zz), (bet, 2 * zz - 4),
+                         (bet["lsq"], 2 * zz - 4)):
+            lo, hi = e["ci95"]
+            assert lo <= e["value"] <= hi and abs(e["value"] - truth) <= 1.5 * (hi - lo)
+            assert e["value"] == pytest.approx(truth, rel=0.08)
+        assert bet["paper"] == 2 * zz - 4
+        assert bet["n"] == {3: 2400, 4: 3600, 5: 1800}[zz]
+    for q in ("sigma", "beta"):
+        e = out[q]["6"]
+        assert e["status"] == "not fitted (n = 48)" or e["n"] >= 20
+    out2 = stats.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=50)
+    assert out2["sigma"]["6"]["status"] == "not fitted (n = 48)"
+    assert out2["sigma"]["6"]["value"] is None and out2["beta"]["6"]["ci95"] is None
+    assert out["sigma"]["all"]["paper"] == 0.25 and out["beta"]["all"]["paper"] == 5.0
+    assert out["sigma"]["all"]["status"] == "fitted"
+    pf = out["pf_features"]
+    assert pf["n_contacts"] == 7848                 # unique rows of non-rattlers only
+    assert pf["p0"]["value"] == pytest.approx(1.0, abs=0.15) and pf["p0_positive"]
+    assert pf["tail_slope"]["value"] == pytest.approx(-1.0, abs=0.1)
+    assert pf["tail_slope"]["ci95"][0] < pf["tail_slope"]["value"] < pf["tail_slope"]["ci95"][1]
+    h = out["histograms"]
+    assert set(h["P_s"]) == {"all", "3", "4", "5", "6"}
+    ps3 = np.array(h["P_s"]["3"]["density"])
+    exact = stats.ps_density(np.array(h["P_s"]["3"]["centers"]), 1 / 3)
+    err = np.array(h["P_s"]["3"]["stderr"])
+    busy = exact * 2400 * 0.05 >= 50             # bins with >= 50 expected grains
+    assert busy.sum() >= 12 and np.all(err[busy] > 0)
+    assert np.mean(np.abs(ps3 - exact)[busy] / err[busy]) < 1.5   # ~0.8 if errors are right
+    # same seed, same numbers
+    assert json.dumps(stats.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=20),
+                      allow_nan=False) == text
+
+
+def test_dem_summary_with_few_packings_resamples_grains_and_reports_small_populations():
+    g, c = synthetic_tables(n_per_seed=(200, 300, 10, 0), n_seeds=2, seed=1)
+    out = stats.dem_summary(g, c, n_bootstrap=30, seed=0, min_samples=25, histograms=False)
+    assert out["resampled"] == "grains" and out["n_packings"] == 2
+    assert out["sigma"]["5"]["status"] == "not fitted (n = 20)"
+    assert out["beta"]["5"]["value"] is None
+    assert out["sigma"]["3"]["status"] == "fitted"
+    assert "6" not in out["Z_count"] and "histograms" not in out
+    json.dumps(out, allow_nan=False)
+
+
+def test_populations_count_every_z():
+    g = pd.DataFrame({"seed": 1, "grain": range(7), "z": [3, 3, 4, 4, 4, 7, 1],
+                      "rattler": [False] * 6 + [True]})
+    p = stats.populations(g)
+    assert p["Z_count"] == {"3": 2, "4": 3, "7": 1}
+    assert p["Z_fraction"]["4"] == pytest.approx(0.5)
+    assert p["mean_Z_nonrattler"] == pytest.approx(25 / 6)
+    assert p["rattler_fraction"] == pytest.approx(1 / 7)

@@ -1,0 +1,41 @@
+"""Rule `dem_fits`: ensemble tables -> dem_fits.json (edwards.stats.dem_summary)."""
+
+import json
+import logging
+import os
+from pathlib import Path
+
+from edwards.provenance import git_commit, versions
+from edwards.stats import dem_summary
+from edwards.tables import read_attrs, read_tables
+
+logging.basicConfig(filename=snakemake.log[0], level=logging.INFO,
+                    format="%(asctime)s %(levelname)s %(message)s")
+log = logging.getLogger("dem_fits")
+
+try:
+    src, out = snakemake.input[0], Path(snakemake.output[0])
+    fit = dict(snakemake.params.fit)
+    grains, contacts = read_tables(src)
+    summary = dem_summary(grains, contacts, n_bootstrap=int(fit.get("n_bootstrap", 1000)),
+                          seed=int(fit.get("seed", 0)), min_samples=int(fit.get("min_samples", 20)))
+    summary["scene"] = snakemake.wildcards.scene
+    summary["source"] = Path(src).as_posix()
+    summary["boundary_width"] = read_attrs(src)["boundary_width"]
+    summary["provenance"] = {"versions": versions(), "git_commit": git_commit(),
+                             "parameters": fit}
+    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
+    try:
+        tmp.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    for q in ("sigma", "beta"):
+        for k, e in summary[q].items():
+            log.info("%s[%s] = %s %s (%s; paper %s)", q, k, e["value"], e["ci95"], e["status"],
+                     e["paper"])
+    log.info("P_f features: %s", {k: summary["pf_features"][k] for k in ("p0", "peak", "tail_slope")})
+except Exception:
+    log.exception("dem_fits failed")
+    raise

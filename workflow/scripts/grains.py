@@ -1,0 +1,33 @@
+"""Rule `grains`: one packing -> per-seed grain and contact tables (edwards.loads)."""
+
+import logging
+from pathlib import Path
+
+from edwards.loads import boundary_length, packing_tables
+from edwards.packing_io import PackingFormatError, read_packing
+from edwards.tables import write_tables
+
+logging.basicConfig(filename=snakemake.log[0], level=logging.INFO,
+                    format="%(asctime)s %(levelname)s %(message)s")
+log = logging.getLogger("grains")
+
+try:
+    src = snakemake.input[0]
+    scene, seed = snakemake.wildcards.scene, int(snakemake.wildcards.seed)
+    width = float(snakemake.params.boundary_width)
+    packing = read_packing(src)
+    if int(packing.attrs["seed"]) != seed:
+        raise PackingFormatError(f"{src}: attribute 'seed' = {packing.attrs['seed']} but the "
+                                 f"file name says seed {seed}")
+    grains, contacts = packing_tables(packing, width, source=src)
+    length = boundary_length(packing.radii, width)
+    write_tables(snakemake.output[0], grains, contacts, scene=scene, seeds=[seed],
+                 sources=[Path(src).as_posix()], boundary_width=width,
+                 boundary_lengths={seed: length},
+                 params={"scene": scene, "seed": seed, "boundary_width": width})
+    log.info("%s: kept %d of %d grains (layer %.4g = %g mean diameters), %d contact rows, "
+             "%d rattlers kept", src, len(grains["grain"]), packing.n_grains, length, width,
+             len(contacts["grain"]), int(grains["rattler"].sum()))
+except Exception:
+    log.exception("grains failed")
+    raise
