@@ -31,7 +31,6 @@ def run_snakemake(workdir: Path, *args: str, check: bool = True,
     """Run ``snakemake`` in ``workdir`` with this interpreter; return the completed process."""
     cmd = [sys.executable, "-m", "snakemake", "--cores", "2", *args]
     env = dict(os.environ)
-    env.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".pytest_cache" / "numba"))
     proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout,
                           env=env)
     if check and proc.returncode != 0:
