@@ -18,6 +18,8 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/pack.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/theory.smk"
+include: "workflow/rules/figures.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:

@@ -665,6 +665,8 @@ def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=8, lo
             log(f"newton {it}: P/p - 1 = {P / p_target - 1:.3e}, max|F|/<f> = {ratio:.3e}")
         if best is not None and ratio >= 0.5 * best[0] and ratio <= ftol:
             break
+        if best is not None and ratio > 10.0 * best[0]:
+            break  # the contact network changed under the step: hand back to FIRE
         if best is None or ratio < best[0]:
             best = (ratio, x.copy(), r.copy())
         if (ratio <= 0.1 * ftol and abs(P / p_target - 1) <= 0.1 * ptol) or it == max_iter:

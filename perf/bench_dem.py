@@ -1,0 +1,77 @@
+"""Benchmark of the DEM engine: seconds to a blocked state, FIRE steps, ns per particle-step.
+
+    python perf/bench_dem.py [--sizes 1000 4000 17000] [--seeds 1 2] [--pressure 1e-4]
+                             [--out perf/results/dem]
+
+Writes ``<out>.csv`` and ``<out>.md``. The first call of each size also compiles nothing:
+numba kernels are cached on disk, and a warm-up packing of 100 grains runs first so that no
+timing includes compilation. ns per particle-step is the whole wall time of `pack` (FIRE, list
+rebuilds, Newton polish, certification excluded) divided by N x FIRE steps, and the pure FIRE
+step cost is measured separately on the finished packing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from edwards import dem
+
+
+def fire_step_ns(packing, steps=5000):
+    """ns per particle-step of the bare FIRE kernel on a blocked packing."""
+    x = packing.positions.copy()
+    r0 = packing.radii.copy()
+    h = float(packing.walls[1])
+    v = np.zeros_like(x)
+    f = np.zeros_like(x)
+    skin = dem.SKIN * r0.min() * 2
+    nl = dem.NeighbourList(x, r0, h, skin)
+    st = np.array([0.0, 0.0, 1.0])
+    fs = np.array([0.05, dem.FIRE_ALPHA0, 0, 0, 0, 0.0])
+    p = packing.attrs["pressure_target"]
+    dem._fire(x, v, r0, st, h, 1.0, p, 0.0, 0.0, 0.5, 10, skin, nl.i, nl.j, nl.m, nl.wall,
+              x.copy(), f, fs)
+    t = time.perf_counter()
+    _, n_steps, _, _ = dem._fire(x, v, r0, st, h, 1.0, p, 0.0, 0.0, 0.5, steps, skin, nl.i,
+                                 nl.j, nl.m, nl.wall, x.copy(), f, fs)
+    return (time.perf_counter() - t) / max(n_steps, 1) / x.shape[0] * 1e9
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 4000, 17000])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--pressure", type=float, default=1e-4)
+    ap.add_argument("--out", default="perf/results/dem")
+    args = ap.parse_args(argv)
+    dem.pack(100, 1.0, 1.5, 1e-3, 0)  # warm-up: load the cached kernels
+    rows = []
+    for n in args.sizes:
+        for seed in args.seeds:
+            t = time.perf_counter()
+            res = dem.pack(n, 1.0, 1.5, args.pressure, seed, certify=False)
+            seconds = time.perf_counter() - t
+            a = res.packing.attrs
+            rows.append(dict(n_grains=n, seed=seed, pressure=args.pressure,
+                             seconds=round(seconds, 2), fire_steps=a["fire_steps"],
+                             newton_rounds=a["newton_steps"],
+                             ns_per_particle_step=round(seconds / a["fire_steps"] / n * 1e9, 1),
+                             fire_kernel_ns=round(fire_step_ns(res.packing), 1),
+                             packing_fraction=round(a["packing_fraction"], 4),
+                             max_force_ratio=f"{a['max_force_ratio']:.2e}"))
+            print(rows[-1], flush=True)
+    df = pd.DataFrame(rows)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out.with_suffix(".csv"), index=False)
+    out.with_suffix(".md").write_text(df.to_markdown(index=False) + "\n")
+    print(df.to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
