@@ -1,0 +1,101 @@
+"""Config validation: schema defaults, cross-field checks, refusal before any job starts."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+from snakemake.utils import validate
+
+from conftest import ROOT, run_snakemake
+from edwards.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
+                            check_scene, precision_floor)
+
+SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
+
+
+def load_config():
+    with open(ROOT / "config" / "config.yaml") as fh:
+        cfg = yaml.safe_load(fh)
+    validate(cfg, SCHEMA)
+    return cfg
+
+
+def test_shipped_config_is_valid_and_defaults_are_filled():
+    cfg = load_config()
+    paper = check_config(cfg)
+    assert cfg["scene"] == "paper"
+    assert paper["n_grains"] == 17000
+    assert (paper["diameter_min"], paper["diameter_max"]) == (1.0, 1.5)
+    assert len(paper["seeds"]) == 8 and paper["pressure"] == 1e-4
+    assert paper["theory"]["mode"] == "full"  # a default filled by the schema
+    for name, scene in cfg["scenes"].items():
+        check_scene(name, scene, cfg["dem"], cfg["loadings"])
+
+
+@pytest.mark.parametrize("key,value,match", [
+    ("n_grains", 1, "n_grains = 1"),
+    ("diameter_min", -1.0, "diameter_min = -1.0"),
+    ("diameter_min", 2.0, "diameter_min = 2.0 is larger than"),
+    ("seeds", [1, 2, 2], "duplicate seeds"),
+    ("pressure", 0.0, "pressure = 0.0"),
+    ("pressure", 0.1, f"exceeds {PRESSURE_MAX}"),
+    ("force_tolerance", 1e-12, "precision floor"),
+    ("pressure_tolerance", 0.0, "pressure_tolerance"),
+    ("loadings", ["nonexistent"], "'nonexistent' is not defined"),
+])
+def test_bad_scene_values_are_named(key, value, match):
+    cfg = load_config()
+    scene = copy.deepcopy(cfg["scenes"]["smoke"])
+    scene[key] = value
+    with pytest.raises(ConfigError, match=match):
+        check_scene("smoke", scene, cfg["dem"], cfg["loadings"])
+
+
+@pytest.mark.parametrize("dt", [DT_STABILITY_LIMIT, 0.6, 0.0])
+def test_time_step_at_or_above_the_stability_limit_is_refused(dt):
+    cfg = load_config()
+    with pytest.raises(ConfigError, match="dem.dt_max"):
+        check_scene("smoke", cfg["scenes"]["smoke"], {"dt_max": dt}, cfg["loadings"])
+
+
+def test_unknown_scene_is_refused():
+    cfg = load_config()
+    cfg["scene"] = "nope"
+    with pytest.raises(ConfigError, match="scene = 'nope' does not exist"):
+        check_config(cfg)
+
+
+def test_precision_floor_scales_like_box_over_pressure():
+    a = precision_floor(17000, 1e-4, 1.0, 1.5)
+    assert precision_floor(17000, 1e-5, 1.0, 1.5) == pytest.approx(10 * a)
+    assert precision_floor(4 * 17000, 1e-4, 1.0, 1.5) == pytest.approx(2 * a)
+    assert a < 1e-9  # the paper scene's criterion is reachable
+
+
+def test_snakemake_refuses_bad_config_before_any_job(workflow_dir):
+    cfg_path = workflow_dir / "config" / "config.yaml"
+    cfg = yaml.safe_load(cfg_path.read_text())
+    cfg["scenes"]["smoke"]["diameter_min"] = 3.0
+    cfg_path.write_text(yaml.safe_dump(cfg))
+    proc = run_snakemake(workflow_dir, "--config", "scene=smoke", check=False)
+    assert proc.returncode != 0
+    assert "scenes.smoke.diameter_min = 3.0 is larger than" in proc.stdout + proc.stderr
+    assert not (workflow_dir / "results" / "smoke").exists()
+
+
+def test_snakemake_schema_rejects_wrong_types(workflow_dir):
+    cfg_path = workflow_dir / "config" / "config.yaml"
+    cfg = yaml.safe_load(cfg_path.read_text())
+    cfg["scenes"]["smoke"]["n_grains"] = "many"
+    cfg_path.write_text(yaml.safe_dump(cfg))
+    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=smoke", check=False)
+    assert proc.returncode != 0
+    assert "many" in proc.stdout + proc.stderr
+
+
+def test_snakemake_refuses_unknown_scene(workflow_dir):
+    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=nope", check=False)
+    assert proc.returncode != 0
+    assert "scene = 'nope' does not exist" in proc.stdout + proc.stderr
