@@ -57,6 +57,10 @@ def main(argv=None):
     ap.add_argument("--min-separation", type=float, default=60.0)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--separations", default="",
+                    help="comma list of synthetic min separations (deg) to sweep at 20000 x 128")
+    ap.add_argument("--only-separations", action="store_true",
+                    help="skip the size table; run only the --separations sweep")
     a = ap.parse_args(argv)
     theta_all = tr.read_fabric(a.ensemble) if a.ensemble else None
     source = (f"packings {a.ensemble} ({len(theta_all)} Z=4 fabrics)" if a.ensemble
@@ -64,6 +68,8 @@ def main(argv=None):
     fabrics, loads = ((2500, 20000), (16, 64)) if a.quick else (FABRICS, LOADS)
     tr.solve(tr.synthetic_fabric(50, 60, np.random.default_rng(0)), n_loads=4,
              max_iterations=2)  # compile / load the numba cache outside the timings
+    if a.only_separations:
+        fabrics = ()
     rows = []
     for nf in fabrics:
         for nl in loads:
@@ -73,10 +79,21 @@ def main(argv=None):
             print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in rows[-1].items()},
                   flush=True)
     # separable approximation (eq. 4) and seed spread at the recommended size
-    extra = [run(theta_all, 20000, 64, a.seed, mode="separable", min_sep=a.min_separation)]
-    for s in (1, 2):
+    extra = [] if a.only_separations else [run(theta_all, 20000, 64, a.seed, mode="separable", min_sep=a.min_separation)]
+    for s in ((1, 2) if not a.only_separations else ()):
         extra.append(run(theta_all, 20000, 64, a.seed + s, min_sep=a.min_separation))
         extra[-1]["mode"] = f"full, seed {a.seed + s}"
+    for sep in [float(x) for x in a.separations.split(",") if x.strip()]:
+        extra.append(run(None, 20000, 128, a.seed, min_sep=sep))
+        extra[-1]["mode"] = f"full, synthetic {sep:g} deg"
+        print(extra[-1], flush=True)
+    if not rows:
+        df = pd.DataFrame(extra)
+        df.to_csv(a.out + ".csv", index=False)
+        with open(a.out + ".md", "w") as fh:
+            fh.write(df.to_markdown(index=False, floatfmt=".4g") + "\n")
+        print(open(a.out + ".md").read())
+        return
     df = pd.DataFrame(rows)
     # reference: the most loads per fabric (self-normalised importance weights are biased by
     # O(1/n_loads); more fabrics only reduce noise), then the most fabrics
