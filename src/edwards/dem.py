@@ -648,11 +648,11 @@ def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=8, lo
 
     with H the Hessian, b = dF/d ln s, g = d(2AP)/dx and g_s = d(2AP)/d ln s. Rattler degrees
     of freedom get a tiny diagonal regularisation (their Hessian rows may vanish). Stops when the
-    blocked criterion is met or the residual stops falling. Returns (x, r) or None if the
-    system could not be solved.
+    blocked criterion is met or the residual stops falling. The radii r stay fixed: a change
+    of the scale is applied as a rescaling of positions and cell. Returns (x, h), the best
+    state seen, or None if the system could not be solved.
     """
     x = x.copy()
-    r = r.copy()
     n = x.shape[0]
     area = 4.0 * h * h
     reg = sp.diags(np.repeat(rattler.astype(float), 2) * 1e-6 * k)
@@ -668,7 +668,7 @@ def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=8, lo
         if best is not None and ratio > 10.0 * best[0]:
             break  # the contact network changed under the step: hand back to FIRE
         if best is None or ratio < best[0]:
-            best = (ratio, x.copy(), r.copy())
+            best = (ratio, x.copy(), h)
         if (ratio <= 0.1 * ftol and abs(P / p_target - 1) <= 0.1 * ptol) or it == max_iter:
             break
         H = _hessian_from_contacts(n, c, None, k) + reg
@@ -693,8 +693,12 @@ def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=8, lo
             return None
         if not np.all(np.isfinite(delta)):
             return None
-        x = x + delta[:-1].reshape(n, 2)
-        r = r * math.exp(delta[-1])
+        # grow the radii by exp(d ln s) as rescaling lengths by exp(-d ln s): the radii stay
+        # exactly the drawn ones and the state checked is the state written
+        shrink = math.exp(-delta[-1])
+        x = (x + delta[:-1].reshape(n, 2)) * shrink
+        h = h * shrink
+        area = 4.0 * h * h
     return best[1], best[2]
 
 
@@ -766,6 +770,7 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     last = time.perf_counter()
     ratio = np.inf
     P = 0.0
+    final_state = None
     for irung, p_rung in enumerate(rungs):
         final = irung == len(rungs) - 1
         ftol = (max(polish_tolerance, force_tolerance) if newton else force_tolerance) \
@@ -810,24 +815,25 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
                 chunk = min(2 * chunk, 50000)
             if not (final and newton):
                 break
-            # Newton polish on the fixed contact network at the target
+            # Newton polish on the fixed contact network at the target, in final units (radii
+            # exactly r0: lengths rescaled by 1/s)
             s = math.exp(st[0] / q_unit)
-            r = s * r0
-            c = contact_list(x, r, h)
+            xs, hs = x / s, h / s
+            c = contact_list(xs, r0, hs)
             thr = CONTACT_THRESHOLD * c.overlap.mean() if c.overlap.size else 0.0
             ratt, _ = find_rattlers(n, c, thr)
-            out = _newton_polish(x, r, h, pressure, ratt, force_tolerance, pressure_tolerance, k, log=say)
+            out = _newton_polish(xs, r0, hs, pressure, ratt, force_tolerance,
+                                 pressure_tolerance, k, log=say)
             newton_steps += 1
             ok = False
             if out is not None:
-                xn, rn = out
-                fn, Pn, fmn, fmaxn = net_forces(xn, rn, h, k)
+                xn, hn = out
+                fn, Pn, fmn, fmaxn = net_forces(xn, r0, hn, k)
                 say(f"after Newton: P = {Pn:.9e}, max|F|/<f> = {fmaxn / fmn:.3e}")
                 if (fmaxn / fmn <= force_tolerance
                         and abs(Pn / pressure - 1) <= pressure_tolerance
-                        and np.all(np.abs(xn) < h)):
-                    x = xn
-                    st[0] = q_unit * math.log(rn[0] / r0[0])
+                        and np.all(np.abs(xn) < hn)):
+                    final_state = (xn, hn)
                     ok = True
             if ok:
                 break
@@ -840,10 +846,13 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
             if ftol <= force_tolerance and ptol <= pressure_tolerance and attempts > 3:
                 newton = False
                 ftol, ptol = force_tolerance, pressure_tolerance
-    s = math.exp(st[0] / q_unit)
-    # rescale lengths so that radii are exactly r0 (P/k is scale invariant in 2-D)
-    x = x / s
-    h = h / s
+    if final_state is not None:
+        x, h = final_state
+    else:
+        # rescale lengths so that radii are exactly r0 (P/k is scale invariant in 2-D)
+        s = math.exp(st[0] / q_unit)
+        x = x / s
+        h = h / s
     return _finish(x, r0, h, seed, pressure, force_tolerance, pressure_tolerance,
                    steps_total, newton_steps, time.perf_counter() - t0, protocol,
                    diameter_min, diameter_max, dt_max, certify, say)
