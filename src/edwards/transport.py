@@ -54,6 +54,12 @@ Method (see ``shared/design/theory.md``)
   :math:`\lambda = \mu(1, -R)` (opposite signs, the identity holds by construction) with
   :math:`\mu` found by root finding at every iteration; :math:`\lambda` is in units of the
   inverse mean contact force.
+  *Caveat, measured:* with multipliers of opposite sign the factor :math:`e^{|\lambda_x| w_x}`
+  is bounded only by :math:`\prod P^{1/2}`; for states carried by a near-axial diametric pair
+  this makes the force tail heavier at every iteration, so the anisotropic fixed point is held
+  by the finite load samples: ``history['mean_force']`` departs from 1 (the scaling identity;
+  a warning is logged beyond 2 %) and the answer depends on ``n_loads``/``t_scale_factor``.
+  Ratios outside what the samples can reach raise ``ValueError`` before iterating.
 * **Modes.** ``full``: eqs. (2)-(3). ``separable``: eq. (4),
   :math:`\rho_g \approx \rho_w(w)\rho_\theta(\theta)\Theta_S`, where :math:`\rho_w(w) =
   e^{-\lambda\cdot w} h(w)` and :math:`h(w)` is the ensemble average of
