@@ -17,7 +17,7 @@ scenes:
     loadings: [isotropic]       # one transport solve per name (see `loadings:` below)
     theory:
       n_fabrics: 20000
-      n_loads: 64
+      n_loads: 128
     fit:
       n_bootstrap: 1000
   smoke:

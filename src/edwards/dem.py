@@ -590,12 +590,17 @@ def _hessian_from_contacts(n, c: Contacts, active, k=1.0):
 
 
 def lowest_eigenvalues(H: sp.spmatrix, k: int = 6) -> np.ndarray:
-    """The ``k`` smallest eigenvalues of the symmetric sparse matrix ``H`` (shift-invert)."""
+    """The ``k`` smallest eigenvalues of the symmetric sparse matrix ``H`` (shift-invert).
+
+    The Lanczos start vector is fixed, so the same matrix gives the same numbers bit for bit.
+    """
     k = min(k, H.shape[0] - 2)
     if k < 1 or H.shape[0] < 8:
         return np.linalg.eigvalsh(H.toarray())[: max(k, 1)]
     shift = -1e-3 * abs(H.diagonal()).mean()
-    vals = spla.eigsh(H.tocsc(), k=k, sigma=shift, which="LM", return_eigenvectors=False)
+    v0 = np.random.default_rng(0).standard_normal(H.shape[0])  # ARPACK's start, fixed
+    vals = spla.eigsh(H.tocsc(), k=k, sigma=shift, which="LM", v0=v0,
+                      return_eigenvectors=False)
     return np.sort(vals)
 
 
