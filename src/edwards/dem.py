@@ -641,7 +641,7 @@ def deposit(r0: np.ndarray, phi: float, rng: np.random.Generator):
     return pos[order], h, order
 
 
-def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=8, log=None):
+def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=12, log=None):
     """Newton iterations on all positions and the radius scale ln s.
 
     Solves F(x, s) = 0 and P(x, s) = p_target on the current contact network with the bordered
@@ -662,6 +662,7 @@ def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=8, lo
     area = 4.0 * h * h
     reg = sp.diags(np.repeat(rattler.astype(float), 2) * 1e-6 * k)
     best = None
+    stalled = 0
     for it in range(max_iter + 1):
         c = contact_list(x, r, h)
         f, P, fmean, fmax = net_forces(x, r, h, k)
@@ -670,8 +671,15 @@ def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=8, lo
             log(f"newton {it}: P/p - 1 = {P / p_target - 1:.3e}, max|F|/<f> = {ratio:.3e}")
         if best is not None and ratio >= 0.5 * best[0] and ratio <= ftol:
             break
-        if best is not None and ratio > 10.0 * best[0]:
-            break  # the contact network changed under the step: hand back to FIRE
+        # the first steps may open or close contacts of numerically zero overlap and raise
+        # the residual by orders of magnitude before the active set settles; give up only
+        # when five iterations in a row bring no new best state
+        if best is not None and ratio >= best[0]:
+            stalled += 1
+            if stalled >= 5:
+                break
+        else:
+            stalled = 0
         if best is None or ratio < best[0]:
             best = (ratio, x.copy(), h)
         if (ratio <= 0.1 * ftol and abs(P / p_target - 1) <= 0.1 * ptol) or it == max_iter:
@@ -854,10 +862,21 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     if final_state is not None:
         x, h = final_state
     else:
-        # rescale lengths so that radii are exactly r0 (P/k is scale invariant in 2-D)
+        # rescale lengths so that radii are exactly r0 (P/k is scale invariant in 2-D); the
+        # rounding of the rescaling can lift the residual above the tolerance at the float64
+        # floor, which one more Newton polish in final units removes
         s = math.exp(st[0] / q_unit)
         x = x / s
         h = h / s
+        fn, Pn, fmn, fmaxn = net_forces(x, r0, h, k)
+        if fmaxn / fmn > force_tolerance or abs(Pn / pressure - 1) > pressure_tolerance:
+            c = contact_list(x, r0, h)
+            ratt, _ = find_rattlers(n, c, CONTACT_THRESHOLD * c.overlap.mean())
+            out = _newton_polish(x, r0, h, pressure, ratt, force_tolerance,
+                                 pressure_tolerance, k, log=say)
+            newton_steps += 1
+            if out is not None:
+                x, h = out
     return _finish(x, r0, h, seed, pressure, force_tolerance, pressure_tolerance,
                    steps_total, newton_steps, time.perf_counter() - t0, protocol,
                    diameter_min, diameter_max, dt_max, certify, say)
@@ -875,9 +894,11 @@ def _finish(x, r0, h, seed, pressure, ftol, ptol, steps, newton_steps, seconds, 
     thr = CONTACT_THRESHOLD * c.overlap.mean()
     rattler, z = find_rattlers(n, c, thr)
     eig = np.array([])
+    t_cert = time.perf_counter()
     if certify and (~rattler).sum() >= 2:
         H = _hessian_from_contacts(n, c, ~rattler)
         eig = lowest_eigenvalues(H, 6)
+    t_cert = time.perf_counter() - t_cert
     angle = np.arctan2(c.normal[:, 1], c.normal[:, 0])
     phi = float(np.pi * np.sum(r0**2) / (4 * h * h))
     attrs = dict(seed=int(seed), n_grains=int(n), pressure_target=float(pressure),
@@ -889,6 +910,7 @@ def _finish(x, r0, h, seed, pressure, ftol, ptol, steps, newton_steps, seconds, 
                  contact_threshold=float(thr), mean_contact_force=float(fmean),
                  n_rattlers=int(rattler.sum()), dt_max=float(dt_max),
                  lowest_eigenvalue=float(eig[0]) if eig.size else float("nan"),
+                 certificate_seconds=float(t_cert),
                  package_version=__version__)
     walls = np.array([-h, h, -h, h])
     packing = Packing(positions=x, radii=r0.copy(), walls=walls, residual_force=fres,
@@ -897,5 +919,6 @@ def _finish(x, r0, h, seed, pressure, ftol, ptol, steps, newton_steps, seconds, 
                       contact_angle=angle, attrs=attrs)
     say(f"blocked: N = {n}, P = {P:.9e}, phi = {phi:.5f}, max|F|/<f> = {ratio:.3e}, "
         f"FIRE steps = {steps}, Newton rounds = {newton_steps}, rattlers = {rattler.sum()}, "
-        f"lowest eigenvalue = {attrs['lowest_eigenvalue']:.3e}, {seconds:.1f} s")
+        f"lowest eigenvalue = {attrs['lowest_eigenvalue']:.3e}, {seconds:.1f} s to blocked, "
+        f"{t_cert:.1f} s certificate")
     return PackResult(packing=packing, eigenvalues=eig)
