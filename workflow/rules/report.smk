@@ -1,0 +1,56 @@
+# Stage 5: the fit-parameter report (see edwards.report): the paper's claims beside this run's
+# values, sample sizes, scene, protocol, versions and the wall time of every upstream rule.
+
+import edwards.figures
+import edwards.report
+
+
+REPORT_CODE = edwards.figures.source_file(edwards.report)
+# the declared benchmark inputs: every upstream job of the scene
+REPORT_BENCHMARKS = lambda w: (
+    expand("benchmarks/{scene}/{rule}/seed{seed}.tsv", scene=w.scene, rule=("pack", "grains"),
+           seed=scene_seeds(w.scene))
+    + [f"benchmarks/{w.scene}/merge/ensemble.tsv", f"benchmarks/{w.scene}/dem_fits/dem_fits.tsv"]
+    + expand("benchmarks/{scene}/theory/{loading}.tsv", scene=w.scene,
+             loading=scene_cfg(w.scene)["loadings"])
+)
+
+
+rule report:
+    input:
+        fits="results/{scene}/tables/dem_fits.json",
+        theory=lambda w: expand("results/{scene}/theory/{loading}.h5", scene=w.scene,
+                                loading=scene_cfg(w.scene)["loadings"]),
+        packings=lambda w: packing_files(w.scene),
+        benchmarks=REPORT_BENCHMARKS,
+        code=REPORT_CODE,
+    output:
+        md=report(
+            "results/{scene}/report/report.md",
+            caption="../report/report_md.rst",
+            category="Report",
+        ),
+        json=report(
+            "results/{scene}/report/fit_parameters.json",
+            caption="../report/fit_parameters.rst",
+            category="Report",
+        ),
+    log:
+        "logs/{scene}/report/report.log",
+    benchmark:
+        "benchmarks/{scene}/report/report.tsv"
+    params:
+        scene=lambda w: scene_cfg(w.scene),
+        loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
+        figure_loading=lambda w: edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"]),
+    threads: 1
+    resources:
+        mem_mb=600,
+        runtime=3,
+    script:
+        "../scripts/report.py"
+
+
+TARGET_HOOKS.append(
+    lambda scene: [f"results/{scene}/report/report.md", f"results/{scene}/report/fit_parameters.json"]
+)

@@ -1,0 +1,457 @@
+r"""The paper's figures: small pure plotting functions, one Axes at a time.
+
+Style (:func:`apply_style`): seaborn ``"ticks"`` theme in the ``"paper"`` context, the
+colour-blind-safe seaborn palette ``"colorblind"``, figures one PRL column wide
+(:data:`COLUMN_WIDTH` = 3.4 in). As in the paper, **DEM curves are solid and theory or fit
+curves dashed**; DEM error bands are one bootstrap standard error per bin
+(:func:`edwards.stats.density_histogram`).
+
+Data functions (arrays in, tidy :class:`pandas.DataFrame` out, one row per plotted point with
+columns ``panel, curve, x, y, yerr, offset``) compute exactly what a figure draws; the figure
+scripts write that frame next to the figure (``<name>.csv``) so the plotted numbers can be
+checked against the tables:
+
+- :func:`force_curves` -- fig. 1: :math:`P_f(f)` and :math:`P_x(f_x)`, DEM and theory;
+- :func:`shear_curves` -- fig. 3: :math:`P_s(s)`, DEM ("all") and theory;
+- :func:`shear_curves_by_z` -- fig. 4: :math:`P_s(s)` for Z = 3, 4, 5 and the fits
+  :math:`\sigma = 1/Z`;
+- :func:`load_curves_by_z` -- fig. 5: :math:`P_t(t)` for Z = 3, 4, 5 and the fits
+  :math:`\beta = 2Z - 4`;
+- :func:`network_window` -- fig. 2: grains and contacts of a window of one packing.
+
+Plot functions (``plot_*``) take such a frame (and fit values) and an Axes, and draw.
+
+Units. Forces are in units of their sample mean, :math:`f/\langle f\rangle`; the Cartesian
+components :math:`f_x/\langle f_x\rangle` (the theory file stores :math:`P_x` against
+:math:`f_x/\langle f\rangle`; :func:`rescale_by_mean` converts it); t in units of its mean
+within the population (for the theory: over all states).
+
+Fig. 2 window. A square of :data:`WINDOW_DIAMETERS` mean diameters in the corner
+(x_min, y_min) of the cell (clipped to the cell), so the discarded boundary layer along two
+walls (shaded) and the walls themselves are in view. Contacts are drawn as lines between
+centres (a wall contact: from the centre to the wall) with line width proportional to the
+force (:data:`LINE_WIDTH_PER_MEAN_FORCE` points per mean contact force of the packing).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import stats
+from .loads import boundary_length
+
+#: PRL single column width (inches) and the default figure height.
+COLUMN_WIDTH = 3.4
+FIG_HEIGHT = 2.6
+#: seaborn palette (colour-blind safe).
+PALETTE = "colorblind"
+#: Line styles: DEM solid, theory / fits dashed.
+DEM_STYLE = dict(linestyle="-", linewidth=1.2)
+THEORY_STYLE = dict(linestyle="--", linewidth=1.2)
+#: Coordination numbers shown in figs. 4 and 5.
+Z_VALUES = (3, 4, 5)
+#: Fig. 2: side of the corner window in mean diameters, and line width per mean force (pt).
+WINDOW_DIAMETERS = 30.0
+LINE_WIDTH_PER_MEAN_FORCE = 0.5
+#: Columns of every figure data frame.
+COLUMNS = ("panel", "curve", "x", "y", "yerr", "offset")
+
+
+def theory_loading(loadings: Sequence[str]) -> str:
+    """The loading whose theory the figures (and the report's verdicts) compare with the DEM:
+    ``"isotropic"`` if the scene lists it, else the scene's first loading."""
+    loadings = list(loadings)
+    if not loadings:
+        raise ValueError("the scene lists no loading")
+    return "isotropic" if "isotropic" in loadings else loadings[0]
+
+
+def source_file(module) -> str:
+    """The source file of an imported module: relative to the working directory when below
+    it, absolute otherwise (a workflow input, so editing that code makes its outputs stale)."""
+    import os
+
+    path = os.path.abspath(module.__file__)
+    rel = os.path.relpath(path)
+    return path if rel.startswith("..") else rel
+
+
+def apply_style() -> None:
+    """Set the seaborn theme used by every figure (rcParams; idempotent)."""
+    import seaborn as sns
+
+    sns.set_theme(context="paper", style="ticks", palette=PALETTE, font_scale=0.9,
+                  rc={"axes.linewidth": 0.6, "xtick.major.width": 0.6,
+                      "ytick.major.width": 0.6, "lines.linewidth": 1.2,
+                      "legend.frameon": False, "legend.fontsize": 6.5,
+                      "savefig.dpi": 300, "pdf.fonttype": 42})
+
+
+def colors(n: int = 6) -> list:
+    """The first ``n`` colours of :data:`PALETTE` (RGB tuples)."""
+    import seaborn as sns
+
+    return list(sns.color_palette(PALETTE, n))
+
+
+def new_figure(width: float = COLUMN_WIDTH, height: float = FIG_HEIGHT):
+    """A styled :class:`matplotlib.figure.Figure` (no pyplot state) and its single Axes."""
+    from matplotlib.figure import Figure
+
+    apply_style()
+    fig = Figure(figsize=(width, height), layout="constrained")
+    return fig, fig.add_subplot()
+
+
+# ----------------------------------------------------------------------------- data
+def _frame(panel: str, curve: str, x, y, yerr=None, offset: float = 0.0) -> pd.DataFrame:
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    e = np.full_like(y, np.nan) if yerr is None else np.asarray(yerr, dtype=np.float64)
+    return pd.DataFrame({"panel": panel, "curve": curve, "x": x, "y": y, "yerr": e,
+                         "offset": float(offset)})
+
+
+def centers(edges) -> np.ndarray:
+    """Bin centres of bin edges (B+1,) -> (B,)."""
+    e = np.asarray(edges, dtype=np.float64)
+    return 0.5 * (e[1:] + e[:-1])
+
+
+def rescale_by_mean(x, density) -> tuple[np.ndarray, np.ndarray]:
+    r"""Express a density on bin centres ``x`` in units of its own mean.
+
+    With :math:`m = \sum x p / \sum p` (uniform bins), returns :math:`(x/m,\; m\,p)`:
+    the same distribution of :math:`x/m`, still a density per unit of the new variable.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    p = np.asarray(density, dtype=np.float64)
+    m = float(np.sum(x * p) / np.sum(p))
+    return x / m, p * m
+
+
+def _seeds(df: pd.DataFrame) -> np.ndarray:
+    return df["seed"].to_numpy()
+
+
+def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theory, *,
+                 n_resample: int = 200, seed: int = 0) -> pd.DataFrame:
+    r"""Fig. 1 data: panels ``"P_f"`` (main) and ``"P_x"`` (inset), curves ``"DEM"``, ``"theory"``.
+
+    DEM: :func:`edwards.stats.distributions` (unique contact rows of non-rattler interior
+    grains; f/<f>, f_x/<f_x>; stderr by resampling). ``theory``: an
+    :class:`edwards.transport.TransportResult` (``P_f`` on ``f_edges``, ``P_x`` on
+    ``fx_edges`` rescaled to f_x/<f_x> by :func:`rescale_by_mean`).
+    """
+    d = stats.distributions(grains, contacts, n_resample=n_resample, seed=seed)
+    out = [_frame("P_f", "DEM", d["P_f"]["centers"], d["P_f"]["density"], d["P_f"]["stderr"]),
+           _frame("P_x", "DEM", d["P_x"]["centers"], d["P_x"]["density"], d["P_x"]["stderr"])]
+    out.append(_frame("P_f", "theory", centers(theory.f_edges), theory.P_f))
+    out.append(_frame("P_x", "theory", *rescale_by_mean(centers(theory.fx_edges), theory.P_x)))
+    return pd.concat(out, ignore_index=True)
+
+
+def _nonrattlers(grains: pd.DataFrame) -> pd.DataFrame:
+    return grains.loc[~grains["rattler"].to_numpy(bool)]
+
+
+def shear_curves(grains: pd.DataFrame, theory, *, n_resample: int = 200,
+                 seed: int = 0) -> pd.DataFrame:
+    """Fig. 3 data: panel ``"P_s"``, curves ``"DEM"`` (interior non-rattlers, all Z) and
+    ``"theory"`` (``P_s`` on ``s_edges``)."""
+    g = _nonrattlers(grains)
+    c, p, e = stats.density_histogram(g["s"].to_numpy(), stats.PS_BINS, _seeds(g),
+                                      n_resample=n_resample, seed=seed)
+    return pd.concat([_frame("P_s", "DEM", c, p, e),
+                      _frame("P_s", "theory", centers(theory.s_edges), theory.P_s)],
+                     ignore_index=True)
+
+
+def _offsets(peaks: Sequence[float], gap: float = 1.15) -> list[float]:
+    """Vertical offsets stacking curves of the given peak heights (first at 0)."""
+    out, base = [], 0.0
+    for i, h in enumerate(peaks):
+        out.append(base)
+        base += gap * float(h)
+    return out
+
+
+def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, seed,
+          normalise: bool, fine: np.ndarray) -> pd.DataFrame:
+    g = _nonrattlers(grains)
+    curves = []
+    for z in Z_VALUES:
+        gz = g.loc[g["z"].to_numpy() == z]
+        v = gz[column].to_numpy(np.float64)
+        if normalise and v.size and v.mean() > 0:
+            v = v / v.mean()
+        c, p, e = stats.density_histogram(v, bins, _seeds(gz), n_resample=n_resample, seed=seed)
+        fit = model(fine, param(z))
+        curves.append((z, c, p, e, fit, max(np.nanmax(p + e) if p.size else 0, fit.max())))
+    offs = _offsets([c[-1] for c in curves])
+    frames = []
+    for (z, c, p, e, fit, _), off in zip(curves, offs):
+        frames.append(_frame(f"Z={z}", "DEM", c, p, e, off))
+        frames.append(_frame(f"Z={z}", "fit", fine, fit, None, off))
+    return pd.concat(frames, ignore_index=True)
+
+
+def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int = 200,
+                      seed: int = 0) -> pd.DataFrame:
+    r"""Fig. 4 data: panels ``"Z=3"``, ``"Z=4"``, ``"Z=5"``; curves ``"DEM"`` (histogram of s of
+    interior non-rattlers with that Z) and ``"fit"`` (:func:`edwards.stats.ps_density` with
+    :math:`\sigma = 1/Z`); ``offset`` is the vertical shift of the panel's curves."""
+    fine = np.linspace(-1.0, 1.0, 201)
+    return _by_z(grains, "s", stats.PS_BINS, stats.ps_density, lambda z: 1.0 / z, n_resample,
+                 seed, False, fine)
+
+
+def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int = 200,
+                     seed: int = 0) -> pd.DataFrame:
+    r"""Fig. 5 data: as :func:`shear_curves_by_z` for :math:`t/\langle t\rangle_Z` with the fits
+    :func:`edwards.stats.pt_density`, :math:`\beta = 2Z - 4`."""
+    fine = np.linspace(0.0, float(stats.PT_BINS[-1]), 201)[1:]
+    return _by_z(grains, "t", stats.PT_BINS, stats.pt_density, lambda z: 2.0 * z - 4.0,
+                 n_resample, seed, True, fine)
+
+
+def network_window(packing, boundary_width: float, window_diameters: float = WINDOW_DIAMETERS
+                   ) -> dict:
+    """Fig. 2 data: the grains and contacts of the corner window of one packing.
+
+    Returns ``window`` (x0, x1, y0, y1), ``walls``, ``boundary`` (layer width in length units,
+    :func:`edwards.loads.boundary_length`), ``mean_force``, and frames ``grains`` (grain, x, y,
+    r, rattler, interior) and ``contacts`` (i, j, x0, y0, x1, y1, force, linewidth): every grain
+    whose disc meets the window and every contact with an end inside the window.
+    """
+    pos, r, walls = packing.positions, packing.radii, np.asarray(packing.walls, float)
+    d_mean = float(np.mean(2.0 * r))
+    side = float(window_diameters) * d_mean
+    wx0, wy0 = walls[0], walls[2]
+    win = (wx0, min(wx0 + side, walls[1]), wy0, min(wy0 + side, walls[3]))
+    bl = boundary_length(r, boundary_width)
+    meets = ((pos[:, 0] + r > win[0]) & (pos[:, 0] - r < win[1])
+             & (pos[:, 1] + r > win[2]) & (pos[:, 1] - r < win[3]))
+    dist = np.minimum.reduce([pos[:, 0] - walls[0], walls[1] - pos[:, 0],
+                              pos[:, 1] - walls[2], walls[3] - pos[:, 1]])
+    idx = np.flatnonzero(meets)
+    grains = pd.DataFrame({"grain": idx, "x": pos[idx, 0], "y": pos[idx, 1], "r": r[idx],
+                           "rattler": packing.rattler[idx].astype(bool),
+                           "interior": dist[idx] > bl})
+    ci, cj, f = packing.contact_i, packing.contact_j, packing.contact_force
+    mean_force = float(np.mean(f)) if f.size else 1.0
+    p0 = pos[ci]
+    p1 = np.empty_like(p0)
+    grain_j = cj >= 0
+    p1[grain_j] = pos[cj[grain_j]]
+    wall_pt = {-1: (walls[0], None), -2: (walls[1], None), -3: (None, walls[2]),
+               -4: (None, walls[3])}
+    for wid, (wxv, wyv) in wall_pt.items():
+        m = cj == wid
+        p1[m, 0] = wxv if wxv is not None else p0[m, 0]
+        p1[m, 1] = wyv if wyv is not None else p0[m, 1]
+
+    def inside(p):
+        return (p[:, 0] >= win[0]) & (p[:, 0] <= win[1]) & (p[:, 1] >= win[2]) & (p[:, 1] <= win[3])
+
+    keep = inside(p0) | inside(p1)
+    contacts = pd.DataFrame({"i": ci[keep], "j": cj[keep], "x0": p0[keep, 0], "y0": p0[keep, 1],
+                             "x1": p1[keep, 0], "y1": p1[keep, 1], "force": f[keep],
+                             "linewidth": LINE_WIDTH_PER_MEAN_FORCE * f[keep] / mean_force})
+    return {"window": win, "walls": tuple(walls), "boundary": bl, "mean_force": mean_force,
+            "mean_diameter": d_mean, "grains": grains, "contacts": contacts}
+
+
+def network_frame(net: Mapping) -> pd.DataFrame:
+    """Fig. 2 data as one tidy frame (``kind`` "grain" or "contact"), for the CSV."""
+    g = net["grains"].assign(kind="grain")
+    c = net["contacts"].assign(kind="contact")
+    return pd.concat([g, c], ignore_index=True)[["kind", *g.columns.drop("kind"),
+                                                  *c.columns.drop("kind")]]
+
+
+# ----------------------------------------------------------------------------- plots
+def _curve(df: pd.DataFrame, panel: str, curve: str) -> pd.DataFrame:
+    return df.loc[(df["panel"] == panel) & (df["curve"] == curve)]
+
+
+def _dem_band(ax, c: pd.DataFrame, color, label, log: bool = False):
+    x, y, e, off = c["x"].to_numpy(), c["y"].to_numpy(), c["yerr"].to_numpy(), c["offset"].to_numpy()
+    lo, hi = y - e, y + e
+    if log:
+        ok = y > 0
+        x, y, lo, hi, off = x[ok], y[ok], np.maximum(lo[ok], y[ok] * 0.1), hi[ok], off[ok]
+    ax.fill_between(x, lo + off, hi + off, color=color, alpha=0.3, linewidth=0)
+    ax.plot(x, y + off, color=color, label=label, **DEM_STYLE)
+
+
+def _theory_line(ax, c: pd.DataFrame, color, label, log: bool = False):
+    x, y = c["x"].to_numpy(), c["y"].to_numpy() + c["offset"].to_numpy()
+    if log:
+        ok = y > 0
+        x, y = x[ok], y[ok]
+    ax.plot(x, y, color=color, label=label, **THEORY_STYLE)
+
+
+def plot_force_distribution(ax, df: pd.DataFrame, xmax: float = 5.0):
+    r"""Fig. 1 on ``ax``: semilogarithmic :math:`P_f(f)`, inset :math:`P_x(f_x)`; returns the inset."""
+    c = colors(2)
+    _dem_band(ax, _curve(df, "P_f", "DEM"), c[0], "DEM", log=True)
+    _theory_line(ax, _curve(df, "P_f", "theory"), c[1], "theory", log=True)
+    ax.set_yscale("log")
+    ax.set_xlim(0, xmax)
+    ax.set_ylim(1e-3, 2.0)
+    ax.set_xlabel(r"$f/\langle f\rangle$")
+    ax.set_ylabel(r"$P_f(f)$")
+    ax.legend(loc="lower left")
+    ins = ax.inset_axes([0.55, 0.55, 0.42, 0.42])
+    _dem_band(ins, _curve(df, "P_x", "DEM"), c[0], None, log=True)
+    _theory_line(ins, _curve(df, "P_x", "theory"), c[1], None, log=True)
+    ins.set_yscale("log")
+    ins.set_xlim(0, xmax)
+    ins.set_ylim(1e-3, 2.0)
+    ins.set_xlabel(r"$f_x/\langle f_x\rangle$", fontsize=6, labelpad=1)
+    ins.set_ylabel(r"$P_x(f_x)$", fontsize=6, labelpad=1)
+    ins.tick_params(labelsize=5.5, length=2, pad=1)
+    return ins
+
+
+def plot_shear_ratio(ax, df: pd.DataFrame):
+    r"""Fig. 3 on ``ax``: :math:`P_s(s)`, DEM solid with band, theory dashed."""
+    c = colors(2)
+    _dem_band(ax, _curve(df, "P_s", "DEM"), c[0], "DEM")
+    _theory_line(ax, _curve(df, "P_s", "theory"), c[1], "theory")
+    ax.set_xlim(-1, 1)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel(r"$s = (w_x - w_y)/t$")
+    ax.set_ylabel(r"$P_s(s)$")
+    ax.legend(loc="upper right")
+
+
+def _fit_label(entry: Mapping | None, symbol: str) -> str:
+    if not entry or entry.get("value") is None:
+        return f"free {symbol}: not fitted"
+    ci = entry.get("ci95")
+    txt = f"free {symbol} = {entry['value']:.3f}"
+    if ci:
+        txt += f" [{ci[0]:.3f}, {ci[1]:.3f}]"
+    return txt
+
+
+def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabel, ylabel,
+               label_x: float):
+    c = colors(len(Z_VALUES))
+    for k, z in enumerate(Z_VALUES):
+        panel = f"Z={z}"
+        dem, fit = _curve(df, panel, "DEM"), _curve(df, panel, "fit")
+        _dem_band(ax, dem, c[k], f"DEM, Z = {z}; {_fit_label(fits.get(str(z)), symbol)}")
+        _theory_line(ax, fit, c[k], None)
+        off = float(dem["offset"].iloc[0]) if len(dem) else 0.0
+        ax.axhline(off, color="0.8", linewidth=0.4, zorder=0)
+        ax.text(label_x, off + 0.1 * max(float(fit["y"].max()), 1e-9), f"Z = {z}",
+                color=c[k], fontsize=7)
+    ax.plot([], [], color="0.25", label=f"fit {fit_text()}", **THEORY_STYLE)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(bottom=0)
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), fontsize=5.5, handlelength=1.8,
+              borderaxespad=0.0)
+
+
+def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping):
+    r"""Fig. 4 on ``ax``: :math:`P_s(s)` per Z, shifted, with :math:`\sigma = 1/Z` dashed.
+
+    ``sigma_fits``: ``dem_fits.json["sigma"]`` (free-:math:`\sigma` values for the legend)."""
+    _plot_by_z(ax, df, sigma_fits, r"$\sigma$", lambda: r"$\sigma = 1/Z$ (dashed)",
+               r"$s$", r"$P_s(s)$ (shifted)", -0.95)
+    ax.set_xlim(-1, 1)
+
+
+def plot_hydrostatic_load_by_z(ax, df: pd.DataFrame, beta_fits: Mapping):
+    r"""Fig. 5 on ``ax``: :math:`P_t(t)` per Z, shifted, with :math:`\beta = 2Z - 4` dashed."""
+    _plot_by_z(ax, df, beta_fits, r"$\beta$", lambda: r"$t^{\beta-1}e^{-\beta t}$, "
+               r"$\beta = 2Z-4$ (dashed)", r"$t/\langle t\rangle_Z$", r"$P_t(t)$ (shifted)", 3.0)
+    ax.set_xlim(0, float(stats.PT_BINS[-1]))
+
+
+def plot_force_network(ax, net: Mapping):
+    """Fig. 2 on ``ax``: grains as discs, contacts as lines of width ∝ force, boundary shaded."""
+    from matplotlib.collections import EllipseCollection, LineCollection
+    from matplotlib.patches import Rectangle
+
+    c = colors(4)
+    x0, x1, y0, y1 = net["window"]
+    wx0, wx1, wy0, wy1 = net["walls"]
+    bl = net["boundary"]
+    # drawn over the grains (translucent) so the discarded layer stays visible
+    shade = dict(facecolor=c[1], alpha=0.35, edgecolor="none", zorder=2.5)
+    # the discarded layer: within bl of any wall (drawn over the whole cell, clipped by limits)
+    ax.add_patch(Rectangle((wx0, wy0), bl, wy1 - wy0, **shade,
+                           label=f"discarded boundary layer ({net['boundary'] / net['mean_diameter']:g} mean diameters)"))
+    ax.add_patch(Rectangle((wx1 - bl, wy0), bl, wy1 - wy0, **shade))
+    ax.add_patch(Rectangle((wx0 + bl, wy0), wx1 - wx0 - 2 * bl, bl, **shade))
+    ax.add_patch(Rectangle((wx0 + bl, wy1 - bl), wx1 - wx0 - 2 * bl, bl, **shade))
+    ax.add_patch(Rectangle((wx0 + bl, wy0 + bl), wx1 - wx0 - 2 * bl, wy1 - wy0 - 2 * bl,
+                           facecolor="none", edgecolor=c[1], linestyle="--", linewidth=0.8,
+                           zorder=2.6))
+    g = net["grains"]
+    face = np.where(g["rattler"].to_numpy(bool)[:, None], np.array([[1.0, 1.0, 1.0, 1.0]]),
+                    np.array([[0.85, 0.85, 0.85, 1.0]]))
+    ax.add_collection(EllipseCollection(2 * g["r"].to_numpy(), 2 * g["r"].to_numpy(),
+                                        np.zeros(len(g)), units="xy",
+                                        offsets=g[["x", "y"]].to_numpy(),
+                                        offset_transform=ax.transData, facecolors=face,
+                                        edgecolors="0.45", linewidths=0.3, zorder=1))
+    ct = net["contacts"]
+    segs = np.stack([ct[["x0", "y0"]].to_numpy(), ct[["x1", "y1"]].to_numpy()], axis=1)
+    ax.add_collection(LineCollection(segs, linewidths=ct["linewidth"].to_numpy(), colors="k",
+                                     capstyle="round", zorder=2,
+                                     label="contact, line width ∝ force"))
+    for xa, xb, ya, yb in ((wx0, wx0, wy0, wy1), (wx1, wx1, wy0, wy1), (wx0, wx1, wy0, wy0),
+                           (wx0, wx1, wy1, wy1)):
+        ax.plot([xa, xb], [ya, yb], color="k", linewidth=1.5, zorder=3)
+    pad = 0.02 * (x1 - x0)
+    ax.set_xlim(x0 - pad, x1)
+    ax.set_ylim(y0 - pad, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$x$ (units of the smallest diameter)")
+    ax.set_ylabel(r"$y$")
+    ax.legend(loc="upper right", fontsize=5.5, framealpha=0.9, frameon=True)
+
+
+# ----------------------------------------------------------------------------- output
+def provenance(scene: str, scene_params: Mapping, **extra) -> dict:
+    """What a figure records about how it was made: scene, its parameters, versions, commit."""
+    from .provenance import git_commit, versions
+
+    return {"scene": scene, "scene_parameters": dict(scene_params), "versions": versions(),
+            "git_commit": git_commit(), **extra}
+
+
+def save_figure(fig, pdf: str | Path, png: str | Path, *, title: str,
+                provenance: Mapping) -> None:
+    """Save ``fig`` as PDF and PNG with provenance in the file metadata.
+
+    PDF: ``Title``, ``Subject`` (JSON of ``provenance``), ``Keywords``, ``Creator``. PNG: the same
+    as text chunks ``Title``, ``Description`` and ``Software``.
+    """
+    info = json.dumps(provenance, sort_keys=True, default=str)
+    creator = f"edwards {provenance.get('versions', {}).get('edwards', '')}".strip()
+    fig.savefig(pdf, format="pdf", metadata={"Title": title, "Subject": info, "Creator": creator,
+                                              "Keywords": "Metzger Donahue 2005; Edwards"})
+    fig.savefig(png, format="png", dpi=200,
+                metadata={"Title": title, "Description": info, "Software": creator})
+
+
+def write_outputs(fig, data: pd.DataFrame, pdf, png, csv, *, title: str,
+                  provenance: Mapping) -> None:
+    """Save the figure (:func:`save_figure`) and its plotted data as CSV (``csv``)."""
+    for p in (pdf, png, csv):
+        Path(p).parent.mkdir(parents=True, exist_ok=True)
+    save_figure(fig, pdf, png, title=title, provenance=provenance)
+    data.to_csv(csv, index=False, float_format="%.10g")

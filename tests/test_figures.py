@@ -1,0 +1,133 @@
+"""edwards.figures: the plotted numbers, the styling conventions and the saved files."""
+
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from edwards import figures, stats
+from edwards.loads import boundary_length
+from test_loads import make_packing
+from test_stats import synthetic_tables
+
+
+def fake_theory():
+    """A stand-in for a TransportResult: exponential P_f, P_x of f_x = f/2 (mean 1/2)."""
+    fe = np.linspace(0, 10, 81)
+    fc = figures.centers(fe)
+    return SimpleNamespace(f_edges=fe, P_f=np.exp(-fc), fx_edges=fe, P_x=2 * np.exp(-2 * fc),
+                           s_edges=np.linspace(-1, 1, 41),
+                           P_s=stats.ps_density(figures.centers(np.linspace(-1, 1, 41)), 0.25),
+                           loading="isotropic")
+
+
+def test_rescale_by_mean_gives_unit_mean_and_keeps_the_normalisation():
+    x = figures.centers(np.linspace(0, 20, 401))
+    p = 2 * np.exp(-2 * x)                       # mean 1/2
+    u, q = figures.rescale_by_mean(x, p)
+    du = np.diff(u)[0]
+    assert np.sum(u * q) * du == pytest.approx(1.0, rel=1e-3)
+    assert np.sum(q) * du == pytest.approx(np.sum(p) * np.diff(x)[0], rel=1e-12)
+    np.testing.assert_allclose(q[u < 5], np.exp(-u[u < 5]), rtol=2e-2)
+
+
+def test_theory_loading_prefers_isotropic():
+    assert figures.theory_loading(["compressed_x", "isotropic"]) == "isotropic"
+    assert figures.theory_loading(["compressed_x"]) == "compressed_x"
+    with pytest.raises(ValueError):
+        figures.theory_loading([])
+
+
+def test_force_curves_are_the_stats_histograms_and_the_theory():
+    g, c = synthetic_tables(n_seeds=2)
+    th = fake_theory()
+    df = figures.force_curves(g, c, th, n_resample=20)
+    ref = stats.distributions(g, c, n_resample=20)
+    for panel in ("P_f", "P_x"):
+        dem = df[(df.panel == panel) & (df.curve == "DEM")]
+        np.testing.assert_allclose(dem.y, ref[panel]["density"])
+        np.testing.assert_allclose(dem.yerr, ref[panel]["stderr"])
+    tf = df[(df.panel == "P_f") & (df.curve == "theory")]
+    np.testing.assert_allclose(tf.y, th.P_f)
+    tx = df[(df.panel == "P_x") & (df.curve == "theory")]
+    # P_x of the theory is re-expressed in units of <f_x>: exp(-u) up to the binning
+    assert np.sum(tx.x * tx.y) / np.sum(tx.y) == pytest.approx(1.0, rel=1e-9)
+    assert list(df.columns) == list(figures.COLUMNS)
+
+
+@pytest.mark.parametrize("which", ["s", "t"])
+def test_by_z_curves_are_histograms_with_the_paper_fits_and_stacked(which):
+    g, _ = synthetic_tables(n_seeds=2)
+    fn = figures.shear_curves_by_z if which == "s" else figures.load_curves_by_z
+    df = fn(g, n_resample=20)
+    offsets = []
+    for z in figures.Z_VALUES:
+        gz = g[(g.z == z) & ~g.rattler]
+        v = gz[which].to_numpy()
+        if which == "t":
+            v = v / v.mean()
+        bins = stats.PS_BINS if which == "s" else stats.PT_BINS
+        _, dens, _ = stats.density_histogram(v, bins, gz.seed.to_numpy(), n_resample=20)
+        dem = df[(df.panel == f"Z={z}") & (df.curve == "DEM")]
+        fit = df[(df.panel == f"Z={z}") & (df.curve == "fit")]
+        np.testing.assert_allclose(dem.y, dens)
+        model = (stats.ps_density(fit.x, 1.0 / z) if which == "s"
+                 else stats.pt_density(fit.x, 2.0 * z - 4.0))
+        np.testing.assert_allclose(fit.y, model)
+        assert dem.offset.nunique() == 1 and (fit.offset == dem.offset.iloc[0]).all()
+        offsets.append(dem.offset.iloc[0])
+    assert offsets[0] == 0 and np.all(np.diff(offsets) > 0)
+    # stacked without overlap: each baseline is above the previous curve's peak
+    for k in range(1, 3):
+        prev = df[df.panel == f"Z={figures.Z_VALUES[k - 1]}"]
+        assert offsets[k] >= (prev.y + prev.offset).max() - 1e-12
+
+
+def test_network_window_is_a_corner_touching_the_boundary_layer():
+    p = make_packing(n_side=40, seed=3)
+    net = figures.network_window(p, 4.0, window_diameters=15.0)
+    x0, x1, y0, y1 = net["window"]
+    assert (x0, y0) == (p.walls[0], p.walls[2])
+    d = np.mean(2 * p.radii)
+    assert x1 - x0 == pytest.approx(15 * d) and y1 - y0 == pytest.approx(15 * d)
+    assert net["boundary"] == pytest.approx(boundary_length(p.radii, 4.0))
+    g, c = net["grains"], net["contacts"]
+    np.testing.assert_allclose(g[["x", "y"]], p.positions[g.grain])
+    assert g.interior.any() and (~g.interior).any()      # the window holds both kinds
+    np.testing.assert_allclose(c.linewidth / c.force,
+                               figures.LINE_WIDTH_PER_MEAN_FORCE / p.contact_force.mean())
+    grain_grain = c.j >= 0
+    np.testing.assert_allclose(c.loc[grain_grain, ["x1", "y1"]], p.positions[c.j[grain_grain]])
+    # a window larger than the cell is clipped to it
+    whole = figures.network_window(p, 4.0, window_diameters=1e3)
+    assert whole["window"] == tuple(p.walls)
+    assert len(whole["grains"]) == p.n_grains
+
+
+def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
+    g, c = synthetic_tables(n_seeds=2)
+    th = fake_theory()
+    fig, ax = figures.new_figure()
+    assert fig.get_size_inches()[0] == pytest.approx(figures.COLUMN_WIDTH)
+    ins = figures.plot_force_distribution(ax, figures.force_curves(g, c, th, n_resample=10))
+    assert ax.get_yscale() == "log" and ins.get_yscale() == "log"
+    styles = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
+    assert styles["DEM"] == "-" and styles["theory"] == "--"
+    assert "P_f" in ax.get_ylabel() and "P_x" in ins.get_ylabel()
+    prov = figures.provenance("unit", {"n_grains": 1})
+    figures.write_outputs(fig, figures.force_curves(g, c, th, n_resample=10),
+                          tmp_path / "a.pdf", tmp_path / "a.png", tmp_path / "a.csv",
+                          title="test figure", provenance=prov)
+    assert (tmp_path / "a.pdf").read_bytes()[:5] == b"%PDF-"
+    im = Image.open(tmp_path / "a.png")
+    assert im.size[0] == pytest.approx(figures.COLUMN_WIDTH * 200, abs=2)
+    meta = json.loads(im.text["Description"])
+    assert meta["scene"] == "unit" and "git_commit" in meta and "matplotlib" in meta["versions"]
+    fig2, ax2 = figures.new_figure(height=figures.COLUMN_WIDTH)
+    figures.plot_force_network(ax2, figures.network_window(make_packing(20), 4.0))
+    assert len(ax2.collections) == 2 and ax2.get_aspect() == 1.0
+    assert any("boundary" in (p.get_label() or "") for p in ax2.patches)

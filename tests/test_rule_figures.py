@@ -1,0 +1,197 @@
+"""The figure and report rules through Snakemake on the smoke scene (content checks).
+
+The smoke scene is built once per session in the shared ``smoke_workflow`` copy
+(:func:`build_smoke`, also used by the end-to-end test in ``test_workflow_dag.py``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from PIL import Image
+
+from conftest import run_snakemake
+from edwards import stats
+from edwards.packing_io import read_packing
+from edwards.tables import read_tables
+from edwards.transport import read_theory
+
+pytestmark = pytest.mark.slow
+
+FIGURES = ("fig1_force_distribution", "fig2_force_network", "fig3_shear_ratio",
+           "fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z")
+_BUILD: dict = {}
+
+
+def build_smoke(wf):
+    """Run ``snakemake --cores 2`` (rule all) on the smoke scene once; the completed process."""
+    if "proc" not in _BUILD:
+        _BUILD["proc"] = run_snakemake(wf, "--config", "scene=smoke")
+    return _BUILD["proc"]
+
+
+@pytest.fixture(scope="module")
+def smoke(smoke_workflow):
+    build_smoke(smoke_workflow)
+    return smoke_workflow
+
+
+def _fig(wf, name):
+    return wf / "results/smoke/figures" / name
+
+
+def _check_files(wf, name):
+    pdf, png, csv = (_fig(wf, f"{name}.{e}") for e in ("pdf", "png", "csv"))
+    assert pdf.read_bytes()[:5] == b"%PDF-" and pdf.stat().st_size > 5000
+    im = Image.open(png)
+    im.verify()
+    im = Image.open(png)
+    assert 600 <= im.size[0] <= 760                    # one PRL column (3.4 in) at 200 dpi
+    meta = json.loads(im.text["Description"])
+    assert meta["scene"] == "smoke" and meta["scene_parameters"]["n_grains"] == 600
+    assert "git_commit" in meta and "seaborn" in meta["versions"]
+    assert "/" not in im.text["Title"][:1]
+    return pd.read_csv(csv), meta
+
+
+def _curve(df, panel, curve):
+    return df[(df.panel == panel) & (df.curve == curve)]
+
+
+@pytest.fixture(scope="module")
+def tables(smoke):
+    return read_tables(smoke / "results/smoke/tables/ensemble.h5")
+
+
+@pytest.fixture(scope="module")
+def theory(smoke):
+    return read_theory(smoke / "results/smoke/theory/isotropic.h5")
+
+
+def test_fig1_force_distribution(smoke, tables, theory):
+    df, meta = _check_files(smoke, "fig1_force_distribution")
+    assert meta["theory_loading"] == "isotropic"
+    ref = stats.distributions(*tables, n_resample=200, seed=0)
+    for panel in ("P_f", "P_x"):
+        dem = _curve(df, panel, "DEM")
+        np.testing.assert_allclose(dem.x, ref[panel]["centers"])
+        np.testing.assert_allclose(dem.y, ref[panel]["density"], rtol=1e-8)
+        np.testing.assert_allclose(dem.yerr, ref[panel]["stderr"], rtol=1e-8)
+        assert (dem.yerr > 0).any()                      # resampling bands exist
+    np.testing.assert_allclose(_curve(df, "P_f", "theory").y, theory.P_f, rtol=1e-8)
+    tx = _curve(df, "P_x", "theory")
+    assert np.sum(tx.x * tx.y) / np.sum(tx.y) == pytest.approx(1.0)
+
+
+def test_fig2_force_network(smoke):
+    df, meta = _check_files(smoke, "fig2_force_network")
+    p = read_packing(smoke / "results/smoke/packings/seed1.h5")
+    assert meta["seed"] == 1
+    g = df[df.kind == "grain"]
+    c = df[df.kind == "contact"]
+    idx = g.grain.astype(int).to_numpy()
+    np.testing.assert_allclose(g[["x", "y"]], p.positions[idx], rtol=1e-9)
+    np.testing.assert_allclose(g.r, p.radii[idx], rtol=1e-9)
+    x0, x1, y0, y1 = meta["window"]
+    assert (x0, y0) == pytest.approx((p.walls[0], p.walls[2]))   # the corner: walls in view
+    g_int = g.interior.astype(bool)
+    assert g_int.any() and (~g_int).any()                # the boundary layer is in the window
+    ratio = c.linewidth / c.force
+    np.testing.assert_allclose(ratio, ratio.iloc[0], rtol=1e-8)   # width proportional to force
+    ref = {(int(i), int(j)): f for i, j, f in zip(p.contact_i, p.contact_j, p.contact_force)}
+    want = [ref[(int(i), int(j))] for i, j in zip(c.i, c.j)]
+    np.testing.assert_allclose(c.force, want, rtol=1e-8)
+
+
+def test_fig3_shear_ratio(smoke, tables, theory):
+    df, _ = _check_files(smoke, "fig3_shear_ratio")
+    g = tables[0][~tables[0].rattler]
+    _, dens, err = stats.density_histogram(g.s.to_numpy(), stats.PS_BINS, g.seed.to_numpy(),
+                                           n_resample=200, seed=0)
+    np.testing.assert_allclose(_curve(df, "P_s", "DEM").y, dens, rtol=1e-8)
+    np.testing.assert_allclose(_curve(df, "P_s", "DEM").yerr, err, rtol=1e-8)
+    np.testing.assert_allclose(_curve(df, "P_s", "theory").y, theory.P_s, rtol=1e-8)
+
+
+@pytest.mark.parametrize("name,column", [("fig4_shear_ratio_by_Z", "s"),
+                                         ("fig5_hydrostatic_load_by_Z", "t")])
+def test_fig4_fig5_by_Z(smoke, tables, name, column):
+    df, meta = _check_files(smoke, name)
+    fits = json.loads((smoke / "results/smoke/tables/dem_fits.json").read_text())
+    key = "free_sigma" if column == "s" else "free_beta"
+    q = "sigma" if column == "s" else "beta"
+    assert meta[key] == {z: fits[q][z]["value"] for z in ("3", "4", "5")}
+    g = tables[0][~tables[0].rattler]
+    last_top = -np.inf
+    for z in (3, 4, 5):
+        gz = g[g.z == z]
+        v = gz[column].to_numpy()
+        v = v / v.mean() if column == "t" else v
+        bins = stats.PS_BINS if column == "s" else stats.PT_BINS
+        _, dens, _ = stats.density_histogram(v, bins, gz.seed.to_numpy(), n_resample=200, seed=0)
+        dem, fit = _curve(df, f"Z={z}", "DEM"), _curve(df, f"Z={z}", "fit")
+        np.testing.assert_allclose(dem.y, dens, rtol=1e-8)
+        model = (stats.ps_density(fit.x, 1.0 / z) if column == "s"
+                 else stats.pt_density(fit.x, 2.0 * z - 4.0))
+        np.testing.assert_allclose(fit.y, model, rtol=1e-8)
+        off = dem.offset.iloc[0]
+        assert off >= last_top - 1e-9                     # shifted vertically, no overlap
+        last_top = max((dem.y + dem.offset).max(), (fit.y + fit.offset).max())
+
+
+def _numbers(obj):
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from _numbers(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from _numbers(v)
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield obj
+
+
+def test_report_rule(smoke):
+    rep = smoke / "results/smoke/report"
+    fp = json.loads((rep / "fit_parameters.json").read_text())
+    fits = json.loads((smoke / "results/smoke/tables/dem_fits.json").read_text())
+    assert fp["scene"] == "smoke" and fp["schema_version"] == 1
+    assert all(math.isfinite(v) for v in _numbers(fp))
+    dem = fp["dem"]
+    assert dem["n_packings"] == 2 and dem["n_interior_grains"] == fits["n_interior_grains"]
+    assert dem["Z_fraction"] == fits["Z_fraction"]
+    assert dem["mean_Z_nonrattler"] == fits["mean_Z_nonrattler"]
+    for q in ("sigma", "beta"):
+        for k in ("all", "3", "4", "5"):
+            e = dem[q][k]
+            assert e["value"] == fits[q][k]["value"] and e["n"] == fits[q][k]["n"]
+            assert math.isfinite(e["value"]) and e["ci95"][0] <= e["value"] <= e["ci95"][1]
+    assert set(fp["theory"]) == {"isotropic", "compressed_x"}
+    for loading, th in fp["theory"].items():
+        r = read_theory(smoke / f"results/smoke/theory/{loading}.h5")
+        assert th["converged"] == r.converged and th["iterations"] == r.iterations
+        assert th["beta"]["lsq_log"] == pytest.approx(r.beta["lsq_log"])
+        assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
+    assert {"pack", "grains", "merge", "dem_fits", "transport"} <= set(fp["timings"]["rules"])
+    assert fp["timings"]["rules"]["pack"]["jobs"] == 2
+    md = (rep / "report.md").read_text()
+    assert "| claim | source |" in md
+    assert ("DISAGREES" in md) == any(c["agrees"] is False for c in fp["claims"])
+    for s in ("## Sample sizes", "## Scene parameters", "## Protocol", "## Versions",
+              "## Wall time per rule", "lsq_log"):
+        assert s in md
+    assert "/tmp" not in md and "/tmp" not in json.dumps(fp)
+
+
+def test_snakemake_report_html_has_every_figure(smoke, tmp_path):
+    out = smoke / "smoke_report.html"
+    run_snakemake(smoke, "--report", out.name, "--config", "scene=smoke")
+    html = out.read_text(errors="replace")
+    assert len(html) > 100_000                            # figures embedded (self-contained)
+    for name in FIGURES:
+        assert f"{name}.pdf" in html and f"{name}.png" in html
+    assert "report.md" in html and "fit_parameters.json" in html
+    assert "boundary layer" in html                       # a caption made it in

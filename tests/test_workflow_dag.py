@@ -1,0 +1,118 @@
+"""Workflow behaviour: targets pull only what they need (dry-run plans), rule all, the whole
+smoke DAG end to end, reruns after a change to plotting code, and lint of the figure rules."""
+
+from __future__ import annotations
+
+import os
+import re
+
+import pytest
+
+from conftest import run_snakemake
+from test_rule_figures import FIGURES, build_smoke
+
+pytestmark = pytest.mark.slow
+
+
+def job_counts(text: str) -> dict[str, int]:
+    """The "Job stats" table of a Snakemake (9) run or dry run: {rule: count}, without total."""
+    m = re.search(r"Job stats:\njob\s+count\n[- ]+\n(.*?)\n(?:\n|$)", text, re.S)
+    if m is None:
+        return {}
+    out = {}
+    for line in m.group(1).splitlines():
+        name, count = line.split()
+        out[name] = int(count)
+    out.pop("total", None)
+    return out
+
+
+def plan(wf, *targets, scene="paper"):
+    proc = run_snakemake(wf, "-n", *targets, "--config", f"scene={scene}")
+    return job_counts(proc.stdout + proc.stderr)
+
+
+def test_job_counts_parser():
+    text = ("Job stats:\njob                   count\n------------------  -------\n"
+            "pack                      1\nfig2_force_network        1\ntotal                     2\n\n")
+    assert job_counts(text) == {"pack": 1, "fig2_force_network": 1}
+
+
+def test_each_figure_pulls_only_what_it_needs(workflow_dir):
+    fig = "results/paper/figures/{}.pdf"
+    assert plan(workflow_dir, fig.format("fig2_force_network")) == {
+        "pack": 1, "fig2_force_network": 1}
+    for name in ("fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z"):
+        jobs = plan(workflow_dir, fig.format(name))
+        assert "transport" not in jobs and jobs[name] == 1 and jobs["pack"] == 8
+        assert jobs["dem_fits"] == 1
+    for name in ("fig1_force_distribution", "fig3_shear_ratio"):
+        jobs = plan(workflow_dir, fig.format(name))
+        assert jobs["transport"] == 1 and "dem_fits" not in jobs and jobs[name] == 1
+    jobs = plan(workflow_dir, "results/paper/report/fit_parameters.json")
+    assert jobs["report"] == 1 and jobs["transport"] == 1
+    assert not any(k.startswith("fig") for k in jobs)
+
+
+def test_rule_all_is_the_default_target_with_every_figure_and_the_report(workflow_dir):
+    jobs = plan(workflow_dir)
+    assert jobs["all"] == 1 and jobs["report"] == 1
+    assert all(jobs[name] == 1 for name in FIGURES)
+    smoke = plan(workflow_dir, scene="smoke")
+    assert smoke["transport"] == 2 and smoke["pack"] == 2
+
+
+def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
+    wf = smoke_workflow
+    proc = build_smoke(wf)
+    jobs = job_counts(proc.stdout + proc.stderr)
+    if jobs:                                   # this call built it (else an earlier test did)
+        assert jobs == {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "transport": 2,
+                        **{n: 1 for n in FIGURES}, "report": 1, "all": 1}
+    for name in FIGURES:
+        for ext in ("pdf", "png", "csv"):
+            assert (wf / f"results/smoke/figures/{name}.{ext}").stat().st_size > 0
+        assert (wf / f"benchmarks/smoke/{name}/{name}.tsv").exists()
+        assert (wf / f"logs/smoke/{name}/{name}.log").exists()
+    assert (wf / "results/smoke/report/report.md").exists()
+    assert plan(wf, scene="smoke") == {}               # nothing left to do
+
+
+def test_a_change_to_plotting_code_reruns_only_plotting(smoke_workflow):
+    wf = smoke_workflow
+    build_smoke(wf)
+    script = wf / "workflow/scripts/fig3_shear_ratio.py"
+    original, st = script.read_text(), script.stat()
+    try:
+        script.write_text(original + "\n# an edit to the plotting code\n")
+        assert plan(wf, scene="smoke") == {"fig3_shear_ratio": 1, "all": 1}
+    finally:
+        script.write_text(original)
+        os.utime(script, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert plan(wf, scene="smoke") == {}
+    # the plotting module (and the report module) are inputs of exactly those rules, so an
+    # edit to src/edwards/figures.py makes the figures, and only them, out of date
+    proc = run_snakemake(wf, "-n", "--forceall", "--config", "scene=smoke")
+    text = proc.stdout + proc.stderr
+    for block in re.split(r"\n(?=(?:local)?rule )", text):
+        head = block.split(":", 1)[0]
+        if "input:" not in block:
+            continue
+        has_fig_code = "edwards/figures.py" in block.split("output:")[0]
+        has_rep_code = "edwards/report.py" in block.split("output:")[0]
+        is_fig = any(f"rule {n}" in head for n in FIGURES)
+        assert has_fig_code == is_fig, head
+        assert has_rep_code == ("rule report" in head), head
+
+
+def test_lint_has_nothing_on_the_figure_and_report_rules(workflow_dir):
+    proc = run_snakemake(workflow_dir, "--lint", check=False)
+    text = proc.stdout + proc.stderr
+    # snakefile-level lints (absolute paths, mixed rules and functions, ...) of these files
+    assert not re.search(r"Lints for snakefile .*(figures|report)\.smk", text), text[-3000:]
+    # rule-level: only the missing software environment, which the workflow declares nowhere
+    # (README set-up instead) -- see the lead's note
+    for block in re.split(r"\n(?=Lints for )", text):
+        if re.match(r"Lints for rule (fig\d|report)", block):
+            titles = re.findall(r"^    \* (.+?):?$", block, re.M)
+            assert titles == ["Specify a conda environment or container for each rule."], block
