@@ -20,6 +20,12 @@ include: "workflow/rules/tables.smk"
 include: "workflow/rules/theory.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/tradeoff.smk"
+
+
+# `all` only collects targets: never submit it to a cluster
+localrules:
+    all,
 
 
 rule all:

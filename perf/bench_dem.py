@@ -5,9 +5,10 @@
 
 Writes ``<out>.csv`` and ``<out>.md``. The first call of each size also compiles nothing:
 numba kernels are cached on disk, and a warm-up packing of 100 grains runs first so that no
-timing includes compilation. ns per particle-step is the whole wall time of `pack` (FIRE, list
-rebuilds, Newton polish, certification excluded) divided by N x FIRE steps, and the pure FIRE
-step cost is measured separately on the finished packing.
+timing includes compilation. ns per particle-step is the whole time of `pack` (FIRE, list
+rebuilds, Newton polish; the Hessian certificate excluded) divided by N x FIRE steps, in wall
+time and in CPU time of this process (the two differ when other jobs share the cores); the pure
+FIRE step cost is measured separately on the finished packing.
 """
 
 from __future__ import annotations
@@ -54,13 +55,17 @@ def main(argv=None):
     for n in args.sizes:
         for seed in args.seeds:
             t = time.perf_counter()
+            c = time.process_time()
             res = dem.pack(n, 1.0, 1.5, args.pressure, seed, certify=False)
             seconds = time.perf_counter() - t
+            cpu = time.process_time() - c
             a = res.packing.attrs
             rows.append(dict(n_grains=n, seed=seed, pressure=args.pressure,
-                             seconds=round(seconds, 2), fire_steps=a["fire_steps"],
+                             seconds=round(seconds, 2), cpu_seconds=round(cpu, 2),
+                             fire_steps=a["fire_steps"],
                              newton_rounds=a["newton_steps"],
                              ns_per_particle_step=round(seconds / a["fire_steps"] / n * 1e9, 1),
+                             cpu_ns_per_particle_step=round(cpu / a["fire_steps"] / n * 1e9, 1),
                              fire_kernel_ns=round(fire_step_ns(res.packing), 1),
                              packing_fraction=round(a["packing_fraction"], 4),
                              max_force_ratio=f"{a['max_force_ratio']:.2e}"))
