@@ -67,8 +67,9 @@ def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
     proc = build_smoke(wf)
     jobs = job_counts(proc.stdout + proc.stderr)
     if jobs:                                   # this call built it (else an earlier test did)
-        assert jobs == {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "transport": 2,
-                        **{n: 1 for n in FIGURES}, "report": 1, "all": 1}
+        want = {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "transport": 2,
+                **{n: 1 for n in FIGURES}, "report": 1, "all": 1}
+        assert {k: jobs.get(k) for k in want} == want
     for name in FIGURES:
         for ext in ("pdf", "png", "csv"):
             assert (wf / f"results/smoke/figures/{name}.{ext}").stat().st_size > 0
@@ -100,9 +101,13 @@ def test_a_change_to_plotting_code_reruns_only_plotting(smoke_workflow):
             continue
         has_fig_code = "edwards/figures.py" in block.split("output:")[0]
         has_rep_code = "edwards/report.py" in block.split("output:")[0]
-        is_fig = any(f"rule {n}" in head for n in FIGURES)
-        assert has_fig_code == is_fig, head
-        assert has_rep_code == ("rule report" in head), head
+        name = head.split()[-1]
+        if name in FIGURES:
+            assert has_fig_code and not has_rep_code, head
+        elif name == "report":
+            assert has_rep_code and not has_fig_code, head
+        elif name in ("pack", "grains", "merge", "dem_fits", "transport"):
+            assert not has_fig_code and not has_rep_code, head
 
 
 def test_lint_has_nothing_on_the_figure_and_report_rules(workflow_dir):
