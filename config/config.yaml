@@ -50,3 +50,53 @@ loadings:
 dem:
   dt_max: 0.5
   max_steps: 3000000
+
+# Speed against accuracy (target `tradeoff`, outputs under results/tradeoff/; see
+# edwards.tradeoff): one knob at a time varied from the base scene; each setting overrides
+# scene keys (`n_seeds: k` = the first k seeds of the base; `theory:` merged key by key).
+# Settings equal to the base are the base scene itself; settings that change only seeds or
+# only the theory reuse the base's packings (and tables). `reference` (default: the last
+# setting, the most expensive) is what the others are compared with. Generated scenes
+# refit with n_bootstrap replicates (the base keeps its own).
+tradeoff:
+  base: paper
+  n_bootstrap: 200
+  loading: isotropic
+  knobs:
+    n_grains:
+      settings:
+        - {n_grains: 1000}
+        - {n_grains: 4000}
+        - {n_grains: 17000}
+    seeds:
+      settings:
+        - {n_seeds: 1}
+        - {n_seeds: 2}
+        - {n_seeds: 4}
+        - {n_seeds: 8}
+    force_tolerance:
+      settings:
+        - {force_tolerance: 1.0e-3}
+        - {force_tolerance: 1.0e-6}
+        - {force_tolerance: 1.0e-9}
+    pressure:
+      # 2 seeds: a 17,000-grain packing at p = 1e-5 takes ~5 min (vs ~45 s at 1e-4); the
+      # p = 1e-4 setting is then the seeds knob's 2-seed scene (paper packings reused)
+      common: {n_seeds: 2}
+      settings:
+        - {pressure: 1.0e-3}
+        - {pressure: 1.0e-4}
+        - {pressure: 1.0e-5, force_tolerance: 1.0e-8,
+           note: "force_tolerance 1e-8: 1e-9 is below the float64 floor 5.6e-9 at p = 1e-5"}
+    theory_samples:
+      settings:
+        - {theory: {n_fabrics: 2000, n_loads: 16}}
+        - {theory: {n_fabrics: 5000, n_loads: 32}}
+        - {theory: {n_fabrics: 20000, n_loads: 128}}
+        - {theory: {n_fabrics: 40000, n_loads: 256}}
+    theory_tolerance:
+      settings:
+        - {theory: {tolerance_l1: 1.0e-2, tolerance_params: 1.0e-1}}
+        - {theory: {tolerance_l1: 1.0e-3, tolerance_params: 1.0e-2}}
+        - {theory: {tolerance_l1: 1.0e-4, tolerance_params: 1.0e-3}}
+        - {theory: {tolerance_l1: 1.0e-5, tolerance_params: 1.0e-4}}

@@ -8,9 +8,16 @@ def _n_rows(scene):
     return scene_cfg(scene)["n_grains"] * len(scene_seeds(scene))
 
 
+def reuse_scene(scene, what):
+    """The scene whose ``what`` ("packings" or "tables") scene ``scene`` uses: the scene named
+    by its ``<what>_from`` key (e.g. a generated tradeoff scene reusing the paper's packings),
+    else ``scene`` itself. Jobs are shared across scenes only through these paths."""
+    return scene_cfg(scene).get(f"{what}_from") or scene
+
+
 rule grains:
     input:
-        "results/{scene}/packings/seed{seed}.h5",
+        lambda w: f"results/{reuse_scene(w.scene, 'packings')}/packings/seed{w.seed}.h5",
     output:
         "results/{scene}/tables/seed{seed}.h5",
     log:
@@ -47,7 +54,7 @@ rule merge:
 
 rule dem_fits:
     input:
-        "results/{scene}/tables/ensemble.h5",
+        lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/ensemble.h5",
     output:
         "results/{scene}/tables/dem_fits.json",
     log:

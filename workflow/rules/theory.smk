@@ -5,7 +5,7 @@
 def _theory_input(wildcards):
     th = scene_cfg(wildcards.scene).get("theory", {})
     if th.get("fabric", "packings") == "packings":
-        return {"ensemble": f"results/{wildcards.scene}/tables/ensemble.h5"}
+        return {"ensemble": f"results/{reuse_scene(wildcards.scene, 'tables')}/tables/ensemble.h5"}
     return {}
 
 

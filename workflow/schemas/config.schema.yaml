@@ -46,7 +46,27 @@ properties:
   tradeoff:
     type: object
     default: {}
-    description: Settings of the speed-accuracy study (target `tradeoff`).
+    description: Settings of the speed-accuracy study (target `tradeoff`; see edwards.tradeoff).
+    additionalProperties: false
+    properties:
+      base: {type: string, default: paper, description: Scene the knobs are varied from.}
+      n_bootstrap: {type: integer, minimum: 10, description: "Bootstrap replicates of the generated scenes' dem_fits (the base keeps its own)."}
+      loading: {type: string, default: isotropic, description: The loading whose theory is compared.}
+      knobs:
+        type: object
+        default: {}
+        description: "Knob name -> {settings: [overrides of the base scene], common: overrides applied to every setting, reference: index of the setting compared against (default: the last)}."
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [settings]
+          properties:
+            settings:
+              type: array
+              minItems: 2
+              items: {type: object}
+            common: {type: object, default: {}}
+            reference: {type: integer}
 $defs:
   scene:
     type: object
@@ -54,6 +74,8 @@ $defs:
     required: [n_grains, seeds]
     properties:
       n_grains: {type: integer, description: Grains per packing (the paper has 17000).}
+      packings_from: {type: string, description: "Another scene whose packings this scene reuses (same DEM keys, seeds a subset); its grains jobs read that scene's packings."}
+      tables_from: {type: string, description: "Another scene whose tables (per seed and ensemble) this scene reuses (same DEM keys, seeds and boundary_width)."}
       diameter_min: {type: number, default: 1.0, description: "Smallest diameter (diameters are uniform in [min, max])."}
       diameter_max: {type: number, default: 1.5, description: Largest diameter.}
       seeds:

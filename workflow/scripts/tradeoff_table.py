@@ -1,0 +1,46 @@
+"""Rule `tradeoff_table`: theory files, DEM fits, ensembles and benchmarks of every setting
+-> results/tradeoff/tradeoff.csv, tradeoff.md, recommendation.md (edwards.tradeoff)."""
+
+import logging
+
+import pandas as pd
+
+from edwards import tradeoff
+from edwards.tables import read_tables
+from edwards.transport import read_theory
+import json
+
+logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",
+                    format="%(asctime)s %(levelname)s %(message)s")
+log = logging.getLogger("tradeoff_table")
+
+try:
+    rows = list(snakemake.params.rows)
+    theory = {p: read_theory(p) for p in {r["theory"] for r in rows}}
+    fits = {p: json.loads(open(p).read()) for p in {r["fits"] for r in rows if r["fits"]}}
+    densities = {}
+    for p in sorted({r["ensemble"] for r in rows if r["ensemble"]}):
+        densities[p] = tradeoff.dem_densities(*read_tables(p))
+        log.info("densities of %s", p)
+    seconds = {tuple(j): tradeoff.read_benchmark_seconds(tradeoff.benchmark_path(tuple(j)))
+               for r in rows for j in r["jobs"]}
+    records = tradeoff.study_table(rows, theory, fits, densities, seconds)
+    df = pd.DataFrame(records)
+    df.to_csv(snakemake.output.csv, index=False)
+    base = snakemake.params.base
+    with open(snakemake.output.md, "w") as fh:
+        fh.write("# Speed against accuracy\n\n"
+                 f"One knob at a time from the base scene `{base}` (bold); Δ = setting − the "
+                 "knob's reference (ref, its most expensive setting). Time: single-core wall "
+                 "seconds of every job the setting needs (benchmarks/), reused jobs counted "
+                 "in full; 'own': jobs run for this setting only. DEM knobs: Δσ, Δβ of the "
+                 "maximum-likelihood fits (dem_fits.json), L1 of the DEM densities, 95% "
+                 "interval widths; theory knobs: L1 of the theory densities. Δσ/Δβ theory: "
+                 f"σ (mle) and β (lsq_log) of results/<scene>/theory/{snakemake.params.loading}.h5.\n\n")
+        fh.write(tradeoff.markdown_table(records, base))
+    with open(snakemake.output.recommendation, "w") as fh:
+        fh.write(tradeoff.recommendation_text(records))
+    log.info("%d settings written", len(records))
+except Exception:
+    log.exception("tradeoff_table failed")
+    raise
