@@ -80,14 +80,15 @@ tradeoff:
         - {force_tolerance: 1.0e-6}
         - {force_tolerance: 1.0e-9}
     pressure:
-      # 2 seeds: a 17,000-grain packing at p = 1e-5 takes ~5 min (vs ~45 s at 1e-4); the
-      # p = 1e-4 setting is then the seeds knob's 2-seed scene (paper packings reused)
-      common: {n_seeds: 2}
+      # 4,000 grains x 4 seeds: one 17,000-grain packing at p = 1e-5 needs > 7e5 FIRE steps
+      # (> 6 min on a busy core, vs ~45 s at 1e-4), too much for the 45-minute budget; the
+      # p = 1e-4 setting reuses the n_grains knob's 4,000-grain packings (seeds 1-4)
+      common: {n_grains: 4000, n_seeds: 4}
       settings:
         - {pressure: 1.0e-3}
         - {pressure: 1.0e-4}
         - {pressure: 1.0e-5, force_tolerance: 1.0e-8,
-           note: "force_tolerance 1e-8: 1e-9 is below the float64 floor 5.6e-9 at p = 1e-5"}
+           note: "force_tolerance 1e-8: 1e-9 is below the float64 floor (2.7e-9 for 4,000 grains at p = 1e-5)"}
     theory_samples:
       settings:
         - {theory: {n_fabrics: 2000, n_loads: 16}}

@@ -120,8 +120,11 @@ def test_plan_of_the_shipped_config_reuses_paper_packings_and_names_scenes():
             assert sc["seeds"] == cfg["scenes"]["paper"]["seeds"][:len(sc["seeds"])]
         if name.startswith("tradeoff_theory"):
             assert sc["tables_from"] == "paper" and sc["packings_from"] == "paper"
-        if name.startswith(("tradeoff_n", "tradeoff_ftol")) or "_p1e" in name:
+        if name in ("tradeoff_n1000", "tradeoff_n4000") or name.startswith("tradeoff_ftol") \
+                or "_p1e" in name:
             assert "packings_from" not in sc, name
+        if name == "tradeoff_n4000_seeds4":     # p = 1e-4 of the pressure knob
+            assert sc["packings_from"] == "tradeoff_n4000"
         assert sc["loadings"] == ["isotropic"]
         assert sc["fit"]["n_bootstrap"] == cfg["tradeoff"]["n_bootstrap"] >= 200
         assert re.fullmatch(r"[A-Za-z0-9_.-]+", name)

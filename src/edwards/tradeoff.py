@@ -18,11 +18,12 @@ after their overrides (``tradeoff_n1000``, ``tradeoff_seeds2``, ``tradeoff_ftol1
 *is* the base scene (no new jobs). Generated scenes get ``loadings = [tradeoff.loading]`` and
 ``fit.n_bootstrap = tradeoff.n_bootstrap``.
 
-Reuse (Snakemake shares jobs only when paths coincide): a generated scene whose DEM keys
-(:data:`DEM_KEYS`) equal the base's and whose seeds are a subset of the base's gets
-``packings_from: <base>`` (its ``grains`` jobs read the base's packings; no ``pack`` job);
-if in addition its seeds and ``boundary_width`` equal the base's it gets ``tables_from:
-<base>`` (its ``transport`` job reads the base's ensemble; no ``grains``/``merge`` jobs).
+Reuse (Snakemake shares jobs only when paths coincide; :func:`assign_reuse`): a generated
+scene whose DEM keys (:data:`DEM_KEYS`) equal those of the base (or of another generated
+scene that makes its own packings) and whose seeds are a subset of that scene's gets
+``packings_from: <that scene>`` (its ``grains`` jobs read those packings; no ``pack`` job);
+if in addition its seeds and ``boundary_width`` are equal it gets ``tables_from`` (its
+``transport`` job reads that ensemble; no ``grains``/``merge`` jobs).
 
 Wall time (:func:`scene_jobs`, :func:`attribute_time`): the ``s`` column of the benchmark
 file of every job a setting needs, *reused jobs counted at their full cost* (``time_total``:
@@ -153,6 +154,28 @@ def reuse_keys(base_name: str, base: Mapping, scene: Mapping) -> dict:
     return out
 
 
+def assign_reuse(base_name: str, base: Mapping, new: dict) -> None:
+    """Set ``packings_from`` / ``tables_from`` of the generated scenes ``new`` (in place).
+
+    Scenes are visited by decreasing number of seeds (the base first among equals); a scene
+    reuses the first *owner* visited before it (the base or a generated scene that makes its
+    own packings) with equal DEM keys and a superset of its seeds (:func:`reuse_keys`), else
+    it becomes an owner. So e.g. a 4-seed p = 1e-4 scene at 4,000 grains reuses the 8-seed
+    4,000-grain scene's packings, and no scene reuses a scene that reuses another.
+    """
+    order = sorted(new, key=lambda n: (-len(new[n]["seeds"]), n))
+    owners = [(base_name, base)]
+    for name in order:
+        sc = new[name]
+        for oname, osc in owners:
+            keys = reuse_keys(oname, osc, sc)
+            if keys:
+                sc.update(keys)
+                break
+        else:
+            owners.append((name, sc))
+
+
 def check_reuse(name: str, scenes: Mapping) -> None:
     """Raise :class:`TradeoffError` unless scene ``name``'s ``packings_from``/``tables_from``
     name an existing scene with the same DEM keys (and, for tables, the same seeds and
@@ -239,7 +262,6 @@ def plan(tradeoff: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
                     sc["fit"] = {**dict(sc.get("fit", {})), "n_bootstrap": int(n_boot)}
                 sc.pop("packings_from", None)
                 sc.pop("tables_from", None)
-                sc.update(reuse_keys(base_name, base, sc))
                 if name in new and new[name] != sc:
                     raise TradeoffError(f"{where}: scene {name} generated twice with "
                                         f"different contents")
@@ -258,6 +280,7 @@ def plan(tradeoff: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
             r["reference_scene"] = knob_rows[ref]["scene"]
             r["kind"] = knob_kind
         rows += knob_rows
+    assign_reuse(base_name, base, new)
     if loading not in base.get("loadings", []) and any(r["scene"] == base_name for r in rows):
         raise TradeoffError(f"tradeoff.loading = {loading!r} is not a loading of the base "
                             f"scene {base_name!r} ({base.get('loadings')})")
