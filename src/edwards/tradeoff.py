@@ -317,11 +317,13 @@ def benchmark_path(job: tuple[str, str, str]) -> str:
     return "benchmarks/{}/{}/{}.tsv".format(*job)
 
 
-def read_benchmark_seconds(path) -> float:
-    """Wall seconds of a Snakemake benchmark file (sum of the ``s`` column over repeats)."""
+def read_benchmark_seconds(path, column: str = "s") -> float:
+    """Seconds of a Snakemake benchmark file, summed over repeats: ``s`` (wall, the default)
+    or ``cpu_time`` (user + system CPU seconds: on a shared machine the wall time includes
+    waiting for a core, the CPU time does not)."""
     import pandas as pd
 
-    return float(pd.read_csv(path, sep="\t")["s"].sum())
+    return float(pd.read_csv(path, sep="\t")[column].sum())
 
 
 def attribute_time(jobs: Sequence[tuple[str, str, str]], seconds: Mapping, owner: str
@@ -474,13 +476,14 @@ def cheapest_within(rows: Sequence[Mapping], quantity: str, tolerance: float,
 
 # ----------------------------------------------------------------------------- the table
 def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densities: Mapping,
-                seconds: Mapping) -> list[dict]:
+                seconds: Mapping, cpu_seconds: Mapping | None = None) -> list[dict]:
     """One record per study row (pure: everything is passed in already loaded).
 
     ``rows``: :func:`plan` rows extended with the paths ``theory``, ``fits``, ``ensemble``
     (None for theory knobs) and ``jobs``; ``theory`` {path: TransportResult}; ``fits``
     {path: dem_fits mapping}; ``densities`` {path: :func:`dem_densities` of that ensemble};
-    ``seconds`` {job tuple: wall seconds}. The reference of a row is the row of the same knob
+    ``seconds`` {job tuple: wall seconds}; ``cpu_seconds`` (optional) {job tuple: CPU
+    seconds}, giving ``cpu_total_s`` and ``cpu_own_s``. The reference of a row is the row of the same knob
     with ``reference`` True. DEM knobs get fit deltas, CI widths and DEM-density L1 distances;
     theory knobs get theory-density L1 distances; every row gets the theory deltas and times.
     """
@@ -497,6 +500,9 @@ def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densiti
         rec.update(time_total_s=t["total"], time_own_s=t["own"], time_reused_s=t["reused"],
                    time_total_min=t["total"] / 60.0,
                    **{f"time_{k}_s": v for k, v in sorted(t["by_rule"].items())})
+        if cpu_seconds is not None:
+            c = attribute_time([tuple(j) for j in r["jobs"]], cpu_seconds, r["scene"])
+            rec.update(cpu_total_s=c["total"], cpu_own_s=c["own"], cpu_total_min=c["total"] / 60)
         rec.update(theory_deltas(theory[r["theory"]], theory[ref["theory"]]))
         if r["kind"] == "dem":
             f, fr = fits[r["fits"]], fits[ref["fits"]]
@@ -517,6 +523,7 @@ def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densiti
 
 MD_COLUMNS = (("knob", "knob"), ("label", "setting"), ("scene", "scene"),
               ("time_total_min", "time (min)"), ("time_own_s", "own (s)"),
+              ("cpu_total_min", "CPU (min)"),
               ("dsigma_4", "Δσ₄"), ("dbeta_4", "Δβ₄"), ("dsigma_all", "Δσ"), ("dbeta_all", "Δβ"),
               ("dsigma_theory", "Δσ theory"), ("dbeta_theory", "Δβ theory"),
               ("l1_P_f", "L1 P_f"), ("l1_P_s", "L1 P_s"), ("l1_P_t", "L1 P_t"),
@@ -541,8 +548,8 @@ def markdown_table(records: Sequence[Mapping], base: str) -> str:
         cells = []
         for k, _ in MD_COLUMNS:
             v = r.get(k)
-            if k in ("time_total_min", "time_own_s") and isinstance(v, float):
-                c = f"{v:.1f}" if k == "time_total_min" else f"{v:.0f}"
+            if k in ("time_total_min", "time_own_s", "cpu_total_min") and isinstance(v, float):
+                c = f"{v:.0f}" if k == "time_own_s" else f"{v:.1f}"
             else:
                 c = _cell(v) if k.startswith("d") or not isinstance(v, float) else f"{v:.3g}"
             if k == "label" and r.get("reference"):
@@ -586,8 +593,10 @@ def recommendation_text(records: Sequence[Mapping], targets=TARGETS) -> str:
                          f"against the reference{' and 95% half width' if ci else ''}).")
             continue
         extra = "" if kind == "dem" else f"; the theory solve itself ≈ {best['time_own_s']:.0f} s"
+        cpu = (f", {best['cpu_total_s'] / 60:.1f} CPU-min" if best.get("cpu_total_s")
+               is not None else "")
         lines.append(f"- **{text} to ±{tol:g}** costs {_describe(best)} ≈ "
-                     f"{best['time_total_s'] / 60:.1f} min on one core (knob `{best['knob']}`, "
+                     f"{best['time_total_s'] / 60:.1f} min on one core{cpu} (knob `{best['knob']}`, "
                      f"setting {best['label']}, scene `{best['scene']}`{extra}).")
     lines += ["", "Bias is measured against the most expensive setting of the same knob, so "
               "it does not include what that setting itself misses (e.g. finite size at "

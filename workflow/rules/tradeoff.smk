@@ -91,7 +91,7 @@ rule tradeoff_table:
     resources:
         # one ensemble table at a time (~130 k grains, ~400 k contact rows) plus the theory files
         mem_mb=lambda w: 800 + max(scene_cfg(r["scene"])["n_grains"]
-                                   * len(scene_seeds(r["scene"])) for r in TRADEOFF_ROWS) // 200,
+                                   * len(scene_seeds(r["scene"])) for r in TRADEOFF_ROWS or [{"scene": config["scene"]}]) // 200,
         runtime=10,
     script:
         "../scripts/tradeoff_table.py"

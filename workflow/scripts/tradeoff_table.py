@@ -1,6 +1,7 @@
 """Rule `tradeoff_table`: theory files, DEM fits, ensembles and benchmarks of every setting
 -> results/tradeoff/tradeoff.csv, tradeoff.md, recommendation.md (edwards.tradeoff)."""
 
+import json
 import logging
 
 import pandas as pd
@@ -8,7 +9,6 @@ import pandas as pd
 from edwards import tradeoff
 from edwards.tables import read_tables
 from edwards.transport import read_theory
-import json
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",
                     format="%(asctime)s %(levelname)s %(message)s")
@@ -24,7 +24,10 @@ try:
         log.info("densities of %s", p)
     seconds = {tuple(j): tradeoff.read_benchmark_seconds(tradeoff.benchmark_path(tuple(j)))
                for r in rows for j in r["jobs"]}
-    records = tradeoff.study_table(rows, theory, fits, densities, seconds)
+    cpu = {tuple(j): tradeoff.read_benchmark_seconds(tradeoff.benchmark_path(tuple(j)),
+                                                     "cpu_time")
+           for r in rows for j in r["jobs"]}
+    records = tradeoff.study_table(rows, theory, fits, densities, seconds, cpu)
     df = pd.DataFrame(records)
     df.to_csv(snakemake.output.csv, index=False)
     base = snakemake.params.base
@@ -33,7 +36,8 @@ try:
                  f"One knob at a time from the base scene `{base}` (bold); Δ = setting − the "
                  "knob's reference (ref, its most expensive setting). Time: single-core wall "
                  "seconds of every job the setting needs (benchmarks/), reused jobs counted "
-                 "in full; 'own': jobs run for this setting only. DEM knobs: Δσ, Δβ of the "
+                 "in full; 'own': jobs run for this setting only; CPU: the same jobs' CPU time "
+                 "(free of waiting for a core on a shared machine). DEM knobs: Δσ, Δβ of the "
                  "maximum-likelihood fits (dem_fits.json), L1 of the DEM densities, 95% "
                  "interval widths; theory knobs: L1 of the theory densities. Δσ/Δβ theory: "
                  f"σ (mle) and β (lsq_log) of results/<scene>/theory/{snakemake.params.loading}.h5.\n\n")
