@@ -52,6 +52,8 @@ rule fig1_force_distribution:
         n_resample=200,
         seed=FIGURE_SEED,
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=FIGURE_MEM,
         runtime=FIGURE_RUNTIME,
@@ -86,6 +88,8 @@ rule fig2_force_network:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
         window_diameters=edwards.figures.WINDOW_DIAMETERS,
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=lambda w: 600 + scene_cfg(w.scene)["n_grains"] // 100,
         runtime=3,
@@ -121,6 +125,8 @@ rule fig3_shear_ratio:
         n_resample=200,
         seed=FIGURE_SEED,
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=FIGURE_MEM,
         runtime=FIGURE_RUNTIME,
@@ -156,6 +162,8 @@ rule fig4_shear_ratio_by_Z:
         n_resample=200,
         seed=FIGURE_SEED,
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=FIGURE_MEM,
         runtime=FIGURE_RUNTIME,
@@ -191,6 +199,8 @@ rule fig5_hydrostatic_load_by_Z:
         n_resample=200,
         seed=FIGURE_SEED,
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=FIGURE_MEM,
         runtime=FIGURE_RUNTIME,

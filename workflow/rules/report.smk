@@ -44,6 +44,8 @@ rule report:
         loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
         figure_loading=lambda w: edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"]),
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=600,
         runtime=3,

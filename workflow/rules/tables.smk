@@ -2,19 +2,6 @@
 # (boundary layer, Cartesian loads of eq. 1, Z populations; see edwards.loads, edwards.tables,
 # edwards.stats).
 
-
-def _n_rows(scene):
-    """Grains of all packings of a scene (sizes memory and time of merge and dem_fits)."""
-    return scene_cfg(scene)["n_grains"] * len(scene_seeds(scene))
-
-
-def reuse_scene(scene, what):
-    """The scene whose ``what`` ("packings" or "tables") scene ``scene`` uses: the scene named
-    by its ``<what>_from`` key (e.g. a generated tradeoff scene reusing the paper's packings),
-    else ``scene`` itself. Jobs are shared across scenes only through these paths."""
-    return scene_cfg(scene).get(f"{what}_from") or scene
-
-
 rule grains:
     input:
         lambda w: f"results/{reuse_scene(w.scene, 'packings')}/packings/seed{w.seed}.h5",
@@ -27,6 +14,8 @@ rule grains:
     params:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=lambda w: 400 + scene_cfg(w.scene)["n_grains"] // 50,
         runtime=lambda w: 2 + scene_cfg(w.scene)["n_grains"] // 50000,
@@ -45,6 +34,8 @@ rule merge:
     benchmark:
         "benchmarks/{scene}/merge/ensemble.tsv"
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=lambda w: 400 + _n_rows(w.scene) // 500,
         runtime=lambda w: 2 + _n_rows(w.scene) // 200000,
@@ -64,6 +55,8 @@ rule dem_fits:
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
     threads: 1
+    conda:
+        "../../environment.yml"
     resources:
         mem_mb=lambda w: 600 + _n_rows(w.scene) // 500,
         # measured ~55 ms per bootstrap replicate at 10^5 grains on one idle core (MLE and
