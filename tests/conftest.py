@@ -11,11 +11,11 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-WORKFLOW_PARTS = ("Snakefile", "workflow", "config", "profiles")
+WORKFLOW_PARTS = ("Snakefile", "workflow", "config", "profiles", "environment.yml")
 
 
 def copy_workflow(dest: Path) -> Path:
-    """Copy the Snakefile, workflow/, config/ and profiles/ into ``dest``; return ``dest``."""
+    """Copy the Snakefile, workflow/, config/, profiles/ and environment.yml into ``dest``."""
     dest.mkdir(parents=True, exist_ok=True)
     for part in WORKFLOW_PARTS:
         src = ROOT / part

@@ -9,7 +9,8 @@ import numpy as np
 
 #: Attributes that legitimately differ between two runs of the same config.
 VOLATILE = {"wall_seconds", "git_commit", "versions", "created", "sources", "source",
-            "provenance", "seconds", "elapsed", "timing", "wall_time"}
+            "provenance", "seconds", "elapsed", "timing", "timings", "wall_time",
+            "certificate_seconds"}
 
 
 def h5_differences(a, b, ignore=VOLATILE) -> list[str]:

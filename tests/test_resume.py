@@ -1,8 +1,10 @@
 """Interrupted work is harmless, and reruns are bit-identical (issue: cluster and resume).
 
 A run of a small scene is killed with SIGKILL in the middle of a `pack` job; after
-``snakemake --unlock`` the same command finishes the workflow, and every packing, table, fit
-and theory file equals (by content) the one of an uninterrupted run with the same config.
+``snakemake --unlock`` the same command finishes the workflow, and every packing, table, fit,
+theory file and figure's data equals (by content) the one of an uninterrupted run with the
+same config: the test of "same seed, same config, same machine: same numbers" for the whole
+workflow. PDF/PNG bytes and the report's wall times legitimately differ and are not compared.
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ def _configure(wf):
 
 
 def _targets(wf):
-    return ["results/smoke/tables/dem_fits.json", "results/smoke/theory/isotropic.h5"]
+    """Everything of the scene: packings, tables, fits, theory, figures (with their data), report."""
+    return []
 
 
 def _outputs(wf):
@@ -80,5 +83,7 @@ def test_kill_during_pack_then_rerun_matches_uninterrupted(tmp_path):
             a = json.loads((clean / rel).read_text())
             b = json.loads((killed / rel).read_text())
             assert json_same(a, b), rel
+        elif rel.suffix == ".csv":  # the numbers each figure plots
+            assert (clean / rel).read_text() == (killed / rel).read_text(), rel
     # no temporary files anywhere
     assert not [p for p in (killed / "results").rglob(".*") if p.is_file()]
