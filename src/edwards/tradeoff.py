@@ -617,16 +617,16 @@ def plot_error_vs_time(df, base: str, paths: Sequence[str]) -> None:
 
     DEM knobs: x = total single-core time of the setting (reused jobs counted in full).
     Theory knobs (dashed): x = the transport job alone (the packings are shared). The
-    reference of each knob has error 0 and is drawn at the bottom of the log axis (open
-    marker).
+    reference of each knob has error 0 and is drawn on the dotted floor (open marker), as
+    are errors below the floor (1e-4 of the panel's largest error).
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 3.8),
-                             constrained_layout=True)
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 4.3),
+                             layout="constrained")
     for ax, (dem_col, th_col, ylabel) in zip(axes, PANELS):
         floor = None
         vals = []
@@ -635,13 +635,14 @@ def plot_error_vs_time(df, base: str, paths: Sequence[str]) -> None:
             v = r.get(col)
             if v is not None and np.isfinite(v) and abs(v) > 0:
                 vals.append(abs(v))
-        floor = (min(vals) / 3.0) if vals else 1e-4
+        # errors far below the others (e.g. force tolerance 1e-6 vs 1e-9) sit on the floor
+        floor = max(min(vals) / 3.0, 1e-4 * max(vals)) if vals else 1e-4
         for i, (knob, g) in enumerate(df.groupby("knob", sort=False)):
             theory = g["kind"].iloc[0] == "theory"
             col = th_col if theory else dem_col
-            x = (g["time_own_s"] if theory else g["time_total_s"]).to_numpy(float) / 60.0
+            x = (g["time_theory_s"] if theory else g["time_total_s"]).to_numpy(float) / 60.0
             y = np.abs(g[col].to_numpy(float))
-            y = np.where(np.isfinite(y) & (y > 0), y, floor)
+            y = np.where(np.isfinite(y) & (y > floor), y, floor)
             order = np.argsort(x)
             label = f"{knob} (x: transport only)" if theory else knob
             line, = ax.plot(x[order], y[order], "--" if theory else "-", marker="o", ms=4,
@@ -665,9 +666,9 @@ def plot_error_vs_time(df, base: str, paths: Sequence[str]) -> None:
             if l not in labels:
                 handles.append(h)
                 labels.append(l)
-    axes[-1].legend(handles, labels, fontsize=7, loc="best")
-    fig.suptitle("Error against the most expensive setting of each knob (open: reference, "
-                 "drawn on the dotted floor; star: paper scene)", fontsize=9)
+    fig.legend(handles, labels, fontsize=7, loc="outside lower center", ncol=len(labels))
+    fig.suptitle("Error against the most expensive setting of each knob (open: reference; "
+                 "dotted: floor for zero or tiny errors; star: paper scene)", fontsize=9)
     for p in paths:
         fig.savefig(p, dpi=150)
     plt.close(fig)
