@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 
 import numba as nb
@@ -700,10 +701,14 @@ def _newton_polish(x, r, h, p_target, rattler, ftol, ptol, k=1.0, max_iter=12, l
         J = sp.bmat([[H, -bvec[:, None]], [gvec[None, :], np.array([[gs / (2 * area)]])]],
                     format="csc")
         rhs = np.concatenate([f.reshape(-1), [p_target - P]])
-        try:
-            delta = spla.spsolve(J, rhs)
-        except Exception:  # singular system: leave it to FIRE
-            return None
+        with warnings.catch_warnings():
+            # an exactly singular bordered system (a floppy cluster) is not an error: the
+            # polish gives up and FIRE continues
+            warnings.simplefilter("error", spla.MatrixRankWarning)
+            try:
+                delta = spla.spsolve(J, rhs)
+            except (spla.MatrixRankWarning, RuntimeError):
+                return None
         if not np.all(np.isfinite(delta)):
             return None
         # grow the radii by exp(d ln s) as rescaling lengths by exp(-d ln s): the radii stay
