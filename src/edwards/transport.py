@@ -1215,14 +1215,29 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
     return path
 
 
+class TheoryFormatError(ValueError):
+    """A theory file that is missing, truncated, corrupted or of another format version."""
+
+
 def read_theory(path) -> TransportResult:
-    """Read a theory file written by :func:`write_theory` into a :class:`TransportResult`."""
+    """Read a theory file written by :func:`write_theory` into a :class:`TransportResult`.
+
+    Raises :class:`TheoryFormatError` naming the file if it is missing, not readable as HDF5
+    (truncated, corrupted) or of another format version.
+    """
     import h5py
 
-    with h5py.File(path, "r") as h5:
+    if not Path(path).exists():
+        raise TheoryFormatError(f"{path}: no such theory file")
+    try:
+        h5 = h5py.File(path, "r")
+    except OSError as exc:
+        raise TheoryFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
+    with h5:
         fv = int(h5.attrs.get("format_version", -1))
         if fv != FORMAT_VERSION:
-            raise ValueError(f"{path}: format_version {fv}, expected {FORMAT_VERSION}")
+            raise TheoryFormatError(f"{path}: format_version {fv} is not the supported "
+                                    f"{FORMAT_VERSION}; rerun the transport rule")
         kw = {}
         for k in _SCALARS:
             v = h5.attrs[k]
