@@ -34,7 +34,9 @@ def scene_seeds(scene):
 
 
 def packing_files(scene):
-    return expand("results/{scene}/packings/seed{seed}.h5", scene=scene, seed=scene_seeds(scene))
+    """The packing files a scene uses (another scene's, if it reuses them: `packings_from`)."""
+    return expand("results/{scene}/packings/seed{seed}.h5",
+                  scene=reuse_scene(scene, "packings"), seed=scene_seeds(scene))
 
 
 def all_targets(scene):

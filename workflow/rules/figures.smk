@@ -63,7 +63,7 @@ rule fig1_force_distribution:
 
 rule fig2_force_network:
     input:
-        packing=lambda w: f"results/{w.scene}/packings/seed{scene_seeds(w.scene)[0]}.h5",
+        packing=lambda w: packing_files(w.scene)[0],
         code=FIGURES_CODE,
     output:
         pdf=report(
