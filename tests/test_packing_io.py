@@ -37,7 +37,7 @@ def test_interrupted_write_leaves_no_file(tmp_path, packing, monkeypatch):
     def boom(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("edwards.packing_io.os.replace", boom)
+    monkeypatch.setattr("edwards.atomic.os.replace", boom)
     with pytest.raises(KeyboardInterrupt):
         write_packing(path, packing)
     assert list(tmp_path.iterdir()) == []

@@ -43,6 +43,7 @@ import numpy as np
 import pandas as pd
 
 from . import stats
+from .atomic import atomic_path
 from .loads import boundary_length
 
 #: PRL single column width (inches) and the default figure height.
@@ -442,16 +443,18 @@ def save_figure(fig, pdf: str | Path, png: str | Path, *, title: str,
     """
     info = json.dumps(provenance, sort_keys=True, default=str)
     creator = f"edwards {provenance.get('versions', {}).get('edwards', '')}".strip()
-    fig.savefig(pdf, format="pdf", metadata={"Title": title, "Subject": info, "Creator": creator,
-                                              "Keywords": "Metzger Donahue 2005; Edwards"})
-    fig.savefig(png, format="png", dpi=200,
-                metadata={"Title": title, "Description": info, "Software": creator})
+    with atomic_path(pdf) as tmp:
+        fig.savefig(tmp, format="pdf", metadata={"Title": title, "Subject": info,
+                                                  "Creator": creator,
+                                                  "Keywords": "Metzger Donahue 2005; Edwards"})
+    with atomic_path(png) as tmp:
+        fig.savefig(tmp, format="png", dpi=200,
+                    metadata={"Title": title, "Description": info, "Software": creator})
 
 
 def write_outputs(fig, data: pd.DataFrame, pdf, png, csv, *, title: str,
                   provenance: Mapping) -> None:
     """Save the figure (:func:`save_figure`) and its plotted data as CSV (``csv``)."""
-    for p in (pdf, png, csv):
-        Path(p).parent.mkdir(parents=True, exist_ok=True)
     save_figure(fig, pdf, png, title=title, provenance=provenance)
-    data.to_csv(csv, index=False, float_format="%.10g")
+    with atomic_path(csv) as tmp:
+        data.to_csv(tmp, index=False, float_format="%.10g")

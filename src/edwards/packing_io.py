@@ -38,12 +38,13 @@ contacts included), ``packing_fraction`` (grain area / cell area), ``max_force_r
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import h5py
 import numpy as np
+
+from .atomic import atomic_path
 
 FORMAT_VERSION = 1
 
@@ -90,24 +91,16 @@ def write_packing(path: str | Path, packing: Packing) -> None:
     An interrupted write leaves no file at ``path``. ``packing.attrs`` must hold every name in
     :data:`ATTRS` except ``format_version``, which is set here.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with h5py.File(tmp, "w") as f:
-            for name in DATASETS:
-                f.create_dataset(name, data=getattr(packing, name))
-            g = f.create_group("contacts")
-            for name in CONTACT_DATASETS:
-                g.create_dataset(name, data=getattr(packing, f"contact_{name}"))
-            f.attrs["format_version"] = FORMAT_VERSION
-            for k, v in packing.attrs.items():
-                if k != "format_version":
-                    f.attrs[k] = v
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        for name in DATASETS:
+            f.create_dataset(name, data=getattr(packing, name))
+        g = f.create_group("contacts")
+        for name in CONTACT_DATASETS:
+            g.create_dataset(name, data=getattr(packing, f"contact_{name}"))
+        f.attrs["format_version"] = FORMAT_VERSION
+        for k, v in packing.attrs.items():
+            if k != "format_version":
+                f.attrs[k] = v
 
 
 def read_packing(path: str | Path) -> Packing:

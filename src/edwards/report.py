@@ -70,6 +70,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import atomic
 from .transport import BETA_PAPER_ESTIMATOR
 
 SCHEMA_VERSION = 1
@@ -469,6 +470,4 @@ def render_markdown(fp: Mapping) -> str:
 
 def write_json(obj: Mapping, path: str | Path) -> None:
     """Write ``obj`` as JSON (no NaN allowed), creating the folder."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(obj, indent=1, allow_nan=False) + "\n")
+    atomic.write_json(path, obj)

@@ -21,7 +21,6 @@ Root attributes: ``format_version`` (1), ``scene``, ``seeds`` (int64 array), ``s
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -29,6 +28,7 @@ import h5py
 import numpy as np
 import pandas as pd
 
+from .atomic import atomic_path
 from .loads import CONTACT_COLUMNS, GRAIN_COLUMNS
 from .provenance import h5_attrs
 
@@ -57,34 +57,27 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
     stored as given when relative, by file name when absolute.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with h5py.File(tmp, "w") as f:
-            for gname, data in (("grains", grains), ("contacts", contacts)):
-                g = f.create_group(gname)
-                n = None
-                for col, dt in TABLES[gname].items():
-                    if col not in data:
-                        raise KeyError(f"{path}: table {gname!r} lacks column {col!r}")
-                    arr = np.asarray(data[col], dtype=dt)
-                    if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
-                        raise ValueError(f"{path}: column {gname}/{col} has shape {arr.shape}, "
-                                         f"expected ({n},)")
-                    n = arr.shape[0]
-                    g.create_dataset(col, data=arr)
-            f.attrs["format_version"] = FORMAT_VERSION
-            f.attrs["scene"] = str(scene)
-            f.attrs["seeds"] = np.asarray(list(seeds), dtype=np.int64)
-            f.attrs["sources"] = json.dumps([_source_name(s) for s in sources])
-            f.attrs["boundary_width"] = float(boundary_width)
-            f.attrs["boundary_lengths"] = json.dumps(
-                {str(k): float(v) for k, v in (boundary_lengths or {}).items()}, sort_keys=True)
-            h5_attrs(f, params)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        for gname, data in (("grains", grains), ("contacts", contacts)):
+            g = f.create_group(gname)
+            n = None
+            for col, dt in TABLES[gname].items():
+                if col not in data:
+                    raise KeyError(f"{path}: table {gname!r} lacks column {col!r}")
+                arr = np.asarray(data[col], dtype=dt)
+                if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
+                    raise ValueError(f"{path}: column {gname}/{col} has shape {arr.shape}, "
+                                     f"expected ({n},)")
+                n = arr.shape[0]
+                g.create_dataset(col, data=arr)
+        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["scene"] = str(scene)
+        f.attrs["seeds"] = np.asarray(list(seeds), dtype=np.int64)
+        f.attrs["sources"] = json.dumps([_source_name(s) for s in sources])
+        f.attrs["boundary_width"] = float(boundary_width)
+        f.attrs["boundary_lengths"] = json.dumps(
+            {str(k): float(v) for k, v in (boundary_lengths or {}).items()}, sort_keys=True)
+        h5_attrs(f, params)
 
 
 def read_attrs(path: str | Path) -> dict:

@@ -46,8 +46,11 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
+
+from .atomic import atomic_path
 
 #: Scene keys that determine a packing (besides the seed and the shared `dem:` settings).
 DEM_KEYS = ("n_grains", "diameter_min", "diameter_max", "pressure", "force_tolerance",
@@ -670,5 +673,6 @@ def plot_error_vs_time(df, base: str, paths: Sequence[str]) -> None:
     fig.suptitle("Error against the most expensive setting of each knob (open: reference; "
                  "dotted: floor for zero or tiny errors; star: paper scene)", fontsize=9)
     for p in paths:
-        fig.savefig(p, dpi=150)
+        with atomic_path(p) as tmp:
+            fig.savefig(tmp, dpi=150, format=Path(p).suffix.lstrip("."))
     plt.close(fig)

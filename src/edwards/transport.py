@@ -116,8 +116,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -1179,39 +1177,31 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
     parameters (e.g. the scene's theory config)."""
     import h5py
 
+    from .atomic import atomic_path
     from .provenance import h5_attrs
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as h5:
-            h5.attrs["format_version"] = FORMAT_VERSION
-            for k in _SCALARS:
-                h5.attrs[k] = getattr(result, k)
-            h5.attrs["beta_paper_estimator"] = BETA_PAPER_ESTIMATOR
-            for grp, names in _ARRAYS.items():
-                gr = h5.create_group(grp)
-                for n in names:
-                    gr.create_dataset(n, data=getattr(result, n))
-            fits = h5.create_group("fits")
-            for k, v in result.sigma.items():
-                fits.attrs[f"sigma_{k}"] = v
-            for k, v in result.beta.items():
-                fits.attrs[f"beta_{k}"] = v
-            hg = h5.create_group("history")
-            for k, v in result.history.items():
-                hg.create_dataset(k, data=v)
-            params = dict(result.params)
-            if extra_params:
-                params.update(extra_params)
-            h5_attrs(h5, params)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+        h5.attrs["format_version"] = FORMAT_VERSION
+        for k in _SCALARS:
+            h5.attrs[k] = getattr(result, k)
+        h5.attrs["beta_paper_estimator"] = BETA_PAPER_ESTIMATOR
+        for grp, names in _ARRAYS.items():
+            gr = h5.create_group(grp)
+            for n in names:
+                gr.create_dataset(n, data=getattr(result, n))
+        fits = h5.create_group("fits")
+        for k, v in result.sigma.items():
+            fits.attrs[f"sigma_{k}"] = v
+        for k, v in result.beta.items():
+            fits.attrs[f"beta_{k}"] = v
+        hg = h5.create_group("history")
+        for k, v in result.history.items():
+            hg.create_dataset(k, data=v)
+        params = dict(result.params)
+        if extra_params:
+            params.update(extra_params)
+        h5_attrs(h5, params)
     return path
 
 

@@ -1,10 +1,9 @@
 """Rule `dem_fits`: ensemble tables -> dem_fits.json (edwards.stats.dem_summary)."""
 
-import json
 import logging
-import os
 from pathlib import Path
 
+from edwards.atomic import write_json
 from edwards.provenance import git_commit, versions
 from edwards.stats import dem_summary
 from edwards.tables import read_attrs, read_tables
@@ -24,13 +23,7 @@ try:
     summary["boundary_width"] = read_attrs(src)["boundary_width"]
     summary["provenance"] = {"versions": versions(), "git_commit": git_commit(),
                              "parameters": fit}
-    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
-    try:
-        tmp.write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
-        os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    write_json(out, summary)
     for q in ("sigma", "beta"):
         for k, e in summary[q].items():
             log.info("%s[%s] = %s %s (%s; paper %s)", q, k, e["value"], e["ci95"], e["status"],

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import h5py
 
-from edwards import report
+from edwards import atomic, report
 from edwards.provenance import git_commit, versions
 from edwards.transport import read_theory
 
@@ -37,7 +37,7 @@ try:
         timings=report.read_benchmarks(sorted(bench), root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits)
     report.write_json(fp, snakemake.output.json)
-    Path(snakemake.output.md).write_text(report.render_markdown(fp))
+    atomic.write_text(snakemake.output.md, report.render_markdown(fp))
     for c in fp["claims"]:
         if c["agrees"] is False:
             log.warning("%s (%s): %s", c["claim"], c["source"], c["verdict"])

@@ -6,7 +6,7 @@ import logging
 
 import pandas as pd
 
-from edwards import tradeoff
+from edwards import atomic, tradeoff
 from edwards.tables import read_tables
 from edwards.transport import read_theory
 
@@ -29,21 +29,22 @@ try:
            for r in rows for j in r["jobs"]}
     records = tradeoff.study_table(rows, theory, fits, densities, seconds, cpu)
     df = pd.DataFrame(records)
-    df.to_csv(snakemake.output.csv, index=False)
+    with atomic.atomic_path(snakemake.output.csv) as tmp:
+        df.to_csv(tmp, index=False)
     base = snakemake.params.base
-    with open(snakemake.output.md, "w") as fh:
-        fh.write("# Speed against accuracy\n\n"
-                 f"One knob at a time from the base scene `{base}` (bold); Δ = setting − the "
-                 "knob's reference (ref, its most expensive setting). Time: single-core wall "
-                 "seconds of every job the setting needs (benchmarks/), reused jobs counted "
-                 "in full; 'own': jobs run for this setting only; CPU: the same jobs' CPU time "
-                 "(free of waiting for a core on a shared machine). DEM knobs: Δσ, Δβ of the "
-                 "maximum-likelihood fits (dem_fits.json), L1 of the DEM densities, 95% "
-                 "interval widths; theory knobs: L1 of the theory densities. Δσ/Δβ theory: "
-                 f"σ (mle) and β (lsq_log) of results/<scene>/theory/{snakemake.params.loading}.h5.\n\n")
-        fh.write(tradeoff.markdown_table(records, base))
-    with open(snakemake.output.recommendation, "w") as fh:
-        fh.write(tradeoff.recommendation_text(records))
+    atomic.write_text(
+        snakemake.output.md,
+        "# Speed against accuracy\n\n"
+        f"One knob at a time from the base scene `{base}` (bold); Δ = setting − the "
+        "knob's reference (ref, its most expensive setting). Time: single-core wall "
+        "seconds of every job the setting needs (benchmarks/), reused jobs counted "
+        "in full; 'own': jobs run for this setting only; CPU: the same jobs' CPU time "
+        "(free of waiting for a core on a shared machine). DEM knobs: Δσ, Δβ of the "
+        "maximum-likelihood fits (dem_fits.json), L1 of the DEM densities, 95% "
+        "interval widths; theory knobs: L1 of the theory densities. Δσ/Δβ theory: "
+        f"σ (mle) and β (lsq_log) of results/<scene>/theory/{snakemake.params.loading}.h5.\n\n"
+        + tradeoff.markdown_table(records, base))
+    atomic.write_text(snakemake.output.recommendation, tradeoff.recommendation_text(records))
     log.info("%d settings written", len(records))
 except Exception:
     log.exception("tradeoff_table failed")
