@@ -29,7 +29,7 @@ def test_slurm_profile_dry_run_plans_every_job_with_resources(workflow_dir):
     jobs = _jobs(proc.stdout)
     rules = [rule for rule, _ in jobs]
     assert rules.count("pack") == 8
-    for rule in ("grains", "merge", "dem_fits", "transport", "report"):
+    for rule in ("grains", "merge", "dem_fits", "theory", "report"):
         assert rule in rules
     for rule, res in jobs:
         if rule == "all":

@@ -125,6 +125,6 @@ def test_read_benchmarks_sums_jobs_by_rule(tmp_path):
     bad.write_text("")
     t = report.read_benchmarks(sorted(tmp_path.rglob("*.tsv")), root=tmp_path)
     assert t["rules"]["pack"] == {"jobs": 2, "total_s": 5.0, "max_s": 3.0, "max_rss_mb": 100.5}
-    assert t["rules"]["transport"]["total_s"] == 5.0          # folder theory = rule transport
+    assert t["rules"]["theory"]["total_s"] == 5.0
     assert t["total_s"] == 10.0 and "merge" not in t["rules"]
     assert all(not f.startswith("/") for f in t["files"])

@@ -175,7 +175,7 @@ def test_report_rule(smoke):
         assert th["converged"] == r.converged and th["iterations"] == r.iterations
         assert th["beta"]["lsq_log"] == pytest.approx(r.beta["lsq_log"])
         assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
-    assert {"pack", "grains", "merge", "dem_fits", "transport"} <= set(fp["timings"]["rules"])
+    assert {"pack", "grains", "merge", "dem_fits", "theory"} <= set(fp["timings"]["rules"])
     assert fp["timings"]["rules"]["pack"]["jobs"] == 2
     md = (rep / "report.md").read_text()
     assert "| claim | source |" in md

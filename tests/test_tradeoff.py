@@ -84,7 +84,7 @@ def test_shared_jobs_are_counted_in_full_in_total_and_not_in_own():
     assert ("tradeoff_seeds2", "grains", "seed2") in jobs
     sec = {j: 10.0 if j[1] == "pack" else 1.0 for j in jobs}
     t = T.attribute_time(jobs, sec, "tradeoff_seeds2")
-    # 2 packings (shared, 10 s each) + 2 grains + merge + dem_fits + transport (own, 1 s each)
+    # 2 packings (shared, 10 s each) + 2 grains + merge + dem_fits + theory (own, 1 s each)
     assert t["total"] == pytest.approx(25.0)
     assert t["own"] == pytest.approx(5.0)
     assert t["reused"] == pytest.approx(20.0)

@@ -44,13 +44,13 @@ def test_each_figure_pulls_only_what_it_needs(workflow_dir):
         "pack": 1, "fig2_force_network": 1}
     for name in ("fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z"):
         jobs = plan(workflow_dir, fig.format(name))
-        assert "transport" not in jobs and jobs[name] == 1 and jobs["pack"] == 8
+        assert "theory" not in jobs and jobs[name] == 1 and jobs["pack"] == 8
         assert jobs["dem_fits"] == 1
     for name in ("fig1_force_distribution", "fig3_shear_ratio"):
         jobs = plan(workflow_dir, fig.format(name))
-        assert jobs["transport"] == 1 and "dem_fits" not in jobs and jobs[name] == 1
+        assert jobs["theory"] == 1 and "dem_fits" not in jobs and jobs[name] == 1
     jobs = plan(workflow_dir, "results/paper/report/fit_parameters.json")
-    assert jobs["report"] == 1 and jobs["transport"] == 1
+    assert jobs["report"] == 1 and jobs["theory"] == 1
     assert not any(k.startswith("fig") for k in jobs)
 
 
@@ -59,7 +59,7 @@ def test_rule_all_is_the_default_target_with_every_figure_and_the_report(workflo
     assert jobs["all"] == 1 and jobs["report"] == 1
     assert all(jobs[name] == 1 for name in FIGURES)
     smoke = plan(workflow_dir, scene="smoke")
-    assert smoke["transport"] == 2 and smoke["pack"] == 2
+    assert smoke["theory"] == 2 and smoke["pack"] == 2
 
 
 def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
@@ -67,7 +67,7 @@ def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
     proc = build_smoke(wf)
     jobs = job_counts(proc.stdout + proc.stderr)
     if jobs:                                   # this call built it (else an earlier test did)
-        want = {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "transport": 2,
+        want = {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "theory": 2,
                 **{n: 1 for n in FIGURES}, "report": 1, "all": 1}
         assert {k: jobs.get(k) for k in want} == want
     for name in FIGURES:
@@ -106,7 +106,7 @@ def test_a_change_to_plotting_code_reruns_only_plotting(smoke_workflow):
             assert has_fig_code and not has_rep_code, head
         elif name == "report":
             assert has_rep_code and not has_fig_code, head
-        elif name in ("pack", "grains", "merge", "dem_fits", "transport"):
+        elif name in ("pack", "grains", "merge", "dem_fits", "theory"):
             assert not has_fig_code and not has_rep_code, head
 
 

@@ -80,7 +80,6 @@ THEORY_TOLERANCE = 0.10
 SIGNIFICANT_FRACTION = 0.05
 Z_KEYS = ("3", "4", "5")
 #: Benchmark folders not named after their rule.
-BENCHMARK_FOLDER_RULE = {"theory": "transport"}
 PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fraction",
                  "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds", "n_rattlers")
 
@@ -113,7 +112,7 @@ def read_benchmarks(paths: Sequence[str | Path], root: str | Path | None = None)
     """Summarise Snakemake benchmark TSVs by rule.
 
     The rule is the folder after the scene in ``benchmarks/<scene>/<rule>/<job>.tsv`` (the
-    parent folder's name, mapped by :data:`BENCHMARK_FOLDER_RULE`). Returns the ``timings`` mapping of the schema.
+    parent folder's name). Returns the ``timings`` mapping of the schema.
     """
     rules: dict[str, dict] = {}
     files = []
@@ -124,7 +123,7 @@ def read_benchmarks(paths: Sequence[str | Path], root: str | Path | None = None)
             continue
         if "s" not in df.columns or len(df) == 0:
             continue
-        rule = BENCHMARK_FOLDER_RULE.get(p.parent.name, p.parent.name)
+        rule = p.parent.name
         s = float(df["s"].iloc[-1])
         rss = float(df["max_rss"].iloc[-1]) if "max_rss" in df.columns else float("nan")
         r = rules.setdefault(rule, {"jobs": 0, "total_s": 0.0, "max_s": 0.0, "max_rss_mb": None})

@@ -23,14 +23,14 @@ scene whose DEM keys (:data:`DEM_KEYS`) equal those of the base (or of another g
 scene that makes its own packings) and whose seeds are a subset of that scene's gets
 ``packings_from: <that scene>`` (its ``grains`` jobs read those packings; no ``pack`` job);
 if in addition its seeds and ``boundary_width`` are equal it gets ``tables_from`` (its
-``transport`` job reads that ensemble; no ``grains``/``merge`` jobs).
+``theory`` job reads that ensemble; no ``grains``/``merge`` jobs).
 
 Wall time (:func:`scene_jobs`, :func:`attribute_time`): the ``s`` column of the benchmark
 file of every job a setting needs, *reused jobs counted at their full cost* (``time_total``:
 what a user who ran only this setting would wait, one core) and separately the jobs run for
 this setting alone (``time_own``: the marginal cost inside the study). DEM settings need
-pack, grains, merge, dem_fits and transport; theory settings need pack, grains, merge and
-transport (they do not refit the DEM tables).
+pack, grains, merge, dem_fits and theory; theory settings need pack, grains, merge and
+theory (they do not refit the DEM tables).
 
 Accuracy (against the knob's reference setting; sign convention ``delta = value(setting) -
 value(reference)``): :func:`fit_deltas` (maximum-likelihood sigma and beta of each Z
@@ -51,6 +51,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_path
+from .distances import dem_densities, density_l1, l1_distance, theory_densities  # noqa: F401
 
 #: Scene keys that determine a packing (besides the seed and the shared `dem:` settings).
 DEM_KEYS = ("n_grains", "diameter_min", "diameter_max", "pressure", "force_tolerance",
@@ -360,51 +361,6 @@ def source_file(module=None) -> str:
 
 
 # ----------------------------------------------------------------------------- accuracy
-def l1_distance(p, q, edges) -> float:
-    r"""L1 distance :math:`\sum_b |p_b - q_b|\,\Delta_b` of two densities on the same bins.
-
-    ``p``, ``q``: (B,) densities; ``edges``: (B+1,). 0 for identical densities, 2 for
-    normalised densities with disjoint supports. NaN entries are refused (ValueError).
-    """
-    p, q, e = (np.asarray(a, dtype=np.float64) for a in (p, q, edges))
-    if p.shape != q.shape or e.shape != (p.size + 1,):
-        raise ValueError(f"l1_distance: shapes {p.shape}, {q.shape} and edges {e.shape} "
-                         f"do not match")
-    if not (np.isfinite(p).all() and np.isfinite(q).all()):
-        raise ValueError("l1_distance: densities must be finite")
-    return float(np.sum(np.abs(p - q) * np.diff(e)))
-
-
-def dem_densities(grains, contacts) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """P_f (f/<f>), P_s and P_t (t/<t>, all non-rattlers) of DEM tables on the fixed bins of
-    :mod:`edwards.stats` (:func:`edwards.stats.distributions`, i.e.
-    :func:`edwards.stats.density_histogram`): {name: (density (B,), edges (B+1,))}."""
-    from . import stats
-
-    d = stats.distributions(grains, contacts, n_resample=2, seed=0)
-    return {"P_f": (np.asarray(d["P_f"]["density"]), stats.PF_BINS),
-            "P_s": (np.asarray(d["P_s"]["all"]["density"]), stats.PS_BINS),
-            "P_t": (np.asarray(d["P_t"]["all"]["density"]), stats.PT_BINS)}
-
-
-def theory_densities(result) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """P_f, P_s, P_t of a :class:`edwards.transport.TransportResult` with their edges."""
-    return {"P_f": (np.asarray(result.P_f), np.asarray(result.f_edges)),
-            "P_s": (np.asarray(result.P_s), np.asarray(result.s_edges)),
-            "P_t": (np.asarray(result.P_t), np.asarray(result.t_edges))}
-
-
-def density_l1(a: Mapping, b: Mapping) -> dict[str, float]:
-    """L1 distance per density name of two ``{name: (density, edges)}`` mappings."""
-    out = {}
-    for k in a:
-        (pa, ea), (pb, eb) = a[k], b[k]
-        if not np.array_equal(np.asarray(ea), np.asarray(eb)):
-            raise ValueError(f"density_l1: {k} is on different bins")
-        out[k] = l1_distance(pa, pb, ea)
-    return out
-
-
 def _value(entry):
     v = entry.get("value") if entry else None
     return None if v is None or not math.isfinite(v) else float(v)
@@ -619,7 +575,7 @@ def plot_error_vs_time(df, base: str, paths: Sequence[str]) -> None:
     """Error against wall time, one curve per knob, the base scene marked (star).
 
     DEM knobs: x = total single-core time of the setting (reused jobs counted in full).
-    Theory knobs (dashed): x = the transport job alone (the packings are shared). The
+    Theory knobs (dashed): x = the theory job alone (the packings are shared). The
     reference of each knob has error 0 and is drawn on the dotted floor (open marker), as
     are errors below the floor (1e-4 of the panel's largest error).
     """
@@ -647,7 +603,7 @@ def plot_error_vs_time(df, base: str, paths: Sequence[str]) -> None:
             y = np.abs(g[col].to_numpy(float))
             y = np.where(np.isfinite(y) & (y > floor), y, floor)
             order = np.argsort(x)
-            label = f"{knob} (x: transport only)" if theory else knob
+            label = f"{knob} (x: theory only)" if theory else knob
             line, = ax.plot(x[order], y[order], "--" if theory else "-", marker="o", ms=4,
                             label=label, color=f"C{i}")
             ref = g["reference"].to_numpy(bool)

@@ -1,7 +1,7 @@
 # Stage 3: the transport equation of eqs. (2)-(4), solved once per loading of the scene
 # (see edwards.transport; fabric = the Z = 4 grains of the scene's packings, or synthetic).
 
-rule transport:
+rule theory:
     input:
         unpack(_theory_input),
     output:
@@ -21,7 +21,7 @@ rule transport:
         mem_mb=_theory_mem,
         runtime=_theory_runtime,
     script:
-        "../scripts/transport.py"
+        "../scripts/theory.py"
 
 
 TARGET_HOOKS.append(

@@ -1,4 +1,4 @@
-"""Rule `transport` on the smoke scene, from a fixture ensemble.h5 (synthetic Z = 4 fabric)."""
+"""Rule `theory` on the smoke scene, from a fixture ensemble.h5 (synthetic Z = 4 fabric)."""
 
 from __future__ import annotations
 
@@ -47,14 +47,14 @@ def write_fixture_ensemble(path, n_z4=2500, seed=5):
     return fab4
 
 
-def test_rule_transport_smoke(workflow_dir):
+def test_rule_theory_smoke(workflow_dir):
     fab = write_fixture_ensemble(workflow_dir / "results/smoke/tables/ensemble.h5")
     # the reader keeps only the Z = 4 non-rattlers, sorted by (seed, grain): seed 1 (even) first
     np.testing.assert_allclose(tr.read_fabric(workflow_dir / "results/smoke/tables/ensemble.h5"),
                                np.concatenate([fab[0::2], fab[1::2]]), atol=1e-12)
     targets = ["results/smoke/theory/isotropic.h5", "results/smoke/theory/compressed_x.h5"]
     # targets first: --config and --allowed-rules take several values
-    run_snakemake(workflow_dir, *targets, "--allowed-rules", "transport", "--config",
+    run_snakemake(workflow_dir, *targets, "--allowed-rules", "theory", "--config",
                   "scene=smoke")
     for name, ratio in (("isotropic", 1.0), ("compressed_x", 1.5)):
         path = workflow_dir / f"results/smoke/theory/{name}.h5"

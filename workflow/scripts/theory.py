@@ -1,4 +1,4 @@
-"""Rule `transport`: solve the transport equation for one scene and loading (thin wrapper).
+"""Rule `theory`: solve the transport equation for one scene and loading (thin wrapper).
 
 Reads the fabric (ensemble.h5, or a synthetic fabric), calls :func:`edwards.transport.solve`,
 writes ``results/<scene>/theory/<loading>.h5`` atomically and logs the convergence history.
@@ -19,7 +19,7 @@ DEFAULTS = dict(mode="full", fabric="packings", min_separation_deg=60.0, n_fabri
 def main(smk):
     logging.basicConfig(filename=smk.log[0], level=logging.INFO, filemode="w",
                         format="%(asctime)s %(levelname)s %(message)s")
-    log = logging.getLogger("transport")
+    log = logging.getLogger("theory")
     scene, loading = smk.wildcards.scene, smk.wildcards.loading
     if loading not in smk.params.scene_loadings:
         raise ValueError(f"loading {loading!r} is not listed for scene {scene!r} "
@@ -50,7 +50,7 @@ def main(smk):
                           tolerance_params=float(th["tolerance_params"]), loading=loading,
                           fabric_source=source, log=log.info)
     if not res.converged:
-        log.warning("transport NOT CONVERGED for %s/%s after %d iterations", scene, loading,
+        log.warning("theory NOT CONVERGED for %s/%s after %d iterations", scene, loading,
                     res.iterations)
     transport.write_theory(res, smk.output[0],
                            extra_params={"scene": scene, "theory": th,
@@ -63,5 +63,5 @@ def main(smk):
 try:
     main(snakemake)  # noqa: F821  (injected by Snakemake's `script:` directive)
 except Exception:
-    logging.getLogger("transport").exception("transport failed")
+    logging.getLogger("theory").exception("theory failed")
     raise
