@@ -78,6 +78,17 @@ def reuse_scene(scene, what):
 
 # --- used by theory.smk ---
 
+def theory_file(scene, loading, mode=None):
+    """The theory file of one solve of ``scene`` at ``loading``. Every rule and helper that
+    names a theory file goes through this function (one place for the layout)."""
+    return f"results/{scene}/theory/{loading}.h5"
+
+
+def theory_files(scene):
+    """Every theory file ``scene`` solves (one per loading)."""
+    return [theory_file(scene, l) for l in scene_cfg(scene)["loadings"]]
+
+
 def _theory_input(wildcards):
     th = scene_cfg(wildcards.scene).get("theory", {})
     if th.get("fabric", "packings") == "packings":
@@ -145,7 +156,7 @@ def _tradeoff_study():
             "tolerance_l1": sc["theory"]["tolerance_l1"],
             "n_bootstrap": sc["fit"]["n_bootstrap"],
             "packings_from": sc.get("packings_from", ""), "tables_from": sc.get("tables_from", ""),
-            "theory": f"results/{r['scene']}/theory/{TRADEOFF_LOADING}.h5",
+            "theory": theory_file(r["scene"], TRADEOFF_LOADING),
             "fits": f"results/{t_scene}/tables/dem_fits.json" if r["kind"] == "dem" else None,
             "ensemble": f"results/{t_scene}/tables/ensemble.h5" if r["kind"] == "dem" else None,
             "jobs": [list(j) for j in jobs],

@@ -15,7 +15,7 @@ FIGURES = (
 # the plotting code is an input of every figure rule: editing it reruns the figures only
 FIGURES_CODE = edwards.figures.source_file(edwards.figures)
 # the theory file the figures compare with ("isotropic", else the scene's first loading)
-FIGURE_THEORY = lambda w: "results/{}/theory/{}.h5".format(
+FIGURE_THEORY = lambda w: theory_file(
     w.scene, edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"])
 )
 # memory: the tables of all grains and contacts plus matplotlib; runtime in minutes

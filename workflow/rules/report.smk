@@ -19,8 +19,7 @@ REPORT_BENCHMARKS = lambda w: (
 rule report:
     input:
         fits="results/{scene}/tables/dem_fits.json",
-        theory=lambda w: expand("results/{scene}/theory/{loading}.h5", scene=w.scene,
-                                loading=scene_cfg(w.scene)["loadings"]),
+        theory=lambda w: theory_files(w.scene),
         packings=lambda w: packing_files(w.scene),
         benchmarks=REPORT_BENCHMARKS,
         code=REPORT_CODE,

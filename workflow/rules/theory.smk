@@ -24,8 +24,4 @@ rule theory:
         "../scripts/theory.py"
 
 
-TARGET_HOOKS.append(
-    lambda scene: expand(
-        "results/{scene}/theory/{loading}.h5", scene=scene, loading=scene_cfg(scene)["loadings"]
-    )
-)
+TARGET_HOOKS.append(theory_files)
