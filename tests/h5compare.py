@@ -58,3 +58,63 @@ def json_same(x, y, ignore=VOLATILE) -> bool:
     if isinstance(x, list) and isinstance(y, list):
         return len(x) == len(y) and all(json_same(p, q, ignore) for p, q in zip(x, y))
     return x == y
+
+
+def csv_same(a, b) -> bool:
+    """Equality of two CSV files by value (numbers parsed; NaN equals NaN)."""
+    import pandas as pd
+
+    x, y = pd.read_csv(a), pd.read_csv(b)
+    if list(x.columns) != list(y.columns) or x.shape != y.shape:
+        return False
+    for col in x.columns:
+        u, v = x[col].to_numpy(), y[col].to_numpy()
+        if u.dtype.kind == "f" and v.dtype.kind == "f":
+            if not np.array_equal(u, v, equal_nan=True):
+                return False
+        elif not (u.astype(str) == v.astype(str)).all():
+            return False
+    return True
+
+
+#: Sections of report.md that legitimately differ between runs (timings, versions, commits).
+VOLATILE_SECTIONS = ("## Wall time per rule", "## Versions")
+
+
+def markdown_body(path) -> list[str]:
+    """The lines of a report without the sections of :data:`VOLATILE_SECTIONS`."""
+    out, skip = [], False
+    for line in open(path, encoding="utf-8").read().splitlines():
+        if line.startswith("## "):
+            skip = any(line.startswith(s) for s in VOLATILE_SECTIONS)
+        if not skip:
+            out.append(line)
+    return out
+
+
+def tree_differences(a, b, ignore=VOLATILE) -> list[str]:
+    """Files under folders ``a`` and ``b`` (e.g. two ``results/<scene>``) that differ by
+    content: the file lists, HDF5 (:func:`h5_differences`), JSON (:func:`json_same`), CSV
+    (:func:`csv_same`) and Markdown (:func:`markdown_body`); PDF and PNG bytes are not
+    compared (their CSV is). Hidden files (temporary names) count as differences."""
+    from pathlib import Path
+
+    a, b = Path(a), Path(b)
+    fa = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
+    fb = sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file())
+    diffs = [f"only in {a}: {p}" for p in fa if p not in fb]
+    diffs += [f"only in {b}: {p}" for p in fb if p not in fa]
+    for rel in (p for p in fa if p in fb):
+        x, y = a / rel, b / rel
+        if rel.suffix == ".h5":
+            diffs += [f"{rel}: {d}" for d in h5_differences(x, y, ignore)]
+        elif rel.suffix == ".json":
+            if not json_same(json.loads(x.read_text()), json.loads(y.read_text()), ignore):
+                diffs.append(f"{rel}: JSON differs")
+        elif rel.suffix == ".csv":
+            if not csv_same(x, y):
+                diffs.append(f"{rel}: CSV differs")
+        elif rel.suffix == ".md":
+            if markdown_body(x) != markdown_body(y):
+                diffs.append(f"{rel}: Markdown differs")
+    return diffs

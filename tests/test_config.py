@@ -99,3 +99,77 @@ def test_snakemake_refuses_unknown_scene(workflow_dir):
     proc = run_snakemake(workflow_dir, "-n", "--config", "scene=nope", check=False)
     assert proc.returncode != 0
     assert "scene = 'nope' does not exist" in proc.stdout + proc.stderr
+
+
+# ----------------------------------------------------------------------------- refused before packing
+@pytest.mark.parametrize("seed", [2**63, 2**64, -1])
+def test_seeds_beyond_int64_are_refused_by_the_checks_and_the_schema(seed):
+    cfg = load_config()
+    scene = copy.deepcopy(cfg["scenes"]["smoke"])
+    scene["seeds"] = [1, seed]
+    with pytest.raises(ConfigError, match=rf"scenes\.smoke\.seeds: seed {seed} is not an integer"):
+        check_scene("smoke", scene, cfg["dem"], cfg["loadings"])
+    with pytest.raises(Exception, match=str(seed)):
+        validate({"scene": "smoke", "scenes": {"smoke": scene}}, SCHEMA)
+    scene["seeds"] = [1, 2**63 - 1]
+    check_scene("smoke", scene, cfg["dem"], cfg["loadings"])
+
+
+@pytest.mark.parametrize("n,width", [(2, 4.0), (2, 0.0), (30, 4.0), (100, 8.0)])
+def test_a_boundary_layer_that_leaves_too_few_grains_is_refused(n, width):
+    cfg = load_config()
+    scene = copy.deepcopy(cfg["scenes"]["smoke"])
+    scene.update(n_grains=n, boundary_width=width)
+    with pytest.raises(ConfigError, match=rf"n_grains = {n} with scenes\.smoke\.boundary_width "
+                                          rf"= {width}: .* fewer than fit\.min_samples = 20"):
+        check_scene("smoke", scene, cfg["dem"], cfg["loadings"])
+
+
+def test_interior_estimate_matches_the_smoke_packings():
+    from edwards.config import interior_estimate
+
+    # the smoke scene keeps 277 interior grains per packing on average (554 over 2 seeds)
+    assert interior_estimate(600, 1.0, 1.5, 4.0) == pytest.approx(277, rel=0.1)
+    assert interior_estimate(600, 1.0, 1.5, 0.0) == pytest.approx(600)
+    assert interior_estimate(2, 1.0, 1.5, 4.0) == 0.0
+
+
+@pytest.mark.parametrize("where,name", [("scene", "bad/name"), ("scene", "a b"),
+                                        ("loading", "x:y")])
+def test_names_that_no_wildcard_matches_are_refused_with_the_name(where, name):
+    cfg = load_config()
+    if where == "scene":
+        cfg["scenes"][name] = copy.deepcopy(cfg["scenes"]["smoke"])
+    else:
+        cfg["loadings"][name] = {"ratio": 1.2}
+    with pytest.raises(ConfigError, match=rf"{where} name '{name}' does not match"):
+        check_config(cfg)
+
+
+def test_snakemake_names_a_bad_scene_name_before_any_job(workflow_dir):
+    cfg_path = workflow_dir / "config" / "config.yaml"
+    cfg = yaml.safe_load(cfg_path.read_text())
+    cfg["scenes"]["smoke/2"] = cfg["scenes"]["smoke"]
+    cfg_path.write_text(yaml.safe_dump(cfg))
+    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=smoke", check=False)
+    assert proc.returncode != 0
+    assert "scene name 'smoke/2' does not match" in proc.stdout + proc.stderr
+
+
+def test_schema_descriptions_are_whole_strings():
+    schema = yaml.safe_load(open(SCHEMA))
+
+    def walk(obj, path):
+        if isinstance(obj, dict):
+            for k, v in obj.items():
+                assert v is not None, f"{path}.{k} is null (an unquoted comma in flow style?)"
+                if k == "description":
+                    assert isinstance(v, str) and v.strip(), f"{path}.description"
+                walk(v, f"{path}.{k}")
+        elif isinstance(obj, list):
+            for i, v in enumerate(obj):
+                walk(v, f"{path}[{i}]")
+
+    walk(schema, "schema")
+    bw = schema["$defs"]["scene"]["properties"]["boundary_width"]["description"]
+    assert bw.startswith("Discarded layer along each wall, in mean diameters")

@@ -45,7 +45,7 @@ def test_theory_loading_prefers_isotropic():
 def test_force_curves_are_the_stats_histograms_and_the_theory():
     g, c = synthetic_tables(n_seeds=2)
     th = fake_theory()
-    df = figures.force_curves(g, c, th, n_resample=20)
+    df = figures.force_curves(g, c, th, n_resample=20, seed=0)
     ref = stats.distributions(g, c, n_resample=20)
     for panel in ("P_f", "P_x"):
         dem = df[(df.panel == panel) & (df.curve == "DEM")]
@@ -63,7 +63,7 @@ def test_force_curves_are_the_stats_histograms_and_the_theory():
 def test_by_z_curves_are_histograms_with_the_paper_fits_and_stacked(which):
     g, _ = synthetic_tables(n_seeds=2)
     fn = figures.shear_curves_by_z if which == "s" else figures.load_curves_by_z
-    df = fn(g, n_resample=20)
+    df = fn(g, n_resample=20, seed=0)
     offsets = []
     for z in figures.Z_VALUES:
         gz = g[(g.z == z) & ~g.rattler]
@@ -113,13 +113,13 @@ def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     th = fake_theory()
     fig, ax = figures.new_figure()
     assert fig.get_size_inches()[0] == pytest.approx(figures.COLUMN_WIDTH)
-    ins = figures.plot_force_distribution(ax, figures.force_curves(g, c, th, n_resample=10))
+    ins = figures.plot_force_distribution(ax, figures.force_curves(g, c, th, n_resample=10, seed=0))
     assert ax.get_yscale() == "log" and ins.get_yscale() == "log"
     styles = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
     assert styles["DEM"] == "-" and styles["theory"] == "--"
     assert "P_f" in ax.get_ylabel() and "P_x" in ins.get_ylabel()
     prov = figures.provenance("unit", {"n_grains": 1})
-    figures.write_outputs(fig, figures.force_curves(g, c, th, n_resample=10),
+    figures.write_outputs(fig, figures.force_curves(g, c, th, n_resample=10, seed=0),
                           tmp_path / "a.pdf", tmp_path / "a.png", tmp_path / "a.csv",
                           title="test figure", provenance=prov)
     assert (tmp_path / "a.pdf").read_bytes()[:5] == b"%PDF-"
@@ -128,6 +128,6 @@ def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     meta = json.loads(im.text["Description"])
     assert meta["scene"] == "unit" and "git_commit" in meta and "matplotlib" in meta["versions"]
     fig2, ax2 = figures.new_figure(height=figures.COLUMN_WIDTH)
-    figures.plot_force_network(ax2, figures.network_window(make_packing(20), 4.0))
+    figures.plot_force_network(ax2, figures.network_window(make_packing(20), 4.0, 30.0))
     assert len(ax2.collections) == 2 and ax2.get_aspect() == 1.0
     assert any("boundary" in (p.get_label() or "") for p in ax2.patches)

@@ -37,4 +37,6 @@ def test_slurm_profile_dry_run_plans_every_job_with_resources(workflow_dir):
         assert int(res["mem_mb"]) >= 100, (rule, res)
         assert int(res["runtime"]) >= 1, (rule, res)
         assert res["slurm_account"] == "acct" and res["slurm_partition"] == "part"
-    assert "executor" not in proc.stderr.lower() or "error" not in proc.stderr.lower()
+    # the executor plugin loaded and nothing went wrong: no error or exception anywhere
+    assert "Traceback" not in proc.stderr
+    assert not re.search(r"(?i)\b(error|exception)\b", proc.stdout + proc.stderr), proc.stderr[-2000:]

@@ -1,16 +1,20 @@
-"""Interrupted work is harmless, and reruns are bit-identical (issue: cluster and resume).
+"""Interrupted runs recover with the README's command and end equal to a clean run.
 
-A run of a small scene is killed with SIGKILL in the middle of a `pack` job; after
-``snakemake --unlock`` the same command finishes the workflow, and every packing, table, fit,
-theory file and figure's data equals (by content) the one of an uninterrupted run with the
-same config: the test of "same seed, same config, same machine: same numbers" for the whole
-workflow. PDF/PNG bytes and the report's wall times legitimately differ and are not compared.
+A tiny scene is interrupted in each way a run can be (SIGKILL of snakemake alone while pack
+jobs run, which then finish as orphans; SIGKILL of the whole process group; one Ctrl-C;
+two Ctrl-C; SIGKILL of the group during a figure job). The recovery is the command the
+README's "Interrupted runs" section states, run verbatim (with the scene chosen by
+``--config``); afterwards every result equals by content that of an uninterrupted run with
+the same config (HDF5 datasets and attributes, JSON, the numbers each figure plots, the
+report apart from timings): "same seed, same config, same machine: same numbers" for the
+whole workflow. PDF/PNG bytes and wall times legitimately differ and are not compared.
 """
 
 from __future__ import annotations
 
-import json
 import os
+import re
+import shlex
 import signal
 import subprocess
 import sys
@@ -18,72 +22,127 @@ import time
 
 import pytest
 import yaml
+from PIL import Image
 
-from conftest import copy_workflow, run_snakemake
-from h5compare import h5_differences, json_same
+from conftest import ROOT, copy_workflow, run_snakemake
+from edwards.figure_specs import FIGURES
+from h5compare import csv_same, tree_differences
 
 pytestmark = pytest.mark.slow
 
-SCENE = "smoke"
+SCENE = "tiny"
+TINY = dict(n_grains=400, diameter_min=1.0, diameter_max=1.5, seeds=[1, 2], pressure=1e-3,
+            boundary_width=2.0, loadings=["isotropic"],
+            theory=dict(n_fabrics=300, n_loads=8, max_iterations=20),
+            fit=dict(n_bootstrap=20), figures=dict(n_resample=20))
 
 
-def _configure(wf):
-    """Bigger smoke packings so that a pack job lasts long enough to be killed."""
-    path = wf / "config" / "config.yaml"
-    cfg = yaml.safe_load(path.read_text())
-    cfg["scenes"][SCENE].update(n_grains=5000, pressure=1e-4)
-    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+def recovery_commands() -> list[list[str]]:
+    """The commands of the README's "Interrupted runs" section (its first bash block)."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Interrupted runs", 1)[1].split("\n## ", 1)[0]
+    block = re.search(r"```bash\n(.*?)\n```", section, re.S).group(1)
+    return [shlex.split(c) for c in block.strip().split("&&")]
 
 
-def _targets(wf):
-    """Everything of the scene: packings, tables, fits, theory, figures (with their data), report."""
-    return []
+def _workflow(path):
+    wf = copy_workflow(path)
+    cfg_path = wf / "config" / "config.yaml"
+    cfg = yaml.safe_load(cfg_path.read_text())
+    cfg["scenes"][SCENE] = TINY
+    cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    return wf
 
 
-def _outputs(wf):
-    return sorted(p.relative_to(wf) for p in (wf / "results").rglob("*") if p.is_file())
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    wf = _workflow(tmp_path_factory.mktemp("clean") / "wf")
+    run_snakemake(wf, "--config", f"scene={SCENE}")
+    return wf
 
 
-def test_kill_during_pack_then_rerun_matches_uninterrupted(tmp_path):
-    killed = copy_workflow(tmp_path / "killed")
-    clean = copy_workflow(tmp_path / "clean")
-    for wf in (killed, clean):
-        _configure(wf)
-    args = [sys.executable, "-m", "snakemake", "--cores", "2", *_targets(killed),
-            "--config", f"scene={SCENE}"]
-    proc = subprocess.Popen(args, cwd=killed, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
-    log = killed / "logs" / SCENE / "pack" / "seed1.log"
-    deadline = time.time() + 300
+def _alive(pgid) -> bool:
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except ProcessLookupError:
+        return False
+
+
+def _start(wf):
+    args = [sys.executable, "-m", "snakemake", "--cores", "2", "--config", f"scene={SCENE}"]
+    return subprocess.Popen(args, cwd=wf, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+
+
+def _wait_for(proc, path, text, timeout=300):
+    """Wait until ``path`` exists and holds ``text`` (a job has started)."""
+    deadline = time.time() + timeout
     while time.time() < deadline:
-        if log.exists() and "pack {" in log.read_text():
-            time.sleep(1.0)
-            break  # the pack job is running (a 5000-grain packing takes several seconds)
+        if path.exists() and text in path.read_text(errors="replace"):
+            return
         if proc.poll() is not None:
-            pytest.fail("snakemake finished before it could be killed")
-        time.sleep(0.05)
-    else:
-        os.killpg(proc.pid, signal.SIGKILL)
-        pytest.fail("no pack job started")
+            pytest.fail("snakemake finished before it could be interrupted")
+        time.sleep(0.02)
     os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    packing = killed / "results" / SCENE / "packings" / "seed1.h5"
-    assert not packing.exists(), "a killed pack job left an output that looks complete"
-    # the rerun: unlock (the killed run held the lock), then the same command
-    run_snakemake(killed, "--unlock", "--config", f"scene={SCENE}")
-    run_snakemake(killed, *_targets(killed), "--config", f"scene={SCENE}")
-    run_snakemake(clean, *_targets(clean), "--config", f"scene={SCENE}")
-    files = _outputs(clean)
-    assert files == _outputs(killed)
-    assert any(p.suffix == ".h5" for p in files)
-    for rel in files:
-        if rel.suffix == ".h5":
-            assert h5_differences(clean / rel, killed / rel) == [], rel
-        elif rel.suffix == ".json":
-            a = json.loads((clean / rel).read_text())
-            b = json.loads((killed / rel).read_text())
-            assert json_same(a, b), rel
-        elif rel.suffix == ".csv":  # the numbers each figure plots
-            assert (clean / rel).read_text() == (killed / rel).read_text(), rel
-    # no temporary files anywhere
-    assert not [p for p in (killed / "results").rglob(".*") if p.is_file()]
+    pytest.fail(f"{path} never showed {text!r}")
+
+
+def _interrupt(proc, kind):
+    if kind == "snakemake_sigkill":     # the orphaned pack jobs run on and finish
+        os.kill(proc.pid, signal.SIGKILL)
+    elif kind in ("group_sigkill", "figure_sigkill"):
+        os.killpg(proc.pid, signal.SIGKILL)
+    elif kind == "sigint_once":         # one Ctrl-C: the terminal signals the whole group
+        os.killpg(proc.pid, signal.SIGINT)
+    elif kind == "sigint_twice":
+        os.killpg(proc.pid, signal.SIGINT)
+        time.sleep(0.3)
+        if _alive(proc.pid):
+            os.killpg(proc.pid, signal.SIGINT)
+    proc.wait(timeout=300)
+    deadline = time.time() + 300
+    while _alive(proc.pid) and time.time() < deadline:   # orphans, if any, finish
+        time.sleep(0.1)
+
+
+def _no_partial_figures(wf, clean_wf):
+    """Every figure file under its final name is complete (the CSV equal to the clean run's)."""
+    for name in FIGURES:
+        base = wf / "results" / SCENE / "figures" / name
+        pdf, png, csv = (base.with_suffix(e) for e in (".pdf", ".png", ".csv"))
+        if pdf.exists():
+            data = pdf.read_bytes()
+            assert data[:5] == b"%PDF-" and b"%%EOF" in data[-64:], pdf
+        if png.exists():
+            Image.open(png).verify()
+        if csv.exists():
+            assert csv_same(csv, clean_wf / csv.relative_to(wf)), csv
+
+
+@pytest.mark.parametrize("kind", ["snakemake_sigkill", "group_sigkill", "sigint_once",
+                                  "sigint_twice", "figure_sigkill"])
+def test_interrupted_run_recovers_with_the_readme_command(tmp_path, clean, kind):
+    wf = _workflow(tmp_path / "wf")
+    proc = _start(wf)
+    if kind == "figure_sigkill":
+        _wait_for(proc, wf / "logs" / SCENE / "theory" / "isotropic.log", "converged=")
+        # the figure jobs start right after: kill as soon as one has written a log line
+        logs = [wf / "logs" / SCENE / n / f"{n}.log" for n in FIGURES]
+        deadline = time.time() + 300
+        while not any(p.exists() for p in logs) and time.time() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.5)
+    else:
+        _wait_for(proc, wf / "logs" / SCENE / "pack" / "seed1.log", "pack {")
+    _interrupt(proc, kind)
+    _no_partial_figures(wf, clean)
+    cmds = recovery_commands()
+    assert any("--rerun-incomplete" in c for c in cmds)
+    for cmd in cmds:
+        assert cmd[0] == "snakemake"
+        run_snakemake(wf, *[a for a in cmd[1:] if a not in ("--cores", "2")],
+                      "--config", f"scene={SCENE}")
+    diffs = [d for d in tree_differences(clean / "results" / SCENE, wf / "results" / SCENE)
+             if not re.search(r"(^|/)\.[^/]*\.tmp", d)]      # debris of a killed write
+    assert diffs == [], diffs

@@ -16,14 +16,13 @@ from PIL import Image
 
 from conftest import run_snakemake
 from edwards import stats
+from edwards.figure_specs import FIGURES
 from edwards.packing_io import read_packing
 from edwards.tables import read_tables
 from edwards.transport import read_theory
 
 pytestmark = pytest.mark.slow
 
-FIGURES = ("fig1_force_distribution", "fig2_force_network", "fig3_shear_ratio",
-           "fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z")
 _BUILD: dict = {}
 
 

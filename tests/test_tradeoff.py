@@ -18,7 +18,18 @@ from snakemake.utils import validate
 
 from conftest import ROOT, run_snakemake
 from edwards import tradeoff as T
-from edwards.config import check_scene
+from edwards.config import ConfigError, check_reuse, check_scene
+
+
+def _workflow_jobs():
+    """The workflow's job helper (rule names and benchmark paths live with the rules)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "workflow_jobs", ROOT / "workflow" / "rules" / "workflow_jobs.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
 
@@ -79,7 +90,8 @@ def test_shared_jobs_are_counted_in_full_in_total_and_not_in_own():
               "tradeoff_seeds2": {"seeds": [1, 2], "packings_from": "paper"},
               "tradeoff_theory_f5": {"seeds": [1, 2, 3], "packings_from": "paper",
                                      "tables_from": "paper"}}
-    jobs = T.scene_jobs("tradeoff_seeds2", scenes, "dem", "isotropic")
+    J = _workflow_jobs()
+    jobs = J.scene_jobs("tradeoff_seeds2", scenes, ["isotropic"], fits="tables")
     assert ("paper", "pack", "seed1") in jobs and ("paper", "pack", "seed3") not in jobs
     assert ("tradeoff_seeds2", "grains", "seed2") in jobs
     sec = {j: 10.0 if j[1] == "pack" else 1.0 for j in jobs}
@@ -89,7 +101,8 @@ def test_shared_jobs_are_counted_in_full_in_total_and_not_in_own():
     assert t["own"] == pytest.approx(5.0)
     assert t["reused"] == pytest.approx(20.0)
     assert t["by_rule"]["pack"] == pytest.approx(20.0)
-    jobs = T.scene_jobs("tradeoff_theory_f5", scenes, "theory", "isotropic")
+    assert J.benchmark_path(jobs[0]) == "benchmarks/paper/pack/seed1.tsv"
+    jobs = J.scene_jobs("tradeoff_theory_f5", scenes, ["isotropic"], fits=None)
     assert {j[0] for j in jobs if j[1] != "theory"} == {"paper"}
     assert not any(j[1] == "dem_fits" for j in jobs)
     with pytest.raises(KeyError, match="no benchmark"):
@@ -144,35 +157,37 @@ def test_every_generated_scene_passes_config_validation():
         one = {"scene": name, "scenes": {name: copy.deepcopy(sc)}}
         validate(one, SCHEMA)
         check_scene(name, one["scenes"][name], cfg["dem"], cfg["loadings"])
-        T.check_reuse(name, scenes)
+        check_reuse(name, scenes)
 
 
 def test_plan_refusals_name_the_setting():
     cfg = shipped_config()
-    tr = {"base": "paper", "knobs": {"seeds": {"settings": [{"n_seeds": 1}, {"n_seeds": 99}]}}}
+    tr = {"base": "paper", "loading": "isotropic",
+          "knobs": {"seeds": {"settings": [{"n_seeds": 1}, {"n_seeds": 99}]}}}
     with pytest.raises(T.TradeoffError, match=r"seeds.settings\[1\].*n_seeds = 99"):
         T.plan(tr, cfg["scenes"])
-    tr = {"base": "paper", "knobs": {"x": {"settings": [{"n_grain": 5}, {}]}}}
+    tr = {"base": "paper", "loading": "isotropic",
+          "knobs": {"x": {"settings": [{"n_grain": 5}, {}]}}}
     with pytest.raises(T.TradeoffError, match="unknown scene key 'n_grain'"):
         T.plan(tr, cfg["scenes"])
     with pytest.raises(T.TradeoffError, match="no such scene"):
-        T.plan({"base": "nope", "knobs": tr["knobs"]}, cfg["scenes"])
+        T.plan({"base": "nope", "loading": "isotropic", "knobs": tr["knobs"]}, cfg["scenes"])
     with pytest.raises(T.TradeoffError, match="empty"):
-        T.plan({"base": "paper", "knobs": {}}, cfg["scenes"])
+        T.plan({"base": "paper", "loading": "isotropic", "knobs": {}}, cfg["scenes"])
 
 
 def test_check_reuse_refuses_other_physics_or_foreign_seeds():
     cfg = shipped_config()
     paper = cfg["scenes"]["paper"]
     bad = {**copy.deepcopy(paper), "pressure": 1e-3, "packings_from": "paper"}
-    with pytest.raises(T.TradeoffError, match="pressure differs"):
-        T.check_reuse("x", {"paper": paper, "x": bad})
+    with pytest.raises(ConfigError, match="pressure differs"):
+        check_reuse("x", {"paper": paper, "x": bad})
     bad = {**copy.deepcopy(paper), "seeds": [1, 99], "packings_from": "paper"}
-    with pytest.raises(T.TradeoffError, match=r"seeds \[99\]"):
-        T.check_reuse("x", {"paper": paper, "x": bad})
+    with pytest.raises(ConfigError, match=r"seeds \[99\]"):
+        check_reuse("x", {"paper": paper, "x": bad})
     bad = {**copy.deepcopy(paper), "seeds": [1], "tables_from": "paper"}
-    with pytest.raises(T.TradeoffError, match="must equal"):
-        T.check_reuse("x", {"paper": paper, "x": bad})
+    with pytest.raises(ConfigError, match="must equal"):
+        check_reuse("x", {"paper": paper, "x": bad})
 
 
 # ----------------------------------------------------------------------------- workflow
@@ -220,8 +235,12 @@ def test_tiny_real_run_of_the_tradeoff_machinery(workflow_dir):
     run_snakemake(workflow_dir, "tradeoff", timeout=600)
     res = workflow_dir / "results" / "tradeoff"
     for name in ("tradeoff.csv", "tradeoff.md", "recommendation.md",
-                 "tradeoff_error_vs_time.pdf", "tradeoff_error_vs_time.png"):
+                 "tradeoff_error_vs_time.pdf", "tradeoff_error_vs_time.png",
+                 "tradeoff_error_vs_time.csv"):
         assert (res / name).stat().st_size > 0, name
+    # the figure's CSV is what it plots: every setting once per panel, errors >= the floor
+    plotted = pd.read_csv(res / "tradeoff_error_vs_time.csv")
+    assert len(plotted) == 3 * 8 and (plotted["y"] >= plotted["offset"]).all()
     df = pd.read_csv(res / "tradeoff.csv")
     assert len(df) == 8
     assert (df["time_total_s"] > 0).all() and (df["time_total_s"] >= df["time_own_s"]).all()

@@ -9,7 +9,8 @@ import re
 import pytest
 
 from conftest import run_snakemake
-from test_rule_figures import FIGURES, build_smoke
+from edwards.figure_specs import FIGURES
+from test_rule_figures import build_smoke
 
 pytestmark = pytest.mark.slow
 
@@ -82,11 +83,11 @@ def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
 def test_a_change_to_plotting_code_reruns_only_plotting(smoke_workflow):
     wf = smoke_workflow
     build_smoke(wf)
-    script = wf / "workflow/scripts/fig3_shear_ratio.py"
+    script = wf / "workflow/scripts/figure.py"
     original, st = script.read_text(), script.stat()
     try:
         script.write_text(original + "\n# an edit to the plotting code\n")
-        assert plan(wf, scene="smoke") == {"fig3_shear_ratio": 1, "all": 1}
+        assert plan(wf, scene="smoke") == {**{n: 1 for n in FIGURES}, "all": 1}
     finally:
         script.write_text(original)
         os.utime(script, ns=(st.st_atime_ns, st.st_mtime_ns))
@@ -110,14 +111,47 @@ def test_a_change_to_plotting_code_reruns_only_plotting(smoke_workflow):
             assert not has_fig_code and not has_rep_code, head
 
 
-def test_lint_has_nothing_on_the_figure_and_report_rules(workflow_dir):
+def test_lint_is_clean(workflow_dir):
     proc = run_snakemake(workflow_dir, "--lint", check=False)
     text = proc.stdout + proc.stderr
-    # snakefile-level lints (absolute paths, mixed rules and functions, ...) of these files
-    assert not re.search(r"Lints for snakefile .*(figures|report)\.smk", text), text[-3000:]
-    # rule-level: only the missing software environment, which the workflow declares nowhere
-    # (README set-up instead) -- see the lead's note
-    for block in re.split(r"\n(?=Lints for )", text):
-        if re.match(r"Lints for rule (fig\d|report)", block):
-            titles = re.findall(r"^    \* (.+?):?$", block, re.M)
-            assert titles == ["Specify a conda environment or container for each rule."], block
+    assert proc.returncode == 0, text[-3000:]
+    # no snakefile-level lint (absolute paths, mixed rules and functions, ...) and no
+    # rule-level lint (log, conda, params, ...) on any rule, generated figure rules included
+    assert "Lints for" not in text, text[-3000:]
+    assert "Congratulations, your workflow is in a good condition!" in text
+
+
+def _planned_outputs(wf, *targets, scene):
+    proc = run_snakemake(wf, "-n", *targets, "--config", f"scene={scene}")
+    lines = re.findall(r"^\s*output: (.*)$", proc.stdout, flags=re.M)
+    return [p.strip() for line in lines for p in line.split(",")]
+
+
+def test_a_reusing_scene_plans_no_pack_job_of_its_own(workflow_dir):
+    import yaml
+
+    cfg_path = workflow_dir / "config" / "config.yaml"
+    cfg = yaml.safe_load(cfg_path.read_text())
+    cfg["scenes"]["again"] = {**cfg["scenes"]["smoke"], "packings_from": "smoke",
+                              "fit": {"n_bootstrap": 50}}
+    cfg["scenes"]["same"] = {**cfg["scenes"]["smoke"], "tables_from": "smoke",
+                             "packings_from": "smoke"}
+    cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    for scene in ("again", "same"):
+        produced = _planned_outputs(workflow_dir, scene=scene)
+        packs = [p for p in produced if "/packings/" in p]
+        assert sorted(packs) == ["results/smoke/packings/seed1.h5",
+                                 "results/smoke/packings/seed2.h5"], packs
+        assert not [p for p in produced if p.startswith(f"results/{scene}/packings/")]
+        # the report reads the owner's pack benchmarks: no benchmark of its own is planned
+        assert not [p for p in produced if p.startswith(f"benchmarks/{scene}/pack/")]
+    same = _planned_outputs(workflow_dir, scene="same")
+    assert not [p for p in same if p.startswith("results/same/tables/seed")
+                or p == "results/same/tables/ensemble.h5"]
+
+
+def test_the_tradeoff_seeds_report_plans_no_duplicate_packings(workflow_dir):
+    produced = _planned_outputs(workflow_dir, "results/tradeoff_seeds2/report/report.md",
+                                scene="paper")
+    packs = [p for p in produced if "/packings/" in p]
+    assert packs and all(p.startswith("results/paper/packings/") for p in packs), packs

@@ -3,15 +3,28 @@
 A reproduction of P. T. Metzger and C. M. Donahue, "Elegance of disordered granular
 packings: a validation of Edwards' hypothesis", Phys. Rev. Lett. 94, 148001 (2005).
 
-Modules (flat, one concept each):
+Modules (flat, one concept each; :data:`MODULES` lists them and a test keeps it complete):
 
-- :mod:`edwards.dem`        DEM engine: seeded blocked packings of discs (linear springs, FIRE).
-- :mod:`edwards.packing_io` the packing HDF5 format (write atomically, read with validation).
-- :mod:`edwards.loads`      per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact tables.
-- :mod:`edwards.tables`     the merged ensemble tables (HDF5) and their pandas readers.
-- :mod:`edwards.stats`      histograms with resampling errors, sigma and beta fits, P_f features.
-- :mod:`edwards.transport`  the transport equation (eqs. 2-4), solved per mechanical loading.
-- :mod:`edwards.provenance` versions, git commit and parameters recorded in every output.
+- :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
+- :mod:`edwards.dem`           DEM engine: seeded blocked packings of discs (linear springs, FIRE).
+- :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
+- :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
+- :mod:`edwards.tables`        the grain and contact tables (HDF5) and their pandas readers.
+- :mod:`edwards.stats`         histograms with resampling errors, sigma and beta fits, P_f features.
+- :mod:`edwards.transport`     the transport equation (eqs. 2-4), solved per mechanical loading.
+- :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
+- :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
+- :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
+- :mod:`edwards.report`        the fit-parameter report (claims beside this run's values).
+- :mod:`edwards.tradeoff`      the speed-accuracy study: generated scenes and metrics.
+- :mod:`edwards.tradeoff_figure` its figure (error against time).
+- :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
+- :mod:`edwards.atomic`        the one atomic writer of every output.
+- :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
 """
 
 __version__ = "0.1.0"
+
+MODULES = ("config", "dem", "packing_io", "loads", "tables", "stats", "transport",
+           "results_io", "figures", "figure_specs", "report", "tradeoff", "tradeoff_figure",
+           "distances", "atomic", "provenance")

@@ -8,6 +8,7 @@ the offending value.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 
 #: Largest target pressure P/k accepted. In 2-D with f = k * overlap, the mean overlap is
@@ -24,6 +25,22 @@ DT_STABILITY_LIMIT = 2.0 / math.sqrt(12.0)
 #: Number of float64 rounding units (relative 2**-52) of the largest coordinate that one net
 #: force can be resolved to, measured on blocked packings (see README, "Precision floor").
 ROUNDING_UNITS = 4.0
+
+#: Scene and loading names: the wildcard pattern of every path (``results/<scene>/...``).
+NAME_PATTERN = r"[A-Za-z0-9_.-]+"
+
+#: Largest seed: numpy's generator takes any non-negative integer, but seeds are stored as
+#: int64 HDF5 attributes and table columns.
+SEED_MAX = 2**63 - 1
+
+#: Packing fraction used to estimate the cell side before packing (blocked packings of the
+#: paper's bidisperse range reach 0.82-0.84; the estimate only decides whether the interior
+#: left by the boundary layer is empty).
+PACKING_FRACTION_ESTIMATE = 0.84
+
+#: Scene keys that determine a packing (besides the seed and the shared ``dem:`` settings).
+DEM_KEYS = ("n_grains", "diameter_min", "diameter_max", "pressure", "force_tolerance",
+            "pressure_tolerance")
 
 
 class ConfigError(ValueError):
@@ -44,10 +61,42 @@ def precision_floor(n_grains: int, pressure: float, diameter_min: float, diamete
     with :math:`c` = :data:`ROUNDING_UNITS`. Dimensionless.
     """
     d_mean = 0.5 * (diameter_min + diameter_max)
-    d2_mean = (diameter_max**3 - diameter_min**3) / (3.0 * (diameter_max - diameter_min)) \
-        if diameter_max > diameter_min else diameter_min**2
+    d2_mean = _mean_d2(diameter_min, diameter_max)
     box = math.sqrt(n_grains * math.pi * d2_mean / (4.0 * packing_fraction))
     return ROUNDING_UNITS * 2.0**-52 * (0.5 * box) / (pressure * d_mean)
+
+
+def _mean_d2(diameter_min: float, diameter_max: float) -> float:
+    """<d^2> of diameters uniform in [min, max]."""
+    if diameter_max > diameter_min:
+        return (diameter_max**3 - diameter_min**3) / (3.0 * (diameter_max - diameter_min))
+    return diameter_min**2
+
+
+def interior_estimate(n_grains: int, diameter_min: float, diameter_max: float,
+                      boundary_width: float,
+                      packing_fraction: float = PACKING_FRACTION_ESTIMATE) -> float:
+    r"""Expected number of grains kept by a boundary layer of ``boundary_width`` mean diameters.
+
+    The cell side is :math:`L = \sqrt{N\pi\langle d^2\rangle/(4\phi)}`; centres fill the
+    square of side :math:`L - \langle d\rangle` uniformly, and a grain is kept iff its
+    centre is farther than :math:`w = b\langle d\rangle` from every wall, so about
+    :math:`N\,[(L - 2w)/(L - \langle d\rangle)]^2` grains remain (0 if :math:`L \le 2w`).
+    """
+    d_mean = 0.5 * (diameter_min + diameter_max)
+    box = math.sqrt(n_grains * math.pi * _mean_d2(diameter_min, diameter_max)
+                    / (4.0 * packing_fraction))
+    inner = box - 2.0 * boundary_width * d_mean
+    if inner <= 0:
+        return 0.0
+    return n_grains * min(1.0, inner / max(box - d_mean, 1e-300)) ** 2
+
+
+def check_name(kind: str, name) -> None:
+    """Refuse a scene or loading name that the wildcards of the output paths cannot match."""
+    if not isinstance(name, str) or re.fullmatch(NAME_PATTERN, name) is None:
+        raise ConfigError(f"{kind} name {name!r} does not match {NAME_PATTERN} (letters, "
+                          f"digits, '_', '.', '-'): its output paths could not be built")
 
 
 def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
@@ -77,6 +126,10 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
         raise ConfigError(f"{key('diameter_min')} = {dmin!r} is larger than "
                           f"{key('diameter_max')} = {dmax!r}")
     seeds = list(scene["seeds"])
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX:
+            raise ConfigError(f"{key('seeds')}: seed {s!r} is not an integer in [0, 2**63 - 1] "
+                              f"(seeds are stored as int64)")
     dup = sorted({s for s in seeds if seeds.count(s) > 1})
     if dup:
         raise ConfigError(f"{key('seeds')} = {seeds!r}: duplicate seeds {dup}")
@@ -103,6 +156,7 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     bw = scene["boundary_width"]
     if not (bw >= 0 and math.isfinite(bw)):
         raise ConfigError(f"{key('boundary_width')} = {bw!r}: must be >= 0")
+    _check_interior(key, scene)
     if dem is not None:
         dt = dem.get("dt_max", 0.5)
         if not (dt > 0) or dt >= DT_STABILITY_LIMIT:
@@ -116,11 +170,110 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
                                   f"`loadings:` (defined: {sorted(loadings)})")
 
 
+def _check_interior(key, scene: Mapping) -> None:
+    """Refuse a scene whose boundary layer leaves (about) fewer grains than a fit needs."""
+    n, bw = scene["n_grains"], scene["boundary_width"]
+    need = int(scene["fit"]["min_samples"]) if "fit" in scene else 1
+    kept = interior_estimate(n, scene["diameter_min"], scene["diameter_max"], bw)
+    if kept < need:
+        raise ConfigError(
+            f"{key('n_grains')} = {n} with {key('boundary_width')} = {bw!r}: the boundary "
+            f"layer leaves about {kept:.0f} interior grains, fewer than fit.min_samples = "
+            f"{need} (no population could be fitted); use more grains or a narrower "
+            f"boundary_width")
+
+
 def check_config(config: Mapping) -> Mapping:
-    """Check the chosen scene of a schema-validated config; return that scene's mapping."""
+    """Check a schema-validated config before any job: names, every scene, reuse keys.
+
+    Returns the mapping of the chosen scene (``config['scene']``). Raises
+    :class:`ConfigError` naming the key and the value.
+    """
     name = config["scene"]
     if name not in config["scenes"]:
         raise ConfigError(f"scene = {name!r} does not exist (defined: {sorted(config['scenes'])})")
-    scene = config["scenes"][name]
-    check_scene(name, scene, config.get("dem"), config.get("loadings"))
-    return scene
+    for lname in config.get("loadings", {}):
+        check_name("loading", lname)
+    for sname, scene in config["scenes"].items():
+        check_name("scene", sname)
+        check_scene(sname, scene, config.get("dem"), config.get("loadings"))
+    for sname in config["scenes"]:
+        check_reuse(sname, config["scenes"])
+    return config["scenes"][name]
+
+
+# ----------------------------------------------------------------------------- scene reuse
+def reuse_keys(base_name: str, base: Mapping, scene: Mapping) -> dict:
+    """``packings_from`` / ``tables_from`` entries for ``scene`` derived from ``base``.
+
+    Packings are reused iff every DEM key (:data:`DEM_KEYS`) is equal and the seeds are a
+    subset of the base's; tables iff, in addition, seeds (in order) and ``boundary_width``
+    are equal.
+    """
+    out = {}
+    if all(scene[k] == base[k] for k in DEM_KEYS) and set(scene["seeds"]) <= set(base["seeds"]):
+        out["packings_from"] = base_name
+        if list(scene["seeds"]) == list(base["seeds"]) and \
+                scene["boundary_width"] == base["boundary_width"]:
+            out["tables_from"] = base_name
+    return out
+
+
+def assign_reuse(base_name: str, base: Mapping, new: dict) -> None:
+    """Set ``packings_from`` / ``tables_from`` of the derived scenes ``new`` (in place).
+
+    Scenes are visited by decreasing number of seeds (the base first among equals); a scene
+    reuses the first *owner* visited before it (the base or a scene that makes its own
+    packings) with equal DEM keys and a superset of its seeds (:func:`reuse_keys`), else it
+    becomes an owner. So no scene reuses a scene that reuses another.
+    """
+    order = sorted(new, key=lambda n: (-len(new[n]["seeds"]), n))
+    owners = [(base_name, base)]
+    for name in order:
+        sc = new[name]
+        for oname, osc in owners:
+            keys = reuse_keys(oname, osc, sc)
+            if keys:
+                sc.update(keys)
+                break
+        else:
+            owners.append((name, sc))
+
+
+def check_reuse(name: str, scenes: Mapping) -> None:
+    """Raise :class:`ConfigError` unless scene ``name``'s ``packings_from``/``tables_from``
+    name an existing scene with the same DEM keys (and, for tables, the same seeds and
+    boundary width), and the source does not itself reuse another scene."""
+    sc = scenes[name]
+    for key in ("packings_from", "tables_from"):
+        src = sc.get(key)
+        if src is None:
+            continue
+        if src not in scenes:
+            raise ConfigError(f"scenes.{name}.{key} = {src!r}: no such scene "
+                              f"(defined: {sorted(scenes)})")
+        other = scenes[src]
+        if other.get("packings_from") or other.get("tables_from"):
+            raise ConfigError(f"scenes.{name}.{key} = {src!r}: that scene reuses another "
+                              f"scene itself; name the original")
+        bad = [k for k in DEM_KEYS if sc[k] != other[k]]
+        if bad:
+            raise ConfigError(f"scenes.{name}.{key} = {src!r}: {bad[0]} differs "
+                              f"({sc[bad[0]]!r} vs {other[bad[0]]!r})")
+        if not set(sc["seeds"]) <= set(other["seeds"]):
+            raise ConfigError(f"scenes.{name}.{key} = {src!r}: seeds "
+                              f"{sorted(set(sc['seeds']) - set(other['seeds']))} are not "
+                              f"seeds of {src!r}")
+        if key == "tables_from" and (list(sc["seeds"]) != list(other["seeds"]) or
+                                     sc["boundary_width"] != other["boundary_width"]):
+            raise ConfigError(f"scenes.{name}.tables_from = {src!r}: seeds and "
+                              f"boundary_width must equal those of {src!r}")
+
+
+def reuse_scene(scenes: Mapping, scene: str, what: str) -> str:
+    """The scene whose ``what`` ("packings" or "tables") scene ``scene`` uses: the one named
+    by its ``<what>_from`` key, else ``scene`` itself."""
+    if what not in ("packings", "tables"):
+        raise ValueError(f"what = {what!r}: 'packings' or 'tables'")
+    return scenes[scene].get(f"{what}_from") or scene
+

@@ -26,7 +26,8 @@ components :math:`f_x/\langle f_x\rangle` (the theory file stores :math:`P_x` ag
 :math:`f_x/\langle f\rangle`; :func:`rescale_by_mean` converts it); t in units of its mean
 within the population (for the theory: over all states).
 
-Fig. 2 window. A square of :data:`WINDOW_DIAMETERS` mean diameters in the corner
+Fig. 2 window. A square of ``window_diameters`` mean diameters (scene key
+``figures.window_diameters``) in the corner
 (x_min, y_min) of the cell (clipped to the cell), so the discarded boundary layer along two
 walls (shaded) and the walls themselves are in view. Contacts are drawn as lines between
 centres (a wall contact: from the centre to the wall) with line width proportional to the
@@ -45,6 +46,8 @@ import pandas as pd
 from . import stats
 from .atomic import atomic_path
 from .loads import boundary_length
+from .packing_io import WALL_IDS
+from .provenance import source_file  # noqa: F401  (re-exported: rules name code inputs with it)
 
 #: PRL single column width (inches) and the default figure height.
 COLUMN_WIDTH = 3.4
@@ -56,8 +59,8 @@ DEM_STYLE = dict(linestyle="-", linewidth=1.2)
 THEORY_STYLE = dict(linestyle="--", linewidth=1.2)
 #: Coordination numbers shown in figs. 4 and 5.
 Z_VALUES = (3, 4, 5)
-#: Fig. 2: side of the corner window in mean diameters, and line width per mean force (pt).
-WINDOW_DIAMETERS = 30.0
+#: Fig. 2: line width per mean contact force (pt); the window side is the scene's
+#: ``figures.window_diameters``.
 LINE_WIDTH_PER_MEAN_FORCE = 0.5
 #: Columns of every figure data frame.
 COLUMNS = ("panel", "curve", "x", "y", "yerr", "offset")
@@ -70,16 +73,6 @@ def theory_loading(loadings: Sequence[str]) -> str:
     if not loadings:
         raise ValueError("the scene lists no loading")
     return "isotropic" if "isotropic" in loadings else loadings[0]
-
-
-def source_file(module) -> str:
-    """The source file of an imported module: relative to the working directory when below
-    it, absolute otherwise (a workflow input, so editing that code makes its outputs stale)."""
-    import os
-
-    path = os.path.abspath(module.__file__)
-    rel = os.path.relpath(path)
-    return path if rel.startswith("..") else rel
 
 
 def apply_style() -> None:
@@ -141,7 +134,7 @@ def _seeds(df: pd.DataFrame) -> np.ndarray:
 
 
 def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theory, *,
-                 n_resample: int = 200, seed: int = 0) -> pd.DataFrame:
+                 n_resample: int, seed: int) -> pd.DataFrame:
     r"""Fig. 1 data: panels ``"P_f"`` (main) and ``"P_x"`` (inset), curves ``"DEM"``, ``"theory"``.
 
     DEM: :func:`edwards.stats.distributions` (unique contact rows of non-rattler interior
@@ -161,8 +154,8 @@ def _nonrattlers(grains: pd.DataFrame) -> pd.DataFrame:
     return grains.loc[~grains["rattler"].to_numpy(bool)]
 
 
-def shear_curves(grains: pd.DataFrame, theory, *, n_resample: int = 200,
-                 seed: int = 0) -> pd.DataFrame:
+def shear_curves(grains: pd.DataFrame, theory, *, n_resample: int,
+                 seed: int) -> pd.DataFrame:
     """Fig. 3 data: panel ``"P_s"``, curves ``"DEM"`` (interior non-rattlers, all Z) and
     ``"theory"`` (``P_s`` on ``s_edges``)."""
     g = _nonrattlers(grains)
@@ -202,8 +195,8 @@ def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, see
     return pd.concat(frames, ignore_index=True)
 
 
-def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int = 200,
-                      seed: int = 0) -> pd.DataFrame:
+def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
+                      seed: int) -> pd.DataFrame:
     r"""Fig. 4 data: panels ``"Z=3"``, ``"Z=4"``, ``"Z=5"``; curves ``"DEM"`` (histogram of s of
     interior non-rattlers with that Z) and ``"fit"`` (:func:`edwards.stats.ps_density` with
     :math:`\sigma = 1/Z`); ``offset`` is the vertical shift of the panel's curves."""
@@ -212,8 +205,8 @@ def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int = 200,
                  seed, False, fine)
 
 
-def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int = 200,
-                     seed: int = 0) -> pd.DataFrame:
+def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
+                     seed: int) -> pd.DataFrame:
     r"""Fig. 5 data: as :func:`shear_curves_by_z` for :math:`t/\langle t\rangle_Z` with the fits
     :func:`edwards.stats.pt_density`, :math:`\beta = 2Z - 4`."""
     fine = np.linspace(0.0, float(stats.PT_BINS[-1]), 201)[1:]
@@ -221,8 +214,7 @@ def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int = 200,
                  n_resample, seed, True, fine)
 
 
-def network_window(packing, boundary_width: float, window_diameters: float = WINDOW_DIAMETERS
-                   ) -> dict:
+def network_window(packing, boundary_width: float, window_diameters: float) -> dict:
     """Fig. 2 data: the grains and contacts of the corner window of one packing.
 
     Returns ``window`` (x0, x1, y0, y1), ``walls``, ``boundary`` (layer width in length units,
@@ -250,8 +242,8 @@ def network_window(packing, boundary_width: float, window_diameters: float = WIN
     p1 = np.empty_like(p0)
     grain_j = cj >= 0
     p1[grain_j] = pos[cj[grain_j]]
-    wall_pt = {-1: (walls[0], None), -2: (walls[1], None), -3: (None, walls[2]),
-               -4: (None, walls[3])}
+    wall_pt = {WALL_IDS["x_min"]: (walls[0], None), WALL_IDS["x_max"]: (walls[1], None),
+               WALL_IDS["y_min"]: (None, walls[2]), WALL_IDS["y_max"]: (None, walls[3])}
     for wid, (wxv, wyv) in wall_pt.items():
         m = cj == wid
         p1[m, 0] = wxv if wxv is not None else p0[m, 0]

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .packing_io import Packing, PackingFormatError
+from .packing_io import Packing, PackingFormatError, check_contacts  # noqa: F401
 
 #: Column order of the grain table (dtype per column).
 GRAIN_COLUMNS = {
@@ -108,27 +108,6 @@ def shape_variables(w_x: np.ndarray, w_y: np.ndarray) -> tuple[np.ndarray, np.nd
     with np.errstate(invalid="ignore", divide="ignore"):
         s = np.where(t > 0, (w_x - w_y) / np.where(t > 0, t, 1.0), np.nan)
     return t, s
-
-
-def check_contacts(packing: Packing, source: str = "<packing>") -> None:
-    """Raise :class:`PackingFormatError` naming ``source`` and the field if contacts are invalid."""
-    n = packing.n_grains
-    i = np.asarray(packing.contact_i)
-    j = np.asarray(packing.contact_j)
-    if "contact_threshold" not in packing.attrs:
-        raise PackingFormatError(f"{source}: attribute 'contact_threshold' is missing")
-    if i.size and (i.min() < 0 or i.max() >= n):
-        raise PackingFormatError(f"{source}: dataset 'contacts/i' holds grain ids outside "
-                                 f"[0, {n}) (min {i.min()}, max {i.max()})")
-    bad = ((j >= 0) & ((j >= n) | (j <= i))) | (j < -4)
-    if np.any(bad):
-        k = int(np.flatnonzero(bad)[0])
-        raise PackingFormatError(f"{source}: dataset 'contacts/j' row {k} = {int(j[k])} for i = "
-                                 f"{int(i[k])} (need i < j < {n}, or a wall id -1..-4)")
-    for name in ("force", "angle", "overlap"):
-        v = np.asarray(getattr(packing, f"contact_{name}"))
-        if not np.all(np.isfinite(v)):
-            raise PackingFormatError(f"{source}: dataset 'contacts/{name}' holds non-finite values")
 
 
 def contact_rows(packing: Packing) -> dict[str, np.ndarray]:

@@ -55,8 +55,10 @@ ATTRS = ("format_version", "seed", "n_grains", "pressure_target", "pressure",
          "fire_steps", "wall_seconds", "spring_constant", "protocol", "diameter_min",
          "diameter_max", "contact_threshold", "package_version")
 
-#: Wall ids used in ``contacts/j``.
+#: Wall ids used in ``contacts/j`` (the one definition: loads, tables and figures use it).
 WALL_IDS = {"x_min": -1, "x_max": -2, "y_min": -3, "y_max": -4}
+#: The lowest wall id.
+WALL_ID_MIN = min(WALL_IDS.values())
 
 
 class PackingFormatError(ValueError):
@@ -104,9 +106,11 @@ def write_packing(path: str | Path, packing: Packing) -> None:
 
 
 def read_packing(path: str | Path) -> Packing:
-    """Read a packing file, checking the format version and every documented field.
+    """Read a packing file, checking the format version, every documented field, the shapes
+    and the contacts' grain and wall ids (:func:`check_contacts`).
 
-    Raises :class:`PackingFormatError` naming the file and the first missing or bad field.
+    The one reader of packing files (tables, figures and the report use it). Raises
+    :class:`PackingFormatError` naming the file and the first missing or bad field.
     """
     path = Path(path)
     if not path.exists():
@@ -115,30 +119,46 @@ def read_packing(path: str | Path) -> Packing:
         f = h5py.File(path, "r")
     except OSError as exc:
         raise PackingFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
-    with f:
-        version = f.attrs.get("format_version")
-        if version is None:
-            raise PackingFormatError(f"{path}: attribute 'format_version' is missing")
-        if int(version) != FORMAT_VERSION:
-            raise PackingFormatError(
-                f"{path}: format_version {int(version)} is not the supported {FORMAT_VERSION}; "
-                f"regenerate it with this version of the package")
-        for name in ATTRS:
-            if name not in f.attrs:
-                raise PackingFormatError(f"{path}: attribute {name!r} is missing")
-        data = {}
-        try:
-            for name in DATASETS:
-                if name not in f:
-                    raise PackingFormatError(f"{path}: dataset {name!r} is missing")
-                data[name] = f[name][()]
-            for name in CONTACT_DATASETS:
-                if f"contacts/{name}" not in f:
-                    raise PackingFormatError(f"{path}: dataset 'contacts/{name}' is missing")
-                data[f"contact_{name}"] = f[f"contacts/{name}"][()]
-        except (OSError, KeyError) as exc:
-            raise PackingFormatError(f"{path}: truncated or corrupted ({exc})") from exc
-        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    try:
+        with f:
+            attrs, data = _read_fields(path, f)
+    except OSError as exc:
+        raise PackingFormatError(f"{path}: truncated or corrupted ({exc})") from exc
+    _check_shapes(path, attrs, data)
+    packing = Packing(attrs=attrs, **data)
+    check_contacts(packing, str(path))
+    return packing
+
+
+def _read_fields(path: Path, f: h5py.File) -> tuple[dict, dict]:
+    """Attributes and datasets of an open packing file, version and presence checked."""
+    version = f.attrs.get("format_version")
+    if version is None:
+        raise PackingFormatError(f"{path}: attribute 'format_version' is missing")
+    if int(version) != FORMAT_VERSION:
+        raise PackingFormatError(
+            f"{path}: format_version {int(version)} is not the supported {FORMAT_VERSION}; "
+            f"regenerate it with this version of the package")
+    for name in ATTRS:
+        if name not in f.attrs:
+            raise PackingFormatError(f"{path}: attribute {name!r} is missing")
+    data = {}
+    try:
+        for name in DATASETS:
+            if name not in f:
+                raise PackingFormatError(f"{path}: dataset {name!r} is missing")
+            data[name] = f[name][()]
+        for name in CONTACT_DATASETS:
+            if f"contacts/{name}" not in f:
+                raise PackingFormatError(f"{path}: dataset 'contacts/{name}' is missing")
+            data[f"contact_{name}"] = f[f"contacts/{name}"][()]
+    except (OSError, KeyError) as exc:
+        raise PackingFormatError(f"{path}: truncated or corrupted ({exc})") from exc
+    attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    return attrs, data
+
+
+def _check_shapes(path: Path, attrs: dict, data: dict) -> None:
     n = int(attrs["n_grains"])
     shapes = {"positions": (n, 2), "radii": (n,), "walls": (4,), "residual_force": (n, 2),
               "z": (n,), "rattler": (n,)}
@@ -151,4 +171,27 @@ def read_packing(path: str | Path) -> Packing:
         if data[f"contact_{name}"].shape != m:
             raise PackingFormatError(f"{path}: dataset 'contacts/{name}' has shape "
                                      f"{data[f'contact_{name}'].shape}, expected {m}")
-    return Packing(attrs=attrs, **data)
+
+
+def check_contacts(packing: Packing, source: str = "<packing>") -> None:
+    """Raise :class:`PackingFormatError` naming ``source`` and the field if contacts are invalid:
+    grain ids outside [0, N), a second id that is neither a larger grain id nor a wall id
+    (:data:`WALL_IDS`), non-finite forces, angles or overlaps, or no ``contact_threshold``."""
+    n = packing.n_grains
+    i = np.asarray(packing.contact_i)
+    j = np.asarray(packing.contact_j)
+    if "contact_threshold" not in packing.attrs:
+        raise PackingFormatError(f"{source}: attribute 'contact_threshold' is missing")
+    if i.size and (i.min() < 0 or i.max() >= n):
+        raise PackingFormatError(f"{source}: dataset 'contacts/i' holds grain ids outside "
+                                 f"[0, {n}) (min {i.min()}, max {i.max()})")
+    bad = ((j >= 0) & ((j >= n) | (j <= i))) | (j < WALL_ID_MIN)
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        raise PackingFormatError(f"{source}: dataset 'contacts/j' row {k} = {int(j[k])} for i = "
+                                 f"{int(i[k])} (need i < j < {n}, or a wall id "
+                                 f"{WALL_ID_MIN}..-1)")
+    for name in ("force", "angle", "overlap"):
+        v = np.asarray(getattr(packing, f"contact_{name}"))
+        if not np.all(np.isfinite(v)):
+            raise PackingFormatError(f"{source}: dataset 'contacts/{name}' holds non-finite values")

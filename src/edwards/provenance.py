@@ -42,6 +42,16 @@ def git_commit(path: str | Path | None = None) -> str:
         return "unknown"
 
 
+def source_file(module) -> str:
+    """The source file of an imported module: relative to the working directory when below
+    it, absolute otherwise (a workflow input, so editing that code makes its outputs stale)."""
+    import os
+
+    path = os.path.abspath(module.__file__)
+    rel = os.path.relpath(path)
+    return path if rel.startswith("..") else rel
+
+
 def h5_attrs(h5obj, params: dict | None = None) -> None:
     """Write versions, git commit and ``params`` (as JSON) into the attributes of ``h5obj``."""
     h5obj.attrs["package_version"] = __version__

@@ -79,7 +79,7 @@ THEORY_TOLERANCE = 0.10
 #: A Z population is "significant" above this fraction of the interior non-rattlers.
 SIGNIFICANT_FRACTION = 0.05
 Z_KEYS = ("3", "4", "5")
-#: Benchmark folders not named after their rule.
+#: Packing attributes listed in the report.
 PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fraction",
                  "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds", "n_rattlers")
 
@@ -304,7 +304,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping, *, scene: str,
     loads = list(theories)
     if figure_loading is None:
         figure_loading = "isotropic" if "isotropic" in loads else (loads[0] if loads else None)
-    mean_z, mean_z_ci = mean_z_interval(dem_fits["Z_count"])
+    _, mean_z_ci = mean_z_interval(dem_fits["Z_count"])
     pf = dem_fits["pf_features"]
     dem = {
         "n_packings": int(dem_fits["n_packings"]), "seeds": list(dem_fits["seeds"]),
@@ -314,8 +314,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping, *, scene: str,
         "n_nonrattlers": int(dem_fits["n_nonrattlers"]),
         "n_contacts": int(pf["n_contacts"]),
         "Z_count": dict(dem_fits["Z_count"]), "Z_fraction": dict(dem_fits["Z_fraction"]),
-        "mean_Z_nonrattler": dem_fits["mean_Z_nonrattler"], "mean_Z_check": mean_z,
-        "mean_Z_ci95": mean_z_ci,
+        "mean_Z_nonrattler": dem_fits["mean_Z_nonrattler"], "mean_Z_ci95": mean_z_ci,
         "resampled": dem_fits.get("resampled"), "n_bootstrap": dem_fits.get("n_bootstrap"),
         "sigma": {k: _dem_entry(e, False) for k, e in dem_fits["sigma"].items()},
         "beta": {k: _dem_entry(e, True) for k, e in dem_fits["beta"].items()},
@@ -325,7 +324,6 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping, *, scene: str,
         "packings": [dict(p) for p in packings],
         "protocol": packings[0].get("protocol") if packings else None,
     }
-    dem.pop("mean_Z_check")
     out = {
         "schema_version": SCHEMA_VERSION,
         "scene": scene,

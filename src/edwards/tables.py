@@ -8,7 +8,8 @@ Groups ``grains`` and ``contacts``, one 1-D dataset per column (columns and dtyp
 
 - grains: seed, grain (int64), x, y, diameter (float64), z (int64), rattler (bool),
   w_x, w_y, t, s, residual_force (float64; magnitude of the net force on the grain).
-- contacts: seed, grain, other (int64; other < 0 is a wall, -1 x_min, -2 x_max, -3 y_min,
+- contacts: seed, grain, other (int64; other < 0 is a wall, ids of
+  :data:`edwards.packing_io.WALL_IDS`: -1 x_min, -2 x_max, -3 y_min,
   -4 y_max), force, angle (radians in (-pi, pi], from the grain's centre), f_x, f_y
   (float64), unique (bool; see :mod:`edwards.loads`).
 

@@ -18,14 +18,15 @@ after their overrides (``tradeoff_n1000``, ``tradeoff_seeds2``, ``tradeoff_ftol1
 *is* the base scene (no new jobs). Generated scenes get ``loadings = [tradeoff.loading]`` and
 ``fit.n_bootstrap = tradeoff.n_bootstrap``.
 
-Reuse (Snakemake shares jobs only when paths coincide; :func:`assign_reuse`): a generated
+Reuse (Snakemake shares jobs only when paths coincide; :func:`edwards.config.assign_reuse`): a generated
 scene whose DEM keys (:data:`DEM_KEYS`) equal those of the base (or of another generated
 scene that makes its own packings) and whose seeds are a subset of that scene's gets
 ``packings_from: <that scene>`` (its ``grains`` jobs read those packings; no ``pack`` job);
 if in addition its seeds and ``boundary_width`` are equal it gets ``tables_from`` (its
 ``theory`` job reads that ensemble; no ``grains``/``merge`` jobs).
 
-Wall time (:func:`scene_jobs`, :func:`attribute_time`): the ``s`` column of the benchmark
+Wall time (:func:`attribute_time`; the jobs of a setting and their benchmark files are
+workflow knowledge, listed by the workflow's job helper): the ``s`` column of the benchmark
 file of every job a setting needs, *reused jobs counted at their full cost* (``time_total``:
 what a user who ran only this setting would wait, one core) and separately the jobs run for
 this setting alone (``time_own``: the marginal cost inside the study). DEM settings need
@@ -50,12 +51,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_path
+from .config import DEM_KEYS, ConfigError, assign_reuse
 from .distances import dem_densities, density_l1, l1_distance, theory_densities  # noqa: F401
 
-#: Scene keys that determine a packing (besides the seed and the shared `dem:` settings).
-DEM_KEYS = ("n_grains", "diameter_min", "diameter_max", "pressure", "force_tolerance",
-            "pressure_tolerance")
 #: Z populations compared (keys of dem_fits.json's ``sigma``/``beta``).
 Z_KEYS = ("3", "4", "5", "all")
 #: Short names of override keys in generated scene names, in this order.
@@ -68,7 +66,7 @@ THEORY_TOKENS = (("mode", "m"), ("fabric", "fab"), ("n_fabrics", "f"), ("n_loads
 PREFIX = "tradeoff_"
 
 
-class TradeoffError(ValueError):
+class TradeoffError(ConfigError):
     """A ``tradeoff:`` block that cannot be planned; the message names the knob and setting."""
 
 
@@ -143,73 +141,6 @@ def apply_overrides(base: Mapping, overrides: Mapping, *, where: str = "") -> di
     return sc
 
 
-def reuse_keys(base_name: str, base: Mapping, scene: Mapping) -> dict:
-    """``packings_from`` / ``tables_from`` entries for ``scene`` generated from ``base``.
-
-    Packings are reused iff every DEM key is equal and the seeds are a subset of the base's;
-    tables iff, in addition, seeds (in order) and ``boundary_width`` are equal.
-    """
-    out = {}
-    if all(scene[k] == base[k] for k in DEM_KEYS) and set(scene["seeds"]) <= set(base["seeds"]):
-        out["packings_from"] = base_name
-        if list(scene["seeds"]) == list(base["seeds"]) and \
-                scene["boundary_width"] == base["boundary_width"]:
-            out["tables_from"] = base_name
-    return out
-
-
-def assign_reuse(base_name: str, base: Mapping, new: dict) -> None:
-    """Set ``packings_from`` / ``tables_from`` of the generated scenes ``new`` (in place).
-
-    Scenes are visited by decreasing number of seeds (the base first among equals); a scene
-    reuses the first *owner* visited before it (the base or a generated scene that makes its
-    own packings) with equal DEM keys and a superset of its seeds (:func:`reuse_keys`), else
-    it becomes an owner. So e.g. a 4-seed p = 1e-4 scene at 4,000 grains reuses the 8-seed
-    4,000-grain scene's packings, and no scene reuses a scene that reuses another.
-    """
-    order = sorted(new, key=lambda n: (-len(new[n]["seeds"]), n))
-    owners = [(base_name, base)]
-    for name in order:
-        sc = new[name]
-        for oname, osc in owners:
-            keys = reuse_keys(oname, osc, sc)
-            if keys:
-                sc.update(keys)
-                break
-        else:
-            owners.append((name, sc))
-
-
-def check_reuse(name: str, scenes: Mapping) -> None:
-    """Raise :class:`TradeoffError` unless scene ``name``'s ``packings_from``/``tables_from``
-    name an existing scene with the same DEM keys (and, for tables, the same seeds and
-    boundary width), and the source does not itself reuse another scene."""
-    sc = scenes[name]
-    for key in ("packings_from", "tables_from"):
-        src = sc.get(key)
-        if src is None:
-            continue
-        if src not in scenes:
-            raise TradeoffError(f"scenes.{name}.{key} = {src!r}: no such scene "
-                                f"(defined: {sorted(scenes)})")
-        other = scenes[src]
-        if other.get("packings_from") or other.get("tables_from"):
-            raise TradeoffError(f"scenes.{name}.{key} = {src!r}: that scene reuses another "
-                                f"scene itself; name the original")
-        bad = [k for k in DEM_KEYS if sc[k] != other[k]]
-        if bad:
-            raise TradeoffError(f"scenes.{name}.{key} = {src!r}: {bad[0]} differs "
-                                f"({sc[bad[0]]!r} vs {other[bad[0]]!r})")
-        if not set(sc["seeds"]) <= set(other["seeds"]):
-            raise TradeoffError(f"scenes.{name}.{key} = {src!r}: seeds "
-                                f"{sorted(set(sc['seeds']) - set(other['seeds']))} are not "
-                                f"seeds of {src!r}")
-        if key == "tables_from" and (list(sc["seeds"]) != list(other["seeds"]) or
-                                     sc["boundary_width"] != other["boundary_width"]):
-            raise TradeoffError(f"scenes.{name}.tables_from = {src!r}: seeds and "
-                                f"boundary_width must equal those of {src!r}")
-
-
 def plan(tradeoff: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
     """Generated scenes and the rows of the study.
 
@@ -228,12 +159,12 @@ def plan(tradeoff: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
     ``reference`` (bool), ``reference_scene``, ``kind`` ("theory" if only theory keys
     change, else "dem"), ``note``.
     """
-    base_name = tradeoff.get("base", "paper")
+    base_name = tradeoff["base"]
     if base_name not in scenes:
         raise TradeoffError(f"tradeoff.base = {base_name!r}: no such scene "
                             f"(defined: {sorted(scenes)})")
     base = scenes[base_name]
-    loading = tradeoff.get("loading", "isotropic")
+    loading = tradeoff["loading"]
     n_boot = tradeoff.get("n_bootstrap")
     knobs = tradeoff.get("knobs") or {}
     if not knobs:
@@ -297,30 +228,7 @@ def _label_value(v):
     return f"{v:g}" if isinstance(v, float) else str(v)
 
 
-# ----------------------------------------------------------------------------- jobs, time
-def scene_jobs(scene_name_: str, scenes: Mapping, kind: str, loading: str) -> list[tuple[str, str, str]]:
-    """Benchmark jobs ``(scene_of_job, rule, job)`` a setting needs, reuse resolved.
-
-    ``job`` is the benchmark file stem (``seed<k>``, ``ensemble``, ``dem_fits``, the loading).
-    The benchmark file is ``benchmarks/<scene_of_job>/<rule>/<job>.tsv``.
-    """
-    sc = scenes[scene_name_]
-    p_scene = sc.get("packings_from") or scene_name_
-    t_scene = sc.get("tables_from") or scene_name_
-    seeds = list(scenes[t_scene]["seeds"])
-    jobs = [(p_scene, "pack", f"seed{s}") for s in seeds]
-    jobs += [(t_scene, "grains", f"seed{s}") for s in seeds]
-    jobs.append((t_scene, "merge", "ensemble"))
-    if kind != "theory":
-        jobs.append((t_scene, "dem_fits", "dem_fits"))
-    jobs.append((scene_name_, "theory", loading))
-    return jobs
-
-
-def benchmark_path(job: tuple[str, str, str]) -> str:
-    return "benchmarks/{}/{}/{}.tsv".format(*job)
-
-
+# ----------------------------------------------------------------------------- time
 def read_benchmark_seconds(path, column: str = "s") -> float:
     """Seconds of a Snakemake benchmark file, summed over repeats: ``s`` (wall, the default)
     or ``cpu_time`` (user + system CPU seconds: on a shared machine the wall time includes
@@ -348,16 +256,6 @@ def attribute_time(jobs: Sequence[tuple[str, str, str]], seconds: Mapping, owner
     for j in jobs:
         by_rule[j[1]] = by_rule.get(j[1], 0.0) + float(seconds[j])
     return {"total": total, "own": own, "reused": total - own, "by_rule": by_rule}
-
-
-def source_file(module=None) -> str:
-    """Source file of ``module`` (default: this one), relative to the working directory when
-    below it (a workflow input: editing the metrics reruns the table)."""
-    import os
-
-    path = os.path.abspath((module or __import__(__name__, fromlist=["x"])).__file__)
-    rel = os.path.relpath(path)
-    return path if rel.startswith("..") else rel
 
 
 # ----------------------------------------------------------------------------- accuracy
@@ -562,73 +460,3 @@ def recommendation_text(records: Sequence[Mapping], targets=TARGETS) -> str:
               "17,000 grains). With fewer than 5 packings the intervals come from a bootstrap "
               "over grains, which ignores correlations within a packing and is too narrow.", ""]
     return "\n".join(lines)
-
-
-# ----------------------------------------------------------------------------- the figure
-#: Panels of the figure: (DEM column, theory column, y label).
-PANELS = (("dsigma_4", "dsigma_theory", "|Δσ| (DEM: Z = 4; theory knobs: theory σ)"),
-          ("dbeta_4", "dbeta_theory", "|Δβ| (DEM: Z = 4; theory knobs: theory β)"),
-          ("l1_P_f", "l1_P_f", "L1 distance of P_f"))
-
-
-def plot_error_vs_time(df, base: str, paths: Sequence[str]) -> None:
-    """Error against wall time, one curve per knob, the base scene marked (star).
-
-    DEM knobs: x = total single-core time of the setting (reused jobs counted in full).
-    Theory knobs (dashed): x = the theory job alone (the packings are shared). The
-    reference of each knob has error 0 and is drawn on the dotted floor (open marker), as
-    are errors below the floor (1e-4 of the panel's largest error).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 4.3),
-                             layout="constrained")
-    for ax, (dem_col, th_col, ylabel) in zip(axes, PANELS):
-        floor = None
-        vals = []
-        for _, r in df.iterrows():
-            col = th_col if r["kind"] == "theory" else dem_col
-            v = r.get(col)
-            if v is not None and np.isfinite(v) and abs(v) > 0:
-                vals.append(abs(v))
-        # errors far below the others (e.g. force tolerance 1e-6 vs 1e-9) sit on the floor
-        floor = max(min(vals) / 3.0, 1e-4 * max(vals)) if vals else 1e-4
-        for i, (knob, g) in enumerate(df.groupby("knob", sort=False)):
-            theory = g["kind"].iloc[0] == "theory"
-            col = th_col if theory else dem_col
-            x = (g["time_theory_s"] if theory else g["time_total_s"]).to_numpy(float) / 60.0
-            y = np.abs(g[col].to_numpy(float))
-            y = np.where(np.isfinite(y) & (y > floor), y, floor)
-            order = np.argsort(x)
-            label = f"{knob} (x: theory only)" if theory else knob
-            line, = ax.plot(x[order], y[order], "--" if theory else "-", marker="o", ms=4,
-                            label=label, color=f"C{i}")
-            ref = g["reference"].to_numpy(bool)
-            ax.plot(x[ref], y[ref], "o", mfc="white", color=line.get_color(), ms=7)
-            for xi, yi, lab in zip(x[order], y[order], g["short"].to_numpy()[order]):
-                ax.annotate(str(lab), (xi, yi), fontsize=6, xytext=(3, 3),
-                            textcoords="offset points")
-            b = (g["scene"] == base).to_numpy()
-            ax.plot(x[b], y[b], "*", color="k", ms=11, zorder=5,
-                    label="paper scene" if i == 0 else None)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("wall time (min, one core)")
-        ax.set_ylabel(ylabel)
-        ax.axhline(floor, color="0.7", lw=0.8, ls=":")
-    handles, labels = [], []
-    for ax in axes:
-        for h, l in zip(*ax.get_legend_handles_labels()):
-            if l not in labels:
-                handles.append(h)
-                labels.append(l)
-    fig.legend(handles, labels, fontsize=7, loc="outside lower center", ncol=len(labels))
-    fig.suptitle("Error against the most expensive setting of each knob (open: reference; "
-                 "dotted: floor for zero or tiny errors; star: paper scene)", fontsize=9)
-    for p in paths:
-        with atomic_path(p) as tmp:
-            fig.savefig(tmp, dpi=150, format=Path(p).suffix.lstrip("."))
-    plt.close(fig)

@@ -3,17 +3,10 @@
 
 import edwards.figures
 import edwards.report
+from edwards.provenance import source_file
 
 
-REPORT_CODE = edwards.figures.source_file(edwards.report)
-# the declared benchmark inputs: every upstream job of the scene
-REPORT_BENCHMARKS = lambda w: (
-    expand("benchmarks/{scene}/{rule}/seed{seed}.tsv", scene=w.scene, rule=("pack", "grains"),
-           seed=scene_seeds(w.scene))
-    + [f"benchmarks/{w.scene}/merge/ensemble.tsv", f"benchmarks/{w.scene}/dem_fits/dem_fits.tsv"]
-    + expand("benchmarks/{scene}/theory/{loading}.tsv", scene=w.scene,
-             loading=scene_cfg(w.scene)["loadings"])
-)
+REPORT_CODE = source_file(edwards.report)
 
 
 rule report:
@@ -21,7 +14,9 @@ rule report:
         fits="results/{scene}/tables/dem_fits.json",
         theory=lambda w: theory_files(w.scene),
         packings=lambda w: packing_files(w.scene),
-        benchmarks=REPORT_BENCHMARKS,
+        # every upstream job, in the folder of the scene that runs it (reuse resolved); the
+        # timing table reads exactly these files
+        benchmarks=lambda w: scene_benchmarks(w.scene),
         code=REPORT_CODE,
     output:
         md=report(

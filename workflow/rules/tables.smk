@@ -45,7 +45,7 @@ rule merge:
 
 rule dem_fits:
     input:
-        lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/ensemble.h5",
+        lambda w: ensemble_file(w.scene),
     output:
         "results/{scene}/tables/dem_fits.json",
     log:
@@ -67,5 +67,5 @@ rule dem_fits:
 
 
 TARGET_HOOKS.append(
-    lambda scene: [f"results/{scene}/tables/ensemble.h5", f"results/{scene}/tables/dem_fits.json"]
+    lambda scene: [ensemble_file(scene), f"results/{scene}/tables/dem_fits.json"]
 )

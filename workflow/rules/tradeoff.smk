@@ -5,12 +5,16 @@
 # packings / tables (keys `packings_from` / `tables_from`, resolved by `reuse_scene`).
 #
 #   snakemake --cores 2 tradeoff      # results/tradeoff/{tradeoff.csv,.md,recommendation.md,
-#                                     #   tradeoff_error_vs_time.pdf,.png}
+#                                     #   tradeoff_error_vs_time.pdf,.png,.csv}
+
+import edwards.figures
+import edwards.tradeoff_figure
+from edwards.provenance import source_file
 
 rule tradeoff_table:
     input:
         unpack(_tradeoff_inputs),
-        code=_tradeoff.source_file(),
+        code=source_file(_tradeoff),
     output:
         csv="results/tradeoff/tradeoff.csv",
         md="results/tradeoff/tradeoff.md",
@@ -21,7 +25,7 @@ rule tradeoff_table:
         "benchmarks/tradeoff/tradeoff_table.tsv"
     params:
         rows=lambda w: _tradeoff_study(),
-        base=TRADEOFF_CFG.get("base", "paper"),
+        base=TRADEOFF_CFG["base"],
         loading=TRADEOFF_LOADING,
     threads: 1
     conda:
@@ -38,16 +42,18 @@ rule tradeoff_table:
 rule tradeoff_figure:
     input:
         csv="results/tradeoff/tradeoff.csv",
-        code=_tradeoff.source_file(),
+        code=[source_file(edwards.tradeoff_figure), source_file(edwards.figures)],
     output:
         pdf="results/tradeoff/tradeoff_error_vs_time.pdf",
         png="results/tradeoff/tradeoff_error_vs_time.png",
+        data="results/tradeoff/tradeoff_error_vs_time.csv",
     log:
         "logs/tradeoff/tradeoff_figure.log",
     benchmark:
         "benchmarks/tradeoff/tradeoff_figure.tsv"
     params:
-        base=TRADEOFF_CFG.get("base", "paper"),
+        base=TRADEOFF_CFG["base"],
+        base_scene=lambda w: scene_cfg(TRADEOFF_CFG["base"]),
     threads: 1
     conda:
         "../../environment.yml"

@@ -81,17 +81,25 @@ $defs:
       seeds:
         type: array
         minItems: 1
-        items: {type: integer, minimum: 0}
-        description: One packing per seed.
+        items: {type: integer, minimum: 0, maximum: 9223372036854775807}
+        description: "One packing per seed; integers in [0, 2**63 - 1] (stored as int64)."
       pressure: {type: number, default: 1.0e-4, description: Target pressure P/k.}
       force_tolerance: {type: number, default: 1.0e-9, description: "Blocked: max |net force| / mean contact force."}
       pressure_tolerance: {type: number, default: 1.0e-6, description: "Blocked: |P/pressure - 1|."}
-      boundary_width: {type: number, minimum: 0, default: 4.0, description: Discarded layer along each wall, in mean diameters.}
+      boundary_width: {type: number, minimum: 0, default: 4.0, description: "Discarded layer along each wall, in mean diameters of the packing's grains."}
       loadings:
         type: array
         items: {type: string}
         default: [isotropic]
         description: Names of loadings (keys of the top-level `loadings`) to solve the theory for.
+      figures:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: Settings of the figures (edwards.figure_specs); the resampling seed is fit.seed.
+        properties:
+          n_resample: {type: integer, minimum: 2, default: 200, description: "Bootstrap resamples of packings (or grains) for the one-standard-error band of every DEM curve."}
+          window_diameters: {type: number, exclusiveMinimum: 0, default: 30.0, description: "Fig. 2: side of the corner window, in mean diameters."}
       theory:
         type: object
         default: {}

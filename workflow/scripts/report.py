@@ -2,12 +2,12 @@
 
 import glob
 import logging
-from pathlib import Path
 
 import h5py
 
 from edwards import atomic, report
 from edwards.provenance import git_commit, versions
+from edwards.results_io import read_dem_fits
 from edwards.transport import read_theory
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.WARNING, filemode="w",
@@ -16,11 +16,9 @@ log = logging.getLogger("report")
 log.setLevel(logging.INFO)
 
 try:
-    import json
-
     p = snakemake.params
     scene = snakemake.wildcards.scene
-    dem_fits = json.loads(Path(snakemake.input.fits).read_text())
+    dem_fits = read_dem_fits(snakemake.input.fits)
     theories, commits = {}, {}
     for path in snakemake.input.theory:
         r = read_theory(path)

@@ -1,18 +1,24 @@
 """Rule `tradeoff_figure`: tradeoff.csv -> error against wall time, one curve per knob
-(edwards.tradeoff.plot_error_vs_time)."""
+(edwards.tradeoff_figure), written through the figure helpers (PDF, PNG, CSV, provenance)."""
 
 import logging
 
 import pandas as pd
 
-from edwards import tradeoff
+from edwards import figures, tradeoff_figure
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",
                     format="%(asctime)s %(levelname)s %(message)s")
 try:
-    df = pd.read_csv(snakemake.input.csv, keep_default_na=True)
-    tradeoff.plot_error_vs_time(df, snakemake.params.base, [snakemake.output.pdf,
-                                                             snakemake.output.png])
+    p = snakemake.params
+    data = tradeoff_figure.error_vs_time_data(pd.read_csv(snakemake.input.csv), p.base)
+    fig = tradeoff_figure.new_tradeoff_figure()
+    tradeoff_figure.plot_error_vs_time(fig, data)
+    figures.write_outputs(
+        fig, data, snakemake.output.pdf, snakemake.output.png, snakemake.output.data,
+        title="Speed against accuracy: error against wall time, one curve per knob",
+        provenance=figures.provenance("tradeoff", p.base_scene, base=p.base,
+                                      table=snakemake.input.csv))
 except Exception:
     logging.getLogger("tradeoff_figure").exception("tradeoff_figure failed")
     raise

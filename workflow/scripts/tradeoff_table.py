@@ -1,12 +1,12 @@
 """Rule `tradeoff_table`: theory files, DEM fits, ensembles and benchmarks of every setting
 -> results/tradeoff/tradeoff.csv, tradeoff.md, recommendation.md (edwards.tradeoff)."""
 
-import json
 import logging
 
 import pandas as pd
 
 from edwards import atomic, tradeoff
+from edwards.results_io import read_dem_fits
 from edwards.tables import read_tables
 from edwards.transport import read_theory
 
@@ -17,16 +17,14 @@ log = logging.getLogger("tradeoff_table")
 try:
     rows = list(snakemake.params.rows)
     theory = {p: read_theory(p) for p in {r["theory"] for r in rows}}
-    fits = {p: json.loads(open(p).read()) for p in {r["fits"] for r in rows if r["fits"]}}
+    fits = {p: read_dem_fits(p) for p in {r["fits"] for r in rows if r["fits"]}}
     densities = {}
     for p in sorted({r["ensemble"] for r in rows if r["ensemble"]}):
         densities[p] = tradeoff.dem_densities(*read_tables(p))
         log.info("densities of %s", p)
-    seconds = {tuple(j): tradeoff.read_benchmark_seconds(tradeoff.benchmark_path(tuple(j)))
-               for r in rows for j in r["jobs"]}
-    cpu = {tuple(j): tradeoff.read_benchmark_seconds(tradeoff.benchmark_path(tuple(j)),
-                                                     "cpu_time")
-           for r in rows for j in r["jobs"]}
+    bench = {tuple(j): b for r in rows for j, b in zip(r["jobs"], r["benchmarks"])}
+    seconds = {j: tradeoff.read_benchmark_seconds(b) for j, b in bench.items()}
+    cpu = {j: tradeoff.read_benchmark_seconds(b, "cpu_time") for j, b in bench.items()}
     records = tradeoff.study_table(rows, theory, fits, densities, seconds, cpu)
     df = pd.DataFrame(records)
     with atomic.atomic_path(snakemake.output.csv) as tmp:

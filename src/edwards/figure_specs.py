@@ -1,0 +1,183 @@
+r"""The paper's figures as data: one :class:`FigureSpec` per figure, in :data:`SPECS`.
+
+A specification names the inputs a figure reads (kinds of :data:`INPUT_KINDS`, each read by
+its checked reader in :func:`load_inputs`), a *data* function (inputs and the scene's
+validated settings -> what is drawn, the tidy frame written as ``<name>.csv`` and extra
+provenance), a *plot* function (Axes, what is drawn, inputs), the title stored in the file
+metadata, the caption of the HTML report and the figure height. The workflow generates one
+rule per entry (``workflow/rules/figures.smk``) and runs one generic script
+(``workflow/scripts/figure.py``) that calls :func:`render`.
+
+Adding a figure: one entry in :data:`SPECS`, a plotting (and data) function in
+:mod:`edwards.figures`, one test.
+
+Settings read from the scene: ``figures.n_resample`` (bootstrap resamples of every DEM
+band), ``fit.seed`` (their seed), ``figures.window_diameters`` and ``boundary_width``
+(fig. 2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import pandas as pd
+
+from . import figures
+
+#: What a figure can read: the scene's ensemble tables, the theory file of the figures'
+#: loading, ``dem_fits.json``, and the first packing of the scene.
+INPUT_KINDS = ("tables", "theory", "fits", "packing")
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure. ``data(inputs, scene) -> (drawn, frame, provenance)``;
+    ``plot(ax, drawn, inputs)``; ``inputs`` a tuple of :data:`INPUT_KINDS`."""
+
+    name: str
+    inputs: tuple[str, ...]
+    data: Callable
+    plot: Callable
+    title: str
+    caption: str
+    height: float = figures.FIG_HEIGHT
+
+    def __post_init__(self):
+        bad = [k for k in self.inputs if k not in INPUT_KINDS]
+        if bad:
+            raise ValueError(f"figure {self.name}: unknown input kind(s) {bad} "
+                             f"(known: {INPUT_KINDS})")
+
+
+def _resampling(scene: Mapping) -> dict:
+    return {"n_resample": int(scene["figures"]["n_resample"]), "seed": int(scene["fit"]["seed"])}
+
+
+def _fig1_data(inp, scene):
+    grains, contacts = inp["tables"]
+    df = figures.force_curves(grains, contacts, inp["theory"], **_resampling(scene))
+    return df, df, {"theory_loading": inp["theory"].loading}
+
+
+def _fig2_data(inp, scene):
+    packing = inp["packing"]
+    net = figures.network_window(packing, scene["boundary_width"],
+                                 scene["figures"]["window_diameters"])
+    return net, figures.network_frame(net), {
+        "packing": inp["paths"]["packing"], "seed": int(packing.attrs["seed"]),
+        "window": [float(v) for v in net["window"]]}
+
+
+def _fig3_data(inp, scene):
+    df = figures.shear_curves(inp["tables"][0], inp["theory"], **_resampling(scene))
+    return df, df, {"theory_loading": inp["theory"].loading}
+
+
+def _free(inp, q):
+    return {f"free_{q}": {k: inp["fits"][q][k]["value"] for k in ("3", "4", "5")
+                          if k in inp["fits"][q]}}
+
+
+def _fig4_data(inp, scene):
+    df = figures.shear_curves_by_z(inp["tables"][0], **_resampling(scene))
+    return df, df, _free(inp, "sigma")
+
+
+def _fig5_data(inp, scene):
+    df = figures.load_curves_by_z(inp["tables"][0], **_resampling(scene))
+    return df, df, _free(inp, "beta")
+
+
+SPECS: dict[str, FigureSpec] = {s.name: s for s in (
+    FigureSpec(
+        "fig1_force_distribution", ("tables", "theory"), _fig1_data,
+        lambda ax, d, inp: figures.plot_force_distribution(ax, d),
+        "Fig. 1: contact force distribution P_f(f), inset P_x(f_x)",
+        r"""**Fig. 1** (paper's Fig. 1). Distribution of contact force magnitudes :math:`P_f(f)`,
+:math:`f` in units of the mean contact force, on a semilogarithmic axis (main graph), and of
+the Cartesian component :math:`P_x(f_x)`, :math:`f_x/\langle f_x\rangle` (inset). Solid: DEM
+(each force-bearing contact of the interior non-rattler grains counted once; the band is one
+bootstrap standard error per bin). Dashed: the theory, the numerical solution of the
+transport equation for the isotropic loading (or the scene's first loading)."""),
+    FigureSpec(
+        "fig2_force_network", ("packing",), _fig2_data,
+        lambda ax, d, inp: figures.plot_force_network(ax, d),
+        "Fig. 2: portion of a DEM packing, line width proportional to contact force",
+        r"""**Fig. 2** (paper's Fig. 2). A corner of one DEM packing (the scene's first seed): a
+window of up to ``figures.window_diameters`` mean diameters at the corner (x_min, y_min) of
+the cell. Grains are drawn as discs (rattlers white), each contact as a line between centres
+(to the wall for a wall contact) whose width is proportional to its force. The shaded band,
+bounded by the dashed line, is the boundary layer (``boundary_width`` mean diameters along
+each wall) whose grains are discarded from the statistics; the thick black lines are the
+hard walls.""", height=figures.COLUMN_WIDTH),
+    FigureSpec(
+        "fig3_shear_ratio", ("tables", "theory"), _fig3_data,
+        lambda ax, d, inp: figures.plot_shear_ratio(ax, d),
+        "Fig. 3: distribution of the shear ratio P_s(s)",
+        r"""**Fig. 3** (paper's Fig. 3). Distribution :math:`P_s(s)` of :math:`s = (w_x - w_y)/t`,
+the shear borne by single grains. Solid: DEM (interior non-rattler grains, all Z; band = one
+bootstrap standard error). Dashed: the theory (transport equation, isotropic loading). The
+paper fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
+:math:`\sigma = 1/4`; this run's fitted values are in ``report.md``."""),
+    FigureSpec(
+        "fig4_shear_ratio_by_Z", ("tables", "fits"), _fig4_data,
+        lambda ax, d, inp: figures.plot_shear_ratio_by_z(ax, d, inp["fits"]["sigma"]),
+        "Fig. 4: P_s(s) by coordination number Z with sigma = 1/Z",
+        r"""**Fig. 4** (paper's Fig. 4). :math:`P_s(s)` of the DEM segregated by coordination
+number :math:`Z = 3, 4, 5` (shifted vertically for clarity; thin grey lines mark each
+curve's zero). Solid: DEM with bootstrap band. Dashed: the one-parameter fit
+:math:`P_s(s) \propto \cos(\pi s/2)\, e^{-s^2/2\sigma^2}` with :math:`\sigma = 1/Z`. The
+legend gives the free (maximum-likelihood) :math:`\sigma` of each population with its
+bootstrap 95% interval.""", height=3.4),
+    FigureSpec(
+        "fig5_hydrostatic_load_by_Z", ("tables", "fits"), _fig5_data,
+        lambda ax, d, inp: figures.plot_hydrostatic_load_by_z(ax, d, inp["fits"]["beta"]),
+        "Fig. 5: P_t(t) by coordination number Z with beta = 2Z - 4",
+        r"""**Fig. 5** (paper's Fig. 5). Distribution :math:`P_t(t)` of the hydrostatic load
+:math:`t = w_x + w_y` (in units of its mean within each population) of the DEM grains
+segregated by :math:`Z = 3, 4, 5` (shifted vertically). Solid: DEM with bootstrap band.
+Dashed: :math:`P_t(t) \propto t^{\beta-1} e^{-\beta t}` with :math:`\beta = 2Z - 4`
+(normalised). The legend gives the free (maximum-likelihood) :math:`\beta` with its
+bootstrap 95% interval.""", height=3.4),
+)}
+
+#: The figure names, in order: the one list the workflow and the tests use.
+FIGURES = tuple(SPECS)
+
+
+def load_inputs(paths: Mapping[str, str]) -> dict:
+    """Read each input through its checked reader: ``tables`` -> (grains, contacts) frames
+    (:func:`edwards.tables.read_tables`), ``theory`` -> TransportResult
+    (:func:`edwards.transport.read_theory`), ``fits`` -> mapping
+    (:func:`edwards.results_io.read_dem_fits`), ``packing`` -> Packing
+    (:func:`edwards.packing_io.read_packing`, contact ids checked). ``paths`` is kept under
+    ``"paths"``."""
+    from .packing_io import read_packing
+    from .results_io import read_dem_fits
+    from .tables import read_tables
+    from .transport import read_theory
+
+    readers = {"tables": read_tables, "theory": read_theory, "fits": read_dem_fits,
+               "packing": read_packing}
+    out = {"paths": {k: str(v) for k, v in paths.items()}}
+    for kind, path in paths.items():
+        out[kind] = readers[kind](path)
+    return out
+
+
+def render(name: str, paths: Mapping[str, str], scene_name: str, scene: Mapping,
+           pdf, png, csv) -> pd.DataFrame:
+    """Read the inputs of figure ``name``, draw it and write PDF, PNG (provenance in the
+    metadata) and CSV (the plotted frame) atomically; return the frame."""
+    spec = SPECS[name]
+    missing = [k for k in spec.inputs if k not in paths]
+    if missing:
+        raise ValueError(f"figure {name}: input(s) {missing} not given")
+    inp = load_inputs({k: paths[k] for k in spec.inputs})
+    drawn, frame, extra = spec.data(inp, scene)
+    fig, ax = figures.new_figure(height=spec.height)
+    spec.plot(ax, drawn, inp)
+    figures.write_outputs(fig, frame, pdf, png, csv, title=spec.title,
+                          provenance=figures.provenance(scene_name, scene, **extra))
+    return frame

@@ -1,0 +1,96 @@
+"""Checked readers of the JSON results: ``dem_fits.json`` and ``fit_parameters.json``.
+
+Every consumer (figures, report, speed-accuracy table) reads these files through
+:func:`read_dem_fits` and :func:`read_fit_parameters`, which refuse a missing, truncated or
+non-JSON file, a top-level value that is not an object, and a missing or mistyped required
+field, with :class:`ResultsFormatError` naming the file and the field. HDF5 files have their
+own readers (:func:`edwards.packing_io.read_packing`, :func:`edwards.tables.read_tables`,
+:func:`edwards.transport.read_theory`).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+
+#: Required fields of ``dem_fits.json`` (written by :func:`edwards.stats.dem_summary` and the
+#: rule ``dem_fits``) and their JSON types.
+DEM_FITS_FIELDS = {"n_packings": int, "seeds": list, "n_interior_grains": int,
+                   "n_rattlers": int, "n_nonrattlers": int, "mean_Z_nonrattler": (int, float),
+                   "Z_count": dict, "Z_fraction": dict, "sigma": dict, "beta": dict,
+                   "pf_features": dict}
+#: Required fields of each entry of ``sigma`` / ``beta``.
+FIT_ENTRY_FIELDS = ("value", "ci95", "n", "status")
+#: Required fields of ``pf_features``.
+PF_FIELDS = ("p0", "peak", "tail_slope", "p0_positive", "n_contacts")
+#: Required fields of ``fit_parameters.json`` (schema in :mod:`edwards.report`).
+FIT_PARAMETERS_FIELDS = {"schema_version": int, "scene": str, "scene_parameters": dict,
+                         "dem": dict, "theory": dict, "claims": list, "timings": dict,
+                         "provenance": dict}
+
+
+class ResultsFormatError(ValueError):
+    """A JSON result file that is missing, truncated or lacks a field; names file and field."""
+
+
+def read_json_object(path: str | Path, what: str) -> dict:
+    """The JSON object in ``path`` (``what`` names the file kind in messages)."""
+    path = Path(path)
+    if not path.exists():
+        raise ResultsFormatError(f"{path}: no such {what} file")
+    try:
+        obj = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ResultsFormatError(f"{path}: not valid JSON, truncated or corrupted ({exc})") \
+            from exc
+    if not isinstance(obj, dict):
+        raise ResultsFormatError(f"{path}: expected a JSON object, found "
+                                 f"{type(obj).__name__}")
+    return obj
+
+
+def _require(path: Path, obj: Mapping, fields: Mapping, where: str = "") -> None:
+    for name, kind in fields.items():
+        if name not in obj:
+            raise ResultsFormatError(f"{path}: field '{where}{name}' is missing")
+        v = obj[name]
+        if kind is not None and (not isinstance(v, kind) or isinstance(v, bool)
+                                 and kind is not bool):
+            raise ResultsFormatError(f"{path}: field '{where}{name}' = {v!r:.60} is not "
+                                     f"of the expected type")
+
+
+def read_dem_fits(path: str | Path) -> dict:
+    """``dem_fits.json`` checked: the fields of :data:`DEM_FITS_FIELDS`, every ``sigma`` and
+    ``beta`` entry with :data:`FIT_ENTRY_FIELDS` (``value`` a number or null) and the P_f
+    features of :data:`PF_FIELDS`."""
+    path = Path(path)
+    obj = read_json_object(path, "DEM fits")
+    _require(path, obj, DEM_FITS_FIELDS)
+    for q in ("sigma", "beta"):
+        if "all" not in obj[q]:
+            raise ResultsFormatError(f"{path}: field '{q}.all' is missing")
+        for key, entry in obj[q].items():
+            if not isinstance(entry, dict):
+                raise ResultsFormatError(f"{path}: field '{q}.{key}' is not an object")
+            _require(path, entry, dict.fromkeys(FIT_ENTRY_FIELDS), f"{q}.{key}.")
+            v = entry["value"]
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                raise ResultsFormatError(f"{path}: field '{q}.{key}.value' = {v!r:.60} is "
+                                         f"neither a number nor null")
+    _require(path, obj["pf_features"], dict.fromkeys(PF_FIELDS), "pf_features.")
+    return obj
+
+
+def read_fit_parameters(path: str | Path) -> dict:
+    """``fit_parameters.json`` checked: :data:`FIT_PARAMETERS_FIELDS`, schema version 1."""
+    from .report import SCHEMA_VERSION
+
+    path = Path(path)
+    obj = read_json_object(path, "fit parameters")
+    _require(path, obj, FIT_PARAMETERS_FIELDS)
+    if obj["schema_version"] != SCHEMA_VERSION:
+        raise ResultsFormatError(f"{path}: schema_version {obj['schema_version']} is not the "
+                                 f"supported {SCHEMA_VERSION}; rebuild the report")
+    return obj
