@@ -81,14 +81,23 @@ def csv_same(a, b) -> bool:
 VOLATILE_SECTIONS = ("## Wall time per rule", "## Versions")
 
 
-def markdown_body(path) -> list[str]:
-    """The lines of a report without the sections of :data:`VOLATILE_SECTIONS`."""
-    out, skip = [], False
+def markdown_body(path, ignore=VOLATILE) -> list[str]:
+    """The lines of a report without the sections of :data:`VOLATILE_SECTIONS`, with the
+    cells of table columns named in ``ignore`` (e.g. ``wall_seconds``) blanked."""
+    out, skip, masked = [], False, set()
     for line in open(path, encoding="utf-8").read().splitlines():
         if line.startswith("## "):
             skip = any(line.startswith(s) for s in VOLATILE_SECTIONS)
-        if not skip:
-            out.append(line)
+        if skip:
+            continue
+        if line.startswith("|"):
+            cells = line.split("|")
+            if not masked and any(c.strip() in ignore for c in cells):
+                masked = {k for k, c in enumerate(cells) if c.strip() in ignore}
+            line = "|".join("*" if k in masked else c for k, c in enumerate(cells))
+        else:
+            masked = set()
+        out.append(line)
     return out
 
 

@@ -173,3 +173,33 @@ def test_schema_descriptions_are_whole_strings():
     walk(schema, "schema")
     bw = schema["$defs"]["scene"]["properties"]["boundary_width"]["description"]
     assert bw.startswith("Discarded layer along each wall, in mean diameters")
+
+
+@pytest.mark.parametrize("fabric", ["packings", "synthetic"])
+def test_an_unattainable_loading_ratio_is_refused_before_packing(fabric):
+    cfg = load_config()
+    cfg["scenes"]["smoke"]["theory"]["fabric"] = fabric
+    check_config(cfg)                                   # compressed_x: ratio 1.5 is fine
+    for ratio in (5.0, 0.2):
+        cfg["loadings"]["compressed_x"]["ratio"] = ratio
+        with pytest.raises(ConfigError, match=rf"loadings\.compressed_x\.ratio = {ratio} "
+                                              rf"\(scene 'smoke'\): not attainable by a {fabric}"):
+            check_config(cfg)
+
+
+def test_contact_separation_of_the_paper_diameters():
+    from edwards.config import contact_separation_deg
+
+    assert contact_separation_deg(1.0, 1.0) == pytest.approx(60.0)
+    assert contact_separation_deg(1.0, 1.5) == pytest.approx(47.156, abs=1e-3)
+
+
+def test_snakemake_refuses_an_unattainable_ratio_before_any_job(workflow_dir):
+    cfg_path = workflow_dir / "config" / "config.yaml"
+    cfg = yaml.safe_load(cfg_path.read_text())
+    cfg["loadings"]["compressed_x"]["ratio"] = 8.0
+    cfg_path.write_text(yaml.safe_dump(cfg))
+    proc = run_snakemake(workflow_dir, "--config", "scene=smoke", check=False)
+    assert proc.returncode != 0
+    assert "loadings.compressed_x.ratio = 8.0 (scene 'smoke'): not attainable" in proc.stdout + proc.stderr
+    assert not (workflow_dir / "results").exists()

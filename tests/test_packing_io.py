@@ -104,3 +104,44 @@ def test_bad_inputs_give_an_error_naming_the_file(tmp_path, packing, kind, damag
         path.unlink()
     with pytest.raises(error, match=str(path)):
         reader(path)
+
+
+# ----------------------------------------------------------------------------- issue: every reader checked
+def _written(tmp_path, packing, name="p.h5"):
+    path = tmp_path / name
+    write_packing(path, packing)
+    return path
+
+
+def test_bit_flipped_contact_ids_are_refused_by_the_reader_with_the_file_named(tmp_path, packing):
+    path = _written(tmp_path, packing)
+    with h5py.File(path, "a") as f:
+        i = f["contacts/i"][()]
+        i[0] = 600 + packing.n_grains          # a flipped bit: an id beyond the grains
+        f["contacts/i"][...] = i
+    with pytest.raises(PackingFormatError, match=r"p\.h5: dataset 'contacts/i' holds grain ids"):
+        read_packing(path)
+
+
+def test_truncated_packing_is_a_format_error_naming_the_file(tmp_path, packing):
+    path = _written(tmp_path, packing)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(PackingFormatError, match=r"p\.h5: "):
+        read_packing(path)
+
+
+def test_report_and_fig2_read_packings_through_the_checks(tmp_path, packing):
+    from edwards import figure_specs, report
+
+    path = _written(tmp_path, packing)
+    with h5py.File(path, "a") as f:
+        f.attrs["format_version"] = 99
+    with pytest.raises(PackingFormatError, match=r"p\.h5: format_version 99"):
+        report.read_packing_attrs([path])
+    with pytest.raises(PackingFormatError, match=r"p\.h5: format_version 99"):
+        figure_specs.load_inputs({"packing": path})
+    trunc = _written(tmp_path, packing, "t.h5")
+    trunc.write_bytes(trunc.read_bytes()[:2000])
+    with pytest.raises(PackingFormatError, match=r"t\.h5: "):
+        report.read_packing_attrs([trunc])

@@ -128,3 +128,24 @@ def test_read_benchmarks_sums_jobs_by_rule(tmp_path):
     assert t["rules"]["theory"]["total_s"] == 5.0
     assert t["total_s"] == 10.0 and "merge" not in t["rules"]
     assert all(not f.startswith("/") for f in t["files"])
+
+
+def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
+    from edwards import order
+
+    packings = [{"seed": 1, "n_grains": 200, "psi6_local": 0.64, "psi6_global": 0.05,
+                 "z6_fraction": 0.03, "crystal_warnings": []},
+                {"seed": 2, "n_grains": 200, "psi6_local": 0.87, "psi6_global": 0.6,
+                 "z6_fraction": 0.2,
+                 "crystal_warnings": order.crystallised({"psi6_local": 0.87,
+                                                         "z6_fraction": 0.2})}]
+    fp = report.fit_parameters(dem_fits, {"isotropic": fake_result()}, scene="unit",
+                               scene_parameters={}, packings=packings)
+    md = report.render_markdown(fp)
+    assert "WARNING: packing seed 2 looks crystallised: hexatic order psi6 = 0.87 > 0.75" in md
+    assert "packing seed 1 looks" not in md
+    assert "| psi6_local | z6_fraction |" in md.replace("| wall_seconds ", "")
+    # the claims do not change with the diagnostics
+    plain = report.fit_parameters(dem_fits, {"isotropic": fake_result()}, scene="unit",
+                                  scene_parameters={})
+    assert fp["claims"] == plain["claims"]

@@ -31,7 +31,12 @@ from h5compare import csv_same, tree_differences
 pytestmark = pytest.mark.slow
 
 SCENE = "tiny"
-TINY = dict(n_grains=400, diameter_min=1.0, diameter_max=1.5, seeds=[1, 2], pressure=1e-3,
+#: One seed and the report plus fig. 2: every stage (pack, grains, merge, dem_fits, theory,
+#: a figure, the report) in seven jobs; the clean run and the SIGKILL of the group build it.
+TARGETS = (f"results/{SCENE}/report/report.md", f"results/{SCENE}/figures/fig2_force_network.pdf")
+#: The other interruptions hit the packing or the figure: two jobs keep them cheap.
+SHORT = (f"results/{SCENE}/figures/fig2_force_network.pdf",)
+TINY = dict(n_grains=400, diameter_min=1.0, diameter_max=1.5, seeds=[1], pressure=1e-3,
             boundary_width=2.0, loadings=["isotropic"],
             theory=dict(n_fabrics=300, n_loads=8, max_iterations=20),
             fit=dict(n_bootstrap=20), figures=dict(n_resample=20))
@@ -57,7 +62,7 @@ def _workflow(path):
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory):
     wf = _workflow(tmp_path_factory.mktemp("clean") / "wf")
-    run_snakemake(wf, "--config", f"scene={SCENE}")
+    run_snakemake(wf, *TARGETS, "--config", f"scene={SCENE}")
     return wf
 
 
@@ -69,8 +74,9 @@ def _alive(pgid) -> bool:
         return False
 
 
-def _start(wf):
-    args = [sys.executable, "-m", "snakemake", "--cores", "2", "--config", f"scene={SCENE}"]
+def _start(wf, targets):
+    args = [sys.executable, "-m", "snakemake", "--cores", "2", *targets,
+            "--config", f"scene={SCENE}"]
     return subprocess.Popen(args, cwd=wf, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
 
@@ -124,13 +130,14 @@ def _no_partial_figures(wf, clean_wf):
                                   "sigint_twice", "figure_sigkill"])
 def test_interrupted_run_recovers_with_the_readme_command(tmp_path, clean, kind):
     wf = _workflow(tmp_path / "wf")
-    proc = _start(wf)
+    targets = TARGETS if kind == "group_sigkill" else SHORT
+    proc = _start(wf, targets)
     if kind == "figure_sigkill":
-        _wait_for(proc, wf / "logs" / SCENE / "theory" / "isotropic.log", "converged=")
-        # the figure jobs start right after: kill as soon as one has written a log line
-        logs = [wf / "logs" / SCENE / n / f"{n}.log" for n in FIGURES]
+        # fig. 2 starts right after the packing: kill while it draws and saves
+        name = "fig2_force_network"
+        log = wf / "logs" / SCENE / name / f"{name}.log"
         deadline = time.time() + 300
-        while not any(p.exists() for p in logs) and time.time() < deadline:
+        while not log.exists() and time.time() < deadline and proc.poll() is None:
             time.sleep(0.01)
         time.sleep(0.5)
     else:
@@ -142,7 +149,10 @@ def test_interrupted_run_recovers_with_the_readme_command(tmp_path, clean, kind)
     for cmd in cmds:
         assert cmd[0] == "snakemake"
         run_snakemake(wf, *[a for a in cmd[1:] if a not in ("--cores", "2")],
-                      "--config", f"scene={SCENE}")
+                      *(targets if "--cores" in cmd else ()), "--config", f"scene={SCENE}")
+    for t in targets:
+        assert (wf / t).exists(), t
     diffs = [d for d in tree_differences(clean / "results" / SCENE, wf / "results" / SCENE)
-             if not re.search(r"(^|/)\.[^/]*\.tmp", d)]      # debris of a killed write
+             if not re.search(r"(^|/)\.[^/]*\.tmp", d)      # debris of a killed write
+             and not (targets == SHORT and d.startswith(f"only in {clean}"))]
     assert diffs == [], diffs

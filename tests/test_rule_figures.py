@@ -174,13 +174,19 @@ def test_report_rule(smoke):
         assert th["converged"] == r.converged and th["iterations"] == r.iterations
         assert th["beta"]["lsq_log"] == pytest.approx(r.beta["lsq_log"])
         assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
-    assert {"pack", "grains", "merge", "dem_fits", "theory"} <= set(fp["timings"]["rules"])
+    # exactly the upstream jobs, whichever other benchmark files exist (the figures' do)
+    assert set(fp["timings"]["rules"]) == {"pack", "grains", "merge", "dem_fits", "theory"}
+    # crystallisation diagnostics: stored by the pack rule, shown in the report
+    for pk in fp["dem"]["packings"]:
+        attrs = read_packing(smoke / f"results/smoke/packings/seed{pk['seed']}.h5").attrs
+        assert pk["psi6_local"] == pytest.approx(attrs["psi6_local"])
+        assert 0.5 < pk["psi6_local"] < 0.75 and pk["crystal_warnings"] == []
     assert fp["timings"]["rules"]["pack"]["jobs"] == 2
     md = (rep / "report.md").read_text()
     assert "| claim | source |" in md
     assert ("DISAGREES" in md) == any(c["agrees"] is False for c in fp["claims"])
     for s in ("## Sample sizes", "## Scene parameters", "## Protocol", "## Versions",
-              "## Wall time per rule", "lsq_log"):
+              "## Wall time per rule", "lsq_log", "psi6_local"):
         assert s in md
     assert "/tmp" not in md and "/tmp" not in json.dumps(fp)
 

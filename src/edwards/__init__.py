@@ -8,6 +8,7 @@ Modules (flat, one concept each; :data:`MODULES` lists them and a test keeps it 
 - :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
 - :mod:`edwards.dem`           DEM engine: seeded blocked packings of discs (linear springs, FIRE).
 - :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
+- :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
 - :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
 - :mod:`edwards.tables`        the grain and contact tables (HDF5) and their pandas readers.
 - :mod:`edwards.stats`         histograms with resampling errors, sigma and beta fits, P_f features.
@@ -25,6 +26,6 @@ Modules (flat, one concept each; :data:`MODULES` lists them and a test keeps it 
 
 __version__ = "0.1.0"
 
-MODULES = ("config", "dem", "packing_io", "loads", "tables", "stats", "transport",
+MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "stats", "transport",
            "results_io", "figures", "figure_specs", "report", "tradeoff", "tradeoff_figure",
            "distances", "atomic", "provenance")

@@ -183,8 +183,9 @@ def _check_interior(key, scene: Mapping) -> None:
             f"boundary_width")
 
 
-def check_config(config: Mapping) -> Mapping:
-    """Check a schema-validated config before any job: names, every scene, reuse keys.
+def check_config(config: Mapping, *, ratios: bool = True) -> Mapping:
+    """Check a schema-validated config before any job: names, every scene, reuse keys and
+    (``ratios``) the loading ratios (:func:`check_loading_ratios`).
 
     Returns the mapping of the chosen scene (``config['scene']``). Raises
     :class:`ConfigError` naming the key and the value.
@@ -199,6 +200,9 @@ def check_config(config: Mapping) -> Mapping:
         check_scene(sname, scene, config.get("dem"), config.get("loadings"))
     for sname in config["scenes"]:
         check_reuse(sname, config["scenes"])
+    if ratios:
+        for sname, scene in config["scenes"].items():
+            check_loading_ratios(sname, scene, config["loadings"])
     return config["scenes"][name]
 
 
@@ -277,3 +281,68 @@ def reuse_scene(scenes: Mapping, scene: str, what: str) -> str:
         raise ValueError(f"what = {what!r}: 'packings' or 'tables'")
     return scenes[scene].get(f"{what}_from") or scene
 
+
+# ----------------------------------------------------------------------------- loading ratios
+#: Fabrics drawn for the pre-packing test of a loading ratio (a proxy of the packings'
+#: fabric; the attainable range depends on the number of load samples per fabric, hardly on
+#: the number of fabrics: measured 2.09 / 2.4 / 3.0 at n_loads = 8 / 16 / 128 for both the
+#: smoke packings' fabric and hard-core fabrics of 47-60 degrees).
+RATIO_TEST_FABRICS = 2000
+#: A ratio is refused before packing only if the proxy fails it even when moved this factor
+#: towards 1 (the proxy is not the packings' fabric itself; near the edge the theory job
+#: decides).
+RATIO_TEST_MARGIN = 1.1
+
+
+def contact_separation_deg(diameter_min: float, diameter_max: float) -> float:
+    r"""Smallest angle between two contacts of one disc: a disc of the largest diameter
+    touched by two of the smallest that touch each other, :math:`2\arcsin(r/(R + r))`."""
+    r, big = 0.5 * diameter_min, 0.5 * diameter_max
+    return math.degrees(2.0 * math.asin(r / (big + r)))
+
+
+def _ratio_attainable(ratio: float, theory: Mapping, min_separation_deg: float,
+                      n_fabrics: int) -> bool:
+    """Whether the theory's own test (:func:`edwards.transport.solve` with no iteration)
+    accepts ``ratio`` on a hard-core synthetic fabric with the scene's load samples."""
+    from . import transport
+
+    rng = transport.stream_rng(int(theory["seed"]), "fabric")
+    theta = transport.synthetic_fabric(int(n_fabrics), float(min_separation_deg), rng)
+    try:
+        transport.solve(theta, float(ratio), n_loads=int(theory["n_loads"]),
+                        seed=int(theory["seed"]), max_iterations=0)
+    except ValueError as exc:
+        if "not attainable" in str(exc):
+            return False
+        raise
+    return True
+
+
+def check_loading_ratios(name: str, scene: Mapping, loadings: Mapping) -> None:
+    """Refuse, before any packing, a loading ratio that no fabric of the scene's kind attains.
+
+    A synthetic fabric (``theory.fabric: synthetic``) is tested exactly as the theory job will
+    draw it; the packings' fabric by a hard-core proxy with the scene's smallest contact
+    separation (:func:`contact_separation_deg`), with :data:`RATIO_TEST_MARGIN`. Ratio 1 is
+    always attainable (solved at zero multipliers).
+    """
+    th = scene["theory"]
+    for lname in scene["loadings"]:
+        ratio = float(loadings[lname]["ratio"])
+        if ratio == 1.0:
+            continue
+        if th["fabric"] == "synthetic":
+            ok = _ratio_attainable(ratio, th, th["min_separation_deg"], th["n_fabrics"])
+            tested = ratio
+        else:
+            tested = ratio / RATIO_TEST_MARGIN if ratio > 1 else ratio * RATIO_TEST_MARGIN
+            ok = _ratio_attainable(tested, th, contact_separation_deg(
+                scene["diameter_min"], scene["diameter_max"]),
+                min(th["n_fabrics"], RATIO_TEST_FABRICS))
+        if not ok:
+            raise ConfigError(
+                f"loadings.{lname}.ratio = {ratio!r} (scene {name!r}): not attainable by a "
+                f"{th['fabric']} fabric with theory.n_loads = {th['n_loads']} (the solver's "
+                f"test fails at ratio {tested:.3g}; more load samples per fabric widen the "
+                f"range, about 2.1 / 2.4 / 3.0 at 8 / 16 / 128); refused before packing")

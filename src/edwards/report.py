@@ -40,7 +40,10 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     ``p0_positive`` (bool), ``n_contacts``;
     ``packings``: [{``seed``, ``n_grains``, ``pressure``, ``pressure_target``,
     ``packing_fraction``, ``max_force_ratio``, ``fire_steps``, ``newton_steps``,
-    ``wall_seconds``, ``n_rattlers``}] and ``protocol`` (text, the first packing's).
+    ``wall_seconds``, ``n_rattlers``, ``psi6_local``, ``psi6_global``, ``z6_fraction``
+    (crystallisation diagnostics, :mod:`edwards.order`), ``crystal_warnings`` (list of text,
+    empty unless above :data:`edwards.order.PSI6_WARN` / :data:`edwards.order.Z6_WARN`)}] and
+    ``protocol`` (text, the first packing's).
 ``theory``
     {loading: {``ratio_target``, ``ratio_achieved``, ``mode``, ``fabric_source``,
     ``n_fabrics``, ``n_fabrics_dropped``, ``n_loads``, ``lambda_x``, ``lambda_y``,
@@ -71,6 +74,7 @@ import numpy as np
 import pandas as pd
 
 from . import atomic
+from .order import ORDER_ATTRS
 from .transport import BETA_PAPER_ESTIMATOR
 
 SCHEMA_VERSION = 1
@@ -141,16 +145,26 @@ def read_benchmarks(paths: Sequence[str | Path], root: str | Path | None = None)
 
 
 def read_packing_attrs(paths: Sequence[str | Path]) -> list[dict]:
-    """The attributes of each packing file named in :data:`PACKING_ATTRS`, plus ``protocol``."""
-    import h5py
+    """The attributes of each packing file named in :data:`PACKING_ATTRS`, ``protocol``, the
+    crystallisation diagnostics :data:`ORDER_ATTRS` (computed from the contacts when the file
+    predates them) and ``crystal_warnings`` (:func:`edwards.order.crystallised`).
+
+    Files are read with :func:`edwards.packing_io.read_packing` (format version, fields,
+    shapes and contact ids checked; errors name the file).
+    """
+    from .order import crystallised, packing_order
+    from .packing_io import read_packing
 
     out = []
     for p in paths:
-        with h5py.File(p, "r") as h5:
-            a = {k: h5.attrs[k] for k in (*PACKING_ATTRS, "protocol") if k in h5.attrs}
-        d = {k: _num(a.get(k)) if k != "protocol" else a.get(k) for k in (*PACKING_ATTRS, "protocol")}
-        if isinstance(d["protocol"], bytes):
-            d["protocol"] = d["protocol"].decode()
+        packing = read_packing(p)
+        a = packing.attrs
+        d = {k: _num(a.get(k)) for k in PACKING_ATTRS}
+        d["protocol"] = a.get("protocol")
+        order = ({k: float(a[k]) for k in ORDER_ATTRS} if all(k in a for k in ORDER_ATTRS)
+                 else packing_order(packing))
+        d.update({k: _num(order[k]) for k in ORDER_ATTRS})
+        d["crystal_warnings"] = crystallised(order)
         out.append(d)
     return out
 
@@ -365,6 +379,24 @@ def _table(header: Sequence[str], rows: Sequence[Sequence]) -> list[str]:
     return out
 
 
+def _packing_lines(packings: Sequence[Mapping]) -> list[str]:
+    """The packing table (with the crystallisation diagnostics) and its warnings."""
+    from .order import PSI6_WARN, Z6_WARN
+
+    keys = ("seed", "n_grains", "pressure", "packing_fraction", "max_force_ratio",
+            "fire_steps", "newton_steps", "wall_seconds", "psi6_local", "z6_fraction")
+    L = _table(keys, [[_fmt(p.get(k)) for k in keys] for p in packings])
+    L += ["", f"Crystallisation: psi6_local is the mean hexatic bond order |psi_6| of the "
+          f"non-rattlers (about 0.64 for the paper's disordered packings, 1 on a triangular "
+          f"lattice), z6_fraction the fraction of non-rattlers with Z = 6; a packing above "
+          f"{PSI6_WARN} or {Z6_WARN} is flagged (edwards.order)."]
+    warned = [(p.get("seed"), w) for p in packings for w in p.get("crystal_warnings") or []]
+    L += [f"- **WARNING: packing seed {seed} looks crystallised: {w}.** Its statistics are "
+          f"those of a lattice, not of a disordered packing." for seed, w in warned]
+    L.append("")
+    return L
+
+
 def render_markdown(fp: Mapping) -> str:
     """``report.md`` from the :func:`fit_parameters` mapping."""
     dem, th = fp["dem"], fp["theory"]
@@ -445,18 +477,16 @@ def render_markdown(fp: Mapping) -> str:
           "- Populations: interior non-rattlers; P_f and P_x from each force-bearing contact once.",
           f"- Figures compare the DEM with the theory for the `{fp['figure_loading']}` loading.", ""]
     if dem["packings"]:
-        keys = [k for k in ("seed", "n_grains", "pressure", "packing_fraction",
-                            "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds")]
-        L += _table(keys, [[_fmt(p.get(k)) for k in keys] for p in dem["packings"]])
-        L.append("")
+        L += _packing_lines(dem["packings"])
     L += ["## Wall time per rule (benchmark files)", ""]
     tm = fp["timings"]
     L += _table(["rule", "jobs", "total s", "max s", "max RSS MB"],
                 [[r, v["jobs"], f"{v['total_s']:.1f}", f"{v['max_s']:.1f}",
                   _fmt(v["max_rss_mb"])] for r, v in sorted(tm["rules"].items())])
     L += ["", f"Sum over jobs: {tm['total_s']:.1f} s (serial CPU-time equivalent; a parallel "
-          "run's elapsed time is shorter). Figure rules appear only if their benchmark files "
-          "existed when the report was written.", ""]
+          "run's elapsed time is shorter). The jobs are exactly the report's upstream jobs "
+          "(pack, grains, merge, dem_fits, theory), each read from the benchmark folder of "
+          "the scene that ran it.", ""]
     pv = fp["provenance"]
     L += ["## Versions", "", f"- git commit (report): `{pv['git_commit']}`",
           f"- git commit (DEM fits): `{pv['dem_fits_git_commit']}`", ""]

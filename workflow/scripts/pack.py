@@ -3,7 +3,7 @@
 import json
 import logging
 
-from edwards import dem, provenance
+from edwards import dem, order, provenance
 from edwards.packing_io import write_packing
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO,
@@ -31,8 +31,13 @@ except Exception:
 packing = result.packing
 packing.attrs.update(versions=json.dumps(provenance.versions(), sort_keys=True),
                      git_commit=provenance.git_commit(), parameters=json.dumps(params))
+# crystallisation diagnostics (hexatic order, Z = 6 fraction), warned about above thresholds
+crystal = order.packing_order(packing)
+packing.attrs.update(crystal)
+for warning in order.crystallised(crystal):
+    log.warning("WARNING seed %d looks crystallised: %s", seed, warning)
 write_packing(snakemake.output[0], packing)
 log.info("wrote %s: %s", snakemake.output[0],
          json.dumps({k: packing.attrs[k] for k in ("pressure", "packing_fraction",
                      "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds",
-                     "n_rattlers", "lowest_eigenvalue")}))
+                     "n_rattlers", "lowest_eigenvalue", *order.ORDER_ATTRS)}))

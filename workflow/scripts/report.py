@@ -1,6 +1,5 @@
 """Rule `report`: DEM fits + theory files + packings + benchmarks -> report.md, fit_parameters.json."""
 
-import glob
 import logging
 
 import h5py
@@ -25,9 +24,9 @@ try:
         theories[r.loading] = r
         with h5py.File(path, "r") as h5:
             commits[r.loading] = str(h5.attrs.get("git_commit", "unknown"))
-    # declared inputs (the upstream rules) plus whatever other benchmark files of the scene
-    # exist now (the figure rules, if they already ran)
-    bench = set(snakemake.input.benchmarks) | set(glob.glob(f"benchmarks/{scene}/*/*.tsv"))
+    # exactly the declared inputs: the upstream jobs, in the folders of the scenes that ran
+    # them (a table that does not depend on which other benchmark files happen to exist)
+    bench = list(snakemake.input.benchmarks)
     fp = report.fit_parameters(
         dem_fits, theories, scene=scene, scene_parameters=p.scene, loadings=p.loadings,
         figure_loading=p.figure_loading,
@@ -36,6 +35,9 @@ try:
         versions=versions(), git_commit=git_commit(), theory_commits=commits)
     report.write_json(fp, snakemake.output.json)
     atomic.write_text(snakemake.output.md, report.render_markdown(fp))
+    for pk in fp["dem"]["packings"]:
+        for w in pk["crystal_warnings"]:
+            log.warning("packing seed %s looks crystallised: %s", pk["seed"], w)
     for c in fp["claims"]:
         if c["agrees"] is False:
             log.warning("%s (%s): %s", c["claim"], c["source"], c["verdict"])
