@@ -3,12 +3,12 @@
     python perf/bench_dem.py [--sizes 1000 4000 17000] [--seeds 1 2] [--pressure 1e-4]
                              [--out perf/results/dem]
 
-Writes ``<out>.csv`` and ``<out>.md``. The first call of each size also compiles nothing:
-numba kernels are cached on disk, and a warm-up packing of 100 grains runs first so that no
-timing includes compilation. ns per particle-step is the whole time of `pack` (FIRE, list
-rebuilds, Newton polish; the Hessian certificate excluded) divided by N x FIRE steps, in wall
-time and in CPU time of this process (the two differ when other jobs share the cores); the pure
-FIRE step cost is measured separately on the finished packing.
+Writes ``<out>.csv`` and ``<out>.md``. Numba kernels are cached on disk, and a warm-up packing
+of 100 grains runs first so that no timing includes compilation. ns per particle-step is the
+whole time of `pack` (FIRE, list rebuilds, Newton polish; the Hessian certificate excluded)
+divided by N x FIRE steps, in wall time and in CPU time of this process (the two differ when
+other jobs share the cores); the pure FIRE step cost is measured separately on the finished
+packing, and the certificate's seconds on it too.
 """
 
 from __future__ import annotations
@@ -21,26 +21,31 @@ import numpy as np
 import pandas as pd
 
 from edwards import dem
+from edwards.atomic import write_text
 
 
 def fire_step_ns(packing, steps=5000):
-    """ns per particle-step of the bare FIRE kernel on a blocked packing."""
+    """CPU ns per particle-step of the FIRE kernel (public ``run_fire``) on a blocked packing,
+    with the convergence test disabled so that every step runs."""
     x = packing.positions.copy()
     r0 = packing.radii.copy()
     h = float(packing.walls[1])
-    v = np.zeros_like(x)
-    f = np.zeros_like(x)
+    v, f = np.zeros_like(x), np.zeros_like(x)
     skin = dem.SKIN * r0.min() * 2
     nl = dem.NeighbourList(x, r0, h, skin)
-    st = np.array([0.0, 0.0, 1.0])
-    fs = np.array([0.05, dem.FIRE_ALPHA0, 0, 0, 0, 0.0])
-    p = packing.attrs["pressure_target"]
-    dem._fire(x, v, r0, st, h, 1.0, p, 0.0, 0.0, 0.5, 10, skin, nl.i, nl.j, nl.m, nl.wall,
-              x.copy(), f, fs)
-    t = time.perf_counter()
-    _, n_steps, _, _ = dem._fire(x, v, r0, st, h, 1.0, p, 0.0, 0.0, 0.5, steps, skin, nl.i,
-                                 nl.j, nl.m, nl.wall, x.copy(), f, fs)
-    return (time.perf_counter() - t) / max(n_steps, 1) / x.shape[0] * 1e9
+    params = dem.FireParams(1.0, packing.attrs["pressure_target"], 0.0, 0.0, 0.5, skin)
+    state = dem.run_fire(x, v, f, r0, h, nl, dem.FireState.start(0.5), params, 10).state
+    t = time.process_time()
+    out = dem.run_fire(x, v, f, r0, h, nl, state, params, steps)
+    return (time.process_time() - t) / max(out.steps, 1) / x.shape[0] * 1e9
+
+
+def certificate_seconds(packing):
+    """CPU seconds of the stability certificate of a finished packing."""
+    c = dem.contact_list(packing.positions, packing.radii, float(packing.walls[1]))
+    t = time.process_time()
+    dem.certificate(packing.n_grains, c, packing.rattler)
+    return time.process_time() - t
 
 
 def main(argv=None):
@@ -67,14 +72,15 @@ def main(argv=None):
                              ns_per_particle_step=round(seconds / a["fire_steps"] / n * 1e9, 1),
                              cpu_ns_per_particle_step=round(cpu / a["fire_steps"] / n * 1e9, 1),
                              fire_kernel_ns=round(fire_step_ns(res.packing), 1),
+                             certificate_cpu_seconds=round(certificate_seconds(res.packing), 2),
                              packing_fraction=round(a["packing_fraction"], 4),
                              max_force_ratio=f"{a['max_force_ratio']:.2e}"))
             print(rows[-1], flush=True)
     df = pd.DataFrame(rows)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    df.to_csv(out.with_suffix(".csv"), index=False)
-    out.with_suffix(".md").write_text(df.to_markdown(index=False) + "\n")
+    write_text(out.with_suffix(".csv"), df.to_csv(index=False))
+    write_text(out.with_suffix(".md"), df.to_markdown(index=False) + "\n")
     print(df.to_string(index=False))
 
 

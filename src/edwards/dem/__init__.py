@@ -1,0 +1,63 @@
+r"""DEM engine: seeded blocked packings of frictionless discs in a hard-walled square cell.
+
+The paper's DEM section, as a function of a seed: discs with diameters uniform in
+``[diameter_min, diameter_max]`` are deposited at random without overlap at low density into a
+square cell with flat fixed walls, then their diameters grow by a common factor while they
+relax, until the packing is *blocked* at the target isotropic pressure.
+
+Model
+-----
+* Contact law (disc-disc and disc-wall): repulsive linear spring along the centre line,
+  :math:`f = k\,\delta` with overlap :math:`\delta = r_i + r_j - |x_i - x_j|` (or
+  :math:`r_i - h` for a wall at distance :math:`h`). No friction, no rotation, no gravity.
+  Units: :math:`k = 1`, grain mass :math:`m = 1` for every grain (statics do not depend on
+  masses), lengths in the units of the configured diameters.
+* Pressure (2-D virial, wall contacts included), dimensionless in units of :math:`k`:
+
+  .. math:: P = \frac{1}{2A}\Big[\sum_{\text{pairs}} f_{ij}\, d_{ij}
+            + \sum_{\text{wall contacts}} f_{iw}\, h_{iw}\Big],\qquad A = L^2 .
+
+Protocol
+--------
+Pressure-controlled FIRE 2.0 (Bitzek et al. 2006; Guénolé et al. 2020) with the common radius
+scale as one more degree of freedom driven by :math:`2A(p_\mathrm{target} - P)`, down a pressure
+ladder (1e-2, 1e-3, then the target; loose tolerance on the intermediate rungs), followed by a
+Newton polish of the final state on its fixed contact network (sparse direct solve of the
+bordered system: Hessian plus the pressure constraint) that takes the residual forces to the
+float64 floor in a few iterations. Afterwards all lengths are rescaled so that the diameters are
+exactly the drawn ones in ``[diameter_min, diameter_max]``; :math:`P/k` is scale invariant in 2-D.
+
+Blocked criterion: ``max_i |F_i| <= force_tolerance * <f>`` (wall forces included, ``<f>`` the
+mean contact force) and ``|P/p_target - 1| <= pressure_tolerance``.
+
+Rattlers: grains with fewer than 3 contacts (walls count), removed iteratively; a contact counts
+only if its overlap exceeds ``CONTACT_THRESHOLD`` times the mean overlap.
+
+Modules, one concept each: :mod:`.neighbours` (cell list, Verlet list), :mod:`.forces`
+(forces, pressure, contact list, Hessian), :mod:`.fire` (the FIRE integrator and its state),
+:mod:`.newton` (the Newton polish), :mod:`.deposit` (diameters, random deposition),
+:mod:`.rattlers`, :mod:`.certificate` (lowest Hessian eigenvalues), :mod:`.protocol`
+(:func:`pack`).
+"""
+
+from .certificate import certificate, lowest_eigenvalues
+from .deposit import deposit, draw_radii
+from .errors import PackingError
+from .fire import (FIRE_ALPHA0, FIRE_F_ALPHA, FIRE_F_DEC, FIRE_F_INC, FIRE_N_DELAY,
+                   FIRE_N_NEG_MAX, FireOutcome, FireParams, FireState, run_fire)
+from .forces import Contacts, contact_list, hessian, hessian_from_contacts, net_forces
+from .neighbours import NeighbourList
+from .newton import newton_polish
+from .protocol import (LADDER, PHI_START, PHI_START_FEW, POLISH_FORCE_TOL, RUNG_FORCE_TOL,
+                       RUNG_PRESSURE_TOL, SKIN, PackResult, pack)
+from .rattlers import CONTACT_THRESHOLD, contact_threshold, find_rattlers
+
+__all__ = [
+    "CONTACT_THRESHOLD", "Contacts", "FIRE_ALPHA0", "FIRE_F_ALPHA", "FIRE_F_DEC", "FIRE_F_INC",
+    "FIRE_N_DELAY", "FIRE_N_NEG_MAX", "FireOutcome", "FireParams", "FireState", "LADDER",
+    "NeighbourList", "PHI_START", "PHI_START_FEW", "POLISH_FORCE_TOL", "PackResult",
+    "PackingError", "RUNG_FORCE_TOL", "RUNG_PRESSURE_TOL", "SKIN", "certificate",
+    "contact_list", "contact_threshold", "deposit", "draw_radii", "find_rattlers", "run_fire",
+    "hessian", "hessian_from_contacts", "lowest_eigenvalues", "net_forces", "newton_polish",
+    "pack",
+]

@@ -1,0 +1,226 @@
+r"""Linear spring contacts: forces, virial pressure, contact lists and the Hessian.
+
+Contact law (disc-disc and disc-wall): :math:`f = k\,\delta` along the centre line with overlap
+:math:`\delta = r_i + r_j - |x_i - x_j|` (or :math:`r_i - h` for a wall at distance h).
+Pressure (2-D virial, wall contacts included), in units of k:
+
+.. math:: P = \frac{1}{2A}\Big[\sum_{\text{pairs}} f_{ij}\, d_{ij}
+          + \sum_{\text{wall contacts}} f_{iw}\, h_{iw}\Big],\qquad A = L^2 .
+
+Arrays: x (N, 2) centres, r0 (N,) radii at scale 1, s the common radius scale (radii s r0),
+walls at -h and +h in x and y. Wall ids are those of :data:`edwards.packing_io.WALL_IDS`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+import scipy.sparse as sp
+
+from ..packing_io import WALL_IDS
+from .neighbours import NeighbourList
+
+#: The four walls in the order of the kernels' ``side`` loop: gaps x + h, h - x, y + h, h - y.
+WALL_ORDER = ("x_min", "x_max", "y_min", "y_max")
+_WALL_CODES = np.array([WALL_IDS[w] for w in WALL_ORDER], np.int64)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _forces(x, r0, s, h, k, pi, pj, m, wall, f):
+    """Contact and wall forces into f (N, 2) from the flat pair list.
+
+    Returns (virial sum, sum of contact forces, number of contacts, max |F_i|); the virial
+    sum is :math:`\\sum f d + \\sum f h`, so that P = virial / (2 A).
+    """
+    n = x.shape[0]
+    for i in range(n):
+        f[i, 0] = 0.0
+        f[i, 1] = 0.0
+    vir, fsum, nc = _add_forces(x, r0, s, h, k, pi, pj, m, wall, f)
+    fmax2 = 0.0
+    for i in range(n):
+        fmax2 = max(fmax2, f[i, 0] * f[i, 0] + f[i, 1] * f[i, 1])
+    return vir, fsum, nc, math.sqrt(fmax2)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _add_forces(x, r0, s, h, k, pi, pj, m, wall, f):
+    """Add contact and wall forces to f (N, 2) (branch-free pair loop over the flat list).
+
+    Radii are s * r0. Returns (virial sum, sum of contact forces, number of contacts).
+    """
+    n = x.shape[0]
+    vir = 0.0
+    fsum = 0.0
+    nc = 0
+    for p in range(m):
+        i = pi[p]
+        j = pj[p]
+        dx = x[i, 0] - x[j, 0]
+        dy = x[i, 1] - x[j, 1]
+        d = math.sqrt(dx * dx + dy * dy)
+        ov = max(s * (r0[i] + r0[j]) - d, 0.0)
+        fm = k * ov
+        g = fm / d
+        gx = g * dx
+        gy = g * dy
+        f[i, 0] += gx
+        f[i, 1] += gy
+        f[j, 0] -= gx
+        f[j, 1] -= gy
+        vir += fm * d
+        fsum += fm
+        nc += ov > 0.0
+    for w in range(wall[n]):
+        i = wall[w]
+        ri = s * r0[i]
+        for side in range(4):
+            gap = _wall_gap(x, i, h, side)
+            if gap < ri:
+                fm = k * (ri - gap)
+                if side == 0:
+                    f[i, 0] += fm
+                elif side == 1:
+                    f[i, 0] -= fm
+                elif side == 2:
+                    f[i, 1] += fm
+                else:
+                    f[i, 1] -= fm
+                vir += fm * gap
+                fsum += fm
+                nc += 1
+    return vir, fsum, nc
+
+
+@nb.njit(cache=True, inline="always")
+def _wall_gap(x, i, h, side):
+    """Distance of centre i from wall ``side`` (the order of :data:`WALL_ORDER`)."""
+    if side == 0:
+        return x[i, 0] + h
+    if side == 1:
+        return h - x[i, 0]
+    if side == 2:
+        return x[i, 1] + h
+    return h - x[i, 1]
+
+
+@nb.njit(cache=True)
+def _contact_list(x, r, h, pi, pj, m):
+    """All overlapping pairs and wall contacts: (i, j, overlap, d_or_h, nx, ny).
+
+    (nx, ny) is the unit vector from i towards j (or towards the wall); walls get the ids of
+    ``_WALL_CODES``. Pairs come from the flat list (pi, pj)[:m].
+    """
+    n = x.shape[0]
+    cap = m + 4 * n
+    ci = np.empty(cap, np.int64)
+    cj = np.empty(cap, np.int64)
+    ov = np.empty(cap)
+    dist = np.empty(cap)
+    nx = np.empty(cap)
+    ny = np.empty(cap)
+    c = 0
+    for p in range(m):
+        i = pi[p]
+        j = pj[p]
+        dx = x[j, 0] - x[i, 0]
+        dy = x[j, 1] - x[i, 1]
+        rr = r[i] + r[j]
+        d2 = dx * dx + dy * dy
+        if d2 < rr * rr:
+            d = math.sqrt(d2)
+            ci[c], cj[c], ov[c], dist[c] = i, j, rr - d, d
+            nx[c] = dx / d
+            ny[c] = dy / d
+            c += 1
+    for i in range(n):
+        for w in range(4):
+            gap = _wall_gap(x, i, h, w)
+            if gap < r[i]:
+                ci[c], cj[c], ov[c], dist[c] = i, _WALL_CODES[w], r[i] - gap, gap
+                nx[c] = (-1.0, 1.0, 0.0, 0.0)[w]
+                ny[c] = (0.0, 0.0, -1.0, 1.0)[w]
+                c += 1
+    return ci[:c], cj[:c], ov[:c], dist[:c], nx[:c], ny[:c]
+
+
+@dataclass
+class Contacts:
+    """Contact list of a configuration; every array has M rows (see :func:`contact_list`).
+
+    i, j : (M,) int64 grains, i < j, or j a wall id (``WALL_IDS``, negative);
+    overlap : (M,) δ > 0; distance : (M,) centre distance d, or centre-to-wall distance h;
+    normal : (M, 2) unit vector from i towards j or the wall.
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    overlap: np.ndarray
+    distance: np.ndarray
+    normal: np.ndarray
+
+
+def contact_list(x: np.ndarray, r: np.ndarray, half_box: float) -> Contacts:
+    """Every overlapping grain pair (i < j) and grain-wall contact of a configuration.
+
+    x : (N, 2) centres; r : (N,) radii; walls at +-half_box. Returns :class:`Contacts`.
+    """
+    nl = NeighbourList(x, r, half_box, 0.0)
+    ci, cj, ov, dist, nx, ny = _contact_list(x, r, half_box, nl.i, nl.j, nl.m[0])
+    return Contacts(ci, cj, ov, dist, np.stack([nx, ny], axis=1))
+
+
+def net_forces(x: np.ndarray, r: np.ndarray, half_box: float, k: float = 1.0):
+    """Net contact + wall force on each grain and the virial pressure.
+
+    x : (N, 2) centres, r : (N,) radii, walls at +-half_box, k the spring constant.
+    Returns (forces (N, 2), pressure P = virial / (2 L^2), mean contact force, max |F_i|).
+    """
+    nl = NeighbourList(x, r, half_box, 0.0)
+    f = np.zeros_like(x)
+    vir, fsum, nc, fmax = _forces(x, r, 1.0, half_box, k, nl.i, nl.j, nl.m[0], nl.wall, f)
+    area = 4.0 * half_box**2
+    return f, vir / (2.0 * area), (fsum / nc if nc else 0.0), fmax
+
+
+def hessian(x: np.ndarray, r: np.ndarray, half_box: float, active: np.ndarray | None = None,
+            k: float = 1.0) -> sp.csr_matrix:
+    r"""Sparse Hessian (2N, 2N) of the elastic energy :math:`U = \frac{k}{2}\sum \delta^2`.
+
+    Pair block: :math:`k\,[\hat n\hat n^T - (\delta/d)(I - \hat n\hat n^T)]`; wall contact: k on
+    the wall-normal coordinate. If ``active`` (N,) bool is given, the matrix is restricted to
+    the degrees of freedom of the active grains (rows/columns 2i, 2i+1 in active order).
+    """
+    return hessian_from_contacts(x.shape[0], contact_list(x, r, half_box), active, k)
+
+
+def hessian_from_contacts(n: int, c: Contacts, active: np.ndarray | None = None,
+                          k: float = 1.0) -> sp.csr_matrix:
+    """The Hessian of :func:`hessian` from a contact list ``c`` of ``n`` grains."""
+    pair = c.j >= 0
+    i, j = c.i[pair], c.j[pair]
+    nrm = c.normal[pair]
+    dl = c.overlap[pair] / c.distance[pair]
+    rows, cols, vals = [], [], []
+    for a in range(2):
+        for b in range(2):
+            nn = nrm[:, a] * nrm[:, b]
+            kab = k * (nn - dl * ((a == b) - nn))
+            rows += [2 * i + a, 2 * j + a, 2 * i + a, 2 * j + a]
+            cols += [2 * i + b, 2 * j + b, 2 * j + b, 2 * i + b]
+            vals += [kab, kab, -kab, -kab]
+    w = ~pair
+    wi = c.i[w]
+    axis = np.where(np.abs(c.normal[w, 0]) > 0.5, 0, 1)
+    rows.append(2 * wi + axis)
+    cols.append(2 * wi + axis)
+    vals.append(np.full(wi.size, k))
+    H = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(2 * n, 2 * n)).tocsr()
+    if active is not None:
+        dof = np.flatnonzero(np.repeat(active, 2))
+        H = H[dof][:, dof]
+    return H
