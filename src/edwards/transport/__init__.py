@@ -1,0 +1,140 @@
+r"""The transport equation of Metzger & Donahue (PRL 2005), eqs. (2)-(4), solved numerically.
+
+One grain with Z = 4 frictionless contacts at angles :math:`\theta_1..\theta_4` carries normal
+forces :math:`f_\gamma \ge 0`; its Cartesian loads are (eq. 1)
+
+.. math::
+
+    w_x = \tfrac12 \sum_\gamma f_\gamma |\cos\theta_\gamma|, \qquad
+    w_y = \tfrac12 \sum_\gamma f_\gamma |\sin\theta_\gamma|,
+    \qquad t = w_x + w_y, \quad s = (w_x - w_y)/t .
+
+The maximum-entropy density of single-grain states (eq. 3) and the contact-force distribution
+it implies (eq. 2) form a recursion, solved here as a fixed point:
+
+.. math::
+
+    \rho_g(w, \theta) = G(\theta)\, e^{-\lambda_x w_x - \lambda_y w_y}
+        \prod_{\gamma=1}^4 P_{f\theta}(f_\gamma, \theta_\gamma)^{1/2}\, \Theta(f_\gamma),
+    \qquad
+    P_{f\theta}(f, \theta) = \Big\langle \tfrac14 \sum_\gamma \delta(\theta - \theta_\gamma)
+        \delta(f - f_\gamma) \Big\rangle_{\rho_g} .
+
+Method
+------
+* **Fabrics.** ``F`` angle quadruples drawn from :math:`P_{4\theta}` (the Z = 4 non-rattler
+  grains of the packings, :func:`fabric_from_tables`, or a synthetic isotropic hard-core fabric,
+  :func:`synthetic_fabric`). :math:`G` holds :math:`P_{4\theta}` fixed: every fabric carries
+  weight ``1/F`` and the states of a fabric are normalised among themselves.
+* **Stable cone (ray form).** For a fixed fabric the stable loads form a cone spanned by the (at
+  most two) three-contact equilibria with non-negative forces (Lami,
+  :math:`f_i \propto \sin(\theta_k-\theta_j)`), each normalised to ``t = 1``
+  (:func:`stable_rays`). A state is ``a r_1 + b r_2`` with ``a, b >= 0``, ``t = a + b``,
+  forces :math:`f = a f^{(1)} + b f^{(2)}` and ``s = u s_1 + (1-u) s_2`` with ``u = a/t``. The
+  flat measure :math:`d^2w` is a per-fabric constant times ``da db = t dt du``; that constant is
+  absorbed by :math:`G`. Singular fabrics (coincident or diametric contacts, the singular sets
+  of the 4x4 solve) are handled exactly: their stable interval in ``s`` shrinks to a point.
+  :func:`solve_forces_4x4` is the independent 4x4 oracle used by the tests.
+* **Load samples.** For every fabric ``L`` stratified (Latin-hypercube) samples
+  ``t ~ Gamma(2, scale)``, ``u ~ U(0, 1)``, drawn once and reused every iteration, so the
+  iteration is a deterministic map whose convergence is measurable. The proposal's density is
+  divided out in the log domain (importance weights).
+* **Iteration.** Log weights :math:`\ln W = -\lambda\cdot w + \tfrac12\sum_\gamma \ln P(f_\gamma,
+  \theta_\gamma) + \ln(t/q(t))`, per-fabric maximum subtracted before exponentiating,
+  normalised per fabric; :math:`P_{f\theta}` is histogrammed from the weighted contacts with
+  forces in units of the mean contact force (the free force scale), its far tail blended into an
+  exponential fit where the histogram is thin (an empty bin would give an absorbing
+  :math:`\ln P = -\infty`), and the next iteration uses its log, interpolated linearly in ``f``.
+* **Start.** The flat-measure solution (no :math:`P^{1/2}` factor, :math:`\lambda_x = \lambda_y`),
+  or an analytic ``exponential`` / ``gamma2`` start (used to test that the fixed point does not
+  depend on the start).
+* **Loading.** ``ratio == 1`` ("isotropic") solves at :math:`\lambda = 0`: the scaling identity
+  :math:`\lambda_x\langle w_x\rangle + \lambda_y\langle w_y\rangle = 0` makes that the strict
+  fixed point. Other ratios :math:`R = \langle w_x\rangle/\langle w_y\rangle` use
+  :math:`\lambda = \mu(1, -R)` (opposite signs, the identity holds by construction) with
+  :math:`\mu` found by root finding at every iteration; :math:`\lambda` is in units of the
+  inverse mean contact force.
+  *Caveat, measured:* with multipliers of opposite sign the factor :math:`e^{|\lambda_x| w_x}`
+  is bounded only by :math:`\prod P^{1/2}`; for states carried by a near-axial diametric pair
+  this makes the force tail heavier at every iteration, so the anisotropic fixed point is held
+  by the finite load samples: ``history['mean_force']`` departs from 1 (the scaling identity;
+  a warning is logged beyond 2 %) and the answer depends on ``n_loads``/``t_scale_factor``.
+  Ratios outside what the samples can reach raise ``ValueError`` before iterating.
+* **Modes.** ``full``: eqs. (2)-(3). ``separable``: eq. (4),
+  :math:`\rho_g \approx \rho_w(w)\rho_\theta(\theta)\Theta_S`, where :math:`\rho_w(w) =
+  e^{-\lambda\cdot w} h(w)` and :math:`h(w)` is the ensemble average of
+  :math:`\prod P^{1/2}` over the states found at ``w`` (binned on a ``(t, s)`` grid) -- the load
+  factor no longer sees the individual fabric except through :math:`\Theta_S`. ``flat``: the
+  flat measure alone (a diagnostic with exact results: per fabric ``t ~ Gamma(2, lambda)``).
+* **Convergence.** Stop when the L1 change of the :math:`P_{f\theta}` bin masses is below
+  ``tolerance_l1`` and :math:`\sigma` (``mle``) and :math:`\beta` (``mle`` and ``moments``)
+  change by less than ``tolerance_params`` (relative) between iterations.
+
+Fits (weighted samples)
+-----------------------
+:math:`\sigma` of :math:`P_s(s) \propto \cos(\pi s/2)\, e^{-s^2/2\sigma^2}` on ``[-1, 1]``:
+``mle`` (moment matching of :math:`\langle s^2\rangle`, exact maximum likelihood for this family)
+and ``lsq`` (least squares of the normalised density on the ``P_s`` histogram).
+:math:`\beta` of :math:`P_t(t) \propto t^{\beta-1} e^{-\beta t}` with ``t`` normalised by its
+mean: ``moments`` (1/Var t), ``mle`` (Gamma shape with mean 1), ``lsq`` (normalised density on
+the histogram), ``lsq_log`` (the same on log P_t, populated bins with t <= 3.5), ``tail``
+(log P_t for
+``t in [1.5, 3.5]`` with free amplitude). ``lsq_log`` is the estimator compared with the
+paper's :math:`\beta = 5` (the paper judged its fits on semilogarithmic plots).
+
+File layout of ``results/<scene>/theory/<loading>.h5`` (format version 1)
+-------------------------------------------------------------------------
+Root attributes: ``format_version``, ``loading``, ``ratio_target``, ``ratio_achieved``,
+``mode``, ``fabric_source`` (text), ``n_fabrics`` (used), ``n_fabrics_dropped`` (no stable
+state), ``n_loads``, ``seed``, ``converged`` (bool), ``iterations``, ``lambda_x``,
+``lambda_y``, ``mean_ess`` (mean per-fabric effective sample size), ``beta_paper_estimator``,
+plus provenance (``package_version``, ``versions``, ``git_commit``, ``parameters`` JSON).
+
+``grids/``     bin edges: ``f_edges`` (n_f+1,) f/<f> on [0, f_max]; ``phi_edges`` (n_phi+1,)
+               folded contact angle in [0, pi/2] (rad); ``fx_edges`` (n_x+1,) f_x/<f>;
+               ``s_edges`` (n_s+1,) on [-1, 1]; ``t_edges`` (n_t+1,) t/<t> on [0, t_max].
+``densities/`` ``P_ftheta`` (n_f, n_phi): joint density per unit f/<f> per radian of the full
+               angle theta in [0, 2 pi) (folded bin mass / (4 dphi df)), so that its integral
+               over f and theta is 1 minus the mass beyond f_max; ``P_f`` (n_f,), ``P_x``
+               (n_x,), ``P_s`` (n_s,), ``P_t`` (n_t,): densities per unit of their variable,
+               normalised to total weight 1 (mass beyond the grid is omitted, not folded in).
+``fits/``      attributes ``sigma_<est>`` for est in ``SIGMA_ESTIMATORS`` and ``beta_<est>`` for
+               est in ``BETA_ESTIMATORS``.
+``history/``   1-D per-iteration datasets: ``l1``, ``sigma``, ``beta_mle``, ``beta_moments``,
+               ``ratio``, ``lambda_x``, ``lambda_y``, ``mean_ess``, ``mean_force`` (the
+               ensemble's mean contact force in the units of the P used to weight it; 1 at a
+               true fixed point by the scaling identity) (iteration 0 = the start).
+
+Folding: the loads depend on ``theta`` only through ``|cos theta|`` and ``|sin theta|``, so
+:math:`P_{f\theta}` is estimated in the folded angle
+:math:`\phi = \arctan(|\sin\theta|/|\cos\theta|)\in[0,\pi/2]`; this assumes the fabric is
+statistically symmetric under reflections in the axes (true for an isotropic packing).
+Forces are in units of the mean contact force <f>; ``f_x = f |cos theta|`` likewise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from .density import smooth_log_density
+from .fabric import check_fabric, fabric_from_tables, read_fabric, stream_rng, synthetic_fabric
+from .fitting import (BETA_BOUNDS, BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_BOUNDS,
+                      SIGMA_ESTIMATORS, beta_from_histogram, beta_mle_from_moment, fit_beta,
+                      fit_sigma, ps_density, sigma_from_histogram)
+from .io import FORMAT_VERSION, TheoryFormatError, read_theory, write_theory
+from .kernels import load_samples
+from .solver import GRID_DEFAULTS, INITIALS, MODES, TransportResult, solve
+from .stable_set import fold_angle, solve_forces_4x4, stable_rays
+
+__all__ = ["BETA_BOUNDS", "BETA_ESTIMATORS", "BETA_PAPER_ESTIMATOR", "FORMAT_VERSION",
+           "GRID_DEFAULTS", "INITIALS", "MODES", "SIGMA_BOUNDS", "SIGMA_ESTIMATORS",
+           "TheoryFormatError", "TransportResult", "beta_from_histogram", "beta_mle_from_moment",
+           "check_fabric", "fabric_from_tables", "fit_beta", "fit_sigma", "fold_angle",
+           "load_samples", "ps_density", "read_fabric", "read_theory", "sigma_from_histogram",
+           "smooth_log_density", "solve", "solve_forces_4x4", "stable_rays", "stream_rng",
+           "synthetic_fabric", "write_theory"]

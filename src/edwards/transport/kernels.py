@@ -1,0 +1,253 @@
+"""Load samples and the numba kernels of the iteration (hot paths over fabrics x loads)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from scipy import stats
+
+
+def load_samples(n_fabrics: int, n_loads: int, t_scale: float, rng: np.random.Generator):
+    r"""Stratified load samples for every fabric: ``t`` and ``u``, each (F, L).
+
+    Latin hypercube per fabric: ``t = Q((pi_k + U)/L)`` with ``Q`` the quantile function of
+    :math:`\mathrm{Gamma}(2, \text{scale} = t_\text{scale})` and ``u = (pi'_k + U')/L``, with
+    independent random permutations ``pi, pi'`` and uniforms ``U, U'``. The proposal density
+    in ``(a, b) = (u t, (1-u) t)`` is :math:`q = t e^{-t/t_s}/t_s^2 / t`, so the flat-measure
+    importance weight is :math:`\propto e^{t/t_s}` (:func:`_log_proposal_correction`).
+    """
+    F, L = int(n_fabrics), int(n_loads)
+    base = np.broadcast_to(np.arange(L, dtype=np.float64), (F, L))
+    p1 = rng.permuted(base, axis=1)
+    p2 = rng.permuted(base, axis=1)
+    q1 = (p1 + rng.uniform(size=(F, L))) / L
+    q2 = (p2 + rng.uniform(size=(F, L))) / L
+    q1 = np.clip(q1, 1e-12, 1 - 1e-12)
+    t = stats.gamma.ppf(q1, a=2.0, scale=t_scale)
+    return np.ascontiguousarray(t), np.ascontiguousarray(q2)
+
+
+def _log_proposal_correction(t, t_scale):
+    """log of (flat measure da db) / (proposal density), up to a constant: t / t_scale."""
+    return t / t_scale
+
+
+# ----------------------------------------------------------------------------------------------
+# Numba kernels (hot paths)
+# ----------------------------------------------------------------------------------------------
+
+@njit(cache=True, nogil=True, inline="always")
+def _interp_logp(f, p, logp, slope, df):
+    nf = logp.shape[1]
+    x = f / df - 0.5
+    if x <= 0.0:
+        return logp[p, 0]
+    if x >= nf - 1:
+        return logp[p, nf - 1] + slope[p] * (f - (nf - 0.5) * df)
+    j = int(x)
+    r = x - j
+    return (1.0 - r) * logp[p, j] + r * logp[p, j + 1]
+
+
+@njit(cache=True, nogil=True)
+def _log_pfactor(t, u, rf, phib, logp, slope, df):
+    r"""A_ik = 1/2 sum_gamma log P(f_gamma, phi_gamma) for every state; (F, L)."""
+    F, L = t.shape
+    out = np.empty((F, L))
+    for i in range(F):
+        for k in range(L):
+            a = t[i, k] * u[i, k]
+            b = t[i, k] - a
+            acc = 0.0
+            for g in range(4):
+                f = a * rf[i, 0, g] + b * rf[i, 1, g]
+                acc += _interp_logp(f, phib[i, g], logp, slope, df)
+            out[i, k] = 0.5 * acc
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _weights(base, t, u, rs, lam_x, lam_y, W):
+    """Per-fabric softmax of base - lam.w into W (F, L), fabric totals 1/F; returns <w_x>, <w_y>,
+    mean per-fabric effective sample size."""
+    F, L = t.shape
+    mwx = 0.0
+    mwy = 0.0
+    ess = 0.0
+    for i in range(F):
+        wx1 = 0.5 * (1.0 + rs[i, 0])
+        wx2 = 0.5 * (1.0 + rs[i, 1])
+        mx = -np.inf
+        for k in range(L):
+            wx = t[i, k] * (u[i, k] * wx1 + (1.0 - u[i, k]) * wx2)
+            wy = t[i, k] - wx
+            v = base[i, k] - lam_x * wx - lam_y * wy
+            W[i, k] = v
+            if v > mx:
+                mx = v
+        tot = 0.0
+        for k in range(L):
+            e = np.exp(W[i, k] - mx)
+            W[i, k] = e
+            tot += e
+        sq = 0.0
+        for k in range(L):
+            W[i, k] = W[i, k] / tot
+            sq += W[i, k] * W[i, k]
+            wx = t[i, k] * (u[i, k] * wx1 + (1.0 - u[i, k]) * wx2)
+            mwx += W[i, k] * wx
+            mwy += W[i, k] * (t[i, k] - wx)
+            W[i, k] /= F
+        ess += 1.0 / sq
+    return mwx / F, mwy / F, ess / F
+
+
+@njit(cache=True, nogil=True)
+def _gap(base, t, u, rs, mu, ratio):
+    """<w_x - R w_y> under per-fabric softmax of base - mu (w_x - R w_y); decreasing in mu."""
+    F, L = t.shape
+    acc = 0.0
+    for i in range(F):
+        wx1 = 0.5 * (1.0 + rs[i, 0])
+        wx2 = 0.5 * (1.0 + rs[i, 1])
+        mx = -np.inf
+        for k in range(L):
+            wx = t[i, k] * (u[i, k] * wx1 + (1.0 - u[i, k]) * wx2)
+            g = wx - ratio * (t[i, k] - wx)
+            v = base[i, k] - mu * g
+            if v > mx:
+                mx = v
+        tot = 0.0
+        num = 0.0
+        for k in range(L):
+            wx = t[i, k] * (u[i, k] * wx1 + (1.0 - u[i, k]) * wx2)
+            g = wx - ratio * (t[i, k] - wx)
+            e = np.exp(base[i, k] - mu * g - mx)
+            tot += e
+            num += e * g
+        acc += num / tot
+    return acc / F
+
+
+@njit(cache=True, nogil=True)
+def _gap_limits(t, u, rs, ratio):
+    """<w_x - R w_y> in the limits mu -> -inf (each fabric's max) and mu -> +inf (min)."""
+    F, L = t.shape
+    hi = 0.0
+    lo = 0.0
+    for i in range(F):
+        wx1 = 0.5 * (1.0 + rs[i, 0])
+        wx2 = 0.5 * (1.0 + rs[i, 1])
+        gmax = -np.inf
+        gmin = np.inf
+        for k in range(L):
+            wx = t[i, k] * (u[i, k] * wx1 + (1.0 - u[i, k]) * wx2)
+            g = wx - ratio * (t[i, k] - wx)
+            gmax = max(gmax, g)
+            gmin = min(gmin, g)
+        hi += gmax
+        lo += gmin
+    return hi / F, lo / F
+
+
+@njit(cache=True, nogil=True)
+def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt):
+    """Weighted histograms and moments of one iteration.
+
+    Returns ``hfp`` (n_f, n_phi) bin masses of f/<f>, ``hcic`` the same deposited
+    cloud-in-cell between bin centres (used inside the iteration, continuous in <f>), ``hsq``
+    its sums of squared weights, ``hx`` (n_x,), ``hs`` (n_s,), ``ht`` (n_t,) bin masses,
+    ``mom`` = (<s^2>, <t/<t>>, <(t/<t>)^2>, <log(t/<t>)>, <s>, mass beyond f_max), <f>, <t>.
+    """
+    F, L = t.shape
+    mf = 0.0
+    mt = 0.0
+    for i in range(F):
+        for k in range(L):
+            mf += W[i, k] * 0.25 * (rf[i, 0, 0] + rf[i, 0, 1] + rf[i, 0, 2] + rf[i, 0, 3]) \
+                * t[i, k] * u[i, k]
+            mf += W[i, k] * 0.25 * (rf[i, 1, 0] + rf[i, 1, 1] + rf[i, 1, 2] + rf[i, 1, 3]) \
+                * t[i, k] * (1.0 - u[i, k])
+            mt += W[i, k] * t[i, k]
+    hfp = np.zeros((nf, nphi))
+    hcic = np.zeros((nf, nphi))
+    hsq = np.zeros((nf, nphi))
+    hx = np.zeros(nx)
+    hs = np.zeros(ns)
+    ht = np.zeros(nt)
+    mom = np.zeros(6)  # <s^2>, <tn>, <tn^2>, <log tn>, <s>, overflow f
+    ds = 2.0 / ns
+    for i in range(F):
+        for k in range(L):
+            w = W[i, k]
+            a = t[i, k] * u[i, k] / mf
+            b = t[i, k] * (1.0 - u[i, k]) / mf
+            wq = 0.25 * w
+            for g in range(4):
+                f = a * rf[i, 0, g] + b * rf[i, 1, g]
+                p = phib[i, g]
+                j = int(f / df)
+                if j < nf:
+                    hfp[j, p] += wq
+                else:
+                    mom[5] += wq
+                # cloud-in-cell deposit between bin centres: continuous in <f>
+                x = f / df - 0.5
+                if x <= 0.0:
+                    hcic[0, p] += wq
+                    hsq[0, p] += wq * wq
+                elif x < nf - 1:
+                    jc = int(x)
+                    r = x - jc
+                    hcic[jc, p] += (1.0 - r) * wq
+                    hcic[jc + 1, p] += r * wq
+                    hsq[jc, p] += ((1.0 - r) * wq) ** 2
+                    hsq[jc + 1, p] += (r * wq) ** 2
+                jx = int(f * cabs[i, g] / dx)
+                if jx < nx:
+                    hx[jx] += wq
+            s = u[i, k] * rs[i, 0] + (1.0 - u[i, k]) * rs[i, 1]
+            js = int((s + 1.0) / ds)
+            if js >= ns:
+                js = ns - 1
+            if js < 0:
+                js = 0
+            hs[js] += w
+            tn = t[i, k] / mt
+            jt = int(tn / dt)
+            if jt < nt:
+                ht[jt] += w
+            mom[0] += w * s * s
+            mom[1] += w * tn
+            mom[2] += w * tn * tn
+            mom[3] += w * np.log(tn)
+            mom[4] += w * s
+    return hfp, hcic, hsq, hx, hs, ht, mom, mf, mt
+
+
+@njit(cache=True, nogil=True)
+def _conditional_logmean(A, Wprev, cell, ncell):
+    """log of the Wprev-weighted mean of exp(A) within each (t, s) cell, mapped back: (F, L)."""
+    F, L = A.shape
+    mx = np.full(ncell, -np.inf)
+    for i in range(F):
+        for k in range(L):
+            c = cell[i, k]
+            if A[i, k] > mx[c]:
+                mx[c] = A[i, k]
+    num = np.zeros(ncell)
+    den = np.zeros(ncell)
+    for i in range(F):
+        for k in range(L):
+            c = cell[i, k]
+            num[c] += Wprev[i, k] * np.exp(A[i, k] - mx[c])
+            den[c] += Wprev[i, k]
+    out = np.empty((F, L))
+    for i in range(F):
+        for k in range(L):
+            c = cell[i, k]
+            if den[c] > 0.0 and num[c] > 0.0:
+                out[i, k] = mx[c] + np.log(num[c] / den[c])
+            else:
+                out[i, k] = A[i, k]
+    return out

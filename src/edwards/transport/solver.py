@@ -1,0 +1,442 @@
+r"""The fixed-point solver of the transport equation (eqs. 2-4): a short loop over named steps.
+
+:func:`solve` = :func:`_make_grid` (bin edges, built once) -> :func:`_make_states` (stable
+cones and the fixed load samples) -> :func:`_start` -> per iteration: the mode's closure of the
+load factor (:func:`_load_factor`), the multiplier search (:func:`_multiplier`) and the update
+(:func:`_update`) -> :func:`_result`. Observables of one iteration are an :class:`Observables`
+named tuple (moments in :class:`Moments`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import numpy as np
+from scipy import optimize
+
+from .density import _analytic_logp, smooth_log_density
+from .fabric import check_fabric, stream_rng
+from .fitting import (BETA_BOUNDS, _sigma_from_s2, beta_from_histogram, beta_mle_from_moment,
+                      sigma_from_histogram)
+from .kernels import (_accumulate, _conditional_logmean, _gap, _gap_limits, _log_pfactor,
+                      _log_proposal_correction, _weights, load_samples)
+from .stable_set import _rays_kernel, fold_angle
+
+MODES = ("full", "separable", "flat")
+INITIALS = ("flat", "exponential", "gamma2")
+
+#: Default histogram grids (documented in the package docstring).
+GRID_DEFAULTS = dict(n_f=80, f_max=10.0, n_phi=9, n_x=80, x_max=10.0, n_s=40, n_t=50, t_max=5.0)
+
+#: Names of the per-iteration history (package docstring, "File layout").
+HISTORY_NAMES = ("l1", "sigma", "beta_mle", "beta_moments", "ratio", "lambda_x", "lambda_y",
+                 "mean_ess", "mean_force")
+
+#: (t, s) cells of the separable closure: n_t cells up to the 0.999 quantile of t, n_s in s.
+SEPARABLE_CELLS = (80, 40)
+
+
+@dataclasses.dataclass(frozen=True)
+class TransportResult:
+    r"""Everything one solve produced (compute with :func:`solve`, read with
+    :func:`edwards.transport.read_theory`).
+
+    Densities (package docstring, "File layout"): ``P_ftheta`` (n_f, n_phi), ``P_f`` (n_f,),
+    ``P_x`` (n_x,), ``P_s`` (n_s,), ``P_t`` (n_t,) on ``f_edges``, ``phi_edges``, ``fx_edges``,
+    ``s_edges``, ``t_edges``. ``sigma`` / ``beta``: dicts estimator -> value. ``lambda_x``,
+    ``lambda_y``: multipliers (units 1/<f>). ``history``: dict name -> (iterations+1,) array.
+    ``params``: every input parameter. ``weights``, ``t``, ``s``: the final weighted states
+    (F, L) (only in memory, not written to file; ``None`` after reading a file).
+    """
+
+    loading: str
+    mode: str
+    ratio_target: float
+    ratio_achieved: float
+    lambda_x: float
+    lambda_y: float
+    converged: bool
+    iterations: int
+    n_fabrics: int
+    n_fabrics_dropped: int
+    n_loads: int
+    seed: int
+    fabric_source: str
+    mean_ess: float
+    f_edges: np.ndarray
+    phi_edges: np.ndarray
+    fx_edges: np.ndarray
+    s_edges: np.ndarray
+    t_edges: np.ndarray
+    P_ftheta: np.ndarray
+    P_f: np.ndarray
+    P_x: np.ndarray
+    P_s: np.ndarray
+    P_t: np.ndarray
+    sigma: dict
+    beta: dict
+    history: dict
+    params: dict
+    weights: np.ndarray | None = None
+    t: np.ndarray | None = None
+    s: np.ndarray | None = None
+
+
+class Grid(NamedTuple):
+    """Histogram grids: sizes, bin widths and edges (all uniform), built once per solve."""
+
+    nf: int
+    nphi: int
+    nx: int
+    ns: int
+    nt: int
+    df: float
+    dphi: float
+    dx: float
+    dt: float
+    f_edges: np.ndarray
+    phi_edges: np.ndarray
+    fx_edges: np.ndarray
+    s_edges: np.ndarray
+    t_edges: np.ndarray
+
+
+class States(NamedTuple):
+    """The fixed sample set: per fabric its stable cone and its (F, L) load samples."""
+
+    theta: np.ndarray   # (F, 4) fabrics with a stable state
+    rf: np.ndarray      # (F, 2, 4) ray forces at t = 1
+    rs: np.ndarray      # (F, 2) ray s values
+    phib: np.ndarray    # (F, 4) folded-angle bin of every contact
+    cabs: np.ndarray    # (F, 4) |cos theta|
+    t: np.ndarray       # (F, L) load samples: t
+    u: np.ndarray       # (F, L) load samples: a / t
+    corr: np.ndarray    # (F, L) log flat measure / proposal
+    t_ref: float        # estimate of <t> at mean force 1
+    dropped: int        # fabrics without a stable state
+
+
+class Moments(NamedTuple):
+    """Weighted moments of one iteration (t in units of its weighted mean)."""
+
+    s2: float
+    t1: float
+    t2: float
+    log_t: float
+    s1: float
+    overflow_f: float   # contact mass beyond f_max
+
+
+class Observables(NamedTuple):
+    """What :func:`_accumulate` measures in one iteration (bin masses; kernels module)."""
+
+    hfp: np.ndarray     # (n_f, n_phi) bin masses of f/<f>
+    hcic: np.ndarray    # (n_f, n_phi) the same, cloud-in-cell between bin centres
+    hsq: np.ndarray     # (n_f, n_phi) sums of squared weights of hcic
+    hx: np.ndarray      # (n_x,)
+    hs: np.ndarray      # (n_s,)
+    ht: np.ndarray      # (n_t,)
+    mom: Moments
+    mean_force: float   # <f> in the units of the P used to weight the states
+    mean_t: float
+
+
+class Iterate(NamedTuple):
+    """The state of the iteration after one step."""
+
+    W: np.ndarray       # (F, L) weights, fabric totals 1/F
+    obs: Observables
+    logp: np.ndarray    # (n_phi, n_f) log P used by the next step
+    slope: np.ndarray   # (n_phi,)
+    lam_x: float
+    lam_y: float
+    ratio: float        # <w_x>/<w_y> achieved
+    ess: float
+    sigma: float
+    beta_mle: float
+    beta_moments: float
+
+
+def _check_params(mode, ratio, n_loads, max_iterations, tolerance_l1, tolerance_params, initial,
+                  lam_flat, t_scale_factor):
+    if mode not in MODES:
+        raise ValueError(f"mode = {mode!r}: choose from {MODES}")
+    if not (np.isfinite(ratio) and ratio > 0):
+        raise ValueError(f"loading ratio = {ratio!r}: need a finite ratio > 0")
+    if int(n_loads) < 1:
+        raise ValueError(f"n_loads = {n_loads}: need >= 1")
+    if int(max_iterations) < 0:
+        raise ValueError(f"max_iterations = {max_iterations}: need >= 0")
+    for name, v in (("tolerance_l1", tolerance_l1), ("tolerance_params", tolerance_params),
+                    ("t_scale_factor", t_scale_factor)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r}: need a finite value > 0")
+    if not (np.isfinite(lam_flat) and lam_flat > 0):
+        raise ValueError(f"lambda_flat = {lam_flat!r}: need a finite value > 0")
+    if isinstance(initial, str) and initial not in INITIALS:
+        raise ValueError(f"initial = {initial!r}: choose from {INITIALS}")
+
+
+def _grid_settings(grids: dict | None) -> dict:
+    g = dict(GRID_DEFAULTS)
+    if grids:
+        unknown = set(grids) - set(g)
+        if unknown:
+            raise ValueError(f"unknown grid key(s) {sorted(unknown)}")
+        g.update(grids)
+    return g
+
+
+def _make_grid(g: dict) -> Grid:
+    """Bin edges and widths of every histogram of a solve (``g``: the grid settings)."""
+    nf, nphi, nx, ns, nt = (int(g[k]) for k in ("n_f", "n_phi", "n_x", "n_s", "n_t"))
+    return Grid(nf=nf, nphi=nphi, nx=nx, ns=ns, nt=nt, df=g["f_max"] / nf,
+                dphi=(np.pi / 2) / nphi, dx=g["x_max"] / g["n_x"], dt=g["t_max"] / g["n_t"],
+                f_edges=np.linspace(0, g["f_max"], nf + 1),
+                phi_edges=np.linspace(0, np.pi / 2, nphi + 1),
+                fx_edges=np.linspace(0, g["x_max"], nx + 1), s_edges=np.linspace(-1, 1, ns + 1),
+                t_edges=np.linspace(0, g["t_max"], nt + 1))
+
+
+def _make_states(theta, n_loads: int, seed: int, t_scale_factor: float, grid: Grid,
+                 log) -> States:
+    """Stable cones of the fabrics (dropping those without a stable state) and load samples."""
+    rf, rs, nray = _rays_kernel(theta, 1e-9)
+    good = nray > 0
+    dropped = int((~good).sum())
+    if not good.any():
+        raise ValueError("no fabric has a stable state (all contacts in a half plane)")
+    theta, rf, rs = theta[good], np.ascontiguousarray(rf[good]), np.ascontiguousarray(rs[good])
+    if dropped:
+        log(f"dropped {dropped} fabric(s) without a stable state")
+    phib = np.minimum((fold_angle(theta) / grid.dphi).astype(np.int64), grid.nphi - 1)
+    t_ref = 2.0 * float(np.mean(np.abs(np.cos(theta)) + np.abs(np.sin(theta))))
+    t_scale = t_scale_factor * t_ref / 2.0  # Gamma(2) mean = 2 * scale
+    t, u = load_samples(theta.shape[0], int(n_loads), t_scale, stream_rng(seed, "loads"))
+    return States(theta=theta, rf=rf, rs=rs, phib=phib, cabs=np.abs(np.cos(theta)), t=t, u=u,
+                  corr=_log_proposal_correction(t, t_scale), t_ref=t_ref, dropped=dropped)
+
+
+def _observe(W, st: States, grid: Grid) -> Observables:
+    h = _accumulate(W, st.t, st.u, st.rf, st.rs, st.phib, st.cabs, grid.df, grid.nf, grid.nphi,
+                    grid.dx, grid.nx, grid.ns, grid.dt, grid.nt)
+    return Observables(*h[:6], Moments(*(float(v) for v in h[6])), float(h[7]), float(h[8]))
+
+
+def _params_of(mom: Moments) -> tuple[float, float, float]:
+    """sigma (mle), beta (mle) and beta (moments) from the moments of one iteration."""
+    sig = _sigma_from_s2(mom.s2)
+    var = mom.t2 - mom.t1 ** 2
+    bmom = float(np.clip(1 / var, *BETA_BOUNDS)) if var > 0 else BETA_BOUNDS[1]
+    return sig, beta_mle_from_moment(mom.log_t), bmom
+
+
+def _iterate(W, st, grid, lam_x, lam_y, mwx, mwy, ess) -> Iterate:
+    obs = _observe(W, st, grid)
+    logp, slope = smooth_log_density(obs.hcic, obs.hsq, grid.df)
+    sig, bml, bmo = _params_of(obs.mom)
+    return Iterate(W=W, obs=obs, logp=logp, slope=slope, lam_x=lam_x, lam_y=lam_y,
+                   ratio=mwx / mwy, ess=ess, sigma=sig, beta_mle=bml, beta_moments=bmo)
+
+
+def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float) -> Iterate:
+    """Iteration 0: the flat-measure solution, or one step from an analytic start."""
+    W = np.empty(st.t.shape)
+    lam = 0.0
+    if mode == "flat" or initial == "flat":
+        lf = lambda_flat if mode == "flat" else 2.0 / st.t_ref
+        mwx, mwy, ess = _weights(st.corr, st.t, st.u, st.rs, lf, lf, W)
+        if mode == "flat":
+            lam = lf
+    else:
+        logp, slope = _analytic_logp(initial, grid.nphi, grid.df, grid.nf)
+        A = _log_pfactor(st.t, st.u, st.rf, st.phib, logp, slope, grid.df)
+        mwx, mwy, ess = _weights(A + st.corr, st.t, st.u, st.rs, 0.0, 0.0, W)
+    return _iterate(W, st, grid, lam, lam, mwx, mwy, ess)
+
+
+def _separable_cells(st: States) -> np.ndarray:
+    """(F, L) index of the (t, s) cell of every state (the separable closure's bins)."""
+    n_tc, n_sc = SEPARABLE_CELLS
+    tcell_max = float(np.quantile(st.t, 0.999))
+    s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
+    return (np.minimum((st.t / tcell_max * n_tc).astype(np.int64), n_tc - 1) * n_sc
+            + np.minimum(((s_state + 1) / 2 * n_sc).astype(np.int64), n_sc - 1))
+
+
+def _load_factor(mode: str, st: States, grid: Grid, cur: Iterate, Wprev, cells) -> np.ndarray:
+    r"""Log load factor (F, L) of every state under the mode's closure.
+
+    ``full``: :math:`\tfrac12\sum_\gamma\ln P(f_\gamma,\theta_\gamma)` of the state itself;
+    ``separable`` (arithmetic reading of eq. 4): the log of its mean over the states in the same
+    ``(t, s)`` cell, weighted by the previous iterate ``Wprev``.
+    """
+    A = _log_pfactor(st.t, st.u, st.rf, st.phib, cur.logp, cur.slope, grid.df)
+    if mode == "separable":
+        A = _conditional_logmean(A, Wprev, cells, SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1])
+    return A
+
+
+def _check_attainable(st: States, ratio: float) -> None:
+    ghi, glo = _gap_limits(st.t, st.u, st.rs, float(ratio))
+    if not (ghi > 0 > glo):
+        raise ValueError(f"loading ratio = {ratio}: not attainable with these fabrics and "
+                         f"load samples (attainable range excludes it)")
+
+
+def _multiplier(base, st: States, ratio: float, mu: float) -> float:
+    r"""The multiplier :math:`\mu` with :math:`\langle w_x - R w_y\rangle = 0` under
+    :math:`\lambda = \mu(1, -R)`: bracket from the previous ``mu``, then ``brentq``."""
+    R = float(ratio)
+
+    def gfun(m):
+        return _gap(base, st.t, st.u, st.rs, m, R)
+
+    g0 = gfun(mu)
+    step = max(0.05, abs(mu) * 0.2)
+    lo_, hi_ = mu, mu
+    if g0 > 0:   # need larger mu
+        hi_ = mu + step
+        while gfun(hi_) > 0:
+            lo_, hi_ = hi_, hi_ + (step := step * 2)
+            if step > 1e8:
+                raise RuntimeError(f"ratio = {ratio}: multiplier search diverged")
+    else:
+        lo_ = mu - step
+        while gfun(lo_) < 0:
+            hi_, lo_ = lo_, lo_ - (step := step * 2)
+            if step > 1e8:
+                raise RuntimeError(f"ratio = {ratio}: multiplier search diverged")
+    return optimize.brentq(gfun, lo_, hi_, xtol=1e-12, rtol=1e-10) if lo_ != hi_ else mu
+
+
+def _update(base, st: States, grid: Grid, lam_x: float, lam_y: float) -> Iterate:
+    """Weights from the log load factor ``base`` and the multipliers, then their observables."""
+    W = np.empty(st.t.shape)
+    mwx, mwy, ess = _weights(base, st.t, st.u, st.rs, lam_x, lam_y, W)
+    return _iterate(W, st, grid, lam_x, lam_y, mwx, mwy, ess)
+
+
+def _record(hist: dict, cur: Iterate, l1: float) -> None:
+    for k, v in zip(HISTORY_NAMES, (l1, cur.sigma, cur.beta_mle, cur.beta_moments, cur.ratio,
+                                    cur.lam_x, cur.lam_y, cur.ess, cur.obs.mean_force)):
+        hist[k].append(v)
+
+
+def _masses(obs: Observables) -> np.ndarray:
+    return obs.hfp / max(obs.hfp.sum(), 1e-300)
+
+
+def _fits(P_s, P_t, grid: Grid, cur: Iterate) -> tuple[dict, dict]:
+    sig = _sigma_from_s2(cur.obs.mom.s2)
+    sigma = {"mle": sig, "lsq": sigma_from_histogram(P_s, grid.s_edges, sig)}
+    beta = {"moments": cur.beta_moments, "mle": cur.beta_mle}
+    for est in ("lsq", "lsq_log", "tail"):
+        beta[est] = beta_from_histogram(P_t, grid.t_edges, est, beta0=cur.beta_mle)
+    return sigma, beta
+
+
+def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist, params,
+            ratio, n_loads, seed, loading, fabric_source, mode, keep_states) -> TransportResult:
+    """The observables of the last iterate as densities, with their fits."""
+    obs = cur.obs
+    P_s = obs.hs / (2.0 / grid.ns)
+    P_t = obs.ht / grid.dt
+    sigma, beta = _fits(P_s, P_t, grid, cur)
+    s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
+    return TransportResult(
+        loading=loading, mode=mode, ratio_target=float(ratio), ratio_achieved=float(cur.ratio),
+        lambda_x=float(cur.lam_x), lambda_y=float(cur.lam_y), converged=bool(converged),
+        iterations=int(iterations), n_fabrics=st.theta.shape[0], n_fabrics_dropped=st.dropped,
+        n_loads=int(n_loads), seed=int(seed), fabric_source=fabric_source,
+        mean_ess=float(cur.ess), f_edges=grid.f_edges, phi_edges=grid.phi_edges,
+        fx_edges=grid.fx_edges, s_edges=grid.s_edges, t_edges=grid.t_edges,
+        P_ftheta=obs.hfp / (4 * grid.dphi * grid.df), P_f=obs.hfp.sum(axis=1) / grid.df,
+        P_x=obs.hx / grid.dx, P_s=P_s, P_t=P_t, sigma=sigma, beta=beta,
+        history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
+        weights=cur.W if keep_states else None, t=st.t if keep_states else None,
+        s=s_state if keep_states else None)
+
+
+def _log_step(log, it, l1, dpar, cur: Iterate) -> None:
+    log(f"iteration {it}: L1={l1:.3e} dpar={dpar:.2e} sigma={cur.sigma:.4f} "
+        f"beta_mle={cur.beta_mle:.4f} beta_moments={cur.beta_moments:.4f} "
+        f"ratio={cur.ratio:.4f} lambda=({cur.lam_x:.4g}, {cur.lam_y:.4g}) ess={cur.ess:.1f}")
+
+
+def _log_end(log, mode, converged, iterations, hist) -> None:
+    if not converged:
+        log(f"NOT CONVERGED after {iterations} iterations (L1={hist['l1'][-1]:.3e})")
+    mf = hist["mean_force"][-1]
+    if mode != "flat" and abs(mf - 1.0) > 0.02:
+        log(f"WARNING: scaling identity off by {mf - 1.0:+.3f} (mean force {mf:.4f}, 1 at a "
+            f"true fixed point): the load samples truncate the ensemble (typical of strongly "
+            f"anisotropic loadings); results depend on n_loads and t_scale_factor")
+
+
+def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, seed: int = 0,
+          max_iterations: int = 200, tolerance_l1: float = 1e-4, tolerance_params: float = 1e-3,
+          initial: str = "flat", lambda_flat: float = 1.0, t_scale_factor: float = 1.25,
+          loading: str = "", fabric_source: str = "", grids: dict | None = None,
+          keep_states: bool = False, log=None) -> TransportResult:
+    r"""Solve the transport equation (eqs. 2-3, or eq. 4 with ``mode='separable'``).
+
+    Parameters
+    ----------
+    theta : (F, 4) fabric, radians (fabrics without a stable state are dropped and counted).
+    ratio : target :math:`\langle w_x\rangle/\langle w_y\rangle`; 1 solves at
+        :math:`\lambda = 0`, otherwise :math:`\lambda = \mu(1, -R)` with :math:`\mu` solved.
+    mode : ``full`` | ``separable`` | ``flat`` (flat measure
+        :math:`e^{-\lambda_f t}`, ``lambda_flat`` in units of 1/t; no iteration).
+    n_loads : load samples per fabric ``L``; ``seed``: seeds the samples
+        (``stream_rng(seed, "loads")``).
+    max_iterations, tolerance_l1, tolerance_params : convergence (package docstring).
+    initial : start: ``flat`` (flat measure), ``exponential`` or ``gamma2`` (mean 1).
+    t_scale_factor : proposal mean of ``t`` relative to the estimate
+        :math:`2\langle|\cos\theta|+|\sin\theta|\rangle` of <t> at mean force 1.
+    grids : overrides of ``GRID_DEFAULTS``. ``keep_states``: keep the final (F, L) weights,
+        ``t`` and ``s`` in the result. ``log``: callable(str) for progress lines.
+    """
+    _check_params(mode, ratio, n_loads, max_iterations, tolerance_l1, tolerance_params, initial,
+                  lambda_flat, t_scale_factor)
+    theta = check_fabric(theta)
+    g = _grid_settings(grids)
+    log = log or (lambda msg: None)
+    params = dict(mode=mode, ratio=float(ratio), n_loads=int(n_loads), seed=int(seed),
+                  max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
+                  tolerance_params=float(tolerance_params), initial=initial,
+                  lambda_flat=float(lambda_flat), t_scale_factor=float(t_scale_factor),
+                  n_fabrics_input=int(theta.shape[0]), grids=g)
+    grid = _make_grid(g)
+    st = _make_states(theta, n_loads, seed, t_scale_factor, grid, log)
+    cur = _start(st, grid, mode, initial, lambda_flat)
+    hist = {k: [] for k in HISTORY_NAMES}
+    _record(hist, cur, np.nan)
+    log(f"start ({'flat measure' if mode == 'flat' or initial == 'flat' else initial}): "
+        f"sigma={cur.sigma:.4f} beta_mle={cur.beta_mle:.4f} "
+        f"beta_moments={cur.beta_moments:.4f} ratio={cur.ratio:.4f}")
+    if mode != "flat" and ratio != 1.0:
+        _check_attainable(st, ratio)
+    cells = _separable_cells(st) if mode == "separable" else None
+    converged, iterations, mu, prev = mode == "flat", 0, 0.0, cur
+    for it in range(1, int(max_iterations) + 1 if mode != "flat" else 1):
+        iterations = it
+        base = _load_factor(mode, st, grid, prev, prev.W, cells) + st.corr
+        if ratio != 1.0:
+            mu = _multiplier(base, st, ratio, mu)
+        lam = (mu, -float(ratio) * mu) if ratio != 1.0 else (prev.lam_x, prev.lam_y)
+        cur = _update(base, st, grid, *lam)
+        l1 = float(np.abs(_masses(cur.obs) - _masses(prev.obs)).sum())
+        dpar = max(abs(cur.sigma / prev.sigma - 1), abs(cur.beta_mle / prev.beta_mle - 1),
+                   abs(cur.beta_moments / prev.beta_moments - 1))
+        _record(hist, cur, l1)
+        _log_step(log, it, l1, dpar, cur)
+        prev = cur
+        if l1 < tolerance_l1 and dpar < tolerance_params:
+            converged = True
+            break
+    _log_end(log, mode, converged, iterations, hist)
+    return _result(cur, st, grid, converged=converged, iterations=iterations, hist=hist,
+                   params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
+                   fabric_source=fabric_source, mode=mode, keep_states=keep_states)
