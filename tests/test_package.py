@@ -9,7 +9,9 @@ from conftest import ROOT
 
 
 def test_the_module_list_is_complete_and_importable():
-    files = {p.stem for p in (ROOT / "src" / "edwards").glob("*.py") if p.stem != "__init__"}
+    pkg = ROOT / "src" / "edwards"
+    files = {p.stem for p in pkg.glob("*.py") if p.stem != "__init__"}
+    files |= {p.parent.name for p in pkg.glob("*/__init__.py")}     # subpackages (dem, transport)
     assert set(edwards.MODULES) == files
     assert len(edwards.MODULES) == len(set(edwards.MODULES))
     for name in edwards.MODULES:
