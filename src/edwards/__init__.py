@@ -3,16 +3,16 @@
 A reproduction of P. T. Metzger and C. M. Donahue, "Elegance of disordered granular
 packings: a validation of Edwards' hypothesis", Phys. Rev. Lett. 94, 148001 (2005).
 
-Modules (flat, one concept each; :data:`MODULES` lists them and a test keeps it complete):
+Modules and subpackages (one concept each; :data:`MODULES` lists them and a test keeps it complete):
 
 - :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
-- :mod:`edwards.dem`           DEM engine: seeded blocked packings of discs (linear springs, FIRE).
+- :mod:`edwards.dem`           DEM engine (subpackage): seeded blocked packings of discs.
 - :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
 - :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
 - :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
 - :mod:`edwards.tables`        the grain and contact tables (HDF5) and their pandas readers.
 - :mod:`edwards.stats`         histograms with resampling errors, sigma and beta fits, P_f features.
-- :mod:`edwards.transport`     the transport equation (eqs. 2-4), solved per mechanical loading.
+- :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
