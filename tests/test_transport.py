@@ -150,7 +150,11 @@ def test_solver_on_singular_fabrics_is_finite():
             r = tr.solve(theta, ratio, mode=mode, n_loads=8, max_iterations=15)
             for arr in (r.P_ftheta, r.P_f, r.P_x, r.P_s, r.P_t):
                 assert np.all(np.isfinite(arr)) and np.all(arr >= 0)
-            assert all(np.isfinite(v) for v in r.sigma.values())
+            # a fit is a value strictly inside the bounds, or NaN ("not fitted (at bound)"):
+            # here <s^2> exceeds what the P_s form can reach, so sigma (mle) is not fitted
+            for v, (lo, hi) in [(v, tr.SIGMA_BOUNDS) for v in r.sigma.values()] + \
+                    [(v, tr.BETA_BOUNDS) for v in r.beta.values()]:
+                assert np.isnan(v) or lo < v < hi
             assert np.isfinite(r.beta["mle"]) and np.isfinite(r.beta["moments"])
 
 

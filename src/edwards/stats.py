@@ -29,11 +29,12 @@ Intervals are percentile intervals (2.5 %, 97.5 %).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
-from scipy import optimize, special
+
+from . import fits
 
 #: Fewest packings for which the bootstrap resamples packings rather than grains.
 MIN_PACKINGS = 5
@@ -42,9 +43,9 @@ PS_BINS = np.linspace(-1.0, 1.0, 41)
 PT_BINS = np.linspace(0.0, 4.0, 41)
 PF_BINS = np.linspace(0.0, 6.0, 61)
 PX_BINS = np.linspace(0.0, 6.0, 61)
-#: Search ranges of the fits.
-SIGMA_BOUNDS = (0.02, 20.0)
-BETA_BOUNDS = (0.05, 500.0)
+#: Search ranges of the fits (those of :mod:`edwards.fits`).
+SIGMA_BOUNDS = fits.SIGMA_BOUNDS
+BETA_BOUNDS = fits.BETA_BOUNDS
 #: P_f(0): quadratic least-squares extrapolation of the density on bins of width P0_BIN
 #: over [0, P0_RANGE) (a straight line is biased by the curvature of P_f near 0).
 P0_BIN, P0_RANGE = 0.05, 0.4
@@ -52,8 +53,6 @@ P0_BIN, P0_RANGE = 0.05, 0.4
 PEAK_BIN, PEAK_RANGE = 0.1, 3.0
 #: Exponential tail of P_f: maximum-likelihood slope of f/<f> beyond TAIL_START.
 TAIL_START = 1.5
-
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(1024)
 
 
 # ----------------------------------------------------------------------------- histograms
@@ -121,137 +120,39 @@ def density_histogram(values, bins, groups=None, *, n_resample: int = 200, seed:
     return centers, density, stderr
 
 
-# ----------------------------------------------------------------------------- fit forms
-def _ps_norm_m2(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Normalisation and second moment of cos(pi s/2) exp(-s^2/2 sigma^2) on [-1, 1]."""
-    sigma = np.atleast_1d(np.asarray(sigma, dtype=np.float64))
-    x = _GL_X[None, :]
-    w = _GL_W[None, :] * np.cos(0.5 * np.pi * x) * np.exp(-0.5 * x**2 / sigma[:, None] ** 2)
-    norm = w.sum(axis=1)
-    return norm, (w * x**2).sum(axis=1) / norm
-
-
-def ps_density(s, sigma: float) -> np.ndarray:
-    r"""The paper's fit form for :math:`P_s`, normalised on :math:`[-1, 1]` (zero outside).
-
-    .. math:: P_s(s) = \frac{\cos(\pi s/2)\, e^{-s^2/(2\sigma^2)}}
-                            {\int_{-1}^{1} \cos(\pi u/2)\, e^{-u^2/(2\sigma^2)}\,du}
-    """
-    s = np.asarray(s, dtype=np.float64)
-    norm = _ps_norm_m2(sigma)[0][0]
-    inside = np.abs(s) <= 1.0
-    return np.where(inside, np.cos(0.5 * np.pi * s) * np.exp(-0.5 * s**2 / sigma**2) / norm, 0.0)
-
-
-def pt_density(t, beta: float) -> np.ndarray:
-    r"""Eq. (5), normalised, for t in units of its mean (a Gamma law of shape and rate beta):
-
-    .. math:: P_t(t) = \frac{\beta^\beta}{\Gamma(\beta)}\, t^{\beta-1} e^{-\beta t}, \quad t > 0.
-    """
-    t = np.asarray(t, dtype=np.float64)
-    pos = t > 0
-    tt = np.where(pos, t, 1.0)
-    logp = beta * np.log(beta) - special.gammaln(beta) + (beta - 1.0) * np.log(tt) - beta * tt
-    return np.where(pos, np.exp(logp), 0.0)
-
-
 # ----------------------------------------------------------------------------- estimators
+# The fit forms and every estimator live in edwards.fits (shared with the theory); the names
+# below are the DEM side's float-valued entry points (NaN where edwards.fits does not fit).
+ps_density = fits.ps_density
+pt_density = fits.pt_density
+
+
 def fit_sigma_mle(s) -> float:
-    r"""Maximum-likelihood :math:`\sigma` of :func:`ps_density` from raw samples s (n,).
-
-    The form is an exponential family in :math:`1/\sigma^2`, so the likelihood equation is
-    :math:`E_\sigma[s^2] = \overline{s^2}`, solved with ``scipy.optimize.brentq`` for
-    :math:`\ln\sigma` in :data:`SIGMA_BOUNDS`. NaN if the root lies outside (e.g.
-    :math:`\overline{s^2} \ge 1 - 8/\pi^2`, the limit :math:`\sigma\to\infty`) or n = 0.
-    """
-    s = np.asarray(s, dtype=np.float64)
-    s = s[np.isfinite(s)]
-    if s.size == 0:
-        return float("nan")
-    target = float(np.mean(s**2))
-    lo, hi = np.log(SIGMA_BOUNDS[0]), np.log(SIGMA_BOUNDS[1])
-
-    def score(log_sigma):
-        return _ps_norm_m2(np.exp(log_sigma))[1][0] - target
-
-    if score(lo) > 0 or score(hi) < 0:
-        return float("nan")
-    return float(np.exp(optimize.brentq(score, lo, hi, xtol=1e-12, rtol=1e-12)))
+    r"""Maximum-likelihood :math:`\sigma` of :func:`ps_density` from raw samples s (n,)
+    (:func:`edwards.fits.fit_sigma`, ``mle``); NaN if not fitted (at a bound, n < 2)."""
+    return fits.fit_sigma(s, None, "mle").value
 
 
-def _beta_from_c(c: float) -> float:
-    """Root of ln(beta) - digamma(beta) = c (the Gamma shape likelihood equation), or NaN."""
-    lo, hi = BETA_BOUNDS
-    if not np.isfinite(c) or c <= 0:
-        return float("nan")
-
-    def f(b):
-        return np.log(b) - special.digamma(b) - c
-
-    if f(lo) < 0 or f(hi) > 0:
-        return float("nan")
-    return float(optimize.brentq(f, lo, hi, xtol=1e-12, rtol=1e-12))
+def fit_sigma_lsq(s, bins=PS_BINS) -> float:
+    r"""Least-squares :math:`\sigma` on the density histogram of s (``edwards.fits``, ``lsq``)."""
+    return fits.fit_sigma(s, None, "lsq", bins=bins).value
 
 
 def fit_beta_mle(t) -> float:
-    r"""Maximum-likelihood :math:`\beta` of eq. (5) from raw loads t (n,), any units.
-
-    t is normalised by its sample mean, :math:`u = t/\bar t`; the likelihood of
-    :func:`pt_density` is maximal where
-
-    .. math:: \ln\beta - \psi(\beta) = \ln \bar t - \overline{\ln t},
-
-    solved with ``scipy.optimize.brentq`` in :data:`BETA_BOUNDS`. Samples with t <= 0
-    (impossible under eq. 5) are left out. NaN if no root in range or fewer than 2 samples.
-    """
-    t = np.asarray(t, dtype=np.float64)
-    t = t[np.isfinite(t) & (t > 0)]
-    if t.size < 2:
-        return float("nan")
-    return _beta_from_c(float(np.log(t.mean()) - np.mean(np.log(t))))
+    r"""Maximum-likelihood :math:`\beta` of eq. (5) from raw loads t (n,), any units
+    (:func:`edwards.fits.fit_beta`, ``mle``; t <= 0 left out); NaN if not fitted."""
+    return fits.fit_beta(t, None, "mle").value
 
 
 def fit_beta_moments(t) -> float:
     r"""Moment estimator :math:`\beta = \bar t^2/\mathrm{Var}(t)` (eq. 5 has variance 1/beta)."""
-    t = np.asarray(t, dtype=np.float64)
-    t = t[np.isfinite(t)]
-    if t.size < 2 or np.var(t) == 0:
-        return float("nan")
-    return float(t.mean() ** 2 / np.var(t))
-
-
-def _lsq(model: Callable, centers, density, p0: float, bounds) -> float:
-    ok = np.isfinite(density)
-    try:
-        popt, _ = optimize.curve_fit(model, centers[ok], density[ok], p0=[p0], bounds=bounds)
-    except (RuntimeError, ValueError):
-        return float("nan")
-    v = float(popt[0])
-    if np.isclose(v, bounds[0], rtol=1e-6) or np.isclose(v, bounds[1], rtol=1e-6):
-        return float("nan")
-    return v
-
-
-def fit_sigma_lsq(s, bins=PS_BINS) -> float:
-    r"""Least-squares :math:`\sigma`: ``scipy.optimize.curve_fit`` of :func:`ps_density` at the
-    bin centres to the (unweighted) density histogram of s. NaN if the fit fails."""
-    s = np.asarray(s, dtype=np.float64)
-    s = s[np.isfinite(s)]
-    if s.size == 0:
-        return float("nan")
-    c, d, _ = density_histogram(s, bins, n_resample=0)
-    return _lsq(lambda x, sig: ps_density(x, sig), c, d, 0.25, SIGMA_BOUNDS)
+    return fits.fit_beta(t, None, "moments").value
 
 
 def fit_beta_lsq(t, bins=PT_BINS) -> float:
-    r"""Least-squares :math:`\beta`: ``curve_fit`` of :func:`pt_density` at the bin centres to
-    the (unweighted) density histogram of :math:`t/\bar t`. NaN if the fit fails."""
-    t = np.asarray(t, dtype=np.float64)
-    t = t[np.isfinite(t)]
-    if t.size < 2 or t.mean() <= 0:
-        return float("nan")
-    c, d, _ = density_histogram(t / t.mean(), bins, n_resample=0)
-    return _lsq(lambda x, b: pt_density(x, b), c, d, 4.0, BETA_BOUNDS)
+    r"""Least-squares :math:`\beta` on the density histogram of :math:`t/\bar t`
+    (``edwards.fits``, ``lsq``); NaN if not fitted."""
+    return fits.fit_beta(t, None, "lsq", bins=bins).value
 
 
 def pf_features(forces) -> dict[str, float]:

@@ -17,8 +17,8 @@ from scipy import optimize
 
 from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
-from .fitting import (BETA_BOUNDS, _sigma_from_s2, beta_from_histogram, beta_mle_from_moment,
-                      sigma_from_histogram)
+from .. import fits
+from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
 from .kernels import (_accumulate, _conditional_logmean, _gap, _gap_limits, _log_pfactor,
                       _log_proposal_correction, _weights, load_samples)
 from .stable_set import _rays_kernel, fold_angle
@@ -225,11 +225,19 @@ def _observe(W, st: States, grid: Grid) -> Observables:
 
 
 def _params_of(mom: Moments) -> tuple[float, float, float]:
-    """sigma (mle), beta (mle) and beta (moments) from the moments of one iteration."""
-    sig = _sigma_from_s2(mom.s2)
-    var = mom.t2 - mom.t1 ** 2
-    bmom = float(np.clip(1 / var, *BETA_BOUNDS)) if var > 0 else BETA_BOUNDS[1]
-    return sig, beta_mle_from_moment(mom.log_t), bmom
+    """sigma (mle), beta (mle) and beta (moments) from the moments of one iteration (t in
+    units of its weighted mean, so ln<t> = 0); NaN where :mod:`edwards.fits` does not fit."""
+    return (fits.sigma_mle_from_s2(mom.s2).value, fits.beta_mle_from_c(-mom.log_t).value,
+            fits.beta_moments_from(mom.t1, mom.t2).value)
+
+
+def _rel_change(cur: Iterate, prev: Iterate) -> float:
+    """Largest relative change of sigma and beta (mle, moments); inf if one is not fitted."""
+    pairs = ((cur.sigma, prev.sigma), (cur.beta_mle, prev.beta_mle),
+             (cur.beta_moments, prev.beta_moments))
+    if not all(np.isfinite(a) and np.isfinite(b) and b != 0 for a, b in pairs):
+        return float("inf")
+    return max(abs(a / b - 1) for a, b in pairs)
 
 
 def _iterate(W, st, grid, lam_x, lam_y, mwx, mwy, ess) -> Iterate:
@@ -328,12 +336,11 @@ def _masses(obs: Observables) -> np.ndarray:
     return obs.hfp / max(obs.hfp.sum(), 1e-300)
 
 
-def _fits(P_s, P_t, grid: Grid, cur: Iterate) -> tuple[dict, dict]:
-    sig = _sigma_from_s2(cur.obs.mom.s2)
-    sigma = {"mle": sig, "lsq": sigma_from_histogram(P_s, grid.s_edges, sig)}
-    beta = {"moments": cur.beta_moments, "mle": cur.beta_mle}
-    for est in ("lsq", "lsq_log", "tail"):
-        beta[est] = beta_from_histogram(P_t, grid.t_edges, est, beta0=cur.beta_mle)
+def _fits(st: States, cur: Iterate) -> tuple[dict, dict]:
+    """Every estimator of :mod:`edwards.fits` on the final states, weighted by ``cur.W``."""
+    s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
+    sigma = {e: fits.fit_sigma(s_state, cur.W, e).value for e in SIGMA_ESTIMATORS}
+    beta = {e: fits.fit_beta(st.t, cur.W, e).value for e in BETA_ESTIMATORS}
     return sigma, beta
 
 
@@ -343,7 +350,7 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
     obs = cur.obs
     P_s = obs.hs / (2.0 / grid.ns)
     P_t = obs.ht / grid.dt
-    sigma, beta = _fits(P_s, P_t, grid, cur)
+    sigma, beta = _fits(st, cur)
     s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
     return TransportResult(
         loading=loading, mode=mode, ratio_target=float(ratio), ratio_achieved=float(cur.ratio),
@@ -428,8 +435,7 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         lam = (mu, -float(ratio) * mu) if ratio != 1.0 else (prev.lam_x, prev.lam_y)
         cur = _update(base, st, grid, *lam)
         l1 = float(np.abs(_masses(cur.obs) - _masses(prev.obs)).sum())
-        dpar = max(abs(cur.sigma / prev.sigma - 1), abs(cur.beta_mle / prev.beta_mle - 1),
-                   abs(cur.beta_moments / prev.beta_moments - 1))
+        dpar = _rel_change(cur, prev)
         _record(hist, cur, l1)
         _log_step(log, it, l1, dpar, cur)
         prev = cur
