@@ -215,3 +215,54 @@ def test_populations_count_every_z():
     assert p["Z_fraction"]["4"] == pytest.approx(0.5)
     assert p["mean_Z_nonrattler"] == pytest.approx(25 / 6)
     assert p["rattler_fraction"] == pytest.approx(1 / 7)
+
+
+@pytest.mark.parametrize("min_packings", [5, 10])   # 6 packings: resample packings / grains
+def test_bootstrap_from_sufficient_statistics_matches_refitting_samples(min_packings):
+    """The fast bootstrap (per-unit sums and fine histograms) against the reference path that
+    refits every replicate from its samples, on the same multiplicities: ML and moment
+    estimates equal to rounding; histogram-based interval ends within 2% of the width."""
+    from edwards import bootstrap, fits
+
+    g, _ = synthetic_tables(n_per_seed=(100, 150, 80, 8))
+    g = g[~g.rattler]
+    seeds = np.unique(g.seed)
+    by_packing = seeds.size >= min_packings
+    codes = np.searchsorted(seeds, g.seed) if by_packing else np.arange(len(g))
+    n_units = seeds.size if by_packing else len(g)
+    draws = bootstrap.draw(n_units, n_units, 60, np.random.default_rng(3), by_packing)
+    for zz in (3, 4, 5):
+        m = (g.z == zz).to_numpy()
+        s, t = g.s.to_numpy()[m], g.t.to_numpy()[m]
+        fast = bootstrap.population_replicates(
+            bootstrap.population_units(s, t, codes[m], n_units, by_packing), draws.grains)
+        raw = bootstrap.raw_population_replicates(s, t, codes[m], draws.grains)
+        for k in ("sigma_mle", "sigma_sd", "beta_mle", "beta_moments"):
+            np.testing.assert_allclose(fast[k], raw[k], rtol=1e-9, err_msg=k)
+        # the s histogram is exact: sigma lsq equal to the minimiser's precision
+        np.testing.assert_allclose(fast["sigma_lsq"], raw["sigma_lsq"], rtol=1e-6)
+        for est in fits.BETA_ESTIMATORS:
+            a, b = (np.nanpercentile(x[f"beta_{est}"], [2.5, 97.5]) for x in (fast, raw))
+            assert np.all(np.abs(a - b) <= 0.02 * (b[1] - b[0])), (zz, est, a, b)
+
+
+def test_dem_summary_carries_every_estimator_and_both_sigmas():
+    g, c = synthetic_tables()
+    out = stats.dem_summary(g, c, n_bootstrap=50, seed=1, min_samples=50, histograms=False)
+    assert out["format_version"] == stats.FORMAT_VERSION == 2
+    for key in ("all", "3", "4", "5", "6"):
+        for q, names in (("sigma", ("mle", "lsq", "sd")),
+                         ("beta", ("mle", "moments", "lsq", "lsq_log", "tail"))):
+            ests = out[q][key]["estimators"]
+            assert set(ests) == set(names)
+            for e in ests.values():
+                assert set(e) == {"value", "ci95", "n", "status"}
+                assert (e["value"] is None) == (e["status"] != "fitted")
+                assert (e["ci95"] is None) or e["status"] == "fitted"
+        assert out["sigma_sd"][key]["value"] == out["sigma"][key]["estimators"]["sd"]["value"]
+    for zz in (3, 4, 5):
+        sd = out["sigma_sd"][str(zz)]
+        assert sd["status"] == "fitted" and sd["ci95"][0] < sd["value"] < sd["ci95"][1]
+        # sigma_form = 1/Z by construction; the sd of that form is smaller
+        assert sd["value"] < out["sigma"][str(zz)]["value"]
+    assert out["sigma_sd"]["6"]["status"] == "not fitted (n = 48)"

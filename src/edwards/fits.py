@@ -76,14 +76,6 @@ def _not_fitted(status: str) -> Fit:
     return Fit(float("nan"), status)
 
 
-def _bounded(v: float, bounds, rtol: float = 1e-6) -> Fit:
-    """``v`` as a fit, or "not fitted (at bound)" at or beyond a bound (or non-finite)."""
-    lo, hi = bounds
-    if not np.isfinite(v) or v <= lo * (1 + rtol) or v >= hi * (1 - rtol):
-        return _not_fitted(AT_BOUND)
-    return Fit(float(v), FITTED)
-
-
 def few_samples(n: int) -> Fit:
     return _not_fitted(f"not fitted (n = {int(n)})")
 
@@ -131,100 +123,228 @@ def pt_bin_average(edges, beta: float) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- from statistics
+# Every estimator is vectorised over replicates (arrays of statistics or (R, B) densities), so a
+# bootstrap costs a few array passes; the scalar functions are the R = 1 case. Batch functions
+# return (values (R,), codes (R,)) with codes indexing CODES (NaN value unless fitted).
+CODES = (FITTED, AT_BOUND, FEW_BINS)
+
+
+def _fit_of(values, codes) -> Fit:
+    v, c = float(np.asarray(values).ravel()[0]), int(np.asarray(codes).ravel()[0])
+    return Fit(v if c == 0 else float("nan"), CODES[c])
+
+
+def _bound_codes(v, bounds, rtol: float = 1e-6):
+    lo, hi = bounds
+    v = np.asarray(v, dtype=np.float64)
+    out = ~np.isfinite(v) | (v <= lo * (1 + rtol)) | (v >= hi * (1 - rtol))
+    return np.where(out, np.nan, v), out.astype(np.int64)
+
+
+def _ps_m2_m4(sigma):
+    """E[s^2] and E[s^4] of the P_s form for an array of sigma (Gauss-Legendre on [-1, 1])."""
+    sigma = np.asarray(sigma, dtype=np.float64)[:, None]
+    w = _GL_W[None, :] * np.cos(0.5 * np.pi * _GL_X) * np.exp(-0.5 * _GL_X**2 / sigma**2)
+    norm = w.sum(axis=1)
+    return (w * _GL_X**2).sum(axis=1) / norm, (w * _GL_X**4).sum(axis=1) / norm
+
+
+_M2_TABLE: list = []
+
+
+def _m2_table():
+    if not _M2_TABLE:
+        lg = np.linspace(np.log(SIGMA_BOUNDS[0]), np.log(SIGMA_BOUNDS[1]), 2001)
+        _M2_TABLE.extend([lg, _ps_m2_m4(np.exp(lg))[0]])
+    return _M2_TABLE
+
+
+def sigma_mle_batch(s2):
+    r"""``mle`` sigma for an array of :math:`\langle s^2\rangle`: root of
+    :math:`E_\sigma[s^2] = \langle s^2\rangle` (table start, Newton in :math:`\ln\sigma`)."""
+    s2 = np.atleast_1d(np.asarray(s2, dtype=np.float64))
+    lg, m2 = _m2_table()
+    inside = np.isfinite(s2) & (s2 > m2[0]) & (s2 < m2[-1])
+    x = np.interp(np.where(inside, s2, m2[0]), m2, lg)
+    for _ in range(4):   # d E[s^2] / d ln sigma = Var(s^2) / sigma^2
+        a, b = _ps_m2_m4(np.exp(x))
+        x = np.clip(x - (a - s2) * np.exp(2 * x) / np.maximum(b - a * a, 1e-300), lg[0], lg[-1])
+    v, codes = _bound_codes(np.where(inside, np.exp(x), np.nan), SIGMA_BOUNDS)
+    return v, codes
+
+
 def sigma_mle_from_s2(s2: float) -> Fit:
-    r"""``mle`` sigma from :math:`\langle s^2\rangle`: root of :math:`E_\sigma[s^2] = s^2` in
-    :data:`SIGMA_BOUNDS` (none for :math:`\langle s^2\rangle \ge 1 - 8/\pi^2`: at bound)."""
-    if not np.isfinite(s2) or s2 <= 0:
-        return _not_fitted(AT_BOUND)
-    lo, hi = np.log(SIGMA_BOUNDS[0]), np.log(SIGMA_BOUNDS[1])
+    """``mle`` sigma from <s^2> (none for <s^2> >= 1 - 8/pi^2, or beyond the bounds)."""
+    return _fit_of(*sigma_mle_batch(s2))
 
-    def score(log_sigma):
-        return _ps_norm_m2(np.exp(log_sigma))[1][0] - s2
 
-    if score(lo) >= 0 or score(hi) <= 0:
-        return _not_fitted(AT_BOUND)
-    return _bounded(float(np.exp(optimize.brentq(score, lo, hi, xtol=1e-12, rtol=1e-12))),
-                    SIGMA_BOUNDS)
+def sd_batch(m1, m2):
+    """``sd``: the standard deviation sqrt(<s^2> - <s>^2) of s (bounds as sigma)."""
+    var = np.asarray(m2, dtype=np.float64) - np.asarray(m1, dtype=np.float64) ** 2
+    return _bound_codes(np.sqrt(np.where(var > 0, var, np.nan)), SIGMA_BOUNDS)
 
 
 def sd_from_moments(m1: float, m2: float) -> Fit:
-    """``sd``: the standard deviation sqrt(<s^2> - <s>^2) of s (bounds as sigma)."""
-    var = m2 - m1 * m1
-    return _bounded(float(np.sqrt(var)) if var > 0 else float("nan"), SIGMA_BOUNDS)
+    return _fit_of(*sd_batch(np.atleast_1d(m1), np.atleast_1d(m2)))
+
+
+def beta_mle_batch(c):
+    r"""``mle`` beta for an array of :math:`c = \ln\langle t\rangle - \langle\ln t\rangle`:
+    root of :math:`\ln\beta - \psi(\beta) = c` (Minka's start, Newton in :math:`\ln\beta`)."""
+    c = np.atleast_1d(np.asarray(c, dtype=np.float64))
+    lo, hi = BETA_BOUNDS
+    f_lo, f_hi = np.log(lo) - special.digamma(lo), np.log(hi) - special.digamma(hi)
+    inside = np.isfinite(c) & (c < f_lo) & (c > f_hi)
+    cc = np.where(inside, c, 1.0)
+    b = (3 - cc + np.sqrt((cc - 3) ** 2 + 24 * cc)) / (12 * cc)
+    x = np.log(np.clip(b, lo, hi))
+    for _ in range(8):   # d(ln b - psi(b)) / d ln b = 1 - b psi'(b)
+        b = np.exp(x)
+        g = np.log(b) - special.digamma(b) - cc
+        x = np.clip(x - g / (1 - b * special.polygamma(1, b)), np.log(lo), np.log(hi))
+    return _bound_codes(np.where(inside, np.exp(x), np.nan), BETA_BOUNDS)
 
 
 def beta_mle_from_c(c: float) -> Fit:
-    r"""``mle`` beta from :math:`c = \ln\langle t\rangle - \langle\ln t\rangle` (> 0):
-    root of :math:`\ln\beta - \psi(\beta) = c` in :data:`BETA_BOUNDS`."""
-    lo, hi = BETA_BOUNDS
-    if not np.isfinite(c) or c <= 0:
-        return _not_fitted(AT_BOUND)
+    return _fit_of(*beta_mle_batch(c))
 
-    def f(b):
-        return np.log(b) - special.digamma(b) - c
 
-    if f(lo) <= 0 or f(hi) >= 0:
-        return _not_fitted(AT_BOUND)
-    return _bounded(float(optimize.brentq(f, lo, hi, xtol=1e-12, rtol=1e-12)), BETA_BOUNDS)
+def beta_moments_batch(m1, m2):
+    """``moments`` beta = <t>^2 / Var t from the first two moments of t (any units)."""
+    m1 = np.asarray(m1, dtype=np.float64)
+    var = np.asarray(m2, dtype=np.float64) - m1 * m1
+    return _bound_codes(np.where(var > 0, m1 * m1 / np.where(var > 0, var, 1.0), np.nan),
+                        BETA_BOUNDS)
 
 
 def beta_moments_from(m1: float, m2: float) -> Fit:
-    """``moments`` beta = <t>^2 / Var t from the first two moments of t (any units)."""
-    var = m2 - m1 * m1
-    return _bounded(m1 * m1 / var if var > 0 else float("nan"), BETA_BOUNDS)
+    return _fit_of(*beta_moments_batch(np.atleast_1d(m1), np.atleast_1d(m2)))
 
 
-def _curve_fit_log(model, y, p0: float, bounds) -> Fit:
-    """Least squares of ``model(log p)`` to ``y`` over log p in log ``bounds``."""
-    lo, hi = np.log(bounds[0]), np.log(bounds[1])
-    x0 = float(np.clip(np.log(p0), lo + 0.1, hi - 0.1)) if np.isfinite(p0) and p0 > 0 \
-        else 0.5 * (lo + hi)
-    try:
-        popt, _ = optimize.curve_fit(lambda _x, lp: model(lp), np.zeros(y.size), y, p0=[x0],
-                                     bounds=(lo, hi))
-    except (RuntimeError, ValueError):
-        return _not_fitted("not fitted (least squares failed)")
-    return _bounded(float(np.exp(popt[0])), bounds)
+def _ps_bin_average_many(edges, sigma) -> np.ndarray:
+    """P_s form averaged over the bins of ``edges`` for an array of sigma: (K, n). When the
+    bins tile [-1, 1] the normalisation is the sum of the bin integrals themselves."""
+    edges = np.asarray(edges, dtype=np.float64)
+    half, mid = 0.5 * np.diff(edges), 0.5 * (edges[1:] + edges[:-1])
+    x = (mid[:, None] + half[:, None] * _BIN_X[None, :]).ravel()
+    sig = np.asarray(sigma, dtype=np.float64)[:, None]
+    g = np.where(np.abs(x) <= 1, np.cos(0.5 * np.pi * x), 0.0) * np.exp(-0.5 * x**2 / sig**2)
+    g = (g * np.tile(_BIN_W, mid.size)).reshape(sig.shape[0], mid.size, _BIN_W.size).sum(axis=2)
+    g = g * half[None, :]                       # bin integrals, unnormalised
+    tiles = edges[0] == -1.0 and edges[-1] == 1.0
+    norm = g.sum(axis=1) if tiles else _ps_norm_m2(sigma)[0]
+    return g / (norm[:, None] * np.diff(edges)[None, :])
 
 
-def sigma_lsq_from_density(density, edges=S_BINS, sigma0: float = 0.25) -> Fit:
-    """``lsq`` sigma from a P_s density histogram (n,) on ``edges`` (n+1,): every bin."""
-    d = np.asarray(density, dtype=np.float64)
-    ok = np.isfinite(d)
-    if ok.sum() < 3:
-        return _not_fitted(FEW_BINS)
-    return _curve_fit_log(lambda lp: ps_bin_average(edges, np.exp(lp))[ok], d[ok], sigma0,
-                          SIGMA_BOUNDS)
+def _pt_bin_average_many(edges, beta) -> np.ndarray:
+    b = np.asarray(beta, dtype=np.float64)[:, None]
+    cdf = special.gammainc(b, b * np.asarray(edges, dtype=np.float64)[None, :])
+    return np.diff(cdf, axis=1) / np.diff(edges)[None, :]
 
 
-def beta_from_density(density, edges, estimator: str, beta0: float = 4.0, tail=TAIL) -> Fit:
-    """``lsq``, ``lsq_log`` or ``tail`` beta from a density histogram of t/<t> on ``edges``."""
-    d = np.asarray(density, dtype=np.float64)
+_GRID = 401
+_GRID_MODELS: dict = {}
+
+
+def _grid_model(model, bounds, log, compute):
+    """The model on the parameter grid, computed once per (model, edges, bounds, log)."""
+    key = (model.key, tuple(bounds), log)
+    if key not in _GRID_MODELS:
+        _GRID_MODELS[key] = compute()
+    return _GRID_MODELS[key]
+
+
+class _Model:
+    """A bin-averaged one-parameter form on fixed ``edges``: call with p (K,) -> (K, n)."""
+
+    def __init__(self, fn, edges):
+        self.fn, self.edges = fn, np.asarray(edges, dtype=np.float64)
+        self.key = (fn.__name__, self.edges.tobytes())
+
+    def __call__(self, p):
+        return self.fn(self.edges, p)
+
+
+def _lsq_batch(model, data, mask, bounds, log: bool = False):
+    r"""Least squares of a one-parameter ``model(p (K,)) -> (K, B)`` to ``data`` (R, B) over the
+    bins in ``mask`` (R, B), for every row at once: the global minimum over a log grid of
+    :data:`_GRID` points in ``bounds``, refined by two parabolic steps. ``log``: fit log model
+    to ``data`` (already log). A minimum at a grid end is "at bound"."""
+    lg = np.linspace(np.log(bounds[0]), np.log(bounds[1]), _GRID)
+
+    def predict(p):
+        m = model(p)
+        return np.log(np.maximum(m, 1e-300)) if log else m
+
+    mk = mask.astype(np.float64)
+    d = np.where(mask, data, 0.0)
+    M = _grid_model(model, bounds, log, lambda: predict(np.exp(lg)))
+    sse = (mk * d * d).sum(axis=1)[:, None] - 2 * d @ M.T + mk @ (M * M).T
+    j = np.argmin(sse, axis=1)
+    at_end = (j == 0) | (j == _GRID - 1)
+    jj = np.clip(j, 1, _GRID - 2)
+    x, h = lg[jj], lg[1] - lg[0]
+    f = np.take_along_axis(sse, np.stack([jj - 1, jj, jj + 1], axis=1), axis=1)
+    for step in range(3):
+        if step:
+            f = np.stack([((predict(np.exp(x + k * h)) - d) ** 2 * mk).sum(axis=1)
+                          for k in (-1, 0, 1)], axis=1)
+        den = f[:, 0] - 2 * f[:, 1] + f[:, 2]
+        x = x + np.where(den > 0, 0.5 * h * (f[:, 0] - f[:, 2]) / np.where(den > 0, den, 1), 0)
+        h = h / 10
+    v, codes = _bound_codes(np.exp(x), bounds)
+    codes = np.where(at_end, 1, codes)
+    return np.where(codes == 0, v, np.nan), codes
+
+
+def _few(values, codes, enough):
+    codes = np.where(enough, codes, 2)
+    return np.where(codes == 0, values, np.nan), codes
+
+
+def sigma_lsq_batch(densities, edges=S_BINS):
+    """``lsq`` sigma from P_s density histograms (R, n) on ``edges`` (n+1,): every bin."""
+    D = np.atleast_2d(np.asarray(densities, dtype=np.float64))
+    ok = np.isfinite(D)
+    v, c = _lsq_batch(_Model(_ps_bin_average_many, edges), D, ok, SIGMA_BOUNDS)
+    return _few(v, c, ok.sum(axis=1) >= 3)
+
+
+def sigma_lsq_from_density(density, edges=S_BINS, sigma0: float | None = None) -> Fit:
+    """``lsq`` sigma from one P_s density histogram (n,) on ``edges``."""
+    return _fit_of(*sigma_lsq_batch(density, edges))
+
+
+def beta_density_batch(densities, edges, estimator: str, tail=TAIL):
+    """``lsq``, ``lsq_log`` or ``tail`` beta from density histograms of t/<t> (R, n)."""
+    D = np.atleast_2d(np.asarray(densities, dtype=np.float64))
     edges = np.asarray(edges, dtype=np.float64)
     c = 0.5 * (edges[1:] + edges[:-1])
-    pos = np.isfinite(d) & (d > 0) & (c > 0)
+    pos = np.isfinite(D) & (D > 0) & (c > 0)[None, :]
+    model = _Model(_pt_bin_average_many, edges)
     if estimator == "lsq":
-        ok = np.isfinite(d)
-        if pos.sum() < 3:
-            return _not_fitted(FEW_BINS)
-        return _curve_fit_log(lambda lp: pt_bin_average(edges, np.exp(lp))[ok], d[ok], beta0,
-                              BETA_BOUNDS)
+        v, k = _lsq_batch(model, D, np.isfinite(D), BETA_BOUNDS)
+        return _few(v, k, pos.sum(axis=1) >= 3)
     if estimator == "lsq_log":
-        sel = pos & (c <= tail[1])
-        if sel.sum() < 3:
-            return _not_fitted(FEW_BINS)
-        return _curve_fit_log(
-            lambda lp: np.log(np.maximum(pt_bin_average(edges, np.exp(lp))[sel], 1e-300)),
-            np.log(d[sel]), beta0, BETA_BOUNDS)
-    if estimator == "tail":
-        sel = pos & (c >= tail[0]) & (c <= tail[1])
-        if sel.sum() < 3:
-            return _not_fitted(FEW_BINS)
-        x, y = c[sel], np.log(d[sel])
-        A = np.stack([np.ones_like(x), np.log(x) - x], axis=1)
-        coef, *_ = np.linalg.lstsq(A, y + np.log(x), rcond=None)
-        return _bounded(float(coef[1]), BETA_BOUNDS)
+        sel = pos & (c <= tail[1])[None, :]
+        v, k = _lsq_batch(model, np.log(np.where(sel, D, 1.0)), sel, BETA_BOUNDS, log=True)
+        return _few(v, k, sel.sum(axis=1) >= 3)
+    if estimator == "tail":   # ln P + ln t = c0 + beta (ln t - t), per row over its bins
+        sel = (pos & ((c >= tail[0]) & (c <= tail[1]))[None, :]).astype(np.float64)
+        x = np.log(np.where(c > 0, c, 1.0)) - c
+        y = np.log(np.where(pos, D, 1.0)) + np.log(np.where(c > 0, c, 1.0))[None, :]
+        n, sx, sy = sel.sum(1), sel @ x, (sel * y).sum(1)
+        sxx, sxy = sel @ (x * x), (sel * y * x[None, :]).sum(1)
+        den = n * sxx - sx * sx
+        b = np.where(den > 0, (n * sxy - sx * sy) / np.where(den > 0, den, 1.0), np.nan)
+        return _few(*_bound_codes(b, BETA_BOUNDS), n >= 3)
     raise ValueError(f"beta estimator {estimator!r}: choose from {BETA_ESTIMATORS}")
+
+
+def beta_from_density(density, edges, estimator: str, beta0: float | None = None,
+                      tail=TAIL) -> Fit:
+    """``lsq``, ``lsq_log`` or ``tail`` beta from one density histogram of t/<t> on ``edges``."""
+    return _fit_of(*beta_density_batch(density, edges, estimator, tail))
 
 
 # ----------------------------------------------------------------------------- from samples
@@ -266,11 +386,9 @@ def fit_sigma(s, weights=None, estimator: str = "mle", bins=S_BINS) -> Fit:
     s2 = _mean(s * s, w)
     if estimator == "sd":
         return sd_from_moments(_mean(s, w), s2)
-    mle = sigma_mle_from_s2(s2)
     if estimator == "mle":
-        return mle
-    return sigma_lsq_from_density(density(s, bins, w), bins,
-                                  mle.value if mle.fitted else 0.25)
+        return sigma_mle_from_s2(s2)
+    return sigma_lsq_from_density(density(s, bins, w), bins)
 
 
 def fit_beta(t, weights=None, estimator: str = "mle", bins=T_BINS, tail=TAIL) -> Fit:
@@ -285,17 +403,16 @@ def fit_beta(t, weights=None, estimator: str = "mle", bins=T_BINS, tail=TAIL) ->
         raise ValueError(f"t must be >= 0, min t = {t.min()}")
     if estimator == "moments":
         return beta_moments_from(_mean(t, w), _mean(t * t, w))
-    pos = t > 0
-    tp, wp = t[pos], (None if w is None else w[pos])
-    mle = (beta_mle_from_c(np.log(_mean(tp, wp)) - _mean(np.log(tp), wp))
-           if tp.size >= MIN_SAMPLES else few_samples(tp.size))
     if estimator == "mle":
-        return mle
+        pos = t > 0
+        tp, wp = t[pos], (None if w is None else w[pos])
+        if tp.size < MIN_SAMPLES:
+            return few_samples(tp.size)
+        return beta_mle_from_c(np.log(_mean(tp, wp)) - _mean(np.log(tp), wp))
     m = _mean(t, w)
     if not m > 0:
         return _not_fitted(AT_BOUND)
-    return beta_from_density(density(t / m, bins, w), bins, estimator,
-                             mle.value if mle.fitted else 4.0, tail)
+    return beta_from_density(density(t / m, bins, w), bins, estimator, tail=tail)
 
 
 def fit_all(s, t, weights=None) -> dict[str, dict[str, Fit]]:

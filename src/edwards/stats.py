@@ -34,7 +34,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from . import fits
+from . import bootstrap, fits
 
 #: Fewest packings for which the bootstrap resamples packings rather than grains.
 MIN_PACKINGS = 5
@@ -315,14 +315,75 @@ def _num(v) -> float | None:
     return float(v) if v is not None and np.isfinite(v) else None
 
 
-def _population_stats(s: np.ndarray, t: np.ndarray, min_samples: int) -> dict[str, float]:
-    nan = float("nan")
-    if s.size < min_samples:
-        return {k: nan for k in ("sigma", "sigma_lsq", "beta", "beta_lsq", "beta_moments")}
-    u = t / t.mean() if t.mean() > 0 else t
-    return {"sigma": fit_sigma_mle(s), "sigma_lsq": fit_sigma_lsq(s),
-            "beta": fit_beta_mle(t), "beta_lsq": fit_beta_lsq(t),
-            "beta_moments": fit_beta_moments(u)}
+#: dem_fits.json format version (2: every estimator of edwards.fits per population, sigma_sd).
+FORMAT_VERSION = 2
+
+
+def _estimate(fit: "fits.Fit", reps, n: int, min_samples: int) -> dict:
+    """One estimator's entry: ``value``, ``ci95``, ``n``, ``status`` (value null unless fitted)."""
+    if n < min_samples:
+        return {"value": None, "ci95": None, "n": n, "status": f"not fitted (n = {n})"}
+    if not fit.fitted:
+        return {"value": None, "ci95": None, "n": n, "status": fit.status}
+    return {"value": float(fit.value), "ci95": _ci(reps), "n": n, "status": "fitted"}
+
+
+def _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap, rng, min_packings):
+    """Replicates of every estimator per population and of the P_f features (edwards.bootstrap:
+    sufficient statistics per packing, or per grain / contact row with few packings)."""
+    g_seed, c_seed = grains["seed"].to_numpy(), contacts["seed"].to_numpy()
+    seeds = np.unique(np.concatenate([g_seed, c_seed]))
+    by_packing = seeds.size >= min_packings
+    if by_packing:
+        g_code, c_code, ng, nc = (np.searchsorted(seeds, g_seed), np.searchsorted(seeds, c_seed),
+                                  seeds.size, seeds.size)
+    else:
+        g_code, c_code, ng, nc = (np.arange(len(grains)), np.arange(len(contacts)),
+                                  len(grains), len(contacts))
+    draws = bootstrap.draw(ng, nc, n_bootstrap, rng, by_packing)
+    ratt, z = grains["rattler"].to_numpy(bool), grains["z"].to_numpy(np.int64)
+    s, t = grains["s"].to_numpy(np.float64), grains["t"].to_numpy(np.float64)
+    reps = {}
+    for key in keys:
+        m = ~ratt if key == "all" else (~ratt) & (z == int(key))
+        u = bootstrap.population_units(s[m], t[m], g_code[m], ng, cumulative=by_packing)
+        reps[key] = bootstrap.population_replicates(u, draws.grains)
+    fu = bootstrap.force_units(contacts["force"].to_numpy(np.float64)[frows], c_code[frows], nc,
+                               cumulative=by_packing)
+    pf = bootstrap.force_replicates(fu, draws.contacts, p0_bin=P0_BIN, p0_range=P0_RANGE,
+                                    peak_bin=PEAK_BIN, peak_range=PEAK_RANGE,
+                                    tail_start=TAIL_START)
+    return reps, pf, by_packing
+
+
+def _paper(q: str, key: str) -> float:
+    if q == "beta":
+        return 5.0 if key == "all" else float(2 * int(key) - 4)
+    return 0.25 if key == "all" else 1.0 / int(key)
+
+
+def _population_entries(point, reps, n, key, min_samples, mean_z) -> dict:
+    """The ``sigma``, ``sigma_sd`` and ``beta`` entries of one population (dem_summary)."""
+    est = {q: {e: _estimate(point[q][e], reps[f"{q}_{e}"], n, min_samples)
+               for e in point[q]} for q in ("sigma", "beta")}
+    out = {}
+    for q in ("sigma", "beta"):
+        head = est[q]["mle"]
+        e = {**head, "method": "mle", "paper": _paper(q, key),
+             "lsq": {"value": est[q]["lsq"]["value"] if head["value"] is not None else None,
+                     "ci95": est[q]["lsq"]["ci95"] if head["value"] is not None else None},
+             "estimators": est[q]}
+        if q == "beta":
+            e["moments"] = {"value": est[q]["moments"]["value"],
+                            "ci95": est[q]["moments"]["ci95"]}
+            if key == "all":
+                e["paper_2Z_minus_4"] = _num(2.0 * mean_z - 4.0) if mean_z is not None else None
+                e["paper_note"] = ("the paper gives beta = 5 for t/<t> over all grains from the "
+                                   "theory (eq. 5) and beta = 2Z - 4 per Z population of the DEM; "
+                                   "'paper' holds 5, 'paper_2Z_minus_4' uses <Z> of non-rattlers")
+        out[q] = e
+    out["sigma_sd"] = {**est["sigma"]["sd"], "paper": _paper("sigma", key)}
+    return out
 
 
 def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: int = 1000,
@@ -341,110 +402,58 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
 
     Returns
     -------
-    dict with
+    dict (``format_version`` :data:`FORMAT_VERSION`; README, "Fits") with
 
     - ``n_packings``, ``seeds``, ``resampled`` ("packings" or "grains"), ``n_bootstrap``;
     - ``n_interior_grains``, ``n_rattlers``, ``rattler_fraction``, ``n_nonrattlers``,
-      ``mean_Z_nonrattler``, ``Z_count`` and ``Z_fraction`` {str(Z): ...} over interior
-      non-rattlers (every Z that occurs);
-    - ``sigma`` and ``beta``: {key: entry} for key "all" and str(Z) of every Z that occurs
-      among non-rattlers (always "3", "4", "5"). Entry: ``value`` (maximum likelihood),
-      ``ci95`` [lo, hi] (bootstrap percentile), ``n`` (grains), ``method`` "mle",
-      ``lsq`` {``value``, ``ci95``} (least squares on the histogram), ``paper`` (sigma: 1/4 for
-      "all", 1/Z; beta: 2Z - 4, and for "all" the theory's beta = 5 of eq. 5), ``status``
-      ("fitted", or "not fitted (n = ...)" with ``value`` null). beta entries also carry
-      ``moments`` {``value``, ``ci95``} (1/Var(t/<t>)) and, for "all", ``paper_2Z_minus_4``
-      = 2<Z> - 4 over non-rattlers with a ``paper_note``;
+      ``mean_Z_nonrattler``, ``Z_count`` and ``Z_fraction`` {str(Z): ...};
+    - ``sigma`` (the Gaussian parameter of the paper's P_s form, sigma_form) and ``beta``:
+      {key: entry} for key "all" and str(Z) of every Z among non-rattlers (always "3", "4",
+      "5"). Entry: ``value`` (maximum likelihood), ``ci95``, ``n``, ``status``, ``method``
+      "mle", ``paper``, ``lsq`` {``value``, ``ci95``}, and ``estimators`` {name: {``value``,
+      ``ci95``, ``n``, ``status``}} for every estimator of :mod:`edwards.fits` (sigma: ``mle``,
+      ``lsq``, ``sd``; beta: ``mle``, ``moments``, ``lsq``, ``lsq_log``, ``tail``). beta
+      entries also carry ``moments`` {``value``, ``ci95``} and, for "all",
+      ``paper_2Z_minus_4`` with a ``paper_note``;
+    - ``sigma_sd``: {key: {``value``, ``ci95``, ``n``, ``status``, ``paper``}}, the standard
+      deviation of s (the paper's other reading of sigma);
     - ``pf_features``: {``p0``, ``peak``, ``tail_slope``} each {``value``, ``ci95``}, plus
-      ``n_contacts``, ``n_tail`` and the definitions (``p0_fit_range``, ``peak_bin``,
-      ``tail_start``) -- see :func:`pf_features`; ``p0_positive`` is True iff the lower
-      end of the P_f(0) interval is above 0;
-    - ``histograms``: :func:`distributions` (if requested);
-    - ``settings``: bins and bounds used.
+      ``n_contacts``, ``n_tail``, the definitions and ``p0_positive``;
+    - ``histograms``: :func:`distributions` (if requested); ``settings``: bins and bounds.
 
-    Every number is a Python float/int; a value that cannot be estimated is null (never NaN),
-    with a status or a null interval.
+    Point estimates are fitted on the samples; intervals come from bootstrap replicates
+    computed from per-packing (or per-grain) sufficient statistics (:mod:`edwards.bootstrap`).
+    Every number is a Python float/int; a value that cannot be estimated is null (never NaN).
     """
     if len(grains) == 0:
         raise ValueError("dem_summary: the grains table is empty")
     rng = np.random.default_rng(seed)
     pops = populations(grains)
     keys = _population_keys(grains)
-    nr = grains.loc[~grains["rattler"].to_numpy(bool)]
-    g_seed = grains["seed"].to_numpy()
-    g_rat = grains["rattler"].to_numpy(bool)
-    g_z = grains["z"].to_numpy(np.int64)
-    g_s = grains["s"].to_numpy(np.float64)
-    g_t = grains["t"].to_numpy(np.float64)
+    ratt, z = grains["rattler"].to_numpy(bool), grains["z"].to_numpy(np.int64)
     frows = _force_rows(grains, contacts)
-    c_seed = contacts["seed"].to_numpy()
-    c_f = contacts["force"].to_numpy(np.float64)
-
-    def stats_of(gi, ci):
-        rat, z, s, t = g_rat[gi], g_z[gi], g_s[gi], g_t[gi]
-        out = {}
-        for key in keys:
-            m = ~rat if key == "all" else (~rat) & (z == int(key))
-            out[key] = _population_stats(s[m], t[m], min_samples)
-        out["pf"] = pf_features(c_f[ci][frows[ci]])
-        return out
-
-    point = stats_of(np.arange(len(grains)), np.arange(len(contacts)))
-    res = _Resampler(g_seed, c_seed, rng, min_packings)
-    names = ("sigma", "sigma_lsq", "beta", "beta_lsq", "beta_moments")
-    reps = {key: {n: np.full(n_bootstrap, np.nan) for n in names} for key in keys}
-    pf_reps = {n: np.full(n_bootstrap, np.nan) for n in ("p0", "peak", "tail_slope")}
-    for r in range(n_bootstrap):
-        st = stats_of(*res.draw())
-        for key in keys:
-            for n in names:
-                reps[key][n][r] = st[key][n]
-        for n in pf_reps:
-            pf_reps[n][r] = st["pf"][n]
-
-    n_by_key = {"all": int(len(nr))}
-    n_by_key.update({k: int((nr["z"].to_numpy() == int(k)).sum()) for k in keys if k != "all"})
-    mean_z = pops["mean_Z_nonrattler"]
-
-    def entry(key, name):
-        n = n_by_key[key]
-        v = point[key][name]
-        e = {"value": None, "ci95": None, "n": n, "method": "mle",
-             "lsq": {"value": None, "ci95": None}}
-        if name == "sigma":
-            e["paper"] = 0.25 if key == "all" else 1.0 / int(key)
-        else:
-            e["paper"] = 5.0 if key == "all" else float(2 * int(key) - 4)
-            e["moments"] = {"value": _num(point[key]["beta_moments"]),
-                            "ci95": _ci(reps[key]["beta_moments"]) if n >= min_samples else None}
-            if key == "all":
-                e["paper_2Z_minus_4"] = _num(2.0 * mean_z - 4.0) if mean_z is not None else None
-                e["paper_note"] = ("the paper gives beta = 5 for t/<t> over all grains from the "
-                                   "theory (eq. 5) and beta = 2Z - 4 per Z population of the DEM; "
-                                   "'paper' holds 5, 'paper_2Z_minus_4' uses <Z> of non-rattlers")
-        if n < min_samples:
-            e["status"] = f"not fitted (n = {n})"
-            return e
-        if not np.isfinite(v):
-            lo, hi = SIGMA_BOUNDS if name == "sigma" else BETA_BOUNDS
-            e["status"] = f"not fitted (n = {n}; no likelihood maximum in [{lo}, {hi}])"
-            return e
-        e["value"], e["ci95"], e["status"] = float(v), _ci(reps[key][name]), "fitted"
-        e["lsq"] = {"value": _num(point[key][f"{name}_lsq"]), "ci95": _ci(reps[key][f"{name}_lsq"])}
-        return e
-
-    pf = point["pf"]
+    reps, pf_reps, by_packing = _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap,
+                                                  rng, min_packings)
+    entries = {}
+    for key in keys:
+        m = ~ratt if key == "all" else (~ratt) & (z == int(key))
+        point = fits.fit_all(grains["s"].to_numpy(np.float64)[m],
+                             grains["t"].to_numpy(np.float64)[m])
+        entries[key] = _population_entries(point, reps[key], int(m.sum()), key, min_samples,
+                                           pops["mean_Z_nonrattler"])
+    pf = pf_features(contacts["force"].to_numpy(np.float64)[frows])
     ci_p0 = _ci(pf_reps["p0"])
+    g_seed = grains["seed"].to_numpy()
     out = {
+        "format_version": FORMAT_VERSION,
         "n_packings": int(np.unique(g_seed).size),
         "seeds": [int(s) for s in np.unique(g_seed)],
-        "resampled": "packings" if res.by_packing else "grains",
+        "resampled": "packings" if by_packing else "grains",
         "n_bootstrap": int(n_bootstrap),
         "bootstrap_seed": int(seed),
         "min_samples": int(min_samples),
         **pops,
-        "sigma": {k: entry(k, "sigma") for k in keys},
-        "beta": {k: entry(k, "beta") for k in keys},
+        **{q: {k: entries[k][q] for k in keys} for q in ("sigma", "sigma_sd", "beta")},
         "pf_features": {
             "p0": {"value": _num(pf["p0"]), "ci95": ci_p0},
             "p0_positive": bool(ci_p0 is not None and ci_p0[0] > 0),
@@ -457,6 +466,8 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
         },
         "settings": {"ps_bins": PS_BINS.tolist(), "pt_bins": PT_BINS.tolist(),
                      "pf_bins": PF_BINS.tolist(), "px_bins": PX_BINS.tolist(),
+                     "fit_s_bins": fits.S_BINS.tolist(), "fit_t_bins": fits.T_BINS.tolist(),
+                     "tail_range": list(fits.TAIL),
                      "sigma_bounds": list(SIGMA_BOUNDS), "beta_bounds": list(BETA_BOUNDS),
                      "min_packings": int(min_packings)},
     }

@@ -28,6 +28,8 @@ try:
         for k, e in summary[q].items():
             log.info("%s[%s] = %s %s (%s; paper %s)", q, k, e["value"], e["ci95"], e["status"],
                      e["paper"])
+            log.info("  %s[%s] by estimator: %s", q, k,
+                     {n: (x["value"], x["ci95"], x["status"]) for n, x in e["estimators"].items()})
     log.info("P_f features: %s", {k: summary["pf_features"][k] for k in ("p0", "peak", "tail_slope")})
 except Exception:
     log.exception("dem_fits failed")
