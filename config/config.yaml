@@ -16,6 +16,7 @@ scenes:
     boundary_width: 4.0         # discarded layer along each wall, in mean diameters
     loadings: [isotropic]       # one transport solve per name (see `loadings:` below)
     theory:
+      modes: [separable, full]  # eq. (4) (the paper's approximation) first, then eqs. (2)-(3)
       n_fabrics: 20000
       n_loads: 128
     fit:

@@ -29,7 +29,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled():
     assert paper["n_grains"] == 17000
     assert (paper["diameter_min"], paper["diameter_max"]) == (1.0, 1.5)
     assert len(paper["seeds"]) == 8 and paper["pressure"] == 1e-4
-    assert paper["theory"]["mode"] == "full"  # a default filled by the schema
+    assert paper["theory"]["modes"] == ["separable", "full"]  # a default filled by the schema
     for name, scene in cfg["scenes"].items():
         check_scene(name, scene, cfg["dem"], cfg["loadings"])
 

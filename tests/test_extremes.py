@@ -144,7 +144,11 @@ def test_nearly_collinear_fabrics_are_finite_or_dropped(eps):
     res = tr.solve(np.repeat(theta, 30, axis=0), 1.0, n_loads=8, max_iterations=10)
     for arr in (res.P_f, res.P_s, res.P_t, res.P_ftheta):
         assert np.all(np.isfinite(arr))
-    assert np.isfinite(res.sigma["mle"]) and np.isfinite(res.beta["lsq_log"])
+    # a fit is finite or explicitly not fitted (here <s^2> can exceed what the P_s form reaches)
+    for name in ("sigma_mle", "beta_lsq_log"):
+        q, est = name.split("_", 1)
+        v = getattr(res, q)[est]
+        assert np.isfinite(v) or (np.isnan(v) and res.fit_status[name].startswith("not fitted"))
     assert res.n_fabrics + res.n_fabrics_dropped == theta.shape[0] * 30
 
 

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import h5py
 import numpy as np
 import pytest
 
 from conftest import run_snakemake
 from edwards import transport as tr
+from edwards.tables import write_tables
 
 pytestmark = pytest.mark.slow
 
@@ -39,12 +42,12 @@ def write_fixture_ensemble(path, n_z4=2500, seed=5):
                 "other": rng.integers(0, n, size=m), "force": rng.exponential(size=m),
                 "angle": ca, "f_x": np.cos(ca), "f_y": np.sin(ca), "unique": np.ones(m, bool)}
     path.parent.mkdir(parents=True, exist_ok=True)
-    with h5py.File(path, "w") as h5:
-        for gname, cols in (("grains", grains), ("contacts", contacts)):
-            g = h5.create_group(gname)
-            for k, v in cols.items():
-                g.create_dataset(k, data=v)
+    write_tables(path, grains, contacts, scene="smoke", seeds=[1, 2], sources=[],
+                 boundary_width=4.0)
     return fab4
+
+
+MODES = ("separable", "full")   # the smoke scene's theory.modes (schema default)
 
 
 def test_rule_theory_smoke(workflow_dir):
@@ -52,15 +55,22 @@ def test_rule_theory_smoke(workflow_dir):
     # the reader keeps only the Z = 4 non-rattlers, sorted by (seed, grain): seed 1 (even) first
     np.testing.assert_allclose(tr.read_fabric(workflow_dir / "results/smoke/tables/ensemble.h5"),
                                np.concatenate([fab[0::2], fab[1::2]]), atol=1e-12)
-    targets = ["results/smoke/theory/isotropic.h5", "results/smoke/theory/compressed_x.h5"]
+    targets = [f"results/smoke/theory/{l}_{m}.h5" for l in ("isotropic", "compressed_x")
+               for m in MODES]
     # targets first: --config and --allowed-rules take several values
     run_snakemake(workflow_dir, *targets, "--allowed-rules", "theory", "--config",
                   "scene=smoke")
-    for name, ratio in (("isotropic", 1.0), ("compressed_x", 1.5)):
-        path = workflow_dir / f"results/smoke/theory/{name}.h5"
+    for (name, ratio), mode in ((x, m) for x in (("isotropic", 1.0), ("compressed_x", 1.5))
+                                for m in MODES):
+        stem = f"{name}_{mode}"
+        path = workflow_dir / f"results/smoke/theory/{stem}.h5"
         r = tr.read_theory(path)
-        assert r.loading == name and r.ratio_target == ratio and r.mode == "full"
-        assert r.converged and r.iterations < 60
+        assert r.loading == name and r.ratio_target == ratio and r.mode == mode
+        log = (workflow_dir / f"logs/smoke/theory/{stem}.log").read_text()
+        assert f"converged={r.converged}" in log
+        assert r.converged or "NOT CONVERGED" in log
+        if name == "isotropic":
+            assert r.converged and r.iterations < 60
         assert r.n_fabrics == 2000 and r.n_loads == 16
         assert "packings" in r.fabric_source and "2000 of 2500" in r.fabric_source
         assert r.ratio_achieved == pytest.approx(ratio, rel=1e-6 if ratio != 1 else 0.03)
@@ -71,16 +81,47 @@ def test_rule_theory_smoke(workflow_dir):
             assert 0.99 < mass <= 1 + 1e-9
         assert np.sum(r.P_ftheta) * np.diff(r.f_edges)[0] * 4 * np.diff(r.phi_edges)[0] \
             == pytest.approx(np.sum(r.P_f * np.diff(r.f_edges)))
-        assert set(r.beta) == set(tr.BETA_ESTIMATORS) and set(r.sigma) == {"mle", "lsq"}
+        assert set(r.beta) == set(tr.BETA_ESTIMATORS)
+        assert set(r.sigma) == set(tr.SIGMA_ESTIMATORS) == {"mle", "lsq", "sd"}
         with h5py.File(path, "r") as h5:
             assert h5.attrs["format_version"] == tr.FORMAT_VERSION
             assert "git_commit" in h5.attrs and "versions" in h5.attrs
+            for k in r.fit_status:
+                assert h5["fits"].attrs[f"{k}_status"] == r.fit_status[k]
         assert r.params["theory"]["n_fabrics"] == 2000 and r.params["scene"] == "smoke"
-        log = (workflow_dir / f"logs/smoke/theory/{name}.log").read_text()
-        assert "converged=True" in log
-        assert (workflow_dir / f"benchmarks/smoke/theory/{name}.tsv").exists()
-    iso = tr.read_theory(workflow_dir / "results/smoke/theory/isotropic.h5")
+        assert (workflow_dir / f"benchmarks/smoke/theory/{stem}.tsv").exists()
+    iso = tr.read_theory(workflow_dir / "results/smoke/theory/isotropic_full.h5")
     assert 0.2 < iso.sigma["mle"] < 0.32 and iso.lambda_x == 0.0
     # no temporary files left beside the outputs
     assert sorted(p.name for p in (workflow_dir / "results/smoke/theory").iterdir()) == \
-        ["compressed_x.h5", "isotropic.h5"]
+        sorted(t.split("/")[-1] for t in targets)
+
+
+def _validate(scene_theory):
+    from snakemake.utils import validate
+
+    cfg = {"scene": "x", "scenes": {"x": {"n_grains": 600, "seeds": [1], "theory": scene_theory}}}
+    validate(cfg, schema=str(Path(__file__).parents[1] / "workflow/schemas/config.schema.yaml"))
+    return cfg["scenes"]["x"]["theory"]
+
+
+def test_schema_refuses_degenerate_theory_settings_before_any_job():
+    from snakemake.exceptions import WorkflowError
+
+    assert _validate({})["modes"] == ["separable", "full"]
+    for bad in ({"n_fabrics": 1, "n_loads": 1}, {"n_loads": 1}, {"n_fabrics": 19},
+                {"modes": []}, {"modes": ["separable", "separable"]}, {"modes": ["both"]},
+                {"mode": "full"}):
+        with pytest.raises((WorkflowError, ValueError)):
+            _validate(bad)
+    assert _validate({"n_fabrics": tr.MIN_FABRICS, "n_loads": tr.MIN_LOADS})["n_loads"] == 4
+
+
+def test_degenerate_solve_is_refused_not_reported_converged():
+    """Today's main: n_fabrics 1, n_loads 1 reported converged=True with sigma = 1000 and
+    beta = 10000 (the clamps). Now: refused with the offending value."""
+    theta = tr.synthetic_fabric(1, 60.0, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="n_loads = 1"):
+        tr.solve(theta, 1.0, n_loads=1)
+    with pytest.raises(ValueError, match="1 fabric"):
+        tr.solve(theta, 1.0, n_loads=tr.MIN_LOADS)

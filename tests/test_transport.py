@@ -300,7 +300,7 @@ def test_unattainable_ratio_is_a_clear_error():
 
 
 def test_tiny_samples_and_empty_bins_stay_finite():
-    r = tr.solve(_synthetic(5), 1.0, n_loads=2, max_iterations=10)
+    r = tr.solve(_synthetic(tr.MIN_FABRICS), 1.0, n_loads=tr.MIN_LOADS, max_iterations=10)
     assert (r.P_f == 0).any()          # empty bins exist ...
     for arr in (r.P_ftheta, r.P_f, r.P_s, r.P_t):
         assert np.all(np.isfinite(arr))  # ... and nothing is NaN or Inf
@@ -314,11 +314,13 @@ def test_tiny_samples_and_empty_bins_stay_finite():
     (dict(mode="both"), "mode = 'both'"),
     (dict(ratio=-1.0), "ratio = -1.0"),
     (dict(n_loads=0), "n_loads = 0"),
+    (dict(n_loads=1), "n_loads = 1: need >= 4"),
+    (dict(theta=_synthetic(19)), "19 fabric"),
     (dict(tolerance_l1=0.0), "tolerance_l1 = 0.0"),
     (dict(initial="uniform"), "initial = 'uniform'"),
 ])
 def test_bad_input_names_the_value(kwargs, match):
-    args = dict(theta=_synthetic(10), ratio=1.0)
+    args = dict(theta=_synthetic(50), ratio=1.0)
     args.update(kwargs)
     theta, ratio = args.pop("theta"), args.pop("ratio")
     with pytest.raises(ValueError, match=match):
@@ -354,7 +356,7 @@ def test_sigma_estimators_recover_sigma_from_weighted_samples(sigma):
     rng = np.random.default_rng(12)
     s = np.concatenate([rng.uniform(-1, 1, 300000), [-1.0, 1.0]])   # s = +-1 included
     w = tr.ps_density(s, sigma)
-    for est in tr.SIGMA_ESTIMATORS:
+    for est in ("mle", "lsq"):   # the form's parameter ("sd" is tested in test_fits.py)
         assert tr.fit_sigma(s, w, est) == pytest.approx(sigma, rel=0.02), est
     with pytest.raises(ValueError, match="weights"):
         tr.fit_sigma(s, -w)
@@ -396,3 +398,105 @@ def test_write_read_roundtrip(tmp_path, iso_solve):
     assert back.sigma == iso_solve.sigma and back.beta == iso_solve.beta
     assert back.converged is True and back.params["scene"] == "test"
     np.testing.assert_array_equal(back.history["l1"], iso_solve.history["l1"])
+
+
+# ---------------------------------------------------------------------------------------------
+# Modes, degenerate settings, checked files
+# ---------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def geo_solve():
+    return tr.solve(_synthetic(3000), 1.0, mode="separable_geometric", n_loads=16,
+                    max_iterations=120)
+
+
+def test_modes_are_listed_and_the_geometric_closure_converges_isotropically(geo_solve):
+    assert tr.MODES == ("full", "separable", "separable_geometric")
+    r = geo_solve
+    assert r.converged and r.iterations < 60 and r.mode == "separable_geometric"
+    assert r.history["l1"][-1] < 1e-4
+    # at lambda = 0 the ensemble is isotropic: <w_x>/<w_y> = 1, <s> = 0, and the mean force
+    # is the same in every folded-angle column of P_ftheta (as for the full fixed point)
+    assert r.ratio_achieved == pytest.approx(1.0, abs=0.02) and r.lambda_x == 0.0
+    c = 0.5 * (r.s_edges[1:] + r.s_edges[:-1])
+    assert abs(np.sum(c * r.P_s) * np.diff(r.s_edges)[0]) < 0.01
+    f = 0.5 * (r.f_edges[1:] + r.f_edges[:-1])
+    col = (f[:, None] * r.P_ftheta).sum(axis=0) / r.P_ftheta.sum(axis=0)
+    assert np.max(np.abs(col / col.mean() - 1)) < 0.04
+    assert r.history["mean_force"][-1] == pytest.approx(1.0, abs=0.02)
+
+
+def test_the_two_separable_readings_and_the_full_fixed_point_differ_as_measured(iso_solve,
+                                                                                geo_solve):
+    """Same fabric (3000 x 16): both readings of eq. (4) give a smaller beta than the full
+    fixed point (planning measurement at 20,000 x 64: 3.0 / 2.9 against 3.6), sigma within
+    a few per cent of each other."""
+    ari = tr.solve(_synthetic(3000), 1.0, mode="separable", n_loads=16, max_iterations=120)
+    assert ari.converged
+    for r in (ari, geo_solve):
+        assert r.beta["mle"] < iso_solve.beta["mle"] - 0.2
+        assert r.sigma["mle"] == pytest.approx(iso_solve.sigma["mle"], rel=0.05)
+        assert r.sigma["sd"] < r.sigma["mle"]
+
+
+def test_converged_needs_iterations_that_reduced_the_change(iso_solve):
+    assert iso_solve.converged
+    assert np.sum(np.diff(iso_solve.history["l1"][1:]) < 0) >= tr.MIN_REDUCING_ITERATIONS
+    # one fabric repeated: all states of a fabric are the same up to scale, the change is
+    # (numerically) zero from the first iteration and never shrinks: not converged
+    theta = np.tile(np.array([0, 90, 180, 270]) * DEG, (100, 1))
+    r = tr.solve(theta, 1.0, n_loads=8, initial="exponential", max_iterations=8)
+    if np.sum(np.diff(r.history["l1"][1:]) < 0) < tr.MIN_REDUCING_ITERATIONS:
+        assert not r.converged and r.iterations == 8
+
+
+def test_fits_carry_statuses_and_never_a_clamp_value(iso_solve, tmp_path):
+    assert set(iso_solve.sigma) == {"mle", "lsq", "sd"}
+    assert set(iso_solve.fit_status) == {f"sigma_{e}" for e in tr.SIGMA_ESTIMATORS} | \
+        {f"beta_{e}" for e in tr.BETA_ESTIMATORS}
+    assert all(v == "fitted" for v in iso_solve.fit_status.values())
+    back = tr.read_theory(tr.write_theory(iso_solve, tmp_path / "t.h5"))
+    assert back.fit_status == iso_solve.fit_status
+
+
+@pytest.mark.parametrize("damage,match", [
+    ("drop_dataset", "'P_s' is missing"),
+    ("bad_shape", "'densities/P_t' has shape"),
+    ("drop_fit", "fits@sigma_sd"),
+    ("drop_attr", "attribute 'iterations' is missing"),
+    ("version", "format_version 1 is not the supported 2"),
+])
+def test_read_theory_checks_every_field_and_names_the_file(tmp_path, iso_solve, damage, match):
+    import h5py
+
+    path = tr.write_theory(iso_solve, tmp_path / "isotropic_full.h5")
+    with h5py.File(path, "a") as h5:
+        if damage == "drop_dataset":
+            del h5["densities/P_s"]
+        elif damage == "bad_shape":
+            del h5["densities/P_t"]
+            h5["densities/P_t"] = np.ones(7)
+        elif damage == "drop_fit":
+            del h5["fits"].attrs["sigma_sd"]
+        elif damage == "drop_attr":
+            del h5.attrs["iterations"]
+        else:
+            h5.attrs["format_version"] = 1
+    with pytest.raises(tr.TheoryFormatError, match=match) as exc:
+        tr.read_theory(path)
+    assert "isotropic_full.h5" in str(exc.value)
+
+
+def test_read_fabric_goes_through_the_checked_tables_reader(tmp_path):
+    import h5py
+
+    from edwards.tables import TablesFormatError
+    from test_rule_theory import write_fixture_ensemble
+
+    path = tmp_path / "ensemble.h5"
+    fab = write_fixture_ensemble(path, n_z4=60)
+    assert tr.read_fabric(path).shape == fab.shape
+    with h5py.File(path, "a") as h5:
+        h5.attrs["format_version"] = 99
+    with pytest.raises(TablesFormatError, match="ensemble.h5: format_version 99"):
+        tr.read_fabric(path)

@@ -301,7 +301,8 @@ def _label_value(v):
 def scene_jobs(scene_name_: str, scenes: Mapping, kind: str, loading: str) -> list[tuple[str, str, str]]:
     """Benchmark jobs ``(scene_of_job, rule, job)`` a setting needs, reuse resolved.
 
-    ``job`` is the benchmark file stem (``seed<k>``, ``ensemble``, ``dem_fits``, the loading).
+    ``job`` is the benchmark file stem (``seed<k>``, ``ensemble``, ``dem_fits``,
+    ``<loading>_<mode>`` of the scene's first theory mode).
     The benchmark file is ``benchmarks/<scene_of_job>/<rule>/<job>.tsv``.
     """
     sc = scenes[scene_name_]
@@ -313,7 +314,9 @@ def scene_jobs(scene_name_: str, scenes: Mapping, kind: str, loading: str) -> li
     jobs.append((t_scene, "merge", "ensemble"))
     if kind != "theory":
         jobs.append((t_scene, "dem_fits", "dem_fits"))
-    jobs.append((scene_name_, "theory", loading))
+    # the headline theory (the scene's first mode) is what the study compares
+    modes = (sc.get("theory") or {}).get("modes")
+    jobs.append((scene_name_, "theory", f"{loading}_{modes[0]}" if modes else loading))
     return jobs
 
 

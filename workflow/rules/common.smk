@@ -79,14 +79,17 @@ def reuse_scene(scene, what):
 # --- used by theory.smk ---
 
 def theory_file(scene, loading, mode=None):
-    """The theory file of one solve of ``scene`` at ``loading``. Every rule and helper that
-    names a theory file goes through this function (one place for the layout)."""
-    return f"results/{scene}/theory/{loading}.h5"
+    """The theory file of one solve of ``scene`` at ``loading`` in ``mode`` (None: the scene's
+    first mode, its headline theory). Every rule and helper that names a theory file goes
+    through this function (one place for the layout)."""
+    mode = mode or scene_cfg(scene)["theory"]["modes"][0]
+    return f"results/{scene}/theory/{loading}_{mode}.h5"
 
 
 def theory_files(scene):
-    """Every theory file ``scene`` solves (one per loading)."""
-    return [theory_file(scene, l) for l in scene_cfg(scene)["loadings"]]
+    """Every theory file ``scene`` solves (one per loading and mode, modes in scene order)."""
+    return [theory_file(scene, l, m) for l in scene_cfg(scene)["loadings"]
+            for m in scene_cfg(scene)["theory"]["modes"]]
 
 
 def _theory_input(wildcards):

@@ -11,8 +11,7 @@ REPORT_BENCHMARKS = lambda w: (
     expand("benchmarks/{scene}/{rule}/seed{seed}.tsv", scene=w.scene, rule=("pack", "grains"),
            seed=scene_seeds(w.scene))
     + [f"benchmarks/{w.scene}/merge/ensemble.tsv", f"benchmarks/{w.scene}/dem_fits/dem_fits.tsv"]
-    + expand("benchmarks/{scene}/theory/{loading}.tsv", scene=w.scene,
-             loading=scene_cfg(w.scene)["loadings"])
+    + theory_benchmark_files(w.scene)
 )
 
 

@@ -1,17 +1,22 @@
-# Stage 3: the transport equation of eqs. (2)-(4), solved once per loading of the scene
+# Stage 3: the transport equation of eqs. (2)-(4), solved once per (loading, mode) of the scene
 # (see edwards.transport; fabric = the Z = 4 grains of the scene's packings, or synthetic).
+
+import edwards.transport
+
 
 rule theory:
     input:
         unpack(_theory_input),
     output:
-        "results/{scene}/theory/{loading}.h5",
+        "results/{scene}/theory/{loading}_{mode}.h5",
     log:
-        "logs/{scene}/theory/{loading}.log",
+        "logs/{scene}/theory/{loading}_{mode}.log",
     benchmark:
-        "benchmarks/{scene}/theory/{loading}.tsv"
+        "benchmarks/{scene}/theory/{loading}_{mode}.tsv"
+    wildcard_constraints:
+        mode="|".join(edwards.transport.MODES),
     params:
-        theory=lambda w: scene_cfg(w.scene).get("theory", {}),
+        theory=lambda w: scene_cfg(w.scene)["theory"],
         loading=lambda w: config["loadings"][w.loading],
         scene_loadings=lambda w: scene_cfg(w.scene)["loadings"],
     threads: 1
@@ -22,6 +27,12 @@ rule theory:
         runtime=_theory_runtime,
     script:
         "../scripts/theory.py"
+
+
+def theory_benchmark_files(scene):
+    """The benchmark file of every theory job of ``scene`` (one per loading and mode)."""
+    return [f"benchmarks/{scene}/theory/{l}_{m}.tsv" for l in scene_cfg(scene)["loadings"]
+            for m in scene_cfg(scene)["theory"]["modes"]]
 
 
 TARGET_HOOKS.append(theory_files)

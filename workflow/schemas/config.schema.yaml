@@ -97,11 +97,17 @@ $defs:
         default: {}
         additionalProperties: false
         properties:
-          mode: {type: string, enum: [full, separable], default: full, description: "full fixed point of eqs. (2)-(3), or the separable approximation of eq. (4)."}
+          modes:
+            type: array
+            items: {type: string, enum: [full, separable, separable_geometric]}
+            minItems: 1
+            uniqueItems: true
+            default: [separable, full]
+            description: "Closures solved, one job and file per (loading, mode): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The first is the scene's headline theory."
           fabric: {type: string, enum: [packings, synthetic], default: packings, description: Fabric source for the theory.}
           min_separation_deg: {type: number, minimum: 0, maximum: 90, default: 60.0, description: Minimum contact separation of the synthetic fabric.}
-          n_fabrics: {type: integer, minimum: 1, default: 20000}
-          n_loads: {type: integer, minimum: 1, default: 64}
+          n_fabrics: {type: integer, minimum: 20, default: 20000, description: "Fabrics (Z = 4 quadruples) solved; at least 20 (edwards.transport.MIN_FABRICS), and the packings must hold that many Z = 4 non-rattlers."}
+          n_loads: {type: integer, minimum: 4, default: 64, description: "Load samples per fabric; at least 4 (edwards.transport.MIN_LOADS): with one the weights cannot change and every fit is degenerate."}
           seed: {type: integer, minimum: 0, default: 0}
           max_iterations: {type: integer, minimum: 1, default: 200}
           tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-4}

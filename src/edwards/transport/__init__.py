@@ -60,30 +60,39 @@ Method
   by the finite load samples: ``history['mean_force']`` departs from 1 (the scaling identity;
   a warning is logged beyond 2 %) and the answer depends on ``n_loads``/``t_scale_factor``.
   Ratios outside what the samples can reach raise ``ValueError`` before iterating.
-* **Modes.** ``full``: eqs. (2)-(3). ``separable``: eq. (4),
-  :math:`\rho_g \approx \rho_w(w)\rho_\theta(\theta)\Theta_S`, where :math:`\rho_w(w) =
-  e^{-\lambda\cdot w} h(w)` and :math:`h(w)` is the ensemble average of
-  :math:`\prod P^{1/2}` over the states found at ``w`` (binned on a ``(t, s)`` grid) -- the load
-  factor no longer sees the individual fabric except through :math:`\Theta_S`. ``flat``: the
-  flat measure alone (a diagnostic with exact results: per fabric ``t ~ Gamma(2, lambda)``).
+* **Modes** (:data:`MODES`; the closure of the load factor, ``solver._load_factor``).
+  ``full``: eqs. (2)-(3). Eq. (4), :math:`\rho_g \approx \rho_w(w)\rho_\theta(\theta)\Theta_S`,
+  leaves open how :math:`\rho_w` is obtained from :math:`\prod P^{1/2}`; two readings, both
+  on a ``(t, s)`` grid of cells, so that the load factor no longer sees the individual
+  fabric except through :math:`\Theta_S`: ``separable`` -- the *arithmetic* reading,
+  :math:`\rho_w` the marginal over fabrics of the full :math:`\rho_g` (the conditional mean of
+  :math:`\prod P^{1/2}` at given ``(t, s)``, weighted by the previous iterate; unweighted, the
+  plain iteration drifts); ``separable_geometric`` -- the mean-field (variational) reading,
+  :math:`\ln\rho_w = E_\mathrm{flat}[\sum_\gamma \tfrac12\ln P(f_\gamma,\theta_\gamma) | t, s]
+  + \mathrm{const}` under the flat-measure ensemble. ``flat`` (:data:`DIAGNOSTIC_MODES`): the
+  flat measure alone (exact results: per fabric ``t ~ Gamma(2, lambda)``).
+* **Degenerate settings.** At least :data:`MIN_FABRICS` fabrics with a stable state and
+  :data:`MIN_LOADS` load samples per fabric (the workflow's schema holds the same minima), else
+  ``ValueError`` naming the value.
 * **Convergence.** Stop when the L1 change of the :math:`P_{f\theta}` bin masses is below
   ``tolerance_l1`` and :math:`\sigma` (``mle``) and :math:`\beta` (``mle`` and ``moments``)
-  change by less than ``tolerance_params`` (relative) between iterations.
+  change by less than ``tolerance_params`` (relative) between iterations, after at least
+  :data:`MIN_REDUCING_ITERATIONS` iterations that reduced the L1 change; a parameter that is
+  not fitted blocks convergence.
 
-Fits (weighted samples)
------------------------
-:math:`\sigma` of :math:`P_s(s) \propto \cos(\pi s/2)\, e^{-s^2/2\sigma^2}` on ``[-1, 1]``:
-``mle`` (moment matching of :math:`\langle s^2\rangle`, exact maximum likelihood for this family)
-and ``lsq`` (least squares of the normalised density on the ``P_s`` histogram).
-:math:`\beta` of :math:`P_t(t) \propto t^{\beta-1} e^{-\beta t}` with ``t`` normalised by its
-mean: ``moments`` (1/Var t), ``mle`` (Gamma shape with mean 1), ``lsq`` (normalised density on
-the histogram), ``lsq_log`` (the same on log P_t, populated bins with t <= 3.5), ``tail``
-(log P_t for
-``t in [1.5, 3.5]`` with free amplitude). ``lsq_log`` is the estimator compared with the
-paper's :math:`\beta = 5` (the paper judged its fits on semilogarithmic plots).
+Fits
+----
+Every estimate goes through :mod:`edwards.fits`, the module of the DEM tables (same
+estimators, bounds, binning and out-of-range policy), on the final states weighted by their
+importance weights: :math:`\sigma` ``mle``, ``lsq`` (the Gaussian parameter of the paper's
+:math:`P_s` form) and ``sd`` (the standard deviation of ``s``); :math:`\beta` ``mle``,
+``moments``, ``lsq``, ``lsq_log``, ``tail``. A fit at a bound is NaN with the status "not
+fitted (at bound)". ``lsq_log`` is the estimator compared with the paper's
+:math:`\beta = 5` (:data:`BETA_PAPER_ESTIMATOR`; the paper judged its fits on semilogarithmic
+plots).
 
-File layout of ``results/<scene>/theory/<loading>.h5`` (format version 1)
--------------------------------------------------------------------------
+File layout of ``results/<scene>/theory/<loading>_<mode>.h5`` (format version 2)
+--------------------------------------------------------------------------------
 Root attributes: ``format_version``, ``loading``, ``ratio_target``, ``ratio_achieved``,
 ``mode``, ``fabric_source`` (text), ``n_fabrics`` (used), ``n_fabrics_dropped`` (no stable
 state), ``n_loads``, ``seed``, ``converged`` (bool), ``iterations``, ``lambda_x``,
@@ -98,8 +107,10 @@ plus provenance (``package_version``, ``versions``, ``git_commit``, ``parameters
                over f and theta is 1 minus the mass beyond f_max; ``P_f`` (n_f,), ``P_x``
                (n_x,), ``P_s`` (n_s,), ``P_t`` (n_t,): densities per unit of their variable,
                normalised to total weight 1 (mass beyond the grid is omitted, not folded in).
-``fits/``      attributes ``sigma_<est>`` for est in ``SIGMA_ESTIMATORS`` and ``beta_<est>`` for
-               est in ``BETA_ESTIMATORS``.
+``fits/``      attributes ``sigma_<est>`` for est in ``SIGMA_ESTIMATORS`` (mle, lsq, sd) and
+               ``beta_<est>`` for est in ``BETA_ESTIMATORS`` (mle, moments, lsq, lsq_log,
+               tail), NaN unless fitted, each with ``<name>_status`` ("fitted" or "not
+               fitted (...)"); the same names as the estimators of ``dem_fits.json``.
 ``history/``   1-D per-iteration datasets: ``l1``, ``sigma``, ``beta_mle``, ``beta_moments``,
                ``ratio``, ``lambda_x``, ``lambda_y``, ``mean_ess``, ``mean_force`` (the
                ensemble's mean contact force in the units of the P used to weight it; 1 at a
@@ -112,15 +123,6 @@ statistically symmetric under reflections in the axes (true for an isotropic pac
 Forces are in units of the mean contact force <f>; ``f_x = f |cos theta|`` likewise.
 """
 
-from __future__ import annotations
-
-import dataclasses
-import json
-from pathlib import Path
-
-import numpy as np
-from numba import njit
-
 from .density import smooth_log_density
 from .fabric import check_fabric, fabric_from_tables, read_fabric, stream_rng, synthetic_fabric
 from .fitting import (BETA_BOUNDS, BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_BOUNDS,
@@ -128,11 +130,13 @@ from .fitting import (BETA_BOUNDS, BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_
                       fit_sigma, ps_density, sigma_from_histogram)
 from .io import FORMAT_VERSION, TheoryFormatError, read_theory, write_theory
 from .kernels import load_samples
-from .solver import GRID_DEFAULTS, INITIALS, MODES, TransportResult, solve
+from .solver import (DIAGNOSTIC_MODES, GRID_DEFAULTS, INITIALS, MIN_FABRICS, MIN_LOADS,
+                     MIN_REDUCING_ITERATIONS, MODES, TransportResult, solve)
 from .stable_set import fold_angle, solve_forces_4x4, stable_rays
 
 __all__ = ["BETA_BOUNDS", "BETA_ESTIMATORS", "BETA_PAPER_ESTIMATOR", "FORMAT_VERSION",
-           "GRID_DEFAULTS", "INITIALS", "MODES", "SIGMA_BOUNDS", "SIGMA_ESTIMATORS",
+           "DIAGNOSTIC_MODES", "GRID_DEFAULTS", "INITIALS", "MIN_FABRICS", "MIN_LOADS",
+           "MIN_REDUCING_ITERATIONS", "MODES", "SIGMA_BOUNDS", "SIGMA_ESTIMATORS",
            "TheoryFormatError", "TransportResult", "beta_from_histogram", "beta_mle_from_moment",
            "check_fabric", "fabric_from_tables", "fit_beta", "fit_sigma", "fold_angle",
            "load_samples", "ps_density", "read_fabric", "read_theory", "sigma_from_histogram",

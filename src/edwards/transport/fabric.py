@@ -71,25 +71,19 @@ def fabric_from_tables(grains, contacts, z: int = 4) -> np.ndarray:
 
 
 def read_fabric(path, z: int = 4) -> np.ndarray:
-    """Fabric (F, z) of an ``ensemble.h5`` file (groups ``grains``, ``contacts``), via h5py."""
-    import h5py
-    import pandas as pd
+    """Fabric (F, z) of an ``ensemble.h5`` tables file, read through the checked reader
+    :func:`edwards.tables.read_tables` (format version, columns, shapes, dtypes); every error
+    names the file."""
+    from ..tables import read_tables
 
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"fabric input {path} does not exist")
-    with h5py.File(path, "r") as h5:
-        for g, cols in (("grains", ("seed", "grain", "z", "rattler")),
-                        ("contacts", ("seed", "grain", "angle"))):
-            if g not in h5:
-                raise ValueError(f"{path}: group {g!r} missing")
-            for col in cols:
-                if col not in h5[g]:
-                    raise ValueError(f"{path}: dataset {g}/{col} missing")
-        grains = pd.DataFrame({c: h5["grains"][c][()] for c in ("seed", "grain", "z",
-                                                                "rattler")})
-        contacts = pd.DataFrame({c: h5["contacts"][c][()] for c in ("seed", "grain", "angle")})
-    return fabric_from_tables(grains, contacts, z=z)
+    grains, contacts = read_tables(path)
+    try:
+        return fabric_from_tables(grains, contacts, z=z)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from exc
 
 
 def stream_rng(seed: int, stream: str) -> np.random.Generator:

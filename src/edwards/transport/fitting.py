@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from .. import fits
 
-SIGMA_ESTIMATORS = ("mle", "lsq")
+SIGMA_ESTIMATORS = fits.SIGMA_ESTIMATORS
 BETA_ESTIMATORS = fits.BETA_ESTIMATORS
 SIGMA_BOUNDS = fits.SIGMA_BOUNDS
 BETA_BOUNDS = fits.BETA_BOUNDS

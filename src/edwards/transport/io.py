@@ -1,26 +1,40 @@
-"""Theory files: write and read ``results/<scene>/theory/<loading>.h5`` (layout in the package
-docstring)."""
+"""Theory files: write and read ``results/<scene>/theory/<loading>_<mode>.h5`` (layout in the
+package docstring), every read checked: format version, required attributes, datasets, shapes."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from .fitting import BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_ESTIMATORS
-from .solver import TransportResult
+import numpy as np
 
-FORMAT_VERSION = 1
+from .fitting import BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_ESTIMATORS
+from .solver import HISTORY_NAMES, TransportResult
+
+#: 2: fits/ holds every estimator of edwards.fits (sigma mle, lsq, sd) with a status each.
+FORMAT_VERSION = 2
 
 _ARRAYS = {"grids": ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges"),
            "densities": ("P_ftheta", "P_f", "P_x", "P_s", "P_t")}
+#: Density -> the grid whose edges it lives on (its length is that grid's minus one).
+_SHAPES = {"P_f": ("f_edges",), "P_x": ("fx_edges",), "P_s": ("s_edges",), "P_t": ("t_edges",),
+           "P_ftheta": ("f_edges", "phi_edges")}
 _SCALARS = ("loading", "mode", "ratio_target", "ratio_achieved", "lambda_x", "lambda_y",
             "converged", "iterations", "n_fabrics", "n_fabrics_dropped", "n_loads", "seed",
             "fabric_source", "mean_ess")
 
 
+class TheoryFormatError(ValueError):
+    """A theory file that is missing, truncated, corrupted or of another format version."""
+
+
+def _fit_names():
+    return [f"sigma_{e}" for e in SIGMA_ESTIMATORS] + [f"beta_{e}" for e in BETA_ESTIMATORS]
+
+
 def write_theory(result: TransportResult, path, extra_params: dict | None = None) -> Path:
     """Write ``result`` to ``path`` atomically (temporary file in the same folder, then
-    ``os.replace``); layout in the module docstring. ``extra_params`` joins the recorded
+    ``os.replace``); layout in the package docstring. ``extra_params`` joins the recorded
     parameters (e.g. the scene's theory config)."""
     import h5py
 
@@ -28,6 +42,7 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
     from ..provenance import h5_attrs
 
     path = Path(path)
+    status = result.fit_status or {}
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
         h5.attrs["format_version"] = FORMAT_VERSION
         for k in _SCALARS:
@@ -38,10 +53,11 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
             for n in names:
                 gr.create_dataset(n, data=getattr(result, n))
         fits = h5.create_group("fits")
-        for k, v in result.sigma.items():
-            fits.attrs[f"sigma_{k}"] = v
-        for k, v in result.beta.items():
-            fits.attrs[f"beta_{k}"] = v
+        for q, d in (("sigma", result.sigma), ("beta", result.beta)):
+            for k, v in d.items():
+                fits.attrs[f"{q}_{k}"] = v
+                fits.attrs[f"{q}_{k}_status"] = status.get(f"{q}_{k}", "fitted"
+                                                           if np.isfinite(v) else "not fitted")
         hg = h5.create_group("history")
         for k, v in result.history.items():
             hg.create_dataset(k, data=v)
@@ -52,15 +68,37 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
     return path
 
 
-class TheoryFormatError(ValueError):
-    """A theory file that is missing, truncated, corrupted or of another format version."""
+def _need(path, h5, name):
+    if name not in h5:
+        raise TheoryFormatError(f"{path}: {name!r} is missing; rerun the theory rule")
+    return h5[name]
+
+
+def _read_arrays(path, h5) -> dict:
+    kw = {}
+    for grp, names in _ARRAYS.items():
+        g = _need(path, h5, grp)
+        for n in names:
+            kw[n] = np.asarray(_need(path, g, n)[()], dtype=np.float64)
+            if not np.all(np.isfinite(kw[n])):
+                raise TheoryFormatError(f"{path}: '{grp}/{n}' holds non-finite values")
+    for n, grids in _SHAPES.items():
+        want = tuple(kw[e].size - 1 for e in grids)
+        if kw[n].shape != want:
+            raise TheoryFormatError(f"{path}: 'densities/{n}' has shape {kw[n].shape}, "
+                                    f"expected {want} from {', '.join(grids)}")
+    for e in _ARRAYS["grids"]:
+        if kw[e].ndim != 1 or kw[e].size < 2 or np.any(np.diff(kw[e]) <= 0):
+            raise TheoryFormatError(f"{path}: 'grids/{e}' is not increasing 1-D bin edges")
+    return kw
 
 
 def read_theory(path) -> TransportResult:
     """Read a theory file written by :func:`write_theory` into a :class:`TransportResult`.
 
     Raises :class:`TheoryFormatError` naming the file if it is missing, not readable as HDF5
-    (truncated, corrupted) or of another format version.
+    (truncated, corrupted), of another format version, or lacks an attribute, a dataset or a
+    fit, or holds a density whose shape does not match its grid.
     """
     import h5py
 
@@ -74,17 +112,26 @@ def read_theory(path) -> TransportResult:
         fv = int(h5.attrs.get("format_version", -1))
         if fv != FORMAT_VERSION:
             raise TheoryFormatError(f"{path}: format_version {fv} is not the supported "
-                                    f"{FORMAT_VERSION}; rerun the transport rule")
+                                    f"{FORMAT_VERSION}; rerun the theory rule")
         kw = {}
         for k in _SCALARS:
+            if k not in h5.attrs:
+                raise TheoryFormatError(f"{path}: attribute {k!r} is missing")
             v = h5.attrs[k]
             kw[k] = v.item() if hasattr(v, "item") else v
         kw["converged"] = bool(kw["converged"])
-        for grp, names in _ARRAYS.items():
-            for n in names:
-                kw[n] = h5[grp][n][()]
-        kw["sigma"] = {e: float(h5["fits"].attrs[f"sigma_{e}"]) for e in SIGMA_ESTIMATORS}
-        kw["beta"] = {e: float(h5["fits"].attrs[f"beta_{e}"]) for e in BETA_ESTIMATORS}
-        kw["history"] = {k: h5["history"][k][()] for k in h5["history"]}
+        kw.update(_read_arrays(path, h5))
+        fa = _need(path, h5, "fits").attrs
+        for name in _fit_names():
+            if name not in fa or f"{name}_status" not in fa:
+                raise TheoryFormatError(f"{path}: fit 'fits@{name}' (or its status) is missing")
+        kw["sigma"] = {e: float(fa[f"sigma_{e}"]) for e in SIGMA_ESTIMATORS}
+        kw["beta"] = {e: float(fa[f"beta_{e}"]) for e in BETA_ESTIMATORS}
+        kw["fit_status"] = {n: str(fa[f"{n}_status"]) for n in _fit_names()}
+        hist = _need(path, h5, "history")
+        missing = [k for k in HISTORY_NAMES if k not in hist]
+        if missing:
+            raise TheoryFormatError(f"{path}: history dataset(s) {missing} missing")
+        kw["history"] = {k: hist[k][()] for k in hist}
         kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
     return TransportResult(**kw)

@@ -251,3 +251,23 @@ def _conditional_logmean(A, Wprev, cell, ncell):
             else:
                 out[i, k] = A[i, k]
     return out
+
+
+@njit(cache=True, nogil=True)
+def _conditional_mean(A, Wref, cell, ncell):
+    """The ``Wref``-weighted mean of A within each (t, s) cell, mapped back: (F, L) (states of
+    a cell without weight keep their own A)."""
+    F, L = A.shape
+    num = np.zeros(ncell)
+    den = np.zeros(ncell)
+    for i in range(F):
+        for k in range(L):
+            c = cell[i, k]
+            num[c] += Wref[i, k] * A[i, k]
+            den[c] += Wref[i, k]
+    out = np.empty((F, L))
+    for i in range(F):
+        for k in range(L):
+            c = cell[i, k]
+            out[i, k] = num[c] / den[c] if den[c] > 0.0 else A[i, k]
+    return out

@@ -19,12 +19,21 @@ from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
 from .. import fits
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .kernels import (_accumulate, _conditional_logmean, _gap, _gap_limits, _log_pfactor,
+from .kernels import (_accumulate, _conditional_logmean, _conditional_mean, _gap, _gap_limits, _log_pfactor,
                       _log_proposal_correction, _weights, load_samples)
 from .stable_set import _rays_kernel, fold_angle
 
-MODES = ("full", "separable", "flat")
+#: The closures of the load factor: eqs. (2)-(3), and two readings of eq. (4) (see
+#: :func:`_load_factor`). ``flat`` (the flat measure alone, no iteration) is a diagnostic.
+MODES = ("full", "separable", "separable_geometric")
+DIAGNOSTIC_MODES = ("flat",)
 INITIALS = ("flat", "exponential", "gamma2")
+#: Fewest fabrics (with a stable state) and load samples per fabric a solve accepts: with one
+#: load per fabric the weights cannot change and the "fixed point" is the start.
+MIN_FABRICS = 20
+MIN_LOADS = 4
+#: ``converged`` needs at least this many iterations that reduced the L1 change.
+MIN_REDUCING_ITERATIONS = 3
 
 #: Default histogram grids (documented in the package docstring).
 GRID_DEFAULTS = dict(n_f=80, f_max=10.0, n_phi=9, n_x=80, x_max=10.0, n_s=40, n_t=50, t_max=5.0)
@@ -48,6 +57,8 @@ class TransportResult:
     ``lambda_y``: multipliers (units 1/<f>). ``history``: dict name -> (iterations+1,) array.
     ``params``: every input parameter. ``weights``, ``t``, ``s``: the final weighted states
     (F, L) (only in memory, not written to file; ``None`` after reading a file).
+    ``fit_status``: the status of every fit ("fitted", "not fitted (at bound)", ...); a value
+    that is not fitted is NaN.
     """
 
     loading: str
@@ -81,6 +92,8 @@ class TransportResult:
     weights: np.ndarray | None = None
     t: np.ndarray | None = None
     s: np.ndarray | None = None
+    #: "<sigma|beta>_<estimator>" -> "fitted" or "not fitted (...)" (edwards.fits statuses)
+    fit_status: dict | None = None
 
 
 class Grid(NamedTuple):
@@ -160,12 +173,12 @@ class Iterate(NamedTuple):
 
 def _check_params(mode, ratio, n_loads, max_iterations, tolerance_l1, tolerance_params, initial,
                   lam_flat, t_scale_factor):
-    if mode not in MODES:
-        raise ValueError(f"mode = {mode!r}: choose from {MODES}")
+    if mode not in MODES + DIAGNOSTIC_MODES:
+        raise ValueError(f"mode = {mode!r}: choose from {MODES + DIAGNOSTIC_MODES}")
     if not (np.isfinite(ratio) and ratio > 0):
         raise ValueError(f"loading ratio = {ratio!r}: need a finite ratio > 0")
-    if int(n_loads) < 1:
-        raise ValueError(f"n_loads = {n_loads}: need >= 1")
+    if int(n_loads) < MIN_LOADS:
+        raise ValueError(f"n_loads = {n_loads}: need >= {MIN_LOADS} load samples per fabric")
     if int(max_iterations) < 0:
         raise ValueError(f"max_iterations = {max_iterations}: need >= 0")
     for name, v in (("tolerance_l1", tolerance_l1), ("tolerance_params", tolerance_params),
@@ -208,6 +221,9 @@ def _make_states(theta, n_loads: int, seed: int, t_scale_factor: float, grid: Gr
     if not good.any():
         raise ValueError("no fabric has a stable state (all contacts in a half plane)")
     theta, rf, rs = theta[good], np.ascontiguousarray(rf[good]), np.ascontiguousarray(rs[good])
+    if theta.shape[0] < MIN_FABRICS:
+        raise ValueError(f"{theta.shape[0]} fabric(s) with a stable state ({dropped} dropped): "
+                         f"need >= {MIN_FABRICS}")
     if dropped:
         log(f"dropped {dropped} fabric(s) without a stable state")
     phib = np.minimum((fold_angle(theta) / grid.dphi).astype(np.int64), grid.nphi - 1)
@@ -264,6 +280,14 @@ def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float) 
     return _iterate(W, st, grid, lam, lam, mwx, mwy, ess)
 
 
+def _flat_weights(st: States) -> np.ndarray:
+    """(F, L) weights of the flat-measure ensemble (lambda = 2/t_ref, per-fabric normalised)."""
+    W = np.empty(st.t.shape)
+    lf = 2.0 / st.t_ref
+    _weights(st.corr, st.t, st.u, st.rs, lf, lf, W)
+    return W
+
+
 def _separable_cells(st: States) -> np.ndarray:
     """(F, L) index of the (t, s) cell of every state (the separable closure's bins)."""
     n_tc, n_sc = SEPARABLE_CELLS
@@ -273,16 +297,30 @@ def _separable_cells(st: States) -> np.ndarray:
             + np.minimum(((s_state + 1) / 2 * n_sc).astype(np.int64), n_sc - 1))
 
 
-def _load_factor(mode: str, st: States, grid: Grid, cur: Iterate, Wprev, cells) -> np.ndarray:
+def _load_factor(mode: str, st: States, grid: Grid, cur: Iterate, Wprev, Wflat,
+                 cells) -> np.ndarray:
     r"""Log load factor (F, L) of every state under the mode's closure.
 
-    ``full``: :math:`\tfrac12\sum_\gamma\ln P(f_\gamma,\theta_\gamma)` of the state itself;
-    ``separable`` (arithmetic reading of eq. 4): the log of its mean over the states in the same
-    ``(t, s)`` cell, weighted by the previous iterate ``Wprev``.
+    With :math:`A = \tfrac12\sum_\gamma\ln P(f_\gamma,\theta_\gamma)` of a state:
+
+    * ``full`` (eqs. 2-3): :math:`A` of the state itself;
+    * ``separable`` -- the *arithmetic* reading of eq. (4): :math:`\rho_w` is the marginal over
+      fabrics of the full :math:`\rho_g`, i.e. :math:`\ln\rho_w(t, s) = \ln E[e^A | t, s]`,
+      the conditional mean taken over the states of the same ``(t, s)`` cell weighted by the
+      previous iterate ``Wprev`` (a plain fixed point of the unweighted mean drifts);
+    * ``separable_geometric`` -- the mean-field (variational) reading:
+      :math:`\ln\rho_w(t, s) = E_\mathrm{flat}[A | t, s] + \mathrm{const}`, the mean of
+      :math:`A` over the cell under the flat-measure ensemble ``Wflat`` (the start).
+
+    In both separable modes the load factor sees the fabric only through :math:`\Theta_S`
+    (which states exist in a cell); cells: :data:`SEPARABLE_CELLS`.
     """
     A = _log_pfactor(st.t, st.u, st.rf, st.phib, cur.logp, cur.slope, grid.df)
+    ncell = SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1]
     if mode == "separable":
-        A = _conditional_logmean(A, Wprev, cells, SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1])
+        A = _conditional_logmean(A, Wprev, cells, ncell)
+    elif mode == "separable_geometric":
+        A = _conditional_mean(A, Wflat, cells, ncell)
     return A
 
 
@@ -336,12 +374,15 @@ def _masses(obs: Observables) -> np.ndarray:
     return obs.hfp / max(obs.hfp.sum(), 1e-300)
 
 
-def _fits(st: States, cur: Iterate) -> tuple[dict, dict]:
-    """Every estimator of :mod:`edwards.fits` on the final states, weighted by ``cur.W``."""
+def _fits(st: States, cur: Iterate) -> tuple[dict, dict, dict]:
+    """Every estimator of :mod:`edwards.fits` on the final states, weighted by ``cur.W``:
+    sigma and beta {estimator: value (NaN unless fitted)} and the statuses."""
     s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
-    sigma = {e: fits.fit_sigma(s_state, cur.W, e).value for e in SIGMA_ESTIMATORS}
-    beta = {e: fits.fit_beta(st.t, cur.W, e).value for e in BETA_ESTIMATORS}
-    return sigma, beta
+    res = {"sigma": {e: fits.fit_sigma(s_state, cur.W, e) for e in SIGMA_ESTIMATORS},
+           "beta": {e: fits.fit_beta(st.t, cur.W, e) for e in BETA_ESTIMATORS}}
+    status = {f"{q}_{e}": f.status for q, d in res.items() for e, f in d.items()}
+    return ({e: f.value for e, f in res["sigma"].items()},
+            {e: f.value for e, f in res["beta"].items()}, status)
 
 
 def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist, params,
@@ -350,7 +391,7 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
     obs = cur.obs
     P_s = obs.hs / (2.0 / grid.ns)
     P_t = obs.ht / grid.dt
-    sigma, beta = _fits(st, cur)
+    sigma, beta, status = _fits(st, cur)
     s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
     return TransportResult(
         loading=loading, mode=mode, ratio_target=float(ratio), ratio_achieved=float(cur.ratio),
@@ -363,7 +404,7 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         P_x=obs.hx / grid.dx, P_s=P_s, P_t=P_t, sigma=sigma, beta=beta,
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         weights=cur.W if keep_states else None, t=st.t if keep_states else None,
-        s=s_state if keep_states else None)
+        s=s_state if keep_states else None, fit_status=status)
 
 
 def _log_step(log, it, l1, dpar, cur: Iterate) -> None:
@@ -387,15 +428,16 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
           initial: str = "flat", lambda_flat: float = 1.0, t_scale_factor: float = 1.25,
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, log=None) -> TransportResult:
-    r"""Solve the transport equation (eqs. 2-3, or eq. 4 with ``mode='separable'``).
+    r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
+    ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
 
     Parameters
     ----------
     theta : (F, 4) fabric, radians (fabrics without a stable state are dropped and counted).
     ratio : target :math:`\langle w_x\rangle/\langle w_y\rangle`; 1 solves at
         :math:`\lambda = 0`, otherwise :math:`\lambda = \mu(1, -R)` with :math:`\mu` solved.
-    mode : ``full`` | ``separable`` | ``flat`` (flat measure
-        :math:`e^{-\lambda_f t}`, ``lambda_flat`` in units of 1/t; no iteration).
+    mode : one of :data:`MODES`, or ``flat`` (flat measure :math:`e^{-\lambda_f t}`,
+        ``lambda_flat`` in units of 1/t; no iteration).
     n_loads : load samples per fabric ``L``; ``seed``: seeds the samples
         (``stream_rng(seed, "loads")``).
     max_iterations, tolerance_l1, tolerance_params : convergence (package docstring).
@@ -425,11 +467,13 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         f"beta_moments={cur.beta_moments:.4f} ratio={cur.ratio:.4f}")
     if mode != "flat" and ratio != 1.0:
         _check_attainable(st, ratio)
-    cells = _separable_cells(st) if mode == "separable" else None
+    cells = _separable_cells(st) if mode.startswith("separable") else None
+    Wflat = _flat_weights(st) if mode == "separable_geometric" else None
     converged, iterations, mu, prev = mode == "flat", 0, 0.0, cur
+    reducing, l1_prev = 0, np.inf
     for it in range(1, int(max_iterations) + 1 if mode != "flat" else 1):
         iterations = it
-        base = _load_factor(mode, st, grid, prev, prev.W, cells) + st.corr
+        base = _load_factor(mode, st, grid, prev, prev.W, Wflat, cells) + st.corr
         if ratio != 1.0:
             mu = _multiplier(base, st, ratio, mu)
         lam = (mu, -float(ratio) * mu) if ratio != 1.0 else (prev.lam_x, prev.lam_y)
@@ -439,7 +483,9 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         _record(hist, cur, l1)
         _log_step(log, it, l1, dpar, cur)
         prev = cur
-        if l1 < tolerance_l1 and dpar < tolerance_params:
+        reducing += it > 1 and l1 < l1_prev
+        l1_prev = l1
+        if l1 < tolerance_l1 and dpar < tolerance_params and reducing >= MIN_REDUCING_ITERATIONS:
             converged = True
             break
     _log_end(log, mode, converged, iterations, hist)
