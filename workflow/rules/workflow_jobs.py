@@ -20,14 +20,15 @@ def _owner(scenes: Mapping, scene: str, what: str) -> str:
     return scenes[scene].get(f"{what}_from") or scene
 
 
-def scene_jobs(scene: str, scenes: Mapping, loadings: Sequence[str], *, fits: str | None = "own"
-               ) -> list[tuple[str, str, str]]:
+def scene_jobs(scene: str, scenes: Mapping, loadings: Sequence[str], *, fits: str | None = "own",
+               modes: Sequence[str] | None = None) -> list[tuple[str, str, str]]:
     """The upstream jobs ``(scene_of_job, rule, stem)`` that scene ``scene``'s results need.
 
     ``pack`` jobs of the packings' owner, ``grains`` and ``merge`` of the tables' owner (one
     per seed of that owner, since its ensemble holds them all), ``dem_fits`` of ``scene``
     itself (``fits="own"``), of the tables' owner (``fits="tables"``) or none (``None``), and
-    one ``theory`` job of ``scene`` per loading.
+    one ``theory`` job of ``scene`` per loading and mode (stem ``<loading>_<mode>``; ``modes``
+    None: every mode of the scene's ``theory.modes``).
     """
     p_scene = _owner(scenes, scene, "packings")
     t_scene = _owner(scenes, scene, "tables")
@@ -41,5 +42,7 @@ def scene_jobs(scene: str, scenes: Mapping, loadings: Sequence[str], *, fits: st
         jobs.append((t_scene, "dem_fits", "dem_fits"))
     elif fits is not None:
         raise ValueError(f"fits = {fits!r}: 'own', 'tables' or None")
-    jobs += [(scene, "theory", l) for l in loadings]
+    if modes is None:
+        modes = scenes[scene]["theory"]["modes"]
+    jobs += [(scene, "theory", f"{l}_{m}") for l in loadings for m in modes]
     return jobs
