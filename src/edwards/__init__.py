@@ -11,7 +11,9 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
 - :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
 - :mod:`edwards.tables`        the grain and contact tables (HDF5) and their pandas readers.
-- :mod:`edwards.stats`         histograms with resampling errors, sigma and beta fits, P_f features.
+- :mod:`edwards.fits`          every estimator of sigma and beta, for the DEM and the theory alike.
+- :mod:`edwards.bootstrap`     per-packing sufficient statistics and bootstrap replicates of the fits.
+- :mod:`edwards.stats`         histograms with resampling errors, DEM fits with intervals, P_f features.
 - :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
@@ -26,6 +28,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 
 __version__ = "0.1.0"
 
-MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "stats", "transport",
+MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
+           "stats", "transport",
            "results_io", "figures", "figure_specs", "report", "tradeoff", "tradeoff_figure",
            "distances", "atomic", "provenance")
