@@ -2,6 +2,7 @@
 
     python perf/bench_dem.py [--sizes 1000 4000 17000] [--seeds 1 2] [--pressure 1e-4]
                              [--out perf/results/dem]
+    python perf/bench_dem.py --certificate PACKING.h5 [--repeats 3] [--out perf/bench_dem_certificate]
 
 Writes ``<out>.csv`` and ``<out>.md``. Numba kernels are cached on disk, and a warm-up packing
 of 100 grains runs first so that no timing includes compilation. ns per particle-step is the
@@ -14,14 +15,17 @@ packing, and the certificate's seconds on it too.
 from __future__ import annotations
 
 import argparse
+import importlib
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import scipy.sparse.linalg as spla
 
 from edwards import dem
 from edwards.atomic import write_text
+from edwards.packing_io import read_packing
 
 
 def fire_step_ns(packing, steps=5000):
@@ -44,8 +48,37 @@ def certificate_seconds(packing):
     """CPU seconds of the stability certificate of a finished packing."""
     c = dem.contact_list(packing.positions, packing.radii, float(packing.walls[1]))
     t = time.process_time()
-    dem.certificate(packing.n_grains, c, packing.rattler)
+    dem.stability_eigenvalues(packing.n_grains, c, packing.rattler)
     return time.process_time() - t
+
+
+def certificate_methods(path, repeats=3):
+    """CPU seconds and eigenvalues of the certificate of one packing file, by the general
+    method (shift -1e-3 mean|H_ii|, the certificate before the fast path) and the fast path
+    (inertia-checked shift just below zero), alternating."""
+    cert = importlib.import_module("edwards.dem.certificate")  # its constants
+    pk = read_packing(path)
+    c = dem.contact_list(pk.positions, pk.radii, float(pk.walls[1]))
+    H = dem.hessian_from_contacts(pk.n_grains, c, ~pk.rattler).tocsc()
+    v0 = np.random.default_rng(0).standard_normal(H.shape[0])
+
+    def general():
+        shift = cert.FAR_SHIFT * abs(H.diagonal()).mean()
+        return np.sort(spla.eigsh(H, k=6, sigma=shift, which="LM", v0=v0,
+                                  return_eigenvectors=False))
+
+    rows = []
+    for rep in range(repeats):
+        for name, fn in (("general (before)", general),
+                         ("inertia + near shift (after)", lambda: dem.lowest_eigenvalues(H))):
+            t = time.process_time()
+            w = time.perf_counter()
+            ev = fn()
+            rows.append(dict(method=name, repeat=rep, cpu_seconds=round(time.process_time() - t, 2),
+                             wall_seconds=round(time.perf_counter() - w, 2),
+                             lowest=f"{ev[0]:.15e}", sixth=f"{ev[5]:.15e}"))
+            print(rows[-1], flush=True)
+    return pd.DataFrame(rows), H.shape[0]
 
 
 def main(argv=None):
@@ -54,7 +87,14 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--pressure", type=float, default=1e-4)
     ap.add_argument("--out", default="perf/results/dem")
+    ap.add_argument("--certificate", help="time the certificate methods on this packing file")
+    ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
+    if args.certificate:
+        df, dim = certificate_methods(args.certificate, args.repeats)
+        write_text(Path(args.out).with_suffix(".md"),
+                   df.to_markdown(index=False, disable_numparse=True) + "\n")
+        return
     dem.pack(100, 1.0, 1.5, 1e-3, 0)  # warm-up: load the cached kernels
     rows = []
     for n in args.sizes:

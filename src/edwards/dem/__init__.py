@@ -40,7 +40,7 @@ Modules, one concept each: :mod:`.neighbours` (cell list, Verlet list), :mod:`.f
 (:func:`pack`).
 """
 
-from .certificate import certificate, lowest_eigenvalues
+from .certificate import lowest_eigenvalues, stability_eigenvalues
 from .deposit import deposit, draw_radii
 from .errors import PackingError
 from .fire import (FIRE_ALPHA0, FIRE_F_ALPHA, FIRE_F_DEC, FIRE_F_INC, FIRE_N_DELAY,
@@ -56,7 +56,7 @@ __all__ = [
     "CONTACT_THRESHOLD", "Contacts", "FIRE_ALPHA0", "FIRE_F_ALPHA", "FIRE_F_DEC", "FIRE_F_INC",
     "FIRE_N_DELAY", "FIRE_N_NEG_MAX", "FireOutcome", "FireParams", "FireState", "LADDER",
     "NeighbourList", "PHI_START", "PHI_START_FEW", "POLISH_FORCE_TOL", "PackResult",
-    "PackingError", "RUNG_FORCE_TOL", "RUNG_PRESSURE_TOL", "SKIN", "certificate",
+    "PackingError", "RUNG_FORCE_TOL", "RUNG_PRESSURE_TOL", "SKIN", "stability_eigenvalues",
     "contact_list", "contact_threshold", "deposit", "draw_radii", "find_rattlers", "run_fire",
     "hessian", "hessian_from_contacts", "lowest_eigenvalues", "net_forces", "newton_polish",
     "pack",

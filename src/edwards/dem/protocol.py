@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from ..config import DT_STABILITY_LIMIT, PRESSURE_MAX, precision_floor
 from ..packing_io import Packing
-from .certificate import certificate
+from .certificate import stability_eigenvalues
 from .deposit import deposit, draw_radii
 from .errors import PackingError
 from .fire import CONVERGED, ESCAPED, NAN, OVERFLOW, FireParams, FireState, run_fire
@@ -268,7 +268,7 @@ def _record(x, r0, h, meta: dict, certify: bool, say) -> PackResult:
     thr = contact_threshold(c)
     rattler, z = find_rattlers(n, c, thr)
     t_cert = time.perf_counter()
-    eig = certificate(n, c, rattler) if certify else np.array([])
+    eig = stability_eigenvalues(n, c, rattler) if certify else np.array([])
     t_cert = time.perf_counter() - t_cert
     phi = float(np.pi * np.sum(r0**2) / (4 * h * h))
     attrs = dict(seed=meta["seed"], n_grains=int(n), pressure_target=meta["pressure_target"],
