@@ -52,6 +52,63 @@ def certificate_seconds(packing):
     return time.process_time() - t
 
 
+def _min_cpu(fn, reps, rounds=7):
+    """Smallest CPU seconds per call of ``fn`` over ``rounds`` rounds of ``reps`` calls (the
+    least disturbed by other jobs on shared cores)."""
+    best = np.inf
+    for _ in range(rounds):
+        t = time.process_time()
+        for _ in range(reps):
+            fn()
+        best = min(best, (time.process_time() - t) / reps)
+    return best
+
+
+def profile(n, seed, pressure):
+    """Where the time of one FIRE step goes at N = n, and how often the list is rebuilt.
+
+    Runs ``pack`` (certificate excluded) for the step and rebuild counts, then measures on the
+    finished packing, as the smallest of several rounds: the force kernel alone
+    (``forces_on_list``: zeroing, pair loop, walls, max|F|), a whole FIRE step without
+    convergence test (``run_fire``; the integrator passes and pressure control are the
+    difference) and one Verlet-list build (``NeighbourList``), all in CPU ns per particle.
+    """
+    c = time.process_time()
+    res = dem.pack(n, 1.0, 1.5, pressure, seed, certify=False)
+    cpu = time.process_time() - c
+    pk = res.packing
+    x, r0, h = pk.positions.copy(), pk.radii.copy(), float(pk.walls[1])
+    skin = dem.SKIN * 1.0
+    nl = dem.NeighbourList(x, r0, h, skin)
+    f, v = np.zeros_like(x), np.zeros_like(x)
+    params = dem.FireParams(1.0, pressure, 0.0, 0.0, 0.5, skin)
+    state = [dem.run_fire(x, v, f, r0, h, nl, dem.FireState.start(0.5), params, 10).state]
+
+    def step100():
+        state[0] = dem.run_fire(x, v, f, r0, h, nl, state[0], params, 100).state
+
+    t_force = _min_cpu(lambda: dem.forces_on_list(x, r0, 1.0, h, nl, f), 200)
+    t_step = _min_cpu(step100, 5) / 100
+    t_build = _min_cpu(lambda: dem.NeighbourList(x, r0, h, skin), 10)
+    steps, rebuilds = pk.attrs["fire_steps"], res.fire_rebuilds
+    per = 1e9 / n
+    rows = [dict(part="force kernel", ns_per_particle_step=t_force * per),
+            dict(part="integrator passes + pressure control",
+                 ns_per_particle_step=(t_step - t_force) * per),
+            dict(part="Verlet-list rebuilds (amortised)",
+                 ns_per_particle_step=rebuilds * t_build / steps * per)]
+    total = sum(r["ns_per_particle_step"] for r in rows)
+    for r in rows:
+        r["share"] = f"{r['ns_per_particle_step'] / total:.0%}"
+        r["ns_per_particle_step"] = round(r["ns_per_particle_step"], 1)
+    rows.append(dict(part="FIRE step total", ns_per_particle_step=round(total, 1), share="100%"))
+    info = dict(n_grains=n, seed=seed, fire_steps=steps, rebuilds=rebuilds,
+                steps_per_rebuild=round(steps / max(rebuilds, 1)), pairs_in_list=int(nl.m[0]),
+                ms_per_rebuild=round(t_build * 1e3, 2), pack_cpu_seconds=round(cpu, 1),
+                pack_cpu_ns_per_particle_step=round(cpu / steps * per, 1))
+    return pd.DataFrame(rows), info
+
+
 def certificate_methods(path, repeats=3):
     """CPU seconds and eigenvalues of the certificate of one packing file, by the general
     method (shift -1e-3 mean|H_ii|, the certificate before the fast path) and the fast path
@@ -89,7 +146,20 @@ def main(argv=None):
     ap.add_argument("--out", default="perf/results/dem")
     ap.add_argument("--certificate", help="time the certificate methods on this packing file")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--profile", action="store_true",
+                    help="time breakdown of one packing per size and seed")
     args = ap.parse_args(argv)
+    if args.profile:
+        dem.pack(100, 1.0, 1.5, 1e-3, 0)
+        text = []
+        for n in args.sizes:
+            for seed in args.seeds:
+                df, info = profile(n, seed, args.pressure)
+                text += [", ".join(f"{k} = {v}" for k, v in info.items()), "",
+                         df.to_markdown(index=False), ""]
+                print("\n".join(text[-4:]), flush=True)
+        write_text(Path(args.out).with_suffix(".md"), "\n".join(text))
+        return
     if args.certificate:
         df, dim = certificate_methods(args.certificate, args.repeats)
         write_text(Path(args.out).with_suffix(".md"),

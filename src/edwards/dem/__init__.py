@@ -45,7 +45,8 @@ from .deposit import deposit, draw_radii
 from .errors import PackingError
 from .fire import (FIRE_ALPHA0, FIRE_F_ALPHA, FIRE_F_DEC, FIRE_F_INC, FIRE_N_DELAY,
                    FIRE_N_NEG_MAX, FireOutcome, FireParams, FireState, run_fire)
-from .forces import Contacts, contact_list, hessian, hessian_from_contacts, net_forces
+from .forces import (Contacts, contact_list, forces_on_list, hessian, hessian_from_contacts,
+                     net_forces)
 from .neighbours import NeighbourList
 from .newton import newton_polish
 from .protocol import (LADDER, PHI_START, PHI_START_FEW, POLISH_FORCE_TOL, RUNG_FORCE_TOL,
@@ -57,7 +58,8 @@ __all__ = [
     "FIRE_N_DELAY", "FIRE_N_NEG_MAX", "FireOutcome", "FireParams", "FireState", "LADDER",
     "NeighbourList", "PHI_START", "PHI_START_FEW", "POLISH_FORCE_TOL", "PackResult",
     "PackingError", "RUNG_FORCE_TOL", "RUNG_PRESSURE_TOL", "SKIN", "stability_eigenvalues",
-    "contact_list", "contact_threshold", "deposit", "draw_radii", "find_rattlers", "run_fire",
+    "contact_list", "contact_threshold", "deposit", "draw_radii", "find_rattlers",
+    "forces_on_list", "run_fire",
     "hessian", "hessian_from_contacts", "lowest_eigenvalues", "net_forces", "newton_polish",
     "pack",
 ]

@@ -13,11 +13,14 @@ float array (:meth:`FireState.to_array` / :meth:`FireState.from_array`).
 from __future__ import annotations
 
 import math
+import os
 from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
+from . import forces as _forces_module
+from . import neighbours as _neighbours_module
 from .forces import _add_forces, _forces
 from .neighbours import NeighbourList, _neighbour_list
 
@@ -258,3 +261,21 @@ def _fire(x, v, f, r0, h, st, prm, nb_i, nb_j, nb_m, wall, x_ref, max_steps):
         P = vir / (2.0 * area)
     st[_STEPS] += steps
     return status, steps, P, ratio
+
+
+def _stamp_with_dependencies(kernels, modules) -> None:
+    """Make the on-disk cache of ``kernels`` stale when ``modules`` change, not only this file.
+
+    numba checks only the source file that defines a cached kernel (numba documentation,
+    "Cache invalidation"), but the FIRE kernels link the force and neighbour-list kernels of
+    other modules into their machine code: without this, editing forces.py would keep running
+    the old force kernel inside :func:`_fire`.
+    """
+    extra = tuple((os.stat(m.__file__).st_mtime, os.stat(m.__file__).st_size) for m in modules)
+    for kernel in kernels:
+        cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
+        if cache_file is not None:
+            cache_file._source_stamp = (cache_file._source_stamp, extra)
+
+
+_stamp_with_dependencies((_fire, _rebuild), (_forces_module, _neighbours_module))

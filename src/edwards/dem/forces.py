@@ -186,6 +186,13 @@ def net_forces(x: np.ndarray, r: np.ndarray, half_box: float, k: float = 1.0):
     return f, vir / (2.0 * area), (fsum / nc if nc else 0.0), fmax
 
 
+def forces_on_list(x: np.ndarray, r0: np.ndarray, s: float, half_box: float,
+                   nl: NeighbourList, f: np.ndarray, k: float = 1.0):
+    """Forces into f (N, 2) at radius scale s (radii s r0) from the Verlet list ``nl``, as one
+    FIRE step computes them. Returns (virial sum, sum of contact forces, contacts, max|F_i|)."""
+    return _forces(x, r0, s, half_box, k, nl.i, nl.j, nl.m[0], nl.wall, f)
+
+
 def hessian(x: np.ndarray, r: np.ndarray, half_box: float, active: np.ndarray | None = None,
             k: float = 1.0) -> sp.csr_matrix:
     r"""Sparse Hessian (2N, 2N) of the elastic energy :math:`U = \frac{k}{2}\sum \delta^2`.

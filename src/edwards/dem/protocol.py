@@ -40,10 +40,15 @@ SKIN = 0.3
 
 @dataclass
 class PackResult:
-    """A blocked packing and how it was made; ``packing`` is ready for ``write_packing``."""
+    """A blocked packing and how it was made; ``packing`` is ready for ``write_packing``.
+
+    eigenvalues : the certificate (lowest Hessian eigenvalues, ascending); fire_rebuilds : how
+    often FIRE rebuilt its Verlet list (for benchmarks; not stored in the packing file).
+    """
 
     packing: Packing
     eigenvalues: np.ndarray
+    fire_rebuilds: int = 0
 
 
 @dataclass
@@ -250,7 +255,9 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
                 newton_steps=int(run.newton_steps), wall_seconds=time.perf_counter() - t0,
                 protocol=protocol, diameter_min=float(diameter_min),
                 diameter_max=float(diameter_max), dt_max=float(dt_max))
-    return _record(x, run.r0, h, meta, certify, say)
+    result = _record(x, run.r0, h, meta, certify, say)
+    result.fire_rebuilds = int(run.state.rebuilds)
+    return result
 
 
 def _record(x, r0, h, meta: dict, certify: bool, say) -> PackResult:
