@@ -81,27 +81,41 @@ $defs:
       seeds:
         type: array
         minItems: 1
-        items: {type: integer, minimum: 0}
-        description: One packing per seed.
+        items: {type: integer, minimum: 0, maximum: 9223372036854775807}
+        description: "One packing per seed; integers in [0, 2**63 - 1] (stored as int64)."
       pressure: {type: number, default: 1.0e-4, description: Target pressure P/k.}
       force_tolerance: {type: number, default: 1.0e-9, description: "Blocked: max |net force| / mean contact force."}
       pressure_tolerance: {type: number, default: 1.0e-6, description: "Blocked: |P/pressure - 1|."}
-      boundary_width: {type: number, minimum: 0, default: 4.0, description: Discarded layer along each wall, in mean diameters.}
+      boundary_width: {type: number, minimum: 0, default: 4.0, description: "Discarded layer along each wall, in mean diameters of the packing's grains."}
       loadings:
         type: array
         items: {type: string}
         default: [isotropic]
         description: Names of loadings (keys of the top-level `loadings`) to solve the theory for.
+      figures:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: Settings of the figures (edwards.figure_specs); the resampling seed is fit.seed.
+        properties:
+          n_resample: {type: integer, minimum: 2, default: 200, description: "Bootstrap resamples of packings (or grains) for the one-standard-error band of every DEM curve."}
+          window_diameters: {type: number, exclusiveMinimum: 0, default: 30.0, description: "Fig. 2: side of the corner window, in mean diameters."}
       theory:
         type: object
         default: {}
         additionalProperties: false
         properties:
-          mode: {type: string, enum: [full, separable], default: full, description: "full fixed point of eqs. (2)-(3), or the separable approximation of eq. (4)."}
+          modes:
+            type: array
+            items: {type: string, enum: [full, separable, separable_geometric]}
+            minItems: 1
+            uniqueItems: true
+            default: [separable, full]
+            description: "Closures solved, one job and file per (loading, mode): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The first is the scene's headline theory."
           fabric: {type: string, enum: [packings, synthetic], default: packings, description: Fabric source for the theory.}
           min_separation_deg: {type: number, minimum: 0, maximum: 90, default: 60.0, description: Minimum contact separation of the synthetic fabric.}
-          n_fabrics: {type: integer, minimum: 1, default: 20000}
-          n_loads: {type: integer, minimum: 1, default: 64}
+          n_fabrics: {type: integer, minimum: 20, default: 20000, description: "Fabrics (Z = 4 quadruples) solved; at least 20 (edwards.transport.MIN_FABRICS), and the packings must hold that many Z = 4 non-rattlers."}
+          n_loads: {type: integer, minimum: 4, default: 64, description: "Load samples per fabric; at least 4 (edwards.transport.MIN_LOADS): with one the weights cannot change and every fit is degenerate."}
           seed: {type: integer, minimum: 0, default: 0}
           max_iterations: {type: integer, minimum: 1, default: 200}
           tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-4}

@@ -1,0 +1,137 @@
+"""Theory files: write and read ``results/<scene>/theory/<loading>_<mode>.h5`` (layout in the
+package docstring), every read checked: format version, required attributes, datasets, shapes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .fitting import BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_ESTIMATORS
+from .solver import HISTORY_NAMES, TransportResult
+
+#: 2: fits/ holds every estimator of edwards.fits (sigma mle, lsq, sd) with a status each.
+FORMAT_VERSION = 2
+
+_ARRAYS = {"grids": ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges"),
+           "densities": ("P_ftheta", "P_f", "P_x", "P_s", "P_t")}
+#: Density -> the grid whose edges it lives on (its length is that grid's minus one).
+_SHAPES = {"P_f": ("f_edges",), "P_x": ("fx_edges",), "P_s": ("s_edges",), "P_t": ("t_edges",),
+           "P_ftheta": ("f_edges", "phi_edges")}
+_SCALARS = ("loading", "mode", "ratio_target", "ratio_achieved", "lambda_x", "lambda_y",
+            "converged", "iterations", "n_fabrics", "n_fabrics_dropped", "n_loads", "seed",
+            "fabric_source", "mean_ess")
+
+
+class TheoryFormatError(ValueError):
+    """A theory file that is missing, truncated, corrupted or of another format version."""
+
+
+def _fit_names():
+    return [f"sigma_{e}" for e in SIGMA_ESTIMATORS] + [f"beta_{e}" for e in BETA_ESTIMATORS]
+
+
+def write_theory(result: TransportResult, path, extra_params: dict | None = None) -> Path:
+    """Write ``result`` to ``path`` atomically (temporary file in the same folder, then
+    ``os.replace``); layout in the package docstring. ``extra_params`` joins the recorded
+    parameters (e.g. the scene's theory config)."""
+    import h5py
+
+    from ..atomic import atomic_path
+    from ..provenance import h5_attrs
+
+    path = Path(path)
+    status = result.fit_status or {}
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+        h5.attrs["format_version"] = FORMAT_VERSION
+        for k in _SCALARS:
+            h5.attrs[k] = getattr(result, k)
+        h5.attrs["beta_paper_estimator"] = BETA_PAPER_ESTIMATOR
+        for grp, names in _ARRAYS.items():
+            gr = h5.create_group(grp)
+            for n in names:
+                gr.create_dataset(n, data=getattr(result, n))
+        fits = h5.create_group("fits")
+        for q, d in (("sigma", result.sigma), ("beta", result.beta)):
+            for k, v in d.items():
+                fits.attrs[f"{q}_{k}"] = v
+                fits.attrs[f"{q}_{k}_status"] = status.get(f"{q}_{k}", "fitted"
+                                                           if np.isfinite(v) else "not fitted")
+        hg = h5.create_group("history")
+        for k, v in result.history.items():
+            hg.create_dataset(k, data=v)
+        params = dict(result.params)
+        if extra_params:
+            params.update(extra_params)
+        h5_attrs(h5, params)
+    return path
+
+
+def _need(path, h5, name):
+    if name not in h5:
+        raise TheoryFormatError(f"{path}: {name!r} is missing; rerun the theory rule")
+    return h5[name]
+
+
+def _read_arrays(path, h5) -> dict:
+    kw = {}
+    for grp, names in _ARRAYS.items():
+        g = _need(path, h5, grp)
+        for n in names:
+            kw[n] = np.asarray(_need(path, g, n)[()], dtype=np.float64)
+            if not np.all(np.isfinite(kw[n])):
+                raise TheoryFormatError(f"{path}: '{grp}/{n}' holds non-finite values")
+    for n, grids in _SHAPES.items():
+        want = tuple(kw[e].size - 1 for e in grids)
+        if kw[n].shape != want:
+            raise TheoryFormatError(f"{path}: 'densities/{n}' has shape {kw[n].shape}, "
+                                    f"expected {want} from {', '.join(grids)}")
+    for e in _ARRAYS["grids"]:
+        if kw[e].ndim != 1 or kw[e].size < 2 or np.any(np.diff(kw[e]) <= 0):
+            raise TheoryFormatError(f"{path}: 'grids/{e}' is not increasing 1-D bin edges")
+    return kw
+
+
+def read_theory(path) -> TransportResult:
+    """Read a theory file written by :func:`write_theory` into a :class:`TransportResult`.
+
+    Raises :class:`TheoryFormatError` naming the file if it is missing, not readable as HDF5
+    (truncated, corrupted), of another format version, or lacks an attribute, a dataset or a
+    fit, or holds a density whose shape does not match its grid.
+    """
+    import h5py
+
+    if not Path(path).exists():
+        raise TheoryFormatError(f"{path}: no such theory file")
+    try:
+        h5 = h5py.File(path, "r")
+    except OSError as exc:
+        raise TheoryFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
+    with h5:
+        fv = int(h5.attrs.get("format_version", -1))
+        if fv != FORMAT_VERSION:
+            raise TheoryFormatError(f"{path}: format_version {fv} is not the supported "
+                                    f"{FORMAT_VERSION}; rerun the theory rule")
+        kw = {}
+        for k in _SCALARS:
+            if k not in h5.attrs:
+                raise TheoryFormatError(f"{path}: attribute {k!r} is missing")
+            v = h5.attrs[k]
+            kw[k] = v.item() if hasattr(v, "item") else v
+        kw["converged"] = bool(kw["converged"])
+        kw.update(_read_arrays(path, h5))
+        fa = _need(path, h5, "fits").attrs
+        for name in _fit_names():
+            if name not in fa or f"{name}_status" not in fa:
+                raise TheoryFormatError(f"{path}: fit 'fits@{name}' (or its status) is missing")
+        kw["sigma"] = {e: float(fa[f"sigma_{e}"]) for e in SIGMA_ESTIMATORS}
+        kw["beta"] = {e: float(fa[f"beta_{e}"]) for e in BETA_ESTIMATORS}
+        kw["fit_status"] = {n: str(fa[f"{n}_status"]) for n in _fit_names()}
+        hist = _need(path, h5, "history")
+        missing = [k for k in HISTORY_NAMES if k not in hist]
+        if missing:
+            raise TheoryFormatError(f"{path}: history dataset(s) {missing} missing")
+        kw["history"] = {k: hist[k][()] for k in hist}
+        kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
+    return TransportResult(**kw)
