@@ -32,7 +32,7 @@ ELSEWHERE = {
     # N = 2 and 3, monodisperse and ratio 3, p = 1e-2; refusals of N = 1, bad diameters,
     # p = 0, p = 0.1, p = 1e-7 at the default tolerance, dt_max at the limit; dt_max just
     # below the limit
-    "test_dem.py": ["test_extremes_give_valid_blocked_packings",
+    "test_dem_protocol.py": ["test_extremes_give_valid_blocked_packings",
                     "test_bad_arguments_are_refused_before_work",
                     "test_time_step_just_below_the_limit_still_converges"],
     # dt_max at or above the limit and every bad scene value refused with the key named
