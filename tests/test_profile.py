@@ -12,9 +12,9 @@ pytestmark = pytest.mark.slow
 
 
 def _jobs(text):
-    """(rule, resources dict) for every job block of a dry-run listing."""
+    """(rule, resources dict) for every job block of a dry-run listing (grouped jobs too)."""
     jobs = []
-    for block in re.split(r"\n(?=(?:local)?rule \w+:)", text):
+    for block in re.split(r"\n(?=\s*(?:local)?rule \w+:)", text):
         m = re.match(r"(?:local)?rule (\w+):", block.strip())
         r = re.search(r"^\s*resources: (.*)$", block, re.M)
         if m and r:

@@ -7,7 +7,7 @@ jobs from a login node by accident. Made for the one-node cluster of ``tools/loc
 
     bash tools/local_slurm.sh up && EDWARDS_SLURM_TEST=1 python -m pytest tests/test_slurm.py
 
-One local run and one cluster run of the smoke scene; while the cluster run goes, squeue is
+One local run and one cluster run of the smoke scene, side by side; while the cluster run goes, squeue is
 polled every second (every job's state, submit, start and end time) and the first running
 ``pack`` job is cancelled once. Checked: every job but ``all`` went through sbatch and ended
 COMPLETED (squeue, and sacct where accounting is on), the cancelled job was reported and
@@ -45,7 +45,7 @@ PARTITION = os.environ.get("EDWARDS_SLURM_PARTITION", "local")
 #: Seconds the cluster run may take before ``timeout`` ends it (SIGKILL 30 s after SIGTERM).
 LIMIT = 480
 SQUEUE_FORMAT = "%i|%T|%k|%V|%S|%e"
-SUBMITTED = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_(\w+)/")
+SUBMITTED = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/")
 
 
 def _squeue() -> dict[str, dict]:
@@ -111,14 +111,33 @@ def overhead(jobs: dict[str, dict], log: str, benchmarks: Path) -> dict[str, flo
     rule = 0.0
     for tsv in benchmarks.rglob("*.tsv"):
         rule += float(tsv.read_text().splitlines()[1].split("\t")[0])
-    slurm_of = dict(re.findall(r"Job (\S+) has been submitted with SLURM jobid (\d+)", log))
-    noticed = 0.0
+    slurm_of = _slurm_jobs_of_rule_jobs(log)
+    finished: dict[str, float] = {}
     for stamp, job in re.findall(r"^\[(.+?)\]\nFinished jobid: (\S+) ", log, re.M):
         if slurm_of.get(job) in jobs:
-            end = _seconds(jobs[slurm_of[job]]["end"])
-            noticed += datetime.strptime(stamp, "%a %b %d %H:%M:%S %Y").timestamp() - end
+            t = datetime.strptime(stamp, "%a %b %d %H:%M:%S %Y").timestamp()
+            finished[slurm_of[job]] = min(t, finished.get(slurm_of[job], t))
+    noticed = sum(t - _seconds(jobs[j]["end"]) for j, t in finished.items())
     return dict(jobs=len(jobs), queued=queued, in_job=in_job, rule=round(rule, 1),
                 startup=round(in_job - rule, 1), noticed=noticed)
+
+
+def _slurm_jobs_of_rule_jobs(log: str) -> dict[str, str]:
+    """Snakemake job id -> SLURM job id, for single and group submissions.
+
+    A single job is submitted as ``Job <jobid> has been submitted``; a group job under its
+    uuid, after a ``Group job`` block listing its members (indented by 8).
+    """
+    groups, slurm_of = [], {}
+    for line in log.splitlines():
+        if " Group job " in line:
+            groups.append([])
+        elif (m := re.match(r" {8}jobid: (\d+)$", line)) and groups:
+            groups[-1].append(m.group(1))
+        elif m := re.search(r"^Job (\S+) has been submitted with SLURM jobid (\d+)", line):
+            members = [m.group(1)] if m.group(1).isdigit() else groups.pop(0)
+            slurm_of.update((job, m.group(2)) for job in members)
+    return slurm_of
 
 
 def _require_cluster():
@@ -150,13 +169,24 @@ def runs(tmp_path_factory):
     """A local and a cluster run of the smoke scene (with one cancelled pack job)."""
     _require_cluster()
     base = tmp_path_factory.mktemp("slurm")
-    local = copy_workflow(base / "local")
-    start = time.monotonic()
-    run_snakemake(local, "--config", "scene=smoke")
-    local_seconds = time.monotonic() - start
-    cluster = copy_workflow(base / "cluster")
-    proc, monitor, cluster_seconds = _cluster_run(cluster)
+    local, cluster = copy_workflow(base / "local"), copy_workflow(base / "cluster")
+    # The local run goes while the cluster run mostly waits (job start-up, status polls).
+    local_run = subprocess.Popen(
+        ["nice", "-n", "5", sys.executable, "-m", "snakemake", "--cores", "2",
+         "--config", "scene=smoke"], cwd=local, stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True)
+    try:
+        proc, monitor, cluster_seconds = _cluster_run(cluster)
+        local_log, _ = local_run.communicate(timeout=LIMIT)
+    finally:
+        if local_run.poll() is None:
+            local_run.kill()
+    elapsed = re.search(r"Elapsed time: (\d+):(\d+):([\d.]+)", local_log or "")
+    local_seconds = (int(elapsed[1]) * 3600 + int(elapsed[2]) * 60 + float(elapsed[3])
+                     if elapsed else float("nan"))
+    assert local_run.returncode == 0, f"local run failed:\n{local_log[-8000:]}"
     log = proc.stdout + proc.stderr
+    (cluster / "cluster_run.log").write_text(log)
     assert proc.returncode == 0, (
         f"cluster run failed (rc {proc.returncode}; 124/137 = timed out after {LIMIT} s):\n"
         f"{log[-8000:]}")
@@ -186,21 +216,21 @@ def test_every_job_but_all_went_through_sbatch_and_completed(runs):
         assert {j: accounted[j].split()[0] for j in submitted} == states
     expected = {j: "CANCELLED" if j == monitor.cancelled else "COMPLETED" for j in submitted}
     assert states == expected
-    rule_jobs = sum(n for rule, n in planned.items() if rule != "all")
-    submitted_rules = [name for name in submitted.values()]
-    assert set(submitted_rules) <= set(planned) | set(_groups(runs["cluster"]))
-    if not _groups(runs["cluster"]):
-        assert len(submitted) == rule_jobs + 1  # one more: the resubmitted pack job
+    # One sbatch per ungrouped rule job and per group job, and one more: the resubmitted pack.
+    groups = _groups(runs["cluster"])
+    n_group_jobs = len(re.findall(r"^\[.*\] Group job (\w+) ", log, re.M))
+    ungrouped = sum(n for rule, n in planned.items() if rule != "all" and rule not in groups)
+    assert len(submitted) == ungrouped + n_group_jobs + 1
+    for name in submitted.values():
+        assert name in planned or any(name.startswith(f"{g}_") for g in groups.values()), name
 
 
-def _groups(workdir: Path) -> set[str]:
-    """Group names the profile assigns (``groups:`` entries ``rule=group``)."""
+def _groups(workdir: Path) -> dict[str, str]:
+    """The profile's job groups, ``groups:`` entries ``rule=group``: rule -> group."""
     text = (workdir / "profiles" / "slurm" / "config.yaml").read_text()
-    block = re.search(r"^groups:\n((?:\s+.*\n)+)", text, re.M)
-    if not block:
-        return set()
-    return {line.split(":", 1)[1].strip().strip('"') for line in block.group(1).splitlines()
-            if ":" in line}
+    block = re.search(r"^groups:\n((?:[ \t]+- .*\n)+)", text, re.M)
+    entries = block.group(1).split() if block else []
+    return dict(e.split("=", 1) for e in entries if "=" in e)
 
 
 def test_cancelled_job_is_reported_and_resubmitted(runs):

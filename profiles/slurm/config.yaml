@@ -20,6 +20,25 @@ slurm-status-command: squeue
 # First status check 10 s after a submission and after each finished job (plugin default 40 s,
 # which made most of a short run's time waiting); squeue is then asked every 10-180 s.
 slurm-init-seconds-before-status-checks: 10
+# The small rules (seconds each, on the paper scene too) share submissions: every sbatch job
+# pays 10-40 s of Snakemake starting twice (the job, then `srun` for the rule) and a status
+# poll, more than these rules' own work. The plugin runs a group's jobs one after another
+# (`--jobs 1` inside the group job), so the figures and the report go into two group jobs of
+# three, side by side; the per-seed tables and their merge into one. pack, dem_fits and
+# theory (minutes each on the paper scene) keep a job each.
+groups:
+  - grains=tables
+  - merge=tables
+  - fig1_force_distribution=figures
+  - fig2_force_network=figures
+  - fig3_shear_ratio=figures
+  - fig4_shear_ratio_by_Z=figures
+  - fig5_hydrostatic_load_by_Z=figures
+  - report=figures
+group-components:
+  - figures=3
+# At most 2 cores per group job; every rule has 1 thread.
+cores: 2
 # default-resources:
 #   slurm_account: "your_account"
 #   slurm_partition: "your_partition"
