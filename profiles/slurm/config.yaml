@@ -37,8 +37,9 @@ groups:
   - report=figures
 group-components:
   - figures=3
-# At most 2 cores per group job; every rule has 1 thread.
-cores: 2
+# One core per group job, as its jobs run one at a time (this also caps a rule's threads;
+# every rule has 1).
+cores: 1
 # default-resources:
 #   slurm_account: "your_account"
 #   slurm_partition: "your_partition"
