@@ -24,6 +24,7 @@ include: "workflow/rules/theory.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/tradeoff.smk"
+include: "workflow/rules/sensitivity.smk"
 
 
 # `all` only collects targets: never submit it to a cluster

@@ -101,3 +101,16 @@ tradeoff:
         - {theory: {tolerance_l1: 1.0e-3, tolerance_params: 1.0e-2}}
         - {theory: {tolerance_l1: 1.0e-4, tolerance_params: 1.0e-3}}
         - {theory: {tolerance_l1: 1.0e-5, tolerance_params: 1.0e-4}}
+
+# Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under
+# results/<scene>/sensitivity/; see edwards.sensitivity): every (fabric, closure) is one solve
+# of the isotropic transport equation with the scene's theory sample sizes.
+sensitivity:
+  loading: isotropic
+  closures: null                         # null: every mode of the solver except `flat`
+  dem: true                              # the scene's DEM Z = 4 fabric
+  monodisperse_tolerances: [0.05, 0.10]  # DEM grains whose 4 neighbours are within ±5%, ±10%
+  separations_deg: [50, 55, 60, 65, 70]  # synthetic hard-core fabrics (60: monodisperse)
+  rsa_separations_deg: [60]              # random sequential addition, 60 deg exclusion
+  min_fabrics: 1000                      # fewer DEM-derived grains: flagged as a small sample
+  n_bootstrap: 10                        # fabric-bootstrap solves when all grains are used

@@ -67,6 +67,36 @@ properties:
               items: {type: object}
             common: {type: object, default: {}}
             reference: {type: integer}
+  sensitivity:
+    type: object
+    default: {}
+    description: "Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under results/<scene>/sensitivity/; see edwards.sensitivity). Sample sizes and solver settings are the scene's `theory` block."
+    additionalProperties: false
+    properties:
+      loading: {type: string, default: isotropic, description: "Loading solved (a key of the top-level `loadings`)."}
+      closures:
+        type: [array, "null"]
+        items: {type: string}
+        default: null
+        description: "Modes of edwards.transport.solve; null = every mode of edwards.transport.MODES except the diagnostic `flat`."
+      dem: {type: boolean, default: true, description: "Solve with the scene's DEM Z = 4 fabric (fabric `dem`)."}
+      monodisperse_tolerances:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        default: [0.05, 0.10]
+        description: "DEM fabric restricted to grains whose four neighbours' diameters lie within this relative tolerance of their own (fabrics `dem_mono_<percent>`)."
+      separations_deg:
+        type: array
+        items: {type: number, minimum: 0, exclusiveMaximum: 90}
+        default: [50, 55, 60, 65, 70]
+        description: "Synthetic isotropic hard-core fabrics with these minimum contact separations (fabrics `hardcore_<deg>`; 60 is the paper's monodisperse idealisation)."
+      rsa_separations_deg:
+        type: array
+        items: {type: number, minimum: 0, exclusiveMaximum: 90}
+        default: [60]
+        description: "Random-sequential-addition fabrics with these exclusion angles (fabrics `rsa_<deg>`)."
+      min_fabrics: {type: integer, minimum: 1, default: 1000, description: "A DEM-derived fabric with fewer Z = 4 grains is flagged as a small sample in the outputs."}
+      n_bootstrap: {type: integer, minimum: 0, default: 10, description: "Fabric-bootstrap replicate solves for a fabric that has fewer quadruples than the scene's n_fabrics (0: none)."}
 $defs:
   scene:
     type: object

@@ -1,0 +1,135 @@
+# Fabric and closure sensitivity of the theory (target `sensitivity`; config `sensitivity:`,
+# see edwards.sensitivity): one job per (fabric, closure) solve, then a table and fig. 6.
+#
+#   snakemake --cores 2 sensitivity   # results/<scene>/sensitivity/{sensitivity.csv,.md,
+#                                     #   fig6_sensitivity.pdf,.png,.csv}
+
+import edwards.figures as _figures
+import edwards.sensitivity as _sensitivity
+import edwards.transport as _transport
+
+SENS_CFG = config["sensitivity"]
+try:
+    SENS_FABRICS, SENS_CLOSURES = _sensitivity.grid(SENS_CFG, _transport.MODES)
+except ValueError as _e:
+    raise ConfigError(str(_e)) from None
+if SENS_CFG["loading"] not in config["loadings"]:
+    raise ConfigError(f"sensitivity.loading = {SENS_CFG['loading']!r} is not defined in "
+                      f"`loadings:` (defined: {sorted(config['loadings'])})")
+SENS_FABRIC = {f["name"]: f for f in SENS_FABRICS}
+
+
+def sensitivity_solves(scene):
+    """The solve files of the grid for ``scene``."""
+    return [f"results/{scene}/sensitivity/solves/{f}/{c}.h5"
+            for f in SENS_FABRIC for c in SENS_CLOSURES]
+
+
+def _sensitivity_ensemble(scene):
+    return f"results/{reuse_scene(scene, 'tables')}/tables/ensemble.h5"
+
+
+def _sensitivity_solve_input(wildcards):
+    if SENS_FABRIC[wildcards.fabric]["source"] == "packings":
+        return {"ensemble": _sensitivity_ensemble(wildcards.scene)}
+    return {}
+
+
+def _sensitivity_runtime(wildcards):
+    # one theory solve, plus bootstrap replicates of a small fabric (each at most as large)
+    boot = SENS_CFG["n_bootstrap"] if SENS_FABRIC[wildcards.fabric]["source"] == "packings" else 0
+    return _theory_runtime(wildcards) * (1 + boot // 4)
+
+
+rule sensitivity_solve:
+    wildcard_constraints:
+        fabric="|".join(SENS_FABRIC),
+        closure="|".join(SENS_CLOSURES),
+    input:
+        unpack(_sensitivity_solve_input),
+    output:
+        "results/{scene}/sensitivity/solves/{fabric}/{closure}.h5",
+    log:
+        "logs/{scene}/sensitivity_solve/{fabric}/{closure}.log",
+    benchmark:
+        "benchmarks/{scene}/sensitivity_solve/{fabric}/{closure}.tsv"
+    params:
+        theory=lambda w: scene_cfg(w.scene)["theory"],
+        fabric=lambda w: SENS_FABRIC[w.fabric],
+        loading=SENS_CFG["loading"],
+        ratio=config["loadings"][SENS_CFG["loading"]]["ratio"],
+        min_fabrics=SENS_CFG["min_fabrics"],
+        n_bootstrap=SENS_CFG["n_bootstrap"],
+    threads: 1
+    conda:
+        "../../environment.yml"
+    resources:
+        mem_mb=_theory_mem,
+        runtime=_sensitivity_runtime,
+    script:
+        "../scripts/sensitivity_solve.py"
+
+
+rule sensitivity_table:
+    input:
+        solves=lambda w: sensitivity_solves(w.scene),
+        ensemble=lambda w: _sensitivity_ensemble(w.scene),
+        fits=lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/dem_fits.json",
+        code=_figures.source_file(_sensitivity),
+    output:
+        csv="results/{scene}/sensitivity/sensitivity.csv",
+        md="results/{scene}/sensitivity/sensitivity.md",
+    log:
+        "logs/{scene}/sensitivity_table/sensitivity_table.log",
+    benchmark:
+        "benchmarks/{scene}/sensitivity_table/sensitivity_table.tsv"
+    params:
+        min_fabrics=SENS_CFG["min_fabrics"],
+    threads: 1
+    conda:
+        "../../environment.yml"
+    resources:
+        # one ensemble table (~120 k grains, ~470 k contact rows) and the solve files
+        mem_mb=lambda w: 800 + _n_rows(w.scene) // 200,
+        runtime=10,
+    script:
+        "../scripts/sensitivity_table.py"
+
+
+rule sensitivity_figure:
+    input:
+        csv="results/{scene}/sensitivity/sensitivity.csv",
+        fits=lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/dem_fits.json",
+        code=_figures.source_file(_sensitivity),
+    output:
+        pdf="results/{scene}/sensitivity/fig6_sensitivity.pdf",
+        png="results/{scene}/sensitivity/fig6_sensitivity.png",
+        csv="results/{scene}/sensitivity/fig6_sensitivity.csv",
+    log:
+        "logs/{scene}/sensitivity_figure/fig6_sensitivity.log",
+    benchmark:
+        "benchmarks/{scene}/sensitivity_figure/fig6_sensitivity.tsv"
+    params:
+        scene=lambda w: scene_cfg(w.scene),
+    threads: 1
+    conda:
+        "../../environment.yml"
+    resources:
+        mem_mb=600,
+        runtime=3,
+    script:
+        "../scripts/sensitivity_figure.py"
+
+
+# the study is its own target (not part of `rule all`): snakemake --cores 2 sensitivity
+rule sensitivity:
+    input:
+        f"results/{SCENE}/sensitivity/sensitivity.csv",
+        f"results/{SCENE}/sensitivity/sensitivity.md",
+        f"results/{SCENE}/sensitivity/fig6_sensitivity.pdf",
+        f"results/{SCENE}/sensitivity/fig6_sensitivity.png",
+        f"results/{SCENE}/sensitivity/fig6_sensitivity.csv",
+
+
+localrules:
+    sensitivity,

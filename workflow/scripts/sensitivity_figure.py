@@ -1,0 +1,33 @@
+"""Rule `sensitivity_figure`: sensitivity.csv + dem_fits.json -> fig. 6 (σ, sd of s and β
+against the minimum contact separation; PDF, PNG and the plotted numbers)."""
+
+import json
+import logging
+
+import pandas as pd
+
+from edwards import figures, sensitivity
+from edwards.transport import BETA_PAPER_ESTIMATOR
+
+logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",  # noqa: F821
+                    format="%(asctime)s %(levelname)s %(message)s")
+log = logging.getLogger("sensitivity_figure")
+
+try:
+    smk = snakemake  # noqa: F821
+    df = pd.read_csv(smk.input.csv)
+    with open(smk.input.fits) as fh:
+        dem_ref = sensitivity.dem_reference(json.load(fh))
+    fig, ax = figures.new_figure(height=6.2)
+    ax.remove()
+    axes = fig.subplots(3, 1, sharex=True)
+    sensitivity.plot_sensitivity(axes, df, dem_ref, BETA_PAPER_ESTIMATOR)
+    figures.write_outputs(
+        fig, sensitivity.figure_frame(df), smk.output.pdf, smk.output.png, smk.output.csv,
+        title="Fig. 6: fabric and closure sensitivity of the theory's sigma and beta",
+        provenance=figures.provenance(smk.wildcards.scene, smk.params.scene,
+                                      dem_reference=dem_ref))
+    log.info("fig6: %d solves", len(df))
+except Exception:
+    log.exception("sensitivity_figure failed")
+    raise

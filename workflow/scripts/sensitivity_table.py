@@ -1,0 +1,37 @@
+"""Rule `sensitivity_table`: the grid's theory files + the DEM's tables and fits ->
+results/<scene>/sensitivity/sensitivity.csv and sensitivity.md (edwards.sensitivity)."""
+
+import json
+import logging
+
+import pandas as pd
+
+from edwards import atomic, sensitivity
+from edwards.distances import dem_densities
+from edwards.tables import read_tables
+from edwards.transport import BETA_PAPER_ESTIMATOR, read_theory
+
+logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",  # noqa: F821
+                    format="%(asctime)s %(levelname)s %(message)s")
+log = logging.getLogger("sensitivity_table")
+
+try:
+    smk = snakemake  # noqa: F821
+    dem = dem_densities(*read_tables(smk.input.ensemble))
+    records = []
+    for path in smk.input.solves:
+        r = read_theory(path)
+        info = r.params["sensitivity"]
+        records.append(sensitivity.summary_row(r, info, dem, info["s_sd"]))
+        log.info("%s: %s", path, records[-1])
+    with open(smk.input.fits) as fh:
+        dem_ref = sensitivity.dem_reference(json.load(fh))
+    with atomic.atomic_path(smk.output.csv) as tmp:
+        pd.DataFrame(records).to_csv(tmp, index=False, float_format="%.10g")
+    atomic.write_text(smk.output.md, sensitivity.markdown(
+        records, dem_ref, scene=smk.wildcards.scene, beta_estimator=BETA_PAPER_ESTIMATOR,
+        min_fabrics=smk.params.min_fabrics))
+    log.info("%d solves written", len(records))
+except Exception:
+    log.exception("sensitivity_table failed")
+    raise
