@@ -160,8 +160,13 @@ def test_pf_features_density_of_an_exponential():
 
 
 def test_rms_s_and_dem_reference():
+    s = np.linspace(-1, 1, 200001)
     for sig in (0.2, 0.25, 0.4):
-        assert S.rms_s_from_sigma(sig) ** 2 == pytest.approx(tr._ps_moments(sig)[1], rel=1e-8)
+        g = np.cos(np.pi * s / 2) * np.exp(-s ** 2 / (2 * sig ** 2))
+        m2 = np.trapezoid(s ** 2 * g, s) / np.trapezoid(g, s)
+        assert S.rms_s_from_sigma(sig) == pytest.approx(np.sqrt(m2), rel=1e-8)
+    # large σ: the cos(πs/2) limit, <s²> = 1 - 8/π²
+    assert S.rms_s_from_sigma(1e3) == pytest.approx(np.sqrt(1 - 8 / np.pi ** 2), rel=1e-5)
     ref = S.dem_reference({"sigma": {"4": {"value": 0.25}}, "beta": {"4": {"value": 4.0}}})
     assert ref["sd"] < 0.25 and ref["beta"] == 4.0
     with pytest.raises(ValueError, match="Z = 4"):
@@ -261,3 +266,14 @@ def test_rule_sensitivity_smoke(workflow_dir):
     fig = pd.read_csv(out / "fig6_sensitivity.csv")
     assert set(fig["curve"]) >= {"full: hard-core", "full: dem"}
     assert Path(workflow_dir / "logs/smoke/sensitivity_solve/dem/full.log").exists()
+
+
+def test_grain_anisotropy_exact_and_ordering_sentence():
+    th = np.deg2rad([[0.0, 90.0, 180.0, 270.0], [0.0, 180.0, 0.0, 180.0], [0, 60, 180, 240]])
+    np.testing.assert_allclose(S.grain_anisotropy(th), [0.0, 1.0, 0.5], atol=1e-12)
+    rows = [{**_row(f"f{i}", "full", 0.2 + 0.02 * i, 0.2, 5.0 - 0.3 * i), "fabric_a2": 0.1 * i,
+             "median_min_separation_deg": [60.0, 50.0, 70.0, 65.0][i]} for i in range(4)]
+    (sentence,) = S.ordering(rows)
+    assert "4 fabrics of closure `full`" in sentence
+    assert "a₂ is +1.00 for σ and -1.00 for β" in sentence
+    assert S.ordering(rows[:3]) == []

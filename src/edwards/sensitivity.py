@@ -1,52 +1,38 @@
 r"""Fabric and closure sensitivity of the transport equation (target ``sensitivity``).
 
 Where does the theory's :math:`\beta = 5` come from? The paper solved eqs. (2)-(4) for
-*monodisperse* round grains with Z = 4 and an isotropic fabric; this project's solver takes the
-fabric :math:`P_{4\theta}` as input. The study solves the isotropic transport equation on a grid
-of **fabrics** x **closures** (:func:`grid`, from the config block ``sensitivity:``), with the
-sample sizes of the scene's ``theory`` block:
+monodisperse round grains with Z = 4 and an isotropic fabric; this solver takes the fabric
+:math:`P_{4\theta}` as input. The isotropic equation is solved on a grid of fabrics x closures
+(:func:`grid`, config block ``sensitivity:``) with the scene's ``theory`` sample sizes.
 
-Fabrics (angle quadruples, radians, shape (F, 4); :func:`select_fabric`)
+Fabrics (quadruples of contact angles, radians, (F, 4); :func:`select_fabric`):
+``dem`` -- the Z = 4 interior non-rattler grains of the packings (the rule ``theory``'s
+subsample); ``dem_mono_<p>`` -- those whose four neighbours' diameters lie within ±p % of their
+own (:func:`monodisperse_grains`; a small sample is flagged, and a fabric using all its grains
+gets a bootstrap over them, :func:`bootstrap_fabric`); ``hardcore_<d>`` -- synthetic isotropic
+hard-core fabrics, every gap between contacts >= d (:func:`edwards.transport.synthetic_fabric`,
+the equilibrium "Tonks gas" of four hard arcs on the circle; d = 60 deg is the paper's
+monodisperse idealisation, equal discs touching each other subtend 60 deg); ``rsa_<d>`` -- a
+derivable alternative with the same hard core and other gap statistics, random sequential
+addition of the contacts (Renyi's parking process on the circle, :func:`rsa_fabric`).
+Literature: steric exclusion of contacts is the ingredient of the texture model of Troadec,
+Radjai, Roux & Charmet, Phys. Rev. E 66, 041305 (2002), the paper's reference for
+:math:`P_{4\theta}`; the Kirkwood superposition of pair angular correlations of contacting
+neighbours of Jin, Puckett & Makse, Phys. Rev. E 89, 052207 (2014) would reduce to the
+hard-core fabric for a bare 60 deg pair correlation. No tabulated :math:`P_{4\theta}` of
+monodisperse random disc packings was found.
 
-- ``dem``: the Z = 4 interior non-rattler grains of the scene's packings (the fabric of the rule
-  ``theory``, same seeded subsample);
-- ``dem_mono_<p>``: the same grains restricted to the most monodisperse ones, those whose four
-  neighbours' diameters lie within ±p % of their own (:func:`monodisperse_grains`); a grain
-  with a neighbour outside the tables (a contact with a grain of the discarded boundary layer,
-  or a wall) is left out. Samples smaller than ``min_fabrics`` are flagged in the outputs, and
-  every fabric that uses all its grains (fewer than ``n_fabrics``) gets a bootstrap over its
-  quadruples (``n_bootstrap`` replicate solves) whose standard deviations are reported;
-- ``hardcore_<d>``: synthetic isotropic hard-core fabrics, every circular gap >= d
-  (:func:`edwards.transport.synthetic_fabric`: four uniform angles conditioned on the gaps,
-  i.e. the equilibrium "Tonks gas" of four hard arcs on the circle). d = 60 deg is the paper's
-  monodisperse idealisation: for equal discs two contacts of one grain are at least 60 deg
-  apart. This is also the steric-exclusion model of grain texture of Troadec, Radjai, Roux &
-  Charmet, Phys. Rev. E 66, 041305 (2002) (cited by the paper for :math:`P_{4\theta}`), and the
-  Kirkwood-superposition closure of the angular correlations of contacting neighbours of Jin,
-  Puckett & Makse, Phys. Rev. E 89, 052207 (2014) reduces to it when the pair angular
-  correlation is the bare 60 deg hard core; no tabulated :math:`P_{4\theta}` of monodisperse
-  random disc packings was found in the searched literature;
-- ``rsa_<d>``: a derivable alternative with the same hard core but other gap statistics:
-  random sequential addition of four contacts with exclusion d (Renyi's parking process on the
-  circle, conditioned on reaching four contacts and on stability; :func:`rsa_fabric`), the
-  fabric left by neighbours arriving one at a time.
+Closures: ``edwards.transport.MODES`` without the diagnostic ``flat`` (``full``, eqs. 2-3;
+``separable``, eq. 4; any further reading of eq. 4 the solver offers).
 
-Closures (``edwards.transport.MODES`` without the diagnostic ``flat``): ``full`` (eqs. 2-3),
-``separable`` (eq. 4, the conditional mean of :math:`\prod P^{1/2}` at given load) and, where
-present, ``separable_geometric`` (eq. 4 read as a geometric mean, the mean-field closure).
-
-Per solve (:func:`summary_row`): :math:`\sigma` in both readings -- the Gaussian parameter of
-:math:`P_s \propto \cos(\pi s/2) e^{-s^2/2\sigma^2}` (``mle``, ``lsq``) and the standard
-deviation of s (``sd``; the paper calls its :math:`\sigma` "the standard deviation") --,
-:math:`\beta` by every estimator of :mod:`edwards.transport`, :math:`P_f(0)` and the tail slope
-of :math:`P_f` (:func:`pf_features_density`, the definitions of
-:func:`edwards.stats.pf_features`), the L1 shape distances of :math:`P_f, P_s, P_t` to the
-DEM's (all non-rattlers; :mod:`edwards.distances`, theory densities moved onto the DEM's bins
-by :func:`rebin_density`), iterations and convergence.
-
-The paper's values are judged at the theory tolerance of the report (±10 %,
-:data:`edwards.report.THEORY_TOLERANCE`): a solve *reaches* the paper's (σ, β) if both lie
-within it; *closest* is the smallest largest relative deviation (:func:`recommendation`).
+Per solve (:func:`summary_row`): σ in both readings (the Gaussian parameter of
+:math:`P_s \propto \cos(\pi s/2) e^{-s^2/2\sigma^2}`, ``mle``/``lsq``, and the standard
+deviation of s -- the paper calls its σ "the standard deviation"), β by every estimator,
+:math:`P_f(0)` and the tail slope (:func:`pf_features_density`), L1 shape distances of
+:math:`P_f, P_s, P_t` to the DEM's (:mod:`edwards.distances`; theory densities moved onto the
+DEM's bins by :func:`rebin_density`), iterations, convergence. A solve *reaches* the paper's
+(σ, β) = (1/4, 5) if both lie within the report's theory tolerance (±10 %); *closest* is the
+smallest largest relative deviation (:func:`recommendation`).
 """
 
 from __future__ import annotations
@@ -63,17 +49,11 @@ PAPER_SIGMA = 0.25
 PAPER_BETA = 5.0
 #: Relative tolerance at which a theory value "reaches" the paper's (the report's).
 TOLERANCE = 0.10
-#: Columns of sensitivity.csv that hold the estimators.
-SIGMA_COLUMNS = ("sigma_mle", "sigma_lsq")
 #: Seed stream of the fabric bootstrap (0 and 1 are the solver's fabric and load streams).
 BOOTSTRAP_STREAM = 2
 
 
 # ----------------------------------------------------------------------------- grid
-def _num_token(v: float) -> str:
-    return f"{float(v):g}"
-
-
 def grid(cfg: Mapping, modes: Sequence[str]) -> tuple[list[dict], list[str]]:
     """Fabrics and closures of the ``sensitivity:`` block (schema defaults filled in).
 
@@ -98,14 +78,14 @@ def grid(cfg: Mapping, modes: Sequence[str]) -> tuple[list[dict], list[str]]:
     for tol in cfg.get("monodisperse_tolerances", []):
         if not 0 < tol < 1:
             raise ValueError(f"sensitivity.monodisperse_tolerances: {tol} must be in (0, 1)")
-        fabrics.append({"name": f"dem_mono_{_num_token(100 * tol)}", "source": "packings",
+        fabrics.append({"name": f"dem_mono_{100 * tol:g}", "source": "packings",
                         "tolerance": float(tol)})
     for key, src, label in (("separations_deg", "synthetic", "hardcore"),
                             ("rsa_separations_deg", "rsa", "rsa")):
         for d in cfg.get(key, []):
             if not 0 <= d < 90:
                 raise ValueError(f"sensitivity.{key}: {d} deg must be in [0, 90)")
-            fabrics.append({"name": f"{label}_{_num_token(d)}", "source": src,
+            fabrics.append({"name": f"{label}_{float(d):g}", "source": src,
                             "min_separation_deg": float(d)})
     names = [f["name"] for f in fabrics]
     if not fabrics or len(set(names)) != len(names):
@@ -119,6 +99,14 @@ def min_separation_deg(theta) -> np.ndarray:
     th = np.sort(np.mod(np.asarray(theta, dtype=np.float64), 2 * np.pi), axis=1)
     gaps = np.diff(np.concatenate([th, th[:, :1] + 2 * np.pi], axis=1), axis=1)
     return np.rad2deg(gaps.min(axis=1))
+
+
+def grain_anisotropy(theta) -> np.ndarray:
+    r"""Quadrupolar anisotropy of each grain's contacts, :math:`a_2 = |\langle e^{2i\theta_\gamma}
+    \rangle_\gamma|`: (F, 4) rad -> (F,) in [0, 1] (0 for contacts at 90 deg steps, 1 for
+    contacts along one line). The loads see the contacts only through :math:`|\cos\theta|`,
+    :math:`|\sin\theta|`; reported beside the smallest gap as a second scalar of the fabric."""
+    return np.abs(np.mean(np.exp(2j * np.asarray(theta, dtype=np.float64)), axis=1))
 
 
 def rsa_fabric(n: int, min_separation_deg: float, rng: np.random.Generator) -> np.ndarray:
@@ -229,6 +217,7 @@ def select_fabric(spec: Mapping, n_fabrics: int, rng: np.random.Generator, table
     info["n_used"] = int(theta.shape[0])
     info["small_sample"] = spec["source"] == "packings" and info["n_available"] < min_fabrics
     info["median_min_separation_deg"] = float(np.median(min_separation_deg(theta)))
+    info["mean_anisotropy"] = float(np.mean(grain_anisotropy(theta)))
     return theta, info
 
 
@@ -299,6 +288,7 @@ def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> d
     row = {"fabric": info["fabric"], "kind": info["kind"], "closure": result.mode,
            "x_deg": info.get("min_separation_deg", info["median_min_separation_deg"]),
            "median_min_separation_deg": info["median_min_separation_deg"],
+           "fabric_a2": info.get("mean_anisotropy", float("nan")),
            "n_available": info["n_available"], "n_fabrics": int(result.n_fabrics),
            "n_loads": int(result.n_loads)}
     row.update({f"sigma_{k}": float(v) for k, v in result.sigma.items() if k != "sd"})
@@ -387,6 +377,7 @@ def recommendation(records: Sequence[Mapping], beta_estimator: str) -> list[str]
                   + "; ".join(f"({r['fabric']}, {r['closure']}: β {r['beta_min']:.2f}–"
                               f"{r['beta_max']:.2f})" for r in band) + ".")
         out.append(s)
+    out += ordering(records)
     dem = [r for r in records if r["fabric"] == "dem"]
     if dem:
         b = min(dem, key=lambda r: deviation(r, "sigma_mle"))
@@ -394,8 +385,32 @@ def recommendation(records: Sequence[Mapping], beta_estimator: str) -> list[str]
     return out
 
 
+def ordering(records: Sequence[Mapping]) -> list[str]:
+    """Per closure, Spearman rank correlations of σ (mle) and β (paper's estimator) across
+    fabrics with the fabric's mean grain anisotropy a₂ and with its median minimum contact
+    separation: which property of the fabric orders the results (closures with >= 4 fabrics)."""
+    from scipy.stats import spearmanr
+
+    out = []
+    for closure in dict.fromkeys(r["closure"] for r in records):
+        rs = [r for r in records if r["closure"] == closure and np.isfinite(r.get("fabric_a2",
+                                                                                  np.nan))]
+        if len(rs) < 4:
+            continue
+        rho = {(q, x): spearmanr([r[q] for r in rs], [r[x] for r in rs])[0]
+               for q in ("sigma_mle", "beta_paper")
+               for x in ("fabric_a2", "median_min_separation_deg")}
+        sep = "median_min_separation_deg"
+        out.append(f"Across the {len(rs)} fabrics of closure `{closure}`, the rank correlation "
+                   f"with the mean grain anisotropy a₂ is {rho['sigma_mle', 'fabric_a2']:+.2f} "
+                   f"for σ and {rho['beta_paper', 'fabric_a2']:+.2f} for β; with the median "
+                   f"minimum contact separation {rho['sigma_mle', sep]:+.2f} and "
+                   f"{rho['beta_paper', sep]:+.2f}.")
+    return out
+
+
 MD_COLUMNS = (("fabric", "fabric"), ("closure", "closure"), ("n_fabrics", "F"),
-              ("median_min_separation_deg", "median min sep (°)"),
+              ("median_min_separation_deg", "median min sep (°)"), ("fabric_a2", "a₂"),
               ("sigma_mle", "σ mle"), ("sigma_lsq", "σ lsq"), ("sigma_sd", "sd(s)"),
               ("beta_moments", "β moments"), ("beta_mle", "β mle"), ("beta_lsq", "β lsq"),
               ("beta_lsq_log", "β lsq_log"), ("beta_tail", "β tail"),
@@ -429,7 +444,7 @@ def markdown(records: Sequence[Mapping], dem_ref: Mapping, *, scene: str, beta_e
               "exp(−s²/2σ²); sd(s): standard deviation of s. L1: shape distance to the DEM's "
               "P_f, P_s, P_t (all non-rattlers). median min sep: median over quadruples of the "
               "smallest gap between contacts (synthetic fabrics: the hard-core bound is in "
-              "the name).", "",
+              "the name); a₂: mean over grains of |⟨exp(2iθ)⟩| over their four contacts.", "",
               "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in records:
         cells = []
@@ -472,45 +487,71 @@ def figure_frame(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out, columns=list(COLUMNS))
 
 
-MARKERS = {"packings": "o", "rsa": "^"}
+#: Markers of the fabrics drawn as points: (marker, filled), by fabric name.
+MARKERS = {"dem": ("o", True), "dem_mono_5": ("o", False), "dem_mono_10": ("s", False)}
+#: Horizontal offset (deg) between the closures' points at the same abscissa (readability only;
+#: the CSV keeps the true abscissae).
+DODGE_DEG = 0.35
+
+
+def _marker(fabric: str) -> tuple[str, bool]:
+    if fabric in MARKERS:
+        return MARKERS[fabric]
+    return ("D", False) if fabric.startswith("dem_mono") else ("^", True)
+
+
+def _legend(fig, closures: Sequence[str], cols: Mapping, fabrics: Sequence[str]) -> None:
+    from matplotlib.lines import Line2D
+
+    h = [Line2D([], [], color=cols[c], linestyle="--", marker=".", label=f"{c}, hard-core")
+         for c in closures]
+    for f in fabrics:
+        m, filled = _marker(f)
+        h.append(Line2D([], [], color="0.3", marker=m, mfc="0.3" if filled else "none",
+                        linestyle="none", markersize=4, label=f))
+    h += [Line2D([], [], color="k", linestyle=":", label="paper"),
+          Line2D([], [], color="0.5", linestyle="-.", label="DEM Z = 4")]
+    fig.legend(handles=h, loc="outside lower center", ncol=3, fontsize=5.5)
 
 
 def plot_sensitivity(axes, df: pd.DataFrame, dem_ref: Mapping, beta_estimator: str) -> None:
     """Fig. 6 on three Axes (σ, sd of s, β) from sensitivity.csv rows ``df``: one dashed curve
     per closure over the synthetic hard-core fabrics, markers for the DEM-derived and the RSA
-    fabrics, the β estimators' range as a band, lines at the paper's values (σ = 1/4 in both
-    readings, β = 5) and at the DEM Z = 4 population's."""
+    fabrics (bootstrap sd as error bars; the closures' points dodged by :data:`DODGE_DEG`), the
+    β estimators' range as a band (bars for the points), lines at the paper's values (σ = 1/4
+    in both readings, β = 5) and at the DEM Z = 4 population's; legend below the panels."""
     from .figures import THEORY_STYLE, colors
 
-    cols = dict(zip(df["closure"].unique(), colors(8)))
+    closures = list(df["closure"].unique())
+    cols = dict(zip(closures, colors(8)))
     refs = {"sigma": (PAPER_SIGMA, dem_ref["sigma"]), "sd": (PAPER_SIGMA, dem_ref["sd"]),
             "beta": (PAPER_BETA, dem_ref["beta"])}
+    points = df[df["kind"] != "synthetic"]
     for ax, (panel, col, ylabel) in zip(axes, PANELS):
-        for closure, g in df.groupby("closure", sort=False):
+        for k, (closure, g) in enumerate(df.groupby("closure", sort=False)):
             c = cols[closure]
             syn = g[g["kind"] == "synthetic"].sort_values("x_deg")
-            ax.plot(syn["x_deg"], syn[col], color=c, marker=".", label=closure, **THEORY_STYLE)
+            ax.plot(syn["x_deg"], syn[col], color=c, marker=".", **THEORY_STYLE)
             if panel == "beta":
                 ax.fill_between(syn["x_deg"], syn["beta_min"], syn["beta_max"], color=c,
                                 alpha=0.15, linewidth=0)
+            dx = (k - (len(closures) - 1) / 2) * DODGE_DEG
             for _, r in g[g["kind"] != "synthetic"].iterrows():
-                mono = r["fabric"].startswith("dem_mono")
-                ax.errorbar(r["x_deg"], r[col], yerr=r.get(f"boot_sd_{col}"), color=c,
-                            marker=MARKERS[r["kind"]], mfc="none" if mono else c,
-                            markersize=4, linestyle="none", capsize=1.5, elinewidth=0.6)
+                m, filled = _marker(r["fabric"])
+                ax.errorbar(r["x_deg"] + dx, r[col], yerr=r.get(f"boot_sd_{col}"), color=c,
+                            marker=m, mfc=c if filled else "none", markersize=4,
+                            linestyle="none", capsize=1.5, elinewidth=0.6)
                 if panel == "beta":
-                    ax.vlines(r["x_deg"], r["beta_min"], r["beta_max"], color=c, alpha=0.3,
-                              linewidth=2.5)
+                    ax.vlines(r["x_deg"] + dx, r["beta_min"], r["beta_max"], color=c,
+                              alpha=0.3, linewidth=2.5)
         paper, dem = refs[panel]
         ax.axhline(paper, color="k", linestyle=":", linewidth=0.8)
         ax.axhline(dem, color="0.5", linestyle="-.", linewidth=0.8)
         ax.set_ylabel(ylabel)
-    axes[0].text(0.99, 0.97, "paper σ = 1/4 (dotted), DEM Z = 4 (dash-dot)",
-                 transform=axes[0].transAxes, ha="right", va="top", fontsize=5.5)
-    axes[1].text(0.99, 0.97, "paper's σ = 1/4 read as sd; DEM Z = 4 rms s",
-                 transform=axes[1].transAxes, ha="right", va="top", fontsize=5.5)
-    axes[2].text(0.99, 0.97, f"β by {beta_estimator}, band: all estimators; paper β = 5",
-                 transform=axes[2].transAxes, ha="right", va="top", fontsize=5.5)
-    axes[-1].set_xlabel("minimum contact separation (deg)")
-    axes[0].legend(loc="lower left", fontsize=5.5, title="closure (curves: hard-core fabric; "
-                   "● DEM, ○ DEM monodisperse, ▲ RSA)", title_fontsize=5)
+    notes = ("paper's σ = 1/4 as the Gaussian parameter",
+             "paper's σ = 1/4 read as the sd of s; DEM: rms s of its σ",
+             f"β by {beta_estimator}; band and bars: range of all estimators")
+    for ax, text, y, va in zip(axes, notes, (0.03, 0.03, 0.97), ("bottom", "bottom", "top")):
+        ax.text(0.02, y, text, transform=ax.transAxes, ha="left", va=va, fontsize=5.5)
+    axes[-1].set_xlabel("min. contact separation (deg; DEM fabrics: median)", fontsize=7)
+    _legend(axes[0].figure, closures, cols, list(dict.fromkeys(points["fabric"])))
