@@ -38,6 +38,9 @@ def test_grid_from_schema_defaults():
     assert mono["source"] == "packings" and mono["tolerance"] == pytest.approx(0.05)
     assert fabrics[5] == {"name": "hardcore_60", "source": "synthetic",
                           "min_separation_deg": 60.0}
+    files = S.solve_files("paper", fabrics, closures)
+    assert len(files) == len(fabrics) * len(closures)
+    assert files[0] == f"results/paper/sensitivity/solves/dem/{closures[0]}.h5"
     # the config's block is the schema's defaults written out
     cfg = yaml.safe_load((ROOT / "config/config.yaml").read_text())
     validate(cfg, schema=SCHEMA)

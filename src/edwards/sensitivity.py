@@ -93,6 +93,13 @@ def grid(cfg: Mapping, modes: Sequence[str]) -> tuple[list[dict], list[str]]:
     return fabrics, closures
 
 
+def solve_files(scene: str, fabrics, closures: Sequence[str]) -> list[str]:
+    """The solve files of the grid: ``results/<scene>/sensitivity/solves/<fabric>/<closure>.h5``
+    (``fabrics``: names, or specs with ``name``), fabric-major."""
+    names = [f if isinstance(f, str) else f["name"] for f in fabrics]
+    return [f"results/{scene}/sensitivity/solves/{f}/{c}.h5" for f in names for c in closures]
+
+
 # ----------------------------------------------------------------------------- fabrics
 def min_separation_deg(theta) -> np.ndarray:
     """Smallest circular gap between the contacts of each quadruple: (F, 4) rad -> (F,) deg."""

@@ -19,26 +19,7 @@ if SENS_CFG["loading"] not in config["loadings"]:
 SENS_FABRIC = {f["name"]: f for f in SENS_FABRICS}
 
 
-def sensitivity_solves(scene):
-    """The solve files of the grid for ``scene``."""
-    return [f"results/{scene}/sensitivity/solves/{f}/{c}.h5"
-            for f in SENS_FABRIC for c in SENS_CLOSURES]
-
-
-def _sensitivity_ensemble(scene):
-    return f"results/{reuse_scene(scene, 'tables')}/tables/ensemble.h5"
-
-
-def _sensitivity_solve_input(wildcards):
-    if SENS_FABRIC[wildcards.fabric]["source"] == "packings":
-        return {"ensemble": _sensitivity_ensemble(wildcards.scene)}
-    return {}
-
-
-def _sensitivity_runtime(wildcards):
-    # one theory solve, plus bootstrap replicates of a small fabric (each at most as large)
-    boot = SENS_CFG["n_bootstrap"] if SENS_FABRIC[wildcards.fabric]["source"] == "packings" else 0
-    return _theory_runtime(wildcards) * (1 + boot // 4)
+SENS_TABLES = lambda scene: f"results/{reuse_scene(scene, 'tables')}/tables"  # noqa: E731
 
 
 rule sensitivity_solve:
@@ -46,7 +27,8 @@ rule sensitivity_solve:
         fabric="|".join(SENS_FABRIC),
         closure="|".join(SENS_CLOSURES),
     input:
-        unpack(_sensitivity_solve_input),
+        unpack(lambda w: {"ensemble": f"{SENS_TABLES(w.scene)}/ensemble.h5"}
+               if SENS_FABRIC[w.fabric]["source"] == "packings" else {}),
     output:
         "results/{scene}/sensitivity/solves/{fabric}/{closure}.h5",
     log:
@@ -65,16 +47,19 @@ rule sensitivity_solve:
         "../../environment.yml"
     resources:
         mem_mb=_theory_mem,
-        runtime=_sensitivity_runtime,
+        # one theory solve, plus the bootstrap replicates of a fabric that uses all its grains
+        runtime=lambda w: _theory_runtime(w) * (1 + SENS_CFG["n_bootstrap"] // 4
+                                                 if SENS_FABRIC[w.fabric]["source"] == "packings"
+                                                 else 1),
     script:
         "../scripts/sensitivity_solve.py"
 
 
 rule sensitivity_table:
     input:
-        solves=lambda w: sensitivity_solves(w.scene),
-        ensemble=lambda w: _sensitivity_ensemble(w.scene),
-        fits=lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/dem_fits.json",
+        solves=lambda w: _sensitivity.solve_files(w.scene, SENS_FABRIC, SENS_CLOSURES),
+        ensemble=lambda w: f"{SENS_TABLES(w.scene)}/ensemble.h5",
+        fits=lambda w: f"{SENS_TABLES(w.scene)}/dem_fits.json",
         code=_figures.source_file(_sensitivity),
     output:
         csv="results/{scene}/sensitivity/sensitivity.csv",
@@ -99,7 +84,7 @@ rule sensitivity_table:
 rule sensitivity_figure:
     input:
         csv="results/{scene}/sensitivity/sensitivity.csv",
-        fits=lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/dem_fits.json",
+        fits=lambda w: f"{SENS_TABLES(w.scene)}/dem_fits.json",
         code=_figures.source_file(_sensitivity),
     output:
         pdf="results/{scene}/sensitivity/fig6_sensitivity.pdf",
