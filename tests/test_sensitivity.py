@@ -245,9 +245,9 @@ def test_rule_sensitivity_smoke(workflow_dir):
                           "separations_deg": [60], "rsa_separations_deg": [],
                           "n_bootstrap": 2, "min_fabrics": 1000}
     cfg_path.write_text(yaml.safe_dump(cfg))
-    run_snakemake(workflow_dir, "sensitivity", "--allowed-rules", "sensitivity_solve",
-                  "sensitivity_table", "sensitivity_figure", "sensitivity", "--config",
-                  "scene=smoke")
+    run_snakemake(workflow_dir, "sensitivity", "results/smoke/theory/isotropic.h5",
+                  "--allowed-rules", "sensitivity_solve", "sensitivity_table",
+                  "sensitivity_figure", "sensitivity", "theory", "--config", "scene=smoke")
     out = workflow_dir / "results/smoke/sensitivity"
     df = pd.read_csv(out / "sensitivity.csv")
     assert df[["fabric", "closure"]].values.tolist() == [["dem", "full"],
@@ -262,6 +262,11 @@ def test_rule_sensitivity_smoke(workflow_dir):
                       max_iterations=th["max_iterations"])
     assert df.iloc[1]["sigma_mle"] == pytest.approx(direct.sigma["mle"], rel=1e-9)
     assert df.iloc[1]["beta_lsq_log"] == pytest.approx(direct.beta["lsq_log"], rel=1e-9)
+    # the DEM fabric's full solve is the scene's own theory, number for number
+    own = tr.read_theory(workflow_dir / "results/smoke/theory/isotropic.h5")
+    mine = tr.read_theory(out / "solves/dem/full.h5")
+    assert mine.sigma == own.sigma and mine.beta == own.beta
+    np.testing.assert_array_equal(mine.P_f, own.P_f)
     md = (out / "sensitivity.md").read_text()
     assert "**Recommendation.**" in md and "small sample: 600 < 1000" in md
     for ext in ("pdf", "png", "csv"):
