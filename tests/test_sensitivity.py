@@ -170,8 +170,15 @@ def test_rms_s_and_dem_reference():
         assert S.rms_s_from_sigma(sig) == pytest.approx(np.sqrt(m2), rel=1e-8)
     # large σ: the cos(πs/2) limit, <s²> = 1 - 8/π²
     assert S.rms_s_from_sigma(1e3) == pytest.approx(np.sqrt(1 - 8 / np.pi ** 2), rel=1e-5)
-    ref = S.dem_reference({"sigma": {"4": {"value": 0.25}}, "beta": {"4": {"value": 4.0}}})
-    assert ref["sd"] < 0.25 and ref["beta"] == 4.0
+    ref = S.dem_reference({"sigma": {"4": {"value": 0.25}}, "beta": {"4": {"value": 4.0}}},
+                          "lsq_log")
+    assert ref["sd"] == pytest.approx(S.rms_s_from_sigma(0.25)) and ref["beta"] == 4.0
+    assert ref["beta_estimator"] == "mle" and ref["sd_source"] == "rms of s from sigma"
+    # a file with every estimator and the standard deviation of s: those are used
+    full = {"sigma": {"4": {"value": 0.25}}, "sigma_sd": {"4": {"value": 0.23}},
+            "beta": {"4": {"value": 4.0, "estimators": {"lsq_log": {"value": 4.2}}}}}
+    ref = S.dem_reference(full, "lsq_log")
+    assert (ref["sd"], ref["beta"], ref["beta_estimator"]) == (0.23, 4.2, "lsq_log")
     with pytest.raises(ValueError, match="Z = 4"):
         S.dem_reference({"sigma": {"4": {"value": None}}, "beta": {"4": {"value": 4.0}}})
 
@@ -216,8 +223,8 @@ def test_summary_row_of_a_small_solve():
     assert 0 < row["sigma_sd"] < S.rms_s_from_sigma(row["sigma_mle"]) + 0.01
     assert all(0 < row[f"l1_{k}"] < 2 for k in ("P_f", "P_s", "P_t"))
     assert row["pf_p0"] > 0 and row["pf_tail_slope"] < 0 and row["converged"]
-    md = S.markdown([row], {"sigma": 0.28, "sd": 0.25, "beta": 3.9}, scene="x",
-                    beta_estimator="lsq_log", min_fabrics=1000)
+    ref = {"sigma": 0.28, "sd": 0.25, "beta": 3.9, "sd_source": "x", "beta_estimator": "mle"}
+    md = S.markdown([row], ref, scene="x", beta_estimator="lsq_log", min_fabrics=1000)
     assert md.count("\n| hardcore_60 | full |") == 1 and "**Recommendation.**" in md
     frame = S.figure_frame(pd.DataFrame([row]))
     assert set(frame["panel"]) == {"sigma", "sd", "beta"} and len(frame) == 5

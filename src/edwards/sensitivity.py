@@ -276,14 +276,22 @@ def pf_features_density(P_f, edges) -> dict[str, float]:
     return {"p0": p0, "tail_slope": -1.0 / mean if mean > 0 else float("nan")}
 
 
-def dem_reference(dem_fits: Mapping, z: str = "4") -> dict[str, float]:
-    """σ, β (maximum likelihood) of the DEM's Z = ``z`` population from ``dem_fits.json`` and
-    the rms of s they imply (:func:`rms_s_from_sigma`): ``sigma``, ``sd``, ``beta``."""
-    sig = dem_fits["sigma"][z]["value"]
-    beta = dem_fits["beta"][z]["value"]
-    if sig is None or beta is None:
+def dem_reference(dem_fits: Mapping, beta_estimator: str = "mle", z: str = "4") -> dict:
+    """The DEM Z = ``z`` population's values from ``dem_fits.json``: ``sigma`` (maximum
+    likelihood), ``sd`` (its ``sigma_sd`` entry, the standard deviation of s, where the file
+    has one; else the rms of s implied by σ, :func:`rms_s_from_sigma`), ``beta`` by
+    ``beta_estimator`` where the file lists the estimators (else maximum likelihood), and
+    ``sd_source``, ``beta_estimator`` saying which was used."""
+    sig, b = dem_fits["sigma"][z], dem_fits["beta"][z]
+    if sig.get("value") is None or b.get("value") is None:
         raise ValueError(f"dem_fits.json: population Z = {z} is not fitted")
-    return {"sigma": float(sig), "sd": rms_s_from_sigma(float(sig)), "beta": float(beta)}
+    sd = (dem_fits.get("sigma_sd") or {}).get(z, {}).get("value")
+    est = (b.get("estimators") or {}).get(beta_estimator, {}).get("value")
+    return {"sigma": float(sig["value"]),
+            "sd": float(sd) if sd is not None else rms_s_from_sigma(float(sig["value"])),
+            "sd_source": "sigma_sd" if sd is not None else "rms of s from sigma",
+            "beta": float(est) if est is not None else float(b["value"]),
+            "beta_estimator": beta_estimator if est is not None else "mle"}
 
 
 def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> dict:
@@ -445,8 +453,9 @@ def markdown(records: Sequence[Mapping], dem_ref: Mapping, *, scene: str, beta_e
              "**Recommendation.** " + recommendation(records, beta_estimator)[0], ""]
     lines += [f"- {s}" for s in recommendation(records, beta_estimator)[1:]]
     lines += ["", f"Paper: σ = 1/4, β = 5 (theory); DEM Z = 4 population of this scene "
-              f"(dem_fits.json, maximum likelihood): σ = {dem_ref['sigma']:.3f} (rms s "
-              f"{dem_ref['sd']:.3f}), β = {dem_ref['beta']:.2f}. A value reaches the paper's "
+              f"(dem_fits.json): σ = {dem_ref['sigma']:.3f} (mle), sd(s) = {dem_ref['sd']:.3f} "
+              f"({dem_ref['sd_source']}), β = {dem_ref['beta']:.2f} "
+              f"({dem_ref['beta_estimator']}). A value reaches the paper's "
               f"within ±{TOLERANCE:.0%}. σ mle/lsq: Gaussian parameter of P_s ∝ cos(πs/2) "
               "exp(−s²/2σ²); sd(s): standard deviation of s. L1: shape distance to the DEM's "
               "P_f, P_s, P_t (all non-rattlers). median min sep: median over quadruples of the "
@@ -556,7 +565,7 @@ def plot_sensitivity(axes, df: pd.DataFrame, dem_ref: Mapping, beta_estimator: s
         ax.axhline(dem, color="0.5", linestyle="-.", linewidth=0.8)
         ax.set_ylabel(ylabel)
     notes = ("paper's σ = 1/4 as the Gaussian parameter",
-             "paper's σ = 1/4 read as the sd of s; DEM: rms s of its σ",
+             "paper's σ = 1/4 read as the sd of s",
              f"β by {beta_estimator}; band and bars: range of all estimators")
     for ax, text, y, va in zip(axes, notes, (0.03, 0.03, 0.97), ("bottom", "bottom", "top")):
         ax.text(0.02, y, text, transform=ax.transAxes, ha="left", va=va, fontsize=5.5)

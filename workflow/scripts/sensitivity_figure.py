@@ -17,7 +17,7 @@ try:
     smk = snakemake  # noqa: F821
     df = pd.read_csv(smk.input.csv)
     with open(smk.input.fits) as fh:
-        dem_ref = sensitivity.dem_reference(json.load(fh))
+        dem_ref = sensitivity.dem_reference(json.load(fh), BETA_PAPER_ESTIMATOR)
     fig, ax = figures.new_figure(height=6.2)
     ax.remove()
     axes = fig.subplots(3, 1, sharex=True)

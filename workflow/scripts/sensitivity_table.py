@@ -25,7 +25,7 @@ try:
         records.append(sensitivity.summary_row(r, info, dem, info["s_sd"]))
         log.info("%s: %s", path, records[-1])
     with open(smk.input.fits) as fh:
-        dem_ref = sensitivity.dem_reference(json.load(fh))
+        dem_ref = sensitivity.dem_reference(json.load(fh), BETA_PAPER_ESTIMATOR)
     with atomic.atomic_path(smk.output.csv) as tmp:
         pd.DataFrame(records).to_csv(tmp, index=False, float_format="%.10g")
     atomic.write_text(smk.output.md, sensitivity.markdown(
