@@ -207,7 +207,7 @@ def test_recommendation_sentences():
     assert dem.startswith("With the DEM's own fabric the closest closure is (dem, full)")
 
 
-def test_summary_row_of_a_small_solve():
+def test_summary_row_of_a_small_solve(tmp_path):
     theta = tr.synthetic_fabric(400, 60.0, np.random.default_rng(2))
     res = tr.solve(theta, 1.0, mode="full", n_loads=16, keep_states=True, max_iterations=60)
     info = {"fabric": "hardcore_60", "kind": "synthetic", "min_separation_deg": 60.0,
@@ -226,6 +226,9 @@ def test_summary_row_of_a_small_solve():
     ref = {"sigma": 0.28, "sd": 0.25, "beta": 3.9, "sd_source": "x", "beta_estimator": "mle"}
     md = S.markdown([row], ref, scene="x", beta_estimator="lsq_log", min_fabrics=1000)
     assert md.count("\n| hardcore_60 | full |") == 1 and "**Recommendation.**" in md
+    (tmp_path / "s.md").write_text(md)
+    assert S.read_recommendation(tmp_path / "s.md") == S.recommendation([row], "lsq_log")[0]
+    assert S.read_recommendation(tmp_path / "missing.md") is None
     frame = S.figure_frame(pd.DataFrame([row]))
     assert set(frame["panel"]) == {"sigma", "sd", "beta"} and len(frame) == 5
 

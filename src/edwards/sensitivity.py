@@ -477,6 +477,20 @@ def markdown(records: Sequence[Mapping], dem_ref: Mapping, *, scene: str, beta_e
     return "\n".join(lines) + "\n"
 
 
+def read_recommendation(path) -> str | None:
+    """The recommendation sentence of a sensitivity.md (the text after "**Recommendation.**"),
+    or None if the file does not exist (the report builds without the sensitivity outputs)."""
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.exists():
+        return None
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.startswith("**Recommendation.** "):
+            return line[len("**Recommendation.** "):].strip()
+    raise ValueError(f"{path}: no '**Recommendation.**' line")
+
+
 # ----------------------------------------------------------------------------- figure 6
 PANELS = (("sigma", "sigma_mle", r"$\sigma$ (Gaussian parameter)"),
           ("sd", "sigma_sd", r"sd of $s$"),
