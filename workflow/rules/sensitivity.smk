@@ -4,7 +4,6 @@
 #   snakemake --cores 2 sensitivity   # results/<scene>/sensitivity/{sensitivity.csv,.md,
 #                                     #   fig6_sensitivity.pdf,.png,.csv}
 
-import edwards.figures as _figures
 import edwards.sensitivity as _sensitivity
 import edwards.transport as _transport
 
@@ -60,7 +59,7 @@ rule sensitivity_table:
         solves=lambda w: _sensitivity.solve_files(w.scene, SENS_FABRIC, SENS_CLOSURES),
         ensemble=lambda w: f"{SENS_TABLES(w.scene)}/ensemble.h5",
         fits=lambda w: f"{SENS_TABLES(w.scene)}/dem_fits.json",
-        code=_figures.source_file(_sensitivity),
+        code=_sensitivity.source_files(),
     output:
         csv="results/{scene}/sensitivity/sensitivity.csv",
         md="results/{scene}/sensitivity/sensitivity.md",
@@ -85,7 +84,7 @@ rule sensitivity_figure:
     input:
         csv="results/{scene}/sensitivity/sensitivity.csv",
         fits=lambda w: f"{SENS_TABLES(w.scene)}/dem_fits.json",
-        code=_figures.source_file(_sensitivity),
+        code=_sensitivity.source_files(),
     output:
         pdf="results/{scene}/sensitivity/fig6_sensitivity.pdf",
         png="results/{scene}/sensitivity/fig6_sensitivity.png",
