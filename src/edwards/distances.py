@@ -60,3 +60,77 @@ def density_l1(a: Mapping, b: Mapping) -> dict[str, float]:
             raise ValueError(f"density_l1: {k} is on different bins")
         out[k] = l1_distance(pa, pb, ea)
     return out
+
+
+# ----------------------------------------------------------------------------- theory vs DEM
+def _density_on(values: np.ndarray, weights: np.ndarray | None, edges: np.ndarray) -> np.ndarray:
+    """Probability density of ``values`` on ``edges`` (mass outside the edges counts in the
+    total, so a density that misses part of the samples is not renormalised)."""
+    w = np.ones(values.size) if weights is None else weights
+    total = float(w.sum())
+    h, _ = np.histogram(values, bins=edges, weights=w)
+    return h / (total * np.diff(edges)) if total > 0 else np.zeros(edges.size - 1)
+
+
+def _halves(groups: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Masks of the two halves of the packings (alternate seeds in sorted order), or None with
+    fewer than two packings."""
+    seeds = np.unique(groups)
+    if seeds.size < 2:
+        return None
+    first = np.isin(groups, seeds[0::2])
+    return first, ~first
+
+
+def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
+                    reference: Mapping[str, tuple[np.ndarray, np.ndarray]], *,
+                    n_bootstrap: int = 200, seed: int = 0, min_packings: int = 5) -> dict:
+    r"""L1 distance between DEM samples and reference densities (the theory), with a bootstrap
+    interval and the DEM's own noise floor.
+
+    ``samples``: {name: (values (N,), groups (N,))}: DEM values already in the reference's
+    units (e.g. f/<f>) and the packing (seed) of each value. ``reference``: {name: (density
+    (B,), edges (B+1,))}. For each name:
+
+    - ``l1``: :func:`l1_distance` of the DEM density on the reference's edges and the
+      reference;
+    - ``ci95``: percentile interval of ``l1`` over ``n_bootstrap`` replicates resampling whole
+      packings (at least ``min_packings`` of them) or single values (fewer), drawn from
+      ``numpy.random.default_rng(seed)``;
+    - ``noise_floor``: the L1 distance between the DEM densities of the two halves of the
+      packings (alternate seeds), i.e. how far two independent DEM ensembles of half the size
+      lie apart (``None`` with one packing); ``noise_floor_n``: sizes of the halves;
+    - ``n``: number of values, ``resampled``: "packings" or "values".
+
+    Returns {name: mapping}; JSON-able.
+    """
+    rng = np.random.default_rng(seed)
+    out = {}
+    for name, (values, groups) in samples.items():
+        dens, edges = (np.asarray(a, dtype=np.float64) for a in reference[name])
+        v = np.asarray(values, dtype=np.float64)
+        g = np.asarray(groups)
+        seeds, code = np.unique(g, return_inverse=True)
+        by_packing = seeds.size >= min_packings
+        l1 = l1_distance(_density_on(v, None, edges), dens, edges)
+        reps = np.empty(int(n_bootstrap))
+        for b in range(int(n_bootstrap)):
+            if by_packing:
+                mult = np.bincount(rng.integers(0, seeds.size, seeds.size),
+                                   minlength=seeds.size)[code].astype(np.float64)
+            else:
+                mult = np.bincount(rng.integers(0, v.size, v.size),
+                                   minlength=v.size).astype(np.float64)
+            reps[b] = l1_distance(_density_on(v, mult, edges), dens, edges)
+        halves = _halves(g)
+        floor = None if halves is None else l1_distance(
+            _density_on(v[halves[0]], None, edges), _density_on(v[halves[1]], None, edges), edges)
+        out[name] = {
+            "l1": l1,
+            "ci95": [float(np.percentile(reps, 2.5)), float(np.percentile(reps, 97.5))]
+            if n_bootstrap >= 20 else None,
+            "noise_floor": floor,
+            "noise_floor_n": None if halves is None else [int(h.sum()) for h in halves],
+            "n": int(v.size), "resampled": "packings" if by_packing else "values",
+        }
+    return out

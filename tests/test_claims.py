@@ -1,0 +1,112 @@
+"""edwards.claims: the verdict rule, each claim once, the summary; edwards.distances' shape
+distances."""
+
+import numpy as np
+import pytest
+
+from edwards import claims, distances
+
+
+@pytest.mark.parametrize("value, ci, est, want", [
+    (0.26, [0.24, 0.27], {}, "agrees"),                      # inside the interval
+    (0.30, [0.29, 0.31], {"lsq": 0.24}, "close"),            # outside, inside the spread
+    (0.27, [0.265, 0.275], {}, "close"),                     # +8% < 10%
+    (0.30, [0.29, 0.31], {"lsq": 0.29}, "disagrees"),        # +20%, spread [0.29, 0.30]
+    (None, None, {}, "not judged"),
+    (float("nan"), None, {}, "not judged"),
+    (0.26, None, {}, "close"),                               # theory: no interval, +4%
+])
+def test_verdict_rule(value, ci, est, want):
+    assert claims.judge(0.25, value, ci, est)[0] == want
+
+
+def test_tolerance_is_a_parameter():
+    assert claims.judge(0.25, 0.27, None, None, tolerance=0.05)[0] == "disagrees"
+    assert claims.judge(0.25, 0.27, None, None, tolerance=0.10)[0] == "close"
+
+
+def test_mean_beta_is_the_fraction_weighted_average_with_propagated_interval():
+    beta = {"all": {"mle": {"value": 9.0}},
+            "3": {"mle": {"value": 2.0, "ci95": [1.9, 2.1]}},
+            "4": {"mle": {"value": 4.0, "ci95": [3.8, 4.2]}},
+            "7": {"mle": {"value": None}}}
+    m, ci = claims.mean_beta(beta, {"3": 0.25, "4": 0.75, "7": 0.01})
+    assert m == pytest.approx(0.25 * 2 + 0.75 * 4)
+    se = np.hypot(0.25 * 0.2 / 3.92, 0.75 * 0.4 / 3.92)
+    assert ci == pytest.approx([m - 1.96 * se, m + 1.96 * se])
+
+
+def _entry(v, w=0.01, **others):
+    e = {"n": 1000}
+    e.update({k: {"value": x, "ci95": [x - w, x + w]} for k, x in others.items()})
+    return e
+
+
+def _dem(sd, form):
+    sig = {k: {"form": {"value": form[k], "ci95": [form[k] - .005, form[k] + .005]},
+               "sd": {"value": sd[k], "ci95": [sd[k] - .005, sd[k] + .005]},
+               "lsq": {"value": form[k]}, "n": 1000} for k in sd}
+    beta = {k: _entry(0, mle=b, moments=b + 0.4, lsq=b + 0.1)
+            for k, b in {"all": 2.5, "3": 1.7, "4": 3.9, "5": 6.2}.items()}
+    return {"sigma": sig, "beta": beta, "Z_fraction": {"3": 0.28, "4": 0.44, "5": 0.25},
+            "Z_count": {"3": 280, "4": 440, "5": 250}, "mean_Z_nonrattler": 4.04,
+            "mean_Z_ci95": [4.03, 4.05], "n_nonrattlers": 1000,
+            "pf_features": {"p0": {"value": 0.49, "ci95": [0.48, 0.5]},
+                            "tail_slope": {"value": -1.77, "ci95": [-1.79, -1.76]},
+                            "n_contacts": 2000}}
+
+
+def test_each_claim_counted_once_and_sigma_readings_judged_separately():
+    dem = _dem(sd={"all": 0.27, "3": 0.333, "4": 0.252, "5": 0.201},
+               form={"all": 0.30, "3": 0.437, "4": 0.282, "5": 0.214})
+    th = {"sigma": {"form": {"value": 0.29}, "lsq": {"value": 0.295}, "sd": {"value": 0.25}},
+          "beta": {"mle": {"value": 3.1}, "lsq_log": {"value": 3.3}, "tail": {"value": 3.7}},
+          "beta_paper_estimator": "lsq_log",
+          "pf_features": {"p0": {"value": 0.5}, "tail_slope": {"value": -1.5}}}
+    rows = claims.claims(dem, {"separable": th, "full": th})
+    cv = claims.claim_verdicts(rows)
+    assert set(cv) == set(claims.CLAIMS) - {"forms"}          # no shapes given
+    assert cv["sigma_by_z"] == {"sd": "agrees", "form": "disagrees"}
+    assert cv["beta_theory"] == {"-": "disagrees"}
+    assert cv["populations"] == {"-": "agrees"}
+    # full-mode rows exist, are named, but do not count
+    full = [r for r in rows if r["source"] == "theory (full)"]
+    assert full and not any(r["counts"] for r in full)
+    assert all("full" in r["quantity"] for r in full)
+    text = claims.summary(rows)
+    assert len(text) < 1500 and "standard deviation" in text
+    assert "beta = 5 for the theory" in text.split("not reproduce")[1]
+    # beyond the paper: the DEM beta of all grains against 5 is not a claim row
+    assert not any(r["claim_id"] == "beta_theory" and r["source"] == "DEM" for r in rows)
+    b = claims.beyond_rows(dem, {"separable": th})
+    assert b[0]["verdicts"]["paper 5"] == "disagrees"
+    assert {(r["quantity"], r["estimator"]) for r in b[1:]} >= {("beta (Z = 4)", "mle"),
+                                                                ("sigma (Z = 4)", "sd")}
+
+
+def test_shape_distance_zero_for_the_reference_itself_and_floor_from_halves():
+    rng = np.random.default_rng(1)
+    edges = np.linspace(0, 6, 49)
+    v = rng.exponential(1.0, 40_000)
+    g = np.repeat(np.arange(8), 5_000)
+    ref = np.histogram(v, edges)[0] / (v.size * np.diff(edges))
+    d = distances.shape_distances({"P_f": (v, g)}, {"P_f": (ref, edges)}, n_bootstrap=50)["P_f"]
+    assert d["l1"] == pytest.approx(0.0, abs=1e-12)
+    assert d["resampled"] == "packings" and d["noise_floor_n"] == [20_000, 20_000]
+    # two halves of independent draws: floor of order sqrt(bins / n)
+    assert 0.005 < d["noise_floor"] < 0.1
+    assert d["ci95"][0] >= 0 and d["ci95"][1] < 0.1
+    # a different distribution: far away, far above the floor
+    ref2 = np.histogram(rng.exponential(2.0, 40_000), edges)[0] / (40_000 * np.diff(edges))
+    d2 = distances.shape_distances({"P_f": (v, g)}, {"P_f": (ref2, edges)}, n_bootstrap=50)
+    assert d2["P_f"]["l1"] > 0.3 > d2["P_f"]["noise_floor"]
+    assert claims._shape_verdict(d2["P_f"], 0.1)[0] == "disagrees"
+    assert claims._shape_verdict(d, 0.1)[0] == "agrees"
+
+
+def test_density_features_exact_on_an_exponential():
+    edges = np.linspace(0, 8, 65)
+    c = 0.5 * (edges[1:] + edges[:-1])
+    f = claims.density_features(2.0 * np.exp(-2.0 * c), edges)
+    assert f["tail_slope"]["value"] == pytest.approx(-2.0, rel=1e-9)
+    assert f["p0"]["value"] == pytest.approx(2.0, rel=0.01)
