@@ -134,3 +134,34 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
             "n": int(v.size), "resampled": "packings" if by_packing else "values",
         }
     return out
+
+
+def dem_shape_samples(grains, contacts) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The DEM values whose densities the theory predicts, in the theory's units, with the
+    packing (seed) of each: {name: (values (N,), seeds (N,))}.
+
+    ``P_f``: f/<f> and ``P_x``: f_x/<f> (the same mean force) over the unique contact rows of
+    non-rattler interior grains (each force-bearing contact once); ``P_s``: s and ``P_t``:
+    t/<t> over the interior non-rattlers. Tables: :func:`edwards.tables.read_tables`.
+    """
+    from .stats import force_rows
+
+    rows = force_rows(grains, contacts)
+    f = contacts["force"].to_numpy(np.float64)[rows]
+    fx = contacts["f_x"].to_numpy(np.float64)[rows]
+    cseed = contacts["seed"].to_numpy()[rows]
+    nr = ~grains["rattler"].to_numpy(bool)
+    s = grains["s"].to_numpy(np.float64)[nr]
+    t = grains["t"].to_numpy(np.float64)[nr]
+    gseed = grains["seed"].to_numpy()[nr]
+    mf = f.mean() if f.size else 1.0
+    mt = t.mean() if t.size else 1.0
+    return {"P_f": (f / mf, cseed), "P_x": (fx / mf, cseed), "P_s": (s, gseed),
+            "P_t": (t / mt, gseed)}
+
+
+def theory_shape_densities(result) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """P_f (f/<f>), P_x (f_x/<f>), P_s, P_t (t/<t>) of a
+    :class:`edwards.transport.TransportResult`: {name: (density (B,), edges (B+1,))}."""
+    return {"P_x": (np.asarray(result.P_x), np.asarray(result.fx_edges)),
+            **theory_densities(result)}

@@ -71,14 +71,10 @@ import numpy as np
 import pandas as pd
 
 from . import atomic
+from . import claims as claims_mod
 from .transport import BETA_PAPER_ESTIMATOR
 
-SCHEMA_VERSION = 1
-#: Relative tolerance for theory numbers (one solve, no interval).
-THEORY_TOLERANCE = 0.10
-#: A Z population is "significant" above this fraction of the interior non-rattlers.
-SIGNIFICANT_FRACTION = 0.05
-Z_KEYS = ("3", "4", "5")
+SCHEMA_VERSION = 2
 #: Packing attributes listed in the report.
 PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fraction",
                  "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds", "n_rattlers")
@@ -156,7 +152,8 @@ def read_packing_attrs(paths: Sequence[str | Path]) -> list[dict]:
 
 
 def theory_entry(result) -> dict:
-    """The ``theory[loading]`` entry of the schema from a TransportResult."""
+    """The ``theory[loading][mode]`` entry of the schema from a TransportResult."""
+    feats = claims_mod.density_features(result.P_f, result.f_edges)
     return {
         "ratio_target": _num(result.ratio_target), "ratio_achieved": _num(result.ratio_achieved),
         "mode": result.mode, "fabric_source": result.fabric_source,
@@ -167,10 +164,10 @@ def theory_entry(result) -> dict:
         "sigma": {k: _num(v) for k, v in result.sigma.items()},
         "beta": {k: _num(v) for k, v in result.beta.items()},
         "beta_paper_estimator": BETA_PAPER_ESTIMATOR,
+        "pf_features": {k: _num(v["value"]) for k, v in feats.items()},
     }
 
 
-# ----------------------------------------------------------------------------- verdicts
 def mean_z_interval(z_count: Mapping[str, int]) -> tuple[float | None, list[float] | None]:
     r"""Mean Z and its normal-approximation 95% interval from counts {str(Z): n}."""
     z = np.array([int(k) for k in z_count], float)
@@ -184,129 +181,39 @@ def mean_z_interval(z_count: Mapping[str, int]) -> tuple[float | None, list[floa
     return m, [m - h, m + h]
 
 
-def verdict_interval(paper: float, value, ci) -> tuple[str, bool | None]:
-    """Verdict text and agreement for a value with a 95% interval."""
-    if value is None:
-        return "not estimated", None
-    if ci is None:
-        return "no interval", None
-    lo, hi = ci
-    if lo <= paper <= hi:
-        return "agrees (paper value inside the 95% interval)", True
-    side = "below" if paper < lo else "above"
-    return (f"DISAGREES: the paper's {paper:.4g} lies {side} the 95% interval "
-            f"[{lo:.4g}, {hi:.4g}]"), False
+def _claims_dem(dem: Mapping) -> dict:
+    """The DEM part of the schema in the layout of :func:`edwards.claims.claims`: sigma
+    entries by reading (``form`` = the maximum-likelihood Gaussian parameter, ``lsq``, ``sd``)
+    and beta entries by estimator, each {value, ci95}."""
+    def est(e):
+        return dict(e.get("estimators") or {})
+    sig = {k: {"form": est(e).get("mle"), "lsq": est(e).get("lsq"), "sd": est(e).get("sd"),
+               "n": e.get("n")} for k, e in dem["sigma"].items()}
+    beta = {k: {**est(e), "n": e.get("n")} for k, e in dem["beta"].items()}
+    return {**dem, "sigma": sig, "beta": beta}
 
 
-def verdict_tolerance(paper: float, value) -> tuple[str, bool | None]:
-    """Verdict for a number without an interval (theory): relative difference vs the tolerance."""
-    if value is None:
-        return "not estimated", None
-    rel = (value - paper) / paper
-    if abs(rel) <= THEORY_TOLERANCE:
-        return (f"agrees within {THEORY_TOLERANCE:.0%} ({rel:+.1%}; no interval: one "
-                f"deterministic solve)"), True
-    return (f"DISAGREES by {rel:+.1%} (more than {THEORY_TOLERANCE:.0%}; no interval: one "
-            f"deterministic solve)"), False
-
-
-def _claim(claim, source, quantity, paper, value, ci, n, verdict):
-    text, ok = verdict
-    return {"claim": claim, "source": source, "quantity": quantity, "paper": _num(paper),
-            "value": _num(value), "ci95": None if ci is None else [_num(c) for c in ci],
-            "n": None if n is None else int(n), "verdict": text, "agrees": ok}
-
-
-def claims(dem: Mapping, theory: Mapping[str, Mapping], figure_loading: str) -> list[dict]:
-    """The rows of the claims table (schema ``claims``)."""
-    rows = []
-    for z in Z_KEYS:
-        e = dem["sigma"].get(z, {})
-        rows.append(_claim(f"sigma = 1/Z fits P_s of the Z = {z} grains (fig. 4)", "DEM",
-                           f"sigma (Z = {z}, mle)", 1.0 / int(z), e.get("value"), e.get("ci95"),
-                           e.get("n"), verdict_interval(1.0 / int(z), e.get("value"),
-                                                        e.get("ci95"))))
-    for z in Z_KEYS:
-        e = dem["beta"].get(z, {})
-        b = 2.0 * int(z) - 4.0
-        rows.append(_claim(f"beta = 2Z - 4 fits P_t of the Z = {z} grains (fig. 5)", "DEM",
-                           f"beta (Z = {z}, mle)", b, e.get("value"), e.get("ci95"), e.get("n"),
-                           verdict_interval(b, e.get("value"), e.get("ci95"))))
-    e = dem["sigma"].get("all", {})
-    rows.append(_claim("sigma = 1/4 fits the DEM P_s of all grains (fig. 3)", "DEM",
-                       "sigma (all, mle)", 0.25, e.get("value"), e.get("ci95"), e.get("n"),
-                       verdict_interval(0.25, e.get("value"), e.get("ci95"))))
-    e = dem["beta"].get("all", {})
-    rows.append(_claim("beta = 5 (eq. 5, the theory's value) for the DEM P_t of all grains",
-                       "DEM", "beta (all, mle)", 5.0, e.get("value"), e.get("ci95"), e.get("n"),
-                       verdict_interval(5.0, e.get("value"), e.get("ci95"))))
-    for loading, th in theory.items():
-        src = f"theory {loading}"
-        judged = loading == figure_loading
-        for est, v in th["sigma"].items():
-            rows.append(_claim("sigma = 1/4 for the theory's P_s (fig. 3)", src,
-                               f"sigma ({est})", 0.25, v, None, None,
-                               verdict_tolerance(0.25, v) if judged
-                               else ("not a claim of the paper (loading not isotropic)", None)))
-        for est, v in th["beta"].items():
-            mark = " [the paper's estimator]" if est == th["beta_paper_estimator"] else ""
-            rows.append(_claim("beta = 5 for the theory's P_t (eq. 5)", src,
-                               f"beta ({est}){mark}", 5.0, v, None, None,
-                               verdict_tolerance(5.0, v) if judged
-                               else ("not a claim of the paper (loading not isotropic)", None)))
-        rows.append(_claim("the transport equation converges", src, "converged",
-                           None, None, None, th["iterations"],
-                           (f"converged in {th['iterations']} iterations", True)
-                           if th["converged"] else
-                           (f"DID NOT CONVERGE within {th['iterations']} iterations", False)))
-    p0 = dem["pf_features"]["p0"]
-    pos = dem["pf_features"]["p0_positive"]
-    rows.append(_claim("P_f(0) > 0 (fragility, fig. 1)", "DEM", "P_f(0) (f/<f>)", 0.0,
-                       p0.get("value"), p0.get("ci95"), dem["pf_features"].get("n_contacts"),
-                       ("agrees (95% interval above 0)", True) if pos else
-                       ("DISAGREES: the 95% interval of P_f(0) is not above 0"
-                        if p0.get("ci95") else "no interval", False if p0.get("ci95") else None)))
-    for z in Z_KEYS:
-        frac = dem["Z_fraction"].get(z, 0.0)
-        cnt = dem["Z_count"].get(z, 0)
-        ok = frac >= SIGNIFICANT_FRACTION
-        rows.append(_claim(f"a significant population of Z = {z} grains", "DEM",
-                           f"fraction Z = {z}", SIGNIFICANT_FRACTION, frac, None, cnt,
-                           (f"agrees ({cnt} grains, {frac:.1%} >= {SIGNIFICANT_FRACTION:.0%})", True)
-                           if ok else
-                           (f"DISAGREES: only {cnt} grains ({frac:.1%} < "
-                            f"{SIGNIFICANT_FRACTION:.0%})", False)))
-    rows.append(_claim("mean Z of non-rattlers = 4 (the theory assumes Z = 4)", "DEM",
-                       "mean Z (non-rattlers)", 4.0, dem["mean_Z_nonrattler"], dem["mean_Z_ci95"],
-                       dem["n_nonrattlers"],
-                       verdict_interval(4.0, dem["mean_Z_nonrattler"], dem["mean_Z_ci95"])))
-    return rows
+def _claims_theory(entries: Mapping[str, Mapping]) -> dict:
+    """Theory entries {mode: entry} in the layout of :func:`edwards.claims.claims`."""
+    out = {}
+    for mode, t in entries.items():
+        sig = {("form" if k == "mle" else k): {"value": v} for k, v in t["sigma"].items()}
+        out[mode] = {"sigma": sig, "beta": {k: {"value": v} for k, v in t["beta"].items()},
+                     "beta_paper_estimator": t["beta_paper_estimator"],
+                     "pf_features": {k: {"value": v} for k, v in t["pf_features"].items()}}
+    return out
 
 
 # ----------------------------------------------------------------------------- assembly
-def _dem_entry(e: Mapping, beta: bool) -> dict:
-    keys = ("value", "ci95", "n", "paper", "status", "method", "lsq") + (("moments",) if beta else ())
-    return {k: e.get(k) for k in keys}
+def _dem_entry(e: Mapping) -> dict:
+    keys = ("value", "ci95", "n", "paper", "status", "method", "lsq", "moments", "estimators")
+    return {k: e.get(k) for k in keys if k in e}
 
 
-def fit_parameters(dem_fits: Mapping, theories: Mapping, *, scene: str,
-                   scene_parameters: Mapping, loadings: Mapping | None = None,
-                   figure_loading: str | None = None, packings: Sequence[Mapping] = (),
-                   timings: Mapping | None = None, versions: Mapping | None = None,
-                   git_commit: str | None = None,
-                   theory_commits: Mapping[str, str] | None = None) -> dict:
-    """Assemble the ``fit_parameters.json`` mapping (schema in the module docstring).
-
-    ``dem_fits``: the parsed ``dem_fits.json``; ``theories``: {loading: TransportResult};
-    ``packings``: :func:`read_packing_attrs`; ``timings``: :func:`read_benchmarks`.
-    """
-    th = {name: theory_entry(r) for name, r in theories.items()}
-    loads = list(theories)
-    if figure_loading is None:
-        figure_loading = "isotropic" if "isotropic" in loads else (loads[0] if loads else None)
+def _dem_section(dem_fits: Mapping, packings: Sequence[Mapping]) -> dict:
     _, mean_z_ci = mean_z_interval(dem_fits["Z_count"])
     pf = dem_fits["pf_features"]
-    dem = {
+    return {
         "n_packings": int(dem_fits["n_packings"]), "seeds": list(dem_fits["seeds"]),
         "n_interior_grains": int(dem_fits["n_interior_grains"]),
         "n_rattlers": int(dem_fits["n_rattlers"]),
@@ -316,23 +223,62 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping, *, scene: str,
         "Z_count": dict(dem_fits["Z_count"]), "Z_fraction": dict(dem_fits["Z_fraction"]),
         "mean_Z_nonrattler": dem_fits["mean_Z_nonrattler"], "mean_Z_ci95": mean_z_ci,
         "resampled": dem_fits.get("resampled"), "n_bootstrap": dem_fits.get("n_bootstrap"),
-        "sigma": {k: _dem_entry(e, False) for k, e in dem_fits["sigma"].items()},
-        "beta": {k: _dem_entry(e, True) for k, e in dem_fits["beta"].items()},
+        "sigma": {k: _dem_entry(e) for k, e in dem_fits["sigma"].items()},
+        "sigma_sd": {k: dict(e) for k, e in dem_fits.get("sigma_sd", {}).items()},
+        "beta": {k: _dem_entry(e) for k, e in dem_fits["beta"].items()},
         "pf_features": {"p0": pf["p0"], "peak": pf["peak"], "tail_slope": pf["tail_slope"],
                         "p0_positive": bool(pf["p0_positive"]), "n_contacts": pf["n_contacts"]},
         "boundary_width": dem_fits.get("boundary_width"),
         "packings": [dict(p) for p in packings],
         "protocol": packings[0].get("protocol") if packings else None,
     }
+
+
+def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene: str,
+                   scene_parameters: Mapping, loadings: Mapping | None = None,
+                   figure_loading: str | None = None, packings: Sequence[Mapping] = (),
+                   shapes: Mapping | None = None, paper_mode: str | None = None,
+                   tolerance: float = claims_mod.TOLERANCE, sensitivity: str | None = None,
+                   timings: Mapping | None = None, versions: Mapping | None = None,
+                   git_commit: str | None = None,
+                   theory_commits: Mapping[str, str] | None = None) -> dict:
+    """Assemble the ``fit_parameters.json`` mapping (schema in the module docstring).
+
+    ``dem_fits``: the parsed ``dem_fits.json``; ``theories``: {loading: {mode:
+    TransportResult}}; ``shapes``: {mode: :func:`edwards.distances.shape_distances`} of the
+    figure loading; ``paper_mode``: the mode that stands for the paper's theory (the scene's
+    separable mode, else its first); ``tolerance``: of the ``close`` verdict;
+    ``sensitivity``: the recommendation sentence of the sensitivity study, if it ran;
+    ``packings``: :func:`read_packing_attrs`; ``timings``: :func:`read_benchmarks`.
+    """
+    th = {name: {mode: theory_entry(r) for mode, r in by_mode.items()}
+          for name, by_mode in theories.items()}
+    loads = list(theories)
+    if figure_loading is None:
+        figure_loading = "isotropic" if "isotropic" in loads else (loads[0] if loads else None)
+    modes = list(th.get(figure_loading, {}))
+    if paper_mode is None:
+        paper_mode = "separable" if "separable" in modes else (modes[0] if modes else None)
+    dem = _dem_section(dem_fits, packings)
+    cdem, cth = _claims_dem(dem), _claims_theory(th.get(figure_loading, {}))
+    rows = claims_mod.claims(cdem, cth, shapes=shapes or {}, paper_mode=paper_mode,
+                             tolerance=tolerance)
     out = {
         "schema_version": SCHEMA_VERSION,
         "scene": scene,
         "scene_parameters": dict(scene_parameters),
         "loadings": dict(loadings or {}),
         "figure_loading": figure_loading,
+        "paper_mode": paper_mode,
+        "tolerance": float(tolerance),
         "dem": dem,
         "theory": th,
-        "claims": claims(dem, th, figure_loading),
+        "shapes": dict(shapes or {}),
+        "claims": rows,
+        "claim_verdicts": claims_mod.claim_verdicts(rows),
+        "summary": claims_mod.summary(rows, paper_mode),
+        "beyond_paper": claims_mod.beyond_rows(cdem, cth, tolerance),
+        "sensitivity": sensitivity,
         "timings": dict(timings or {"rules": {}, "total_s": 0.0, "files": []}),
         "provenance": {
             "versions": dict(versions or {}), "git_commit": git_commit,
@@ -365,6 +311,73 @@ def _table(header: Sequence[str], rows: Sequence[Sequence]) -> list[str]:
     return out
 
 
+def _claim_table(rows: Sequence[Mapping]) -> list[str]:
+    out = _table(["claim", "source", "population", "quantity", "paper", "this run",
+                  "95% interval", "estimators' range", "n", "verdict"],
+                 [[r["claim"], r["source"], r["population"] or "–", r["quantity"],
+                   _fmt(r["paper"]), _fmt(r["value"]), _fmt_ci(r["ci95"]),
+                   _fmt_ci(r["range"]), _fmt(r["n"]),
+                   (f"**{r['verdict']}**" if r["counts"] else r["verdict"])
+                   + ": " + r["verdict_text"].split(" (", 1)[-1].rstrip(")")]
+                  for r in rows])
+    return out
+
+
+def _dem_table(dem: Mapping) -> list[str]:
+    rows = []
+    for k in dem["sigma"]:
+        s, b = dem["sigma"][k], dem["beta"].get(k, {})
+        se, be = s.get("estimators") or {}, b.get("estimators") or {}
+
+        def v(e, name):
+            x = e.get(name) or {}
+            return f"{_fmt(x.get('value'))} {_fmt_ci(x.get('ci95'))}" if x.get("value") is not None else "–"
+        rows.append([k, _fmt(s.get("n")), v(se, "mle"), v(se, "sd"), _fmt((se.get("lsq") or {}).get("value")),
+                     _fmt(s.get("paper")), v(be, "mle"),
+                     ", ".join(f"{e} {_fmt((be.get(e) or {}).get('value'))}"
+                               for e in ("moments", "lsq", "lsq_log", "tail")),
+                     _fmt(b.get("paper")), s.get("status")])
+    return _table(["Z", "n", "sigma_form (mle) [95%]", "sigma_sd [95%]", "sigma lsq",
+                   "paper 1/Z", "beta mle [95%]", "beta, other estimators", "paper 2Z-4",
+                   "status"], rows)
+
+
+def _theory_table(th: Mapping) -> list[str]:
+    rows = []
+    for name, by_mode in th.items():
+        for mode, t in by_mode.items():
+            rows.append([name, mode, _fmt(t["ratio_target"]), _fmt(t["ratio_achieved"]),
+                         _fmt(t["n_fabrics"]), _fmt(t["n_loads"]),
+                         "yes" if t["converged"] else "**NO**", _fmt(t["iterations"]),
+                         ", ".join(f"{k} {_fmt(v)}" for k, v in t["sigma"].items()),
+                         ", ".join(f"{k}{'*' if k == t['beta_paper_estimator'] else ''} "
+                                   f"{_fmt(v)}" for k, v in t["beta"].items()),
+                         _fmt(t["pf_features"].get("p0")),
+                         _fmt(t["pf_features"].get("tail_slope"))])
+    return _table(["loading", "mode", "ratio target", "achieved", "fabrics", "loads per fabric",
+                   "converged", "iterations", "sigma (estimator value)",
+                   "beta (estimator value; * = compared with 5)", "P_f(0)", "tail slope"], rows)
+
+
+def _beyond_table(rows: Sequence[Mapping]) -> list[str]:
+    modes = sorted({m for r in rows for m in r["theory"]})
+    body = []
+    for r in rows:
+        d = r["dem"] or {}
+        body.append([r["quantity"], r["estimator"],
+                     f"{_fmt(d.get('value'))} {_fmt_ci(d.get('ci95'))}",
+                     *[f"{_fmt(r['theory'].get(m))} ({r['verdicts'].get(m, '–')})"
+                       for m in modes],
+                     r["verdicts"].get("paper 5", "–")])
+    return _table(["quantity", "estimator", "DEM [95%]", *[f"theory {m}" for m in modes],
+                   "against 5"], body)
+
+
+MODE_NAMES = {"separable": "the paper's approximation, eq. (4), arithmetic closure",
+              "separable_geometric": "eq. (4), geometric (mean-field) closure",
+              "full": "full fixed point of eqs. (2)-(3)", "flat": "flat measure"}
+
+
 def render_markdown(fp: Mapping) -> str:
     """``report.md`` from the :func:`fit_parameters` mapping."""
     dem, th = fp["dem"], fp["theory"]
@@ -372,57 +385,62 @@ def render_markdown(fp: Mapping) -> str:
          "Metzger & Donahue, *Elegance of disordered granular packings: a validation of "
          "Edwards' hypothesis*, PRL 94, 148001 (2005): the paper's claims beside this run's "
          "values. Intervals are bootstrap 95% percentile intervals (resampling "
-         f"{dem['resampled']}, {dem['n_bootstrap']} replicates) unless stated.", ""]
-    bad = [c for c in fp["claims"] if c["agrees"] is False]
-    L += ["## Summary", ""]
-    if bad:
-        L.append(f"**{len(bad)} of {len(fp['claims'])} checks disagree with the paper:**")
-        L.append("")
-        L += [f"- {c['claim']} ({c['source']}, {c['quantity']}): {c['verdict']}" for c in bad]
-    else:
-        L.append(f"All {len(fp['claims'])} checks agree with the paper (or cannot be judged).")
+         f"{dem['resampled']}, {dem['n_bootstrap']} replicates) unless stated. \"the theory\" "
+         f"of the paper is the separable solution of eq. (4): here mode `{fp['paper_mode']}` "
+         f"({MODE_NAMES.get(fp['paper_mode'], fp['paper_mode'])}); every theory number names "
+         "its mode.", ""]
+    L += ["## Summary", "", fp["summary"], ""]
+    if fp.get("sensitivity"):
+        L += [f"Fabric and closure sensitivity (`results/{fp['scene']}/sensitivity/"
+              f"sensitivity.md`): {fp['sensitivity']}", ""]
     if dem["resampled"] == "grains":
-        L += ["", f"Note: with {dem['n_packings']} packings the bootstrap resamples grains, "
-              "not packings; intervals ignore correlations within a packing and are too narrow."]
-    L += ["", "## The paper's claims and this run", ""]
-    L += _table(["claim", "source", "quantity", "paper", "this run", "95% interval", "n",
-                 "verdict"],
-                [[c["claim"], c["source"], c["quantity"], _fmt(c["paper"]), _fmt(c["value"]),
-                  _fmt_ci(c["ci95"]), _fmt(c["n"]), c["verdict"]] for c in fp["claims"]])
+        L += [f"Note: with {dem['n_packings']} packings the bootstrap resamples grains, "
+              "not packings; intervals ignore correlations within a packing and are too narrow.",
+              ""]
+    L += ["## The paper's claims and this run", "",
+          f"Verdicts: **agrees** = the paper's value inside the 95% interval; **close** = "
+          f"outside it but inside the range of the estimators or within "
+          f"{fp['tolerance']:.0%} (`report.tolerance`); **disagrees** = neither. Shapes: L1 "
+          "distance between the theory's and the DEM's densities, *agrees* when not above the "
+          "distance between two halves of the DEM packings (noise floor), *close* when at most "
+          f"{fp['tolerance']:.0%} of the probability is moved. Rows in bold count for the "
+          "summary; rows of other theory modes are shown but do not count.", ""]
+    L += _claim_table(fp["claims"])
+    L += ["", "The sentences of the paper tested:", ""]
+    seen = []
+    for r in fp["claims"]:
+        if r["claim_id"] not in seen:
+            seen.append(r["claim_id"])
+            L.append(f"- *{r['claim']}*: \"{r['sentence']}\"")
     L += ["", "## DEM fits by population", "",
-          "sigma of P_s(s) = cos(pi s/2) exp(-s^2/2 sigma^2) and beta of "
-          "P_t(t) = t^(beta-1) exp(-beta t) (t in units of its mean within the population); "
-          "maximum likelihood (mle) with least squares on the histogram (lsq) and, for beta, "
-          "the moment estimator 1/Var(t/<t>).", ""]
-    rows = []
-    for k in dem["sigma"]:
-        s, b = dem["sigma"][k], dem["beta"].get(k, {})
-        rows.append([k, _fmt(s.get("n")), _fmt(s.get("value")), _fmt_ci(s.get("ci95")),
-                     _fmt((s.get("lsq") or {}).get("value")), _fmt(s.get("paper")),
-                     _fmt(b.get("value")), _fmt_ci(b.get("ci95")),
-                     _fmt((b.get("lsq") or {}).get("value")),
-                     _fmt((b.get("moments") or {}).get("value")), _fmt(b.get("paper")),
-                     s.get("status")])
-    L += _table(["Z", "n", "sigma mle", "95%", "sigma lsq", "paper", "beta mle", "95%",
-                 "beta lsq", "beta moments", "paper", "status"], rows)
+          "sigma_form: the Gaussian parameter of P_s(s) = cos(pi s/2) exp(-s^2/2 sigma^2) "
+          "(maximum likelihood); sigma_sd: the standard deviation of s (the paper calls sigma "
+          "\"the standard deviation\"); beta of P_t(t) = t^(beta-1) exp(-beta t) (t in units of "
+          "its mean within the population) by every estimator of `edwards.fits`: maximum "
+          "likelihood, moments 1/Var, least squares on P_t and on log P_t, and the tail "
+          "t in [1.5, 3.5].", ""]
+    L += _dem_table(dem)
     pf = dem["pf_features"]
     L += ["", "P_f features (f/<f>, unique contacts of interior non-rattlers): "
           f"P_f(0) = {_fmt(pf['p0']['value'])} {_fmt_ci(pf['p0']['ci95'])}, peak at "
           f"{_fmt(pf['peak']['value'])} {_fmt_ci(pf['peak']['ci95'])}, tail slope "
           f"{_fmt(pf['tail_slope']['value'])} {_fmt_ci(pf['tail_slope']['ci95'])}.", ""]
-    L += ["## Theory (transport equation, eqs. 2-4)", ""]
-    rows = []
-    for name, t in th.items():
-        rows.append([name, _fmt(t["ratio_target"]), _fmt(t["ratio_achieved"]), t["mode"],
-                     _fmt(t["n_fabrics"]), _fmt(t["n_loads"]),
-                     "yes" if t["converged"] else "**NO**", _fmt(t["iterations"]),
-                     ", ".join(f"{k} {_fmt(v)}" for k, v in t["sigma"].items()),
-                     ", ".join(f"{k}{'*' if k == t['beta_paper_estimator'] else ''} {_fmt(v)}"
-                               for k, v in t["beta"].items())])
-    L += _table(["loading", "ratio target", "achieved", "mode", "fabrics", "loads per fabric",
-                 "converged", "iterations", "sigma (estimator value)",
-                 "beta (estimator value; * = compared with 5)"], rows)
-    L += ["", "Fabric: " + "; ".join(f"{n}: {t['fabric_source']}" for n, t in th.items()), ""]
+    L += ["## Theory (transport equation, eqs. 2-4)", "",
+          "Modes: " + "; ".join(f"`{m}`: {MODE_NAMES.get(m, m)}"
+                                for m in sorted({m for b in th.values() for m in b})) + ". "
+          "P_f(0) and the tail slope of the theory: quadratic extrapolation of its density "
+          "below f/<f> = 0.5 and the least-squares slope of log P_f on [1.5, 4].", ""]
+    L += _theory_table(th)
+    L += ["", "Fabric: " + "; ".join(f"{n} ({m}): {t['fabric_source']}"
+                                     for n, b in th.items() for m, t in b.items()), ""]
+    L += ["## Beyond the paper", "",
+          "Comparisons the paper does not make. The theory assumes Z = 4 and its fabric is "
+          "that of the DEM's Z = 4 grains, so the like-for-like test of the theory is the DEM's "
+          "Z = 4 population with the same estimator; the verdicts judge the theory's value "
+          "against the DEM's interval. The paper's beta = 5 is the theory's value: the DEM's "
+          "P_t of all grains is compared with it here only.", ""]
+    L += _beyond_table(fp["beyond_paper"])
+    L.append("")
     L += ["## Sample sizes", ""]
     L += _table(["quantity", "value"], [
         ["packings (seeds)", f"{dem['n_packings']} ({', '.join(map(str, dem['seeds']))})"],

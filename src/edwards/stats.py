@@ -214,7 +214,7 @@ def _population_keys(grains: pd.DataFrame) -> list[str]:
     return ["all"] + [str(k) for k in sorted(set(np.unique(z).tolist()) | {3, 4, 5})]
 
 
-def _force_rows(grains: pd.DataFrame, contacts: pd.DataFrame) -> np.ndarray:
+def force_rows(grains: pd.DataFrame, contacts: pd.DataFrame) -> np.ndarray:
     """Mask of the contact rows used by P_f and P_x: unique rows of non-rattler grains."""
     key = pd.MultiIndex.from_arrays([grains["seed"].to_numpy(), grains["grain"].to_numpy()])
     ratt = pd.Series(grains["rattler"].to_numpy(bool), index=key)
@@ -238,7 +238,7 @@ def distributions(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_resample: i
 
     kw = dict(n_resample=n_resample, seed=seed, min_packings=min_packings)
     out = {}
-    rows = _force_rows(grains, contacts)
+    rows = force_rows(grains, contacts)
     cs = contacts.loc[rows]
     for name, col, bins in (("P_f", "force", PF_BINS), ("P_x", "f_x", PX_BINS)):
         v = cs[col].to_numpy(np.float64)
@@ -431,7 +431,7 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
     pops = populations(grains)
     keys = _population_keys(grains)
     ratt, z = grains["rattler"].to_numpy(bool), grains["z"].to_numpy(np.int64)
-    frows = _force_rows(grains, contacts)
+    frows = force_rows(grains, contacts)
     reps, pf_reps, by_packing = _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap,
                                                   rng, min_packings)
     entries = {}

@@ -12,6 +12,7 @@ REPORT_CODE = source_file(edwards.report)
 rule report:
     input:
         fits="results/{scene}/tables/dem_fits.json",
+        ensemble=lambda w: ensemble_file(w.scene),
         theory=lambda w: theory_files(w.scene),
         packings=lambda w: packing_files(w.scene),
         # every upstream job, in the folder of the scene that runs it (reuse resolved); the
@@ -36,6 +37,10 @@ rule report:
     params:
         scene=lambda w: scene_cfg(w.scene),
         loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
+        report=lambda w: scene_cfg(w.scene)["report"],
+        # quoted when the sensitivity study of the scene has run; not an input (the report
+        # builds without it)
+        sensitivity_md=lambda w: f"results/{w.scene}/sensitivity/sensitivity.md",
         figure_loading=lambda w: edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"]),
     threads: 1
     conda:

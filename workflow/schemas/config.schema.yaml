@@ -100,6 +100,15 @@ $defs:
         properties:
           n_resample: {type: integer, minimum: 2, default: 200, description: "Bootstrap resamples of packings (or grains) for the one-standard-error band of every DEM curve."}
           window_diameters: {type: number, exclusiveMinimum: 0, default: 30.0, description: "Fig. 2: side of the corner window, in mean diameters."}
+      report:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: Settings of the report's verdicts (edwards.claims).
+        properties:
+          tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.10, description: "Relative tolerance of the 'close' verdict; shapes: the largest fraction of the probability the theory may move (L1/2)."}
+          n_bootstrap: {type: integer, minimum: 20, default: 200, description: Bootstrap replicates of the shape distances between theory and DEM.}
+          seed: {type: integer, minimum: 0, default: 0, description: Seed of the shape distances' bootstrap.}
       theory:
         type: object
         default: {}

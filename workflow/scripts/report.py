@@ -1,13 +1,17 @@
-"""Rule `report`: DEM fits + theory files + packings + benchmarks -> report.md, fit_parameters.json."""
+"""Rule `report`: DEM fits + theory files + ensemble tables + packings + benchmarks ->
+report.md, fit_parameters.json (edwards.report, edwards.claims)."""
 
-import glob
 import logging
+from collections import defaultdict
 
 import h5py
 
 from edwards import atomic, report
+from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
 from edwards.results_io import read_dem_fits
+from edwards.sensitivity import read_recommendation
+from edwards.tables import read_tables
 from edwards.transport import read_theory
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.WARNING, filemode="w",
@@ -19,28 +23,27 @@ try:
     p = snakemake.params
     scene = snakemake.wildcards.scene
     dem_fits = read_dem_fits(snakemake.input.fits)
-    theories, commits = {}, {}
+    theories, commits = defaultdict(dict), {}
     for path in snakemake.input.theory:
         r = read_theory(path)
-        theories[r.loading] = r
+        theories[r.loading][r.mode] = r
         with h5py.File(path, "r") as h5:
-            commits[r.loading] = str(h5.attrs.get("git_commit", "unknown"))
-    # declared inputs (the upstream rules) plus whatever other benchmark files of the scene
-    # exist now (the figure rules, if they already ran)
-    bench = set(snakemake.input.benchmarks) | set(glob.glob(f"benchmarks/{scene}/*/*.tsv"))
+            commits[f"{r.loading}/{r.mode}"] = str(h5.attrs.get("git_commit", "unknown"))
+    samples = dem_shape_samples(*read_tables(snakemake.input.ensemble))
+    cfg = p.report
+    shapes = {mode: shape_distances(samples, theory_shape_densities(r),
+                                    n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])
+              for mode, r in theories.get(p.figure_loading, {}).items()}
     fp = report.fit_parameters(
-        dem_fits, theories, scene=scene, scene_parameters=p.scene, loadings=p.loadings,
-        figure_loading=p.figure_loading,
+        dem_fits, dict(theories), scene=scene, scene_parameters=p.scene, loadings=p.loadings,
+        figure_loading=p.figure_loading, shapes=shapes, tolerance=cfg["tolerance"],
+        sensitivity=read_recommendation(p.sensitivity_md),
         packings=report.read_packing_attrs(snakemake.input.packings),
-        timings=report.read_benchmarks(sorted(bench), root="."),
+        timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits)
     report.write_json(fp, snakemake.output.json)
     atomic.write_text(snakemake.output.md, report.render_markdown(fp))
-    for c in fp["claims"]:
-        if c["agrees"] is False:
-            log.warning("%s (%s): %s", c["claim"], c["source"], c["verdict"])
-    log.info("report: %d claims, %d disagree", len(fp["claims"]),
-             sum(c["agrees"] is False for c in fp["claims"]))
+    log.info("report: %s", fp["summary"])
 except Exception:
     log.exception("report failed")
     raise
