@@ -8,18 +8,24 @@ from types import SimpleNamespace
 
 import pytest
 
-from edwards import report
+import numpy as np
+
+from edwards import claims, report
 from edwards.stats import dem_summary
 from test_stats import synthetic_tables
 
 
-def fake_result(loading="isotropic", ratio=1.0, beta_lsq_log=5.2, converged=True):
+def fake_result(loading="isotropic", ratio=1.0, beta_lsq_log=5.2, converged=True,
+                mode="full"):
+    edges = np.linspace(0.0, 10.0, 81)
+    c = 0.5 * (edges[1:] + edges[:-1])
     return SimpleNamespace(
-        loading=loading, ratio_target=ratio, ratio_achieved=ratio, mode="full",
+        loading=loading, ratio_target=ratio, ratio_achieved=ratio, mode=mode,
         fabric_source="synthetic", n_fabrics=100, n_fabrics_dropped=0, n_loads=16,
         lambda_x=0.0, lambda_y=0.0, mean_ess=10.0, converged=converged, iterations=17,
-        sigma={"mle": 0.26, "lsq": float("nan")},
-        beta={"moments": 4.8, "mle": 4.9, "lsq": 5.1, "lsq_log": beta_lsq_log, "tail": 3.0})
+        sigma={"mle": 0.26, "lsq": float("nan"), "sd": 0.25},
+        beta={"moments": 4.8, "mle": 4.9, "lsq": 5.1, "lsq_log": beta_lsq_log, "tail": 3.0},
+        P_f=0.5 * np.exp(-0.5 * c) + 0.5 * c * np.exp(-c), f_edges=edges)
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +46,8 @@ def _walk_numbers(obj):
 
 
 def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
-    theories = {"isotropic": fake_result(), "compressed_x": fake_result("compressed_x", 1.5)}
+    theories = {"isotropic": {"full": fake_result()},
+                "compressed_x": {"full": fake_result("compressed_x", 1.5)}}
     fp = report.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={"n_grains": 9},
                                versions={"numpy": "x"}, git_commit="abc",
                                timings={"rules": {}, "total_s": 0.0, "files": []})
@@ -60,55 +67,48 @@ def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
             assert math.isfinite(e["value"]) and e["ci95"][0] <= e["value"] <= e["ci95"][1]
             assert e["n"] > 0
     assert set(back["theory"]) == {"isotropic", "compressed_x"}
-    for th in back["theory"].values():
+    for th in (b["full"] for b in back["theory"].values()):
         assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
         assert th["converged"] is True and th["iterations"] == 17
         assert th["sigma"]["lsq"] is None                          # NaN never reaches the JSON
     assert all(math.isfinite(v) for v in _walk_numbers(back))
 
 
-def test_verdicts_say_plainly_when_the_paper_is_outside():
-    assert report.verdict_interval(0.25, 0.3, [0.27, 0.33])[1] is False
-    assert "DISAGREES" in report.verdict_interval(0.25, 0.3, [0.27, 0.33])[0]
-    assert report.verdict_interval(0.25, 0.26, [0.24, 0.28]) == (
-        "agrees (paper value inside the 95% interval)", True)
-    assert report.verdict_interval(0.25, 0.3, None)[1] is None
-    assert report.verdict_tolerance(5.0, 5.2)[1] is True
-    txt, ok = report.verdict_tolerance(5.0, 2.7)
-    assert ok is False and "DISAGREES" in txt and "no interval" in txt
+def test_mean_z_interval():
     m, ci = report.mean_z_interval({"3": 100, "4": 200, "5": 100})
     assert m == pytest.approx(4.0) and ci[0] < 4.0 < ci[1]
     assert ci[1] - ci[0] == pytest.approx(2 * 1.96 * math.sqrt(200 / 399) / 20, rel=1e-9)
 
 
-def test_claims_cover_the_paper_and_flag_disagreements(dem_fits):
-    theories = {"isotropic": fake_result(beta_lsq_log=2.7, converged=False),
-                "compressed_x": fake_result("compressed_x", 1.5, beta_lsq_log=1.0)}
+def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
+    theories = {"isotropic": {"separable": fake_result(beta_lsq_log=2.7, mode="separable"),
+                              "full": fake_result(beta_lsq_log=3.5, converged=False)},
+                "compressed_x": {"full": fake_result("compressed_x", 1.5, beta_lsq_log=1.0)}}
     fp = report.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={})
+    assert fp["paper_mode"] == "separable"
     rows = fp["claims"]
-    q = [r["quantity"] for r in rows]
+    assert {r["claim_id"] for r in rows} == set(claims.CLAIMS) - {"forms"}
+    # per-Z rows in both readings of sigma, beta by MLE with the estimators' range
     for z in ("3", "4", "5"):
-        assert f"sigma (Z = {z}, mle)" in q and f"beta (Z = {z}, mle)" in q
-        assert f"fraction Z = {z}" in q
-    assert "mean Z (non-rattlers)" in q and "P_f(0) (f/<f>)" in q
-    named = [r["quantity"] for r in rows if r["source"] == "theory isotropic"]
-    for est in ("moments", "mle", "lsq", "lsq_log", "tail"):
-        assert any(n.startswith(f"beta ({est})") for n in named)
-    # each DEM verdict is the interval test; the synthetic tables follow the paper's laws, so
-    # most of the six per-Z claims agree (a 95% interval from 30 replicates may miss)
-    per_z = [r for r in rows if r["source"] == "DEM" and "(Z = " in r["quantity"]]
-    for r in per_z:
-        assert r["agrees"] is (r["ci95"][0] <= r["paper"] <= r["ci95"][1])
-        assert ("DISAGREES" in r["verdict"]) is (not r["agrees"])
-    assert sum(r["agrees"] for r in per_z) >= 4
-    iso = {r["quantity"]: r for r in rows if r["source"] == "theory isotropic"}
-    assert iso["beta (lsq_log) [the paper's estimator]"]["agrees"] is False
-    assert iso["converged"]["agrees"] is False
-    # the other loading is reported but not judged against the paper
-    assert all(r["agrees"] is None for r in rows
-               if r["source"] == "theory compressed_x" and r["quantity"] != "converged")
+        pop = [r for r in rows if r["population"] == f"Z = {z}" and r["source"] == "DEM"]
+        assert {r["reading"] for r in pop if r["claim_id"] == "sigma_by_z"} == {"form", "sd"}
+        b = next(r for r in pop if r["claim_id"] == "beta_by_z")
+        assert b["range"][0] <= b["value"] <= b["range"][1]
+        # the verdict follows the rule
+        assert b["verdict"] == claims.judge(b["paper"], b["value"], b["ci95"],
+                                            b["estimates"])[0]
+    # every theory number names its mode; only the paper's mode counts
+    th = [r for r in rows if r["source"].startswith("theory")]
+    assert all(r["source"] in ("theory (separable)", "theory (full)") for r in th)
+    assert all(r["counts"] == (r["source"] == "theory (separable)") for r in th)
+    bt = next(r for r in th if r["claim_id"] == "beta_theory" and r["counts"])
+    # 2.7 is far from 5, but the other estimators (4.8-5.1) span it: "close (spread)"
+    assert bt["value"] == 2.7 and bt["verdict"] == "close" and "spread" in bt["verdict_text"]
+    assert set(fp["claim_verdicts"]) == {r["claim_id"] for r in rows}
     md = report.render_markdown(fp)
-    assert "| claim | source |" in md and "DISAGREES" in md and "DID NOT CONVERGE" in md
+    assert fp["summary"] in md and "## Beyond the paper" in md
+    assert "NOT CONVERGED" in md                       # the full mode's solve did not converge
+    assert "beta = 5 (eq. 5, the theory's value) for the DEM" not in md
     for section in ("## Sample sizes", "## Scene parameters", "## Protocol", "## Versions",
                     "## Wall time per rule"):
         assert section in md

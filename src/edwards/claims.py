@@ -282,7 +282,7 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
                                   feat.get("tail_slope"), None, counts=counts, sign=-1))
         for name, d in (shapes.get(mode) or {}).items():
             rows.append(_row("forms", src, f"L1({name}: theory {mode}, DEM)", 0.0, d.get("l1"),
-                             d.get("ci95"), {"DEM noise floor": d.get("noise_floor")},
+                             d.get("ci95"), None,
                              n=d.get("n"), population="all", counts=counts,
                              verdict=_shape_verdict(d, tolerance), tolerance=tolerance))
     return rows

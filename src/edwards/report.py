@@ -390,6 +390,10 @@ def render_markdown(fp: Mapping) -> str:
          f"({MODE_NAMES.get(fp['paper_mode'], fp['paper_mode'])}); every theory number names "
          "its mode.", ""]
     L += ["## Summary", "", fp["summary"], ""]
+    bad = [f"{n} ({m})" for n, b in th.items() for m, t in b.items() if not t["converged"]]
+    if bad:
+        L += [f"**Warning: the theory solve NOT CONVERGED for {', '.join(bad)}**; its numbers "
+              "are shown but are not a solution of the transport equation.", ""]
     if fp.get("sensitivity"):
         L += [f"Fabric and closure sensitivity (`results/{fp['scene']}/sensitivity/"
               f"sensitivity.md`): {fp['sensitivity']}", ""]
