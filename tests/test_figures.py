@@ -45,15 +45,16 @@ def test_theory_loading_prefers_isotropic():
 def test_force_curves_are_the_stats_histograms_and_the_theory():
     g, c = synthetic_tables(n_seeds=2)
     th = fake_theory()
-    df = figures.force_curves(g, c, th, n_resample=20, seed=0)
+    df = figures.force_curves(g, c, {"separable": th, "full": th}, n_resample=20, seed=0)
     ref = stats.distributions(g, c, n_resample=20)
     for panel in ("P_f", "P_x"):
         dem = df[(df.panel == panel) & (df.curve == "DEM")]
         np.testing.assert_allclose(dem.y, ref[panel]["density"])
         np.testing.assert_allclose(dem.yerr, ref[panel]["stderr"])
-    tf = df[(df.panel == "P_f") & (df.curve == "theory")]
+    assert set(df.curve) == {"DEM", "theory separable", "theory full"}
+    tf = df[(df.panel == "P_f") & (df.curve == "theory full")]
     np.testing.assert_allclose(tf.y, th.P_f)
-    tx = df[(df.panel == "P_x") & (df.curve == "theory")]
+    tx = df[(df.panel == "P_x") & (df.curve == "theory separable")]
     # P_x of the theory is re-expressed in units of <f_x>: exp(-u) up to the binning
     assert np.sum(tx.x * tx.y) / np.sum(tx.y) == pytest.approx(1.0, rel=1e-9)
     assert list(df.columns) == list(figures.COLUMNS)
@@ -79,6 +80,15 @@ def test_by_z_curves_are_histograms_with_the_paper_fits_and_stacked(which):
                  else stats.pt_density(fit.x, 2.0 * z - 4.0))
         np.testing.assert_allclose(fit.y, model)
         assert dem.offset.nunique() == 1 and (fit.offset == dem.offset.iloc[0]).all()
+        if which == "s":
+            # the second reading: the form whose standard deviation of s is exactly 1/Z
+            sd = df[(df.panel == f"Z={z}") & (df.curve == "fit_sd")]
+            x, y = sd.x.to_numpy(), sd.y.to_numpy()
+            w = np.full(x.size, x[1] - x[0])
+            w[[0, -1]] /= 2                                # trapezoid on the fine grid
+            m0, m2 = np.sum(w * y), np.sum(w * x**2 * y)
+            assert np.sqrt(m2 / m0) == pytest.approx(1.0 / z, rel=2e-3)
+            assert figures.sigma_with_sd(z) > 1.0 / z     # the Gaussian parameter is larger
         offsets.append(dem.offset.iloc[0])
     assert offsets[0] == 0 and np.all(np.diff(offsets) > 0)
     # stacked without overlap: each baseline is above the previous curve's peak
@@ -113,13 +123,18 @@ def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     th = fake_theory()
     fig, ax = figures.new_figure()
     assert fig.get_size_inches()[0] == pytest.approx(figures.COLUMN_WIDTH)
-    ins = figures.plot_force_distribution(ax, figures.force_curves(g, c, th, n_resample=10, seed=0))
+    both = {"separable": th, "full": th}
+    ins = figures.plot_force_distribution(ax, figures.force_curves(g, c, both, n_resample=10,
+                                                                   seed=0))
     assert ax.get_yscale() == "log" and ins.get_yscale() == "log"
     styles = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
-    assert styles["DEM"] == "-" and styles["theory"] == "--"
+    # the paper's theory (separable, eq. 4) dashed, the full fixed point dotted
+    assert styles["DEM"] == "-"
+    assert styles[figures.MODE_STYLE["separable"][1]] == "--"
+    assert styles[figures.MODE_STYLE["full"][1]] == ":"
     assert "P_f" in ax.get_ylabel() and "P_x" in ins.get_ylabel()
     prov = figures.provenance("unit", {"n_grains": 1})
-    figures.write_outputs(fig, figures.force_curves(g, c, th, n_resample=10, seed=0),
+    figures.write_outputs(fig, figures.force_curves(g, c, both, n_resample=10, seed=0),
                           tmp_path / "a.pdf", tmp_path / "a.png", tmp_path / "a.csv",
                           title="test figure", provenance=prov)
     assert (tmp_path / "a.pdf").read_bytes()[:5] == b"%PDF-"

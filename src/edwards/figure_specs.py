@@ -25,9 +25,9 @@ import pandas as pd
 
 from . import figures
 
-#: What a figure can read: the scene's ensemble tables, the theory file of the figures'
-#: loading, ``dem_fits.json``, and the first packing of the scene.
-INPUT_KINDS = ("tables", "theory", "fits", "packing")
+#: What a figure can read: the scene's ensemble tables, the theory files of the figures'
+#: loading (one per theory mode of the scene), ``dem_fits.json``, and the first packing.
+INPUT_KINDS = ("tables", "theories", "fits", "packing")
 
 
 @dataclass(frozen=True)
@@ -54,10 +54,16 @@ def _resampling(scene: Mapping) -> dict:
     return {"n_resample": int(scene["figures"]["n_resample"]), "seed": int(scene["fit"]["seed"])}
 
 
+def _theory_provenance(inp) -> dict:
+    th = inp["theories"]
+    return {"theory_loading": next(iter(th.values())).loading if th else None,
+            "theory_modes": list(th)}
+
+
 def _fig1_data(inp, scene):
     grains, contacts = inp["tables"]
-    df = figures.force_curves(grains, contacts, inp["theory"], **_resampling(scene))
-    return df, df, {"theory_loading": inp["theory"].loading}
+    df = figures.force_curves(grains, contacts, inp["theories"], **_resampling(scene))
+    return df, df, _theory_provenance(inp)
 
 
 def _fig2_data(inp, scene):
@@ -70,8 +76,8 @@ def _fig2_data(inp, scene):
 
 
 def _fig3_data(inp, scene):
-    df = figures.shear_curves(inp["tables"][0], inp["theory"], **_resampling(scene))
-    return df, df, {"theory_loading": inp["theory"].loading}
+    df = figures.shear_curves(inp["tables"][0], inp["theories"], **_resampling(scene))
+    return df, df, _theory_provenance(inp)
 
 
 def _free(inp, q):
@@ -91,15 +97,18 @@ def _fig5_data(inp, scene):
 
 SPECS: dict[str, FigureSpec] = {s.name: s for s in (
     FigureSpec(
-        "fig1_force_distribution", ("tables", "theory"), _fig1_data,
+        "fig1_force_distribution", ("tables", "theories"), _fig1_data,
         lambda ax, d, inp: figures.plot_force_distribution(ax, d),
         "Fig. 1: contact force distribution P_f(f), inset P_x(f_x)",
         r"""**Fig. 1** (paper's Fig. 1). Distribution of contact force magnitudes :math:`P_f(f)`,
 :math:`f` in units of the mean contact force, on a semilogarithmic axis (main graph), and of
 the Cartesian component :math:`P_x(f_x)`, :math:`f_x/\langle f_x\rangle` (inset). Solid: DEM
 (each force-bearing contact of the interior non-rattler grains counted once; the band is one
-bootstrap standard error per bin). Dashed: the theory, the numerical solution of the
-transport equation for the isotropic loading (or the scene's first loading)."""),
+bootstrap standard error per bin). Theory, the numerical solution of the transport equation
+for the isotropic loading (or the scene's first loading) with the packings' Z = 4 fabric:
+dashed, the paper's theory (the separable approximation, eq. 4); dotted, the full fixed point
+of eqs. (2)-(3); dash-dotted, eq. (4) with the geometric closure (where the scene solves
+it)."""),
     FigureSpec(
         "fig2_force_network", ("packing",), _fig2_data,
         lambda ax, d, inp: figures.plot_force_network(ax, d),
@@ -112,13 +121,14 @@ bounded by the dashed line, is the boundary layer (``boundary_width`` mean diame
 each wall) whose grains are discarded from the statistics; the thick black lines are the
 hard walls.""", height=figures.COLUMN_WIDTH),
     FigureSpec(
-        "fig3_shear_ratio", ("tables", "theory"), _fig3_data,
+        "fig3_shear_ratio", ("tables", "theories"), _fig3_data,
         lambda ax, d, inp: figures.plot_shear_ratio(ax, d),
         "Fig. 3: distribution of the shear ratio P_s(s)",
         r"""**Fig. 3** (paper's Fig. 3). Distribution :math:`P_s(s)` of :math:`s = (w_x - w_y)/t`,
 the shear borne by single grains. Solid: DEM (interior non-rattler grains, all Z; band = one
-bootstrap standard error). Dashed: the theory (transport equation, isotropic loading). The
-paper fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
+bootstrap standard error). Theory (transport equation, isotropic loading): dashed, the
+paper's separable approximation (eq. 4); dotted, the full fixed point (eqs. 2-3). The paper
+fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
 :math:`\sigma = 1/4`; this run's fitted values are in ``report.md``."""),
     FigureSpec(
         "fig4_shear_ratio_by_Z", ("tables", "fits"), _fig4_data,
@@ -126,8 +136,10 @@ paper fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
         "Fig. 4: P_s(s) by coordination number Z with sigma = 1/Z",
         r"""**Fig. 4** (paper's Fig. 4). :math:`P_s(s)` of the DEM segregated by coordination
 number :math:`Z = 3, 4, 5` (shifted vertically for clarity; thin grey lines mark each
-curve's zero). Solid: DEM with bootstrap band. Dashed: the one-parameter fit
-:math:`P_s(s) \propto \cos(\pi s/2)\, e^{-s^2/2\sigma^2}` with :math:`\sigma = 1/Z`. The
+curve's zero). Solid: DEM with bootstrap band. The paper's one-parameter form
+:math:`P_s(s) \propto \cos(\pi s/2)\, e^{-s^2/2\sigma^2}` in its two readings: dashed,
+the Gaussian parameter :math:`\sigma = 1/Z`; dotted, the form whose standard deviation of
+:math:`s` is :math:`1/Z` (the paper calls :math:`\sigma` "the standard deviation"). The
 legend gives the free (maximum-likelihood) :math:`\sigma` of each population with its
 bootstrap 95% interval.""", height=3.4),
     FigureSpec(
@@ -148,8 +160,8 @@ FIGURES = tuple(SPECS)
 
 def load_inputs(paths: Mapping[str, str]) -> dict:
     """Read each input through its checked reader: ``tables`` -> (grains, contacts) frames
-    (:func:`edwards.tables.read_tables`), ``theory`` -> TransportResult
-    (:func:`edwards.transport.read_theory`), ``fits`` -> mapping
+    (:func:`edwards.tables.read_tables`), ``theories`` (a list of paths) -> {mode:
+    TransportResult} (:func:`edwards.transport.read_theory`), ``fits`` -> mapping
     (:func:`edwards.results_io.read_dem_fits`), ``packing`` -> Packing
     (:func:`edwards.packing_io.read_packing`, contact ids checked). ``paths`` is kept under
     ``"paths"``."""
@@ -158,9 +170,14 @@ def load_inputs(paths: Mapping[str, str]) -> dict:
     from .tables import read_tables
     from .transport import read_theory
 
-    readers = {"tables": read_tables, "theory": read_theory, "fits": read_dem_fits,
+    def read_theories(ps):
+        results = [read_theory(p) for p in ([ps] if isinstance(ps, str) else ps)]
+        return {r.mode: r for r in results}
+
+    readers = {"tables": read_tables, "theories": read_theories, "fits": read_dem_fits,
                "packing": read_packing}
-    out = {"paths": {k: str(v) for k, v in paths.items()}}
+    out = {"paths": {k: (str(v) if isinstance(v, str) else [str(x) for x in v])
+                     for k, v in paths.items()}}
     for kind, path in paths.items():
         out[kind] = readers[kind](path)
     return out

@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import stats
+from . import fits, stats
 from .atomic import atomic_path
 from .loads import boundary_length
 from .packing_io import WALL_IDS
@@ -57,6 +57,13 @@ PALETTE = "colorblind"
 #: Line styles: DEM solid, theory / fits dashed.
 DEM_STYLE = dict(linestyle="-", linewidth=1.2)
 THEORY_STYLE = dict(linestyle="--", linewidth=1.2)
+#: Theory modes: line style and legend label (the paper's theory is the separable solution).
+MODE_STYLE = {
+    "separable": ("--", "theory (the paper's approximation, eq. 4)"),
+    "separable_geometric": ("-.", "theory (eq. 4, geometric closure)"),
+    "full": (":", "theory (full fixed point, eqs. 2-3)"),
+    "flat": ((0, (1, 3)), "flat measure"),
+}
 #: Coordination numbers shown in figs. 4 and 5.
 Z_VALUES = (3, 4, 5)
 #: Fig. 2: line width per mean contact force (pt); the window side is the scene's
@@ -133,20 +140,29 @@ def _seeds(df: pd.DataFrame) -> np.ndarray:
     return df["seed"].to_numpy()
 
 
-def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theory, *,
+def _theory_curves(theories: Mapping) -> list[tuple[str, object]]:
+    """(curve name, result) of every theory mode, in :data:`MODE_STYLE` order."""
+    order = list(MODE_STYLE)
+    return [(f"theory {m}", theories[m])
+            for m in sorted(theories, key=lambda m: order.index(m) if m in order else 99)]
+
+
+def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping, *,
                  n_resample: int, seed: int) -> pd.DataFrame:
-    r"""Fig. 1 data: panels ``"P_f"`` (main) and ``"P_x"`` (inset), curves ``"DEM"``, ``"theory"``.
+    r"""Fig. 1 data: panels ``"P_f"`` (main) and ``"P_x"`` (inset), curves ``"DEM"`` and
+    ``"theory <mode>"`` for every mode solved.
 
     DEM: :func:`edwards.stats.distributions` (unique contact rows of non-rattler interior
-    grains; f/<f>, f_x/<f_x>; stderr by resampling). ``theory``: an
-    :class:`edwards.transport.TransportResult` (``P_f`` on ``f_edges``, ``P_x`` on
+    grains; f/<f>, f_x/<f_x>; stderr by resampling). ``theories``: {mode:
+    :class:`edwards.transport.TransportResult`} (``P_f`` on ``f_edges``, ``P_x`` on
     ``fx_edges`` rescaled to f_x/<f_x> by :func:`rescale_by_mean`).
     """
     d = stats.distributions(grains, contacts, n_resample=n_resample, seed=seed)
     out = [_frame("P_f", "DEM", d["P_f"]["centers"], d["P_f"]["density"], d["P_f"]["stderr"]),
            _frame("P_x", "DEM", d["P_x"]["centers"], d["P_x"]["density"], d["P_x"]["stderr"])]
-    out.append(_frame("P_f", "theory", centers(theory.f_edges), theory.P_f))
-    out.append(_frame("P_x", "theory", *rescale_by_mean(centers(theory.fx_edges), theory.P_x)))
+    for name, th in _theory_curves(theories):
+        out.append(_frame("P_f", name, centers(th.f_edges), th.P_f))
+        out.append(_frame("P_x", name, *rescale_by_mean(centers(th.fx_edges), th.P_x)))
     return pd.concat(out, ignore_index=True)
 
 
@@ -154,16 +170,16 @@ def _nonrattlers(grains: pd.DataFrame) -> pd.DataFrame:
     return grains.loc[~grains["rattler"].to_numpy(bool)]
 
 
-def shear_curves(grains: pd.DataFrame, theory, *, n_resample: int,
+def shear_curves(grains: pd.DataFrame, theories: Mapping, *, n_resample: int,
                  seed: int) -> pd.DataFrame:
     """Fig. 3 data: panel ``"P_s"``, curves ``"DEM"`` (interior non-rattlers, all Z) and
-    ``"theory"`` (``P_s`` on ``s_edges``)."""
+    ``"theory <mode>"`` (``P_s`` on ``s_edges``) for every mode in ``theories``."""
     g = _nonrattlers(grains)
     c, p, e = stats.density_histogram(g["s"].to_numpy(), stats.PS_BINS, _seeds(g),
                                       n_resample=n_resample, seed=seed)
-    return pd.concat([_frame("P_s", "DEM", c, p, e),
-                      _frame("P_s", "theory", centers(theory.s_edges), theory.P_s)],
-                     ignore_index=True)
+    return pd.concat([_frame("P_s", "DEM", c, p, e)]
+                     + [_frame("P_s", name, centers(th.s_edges), th.P_s)
+                        for name, th in _theory_curves(theories)], ignore_index=True)
 
 
 def _offsets(peaks: Sequence[float], gap: float = 1.15) -> list[float]:
@@ -176,7 +192,7 @@ def _offsets(peaks: Sequence[float], gap: float = 1.15) -> list[float]:
 
 
 def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, seed,
-          normalise: bool, fine: np.ndarray) -> pd.DataFrame:
+          normalise: bool, fine: np.ndarray, param2=None) -> pd.DataFrame:
     g = _nonrattlers(grains)
     curves = []
     for z in Z_VALUES:
@@ -186,23 +202,37 @@ def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, see
             v = v / v.mean()
         c, p, e = stats.density_histogram(v, bins, _seeds(gz), n_resample=n_resample, seed=seed)
         fit = model(fine, param(z))
-        curves.append((z, c, p, e, fit, max(np.nanmax(p + e) if p.size else 0, fit.max())))
+        fit2 = None if param2 is None else model(fine, param2(z))
+        top = max(np.nanmax(p + e) if p.size else 0, fit.max(),
+                  0 if fit2 is None else fit2.max())
+        curves.append((z, c, p, e, fit, fit2, top))
     offs = _offsets([c[-1] for c in curves])
     frames = []
-    for (z, c, p, e, fit, _), off in zip(curves, offs):
+    for (z, c, p, e, fit, fit2, _), off in zip(curves, offs):
         frames.append(_frame(f"Z={z}", "DEM", c, p, e, off))
         frames.append(_frame(f"Z={z}", "fit", fine, fit, None, off))
+        if fit2 is not None:
+            frames.append(_frame(f"Z={z}", "fit_sd", fine, fit2, None, off))
     return pd.concat(frames, ignore_index=True)
 
 
 def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
                       seed: int) -> pd.DataFrame:
     r"""Fig. 4 data: panels ``"Z=3"``, ``"Z=4"``, ``"Z=5"``; curves ``"DEM"`` (histogram of s of
-    interior non-rattlers with that Z) and ``"fit"`` (:func:`edwards.stats.ps_density` with
-    :math:`\sigma = 1/Z`); ``offset`` is the vertical shift of the panel's curves."""
+    interior non-rattlers with that Z), ``"fit"`` (:func:`edwards.stats.ps_density` with the
+    Gaussian parameter :math:`\sigma = 1/Z`) and ``"fit_sd"`` (the same form with the
+    :math:`\sigma` whose standard deviation of s is 1/Z: the paper calls :math:`\sigma`
+    "the standard deviation"); ``offset`` is the vertical shift of the panel's curves."""
     fine = np.linspace(-1.0, 1.0, 201)
     return _by_z(grains, "s", stats.PS_BINS, stats.ps_density, lambda z: 1.0 / z, n_resample,
-                 seed, False, fine)
+                 seed, False, fine, param2=sigma_with_sd)
+
+
+def sigma_with_sd(z: float) -> float:
+    r"""The Gaussian parameter of the paper's :math:`P_s` form whose standard deviation of s
+    is :math:`1/Z` (the form is even, so this is the maximum-likelihood root of
+    :math:`E_\sigma[s^2] = 1/Z^2`)."""
+    return float(fits.sigma_mle_from_s2(1.0 / float(z) ** 2).value)
 
 
 def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
@@ -291,11 +321,27 @@ def _theory_line(ax, c: pd.DataFrame, color, label, log: bool = False):
     ax.plot(x, y, color=color, label=label, **THEORY_STYLE)
 
 
+def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
+                  labels: bool = True):
+    """Every ``theory <mode>`` curve of ``panel``, styled and labelled by :data:`MODE_STYLE`."""
+    for curve in df.loc[df["panel"] == panel, "curve"].unique():
+        if not curve.startswith("theory "):
+            continue
+        mode = curve.split(" ", 1)[1]
+        ls, label = MODE_STYLE.get(mode, ("--", f"theory ({mode})"))
+        c = _curve(df, panel, curve)
+        x, y = c["x"].to_numpy(), c["y"].to_numpy() + c["offset"].to_numpy()
+        if log:
+            x, y = x[y > 0], y[y > 0]
+        ax.plot(x, y, color=color, label=label if labels else None, linestyle=ls,
+                linewidth=THEORY_STYLE["linewidth"])
+
+
 def plot_force_distribution(ax, df: pd.DataFrame, xmax: float = 5.0):
     r"""Fig. 1 on ``ax``: semilogarithmic :math:`P_f(f)`, inset :math:`P_x(f_x)`; returns the inset."""
     c = colors(2)
     _dem_band(ax, _curve(df, "P_f", "DEM"), c[0], "DEM", log=True)
-    _theory_line(ax, _curve(df, "P_f", "theory"), c[1], "theory", log=True)
+    _theory_lines(ax, df, "P_f", c[1], log=True)
     ax.set_yscale("log")
     ax.set_xlim(0, xmax)
     ax.set_ylim(1e-3, 2.0)
@@ -304,7 +350,7 @@ def plot_force_distribution(ax, df: pd.DataFrame, xmax: float = 5.0):
     ax.legend(loc="lower left")
     ins = ax.inset_axes([0.55, 0.55, 0.42, 0.42])
     _dem_band(ins, _curve(df, "P_x", "DEM"), c[0], None, log=True)
-    _theory_line(ins, _curve(df, "P_x", "theory"), c[1], None, log=True)
+    _theory_lines(ins, df, "P_x", c[1], log=True, labels=False)
     ins.set_yscale("log")
     ins.set_xlim(0, xmax)
     ins.set_ylim(1e-3, 2.0)
@@ -318,7 +364,7 @@ def plot_shear_ratio(ax, df: pd.DataFrame):
     r"""Fig. 3 on ``ax``: :math:`P_s(s)`, DEM solid with band, theory dashed."""
     c = colors(2)
     _dem_band(ax, _curve(df, "P_s", "DEM"), c[0], "DEM")
-    _theory_line(ax, _curve(df, "P_s", "theory"), c[1], "theory")
+    _theory_lines(ax, df, "P_s", c[1])
     ax.set_xlim(-1, 1)
     ax.set_ylim(bottom=0)
     ax.set_xlabel(r"$s = (w_x - w_y)/t$")
@@ -344,11 +390,18 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
         dem, fit = _curve(df, panel, "DEM"), _curve(df, panel, "fit")
         _dem_band(ax, dem, c[k], f"DEM, Z = {z}; {_fit_label(fits.get(str(z)), symbol)}")
         _theory_line(ax, fit, c[k], None)
+        sd = _curve(df, panel, "fit_sd")
+        if len(sd):
+            ax.plot(sd["x"], sd["y"] + sd["offset"], color=c[k], linestyle=":",
+                    linewidth=THEORY_STYLE["linewidth"])
         off = float(dem["offset"].iloc[0]) if len(dem) else 0.0
         ax.axhline(off, color="0.8", linewidth=0.4, zorder=0)
         ax.text(label_x, off + 0.1 * max(float(fit["y"].max()), 1e-9), f"Z = {z}",
                 color=c[k], fontsize=7)
     ax.plot([], [], color="0.25", label=f"fit {fit_text()}", **THEORY_STYLE)
+    if (df["curve"] == "fit_sd").any():
+        ax.plot([], [], color="0.25", linestyle=":", linewidth=THEORY_STYLE["linewidth"],
+                label="fit: standard deviation of s = 1/Z (dotted)")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_ylim(bottom=0)
@@ -360,7 +413,8 @@ def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping):
     r"""Fig. 4 on ``ax``: :math:`P_s(s)` per Z, shifted, with :math:`\sigma = 1/Z` dashed.
 
     ``sigma_fits``: ``dem_fits.json["sigma"]`` (free-:math:`\sigma` values for the legend)."""
-    _plot_by_z(ax, df, sigma_fits, r"$\sigma$", lambda: r"$\sigma = 1/Z$ (dashed)",
+    _plot_by_z(ax, df, sigma_fits, r"$\sigma$",
+               lambda: r"Gaussian parameter $\sigma = 1/Z$ (dashed)",
                r"$s$", r"$P_s(s)$ (shifted)", -0.95)
     ax.set_xlim(-1, 1)
 

@@ -114,6 +114,15 @@ def theory_file(scene, loading, mode=None):
     return f"results/{scene}/theory/{loading}.h5"
 
 
+def figure_theory_files(scene):
+    """The theory files the figures compare with: the figure loading ("isotropic", else the
+    scene's first), every mode."""
+    import edwards.figures
+
+    loading = edwards.figures.theory_loading(scene_cfg(scene)["loadings"])
+    return [theory_file(scene, loading)]
+
+
 def theory_files(scene):
     """Every theory file ``scene`` solves (one per loading)."""
     return [theory_file(scene, l) for l in scene_cfg(scene)["loadings"]]

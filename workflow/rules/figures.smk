@@ -13,8 +13,7 @@ FIGURES_CODE = [source_file(edwards.figures), source_file(edwards.figure_specs)]
 # where each input kind of a specification comes from (reuse resolved)
 FIGURE_INPUTS = {
     "tables": lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/ensemble.h5",
-    "theory": lambda w: theory_file(
-        w.scene, edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"])),
+    "theories": lambda w: figure_theory_files(w.scene),
     "fits": lambda w: f"results/{w.scene}/tables/dem_fits.json",
     "packing": lambda w: packing_files(w.scene)[0],
 }
