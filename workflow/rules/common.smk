@@ -116,6 +116,15 @@ def theory_file(scene, loading, mode=None):
     return f"results/{scene}/theory/{loading}_{mode}.h5"
 
 
+def figure_theory_files(scene):
+    """The theory files the figures compare with: the figure loading ("isotropic", else the
+    scene's first), every mode."""
+    import edwards.figures
+
+    loading = edwards.figures.theory_loading(scene_cfg(scene)["loadings"])
+    return [theory_file(scene, loading, m) for m in scene_cfg(scene)["theory"]["modes"]]
+
+
 def theory_files(scene):
     """Every theory file ``scene`` solves (one per loading and mode, modes in scene order)."""
     return [theory_file(scene, l, m) for l in scene_cfg(scene)["loadings"]

@@ -1,12 +1,17 @@
-"""Rule `report`: DEM fits + theory files + packings + benchmarks -> report.md, fit_parameters.json."""
+"""Rule `report`: DEM fits + theory files + ensemble tables + packings + benchmarks ->
+report.md, fit_parameters.json (edwards.report, edwards.claims)."""
 
 import logging
+from collections import defaultdict
 
 import h5py
 
 from edwards import atomic, report
+from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
 from edwards.results_io import read_dem_fits
+from edwards.sensitivity import read_recommendation
+from edwards.tables import read_tables
 from edwards.transport import read_theory
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.WARNING, filemode="w",
@@ -18,20 +23,23 @@ try:
     p = snakemake.params
     scene = snakemake.wildcards.scene
     dem_fits = read_dem_fits(snakemake.input.fits)
-    theories, commits = {}, {}
+    theories, commits = defaultdict(dict), {}
     for path in snakemake.input.theory:
         r = read_theory(path)
-        theories[r.loading] = r
+        theories[r.loading][r.mode] = r
         with h5py.File(path, "r") as h5:
-            commits[r.loading] = str(h5.attrs.get("git_commit", "unknown"))
-    # exactly the declared inputs: the upstream jobs, in the folders of the scenes that ran
-    # them (a table that does not depend on which other benchmark files happen to exist)
-    bench = list(snakemake.input.benchmarks)
+            commits[f"{r.loading}/{r.mode}"] = str(h5.attrs.get("git_commit", "unknown"))
+    samples = dem_shape_samples(*read_tables(snakemake.input.ensemble))
+    cfg = p.report
+    shapes = {mode: shape_distances(samples, theory_shape_densities(r),
+                                    n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])
+              for mode, r in theories.get(p.figure_loading, {}).items()}
     fp = report.fit_parameters(
-        dem_fits, theories, scene=scene, scene_parameters=p.scene, loadings=p.loadings,
-        figure_loading=p.figure_loading,
+        dem_fits, dict(theories), scene=scene, scene_parameters=p.scene, loadings=p.loadings,
+        figure_loading=p.figure_loading, shapes=shapes, tolerance=cfg["tolerance"],
+        sensitivity=read_recommendation(p.sensitivity_md),
         packings=report.read_packing_attrs(snakemake.input.packings),
-        timings=report.read_benchmarks(sorted(bench), root="."),
+        timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits)
     report.write_json(fp, snakemake.output.json)
     atomic.write_text(snakemake.output.md, report.render_markdown(fp))
@@ -39,10 +47,10 @@ try:
         for w in pk["crystal_warnings"]:
             log.warning("packing seed %s looks crystallised: %s", pk["seed"], w)
     for c in fp["claims"]:
-        if c["agrees"] is False:
-            log.warning("%s (%s): %s", c["claim"], c["source"], c["verdict"])
-    log.info("report: %d claims, %d disagree", len(fp["claims"]),
-             sum(c["agrees"] is False for c in fp["claims"]))
+        if c["counts"] and c["verdict"] == "disagrees":
+            log.warning("%s (%s, %s): %s", c["claim"], c["source"], c["quantity"],
+                        c["verdict_text"])
+    log.info("report: %s", fp["summary"])
 except Exception:
     log.exception("report failed")
     raise
