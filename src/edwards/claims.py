@@ -333,8 +333,10 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
             th = {m: _value(t[q].get(est)) for m, t in theory.items()}
             out.append({"quantity": f"{q} (Z = 4)", "estimator": est, "dem": dict(e),
                         "theory": th,
-                        "verdicts": {m: judge(_value(e), v, None, None, tolerance)[0]
-                                     if _value(e) is not None else "not judged"
+                        # the theory's value in the role of the claim, the DEM's estimate
+                        # with its interval in the role of the measurement
+                        "verdicts": {m: judge(v, _value(e), _ci(e), None, tolerance)[0]
+                                     if v is not None else "not judged"
                                      for m, v in th.items()}})
     return out
 
