@@ -139,7 +139,7 @@ def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
                  "z6_fraction": 0.2,
                  "crystal_warnings": order.crystallised({"psi6_local": 0.87,
                                                          "z6_fraction": 0.2})}]
-    fp = report.fit_parameters(dem_fits, {"isotropic": fake_result()}, scene="unit",
+    fp = report.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
                                scene_parameters={}, packings=packings)
     md = report.render_markdown(fp)
     assert "WARNING: packing seed 2 looks crystallised: hexatic order psi6 = 0.87 > 0.75" in md
