@@ -146,6 +146,6 @@ def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
     assert "packing seed 1 looks" not in md
     assert "| psi6_local | z6_fraction |" in md.replace("| wall_seconds ", "")
     # the claims do not change with the diagnostics
-    plain = report.fit_parameters(dem_fits, {"isotropic": fake_result()}, scene="unit",
+    plain = report.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
                                   scene_parameters={})
     assert fp["claims"] == plain["claims"]
