@@ -66,14 +66,18 @@ def tables(smoke):
     return read_tables(smoke / "results/smoke/tables/ensemble.h5")
 
 
+MODES = ("separable", "full")      # the smoke scene's theory.modes
+
+
 @pytest.fixture(scope="module")
 def theory(smoke):
-    return read_theory(smoke / "results/smoke/theory/isotropic.h5")
+    """{mode: TransportResult} of the isotropic loading."""
+    return {m: read_theory(smoke / f"results/smoke/theory/isotropic_{m}.h5") for m in MODES}
 
 
 def test_fig1_force_distribution(smoke, tables, theory):
     df, meta = _check_files(smoke, "fig1_force_distribution")
-    assert meta["theory_loading"] == "isotropic"
+    assert meta["theory_loading"] == "isotropic" and meta["theory_modes"] == list(MODES)
     ref = stats.distributions(*tables, n_resample=200, seed=0)
     for panel in ("P_f", "P_x"):
         dem = _curve(df, panel, "DEM")
@@ -81,9 +85,11 @@ def test_fig1_force_distribution(smoke, tables, theory):
         np.testing.assert_allclose(dem.y, ref[panel]["density"], rtol=1e-8)
         np.testing.assert_allclose(dem.yerr, ref[panel]["stderr"], rtol=1e-8)
         assert (dem.yerr > 0).any()                      # resampling bands exist
-    np.testing.assert_allclose(_curve(df, "P_f", "theory").y, theory.P_f, rtol=1e-8)
-    tx = _curve(df, "P_x", "theory")
-    assert np.sum(tx.x * tx.y) / np.sum(tx.y) == pytest.approx(1.0)
+    for m in MODES:                                       # every mode, each its own curve
+        np.testing.assert_allclose(_curve(df, "P_f", f"theory {m}").y, theory[m].P_f,
+                                   rtol=1e-8)
+        tx = _curve(df, "P_x", f"theory {m}")
+        assert np.sum(tx.x * tx.y) / np.sum(tx.y) == pytest.approx(1.0)
 
 
 def test_fig2_force_network(smoke):
@@ -113,7 +119,9 @@ def test_fig3_shear_ratio(smoke, tables, theory):
                                            n_resample=200, seed=0)
     np.testing.assert_allclose(_curve(df, "P_s", "DEM").y, dens, rtol=1e-8)
     np.testing.assert_allclose(_curve(df, "P_s", "DEM").yerr, err, rtol=1e-8)
-    np.testing.assert_allclose(_curve(df, "P_s", "theory").y, theory.P_s, rtol=1e-8)
+    for m in MODES:
+        np.testing.assert_allclose(_curve(df, "P_s", f"theory {m}").y, theory[m].P_s,
+                                   rtol=1e-8)
 
 
 @pytest.mark.parametrize("name,column", [("fig4_shear_ratio_by_Z", "s"),
@@ -137,6 +145,11 @@ def test_fig4_fig5_by_Z(smoke, tables, name, column):
         model = (stats.ps_density(fit.x, 1.0 / z) if column == "s"
                  else stats.pt_density(fit.x, 2.0 * z - 4.0))
         np.testing.assert_allclose(fit.y, model, rtol=1e-8)
+        if column == "s":      # the second reading of sigma: the form whose sd of s is 1/Z
+            sd = _curve(df, f"Z={z}", "fit_sd")
+            from edwards.figures import sigma_with_sd
+            np.testing.assert_allclose(sd.y, stats.ps_density(sd.x, sigma_with_sd(z)),
+                                       rtol=1e-8)
         off = dem.offset.iloc[0]
         assert off >= last_top - 1e-9                     # shifted vertically, no overlap
         last_top = max((dem.y + dem.offset).max(), (fit.y + fit.offset).max())
@@ -157,7 +170,7 @@ def test_report_rule(smoke):
     rep = smoke / "results/smoke/report"
     fp = json.loads((rep / "fit_parameters.json").read_text())
     fits = json.loads((smoke / "results/smoke/tables/dem_fits.json").read_text())
-    assert fp["scene"] == "smoke" and fp["schema_version"] == 1
+    assert fp["scene"] == "smoke" and fp["schema_version"] == 2
     assert all(math.isfinite(v) for v in _numbers(fp))
     dem = fp["dem"]
     assert dem["n_packings"] == 2 and dem["n_interior_grains"] == fits["n_interior_grains"]
@@ -169,11 +182,23 @@ def test_report_rule(smoke):
             assert e["value"] == fits[q][k]["value"] and e["n"] == fits[q][k]["n"]
             assert math.isfinite(e["value"]) and e["ci95"][0] <= e["value"] <= e["ci95"][1]
     assert set(fp["theory"]) == {"isotropic", "compressed_x"}
-    for loading, th in fp["theory"].items():
-        r = read_theory(smoke / f"results/smoke/theory/{loading}.h5")
-        assert th["converged"] == r.converged and th["iterations"] == r.iterations
-        assert th["beta"]["lsq_log"] == pytest.approx(r.beta["lsq_log"])
-        assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
+    for loading, by_mode in fp["theory"].items():
+        assert set(by_mode) == set(MODES)
+        for mode, th in by_mode.items():
+            r = read_theory(smoke / f"results/smoke/theory/{loading}_{mode}.h5")
+            assert th["mode"] == mode == r.mode
+            assert th["converged"] == r.converged and th["iterations"] == r.iterations
+            assert th["beta"]["lsq_log"] == pytest.approx(r.beta["lsq_log"])
+            assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
+    # one verdict per claim and reading; the paper's theory is the separable mode
+    assert fp["paper_mode"] == "separable"
+    assert set(fp["claim_verdicts"]) >= {"sigma_dem", "sigma_by_z", "beta_theory", "beta_by_z",
+                                         "mean_beta", "populations", "pf_zero", "tail", "forms"}
+    assert set(fp["claim_verdicts"]["sigma_by_z"]) == {"form", "sd"}
+    for mode in MODES:                                    # shape distances theory vs DEM
+        assert set(fp["shapes"][mode]) == {"P_f", "P_x", "P_s", "P_t"}
+        for d in fp["shapes"][mode].values():
+            assert d["ci95"][0] <= d["ci95"][1] and d["noise_floor"] > 0
     # exactly the upstream jobs, whichever other benchmark files exist (the figures' do)
     assert set(fp["timings"]["rules"]) == {"pack", "grains", "merge", "dem_fits", "theory"}
     # crystallisation diagnostics: stored by the pack rule, shown in the report
@@ -184,7 +209,7 @@ def test_report_rule(smoke):
     assert fp["timings"]["rules"]["pack"]["jobs"] == 2
     md = (rep / "report.md").read_text()
     assert "| claim | source |" in md
-    assert ("DISAGREES" in md) == any(c["agrees"] is False for c in fp["claims"])
+    assert fp["summary"] in md and "## Beyond the paper" in md
     for s in ("## Sample sizes", "## Scene parameters", "## Protocol", "## Versions",
               "## Wall time per rule", "lsq_log", "psi6_local"):
         assert s in md
