@@ -7,21 +7,18 @@ Snakemake benchmark files; :func:`render_markdown` turns it into ``report.md``.
 
 Verdicts
 --------
-A claim **agrees** when the paper's value lies inside this run's 95% interval and
-**disagrees** when it lies outside (the report then says so in capitals). Theory numbers come
-from one deterministic solve and carry no interval: they are compared with a relative tolerance
-of :data:`THEORY_TOLERANCE` and the report says that no interval exists. The mean Z interval is
-the normal approximation :math:`\bar Z \pm 1.96\, s_Z/\sqrt{n}` over interior non-rattlers
-(grains treated as independent). "Significant population" for Z = 3, 4, 5 means a fraction of
-at least :data:`SIGNIFICANT_FRACTION` of the interior non-rattlers.
+The claims, the verdict rule (*agrees* / *close* / *disagrees*) and the summary are
+:mod:`edwards.claims`. The mean Z interval is the normal approximation
+:math:`\bar Z \pm 1.96\, s_Z/\sqrt{n}` over interior non-rattlers (grains treated as
+independent).
 
-Schema of ``fit_parameters.json`` (``schema_version`` 1)
+Schema of ``fit_parameters.json`` (``schema_version`` 2)
 --------------------------------------------------------
 Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, high]`` or
 ``null``.
 
 ``schema_version``
-    1.
+    2 (1: one theory per loading, verdicts per estimator, sigma in one reading).
 ``scene``
     The scene name; ``scene_parameters``: the scene's mapping from ``config/config.yaml``;
     ``loadings``: {name: loading mapping} of the scene; ``figure_loading``: the loading the
@@ -34,8 +31,11 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     ``sigma`` and ``beta``: {key: entry} for key "all", "3", "4", "5" (and any other Z that
     occurs); entry = ``value`` (maximum likelihood, null if not fitted), ``ci95``, ``n``
     (grains), ``paper`` (sigma: 1/4 for "all", 1/Z; beta: 5 for "all", 2Z - 4), ``status``,
-    ``method`` ("mle"), ``lsq`` {``value``, ``ci95``} and, for beta, ``moments``
-    {``value``, ``ci95``};
+    ``method`` ("mle"), ``lsq`` {``value``, ``ci95``}, for beta ``moments``, and
+    ``estimators`` {name: {``value``, ``ci95``, ``n``, ``status``}} for every estimator of
+    :mod:`edwards.fits` (sigma: ``mle`` = the Gaussian parameter of the paper's form, ``lsq``,
+    ``sd`` = the standard deviation of s; beta: ``mle``, ``moments``, ``lsq``, ``lsq_log``,
+    ``tail``); ``sigma_sd`` {key: {``value``, ``ci95``, ``n``, ``status``, ``paper``}};
     ``pf_features``: ``p0``, ``peak``, ``tail_slope`` each {``value``, ``ci95``} (f/<f>),
     ``p0_positive`` (bool), ``n_contacts``;
     ``packings``: [{``seed``, ``n_grains``, ``pressure``, ``pressure_target``,
@@ -44,23 +44,37 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     (crystallisation diagnostics, :mod:`edwards.order`), ``crystal_warnings`` (list of text,
     empty unless above :data:`edwards.order.PSI6_WARN` / :data:`edwards.order.Z6_WARN`)}] and
     ``protocol`` (text, the first packing's).
+``paper_mode``, ``tolerance``
+    The theory mode that stands for the paper's theory (``separable`` when solved) and the
+    relative tolerance of the *close* verdict (``report.tolerance``).
 ``theory``
-    {loading: {``ratio_target``, ``ratio_achieved``, ``mode``, ``fabric_source``,
+    {loading: {mode: {``ratio_target``, ``ratio_achieved``, ``mode``, ``fabric_source``,
     ``n_fabrics``, ``n_fabrics_dropped``, ``n_loads``, ``lambda_x``, ``lambda_y``,
     ``mean_ess``, ``converged`` (bool), ``iterations`` (int), ``sigma`` {estimator: value}
-    for ``mle``, ``lsq``, ``beta`` {estimator: value} for ``moments``, ``mle``, ``lsq``,
-    ``lsq_log``, ``tail``, ``beta_paper_estimator`` (the estimator compared with beta = 5)}}.
+    for ``mle``, ``lsq``, ``sd``, ``beta`` {estimator: value} for ``moments``, ``mle``,
+    ``lsq``, ``lsq_log``, ``tail``, ``beta_paper_estimator`` (the estimator compared with
+    beta = 5), ``pf_features`` {``p0``, ``tail_slope``} of its P_f density}}}.
+``shapes``
+    {mode: {``P_f``, ``P_x``, ``P_s``, ``P_t``: {``l1``, ``ci95``, ``noise_floor``,
+    ``noise_floor_n``, ``n``, ``resampled``}}} (:func:`edwards.distances.shape_distances`,
+    theory of the figure loading against the DEM's interior non-rattlers).
 ``claims``
-    [{``claim`` (text), ``source`` ("DEM" or "theory <loading>"), ``quantity``, ``paper``
-    (number), ``value``, ``ci95``, ``n``, ``verdict`` (text), ``agrees`` (bool or null when it
-    cannot be judged)}], the rows of the report's table.
+    [{``claim_id``, ``claim``, ``sentence`` (the paper's), ``source`` ("DEM" or "theory
+    (<mode>)"), ``population``, ``reading`` ("form", "sd" or null), ``quantity``, ``headline``
+    (estimator), ``paper``, ``value``, ``ci95``, ``estimates`` {estimator: value}, ``range``,
+    ``n``, ``verdict`` ("agrees", "close", "disagrees", "not judged"), ``verdict_text``,
+    ``counts`` (false for theory modes other than ``paper_mode``)}], the rows of the claim
+    table (:func:`edwards.claims.claims`); ``claim_verdicts`` {claim_id: {reading: verdict}}
+    (each claim once); ``summary`` (sentences); ``beyond_paper``
+    (:func:`edwards.claims.beyond_rows`); ``sensitivity`` (the sensitivity study's
+    recommendation, or null).
 ``timings``
     {``rules``: {rule: {``jobs``, ``total_s``, ``max_s``, ``max_rss_mb``}}, ``total_s`` (sum
     over jobs, i.e. CPU-serial time, not the elapsed time of a parallel run), ``files``
     (benchmark files read, relative paths)}.
 ``provenance``
     {``versions``, ``git_commit`` (at report time), ``dem_fits_git_commit``,
-    ``theory_git_commits`` {loading: commit}}.
+    ``theory_git_commits`` {"<loading>/<mode>": commit}}.
 """
 
 from __future__ import annotations
