@@ -109,14 +109,26 @@ def _n_rows(scene):
 # --- used by theory.smk ---
 
 def theory_file(scene, loading, mode=None):
-    """The theory file of one solve of ``scene`` at ``loading``. Every rule and helper that
-    names a theory file goes through this function (one place for the layout)."""
-    return f"results/{scene}/theory/{loading}.h5"
+    """The theory file of one solve of ``scene`` at ``loading`` in ``mode`` (None: the scene's
+    first mode, its headline theory). Every rule and helper that names a theory file goes
+    through this function (one place for the layout)."""
+    mode = mode or scene_cfg(scene)["theory"]["modes"][0]
+    return f"results/{scene}/theory/{loading}_{mode}.h5"
+
+
+def figure_theory_files(scene):
+    """The theory files the figures compare with: the figure loading ("isotropic", else the
+    scene's first), every mode."""
+    import edwards.figures
+
+    loading = edwards.figures.theory_loading(scene_cfg(scene)["loadings"])
+    return [theory_file(scene, loading, m) for m in scene_cfg(scene)["theory"]["modes"]]
 
 
 def theory_files(scene):
-    """Every theory file ``scene`` solves (one per loading)."""
-    return [theory_file(scene, l) for l in scene_cfg(scene)["loadings"]]
+    """Every theory file ``scene`` solves (one per loading and mode, modes in scene order)."""
+    return [theory_file(scene, l, m) for l in scene_cfg(scene)["loadings"]
+            for m in scene_cfg(scene)["theory"]["modes"]]
 
 
 def _theory_input(wildcards):
@@ -146,7 +158,8 @@ def _tradeoff_study():
     for r in TRADEOFF_ROWS:
         sc = scene_cfg(r["scene"])
         jobs = _jobs.scene_jobs(r["scene"], config["scenes"], [TRADEOFF_LOADING],
-                                fits="tables" if r["kind"] == "dem" else None)
+                                fits="tables" if r["kind"] == "dem" else None,
+                                modes=[scene_cfg(r["scene"])["theory"]["modes"][0]])
         t_scene = reuse_scene(r["scene"], "tables")
         rows.append({
             **r,

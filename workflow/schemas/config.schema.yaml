@@ -67,6 +67,36 @@ properties:
               items: {type: object}
             common: {type: object, default: {}}
             reference: {type: integer}
+  sensitivity:
+    type: object
+    default: {}
+    description: "Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under results/<scene>/sensitivity/; see edwards.sensitivity). Sample sizes and solver settings are the scene's `theory` block."
+    additionalProperties: false
+    properties:
+      loading: {type: string, default: isotropic, description: "Loading solved (a key of the top-level `loadings`)."}
+      closures:
+        type: [array, "null"]
+        items: {type: string}
+        default: null
+        description: "Modes of edwards.transport.solve; null = every mode of edwards.transport.MODES except the diagnostic `flat`."
+      dem: {type: boolean, default: true, description: "Solve with the scene's DEM Z = 4 fabric (fabric `dem`)."}
+      monodisperse_tolerances:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+        default: [0.05, 0.10]
+        description: "DEM fabric restricted to grains whose four neighbours' diameters lie within this relative tolerance of their own (fabrics `dem_mono_<percent>`)."
+      separations_deg:
+        type: array
+        items: {type: number, minimum: 0, exclusiveMaximum: 90}
+        default: [50, 55, 60, 65, 70]
+        description: "Synthetic isotropic hard-core fabrics with these minimum contact separations (fabrics `hardcore_<deg>`; 60 is the paper's monodisperse idealisation)."
+      rsa_separations_deg:
+        type: array
+        items: {type: number, minimum: 0, exclusiveMaximum: 90}
+        default: [60]
+        description: "Random-sequential-addition fabrics with these exclusion angles (fabrics `rsa_<deg>`)."
+      min_fabrics: {type: integer, minimum: 1, default: 1000, description: "A DEM-derived fabric with fewer Z = 4 grains is flagged as a small sample in the outputs."}
+      n_bootstrap: {type: integer, minimum: 0, default: 10, description: "Fabric-bootstrap replicate solves for a fabric that has fewer quadruples than the scene's n_fabrics (0: none)."}
 $defs:
   scene:
     type: object
@@ -100,16 +130,31 @@ $defs:
         properties:
           n_resample: {type: integer, minimum: 2, default: 200, description: "Bootstrap resamples of packings (or grains) for the one-standard-error band of every DEM curve."}
           window_diameters: {type: number, exclusiveMinimum: 0, default: 30.0, description: "Fig. 2: side of the corner window, in mean diameters."}
+      report:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: Settings of the report's verdicts (edwards.claims).
+        properties:
+          tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.10, description: "Relative tolerance of the 'close' verdict; shapes: the largest fraction of the probability the theory may move (L1/2)."}
+          n_bootstrap: {type: integer, minimum: 20, default: 200, description: Bootstrap replicates of the shape distances between theory and DEM.}
+          seed: {type: integer, minimum: 0, default: 0, description: Seed of the shape distances' bootstrap.}
       theory:
         type: object
         default: {}
         additionalProperties: false
         properties:
-          mode: {type: string, enum: [full, separable], default: full, description: "full fixed point of eqs. (2)-(3), or the separable approximation of eq. (4)."}
+          modes:
+            type: array
+            items: {type: string, enum: [full, separable, separable_geometric]}
+            minItems: 1
+            uniqueItems: true
+            default: [separable, full]
+            description: "Closures solved, one job and file per (loading, mode): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The first is the scene's headline theory."
           fabric: {type: string, enum: [packings, synthetic], default: packings, description: Fabric source for the theory.}
           min_separation_deg: {type: number, minimum: 0, maximum: 90, default: 60.0, description: Minimum contact separation of the synthetic fabric.}
-          n_fabrics: {type: integer, minimum: 1, default: 20000}
-          n_loads: {type: integer, minimum: 1, default: 64}
+          n_fabrics: {type: integer, minimum: 20, default: 20000, description: "Fabrics (Z = 4 quadruples) solved; at least 20 (edwards.transport.MIN_FABRICS), and the packings must hold that many Z = 4 non-rattlers."}
+          n_loads: {type: integer, minimum: 4, default: 64, description: "Load samples per fabric; at least 4 (edwards.transport.MIN_LOADS): with one the weights cannot change and every fit is degenerate."}
           seed: {type: integer, minimum: 0, default: 0}
           max_iterations: {type: integer, minimum: 1, default: 200}
           tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
