@@ -162,7 +162,8 @@ def test_schema_descriptions_are_whole_strings():
     def walk(obj, path):
         if isinstance(obj, dict):
             for k, v in obj.items():
-                assert v is not None, f"{path}.{k} is null (an unquoted comma in flow style?)"
+                # a null other than a default: text split by an unquoted comma in flow style
+                assert v is not None or k == "default", f"{path}.{k} is null"
                 if k == "description":
                     assert isinstance(v, str) and v.strip(), f"{path}.description"
                 walk(v, f"{path}.{k}")

@@ -15,6 +15,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.bootstrap`     per-packing sufficient statistics and bootstrap replicates of the fits.
 - :mod:`edwards.stats`         histograms with resampling errors, DEM fits with intervals, P_f features.
 - :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading.
+- :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
+- :mod:`edwards.claims`        the paper's claims, each judged once: verdict rule and summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
@@ -29,6 +31,6 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 __version__ = "0.1.0"
 
 MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
-           "stats", "transport",
-           "results_io", "figures", "figure_specs", "report", "tradeoff", "tradeoff_figure",
-           "distances", "atomic", "provenance")
+           "stats", "transport", "sensitivity", "claims", "results_io", "figures",
+           "figure_specs", "report", "tradeoff", "tradeoff_figure", "distances", "atomic",
+           "provenance")

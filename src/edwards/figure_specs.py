@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from os import PathLike
 
 import pandas as pd
 
@@ -171,12 +172,12 @@ def load_inputs(paths: Mapping[str, str]) -> dict:
     from .transport import read_theory
 
     def read_theories(ps):
-        results = [read_theory(p) for p in ([ps] if isinstance(ps, str) else ps)]
+        results = [read_theory(p) for p in ([ps] if isinstance(ps, (str, PathLike)) else ps)]
         return {r.mode: r for r in results}
 
     readers = {"tables": read_tables, "theories": read_theories, "fits": read_dem_fits,
                "packing": read_packing}
-    out = {"paths": {k: (str(v) if isinstance(v, str) else [str(x) for x in v])
+    out = {"paths": {k: (str(v) if isinstance(v, (str, PathLike)) else [str(x) for x in v])
                      for k, v in paths.items()}}
     for kind, path in paths.items():
         out[kind] = readers[kind](path)
