@@ -28,6 +28,19 @@ def job_counts(text: str) -> dict[str, int]:
     return out
 
 
+def n_theory(scene, loadings=None):
+    """Theory jobs of a scene of the shipped config: one per loading and mode."""
+    import yaml
+    from snakemake.utils import validate
+
+    from conftest import ROOT
+
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))   # defaults
+    sc = cfg["scenes"][scene]
+    return len(sc["loadings"] if loadings is None else loadings) * len(sc["theory"]["modes"])
+
+
 def plan(wf, *targets, scene="paper"):
     proc = run_snakemake(wf, "-n", *targets, "--config", f"scene={scene}")
     return job_counts(proc.stdout + proc.stderr)
@@ -49,9 +62,10 @@ def test_each_figure_pulls_only_what_it_needs(workflow_dir):
         assert jobs["dem_fits"] == 1
     for name in ("fig1_force_distribution", "fig3_shear_ratio"):
         jobs = plan(workflow_dir, fig.format(name))
-        assert jobs["theory"] == 1 and "dem_fits" not in jobs and jobs[name] == 1
+        assert jobs["theory"] == n_theory("paper", ["isotropic"])      # every mode
+        assert "dem_fits" not in jobs and jobs[name] == 1
     jobs = plan(workflow_dir, "results/paper/report/fit_parameters.json")
-    assert jobs["report"] == 1 and jobs["theory"] == 1
+    assert jobs["report"] == 1 and jobs["theory"] == n_theory("paper")
     assert not any(k.startswith("fig") for k in jobs)
 
 
@@ -60,7 +74,7 @@ def test_rule_all_is_the_default_target_with_every_figure_and_the_report(workflo
     assert jobs["all"] == 1 and jobs["report"] == 1
     assert all(jobs[name] == 1 for name in FIGURES)
     smoke = plan(workflow_dir, scene="smoke")
-    assert smoke["theory"] == 2 and smoke["pack"] == 2
+    assert smoke["theory"] == n_theory("smoke") and smoke["pack"] == 2
 
 
 def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
@@ -68,7 +82,7 @@ def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
     proc = build_smoke(wf)
     jobs = job_counts(proc.stdout + proc.stderr)
     if jobs:                                   # this call built it (else an earlier test did)
-        want = {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "theory": 2,
+        want = {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "theory": n_theory("smoke"),
                 **{n: 1 for n in FIGURES}, "report": 1, "all": 1}
         assert {k: jobs.get(k) for k in want} == want
     for name in FIGURES:
