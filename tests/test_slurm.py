@@ -42,8 +42,9 @@ pytestmark = [
 
 ACCOUNT = os.environ.get("EDWARDS_SLURM_ACCOUNT", "edwards")
 PARTITION = os.environ.get("EDWARDS_SLURM_PARTITION", "local")
-#: Seconds the cluster run may take before ``timeout`` ends it (SIGKILL 30 s after SIGTERM).
-LIMIT = 480
+#: Seconds the cluster run may take before ``timeout`` ends it (SIGKILL 30 s after SIGTERM):
+#: 330-470 s measured on a 2-core machine under a load average of 6-11.
+LIMIT = int(os.environ.get("EDWARDS_SLURM_TIMEOUT", "540"))
 SQUEUE_FORMAT = "%i|%T|%k|%V|%S|%e"
 SUBMITTED = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/")
 
