@@ -3,25 +3,21 @@
 
 import edwards.figures
 import edwards.report
+from edwards.provenance import source_file
 
 
-REPORT_CODE = edwards.figures.source_file(edwards.report)
-# the declared benchmark inputs: every upstream job of the scene
-REPORT_BENCHMARKS = lambda w: (
-    expand("benchmarks/{scene}/{rule}/seed{seed}.tsv", scene=w.scene, rule=("pack", "grains"),
-           seed=scene_seeds(w.scene))
-    + [f"benchmarks/{w.scene}/merge/ensemble.tsv", f"benchmarks/{w.scene}/dem_fits/dem_fits.tsv"]
-    + expand("benchmarks/{scene}/theory/{loading}.tsv", scene=w.scene,
-             loading=scene_cfg(w.scene)["loadings"])
-)
+REPORT_CODE = source_file(edwards.report)
 
 
 rule report:
     input:
         fits="results/{scene}/tables/dem_fits.json",
+        ensemble=lambda w: ensemble_file(w.scene),
         theory=lambda w: theory_files(w.scene),
         packings=lambda w: packing_files(w.scene),
-        benchmarks=REPORT_BENCHMARKS,
+        # every upstream job, in the folder of the scene that runs it (reuse resolved); the
+        # timing table reads exactly these files
+        benchmarks=lambda w: scene_benchmarks(w.scene),
         code=REPORT_CODE,
     output:
         md=report(
@@ -41,6 +37,10 @@ rule report:
     params:
         scene=lambda w: scene_cfg(w.scene),
         loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
+        report=lambda w: scene_cfg(w.scene)["report"],
+        # quoted when the sensitivity study of the scene has run; not an input (the report
+        # builds without it)
+        sensitivity_md=lambda w: f"results/{w.scene}/sensitivity/sensitivity.md",
         figure_loading=lambda w: edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"]),
     threads: 1
     conda:

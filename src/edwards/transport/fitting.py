@@ -1,0 +1,47 @@
+"""The theory's entry points to :mod:`edwards.fits` (float-valued; NaN where not fitted).
+
+Every estimate of the theory goes through :mod:`edwards.fits`, the module the DEM tables use,
+with the same bounds, binning and out-of-range policy; the theory's states enter as weighted
+samples.
+"""
+
+from __future__ import annotations
+
+from .. import fits
+
+SIGMA_ESTIMATORS = fits.SIGMA_ESTIMATORS
+BETA_ESTIMATORS = fits.BETA_ESTIMATORS
+SIGMA_BOUNDS = fits.SIGMA_BOUNDS
+BETA_BOUNDS = fits.BETA_BOUNDS
+#: The beta estimator compared with the paper's beta = 5.
+BETA_PAPER_ESTIMATOR = "lsq_log"
+
+ps_density = fits.ps_density
+
+
+def fit_sigma(s, weights=None, estimator: str = "mle", bins=fits.S_BINS) -> float:
+    """sigma of P_s from (weighted) samples: :func:`edwards.fits.fit_sigma` (``.value``)."""
+    return fits.fit_sigma(s, weights, estimator, bins=bins).value
+
+
+def fit_beta(t, weights=None, estimator: str = "mle", bins=fits.T_BINS,
+             tail=fits.TAIL) -> float:
+    """beta of eq. (5) from (weighted) samples: :func:`edwards.fits.fit_beta` (``.value``)."""
+    return fits.fit_beta(t, weights, estimator, bins=bins, tail=tail).value
+
+
+def beta_mle_from_moment(mean_log_t: float) -> float:
+    r"""Gamma-shape MLE with mean 1 from :math:`\langle\ln(t/\langle t\rangle)\rangle`."""
+    return fits.beta_mle_from_c(-mean_log_t).value
+
+
+def sigma_from_histogram(h, edges, sigma0: float = 0.25) -> float:
+    """``lsq`` sigma from a P_s density histogram ``h`` (n,) on ``edges`` (n+1,)."""
+    return fits.sigma_lsq_from_density(h, edges, sigma0).value
+
+
+def beta_from_histogram(h, edges, estimator: str, beta0: float = 4.0,
+                        tail=fits.TAIL) -> float:
+    """``lsq``, ``lsq_log`` or ``tail`` beta from a density histogram of t/<t>."""
+    return fits.beta_from_density(h, edges, estimator, beta0, tail).value
+
