@@ -42,9 +42,10 @@ pytestmark = [
 
 ACCOUNT = os.environ.get("EDWARDS_SLURM_ACCOUNT", "edwards")
 PARTITION = os.environ.get("EDWARDS_SLURM_PARTITION", "local")
-#: Seconds the cluster run may take before ``timeout`` ends it (SIGKILL 30 s after SIGTERM):
-#: 330-470 s measured on a 2-core machine under a load average of 6-11.
-LIMIT = int(os.environ.get("EDWARDS_SLURM_TIMEOUT", "540"))
+#: Seconds before ``timeout`` ends the cluster run (SIGKILL 30 s after SIGTERM): a guard
+#: against the plugin's hangs, not a speed limit (330-470 s measured on a 2-core machine under
+#: a load average of 6-11).
+LIMIT = int(os.environ.get("EDWARDS_SLURM_TIMEOUT", "1200"))
 SQUEUE_FORMAT = "%i|%T|%k|%V|%S|%e"
 SUBMITTED = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/")
 
@@ -162,6 +163,10 @@ def _cluster_run(workdir: Path) -> tuple[subprocess.CompletedProcess, Monitor, f
     finally:
         monitor.done.set()
         monitor.join(timeout=60)
+        # A run ended by `timeout` leaves its jobs behind: cancel them.
+        left = [j for j, info in monitor.jobs.items() if info["state"] in ("PENDING", "RUNNING")]
+        if left:
+            subprocess.run(["scancel", *left], timeout=30)
     return proc, monitor, time.monotonic() - start
 
 
@@ -189,7 +194,7 @@ def runs(tmp_path_factory):
     log = proc.stdout + proc.stderr
     (cluster / "cluster_run.log").write_text(log)
     assert proc.returncode == 0, (
-        f"cluster run failed (rc {proc.returncode}; 124/137 = timed out after {LIMIT} s):\n"
+        f"cluster run failed (rc {proc.returncode}; 124, 137 or -9: ended by timeout after {LIMIT} s):\n"
         f"{log[-8000:]}")
     submitted = {m.group(1): m.group(3) for m in SUBMITTED.finditer(log)}
     jobs = {j: monitor.jobs[j] for j in submitted if j in monitor.jobs}
