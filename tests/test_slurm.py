@@ -7,9 +7,9 @@ jobs from a login node by accident. Made for the one-node cluster of ``tools/loc
 
     bash tools/local_slurm.sh up && EDWARDS_SLURM_TEST=1 python -m pytest tests/test_slurm.py
 
-One local run and one cluster run of the smoke scene, side by side; while the cluster run goes, squeue is
-polled every second (every job's state, submit, start and end time) and the first running
-``pack`` job is cancelled once. Checked: every job but ``all`` went through sbatch and ended
+One local run and one cluster run of the smoke scene, side by side; while the cluster run
+goes, squeue is polled every second (every job's state, submit, start and end time) and the
+first running ``pack`` job is cancelled once. Checked: every job but ``all`` went through sbatch and ended
 COMPLETED (squeue, and sacct where accounting is on), the cancelled job was reported and
 resubmitted, and every output equals the local run's by content. Snakemake ignores SIGTERM
 while it waits on jobs, so the cluster run is wrapped in ``timeout -k``. The module prints
@@ -36,7 +36,8 @@ from h5compare import h5_differences, json_same
 
 pytestmark = [
     pytest.mark.slow,
-    pytest.mark.skipif(shutil.which("sbatch") is None or os.environ.get("EDWARDS_SLURM_TEST") != "1",
+    pytest.mark.skipif(shutil.which("sbatch") is None
+                       or os.environ.get("EDWARDS_SLURM_TEST") != "1",
                        reason="opt-in: needs sbatch on PATH and EDWARDS_SLURM_TEST=1"),
 ]
 
@@ -47,7 +48,8 @@ PARTITION = os.environ.get("EDWARDS_SLURM_PARTITION", "local")
 #: a load average of 6-11).
 LIMIT = int(os.environ.get("EDWARDS_SLURM_TIMEOUT", "1200"))
 SQUEUE_FORMAT = "%i|%T|%k|%V|%S|%e"
-SUBMITTED = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/")
+SUBMITTED = re.compile(
+    r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/")
 
 
 def _squeue() -> dict[str, dict]:
@@ -194,7 +196,8 @@ def runs(tmp_path_factory):
     log = proc.stdout + proc.stderr
     (cluster / "cluster_run.log").write_text(log)
     assert proc.returncode == 0, (
-        f"cluster run failed (rc {proc.returncode}; 124, 137 or -9: ended by timeout after {LIMIT} s):\n"
+        f"cluster run failed (rc {proc.returncode}; 124, 137 or -9: ended by timeout after "
+        f"{LIMIT} s):\n"
         f"{log[-8000:]}")
     submitted = {m.group(1): m.group(3) for m in SUBMITTED.finditer(log)}
     jobs = {j: monitor.jobs[j] for j in submitted if j in monitor.jobs}

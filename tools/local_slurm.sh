@@ -13,8 +13,9 @@
 # accounting, creates the account $LOCAL_SLURM_ACCOUNT (default "edwards") for this user.
 # `up` again is a no-op when the cluster runs in the asked mode, and restarts it in the other
 # mode. `down` stops only the PIDs it recorded (checking each one's command name first).
-# Jobs run at niceness $LOCAL_SLURM_NICE (default 5). The node offers all of this machine's CPUs and 90% of its memory; MinJobAge is 300 s, which
-# the SLURM executor plugin needs (>= 120 s) to take its job states from squeue.
+# Jobs run at niceness $LOCAL_SLURM_NICE (default 5). The node offers all of this machine's
+# CPUs and 90% of its memory; MinJobAge is 300 s, which the SLURM executor plugin needs to take
+# its job states from squeue (it polls up to 180 s apart).
 set -euo pipefail
 
 STATE=${LOCAL_SLURM_DIR:-/var/lib/local-slurm}
@@ -224,7 +225,8 @@ start_mariadbd() {
     foreign_check mariadbd
     if [[ ! -d /var/lib/mysql/mysql ]]; then
         log "initialising the MariaDB data directory"
-        mariadb-install-db --user=mysql --datadir=/var/lib/mysql >"$STATE/log/mariadb-install.log" 2>&1
+        mariadb-install-db --user=mysql --datadir=/var/lib/mysql \
+            >"$STATE/log/mariadb-install.log" 2>&1
     fi
     # mariadbd runs as mysql: its PID file and socket live under /run/mysqld, owned by mysql.
     install -d -o mysql -g mysql -m 755 /run/mysqld
