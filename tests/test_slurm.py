@@ -9,11 +9,11 @@ jobs from a login node by accident. Made for the one-node cluster of ``tools/loc
 
 One local run and one cluster run of the smoke scene, side by side; while the cluster run
 goes, squeue is polled every second (every job's state, submit, start and end time) and the
-first running ``pack`` job is cancelled once. Checked: every job but ``all`` went through sbatch and ended
-COMPLETED (squeue, and sacct where accounting is on), the cancelled job was reported and
-resubmitted, and every output equals the local run's by content. Snakemake ignores SIGTERM
-while it waits on jobs, so the cluster run is wrapped in ``timeout -k``. The module prints
-where the cluster run's time went (see :func:`overhead`).
+first running ``pack`` job is cancelled once. Checked: every job but ``all`` went through
+sbatch and ended COMPLETED (squeue, and sacct where accounting is on), the cancelled job was
+reported and resubmitted, and every output equals the local run's by content. Snakemake
+ignores SIGTERM while it waits on jobs, so the cluster run is wrapped in ``timeout -k``. The
+module prints where the cluster run's time went (see :func:`overhead`).
 """
 
 from __future__ import annotations
