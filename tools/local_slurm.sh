@@ -351,7 +351,7 @@ cmd_status() {
         pid=$(pid_of "$d")
         if [[ -n $pid ]]; then
             echo "$d: running (PID $pid)"
-        elif [[ $d == mariadbd || $d == slurmdbd ]] && [[ $mode != accounting ]]; then
+        elif [[ $d == mariadbd || $d == slurmdbd ]] && [[ $mode == none ]]; then
             echo "$d: not used"
         else
             echo "$d: stopped"
