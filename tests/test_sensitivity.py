@@ -205,6 +205,10 @@ def test_recommendation_sentences():
     # hardcore_60: σ within 10%, β 3.9 off, but its estimators reach 4.6 >= 4.5
     assert "(hardcore_60, full: β 3.60–4.60)" in first
     assert dem.startswith("With the DEM's own fabric the closest closure is (dem, full)")
+    # a fit at a bound (NaN) is never the closest
+    rows += [_row("hardcore_70", "full", float("nan"), 0.2, 5.0),
+             _row("hardcore_69", "full", 0.25, 0.2, float("nan"))]
+    assert "(hardcore_65, full)" in S.recommendation(rows, "lsq_log")[0]
 
 
 def test_summary_row_of_a_small_solve(tmp_path):
@@ -255,7 +259,7 @@ def test_rule_sensitivity_smoke(workflow_dir):
                           "separations_deg": [60], "rsa_separations_deg": [],
                           "n_bootstrap": 2, "min_fabrics": 1000}
     cfg_path.write_text(yaml.safe_dump(cfg))
-    run_snakemake(workflow_dir, "sensitivity", "results/smoke/theory/isotropic.h5",
+    run_snakemake(workflow_dir, "sensitivity", "results/smoke/theory/isotropic_full.h5",
                   "--allowed-rules", "sensitivity_solve", "sensitivity_table",
                   "sensitivity_figure", "sensitivity", "theory", "--config", "scene=smoke")
     out = workflow_dir / "results/smoke/sensitivity"
@@ -273,7 +277,7 @@ def test_rule_sensitivity_smoke(workflow_dir):
     assert df.iloc[1]["sigma_mle"] == pytest.approx(direct.sigma["mle"], rel=1e-9)
     assert df.iloc[1]["beta_lsq_log"] == pytest.approx(direct.beta["lsq_log"], rel=1e-9)
     # the DEM fabric's full solve is the scene's own theory, number for number
-    own = tr.read_theory(workflow_dir / "results/smoke/theory/isotropic.h5")
+    own = tr.read_theory(workflow_dir / "results/smoke/theory/isotropic_full.h5")
     mine = tr.read_theory(out / "solves/dem/full.h5")
     assert mine.sigma == own.sigma and mine.beta == own.beta
     np.testing.assert_array_equal(mine.P_f, own.P_f)

@@ -101,7 +101,9 @@ def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> d
 
     row["beta_paper"] = row[f"beta_{BETA_PAPER_ESTIMATOR}"]
     bvals = [v for k, v in row.items() if k.startswith("beta_") and k != "beta_paper"]
-    row["beta_min"], row["beta_max"] = float(np.min(bvals)), float(np.max(bvals))
+    fin = [v for v in bvals if np.isfinite(v)]   # a fit at a bound is NaN ("not fitted")
+    row["beta_min"], row["beta_max"] = ((float(min(fin)), float(max(fin))) if fin
+                                        else (float("nan"), float("nan")))
     row.update({f"pf_{k}": v for k, v in pf_features_density(result.P_f, result.f_edges).items()})
     for name, (p, e) in theory_densities(result).items():
         dp, de = dem_densities[name]
@@ -138,8 +140,10 @@ def bootstrap_fabric(theta, n_replicates: int, rng: np.random.Generator, solve_k
 
 # ----------------------------------------------------------------------------- verdicts
 def deviation(row: Mapping, sigma_column: str, beta_column: str = "beta_paper") -> float:
-    """Largest relative deviation of a row's (σ, β) from the paper's (1/4, 5)."""
-    return max(abs(row[sigma_column] / PAPER_SIGMA - 1), abs(row[beta_column] / PAPER_BETA - 1))
+    """Largest relative deviation of a row's (σ, β) from the paper's (1/4, 5); infinite if
+    either is not fitted (NaN)."""
+    d = (abs(row[sigma_column] / PAPER_SIGMA - 1), abs(row[beta_column] / PAPER_BETA - 1))
+    return max(d) if all(math.isfinite(x) for x in d) else math.inf
 
 
 def _reaches_beta_band(row: Mapping) -> bool:
