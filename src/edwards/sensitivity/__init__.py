@@ -23,7 +23,7 @@ hard-core fabric for a bare 60 deg pair correlation. No tabulated :math:`P_{4\th
 monodisperse random disc packings was found.
 
 Closures: ``edwards.transport.MODES`` without the diagnostic ``flat`` (``full``, eqs. 2-3;
-``separable``, eq. 4; any further reading of eq. 4 the solver offers).
+``separable`` and ``separable_geometric``, the two readings of eq. 4).
 
 Per solve (:func:`summary_row`): σ in both readings (the Gaussian parameter of
 :math:`P_s \propto \cos(\pi s/2) e^{-s^2/2\sigma^2}`, ``mle``/``lsq``, and the standard
