@@ -139,13 +139,13 @@ def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
                  "z6_fraction": 0.2,
                  "crystal_warnings": order.crystallised({"psi6_local": 0.87,
                                                          "z6_fraction": 0.2})}]
-    fp = report.fit_parameters(dem_fits, {"isotropic": fake_result()}, scene="unit",
+    fp = report.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
                                scene_parameters={}, packings=packings)
     md = report.render_markdown(fp)
     assert "WARNING: packing seed 2 looks crystallised: hexatic order psi6 = 0.87 > 0.75" in md
     assert "packing seed 1 looks" not in md
     assert "| psi6_local | z6_fraction |" in md.replace("| wall_seconds ", "")
     # the claims do not change with the diagnostics
-    plain = report.fit_parameters(dem_fits, {"isotropic": fake_result()}, scene="unit",
+    plain = report.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
                                   scene_parameters={})
     assert fp["claims"] == plain["claims"]
