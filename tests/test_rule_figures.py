@@ -16,14 +16,13 @@ from PIL import Image
 
 from conftest import run_snakemake
 from edwards import stats
+from edwards.figure_specs import FIGURES
 from edwards.packing_io import read_packing
 from edwards.tables import read_tables
 from edwards.transport import read_theory
 
 pytestmark = pytest.mark.slow
 
-FIGURES = ("fig1_force_distribution", "fig2_force_network", "fig3_shear_ratio",
-           "fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z")
 _BUILD: dict = {}
 
 
@@ -69,7 +68,8 @@ def tables(smoke):
 
 @pytest.fixture(scope="module")
 def theory(smoke):
-    return read_theory(smoke / "results/smoke/theory/isotropic.h5")
+    # the figures compare with the scene's headline theory: its first mode (theory.modes)
+    return read_theory(smoke / "results/smoke/theory/isotropic_separable.h5")
 
 
 def test_fig1_force_distribution(smoke, tables, theory):
@@ -171,7 +171,7 @@ def test_report_rule(smoke):
             assert math.isfinite(e["value"]) and e["ci95"][0] <= e["value"] <= e["ci95"][1]
     assert set(fp["theory"]) == {"isotropic", "compressed_x"}
     for loading, th in fp["theory"].items():
-        r = read_theory(smoke / f"results/smoke/theory/{loading}.h5")
+        r = read_theory(smoke / f"results/smoke/theory/{loading}_{th['mode']}.h5")
         assert th["converged"] == r.converged and th["iterations"] == r.iterations
         assert th["beta"]["lsq_log"] == pytest.approx(r.beta["lsq_log"])
         assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}

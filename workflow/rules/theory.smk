@@ -29,10 +29,4 @@ rule theory:
         "../scripts/theory.py"
 
 
-def theory_benchmark_files(scene):
-    """The benchmark file of every theory job of ``scene`` (one per loading and mode)."""
-    return [f"benchmarks/{scene}/theory/{l}_{m}.tsv" for l in scene_cfg(scene)["loadings"]
-            for m in scene_cfg(scene)["theory"]["modes"]]
-
-
 TARGET_HOOKS.append(theory_files)
