@@ -47,9 +47,9 @@ def test_each_figure_pulls_only_what_it_needs(workflow_dir):
         jobs = plan(workflow_dir, fig.format(name))
         assert "theory" not in jobs and jobs[name] == 1 and jobs["pack"] == 8
         assert jobs["dem_fits"] == 1
-    for name in ("fig1_force_distribution", "fig3_shear_ratio"):
+    for name in ("fig1_force_distribution", "fig3_shear_ratio"):   # every theory mode drawn
         jobs = plan(workflow_dir, fig.format(name))
-        assert jobs["theory"] == 1 and "dem_fits" not in jobs and jobs[name] == 1
+        assert jobs["theory"] == 2 and "dem_fits" not in jobs and jobs[name] == 1
     jobs = plan(workflow_dir, "results/paper/report/fit_parameters.json")
     # the report reads every theory file: one loading x theory.modes [separable, full]
     assert jobs["report"] == 1 and jobs["theory"] == 2
