@@ -91,7 +91,9 @@ def test_shared_jobs_are_counted_in_full_in_total_and_not_in_own():
               "tradeoff_theory_f5": {"seeds": [1, 2, 3], "packings_from": "paper",
                                      "tables_from": "paper"}}
     J = _workflow_jobs()
-    jobs = J.scene_jobs("tradeoff_seeds2", scenes, ["isotropic"], fits="tables")
+    jobs = J.scene_jobs("tradeoff_seeds2", scenes, ["isotropic"], fits="tables",
+                        modes=["separable"])
+    assert ("tradeoff_seeds2", "theory", "isotropic_separable") in jobs
     assert ("paper", "pack", "seed1") in jobs and ("paper", "pack", "seed3") not in jobs
     assert ("tradeoff_seeds2", "grains", "seed2") in jobs
     sec = {j: 10.0 if j[1] == "pack" else 1.0 for j in jobs}
@@ -102,7 +104,9 @@ def test_shared_jobs_are_counted_in_full_in_total_and_not_in_own():
     assert t["reused"] == pytest.approx(20.0)
     assert t["by_rule"]["pack"] == pytest.approx(20.0)
     assert J.benchmark_path(jobs[0]) == "benchmarks/paper/pack/seed1.tsv"
-    jobs = J.scene_jobs("tradeoff_theory_f5", scenes, ["isotropic"], fits=None)
+    jobs = J.scene_jobs("tradeoff_theory_f5", scenes, ["isotropic"], fits=None,
+                        modes=["separable", "full"])
+    assert [j[2] for j in jobs if j[1] == "theory"] == ["isotropic_separable", "isotropic_full"]
     assert {j[0] for j in jobs if j[1] != "theory"} == {"paper"}
     assert not any(j[1] == "dem_fits" for j in jobs)
     with pytest.raises(KeyError, match="no benchmark"):
