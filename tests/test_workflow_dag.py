@@ -47,11 +47,12 @@ def test_each_figure_pulls_only_what_it_needs(workflow_dir):
         jobs = plan(workflow_dir, fig.format(name))
         assert "theory" not in jobs and jobs[name] == 1 and jobs["pack"] == 8
         assert jobs["dem_fits"] == 1
-    for name in ("fig1_force_distribution", "fig3_shear_ratio"):
+    for name in ("fig1_force_distribution", "fig3_shear_ratio"):   # every theory mode drawn
         jobs = plan(workflow_dir, fig.format(name))
-        assert jobs["theory"] == 1 and "dem_fits" not in jobs and jobs[name] == 1
+        assert jobs["theory"] == 2 and "dem_fits" not in jobs and jobs[name] == 1
     jobs = plan(workflow_dir, "results/paper/report/fit_parameters.json")
-    assert jobs["report"] == 1 and jobs["theory"] == 1
+    # the report reads every theory file: one loading x theory.modes [separable, full]
+    assert jobs["report"] == 1 and jobs["theory"] == 2
     assert not any(k.startswith("fig") for k in jobs)
 
 
@@ -60,7 +61,7 @@ def test_rule_all_is_the_default_target_with_every_figure_and_the_report(workflo
     assert jobs["all"] == 1 and jobs["report"] == 1
     assert all(jobs[name] == 1 for name in FIGURES)
     smoke = plan(workflow_dir, scene="smoke")
-    assert smoke["theory"] == 2 and smoke["pack"] == 2
+    assert smoke["theory"] == 4 and smoke["pack"] == 2   # 2 loadings x 2 modes
 
 
 def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
@@ -68,7 +69,7 @@ def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
     proc = build_smoke(wf)
     jobs = job_counts(proc.stdout + proc.stderr)
     if jobs:                                   # this call built it (else an earlier test did)
-        want = {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "theory": 2,
+        want = {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "theory": 4,
                 **{n: 1 for n in FIGURES}, "report": 1, "all": 1}
         assert {k: jobs.get(k) for k in want} == want
     for name in FIGURES:

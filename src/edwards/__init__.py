@@ -3,15 +3,20 @@
 A reproduction of P. T. Metzger and C. M. Donahue, "Elegance of disordered granular
 packings: a validation of Edwards' hypothesis", Phys. Rev. Lett. 94, 148001 (2005).
 
-Modules (flat, one concept each; :data:`MODULES` lists them and a test keeps it complete):
+Modules and subpackages (one concept each; :data:`MODULES` lists them and a test keeps it complete):
 
 - :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
-- :mod:`edwards.dem`           DEM engine: seeded blocked packings of discs (linear springs, FIRE).
+- :mod:`edwards.dem`           DEM engine (subpackage): seeded blocked packings of discs.
 - :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
+- :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
 - :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
 - :mod:`edwards.tables`        the grain and contact tables (HDF5) and their pandas readers.
-- :mod:`edwards.stats`         histograms with resampling errors, sigma and beta fits, P_f features.
-- :mod:`edwards.transport`     the transport equation (eqs. 2-4), solved per mechanical loading.
+- :mod:`edwards.fits`          every estimator of sigma and beta, for the DEM and the theory alike.
+- :mod:`edwards.bootstrap`     per-packing sufficient statistics and bootstrap replicates of the fits.
+- :mod:`edwards.stats`         histograms with resampling errors, DEM fits with intervals, P_f features.
+- :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading.
+- :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
+- :mod:`edwards.claims`        the paper's claims, each judged once: verdict rule and summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
@@ -25,6 +30,7 @@ Modules (flat, one concept each; :data:`MODULES` lists them and a test keeps it 
 
 __version__ = "0.1.0"
 
-MODULES = ("config", "dem", "packing_io", "loads", "tables", "stats", "transport",
-           "results_io", "figures", "figure_specs", "report", "tradeoff", "tradeoff_figure",
-           "distances", "atomic", "provenance")
+MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
+           "stats", "transport", "sensitivity", "claims", "results_io", "figures",
+           "figure_specs", "report", "tradeoff", "tradeoff_figure", "distances", "atomic",
+           "provenance")

@@ -214,7 +214,7 @@ def _population_keys(grains: pd.DataFrame) -> list[str]:
     return ["all"] + [str(k) for k in sorted(set(np.unique(z).tolist()) | {3, 4, 5})]
 
 
-def _force_rows(grains: pd.DataFrame, contacts: pd.DataFrame) -> np.ndarray:
+def force_rows(grains: pd.DataFrame, contacts: pd.DataFrame) -> np.ndarray:
     """Mask of the contact rows used by P_f and P_x: unique rows of non-rattler grains."""
     key = pd.MultiIndex.from_arrays([grains["seed"].to_numpy(), grains["grain"].to_numpy()])
     ratt = pd.Series(grains["rattler"].to_numpy(bool), index=key)
@@ -238,7 +238,7 @@ def distributions(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_resample: i
 
     kw = dict(n_resample=n_resample, seed=seed, min_packings=min_packings)
     out = {}
-    rows = _force_rows(grains, contacts)
+    rows = force_rows(grains, contacts)
     cs = contacts.loc[rows]
     for name, col, bins in (("P_f", "force", PF_BINS), ("P_x", "f_x", PX_BINS)):
         v = cs[col].to_numpy(np.float64)
@@ -386,6 +386,21 @@ def _population_entries(point, reps, n, key, min_samples, mean_z) -> dict:
     return out
 
 
+def _pf_entry(pf: dict, reps: dict) -> dict:
+    """The ``pf_features`` entry of dem_summary: point values, intervals, definitions."""
+    ci_p0 = _ci(reps["p0"])
+    return {
+        "p0": {"value": _num(pf["p0"]), "ci95": ci_p0},
+        "p0_positive": bool(ci_p0 is not None and ci_p0[0] > 0),
+        "peak": {"value": _num(pf["peak"]), "ci95": _ci(reps["peak"])},
+        "tail_slope": {"value": _num(pf["tail_slope"]), "ci95": _ci(reps["tail_slope"])},
+        "n_contacts": int(pf["n"]), "n_tail": int(pf["n_tail"]),
+        "p0_fit_range": [0.0, P0_RANGE], "p0_bin": P0_BIN, "peak_bin": PEAK_BIN,
+        "tail_start": TAIL_START,
+        "units": "f / <f> over unique contact rows of non-rattler interior grains",
+    }
+
+
 def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: int = 1000,
                 seed: int = 0, min_samples: int = 20, min_packings: int = MIN_PACKINGS,
                 histograms: bool = True) -> dict:
@@ -431,7 +446,7 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
     pops = populations(grains)
     keys = _population_keys(grains)
     ratt, z = grains["rattler"].to_numpy(bool), grains["z"].to_numpy(np.int64)
-    frows = _force_rows(grains, contacts)
+    frows = force_rows(grains, contacts)
     reps, pf_reps, by_packing = _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap,
                                                   rng, min_packings)
     entries = {}
@@ -442,7 +457,6 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
         entries[key] = _population_entries(point, reps[key], int(m.sum()), key, min_samples,
                                            pops["mean_Z_nonrattler"])
     pf = pf_features(contacts["force"].to_numpy(np.float64)[frows])
-    ci_p0 = _ci(pf_reps["p0"])
     g_seed = grains["seed"].to_numpy()
     out = {
         "format_version": FORMAT_VERSION,
@@ -454,16 +468,7 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
         "min_samples": int(min_samples),
         **pops,
         **{q: {k: entries[k][q] for k in keys} for q in ("sigma", "sigma_sd", "beta")},
-        "pf_features": {
-            "p0": {"value": _num(pf["p0"]), "ci95": ci_p0},
-            "p0_positive": bool(ci_p0 is not None and ci_p0[0] > 0),
-            "peak": {"value": _num(pf["peak"]), "ci95": _ci(pf_reps["peak"])},
-            "tail_slope": {"value": _num(pf["tail_slope"]), "ci95": _ci(pf_reps["tail_slope"])},
-            "n_contacts": int(pf["n"]), "n_tail": int(pf["n_tail"]),
-            "p0_fit_range": [0.0, P0_RANGE], "p0_bin": P0_BIN, "peak_bin": PEAK_BIN,
-            "tail_start": TAIL_START,
-            "units": "f / <f> over unique contact rows of non-rattler interior grains",
-        },
+        "pf_features": _pf_entry(pf, pf_reps),
         "settings": {"ps_bins": PS_BINS.tolist(), "pt_bins": PT_BINS.tolist(),
                      "pf_bins": PF_BINS.tolist(), "px_bins": PX_BINS.tolist(),
                      "fit_s_bins": fits.S_BINS.tolist(), "fit_t_bins": fits.T_BINS.tolist(),
