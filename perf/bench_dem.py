@@ -2,7 +2,7 @@
 
     python perf/bench_dem.py [--sizes 1000 4000 17000] [--seeds 1 2] [--pressure 1e-4]
                              [--out perf/results/dem]
-    python perf/bench_dem.py --certificate PACKING.h5 [--repeats 3] [--out perf/bench_dem_certificate]
+    python perf/bench_dem.py --certificate PACKING.h5 [--repeats 3] [--out OUT]
 
 Writes ``<out>.csv`` and ``<out>.md``. Numba kernels are cached on disk, and a warm-up packing
 of 100 grains runs first so that no timing includes compilation. ns per particle-step is the
@@ -131,7 +131,8 @@ def certificate_methods(path, repeats=3):
             t = time.process_time()
             w = time.perf_counter()
             ev = fn()
-            rows.append(dict(method=name, repeat=rep, cpu_seconds=round(time.process_time() - t, 2),
+            cpu = round(time.process_time() - t, 2)
+            rows.append(dict(method=name, repeat=rep, cpu_seconds=cpu,
                              wall_seconds=round(time.perf_counter() - w, 2),
                              lowest=f"{ev[0]:.15e}", sixth=f"{ev[5]:.15e}"))
             print(rows[-1], flush=True)

@@ -225,7 +225,8 @@ def _fire(x, v, f, r0, h, st, prm, nb_i, nb_j, nb_m, wall, x_ref, max_steps):
         if not (math.isfinite(P) and math.isfinite(fmax)):
             status = NAN
             break
-        if fmean > 0 and ratio <= prm.force_tol and abs(P / prm.p_target - 1.0) <= prm.pressure_tol:
+        if (fmean > 0 and ratio <= prm.force_tol
+                and abs(P / prm.p_target - 1.0) <= prm.pressure_tol):
             status = CONVERGED
             break
         if step == max_steps:
