@@ -108,7 +108,7 @@ tradeoff:
 # of the isotropic transport equation with the scene's theory sample sizes.
 sensitivity:
   loading: isotropic
-  closures: null                         # null: every mode of the solver except `flat`
+  closures: [full, separable, separable_geometric]   # eqs. (2)-(3); eq. (4), two readings
   dem: true                              # the scene's DEM Z = 4 fabric
   monodisperse_tolerances: [0.05, 0.10]  # DEM grains whose 4 neighbours are within ±5%, ±10%
   separations_deg: [50, 55, 60, 65, 70]  # synthetic hard-core fabrics (60: monodisperse)

@@ -77,8 +77,8 @@ properties:
       closures:
         type: [array, "null"]
         items: {type: string}
-        default: null
-        description: "Modes of edwards.transport.solve; null = every mode of edwards.transport.MODES except the diagnostic `flat`."
+        default: [full, separable, separable_geometric]
+        description: "Closures (modes of edwards.transport.solve, checked against edwards.transport.MODES; `flat` is refused); null = every mode of MODES."
       dem: {type: boolean, default: true, description: "Solve with the scene's DEM Z = 4 fabric (fabric `dem`)."}
       monodisperse_tolerances:
         type: array
