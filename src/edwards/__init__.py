@@ -21,6 +21,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.report`        the fit-parameter report (claims beside this run's values).
 - :mod:`edwards.tradeoff`      the speed-accuracy study: generated scenes and metrics.
 - :mod:`edwards.tradeoff_figure` its figure (error against time).
+- :mod:`edwards.sensitivity`   fabric and closure sensitivity of the theory (subpackage).
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
@@ -31,4 +32,4 @@ __version__ = "0.1.0"
 MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
            "stats", "transport",
            "results_io", "figures", "figure_specs", "report", "tradeoff", "tradeoff_figure",
-           "distances", "atomic", "provenance")
+           "sensitivity", "distances", "atomic", "provenance")
