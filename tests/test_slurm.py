@@ -7,13 +7,13 @@ jobs from a login node by accident. Made for the one-node cluster of ``tools/loc
 
     bash tools/local_slurm.sh up && EDWARDS_SLURM_TEST=1 python -m pytest tests/test_slurm.py
 
-One local run and one cluster run of the smoke scene, side by side; while the cluster run goes, squeue is
-polled every second (every job's state, submit, start and end time) and the first running
-``pack`` job is cancelled once. Checked: every job but ``all`` went through sbatch and ended
-COMPLETED (squeue, and sacct where accounting is on), the cancelled job was reported and
-resubmitted, and every output equals the local run's by content. Snakemake ignores SIGTERM
-while it waits on jobs, so the cluster run is wrapped in ``timeout -k``. The module prints
-where the cluster run's time went (see :func:`overhead`).
+One local run and one cluster run of the smoke scene, side by side; while the cluster run
+goes, squeue is polled every second (every job's state, submit, start and end time) and the
+first running ``pack`` job is cancelled once. Checked: every job but ``all`` went through
+sbatch and ended COMPLETED (squeue, and sacct where accounting is on), the cancelled job was
+reported and resubmitted, and every output equals the local run's by content. Snakemake
+ignores SIGTERM while it waits on jobs, so the cluster run is wrapped in ``timeout -k``. The
+module prints where the cluster run's time went (see :func:`overhead`).
 """
 
 from __future__ import annotations
@@ -36,16 +36,20 @@ from h5compare import h5_differences, json_same
 
 pytestmark = [
     pytest.mark.slow,
-    pytest.mark.skipif(shutil.which("sbatch") is None or os.environ.get("EDWARDS_SLURM_TEST") != "1",
+    pytest.mark.skipif(shutil.which("sbatch") is None
+                       or os.environ.get("EDWARDS_SLURM_TEST") != "1",
                        reason="opt-in: needs sbatch on PATH and EDWARDS_SLURM_TEST=1"),
 ]
 
 ACCOUNT = os.environ.get("EDWARDS_SLURM_ACCOUNT", "edwards")
 PARTITION = os.environ.get("EDWARDS_SLURM_PARTITION", "local")
-#: Seconds the cluster run may take before ``timeout`` ends it (SIGKILL 30 s after SIGTERM).
-LIMIT = 480
+#: Seconds before ``timeout`` ends the cluster run (SIGKILL 30 s after SIGTERM): a guard
+#: against the plugin's hangs, not a speed limit (330-470 s measured on a 2-core machine under
+#: a load average of 6-11).
+LIMIT = int(os.environ.get("EDWARDS_SLURM_TIMEOUT", "1200"))
 SQUEUE_FORMAT = "%i|%T|%k|%V|%S|%e"
-SUBMITTED = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/")
+SUBMITTED = re.compile(
+    r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/")
 
 
 def _squeue() -> dict[str, dict]:
@@ -161,6 +165,10 @@ def _cluster_run(workdir: Path) -> tuple[subprocess.CompletedProcess, Monitor, f
     finally:
         monitor.done.set()
         monitor.join(timeout=60)
+        # A run ended by `timeout` leaves its jobs behind: cancel them.
+        left = [j for j, info in monitor.jobs.items() if info["state"] in ("PENDING", "RUNNING")]
+        if left:
+            subprocess.run(["scancel", *left], timeout=30)
     return proc, monitor, time.monotonic() - start
 
 
@@ -188,7 +196,8 @@ def runs(tmp_path_factory):
     log = proc.stdout + proc.stderr
     (cluster / "cluster_run.log").write_text(log)
     assert proc.returncode == 0, (
-        f"cluster run failed (rc {proc.returncode}; 124/137 = timed out after {LIMIT} s):\n"
+        f"cluster run failed (rc {proc.returncode}; 124, 137 or -9: ended by timeout after "
+        f"{LIMIT} s):\n"
         f"{log[-8000:]}")
     submitted = {m.group(1): m.group(3) for m in SUBMITTED.finditer(log)}
     jobs = {j: monitor.jobs[j] for j in submitted if j in monitor.jobs}
