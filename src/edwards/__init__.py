@@ -21,6 +21,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
 - :mod:`edwards.report`        the fit-parameter report (claims beside this run's values).
+- :mod:`edwards.report_md`     its markdown text, one function per section.
 - :mod:`edwards.tradeoff`      the speed-accuracy study: generated scenes and metrics.
 - :mod:`edwards.tradeoff_figure` its figure (error against time).
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
@@ -32,5 +33,5 @@ __version__ = "0.1.0"
 
 MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
            "stats", "transport", "sensitivity", "claims", "results_io", "figures",
-           "figure_specs", "report", "tradeoff", "tradeoff_figure", "distances", "atomic",
-           "provenance")
+           "figure_specs", "report", "report_md", "tradeoff", "tradeoff_figure", "distances",
+           "atomic", "provenance")

@@ -2,11 +2,14 @@
 # values, sample sizes, scene, protocol, versions and the wall time of every upstream rule.
 
 import edwards.figures
+import edwards.claims
 import edwards.report
+import edwards.report_md
 from edwards.provenance import source_file
 
 
-REPORT_CODE = source_file(edwards.report)
+# editing the report code (or the claims and verdicts) reruns the report only
+REPORT_CODE = [source_file(m) for m in (edwards.report, edwards.report_md, edwards.claims)]
 
 
 rule report:

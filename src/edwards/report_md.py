@@ -1,0 +1,247 @@
+r"""``report.md`` from the ``fit_parameters.json`` mapping (:func:`edwards.report.fit_parameters`):
+:func:`render_markdown` and its sections, one function each."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+
+def _fmt(v, digits: int = 4) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.{digits}g}"
+
+
+def _fmt_ci(ci) -> str:
+    return "–" if not ci else f"[{_fmt(ci[0])}, {_fmt(ci[1])}]"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    for r in rows:
+        out.append("| " + " | ".join(str(c).replace("|", "\\|") for c in r) + " |")
+    return out
+
+
+def _packing_lines(packings: Sequence[Mapping]) -> list[str]:
+    """The packing table (with the crystallisation diagnostics) and its warnings."""
+    from .order import PSI6_WARN, Z6_WARN
+
+    keys = ("seed", "n_grains", "pressure", "packing_fraction", "max_force_ratio",
+            "fire_steps", "newton_steps", "wall_seconds", "psi6_local", "z6_fraction")
+    L = _table(keys, [[_fmt(p.get(k)) for k in keys] for p in packings])
+    L += ["", f"Crystallisation: psi6_local is the mean hexatic bond order |psi_6| of the "
+          f"non-rattlers (about 0.64 for the paper's disordered packings, 1 on a triangular "
+          f"lattice), z6_fraction the fraction of non-rattlers with Z = 6; a packing above "
+          f"{PSI6_WARN} or {Z6_WARN} is flagged (edwards.order)."]
+    warned = [(p.get("seed"), w) for p in packings for w in p.get("crystal_warnings") or []]
+    L += [f"- **WARNING: packing seed {seed} looks crystallised: {w}.** Its statistics are "
+          f"those of a lattice, not of a disordered packing." for seed, w in warned]
+    L.append("")
+    return L
+
+
+def _claim_table(rows: Sequence[Mapping]) -> list[str]:
+    out = _table(["claim", "source", "population", "quantity", "paper", "this run",
+                  "95% interval", "estimators' range", "n", "verdict"],
+                 [[r["claim"], r["source"], r["population"] or "–", r["quantity"],
+                   _fmt(r["paper"]), _fmt(r["value"]), _fmt_ci(r["ci95"]),
+                   _fmt_ci(r["range"]), _fmt(r["n"]),
+                   (f"**{r['verdict']}**" if r["counts"] else r["verdict"])
+                   + ": " + r["verdict_text"].split(" (", 1)[-1].rstrip(")")]
+                  for r in rows])
+    return out
+
+
+def _dem_table(dem: Mapping) -> list[str]:
+    rows = []
+    for k in dem["sigma"]:
+        s, b = dem["sigma"][k], dem["beta"].get(k, {})
+        se, be = s.get("estimators") or {}, b.get("estimators") or {}
+
+        def v(e, name):
+            x = e.get(name) or {}
+            return f"{_fmt(x.get('value'))} {_fmt_ci(x.get('ci95'))}" if x.get("value") is not None else "–"
+        rows.append([k, _fmt(s.get("n")), v(se, "mle"), v(se, "sd"), _fmt((se.get("lsq") or {}).get("value")),
+                     _fmt(s.get("paper")), v(be, "mle"),
+                     ", ".join(f"{e} {_fmt((be.get(e) or {}).get('value'))}"
+                               for e in ("moments", "lsq", "lsq_log", "tail")),
+                     _fmt(b.get("paper")), s.get("status")])
+    return _table(["Z", "n", "sigma_form (mle) [95%]", "sigma_sd [95%]", "sigma lsq",
+                   "paper 1/Z", "beta mle [95%]", "beta, other estimators", "paper 2Z-4",
+                   "status"], rows)
+
+
+def _theory_table(th: Mapping) -> list[str]:
+    rows = []
+    for name, by_mode in th.items():
+        for mode, t in by_mode.items():
+            rows.append([name, mode, _fmt(t["ratio_target"]), _fmt(t["ratio_achieved"]),
+                         _fmt(t["n_fabrics"]), _fmt(t["n_loads"]),
+                         "yes" if t["converged"] else "**NO**", _fmt(t["iterations"]),
+                         ", ".join(f"{k} {_fmt(v)}" for k, v in t["sigma"].items()),
+                         ", ".join(f"{k}{'*' if k == t['beta_paper_estimator'] else ''} "
+                                   f"{_fmt(v)}" for k, v in t["beta"].items()),
+                         _fmt(t["pf_features"].get("p0")),
+                         _fmt(t["pf_features"].get("tail_slope"))])
+    return _table(["loading", "mode", "ratio target", "achieved", "fabrics", "loads per fabric",
+                   "converged", "iterations", "sigma (estimator value)",
+                   "beta (estimator value; * = compared with 5)", "P_f(0)", "tail slope"], rows)
+
+
+def _beyond_table(rows: Sequence[Mapping]) -> list[str]:
+    modes = sorted({m for r in rows for m in r["theory"]})
+    body = []
+    for r in rows:
+        d = r["dem"] or {}
+        body.append([r["quantity"], r["estimator"],
+                     f"{_fmt(d.get('value'))} {_fmt_ci(d.get('ci95'))}",
+                     *[f"{_fmt(r['theory'].get(m))} ({r['verdicts'].get(m, '–')})"
+                       for m in modes],
+                     r["verdicts"].get("paper 5", "–")])
+    return _table(["quantity", "estimator", "DEM [95%]", *[f"theory {m}" for m in modes],
+                   "against 5"], body)
+
+
+MODE_NAMES = {"separable": "the paper's approximation, eq. (4), arithmetic closure",
+              "separable_geometric": "eq. (4), geometric (mean-field) closure",
+              "full": "full fixed point of eqs. (2)-(3)", "flat": "flat measure"}
+
+
+def _claims_md(fp: Mapping) -> list[str]:
+    """The claim table and the paper's sentences."""
+    L: list[str] = []
+    L += ["## The paper's claims and this run", "",
+          f"Verdicts: **agrees** = the paper's value inside the 95% interval; **close** = "
+          f"outside it but inside the range of the estimators or within "
+          f"{fp['tolerance']:.0%} (`report.tolerance`); **disagrees** = neither. Shapes: L1 "
+          "distance between the theory's and the DEM's densities, *agrees* when not above the "
+          "distance between two halves of the DEM packings (noise floor), *close* when at most "
+          f"{fp['tolerance']:.0%} of the probability is moved. Rows in bold count for the "
+          "summary; rows of other theory modes are shown but do not count.", ""]
+    L += _claim_table(fp["claims"])
+    L += ["", "The sentences of the paper tested:", ""]
+    seen = []
+    for r in fp["claims"]:
+        if r["claim_id"] not in seen:
+            seen.append(r["claim_id"])
+            L.append(f"- *{r['claim']}*: \"{r['sentence']}\"")
+    return L
+
+
+def _dem_md(fp: Mapping) -> list[str]:
+    """The DEM fits by population and the P_f features."""
+    dem = fp["dem"]
+    L: list[str] = []
+    L += ["", "## DEM fits by population", "",
+          "sigma_form: the Gaussian parameter of P_s(s) = cos(pi s/2) exp(-s^2/2 sigma^2) "
+          "(maximum likelihood); sigma_sd: the standard deviation of s (the paper calls sigma "
+          "\"the standard deviation\"); beta of P_t(t) = t^(beta-1) exp(-beta t) (t in units of "
+          "its mean within the population) by every estimator of `edwards.fits`: maximum "
+          "likelihood, moments 1/Var, least squares on P_t and on log P_t, and the tail "
+          "t in [1.5, 3.5].", ""]
+    L += _dem_table(dem)
+    pf = dem["pf_features"]
+    L += ["", "P_f features (f/<f>, unique contacts of interior non-rattlers): "
+          f"P_f(0) = {_fmt(pf['p0']['value'])} {_fmt_ci(pf['p0']['ci95'])}, peak at "
+          f"{_fmt(pf['peak']['value'])} {_fmt_ci(pf['peak']['ci95'])}, tail slope "
+          f"{_fmt(pf['tail_slope']['value'])} {_fmt_ci(pf['tail_slope']['ci95'])}.", ""]
+    return L
+
+
+def _theory_md(fp: Mapping) -> list[str]:
+    """The theory per loading and mode, and the beyond-the-paper comparisons."""
+    th = fp["theory"]
+    L: list[str] = []
+    L += ["## Theory (transport equation, eqs. 2-4)", "",
+          "Modes: " + "; ".join(f"`{m}`: {MODE_NAMES.get(m, m)}"
+                                for m in sorted({m for b in th.values() for m in b})) + ". "
+          "P_f(0) and the tail slope of the theory: quadratic extrapolation of its density "
+          "below f/<f> = 0.5 and the least-squares slope of log P_f on [1.5, 4].", ""]
+    L += _theory_table(th)
+    L += ["", "Fabric: " + "; ".join(f"{n} ({m}): {t['fabric_source']}"
+                                     for n, b in th.items() for m, t in b.items()), ""]
+    L += ["## Beyond the paper", "",
+          "Comparisons the paper does not make. The theory assumes Z = 4 and its fabric is "
+          "that of the DEM's Z = 4 grains, so the like-for-like test of the theory is the DEM's "
+          "Z = 4 population with the same estimator; the verdicts judge the theory's value "
+          "against the DEM's interval. The paper's beta = 5 is the theory's value: the DEM's "
+          "P_t of all grains is compared with it here only.", ""]
+    L += _beyond_table(fp["beyond_paper"])
+    L.append("")
+    return L
+
+
+def _provenance_md(fp: Mapping) -> list[str]:
+    """Sample sizes, scene parameters, protocol, packings, timings, versions."""
+    dem = fp["dem"]
+    L: list[str] = []
+    L += ["## Sample sizes", ""]
+    L += _table(["quantity", "value"], [
+        ["packings (seeds)", f"{dem['n_packings']} ({', '.join(map(str, dem['seeds']))})"],
+        ["interior grains", dem["n_interior_grains"]],
+        ["rattlers among them", f"{dem['n_rattlers']} ({_fmt(dem['rattler_fraction'], 3)})"],
+        ["interior non-rattlers", dem["n_nonrattlers"]],
+        ["unique contacts in P_f", dem["n_contacts"]],
+        ["Z populations (count, fraction)",
+         "; ".join(f"Z = {z}: {dem['Z_count'][z]} ({dem['Z_fraction'][z]:.3f})"
+                   for z in sorted(dem["Z_count"], key=int))],
+        ["mean Z (non-rattlers)", f"{_fmt(dem['mean_Z_nonrattler'])} {_fmt_ci(dem['mean_Z_ci95'])}"],
+    ])
+    L += ["", "## Scene parameters", "", "```json",
+          json.dumps(fp["scene_parameters"], indent=1, sort_keys=True),
+          "```", "", "Loadings: " + json.dumps(fp["loadings"], sort_keys=True), ""]
+    L += ["## Protocol", "",
+          f"- DEM: {dem['protocol'] or 'unknown'}.",
+          f"- Boundary layer: grains with centres within {_fmt(dem['boundary_width'])} mean "
+          "diameters of a wall are discarded (as in the paper).",
+          "- Populations: interior non-rattlers; P_f and P_x from each force-bearing contact once.",
+          f"- Figures compare the DEM with the theory for the `{fp['figure_loading']}` loading.", ""]
+    if dem["packings"]:
+        L += _packing_lines(dem["packings"])
+    L += ["## Wall time per rule (benchmark files)", ""]
+    tm = fp["timings"]
+    L += _table(["rule", "jobs", "total s", "max s", "max RSS MB"],
+                [[r, v["jobs"], f"{v['total_s']:.1f}", f"{v['max_s']:.1f}",
+                  _fmt(v["max_rss_mb"])] for r, v in sorted(tm["rules"].items())])
+    L += ["", f"Sum over jobs: {tm['total_s']:.1f} s (serial CPU-time equivalent; a parallel "
+          "run's elapsed time is shorter). The jobs are exactly the report's upstream jobs "
+          "(pack, grains, merge, dem_fits, theory), each read from the benchmark folder of "
+          "the scene that ran it.", ""]
+    pv = fp["provenance"]
+    L += ["## Versions", "", f"- git commit (report): `{pv['git_commit']}`",
+          f"- git commit (DEM fits): `{pv['dem_fits_git_commit']}`", ""]
+    L += _table(["package", "version"], sorted(pv["versions"].items()))
+    L.append("")
+    return L
+
+def render_markdown(fp: Mapping) -> str:
+    """``report.md`` from the :func:`fit_parameters` mapping."""
+    dem, th = fp["dem"], fp["theory"]
+    L = [f"# Fit parameters: scene `{fp['scene']}`", "",
+         "Metzger & Donahue, *Elegance of disordered granular packings: a validation of "
+         "Edwards' hypothesis*, PRL 94, 148001 (2005): the paper's claims beside this run's "
+         "values. Intervals are bootstrap 95% percentile intervals (resampling "
+         f"{dem['resampled']}, {dem['n_bootstrap']} replicates) unless stated. \"the theory\" "
+         f"of the paper is the separable solution of eq. (4): here mode `{fp['paper_mode']}` "
+         f"({MODE_NAMES.get(fp['paper_mode'], fp['paper_mode'])}); every theory number names "
+         "its mode.", ""]
+    L += ["## Summary", "", fp["summary"], ""]
+    bad = [f"{n} ({m})" for n, b in th.items() for m, t in b.items() if not t["converged"]]
+    if bad:
+        L += [f"**Warning: the theory solve NOT CONVERGED for {', '.join(bad)}**; its numbers "
+              "are shown but are not a solution of the transport equation.", ""]
+    if fp.get("sensitivity"):
+        L += [f"Fabric and closure sensitivity (`results/{fp['scene']}/sensitivity/"
+              f"sensitivity.md`): {fp['sensitivity']}", ""]
+    if dem["resampled"] == "grains":
+        L += [f"Note: with {dem['n_packings']} packings the bootstrap resamples grains, "
+              "not packings; intervals ignore correlations within a packing and are too narrow.",
+              ""]
+    L += _claims_md(fp) + _dem_md(fp) + _theory_md(fp) + _provenance_md(fp)
+    return "\n".join(L)
+
