@@ -4,7 +4,7 @@ distances."""
 import numpy as np
 import pytest
 
-from edwards import claims, distances
+from edwards import claims, distances, fits
 
 
 @pytest.mark.parametrize("value, ci, est, want", [
@@ -107,6 +107,6 @@ def test_shape_distance_zero_for_the_reference_itself_and_floor_from_halves():
 def test_density_features_exact_on_an_exponential():
     edges = np.linspace(0, 8, 65)
     c = 0.5 * (edges[1:] + edges[:-1])
-    f = claims.density_features(2.0 * np.exp(-2.0 * c), edges)
+    f = fits.density_features(2.0 * np.exp(-2.0 * c), edges)
     assert f["tail_slope"]["value"] == pytest.approx(-2.0, rel=1e-9)
     assert f["p0"]["value"] == pytest.approx(2.0, rel=0.01)

@@ -41,7 +41,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-import numpy as np
 
 #: Relative tolerance of the ``close`` verdict (overridden by ``report.tolerance``).
 TOLERANCE = 0.10
@@ -392,19 +391,3 @@ def summary(rows: Sequence[Mapping], paper_mode: str | None = "separable") -> st
     if groups["not judged"]:
         s.append("Not judged (no estimate): " + "; ".join(groups["not judged"]) + ".")
     return " ".join(s)
-
-
-def density_features(density, edges, *, p0_max: float = 0.5, tail=(1.5, 4.0)) -> dict:
-    r"""P_f(0) and the exponential tail slope of a density on bins (theory or DEM alike).
-
-    ``density`` (B,), ``edges`` (B+1,) in units of the mean force. ``p0``: quadratic
-    least-squares extrapolation to 0 of the bins with centres below ``p0_max``; ``tail_slope``:
-    least-squares slope of :math:`\log P_f` over the non-empty bins with centres in ``tail``.
-    Returns {``p0``: {value}, ``tail_slope``: {value}} (None where too few bins)."""
-    p = np.asarray(density, dtype=np.float64)
-    c = 0.5 * (np.asarray(edges)[1:] + np.asarray(edges)[:-1])
-    m = c < p0_max
-    p0 = float(np.polyval(np.polyfit(c[m], p[m], 2), 0.0)) if m.sum() >= 3 else None
-    t = (c >= tail[0]) & (c <= tail[1]) & (p > 0)
-    slope = float(np.polyfit(c[t], np.log(p[t]), 1)[0]) if t.sum() >= 3 else None
-    return {"p0": {"value": p0, "ci95": None}, "tail_slope": {"value": slope, "ci95": None}}

@@ -420,3 +420,20 @@ def fit_all(s, t, weights=None) -> dict[str, dict[str, Fit]]:
     population (``s``, ``t`` (n,), optional common ``weights`` (n,))."""
     return {"sigma": {e: fit_sigma(s, weights, e) for e in SIGMA_ESTIMATORS},
             "beta": {e: fit_beta(t, weights, e) for e in BETA_ESTIMATORS}}
+
+
+def density_features(density, edges, *, p0_max: float = 0.5, tail=(1.5, 4.0)) -> dict:
+    r"""P_f(0) and the exponential tail slope of a density on bins (theory or DEM alike; the report's
+    P_f(0) and tail of a theory solve).
+
+    ``density`` (B,), ``edges`` (B+1,) in units of the mean force. ``p0``: quadratic
+    least-squares extrapolation to 0 of the bins with centres below ``p0_max``; ``tail_slope``:
+    least-squares slope of :math:`\log P_f` over the non-empty bins with centres in ``tail``.
+    Returns {``p0``: {value}, ``tail_slope``: {value}} (None where too few bins)."""
+    p = np.asarray(density, dtype=np.float64)
+    c = 0.5 * (np.asarray(edges)[1:] + np.asarray(edges)[:-1])
+    m = c < p0_max
+    p0 = float(np.polyval(np.polyfit(c[m], p[m], 2), 0.0)) if m.sum() >= 3 else None
+    t = (c >= tail[0]) & (c <= tail[1]) & (p > 0)
+    slope = float(np.polyfit(c[t], np.log(p[t]), 1)[0]) if t.sum() >= 3 else None
+    return {"p0": {"value": p0, "ci95": None}, "tail_slope": {"value": slope, "ci95": None}}

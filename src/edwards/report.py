@@ -89,6 +89,7 @@ import pandas as pd
 from . import atomic
 from .order import ORDER_ATTRS
 from . import claims as claims_mod
+from . import fits
 from .transport import BETA_PAPER_ESTIMATOR
 
 SCHEMA_VERSION = 2
@@ -180,7 +181,7 @@ def read_packing_attrs(paths: Sequence[str | Path]) -> list[dict]:
 
 def theory_entry(result) -> dict:
     """The ``theory[loading][mode]`` entry of the schema from a TransportResult."""
-    feats = claims_mod.density_features(result.P_f, result.f_edges)
+    feats = fits.density_features(result.P_f, result.f_edges)
     return {
         "ratio_target": _num(result.ratio_target), "ratio_achieved": _num(result.ratio_achieved),
         "mode": result.mode, "fabric_source": result.fabric_source,
