@@ -104,6 +104,26 @@ def test_shape_distance_zero_for_the_reference_itself_and_floor_from_halves():
     assert claims._shape_verdict(d, 0.1)[0] == "agrees"
 
 
+@pytest.mark.parametrize("edges", [np.linspace(0, 4, 33), np.geomspace(0.05, 6, 20)],
+                         ids=["uniform", "non-uniform"])
+def test_bootstrap_over_packings_from_counts_equals_the_weighted_raw_histogram(edges):
+    # the bootstrap's replicates are combined from per-packing bin counts; the reference is
+    # the histogram of every value weighted by its packing's multiplicity (the raw path)
+    rng = np.random.default_rng(3)
+    sizes = [900, 1500, 1200, 700, 1100, 1300]
+    g = np.repeat(np.arange(10, 16), sizes)              # seeds 10..15, unequal packings
+    v = rng.exponential(1.0, g.size)                     # some values beyond the last edge
+    v[:5] = edges[-1]                                    # the closed right edge of numpy
+    seeds, code = np.unique(g, return_inverse=True)
+    counts, n = distances._packing_counts(v, code, seeds.size, edges)
+    assert n.tolist() == sizes and counts.sum() < g.size
+    for _ in range(20):
+        mult = np.bincount(rng.integers(0, seeds.size, seeds.size), minlength=seeds.size)
+        fast = distances._density_from_counts(mult @ counts, int(mult @ n), edges)
+        raw = distances._density_on(v, mult[code].astype(np.float64), edges)
+        assert np.array_equal(fast, raw)
+
+
 def test_density_features_exact_on_an_exponential():
     edges = np.linspace(0, 8, 65)
     c = 0.5 * (edges[1:] + edges[:-1])

@@ -72,6 +72,26 @@ def _density_on(values: np.ndarray, weights: np.ndarray | None, edges: np.ndarra
     return h / (total * np.diff(edges)) if total > 0 else np.zeros(edges.size - 1)
 
 
+def _packing_counts(values: np.ndarray, code: np.ndarray, n_groups: int, edges: np.ndarray):
+    """Bin counts (G, B) int64 of ``values`` on ``edges`` per group (``code`` (N,) in
+    [0, G)), and each group's number of values (G,), those outside the edges included.
+
+    A bootstrap replicate that draws group g m_g times has the histogram sum_g m_g counts[g]
+    and the total sum_g m_g sizes[g]: integer sums, so :func:`_density_from_counts` gives the
+    same density, bit for bit, as :func:`_density_on` with the weights m_g of every value
+    (whose float sums of integers are exact)."""
+    counts = np.stack([np.histogram(values[code == g], bins=edges)[0]
+                       for g in range(n_groups)]).astype(np.int64)
+    return counts, np.bincount(code, minlength=n_groups).astype(np.int64)
+
+
+def _density_from_counts(hist: np.ndarray, total: int, edges: np.ndarray) -> np.ndarray:
+    """Probability density of integer bin counts (B,) out of ``total`` values on ``edges``
+    (the normalisation of :func:`_density_on`)."""
+    return (hist.astype(np.float64) / (float(total) * np.diff(edges)) if total > 0
+            else np.zeros(edges.size - 1))
+
+
 def _halves(groups: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """Masks of the two halves of the packings (alternate seeds in sorted order), or None with
     fewer than two packings."""
@@ -114,14 +134,18 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
         by_packing = seeds.size >= min_packings
         l1 = l1_distance(_density_on(v, None, edges), dens, edges)
         reps = np.empty(int(n_bootstrap))
+        if by_packing:
+            counts, sizes = _packing_counts(v, code, seeds.size, edges)
         for b in range(int(n_bootstrap)):
             if by_packing:
                 mult = np.bincount(rng.integers(0, seeds.size, seeds.size),
-                                   minlength=seeds.size)[code].astype(np.float64)
+                                   minlength=seeds.size)
+                dens_b = _density_from_counts(mult @ counts, int(mult @ sizes), edges)
             else:
                 mult = np.bincount(rng.integers(0, v.size, v.size),
                                    minlength=v.size).astype(np.float64)
-            reps[b] = l1_distance(_density_on(v, mult, edges), dens, edges)
+                dens_b = _density_on(v, mult, edges)
+            reps[b] = l1_distance(dens_b, dens, edges)
         halves = _halves(g)
         floor = None if halves is None else l1_distance(
             _density_on(v[halves[0]], None, edges), _density_on(v[halves[1]], None, edges), edges)

@@ -77,18 +77,24 @@ def _add_forces(x, r0, s, h, k, pi, pj, m, wall, f):
 @nb.njit(cache=True, inline="always")
 def _pair_force(x, r0, s, k, i, j, f):
     """Add the linear-spring force of pair (i, j) (radii s r0) to f; returns
-    (|f|, centre distance d, f_x, f_y, dx, dy) with (dx, dy) = x_i - x_j (zero force apart)."""
-    dx = x[i, 0] - x[j, 0]
-    dy = x[i, 1] - x[j, 1]
+    (|f|, centre distance d, f_x, f_y, dx, dy) with (dx, dy) = x_i - x_j (zero force apart).
+
+    The indices are used as unsigned integers: numba then drops its negative-index
+    wrap-around arithmetic, about a quarter of the pair loop's instructions (the
+    floating-point operations and their order are unchanged)."""
+    iu = np.uint64(i)
+    ju = np.uint64(j)
+    dx = x[iu, 0] - x[ju, 0]
+    dy = x[iu, 1] - x[ju, 1]
     d = math.sqrt(dx * dx + dy * dy)
-    fm = k * max(s * (r0[i] + r0[j]) - d, 0.0)
+    fm = k * max(s * (r0[iu] + r0[ju]) - d, 0.0)
     g = fm / d
     gx = g * dx
     gy = g * dy
-    f[i, 0] += gx
-    f[i, 1] += gy
-    f[j, 0] -= gx
-    f[j, 1] -= gy
+    f[iu, 0] += gx
+    f[iu, 1] += gy
+    f[ju, 0] -= gx
+    f[ju, 1] -= gy
     return fm, d, gx, gy, dx, dy
 
 

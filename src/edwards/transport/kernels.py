@@ -44,9 +44,11 @@ def _interp_logp(f, p, logp, slope, df):
         return logp[p, 0]
     if x >= nf - 1:
         return logp[p, nf - 1] + slope[p] * (f - (nf - 0.5) * df)
-    j = int(x)
+    # unsigned indices (x > 0 here): numba then drops its negative-index arithmetic
+    j = np.uint64(x)
     r = x - j
-    return (1.0 - r) * logp[p, j] + r * logp[p, j + 1]
+    pu = np.uint64(p)
+    return (1.0 - r) * logp[pu, j] + r * logp[pu, j + np.uint64(1)]
 
 
 @njit(cache=True, nogil=True)
@@ -197,8 +199,10 @@ def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt, f
             wq = 0.25 * w
             for g in range(4):
                 f = a * rf[i, 0, g] + b * rf[i, 1, g]
-                p = phib[i, g]
-                j = int(f / df)
+                # bins as unsigned integers (all indices here are >= 0): numba then drops its
+                # negative-index arithmetic from this scatter loop
+                p = np.uint64(phib[i, g])
+                j = np.uint64(f / df)
                 if j < nf:
                     hfp[j, p] += wq
                 else:
@@ -209,17 +213,17 @@ def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt, f
                     hcic[0, p] += wq
                     hsq[0, p] += wq * wq
                 elif x < nf - 1:
-                    jc = int(x)
+                    jc = np.uint64(x)
                     r = x - jc
                     hcic[jc, p] += (1.0 - r) * wq
-                    hcic[jc + 1, p] += r * wq
+                    hcic[jc + np.uint64(1), p] += r * wq
                     hsq[jc, p] += ((1.0 - r) * wq) ** 2
-                    hsq[jc + 1, p] += (r * wq) ** 2
+                    hsq[jc + np.uint64(1), p] += (r * wq) ** 2
                 elif fade_edge and x < nf:
                     r = nf - x
                     hcic[nf - 1, p] += r * wq
                     hsq[nf - 1, p] += (r * wq) ** 2
-                jx = int(f * cabs[i, g] / dx)
+                jx = np.uint64(f * cabs[i, g] / dx)
                 if jx < nx:
                     hx[jx] += wq
             s = u[i, k] * rs[i, 0] + (1.0 - u[i, k]) * rs[i, 1]
@@ -230,7 +234,7 @@ def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt, f
                 js = 0
             hs[js] += w
             tn = t[i, k] / mt
-            jt = int(tn / dt)
+            jt = np.uint64(tn / dt)
             if jt < nt:
                 ht[jt] += w
             mom[0] += w * s * s
