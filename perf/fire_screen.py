@@ -2,6 +2,7 @@
 
     python perf/fire_screen.py [--n 4000] [--seeds 1 2 3 4 5 6] [--dt 0.57]
                                [--tuning '{"q_factor": 3.0}'] [--ladder 1e-2 1e-3]
+                               [--rung-force-tol 1e-2]
 
 Packs each seed (certificate off) with the given largest time step, pressure ladder and
 FIRE 2.0 parameters / barostat inertia (``FireParams`` fields n_delay, f_inc, f_dec, alpha0,
@@ -67,8 +68,11 @@ def main():
     ap.add_argument("--dt", type=float, default=dem.protocol.DT_MAX)
     ap.add_argument("--tuning", default="{}", help="JSON of FireParams fields")
     ap.add_argument("--ladder", type=float, nargs="*", default=list(dem.LADDER))
+    ap.add_argument("--rung-force-tol", type=float, default=protocol.RUNG_FORCE_TOL,
+                    help="max|F|/<f> that ends each ladder rung above the target")
     a = ap.parse_args()
     protocol.FIRE_TUNING.update(json.loads(a.tuning))
+    protocol.RUNG_FORCE_TOL = a.rung_force_tol
     trace = []
     protocol.run_fire = traced_run_fire(trace)
     total = 0
@@ -86,7 +90,7 @@ def main():
                               cpu_seconds=round(time.process_time() - t, 1),
                               stage_steps=stages, target_steps_to=reach)), flush=True)
     print(f"total FIRE steps {total} (n = {a.n}, dt_max = {a.dt}, tuning {a.tuning}, "
-          f"ladder {a.ladder})")
+          f"ladder {a.ladder}, rung force tolerance {a.rung_force_tol:g})")
 
 
 if __name__ == "__main__":
