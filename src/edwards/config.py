@@ -37,7 +37,13 @@ DT_MAX = 0.5
 ROUNDING_UNITS = 4.0
 
 #: Scene and loading names: the wildcard pattern of every path (``results/<scene>/...``).
-NAME_PATTERN = r"[A-Za-z0-9_.-]+"
+#: No leading '.': ``.``, ``..`` and hidden names would leave ``results/`` or hide outputs.
+NAME_PATTERN = r"[A-Za-z0-9_-][A-Za-z0-9_.-]*"
+#: Names that are taken at the top level of ``results/`` (and of ``logs/``,
+#: ``benchmarks/``) by something other than a scene: this folder's README and the
+#: speed-accuracy study's own folder (rule ``tradeoff_table``).
+RESERVED_NAMES = {"README.md": "the description of results/",
+                  "tradeoff": "the folder of the speed-accuracy study"}
 
 #: Largest seed: numpy's generator takes any non-negative integer, but seeds are stored as
 #: int64 HDF5 attributes and table columns.
@@ -53,8 +59,84 @@ DEM_KEYS = ("n_grains", "diameter_min", "diameter_max", "pressure", "force_toler
             "pressure_tolerance", "stress_ratio")
 
 
+#: Diameters are refused outside this range (lengths are squared and multiplied by the
+#: number of grains to size the cell: beyond it float64 overflows or underflows).
+DIAMETER_RANGE = (1e-100, 1e100)
+
+#: Largest number of values (mappings, lists and scalars, counted with repetition) of a
+#: config: a YAML alias bomb would otherwise take minutes and gigabytes to validate and to
+#: print in an error message; the shipped config has about 500.
+CONFIG_VALUES_MAX = 100_000
+
+#: Keys that must be integers wherever they appear in a scene (the schema's ``integer``
+#: also accepts 400.0). Dotted paths below ``scenes.<name>``.
+INTEGER_KEYS = ("n_grains", "theory.n_fabrics", "theory.n_loads", "theory.seed",
+                "theory.max_iterations", "fit.n_bootstrap", "fit.seed", "fit.min_samples",
+                "report.n_bootstrap", "report.seed", "figures.n_resample")
+
+#: Memory of one pack job (MB): the interpreter and numba (~300 MB) plus ~20 kB per grain,
+#: about twice the measured peak (180-310 MB at 17,000 grains; README, "On a cluster").
+PACK_MEMORY_BASE_MB = 300
+PACK_MEMORY_PER_GRAIN_MB = 1.0 / 50
+
+
 class ConfigError(ValueError):
     """A configuration value that cannot be run; the message names the key and the value."""
+
+
+def pack_memory_mb(n_grains: int) -> int:
+    """Memory request of one pack job for ``n_grains`` grains, in MB (the rule ``pack``'s
+    ``mem_mb`` and the check of ``n_grains`` against the machine)."""
+    return int(PACK_MEMORY_BASE_MB + n_grains * PACK_MEMORY_PER_GRAIN_MB)
+
+
+def machine_memory_mb() -> float:
+    """Physical memory of this machine in MB (inf where the OS does not say)."""
+    import os
+
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20
+    except (ValueError, OSError, AttributeError):
+        return math.inf
+
+
+def check_size(config, limit: int = CONFIG_VALUES_MAX) -> None:
+    """Refuse a config of more than ``limit`` values before it is validated (aliases are
+    counted once per use, as a validator and an error message would expand them)."""
+    count = 0
+    stack = [config]
+    while stack:
+        v = stack.pop()
+        count += 1
+        if count > limit:
+            raise ConfigError(f"the config holds more than {limit} values (YAML aliases "
+                              f"expanding?): refused before validation")
+        if isinstance(v, Mapping):
+            stack.extend(v.values())
+        elif isinstance(v, (list, tuple)):
+            stack.extend(v)
+
+
+def check_finite(obj, where: str = "") -> None:
+    """Refuse NaN and infinities anywhere in a config (the schema's bounds let NaN through:
+    every comparison with NaN is false). The message names the dotted key."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        raise ConfigError(f"{where or 'config'} = {obj!r}: every number must be finite")
+    if isinstance(obj, Mapping):
+        for k, v in obj.items():
+            check_finite(v, f"{where}.{k}" if where else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            check_finite(v, f"{where}[{i}]")
+
+
+def _get(scene: Mapping, dotted: str):
+    v = scene
+    for part in dotted.split("."):
+        if not isinstance(v, Mapping) or part not in v:
+            return None
+        v = v[part]
+    return v
 
 
 def precision_floor(n_grains: int, pressure: float, diameter_min: float, diameter_max: float,
@@ -103,14 +185,21 @@ def interior_estimate(n_grains: int, diameter_min: float, diameter_max: float,
 
 
 def check_name(kind: str, name) -> None:
-    """Refuse a scene or loading name that the wildcards of the output paths cannot match."""
+    """Refuse a scene or loading name that the wildcards of the output paths cannot match,
+    that starts with '.' (``.``, ``..`` or hidden: paths would leave ``results/`` or be
+    hidden) or that is reserved (:data:`RESERVED_NAMES`, compared ignoring case)."""
     if not isinstance(name, str) or re.fullmatch(NAME_PATTERN, name) is None:
         raise ConfigError(f"{kind} name {name!r} does not match {NAME_PATTERN} (letters, "
-                          f"digits, '_', '.', '-'): its output paths could not be built")
+                          f"digits, '_', '.', '-', not starting with '.'): its output paths "
+                          f"could not be built, or would leave results/ or be hidden")
+    if kind == "scene" and name.lower() in {r.lower() for r in RESERVED_NAMES}:
+        reserved = {r.lower(): why for r, why in RESERVED_NAMES.items()}[name.lower()]
+        raise ConfigError(f"scene name {name!r} is reserved: results/{name} is {reserved}; "
+                          f"choose another name")
 
 
 def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
-                loadings: Mapping | None = None) -> None:
+                loadings: Mapping | None = None, *, memory_mb: float | None = None) -> None:
     """Raise :class:`ConfigError` if ``scene`` cannot be run.
 
     Parameters
@@ -120,18 +209,35 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     dem : the top-level ``dem`` mapping (``dt_max``, ``max_steps``), optional.
     loadings : the top-level ``loadings`` mapping, optional; every name in
         ``scene['loadings']`` must be a key of it.
+    memory_mb : memory a pack job may use (default: this machine's, :func:`machine_memory_mb`).
     """
     def key(k):
         return f"scenes.{name}.{k}"
 
+    check_finite(scene, f"scenes.{name}")
+    for k in INTEGER_KEYS:
+        v = _get(scene, k)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
+            raise ConfigError(f"{key(k)} = {v!r}: must be an integer (write {v!r} without "
+                              f"a decimal point)" if isinstance(v, float) and v.is_integer()
+                              else f"{key(k)} = {v!r}: must be an integer")
     n = scene["n_grains"]
-    if not isinstance(n, int) or n < 2:
+    if n < 2:
         raise ConfigError(f"{key('n_grains')} = {n!r}: a packing needs at least 2 grains")
+    need_mb, have_mb = pack_memory_mb(n), (machine_memory_mb() if memory_mb is None
+                                           else memory_mb)
+    if need_mb > have_mb:
+        raise ConfigError(f"{key('n_grains')} = {n!r}: one pack job needs about "
+                          f"{need_mb:.3g} MB (edwards.config.pack_memory_mb), more than the "
+                          f"{have_mb:.3g} MB of this machine")
     dmin, dmax = scene["diameter_min"], scene["diameter_max"]
-    if not (dmin > 0 and math.isfinite(dmin)):
-        raise ConfigError(f"{key('diameter_min')} = {dmin!r}: diameters must be positive and finite")
-    if not (dmax > 0 and math.isfinite(dmax)):
-        raise ConfigError(f"{key('diameter_max')} = {dmax!r}: diameters must be positive and finite")
+    lo_d, hi_d = DIAMETER_RANGE
+    for k, d in (("diameter_min", dmin), ("diameter_max", dmax)):
+        if not (d > 0 and math.isfinite(d)):
+            raise ConfigError(f"{key(k)} = {d!r}: diameters must be positive and finite")
+        if not lo_d <= d <= hi_d:
+            raise ConfigError(f"{key(k)} = {d!r}: diameters must lie in [{lo_d:g}, {hi_d:g}] "
+                              f"(the cell size, from N x diameter^2, must stay a finite float64)")
     if dmin > dmax:
         raise ConfigError(f"{key('diameter_min')} = {dmin!r} is larger than "
                           f"{key('diameter_max')} = {dmax!r}")
@@ -168,10 +274,17 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     ptol = scene["pressure_tolerance"]
     if not (0 < ptol < 1):
         raise ConfigError(f"{key('pressure_tolerance')} = {ptol!r}: must lie in (0, 1)")
+    if ptol < floor:
+        raise ConfigError(
+            f"{key('pressure_tolerance')} = {ptol!r} is below the float64 precision floor "
+            f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} (the smallest wall move, "
+            f"1e-16 L, changes the overlaps by that fraction of pressure x diameter); raise "
+            f"pressure_tolerance to at least {floor:.1e}")
     bw = scene["boundary_width"]
     if not (bw >= 0 and math.isfinite(bw)):
         raise ConfigError(f"{key('boundary_width')} = {bw!r}: must be >= 0")
     _check_interior(key, scene)
+    _check_settings(key, scene)
     if dem is not None:
         dt = dem.get("dt_max", DT_MAX)
         if not (dt > 0) or dt >= DT_STABILITY_LIMIT:
@@ -183,6 +296,43 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
             if lname not in loadings:
                 raise ConfigError(f"{key('loadings')}: loading {lname!r} is not defined under "
                                   f"`loadings:` (defined: {sorted(loadings)})")
+
+
+def _check_settings(key, scene: Mapping) -> None:
+    """The theory, fit, figures and report keys, against the limits of the code that reads
+    them (:mod:`edwards.transport`'s minima and separation range, the seed range)."""
+    from .transport import MIN_FABRICS, MIN_LOADS
+    from .transport.fabric import MIN_SEPARATION_RANGE
+
+    for k in ("theory.seed", "fit.seed", "report.seed"):
+        v = _get(scene, k)
+        if v is not None and not 0 <= v <= SEED_MAX:
+            raise ConfigError(f"{key(k)} = {v!r}: seeds must lie in [0, 2**63 - 1] (numpy's "
+                              f"generators take them, HDF5 stores them as int64)")
+    th = scene.get("theory")
+    if th:
+        for k, least in (("n_fabrics", MIN_FABRICS), ("n_loads", MIN_LOADS),
+                         ("max_iterations", 1)):
+            if k in th and th[k] < least:
+                raise ConfigError(f"{key('theory.' + k)} = {th[k]!r}: the solver needs at "
+                                  f"least {least}")
+        lo, hi = MIN_SEPARATION_RANGE
+        sep = th.get("min_separation_deg")
+        if sep is not None and not lo <= sep < hi:
+            raise ConfigError(f"{key('theory.min_separation_deg')} = {sep!r}: the synthetic "
+                              f"fabric needs {lo:g} <= value < {hi:g} (four contacts "
+                              f"{hi:g} degrees apart fill the circle)")
+        for k in ("tolerance_l1", "tolerance_params"):
+            if k in th and not th[k] > 0:
+                raise ConfigError(f"{key('theory.' + k)} = {th[k]!r}: must be > 0")
+    fig = scene.get("figures") or {}
+    if "window_diameters" in fig and not fig["window_diameters"] > 0:
+        raise ConfigError(f"{key('figures.window_diameters')} = {fig['window_diameters']!r}: "
+                          f"must be > 0")
+    rep = scene.get("report") or {}
+    if "tolerance" in rep and not 0 < rep["tolerance"] <= 1:
+        raise ConfigError(f"{key('report.tolerance')} = {rep['tolerance']!r}: must lie in "
+                          f"(0, 1]")
 
 
 def _check_interior(key, scene: Mapping) -> None:
@@ -198,13 +348,16 @@ def _check_interior(key, scene: Mapping) -> None:
             f"boundary_width")
 
 
-def check_config(config: Mapping, *, ratios: bool = True) -> Mapping:
+def check_config(config: Mapping, *, ratios: bool = True,
+                 memory_mb: float | None = None) -> Mapping:
     """Check a schema-validated config before any job: names, every scene, reuse keys and
     (``ratios``) the loading ratios (:func:`check_loading_ratios`).
 
     Returns the mapping of the chosen scene (``config['scene']``). Raises
     :class:`ConfigError` naming the key and the value.
     """
+    check_size(config)
+    check_finite({k: v for k, v in config.items() if k != "scenes"})
     name = config["scene"]
     if name not in config["scenes"]:
         raise ConfigError(f"scene = {name!r} does not exist (defined: {sorted(config['scenes'])})")
@@ -212,7 +365,8 @@ def check_config(config: Mapping, *, ratios: bool = True) -> Mapping:
         check_name("loading", lname)
     for sname, scene in config["scenes"].items():
         check_name("scene", sname)
-        check_scene(sname, scene, config.get("dem"), config.get("loadings"))
+        check_scene(sname, scene, config.get("dem"), config.get("loadings"),
+                    memory_mb=memory_mb)
     for sname in config["scenes"]:
         check_reuse(sname, config["scenes"])
     if ratios:

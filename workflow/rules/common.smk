@@ -9,11 +9,13 @@ import sys
 from snakemake.utils import validate
 
 import edwards.tradeoff as _tradeoff
-from edwards.config import NAME_PATTERN, ConfigError, check_config, reuse_scene as _reuse
+from edwards.config import (NAME_PATTERN, ConfigError, check_config, check_size,
+                            pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
 
 sys.path.insert(0, os.path.join(workflow.basedir, "workflow", "rules"))
 import workflow_jobs as _jobs  # noqa: E402  (rule names and benchmark paths of the jobs)
 
+check_size(config)  # an alias bomb is refused before the validator expands it
 validate(config, schema="../schemas/config.schema.yaml")
 
 # --- the speed-accuracy study: generated scenes (rules in tradeoff.smk), added to
@@ -90,8 +92,8 @@ TARGET_HOOKS = []
 
 
 def pack_mem_mb(scene):
-    """Memory request of one packing job (MB)."""
-    return 300 + scene["n_grains"] // 50
+    """Memory request of one packing job (MB; edwards.config.pack_memory_mb)."""
+    return _pack_memory_mb(scene["n_grains"])
 
 
 def pack_runtime_min(scene):

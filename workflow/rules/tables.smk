@@ -67,5 +67,8 @@ rule dem_fits:
 
 
 TARGET_HOOKS.append(
-    lambda scene: [ensemble_file(scene), f"results/{scene}/tables/dem_fits.json"]
+    # the per-seed tables are outputs too (README): a deleted one is rebuilt by `all`
+    lambda scene: [ensemble_file(scene), f"results/{scene}/tables/dem_fits.json",
+                   *expand("results/{scene}/tables/seed{seed}.h5",
+                           scene=reuse_scene(scene, "tables"), seed=scene_seeds(scene))]
 )

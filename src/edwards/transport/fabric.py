@@ -11,6 +11,11 @@ from pathlib import Path
 import numpy as np
 
 
+#: Accepted ``min_separation_deg`` of :func:`synthetic_fabric`, [low, high): four contacts
+#: 90 degrees apart fill the circle (no room left to draw).
+MIN_SEPARATION_RANGE = (0.0, 90.0)
+
+
 def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator) -> np.ndarray:
     r"""Isotropic hard-core fabric: ``n`` quadruples of contact angles, shape (n, 4), radians.
 
@@ -24,8 +29,10 @@ def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator
     if n < 1:
         raise ValueError(f"n = {n} fabrics: need at least 1")
     d = np.deg2rad(float(min_separation_deg))
-    if not 0.0 <= min_separation_deg < 90.0:
-        raise ValueError(f"min_separation_deg = {min_separation_deg}: need 0 <= value < 90")
+    lo, hi = MIN_SEPARATION_RANGE
+    if not lo <= min_separation_deg < hi:
+        raise ValueError(f"min_separation_deg = {min_separation_deg}: need {lo:g} <= value "
+                         f"< {hi:g}")
     out = np.empty((0, 4))
     while out.shape[0] < n:
         m = 2 * (n - out.shape[0]) + 16
