@@ -9,6 +9,8 @@ import pytest
 from edwards import dem, tables, transport
 from edwards.packing_io import (ATTRS, FORMAT_VERSION, PackingFormatError, read_packing,
                                 write_packing)
+from edwards.h5io import write_dataset
+from h5edit import resealed
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +49,7 @@ def test_interrupted_write_leaves_no_file(tmp_path, packing, monkeypatch):
 def test_missing_field_is_named(tmp_path, packing, drop):
     path = tmp_path / "p.h5"
     write_packing(path, packing)
-    with h5py.File(path, "a") as f:
+    with resealed(path) as f:
         if drop.startswith("@"):
             del f.attrs[drop[1:]]
         else:
@@ -59,9 +61,9 @@ def test_missing_field_is_named(tmp_path, packing, drop):
 def test_wrong_shape_is_named(tmp_path, packing):
     path = tmp_path / "p.h5"
     write_packing(path, packing)
-    with h5py.File(path, "a") as f:
+    with resealed(path) as f:
         del f["radii"]
-        f["radii"] = np.ones(3)
+        write_dataset(f, "radii", np.ones(3), units="length", description="radii")
     with pytest.raises(PackingFormatError, match="'radii' has shape"):
         read_packing(path)
 
@@ -98,7 +100,7 @@ def test_bad_inputs_give_an_error_naming_the_file(tmp_path, packing, kind, damag
     elif damage == "garbage":
         path.write_bytes(b"\x00not an HDF5 file" * 64)
     elif damage == "old_version":
-        with h5py.File(path, "a") as f:
+        with resealed(path) as f:
             f.attrs["format_version"] = 0
     else:
         path.unlink()
@@ -115,7 +117,7 @@ def _written(tmp_path, packing, name="p.h5"):
 
 def test_bit_flipped_contact_ids_are_refused_by_the_reader_with_the_file_named(tmp_path, packing):
     path = _written(tmp_path, packing)
-    with h5py.File(path, "a") as f:
+    with resealed(path) as f:
         i = f["contacts/i"][()]
         i[0] = 600 + packing.n_grains          # a flipped bit: an id beyond the grains
         f["contacts/i"][...] = i
@@ -135,7 +137,7 @@ def test_report_and_fig2_read_packings_through_the_checks(tmp_path, packing):
     from edwards import figure_specs, report
 
     path = _written(tmp_path, packing)
-    with h5py.File(path, "a") as f:
+    with resealed(path) as f:
         f.attrs["format_version"] = 99
     with pytest.raises(PackingFormatError, match=r"p\.h5: format_version 99"):
         report.read_packing_attrs([path])

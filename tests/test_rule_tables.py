@@ -17,6 +17,7 @@ from edwards.loads import packing_tables
 from edwards.packing_io import write_packing
 from edwards.tables import read_attrs, read_tables
 from test_loads import make_packing
+from h5edit import resealed
 
 pytestmark = pytest.mark.slow
 
@@ -81,7 +82,7 @@ def test_grains_merge_and_fits_on_the_smoke_scene(workflow_dir):
 def test_bad_packing_file_fails_the_rule_naming_file_and_field(workflow_dir):
     wf = workflow_dir
     _packings(wf)
-    with h5py.File(wf / "results/smoke/packings/seed2.h5", "a") as f:
+    with resealed(wf / "results/smoke/packings/seed2.h5") as f:
         del f["contacts/angle"]
     proc = run_snakemake(wf, "results/smoke/tables/seed2.h5", *RULES, check=False)
     assert proc.returncode != 0

@@ -9,6 +9,7 @@ import pytest
 from edwards.loads import CONTACT_COLUMNS, GRAIN_COLUMNS, packing_tables
 from edwards.tables import TablesFormatError, merge_tables, read_attrs, read_tables, write_tables
 from test_loads import make_packing
+from h5edit import resealed
 
 
 def _write_seed(path, seed, width=2.0):
@@ -28,7 +29,7 @@ def test_round_trip_keeps_columns_dtypes_and_values(tmp_path):
             assert df[col].dtype == np.dtype(dt), col
             np.testing.assert_array_equal(df[col].to_numpy(), ref[col])
     a = read_attrs(path)
-    assert a["format_version"] == 1 and a["scene"] == "unit" and a["seeds"] == [3]
+    assert a["format_version"] == 2 and a["scene"] == "unit" and a["seeds"] == [3]
     assert a["sources"] == ["packings/seed3.h5"] and a["boundary_width"] == 2.0
     assert a["boundary_lengths"] == {"3": 2.4}
     assert "git_commit" in a and "versions" in a and '"seed": 3' in a["parameters"]
@@ -72,17 +73,17 @@ def test_merge_refuses_repeated_seeds_and_mixed_widths(tmp_path):
 def test_reader_refuses_other_versions_and_missing_columns(tmp_path):
     path = tmp_path / "seed1.h5"
     _write_seed(path, 1)
-    with h5py.File(path, "a") as f:
-        f.attrs["format_version"] = 2
-    with pytest.raises(TablesFormatError, match=r"seed1\.h5: format_version 2"):
+    with resealed(path) as f:
+        f.attrs["format_version"] = 1
+    with pytest.raises(TablesFormatError, match=r"seed1\.h5: format_version 1"):
         read_tables(path)
     _write_seed(path, 1)
-    with h5py.File(path, "a") as f:
+    with resealed(path) as f:
         del f["grains/s"]
-    with pytest.raises(TablesFormatError, match=r"seed1\.h5: column 'grains/s' is missing"):
+    with pytest.raises(TablesFormatError, match=r"seed1\.h5: dataset 'grains/s' is missing"):
         read_tables(path)
     _write_seed(path, 1)
-    with h5py.File(path, "a") as f:
+    with resealed(path) as f:
         del f.attrs["seeds"]
     with pytest.raises(TablesFormatError, match=r"seed1\.h5: attribute 'seeds' is missing"):
         read_tables(path)

@@ -8,6 +8,8 @@ import pytest
 from scipy import stats
 
 from edwards import transport as tr
+from edwards.h5io import write_dataset
+from h5edit import resealed
 
 DEG = np.pi / 180
 
@@ -460,28 +462,28 @@ def test_fits_carry_statuses_and_never_a_clamp_value(iso_solve, tmp_path):
 
 
 @pytest.mark.parametrize("damage,match", [
-    ("drop_dataset", "'P_s' is missing"),
+    ("drop_dataset", "'densities/P_s' is missing"),
     ("bad_shape", "'densities/P_t' has shape"),
     ("drop_fit", "fits@sigma_sd"),
     ("drop_attr", "attribute 'iterations' is missing"),
-    ("version", "format_version 1 is not the supported 2"),
+    ("version", "format_version 2 is not the supported 3"),
 ])
 def test_read_theory_checks_every_field_and_names_the_file(tmp_path, iso_solve, damage, match):
     import h5py
 
     path = tr.write_theory(iso_solve, tmp_path / "isotropic_full.h5")
-    with h5py.File(path, "a") as h5:
+    with resealed(path) as h5:
         if damage == "drop_dataset":
             del h5["densities/P_s"]
         elif damage == "bad_shape":
             del h5["densities/P_t"]
-            h5["densities/P_t"] = np.ones(7)
+            write_dataset(h5["densities"], "P_t", np.ones(7), units="1", description="P_t")
         elif damage == "drop_fit":
             del h5["fits"].attrs["sigma_sd"]
         elif damage == "drop_attr":
             del h5.attrs["iterations"]
         else:
-            h5.attrs["format_version"] = 1
+            h5.attrs["format_version"] = 2
     with pytest.raises(tr.TheoryFormatError, match=match) as exc:
         tr.read_theory(path)
     assert "isotropic_full.h5" in str(exc.value)
@@ -496,7 +498,7 @@ def test_read_fabric_goes_through_the_checked_tables_reader(tmp_path):
     path = tmp_path / "ensemble.h5"
     fab = write_fixture_ensemble(path, n_z4=60)
     assert tr.read_fabric(path).shape == fab.shape
-    with h5py.File(path, "a") as h5:
+    with resealed(path) as h5:
         h5.attrs["format_version"] = 99
     with pytest.raises(TablesFormatError, match="ensemble.h5: format_version 99"):
         tr.read_fabric(path)

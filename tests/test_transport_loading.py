@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from edwards import transport as tr
+from h5edit import resealed
 
 #: moderate size: a 60 deg hard-core fabric, 2,000 fabrics x 32 loads
 N_FABRICS, N_LOADS = 2000, 32
@@ -142,7 +143,7 @@ def test_loading_source_is_written_for_tables_and_absent_for_config(tmp_path):
            "n_dem_grains_z4": 20}
     tr.write_theory(dataclasses.replace(r, loading_source=src), tmp_path / "tables.h5")
     assert tr.read_theory(tmp_path / "tables.h5").loading_source == src
-    with h5py.File(tmp_path / "tables.h5", "a") as h5:
+    with resealed(tmp_path / "tables.h5") as h5:
         del h5.attrs["ratio_dem"]
     with pytest.raises(tr.TheoryFormatError, match="ratio_dem"):
         tr.read_theory(tmp_path / "tables.h5")

@@ -7,6 +7,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 
 - :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
 - :mod:`edwards.dem`           DEM engine (subpackage): seeded blocked packings of discs.
+- :mod:`edwards.h5io`          the one HDF5 dataset writer and checked reader (checksums, seals).
 - :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
 - :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
 - :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
@@ -33,7 +34,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 
 __version__ = "0.1.0"
 
-MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
+MODULES = ("config", "h5io", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
            "stats", "transport", "sensitivity", "claims", "results_io", "figures",
            "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "tradeoff",
            "tradeoff_figure", "distances", "atomic", "provenance")

@@ -6,6 +6,9 @@ without an exception. An exception, Ctrl-C or SIGKILL leaves no file under the f
 an exception also removes the temporary file (a SIGKILL can leave a hidden
 ``.<name>.<random>.tmp`` beside it, which no rule reads and the next write does not reuse).
 
+The temporary file is fsync'ed before the rename and the folder after it, so a crash of
+the machine cannot leave a complete name on incomplete content.
+
 Files are created with mode 0644 less the process umask, like any ``open(..., "w")``.
 
 .. code-block:: python
@@ -32,6 +35,15 @@ def _umask() -> int:
     return mask
 
 
+def _fsync(path: Path) -> None:
+    """Flush a file's (or a folder's) data to the disk."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it to ``path`` when the block succeeds.
@@ -48,7 +60,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())
+        _fsync(tmp)                 # the content on disk before the name points at it
         os.replace(tmp, path)
+        _fsync(path.parent)         # and the rename itself
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -1,6 +1,7 @@
 """The packing file: one blocked DEM packing in HDF5, written atomically, read with checks.
 
-Format version 1 (``attrs['format_version'] == 1``). Lengths in units where the smallest
+Format version 2 (``attrs['format_version'] == 2``; version 1 files, identical but without
+checksums and seal, are still read). Lengths in units where the smallest
 configured diameter is the configured ``diameter_min`` (1.0 in the paper); forces in units of
 the spring constant times length (k = 1); the cell is centred on the origin.
 
@@ -22,7 +23,9 @@ Datasets
 ``contacts/angle``   (M,)   float64   direction from the centre of i towards j (or towards
                                       the wall), radians in (-pi, pi]
 
-Every overlapping pair appears once (i < j). A contact counts toward Z only if its overlap
+Every dataset is chunked with the Fletcher-32 checksum filter and carries ``units`` and
+``description`` attributes; the root attribute ``digest_sha256`` seals the metadata
+(:mod:`edwards.h5io`). Every overlapping pair appears once (i < j). A contact counts toward Z only if its overlap
 exceeds ``contact_threshold``.
 
 Attributes
@@ -48,12 +51,38 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from . import h5io
 from .atomic import atomic_path
 
-FORMAT_VERSION = 1
+#: 2: every dataset Fletcher-32 checksummed with ``units`` and ``description``, the metadata
+#: sealed (:mod:`edwards.h5io`); version 1 files (same content, no checksums) are still read.
+FORMAT_VERSION = 2
+SUPPORTED_VERSIONS = (1, 2)
 
 DATASETS = ("positions", "radii", "walls", "residual_force", "z", "rattler")
 CONTACT_DATASETS = ("i", "j", "overlap", "force", "angle")
+#: (units, description) of every dataset; lengths in the units of the configured diameters,
+#: forces in units of k x length (k = 1).
+DATASET_DOCS = {
+    "positions": ("length", "grain centres x, y"),
+    "radii": ("length", "grain radii (diameter / 2)"),
+    "walls": ("length", "x_min, x_max, y_min, y_max of the hard walls"),
+    "residual_force": ("k length", "net force on each grain (contacts and walls), x, y"),
+    "z": ("", "counted contacts per grain, walls included; for a non-rattler only contacts "
+               "with non-rattlers"),
+    "rattler": ("", "fewer than 3 contacts after iterative removal"),
+    "contacts/i": ("", "first grain of the contact (row of positions)"),
+    "contacts/j": ("", "second grain (> i), or a wall: -1 x_min, -2 x_max, -3 y_min, "
+                       "-4 y_max"),
+    "contacts/overlap": ("length", "r_i + r_j - |x_i - x_j| (or r_i - distance to the wall)"),
+    "contacts/force": ("k length", "normal force magnitude k x overlap"),
+    "contacts/angle": ("rad", "direction from the centre of i towards j (or the wall), "
+                              "in (-pi, pi]"),
+}
+#: dtype kinds accepted on reading
+_KINDS = {"positions": "f", "radii": "f", "walls": "f", "residual_force": "f", "z": "iu",
+          "rattler": "b", "contacts/i": "iu", "contacts/j": "i", "contacts/overlap": "f",
+          "contacts/force": "f", "contacts/angle": "f"}
 ATTRS = ("format_version", "seed", "n_grains", "pressure_target", "pressure",
          "packing_fraction", "max_force_ratio", "force_tolerance", "pressure_tolerance",
          "fire_steps", "wall_seconds", "spring_constant", "protocol", "diameter_min",
@@ -99,14 +128,18 @@ def write_packing(path: str | Path, packing: Packing) -> None:
     """
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         for name in DATASETS:
-            f.create_dataset(name, data=getattr(packing, name))
+            h5io.write_dataset(f, name, getattr(packing, name), units=DATASET_DOCS[name][0],
+                               description=DATASET_DOCS[name][1])
         g = f.create_group("contacts")
         for name in CONTACT_DATASETS:
-            g.create_dataset(name, data=getattr(packing, f"contact_{name}"))
+            units, doc = DATASET_DOCS[f"contacts/{name}"]
+            h5io.write_dataset(g, name, getattr(packing, f"contact_{name}"), units=units,
+                               description=doc)
         f.attrs["format_version"] = FORMAT_VERSION
         for k, v in packing.attrs.items():
-            if k != "format_version":
+            if k not in ("format_version", h5io.DIGEST_ATTR):
                 f.attrs[k] = v
+        h5io.seal(f)
 
 
 def read_packing(path: str | Path) -> Packing:
@@ -117,47 +150,29 @@ def read_packing(path: str | Path) -> Packing:
     :class:`PackingFormatError` naming the file and the first missing or bad field.
     """
     path = Path(path)
-    if not path.exists():
-        raise PackingFormatError(f"{path}: no such packing file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise PackingFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
-    try:
-        with f:
+    with h5io.reading(path, PackingFormatError):
+        with h5io.open_file(path, PackingFormatError, "packing") as f:
             attrs, data = _read_fields(path, f)
-    except OSError as exc:
-        raise PackingFormatError(f"{path}: truncated or corrupted ({exc})") from exc
-    _check_shapes(path, attrs, data)
-    packing = Packing(attrs=attrs, **data)
-    check_contacts(packing, str(path))
+        _check_shapes(path, attrs, data)
+        packing = Packing(attrs=attrs, **data)
+        check_contacts(packing, str(path))
     return packing
 
 
 def _read_fields(path: Path, f: h5py.File) -> tuple[dict, dict]:
     """Attributes and datasets of an open packing file, version and presence checked."""
-    version = f.attrs.get("format_version")
-    if version is None:
-        raise PackingFormatError(f"{path}: attribute 'format_version' is missing")
-    if int(version) != FORMAT_VERSION:
-        raise PackingFormatError(
-            f"{path}: format_version {int(version)} is not the supported {FORMAT_VERSION}; "
-            f"regenerate it with this version of the package")
+    version = h5io.format_version(f, path, PackingFormatError, SUPPORTED_VERSIONS)
+    checked = version >= 2      # version 1 predates checksums and the seal
+    if checked:
+        h5io.check_seal(f, path, PackingFormatError)
     for name in ATTRS:
         if name not in f.attrs:
             raise PackingFormatError(f"{path}: attribute {name!r} is missing")
     data = {}
-    try:
-        for name in DATASETS:
-            if name not in f:
-                raise PackingFormatError(f"{path}: dataset {name!r} is missing")
-            data[name] = f[name][()]
-        for name in CONTACT_DATASETS:
-            if f"contacts/{name}" not in f:
-                raise PackingFormatError(f"{path}: dataset 'contacts/{name}' is missing")
-            data[f"contact_{name}"] = f[f"contacts/{name}"][()]
-    except (OSError, KeyError) as exc:
-        raise PackingFormatError(f"{path}: truncated or corrupted ({exc})") from exc
+    for name in (*DATASETS, *(f"contacts/{c}" for c in CONTACT_DATASETS)):
+        key = name.replace("contacts/", "contact_")
+        data[key] = h5io.read_dataset(f, name, path=path, error=PackingFormatError,
+                                      kind=_KINDS[name], checksum=checked)
     attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     return attrs, data
 

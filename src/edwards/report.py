@@ -352,5 +352,8 @@ from .report_md import MODE_NAMES, render_markdown  # noqa: E402,F401  (the repo
 
 
 def write_json(obj: Mapping, path: str | Path) -> None:
-    """Write ``obj`` as JSON (no NaN allowed), creating the folder."""
-    atomic.write_json(path, obj)
+    """Write ``obj`` as JSON (no NaN allowed) with its digest, creating the folder
+    (:func:`edwards.results_io.write_result_json`)."""
+    from .results_io import write_result_json
+
+    write_result_json(path, obj)

@@ -2,8 +2,9 @@
 
 Every consumer (figures, report, speed-accuracy table) reads these files through
 :func:`read_dem_fits` and :func:`read_fit_parameters`, which refuse a missing, truncated or
-non-JSON file, a top-level value that is not an object, and a missing or mistyped required
-field, with :class:`ResultsFormatError` naming the file and the field. HDF5 files have their
+non-JSON file, a top-level value that is not an object, a version that is not the supported
+integer, content that does not match its ``digest_sha256`` (written by
+:func:`write_result_json`), and a missing or mistyped required field, with :class:`ResultsFormatError` naming the file and the field. HDF5 files have their
 own readers (:func:`edwards.packing_io.read_packing`, :func:`edwards.tables.read_tables`,
 :func:`edwards.transport.read_theory`).
 """
@@ -30,8 +31,52 @@ FIT_PARAMETERS_FIELDS = {"schema_version": int, "scene": str, "scene_parameters"
                          "timings": dict, "provenance": dict}
 
 
+#: Field of every JSON result holding the SHA-256 of the rest (:func:`json_digest`).
+DIGEST_FIELD = "digest_sha256"
+
+
 class ResultsFormatError(ValueError):
     """A JSON result file that is missing, truncated or lacks a field; names file and field."""
+
+
+def json_digest(obj: Mapping) -> str:
+    """SHA-256 (hex) of ``obj`` without its :data:`DIGEST_FIELD`, as canonical JSON (sorted
+    keys, no spaces)."""
+    import hashlib
+
+    body = {k: v for k, v in obj.items() if k != DIGEST_FIELD}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def write_result_json(path: str | Path, obj: Mapping) -> Path:
+    """Write ``obj`` atomically as JSON with its digest (:data:`DIGEST_FIELD`), computed on the
+    object as a reader will parse it (keys as strings)."""
+    from .atomic import write_json
+
+    parsed = json.loads(json.dumps(dict(obj), allow_nan=False))
+    parsed.pop(DIGEST_FIELD, None)
+    parsed[DIGEST_FIELD] = json_digest(parsed)
+    return write_json(path, parsed)
+
+
+def _check_digest(path: Path, obj: Mapping) -> None:
+    if DIGEST_FIELD not in obj:
+        raise ResultsFormatError(f"{path}: field '{DIGEST_FIELD}' is missing (not written by "
+                                 f"this package, or by an older version); rebuild it")
+    if obj[DIGEST_FIELD] != json_digest(obj):
+        raise ResultsFormatError(f"{path}: content does not match '{DIGEST_FIELD}' (edited or "
+                                 f"corrupted after writing); rebuild it")
+
+
+def _check_version(path: Path, obj: Mapping, field: str, supported: int, hint: str) -> None:
+    v = obj.get(field)
+    if v is None:
+        raise ResultsFormatError(f"{path}: field '{field}' is missing")
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ResultsFormatError(f"{path}: field '{field}' = {v!r:.40} is not an integer")
+    if v != supported:
+        raise ResultsFormatError(f"{path}: {field} {v} is not the supported {supported}; {hint}")
 
 
 def read_json_object(path: str | Path, what: str) -> dict:
@@ -67,6 +112,10 @@ def read_dem_fits(path: str | Path) -> dict:
     features of :data:`PF_FIELDS`."""
     path = Path(path)
     obj = read_json_object(path, "DEM fits")
+    from .stats import FORMAT_VERSION
+
+    _check_version(path, obj, "format_version", FORMAT_VERSION, "rerun the dem_fits rule")
+    _check_digest(path, obj)
     _require(path, obj, DEM_FITS_FIELDS)
     for q in ("sigma", "beta"):
         if "all" not in obj[q]:
@@ -90,8 +139,7 @@ def read_fit_parameters(path: str | Path) -> dict:
 
     path = Path(path)
     obj = read_json_object(path, "fit parameters")
+    _check_version(path, obj, "schema_version", SCHEMA_VERSION, "rebuild the report")
+    _check_digest(path, obj)
     _require(path, obj, FIT_PARAMETERS_FIELDS)
-    if obj["schema_version"] != SCHEMA_VERSION:
-        raise ResultsFormatError(f"{path}: schema_version {obj['schema_version']} is not the "
-                                 f"supported {SCHEMA_VERSION}; rebuild the report")
     return obj

@@ -1,6 +1,6 @@
 """Grain and contact tables in HDF5: per-seed files, the merged ensemble, pandas readers.
 
-Format version 1. Files ``results/<scene>/tables/seed<seed>.h5`` (one packing) and
+Format version 2. Files ``results/<scene>/tables/seed<seed>.h5`` (one packing) and
 ``results/<scene>/tables/ensemble.h5`` (all seeds of a scene) share one layout:
 
 Groups ``grains`` and ``contacts``, one 1-D dataset per column (columns and dtypes in
@@ -13,7 +13,11 @@ Groups ``grains`` and ``contacts``, one 1-D dataset per column (columns and dtyp
   -4 y_max), force, angle (radians in (-pi, pi], from the grain's centre), f_x, f_y
   (float64), unique (bool; see :mod:`edwards.loads`).
 
-Root attributes: ``format_version`` (1), ``scene``, ``seeds`` (int64 array), ``sources``
+Every column is chunked with the Fletcher-32 checksum filter and carries ``units`` and
+``description`` (:data:`COLUMN_DOCS`); the root attribute ``digest_sha256`` seals the
+metadata (:mod:`edwards.h5io`).
+
+Root attributes: ``format_version`` (2), ``scene``, ``seeds`` (int64 array), ``sources``
 (JSON list of input file names), ``boundary_width`` (mean diameters), ``boundary_lengths``
 (JSON {seed: width in length units}), and provenance (``package_version``, ``versions``,
 ``git_commit``, ``parameters``) from :func:`edwards.provenance.h5_attrs`.
@@ -29,12 +33,44 @@ import h5py
 import numpy as np
 import pandas as pd
 
+from . import h5io
 from .atomic import atomic_path
 from .loads import CONTACT_COLUMNS, GRAIN_COLUMNS
 from .provenance import h5_attrs
 
-FORMAT_VERSION = 1
+#: 2: every column Fletcher-32 checksummed with ``units`` and ``description``, the metadata
+#: sealed (:mod:`edwards.h5io`).
+FORMAT_VERSION = 2
 TABLES = {"grains": GRAIN_COLUMNS, "contacts": CONTACT_COLUMNS}
+#: (units, description) of every column (lengths in the units of the configured diameters,
+#: forces in units of k x length).
+COLUMN_DOCS = {
+    "grains": {
+        "seed": ("", "seed of the packing"),
+        "grain": ("", "grain index in the packing file"),
+        "x": ("length", "centre x"), "y": ("length", "centre y"),
+        "diameter": ("length", "diameter"),
+        "z": ("", "counted contacts (walls included; for a non-rattler only non-rattlers)"),
+        "rattler": ("", "rattler flag"),
+        "w_x": ("k length", "Cartesian load (1/2) sum f |cos theta| over the grain's rows "
+                            "(eq. 1)"),
+        "w_y": ("k length", "Cartesian load (1/2) sum f |sin theta| over the grain's rows "
+                            "(eq. 1)"),
+        "t": ("k length", "hydrostatic load w_x + w_y"),
+        "s": ("1", "shear ratio (w_x - w_y) / (w_x + w_y)"),
+        "residual_force": ("k length", "magnitude of the net force on the grain"),
+    },
+    "contacts": {
+        "seed": ("", "seed of the packing"),
+        "grain": ("", "grain index in the packing file"),
+        "other": ("", "the other grain, or a wall: -1 x_min, -2 x_max, -3 y_min, -4 y_max"),
+        "force": ("k length", "normal force magnitude"),
+        "angle": ("rad", "direction from the grain's centre towards the contact, (-pi, pi]"),
+        "f_x": ("k length", "force x |cos(angle)|"),
+        "f_y": ("k length", "force x |sin(angle)|"),
+        "unique": ("", "first of the two rows of a grain-grain contact (see edwards.loads)"),
+    },
+}
 ATTRS = ("format_version", "scene", "seeds", "sources", "boundary_width")
 
 
@@ -70,7 +106,8 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
                     raise ValueError(f"{path}: column {gname}/{col} has shape {arr.shape}, "
                                      f"expected ({n},)")
                 n = arr.shape[0]
-                g.create_dataset(col, data=arr)
+                units, doc = COLUMN_DOCS[gname][col]
+                h5io.write_dataset(g, col, arr, units=units, description=doc)
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["scene"] = str(scene)
         f.attrs["seeds"] = np.asarray(list(seeds), dtype=np.int64)
@@ -79,39 +116,36 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
         f.attrs["boundary_lengths"] = json.dumps(
             {str(k): float(v) for k, v in (boundary_lengths or {}).items()}, sort_keys=True)
         h5_attrs(f, params)
+        h5io.seal(f)
 
 
 def read_attrs(path: str | Path) -> dict:
     """Root attributes of a tables file, checked; ``seeds`` as a list of int, ``sources`` decoded."""
     path = Path(path)
-    with _open(path) as f:
+    with h5io.reading(path, TablesFormatError), _open(path) as f:
         return _attrs(path, f)
 
 
 def _open(path: Path) -> h5py.File:
-    if not path.exists():
-        raise TablesFormatError(f"{path}: no such tables file")
-    try:
-        return h5py.File(path, "r")
-    except OSError as exc:
-        raise TablesFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
+    return h5io.open_file(path, TablesFormatError, "tables")
 
 
 def _attrs(path: Path, f: h5py.File) -> dict:
-    version = f.attrs.get("format_version")
-    if version is None:
-        raise TablesFormatError(f"{path}: attribute 'format_version' is missing")
-    if int(version) != FORMAT_VERSION:
-        raise TablesFormatError(f"{path}: format_version {int(version)} is not the supported "
-                                f"{FORMAT_VERSION}; rebuild the tables with this package")
+    h5io.format_version(f, path, TablesFormatError, FORMAT_VERSION,
+                        "rebuild the tables with this package")
+    h5io.check_seal(f, path, TablesFormatError)
     for name in ATTRS:
         if name not in f.attrs:
             raise TablesFormatError(f"{path}: attribute {name!r} is missing")
     out = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     out["seeds"] = [int(s) for s in np.atleast_1d(out["seeds"])]
-    out["sources"] = json.loads(out["sources"])
-    out["boundary_width"] = float(out["boundary_width"])
-    out["boundary_lengths"] = json.loads(out.get("boundary_lengths", "{}"))
+    try:
+        out["sources"] = json.loads(out["sources"])
+        out["boundary_width"] = float(out["boundary_width"])
+        out["boundary_lengths"] = json.loads(out.get("boundary_lengths", "{}"))
+    except (TypeError, ValueError) as exc:
+        raise TablesFormatError(f"{path}: attribute 'sources', 'boundary_width' or "
+                                f"'boundary_lengths' unreadable ({exc})") from exc
     return out
 
 
@@ -122,23 +156,15 @@ def read_tables(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     file and the offending attribute, group or column.
     """
     path = Path(path)
-    with _open(path) as f:
+    with h5io.reading(path, TablesFormatError), _open(path) as f:
         _attrs(path, f)
         frames = []
         for gname, cols in TABLES.items():
-            if gname not in f:
-                raise TablesFormatError(f"{path}: group {gname!r} is missing")
             data, n = {}, None
             for col, dt in cols.items():
-                if col not in f[gname]:
-                    raise TablesFormatError(f"{path}: column '{gname}/{col}' is missing")
-                arr = f[gname][col][()]
-                if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
-                    raise TablesFormatError(f"{path}: column '{gname}/{col}' has shape "
-                                            f"{arr.shape}, expected ({n},)")
-                if np.dtype(dt).kind != arr.dtype.kind:
-                    raise TablesFormatError(f"{path}: column '{gname}/{col}' has dtype "
-                                            f"{arr.dtype}, expected {np.dtype(dt)}")
+                arr = h5io.read_dataset(f, f"{gname}/{col}", path=path,
+                                        error=TablesFormatError, kind=np.dtype(dt).kind,
+                                        shape=(n,))
                 n = arr.shape[0]
                 data[col] = arr.astype(dt, copy=False)
             frames.append(pd.DataFrame(data, columns=list(cols)))
@@ -149,7 +175,7 @@ def merge_tables(paths: Sequence[str | Path], out: str | Path, *, scene: str,
                  params: dict | None = None) -> dict:
     """Concatenate per-seed tables files into the ensemble file ``out``; return its attributes.
 
-    Every input must be format version 1 with the same ``boundary_width``; seeds must not
+    Every input must be of this format version with the same ``boundary_width``; seeds must not
     repeat. Rows keep their per-seed order, seeds in the order of ``paths``.
     """
     if not paths:

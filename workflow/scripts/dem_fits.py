@@ -3,7 +3,7 @@
 import logging
 from pathlib import Path
 
-from edwards.atomic import write_json
+from edwards.results_io import write_result_json
 from edwards.provenance import git_commit, versions
 from edwards.stats import dem_summary
 from edwards.tables import read_attrs, read_tables
@@ -23,7 +23,7 @@ try:
     summary["boundary_width"] = read_attrs(src)["boundary_width"]
     summary["provenance"] = {"versions": versions(), "git_commit": git_commit(),
                              "parameters": fit}
-    write_json(out, summary)
+    write_result_json(out, summary)
     for q in ("sigma", "beta"):
         for k, e in summary[q].items():
             log.info("%s[%s] = %s %s (%s; paper %s)", q, k, e["value"], e["ci95"], e["status"],

@@ -96,7 +96,7 @@ fitted (at bound)". ``lsq_log`` is the estimator compared with the paper's
 :math:`\beta = 5` (:data:`BETA_PAPER_ESTIMATOR`; the paper judged its fits on semilogarithmic
 plots).
 
-File layout of ``results/<scene>/theory/<loading>_<mode>.h5`` (format version 2)
+File layout of ``results/<scene>/theory/<loading>_<mode>.h5`` (format version 3)
 --------------------------------------------------------------------------------
 Root attributes: ``format_version``, ``loading``, ``ratio_target``, ``ratio_achieved``,
 (for a target measured on the DEM tables also :data:`SOURCE_ATTRS`: ``ratio_source`` =

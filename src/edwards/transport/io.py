@@ -12,7 +12,9 @@ from .fitting import BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_ESTIMATORS
 from .solver import HISTORY_NAMES, TransportResult
 
 #: 2: fits/ holds every estimator of edwards.fits (sigma mle, lsq, sd) with a status each.
-FORMAT_VERSION = 2
+#: 3: every dataset Fletcher-32 checksummed with ``units``, ``description`` (densities also
+#: ``bin_edges``, the paths of their coordinates), the metadata sealed (:mod:`edwards.h5io`).
+FORMAT_VERSION = 3
 
 _ARRAYS = {"grids": ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges"),
            "densities": ("P_ftheta", "P_f", "P_x", "P_s", "P_t")}
@@ -27,6 +29,31 @@ _SCALARS = ("loading", "mode", "ratio_target", "ratio_achieved", "lambda_x", "la
 #: the DEM's <w_x>/<w_y> over the interior non-rattler grains (all Z) and over its Z = 4 ones,
 #: and the two population sizes.
 SOURCE_ATTRS = ("ratio_source", "ratio_dem", "ratio_dem_z4", "n_dem_grains", "n_dem_grains_z4")
+#: (units, description) of the datasets; forces in units of the mean contact force <f>.
+DATASET_DOCS = {
+    "grids/f_edges": ("<f>", "bin edges of f/<f>"),
+    "grids/phi_edges": ("rad", "bin edges of the folded contact angle in [0, pi/2]"),
+    "grids/fx_edges": ("<f>", "bin edges of f_x/<f>"),
+    "grids/s_edges": ("1", "bin edges of the shear ratio s in [-1, 1]"),
+    "grids/t_edges": ("<t>", "bin edges of t/<t>"),
+    "densities/P_ftheta": ("1/(<f> rad)", "joint density of f/<f> and the full angle theta"),
+    "densities/P_f": ("1/<f>", "contact-force density per unit f/<f>"),
+    "densities/P_x": ("1/<f>", "density of f_x/<f> per unit"),
+    "densities/P_s": ("1", "density of the shear ratio s"),
+    "densities/P_t": ("1/<t>", "density of the hydrostatic load t/<t>"),
+}
+#: (units, description) of the per-iteration history (iteration 0 = the start).
+HISTORY_DOCS = {
+    "l1": ("1", "L1 change of P_ftheta's masses per iteration (NaN at the start)"),
+    "sigma": ("1", "sigma (mle) of P_s per iteration"),
+    "beta_mle": ("1", "beta (mle) of P_t per iteration"),
+    "beta_moments": ("1", "beta (moments) of P_t per iteration"),
+    "ratio": ("1", "achieved <w_x>/<w_y> per iteration"),
+    "lambda_x": ("1/<f>", "Lagrange multiplier of w_x per iteration"),
+    "lambda_y": ("1/<f>", "Lagrange multiplier of w_y per iteration"),
+    "mean_ess": ("1", "mean per-fabric effective sample size per iteration"),
+    "mean_force": ("<f>", "the ensemble's mean contact force per iteration"),
+}
 
 
 class TheoryFormatError(ValueError):
@@ -43,6 +70,7 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
     parameters (e.g. the scene's theory config)."""
     import h5py
 
+    from .. import h5io
     from ..atomic import atomic_path
     from ..provenance import h5_attrs
 
@@ -60,7 +88,11 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
         for grp, names in _ARRAYS.items():
             gr = h5.create_group(grp)
             for n in names:
-                gr.create_dataset(n, data=getattr(result, n))
+                units, doc = DATASET_DOCS[f"{grp}/{n}"]
+                extra = ({"bin_edges": json.dumps([f"grids/{e}" for e in _SHAPES[n]])}
+                         if n in _SHAPES else {})
+                h5io.write_dataset(gr, n, getattr(result, n), units=units, description=doc,
+                                   **extra)
         fits = h5.create_group("fits")
         for q, d in (("sigma", result.sigma), ("beta", result.beta)):
             for k, v in d.items():
@@ -69,11 +101,14 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
                                                            if np.isfinite(v) else "not fitted")
         hg = h5.create_group("history")
         for k, v in result.history.items():
-            hg.create_dataset(k, data=v)
+            units, doc = HISTORY_DOCS.get(k, ("1", f"{k} per iteration"))
+            h5io.write_dataset(hg, k, np.asarray(v, dtype=np.float64), units=units,
+                               description=doc)
         params = dict(result.params)
         if extra_params:
             params.update(extra_params)
         h5_attrs(h5, params)
+        h5io.seal(h5)
     return path
 
 
@@ -89,11 +124,14 @@ def _need(path, h5, name):
 
 
 def _read_arrays(path, h5) -> dict:
+    from .. import h5io
+
     kw = {}
     for grp, names in _ARRAYS.items():
-        g = _need(path, h5, grp)
         for n in names:
-            kw[n] = np.asarray(_need(path, g, n)[()], dtype=np.float64)
+            kw[n] = np.asarray(h5io.read_dataset(h5, f"{grp}/{n}", path=path,
+                                                 error=TheoryFormatError, kind="f"),
+                               dtype=np.float64)
             if not np.all(np.isfinite(kw[n])):
                 raise TheoryFormatError(f"{path}: '{grp}/{n}' holds non-finite values")
     for n, grids in _SHAPES.items():
@@ -114,19 +152,12 @@ def read_theory(path) -> TransportResult:
     (truncated, corrupted), of another format version, or lacks an attribute, a dataset or a
     fit, or holds a density whose shape does not match its grid.
     """
-    import h5py
+    from .. import h5io
 
-    if not Path(path).exists():
-        raise TheoryFormatError(f"{path}: no such theory file")
-    try:
-        h5 = h5py.File(path, "r")
-    except OSError as exc:
-        raise TheoryFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
-    with h5:
-        fv = int(h5.attrs.get("format_version", -1))
-        if fv != FORMAT_VERSION:
-            raise TheoryFormatError(f"{path}: format_version {fv} is not the supported "
-                                    f"{FORMAT_VERSION}; rerun the theory rule")
+    with h5io.reading(path, TheoryFormatError), \
+            h5io.open_file(path, TheoryFormatError, "theory") as h5:
+        h5io.format_version(h5, path, TheoryFormatError, FORMAT_VERSION, "rerun the theory rule")
+        h5io.check_seal(h5, path, TheoryFormatError)
         kw = {}
         for k in _SCALARS:
             if k not in h5.attrs:
@@ -152,6 +183,12 @@ def read_theory(path) -> TransportResult:
         missing = [k for k in HISTORY_NAMES if k not in hist]
         if missing:
             raise TheoryFormatError(f"{path}: history dataset(s) {missing} missing")
-        kw["history"] = {k: hist[k][()] for k in hist}
-        kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
+        kw["history"] = {k: h5io.read_dataset(h5, f"history/{k}", path=path,
+                                              error=TheoryFormatError, kind="f", ndim=1)
+                         for k in hist}
+        try:
+            kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
+        except (TypeError, ValueError) as exc:
+            raise TheoryFormatError(f"{path}: attribute 'parameters' is not JSON ({exc})") \
+                from exc
     return TransportResult(**kw)
