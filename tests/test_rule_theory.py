@@ -15,6 +15,21 @@ from edwards.tables import write_tables
 pytestmark = pytest.mark.slow
 
 
+def smoke_tables_params() -> dict:
+    """The parameters the smoke scene's ensemble tables record (what the theory rule expects:
+    edwards.provenance.tables_expectation of the shipped config)."""
+    import yaml
+    from snakemake.utils import validate
+
+    from conftest import ROOT
+    from edwards.provenance import tables_expectation
+
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
+    exp = tables_expectation(cfg["scenes"]["smoke"], cfg["dem"])
+    return {"scene": "smoke", "packing": exp["packing"], "boundary_width": exp["boundary_width"]}
+
+
 def write_fixture_ensemble(path, n_z4=2500, seed=5, w_x=(1.0, 1.0, 1.0)):
     """An ensemble.h5 in the tables format: Z = 4 grains (60 deg hard-core fabric), plus Z = 3
     grains and Z = 4 rattlers that the fabric must leave out. ``w_x``: the loads w_x of the
@@ -45,7 +60,7 @@ def write_fixture_ensemble(path, n_z4=2500, seed=5, w_x=(1.0, 1.0, 1.0)):
                 "angle": ca, "f_x": np.cos(ca), "f_y": np.sin(ca), "unique": np.ones(m, bool)}
     path.parent.mkdir(parents=True, exist_ok=True)
     write_tables(path, grains, contacts, scene="smoke", seeds=[1, 2], sources=[],
-                 boundary_width=4.0)
+                 boundary_width=4.0, params=smoke_tables_params())
     return fab4
 
 
@@ -160,3 +175,23 @@ def test_rule_theory_refuses_a_tables_ratio_outside_the_attainable_range(workflo
     log = (workflow_dir / "logs/smoke/theory/dem_full.log").read_text()
     assert "ratio from the tables" in log and "not attainable" in log and "40" in log
     assert not (workflow_dir / "results/smoke/theory/dem_full.h5").exists()
+
+
+def test_rule_theory_refuses_tables_of_another_config(workflow_dir):
+    """An ensemble whose recorded packings differ from the scene's (here n_grains) is refused
+    before solving, with the file and the key named."""
+    path = workflow_dir / "results/smoke/tables/ensemble.h5"
+    write_fixture_ensemble(path)
+    from edwards.tables import read_tables
+    grains, contacts = read_tables(path)
+    params = smoke_tables_params()
+    params["packing"]["n_grains"] = 400
+    write_tables(path, grains, contacts, scene="smoke", seeds=[1, 2], sources=[],
+                 boundary_width=4.0, params=params)
+    proc = run_snakemake(workflow_dir, "results/smoke/theory/isotropic_full.h5",
+                         "--allowed-rules", "theory", "--config", "scene=smoke", check=False)
+    assert proc.returncode != 0
+    log = (workflow_dir / "logs/smoke/theory/isotropic_full.log").read_text()
+    assert ("results/smoke/tables/ensemble.h5: made with packing.n_grains = 400, but this "
+            "run expects 600" in log and "another config" in log), log
+    assert not (workflow_dir / "results/smoke/theory/isotropic_full.h5").exists()

@@ -2,6 +2,9 @@
 # (boundary layer, Cartesian loads of eq. 1, Z populations; see edwards.loads, edwards.tables,
 # edwards.stats).
 
+import edwards.provenance as _prov
+
+
 rule grains:
     input:
         lambda w: f"results/{reuse_scene(w.scene, 'packings')}/packings/seed{w.seed}.h5",
@@ -13,6 +16,8 @@ rule grains:
         "benchmarks/{scene}/grains/seed{seed}.tsv"
     params:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
+        # what the packing must record (refused otherwise: a file of another config)
+        packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
     threads: 1
     conda:
         "../../environment.yml"
@@ -33,6 +38,9 @@ rule merge:
         "logs/{scene}/merge/ensemble.log",
     benchmark:
         "benchmarks/{scene}/merge/ensemble.tsv"
+    params:
+        packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
+        boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
     threads: 1
     conda:
         "../../environment.yml"
@@ -54,6 +62,7 @@ rule dem_fits:
         "benchmarks/{scene}/dem_fits/dem_fits.tsv"
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
+        tables=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
     threads: 1
     conda:
         "../../environment.yml"

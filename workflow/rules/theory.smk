@@ -19,6 +19,7 @@ rule theory:
         theory=lambda w: scene_cfg(w.scene)["theory"],
         loading=lambda w: config["loadings"][w.loading],
         scene_loadings=lambda w: scene_cfg(w.scene)["loadings"],
+        tables=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
     threads: 1
     conda:
         "../../environment.yml"

@@ -4,7 +4,7 @@ import logging
 from pathlib import Path
 
 from edwards.results_io import write_result_json
-from edwards.provenance import git_commit, versions
+from edwards.provenance import check_tables, git_commit, versions
 from edwards.stats import dem_summary
 from edwards.tables import read_attrs, read_tables
 
@@ -15,6 +15,7 @@ log = logging.getLogger("dem_fits")
 try:
     src, out = snakemake.input[0], Path(snakemake.output[0])
     fit = dict(snakemake.params.fit)
+    check_tables(src, dict(snakemake.params.tables))   # made from this config's packings
     grains, contacts = read_tables(src)
     summary = dem_summary(grains, contacts, n_bootstrap=int(fit.get("n_bootstrap", 1000)),
                           seed=int(fit.get("seed", 0)), min_samples=int(fit.get("min_samples", 20)))

@@ -5,6 +5,7 @@ from pathlib import Path
 
 from edwards.loads import boundary_length, packing_tables
 from edwards.packing_io import PackingFormatError, read_packing
+from edwards.provenance import check_parameters, recorded_parameters
 from edwards.tables import write_tables
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.INFO,
@@ -19,12 +20,16 @@ try:
     if int(packing.attrs["seed"]) != seed:
         raise PackingFormatError(f"{src}: attribute 'seed' = {packing.attrs['seed']} but the "
                                  f"file name says seed {seed}")
+    made = recorded_parameters(packing.attrs, src)
+    expected = dict(snakemake.params.packing)
+    check_parameters(src, made, expected)
     grains, contacts = packing_tables(packing, width, source=src)
     length = boundary_length(packing.radii, width)
     write_tables(snakemake.output[0], grains, contacts, scene=scene, seeds=[seed],
                  sources=[Path(src).as_posix()], boundary_width=width,
                  boundary_lengths={seed: length},
-                 params={"scene": scene, "seed": seed, "boundary_width": width})
+                 params={"scene": scene, "seed": seed, "boundary_width": width,
+                         "packing": {k: made[k] for k in expected}})
     log.info("%s: kept %d of %d grains (layer %.4g = %g mean diameters), %d contact rows, "
              "%d rattlers kept", src, len(grains["grain"]), packing.n_grains, length, width,
              len(contacts["grain"]), int(grains["rattler"].sum()))

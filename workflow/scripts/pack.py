@@ -13,13 +13,8 @@ log = logging.getLogger("pack")
 scene = snakemake.params.scene
 dem_cfg = snakemake.params.dem
 seed = int(snakemake.wildcards.seed)
-params = dict(scene=snakemake.wildcards.scene, seed=seed, n_grains=scene["n_grains"],
-              diameter_min=scene["diameter_min"], diameter_max=scene["diameter_max"],
-              pressure=scene["pressure"], force_tolerance=scene["force_tolerance"],
-              pressure_tolerance=scene["pressure_tolerance"], dt_max=dem_cfg["dt_max"],
-              max_steps=dem_cfg["max_steps"])
-if scene.get("stress_ratio", 1.0) != 1.0:   # recorded only when biaxial: isotropic packings
-    params["stress_ratio"] = scene["stress_ratio"]    # keep the parameters they always had
+params = dict(scene=snakemake.wildcards.scene, seed=seed,
+              **provenance.packing_parameters(scene, dem_cfg))
 log.info("pack %s", json.dumps(params, sort_keys=True))
 try:
     result = dem.pack(scene["n_grains"], scene["diameter_min"], scene["diameter_max"],

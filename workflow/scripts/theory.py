@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from edwards import transport
+from edwards import provenance, transport
 
 
 def fabric(th, ensemble, log):
@@ -64,6 +64,8 @@ def main(smk):
         raise ValueError(f"mode {mode!r} is not listed for scene {scene!r} "
                          f"(theory.modes: {list(th['modes'])})")
     t0 = time.time()
+    if smk.input.get("ensemble"):       # tables made from this config's packings
+        provenance.check_tables(smk.input.get("ensemble"), dict(smk.params.tables))
     ratio, ratio_source = target_ratio(loading, smk.params.loading, smk.input.get("ensemble"),
                                        log)
     theta, source = fabric(th, smk.input.get("ensemble"), log)

@@ -1,0 +1,68 @@
+"""Recorded parameters checked between stages (edwards.provenance), in-process."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from edwards import provenance as pv
+from edwards.tables import write_tables
+from test_loads import make_packing
+from edwards.loads import packing_tables
+
+SCENE = {"n_grains": 600, "diameter_min": 1.0, "diameter_max": 1.5, "pressure": 1e-3,
+         "force_tolerance": 1e-9, "pressure_tolerance": 1e-6, "boundary_width": 4.0,
+         "seeds": [1, 2]}
+DEM = {"dt_max": 0.5, "max_steps": 3_000_000}
+
+
+def test_packing_parameters_are_the_dem_keys_and_stress_ratio_only_when_biaxial():
+    iso = pv.packing_parameters(SCENE, DEM)
+    assert iso == {"n_grains": 600, "diameter_min": 1.0, "diameter_max": 1.5,
+                   "pressure": 1e-3, "force_tolerance": 1e-9, "pressure_tolerance": 1e-6,
+                   "dt_max": 0.5, "max_steps": 3_000_000}
+    assert pv.packing_parameters({**SCENE, "stress_ratio": 1.1}, DEM)["stress_ratio"] == 1.1
+
+
+@pytest.mark.parametrize("edit,match", [
+    ({"n_grains": 400}, "made with n_grains = 400, but this run expects 600"),
+    ({"pressure": 1e-4}, "made with pressure = 0.0001, but this run expects 0.001"),
+    ({"dt_max": 0.4}, "made with dt_max = 0.4"),
+])
+def test_a_differing_recorded_key_is_named(edit, match):
+    made = {**pv.packing_parameters(SCENE, DEM), **edit}
+    with pytest.raises(pv.ProvenanceError, match=rf"p\.h5: {match}.*another config"):
+        pv.check_parameters("p.h5", made, pv.packing_parameters(SCENE, DEM))
+    pv.check_parameters("p.h5", pv.packing_parameters(SCENE, DEM),
+                        pv.packing_parameters(SCENE, DEM))
+
+
+def test_a_key_that_was_not_recorded_is_a_mismatch():
+    with pytest.raises(pv.ProvenanceError, match="stress_ratio = '<not recorded>'"):
+        pv.check_parameters("p.h5", pv.packing_parameters(SCENE, DEM),
+                            pv.packing_parameters({**SCENE, "stress_ratio": 1.1}, DEM))
+
+
+def _tables(tmp_path, params, seeds=(1, 2)):
+    g, c = packing_tables(make_packing(), 0.5)
+    path = tmp_path / "ensemble.h5"
+    write_tables(path, g, c, scene="s", seeds=list(seeds), sources=[], boundary_width=4.0,
+                 params=params)
+    return path
+
+
+def test_tables_are_checked_for_packings_width_and_seeds(tmp_path):
+    exp = pv.tables_expectation(SCENE, DEM)
+    good = {"packing": exp["packing"], "boundary_width": 4.0}
+    pv.check_tables(_tables(tmp_path, good), exp)
+    bad = json.loads(json.dumps(good))
+    bad["packing"]["n_grains"] = 400
+    with pytest.raises(pv.ProvenanceError, match=r"made with packing\.n_grains = 400"):
+        pv.check_tables(_tables(tmp_path, bad), exp)
+    with pytest.raises(pv.ProvenanceError, match=r"made with boundary_width = 3\.0"):
+        pv.check_tables(_tables(tmp_path, {**good, "boundary_width": 3.0}), exp)
+    with pytest.raises(pv.ProvenanceError, match=r"holds seeds \[1\], but this run expects"):
+        pv.check_tables(_tables(tmp_path, good, seeds=[1]), exp)
+    with pytest.raises(pv.ProvenanceError, match="made with packing = '<not recorded>'"):
+        pv.check_tables(_tables(tmp_path, {"scene": "s"}), exp)
