@@ -63,6 +63,7 @@ def _run_child(req: dict) -> None:
     except BaseException:     # noqa: BLE001  (any failure is the run's, reported as such)
         traceback.print_exc()
     finally:
+        _clean_up_temporary_folders()
         logging.shutdown()
         for stream in (sys.stdout, sys.stderr):
             try:
@@ -70,6 +71,25 @@ def _run_child(req: dict) -> None:
             except Exception:  # noqa: BLE001
                 pass
         os._exit(code)
+
+
+def _clean_up_temporary_folders() -> None:
+    """Remove the temporary folders this run's Snakemake made (its runtime source cache under
+    the user's cache folder, its own temporary folder): ``os._exit`` skips the finalizers that
+    would remove them at exit. Only folders created in this fork (the helper never runs
+    Snakemake itself, so every such object is the run's)."""
+    import gc
+    import tempfile
+
+    for obj in gc.get_objects():
+        if isinstance(obj, tempfile.TemporaryDirectory):
+            name = os.path.basename(str(obj.name))
+            parent = os.path.basename(os.path.dirname(str(obj.name)))
+            if parent == "snakemake-runtime-cache" or name.startswith("snakemake"):
+                try:
+                    obj.cleanup()
+                except Exception:  # noqa: BLE001  (clean-up must not change the run's code)
+                    pass
 
 
 def _warm_up() -> None:

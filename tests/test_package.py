@@ -17,3 +17,21 @@ def test_the_module_list_is_complete_and_importable():
     for name in edwards.MODULES:
         importlib.import_module(f"edwards.{name}")
         assert f":mod:`edwards.{name}`" in edwards.__doc__, name
+
+
+def test_snakemake_runs_of_the_tests_leave_no_runtime_cache_behind(tmp_path):
+    """A run through the tests' launcher (a fork that ends with os._exit) removes the runtime
+    source cache it made under the user's cache folder (here a private one)."""
+    import os
+
+    from conftest import SERVER, copy_workflow
+
+    wf = copy_workflow(tmp_path / "wf")
+    cache = tmp_path / "cache"
+    env = {**os.environ, "XDG_CACHE_HOME": str(cache)}
+    proc = SERVER.run(["--cores", "1", "-n", "--config", "scene=smoke"], wf, env, 300,
+                      str(tmp_path))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    runtime = cache / "snakemake" / "snakemake" / "source-cache" / "snakemake-runtime-cache"
+    assert runtime.is_dir()                      # the run did use the private cache ...
+    assert list(runtime.iterdir()) == []         # ... and left nothing in it

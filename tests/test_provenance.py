@@ -44,17 +44,18 @@ def test_a_key_that_was_not_recorded_is_a_mismatch():
                             pv.packing_parameters({**SCENE, "stress_ratio": 1.1}, DEM))
 
 
-def _tables(tmp_path, params, seeds=(1, 2)):
+def _tables(tmp_path, made_from, seeds=(1, 2)):
     g, c = packing_tables(make_packing(), 0.5)
     path = tmp_path / "ensemble.h5"
     write_tables(path, g, c, scene="s", seeds=list(seeds), sources=[], boundary_width=4.0,
-                 params=params)
+                 made_from=made_from)
     return path
 
 
 def test_tables_are_checked_for_packings_width_and_seeds(tmp_path):
     exp = pv.tables_expectation(SCENE, DEM)
-    good = {"packing": exp["packing"], "boundary_width": 4.0}
+    good = exp["made_from"]
+    assert good == {"packing": pv.packing_parameters(SCENE, DEM), "boundary_width": 4.0}
     pv.check_tables(_tables(tmp_path, good), exp)
     bad = json.loads(json.dumps(good))
     bad["packing"]["n_grains"] = 400
@@ -64,5 +65,37 @@ def test_tables_are_checked_for_packings_width_and_seeds(tmp_path):
         pv.check_tables(_tables(tmp_path, {**good, "boundary_width": 3.0}), exp)
     with pytest.raises(pv.ProvenanceError, match=r"holds seeds \[1\], but this run expects"):
         pv.check_tables(_tables(tmp_path, good, seeds=[1]), exp)
-    with pytest.raises(pv.ProvenanceError, match="made with packing = '<not recorded>'"):
-        pv.check_tables(_tables(tmp_path, {"scene": "s"}), exp)
+    with pytest.raises(pv.ProvenanceError, match="attribute 'made_from' is missing"):
+        pv.check_tables(_tables(tmp_path, None), exp)
+
+
+def test_theory_fits_and_packings_are_checked(tmp_path):
+    import numpy as np
+
+    from edwards import transport
+    from edwards.packing_io import write_packing
+    from edwards.results_io import write_result_json
+
+    exp = pv.scene_expectation({**SCENE, "theory": {"fabric": "packings", "n_loads": 8}}, DEM)
+    res = transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),
+                          n_loads=8, max_iterations=2)
+    th = tmp_path / "th.h5"
+    transport.write_theory(res, th, extra_params={"theory": exp["theory"]},
+                           made_from=exp["tables"])
+    pv.check_inputs({"theory": [th]}, exp)
+    other = {**exp, "theory": {**exp["theory"], "n_loads": 16}}
+    with pytest.raises(pv.ProvenanceError, match=r"th\.h5: made with theory\.n_loads = 8"):
+        pv.check_inputs({"theory": [th]}, other)
+    transport.write_theory(res, th, extra_params={"theory": exp["theory"]})
+    with pytest.raises(pv.ProvenanceError, match="th.h5: attribute 'made_from' is missing"):
+        pv.check_inputs({"theory": th}, exp)
+    fits = tmp_path / "dem_fits.json"
+    write_result_json(fits, {"made_from": {**exp["tables"], "seeds": [1]}})
+    with pytest.raises(pv.ProvenanceError, match=r"dem_fits\.json: made with seeds = \[1\]"):
+        pv.check_fits(fits, json.loads(fits.read_text()), exp["tables"])
+    p = make_packing()
+    p.attrs["parameters"] = json.dumps({"scene": "s", "seed": 1,
+                                        **pv.packing_parameters({**SCENE, "n_grains": 400}, DEM)})
+    write_packing(tmp_path / "p.h5", p)
+    with pytest.raises(pv.ProvenanceError, match=r"p\.h5: made with n_grains = 400"):
+        pv.check_inputs({"packings": [tmp_path / "p.h5"]}, exp)

@@ -110,6 +110,44 @@ def _interrupt(proc, kind):
         time.sleep(0.1)
 
 
+def recover(wf, cmd, targets, check=True):
+    """Run one README recovery command (``python -m edwards.recover ...``) in ``wf`` with the
+    targets and the scene of the interrupted run; the completed process."""
+    import subprocess
+    import sys
+
+    assert cmd[:3] == ["python", "-m", "edwards.recover"], cmd
+    proc = subprocess.run([sys.executable, *cmd[1:], *targets, "--config", f"scene={SCENE}"],
+                          cwd=wf, capture_output=True, text=True, timeout=900)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{cmd} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n"
+                             f"{proc.stderr[-5000:]}")
+    return proc
+
+
+def test_the_recovery_refuses_while_orphan_jobs_are_alive(tmp_path, clean):
+    """Kill snakemake alone while the pack job runs: the README's recovery refuses, naming the
+    orphan, until it has ended; then it unlocks and resumes, equal to the clean run."""
+    wf = _workflow(tmp_path / "wf")
+    proc = _start(wf, PACK)
+    _wait_for(proc, wf / "logs" / SCENE / "pack" / "seed1.log", "pack {")
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=60)
+    (cmd,) = recovery_commands()
+    refused = recover(wf, cmd, PACK, check=False)
+    orphan_alive = _alive(proc.pid)
+    if orphan_alive or refused.returncode != 0:        # the orphan may just have ended
+        assert refused.returncode == 2, refused.stderr
+        assert "refused" in refused.stderr and "still alive" in refused.stderr
+    deadline = time.time() + 300
+    while _alive(proc.pid) and time.time() < deadline:   # the orphan finishes its packing
+        time.sleep(0.1)
+    recover(wf, cmd, PACK)
+    diffs = [d for d in tree_differences(clean / "results" / SCENE, wf / "results" / SCENE)
+             if not re.search(r"(^|/)\.[^/]*\.tmp", d) and not d.startswith(f"only in {clean}")]
+    assert diffs == [], diffs
+
+
 def _no_partial_figures(wf, clean_wf):
     """Every figure file under its final name is complete (the CSV equal to the clean run's)."""
     for name in FIGURES:
@@ -142,12 +180,8 @@ def test_interrupted_run_recovers_with_the_readme_command(tmp_path, clean, kind)
         _wait_for(proc, wf / "logs" / SCENE / "pack" / "seed1.log", "pack {")
     _interrupt(proc, kind)
     _no_partial_figures(wf, clean)
-    cmds = recovery_commands()
-    assert any("--rerun-incomplete" in c for c in cmds)
-    for cmd in cmds:
-        assert cmd[0] == "snakemake"
-        run_snakemake(wf, *[a for a in cmd[1:] if a not in ("--cores", "2")],
-                      *(targets if "--cores" in cmd else ()), "--config", f"scene={SCENE}")
+    for cmd in recovery_commands():
+        recover(wf, cmd, targets)
     for t in targets:
         assert (wf / t).exists(), t
     diffs = [d for d in tree_differences(clean / "results" / SCENE, wf / "results" / SCENE)

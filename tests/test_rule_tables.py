@@ -26,9 +26,17 @@ TARGETS = ("results/smoke/tables/ensemble.h5", "results/smoke/tables/dem_fits.js
 
 
 def _packings(wf, seeds=(1, 2)):
+    """Fixture packings that record the smoke scene's packing parameters (what `grains`
+    expects of a packing of this config)."""
+    import json
+
+    from test_rule_theory import smoke_made_from
+
+    made = smoke_made_from()["packing"]
     out = {}
     for s in seeds:
         p = make_packing(n_side=24, seed=s)
+        p.attrs["parameters"] = json.dumps({"scene": "smoke", "seed": s, **made})
         write_packing(wf / f"results/smoke/packings/seed{s}.h5", p)
         out[s] = p
     return out

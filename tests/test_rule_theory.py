@@ -15,8 +15,8 @@ from edwards.tables import write_tables
 pytestmark = pytest.mark.slow
 
 
-def smoke_tables_params() -> dict:
-    """The parameters the smoke scene's ensemble tables record (what the theory rule expects:
+def smoke_made_from() -> dict:
+    """What the smoke scene's tables record in ``made_from`` (what the theory rule expects:
     edwards.provenance.tables_expectation of the shipped config)."""
     import yaml
     from snakemake.utils import validate
@@ -26,8 +26,7 @@ def smoke_tables_params() -> dict:
 
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
-    exp = tables_expectation(cfg["scenes"]["smoke"], cfg["dem"])
-    return {"scene": "smoke", "packing": exp["packing"], "boundary_width": exp["boundary_width"]}
+    return tables_expectation(cfg["scenes"]["smoke"], cfg["dem"])["made_from"]
 
 
 def write_fixture_ensemble(path, n_z4=2500, seed=5, w_x=(1.0, 1.0, 1.0)):
@@ -60,7 +59,7 @@ def write_fixture_ensemble(path, n_z4=2500, seed=5, w_x=(1.0, 1.0, 1.0)):
                 "angle": ca, "f_x": np.cos(ca), "f_y": np.sin(ca), "unique": np.ones(m, bool)}
     path.parent.mkdir(parents=True, exist_ok=True)
     write_tables(path, grains, contacts, scene="smoke", seeds=[1, 2], sources=[],
-                 boundary_width=4.0, params=smoke_tables_params())
+                 boundary_width=4.0, made_from=smoke_made_from())
     return fab4
 
 
@@ -184,10 +183,10 @@ def test_rule_theory_refuses_tables_of_another_config(workflow_dir):
     write_fixture_ensemble(path)
     from edwards.tables import read_tables
     grains, contacts = read_tables(path)
-    params = smoke_tables_params()
-    params["packing"]["n_grains"] = 400
+    made_from = smoke_made_from()
+    made_from["packing"]["n_grains"] = 400
     write_tables(path, grains, contacts, scene="smoke", seeds=[1, 2], sources=[],
-                 boundary_width=4.0, params=params)
+                 boundary_width=4.0, made_from=made_from)
     proc = run_snakemake(workflow_dir, "results/smoke/theory/isotropic_full.h5",
                          "--allowed-rules", "theory", "--config", "scene=smoke", check=False)
     assert proc.returncode != 0

@@ -241,7 +241,7 @@ def test_summary_row_of_a_small_solve(tmp_path):
 @pytest.mark.slow
 def test_rule_sensitivity_smoke(workflow_dir):
     import h5py
-    from test_rule_theory import write_fixture_ensemble
+    from test_rule_theory import smoke_made_from, write_fixture_ensemble
 
     from edwards.tables import write_tables
 
@@ -250,7 +250,8 @@ def test_rule_sensitivity_smoke(workflow_dir):
     with h5py.File(raw, "r") as h5:
         grains, contacts = ({k: h5[g][k][()] for k in h5[g]} for g in ("grains", "contacts"))
     write_tables(workflow_dir / "results/smoke/tables/ensemble.h5", grains, contacts,
-                 scene="smoke", seeds=[1, 2], sources=[], boundary_width=4.0)
+                 scene="smoke", seeds=[1, 2], sources=[], boundary_width=4.0,
+                 made_from=smoke_made_from())
     fits = {"sigma": {"4": {"value": 0.28}}, "beta": {"4": {"value": 3.9}}}
     (workflow_dir / "results/smoke/tables/dem_fits.json").write_text(json.dumps(fits))
     cfg_path = workflow_dir / "config/config.yaml"

@@ -8,6 +8,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
 - :mod:`edwards.dem`           DEM engine (subpackage): seeded blocked packings of discs.
 - :mod:`edwards.h5io`          the one HDF5 dataset writer and checked reader (checksums, seals).
+- :mod:`edwards.joblog`        a job's log file whose write errors fail the job.
+- :mod:`edwards.recover`       the recovery after an interrupted run (refused while jobs live).
 - :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
 - :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
 - :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
@@ -34,7 +36,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 
 __version__ = "0.1.0"
 
-MODULES = ("config", "h5io", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
-           "stats", "transport", "sensitivity", "claims", "results_io", "figures",
+MODULES = ("config", "h5io", "joblog", "recover", "dem", "packing_io", "order", "loads",
+           "tables", "fits", "bootstrap", "stats", "transport", "sensitivity", "claims", "results_io", "figures",
            "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "tradeoff",
            "tradeoff_figure", "distances", "atomic", "provenance")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import platform
 import subprocess
 from importlib import metadata
@@ -111,24 +112,106 @@ def check_parameters(path, recorded, expected, *, what: str = "",
                         f"interrupted run?); delete it and rerun")
 
 
+def tables_made_from(packing: dict, boundary_width: float) -> dict:
+    """The ``made_from`` attribute of a tables file: the packing parameters
+    (:func:`packing_parameters`) and the boundary width."""
+    return {"packing": dict(packing), "boundary_width": boundary_width}
+
+
+def tables_expectation(scene, dem) -> dict:
+    """What a scene's ensemble tables must hold: ``made_from`` (:func:`tables_made_from`) and
+    the seeds in order."""
+    return {"made_from": tables_made_from(packing_parameters(scene, dem),
+                                          scene["boundary_width"]),
+            "seeds": list(scene["seeds"])}
+
+
 def check_tables(path, expected: dict, error=ProvenanceError) -> None:
-    """Refuse a tables file (per-seed or ensemble) not made from packings of ``expected``
-    (:func:`tables_expectation`): its recorded packing parameters and boundary width, and its
+    """Refuse a tables file (per-seed or ensemble) not made as ``expected``
+    (:func:`tables_expectation`; ``seeds`` optional): its ``made_from`` attribute and its
     ``seeds``."""
     from .tables import read_attrs
 
     attrs = read_attrs(path)
-    made = recorded_parameters(attrs, path, error)
-    check_parameters(path, made, {k: v for k, v in expected.items() if k != "seeds"},
-                     error=error)
+    if "made_from" not in attrs:
+        raise error(f"{path}: attribute 'made_from' is missing: it does not say what it was "
+                    f"made from (an older version?); delete it and rerun")
+    check_parameters(path, attrs["made_from"], expected["made_from"], error=error)
     if "seeds" in expected and list(attrs["seeds"]) != list(expected["seeds"]):
         raise error(f"{path}: holds seeds {attrs['seeds']}, but this run expects "
                     f"{list(expected['seeds'])}: it comes from another config; delete it and "
                     f"rerun")
 
 
-def tables_expectation(scene, dem) -> dict:
-    """What a scene's ensemble tables must record: the packing parameters
-    (:func:`packing_parameters`), ``boundary_width`` and the seeds in order."""
-    return {"packing": packing_parameters(scene, dem),
-            "boundary_width": scene["boundary_width"], "seeds": list(scene["seeds"])}
+def check_fits(path, fits: dict, expected: dict, error=ProvenanceError) -> None:
+    """Refuse a ``dem_fits.json`` (read by :func:`edwards.results_io.read_dem_fits`) whose
+    ``made_from`` differs from ``expected`` (:func:`tables_expectation`)."""
+    if "made_from" not in fits:
+        raise error(f"{path}: field 'made_from' is missing: it does not say what it was made "
+                    f"from; delete it and rerun")
+    check_parameters(path, fits["made_from"], expected, error=error)
+
+
+def check_theory(path, expected_theory: dict, expected_tables: dict, *,
+                 tables_required: bool, error=ProvenanceError) -> None:
+    """Refuse a theory file (already read by :func:`edwards.transport.read_theory`) whose
+    recorded ``parameters.theory`` differ from the scene's ``theory`` settings, or whose
+    ``made_from`` (present when it was solved from the tables; required when
+    ``tables_required``, the packings' fabric) differs from ``expected_tables``."""
+    from . import h5io
+    from .transport import TheoryFormatError
+
+    with h5io.reading(path, TheoryFormatError), \
+            h5io.open_file(path, TheoryFormatError, "theory") as h5:
+        made = recorded_parameters(h5.attrs, path, error)
+        made_from = h5.attrs.get("made_from")
+        made_from = json.loads(made_from) if made_from is not None else None
+    check_parameters(path, made, {"theory": dict(expected_theory)}, error=error)
+    if made_from is None and tables_required:
+        raise error(f"{path}: attribute 'made_from' is missing: it does not say which "
+                    f"tables it was solved from; delete it and rerun")
+    if made_from is not None:
+        check_parameters(path, made_from, expected_tables, error=error)
+
+
+def check_packing(path, expected: dict, error=ProvenanceError) -> None:
+    """Refuse a packing file whose recorded ``parameters`` differ from ``expected``
+    (:func:`packing_parameters`)."""
+    from .packing_io import PackingFormatError
+    from . import h5io
+
+    with h5io.reading(path, PackingFormatError), \
+            h5io.open_file(path, PackingFormatError, "packing") as h5:
+        made = recorded_parameters(h5.attrs, path, error)
+    check_parameters(path, made, expected, error=error)
+
+
+def check_inputs(inputs, expect: dict) -> None:
+    """Check every input of a figure or the report against what the scene expects.
+
+    ``inputs``: {kind: path or list of paths} with kinds ``tables`` / ``ensemble``, ``fits``,
+    ``theories`` / ``theory``, ``packing`` / ``packings`` (other kinds are ignored);
+    ``expect``: :func:`scene_expectation`.
+    """
+    from .results_io import read_dem_fits
+
+    def paths(v):
+        return [v] if isinstance(v, (str, os.PathLike)) else list(v)
+
+    for kind, value in inputs.items():
+        for p in paths(value):
+            if kind in ("tables", "ensemble"):
+                check_tables(p, expect["tables"])
+            elif kind == "fits":
+                check_fits(p, read_dem_fits(p), expect["tables"])
+            elif kind in ("theories", "theory"):
+                check_theory(p, expect["theory"], expect["tables"],
+                             tables_required=expect["theory"]["fabric"] == "packings")
+            elif kind in ("packing", "packings"):
+                check_packing(p, expect["tables"]["made_from"]["packing"])
+
+
+def scene_expectation(scene, dem) -> dict:
+    """What the inputs of a scene's figures and report must record: ``tables``
+    (:func:`tables_expectation`) and ``theory`` (the scene's theory settings)."""
+    return {"tables": tables_expectation(scene, dem), "theory": dict(scene["theory"])}

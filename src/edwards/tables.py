@@ -20,7 +20,9 @@ metadata (:mod:`edwards.h5io`).
 Root attributes: ``format_version`` (2), ``scene``, ``seeds`` (int64 array), ``sources``
 (JSON list of input file names), ``boundary_width`` (mean diameters), ``boundary_lengths``
 (JSON {seed: width in length units}), and provenance (``package_version``, ``versions``,
-``git_commit``, ``parameters``) from :func:`edwards.provenance.h5_attrs`.
+``git_commit``, ``parameters``) from :func:`edwards.provenance.h5_attrs`, and ``made_from``
+(JSON: the packing parameters and ``boundary_width`` the tables were made with, checked by
+every consumer, :mod:`edwards.provenance`).
 """
 
 from __future__ import annotations
@@ -86,12 +88,15 @@ def _source_name(p) -> str:
 def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
                  contacts: Mapping[str, np.ndarray], *, scene: str, seeds: Sequence[int],
                  sources: Sequence[str | Path], boundary_width: float,
-                 boundary_lengths: Mapping | None = None, params: dict | None = None) -> None:
+                 boundary_lengths: Mapping | None = None, params: dict | None = None,
+                 made_from: Mapping | None = None) -> None:
     """Write the two tables to ``path`` atomically (temporary file in the same folder, rename).
 
     ``grains`` and ``contacts`` map every column name to a 1-D array (or pandas Series) of
     equal length within a table; values are cast to the documented dtypes. ``sources`` are
-    stored as given when relative, by file name when absolute.
+    stored as given when relative, by file name when absolute. ``made_from``: what the
+    inputs recorded (:func:`edwards.provenance.tables_made_from`), stored as the JSON
+    attribute ``made_from`` that every consumer checks.
     """
     path = Path(path)
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
@@ -116,6 +121,8 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
         f.attrs["boundary_lengths"] = json.dumps(
             {str(k): float(v) for k, v in (boundary_lengths or {}).items()}, sort_keys=True)
         h5_attrs(f, params)
+        if made_from is not None:
+            f.attrs["made_from"] = json.dumps(made_from, sort_keys=True)
         h5io.seal(f)
 
 
@@ -143,6 +150,8 @@ def _attrs(path: Path, f: h5py.File) -> dict:
         out["sources"] = json.loads(out["sources"])
         out["boundary_width"] = float(out["boundary_width"])
         out["boundary_lengths"] = json.loads(out.get("boundary_lengths", "{}"))
+        if "made_from" in out:
+            out["made_from"] = json.loads(out["made_from"])
     except (TypeError, ValueError) as exc:
         raise TablesFormatError(f"{path}: attribute 'sources', 'boundary_width' or "
                                 f"'boundary_lengths' unreadable ({exc})") from exc
@@ -172,7 +181,7 @@ def read_tables(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 
 def merge_tables(paths: Sequence[str | Path], out: str | Path, *, scene: str,
-                 params: dict | None = None) -> dict:
+                 params: dict | None = None, made_from: Mapping | None = None) -> dict:
     """Concatenate per-seed tables files into the ensemble file ``out``; return its attributes.
 
     Every input must be of this format version with the same ``boundary_width``; seeds must not
@@ -199,5 +208,6 @@ def merge_tables(paths: Sequence[str | Path], out: str | Path, *, scene: str,
     g = pd.concat(grains, ignore_index=True)
     c = pd.concat(contacts, ignore_index=True)
     write_tables(out, g, c, scene=scene, seeds=seeds, sources=list(paths),
-                 boundary_width=width, boundary_lengths=lengths, params=params)
+                 boundary_width=width, boundary_lengths=lengths, params=params,
+                 made_from=made_from)
     return read_attrs(out)

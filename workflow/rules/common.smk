@@ -8,6 +8,7 @@ import sys
 
 from snakemake.utils import validate
 
+import edwards.provenance as _prov  # what each stage's inputs must record
 import edwards.tradeoff as _tradeoff
 from edwards.config import (NAME_PATTERN, ConfigError, check_config, check_size,
                             pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)

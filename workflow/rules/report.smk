@@ -47,6 +47,8 @@ rule report:
         # builds without it)
         sensitivity_md=lambda w: f"results/{w.scene}/sensitivity/sensitivity.md",
         figure_loading=lambda w: edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"]),
+        # what the inputs must record (edwards.provenance.check_inputs)
+        expect=lambda w: _prov.scene_expectation(scene_cfg(w.scene), config["dem"]),
     threads: 1
     conda:
         "../../environment.yml"

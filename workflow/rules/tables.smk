@@ -2,9 +2,6 @@
 # (boundary layer, Cartesian loads of eq. 1, Z populations; see edwards.loads, edwards.tables,
 # edwards.stats).
 
-import edwards.provenance as _prov
-
-
 rule grains:
     input:
         lambda w: f"results/{reuse_scene(w.scene, 'packings')}/packings/seed{w.seed}.h5",

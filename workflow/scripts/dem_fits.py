@@ -7,8 +7,9 @@ from edwards.results_io import write_result_json
 from edwards.provenance import check_tables, git_commit, versions
 from edwards.stats import dem_summary
 from edwards.tables import read_attrs, read_tables
+from edwards import joblog
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO,
+joblog.basic_config(snakemake.log[0], level=logging.INFO,
                     format="%(asctime)s %(levelname)s %(message)s")
 log = logging.getLogger("dem_fits")
 
@@ -22,6 +23,7 @@ try:
     summary["scene"] = snakemake.wildcards.scene
     summary["source"] = Path(src).as_posix()
     summary["boundary_width"] = read_attrs(src)["boundary_width"]
+    summary["made_from"] = dict(snakemake.params.tables)   # checked by figures and report
     summary["provenance"] = {"versions": versions(), "git_commit": git_commit(),
                              "parameters": fit}
     write_result_json(out, summary)

@@ -5,10 +5,11 @@ from pathlib import Path
 
 from edwards.loads import boundary_length, packing_tables
 from edwards.packing_io import PackingFormatError, read_packing
-from edwards.provenance import check_parameters, recorded_parameters
+from edwards.provenance import check_parameters, recorded_parameters, tables_made_from
 from edwards.tables import write_tables
+from edwards import joblog
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO,
+joblog.basic_config(snakemake.log[0], level=logging.INFO,
                     format="%(asctime)s %(levelname)s %(message)s")
 log = logging.getLogger("grains")
 
@@ -28,8 +29,8 @@ try:
     write_tables(snakemake.output[0], grains, contacts, scene=scene, seeds=[seed],
                  sources=[Path(src).as_posix()], boundary_width=width,
                  boundary_lengths={seed: length},
-                 params={"scene": scene, "seed": seed, "boundary_width": width,
-                         "packing": {k: made[k] for k in expected}})
+                 params={"scene": scene, "seed": seed, "boundary_width": width},
+                 made_from=tables_made_from({k: made[k] for k in expected}, width))
     log.info("%s: kept %d of %d grains (layer %.4g = %g mean diameters), %d contact rows, "
              "%d rattlers kept", src, len(grains["grain"]), packing.n_grains, length, width,
              len(contacts["grain"]), int(grains["rattler"].sum()))

@@ -3,10 +3,10 @@
 import json
 import logging
 
-from edwards import dem, order, provenance
+from edwards import dem, joblog, order, provenance
 from edwards.packing_io import write_packing
 
-logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO,
+joblog.basic_config(snakemake.log[0], filemode="w", level=logging.INFO,
                     format="%(asctime)s %(message)s")
 log = logging.getLogger("pack")
 

@@ -6,7 +6,7 @@ from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, report, report_aniso
+from edwards import atomic, joblog, provenance, report, report_aniso
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
 from edwards.results_io import read_dem_fits
@@ -14,7 +14,7 @@ from edwards.sensitivity import read_recommendation
 from edwards.tables import read_tables
 from edwards.transport import read_theory
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.WARNING, filemode="w",
+joblog.basic_config(snakemake.log[0], level=logging.WARNING, filemode="w",
                     format="%(asctime)s %(levelname)s %(name)s %(message)s")
 log = logging.getLogger("report")
 log.setLevel(logging.INFO)
@@ -22,6 +22,9 @@ log.setLevel(logging.INFO)
 try:
     p = snakemake.params
     scene = snakemake.wildcards.scene
+    provenance.check_inputs({"fits": snakemake.input.fits, "ensemble": snakemake.input.ensemble,
+                             "theory": list(snakemake.input.theory),
+                             "packings": list(snakemake.input.packings)}, p.expect)
     dem_fits = read_dem_fits(snakemake.input.fits)
     theories, commits = defaultdict(dict), {}
     for path in snakemake.input.theory:

@@ -6,10 +6,10 @@ import logging
 
 import pandas as pd
 
-from edwards import figures, sensitivity
+from edwards import figures, joblog, sensitivity
 from edwards.transport import BETA_PAPER_ESTIMATOR
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",  # noqa: F821
+joblog.basic_config(snakemake.log[0], level=logging.INFO, filemode="w",  # noqa: F821
                     format="%(asctime)s %(levelname)s %(message)s")
 log = logging.getLogger("sensitivity_figure")
 

@@ -9,12 +9,12 @@ quadruples, a fabric bootstrap; everything about the fabric goes into the file's
 import logging
 import time
 
-from edwards import sensitivity, transport
+from edwards import joblog, sensitivity, transport
 from edwards.tables import read_tables
 
 
 def main(smk):
-    logging.basicConfig(filename=smk.log[0], level=logging.INFO, filemode="w",
+    joblog.basic_config(smk.log[0], level=logging.INFO, filemode="w",
                         format="%(asctime)s %(levelname)s %(message)s")
     log = logging.getLogger("sensitivity_solve")
     p, w = smk.params, smk.wildcards

@@ -6,12 +6,12 @@ import logging
 
 import pandas as pd
 
-from edwards import atomic, sensitivity
+from edwards import atomic, joblog, sensitivity
 from edwards.distances import dem_densities
 from edwards.tables import read_tables
 from edwards.transport import BETA_PAPER_ESTIMATOR, read_theory
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",  # noqa: F821
+joblog.basic_config(snakemake.log[0], level=logging.INFO, filemode="w",  # noqa: F821
                     format="%(asctime)s %(levelname)s %(message)s")
 log = logging.getLogger("sensitivity_table")
 

@@ -90,6 +90,8 @@ def main(smk):
     if not_fitted:
         log.warning("fits not fitted: %s", not_fitted)
     transport.write_theory(res, smk.output[0],
+                           made_from=(dict(smk.params.tables) if smk.input.get("ensemble")
+                                      else None),
                            extra_params={"scene": scene, "theory": th,
                                          "loading": {"name": loading, "ratio": ratio,
                                                      **({} if ratio_source["ratio_source"]

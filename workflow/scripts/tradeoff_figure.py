@@ -5,9 +5,9 @@ import logging
 
 import pandas as pd
 
-from edwards import figures, tradeoff_figure
+from edwards import figures, joblog, tradeoff_figure
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",
+joblog.basic_config(snakemake.log[0], level=logging.INFO, filemode="w",
                     format="%(asctime)s %(levelname)s %(message)s")
 try:
     p = snakemake.params

@@ -5,12 +5,12 @@ import logging
 
 import pandas as pd
 
-from edwards import atomic, tradeoff
+from edwards import atomic, joblog, tradeoff
 from edwards.results_io import read_dem_fits
 from edwards.tables import read_tables
 from edwards.transport import read_theory
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",
+joblog.basic_config(snakemake.log[0], level=logging.INFO, filemode="w",
                     format="%(asctime)s %(levelname)s %(message)s")
 log = logging.getLogger("tradeoff_table")
 

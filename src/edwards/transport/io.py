@@ -64,10 +64,13 @@ def _fit_names():
     return [f"sigma_{e}" for e in SIGMA_ESTIMATORS] + [f"beta_{e}" for e in BETA_ESTIMATORS]
 
 
-def write_theory(result: TransportResult, path, extra_params: dict | None = None) -> Path:
+def write_theory(result: TransportResult, path, extra_params: dict | None = None,
+                 made_from: dict | None = None) -> Path:
     """Write ``result`` to ``path`` atomically (temporary file in the same folder, then
     ``os.replace``); layout in the package docstring. ``extra_params`` joins the recorded
-    parameters (e.g. the scene's theory config)."""
+    parameters (e.g. the scene's theory config); ``made_from`` (what the input tables were
+    made from, :func:`edwards.provenance.tables_expectation`) is stored as the JSON attribute
+    ``made_from`` that the theory's consumers check."""
     import h5py
 
     from .. import h5io
@@ -108,6 +111,8 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
         if extra_params:
             params.update(extra_params)
         h5_attrs(h5, params)
+        if made_from is not None:
+            h5.attrs["made_from"] = json.dumps(made_from, sort_keys=True)
         h5io.seal(h5)
     return path
 
