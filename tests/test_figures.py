@@ -35,13 +35,6 @@ def test_rescale_by_mean_gives_unit_mean_and_keeps_the_normalisation():
     np.testing.assert_allclose(q[u < 5], np.exp(-u[u < 5]), rtol=2e-2)
 
 
-def test_theory_loading_prefers_isotropic():
-    assert figures.theory_loading(["compressed_x", "isotropic"]) == "isotropic"
-    assert figures.theory_loading(["compressed_x"]) == "compressed_x"
-    with pytest.raises(ValueError):
-        figures.theory_loading([])
-
-
 def test_force_curves_are_the_stats_histograms_and_the_theory():
     g, c = synthetic_tables(n_seeds=2)
     th = fake_theory()
@@ -130,8 +123,8 @@ def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     styles = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
     # the paper's theory (separable, eq. 4) dashed, the full fixed point dotted
     assert styles["DEM"] == "-"
-    assert styles[figures.MODE_STYLE["separable"][1]] == "--"
-    assert styles[figures.MODE_STYLE["full"][1]] == ":"
+    assert styles["theory (the paper's approximation, eq. 4)"] == "--"
+    assert styles["theory (full fixed point, eqs. 2-3)"] == ":"
     assert "P_f" in ax.get_ylabel() and "P_x" in ins.get_ylabel()
     prov = figures.provenance("unit", {"n_grains": 1})
     figures.write_outputs(fig, figures.force_curves(g, c, both, n_resample=10, seed=0),
@@ -200,13 +193,6 @@ def test_anisotropy_comes_from_the_ratios_not_the_name():
     x = figures.centers(np.linspace(-1, 1, 41))
     assert fa.legend_side(pd.DataFrame({"x": x, "y": np.exp(-(x - 0.1) ** 2)})) == "upper left"
     assert fa.legend_side(pd.DataFrame({"x": x, "y": np.exp(-(x + 0.1) ** 2)})) == "upper right"
-    # before any data: the configuration (which inputs figs. 4 and 5 need)
-    loadings = {"isotropic": {"ratio": 1.0}, "compressed_x": {"ratio": 1.5},
-                "dem": {"ratio": "from_tables"}}
-    assert not fa.config_anisotropic({"loadings": ["compressed_x", "isotropic"]}, loadings)
-    assert fa.config_anisotropic({"loadings": ["compressed_x"]}, loadings)
-    assert fa.config_anisotropic({"loadings": ["dem"], "stress_ratio": 1.5}, loadings)
-    assert fa.config_anisotropic({"loadings": ["isotropic"], "stress_ratio": 1.5}, loadings)
 
 
 def _aniso_theory(ratio=1.4):

@@ -112,8 +112,9 @@ def test_schema_refuses_degenerate_theory_settings_before_any_job():
 
     assert _validate({})["modes"] == ["separable", "full"]
     for bad in ({"n_fabrics": 1, "n_loads": 1}, {"n_loads": 1}, {"n_fabrics": 19},
-                {"modes": []}, {"modes": ["separable", "separable"]}, {"modes": ["both"]},
-                {"mode": "full"}):
+                {"modes": []}, {"modes": ["separable", "separable"]}, {"mode": "full"}):
+        # (an unknown mode name is refused by edwards.config against the registry:
+        # tests/test_modes.py)
         with pytest.raises((WorkflowError, ValueError)):
             _validate(bad)
     assert _validate({"n_fabrics": tr.MIN_FABRICS, "n_loads": tr.MIN_LOADS})["n_loads"] == 4

@@ -5,7 +5,9 @@ packings: a validation of Edwards' hypothesis", Phys. Rev. Lett. 94, 148001 (200
 
 Modules and subpackages (one concept each; :data:`MODULES` lists them and a test keeps it complete):
 
+- :mod:`edwards.paper`         the paper's numbers (sigma = 1/4, beta = 5, 1/Z, 2Z - 4, Z = 3, 4, 5, ...).
 - :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
+- :mod:`edwards.scene`         a scene as one value: anisotropy, headline mode, figure loading, DEM spec.
 - :mod:`edwards.dem`           DEM engine (subpackage): seeded blocked packings of discs.
 - :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
 - :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
@@ -14,7 +16,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.fits`          every estimator of sigma and beta, for the DEM and the theory alike.
 - :mod:`edwards.bootstrap`     per-packing sufficient statistics and bootstrap replicates of the fits.
 - :mod:`edwards.stats`         histograms with resampling errors, DEM fits with intervals, P_f features.
-- :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading.
+- :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading; its
+                               registry of theory modes (:mod:`edwards.transport.modes`).
 - :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
 - :mod:`edwards.claims`        the paper's claims, each judged once: verdict rule and summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
@@ -33,7 +36,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 
 __version__ = "0.1.0"
 
-MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
+MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
            "stats", "transport", "sensitivity", "claims", "results_io", "figures",
            "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "tradeoff",
            "tradeoff_figure", "distances", "atomic", "provenance")

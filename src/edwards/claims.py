@@ -43,6 +43,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
+from . import paper
+from .transport import modes as _modes
+
+#: The mode that stands for the paper's theory when none is named (the registry's paper mode).
+PAPER_MODE = _modes.headline(_modes.names())
+
 
 #: Relative tolerance of the ``close`` verdict (overridden by ``report.tolerance``).
 TOLERANCE = 0.10
@@ -211,7 +217,7 @@ def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
 def _dem_rows(dem: Mapping, tolerance: float) -> list[dict]:
     rows = []
     sig, beta = dem["sigma"], dem["beta"]
-    rows += _sigma_rows("sigma_dem", "DEM", sig.get("all", {}), 0.25, "all",
+    rows += _sigma_rows("sigma_dem", "DEM", sig.get("all", {}), paper.SIGMA, "all",
                         counts=True, tolerance=tolerance)
     for z in Z_KEYS:
         rows += _sigma_rows("sigma_by_z", "DEM", sig.get(z, {}), 1.0 / int(z), f"Z = {z}",
@@ -279,9 +285,9 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
     for mode, th in theory.items():
         src = f"theory ({mode})"
         counts = mode == paper_mode
-        rows += _sigma_rows("sigma_theory", src, th["sigma"], 0.25, "Z = 4 (theory)",
+        rows += _sigma_rows("sigma_theory", src, th["sigma"], paper.SIGMA, "Z = 4 (theory)",
                             counts=counts, tolerance=tolerance, mode=mode)
-        rows.append(_beta_row("beta_theory", src, th["beta"], 5.0, "Z = 4 (theory)",
+        rows.append(_beta_row("beta_theory", src, th["beta"], paper.BETA, "Z = 4 (theory)",
                               th.get("beta_paper_estimator", "lsq_log"), counts=counts,
                               tolerance=tolerance, mode=mode))
         feat = th.get("pf_features", {})
@@ -298,7 +304,7 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
 
 
 def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | None = None,
-           paper_mode: str | None = "separable", tolerance: float = TOLERANCE,
+           paper_mode: str | None = PAPER_MODE, tolerance: float = TOLERANCE,
            anisotropic: bool = False) -> list[dict]:
     """Every row of the claim table.
 
@@ -340,7 +346,7 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
     out.append({"quantity": "beta of the DEM P_t of all grains against 5 (eq. 5 is the "
                             "theory's value, not a claim about the DEM)",
                 "estimator": "mle", "dem": b_all.get("mle"), "theory": {},
-                "verdicts": {"paper 5": judge(5.0, _value(b_all.get("mle")),
+                "verdicts": {"paper 5": judge(paper.BETA, _value(b_all.get("mle")),
                                               _ci(b_all.get("mle")), None, tolerance)[0]}})
     for q in ("sigma", "beta"):
         d4 = dem[q].get("4", {})
@@ -386,7 +392,7 @@ def _reading_text(claim_id: str, verdicts: Mapping[str, str]) -> str:
     return f"{name} ({'; '.join(parts)})"
 
 
-def summary(rows: Sequence[Mapping], paper_mode: str | None = "separable") -> str:
+def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str:
     """Two or three plain sentences: what reproduces, what is close, what does not."""
     cv = claim_verdicts(rows)
     groups = {"agrees": [], "close": [], "disagrees": [], "not judged": []}

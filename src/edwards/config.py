@@ -22,6 +22,9 @@ PRESSURE_MAX = 0.05
 #: ~ 1.22: measured, 1.3 and 1.5 flow at 4,000 grains and 1.2 flows at 17,000 (README,
 #: "Biaxial stress"); a ratio inside the range that flows stops with an error naming it.
 STRESS_RATIO_RANGE = (0.8, 1.25)
+#: A scene's ``stress_ratio`` when it gives none: the isotropic packing of the paper (the
+#: schema's default is the same number).
+STRESS_RATIO_DEFAULT = 1.0
 
 #: Stability limit of the explicit integrator for grain mass m = 1 and spring constant k = 1:
 #: the fastest contact mode has omega = sqrt(2 Z_max k / m) with Z_max = 6, and a symplectic
@@ -48,9 +51,16 @@ SEED_MAX = 2**63 - 1
 #: left by the boundary layer is empty).
 PACKING_FRACTION_ESTIMATE = 0.84
 
+#: The DEM's parameters: the keywords of :func:`edwards.dem.pack` besides the seed (and its
+#: progress/diagnostic switches), in the order a packing records them, each with where the
+#: config holds it: ``"scene"`` (a key of the scene) or ``"dem"`` (the top-level ``dem:``
+#: block shared by every scene). One spec per scene: :func:`edwards.scene.dem_spec`.
+DEM_PARAMETERS = {"n_grains": "scene", "diameter_min": "scene", "diameter_max": "scene",
+                  "pressure": "scene", "force_tolerance": "scene",
+                  "pressure_tolerance": "scene", "dt_max": "dem", "max_steps": "dem",
+                  "stress_ratio": "scene"}
 #: Scene keys that determine a packing (besides the seed and the shared ``dem:`` settings).
-DEM_KEYS = ("n_grains", "diameter_min", "diameter_max", "pressure", "force_tolerance",
-            "pressure_tolerance", "stress_ratio")
+DEM_KEYS = tuple(k for k, where in DEM_PARAMETERS.items() if where == "scene")
 
 
 class ConfigError(ValueError):
@@ -150,7 +160,7 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
         raise ConfigError(
             f"{key('pressure')} = {p!r} exceeds {PRESSURE_MAX}: overlaps would be about "
             f"{p:.0%} of a diameter, too deformed for linear springs to stand for rigid grains")
-    ratio = scene.get("stress_ratio", 1.0)
+    ratio = scene.get("stress_ratio", STRESS_RATIO_DEFAULT)
     lo, hi = STRESS_RATIO_RANGE
     if not (lo <= ratio <= hi):
         raise ConfigError(f"{key('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
@@ -172,6 +182,7 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     if not (bw >= 0 and math.isfinite(bw)):
         raise ConfigError(f"{key('boundary_width')} = {bw!r}: must be >= 0")
     _check_interior(key, scene)
+    _check_modes(key, scene)
     if dem is not None:
         dt = dem.get("dt_max", DT_MAX)
         if not (dt > 0) or dt >= DT_STABILITY_LIMIT:
@@ -183,6 +194,18 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
             if lname not in loadings:
                 raise ConfigError(f"{key('loadings')}: loading {lname!r} is not defined under "
                                   f"`loadings:` (defined: {sorted(loadings)})")
+
+
+def _check_modes(key, scene: Mapping) -> None:
+    """Refuse a ``theory.modes`` entry that is not a registered, non-diagnostic mode
+    (:mod:`edwards.transport.modes`)."""
+    from .transport import modes
+
+    allowed = modes.names(diagnostic=False)
+    for m in (scene.get("theory") or {}).get("modes", ()):
+        if m not in allowed:
+            raise ConfigError(f"{key('theory.modes')}: mode {m!r} is not a theory mode "
+                              f"(choose from {allowed})")
 
 
 def _check_interior(key, scene: Mapping) -> None:

@@ -25,6 +25,7 @@ from os import PathLike
 import pandas as pd
 
 from . import figures, figures_aniso, stats
+from .scene import stress_ratio
 
 #: What a figure can read: the scene's ensemble tables, the theory files of the figures'
 #: loading (one per theory mode of the scene), ``dem_fits.json``, and the first packing.
@@ -36,7 +37,7 @@ class FigureSpec:
     """One figure. ``data(inputs, scene) -> (drawn, frame, provenance)``;
     ``plot(ax, drawn, inputs)``; ``inputs`` a tuple of :data:`INPUT_KINDS`;
     ``anisotropic_inputs``: kinds read only when the scene's configuration is anisotropic
-    (:func:`edwards.figures_aniso.config_anisotropic`; otherwise given empty)."""
+    (:attr:`edwards.scene.Scene.anisotropic`; otherwise given empty)."""
 
     name: str
     inputs: tuple[str, ...]
@@ -70,7 +71,7 @@ def _anisotropic(inp, scene) -> dict:
     if not figures_aniso.scene_anisotropic(inp.get("theories") or {}, scene):
         return {}
     th = inp.get("theories") or {}
-    return {"anisotropic": True, "stress_ratio": scene.get("stress_ratio", 1.0),
+    return {"anisotropic": True, "stress_ratio": stress_ratio(scene),
             "theory_ratio_target": {m: float(r.ratio_target) for m, r in th.items()}}
 
 

@@ -43,9 +43,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import fits, stats
+from . import fits, paper, stats
 from .atomic import atomic_path
 from .loads import boundary_length
+from .transport import modes as _modes
 from .packing_io import WALL_IDS
 from .provenance import source_file  # noqa: F401  (re-exported: rules name code inputs with it)
 
@@ -57,29 +58,13 @@ PALETTE = "colorblind"
 #: Line styles: DEM solid, theory / fits dashed.
 DEM_STYLE = dict(linestyle="-", linewidth=1.2)
 THEORY_STYLE = dict(linestyle="--", linewidth=1.2)
-#: Theory modes: line style and legend label (the paper's theory is the separable solution).
-MODE_STYLE = {
-    "separable": ("--", "theory (the paper's approximation, eq. 4)"),
-    "separable_geometric": ("-.", "theory (eq. 4, geometric closure)"),
-    "full": (":", "theory (full fixed point, eqs. 2-3)"),
-    "flat": ((0, (1, 3)), "flat measure"),
-}
-#: Coordination numbers shown in figs. 4 and 5.
-Z_VALUES = (3, 4, 5)
+#: Coordination numbers shown in figs. 4 and 5 (the paper's populations).
+Z_VALUES = paper.Z_POPULATIONS
 #: Fig. 2: line width per mean contact force (pt); the window side is the scene's
 #: ``figures.window_diameters``.
 LINE_WIDTH_PER_MEAN_FORCE = 0.5
 #: Columns of every figure data frame.
 COLUMNS = ("panel", "curve", "x", "y", "yerr", "offset")
-
-
-def theory_loading(loadings: Sequence[str]) -> str:
-    """The loading whose theory the figures (and the report's verdicts) compare with the DEM:
-    ``"isotropic"`` if the scene lists it, else the scene's first loading."""
-    loadings = list(loadings)
-    if not loadings:
-        raise ValueError("the scene lists no loading")
-    return "isotropic" if "isotropic" in loadings else loadings[0]
 
 
 def apply_style() -> None:
@@ -141,10 +126,14 @@ def _seeds(df: pd.DataFrame) -> np.ndarray:
 
 
 def _theory_curves(theories: Mapping) -> list[tuple[str, object]]:
-    """(curve name, result) of every theory mode, in :data:`MODE_STYLE` order."""
-    order = list(MODE_STYLE)
+    """(curve name, result) of every theory mode: the headline mode first
+    (:func:`edwards.transport.modes.headline`), then registry order, unregistered modes
+    last."""
+    order = list(_modes.MODES)
+    first = _modes.headline([m for m in order if m in theories])
     return [(f"theory {m}", theories[m])
-            for m in sorted(theories, key=lambda m: order.index(m) if m in order else 99)]
+            for m in sorted(theories, key=lambda m: (m != first,
+                                                     order.index(m) if m in order else 99))]
 
 
 def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping, *,
@@ -224,7 +213,7 @@ def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
     :math:`\sigma` whose standard deviation of s is 1/Z: the paper calls :math:`\sigma`
     "the standard deviation"); ``offset`` is the vertical shift of the panel's curves."""
     fine = np.linspace(-1.0, 1.0, 201)
-    return _by_z(grains, "s", stats.PS_BINS, stats.ps_density, lambda z: 1.0 / z, n_resample,
+    return _by_z(grains, "s", stats.PS_BINS, stats.ps_density, paper.sigma_z, n_resample,
                  seed, False, fine, param2=sigma_with_sd)
 
 
@@ -240,7 +229,7 @@ def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
     r"""Fig. 5 data: as :func:`shear_curves_by_z` for :math:`t/\langle t\rangle_Z` with the fits
     :func:`edwards.stats.pt_density`, :math:`\beta = 2Z - 4`."""
     fine = np.linspace(0.0, float(stats.PT_BINS[-1]), 201)[1:]
-    return _by_z(grains, "t", stats.PT_BINS, stats.pt_density, lambda z: 2.0 * z - 4.0,
+    return _by_z(grains, "t", stats.PT_BINS, stats.pt_density, paper.beta_z,
                  n_resample, seed, True, fine)
 
 
@@ -323,12 +312,14 @@ def _theory_line(ax, c: pd.DataFrame, color, label, log: bool = False):
 
 def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
                   labels: bool = True):
-    """Every ``theory <mode>`` curve of ``panel``, styled and labelled by :data:`MODE_STYLE`."""
+    """Every ``theory <mode>`` curve of ``panel``, styled and labelled by the mode registry
+    (:mod:`edwards.transport.modes`: ``linestyle``, ``label``)."""
     for curve in df.loc[df["panel"] == panel, "curve"].unique():
         if not curve.startswith("theory "):
             continue
         mode = curve.split(" ", 1)[1]
-        ls, label = MODE_STYLE.get(mode, ("--", f"theory ({mode})"))
+        m = _modes.MODES.get(mode)
+        ls, label = (m.linestyle, m.label) if m else ("--", f"theory ({mode})")
         c = _curve(df, panel, curve)
         x, y = c["x"].to_numpy(), c["y"].to_numpy() + c["offset"].to_numpy()
         if log:

@@ -1,11 +1,13 @@
 r"""The paper's figures for an anisotropic state: data and drawing that differ from the
-isotropic ones (:mod:`edwards.figures`), used only when :func:`is_anisotropic` says so.
+isotropic ones (:mod:`edwards.figures`), used only when :func:`scene_anisotropic` says so.
 
-The decision comes from the data and the configuration, never from the scene's name: a
-scene is anisotropic when the loading the figures compare with has a target
-:math:`\langle w_x\rangle/\langle w_y\rangle \ne 1` (the theory file's ``ratio_target``)
-or the scene's DEM stress state has :math:`\sigma_{xx}/\sigma_{yy} \ne 1` (scene key
-``stress_ratio``, default 1). An isotropic scene keeps today's figures exactly.
+The decision comes from the data and the configuration, never from the scene's name
+(:func:`edwards.scene.is_anisotropic`, the one predicate): a scene is anisotropic when the
+loading the figures compare with has a target :math:`\langle w_x\rangle/\langle w_y\rangle
+\ne 1` (the theory file's ``ratio_target``) or the scene's DEM stress state has
+:math:`\sigma_{xx}/\sigma_{yy} \ne 1` (scene key ``stress_ratio``); before any data exist
+(which inputs a figure rule needs) the workflow asks :attr:`edwards.scene.Scene.anisotropic`.
+An isotropic scene keeps today's figures exactly.
 
 What changes away from isotropy:
 
@@ -29,44 +31,18 @@ import numpy as np
 import pandas as pd
 
 from . import stats
+from .scene import is_anisotropic, stress_ratio
 
 #: Sub-cells per side of one (f, folded angle) cell when a force component's density is
 #: derived from :math:`P_{f\theta}` (density assumed uniform within a cell).
 SUBCELLS = 24
-#: A ratio counts as 1 (isotropic) within this relative distance (rounding only).
-ISOTROPIC_RTOL = 1e-12
-
-
-def is_anisotropic(ratio_target: float | None = None, stress_ratio: float | None = None) -> bool:
-    r"""True if the theory's loading ratio :math:`\langle w_x\rangle/\langle w_y\rangle` or
-    the DEM's stress ratio :math:`\sigma_{xx}/\sigma_{yy}` differs from 1 (None: not
-    known, taken as 1)."""
-    for r in (ratio_target, stress_ratio):
-        if r is not None and abs(float(r) - 1.0) > ISOTROPIC_RTOL:
-            return True
-    return False
 
 
 def scene_anisotropic(theories: Mapping, scene: Mapping) -> bool:
-    """:func:`is_anisotropic` for a figure's theories ({mode: TransportResult}, the figure
-    loading's) and the scene's settings (``stress_ratio``, default 1)."""
-    ratios = [getattr(r, "ratio_target", None) for r in theories.values()]
-    stress = scene.get("stress_ratio", 1.0) if isinstance(scene, Mapping) else None
-    return any(is_anisotropic(r, None) for r in ratios) or is_anisotropic(None, stress)
-
-
-def config_anisotropic(scene: Mapping, loadings: Mapping) -> bool:
-    """Whether a scene's configuration may be anisotropic, before any data exist (which
-    inputs the figures need): its ``stress_ratio`` is not 1, or the figures' loading
-    (:func:`edwards.figures.theory_loading`) has a ratio that is not the number 1 (e.g.
-    ``from_tables``: the DEM's measured ratio). The figures themselves decide from the data
-    (:func:`scene_anisotropic`)."""
-    from .figures import theory_loading
-
-    if is_anisotropic(None, scene.get("stress_ratio", 1.0)):
-        return True
-    ratio = (loadings.get(theory_loading(scene["loadings"])) or {}).get("ratio", 1.0)
-    return not isinstance(ratio, (int, float)) or is_anisotropic(float(ratio))
+    """:func:`edwards.scene.is_anisotropic` of a figure's theories ({mode: TransportResult},
+    the figure loading's ``ratio_target``) and the scene's ``stress_ratio``."""
+    return is_anisotropic(*(getattr(r, "ratio_target", None) for r in theories.values()),
+                          stress_ratio(scene) if isinstance(scene, Mapping) else None)
 
 
 def theory_component_density(result, component: str) -> tuple[np.ndarray, np.ndarray]:

@@ -73,7 +73,7 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     recommendation, or null).
 ``anisotropic``, ``anisotropy``
     Whether the figures' loading or the packings' stress state is anisotropic
-    (:func:`edwards.figures_aniso.is_anisotropic`), and then the like-for-like comparison
+    (:func:`edwards.scene.is_anisotropic`), and then the like-for-like comparison
     :func:`edwards.report_aniso.section` (else ``null``): ``loading``, ``paper_mode``,
     ``not_applicable``, ``theory``, ``moments``, ``shapes``, ``ratio``, ``stress``,
     ``summary``.
@@ -99,7 +99,9 @@ from . import atomic
 from .order import ORDER_ATTRS
 from . import claims as claims_mod
 from . import fits, report_aniso
+from . import scene as scene_mod
 from .transport import BETA_PAPER_ESTIMATOR
+from .transport import modes as modes_mod
 
 SCHEMA_VERSION = 3
 #: Packing attributes listed in the report.
@@ -284,8 +286,9 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
 
     ``dem_fits``: the parsed ``dem_fits.json``; ``theories``: {loading: {mode:
     TransportResult}}; ``shapes``: {mode: :func:`edwards.distances.shape_distances`} of the
-    figure loading; ``paper_mode``: the mode that stands for the paper's theory (the scene's
-    separable mode, else its first); ``tolerance``: of the ``close`` verdict;
+    figure loading; ``paper_mode``: the mode that stands for the paper's theory (None: the
+    headline of the figure loading's modes, :func:`edwards.transport.modes.headline`);
+    ``tolerance``: of the ``close`` verdict;
     ``sensitivity``: the recommendation sentence of the sensitivity study, if it ran;
     ``packings``: :func:`read_packing_attrs`; ``timings``: :func:`read_benchmarks`;
     ``anisotropy_inputs``: {``moments``: :func:`edwards.report_aniso.dem_moments`,
@@ -296,14 +299,13 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
     th = {name: {mode: theory_entry(r) for mode, r in by_mode.items()}
           for name, by_mode in theories.items()}
     loads = list(theories)
-    if figure_loading is None:
-        figure_loading = "isotropic" if "isotropic" in loads else (loads[0] if loads else None)
-    modes = list(th.get(figure_loading, {}))
+    if figure_loading is None and loads:
+        figure_loading = scene_mod.figure_loading(loads)
     if paper_mode is None:
-        paper_mode = "separable" if "separable" in modes else (modes[0] if modes else None)
+        paper_mode = modes_mod.headline(list(th.get(figure_loading, {})))
     dem = _dem_section(dem_fits, packings)
     stress = list((anisotropy_inputs or {}).get("stress") or [])
-    stress_ratio = scene_parameters.get("stress_ratio", 1.0)
+    stress_ratio = scene_mod.stress_ratio(scene_parameters)
     aniso = report_aniso.anisotropic(
         [t["ratio_target"] for t in th.get(figure_loading, {}).values()], stress_ratio,
         [p.get("stress_ratio") for p in stress])
@@ -348,7 +350,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
     return _clean(out)
 
 
-from .report_md import MODE_NAMES, render_markdown  # noqa: E402,F401  (the report's text)
+from .report_md import mode_name, render_markdown  # noqa: E402,F401  (the report's text)
 
 
 def write_json(obj: Mapping, path: str | Path) -> None:

@@ -4,7 +4,7 @@ anisotropic loading (``fit_parameters.json["anisotropy"]``, section "Away from i
 
 A scene is anisotropic when the figures' loading has a target
 :math:`\langle w_x\rangle/\langle w_y\rangle \ne 1` or its packings a stress ratio
-:math:`\sigma_{xx}/\sigma_{yy} \ne 1` (:func:`edwards.figures_aniso.is_anisotropic`; from the
+:math:`\sigma_{xx}/\sigma_{yy} \ne 1` (:func:`edwards.scene.is_anisotropic`; from the
 data and the configuration, not the scene's name). Then the paper's claims that assume
 isotropy (:data:`edwards.claims.ISOTROPIC_CLAIMS`: the centred P_s form with sigma = 1/4 or
 1/Z, the isotropic solution's beta = 5) are shown but not judged, and this module states
@@ -32,28 +32,27 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from . import bootstrap, claims as claims_mod, stats
-from .figures_aniso import is_anisotropic, scene_anisotropic, theory_component_density
+from . import bootstrap, claims as claims_mod, paper, stats
+from .figures_aniso import theory_component_density
+from .scene import is_anisotropic
 
 #: The ratio check passes when |achieved / DEM - 1| is at most this (issue: within 1%).
 RATIO_TOLERANCE = 0.01
 #: Populations of the moment table, and those the theory (Z = 4 fabric) is compared with.
-POPULATIONS = ("all", "3", "4", "5")
-THEORY_POPULATIONS = ("all", "4")
+POPULATIONS = ("all", *(str(z) for z in paper.Z_POPULATIONS))
+THEORY_POPULATIONS = ("all", str(paper.Z_THEORY))
 #: Quantities of the moment table: (key, label).
 QUANTITIES = (("mean_s", "mean of s"), ("sd_s", "standard deviation of s"),
               ("beta_mle", "beta (mle)"), ("beta_lsq_log", "beta (lsq_log)"))
 
-__all__ = ["RATIO_TOLERANCE", "anisotropic", "is_anisotropic", "scene_anisotropic", "dem_moments",
+__all__ = ["RATIO_TOLERANCE", "anisotropic", "dem_moments",
            "theory_mean_s", "packing_stress", "ratio_check", "shape_inputs", "section"]
 
 
 def anisotropic(ratio_targets, stress_ratio=None, packing_ratios=()) -> bool:
     """The report's decision: any of the figure loading's theory ratios (one per mode), the
     scene's ``stress_ratio`` or a packing's recorded ``stress_ratio`` differs from 1."""
-    return (is_anisotropic(None, stress_ratio)
-            or any(is_anisotropic(r) for r in ratio_targets)
-            or any(is_anisotropic(None, r) for r in packing_ratios))
+    return is_anisotropic(stress_ratio, *ratio_targets, *packing_ratios)
 
 
 # ----------------------------------------------------------------------------- DEM side

@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 
+from .transport import modes as _modes
+
 def _fmt(v, digits: int = 4) -> str:
     if v is None:
         return "–"
@@ -107,9 +109,11 @@ def _beyond_table(rows: Sequence[Mapping]) -> list[str]:
                    "against 5"], body)
 
 
-MODE_NAMES = {"separable": "the paper's approximation, eq. (4), arithmetic closure",
-              "separable_geometric": "eq. (4), geometric (mean-field) closure",
-              "full": "full fixed point of eqs. (2)-(3)", "flat": "flat measure"}
+def mode_name(mode: str) -> str:
+    """A mode's text: its label in the registry (:mod:`edwards.transport.modes`), else its
+    name."""
+    m = _modes.MODES.get(mode)
+    return m.label if m else mode
 
 
 def _claims_md(fp: Mapping) -> list[str]:
@@ -158,7 +162,7 @@ def _theory_md(fp: Mapping) -> list[str]:
     th = fp["theory"]
     L: list[str] = []
     L += ["## Theory (transport equation, eqs. 2-4)", "",
-          "Modes: " + "; ".join(f"`{m}`: {MODE_NAMES.get(m, m)}"
+          "Modes: " + "; ".join(f"`{m}`: {mode_name(m)}"
                                 for m in sorted({m for b in th.values() for m in b})) + ". "
           "P_f(0) and the tail slope of the theory: quadratic extrapolation of its density "
           "below f/<f> = 0.5 and the least-squares slope of log P_f on [1.5, 4].", ""]
@@ -227,9 +231,8 @@ def render_markdown(fp: Mapping) -> str:
          "Edwards' hypothesis*, PRL 94, 148001 (2005): the paper's claims beside this run's "
          "values. Intervals are bootstrap 95% percentile intervals (resampling "
          f"{dem['resampled']}, {dem['n_bootstrap']} replicates) unless stated. \"the theory\" "
-         f"of the paper is the separable solution of eq. (4): here mode `{fp['paper_mode']}` "
-         f"({MODE_NAMES.get(fp['paper_mode'], fp['paper_mode'])}); every theory number names "
-         "its mode.", ""]
+         f"of the paper is the separable solution of eq. (4): here mode `{fp['paper_mode']}`, "
+         f"{mode_name(fp['paper_mode'])}; every theory number names its mode.", ""]
     L += ["## Summary", "", fp["summary"], ""]
     bad = [f"{n} ({m})" for n, b in th.items() for m, t in b.items() if not t["converged"]]
     if bad:

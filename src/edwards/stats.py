@@ -34,7 +34,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from . import bootstrap, fits
+from . import bootstrap, fits, paper
 
 #: Fewest packings for which the bootstrap resamples packings rather than grains.
 MIN_PACKINGS = 5
@@ -211,7 +211,7 @@ def populations(grains: pd.DataFrame) -> dict:
 
 def _population_keys(grains: pd.DataFrame) -> list[str]:
     z = grains.loc[~grains["rattler"].to_numpy(bool), "z"].to_numpy(np.int64)
-    return ["all"] + [str(k) for k in sorted(set(np.unique(z).tolist()) | {3, 4, 5})]
+    return ["all"] + [str(k) for k in sorted(set(np.unique(z).tolist()) | set(paper.Z_POPULATIONS))]
 
 
 def force_rows(grains: pd.DataFrame, contacts: pd.DataFrame) -> np.ndarray:
@@ -357,9 +357,7 @@ def _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap, rng, min_packi
 
 
 def _paper(q: str, key: str) -> float:
-    if q == "beta":
-        return 5.0 if key == "all" else float(2 * int(key) - 4)
-    return 0.25 if key == "all" else 1.0 / int(key)
+    return paper.beta(key) if q == "beta" else paper.sigma(key)
 
 
 def _population_entries(point, reps, n, key, min_samples, mean_z) -> dict:

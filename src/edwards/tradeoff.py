@@ -51,11 +51,12 @@ from pathlib import Path
 
 import numpy as np
 
+from . import paper
 from .config import DEM_KEYS, ConfigError, assign_reuse
 from .distances import dem_densities, density_l1, l1_distance, theory_densities  # noqa: F401
 
-#: Z populations compared (keys of dem_fits.json's ``sigma``/``beta``).
-Z_KEYS = ("3", "4", "5", "all")
+#: Z populations compared (keys of dem_fits.json's ``sigma``/``beta``): the paper's, and all.
+Z_KEYS = (*(str(z) for z in paper.Z_POPULATIONS), "all")
 #: Short names of override keys in generated scene names, in this order.
 NAME_TOKENS = (("n_grains", "n"), ("n_seeds", "seeds"), ("diameter_min", "dmin"),
                ("diameter_max", "dmax"), ("pressure", "p"), ("force_tolerance", "ftol"),

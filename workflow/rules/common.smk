@@ -10,6 +10,7 @@ from snakemake.utils import validate
 
 import edwards.tradeoff as _tradeoff
 from edwards.config import NAME_PATTERN, ConfigError, check_config, reuse_scene as _reuse
+from edwards.scene import Scene, is_anisotropic, stress_ratio as _stress_ratio
 
 sys.path.insert(0, os.path.join(workflow.basedir, "workflow", "rules"))
 import workflow_jobs as _jobs  # noqa: E402  (rule names and benchmark paths of the jobs)
@@ -35,6 +36,9 @@ if TRADEOFF_CFG["knobs"]:
 # every scene (hand-written and generated): names, physics, reuse keys (edwards.config)
 check_config(config)
 SCENE = config["scene"]
+# every scene as one value (edwards.scene.Scene): headline mode, figure loading, anisotropy,
+# DEM spec, decided once
+SCENES = {_name: Scene.from_config(config, _name) for _name in config["scenes"]}
 
 
 wildcard_constraints:
@@ -49,7 +53,7 @@ def scene_cfg(scene):
 
 
 def scene_seeds(scene):
-    return list(scene_cfg(scene)["seeds"])
+    return list(SCENES[scene].seeds)
 
 
 def reuse_scene(scene, what):
@@ -98,7 +102,7 @@ def pack_runtime_min(scene):
     """Wall-time request of one packing job (minutes); biaxial packings (stress_ratio != 1)
     took 1.2-2x the FIRE steps of the isotropic ones of the same seeds (perf/bench_biaxial.md)."""
     steps_factor = math.sqrt(1e-4 / scene["pressure"])
-    biaxial = 2 if scene.get("stress_ratio", 1.0) != 1.0 else 1
+    biaxial = 2 if is_anisotropic(_stress_ratio(scene)) else 1
     return 2 + math.ceil(biaxial * scene["n_grains"] / 1500 * max(steps_factor, 0.3))
 
 
@@ -113,25 +117,22 @@ def _n_rows(scene):
 
 def theory_file(scene, loading, mode=None):
     """The theory file of one solve of ``scene`` at ``loading`` in ``mode`` (None: the scene's
-    first mode, its headline theory). Every rule and helper that names a theory file goes
-    through this function (one place for the layout)."""
-    mode = mode or scene_cfg(scene)["theory"]["modes"][0]
+    headline mode, edwards.transport.modes.headline). Every rule and helper that names a
+    theory file goes through this function (one place for the layout)."""
+    mode = mode or SCENES[scene].headline_mode
     return f"results/{scene}/theory/{loading}_{mode}.h5"
 
 
 def figure_theory_files(scene):
     """The theory files the figures compare with: the figure loading ("isotropic", else the
-    scene's first), every mode."""
-    import edwards.figures
-
-    loading = edwards.figures.theory_loading(scene_cfg(scene)["loadings"])
-    return [theory_file(scene, loading, m) for m in scene_cfg(scene)["theory"]["modes"]]
+    scene's first; edwards.scene.figure_loading), every mode."""
+    sc = SCENES[scene]
+    return [theory_file(scene, sc.figure_loading, m) for m in sc.modes]
 
 
 def theory_files(scene):
     """Every theory file ``scene`` solves (one per loading and mode, modes in scene order)."""
-    return [theory_file(scene, l, m) for l in scene_cfg(scene)["loadings"]
-            for m in scene_cfg(scene)["theory"]["modes"]]
+    return [theory_file(scene, l, m) for l in SCENES[scene].loadings for m in SCENES[scene].modes]
 
 
 def _theory_input(wildcards):
@@ -164,7 +165,7 @@ def _tradeoff_study():
         sc = scene_cfg(r["scene"])
         jobs = _jobs.scene_jobs(r["scene"], config["scenes"], [TRADEOFF_LOADING],
                                 fits="tables" if r["kind"] == "dem" else None,
-                                modes=[scene_cfg(r["scene"])["theory"]["modes"][0]])
+                                modes=[SCENES[r["scene"]].headline_mode])
         t_scene = reuse_scene(r["scene"], "tables")
         rows.append({
             **r,

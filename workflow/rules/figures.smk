@@ -2,7 +2,7 @@
 # data and plot functions, title, caption), all run by workflow/scripts/figure.py. Every rule
 # pulls only what its figure draws (fig. 2: one packing; figs. 1 and 3: the tables and one
 # theory file; figs. 4 and 5: the tables and the DEM fits, and the theory files only for a
-# scene whose configuration is anisotropic, edwards.figures_aniso). Outputs: PDF (paper), PNG (quick
+# scene whose configuration is anisotropic, edwards.scene.Scene.anisotropic). Outputs: PDF (paper), PNG (quick
 # look) and CSV (the plotted numbers) under results/{scene}/figures/.
 
 import edwards.figure_specs
@@ -22,8 +22,8 @@ FIGURE_INPUTS = {
 
 
 def anisotropic_scene(scene):
-    """The scene's configuration is anisotropic (edwards.figures_aniso.config_anisotropic)."""
-    return edwards.figures_aniso.config_anisotropic(scene_cfg(scene), config["loadings"])
+    """The scene's configuration is anisotropic (edwards.scene.Scene.anisotropic)."""
+    return SCENES[scene].anisotropic
 
 
 def figure_mem_mb(wildcards, inputs):

@@ -1,7 +1,6 @@
 # Stage 5: the fit-parameter report (see edwards.report): the paper's claims beside this run's
 # values, sample sizes, scene, protocol, versions and the wall time of every upstream rule.
 
-import edwards.figures
 import edwards.claims
 import edwards.report
 import edwards.report_md
@@ -46,7 +45,7 @@ rule report:
         # quoted when the sensitivity study of the scene has run; not an input (the report
         # builds without it)
         sensitivity_md=lambda w: f"results/{w.scene}/sensitivity/sensitivity.md",
-        figure_loading=lambda w: edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"]),
+        figure_loading=lambda w: SCENES[w.scene].figure_loading,
     threads: 1
     conda:
         "../../environment.yml"

@@ -5,11 +5,11 @@
 #                                     #   fig6_sensitivity.pdf,.png,.csv}
 
 import edwards.sensitivity as _sensitivity
-import edwards.transport as _transport
 
 SENS_CFG = config["sensitivity"]
 try:
-    SENS_FABRICS, SENS_CLOSURES = _sensitivity.grid(SENS_CFG, _transport.MODES)
+    # closures: the registry's Z = 4 predictions (edwards.transport.modes)
+    SENS_FABRICS, SENS_CLOSURES = _sensitivity.grid(SENS_CFG)
 except ValueError as _e:
     raise ConfigError(str(_e)) from None
 if SENS_CFG["loading"] not in config["loadings"]:

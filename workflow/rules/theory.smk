@@ -1,7 +1,7 @@
 # Stage 3: the transport equation of eqs. (2)-(4), solved once per (loading, mode) of the scene
 # (see edwards.transport; fabric = the Z = 4 grains of the scene's packings, or synthetic).
 
-import edwards.transport
+from edwards.transport import modes as _modes
 
 
 rule theory:
@@ -14,7 +14,7 @@ rule theory:
     benchmark:
         "benchmarks/{scene}/theory/{loading}_{mode}.tsv"
     wildcard_constraints:
-        mode="|".join(edwards.transport.MODES),
+        mode="|".join(_modes.names(diagnostic=False)),  # the registry's predictions
     params:
         theory=lambda w: scene_cfg(w.scene)["theory"],
         loading=lambda w: config["loadings"][w.loading],

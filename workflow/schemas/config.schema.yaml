@@ -79,7 +79,7 @@ properties:
         type: [array, "null"]
         items: {type: string}
         default: [full, separable, separable_geometric]
-        description: "Closures (modes of edwards.transport.solve, checked against edwards.transport.MODES; `flat` is refused); null = every mode of MODES."
+        description: "Closures (modes of the registry edwards.transport.modes that are predictions of the Z = 4 fabric; the diagnostic `flat` is refused); null = every such mode."
       dem: {type: boolean, default: true, description: "Solve with the scene's DEM Z = 4 fabric (fabric `dem`)."}
       monodisperse_tolerances:
         type: array
@@ -148,11 +148,11 @@ $defs:
         properties:
           modes:
             type: array
-            items: {type: string, enum: [full, separable, separable_geometric]}
+            items: {type: string}
             minItems: 1
             uniqueItems: true
             default: [separable, full]
-            description: "Closures solved, one job and file per (loading, mode): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The first is the scene's headline theory."
+            description: "Theory modes solved, one job and file per (loading, mode); each a non-diagnostic mode of the registry edwards.transport.modes (checked by edwards.config): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The scene's headline theory is the paper's mode (separable) if listed, else the first (edwards.transport.modes.headline)."
           fabric: {type: string, enum: [packings, synthetic], default: packings, description: Fabric source for the theory.}
           min_separation_deg: {type: number, minimum: 0, maximum: 90, default: 60.0, description: Minimum contact separation of the synthetic fabric.}
           n_fabrics: {type: integer, minimum: 20, default: 20000, description: "Fabrics (Z = 4 quadruples) solved; at least 20 (edwards.transport.MIN_FABRICS), and the packings must hold that many Z = 4 non-rattlers."}

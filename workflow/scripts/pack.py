@@ -5,28 +5,24 @@ import logging
 
 from edwards import dem, order, provenance
 from edwards.packing_io import write_packing
+from edwards.scene import dem_spec, is_anisotropic
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO,
                     format="%(asctime)s %(message)s")
 log = logging.getLogger("pack")
 
 scene = snakemake.params.scene
-dem_cfg = snakemake.params.dem
 seed = int(snakemake.wildcards.seed)
-params = dict(scene=snakemake.wildcards.scene, seed=seed, n_grains=scene["n_grains"],
-              diameter_min=scene["diameter_min"], diameter_max=scene["diameter_max"],
-              pressure=scene["pressure"], force_tolerance=scene["force_tolerance"],
-              pressure_tolerance=scene["pressure_tolerance"], dt_max=dem_cfg["dt_max"],
-              max_steps=dem_cfg["max_steps"])
-if scene.get("stress_ratio", 1.0) != 1.0:   # recorded only when biaxial: isotropic packings
-    params["stress_ratio"] = scene["stress_ratio"]    # keep the parameters they always had
+# the DEM's parameters: one spec from the scene and the shared dem: block
+# (edwards.config.DEM_PARAMETERS)
+spec = dem_spec(scene, snakemake.params.dem)
+# recorded: stress_ratio only when biaxial (isotropic packings keep the parameters they always had)
+params = dict(scene=snakemake.wildcards.scene, seed=seed,
+              **{k: v for k, v in spec.items()
+                 if k != "stress_ratio" or is_anisotropic(v)})
 log.info("pack %s", json.dumps(params, sort_keys=True))
 try:
-    result = dem.pack(scene["n_grains"], scene["diameter_min"], scene["diameter_max"],
-                      scene["pressure"], seed, force_tolerance=scene["force_tolerance"],
-                      pressure_tolerance=scene["pressure_tolerance"],
-                      dt_max=dem_cfg["dt_max"], max_steps=dem_cfg["max_steps"],
-                      stress_ratio=scene.get("stress_ratio", 1.0), progress=log.info)
+    result = dem.pack(seed=seed, progress=log.info, **spec)
 except Exception:
     log.exception("packing failed; no output written")
     raise

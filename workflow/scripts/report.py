@@ -7,6 +7,7 @@ from collections import defaultdict
 import h5py
 
 from edwards import atomic, report, report_aniso
+from edwards.scene import stress_ratio
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
 from edwards.results_io import read_dem_fits
@@ -34,7 +35,7 @@ try:
     fig_th = theories.get(p.figure_loading, {})
     stress = report_aniso.packing_stress(snakemake.input.packings)
     aniso = report_aniso.anisotropic([r.ratio_target for r in fig_th.values()],
-                                     p.scene.get("stress_ratio"),
+                                     stress_ratio(p.scene),
                                      [s["stress_ratio"] for s in stress])
     samples = dem_shape_samples(grains, contacts)
     shapes = {}

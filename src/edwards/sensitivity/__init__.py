@@ -22,7 +22,8 @@ neighbours of Jin, Puckett & Makse, Phys. Rev. E 89, 052207 (2014) would reduce 
 hard-core fabric for a bare 60 deg pair correlation. No tabulated :math:`P_{4\theta}` of
 monodisperse random disc packings was found.
 
-Closures: ``edwards.transport.MODES`` without the diagnostic ``flat`` (``full``, eqs. 2-3;
+Closures (:func:`closures_of`): the modes of the registry :mod:`edwards.transport.modes` that
+are predictions for the Z = 4 fabric, i.e. not the diagnostic ``flat`` (``full``, eqs. 2-3;
 ``separable`` and ``separable_geometric``, the two readings of eq. 4).
 
 Per solve (:func:`summary_row`): σ in both readings (the Gaussian parameter of
@@ -39,8 +40,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .fabrics import (BOOTSTRAP_STREAM, bootstrap_rng, grain_anisotropy, grid,  # noqa: F401
-                      min_separation_deg, monodisperse_grains, rsa_fabric, select_fabric,
+from .fabrics import (BOOTSTRAP_STREAM, bootstrap_rng, closures_of,  # noqa: F401
+                      grain_anisotropy, grid, min_separation_deg, monodisperse_grains, rsa_fabric, select_fabric,
                       solve_files)
 from .figure import DODGE_DEG, MARKERS, PANELS, figure_frame, plot_sensitivity  # noqa: F401
 from .summary import (MD_COLUMNS, PAPER_BETA, PAPER_SIGMA, READINGS, TOLERANCE,  # noqa: F401

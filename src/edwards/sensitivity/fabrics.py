@@ -8,27 +8,40 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from ..transport import modes as _modes
+
 #: Seed stream of the fabric bootstrap (0 and 1 are the solver's fabric and load streams).
 BOOTSTRAP_STREAM = 2
 
 
 # ----------------------------------------------------------------------------- grid
-def grid(cfg: Mapping, modes: Sequence[str]) -> tuple[list[dict], list[str]]:
+def closures_of(modes: Sequence[str] | None = None) -> list[str]:
+    """The modes that are closures of the sensitivity study: registered
+    (:mod:`edwards.transport.modes`), not diagnostic, of the Z = 4 fabric (``populations``
+    ``"z4"``: the grid varies Z = 4 fabrics), among ``modes`` (None: every registered mode),
+    in registry order."""
+    pool = _modes.names() if modes is None else modes
+    return [m for m in pool if m in _modes.MODES and not _modes.MODES[m].diagnostic
+            and _modes.MODES[m].populations == "z4"]
+
+
+def grid(cfg: Mapping, modes: Sequence[str] | None = None) -> tuple[list[dict], list[str]]:
     """Fabrics and closures of the ``sensitivity:`` block (schema defaults filled in).
 
     Returns ``(fabrics, closures)``: fabrics as dicts ``{name, source, ...}`` with ``source``
     in (``packings``, ``synthetic``, ``rsa``), in the order dem, dem_mono_*, hardcore_*,
-    rsa_*; closures validated against ``modes`` (``edwards.transport.MODES``); ``closures:
-    null`` means every mode but ``flat``. Raises ``ValueError`` naming a bad value.
+    rsa_*; closures validated against :func:`closures_of` ``modes`` (None: the registry's);
+    ``closures: null`` means every one of them. Raises ``ValueError`` naming a bad value.
     """
+    allowed = closures_of(modes)
     closures = cfg.get("closures")
     if closures is None:
-        closures = [m for m in modes if m != "flat"]
+        closures = allowed
     closures = list(closures)
     for c in closures:
-        if c not in modes or c == "flat":
+        if c not in allowed:
             raise ValueError(f"sensitivity.closures: {c!r} is not a closure of the solver "
-                             f"(choose from {[m for m in modes if m != 'flat']})")
+                             f"(choose from {allowed})")
     if not closures or len(set(closures)) != len(closures):
         raise ValueError(f"sensitivity.closures = {closures}: need distinct closures")
     fabrics = []

@@ -8,10 +8,11 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .. import stats
+from .. import paper, stats
 
-PAPER_SIGMA = 0.25
-PAPER_BETA = 5.0
+#: The paper's theory values (:mod:`edwards.paper`).
+PAPER_SIGMA = paper.SIGMA
+PAPER_BETA = paper.BETA
 #: Relative tolerance at which a theory value "reaches" the paper's (the report's).
 TOLERANCE = 0.10
 

@@ -63,7 +63,9 @@ Method
   by the finite load samples: ``history['mean_force']`` departs from 1 (the scaling identity;
   a warning is logged beyond 2 %) and the answer depends on ``n_loads``/``t_scale_factor``.
   Ratios outside what the samples can reach raise ``ValueError`` before iterating.
-* **Modes** (:data:`MODES`; the closure of the load factor, ``solver._load_factor``).
+* **Modes** (the registry :mod:`edwards.transport.modes`; :data:`MODES` and
+  :data:`DIAGNOSTIC_MODES` are its names; the closure of the load factor,
+  ``solver._load_factor``).
   ``full``: eqs. (2)-(3). Eq. (4), :math:`\rho_g \approx \rho_w(w)\rho_\theta(\theta)\Theta_S`,
   leaves open how :math:`\rho_w` is obtained from :math:`\prod P^{1/2}`; two readings, both
   on a ``(t, s)`` grid of cells, so that the load factor no longer sees the individual
@@ -74,6 +76,18 @@ Method
   :math:`\ln\rho_w = E_\mathrm{flat}[\sum_\gamma \tfrac12\ln P(f_\gamma,\theta_\gamma) | t, s]
   + \mathrm{const}` under the flat-measure ensemble. ``flat`` (:data:`DIAGNOSTIC_MODES`): the
   flat measure alone (exact results: per fabric ``t ~ Gamma(2, lambda)``).
+* **The mode registry** (:mod:`edwards.transport.modes`). Each mode is a
+  :class:`~edwards.transport.modes.Mode`: ``name``, ``label`` (legends and report text),
+  ``linestyle`` (figures), ``closure`` (what the solver computes), ``paper`` (the paper's
+  theory: ``separable``), ``diagnostic`` (not a prediction: ``flat``) and ``populations``
+  (``z4``: the Z = 4 grains only). Everything that decides about a mode reads it: the solver's
+  accepted modes, the config check of ``theory.modes`` (:func:`edwards.config.check_scene`),
+  the theory rule's wildcard, the sensitivity closures, the figures' styles and the report's
+  names. **Headline rule** (one, :func:`~edwards.transport.modes.headline`): of the modes
+  a scene solves, the paper's mode if listed, else the first; it names the default theory
+  file of a scene, the report's ``paper_mode`` (the mode whose verdicts count) and the first
+  theory curve of a figure. A new mode is one :func:`~edwards.transport.modes.register` call
+  in ``modes.py`` (plus its closure in the solver).
 * **Degenerate settings.** At least :data:`MIN_FABRICS` fabrics with a stable state and
   :data:`MIN_LOADS` load samples per fabric (the workflow's schema holds the same minima), else
   ``ValueError`` naming the value.
@@ -140,6 +154,7 @@ from .io import FORMAT_VERSION, SOURCE_ATTRS, TheoryFormatError, read_theory, wr
 from .loading import (FROM_TABLES, RELAXATION, attainable_range, dem_load_ratio,
                       read_dem_load_ratio)
 from .kernels import load_samples
+from . import modes
 from .solver import (DIAGNOSTIC_MODES, GRID_DEFAULTS, INITIALS, MIN_FABRICS, MIN_LOADS,
                      MIN_REDUCING_ITERATIONS, MODES, TransportResult, solve)
 from .stable_set import fold_angle, solve_forces_4x4, stable_rays
@@ -151,6 +166,7 @@ __all__ = ["BETA_BOUNDS", "BETA_ESTIMATORS", "BETA_PAPER_ESTIMATOR", "FORMAT_VER
            "MIN_REDUCING_ITERATIONS", "MODES", "SIGMA_BOUNDS", "SIGMA_ESTIMATORS",
            "TheoryFormatError", "TransportResult", "beta_from_histogram", "beta_mle_from_moment",
            "check_fabric", "fabric_from_tables", "fit_beta", "fit_sigma", "fold_angle",
-           "load_samples", "ps_density", "read_fabric", "read_theory", "sigma_from_histogram",
+           "load_samples", "modes",
+           "ps_density", "read_fabric", "read_theory", "sigma_from_histogram",
            "smooth_log_density", "solve", "solve_forces_4x4", "stable_rays", "stream_rng",
            "synthetic_fabric", "write_theory"]

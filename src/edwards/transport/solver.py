@@ -19,14 +19,16 @@ from .. import fits
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
 from .kernels import (_accumulate, _conditional_logmean, _conditional_mean, _log_pfactor,
                       _log_proposal_correction, _weights, load_samples)
+from . import modes as _modes
 from .loading import (FLOOR_FRACTION, RELAXATION, RELAXATION_MIN, check_attainable,
                       check_relaxation, multiplier, next_relaxation, relax, sampling_floor)
 from .stable_set import _rays_kernel, fold_angle
 
-#: The closures of the load factor: eqs. (2)-(3), and two readings of eq. (4) (see
-#: :func:`_load_factor`). ``flat`` (the flat measure alone, no iteration) is a diagnostic.
-MODES = ("full", "separable", "separable_geometric")
-DIAGNOSTIC_MODES = ("flat",)
+#: The modes of the registry (:mod:`.modes`): the predictions (eqs. (2)-(3), and two readings
+#: of eq. (4), see :func:`_load_factor`) and the diagnostics (``flat``: the flat measure
+#: alone, no iteration), as tuples in registry order.
+MODES = _modes.names(diagnostic=False)
+DIAGNOSTIC_MODES = _modes.names(diagnostic=True)
 INITIALS = ("flat", "exponential", "gamma2")
 #: Fewest fabrics (with a stable state) and load samples per fabric a solve accepts: with one
 #: load per fabric the weights cannot change and the "fixed point" is the start.
@@ -176,8 +178,7 @@ class Iterate(NamedTuple):
 
 def _check_params(mode, ratio, n_loads, max_iterations, tolerance_l1, tolerance_params, initial,
                   lam_flat, t_scale_factor):
-    if mode not in MODES + DIAGNOSTIC_MODES:
-        raise ValueError(f"mode = {mode!r}: choose from {MODES + DIAGNOSTIC_MODES}")
+    _modes.get(mode)    # ValueError naming the registered modes
     if not (np.isfinite(ratio) and ratio > 0):
         raise ValueError(f"loading ratio = {ratio!r}: need a finite ratio > 0")
     if int(n_loads) < MIN_LOADS:

@@ -1,0 +1,114 @@
+"""The registry of theory modes: one entry per way of solving eqs. (2)-(4).
+
+A :class:`Mode` says what the solver computes (``closure``), how the figures draw it
+(``linestyle``) and the report and the legends name it (``label``), whether it is the
+paper's theory (``paper``: the headline mode of a scene and of its verdicts), whether it is a
+diagnostic rather than a prediction (``diagnostic``: never a ``theory.modes`` entry of a
+scene, never a sensitivity closure) and which grains it describes (``populations``).
+
+Every decision about a mode goes through :data:`MODES`: the solver's accepted modes
+(:data:`edwards.transport.MODES` and :data:`edwards.transport.DIAGNOSTIC_MODES` are
+:func:`names`), the config check of ``theory.modes``, the theory rule's wildcard, the
+figures' line styles and legends, the report's mode names and the headline rule
+(:func:`headline`). The order of :data:`MODES` is the order of registration.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+#: What :attr:`Mode.closure` may be (the load factor the solver computes, ``solver._load_factor``).
+CLOSURES = ("full", "separable", "separable_geometric", "flat")
+#: What :attr:`Mode.populations` may be.
+POPULATIONS = ("z4", "mixture")
+
+
+@dataclasses.dataclass(frozen=True)
+class Mode:
+    """One theory mode.
+
+    name : the mode's name (file names ``<loading>_<name>.h5``, config ``theory.modes``).
+    label : legend and report text.
+    linestyle : matplotlib line style of its curves (a name, or a dash tuple such as
+        ``(0, (1, 3))``).
+    closure : what the solver computes, one of :data:`CLOSURES`.
+    paper : the paper's theory (the headline mode; at most one registered mode).
+    diagnostic : not a prediction (e.g. the flat measure).
+    populations : ``"z4"``: the theory of the Z = 4 grains only; ``"mixture"``: of every
+        Z population.
+    """
+
+    name: str
+    label: str
+    linestyle: str | tuple
+    closure: str
+    paper: bool = False
+    diagnostic: bool = False
+    populations: str = "z4"
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"Mode.name = {self.name!r}: need a non-empty string")
+        if self.closure not in CLOSURES:
+            raise ValueError(f"mode {self.name!r}: closure = {self.closure!r}: choose from "
+                             f"{CLOSURES}")
+        if self.populations not in POPULATIONS:
+            raise ValueError(f"mode {self.name!r}: populations = {self.populations!r}: choose "
+                             f"from {POPULATIONS}")
+        if self.paper and self.diagnostic:
+            raise ValueError(f"mode {self.name!r}: the paper's theory cannot be a diagnostic")
+
+
+#: name -> :class:`Mode`, in the order of registration.
+MODES: dict[str, Mode] = {}
+
+
+def register(mode: Mode) -> Mode:
+    """Add ``mode`` to :data:`MODES` and return it; ValueError on a duplicate name or a second
+    ``paper`` mode."""
+    if not isinstance(mode, Mode):
+        raise TypeError(f"register({mode!r}): need a Mode")
+    if mode.name in MODES:
+        raise ValueError(f"mode {mode.name!r} is already registered")
+    if mode.paper and any(m.paper for m in MODES.values()):
+        raise ValueError(f"mode {mode.name!r}: the paper's mode is already "
+                         f"{next(m.name for m in MODES.values() if m.paper)!r}")
+    MODES[mode.name] = mode
+    return mode
+
+
+def get(name: str) -> Mode:
+    """The registered mode ``name``; ValueError naming the choices otherwise."""
+    try:
+        return MODES[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"mode = {name!r}: choose from {tuple(MODES)}") from None
+
+
+def names(*, populations: str | None = None, diagnostic: bool | None = None) -> tuple[str, ...]:
+    """Names of the registered modes in registry order, optionally only those with the given
+    ``populations`` and/or ``diagnostic`` flag (None: either)."""
+    if populations is not None and populations not in POPULATIONS:
+        raise ValueError(f"populations = {populations!r}: choose from {POPULATIONS}")
+    return tuple(m.name for m in MODES.values()
+                 if (populations is None or m.populations == populations)
+                 and (diagnostic is None or m.diagnostic == diagnostic))
+
+
+def headline(modes: Sequence[str]) -> str | None:
+    """The headline mode of a list of modes (a scene's ``theory.modes``, the modes solved at
+    a loading): the paper's mode if listed, else the first, else None."""
+    modes = list(modes)
+    for m in modes:
+        if m in MODES and MODES[m].paper:
+            return m
+    return modes[0] if modes else None
+
+
+register(Mode("full", "theory (full fixed point, eqs. 2-3)", ":", "full"))
+register(Mode("separable", "theory (the paper's approximation, eq. 4)", "--", "separable",
+              paper=True))
+register(Mode("separable_geometric", "theory (eq. 4, geometric closure)", "-.",
+              "separable_geometric"))
+register(Mode("flat", "flat measure", (0, (1, 3)), "flat", diagnostic=True))

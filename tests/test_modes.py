@@ -1,0 +1,146 @@
+"""The registry of theory modes (edwards.transport.modes): contents, refusals, the headline
+rule, and that the solver, the config check, the figures, the report and the sensitivity
+grid all decide through it."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import edwards.transport as tr
+from edwards import claims, figures, report, report_md
+from edwards.config import ConfigError, check_config
+from edwards.sensitivity import grid
+from edwards.transport import modes
+from edwards.transport.modes import Mode
+from test_config import load_config
+
+
+def test_registry_holds_the_four_modes_in_order_with_one_paper_mode():
+    assert tuple(modes.MODES) == ("full", "separable", "separable_geometric", "flat")
+    assert [m for m, v in modes.MODES.items() if v.paper] == ["separable"]
+    assert modes.names(diagnostic=True) == ("flat",)
+    assert modes.names(diagnostic=False) == ("full", "separable", "separable_geometric")
+    assert modes.names(populations="z4") == tuple(modes.MODES)   # today: all Z = 4 theories
+    for name, m in modes.MODES.items():
+        assert m.name == name and m.closure in modes.CLOSURES
+    # the package's tuples are the registry's names (nothing else keeps a list)
+    assert tr.MODES == modes.names(diagnostic=False)
+    assert tr.DIAGNOSTIC_MODES == modes.names(diagnostic=True)
+
+
+def test_unknown_mode_is_refused_with_the_choices_named():
+    with pytest.raises(ValueError) as exc:
+        modes.get("both")
+    for name in modes.MODES:
+        assert repr(name) in str(exc.value)
+    assert "'both'" in str(exc.value)
+    with pytest.raises(ValueError, match="populations"):
+        modes.names(populations="z5")
+    # the solver refuses it the same way, before any work
+    theta = tr.synthetic_fabric(50, 60.0, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="'separable_geometric'"):
+        tr.solve(theta, mode="both", n_loads=4)
+
+
+def test_register_refuses_duplicates_a_second_paper_mode_and_bad_fields():
+    with pytest.raises(ValueError, match="already registered"):
+        modes.register(Mode("full", "x", "-", "full"))
+    with pytest.raises(ValueError, match="paper's mode is already 'separable'"):
+        modes.register(Mode("other_paper", "x", "-", "separable", paper=True))
+    assert "other_paper" not in modes.MODES
+    with pytest.raises(ValueError, match="closure"):
+        Mode("x", "x", "-", "arithmetic")
+    with pytest.raises(ValueError, match="populations"):
+        Mode("x", "x", "-", "full", populations="z3")
+    with pytest.raises(ValueError, match="diagnostic"):
+        Mode("x", "x", "-", "separable", paper=True, diagnostic=True)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        modes.MODES["full"].label = "changed"
+
+
+def test_a_registered_mode_is_a_choice_everywhere_until_removed():
+    new = modes.register(Mode("toy_mixture", "theory (toy)", "-", "full",
+                              populations="mixture"))
+    try:
+        assert modes.get("toy_mixture") is new
+        assert modes.names(populations="mixture") == ("toy_mixture",)
+        assert "toy_mixture" in modes.names(diagnostic=False)
+        assert "toy_mixture" not in modes.names(populations="z4")
+        assert modes.headline(["toy_mixture", "full"]) == "toy_mixture"
+        assert modes.headline(["toy_mixture", "separable"]) == "separable"
+        cfg = load_config()
+        cfg["scenes"]["smoke"]["theory"]["modes"] = ["toy_mixture"]
+        check_config(cfg, ratios=False)                  # accepted by the config check
+        # the sensitivity grid varies Z = 4 fabrics: a mixture mode is not one of its closures
+        _, closures = grid(dict(_sensitivity_defaults(), closures=None))
+        assert closures == ["full", "separable", "separable_geometric"]
+    finally:
+        del modes.MODES["toy_mixture"]
+    assert "toy_mixture" not in modes.names()
+
+
+def test_headline_rule_is_the_papers_mode_if_listed_else_the_first():
+    assert modes.headline(["full", "separable"]) == "separable"
+    assert modes.headline(["separable_geometric", "full"]) == "separable_geometric"
+    assert modes.headline(("full",)) == "full"
+    assert modes.headline(["unregistered", "full"]) == "unregistered"
+    assert modes.headline([]) is None
+    assert claims.PAPER_MODE == "separable"
+
+
+def test_config_refuses_an_unknown_or_diagnostic_mode_naming_the_key():
+    for bad in ("both", "flat"):
+        cfg = load_config()
+        cfg["scenes"]["smoke"]["theory"]["modes"] = ["separable", bad]
+        with pytest.raises(ConfigError) as exc:
+            check_config(copy.deepcopy(cfg), ratios=False)
+        msg = str(exc.value)
+        assert "scenes.smoke.theory.modes" in msg and repr(bad) in msg
+        assert "'full'" in msg and "'separable_geometric'" in msg
+
+
+def test_figures_take_style_label_and_order_from_the_registry():
+    th = {m: SimpleNamespace(name=m) for m in ("full", "separable_geometric", "separable")}
+    # the headline (paper's) mode first, then registry order
+    assert [c for c, _ in figures._theory_curves(th)] == [
+        "theory separable", "theory full", "theory separable_geometric"]
+    assert [c for c, _ in figures._theory_curves({"full": 1, "flat": 2})] == [
+        "theory full", "theory flat"]
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+    ax = Figure().add_subplot()
+    df = pd.concat([pd.DataFrame({"panel": "P_f", "curve": f"theory {m}", "x": [1.0, 2.0],
+                                  "y": [1.0, 0.5], "yerr": np.nan, "offset": 0.0})
+                    for m in modes.MODES])
+    figures._theory_lines(ax, df, "P_f", "k")
+    got = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
+    assert set(got) == {m.label for m in modes.MODES.values()}
+    assert got[modes.get("separable").label] == "--" and got[modes.get("full").label] == ":"
+
+
+def test_report_names_modes_by_their_label_and_picks_the_headline():
+    assert report_md.mode_name("separable") == modes.get("separable").label
+    assert report_md.mode_name("unregistered") == "unregistered"
+    assert report.mode_name is report_md.mode_name
+
+
+def _sensitivity_defaults():
+    from snakemake.utils import validate
+
+    from test_config import SCHEMA
+    cfg = {"scene": "x", "scenes": {"x": {"n_grains": 600, "seeds": [1]}}}
+    validate(cfg, SCHEMA)
+    return cfg["sensitivity"]
+
+
+def test_sensitivity_closures_come_from_the_registry():
+    fabrics, closures = grid(dict(_sensitivity_defaults(), closures=None))
+    assert closures == list(modes.names(diagnostic=False, populations="z4"))
+    with pytest.raises(ValueError, match="'flat'"):
+        grid(dict(_sensitivity_defaults(), closures=["flat"]))

@@ -1,0 +1,114 @@
+"""The Scene value (edwards.scene): one anisotropy predicate and tolerance, the stress-ratio
+default, the figure loading, the headline mode and the DEM spec, decided once from the
+validated config."""
+
+from __future__ import annotations
+
+import copy
+import inspect
+
+import pytest
+import yaml
+
+from edwards import dem, scene as S
+from edwards.config import DEM_KEYS, DEM_PARAMETERS, STRESS_RATIO_DEFAULT
+from test_config import SCHEMA, load_config
+
+
+def test_anisotropy_predicate_at_the_tolerance_edge():
+    tol = S.ISOTROPIC_RTOL
+    assert not S.is_anisotropic() and not S.is_anisotropic(None, None)
+    assert not S.is_anisotropic(1.0, 1)
+    assert not S.is_anisotropic(1.0 + 0.5 * tol) and not S.is_anisotropic(1.0 - 0.5 * tol)
+    assert S.is_anisotropic(1.0 + 2 * tol) and S.is_anisotropic(1.0 - 2 * tol)
+    assert S.is_anisotropic(None, 1.0, 1.1)            # any of the ratios
+    assert S.is_anisotropic(float("inf"))
+    # every composition uses it: the figures' (theories + scene) and the report's
+    from types import SimpleNamespace
+
+    from edwards import figures_aniso, report_aniso
+    edge = SimpleNamespace(ratio_target=1.0 + 0.5 * tol)
+    assert not figures_aniso.scene_anisotropic({"separable": edge}, {"stress_ratio": 1.0})
+    assert figures_aniso.scene_anisotropic({"separable": edge}, {"stress_ratio": 1 + 2 * tol})
+    assert not report_aniso.anisotropic([1.0 + 0.5 * tol], None, [None])
+    assert report_aniso.anisotropic([1.0], 1.0, [1.0 + 2 * tol])
+
+
+def test_stress_ratio_default_is_isotropic_and_the_schemas():
+    assert STRESS_RATIO_DEFAULT == 1.0 and S.STRESS_RATIO_DEFAULT == STRESS_RATIO_DEFAULT
+    with open(SCHEMA) as fh:
+        schema = yaml.safe_load(fh)
+    assert schema["$defs"]["scene"]["properties"]["stress_ratio"]["default"] == STRESS_RATIO_DEFAULT
+    assert S.stress_ratio({}) == STRESS_RATIO_DEFAULT and S.stress_ratio({"stress_ratio": 1.1}) == 1.1
+
+
+def test_figure_loading_prefers_isotropic():
+    assert S.figure_loading(["compressed_x", "isotropic"]) == "isotropic"
+    assert S.figure_loading(("compressed_x", "dem")) == "compressed_x"
+    with pytest.raises(ValueError, match="no loading"):
+        S.figure_loading([])
+
+
+def test_scenes_of_the_shipped_config():
+    cfg = load_config()
+    paper, smoke, biax = (S.Scene.from_config(cfg, n) for n in ("paper", "smoke", "biaxial"))
+    assert paper.seeds == tuple(range(1, 9)) and paper.loadings == ("isotropic",)
+    assert paper.modes == ("separable", "full") and paper.headline_mode == "separable"
+    assert not paper.anisotropic and paper.stress_ratio == 1.0
+    assert smoke.figure_loading == "isotropic" and not smoke.anisotropic   # compressed_x too
+    assert biax.anisotropic and biax.stress_ratio == 1.1 and biax.figure_loading == "dem"
+    assert paper.dem == {**{k: cfg["scenes"]["paper"][k] for k in DEM_KEYS}, **cfg["dem"]}
+    assert list(paper.dem) == list(DEM_PARAMETERS)
+    with pytest.raises(ValueError, match="'nope' does not exist"):
+        S.Scene.from_config(cfg, "nope")
+
+
+def test_configuration_anisotropy_before_any_data():
+    """The figure loading's configured ratio (not the scene's other loadings) or the DEM's
+    stress ratio; ``from_tables`` may be anisotropic (known only from the tables)."""
+    base = load_config()
+
+    def scene(loadings, **keys):
+        cfg = copy.deepcopy(base)
+        cfg["scenes"]["smoke"].update(loadings=loadings, **keys)
+        return S.Scene.from_config(cfg, "smoke")
+
+    assert not scene(["compressed_x", "isotropic"]).anisotropic
+    assert scene(["compressed_x"]).anisotropic
+    assert scene(["dem"]).anisotropic
+    assert scene(["isotropic"], stress_ratio=1.1).anisotropic
+    assert not scene(["isotropic"], stress_ratio=1.0 + 0.5 * S.ISOTROPIC_RTOL).anisotropic
+    assert scene(["isotropic"], theory={**base["scenes"]["smoke"]["theory"],
+                                        "modes": ["full", "separable"]}).headline_mode == "separable"
+    assert scene(["isotropic"], theory={**base["scenes"]["smoke"]["theory"],
+                                        "modes": ["full"]}).headline_mode == "full"
+    with pytest.raises(ValueError, match="scenes.smoke.loadings: loading 'x'"):
+        scene(["x"])
+    with pytest.raises(ValueError, match="scenes.smoke.theory.modes: mode = 'both'"):
+        scene(["isotropic"], theory={**base["scenes"]["smoke"]["theory"], "modes": ["both"]})
+
+
+def test_dem_keys_are_the_schemas_and_the_dem_pack_keywords():
+    with open(SCHEMA) as fh:
+        schema = yaml.safe_load(fh)
+    scene_keys = set(schema["$defs"]["scene"]["properties"])
+    dem_keys = set(schema["properties"]["dem"]["properties"])
+    assert {k for k, w in DEM_PARAMETERS.items() if w == "scene"} <= scene_keys
+    assert {k for k, w in DEM_PARAMETERS.items() if w == "dem"} == dem_keys
+    assert set(DEM_PARAMETERS.values()) == {"scene", "dem"}
+    assert DEM_KEYS == tuple(k for k, w in DEM_PARAMETERS.items() if w == "scene")
+    # every physical keyword of the DEM is a config key (seed and run switches aside)
+    switches = {"seed", "newton", "ladder", "polish_tolerance", "progress", "progress_seconds",
+                "certify"}
+    assert set(inspect.signature(dem.pack).parameters) - switches == set(DEM_PARAMETERS)
+
+
+def test_dem_spec_names_a_missing_key():
+    cfg = load_config()
+    sc = dict(cfg["scenes"]["smoke"])
+    assert S.dem_spec(sc, cfg["dem"])["stress_ratio"] == 1.0
+    del sc["pressure"]
+    with pytest.raises(KeyError, match="'pressure'"):
+        S.dem_spec(sc, cfg["dem"])
+    with pytest.raises(KeyError, match="'max_steps'"):
+        S.dem_spec(cfg["scenes"]["smoke"], {"dt_max": 0.5})
