@@ -70,15 +70,13 @@ class ProvenanceError(ValueError):
 def packing_parameters(scene, dem) -> dict:
     """The parameters that make a packing (besides the scene name and the seed), as the rule
     ``pack`` records them in the packing's ``parameters`` attribute and every consumer
-    expects them: the DEM keys of the scene and the shared ``dem:`` settings
-    (``stress_ratio`` only when it is not 1, so isotropic packings keep the parameters
-    they always had)."""
-    out = {k: scene[k] for k in ("n_grains", "diameter_min", "diameter_max", "pressure",
-                                 "force_tolerance", "pressure_tolerance")}
-    out.update(dt_max=dem["dt_max"], max_steps=dem["max_steps"])
-    if scene.get("stress_ratio", 1.0) != 1.0:
-        out["stress_ratio"] = scene["stress_ratio"]
-    return out
+    expects them: :func:`edwards.scene.dem_spec` (the DEM keys of the scene and the shared
+    ``dem:`` settings), ``stress_ratio`` only when anisotropic (so isotropic packings keep
+    the parameters they always had)."""
+    from .scene import dem_spec, is_anisotropic
+
+    return {k: v for k, v in dem_spec(scene, dem).items()
+            if k != "stress_ratio" or is_anisotropic(v)}
 
 
 def recorded_parameters(attrs, path, error=ProvenanceError) -> dict:

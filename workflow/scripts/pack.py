@@ -5,23 +5,23 @@ import logging
 
 from edwards import dem, joblog, order, provenance
 from edwards.packing_io import write_packing
+from edwards.scene import dem_spec
 
 joblog.basic_config(snakemake.log[0], filemode="w", level=logging.INFO,
                     format="%(asctime)s %(message)s")
 log = logging.getLogger("pack")
 
 scene = snakemake.params.scene
-dem_cfg = snakemake.params.dem
 seed = int(snakemake.wildcards.seed)
+# the DEM's parameters: one spec from the scene and the shared dem: block
+# (edwards.config.DEM_PARAMETERS); recorded as every consumer expects them
+# (edwards.provenance.packing_parameters: stress_ratio only when biaxial)
+spec = dem_spec(scene, snakemake.params.dem)
 params = dict(scene=snakemake.wildcards.scene, seed=seed,
-              **provenance.packing_parameters(scene, dem_cfg))
+              **provenance.packing_parameters(scene, snakemake.params.dem))
 log.info("pack %s", json.dumps(params, sort_keys=True))
 try:
-    result = dem.pack(scene["n_grains"], scene["diameter_min"], scene["diameter_max"],
-                      scene["pressure"], seed, force_tolerance=scene["force_tolerance"],
-                      pressure_tolerance=scene["pressure_tolerance"],
-                      dt_max=dem_cfg["dt_max"], max_steps=dem_cfg["max_steps"],
-                      stress_ratio=scene.get("stress_ratio", 1.0), progress=log.info)
+    result = dem.pack(seed=seed, progress=log.info, **spec)
 except Exception:
     log.exception("packing failed; no output written")
     raise
