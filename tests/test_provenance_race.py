@@ -10,6 +10,8 @@ import pytest
 import yaml
 
 from conftest import run_snakemake
+from edwards.packing_io import read_packing
+from edwards.tables import read_attrs
 from test_resume import SCENE, TINY, _workflow
 
 pytestmark = pytest.mark.slow
@@ -42,11 +44,8 @@ def test_a_packing_of_an_edited_config_is_refused_not_mixed(tmp_path):
     # the remedy the message names: delete it and rerun; then everything is of config B
     (wf / PACKING).unlink()
     run_snakemake(wf, FITS, "--config", f"scene={SCENE}")
-    from edwards.packing_io import read_packing
-    from edwards.tables import read_attrs
-    import json
     assert read_packing(wf / PACKING).n_grains == 350
-    assert json.loads(read_attrs(wf / TABLES)["parameters"])["packing"]["n_grains"] == 350
+    assert read_attrs(wf / TABLES)["made_from"]["packing"]["n_grains"] == 350
 
 
 def test_deleted_per_seed_tables_are_rebuilt_by_all(tmp_path):

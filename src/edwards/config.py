@@ -228,8 +228,8 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     for k in INTEGER_KEYS:
         v = _get(scene, k)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
-            raise ConfigError(f"{key(k)} = {v!r}: must be an integer (write {v!r} without "
-                              f"a decimal point)" if isinstance(v, float) and v.is_integer()
+            raise ConfigError(f"{key(k)} = {v!r}: must be an integer (write {int(v)})"
+                              if isinstance(v, float) and v.is_integer()
                               else f"{key(k)} = {v!r}: must be an integer")
     n = scene["n_grains"]
     if n < 2:
