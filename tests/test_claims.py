@@ -1,5 +1,5 @@
-"""edwards.claims: the verdict rule, each claim once, the summary; edwards.distances' shape
-distances."""
+"""edwards.claims: the anisotropic section's rule (judge), each claim once, the summary;
+edwards.distances' shape distances. The rules of the paper's claims: test_verdicts."""
 
 import numpy as np
 import pytest
@@ -16,7 +16,7 @@ from edwards import claims, distances, fits
     (float("nan"), None, {}, "not judged"),
     (0.26, None, {}, "close"),                               # theory: no interval, +4%
 ])
-def test_verdict_rule(value, ci, est, want):
+def test_anisotropic_section_rule(value, ci, est, want):
     assert claims.judge(0.25, value, ci, est)[0] == want
 
 
@@ -66,16 +66,22 @@ def test_each_claim_counted_once_and_sigma_readings_judged_separately():
     rows = claims.claims(dem, {"separable": th, "full": th})
     cv = claims.claim_verdicts(rows)
     assert set(cv) == set(claims.CLAIMS) - {"forms"}          # no shapes given
-    assert cv["sigma_by_z"] == {"sd": "agrees", "form": "disagrees"}
-    assert cv["beta_theory"] == {"-": "disagrees"}
+    # without samples the fit claims are not judged; the sd reading is a number
+    assert cv["sigma_by_z"] == {"sd": "agrees", "form": "not judged"}
+    assert cv["beta_theory"] == {"-": "not judged"}
     assert cv["populations"] == {"-": "agrees"}
+    # the theory's sd 0.25 against 1/4 with no interval: "close" only by the measured scale
+    # (half the gap between the DEM's sd at Z = 4 and Z = 5, (0.252 - 0.201) / 2)
+    sd = next(r for r in rows if r["claim_id"] == "sigma_theory" and r["reading"] == "sd"
+              and r["counts"])
+    assert sd["thresholds"]["half_scale"] == pytest.approx(0.0255)
+    assert sd["verdict"] == "close"
     # full-mode rows exist, are named, but do not count
     full = [r for r in rows if r["source"] == "theory (full)"]
     assert full and not any(r["counts"] for r in full)
     assert all("full" in r["quantity"] for r in full)
     text = claims.summary(rows)
-    assert len(text) < 1500 and "standard deviation" in text
-    assert "beta = 5 for the theory" in text.split("not reproduce")[1]
+    assert len(text) < 2000 and "standard deviation" in text
     # beyond the paper: the DEM beta of all grains against 5 is not a claim row
     assert not any(r["claim_id"] == "beta_theory" and r["source"] == "DEM" for r in rows)
     b = claims.beyond_rows(dem, {"separable": th})
@@ -128,5 +134,9 @@ def test_density_features_exact_on_an_exponential():
     edges = np.linspace(0, 8, 65)
     c = 0.5 * (edges[1:] + edges[:-1])
     f = fits.density_features(2.0 * np.exp(-2.0 * c), edges)
-    assert f["tail_slope"]["value"] == pytest.approx(-2.0, rel=1e-9)
+    # the maximum-likelihood tail on bin centres: mean excess h/2 + h/(e^(2h) - 1), h = 1/8
+    # (the grid's end at 8 truncates a mass e^-13 of the tail: a few parts in 1e5)
+    h = 0.125
+    assert f["tail_slope"]["value"] == pytest.approx(-1 / (h / 2 + h / np.expm1(2 * h)),
+                                                     rel=1e-4)
     assert f["p0"]["value"] == pytest.approx(2.0, rel=0.01)

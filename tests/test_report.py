@@ -94,16 +94,15 @@ def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
         assert {r["reading"] for r in pop if r["claim_id"] == "sigma_by_z"} == {"form", "sd"}
         b = next(r for r in pop if r["claim_id"] == "beta_by_z")
         assert b["range"][0] <= b["value"] <= b["range"][1]
-        # the verdict follows the rule
-        assert b["verdict"] == claims.judge(b["paper"], b["value"], b["ci95"],
-                                            b["estimates"])[0]
+        # a fit claim needs the samples (edwards.verdicts): without them it is not judged
+        assert b["verdict"] == "not judged"
     # every theory number names its mode; only the paper's mode counts
     th = [r for r in rows if r["source"].startswith("theory")]
     assert all(r["source"] in ("theory (separable)", "theory (full)") for r in th)
     assert all(r["counts"] == (r["source"] == "theory (separable)") for r in th)
     bt = next(r for r in th if r["claim_id"] == "beta_theory" and r["counts"])
-    # 2.7 is far from 5, but the other estimators (4.8-5.1) span it: "close (spread)"
-    assert bt["value"] == 2.7 and bt["verdict"] == "close" and "spread" in bt["verdict_text"]
+    # 2.7 is far from 5; the other estimators (4.8-5.1) span 5 but never widen a verdict
+    assert bt["value"] == 2.7 and "spread" not in bt["verdict_text"]
     assert set(fp["claim_verdicts"]) == {r["claim_id"] for r in rows}
     md = report.render_markdown(fp)
     assert fp["summary"] in md and "## Beyond the paper" in md

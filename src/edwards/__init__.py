@@ -16,7 +16,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.stats`         histograms with resampling errors, DEM fits with intervals, P_f features.
 - :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading.
 - :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
-- :mod:`edwards.claims`        the paper's claims, each judged once: verdict rule and summary.
+- :mod:`edwards.verdicts`      fit claims tested as fits; thresholds from the data (noise, scale).
+- :mod:`edwards.claims`        the paper's claims, each judged once: the rows and the summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figures_aniso` the figures away from isotropy (P_x and P_y, theory by Z).
@@ -34,6 +35,6 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 __version__ = "0.1.0"
 
 MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
-           "stats", "transport", "sensitivity", "claims", "results_io", "figures",
+           "stats", "transport", "sensitivity", "verdicts", "claims", "results_io", "figures",
            "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "tradeoff",
            "tradeoff_figure", "distances", "atomic", "provenance")

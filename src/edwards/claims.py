@@ -6,35 +6,43 @@ theory's fits and the shape distances into the rows of the report's claim table;
 have several rows (a row per Z population, per reading of :math:`\sigma`, per theory mode),
 and :func:`summary` counts each claim once.
 
-Verdict rule
-------------
-Each row has a headline estimate (with its 95% bootstrap interval where one exists) and the
-values of every other estimator of the same quantity. The verdict is
+Verdict rules
+-------------
+The rules, the distances and the thresholds are :mod:`edwards.verdicts`; every row carries its
+verdict, the thresholds it used (``thresholds``) and where they came from
+(``threshold_source``), so a reader can redo the judgement.
 
-* ``agrees``: the paper's value lies inside the 95% interval;
-* ``close``: it lies outside the interval (or there is none) but inside the range spanned by
-  the estimators (``close (within the estimators' spread)``), or within the relative
-  ``tolerance`` of the headline (``close (within 10%)``; ``report.tolerance`` in the config);
-* ``disagrees``: neither;
-* ``not judged``: no estimate (too few samples, a fit at its bound, a solve that did not run);
-* ``not applicable``: a claim that assumes isotropy (:data:`ISOTROPIC_CLAIMS`) on an
-  anisotropic loading; shown, never counted.
-
-The paper judged its fits by eye on plots. With :math:`10^5` grains a 95% interval is several
-times narrower than the spread between reasonable estimators, so ``close`` is the verdict that
-says "fits" in the paper's sense while the interval says how precisely.
+* **Fit claims** (``sigma`` read as the parameter of the paper's form, ``beta`` per
+  population, the theory's ``sigma = 1/4`` and ``beta = 5``): the paper's form against the best
+  form of its family (maximum likelihood), both measured by the L1 distance to the population,
+  the excess compared with the noise floor (two halves of the packings) and with half the
+  distance to the neighbouring population (:func:`edwards.verdicts.fit_verdict`). The headline
+  estimate and every other estimator are shown; none of them widens a verdict.
+* **Numbers** (``sigma`` read as the standard deviation of s, <beta> and <Z>): the paper's value
+  inside the 95% interval (``agrees``), within half the gap between the measured values of
+  neighbouring Z populations (``close``; only where such a scale exists), else ``disagrees``.
+* **Shapes** (theory against DEM): L1 against the DEM's noise floor and half the distance
+  between the DEM's Z = 4 population and its nearest significant neighbour
+  (:func:`edwards.verdicts.shape_verdict`).
+* **P_f(0) and the tail**: the DEM's P_f(0) > 0 and its tail slope < 0 by their 95% intervals;
+  the DEM's tail tested for its form (exponential, or curved, over
+  :data:`edwards.verdicts.TAIL_RANGE`); the theory's P_f(0), tail slope and tail curvature
+  compared in magnitude with the DEM's, like for like (the DEM's samples on the theory's bins,
+  the one definition :func:`edwards.fits.density_features`).
+* ``not judged``: no estimate; ``not applicable``: a claim that assumes isotropy
+  (:data:`ISOTROPIC_CLAIMS`) on an anisotropic loading; shown, never counted.
 
 Readings
 --------
 * :math:`\sigma`: the paper fits :math:`P_s \propto \cos(\pi s/2)\,e^{-s^2/2\sigma^2}` and
-  calls :math:`\sigma` "the standard deviation". Reading ``form``: the Gaussian parameter of
-  that form (maximum likelihood); reading ``sd``: the standard deviation of :math:`s`. Both
-  are judged, as separate rows.
-* :math:`\beta`: the DEM's headline is maximum likelihood; the theory's headline is the
-  estimator named by the theory file (``beta_paper_estimator``, least squares on
-  :math:`\log P_t`); the range covers every estimator of the shared fitting module.
+  calls :math:`\sigma` "the standard deviation". Reading ``form`` -- the paper's reading, a fit
+  of its form -- and reading ``sd``, the standard deviation of :math:`s`: both judged, as
+  separate rows; the summary states the paper's reading first and never picks the better one.
+* :math:`\beta`: a fit claim; the headline estimate shown beside it is maximum likelihood
+  for the DEM and the estimator named by the theory file for the theory
+  (``beta_paper_estimator``).
 * The theory: ``the theory`` of the paper is the separable solution of eq. (4)
-  (``paper_mode``); the full fixed point of eqs. (2)–(3) is judged in rows of its own, named,
+  (``paper_mode``); the full fixed point of eqs. (2)-(3) is judged in rows of its own, named,
   and does not set a claim's verdict in the summary.
 """
 
@@ -43,11 +51,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
+from . import verdicts as V
 
-#: Relative tolerance of the ``close`` verdict (overridden by ``report.tolerance``).
+
+#: Relative tolerance of the anisotropic section's ``close`` (:func:`judge`,
+#: :mod:`edwards.report_aniso`; ``report.tolerance``); no verdict of the paper's claims uses it.
 TOLERANCE = 0.10
 #: A Z population is "significant" above this fraction of the interior non-rattlers.
-SIGNIFICANT_FRACTION = 0.05
+SIGNIFICANT_FRACTION = V.SIGNIFICANT_FRACTION
 Z_KEYS = ("3", "4", "5")
 SHAPES = ("P_f", "P_x", "P_s", "P_t")
 #: Claims that assume isotropy: the centred P_s form (sigma = 1/4, 1/Z; s is the shear of a
@@ -105,12 +116,9 @@ def _finite(v) -> float | None:
 
 def judge(paper: float, value, ci=None, estimates: Mapping[str, float | None] | None = None,
           tolerance: float = TOLERANCE) -> tuple[str, str]:
-    """Verdict code and text for one row (the rule of the module docstring).
-
-    ``paper``: the paper's value; ``value``: the headline estimate; ``ci``: its 95% interval
-    ``[low, high]`` or None; ``estimates``: {estimator: value} of every estimator (the
-    headline's included or not), used for the spread.
-    """
+    """The anisotropic section's rule (:mod:`edwards.report_aniso`, not the paper's claims):
+    ``agrees`` inside the 95% interval; ``close`` inside the estimators' spread or within the
+    relative ``tolerance``; else ``disagrees``."""
     value = _finite(value)
     if value is None:
         return "not judged", "not judged (no estimate)"
@@ -134,16 +142,21 @@ def judge(paper: float, value, ci=None, estimates: Mapping[str, float | None] | 
 
 def _row(claim: str, source: str, quantity: str, paper, value, ci=None, estimates=None, *,
          n=None, population=None, reading=None, headline=None, counts=True,
-         verdict: tuple[str, str] | None = None, tolerance: float = TOLERANCE) -> dict:
+         verdict: Mapping | None = None) -> dict:
+    """One row; ``verdict``: :meth:`edwards.verdicts.Verdict.as_dict` (code, text,
+    distances, thresholds, threshold source)."""
     est = {k: _finite(v) for k, v in (estimates or {}).items()}
     vals = [v for v in [_finite(value), *est.values()] if v is not None]
-    code, text = verdict or judge(paper, value, ci, est, tolerance)
+    vd = dict(verdict or V.not_judged("no verdict").as_dict())
     return {"claim_id": claim, "claim": CLAIMS[claim][0], "sentence": CLAIMS[claim][1],
             "source": source, "population": population, "reading": reading,
             "quantity": quantity, "headline": headline, "paper": _finite(paper),
             "value": _finite(value), "ci95": None if ci is None else [_finite(c) for c in ci],
             "estimates": est, "range": [min(vals), max(vals)] if vals else None,
-            "n": None if n is None else int(n), "verdict": code, "verdict_text": text,
+            "n": None if n is None else int(n), "verdict": vd["verdict"],
+            "verdict_text": vd["verdict_text"], "distances": vd.get("distances") or {},
+            "thresholds": vd.get("thresholds") or {},
+            "threshold_source": vd.get("threshold_source") or "",
             "counts": bool(counts)}
 
 
@@ -156,31 +169,56 @@ def _ci(e: Mapping | None):
     return None if not e else e.get("ci95")
 
 
-def _sigma_rows(claim, source, entry, paper, population, *, counts, tolerance, mode=None):
-    """Two rows (readings ``form`` and ``sd``) of a sigma claim from a DEM or theory entry
-    ``{"form": {value, ci95}, "lsq": {...}, "sd": {...}, "n": ...}``."""
-    rows = []
-    for reading, head, others, label in (
-            ("form", "form", ("lsq",), "Gaussian parameter of the paper's form"),
-            ("sd", "sd", (), "standard deviation of s")):
-        e = entry.get(head) or {}
-        est = {k: _value(entry.get(k)) for k in others}
-        q = f"sigma ({label}{', ' + mode if mode else ''})"
-        rows.append(_row(claim, source, q, paper, _value(e), _ci(e), est, n=entry.get("n"),
-                         population=population, reading=reading,
-                         headline="mle" if reading == "form" else "sd", counts=counts,
-                         tolerance=tolerance))
+def _fit(verdicts: Mapping | None, *path) -> dict:
+    """A verdict of the :func:`edwards.verdicts.report_verdicts` mapping, or ``not judged``."""
+    d = verdicts
+    for k in path:
+        d = (d or {}).get(k) if isinstance(d, Mapping) else None
+    return d if d else V.not_judged("no samples given for a fit verdict").as_dict()
+
+
+def sd_scale(dem_sigma: Mapping, key: str, significant: Sequence[str]) -> tuple[float | None, str]:
+    """The scale of the standard-deviation reading: the smallest gap between the measured sd
+    of s of population ``key`` (Z = 4 for "all" and the theory) and of a neighbouring
+    significant Z population."""
+    z = "4" if key == "all" else key
+    here = _value((dem_sigma.get(z) or {}).get("sd"))
+    gaps = {k: abs(here - _value(dem_sigma[k]["sd"])) for k in significant
+            if k in dem_sigma and abs(int(k) - int(z)) == 1 and here is not None
+            and _value((dem_sigma[k] or {}).get("sd")) is not None}
+    if not gaps:
+        return None, "none"
+    k = min(gaps, key=gaps.get)
+    return gaps[k], f"gap between the DEM's sd of s at Z = {z} and Z = {k}"
+
+
+def _sigma_rows(claim, source, entry, paper, population, *, counts, form_verdict, sd_sc,
+                mode=None):
+    """Two rows of a sigma claim: reading ``form`` (the paper's: a fit of its form, judged as
+    a fit) and reading ``sd`` (the standard deviation of s, judged as a number)."""
+    m = f", {mode}" if mode else ""
+    f = entry.get("form") or {}
+    rows = [_row(claim, source, f"sigma (Gaussian parameter of the paper's form{m})", paper,
+                 _value(f), _ci(f), {"lsq": _value(entry.get("lsq"))}, n=entry.get("n"),
+                 population=population, reading="form", headline="mle", counts=counts,
+                 verdict=form_verdict)]
+    sd = entry.get("sd") or {}
+    rows.append(_row(claim, source, f"sigma (standard deviation of s{m})", paper, _value(sd),
+                     _ci(sd), n=entry.get("n"), population=population, reading="sd",
+                     headline="sd", counts=counts,
+                     verdict=V.value_verdict(paper, _value(sd), _ci(sd), scale=sd_sc[0],
+                                             scale_source=sd_sc[1]).as_dict()))
     return rows
 
 
-def _beta_row(claim, source, entry, paper, population, headline, *, counts, tolerance,
+def _beta_row(claim, source, entry, paper, population, headline, *, counts, verdict,
               mode=None):
     e = entry.get(headline) or {}
     est = {k: _value(v) for k, v in entry.items()
            if k != headline and isinstance(v, Mapping) and "value" in v}
-    q = f"beta ({headline}{', ' + mode if mode else ''})"
+    q = f"beta (fit of eq. 5; headline {headline}{', ' + mode if mode else ''})"
     return _row(claim, source, q, paper, _value(e), _ci(e), est, n=entry.get("n"),
-                population=population, headline=headline, counts=counts, tolerance=tolerance)
+                population=population, headline=headline, counts=counts, verdict=verdict)
 
 
 def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
@@ -208,98 +246,110 @@ def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
     return m, ([m - h, m + h] if var > 0 else None)
 
 
-def _dem_rows(dem: Mapping, tolerance: float) -> list[dict]:
+def _significant(dem: Mapping, verdicts: Mapping | None) -> list[str]:
+    if verdicts and verdicts.get("significant") is not None:
+        return list(verdicts["significant"])
+    frac = dem.get("Z_fraction", {})
+    return sorted((z for z in frac if float(frac[z]) >= SIGNIFICANT_FRACTION), key=int)
+
+
+def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
     rows = []
     sig, beta = dem["sigma"], dem["beta"]
-    rows += _sigma_rows("sigma_dem", "DEM", sig.get("all", {}), 0.25, "all",
-                        counts=True, tolerance=tolerance)
+    signif = _significant(dem, verdicts)
+    rows += _sigma_rows("sigma_dem", "DEM", sig.get("all", {}), 0.25, "all", counts=True,
+                        form_verdict=_fit(verdicts, "sigma_form", "all"),
+                        sd_sc=sd_scale(sig, "all", signif))
     for z in Z_KEYS:
         rows += _sigma_rows("sigma_by_z", "DEM", sig.get(z, {}), 1.0 / int(z), f"Z = {z}",
-                            counts=True, tolerance=tolerance)
+                            counts=True, form_verdict=_fit(verdicts, "sigma_form", z),
+                            sd_sc=sd_scale(sig, z, signif))
     for z in Z_KEYS:
         rows.append(_beta_row("beta_by_z", "DEM", beta.get(z, {}), 2.0 * int(z) - 4.0,
-                              f"Z = {z}", "mle", counts=True, tolerance=tolerance))
+                              f"Z = {z}", "mle", counts=True,
+                              verdict=_fit(verdicts, "beta_form", z)))
     mz, mz_ci = dem.get("mean_Z_nonrattler"), dem.get("mean_Z_ci95")
     mb, mb_ci = mean_beta(beta, dem.get("Z_fraction", {}))
     rows.append(_row("mean_beta", "DEM", "<beta> = sum_Z x_Z beta_Z (mle) against <Z>",
                      mz, mb, mb_ci, n=dem.get("n_nonrattlers"), population="all",
-                     headline="mle", tolerance=tolerance))
+                     headline="mle", verdict=V.value_verdict(mz, mb, mb_ci).as_dict()
+                     if mz is not None else None))
     rows.append(_row("mean_beta", "DEM", "<Z> of non-rattlers against 4 (isostatic)", 4.0, mz,
-                     mz_ci, n=dem.get("n_nonrattlers"), population="all", tolerance=tolerance))
+                     mz_ci, n=dem.get("n_nonrattlers"), population="all",
+                     verdict=V.value_verdict(4.0, mz, mz_ci).as_dict()))
     frac, cnt = dem.get("Z_fraction", {}), dem.get("Z_count", {})
     small = [z for z in Z_KEYS if float(frac.get(z, 0.0)) < SIGNIFICANT_FRACTION]
+    text = ("agrees (" + ", ".join(f"Z = {z}: {float(frac.get(z, 0.0)):.1%}" for z in Z_KEYS)
+            + f"; each >= {SIGNIFICANT_FRACTION:.0%})" if not small else
+            "disagrees (below 5%: Z = " + ", ".join(small) + ")")
     rows.append(_row(
         "populations", "DEM", "fractions of Z = 3, 4, 5 among interior non-rattlers",
         SIGNIFICANT_FRACTION, min(float(frac.get(z, 0.0)) for z in Z_KEYS),
         estimates={f"Z = {z}": frac.get(z, 0.0) for z in Z_KEYS},
         n=sum(int(cnt.get(z, 0)) for z in Z_KEYS), population="Z = 3, 4, 5",
-        verdict=("agrees", "agrees (" + ", ".join(
-            f"Z = {z}: {float(frac.get(z, 0.0)):.1%}" for z in Z_KEYS)
-            + f"; each >= {SIGNIFICANT_FRACTION:.0%})") if not small else
-        ("disagrees", "disagrees (below 5%: Z = " + ", ".join(small) + ")"),
-        tolerance=tolerance))
+        verdict={"verdict": "disagrees" if small else "agrees", "verdict_text": text,
+                 "thresholds": {"fraction": SIGNIFICANT_FRACTION},
+                 "threshold_source": "a population is significant above 5% of the grains"}))
+    pf = dem.get("pf_features", {})
+    n_c = pf.get("n_contacts")
+    rows.append(_row("pf_zero", "DEM", "P_f(0) (f/<f>)", 0.0, _value(pf.get("p0")),
+                     _ci(pf.get("p0")), n=n_c,
+                     verdict=V.sign_verdict(_value(pf.get("p0")), _ci(pf.get("p0")), +1)
+                     .as_dict()))
+    ts = pf.get("tail_slope")
+    rows.append(_row("tail", "DEM", "tail slope of f/<f> > 1.5 (mle)", 0.0, _value(ts), _ci(ts),
+                     n=n_c, verdict=V.sign_verdict(_value(ts), _ci(ts), -1).as_dict()))
+    dt = (verdicts or {}).get("dem_tail")
+    rows.append(_row("tail", "DEM", "form of the tail: curvature of ln P_f over f/<f> in "
+                     f"[{V.TAIL_RANGE[0]:g}, {V.TAIL_RANGE[1]:g}] (0: exponential)", 0.0,
+                     None if not dt else dt.get("curvature"), None if not dt else dt.get("ci95"),
+                     n=None if not dt else dt.get("n_tail"),
+                     verdict=None if not dt else dt["verdict"]))
     return rows
 
 
-def _positive_row(claim, source, quantity, e, n, *, counts, sign=+1):
-    v, ci = _finite(_value(e)), _ci(e)
-    if v is None:
-        verdict = ("not judged", "not judged (no estimate)")
-    elif ci is not None and None not in ci:
-        ok = sign * ci[0] > 0 if sign > 0 else ci[1] < 0
-        verdict = (("agrees", "agrees (95% interval " + ("above" if sign > 0 else "below")
-                    + " 0)") if ok else ("disagrees", "disagrees (95% interval includes 0)"))
-    else:
-        ok = sign * v > 0
-        verdict = (("agrees", "agrees (" + ("positive" if sign > 0 else "negative")
-                    + "; one deterministic solve, no interval)") if ok else
-                   ("disagrees", "disagrees (one deterministic solve)"))
-    return _row(claim, source, quantity, 0.0, v, ci, n=n, counts=counts, verdict=verdict)
-
-
-def _shape_verdict(d: Mapping, tolerance: float) -> tuple[str, str]:
-    l1, ci, floor = _finite(d.get("l1")), d.get("ci95"), _finite(d.get("noise_floor"))
-    if l1 is None:
-        return "not judged", "not judged"
-    lo = ci[0] if ci else l1
-    fl = f"; DEM noise floor {floor:.3g}" if floor is not None else ""
-    if floor is not None and lo <= floor:
-        return "agrees", f"agrees (L1 {l1:.3g} not above the DEM's own noise floor{fl})"
-    if l1 <= 2 * tolerance:
-        return "close", (f"close (L1 {l1:.3g}: at most {l1 / 2:.1%} of the probability moved,"
-                         f" within {tolerance:.0%}{fl})")
-    return "disagrees", f"disagrees (L1 {l1:.3g}: {l1 / 2:.1%} of the probability moved{fl})"
-
-
 def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
-                 paper_mode: str | None, tolerance: float) -> list[dict]:
+                 paper_mode: str | None, verdicts: Mapping | None, dem: Mapping) -> list[dict]:
     """Rows of the theory claims, for every mode (``theory``: {mode: entry}); the paper's mode
     sets the summary."""
     rows = []
+    signif = _significant(dem, verdicts)
+    sd_sc = sd_scale(dem["sigma"], "4", signif)
+    scales = (verdicts or {}).get("shape_scale") or {}
     for mode, th in theory.items():
         src = f"theory ({mode})"
         counts = mode == paper_mode
         rows += _sigma_rows("sigma_theory", src, th["sigma"], 0.25, "Z = 4 (theory)",
-                            counts=counts, tolerance=tolerance, mode=mode)
+                            counts=counts, mode=mode, sd_sc=sd_sc,
+                            form_verdict=_fit(verdicts, "theory", mode, "sigma_form"))
         rows.append(_beta_row("beta_theory", src, th["beta"], 5.0, "Z = 4 (theory)",
                               th.get("beta_paper_estimator", "lsq_log"), counts=counts,
-                              tolerance=tolerance, mode=mode))
-        feat = th.get("pf_features", {})
-        rows.append(_positive_row("pf_zero", src, f"P_f(0) (f/<f>, {mode})", feat.get("p0"),
-                                  None, counts=counts))
-        rows.append(_positive_row("tail", src, f"tail slope of log P_f, f/<f> > 1.5 ({mode})",
-                                  feat.get("tail_slope"), None, counts=counts, sign=-1))
+                              mode=mode, verdict=_fit(verdicts, "theory", mode, "beta_form")))
+        feats = ((verdicts or {}).get("theory") or {}).get(mode, {}).get("features") or {}
+        for cid, key, q in (("pf_zero", "p0", "P_f(0) against the DEM's, like for like"),
+                            ("tail", "tail_slope", "tail slope against the DEM's, like for like"),
+                            ("tail", "tail_curvature",
+                             "tail curvature against the DEM's, like for like")):
+            f = feats.get(key)
+            value = (f or {}).get("theory")
+            if f is None and key != "tail_curvature":
+                value = _value(th.get("pf_features", {}).get(key))
+            rows.append(_row(cid, src, f"{q} ({mode})", None if not f else f["dem"], value,
+                             None if not f else f["dem_ci95"], None, counts=counts,
+                             verdict=None if not f else f["verdict"]))
         for name, d in (shapes.get(mode) or {}).items():
+            sc = scales.get(name) or {}
+            v = V.shape_verdict(d.get("l1"), d.get("ci95"), d.get("noise_floor"),
+                                sc.get("scale"), sc.get("source", ""))
             rows.append(_row("forms", src, f"L1({name}: theory {mode}, DEM)", 0.0, d.get("l1"),
-                             d.get("ci95"), None,
-                             n=d.get("n"), population="all", counts=counts,
-                             verdict=_shape_verdict(d, tolerance), tolerance=tolerance))
+                             d.get("ci95"), None, n=d.get("n"), population="all",
+                             counts=counts, verdict=v.as_dict()))
     return rows
 
 
 def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | None = None,
-           paper_mode: str | None = "separable", tolerance: float = TOLERANCE,
-           anisotropic: bool = False) -> list[dict]:
+           paper_mode: str | None = "separable", verdicts: Mapping | None = None,
+           anisotropic: bool = False, tolerance: float | None = None) -> list[dict]:
     """Every row of the claim table.
 
     ``dem``: ``sigma`` and ``beta`` {population: entry} (entry: {estimator or reading:
@@ -308,16 +358,14 @@ def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | Non
     ``theory``: {mode: {``sigma``, ``beta`` (entries as the DEM's, without intervals),
     ``beta_paper_estimator``, ``pf_features``}} for the loading the paper discusses
     (isotropic). ``shapes``: {mode: :func:`edwards.distances.shape_distances`}.
-    ``anisotropic``: the loading is not isotropic; rows of :data:`ISOTROPIC_CLAIMS` get the
-    verdict ``not applicable`` and do not count.
+    ``verdicts``: :func:`edwards.verdicts.report_verdicts` (the fit claims, the tail's form,
+    the like-for-like features and the shape scales; without it those rows are ``not
+    judged``). ``anisotropic``: the loading is not isotropic; rows of :data:`ISOTROPIC_CLAIMS`
+    get the verdict ``not applicable`` and do not count. ``tolerance``: unused (kept for old
+    callers; no verdict of the paper's claims uses a fixed tolerance).
     """
-    rows = _dem_rows(dem, tolerance)
-    pf = dem.get("pf_features", {})
-    rows.append(_positive_row("pf_zero", "DEM", "P_f(0) (f/<f>)", pf.get("p0"),
-                              pf.get("n_contacts"), counts=True))
-    rows.append(_positive_row("tail", "DEM", "tail slope of f/<f> > 1.5 (mle)",
-                              pf.get("tail_slope"), pf.get("n_contacts"), counts=True, sign=-1))
-    rows += _theory_rows(theory, shapes or {}, paper_mode, tolerance)
+    rows = _dem_rows(dem, verdicts)
+    rows += _theory_rows(theory, shapes or {}, paper_mode, verdicts, dem)
     if anisotropic:
         for r in rows:
             if r["claim_id"] in ISOTROPIC_CLAIMS:
@@ -334,14 +382,16 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
     theory against the DEM's Z = 4 grains (the theory's own fabric) estimator by estimator.
 
     Rows: {``quantity``, ``estimator``, ``dem`` {value, ci95}, ``theory`` {mode: value},
-    ``verdicts`` {mode: code}}: the theory's value judged against the DEM's interval."""
+    ``verdicts`` {mode: code}}: the theory's value judged against the DEM's interval
+    (:func:`edwards.verdicts.value_verdict`, no scale: agrees or disagrees). ``tolerance``:
+    unused."""
     out = []
     b_all = dem["beta"].get("all", {})
     out.append({"quantity": "beta of the DEM P_t of all grains against 5 (eq. 5 is the "
                             "theory's value, not a claim about the DEM)",
                 "estimator": "mle", "dem": b_all.get("mle"), "theory": {},
-                "verdicts": {"paper 5": judge(5.0, _value(b_all.get("mle")),
-                                              _ci(b_all.get("mle")), None, tolerance)[0]}})
+                "verdicts": {"paper 5": V.value_verdict(5.0, _value(b_all.get("mle")),
+                                                        _ci(b_all.get("mle"))).code}})
     for q in ("sigma", "beta"):
         d4 = dem[q].get("4", {})
         for est, e in d4.items():
@@ -352,7 +402,7 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
                         "theory": th,
                         # the theory's value in the role of the claim, the DEM's estimate
                         # with its interval in the role of the measurement
-                        "verdicts": {m: judge(v, _value(e), _ci(e), None, tolerance)[0]
+                        "verdicts": {m: V.value_verdict(v, _value(e), _ci(e)).code
                                      if v is not None else "not judged"
                                      for m, v in th.items()}})
     return out
@@ -377,31 +427,43 @@ def claim_verdicts(rows: Sequence[Mapping]) -> dict[str, dict[str, str]]:
     return out
 
 
+#: The readings of a claim in the order the summary states them: the paper's first.
+READING_ORDER = ("form", "sd", "-")
+READING_NAMES = {"form": "read as the parameter of the paper's form (the paper's reading)",
+                 "sd": "read as the standard deviation of s"}
+
+
+def _paper_reading(verdicts: Mapping[str, str]) -> str:
+    return next(k for k in READING_ORDER if k in verdicts)
+
+
 def _reading_text(claim_id: str, verdicts: Mapping[str, str]) -> str:
     name = CLAIMS[claim_id][0]
     if set(verdicts) <= {"-"}:
         return name
-    parts = [f"{'read as the Gaussian parameter of the form' if k == 'form' else 'read as the standard deviation of s'}"
-             f": {v}" for k, v in sorted(verdicts.items())]
+    parts = [f"{READING_NAMES.get(k, k)}: {verdicts[k]}" for k in READING_ORDER
+             if k in verdicts]
     return f"{name} ({'; '.join(parts)})"
 
 
 def summary(rows: Sequence[Mapping], paper_mode: str | None = "separable") -> str:
-    """Two or three plain sentences: what reproduces, what is close, what does not."""
+    """Plain sentences: what reproduces, what is close, what does not. A claim with two
+    readings is filed under the verdict of the paper's reading and both verdicts are stated,
+    the paper's first; the better one is never picked."""
     cv = claim_verdicts(rows)
     groups = {"agrees": [], "close": [], "disagrees": [], "not judged": []}
     for cid, verdicts in cv.items():
-        best = min(verdicts.values(), key=_RANK.get)
-        groups[best].append(_reading_text(cid, verdicts) if len(verdicts) > 1
-                            else CLAIMS[cid][0])
+        groups[verdicts[_paper_reading(verdicts)]].append(_reading_text(cid, verdicts))
     n = len(cv)
+    k = len(groups["agrees"])
     s = [f"Of the paper's {n} claims tested here (the theory being the paper's "
-         f"{paper_mode} solution), {len(groups['agrees'])} {'reproduces' if len(groups['agrees']) == 1 else 'reproduce'} within the 95% intervals"
+         f"{paper_mode} solution), {k} {'reproduces' if k == 1 else 'reproduce'} within noise"
          + (": " + "; ".join(groups["agrees"]) if groups["agrees"] else "") + "."]
     if groups["close"]:
-        s.append(f"{len(groups['close'])} {'holds' if len(groups['close']) == 1 else 'hold'} within the spread of the estimators or the "
-                 "stated tolerance but not within the intervals: " + "; ".join(groups["close"])
-                 + ".")
+        k = len(groups["close"])
+        s.append(f"{k} {'is' if k == 1 else 'are'} not within noise but nearer the population "
+                 "than half the distance to its neighbouring population: "
+                 + "; ".join(groups["close"]) + ".")
     if groups["disagrees"]:
         s.append(f"{len(groups['disagrees'])} "
                  f"{'does' if len(groups['disagrees']) == 1 else 'do'} not reproduce: "
@@ -414,3 +476,19 @@ def summary(rows: Sequence[Mapping], paper_mode: str | None = "separable") -> st
         s.append("Not applicable to an anisotropic loading (shown, not judged): "
                  + "; ".join(CLAIMS[c][0] for c in na) + ".")
     return " ".join(s)
+
+
+def _shape_verdict(d: Mapping, tolerance: float) -> tuple[str, str]:
+    """The anisotropic section's shape rule (:mod:`edwards.report_aniso`; not the paper's
+    claims, which use :func:`edwards.verdicts.shape_verdict`)."""
+    l1, ci, floor = _finite(d.get("l1")), d.get("ci95"), _finite(d.get("noise_floor"))
+    if l1 is None:
+        return "not judged", "not judged"
+    lo = ci[0] if ci else l1
+    fl = f"; DEM noise floor {floor:.3g}" if floor is not None else ""
+    if floor is not None and lo <= floor:
+        return "agrees", f"agrees (L1 {l1:.3g} not above the DEM's own noise floor{fl})"
+    if l1 <= 2 * tolerance:
+        return "close", (f"close (L1 {l1:.3g}: at most {l1 / 2:.1%} of the probability moved,"
+                         f" within {tolerance:.0%}{fl})")
+    return "disagrees", f"disagrees (L1 {l1:.3g}: {l1 / 2:.1%} of the probability moved{fl})"

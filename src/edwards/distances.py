@@ -32,6 +32,15 @@ def l1_distance(p, q, edges) -> float:
     return float(np.sum(np.abs(p - q) * np.diff(e)))
 
 
+def rebin_density(density, edges, new_edges) -> np.ndarray:
+    """A piecewise-constant density on ``edges`` (B+1,) integrated over ``new_edges`` (C+1,)
+    and divided by their widths: exact where ``new_edges`` are a subset of ``edges``; mass
+    outside ``edges`` is zero."""
+    p, e, n = (np.asarray(a, dtype=np.float64) for a in (density, edges, new_edges))
+    cdf = np.concatenate([[0.0], np.cumsum(p * np.diff(e))])
+    return np.diff(np.interp(n, e, cdf)) / np.diff(n)
+
+
 def dem_densities(grains, contacts) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """P_f (f/<f>), P_s and P_t (t/<t>, all non-rattlers) of DEM tables on the fixed bins of
     :mod:`edwards.stats` (:func:`edwards.stats.distributions`, i.e.

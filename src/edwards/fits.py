@@ -422,18 +422,37 @@ def fit_all(s, t, weights=None) -> dict[str, dict[str, Fit]]:
             "beta": {e: fit_beta(t, weights, e) for e in BETA_ESTIMATORS}}
 
 
-def density_features(density, edges, *, p0_max: float = 0.5, tail=(1.5, 4.0)) -> dict:
-    r"""P_f(0) and the exponential tail slope of a density on bins (theory or DEM alike; the report's
-    P_f(0) and tail of a theory solve).
+#: The one definition of P_f(0) and of the tail slope (f in units of its mean), for the DEM's
+#: samples (:func:`edwards.stats.pf_features`, :func:`edwards.bootstrap.force_replicates`) and
+#: for any density on bins, the theory's included (:func:`density_features`):
+#: ``p0`` -- the intercept at 0 of a least-squares quadratic through the density on the bins
+#: below P0_RANGE (samples: bins of width P0_BIN; a density: its own bins, at least three);
+#: ``tail_slope`` -- the maximum-likelihood slope of an exponential tail beyond TAIL_START,
+#: :math:`-1/\overline{x - x_0}` over :math:`x > x_0` (a density: bin centres weighted by mass).
+#: Like for like, theory against DEM, means the DEM's samples binned on the theory's edges
+#: (:func:`edwards.verdicts.feature_comparison`).
+P0_BIN, P0_RANGE = 0.05, 0.4
+TAIL_START = 1.5
 
-    ``density`` (B,), ``edges`` (B+1,) in units of the mean force. ``p0``: quadratic
-    least-squares extrapolation to 0 of the bins with centres below ``p0_max``; ``tail_slope``:
-    least-squares slope of :math:`\log P_f` over the non-empty bins with centres in ``tail``.
-    Returns {``p0``: {value}, ``tail_slope``: {value}} (None where too few bins)."""
+
+def density_features(density, edges) -> dict:
+    r"""P_f(0) and the exponential tail slope of a density on bins, by the one definition of
+    :data:`P0_RANGE` and :data:`TAIL_START` (the DEM's samples use the same definition,
+    :func:`edwards.stats.pf_features`).
+
+    ``density`` (B,), ``edges`` (B+1,) in units of the mean force. ``p0``: intercept at 0 of a
+    least-squares quadratic through the bins whose upper edge is at most :data:`P0_RANGE` (at
+    least the first three bins); ``tail_slope``: :math:`-1/\overline{x - x_0}` with the mean
+    taken over the bin centres beyond :math:`x_0 =` :data:`TAIL_START` weighted by the bins'
+    masses (None if that mass is zero). Returns {``p0``: {value, ci95}, ``tail_slope``:
+    {value, ci95}} (intervals None: a density carries no resampling)."""
     p = np.asarray(density, dtype=np.float64)
-    c = 0.5 * (np.asarray(edges)[1:] + np.asarray(edges)[:-1])
-    m = c < p0_max
-    p0 = float(np.polyval(np.polyfit(c[m], p[m], 2), 0.0)) if m.sum() >= 3 else None
-    t = (c >= tail[0]) & (c <= tail[1]) & (p > 0)
-    slope = float(np.polyfit(c[t], np.log(p[t]), 1)[0]) if t.sum() >= 3 else None
+    e = np.asarray(edges, dtype=np.float64)
+    c = 0.5 * (e[1:] + e[:-1])
+    k = max(3, int(np.sum(e[1:] <= P0_RANGE + 1e-12)))
+    p0 = float(np.polyfit(c[:k], p[:k], 2)[2]) if p.size >= 3 else None
+    tail = c > TAIL_START
+    mass = p[tail] * np.diff(e)[tail]
+    mean = float(np.sum(mass * (c[tail] - TAIL_START)) / mass.sum()) if mass.sum() > 0 else 0.0
+    slope = -1.0 / mean if mean > 0 else None
     return {"p0": {"value": p0, "ci95": None}, "tail_slope": {"value": slope, "ci95": None}}

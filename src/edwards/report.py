@@ -12,14 +12,17 @@ The claims, the verdict rule (*agrees* / *close* / *disagrees*) and the summary 
 :math:`\bar Z \pm 1.96\, s_Z/\sqrt{n}` over interior non-rattlers (grains treated as
 independent).
 
-Schema of ``fit_parameters.json`` (``schema_version`` 3)
+Schema of ``fit_parameters.json`` (``schema_version`` 4)
 --------------------------------------------------------
 Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, high]`` or
 ``null``.
 
 ``schema_version``
-    3 (2: no ``anisotropic``/``anisotropy``, no verdict ``not applicable``; 1: one theory per
-    loading, verdicts per estimator, sigma in one reading).
+    4 (3: verdicts by the estimators' spread and a fixed 10% tolerance, no ``verdicts``, no
+    ``thresholds``/``threshold_source``/``distances`` per claim row, P_f(0) of the theory below
+    0.5 and its tail slope by least squares on [1.5, 4], no ``refinement`` per theory; 2: no
+    ``anisotropic``/``anisotropy``, no verdict ``not applicable``; 1: one theory per loading,
+    verdicts per estimator, sigma in one reading).
 ``scene``
     The scene name; ``scene_parameters``: the scene's mapping from ``config/config.yaml``;
     ``loadings``: {name: loading mapping} of the scene; ``figure_loading``: the loading the
@@ -47,14 +50,30 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     ``protocol`` (text, the first packing's).
 ``paper_mode``, ``tolerance``
     The theory mode that stands for the paper's theory (``separable`` when solved) and the
-    relative tolerance of the *close* verdict (``report.tolerance``).
+    relative tolerance of the anisotropic section's *close* (``report.tolerance``; no verdict
+    of the paper's claims uses it).
 ``theory``
     {loading: {mode: {``ratio_target``, ``ratio_achieved``, ``mode``, ``fabric_source``,
     ``n_fabrics``, ``n_fabrics_dropped``, ``n_loads``, ``lambda_x``, ``lambda_y``,
     ``mean_ess``, ``converged`` (bool), ``iterations`` (int), ``sigma`` {estimator: value}
     for ``mle``, ``lsq``, ``sd``, ``beta`` {estimator: value} for ``moments``, ``mle``,
     ``lsq``, ``lsq_log``, ``tail``, ``beta_paper_estimator`` (the estimator compared with
-    beta = 5), ``pf_features`` {``p0``, ``tail_slope``} of its P_f density}}}.
+    beta = 5), ``pf_features`` {``p0``, ``tail_slope``} of its P_f density (the one
+    definition, :func:`edwards.fits.density_features`), ``refinement`` (the refinement check
+    recorded in the theory file, :mod:`edwards.transport.refinement`: ``tolerance``,
+    ``quantities``, ``base``, ``settings`` {name: {``description``, ``values``,
+    ``relative_change``, ``max_relative_change``, ``converged``}}, ``max_relative_change``,
+    ``passes``; null when the file has none)}}}.
+``verdicts``
+    The inputs of the fit and tail verdicts, :func:`edwards.verdicts.report_verdicts`
+    (``significant`` Z keys, ``primary_distance``, ``sigma_form`` and ``beta_form`` {key:
+    verdict}, ``noise_floor`` {``P_s``, ``P_t``: {key: L1}}, ``shape_scale`` {name: {``scale``,
+    ``source``}}, ``dem_tail`` {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
+    ``n_tail``, ``range``, ``verdict``}, ``theory`` {mode: {``sigma_form``, ``beta_form``,
+    ``features`` {``p0``, ``tail_slope``, ``tail_curvature``: {``dem``, ``dem_ci95``,
+    ``theory``, ``verdict``}}}}); a verdict is {``verdict``, ``verdict_text``, ``distances``,
+    ``thresholds``, ``threshold_source``, ``parameters``}. Null when the report was built
+    without the tables.
 ``shapes``
     {mode: {``P_f``, ``P_x``, ``P_s``, ``P_t``: {``l1``, ``ci95``, ``noise_floor``,
     ``noise_floor_n``, ``n``, ``resampled``}}} (:func:`edwards.distances.shape_distances`,
@@ -64,6 +83,8 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     (<mode>)"), ``population``, ``reading`` ("form", "sd" or null), ``quantity``, ``headline``
     (estimator), ``paper``, ``value``, ``ci95``, ``estimates`` {estimator: value}, ``range``,
     ``n``, ``verdict`` ("agrees", "close", "disagrees", "not judged"), ``verdict_text``,
+    ``distances``, ``thresholds`` {name: value} and ``threshold_source`` (what the verdict
+    compared, with what, and where each threshold came from; :mod:`edwards.verdicts`),
     ``counts`` (false for theory modes other than ``paper_mode``)}], the rows of the claim
     table (:func:`edwards.claims.claims`; verdict ``not applicable``, not counted, for the
     claims that assume isotropy on an anisotropic loading); ``claim_verdicts`` {claim_id:
@@ -101,7 +122,7 @@ from . import claims as claims_mod
 from . import fits, report_aniso
 from .transport import BETA_PAPER_ESTIMATOR
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 #: Packing attributes listed in the report.
 PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fraction",
                  "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds", "n_rattlers")
@@ -202,6 +223,7 @@ def theory_entry(result) -> dict:
         "beta": {k: _num(v) for k, v in result.beta.items()},
         "beta_paper_estimator": BETA_PAPER_ESTIMATOR,
         "pf_features": {k: _num(v["value"]) for k, v in feats.items()},
+        "refinement": getattr(result, "refinement", None),
     }
 
 
@@ -279,7 +301,8 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
                    timings: Mapping | None = None, versions: Mapping | None = None,
                    git_commit: str | None = None,
                    theory_commits: Mapping[str, str] | None = None,
-                   anisotropy_inputs: Mapping | None = None) -> dict:
+                   anisotropy_inputs: Mapping | None = None,
+                   verdicts: Mapping | None = None) -> dict:
     """Assemble the ``fit_parameters.json`` mapping (schema in the module docstring).
 
     ``dem_fits``: the parsed ``dem_fits.json``; ``theories``: {loading: {mode:
@@ -291,7 +314,9 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
     ``anisotropy_inputs``: {``moments``: :func:`edwards.report_aniso.dem_moments`,
     ``stress``: :func:`edwards.report_aniso.packing_stress`} (needed when the scene is
     anisotropic, which is decided here from the figure loading's ratio and the scene's or the
-    packings' stress ratio).
+    packings' stress ratio); ``verdicts``: :func:`edwards.verdicts.report_verdicts` of the
+    DEM tables and the figure loading's theories (without it the fit, tail-form and
+    like-for-like rows are *not judged*).
     """
     th = {name: {mode: theory_entry(r) for mode, r in by_mode.items()}
           for name, by_mode in theories.items()}
@@ -309,7 +334,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
         [p.get("stress_ratio") for p in stress])
     cdem, cth = _claims_dem(dem), _claims_theory(th.get(figure_loading, {}))
     rows = claims_mod.claims(cdem, cth, shapes=shapes or {}, paper_mode=paper_mode,
-                             tolerance=tolerance, anisotropic=aniso)
+                             verdicts=verdicts, anisotropic=aniso)
     anisotropy = None
     if aniso:
         if not anisotropy_inputs or "moments" not in anisotropy_inputs:
@@ -331,10 +356,11 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
         "dem": dem,
         "theory": th,
         "shapes": dict(shapes or {}),
+        "verdicts": None if verdicts is None else dict(verdicts),
         "claims": rows,
         "claim_verdicts": claims_mod.claim_verdicts(rows),
         "summary": claims_mod.summary(rows, paper_mode),
-        "beyond_paper": claims_mod.beyond_rows(cdem, cth, tolerance),
+        "beyond_paper": claims_mod.beyond_rows(cdem, cth),
         "sensitivity": sensitivity,
         "anisotropic": bool(aniso),
         "anisotropy": anisotropy,

@@ -45,14 +45,24 @@ def _packing_lines(packings: Sequence[Mapping]) -> list[str]:
     return L
 
 
+def _thresholds(r: Mapping) -> str:
+    """The thresholds a row's verdict used, with their source."""
+    th = {k: v for k, v in (r.get("thresholds") or {}).items() if v is not None}
+    parts = [f"{k.replace('_', ' ')} {_fmt_ci(v) if isinstance(v, list) else _fmt(v, 3)}"
+             for k, v in th.items() if k != "scale"]
+    src = r.get("threshold_source") or ""
+    return ("; ".join(parts) + (f" ({src})" if src else "")) if parts else (src or "–")
+
+
 def _claim_table(rows: Sequence[Mapping]) -> list[str]:
     out = _table(["claim", "source", "population", "quantity", "paper", "this run",
-                  "95% interval", "estimators' range", "n", "verdict"],
+                  "95% interval", "estimators' range", "n", "verdict", "thresholds"],
                  [[r["claim"], r["source"], r["population"] or "–", r["quantity"],
                    _fmt(r["paper"]), _fmt(r["value"]), _fmt_ci(r["ci95"]),
                    _fmt_ci(r["range"]), _fmt(r["n"]),
                    (f"**{r['verdict']}**" if r["counts"] else r["verdict"])
-                   + ": " + r["verdict_text"].split(" (", 1)[-1].rstrip(")")]
+                   + ": " + r["verdict_text"].split(" (", 1)[-1].rstrip(")"),
+                   _thresholds(r)]
                   for r in rows])
     return out
 
@@ -93,6 +103,37 @@ def _theory_table(th: Mapping) -> list[str]:
                    "beta (estimator value; * = compared with 5)", "P_f(0)", "tail slope"], rows)
 
 
+def _refinement_md(th: Mapping) -> list[str]:
+    """The refinement check of every solve (edwards.transport.refinement)."""
+    rows = []
+    for name, by_mode in th.items():
+        for mode, t in by_mode.items():
+            ref = t.get("refinement")
+            if not ref:
+                continue
+            for q in ref["quantities"]:
+                ch = ", ".join(f"{k} {_pct(s['relative_change'].get(q))}"
+                               for k, s in ref["settings"].items())
+                rows.append([name, mode, q, _fmt(ref["base"].get(q)), ch])
+            rows.append([name, mode, "largest change", "–",
+                         f"{_pct(ref['max_relative_change'])}: "
+                         + ("passes" if ref["passes"] else "**FAILS**")
+                         + f" the {ref['tolerance']:.0%} check"])
+    if not rows:
+        return []
+    first = next(t["refinement"] for b in th.values() for t in b.values() if t.get("refinement"))
+    return ["", "Refinement check of the numerical choices (edwards.transport.refinement): "
+            "each solve repeated with " + "; ".join(f"`{k}` = {s['description']}"
+                                                     for k, s in first["settings"].items())
+            + ". A solve passes when sigma and beta move by less than "
+            f"{first['tolerance']:.0%} under every refinement.", ""] + _table(
+        ["loading", "mode", "quantity", "value", "relative change per refinement"], rows)
+
+
+def _pct(v) -> str:
+    return "–" if v is None else f"{v:+.2%}"
+
+
 def _beyond_table(rows: Sequence[Mapping]) -> list[str]:
     modes = sorted({m for r in rows for m in r["theory"]})
     body = []
@@ -116,13 +157,24 @@ def _claims_md(fp: Mapping) -> list[str]:
     """The claim table and the paper's sentences."""
     L: list[str] = []
     L += ["## The paper's claims and this run", "",
-          f"Verdicts: **agrees** = the paper's value inside the 95% interval; **close** = "
-          f"outside it but inside the range of the estimators or within "
-          f"{fp['tolerance']:.0%} (`report.tolerance`); **disagrees** = neither. Shapes: L1 "
-          "distance between the theory's and the DEM's densities, *agrees* when not above the "
-          "distance between two halves of the DEM packings (noise floor), *close* when at most "
-          f"{fp['tolerance']:.0%} of the probability is moved. Rows in bold count for the "
-          "summary; rows of other theory modes are shown but do not count.", ""]
+          "Verdicts (edwards.verdicts; every threshold is printed beside its verdict). **Fit "
+          "claims** (sigma read as the parameter of the paper's form, beta per population, the "
+          "theory's sigma = 1/4 and beta = 5): the L1 distance of the population to the form "
+          "with the paper's parameter against that to the best form of the family (maximum "
+          "likelihood); **agrees** = the excess is not above the noise floor (L1 between two "
+          "halves of the packings; for the theory, the DEM Z = 4 population's), **close** = "
+          "above it but not above half the distance to the neighbouring population (the DEM's "
+          "Z +- 1, or the paper's neighbouring parameters), **disagrees** = beyond. **Numbers** "
+          "(sigma read as the standard deviation of s, <beta>, <Z>): **agrees** inside the 95% "
+          "interval, **close** within half the gap to the neighbouring Z population's value, "
+          "**disagrees** beyond. **Shapes**: L1 of the theory to the DEM against the DEM's noise "
+          "floor and half the distance between the DEM's Z = 4 population and its neighbour. "
+          "**P_f(0) and the tail**: the DEM's signs by their intervals and its tail's form "
+          "(curvature of ln P_f), the theory's values against the DEM's interval on the "
+          "theory's bins (like for like). The headline estimator of each quantity is declared "
+          "in advance; the others are shown in the estimators' range and never widen a verdict."
+          " Rows in bold count for the summary; rows of other theory modes are shown but do "
+          "not count.", ""]
     L += _claim_table(fp["claims"])
     L += ["", "The sentences of the paper tested:", ""]
     seen = []
@@ -160,9 +212,12 @@ def _theory_md(fp: Mapping) -> list[str]:
     L += ["## Theory (transport equation, eqs. 2-4)", "",
           "Modes: " + "; ".join(f"`{m}`: {MODE_NAMES.get(m, m)}"
                                 for m in sorted({m for b in th.values() for m in b})) + ". "
-          "P_f(0) and the tail slope of the theory: quadratic extrapolation of its density "
-          "below f/<f> = 0.5 and the least-squares slope of log P_f on [1.5, 4].", ""]
+          "P_f(0) and the tail slope, for the theory and the DEM alike (edwards.fits."
+          "density_features): the intercept of a least-squares quadratic through the density "
+          "below f/<f> = 0.4 and the maximum-likelihood slope of an exponential tail beyond "
+          "f/<f> = 1.5.", ""]
     L += _theory_table(th)
+    L += _refinement_md(th)
     L += ["", "Fabric: " + "; ".join(f"{n} ({m}): {t['fabric_source']}"
                                      for n, b in th.items() for m, t in b.items()), ""]
     L += ["## Beyond the paper", "",

@@ -47,12 +47,12 @@ PX_BINS = np.linspace(0.0, 6.0, 61)
 SIGMA_BOUNDS = fits.SIGMA_BOUNDS
 BETA_BOUNDS = fits.BETA_BOUNDS
 #: P_f(0): quadratic least-squares extrapolation of the density on bins of width P0_BIN
-#: over [0, P0_RANGE) (a straight line is biased by the curvature of P_f near 0).
-P0_BIN, P0_RANGE = 0.05, 0.4
+#: over [0, P0_RANGE) (a straight line is biased by the curvature of P_f near 0); the tail:
+#: maximum-likelihood slope of f/<f> beyond TAIL_START. The one definition of both, for the
+#: DEM and the theory alike, is :data:`edwards.fits.P0_RANGE` (shared here).
+P0_BIN, P0_RANGE, TAIL_START = fits.P0_BIN, fits.P0_RANGE, fits.TAIL_START
 #: Peak of P_f: the highest bin of width PEAK_BIN on [0, PEAK_RANGE).
 PEAK_BIN, PEAK_RANGE = 0.1, 3.0
-#: Exponential tail of P_f: maximum-likelihood slope of f/<f> beyond TAIL_START.
-TAIL_START = 1.5
 
 
 # ----------------------------------------------------------------------------- histograms

@@ -6,12 +6,13 @@ import edwards.claims
 import edwards.report
 import edwards.report_md
 import edwards.report_aniso
+import edwards.verdicts
 from edwards.provenance import source_file
 
 
 # editing the report code (or the claims and verdicts) reruns the report only
 REPORT_CODE = [source_file(m) for m in (edwards.report, edwards.report_md, edwards.report_aniso,
-                                         edwards.claims)]
+                                         edwards.claims, edwards.verdicts)]
 
 
 rule report:

@@ -23,8 +23,10 @@ rule theory:
     conda:
         "../../environment.yml"
     resources:
-        mem_mb=_theory_mem,
-        runtime=_theory_runtime,
+        # the solve and its refinement check (edwards.transport.refinement): four more solves,
+        # one of them with twice the loads (twice the memory of one solve's states)
+        mem_mb=lambda w: 2 * _theory_mem(w) - 600,
+        runtime=lambda w: 6 * _theory_runtime(w),
     script:
         "../scripts/theory.py"
 

@@ -6,7 +6,7 @@ from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, report, report_aniso
+from edwards import atomic, report, report_aniso, verdicts
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
 from edwards.results_io import read_dem_fits
@@ -45,6 +45,8 @@ try:
                                        seed=cfg["seed"])
     aniso_inputs = {"stress": stress, "moments": report_aniso.dem_moments(
         grains, n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])} if aniso else None
+    fit_verdicts = verdicts.report_verdicts(grains, contacts, {} if aniso else fig_th,
+                                            n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])
     fp = report.fit_parameters(
         dem_fits, dict(theories), scene=scene, scene_parameters=p.scene, loadings=p.loadings,
         figure_loading=p.figure_loading, shapes=shapes, tolerance=cfg["tolerance"],
@@ -52,7 +54,7 @@ try:
         packings=report.read_packing_attrs(snakemake.input.packings),
         timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
-        anisotropy_inputs=aniso_inputs)
+        anisotropy_inputs=aniso_inputs, verdicts=fit_verdicts)
     report.write_json(fp, snakemake.output.json)
     atomic.write_text(snakemake.output.md, report.render_markdown(fp))
     for pk in fp["dem"]["packings"]:

@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from edwards import transport
+from edwards.transport import refinement
 
 
 def fabric(th, ensemble, log):
@@ -80,7 +81,16 @@ def main(smk):
             raise
         raise ValueError(f"loading {loading!r} (ratio from the tables "
                          f"{smk.input.get('ensemble')}: {ratio:.6g}): {exc}") from exc
-    res = dataclasses.replace(res, loading_source=ratio_source)
+    # the refinement check of the numerical choices (bins, tail blend, loads; recorded in the
+    # file and the report): four more solves from the same fabric
+    check = refinement.check(theta, ratio, base=res, mode=mode, n_loads=int(th["n_loads"]),
+                             seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
+                             tolerance_l1=float(th["tolerance_l1"]),
+                             tolerance_params=float(th["tolerance_params"]))
+    log.info("refinement check: largest relative change of sigma, beta %s (%s the %.0f%% "
+             "check)", check["max_relative_change"], "passes" if check["passes"] else "FAILS",
+             100 * check["tolerance"])
+    res = dataclasses.replace(res, loading_source=ratio_source, refinement=check)
     if not res.converged:
         log.warning("theory NOT CONVERGED for %s/%s/%s after %d iterations", scene, loading,
                     mode, res.iterations)

@@ -39,29 +39,20 @@ def rms_s_from_sigma(sigma: float) -> float:
 
 
 def rebin_density(density, edges, new_edges) -> np.ndarray:
-    """A piecewise-constant density on ``edges`` (B+1,) integrated over ``new_edges`` (C+1,)
-    and divided by their widths: exact where ``new_edges`` are a subset of ``edges``; mass
-    outside ``edges`` is zero."""
-    p, e, n = (np.asarray(a, dtype=np.float64) for a in (density, edges, new_edges))
-    cdf = np.concatenate([[0.0], np.cumsum(p * np.diff(e))])
-    return np.diff(np.interp(n, e, cdf)) / np.diff(n)
+    """:func:`edwards.distances.rebin_density` (its home)."""
+    from ..distances import rebin_density as _rebin
+
+    return _rebin(density, edges, new_edges)
 
 
 def pf_features_density(P_f, edges) -> dict[str, float]:
-    r"""``p0`` and ``tail_slope`` of a P_f density (B,) on ``edges`` (B+1,) in f/<f>, as
-    :func:`edwards.stats.pf_features` defines them for samples: ``p0`` the intercept of a
-    least-squares quadratic through the bins within [0, :data:`edwards.stats.P0_RANGE`]
-    (at least three bins), ``tail_slope`` :math:`-1/\overline{x - x_0}` over
-    :math:`x > x_0 =` :data:`edwards.stats.TAIL_START` (bin centres, density weights)."""
-    p, e = np.asarray(P_f, dtype=np.float64), np.asarray(edges, dtype=np.float64)
-    c = 0.5 * (e[1:] + e[:-1])
-    k = max(3, int(np.sum(e[1:] <= stats.P0_RANGE + 1e-12)))
-    p0 = float(np.polyfit(c[:k], p[:k], 2)[2])
-    tail = c > stats.TAIL_START
-    mass = p[tail] * np.diff(e)[tail]
-    mean = float(np.sum(mass * (c[tail] - stats.TAIL_START)) / mass.sum()) if mass.sum() > 0 \
-        else float("nan")
-    return {"p0": p0, "tail_slope": -1.0 / mean if mean > 0 else float("nan")}
+    r"""``p0`` and ``tail_slope`` of a P_f density (B,) on ``edges`` (B+1,) in f/<f> by the one
+    definition, :func:`edwards.fits.density_features` (NaN where it gives none)."""
+    from .. import fits
+
+    f = fits.density_features(P_f, edges)
+    return {k: float("nan") if f[k]["value"] is None else float(f[k]["value"])
+            for k in ("p0", "tail_slope")}
 
 
 def dem_reference(dem_fits: Mapping, beta_estimator: str = "mle", z: str = "4") -> dict:

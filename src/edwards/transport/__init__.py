@@ -119,6 +119,12 @@ plus provenance (``package_version``, ``versions``, ``git_commit``, ``parameters
                ``beta_<est>`` for est in ``BETA_ESTIMATORS`` (mle, moments, lsq, lsq_log,
                tail), NaN unless fitted, each with ``<name>_status`` ("fitted" or "not
                fitted (...)"); the same names as the estimators of ``dem_fits.json``.
+``refinement/`` (optional) attributes of the refinement check of the numerical choices
+               (:mod:`edwards.transport.refinement`, :func:`.refinement.flat_attrs`):
+               ``tolerance``, ``passes``, ``max_relative_change``, ``base_<q>`` and per
+               refinement ``r`` ``<r>_<q>``, ``<r>_rel_<q>``, ``<r>_description``,
+               ``<r>_converged`` for the quantities q = sigma_mle, sigma_sd, beta_mle and
+               beta of the paper's estimator.
 ``history/``   1-D per-iteration datasets: ``l1``, ``sigma``, ``beta_mle``, ``beta_moments``,
                ``ratio``, ``lambda_x``, ``lambda_y``, ``mean_ess``, ``mean_force`` (the
                ensemble's mean contact force in the units of the P used to weight it; 1 at a

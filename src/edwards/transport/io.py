@@ -70,6 +70,12 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
         hg = h5.create_group("history")
         for k, v in result.history.items():
             hg.create_dataset(k, data=v)
+        if result.refinement is not None:
+            from .refinement import flat_attrs
+
+            rg = h5.create_group("refinement")
+            for k, v in flat_attrs(result.refinement).items():
+                rg.attrs[k] = v
         params = dict(result.params)
         if extra_params:
             params.update(extra_params)
@@ -154,4 +160,9 @@ def read_theory(path) -> TransportResult:
             raise TheoryFormatError(f"{path}: history dataset(s) {missing} missing")
         kw["history"] = {k: hist[k][()] for k in hist}
         kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
+        if "refinement" in h5:
+            from .refinement import from_attrs
+
+            kw["refinement"] = from_attrs({k: _scalar(v) for k, v in
+                                           h5["refinement"].attrs.items()})
     return TransportResult(**kw)

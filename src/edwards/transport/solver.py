@@ -35,8 +35,13 @@ MIN_LOADS = 4
 #: ``converged`` needs at least this many iterations that reduced the L1 change.
 MIN_REDUCING_ITERATIONS = 3
 
-#: Default histogram grids (documented in the package docstring).
-GRID_DEFAULTS = dict(n_f=80, f_max=10.0, n_phi=9, n_x=80, x_max=10.0, n_s=40, n_t=50, t_max=5.0)
+#: Default histogram grids (documented in the package docstring) and the exponential blend of
+#: the force table's thin tail (:func:`.density.smooth_log_density`: ``blend_n`` effective
+#: samples at which a bin's histogram and the exponential fit weigh equally, ``blend_f_min`` the
+#: start of the fit in f/<f>). Numerical choices: :mod:`edwards.transport.refinement` measures
+#: how far sigma and beta move when they are refined.
+GRID_DEFAULTS = dict(n_f=80, f_max=10.0, n_phi=9, n_x=80, x_max=10.0, n_s=40, n_t=50, t_max=5.0,
+                     blend_n=10.0, blend_f_min=1.0)
 
 #: Names of the per-iteration history (package docstring, "File layout").
 HISTORY_NAMES = ("l1", "sigma", "beta_mle", "beta_moments", "ratio", "lambda_x", "lambda_y",
@@ -97,6 +102,8 @@ class TransportResult:
     #: where the target ratio came from: ``{"ratio_source": "config"}`` or, for a loading
     #: ``ratio: from_tables``, "tables" with the DEM's ratios (:data:`.io.SOURCE_ATTRS`)
     loading_source: dict | None = None
+    #: the refinement check of the numerical choices (:func:`.refinement.check`), if it ran
+    refinement: dict | None = None
 
 
 class Grid(NamedTuple):
@@ -116,6 +123,8 @@ class Grid(NamedTuple):
     fx_edges: np.ndarray
     s_edges: np.ndarray
     t_edges: np.ndarray
+    blend_n: float = 10.0
+    blend_f_min: float = 1.0
 
 
 class States(NamedTuple):
@@ -212,7 +221,8 @@ def _make_grid(g: dict) -> Grid:
                 f_edges=np.linspace(0, g["f_max"], nf + 1),
                 phi_edges=np.linspace(0, np.pi / 2, nphi + 1),
                 fx_edges=np.linspace(0, g["x_max"], nx + 1), s_edges=np.linspace(-1, 1, ns + 1),
-                t_edges=np.linspace(0, g["t_max"], nt + 1))
+                t_edges=np.linspace(0, g["t_max"], nt + 1),
+                blend_n=float(g["blend_n"]), blend_f_min=float(g["blend_f_min"]))
 
 
 def _make_states(theta, n_loads: int, seed: int, t_scale_factor: float, grid: Grid,
@@ -261,7 +271,8 @@ def _rel_change(cur: Iterate, prev: Iterate) -> float:
 
 def _iterate(W, st, grid, lam_x, lam_y, mwx, mwy, ess, fade_edge=False) -> Iterate:
     obs = _observe(W, st, grid, fade_edge)
-    logp, slope = smooth_log_density(obs.hcic, obs.hsq, grid.df)
+    logp, slope = smooth_log_density(obs.hcic, obs.hsq, grid.df, n_blend=grid.blend_n,
+                                     f_fit_min=grid.blend_f_min)
     sig, bml, bmo = _params_of(obs.mom)
     return Iterate(W=W, obs=obs, logp=logp, slope=slope, lam_x=lam_x, lam_y=lam_y,
                    ratio=mwx / mwy, ess=ess, sigma=sig, beta_mle=bml, beta_moments=bmo)

@@ -1,0 +1,167 @@
+r"""Is a solve converged in its numerical choices? The refinement check of the theory.
+
+The force table :math:`P_{f\theta}` that the iteration feeds back is a histogram (bin width
+``f_max / n_f`` in f/<f>) whose thin far tail is blended into an exponential fit
+(:func:`.density.smooth_log_density`: ``blend_n`` effective samples at which a bin's own
+histogram and the fit weigh equally; the fit starts at ``blend_f_min``), and the ensemble is
+represented by ``n_loads`` load samples per fabric. None of these is physics; a result that
+depends on them is a property of the numerics. On narrow-cone fabrics (hard-core separations
+of 65-75 deg) the thin tail carries the states that set :math:`\beta`, so these choices matter
+most there.
+
+:func:`check` solves once at the given settings and once per refinement of :data:`REFINEMENTS`
+(each changes one choice), and reports, for :data:`QUANTITIES` (sigma ``mle`` and ``sd``, beta
+``mle`` and the paper's estimator), the value at every setting and the relative change from the
+base. The check *passes* when every quantity moves by less than :data:`TOLERANCE` (1 %) under
+every refinement. Note that ``loads_x2`` draws new load samples (the stratified samples are
+redrawn with twice as many points), so its change includes the Monte Carlo noise of the loads,
+which bounds how small a change can be resolved.
+
+The record (:func:`check`) is JSON-able and is written into the theory file (group
+``refinement/``, :func:`edwards.transport.write_theory`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+
+import numpy as np
+
+from .fitting import BETA_PAPER_ESTIMATOR
+from .solver import GRID_DEFAULTS, solve
+
+#: Relative change of sigma and beta below which a solve counts as converged in its numerics.
+TOLERANCE = 0.01
+#: The quantities compared: (kind, estimator).
+QUANTITIES = (("sigma", "mle"), ("sigma", "sd"), ("beta", "mle"), ("beta", BETA_PAPER_ESTIMATOR))
+
+
+def _grids(kw: Mapping) -> dict:
+    g = dict(GRID_DEFAULTS)
+    g.update(kw.get("grids") or {})
+    return g
+
+
+def _with_grid(kw: Mapping, **changes) -> dict:
+    return {**kw, "grids": {**_grids(kw), **changes}}
+
+
+#: name -> (description, function(solve keyword arguments) -> refined keyword arguments).
+REFINEMENTS: dict[str, tuple[str, Callable[[Mapping], dict]]] = {
+    "half_f_bins": ("force-table bin width halved (n_f x 2)",
+                    lambda kw: _with_grid(kw, n_f=2 * int(_grids(kw)["n_f"]))),
+    "blend_n_x4": ("exponential blend of the thin tail 4 x stronger (blend_n x 4)",
+                   lambda kw: _with_grid(kw, blend_n=4.0 * float(_grids(kw)["blend_n"]))),
+    "blend_f_min_x2": ("exponential fit of the tail started twice as far out (blend_f_min x 2)",
+                       lambda kw: _with_grid(kw, blend_f_min=2.0
+                                             * float(_grids(kw)["blend_f_min"]))),
+    "loads_x2": ("twice the load samples per fabric (n_loads x 2; new samples)",
+                 lambda kw: {**kw, "n_loads": 2 * int(kw.get("n_loads", 64))}),
+}
+
+
+def _values(res) -> dict[str, float]:
+    return {f"{q}_{e}": float((res.sigma if q == "sigma" else res.beta)[e])
+            for q, e in QUANTITIES}
+
+
+def _rel(a: float, b: float) -> float | None:
+    if not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+        return None
+    return a / b - 1.0
+
+
+def record(base_values: Mapping[str, float], refined: Mapping[str, Mapping],
+           tolerance: float = TOLERANCE) -> dict:
+    """The refinement record from the base values {quantity: value} and, per refinement,
+    {``values``: {quantity: value}, ``converged``: bool}: relative changes, the largest, and
+    whether every change is below ``tolerance`` (a quantity that is not fitted at one setting
+    fails the check)."""
+    settings, worst = {}, 0.0
+    for name, r in refined.items():
+        rel = {k: _rel(r["values"][k], base_values[k]) for k in base_values}
+        m = max((abs(v) if v is not None else math.inf) for v in rel.values())
+        worst = max(worst, m)
+        settings[name] = {"description": REFINEMENTS[name][0] if name in REFINEMENTS else name,
+                          "values": {k: _finite(v) for k, v in r["values"].items()},
+                          "relative_change": rel, "max_relative_change": _finite(m),
+                          "converged": bool(r.get("converged", True))}
+    return {"tolerance": float(tolerance), "quantities": list(base_values),
+            "base": {k: _finite(v) for k, v in base_values.items()}, "settings": settings,
+            "max_relative_change": _finite(worst),
+            "passes": bool(worst < tolerance and all(s["converged"]
+                                                     for s in settings.values()))}
+
+
+def _finite(v):
+    return float(v) if v is not None and math.isfinite(v) else None
+
+
+def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
+          tolerance: float = TOLERANCE, **solve_kw) -> dict:
+    """Solve at ``solve_kw`` (or take ``base``, a :class:`TransportResult` already solved at
+    them) and at each refinement (names of :data:`REFINEMENTS`, default all); returns the
+    JSON-able record of :func:`record` plus ``settings_base`` (the base grid settings and
+    ``n_loads``). ``theta`` (F, 4) radians, ``ratio`` the target <w_x>/<w_y>."""
+    kw = {k: v for k, v in solve_kw.items() if k not in ("log", "keep_states")}
+    if base is None:
+        base = solve(theta, ratio, **kw)
+    refined = {}
+    for name in (refinements or list(REFINEMENTS)):
+        if name not in REFINEMENTS:
+            raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
+        try:
+            r = solve(theta, ratio, **REFINEMENTS[name][1](kw))
+        except ValueError:      # e.g. a ratio the refined samples cannot reach: fails
+            refined[name] = {"values": {f"{q}_{e}": float("nan") for q, e in QUANTITIES},
+                             "converged": False}
+            continue
+        refined[name] = {"values": _values(r), "converged": r.converged}
+    out = record(_values(base), refined, tolerance)
+    out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
+    return out
+
+
+def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
+    """The record as HDF5 attributes of the ``refinement/`` group: ``tolerance``,
+    ``max_relative_change`` (NaN if a quantity was not fitted), ``passes``, ``base_<q>`` and,
+    per refinement ``r``, ``<r>_<q>``, ``<r>_rel_<q>``, ``<r>_description``."""
+    nan = float("nan")
+    out = {"tolerance": rec["tolerance"], "passes": bool(rec["passes"]),
+           "max_relative_change": nan if rec["max_relative_change"] is None
+           else rec["max_relative_change"]}
+    for q, v in rec["base"].items():
+        out[f"base_{q}"] = nan if v is None else v
+    for name, s in rec["settings"].items():
+        out[f"{name}_description"] = s["description"]
+        out[f"{name}_converged"] = bool(s["converged"])
+        for q in rec["quantities"]:
+            v, r = s["values"][q], s["relative_change"][q]
+            out[f"{name}_{q}"] = nan if v is None else v
+            out[f"{name}_rel_{q}"] = nan if r is None else r
+    return out
+
+
+def from_attrs(attrs: Mapping) -> dict:
+    """Inverse of :func:`flat_attrs` (attributes of a ``refinement/`` group) -> the record."""
+    def num(v):
+        v = float(v)
+        return v if np.isfinite(v) else None
+
+    qs = [k[len("base_"):] for k in attrs if k.startswith("base_")]
+    names = [k[:-len("_description")] for k in attrs if k.endswith("_description")]
+    settings = {}
+    for n in names:
+        desc = attrs[f"{n}_description"]
+        settings[n] = {"description": desc.decode() if isinstance(desc, bytes) else str(desc),
+                       "values": {q: num(attrs[f"{n}_{q}"]) for q in qs},
+                       "relative_change": {q: num(attrs[f"{n}_rel_{q}"]) for q in qs},
+                       "converged": bool(attrs[f"{n}_converged"])}
+        rel = settings[n]["relative_change"].values()
+        settings[n]["max_relative_change"] = (None if any(r is None for r in rel)
+                                              else max(abs(r) for r in rel))
+    return {"tolerance": float(attrs["tolerance"]), "quantities": qs,
+            "base": {q: num(attrs[f"base_{q}"]) for q in qs}, "settings": settings,
+            "max_relative_change": num(attrs["max_relative_change"]),
+            "passes": bool(attrs["passes"])}

@@ -1,0 +1,63 @@
+"""edwards.transport.refinement: the refinement check of the theory's numerical choices and its
+record in the theory file."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from edwards import transport
+from edwards.transport import refinement
+
+
+@pytest.fixture(scope="module")
+def small():
+    theta = transport.synthetic_fabric(300, 60.0, transport.stream_rng(0, "fabric"))
+    kw = dict(mode="separable", n_loads=8, seed=0, max_iterations=30)
+    base = transport.solve(theta, 1.0, **kw)
+    return theta, kw, base, refinement.check(theta, 1.0, base=base, **kw)
+
+
+def test_each_refinement_changes_one_choice():
+    kw = {"n_loads": 16, "grids": {"n_f": 40}}
+    g = refinement.REFINEMENTS
+    assert g["half_f_bins"][1](kw)["grids"]["n_f"] == 80
+    assert g["loads_x2"][1](kw)["n_loads"] == 32 and g["loads_x2"][1](kw)["grids"] == {"n_f": 40}
+    b = g["blend_n_x4"][1](kw)["grids"]
+    assert b["blend_n"] == 4 * transport.GRID_DEFAULTS["blend_n"] and b["n_f"] == 40
+    assert g["blend_f_min_x2"][1](kw)["grids"]["blend_f_min"] == 2.0
+
+
+def test_check_reports_the_changes_of_each_refined_solve(small):
+    theta, kw, base, rec = small
+    assert set(rec["settings"]) == set(refinement.REFINEMENTS)
+    r = transport.solve(theta, 1.0, **refinement.REFINEMENTS["half_f_bins"][1](kw))
+    s = rec["settings"]["half_f_bins"]
+    assert s["values"]["beta_mle"] == pytest.approx(r.beta["mle"], rel=1e-12)
+    assert s["relative_change"]["beta_mle"] == pytest.approx(r.beta["mle"] / base.beta["mle"] - 1)
+    worst = max(abs(v) for t in rec["settings"].values() for v in t["relative_change"].values())
+    assert rec["max_relative_change"] == pytest.approx(worst)
+    assert rec["passes"] == (worst < refinement.TOLERANCE)
+
+
+def test_a_blend_that_changes_nothing_passes_and_a_not_fitted_value_fails():
+    base = {"sigma_mle": 0.25, "beta_mle": 4.0}
+    ok = refinement.record(base, {"x": {"values": {"sigma_mle": 0.2501, "beta_mle": 4.002}}})
+    assert ok["passes"] and ok["max_relative_change"] == pytest.approx(5e-4)
+    bad = refinement.record(base, {"x": {"values": {"sigma_mle": 0.25, "beta_mle": np.nan}}})
+    assert not bad["passes"] and bad["settings"]["x"]["relative_change"]["beta_mle"] is None
+
+
+def test_the_record_round_trips_through_the_theory_file(small, tmp_path):
+    import dataclasses
+
+    _, _, base, rec = small
+    path = transport.write_theory(dataclasses.replace(base, refinement=rec), tmp_path / "t.h5")
+    back = transport.read_theory(path).refinement
+    assert back["passes"] == rec["passes"] and back["tolerance"] == rec["tolerance"]
+    for name, s in rec["settings"].items():
+        assert back["settings"][name]["description"] == s["description"]
+        for q, v in s["relative_change"].items():
+            assert back["settings"][name]["relative_change"][q] == pytest.approx(v, rel=1e-12)
+    assert transport.read_theory(transport.write_theory(base, tmp_path / "u.h5")).refinement \
+        is None

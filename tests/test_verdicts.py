@@ -1,0 +1,237 @@
+"""edwards.verdicts: fit claims tested as fits against scales from the data (one test per rule),
+on synthetic populations with known answers, and the report's text of every verdict."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import special, stats as sps
+
+from edwards import claims, fits, verdicts as V
+from test_stats import sample_s, sample_t, synthetic_tables
+
+N_PACK = 10
+
+
+def _groups(n):
+    return np.repeat(np.arange(N_PACK), n // N_PACK)
+
+
+# ----------------------------------------------------------------------------- distances
+def test_ks_distance_of_exact_quantiles_and_halves_by_packing():
+    n = 1000
+    x = sps.gamma(4, scale=0.25).ppf((np.arange(n) + 0.5) / n)
+    ks = V.ks_distance(x, lambda v: special.gammainc(4, 4 * v))
+    assert ks == pytest.approx(0.5 / n, rel=1e-6)          # the midpoints of the steps
+    g = np.repeat([7, 3, 9, 1], 5)
+    a, b = V.halves(g, g.size)
+    assert set(g[a]) == {1, 7} and set(g[b]) == {3, 9}      # alternate seeds in sorted order
+    a, b = V.halves(None, 11, seed=2)
+    assert a.sum() == 5 and not (a & b).any() and (a | b).all()
+
+
+def test_noise_floor_scales_as_one_over_root_n():
+    rng = np.random.default_rng(0)
+    fl = [np.mean([V.noise_floor(V.Sample(sample_t(4, n, rng), _groups(n)), fits.T_BINS,
+                                 V.FAMILIES["P_t"].normalise) for _ in range(8)])
+          for n in (4000, 64000)]
+    assert fl[0] / fl[1] == pytest.approx(4.0, rel=0.25)
+
+
+# ----------------------------------------------------------------------------- fit rule
+@pytest.mark.parametrize("family, truth, paper, nb, want", [
+    ("P_t", 4.0, 4.0, (2.0, 6.0), "agrees"),      # drawn from the paper's form: it fits
+    ("P_s", 0.25, 0.25, (1 / 3, 1 / 5), "agrees"),
+    ("P_t", 6.0, 4.0, (2.0, 6.0), "disagrees"),   # drawn from the neighbour's form: it does not
+    ("P_s", 0.20, 0.25, (1 / 3, 1 / 5), "disagrees"),
+    ("P_t", 4.5, 4.0, (2.0, 6.0), "close"),        # between: beyond noise, nearer than midway
+])
+def test_fit_rule_on_synthetic_populations(family, truth, paper, nb, want):
+    rng = np.random.default_rng(11)
+    n = 40000
+    x = sample_t(truth, n, rng) if family == "P_t" else sample_s(truth, n, rng)
+    v = V.fit_verdict(V.Sample(x, _groups(n)), family, paper, neighbour_params=nb)
+    assert v.code == want, v.text
+    d, th = v.distances, v.thresholds
+    assert d["excess"] == pytest.approx(d["paper"] - d["best"])
+    assert v.parameters["best"] == pytest.approx(truth, rel=0.03)
+    # the rule, from the numbers it reports
+    expect = ("agrees" if d["excess"] <= th["noise_floor"] else
+              "close" if d["excess"] <= th["half_scale"] else "disagrees")
+    assert expect == want
+    assert "noise floor" in v.threshold_source and "neighbouring parameters" in v.threshold_source
+    # the KS distance is shown and orders the forms the same way
+    assert (d["ks_paper"] >= d["ks_best"]) == (d["paper"] >= d["best"])
+
+
+def test_fit_rule_with_measured_neighbours_and_too_few_samples():
+    rng = np.random.default_rng(5)
+    n = 20000
+    pop = {b: V.Sample(sample_t(b, n, rng), _groups(n)) for b in (2.0, 4.0, 6.0)}
+    # the Z = 4 claim on grains that follow the Z = 5 form: scale from the measured Z = 3 and Z = 5
+    v = V.fit_verdict(pop[6.0], "P_t", 4.0, neighbours={"Z = 3": pop[2.0], "Z = 5": pop[4.0]})
+    assert v.code == "disagrees" and "neighbouring population" in v.threshold_source
+    assert V.fit_verdict(V.Sample(np.ones(5)), "P_t", 4.0).code == "not judged"
+
+
+def test_density_fit_rule_for_a_theory_density():
+    e = np.linspace(0, 5, 51)
+    dens = fits.pt_bin_average(e, 5.0)
+    v = V.density_fit_verdict(dens, e, "P_t", 5.0, 5.0, floor=0.01, floor_source="DEM",
+                              neighbour_params=(3.0, 7.0))
+    assert v.code == "agrees" and v.distances["excess"] == pytest.approx(0.0, abs=1e-12)
+    v = V.density_fit_verdict(fits.pt_bin_average(e, 3.0), e, "P_t", 5.0, 3.0, floor=0.01,
+                              floor_source="DEM", neighbour_params=(3.0, 7.0))
+    assert v.code == "disagrees"
+    assert V.density_fit_verdict(dens, e, "P_t", 5.0, 5.0, floor=None,
+                                 floor_source="").code == "not judged"
+
+
+# ----------------------------------------------------------------------------- other rules
+@pytest.mark.parametrize("l1, ci, want", [(0.03, [0.02, 0.05], "agrees"),
+                                          (0.08, [0.07, 0.09], "close"),
+                                          (0.15, [0.14, 0.16], "disagrees"),
+                                          (None, None, "not judged")])
+def test_shape_rule(l1, ci, want):
+    v = V.shape_verdict(l1, ci, floor=0.04, scale=0.22, scale_source="Z = 4 vs Z = 5")
+    assert v.code == want
+    if l1 is not None:
+        assert v.thresholds == {"noise_floor": 0.04, "half_scale": 0.11, "scale": 0.22}
+
+
+@pytest.mark.parametrize("value, ci, scale, want", [
+    (0.26, [0.24, 0.27], 0.05, "agrees"),
+    (0.27, [0.265, 0.275], 0.05, "close"),       # outside the interval, within 0.025
+    (0.30, [0.29, 0.31], 0.05, "disagrees"),
+    (0.27, [0.265, 0.275], None, "disagrees"),   # no scale: no "close"
+    (None, None, 0.05, "not judged")])
+def test_value_rule_no_estimator_widens_it(value, ci, scale, want):
+    assert V.value_verdict(0.25, value, ci, scale=scale, scale_source="gap").code == want
+
+
+def test_sign_rule():
+    assert V.sign_verdict(0.4, [0.3, 0.5], +1).code == "agrees"
+    assert V.sign_verdict(0.1, [-0.1, 0.3], +1).code == "disagrees"
+    assert V.sign_verdict(-1.8, [-1.9, -1.7], -1).code == "agrees"
+    assert V.sign_verdict(-1.8, None, -1).code == "agrees"
+
+
+def test_tail_form_sees_a_curved_tail_and_passes_an_exponential():
+    # one packing: the bootstrap resamples contacts, whose interval matches the Poisson
+    # (Fisher) standard error of the curvature, 0.0097 at this size
+    rng = np.random.default_rng(2)
+    n = 100000
+    g = None
+    expo = V.tail_form(V.Sample(rng.exponential(1.0, n), g), n_bootstrap=200)
+    v = V.tail_form_verdict(expo)
+    assert v.code == "agrees", v.text
+    assert expo["slope_start"] == pytest.approx(-1, abs=0.1)
+    half_normal = np.abs(rng.normal(0.0, 1.0, n))
+    curved = V.tail_form(V.Sample(half_normal / half_normal.mean(), _groups(n)),
+                         n_bootstrap=100)
+    v = V.tail_form_verdict(curved)
+    assert v.code == "disagrees" and "curves" in v.text
+    # ln P = -x^2/2 in units of the mean sqrt(2/pi): curvature -(2/pi)/2, slopes steepen
+    assert curved["curvature"] == pytest.approx(-1 / np.pi, rel=0.1)
+    assert curved["slope_end"] < curved["slope_start"] < 0
+
+
+def test_tail_curvature_is_exact_on_an_exact_log_quadratic():
+    e = np.linspace(1.5, 5.0, 15)
+    c = 0.5 * (e[1:] + e[:-1])
+    mu = 1e6 * np.exp(-1.2 * c - 0.3 * c ** 2) * np.diff(e)
+    k, s0, s1 = V.tail_curvature(mu, e)
+    assert k == pytest.approx(-0.3, rel=1e-8)
+    assert s0 == pytest.approx(-1.2 - 0.6 * c[0], rel=1e-8)
+    assert s1 == pytest.approx(-1.2 - 0.6 * c[-1], rel=1e-8)
+
+
+def test_like_for_like_features_on_the_theory_bins():
+    rng = np.random.default_rng(4)
+    n = 60000
+    f = rng.exponential(1.0, n)
+    e = np.linspace(0, 10, 81)
+    exact = np.diff(-np.exp(-e)) / np.diff(e)           # the exponential averaged over bins
+    out = V.feature_comparison(V.Sample(f, _groups(n)), exact, e, n_bootstrap=100)
+    assert {k: out[k]["verdict"]["verdict"] for k in out} == {
+        "p0": "agrees", "tail_slope": "agrees", "tail_curvature": "agrees"}
+    out = V.feature_comparison(V.Sample(f, _groups(n)), exact * np.where(e[1:] <= 0.5, 1.25, 1),
+                               e, n_bootstrap=100)
+    v = out["p0"]["verdict"]
+    assert v["verdict"] == "disagrees" and "+2" in v["verdict_text"]   # +25%-ish stated
+    assert v["thresholds"]["ci95"] == out["p0"]["dem_ci95"]
+
+
+# ----------------------------------------------------------------------------- the report
+def _tables(beta_of_z4=None, curved=False):
+    g, c = synthetic_tables(n_per_seed=(800, 1200, 600, 8), n_seeds=6)
+    rng = np.random.default_rng(9)
+    if beta_of_z4 is not None:
+        m = (g["z"] == 4).to_numpy()
+        g.loc[m, "t"] = sample_t(beta_of_z4, int(m.sum()), rng)
+    if curved:
+        c["force"] = np.abs(rng.normal(0.0, 1.0, len(c)))
+    return g, c
+
+
+def test_report_verdicts_from_the_paper_form_and_the_neighbours_form():
+    g, c = _tables()
+    out = V.report_verdicts(g, c, n_bootstrap=60)
+    assert out["significant"] == ["3", "4", "5"]
+    assert {k: v["verdict"] for k, v in out["beta_form"].items()} == {
+        "3": "agrees", "4": "agrees", "5": "agrees"}
+    assert {k: v["verdict"] for k, v in out["sigma_form"].items()} == {
+        "all": out["sigma_form"]["all"]["verdict"], "3": "agrees", "4": "agrees", "5": "agrees"}
+    assert out["dem_tail"]["verdict"]["verdict"] == "agrees"        # exponential forces
+    assert out["shape_scale"]["P_t"]["scale"] > 0.1
+    # Z = 4 grains drawn from the Z = 5 form: the Z = 4 fit claim fails; the others stand
+    g, c = _tables(beta_of_z4=6.0, curved=True)
+    out = V.report_verdicts(g, c, n_bootstrap=60)
+    assert out["beta_form"]["4"]["verdict"] == "disagrees"
+    assert out["beta_form"]["3"]["verdict"] == "agrees"
+    assert out["dem_tail"]["verdict"]["verdict"] == "disagrees"
+
+
+def test_claim_rows_carry_the_verdicts_their_thresholds_and_text():
+    from edwards import report
+    from edwards.stats import dem_summary
+
+    g, c = _tables(beta_of_z4=6.0)
+    fit = dem_summary(g, c, n_bootstrap=30, histograms=False)
+    ver = V.report_verdicts(g, c, n_bootstrap=30)
+    fp = report.fit_parameters(fit, {}, scene="unit", scene_parameters={}, verdicts=ver)
+    rows = {(r["claim_id"], r["population"], r["reading"]): r for r in fp["claims"]
+            if r["source"] == "DEM"}
+    b4 = rows["beta_by_z", "Z = 4", None]
+    assert b4["verdict"] == "disagrees" and b4["verdict_text"].startswith("disagrees (the "
+                                                                          "paper's form does not fit")
+    assert set(b4["thresholds"]) == {"noise_floor", "half_scale", "scale"}
+    assert "two halves" in b4["threshold_source"] and "Z = 4 and Z =" not in b4["threshold_source"]
+    b3 = rows["beta_by_z", "Z = 3", None]
+    assert b3["verdict"] == "agrees" and "fits as well as the best form" in b3["verdict_text"]
+    sd = rows["sigma_by_z", "Z = 4", "sd"]
+    assert sd["thresholds"]["half_scale"] is not None and "gap" in sd["threshold_source"]
+    tail = [r for r in fp["claims"] if r["claim_id"] == "tail" and "form" in r["quantity"]][0]
+    assert tail["verdict"] == "agrees" and "exponential over" in tail["verdict_text"]
+    md = report.render_markdown(fp)
+    for r in (b4, b3, sd, tail):   # the report shows every verdict with its threshold
+        assert r["verdict_text"].split(" (", 1)[1].rstrip(")")[:60] in md
+    assert "half scale" in md and "noise floor" in md
+    # summary: the paper's reading first, both readings stated; the fit claim fails
+    s = fp["summary"]
+    assert "beta = 2Z - 4 per population" in s.split("do not reproduce")[1]
+    i = s.index("sigma = 1/Z per population")
+    assert s.index("the paper's reading", i) < s.index("standard deviation of s", i)
+
+
+def test_the_summary_never_picks_the_better_reading():
+    row = dict(claim="x", sentence="", source="DEM", population="all", quantity="q",
+               headline=None, paper=0.25, value=0.3, ci95=None, estimates={}, range=None,
+               n=None, distances={}, thresholds={}, threshold_source="", counts=True)
+    rows = [dict(row, claim_id="sigma_by_z", reading="form", verdict="disagrees",
+                 verdict_text="disagrees (x)"),
+            dict(row, claim_id="sigma_by_z", reading="sd", verdict="agrees",
+                 verdict_text="agrees (x)")]
+    s = claims.summary(rows)
+    assert "0 reproduce" in s and "1 does not reproduce" in s
+    assert s.index("paper's reading): disagrees") < s.index("standard deviation of s: agrees")
