@@ -51,7 +51,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
+from . import paper
 from . import verdicts as V
+from .transport import modes as _modes
+
+#: The mode that stands for the paper's theory when none is named (the registry's paper mode).
+PAPER_MODE = _modes.headline(_modes.names())
 
 
 #: Relative tolerance of the anisotropic section's ``close`` (:func:`judge`,
@@ -59,7 +64,7 @@ from . import verdicts as V
 TOLERANCE = 0.10
 #: A Z population is "significant" above this fraction of the interior non-rattlers.
 SIGNIFICANT_FRACTION = V.SIGNIFICANT_FRACTION
-Z_KEYS = ("3", "4", "5")
+Z_KEYS = tuple(str(z) for z in paper.Z_POPULATIONS)
 SHAPES = ("P_f", "P_x", "P_s", "P_t")
 #: Claims that assume isotropy: the centred P_s form (sigma = 1/4, 1/Z; s is the shear of a
 #: grain in the x-y frame) and the isotropic solution's beta = 5. Away from isotropy their
@@ -257,15 +262,15 @@ def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
     rows = []
     sig, beta = dem["sigma"], dem["beta"]
     signif = _significant(dem, verdicts)
-    rows += _sigma_rows("sigma_dem", "DEM", sig.get("all", {}), 0.25, "all", counts=True,
-                        form_verdict=_fit(verdicts, "sigma_form", "all"),
+    rows += _sigma_rows("sigma_dem", "DEM", sig.get("all", {}), paper.SIGMA, "all",
+                        counts=True, form_verdict=_fit(verdicts, "sigma_form", "all"),
                         sd_sc=sd_scale(sig, "all", signif))
     for z in Z_KEYS:
-        rows += _sigma_rows("sigma_by_z", "DEM", sig.get(z, {}), 1.0 / int(z), f"Z = {z}",
+        rows += _sigma_rows("sigma_by_z", "DEM", sig.get(z, {}), paper.sigma(z), f"Z = {z}",
                             counts=True, form_verdict=_fit(verdicts, "sigma_form", z),
                             sd_sc=sd_scale(sig, z, signif))
     for z in Z_KEYS:
-        rows.append(_beta_row("beta_by_z", "DEM", beta.get(z, {}), 2.0 * int(z) - 4.0,
+        rows.append(_beta_row("beta_by_z", "DEM", beta.get(z, {}), paper.beta(z),
                               f"Z = {z}", "mle", counts=True,
                               verdict=_fit(verdicts, "beta_form", z)))
     mz, mz_ci = dem.get("mean_Z_nonrattler"), dem.get("mean_Z_ci95")
@@ -319,10 +324,10 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
     for mode, th in theory.items():
         src = f"theory ({mode})"
         counts = mode == paper_mode
-        rows += _sigma_rows("sigma_theory", src, th["sigma"], 0.25, "Z = 4 (theory)",
+        rows += _sigma_rows("sigma_theory", src, th["sigma"], paper.SIGMA, "Z = 4 (theory)",
                             counts=counts, mode=mode, sd_sc=sd_sc,
                             form_verdict=_fit(verdicts, "theory", mode, "sigma_form"))
-        rows.append(_beta_row("beta_theory", src, th["beta"], 5.0, "Z = 4 (theory)",
+        rows.append(_beta_row("beta_theory", src, th["beta"], paper.BETA, "Z = 4 (theory)",
                               th.get("beta_paper_estimator", "lsq_log"), counts=counts,
                               mode=mode, verdict=_fit(verdicts, "theory", mode, "beta_form")))
         feats = ((verdicts or {}).get("theory") or {}).get(mode, {}).get("features") or {}
@@ -348,7 +353,7 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
 
 
 def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | None = None,
-           paper_mode: str | None = "separable", verdicts: Mapping | None = None,
+           paper_mode: str | None = PAPER_MODE, verdicts: Mapping | None = None,
            anisotropic: bool = False, tolerance: float | None = None) -> list[dict]:
     """Every row of the claim table.
 
@@ -390,7 +395,7 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
     out.append({"quantity": "beta of the DEM P_t of all grains against 5 (eq. 5 is the "
                             "theory's value, not a claim about the DEM)",
                 "estimator": "mle", "dem": b_all.get("mle"), "theory": {},
-                "verdicts": {"paper 5": V.value_verdict(5.0, _value(b_all.get("mle")),
+                "verdicts": {"paper 5": V.value_verdict(paper.BETA, _value(b_all.get("mle")),
                                                         _ci(b_all.get("mle"))).code}})
     for q in ("sigma", "beta"):
         d4 = dem[q].get("4", {})
@@ -446,7 +451,7 @@ def _reading_text(claim_id: str, verdicts: Mapping[str, str]) -> str:
     return f"{name} ({'; '.join(parts)})"
 
 
-def summary(rows: Sequence[Mapping], paper_mode: str | None = "separable") -> str:
+def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str:
     """Plain sentences: what reproduces, what is close, what does not. A claim with two
     readings is filed under the verdict of the paper's reading and both verdicts are stated,
     the paper's first; the better one is never picked."""

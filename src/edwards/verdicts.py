@@ -76,7 +76,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import special
 
-from . import fits
+from . import fits, paper
 from .distances import l1_distance, rebin_density
 
 #: Primary distance of every fit and shape verdict (the Kolmogorov-Smirnov distance is shown).
@@ -557,20 +557,11 @@ def _like_for_like(theory, dem, ci, name) -> Verdict:
 SIGNIFICANT_FRACTION = 0.05
 
 
-def paper_sigma(key: str) -> float:
-    """The paper's sigma: 1/4 for all grains (fig. 3), 1/Z per population (fig. 4)."""
-    return 0.25 if key == "all" else 1.0 / int(key)
-
-
-def paper_beta(key: str) -> float:
-    """The paper's beta: 5 for the theory / all grains (eq. 5), 2Z - 4 per population (fig. 5)."""
-    return 5.0 if key == "all" else 2.0 * int(key) - 4.0
-
-
 #: The paper's neighbouring parameters of a population without measured neighbours: sigma =
-#: 1/Z at Z = 3, 5 around sigma = 1/4; beta +- 2 (the step of beta = 2Z - 4) around 5.
-SIGMA_NEIGHBOURS = (1.0 / 3.0, 1.0 / 5.0)
-BETA_NEIGHBOURS = (3.0, 7.0)
+#: 1/Z at Z = 3, 5 around sigma = 1/4 (the theory's Z = 4); beta +- 2 (the step of
+#: beta = 2Z - 4 between neighbouring Z) around 5.
+SIGMA_NEIGHBOURS = (paper.sigma_z(paper.Z_THEORY - 1), paper.sigma_z(paper.Z_THEORY + 1))
+BETA_NEIGHBOURS = (paper.BETA - 2.0, paper.BETA + 2.0)
 
 
 def dem_samples(grains, contacts) -> dict[str, dict[str, Sample]]:
@@ -652,11 +643,11 @@ def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
     for k in ["all"] + sig:
         nb = {f"Z = {j}": smp["P_s"][j] for j in _neighbours(k, sig)}
         out["sigma_form"][k] = fit_verdict(
-            smp["P_s"][k], ps, paper_sigma(k), neighbours=nb, neighbour_params=SIGMA_NEIGHBOURS,
+            smp["P_s"][k], ps, paper.sigma(k), neighbours=nb, neighbour_params=SIGMA_NEIGHBOURS,
             seed=seed, min_samples=min_samples).as_dict()
         if k != "all":
             nb = {f"Z = {j}": smp["P_t"][j] for j in _neighbours(k, sig)}
-            out["beta_form"][k] = fit_verdict(smp["P_t"][k], pt, paper_beta(k), neighbours=nb,
+            out["beta_form"][k] = fit_verdict(smp["P_t"][k], pt, paper.beta(k), neighbours=nb,
                                               seed=seed, min_samples=min_samples).as_dict()
     # the scale of theory-vs-DEM shapes: the DEM's Z = 4 (the theory's Z) against its neighbour
     from .stats import PF_BINS
@@ -665,23 +656,24 @@ def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
     for name, fam_edges, norm, pop in (("P_f", PF_BINS, None, "P_f"), ("P_x", PF_BINS, None, "P_f"),
                                        ("P_s", ps.edges, None, "P_s"),
                                        ("P_t", pt.edges, pt.normalise, "P_t")):
-        s_, src = (_neighbour_scale(smp[pop], "4", sig, fam_edges, norm) if "4" in sig
-                   else (None, "no significant Z = 4 population"))
+        z4 = str(paper.Z_THEORY)
+        s_, src = (_neighbour_scale(smp[pop], z4, sig, fam_edges, norm) if z4 in sig
+                   else (None, f"no significant Z = {z4} population"))
         sc[name] = {"scale": s_, "source": src + (" (contact forces)" if name == "P_x" else "")}
     out["shape_scale"] = sc
     form = tail_form(smp["P_f"]["all"], n_bootstrap=n_bootstrap, seed=seed)
     out["dem_tail"] = {**form, "verdict": tail_form_verdict(form).as_dict()}
     th_out = {}
-    floor_s = out["noise_floor"]["P_s"].get("4")
-    floor_t = out["noise_floor"]["P_t"].get("4")
+    floor_s = out["noise_floor"]["P_s"].get(str(paper.Z_THEORY))
+    floor_t = out["noise_floor"]["P_t"].get(str(paper.Z_THEORY))
     for mode, r in (theories or {}).items():
         th_out[mode] = {
             "sigma_form": density_fit_verdict(
-                r.P_s, r.s_edges, ps, 0.25, r.sigma.get("mle"), floor=floor_s,
+                r.P_s, r.s_edges, ps, paper.SIGMA, r.sigma.get("mle"), floor=floor_s,
                 floor_source="the DEM's Z = 4 population, two halves of the packings",
                 neighbour_params=SIGMA_NEIGHBOURS).as_dict(),
             "beta_form": density_fit_verdict(
-                r.P_t, r.t_edges, pt, 5.0, r.beta.get("mle"), floor=floor_t,
+                r.P_t, r.t_edges, pt, paper.BETA, r.beta.get("mle"), floor=floor_t,
                 floor_source="the DEM's Z = 4 population, two halves of the packings",
                 neighbour_params=BETA_NEIGHBOURS).as_dict(),
             "features": feature_comparison(smp["P_f"]["all"], r.P_f, r.f_edges,
