@@ -16,6 +16,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
+#: Sub-cells per side of one (f, folded angle) cell when a force component's density is
+#: derived from :math:`P_{f\theta}` (density assumed uniform within a cell).
+SUBCELLS = 24
+
 
 def l1_distance(p, q, edges) -> float:
     r"""L1 distance :math:`\sum_b |p_b - q_b|\,\Delta_b` of two densities on the same bins.
@@ -189,3 +193,43 @@ def theory_shape_densities(result) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     :class:`edwards.transport.TransportResult`: {name: (density (B,), edges (B+1,))}."""
     return {"P_x": (np.asarray(result.P_x), np.asarray(result.fx_edges)),
             **theory_densities(result)}
+
+
+def theory_component_density(result, component: str) -> tuple[np.ndarray, np.ndarray]:
+    r"""Density of the force component ``"x"`` (:math:`f|\cos\theta|`) or ``"y"``
+    (:math:`f|\sin\theta|`) of a theory solution, in units of :math:`\langle f\rangle`:
+    ``(density (n_x,), edges (n_x+1,))`` on the file's ``fx_edges``.
+
+    ``x``: the file's ``P_x``. ``y``: the file's ``P_y`` if it has one, else derived from
+    ``P_ftheta`` (n_f, n_phi) (density per unit f per radian of the full angle, folded bin
+    mass / (4 dphi df)): each cell's mass spread uniformly over :data:`SUBCELLS` x
+    :data:`SUBCELLS` points and histogrammed as :math:`f \sin\phi`. Normalised like
+    ``P_x``: total weight 1, mass beyond the grid omitted.
+    """
+    if component == "x":
+        return np.asarray(result.P_x, float), np.asarray(result.fx_edges, float)
+    if component != "y":
+        raise ValueError(f"component = {component!r}: need 'x' or 'y'")
+    if getattr(result, "P_y", None) is not None:
+        edges = getattr(result, "fy_edges", None)
+        return np.asarray(result.P_y, float), np.asarray(
+            result.fx_edges if edges is None else edges, float)
+    return derived_component_density(result.P_ftheta, result.f_edges, result.phi_edges,
+                                     result.fx_edges, np.sin)
+
+
+def derived_component_density(P_ftheta, f_edges, phi_edges, edges, trig) -> tuple[np.ndarray,
+                                                                                  np.ndarray]:
+    r"""Density of :math:`f\,\mathrm{trig}(\phi)` from the folded joint density ``P_ftheta``
+    (n_f, n_phi) on ``f_edges`` (n_f+1,), ``phi_edges`` (n_phi+1,) (radians in
+    [0, pi/2]), histogrammed on ``edges``; ``trig``: ``np.cos`` (x) or ``np.sin`` (y)."""
+    P = np.asarray(P_ftheta, float)
+    fe, pe, e = (np.asarray(a, float) for a in (f_edges, phi_edges, edges))
+    mass = 4.0 * np.outer(np.diff(fe), np.diff(pe)) * P            # folded bin masses
+    u = (np.arange(SUBCELLS) + 0.5) / SUBCELLS
+    f = (fe[:-1, None] + np.diff(fe)[:, None] * u[None, :]).ravel()
+    phi = (pe[:-1, None] + np.diff(pe)[:, None] * u[None, :]).ravel()
+    comp = f[:, None] * trig(phi)[None, :]
+    w = np.repeat(np.repeat(mass, SUBCELLS, axis=0), SUBCELLS, axis=1) / SUBCELLS ** 2
+    h, _ = np.histogram(comp.ravel(), bins=e, weights=w.ravel())
+    return h / np.diff(e), e

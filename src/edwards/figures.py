@@ -328,10 +328,40 @@ def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
                 linewidth=THEORY_STYLE["linewidth"])
 
 
+# the anisotropic variants of the drawing (edwards.figures_aniso draws the rest)
+def plot_inset_xy(ins, df: pd.DataFrame, color_x, color_y, xmax: float = 5.0):
+    r"""The inset of fig. 1 away from isotropy: :math:`P_x` and :math:`P_y` (DEM solid with
+    band, theory in the style of its mode), forces in units of :math:`\langle f\rangle`."""
+
+    for comp, color in (("x", color_x), ("y", color_y)):
+        _dem_band(ins, _curve(df, f"P_{comp}", "DEM"), color, f"$P_{comp}$", log=True)
+        _theory_lines(ins, df, f"P_{comp}", color, log=True, labels=False)
+    ins.set_yscale("log")
+    ins.set_xlim(0, xmax)
+    ins.set_ylim(1e-3, 3.0)
+    ins.set_xlabel(r"$f_x/\langle f\rangle,\ f_y/\langle f\rangle$", fontsize=6, labelpad=1)
+    ins.set_ylabel(r"$P_x,\ P_y$", fontsize=6, labelpad=1)
+    ins.tick_params(labelsize=5.5, length=2, pad=1)
+    ins.legend(loc="upper right", fontsize=5.5, handlelength=1.2, borderaxespad=0.2)
+
+
+def legend_side(curve: pd.DataFrame) -> str:
+    """Legend corner of fig. 3 away from isotropy: the side opposite to the DEM's mean of s
+    (``curve``: its frame rows, density ``y`` on bin centres ``x``)."""
+    y = curve["y"].to_numpy(float)
+    mean = float(np.sum(curve["x"].to_numpy(float) * y) / np.sum(y)) if y.sum() > 0 else 0.0
+    return "upper left" if mean > 0 else "upper right"
+
+
+def mark_isotropic_centre(ax) -> None:
+    """A thin grey vertical line at s = 0 (the centre of every isotropic P_s)."""
+    ax.axvline(0.0, color="0.6", linewidth=0.5, linestyle="-", zorder=0)
+
+
 def plot_force_distribution(ax, df: pd.DataFrame, xmax: float = 5.0):
     r"""Fig. 1 on ``ax``: semilogarithmic :math:`P_f(f)`, inset :math:`P_x(f_x)` (and
     :math:`P_y(f_y)` when the frame has that panel, away from isotropy:
-    :func:`edwards.figures_aniso.plot_inset_xy`); returns the inset."""
+    :func:`plot_inset_xy`); returns the inset."""
     c = colors(2)
     _dem_band(ax, _curve(df, "P_f", "DEM"), c[0], "DEM", log=True)
     _theory_lines(ax, df, "P_f", c[1], log=True)
@@ -343,7 +373,6 @@ def plot_force_distribution(ax, df: pd.DataFrame, xmax: float = 5.0):
     ax.legend(loc="lower left")
     ins = ax.inset_axes([0.55, 0.55, 0.42, 0.42])
     if (df["panel"] == "P_y").any():            # away from isotropy: P_x and P_y
-        from .figures_aniso import plot_inset_xy
 
         plot_inset_xy(ins, df, c[0], colors(3)[2], xmax)
         return ins
@@ -365,7 +394,6 @@ def plot_shear_ratio(ax, df: pd.DataFrame):
     _theory_lines(ax, df, "P_s", c[1])
     loc = "upper right"
     if df.attrs.get("anisotropic"):
-        from .figures_aniso import legend_side, mark_isotropic_centre
 
         mark_isotropic_centre(ax)
         loc = legend_side(_curve(df, "P_s", "DEM"))

@@ -102,8 +102,8 @@ from . import fits, report_aniso
 from . import scene as scene_mod
 from .transport import BETA_PAPER_ESTIMATOR
 from .transport import modes as modes_mod
+from .results_io import SCHEMA_VERSION  # noqa: F401  (the format's version, re-exported)
 
-SCHEMA_VERSION = 3
 #: Packing attributes listed in the report.
 PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fraction",
                  "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds", "n_rattlers")

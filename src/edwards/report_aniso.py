@@ -33,7 +33,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from . import bootstrap, claims as claims_mod, paper, stats
-from .figures_aniso import theory_component_density
+from .distances import theory_component_density
 from .scene import is_anisotropic
 
 #: The ratio check passes when |achieved / DEM - 1| is at most this (issue: within 1%).
@@ -149,7 +149,7 @@ def shape_inputs(grains, contacts, result) -> tuple[dict, dict]:
     """DEM samples and theory densities of the shape distances away from isotropy:
     :func:`edwards.distances.dem_shape_samples` and
     :func:`edwards.distances.theory_shape_densities` plus ``P_y`` (f_y/<f> over the same
-    contact rows; the theory's by :func:`edwards.figures_aniso.theory_component_density`)."""
+    contact rows; the theory's by :func:`edwards.distances.theory_component_density`)."""
     from .distances import dem_shape_samples, theory_shape_densities
 
     samples = dem_shape_samples(grains, contacts)

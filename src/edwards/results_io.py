@@ -24,6 +24,9 @@ DEM_FITS_FIELDS = {"n_packings": int, "seeds": list, "n_interior_grains": int,
 FIT_ENTRY_FIELDS = ("value", "ci95", "n", "status")
 #: Required fields of ``pf_features``.
 PF_FIELDS = ("p0", "peak", "tail_slope", "p0_positive", "n_contacts")
+#: Version of the ``fit_parameters.json`` format (the contract between the writer,
+#: :func:`edwards.report.fit_parameters`, and the readers; the writer imports it from here).
+SCHEMA_VERSION = 3
 #: Required fields of ``fit_parameters.json`` (schema in :mod:`edwards.report`).
 FIT_PARAMETERS_FIELDS = {"schema_version": int, "scene": str, "scene_parameters": dict,
                          "dem": dict, "theory": dict, "claims": list, "anisotropic": bool,
@@ -84,10 +87,8 @@ def read_dem_fits(path: str | Path) -> dict:
 
 
 def read_fit_parameters(path: str | Path) -> dict:
-    """``fit_parameters.json`` checked: :data:`FIT_PARAMETERS_FIELDS` and the schema version
-    of :data:`edwards.report.SCHEMA_VERSION`."""
-    from .report import SCHEMA_VERSION
-
+    """``fit_parameters.json`` checked: :data:`FIT_PARAMETERS_FIELDS` and
+    :data:`SCHEMA_VERSION`."""
     path = Path(path)
     obj = read_json_object(path, "fit parameters")
     _require(path, obj, FIT_PARAMETERS_FIELDS)

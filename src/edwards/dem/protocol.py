@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import __version__
-from ..config import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX, STRESS_RATIO_RANGE,
-                      precision_floor)
+from .limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX, STRESS_RATIO_RANGE,
+                     precision_floor)
 from ..packing_io import Packing
 from .biaxial import contact_list_rect, net_forces_rect, stress_targets, stress_tensor
 from .biaxial_protocol import pack_biaxial
