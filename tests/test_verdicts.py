@@ -235,3 +235,51 @@ def test_the_summary_never_picks_the_better_reading():
     s = claims.summary(rows)
     assert "0 reproduce" in s and "1 does not reproduce" in s
     assert s.index("paper's reading): disagrees") < s.index("standard deviation of s: agrees")
+
+
+def test_claim_table_tool_prints_each_row_with_its_threshold_before_and_after(tmp_path, capsys):
+    import importlib.util
+    import json
+
+    from conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("claim_table", ROOT / "tools/claim_table.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    row = dict(claim_id="tail", claim="an exponential tail", source="DEM", population=None,
+               reading=None, paper=0.0, ci95=[-1.9, -1.7], counts=True)
+    old = {"schema_version": 3, "summary": "old.", "claims": [
+        dict(row, quantity="tail slope", value=-1.8, verdict="agrees",
+             verdict_text="agrees (95% interval below 0)")]}
+    new = {"schema_version": 4, "summary": "new.", "claims": [
+        dict(row, quantity="tail slope", value=-1.8, verdict="agrees",
+             verdict_text="agrees (x)", thresholds={"ci95": [-1.9, -1.7]},
+             threshold_source="95% bootstrap interval"),
+        dict(row, quantity="form of the tail", value=-0.3, verdict="disagrees",
+             verdict_text="disagrees (x)", thresholds={"ci95": [-0.4, -0.2]},
+             threshold_source="95% bootstrap interval of the curvature")]}
+    for name, fp in (("a", old), ("b", new)):
+        (tmp_path / name / "report").mkdir(parents=True)
+        (tmp_path / name / "report" / "fit_parameters.json").write_text(json.dumps(fp))
+    tool.main([str(tmp_path / "a"), str(tmp_path / "b")])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split("\t")[-4:] == ["value [after]", "ci95 [after]", "verdict [after]",
+                                         "threshold [after]"]
+    slope, form = lines[1].split("\t"), lines[2].split("\t")
+    assert slope[8:10] == ["agrees", "95% interval below 0"]   # schema 3: the rule in the text
+    assert slope[13] == "ci95 [-1.9, -1.7] (95% bootstrap interval)"
+    assert form[6:10] == ["–"] * 4 and form[12] == "disagrees"  # new row: after only
+    assert "before (schema 3): old." in lines[-3] and "after (schema 4): new." in lines[-1]
+
+
+def test_theory_vs_population_per_z():
+    g, c = _tables()
+    pops = V.dem_samples(g, c)["P_t"]
+    e = np.linspace(0, 5, 51)
+    # the exact form of each population's law against that population, and the Z = 5 law
+    # against the Z = 4 population (the neighbour)
+    v4 = V.theory_vs_population(fits.pt_bin_average(e, 4.0), e, "P_t", pops, "4")
+    v5 = V.theory_vs_population(fits.pt_bin_average(e, 6.0), e, "P_t", pops, "4")
+    assert v4.code == "agrees", v4.text
+    assert v5.code == "disagrees" and "Z = 4 and Z = 5" in v5.threshold_source
+    assert v5.distances["l1"] > v5.thresholds["half_scale"] > v4.distances["l1"]

@@ -64,6 +64,14 @@ contains 0, else ``disagrees`` with the local slopes at both ends of the range.
 
 Every function takes samples (with optional weights and packing ids) or densities on bins and
 returns a :class:`Verdict`; :meth:`Verdict.as_dict` is JSON-able. Seeds are explicit.
+
+Public API: :class:`Verdict`, :class:`Sample`, :data:`FAMILIES`; :func:`fit_verdict` (samples),
+:func:`density_fit_verdict` (a density), :func:`shape_verdict`, :func:`theory_vs_population`
+(a theory density against a DEM Z population, e.g. a theory solved per coordination number),
+:func:`value_verdict`, :func:`sign_verdict`, :func:`tail_form` / :func:`tail_form_verdict`,
+:func:`feature_comparison`; the scales :func:`noise_floor`, :func:`population_distance`,
+:func:`form_scale`; the DEM's populations :func:`dem_samples`; everything the report needs at
+once, :func:`report_verdicts`.
 """
 
 from __future__ import annotations
@@ -612,6 +620,34 @@ def _neighbour_scale(samples, key, keys, edges, normalise=None) -> tuple[float |
     d = {k: population_distance(samples[key], samples[k], edges, normalise) for k in nb}
     k = min(d, key=d.get)
     return d[k], f"L1 between the DEM's Z = {key} and Z = {k} populations"
+
+
+def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sample],
+                         key: str, *, significant: Sequence[str] | None = None,
+                         seed: int = 0) -> Verdict:
+    """A theory density against one DEM population, judged by :func:`shape_verdict`: the L1
+    distance between the theory's ``density`` (B,) on ``edges`` (moved onto the DEM's bins:
+    :data:`edwards.fits.S_BINS` for "P_s", :data:`edwards.fits.T_BINS` for "P_t" in units of
+    the mean, :data:`edwards.stats.PF_BINS` for "P_f" in units of the mean force) and the
+    density of ``populations[key]`` (e.g. :func:`dem_samples` ``[name]``), against that
+    population's noise floor (two halves) and half its distance to the nearest significant
+    neighbouring Z population (``significant``: the Z keys that count as neighbours; default:
+    those above :data:`SIGNIFICANT_FRACTION`). For a theory solved per coordination number,
+    ``key`` is its Z."""
+    from .stats import PF_BINS
+
+    e_pop, norm = {"P_s": (fits.S_BINS, None), "P_t": (fits.T_BINS, FAMILIES["P_t"].normalise),
+                   "P_f": (PF_BINS, None)}[name]
+    pop = populations[key]
+    x = np.asarray(pop.values, dtype=np.float64)
+    xn = x if norm is None else norm(x, pop.weights)
+    l1 = l1_distance(rebin_density(density, edges, e_pop), _density(xn, pop.weights, e_pop),
+                     e_pop)
+    floor = noise_floor(pop, e_pop, norm, seed)
+    sig = list(significant) if significant is not None else _significant(populations)
+    scale, src = _neighbour_scale(populations, key, sig, e_pop, norm)
+    return shape_verdict(l1, None, floor, scale, src,
+                         floor_source=f"L1 between two halves of the DEM's population {key}")
 
 
 def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
