@@ -22,14 +22,10 @@ from edwards.config import ConfigError, check_reuse, check_scene
 
 
 def _workflow_jobs():
-    """The workflow's job helper (rule names and benchmark paths live with the rules)."""
-    import importlib.util
+    """The workflow's job helper (rule names and benchmark paths of the jobs)."""
+    from edwards import workflow_jobs
 
-    spec = importlib.util.spec_from_file_location(
-        "workflow_jobs", ROOT / "workflow" / "rules" / "workflow_jobs.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return workflow_jobs
 
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
 

@@ -32,11 +32,13 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
+- :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
+- :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged).
 """
 
 __version__ = "0.1.0"
 
-MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
-           "stats", "transport", "sensitivity", "claims", "results_io", "figures",
+MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits",
+           "bootstrap", "stats", "transport", "sensitivity", "claims", "results_io", "figures",
            "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "tradeoff",
-           "tradeoff_figure", "distances", "atomic", "provenance")
+           "tradeoff_figure", "distances", "atomic", "provenance", "workflow_jobs", "joblog")

@@ -1,20 +1,16 @@
 # Helpers shared by every rules file: config validation, scene lookup, target lists, the jobs
-# and benchmark files of a scene (workflow_jobs.py), the speed-accuracy study's scenes.
+# and benchmark files of a scene (edwards.workflow_jobs), the speed-accuracy study's scenes.
 
 import copy
 import math
-import os
-import sys
 
 from snakemake.utils import validate
 
 import edwards.tradeoff as _tradeoff
+import edwards.workflow_jobs as _jobs  # rule names and benchmark paths of the jobs
 from edwards.config import (NAME_PATTERN, ConfigError, check_config, check_size,
                             pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
 from edwards.scene import Scene, is_anisotropic, stress_ratio as _stress_ratio
-
-sys.path.insert(0, os.path.join(workflow.basedir, "workflow", "rules"))
-import workflow_jobs as _jobs  # noqa: E402  (rule names and benchmark paths of the jobs)
 
 check_size(config)  # an alias bomb is refused before the validator expands it
 validate(config, schema="../schemas/config.schema.yaml")

@@ -1,18 +1,14 @@
 """Rule `dem_fits`: ensemble tables -> dem_fits.json (edwards.stats.dem_summary)."""
 
-import logging
 from pathlib import Path
 
 from edwards.atomic import write_json
 from edwards.provenance import git_commit, versions
 from edwards.stats import dem_summary
 from edwards.tables import read_attrs, read_tables
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO,
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("dem_fits")
-
-try:
+with job_log(snakemake.log[0], "dem_fits") as log:  # noqa: F821
     src, out = snakemake.input[0], Path(snakemake.output[0])
     fit = dict(snakemake.params.fit)
     grains, contacts = read_tables(src)
@@ -31,6 +27,3 @@ try:
             log.info("  %s[%s] by estimator: %s", q, k,
                      {n: (x["value"], x["ci95"], x["status"]) for n, x in e["estimators"].items()})
     log.info("P_f features: %s", {k: summary["pf_features"][k] for k in ("p0", "peak", "tail_slope")})
-except Exception:
-    log.exception("dem_fits failed")
-    raise

@@ -1,17 +1,13 @@
 """Rule `grains`: one packing -> per-seed grain and contact tables (edwards.loads)."""
 
-import logging
 from pathlib import Path
 
 from edwards.loads import boundary_length, packing_tables
 from edwards.packing_io import PackingFormatError, read_packing
 from edwards.tables import write_tables
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO,
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("grains")
-
-try:
+with job_log(snakemake.log[0], "grains") as log:  # noqa: F821
     src = snakemake.input[0]
     scene, seed = snakemake.wildcards.scene, int(snakemake.wildcards.seed)
     width = float(snakemake.params.boundary_width)
@@ -28,6 +24,3 @@ try:
     log.info("%s: kept %d of %d grains (layer %.4g = %g mean diameters), %d contact rows, "
              "%d rattlers kept", src, len(grains["grain"]), packing.n_grains, length, width,
              len(contacts["grain"]), int(grains["rattler"].sum()))
-except Exception:
-    log.exception("grains failed")
-    raise

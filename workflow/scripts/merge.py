@@ -1,20 +1,12 @@
 """Rule `merge`: all per-seed tables of a scene -> results/<scene>/tables/ensemble.h5."""
 
-import logging
-
 from edwards.tables import merge_tables, read_attrs
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO,
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("merge")
-
-try:
+with job_log(snakemake.log[0], "merge") as log:  # noqa: F821
     scene = snakemake.wildcards.scene
     paths = list(snakemake.input)
     attrs = merge_tables(paths, snakemake.output[0], scene=scene,
                          params={"scene": scene, "inputs": paths})
     log.info("merged %d files, seeds %s, into %s", len(paths), attrs["seeds"],
              snakemake.output[0])
-except Exception:
-    log.exception("merge failed")
-    raise

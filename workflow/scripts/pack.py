@@ -1,41 +1,36 @@
 """Rule `pack`: one seeded blocked packing -> results/{scene}/packings/seed{seed}.h5."""
 
 import json
-import logging
 
 from edwards import dem, order, provenance
+from edwards.joblog import job_log
 from edwards.packing_io import write_packing
 from edwards.scene import dem_spec, is_anisotropic
 
-logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO,
-                    format="%(asctime)s %(message)s")
-log = logging.getLogger("pack")
-
-scene = snakemake.params.scene
-seed = int(snakemake.wildcards.seed)
-# the DEM's parameters: one spec from the scene and the shared dem: block
-# (edwards.config.DEM_PARAMETERS)
-spec = dem_spec(scene, snakemake.params.dem)
-# recorded: stress_ratio only when biaxial (isotropic packings keep the parameters they always had)
-params = dict(scene=snakemake.wildcards.scene, seed=seed,
-              **{k: v for k, v in spec.items()
-                 if k != "stress_ratio" or is_anisotropic(v)})
-log.info("pack %s", json.dumps(params, sort_keys=True))
-try:
+with job_log(snakemake.log[0], "pack",  # noqa: F821
+             failure="packing failed; no output written") as log:
+    scene = snakemake.params.scene
+    seed = int(snakemake.wildcards.seed)
+    # the DEM's parameters: one spec from the scene and the shared dem: block
+    # (edwards.config.DEM_PARAMETERS)
+    spec = dem_spec(scene, snakemake.params.dem)
+    # recorded: stress_ratio only when biaxial (isotropic packings keep the parameters they
+    # always had)
+    params = dict(scene=snakemake.wildcards.scene, seed=seed,
+                  **{k: v for k, v in spec.items()
+                     if k != "stress_ratio" or is_anisotropic(v)})
+    log.info("pack %s", json.dumps(params, sort_keys=True))
     result = dem.pack(seed=seed, progress=log.info, **spec)
-except Exception:
-    log.exception("packing failed; no output written")
-    raise
-packing = result.packing
-packing.attrs.update(versions=json.dumps(provenance.versions(), sort_keys=True),
-                     git_commit=provenance.git_commit(), parameters=json.dumps(params))
-# crystallisation diagnostics (hexatic order, Z = 6 fraction), warned about above thresholds
-crystal = order.packing_order(packing)
-packing.attrs.update(crystal)
-for warning in order.crystallised(crystal):
-    log.warning("WARNING seed %d looks crystallised: %s", seed, warning)
-write_packing(snakemake.output[0], packing)
-log.info("wrote %s: %s", snakemake.output[0],
-         json.dumps({k: packing.attrs[k] for k in ("pressure", "packing_fraction",
-                     "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds",
-                     "n_rattlers", "lowest_eigenvalue", *order.ORDER_ATTRS)}))
+    packing = result.packing
+    packing.attrs.update(versions=json.dumps(provenance.versions(), sort_keys=True),
+                         git_commit=provenance.git_commit(), parameters=json.dumps(params))
+    # crystallisation diagnostics (hexatic order, Z = 6 fraction), warned about above thresholds
+    crystal = order.packing_order(packing)
+    packing.attrs.update(crystal)
+    for warning in order.crystallised(crystal):
+        log.warning("WARNING seed %d looks crystallised: %s", seed, warning)
+    write_packing(snakemake.output[0], packing)
+    log.info("wrote %s: %s", snakemake.output[0],
+             json.dumps({k: packing.attrs[k] for k in ("pressure", "packing_fraction",
+                         "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds",
+                         "n_rattlers", "lowest_eigenvalue", *order.ORDER_ATTRS)}))

@@ -1,7 +1,6 @@
 """Rule `report`: DEM fits + theory files + ensemble tables + packings + benchmarks ->
 report.md, fit_parameters.json (edwards.report, edwards.claims)."""
 
-import logging
 from collections import defaultdict
 
 import h5py
@@ -14,13 +13,9 @@ from edwards.results_io import read_dem_fits
 from edwards.sensitivity import read_recommendation
 from edwards.tables import read_tables
 from edwards.transport import read_theory
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.WARNING, filemode="w",
-                    format="%(asctime)s %(levelname)s %(name)s %(message)s")
-log = logging.getLogger("report")
-log.setLevel(logging.INFO)
-
-try:
+with job_log(snakemake.log[0], "report") as log:  # noqa: F821
     p = snakemake.params
     scene = snakemake.wildcards.scene
     dem_fits = read_dem_fits(snakemake.input.fits)
@@ -64,6 +59,3 @@ try:
             log.warning("%s (%s, %s): %s", c["claim"], c["source"], c["quantity"],
                         c["verdict_text"])
     log.info("report: %s", fp["summary"])
-except Exception:
-    log.exception("report failed")
-    raise

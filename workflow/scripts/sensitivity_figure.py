@@ -2,18 +2,14 @@
 against the minimum contact separation; PDF, PNG and the plotted numbers)."""
 
 import json
-import logging
 
 import pandas as pd
 
 from edwards import figures, sensitivity
 from edwards.transport import BETA_PAPER_ESTIMATOR
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",  # noqa: F821
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("sensitivity_figure")
-
-try:
+with job_log(snakemake.log[0], "sensitivity_figure") as log:  # noqa: F821
     smk = snakemake  # noqa: F821
     df = pd.read_csv(smk.input.csv)
     with open(smk.input.fits) as fh:
@@ -28,6 +24,3 @@ try:
         provenance=figures.provenance(smk.wildcards.scene, smk.params.scene,
                                       dem_reference=dem_ref))
     log.info("fig6: %d solves", len(df))
-except Exception:
-    log.exception("sensitivity_figure failed")
-    raise

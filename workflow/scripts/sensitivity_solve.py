@@ -6,17 +6,14 @@ quadruples, a fabric bootstrap; everything about the fabric goes into the file's
 (key ``sensitivity``).
 """
 
-import logging
 import time
 
 from edwards import sensitivity, transport
+from edwards.joblog import job_log
 from edwards.tables import read_tables
 
 
-def main(smk):
-    logging.basicConfig(filename=smk.log[0], level=logging.INFO, filemode="w",
-                        format="%(asctime)s %(levelname)s %(message)s")
-    log = logging.getLogger("sensitivity_solve")
+def main(smk, log):
     p, w = smk.params, smk.wildcards
     th, spec = dict(p.theory), dict(p.fabric)
     t0 = time.time()
@@ -47,8 +44,5 @@ def main(smk):
              res.iterations, res.sigma, info["s_sd"], res.beta, time.time() - t0)
 
 
-try:
-    main(snakemake)  # noqa: F821  (injected by Snakemake's `script:` directive)
-except Exception:
-    logging.getLogger("sensitivity_solve").exception("sensitivity_solve failed")
-    raise
+with job_log(snakemake.log[0], "sensitivity_solve") as log:  # noqa: F821
+    main(snakemake, log)  # noqa: F821  (injected by Snakemake's `script:` directive)

@@ -2,7 +2,6 @@
 results/<scene>/sensitivity/sensitivity.csv and sensitivity.md (edwards.sensitivity)."""
 
 import json
-import logging
 
 import pandas as pd
 
@@ -10,12 +9,9 @@ from edwards import atomic, sensitivity
 from edwards.distances import dem_densities
 from edwards.tables import read_tables
 from edwards.transport import BETA_PAPER_ESTIMATOR, read_theory
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",  # noqa: F821
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("sensitivity_table")
-
-try:
+with job_log(snakemake.log[0], "sensitivity_table") as log:  # noqa: F821
     smk = snakemake  # noqa: F821
     dem = dem_densities(*read_tables(smk.input.ensemble))
     records = []
@@ -32,6 +28,3 @@ try:
         records, dem_ref, scene=smk.wildcards.scene, beta_estimator=BETA_PAPER_ESTIMATOR,
         min_fabrics=smk.params.min_fabrics))
     log.info("%d solves written", len(records))
-except Exception:
-    log.exception("sensitivity_table failed")
-    raise

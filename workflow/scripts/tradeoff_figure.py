@@ -1,15 +1,12 @@
 """Rule `tradeoff_figure`: tradeoff.csv -> error against wall time, one curve per knob
 (edwards.tradeoff_figure), written through the figure helpers (PDF, PNG, CSV, provenance)."""
 
-import logging
-
 import pandas as pd
 
 from edwards import figures, tradeoff_figure
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",
-                    format="%(asctime)s %(levelname)s %(message)s")
-try:
+with job_log(snakemake.log[0], "tradeoff_figure") as log:  # noqa: F821
     p = snakemake.params
     data = tradeoff_figure.error_vs_time_data(pd.read_csv(snakemake.input.csv), p.base)
     fig = tradeoff_figure.new_tradeoff_figure()
@@ -19,6 +16,3 @@ try:
         title="Speed against accuracy: error against wall time, one curve per knob",
         provenance=figures.provenance("tradeoff", p.base_scene, base=p.base,
                                       table=snakemake.input.csv))
-except Exception:
-    logging.getLogger("tradeoff_figure").exception("tradeoff_figure failed")
-    raise

@@ -1,20 +1,15 @@
 """Rule `tradeoff_table`: theory files, DEM fits, ensembles and benchmarks of every setting
 -> results/tradeoff/tradeoff.csv, tradeoff.md, recommendation.md (edwards.tradeoff)."""
 
-import logging
-
 import pandas as pd
 
 from edwards import atomic, tradeoff
 from edwards.results_io import read_dem_fits
 from edwards.tables import read_tables
 from edwards.transport import read_theory
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, filemode="w",
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("tradeoff_table")
-
-try:
+with job_log(snakemake.log[0], "tradeoff_table") as log:  # noqa: F821
     rows = list(snakemake.params.rows)
     theory = {p: read_theory(p) for p in {r["theory"] for r in rows}}
     fits = {p: read_dem_fits(p) for p in {r["fits"] for r in rows if r["fits"]}}
@@ -44,6 +39,3 @@ try:
         + tradeoff.markdown_table(records, base))
     atomic.write_text(snakemake.output.recommendation, tradeoff.recommendation_text(records))
     log.info("%d settings written", len(records))
-except Exception:
-    log.exception("tradeoff_table failed")
-    raise

@@ -1,4 +1,5 @@
-"""Rule names and benchmark paths of the workflow's jobs (imported by common.smk).
+"""Rule names and benchmark paths of the workflow's jobs (imported by
+``workflow/rules/common.smk``; used by the report's timings and the speed-accuracy table).
 
 A *job* is ``(scene_of_job, rule, stem)``: its benchmark file is
 ``benchmarks/<scene_of_job>/<rule>/<stem>.tsv`` and its log ``logs/<scene_of_job>/<rule>/<stem>.log``.

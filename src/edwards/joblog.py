@@ -1,0 +1,39 @@
+"""The log of one workflow job: every script in ``workflow/scripts/`` runs inside
+:func:`job_log`.
+
+* The file is **overwritten** (a rerun's log holds that run only; an interrupted run's log
+  is replaced by the next attempt's).
+* The job's own logger records INFO and above; every other logger (the libraries': numba,
+  matplotlib, h5py...) WARNING and above.
+* Everything inside the block is covered, reading the rule's parameters included: an
+  exception is logged with its traceback and re-raised, so Snakemake fails the job and the
+  log says why.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+from collections.abc import Iterator
+
+#: Format of every record: time, level, logger, message.
+FORMAT = "%(asctime)s %(levelname)s %(name)s %(message)s"
+
+
+@contextlib.contextmanager
+def job_log(path, name: str, *, failure: str | None = None) -> Iterator[logging.Logger]:
+    """Log the job ``name`` to ``path`` (overwritten) for the duration of the block and yield
+    its logger; an exception inside is logged (``failure``, default ``"<name> failed"``,
+    with the traceback) and re-raised."""
+    logging.basicConfig(filename=str(path), filemode="w", level=logging.WARNING, format=FORMAT,
+                        force=True)
+    log = logging.getLogger(name)
+    log.setLevel(logging.INFO)
+    try:
+        yield log
+    except Exception:
+        log.exception(failure or f"{name} failed")
+        raise
+    finally:
+        for h in logging.getLogger().handlers:
+            h.flush()

@@ -1,0 +1,61 @@
+"""The one logging helper of the workflow scripts (edwards.joblog.job_log)."""
+
+from __future__ import annotations
+
+import logging
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from edwards.joblog import job_log
+
+def _run(tmp_path, body: str) -> subprocess.CompletedProcess:
+    """Run ``body`` in a fresh interpreter (logging is process-global, as in a job)."""
+    script = tmp_path / "job.py"
+    script.write_text(textwrap.dedent(body))
+    return subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          cwd=tmp_path)
+
+
+def test_a_rerun_overwrites_the_log_and_levels_are_per_logger(tmp_path):
+    body = f"""
+        import logging
+        from edwards.joblog import job_log
+        with job_log({str(tmp_path / 'job.log')!r}, "job") as log:
+            log.info("run %s", open("n").read() if __import__("os").path.exists("n") else "1")
+            logging.getLogger("some.library").info("library chatter")
+            logging.getLogger("some.library").warning("library warning")
+        """
+    assert _run(tmp_path, body).returncode == 0
+    (tmp_path / "n").write_text("2")
+    assert _run(tmp_path, body).returncode == 0
+    text = (tmp_path / "job.log").read_text()
+    assert "run 2" in text and "run 1" not in text          # overwritten, not appended
+    assert "library warning" in text and "library chatter" not in text
+    assert " INFO job run 2" in text
+
+
+def test_a_failure_inside_the_block_is_logged_and_raised(tmp_path):
+    body = f"""
+        from edwards.joblog import job_log
+        params = {{}}
+        with job_log({str(tmp_path / 'job.log')!r}, "job", failure="job failed; no output") as log:
+            n = params["n_grains"]            # reading a parameter is inside the block
+        """
+    proc = _run(tmp_path, body)
+    assert proc.returncode != 0 and "KeyError" in proc.stderr
+    text = (tmp_path / "job.log").read_text()
+    assert "ERROR job job failed; no output" in text
+    assert "KeyError: 'n_grains'" in text and "Traceback" in text
+
+
+def test_in_process_the_exception_propagates(tmp_path):
+    with pytest.raises(ValueError, match="bad"):
+        with job_log(tmp_path / "a.log", "unit") as log:
+            log.info("start")
+            raise ValueError("bad")
+    text = (tmp_path / "a.log").read_text()
+    assert "INFO unit start" in text and "ERROR unit unit failed" in text
+    logging.basicConfig(force=True)          # leave the test process's logging as it was
