@@ -25,6 +25,18 @@ from scipy import sparse
 
 from . import fits
 
+#: Fewest packings for which a bootstrap resamples whole packings (the independent units);
+#: with fewer it resamples single rows (grains, contact rows or values) and says so.
+MIN_PACKINGS = 5
+
+
+def resample_packings(n_packings: int, min_packings: int = MIN_PACKINGS) -> bool:
+    """The resampling rule of every bootstrap of the DEM (fits, histograms' error bars,
+    moments, shape distances): whole packings when there are at least ``min_packings``,
+    single rows otherwise."""
+    return int(n_packings) >= int(min_packings)
+
+
 #: Fine bins of the per-packing cumulative t and f histograms, on [0, FINE_RANGE x the mean].
 N_FINE = 50_000
 FINE_RANGE = 5.0
@@ -120,7 +132,7 @@ def _rescaled_density(sc: Scaled, W, mean, n, edges):
     """Density histogram of value/mean on ``edges`` for every replicate: (R, len(edges)-1)."""
     cq = _below(sc, W, mean[:, None] * edges[None, :])[0]
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.diff(cq, axis=1) / (n[:, None] * np.diff(edges)[None, :])
+        return fits.normalise_counts(np.diff(cq, axis=1), n, edges)
 
 
 def population_replicates(u: Units, W) -> dict[str, np.ndarray]:
@@ -132,7 +144,7 @@ def population_replicates(u: Units, W) -> dict[str, np.ndarray]:
     with np.errstate(invalid="ignore", divide="ignore"):
         m_s, m_s2, m_t, m_t2 = S[:, 2] / n, S[:, 3] / n, S[:, 4] / n, S[:, 5] / n
         c = np.log(S[:, 4] / npos) - S[:, 6] / npos
-        ds = np.asarray(u.hs.T @ W.T).T / (n[:, None] * np.diff(fits.S_BINS)[None, :])
+        ds = fits.normalise_counts(np.asarray(u.hs.T @ W.T).T, n, fits.S_BINS)
         dt = _rescaled_density(u.t, W, m_t, n, fits.T_BINS)
     few = n < fits.MIN_SAMPLES
     out = {"sigma_mle": fits.sigma_mle_batch(m_s2)[0], "sigma_sd": fits.sd_batch(m_s, m_s2)[0],

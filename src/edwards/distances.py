@@ -16,6 +16,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from . import bootstrap, fits
+
 #: Sub-cells per side of one (f, folded angle) cell when a force component's density is
 #: derived from :math:`P_{f\theta}` (density assumed uniform within a cell).
 SUBCELLS = 24
@@ -73,7 +75,7 @@ def _density_on(values: np.ndarray, weights: np.ndarray | None, edges: np.ndarra
     w = np.ones(values.size) if weights is None else weights
     total = float(w.sum())
     h, _ = np.histogram(values, bins=edges, weights=w)
-    return h / (total * np.diff(edges)) if total > 0 else np.zeros(edges.size - 1)
+    return fits.normalise_counts(h, total, edges) if total > 0 else np.zeros(edges.size - 1)
 
 
 def _packing_counts(values: np.ndarray, code: np.ndarray, n_groups: int, edges: np.ndarray):
@@ -92,7 +94,7 @@ def _packing_counts(values: np.ndarray, code: np.ndarray, n_groups: int, edges: 
 def _density_from_counts(hist: np.ndarray, total: int, edges: np.ndarray) -> np.ndarray:
     """Probability density of integer bin counts (B,) out of ``total`` values on ``edges``
     (the normalisation of :func:`_density_on`)."""
-    return (hist.astype(np.float64) / (float(total) * np.diff(edges)) if total > 0
+    return (fits.normalise_counts(hist.astype(np.float64), float(total), edges) if total > 0
             else np.zeros(edges.size - 1))
 
 
@@ -108,7 +110,8 @@ def _halves(groups: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
 
 def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
                     reference: Mapping[str, tuple[np.ndarray, np.ndarray]], *,
-                    n_bootstrap: int = 200, seed: int = 0, min_packings: int = 5) -> dict:
+                    n_bootstrap: int = 200, seed: int = 0,
+                    min_packings: int = bootstrap.MIN_PACKINGS) -> dict:
     r"""L1 distance between DEM samples and reference densities (the theory), with a bootstrap
     interval and the DEM's own noise floor.
 
@@ -119,7 +122,8 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
     - ``l1``: :func:`l1_distance` of the DEM density on the reference's edges and the
       reference;
     - ``ci95``: percentile interval of ``l1`` over ``n_bootstrap`` replicates resampling whole
-      packings (at least ``min_packings`` of them) or single values (fewer), drawn from
+      packings (at least ``min_packings`` of them) or single values (fewer;
+      :func:`edwards.bootstrap.resample_packings`), drawn from
       ``numpy.random.default_rng(seed)``;
     - ``noise_floor``: the L1 distance between the DEM densities of the two halves of the
       packings (alternate seeds), i.e. how far two independent DEM ensembles of half the size
@@ -135,7 +139,7 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
         v = np.asarray(values, dtype=np.float64)
         g = np.asarray(groups)
         seeds, code = np.unique(g, return_inverse=True)
-        by_packing = seeds.size >= min_packings
+        by_packing = bootstrap.resample_packings(seeds.size, min_packings)
         l1 = l1_distance(_density_on(v, None, edges), dens, edges)
         reps = np.empty(int(n_bootstrap))
         if by_packing:

@@ -366,12 +366,23 @@ def _mean(x, w):
     return float(np.mean(x)) if w is None else float(np.sum(w * x) / np.sum(w))
 
 
+def normalise_counts(counts, total, edges) -> np.ndarray:
+    """The density normaliser of every histogram in the package (DEM and theory, point
+    estimates and bootstrap replicates): bin counts or masses ``counts`` (..., B) out of a
+    total ``total`` (scalar, or (...,) one per row) on ``edges`` (B+1,) -> density per unit
+    of the variable, ``counts / (total x width)``. Samples outside the edges count in the
+    total (a density that misses part of the sample is not renormalised). No special case
+    for a zero total: the caller decides (zeros, or NaN under ``np.errstate``)."""
+    return counts / (np.asarray(total, dtype=np.float64)[..., None] * np.diff(edges))
+
+
 def density(x, edges, weights=None) -> np.ndarray:
-    """Density histogram: bin mass / (total weight x width); mass outside ``edges`` omitted."""
+    """Density histogram: bin mass / (total weight x width) (:func:`normalise_counts`); mass
+    outside ``edges`` counts in the total but in no bin."""
     x, w = _clean(x, weights)
     h = np.histogram(x, bins=edges, weights=w)[0]
     tot = x.size if w is None else w.sum()
-    return h / (tot * np.diff(edges)) if tot > 0 else np.zeros(len(edges) - 1)
+    return normalise_counts(h, tot, edges) if tot > 0 else np.zeros(len(edges) - 1)
 
 
 def fit_sigma(s, weights=None, estimator: str = "mle", bins=S_BINS) -> Fit:

@@ -70,13 +70,13 @@ def _loads(grains) -> tuple[np.ndarray, np.ndarray]:
 
 
 def dem_moments(grains, *, n_bootstrap: int = 200, seed: int = 0,
-                min_packings: int = stats.MIN_PACKINGS) -> dict:
+                min_packings: int = bootstrap.MIN_PACKINGS) -> dict:
     r"""The DEM's mean of s per population and its
     :math:`\langle w_x\rangle/\langle w_y\rangle`, with bootstrap 95% intervals.
 
     ``grains``: the interior grains table (:func:`edwards.tables.read_tables`); rattlers are
     left out. Resampling units: packings when there are at least ``min_packings``, grains
-    otherwise (the rule of :mod:`edwards.stats`); ``numpy.random.default_rng(seed)``.
+    otherwise (:func:`edwards.bootstrap.resample_packings`); ``numpy.random.default_rng(seed)``.
     Returns ``{"mean_s": {population: {value, ci95, n}}, "ratio": {value, ci95, n}}`` with
     populations "all" and str(Z) for Z in 3, 4, 5 (value None without grains); the ratio is
     :math:`\sum w_x / \sum w_y` over all interior non-rattlers.
@@ -87,7 +87,7 @@ def dem_moments(grains, *, n_bootstrap: int = 200, seed: int = 0,
     wx, wy = (w[nr] for w in _loads(grains))
     seeds = grains["seed"].to_numpy()[nr]
     useeds = np.unique(seeds)
-    by_packing = useeds.size >= min_packings
+    by_packing = bootstrap.resample_packings(useeds.size, min_packings)
     codes = np.searchsorted(useeds, seeds) if by_packing else np.arange(s.size)
     n_units = useeds.size if by_packing else s.size
     W = bootstrap.draw(n_units, 0, int(n_bootstrap), np.random.default_rng(seed),

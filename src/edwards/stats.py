@@ -37,7 +37,7 @@ import pandas as pd
 from . import bootstrap, fits, paper
 
 #: Fewest packings for which the bootstrap resamples packings rather than grains.
-MIN_PACKINGS = 5
+MIN_PACKINGS = bootstrap.MIN_PACKINGS   # the resampling rule: bootstrap.resample_packings
 #: Bins of the histograms (s on [-1, 1]; t/<t> on [0, 4]; f/<f> and f_x/<f_x> on [0, 6]).
 PS_BINS = np.linspace(-1.0, 1.0, 41)
 PT_BINS = np.linspace(0.0, 4.0, 41)
@@ -105,9 +105,9 @@ def density_histogram(values, bins, groups=None, *, n_resample: int = 200, seed:
     counts = np.bincount(codes * (nb + 1) + b, minlength=n_groups * (nb + 1))
     counts = counts.reshape(n_groups, nb + 1)
     totals = counts.sum(axis=1)
-    density = counts[:, :nb].sum(axis=0) / (v.size * widths)
+    density = fits.normalise_counts(counts[:, :nb].sum(axis=0), v.size, bins)
     rng = np.random.default_rng(seed)
-    if n_groups >= min_packings:
+    if bootstrap.resample_packings(n_groups, min_packings):
         m = rng.multinomial(n_groups, np.full(n_groups, 1.0 / n_groups), size=n_resample)
         c = m @ counts[:, :nb]
         t = m @ totals
@@ -115,7 +115,7 @@ def density_histogram(values, bins, groups=None, *, n_resample: int = 200, seed:
         pooled = counts.sum(axis=0)
         c = rng.multinomial(v.size, pooled / v.size, size=n_resample)[:, :nb]
         t = np.full(n_resample, v.size)
-    reps = c / (t[:, None] * widths[None, :])
+    reps = fits.normalise_counts(c, t, bins)
     stderr = reps.std(axis=0, ddof=1) if n_resample > 1 else np.zeros(nb)
     return centers, density, stderr
 
@@ -263,7 +263,7 @@ class _Resampler:
     def __init__(self, grain_seeds, contact_seeds, rng, min_packings):
         self.rng = rng
         seeds = np.unique(np.concatenate([grain_seeds, contact_seeds]))
-        self.by_packing = seeds.size >= min_packings
+        self.by_packing = bootstrap.resample_packings(seeds.size, min_packings)
         self.ng, self.nc = len(grain_seeds), len(contact_seeds)
         if self.by_packing:
             self.seeds = seeds
@@ -333,7 +333,7 @@ def _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap, rng, min_packi
     sufficient statistics per packing, or per grain / contact row with few packings)."""
     g_seed, c_seed = grains["seed"].to_numpy(), contacts["seed"].to_numpy()
     seeds = np.unique(np.concatenate([g_seed, c_seed]))
-    by_packing = seeds.size >= min_packings
+    by_packing = bootstrap.resample_packings(seeds.size, min_packings)
     if by_packing:
         g_code, c_code, ng, nc = (np.searchsorted(seeds, g_seed), np.searchsorted(seeds, c_seed),
                                   seeds.size, seeds.size)
