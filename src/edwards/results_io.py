@@ -26,7 +26,7 @@ FIT_ENTRY_FIELDS = ("value", "ci95", "n", "status")
 PF_FIELDS = ("p0", "peak", "tail_slope", "p0_positive", "n_contacts")
 #: Version of the ``fit_parameters.json`` format (the contract between the writer,
 #: :func:`edwards.report.fit_parameters`, and the readers; the writer imports it from here).
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 #: Required fields of ``fit_parameters.json`` (schema in :mod:`edwards.report`).
 FIT_PARAMETERS_FIELDS = {"schema_version": int, "scene": str, "scene_parameters": dict,
                          "dem": dict, "theory": dict, "claims": list, "anisotropic": bool,
