@@ -445,8 +445,11 @@ def tail_curvature(counts, edges) -> tuple[float, float, float] | None:
 
 
 def _boot_multiplicities(groups, n: int, n_bootstrap: int, rng):
-    """(R, n) multiplicity of every sample: whole packings with >= 5 of them, else samples."""
-    if groups is not None and np.unique(groups).size >= 5:
+    """(R, n) multiplicity of every sample: whole packings or single samples, by the one
+    resampling rule (:func:`edwards.bootstrap.resample_packings`)."""
+    from .bootstrap import resample_packings
+
+    if groups is not None and resample_packings(np.unique(groups).size):
         seeds, code = np.unique(groups, return_inverse=True)
         m = rng.multinomial(seeds.size, np.full(seeds.size, 1 / seeds.size), size=n_bootstrap)
         return m[:, code].astype(np.float64)
@@ -523,7 +526,7 @@ def feature_comparison(sample: Sample, density, edges, *, n_bootstrap: int = N_B
     tok = (tb >= 0) & (tb < TAIL_FORM_EDGES.size - 1)
 
     def measure(wts):
-        d = np.bincount(b[ok], wts[ok], e.size - 1) / (wts.sum() * np.diff(e))
+        d = fits.normalise_counts(np.bincount(b[ok], wts[ok], e.size - 1), wts.sum(), e)
         f = fits.density_features(d, e)
         c = tail_curvature(np.bincount(tb[tok], wts[tok], TAIL_FORM_EDGES.size - 1),
                            TAIL_FORM_EDGES)
