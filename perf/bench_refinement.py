@@ -49,7 +49,8 @@ def main() -> None:
     ap.add_argument("--n-loads", type=int, default=128)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--grids", default="{}", help="JSON overrides of GRID_DEFAULTS (the base)")
-    ap.add_argument("--refinements", nargs="+", default=list(refinement.REFINEMENTS))
+    ap.add_argument("--refinements", nargs="*", default=list(refinement.REFINEMENTS),
+                    help="refinements to run (none: only the base solve)")
     ap.add_argument("--out", required=True, help="output stem (.csv, .md)")
     a = ap.parse_args()
     grids = json.loads(a.grids)
@@ -70,7 +71,9 @@ def main() -> None:
                 rows.append({"fabric": label, "mode": mode, "setting": name,
                              "converged": s["converged"], **s["values"],
                              **{f"rel_{q}": v for q, v in s["relative_change"].items()}})
-            print(f"{label} {mode}: max change {rec['max_relative_change']:.3%} "
+            m = rec["max_relative_change"]
+            print(f"{label} {mode}: base {rec['base']}; max change "
+                  f"{'–' if m is None else f'{m:.3%}'} "
                   f"({'passes' if rec['passes'] else 'FAILS'}) {sec:.0f} s", flush=True)
             pd.DataFrame(rows).to_csv(a.out + ".csv", index=False)
     q = refinement.QUANTITIES

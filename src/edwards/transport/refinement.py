@@ -108,7 +108,7 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
     if base is None:
         base = solve(theta, ratio, **kw)
     refined = {}
-    for name in (refinements or list(REFINEMENTS)):
+    for name in (list(REFINEMENTS) if refinements is None else refinements):
         if name not in REFINEMENTS:
             raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
         try:
