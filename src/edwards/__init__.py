@@ -33,6 +33,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
+- :mod:`edwards.paths`         the layout of every file: one path template per kind.
 - :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
 - :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged).
 """
@@ -42,5 +43,5 @@ __version__ = "0.1.0"
 MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits",
            "bootstrap", "stats", "transport", "sensitivity", "verdicts", "claims", "results_io",
            "figures", "figures_aniso", "figure_specs", "report", "report_md", "report_aniso",
-           "tradeoff", "tradeoff_figure", "distances", "atomic", "provenance", "workflow_jobs",
-           "joblog")
+           "tradeoff", "tradeoff_figure", "distances", "atomic", "provenance", "paths",
+           "workflow_jobs", "joblog")

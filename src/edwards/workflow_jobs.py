@@ -11,10 +11,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+from . import paths
+
 
 def benchmark_path(job: Sequence[str]) -> str:
-    """``benchmarks/<scene>/<rule>/<stem>.tsv`` of a job ``(scene, rule, stem)``."""
-    return "benchmarks/{}/{}/{}.tsv".format(*job)
+    """``benchmarks/<scene>/<rule>/<stem>.tsv`` of a job ``(scene, rule, stem)``
+    (:data:`edwards.paths.BENCHMARK`)."""
+    scene, rule, stem = job
+    return paths.benchmark(rule, stem, scene)
 
 
 def _owner(scenes: Mapping, scene: str, what: str) -> str:

@@ -8,6 +8,7 @@ from snakemake.utils import validate
 
 import edwards.tradeoff as _tradeoff
 import edwards.workflow_jobs as _jobs  # rule names and benchmark paths of the jobs
+from edwards import paths  # the layout of every file (one template per kind)
 from edwards.config import (NAME_PATTERN, ConfigError, check_config, check_size,
                             pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
 from edwards.scene import Scene, is_anisotropic, stress_ratio as _stress_ratio
@@ -63,13 +64,13 @@ def reuse_scene(scene, what):
 
 def packing_files(scene):
     """The packing files a scene uses (another scene's, if it reuses them: `packings_from`)."""
-    return expand("results/{scene}/packings/seed{seed}.h5",
-                  scene=reuse_scene(scene, "packings"), seed=scene_seeds(scene))
+    return expand(paths.RESULTS["packing"], scene=reuse_scene(scene, "packings"),
+                  seed=scene_seeds(scene))
 
 
 def ensemble_file(scene):
     """The ensemble tables a scene uses (another scene's, if it reuses them: `tables_from`)."""
-    return f"results/{reuse_scene(scene, 'tables')}/tables/ensemble.h5"
+    return paths.path("ensemble", scene=reuse_scene(scene, "tables"))
 
 
 def scene_benchmarks(scene):
@@ -118,7 +119,7 @@ def theory_file(scene, loading, mode=None):
     headline mode, edwards.transport.modes.headline). Every rule and helper that names a
     theory file goes through this function (one place for the layout)."""
     mode = mode or SCENES[scene].headline_mode
-    return f"results/{scene}/theory/{loading}_{mode}.h5"
+    return paths.path("theory", scene=scene, loading=loading, mode=mode)
 
 
 def figure_theory_files(scene):
@@ -174,7 +175,7 @@ def _tradeoff_study():
             "n_bootstrap": sc["fit"]["n_bootstrap"],
             "packings_from": sc.get("packings_from", ""), "tables_from": sc.get("tables_from", ""),
             "theory": theory_file(r["scene"], TRADEOFF_LOADING),
-            "fits": f"results/{t_scene}/tables/dem_fits.json" if r["kind"] == "dem" else None,
+            "fits": paths.path("dem_fits", scene=t_scene) if r["kind"] == "dem" else None,
             "ensemble": ensemble_file(r["scene"]) if r["kind"] == "dem" else None,
             "jobs": [list(j) for j in jobs],
             "benchmarks": [_jobs.benchmark_path(j) for j in jobs],

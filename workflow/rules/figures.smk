@@ -14,9 +14,9 @@ from edwards.provenance import source_file
 FIGURES_CODE = [source_file(m) for m in (edwards.figures, edwards.figures_aniso, edwards.figure_specs)]
 # where each input kind of a specification comes from (reuse resolved)
 FIGURE_INPUTS = {
-    "tables": lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/ensemble.h5",
+    "tables": lambda w: ensemble_file(w.scene),
     "theories": lambda w: figure_theory_files(w.scene),
-    "fits": lambda w: f"results/{w.scene}/tables/dem_fits.json",
+    "fits": lambda w: paths.path("dem_fits", scene=w.scene),
     "packing": lambda w: packing_files(w.scene)[0],
 }
 
@@ -55,22 +55,22 @@ for _spec in edwards.figure_specs.SPECS.values():
             code=FIGURES_CODE,
         output:
             pdf=report(
-                f"results/{{scene}}/figures/{_spec.name}.pdf",
+                paths.pattern(paths.RESULTS["figure"], name=_spec.name, ext="pdf"),
                 caption="../report/figure.rst",
                 category="Figures",
                 subcategory="PDF",
             ),
             png=report(
-                f"results/{{scene}}/figures/{_spec.name}.png",
+                paths.pattern(paths.RESULTS["figure"], name=_spec.name, ext="png"),
                 caption="../report/figure.rst",
                 category="Figures",
                 subcategory="PNG",
             ),
-            data=f"results/{{scene}}/figures/{_spec.name}.csv",
+            data=paths.pattern(paths.RESULTS["figure"], name=_spec.name, ext="csv"),
         log:
-            f"logs/{{scene}}/{_spec.name}/{_spec.name}.log",
+            paths.log(_spec.name, _spec.name),
         benchmark:
-            f"benchmarks/{{scene}}/{_spec.name}/{_spec.name}.tsv"
+            paths.benchmark(_spec.name, _spec.name)
         params:
             figure=_spec.name,
             caption=_spec.caption,
@@ -87,7 +87,7 @@ for _spec in edwards.figure_specs.SPECS.values():
 
 TARGET_HOOKS.append(
     lambda scene: expand(
-        "results/{scene}/figures/{name}.{ext}",
+        paths.RESULTS["figure"],
         scene=scene,
         name=edwards.figure_specs.FIGURES,
         ext=("pdf", "png"),

@@ -2,11 +2,11 @@
 
 rule pack:
     output:
-        "results/{scene}/packings/seed{seed}.h5",
+        paths.RESULTS["packing"],
     log:
-        "logs/{scene}/pack/seed{seed}.log",
+        paths.log("pack", "seed{seed}"),
     benchmark:
-        "benchmarks/{scene}/pack/seed{seed}.tsv"
+        paths.benchmark("pack", "seed{seed}")
     params:
         scene=lambda w: scene_cfg(w.scene),
         dem=config["dem"],

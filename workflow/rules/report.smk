@@ -16,7 +16,7 @@ REPORT_CODE = [source_file(m) for m in (edwards.report, edwards.report_md, edwar
 
 rule report:
     input:
-        fits="results/{scene}/tables/dem_fits.json",
+        fits=paths.RESULTS["dem_fits"],
         ensemble=lambda w: ensemble_file(w.scene),
         theory=lambda w: theory_files(w.scene),
         packings=lambda w: packing_files(w.scene),
@@ -26,26 +26,26 @@ rule report:
         code=REPORT_CODE,
     output:
         md=report(
-            "results/{scene}/report/report.md",
+            paths.RESULTS["report_md"],
             caption="../report/report_md.rst",
             category="Report",
         ),
         json=report(
-            "results/{scene}/report/fit_parameters.json",
+            paths.RESULTS["fit_parameters"],
             caption="../report/fit_parameters.rst",
             category="Report",
         ),
     log:
-        "logs/{scene}/report/report.log",
+        paths.log("report", "report"),
     benchmark:
-        "benchmarks/{scene}/report/report.tsv"
+        paths.benchmark("report", "report")
     params:
         scene=lambda w: scene_cfg(w.scene),
         loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
         report=lambda w: scene_cfg(w.scene)["report"],
         # quoted when the sensitivity study of the scene has run; not an input (the report
         # builds without it)
-        sensitivity_md=lambda w: f"results/{w.scene}/sensitivity/sensitivity.md",
+        sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
     threads: 1
     conda:
@@ -58,5 +58,5 @@ rule report:
 
 
 TARGET_HOOKS.append(
-    lambda scene: [f"results/{scene}/report/report.md", f"results/{scene}/report/fit_parameters.json"]
+    lambda scene: [paths.path("report_md", scene=scene), paths.path("fit_parameters", scene=scene)]
 )

@@ -23,7 +23,7 @@ if not isinstance(config["loadings"][SENS_CFG["loading"]]["ratio"], (int, float)
 SENS_FABRIC = {f["name"]: f for f in SENS_FABRICS}
 
 
-SENS_TABLES = lambda scene: f"results/{reuse_scene(scene, 'tables')}/tables"  # noqa: E731
+SENS_FITS = lambda scene: paths.path("dem_fits", scene=reuse_scene(scene, "tables"))  # noqa: E731
 
 
 rule sensitivity_solve:
@@ -31,14 +31,14 @@ rule sensitivity_solve:
         fabric="|".join(SENS_FABRIC),
         closure="|".join(SENS_CLOSURES),
     input:
-        unpack(lambda w: {"ensemble": f"{SENS_TABLES(w.scene)}/ensemble.h5"}
+        unpack(lambda w: {"ensemble": ensemble_file(w.scene)}
                if SENS_FABRIC[w.fabric]["source"] == "packings" else {}),
     output:
-        "results/{scene}/sensitivity/solves/{fabric}/{closure}.h5",
+        paths.RESULTS["sensitivity_solve"],
     log:
-        "logs/{scene}/sensitivity_solve/{fabric}/{closure}.log",
+        paths.log("sensitivity_solve", "{fabric}/{closure}"),
     benchmark:
-        "benchmarks/{scene}/sensitivity_solve/{fabric}/{closure}.tsv"
+        paths.benchmark("sensitivity_solve", "{fabric}/{closure}")
     params:
         theory=lambda w: scene_cfg(w.scene)["theory"],
         fabric=lambda w: SENS_FABRIC[w.fabric],
@@ -62,16 +62,16 @@ rule sensitivity_solve:
 rule sensitivity_table:
     input:
         solves=lambda w: _sensitivity.solve_files(w.scene, SENS_FABRIC, SENS_CLOSURES),
-        ensemble=lambda w: f"{SENS_TABLES(w.scene)}/ensemble.h5",
-        fits=lambda w: f"{SENS_TABLES(w.scene)}/dem_fits.json",
+        ensemble=lambda w: ensemble_file(w.scene),
+        fits=lambda w: SENS_FITS(w.scene),
         code=_sensitivity.source_files(),
     output:
-        csv="results/{scene}/sensitivity/sensitivity.csv",
-        md="results/{scene}/sensitivity/sensitivity.md",
+        csv=paths.RESULTS["sensitivity_csv"],
+        md=paths.RESULTS["sensitivity_md"],
     log:
-        "logs/{scene}/sensitivity_table/sensitivity_table.log",
+        paths.log("sensitivity_table", "sensitivity_table"),
     benchmark:
-        "benchmarks/{scene}/sensitivity_table/sensitivity_table.tsv"
+        paths.benchmark("sensitivity_table", "sensitivity_table")
     params:
         min_fabrics=SENS_CFG["min_fabrics"],
     threads: 1
@@ -87,17 +87,17 @@ rule sensitivity_table:
 
 rule sensitivity_figure:
     input:
-        csv="results/{scene}/sensitivity/sensitivity.csv",
-        fits=lambda w: f"{SENS_TABLES(w.scene)}/dem_fits.json",
+        csv=paths.RESULTS["sensitivity_csv"],
+        fits=lambda w: SENS_FITS(w.scene),
         code=_sensitivity.source_files(),
     output:
-        pdf="results/{scene}/sensitivity/fig6_sensitivity.pdf",
-        png="results/{scene}/sensitivity/fig6_sensitivity.png",
-        csv="results/{scene}/sensitivity/fig6_sensitivity.csv",
+        pdf=paths.pattern(paths.RESULTS["sensitivity_figure"], ext="pdf"),
+        png=paths.pattern(paths.RESULTS["sensitivity_figure"], ext="png"),
+        csv=paths.pattern(paths.RESULTS["sensitivity_figure"], ext="csv"),
     log:
-        "logs/{scene}/sensitivity_figure/fig6_sensitivity.log",
+        paths.log("sensitivity_figure", "fig6_sensitivity"),
     benchmark:
-        "benchmarks/{scene}/sensitivity_figure/fig6_sensitivity.tsv"
+        paths.benchmark("sensitivity_figure", "fig6_sensitivity")
     params:
         scene=lambda w: scene_cfg(w.scene),
     threads: 1
@@ -113,11 +113,9 @@ rule sensitivity_figure:
 # the study is its own target (not part of `rule all`): snakemake --cores 2 sensitivity
 rule sensitivity:
     input:
-        f"results/{SCENE}/sensitivity/sensitivity.csv",
-        f"results/{SCENE}/sensitivity/sensitivity.md",
-        f"results/{SCENE}/sensitivity/fig6_sensitivity.pdf",
-        f"results/{SCENE}/sensitivity/fig6_sensitivity.png",
-        f"results/{SCENE}/sensitivity/fig6_sensitivity.csv",
+        paths.path("sensitivity_csv", scene=SCENE),
+        paths.path("sensitivity_md", scene=SCENE),
+        *(paths.path("sensitivity_figure", scene=SCENE, ext=e) for e in ("pdf", "png", "csv")),
 
 
 localrules:

@@ -4,13 +4,13 @@
 
 rule grains:
     input:
-        lambda w: f"results/{reuse_scene(w.scene, 'packings')}/packings/seed{w.seed}.h5",
+        lambda w: paths.path("packing", scene=reuse_scene(w.scene, "packings"), seed=w.seed),
     output:
-        "results/{scene}/tables/seed{seed}.h5",
+        paths.RESULTS["tables"],
     log:
-        "logs/{scene}/grains/seed{seed}.log",
+        paths.log("grains", "seed{seed}"),
     benchmark:
-        "benchmarks/{scene}/grains/seed{seed}.tsv"
+        paths.benchmark("grains", "seed{seed}")
     params:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
     threads: 1
@@ -25,14 +25,13 @@ rule grains:
 
 rule merge:
     input:
-        lambda w: expand("results/{scene}/tables/seed{seed}.h5", scene=w.scene,
-                         seed=scene_seeds(w.scene)),
+        lambda w: expand(paths.RESULTS["tables"], scene=w.scene, seed=scene_seeds(w.scene)),
     output:
-        "results/{scene}/tables/ensemble.h5",
+        paths.RESULTS["ensemble"],
     log:
-        "logs/{scene}/merge/ensemble.log",
+        paths.log("merge", "ensemble"),
     benchmark:
-        "benchmarks/{scene}/merge/ensemble.tsv"
+        paths.benchmark("merge", "ensemble")
     threads: 1
     conda:
         "../../environment.yml"
@@ -47,11 +46,11 @@ rule dem_fits:
     input:
         lambda w: ensemble_file(w.scene),
     output:
-        "results/{scene}/tables/dem_fits.json",
+        paths.RESULTS["dem_fits"],
     log:
-        "logs/{scene}/dem_fits/dem_fits.log",
+        paths.log("dem_fits", "dem_fits"),
     benchmark:
-        "benchmarks/{scene}/dem_fits/dem_fits.tsv"
+        paths.benchmark("dem_fits", "dem_fits")
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
     threads: 1
@@ -68,7 +67,7 @@ rule dem_fits:
 
 TARGET_HOOKS.append(
     # the per-seed tables are outputs too (README): a deleted one is rebuilt by `all`
-    lambda scene: [ensemble_file(scene), f"results/{scene}/tables/dem_fits.json",
-                   *expand("results/{scene}/tables/seed{seed}.h5",
-                           scene=reuse_scene(scene, "tables"), seed=scene_seeds(scene))]
+    lambda scene: [ensemble_file(scene), paths.path("dem_fits", scene=scene),
+                   *expand(paths.RESULTS["tables"], scene=reuse_scene(scene, "tables"),
+                           seed=scene_seeds(scene))]
 )

@@ -8,11 +8,11 @@ rule theory:
     input:
         unpack(_theory_input),
     output:
-        "results/{scene}/theory/{loading}_{mode}.h5",
+        paths.RESULTS["theory"],
     log:
-        "logs/{scene}/theory/{loading}_{mode}.log",
+        paths.log("theory", "{loading}_{mode}"),
     benchmark:
-        "benchmarks/{scene}/theory/{loading}_{mode}.tsv"
+        paths.benchmark("theory", "{loading}_{mode}")
     wildcard_constraints:
         mode="|".join(_modes.names(diagnostic=False)),  # the registry's predictions
     params:

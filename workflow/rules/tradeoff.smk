@@ -16,13 +16,13 @@ rule tradeoff_table:
         unpack(_tradeoff_inputs),
         code=source_file(_tradeoff),
     output:
-        csv="results/tradeoff/tradeoff.csv",
-        md="results/tradeoff/tradeoff.md",
-        recommendation="results/tradeoff/recommendation.md",
+        csv=paths.RESULTS["tradeoff_csv"],
+        md=paths.RESULTS["tradeoff_md"],
+        recommendation=paths.RESULTS["tradeoff_recommendation"],
     log:
-        "logs/tradeoff/tradeoff_table.log",
+        paths.STUDY_LOG.format(rule="tradeoff_table"),
     benchmark:
-        "benchmarks/tradeoff/tradeoff_table.tsv"
+        paths.STUDY_BENCHMARK.format(rule="tradeoff_table")
     params:
         rows=lambda w: _tradeoff_study(),
         base=TRADEOFF_CFG["base"],
@@ -41,16 +41,16 @@ rule tradeoff_table:
 
 rule tradeoff_figure:
     input:
-        csv="results/tradeoff/tradeoff.csv",
+        csv=paths.RESULTS["tradeoff_csv"],
         code=[source_file(edwards.tradeoff_figure), source_file(edwards.figures)],
     output:
-        pdf="results/tradeoff/tradeoff_error_vs_time.pdf",
-        png="results/tradeoff/tradeoff_error_vs_time.png",
-        data="results/tradeoff/tradeoff_error_vs_time.csv",
+        pdf=paths.path("tradeoff_figure", ext="pdf"),
+        png=paths.path("tradeoff_figure", ext="png"),
+        data=paths.path("tradeoff_figure", ext="csv"),
     log:
-        "logs/tradeoff/tradeoff_figure.log",
+        paths.STUDY_LOG.format(rule="tradeoff_figure"),
     benchmark:
-        "benchmarks/tradeoff/tradeoff_figure.tsv"
+        paths.STUDY_BENCHMARK.format(rule="tradeoff_figure")
     params:
         base=TRADEOFF_CFG["base"],
         base_scene=lambda w: scene_cfg(TRADEOFF_CFG["base"]),

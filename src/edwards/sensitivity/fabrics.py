@@ -8,6 +8,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from .. import paths
 from ..transport import modes as _modes
 
 #: Seed stream of the fabric bootstrap (0 and 1 are the solver's fabric and load streams).
@@ -69,7 +70,8 @@ def solve_files(scene: str, fabrics, closures: Sequence[str]) -> list[str]:
     """The solve files of the grid: ``results/<scene>/sensitivity/solves/<fabric>/<closure>.h5``
     (``fabrics``: names, or specs with ``name``), fabric-major."""
     names = [f if isinstance(f, str) else f["name"] for f in fabrics]
-    return [f"results/{scene}/sensitivity/solves/{f}/{c}.h5" for f in names for c in closures]
+    return [paths.path("sensitivity_solve", scene=scene, fabric=f, closure=c)
+            for f in names for c in closures]
 
 
 # ----------------------------------------------------------------------------- fabrics

@@ -1,0 +1,55 @@
+"""The table of path templates (edwards.paths): filling, refusals, and that the job list and
+the library build their paths from it."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from edwards import paths, sensitivity, workflow_jobs
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_pattern_fills_some_fields_and_path_all():
+    assert paths.fields(paths.RESULTS["theory"]) == ("scene", "loading", "mode")
+    assert paths.pattern(paths.RESULTS["figure"], name="fig1", ext="pdf") == \
+        "results/{scene}/figures/fig1.pdf"
+    assert paths.path("theory", scene="smoke", loading="isotropic", mode="separable") == \
+        "results/smoke/theory/isotropic_separable.h5"
+    assert paths.path("tradeoff_csv") == "results/tradeoff/tradeoff.csv"
+    assert paths.log("pack", "seed{seed}") == "logs/{scene}/pack/seed{seed}.log"
+    assert paths.benchmark("merge", "ensemble", "paper") == "benchmarks/paper/merge/ensemble.tsv"
+    with pytest.raises(ValueError, match=r"give \['seed'\]"):
+        paths.path("packing", scene="smoke")
+    with pytest.raises(ValueError, match="no field"):
+        paths.pattern(paths.RESULTS["ensemble"], seed=1)
+    with pytest.raises(ValueError, match="'packings'.*choose from"):
+        paths.path("packings", scene="smoke", seed=1)
+
+
+def test_every_result_lives_under_results_and_every_scene_file_under_its_scene():
+    for kind, t in paths.RESULTS.items():
+        assert t.startswith("results/"), kind
+        if not kind.startswith("tradeoff"):
+            assert t.startswith("results/{scene}/"), kind
+    # distinct kinds, distinct files
+    assert len(set(paths.RESULTS.values())) == len(paths.RESULTS)
+
+
+def test_the_job_list_and_the_library_use_the_templates():
+    assert workflow_jobs.benchmark_path(("paper", "theory", "isotropic_full")) == \
+        paths.benchmark("theory", "isotropic_full", "paper")
+    files = sensitivity.solve_files("smoke", ["dem", {"name": "hardcore_60"}], ["full"])
+    assert files == [paths.path("sensitivity_solve", scene="smoke", fabric=f, closure="full")
+                     for f in ("dem", "hardcore_60")]
+
+
+def test_no_rules_file_spells_a_path_of_its_own():
+    literal = re.compile(r"""["'](results|logs|benchmarks)/""")
+    for smk in sorted((ROOT / "workflow" / "rules").glob("*.smk")):
+        code = [ln for ln in smk.read_text().splitlines() if not ln.lstrip().startswith("#")]
+        bad = [ln.strip() for ln in code if literal.search(ln)]
+        assert bad == [], (smk.name, bad)
