@@ -40,6 +40,8 @@ def test_stress_ratio_default_is_isotropic_and_the_schemas():
         schema = yaml.safe_load(fh)
     assert schema["$defs"]["scene"]["properties"]["stress_ratio"]["default"] == STRESS_RATIO_DEFAULT
     assert S.stress_ratio({}) == STRESS_RATIO_DEFAULT and S.stress_ratio({"stress_ratio": 1.1}) == 1.1
+    # the DEM's own default is the same constant
+    assert inspect.signature(dem.pack).parameters["stress_ratio"].default is STRESS_RATIO_DEFAULT
 
 
 def test_figure_loading_prefers_isotropic():

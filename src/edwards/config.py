@@ -14,11 +14,9 @@ from collections.abc import Mapping
 # the DEM's own limits (edwards.dem.limits), re-exported: the checks here refuse a scene that
 # the DEM would refuse, before any job
 from .dem.limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX,  # noqa: F401
-                         ROUNDING_UNITS, STRESS_RATIO_RANGE, mean_d2, precision_floor)
+                         ROUNDING_UNITS, STRESS_RATIO_DEFAULT, STRESS_RATIO_RANGE, mean_d2,
+                         precision_floor)
 
-#: A scene's ``stress_ratio`` when it gives none: the isotropic packing of the paper (the
-#: schema's default is the same number).
-STRESS_RATIO_DEFAULT = 1.0
 
 #: Scene and loading names: the wildcard pattern of every path (``results/<scene>/...``).
 #: No leading '.': ``.``, ``..`` and hidden names would leave ``results/`` or hide outputs.

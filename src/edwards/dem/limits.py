@@ -19,6 +19,9 @@ PRESSURE_MAX = 0.05
 #: ~ 1.22: measured, 1.3 and 1.5 flow at 4,000 grains and 1.2 flows at 17,000 (README,
 #: "Biaxial stress"); a ratio inside the range that flows stops with an error naming it.
 STRESS_RATIO_RANGE = (0.8, 1.25)
+#: The DEM's ``stress_ratio`` when none is given: the isotropic packing of the paper (a
+#: scene's default in the schema is the same number; :func:`edwards.scene.stress_ratio`).
+STRESS_RATIO_DEFAULT = 1.0
 
 #: Stability limit of the explicit integrator for grain mass m = 1 and spring constant k = 1:
 #: the fastest contact mode has omega = sqrt(2 Z_max k / m) with Z_max = 6, and a symplectic

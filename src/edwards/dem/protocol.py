@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import __version__
-from .limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX, STRESS_RATIO_RANGE,
-                     precision_floor)
+from .limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX, STRESS_RATIO_DEFAULT,
+                     STRESS_RATIO_RANGE, precision_floor)
 from ..packing_io import Packing
 from .biaxial import contact_list_rect, net_forces_rect, stress_targets, stress_tensor
 from .biaxial_protocol import pack_biaxial
@@ -95,7 +95,7 @@ class _Run:
 
 
 def _check_args(n_grains, diameter_min, diameter_max, pressure, force_tolerance, dt_max,
-                stress_ratio=1.0):
+                stress_ratio=STRESS_RATIO_DEFAULT):
     """Refuse bad arguments with the offending value, before any work."""
     lo, hi = STRESS_RATIO_RANGE
     if not (lo <= stress_ratio <= hi):
@@ -221,7 +221,7 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
          dt_max: float = DT_MAX, max_steps: int = 3_000_000, newton: bool = True,
          ladder: tuple = LADDER, polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
          progress_seconds: float = 5.0, certify: bool = True,
-         stress_ratio: float = 1.0) -> PackResult:
+         stress_ratio: float = STRESS_RATIO_DEFAULT) -> PackResult:
     """Make one blocked packing from ``seed``.
 
     Parameters
