@@ -444,16 +444,45 @@ def tail_curvature(counts, edges) -> tuple[float, float, float] | None:
     return float(c), float(b + 2 * c * xc[0]), float(b + 2 * c * xc[-1])
 
 
-def _boot_multiplicities(groups, n: int, n_bootstrap: int, rng):
-    """(R, n) multiplicity of every sample: whole packings or single samples, by the one
-    resampling rule (:func:`edwards.bootstrap.resample_packings`)."""
+def _binned_replicates(sample: Sample, edge_sets: Sequence[np.ndarray], n_bootstrap: int,
+                       rng) -> tuple[list, list, np.ndarray, np.ndarray]:
+    """Bin counts of ``sample`` on each of ``edge_sets``, for the sample and for every bootstrap
+    replicate, without materialising a replicate's samples: the values are counted once on the
+    union of the edges (plus a cell below and one above), per packing; a replicate is a
+    multiplicity of packings (:func:`edwards.bootstrap.resample_packings`) or, resampling single
+    values, a multinomial draw of the pooled cell counts (the same law). Returns ``(point
+    counts per edge set (B_k,), replicate counts per edge set (R, B_k), point total, replicate
+    totals (R,))``; totals include the values outside every edge set."""
     from .bootstrap import resample_packings
 
-    if groups is not None and resample_packings(np.unique(groups).size):
-        seeds, code = np.unique(groups, return_inverse=True)
+    x = np.asarray(sample.values, dtype=np.float64)
+    w = np.ones(x.size) if sample.weights is None else np.asarray(sample.weights, float)
+    cuts = np.unique(np.concatenate([np.asarray(e, float) for e in edge_sets]))
+    cell = np.searchsorted(cuts, x, side="right")          # 0 below, len(cuts) above
+    cell[x == cuts[-1]] = len(cuts) - 1                     # numpy's closed right edge
+    nc = len(cuts) + 1
+    groups = np.zeros(x.size, np.int64) if sample.groups is None else sample.groups
+    seeds, code = np.unique(groups, return_inverse=True)
+    counts = np.zeros((seeds.size, nc))
+    np.add.at(counts, (code, cell), w)
+    if resample_packings(seeds.size):
         m = rng.multinomial(seeds.size, np.full(seeds.size, 1 / seeds.size), size=n_bootstrap)
-        return m[:, code].astype(np.float64)
-    return rng.multinomial(n, np.full(n, 1 / n), size=n_bootstrap).astype(np.float64)
+        reps = m @ counts
+    else:
+        pooled = counts.sum(axis=0)
+        reps = rng.multinomial(int(round(pooled.sum())), pooled / pooled.sum(),
+                               size=n_bootstrap).astype(np.float64)
+    point = counts.sum(axis=0)
+    mids = 0.5 * (np.concatenate([[cuts[0] - 1], cuts]) + np.concatenate([cuts, [cuts[-1] + 1]]))
+    pts, rps = [], []
+    for e in edge_sets:
+        b = np.searchsorted(np.asarray(e, float), mids, side="right") - 1
+        A = np.zeros((nc, len(e) - 1))
+        ok = (b >= 0) & (b < len(e) - 1)
+        A[np.arange(nc)[ok], b[ok]] = 1.0
+        pts.append(point @ A)
+        rps.append(reps @ A)
+    return pts, rps, point.sum(), reps.sum(axis=1)
 
 
 def _ci(reps) -> list[float] | None:
@@ -467,20 +496,15 @@ def tail_form(sample: Sample, *, n_bootstrap: int = N_BOOTSTRAP, seed: int = 0,
     """Curvature of ln P_f over :data:`TAIL_RANGE` of samples f/<f> (already in those units)
     with its bootstrap interval: {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
     ``n_tail``, ``range``}."""
-    x = np.asarray(sample.values, dtype=np.float64)
-    w = np.ones(x.size) if sample.weights is None else np.asarray(sample.weights, float)
-    b = np.clip(np.searchsorted(edges, x, side="right") - 1, -1, len(edges) - 1)
-    inside = (b >= 0) & (b < len(edges) - 1)
-    point = tail_curvature(np.bincount(b[inside], w[inside], len(edges) - 1), edges)
-    rng = np.random.default_rng(seed)
-    reps = []
-    for m in _boot_multiplicities(sample.groups, x.size, n_bootstrap, rng):
-        r = tail_curvature(np.bincount(b[inside], (w * m)[inside], len(edges) - 1), edges)
-        reps.append(np.nan if r is None else r[0])
+    edges = np.asarray(edges, dtype=np.float64)
+    (pc,), (rc,), _, _ = _binned_replicates(sample, [edges], n_bootstrap,
+                                             np.random.default_rng(seed))
+    point = tail_curvature(pc, edges)
+    reps = [np.nan if r is None else r[0] for r in (tail_curvature(c, edges) for c in rc)]
     return {"curvature": None if point is None else point[0], "ci95": _ci(reps),
             "slope_start": None if point is None else point[1],
             "slope_end": None if point is None else point[2],
-            "n_tail": int(inside.sum()), "range": [float(edges[0]), float(edges[-1])]}
+            "n_tail": int(round(pc.sum())), "range": [float(edges[0]), float(edges[-1])]}
 
 
 def tail_form_verdict(form: Mapping) -> Verdict:
@@ -514,27 +538,21 @@ def feature_comparison(sample: Sample, density, edges, *, n_bootstrap: int = N_B
     :data:`TAIL_FORM_EDGES`, the theory's density moved onto them), each with the DEM's
     bootstrap interval. Returns {``p0``, ``tail_slope``, ``tail_curvature``: {``dem``,
     ``dem_ci95``, ``theory``, ``verdict`` (:meth:`Verdict.as_dict`)}}."""
-    x = np.asarray(sample.values, dtype=np.float64)
     e = np.asarray(edges, dtype=np.float64)
-    rng = np.random.default_rng(seed)
     th = fits.density_features(density, e)
     th_tail = np.asarray(rebin_density(density, e, TAIL_FORM_EDGES)) * np.diff(TAIL_FORM_EDGES)
     th_c = tail_curvature(th_tail * 1e6, TAIL_FORM_EDGES)
-    b = np.searchsorted(e, x, side="right") - 1
-    ok = (b >= 0) & (b < e.size - 1)
-    tb = np.searchsorted(TAIL_FORM_EDGES, x, side="right") - 1
-    tok = (tb >= 0) & (tb < TAIL_FORM_EDGES.size - 1)
+    (pe, pt), (re_, rt), tot, rtot = _binned_replicates(
+        sample, [e, TAIL_FORM_EDGES], n_bootstrap, np.random.default_rng(seed))
 
-    def measure(wts):
-        d = fits.normalise_counts(np.bincount(b[ok], wts[ok], e.size - 1), wts.sum(), e)
-        f = fits.density_features(d, e)
-        c = tail_curvature(np.bincount(tb[tok], wts[tok], TAIL_FORM_EDGES.size - 1),
-                           TAIL_FORM_EDGES)
+    def measure(ce, ct, total):
+        f = fits.density_features(fits.normalise_counts(ce, total, e), e)
+        c = tail_curvature(ct, TAIL_FORM_EDGES)
         return (f["p0"]["value"], f["tail_slope"]["value"], None if c is None else c[0])
 
-    point = measure(np.ones(x.size))
-    reps = np.array([[np.nan if v is None else v for v in measure(m)]
-                     for m in _boot_multiplicities(sample.groups, x.size, n_bootstrap, rng)])
+    point = measure(pe, pt, tot)
+    reps = np.array([[np.nan if v is None else v for v in measure(a, b, t)]
+                     for a, b, t in zip(re_, rt, rtot)])
     theory = (th["p0"]["value"], th["tail_slope"]["value"], None if th_c is None else th_c[0])
     out = {}
     for k, name in enumerate(("p0", "tail_slope", "tail_curvature")):
