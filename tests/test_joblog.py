@@ -1,38 +1,76 @@
-"""A job's log whose write fails (a full disk) fails the job instead of leaving an empty log."""
+"""The one logging helper of the workflow scripts (edwards.joblog.job_log)."""
 
 from __future__ import annotations
 
 import logging
-import os
+import subprocess
+import sys
+import textwrap
 
 import pytest
 
-from edwards import joblog
+from edwards.joblog import job_log
+
+def _run(tmp_path, body: str) -> subprocess.CompletedProcess:
+    """Run ``body`` in a fresh interpreter (logging is process-global, as in a job)."""
+    script = tmp_path / "job.py"
+    script.write_text(textwrap.dedent(body))
+    return subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          cwd=tmp_path)
 
 
-@pytest.fixture
-def restore_logging():
-    root = logging.getLogger()
-    saved = (root.handlers[:], root.level)
-    yield
-    for h in root.handlers:
-        if h not in saved[0]:
-            try:
-                h.close()
-            except OSError:     # the full device refuses the final flush too
-                pass
-    root.handlers[:], root.level = saved
+def test_a_rerun_overwrites_the_log_and_levels_are_per_logger(tmp_path):
+    body = f"""
+        import logging
+        from edwards.joblog import job_log
+        with job_log({str(tmp_path / 'job.log')!r}, "job") as log:
+            log.info("run %s", open("n").read() if __import__("os").path.exists("n") else "1")
+            logging.getLogger("some.library").info("library chatter")
+            logging.getLogger("some.library").warning("library warning")
+        """
+    assert _run(tmp_path, body).returncode == 0
+    (tmp_path / "n").write_text("2")
+    assert _run(tmp_path, body).returncode == 0
+    text = (tmp_path / "job.log").read_text()
+    assert "run 2" in text and "run 1" not in text          # overwritten, not appended
+    assert "library warning" in text and "library chatter" not in text
+    assert " INFO job run 2" in text
 
 
-@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
-def test_a_full_disk_raises_instead_of_being_reported_and_ignored(restore_logging):
-    joblog.basic_config("/dev/full", filemode="w")       # every write: ENOSPC
-    with pytest.raises(OSError, match="No space left"):
-        logging.getLogger("job").info("a record")
+def test_a_failure_inside_the_block_is_logged_and_raised(tmp_path):
+    body = f"""
+        from edwards.joblog import job_log
+        params = {{}}
+        with job_log({str(tmp_path / 'job.log')!r}, "job", failure="job failed; no output") as log:
+            n = params["n_grains"]            # reading a parameter is inside the block
+        """
+    proc = _run(tmp_path, body)
+    assert proc.returncode != 0 and "KeyError" in proc.stderr
+    text = (tmp_path / "job.log").read_text()
+    assert "ERROR job job failed; no output" in text
+    assert "KeyError: 'n_grains'" in text and "Traceback" in text
 
 
-def test_records_reach_the_file(tmp_path, restore_logging):
-    path = tmp_path / "job.log"
-    joblog.basic_config(path, filemode="w", format="%(levelname)s %(message)s")
-    logging.getLogger("job").info("step %d", 3)
-    assert path.read_text() == "INFO step 3\n"
+def test_in_process_the_exception_propagates(tmp_path):
+    with pytest.raises(ValueError, match="bad"):
+        with job_log(tmp_path / "a.log", "unit") as log:
+            log.info("start")
+            raise ValueError("bad")
+    text = (tmp_path / "a.log").read_text()
+    assert "INFO unit start" in text and "ERROR unit unit failed" in text
+    logging.basicConfig(force=True)          # leave the test process's logging as it was
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/dev/full"), reason="needs /dev/full")
+def test_a_log_that_cannot_be_written_fails_the_job(tmp_path):
+    """A full disk under logs/ (here /dev/full: every write ENOSPC): the job fails instead of
+    ending with exit code 0 and an empty log."""
+    body = """
+        from edwards.joblog import job_log
+        with job_log("/dev/full", "job") as log:
+            log.info("a record")
+        print("finished")
+        """
+    proc = _run(tmp_path, body)
+    assert proc.returncode != 0 and "No space left" in proc.stderr
+    assert "finished" not in proc.stdout

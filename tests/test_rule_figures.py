@@ -170,7 +170,7 @@ def test_report_rule(smoke):
     rep = smoke / "results/smoke/report"
     fp = json.loads((rep / "fit_parameters.json").read_text())
     fits = json.loads((smoke / "results/smoke/tables/dem_fits.json").read_text())
-    assert fp["scene"] == "smoke" and fp["schema_version"] == 3
+    assert fp["scene"] == "smoke" and fp["schema_version"] == 4
     assert fp["anisotropic"] is False and fp["anisotropy"] is None     # figures: isotropic
     assert all(math.isfinite(v) for v in _numbers(fp))
     dem = fp["dem"]
@@ -196,6 +196,18 @@ def test_report_rule(smoke):
     assert set(fp["claim_verdicts"]) >= {"sigma_dem", "sigma_by_z", "beta_theory", "beta_by_z",
                                          "mean_beta", "populations", "pf_zero", "tail", "forms"}
     assert set(fp["claim_verdicts"]["sigma_by_z"]) == {"form", "sd"}
+    # every judged row names the thresholds it used and where they came from (edwards.verdicts)
+    for r in fp["claims"]:
+        if r["verdict"] in ("agrees", "close", "disagrees"):
+            assert r["thresholds"] and r["threshold_source"], r["quantity"]
+    assert set(fp["verdicts"]["beta_form"]) == set(fp["verdicts"]["significant"])
+    # the refinement check of every solve is in its theory file and in the report
+    for by_mode in fp["theory"].values():
+        for th in by_mode.values():
+            ref = th["refinement"]
+            assert set(ref["settings"]) == {"half_f_bins", "blend_n_x4", "blend_f_min_x2",
+                                            "loads_x2"}
+            assert ref["passes"] == (ref["max_relative_change"] < ref["tolerance"])
     for mode in MODES:                                    # shape distances theory vs DEM
         assert set(fp["shapes"][mode]) == {"P_f", "P_x", "P_s", "P_t"}
         for d in fp["shapes"][mode].values():
@@ -212,7 +224,7 @@ def test_report_rule(smoke):
     assert "| claim | source |" in md
     assert fp["summary"] in md and "## Beyond the paper" in md
     for s in ("## Sample sizes", "## Scene parameters", "## Protocol", "## Versions",
-              "## Wall time per rule", "lsq_log", "psi6_local"):
+              "## Wall time per rule", "lsq_log", "psi6_local", "Refinement check"):
         assert s in md
     assert "/tmp" not in md and "/tmp" not in json.dumps(fp)
 

@@ -10,7 +10,6 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.scene`         a scene as one value: anisotropy, headline mode, figure loading, DEM spec.
 - :mod:`edwards.dem`           DEM engine (subpackage): seeded blocked packings of discs.
 - :mod:`edwards.h5io`          the one HDF5 dataset writer and checked reader (checksums, seals).
-- :mod:`edwards.joblog`        a job's log file whose write errors fail the job.
 - :mod:`edwards.recover`       the recovery after an interrupted run (refused while jobs live).
 - :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
 - :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
@@ -22,7 +21,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading; its
                                registry of theory modes (:mod:`edwards.transport.modes`).
 - :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
-- :mod:`edwards.claims`        the paper's claims, each judged once: verdict rule and summary.
+- :mod:`edwards.verdicts`      fit claims tested as fits; thresholds from the data (noise, scale).
+- :mod:`edwards.claims`        the paper's claims, each judged once: the rows and the summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figures_aniso` the figures away from isotropy (P_x and P_y, theory by Z).
@@ -35,12 +35,16 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
+- :mod:`edwards.paths`         the layout of every file: one path template per kind.
+- :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
+- :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged; a
+  failed write of the log fails the job).
 """
 
 __version__ = "0.1.0"
 
-MODULES = ("paper", "config", "scene", "h5io", "joblog", "recover", "dem", "packing_io",
-           "order", "loads", "tables", "fits", "bootstrap", "stats", "transport", "sensitivity",
-           "claims", "results_io", "figures",
-           "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "tradeoff",
-           "tradeoff_figure", "distances", "atomic", "provenance")
+MODULES = ("paper", "config", "scene", "h5io", "recover", "dem", "packing_io", "order", "loads",
+           "tables", "fits", "bootstrap", "stats", "transport", "sensitivity", "verdicts",
+           "claims", "results_io", "figures", "figures_aniso", "figure_specs", "report",
+           "report_md", "report_aniso", "tradeoff", "tradeoff_figure", "distances", "atomic",
+           "provenance", "paths", "workflow_jobs", "joblog")

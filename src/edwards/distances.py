@@ -16,6 +16,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from . import bootstrap, fits
+
+#: Sub-cells per side of one (f, folded angle) cell when a force component's density is
+#: derived from :math:`P_{f\theta}` (density assumed uniform within a cell).
+SUBCELLS = 24
+
 
 def l1_distance(p, q, edges) -> float:
     r"""L1 distance :math:`\sum_b |p_b - q_b|\,\Delta_b` of two densities on the same bins.
@@ -30,6 +36,15 @@ def l1_distance(p, q, edges) -> float:
     if not (np.isfinite(p).all() and np.isfinite(q).all()):
         raise ValueError("l1_distance: densities must be finite")
     return float(np.sum(np.abs(p - q) * np.diff(e)))
+
+
+def rebin_density(density, edges, new_edges) -> np.ndarray:
+    """A piecewise-constant density on ``edges`` (B+1,) integrated over ``new_edges`` (C+1,)
+    and divided by their widths: exact where ``new_edges`` are a subset of ``edges``; mass
+    outside ``edges`` is zero."""
+    p, e, n = (np.asarray(a, dtype=np.float64) for a in (density, edges, new_edges))
+    cdf = np.concatenate([[0.0], np.cumsum(p * np.diff(e))])
+    return np.diff(np.interp(n, e, cdf)) / np.diff(n)
 
 
 def dem_densities(grains, contacts) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -69,7 +84,7 @@ def _density_on(values: np.ndarray, weights: np.ndarray | None, edges: np.ndarra
     w = np.ones(values.size) if weights is None else weights
     total = float(w.sum())
     h, _ = np.histogram(values, bins=edges, weights=w)
-    return h / (total * np.diff(edges)) if total > 0 else np.zeros(edges.size - 1)
+    return fits.normalise_counts(h, total, edges) if total > 0 else np.zeros(edges.size - 1)
 
 
 def _packing_counts(values: np.ndarray, code: np.ndarray, n_groups: int, edges: np.ndarray):
@@ -88,7 +103,7 @@ def _packing_counts(values: np.ndarray, code: np.ndarray, n_groups: int, edges: 
 def _density_from_counts(hist: np.ndarray, total: int, edges: np.ndarray) -> np.ndarray:
     """Probability density of integer bin counts (B,) out of ``total`` values on ``edges``
     (the normalisation of :func:`_density_on`)."""
-    return (hist.astype(np.float64) / (float(total) * np.diff(edges)) if total > 0
+    return (fits.normalise_counts(hist.astype(np.float64), float(total), edges) if total > 0
             else np.zeros(edges.size - 1))
 
 
@@ -104,7 +119,8 @@ def _halves(groups: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
 
 def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
                     reference: Mapping[str, tuple[np.ndarray, np.ndarray]], *,
-                    n_bootstrap: int = 200, seed: int = 0, min_packings: int = 5) -> dict:
+                    n_bootstrap: int = 200, seed: int = 0,
+                    min_packings: int = bootstrap.MIN_PACKINGS) -> dict:
     r"""L1 distance between DEM samples and reference densities (the theory), with a bootstrap
     interval and the DEM's own noise floor.
 
@@ -115,7 +131,8 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
     - ``l1``: :func:`l1_distance` of the DEM density on the reference's edges and the
       reference;
     - ``ci95``: percentile interval of ``l1`` over ``n_bootstrap`` replicates resampling whole
-      packings (at least ``min_packings`` of them) or single values (fewer), drawn from
+      packings (at least ``min_packings`` of them) or single values (fewer;
+      :func:`edwards.bootstrap.resample_packings`), drawn from
       ``numpy.random.default_rng(seed)``;
     - ``noise_floor``: the L1 distance between the DEM densities of the two halves of the
       packings (alternate seeds), i.e. how far two independent DEM ensembles of half the size
@@ -131,7 +148,7 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
         v = np.asarray(values, dtype=np.float64)
         g = np.asarray(groups)
         seeds, code = np.unique(g, return_inverse=True)
-        by_packing = seeds.size >= min_packings
+        by_packing = bootstrap.resample_packings(seeds.size, min_packings)
         l1 = l1_distance(_density_on(v, None, edges), dens, edges)
         reps = np.empty(int(n_bootstrap))
         if by_packing:
@@ -189,3 +206,43 @@ def theory_shape_densities(result) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     :class:`edwards.transport.TransportResult`: {name: (density (B,), edges (B+1,))}."""
     return {"P_x": (np.asarray(result.P_x), np.asarray(result.fx_edges)),
             **theory_densities(result)}
+
+
+def theory_component_density(result, component: str) -> tuple[np.ndarray, np.ndarray]:
+    r"""Density of the force component ``"x"`` (:math:`f|\cos\theta|`) or ``"y"``
+    (:math:`f|\sin\theta|`) of a theory solution, in units of :math:`\langle f\rangle`:
+    ``(density (n_x,), edges (n_x+1,))`` on the file's ``fx_edges``.
+
+    ``x``: the file's ``P_x``. ``y``: the file's ``P_y`` if it has one, else derived from
+    ``P_ftheta`` (n_f, n_phi) (density per unit f per radian of the full angle, folded bin
+    mass / (4 dphi df)): each cell's mass spread uniformly over :data:`SUBCELLS` x
+    :data:`SUBCELLS` points and histogrammed as :math:`f \sin\phi`. Normalised like
+    ``P_x``: total weight 1, mass beyond the grid omitted.
+    """
+    if component == "x":
+        return np.asarray(result.P_x, float), np.asarray(result.fx_edges, float)
+    if component != "y":
+        raise ValueError(f"component = {component!r}: need 'x' or 'y'")
+    if getattr(result, "P_y", None) is not None:
+        edges = getattr(result, "fy_edges", None)
+        return np.asarray(result.P_y, float), np.asarray(
+            result.fx_edges if edges is None else edges, float)
+    return derived_component_density(result.P_ftheta, result.f_edges, result.phi_edges,
+                                     result.fx_edges, np.sin)
+
+
+def derived_component_density(P_ftheta, f_edges, phi_edges, edges, trig) -> tuple[np.ndarray,
+                                                                                  np.ndarray]:
+    r"""Density of :math:`f\,\mathrm{trig}(\phi)` from the folded joint density ``P_ftheta``
+    (n_f, n_phi) on ``f_edges`` (n_f+1,), ``phi_edges`` (n_phi+1,) (radians in
+    [0, pi/2]), histogrammed on ``edges``; ``trig``: ``np.cos`` (x) or ``np.sin`` (y)."""
+    P = np.asarray(P_ftheta, float)
+    fe, pe, e = (np.asarray(a, float) for a in (f_edges, phi_edges, edges))
+    mass = 4.0 * np.outer(np.diff(fe), np.diff(pe)) * P            # folded bin masses
+    u = (np.arange(SUBCELLS) + 0.5) / SUBCELLS
+    f = (fe[:-1, None] + np.diff(fe)[:, None] * u[None, :]).ravel()
+    phi = (pe[:-1, None] + np.diff(pe)[:, None] * u[None, :]).ravel()
+    comp = f[:, None] * trig(phi)[None, :]
+    w = np.repeat(np.repeat(mass, SUBCELLS, axis=0), SUBCELLS, axis=1) / SUBCELLS ** 2
+    h, _ = np.histogram(comp.ravel(), bins=e, weights=w.ravel())
+    return h / np.diff(e), e

@@ -1,16 +1,26 @@
-"""The log file of a workflow job, whose write errors fail the job.
+"""The log of one workflow job: every script in ``workflow/scripts/`` runs inside
+:func:`job_log`.
 
-``logging``'s own handlers report a failed write (a full disk, a removed folder) on stderr
-and carry on, so a job could end with exit code 0 and an empty log. :func:`basic_config`
-is :func:`logging.basicConfig` with a file handler that raises instead: the job fails with
-the ``OSError`` of the write.
+* The file is **overwritten** (a rerun's log holds that run only; an interrupted run's log
+  is replaced by the next attempt's).
+* The job's own logger records INFO and above; every other logger (the libraries': numba,
+  matplotlib, h5py...) WARNING and above.
+* A failed write of the log (a full disk, a removed folder) fails the job
+  (:class:`StrictFileHandler`) instead of being reported on stderr and ignored, which would
+  end the job with exit code 0 and an empty log.
+* Everything inside the block is covered, reading the rule's parameters included: an
+  exception is logged with its traceback and re-raised, so Snakemake fails the job and the
+  log says why.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
+from collections.abc import Iterator
 
-__all__ = ["StrictFileHandler", "basic_config"]
+#: Format of every record: time, level, logger, message.
+FORMAT = "%(asctime)s %(levelname)s %(name)s %(message)s"
 
 
 class StrictFileHandler(logging.FileHandler):
@@ -20,9 +30,20 @@ class StrictFileHandler(logging.FileHandler):
         raise  # the exception being handled by Handler.emit: the write's OSError
 
 
-def basic_config(filename, *, filemode: str = "a", level=logging.INFO,
-                 format: str = "%(asctime)s %(levelname)s %(message)s") -> None:  # noqa: A002
-    """:func:`logging.basicConfig` logging to ``filename`` through :class:`StrictFileHandler`
-    (every record flushed, a failed write raised)."""
-    handler = StrictFileHandler(filename, mode=filemode, encoding="utf-8")
-    logging.basicConfig(level=level, format=format, handlers=[handler], force=True)
+@contextlib.contextmanager
+def job_log(path, name: str, *, failure: str | None = None) -> Iterator[logging.Logger]:
+    """Log the job ``name`` to ``path`` (overwritten) for the duration of the block and yield
+    its logger; an exception inside is logged (``failure``, default ``"<name> failed"``,
+    with the traceback) and re-raised."""
+    logging.basicConfig(handlers=[StrictFileHandler(str(path), mode="w", encoding="utf-8")],
+                        level=logging.WARNING, format=FORMAT, force=True)
+    log = logging.getLogger(name)
+    log.setLevel(logging.INFO)
+    try:
+        yield log
+    except Exception:
+        log.exception(failure or f"{name} failed")
+        raise
+    finally:
+        for h in logging.getLogger().handlers:
+            h.flush()

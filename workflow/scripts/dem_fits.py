@@ -1,19 +1,14 @@
 """Rule `dem_fits`: ensemble tables -> dem_fits.json (edwards.stats.dem_summary)."""
 
-import logging
 from pathlib import Path
 
-from edwards.results_io import write_result_json
 from edwards.provenance import check_tables, git_commit, versions
+from edwards.results_io import write_result_json
 from edwards.stats import dem_summary
 from edwards.tables import read_attrs, read_tables
-from edwards import joblog
+from edwards.joblog import job_log
 
-joblog.basic_config(snakemake.log[0], level=logging.INFO,
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("dem_fits")
-
-try:
+with job_log(snakemake.log[0], "dem_fits") as log:  # noqa: F821
     src, out = snakemake.input[0], Path(snakemake.output[0])
     fit = dict(snakemake.params.fit)
     check_tables(src, dict(snakemake.params.tables))   # made from this config's packings
@@ -23,9 +18,9 @@ try:
     summary["scene"] = snakemake.wildcards.scene
     summary["source"] = Path(src).as_posix()
     summary["boundary_width"] = read_attrs(src)["boundary_width"]
-    summary["made_from"] = dict(snakemake.params.tables)   # checked by figures and report
     summary["provenance"] = {"versions": versions(), "git_commit": git_commit(),
                              "parameters": fit}
+    summary["made_from"] = dict(snakemake.params.tables)   # checked by figures and report
     write_result_json(out, summary)
     for q in ("sigma", "beta"):
         for k, e in summary[q].items():
@@ -34,6 +29,3 @@ try:
             log.info("  %s[%s] by estimator: %s", q, k,
                      {n: (x["value"], x["ci95"], x["status"]) for n, x in e["estimators"].items()})
     log.info("P_f features: %s", {k: summary["pf_features"][k] for k in ("p0", "peak", "tail_slope")})
-except Exception:
-    log.exception("dem_fits failed")
-    raise

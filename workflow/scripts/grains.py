@@ -1,19 +1,14 @@
 """Rule `grains`: one packing -> per-seed grain and contact tables (edwards.loads)."""
 
-import logging
 from pathlib import Path
 
 from edwards.loads import boundary_length, packing_tables
 from edwards.packing_io import PackingFormatError, read_packing
 from edwards.provenance import check_parameters, recorded_parameters, tables_made_from
 from edwards.tables import write_tables
-from edwards import joblog
+from edwards.joblog import job_log
 
-joblog.basic_config(snakemake.log[0], level=logging.INFO,
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("grains")
-
-try:
+with job_log(snakemake.log[0], "grains") as log:  # noqa: F821
     src = snakemake.input[0]
     scene, seed = snakemake.wildcards.scene, int(snakemake.wildcards.seed)
     width = float(snakemake.params.boundary_width)
@@ -21,6 +16,8 @@ try:
     if int(packing.attrs["seed"]) != seed:
         raise PackingFormatError(f"{src}: attribute 'seed' = {packing.attrs['seed']} but the "
                                  f"file name says seed {seed}")
+    # made by this config (a packing of an edited config, e.g. renamed over the new one by an
+    # orphan job of an interrupted run, is refused naming the file and the key)
     made = recorded_parameters(packing.attrs, src)
     expected = dict(snakemake.params.packing)
     check_parameters(src, made, expected)
@@ -34,6 +31,3 @@ try:
     log.info("%s: kept %d of %d grains (layer %.4g = %g mean diameters), %d contact rows, "
              "%d rattlers kept", src, len(grains["grain"]), packing.n_grains, length, width,
              len(contacts["grain"]), int(grains["rattler"].sum()))
-except Exception:
-    log.exception("grains failed")
-    raise

@@ -1,16 +1,10 @@
 """Rule `merge`: all per-seed tables of a scene -> results/<scene>/tables/ensemble.h5."""
 
-import logging
-
 from edwards.provenance import check_tables, tables_made_from
-from edwards.tables import merge_tables, read_attrs
-from edwards import joblog
+from edwards.tables import merge_tables
+from edwards.joblog import job_log
 
-joblog.basic_config(snakemake.log[0], level=logging.INFO,
-                    format="%(asctime)s %(levelname)s %(message)s")
-log = logging.getLogger("merge")
-
-try:
+with job_log(snakemake.log[0], "merge") as log:  # noqa: F821
     scene = snakemake.wildcards.scene
     paths = list(snakemake.input)
     made_from = tables_made_from(snakemake.params.packing, snakemake.params.boundary_width)
@@ -20,6 +14,3 @@ try:
                          params={"scene": scene, "inputs": paths}, made_from=made_from)
     log.info("merged %d files, seeds %s, into %s", len(paths), attrs["seeds"],
              snakemake.output[0])
-except Exception:
-    log.exception("merge failed")
-    raise

@@ -107,6 +107,12 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
             units, doc = HISTORY_DOCS.get(k, ("1", f"{k} per iteration"))
             h5io.write_dataset(hg, k, np.asarray(v, dtype=np.float64), units=units,
                                description=doc)
+        if result.refinement is not None:
+            from .refinement import flat_attrs
+
+            rg = h5.create_group("refinement")
+            for k, v in flat_attrs(result.refinement).items():
+                rg.attrs[k] = v
         params = dict(result.params)
         if extra_params:
             params.update(extra_params)
@@ -196,4 +202,9 @@ def read_theory(path) -> TransportResult:
         except (TypeError, ValueError) as exc:
             raise TheoryFormatError(f"{path}: attribute 'parameters' is not JSON ({exc})") \
                 from exc
+        if "refinement" in h5:
+            from .refinement import from_attrs
+
+            kw["refinement"] = from_attrs({k: _scalar(v) for k, v in
+                                           h5["refinement"].attrs.items()})
     return TransportResult(**kw)
