@@ -17,12 +17,12 @@ pytestmark = pytest.mark.slow
 
 def smoke_made_from() -> dict:
     """What the smoke scene's tables record in ``made_from`` (what the theory rule expects:
-    edwards.provenance.tables_expectation of the shipped config)."""
+    edwards.lineage.tables_expectation of the shipped config)."""
     import yaml
     from snakemake.utils import validate
 
     from conftest import ROOT
-    from edwards.provenance import tables_expectation
+    from edwards.lineage import tables_expectation
 
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))

@@ -35,6 +35,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
+- :mod:`edwards.lineage`       what each output was made from, checked by every stage.
 - :mod:`edwards.paths`         the layout of every file: one path template per kind.
 - :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
 - :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged; a
@@ -47,4 +48,4 @@ MODULES = ("paper", "config", "scene", "h5io", "recover", "dem", "packing_io", "
            "tables", "fits", "bootstrap", "stats", "transport", "sensitivity", "verdicts",
            "claims", "results_io", "figures", "figures_aniso", "figure_specs", "report",
            "report_md", "report_aniso", "tradeoff", "tradeoff_figure", "distances", "atomic",
-           "provenance", "paths", "workflow_jobs", "joblog")
+           "provenance", "lineage", "paths", "workflow_jobs", "joblog")

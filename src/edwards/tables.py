@@ -22,7 +22,7 @@ Root attributes: ``format_version`` (2), ``scene``, ``seeds`` (int64 array), ``s
 (JSON {seed: width in length units}), and provenance (``package_version``, ``versions``,
 ``git_commit``, ``parameters``) from :func:`edwards.provenance.h5_attrs`, and ``made_from``
 (JSON: the packing parameters and ``boundary_width`` the tables were made with, checked by
-every consumer, :mod:`edwards.provenance`).
+every consumer, :mod:`edwards.lineage`).
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
     ``grains`` and ``contacts`` map every column name to a 1-D array (or pandas Series) of
     equal length within a table; values are cast to the documented dtypes. ``sources`` are
     stored as given when relative, by file name when absolute. ``made_from``: what the
-    inputs recorded (:func:`edwards.provenance.tables_made_from`), stored as the JSON
+    inputs recorded (:func:`edwards.lineage.tables_made_from`), stored as the JSON
     attribute ``made_from`` that every consumer checks.
     """
     path = Path(path)

@@ -6,7 +6,7 @@ import math
 
 from snakemake.utils import validate
 
-import edwards.provenance as _prov  # what each stage's inputs must record
+import edwards.lineage as _prov  # what each stage's inputs must record
 import edwards.tradeoff as _tradeoff
 import edwards.workflow_jobs as _jobs  # rule names and benchmark paths of the jobs
 from edwards import paths  # the layout of every file (one template per kind)

@@ -75,7 +75,7 @@ for _spec in edwards.figure_specs.SPECS.values():
             figure=_spec.name,
             caption=_spec.caption,
             scene=lambda w: scene_cfg(w.scene),
-            # what the inputs must record (edwards.provenance.check_inputs)
+            # what the inputs must record (edwards.lineage.check_inputs)
             expect=lambda w: _prov.scene_expectation(scene_cfg(w.scene), config["dem"]),
         threads: 1
         conda:

@@ -47,7 +47,7 @@ rule report:
         # builds without it)
         sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
-        # what the inputs must record (edwards.provenance.check_inputs)
+        # what the inputs must record (edwards.lineage.check_inputs)
         expect=lambda w: _prov.scene_expectation(scene_cfg(w.scene), config["dem"]),
     threads: 1
     conda:

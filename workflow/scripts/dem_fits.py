@@ -2,7 +2,8 @@
 
 from pathlib import Path
 
-from edwards.provenance import check_tables, git_commit, versions
+from edwards.lineage import check_tables
+from edwards.provenance import git_commit, versions
 from edwards.results_io import write_result_json
 from edwards.stats import dem_summary
 from edwards.tables import read_attrs, read_tables

@@ -4,7 +4,7 @@ from pathlib import Path
 
 from edwards.loads import boundary_length, packing_tables
 from edwards.packing_io import PackingFormatError, read_packing
-from edwards.provenance import check_parameters, recorded_parameters, tables_made_from
+from edwards.lineage import check_parameters, recorded_parameters, tables_made_from
 from edwards.tables import write_tables
 from edwards.joblog import job_log
 

@@ -1,6 +1,6 @@
 """Rule `merge`: all per-seed tables of a scene -> results/<scene>/tables/ensemble.h5."""
 
-from edwards.provenance import check_tables, tables_made_from
+from edwards.lineage import check_tables, tables_made_from
 from edwards.tables import merge_tables
 from edwards.joblog import job_log
 

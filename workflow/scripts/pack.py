@@ -2,7 +2,7 @@
 
 import json
 
-from edwards import dem, order, provenance
+from edwards import dem, lineage, order, provenance
 from edwards.joblog import job_log
 from edwards.packing_io import write_packing
 from edwards.scene import dem_spec
@@ -14,10 +14,10 @@ with job_log(snakemake.log[0], "pack",  # noqa: F821
     # the DEM's parameters: one spec from the scene and the shared dem: block
     # (edwards.config.DEM_PARAMETERS)
     spec = dem_spec(scene, snakemake.params.dem)
-    # recorded as every consumer expects them (edwards.provenance.packing_parameters:
+    # recorded as every consumer expects them (edwards.lineage.packing_parameters:
     # stress_ratio only when biaxial, so isotropic packings keep the parameters they had)
     params = dict(scene=snakemake.wildcards.scene, seed=seed,
-                  **provenance.packing_parameters(scene, snakemake.params.dem))
+                  **lineage.packing_parameters(scene, snakemake.params.dem))
     log.info("pack %s", json.dumps(params, sort_keys=True))
     result = dem.pack(seed=seed, progress=log.info, **spec)
     packing = result.packing

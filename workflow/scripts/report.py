@@ -5,7 +5,7 @@ from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, provenance, report, report_aniso, verdicts
+from edwards import atomic, lineage, report, report_aniso, verdicts
 from edwards.scene import stress_ratio
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
@@ -18,9 +18,9 @@ from edwards.joblog import job_log
 with job_log(snakemake.log[0], "report") as log:  # noqa: F821
     p = snakemake.params
     scene = snakemake.wildcards.scene
-    provenance.check_inputs({"fits": snakemake.input.fits, "ensemble": snakemake.input.ensemble,
-                             "theory": list(snakemake.input.theory),
-                             "packings": list(snakemake.input.packings)}, p.expect)
+    lineage.check_inputs({"fits": snakemake.input.fits, "ensemble": snakemake.input.ensemble,
+                          "theory": list(snakemake.input.theory),
+                          "packings": list(snakemake.input.packings)}, p.expect)
     dem_fits = read_dem_fits(snakemake.input.fits)
     theories, commits = defaultdict(dict), {}
     for path in snakemake.input.theory:

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from edwards import provenance, transport
+from edwards import lineage, transport
 from edwards.transport import refinement
 
 
@@ -66,7 +66,7 @@ def main(smk):
                          f"(theory.modes: {list(th['modes'])})")
     t0 = time.time()
     if smk.input.get("ensemble"):       # tables made from this config's packings
-        provenance.check_tables(smk.input.get("ensemble"), dict(smk.params.tables))
+        lineage.check_tables(smk.input.get("ensemble"), dict(smk.params.tables))
     ratio, ratio_source = target_ratio(loading, smk.params.loading, smk.input.get("ensemble"),
                                        log)
     theta, source = fabric(th, smk.input.get("ensemble"), log)

@@ -69,7 +69,7 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
     """Write ``result`` to ``path`` atomically (temporary file in the same folder, then
     ``os.replace``); layout in the package docstring. ``extra_params`` joins the recorded
     parameters (e.g. the scene's theory config); ``made_from`` (what the input tables were
-    made from, :func:`edwards.provenance.tables_expectation`) is stored as the JSON attribute
+    made from, :func:`edwards.lineage.tables_expectation`) is stored as the JSON attribute
     ``made_from`` that the theory's consumers check."""
     import h5py
 

@@ -1,4 +1,4 @@
-"""Recorded parameters checked between stages (edwards.provenance), in-process."""
+"""Recorded parameters checked between stages (edwards.lineage), in-process."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from edwards import provenance as pv
+from edwards import lineage as pv
 from edwards.tables import write_tables
 from test_loads import make_packing
 from edwards.loads import packing_tables
