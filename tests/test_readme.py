@@ -9,4 +9,5 @@ def test_ci_runs_the_readme_test_command():
     test_cmd = 'python -m pip install -e ".[test]" && python -m pytest'
     assert test_cmd in readme
     assert test_cmd in ci.splitlines()
-    assert "pip install -e . && snakemake --cores 2" in readme
+    # the first command installs the exact versions of the lock (tests/test_environment.py)
+    assert "pip install -r requirements.lock -e . && snakemake --cores 2" in readme

@@ -6,8 +6,11 @@ The smoke scene is built once per session in the shared ``smoke_workflow`` copy
 
 from __future__ import annotations
 
+import base64
 import json
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -15,7 +18,7 @@ import pytest
 from PIL import Image
 
 from conftest import run_snakemake
-from edwards import claims, stats
+from edwards import claims, figure_specs, stats
 from edwards.figure_specs import FIGURES
 from edwards.packing_io import read_packing
 from edwards.tables import read_tables
@@ -51,7 +54,10 @@ def _check_files(wf, name):
     im = Image.open(png)
     assert 600 <= im.size[0] <= 760                    # one PRL column (3.4 in) at 200 dpi
     meta = json.loads(im.text["Description"])
-    assert meta["scene"] == "smoke" and meta["scene_parameters"]["n_grains"] == 600
+    # the scene settings the figure read, and only those (edwards.figure_specs.scene_settings)
+    keys = set(figure_specs.SPECS[name].scene_keys)
+    assert meta["scene"] == "smoke" and "n_grains" not in meta["scene_parameters"]
+    assert {k.split(".")[0] for k in keys} == set(meta["scene_parameters"])
     assert "git_commit" in meta and "seaborn" in meta["versions"]
     assert "/" not in im.text["Title"][:1]
     return pd.read_csv(csv), meta
@@ -222,10 +228,19 @@ def test_snakemake_report_html_has_every_figure(smoke, tmp_path):
     run_snakemake(smoke, "--report", out.name, "--config", "scene=smoke")
     html = out.read_text(errors="replace")
     assert len(html) > 100_000                            # figures embedded (self-contained)
-    for name in FIGURES:
-        assert f"{name}.pdf" in html and f"{name}.png" in html
-    assert "report.md" in html and "fit_parameters.json" in html
+    results = json.loads(re.search(r"var results = (\{.*?\});\n", html, re.S).group(1))
+    # one entry per figure (its PNG), the summary page and the fit parameters; no PDF, no md
+    names = sorted(Path(p).name for p in results)
+    assert names == sorted([*(f"{n}.png" for n in FIGURES), "summary.html",
+                            "fit_parameters.json"])
     assert "boundary layer" in html                       # a caption made it in
+    # the summary page inside it carries the summary and every claim row of the report
+    page = next(v for k, v in results.items() if k.endswith("summary.html"))
+    assert page["data_uri"].startswith("data:text/html")
+    text = base64.b64decode(page["data_uri"].split(",", 1)[1]).decode()
+    fp = json.loads((smoke / "results/smoke/report/fit_parameters.json").read_text())
+    assert fp["summary"].replace("<", "&lt;").replace(">", "&gt;") in text
+    assert text.count("<tr>") >= len(fp["claims"]) + 1
 
 
 def test_biaxial_smoke_figures_and_report(smoke_workflow):

@@ -106,23 +106,19 @@ def test_a_change_to_plotting_code_reruns_only_plotting(smoke_workflow):
         script.write_text(original)
         os.utime(script, ns=(st.st_atime_ns, st.st_mtime_ns))
     assert plan(wf, scene="smoke") == {}
-    # the plotting module (and the report module) are inputs of exactly those rules, so an
-    # edit to src/edwards/figures.py makes the figures, and only them, out of date
-    proc = run_snakemake(wf, "-n", "--forceall", "--config", "scene=smoke")
-    text = proc.stdout + proc.stderr
-    for block in re.split(r"\n(?=(?:local)?rule )", text):
-        head = block.split(":", 1)[0]
-        if "input:" not in block:
-            continue
-        has_fig_code = "edwards/figures.py" in block.split("output:")[0]
-        has_rep_code = "edwards/report.py" in block.split("output:")[0]
-        name = head.split()[-1]
-        if name in FIGURES:
-            assert has_fig_code and not has_rep_code, head
-        elif name == "report":
-            assert has_rep_code and not has_fig_code, head
-        elif name in ("pack", "grains", "merge", "dem_fits", "theory"):
-            assert not has_fig_code and not has_rep_code, head
+    # the report's script likewise reruns the report only; a touch without an edit nothing
+    # (code is tracked by the digest of its contents, README "Rerunning after a change")
+    script = wf / "workflow/scripts/report.py"
+    original, st = script.read_text(), script.stat()
+    try:
+        os.utime(script)
+        assert plan(wf, scene="smoke") == {}
+        script.write_text(original + "\n# an edit to the report code\n")
+        assert plan(wf, scene="smoke") == {"report": 1, "all": 1}
+    finally:
+        script.write_text(original)
+        os.utime(script, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert plan(wf, scene="smoke") == {}
 
 
 def test_lint_is_clean(workflow_dir):
@@ -130,9 +126,13 @@ def test_lint_is_clean(workflow_dir):
     text = proc.stdout + proc.stderr
     assert proc.returncode == 0, text[-3000:]
     # no snakefile-level lint (absolute paths, mixed rules and functions, ...) and no
-    # rule-level lint (log, conda, params, ...) on any rule, generated figure rules included
-    assert "Lints for" not in text, text[-3000:]
-    assert "Congratulations, your workflow is in a good condition!" in text
+    # rule-level lint (log, params, ...) on any rule, generated figure rules included, but
+    # the one asking for a conda environment per rule: the rules run in the environment
+    # Snakemake runs in, which imports the package while it reads them (README, "Set-up")
+    assert "Lints for snakefile" not in text, text[-3000:]
+    lints = re.findall(r"^    \* (.*?):$", text, flags=re.M)
+    assert lints and set(lints) == {"Specify a conda environment or container for each rule."}, \
+        text[-3000:]
 
 
 def _planned_outputs(wf, *targets, scene):

@@ -24,6 +24,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.report`        the fit-parameter report (claims beside this run's values).
 - :mod:`edwards.report_md`     its markdown text, one function per section.
 - :mod:`edwards.report_aniso`  the report away from isotropy: DEM against theory, ratio check.
+- :mod:`edwards.report_html`   report.md as an HTML page, shown inside ``snakemake --report``.
 - :mod:`edwards.tradeoff`      the speed-accuracy study: generated scenes and metrics.
 - :mod:`edwards.tradeoff_figure` its figure (error against time).
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
@@ -31,9 +32,9 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
            "stats", "transport", "sensitivity", "claims", "results_io", "figures",
-           "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "tradeoff",
+           "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "report_html", "tradeoff",
            "tradeoff_figure", "distances", "atomic", "provenance")

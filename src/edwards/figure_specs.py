@@ -11,9 +11,11 @@ rule per entry (``workflow/rules/figures.smk``) and runs one generic script
 Adding a figure: one entry in :data:`SPECS`, a plotting (and data) function in
 :mod:`edwards.figures`, one test.
 
-Settings read from the scene: ``figures.n_resample`` (bootstrap resamples of every DEM
-band), ``fit.seed`` (their seed), ``figures.window_diameters`` and ``boundary_width``
-(fig. 2).
+Settings read from the scene, per figure its :attr:`FigureSpec.scene_keys`:
+``figures.n_resample`` (bootstrap resamples of every DEM band), ``fit.seed`` (their seed) and
+``stress_ratio`` (away from isotropy) for figs. 1 and 3-5, ``figures.window_diameters`` and
+``boundary_width`` for fig. 2. The rule of a figure passes exactly these
+(:func:`scene_settings`), so a change to any other scene key does not rerun it.
 """
 
 from __future__ import annotations
@@ -30,13 +32,18 @@ from . import figures, figures_aniso, stats
 #: loading (one per theory mode of the scene), ``dem_fits.json``, and the first packing.
 INPUT_KINDS = ("tables", "theories", "fits", "packing")
 
+#: The scene keys (dotted for nested blocks) read by the figures that draw DEM bands.
+RESAMPLED_KEYS = ("figures.n_resample", "fit.seed", "stress_ratio")
+
 
 @dataclass(frozen=True)
 class FigureSpec:
     """One figure. ``data(inputs, scene) -> (drawn, frame, provenance)``;
     ``plot(ax, drawn, inputs)``; ``inputs`` a tuple of :data:`INPUT_KINDS`;
     ``anisotropic_inputs``: kinds read only when the scene's configuration is anisotropic
-    (:func:`edwards.figures_aniso.config_anisotropic`; otherwise given empty)."""
+    (:func:`edwards.figures_aniso.config_anisotropic`; otherwise given empty);
+    ``scene_keys``: the scene keys ``data`` reads (dotted for nested blocks, e.g.
+    ``"figures.n_resample"``; :func:`scene_settings`)."""
 
     name: str
     inputs: tuple[str, ...]
@@ -46,6 +53,7 @@ class FigureSpec:
     caption: str
     height: float = figures.FIG_HEIGHT
     anisotropic_inputs: tuple[str, ...] = ()
+    scene_keys: tuple[str, ...] = RESAMPLED_KEYS
 
     def __post_init__(self):
         bad = [k for k in (*self.inputs, *self.anisotropic_inputs) if k not in INPUT_KINDS]
@@ -173,7 +181,8 @@ the cell. Grains are drawn as discs (rattlers white), each contact as a line bet
 (to the wall for a wall contact) whose width is proportional to its force. The shaded band,
 bounded by the dashed line, is the boundary layer (``boundary_width`` mean diameters along
 each wall) whose grains are discarded from the statistics; the thick black lines are the
-hard walls.""", height=figures.COLUMN_WIDTH),
+hard walls.""", height=figures.COLUMN_WIDTH,
+        scene_keys=("boundary_width", "figures.window_diameters")),
     FigureSpec(
         "fig3_shear_ratio", ("tables", "theories"), _fig3_data,
         lambda ax, d, inp: figures.plot_shear_ratio(ax, d),
@@ -216,6 +225,21 @@ on the Z = 4 curve.""", height=3.4, anisotropic_inputs=("theories",)),
 FIGURES = tuple(SPECS)
 
 
+def scene_settings(name: str, scene: Mapping) -> dict:
+    """The part of a validated scene mapping that figure ``name`` reads (its
+    :attr:`FigureSpec.scene_keys`), nested as in the scene; a key the scene lacks (e.g. an
+    unvalidated ``stress_ratio``) is left out. Raises KeyError naming a missing block."""
+    out: dict = {}
+    for dotted in SPECS[name].scene_keys:
+        *blocks, key = dotted.split(".")
+        src, dst = scene, out
+        for b in blocks:
+            src, dst = src[b], dst.setdefault(b, {})
+        if key in src:
+            dst[key] = src[key]
+    return out
+
+
 def load_inputs(paths: Mapping[str, str]) -> dict:
     """Read each input through its checked reader: ``tables`` -> (grains, contacts) frames
     (:func:`edwards.tables.read_tables`), ``theories`` (a list of paths) -> {mode:
@@ -244,16 +268,18 @@ def load_inputs(paths: Mapping[str, str]) -> dict:
 def render(name: str, paths: Mapping[str, str], scene_name: str, scene: Mapping,
            pdf, png, csv) -> pd.DataFrame:
     """Read the inputs of figure ``name``, draw it and write PDF, PNG (provenance in the
-    metadata) and CSV (the plotted frame) atomically; return the frame."""
+    metadata, with the scene settings the figure read: :func:`scene_settings`) and CSV (the
+    plotted frame) atomically; return the frame."""
     spec = SPECS[name]
     missing = [k for k in spec.inputs if k not in paths]
     if missing:
         raise ValueError(f"figure {name}: input(s) {missing} not given")
     inp = load_inputs({k: paths[k] for k in (*spec.inputs, *spec.anisotropic_inputs)
                        if k in paths})
-    drawn, frame, extra = spec.data(inp, scene)
+    drawn, frame, extra = spec.data(inp, scene_settings(name, scene))
     fig, ax = figures.new_figure(height=spec.height)
     spec.plot(ax, drawn, inp)
     figures.write_outputs(fig, frame, pdf, png, csv, title=spec.title,
-                          provenance=figures.provenance(scene_name, scene, **extra))
+                          provenance=figures.provenance(scene_name, scene_settings(name, scene),
+                                                        **extra))
     return frame

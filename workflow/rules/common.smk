@@ -2,6 +2,7 @@
 # and benchmark files of a scene (workflow_jobs.py), the speed-accuracy study's scenes.
 
 import copy
+import hashlib
 import math
 import os
 import sys
@@ -9,7 +10,7 @@ import sys
 from snakemake.utils import validate
 
 import edwards.tradeoff as _tradeoff
-from edwards.config import NAME_PATTERN, ConfigError, check_config, reuse_scene as _reuse
+from edwards.config import DEM_KEYS, NAME_PATTERN, ConfigError, check_config, reuse_scene as _reuse
 
 sys.path.insert(0, os.path.join(workflow.basedir, "workflow", "rules"))
 import workflow_jobs as _jobs  # noqa: E402  (rule names and benchmark paths of the jobs)
@@ -89,6 +90,45 @@ def all_targets(scene):
 TARGET_HOOKS = []
 
 
+# --- what each job reads: its params (the rerun-trigger policy, README "Rerunning after a
+# change"). Snakemake reruns a job when its params change, so every rule's params hold exactly
+# the settings its job reads, and the code it runs as a digest of the files' contents (the
+# workflow profile profiles/default turns off Snakemake's `code` trigger, which compares the
+# script's modification time with the outputs' and so re-plans every job of a results tree
+# copied into another clone).
+
+def code_digest(*files):
+    """sha256 (first 16 hex digits) of the contents of ``files`` (paths relative to the top of
+    the workflow, or absolute), in order: a param that changes exactly when that code does."""
+    h = hashlib.sha256()
+    for f in files:
+        with open(f if os.path.isabs(f) else os.path.join(workflow.basedir, f), "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()[:16]
+
+
+def dem_settings(scene):
+    """The scene keys a packing job reads: the DEM keys (edwards.config.DEM_KEYS), not its
+    seeds (each job is one seed), fits, theory, figures or report."""
+    sc = scene_cfg(scene)
+    return {k: sc[k] for k in DEM_KEYS if k in sc}
+
+
+def theory_settings(wildcards):
+    """The scene's `theory:` block as one theory job reads it: its own mode stands for
+    `modes` (the job checks only that its mode is listed; adding a mode re-plans no solve)."""
+    th = dict(scene_cfg(wildcards.scene)["theory"])
+    if wildcards.mode in th["modes"]:
+        th["modes"] = [wildcards.mode]
+    return th
+
+
+def listed_loadings(wildcards):
+    """The scene's loadings as one theory job reads them: only its own when listed."""
+    names = scene_cfg(wildcards.scene)["loadings"]
+    return [wildcards.loading] if wildcards.loading in names else list(names)
+
+
 def pack_mem_mb(scene):
     """Memory request of one packing job (MB)."""
     return 300 + scene["n_grains"] // 50
@@ -153,6 +193,14 @@ def _theory_mem(wildcards):
     # about ten float64 arrays of n_fabrics x n_loads plus the interpreter and numba
     th = scene_cfg(wildcards.scene)["theory"]
     return 600 + int(12 * 8 * th["n_fabrics"] * th["n_loads"] / 1e6)
+
+
+# --- used by report.smk ---
+
+def report_scene(scene):
+    """The scene as the report reads and records it: every key but the figures' settings
+    (`figures:`), which the report does not use (a change to them reruns the figures only)."""
+    return {k: v for k, v in scene_cfg(scene).items() if k != "figures"}
 
 
 # --- used by tradeoff.smk ---

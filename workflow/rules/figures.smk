@@ -8,10 +8,11 @@
 import edwards.figure_specs
 import edwards.figures
 import edwards.figures_aniso
-from edwards.provenance import source_file
 
-# the plotting code is an input of every figure rule: editing it reruns the figures only
-FIGURES_CODE = [source_file(m) for m in (edwards.figures, edwards.figures_aniso, edwards.figure_specs)]
+# the plotting code (by content, a param of every figure rule): editing it reruns the figures only
+FIGURES_CODE = code_digest("workflow/scripts/figure.py",
+                           *(m.__file__ for m in (edwards.figures, edwards.figures_aniso,
+                                                  edwards.figure_specs)))
 # where each input kind of a specification comes from (reuse resolved)
 FIGURE_INPUTS = {
     "tables": lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/ensemble.h5",
@@ -52,19 +53,14 @@ for _spec in edwards.figure_specs.SPECS.values():
             # kinds drawn only away from isotropy (figs. 4 and 5: the theory on Z = 4)
             **{k: (lambda w, _k=k: FIGURE_INPUTS[_k](w) if anisotropic_scene(w.scene) else [])
                for k in _spec.anisotropic_inputs},
-            code=FIGURES_CODE,
         output:
-            pdf=report(
-                f"results/{{scene}}/figures/{_spec.name}.pdf",
-                caption="../report/figure.rst",
-                category="Figures",
-                subcategory="PDF",
-            ),
+            pdf=f"results/{{scene}}/figures/{_spec.name}.pdf",
+            # one entry per figure in snakemake --report (the PNG; the PDF beside it on disk)
             png=report(
                 f"results/{{scene}}/figures/{_spec.name}.png",
                 caption="../report/figure.rst",
                 category="Figures",
-                subcategory="PNG",
+                labels={"figure": _spec.name},
             ),
             data=f"results/{{scene}}/figures/{_spec.name}.csv",
         log:
@@ -74,10 +70,10 @@ for _spec in edwards.figure_specs.SPECS.values():
         params:
             figure=_spec.name,
             caption=_spec.caption,
-            scene=lambda w: scene_cfg(w.scene),
+            # only the scene keys the figure reads (edwards.figure_specs.scene_settings)
+            scene=lambda w, _n=_spec.name: edwards.figure_specs.scene_settings(_n, scene_cfg(w.scene)),
+            code=FIGURES_CODE,
         threads: 1
-        conda:
-            "../../environment.yml"
         resources:
             mem_mb=lambda w, _i=_spec.inputs: figure_mem_mb(w, _i),
             runtime=lambda w, _i=_spec.inputs: figure_runtime_min(w, _i),

@@ -8,11 +8,12 @@ rule pack:
     benchmark:
         "benchmarks/{scene}/pack/seed{seed}.tsv"
     params:
-        scene=lambda w: scene_cfg(w.scene),
+        # only what the job reads (a change to fits, theory, figures or report re-plans no
+        # packing): the DEM keys, the integrator settings, the script's digest
+        scene=lambda w: dem_settings(w.scene),
         dem=config["dem"],
+        code=code_digest("workflow/scripts/pack.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         # measured on the paper scene (17,000 grains, p = 1e-4): max RSS 180-310 MB, 32-60 s
         # to blocked on a free core (81-197 s wall on a shared one), then ~1 s for the

@@ -6,12 +6,14 @@ import edwards.claims
 import edwards.report
 import edwards.report_md
 import edwards.report_aniso
-from edwards.provenance import source_file
+import edwards.report_html
 
 
-# editing the report code (or the claims and verdicts) reruns the report only
-REPORT_CODE = [source_file(m) for m in (edwards.report, edwards.report_md, edwards.report_aniso,
-                                         edwards.claims)]
+# editing the report code (or the claims and verdicts) reruns the report only (by content, a param)
+REPORT_CODE = code_digest("workflow/scripts/report.py",
+                          *(m.__file__ for m in (edwards.report, edwards.report_md,
+                                                 edwards.report_aniso, edwards.report_html,
+                                                 edwards.claims)))
 
 
 rule report:
@@ -23,33 +25,35 @@ rule report:
         # every upstream job, in the folder of the scene that runs it (reuse resolved); the
         # timing table reads exactly these files
         benchmarks=lambda w: scene_benchmarks(w.scene),
-        code=REPORT_CODE,
     output:
-        md=report(
-            "results/{scene}/report/report.md",
+        md="results/{scene}/report/report.md",
+        # report.md as a page: the summary and the claims table shown inside snakemake --report
+        html=report(
+            "results/{scene}/report/summary.html",
             caption="../report/report_md.rst",
             category="Report",
+            labels={"what": "summary and claims"},
         ),
         json=report(
             "results/{scene}/report/fit_parameters.json",
             caption="../report/fit_parameters.rst",
             category="Report",
+            labels={"what": "fit parameters (JSON)"},
         ),
     log:
         "logs/{scene}/report/report.log",
     benchmark:
         "benchmarks/{scene}/report/report.tsv"
     params:
-        scene=lambda w: scene_cfg(w.scene),
+        scene=lambda w: report_scene(w.scene),
         loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
         report=lambda w: scene_cfg(w.scene)["report"],
         # quoted when the sensitivity study of the scene has run; not an input (the report
         # builds without it)
         sensitivity_md=lambda w: f"results/{w.scene}/sensitivity/sensitivity.md",
         figure_loading=lambda w: edwards.figures.theory_loading(scene_cfg(w.scene)["loadings"]),
+        code=REPORT_CODE,
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=600,
         runtime=3,
@@ -58,5 +62,6 @@ rule report:
 
 
 TARGET_HOOKS.append(
-    lambda scene: [f"results/{scene}/report/report.md", f"results/{scene}/report/fit_parameters.json"]
+    lambda scene: [f"results/{scene}/report/{name}"
+                   for name in ("report.md", "summary.html", "fit_parameters.json")]
 )

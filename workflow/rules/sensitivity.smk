@@ -47,8 +47,6 @@ rule sensitivity_solve:
         min_fabrics=SENS_CFG["min_fabrics"],
         n_bootstrap=SENS_CFG["n_bootstrap"],
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=_theory_mem,
         # one theory solve, plus the bootstrap replicates of a fabric that uses all its grains
@@ -75,8 +73,6 @@ rule sensitivity_table:
     params:
         min_fabrics=SENS_CFG["min_fabrics"],
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         # one ensemble table (~120 k grains, ~470 k contact rows) and the solve files
         mem_mb=lambda w: 800 + _n_rows(w.scene) // 200,
@@ -101,8 +97,6 @@ rule sensitivity_figure:
     params:
         scene=lambda w: scene_cfg(w.scene),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=600,
         runtime=3,

@@ -13,9 +13,8 @@ rule grains:
         "benchmarks/{scene}/grains/seed{seed}.tsv"
     params:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
+        code=code_digest("workflow/scripts/grains.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=lambda w: 400 + scene_cfg(w.scene)["n_grains"] // 50,
         runtime=lambda w: 2 + scene_cfg(w.scene)["n_grains"] // 50000,
@@ -33,9 +32,9 @@ rule merge:
         "logs/{scene}/merge/ensemble.log",
     benchmark:
         "benchmarks/{scene}/merge/ensemble.tsv"
+    params:
+        code=code_digest("workflow/scripts/merge.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=lambda w: 400 + _n_rows(w.scene) // 500,
         runtime=lambda w: 2 + _n_rows(w.scene) // 200000,
@@ -54,9 +53,8 @@ rule dem_fits:
         "benchmarks/{scene}/dem_fits/dem_fits.tsv"
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
+        code=code_digest("workflow/scripts/dem_fits.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=lambda w: 600 + _n_rows(w.scene) // 500,
         # measured ~55 ms per bootstrap replicate at 10^5 grains on one idle core (MLE and

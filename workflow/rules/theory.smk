@@ -16,12 +16,11 @@ rule theory:
     wildcard_constraints:
         mode="|".join(edwards.transport.MODES),
     params:
-        theory=lambda w: scene_cfg(w.scene)["theory"],
+        theory=theory_settings,
         loading=lambda w: config["loadings"][w.loading],
-        scene_loadings=lambda w: scene_cfg(w.scene)["loadings"],
+        scene_loadings=listed_loadings,
+        code=code_digest("workflow/scripts/theory.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=_theory_mem,
         runtime=_theory_runtime,

@@ -28,8 +28,6 @@ rule tradeoff_table:
         base=TRADEOFF_CFG["base"],
         loading=TRADEOFF_LOADING,
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         # one ensemble table at a time (~130 k grains, ~400 k contact rows) plus the theory files
         mem_mb=lambda w: 800 + max(scene_cfg(r["scene"])["n_grains"]
@@ -55,8 +53,6 @@ rule tradeoff_figure:
         base=TRADEOFF_CFG["base"],
         base_scene=lambda w: scene_cfg(TRADEOFF_CFG["base"]),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=600,
         runtime=3,

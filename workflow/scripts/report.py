@@ -1,12 +1,13 @@
 """Rule `report`: DEM fits + theory files + ensemble tables + packings + benchmarks ->
-report.md, fit_parameters.json (edwards.report, edwards.claims)."""
+report.md, its HTML page summary.html, fit_parameters.json (edwards.report, edwards.claims,
+edwards.report_html)."""
 
 import logging
 from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, report, report_aniso
+from edwards import atomic, report, report_aniso, report_html
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
 from edwards.results_io import read_dem_fits
@@ -54,7 +55,10 @@ try:
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
         anisotropy_inputs=aniso_inputs)
     report.write_json(fp, snakemake.output.json)
-    atomic.write_text(snakemake.output.md, report.render_markdown(fp))
+    md = report.render_markdown(fp)
+    atomic.write_text(snakemake.output.md, md)
+    atomic.write_text(snakemake.output.html,
+                      report_html.markdown_page(md, f"Fit parameters: scene {scene}"))
     for pk in fp["dem"]["packings"]:
         for w in pk["crystal_warnings"]:
             log.warning("packing seed %s looks crystallised: %s", pk["seed"], w)

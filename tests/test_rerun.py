@@ -1,0 +1,100 @@
+"""Rerun only what a setting touches: on a built smoke scene, a change to one key of each group
+(by a `--configfile` overlay) plans exactly the jobs that read it, the example overlay of the
+README plans what it says, and a results tree copied into another checkout plans nothing."""
+
+from __future__ import annotations
+
+import os
+import shutil
+
+import pytest
+import yaml
+
+from conftest import ROOT, copy_workflow, run_snakemake
+from edwards.figure_specs import FIGURES
+from test_rule_figures import build_smoke
+from test_workflow_dag import job_counts, n_theory
+
+pytestmark = pytest.mark.slow
+
+FIGS = {n: 1 for n in FIGURES}
+#: figures drawing DEM bands (figures.n_resample, fit.seed), and the one drawing a packing
+BANDS = {n: 1 for n in FIGURES if n != "fig2_force_network"}
+THEORY_FIGS = {"fig1_force_distribution": 1, "fig3_shear_ratio": 1}   # the theory drawn
+FITS_FIGS = {"fig4_shear_ratio_by_Z": 1, "fig5_hydrostatic_load_by_Z": 1}
+TABLES = {"grains": 2, "merge": 1, "dem_fits": 1}
+
+#: group -> (overlay onto config/config.yaml, the jobs a dry run must plan)
+GROUPS = {
+    "DEM key": ({"scenes": {"smoke": {"pressure_tolerance": 2.0e-6}}},
+                {"pack": 2, **TABLES, "theory": n_theory("smoke"), **FIGS, "report": 1}),
+    "DEM integrator": ({"dem": {"dt_max": 0.4}},
+                       {"pack": 2, **TABLES, "theory": n_theory("smoke"), **FIGS, "report": 1}),
+    "boundary": ({"scenes": {"smoke": {"boundary_width": 3.5}}},
+                 {**TABLES, "theory": n_theory("smoke"), **FIGS, "report": 1}),
+    "fit.n_bootstrap": ({"scenes": {"smoke": {"fit": {"n_bootstrap": 100}}}},
+                        {"dem_fits": 1, **FITS_FIGS, "report": 1}),
+    "fit.seed": ({"scenes": {"smoke": {"fit": {"seed": 7}}}},
+                 {"dem_fits": 1, **BANDS, "report": 1}),
+    "theory": ({"scenes": {"smoke": {"theory": {"n_loads": 12}}}},
+               {"theory": n_theory("smoke"), **THEORY_FIGS, "report": 1}),
+    # a loading the figures do not draw (they draw `isotropic`): its solves and the report
+    "loading": ({"loadings": {"compressed_x": {"ratio": 1.4}}},
+                {"theory": n_theory("smoke", ["compressed_x"]), "report": 1}),
+    "figures.n_resample": ({"scenes": {"smoke": {"figures": {"n_resample": 50}}}}, BANDS),
+    "figures.window_diameters": ({"scenes": {"smoke": {"figures": {"window_diameters": 20}}}},
+                                 {"fig2_force_network": 1}),
+    "report": ({"scenes": {"smoke": {"report": {"tolerance": 0.2}}}}, {"report": 1}),
+}
+
+
+@pytest.fixture(scope="module")
+def built(smoke_workflow):
+    build_smoke(smoke_workflow)
+    return smoke_workflow
+
+
+def overlay_plan(wf, overlay: dict | str) -> dict[str, int]:
+    """Jobs of a dry run of rule all on the smoke scene with ``overlay`` (a mapping written to
+    a file, or the path of one) given by `--configfile`."""
+    if isinstance(overlay, dict):
+        path = wf / "overlay_test.yaml"
+        path.write_text(yaml.safe_dump(overlay))
+        overlay = path.name
+    proc = run_snakemake(wf, "-n", "--configfile", str(overlay), "--config", "scene=smoke")
+    return job_counts(proc.stdout + proc.stderr)
+
+
+@pytest.mark.parametrize("group", GROUPS)
+def test_a_change_to_one_key_plans_exactly_the_jobs_that_read_it(built, group):
+    overlay, want = GROUPS[group]
+    assert overlay_plan(built, overlay) == {**want, "all": 1}
+
+
+def test_the_example_overlay_plans_the_fits_and_what_reads_them(built):
+    """config/overlay.example.yaml (README, "Rerunning after a change") sets the smoke scene's
+    fit.n_bootstrap and report.tolerance: the fits, figs. 4-5 and the report, nothing else."""
+    example = yaml.safe_load((ROOT / "config" / "overlay.example.yaml").read_text())
+    assert example["scene"] == "smoke" and set(example["scenes"]["smoke"]) == {"fit", "report"}
+    assert overlay_plan(built, "config/overlay.example.yaml") == {
+        "dem_fits": 1, **FITS_FIGS, "report": 1, "all": 1}
+
+
+def test_a_results_tree_copied_into_another_checkout_plans_nothing(built, tmp_path):
+    """Every source and script file of the new checkout is newer than the copied outputs (as
+    in a fresh clone); results/, logs/, benchmarks/ and .snakemake/metadata copied with their
+    times (shutil.copytree keeps them, as `cp -a` and `rsync -a` do)."""
+    other = copy_workflow(tmp_path / "other")
+    for d in ("results", "logs", "benchmarks", ".snakemake/metadata"):
+        shutil.copytree(built / d, other / d)
+    now = max(p.stat().st_mtime for p in (other / "results").rglob("*") if p.is_file()) + 60
+    for p in [*other.rglob("*.smk"), *other.rglob("*.py"), other / "Snakefile"]:
+        os.utime(p, (now, now))
+    proc = run_snakemake(other, "-n", "--config", "scene=smoke")
+    assert job_counts(proc.stdout + proc.stderr) == {}, proc.stdout[-3000:]
+    # and an edit to a script is still seen, by content: its rule's jobs and what reads them
+    script = other / "workflow/scripts/grains.py"
+    script.write_text(script.read_text() + "\n# an edit\n")
+    proc = run_snakemake(other, "-n", "--config", "scene=smoke")
+    assert job_counts(proc.stdout + proc.stderr) == {
+        **TABLES, "theory": n_theory("smoke"), **FIGS, "report": 1, "all": 1}
