@@ -18,6 +18,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
 - :mod:`edwards.claims`        the paper's claims, each judged once: verdict rule and summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
+- :mod:`edwards.results`       one scene's results by name: :func:`open_results` (tables, fits,
+                               claims, figure data, theory densities with coordinates).
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figures_aniso` the figures away from isotropy (P_x and P_y, theory by Z).
 - :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
@@ -30,11 +32,21 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
+- :mod:`edwards.progress`      progress lines of long jobs: elapsed time, the stopping rule.
 """
 
 __version__ = "0.2.0"
 
+
+def open_results(path):
+    """The results of one scene, e.g. ``edwards.open_results("results/paper")``
+    (:func:`edwards.results.open_results`)."""
+    from .results import open_results as _open
+
+    return _open(path)
+
+
 MODULES = ("config", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
-           "stats", "transport", "sensitivity", "claims", "results_io", "figures",
+           "stats", "transport", "sensitivity", "claims", "results_io", "results", "figures",
            "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "report_html", "tradeoff",
-           "tradeoff_figure", "distances", "atomic", "provenance")
+           "tradeoff_figure", "distances", "atomic", "provenance", "progress")

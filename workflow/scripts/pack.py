@@ -4,6 +4,7 @@ import json
 import logging
 
 from edwards import dem, order, provenance
+from edwards.progress import with_elapsed
 from edwards.packing_io import write_packing
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO,
@@ -26,7 +27,8 @@ try:
                       scene["pressure"], seed, force_tolerance=scene["force_tolerance"],
                       pressure_tolerance=scene["pressure_tolerance"],
                       dt_max=dem_cfg["dt_max"], max_steps=dem_cfg["max_steps"],
-                      stress_ratio=scene.get("stress_ratio", 1.0), progress=log.info)
+                      stress_ratio=scene.get("stress_ratio", 1.0),
+                      progress=with_elapsed(log.info))
 except Exception:
     log.exception("packing failed; no output written")
     raise

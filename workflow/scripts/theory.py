@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from edwards import transport
+from edwards.progress import with_elapsed
 
 
 def fabric(th, ensemble, log):
@@ -74,7 +75,9 @@ def main(smk):
                               seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
                               tolerance_l1=float(th["tolerance_l1"]),
                               tolerance_params=float(th["tolerance_params"]), loading=loading,
-                              fabric_source=source, log=log.info)
+                              fabric_source=source,
+                              log=with_elapsed(log.info, max_iterations=int(th["max_iterations"]),
+                                               tolerance_l1=float(th["tolerance_l1"])))
     except ValueError as exc:
         if ratio_source["ratio_source"] == "config":
             raise

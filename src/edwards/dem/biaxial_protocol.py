@@ -69,9 +69,9 @@ def relax_rect(run, p: float, ratio: float, ftol: float, ptol: float) -> None:
                 f"cannot sustain this stress ratio, use one closer to 1")
         now = time.perf_counter()
         if now - run.last_said >= run.progress_seconds:
-            run.say(f"stage {stage} step {run.steps} sigma_xx = {sxx:.6e} sigma_yy = "
-                    f"{syy:.6e} hx/hy = {aspect:.5f} max|F|/<f> = "
-                    f"{ratio_now:.3e} dt = {run.state.dt:.3f}")
+            run.say(f"stage {stage} step {run.steps} (budget {run.max_steps}) sigma_xx = "
+                    f"{sxx:.6e} sigma_yy = {syy:.6e} hx/hy = {aspect:.5f} max|F|/<f> = "
+                    f"{ratio_now:.3e} (stage stops at {ftol:g}) dt = {run.state.dt:.3f}")
             run.last_said = now
         if out.status == CONVERGED:
             return

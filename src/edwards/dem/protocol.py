@@ -143,8 +143,9 @@ def _relax(run: _Run, p: float, ftol: float, ptol: float) -> None:
         _raise_on_failure(run, out.status, stage)
         now = time.perf_counter()
         if now - run.last_said >= run.progress_seconds:
-            run.say(f"stage {stage} step {run.steps} P = {P:.6e} "
-                    f"max|F|/<f> = {ratio:.3e} dt = {run.state.dt:.3f}")
+            run.say(f"stage {stage} step {run.steps} (budget {run.max_steps}) P = {P:.6e} "
+                    f"max|F|/<f> = {ratio:.3e} (stage stops at {ftol:g}) "
+                    f"dt = {run.state.dt:.3f}")
             run.last_said = now
         if out.status == CONVERGED:
             return
