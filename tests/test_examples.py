@@ -31,10 +31,12 @@ def test_the_example_reads_the_smoke_results(smoke_workflow):
     fits = json.loads((wf / "results/smoke/tables/dem_fits.json").read_text())
     assert f"scene smoke: 2 packings, {fits['n_interior_grains']} interior grains" in out
     for z in ("3", "4", "5"):
-        line = re.search(rf"^  Z = {z} \(n = +(\d+)\)  ([\d.]+) .*?   ([\d.]+) \[", out, re.M)
+        line = re.search(rf"^  Z = {z} \(n = +(\d+)\)  ([\d.]+) \[[\d., ]+\]   ([\d.]+) +"
+                         rf"([\d.]+) \[", out, re.M)
         assert int(line.group(1)) == fits["sigma"][z]["n"]
         assert float(line.group(2)) == pytest.approx(fits["sigma"][z]["value"], abs=5e-5)
         assert float(line.group(3)) == pytest.approx(1 / int(z), abs=5e-5)
+        assert float(line.group(4)) == pytest.approx(fits["beta"][z]["value"], abs=5e-4)
     with h5py.File(wf / "results/smoke/theory/isotropic_separable.h5") as h5:
         edges = h5["grids/t_edges"][()]
         beta = h5["fits"].attrs["beta_lsq_log"]

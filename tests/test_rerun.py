@@ -96,5 +96,5 @@ def test_a_results_tree_copied_into_another_checkout_plans_nothing(built, tmp_pa
     script = other / "workflow/scripts/grains.py"
     script.write_text(script.read_text() + "\n# an edit\n")
     proc = run_snakemake(other, "-n", "--config", "scene=smoke")
-    assert job_counts(proc.stdout + proc.stderr) == {
-        **TABLES, "theory": n_theory("smoke"), **FIGS, "report": 1, "all": 1}
+    assert job_counts(proc.stdout + proc.stderr) == {        # fig. 2 draws the packing only
+        **TABLES, "theory": n_theory("smoke"), **BANDS, "report": 1, "all": 1}
