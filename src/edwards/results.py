@@ -134,12 +134,13 @@ class Results:
     @property
     def theories(self) -> list[tuple[str, str]]:
         """(loading, mode) of every theory file of the scene, sorted."""
-        from .transport import MODES
+        from .transport import modes
 
         out = []
         for p in sorted((self.root / "theory").glob("*.h5")):
             # the file is <loading>_<mode>.h5 and modes contain "_": the longest mode that fits
-            mode = max((m for m in MODES if p.stem.endswith("_" + m)), key=len, default=None)
+            mode = max((m for m in modes.names() if p.stem.endswith("_" + m)), key=len,
+                       default=None)
             if mode is not None:
                 out.append((p.stem[: -len(mode) - 1], mode))
         return out

@@ -9,9 +9,9 @@ rule pack:
         "benchmarks/{scene}/pack/seed{seed}.tsv"
     params:
         # only what the job reads (a change to fits, theory, figures or report re-plans no
-        # packing): the DEM keys, the integrator settings, the script's digest
-        scene=lambda w: dem_settings(w.scene),
-        dem=config["dem"],
+        # packing): the DEM's parameters as one mapping (edwards.scene.Scene.dem: the scene's
+        # DEM keys and the shared dem: block, edwards.config.DEM_PARAMETERS), the script's digest
+        dem=lambda w: SCENES[w.scene].dem,
         code=code_digest("workflow/scripts/pack.py"),
     threads: 1
     resources:
