@@ -120,11 +120,14 @@ def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     ins = figures.plot_force_distribution(ax, figures.force_curves(g, c, both, n_resample=10,
                                                                    seed=0))
     assert ax.get_yscale() == "log" and ins.get_yscale() == "log"
-    styles = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
+    styles = {ln.get_label().split(",\n")[0]: ln.get_linestyle() for ln in ax.get_lines()}
     # the paper's theory (separable, eq. 4) dashed, the full fixed point dotted
     assert styles["DEM"] == "-"
     assert styles["theory (the paper's approximation, eq. 4)"] == "--"
     assert styles["theory (full fixed point, eqs. 2-3)"] == ":"
+    # the two modes are the same theory here: the dotted curve says it hides under the dashed
+    labels = [ln.get_label() for ln in ax.get_lines()]
+    assert "theory (full fixed point, eqs. 2-3),\n  coincides with the dashed curve" in labels
     assert "P_f" in ax.get_ylabel() and "P_x" in ins.get_ylabel()
     prov = figures.provenance("unit", {"n_grains": 1})
     figures.write_outputs(fig, figures.force_curves(g, c, both, n_resample=10, seed=0),
@@ -248,3 +251,94 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
         spec = figure_specs.SPECS[name]
         drawn = spec.data(inp, scene)[0]
         spec.plot(ax, drawn, inp)
+
+
+# ----------------------------------------------------------------------------- legibility
+def _drawn(ax):
+    """Data coordinates (n, 2) of every vertex of the lines and bands of ``ax`` with y > 0
+    on a log axis (what is plotted), limits not applied."""
+    pts = [np.column_stack([ln.get_xdata(), ln.get_ydata()]).astype(float)
+           for ln in ax.get_lines()]
+    pts += [np.asarray(p.vertices, float) for c in ax.collections for p in c.get_paths()]
+    p = np.concatenate([q for q in pts if len(q)])
+    return p[p[:, 1] > 0] if ax.get_yscale() == "log" else p
+
+
+def _overlap(a, b) -> bool:
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def _tick_label_boxes(ax):
+    boxes = []
+    for lab in [*ax.get_xticklabels(), *ax.get_yticklabels()]:
+        if lab.get_visible() and lab.get_text():
+            boxes.append(lab.get_window_extent())
+    return boxes
+
+
+def _fig1(theories):
+    g, c = synthetic_tables(n_seeds=2)
+    fig, ax = figures.new_figure()
+    df = figures.force_curves(g, c, theories, n_resample=10, seed=0)
+    ins = figures.plot_force_distribution(ax, df)
+    fig.draw_without_rendering()
+    return fig, ax, ins, df
+
+
+def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
+    th = fake_theory()                         # P_f = exp(-f) on [0, 10]: down to 5e-5
+    fig, ax, ins, df = _fig1({"separable": th})
+    for a in (ax, ins):                        # no plotted point cut by an axis
+        p = _drawn(a)
+        (x0, x1), (y0, y1) = a.get_xlim(), a.get_ylim()
+        assert p[:, 0].min() >= x0 and p[:, 0].max() <= x1
+        assert p[:, 1].min() >= y0 and p[:, 1].max() <= y1
+    assert ax.get_xlim()[1] >= 10 and ax.get_ylim()[0] < np.exp(-9.95)
+    pts = figures.drawn_points(ax)
+    legend = ax.get_legend().get_window_extent()
+    assert figures.covers(legend, pts) == 0
+    assert legend.y0 >= ax.get_window_extent().y1 - 1            # above the axes
+    assert figures.covers(ins.get_tightbbox(), pts) == 0         # inset with its labels
+    boxes = _tick_label_boxes(ins)                               # inset labels apart
+    assert len(boxes) >= 4
+    assert not any(_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
+
+
+def test_a_theory_curve_is_visible_or_said_to_coincide():
+    th = fake_theory()
+    other = SimpleNamespace(**{**vars(th), "P_f": np.exp(-1.3 * figures.centers(th.f_edges)),
+                               "P_s": th.P_s * 0.6})
+    _, ax, _, _ = _fig1({"separable": th, "full": other})
+    labels = [ln.get_label() for ln in ax.get_lines() if ln.get_label().startswith("theory")]
+    assert len(labels) == 2 and not any("coincides" in lab for lab in labels)
+    colours = {ln.get_label(): ln.get_color() for ln in ax.get_lines()}
+    assert len({colours[lab] for lab in labels}) == 2           # and told apart by colour
+    g, _ = synthetic_tables(n_seeds=2)
+    for theories, said in (({"separable": th, "full": th}, True),
+                           ({"separable": th, "full": other}, False)):
+        fig, ax = figures.new_figure()
+        figures.plot_shear_ratio(ax, figures.shear_curves(g, theories, n_resample=10, seed=0))
+        said_now = any("coincides with the dashed curve" in ln.get_label()
+                       for ln in ax.get_lines())
+        assert said_now is said
+
+
+def test_fig3_ticks_apart_and_legend_above():
+    g, _ = synthetic_tables(n_seeds=2)
+    fig, ax = figures.new_figure()
+    figures.plot_shear_ratio(ax, figures.shear_curves(g, {"separable": fake_theory()},
+                                                      n_resample=10, seed=0))
+    fig.draw_without_rendering()
+    boxes = [lab.get_window_extent() for lab in ax.get_xticklabels() if lab.get_text()]
+    assert len(boxes) >= 3 and not any(_overlap(a, b) for a, b in zip(boxes, boxes[1:]))
+    legend = ax.get_legend().get_window_extent()
+    assert figures.covers(legend, figures.drawn_points(ax)) == 0
+    assert legend.y0 >= ax.get_window_extent().y1 - 1
+
+
+def test_fig2_has_units_on_both_axes_and_its_legend_off_the_network():
+    fig, ax = figures.new_figure(height=figures.COLUMN_WIDTH)
+    figures.plot_force_network(ax, figures.network_window(make_packing(20), 4.0, 30.0))
+    fig.draw_without_rendering()
+    assert "units of" in ax.get_xlabel() and "units of" in ax.get_ylabel()
+    assert ax.get_legend().get_window_extent().y0 >= ax.get_window_extent().y1 - 1

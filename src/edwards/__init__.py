@@ -38,7 +38,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.progress`      progress lines of long jobs: elapsed time, the stopping rule.
 """
 
-__version__ = "0.2.0"
+from .provenance import __version__  # noqa: E402,F401  (one home: edwards.provenance)
 
 
 def open_results(path):

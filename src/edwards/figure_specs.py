@@ -169,9 +169,10 @@ bootstrap standard error per bin). Theory, the numerical solution of the transpo
 for the isotropic loading (or the scene's first loading) with the packings' Z = 4 fabric:
 dashed, the paper's theory (the separable approximation, eq. 4); dotted, the full fixed point
 of eqs. (2)-(3); dash-dotted, eq. (4) with the geometric closure (where the scene solves
-it). Away from isotropy (loading ratio or stress ratio not 1) the inset shows
+it). The axes show every plotted point (the theory to its largest force); a theory curve
+hidden under another says so in the legend. Away from isotropy (loading ratio or stress ratio not 1) the inset shows
 :math:`P_x(f_x)` and :math:`P_y(f_y)`, both against the mean contact force
-:math:`\langle f\rangle`, so the loading's anisotropy shows as two widths."""),
+:math:`\langle f\rangle`, so the loading's anisotropy shows as two widths.""", height=3.0),
     FigureSpec(
         "fig2_force_network", ("packing",), _fig2_data,
         lambda ax, d, inp: figures.plot_force_network(ax, d),
@@ -191,7 +192,8 @@ hard walls.""", height=figures.COLUMN_WIDTH,
         r"""**Fig. 3** (paper's Fig. 3). Distribution :math:`P_s(s)` of :math:`s = (w_x - w_y)/t`,
 the shear borne by single grains. Solid: DEM (interior non-rattler grains, all Z; band = one
 bootstrap standard error). Theory (transport equation, isotropic loading): dashed, the
-paper's separable approximation (eq. 4); dotted, the full fixed point (eqs. 2-3). The paper
+paper's separable approximation (eq. 4); dotted, the full fixed point (eqs. 2-3); where the
+two coincide the legend says so. The paper
 fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
 :math:`\sigma = 1/4`; this run's fitted values are in ``report.md``. Away from isotropy the
 theory is that of the scene's loading, P_s is off-centre and a thin grey line marks

@@ -311,9 +311,11 @@ def _theory_line(ax, c: pd.DataFrame, color, label, log: bool = False):
 
 
 def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
-                  labels: bool = True):
+                  labels: bool = True) -> list:
     """Every ``theory <mode>`` curve of ``panel``, styled and labelled by the mode registry
-    (:mod:`edwards.transport.modes`: ``linestyle``, ``label``)."""
+    (:mod:`edwards.transport.modes`: ``linestyle``, ``label``); ``color`` one colour for all,
+    or a callable mode -> colour. Returns the drawn lines (for :func:`_say_coinciding`)."""
+    lines = []
     for curve in df.loc[df["panel"] == panel, "curve"].unique():
         if not curve.startswith("theory "):
             continue
@@ -324,8 +326,154 @@ def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
         x, y = c["x"].to_numpy(), c["y"].to_numpy() + c["offset"].to_numpy()
         if log:
             x, y = x[y > 0], y[y > 0]
-        ax.plot(x, y, color=color, label=label if labels else None, linestyle=ls,
-                linewidth=THEORY_STYLE["linewidth"])
+        (line,) = ax.plot(x, y, color=color(mode) if callable(color) else color,
+                          label=label if labels else None, linestyle=ls,
+                          linewidth=THEORY_STYLE["linewidth"])
+        lines.append(line)
+    return lines
+
+
+def mode_color(mode: str):
+    """The colour of a theory mode's curves in figs. 1 and 3: one per registered mode, after
+    the DEM's (the paper's mode first, then registry order), so curves that overlap stay
+    distinguishable."""
+    names = list(_modes.MODES)
+    first = _modes.headline(names)
+    names = [first] + [m for m in names if m != first]
+    pal = colors(len(names) + 1)
+    return pal[1 + names.index(mode)] if mode in names else pal[1]
+
+
+def drawn_points(ax) -> np.ndarray:
+    """(n, 2) display coordinates of every vertex of the lines and bands of ``ax`` inside its
+    limits (what an inset or a legend must not cover)."""
+    pts = []
+    x0, x1 = sorted(ax.get_xlim())
+    y0, y1 = sorted(ax.get_ylim())
+    for line in ax.get_lines():
+        pts.append(np.column_stack([line.get_xdata(), line.get_ydata()]).astype(float))
+    for coll in ax.collections:
+        for path in coll.get_paths():
+            pts.append(np.asarray(path.vertices, float))
+    if not pts:
+        return np.empty((0, 2))
+    p = np.concatenate(pts)
+    p = p[(p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0) & (p[:, 1] <= y1)]
+    if ax.get_yscale() == "log":
+        p = p[p[:, 1] > 0]
+    # densify the lines between vertices (a segment may cross a box between two vertices)
+    return ax.transData.transform(p)
+
+
+def covers(bbox, points: np.ndarray) -> int:
+    """How many of ``points`` (display coordinates) lie inside ``bbox``."""
+    if not len(points):
+        return 0
+    inside = ((points[:, 0] >= bbox.x0) & (points[:, 0] <= bbox.x1)
+              & (points[:, 1] >= bbox.y0) & (points[:, 1] <= bbox.y1))
+    return int(inside.sum())
+
+
+#: Candidate places of fig. 1's inset (axes fractions x0, y0, width, height), tried in order:
+#: the upper right (as in the paper) at three sizes, then the lower left (empty when P_f
+#: falls steeply) with room for its labels inside the axes.
+INSET_PLACES = tuple([round(0.97 - w, 2), round(0.97 - w, 2), w, w] for w in (0.42, 0.36, 0.30)) + tuple(
+    [0.17, 0.19, w, w] for w in (0.40, 0.34, 0.28))
+
+
+def add_inset(ax, draw, places=INSET_PLACES):
+    """An inset of ``ax`` drawn by ``draw(inset)``, at the first of ``places`` where it, with
+    its tick and axis labels, covers none of the main graph's drawn points (else where it
+    covers the fewest); returns it. Call after the main graph's limits are set."""
+    fig = ax.figure
+    best = None
+    for k, place in enumerate(places):
+        ins = ax.inset_axes(place)
+        draw(ins)
+        fig.draw_without_rendering()                 # layout, so the boxes are final
+        n = covers(ins.get_tightbbox(), drawn_points(ax))
+        if n == 0:
+            return ins
+        if best is None or n < best[0]:
+            best = (n, k)
+        ins.remove()
+    ins = ax.inset_axes(places[best[1]])
+    draw(ins)
+    return ins
+
+
+#: Two curves closer than this fraction of the axis span everywhere (in decades on a log
+#: axis) cannot be told apart at the figures' line widths (about 1.5 pt on a 2-inch axis).
+COINCIDE_FRACTION = 0.01
+
+_LINESTYLE_NAMES = {"--": "dashed", ":": "dotted", "-.": "dash-dotted", "-": "solid"}
+
+
+def coinciding(ax, a, b) -> bool:
+    """Whether lines ``a`` and ``b`` of ``ax`` (limits set) are within
+    :data:`COINCIDE_FRACTION` of the y span of each other wherever both are drawn (y in
+    decades on a log axis)."""
+    xa, ya = np.asarray(a.get_xdata(), float), np.asarray(a.get_ydata(), float)
+    xb, yb = np.asarray(b.get_xdata(), float), np.asarray(b.get_ydata(), float)
+    lo, hi = max(xa.min(), xb.min()), min(xa.max(), xb.max())
+    x0, x1 = ax.get_xlim()
+    lo, hi = max(lo, x0), min(hi, x1)
+    if lo >= hi:
+        return False
+    grid = np.linspace(lo, hi, 400)
+    y0, y1 = ax.get_ylim()
+    if ax.get_yscale() == "log":
+        fa, fb = (np.interp(grid, x, np.log10(y)) for x, y in ((xa, ya), (xb, yb)))
+        span = np.log10(y1) - np.log10(y0)
+    else:
+        fa, fb = np.interp(grid, xa, ya), np.interp(grid, xb, yb)
+        span = y1 - y0
+    return bool(np.max(np.abs(fa - fb)) <= COINCIDE_FRACTION * span)
+
+
+def _say_coinciding(ax, lines) -> None:
+    """Append to the label of each theory line that coincides with an earlier one (drawn
+    under it) which curve it hides: every drawn curve is visible or said to coincide."""
+    for k, line in enumerate(lines):
+        for earlier in lines[:k]:
+            if coinciding(ax, earlier, line):
+                style = _LINESTYLE_NAMES.get(earlier.get_linestyle(), "other")
+                line.set_label(f"{line.get_label()},\n  coincides with the {style} curve")
+                break
+
+
+def log_ylim(ax, floor_pad: float = 0.3) -> tuple[float, float]:
+    """Log-axis limits covering every line and band of ``ax`` inside its x limits: the
+    bottom ``floor_pad`` decades below the decade under the smallest drawn value (so the
+    lowest labelled decade is off the corner), the top 0.3 decades above the largest (at
+    least 2). Sets and returns them."""
+    x0, x1 = ax.get_xlim()
+    vals = []
+    for line in ax.get_lines():
+        x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+        vals.append(y[(x >= x0) & (x <= x1) & (y > 0)])
+    for coll in ax.collections:                     # fill_between bands
+        for path in coll.get_paths():
+            v = path.vertices
+            vals.append(v[(v[:, 0] >= x0) & (v[:, 0] <= x1) & (v[:, 1] > 0), 1])
+    v = np.concatenate([a for a in vals if a.size]) if any(a.size for a in vals) else np.ones(1)
+    bottom = 10.0 ** (np.floor(np.log10(v.min())) - floor_pad)
+    top = max(2.0, 10.0 ** (np.log10(v.max()) + 0.3))
+    ax.set_ylim(bottom, top)
+    return bottom, top
+
+
+def x_extent(df: pd.DataFrame, panels, minimum: float = 5.0) -> float:
+    """The x limit that shows every positive point of ``panels``: the largest such x rounded
+    up to an integer, at least ``minimum``."""
+    sel = df[df["panel"].isin(list(panels)) & (df["y"] > 0)]
+    return float(max(minimum, np.ceil(sel["x"].max()))) if len(sel) else float(minimum)
+
+
+def legend_above(ax, **kw):
+    """The legend above the axes (outside the data), left-aligned, one entry per row."""
+    return ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0,
+                     handlelength=2.2, **kw)
 
 
 # the anisotropic variants of the drawing (edwards.figures_aniso draws the rest)
@@ -338,10 +486,10 @@ def plot_inset_xy(ins, df: pd.DataFrame, color_x, color_y, xmax: float = 5.0):
         _theory_lines(ins, df, f"P_{comp}", color, log=True, labels=False)
     ins.set_yscale("log")
     ins.set_xlim(0, xmax)
-    ins.set_ylim(1e-3, 3.0)
+    log_ylim(ins)                      # every plotted point
+    _inset_ticks(ins)
     ins.set_xlabel(r"$f_x/\langle f\rangle,\ f_y/\langle f\rangle$", fontsize=6, labelpad=1)
     ins.set_ylabel(r"$P_x,\ P_y$", fontsize=6, labelpad=1)
-    ins.tick_params(labelsize=5.5, length=2, pad=1)
     ins.legend(loc="upper right", fontsize=5.5, handlelength=1.2, borderaxespad=0.2)
 
 
@@ -358,50 +506,66 @@ def mark_isotropic_centre(ax) -> None:
     ax.axvline(0.0, color="0.6", linewidth=0.5, linestyle="-", zorder=0)
 
 
-def plot_force_distribution(ax, df: pd.DataFrame, xmax: float = 5.0):
+def plot_force_distribution(ax, df: pd.DataFrame, xmax: float | None = None):
     r"""Fig. 1 on ``ax``: semilogarithmic :math:`P_f(f)`, inset :math:`P_x(f_x)` (and
     :math:`P_y(f_y)` when the frame has that panel, away from isotropy:
-    :func:`plot_inset_xy`); returns the inset."""
+    :func:`plot_inset_xy`); returns the inset. Both axes show every
+    plotted point (:func:`x_extent`, :func:`log_ylim`; ``xmax`` overrides the x limit of the
+    main graph); the legend sits above the axes; a theory curve hidden under another says
+    so (:func:`_say_coinciding`)."""
     c = colors(2)
     _dem_band(ax, _curve(df, "P_f", "DEM"), c[0], "DEM", log=True)
-    _theory_lines(ax, df, "P_f", c[1], log=True)
+    lines = _theory_lines(ax, df, "P_f", mode_color, log=True)
     ax.set_yscale("log")
-    ax.set_xlim(0, xmax)
-    ax.set_ylim(1e-3, 2.0)
+    ax.set_xlim(0, xmax if xmax is not None else x_extent(df, ["P_f"]))
+    log_ylim(ax)
+    _say_coinciding(ax, lines)
     ax.set_xlabel(r"$f/\langle f\rangle$")
     ax.set_ylabel(r"$P_f(f)$")
-    ax.legend(loc="lower left")
-    ins = ax.inset_axes([0.55, 0.55, 0.42, 0.42])
+    legend_above(ax)
     if (df["panel"] == "P_y").any():            # away from isotropy: P_x and P_y
+        return add_inset(ax, lambda ins: plot_inset_xy(ins, df, c[0], colors(3)[2],
+                                                       x_extent(df, ["P_x", "P_y"])))
 
-        plot_inset_xy(ins, df, c[0], colors(3)[2], xmax)
-        return ins
-    _dem_band(ins, _curve(df, "P_x", "DEM"), c[0], None, log=True)
-    _theory_lines(ins, df, "P_x", c[1], log=True, labels=False)
-    ins.set_yscale("log")
-    ins.set_xlim(0, xmax)
-    ins.set_ylim(1e-3, 2.0)
-    ins.set_xlabel(r"$f_x/\langle f_x\rangle$", fontsize=6, labelpad=1)
-    ins.set_ylabel(r"$P_x(f_x)$", fontsize=6, labelpad=1)
+    def inset(ins):
+        _dem_band(ins, _curve(df, "P_x", "DEM"), c[0], None, log=True)
+        _theory_lines(ins, df, "P_x", mode_color, log=True, labels=False)
+        ins.set_yscale("log")
+        ins.set_xlim(0, x_extent(df, ["P_x"]))
+        log_ylim(ins)
+        _inset_ticks(ins)
+        ins.set_xlabel(r"$f_x/\langle f_x\rangle$", fontsize=6, labelpad=1)
+        ins.set_ylabel(r"$P_x(f_x)$", fontsize=6, labelpad=1)
+
+    return add_inset(ax, inset)
+
+
+def _inset_ticks(ins) -> None:
+    """Few, small tick labels on an inset: three x ticks, every other decade on y."""
+    from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter
+
+    ins.xaxis.set_major_locator(MaxNLocator(nbins=3, integer=True))
+    ins.yaxis.set_major_locator(LogLocator(base=100.0, numticks=6))
+    ins.yaxis.set_minor_locator(LogLocator(base=10.0, subs=(1.0,), numticks=12))
+    ins.yaxis.set_minor_formatter(NullFormatter())
     ins.tick_params(labelsize=5.5, length=2, pad=1)
-    return ins
 
 
 def plot_shear_ratio(ax, df: pd.DataFrame):
-    r"""Fig. 3 on ``ax``: :math:`P_s(s)`, DEM solid with band, theory dashed."""
+    r"""Fig. 3 on ``ax``: :math:`P_s(s)`, DEM solid with band, theory in its mode's style;
+    the legend above the axes; a theory curve hidden under another says so."""
     c = colors(2)
     _dem_band(ax, _curve(df, "P_s", "DEM"), c[0], "DEM")
-    _theory_lines(ax, df, "P_s", c[1])
-    loc = "upper right"
+    lines = _theory_lines(ax, df, "P_s", mode_color)
     if df.attrs.get("anisotropic"):
-
         mark_isotropic_centre(ax)
-        loc = legend_side(_curve(df, "P_s", "DEM"))
     ax.set_xlim(-1, 1)
+    ax.set_xticks([-1.0, -0.5, 0.0, 0.5, 1.0])        # labels that do not run together
     ax.set_ylim(bottom=0)
+    _say_coinciding(ax, lines)
     ax.set_xlabel(r"$s = (w_x - w_y)/t$")
     ax.set_ylabel(r"$P_s(s)$")
-    ax.legend(loc=loc)
+    legend_above(ax)
 
 
 def _fit_label(entry: Mapping | None, symbol: str) -> str:
@@ -489,8 +653,10 @@ def plot_force_network(ax, net: Mapping):
     ct = net["contacts"]
     segs = np.stack([ct[["x0", "y0"]].to_numpy(), ct[["x1", "y1"]].to_numpy()], axis=1)
     ax.add_collection(LineCollection(segs, linewidths=ct["linewidth"].to_numpy(), colors="k",
-                                     capstyle="round", zorder=2,
-                                     label="contact, line width ∝ force"))
+                                     capstyle="round", zorder=2))
+    # the legend's sample at the mean force's width x 2 (the collection's first is arbitrary)
+    ax.plot([], [], color="k", linewidth=2 * LINE_WIDTH_PER_MEAN_FORCE,
+            label="contact, line width ∝ force")
     for xa, xb, ya, yb in ((wx0, wx0, wy0, wy1), (wx1, wx1, wy0, wy1), (wx0, wx1, wy0, wy0),
                            (wx0, wx1, wy1, wy1)):
         ax.plot([xa, xb], [ya, yb], color="k", linewidth=1.5, zorder=3)
@@ -499,8 +665,8 @@ def plot_force_network(ax, net: Mapping):
     ax.set_ylim(y0 - pad, y1)
     ax.set_aspect("equal")
     ax.set_xlabel(r"$x$ (units of the smallest diameter)")
-    ax.set_ylabel(r"$y$")
-    ax.legend(loc="upper right", fontsize=5.5, framealpha=0.9, frameon=True)
+    ax.set_ylabel(r"$y$ (units of the smallest diameter)")
+    legend_above(ax, fontsize=5.5)
 
 
 # ----------------------------------------------------------------------------- output

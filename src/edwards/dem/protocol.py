@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import __version__
+from ..provenance import __version__
 from .limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX, STRESS_RATIO_RANGE,
                      precision_floor)
 from ..packing_io import Packing
