@@ -19,7 +19,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading; its
                                registry of theory modes (:mod:`edwards.transport.modes`).
 - :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
-- :mod:`edwards.claims`        the paper's claims, each judged once: verdict rule and summary.
+- :mod:`edwards.verdicts`      fit claims tested as fits; thresholds from the data (noise, scale).
+- :mod:`edwards.claims`        the paper's claims, each judged once: the rows and the summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
 - :mod:`edwards.results`       one scene's results by name: :func:`open_results` (tables, fits,
                                claims, figure data, theory densities with coordinates).
@@ -35,6 +36,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
+- :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
+- :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged).
 - :mod:`edwards.progress`      progress lines of long jobs: elapsed time, the stopping rule.
 """
 
@@ -50,7 +53,7 @@ def open_results(path):
 
 
 MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits",
-           "bootstrap", "stats", "transport", "sensitivity", "claims", "results_io", "results",
-           "figures", "figures_aniso", "figure_specs", "report", "report_md", "report_aniso",
-           "report_html", "tradeoff", "tradeoff_figure", "distances", "atomic", "provenance",
-           "progress")
+           "bootstrap", "stats", "transport", "sensitivity", "verdicts", "claims", "results_io",
+           "results", "figures", "figures_aniso", "figure_specs", "report", "report_md",
+           "report_aniso", "report_html", "tradeoff", "tradeoff_figure", "distances", "atomic",
+           "provenance", "workflow_jobs", "joblog", "progress")

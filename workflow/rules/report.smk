@@ -6,13 +6,14 @@ import edwards.report
 import edwards.report_md
 import edwards.report_aniso
 import edwards.report_html
+import edwards.verdicts
 
 
 # editing the report code (or the claims and verdicts) reruns the report only (by content, a param)
 REPORT_CODE = code_digest("workflow/scripts/report.py",
                           *(m.__file__ for m in (edwards.report, edwards.report_md,
                                                  edwards.report_aniso, edwards.report_html,
-                                                 edwards.claims)))
+                                                 edwards.claims, edwards.verdicts)))
 
 
 rule report:

@@ -2,12 +2,11 @@
 report.md, its HTML page summary.html, fit_parameters.json (edwards.report, edwards.claims,
 edwards.report_html)."""
 
-import logging
 from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, report, report_aniso, report_html
+from edwards import atomic, report, report_aniso, report_html, verdicts
 from edwards.scene import stress_ratio
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
@@ -15,13 +14,9 @@ from edwards.results_io import read_dem_fits
 from edwards.sensitivity import read_recommendation
 from edwards.tables import read_tables
 from edwards.transport import read_theory
+from edwards.joblog import job_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.WARNING, filemode="w",
-                    format="%(asctime)s %(levelname)s %(name)s %(message)s")
-log = logging.getLogger("report")
-log.setLevel(logging.INFO)
-
-try:
+with job_log(snakemake.log[0], "report") as log:  # noqa: F821
     p = snakemake.params
     scene = snakemake.wildcards.scene
     dem_fits = read_dem_fits(snakemake.input.fits)
@@ -47,6 +42,8 @@ try:
                                        seed=cfg["seed"])
     aniso_inputs = {"stress": stress, "moments": report_aniso.dem_moments(
         grains, n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])} if aniso else None
+    fit_verdicts = verdicts.report_verdicts(grains, contacts, {} if aniso else fig_th,
+                                            n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])
     fp = report.fit_parameters(
         dem_fits, dict(theories), scene=scene, scene_parameters=p.scene, loadings=p.loadings,
         figure_loading=p.figure_loading, shapes=shapes, tolerance=cfg["tolerance"],
@@ -54,7 +51,7 @@ try:
         packings=report.read_packing_attrs(snakemake.input.packings),
         timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
-        anisotropy_inputs=aniso_inputs)
+        anisotropy_inputs=aniso_inputs, verdicts=fit_verdicts)
     report.write_json(fp, snakemake.output.json)
     md = report.render_markdown(fp)
     atomic.write_text(snakemake.output.md, md)
@@ -68,6 +65,3 @@ try:
             log.warning("%s (%s, %s): %s", c["claim"], c["source"], c["quantity"],
                         c["verdict_text"])
     log.info("report: %s", fp["summary"])
-except Exception:
-    log.exception("report failed")
-    raise
