@@ -75,11 +75,18 @@ class Results:
     def __repr__(self) -> str:
         return f"Results({str(self.root)!r})"
 
-    def _file(self, *parts: str) -> Path:
-        path = self.root.joinpath(*parts)
+    def _file(self, kind: str, **fields) -> Path:
+        """The file of ``kind`` (a template of :data:`edwards.paths.RESULTS`) in this folder."""
+        from . import paths
+
+        prefix = "results/{scene}/"
+        template = paths.RESULTS[kind]
+        if not template.startswith(prefix):
+            raise ValueError(f"{kind}: not a file of one scene ({template})")
+        path = self.root / paths.pattern(template[len(prefix):], **fields)
         if not path.exists():
             hint = (" (a scene with `tables_from:` reads another scene's tables)"
-                    if parts[0] == "tables" else "")
+                    if kind in ("ensemble", "dem_fits") else "")
             raise FileNotFoundError(f"{path}: not built{hint}")
         return path
 
@@ -88,7 +95,7 @@ class Results:
     def _tables(self) -> tuple[pd.DataFrame, pd.DataFrame]:
         from .tables import read_tables
 
-        return read_tables(self._file("tables", "ensemble.h5"))
+        return read_tables(self._file("ensemble"))
 
     @property
     def grains(self) -> pd.DataFrame:
@@ -105,14 +112,14 @@ class Results:
         """``dem_fits.json`` (σ and β per population with intervals, P_f features, Z counts)."""
         from .results_io import read_dem_fits
 
-        return read_dem_fits(self._file("tables", "dem_fits.json"))
+        return read_dem_fits(self._file("dem_fits"))
 
     @cached_property
     def fit_parameters(self) -> dict:
         """``report/fit_parameters.json`` (the report's numbers; schema in edwards.report)."""
         from .results_io import read_fit_parameters
 
-        return read_fit_parameters(self._file("report", "fit_parameters.json"))
+        return read_fit_parameters(self._file("fit_parameters"))
 
     @property
     def claims(self) -> pd.DataFrame:
@@ -128,7 +135,7 @@ class Results:
 
     def figure(self, name: str) -> pd.DataFrame:
         """The numbers figure ``name`` plots (its CSV; columns in results/README.md)."""
-        return pd.read_csv(self._file("figures", f"{name}.csv"))
+        return pd.read_csv(self._file("figure", name=name, ext="csv"))
 
     # --- theory
     @property
@@ -166,7 +173,7 @@ class Results:
         from .transport import read_theory
 
         loading, mode = self._default_theory(loading, mode)
-        return read_theory(self._file("theory", f"{loading}_{mode}.h5"))
+        return read_theory(self._file("theory", loading=loading, mode=mode))
 
     def densities(self, loading: str | None = None, mode: str | None = None
                   ) -> dict[str, pd.DataFrame]:
@@ -184,7 +191,7 @@ class Results:
         """The packing of ``seed`` (:class:`edwards.packing_io.Packing`)."""
         from .packing_io import read_packing
 
-        return read_packing(self._file("packings", f"seed{int(seed)}.h5"))
+        return read_packing(self._file("packing", seed=int(seed)))
 
 
 def open_results(path: str | Path) -> Results:

@@ -15,9 +15,9 @@ FIGURES_CODE = code_digest("workflow/scripts/figure.py",
                                                   edwards.figure_specs)))
 # where each input kind of a specification comes from (reuse resolved)
 FIGURE_INPUTS = {
-    "tables": lambda w: f"results/{reuse_scene(w.scene, 'tables')}/tables/ensemble.h5",
+    "tables": lambda w: ensemble_file(w.scene),
     "theories": lambda w: figure_theory_files(w.scene),
-    "fits": lambda w: f"results/{w.scene}/tables/dem_fits.json",
+    "fits": lambda w: paths.path("dem_fits", scene=w.scene),
     "packing": lambda w: packing_files(w.scene)[0],
 }
 
@@ -54,19 +54,19 @@ for _spec in edwards.figure_specs.SPECS.values():
             **{k: (lambda w, _k=k: FIGURE_INPUTS[_k](w) if anisotropic_scene(w.scene) else [])
                for k in _spec.anisotropic_inputs},
         output:
-            pdf=f"results/{{scene}}/figures/{_spec.name}.pdf",
+            pdf=paths.pattern(paths.RESULTS["figure"], name=_spec.name, ext="pdf"),
             # one entry per figure in snakemake --report (the PNG; the PDF beside it on disk)
             png=report(
-                f"results/{{scene}}/figures/{_spec.name}.png",
+                paths.pattern(paths.RESULTS["figure"], name=_spec.name, ext="png"),
                 caption="../report/figure.rst",
                 category="Figures",
                 labels={"figure": _spec.name},
             ),
-            data=f"results/{{scene}}/figures/{_spec.name}.csv",
+            data=paths.pattern(paths.RESULTS["figure"], name=_spec.name, ext="csv"),
         log:
-            f"logs/{{scene}}/{_spec.name}/{_spec.name}.log",
+            paths.log(_spec.name, _spec.name),
         benchmark:
-            f"benchmarks/{{scene}}/{_spec.name}/{_spec.name}.tsv"
+            paths.benchmark(_spec.name, _spec.name)
         params:
             figure=_spec.name,
             caption=_spec.caption,
@@ -83,7 +83,7 @@ for _spec in edwards.figure_specs.SPECS.values():
 
 TARGET_HOOKS.append(
     lambda scene: expand(
-        "results/{scene}/figures/{name}.{ext}",
+        paths.RESULTS["figure"],
         scene=scene,
         name=edwards.figure_specs.FIGURES,
         ext=("pdf", "png"),

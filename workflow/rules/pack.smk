@@ -2,11 +2,11 @@
 
 rule pack:
     output:
-        "results/{scene}/packings/seed{seed}.h5",
+        paths.RESULTS["packing"],
     log:
-        "logs/{scene}/pack/seed{seed}.log",
+        paths.log("pack", "seed{seed}"),
     benchmark:
-        "benchmarks/{scene}/pack/seed{seed}.tsv"
+        paths.benchmark("pack", "seed{seed}")
     params:
         # only what the job reads (a change to fits, theory, figures or report re-plans no
         # packing): the DEM's parameters as one mapping (edwards.scene.Scene.dem: the scene's

@@ -18,7 +18,7 @@ REPORT_CODE = code_digest("workflow/scripts/report.py",
 
 rule report:
     input:
-        fits="results/{scene}/tables/dem_fits.json",
+        fits=paths.RESULTS["dem_fits"],
         ensemble=lambda w: ensemble_file(w.scene),
         theory=lambda w: theory_files(w.scene),
         packings=lambda w: packing_files(w.scene),
@@ -26,31 +26,31 @@ rule report:
         # timing table reads exactly these files
         benchmarks=lambda w: scene_benchmarks(w.scene),
     output:
-        md="results/{scene}/report/report.md",
+        md=paths.RESULTS["report_md"],
         # report.md as a page: the summary and the claims table shown inside snakemake --report
         html=report(
-            "results/{scene}/report/summary.html",
+            paths.RESULTS["summary_html"],
             caption="../report/report_md.rst",
             category="Report",
             labels={"what": "summary and claims"},
         ),
         json=report(
-            "results/{scene}/report/fit_parameters.json",
+            paths.RESULTS["fit_parameters"],
             caption="../report/fit_parameters.rst",
             category="Report",
             labels={"what": "fit parameters (JSON)"},
         ),
     log:
-        "logs/{scene}/report/report.log",
+        paths.log("report", "report"),
     benchmark:
-        "benchmarks/{scene}/report/report.tsv"
+        paths.benchmark("report", "report")
     params:
         scene=lambda w: report_scene(w.scene),
         loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
         report=lambda w: scene_cfg(w.scene)["report"],
         # quoted when the sensitivity study of the scene has run; not an input (the report
         # builds without it)
-        sensitivity_md=lambda w: f"results/{w.scene}/sensitivity/sensitivity.md",
+        sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
         code=REPORT_CODE,
     threads: 1
@@ -62,6 +62,6 @@ rule report:
 
 
 TARGET_HOOKS.append(
-    lambda scene: [f"results/{scene}/report/{name}"
-                   for name in ("report.md", "summary.html", "fit_parameters.json")]
+    lambda scene: [paths.path(k, scene=scene) for k in ("report_md", "summary_html",
+                                                        "fit_parameters")]
 )

@@ -4,13 +4,13 @@
 
 rule grains:
     input:
-        lambda w: f"results/{reuse_scene(w.scene, 'packings')}/packings/seed{w.seed}.h5",
+        lambda w: paths.path("packing", scene=reuse_scene(w.scene, "packings"), seed=w.seed),
     output:
-        "results/{scene}/tables/seed{seed}.h5",
+        paths.RESULTS["tables"],
     log:
-        "logs/{scene}/grains/seed{seed}.log",
+        paths.log("grains", "seed{seed}"),
     benchmark:
-        "benchmarks/{scene}/grains/seed{seed}.tsv"
+        paths.benchmark("grains", "seed{seed}")
     params:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
         code=code_digest("workflow/scripts/grains.py"),
@@ -24,14 +24,13 @@ rule grains:
 
 rule merge:
     input:
-        lambda w: expand("results/{scene}/tables/seed{seed}.h5", scene=w.scene,
-                         seed=scene_seeds(w.scene)),
+        lambda w: expand(paths.RESULTS["tables"], scene=w.scene, seed=scene_seeds(w.scene)),
     output:
-        "results/{scene}/tables/ensemble.h5",
+        paths.RESULTS["ensemble"],
     log:
-        "logs/{scene}/merge/ensemble.log",
+        paths.log("merge", "ensemble"),
     benchmark:
-        "benchmarks/{scene}/merge/ensemble.tsv"
+        paths.benchmark("merge", "ensemble")
     params:
         code=code_digest("workflow/scripts/merge.py"),
     threads: 1
@@ -46,11 +45,11 @@ rule dem_fits:
     input:
         lambda w: ensemble_file(w.scene),
     output:
-        "results/{scene}/tables/dem_fits.json",
+        paths.RESULTS["dem_fits"],
     log:
-        "logs/{scene}/dem_fits/dem_fits.log",
+        paths.log("dem_fits", "dem_fits"),
     benchmark:
-        "benchmarks/{scene}/dem_fits/dem_fits.tsv"
+        paths.benchmark("dem_fits", "dem_fits")
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
         code=code_digest("workflow/scripts/dem_fits.py"),
@@ -66,7 +65,7 @@ rule dem_fits:
 
 TARGET_HOOKS.append(
     # the per-seed tables are outputs too (README): a deleted one is rebuilt by `all`
-    lambda scene: [ensemble_file(scene), f"results/{scene}/tables/dem_fits.json",
-                   *expand("results/{scene}/tables/seed{seed}.h5",
-                           scene=reuse_scene(scene, "tables"), seed=scene_seeds(scene))]
+    lambda scene: [ensemble_file(scene), paths.path("dem_fits", scene=scene),
+                   *expand(paths.RESULTS["tables"], scene=reuse_scene(scene, "tables"),
+                           seed=scene_seeds(scene))]
 )
