@@ -24,16 +24,23 @@ class ProvenanceError(ValueError):
     names the file and the first differing key."""
 
 
-def packing_parameters(scene, dem) -> dict:
-    """The parameters that make a packing (besides the scene name and the seed), as the rule
-    ``pack`` records them in the packing's ``parameters`` attribute and every consumer
-    expects them: :func:`edwards.scene.dem_spec` (the DEM keys of the scene and the shared
-    ``dem:`` settings), ``stress_ratio`` only when anisotropic (so isotropic packings keep
-    the parameters they always had)."""
-    from .scene import dem_spec, is_anisotropic
+def packing_record(spec) -> dict:
+    """What the rule ``pack`` records of the DEM's parameters ``spec``
+    (:func:`edwards.scene.dem_spec`) in a packing's ``parameters`` attribute: all of them,
+    ``stress_ratio`` only when anisotropic (so isotropic packings keep the parameters they
+    always had)."""
+    from .scene import is_anisotropic
 
-    return {k: v for k, v in dem_spec(scene, dem).items()
-            if k != "stress_ratio" or is_anisotropic(v)}
+    return {k: v for k, v in dict(spec).items() if k != "stress_ratio" or is_anisotropic(v)}
+
+
+def packing_parameters(scene, dem) -> dict:
+    """The parameters a packing of ``scene`` must record (besides the scene name and the
+    seed): :func:`packing_record` of :func:`edwards.scene.dem_spec` (the DEM keys of the scene
+    and the shared ``dem:`` settings)."""
+    from .scene import dem_spec
+
+    return packing_record(dem_spec(scene, dem))
 
 
 def recorded_parameters(attrs, path, error=ProvenanceError) -> dict:
@@ -163,7 +170,24 @@ def check_inputs(inputs, expect: dict) -> None:
                 check_theory(p, expect["theory"], expect["tables"],
                              tables_required=expect["theory"]["fabric"] == "packings")
             elif kind in ("packing", "packings"):
-                check_packing(p, expect["tables"]["made_from"]["packing"])
+                check_packing(p, expect["packing"] if "packing" in expect
+                              else expect["tables"]["made_from"]["packing"])
+
+
+def expectation(kinds, scene, dem) -> dict:
+    """:func:`scene_expectation` restricted to what inputs of ``kinds`` (as in
+    :func:`check_inputs`) need: ``packing`` for packings only, ``tables`` for tables and
+    fits, ``theory`` (and ``tables``) for theory files; so that a setting a figure does not
+    read does not change its expectation."""
+    full = scene_expectation(scene, dem)
+    out = {}
+    if set(kinds) & {"packing", "packings"}:
+        out["packing"] = full["tables"]["made_from"]["packing"]
+    if set(kinds) & {"tables", "ensemble", "fits", "theories", "theory"}:
+        out["tables"] = full["tables"]
+    if set(kinds) & {"theories", "theory"}:
+        out["theory"] = full["theory"]
+    return out
 
 
 def scene_expectation(scene, dem) -> dict:

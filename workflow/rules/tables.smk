@@ -15,9 +15,8 @@ rule grains:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
         # what the packing must record (refused otherwise: a file of another config)
         packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
+        code=code_digest("workflow/scripts/grains.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=lambda w: 400 + scene_cfg(w.scene)["n_grains"] // 50,
         runtime=lambda w: 2 + scene_cfg(w.scene)["n_grains"] // 50000,
@@ -37,9 +36,8 @@ rule merge:
     params:
         packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
+        code=code_digest("workflow/scripts/merge.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=lambda w: 400 + _n_rows(w.scene) // 500,
         runtime=lambda w: 2 + _n_rows(w.scene) // 200000,
@@ -59,9 +57,8 @@ rule dem_fits:
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
         tables=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
+        code=code_digest("workflow/scripts/dem_fits.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=lambda w: 600 + _n_rows(w.scene) // 500,
         # measured ~55 ms per bootstrap replicate at 10^5 grains on one idle core (MLE and

@@ -16,13 +16,15 @@ rule theory:
     wildcard_constraints:
         mode="|".join(_modes.names(diagnostic=False)),  # the registry's predictions
     params:
-        theory=lambda w: scene_cfg(w.scene)["theory"],
+        theory=theory_settings,
         loading=lambda w: config["loadings"][w.loading],
+        scene_loadings=listed_loadings,
+        code=code_digest("workflow/scripts/theory.py"),
         scene_loadings=lambda w: scene_cfg(w.scene)["loadings"],
-        tables=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
+        # what its tables must record (edwards.lineage), when it reads them
+        tables=lambda w: (_prov.tables_expectation(scene_cfg(w.scene), config["dem"])
+                          if _theory_input(w) else None),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         # the solve and its refinement check (edwards.transport.refinement): four more solves,
         # one of them with twice the loads (twice the memory of one solve's states)

@@ -3,23 +3,22 @@
 import json
 
 from edwards import dem, lineage, order, provenance
+from edwards.progress import with_elapsed
 from edwards.joblog import job_log
 from edwards.packing_io import write_packing
-from edwards.scene import dem_spec
 
 with job_log(snakemake.log[0], "pack",  # noqa: F821
              failure="packing failed; no output written") as log:
-    scene = snakemake.params.scene
     seed = int(snakemake.wildcards.seed)
     # the DEM's parameters: one spec from the scene and the shared dem: block
-    # (edwards.config.DEM_PARAMETERS)
-    spec = dem_spec(scene, snakemake.params.dem)
-    # recorded as every consumer expects them (edwards.lineage.packing_parameters:
-    # stress_ratio only when biaxial, so isotropic packings keep the parameters they had)
+    # (edwards.scene.Scene.dem, edwards.config.DEM_PARAMETERS); nothing else of the scene
+    spec = dict(snakemake.params.dem)
+    # recorded as every consumer expects them (edwards.lineage.packing_record: stress_ratio
+    # only when biaxial, so isotropic packings keep the parameters they always had)
     params = dict(scene=snakemake.wildcards.scene, seed=seed,
-                  **lineage.packing_parameters(scene, snakemake.params.dem))
+                  **lineage.packing_record(spec))
     log.info("pack %s", json.dumps(params, sort_keys=True))
-    result = dem.pack(seed=seed, progress=log.info, **spec)
+    result = dem.pack(seed=seed, progress=with_elapsed(log.info), **spec)
     packing = result.packing
     packing.attrs.update(versions=json.dumps(provenance.versions(), sort_keys=True),
                          git_commit=provenance.git_commit(), parameters=json.dumps(params))
