@@ -128,7 +128,10 @@ def check_theory(path, expected_theory: dict, expected_tables: dict, *,
         made = recorded_parameters(h5.attrs, path, error)
         made_from = h5.attrs.get("made_from")
         made_from = json.loads(made_from) if made_from is not None else None
-    check_parameters(path, made, {"theory": dict(expected_theory)}, error=error)
+    # every theory setting but ``modes`` (a theory job records its own mode only)
+    check_parameters(path, made.get("theory", {}),
+                     {k: v for k, v in dict(expected_theory).items() if k != "modes"},
+                     what="theory.", error=error)
     if made_from is None and tables_required:
         raise error(f"{path}: attribute 'made_from' is missing: it does not say which "
                     f"tables it was solved from; delete it and rerun")
