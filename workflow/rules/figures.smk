@@ -75,8 +75,9 @@ for _spec in edwards.figure_specs.SPECS.values():
             code=FIGURES_CODE,
             # what the inputs must record (edwards.lineage.check_inputs), only for the kinds
             # this figure reads
-            expect=lambda w, _k=(*_spec.inputs, *_spec.anisotropic_inputs):
-                _prov.expectation(_k, scene_cfg(w.scene), config["dem"]),
+            expect=lambda w, _k=_spec.inputs, _a=_spec.anisotropic_inputs: _prov.expectation(
+                (*_k, *(_a if anisotropic_scene(w.scene) else ())), scene_cfg(w.scene),
+                config["dem"]),
         threads: 1
         resources:
             mem_mb=lambda w, _i=_spec.inputs: figure_mem_mb(w, _i),
