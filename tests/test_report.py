@@ -148,3 +148,22 @@ def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
     plain = report.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
                                   scene_parameters={})
     assert fp["claims"] == plain["claims"]
+
+
+def test_a_failed_refinement_check_is_flagged_and_tabled(dem_fits):
+    from edwards.transport import refinement
+
+    rec = refinement.record({"sigma_mle": 0.25, "beta_mle": 3.0},
+                            {"half_f_bins": {"values": {"sigma_mle": 0.2501, "beta_mle": 3.3}},
+                             "loads_x2": {"values": {"sigma_mle": 0.25, "beta_mle": 3.001}}})
+    ok = refinement.record({"sigma_mle": 0.25, "beta_mle": 3.0},
+                           {"half_f_bins": {"values": {"sigma_mle": 0.25, "beta_mle": 3.01}}})
+    bad, good = fake_result(mode="separable"), fake_result(mode="full")
+    bad.refinement, good.refinement = rec, ok
+    fp = report.fit_parameters(dem_fits, {"isotropic": {"separable": bad, "full": good}},
+                               scene="unit", scene_parameters={})
+    assert fp["theory"]["isotropic"]["separable"]["refinement"]["passes"] is False
+    md = report.render_markdown(fp)
+    assert "**Refinement check failed**" in md and "isotropic (separable: +10.00%)" in md
+    assert "isotropic (full" not in md.split("**Refinement check failed**")[1].split("\n")[0]
+    assert "| isotropic | separable | beta_mle | 3 | half_f_bins +10.00%, loads_x2 +0.03% |" in md

@@ -293,6 +293,12 @@ def render_markdown(fp: Mapping) -> str:
     if bad:
         L += [f"**Warning: the theory solve NOT CONVERGED for {', '.join(bad)}**; its numbers "
               "are shown but are not a solution of the transport equation.", ""]
+    unref = [f"{n} ({m}: {_pct(t['refinement']['max_relative_change'])})"
+             for n, b in th.items() for m, t in b.items()
+             if t.get("refinement") and not t["refinement"]["passes"]]
+    if unref:
+        L += ["**Refinement check failed** (sigma or beta moves by 1% or more when a numerical "
+              "choice is refined; table under \"Theory\") for " + ", ".join(unref) + ".", ""]
     if fp.get("sensitivity"):
         L += [f"Fabric and closure sensitivity (`results/{fp['scene']}/sensitivity/"
               f"sensitivity.md`): {fp['sensitivity']}", ""]
