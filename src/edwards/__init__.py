@@ -22,12 +22,15 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.verdicts`      fit claims tested as fits; thresholds from the data (noise, scale).
 - :mod:`edwards.claims`        the paper's claims, each judged once: the rows and the summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
+- :mod:`edwards.results`       one scene's results by name: :func:`open_results` (tables, fits,
+                               claims, figure data, theory densities with coordinates).
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figures_aniso` the figures away from isotropy (P_x and P_y, theory by Z).
 - :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
 - :mod:`edwards.report`        the fit-parameter report (claims beside this run's values).
 - :mod:`edwards.report_md`     its markdown text, one function per section.
 - :mod:`edwards.report_aniso`  the report away from isotropy: DEM against theory, ratio check.
+- :mod:`edwards.report_html`   report.md as an HTML page, shown inside ``snakemake --report``.
 - :mod:`edwards.tradeoff`      the speed-accuracy study: generated scenes and metrics.
 - :mod:`edwards.tradeoff_figure` its figure (error against time).
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
@@ -36,12 +39,22 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.paths`         the layout of every file: one path template per kind.
 - :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
 - :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged).
+- :mod:`edwards.progress`      progress lines of long jobs: elapsed time, the stopping rule.
 """
 
-__version__ = "0.1.0"
+from .provenance import __version__  # noqa: E402,F401  (one home: edwards.provenance)
+
+
+def open_results(path):
+    """The results of one scene, e.g. ``edwards.open_results("results/paper")``
+    (:func:`edwards.results.open_results`)."""
+    from .results import open_results as _open
+
+    return _open(path)
+
 
 MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits",
            "bootstrap", "stats", "transport", "sensitivity", "verdicts", "claims", "results_io",
-           "figures", "figures_aniso", "figure_specs", "report", "report_md", "report_aniso",
-           "tradeoff", "tradeoff_figure", "distances", "atomic", "provenance", "paths",
-           "workflow_jobs", "joblog")
+           "results", "figures", "figures_aniso", "figure_specs", "report", "report_md",
+           "report_aniso", "report_html", "tradeoff", "tradeoff_figure", "distances", "atomic",
+           "provenance", "paths", "workflow_jobs", "joblog", "progress")

@@ -11,9 +11,11 @@ rule per entry (``workflow/rules/figures.smk``) and runs one generic script
 Adding a figure: one entry in :data:`SPECS`, a plotting (and data) function in
 :mod:`edwards.figures`, one test.
 
-Settings read from the scene: ``figures.n_resample`` (bootstrap resamples of every DEM
-band), ``fit.seed`` (their seed), ``figures.window_diameters`` and ``boundary_width``
-(fig. 2).
+Settings read from the scene, per figure its :attr:`FigureSpec.scene_keys`:
+``figures.n_resample`` (bootstrap resamples of every DEM band), ``fit.seed`` (their seed) and
+``stress_ratio`` (away from isotropy) for figs. 1 and 3-5, ``figures.window_diameters`` and
+``boundary_width`` for fig. 2. The rule of a figure passes exactly these
+(:func:`scene_settings`), so a change to any other scene key does not rerun it.
 """
 
 from __future__ import annotations
@@ -31,13 +33,18 @@ from .scene import stress_ratio
 #: loading (one per theory mode of the scene), ``dem_fits.json``, and the first packing.
 INPUT_KINDS = ("tables", "theories", "fits", "packing")
 
+#: The scene keys (dotted for nested blocks) read by the figures that draw DEM bands.
+RESAMPLED_KEYS = ("figures.n_resample", "fit.seed", "stress_ratio")
+
 
 @dataclass(frozen=True)
 class FigureSpec:
     """One figure. ``data(inputs, scene) -> (drawn, frame, provenance)``;
     ``plot(ax, drawn, inputs)``; ``inputs`` a tuple of :data:`INPUT_KINDS`;
     ``anisotropic_inputs``: kinds read only when the scene's configuration is anisotropic
-    (:attr:`edwards.scene.Scene.anisotropic`; otherwise given empty)."""
+    (:attr:`edwards.scene.Scene.anisotropic`; otherwise given empty);
+    ``scene_keys``: the scene keys ``data`` reads (dotted for nested blocks, e.g.
+    ``"figures.n_resample"``; :func:`scene_settings`)."""
 
     name: str
     inputs: tuple[str, ...]
@@ -47,6 +54,7 @@ class FigureSpec:
     caption: str
     height: float = figures.FIG_HEIGHT
     anisotropic_inputs: tuple[str, ...] = ()
+    scene_keys: tuple[str, ...] = RESAMPLED_KEYS
 
     def __post_init__(self):
         bad = [k for k in (*self.inputs, *self.anisotropic_inputs) if k not in INPUT_KINDS]
@@ -161,9 +169,10 @@ bootstrap standard error per bin). Theory, the numerical solution of the transpo
 for the isotropic loading (or the scene's first loading) with the packings' Z = 4 fabric:
 dashed, the paper's theory (the separable approximation, eq. 4); dotted, the full fixed point
 of eqs. (2)-(3); dash-dotted, eq. (4) with the geometric closure (where the scene solves
-it). Away from isotropy (loading ratio or stress ratio not 1) the inset shows
+it). The axes show every plotted point (the theory to its largest force); a theory curve
+hidden under another says so in the legend. Away from isotropy (loading ratio or stress ratio not 1) the inset shows
 :math:`P_x(f_x)` and :math:`P_y(f_y)`, both against the mean contact force
-:math:`\langle f\rangle`, so the loading's anisotropy shows as two widths."""),
+:math:`\langle f\rangle`, so the loading's anisotropy shows as two widths.""", height=3.0),
     FigureSpec(
         "fig2_force_network", ("packing",), _fig2_data,
         lambda ax, d, inp: figures.plot_force_network(ax, d),
@@ -174,7 +183,8 @@ the cell. Grains are drawn as discs (rattlers white), each contact as a line bet
 (to the wall for a wall contact) whose width is proportional to its force. The shaded band,
 bounded by the dashed line, is the boundary layer (``boundary_width`` mean diameters along
 each wall) whose grains are discarded from the statistics; the thick black lines are the
-hard walls.""", height=figures.COLUMN_WIDTH),
+hard walls.""", height=figures.COLUMN_WIDTH,
+        scene_keys=("boundary_width", "figures.window_diameters")),
     FigureSpec(
         "fig3_shear_ratio", ("tables", "theories"), _fig3_data,
         lambda ax, d, inp: figures.plot_shear_ratio(ax, d),
@@ -182,7 +192,8 @@ hard walls.""", height=figures.COLUMN_WIDTH),
         r"""**Fig. 3** (paper's Fig. 3). Distribution :math:`P_s(s)` of :math:`s = (w_x - w_y)/t`,
 the shear borne by single grains. Solid: DEM (interior non-rattler grains, all Z; band = one
 bootstrap standard error). Theory (transport equation, isotropic loading): dashed, the
-paper's separable approximation (eq. 4); dotted, the full fixed point (eqs. 2-3). The paper
+paper's separable approximation (eq. 4); dotted, the full fixed point (eqs. 2-3); where the
+two coincide the legend says so. The paper
 fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
 :math:`\sigma = 1/4`; this run's fitted values are in ``report.md``. Away from isotropy the
 theory is that of the scene's loading, P_s is off-centre and a thin grey line marks
@@ -217,6 +228,21 @@ on the Z = 4 curve.""", height=3.4, anisotropic_inputs=("theories",)),
 FIGURES = tuple(SPECS)
 
 
+def scene_settings(name: str, scene: Mapping) -> dict:
+    """The part of a validated scene mapping that figure ``name`` reads (its
+    :attr:`FigureSpec.scene_keys`), nested as in the scene; a key the scene lacks (e.g. an
+    unvalidated ``stress_ratio``) is left out. Raises KeyError naming a missing block."""
+    out: dict = {}
+    for dotted in SPECS[name].scene_keys:
+        *blocks, key = dotted.split(".")
+        src, dst = scene, out
+        for b in blocks:
+            src, dst = src[b], dst.setdefault(b, {})
+        if key in src:
+            dst[key] = src[key]
+    return out
+
+
 def load_inputs(paths: Mapping[str, str]) -> dict:
     """Read each input through its checked reader: ``tables`` -> (grains, contacts) frames
     (:func:`edwards.tables.read_tables`), ``theories`` (a list of paths) -> {mode:
@@ -245,16 +271,18 @@ def load_inputs(paths: Mapping[str, str]) -> dict:
 def render(name: str, paths: Mapping[str, str], scene_name: str, scene: Mapping,
            pdf, png, csv) -> pd.DataFrame:
     """Read the inputs of figure ``name``, draw it and write PDF, PNG (provenance in the
-    metadata) and CSV (the plotted frame) atomically; return the frame."""
+    metadata, with the scene settings the figure read: :func:`scene_settings`) and CSV (the
+    plotted frame) atomically; return the frame."""
     spec = SPECS[name]
     missing = [k for k in spec.inputs if k not in paths]
     if missing:
         raise ValueError(f"figure {name}: input(s) {missing} not given")
     inp = load_inputs({k: paths[k] for k in (*spec.inputs, *spec.anisotropic_inputs)
                        if k in paths})
-    drawn, frame, extra = spec.data(inp, scene)
+    drawn, frame, extra = spec.data(inp, scene_settings(name, scene))
     fig, ax = figures.new_figure(height=spec.height)
     spec.plot(ax, drawn, inp)
     figures.write_outputs(fig, frame, pdf, png, csv, title=spec.title,
-                          provenance=figures.provenance(scene_name, scene, **extra))
+                          provenance=figures.provenance(scene_name, scene_settings(name, scene),
+                                                        **extra))
     return frame

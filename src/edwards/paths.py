@@ -22,6 +22,7 @@ RESULTS = {
     "theory": "results/{scene}/theory/{loading}_{mode}.h5",
     "figure": "results/{scene}/figures/{name}.{ext}",
     "report_md": "results/{scene}/report/report.md",
+    "summary_html": "results/{scene}/report/summary.html",
     "fit_parameters": "results/{scene}/report/fit_parameters.json",
     "sensitivity_solve": "results/{scene}/sensitivity/solves/{fabric}/{closure}.h5",
     "sensitivity_csv": "results/{scene}/sensitivity/sensitivity.csv",

@@ -5,13 +5,15 @@ import edwards.claims
 import edwards.report
 import edwards.report_md
 import edwards.report_aniso
+import edwards.report_html
 import edwards.verdicts
-from edwards.provenance import source_file
 
 
-# editing the report code (or the claims and verdicts) reruns the report only
-REPORT_CODE = [source_file(m) for m in (edwards.report, edwards.report_md, edwards.report_aniso,
-                                         edwards.claims, edwards.verdicts)]
+# editing the report code (or the claims and verdicts) reruns the report only (by content, a param)
+REPORT_CODE = code_digest("workflow/scripts/report.py",
+                          *(m.__file__ for m in (edwards.report, edwards.report_md,
+                                                 edwards.report_aniso, edwards.report_html,
+                                                 edwards.claims, edwards.verdicts)))
 
 
 rule report:
@@ -23,33 +25,35 @@ rule report:
         # every upstream job, in the folder of the scene that runs it (reuse resolved); the
         # timing table reads exactly these files
         benchmarks=lambda w: scene_benchmarks(w.scene),
-        code=REPORT_CODE,
     output:
-        md=report(
-            paths.RESULTS["report_md"],
+        md=paths.RESULTS["report_md"],
+        # report.md as a page: the summary and the claims table shown inside snakemake --report
+        html=report(
+            paths.RESULTS["summary_html"],
             caption="../report/report_md.rst",
             category="Report",
+            labels={"what": "summary and claims"},
         ),
         json=report(
             paths.RESULTS["fit_parameters"],
             caption="../report/fit_parameters.rst",
             category="Report",
+            labels={"what": "fit parameters (JSON)"},
         ),
     log:
         paths.log("report", "report"),
     benchmark:
         paths.benchmark("report", "report")
     params:
-        scene=lambda w: scene_cfg(w.scene),
+        scene=lambda w: report_scene(w.scene),
         loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
         report=lambda w: scene_cfg(w.scene)["report"],
         # quoted when the sensitivity study of the scene has run; not an input (the report
         # builds without it)
         sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
+        code=REPORT_CODE,
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         mem_mb=600,
         runtime=3,
@@ -58,5 +62,6 @@ rule report:
 
 
 TARGET_HOOKS.append(
-    lambda scene: [paths.path("report_md", scene=scene), paths.path("fit_parameters", scene=scene)]
+    lambda scene: [paths.path(k, scene=scene) for k in ("report_md", "summary_html",
+                                                        "fit_parameters")]
 )

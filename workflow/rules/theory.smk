@@ -16,12 +16,11 @@ rule theory:
     wildcard_constraints:
         mode="|".join(_modes.names(diagnostic=False)),  # the registry's predictions
     params:
-        theory=lambda w: scene_cfg(w.scene)["theory"],
+        theory=theory_settings,
         loading=lambda w: config["loadings"][w.loading],
-        scene_loadings=lambda w: scene_cfg(w.scene)["loadings"],
+        scene_loadings=listed_loadings,
+        code=code_digest("workflow/scripts/theory.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         # the solve and its refinement check (edwards.transport.refinement): four more solves,
         # one of them with twice the loads (twice the memory of one solve's states)
