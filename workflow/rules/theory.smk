@@ -2,6 +2,7 @@
 # (see edwards.transport; fabric = the Z = 4 grains of the scene's packings, or synthetic).
 
 import edwards.transport
+import edwards.transport.mixture
 
 
 rule theory:
@@ -14,7 +15,7 @@ rule theory:
     benchmark:
         "benchmarks/{scene}/theory/{loading}_{mode}.tsv"
     wildcard_constraints:
-        mode="|".join(edwards.transport.MODES),
+        mode="|".join(edwards.transport.MODES + tuple(edwards.transport.mixture.MIXTURE_MODES)),
     params:
         theory=lambda w: scene_cfg(w.scene)["theory"],
         loading=lambda w: config["loadings"][w.loading],

@@ -148,14 +148,23 @@ $defs:
         properties:
           modes:
             type: array
-            items: {type: string, enum: [full, separable, separable_geometric]}
+            items: {type: string, enum: [full, separable, separable_geometric, full_by_z, separable_by_z, dem_p_by_z]}
             minItems: 1
             uniqueItems: true
             default: [separable, full]
-            description: "Closures solved, one job and file per (loading, mode): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The first is the scene's headline theory."
+            description: "Theory modes solved, one job and file per (loading, mode) (registry: edwards.transport.modes). On the Z = 4 grains: separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). On every coordination number in the DEM's proportions (edwards.transport.mixture; isotropic loadings and the packings' fabric only): full_by_z, separable_by_z, and the diagnostic dem_p_by_z (the DEM's measured P inserted once)."
+          populations:
+            type: array
+            items: {type: integer, minimum: 3, maximum: 8}
+            minItems: 1
+            uniqueItems: true
+            default: [3, 4, 5, 6]
+            description: "Coordination numbers of the mixture modes; a listed Z with fewer than 20 interior non-rattler grains (edwards.transport.MIN_FABRICS) is left out and reported, as is every Z not listed."
+          min_population: {type: integer, minimum: 20, default: 1000, description: "Mixture modes: a population solved with fewer fabrics is flagged small_sample in the theory file and the report."}
+          n_bootstrap_fabrics: {type: integer, minimum: 0, default: 100, description: "Mixture modes: resamples of each population's fabrics for the bootstrap spread of its fits (0: none)."}
           fabric: {type: string, enum: [packings, synthetic], default: packings, description: Fabric source for the theory.}
           min_separation_deg: {type: number, minimum: 0, maximum: 90, default: 60.0, description: Minimum contact separation of the synthetic fabric.}
-          n_fabrics: {type: integer, minimum: 20, default: 20000, description: "Fabrics (Z = 4 quadruples) solved; at least 20 (edwards.transport.MIN_FABRICS), and the packings must hold that many Z = 4 non-rattlers."}
+          n_fabrics: {type: integer, minimum: 20, default: 20000, description: "Fabrics (Z = 4 quadruples; in mixture modes, per population) solved; at least 20 (edwards.transport.MIN_FABRICS), and the packings must hold that many Z = 4 non-rattlers."}
           n_loads: {type: integer, minimum: 4, default: 64, description: "Load samples per fabric; at least 4 (edwards.transport.MIN_LOADS): with one the weights cannot change and every fit is degenerate."}
           seed: {type: integer, minimum: 0, default: 0}
           max_iterations: {type: integer, minimum: 1, default: 200}

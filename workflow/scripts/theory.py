@@ -14,6 +14,8 @@ import time
 import numpy as np
 
 from edwards import transport
+from edwards.tables import read_tables
+from edwards.transport import mixture, mixture_io
 
 
 def fabric(th, ensemble, log):
@@ -51,6 +53,37 @@ def target_ratio(loading, spec, ensemble, log):
                           "n_dem_grains_z4": dem["n_z4"]}
 
 
+def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
+    """A mixture mode: every coordination number of the tables in the DEM's proportions."""
+    if ratio != 1.0:
+        raise ValueError(f"mode {mode!r} solves isotropic loadings only; loading {loading!r} "
+                         f"has ratio {ratio:g}")
+    ensemble = smk.input.get("ensemble")
+    grains, contacts = read_tables(ensemble)
+    inp = mixture.inputs_from_tables(grains, contacts, th["populations"],
+                                     int(th["n_fabrics"]), int(th["seed"]), source=ensemble)
+    log.info("scene %s loading %s mode %s; %s", scene, loading, mode, inp.description)
+    res = mixture.solve_mixture(
+        inp.fabrics, inp.fractions, closure=mixture.MIXTURE_MODES[mode],
+        n_loads=int(th["n_loads"]), seed=int(th["seed"]),
+        max_iterations=int(th["max_iterations"]), tolerance_l1=float(th["tolerance_l1"]),
+        tolerance_params=float(th["tolerance_params"]),
+        dem_p=(inp.dem_forces, inp.dem_angles), n_available=inp.n_available,
+        excluded=inp.excluded, min_population=int(th["min_population"]),
+        n_bootstrap=int(th["n_bootstrap_fabrics"]), loading=loading, mode=mode,
+        fabric_source=inp.description, log=log.info)
+    if not res.converged:
+        log.warning("theory NOT CONVERGED for %s/%s/%s after %d iterations", scene, loading,
+                    mode, res.iterations)
+    mixture_io.write_mixture(res, smk.output[0], extra_params={
+        "scene": scene, "theory": th, "loading": {"name": loading, "ratio": ratio}})
+    log.info("converged=%s iterations=%d lambda=%.6g identity %.5f vs %.5f; %s (%.1f s)",
+             res.converged, res.iterations, res.lambda_, res.identity_lhs, res.identity_rhs,
+             "; ".join(f"Z={z}: sigma_mle={p.sigma['mle']:.4f} beta_lsq_log="
+                       f"{p.beta['lsq_log']:.3f}" for z, p in res.populations.items()),
+             time.time() - t0)
+
+
 def main(smk):
     logging.basicConfig(filename=smk.log[0], level=logging.INFO, filemode="w",
                         format="%(asctime)s %(levelname)s %(message)s")
@@ -66,6 +99,8 @@ def main(smk):
     t0 = time.time()
     ratio, ratio_source = target_ratio(loading, smk.params.loading, smk.input.get("ensemble"),
                                        log)
+    if mode in mixture.MIXTURE_MODES:
+        return solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0)
     theta, source = fabric(th, smk.input.get("ensemble"), log)
     log.info("scene %s loading %s ratio %g mode %s; fabric %s", scene, loading, ratio, mode,
              source)

@@ -11,25 +11,30 @@ from pathlib import Path
 import numpy as np
 
 
-def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator) -> np.ndarray:
-    r"""Isotropic hard-core fabric: ``n`` quadruples of contact angles, shape (n, 4), radians.
+def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator,
+                     z: int = 4) -> np.ndarray:
+    r"""Isotropic hard-core fabric: ``n`` z-tuples of contact angles, shape (n, z), radians.
 
-    Four angles uniform on the circle conditioned on every circular gap being at least
-    :math:`d` = ``min_separation_deg``: the gaps are :math:`d + (2\pi - 4d)\,D` with
-    :math:`D \sim \mathrm{Dirichlet}(1,1,1,1)` (exact for i.i.d. uniform points), rotated by a
-    uniform angle. Quadruples with a gap of :math:`\ge \pi` (all contacts in one half plane, no
-    stable state) are redrawn. Angles are sorted, in :math:`[0, 2\pi)`.
+    ``z`` angles uniform on the circle conditioned on every circular gap being at least
+    :math:`d` = ``min_separation_deg``: the gaps are :math:`d + (2\pi - z d)\,D` with
+    :math:`D \sim \mathrm{Dirichlet}(1,..,1)` (exact for i.i.d. uniform points), rotated by a
+    uniform angle. Tuples with a gap of :math:`\ge \pi` (all contacts in one half plane, no
+    stable state) are redrawn. Angles are sorted, in :math:`[0, 2\pi)`. ``z = 4`` (the
+    default) draws exactly the random numbers it always drew.
     """
-    n = int(n)
+    n, z = int(n), int(z)
     if n < 1:
         raise ValueError(f"n = {n} fabrics: need at least 1")
+    if z < 3:
+        raise ValueError(f"z = {z} contacts: need at least 3 for a stable state")
     d = np.deg2rad(float(min_separation_deg))
-    if not 0.0 <= min_separation_deg < 90.0:
-        raise ValueError(f"min_separation_deg = {min_separation_deg}: need 0 <= value < 90")
-    out = np.empty((0, 4))
+    if not 0.0 <= min_separation_deg < 360.0 / z:
+        raise ValueError(f"min_separation_deg = {min_separation_deg}: need 0 <= value < "
+                         f"{360.0 / z:g} for z = {z}")
+    out = np.empty((0, z))
     while out.shape[0] < n:
         m = 2 * (n - out.shape[0]) + 16
-        gaps = d + (2 * np.pi - 4 * d) * rng.dirichlet(np.ones(4), size=m)
+        gaps = d + (2 * np.pi - z * d) * rng.dirichlet(np.ones(z), size=m)
         keep = gaps.max(axis=1) < np.pi - 1e-9
         gaps = gaps[keep]
         start = rng.uniform(0.0, 2 * np.pi, size=(gaps.shape[0], 1))

@@ -1,0 +1,773 @@
+r"""The transport equation on the packings' own mixed-coordination fabric (Z = 3, 4, 5, 6, ...).
+
+The paper solves Edwards' single-grain ensemble for Z = 4 grains only, while the DEM's
+interior non-rattlers have Z = 3..6; its two patterns (:math:`\sigma = 1/Z`,
+:math:`\beta = 2Z - 4`) are stated per Z. This module takes eqs. (2)-(3) to a *mixture* of
+populations, one per coordination number, each with its own fabric distribution:
+
+.. math::
+
+    \rho_Z(f, \theta) = G_Z(\theta)\, e^{-\lambda t(f, \theta)}
+        \prod_{\gamma=1}^{Z} P_{f\theta}(f_\gamma, \theta_\gamma)^{1/2}\, \Theta(f_\gamma),
+    \qquad f \in C_Z(\theta),
+
+on the stable cone :math:`C_Z` of the fabric (:mod:`edwards.transport.cone`), with the flat
+(Lebesgue) measure of the force-balance solution space as reference measure (for Z = 4 it is
+the d^2 w of the paper up to a per-fabric constant that :math:`G_Z` absorbs). The exponent stays
+1/2: every contact has two ends.
+
+* **Populations.** Population Z keeps its own fabric distribution, drawn from the DEM's own
+  interior non-rattler grains with Z contacts, and carries the DEM's fraction :math:`x_Z`
+  (renormalised over the populations solved). :math:`G_Z` holds the fabric distribution fixed:
+  every fabric of population Z has weight :math:`x_Z / F_Z`.
+* **One P.** :math:`P_{f\theta}` is shared: the distribution of (f, theta) over contact ends,
+  each population contributing :math:`x_Z Z` ends per grain, i.e. a contact end of a state of
+  population Z weighs :math:`x_Z W / \bar Z` with :math:`\bar Z = \sum_Z x_Z Z`.
+* **One multiplier.** Isotropic loading, one :math:`\lambda`. Scaling the forces of one fabric
+  by c (the cone measure scales as :math:`c^{Z-2}`) gives
+  :math:`\langle -\lambda t + \tfrac12\sum_\gamma f_\gamma\partial_f \ln P\rangle_Z = -(Z-2)`;
+  averaged with weights :math:`x_Z`, and with :math:`\int P f\,\partial_f\ln P = -1` at the fixed
+  point (P is the contact-end distribution), the **scaling identity** of the mixture is
+
+  .. math::  \lambda \langle t\rangle = \frac{\bar Z - 4}{2} ,
+
+  where :math:`\langle t\rangle = \sum_Z x_Z \langle t\rangle_Z`. For :math:`\bar Z = 4` (every
+  Z = 4 mixture) :math:`\lambda = 0` and the force scale is free, as in
+  :func:`edwards.transport.solve`; this is where the paper's ":math:`\langle\beta\rangle =
+  \langle Z\rangle` if and only if :math:`\langle Z\rangle = 4`" meets the theory. The solver
+  fixes the scale by the mean contact force (= 1) and solves for :math:`\lambda` at every
+  iteration (:func:`_multiplier`); the identity is then a *consequence* of the fixed point,
+  recorded per iteration (``history/identity``) and tested.
+* **Closures** (:data:`CLOSURES`): ``full`` (eqs. 2-3), ``separable`` (eq. 4 per population,
+  the arithmetic reading of :mod:`edwards.transport.solver`: the conditional mean of
+  :math:`\prod P^{1/2}` over the population's (t, s) cell, weighted by the previous iterate),
+  ``dem_p`` (diagnostic: the DEM's measured :math:`P_{f\theta}` inserted once, no
+  self-consistency, so that a shortfall can be assigned to the form of the density or to the
+  self-consistent P) and ``flat`` (diagnostic: the flat measure alone, exactly
+  :math:`t \sim \mathrm{Gamma}(Z-2)` in every population).
+* **Samples.** Per population, ``n_loads`` stratified samples per fabric: ``t`` from a
+  Latin hypercube of Gamma(Z - 2, scale) (the flat measure's own law, so the importance
+  correction is :math:`e^{t/\text{scale}}`) and a uniform point of the ``t = 1`` slice of the
+  cone (:func:`edwards.transport.cone.sample_slice`); Z = 4 uses exactly the samples of
+  :func:`edwards.transport.solve` (same seed stream), so a mixture of Z = 4 alone reproduces
+  it to round-off (a test).
+* **Small populations.** A population with fewer than :data:`MIN_FABRICS` fabrics with a
+  stable state cannot be solved and is left out (recorded, with its DEM count); one with fewer
+  than ``min_population`` is solved and flagged ``small_sample``. Every population's fits carry
+  a bootstrap spread over its fabrics (``n_bootstrap`` resamples of the fabrics at the fixed
+  point, weights kept).
+
+Units: forces in units of the mean contact force of the mixture (mean over contact ends),
+:math:`\lambda` in units of its inverse; ``t`` of a population in units of its own mean where a
+fit or P_t needs it (the paper's "t has been normalized").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from scipy import optimize
+
+from .. import fits
+from .cone import lami_rays, sample_slice, simplices, stratified_gamma
+from .density import smooth_log_density
+from .fabric import stream_rng
+from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
+from .kernels import _conditional_logmean, _interp_logp, load_samples
+from .solver import GRID_DEFAULTS, MIN_FABRICS, MIN_LOADS, MIN_REDUCING_ITERATIONS, \
+    SEPARABLE_CELLS, _grid_settings, _make_grid
+from .stable_set import _rays_kernel, fold_angle
+
+#: Closures of the mixture solver (module docstring); the last two are diagnostics.
+CLOSURES = ("full", "separable", "dem_p", "flat")
+DIAGNOSTIC_CLOSURES = ("dem_p", "flat")
+#: Theory modes (names of the workflow's ``theory.modes``) of the mixture and their closures.
+MIXTURE_MODES = {"full_by_z": "full", "separable_by_z": "separable",
+                 "dem_p_by_z": "dem_p"}
+#: Coordination numbers solved by default (the DEM's interior non-rattlers have Z = 3..6; Z >= 7
+#: is a fraction of a per mille and is left out, counted).
+DEFAULT_POPULATIONS = (3, 4, 5, 6)
+#: Estimators whose bootstrap spread over fabrics is recorded per population.
+BOOTSTRAP_ESTIMATORS = (("sigma", "mle"), ("sigma", "sd"), ("beta", "mle"),
+                        ("beta", "moments"), ("beta", "lsq_log"))
+#: Names of the per-iteration mixture history.
+HISTORY_NAMES = ("l1", "lambda", "mean_force", "identity")
+#: Names of the per-iteration history of each population.
+POP_HISTORY_NAMES = ("sigma", "beta_mle", "beta_moments", "mean_ess")
+
+
+class Population(NamedTuple):
+    """The fixed sample set of one coordination number (shapes: F fabrics, L loads, Z)."""
+
+    z: int
+    fraction: float         # x_Z, the DEM's fraction (renormalised over solved populations)
+    theta: np.ndarray       # (F, Z) fabrics with a stable state, radians
+    t: np.ndarray           # (F, L) hydrostatic load of every sample (units: mean force)
+    phi: np.ndarray         # (F, L, Z) forces of the sample at t = 1
+    s: np.ndarray           # (F, L) s of the sample (fixed along t)
+    fsum: np.ndarray        # (F, L) sum of the forces at t = 1
+    phib: np.ndarray        # (F, Z) folded-angle bin of every contact
+    cabs: np.ndarray        # (F, Z) |cos theta|
+    corr: np.ndarray        # (F, L) log(flat measure / proposal)
+    cells: np.ndarray       # (F, L) separable (t, s) cell of every sample
+    t_ref: float            # estimate of <t> at mean force 1: Z/2 <|cos| + |sin|>
+    dropped: int            # fabrics without a stable state (or of zero cone volume)
+    n_available: int        # DEM grains of this Z the fabrics were drawn from
+
+
+@dataclasses.dataclass(frozen=True)
+class PopulationResult:
+    """One population at the fixed point: densities on the mixture's grids (``P_f`` of its
+    contact ends in units of the mixture's mean force, ``P_s``, ``P_t`` with t in units of the
+    population's mean), fits {estimator: value}, statuses, bootstrap spreads over fabrics
+    {"<sigma|beta>_<estimator>": sd} and the per-iteration history."""
+
+    z: int
+    fraction: float
+    n_fabrics: int
+    n_fabrics_dropped: int
+    n_available: int
+    small_sample: bool
+    mean_ess: float
+    mean_t: float
+    P_f: np.ndarray
+    P_s: np.ndarray
+    P_t: np.ndarray
+    sigma: dict
+    beta: dict
+    fit_status: dict
+    spread: dict
+    history: dict
+
+
+@dataclasses.dataclass(frozen=True)
+class MixtureResult:
+    """Everything one mixture solve produced (:func:`solve_mixture`; written by
+    :func:`edwards.transport.mixture_io.write_mixture`). ``populations``: {Z: PopulationResult};
+    ``all``: the grains of every population together (``P_s``, ``P_t``, fits, statuses);
+    ``excluded``: {Z: DEM grain count} of coordination numbers not solved."""
+
+    loading: str
+    mode: str
+    closure: str
+    converged: bool
+    iterations: int
+    lambda_: float
+    mean_z: float
+    mean_t: float
+    identity_lhs: float     # lambda <t>
+    identity_rhs: float     # (mean_z - 4) / 2
+    n_loads: int
+    seed: int
+    fabric_source: str
+    f_edges: np.ndarray
+    phi_edges: np.ndarray
+    fx_edges: np.ndarray
+    s_edges: np.ndarray
+    t_edges: np.ndarray
+    P_ftheta: np.ndarray
+    P_f: np.ndarray
+    P_x: np.ndarray
+    populations: dict
+    all: dict
+    excluded: dict
+    history: dict
+    params: dict
+
+
+# ----------------------------------------------------------------------------------------------
+# Samples
+# ----------------------------------------------------------------------------------------------
+
+def population_rng(seed: int, z: int, stream: str) -> np.random.Generator:
+    """The generator of population ``z`` for ``stream`` ("fabric" or "loads"): Z = 4 uses
+    :func:`edwards.transport.stream_rng` itself (so its fabric subsample and samples are those
+    of :func:`edwards.transport.solve`), other Z an independent child of the same seed."""
+    if z == 4:
+        return stream_rng(seed, stream)
+    key = {"fabric": 0, "loads": 1}[stream]
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(key, 1000 + z)))
+
+
+def make_population(theta, z: int, fraction: float, n_loads: int, rng: np.random.Generator,
+                    grid, *, t_scale_factor: float = 1.25, n_available: int | None = None
+                    ) -> Population:
+    r"""The fixed sample set of one population (module docstring, "Samples").
+
+    ``theta`` (F, z) radians; fabrics without a stable state (Z >= 5: of zero cone volume) are
+    dropped and counted. ``grid``: :func:`edwards.transport.solver._make_grid`."""
+    theta = np.mod(np.asarray(theta, dtype=np.float64), 2 * np.pi)
+    if theta.ndim != 2 or theta.shape[1] != z or z < 3:
+        raise ValueError(f"population Z = {z}: fabric must have shape (F, {z}), got "
+                         f"{theta.shape}")
+    L = int(n_loads)
+    F0 = theta.shape[0]
+    if z == 3:
+        _, rays, valid = lami_rays(theta)
+        good = valid[:, 0]
+        theta = theta[good]
+        ray = rays[good, 0]
+    elif z == 4:
+        rf, rs, nray = _rays_kernel(theta, 1e-9)
+        good = nray > 0
+        theta, rf, rs = theta[good], rf[good], rs[good]
+    else:
+        simp = simplices(theta)
+        good = simp.volume.sum(axis=1) > 0
+        theta = theta[good]
+        simp = simp._replace(vertices=simp.vertices[good], volume=simp.volume[good],
+                             n_rays=simp.n_rays[good])
+    F = theta.shape[0]
+    if F < MIN_FABRICS:
+        raise ValueError(f"population Z = {z}: {F} fabric(s) with a stable state "
+                         f"({F0 - F} dropped): need >= {MIN_FABRICS}")
+    ac, asn = np.abs(np.cos(theta)), np.abs(np.sin(theta))
+    t_ref = 0.5 * z * float(np.mean(ac + asn))
+    t_scale = t_scale_factor * t_ref / (z - 2)
+    if z == 4:
+        t, u = load_samples(F, L, t_scale, rng)
+        phi = u[..., None] * rf[:, None, 0, :] + (1.0 - u)[..., None] * rf[:, None, 1, :]
+        s = u * rs[:, :1] + (1.0 - u) * rs[:, 1:2]
+    else:
+        t, u = stratified_gamma(F, L, z - 2.0, t_scale, rng)
+        if z == 3:
+            phi = np.broadcast_to(ray[:, None, :], (F, L, 3)).copy()
+        else:
+            phi = sample_slice(simp, u, rng)
+        s = np.einsum("flz,fz->fl", phi, ac) - 1.0        # 2 w_x - 1 at t = 1
+    s = np.clip(s, -1.0, 1.0)
+    dphi = (np.pi / 2) / grid.nphi
+    phib = np.minimum((fold_angle(theta) / dphi).astype(np.int64), grid.nphi - 1)
+    n_tc, n_sc = SEPARABLE_CELLS
+    tcell_max = float(np.quantile(t, 0.999))
+    cells = (np.minimum((t / tcell_max * n_tc).astype(np.int64), n_tc - 1) * n_sc
+             + np.minimum(((s + 1) / 2 * n_sc).astype(np.int64), n_sc - 1))
+    return Population(z=int(z), fraction=float(fraction), theta=theta,
+                      t=np.ascontiguousarray(t), phi=np.ascontiguousarray(phi),
+                      s=np.ascontiguousarray(s), fsum=np.ascontiguousarray(phi.sum(axis=2)),
+                      phib=phib, cabs=np.ascontiguousarray(ac), corr=t / t_scale,
+                      cells=cells, t_ref=t_ref, dropped=F0 - F,
+                      n_available=int(F0 if n_available is None else n_available))
+
+
+# ----------------------------------------------------------------------------------------------
+# Kernels (hot paths over fabrics x loads x contacts)
+# ----------------------------------------------------------------------------------------------
+
+@njit(cache=True, nogil=True)
+def _log_pfactor(t, phi, phib, logp, slope, df):
+    r"""A_ik = 1/2 sum_gamma log P(f_gamma, phi_gamma) of every state, (F, L)."""
+    F, L, Z = phi.shape
+    out = np.empty((F, L))
+    for i in range(F):
+        for k in range(L):
+            acc = 0.0
+            for g in range(Z):
+                acc += _interp_logp(t[i, k] * phi[i, k, g], phib[i, g], logp, slope, df)
+            out[i, k] = 0.5 * acc
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _weights(base, t, lam, W):
+    """Per-fabric softmax of base - lam t into W (F, L), fabric totals 1/F; returns the mean
+    per-fabric effective sample size."""
+    F, L = t.shape
+    ess = 0.0
+    for i in range(F):
+        mx = -np.inf
+        for k in range(L):
+            v = base[i, k] - lam * t[i, k]
+            W[i, k] = v
+            if v > mx:
+                mx = v
+        tot = 0.0
+        for k in range(L):
+            e = np.exp(W[i, k] - mx)
+            W[i, k] = e
+            tot += e
+        sq = 0.0
+        for k in range(L):
+            W[i, k] /= tot
+            sq += W[i, k] * W[i, k]
+            W[i, k] /= F
+        ess += 1.0 / sq
+    return ess / F
+
+
+@njit(cache=True, nogil=True)
+def _force_moment(base, t, fsum, lam):
+    """Mean over fabrics of the per-grain force sum t * fsum under softmax(base - lam t)."""
+    F, L = t.shape
+    acc = 0.0
+    for i in range(F):
+        mx = -np.inf
+        for k in range(L):
+            v = base[i, k] - lam * t[i, k]
+            if v > mx:
+                mx = v
+        tot = 0.0
+        num = 0.0
+        for k in range(L):
+            e = np.exp(base[i, k] - lam * t[i, k] - mx)
+            tot += e
+            num += e * t[i, k] * fsum[i, k]
+        acc += num / tot
+    return acc / F
+
+
+@njit(cache=True, nogil=True)
+def _accumulate(W, t, phi, phib, cabs, s, mf, end_w, df, nf, nphi, dx, nx, ns, dt, nt,
+                hfp, hcic, hsq, hx, hfz):
+    """Add one population's states (weights W, fabric totals 1/F) to the shared contact-end
+    histograms (each end weighing ``end_w`` W; forces in units of ``mf``) and fill its own
+    P_f masses ``hfz`` (ends weighing W / Z); returns its (n_s,), (n_t,) masses and moments
+    (<s^2>, <tn>, <tn^2>, <log tn>, <s>) with tn = t / <t> of the population, and <t>."""
+    F, L, Z = phi.shape
+    mt = 0.0
+    for i in range(F):
+        for k in range(L):
+            mt += W[i, k] * t[i, k]
+    hs = np.zeros(ns)
+    ht = np.zeros(nt)
+    mom = np.zeros(5)
+    ds = 2.0 / ns
+    for i in range(F):
+        for k in range(L):
+            w = W[i, k]
+            wq = end_w * w
+            for g in range(Z):
+                f = t[i, k] * phi[i, k, g] / mf
+                p = np.uint64(phib[i, g])
+                j = np.uint64(f / df)
+                if j < nf:
+                    hfp[j, p] += wq
+                    hfz[j] += w / Z
+                x = f / df - 0.5
+                if x <= 0.0:
+                    hcic[0, p] += wq
+                    hsq[0, p] += wq * wq
+                elif x < nf - 1:
+                    jc = np.uint64(x)
+                    r = x - jc
+                    hcic[jc, p] += (1.0 - r) * wq
+                    hcic[jc + np.uint64(1), p] += r * wq
+                    hsq[jc, p] += ((1.0 - r) * wq) ** 2
+                    hsq[jc + np.uint64(1), p] += (r * wq) ** 2
+                jx = np.uint64(f * cabs[i, g] / dx)
+                if jx < nx:
+                    hx[jx] += wq
+            sv = s[i, k]
+            js = int((sv + 1.0) / ds)
+            js = min(max(js, 0), ns - 1)
+            hs[js] += w
+            tn = t[i, k] / mt
+            jt = np.uint64(tn / dt)
+            if jt < nt:
+                ht[jt] += w
+            mom[0] += w * sv * sv
+            mom[1] += w * tn
+            mom[2] += w * tn * tn
+            mom[3] += w * np.log(tn)
+            mom[4] += w * sv
+    return hs, ht, mom, mt
+
+
+# ----------------------------------------------------------------------------------------------
+# The iteration
+# ----------------------------------------------------------------------------------------------
+
+class Step(NamedTuple):
+    """One iteration's weights and observables."""
+
+    W: list                 # per population (F, L) weights, fabric totals 1/F
+    lam: float
+    mean_force: float       # <f> of the ensemble in the units of the P that weighted it
+    hfp: np.ndarray         # (n_f, n_phi) contact-end masses
+    hcic: np.ndarray
+    hsq: np.ndarray
+    hx: np.ndarray
+    pops: list              # per population (hfz, hs, ht, mom, mt, ess)
+    logp: np.ndarray        # (n_phi, n_f) next log P
+    slope: np.ndarray
+    params: np.ndarray      # (n_pop, 3) sigma mle, beta mle, beta moments
+
+
+def _mean_z(pops) -> float:
+    return float(sum(p.fraction * p.z for p in pops))
+
+
+def _multiplier(bases, pops, zbar: float, lam0: float) -> float:
+    r""":math:`\lambda` with mean contact force 1: :math:`\sum_Z x_Z \langle t\,\Sigma f\rangle_Z
+    / \bar Z = 1`; 0 when :math:`\bar Z = 4` (the scaling identity)."""
+    if abs(zbar - 4.0) < 1e-12:
+        return 0.0
+
+    def gap(lam):
+        return sum(p.fraction * _force_moment(b, p.t, p.fsum, lam)
+                   for b, p in zip(bases, pops)) / zbar - 1.0
+
+    scale = 1.0 / float(np.mean([p.t_ref for p in pops]))
+    lo, hi = lam0 - scale, lam0 + scale
+    for _ in range(60):
+        if gap(lo) > 0 > gap(hi):
+            return float(optimize.brentq(gap, lo, hi, xtol=1e-14, rtol=1e-13))
+        lo, hi = lo - 2 * (hi - lo), hi + 2 * (hi - lo)
+    raise ValueError("mixture: no multiplier gives mean contact force 1 within the load "
+                     "samples; raise n_loads or t_scale_factor")
+
+
+def _observe(W, lam, pops, grid, zbar) -> Step:
+    mf = sum(p.fraction * float(np.sum(w * p.t * p.fsum)) for w, p in zip(W, pops)) / zbar
+    hfp = np.zeros((grid.nf, grid.nphi))
+    hcic, hsq, hx = np.zeros_like(hfp), np.zeros_like(hfp), np.zeros(grid.nx)
+    out, params = [], []
+    for w, p in zip(W, pops):
+        hfz = np.zeros(grid.nf)
+        hs, ht, mom, mt = _accumulate(w, p.t, p.phi, p.phib, p.cabs, p.s, mf,
+                                      p.fraction / zbar, grid.df, grid.nf, grid.nphi, grid.dx,
+                                      grid.nx, grid.ns, grid.dt, grid.nt, hfp, hcic, hsq, hx,
+                                      hfz)
+        ess = float(np.mean(1.0 / np.sum((w * w.shape[0]) ** 2, axis=1)))
+        out.append((hfz, hs, ht, mom, float(mt), ess))
+        params.append((fits.sigma_mle_from_s2(mom[0]).value,
+                       fits.beta_mle_from_c(-mom[3]).value,
+                       fits.beta_moments_from(mom[1], mom[2]).value))
+    logp, slope = smooth_log_density(hcic, hsq, grid.df)
+    return Step(W=W, lam=lam, mean_force=mf, hfp=hfp, hcic=hcic, hsq=hsq, hx=hx, pops=out,
+                logp=logp, slope=slope, params=np.array(params, dtype=np.float64))
+
+
+def _weigh(bases, pops, lam) -> list:
+    W = []
+    for b, p in zip(bases, pops):
+        w = np.empty(p.t.shape)
+        _weights(b, p.t, lam, w)
+        W.append(w)
+    return W
+
+
+def _bases(closure, pops, logp, slope, grid, Wprev) -> list:
+    out = []
+    ncell = SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1]
+    for i, p in enumerate(pops):
+        A = _log_pfactor(p.t, p.phi, p.phib, logp, slope, grid.df)
+        if closure == "separable":
+            A = _conditional_logmean(A, Wprev[i], p.cells, ncell)
+        out.append(A + p.corr)
+    return out
+
+
+def _rel_change(a: np.ndarray, b: np.ndarray) -> float:
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and np.all(b != 0)):
+        return float("inf")
+    return float(np.max(np.abs(a / b - 1.0)))
+
+
+def dem_logp(forces, angles, grid, weights=None):
+    r"""log P_ftheta measured on DEM contact ends (the ``dem_p`` closure's input):
+    ``forces`` (M,) in any unit (divided by their mean), ``angles`` (M,) radians; histogrammed
+    cloud-in-cell on the solver's grid and smoothed by
+    :func:`edwards.transport.smooth_log_density`. Returns ``(logp (n_phi, n_f), slope)``."""
+    f = np.asarray(forces, dtype=np.float64)
+    w = np.full(f.size, 1.0 / f.size) if weights is None else np.asarray(weights, np.float64)
+    f = f / (np.sum(w * f) / np.sum(w))
+    p = np.minimum((fold_angle(angles) / grid.dphi).astype(np.int64), grid.nphi - 1)
+    x = f / grid.df - 0.5
+    lo = np.clip(np.floor(x), 0, grid.nf - 1).astype(np.int64)
+    r = np.clip(x - lo, 0.0, 1.0)
+    r = np.where(x <= 0, 0.0, r)
+    inside = x < grid.nf - 1
+    hc, hq = np.zeros((grid.nf, grid.nphi)), np.zeros((grid.nf, grid.nphi))
+    hi = np.minimum(lo + 1, grid.nf - 1)
+    np.add.at(hc, (lo[inside], p[inside]), ((1 - r) * w)[inside])
+    np.add.at(hc, (hi[inside], p[inside]), (r * w)[inside])
+    np.add.at(hq, (lo[inside], p[inside]), (((1 - r) * w) ** 2)[inside])
+    np.add.at(hq, (hi[inside], p[inside]), ((r * w) ** 2)[inside])
+    return smooth_log_density(hc, hq, grid.df)
+
+
+def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iterations,
+             tolerance_l1, tolerance_params):
+    converged, iterations, reducing, l1_prev = False, 0, 0, np.inf
+    for it in range(1, max_iterations + 1):
+        iterations = it
+        bases = _bases(closure, pops, cur.logp, cur.slope, grid, cur.W)
+        lam = _multiplier(bases, pops, zbar, cur.lam)
+        nxt = _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
+        m0 = cur.hfp / max(cur.hfp.sum(), 1e-300)
+        m1 = nxt.hfp / max(nxt.hfp.sum(), 1e-300)
+        l1 = float(np.abs(m1 - m0).sum())
+        dpar = _rel_change(nxt.params, cur.params)
+        _record(hist, phist, nxt, pops, l1)
+        log(f"iteration {it}: L1={l1:.3e} dpar={dpar:.2e} lambda={lam:.5g} "
+            f"identity {hist['identity'][-1]:+.2e} "
+            + " ".join(f"Z{p.z}: sigma={q[0]:.4f} beta={q[1]:.3f}"
+                       for p, q in zip(pops, nxt.params)))
+        reducing += it > 1 and l1 < l1_prev
+        l1_prev = l1
+        cur = nxt
+        if l1 < tolerance_l1 and dpar < tolerance_params and reducing >= MIN_REDUCING_ITERATIONS:
+            converged = True
+            break
+    return converged, iterations, cur
+
+
+def _record(hist, phist, step: Step, pops, l1) -> None:
+    mean_t = sum(p.fraction * q[4] for p, q in zip(pops, step.pops))
+    zbar = _mean_z(pops)
+    hist["l1"].append(l1)
+    hist["lambda"].append(step.lam)
+    hist["mean_force"].append(step.mean_force)
+    hist["identity"].append(step.lam * mean_t - (zbar - 4.0) / 2.0)
+    for p, q, par in zip(pops, step.pops, step.params):
+        h = phist[p.z]
+        h["sigma"].append(par[0])
+        h["beta_mle"].append(par[1])
+        h["beta_moments"].append(par[2])
+        h["mean_ess"].append(q[5])
+
+
+# ----------------------------------------------------------------------------------------------
+# Fits and the result
+# ----------------------------------------------------------------------------------------------
+
+def _fit_all(s, t, w) -> tuple[dict, dict, dict]:
+    res = {"sigma": {e: fits.fit_sigma(s, w, e) for e in SIGMA_ESTIMATORS},
+           "beta": {e: fits.fit_beta(t, w, e) for e in BETA_ESTIMATORS}}
+    status = {f"{q}_{e}": f.status for q, d in res.items() for e, f in d.items()}
+    return ({e: f.value for e, f in res["sigma"].items()},
+            {e: f.value for e, f in res["beta"].items()}, status)
+
+
+def fabric_spread(s, t, W, n_bootstrap: int, rng: np.random.Generator) -> dict:
+    """Standard deviation over ``n_bootstrap`` resamples of the fabrics (rows of the (F, L)
+    arrays, weights kept) of every estimator in :data:`BOOTSTRAP_ESTIMATORS`:
+    {"<sigma|beta>_<estimator>": sd}, NaN where fewer than 2 replicates were fitted."""
+    F = s.shape[0]
+    reps = {f"{q}_{e}": [] for q, e in BOOTSTRAP_ESTIMATORS}
+    for _ in range(int(n_bootstrap)):
+        cnt = np.bincount(rng.integers(0, F, F), minlength=F).astype(np.float64)
+        keep = cnt > 0
+        w = (W[keep] * cnt[keep, None]).ravel()
+        ss, tt = s[keep].ravel(), t[keep].ravel()
+        for q, e in BOOTSTRAP_ESTIMATORS:
+            f = fits.fit_sigma(ss, w, e) if q == "sigma" else fits.fit_beta(tt, w, e)
+            reps[f"{q}_{e}"].append(f.value)
+    out = {}
+    for k, v in reps.items():
+        v = np.asarray(v, dtype=np.float64)
+        v = v[np.isfinite(v)]
+        out[k] = float(np.std(v, ddof=1)) if v.size >= 2 else float("nan")
+    return out
+
+
+def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, rng,
+                       history) -> PopulationResult:
+    hfz, hs, ht, mom, mt, ess = q
+    sigma, beta, status = _fit_all(p.s, p.t, W)
+    spread = (fabric_spread(p.s, p.t, W, n_bootstrap, rng) if n_bootstrap > 0 else {})
+    return PopulationResult(
+        z=p.z, fraction=p.fraction, n_fabrics=p.theta.shape[0], n_fabrics_dropped=p.dropped,
+        n_available=p.n_available, small_sample=p.theta.shape[0] < min_population,
+        mean_ess=ess, mean_t=mt, P_f=hfz / grid.df, P_s=hs / (2.0 / grid.ns), P_t=ht / grid.dt,
+        sigma=sigma, beta=beta, fit_status=status, spread=spread,
+        history={k: np.asarray(v, dtype=np.float64) for k, v in history.items()})
+
+
+def _all_population(pops, W, grid) -> dict:
+    """The grains of every population together (weights x_Z W): P_s, P_t (t in units of the
+    mixture's mean t) and fits."""
+    s = np.concatenate([p.s.ravel() for p in pops])
+    t = np.concatenate([p.t.ravel() for p in pops])
+    w = np.concatenate([p.fraction * wi.ravel() for p, wi in zip(pops, W)])
+    sigma, beta, status = _fit_all(s, t, w)
+    mt = float(np.sum(w * t) / np.sum(w))
+    return {"P_s": fits.density(s, grid.s_edges, w), "P_t": fits.density(t / mt, grid.t_edges, w),
+            "sigma": sigma, "beta": beta, "fit_status": status}
+
+
+# ----------------------------------------------------------------------------------------------
+# Entry point
+# ----------------------------------------------------------------------------------------------
+
+def _check(closure, fabrics, fractions, n_loads, max_iterations, tolerance_l1,
+           tolerance_params, lambda_flat, dem_p):
+    if closure not in CLOSURES:
+        raise ValueError(f"closure = {closure!r}: choose from {CLOSURES}")
+    if not fabrics:
+        raise ValueError("mixture: no population to solve")
+    if set(fabrics) != set(fractions):
+        raise ValueError(f"mixture: fabrics for Z = {sorted(fabrics)} but fractions for "
+                         f"Z = {sorted(fractions)}")
+    for z, x in fractions.items():
+        if int(z) < 3:
+            raise ValueError(f"mixture: population Z = {z}: need Z >= 3 (a grain with fewer "
+                             f"contacts is a rattler)")
+        if not (np.isfinite(x) and x > 0):
+            raise ValueError(f"mixture: fraction of Z = {z} is {x!r}: need a finite value > 0")
+    if int(n_loads) < MIN_LOADS:
+        raise ValueError(f"n_loads = {n_loads}: need >= {MIN_LOADS} load samples per fabric")
+    if int(max_iterations) < 0:
+        raise ValueError(f"max_iterations = {max_iterations}: need >= 0")
+    for name, v in (("tolerance_l1", tolerance_l1), ("tolerance_params", tolerance_params),
+                    ("lambda_flat", lambda_flat)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r}: need a finite value > 0")
+    if closure == "dem_p" and dem_p is None:
+        raise ValueError("closure 'dem_p' needs the DEM's contact forces and angles (dem_p=)")
+
+
+def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_loads: int = 64,
+                  seed: int = 0, max_iterations: int = 200, tolerance_l1: float = 1e-4,
+                  tolerance_params: float = 1e-3, t_scale_factor: float = 1.25,
+                  lambda_flat: float = 1.0, dem_p: tuple | None = None,
+                  n_available: dict | None = None, excluded: dict | None = None,
+                  min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",
+                  mode: str = "", fabric_source: str = "", grids: dict | None = None,
+                  log=None) -> MixtureResult:
+    r"""Solve the transport equation for a mixture of coordination numbers (module docstring).
+
+    Parameters
+    ----------
+    fabrics : {Z: (F_Z, Z) contact angles, radians}, one entry per population.
+    fractions : {Z: x_Z}, the DEM's fractions (renormalised to sum 1 here).
+    closure : one of :data:`CLOSURES`.
+    n_loads, seed : load samples per fabric and their seed (:func:`population_rng`).
+    dem_p : ``(forces (M,), angles (M,))`` of the DEM's contact ends, for ``dem_p``.
+    n_available : {Z: DEM grain count}, recorded; ``excluded``: {Z: count} not solved.
+    min_population : fewer fabrics flag a population ``small_sample``.
+    n_bootstrap : resamples of the fabrics for the fits' spread (0: none).
+    grids : overrides of :data:`edwards.transport.solver.GRID_DEFAULTS`; ``log``: callable(str).
+    """
+    fabrics = {int(z): v for z, v in fabrics.items()}
+    fractions = {int(z): float(v) for z, v in fractions.items()}
+    _check(closure, fabrics, fractions, n_loads, max_iterations, tolerance_l1, tolerance_params,
+           lambda_flat, dem_p)
+    log = log or (lambda msg: None)
+    g = _grid_settings(grids)
+    grid = _make_grid(g)
+    total = sum(fractions.values())
+    zs = sorted(fabrics)
+    pops = [make_population(fabrics[z], z, fractions[z] / total, n_loads,
+                            population_rng(seed, z, "loads"), grid,
+                            t_scale_factor=t_scale_factor,
+                            n_available=(n_available or {}).get(z)) for z in zs]
+    zbar = _mean_z(pops)
+    params = dict(closure=closure, n_loads=int(n_loads), seed=int(seed),
+                  max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
+                  tolerance_params=float(tolerance_params), t_scale_factor=float(t_scale_factor),
+                  lambda_flat=float(lambda_flat), min_population=int(min_population),
+                  n_bootstrap=int(n_bootstrap), grids=g,
+                  populations={str(p.z): {"fraction": p.fraction, "n_fabrics": p.theta.shape[0],
+                                          "n_input": int(fabrics[p.z].shape[0])} for p in pops})
+    log(f"mixture {closure}: " + ", ".join(f"Z={p.z}: x={p.fraction:.4f} F={p.theta.shape[0]}"
+                                           f" (dropped {p.dropped})" for p in pops)
+        + f"; mean Z = {zbar:.5f}, identity lambda <t> = {(zbar - 4) / 2:+.5f}")
+    hist = {k: [] for k in HISTORY_NAMES}
+    phist = {p.z: {k: [] for k in POP_HISTORY_NAMES} for p in pops}
+    if closure == "flat":
+        cur = _observe([_flat(p, lambda_flat) for p in pops], lambda_flat, pops, grid, zbar)
+        _record(hist, phist, cur, pops, np.nan)
+        converged, iterations = True, 0
+    else:
+        start = _observe([_flat(p, (p.z - 2) / p.t_ref) for p in pops], 0.0, pops, grid, zbar)
+        _record(hist, phist, start, pops, np.nan)
+        if closure == "dem_p":
+            logp, slope = dem_logp(*dem_p, grid)
+            bases = _bases("full", pops, logp, slope, grid, None)
+            lam = _multiplier(bases, pops, zbar, 0.0)
+            cur = _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
+            _record(hist, phist, cur, pops, np.nan)
+            converged, iterations = True, 1
+        else:
+            converged, iterations, cur = _iterate(
+                closure, pops, grid, zbar, start, hist, phist, log,
+                max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
+                tolerance_params=float(tolerance_params))
+            if not converged:
+                log(f"NOT CONVERGED after {iterations} iterations (L1={hist['l1'][-1]:.3e})")
+    brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
+    presults = {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
+                                        brng, phist[p.z])
+                for p, w, q in zip(pops, cur.W, cur.pops)}
+    mean_t = sum(p.fraction * q[4] for p, q in zip(pops, cur.pops))
+    return MixtureResult(
+        loading=loading, mode=mode, closure=closure, converged=bool(converged),
+        iterations=int(iterations), lambda_=float(cur.lam), mean_z=zbar, mean_t=float(mean_t),
+        identity_lhs=float(cur.lam * mean_t), identity_rhs=(zbar - 4.0) / 2.0,
+        n_loads=int(n_loads), seed=int(seed), fabric_source=fabric_source,
+        f_edges=grid.f_edges, phi_edges=grid.phi_edges, fx_edges=grid.fx_edges,
+        s_edges=grid.s_edges, t_edges=grid.t_edges,
+        P_ftheta=cur.hfp / (4 * grid.dphi * grid.df), P_f=cur.hfp.sum(axis=1) / grid.df,
+        P_x=cur.hx / grid.dx, populations=presults, all=_all_population(pops, cur.W, grid),
+        excluded={int(k): int(v) for k, v in (excluded or {}).items()},
+        history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params)
+
+
+def _flat(p: Population, lam: float) -> np.ndarray:
+    """Flat-measure weights of one population at multiplier ``lam`` (per-fabric normalised)."""
+    w = np.empty(p.t.shape)
+    _weights(p.corr, p.t, lam, w)
+    return w
+
+
+# ----------------------------------------------------------------------------------------------
+# Inputs from the DEM tables
+# ----------------------------------------------------------------------------------------------
+
+class MixtureInputs(NamedTuple):
+    """What a mixture solve takes from the DEM tables (:func:`inputs_from_tables`)."""
+
+    fabrics: dict           # {Z: (F_Z, Z) angles}, a seeded subsample of at most n_fabrics
+    fractions: dict         # {Z: x_Z} among the interior non-rattlers of the solved Z
+    n_available: dict       # {Z: DEM grains}
+    excluded: dict          # {Z: DEM grains} of Z not solved (not listed, or too few grains)
+    dem_forces: np.ndarray  # (M,) contact-end forces of the solved populations' grains
+    dem_angles: np.ndarray  # (M,) their angles, radians
+    description: str
+
+
+def inputs_from_tables(grains, contacts, populations, n_fabrics: int, seed: int,
+                       source: str = "tables") -> MixtureInputs:
+    """The populations' fabrics, fractions and contact ends from ``ensemble.h5`` tables
+    (pandas DataFrames in its format; interior grains only).
+
+    Every listed Z with at least :data:`MIN_FABRICS` interior non-rattler grains is solved:
+    its fabric is a seeded subsample (without replacement, :func:`population_rng`) of at most
+    ``n_fabrics`` of them, and its fraction is its share of the non-rattlers of the solved Z.
+    Other Z (not listed, or too few grains) are ``excluded`` with their counts. The contact
+    ends (``dem_p``) are every contact row of a solved population's grains."""
+    from .fabric import fabric_from_tables
+
+    ratt = grains["rattler"].to_numpy(bool)
+    z_all = grains["z"].to_numpy(np.int64)
+    zs, counts = np.unique(z_all[~ratt], return_counts=True)
+    count = {int(z): int(c) for z, c in zip(zs, counts)}
+    wanted = sorted(int(z) for z in populations)
+    solved = [z for z in wanted if count.get(z, 0) >= MIN_FABRICS]
+    if not solved:
+        raise ValueError(f"{source}: no population of Z in {wanted} has >= {MIN_FABRICS} "
+                         f"interior non-rattler grains (counts {count})")
+    excluded = {z: c for z, c in count.items() if z not in solved}
+    fabrics = {}
+    for z in solved:
+        th = fabric_from_tables(grains, contacts, z=z)
+        n = min(int(n_fabrics), th.shape[0])
+        idx = np.sort(population_rng(seed, z, "fabric").choice(th.shape[0], size=n,
+                                                               replace=False))
+        fabrics[z] = th[idx]
+    tot = sum(count[z] for z in solved)
+    keep = grains.loc[~ratt & np.isin(z_all, solved), ["seed", "grain"]]
+    ends = contacts[["seed", "grain", "force", "angle"]].merge(keep, on=["seed", "grain"],
+                                                               how="inner")
+    desc = (f"packings: {source}, populations " + ", ".join(
+        f"Z={z}: {fabrics[z].shape[0]} of {count[z]}" for z in solved)
+        + (f"; excluded {excluded}" if excluded else ""))
+    return MixtureInputs(fabrics=fabrics, fractions={z: count[z] / tot for z in solved},
+                         n_available={z: count[z] for z in solved}, excluded=excluded,
+                         dem_forces=ends["force"].to_numpy(np.float64),
+                         dem_angles=ends["angle"].to_numpy(np.float64), description=desc)

@@ -1,0 +1,229 @@
+r"""Mixture theory files: ``results/<scene>/theory/<loading>_<mode>.h5`` of a mode whose
+populations are ``mixture`` (:mod:`edwards.transport.mixture`), written atomically and read
+back checked (kind, format version, attributes, datasets, shapes); every error names the file.
+
+Layout (``kind = "mixture"``, format version :data:`FORMAT_VERSION`)
+-----------------------------------------------------------------
+Root attributes: ``kind``, ``format_version``, ``loading``, ``mode``, ``closure``,
+``converged``, ``iterations``, ``lambda`` (units 1/<f>), ``mean_z`` (:math:`\bar Z`),
+``mean_t`` (<t> of the mixture's grains, units <f>), ``identity_lhs`` (:math:`\lambda\langle
+t\rangle`), ``identity_rhs`` (:math:`(\bar Z - 4)/2`), ``n_loads``, ``seed``,
+``fabric_source``, provenance (``package_version``, ``versions``, ``git_commit``,
+``parameters`` JSON).
+
+``grids/``        bin edges as in the Z = 4 theory files (``f_edges``, ``phi_edges``,
+                  ``fx_edges``, ``s_edges``, ``t_edges``).
+``densities/``    the mixture's contact ends: ``P_ftheta`` (n_f, n_phi), ``P_f`` (n_f,),
+                  ``P_x`` (n_x,); every grain of every population: ``P_s`` (n_s,), ``P_t``
+                  (n_t,) (t in units of the mixture's mean t).
+``fits/``         attributes ``sigma_<est>``, ``beta_<est>`` and ``<name>_status`` of every
+                  grain together (population "all").
+``populations/Z<k>/`` one group per coordination number solved; attributes ``z``,
+                  ``fraction`` (x_Z), ``n_fabrics``, ``n_fabrics_dropped``, ``n_available``
+                  (DEM grains of that Z), ``small_sample`` (bool), ``mean_ess``, ``mean_t``,
+                  the fits and statuses as in ``fits/``, and ``spread_<sigma|beta>_<est>``
+                  (bootstrap standard deviation over fabrics); datasets ``P_f`` (n_f,; its
+                  contact ends, f in units of the mixture's <f>), ``P_s`` (n_s,), ``P_t``
+                  (n_t,; t in units of the population's mean) and ``history/<name>`` for name
+                  in ``sigma``, ``beta_mle``, ``beta_moments``, ``mean_ess``.
+``excluded/``     attributes ``Z<k>``: DEM grain counts of coordination numbers not solved.
+``history/``      per iteration (0 = the flat-measure start): ``l1``, ``lambda``,
+                  ``mean_force`` (1 by construction), ``identity`` (:math:`\lambda\langle
+                  t\rangle - (\bar Z - 4)/2`, 0 at a true fixed point).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
+from .io import TheoryFormatError
+from .mixture import (HISTORY_NAMES, POP_HISTORY_NAMES, MixtureResult, PopulationResult)
+
+KIND = "mixture"
+FORMAT_VERSION = 1
+_GRIDS = ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges")
+_ROOT = (("loading", str), ("mode", str), ("closure", str), ("converged", bool),
+         ("iterations", int), ("lambda", float), ("mean_z", float), ("mean_t", float),
+         ("identity_lhs", float), ("identity_rhs", float), ("n_loads", int), ("seed", int),
+         ("fabric_source", str))
+_POP = (("z", int), ("fraction", float), ("n_fabrics", int), ("n_fabrics_dropped", int),
+        ("n_available", int), ("small_sample", bool), ("mean_ess", float), ("mean_t", float))
+
+
+def _fit_names():
+    return [f"sigma_{e}" for e in SIGMA_ESTIMATORS] + [f"beta_{e}" for e in BETA_ESTIMATORS]
+
+
+def _write_fits(attrs, sigma, beta, status):
+    for q, d in (("sigma", sigma), ("beta", beta)):
+        for k, v in d.items():
+            attrs[f"{q}_{k}"] = v
+            attrs[f"{q}_{k}_status"] = status.get(f"{q}_{k}", "fitted")
+
+
+def is_mixture_file(path) -> bool:
+    """Whether ``path`` is a theory file of kind ``mixture`` (False if unreadable)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as h5:
+            return h5.attrs.get("kind", "") in (KIND, KIND.encode())
+    except OSError:
+        return False
+
+
+def write_mixture(res: MixtureResult, path, extra_params: dict | None = None) -> Path:
+    """Write ``res`` to ``path`` atomically (layout in the module docstring)."""
+    import h5py
+
+    from ..atomic import atomic_path
+    from ..provenance import h5_attrs
+
+    path = Path(path)
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+        h5.attrs["kind"] = KIND
+        h5.attrs["format_version"] = FORMAT_VERSION
+        for k, _ in _ROOT:
+            h5.attrs[k] = getattr(res, "lambda_" if k == "lambda" else k)
+        g = h5.create_group("grids")
+        for n in _GRIDS:
+            g.create_dataset(n, data=getattr(res, n))
+        d = h5.create_group("densities")
+        for n in ("P_ftheta", "P_f", "P_x"):
+            d.create_dataset(n, data=getattr(res, n))
+        d.create_dataset("P_s", data=res.all["P_s"])
+        d.create_dataset("P_t", data=res.all["P_t"])
+        _write_fits(h5.create_group("fits").attrs, res.all["sigma"], res.all["beta"],
+                    res.all["fit_status"])
+        pg = h5.create_group("populations")
+        for z, p in sorted(res.populations.items()):
+            gz = pg.create_group(f"Z{z}")
+            for k, _ in _POP:
+                gz.attrs[k] = getattr(p, k)
+            _write_fits(gz.attrs, p.sigma, p.beta, p.fit_status)
+            for k, v in p.spread.items():
+                gz.attrs[f"spread_{k}"] = v
+            for n in ("P_f", "P_s", "P_t"):
+                gz.create_dataset(n, data=getattr(p, n))
+            hz = gz.create_group("history")
+            for k, v in p.history.items():
+                hz.create_dataset(k, data=v)
+        ex = h5.create_group("excluded")
+        for z, n in sorted(res.excluded.items()):
+            ex.attrs[f"Z{z}"] = int(n)
+        hg = h5.create_group("history")
+        for k, v in res.history.items():
+            hg.create_dataset(k, data=v)
+        params = dict(res.params)
+        if extra_params:
+            params.update(extra_params)
+        h5_attrs(h5, params)
+    return path
+
+
+def _get(path, attrs, name, typ, where=""):
+    if name not in attrs:
+        raise TheoryFormatError(f"{path}: attribute {where}{name!r} is missing; rerun the "
+                                f"theory rule")
+    v = attrs[name]
+    v = v.item() if hasattr(v, "item") else v
+    v = v.decode() if isinstance(v, bytes) else v
+    return typ(v)
+
+
+def _dataset(path, group, name, shape=None):
+    if name not in group:
+        raise TheoryFormatError(f"{path}: dataset '{group.name}/{name}' is missing")
+    a = np.asarray(group[name][()], dtype=np.float64)
+    if not np.all(np.isfinite(a)):
+        raise TheoryFormatError(f"{path}: '{group.name}/{name}' holds non-finite values")
+    if shape is not None and a.shape != shape:
+        raise TheoryFormatError(f"{path}: '{group.name}/{name}' has shape {a.shape}, expected "
+                                f"{shape}")
+    return a
+
+
+def _read_fits(path, attrs, where):
+    missing = [n for n in _fit_names() if n not in attrs or f"{n}_status" not in attrs]
+    if missing:
+        raise TheoryFormatError(f"{path}: fit(s) {where}{missing} missing")
+    return ({e: float(attrs[f"sigma_{e}"]) for e in SIGMA_ESTIMATORS},
+            {e: float(attrs[f"beta_{e}"]) for e in BETA_ESTIMATORS},
+            {n: str(attrs[f"{n}_status"]) for n in _fit_names()})
+
+
+def read_mixture(path) -> MixtureResult:
+    """Read a mixture theory file (:func:`write_mixture`) into a :class:`MixtureResult`;
+    raises :class:`edwards.transport.TheoryFormatError` naming the file on any defect."""
+    import h5py
+
+    if not Path(path).exists():
+        raise TheoryFormatError(f"{path}: no such theory file")
+    try:
+        h5 = h5py.File(path, "r")
+    except OSError as exc:
+        raise TheoryFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
+    with h5:
+        kind = _get(path, h5.attrs, "kind", str) if "kind" in h5.attrs else "z4"
+        if kind != KIND:
+            raise TheoryFormatError(f"{path}: a theory file of kind {kind!r}, not {KIND!r}; "
+                                    f"read it with edwards.transport.read_theory")
+        fv = h5.attrs.get("format_version", -1)
+        if not isinstance(fv, (int, np.integer)) or int(fv) != FORMAT_VERSION:
+            raise TheoryFormatError(f"{path}: format_version {fv!r} is not the supported "
+                                    f"{FORMAT_VERSION}; rerun the theory rule")
+        kw = {("lambda_" if k == "lambda" else k): _get(path, h5.attrs, k, t) for k, t in _ROOT}
+        if "grids" not in h5 or "densities" not in h5:
+            raise TheoryFormatError(f"{path}: group 'grids' or 'densities' is missing")
+        for n in _GRIDS:
+            kw[n] = _dataset(path, h5["grids"], n)
+            if kw[n].ndim != 1 or kw[n].size < 2 or np.any(np.diff(kw[n]) <= 0):
+                raise TheoryFormatError(f"{path}: 'grids/{n}' is not increasing 1-D bin edges")
+        nf, nphi, nx = kw["f_edges"].size - 1, kw["phi_edges"].size - 1, kw["fx_edges"].size - 1
+        ns, nt = kw["s_edges"].size - 1, kw["t_edges"].size - 1
+        d = h5["densities"]
+        kw["P_ftheta"] = _dataset(path, d, "P_ftheta", (nf, nphi))
+        kw["P_f"] = _dataset(path, d, "P_f", (nf,))
+        kw["P_x"] = _dataset(path, d, "P_x", (nx,))
+        if "fits" not in h5:
+            raise TheoryFormatError(f"{path}: group 'fits' is missing")
+        sig, bet, st = _read_fits(path, h5["fits"].attrs, "fits@")
+        kw["all"] = {"P_s": _dataset(path, d, "P_s", (ns,)), "P_t": _dataset(path, d, "P_t", (nt,)),
+                     "sigma": sig, "beta": bet, "fit_status": st}
+        if "populations" not in h5 or not len(h5["populations"]):
+            raise TheoryFormatError(f"{path}: no 'populations' group or no population in it")
+        pops = {}
+        for name, gz in h5["populations"].items():
+            where = f"populations/{name}@"
+            pk = {k: _get(path, gz.attrs, k, t, where) for k, t in _POP}
+            pk["sigma"], pk["beta"], pk["fit_status"] = _read_fits(path, gz.attrs, where)
+            pk["spread"] = {k[len("spread_"):]: float(v) for k, v in gz.attrs.items()
+                            if k.startswith("spread_")}
+            pk["P_f"] = _dataset(path, gz, "P_f", (nf,))
+            pk["P_s"] = _dataset(path, gz, "P_s", (ns,))
+            pk["P_t"] = _dataset(path, gz, "P_t", (nt,))
+            if "history" not in gz:
+                raise TheoryFormatError(f"{path}: '{gz.name}/history' is missing")
+            pk["history"] = {k: np.asarray(gz["history"][k][()]) for k in POP_HISTORY_NAMES
+                             if k in gz["history"]}
+            if len(pk["history"]) != len(POP_HISTORY_NAMES):
+                raise TheoryFormatError(f"{path}: '{gz.name}/history' lacks a dataset of "
+                                        f"{list(POP_HISTORY_NAMES)}")
+            if name != f"Z{pk['z']}":
+                raise TheoryFormatError(f"{path}: group {name!r} holds z = {pk['z']}")
+            pops[pk["z"]] = PopulationResult(**pk)
+        kw["populations"] = dict(sorted(pops.items()))
+        kw["excluded"] = ({int(k[1:]): int(v) for k, v in h5["excluded"].attrs.items()}
+                          if "excluded" in h5 else {})
+        if "history" not in h5:
+            raise TheoryFormatError(f"{path}: group 'history' is missing")
+        missing = [k for k in HISTORY_NAMES if k not in h5["history"]]
+        if missing:
+            raise TheoryFormatError(f"{path}: history dataset(s) {missing} missing")
+        kw["history"] = {k: np.asarray(h5["history"][k][()]) for k in HISTORY_NAMES}
+        kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
+    return MixtureResult(**kw)
