@@ -11,6 +11,11 @@ from pathlib import Path
 import numpy as np
 
 
+#: Accepted ``min_separation_deg`` of :func:`synthetic_fabric` for four contacts, [low, high):
+#: four contacts 90 degrees apart fill the circle (no room left to draw); z contacts: 360/z.
+MIN_SEPARATION_RANGE = (0.0, 90.0)
+
+
 def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator,
                      z: int = 4) -> np.ndarray:
     r"""Isotropic hard-core fabric: ``n`` z-tuples of contact angles, shape (n, z), radians.
@@ -28,9 +33,10 @@ def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator
     if z < 3:
         raise ValueError(f"z = {z} contacts: need at least 3 for a stable state")
     d = np.deg2rad(float(min_separation_deg))
-    if not 0.0 <= min_separation_deg < 360.0 / z:
-        raise ValueError(f"min_separation_deg = {min_separation_deg}: need 0 <= value < "
-                         f"{360.0 / z:g} for z = {z}")
+    lo, hi = MIN_SEPARATION_RANGE[0], MIN_SEPARATION_RANGE[1] * 4.0 / z
+    if not lo <= min_separation_deg < hi:
+        raise ValueError(f"min_separation_deg = {min_separation_deg}: need {lo:g} <= value "
+                         f"< {hi:g} for z = {z}")
     out = np.empty((0, z))
     while out.shape[0] < n:
         m = 2 * (n - out.shape[0]) + 16
