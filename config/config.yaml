@@ -16,7 +16,9 @@ scenes:
     boundary_width: 4.0         # discarded layer along each wall, in mean diameters
     loadings: [isotropic]       # one transport solve per name (see `loadings:` below)
     theory:
-      modes: [separable, full]  # eq. (4) (the paper's approximation) first, then eqs. (2)-(3)
+      # eq. (4) (the paper's approximation) first, then eqs. (2)-(3); then the theory by
+      # coordination number (every Z in the DEM's proportions) and its diagnostic
+      modes: [separable, full, separable_by_z, full_by_z, dem_p_by_z]
       n_fabrics: 20000
       n_loads: 128
     fit:
@@ -33,6 +35,7 @@ scenes:
     boundary_width: 4.0
     loadings: [isotropic, compressed_x]
     theory:
+      modes: [separable, full, separable_by_z, full_by_z, dem_p_by_z]
       n_fabrics: 2000
       n_loads: 16
       max_iterations: 60

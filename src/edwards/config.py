@@ -325,6 +325,7 @@ def _check_settings(key, scene: Mapping) -> None:
         for k in ("tolerance_l1", "tolerance_params"):
             if k in th and not th[k] > 0:
                 raise ConfigError(f"{key('theory.' + k)} = {th[k]!r}: must be > 0")
+        _check_mixture_modes(key, scene, th)
     fig = scene.get("figures") or {}
     if "window_diameters" in fig and not fig["window_diameters"] > 0:
         raise ConfigError(f"{key('figures.window_diameters')} = {fig['window_diameters']!r}: "
@@ -333,6 +334,24 @@ def _check_settings(key, scene: Mapping) -> None:
     if "tolerance" in rep and not 0 < rep["tolerance"] <= 1:
         raise ConfigError(f"{key('report.tolerance')} = {rep['tolerance']!r}: must lie in "
                           f"(0, 1]")
+
+
+def _check_mixture_modes(key, scene: Mapping, th: Mapping) -> None:
+    """The theory by coordination number (``*_by_z`` modes) needs the packings' fabric (its
+    populations are the DEM's) and solves isotropic loadings only (one multiplier)."""
+    from .transport.mixture import MIXTURE_MODES
+
+    mixed = [m for m in th.get("modes", ()) if m in MIXTURE_MODES]
+    if not mixed:
+        return
+    if th.get("fabric", "packings") != "packings":
+        raise ConfigError(f"{key('theory.modes')} lists {mixed}: these modes take every "
+                          f"coordination number of the packings, but {key('theory.fabric')} = "
+                          f"{th.get('fabric')!r}; use fabric: packings or drop them")
+    if scene.get("stress_ratio", 1.0) != 1.0:
+        raise ConfigError(f"{key('theory.modes')} lists {mixed}, which solve isotropic "
+                          f"loadings only, but {key('stress_ratio')} = "
+                          f"{scene.get('stress_ratio')!r}")
 
 
 def _check_interior(key, scene: Mapping) -> None:

@@ -27,8 +27,10 @@ import pandas as pd
 from . import figures, figures_aniso, stats
 
 #: What a figure can read: the scene's ensemble tables, the theory files of the figures'
-#: loading (one per theory mode of the scene), ``dem_fits.json``, and the first packing.
-INPUT_KINDS = ("tables", "theories", "fits", "packing")
+#: loading (one per Z = 4 theory mode of the scene), ``dem_fits.json``, the first packing,
+#: and the theory files by coordination number (the scene's ``*_by_z`` modes; none if it
+#: solves none).
+INPUT_KINDS = ("tables", "theories", "fits", "packing", "mixtures")
 
 
 @dataclass(frozen=True)
@@ -99,16 +101,22 @@ def _fig3_data(inp, scene):
     return df, df, {**_theory_provenance(inp), **aniso}
 
 
+def _mixture_provenance(inp) -> dict:
+    mx = inp.get("mixtures") or {}
+    return {"theory_by_z_modes": list(mx)} if mx else {}
+
+
 def _free(inp, q):
     return {f"free_{q}": {k: inp["fits"][q][k]["value"] for k in ("3", "4", "5")
                           if k in inp["fits"][q]}}
 
 
 def _fig4_data(inp, scene):
-    df = figures.shear_curves_by_z(inp["tables"][0], **_resampling(scene))
+    df = figures.shear_curves_by_z(inp["tables"][0], mixtures=inp.get("mixtures") or {},
+                                   **_resampling(scene))
     aniso = _anisotropic(inp, scene)
     if not aniso:
-        return df, df, _free(inp, "sigma")
+        return df, df, {**_free(inp, "sigma"), **_mixture_provenance(inp)}
     # away from isotropy the paper's centred form sigma = 1/Z is not drawn; the theory is
     df = figures_aniso.theory_on_z4(figures_aniso.drop_fits(df), inp["theories"], "s")
     df.attrs["anisotropic"] = True
@@ -116,10 +124,11 @@ def _fig4_data(inp, scene):
 
 
 def _fig5_data(inp, scene):
-    df = figures.load_curves_by_z(inp["tables"][0], **_resampling(scene))
+    df = figures.load_curves_by_z(inp["tables"][0], mixtures=inp.get("mixtures") or {},
+                                  **_resampling(scene))
     aniso = _anisotropic(inp, scene)
     if not aniso:
-        return df, df, _free(inp, "beta")
+        return df, df, {**_free(inp, "beta"), **_mixture_provenance(inp)}
     df = figures_aniso.theory_on_z4(df, inp["theories"], "t")
     df.attrs["anisotropic"] = True
     return df, df, {**_free(inp, "beta"), **_theory_provenance(inp), **aniso}
@@ -187,7 +196,7 @@ fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
 theory is that of the scene's loading, P_s is off-centre and a thin grey line marks
 :math:`s = 0`."""),
     FigureSpec(
-        "fig4_shear_ratio_by_Z", ("tables", "fits"), _fig4_data, _fig4_plot,
+        "fig4_shear_ratio_by_Z", ("tables", "fits", "mixtures"), _fig4_data, _fig4_plot,
         "Fig. 4: P_s(s) by coordination number Z with sigma = 1/Z",
         r"""**Fig. 4** (paper's Fig. 4). :math:`P_s(s)` of the DEM segregated by coordination
 number :math:`Z = 3, 4, 5` (shifted vertically for clarity; thin grey lines mark each
@@ -199,9 +208,13 @@ legend gives the free (maximum-likelihood) :math:`\sigma` of each population wit
 bootstrap 95% interval. Away from isotropy the centred form is not drawn (it is an isotropic
 law); the legend gives each population's mean and standard deviation of :math:`s`, a grey
 line marks :math:`s = 0`, and the theory of the scene's loading (its fabric is that of the
-Z = 4 grains) is drawn on the Z = 4 curve.""", height=3.4, anisotropic_inputs=("theories",)),
+Z = 4 grains) is drawn on the Z = 4 curve. Where the scene solves the theory by coordination
+number (modes ``*_by_z``), each population's :math:`P_s` of that theory is drawn in the
+population's colour: dash-dot, eq. (4) per population; dash-dot-dot, the full fixed point
+(Edwards' measure on the packings' own mixed-Z fabric, one shared :math:`P_{f\theta}`).""",
+        height=3.4, anisotropic_inputs=("theories",)),
     FigureSpec(
-        "fig5_hydrostatic_load_by_Z", ("tables", "fits"), _fig5_data, _fig5_plot,
+        "fig5_hydrostatic_load_by_Z", ("tables", "fits", "mixtures"), _fig5_data, _fig5_plot,
         "Fig. 5: P_t(t) by coordination number Z with beta = 2Z - 4",
         r"""**Fig. 5** (paper's Fig. 5). Distribution :math:`P_t(t)` of the hydrostatic load
 :math:`t = w_x + w_y` (in units of its mean within each population) of the DEM grains
@@ -209,7 +222,10 @@ segregated by :math:`Z = 3, 4, 5` (shifted vertically). Solid: DEM with bootstra
 Dashed: :math:`P_t(t) \propto t^{\beta-1} e^{-\beta t}` with :math:`\beta = 2Z - 4`
 (normalised). The legend gives the free (maximum-likelihood) :math:`\beta` with its
 bootstrap 95% interval. Away from isotropy the theory of the scene's loading is also drawn
-on the Z = 4 curve.""", height=3.4, anisotropic_inputs=("theories",)),
+on the Z = 4 curve. Where the scene solves the theory by coordination number, each
+population's :math:`P_t` of that theory is drawn in its colour (dash-dot: eq. (4) per
+population; dash-dot-dot: the full fixed point).""", height=3.4,
+        anisotropic_inputs=("theories",)),
 )}
 
 #: The figure names, in order: the one list the workflow and the tests use.
@@ -221,7 +237,9 @@ def load_inputs(paths: Mapping[str, str]) -> dict:
     (:func:`edwards.tables.read_tables`), ``theories`` (a list of paths) -> {mode:
     TransportResult} (:func:`edwards.transport.read_theory`), ``fits`` -> mapping
     (:func:`edwards.results_io.read_dem_fits`), ``packing`` -> Packing
-    (:func:`edwards.packing_io.read_packing`, contact ids checked). ``paths`` is kept under
+    (:func:`edwards.packing_io.read_packing`, contact ids checked), ``mixtures`` (a list of
+    paths, possibly empty) -> {mode: MixtureResult}
+    (:func:`edwards.transport.mixture_io.read_mixture`). ``paths`` is kept under
     ``"paths"``."""
     from .packing_io import read_packing
     from .results_io import read_dem_fits
@@ -232,8 +250,14 @@ def load_inputs(paths: Mapping[str, str]) -> dict:
         results = [read_theory(p) for p in ([ps] if isinstance(ps, (str, PathLike)) else ps)]
         return {r.mode: r for r in results}
 
+    def read_mixtures(ps):
+        from .transport.mixture_io import read_mixture
+
+        results = [read_mixture(p) for p in ([ps] if isinstance(ps, (str, PathLike)) else ps)]
+        return {r.mode: r for r in results}
+
     readers = {"tables": read_tables, "theories": read_theories, "fits": read_dem_fits,
-               "packing": read_packing}
+               "packing": read_packing, "mixtures": read_mixtures}
     out = {"paths": {k: (str(v) if isinstance(v, (str, PathLike)) else [str(x) for x in v])
                      for k, v in paths.items()}}
     for kind, path in paths.items():

@@ -64,6 +64,15 @@ MODE_STYLE = {
     "full": (":", "theory (full fixed point, eqs. 2-3)"),
     "flat": ((0, (1, 3)), "flat measure"),
 }
+#: Theory by coordination number (figs. 4 and 5): line style and legend label per mode (the
+#: paper's own fits are dashed and dotted there, so these are dash-dot and dash-dot-dot).
+BY_Z_STYLE = {
+    "separable_by_z": ("-.", "theory by Z, eq. (4) per population"),
+    "full_by_z": ((0, (4, 1, 1, 1, 1, 1)), "theory by Z, full fixed point"),
+    "dem_p_by_z": ((0, (1, 2)), "theory by Z, the DEM's P inserted once"),
+}
+#: Modes of the theory by Z drawn in figs. 4 and 5 (the diagnostic is in the report only).
+BY_Z_DRAWN = ("separable_by_z", "full_by_z")
 #: Coordination numbers shown in figs. 4 and 5.
 Z_VALUES = (3, 4, 5)
 #: Fig. 2: line width per mean contact force (pt); the window side is the scene's
@@ -191,9 +200,26 @@ def _offsets(peaks: Sequence[float], gap: float = 1.15) -> list[float]:
     return out
 
 
+def by_z_theory(mixtures: Mapping, variable: str) -> dict:
+    """{Z: [(curve name, x, density)]} of the theory by coordination number: for every drawn
+    mode of ``mixtures`` ({mode: MixtureResult}) the population's ``P_s`` (``variable``
+    "s") or ``P_t`` (t in units of the population's mean) at the bin centres."""
+    out = {}
+    for mode in BY_Z_DRAWN:
+        res = mixtures.get(mode)
+        if res is None:
+            continue
+        edges = res.s_edges if variable == "s" else res.t_edges
+        for z, pop in res.populations.items():
+            y = pop.P_s if variable == "s" else pop.P_t
+            out.setdefault(int(z), []).append((f"theory {mode}", centers(edges), y))
+    return out
+
+
 def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, seed,
-          normalise: bool, fine: np.ndarray, param2=None) -> pd.DataFrame:
+          normalise: bool, fine: np.ndarray, param2=None, theory=None) -> pd.DataFrame:
     g = _nonrattlers(grains)
+    theory = theory or {}
     curves = []
     for z in Z_VALUES:
         gz = g.loc[g["z"].to_numpy() == z]
@@ -204,7 +230,8 @@ def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, see
         fit = model(fine, param(z))
         fit2 = None if param2 is None else model(fine, param2(z))
         top = max(np.nanmax(p + e) if p.size else 0, fit.max(),
-                  0 if fit2 is None else fit2.max())
+                  0 if fit2 is None else fit2.max(),
+                  *[float(np.max(y)) for _, _, y in theory.get(z, [])])
         curves.append((z, c, p, e, fit, fit2, top))
     offs = _offsets([c[-1] for c in curves])
     frames = []
@@ -213,19 +240,24 @@ def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, see
         frames.append(_frame(f"Z={z}", "fit", fine, fit, None, off))
         if fit2 is not None:
             frames.append(_frame(f"Z={z}", "fit_sd", fine, fit2, None, off))
+        for name, x, y in theory.get(z, []):
+            frames.append(_frame(f"Z={z}", name, x, y, None, off))
     return pd.concat(frames, ignore_index=True)
 
 
 def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
-                      seed: int) -> pd.DataFrame:
+                      seed: int, mixtures: Mapping | None = None) -> pd.DataFrame:
     r"""Fig. 4 data: panels ``"Z=3"``, ``"Z=4"``, ``"Z=5"``; curves ``"DEM"`` (histogram of s of
     interior non-rattlers with that Z), ``"fit"`` (:func:`edwards.stats.ps_density` with the
     Gaussian parameter :math:`\sigma = 1/Z`) and ``"fit_sd"`` (the same form with the
     :math:`\sigma` whose standard deviation of s is 1/Z: the paper calls :math:`\sigma`
-    "the standard deviation"); ``offset`` is the vertical shift of the panel's curves."""
+    "the standard deviation"), and ``"theory <mode>"`` for every drawn mode of the theory by
+    coordination number in ``mixtures`` ({mode: MixtureResult}, :func:`by_z_theory`);
+    ``offset`` is the vertical shift of the panel's curves."""
     fine = np.linspace(-1.0, 1.0, 201)
     return _by_z(grains, "s", stats.PS_BINS, stats.ps_density, lambda z: 1.0 / z, n_resample,
-                 seed, False, fine, param2=sigma_with_sd)
+                 seed, False, fine, param2=sigma_with_sd,
+                 theory=by_z_theory(mixtures or {}, "s"))
 
 
 def sigma_with_sd(z: float) -> float:
@@ -236,12 +268,12 @@ def sigma_with_sd(z: float) -> float:
 
 
 def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
-                     seed: int) -> pd.DataFrame:
+                     seed: int, mixtures: Mapping | None = None) -> pd.DataFrame:
     r"""Fig. 5 data: as :func:`shear_curves_by_z` for :math:`t/\langle t\rangle_Z` with the fits
     :func:`edwards.stats.pt_density`, :math:`\beta = 2Z - 4`."""
     fine = np.linspace(0.0, float(stats.PT_BINS[-1]), 201)[1:]
     return _by_z(grains, "t", stats.PT_BINS, stats.pt_density, lambda z: 2.0 * z - 4.0,
-                 n_resample, seed, True, fine)
+                 n_resample, seed, True, fine, theory=by_z_theory(mixtures or {}, "t"))
 
 
 def network_window(packing, boundary_width: float, window_diameters: float) -> dict:
@@ -407,6 +439,11 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
         if len(sd):
             ax.plot(sd["x"], sd["y"] + sd["offset"], color=c[k], linestyle=":",
                     linewidth=THEORY_STYLE["linewidth"])
+        for mode, (ls, _) in BY_Z_STYLE.items():
+            th = _curve(df, panel, f"theory {mode}")
+            if len(th):
+                ax.plot(th["x"], th["y"] + th["offset"], color=c[k], linestyle=ls,
+                        linewidth=0.9)
         off = float(dem["offset"].iloc[0]) if len(dem) else 0.0
         ax.axhline(off, color="0.8", linewidth=0.4, zorder=0)
         ax.text(label_x, off + 0.1 * max(float(fit["y"].max()), 1e-9), f"Z = {z}",
@@ -415,6 +452,9 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
     if (df["curve"] == "fit_sd").any():
         ax.plot([], [], color="0.25", linestyle=":", linewidth=THEORY_STYLE["linewidth"],
                 label="fit: standard deviation of s = 1/Z (dotted)")
+    for mode, (ls, label) in BY_Z_STYLE.items():
+        if (df["curve"] == f"theory {mode}").any():
+            ax.plot([], [], color="0.25", linestyle=ls, linewidth=0.9, label=label)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_ylim(bottom=0)

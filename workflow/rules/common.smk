@@ -76,7 +76,16 @@ def scene_benchmarks(scene):
     """Benchmark files of every upstream job of a scene's report, each in the folder of the
     scene that runs the job (reuse resolved: a reusing scene never plans its own packings)."""
     jobs = _jobs.scene_jobs(scene, config["scenes"], scene_cfg(scene)["loadings"], fits="own")
-    return [_jobs.benchmark_path(j) for j in jobs]
+    modes = scene_cfg(scene)["theory"]["modes"]
+    return [_jobs.benchmark_path(j) for j in jobs
+            if j[1] != "theory" or solves(*_theory_stem(j[2], modes))]
+
+
+def _theory_stem(stem, modes):
+    """(loading, mode) of a theory job's stem ``<loading>_<mode>`` (no mode name ends with
+    ``_<another mode>``, tests/test_mixture.py, so the split is unique)."""
+    mode = next(m for m in modes if stem.endswith("_" + m))
+    return stem[:-len(mode) - 1], mode
 
 
 def all_targets(scene):
@@ -121,19 +130,42 @@ def theory_file(scene, loading, mode=None):
     return f"results/{scene}/theory/{loading}_{mode}.h5"
 
 
+def by_z_mode(mode):
+    """Whether ``mode`` is a theory by coordination number (edwards.transport.mixture)."""
+    import edwards.transport.mixture
+
+    return mode in edwards.transport.mixture.MIXTURE_MODES
+
+
+def solves(loading, mode):
+    """Whether (loading, mode) is solved: a theory by coordination number only at isotropic
+    loadings (ratio 1), every other mode at every loading of the scene."""
+    return not by_z_mode(mode) or config["loadings"][loading]["ratio"] == 1
+
+
 def figure_theory_files(scene):
-    """The theory files the figures compare with: the figure loading ("isotropic", else the
-    scene's first), every mode."""
+    """The Z = 4 theory files the figures compare with: the figure loading ("isotropic", else
+    the scene's first), every Z = 4 mode."""
     import edwards.figures
 
     loading = edwards.figures.theory_loading(scene_cfg(scene)["loadings"])
-    return [theory_file(scene, loading, m) for m in scene_cfg(scene)["theory"]["modes"]]
+    return [theory_file(scene, loading, m) for m in scene_cfg(scene)["theory"]["modes"]
+            if not by_z_mode(m)]
+
+
+def figure_mixture_files(scene):
+    """The theory files by coordination number the figures draw (figure loading), if any."""
+    import edwards.figures
+
+    loading = edwards.figures.theory_loading(scene_cfg(scene)["loadings"])
+    return [theory_file(scene, loading, m) for m in scene_cfg(scene)["theory"]["modes"]
+            if by_z_mode(m) and solves(loading, m)]
 
 
 def theory_files(scene):
     """Every theory file ``scene`` solves (one per loading and mode, modes in scene order)."""
     return [theory_file(scene, l, m) for l in scene_cfg(scene)["loadings"]
-            for m in scene_cfg(scene)["theory"]["modes"]]
+            for m in scene_cfg(scene)["theory"]["modes"] if solves(l, m)]
 
 
 def _theory_input(wildcards):
@@ -144,17 +176,26 @@ def _theory_input(wildcards):
     return {}
 
 
-def _theory_runtime(wildcards):
-    # measured: ~0.25 s per iteration per 1.3 M states on one busy core; x3 margin, plus start-up
+def _theory_states(wildcards):
+    """States of one solve: n_fabrics x n_loads, per population for a theory by Z."""
     th = scene_cfg(wildcards.scene)["theory"]
-    states = th["n_fabrics"] * th["n_loads"]
-    return 5 + int(3 * th["max_iterations"] * 0.25 * states / 1.3e6 / 60)
+    pops = len(th["populations"]) if by_z_mode(wildcards.mode) else 1
+    return pops * th["n_fabrics"] * th["n_loads"]
+
+
+def _theory_runtime(wildcards):
+    # measured: ~0.25 s per iteration per 1.3 M states on one busy core (Z = 4; a theory by Z
+    # ~0.4 s, perf/bench_mixture.md); x3 margin, plus start-up
+    th = scene_cfg(wildcards.scene)["theory"]
+    per = 0.4 if by_z_mode(wildcards.mode) else 0.25
+    return 5 + int(3 * th["max_iterations"] * per * _theory_states(wildcards) / 1.3e6 / 60)
 
 
 def _theory_mem(wildcards):
-    # about ten float64 arrays of n_fabrics x n_loads plus the interpreter and numba
-    th = scene_cfg(wildcards.scene)["theory"]
-    return 600 + int(12 * 8 * th["n_fabrics"] * th["n_loads"] / 1e6)
+    # about ten float64 arrays of n_fabrics x n_loads plus the interpreter and numba; a theory
+    # by Z also holds the forces of every state (Z floats) and its sampling intermediates
+    per = 20 if by_z_mode(wildcards.mode) else 12
+    return 600 + int(per * 8 * _theory_states(wildcards) / 1e6)
 
 
 # --- used by tradeoff.smk ---

@@ -18,6 +18,7 @@ FIGURE_INPUTS = {
     "theories": lambda w: figure_theory_files(w.scene),
     "fits": lambda w: f"results/{w.scene}/tables/dem_fits.json",
     "packing": lambda w: packing_files(w.scene)[0],
+    "mixtures": lambda w: figure_mixture_files(w.scene),
 }
 
 

@@ -6,13 +6,14 @@ from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, report, report_aniso
+from edwards import atomic, report, report_aniso, report_byz
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
 from edwards.results_io import read_dem_fits
 from edwards.sensitivity import read_recommendation
 from edwards.tables import read_tables
 from edwards.transport import read_theory
+from edwards.transport.mixture_io import is_mixture_file, read_mixture
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.WARNING, filemode="w",
                     format="%(asctime)s %(levelname)s %(name)s %(message)s")
@@ -23,10 +24,14 @@ try:
     p = snakemake.params
     scene = snakemake.wildcards.scene
     dem_fits = read_dem_fits(snakemake.input.fits)
-    theories, commits = defaultdict(dict), {}
+    theories, mixtures, commits = defaultdict(dict), defaultdict(dict), {}
     for path in snakemake.input.theory:
-        r = read_theory(path)
-        theories[r.loading][r.mode] = r
+        if is_mixture_file(path):
+            r = read_mixture(path)
+            mixtures[r.loading][r.mode] = r
+        else:
+            r = read_theory(path)
+            theories[r.loading][r.mode] = r
         with h5py.File(path, "r") as h5:
             commits[f"{r.loading}/{r.mode}"] = str(h5.attrs.get("git_commit", "unknown"))
     grains, contacts = read_tables(snakemake.input.ensemble)
@@ -53,8 +58,13 @@ try:
         timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
         anisotropy_inputs=aniso_inputs)
+    by_z = report_byz.section(grains, dem_fits, mixtures.get(p.figure_loading, {}))
+    fp["theory_by_z"] = report._clean(by_z) if by_z else None
     report.write_json(fp, snakemake.output.json)
-    atomic.write_text(snakemake.output.md, report.render_markdown(fp))
+    atomic.write_text(snakemake.output.md, report.render_markdown(fp) + "\n"
+                      + "\n".join(report_byz.render(fp["theory_by_z"] or {})))
+    if by_z:
+        log.info("theory by coordination number: %s", by_z["answer"])
     for pk in fp["dem"]["packings"]:
         for w in pk["crystal_warnings"]:
             log.warning("packing seed %s looks crystallised: %s", pk["seed"], w)

@@ -92,7 +92,7 @@ MIXTURE_MODES = {"full_by_z": "full", "separable_by_z": "separable",
 DEFAULT_POPULATIONS = (3, 4, 5, 6)
 #: Estimators whose bootstrap spread over fabrics is recorded per population.
 BOOTSTRAP_ESTIMATORS = (("sigma", "mle"), ("sigma", "sd"), ("beta", "mle"),
-                        ("beta", "moments"), ("beta", "lsq_log"))
+                        ("beta", "moments"))
 #: Names of the per-iteration mixture history.
 HISTORY_NAMES = ("l1", "lambda", "mean_force", "identity")
 #: Names of the per-iteration history of each population.
@@ -545,20 +545,22 @@ def _fit_all(s, t, w) -> tuple[dict, dict, dict]:
 
 def fabric_spread(s, t, W, n_bootstrap: int, rng: np.random.Generator) -> dict:
     """Standard deviation over ``n_bootstrap`` resamples of the fabrics (rows of the (F, L)
-    arrays, weights kept) of every estimator in :data:`BOOTSTRAP_ESTIMATORS`:
-    {"<sigma|beta>_<estimator>": sd}, NaN where fewer than 2 replicates were fitted."""
+    arrays, weights kept) of every estimator in :data:`BOOTSTRAP_ESTIMATORS` (each a function
+    of weighted moments, so a replicate is one product of its fabric counts with the per-fabric
+    moment sums): {"<sigma|beta>_<estimator>": sd}, NaN where fewer than 2 replicates fit."""
     F = s.shape[0]
-    reps = {f"{q}_{e}": [] for q, e in BOOTSTRAP_ESTIMATORS}
-    for _ in range(int(n_bootstrap)):
-        cnt = np.bincount(rng.integers(0, F, F), minlength=F).astype(np.float64)
-        keep = cnt > 0
-        w = (W[keep] * cnt[keep, None]).ravel()
-        ss, tt = s[keep].ravel(), t[keep].ravel()
-        for q, e in BOOTSTRAP_ESTIMATORS:
-            f = fits.fit_sigma(ss, w, e) if q == "sigma" else fits.fit_beta(tt, w, e)
-            reps[f"{q}_{e}"].append(f.value)
+    g = np.stack([W.sum(1), (W * s).sum(1), (W * s * s).sum(1), (W * t).sum(1),
+                  (W * t * t).sum(1), (W * np.log(t)).sum(1)], axis=1)      # (F, 6)
+    counts = np.stack([np.bincount(rng.integers(0, F, F), minlength=F)
+                       for _ in range(int(n_bootstrap))]).astype(np.float64)
+    m = counts @ g
+    m = m[:, 1:] / m[:, :1]                 # <s>, <s^2>, <t>, <t^2>, <log t>
+    vals = {"sigma_mle": fits.sigma_mle_batch(m[:, 1])[0],
+            "sigma_sd": fits.sd_batch(m[:, 0], m[:, 1])[0],
+            "beta_mle": fits.beta_mle_batch(np.log(m[:, 2]) - m[:, 4])[0],
+            "beta_moments": fits.beta_moments_batch(m[:, 2], m[:, 3])[0]}
     out = {}
-    for k, v in reps.items():
+    for k, v in vals.items():
         v = np.asarray(v, dtype=np.float64)
         v = v[np.isfinite(v)]
         out[k] = float(np.std(v, ddof=1)) if v.size >= 2 else float("nan")

@@ -1,0 +1,252 @@
+r"""The report's section "The theory by coordination number": the DEM's populations against
+Edwards' measure on the packings' own mixed-Z fabric (:mod:`edwards.transport.mixture`).
+
+Per population Z (every Z the mixture solved), for each quantity — sd(s) (the standard
+deviation of s), the Gaussian parameter :math:`\sigma` of the paper's :math:`P_s` form
+(maximum likelihood) and :math:`\beta` of eq. (5) (the paper's estimator
+:data:`edwards.transport.BETA_PAPER_ESTIMATOR`, and maximum likelihood and moments beside
+it) — the DEM's value with its bootstrap 95% interval (``dem_fits.json``), each mode's theory
+value with its bootstrap spread over fabrics, and the paper's :math:`1/Z` or :math:`2Z - 4`.
+
+Shapes: the L1 distance :math:`\int|P_\mathrm{DEM} - P_\mathrm{theory}|` of :math:`P_s` and of
+:math:`P_t` (t in units of the population's mean) on the theory's grids, beside two scales
+measured on the DEM itself: the *noise floor* (the same distance between the two halves of the
+packings, odd and even seeds; grains split at random when there is one packing) and the
+*neighbour distance* (the distance between this population's DEM curve and the next Z's).
+
+The answer (:func:`answer`) is stated for the primary mode :data:`PRIMARY_MODE` (Edwards'
+measure itself; the separable closure and the diagnostic are shown beside it and never change
+the sentence): the slope of :math:`\beta` against Z of the theory, of the DEM and of the
+paper (2), fitted by least squares over the solved populations, and per population whether
+the theory's :math:`\beta` lies closer to the DEM's than half the distance to the neighbouring
+DEM population (the scale that separates the populations).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from . import fits
+from .transport.fitting import BETA_PAPER_ESTIMATOR
+
+#: The mode whose numbers the answer sentence states (Edwards' measure, not an approximation).
+PRIMARY_MODE = "full_by_z"
+#: Quantities of the table: (key, label, dem_fits group, dem estimator, theory group,
+#: theory estimator, paper's value as a function of Z).
+QUANTITIES = (
+    ("sd_s", "sd(s)", "sigma_sd", None, "sigma", "sd", lambda z: 1.0 / z),
+    ("sigma", "sigma (form, mle)", "sigma", "mle", "sigma", "mle", lambda z: 1.0 / z),
+    ("beta", f"beta ({BETA_PAPER_ESTIMATOR})", "beta", BETA_PAPER_ESTIMATOR, "beta",
+     BETA_PAPER_ESTIMATOR, lambda z: 2.0 * z - 4.0),
+    ("beta_mle", "beta (mle)", "beta", "mle", "beta", "mle", lambda z: 2.0 * z - 4.0),
+    ("beta_moments", "beta (moments)", "beta", "moments", "beta", "moments",
+     lambda z: 2.0 * z - 4.0),
+)
+
+
+def _num(v):
+    return None if v is None or not np.isfinite(v) else float(v)
+
+
+def _dem_value(dem_fits: Mapping, group: str, est: str | None, z: int) -> dict:
+    e = (dem_fits.get(group) or {}).get(str(z)) or {}
+    if est is not None:
+        e = (e.get("estimators") or {}).get(est) or {}
+    return {"value": _num(e.get("value")), "ci95": e.get("ci95"), "n": e.get("n")}
+
+
+def _l1(p, q, edges) -> float:
+    return float(np.sum(np.abs(np.asarray(p) - np.asarray(q)) * np.diff(edges)))
+
+
+def _dem_density(grains: pd.DataFrame, z: int, var: str, edges, mask=None):
+    g = grains.loc[(~grains["rattler"].to_numpy(bool)) & (grains["z"].to_numpy() == z)]
+    if mask is not None:
+        g = g.loc[mask(g)]
+    v = g[var].to_numpy(np.float64)
+    if v.size == 0:
+        return None
+    if var == "t":
+        v = v / v.mean()
+    return fits.density(v, edges)
+
+
+def _halves(g: pd.DataFrame, seed: int = 0):
+    seeds = np.unique(g["seed"].to_numpy())
+    if seeds.size >= 2:
+        odd = set(seeds[::2].tolist())
+        return (lambda d: d["seed"].isin(odd).to_numpy(),
+                lambda d: ~d["seed"].isin(odd).to_numpy())
+    rng = np.random.default_rng(seed)
+    pick = pd.Series(rng.random(len(g)) < 0.5, index=g.index)
+    return (lambda d: pick.reindex(d.index).to_numpy(bool),
+            lambda d: ~pick.reindex(d.index).to_numpy(bool))
+
+
+def shape_rows(grains: pd.DataFrame, mixtures: Mapping, zs) -> list[dict]:
+    """L1 distances of P_s and P_t per population and mode, with the DEM's noise floor and
+    neighbour distance (module docstring)."""
+    any_res = next(iter(mixtures.values()))
+    edges = {"s": any_res.s_edges, "t": any_res.t_edges}
+    half_a, half_b = _halves(grains)
+    rows = []
+    for z in zs:
+        for var in ("s", "t"):
+            dem = _dem_density(grains, z, var, edges[var])
+            if dem is None:
+                continue
+            a = _dem_density(grains, z, var, edges[var], half_a)
+            b = _dem_density(grains, z, var, edges[var], half_b)
+            nxt = _dem_density(grains, z + 1, var, edges[var])
+            row = {"z": int(z), "variable": f"P_{var}",
+                   "noise_floor": (None if a is None or b is None else _l1(a, b, edges[var])),
+                   "neighbour": None if nxt is None else _l1(dem, nxt, edges[var]),
+                   "theory": {}}
+            for mode, res in mixtures.items():
+                pop = res.populations.get(z)
+                if pop is not None:
+                    th = pop.P_s if var == "s" else pop.P_t
+                    row["theory"][mode] = _l1(dem, th, edges[var])
+            rows.append(row)
+    return rows
+
+
+def section(grains: pd.DataFrame, dem_fits: Mapping, mixtures: Mapping) -> dict:
+    """The section as a JSON-able dict: ``populations`` (per Z: fraction, fabric sizes, flags),
+    ``rows`` (per Z and quantity: DEM, theory per mode, paper), ``shapes``
+    (:func:`shape_rows`), ``modes`` (per mode: closure, convergence, multiplier, the scaling
+    identity), ``excluded`` and the ``answer`` sentence."""
+    if not mixtures:
+        return {}
+    zs = sorted({z for r in mixtures.values() for z in r.populations})
+    pops = {}
+    for z in zs:
+        r = next(r for r in mixtures.values() if z in r.populations)
+        p = r.populations[z]
+        pops[str(z)] = {"fraction": p.fraction, "n_fabrics": p.n_fabrics,
+                        "n_available": p.n_available, "small_sample": bool(p.small_sample),
+                        "n_fabrics_dropped": p.n_fabrics_dropped}
+    rows = []
+    for key, label, dgroup, dest, tgroup, test, paper in QUANTITIES:
+        for z in zs:
+            th = {}
+            for mode, res in mixtures.items():
+                p = res.populations.get(z)
+                if p is None:
+                    continue
+                th[mode] = {"value": _num(getattr(p, tgroup).get(test)),
+                            "spread": _num(p.spread.get(f"{tgroup}_{test}", np.nan))}
+            rows.append({"quantity": key, "label": label, "z": int(z),
+                         "dem": _dem_value(dem_fits, dgroup, dest, z), "theory": th,
+                         "paper": paper(z)})
+    modes = {m: {"closure": r.closure, "converged": bool(r.converged),
+                 "iterations": int(r.iterations), "lambda": r.lambda_, "mean_z": r.mean_z,
+                 "identity_lhs": r.identity_lhs, "identity_rhs": r.identity_rhs}
+             for m, r in mixtures.items()}
+    excluded = {str(z): n for r in mixtures.values() for z, n in r.excluded.items()}
+    out = {"primary_mode": PRIMARY_MODE, "populations": pops, "rows": rows,
+           "shapes": shape_rows(grains, mixtures, zs), "modes": modes, "excluded": excluded}
+    out["answer"] = answer(out)
+    return out
+
+
+def _slope(zs, vals):
+    ok = [(z, v) for z, v in zip(zs, vals) if v is not None]
+    if len(ok) < 2:
+        return None
+    z, v = np.array(ok, dtype=np.float64).T
+    return float(np.polyfit(z, v, 1)[0])
+
+
+def answer(sec: Mapping) -> str:
+    """The one sentence that answers whether Edwards' measure on the mixed-Z fabric predicts
+    the paper's per-Z patterns (module docstring); states its scales."""
+    mode = sec["primary_mode"] if sec["primary_mode"] in sec["modes"] else next(iter(sec["modes"]))
+    rows = [r for r in sec["rows"] if r["quantity"] == "beta"]
+    zs = [r["z"] for r in rows]
+    th = [r["theory"].get(mode, {}).get("value") for r in rows]
+    dem = [r["dem"]["value"] for r in rows]
+    s_th, s_dem = _slope(zs, th), _slope(zs, dem)
+    close = []
+    for i, r in enumerate(rows):
+        if th[i] is None or dem[i] is None:
+            continue
+        nb = [abs(dem[j] - dem[i]) for j in (i - 1, i + 1)
+              if 0 <= j < len(rows) and dem[j] is not None]
+        if nb:
+            close.append((r["z"], abs(th[i] - dem[i]) < 0.5 * min(nb), 0.5 * min(nb)))
+    fmt = lambda v: "n/a" if v is None else f"{v:.2f}"  # noqa: E731
+    srows = [r for r in sec["rows"] if r["quantity"] == "sigma"]
+    sig_th = [r["theory"].get(mode, {}).get("value") for r in srows]
+    n_ok = sum(c[1] for c in close)
+    verdict = ("reproduces" if s_th is not None and s_dem is not None and n_ok == len(close)
+               and close else "does not reproduce")
+    return (f"Edwards' measure on the packings' own mixed-Z fabric ({mode}) gives beta = "
+            f"{', '.join(fmt(v) for v in th)} for Z = {', '.join(map(str, zs))} (DEM "
+            f"{', '.join(fmt(v) for v in dem)}; the paper's 2Z - 4 = "
+            f"{', '.join(f'{2 * z - 4:g}' for z in zs)}; the flat measure alone Z - 2): it "
+            f"{verdict} the DEM's per-Z pattern — beta rises by {fmt(s_th)} per contact in the "
+            f"theory against {fmt(s_dem)} in the DEM and 2 in the paper, and the theory lies "
+            f"within half the distance to the neighbouring DEM population for {n_ok} of "
+            f"{len(close)} populations (half-distances "
+            f"{', '.join(f'Z={c[0]}: {c[2]:.2f}' for c in close)}); sigma of the form = "
+            f"{', '.join(fmt(v) for v in sig_th)} (paper 1/Z = "
+            f"{', '.join(f'{1 / z:.3f}' for z in zs)}).")
+
+
+def _cell(d: Mapping | None) -> str:
+    if not d or d.get("value") is None:
+        return "n/a"
+    txt = f"{d['value']:.3f}"
+    if d.get("ci95"):
+        txt += f" [{d['ci95'][0]:.3f}, {d['ci95'][1]:.3f}]"
+    elif d.get("spread") is not None:
+        txt += f" ± {d['spread']:.3f}"
+    return txt
+
+
+def render(sec: Mapping) -> list[str]:
+    """Markdown lines of the section (empty if the scene solves no theory by Z)."""
+    if not sec:
+        return []
+    modes = list(sec["modes"])
+    L = ["## The theory by coordination number", "",
+         "Edwards' density of single-grain states solved for every coordination number of the "
+         "packings in the DEM's proportions (one shared P_fθ over contact ends, one multiplier; "
+         "edwards.transport.mixture). Theory values: ± is the bootstrap spread over the "
+         f"population's fabrics. Primary mode of the answer: `{sec['primary_mode']}`; "
+         "`dem_p_by_z` is a diagnostic (the DEM's measured P_fθ inserted once, not "
+         "self-consistent).", "", f"**Answer.** {sec['answer']}", ""]
+    L += ["| Z | x_Z | fabrics (of DEM grains) | small sample |", "|---|---|---|---|"]
+    for z, p in sec["populations"].items():
+        L.append(f"| {z} | {p['fraction']:.4f} | {p['n_fabrics']} ({p['n_available']}) | "
+                 f"{'yes' if p['small_sample'] else 'no'} |")
+    if sec["excluded"]:
+        L += ["", "Not solved (DEM grains): " + ", ".join(f"Z = {z}: {n}" for z, n in
+                                                         sec["excluded"].items())]
+    L += ["", "| quantity | Z | DEM [95%] | " + " | ".join(f"theory {m}" for m in modes)
+          + " | paper |", "|---|---|---|" + "---|" * len(modes) + "---|"]
+    for r in sec["rows"]:
+        L.append(f"| {r['label']} | {r['z']} | {_cell(r['dem'])} | "
+                 + " | ".join(_cell(r["theory"].get(m)) for m in modes)
+                 + f" | {r['paper']:.3f} |")
+    L += ["", "Shape distances L1 = ∫|P_DEM − P_theory| (P_t of t/⟨t⟩_Z), beside the DEM's "
+          "noise floor (its two halves of packings) and the distance to the next Z's DEM "
+          "curve:", "",
+          "| Z | P | noise floor | to Z+1 (DEM) | " + " | ".join(modes) + " |",
+          "|---|---|---|---|" + "---|" * len(modes)]
+    fmt = lambda v: "n/a" if v is None else f"{v:.3f}"  # noqa: E731
+    for r in sec["shapes"]:
+        L.append(f"| {r['z']} | {r['variable']} | {fmt(r['noise_floor'])} | "
+                 f"{fmt(r['neighbour'])} | "
+                 + " | ".join(fmt(r["theory"].get(m)) for m in modes) + " |")
+    L += ["", "| mode | closure | converged | iterations | λ⟨f⟩ | mean Z | λ⟨t⟩ | (⟨Z⟩ − 4)/2 |",
+          "|---|---|---|---|---|---|---|---|"]
+    for m, d in sec["modes"].items():
+        L.append(f"| {m} | {d['closure']} | {d['converged']} | {d['iterations']} | "
+                 f"{d['lambda']:.5f} | {d['mean_z']:.4f} | {d['identity_lhs']:.5f} | "
+                 f"{d['identity_rhs']:.5f} |")
+    return L + [""]
