@@ -77,6 +77,15 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     :func:`edwards.report_aniso.section` (else ``null``): ``loading``, ``paper_mode``,
     ``not_applicable``, ``theory``, ``moments``, ``shapes``, ``ratio``, ``stress``,
     ``summary``.
+``theory_by_z``
+    The theory by coordination number (:func:`edwards.report_byz.section`; ``null`` when the
+    scene solves no ``*_by_z`` mode): ``primary_mode``, ``populations`` {Z: ``fraction``,
+    ``n_fabrics``, ``n_available``, ``small_sample``, ``n_fabrics_dropped``}, ``rows``
+    [{``quantity``, ``label``, ``z``, ``dem`` {``value``, ``ci95``, ``n``}, ``theory`` {mode:
+    {``value``, ``spread``}}, ``paper``}], ``shapes`` [{``z``, ``variable``,
+    ``noise_floor``, ``neighbour``, ``theory`` {mode: L1}}], ``modes`` {mode: ``closure``,
+    ``converged``, ``iterations``, ``lambda``, ``mean_z``, ``identity_lhs``,
+    ``identity_rhs``}, ``excluded`` {Z: DEM count}, ``answer`` (sentence).
 ``timings``
     {``rules``: {rule: {``jobs``, ``total_s``, ``max_s``, ``max_rss_mb``}}, ``total_s`` (sum
     over jobs, i.e. CPU-serial time, not the elapsed time of a parallel run), ``files``

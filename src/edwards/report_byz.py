@@ -161,15 +161,15 @@ def _slope(zs, vals):
     return float(np.polyfit(z, v, 1)[0])
 
 
-def answer(sec: Mapping) -> str:
-    """The one sentence that answers whether Edwards' measure on the mixed-Z fabric predicts
-    the paper's per-Z patterns (module docstring); states its scales."""
-    mode = sec["primary_mode"] if sec["primary_mode"] in sec["modes"] else next(iter(sec["modes"]))
-    rows = [r for r in sec["rows"] if r["quantity"] == "beta"]
+def pattern(sec: Mapping, quantity: str, mode: str) -> dict:
+    """Theory (``mode``) against the DEM across populations for one quantity: the values, the
+    least-squares slopes against Z, and per population whether the theory lies closer to the
+    DEM than half the distance to the nearest neighbouring DEM population (that half-distance
+    is the scale, printed with the verdict)."""
+    rows = [r for r in sec["rows"] if r["quantity"] == quantity]
     zs = [r["z"] for r in rows]
     th = [r["theory"].get(mode, {}).get("value") for r in rows]
     dem = [r["dem"]["value"] for r in rows]
-    s_th, s_dem = _slope(zs, th), _slope(zs, dem)
     close = []
     for i, r in enumerate(rows):
         if th[i] is None or dem[i] is None:
@@ -177,24 +177,40 @@ def answer(sec: Mapping) -> str:
         nb = [abs(dem[j] - dem[i]) for j in (i - 1, i + 1)
               if 0 <= j < len(rows) and dem[j] is not None]
         if nb:
-            close.append((r["z"], abs(th[i] - dem[i]) < 0.5 * min(nb), 0.5 * min(nb)))
+            close.append({"z": r["z"], "within": abs(th[i] - dem[i]) < 0.5 * min(nb),
+                          "half_distance": 0.5 * min(nb), "difference": th[i] - dem[i]})
+    return {"z": zs, "theory": th, "dem": dem, "paper": [r["paper"] for r in rows],
+            "slope_theory": _slope(zs, th), "slope_dem": _slope(zs, dem),
+            "slope_paper": _slope(zs, [r["paper"] for r in rows]), "close": close,
+            "n_within": sum(c["within"] for c in close), "n_judged": len(close)}
+
+
+def answer(sec: Mapping) -> str:
+    """The sentence that answers whether Edwards' measure on the mixed-Z fabric predicts the
+    paper's per-Z patterns (module docstring), with the scales it used."""
+    mode = sec["primary_mode"] if sec["primary_mode"] in sec["modes"] else next(iter(sec["modes"]))
     fmt = lambda v: "n/a" if v is None else f"{v:.2f}"  # noqa: E731
-    srows = [r for r in sec["rows"] if r["quantity"] == "sigma"]
-    sig_th = [r["theory"].get(mode, {}).get("value") for r in srows]
-    n_ok = sum(c[1] for c in close)
-    verdict = ("reproduces" if s_th is not None and s_dem is not None and n_ok == len(close)
-               and close else "does not reproduce")
-    return (f"Edwards' measure on the packings' own mixed-Z fabric ({mode}) gives beta = "
-            f"{', '.join(fmt(v) for v in th)} for Z = {', '.join(map(str, zs))} (DEM "
-            f"{', '.join(fmt(v) for v in dem)}; the paper's 2Z - 4 = "
-            f"{', '.join(f'{2 * z - 4:g}' for z in zs)}; the flat measure alone Z - 2): it "
-            f"{verdict} the DEM's per-Z pattern — beta rises by {fmt(s_th)} per contact in the "
-            f"theory against {fmt(s_dem)} in the DEM and 2 in the paper, and the theory lies "
-            f"within half the distance to the neighbouring DEM population for {n_ok} of "
-            f"{len(close)} populations (half-distances "
-            f"{', '.join(f'Z={c[0]}: {c[2]:.2f}' for c in close)}); sigma of the form = "
-            f"{', '.join(fmt(v) for v in sig_th)} (paper 1/Z = "
-            f"{', '.join(f'{1 / z:.3f}' for z in zs)}).")
+    b = pattern(sec, "beta", mode)
+    sd = pattern(sec, "sd_s", mode)
+    reproduces = b["n_judged"] > 0 and b["n_within"] == b["n_judged"]
+    sd_ok = sd["n_judged"] > 0 and sd["n_within"] == sd["n_judged"]
+    zs = ", ".join(map(str, b["z"]))
+    halves = ", ".join(f"Z={c['z']}: {c['half_distance']:.2f}" for c in b["close"])
+    return (
+        f"Edwards' measure on the packings' own mixed-Z fabric ({mode}) gives beta "
+        f"({BETA_PAPER_ESTIMATOR}) = {', '.join(fmt(v) for v in b['theory'])} for Z = {zs} "
+        f"(DEM {', '.join(fmt(v) for v in b['dem'])}; the paper's 2Z - 4 = "
+        f"{', '.join(f'{v:g}' for v in b['paper'])}; the flat measure alone Z - 2): it "
+        f"{'reproduces' if reproduces else 'does not reproduce'} the DEM's beta by Z — beta "
+        f"rises by {fmt(b['slope_theory'])} per contact in the theory against "
+        f"{fmt(b['slope_dem'])} in the DEM and 2 in the paper, and lies within half the "
+        f"distance to the neighbouring DEM population for {b['n_within']} of {b['n_judged']} "
+        f"populations (half-distances "
+        f"{halves}); "
+        f"the standard deviation of s it {'reproduces' if sd_ok else 'does not reproduce'} "
+        f"(theory {', '.join(fmt(v) for v in sd['theory'])}, DEM "
+        f"{', '.join(fmt(v) for v in sd['dem'])}, paper 1/Z; within half the neighbour "
+        f"distance for {sd['n_within']} of {sd['n_judged']}).")
 
 
 def _cell(d: Mapping | None) -> str:

@@ -74,6 +74,12 @@ Method
   :math:`\ln\rho_w = E_\mathrm{flat}[\sum_\gamma \tfrac12\ln P(f_\gamma,\theta_\gamma) | t, s]
   + \mathrm{const}` under the flat-measure ensemble. ``flat`` (:data:`DIAGNOSTIC_MODES`): the
   flat measure alone (exact results: per fabric ``t ~ Gamma(2, lambda)``).
+* **Modes by coordination number** (``edwards.transport.mixture.MIXTURE_MODES``:
+  ``full_by_z``, ``separable_by_z``, diagnostic ``dem_p_by_z``): the same equations on a
+  mixture of populations Z = 3, 4, 5, 6 in the DEM's proportions, each on its own stable cone
+  (:mod:`edwards.transport.cone`), one shared :math:`P_{f\theta}`, one multiplier fixed by the
+  scaling identity :math:`\lambda\langle t\rangle = (\bar Z - 4)/2`
+  (:mod:`edwards.transport.mixture`; files :mod:`edwards.transport.mixture_io`).
 * **Degenerate settings.** At least :data:`MIN_FABRICS` fabrics with a stable state and
   :data:`MIN_LOADS` load samples per fabric (the workflow's schema holds the same minima), else
   ``ValueError`` naming the value.
