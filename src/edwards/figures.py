@@ -43,9 +43,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import fits, stats
+from . import fits, paper, stats
 from .atomic import atomic_path
 from .loads import boundary_length
+from .transport import modes as _modes
 from .packing_io import WALL_IDS
 from .provenance import source_file  # noqa: F401  (re-exported: rules name code inputs with it)
 
@@ -57,38 +58,16 @@ PALETTE = "colorblind"
 #: Line styles: DEM solid, theory / fits dashed.
 DEM_STYLE = dict(linestyle="-", linewidth=1.2)
 THEORY_STYLE = dict(linestyle="--", linewidth=1.2)
-#: Theory modes: line style and legend label (the paper's theory is the separable solution).
-MODE_STYLE = {
-    "separable": ("--", "theory (the paper's approximation, eq. 4)"),
-    "separable_geometric": ("-.", "theory (eq. 4, geometric closure)"),
-    "full": (":", "theory (full fixed point, eqs. 2-3)"),
-    "flat": ((0, (1, 3)), "flat measure"),
-}
-#: Theory by coordination number (figs. 4 and 5): line style and legend label per mode (the
-#: paper's own fits are dashed and dotted there, so these are dash-dot and dash-dot-dot).
-BY_Z_STYLE = {
-    "separable_by_z": ("-.", "theory by Z, eq. (4) per population"),
-    "full_by_z": ((0, (4, 1, 1, 1, 1, 1)), "theory by Z, full fixed point"),
-    "dem_p_by_z": ((0, (1, 2)), "theory by Z, the DEM's P inserted once"),
-}
-#: Modes of the theory by Z drawn in figs. 4 and 5 (the diagnostic is in the report only).
-BY_Z_DRAWN = ("separable_by_z", "full_by_z")
-#: Coordination numbers shown in figs. 4 and 5.
-Z_VALUES = (3, 4, 5)
+#: Modes of the theory by Z drawn in figs. 4 and 5 (the predictions of the registry; the
+#: diagnostic is in the report only); styles and labels from the registry.
+BY_Z_DRAWN = _modes.names(populations="mixture", diagnostic=False)
+#: Coordination numbers shown in figs. 4 and 5 (the paper's populations).
+Z_VALUES = paper.Z_POPULATIONS
 #: Fig. 2: line width per mean contact force (pt); the window side is the scene's
 #: ``figures.window_diameters``.
 LINE_WIDTH_PER_MEAN_FORCE = 0.5
 #: Columns of every figure data frame.
 COLUMNS = ("panel", "curve", "x", "y", "yerr", "offset")
-
-
-def theory_loading(loadings: Sequence[str]) -> str:
-    """The loading whose theory the figures (and the report's verdicts) compare with the DEM:
-    ``"isotropic"`` if the scene lists it, else the scene's first loading."""
-    loadings = list(loadings)
-    if not loadings:
-        raise ValueError("the scene lists no loading")
-    return "isotropic" if "isotropic" in loadings else loadings[0]
 
 
 def apply_style() -> None:
@@ -150,10 +129,14 @@ def _seeds(df: pd.DataFrame) -> np.ndarray:
 
 
 def _theory_curves(theories: Mapping) -> list[tuple[str, object]]:
-    """(curve name, result) of every theory mode, in :data:`MODE_STYLE` order."""
-    order = list(MODE_STYLE)
+    """(curve name, result) of every theory mode: the headline mode first
+    (:func:`edwards.transport.modes.headline`), then registry order, unregistered modes
+    last."""
+    order = list(_modes.MODES)
+    first = _modes.headline([m for m in order if m in theories])
     return [(f"theory {m}", theories[m])
-            for m in sorted(theories, key=lambda m: order.index(m) if m in order else 99)]
+            for m in sorted(theories, key=lambda m: (m != first,
+                                                     order.index(m) if m in order else 99))]
 
 
 def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping, *,
@@ -255,7 +238,7 @@ def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
     coordination number in ``mixtures`` ({mode: MixtureResult}, :func:`by_z_theory`);
     ``offset`` is the vertical shift of the panel's curves."""
     fine = np.linspace(-1.0, 1.0, 201)
-    return _by_z(grains, "s", stats.PS_BINS, stats.ps_density, lambda z: 1.0 / z, n_resample,
+    return _by_z(grains, "s", stats.PS_BINS, stats.ps_density, paper.sigma_z, n_resample,
                  seed, False, fine, param2=sigma_with_sd,
                  theory=by_z_theory(mixtures or {}, "s"))
 
@@ -272,7 +255,7 @@ def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
     r"""Fig. 5 data: as :func:`shear_curves_by_z` for :math:`t/\langle t\rangle_Z` with the fits
     :func:`edwards.stats.pt_density`, :math:`\beta = 2Z - 4`."""
     fine = np.linspace(0.0, float(stats.PT_BINS[-1]), 201)[1:]
-    return _by_z(grains, "t", stats.PT_BINS, stats.pt_density, lambda z: 2.0 * z - 4.0,
+    return _by_z(grains, "t", stats.PT_BINS, stats.pt_density, paper.beta_z,
                  n_resample, seed, True, fine, theory=by_z_theory(mixtures or {}, "t"))
 
 
@@ -355,12 +338,14 @@ def _theory_line(ax, c: pd.DataFrame, color, label, log: bool = False):
 
 def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
                   labels: bool = True):
-    """Every ``theory <mode>`` curve of ``panel``, styled and labelled by :data:`MODE_STYLE`."""
+    """Every ``theory <mode>`` curve of ``panel``, styled and labelled by the mode registry
+    (:mod:`edwards.transport.modes`: ``linestyle``, ``label``)."""
     for curve in df.loc[df["panel"] == panel, "curve"].unique():
         if not curve.startswith("theory "):
             continue
         mode = curve.split(" ", 1)[1]
-        ls, label = MODE_STYLE.get(mode, ("--", f"theory ({mode})"))
+        m = _modes.MODES.get(mode)
+        ls, label = (m.linestyle, m.label) if m else ("--", f"theory ({mode})")
         c = _curve(df, panel, curve)
         x, y = c["x"].to_numpy(), c["y"].to_numpy() + c["offset"].to_numpy()
         if log:
@@ -369,10 +354,40 @@ def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
                 linewidth=THEORY_STYLE["linewidth"])
 
 
+# the anisotropic variants of the drawing (edwards.figures_aniso draws the rest)
+def plot_inset_xy(ins, df: pd.DataFrame, color_x, color_y, xmax: float = 5.0):
+    r"""The inset of fig. 1 away from isotropy: :math:`P_x` and :math:`P_y` (DEM solid with
+    band, theory in the style of its mode), forces in units of :math:`\langle f\rangle`."""
+
+    for comp, color in (("x", color_x), ("y", color_y)):
+        _dem_band(ins, _curve(df, f"P_{comp}", "DEM"), color, f"$P_{comp}$", log=True)
+        _theory_lines(ins, df, f"P_{comp}", color, log=True, labels=False)
+    ins.set_yscale("log")
+    ins.set_xlim(0, xmax)
+    ins.set_ylim(1e-3, 3.0)
+    ins.set_xlabel(r"$f_x/\langle f\rangle,\ f_y/\langle f\rangle$", fontsize=6, labelpad=1)
+    ins.set_ylabel(r"$P_x,\ P_y$", fontsize=6, labelpad=1)
+    ins.tick_params(labelsize=5.5, length=2, pad=1)
+    ins.legend(loc="upper right", fontsize=5.5, handlelength=1.2, borderaxespad=0.2)
+
+
+def legend_side(curve: pd.DataFrame) -> str:
+    """Legend corner of fig. 3 away from isotropy: the side opposite to the DEM's mean of s
+    (``curve``: its frame rows, density ``y`` on bin centres ``x``)."""
+    y = curve["y"].to_numpy(float)
+    mean = float(np.sum(curve["x"].to_numpy(float) * y) / np.sum(y)) if y.sum() > 0 else 0.0
+    return "upper left" if mean > 0 else "upper right"
+
+
+def mark_isotropic_centre(ax) -> None:
+    """A thin grey vertical line at s = 0 (the centre of every isotropic P_s)."""
+    ax.axvline(0.0, color="0.6", linewidth=0.5, linestyle="-", zorder=0)
+
+
 def plot_force_distribution(ax, df: pd.DataFrame, xmax: float = 5.0):
     r"""Fig. 1 on ``ax``: semilogarithmic :math:`P_f(f)`, inset :math:`P_x(f_x)` (and
     :math:`P_y(f_y)` when the frame has that panel, away from isotropy:
-    :func:`edwards.figures_aniso.plot_inset_xy`); returns the inset."""
+    :func:`plot_inset_xy`); returns the inset."""
     c = colors(2)
     _dem_band(ax, _curve(df, "P_f", "DEM"), c[0], "DEM", log=True)
     _theory_lines(ax, df, "P_f", c[1], log=True)
@@ -384,7 +399,6 @@ def plot_force_distribution(ax, df: pd.DataFrame, xmax: float = 5.0):
     ax.legend(loc="lower left")
     ins = ax.inset_axes([0.55, 0.55, 0.42, 0.42])
     if (df["panel"] == "P_y").any():            # away from isotropy: P_x and P_y
-        from .figures_aniso import plot_inset_xy
 
         plot_inset_xy(ins, df, c[0], colors(3)[2], xmax)
         return ins
@@ -406,7 +420,6 @@ def plot_shear_ratio(ax, df: pd.DataFrame):
     _theory_lines(ax, df, "P_s", c[1])
     loc = "upper right"
     if df.attrs.get("anisotropic"):
-        from .figures_aniso import legend_side, mark_isotropic_centre
 
         mark_isotropic_centre(ax)
         loc = legend_side(_curve(df, "P_s", "DEM"))
@@ -439,11 +452,11 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
         if len(sd):
             ax.plot(sd["x"], sd["y"] + sd["offset"], color=c[k], linestyle=":",
                     linewidth=THEORY_STYLE["linewidth"])
-        for mode, (ls, _) in BY_Z_STYLE.items():
+        for mode in BY_Z_DRAWN:
             th = _curve(df, panel, f"theory {mode}")
             if len(th):
-                ax.plot(th["x"], th["y"] + th["offset"], color=c[k], linestyle=ls,
-                        linewidth=0.9)
+                ax.plot(th["x"], th["y"] + th["offset"], color=c[k],
+                        linestyle=_modes.MODES[mode].linestyle, linewidth=0.9)
         off = float(dem["offset"].iloc[0]) if len(dem) else 0.0
         ax.axhline(off, color="0.8", linewidth=0.4, zorder=0)
         ax.text(label_x, off + 0.1 * max(float(fit["y"].max()), 1e-9), f"Z = {z}",
@@ -452,9 +465,10 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
     if (df["curve"] == "fit_sd").any():
         ax.plot([], [], color="0.25", linestyle=":", linewidth=THEORY_STYLE["linewidth"],
                 label="fit: standard deviation of s = 1/Z (dotted)")
-    for mode, (ls, label) in BY_Z_STYLE.items():
+    for mode in BY_Z_DRAWN:
         if (df["curve"] == f"theory {mode}").any():
-            ax.plot([], [], color="0.25", linestyle=ls, linewidth=0.9, label=label)
+            ax.plot([], [], color="0.25", linestyle=_modes.MODES[mode].linestyle,
+                    linewidth=0.9, label=_modes.MODES[mode].label)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_ylim(bottom=0)

@@ -79,7 +79,7 @@ properties:
         type: [array, "null"]
         items: {type: string}
         default: [full, separable, separable_geometric]
-        description: "Closures (modes of edwards.transport.solve, checked against edwards.transport.MODES; `flat` is refused); null = every mode of MODES."
+        description: "Closures (modes of the registry edwards.transport.modes that are predictions of the Z = 4 fabric; the diagnostic `flat` is refused); null = every such mode."
       dem: {type: boolean, default: true, description: "Solve with the scene's DEM Z = 4 fabric (fabric `dem`)."}
       monodisperse_tolerances:
         type: array
@@ -117,7 +117,7 @@ $defs:
       pressure: {type: number, default: 1.0e-4, description: Target pressure P/k.}
       force_tolerance: {type: number, default: 1.0e-9, description: "Blocked: max |net force| / mean contact force."}
       pressure_tolerance: {type: number, default: 1.0e-6, description: "Blocked: |P/pressure - 1| (with stress_ratio != 1: each of |sigma_xx/target_xx - 1| and |sigma_yy/target_yy - 1|)."}
-      stress_ratio: {type: number, default: 1.0, description: "Target sigma_xx / sigma_yy of the DEM (biaxial cell; pressure stays the mean stress). 1 is the isotropic packing, bit for bit. Allowed [0.8, 1.25] (edwards.config.STRESS_RATIO_RANGE); frictionless discs flow rather than block above about 1.1-1.2 (README, Biaxial stress)."}
+      stress_ratio: {type: number, default: 1.0, description: "Target sigma_xx / sigma_yy of the DEM (biaxial cell; pressure stays the mean stress). 1 is the isotropic packing, bit for bit. Allowed [0.8, 1.25] (edwards.dem.limits.STRESS_RATIO_RANGE); frictionless discs flow rather than block above about 1.1-1.2 (README, Biaxial stress)."}
       boundary_width: {type: number, minimum: 0, default: 4.0, description: "Discarded layer along each wall, in mean diameters of the packing's grains."}
       loadings:
         type: array
@@ -148,11 +148,11 @@ $defs:
         properties:
           modes:
             type: array
-            items: {type: string, enum: [full, separable, separable_geometric, full_by_z, separable_by_z, dem_p_by_z]}
+            items: {type: string}
             minItems: 1
             uniqueItems: true
             default: [separable, full]
-            description: "Theory modes solved, one job and file per (loading, mode) (registry: edwards.transport.modes). On the Z = 4 grains: separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). On every coordination number in the DEM's proportions (edwards.transport.mixture; isotropic loadings and the packings' fabric only): full_by_z, separable_by_z, and the diagnostic dem_p_by_z (the DEM's measured P inserted once)."
+            description: "Theory modes solved, one job and file per (loading, mode); each a non-diagnostic mode of the registry edwards.transport.modes (checked by edwards.config): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The scene's headline theory is the paper's mode (separable) if listed, else the first (edwards.transport.modes.headline). On every coordination number in the DEM's proportions (edwards.transport.mixture; isotropic loadings and the packings' fabric only): full_by_z, separable_by_z, and the diagnostic dem_p_by_z (the DEM's measured P inserted once)."
           populations:
             type: array
             items: {type: integer, minimum: 3, maximum: 8}

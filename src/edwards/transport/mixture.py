@@ -72,6 +72,7 @@ from numba import njit
 from scipy import optimize
 
 from .. import fits
+from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .density import smooth_log_density
 from .fabric import stream_rng
@@ -84,9 +85,9 @@ from .stable_set import _rays_kernel, fold_angle
 #: Closures of the mixture solver (module docstring); the last two are diagnostics.
 CLOSURES = ("full", "separable", "dem_p", "flat")
 DIAGNOSTIC_CLOSURES = ("dem_p", "flat")
-#: Theory modes (names of the workflow's ``theory.modes``) of the mixture and their closures.
-MIXTURE_MODES = {"full_by_z": "full", "separable_by_z": "separable",
-                 "dem_p_by_z": "dem_p"}
+#: Theory modes of the mixture (``populations == "mixture"`` in the registry
+#: :mod:`edwards.transport.modes`) and their closures.
+MIXTURE_MODES = {m: _modes.MODES[m].closure for m in _modes.names(populations="mixture")}
 #: Coordination numbers solved by default (the DEM's interior non-rattlers have Z = 3..6; Z >= 7
 #: is a fraction of a per mille and is left out, counted).
 DEFAULT_POPULATIONS = (3, 4, 5, 6)
