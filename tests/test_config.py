@@ -29,7 +29,9 @@ def test_shipped_config_is_valid_and_defaults_are_filled():
     assert paper["n_grains"] == 17000
     assert (paper["diameter_min"], paper["diameter_max"]) == (1.0, 1.5)
     assert len(paper["seeds"]) == 8 and paper["pressure"] == 1e-4
-    assert paper["theory"]["modes"] == ["separable", "full"]  # a default filled by the schema
+    assert paper["theory"]["modes"] == ["separable", "full", "separable_by_z", "full_by_z",
+                                        "dem_p_by_z"]
+    assert paper["theory"]["populations"] == [3, 4, 5, 6]   # a default filled by the schema
     for name, scene in cfg["scenes"].items():
         check_scene(name, scene, cfg["dem"], cfg["loadings"])
 
@@ -190,6 +192,8 @@ def test_schema_descriptions_are_whole_strings():
 def test_an_unattainable_loading_ratio_is_refused_before_packing(fabric):
     cfg = load_config()
     cfg["scenes"]["smoke"]["theory"]["fabric"] = fabric
+    if fabric == "synthetic":       # the theory by Z needs the packings (a test below)
+        cfg["scenes"]["smoke"]["theory"]["modes"] = ["separable", "full"]
     check_config(cfg)                                   # compressed_x: ratio 1.5 is fine
     for ratio in (5.0, 0.2):
         cfg["loadings"]["compressed_x"]["ratio"] = ratio
@@ -214,3 +218,17 @@ def test_snakemake_refuses_an_unattainable_ratio_before_any_job(workflow_dir):
     assert proc.returncode != 0
     assert "loadings.compressed_x.ratio = 8.0 (scene 'smoke'): not attainable" in proc.stdout + proc.stderr
     assert not (workflow_dir / "results").exists()
+
+
+def test_theory_by_z_needs_the_packings_fabric_and_an_isotropic_scene():
+    from edwards.config import ConfigError, check_config
+
+    cfg = load_config()
+    cfg["scenes"]["smoke"]["theory"]["fabric"] = "synthetic"
+    with pytest.raises(ConfigError, match=r"scenes.smoke.theory.modes.*full_by_z.*"
+                                          r"theory.fabric = 'synthetic'"):
+        check_config(cfg, ratios=False)
+    cfg = load_config()
+    cfg["scenes"]["biaxial_smoke"]["theory"]["modes"] = ["separable", "full_by_z"]
+    with pytest.raises(ConfigError, match=r"full_by_z.*isotropic loadings only.*stress_ratio"):
+        check_config(cfg, ratios=False)

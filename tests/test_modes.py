@@ -20,17 +20,21 @@ from edwards.transport.modes import Mode
 from test_config import load_config
 
 
-def test_registry_holds_the_four_modes_in_order_with_one_paper_mode():
-    assert tuple(modes.MODES) == ("full", "separable", "separable_geometric", "flat")
+def test_registry_holds_the_modes_in_order_with_one_paper_mode():
+    assert tuple(modes.MODES) == ("full", "separable", "separable_geometric", "flat",
+                                  "separable_by_z", "full_by_z", "dem_p_by_z")
     assert [m for m, v in modes.MODES.items() if v.paper] == ["separable"]
-    assert modes.names(diagnostic=True) == ("flat",)
-    assert modes.names(diagnostic=False) == ("full", "separable", "separable_geometric")
-    assert modes.names(populations="z4") == tuple(modes.MODES)   # today: all Z = 4 theories
+    assert modes.names(diagnostic=True) == ("flat", "dem_p_by_z")
+    assert modes.names(populations="z4", diagnostic=False) == (
+        "full", "separable", "separable_geometric")
+    assert modes.names(populations="mixture") == ("separable_by_z", "full_by_z", "dem_p_by_z")
+    assert modes.names(listable=False) == ("flat",)
     for name, m in modes.MODES.items():
         assert m.name == name and m.closure in modes.CLOSURES
     # the package's tuples are the registry's names (nothing else keeps a list)
-    assert tr.MODES == modes.names(diagnostic=False)
-    assert tr.DIAGNOSTIC_MODES == modes.names(diagnostic=True)
+    assert tr.MODES == modes.names(populations="z4", diagnostic=False)
+    assert tr.DIAGNOSTIC_MODES == modes.names(populations="z4", diagnostic=True)
+    assert tuple(tr.mixture.MIXTURE_MODES) == modes.names(populations="mixture")
 
 
 def test_unknown_mode_is_refused_with_the_choices_named():
@@ -68,7 +72,7 @@ def test_a_registered_mode_is_a_choice_everywhere_until_removed():
                               populations="mixture"))
     try:
         assert modes.get("toy_mixture") is new
-        assert modes.names(populations="mixture") == ("toy_mixture",)
+        assert modes.names(populations="mixture")[-1] == "toy_mixture"
         assert "toy_mixture" in modes.names(diagnostic=False)
         assert "toy_mixture" not in modes.names(populations="z4")
         assert modes.headline(["toy_mixture", "full"]) == "toy_mixture"
@@ -93,7 +97,7 @@ def test_headline_rule_is_the_papers_mode_if_listed_else_the_first():
     assert claims.PAPER_MODE == "separable"
 
 
-def test_config_refuses_an_unknown_or_diagnostic_mode_naming_the_key():
+def test_config_refuses_an_unknown_or_unlistable_mode_naming_the_key():
     for bad in ("both", "flat"):
         cfg = load_config()
         cfg["scenes"]["smoke"]["theory"]["modes"] = ["separable", bad]
