@@ -28,8 +28,11 @@ def job_counts(text: str) -> dict[str, int]:
     return out
 
 
-def n_theory(scene, loadings=None):
-    """Theory jobs of a scene of the shipped config: one per loading and mode."""
+def n_theory(scene, loadings=None, populations=None, diagnostic=None):
+    """Theory jobs of a scene of the shipped config: one per loading and mode (a theory by Z
+    only at a loading of ratio 1), optionally only modes of the given registry
+    ``populations`` / ``diagnostic`` flag."""
+    from edwards.transport import modes
     import yaml
     from snakemake.utils import validate
 
@@ -38,7 +41,18 @@ def n_theory(scene, loadings=None):
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))   # defaults
     sc = cfg["scenes"][scene]
-    return len(sc["loadings"] if loadings is None else loadings) * len(sc["theory"]["modes"])
+    n = 0
+    for lo in (sc["loadings"] if loadings is None else loadings):
+        for m in sc["theory"]["modes"]:
+            mode = modes.get(m)
+            if mode.populations == "mixture" and cfg["loadings"][lo]["ratio"] != 1:
+                continue
+            if populations not in (None, mode.populations):
+                continue
+            if diagnostic not in (None, mode.diagnostic):
+                continue
+            n += 1
+    return n
 
 
 def plan(wf, *targets, scene="paper"):
@@ -58,11 +72,12 @@ def test_each_figure_pulls_only_what_it_needs(workflow_dir):
         "pack": 1, "fig2_force_network": 1}
     for name in ("fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z"):
         jobs = plan(workflow_dir, fig.format(name))
-        assert "theory" not in jobs and jobs[name] == 1 and jobs["pack"] == 8
-        assert jobs["dem_fits"] == 1
-    for name in ("fig1_force_distribution", "fig3_shear_ratio"):   # every theory mode drawn
+        # the theory by Z that the figure draws (its predictions, not the diagnostic)
+        assert jobs["theory"] == n_theory("paper", ["isotropic"], "mixture", False) == 2
+        assert jobs[name] == 1 and jobs["pack"] == 8 and jobs["dem_fits"] == 1
+    for name in ("fig1_force_distribution", "fig3_shear_ratio"):   # every Z = 4 mode drawn
         jobs = plan(workflow_dir, fig.format(name))
-        assert jobs["theory"] == n_theory("paper", ["isotropic"])      # every mode
+        assert jobs["theory"] == n_theory("paper", ["isotropic"], "z4")
         assert "dem_fits" not in jobs and jobs[name] == 1
     jobs = plan(workflow_dir, "results/paper/report/fit_parameters.json")
     assert jobs["report"] == 1 and jobs["theory"] == n_theory("paper")

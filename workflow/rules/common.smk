@@ -88,7 +88,7 @@ def scene_benchmarks(scene):
 def _theory_stem(stem, modes):
     """(loading, mode) of a theory job's stem ``<loading>_<mode>`` (no mode name ends with
     ``_<another mode>``, tests/test_mixture.py, so the split is unique)."""
-    mode = next(m for m in modes if stem.endswith("_" + m))
+    mode = next(m for m in modes if stem.endswith(f"_{m}"))
     return stem[:-len(mode) - 1], mode
 
 
@@ -155,10 +155,13 @@ def figure_theory_files(scene):
 
 
 def figure_mixture_files(scene):
-    """The theory files by coordination number the figures draw (figure loading), if any."""
+    """The theory files by coordination number the figures draw (figure loading; the
+    registry's predictions, not its diagnostics), if any."""
+    from edwards.transport import modes
+
     sc = SCENES[scene]
     return [theory_file(scene, sc.figure_loading, m) for m in sc.modes
-            if by_z_mode(m) and solves(sc.figure_loading, m)]
+            if by_z_mode(m) and not modes.get(m).diagnostic and solves(sc.figure_loading, m)]
 
 
 def theory_files(scene):
