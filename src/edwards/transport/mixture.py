@@ -301,9 +301,11 @@ def _weights(base, t, lam, W):
 
 @njit(cache=True, nogil=True)
 def _force_moment(base, t, fsum, lam):
-    """Mean over fabrics of the per-grain force sum t * fsum under softmax(base - lam t)."""
+    """Mean over fabrics of the per-grain force sum y = t * fsum under softmax(base - lam t),
+    and its derivative in lam, -Cov(y, t) (averaged over fabrics)."""
     F, L = t.shape
     acc = 0.0
+    dacc = 0.0
     for i in range(F):
         mx = -np.inf
         for k in range(L):
@@ -312,12 +314,19 @@ def _force_moment(base, t, fsum, lam):
                 mx = v
         tot = 0.0
         num = 0.0
+        num_t = 0.0
+        num_yt = 0.0
         for k in range(L):
             e = np.exp(base[i, k] - lam * t[i, k] - mx)
+            y = t[i, k] * fsum[i, k]
             tot += e
-            num += e * t[i, k] * fsum[i, k]
-        acc += num / tot
-    return acc / F
+            num += e * y
+            num_t += e * t[i, k]
+            num_yt += e * y * t[i, k]
+        m = num / tot
+        acc += m
+        dacc -= num_yt / tot - m * (num_t / tot)
+    return acc / F, dacc / F
 
 
 @njit(cache=True, nogil=True)
@@ -408,14 +417,28 @@ def _multiplier(bases, pops, zbar: float, lam0: float) -> float:
         return 0.0
 
     def gap(lam):
-        return sum(p.fraction * _force_moment(b, p.t, p.fsum, lam)
-                   for b, p in zip(bases, pops)) / zbar - 1.0
+        g = d = 0.0
+        for b, p in zip(bases, pops):
+            m, dm = _force_moment(b, p.t, p.fsum, lam)
+            g += p.fraction * m
+            d += p.fraction * dm
+        return g / zbar - 1.0, d / zbar
 
+    # Newton from the previous multiplier (the gap is decreasing in lam: its derivative is
+    # minus a covariance of y and t), then bisection-safe brentq if Newton does not settle
+    lam = lam0
+    for _ in range(8):
+        g, d = gap(lam)
+        if abs(g) < 1e-13:
+            return float(lam)
+        if not (d < 0 and np.isfinite(d)):
+            break
+        lam = lam - g / d
     scale = 1.0 / float(np.mean([p.t_ref for p in pops]))
     lo, hi = lam0 - scale, lam0 + scale
     for _ in range(60):
-        if gap(lo) > 0 > gap(hi):
-            return float(optimize.brentq(gap, lo, hi, xtol=1e-14, rtol=1e-13))
+        if gap(lo)[0] > 0 > gap(hi)[0]:
+            return float(optimize.brentq(lambda x: gap(x)[0], lo, hi, xtol=1e-14, rtol=1e-13))
         lo, hi = lo - 2 * (hi - lo), hi + 2 * (hi - lo)
     raise ValueError("mixture: no multiplier gives mean contact force 1 within the load "
                      "samples; raise n_loads or t_scale_factor")
