@@ -19,7 +19,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading; its
                                registry of theory modes (:mod:`edwards.transport.modes`).
 - :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
-- :mod:`edwards.claims`        the paper's claims, each judged once: verdict rule and summary.
+- :mod:`edwards.verdicts`      fit claims tested as fits; thresholds from the data (noise, scale).
+- :mod:`edwards.claims`        the paper's claims, each judged once: the rows and the summary.
 - :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
 - :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
 - :mod:`edwards.figures_aniso` the figures away from isotropy (P_x and P_y, theory by Z).
@@ -32,11 +33,15 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
+- :mod:`edwards.paths`         the layout of every file: one path template per kind.
+- :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
+- :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged).
 """
 
 __version__ = "0.1.0"
 
-MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits", "bootstrap",
-           "stats", "transport", "sensitivity", "claims", "results_io", "figures",
-           "figures_aniso", "figure_specs", "report", "report_md", "report_aniso", "tradeoff",
-           "tradeoff_figure", "distances", "atomic", "provenance")
+MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits",
+           "bootstrap", "stats", "transport", "sensitivity", "verdicts", "claims", "results_io",
+           "figures", "figures_aniso", "figure_specs", "report", "report_md", "report_aniso",
+           "tradeoff", "tradeoff_figure", "distances", "atomic", "provenance", "paths",
+           "workflow_jobs", "joblog")

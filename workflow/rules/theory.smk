@@ -8,11 +8,11 @@ rule theory:
     input:
         unpack(_theory_input),
     output:
-        "results/{scene}/theory/{loading}_{mode}.h5",
+        paths.RESULTS["theory"],
     log:
-        "logs/{scene}/theory/{loading}_{mode}.log",
+        paths.log("theory", "{loading}_{mode}"),
     benchmark:
-        "benchmarks/{scene}/theory/{loading}_{mode}.tsv"
+        paths.benchmark("theory", "{loading}_{mode}")
     wildcard_constraints:
         mode="|".join(_modes.names(listable=True)),  # every mode a scene may list
     params:
@@ -23,8 +23,10 @@ rule theory:
     conda:
         "../../environment.yml"
     resources:
-        mem_mb=_theory_mem,
-        runtime=_theory_runtime,
+        # the solve and its refinement check (edwards.transport.refinement): four more solves,
+        # one of them with twice the loads (twice the memory of one solve's states)
+        mem_mb=lambda w: 2 * _theory_mem(w) - 600,
+        runtime=lambda w: 6 * _theory_runtime(w),
     script:
         "../scripts/theory.py"
 

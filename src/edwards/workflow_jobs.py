@@ -1,4 +1,5 @@
-"""Rule names and benchmark paths of the workflow's jobs (imported by common.smk).
+"""Rule names and benchmark paths of the workflow's jobs (imported by
+``workflow/rules/common.smk``; used by the report's timings and the speed-accuracy table).
 
 A *job* is ``(scene_of_job, rule, stem)``: its benchmark file is
 ``benchmarks/<scene_of_job>/<rule>/<stem>.tsv`` and its log ``logs/<scene_of_job>/<rule>/<stem>.log``.
@@ -10,10 +11,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+from . import paths
+
 
 def benchmark_path(job: Sequence[str]) -> str:
-    """``benchmarks/<scene>/<rule>/<stem>.tsv`` of a job ``(scene, rule, stem)``."""
-    return "benchmarks/{}/{}/{}.tsv".format(*job)
+    """``benchmarks/<scene>/<rule>/<stem>.tsv`` of a job ``(scene, rule, stem)``
+    (:data:`edwards.paths.BENCHMARK`)."""
+    scene, rule, stem = job
+    return paths.benchmark(rule, stem, scene)
 
 
 def _owner(scenes: Mapping, scene: str, what: str) -> str:
