@@ -80,9 +80,10 @@ def test_z3_shear_is_fixed_by_the_fabric_alone():
 
 def test_population_results_converge_in_fabrics_and_loads():
     """A quarter of the fabrics and a third of the loads move each population's sigma and
-    beta by less than the fabric-bootstrap spread plus the load-sample bias measured in
-    perf/bench_mixture.md (beta by moments, a tail statistic, rises ~1-3% from 32 to 256
-    loads; sigma and beta by maximum likelihood by under 1%)."""
+    beta by less than four fabric-bootstrap spreads plus the sample-size bias measured in
+    perf/bench_mixture.md (1,000 against 16,000 fabrics x 256 loads: beta by up to 4%, beta by
+    moments up to 5%, the shared P being estimated from fewer weighted contacts; a wrong
+    measure exponent moves beta by a whole unit)."""
     fr = {3: 0.25, 4: 0.45, 5: 0.3}
     big = _fabrics(fr, 4000, seed=8)
     coarse = mixture.solve_mixture({z: f[:1000] for z, f in big.items()}, fr, n_loads=32,
@@ -90,8 +91,8 @@ def test_population_results_converge_in_fabrics_and_loads():
     fine = mixture.solve_mixture(big, fr, n_loads=96, seed=1, n_bootstrap=50)
     for z in fr:
         c, f = coarse.populations[z], fine.populations[z]
-        for q, e, bias in (("sigma", "mle", 0.01), ("beta", "mle", 0.01),
-                           ("beta", "moments", 0.03)):
+        for q, e, bias in (("sigma", "mle", 0.01), ("beta", "mle", 0.04),
+                           ("beta", "moments", 0.05)):
             d = abs(getattr(c, q)[e] - getattr(f, q)[e])
             assert d < 4 * c.spread[f"{q}_{e}"] + bias * abs(getattr(f, q)[e]), (z, q, e, d)
 

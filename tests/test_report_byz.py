@@ -58,12 +58,15 @@ def test_section_on_a_small_mixture_and_dem_table():
                                    excluded={6: 3})
           for m, c in (("full_by_z", "full"), ("separable_by_z", "separable"))}
     n = 400
-    grains = pd.DataFrame({"seed": np.repeat([1, 2], n // 2), "z": rng.choice([3, 4, 5], n),
-                           "rattler": np.zeros(n, bool), "s": rng.uniform(-0.5, 0.5, n),
-                           "t": rng.gamma(3.0, 1.0, n)})
+    grains = pd.DataFrame({"seed": np.repeat([1, 2], n // 2), "grain": np.arange(n),
+                           "z": rng.choice([3, 4, 5], n), "rattler": np.zeros(n, bool),
+                           "s": rng.uniform(-0.5, 0.5, n), "t": rng.gamma(3.0, 1.0, n)})
+    contacts = pd.DataFrame({"seed": np.repeat(grains["seed"], 3),
+                             "grain": np.repeat(grains["grain"], 3),
+                             "force": rng.exponential(size=3 * n), "unique": True})
     dem_fits = {"sigma_sd": {"4": {"value": 0.25, "ci95": [0.24, 0.26], "n": 100}},
                 "sigma": {}, "beta": {"4": {"estimators": {"lsq_log": {"value": 4.0}}}}}
-    sec = report_byz.section(grains, dem_fits, mx)
+    sec = report_byz.section(grains, contacts, dem_fits, mx)
     assert sec["excluded"] == {"6": 3} and sorted(sec["populations"]) == ["3", "4", "5"]
     row = next(r for r in sec["rows"] if r["quantity"] == "beta" and r["z"] == 4)
     assert row["dem"]["value"] == 4.0 and row["paper"] == 4.0
@@ -71,7 +74,10 @@ def test_section_on_a_small_mixture_and_dem_table():
         mx["full_by_z"].populations[4].beta["lsq_log"])
     for r in sec["shapes"]:
         assert r["noise_floor"] > 0 and set(r["theory"]) == set(mx)
+        for v in r["theory"].values():
+            assert v["verdict"] in ("agrees", "close", "disagrees")
+            assert v["thresholds"]["noise_floor"] == r["noise_floor"]
     md = "\n".join(report_byz.render(sec))
     assert "## The theory by coordination number" in md and "Not solved" in md
-    assert sec["answer"] in md
+    assert sec["answer"] in md and "Shapes, full_by_z: P_s " in sec["answer"]
     assert report_byz.render({}) == []

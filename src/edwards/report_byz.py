@@ -8,11 +8,11 @@ deviation of s), the Gaussian parameter :math:`\sigma` of the paper's :math:`P_s
 it) — the DEM's value with its bootstrap 95% interval (``dem_fits.json``), each mode's theory
 value with its bootstrap spread over fabrics, and the paper's :math:`1/Z` or :math:`2Z - 4`.
 
-Shapes: the L1 distance :math:`\int|P_\mathrm{DEM} - P_\mathrm{theory}|` of :math:`P_s` and of
-:math:`P_t` (t in units of the population's mean) on the theory's grids, beside two scales
-measured on the DEM itself: the *noise floor* (the same distance between the two halves of the
-packings, odd and even seeds; grains split at random when there is one packing) and the
-*neighbour distance* (the distance between this population's DEM curve and the next Z's).
+Shapes: :func:`edwards.verdicts.theory_vs_population` (the report's one rule for a theory
+density against a DEM population): the L1 distance of :math:`P_s` and of :math:`P_t` (t in
+units of the population's mean) on the DEM's bins, against two scales measured on the DEM
+itself, the *noise floor* (the distance between the population's two halves of packings) and
+half the distance to the nearest significant neighbouring Z population.
 
 The answer (:func:`answer`) is stated for the primary mode :data:`PRIMARY_MODE` (Edwards'
 measure itself; the separable closure and the diagnostic are shown beside it and never change
@@ -29,7 +29,7 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from . import fits
+from . import verdicts
 from .transport.fitting import BETA_PAPER_ESTIMATOR
 
 #: The mode whose numbers the answer sentence states (Edwards' measure, not an approximation).
@@ -58,63 +58,35 @@ def _dem_value(dem_fits: Mapping, group: str, est: str | None, z: int) -> dict:
     return {"value": _num(e.get("value")), "ci95": e.get("ci95"), "n": e.get("n")}
 
 
-def _l1(p, q, edges) -> float:
-    return float(np.sum(np.abs(np.asarray(p) - np.asarray(q)) * np.diff(edges)))
-
-
-def _dem_density(grains: pd.DataFrame, z: int, var: str, edges, mask=None):
-    g = grains.loc[(~grains["rattler"].to_numpy(bool)) & (grains["z"].to_numpy() == z)]
-    if mask is not None:
-        g = g.loc[mask(g)]
-    v = g[var].to_numpy(np.float64)
-    if v.size == 0:
-        return None
-    if var == "t":
-        v = v / v.mean()
-    return fits.density(v, edges)
-
-
-def _halves(g: pd.DataFrame, seed: int = 0):
-    seeds = np.unique(g["seed"].to_numpy())
-    if seeds.size >= 2:
-        odd = set(seeds[::2].tolist())
-        return (lambda d: d["seed"].isin(odd).to_numpy(),
-                lambda d: ~d["seed"].isin(odd).to_numpy())
-    rng = np.random.default_rng(seed)
-    pick = pd.Series(rng.random(len(g)) < 0.5, index=g.index)
-    return (lambda d: pick.reindex(d.index).to_numpy(bool),
-            lambda d: ~pick.reindex(d.index).to_numpy(bool))
-
-
-def shape_rows(grains: pd.DataFrame, mixtures: Mapping, zs) -> list[dict]:
-    """L1 distances of P_s and P_t per population and mode, with the DEM's noise floor and
-    neighbour distance (module docstring)."""
-    any_res = next(iter(mixtures.values()))
-    edges = {"s": any_res.s_edges, "t": any_res.t_edges}
-    half_a, half_b = _halves(grains)
+def shape_rows(grains: pd.DataFrame, contacts: pd.DataFrame, mixtures: Mapping, zs) -> list[dict]:
+    """Shape verdicts of P_s and P_t per population and mode
+    (:func:`edwards.verdicts.theory_vs_population`: L1 on the DEM's bins against the
+    population's noise floor and half its distance to the nearest significant neighbouring
+    Z), one row per (Z, density) with the verdict of every mode."""
+    samples = verdicts.dem_samples(grains, contacts)
     rows = []
     for z in zs:
-        for var in ("s", "t"):
-            dem = _dem_density(grains, z, var, edges[var])
-            if dem is None:
+        for name in ("P_s", "P_t"):
+            if str(z) not in samples[name]:
                 continue
-            a = _dem_density(grains, z, var, edges[var], half_a)
-            b = _dem_density(grains, z, var, edges[var], half_b)
-            nxt = _dem_density(grains, z + 1, var, edges[var])
-            row = {"z": int(z), "variable": f"P_{var}",
-                   "noise_floor": (None if a is None or b is None else _l1(a, b, edges[var])),
-                   "neighbour": None if nxt is None else _l1(dem, nxt, edges[var]),
-                   "theory": {}}
+            row = {"z": int(z), "variable": name, "theory": {}}
             for mode, res in mixtures.items():
                 pop = res.populations.get(z)
-                if pop is not None:
-                    th = pop.P_s if var == "s" else pop.P_t
-                    row["theory"][mode] = _l1(dem, th, edges[var])
+                if pop is None:
+                    continue
+                dens, edges = ((pop.P_s, res.s_edges) if name == "P_s"
+                               else (pop.P_t, res.t_edges))
+                v = verdicts.theory_vs_population(dens, edges, name, samples[name], str(z))
+                row["theory"][mode] = v.as_dict()
+                row["noise_floor"] = v.thresholds.get("noise_floor")
+                row["scale"] = v.thresholds.get("scale")
+                row["scale_source"] = v.threshold_source
             rows.append(row)
     return rows
 
 
-def section(grains: pd.DataFrame, dem_fits: Mapping, mixtures: Mapping) -> dict:
+def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: Mapping,
+            mixtures: Mapping) -> dict:
     """The section as a JSON-able dict: ``populations`` (per Z: fraction, fabric sizes, flags),
     ``rows`` (per Z and quantity: DEM, theory per mode, paper), ``shapes``
     (:func:`shape_rows`), ``modes`` (per mode: closure, convergence, multiplier, the scaling
@@ -148,7 +120,8 @@ def section(grains: pd.DataFrame, dem_fits: Mapping, mixtures: Mapping) -> dict:
              for m, r in mixtures.items()}
     excluded = {str(z): n for r in mixtures.values() for z, n in r.excluded.items()}
     out = {"primary_mode": PRIMARY_MODE, "populations": pops, "rows": rows,
-           "shapes": shape_rows(grains, mixtures, zs), "modes": modes, "excluded": excluded}
+           "shapes": shape_rows(grains, contacts, mixtures, zs), "modes": modes,
+           "excluded": excluded}
     out["answer"] = answer(out)
     return out
 
@@ -196,6 +169,10 @@ def answer(sec: Mapping) -> str:
     sd_ok = sd["n_judged"] > 0 and sd["n_within"] == sd["n_judged"]
     zs = ", ".join(map(str, b["z"]))
     halves = ", ".join(f"Z={c['z']}: {c['half_distance']:.2f}" for c in b["close"])
+    others = {}
+    for q in ("beta_mle", "beta_moments"):
+        o = pattern(sec, q, mode)
+        others[q] = f"{o['n_within']} of {o['n_judged']}"
     return (
         f"Edwards' measure on the packings' own mixed-Z fabric ({mode}) gives beta "
         f"({BETA_PAPER_ESTIMATOR}) = {', '.join(fmt(v) for v in b['theory'])} for Z = {zs} "
@@ -206,11 +183,21 @@ def answer(sec: Mapping) -> str:
         f"{fmt(b['slope_dem'])} in the DEM and 2 in the paper, and lies within half the "
         f"distance to the neighbouring DEM population for {b['n_within']} of {b['n_judged']} "
         f"populations (half-distances "
-        f"{halves}); "
+        f"{halves}; beside it, not changing it: by mle {others['beta_mle']}, by moments "
+        f"{others['beta_moments']}); "
         f"the standard deviation of s it {'reproduces' if sd_ok else 'does not reproduce'} "
         f"(theory {', '.join(fmt(v) for v in sd['theory'])}, DEM "
         f"{', '.join(fmt(v) for v in sd['dem'])}, paper 1/Z; within half the neighbour "
-        f"distance for {sd['n_within']} of {sd['n_judged']}).")
+        f"distance for {sd['n_within']} of {sd['n_judged']}). Shapes, {mode}: "
+        + "; ".join(f"{name} {_shape_counts(sec, name, mode)}" for name in ("P_s", "P_t"))
+        + ".")
+
+
+def _shape_counts(sec: Mapping, name: str, mode: str) -> str:
+    codes = [r["theory"][mode]["verdict"] for r in sec.get("shapes", ())
+             if r["variable"] == name and mode in r["theory"]]
+    return ", ".join(f"{codes.count(c)} {c}" for c in ("agrees", "close", "disagrees")
+                     if codes.count(c)) or "not judged"
 
 
 def _cell(d: Mapping | None) -> str:
@@ -249,16 +236,21 @@ def render(sec: Mapping) -> list[str]:
         L.append(f"| {r['label']} | {r['z']} | {_cell(r['dem'])} | "
                  + " | ".join(_cell(r["theory"].get(m)) for m in modes)
                  + f" | {r['paper']:.3f} |")
-    L += ["", "Shape distances L1 = ∫|P_DEM − P_theory| (P_t of t/⟨t⟩_Z), beside the DEM's "
-          "noise floor (its two halves of packings) and the distance to the next Z's DEM "
-          "curve:", "",
-          "| Z | P | noise floor | to Z+1 (DEM) | " + " | ".join(modes) + " |",
+    L += ["", "Shapes (edwards.verdicts.theory_vs_population): L1 between the theory's and the "
+          "DEM's P_s and P_t (t/⟨t⟩_Z) on the DEM's bins, judged against the population's noise "
+          "floor (its two halves of packings) and half the distance to the nearest significant "
+          "neighbouring Z population; each cell: L1, verdict.", "",
+          "| Z | P | noise floor | neighbour distance | " + " | ".join(modes) + " |",
           "|---|---|---|---|" + "---|" * len(modes)]
     fmt = lambda v: "n/a" if v is None else f"{v:.3f}"  # noqa: E731
     for r in sec["shapes"]:
-        L.append(f"| {r['z']} | {r['variable']} | {fmt(r['noise_floor'])} | "
-                 f"{fmt(r['neighbour'])} | "
-                 + " | ".join(fmt(r["theory"].get(m)) for m in modes) + " |")
+        cells = []
+        for m in modes:
+            v = r["theory"].get(m)
+            cells.append("n/a" if v is None else
+                         f"{fmt(v['distances'].get('l1'))} {v['verdict']}")
+        L.append(f"| {r['z']} | {r['variable']} | {fmt(r.get('noise_floor'))} | "
+                 f"{fmt(r.get('scale'))} | " + " | ".join(cells) + " |")
     L += ["", "| mode | closure | converged | iterations | λ⟨f⟩ | mean Z | λ⟨t⟩ | (⟨Z⟩ − 4)/2 |",
           "|---|---|---|---|---|---|---|---|"]
     for m, d in sec["modes"].items():

@@ -64,7 +64,8 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
 <<<<<<< HEAD
         anisotropy_inputs=aniso_inputs)
-    by_z = report_byz.section(grains, dem_fits, mixtures.get(p.figure_loading, {}))
+    by_z = report_byz.section(grains, contacts, dem_fits,
+                              mixtures.get(p.figure_loading, {}))
     fp["theory_by_z"] = report._clean(by_z) if by_z else None
 =======
         anisotropy_inputs=aniso_inputs, verdicts=fit_verdicts)

@@ -460,7 +460,8 @@ def _observe(W, lam, pops, grid, zbar) -> Step:
         params.append((fits.sigma_mle_from_s2(mom[0]).value,
                        fits.beta_mle_from_c(-mom[3]).value,
                        fits.beta_moments_from(mom[1], mom[2]).value))
-    logp, slope = smooth_log_density(hcic, hsq, grid.df)
+    logp, slope = smooth_log_density(hcic, hsq, grid.df, n_blend=grid.blend_n,
+                                     f_fit_min=grid.blend_f_min)
     return Step(W=W, lam=lam, mean_force=mf, hfp=hfp, hcic=hcic, hsq=hsq, hx=hx, pops=out,
                 logp=logp, slope=slope, params=np.array(params, dtype=np.float64))
 
@@ -511,7 +512,7 @@ def dem_logp(forces, angles, grid, weights=None):
     np.add.at(hc, (hi[inside], p[inside]), (r * w)[inside])
     np.add.at(hq, (lo[inside], p[inside]), (((1 - r) * w) ** 2)[inside])
     np.add.at(hq, (hi[inside], p[inside]), ((r * w) ** 2)[inside])
-    return smooth_log_density(hc, hq, grid.df)
+    return smooth_log_density(hc, hq, grid.df, n_blend=grid.blend_n, f_fit_min=grid.blend_f_min)
 
 
 def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iterations,
