@@ -126,12 +126,22 @@ def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: Mapping,
     return out
 
 
-def _slope(zs, vals):
-    ok = [(z, v) for z, v in zip(zs, vals) if v is not None]
+def _slope(zs, vals, errs=None):
+    """Least-squares slope of ``vals`` against Z, weighted by 1/err^2 where every value has a
+    positive error (the DEM's 95% intervals / 3.92), else unweighted; None below 2 values."""
+    errs = errs or [None] * len(zs)
+    ok = [(z, v, e) for z, v, e in zip(zs, vals, errs) if v is not None]
     if len(ok) < 2:
         return None
-    z, v = np.array(ok, dtype=np.float64).T
-    return float(np.polyfit(z, v, 1)[0])
+    z, v = (np.array([o[i] for o in ok], dtype=np.float64) for i in (0, 1))
+    e = [o[2] for o in ok]
+    w = None if any(x is None or not x > 0 for x in e) else 1.0 / np.asarray(e, np.float64)
+    return float(np.polyfit(z, v, 1, w=w)[0])
+
+
+def _ci_err(d: Mapping):
+    ci = d.get("ci95")
+    return None if not ci or ci[0] is None or ci[1] is None else (ci[1] - ci[0]) / 3.92
 
 
 def pattern(sec: Mapping, quantity: str, mode: str) -> dict:
@@ -153,7 +163,8 @@ def pattern(sec: Mapping, quantity: str, mode: str) -> dict:
             close.append({"z": r["z"], "within": abs(th[i] - dem[i]) < 0.5 * min(nb),
                           "half_distance": 0.5 * min(nb), "difference": th[i] - dem[i]})
     return {"z": zs, "theory": th, "dem": dem, "paper": [r["paper"] for r in rows],
-            "slope_theory": _slope(zs, th), "slope_dem": _slope(zs, dem),
+            "slope_theory": _slope(zs, th),
+            "slope_dem": _slope(zs, dem, [_ci_err(r["dem"]) for r in rows]),
             "slope_paper": _slope(zs, [r["paper"] for r in rows]), "close": close,
             "n_within": sum(c["within"] for c in close), "n_judged": len(close)}
 
@@ -180,7 +191,8 @@ def answer(sec: Mapping) -> str:
         f"{', '.join(f'{v:g}' for v in b['paper'])}; the flat measure alone Z - 2): it "
         f"{'reproduces' if reproduces else 'does not reproduce'} the DEM's beta by Z — beta "
         f"rises by {fmt(b['slope_theory'])} per contact in the theory against "
-        f"{fmt(b['slope_dem'])} in the DEM and 2 in the paper, and lies within half the "
+        f"{fmt(b['slope_dem'])} in the DEM (least squares weighted by its 95% intervals) and "
+        f"2 in the paper, and lies within half the "
         f"distance to the neighbouring DEM population for {b['n_within']} of {b['n_judged']} "
         f"populations (half-distances "
         f"{halves}; beside it, not changing it: by mle {others['beta_mle']}, by moments "
