@@ -13,7 +13,6 @@ from edwards.transport import cone, fabric_from_tables, stable_rays, synthetic_f
 
 def _slice_frame(theta):
     """A point of the t = 1 slice and an orthonormal basis (Z, Z-3) of its directions."""
-    Z = theta.size
     A = np.stack([np.cos(theta), np.sin(theta)])
     g = 0.5 * (np.abs(np.cos(theta)) + np.abs(np.sin(theta)))
     N = np.linalg.svd(A)[2][2:].T                       # (Z, Z-2): null space of A

@@ -212,7 +212,9 @@ line marks :math:`s = 0`, and the theory of the scene's loading (its fabric is t
 Z = 4 grains) is drawn on the Z = 4 curve. Where the scene solves the theory by coordination
 number (modes ``*_by_z``), each population's :math:`P_s` of that theory is drawn in the
 population's colour: dash-dot, eq. (4) per population; dash-dot-dot, the full fixed point
-(Edwards' measure on the packings' own mixed-Z fabric, one shared :math:`P_{f\theta}`).""",
+(Edwards' measure on the packings' own mixed-Z fabric, one shared :math:`P_{f\theta}`). The two
+nearly coincide; for :math:`Z = 3` both lie on the DEM curve, since the shear of a three-contact
+grain is fixed by its contact angles (Lami) and the theory's fabric is the DEM's.""",
         height=3.4, anisotropic_inputs=("theories",)),
     FigureSpec(
         "fig5_hydrostatic_load_by_Z", ("tables", "fits", "mixtures"), _fig5_data, _fig5_plot,

@@ -472,7 +472,7 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_ylim(bottom=0)
-    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), fontsize=5.5, handlelength=1.8,
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), fontsize=5.5, handlelength=3.2,
               borderaxespad=0.0)
 
 
@@ -484,6 +484,7 @@ def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping):
                lambda: r"Gaussian parameter $\sigma = 1/Z$ (dashed)",
                r"$s$", r"$P_s(s)$ (shifted)", -0.95)
     ax.set_xlim(-1, 1)
+    ax.set_xticks([-1.0, -0.5, 0.0, 0.5, 1.0])
 
 
 def plot_hydrostatic_load_by_z(ax, df: pd.DataFrame, beta_fits: Mapping):

@@ -5,11 +5,7 @@ from collections import defaultdict
 
 import h5py
 
-<<<<<<< HEAD
-from edwards import atomic, report, report_aniso, report_byz
-=======
-from edwards import atomic, report, report_aniso, verdicts
->>>>>>> main
+from edwards import atomic, report, report_aniso, report_byz, verdicts
 from edwards.scene import stress_ratio
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
@@ -17,11 +13,8 @@ from edwards.results_io import read_dem_fits
 from edwards.sensitivity import read_recommendation
 from edwards.tables import read_tables
 from edwards.transport import read_theory
-<<<<<<< HEAD
 from edwards.transport.mixture_io import is_mixture_file, read_mixture
-=======
 from edwards.joblog import job_log
->>>>>>> main
 
 with job_log(snakemake.log[0], "report") as log:  # noqa: F821
     p = snakemake.params
@@ -62,14 +55,10 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
         packings=report.read_packing_attrs(snakemake.input.packings),
         timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
-<<<<<<< HEAD
-        anisotropy_inputs=aniso_inputs)
+        anisotropy_inputs=aniso_inputs, verdicts=fit_verdicts)
     by_z = report_byz.section(grains, contacts, dem_fits,
                               mixtures.get(p.figure_loading, {}))
     fp["theory_by_z"] = report._clean(by_z) if by_z else None
-=======
-        anisotropy_inputs=aniso_inputs, verdicts=fit_verdicts)
->>>>>>> main
     report.write_json(fp, snakemake.output.json)
     atomic.write_text(snakemake.output.md, report.render_markdown(fp) + "\n"
                       + "\n".join(report_byz.render(fp["theory_by_z"] or {})))

@@ -78,7 +78,7 @@ from .density import smooth_log_density
 from .fabric import stream_rng
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
 from .kernels import _conditional_logmean, _interp_logp, load_samples
-from .solver import GRID_DEFAULTS, MIN_FABRICS, MIN_LOADS, MIN_REDUCING_ITERATIONS, \
+from .solver import MIN_FABRICS, MIN_LOADS, MIN_REDUCING_ITERATIONS, \
     SEPARABLE_CELLS, _grid_settings, _make_grid
 from .stable_set import _rays_kernel, fold_angle
 
