@@ -26,6 +26,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.figures_aniso` the figures away from isotropy (P_x and P_y, theory by Z).
 - :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
 - :mod:`edwards.report`        the fit-parameter report (claims beside this run's values).
+- :mod:`edwards.report_byz`    its section "The theory by coordination number" (per-Z verdicts).
 - :mod:`edwards.report_md`     its markdown text, one function per section.
 - :mod:`edwards.report_aniso`  the report away from isotropy: DEM against theory, ratio check.
 - :mod:`edwards.tradeoff`      the speed-accuracy study: generated scenes and metrics.
@@ -43,5 +44,6 @@ __version__ = "0.1.0"
 MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits",
            "bootstrap", "stats", "transport", "sensitivity", "verdicts", "claims", "results_io",
            "figures", "figures_aniso", "figure_specs", "report", "report_md", "report_aniso",
+           "report_byz",
            "tradeoff", "tradeoff_figure", "distances", "atomic", "provenance", "paths",
            "workflow_jobs", "joblog")

@@ -175,10 +175,16 @@ def _theory_input(wildcards):
     return {}
 
 
+def _by_z_job(wildcards):
+    """A job of a theory by Z (a ``mode`` wildcard naming one; sensitivity jobs have none)."""
+    mode = getattr(wildcards, "mode", None)
+    return mode is not None and by_z_mode(mode)
+
+
 def _theory_states(wildcards):
     """States of one solve: n_fabrics x n_loads, per population for a theory by Z."""
     th = scene_cfg(wildcards.scene)["theory"]
-    pops = len(th["populations"]) if by_z_mode(wildcards.mode) else 1
+    pops = len(th["populations"]) if _by_z_job(wildcards) else 1
     return pops * th["n_fabrics"] * th["n_loads"]
 
 
@@ -186,14 +192,14 @@ def _theory_runtime(wildcards):
     # measured: ~0.25 s per iteration per 1.3 M states on one busy core (Z = 4; a theory by Z
     # ~0.4 s, perf/bench_mixture.md); x3 margin, plus start-up
     th = scene_cfg(wildcards.scene)["theory"]
-    per = 0.4 if by_z_mode(wildcards.mode) else 0.25
+    per = 0.4 if _by_z_job(wildcards) else 0.25
     return 5 + int(3 * th["max_iterations"] * per * _theory_states(wildcards) / 1.3e6 / 60)
 
 
 def _theory_mem(wildcards):
     # about ten float64 arrays of n_fabrics x n_loads plus the interpreter and numba; a theory
     # by Z also holds the forces of every state (Z floats) and its sampling intermediates
-    per = 20 if by_z_mode(wildcards.mode) else 12
+    per = 20 if _by_z_job(wildcards) else 12
     return 600 + int(per * 8 * _theory_states(wildcards) / 1e6)
 
 
