@@ -8,11 +8,12 @@ rule pack:
     benchmark:
         paths.benchmark("pack", "seed{seed}")
     params:
-        scene=lambda w: scene_cfg(w.scene),
-        dem=config["dem"],
+        # only what the job reads (a change to fits, theory, figures or report re-plans no
+        # packing): the DEM's parameters as one mapping (edwards.scene.Scene.dem: the scene's
+        # DEM keys and the shared dem: block, edwards.config.DEM_PARAMETERS), the script's digest
+        dem=lambda w: SCENES[w.scene].dem,
+        code=code_digest("workflow/scripts/pack.py"),
     threads: 1
-    conda:
-        "../../environment.yml"
     resources:
         # measured on the paper scene (17,000 grains, p = 1e-4): max RSS 180-310 MB, 32-60 s
         # to blocked on a free core (81-197 s wall on a shared one), then ~1 s for the

@@ -1,11 +1,12 @@
 """Rule `report`: DEM fits + theory files + ensemble tables + packings + benchmarks ->
-report.md, fit_parameters.json (edwards.report, edwards.claims)."""
+report.md, its HTML page summary.html, fit_parameters.json (edwards.report, edwards.claims,
+edwards.report_html)."""
 
 from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, report, report_aniso, report_byz, verdicts
+from edwards import atomic, report, report_aniso, report_byz, report_html, verdicts
 from edwards.scene import stress_ratio
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
@@ -60,8 +61,10 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
                               mixtures.get(p.figure_loading, {}))
     fp["theory_by_z"] = report._clean(by_z) if by_z else None
     report.write_json(fp, snakemake.output.json)
-    atomic.write_text(snakemake.output.md, report.render_markdown(fp) + "\n"
-                      + "\n".join(report_byz.render(fp["theory_by_z"] or {})))
+    md = report.render_markdown(fp) + "\n" + "\n".join(report_byz.render(fp["theory_by_z"] or {}))
+    atomic.write_text(snakemake.output.md, md)
+    atomic.write_text(snakemake.output.html,
+                      report_html.markdown_page(md, f"Fit parameters: scene {scene}"))
     if by_z:
         log.info("theory by coordination number: %s", by_z["answer"])
     for pk in fp["dem"]["packings"]:

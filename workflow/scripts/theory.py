@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from edwards import transport
+from edwards.progress import with_elapsed
 from edwards.tables import read_tables
 from edwards.transport import mixture, mixture_io, refinement
 
@@ -71,7 +72,9 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
         dem_p=(inp.dem_forces, inp.dem_angles), n_available=inp.n_available,
         excluded=inp.excluded, min_population=int(th["min_population"]),
         n_bootstrap=int(th["n_bootstrap_fabrics"]), loading=loading, mode=mode,
-        fabric_source=inp.description, log=log.info)
+        fabric_source=inp.description,
+        log=with_elapsed(log.info, max_iterations=int(th["max_iterations"]),
+                         tolerance_l1=float(th["tolerance_l1"])))
     if not res.converged:
         log.warning("theory NOT CONVERGED for %s/%s/%s after %d iterations", scene, loading,
                     mode, res.iterations)
@@ -109,7 +112,9 @@ def main(smk):
                               seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
                               tolerance_l1=float(th["tolerance_l1"]),
                               tolerance_params=float(th["tolerance_params"]), loading=loading,
-                              fabric_source=source, log=log.info)
+                              fabric_source=source,
+                              log=with_elapsed(log.info, max_iterations=int(th["max_iterations"]),
+                                               tolerance_l1=float(th["tolerance_l1"])))
     except ValueError as exc:
         if ratio_source["ratio_source"] == "config":
             raise
