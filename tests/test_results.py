@@ -74,3 +74,26 @@ def test_what_is_not_built_is_named(tmp_path, monkeypatch):
     with pytest.raises(FileNotFoundError, match="fig1_force_distribution.csv: not built"):
         res.figure("fig1_force_distribution")
     assert res.seeds == [] and res.figures == []
+
+
+def test_a_theory_by_z_is_read_with_its_populations(tmp_path):
+    import numpy as np
+
+    from edwards import open_results, transport
+    from edwards.transport import mixture, mixture_io
+
+    rng = np.random.default_rng(0)
+    fab = {z: transport.synthetic_fabric(100, 360.0 / z / 2, rng, z=z) for z in (3, 4, 5)}
+    res = mixture.solve_mixture(fab, {3: 0.3, 4: 0.5, 5: 0.2}, n_loads=8, seed=0,
+                                n_bootstrap=0, mode="full_by_z", loading="isotropic")
+    (tmp_path / "theory").mkdir()
+    mixture_io.write_mixture(res, tmp_path / "theory" / "isotropic_full_by_z.h5")
+    r = open_results(tmp_path)
+    assert r.theories == [("isotropic", "full_by_z")]
+    d = r.densities("isotropic", "full_by_z")
+    assert sorted(d["P_t_by_z"]["z"].unique()) == [3, 4, 5]
+    for z, p in res.populations.items():
+        block = d["P_t_by_z"].loc[d["P_t_by_z"]["z"] == z]
+        np.testing.assert_array_equal(block["density"], p.P_t)
+        assert float((block["density"] * (block["hi"] - block["lo"])).sum()) <= 1 + 1e-12
+    np.testing.assert_array_equal(d["P_s"]["density"], res.all["P_s"])

@@ -36,18 +36,27 @@ def _bins(edges: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def theory_densities(result) -> dict[str, pd.DataFrame]:
-    """The densities of a :class:`edwards.transport.TransportResult` with their coordinates:
+    """The densities of a :class:`edwards.transport.TransportResult` (or of a theory by Z,
+    :class:`edwards.transport.mixture.MixtureResult`: ``P_s``, ``P_t`` of all its grains, and
+    ``P_f_by_z``, ``P_s_by_z``, ``P_t_by_z`` with a column ``z``) with their coordinates:
     ``P_f`` (f/<f>), ``P_x`` (f_x/<f>), ``P_s`` (s), ``P_t`` (t/<t>), each a DataFrame of
     ``lo``, ``hi``, ``centre``, ``density`` (a probability density: sum of density x width is
     1), and ``P_ftheta`` (per unit f/<f> per radian of the folded contact angle), one row per
     (f, phi) cell with both bins' ``_lo``, ``_hi`` and centres ``f``, ``phi``."""
     out = {}
     for name, grid in DENSITY_GRIDS.items():
-        dens = np.asarray(getattr(result, name), dtype=np.float64)
+        dens = np.asarray(getattr(result, name) if hasattr(result, name)
+                          else result.all[name], dtype=np.float64)
         b = _bins(getattr(result, grid))
         if dens.shape != b["lo"].shape:
             raise ValueError(f"{name}: {dens.shape[0]} values on {b['lo'].shape[0]} bins")
         out[name] = pd.DataFrame({**b, "density": dens})
+    if hasattr(result, "populations"):       # a theory by Z: one row block per population
+        for name, grid in (("P_f", "f_edges"), ("P_s", "s_edges"), ("P_t", "t_edges")):
+            b = _bins(getattr(result, grid))
+            out[f"{name}_by_z"] = pd.concat(
+                [pd.DataFrame({"z": int(z), **b, "density": getattr(p, name)})
+                 for z, p in result.populations.items()], ignore_index=True)
     f, phi = _bins(result.f_edges), _bins(result.phi_edges)
     pft = np.asarray(result.P_ftheta, dtype=np.float64)
     if pft.shape != (f["lo"].size, phi["lo"].size):
@@ -169,11 +178,15 @@ class Results:
 
     def theory(self, loading: str | None = None, mode: str | None = None):
         """The solution for ``loading`` (default ``isotropic``, else the first built) in
-        ``mode`` (default ``separable``, the paper's approximation, else the first built)."""
-        from .transport import read_theory
+        ``mode`` (default ``separable``, the paper's approximation, else the first built); a
+        theory by Z (``*_by_z``) is read with :func:`edwards.transport.mixture_io.read_mixture`."""
+        from .transport import modes, read_theory
+        from .transport.mixture_io import read_mixture
 
         loading, mode = self._default_theory(loading, mode)
-        return read_theory(self._file("theory", loading=loading, mode=mode))
+        path = self._file("theory", loading=loading, mode=mode)
+        mixture = mode in modes.MODES and modes.get(mode).populations == "mixture"
+        return read_mixture(path) if mixture else read_theory(path)
 
     def densities(self, loading: str | None = None, mode: str | None = None
                   ) -> dict[str, pd.DataFrame]:
