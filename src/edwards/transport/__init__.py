@@ -88,6 +88,12 @@ Method
   file of a scene, the report's ``paper_mode`` (the mode whose verdicts count) and the first
   theory curve of a figure. A new mode is one :func:`~edwards.transport.modes.register` call
   in ``modes.py`` (plus its closure in the solver).
+* **Modes by coordination number** (``edwards.transport.mixture.MIXTURE_MODES``:
+  ``full_by_z``, ``separable_by_z``, diagnostic ``dem_p_by_z``): the same equations on a
+  mixture of populations Z = 3, 4, 5, 6 in the DEM's proportions, each on its own stable cone
+  (:mod:`edwards.transport.cone`), one shared :math:`P_{f\theta}`, one multiplier fixed by the
+  scaling identity :math:`\lambda\langle t\rangle = (\bar Z - 4)/2`
+  (:mod:`edwards.transport.mixture`; files :mod:`edwards.transport.mixture_io`).
 * **Degenerate settings.** At least :data:`MIN_FABRICS` fabrics with a stable state and
   :data:`MIN_LOADS` load samples per fabric (the workflow's schema holds the same minima), else
   ``ValueError`` naming the value.
