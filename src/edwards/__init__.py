@@ -30,6 +30,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.figures_aniso` the figures away from isotropy (P_x and P_y, theory by Z).
 - :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
 - :mod:`edwards.report`        the fit-parameter report (claims beside this run's values).
+- :mod:`edwards.report_byz`    its section "The theory by coordination number" (per-Z verdicts).
 - :mod:`edwards.report_md`     its markdown text, one function per section.
 - :mod:`edwards.report_aniso`  the report away from isotropy: DEM against theory, ratio check.
 - :mod:`edwards.report_html`   report.md as an HTML page, shown inside ``snakemake --report``.
@@ -59,6 +60,6 @@ def open_results(path):
 MODULES = ("paper", "config", "scene", "h5io", "recover", "dem", "packing_io", "order", "loads",
            "tables", "fits", "bootstrap", "stats", "transport", "sensitivity", "verdicts",
            "claims", "results_io", "results", "figures", "figures_aniso", "figure_specs",
-           "report", "report_md", "report_aniso", "report_html", "tradeoff", "tradeoff_figure",
+           "report", "report_md", "report_aniso", "report_byz", "report_html", "tradeoff", "tradeoff_figure",
            "distances", "atomic", "provenance", "lineage", "paths", "workflow_jobs", "joblog",
            "progress")

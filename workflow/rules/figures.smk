@@ -19,6 +19,7 @@ FIGURE_INPUTS = {
     "theories": lambda w: figure_theory_files(w.scene),
     "fits": lambda w: paths.path("dem_fits", scene=w.scene),
     "packing": lambda w: packing_files(w.scene)[0],
+    "mixtures": lambda w: figure_mixture_files(w.scene),
 }
 
 

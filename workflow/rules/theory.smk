@@ -14,7 +14,7 @@ rule theory:
     benchmark:
         paths.benchmark("theory", "{loading}_{mode}")
     wildcard_constraints:
-        mode="|".join(_modes.names(diagnostic=False)),  # the registry's predictions
+        mode="|".join(_modes.names(listable=True)),  # every mode a scene may list
     params:
         theory=theory_settings,
         loading=lambda w: config["loadings"][w.loading],
@@ -27,8 +27,9 @@ rule theory:
     resources:
         # the solve and its refinement check (edwards.transport.refinement): four more solves,
         # one of them with twice the loads (twice the memory of one solve's states)
-        mem_mb=lambda w: 2 * _theory_mem(w) - 600,
-        runtime=lambda w: 6 * _theory_runtime(w),
+        # a Z = 4 mode adds the refinement check (four more solves); a theory by Z does not
+        mem_mb=lambda w: _theory_mem(w) if _by_z_job(w) else 2 * _theory_mem(w) - 600,
+        runtime=lambda w: _theory_runtime(w) * (1 if _by_z_job(w) else 6),
     script:
         "../scripts/theory.py"
 

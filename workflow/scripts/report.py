@@ -6,7 +6,7 @@ from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, lineage, report, report_aniso, report_html, verdicts
+from edwards import atomic, lineage, report, report_aniso, report_byz, report_html, verdicts
 from edwards.scene import stress_ratio
 from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.provenance import git_commit, versions
@@ -14,6 +14,7 @@ from edwards.results_io import read_dem_fits
 from edwards.sensitivity import read_recommendation
 from edwards.tables import read_tables
 from edwards.transport import read_theory
+from edwards.transport.mixture_io import is_mixture_file, read_mixture
 from edwards.joblog import job_log
 
 with job_log(snakemake.log[0], "report") as log:  # noqa: F821
@@ -23,10 +24,14 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
                           "theory": list(snakemake.input.theory),
                           "packings": list(snakemake.input.packings)}, p.expect)
     dem_fits = read_dem_fits(snakemake.input.fits)
-    theories, commits = defaultdict(dict), {}
+    theories, mixtures, commits = defaultdict(dict), defaultdict(dict), {}
     for path in snakemake.input.theory:
-        r = read_theory(path)
-        theories[r.loading][r.mode] = r
+        if is_mixture_file(path):
+            r = read_mixture(path)
+            mixtures[r.loading][r.mode] = r
+        else:
+            r = read_theory(path)
+            theories[r.loading][r.mode] = r
         with h5py.File(path, "r") as h5:
             commits[f"{r.loading}/{r.mode}"] = str(h5.attrs.get("git_commit", "unknown"))
     grains, contacts = read_tables(snakemake.input.ensemble)
@@ -55,11 +60,16 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
         timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
         anisotropy_inputs=aniso_inputs, verdicts=fit_verdicts)
+    by_z = report_byz.section(grains, contacts, dem_fits,
+                              mixtures.get(p.figure_loading, {}))
+    fp["theory_by_z"] = report._clean(by_z) if by_z else None
     report.write_json(fp, snakemake.output.json)
-    md = report.render_markdown(fp)
+    md = report.render_markdown(fp) + "\n" + "\n".join(report_byz.render(fp["theory_by_z"] or {}))
     atomic.write_text(snakemake.output.md, md)
     atomic.write_text(snakemake.output.html,
                       report_html.markdown_page(md, f"Fit parameters: scene {scene}"))
+    if by_z:
+        log.info("theory by coordination number: %s", by_z["answer"])
     for pk in fp["dem"]["packings"]:
         for w in pk["crystal_warnings"]:
             log.warning("packing seed %s looks crystallised: %s", pk["seed"], w)

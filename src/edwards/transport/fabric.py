@@ -11,32 +11,36 @@ from pathlib import Path
 import numpy as np
 
 
-#: Accepted ``min_separation_deg`` of :func:`synthetic_fabric`, [low, high): four contacts
-#: 90 degrees apart fill the circle (no room left to draw).
+#: Accepted ``min_separation_deg`` of :func:`synthetic_fabric` for four contacts, [low, high):
+#: four contacts 90 degrees apart fill the circle (no room left to draw); z contacts: 360/z.
 MIN_SEPARATION_RANGE = (0.0, 90.0)
 
 
-def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator) -> np.ndarray:
-    r"""Isotropic hard-core fabric: ``n`` quadruples of contact angles, shape (n, 4), radians.
+def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator,
+                     z: int = 4) -> np.ndarray:
+    r"""Isotropic hard-core fabric: ``n`` z-tuples of contact angles, shape (n, z), radians.
 
-    Four angles uniform on the circle conditioned on every circular gap being at least
-    :math:`d` = ``min_separation_deg``: the gaps are :math:`d + (2\pi - 4d)\,D` with
-    :math:`D \sim \mathrm{Dirichlet}(1,1,1,1)` (exact for i.i.d. uniform points), rotated by a
-    uniform angle. Quadruples with a gap of :math:`\ge \pi` (all contacts in one half plane, no
-    stable state) are redrawn. Angles are sorted, in :math:`[0, 2\pi)`.
+    ``z`` angles uniform on the circle conditioned on every circular gap being at least
+    :math:`d` = ``min_separation_deg``: the gaps are :math:`d + (2\pi - z d)\,D` with
+    :math:`D \sim \mathrm{Dirichlet}(1,..,1)` (exact for i.i.d. uniform points), rotated by a
+    uniform angle. Tuples with a gap of :math:`\ge \pi` (all contacts in one half plane, no
+    stable state) are redrawn. Angles are sorted, in :math:`[0, 2\pi)`. ``z = 4`` (the
+    default) draws exactly the random numbers it always drew.
     """
-    n = int(n)
+    n, z = int(n), int(z)
     if n < 1:
         raise ValueError(f"n = {n} fabrics: need at least 1")
+    if z < 3:
+        raise ValueError(f"z = {z} contacts: need at least 3 for a stable state")
     d = np.deg2rad(float(min_separation_deg))
-    lo, hi = MIN_SEPARATION_RANGE
+    lo, hi = MIN_SEPARATION_RANGE[0], MIN_SEPARATION_RANGE[1] * 4.0 / z
     if not lo <= min_separation_deg < hi:
         raise ValueError(f"min_separation_deg = {min_separation_deg}: need {lo:g} <= value "
-                         f"< {hi:g}")
-    out = np.empty((0, 4))
+                         f"< {hi:g} for z = {z}")
+    out = np.empty((0, z))
     while out.shape[0] < n:
         m = 2 * (n - out.shape[0]) + 16
-        gaps = d + (2 * np.pi - 4 * d) * rng.dirichlet(np.ones(4), size=m)
+        gaps = d + (2 * np.pi - z * d) * rng.dirichlet(np.ones(z), size=m)
         keep = gaps.max(axis=1) < np.pi - 1e-9
         gaps = gaps[keep]
         start = rng.uniform(0.0, 2 * np.pi, size=(gaps.shape[0], 1))

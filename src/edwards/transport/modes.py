@@ -3,8 +3,10 @@
 A :class:`Mode` says what the solver computes (``closure``), how the figures draw it
 (``linestyle``) and the report and the legends name it (``label``), whether it is the
 paper's theory (``paper``: the headline mode of a scene and of its verdicts), whether it is a
-diagnostic rather than a prediction (``diagnostic``: never a ``theory.modes`` entry of a
-scene, never a sensitivity closure) and which grains it describes (``populations``).
+diagnostic rather than a prediction (``diagnostic``: never drawn as the theory, never counted
+in a verdict, never a sensitivity closure), whether a scene may list it in ``theory.modes``
+(``listable``: every mode but the flat measure, an exact test of the solver) and which grains it
+describes (``populations``).
 
 Every decision about a mode goes through :data:`MODES`: the solver's accepted modes
 (:data:`edwards.transport.MODES` and :data:`edwards.transport.DIAGNOSTIC_MODES` are
@@ -19,7 +21,7 @@ import dataclasses
 from collections.abc import Sequence
 
 #: What :attr:`Mode.closure` may be (the load factor the solver computes, ``solver._load_factor``).
-CLOSURES = ("full", "separable", "separable_geometric", "flat")
+CLOSURES = ("full", "separable", "separable_geometric", "flat", "dem_p")
 #: What :attr:`Mode.populations` may be.
 POPULATIONS = ("z4", "mixture")
 
@@ -34,9 +36,10 @@ class Mode:
         ``(0, (1, 3))``).
     closure : what the solver computes, one of :data:`CLOSURES`.
     paper : the paper's theory (the headline mode; at most one registered mode).
-    diagnostic : not a prediction (e.g. the flat measure).
-    populations : ``"z4"``: the theory of the Z = 4 grains only; ``"mixture"``: of every
-        Z population.
+    diagnostic : not a prediction (the flat measure; the DEM's P inserted once).
+    populations : ``"z4"``: the theory of the Z = 4 grains only (:func:`edwards.transport.solve`);
+        ``"mixture"``: of every Z population (:func:`edwards.transport.mixture.solve_mixture`).
+    listable : a scene may list it in ``theory.modes`` (one job and file per loading).
     """
 
     name: str
@@ -46,6 +49,7 @@ class Mode:
     paper: bool = False
     diagnostic: bool = False
     populations: str = "z4"
+    listable: bool = True
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -86,14 +90,16 @@ def get(name: str) -> Mode:
         raise ValueError(f"mode = {name!r}: choose from {tuple(MODES)}") from None
 
 
-def names(*, populations: str | None = None, diagnostic: bool | None = None) -> tuple[str, ...]:
+def names(*, populations: str | None = None, diagnostic: bool | None = None,
+          listable: bool | None = None) -> tuple[str, ...]:
     """Names of the registered modes in registry order, optionally only those with the given
-    ``populations`` and/or ``diagnostic`` flag (None: either)."""
+    ``populations``, ``diagnostic`` and/or ``listable`` flag (None: either)."""
     if populations is not None and populations not in POPULATIONS:
         raise ValueError(f"populations = {populations!r}: choose from {POPULATIONS}")
     return tuple(m.name for m in MODES.values()
                  if (populations is None or m.populations == populations)
-                 and (diagnostic is None or m.diagnostic == diagnostic))
+                 and (diagnostic is None or m.diagnostic == diagnostic)
+                 and (listable is None or m.listable == listable))
 
 
 def headline(modes: Sequence[str]) -> str | None:
@@ -111,4 +117,12 @@ register(Mode("separable", "theory (the paper's approximation, eq. 4)", "--", "s
               paper=True))
 register(Mode("separable_geometric", "theory (eq. 4, geometric closure)", "-.",
               "separable_geometric"))
-register(Mode("flat", "flat measure", (0, (1, 3)), "flat", diagnostic=True))
+register(Mode("flat", "flat measure", (0, (1, 3)), "flat", diagnostic=True, listable=False))
+# the theory by coordination number (edwards.transport.mixture); in figs. 4 and 5 the paper's
+# own fits are dashed and dotted, hence dash-dot and dash-dot-dot
+register(Mode("separable_by_z", "theory by Z, eq. (4) per population", "-.", "separable",
+              populations="mixture"))
+register(Mode("full_by_z", "theory by Z, full fixed point", (0, (4, 1, 1, 1, 1, 1)), "full",
+              populations="mixture"))
+register(Mode("dem_p_by_z", "theory by Z, the DEM's P inserted once", (0, (1, 2)), "dem_p",
+              diagnostic=True, populations="mixture"))

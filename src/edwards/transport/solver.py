@@ -27,8 +27,8 @@ from .stable_set import _rays_kernel, fold_angle
 #: The modes of the registry (:mod:`.modes`): the predictions (eqs. (2)-(3), and two readings
 #: of eq. (4), see :func:`_load_factor`) and the diagnostics (``flat``: the flat measure
 #: alone, no iteration), as tuples in registry order.
-MODES = _modes.names(diagnostic=False)
-DIAGNOSTIC_MODES = _modes.names(diagnostic=True)
+MODES = _modes.names(populations="z4", diagnostic=False)
+DIAGNOSTIC_MODES = _modes.names(populations="z4", diagnostic=True)
 INITIALS = ("flat", "exponential", "gamma2")
 #: Fewest fabrics (with a stable state) and load samples per fabric a solve accepts: with one
 #: load per fabric the weights cannot change and the "fixed point" is the start.
