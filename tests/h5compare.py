@@ -10,7 +10,10 @@ import numpy as np
 #: Attributes that legitimately differ between two runs of the same config.
 VOLATILE = {"wall_seconds", "git_commit", "versions", "created", "sources", "source",
             "provenance", "seconds", "elapsed", "timing", "timings", "wall_time",
-            "certificate_seconds"}
+            "certificate_seconds",
+            # the SHA-256 seal of a file's metadata (edwards.h5io) or of a JSON result
+            # (edwards.results_io): it covers the volatile entries above too
+            "digest_sha256"}
 
 
 def h5_differences(a, b, ignore=VOLATILE) -> list[str]:
