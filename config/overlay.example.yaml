@@ -3,7 +3,7 @@
 #   snakemake --cores 2 --configfile config/overlay.example.yaml
 #
 # Only the keys given change; everything else keeps the value of config/config.yaml. Here the
-# smoke scene's fits get 500 bootstrap replicates and the report a 5% "close" tolerance: after
+# smoke scene's fits get 500 bootstrap replicates and the report's shape distances 100: after
 # a run of the smoke scene this reruns the DEM fits, figs. 4 and 5 and the report, and no
 # packing, table or theory solve (README, "Rerunning after a change").
 scene: smoke
@@ -12,4 +12,4 @@ scenes:
     fit:
       n_bootstrap: 500
     report:
-      tolerance: 0.05
+      n_bootstrap: 100

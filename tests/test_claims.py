@@ -1,28 +1,12 @@
-"""edwards.claims: the anisotropic section's rule (judge), each claim once, the summary;
-edwards.distances' shape distances. The rules of the paper's claims: test_verdicts."""
+"""edwards.claims: each claim once, the summary; edwards.distances' shape distances. The rules
+of the paper's claims (and of the section away from isotropy): test_verdicts,
+test_report_aniso."""
 
 import numpy as np
 import pytest
 
 from edwards import claims, distances, fits
-
-
-@pytest.mark.parametrize("value, ci, est, want", [
-    (0.26, [0.24, 0.27], {}, "agrees"),                      # inside the interval
-    (0.30, [0.29, 0.31], {"lsq": 0.24}, "close"),            # outside, inside the spread
-    (0.27, [0.265, 0.275], {}, "close"),                     # +8% < 10%
-    (0.30, [0.29, 0.31], {"lsq": 0.29}, "disagrees"),        # +20%, spread [0.29, 0.30]
-    (None, None, {}, "not judged"),
-    (float("nan"), None, {}, "not judged"),
-    (0.26, None, {}, "close"),                               # theory: no interval, +4%
-])
-def test_anisotropic_section_rule(value, ci, est, want):
-    assert claims.judge(0.25, value, ci, est)[0] == want
-
-
-def test_tolerance_is_a_parameter():
-    assert claims.judge(0.25, 0.27, None, None, tolerance=0.05)[0] == "disagrees"
-    assert claims.judge(0.25, 0.27, None, None, tolerance=0.10)[0] == "close"
+from edwards import verdicts as V
 
 
 def test_mean_beta_is_the_fraction_weighted_average_with_propagated_interval():
@@ -106,8 +90,9 @@ def test_shape_distance_zero_for_the_reference_itself_and_floor_from_halves():
     ref2 = np.histogram(rng.exponential(2.0, 40_000), edges)[0] / (40_000 * np.diff(edges))
     d2 = distances.shape_distances({"P_f": (v, g)}, {"P_f": (ref2, edges)}, n_bootstrap=50)
     assert d2["P_f"]["l1"] > 0.3 > d2["P_f"]["noise_floor"]
-    assert claims._shape_verdict(d2["P_f"], 0.1)[0] == "disagrees"
-    assert claims._shape_verdict(d, 0.1)[0] == "agrees"
+    far, same = (V.shape_verdict(x["l1"], x["ci95"], x["noise_floor"], 0.2, "test")
+                 for x in (d2["P_f"], d))
+    assert far.code == "disagrees" and same.code == "agrees"
 
 
 @pytest.mark.parametrize("edges", [np.linspace(0, 4, 33), np.geomspace(0.05, 6, 20)],

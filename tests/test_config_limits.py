@@ -63,8 +63,9 @@ def scene_number_keys():
 def test_the_schema_has_the_numbers_the_nan_tests_cover():
     keys = scene_number_keys()
     assert {"pressure", "force_tolerance", "pressure_tolerance", "stress_ratio",
-            "theory.tolerance_l1", "figures.window_diameters", "report.tolerance",
+            "theory.tolerance_l1", "figures.window_diameters",
             "theory.min_separation_deg"} <= set(keys)
+    assert "report.tolerance" not in keys       # no verdict uses a fixed tolerance
 
 
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
@@ -187,9 +188,8 @@ def test_huge_diameters_are_refused_without_overflow():
 
 
 @pytest.mark.parametrize("key,value", [("figures.window_diameters", 0.0),
-                                       ("report.tolerance", 1.5),
                                        ("theory.tolerance_l1", 0.0)])
-def test_figures_report_and_theory_values_out_of_range_are_refused(key, value):
+def test_figures_and_theory_values_out_of_range_are_refused(key, value):
     with pytest.raises(ConfigError, match=rf"{re.escape(key)} = {value}"):
         check_config(smoke_config(**{key: value}), ratios=False)
 
@@ -204,3 +204,12 @@ def test_an_alias_bomb_is_refused_quickly_before_validation():
     with pytest.raises(ConfigError, match=f"more than {CONFIG_VALUES_MAX} values"):
         check_size(cfg)                  # stops after CONFIG_VALUES_MAX values, not 10**9
     check_size(load_config())             # the shipped config is far below the limit
+
+
+def test_the_removed_report_tolerance_is_refused_by_the_schema():
+    """Every verdict's threshold comes from the data (edwards.verdicts): a fixed tolerance in
+    the config is an unknown key, refused before any work."""
+    cfg = smoke_config()
+    cfg["scenes"]["smoke"].setdefault("report", {})["tolerance"] = 0.1
+    with pytest.raises(WorkflowError, match="tolerance"):
+        validate(cfg, SCHEMA)

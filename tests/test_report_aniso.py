@@ -183,3 +183,106 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
     st = report_aniso._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
     assert not report_aniso._stress([a, c], 1.5)["recorded"]
+
+
+# ----------------------------------------------------------------------------- verdicts
+def _moment_row(a, key, pop="Z = 4"):
+    return next(r for r in a["moments"] if r["key"] == key and r["population"] == pop)
+
+
+def test_moment_verdicts_use_the_dem_interval_and_half_the_gap_to_the_neighbouring_z(
+        aniso_tables):
+    """The theory at the DEM's own value agrees; at the neighbouring Z population's value it
+    disagrees; the scale is the measured gap between Z = 4 and its nearest neighbour
+    (MOMENTS: mean of s 0.12, 0.10, 0.07 at Z = 3, 4, 5 -> gap 0.02; sd 0.30, 0.24, 0.19 ->
+    gap 0.05), and the thresholds are printed beside the verdicts."""
+    g, c = aniso_tables
+    nr = g[~g.rattler]
+    ratio = float((nr.t * (1 + nr.s)).sum() / (nr.t * (1 - nr.s)).sum())
+    fits = _fits(g, c)
+    th = {"separable": theory(ratio, mean_s=0.10, sd=0.24),
+          "full": theory(ratio, mean_s=0.07, sd=0.19, mode="full")}   # Z = 5's values
+    fp = _fp(g, c, th, fits=fits)
+    a = fp["anisotropy"]
+    m, s = _moment_row(a, "mean_s"), _moment_row(a, "sd_s")
+    assert m["thresholds"]["scale"] == pytest.approx(0.02, abs=1e-12)
+    assert m["thresholds"]["half_scale"] == pytest.approx(0.01, abs=1e-12)
+    assert s["thresholds"]["scale"] == pytest.approx(0.05, abs=1e-12)
+    assert m["thresholds"]["ci95"] == m["dem"]["ci95"]
+    assert "Z = 4 and Z = 3" in m["scale_source"] and "Z = 4 and Z = 5" in s["scale_source"]
+    assert m["verdicts"] == {"separable": "agrees", "full": "disagrees"}
+    assert s["verdicts"] == {"separable": "agrees", "full": "disagrees"}
+    assert "theory's value inside the 95% interval" in m["verdict_texts"]["separable"]
+    assert "beyond half the scale 0.01" in m["verdict_texts"]["full"]
+    # "all" is judged against the same scale (the theory's Z = 4)
+    assert _moment_row(a, "mean_s", "all")["thresholds"]["scale"] == m["thresholds"]["scale"]
+    assert _moment_row(a, "mean_s", "Z = 3")["thresholds"] == {}          # DEM only
+    # between the interval and half the gap: close (0.10 + 0.008, outside the interval)
+    lo, hi = m["dem"]["ci95"]
+    assert hi < 0.108
+    near = theory(ratio)
+    near.s_edges = near.s_edges + 0.008                      # its mean of s: 0.108 exactly
+    close = _fp(g, c, {"separable": near}, fits=fits)["anisotropy"]
+    assert _moment_row(close, "mean_s")["theory"]["separable"] == pytest.approx(0.108)
+    assert _moment_row(close, "mean_s")["verdicts"]["separable"] == "close"
+    # the primary estimator: beta's lsq_log rows are shown and never counted
+    assert not _moment_row(a, "beta_lsq_log")["primary"] and _moment_row(a, "beta_mle")["primary"]
+    counted = sum(1 for r in a["moments"] if r["primary"] and "separable" in r["verdicts"])
+    assert counted == 6 and a["shapes"] == []       # mean, sd, beta mle on "all" and Z = 4
+    assert "of 6 like-for-like comparisons" in a["summary"]
+    md = report.render_markdown(fp)
+    assert "close: ±0.01 (half the gap between the DEM's mean of s at Z = 4 and Z = 3)" in md
+    assert "close: ±0.025 (half the gap between the DEM's standard deviation of s" in md
+    assert "beta (lsq_log) (shown, not counted)" in md
+    assert "threshold ±1%" in md and report_aniso.RATIO_SOURCE in md
+    assert a["ratio"]["thresholds"] == {"relative_difference": report_aniso.RATIO_TOLERANCE}
+
+
+def _density(x, edges):
+    return np.histogram(x, edges)[0] / (x.size * np.diff(edges))
+
+
+def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbouring_z(
+        aniso_tables):
+    """A theory density equal to the DEM's agrees (L1 0); one equal to the Z = 3
+    population's P_t (beta = 2) disagrees: its L1 from the DEM is above half the L1 between
+    the DEM's Z = 4 and nearest neighbouring population, which shape_scales measures on the
+    theory's bins (checked against a direct histogram)."""
+    from edwards.distances import dem_shape_samples, shape_distances
+
+    g, c = aniso_tables
+    nr = g[~g.rattler]
+    ratio = float((nr.t * (1 + nr.s)).sum() / (nr.t * (1 - nr.s)).sum())
+    samples = {k: v for k, v in dem_shape_samples(g, c).items() if k == "P_t"}
+    e = np.linspace(0, 4, 41)
+    t3 = nr.t[nr.z == 3].to_numpy()
+    refs = {"same": {"P_t": (_density(samples["P_t"][0], e), e)},
+            "z3": {"P_t": (_density(t3 / t3.mean(), e), e)}}
+    shapes = {m: shape_distances(samples, r, n_bootstrap=40) for m, r in refs.items()}
+    scales = {m: report_aniso.shape_scales(g, c, r) for m, r in refs.items()}
+    # the scale: L1 between the DEM's Z = 4 and Z = 3 or 5 populations of t/<t>_Z on e
+    tz = {z: nr.t[nr.z == z].to_numpy() for z in (3, 4, 5)}
+    d = {z: np.sum(np.abs(_density(tz[4] / tz[4].mean(), e)
+                                    - _density(tz[z] / tz[z].mean(), e)) * np.diff(e))
+         for z in (3, 5)}
+    k = min(d, key=d.get)
+    assert scales["same"]["P_t"]["scale"] == pytest.approx(d[k], rel=1e-12)
+    assert scales["same"]["P_t"]["neighbour"] == str(k)
+    th = {m: theory(ratio, mode=m) for m in refs}
+    moments = report_aniso.dem_moments(g, n_bootstrap=50, seed=1)
+    fp = report.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
+                               figure_loading="dem", shapes=shapes,
+                               anisotropy_inputs={"moments": moments, "stress": [],
+                                                  "shape_scales": scales})
+    rows = {r["mode"]: r for r in fp["anisotropy"]["shapes"]}
+    same, z3 = rows["same"], rows["z3"]
+    assert same["l1"] == pytest.approx(0.0, abs=1e-12) and same["verdict"] == "agrees"
+    assert z3["thresholds"]["half_scale"] == pytest.approx(d[k] / 2, rel=1e-12)
+    assert z3["l1"] > z3["thresholds"]["half_scale"] and z3["verdict"] == "disagrees"
+    assert z3["thresholds"]["noise_floor"] == z3["noise_floor"]
+    assert f"Z = 4 and Z = {k} populations" in z3["threshold_source"]
+    assert f"{z3['thresholds']['half_scale']:.3g}" in z3["verdict_text"]
+    md = report.render_markdown(fp)
+    assert (f"| P_t | z3 | {z3['l1']:.4g} [" in md
+            and f"| {z3['noise_floor']:.3g} | {z3['thresholds']['half_scale']:.3g} | "
+                f"Z = 4 vs Z = {k} | disagrees |" in md)

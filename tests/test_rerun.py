@@ -44,7 +44,7 @@ GROUPS = {
     "figures.n_resample": ({"scenes": {"smoke": {"figures": {"n_resample": 50}}}}, BANDS),
     "figures.window_diameters": ({"scenes": {"smoke": {"figures": {"window_diameters": 20}}}},
                                  {"fig2_force_network": 1}),
-    "report": ({"scenes": {"smoke": {"report": {"tolerance": 0.2}}}}, {"report": 1}),
+    "report": ({"scenes": {"smoke": {"report": {"seed": 3}}}}, {"report": 1}),
 }
 
 
@@ -73,7 +73,7 @@ def test_a_change_to_one_key_plans_exactly_the_jobs_that_read_it(built, group):
 
 def test_the_example_overlay_plans_the_fits_and_what_reads_them(built):
     """config/overlay.example.yaml (README, "Rerunning after a change") sets the smoke scene's
-    fit.n_bootstrap and report.tolerance: the fits, figs. 4-5 and the report, nothing else."""
+    fit.n_bootstrap and report.n_bootstrap: the fits, figs. 4-5 and the report, nothing else."""
     example = yaml.safe_load((ROOT / "config" / "overlay.example.yaml").read_text())
     assert example["scene"] == "smoke" and set(example["scenes"]["smoke"]) == {"fit", "report"}
     assert overlay_plan(built, "config/overlay.example.yaml") == {

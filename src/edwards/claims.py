@@ -59,9 +59,6 @@ from .transport import modes as _modes
 PAPER_MODE = _modes.headline(_modes.names())
 
 
-#: Relative tolerance of the anisotropic section's ``close`` (:func:`judge`,
-#: :mod:`edwards.report_aniso`; ``report.tolerance``); no verdict of the paper's claims uses it.
-TOLERANCE = 0.10
 #: A Z population is "significant" above this fraction of the interior non-rattlers.
 SIGNIFICANT_FRACTION = V.SIGNIFICANT_FRACTION
 Z_KEYS = tuple(str(z) for z in paper.Z_POPULATIONS)
@@ -117,32 +114,6 @@ def _finite(v) -> float | None:
         return None
     v = float(v)
     return v if math.isfinite(v) else None
-
-
-def judge(paper: float, value, ci=None, estimates: Mapping[str, float | None] | None = None,
-          tolerance: float = TOLERANCE) -> tuple[str, str]:
-    """The anisotropic section's rule (:mod:`edwards.report_aniso`, not the paper's claims):
-    ``agrees`` inside the 95% interval; ``close`` inside the estimators' spread or within the
-    relative ``tolerance``; else ``disagrees``."""
-    value = _finite(value)
-    if value is None:
-        return "not judged", "not judged (no estimate)"
-    if ci is not None and _finite(ci[0]) is not None and _finite(ci[1]) is not None:
-        lo, hi = float(ci[0]), float(ci[1])
-        if lo <= paper <= hi:
-            return "agrees", "agrees (paper's value inside the 95% interval)"
-        where = f"outside the 95% interval [{lo:.4g}, {hi:.4g}]"
-    else:
-        where = "no interval"
-    vals = [v for v in [value, *((estimates or {}).values())] if _finite(v) is not None]
-    lo_e, hi_e = min(vals), max(vals)
-    if len(vals) > 1 and lo_e <= paper <= hi_e:
-        return "close", (f"close (within the estimators' spread [{lo_e:.4g}, {hi_e:.4g}]; "
-                         f"{where})")
-    rel = (value - paper) / abs(paper) if paper else math.inf
-    if abs(rel) <= tolerance:
-        return "close", f"close (within {tolerance:.0%}: {rel:+.1%}; {where})"
-    return "disagrees", f"disagrees ({rel:+.1%}; {where}; estimators [{lo_e:.4g}, {hi_e:.4g}])"
 
 
 def _row(claim: str, source: str, quantity: str, paper, value, ci=None, estimates=None, *,
@@ -382,7 +353,7 @@ def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | Non
 
 # ----------------------------------------------------------------------------- beyond
 def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
-                tolerance: float = TOLERANCE) -> list[dict]:
+                tolerance: float | None = None) -> list[dict]:
     """Comparisons the paper does not make: beta = 5 for the DEM P_t of all grains, and the
     theory against the DEM's Z = 4 grains (the theory's own fabric) estimator by estimator.
 
@@ -481,19 +452,3 @@ def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str
         s.append("Not applicable to an anisotropic loading (shown, not judged): "
                  + "; ".join(CLAIMS[c][0] for c in na) + ".")
     return " ".join(s)
-
-
-def _shape_verdict(d: Mapping, tolerance: float) -> tuple[str, str]:
-    """The anisotropic section's shape rule (:mod:`edwards.report_aniso`; not the paper's
-    claims, which use :func:`edwards.verdicts.shape_verdict`)."""
-    l1, ci, floor = _finite(d.get("l1")), d.get("ci95"), _finite(d.get("noise_floor"))
-    if l1 is None:
-        return "not judged", "not judged"
-    lo = ci[0] if ci else l1
-    fl = f"; DEM noise floor {floor:.3g}" if floor is not None else ""
-    if floor is not None and lo <= floor:
-        return "agrees", f"agrees (L1 {l1:.3g} not above the DEM's own noise floor{fl})"
-    if l1 <= 2 * tolerance:
-        return "close", (f"close (L1 {l1:.3g}: at most {l1 / 2:.1%} of the probability moved,"
-                         f" within {tolerance:.0%}{fl})")
-    return "disagrees", f"disagrees (L1 {l1:.3g}: {l1 / 2:.1%} of the probability moved{fl})"

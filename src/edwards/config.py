@@ -306,10 +306,6 @@ def _check_settings(key, scene: Mapping) -> None:
     if "window_diameters" in fig and not fig["window_diameters"] > 0:
         raise ConfigError(f"{key('figures.window_diameters')} = {fig['window_diameters']!r}: "
                           f"must be > 0")
-    rep = scene.get("report") or {}
-    if "tolerance" in rep and not 0 < rep["tolerance"] <= 1:
-        raise ConfigError(f"{key('report.tolerance')} = {rep['tolerance']!r}: must lie in "
-                          f"(0, 1]")
 
 
 def _check_mixture_modes(key, scene: Mapping, th: Mapping) -> None:

@@ -48,10 +48,8 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     (crystallisation diagnostics, :mod:`edwards.order`), ``crystal_warnings`` (list of text,
     empty unless above :data:`edwards.order.PSI6_WARN` / :data:`edwards.order.Z6_WARN`)}] and
     ``protocol`` (text, the first packing's).
-``paper_mode``, ``tolerance``
-    The theory mode that stands for the paper's theory (``separable`` when solved) and the
-    relative tolerance of the anisotropic section's *close* (``report.tolerance``; no verdict
-    of the paper's claims uses it).
+``paper_mode``
+    The theory mode that stands for the paper's theory (``separable`` when solved).
 ``theory``
     {loading: {mode: {``ratio_target``, ``ratio_achieved``, ``mode``, ``fabric_source``,
     ``n_fabrics``, ``n_fabrics_dropped``, ``n_loads``, ``lambda_x``, ``lambda_y``,
@@ -308,7 +306,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
                    scene_parameters: Mapping, loadings: Mapping | None = None,
                    figure_loading: str | None = None, packings: Sequence[Mapping] = (),
                    shapes: Mapping | None = None, paper_mode: str | None = None,
-                   tolerance: float = claims_mod.TOLERANCE, sensitivity: str | None = None,
+                   sensitivity: str | None = None,
                    timings: Mapping | None = None, versions: Mapping | None = None,
                    git_commit: str | None = None,
                    theory_commits: Mapping[str, str] | None = None,
@@ -320,11 +318,11 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
     TransportResult}}; ``shapes``: {mode: :func:`edwards.distances.shape_distances`} of the
     figure loading; ``paper_mode``: the mode that stands for the paper's theory (None: the
     headline of the figure loading's modes, :func:`edwards.transport.modes.headline`);
-    ``tolerance``: of the ``close`` verdict;
     ``sensitivity``: the recommendation sentence of the sensitivity study, if it ran;
     ``packings``: :func:`read_packing_attrs`; ``timings``: :func:`read_benchmarks`;
     ``anisotropy_inputs``: {``moments``: :func:`edwards.report_aniso.dem_moments`,
-    ``stress``: :func:`edwards.report_aniso.packing_stress`} (needed when the scene is
+    ``stress``: :func:`edwards.report_aniso.packing_stress`, optionally ``shape_scales``
+    {mode: :func:`edwards.report_aniso.shape_scales`}} (needed when the scene is
     anisotropic, which is decided here from the figure loading's ratio and the scene's or the
     packings' stress ratio); ``verdicts``: :func:`edwards.verdicts.report_verdicts` of the
     DEM tables and the figure loading's theories (without it the fit, tail-form and
@@ -355,7 +353,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
             dem, theories.get(figure_loading, {}), th.get(figure_loading, {}),
             moments=anisotropy_inputs["moments"], shapes=shapes or {}, stress=stress,
             loading=figure_loading, stress_ratio=stress_ratio, paper_mode=paper_mode,
-            tolerance=tolerance)
+            shape_scales=anisotropy_inputs.get("shape_scales"))
     out = {
         "schema_version": SCHEMA_VERSION,
         "scene": scene,
@@ -363,7 +361,6 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
         "loadings": dict(loadings or {}),
         "figure_loading": figure_loading,
         "paper_mode": paper_mode,
-        "tolerance": float(tolerance),
         "dem": dem,
         "theory": th,
         "shapes": dict(shapes or {}),

@@ -328,26 +328,48 @@ def _anisotropy_md(fp: Mapping) -> list[str]:
          "place, DEM against the theory solved at this loading, like for like (the ratio "
          "check below says whether the loading is the DEM's own). The "
          "theory's fabric is that of the DEM's Z = 4 grains, so it is judged against the DEM's "
-         "\"all\" and \"Z = 4\" populations: *agrees* = the theory's value inside the DEM's 95% "
-         f"interval, *close* = within {fp['tolerance']:.0%}, *disagrees* = neither. Theory: "
+         "\"all\" and \"Z = 4\" populations, every threshold from the data and printed beside "
+         "the verdict: *agrees* = the theory's value inside the DEM's 95% interval, *close* = "
+         "within half the gap between the DEM's values of the quantity at Z = 4 and at its "
+         "nearest significant neighbouring Z, *disagrees* = neither. The primary estimator of "
+         "beta is maximum likelihood; the lsq_log rows are shown and not counted. Theory: "
          "mean of s from its P_s, the rest from its weighted states.", "", a["summary"], ""]
-    body = [[r["quantity"], r["population"],
-             f"{_fmt(r['dem']['value'])} {_fmt_ci(r['dem']['ci95'])}", _fmt(r["dem"]["n"]),
+
+    def thr(r):
+        t = r.get("thresholds") or {}
+        if not t:
+            return "–"
+        close = ("no scale" if t.get("half_scale") is None else
+                 f"±{_fmt(t['half_scale'], 3)} (half the {r.get('scale_source')})")
+        return f"agrees: DEM 95% {_fmt_ci(t.get('ci95'))}; close: {close}"
+
+    body = [[r["quantity"] + ("" if r.get("primary", True) else " (shown, not counted)"),
+             r["population"], f"{_fmt(r['dem']['value'])} {_fmt_ci(r['dem']['ci95'])}",
+             _fmt(r["dem"]["n"]),
              *[(f"{_fmt(r['theory'][m])} ({r['verdicts'][m]})" if m in r["theory"]
-                else "DEM only") for m in modes]] for r in a["moments"]]
-    L += _table(["quantity", "population", "DEM [95%]", "n", *[f"theory {m}" for m in modes]],
-                body)
-    L += ["", "Shape distances (L1 between the theory's and the DEM's densities; noise floor: "
-          "between two halves of the DEM packings):", ""]
-    L += _table(["density", "mode", "L1 [95%]", "noise floor", "verdict"],
+                else "DEM only") for m in modes], thr(r)] for r in a["moments"]]
+    L += _table(["quantity", "population", "DEM [95%]", "n", *[f"theory {m}" for m in modes],
+                 "thresholds"], body)
+    L += ["", "Shape distances (L1 between the theory's and the DEM's densities, on the "
+          "theory's bins): *agrees* = the lower end of the L1 interval not above the noise floor "
+          "(L1 between two halves of the DEM packings), *close* = L1 within half the distance "
+          "between the DEM's Z = 4 population and its nearest significant neighbouring Z "
+          "population (same bins), *disagrees* = neither.", ""]
+    L += _table(["density", "mode", "L1 [95%]", "noise floor", "half neighbour distance",
+                 "neighbour", "verdict"],
                 [[r["name"], r["mode"], f"{_fmt(r['l1'])} {_fmt_ci(r['ci95'])}",
-                  _fmt(r["noise_floor"]), r["verdict"]] for r in a["shapes"]])
+                  _fmt(r["noise_floor"], 3),
+                  _fmt((r.get("thresholds") or {}).get("half_scale"), 3),
+                  "–" if r.get("neighbour") is None else f"Z = 4 vs Z = {r['neighbour']}",
+                  r["verdict"]] for r in a["shapes"]])
     r = a["ratio"]
     L += ["", f"Loading ratio: the DEM's <w_x>/<w_y> (interior non-rattlers, all Z) = "
           f"{_fmt(r['dem']['value'])} {_fmt_ci(r['dem']['ci95'])} (n = {r['dem']['n']}); the "
-          f"check passes when the theory's achieved ratio is within {r['tolerance']:.0%}.", ""]
+          f"check passes when the theory's achieved ratio is within {r['tolerance']:.0%} of it "
+          f"(threshold {r.get('threshold_source') or 'fixed'}).", ""]
     rec = {m: t.get("recorded") or {} for m, t in a["theory"].items()}
-    L += _table(["mode", "target", "target from", "achieved", "achieved / DEM - 1", "check"],
+    L += _table(["mode", "target", "target from", "achieved", "achieved / DEM - 1",
+                 f"check (threshold ±{r['tolerance']:.0%})"],
                 [[m, _fmt(c["target"]), rec[m].get("ratio_source", "–"), _fmt(c["achieved"]),
                   "–" if c["relative_difference"] is None else f"{c['relative_difference']:+.3%}",
                   {True: "passes", False: "**FAILS**", None: "–"}[c["passes"]]]

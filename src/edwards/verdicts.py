@@ -377,9 +377,10 @@ def shape_verdict(l1: float | None, ci=None, floor: float | None = None,
 
 
 def value_verdict(paper: float, value, ci=None, *, scale: float | None = None,
-                  scale_source: str = "") -> Verdict:
+                  scale_source: str = "", claimed: str = "paper's value") -> Verdict:
     """A number against the paper's: inside the 95% interval ``ci`` (agrees), within half the
-    ``scale`` (close), else disagrees. No other estimator widens it."""
+    ``scale`` (close), else disagrees. No other estimator widens it. ``claimed`` names the
+    number in the role of the paper's in the text (e.g. "theory's value")."""
     v = None if value is None else float(value)
     if v is None or not math.isfinite(v):
         return not_judged("no estimate")
@@ -390,7 +391,7 @@ def value_verdict(paper: float, value, ci=None, *, scale: float | None = None,
         f"; scale: {scale_source}" if scale is not None else "")
     where = f"95% interval [{ci[0]:.4g}, {ci[1]:.4g}]" if has_ci else "no interval"
     if has_ci and ci[0] <= paper <= ci[1]:
-        return Verdict(AGREES, f"agrees (paper's value inside the {where})", {}, th, src)
+        return Verdict(AGREES, f"agrees ({claimed} inside the {where})", {}, th, src)
     diff = v - paper
     rel = f"{diff / abs(paper):+.1%}" if paper else f"{diff:+.3g}"
     if scale is not None and abs(diff) <= scale / 2:

@@ -136,9 +136,8 @@ $defs:
         type: object
         default: {}
         additionalProperties: false
-        description: Settings of the report's verdicts (edwards.claims).
+        description: Settings of the report's shape distances (edwards.distances.shape_distances); every verdict threshold comes from the data (edwards.verdicts).
         properties:
-          tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.10, description: "Relative tolerance of the 'close' verdict; shapes: the largest fraction of the probability the theory may move (L1/2)."}
           n_bootstrap: {type: integer, minimum: 20, default: 200, description: Bootstrap replicates of the shape distances between theory and DEM.}
           seed: {type: integer, minimum: 0, default: 0, description: Seed of the shape distances' bootstrap.}
       theory:

@@ -39,19 +39,22 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
                                      stress_ratio(p.scene),
                                      [s["stress_ratio"] for s in stress])
     samples = dem_shape_samples(grains, contacts)
-    shapes = {}
+    shapes, scales = {}, {}
     for mode, r in fig_th.items():
         smp, ref = (report_aniso.shape_inputs(grains, contacts, r) if aniso
                     else (samples, theory_shape_densities(r)))
         shapes[mode] = shape_distances(smp, ref, n_bootstrap=cfg["n_bootstrap"],
                                        seed=cfg["seed"])
-    aniso_inputs = {"stress": stress, "moments": report_aniso.dem_moments(
-        grains, n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])} if aniso else None
+        if aniso:
+            scales[mode] = report_aniso.shape_scales(grains, contacts, ref)
+    aniso_inputs = {"stress": stress, "shape_scales": scales,
+                    "moments": report_aniso.dem_moments(grains, n_bootstrap=cfg["n_bootstrap"],
+                                                        seed=cfg["seed"])} if aniso else None
     fit_verdicts = verdicts.report_verdicts(grains, contacts, {} if aniso else fig_th,
                                             n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])
     fp = report.fit_parameters(
         dem_fits, dict(theories), scene=scene, scene_parameters=p.scene, loadings=p.loadings,
-        figure_loading=p.figure_loading, shapes=shapes, tolerance=cfg["tolerance"],
+        figure_loading=p.figure_loading, shapes=shapes,
         sensitivity=read_recommendation(p.sensitivity_md),
         packings=report.read_packing_attrs(snakemake.input.packings),
         timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
