@@ -59,3 +59,18 @@ def test_in_process_the_exception_propagates(tmp_path):
     text = (tmp_path / "a.log").read_text()
     assert "INFO unit start" in text and "ERROR unit unit failed" in text
     logging.basicConfig(force=True)          # leave the test process's logging as it was
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/dev/full"), reason="needs /dev/full")
+def test_a_log_that_cannot_be_written_fails_the_job(tmp_path):
+    """A full disk under logs/ (here /dev/full: every write ENOSPC): the job fails instead of
+    ending with exit code 0 and an empty log."""
+    body = """
+        from edwards.joblog import job_log
+        with job_log("/dev/full", "job") as log:
+            log.info("a record")
+        print("finished")
+        """
+    proc = _run(tmp_path, body)
+    assert proc.returncode != 0 and "No space left" in proc.stderr
+    assert "finished" not in proc.stdout

@@ -17,6 +17,7 @@ from edwards.loads import packing_tables
 from edwards.packing_io import write_packing
 from edwards.tables import read_attrs, read_tables
 from test_loads import make_packing
+from h5edit import resealed
 
 pytestmark = pytest.mark.slow
 
@@ -25,9 +26,17 @@ TARGETS = ("results/smoke/tables/ensemble.h5", "results/smoke/tables/dem_fits.js
 
 
 def _packings(wf, seeds=(1, 2)):
+    """Fixture packings that record the smoke scene's packing parameters (what `grains`
+    expects of a packing of this config)."""
+    import json
+
+    from test_rule_theory import smoke_made_from
+
+    made = smoke_made_from()["packing"]
     out = {}
     for s in seeds:
         p = make_packing(n_side=24, seed=s)
+        p.attrs["parameters"] = json.dumps({"scene": "smoke", "seed": s, **made})
         write_packing(wf / f"results/smoke/packings/seed{s}.h5", p)
         out[s] = p
     return out
@@ -81,7 +90,7 @@ def test_grains_merge_and_fits_on_the_smoke_scene(workflow_dir):
 def test_bad_packing_file_fails_the_rule_naming_file_and_field(workflow_dir):
     wf = workflow_dir
     _packings(wf)
-    with h5py.File(wf / "results/smoke/packings/seed2.h5", "a") as f:
+    with resealed(wf / "results/smoke/packings/seed2.h5") as f:
         del f["contacts/angle"]
     proc = run_snakemake(wf, "results/smoke/tables/seed2.h5", *RULES, check=False)
     assert proc.returncode != 0

@@ -9,6 +9,8 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
 - :mod:`edwards.scene`         a scene as one value: anisotropy, headline mode, figure loading, DEM spec.
 - :mod:`edwards.dem`           DEM engine (subpackage): seeded blocked packings of discs.
+- :mod:`edwards.h5io`          the one HDF5 dataset writer and checked reader (checksums, seals).
+- :mod:`edwards.recover`       the recovery after an interrupted run (refused while jobs live).
 - :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
 - :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
 - :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
@@ -37,6 +39,7 @@ Modules and subpackages (one concept each; :data:`MODULES` lists them and a test
 - :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
 - :mod:`edwards.atomic`        the one atomic writer of every output.
 - :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
+- :mod:`edwards.lineage`       what each output was made from, checked by every stage.
 - :mod:`edwards.paths`         the layout of every file: one path template per kind.
 - :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
 - :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged).
@@ -54,8 +57,9 @@ def open_results(path):
     return _open(path)
 
 
-MODULES = ("paper", "config", "scene", "dem", "packing_io", "order", "loads", "tables", "fits",
-           "bootstrap", "stats", "transport", "sensitivity", "verdicts", "claims", "results_io",
-           "results", "figures", "figures_aniso", "figure_specs", "report", "report_md",
-           "report_aniso", "report_byz", "report_html", "tradeoff", "tradeoff_figure",
-           "distances", "atomic", "provenance", "paths", "workflow_jobs", "joblog", "progress")
+MODULES = ("paper", "config", "scene", "h5io", "recover", "dem", "packing_io", "order", "loads",
+           "tables", "fits", "bootstrap", "stats", "transport", "sensitivity", "verdicts",
+           "claims", "results_io", "results", "figures", "figures_aniso", "figure_specs",
+           "report", "report_md", "report_aniso", "report_byz", "report_html", "tradeoff", "tradeoff_figure",
+           "distances", "atomic", "provenance", "lineage", "paths", "workflow_jobs", "joblog",
+           "progress")

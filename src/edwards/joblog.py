@@ -5,6 +5,9 @@
   is replaced by the next attempt's).
 * The job's own logger records INFO and above; every other logger (the libraries': numba,
   matplotlib, h5py...) WARNING and above.
+* A failed write of the log (a full disk, a removed folder) fails the job
+  (:class:`StrictFileHandler`) instead of being reported on stderr and ignored, which would
+  end the job with exit code 0 and an empty log.
 * Everything inside the block is covered, reading the rule's parameters included: an
   exception is logged with its traceback and re-raised, so Snakemake fails the job and the
   log says why.
@@ -20,13 +23,20 @@ from collections.abc import Iterator
 FORMAT = "%(asctime)s %(levelname)s %(name)s %(message)s"
 
 
+class StrictFileHandler(logging.FileHandler):
+    """A :class:`logging.FileHandler` that raises the error of a failed write."""
+
+    def handleError(self, record):  # noqa: N802  (logging's name)
+        raise  # the exception being handled by Handler.emit: the write's OSError
+
+
 @contextlib.contextmanager
 def job_log(path, name: str, *, failure: str | None = None) -> Iterator[logging.Logger]:
     """Log the job ``name`` to ``path`` (overwritten) for the duration of the block and yield
     its logger; an exception inside is logged (``failure``, default ``"<name> failed"``,
     with the traceback) and re-raised."""
-    logging.basicConfig(filename=str(path), filemode="w", level=logging.WARNING, format=FORMAT,
-                        force=True)
+    logging.basicConfig(handlers=[StrictFileHandler(str(path), mode="w", encoding="utf-8")],
+                        level=logging.WARNING, format=FORMAT, force=True)
     log = logging.getLogger(name)
     log.setLevel(logging.INFO)
     try:

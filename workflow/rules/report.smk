@@ -52,6 +52,8 @@ rule report:
         # builds without it)
         sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
+        # what the inputs must record (edwards.lineage.check_inputs)
+        expect=lambda w: _prov.scene_expectation(scene_cfg(w.scene), config["dem"]),
         code=REPORT_CODE,
     threads: 1
     resources:

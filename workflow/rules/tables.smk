@@ -13,6 +13,8 @@ rule grains:
         paths.benchmark("grains", "seed{seed}")
     params:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
+        # what the packing must record (refused otherwise: a file of another config)
+        packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
         code=code_digest("workflow/scripts/grains.py"),
     threads: 1
     resources:
@@ -32,6 +34,8 @@ rule merge:
     benchmark:
         paths.benchmark("merge", "ensemble")
     params:
+        packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
+        boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
         code=code_digest("workflow/scripts/merge.py"),
     threads: 1
     resources:
@@ -52,6 +56,7 @@ rule dem_fits:
         paths.benchmark("dem_fits", "dem_fits")
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
+        tables=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
         code=code_digest("workflow/scripts/dem_fits.py"),
     threads: 1
     resources:

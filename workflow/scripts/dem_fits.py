@@ -2,8 +2,9 @@
 
 from pathlib import Path
 
-from edwards.atomic import write_json
+from edwards.lineage import check_tables
 from edwards.provenance import git_commit, versions
+from edwards.results_io import write_result_json
 from edwards.stats import dem_summary
 from edwards.tables import read_attrs, read_tables
 from edwards.joblog import job_log
@@ -11,6 +12,7 @@ from edwards.joblog import job_log
 with job_log(snakemake.log[0], "dem_fits") as log:  # noqa: F821
     src, out = snakemake.input[0], Path(snakemake.output[0])
     fit = dict(snakemake.params.fit)
+    check_tables(src, dict(snakemake.params.tables))   # made from this config's packings
     grains, contacts = read_tables(src)
     summary = dem_summary(grains, contacts, n_bootstrap=int(fit.get("n_bootstrap", 1000)),
                           seed=int(fit.get("seed", 0)), min_samples=int(fit.get("min_samples", 20)))
@@ -19,7 +21,8 @@ with job_log(snakemake.log[0], "dem_fits") as log:  # noqa: F821
     summary["boundary_width"] = read_attrs(src)["boundary_width"]
     summary["provenance"] = {"versions": versions(), "git_commit": git_commit(),
                              "parameters": fit}
-    write_json(out, summary)
+    summary["made_from"] = dict(snakemake.params.tables)   # checked by figures and report
+    write_result_json(out, summary)
     for q in ("sigma", "beta"):
         for k, e in summary[q].items():
             log.info("%s[%s] = %s %s (%s; paper %s)", q, k, e["value"], e["ci95"], e["status"],

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from edwards import transport
+from edwards import lineage, transport
 from edwards.progress import with_elapsed
 from edwards.tables import read_tables
 from edwards.transport import mixture, mixture_io, refinement
@@ -100,6 +100,8 @@ def main(smk):
         raise ValueError(f"mode {mode!r} is not listed for scene {scene!r} "
                          f"(theory.modes: {list(th['modes'])})")
     t0 = time.time()
+    if smk.input.get("ensemble"):       # tables made from this config's packings
+        lineage.check_tables(smk.input.get("ensemble"), dict(smk.params.tables))
     ratio, ratio_source = target_ratio(loading, smk.params.loading, smk.input.get("ensemble"),
                                        log)
     if mode in mixture.MIXTURE_MODES:
@@ -137,6 +139,8 @@ def main(smk):
     if not_fitted:
         log.warning("fits not fitted: %s", not_fitted)
     transport.write_theory(res, smk.output[0],
+                           made_from=(dict(smk.params.tables) if smk.input.get("ensemble")
+                                      else None),
                            extra_params={"scene": scene, "theory": th,
                                          "loading": {"name": loading, "ratio": ratio,
                                                      **({} if ratio_source["ratio_source"]
