@@ -182,9 +182,16 @@ def test_the_file_round_trips_and_a_damaged_one_is_refused_by_name(tmp_path):
         assert q.small_sample == p.small_sample
     with pytest.raises(transport.TheoryFormatError, match="read it with"):
         transport.read_theory(path) if False else mixture_io.read_mixture(_z4_file(tmp_path))
+    with h5py.File(path, "r") as h5:         # every dataset checksummed and described
+        names = []
+        h5.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+        for n in names:
+            assert h5[n].fletcher32 and h5[n].attrs["units"] is not None, n
+            assert h5[n].attrs["description"], n
+        assert h5["populations/Z4/P_t"].attrs["bin_edges"] == '["grids/t_edges"]'
     with h5py.File(path, "a") as h5:
         del h5["populations/Z4/P_s"]
-    with pytest.raises(transport.TheoryFormatError, match=r"isotropic_full_by_z.h5.*P_s"):
+    with pytest.raises(transport.TheoryFormatError, match=r"isotropic_full_by_z.h5.*digest"):
         mixture_io.read_mixture(path)
 
 

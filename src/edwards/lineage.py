@@ -126,9 +126,6 @@ def check_theory(path, expected_theory: dict, expected_tables: dict, *,
     with h5io.reading(path, TheoryFormatError), \
             h5io.open_file(path, TheoryFormatError, "theory") as h5:
         made = recorded_parameters(h5.attrs, path, error)
-        kind = h5.attrs.get("kind", "")
-        if (kind.decode() if isinstance(kind, bytes) else kind) == "mixture":
-            tables_required = False     # mixture files (transport.mixture_io) record no made_from
         made_from = h5.attrs.get("made_from")
         made_from = json.loads(made_from) if made_from is not None else None
     # every theory setting but ``modes`` (a theory job records its own mode only)

@@ -8,12 +8,12 @@ atomically and logs the convergence history. Settings come from the validated sc
 """
 
 import dataclasses
-import logging
 import time
 
 import numpy as np
 
 from edwards import lineage, transport
+from edwards.joblog import job_log
 from edwards.progress import with_elapsed
 from edwards.tables import read_tables
 from edwards.transport import mixture, mixture_io, refinement
@@ -78,8 +78,9 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
     if not res.converged:
         log.warning("theory NOT CONVERGED for %s/%s/%s after %d iterations", scene, loading,
                     mode, res.iterations)
-    mixture_io.write_mixture(res, smk.output[0], extra_params={
-        "scene": scene, "theory": th, "loading": {"name": loading, "ratio": ratio}})
+    mixture_io.write_mixture(res, smk.output[0], made_from=dict(smk.params.tables),
+                             extra_params={"scene": scene, "theory": th,
+                                           "loading": {"name": loading, "ratio": ratio}})
     log.info("converged=%s iterations=%d lambda=%.6g identity %.5f vs %.5f; %s (%.1f s)",
              res.converged, res.iterations, res.lambda_, res.identity_lhs, res.identity_rhs,
              "; ".join(f"Z={z}: sigma_mle={p.sigma['mle']:.4f} beta_lsq_log="
@@ -87,10 +88,7 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
              time.time() - t0)
 
 
-def main(smk):
-    logging.basicConfig(filename=smk.log[0], level=logging.INFO, filemode="w",
-                        format="%(asctime)s %(levelname)s %(message)s")
-    log = logging.getLogger("theory")
+def main(smk, log):
     scene, loading, mode = smk.wildcards.scene, smk.wildcards.loading, smk.wildcards.mode
     th = dict(smk.params.theory)
     if loading not in smk.params.scene_loadings:
@@ -150,8 +148,5 @@ def main(smk):
              res.lambda_y, res.ratio_achieved, time.time() - t0)
 
 
-try:
-    main(snakemake)  # noqa: F821  (injected by Snakemake's `script:` directive)
-except Exception:
-    logging.getLogger("theory").exception("theory failed")
-    raise
+with job_log(snakemake.log[0], "theory") as _log:  # noqa: F821  (injected by Snakemake)
+    main(snakemake, _log)  # noqa: F821

@@ -4,12 +4,18 @@ back checked (kind, format version, attributes, datasets, shapes); every error n
 
 Layout (``kind = "mixture"``, format version :data:`FORMAT_VERSION`)
 -----------------------------------------------------------------
+Every dataset is written by :func:`edwards.h5io.write_dataset` (chunked, Fletcher-32,
+``units`` and ``description``; densities also ``bin_edges``, the paths of their coordinates),
+the metadata sealed (``digest_sha256``), and read back by the checked reader of
+:mod:`edwards.h5io`. ``made_from`` (JSON, what the input tables were made from,
+:func:`edwards.lineage.tables_expectation`) is checked by the theory's consumers.
+
 Root attributes: ``kind``, ``format_version``, ``loading``, ``mode``, ``closure``,
 ``converged``, ``iterations``, ``lambda`` (units 1/<f>), ``mean_z`` (:math:`\bar Z`),
 ``mean_t`` (<t> of the mixture's grains, units <f>), ``identity_lhs`` (:math:`\lambda\langle
 t\rangle`), ``identity_rhs`` (:math:`(\bar Z - 4)/2`), ``n_loads``, ``seed``,
-``fabric_source``, provenance (``package_version``, ``versions``, ``git_commit``,
-``parameters`` JSON).
+``fabric_source``, ``made_from``, provenance (``package_version``, ``versions``,
+``git_commit``, ``parameters`` JSON), ``digest_sha256``.
 
 ``grids/``        bin edges as in the Z = 4 theory files (``f_edges``, ``phi_edges``,
                   ``fx_edges``, ``s_edges``, ``t_edges``).
@@ -44,7 +50,37 @@ from .io import TheoryFormatError
 from .mixture import (HISTORY_NAMES, POP_HISTORY_NAMES, MixtureResult, PopulationResult)
 
 KIND = "mixture"
-FORMAT_VERSION = 1
+#: 2: every dataset checksummed with units and description, the metadata sealed, made_from.
+FORMAT_VERSION = 2
+#: units and description of every dataset (name in a population group, or group/name)
+_DOCS = {
+    "grids/f_edges": ("1", "bin edges of f/<f> (the mixture's mean contact force)"),
+    "grids/phi_edges": ("rad", "bin edges of the folded contact angle in [0, pi/2]"),
+    "grids/fx_edges": ("1", "bin edges of f_x/<f>"),
+    "grids/s_edges": ("1", "bin edges of s = (w_x - w_y)/t"),
+    "grids/t_edges": ("1", "bin edges of t in units of its mean (the mixture's for densities/P_t, "
+                           "the population's for populations/Z<k>/P_t)"),
+    "densities/P_ftheta": ("1/rad", "joint density of (f/<f>, theta) of the mixture's contact ends "
+                                    "per unit f/<f> per radian of theta"),
+    "densities/P_f": ("1", "density of f/<f> over the mixture's contact ends"),
+    "densities/P_x": ("1", "density of f_x/<f> over the mixture's contact ends"),
+    "densities/P_s": ("1", "density of s over every grain of every population"),
+    "densities/P_t": ("1", "density of t/<t> over every grain of every population"),
+    "P_f": ("1", "density of f/<f> over this population's contact ends"),
+    "P_s": ("1", "density of s over this population's grains"),
+    "P_t": ("1", "density of t/<t>_Z over this population's grains"),
+    "history/l1": ("1", "L1 change of the contact-end masses of P_ftheta per iteration"),
+    "history/lambda": ("1/<f>", "the multiplier per iteration"),
+    "history/mean_force": ("<f>", "mean contact force of the weighted ensemble in the units of "
+                                  "the P that weighted it (1 by construction)"),
+    "history/identity": ("1", "lambda <t> - (<Z> - 4)/2 per iteration (0 at a true fixed point)"),
+    "history/sigma": ("1", "sigma (mle) of the population per iteration"),
+    "history/beta_mle": ("1", "beta (mle) of the population per iteration"),
+    "history/beta_moments": ("1", "beta (moments) of the population per iteration"),
+    "history/mean_ess": ("1", "mean per-fabric effective sample size per iteration"),
+}
+_EDGES = {"P_ftheta": ["grids/f_edges", "grids/phi_edges"], "P_f": ["grids/f_edges"],
+          "P_x": ["grids/fx_edges"], "P_s": ["grids/s_edges"], "P_t": ["grids/t_edges"]}
 _GRIDS = ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges")
 _ROOT = (("loading", str), ("mode", str), ("closure", str), ("converged", bool),
          ("iterations", int), ("lambda", float), ("mean_z", float), ("mean_t", float),
@@ -76,10 +112,22 @@ def is_mixture_file(path) -> bool:
         return False
 
 
-def write_mixture(res: MixtureResult, path, extra_params: dict | None = None) -> Path:
-    """Write ``res`` to ``path`` atomically (layout in the module docstring)."""
+def _write(group, name, data, doc_key):
+    from .. import h5io
+
+    units, doc = _DOCS[doc_key]
+    extra = ({"bin_edges": json.dumps(_EDGES[name])} if name in _EDGES else {})
+    h5io.write_dataset(group, name, np.asarray(data, dtype=np.float64), units=units,
+                       description=doc, **extra)
+
+
+def write_mixture(res: MixtureResult, path, extra_params: dict | None = None,
+                  made_from: dict | None = None) -> Path:
+    """Write ``res`` to ``path`` atomically (layout in the module docstring); ``made_from``:
+    what the input tables were made from (:func:`edwards.lineage.tables_expectation`)."""
     import h5py
 
+    from .. import h5io
     from ..atomic import atomic_path
     from ..provenance import h5_attrs
 
@@ -91,12 +139,12 @@ def write_mixture(res: MixtureResult, path, extra_params: dict | None = None) ->
             h5.attrs[k] = getattr(res, "lambda_" if k == "lambda" else k)
         g = h5.create_group("grids")
         for n in _GRIDS:
-            g.create_dataset(n, data=getattr(res, n))
+            _write(g, n, getattr(res, n), f"grids/{n}")
         d = h5.create_group("densities")
         for n in ("P_ftheta", "P_f", "P_x"):
-            d.create_dataset(n, data=getattr(res, n))
-        d.create_dataset("P_s", data=res.all["P_s"])
-        d.create_dataset("P_t", data=res.all["P_t"])
+            _write(d, n, getattr(res, n), f"densities/{n}")
+        _write(d, "P_s", res.all["P_s"], "densities/P_s")
+        _write(d, "P_t", res.all["P_t"], "densities/P_t")
         _write_fits(h5.create_group("fits").attrs, res.all["sigma"], res.all["beta"],
                     res.all["fit_status"])
         pg = h5.create_group("populations")
@@ -108,20 +156,23 @@ def write_mixture(res: MixtureResult, path, extra_params: dict | None = None) ->
             for k, v in p.spread.items():
                 gz.attrs[f"spread_{k}"] = v
             for n in ("P_f", "P_s", "P_t"):
-                gz.create_dataset(n, data=getattr(p, n))
+                _write(gz, n, getattr(p, n), n)
             hz = gz.create_group("history")
             for k, v in p.history.items():
-                hz.create_dataset(k, data=v)
+                _write(hz, k, v, f"history/{k}")
         ex = h5.create_group("excluded")
         for z, n in sorted(res.excluded.items()):
             ex.attrs[f"Z{z}"] = int(n)
         hg = h5.create_group("history")
         for k, v in res.history.items():
-            hg.create_dataset(k, data=v)
+            _write(hg, k, v, f"history/{k}")
         params = dict(res.params)
         if extra_params:
             params.update(extra_params)
         h5_attrs(h5, params)
+        if made_from is not None:
+            h5.attrs["made_from"] = json.dumps(made_from, sort_keys=True)
+        h5io.seal(h5)
     return path
 
 
@@ -135,15 +186,14 @@ def _get(path, attrs, name, typ, where=""):
     return typ(v)
 
 
-def _dataset(path, group, name, shape=None):
-    if name not in group:
-        raise TheoryFormatError(f"{path}: dataset '{group.name}/{name}' is missing")
-    a = np.asarray(group[name][()], dtype=np.float64)
-    if not np.all(np.isfinite(a)):
-        raise TheoryFormatError(f"{path}: '{group.name}/{name}' holds non-finite values")
-    if shape is not None and a.shape != shape:
-        raise TheoryFormatError(f"{path}: '{group.name}/{name}' has shape {a.shape}, expected "
-                                f"{shape}")
+def _dataset(path, h5, name, shape=None, finite=True):
+    from .. import h5io
+
+    a = np.asarray(h5io.read_dataset(h5, name, path=path, error=TheoryFormatError, kind="f",
+                                     ndim=None if shape is None else len(shape), shape=shape),
+                   dtype=np.float64)
+    if finite and not np.all(np.isfinite(a)):
+        raise TheoryFormatError(f"{path}: '{name}' holds non-finite values")
     return a
 
 
@@ -157,42 +207,34 @@ def _read_fits(path, attrs, where):
 
 
 def read_mixture(path) -> MixtureResult:
-    """Read a mixture theory file (:func:`write_mixture`) into a :class:`MixtureResult`;
-    raises :class:`edwards.transport.TheoryFormatError` naming the file on any defect."""
-    import h5py
+    """Read a mixture theory file (:func:`write_mixture`) into a :class:`MixtureResult`
+    through the checked reader of :mod:`edwards.h5io` (format version, seal, checksums, dtypes,
+    shapes, no links); raises :class:`edwards.transport.TheoryFormatError` naming the file."""
+    from .. import h5io
 
-    if not Path(path).exists():
-        raise TheoryFormatError(f"{path}: no such theory file")
-    try:
-        h5 = h5py.File(path, "r")
-    except OSError as exc:
-        raise TheoryFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
-    with h5:
+    with h5io.reading(path, TheoryFormatError), \
+            h5io.open_file(path, TheoryFormatError, "theory") as h5:
         kind = _get(path, h5.attrs, "kind", str) if "kind" in h5.attrs else "z4"
         if kind != KIND:
             raise TheoryFormatError(f"{path}: a theory file of kind {kind!r}, not {KIND!r}; "
                                     f"read it with edwards.transport.read_theory")
-        fv = h5.attrs.get("format_version", -1)
-        if not isinstance(fv, (int, np.integer)) or int(fv) != FORMAT_VERSION:
-            raise TheoryFormatError(f"{path}: format_version {fv!r} is not the supported "
-                                    f"{FORMAT_VERSION}; rerun the theory rule")
+        h5io.format_version(h5, path, TheoryFormatError, FORMAT_VERSION, "rerun the theory rule")
+        h5io.check_seal(h5, path, TheoryFormatError)
         kw = {("lambda_" if k == "lambda" else k): _get(path, h5.attrs, k, t) for k, t in _ROOT}
-        if "grids" not in h5 or "densities" not in h5:
-            raise TheoryFormatError(f"{path}: group 'grids' or 'densities' is missing")
         for n in _GRIDS:
-            kw[n] = _dataset(path, h5["grids"], n)
-            if kw[n].ndim != 1 or kw[n].size < 2 or np.any(np.diff(kw[n]) <= 0):
+            kw[n] = _dataset(path, h5, f"grids/{n}", (None,))
+            if kw[n].size < 2 or np.any(np.diff(kw[n]) <= 0):
                 raise TheoryFormatError(f"{path}: 'grids/{n}' is not increasing 1-D bin edges")
         nf, nphi, nx = kw["f_edges"].size - 1, kw["phi_edges"].size - 1, kw["fx_edges"].size - 1
         ns, nt = kw["s_edges"].size - 1, kw["t_edges"].size - 1
-        d = h5["densities"]
-        kw["P_ftheta"] = _dataset(path, d, "P_ftheta", (nf, nphi))
-        kw["P_f"] = _dataset(path, d, "P_f", (nf,))
-        kw["P_x"] = _dataset(path, d, "P_x", (nx,))
+        kw["P_ftheta"] = _dataset(path, h5, "densities/P_ftheta", (nf, nphi))
+        kw["P_f"] = _dataset(path, h5, "densities/P_f", (nf,))
+        kw["P_x"] = _dataset(path, h5, "densities/P_x", (nx,))
         if "fits" not in h5:
             raise TheoryFormatError(f"{path}: group 'fits' is missing")
         sig, bet, st = _read_fits(path, h5["fits"].attrs, "fits@")
-        kw["all"] = {"P_s": _dataset(path, d, "P_s", (ns,)), "P_t": _dataset(path, d, "P_t", (nt,)),
+        kw["all"] = {"P_s": _dataset(path, h5, "densities/P_s", (ns,)),
+                     "P_t": _dataset(path, h5, "densities/P_t", (nt,)),
                      "sigma": sig, "beta": bet, "fit_status": st}
         if "populations" not in h5 or not len(h5["populations"]):
             raise TheoryFormatError(f"{path}: no 'populations' group or no population in it")
@@ -203,27 +245,20 @@ def read_mixture(path) -> MixtureResult:
             pk["sigma"], pk["beta"], pk["fit_status"] = _read_fits(path, gz.attrs, where)
             pk["spread"] = {k[len("spread_"):]: float(v) for k, v in gz.attrs.items()
                             if k.startswith("spread_")}
-            pk["P_f"] = _dataset(path, gz, "P_f", (nf,))
-            pk["P_s"] = _dataset(path, gz, "P_s", (ns,))
-            pk["P_t"] = _dataset(path, gz, "P_t", (nt,))
-            if "history" not in gz:
-                raise TheoryFormatError(f"{path}: '{gz.name}/history' is missing")
-            pk["history"] = {k: np.asarray(gz["history"][k][()]) for k in POP_HISTORY_NAMES
-                             if k in gz["history"]}
-            if len(pk["history"]) != len(POP_HISTORY_NAMES):
-                raise TheoryFormatError(f"{path}: '{gz.name}/history' lacks a dataset of "
-                                        f"{list(POP_HISTORY_NAMES)}")
+            base = f"populations/{name}"
+            pk["P_f"] = _dataset(path, h5, f"{base}/P_f", (nf,))
+            pk["P_s"] = _dataset(path, h5, f"{base}/P_s", (ns,))
+            pk["P_t"] = _dataset(path, h5, f"{base}/P_t", (nt,))
+            pk["history"] = {k: _dataset(path, h5, f"{base}/history/{k}", (None,), False)
+                             for k in POP_HISTORY_NAMES}
             if name != f"Z{pk['z']}":
                 raise TheoryFormatError(f"{path}: group {name!r} holds z = {pk['z']}")
             pops[pk["z"]] = PopulationResult(**pk)
         kw["populations"] = dict(sorted(pops.items()))
         kw["excluded"] = ({int(k[1:]): int(v) for k, v in h5["excluded"].attrs.items()}
                           if "excluded" in h5 else {})
-        if "history" not in h5:
-            raise TheoryFormatError(f"{path}: group 'history' is missing")
-        missing = [k for k in HISTORY_NAMES if k not in h5["history"]]
-        if missing:
-            raise TheoryFormatError(f"{path}: history dataset(s) {missing} missing")
-        kw["history"] = {k: np.asarray(h5["history"][k][()]) for k in HISTORY_NAMES}
+        # history: NaN where a quantity is undefined (the start's L1 change, an unfitted beta)
+        kw["history"] = {k: _dataset(path, h5, f"history/{k}", (None,), False)
+                         for k in HISTORY_NAMES}
         kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
     return MixtureResult(**kw)
