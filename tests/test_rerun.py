@@ -36,8 +36,12 @@ GROUPS = {
                         {"dem_fits": 1, **FITS_FIGS, "report": 1}),
     "fit.seed": ({"scenes": {"smoke": {"fit": {"seed": 7}}}},
                  {"dem_fits": 1, **BANDS, "report": 1}),
+    # every theory job, the figures that draw them (figs. 4 and 5: the theory by Z) and the
+    # report
     "theory": ({"scenes": {"smoke": {"theory": {"n_loads": 12}}}},
-               {"theory": n_theory("smoke"), **THEORY_FIGS, "report": 1}),
+               {"theory": n_theory("smoke"), **THEORY_FIGS,
+                **({"fig4_shear_ratio_by_Z": 1, "fig5_hydrostatic_load_by_Z": 1}
+                   if n_theory("smoke", populations="mixture") else {}), "report": 1}),
     # a loading the figures do not draw (they draw `isotropic`): its solves and the report
     "loading": ({"loadings": {"compressed_x": {"ratio": 1.4}}},
                 {"theory": n_theory("smoke", ["compressed_x"]), "report": 1}),

@@ -4,7 +4,6 @@ one small grid point end to end through Snakemake on smoke sizes."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -252,8 +251,19 @@ def test_rule_sensitivity_smoke(workflow_dir):
     write_tables(workflow_dir / "results/smoke/tables/ensemble.h5", grains, contacts,
                  scene="smoke", seeds=[1, 2], sources=[], boundary_width=4.0,
                  made_from=smoke_made_from())
-    fits = {"sigma": {"4": {"value": 0.28}}, "beta": {"4": {"value": 3.9}}}
-    (workflow_dir / "results/smoke/tables/dem_fits.json").write_text(json.dumps(fits))
+    # a dem_fits.json as the rule writes it (the sensitivity reads it through the checked
+    # reader: format version, digest, fields)
+    from edwards.results_io import write_result_json
+    from edwards.stats import dem_summary
+    from edwards.tables import read_tables
+
+    g, c = read_tables(workflow_dir / "results/smoke/tables/ensemble.h5")
+    fits = dem_summary(g, c, n_bootstrap=10, seed=0, histograms=False)
+    # the fixture's loads are synthetic (constant): give its Z = 4 entries the values the
+    # figure marks (written, with its digest, by the rule's own writer)
+    fits["sigma"]["4"]["value"], fits["beta"]["4"]["value"] = 0.28, 3.9
+    fits["made_from"] = smoke_made_from()
+    write_result_json(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
     cfg_path = workflow_dir / "config/config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["sensitivity"] = {"closures": ["full"], "monodisperse_tolerances": [],

@@ -1,10 +1,9 @@
 """Rule `sensitivity_figure`: sensitivity.csv + dem_fits.json -> fig. 6 (σ, sd of s and β
 against the minimum contact separation; PDF, PNG and the plotted numbers)."""
 
-import json
-
 import pandas as pd
 
+from edwards.results_io import read_dem_fits
 from edwards import figures, sensitivity
 from edwards.transport import BETA_PAPER_ESTIMATOR
 from edwards.joblog import job_log
@@ -12,8 +11,8 @@ from edwards.joblog import job_log
 with job_log(snakemake.log[0], "sensitivity_figure") as log:  # noqa: F821
     smk = snakemake  # noqa: F821
     df = pd.read_csv(smk.input.csv)
-    with open(smk.input.fits) as fh:
-        dem_ref = sensitivity.dem_reference(json.load(fh), BETA_PAPER_ESTIMATOR)
+    # through the checked reader (format version, digest, fields), as every other consumer
+    dem_ref = sensitivity.dem_reference(read_dem_fits(smk.input.fits), BETA_PAPER_ESTIMATOR)
     fig, ax = figures.new_figure(height=6.2)
     ax.remove()
     axes = fig.subplots(3, 1, sharex=True)

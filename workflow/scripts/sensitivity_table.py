@@ -1,10 +1,10 @@
 """Rule `sensitivity_table`: the grid's theory files + the DEM's tables and fits ->
 results/<scene>/sensitivity/sensitivity.csv and sensitivity.md (edwards.sensitivity)."""
 
-import json
 
 import pandas as pd
 
+from edwards.results_io import read_dem_fits
 from edwards import atomic, sensitivity
 from edwards.distances import dem_densities
 from edwards.tables import read_tables
@@ -20,8 +20,8 @@ with job_log(snakemake.log[0], "sensitivity_table") as log:  # noqa: F821
         info = r.params["sensitivity"]
         records.append(sensitivity.summary_row(r, info, dem, info["s_sd"]))
         log.info("%s: %s", path, records[-1])
-    with open(smk.input.fits) as fh:
-        dem_ref = sensitivity.dem_reference(json.load(fh), BETA_PAPER_ESTIMATOR)
+    # through the checked reader (format version, digest, fields), as every other consumer
+    dem_ref = sensitivity.dem_reference(read_dem_fits(smk.input.fits), BETA_PAPER_ESTIMATOR)
     with atomic.atomic_path(smk.output.csv) as tmp:
         pd.DataFrame(records).to_csv(tmp, index=False, float_format="%.10g")
     atomic.write_text(smk.output.md, sensitivity.markdown(
