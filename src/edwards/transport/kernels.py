@@ -161,6 +161,28 @@ def _gap_limits(t, u, rs, ratio):
     return hi / F, lo / F
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _deposit_cic(hcic, hsq, x, p, wq, nf, fade_edge):
+    """Deposit weight ``wq`` of a contact at ``x`` = f/df - 1/2 (in bin-centre units) into
+    column ``p`` of ``hcic`` cloud-in-cell between bin centres, its squared shares into
+    ``hsq``; beyond the last centre it is left out (``fade_edge``: faded out linearly over the
+    last half bin and the half bin beyond). Used by every theory's accumulation."""
+    if x <= 0.0:
+        hcic[0, p] += wq
+        hsq[0, p] += wq * wq
+    elif x < nf - 1:
+        jc = np.uint64(x)
+        r = x - jc
+        hcic[jc, p] += (1.0 - r) * wq
+        hcic[jc + np.uint64(1), p] += r * wq
+        hsq[jc, p] += ((1.0 - r) * wq) ** 2
+        hsq[jc + np.uint64(1), p] += (r * wq) ** 2
+    elif fade_edge and x < nf:
+        r = nf - x
+        hcic[nf - 1, p] += r * wq
+        hsq[nf - 1, p] += (r * wq) ** 2
+
+
 @njit(cache=True, nogil=True)
 def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt, fade_edge):
     """Weighted histograms and moments of one iteration.
@@ -208,21 +230,7 @@ def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt, f
                 else:
                     mom[5] += wq
                 # cloud-in-cell deposit between bin centres: continuous in <f>
-                x = f / df - 0.5
-                if x <= 0.0:
-                    hcic[0, p] += wq
-                    hsq[0, p] += wq * wq
-                elif x < nf - 1:
-                    jc = np.uint64(x)
-                    r = x - jc
-                    hcic[jc, p] += (1.0 - r) * wq
-                    hcic[jc + np.uint64(1), p] += r * wq
-                    hsq[jc, p] += ((1.0 - r) * wq) ** 2
-                    hsq[jc + np.uint64(1), p] += (r * wq) ** 2
-                elif fade_edge and x < nf:
-                    r = nf - x
-                    hcic[nf - 1, p] += r * wq
-                    hsq[nf - 1, p] += (r * wq) ** 2
+                _deposit_cic(hcic, hsq, f / df - 0.5, p, wq, nf, fade_edge)
                 jx = np.uint64(f * cabs[i, g] / dx)
                 if jx < nx:
                     hx[jx] += wq

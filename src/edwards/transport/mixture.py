@@ -77,9 +77,9 @@ from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .density import smooth_log_density
 from .fabric import stream_rng
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .kernels import _conditional_logmean, _interp_logp, load_samples
-from .solver import MIN_FABRICS, MIN_LOADS, MIN_REDUCING_ITERATIONS, \
-    SEPARABLE_CELLS, _grid_settings, _make_grid
+from .kernels import _conditional_logmean, _deposit_cic, _interp_logp, load_samples
+from .solver import MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, _grid_settings, \
+    _make_grid, check_iteration
 from .stable_set import _rays_kernel, fold_angle
 
 #: Closures of the mixture solver (module docstring); the last two are diagnostics.
@@ -356,17 +356,7 @@ def _accumulate(W, t, phi, phib, cabs, s, mf, end_w, df, nf, nphi, dx, nx, ns, d
                 if j < nf:
                     hfp[j, p] += wq
                     hfz[j] += w / Z
-                x = f / df - 0.5
-                if x <= 0.0:
-                    hcic[0, p] += wq
-                    hsq[0, p] += wq * wq
-                elif x < nf - 1:
-                    jc = np.uint64(x)
-                    r = x - jc
-                    hcic[jc, p] += (1.0 - r) * wq
-                    hcic[jc + np.uint64(1), p] += r * wq
-                    hsq[jc, p] += ((1.0 - r) * wq) ** 2
-                    hsq[jc + np.uint64(1), p] += (r * wq) ** 2
+                _deposit_cic(hcic, hsq, f / df - 0.5, p, wq, nf, False)
                 jx = np.uint64(f * cabs[i, g] / dx)
                 if jx < nx:
                     hx[jx] += wq
@@ -636,14 +626,8 @@ def _check(closure, fabrics, fractions, n_loads, max_iterations, tolerance_l1,
                              f"contacts is a rattler)")
         if not (np.isfinite(x) and x > 0):
             raise ValueError(f"mixture: fraction of Z = {z} is {x!r}: need a finite value > 0")
-    if int(n_loads) < MIN_LOADS:
-        raise ValueError(f"n_loads = {n_loads}: need >= {MIN_LOADS} load samples per fabric")
-    if int(max_iterations) < 0:
-        raise ValueError(f"max_iterations = {max_iterations}: need >= 0")
-    for name, v in (("tolerance_l1", tolerance_l1), ("tolerance_params", tolerance_params),
-                    ("lambda_flat", lambda_flat)):
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} = {v!r}: need a finite value > 0")
+    check_iteration(n_loads, max_iterations, tolerance_l1=tolerance_l1,
+                    tolerance_params=tolerance_params, lambda_flat=lambda_flat)
     if closure == "dem_p" and dem_p is None:
         raise ValueError("closure 'dem_p' needs the DEM's contact forces and angles (dem_p=)")
 

@@ -185,19 +185,26 @@ class Iterate(NamedTuple):
     beta_moments: float
 
 
+def check_iteration(n_loads, max_iterations, **positive) -> None:
+    """Refuse, naming the value, fewer than :data:`MIN_LOADS` load samples per fabric, a
+    negative ``max_iterations`` and any of ``positive`` (name -> value) not finite and > 0:
+    the settings every solver of the transport equation shares."""
+    if int(n_loads) < MIN_LOADS:
+        raise ValueError(f"n_loads = {n_loads}: need >= {MIN_LOADS} load samples per fabric")
+    if int(max_iterations) < 0:
+        raise ValueError(f"max_iterations = {max_iterations}: need >= 0")
+    for name, v in positive.items():
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r}: need a finite value > 0")
+
+
 def _check_params(mode, ratio, n_loads, max_iterations, tolerance_l1, tolerance_params, initial,
                   lam_flat, t_scale_factor):
     _modes.get(mode)    # ValueError naming the registered modes
     if not (np.isfinite(ratio) and ratio > 0):
         raise ValueError(f"loading ratio = {ratio!r}: need a finite ratio > 0")
-    if int(n_loads) < MIN_LOADS:
-        raise ValueError(f"n_loads = {n_loads}: need >= {MIN_LOADS} load samples per fabric")
-    if int(max_iterations) < 0:
-        raise ValueError(f"max_iterations = {max_iterations}: need >= 0")
-    for name, v in (("tolerance_l1", tolerance_l1), ("tolerance_params", tolerance_params),
-                    ("t_scale_factor", t_scale_factor)):
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} = {v!r}: need a finite value > 0")
+    check_iteration(n_loads, max_iterations, tolerance_l1=tolerance_l1,
+                    tolerance_params=tolerance_params, t_scale_factor=t_scale_factor)
     if not (np.isfinite(lam_flat) and lam_flat > 0):
         raise ValueError(f"lambda_flat = {lam_flat!r}: need a finite value > 0")
     if isinstance(initial, str) and initial not in INITIALS:
