@@ -262,7 +262,7 @@ def test_rule_sensitivity_smoke(workflow_dir):
     # the fixture's loads are synthetic (constant): give its Z = 4 entries the values the
     # figure marks (written, with its digest, by the rule's own writer)
     fits["sigma"]["4"]["value"], fits["beta"]["4"]["value"] = 0.28, 3.9
-    fits["made_from"] = smoke_made_from()
+    fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 2]}   # as dem_fits records it
     write_result_json(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
     cfg_path = workflow_dir / "config/config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
@@ -310,3 +310,12 @@ def test_grain_anisotropy_exact_and_ordering_sentence():
     assert "4 fabrics of closure `full`" in sentence
     assert "a₂ is +1.00 for σ and -1.00 for β" in sentence
     assert S.ordering(rows[:3]) == []
+    # fits from another config (other seeds recorded) are refused, naming the file
+    fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 3]}
+    write_result_json(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
+    proc = run_snakemake(workflow_dir, "sensitivity", "--allowed-rules", "sensitivity_table",
+                         "sensitivity_figure", "sensitivity", "--config", "scene=smoke",
+                         check=False)
+    assert proc.returncode != 0
+    log = (workflow_dir / "logs/smoke/sensitivity_table/sensitivity_table.log").read_text()
+    assert "dem_fits.json" in log and "seeds" in log

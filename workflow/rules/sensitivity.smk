@@ -46,6 +46,8 @@ rule sensitivity_solve:
         ratio=config["loadings"][SENS_CFG["loading"]]["ratio"],
         min_fabrics=SENS_CFG["min_fabrics"],
         n_bootstrap=SENS_CFG["n_bootstrap"],
+        # what its tables must record (edwards.lineage), when it reads them
+        expect=lambda w: _prov.expectation(("tables",), scene_cfg(w.scene), config["dem"]),
     threads: 1
     resources:
         mem_mb=_theory_mem,
@@ -72,6 +74,9 @@ rule sensitivity_table:
         paths.benchmark("sensitivity_table", "sensitivity_table")
     params:
         min_fabrics=SENS_CFG["min_fabrics"],
+        # what its tables and fits must record (edwards.lineage)
+        expect=lambda w: _prov.expectation(("tables", "fits"), scene_cfg(w.scene),
+                                           config["dem"]),
     threads: 1
     resources:
         # one ensemble table (~120 k grains, ~470 k contact rows) and the solve files

@@ -8,7 +8,7 @@ quadruples, a fabric bootstrap; everything about the fabric goes into the file's
 
 import time
 
-from edwards import sensitivity, transport
+from edwards import lineage, sensitivity, transport
 from edwards.joblog import job_log
 from edwards.tables import read_tables
 
@@ -17,6 +17,8 @@ def main(smk, log):
     p, w = smk.params, smk.wildcards
     th, spec = dict(p.theory), dict(p.fabric)
     t0 = time.time()
+    if spec["source"] == "packings":    # tables made from this config's packings
+        lineage.check_inputs({"ensemble": smk.input["ensemble"]}, dict(p.expect))
     tables = read_tables(smk.input["ensemble"]) if spec["source"] == "packings" else None
     theta, info = sensitivity.select_fabric(spec, th["n_fabrics"],
                                             transport.stream_rng(th["seed"], "fabric"), tables,

@@ -5,7 +5,7 @@ results/<scene>/sensitivity/sensitivity.csv and sensitivity.md (edwards.sensitiv
 import pandas as pd
 
 from edwards.results_io import read_dem_fits
-from edwards import atomic, sensitivity
+from edwards import atomic, lineage, sensitivity
 from edwards.distances import dem_densities
 from edwards.tables import read_tables
 from edwards.transport import BETA_PAPER_ESTIMATOR, read_theory
@@ -13,6 +13,9 @@ from edwards.joblog import job_log
 
 with job_log(snakemake.log[0], "sensitivity_table") as log:  # noqa: F821
     smk = snakemake  # noqa: F821
+    # tables and fits made from this config's packings (edwards.lineage)
+    lineage.check_inputs({"ensemble": smk.input.ensemble, "fits": smk.input.fits},
+                         dict(smk.params.expect))
     dem = dem_densities(*read_tables(smk.input.ensemble))
     records = []
     for path in smk.input.solves:
