@@ -298,6 +298,15 @@ def test_rule_sensitivity_smoke(workflow_dir):
         assert (out / f"fig6_sensitivity.{ext}").stat().st_size > 0
     fig = pd.read_csv(out / "fig6_sensitivity.csv")
     assert set(fig["curve"]) >= {"full: hard-core", "full: dem"}
+    # fits from another config (other seeds recorded) are refused, naming the file
+    fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 3]}
+    write_result_json(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
+    proc = run_snakemake(workflow_dir, "sensitivity", "--allowed-rules", "sensitivity_table",
+                         "sensitivity_figure", "sensitivity", "--config", "scene=smoke",
+                         check=False)
+    assert proc.returncode != 0
+    log = (workflow_dir / "logs/smoke/sensitivity_table/sensitivity_table.log").read_text()
+    assert "dem_fits.json" in log and "seeds" in log
     assert Path(workflow_dir / "logs/smoke/sensitivity_solve/dem/full.log").exists()
 
 
@@ -310,12 +319,3 @@ def test_grain_anisotropy_exact_and_ordering_sentence():
     assert "4 fabrics of closure `full`" in sentence
     assert "a₂ is +1.00 for σ and -1.00 for β" in sentence
     assert S.ordering(rows[:3]) == []
-    # fits from another config (other seeds recorded) are refused, naming the file
-    fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 3]}
-    write_result_json(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
-    proc = run_snakemake(workflow_dir, "sensitivity", "--allowed-rules", "sensitivity_table",
-                         "sensitivity_figure", "sensitivity", "--config", "scene=smoke",
-                         check=False)
-    assert proc.returncode != 0
-    log = (workflow_dir / "logs/smoke/sensitivity_table/sensitivity_table.log").read_text()
-    assert "dem_fits.json" in log and "seeds" in log
