@@ -18,14 +18,7 @@ from edwards import transport
 from edwards.config import (CONFIG_VALUES_MAX, RESERVED_NAMES, SEED_MAX, ConfigError,
                             check_config, check_size, pack_memory_mb, precision_floor)
 
-SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
-
-
-def load_config():
-    with open(ROOT / "config" / "config.yaml") as fh:
-        cfg = yaml.safe_load(fh)
-    validate(cfg, SCHEMA)
-    return cfg
+from test_config import SCHEMA, load_config  # noqa: E402  (the shipped config, validated)
 
 
 def smoke_config(**scene_overrides):
