@@ -186,3 +186,78 @@ def test_random_bit_flips_are_refused_naming_the_file_or_change_nothing(written,
         assert _same(ref, got), f"{kind}: a flipped bit was read as different data"
         outcomes["equal"] += 1
     assert outcomes["refused"] > 20      # many bytes of a small file matter (the flips hit)
+
+
+#: The datatype message HDF5 writes for every ``str`` attribute: version 1, class 9
+#: (variable-length), type 1 (string), UTF-8, size 16.
+VLEN_STRING = b"\x19\x01\x01\x00\x10\x00\x00\x00"
+_CHILD = """
+import sys
+from edwards import packing_io, tables, transport
+readers = {"packing": (packing_io.read_packing, packing_io.PackingFormatError),
+           "tables": (tables.read_tables, tables.TablesFormatError),
+           "theory": (transport.read_theory, transport.TheoryFormatError)}
+for arg in sys.argv[1:]:
+    kind, path = arg.split("=", 1)
+    reader, error = readers[kind]
+    try:
+        reader(path)
+        print("read", path, flush=True)
+    except error as exc:
+        print("refused", path, "named" if path in str(exc) else "unnamed", flush=True)
+"""
+
+
+def test_flips_that_crash_hdf5_itself_are_refused_before_it_reads_a_byte(written, tmp_path):
+    """Bit 1 of the type of a variable-length string attribute's datatype (string becomes
+    the undefined type 3) ends the process with SIGSEGV inside HDF5 when the attribute is
+    read (h5py 3.16, HDF5 2.0; found by random flips of a smoke tables file, 2 of 4,000).
+    The whole-file digest refuses such a file, naming it, before HDF5 opens it. The reads run
+    in a child process, so that a crash fails this test instead of ending the session."""
+    import subprocess
+    import sys
+
+    args = []
+    for kind, (name, _, _) in KINDS.items():
+        data = (written / name).read_bytes()
+        hits = [i for i in range(len(data)) if data.startswith(VLEN_STRING, i)]
+        assert len(hits) >= 10, kind         # units and description of every dataset, ...
+        for k, i in enumerate(hits[::max(1, len(hits) // 8)]):
+            b = bytearray(data)
+            b[i + 1] ^= 0b10
+            path = tmp_path / f"{kind}{k}.h5"
+            path.write_bytes(bytes(b))
+            args.append(f"{kind}={path}")
+    proc = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, f"the reader crashed ({proc.returncode}): {proc.stderr[-2000:]}"
+    lines = proc.stdout.splitlines()
+    assert len(lines) == len(args) and all(
+        line.startswith("refused ") and line.endswith(" named") for line in lines), lines
+
+
+def test_the_whole_file_digest_and_its_header(written, tmp_path):
+    """A file of this package starts with its digest header; a byte changed anywhere after
+    it, or in the header, is refused naming the file; a file without a header (an older
+    version's) is refused where the digest is required and read where it is optional."""
+    src = written / "t.h5"
+    data = src.read_bytes()
+    assert data.startswith(b"edwards-sha256 ") and data[h5io.USERBLOCK:].startswith(b"\x89HDF")
+    assert h5io.check_file_digest(src, Bad) is True
+    for pos, match in [(h5io.USERBLOCK + 100, "do not match its whole-file SHA-256"),
+                       (len(data) - 1, "do not match its whole-file SHA-256"),
+                       (3, "header of its whole-file digest is corrupted"),
+                       (20, "(header of its whole-file digest is corrupted|do not match)"),
+                       (h5io.USERBLOCK - 1, "header of its whole-file digest is corrupted")]:
+        b = bytearray(data)
+        b[pos] ^= 1
+        path = tmp_path / "c.h5"
+        path.write_bytes(bytes(b))
+        with pytest.raises(Bad, match=rf"c\.h5: .*{match}"):
+            h5io.check_file_digest(path, Bad)
+    old = _file(tmp_path, "old.h5")          # written without the header
+    with pytest.raises(Bad, match=r"old\.h5: has no whole-file digest"):
+        h5io.open_file(old, Bad, "test")
+    assert h5io.check_file_digest(old, Bad, "optional") is False
+    with h5io.open_file(old, Bad, "test", digest="optional") as f:
+        assert f.attrs["format_version"] == 1

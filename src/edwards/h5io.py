@@ -14,6 +14,18 @@ dataset of object or region references, variable-length or string data; an unexp
 kind, number of dimensions or shape; a dataset without the checksum filter; a chunk whose
 checksum fails; metadata that does not match its seal. Each error is raised as the reader's
 own exception class (``error``), a :class:`ValueError`.
+
+**The whole-file digest, checked before HDF5 reads a byte.** A file written by
+:func:`create_file` starts with a 512-byte HDF5 user block (which HDF5 skips) holding
+``edwards-sha256 <64 hex digits>\n`` and zeros: the SHA-256 of every byte after the user
+block, written after the HDF5 file is closed. :func:`open_file` recomputes it and refuses a
+file whose header or digest differs before HDF5 opens it: a corrupted object header can
+crash HDF5 itself (a single flipped bit turning a variable-length string attribute into a
+variable-length sequence ends the process with SIGSEGV when the attribute is read, h5py
+3.16 / HDF5 2.0), so the checks above, which run inside HDF5, cannot be the first line. A
+file without the header (it starts with the HDF5 signature) is accepted only where the
+reader allows files of older versions (``digest="optional"``: packings of format versions
+1 and 2 written before the header); anything else is refused.
 """
 
 from __future__ import annotations
@@ -26,11 +38,18 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-__all__ = ["DIGEST_ATTR", "write_dataset", "seal", "open_file", "format_version",
-           "check_seal", "read_dataset", "metadata_digest", "reading"]
+from .atomic import atomic_path
+
+__all__ = ["DIGEST_ATTR", "USERBLOCK", "write_dataset", "seal", "create_file", "stamp",
+           "check_file_digest", "open_file", "format_version", "check_seal", "read_dataset",
+           "metadata_digest", "reading"]
 
 #: Root attribute holding the SHA-256 of the file's metadata (:func:`metadata_digest`).
 DIGEST_ATTR = "digest_sha256"
+#: Bytes at the start of every file (an HDF5 user block) holding the whole-file digest.
+USERBLOCK = 512
+_MAGIC = b"edwards-sha256 "
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 def write_dataset(group: h5py.Group, name: str, data, *, units: str, description: str,
@@ -110,11 +129,71 @@ def seal(f: h5py.File) -> None:
     f.attrs[DIGEST_ATTR] = metadata_digest(f)
 
 
-def open_file(path: str | Path, error: type[Exception], what: str) -> h5py.File:
-    """Open ``path`` read-only; ``error`` names the file if it is missing or not HDF5."""
+@contextlib.contextmanager
+def create_file(path: str | Path):
+    """Write an HDF5 file atomically (:func:`edwards.atomic.atomic_path`): yield it open for
+    writing (with the user block of the whole-file digest); on leaving the block without an
+    exception it is sealed (:func:`seal`), closed, stamped (:func:`stamp`) and renamed to
+    ``path``. The one way the study creates HDF5 files."""
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w", userblock_size=USERBLOCK) as f:
+            yield f
+            seal(f)
+        stamp(tmp)
+
+
+def _sha256_after_userblock(fh) -> str:
+    fh.seek(USERBLOCK)
+    return hashlib.file_digest(fh, "sha256").hexdigest()
+
+
+def stamp(path: str | Path) -> None:
+    """Write the whole-file digest into the user block of the closed file ``path`` (written
+    with a user block of :data:`USERBLOCK` bytes, as :func:`create_file` does): the SHA-256
+    of every byte after it."""
+    with open(path, "r+b") as fh:
+        head = (_MAGIC + _sha256_after_userblock(fh).encode() + b"\n").ljust(USERBLOCK, b"\0")
+        fh.seek(0)
+        fh.write(head)
+
+
+def check_file_digest(path: str | Path, error: type[Exception],
+                      digest: str = "required") -> bool:
+    """Refuse ``path`` (``error`` naming it) unless its bytes match the digest in its header,
+    before HDF5 reads it. ``digest``: "required", or "optional" (a file without the header,
+    starting with the HDF5 signature, passes unchecked). Returns whether a digest was
+    checked."""
+    with open(path, "rb") as fh:
+        head = fh.read(USERBLOCK)
+        if head.startswith(_HDF5_SIGNATURE) and digest == "optional":
+            return False
+        if head.startswith(_HDF5_SIGNATURE):
+            raise error(f"{path}: has no whole-file digest (written by an older version or "
+                        f"another program); regenerate it with this version of the package")
+        hexd = head[len(_MAGIC):len(_MAGIC) + 64]
+        tail = head[len(_MAGIC) + 64:]
+        if (len(head) < USERBLOCK or not head.startswith(_MAGIC)
+                or any(c not in b"0123456789abcdef" for c in hexd)
+                or tail != b"\n" + b"\0" * (len(tail) - 1)):
+            raise error(f"{path}: the header of its whole-file digest is corrupted (or it is "
+                        f"not a file of this package)")
+        if _sha256_after_userblock(fh) != hexd.decode():
+            raise error(f"{path}: its bytes do not match its whole-file SHA-256 digest "
+                        f"(corrupted or edited after writing)")
+    return True
+
+
+def open_file(path: str | Path, error: type[Exception], what: str, *,
+              digest: str = "required") -> h5py.File:
+    """Open ``path`` read-only after :func:`check_file_digest` (``digest``: "required" or
+    "optional"); ``error`` names the file if it is missing, corrupted or not HDF5."""
     path = Path(path)
     if not path.exists():
         raise error(f"{path}: no such {what} file")
+    try:
+        check_file_digest(path, error, digest)
+    except OSError as exc:
+        raise error(f"{path}: unreadable ({exc})") from exc
     try:
         return h5py.File(path, "r")
     except OSError as exc:

@@ -52,7 +52,6 @@ import h5py
 import numpy as np
 
 from . import h5io
-from .atomic import atomic_path
 
 #: 2: every dataset Fletcher-32 checksummed with ``units`` and ``description``, the metadata
 #: sealed (:mod:`edwards.h5io`); version 1 files (same content, no checksums) are still read.
@@ -126,7 +125,7 @@ def write_packing(path: str | Path, packing: Packing) -> None:
     An interrupted write leaves no file at ``path``. ``packing.attrs`` must hold every name in
     :data:`ATTRS` except ``format_version``, which is set here.
     """
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    with h5io.create_file(path) as f:
         for name in DATASETS:
             h5io.write_dataset(f, name, getattr(packing, name), units=DATASET_DOCS[name][0],
                                description=DATASET_DOCS[name][1])
@@ -139,7 +138,6 @@ def write_packing(path: str | Path, packing: Packing) -> None:
         for k, v in packing.attrs.items():
             if k not in ("format_version", h5io.DIGEST_ATTR):
                 f.attrs[k] = v
-        h5io.seal(f)
 
 
 def read_packing(path: str | Path) -> Packing:
@@ -151,7 +149,7 @@ def read_packing(path: str | Path) -> Packing:
     """
     path = Path(path)
     with h5io.reading(path, PackingFormatError):
-        with h5io.open_file(path, PackingFormatError, "packing") as f:
+        with h5io.open_file(path, PackingFormatError, "packing", digest="optional") as f:
             attrs, data = _read_fields(path, f)
         _check_shapes(path, attrs, data)
         packing = Packing(attrs=attrs, **data)

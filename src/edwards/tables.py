@@ -36,7 +36,6 @@ import numpy as np
 import pandas as pd
 
 from . import h5io
-from .atomic import atomic_path
 from .loads import CONTACT_COLUMNS, GRAIN_COLUMNS
 from .provenance import h5_attrs
 
@@ -99,7 +98,7 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
     attribute ``made_from`` that every consumer checks.
     """
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    with h5io.create_file(path) as f:
         for gname, data in (("grains", grains), ("contacts", contacts)):
             g = f.create_group(gname)
             n = None
@@ -123,7 +122,6 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
         h5_attrs(f, params)
         if made_from is not None:
             f.attrs["made_from"] = json.dumps(made_from, sort_keys=True)
-        h5io.seal(f)
 
 
 def read_attrs(path: str | Path) -> dict:

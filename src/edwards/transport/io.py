@@ -71,15 +71,12 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
     parameters (e.g. the scene's theory config); ``made_from`` (what the input tables were
     made from, :func:`edwards.lineage.tables_expectation`) is stored as the JSON attribute
     ``made_from`` that the theory's consumers check."""
-    import h5py
-
     from .. import h5io
-    from ..atomic import atomic_path
     from ..provenance import h5_attrs
 
     path = Path(path)
     status = result.fit_status or {}
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+    with h5io.create_file(path) as h5:
         h5.attrs["format_version"] = FORMAT_VERSION
         for k in _SCALARS:
             h5.attrs[k] = getattr(result, k)
@@ -119,7 +116,6 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
         h5_attrs(h5, params)
         if made_from is not None:
             h5.attrs["made_from"] = json.dumps(made_from, sort_keys=True)
-        h5io.seal(h5)
     return path
 
 

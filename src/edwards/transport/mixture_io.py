@@ -102,13 +102,14 @@ def _write_fits(attrs, sigma, beta, status):
 
 
 def is_mixture_file(path) -> bool:
-    """Whether ``path`` is a theory file of kind ``mixture`` (False if unreadable)."""
-    import h5py
+    """Whether ``path`` is a theory file of kind ``mixture`` (False if unreadable or corrupted:
+    its reader then says why)."""
+    from .. import h5io
 
     try:
-        with h5py.File(path, "r") as h5:
+        with h5io.open_file(path, TheoryFormatError, "theory") as h5:
             return h5.attrs.get("kind", "") in (KIND, KIND.encode())
-    except OSError:
+    except (OSError, TheoryFormatError):
         return False
 
 
@@ -125,14 +126,11 @@ def write_mixture(res: MixtureResult, path, extra_params: dict | None = None,
                   made_from: dict | None = None) -> Path:
     """Write ``res`` to ``path`` atomically (layout in the module docstring); ``made_from``:
     what the input tables were made from (:func:`edwards.lineage.tables_expectation`)."""
-    import h5py
-
     from .. import h5io
-    from ..atomic import atomic_path
     from ..provenance import h5_attrs
 
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+    with h5io.create_file(path) as h5:
         h5.attrs["kind"] = KIND
         h5.attrs["format_version"] = FORMAT_VERSION
         for k, _ in _ROOT:
@@ -172,7 +170,6 @@ def write_mixture(res: MixtureResult, path, extra_params: dict | None = None,
         h5_attrs(h5, params)
         if made_from is not None:
             h5.attrs["made_from"] = json.dumps(made_from, sort_keys=True)
-        h5io.seal(h5)
     return path
 
 
