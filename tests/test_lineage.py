@@ -99,3 +99,39 @@ def test_theory_fits_and_packings_are_checked(tmp_path):
     write_packing(tmp_path / "p.h5", p)
     with pytest.raises(pv.ProvenanceError, match=r"p\.h5: made with n_grains = 400"):
         pv.check_inputs({"packings": [tmp_path / "p.h5"]}, exp)
+
+
+def test_the_tradeoff_study_checks_every_row_against_its_own_scene(tmp_path):
+    """Each row of the tradeoff table is checked against its own scene: an ensemble of the
+    600-grain base is accepted for the base row and refused, naming the file and the key,
+    for a row whose scene expects 400 grains; a row without fits or ensemble (a theory
+    knob) checks its theory only."""
+    import numpy as np
+
+    from edwards import transport
+
+    small = {**SCENE, "n_grains": 400, "theory": {"fabric": "packings", "n_loads": 8}}
+    base = {**SCENE, "theory": {"fabric": "packings", "n_loads": 8}}
+    expect = {name: pv.expectation(pv.STUDY_INPUTS, sc, DEM)
+              for name, sc in (("base", base), ("tradeoff_n400", small))}
+    ens = _tables(tmp_path, pv.tables_made_from(pv.packing_parameters(SCENE, DEM), 4.0))
+    res = transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),
+                          n_loads=8, max_iterations=2)
+    th = transport.write_theory(res, tmp_path / "th.h5",
+                                extra_params={"theory": base["theory"]},
+                                made_from=expect["base"]["tables"])
+    rows = [{"scene": "base", "theory": str(th), "fits": None, "ensemble": str(ens)},
+            {"scene": "base", "theory": str(th), "fits": None, "ensemble": None}]
+    pv.check_study(rows, expect)
+    bad = [*rows, {"scene": "tradeoff_n400", "theory": None, "fits": None,
+                   "ensemble": str(ens)}]
+    with pytest.raises(pv.ProvenanceError,
+                       match=r"ensemble\.h5: made with packing\.n_grains = 600, but this run "
+                             r"expects 400"):
+        pv.check_study(bad, expect)
+    with pytest.raises(pv.ProvenanceError,
+                       match=r"th\.h5: made with made_from\.packing\.n_grains = 600, but this "
+                             r"run "
+                             r"expects 400"):
+        pv.check_study([{"scene": "tradeoff_n400", "theory": str(th), "fits": None,
+                         "ensemble": None}], expect)

@@ -8,8 +8,8 @@ the packing parameters, ``boundary_width`` and the seeds of the packings they co
 Every consumer compares each input with what the scene expects (built from the validated
 config by the same functions) and refuses a difference with :class:`ProvenanceError`,
 naming the file and the first differing key: ``grains`` its packing, ``merge`` the per-seed
-tables, ``dem_fits`` and ``theory`` the ensemble, every figure and the report all their
-inputs (:func:`check_inputs`). The check does not depend on Snakemake's own records: a file
+tables, ``dem_fits`` and ``theory`` the ensemble, every figure, the report and the tradeoff
+table all their inputs (:func:`check_inputs`, :func:`check_study`). The check does not depend on Snakemake's own records: a file
 written by an orphan job of an interrupted run after the config was edited is refused.
 """
 
@@ -176,6 +176,21 @@ def check_inputs(inputs, expect: dict) -> None:
             elif kind in ("packing", "packings"):
                 check_packing(p, expect["packing"] if "packing" in expect
                               else expect["tables"]["made_from"]["packing"])
+
+
+#: The input files of a row of the tradeoff study (:func:`edwards.tradeoff.study_table`):
+#: kind of :func:`check_inputs` -> the row's key holding the path (None where it has none).
+STUDY_INPUTS = {"theory": "theory", "fits": "fits", "ensemble": "ensemble"}
+
+
+def check_study(rows, expect: dict) -> None:
+    """Check the inputs of every row of the tradeoff study (:data:`STUDY_INPUTS`) against
+    what the row's scene expects: ``expect[row["scene"]]`` (:func:`expectation` of the kinds
+    of :data:`STUDY_INPUTS`); a scene without an expectation is an error of the caller
+    (KeyError)."""
+    for r in rows:
+        check_inputs({kind: r[key] for kind, key in STUDY_INPUTS.items() if r.get(key)},
+                     expect[r["scene"]])
 
 
 def expectation(kinds, scene, dem) -> dict:

@@ -25,6 +25,9 @@ rule tradeoff_table:
         paths.STUDY_BENCHMARK.format(rule="tradeoff_table")
     params:
         rows=lambda w: _tradeoff_study(),
+        # what each row's theory, fits and ensemble must record (edwards.lineage.check_study)
+        expect=lambda w: {r["scene"]: _prov.expectation(_prov.STUDY_INPUTS, scene_cfg(r["scene"]),
+                                                        config["dem"]) for r in TRADEOFF_ROWS},
         base=TRADEOFF_CFG["base"],
         loading=TRADEOFF_LOADING,
     threads: 1

@@ -3,7 +3,7 @@
 
 import pandas as pd
 
-from edwards import atomic, tradeoff
+from edwards import atomic, lineage, tradeoff
 from edwards.results_io import read_dem_fits
 from edwards.tables import read_tables
 from edwards.transport import read_theory
@@ -11,6 +11,8 @@ from edwards.joblog import job_log
 
 with job_log(snakemake.log[0], "tradeoff_table") as log:  # noqa: F821
     rows = list(snakemake.params.rows)
+    # every theory, fits and ensemble file made by its row's scene (edwards.lineage)
+    lineage.check_study(rows, dict(snakemake.params.expect))
     theory = {p: read_theory(p) for p in {r["theory"] for r in rows}}
     fits = {p: read_dem_fits(p) for p in {r["fits"] for r in rows if r["fits"]}}
     densities = {}
