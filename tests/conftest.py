@@ -28,6 +28,18 @@ _OUT = tempfile.mkdtemp(prefix="snakemake-runs-")
 WORKFLOW_PARTS = ("Snakefile", "workflow", "config", "profiles", "environment.yml")
 
 
+def json_numbers(obj):
+    """Every number (not a bool) in a parsed JSON value, depth first."""
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from json_numbers(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from json_numbers(v)
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield obj
+
+
 def copy_workflow(dest: Path) -> Path:
     """Copy the Snakefile, workflow/, config/, profiles/ and environment.yml into ``dest``."""
     dest.mkdir(parents=True, exist_ok=True)

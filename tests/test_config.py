@@ -11,6 +11,7 @@ from snakemake.utils import validate
 from conftest import ROOT, run_snakemake
 from edwards.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
                             check_scene, precision_floor)
+from edwards.sensitivity import check_loading as check_sensitivity_loading
 
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
 
@@ -77,6 +78,8 @@ def test_precision_floor_scales_like_box_over_pressure():
 
 
 def test_snakemake_refuses_bad_config_before_any_job(workflow_dir):
+    """The one end-to-end refusal: Snakemake stops at parse time with the checks' message
+    and starts no job (every other refusal is tested in process)."""
     cfg_path = workflow_dir / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["scenes"]["smoke"]["diameter_min"] = 3.0
@@ -87,30 +90,27 @@ def test_snakemake_refuses_bad_config_before_any_job(workflow_dir):
     assert not (workflow_dir / "results" / "smoke").exists()
 
 
-def test_snakemake_schema_rejects_wrong_types(workflow_dir):
-    cfg_path = workflow_dir / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
+def test_the_schema_rejects_wrong_types_with_the_value():
+    cfg = load_config()
     cfg["scenes"]["smoke"]["n_grains"] = "many"
-    cfg_path.write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=smoke", check=False)
-    assert proc.returncode != 0
-    assert "many" in proc.stdout + proc.stderr
+    with pytest.raises(Exception, match="many"):
+        validate(cfg, SCHEMA)
 
 
-def test_snakemake_refuses_a_sensitivity_loading_from_the_tables(workflow_dir):
-    cfg_path = workflow_dir / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["sensitivity"]["loading"] = "dem"   # ratio: from_tables
-    cfg_path.write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=smoke", check=False)
-    assert proc.returncode != 0
-    assert "sensitivity.loading = 'dem' has ratio 'from_tables'" in proc.stdout + proc.stderr
+def test_a_sensitivity_loading_from_the_tables_is_refused():
+    cfg = load_config()
+    with pytest.raises(ValueError, match="sensitivity.loading = 'dem' has ratio 'from_tables'"):
+        check_sensitivity_loading({**cfg["sensitivity"], "loading": "dem"}, cfg["loadings"])
+    with pytest.raises(ValueError, match="sensitivity.loading = 'nope' is not defined"):
+        check_sensitivity_loading({**cfg["sensitivity"], "loading": "nope"}, cfg["loadings"])
+    check_sensitivity_loading(cfg["sensitivity"], cfg["loadings"])
 
 
-def test_snakemake_refuses_unknown_scene(workflow_dir):
-    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=nope", check=False)
-    assert proc.returncode != 0
-    assert "scene = 'nope' does not exist" in proc.stdout + proc.stderr
+def test_an_unknown_scene_is_refused():
+    cfg = load_config()
+    cfg["scene"] = "nope"
+    with pytest.raises(ConfigError, match="scene = 'nope' does not exist"):
+        check_config(cfg)
 
 
 # ----------------------------------------------------------------------------- refused before packing
@@ -158,16 +158,6 @@ def test_names_that_no_wildcard_matches_are_refused_with_the_name(where, name):
         check_config(cfg)
 
 
-def test_snakemake_names_a_bad_scene_name_before_any_job(workflow_dir):
-    cfg_path = workflow_dir / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["scenes"]["smoke/2"] = cfg["scenes"]["smoke"]
-    cfg_path.write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=smoke", check=False)
-    assert proc.returncode != 0
-    assert "scene name 'smoke/2' does not match" in proc.stdout + proc.stderr
-
-
 def test_schema_descriptions_are_whole_strings():
     schema = yaml.safe_load(open(SCHEMA))
 
@@ -207,17 +197,6 @@ def test_contact_separation_of_the_paper_diameters():
 
     assert contact_separation_deg(1.0, 1.0) == pytest.approx(60.0)
     assert contact_separation_deg(1.0, 1.5) == pytest.approx(47.156, abs=1e-3)
-
-
-def test_snakemake_refuses_an_unattainable_ratio_before_any_job(workflow_dir):
-    cfg_path = workflow_dir / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["loadings"]["compressed_x"]["ratio"] = 8.0
-    cfg_path.write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake(workflow_dir, "--config", "scene=smoke", check=False)
-    assert proc.returncode != 0
-    assert "loadings.compressed_x.ratio = 8.0 (scene 'smoke'): not attainable" in proc.stdout + proc.stderr
-    assert not (workflow_dir / "results").exists()
 
 
 def test_theory_by_z_needs_the_packings_fabric_and_an_isotropic_scene():

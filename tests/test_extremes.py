@@ -1,9 +1,10 @@
 """Numerical stability at the extremes: a valid result or a clear refusal, never NaN, Inf, a
 hang or a crash.
 
-This module gathers the extremes that no other module covers; :data:`ELSEWHERE` names the
-tests of the other extremes, and :func:`test_the_extremes_covered_elsewhere_exist` checks
-that each of them exists, so the index cannot go stale. Here: p = 1e-7 (with a tolerance
+This module gathers the extremes that no other module covers (the others: N = 2 and 3,
+monodisperse and ratio 3, p = 1e-2, the refusals of bad DEM arguments and dt_max near the
+limit in test_dem_protocol.py; every bad scene value and the precision floor in
+test_config.py; singular fabrics in test_transport.py). Here: p = 1e-7 (with a tolerance
 above the float64 floor) and p at the model limit 0.05, scene-level refusals of p = 1e-1 and
 of a tolerance below the floor (with the value that would work), N at the scene level (the
 boundary layer must leave grains to fit), dt_max just above the stability limit,
@@ -24,24 +25,7 @@ from edwards import dem, stats
 from edwards import transport as tr
 from edwards.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_scene,
                             precision_floor)
-from conftest import ROOT
 from test_stats import synthetic_tables
-
-#: Extremes tested in other modules: {test file: [test function names]}.
-ELSEWHERE = {
-    # N = 2 and 3, monodisperse and ratio 3, p = 1e-2; refusals of N = 1, bad diameters,
-    # p = 0, p = 0.1, p = 1e-7 at the default tolerance, dt_max at the limit; dt_max just
-    # below the limit
-    "test_dem_protocol.py": ["test_extremes_give_valid_blocked_packings",
-                    "test_bad_arguments_are_refused_before_work",
-                    "test_time_step_just_below_the_limit_still_converges"],
-    # dt_max at or above the limit and every bad scene value refused with the key named
-    "test_config.py": ["test_time_step_at_or_above_the_stability_limit_is_refused",
-                       "test_bad_scene_values_are_named",
-                       "test_precision_floor_scales_like_box_over_pressure"],
-    # coincident and diametric fabrics and other singular 4x4 systems
-    "test_transport.py": ["test_singular_fabrics_are_handled_by_the_ray_form"],
-}
 
 DEG = np.pi / 180
 SCENE = dict(n_grains=17000, diameter_min=1.0, diameter_max=1.5, seeds=[1], pressure=1e-4,
@@ -63,15 +47,6 @@ def assert_blocked(res, ftol, p):
         assert np.all(np.isfinite(arr))
     assert np.all(np.abs(pk.positions) < pk.walls[1])
     assert res.eigenvalues.size and res.eigenvalues[0] > 0   # mechanically stable
-
-
-def test_the_extremes_covered_elsewhere_exist():
-    import re
-
-    for name, tests in ELSEWHERE.items():
-        text = (ROOT / "tests" / name).read_text()
-        for t in tests:
-            assert re.search(rf"^def {t}\(", text, re.M), f"{name} has no test {t}"
 
 
 # ----------------------------------------------------------------------------- pressure

@@ -10,6 +10,7 @@ import pytest
 
 import numpy as np
 
+from conftest import json_numbers
 from edwards import claims, report
 from edwards.stats import dem_summary
 from test_stats import synthetic_tables
@@ -32,17 +33,6 @@ def fake_result(loading="isotropic", ratio=1.0, beta_lsq_log=5.2, converged=True
 def dem_fits():
     g, c = synthetic_tables(n_seeds=6)
     return json.loads(json.dumps(dem_summary(g, c, n_bootstrap=30, histograms=False)))
-
-
-def _walk_numbers(obj):
-    if isinstance(obj, dict):
-        for v in obj.values():
-            yield from _walk_numbers(v)
-    elif isinstance(obj, list):
-        for v in obj:
-            yield from _walk_numbers(v)
-    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
-        yield obj
 
 
 def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
@@ -71,7 +61,7 @@ def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
         assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
         assert th["converged"] is True and th["iterations"] == 17
         assert th["sigma"]["lsq"] is None                          # NaN never reaches the JSON
-    assert all(math.isfinite(v) for v in _walk_numbers(back))
+    assert all(math.isfinite(v) for v in json_numbers(back))
 
 
 def test_mean_z_interval():

@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from conftest import run_snakemake
+from conftest import json_numbers, run_snakemake
 from edwards import claims, figure_specs, stats
 from edwards.figure_specs import FIGURES
 from edwards.packing_io import read_packing
@@ -161,24 +161,13 @@ def test_fig4_fig5_by_Z(smoke, tables, name, column):
         last_top = max((dem.y + dem.offset).max(), (fit.y + fit.offset).max())
 
 
-def _numbers(obj):
-    if isinstance(obj, dict):
-        for v in obj.values():
-            yield from _numbers(v)
-    elif isinstance(obj, list):
-        for v in obj:
-            yield from _numbers(v)
-    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
-        yield obj
-
-
 def test_report_rule(smoke):
     rep = smoke / "results/smoke/report"
     fp = json.loads((rep / "fit_parameters.json").read_text())
     fits = json.loads((smoke / "results/smoke/tables/dem_fits.json").read_text())
     assert fp["scene"] == "smoke" and fp["schema_version"] == 4
     assert fp["anisotropic"] is False and fp["anisotropy"] is None     # figures: isotropic
-    assert all(math.isfinite(v) for v in _numbers(fp))
+    assert all(math.isfinite(v) for v in json_numbers(fp))
     dem = fp["dem"]
     assert dem["n_packings"] == 2 and dem["n_interior_grains"] == fits["n_interior_grains"]
     assert dem["Z_fraction"] == fits["Z_fraction"]

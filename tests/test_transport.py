@@ -341,16 +341,16 @@ def test_half_plane_fabrics_are_dropped_and_counted():
 # Fits recover known parameters from weighted samples
 # ---------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("beta", [2.0, 5.0])
-def test_beta_estimators_recover_gamma_shape_from_weighted_samples(beta):
+def test_the_beta_of_the_theory_is_the_fits_estimator():
+    """tr.fit_beta is edwards.fits.fit_beta's value (its recovery of known shapes from
+    weighted samples is tested in test_fits.py)."""
+    from edwards import fits
+
     rng = np.random.default_rng(11)
-    # proposal Gamma(3, mean 1.3) reweighted to Gamma(beta, mean 1)
-    x = rng.gamma(3.0, 1.3 / 3.0, size=400000)
-    w = np.exp(stats.gamma.logpdf(x, beta, scale=1 / beta)
-               - stats.gamma.logpdf(x, 3.0, scale=1.3 / 3.0))
+    x = rng.gamma(3.0, 1 / 3.0, size=20000)
+    w = rng.uniform(0.5, 1.5, size=x.size)
     for est in tr.BETA_ESTIMATORS:
-        tol = 0.08 if est == "tail" else 0.03
-        assert tr.fit_beta(x * 2.7, w, est) == pytest.approx(beta, rel=tol), est
+        assert tr.fit_beta(x, w, est) == fits.fit_beta(x, w, est).value, est
 
 
 @pytest.mark.parametrize("sigma", [0.25, 0.4])

@@ -10,16 +10,9 @@ SENS_CFG = config["sensitivity"]
 try:
     # closures: the registry's Z = 4 predictions (edwards.transport.modes)
     SENS_FABRICS, SENS_CLOSURES = _sensitivity.grid(SENS_CFG)
+    _sensitivity.check_loading(SENS_CFG, config["loadings"])
 except ValueError as _e:
     raise ConfigError(str(_e)) from None
-if SENS_CFG["loading"] not in config["loadings"]:
-    raise ConfigError(f"sensitivity.loading = {SENS_CFG['loading']!r} is not defined in "
-                      f"`loadings:` (defined: {sorted(config['loadings'])})")
-if not isinstance(config["loadings"][SENS_CFG["loading"]]["ratio"], (int, float)):
-    raise ConfigError(f"sensitivity.loading = {SENS_CFG['loading']!r} has ratio "
-                      f"{config['loadings'][SENS_CFG['loading']]['ratio']!r}: the sensitivity "
-                      f"study solves synthetic fabrics too, which have no DEM tables; give it a "
-                      f"loading with a numeric ratio")
 SENS_FABRIC = {f["name"]: f for f in SENS_FABRICS}
 
 

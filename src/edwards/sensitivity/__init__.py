@@ -40,7 +40,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .fabrics import (BOOTSTRAP_STREAM, bootstrap_rng, closures_of,  # noqa: F401
+from .fabrics import (BOOTSTRAP_STREAM, bootstrap_rng, check_loading, closures_of,  # noqa: F401
                       grain_anisotropy, grid, min_separation_deg, monodisperse_grains, rsa_fabric, select_fabric,
                       solve_files)
 from .figure import DODGE_DEG, MARKERS, PANELS, figure_frame, plot_sensitivity  # noqa: F401

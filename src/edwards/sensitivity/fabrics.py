@@ -26,6 +26,21 @@ def closures_of(modes: Sequence[str] | None = None) -> list[str]:
             and _modes.MODES[m].populations == "z4"]
 
 
+def check_loading(cfg: Mapping, loadings: Mapping) -> None:
+    """Refuse (``ValueError`` naming the key) a ``sensitivity.loading`` that is not among
+    ``loadings`` or whose ratio is not a number (``from_tables``: the study also solves
+    synthetic fabrics, which have no DEM tables)."""
+    name = cfg["loading"]
+    if name not in loadings:
+        raise ValueError(f"sensitivity.loading = {name!r} is not defined in `loadings:` "
+                         f"(defined: {sorted(loadings)})")
+    ratio = loadings[name]["ratio"]
+    if isinstance(ratio, bool) or not isinstance(ratio, (int, float)):
+        raise ValueError(f"sensitivity.loading = {name!r} has ratio {ratio!r}: the "
+                         f"sensitivity study solves synthetic fabrics too, which have no DEM "
+                         f"tables; give it a loading with a numeric ratio")
+
+
 def grid(cfg: Mapping, modes: Sequence[str] | None = None) -> tuple[list[dict], list[str]]:
     """Fabrics and closures of the ``sensitivity:`` block (schema defaults filled in).
 
