@@ -77,6 +77,7 @@ def test_precision_floor_scales_like_box_over_pressure():
     assert a < 1e-9  # the paper scene's criterion is reachable
 
 
+@pytest.mark.slow   # runs Snakemake
 def test_snakemake_refuses_bad_config_before_any_job(workflow_dir):
     """The one end-to-end refusal: Snakemake stops at parse time with the checks' message
     and starts no job (every other refusal is tested in process)."""

@@ -50,6 +50,7 @@ def test_the_flat_measure_gives_gamma_z_minus_2_in_every_population():
         assert np.sum(np.abs(pop.P_t - model) * np.diff(res.t_edges)) < 0.03, z
 
 
+@pytest.mark.slow   # converged mixture solves
 def test_the_scaling_identity_holds_at_the_fixed_point():
     """lambda <t> = (<Z> - 4)/2: exact for one population, and for mixtures below and above
     <Z> = 4 within the discretisation of P (1% of <Z>/2)."""
@@ -78,6 +79,7 @@ def test_z3_shear_is_fixed_by_the_fabric_alone():
     assert a.populations[4].sigma["sd"] != pytest.approx(b.populations[4].sigma["sd"])
 
 
+@pytest.mark.slow   # four mixture solves of growing size
 def test_population_results_converge_in_fabrics_and_loads():
     """A quarter of the fabrics and a third of the loads move each population's sigma and
     beta by less than four fabric-bootstrap spreads plus the sample-size bias measured in

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib
 
+import pytest
+
 import edwards
 from conftest import ROOT
 
@@ -19,6 +21,7 @@ def test_the_module_list_is_complete_and_importable():
         assert f":mod:`edwards.{name}`" in edwards.__doc__, name
 
 
+@pytest.mark.slow   # runs Snakemake
 def test_snakemake_runs_of_the_tests_leave_no_runtime_cache_behind(tmp_path):
     """A run through the tests' launcher (a fork that ends with os._exit) removes the runtime
     source cache it made under the user's cache folder (here a private one)."""

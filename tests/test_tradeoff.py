@@ -191,6 +191,7 @@ def test_check_reuse_refuses_other_physics_or_foreign_seeds():
 
 
 # ----------------------------------------------------------------------------- workflow
+@pytest.mark.slow   # runs Snakemake
 def test_dry_run_reuses_paper_packings_for_seed_and_theory_knobs(workflow_dir):
     proc = run_snakemake(workflow_dir, "-n", "tradeoff", timeout=300)
     out = proc.stdout
@@ -226,6 +227,7 @@ MINI_TRADEOFF = dict(base="mini", n_bootstrap=20, loading="isotropic", knobs=dic
                                   dict(theory=dict(n_fabrics=200, n_loads=8))])))
 
 
+@pytest.mark.slow   # runs Snakemake: the whole study on a tiny scene
 def test_tiny_real_run_of_the_tradeoff_machinery(workflow_dir):
     cfg_path = workflow_dir / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())

@@ -178,6 +178,7 @@ def test_flat_measure_gives_gamma2_and_mean_2_over_lambda():
     assert np.max(np.abs(cdf - exact)) < 0.01
 
 
+@pytest.mark.slow   # rejection sampling of the flat measure
 def test_flat_measure_s_uniform_between_rays_by_rejection_with_4x4():
     """Independent check: uniform w in a box, 4x4 solve, keep stable: s uniform on [s2, s1]."""
     rng = np.random.default_rng(3)
