@@ -33,20 +33,25 @@ def fire_step_ns(packing, steps=5000):
     with the convergence test disabled so that every step runs."""
     x = packing.positions.copy()
     r0 = packing.radii.copy()
-    h = float(packing.walls[1])
+    cell = dem.Cell.from_walls(packing.walls)
     v, f = np.zeros_like(x), np.zeros_like(x)
     skin = dem.SKIN * r0.min() * 2
-    nl = dem.NeighbourList(x, r0, h, skin)
-    params = dem.FireParams(1.0, packing.attrs["pressure_target"], 0.0, 0.0, 0.5, skin)
-    state = dem.run_fire(x, v, f, r0, h, nl, dem.FireState.start(0.5), params, 10).state
+    nl = dem.NeighbourList.build(x, r0, cell, skin)
+    params = _isotropic_params(packing.attrs["pressure_target"], skin)
+    state = dem.run_fire(x, v, f, r0, cell, nl, dem.FireState.start(0.5), params, 10).state
     t = time.process_time()
-    out = dem.run_fire(x, v, f, r0, h, nl, state, params, steps)
+    out = dem.run_fire(x, v, f, r0, cell, nl, state, params, steps)
     return (time.process_time() - t) / max(out.steps, 1) / x.shape[0] * 1e9
+
+
+def _isotropic_params(pressure, skin):
+    """FIRE settings at the isotropic loading with the convergence test disabled."""
+    return dem.FireParams.for_loading(dem.Loading.isotropic(pressure), 0.0, 0.0, 0.5, skin)
 
 
 def certificate_seconds(packing):
     """CPU seconds of the stability certificate of a finished packing."""
-    c = dem.contact_list(packing.positions, packing.radii, float(packing.walls[1]))
+    c = dem.contact_list(packing.positions, packing.radii, dem.Cell.from_walls(packing.walls))
     t = time.process_time()
     dem.stability_eigenvalues(packing.n_grains, c, packing.rattler)
     return time.process_time() - t
@@ -77,19 +82,19 @@ def profile(n, seed, pressure):
     res = dem.pack(n, 1.0, 1.5, pressure, seed, certify=False)
     cpu = time.process_time() - c
     pk = res.packing
-    x, r0, h = pk.positions.copy(), pk.radii.copy(), float(pk.walls[1])
+    x, r0, cell = pk.positions.copy(), pk.radii.copy(), dem.Cell.from_walls(pk.walls)
     skin = dem.SKIN * 1.0
-    nl = dem.NeighbourList(x, r0, h, skin)
+    nl = dem.NeighbourList.build(x, r0, cell, skin)
     f, v = np.zeros_like(x), np.zeros_like(x)
-    params = dem.FireParams(1.0, pressure, 0.0, 0.0, 0.5, skin)
-    state = [dem.run_fire(x, v, f, r0, h, nl, dem.FireState.start(0.5), params, 10).state]
+    params = _isotropic_params(pressure, skin)
+    state = [dem.run_fire(x, v, f, r0, cell, nl, dem.FireState.start(0.5), params, 10).state]
 
     def step100():
-        state[0] = dem.run_fire(x, v, f, r0, h, nl, state[0], params, 100).state
+        state[0] = dem.run_fire(x, v, f, r0, cell, nl, state[0], params, 100).state
 
-    t_force = _min_cpu(lambda: dem.forces_on_list(x, r0, 1.0, h, nl, f), 200)
+    t_force = _min_cpu(lambda: dem.forces_on_list(x, r0, 1.0, cell, nl, f), 200)
     t_step = _min_cpu(step100, 5) / 100
-    t_build = _min_cpu(lambda: dem.NeighbourList(x, r0, h, skin), 10)
+    t_build = _min_cpu(lambda: dem.NeighbourList.build(x, r0, cell, skin), 10)
     steps, rebuilds = pk.attrs["fire_steps"], res.fire_rebuilds
     per = 1e9 / n
     rows = [dict(part="force kernel", ns_per_particle_step=t_force * per),
@@ -115,7 +120,7 @@ def certificate_methods(path, repeats=3):
     (inertia-checked shift just below zero), alternating."""
     cert = importlib.import_module("edwards.dem.certificate")  # its constants
     pk = read_packing(path)
-    c = dem.contact_list(pk.positions, pk.radii, float(pk.walls[1]))
+    c = dem.contact_list(pk.positions, pk.radii, dem.Cell.from_walls(pk.walls))
     H = dem.hessian_from_contacts(pk.n_grains, c, ~pk.rattler).tocsc()
     v0 = np.random.default_rng(0).standard_normal(H.shape[0])
 

@@ -94,19 +94,20 @@ def force_check(lammps, pk, skin: float, grow: float) -> float:
     L = lammps_system(lammps, pk, skin, grow)
     f_lmp = lammps_forces(L, pk.n_grains)
     L.close()
-    f_ours, _, fmean, _ = dem.net_forces(pk.positions, pk.radii * grow, float(pk.walls[1]))
-    return float(np.abs(f_lmp - f_ours).max() / fmean)
+    bal = dem.net_forces(pk.positions, pk.radii * grow, dem.Cell.from_walls(pk.walls))
+    return float(np.abs(f_lmp - bal.forces).max() / bal.mean_force)
 
 
 def time_ours(pk, skin: float, steps: int) -> float:
     """CPU ns per particle-step of ``run_fire`` on the packing."""
-    x, r0, h = pk.positions.copy(), pk.radii.copy(), float(pk.walls[1])
+    x, r0, cell = pk.positions.copy(), pk.radii.copy(), dem.Cell.from_walls(pk.walls)
     v, f = np.zeros_like(x), np.zeros_like(x)
-    nl = dem.NeighbourList(x, r0, h, skin)
-    params = dem.FireParams(1.0, pk.attrs["pressure_target"], 0.0, 0.0, 0.5, skin)
-    state = dem.run_fire(x, v, f, r0, h, nl, dem.FireState.start(0.5), params, 10).state
+    nl = dem.NeighbourList.build(x, r0, cell, skin)
+    params = dem.FireParams.for_loading(dem.Loading.isotropic(pk.attrs["pressure_target"]),
+                                        0.0, 0.0, 0.5, skin)
+    state = dem.run_fire(x, v, f, r0, cell, nl, dem.FireState.start(0.5), params, 10).state
     t = time.process_time()
-    out = dem.run_fire(x, v, f, r0, h, nl, state, params, steps)
+    out = dem.run_fire(x, v, f, r0, cell, nl, state, params, steps)
     return (time.process_time() - t) / out.steps / pk.n_grains * 1e9
 
 

@@ -28,10 +28,10 @@ def traced_run_fire(trace):
     """``run_fire`` in sub-chunks of 500 steps, appending (p_target, total steps, ratio)."""
     run_fire = protocol.run_fire
 
-    def run(x, v, f, r0, h, nl, state, params, max_steps):
+    def run(x, v, f, r0, cell0, nl, state, params, max_steps):
         done = 0
         while True:
-            out = run_fire(x, v, f, r0, h, nl, state, params, min(500, max_steps - done))
+            out = run_fire(x, v, f, r0, cell0, nl, state, params, min(500, max_steps - done))
             done += out.steps
             state = out.state
             trace.append((params.p_target, int(state.steps), out.force_ratio))

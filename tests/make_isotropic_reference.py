@@ -1,8 +1,9 @@
-"""Regenerate ``tests/data/isotropic_reference.npz``: a small isotropic packing made by the
-isotropic DEM path, against which ``stress_ratio = 1`` is compared bit for bit.
+"""Regenerate ``tests/data/isotropic_reference.npz``: a small packing of the isotropic loading
+(``stress_ratio = 1``), against which the DEM protocol is compared bit for bit (a regression
+pin of the whole driver).
 
-Run ``python tests/make_isotropic_reference.py`` only when the isotropic path is changed on
-purpose (then every isotropic packing changes too).
+Run ``python tests/make_isotropic_reference.py`` only when the DEM is changed on purpose (then
+every packing changes too).
 """
 
 from pathlib import Path

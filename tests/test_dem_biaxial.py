@@ -1,5 +1,6 @@
-"""Tests of the biaxial DEM (edwards.dem.biaxial, .biaxial_newton, .biaxial_protocol):
-stress-controlled cell of two side lengths, its stress tensor, and the isotropic path intact."""
+"""Tests of the biaxial loading of the DEM (edwards.dem.cell.Loading with a free aspect): the
+stress-controlled cell of two side lengths, its stress tensor and Newton polish, and the
+isotropic loading (aspect frozen) of the same driver."""
 
 from __future__ import annotations
 
@@ -12,9 +13,8 @@ import scipy.sparse as sp
 from dem_reference import brute_force_rect, random_overlapping
 from edwards import dem
 from edwards.config import DEM_KEYS, ConfigError, check_config, check_scene, reuse_keys
-from edwards.dem.biaxial import (contact_list_rect, net_forces_rect, stress_targets,
-                                 stress_tensor)
-from edwards.dem.biaxial_newton import bordered_system_rect
+from edwards.dem import Cell, Loading, contact_list, net_forces, stress_targets, stress_tensor
+from edwards.dem.newton import bordered_system
 from edwards.figures import network_window
 from edwards.loads import interior_mask
 from edwards.order import packing_order
@@ -31,7 +31,9 @@ def biaxial():
     return dem.pack(300, 1.0, 1.5, 1e-3, 4, stress_ratio=RATIO)
 
 
-def test_stress_ratio_one_reproduces_the_isotropic_packing_bit_for_bit():
+def test_the_reference_packing_is_reproduced_bit_for_bit():
+    # a regression pin of the whole protocol (regenerated on purpose only:
+    # tests/make_isotropic_reference.py)
     ref = np.load(REFERENCE_PATH)
     pk = dem.pack(*REFERENCE_ARGS, stress_ratio=1.0).packing
     for name in ("positions", "radii", "walls", "residual_force", "contact_i", "contact_j",
@@ -39,52 +41,43 @@ def test_stress_ratio_one_reproduces_the_isotropic_packing_bit_for_bit():
         assert np.array_equal(getattr(pk, name), ref[name]), name
     assert pk.attrs["fire_steps"] == int(ref["fire_steps"])
     assert pk.attrs["pressure"] == float(ref["pressure"])
-    # the stress tensor is stored for the isotropic packing too; its trace is 2P
+    # the isotropic loading keeps the square exactly; the stress tensor's trace is 2P
     a = pk.attrs
+    assert pk.walls[1] == pk.walls[3] == -pk.walls[0] == -pk.walls[2]
     assert a["stress_ratio_target"] == 1.0
     assert 0.5 * (a["stress_xx"] + a["stress_yy"]) == pytest.approx(a["pressure"], rel=1e-12)
 
 
-@pytest.mark.parametrize("n,seed,aspect", [(7, 1, 1.3), (60, 2, 0.7), (300, 3, 1.1)])
-def test_rect_forces_and_stress_match_brute_force(n, seed, aspect):
-    x, r, h = random_overlapping(n, seed)
-    hx, hy = h * np.sqrt(aspect), h / np.sqrt(aspect)
-    x = x * [np.sqrt(aspect), 1 / np.sqrt(aspect)]
-    f, sxx, syy, fmean, fmax = net_forces_rect(x, r, hx, hy)
-    f_ref, s_ref = brute_force_rect(x, r, hx, hy)
-    assert np.abs(f - f_ref).max() <= 1e-12 * np.abs(f_ref).max()
-    assert (sxx, syy) == pytest.approx((s_ref[0], s_ref[1]), rel=1e-12)
-    c = contact_list_rect(x, r, hx, hy)
-    assert stress_tensor(c, 4 * hx * hy) == pytest.approx(s_ref, rel=1e-12, abs=1e-15)
-    # Newton's third law: the pair forces cancel, so the total is the walls' force alone
-    wall = c.j < 0
-    fw = (-c.overlap[wall, None] * c.normal[wall]).sum(axis=0)
-    assert f.sum(axis=0) == pytest.approx(fw, abs=1e-12 * np.abs(f_ref).max())
-
-
-def test_bordered_system_matches_finite_differences():
+@pytest.mark.parametrize("free", [False, True])
+def test_bordered_system_matches_finite_differences(free):
+    """The Newton matrix of either loading is the Jacobian of its residual (forces and the
+    loading's stress rows B^T (S - tA) / A0) in the positions and the walls' log-strains u."""
     x, r, h = random_overlapping(40, 5)
-    hx, hy = 1.1 * h, h / 1.1
-    txx, tyy = 2e-2, 1e-2
-    c = contact_list_rect(x, r, hx, hy)
-    J = bordered_system_rect(x, r, hx, hy, c, txx, tyy, 1.0, 1.0,
-                             sp.csr_matrix((2 * x.shape[0],) * 2)).toarray()
+    cell = Cell(1.1 * h, h / 1.1)
+    loading = Loading(1.5e-2, 2.0, True) if free else Loading.isotropic(1.5e-2)
+    B = loading.strain_basis()
+    t = np.array([loading.txx, loading.tyy])
+    area0 = 0.7 * cell.area
+    J = bordered_system(x, cell, loading, contact_list(x, r, cell), area0, 1.0,
+                        sp.csr_matrix((2 * x.shape[0],) * 2)).toarray()
+    n2 = 2 * x.shape[0]
 
     def residual(z):
-        xx = z[:-2].reshape(-1, 2)
-        a, b = z[-2], z[-1]
-        f, sxx, syy, _, _ = net_forces_rect(xx, r, a, b)
-        area = 4 * a * b
-        # the system's rows: -F (Hessian sign) and the area-weighted stress errors
-        return np.concatenate([-f.reshape(-1), [(sxx - txx) * area, (syy - tyy) * area]])
+        eps = B @ z[n2:]
+        c = Cell(cell.hx * np.exp(eps[0]), cell.hy * np.exp(eps[1]))
+        bal = net_forces(z[:n2].reshape(-1, 2), r, c)
+        S = np.array([bal.stress_xx, bal.stress_yy]) * c.area
+        # the system's rows: -F (Hessian sign) and the stress rows
+        return np.concatenate([-bal.forces.reshape(-1), B.T @ (S - t * c.area) / area0])
 
-    z0 = np.concatenate([x.reshape(-1), [hx, hy]])
-    eps = 1e-7
+    z0 = np.concatenate([x.reshape(-1), np.zeros(B.shape[1])])
+    step = 1e-7
     num = np.empty_like(J)
     for k in range(z0.size):
         dz = np.zeros_like(z0)
-        dz[k] = eps
-        num[:, k] = (residual(z0 + dz) - residual(z0 - dz)) / (2 * eps)
+        dz[k] = step
+        num[:, k] = (residual(z0 + dz) - residual(z0 - dz)) / (2 * step)
+    assert J.shape == (n2 + B.shape[1],) * 2
     assert np.abs(J - num).max() <= 1e-6 * np.abs(J).max()
 
 
@@ -94,7 +87,7 @@ def test_biaxial_packing_is_blocked_for_both_stress_components(biaxial):
     hx, hy = pk.walls[1], pk.walls[3]
     assert pk.walls[0] == -hx and pk.walls[2] == -hy and hx < hy   # sigma_xx > sigma_yy
     f_ref, s_ref = brute_force_rect(pk.positions, pk.radii, hx, hy)
-    txx, tyy, _ = stress_targets(1e-3, RATIO)
+    txx, tyy = stress_targets(1e-3, RATIO)
     assert abs(s_ref[0] / txx - 1) <= 1e-6 and abs(s_ref[1] / tyy - 1) <= 1e-6
     assert np.linalg.norm(f_ref, axis=1).max() <= 1e-9 * a["mean_contact_force"]
     assert a["stress_xx"] / a["stress_yy"] == pytest.approx(RATIO, rel=2e-6)
@@ -159,10 +152,28 @@ def test_stress_ratios_outside_the_range_are_refused(ratio):
 def test_a_ratio_frictionless_discs_cannot_sustain_stops_with_a_clear_error(monkeypatch):
     # 200 grains block at ratios the accepted range allows (finite size); widen the range to
     # reach one at which they flow, so that the run's own guard (the cell aspect) is what stops it
-    from edwards.dem import protocol
-    monkeypatch.setattr(protocol, "STRESS_RATIO_RANGE", (1.0 / 3.0, 3.0))
+    from edwards.dem import spec
+    monkeypatch.setattr(spec, "STRESS_RATIO_RANGE", (1.0 / 3.0, 3.0))
     with pytest.raises(dem.PackingError, match="flows at stress_ratio = 2"):
         dem.pack(200, 1.0, 1.5, 1e-3, 2, stress_ratio=2.0)
+
+
+def test_a_free_aspect_at_ratio_one_blocks_with_both_stresses_at_the_pressure():
+    """The biaxial barostat at sigma_xx / sigma_yy = 1 (the aspect free, unlike the isotropic
+    loading): blocked and certified with each normal stress at the target, not only the mean,
+    and a cell that is no longer exactly square."""
+    spec = dem.DemSpec(300, 1.0, 1.5, 1e-3)
+    res = dem.pack_spec(spec, 6, loading=Loading.biaxial(1e-3, 1.0))
+    pk, a = res.packing, res.packing.attrs
+    hx, hy = pk.walls[1], pk.walls[3]
+    f_ref, s_ref = brute_force_rect(pk.positions, pk.radii, hx, hy)
+    assert abs(s_ref[0] / 1e-3 - 1) <= 1e-6 and abs(s_ref[1] / 1e-3 - 1) <= 1e-6
+    assert np.linalg.norm(f_ref, axis=1).max() <= 1e-9 * a["mean_contact_force"]
+    assert hx != hy and res.eigenvalues[0] > 0
+    # the isotropic loading of the same spec and seed controls the mean only, in a square
+    iso = dem.pack_spec(spec, 6).packing
+    assert iso.walls[1] == iso.walls[3]
+    assert iso.attrs["pressure"] == pytest.approx(1e-3, rel=1e-6)
 
 
 def test_force_network_window_and_order_use_the_true_walls(biaxial):

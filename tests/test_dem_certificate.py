@@ -17,7 +17,7 @@ def packing():
 
 
 def hessian_of(pk):
-    c = dem.contact_list(pk.positions, pk.radii, float(pk.walls[1]))
+    c = dem.contact_list(pk.positions, pk.radii, dem.Cell.from_walls(pk.walls))
     return dem.hessian_from_contacts(pk.n_grains, c, ~pk.rattler)
 
 

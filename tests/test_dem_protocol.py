@@ -123,12 +123,15 @@ def test_newton_polish_returns_the_best_state_it_saw():
     res = dem.pack(400, 1.0, 1.5, 1e-3, 3, newton=False, force_tolerance=1e-5,
                    pressure_tolerance=1e-3, certify=False)
     pk = res.packing
-    x, r, h = pk.positions, pk.radii, float(pk.walls[1])
+    x, r, cell = pk.positions, pk.radii, dem.Cell.from_walls(pk.walls)
     lines = []
-    out = dem.newton_polish(x, r, h, 1e-3, pk.rattler, 1e-9, 1e-6, log=lines.append)
+    out = dem.newton_polish(x, r, cell, dem.Loading.isotropic(1e-3), pk.rattler, 1e-9, 1e-6,
+                            log=lines.append)
     assert out is not None
     logged = [float(line.rsplit("= ", 1)[1]) for line in lines]
-    _, P, fmean, fmax = dem.net_forces(out[0], r, out[1])
+    bal = dem.net_forces(out[0], r, out[1])
+    fmax, fmean, P = bal.max_force, bal.mean_force, bal.pressure
+    assert out[1].hx == out[1].hy                 # the frozen aspect keeps the square
     # the documented rule: the smallest residual seen, except that the last iterate, if it
     # met the criterion without halving a best state that had already met it, is not taken
     last, before = logged[-1], min(logged[:-1], default=np.inf)

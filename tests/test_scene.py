@@ -5,6 +5,7 @@ validated config."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import inspect
 
 import pytest
@@ -104,6 +105,12 @@ def test_dem_keys_are_the_schemas_and_the_dem_pack_keywords():
     switches = {"seed", "newton", "ladder", "polish_tolerance", "progress", "progress_seconds",
                 "certify"}
     assert set(inspect.signature(dem.pack).parameters) - switches == set(DEM_PARAMETERS)
+    # the DEM's spec value has exactly these fields, in the order a packing records them
+    assert [f.name for f in dataclasses.fields(dem.DemSpec)] == list(DEM_PARAMETERS)
+    spec = dem.DemSpec.from_mapping(S.Scene.from_config(load_config(), "biaxial").dem)
+    assert spec.stress_ratio == 1.1 and spec.loading().aspect_free
+    with pytest.raises(ValueError, match=r"\['n_seeds'\] are not DEM parameters"):
+        dem.DemSpec.from_mapping({**spec.as_dict(), "n_seeds": 3})
 
 
 def test_dem_spec_names_a_missing_key():

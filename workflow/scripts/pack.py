@@ -18,7 +18,8 @@ with job_log(snakemake.log[0], "pack",  # noqa: F821
     params = dict(scene=snakemake.wildcards.scene, seed=seed,
                   **lineage.packing_record(spec))
     log.info("pack %s", json.dumps(params, sort_keys=True))
-    result = dem.pack(seed=seed, progress=with_elapsed(log.info), **spec)
+    result = dem.pack_spec(dem.DemSpec.from_mapping(spec), seed,
+                           progress=with_elapsed(log.info))
     packing = result.packing
     packing.attrs.update(versions=json.dumps(provenance.versions(), sort_keys=True),
                          git_commit=provenance.git_commit(), parameters=json.dumps(params))

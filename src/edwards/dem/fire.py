@@ -1,13 +1,20 @@
-r"""Pressure-controlled FIRE 2.0 (Bitzek et al. 2006; Guénolé et al. 2020).
+r"""Stress-controlled FIRE 2.0 (Bitzek et al. 2006; Guénolé et al. 2020) in any cell and loading.
 
-Degrees of freedom: the positions x (N, 2) (mass 1) and the scale coordinate q of the common
-radius scale :math:`s = \exp(q / q_u)`, :math:`q_u = \sqrt{N}\langle d\rangle` (radii s r0),
-driven by the generalised force :math:`2A(p_\mathrm{target} - P)/q_u`. Forces are those of
+Degrees of freedom: the positions x (N, 2) (mass 1); the scale coordinate q of the common
+radius scale :math:`s = \exp(q / q_u)`, :math:`q_u` = ``q_factor`` :math:`\sqrt{N}\langle
+d\rangle` (:func:`scale_unit`; radii s r0), driven by the generalised force
+:math:`2A(p - P)/q_u`; and, when the loading frees the cell's aspect
+(:class:`~.cell.Loading`), the aspect coordinate :math:`\xi = \eta\, u\, q_u` (length; u =
+``aspect_unit``) of the log-aspect :math:`\eta` (walls at :math:`\pm h_{x0} e^{\eta/2}`,
+:math:`\pm h_{y0} e^{-\eta/2}`, the grains strained affinely with them), driven by
+:math:`F_\eta / (u q_u)` (:mod:`.cell`). On a frozen aspect :math:`\xi` and its velocity stay
+exactly 0 and the cell is :math:`(h_{x0}, h_{y0})` at every step. Forces are those of
 :mod:`edwards.dem.forces`; the Verlet list of :mod:`edwards.dem.neighbours` is rebuilt in place
 when twice the largest displacement plus the growth of the largest diameter uses up the skin.
 
 The integrator's state between calls is a :class:`FireState`; the numba kernel sees it as a
-float array (:meth:`FireState.to_array` / :meth:`FireState.from_array`).
+float array (:meth:`FireState.to_array` / :meth:`FireState.from_array`; the positions of its
+fields, defined here once, are those of ``FireState._fields``).
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ import numpy as np
 
 from . import forces as _forces_module
 from . import neighbours as _neighbours_module
+from .cell import ASPECT_UNIT, Cell, Loading
 from .forces import _add_forces, _forces
 from .neighbours import NeighbourList, _neighbour_list
 
@@ -35,19 +43,14 @@ FIRE_N_NEG_MAX = 20000
 #: Status codes of a FIRE run.
 RUNNING, CONVERGED, NAN, ESCAPED, OVERFLOW = 0, 1, 2, 3, 4
 
-# positions of the FireState fields in the kernel's state array
-_Q, _VQ, _SREF, _DT, _ALPHA, _NPOS, _NNEG, _STEPS, _REBUILDS, _XI, _VXI, _RESTARTS = range(12)
-
-
 class FireState(NamedTuple):
     """FIRE integrator state carried between runs (all floats for the kernel's array).
 
     q, q_dot : scale coordinate (length) and its velocity; s_ref : radius scale at the last
     neighbour-list build; dt, alpha : FIRE time step and mixing; n_pos, n_neg : steps since the
-    power last changed sign; steps, rebuilds : totals so far; xi, xi_dot : the biaxial
-    cell's log-aspect coordinate xi = eta q_u (length; walls at x = +-h exp(eta/2),
-    y = +-h exp(-eta/2)) and its velocity, used only by :mod:`.biaxial` (zero on the
-    isotropic path, whose kernel never reads them); restarts : total steps with power <= 0.
+    power last changed sign; steps, rebuilds : totals so far; xi, xi_dot : the cell's aspect
+    coordinate xi = eta u q_u (length; walls at x = +-hx0 exp(eta/2), y = +-hy0 exp(-eta/2))
+    and its velocity (both stay 0 on a frozen aspect); restarts : total steps with power <= 0.
     """
 
     q: float = 0.0
@@ -76,11 +79,20 @@ class FireState(NamedTuple):
         return cls(*(float(v) for v in a))
 
 
+# positions of the FireState fields in the kernel's state array (numba compile-time constants)
+_Q, _VQ, _SREF, _DT, _ALPHA, _NPOS, _NNEG, _STEPS, _REBUILDS, _XI, _VXI, _RESTARTS = (
+    FireState._fields.index(k) for k in ("q", "q_dot", "s_ref", "dt", "alpha", "n_pos", "n_neg",
+                                         "steps", "rebuilds", "xi", "xi_dot", "restarts"))
+
+
 class FireParams(NamedTuple):
-    """Fixed settings of a FIRE run: spring constant k, target pressure P/k, convergence
-    tolerances (max|F|/<f> and |P/p - 1|), largest time step and the Verlet skin (length);
-    then the FIRE 2.0 parameters (defaults: the module constants) and the barostat's inertia
-    factor q_factor (q_u = q_factor sqrt(N) <d>)."""
+    """Fixed settings of a FIRE run: spring constant k, target mean stress p (P/k),
+    convergence tolerances (max|F|/<f>; the loading's stress error, :meth:`.Loading.
+    stress_error`), largest time step and the Verlet skin (length); the FIRE 2.0 parameters
+    (defaults: the module constants) and the barostat's inertia factor q_factor (q_u =
+    q_factor sqrt(N) <d>); the loading's target stress difference D = t_xx - t_yy, whether
+    the aspect is free and the aspect coordinate's unit (in units of q_u). Build from a
+    loading with :meth:`for_loading`."""
 
     k: float
     p_target: float
@@ -94,32 +106,63 @@ class FireParams(NamedTuple):
     alpha0: float = FIRE_ALPHA0
     f_alpha: float = FIRE_F_ALPHA
     q_factor: float = 1.0
+    d_target: float = 0.0
+    aspect_free: bool = False
+    aspect_unit: float = ASPECT_UNIT
+
+    @classmethod
+    def for_loading(cls, loading: Loading, force_tol: float, pressure_tol: float,
+                    dt_max: float, skin: float, k: float = 1.0, **tuning) -> "FireParams":
+        """The settings of a run at ``loading``; ``tuning``: FIRE 2.0 fields and q_factor."""
+        return cls(k, loading.pressure, force_tol, pressure_tol, dt_max, skin, **tuning,
+                   d_target=loading.difference, aspect_free=loading.aspect_free)
 
 
 class FireOutcome(NamedTuple):
-    """What one FIRE run ended with: status code, steps taken, P, max|F|/<f>, new state."""
+    """What one FIRE run ended with: status code, steps taken, P, max|F|/<f>, new state and
+    the normal stresses sigma_xx, sigma_yy (P is their mean; NaN on a frozen aspect, where the
+    kernel sums the virial's trace alone)."""
 
     status: int
     steps: int
     pressure: float
     force_ratio: float
     state: FireState
+    stress_xx: float
+    stress_yy: float
 
 
-def run_fire(x: np.ndarray, v: np.ndarray, f: np.ndarray, r0: np.ndarray, half_box: float,
-         nl: NeighbourList, state: FireState, params: FireParams,
-         max_steps: int) -> FireOutcome:
-    """Run pressure-controlled FIRE for at most ``max_steps`` steps from ``state``.
+@nb.njit(cache=True)
+def scale_unit(r0, q_factor):
+    """q_u = q_factor sqrt(N) <d> (length) of radii r0 (N,): the unit of FIRE's scale
+    coordinate (s = exp(q / q_u))."""
+    return q_factor * math.sqrt(r0.shape[0]) * 2.0 * np.mean(r0)
+
+
+def fire_cell(cell0: Cell, state: FireState, params: FireParams, r0: np.ndarray) -> Cell:
+    """The walls of a FIRE state (lengths at its radius scale): ``cell0`` sheared by the
+    state's log-aspect eta = xi / (aspect_unit q_u)."""
+    if state.xi == 0.0:
+        return cell0
+    return cell0.sheared(state.xi / (params.aspect_unit * scale_unit(r0, params.q_factor)))
+
+
+def run_fire(x: np.ndarray, v: np.ndarray, f: np.ndarray, r0: np.ndarray, cell0: Cell,
+             nl: NeighbourList, state: FireState, params: FireParams,
+             max_steps: int) -> FireOutcome:
+    """Run stress-controlled FIRE for at most ``max_steps`` steps from ``state``.
 
     x, v, f : (N, 2) positions, velocities and forces, updated in place; r0 : (N,) radii at
-    scale 1; walls at +-half_box; nl : the Verlet list (rebuilt in place). Stops at convergence
-    (max|F|/<f> <= force_tol and |P/p - 1| <= pressure_tol), at the step budget, or with an
-    error status (NAN, ESCAPED, OVERFLOW: the list needs a larger capacity).
+    scale 1; ``cell0`` the walls at log-aspect 0 (the state's walls: :func:`fire_cell`); nl :
+    the Verlet list (rebuilt in place). Stops at convergence (max|F|/<f> <= force_tol and the
+    loading's stress error <= pressure_tol), at the step budget, or with an error status (NAN,
+    ESCAPED, OVERFLOW: the list needs a larger capacity).
     """
     st = state.to_array()
-    status, steps, P, ratio = _fire(x, v, f, r0, half_box, st, params, nl.i, nl.j, nl.m,
-                                    nl.wall, nl.x_ref, max_steps)
-    return FireOutcome(int(status), int(steps), float(P), float(ratio), FireState.from_array(st))
+    status, steps, P, ratio, sxx, syy = _fire(x, v, f, r0, cell0.hx, cell0.hy, st, params, nl,
+                                              max_steps)
+    return FireOutcome(int(status), int(steps), float(P), float(ratio), FireState.from_array(st),
+                       float(sxx), float(syy))
 
 
 @nb.njit(cache=True)
@@ -183,8 +226,9 @@ def _mixing(st, power, fn2, vn2):
 
 
 @nb.njit(cache=True)
-def _freeze(x, v, st):
-    """Step back half a time step and stop every degree of freedom (power <= 0)."""
+def _freeze(x, v, st, xi_unit):
+    """Step back half a time step and stop every degree of freedom (power <= 0); the cell's
+    aspect steps back with the grains strained affinely (nothing to do on a frozen aspect)."""
     dt = st[_DT]
     for i in range(x.shape[0]):
         x[i, 0] -= 0.5 * dt * v[i, 0]
@@ -193,14 +237,23 @@ def _freeze(x, v, st):
         v[i, 1] = 0.0
     st[_Q] -= 0.5 * dt * st[_VQ]
     st[_VQ] = 0.0
+    if st[_VXI] != 0.0:
+        dxi = -0.5 * dt * st[_VXI]
+        st[_XI] += dxi
+        ax = math.exp(0.5 * dxi / xi_unit)
+        ay = math.exp(-0.5 * dxi / xi_unit)
+        for i in range(x.shape[0]):
+            x[i, 0] *= ax
+            x[i, 1] *= ay
+        st[_VXI] = 0.0
 
 
 @nb.njit(cache=True)
 def _move(x, v, f, x_ref, a1, b2, dt, ax, ay):
     """Pass B: v <- a1 v + b2 F, x <- (x + dt v) * (ax, ay), F <- 0; returns max |x - x_ref|^2.
 
-    (ax, ay) = (1, 1) on the isotropic path (exact: the product by 1 rounds nothing); the
-    biaxial cell's affine strain of one step otherwise."""
+    (ax, ay) is the affine strain of the cell's aspect in this step: exactly (1, 1) on a
+    frozen aspect (the product by 1 rounds nothing)."""
     maxd2 = 0.0
     for i in range(x.shape[0]):
         vx = a1 * v[i, 0] + b2 * f[i, 0]
@@ -218,13 +271,14 @@ def _move(x, v, f, x_ref, a1, b2, dt, ax, ay):
 
 
 @nb.njit(cache=True)
-def _rebuild(x, r0, s, h, skin, nb_i, nb_j, nb_m, wall, x_ref, st):
-    """Rebuild the Verlet list at scale s; returns RUNNING, ESCAPED, NAN or OVERFLOW."""
-    status = _escaped(x, h, h)
+def _rebuild(x, r0, s, hx, hy, skin, nl, st):
+    """Rebuild the Verlet list at scale s, walls at +-hx, +-hy; returns RUNNING, ESCAPED, NAN
+    or OVERFLOW."""
+    status = _escaped(x, hx, hy)
     if status != RUNNING:
         return status
-    return _accept_list(_neighbour_list(x, s * r0, h, skin, nb_i, nb_j, wall), x, x_ref,
-                        nb_m, st, s)
+    return _accept_list(_neighbour_list(x, s * r0, hx, hy, skin, nl.i, nl.j, nl.wall), x, nl,
+                        st, s)
 
 
 @nb.njit(cache=True, inline="always")
@@ -238,11 +292,12 @@ def _escaped(x, hx, hy):
 
 
 @nb.njit(cache=True, inline="always")
-def _accept_list(m, x, x_ref, nb_m, st, s):
+def _accept_list(m, x, nl, st, s):
     """Book a rebuilt list of m pairs (OVERFLOW if m < 0): positions and scale at the build."""
     if m < 0:
         return OVERFLOW
-    nb_m[0] = m
+    nl.m[0] = m
+    x_ref = nl.x_ref
     for i in range(x.shape[0]):
         x_ref[i, 0] = x[i, 0]
         x_ref[i, 1] = x[i, 1]
@@ -251,33 +306,53 @@ def _accept_list(m, x, x_ref, nb_m, st, s):
     return RUNNING
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _fire(x, v, f, r0, h, st, prm, nb_i, nb_j, nb_m, wall, x_ref, max_steps):
-    """The FIRE loop of :func:`fire`; st (9,) is the FireState array, prm a FireParams.
+@nb.njit(cache=True, inline="always")
+def _sides(hx0, hy0, xi, xi_unit):
+    """Walls (hx, hy) at aspect coordinate xi: exactly (hx0, hy0) at xi = 0."""
+    eta = xi / xi_unit
+    return hx0 * math.exp(0.5 * eta), hy0 * math.exp(-0.5 * eta)
 
-    Returns (status, steps taken, P, max|F| / <f>).
+
+@nb.njit(cache=True, error_model="numpy")
+def _fire(x, v, f, r0, hx0, hy0, st, prm, nl, max_steps):
+    """The FIRE loop of :func:`run_fire`; st is the FireState array, prm a FireParams, nl a
+    NeighbourList, walls at +-hx0, +-hy0 at log-aspect 0.
+
+    Returns (status, steps taken, P, max|F| / <f>, sigma_xx, sigma_yy).
     """
-    n = x.shape[0]
-    area = 4.0 * h * h
-    q_unit = prm.q_factor * math.sqrt(n) * 2.0 * np.mean(r0)
+    area = 4.0 * hx0 * hy0
+    q_unit = scale_unit(r0, prm.q_factor)
+    xi_unit = q_unit * prm.aspect_unit
     r0max = np.max(r0)
+    txx = prm.p_target + 0.5 * prm.d_target
+    tyy = prm.p_target - 0.5 * prm.d_target
     s = math.exp(st[_Q] / q_unit)
-    m = nb_m[0]
-    vir, fsum, nc, fmax = _forces(x, r0, s, h, prm.k, nb_i, nb_j, m, wall, f)
-    P = vir / (2.0 * area)
+    hx, hy = _sides(hx0, hy0, st[_XI], xi_unit)
+    free = prm.aspect_free
+    trace, sxx, fsum, nc, fmax = _forces(x, r0, s, hx, hy, prm.k, nl, f, free)
+    P = trace / (2.0 * area)
     status = RUNNING
     steps = 0
     ratio = np.inf
     for step in range(max_steps + 1):
+        P = trace / (2.0 * area)
+        syy = trace - sxx
         fq = 2.0 * area * (prm.p_target - P) / q_unit
+        fe = 0.5 * (sxx - syy - area * prm.d_target) / xi_unit if free else 0.0
         power, fn2, vn2, fmax = _norms(f, v, fq, st[_VQ])
+        power += fe * st[_VXI]
+        fn2 += fe * fe
+        vn2 += st[_VXI] * st[_VXI]
         fmean = fsum / nc if nc > 0 else 0.0
         ratio = fmax / fmean if fmean > 0 else np.inf
-        if not (math.isfinite(P) and math.isfinite(fmax)):
+        if not (math.isfinite(P) and math.isfinite(fmax) and math.isfinite(fe)):
             status = NAN
             break
-        if (fmean > 0 and ratio <= prm.force_tol
-                and abs(P / prm.p_target - 1.0) <= prm.pressure_tol):
+        if free:
+            err = max(abs(sxx / (area * txx) - 1.0), abs(syy / (area * tyy) - 1.0))
+        else:
+            err = abs(P / prm.p_target - 1.0)
+        if fmean > 0 and ratio <= prm.force_tol and err <= prm.pressure_tol:
             status = CONVERGED
             break
         if step == max_steps:
@@ -287,25 +362,28 @@ def _fire(x, v, f, r0, h, st, prm, nb_i, nb_j, nb_m, wall, x_ref, max_steps):
         if frozen < 0:
             break
         if frozen > 0:
-            _freeze(x, v, st)
+            _freeze(x, v, st, xi_unit)
             vn2 = 0.0
             power = 0.0
         dt, a1, b2 = _mixing(st, power, fn2, vn2)
         st[_VQ] = a1 * st[_VQ] + b2 * fq
-        maxd2 = _move(x, v, f, x_ref, a1, b2, dt, 1.0, 1.0)
+        st[_VXI] = a1 * st[_VXI] + b2 * fe
+        dxi = dt * st[_VXI]
+        st[_XI] += dxi
+        maxd2 = _move(x, v, f, nl.x_ref, a1, b2, dt, math.exp(0.5 * dxi / xi_unit),
+                      math.exp(-0.5 * dxi / xi_unit))
         st[_Q] += dt * st[_VQ]
         s = math.exp(st[_Q] / q_unit)
+        hx, hy = _sides(hx0, hy0, st[_XI], xi_unit)
         steps += 1
         # Verlet list still valid while 2 max displacement + 2 r0max (s - s_ref) < skin
         if 2.0 * math.sqrt(maxd2) + 2.0 * r0max * max(s - st[_SREF], 0.0) >= prm.skin:
-            status = _rebuild(x, r0, s, h, prm.skin, nb_i, nb_j, nb_m, wall, x_ref, st)
+            status = _rebuild(x, r0, s, hx, hy, prm.skin, nl, st)
             if status != RUNNING:
                 break
-            m = nb_m[0]
-        vir, fsum, nc = _add_forces(x, r0, s, h, prm.k, nb_i, nb_j, m, wall, f)
-        P = vir / (2.0 * area)
+        trace, sxx, fsum, nc = _add_forces(x, r0, s, hx, hy, prm.k, nl, f, free)
     st[_STEPS] += steps
-    return status, steps, P, ratio
+    return status, steps, P, ratio, sxx / area, (trace - sxx) / area
 
 
 def _stamp_with_dependencies(kernels, modules) -> None:

@@ -1,77 +1,125 @@
-r"""Linear spring contacts: forces, virial pressure, contact lists and the Hessian.
+r"""Linear spring contacts: forces, the virial stress, contact lists and the Hessian, in any
+:class:`~.cell.Cell` (walls at +-hx, +-hy; the square is hx = hy).
 
 Contact law (disc-disc and disc-wall): :math:`f = k\,\delta` along the centre line with overlap
-:math:`\delta = r_i + r_j - |x_i - x_j|` (or :math:`r_i - h` for a wall at distance h).
-Pressure (2-D virial, wall contacts included), in units of k:
+:math:`\delta = r_i + r_j - |x_i - x_j|` (or :math:`r_i - \mathrm{gap}` for a wall at distance
+gap). Virial stress (units of k, walls included; n the unit vector between centres or the wall
+normal, d the centre distance or the centre-to-wall gap), :math:`A = 4 h_x h_y`:
 
-.. math:: P = \frac{1}{2A}\Big[\sum_{\text{pairs}} f_{ij}\, d_{ij}
-          + \sum_{\text{wall contacts}} f_{iw}\, h_{iw}\Big],\qquad A = L^2 .
+.. math:: \sigma_{ab} = \frac{1}{A}\Big[\sum_{\text{pairs}} f\, d\, n_a n_b
+          + \sum_{x\text{-walls}} f\,\mathrm{gap}\;\delta_{ax}\delta_{bx}
+          + \sum_{y\text{-walls}} f\,\mathrm{gap}\;\delta_{ay}\delta_{by}\Big],
 
-Arrays: x (N, 2) centres, r0 (N,) radii at scale 1, s the common radius scale (radii s r0),
-walls at -h and +h in x and y. Wall ids are those of :data:`edwards.packing_io.WALL_IDS`.
+and the pressure is half its trace, :math:`P = \frac{1}{2A}\big[\sum_\text{pairs} f d +
+\sum_\text{wall contacts} f\,\mathrm{gap}\big]`. At equilibrium :math:`\sigma_{xx}` is the x
+walls' force per length :math:`2h_y` and :math:`\sigma_{yy}` the y walls' per :math:`2h_x`.
+
+Arrays: x (N, 2) centres, r0 (N,) radii at scale 1, s the common radius scale (radii s r0).
+Wall ids are those of :data:`edwards.packing_io.WALL_IDS`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 import scipy.sparse as sp
 
 from ..packing_io import WALL_IDS
+from .cell import Cell
 from .neighbours import NeighbourList
 
-#: The four walls in the order of the kernels' ``side`` loop: gaps x + h, h - x, y + h, h - y.
+#: The four walls in the order of the kernels' ``side`` loop: gaps x + hx, hx - x, y + hy,
+#: hy - y.
 WALL_ORDER = ("x_min", "x_max", "y_min", "y_max")
 _WALL_CODES = np.array([WALL_IDS[w] for w in WALL_ORDER], np.int64)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _forces(x, r0, s, h, k, pi, pj, m, wall, f):
-    """Contact and wall forces into f (N, 2) from the flat pair list.
+def _forces(x, r0, s, hx, hy, k, nl, f, tensor):
+    """Contact and wall forces into f (N, 2) (zeroed first) from the Verlet list ``nl``.
 
-    Returns (virial sum, sum of contact forces, number of contacts, max |F_i|); the virial
-    sum is :math:`\\sum f d + \\sum f h`, so that P = virial / (2 A).
+    Returns (S, S_xx, sum of contact forces, number of contacts, max |F_i|); see
+    :func:`_add_forces`.
     """
     n = x.shape[0]
     for i in range(n):
         f[i, 0] = 0.0
         f[i, 1] = 0.0
-    vir, fsum, nc = _add_forces(x, r0, s, h, k, pi, pj, m, wall, f)
+    trace, sxx, fsum, nc = _add_forces(x, r0, s, hx, hy, k, nl, f, tensor)
     fmax2 = 0.0
     for i in range(n):
         fmax2 = max(fmax2, f[i, 0] * f[i, 0] + f[i, 1] * f[i, 1])
-    return vir, fsum, nc, math.sqrt(fmax2)
+    return trace, sxx, fsum, nc, math.sqrt(fmax2)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _add_forces(x, r0, s, h, k, pi, pj, m, wall, f):
-    """Add contact and wall forces to f (N, 2) (branch-free pair loop over the flat list).
+def _add_forces(x, r0, s, hx, hy, k, nl, f, tensor):
+    """Add contact and wall forces to f (N, 2) (branch-free pair loop over the flat list of
+    ``nl``); radii s r0, walls at +-hx, +-hy.
 
-    Radii are s * r0. Returns (virial sum, sum of contact forces, number of contacts).
+    Returns (S, S_xx, sum of contact forces, number of contacts): S = S_xx + S_yy the virial
+    trace (2 A P) and S_xx = A sigma_xx if ``tensor``, else NaN (FIRE on a frozen aspect needs
+    the trace alone, whose pair loop is ~10% faster: perf/bench_fire_step.md).
     """
     n = x.shape[0]
-    vir = 0.0
-    fsum = 0.0
-    nc = 0
-    for p in range(m):
-        fm, d, gx, gy, dx, dy = _pair_force(x, r0, s, k, pi[p], pj[p], f)
-        vir += fm * d
-        fsum += fm
-        nc += fm > 0.0
+    if tensor:
+        trace, sxx, fsum, nc = _pairs_tensor(x, r0, s, k, nl, f)
+    else:
+        trace, fsum, nc = _pairs_trace(x, r0, s, k, nl, f)
+        sxx = math.nan
+    wall = nl.wall
     for w in range(wall[n]):
         i = wall[w]
         ri = s * r0[i]
         for side in range(4):
-            gap = _wall_gap(x, i, h, h, side)
+            gap = _wall_gap(x, i, hx, hy, side)
             if gap < ri:
                 fm = _wall_push(f, i, side, k * (ri - gap))
-                vir += fm * gap
+                trace += fm * gap
+                if side < 2:
+                    sxx += fm * gap
                 fsum += fm
                 nc += 1
-    return vir, fsum, nc
+    return trace, sxx, fsum, nc
+
+
+@nb.njit(cache=True, inline="always")
+def _pairs_trace(x, r0, s, k, nl, f):
+    """The pair loop of :func:`_add_forces` summing the virial trace: (S, sum f, contacts)."""
+    pi = nl.i
+    pj = nl.j
+    trace = 0.0
+    fsum = 0.0
+    nc = 0
+    for p in range(nl.m[0]):
+        fm, d, gx, gy, dx, dy = _pair_force(x, r0, s, k, pi[p], pj[p], f)
+        trace += fm * d
+        fsum += fm
+        nc += fm > 0.0
+    return trace, fsum, nc
+
+
+@nb.njit(cache=True, inline="always")
+def _pairs_tensor(x, r0, s, k, nl, f):
+    """The pair loop of :func:`_add_forces` summing the virial trace and its xx part:
+    (S, S_xx, sum f, contacts)."""
+    pi = nl.i
+    pj = nl.j
+    trace = 0.0
+    sxx = 0.0
+    fsum = 0.0
+    nc = 0
+    for p in range(nl.m[0]):
+        fm, d, gx, gy, dx, dy = _pair_force(x, r0, s, k, pi[p], pj[p], f)
+        trace += fm * d
+        sxx += gx * dx
+        fsum += fm
+        nc += fm > 0.0
+    return trace, sxx, fsum, nc
 
 
 @nb.njit(cache=True, inline="always")
@@ -182,37 +230,72 @@ class Contacts:
     normal: np.ndarray
 
 
-def contact_list(x: np.ndarray, r: np.ndarray, half_box: float) -> Contacts:
+def contact_list(x: np.ndarray, r: np.ndarray, cell: Cell) -> Contacts:
     """Every overlapping grain pair (i < j) and grain-wall contact of a configuration.
 
-    x : (N, 2) centres; r : (N,) radii; walls at +-half_box. Returns :class:`Contacts`.
+    x : (N, 2) centres; r : (N,) radii; ``cell`` the walls. Returns :class:`Contacts`.
     """
-    nl = NeighbourList(x, r, half_box, 0.0)
-    ci, cj, ov, dist, nx, ny = _contact_list(x, r, half_box, half_box, nl.i, nl.j, nl.m[0])
+    nl = NeighbourList.build(x, r, cell, 0.0)
+    ci, cj, ov, dist, nx, ny = _contact_list(x, r, cell.hx, cell.hy, nl.i, nl.j, nl.pairs)
     return Contacts(ci, cj, ov, dist, np.stack([nx, ny], axis=1))
 
 
-def net_forces(x: np.ndarray, r: np.ndarray, half_box: float, k: float = 1.0):
-    """Net contact + wall force on each grain and the virial pressure.
+class Balance(NamedTuple):
+    """Net forces and stresses of a configuration (:func:`net_forces`).
 
-    x : (N, 2) centres, r : (N,) radii, walls at +-half_box, k the spring constant.
-    Returns (forces (N, 2), pressure P = virial / (2 L^2), mean contact force, max |F_i|).
+    forces : (N, 2) net contact + wall force on each grain; stress_xx, stress_yy : the virial
+    normal stresses (units of k); mean_force : mean contact force (0 without contacts);
+    max_force : max_i |F_i|.
     """
-    nl = NeighbourList(x, r, half_box, 0.0)
+
+    forces: np.ndarray
+    stress_xx: float
+    stress_yy: float
+    mean_force: float
+    max_force: float
+
+    @property
+    def pressure(self) -> float:
+        """P = (sigma_xx + sigma_yy) / 2."""
+        return 0.5 * (self.stress_xx + self.stress_yy)
+
+    @property
+    def force_ratio(self) -> float:
+        """max|F_i| / <f> (inf without contacts)."""
+        return self.max_force / self.mean_force if self.mean_force > 0 else math.inf
+
+
+def net_forces(x: np.ndarray, r: np.ndarray, cell: Cell, k: float = 1.0) -> Balance:
+    """Net contact + wall force on each grain and the normal stresses.
+
+    x : (N, 2) centres, r : (N,) radii, ``cell`` the walls, k the spring constant.
+    """
+    nl = NeighbourList.build(x, r, cell, 0.0)
     f = np.zeros_like(x)
-    vir, fsum, nc, fmax = _forces(x, r, 1.0, half_box, k, nl.i, nl.j, nl.m[0], nl.wall, f)
-    area = 4.0 * half_box**2
-    return f, vir / (2.0 * area), (fsum / nc if nc else 0.0), fmax
+    trace, sxx, fsum, nc, fmax = _forces(x, r, 1.0, cell.hx, cell.hy, k, nl, f, True)
+    area = cell.area
+    return Balance(f, sxx / area, (trace - sxx) / area, (fsum / nc if nc else 0.0), fmax)
 
 
-def forces_on_list(x: np.ndarray, r0: np.ndarray, s: float, half_box: float,
-                   nl: NeighbourList, f: np.ndarray, k: float = 1.0):
+def forces_on_list(x: np.ndarray, r0: np.ndarray, s: float, cell: Cell, nl: NeighbourList,
+                   f: np.ndarray, k: float = 1.0, tensor: bool = False):
     """Forces into f (N, 2) at radius scale s (radii s r0) from the Verlet list ``nl``, as one
-    FIRE step computes them. Returns (virial sum, sum of contact forces, contacts, max|F_i|)."""
-    return _forces(x, r0, s, half_box, k, nl.i, nl.j, nl.m[0], nl.wall, f)
+    FIRE step computes them (``tensor``: on a free aspect). Returns (S, S_xx, sum of contact
+    forces, contacts, max|F_i|) with S = 2 A P the virial trace and S_xx = A sigma_xx (NaN
+    unless ``tensor``)."""
+    return _forces(x, r0, s, cell.hx, cell.hy, k, nl, f, tensor)
 
 
-def hessian(x: np.ndarray, r: np.ndarray, half_box: float, active: np.ndarray | None = None,
+def stress_tensor(c: Contacts, area: float, k: float = 1.0) -> np.ndarray:
+    """Virial stress (sigma_xx, sigma_yy, sigma_xy) (3,) of contacts ``c`` in a cell of
+    ``area`` (module docstring; a wall's normal is along its axis, so it adds to one normal
+    component only)."""
+    fd = k * c.overlap * c.distance
+    nx, ny = c.normal[:, 0], c.normal[:, 1]
+    return np.array([np.sum(fd * nx * nx), np.sum(fd * ny * ny), np.sum(fd * nx * ny)]) / area
+
+
+def hessian(x: np.ndarray, r: np.ndarray, cell: Cell, active: np.ndarray | None = None,
             k: float = 1.0) -> sp.csr_matrix:
     r"""Sparse Hessian (2N, 2N) of the elastic energy :math:`U = \frac{k}{2}\sum \delta^2`.
 
@@ -220,7 +303,7 @@ def hessian(x: np.ndarray, r: np.ndarray, half_box: float, active: np.ndarray | 
     the wall-normal coordinate. If ``active`` (N,) bool is given, the matrix is restricted to
     the degrees of freedom of the active grains (rows/columns 2i, 2i+1 in active order).
     """
-    return hessian_from_contacts(x.shape[0], contact_list(x, r, half_box), active, k)
+    return hessian_from_contacts(x.shape[0], contact_list(x, r, cell), active, k)
 
 
 def hessian_from_contacts(n: int, c: Contacts, active: np.ndarray | None = None,

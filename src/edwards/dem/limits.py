@@ -14,7 +14,8 @@ import math
 #: "near jamming" regime is left.
 PRESSURE_MAX = 0.05
 #: Accepted range of a scene's ``stress_ratio`` (sigma_xx / sigma_yy of the biaxial DEM,
-#: ``edwards.dem.biaxial``), symmetric under exchanging x and y. Frictionless discs have a
+#: the biaxial loading of
+#: ``edwards.dem.cell``), symmetric under exchanging x and y. Frictionless discs have a
 #: macroscopic friction mu ~ 0.1, so no blocked state exists much beyond (1 + mu) / (1 - mu)
 #: ~ 1.22: measured, 1.3 and 1.5 flow at 4,000 grains and 1.2 flows at 17,000 (README,
 #: "Biaxial stress"); a ratio inside the range that flows stops with an error naming it.

@@ -1,39 +1,45 @@
 """Cell-list construction of the flat half Verlet list (pairs i < j) and the wall candidates.
 
-Arrays: x (N, 2) centres, r (N,) radii (lengths), walls at -h and +h in x and y.
+Arrays: x (N, 2) centres, r (N,) radii (lengths); the cell's walls at +-hx, +-hy
+(:class:`~.cell.Cell`). The grid of the cell list is nx x ny rectangles no smaller than the
+largest cutoff (a square grid in a square cell).
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
+from .cell import Cell
+
 
 @nb.njit(cache=True)
-def _neighbour_list(x, r, h, cutoff_extra, pi, pj, wall):
+def _neighbour_list(x, r, hx, hy, cutoff_extra, pi, pj, wall):
     """Flat half Verlet list of pairs i < j with |x_i - x_j| < r_i + r_j + cutoff_extra.
 
     pi, pj (capacity,) int32 receive the pairs (sorted by i); wall (N + 1,) int32 receives the
-    grains within r_i + cutoff_extra of a wall, its last entry the count. Returns the number of
-    pairs, or -1 if ``pi`` is too small.
+    grains within r_i + cutoff_extra of a wall at +-hx or +-hy, its last entry the count.
+    Returns the number of pairs, or -1 if ``pi`` is too small.
     """
     n = x.shape[0]
     rmax = 0.0
     for i in range(n):
         rmax = max(rmax, r[i])
-    cell = 2.0 * rmax + cutoff_extra
-    nc = max(int(2.0 * h / cell), 1)
-    cell = 2.0 * h / nc
-    cidx, count, order = _cell_order(x, h, cell, nc)
+    cut = 2.0 * rmax + cutoff_extra
+    nx = max(int(2.0 * hx / cut), 1)
+    ny = max(int(2.0 * hy / cut), 1)
+    cidx, count, order = _cell_order(x, hx, hy, 2.0 * hx / nx, 2.0 * hy / ny, nx, ny)
     m = 0
     cap = pi.shape[0]
     for i in range(n):
         c = cidx[i]
-        cx = c // nc
-        cy = c - cx * nc
-        for ix in range(max(cx - 1, 0), min(cx + 2, nc)):
-            for iy in range(max(cy - 1, 0), min(cy + 2, nc)):
-                cc = ix * nc + iy
+        cx = c // ny
+        cy = c - cx * ny
+        for ix in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for iy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                cc = ix * ny + iy
                 for kk in range(count[cc], count[cc + 1]):
                     j = order[kk]
                     if j <= i:
@@ -47,7 +53,7 @@ def _neighbour_list(x, r, h, cutoff_extra, pi, pj, wall):
                         pi[m] = i
                         pj[m] = j
                         m += 1
-    _wall_candidates(x, r, h, h, cutoff_extra, wall)
+    _wall_candidates(x, r, hx, hy, cutoff_extra, wall)
     return m
 
 
@@ -67,19 +73,19 @@ def _wall_candidates(x, r, hx, hy, extra, wall):
 
 
 @nb.njit(cache=True)
-def _cell_order(x, h, cell, nc):
-    """Counting sort of grains into an nc x nc grid of square cells of side ``cell``.
+def _cell_order(x, hx, hy, wx, wy, nx, ny):
+    """Counting sort of grains into an nx x ny grid of wx x wy rectangles.
 
-    Returns (cell index (N,), cell start offsets (nc^2 + 1,), grains in cell order (N,)).
+    Returns (grid cell index (N,), cell start offsets (nx ny + 1,), grains in cell order (N,)).
     """
     n = x.shape[0]
-    ncell = nc * nc
+    ncell = nx * ny
     count = np.zeros(ncell + 1, np.int64)
     cidx = np.empty(n, np.int64)
     for i in range(n):
-        cx = min(max(int((x[i, 0] + h) / cell), 0), nc - 1)
-        cy = min(max(int((x[i, 1] + h) / cell), 0), nc - 1)
-        cidx[i] = cx * nc + cy
+        cx = min(max(int((x[i, 0] + hx) / wx), 0), nx - 1)
+        cy = min(max(int((x[i, 1] + hy) / wy), 0), ny - 1)
+        cidx[i] = cx * ny + cy
         count[cidx[i] + 1] += 1
     for c in range(ncell):
         count[c + 1] += count[c]
@@ -91,27 +97,38 @@ def _cell_order(x, h, cell, nc):
     return cidx, count, order
 
 
-class NeighbourList:
+class NeighbourList(NamedTuple):
     """Flat half Verlet list: pairs ``i[:m[0]] < j[:m[0]]`` and the wall candidates ``wall``.
 
-    x : (N, 2) centres; r : (N,) radii; half_box : walls at +-half_box; extra : the Verlet skin
-    (length) added to every cutoff. ``wall`` (N + 1,) int32 lists the grains within
-    r + extra of a wall, its last entry their count. ``x_ref`` (N, 2) holds the positions at the
-    last build (the FIRE kernel rebuilds the list in place when the skin is used up).
+    i, j : (capacity,) int32 pairs; m : (1,) int64 their number; wall : (N + 1,) int32 the
+    grains within r + extra of a wall, its last entry their count; x_ref : (N, 2) the positions
+    at the last build (the FIRE kernel rebuilds the list in place when the skin is used up).
+    The numba kernels take it as one argument. Build with :meth:`build`.
     """
 
-    def __init__(self, x: np.ndarray, r: np.ndarray, half_box: float, extra: float,
-                 capacity: int | None = None):
+    i: np.ndarray
+    j: np.ndarray
+    m: np.ndarray
+    wall: np.ndarray
+    x_ref: np.ndarray
+
+    @classmethod
+    def build(cls, x: np.ndarray, r: np.ndarray, cell: Cell, extra: float,
+              capacity: int | None = None) -> "NeighbourList":
+        """The list of centres x (N, 2) with radii r (N,) in ``cell``, cutoffs r_i + r_j +
+        ``extra`` (the Verlet skin, a length); ``capacity`` pairs to start with (doubled
+        until they fit; default 6 N + 16)."""
         n = x.shape[0]
         cap = capacity if capacity is not None else 6 * n + 16
-        self.wall = np.zeros(n + 1, np.int32)
-        self.m = np.zeros(1, np.int64)
-        self.x_ref = x.copy()
+        wall = np.zeros(n + 1, np.int32)
         while True:
-            self.i = np.empty(cap, np.int32)
-            self.j = np.empty(cap, np.int32)
-            m = _neighbour_list(x, r, half_box, extra, self.i, self.j, self.wall)
+            i = np.empty(cap, np.int32)
+            j = np.empty(cap, np.int32)
+            m = _neighbour_list(x, r, cell.hx, cell.hy, extra, i, j, wall)
             if m >= 0:
-                self.m[0] = m
-                return
+                return cls(i, j, np.array([m], np.int64), wall, x.copy())
             cap *= 2
+
+    @property
+    def pairs(self) -> int:
+        return int(self.m[0])

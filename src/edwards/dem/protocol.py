@@ -1,6 +1,9 @@
 """The packing protocol: deposit, FIRE down the pressure ladder, Newton polish, final units.
 
-:func:`pack` is the paper's DEM section as a function of a seed (README, "The DEM engine").
+One driver for every cell and loading (:mod:`.cell`): the isotropic loading freezes the cell's
+aspect, the biaxial one frees it; the stages, their retries and the final check are the same.
+:func:`pack` (keywords) and :func:`pack_spec` (a :class:`~.spec.DemSpec`) are the paper's DEM
+section as a function of a seed (README, "The DEM engine").
 """
 
 from __future__ import annotations
@@ -11,20 +14,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..provenance import __version__
-from .limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX, STRESS_RATIO_DEFAULT,
-                     STRESS_RATIO_RANGE, precision_floor)
 from ..packing_io import Packing
-from .biaxial import contact_list_rect, net_forces_rect, stress_targets, stress_tensor
-from .biaxial_protocol import pack_biaxial
+from ..provenance import __version__
+from .cell import Cell, Loading
 from .certificate import stability_eigenvalues
 from .deposit import deposit, draw_radii
 from .errors import PackingError
-from .fire import CONVERGED, ESCAPED, NAN, OVERFLOW, FireParams, FireState, run_fire
-from .forces import contact_list, net_forces
+from .fire import (CONVERGED, ESCAPED, NAN, OVERFLOW, FireParams, FireState, fire_cell,
+                   run_fire, scale_unit)
+from .forces import contact_list, net_forces, stress_tensor
+from .limits import DT_MAX, STRESS_RATIO_DEFAULT
 from .neighbours import NeighbourList
 from .newton import newton_polish
 from .rattlers import contact_threshold, find_rattlers
+from .spec import DemSpec
 
 #: Pressure ladder above the target (each rung used only if it exceeds 3x the target).
 LADDER = (1e-2, 1e-3)
@@ -61,11 +64,13 @@ class PackResult:
 
 @dataclass
 class _Run:
-    """The mutable state of one packing run (FIRE arrays at radius scale s = exp(q / q_unit))."""
+    """The mutable state of one packing run (FIRE arrays at radius scale s = exp(q / q_unit);
+    the walls those of ``cell0`` sheared by the FIRE state's aspect, :meth:`cell`)."""
 
     x: np.ndarray          # (N, 2) centres
     r0: np.ndarray         # (N,) drawn radii
-    h: float               # half box side at scale s
+    cell0: Cell            # the deposited cell (walls at log-aspect 0, scale s)
+    loading: Loading
     seed: int
     dt_max: float
     skin: float
@@ -83,69 +88,72 @@ class _Run:
     def __post_init__(self):
         self.v = np.zeros_like(self.x)
         self.f = np.zeros_like(self.x)
-        self.nl = NeighbourList(self.x, self.r0, self.h, self.skin)
-        self.params = FireParams(1.0, 0.0, 0.0, 0.0, self.dt_max, self.skin, **FIRE_TUNING)
+        self.nl = NeighbourList.build(self.x, self.r0, self.cell0, self.skin)
+        self.params = self.fire_params(self.loading, 0.0, 0.0)
         self.state = FireState.start(self.dt_max, self.params.alpha0)
-        self.q_unit = (self.params.q_factor * math.sqrt(self.x.shape[0]) * 2.0
-                       * np.mean(self.r0))
+        self.q_unit = scale_unit(self.r0, self.params.q_factor)
+
+    def fire_params(self, loading: Loading, ftol: float, ptol: float) -> FireParams:
+        return FireParams.for_loading(loading, ftol, ptol, self.dt_max, self.skin,
+                                      **FIRE_TUNING)
 
     @property
     def scale(self) -> float:
         return math.exp(self.state.q / self.q_unit)
 
+    def cell(self) -> Cell:
+        """The walls of the current FIRE state (lengths at scale s)."""
+        return fire_cell(self.cell0, self.state, self.params, self.r0)
 
-def _check_args(n_grains, diameter_min, diameter_max, pressure, force_tolerance, dt_max,
-                stress_ratio=STRESS_RATIO_DEFAULT):
-    """Refuse bad arguments with the offending value, before any work."""
-    lo, hi = STRESS_RATIO_RANGE
-    if not (lo <= stress_ratio <= hi):
-        raise ValueError(f"stress_ratio = {stress_ratio}: sigma_xx / sigma_yy must lie in "
-                         f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
-    if n_grains < 2:
-        raise ValueError(f"n_grains = {n_grains}: a packing needs at least 2 grains")
-    if not (0 < diameter_min <= diameter_max):
-        raise ValueError(f"diameters [{diameter_min}, {diameter_max}]: need 0 < min <= max")
-    if not (0 < pressure <= PRESSURE_MAX):
-        raise ValueError(f"pressure = {pressure}: need 0 < pressure <= {PRESSURE_MAX}")
-    if not (0 < dt_max < DT_STABILITY_LIMIT):
-        raise ValueError(f"dt_max = {dt_max}: need 0 < dt_max < {DT_STABILITY_LIMIT:.4f}")
-    floor = precision_floor(n_grains, pressure, diameter_min, diameter_max)
-    if force_tolerance < floor:
-        raise ValueError(f"force_tolerance = {force_tolerance} is below the float64 floor "
-                         f"~{floor:.1e} for n_grains = {n_grains} at pressure = {pressure}")
+    def final_units(self) -> tuple[np.ndarray, Cell]:
+        """(x, cell) with lengths divided by s, so that the radii are exactly r0 (P/k is
+        scale invariant in 2-D)."""
+        s = self.scale
+        return self.x / s, self.cell().scaled(1.0 / s)
 
 
-def _relax(run: _Run, p: float, ftol: float, ptol: float) -> None:
-    """FIRE at target pressure ``p`` until max|F|/<f> <= ftol and |P/p - 1| <= ptol, in
-    chunks of growing length (progress lines between chunks); raises PackingError on NaN, an
-    escaped grain or an exhausted step budget."""
-    stage = f"p={p:g}"
-    params = run.params._replace(p_target=p, force_tol=ftol, pressure_tol=ptol)
+def _relax(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
+    """FIRE at ``loading`` until max|F|/<f> <= ftol and its stress error <= ptol, in chunks
+    of growing length (progress lines between chunks); raises PackingError on NaN, an escaped
+    grain, a flowing cell or an exhausted step budget."""
+    stage = f"p={loading.pressure:g}" + (f" ratio={loading.ratio:g}" if loading.aspect_free
+                                         else "")
+    params = run.fire_params(loading, ftol, ptol)
     chunk = 2000
-    P, ratio = 0.0, np.inf
+    out = None
     while True:
         budget = run.max_steps - run.steps
         if budget <= 0:
+            where = "no step" if out is None else (
+                f"P = {out.pressure:.4e}, " + (f"sigma_xx = {out.stress_xx:.4e}, sigma_yy = "
+                                               f"{out.stress_yy:.4e}, " if loading.aspect_free
+                                               else "") + f"max|F|/<f> = {out.force_ratio:.3e}")
             raise PackingError(
                 f"no convergence within max_steps = {run.max_steps} FIRE steps (seed "
-                f"{run.seed}, stage {stage}: P = {P:.4e}, max|F|/<f> = {ratio:.3e}, "
-                f"target {ftol:g})")
-        out = run_fire(run.x, run.v, run.f, run.r0, run.h, run.nl, run.state, params,
-                   min(chunk, budget))
-        run.state, P, ratio = out.state, out.pressure, out.force_ratio
+                f"{run.seed}, stage {stage}: {where}, target {ftol:g})")
+        out = run_fire(run.x, run.v, run.f, run.r0, run.cell0, run.nl, run.state, params,
+                       min(chunk, budget))
+        run.state = out.state
         run.steps += out.steps
         if out.status == OVERFLOW:
             s = run.scale
-            run.nl = NeighbourList(run.x, s * run.r0, run.h, run.skin,
-                                   capacity=2 * run.nl.i.size)
+            run.nl = NeighbourList.build(run.x, s * run.r0, run.cell(), run.skin,
+                                         capacity=2 * run.nl.i.size)
             run.state = run.state._replace(s_ref=s)
             continue
         _raise_on_failure(run, out.status, stage)
+        cell = run.cell()
+        why = loading.check_aspect(cell)
+        if why is not None:
+            raise PackingError(f"{why} (seed {run.seed}, stage {stage}, step {run.steps}, "
+                               f"sigma_xx/sigma_yy = {out.stress_xx / out.stress_yy:.4f})")
         now = time.perf_counter()
         if now - run.last_said >= run.progress_seconds:
-            run.say(f"stage {stage} step {run.steps} (budget {run.max_steps}) P = {P:.6e} "
-                    f"max|F|/<f> = {ratio:.3e} (stage stops at {ftol:g}) "
-                    f"dt = {run.state.dt:.3f}")
+            shape = (f" sigma_xx = {out.stress_xx:.6e} sigma_yy = {out.stress_yy:.6e} hx/hy = "
+                     f"{cell.aspect:.5f}" if loading.aspect_free else "")
+            run.say(f"stage {stage} step {run.steps} (budget {run.max_steps}) P = "
+                    f"{out.pressure:.6e} max|F|/<f> = {out.force_ratio:.3e} (stage stops at "
+                    f"{ftol:g}) dt = {run.state.dt:.3f}{shape}")
             run.last_said = now
         if out.status == CONVERGED:
             return
@@ -157,64 +165,72 @@ def _raise_on_failure(run: _Run, status: int, stage: str) -> None:
         raise PackingError(f"NaN in the FIRE state (seed {run.seed}, stage {stage}, "
                            f"step {run.steps})")
     if status == ESCAPED:
-        bad = np.flatnonzero(~(np.abs(run.x) < run.h + 1.0).all(axis=1))
+        cell = run.cell()
+        bad = np.flatnonzero(~((np.abs(run.x[:, 0]) < cell.hx + 1.0)
+                               & (np.abs(run.x[:, 1]) < cell.hy + 1.0)))
         raise PackingError(f"grain {int(bad[0])} left the cell (seed {run.seed}, stage "
                            f"{stage}, step {run.steps}, position {run.x[bad[0]]})")
 
 
-def _polish(run: _Run, x, h, pressure, force_tolerance, pressure_tolerance):
-    """One Newton polish from (x, h) in final units; the polished (x, h), or None if it failed
-    or did not reach the blocked criterion inside the cell."""
-    c = contact_list(x, run.r0, h)
+def _blocked(run: _Run, x, cell: Cell, force_tolerance, pressure_tolerance) -> bool:
+    """The blocked criterion in final units: force balance, the loading's stress error and
+    every centre inside the walls."""
+    bal = net_forces(x, run.r0, cell)
+    return bool(bal.force_ratio <= force_tolerance and cell.contains(x)
+                and run.loading.stress_error(bal.stress_xx, bal.stress_yy)
+                <= pressure_tolerance)
+
+
+def _polish(run: _Run, x, cell: Cell, force_tolerance, pressure_tolerance):
+    """One Newton polish from (x, cell) in final units; the polished (x, cell), or None if
+    the system could not be solved."""
+    c = contact_list(x, run.r0, cell)
     ratt, _ = find_rattlers(x.shape[0], c, contact_threshold(c))
-    out = newton_polish(x, run.r0, h, pressure, ratt, force_tolerance, pressure_tolerance,
-                        1.0, log=run.say)
+    out = newton_polish(x, run.r0, cell, run.loading, ratt, force_tolerance,
+                        pressure_tolerance, 1.0, log=run.say)
     run.newton_steps += 1
     return out
 
 
-def _polish_at_target(run: _Run, pressure, force_tolerance, pressure_tolerance,
-                      polish_tolerance):
+def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tolerance):
     """FIRE at the target to ``polish_tolerance``, then the Newton polish in final units (radii
     exactly r0, lengths divided by s); if the polish fails, FIRE continues to a tighter
     tolerance and the polish is retried (after four failures at the final tolerance FIRE runs
-    to the criterion alone). Returns the blocked (x, h) in final units, or None."""
+    to the criterion alone). Returns the blocked (x, cell) in final units, or None."""
     ftol = max(polish_tolerance, force_tolerance)
     ptol = max(1e-3, pressure_tolerance)
     attempts = 0
     while True:
-        _relax(run, pressure, ftol, ptol)
-        s = run.scale
-        out = _polish(run, run.x / s, run.h / s, pressure, force_tolerance, pressure_tolerance)
+        # the slow phase: FIRE at the target down to the polish tolerance
+        _relax(run, run.loading, ftol, ptol)
+        out = _polish(run, *run.final_units(), force_tolerance, pressure_tolerance)
         if out is not None:
-            xn, hn = out
-            fn, Pn, fmn, fmaxn = net_forces(xn, run.r0, hn, 1.0)
-            run.say(f"after Newton: P = {Pn:.9e}, max|F|/<f> = {fmaxn / fmn:.3e}")
-            if (fmaxn / fmn <= force_tolerance and abs(Pn / pressure - 1) <= pressure_tolerance
-                    and np.all(np.abs(xn) < hn)):
-                return xn, hn
+            xn, cn = out
+            bal = net_forces(xn, run.r0, cn)
+            run.say(f"after Newton: P = {bal.pressure:.9e}, max|F|/<f> = "
+                    f"{bal.force_ratio:.3e}")
+            if _blocked(run, xn, cn, force_tolerance, pressure_tolerance):
+                return xn, cn
         attempts += 1
         ftol = max(ftol * 0.1, force_tolerance)
         ptol = max(ptol * 0.1, pressure_tolerance)
         run.say(f"Newton polish did not reach the criterion; FIRE continues to "
                 f"max|F|/<f> <= {ftol:g}")
         if ftol <= force_tolerance and ptol <= pressure_tolerance and attempts > 3:
-            _relax(run, pressure, force_tolerance, pressure_tolerance)
+            _relax(run, run.loading, force_tolerance, pressure_tolerance)
             return None
 
 
-def _to_final_units(run: _Run, pressure, force_tolerance, pressure_tolerance):
-    """The FIRE state with lengths rescaled by 1/s so that radii are exactly r0 (P/k is scale
-    invariant in 2-D); the rounding of the rescaling can lift the residual above the tolerance
-    at the float64 floor, which one more Newton polish in final units removes."""
-    s = run.scale
-    x, h = run.x / s, run.h / s
-    fn, Pn, fmn, fmaxn = net_forces(x, run.r0, h, 1.0)
-    if fmaxn / fmn > force_tolerance or abs(Pn / pressure - 1) > pressure_tolerance:
-        out = _polish(run, x, h, pressure, force_tolerance, pressure_tolerance)
+def _to_final_units(run: _Run, force_tolerance, pressure_tolerance):
+    """The FIRE state in final units (:meth:`_Run.final_units`); the rounding of the
+    rescaling can lift the residual above the tolerance at the float64 floor, which one more
+    Newton polish in final units removes."""
+    x, cell = run.final_units()
+    if not _blocked(run, x, cell, force_tolerance, pressure_tolerance):
+        out = _polish(run, x, cell, force_tolerance, pressure_tolerance)
         if out is not None:
-            x, h = out
-    return x, h
+            x, cell = out
+    return x, cell
 
 
 def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: float, seed: int,
@@ -223,134 +239,118 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
          ladder: tuple = LADDER, polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
          progress_seconds: float = 5.0, certify: bool = True,
          stress_ratio: float = STRESS_RATIO_DEFAULT) -> PackResult:
-    """Make one blocked packing from ``seed``.
+    """Make one blocked packing from ``seed``: :func:`pack_spec` of the :class:`~.spec.DemSpec`
+    of the physical keywords (their meaning there), with the run switches below.
 
     Parameters
     ----------
-    n_grains : number of discs N >= 2.
-    diameter_min, diameter_max : diameters are uniform in [min, max] (lengths).
-    pressure : target virial pressure P/k (dimensionless), 0 < p <= PRESSURE_MAX.
     seed : seed of the numpy Generator (PCG64) that draws diameters and the deposition.
-    force_tolerance, pressure_tolerance : the blocked criterion (see :mod:`edwards.dem`).
-    dt_max : largest FIRE time step, below DT_STABILITY_LIMIT (mass 1, k 1).
-    max_steps : FIRE step budget over all rungs; exceeding it raises PackingError.
     newton : polish the final state with Newton iterations (default True).
     ladder : pressures above the target relaxed first (loose tolerance), if > 3x the target.
     polish_tolerance : max|F|/<f> at which FIRE hands over to the Newton polish.
     progress : callable taking one line of text, called every ``progress_seconds`` seconds.
     certify : compute the lowest Hessian eigenvalues of the non-rattler subsystem.
-    stress_ratio : target sigma_xx / sigma_yy in [0.8, 1.25] at mean stress ``pressure``; 1 (the
-        default) is the isotropic path, bit for bit; otherwise the cell's aspect is a further
-        degree of freedom (:mod:`.biaxial`, :mod:`.biaxial_protocol`).
 
     Returns
     -------
     PackResult with the packing (arrays and attributes of the packing file) and eigenvalues.
     """
+    spec = DemSpec(n_grains, diameter_min, diameter_max, pressure, force_tolerance,
+                   pressure_tolerance, dt_max, max_steps, stress_ratio)
+    return pack_spec(spec, seed, newton=newton, ladder=ladder,
+                     polish_tolerance=polish_tolerance, progress=progress,
+                     progress_seconds=progress_seconds, certify=certify)
+
+
+def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
+              newton: bool = True, ladder: tuple = LADDER,
+              polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
+              progress_seconds: float = 5.0, certify: bool = True) -> PackResult:
+    """Make one blocked packing of ``spec`` (checked first) from ``seed``.
+
+    ``loading`` : the cell's loading, by default ``spec.loading()`` (its stress ratio); another
+    one (a :class:`~.cell.Loading` at the spec's pressure) for experiments. The other switches
+    as in :func:`pack`. Stages: deposition into the loading's cell, FIRE down the ladder, FIRE
+    to ``polish_tolerance`` and the Newton polish at the target (retried), final units, the
+    blocked check, rattlers and the certificate.
+    """
     t0 = time.perf_counter()
-    _check_args(n_grains, diameter_min, diameter_max, pressure, force_tolerance, dt_max,
-                stress_ratio)
+    spec.check()
+    loading = spec.loading() if loading is None else loading
+    if loading.pressure != spec.pressure:
+        raise ValueError(f"loading.pressure = {loading.pressure} is not the spec's pressure "
+                         f"= {spec.pressure}")
     say = progress if progress is not None else (lambda line: None)
     rng = np.random.default_rng(seed)
-    r0 = draw_radii(n_grains, diameter_min, diameter_max, rng)
-    x, h, order = deposit(r0, PHI_START if n_grains >= 50 else PHI_START_FEW, rng)
-    run = _Run(x, r0[order], h, seed, dt_max, SKIN * diameter_min, max_steps, say,
-               progress_seconds)
-    rungs = [p for p in ladder if p > 3 * pressure] + [pressure]
-    protocol = ("FIRE2 pressure-controlled, ladder " + " -> ".join(f"{p:g}" for p in rungs)
+    r0 = draw_radii(spec.n_grains, spec.diameter_min, spec.diameter_max, rng)
+    x, cell, order = deposit(r0, PHI_START if spec.n_grains >= 50 else PHI_START_FEW, rng)
+    run = _Run(x, r0[order], cell, loading, seed, spec.dt_max, SKIN * spec.diameter_min,
+               spec.max_steps, say, progress_seconds)
+    rungs = [p for p in ladder if p > 3 * spec.pressure] + [spec.pressure]
+    protocol = (loading.describe() + ", ladder " + " -> ".join(f"{p:g}" for p in rungs)
                 + (f", FIRE to {polish_tolerance:g} then Newton polish" if newton else ""))
-    if stress_ratio != 1.0:
-        protocol = protocol.replace("FIRE2 pressure-controlled", "FIRE2 biaxial stress-controlled "
-                                    f"(sigma_xx/sigma_yy = {stress_ratio:g}, affine cell aspect)")
-        x, hx, hy = pack_biaxial(run, rungs, stress_ratio, force_tolerance, pressure_tolerance,
-                                 polish_tolerance, newton)
+    for p_rung in rungs[:-1]:
+        _relax(run, loading.at(p_rung), RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
+    final = None
+    if newton:
+        final = _polish_at_target(run, spec.force_tolerance, spec.pressure_tolerance,
+                                  polish_tolerance)
     else:
-        x, hx = _pack_isotropic(run, rungs, pressure, force_tolerance, pressure_tolerance,
-                                polish_tolerance, newton)
-        hy = hx
-    meta = dict(seed=int(seed), pressure_target=float(pressure),
-                force_tolerance=float(force_tolerance),
-                pressure_tolerance=float(pressure_tolerance), fire_steps=int(run.steps),
-                newton_steps=int(run.newton_steps), wall_seconds=time.perf_counter() - t0,
-                protocol=protocol, diameter_min=float(diameter_min),
-                diameter_max=float(diameter_max), dt_max=float(dt_max),
-                stress_ratio=float(stress_ratio))
-    result = _record(x, run.r0, (hx, hy), meta, certify, say)
+        _relax(run, loading, spec.force_tolerance, spec.pressure_tolerance)
+    if final is None:
+        final = _to_final_units(run, spec.force_tolerance, spec.pressure_tolerance)
+    meta = dict(seed=int(seed), fire_steps=int(run.steps), newton_steps=int(run.newton_steps),
+                wall_seconds=time.perf_counter() - t0, protocol=protocol)
+    result = _record(*final, run.r0, spec, loading, meta, certify, say)
     result.fire_rebuilds = int(run.state.rebuilds)
     result.fire_restarts = int(run.state.restarts)
     return result
 
 
-def _pack_isotropic(run: _Run, rungs, pressure, force_tolerance, pressure_tolerance,
-                    polish_tolerance, newton):
-    """The isotropic stages: the ladder, FIRE + Newton polish at the target, final units.
-    Returns the blocked (x, h) in final units."""
-    for p_rung in rungs[:-1]:
-        _relax(run, p_rung, RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
-    final = None
-    if newton:
-        final = _polish_at_target(run, pressure, force_tolerance, pressure_tolerance,
-                                  polish_tolerance)
-    else:
-        _relax(run, pressure, force_tolerance, pressure_tolerance)
-    if final is None:
-        final = _to_final_units(run, pressure, force_tolerance, pressure_tolerance)
-    return final
+def _final_state(x, r0, cell: Cell, spec: DemSpec, loading: Loading, seed: int):
+    """Residual forces, pressure, mean contact force, max|F|/<f> and contacts of the final
+    state; raises PackingError if it is not blocked (force balance and the loading's stress
+    error)."""
+    bal = net_forces(x, r0, cell)
+    err = loading.stress_error(bal.stress_xx, bal.stress_yy)
+    ratio = bal.force_ratio
+    if not (ratio <= spec.force_tolerance and err <= spec.pressure_tolerance):
+        raise PackingError(f"seed {seed}: final state not blocked after rescaling "
+                           f"(P = {bal.pressure:.6e}, sigma_xx = {bal.stress_xx:.6e}, "
+                           f"sigma_yy = {bal.stress_yy:.6e}, stress error {err:.3e}, "
+                           f"max|F|/<f> = {ratio:.3e})")
+    return bal.forces, bal.pressure, bal.mean_force, ratio, contact_list(x, r0, cell)
 
 
-def _final_state(x, r0, hx, hy, meta):
-    """Residual forces, mean stress, mean contact force, max|F|/<f> and contacts of the final
-    state; raises PackingError if it is not blocked (both normal stresses on the biaxial
-    path, the pressure on the isotropic one, whose arithmetic this leaves unchanged)."""
-    ratio_target = meta["stress_ratio"]
-    if ratio_target == 1.0:
-        fres, P, fmean, fmax = net_forces(x, r0, hx)
-        errs = [P / meta["pressure_target"] - 1]
-        c = contact_list(x, r0, hx)
-    else:
-        fres, sxx, syy, fmean, fmax = net_forces_rect(x, r0, hx, hy)
-        P = 0.5 * (sxx + syy)
-        txx, tyy, _ = stress_targets(meta["pressure_target"], ratio_target)
-        errs = [sxx / txx - 1, syy / tyy - 1]
-        c = contact_list_rect(x, r0, hx, hy)
-    ratio = fmax / fmean if fmean > 0 else np.inf
-    if not (ratio <= meta["force_tolerance"]
-            and max(abs(e) for e in errs) <= meta["pressure_tolerance"]):
-        raise PackingError(f"seed {meta['seed']}: final state not blocked after rescaling "
-                           f"(P = {P:.6e}, relative stress errors {errs}, max|F|/<f> = "
-                           f"{ratio:.3e})")
-    return fres, P, fmean, ratio, c
-
-
-def _record(x, r0, sides, meta: dict, certify: bool, say) -> PackResult:
-    """Check the final state (x (N, 2), radii r0 (N,), walls at +-hx, +-hy with ``sides`` =
-    (hx, hy)) against the blocked criterion, find rattlers, certify, and assemble the packing
-    with its attributes (``meta`` holds the run's: seed, tolerances, steps, protocol, ...)."""
+def _record(x, cell: Cell, r0, spec: DemSpec, loading: Loading, meta: dict, certify: bool,
+            say) -> PackResult:
+    """Check the final state (x (N, 2), radii r0 (N,), walls of ``cell``) against the blocked
+    criterion, find rattlers, certify, and assemble the packing with its attributes (``meta``
+    holds the run's: seed, steps, protocol, wall seconds)."""
     n = x.shape[0]
-    hx, hy = sides
-    fres, P, fmean, ratio, c = _final_state(x, r0, hx, hy, meta)
-    stress = stress_tensor(c, 4 * hx * hy)
+    fres, P, fmean, ratio, c = _final_state(x, r0, cell, spec, loading, meta["seed"])
+    stress = stress_tensor(c, cell.area)
     thr = contact_threshold(c)
     rattler, z = find_rattlers(n, c, thr)
     t_cert = time.perf_counter()
     eig = stability_eigenvalues(n, c, rattler) if certify else np.array([])
     t_cert = time.perf_counter() - t_cert
-    phi = float(np.pi * np.sum(r0**2) / (4 * hx * hy))
-    attrs = dict(seed=meta["seed"], n_grains=int(n), pressure_target=meta["pressure_target"],
+    phi = float(np.pi * np.sum(r0**2) / cell.area)
+    attrs = dict(seed=meta["seed"], n_grains=int(n), pressure_target=float(spec.pressure),
                  pressure=float(P), packing_fraction=phi, max_force_ratio=float(ratio),
-                 force_tolerance=meta["force_tolerance"],
-                 pressure_tolerance=meta["pressure_tolerance"],
+                 force_tolerance=float(spec.force_tolerance),
+                 pressure_tolerance=float(spec.pressure_tolerance),
                  fire_steps=meta["fire_steps"], newton_steps=meta["newton_steps"],
                  wall_seconds=float(meta["wall_seconds"]), spring_constant=1.0,
                  grain_mass=1.0, protocol=meta["protocol"],
-                 diameter_min=meta["diameter_min"], diameter_max=meta["diameter_max"],
+                 diameter_min=float(spec.diameter_min), diameter_max=float(spec.diameter_max),
                  contact_threshold=float(thr), mean_contact_force=float(fmean),
-                 n_rattlers=int(rattler.sum()), dt_max=meta["dt_max"],
+                 n_rattlers=int(rattler.sum()), dt_max=float(spec.dt_max),
                  lowest_eigenvalue=float(eig[0]) if eig.size else float("nan"),
                  certificate_seconds=float(t_cert), package_version=__version__,
-                 stress_ratio_target=meta["stress_ratio"], stress_xx=float(stress[0]),
+                 stress_ratio_target=float(loading.ratio), stress_xx=float(stress[0]),
                  stress_yy=float(stress[1]), stress_xy=float(stress[2]))
-    packing = Packing(positions=x, radii=r0.copy(), walls=np.array([-hx, hx, -hy, hy]),
+    packing = Packing(positions=x, radii=r0.copy(), walls=cell.walls,
                       residual_force=fres, z=z, rattler=rattler, contact_i=c.i,
                       contact_j=c.j, contact_overlap=c.overlap,
                       contact_force=c.overlap * 1.0,
