@@ -22,8 +22,8 @@ from pathlib import Path
 import pandas as pd
 
 from edwards import dem
-from edwards.atomic import write_text
-from edwards.loads import packing_tables
+from edwards.base.atomic import write_text
+from edwards.tables.loads import packing_tables
 
 
 def measure(n: int, ratio: float, seed: int, pressure: float) -> dict:

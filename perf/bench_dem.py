@@ -24,8 +24,8 @@ import pandas as pd
 import scipy.sparse.linalg as spla
 
 from edwards import dem
-from edwards.atomic import write_text
-from edwards.packing_io import read_packing
+from edwards.base.atomic import write_text
+from edwards.formats.packing import read_packing
 
 
 def fire_step_ns(packing, steps=5000):

@@ -31,8 +31,8 @@ import numpy as np
 import pandas as pd
 
 from edwards import dem
-from edwards.atomic import write_text
-from edwards.packing_io import read_packing
+from edwards.base.atomic import write_text
+from edwards.formats.packing import read_packing
 
 #: FIRE steps per round, by size (about a second of CPU per round at 18 ns per particle-step).
 STEPS = {4000: 15000, 17000: 4000}

@@ -30,8 +30,8 @@ import numpy as np
 import pandas as pd
 
 from edwards import dem
-from edwards.atomic import write_text
-from edwards.packing_io import read_packing, write_packing
+from edwards.base.atomic import write_text
+from edwards.formats.packing import read_packing, write_packing
 
 
 def _load_lammps():

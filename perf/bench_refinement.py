@@ -11,7 +11,7 @@ sigma, beta at the base and refined settings, and the largest relative change).
         --modes full separable --out perf/bench_refinement
 
 Fabrics: ``hardcore_<deg>`` (edwards.transport.synthetic_fabric), ``rsa_<deg>``
-(edwards.sensitivity.rsa_fabric), ``dem:<ensemble.h5>`` (the Z = 4 fabrics of DEM tables, a
+(edwards.studies.sensitivity.rsa_fabric), ``dem:<ensemble.h5>`` (the Z = 4 fabrics of DEM tables, a
 seeded subsample of n_fabrics as in the rule `theory`).
 """
 
@@ -24,7 +24,8 @@ import time
 import numpy as np
 import pandas as pd
 
-from edwards import sensitivity, transport
+from edwards.studies import sensitivity
+from edwards import transport
 from edwards.transport import refinement
 
 

@@ -4,9 +4,9 @@
         [--out perf/pressure_sweep]
 
 For each pressure: one blocked packing per seed (edwards.dem.pack with force_tolerance
-max(1e-9, 3 x precision floor), the floor being edwards.config.precision_floor), then the
+max(1e-9, 3 x precision floor), the floor being edwards.pipeline.config.precision_floor), then the
 tables (boundary layer of 4 mean diameters) and the DEM fits without bootstrap
-(edwards.stats.dem_summary, n_bootstrap 10). Writes <out>.csv and <out>.md.
+(edwards.stats.ensemble.dem_summary, n_bootstrap 10). Writes <out>.csv and <out>.md.
 The linear-spring model stands for rigid grains when the mean overlap (~ p <d>) is small
 against the grain size *and* the contact network no longer changes with p: columns
 ``mean_overlap_rel`` (mean overlap / <d>), ``mean_Z_nonrattler`` (all non-rattlers, wall
@@ -24,9 +24,9 @@ import numpy as np
 import pandas as pd
 
 from edwards import dem
-from edwards.config import precision_floor
-from edwards.loads import packing_tables
-from edwards.stats import dem_summary
+from edwards.pipeline.config import precision_floor
+from edwards.tables.loads import packing_tables
+from edwards.stats.ensemble import dem_summary
 
 
 def one(n, p, seed, dmin=1.0, dmax=1.5):

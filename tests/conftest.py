@@ -7,7 +7,7 @@ import os
 # One BLAS thread in the test process, in Snakemake's own process and in the helper of
 # snakemake_server (Snakemake sets the same for every job from its `threads:`): on a machine
 # whose cores are already busy, multi-threaded OpenBLAS spins (`numpy.polynomial.legendre.
-# leggauss(1024)`, run when edwards.fits is imported: 0.2 s of CPU on one thread, 5.6 s on
+# leggauss(1024)`, run when edwards.stats.fits is imported: 0.2 s of CPU on one thread, 5.6 s on
 # two under load). Read when numpy loads, so set before anything imports it.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")

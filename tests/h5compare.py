@@ -11,8 +11,8 @@ import numpy as np
 VOLATILE = {"wall_seconds", "git_commit", "versions", "created", "sources", "source",
             "provenance", "seconds", "elapsed", "timing", "timings", "wall_time",
             "certificate_seconds",
-            # the SHA-256 seal of a file's metadata (edwards.h5io) or of a JSON result
-            # (edwards.results_io): it covers the volatile entries above too
+            # the SHA-256 seal of a file's metadata (edwards.formats.h5io) or of a JSON result
+            # (edwards.formats.fits_json): it covers the volatile entries above too
             "digest_sha256"}
 
 

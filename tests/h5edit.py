@@ -1,4 +1,4 @@
-"""Edit a written HDF5 file in a test and seal and stamp it again (edwards.h5io.seal, .stamp),
+"""Edit a written HDF5 file in a test and seal and stamp it again (edwards.formats.h5io.seal, .stamp),
 so that the reader's own check of the edited field, not the seal or the whole-file digest, is
 what the test sees."""
 
@@ -8,7 +8,7 @@ import contextlib
 
 import h5py
 
-from edwards.h5io import seal, stamp
+from edwards.formats.h5io import seal, stamp
 
 
 @contextlib.contextmanager

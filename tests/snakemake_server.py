@@ -31,8 +31,8 @@ import time
 import traceback
 
 #: Modules the Snakefile's parse imports: loaded once in the helper process.
-PRELOAD = ("snakemake.cli", "edwards.config", "edwards.tradeoff", "edwards.transport",
-           "edwards.figures", "yaml")
+PRELOAD = ("snakemake.cli", "edwards.pipeline.config", "edwards.studies.tradeoff", "edwards.transport",
+           "edwards.figures.plots", "yaml")
 
 
 def _run_child(req: dict) -> None:
@@ -100,7 +100,7 @@ def _warm_up() -> None:
     import yaml
     from snakemake.utils import validate
 
-    from edwards.config import check_config
+    from edwards.pipeline.config import check_config
 
     root = Path(__file__).resolve().parents[1]
     try:

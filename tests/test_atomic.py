@@ -1,4 +1,4 @@
-"""edwards.atomic: a file appears under its final name only when complete."""
+"""edwards.base.atomic: a file appears under its final name only when complete."""
 
 import json
 import os
@@ -6,7 +6,7 @@ import stat
 
 import pytest
 
-from edwards import atomic
+from edwards.base import atomic
 
 
 def test_success_renames_and_leaves_no_temporary(tmp_path):

@@ -1,12 +1,13 @@
-"""edwards.claims: each claim once, the summary; edwards.distances' shape distances. The rules
+"""edwards.report.claims: each claim once, the summary; edwards.stats.distances' shape distances. The rules
 of the paper's claims (and of the section away from isotropy): test_verdicts,
 test_report_aniso."""
 
 import numpy as np
 import pytest
 
-from edwards import claims, distances, fits
-from edwards import verdicts as V
+from edwards.report import claims
+from edwards.stats import distances, fits
+from edwards.report import verdicts as V
 
 
 def test_mean_beta_is_the_fraction_weighted_average_with_propagated_interval():

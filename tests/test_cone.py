@@ -7,7 +7,7 @@ import pytest
 from scipy import stats
 
 from edwards import dem
-from edwards.loads import packing_tables
+from edwards.tables.loads import packing_tables
 from edwards.transport import cone, fabric_from_tables, stable_rays, synthetic_fabric
 
 

@@ -9,9 +9,9 @@ import yaml
 from snakemake.utils import validate
 
 from conftest import ROOT, run_snakemake
-from edwards.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
-                            check_scene, precision_floor)
-from edwards.sensitivity import check_loading as check_sensitivity_loading
+from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
+                                     check_scene, precision_floor)
+from edwards.studies.sensitivity import check_loading as check_sensitivity_loading
 
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
 
@@ -139,7 +139,7 @@ def test_a_boundary_layer_that_leaves_too_few_grains_is_refused(n, width):
 
 
 def test_interior_estimate_matches_the_smoke_packings():
-    from edwards.config import interior_estimate
+    from edwards.pipeline.config import interior_estimate
 
     # the smoke scene keeps 277 interior grains per packing on average (554 over 2 seeds)
     assert interior_estimate(600, 1.0, 1.5, 4.0) == pytest.approx(277, rel=0.1)
@@ -194,14 +194,14 @@ def test_an_unattainable_loading_ratio_is_refused_before_packing(fabric):
 
 
 def test_contact_separation_of_the_paper_diameters():
-    from edwards.config import contact_separation_deg
+    from edwards.pipeline.config import contact_separation_deg
 
     assert contact_separation_deg(1.0, 1.0) == pytest.approx(60.0)
     assert contact_separation_deg(1.0, 1.5) == pytest.approx(47.156, abs=1e-3)
 
 
 def test_theory_by_z_needs_the_packings_fabric_and_an_isotropic_scene():
-    from edwards.config import ConfigError, check_config
+    from edwards.pipeline.config import ConfigError, check_config
 
     cfg = load_config()
     cfg["scenes"]["smoke"]["theory"]["fabric"] = "synthetic"

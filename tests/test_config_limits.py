@@ -1,7 +1,7 @@
 """Every setting refused before the first job: NaN and infinities anywhere, names that would
 leave results/, the theory, fit, figures and report keys against the limits of the code that
 reads them, seeds, the float64 floor of pressure_tolerance, memory, huge configs. In-process
-(edwards.config), one test per case; each message names the key."""
+(edwards.pipeline.config), one test per case; each message names the key."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from snakemake_interface_common.exceptions import WorkflowError
 
 from conftest import ROOT
 from edwards import transport
-from edwards.config import (CONFIG_VALUES_MAX, RESERVED_NAMES, SEED_MAX, ConfigError,
-                            check_config, check_size, pack_memory_mb, precision_floor)
+from edwards.pipeline.config import (CONFIG_VALUES_MAX, RESERVED_NAMES, SEED_MAX, ConfigError,
+                                     check_config, check_size, pack_memory_mb, precision_floor)
 
 from test_config import SCHEMA, load_config  # noqa: E402  (the shipped config, validated)
 
@@ -200,7 +200,7 @@ def test_an_alias_bomb_is_refused_quickly_before_validation():
 
 
 def test_the_removed_report_tolerance_is_refused_by_the_schema():
-    """Every verdict's threshold comes from the data (edwards.verdicts): a fixed tolerance in
+    """Every verdict's threshold comes from the data (edwards.report.verdicts): a fixed tolerance in
     the config is an unknown key, refused before any work."""
     cfg = smoke_config()
     cfg["scenes"]["smoke"].setdefault("report", {})["tolerance"] = 0.1

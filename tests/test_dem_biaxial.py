@@ -12,13 +12,13 @@ import scipy.sparse as sp
 
 from dem_reference import brute_force_rect, random_overlapping
 from edwards import dem
-from edwards.config import DEM_KEYS, ConfigError, check_config, check_scene, reuse_keys
+from edwards.pipeline.config import DEM_KEYS, ConfigError, check_config, check_scene, reuse_keys
 from edwards.dem import Cell, Loading, contact_list, net_forces, stress_targets, stress_tensor
 from edwards.dem.newton import bordered_system
-from edwards.figures import network_window
-from edwards.loads import interior_mask
-from edwards.order import packing_order
-from edwards.packing_io import read_packing, write_packing
+from edwards.figures.plots import network_window
+from edwards.tables.loads import interior_mask
+from edwards.tables.order import packing_order
+from edwards.formats.packing import read_packing, write_packing
 from make_isotropic_reference import ARGS as REFERENCE_ARGS
 from make_isotropic_reference import PATH as REFERENCE_PATH
 from test_config import load_config

@@ -7,7 +7,7 @@ import pytest
 
 from dem_reference import brute_force
 from edwards import dem
-from edwards.config import DT_STABILITY_LIMIT
+from edwards.pipeline.config import DT_STABILITY_LIMIT
 
 
 @pytest.fixture(scope="module")

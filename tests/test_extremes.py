@@ -21,10 +21,11 @@ import math
 import numpy as np
 import pytest
 
-from edwards import dem, stats
+from edwards import dem
+from edwards.stats import ensemble
 from edwards import transport as tr
-from edwards.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_scene,
-                            precision_floor)
+from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_scene,
+                                     precision_floor)
 from test_stats import synthetic_tables
 
 DEG = np.pi / 180
@@ -147,7 +148,7 @@ def test_z_populations_of_0_1_and_5_grains_are_reported_not_invented():
     # and one packing where Z = 5 has exactly 1 grain
     g1, c1 = synthetic_tables(n_per_seed=(300, 400, 1, 0), n_seeds=1, seed=3)
     for gg, cc, n5 in ((g, c, 5), (g1, c1, 1)):
-        out = stats.dem_summary(gg, cc, n_bootstrap=20, min_samples=20)
+        out = ensemble.dem_summary(gg, cc, n_bootstrap=20, min_samples=20)
         json.dumps(out, allow_nan=False)
         assert out["sigma"]["5"]["n"] == n5
         assert out["sigma"]["5"]["value"] is None
@@ -156,14 +157,14 @@ def test_z_populations_of_0_1_and_5_grains_are_reported_not_invented():
         assert "6" not in out["sigma"]
     # with min_samples = 2 the 5-grain population is fitted (or refused by the likelihood),
     # never NaN
-    out = stats.dem_summary(g, c, n_bootstrap=20, min_samples=2)
+    out = ensemble.dem_summary(g, c, n_bootstrap=20, min_samples=2)
     text = json.dumps(out, allow_nan=False)
     assert "NaN" not in text
     e = out["sigma"]["5"]
     assert (e["value"] is None) == (e["status"] != "fitted")
     # no grain with Z = 5 at all
     g0 = g.loc[g["z"] != 5]
-    out = stats.dem_summary(g0, c.loc[c["grain"].isin(g0["grain"])], n_bootstrap=10)
+    out = ensemble.dem_summary(g0, c.loc[c["grain"].isin(g0["grain"])], n_bootstrap=10)
     assert out["sigma"]["5"]["n"] == 0 and out["sigma"]["5"]["value"] is None
     json.dumps(out, allow_nan=False)
 
@@ -171,12 +172,12 @@ def test_z_populations_of_0_1_and_5_grains_are_reported_not_invented():
 def test_histograms_with_empty_bins_and_no_samples():
     bins = np.linspace(0.0, 1.0, 11)
     v = np.full(50, 0.05)                                   # every sample in the first bin
-    c, d, e = stats.density_histogram(v, bins, n_resample=20)
+    c, d, e = ensemble.density_histogram(v, bins, n_resample=20)
     assert d[0] == pytest.approx(10.0) and np.all(d[1:] == 0)
     assert np.all(np.isfinite(e)) and np.all(e == 0)
-    c, d, e = stats.density_histogram(np.array([np.nan, np.inf]), bins, n_resample=20)
+    c, d, e = ensemble.density_histogram(np.array([np.nan, np.inf]), bins, n_resample=20)
     assert np.all(d == 0) and np.all(e == 0)
-    c, d, e = stats.density_histogram(np.array([5.0, -1.0]), bins, n_resample=20)
+    c, d, e = ensemble.density_histogram(np.array([5.0, -1.0]), bins, n_resample=20)
     assert np.all(d == 0) and np.all(np.isfinite(e))        # outside the range
 
 
@@ -185,13 +186,13 @@ def test_fits_on_a_handful_of_samples_are_finite_or_nan(n):
     rng = np.random.default_rng(n)
     s = rng.uniform(-0.3, 0.3, n)
     t = rng.gamma(4.0, 0.25, n)
-    for v, lo, hi in ((stats.fit_sigma_mle(s), *stats.SIGMA_BOUNDS),
-                      (stats.fit_beta_mle(t), *stats.BETA_BOUNDS),
-                      (stats.fit_sigma_lsq(s), *stats.SIGMA_BOUNDS),
-                      (stats.fit_beta_lsq(t), *stats.BETA_BOUNDS)):
+    for v, lo, hi in ((ensemble.fit_sigma_mle(s), *ensemble.SIGMA_BOUNDS),
+                      (ensemble.fit_beta_mle(t), *ensemble.BETA_BOUNDS),
+                      (ensemble.fit_sigma_lsq(s), *ensemble.SIGMA_BOUNDS),
+                      (ensemble.fit_beta_lsq(t), *ensemble.BETA_BOUNDS)):
         assert np.isnan(v) or lo <= v <= hi
         assert not np.isinf(v)
     # identical loads: no finite beta maximises the likelihood -> NaN, not Inf
-    assert np.isnan(stats.fit_beta_mle(np.full(n, 2.0)))
-    est, ci = stats.bootstrap_interval(t, stats.fit_beta_mle, n_bootstrap=20)
+    assert np.isnan(ensemble.fit_beta_mle(np.full(n, 2.0)))
+    est, ci = ensemble.bootstrap_interval(t, ensemble.fit_beta_mle, n_bootstrap=20)
     assert (np.isnan(est) or np.isfinite(est)) and (ci is None or np.all(np.isfinite(ci)))

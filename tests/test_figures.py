@@ -1,4 +1,4 @@
-"""edwards.figures: the plotted numbers, the styling conventions and the saved files."""
+"""edwards.figures.plots: the plotted numbers, the styling conventions and the saved files."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from edwards import figures, stats
-from edwards.loads import boundary_length
+from edwards.figures import plots
+from edwards.stats import ensemble
+from edwards.tables.loads import boundary_length
 from test_loads import make_packing
 from test_stats import synthetic_tables
 
@@ -18,17 +19,17 @@ from test_stats import synthetic_tables
 def fake_theory():
     """A stand-in for a TransportResult: exponential P_f, P_x of f_x = f/2 (mean 1/2)."""
     fe = np.linspace(0, 10, 81)
-    fc = figures.centers(fe)
+    fc = plots.centers(fe)
     return SimpleNamespace(f_edges=fe, P_f=np.exp(-fc), fx_edges=fe, P_x=2 * np.exp(-2 * fc),
                            s_edges=np.linspace(-1, 1, 41),
-                           P_s=stats.ps_density(figures.centers(np.linspace(-1, 1, 41)), 0.25),
+                           P_s=ensemble.ps_density(plots.centers(np.linspace(-1, 1, 41)), 0.25),
                            loading="isotropic")
 
 
 def test_rescale_by_mean_gives_unit_mean_and_keeps_the_normalisation():
-    x = figures.centers(np.linspace(0, 20, 401))
+    x = plots.centers(np.linspace(0, 20, 401))
     p = 2 * np.exp(-2 * x)                       # mean 1/2
-    u, q = figures.rescale_by_mean(x, p)
+    u, q = plots.rescale_by_mean(x, p)
     du = np.diff(u)[0]
     assert np.sum(u * q) * du == pytest.approx(1.0, rel=1e-3)
     assert np.sum(q) * du == pytest.approx(np.sum(p) * np.diff(x)[0], rel=1e-12)
@@ -38,8 +39,8 @@ def test_rescale_by_mean_gives_unit_mean_and_keeps_the_normalisation():
 def test_force_curves_are_the_stats_histograms_and_the_theory():
     g, c = synthetic_tables(n_seeds=2)
     th = fake_theory()
-    df = figures.force_curves(g, c, {"separable": th, "full": th}, n_resample=20, seed=0)
-    ref = stats.distributions(g, c, n_resample=20)
+    df = plots.force_curves(g, c, {"separable": th, "full": th}, n_resample=20, seed=0)
+    ref = ensemble.distributions(g, c, n_resample=20)
     for panel in ("P_f", "P_x"):
         dem = df[(df.panel == panel) & (df.curve == "DEM")]
         np.testing.assert_allclose(dem.y, ref[panel]["density"])
@@ -50,27 +51,27 @@ def test_force_curves_are_the_stats_histograms_and_the_theory():
     tx = df[(df.panel == "P_x") & (df.curve == "theory separable")]
     # P_x of the theory is re-expressed in units of <f_x>: exp(-u) up to the binning
     assert np.sum(tx.x * tx.y) / np.sum(tx.y) == pytest.approx(1.0, rel=1e-9)
-    assert list(df.columns) == list(figures.COLUMNS)
+    assert list(df.columns) == list(plots.COLUMNS)
 
 
 @pytest.mark.parametrize("which", ["s", "t"])
 def test_by_z_curves_are_histograms_with_the_paper_fits_and_stacked(which):
     g, _ = synthetic_tables(n_seeds=2)
-    fn = figures.shear_curves_by_z if which == "s" else figures.load_curves_by_z
+    fn = plots.shear_curves_by_z if which == "s" else plots.load_curves_by_z
     df = fn(g, n_resample=20, seed=0)
     offsets = []
-    for z in figures.Z_VALUES:
+    for z in plots.Z_VALUES:
         gz = g[(g.z == z) & ~g.rattler]
         v = gz[which].to_numpy()
         if which == "t":
             v = v / v.mean()
-        bins = stats.PS_BINS if which == "s" else stats.PT_BINS
-        _, dens, _ = stats.density_histogram(v, bins, gz.seed.to_numpy(), n_resample=20)
+        bins = ensemble.PS_BINS if which == "s" else ensemble.PT_BINS
+        _, dens, _ = ensemble.density_histogram(v, bins, gz.seed.to_numpy(), n_resample=20)
         dem = df[(df.panel == f"Z={z}") & (df.curve == "DEM")]
         fit = df[(df.panel == f"Z={z}") & (df.curve == "fit")]
         np.testing.assert_allclose(dem.y, dens)
-        model = (stats.ps_density(fit.x, 1.0 / z) if which == "s"
-                 else stats.pt_density(fit.x, 2.0 * z - 4.0))
+        model = (ensemble.ps_density(fit.x, 1.0 / z) if which == "s"
+                 else ensemble.pt_density(fit.x, 2.0 * z - 4.0))
         np.testing.assert_allclose(fit.y, model)
         assert dem.offset.nunique() == 1 and (fit.offset == dem.offset.iloc[0]).all()
         if which == "s":
@@ -81,18 +82,18 @@ def test_by_z_curves_are_histograms_with_the_paper_fits_and_stacked(which):
             w[[0, -1]] /= 2                                # trapezoid on the fine grid
             m0, m2 = np.sum(w * y), np.sum(w * x**2 * y)
             assert np.sqrt(m2 / m0) == pytest.approx(1.0 / z, rel=2e-3)
-            assert figures.sigma_with_sd(z) > 1.0 / z     # the Gaussian parameter is larger
+            assert plots.sigma_with_sd(z) > 1.0 / z     # the Gaussian parameter is larger
         offsets.append(dem.offset.iloc[0])
     assert offsets[0] == 0 and np.all(np.diff(offsets) > 0)
     # stacked without overlap: each baseline is above the previous curve's peak
     for k in range(1, 3):
-        prev = df[df.panel == f"Z={figures.Z_VALUES[k - 1]}"]
+        prev = df[df.panel == f"Z={plots.Z_VALUES[k - 1]}"]
         assert offsets[k] >= (prev.y + prev.offset).max() - 1e-12
 
 
 def test_network_window_is_a_corner_touching_the_boundary_layer():
     p = make_packing(n_side=40, seed=3)
-    net = figures.network_window(p, 4.0, window_diameters=15.0)
+    net = plots.network_window(p, 4.0, window_diameters=15.0)
     x0, x1, y0, y1 = net["window"]
     assert (x0, y0) == (p.walls[0], p.walls[2])
     d = np.mean(2 * p.radii)
@@ -102,11 +103,11 @@ def test_network_window_is_a_corner_touching_the_boundary_layer():
     np.testing.assert_allclose(g[["x", "y"]], p.positions[g.grain])
     assert g.interior.any() and (~g.interior).any()      # the window holds both kinds
     np.testing.assert_allclose(c.linewidth / c.force,
-                               figures.LINE_WIDTH_PER_MEAN_FORCE / p.contact_force.mean())
+                               plots.LINE_WIDTH_PER_MEAN_FORCE / p.contact_force.mean())
     grain_grain = c.j >= 0
     np.testing.assert_allclose(c.loc[grain_grain, ["x1", "y1"]], p.positions[c.j[grain_grain]])
     # a window larger than the cell is clipped to it
-    whole = figures.network_window(p, 4.0, window_diameters=1e3)
+    whole = plots.network_window(p, 4.0, window_diameters=1e3)
     assert whole["window"] == tuple(p.walls)
     assert len(whole["grains"]) == p.n_grains
 
@@ -114,11 +115,11 @@ def test_network_window_is_a_corner_touching_the_boundary_layer():
 def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     g, c = synthetic_tables(n_seeds=2)
     th = fake_theory()
-    fig, ax = figures.new_figure()
-    assert fig.get_size_inches()[0] == pytest.approx(figures.COLUMN_WIDTH)
+    fig, ax = plots.new_figure()
+    assert fig.get_size_inches()[0] == pytest.approx(plots.COLUMN_WIDTH)
     both = {"separable": th, "full": th}
-    ins = figures.plot_force_distribution(ax, figures.force_curves(g, c, both, n_resample=10,
-                                                                   seed=0))
+    ins = plots.plot_force_distribution(ax, plots.force_curves(g, c, both, n_resample=10,
+                                                               seed=0))
     assert ax.get_yscale() == "log" and ins.get_yscale() == "log"
     styles = {ln.get_label().split(",\n")[0]: ln.get_linestyle() for ln in ax.get_lines()}
     # the paper's theory (separable, eq. 4) dashed, the full fixed point dotted
@@ -129,17 +130,17 @@ def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     labels = [ln.get_label() for ln in ax.get_lines()]
     assert "theory (full fixed point, eqs. 2-3),\n  coincides with the dashed curve" in labels
     assert "P_f" in ax.get_ylabel() and "P_x" in ins.get_ylabel()
-    prov = figures.provenance("unit", {"n_grains": 1})
-    figures.write_outputs(fig, figures.force_curves(g, c, both, n_resample=10, seed=0),
-                          tmp_path / "a.pdf", tmp_path / "a.png", tmp_path / "a.csv",
-                          title="test figure", provenance=prov)
+    prov = plots.provenance("unit", {"n_grains": 1})
+    plots.write_outputs(fig, plots.force_curves(g, c, both, n_resample=10, seed=0),
+                        tmp_path / "a.pdf", tmp_path / "a.png", tmp_path / "a.csv",
+                        title="test figure", provenance=prov)
     assert (tmp_path / "a.pdf").read_bytes()[:5] == b"%PDF-"
     im = Image.open(tmp_path / "a.png")
-    assert im.size[0] == pytest.approx(figures.COLUMN_WIDTH * 200, abs=2)
+    assert im.size[0] == pytest.approx(plots.COLUMN_WIDTH * 200, abs=2)
     meta = json.loads(im.text["Description"])
     assert meta["scene"] == "unit" and "git_commit" in meta and "matplotlib" in meta["versions"]
-    fig2, ax2 = figures.new_figure(height=figures.COLUMN_WIDTH)
-    figures.plot_force_network(ax2, figures.network_window(make_packing(20), 4.0, 30.0))
+    fig2, ax2 = plots.new_figure(height=plots.COLUMN_WIDTH)
+    plots.plot_force_network(ax2, plots.network_window(make_packing(20), 4.0, 30.0))
     assert len(ax2.collections) == 2 and ax2.get_aspect() == 1.0
     assert any("boundary" in (p.get_label() or "") for p in ax2.patches)
 
@@ -149,14 +150,14 @@ def _joint(nf=40, nphi=9, tilt=0.0):
     """A folded joint density P_ftheta on (f, phi): exponential in f, weight 1 + tilt cos 2phi
     in the angle (tilt > 0: more force along x); per unit f per radian of the full angle."""
     fe, pe = np.linspace(0, 8, nf + 1), np.linspace(0, np.pi / 2, nphi + 1)
-    fc, pc = figures.centers(fe), figures.centers(pe)
+    fc, pc = plots.centers(fe), plots.centers(pe)
     P = np.outer(np.exp(-fc), 1 + tilt * np.cos(2 * pc))
     mass = 4 * np.outer(np.diff(fe), np.diff(pe)) * P
     return P / mass.sum(), fe, pe
 
 
 def test_component_density_from_the_joint_density_matches_sampling_and_mirrors():
-    from edwards import figures_aniso as fa
+    from edwards.figures import aniso as fa
 
     P, fe, pe = _joint(tilt=0.5)
     edges = np.linspace(0, 6, 49)
@@ -173,7 +174,7 @@ def test_component_density_from_the_joint_density_matches_sampling_and_mirrors()
         ref = np.histogram(comp, edges)[0] / (comp.size * np.diff(edges))
         assert np.sum(np.abs(dens - ref) * np.diff(edges)) < 0.02
     # more force along x: <f_x> > <f_y>; the mass inside the edges is kept (no renormalising)
-    c = figures.centers(edges)
+    c = plots.centers(edges)
     assert np.sum(c * dx) > 1.2 * np.sum(c * dy)
     assert np.sum(dx * np.diff(edges)) <= 1.0 + 1e-12
     # an angle-symmetric density (no tilt) gives P_x = P_y exactly (mirror phi -> pi/2 - phi)
@@ -184,7 +185,7 @@ def test_component_density_from_the_joint_density_matches_sampling_and_mirrors()
 
 
 def test_anisotropy_comes_from_the_ratios_not_the_name():
-    from edwards import figures_aniso as fa
+    from edwards.figures import aniso as fa
 
     assert not fa.is_anisotropic(1.0, 1.0) and not fa.is_anisotropic(None, None)
     assert fa.is_anisotropic(1.3, 1.0) and fa.is_anisotropic(1.0, 1.5)
@@ -193,7 +194,7 @@ def test_anisotropy_comes_from_the_ratios_not_the_name():
     assert fa.scene_anisotropic({"separable": SimpleNamespace(ratio_target=1.2)}, {})
     assert fa.scene_anisotropic({"separable": iso}, {"stress_ratio": 1.5})
     import pandas as pd
-    x = figures.centers(np.linspace(-1, 1, 41))
+    x = plots.centers(np.linspace(-1, 1, 41))
     assert fa.legend_side(pd.DataFrame({"x": x, "y": np.exp(-(x - 0.1) ** 2)})) == "upper left"
     assert fa.legend_side(pd.DataFrame({"x": x, "y": np.exp(-(x + 0.1) ** 2)})) == "upper right"
 
@@ -203,27 +204,27 @@ def _aniso_theory(ratio=1.4):
     P, fe, pe = _joint(nf=80, tilt=0.4)
     fe = np.linspace(0, 10, 81)
     return SimpleNamespace(**{**vars(th), "P_ftheta": P, "f_edges": fe, "phi_edges": pe,
-                              "P_f": np.exp(-figures.centers(fe)),
+                              "P_f": np.exp(-plots.centers(fe)),
                               "t_edges": np.linspace(0, 4, 41),
-                              "P_t": stats.pt_density(figures.centers(np.linspace(0, 4, 41)), 5.0),
+                              "P_t": ensemble.pt_density(plots.centers(np.linspace(0, 4, 41)), 5.0),
                               "ratio_target": ratio, "loading": "dem"})
 
 
 def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
-    from edwards import figure_specs, figures_aniso as fa
+    from edwards.figures import specs, aniso as fa
 
     g, c = synthetic_tables(n_seeds=2)
     c["f_y"] = np.sqrt(c["force"] ** 2 - c["f_x"] ** 2)
     th = {"separable": _aniso_theory()}
     scene = {"figures": {"n_resample": 10}, "fit": {"seed": 0}, "stress_ratio": 1.5}
-    df, _, prov = figure_specs._fig1_data({"tables": (g, c), "theories": th}, scene)
+    df, _, prov = specs._fig1_data({"tables": (g, c), "theories": th}, scene)
     assert prov["anisotropic"] and set(df.panel) == {"P_f", "P_x", "P_y"}
-    rows = stats.force_rows(g, c)
+    rows = ensemble.force_rows(g, c)
     mean_f = c.loc[rows, "force"].mean()
     for comp in ("x", "y"):
         dem = df[(df.panel == f"P_{comp}") & (df.curve == "DEM")]
-        _, ref, _ = stats.density_histogram(c.loc[rows, f"f_{comp}"] / mean_f, stats.PX_BINS,
-                                            c.loc[rows, "seed"].to_numpy(), n_resample=10)
+        _, ref, _ = ensemble.density_histogram(c.loc[rows, f"f_{comp}"] / mean_f, ensemble.PX_BINS,
+                                               c.loc[rows, "seed"].to_numpy(), n_resample=10)
         np.testing.assert_allclose(dem.y, ref)
     ty = df[(df.panel == "P_y") & (df.curve == "theory separable")]
     np.testing.assert_allclose(ty.y, fa.theory_component_density(th["separable"], "y")[0])
@@ -231,24 +232,24 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     np.testing.assert_allclose(tx.y, th["separable"].P_x)          # f_x/<f>, not rescaled
     fits_in = {"sigma": {}, "beta": {}}
     inp = {"tables": (g, c), "theories": th, "fits": fits_in}
-    d4, _, _ = figure_specs._fig4_data(inp, scene)
+    d4, _, _ = specs._fig4_data(inp, scene)
     assert not d4.curve.isin(["fit", "fit_sd"]).any()             # no isotropic law drawn
     t4 = d4[d4.curve == "theory separable"]
     assert set(t4.panel) == {"Z=4"}
     assert (t4.offset == d4[(d4.panel == "Z=4") & (d4.curve == "DEM")].offset.iloc[0]).all()
-    d5, _, _ = figure_specs._fig5_data(inp, scene)
+    d5, _, _ = specs._fig5_data(inp, scene)
     assert {"fit", "theory separable"} <= set(d5.curve)
     # the same inputs at ratio 1 and stress ratio 1 give the isotropic figures exactly
     iso = {"separable": _aniso_theory(1.0)}
     scene1 = {**scene, "stress_ratio": 1.0}
-    d1, _, prov1 = figure_specs._fig1_data({"tables": (g, c), "theories": iso}, scene1)
+    d1, _, prov1 = specs._fig1_data({"tables": (g, c), "theories": iso}, scene1)
     assert "anisotropic" not in prov1
-    assert d1.equals(figures.force_curves(g, c, iso, n_resample=10, seed=0))
-    d4i, _, _ = figure_specs._fig4_data({**inp, "theories": iso}, scene1)
-    assert d4i.equals(figures.shear_curves_by_z(g, n_resample=10, seed=0))
+    assert d1.equals(plots.force_curves(g, c, iso, n_resample=10, seed=0))
+    d4i, _, _ = specs._fig4_data({**inp, "theories": iso}, scene1)
+    assert d4i.equals(plots.shear_curves_by_z(g, n_resample=10, seed=0))
     for name in ("fig1_force_distribution", "fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z"):
-        fig, ax = figures.new_figure()
-        spec = figure_specs.SPECS[name]
+        fig, ax = plots.new_figure()
+        spec = specs.SPECS[name]
         drawn = spec.data(inp, scene)[0]
         spec.plot(ax, drawn, inp)
 
@@ -278,9 +279,9 @@ def _tick_label_boxes(ax):
 
 def _fig1(theories):
     g, c = synthetic_tables(n_seeds=2)
-    fig, ax = figures.new_figure()
-    df = figures.force_curves(g, c, theories, n_resample=10, seed=0)
-    ins = figures.plot_force_distribution(ax, df)
+    fig, ax = plots.new_figure()
+    df = plots.force_curves(g, c, theories, n_resample=10, seed=0)
+    ins = plots.plot_force_distribution(ax, df)
     fig.draw_without_rendering()
     return fig, ax, ins, df
 
@@ -294,11 +295,11 @@ def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
         assert p[:, 0].min() >= x0 and p[:, 0].max() <= x1
         assert p[:, 1].min() >= y0 and p[:, 1].max() <= y1
     assert ax.get_xlim()[1] >= 10 and ax.get_ylim()[0] < np.exp(-9.95)
-    pts = figures.drawn_points(ax)
+    pts = plots.drawn_points(ax)
     legend = ax.get_legend().get_window_extent()
-    assert figures.covers(legend, pts) == 0
+    assert plots.covers(legend, pts) == 0
     assert legend.y0 >= ax.get_window_extent().y1 - 1            # above the axes
-    assert figures.covers(ins.get_tightbbox(), pts) == 0         # inset with its labels
+    assert plots.covers(ins.get_tightbbox(), pts) == 0         # inset with its labels
     boxes = _tick_label_boxes(ins)                               # inset labels apart
     assert len(boxes) >= 4
     assert not any(_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
@@ -306,7 +307,7 @@ def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
 
 def test_a_theory_curve_is_visible_or_said_to_coincide():
     th = fake_theory()
-    other = SimpleNamespace(**{**vars(th), "P_f": np.exp(-1.3 * figures.centers(th.f_edges)),
+    other = SimpleNamespace(**{**vars(th), "P_f": np.exp(-1.3 * plots.centers(th.f_edges)),
                                "P_s": th.P_s * 0.6})
     _, ax, _, _ = _fig1({"separable": th, "full": other})
     labels = [ln.get_label() for ln in ax.get_lines() if ln.get_label().startswith("theory")]
@@ -316,8 +317,8 @@ def test_a_theory_curve_is_visible_or_said_to_coincide():
     g, _ = synthetic_tables(n_seeds=2)
     for theories, said in (({"separable": th, "full": th}, True),
                            ({"separable": th, "full": other}, False)):
-        fig, ax = figures.new_figure()
-        figures.plot_shear_ratio(ax, figures.shear_curves(g, theories, n_resample=10, seed=0))
+        fig, ax = plots.new_figure()
+        plots.plot_shear_ratio(ax, plots.shear_curves(g, theories, n_resample=10, seed=0))
         said_now = any("coincides with the dashed curve" in ln.get_label()
                        for ln in ax.get_lines())
         assert said_now is said
@@ -325,20 +326,20 @@ def test_a_theory_curve_is_visible_or_said_to_coincide():
 
 def test_fig3_ticks_apart_and_legend_above():
     g, _ = synthetic_tables(n_seeds=2)
-    fig, ax = figures.new_figure()
-    figures.plot_shear_ratio(ax, figures.shear_curves(g, {"separable": fake_theory()},
-                                                      n_resample=10, seed=0))
+    fig, ax = plots.new_figure()
+    plots.plot_shear_ratio(ax, plots.shear_curves(g, {"separable": fake_theory()},
+                                                  n_resample=10, seed=0))
     fig.draw_without_rendering()
     boxes = [lab.get_window_extent() for lab in ax.get_xticklabels() if lab.get_text()]
     assert len(boxes) >= 3 and not any(_overlap(a, b) for a, b in zip(boxes, boxes[1:]))
     legend = ax.get_legend().get_window_extent()
-    assert figures.covers(legend, figures.drawn_points(ax)) == 0
+    assert plots.covers(legend, plots.drawn_points(ax)) == 0
     assert legend.y0 >= ax.get_window_extent().y1 - 1
 
 
 def test_fig2_has_units_on_both_axes_and_its_legend_off_the_network():
-    fig, ax = figures.new_figure(height=figures.COLUMN_WIDTH)
-    figures.plot_force_network(ax, figures.network_window(make_packing(20), 4.0, 30.0))
+    fig, ax = plots.new_figure(height=plots.COLUMN_WIDTH)
+    plots.plot_force_network(ax, plots.network_window(make_packing(20), 4.0, 30.0))
     fig.draw_without_rendering()
     assert "units of" in ax.get_xlabel() and "units of" in ax.get_ylabel()
     assert ax.get_legend().get_window_extent().y0 >= ax.get_window_extent().y1 - 1

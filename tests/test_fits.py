@@ -1,4 +1,4 @@
-"""edwards.fits: the one fitting module of the DEM and the theory (recovery, weights, bounds)."""
+"""edwards.stats.fits: the one fitting module of the DEM and the theory (recovery, weights, bounds)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import integrate, stats
 
-from edwards import fits
+from edwards.stats import fits
 from test_stats import sample_s, sample_t
 
 

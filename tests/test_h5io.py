@@ -1,4 +1,4 @@
-"""The one HDF5 dataset writer and checked reader (edwards.h5io) and the three file kinds that
+"""The one HDF5 dataset writer and checked reader (edwards.formats.h5io) and the three file kinds that
 use it: checksums, seals, links, references, format versions, and random bit flips."""
 
 from __future__ import annotations
@@ -10,9 +10,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from edwards import h5io, tables, transport
-from edwards.loads import packing_tables
-from edwards.packing_io import PackingFormatError, read_packing, write_packing
+from edwards.formats import h5io, tables
+from edwards import transport
+from edwards.tables.loads import packing_tables
+from edwards.formats.packing import PackingFormatError, read_packing, write_packing
 from test_loads import make_packing
 
 
@@ -193,7 +194,8 @@ def test_random_bit_flips_are_refused_naming_the_file_or_change_nothing(written,
 VLEN_STRING = b"\x19\x01\x01\x00\x10\x00\x00\x00"
 _CHILD = """
 import sys
-from edwards import packing_io, tables, transport
+from edwards.formats import packing as packing_io, tables
+from edwards import transport
 readers = {"packing": (packing_io.read_packing, packing_io.PackingFormatError),
            "tables": (tables.read_tables, tables.TablesFormatError),
            "theory": (transport.read_theory, transport.TheoryFormatError)}

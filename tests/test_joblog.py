@@ -1,4 +1,4 @@
-"""The one logging helper of the workflow scripts (edwards.joblog.job_log)."""
+"""The one logging helper of the workflow scripts (edwards.pipeline.joblog.job_log)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import textwrap
 
 import pytest
 
-from edwards.joblog import job_log
+from edwards.pipeline.joblog import job_log
 
 def _run(tmp_path, body: str) -> subprocess.CompletedProcess:
     """Run ``body`` in a fresh interpreter (logging is process-global, as in a job)."""
@@ -22,7 +22,7 @@ def _run(tmp_path, body: str) -> subprocess.CompletedProcess:
 def test_a_rerun_overwrites_the_log_and_levels_are_per_logger(tmp_path):
     body = f"""
         import logging
-        from edwards.joblog import job_log
+        from edwards.pipeline.joblog import job_log
         with job_log({str(tmp_path / 'job.log')!r}, "job") as log:
             log.info("run %s", open("n").read() if __import__("os").path.exists("n") else "1")
             logging.getLogger("some.library").info("library chatter")
@@ -39,7 +39,7 @@ def test_a_rerun_overwrites_the_log_and_levels_are_per_logger(tmp_path):
 
 def test_a_failure_inside_the_block_is_logged_and_raised(tmp_path):
     body = f"""
-        from edwards.joblog import job_log
+        from edwards.pipeline.joblog import job_log
         params = {{}}
         with job_log({str(tmp_path / 'job.log')!r}, "job", failure="job failed; no output") as log:
             n = params["n_grains"]            # reading a parameter is inside the block
@@ -66,7 +66,7 @@ def test_a_log_that_cannot_be_written_fails_the_job(tmp_path):
     """A full disk under logs/ (here /dev/full: every write ENOSPC): the job fails instead of
     ending with exit code 0 and an empty log."""
     body = """
-        from edwards.joblog import job_log
+        from edwards.pipeline.joblog import job_log
         with job_log("/dev/full", "job") as log:
             log.info("a record")
         print("finished")

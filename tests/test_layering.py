@@ -1,5 +1,5 @@
 """The package's import graph, read from the source (ast, every import including those inside
-functions): no cycle, and the layering rules of the stages."""
+functions): no cycle, and no stage imports a later one (the order is :data:`edwards.STAGES`)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import ast
 from pathlib import Path
 
 import pytest
+
+import edwards
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PKG = "edwards"
@@ -19,8 +21,8 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
-def _modules() -> dict[str, Path]:
-    return {_module_name(p): p for p in (SRC / PKG).rglob("*.py")}
+def _modules(src: Path = SRC) -> dict[str, Path]:
+    return {_module_name(p): p for p in (src / PKG).rglob("*.py")}
 
 
 def _resolve(node: ast.ImportFrom, here: str, is_pkg: bool) -> str:
@@ -31,28 +33,44 @@ def _resolve(node: ast.ImportFrom, here: str, is_pkg: bool) -> str:
     return ".".join(base + ([node.module] if node.module else []))
 
 
-def import_graph() -> dict[str, set[str]]:
+def import_graph(sources: dict[str, str] | None = None) -> dict[str, set[str]]:
     """{module: modules of the package it imports} (``from X import y`` counts as an import
-    of ``X.y`` when that is a module, else of ``X``)."""
+    of ``X.y`` when that is a module, else of ``X``). ``sources``: {module: its text} to use
+    instead of the files (a test's changed tree)."""
     mods = _modules()
-    graph: dict[str, set[str]] = {m: set() for m in mods}
-    for name, path in mods.items():
-        tree = ast.parse(path.read_text(), filename=str(path))
-        for node in ast.walk(tree):
+    texts = {m: p.read_text() for m, p in mods.items()} | (sources or {})
+    graph: dict[str, set[str]] = {m: set() for m in texts}
+    for name, text in texts.items():
+        is_pkg = name == PKG or (name in mods and mods[name].name == "__init__.py")
+        for node in ast.walk(ast.parse(text, filename=name)):
             targets = []
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):
-                base = _resolve(node, name, path.name == "__init__.py")
+                base = _resolve(node, name, is_pkg)
                 for a in node.names:
                     sub = f"{base}.{a.name}"
-                    targets.append(sub if sub in mods else base)
+                    targets.append(sub if sub in texts else base)
             for t in targets:
-                while t and t not in mods:        # edwards.x.y.attr -> the module edwards.x.y
+                while t and t not in texts:       # edwards.x.y.attr -> the module edwards.x.y
                     t = t.rpartition(".")[0]
                 if t and t != name:
                     graph[name].add(t)
     return graph
+
+
+def stage(module: str) -> int:
+    """Rank of a module's stage in :data:`edwards.STAGES`; the package's face and its modules
+    at the top level (:mod:`edwards.results`) come after every stage."""
+    parts = module.split(".")
+    if len(parts) > 1 and parts[1] in edwards.STAGES:
+        return edwards.STAGES.index(parts[1])
+    return len(edwards.STAGES)
+
+
+def later_stage_imports(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """Every (importer, imported) where the imported module's stage comes later."""
+    return sorted((m, t) for m, ts in graph.items() for t in ts if stage(t) > stage(m))
 
 
 def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -95,32 +113,57 @@ def test_the_scan_sees_a_cycle_when_there_is_one():
 
 def test_the_scan_reads_relative_and_lazy_imports():
     g = import_graph()
-    assert "edwards.fits" in g["edwards.transport.solver"]          # from .. import fits
-    assert "edwards.transport.modes" in g["edwards.config"]          # inside a function
-    assert "edwards.transport.modes" in g["edwards.scene"]           # from .transport import modes
+    assert "edwards.stats.fits" in g["edwards.transport.solver"]          # absolute
+    assert "edwards.transport.fitting" in g["edwards.transport.io"]       # from .fitting import
+    assert "edwards.transport.modes" in g["edwards.pipeline.config"]      # inside a function
+
+
+def test_every_module_is_in_a_stage_or_at_the_top():
+    tops = {m for m in import_graph() if stage(m) == len(edwards.STAGES)}
+    assert tops == {"edwards", "edwards.results"}
 
 
 def test_the_package_has_no_import_cycle():
     assert cycles(import_graph()) == []
 
 
+def test_no_stage_imports_a_later_stage():
+    assert later_stage_imports(import_graph()) == []
+
+
+@pytest.mark.parametrize("module, line, found", [
+    # a format that reads the report's writer (the edge results_io -> report once had)
+    ("edwards.formats.fits_json", "from edwards.report import parameters",
+     ("edwards.formats.fits_json", "edwards.report.parameters")),
+    # the DEM reading the config validator, relatively and inside a function
+    ("edwards.dem.protocol", "def f():\n    from ..pipeline.config import check_scene",
+     ("edwards.dem.protocol", "edwards.pipeline.config")),
+])
+def test_the_scan_catches_an_import_from_a_later_stage(module, line, found):
+    text = _modules()[module].read_text() + "\n\n" + line + "\n"
+    assert found in later_stage_imports(import_graph({module: text}))
+
+
+def test_the_scan_catches_a_cycle_inside_one_stage():
+    """figures.plots importing figures.aniso (which imports plots) closes the old cycle."""
+    text = _modules()["edwards.figures.plots"].read_text() + "\nfrom . import aniso\n"
+    assert ["edwards.figures.aniso", "edwards.figures.plots"] in cycles(
+        import_graph({"edwards.figures.plots": text}))
+
+
 @pytest.mark.parametrize("module, forbidden", [
-    ("edwards.dem", ("edwards.config",)),                 # the DEM does not read the validator
-    ("edwards.report_aniso", ("edwards.figures", "edwards.figures_aniso",
-                              "edwards.figure_specs")),   # the report draws nothing
-    ("edwards.results_io", ("edwards.report", "edwards.report_md")),  # a reader, not a writer
-    ("edwards.figures", ("edwards.figures_aniso",)),      # the extension imports the base
+    ("edwards.report.aniso", ("edwards.figures",)),       # the report draws nothing
 ])
 def test_layering(module, forbidden):
-    """No module of ``module`` (a module or a subpackage) imports, directly or through other
-    modules, any of ``forbidden``."""
+    """No module of ``module`` imports, directly or through other modules, a module of any of
+    the packages ``forbidden`` (rules within the order of the stages)."""
     g = import_graph()
-    starts = [m for m in g if m == module or m.startswith(module + ".")]
-    seen, todo = set(), list(starts)
+    seen, todo = set(), [m for m in g if m == module or m.startswith(module + ".")]
     while todo:
         m = todo.pop()
         if m in seen:
             continue
         seen.add(m)
         todo += g[m]
-    assert not seen & set(forbidden), (module, sorted(seen & set(forbidden)))
+    bad = sorted(m for m in seen for f in forbidden if m == f or m.startswith(f + "."))
+    assert not bad, (module, bad)

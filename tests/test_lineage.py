@@ -1,4 +1,4 @@
-"""Recorded parameters checked between stages (edwards.lineage), in-process."""
+"""Recorded parameters checked between stages (edwards.pipeline.lineage), in-process."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from edwards import lineage as pv
-from edwards.tables import write_tables
+from edwards.pipeline import lineage as pv
+from edwards.formats.tables import write_tables
 from test_loads import make_packing
-from edwards.loads import packing_tables
+from edwards.tables.loads import packing_tables
 
 SCENE = {"n_grains": 600, "diameter_min": 1.0, "diameter_max": 1.5, "pressure": 1e-3,
          "force_tolerance": 1e-9, "pressure_tolerance": 1e-6, "boundary_width": 4.0,
@@ -73,8 +73,8 @@ def test_theory_fits_and_packings_are_checked(tmp_path):
     import numpy as np
 
     from edwards import transport
-    from edwards.packing_io import write_packing
-    from edwards.results_io import write_result_json
+    from edwards.formats.packing import write_packing
+    from edwards.formats.fits_json import write_result_json
 
     exp = pv.scene_expectation({**SCENE, "theory": {"fabric": "packings", "n_loads": 8}}, DEM)
     res = transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from edwards.loads import (BoundaryLayerError, cartesian_loads, interior_mask, packing_tables,
-                           shape_variables, wrap_angle)
-from edwards.packing_io import ATTRS, Packing, PackingFormatError
+from edwards.tables.loads import (BoundaryLayerError, cartesian_loads, interior_mask, packing_tables,
+                                  shape_variables, wrap_angle)
+from edwards.formats.packing import ATTRS, Packing, PackingFormatError
 
 THRESHOLD = 1e-12
 

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 import edwards.transport as tr
-from edwards import claims, figures, report, report_md
-from edwards.config import ConfigError, check_config
-from edwards.sensitivity import grid
+from edwards.report import claims, parameters, markdown
+from edwards.figures import plots
+from edwards.pipeline.config import ConfigError, check_config
+from edwards.studies.sensitivity import grid
 from edwards.transport import modes
 from edwards.transport.modes import Mode
 from test_config import load_config
@@ -111,9 +112,9 @@ def test_config_refuses_an_unknown_or_unlistable_mode_naming_the_key():
 def test_figures_take_style_label_and_order_from_the_registry():
     th = {m: SimpleNamespace(name=m) for m in ("full", "separable_geometric", "separable")}
     # the headline (paper's) mode first, then registry order
-    assert [c for c, _ in figures._theory_curves(th)] == [
+    assert [c for c, _ in plots._theory_curves(th)] == [
         "theory separable", "theory full", "theory separable_geometric"]
-    assert [c for c, _ in figures._theory_curves({"full": 1, "flat": 2})] == [
+    assert [c for c, _ in plots._theory_curves({"full": 1, "flat": 2})] == [
         "theory full", "theory flat"]
     import pandas as pd
     from matplotlib.figure import Figure
@@ -122,16 +123,16 @@ def test_figures_take_style_label_and_order_from_the_registry():
     df = pd.concat([pd.DataFrame({"panel": "P_f", "curve": f"theory {m}", "x": [1.0, 2.0],
                                   "y": [1.0, 0.5], "yerr": np.nan, "offset": 0.0})
                     for m in modes.MODES])
-    figures._theory_lines(ax, df, "P_f", "k")
+    plots._theory_lines(ax, df, "P_f", "k")
     got = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
     assert set(got) == {m.label for m in modes.MODES.values()}
     assert got[modes.get("separable").label] == "--" and got[modes.get("full").label] == ":"
 
 
 def test_report_names_modes_by_their_label_and_picks_the_headline():
-    assert report_md.mode_name("separable") == modes.get("separable").label
-    assert report_md.mode_name("unregistered") == "unregistered"
-    assert report.mode_name is report_md.mode_name
+    assert markdown.mode_name("separable") == modes.get("separable").label
+    assert markdown.mode_name("unregistered") == "unregistered"
+    assert parameters.mode_name is markdown.mode_name
 
 
 def _sensitivity_defaults():

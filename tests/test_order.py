@@ -1,11 +1,12 @@
-"""Crystallisation diagnostics (edwards.order): exact lattices, disorder, the thresholds."""
+"""Crystallisation diagnostics (edwards.tables.order): exact lattices, disorder, the thresholds."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from edwards import dem, order
+from edwards import dem
+from edwards.tables import order
 
 
 def _lattice_contacts(nx=8, ny=8):

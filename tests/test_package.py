@@ -38,3 +38,26 @@ def test_snakemake_runs_of_the_tests_leave_no_runtime_cache_behind(tmp_path):
     runtime = cache / "snakemake" / "snakemake" / "source-cache" / "snakemake-runtime-cache"
     assert runtime.is_dir()                      # the run did use the private cache ...
     assert list(runtime.iterdir()) == []         # ... and left nothing in it
+
+
+def test_every_module_of_a_stage_folder_is_in_the_module_list():
+    """A stage folder whose ``__init__`` is only a docstring (not an engine with its own
+    interface, as :mod:`edwards.dem`) has each of its modules named in the package's index."""
+    import ast
+
+    for stage in edwards.STAGES:
+        folder = ROOT / "src" / "edwards" / stage
+        init = ast.parse((folder / "__init__.py").read_text())
+        if len(init.body) > 1:
+            continue
+        names = {p.stem for p in folder.glob("*.py") if p.stem != "__init__"}
+        names |= {p.parent.name for p in folder.glob("*/__init__.py")}
+        assert names, stage
+        for name in names:
+            importlib.import_module(f"edwards.{stage}.{name}")
+            assert f":mod:`edwards.{stage}.{name}`" in edwards.__doc__, (stage, name)
+
+
+def test_the_stages_are_the_package_folders():
+    folders = {p.parent.name for p in (ROOT / "src" / "edwards").glob("*/__init__.py")}
+    assert folders == set(edwards.STAGES)

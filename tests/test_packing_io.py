@@ -6,10 +6,11 @@ import h5py
 import numpy as np
 import pytest
 
-from edwards import dem, tables, transport
-from edwards.packing_io import (ATTRS, FORMAT_VERSION, PackingFormatError, read_packing,
-                                write_packing)
-from edwards.h5io import write_dataset
+from edwards import dem, transport
+from edwards.formats import tables
+from edwards.formats.packing import (ATTRS, FORMAT_VERSION, PackingFormatError, read_packing,
+                                     write_packing)
+from edwards.formats.h5io import write_dataset
 from h5edit import resealed
 
 
@@ -39,7 +40,7 @@ def test_interrupted_write_leaves_no_file(tmp_path, packing, monkeypatch):
     def boom(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("edwards.atomic.os.replace", boom)
+    monkeypatch.setattr("edwards.base.atomic.os.replace", boom)
     with pytest.raises(KeyboardInterrupt):
         write_packing(path, packing)
     assert list(tmp_path.iterdir()) == []
@@ -75,7 +76,7 @@ def _theory_file(tmp_path):
 
 
 def _tables_file(tmp_path, packing):
-    from edwards.loads import packing_tables
+    from edwards.tables.loads import packing_tables
     g, c = packing_tables(packing, 0.5)
     path = tmp_path / "tables.h5"
     tables.write_tables(path, g, c, scene="t", seeds=[4], sources=["p.h5"], boundary_width=0.5)
@@ -134,7 +135,8 @@ def test_truncated_packing_is_a_format_error_naming_the_file(tmp_path, packing):
 
 
 def test_report_and_fig2_read_packings_through_the_checks(tmp_path, packing):
-    from edwards import figure_specs, report
+    from edwards.figures import specs
+    from edwards.report import parameters as report
 
     path = _written(tmp_path, packing)
     with resealed(path) as f:
@@ -142,7 +144,7 @@ def test_report_and_fig2_read_packings_through_the_checks(tmp_path, packing):
     with pytest.raises(PackingFormatError, match=r"p\.h5: format_version 99"):
         report.read_packing_attrs([path])
     with pytest.raises(PackingFormatError, match=r"p\.h5: format_version 99"):
-        figure_specs.load_inputs({"packing": path})
+        specs.load_inputs({"packing": path})
     trunc = _written(tmp_path, packing, "t.h5")
     trunc.write_bytes(trunc.read_bytes()[:2000])
     with pytest.raises(PackingFormatError, match=r"t\.h5: "):

@@ -1,4 +1,4 @@
-"""The paper's numbers (edwards.paper) and that the modules comparing with the paper take
+"""The paper's numbers (edwards.base.paper) and that the modules comparing with the paper take
 them from there."""
 
 from __future__ import annotations
@@ -7,8 +7,12 @@ import numpy as np
 import pytest
 import yaml
 
-from edwards import figures, paper, report_aniso, stats, tradeoff
-from edwards.sensitivity import summary
+from edwards.figures import plots
+from edwards.base import paper
+from edwards.report import aniso
+from edwards.stats import ensemble
+from edwards.studies import tradeoff
+from edwards.studies.sensitivity import summary
 from test_config import SCHEMA, load_config
 
 
@@ -51,10 +55,10 @@ def test_the_shipped_paper_scene_and_the_schema_defaults_are_the_papers_experime
 
 
 def test_comparisons_take_the_papers_numbers_from_one_module():
-    assert stats._paper("sigma", "all") == paper.SIGMA and stats._paper("beta", "all") == paper.BETA
-    assert stats._paper("sigma", "3") == 1 / 3 and stats._paper("beta", "5") == 6.0
-    assert figures.Z_VALUES == paper.Z_POPULATIONS
-    assert report_aniso.POPULATIONS == ("all", "3", "4", "5")
-    assert report_aniso.THEORY_POPULATIONS == ("all", "4")
+    assert ensemble._paper("sigma", "all") == paper.SIGMA and ensemble._paper("beta", "all") == paper.BETA
+    assert ensemble._paper("sigma", "3") == 1 / 3 and ensemble._paper("beta", "5") == 6.0
+    assert plots.Z_VALUES == paper.Z_POPULATIONS
+    assert aniso.POPULATIONS == ("all", "3", "4", "5")
+    assert aniso.THEORY_POPULATIONS == ("all", "4")
     assert tradeoff.Z_KEYS == ("3", "4", "5", "all")
     assert (summary.PAPER_SIGMA, summary.PAPER_BETA) == (paper.SIGMA, paper.BETA)

@@ -1,4 +1,4 @@
-"""The table of path templates (edwards.paths): filling, refusals, and that the job list and
+"""The table of path templates (edwards.base.paths): filling, refusals, and that the job list and
 the library build their paths from it."""
 
 from __future__ import annotations
@@ -8,7 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from edwards import paths, sensitivity, workflow_jobs
+from edwards.base import paths
+from edwards.studies import sensitivity
+from edwards.pipeline import jobs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,7 +42,7 @@ def test_every_result_lives_under_results_and_every_scene_file_under_its_scene()
 
 
 def test_the_job_list_and_the_library_use_the_templates():
-    assert workflow_jobs.benchmark_path(("paper", "theory", "isotropic_full")) == \
+    assert jobs.benchmark_path(("paper", "theory", "isotropic_full")) == \
         paths.benchmark("theory", "isotropic_full", "paper")
     files = sensitivity.solve_files("smoke", ["dem", {"name": "hardcore_60"}], ["full"])
     assert files == [paths.path("sensitivity_solve", scene="smoke", fabric=f, closure="full")

@@ -8,7 +8,7 @@ import re
 import pytest
 
 from edwards import dem
-from edwards.progress import with_elapsed
+from edwards.pipeline.progress import with_elapsed
 
 
 def test_with_elapsed_prefixes_the_time_and_adds_the_stopping_rule():

@@ -17,9 +17,9 @@ import pytest
 import yaml
 
 from conftest import copy_workflow, run_snakemake, start_snakemake
-from edwards.packing_io import read_packing
-from edwards.results_io import read_dem_fits
-from edwards.tables import read_attrs
+from edwards.formats.packing import read_packing
+from edwards.formats.fits_json import read_dem_fits
+from edwards.formats.tables import read_attrs
 from test_resume import SCENE, TINY, _workflow, recovery_commands
 
 pytestmark = pytest.mark.slow

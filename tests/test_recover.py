@@ -1,4 +1,4 @@
-"""The README's recovery (edwards.recover) refuses while a process of the workflow is alive."""
+"""The README's recovery (edwards.pipeline.recover) refuses while a process of the workflow is alive."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from edwards import recover
+from edwards.pipeline import recover
 
 pytestmark = pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc (Linux)")
 

@@ -15,7 +15,7 @@ from PIL import Image
 
 import edwards
 from conftest import ROOT
-from edwards.figure_specs import FIGURES
+from edwards.figures.specs import FIGURES
 
 
 def test_one_version_and_license_everywhere():

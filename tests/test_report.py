@@ -1,4 +1,4 @@
-"""edwards.report: the fit_parameters.json schema, the verdicts and report.md."""
+"""edwards.report.parameters: the fit_parameters.json schema, the verdicts and report.md."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 import numpy as np
 
 from conftest import json_numbers
-from edwards import claims, report
-from edwards.stats import dem_summary
+from edwards.report import claims, parameters
+from edwards.stats.ensemble import dem_summary
 from test_stats import synthetic_tables
 
 
@@ -38,13 +38,13 @@ def dem_fits():
 def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
     theories = {"isotropic": {"full": fake_result()},
                 "compressed_x": {"full": fake_result("compressed_x", 1.5)}}
-    fp = report.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={"n_grains": 9},
-                               versions={"numpy": "x"}, git_commit="abc",
-                               timings={"rules": {}, "total_s": 0.0, "files": []})
+    fp = parameters.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={"n_grains": 9},
+                                   versions={"numpy": "x"}, git_commit="abc",
+                                   timings={"rules": {}, "total_s": 0.0, "files": []})
     path = tmp_path / "fit_parameters.json"
-    report.write_json(fp, path)
+    parameters.write_json(fp, path)
     back = json.loads(path.read_text())
-    assert back["schema_version"] == report.SCHEMA_VERSION and back["scene"] == "unit"
+    assert back["schema_version"] == parameters.SCHEMA_VERSION and back["scene"] == "unit"
     assert back["figure_loading"] == "isotropic"
     dem = back["dem"]
     for k in ("n_packings", "n_interior_grains", "Z_fraction", "mean_Z_nonrattler"):
@@ -65,7 +65,7 @@ def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
 
 
 def test_mean_z_interval():
-    m, ci = report.mean_z_interval({"3": 100, "4": 200, "5": 100})
+    m, ci = parameters.mean_z_interval({"3": 100, "4": 200, "5": 100})
     assert m == pytest.approx(4.0) and ci[0] < 4.0 < ci[1]
     assert ci[1] - ci[0] == pytest.approx(2 * 1.96 * math.sqrt(200 / 399) / 20, rel=1e-9)
 
@@ -74,7 +74,7 @@ def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
     theories = {"isotropic": {"separable": fake_result(beta_lsq_log=2.7, mode="separable"),
                               "full": fake_result(beta_lsq_log=3.5, converged=False)},
                 "compressed_x": {"full": fake_result("compressed_x", 1.5, beta_lsq_log=1.0)}}
-    fp = report.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={})
+    fp = parameters.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={})
     assert fp["paper_mode"] == "separable"
     rows = fp["claims"]
     assert {r["claim_id"] for r in rows} == set(claims.CLAIMS) - {"forms"}
@@ -84,7 +84,7 @@ def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
         assert {r["reading"] for r in pop if r["claim_id"] == "sigma_by_z"} == {"form", "sd"}
         b = next(r for r in pop if r["claim_id"] == "beta_by_z")
         assert b["range"][0] <= b["value"] <= b["range"][1]
-        # a fit claim needs the samples (edwards.verdicts): without them it is not judged
+        # a fit claim needs the samples (edwards.report.verdicts): without them it is not judged
         assert b["verdict"] == "not judged"
     # every theory number names its mode; only the paper's mode counts
     th = [r for r in rows if r["source"].startswith("theory")]
@@ -94,7 +94,7 @@ def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
     # 2.7 is far from 5; the other estimators (4.8-5.1) span 5 but never widen a verdict
     assert bt["value"] == 2.7 and "spread" not in bt["verdict_text"]
     assert set(fp["claim_verdicts"]) == {r["claim_id"] for r in rows}
-    md = report.render_markdown(fp)
+    md = parameters.render_markdown(fp)
     assert fp["summary"] in md and "## Beyond the paper" in md
     assert "NOT CONVERGED" in md                       # the full mode's solve did not converge
     assert "beta = 5 (eq. 5, the theory's value) for the DEM" not in md
@@ -112,7 +112,7 @@ def test_read_benchmarks_sums_jobs_by_rule(tmp_path):
     bad = tmp_path / "benchmarks" / "x" / "merge" / "e.tsv"
     bad.parent.mkdir()
     bad.write_text("")
-    t = report.read_benchmarks(sorted(tmp_path.rglob("*.tsv")), root=tmp_path)
+    t = parameters.read_benchmarks(sorted(tmp_path.rglob("*.tsv")), root=tmp_path)
     assert t["rules"]["pack"] == {"jobs": 2, "total_s": 5.0, "max_s": 3.0, "max_rss_mb": 100.5}
     assert t["rules"]["theory"]["total_s"] == 5.0
     assert t["total_s"] == 10.0 and "merge" not in t["rules"]
@@ -120,7 +120,7 @@ def test_read_benchmarks_sums_jobs_by_rule(tmp_path):
 
 
 def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
-    from edwards import order
+    from edwards.tables import order
 
     packings = [{"seed": 1, "n_grains": 200, "psi6_local": 0.64, "psi6_global": 0.05,
                  "z6_fraction": 0.03, "crystal_warnings": []},
@@ -128,15 +128,15 @@ def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
                  "z6_fraction": 0.2,
                  "crystal_warnings": order.crystallised({"psi6_local": 0.87,
                                                          "z6_fraction": 0.2})}]
-    fp = report.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
-                               scene_parameters={}, packings=packings)
-    md = report.render_markdown(fp)
+    fp = parameters.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
+                                   scene_parameters={}, packings=packings)
+    md = parameters.render_markdown(fp)
     assert "WARNING: packing seed 2 looks crystallised: hexatic order psi6 = 0.87 > 0.75" in md
     assert "packing seed 1 looks" not in md
     assert "| psi6_local | z6_fraction |" in md.replace("| wall_seconds ", "")
     # the claims do not change with the diagnostics
-    plain = report.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
-                                  scene_parameters={})
+    plain = parameters.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
+                                      scene_parameters={})
     assert fp["claims"] == plain["claims"]
 
 
@@ -150,10 +150,10 @@ def test_a_failed_refinement_check_is_flagged_and_tabled(dem_fits):
                            {"half_f_bins": {"values": {"sigma_mle": 0.25, "beta_mle": 3.01}}})
     bad, good = fake_result(mode="separable"), fake_result(mode="full")
     bad.refinement, good.refinement = rec, ok
-    fp = report.fit_parameters(dem_fits, {"isotropic": {"separable": bad, "full": good}},
-                               scene="unit", scene_parameters={})
+    fp = parameters.fit_parameters(dem_fits, {"isotropic": {"separable": bad, "full": good}},
+                                   scene="unit", scene_parameters={})
     assert fp["theory"]["isotropic"]["separable"]["refinement"]["passes"] is False
-    md = report.render_markdown(fp)
+    md = parameters.render_markdown(fp)
     assert "**Refinement check failed**" in md and "isotropic (separable: +10.00%)" in md
     assert "isotropic (full" not in md.split("**Refinement check failed**")[1].split("\n")[0]
     assert "| isotropic | separable | beta_mle | 3 | half_f_bins +10.00%, loads_x2 +0.03% |" in md

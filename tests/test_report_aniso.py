@@ -1,4 +1,4 @@
-"""The report away from isotropy (edwards.report_aniso, edwards.claims' not-applicable rows):
+"""The report away from isotropy (edwards.report.aniso, edwards.report.claims' not-applicable rows):
 known moments of s are reported as they are, an isotropic ensemble keeps the paper's claims,
 the ratio check's 1% boundary, the packings' stress."""
 
@@ -11,9 +11,9 @@ import h5py
 import numpy as np
 import pytest
 
-from edwards import claims, report, report_aniso
-from edwards.results_io import read_fit_parameters
-from edwards.stats import dem_summary
+from edwards.report import claims, parameters, aniso
+from edwards.formats.fits_json import read_fit_parameters
+from edwards.stats.ensemble import dem_summary
 from test_report import fake_result
 from test_stats import synthetic_tables
 
@@ -54,11 +54,11 @@ def _fits(g, c):
 
 def _fp(g, c, theories, *, scene=None, stress=(), fits=None):
     fits = fits or _fits(g, c)
-    moments = report_aniso.dem_moments(g, n_bootstrap=100, seed=1)
-    return report.fit_parameters(fits, {"dem": theories}, scene="unit",
-                                 scene_parameters=scene or {}, figure_loading="dem",
-                                 anisotropy_inputs={"moments": moments,
-                                                    "stress": list(stress)})
+    moments = aniso.dem_moments(g, n_bootstrap=100, seed=1)
+    return parameters.fit_parameters(fits, {"dem": theories}, scene="unit",
+                                     scene_parameters=scene or {}, figure_loading="dem",
+                                     anisotropy_inputs={"moments": moments,
+                                                        "stress": list(stress)})
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +72,7 @@ def test_known_moments_of_s_are_reported_with_their_numbers(aniso_tables, tmp_pa
     ratio = float((nr.t * (1 + nr.s)).sum() / (nr.t * (1 - nr.s)).sum())
     th = {"separable": theory(ratio), "full": theory(ratio, mean_s=0.30, mode="full")}
     fp = _fp(g, c, th, scene={"stress_ratio": 1.5})
-    assert fp["anisotropic"] is True and fp["schema_version"] == report.SCHEMA_VERSION
+    assert fp["anisotropic"] is True and fp["schema_version"] == parameters.SCHEMA_VERSION
     a = fp["anisotropy"]
     rows = {(r["key"], r["population"]): r for r in a["moments"]}
     for z, (m, v) in MOMENTS.items():
@@ -104,11 +104,11 @@ def test_known_moments_of_s_are_reported_with_their_numbers(aniso_tables, tmp_pa
     assert not set(fp["claim_verdicts"]) & set(claims.ISOTROPIC_CLAIMS)
     assert {"beta_by_z", "populations", "pf_zero", "tail"} <= set(fp["claim_verdicts"])
     assert "Not applicable to an anisotropic loading" in fp["summary"]
-    md = report.render_markdown(fp)
+    md = parameters.render_markdown(fp)
     assert "## Away from isotropy" in md and a["summary"] in md
     assert "| mean of s | Z = 4 | 0.1 [" in md
     assert json.loads(json.dumps(fp, allow_nan=False)) == fp
-    report.write_json(fp, tmp_path / "fit_parameters.json")
+    parameters.write_json(fp, tmp_path / "fit_parameters.json")
     assert read_fit_parameters(tmp_path / "fit_parameters.json")["anisotropy"] == a
 
 
@@ -117,36 +117,36 @@ def test_an_isotropic_ensemble_keeps_the_paper_claims():
     fits = _fits(g, c)
     th = {"separable": fake_result("isotropic", 1.0, mode="separable"),
           "full": fake_result("isotropic", 1.0)}
-    fp = report.fit_parameters(fits, {"isotropic": th}, scene="unit",
-                               scene_parameters={"stress_ratio": 1.0})
+    fp = parameters.fit_parameters(fits, {"isotropic": th}, scene="unit",
+                                   scene_parameters={"stress_ratio": 1.0})
     assert fp["anisotropic"] is False and fp["anisotropy"] is None
-    cd = report._claims_dem(fp["dem"])
-    today = claims.claims(cd, report._claims_theory(fp["theory"]["isotropic"]),
+    cd = parameters._claims_dem(fp["dem"])
+    today = claims.claims(cd, parameters._claims_theory(fp["theory"]["isotropic"]),
                           paper_mode="separable")
     assert fp["claims"] == today
     assert not any(r["verdict"] == "not applicable" for r in fp["claims"])
     assert set(fp["claim_verdicts"]) >= set(claims.ISOTROPIC_CLAIMS)
-    md = report.render_markdown(fp)
+    md = parameters.render_markdown(fp)
     assert "Away from isotropy" not in md and "not applicable" not in md.lower()
     # the same ensemble is anisotropic as soon as the packings' stress ratio is not 1
-    assert report_aniso.anisotropic([1.0], 1.0, [1.5])
-    assert not report_aniso.anisotropic([1.0, 1.0], None, [None, 1.0])
+    assert aniso.anisotropic([1.0], 1.0, [1.5])
+    assert not aniso.anisotropic([1.0, 1.0], None, [None, 1.0])
 
 
 @pytest.mark.parametrize("achieved, passes", [(1.0099, True), (1.0101, False),
                                               (0.9901, True), (0.9899, False)])
 def test_ratio_check_at_the_one_percent_boundary(achieved, passes):
-    out = report_aniso.ratio_check(1.0, achieved)
+    out = aniso.ratio_check(1.0, achieved)
     assert out["passes"] is passes
     assert out["relative_difference"] == pytest.approx(achieved - 1.0, abs=1e-15)
-    assert report_aniso.ratio_check(None, achieved) == {"relative_difference": None,
-                                                        "passes": None}
+    assert aniso.ratio_check(None, achieved) == {"relative_difference": None,
+                                                 "passes": None}
 
 
 def test_ratio_check_through_the_report(aniso_tables):
     g, c = aniso_tables
     fits = _fits(g, c)
-    dem = report_aniso.dem_moments(g)["ratio"]["value"]
+    dem = aniso.dem_moments(g)["ratio"]["value"]
     for factor, passes in ((1.009, True), (1.011, False)):
         th = {"separable": theory(dem, achieved=dem * factor)}
         a = _fp(g, c, th, fits=fits)["anisotropy"]
@@ -156,13 +156,13 @@ def test_ratio_check_through_the_report(aniso_tables):
 
 def test_dem_moments_resample_packings_or_grains():
     g, _ = shifted_tables(n_seeds=2)
-    m = report_aniso.dem_moments(g, n_bootstrap=200, seed=0)
+    m = aniso.dem_moments(g, n_bootstrap=200, seed=0)
     e = m["mean_s"]["4"]
     assert e["ci95"][0] < e["value"] < e["ci95"][1]
     # grains resampled: the interval is about 2 x 1.96 sd / sqrt(n)
     assert e["ci95"][1] - e["ci95"][0] == pytest.approx(2 * 1.96 * 0.24 / np.sqrt(e["n"]),
                                                          rel=0.25)
-    assert report_aniso.dem_moments(g, n_bootstrap=200, seed=0) == m         # same seed
+    assert aniso.dem_moments(g, n_bootstrap=200, seed=0) == m         # same seed
     assert m["mean_s"]["4"]["value"] == pytest.approx(0.10, abs=1e-12)
 
 
@@ -175,14 +175,14 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
                         stress_ratio_target=1.5)
     with h5py.File(tmp_path / "c.h5", "w") as h5:             # a file of an older version
         h5.attrs["seed"] = 3
-    a, b, c = report_aniso.packing_stress([tmp_path / f"{k}.h5" for k in "abc"])
+    a, b, c = aniso.packing_stress([tmp_path / f"{k}.h5" for k in "abc"])
     assert a["ratio"] == pytest.approx(1.5) and a["sigma_xy"] == 1e-9
     assert b["ratio"] == pytest.approx(1.5) and b["stress_ratio"] == 1.5
     assert c == {"seed": 3, "sigma_xx": None, "sigma_yy": None, "sigma_xy": None,
                  "ratio": None, "stress_ratio": None}
-    st = report_aniso._stress([a, b], None)
+    st = aniso._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
-    assert not report_aniso._stress([a, c], 1.5)["recorded"]
+    assert not aniso._stress([a, c], 1.5)["recorded"]
 
 
 # ----------------------------------------------------------------------------- verdicts
@@ -230,12 +230,12 @@ def test_moment_verdicts_use_the_dem_interval_and_half_the_gap_to_the_neighbouri
     counted = sum(1 for r in a["moments"] if r["primary"] and "separable" in r["verdicts"])
     assert counted == 6 and a["shapes"] == []       # mean, sd, beta mle on "all" and Z = 4
     assert "of 6 like-for-like comparisons" in a["summary"]
-    md = report.render_markdown(fp)
+    md = parameters.render_markdown(fp)
     assert "close: ±0.01 (half the gap between the DEM's mean of s at Z = 4 and Z = 3)" in md
     assert "close: ±0.025 (half the gap between the DEM's standard deviation of s" in md
     assert "beta (lsq_log) (shown, not counted)" in md
-    assert "threshold ±1%" in md and report_aniso.RATIO_SOURCE in md
-    assert a["ratio"]["thresholds"] == {"relative_difference": report_aniso.RATIO_TOLERANCE}
+    assert "threshold ±1%" in md and aniso.RATIO_SOURCE in md
+    assert a["ratio"]["thresholds"] == {"relative_difference": aniso.RATIO_TOLERANCE}
 
 
 def _density(x, edges):
@@ -248,7 +248,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     population's P_t (beta = 2) disagrees: its L1 from the DEM is above half the L1 between
     the DEM's Z = 4 and nearest neighbouring population, which shape_scales measures on the
     theory's bins (checked against a direct histogram)."""
-    from edwards.distances import dem_shape_samples, shape_distances
+    from edwards.stats.distances import dem_shape_samples, shape_distances
 
     g, c = aniso_tables
     nr = g[~g.rattler]
@@ -259,7 +259,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     refs = {"same": {"P_t": (_density(samples["P_t"][0], e), e)},
             "z3": {"P_t": (_density(t3 / t3.mean(), e), e)}}
     shapes = {m: shape_distances(samples, r, n_bootstrap=40) for m, r in refs.items()}
-    scales = {m: report_aniso.shape_scales(g, c, r) for m, r in refs.items()}
+    scales = {m: aniso.shape_scales(g, c, r) for m, r in refs.items()}
     # the scale: L1 between the DEM's Z = 4 and Z = 3 or 5 populations of t/<t>_Z on e
     tz = {z: nr.t[nr.z == z].to_numpy() for z in (3, 4, 5)}
     d = {z: np.sum(np.abs(_density(tz[4] / tz[4].mean(), e)
@@ -269,11 +269,11 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     assert scales["same"]["P_t"]["scale"] == pytest.approx(d[k], rel=1e-12)
     assert scales["same"]["P_t"]["neighbour"] == str(k)
     th = {m: theory(ratio, mode=m) for m in refs}
-    moments = report_aniso.dem_moments(g, n_bootstrap=50, seed=1)
-    fp = report.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
-                               figure_loading="dem", shapes=shapes,
-                               anisotropy_inputs={"moments": moments, "stress": [],
-                                                  "shape_scales": scales})
+    moments = aniso.dem_moments(g, n_bootstrap=50, seed=1)
+    fp = parameters.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
+                                   figure_loading="dem", shapes=shapes,
+                                   anisotropy_inputs={"moments": moments, "stress": [],
+                                                      "shape_scales": scales})
     rows = {r["mode"]: r for r in fp["anisotropy"]["shapes"]}
     same, z3 = rows["same"], rows["z3"]
     assert same["l1"] == pytest.approx(0.0, abs=1e-12) and same["verdict"] == "agrees"
@@ -282,7 +282,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     assert z3["thresholds"]["noise_floor"] == z3["noise_floor"]
     assert f"Z = 4 and Z = {k} populations" in z3["threshold_source"]
     assert f"{z3['thresholds']['half_scale']:.3g}" in z3["verdict_text"]
-    md = report.render_markdown(fp)
+    md = parameters.render_markdown(fp)
     assert (f"| P_t | z3 | {z3['l1']:.4g} [" in md
             and f"| {z3['noise_floor']:.3g} | {z3['thresholds']['half_scale']:.3g} | "
                 f"Z = 4 vs Z = {k} | disagrees |" in md)

@@ -1,11 +1,12 @@
-"""The report's section "The theory by coordination number" (edwards.report_byz): the verdict
+"""The report's section "The theory by coordination number" (edwards.report.byz): the verdict
 rule on synthetic populations with known answers, its text, and the section's assembly."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from edwards import report_byz, transport
+from edwards.report import byz
+from edwards import transport
 from edwards.transport import mixture
 
 
@@ -22,10 +23,10 @@ def _section(theory_beta, dem_beta, theory_sd=(0.33, 0.25, 0.2), dem_sd=(0.33, 0
 
 def test_a_theory_on_the_dem_values_reproduces_the_pattern():
     sec = _section((2.0, 4.0, 6.0), (2.05, 3.9, 6.1))
-    b = report_byz.pattern(sec, "beta", "full_by_z")
+    b = byz.pattern(sec, "beta", "full_by_z")
     assert b["n_within"] == b["n_judged"] == 3
     assert b["slope_theory"] == pytest.approx(2.0) and b["slope_paper"] == pytest.approx(2.0)
-    txt = report_byz.answer(sec)
+    txt = byz.answer(sec)
     assert "it reproduces the DEM's beta by Z" in txt
     assert "half-distances Z=3: 0.93, Z=4: 0.93, Z=5: 1.10" in txt
 
@@ -33,9 +34,9 @@ def test_a_theory_on_the_dem_values_reproduces_the_pattern():
 def test_a_theory_at_the_neighbouring_population_does_not():
     """Theory beta one population off (the flat measure's Z - 2 against the DEM's 2Z - 4)."""
     sec = _section((1.0, 2.0, 3.0), (2.0, 4.0, 6.0))
-    b = report_byz.pattern(sec, "beta", "full_by_z")
+    b = byz.pattern(sec, "beta", "full_by_z")
     assert b["n_within"] == 0 and b["slope_theory"] == pytest.approx(1.0)
-    txt = report_byz.answer(sec)
+    txt = byz.answer(sec)
     assert "does not reproduce the DEM's beta by Z" in txt
     assert "rises by 1.00 per contact in the theory against 2.00 in the DEM" in txt
     # the sd(s) verdict is separate and unaffected
@@ -45,7 +46,7 @@ def test_a_theory_at_the_neighbouring_population_does_not():
 def test_the_scale_is_half_the_nearest_neighbour_distance():
     # Z = 4 sits 1.0 from Z = 3 and 3.0 from Z = 5: its scale is 0.5; a miss of 0.6 fails
     sec = _section((2.0, 3.6, 6.0), (2.0, 3.0, 6.0))
-    close = {c["z"]: c for c in report_byz.pattern(sec, "beta", "full_by_z")["close"]}
+    close = {c["z"]: c for c in byz.pattern(sec, "beta", "full_by_z")["close"]}
     assert close[4]["half_distance"] == pytest.approx(0.5) and not close[4]["within"]
     assert close[5]["half_distance"] == pytest.approx(1.5) and close[5]["within"]
 
@@ -66,7 +67,7 @@ def test_section_on_a_small_mixture_and_dem_table():
                              "force": rng.exponential(size=3 * n), "unique": True})
     dem_fits = {"sigma_sd": {"4": {"value": 0.25, "ci95": [0.24, 0.26], "n": 100}},
                 "sigma": {}, "beta": {"4": {"estimators": {"lsq_log": {"value": 4.0}}}}}
-    sec = report_byz.section(grains, contacts, dem_fits, mx)
+    sec = byz.section(grains, contacts, dem_fits, mx)
     assert sec["excluded"] == {"6": 3} and sorted(sec["populations"]) == ["3", "4", "5"]
     row = next(r for r in sec["rows"] if r["quantity"] == "beta" and r["z"] == 4)
     assert row["dem"]["value"] == 4.0 and row["paper"] == 4.0
@@ -77,7 +78,7 @@ def test_section_on_a_small_mixture_and_dem_table():
         for v in r["theory"].values():
             assert v["verdict"] in ("agrees", "close", "disagrees")
             assert v["thresholds"]["noise_floor"] == r["noise_floor"]
-    md = "\n".join(report_byz.render(sec))
+    md = "\n".join(byz.render(sec))
     assert "## The theory by coordination number" in md and "Not solved" in md
     assert sec["answer"] in md and "Shapes, full_by_z: P_s " in sec["answer"]
-    assert report_byz.render({}) == []
+    assert byz.render({}) == []

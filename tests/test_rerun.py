@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from conftest import ROOT, copy_workflow, run_snakemake
-from edwards.figure_specs import FIGURES
+from edwards.figures.specs import FIGURES
 from test_rule_figures import build_smoke
 from test_workflow_dag import job_counts, n_theory
 

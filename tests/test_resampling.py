@@ -1,5 +1,5 @@
-"""One resampling rule (edwards.bootstrap.resample_packings) and one density normaliser
-(edwards.fits.normalise_counts). Every bootstrap of the DEM resamples whole packings from
+"""One resampling rule (edwards.stats.bootstrap.resample_packings) and one density normaliser
+(edwards.stats.fits.normalise_counts). Every bootstrap of the DEM resamples whole packings from
 MIN_PACKINGS packings on, single rows below, and switches at the same count.
 
 Observable: copies of one packing are identical, so resampling whole packings cannot move any
@@ -11,7 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from edwards import bootstrap, distances, report_aniso, stats
+from edwards.stats import bootstrap, distances, ensemble
+from edwards.report import aniso
 
 K = bootstrap.MIN_PACKINGS
 
@@ -20,7 +21,7 @@ def test_the_rule():
     assert bootstrap.resample_packings(K) and bootstrap.resample_packings(K + 3)
     assert not bootstrap.resample_packings(K - 1) and not bootstrap.resample_packings(1)
     assert bootstrap.resample_packings(2, min_packings=2)
-    assert stats.MIN_PACKINGS == K
+    assert ensemble.MIN_PACKINGS == K
 
 
 def _copies(n_packings, n=400, seed=1):
@@ -32,10 +33,10 @@ def _copies(n_packings, n=400, seed=1):
 def test_every_bootstrap_switches_at_the_same_count(n_packings, spread):
     v, g = _copies(n_packings)
     # histogram error bars
-    _, _, err = stats.density_histogram(v, np.linspace(0, 3, 13), g, n_resample=50)
+    _, _, err = ensemble.density_histogram(v, np.linspace(0, 3, 13), g, n_resample=50)
     assert bool(err.max() > 1e-9) == spread
     # intervals of an estimator
-    _, ci = stats.bootstrap_interval(v, np.mean, g, n_bootstrap=50)
+    _, ci = ensemble.bootstrap_interval(v, np.mean, g, n_bootstrap=50)
     assert bool(ci[1] - ci[0] > 1e-9) == spread
     # shape distances
     edges = np.linspace(0, 3, 13)
@@ -45,14 +46,14 @@ def test_every_bootstrap_switches_at_the_same_count(n_packings, spread):
     # moments of s away from isotropy
     s = np.tanh(v - 1.0)
     grains = pd.DataFrame({"rattler": False, "s": s, "z": 4, "t": v, "seed": g})
-    m = report_aniso.dem_moments(grains, n_bootstrap=50)["mean_s"]["all"]["ci95"]
+    m = aniso.dem_moments(grains, n_bootstrap=50)["mean_s"]["all"]["ci95"]
     assert bool(m[1] - m[0] > 1e-9) == spread
 
 
 def test_one_density_normaliser():
     """fits.normalise_counts: counts / (total x width), outside samples in the total, rows
     vectorised; the histograms of the package agree with it."""
-    from edwards import fits
+    from edwards.stats import fits
 
     edges = np.array([0.0, 0.5, 1.5, 2.0])
     counts = np.array([[2, 4, 2], [1, 1, 0]])
@@ -62,6 +63,6 @@ def test_one_density_normaliser():
     np.testing.assert_allclose((d * np.diff(edges)).sum(axis=1), [0.8, 0.5], rtol=1e-15)
     x = np.concatenate([np.full(2, 0.25), np.full(4, 1.0), np.full(2, 1.75), [5.0, -1.0]])
     np.testing.assert_array_equal(fits.density(x, edges), d[0])
-    _, dens, _ = stats.density_histogram(x, edges, n_resample=2)
+    _, dens, _ = ensemble.density_histogram(x, edges, n_resample=2)
     np.testing.assert_array_equal(dens, d[0])
     np.testing.assert_array_equal(distances._density_on(x, None, edges), d[0])

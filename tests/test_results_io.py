@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from edwards.report import SCHEMA_VERSION
-from edwards.results_io import (ResultsFormatError, read_dem_fits, read_fit_parameters,
-                                write_result_json)
-from edwards.stats import dem_summary
+from edwards.report.parameters import SCHEMA_VERSION
+from edwards.formats.fits_json import (ResultsFormatError, read_dem_fits, read_fit_parameters,
+                                       write_result_json)
+from edwards.stats.ensemble import dem_summary
 from test_stats import synthetic_tables
 
 

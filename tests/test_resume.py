@@ -23,7 +23,7 @@ import yaml
 from PIL import Image
 
 from conftest import ROOT, copy_workflow, run_snakemake, start_snakemake
-from edwards.figure_specs import FIGURES
+from edwards.figures.specs import FIGURES
 from h5compare import csv_same, tree_differences
 
 pytestmark = pytest.mark.slow
@@ -111,12 +111,12 @@ def _interrupt(proc, kind):
 
 
 def recover(wf, cmd, targets, check=True):
-    """Run one README recovery command (``python -m edwards.recover ...``) in ``wf`` with the
+    """Run one README recovery command (``python -m edwards.pipeline.recover ...``) in ``wf`` with the
     targets and the scene of the interrupted run; the completed process."""
     import subprocess
     import sys
 
-    assert cmd[:3] == ["python", "-m", "edwards.recover"], cmd
+    assert cmd[:3] == ["python", "-m", "edwards.pipeline.recover"], cmd
     proc = subprocess.run([sys.executable, *cmd[1:], *targets, "--config", f"scene={SCENE}"],
                           cwd=wf, capture_output=True, text=True, timeout=900)
     if check and proc.returncode != 0:

@@ -18,10 +18,12 @@ import pytest
 from PIL import Image
 
 from conftest import json_numbers, run_snakemake
-from edwards import claims, figure_specs, stats
-from edwards.figure_specs import FIGURES
-from edwards.packing_io import read_packing
-from edwards.tables import read_tables
+from edwards.report import claims
+from edwards.figures import specs as figure_specs
+from edwards.stats import ensemble
+from edwards.figures.specs import FIGURES
+from edwards.formats.packing import read_packing
+from edwards.formats.tables import read_tables
 from edwards.transport import read_theory
 
 pytestmark = pytest.mark.slow
@@ -54,7 +56,7 @@ def _check_files(wf, name):
     im = Image.open(png)
     assert 600 <= im.size[0] <= 760                    # one PRL column (3.4 in) at 200 dpi
     meta = json.loads(im.text["Description"])
-    # the scene settings the figure read, and only those (edwards.figure_specs.scene_settings)
+    # the scene settings the figure read, and only those (edwards.figures.specs.scene_settings)
     keys = set(figure_specs.SPECS[name].scene_keys)
     assert meta["scene"] == "smoke" and "n_grains" not in meta["scene_parameters"]
     assert {k.split(".")[0] for k in keys} == set(meta["scene_parameters"])
@@ -84,7 +86,7 @@ def theory(smoke):
 def test_fig1_force_distribution(smoke, tables, theory):
     df, meta = _check_files(smoke, "fig1_force_distribution")
     assert meta["theory_loading"] == "isotropic" and meta["theory_modes"] == list(MODES)
-    ref = stats.distributions(*tables, n_resample=200, seed=0)
+    ref = ensemble.distributions(*tables, n_resample=200, seed=0)
     for panel in ("P_f", "P_x"):
         dem = _curve(df, panel, "DEM")
         np.testing.assert_allclose(dem.x, ref[panel]["centers"])
@@ -121,8 +123,8 @@ def test_fig2_force_network(smoke):
 def test_fig3_shear_ratio(smoke, tables, theory):
     df, _ = _check_files(smoke, "fig3_shear_ratio")
     g = tables[0][~tables[0].rattler]
-    _, dens, err = stats.density_histogram(g.s.to_numpy(), stats.PS_BINS, g.seed.to_numpy(),
-                                           n_resample=200, seed=0)
+    _, dens, err = ensemble.density_histogram(g.s.to_numpy(), ensemble.PS_BINS, g.seed.to_numpy(),
+                                              n_resample=200, seed=0)
     np.testing.assert_allclose(_curve(df, "P_s", "DEM").y, dens, rtol=1e-8)
     np.testing.assert_allclose(_curve(df, "P_s", "DEM").yerr, err, rtol=1e-8)
     for m in MODES:
@@ -144,17 +146,17 @@ def test_fig4_fig5_by_Z(smoke, tables, name, column):
         gz = g[g.z == z]
         v = gz[column].to_numpy()
         v = v / v.mean() if column == "t" else v
-        bins = stats.PS_BINS if column == "s" else stats.PT_BINS
-        _, dens, _ = stats.density_histogram(v, bins, gz.seed.to_numpy(), n_resample=200, seed=0)
+        bins = ensemble.PS_BINS if column == "s" else ensemble.PT_BINS
+        _, dens, _ = ensemble.density_histogram(v, bins, gz.seed.to_numpy(), n_resample=200, seed=0)
         dem, fit = _curve(df, f"Z={z}", "DEM"), _curve(df, f"Z={z}", "fit")
         np.testing.assert_allclose(dem.y, dens, rtol=1e-8)
-        model = (stats.ps_density(fit.x, 1.0 / z) if column == "s"
-                 else stats.pt_density(fit.x, 2.0 * z - 4.0))
+        model = (ensemble.ps_density(fit.x, 1.0 / z) if column == "s"
+                 else ensemble.pt_density(fit.x, 2.0 * z - 4.0))
         np.testing.assert_allclose(fit.y, model, rtol=1e-8)
         if column == "s":      # the second reading of sigma: the form whose sd of s is 1/Z
             sd = _curve(df, f"Z={z}", "fit_sd")
-            from edwards.figures import sigma_with_sd
-            np.testing.assert_allclose(sd.y, stats.ps_density(sd.x, sigma_with_sd(z)),
+            from edwards.figures.plots import sigma_with_sd
+            np.testing.assert_allclose(sd.y, ensemble.ps_density(sd.x, sigma_with_sd(z)),
                                        rtol=1e-8)
         off = dem.offset.iloc[0]
         assert off >= last_top - 1e-9                     # shifted vertically, no overlap
@@ -191,7 +193,7 @@ def test_report_rule(smoke):
     assert set(fp["claim_verdicts"]) >= {"sigma_dem", "sigma_by_z", "beta_theory", "beta_by_z",
                                          "mean_beta", "populations", "pf_zero", "tail", "forms"}
     assert set(fp["claim_verdicts"]["sigma_by_z"]) == {"form", "sd"}
-    # every judged row names the thresholds it used and where they came from (edwards.verdicts)
+    # every judged row names the thresholds it used and where they came from (edwards.report.verdicts)
     for r in fp["claims"]:
         if r["verdict"] in ("agrees", "close", "disagrees"):
             assert r["thresholds"] and r["threshold_source"], r["quantity"]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import run_snakemake
-from edwards.packing_io import ATTRS, read_packing
+from edwards.formats.packing import ATTRS, read_packing
 
 pytestmark = pytest.mark.slow
 

@@ -1,6 +1,6 @@
 """Rules `grains`, `merge` and `dem_fits` through Snakemake on the smoke scene.
 
-Hand-built packings (valid per edwards.packing_io) stand in for the DEM, so only these three
+Hand-built packings (valid per edwards.formats.packing) stand in for the DEM, so only these three
 rules run (``--allowed-rules``).
 """
 
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from conftest import run_snakemake
-from edwards.loads import packing_tables
-from edwards.packing_io import write_packing
-from edwards.tables import read_attrs, read_tables
+from edwards.tables.loads import packing_tables
+from edwards.formats.packing import write_packing
+from edwards.formats.tables import read_attrs, read_tables
 from test_loads import make_packing
 from h5edit import resealed
 

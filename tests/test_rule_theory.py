@@ -10,19 +10,19 @@ import pytest
 
 from conftest import run_snakemake
 from edwards import transport as tr
-from edwards.tables import write_tables
+from edwards.formats.tables import write_tables
 
 pytestmark = pytest.mark.slow
 
 
 def smoke_made_from() -> dict:
     """What the smoke scene's tables record in ``made_from`` (what the theory rule expects:
-    edwards.lineage.tables_expectation of the shipped config)."""
+    edwards.pipeline.lineage.tables_expectation of the shipped config)."""
     import yaml
     from snakemake.utils import validate
 
     from conftest import ROOT
-    from edwards.lineage import tables_expectation
+    from edwards.pipeline.lineage import tables_expectation
 
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
@@ -127,7 +127,7 @@ def test_schema_refuses_degenerate_theory_settings_before_any_job():
     assert _validate({})["modes"] == ["separable", "full"]
     for bad in ({"n_fabrics": 1, "n_loads": 1}, {"n_loads": 1}, {"n_fabrics": 19},
                 {"modes": []}, {"modes": ["separable", "separable"]}, {"mode": "full"}):
-        # (an unknown mode name is refused by edwards.config against the registry:
+        # (an unknown mode name is refused by edwards.pipeline.config against the registry:
         # tests/test_modes.py)
         with pytest.raises((WorkflowError, ValueError)):
             _validate(bad)
@@ -182,7 +182,7 @@ def test_rule_theory_refuses_tables_of_another_config(workflow_dir):
     before solving, with the file and the key named."""
     path = workflow_dir / "results/smoke/tables/ensemble.h5"
     write_fixture_ensemble(path)
-    from edwards.tables import read_tables
+    from edwards.formats.tables import read_tables
     grains, contacts = read_tables(path)
     made_from = smoke_made_from()
     made_from["packing"]["n_grains"] = 400

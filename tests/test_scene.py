@@ -1,4 +1,4 @@
-"""The Scene value (edwards.scene): one anisotropy predicate and tolerance, the stress-ratio
+"""The Scene value (edwards.pipeline.scene): one anisotropy predicate and tolerance, the stress-ratio
 default, the figure loading, the headline mode and the DEM spec, decided once from the
 validated config."""
 
@@ -11,8 +11,9 @@ import inspect
 import pytest
 import yaml
 
-from edwards import dem, scene as S
-from edwards.config import DEM_KEYS, DEM_PARAMETERS, STRESS_RATIO_DEFAULT
+from edwards import dem
+from edwards.pipeline import scene as S
+from edwards.pipeline.config import DEM_KEYS, DEM_PARAMETERS, STRESS_RATIO_DEFAULT
 from test_config import SCHEMA, load_config
 
 
@@ -27,7 +28,8 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     # every composition uses it: the figures' (theories + scene) and the report's
     from types import SimpleNamespace
 
-    from edwards import figures_aniso, report_aniso
+    from edwards.figures import aniso as figures_aniso
+    from edwards.report import aniso as report_aniso
     edge = SimpleNamespace(ratio_target=1.0 + 0.5 * tol)
     assert not figures_aniso.scene_anisotropic({"separable": edge}, {"stress_ratio": 1.0})
     assert figures_aniso.scene_anisotropic({"separable": edge}, {"stress_ratio": 1 + 2 * tol})

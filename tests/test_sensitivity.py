@@ -1,4 +1,4 @@
-"""Fabric and closure sensitivity (edwards.sensitivity, rules sensitivity_*): the grid from the
+"""Fabric and closure sensitivity (edwards.studies.sensitivity, rules sensitivity_*): the grid from the
 config, the fabric generators and selections, the per-solve numbers, the verdict sentences, and
 one small grid point end to end through Snakemake on smoke sizes."""
 
@@ -13,7 +13,7 @@ import yaml
 from snakemake.utils import validate
 
 from conftest import ROOT, run_snakemake
-from edwards import sensitivity as S
+from edwards.studies import sensitivity as S
 from edwards import transport as tr
 
 SCHEMA = str(ROOT / "workflow/schemas/config.schema.yaml")
@@ -242,7 +242,7 @@ def test_rule_sensitivity_smoke(workflow_dir):
     import h5py
     from test_rule_theory import smoke_made_from, write_fixture_ensemble
 
-    from edwards.tables import write_tables
+    from edwards.formats.tables import write_tables
 
     raw = workflow_dir / "raw.h5"
     write_fixture_ensemble(raw, n_z4=600)
@@ -253,9 +253,9 @@ def test_rule_sensitivity_smoke(workflow_dir):
                  made_from=smoke_made_from())
     # a dem_fits.json as the rule writes it (the sensitivity reads it through the checked
     # reader: format version, digest, fields)
-    from edwards.results_io import write_result_json
-    from edwards.stats import dem_summary
-    from edwards.tables import read_tables
+    from edwards.formats.fits_json import write_result_json
+    from edwards.stats.ensemble import dem_summary
+    from edwards.formats.tables import read_tables
 
     g, c = read_tables(workflow_dir / "results/smoke/tables/ensemble.h5")
     fits = dem_summary(g, c, n_bootstrap=10, seed=0, histograms=False)

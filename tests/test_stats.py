@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from scipy import integrate
 
-from edwards import stats
+from edwards.stats import ensemble
 
 
 def sample_s(sigma, n, rng):
@@ -31,13 +31,13 @@ def sample_t(beta, n, rng, scale=3.0):
 
 @pytest.mark.parametrize("sigma", [0.1, 0.25, 0.5, 1.0])
 def test_ps_density_is_normalised(sigma):
-    assert integrate.quad(stats.ps_density, -1, 1, args=(sigma,))[0] == pytest.approx(1, abs=1e-9)
+    assert integrate.quad(ensemble.ps_density, -1, 1, args=(sigma,))[0] == pytest.approx(1, abs=1e-9)
 
 
 @pytest.mark.parametrize("beta", [0.7, 1.5, 5.0, 8.0])
 def test_pt_density_is_normalised_with_mean_one(beta):
-    assert integrate.quad(stats.pt_density, 0, 60, args=(beta,))[0] == pytest.approx(1, abs=1e-8)
-    mean = integrate.quad(lambda t: t * stats.pt_density(t, beta), 0, 60)[0]
+    assert integrate.quad(ensemble.pt_density, 0, 60, args=(beta,))[0] == pytest.approx(1, abs=1e-8)
+    mean = integrate.quad(lambda t: t * ensemble.pt_density(t, beta), 0, 60)[0]
     assert mean == pytest.approx(1.0, abs=1e-8)
 
 
@@ -48,7 +48,7 @@ def _coverage(draw, truth, estimators, n_sets=20, n=1000, n_bootstrap=40):
     for k in range(n_sets):
         x = draw(n, k)
         for est in estimators:
-            _, (lo, hi) = stats.bootstrap_interval(x, est, groups, n_bootstrap=n_bootstrap, seed=k)
+            _, (lo, hi) = ensemble.bootstrap_interval(x, est, groups, n_bootstrap=n_bootstrap, seed=k)
             hits[est] += lo <= truth <= hi
     return {est.__name__: h for est, h in hits.items()}
 
@@ -57,12 +57,12 @@ def _coverage(draw, truth, estimators, n_sets=20, n=1000, n_bootstrap=40):
 def test_sigma_is_recovered_within_its_interval(sigma):
     rng = np.random.default_rng(11)
     s = sample_s(sigma, 20000, rng)
-    assert stats.fit_sigma_mle(s) == pytest.approx(sigma, rel=0.04)
-    assert stats.fit_sigma_lsq(s) == pytest.approx(sigma, rel=0.04)
+    assert ensemble.fit_sigma_mle(s) == pytest.approx(sigma, rel=0.04)
+    assert ensemble.fit_sigma_lsq(s) == pytest.approx(sigma, rel=0.04)
     # 95% intervals hold the true value in most of 20 independent ensembles; a biased or
     # too narrow interval (coverage <= 0.6) fails this with probability > 0.99
     hits = _coverage(lambda n, k: sample_s(sigma, n, np.random.default_rng(100 + k)), sigma,
-                     (stats.fit_sigma_mle, stats.fit_sigma_lsq))
+                     (ensemble.fit_sigma_mle, ensemble.fit_sigma_lsq))
     assert hits["fit_sigma_mle"] >= 15, hits
     # at sigma = 0.1 the 40 bins on [-1, 1] put only ~4 bins under one sigma: the least-squares
     # percentile interval of 40 replicates over 10 packings is then a little narrow
@@ -73,19 +73,19 @@ def test_sigma_is_recovered_within_its_interval(sigma):
 def test_beta_is_recovered_within_its_interval(beta):
     rng = np.random.default_rng(12)
     t = sample_t(beta, 20000, rng)
-    for est in (stats.fit_beta_mle, stats.fit_beta_lsq):
+    for est in (ensemble.fit_beta_mle, ensemble.fit_beta_lsq):
         assert est(t) == pytest.approx(beta, rel=0.05), est.__name__
-    assert stats.fit_beta_moments(t / t.mean()) == pytest.approx(beta, rel=0.05)
+    assert ensemble.fit_beta_moments(t / t.mean()) == pytest.approx(beta, rel=0.05)
     hits = _coverage(lambda n, k: sample_t(beta, n, np.random.default_rng(200 + k)), beta,
-                     (stats.fit_beta_mle, stats.fit_beta_lsq))
+                     (ensemble.fit_beta_mle, ensemble.fit_beta_lsq))
     assert min(hits.values()) >= 15, hits
 
 
 def test_fits_refuse_to_invent_numbers():
-    assert np.isnan(stats.fit_sigma_mle(np.array([])))
+    assert np.isnan(ensemble.fit_sigma_mle(np.array([])))
     # s uniform on +-1 has E[s^2] = 1/3 > 1 - 8/pi^2: no finite sigma maximises the likelihood
-    assert np.isnan(stats.fit_sigma_mle(np.linspace(-1, 1, 101)))
-    assert np.isnan(stats.fit_beta_mle(np.array([1.0])))
+    assert np.isnan(ensemble.fit_sigma_mle(np.linspace(-1, 1, 101)))
+    assert np.isnan(ensemble.fit_beta_mle(np.array([1.0])))
 
 
 def test_density_histogram_normalisation_and_binomial_errors():
@@ -93,7 +93,7 @@ def test_density_histogram_normalisation_and_binomial_errors():
     v = rng.normal(0, 1, 20000)
     groups = np.repeat(np.arange(20), 1000)
     bins = np.linspace(-2, 2, 21)
-    c, d, e = stats.density_histogram(v, bins, groups, n_resample=300, seed=4)
+    c, d, e = ensemble.density_histogram(v, bins, groups, n_resample=300, seed=4)
     np.testing.assert_allclose(c, 0.5 * (bins[1:] + bins[:-1]))
     inside = np.mean(np.abs(v) <= 2)
     assert np.sum(d * np.diff(bins)) == pytest.approx(inside, rel=1e-12)
@@ -105,23 +105,23 @@ def test_density_histogram_normalisation_and_binomial_errors():
     assert np.mean(e / binomial) == pytest.approx(1.0, abs=0.1)
     np.testing.assert_allclose(e, binomial, rtol=0.5)
     # same seed, same numbers; one packing resamples samples
-    assert np.array_equal(e, stats.density_histogram(v, bins, groups, n_resample=300, seed=4)[2])
-    e1 = stats.density_histogram(v, bins, None, n_resample=300, seed=4)[2]
+    assert np.array_equal(e, ensemble.density_histogram(v, bins, groups, n_resample=300, seed=4)[2])
+    e1 = ensemble.density_histogram(v, bins, None, n_resample=300, seed=4)[2]
     assert np.mean(e1 / binomial) == pytest.approx(1.0, abs=0.1)
 
 
 def test_pf_features_of_known_laws():
     rng = np.random.default_rng(8)
     f = rng.exponential(2.0, 200_000)            # P(x) = e^-x: P(0) = 1, tail slope -1
-    feat = stats.pf_features(f)
+    feat = ensemble.pf_features(f)
     assert feat["p0"] == pytest.approx(1.0, abs=0.03)
     assert feat["tail_slope"] == pytest.approx(-1.0, abs=0.02)
     assert feat["peak"] == pytest.approx(0.05)   # no interior peak
     g = rng.gamma(2.0, 0.5, 200_000)             # P(x) = 4x e^-2x: P(0) = 0, mode 0.5
-    feat = stats.pf_features(g)
+    feat = ensemble.pf_features(g)
     assert feat["p0"] == pytest.approx(0.0, abs=0.05)
     assert feat["peak"] == pytest.approx(0.5, abs=0.11)
-    assert stats.pf_features(rng.gamma(4.0, 0.25, 200_000))["peak"] == pytest.approx(0.75, abs=0.11)
+    assert ensemble.pf_features(rng.gamma(4.0, 0.25, 200_000))["peak"] == pytest.approx(0.75, abs=0.11)
 
 
 def synthetic_tables(n_per_seed=(400, 600, 300, 8), n_seeds=6, seed=0):
@@ -151,7 +151,7 @@ def synthetic_tables(n_per_seed=(400, 600, 300, 8), n_seeds=6, seed=0):
 
 def test_dem_summary_recovers_the_paper_laws_and_is_json():
     g, c = synthetic_tables()
-    out = stats.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=20)
+    out = ensemble.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=20)
     text = json.dumps(out, allow_nan=False)       # JSON-able, no NaN anywhere
     assert json.loads(text)["n_packings"] == 6
     assert out["resampled"] == "packings"
@@ -173,7 +173,7 @@ def test_dem_summary_recovers_the_paper_laws_and_is_json():
     for q in ("sigma", "beta"):
         e = out[q]["6"]
         assert e["status"] == "not fitted (n = 48)" or e["n"] >= 20
-    out2 = stats.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=50)
+    out2 = ensemble.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=50)
     assert out2["sigma"]["6"]["status"] == "not fitted (n = 48)"
     assert out2["sigma"]["6"]["value"] is None and out2["beta"]["6"]["ci95"] is None
     assert out["sigma"]["all"]["paper"] == 0.25 and out["beta"]["all"]["paper"] == 5.0
@@ -186,19 +186,19 @@ def test_dem_summary_recovers_the_paper_laws_and_is_json():
     h = out["histograms"]
     assert set(h["P_s"]) == {"all", "3", "4", "5", "6"}
     ps3 = np.array(h["P_s"]["3"]["density"])
-    exact = stats.ps_density(np.array(h["P_s"]["3"]["centers"]), 1 / 3)
+    exact = ensemble.ps_density(np.array(h["P_s"]["3"]["centers"]), 1 / 3)
     err = np.array(h["P_s"]["3"]["stderr"])
     busy = exact * 2400 * 0.05 >= 50             # bins with >= 50 expected grains
     assert busy.sum() >= 12 and np.all(err[busy] > 0)
     assert np.mean(np.abs(ps3 - exact)[busy] / err[busy]) < 1.5   # ~0.8 if errors are right
     # same seed, same numbers
-    assert json.dumps(stats.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=20),
+    assert json.dumps(ensemble.dem_summary(g, c, n_bootstrap=40, seed=3, min_samples=20),
                       allow_nan=False) == text
 
 
 def test_dem_summary_with_few_packings_resamples_grains_and_reports_small_populations():
     g, c = synthetic_tables(n_per_seed=(200, 300, 10, 0), n_seeds=2, seed=1)
-    out = stats.dem_summary(g, c, n_bootstrap=30, seed=0, min_samples=25, histograms=False)
+    out = ensemble.dem_summary(g, c, n_bootstrap=30, seed=0, min_samples=25, histograms=False)
     assert out["resampled"] == "grains" and out["n_packings"] == 2
     assert out["sigma"]["5"]["status"] == "not fitted (n = 20)"
     assert out["beta"]["5"]["value"] is None
@@ -210,7 +210,7 @@ def test_dem_summary_with_few_packings_resamples_grains_and_reports_small_popula
 def test_populations_count_every_z():
     g = pd.DataFrame({"seed": 1, "grain": range(7), "z": [3, 3, 4, 4, 4, 7, 1],
                       "rattler": [False] * 6 + [True]})
-    p = stats.populations(g)
+    p = ensemble.populations(g)
     assert p["Z_count"] == {"3": 2, "4": 3, "7": 1}
     assert p["Z_fraction"]["4"] == pytest.approx(0.5)
     assert p["mean_Z_nonrattler"] == pytest.approx(25 / 6)
@@ -222,7 +222,7 @@ def test_bootstrap_from_sufficient_statistics_matches_refitting_samples(min_pack
     """The fast bootstrap (per-unit sums and fine histograms) against the reference path that
     refits every replicate from its samples, on the same multiplicities: ML and moment
     estimates equal to rounding; histogram-based interval ends within 2% of the width."""
-    from edwards import bootstrap, fits
+    from edwards.stats import bootstrap, fits
 
     g, _ = synthetic_tables(n_per_seed=(100, 150, 80, 8))
     g = g[~g.rattler]
@@ -248,8 +248,8 @@ def test_bootstrap_from_sufficient_statistics_matches_refitting_samples(min_pack
 
 def test_dem_summary_carries_every_estimator_and_both_sigmas():
     g, c = synthetic_tables()
-    out = stats.dem_summary(g, c, n_bootstrap=50, seed=1, min_samples=50, histograms=False)
-    assert out["format_version"] == stats.FORMAT_VERSION == 2
+    out = ensemble.dem_summary(g, c, n_bootstrap=50, seed=1, min_samples=50, histograms=False)
+    assert out["format_version"] == ensemble.DEM_FITS_VERSION == 2
     for key in ("all", "3", "4", "5", "6"):
         for q, names in (("sigma", ("mle", "lsq", "sd")),
                          ("beta", ("mle", "moments", "lsq", "lsq_log", "tail"))):

@@ -6,8 +6,9 @@ import h5py
 import numpy as np
 import pytest
 
-from edwards.loads import CONTACT_COLUMNS, GRAIN_COLUMNS, packing_tables
-from edwards.tables import TablesFormatError, merge_tables, read_attrs, read_tables, write_tables
+from edwards.formats.tables import CONTACT_COLUMNS, GRAIN_COLUMNS
+from edwards.tables.loads import packing_tables
+from edwards.formats.tables import TablesFormatError, merge_tables, read_attrs, read_tables, write_tables
 from test_loads import make_packing
 from h5edit import resealed
 

@@ -1,4 +1,4 @@
-"""Tests of the speed-accuracy study (edwards.tradeoff, workflow/rules/tradeoff.smk).
+"""Tests of the speed-accuracy study (edwards.studies.tradeoff, workflow/rules/tradeoff.smk).
 
 Unit tests of the metrics with known answers, the plan (scene generation and reuse), a dry
 run of the shipped `tradeoff` target (reuse of the paper packings, validation of every
@@ -17,13 +17,13 @@ import yaml
 from snakemake.utils import validate
 
 from conftest import ROOT, run_snakemake
-from edwards import tradeoff as T
-from edwards.config import ConfigError, check_reuse, check_scene
+from edwards.studies import tradeoff as T
+from edwards.pipeline.config import ConfigError, check_reuse, check_scene
 
 
 def _workflow_jobs():
     """The workflow's job helper (rule names and benchmark paths of the jobs)."""
-    from edwards import workflow_jobs
+    from edwards.pipeline import jobs as workflow_jobs
 
     return workflow_jobs
 

@@ -8,7 +8,7 @@ import pytest
 from scipy import stats
 
 from edwards import transport as tr
-from edwards.h5io import write_dataset
+from edwards.formats.h5io import write_dataset
 from h5edit import resealed
 
 DEG = np.pi / 180
@@ -343,9 +343,9 @@ def test_half_plane_fabrics_are_dropped_and_counted():
 # ---------------------------------------------------------------------------------------------
 
 def test_the_beta_of_the_theory_is_the_fits_estimator():
-    """tr.fit_beta is edwards.fits.fit_beta's value (its recovery of known shapes from
+    """tr.fit_beta is edwards.stats.fits.fit_beta's value (its recovery of known shapes from
     weighted samples is tested in test_fits.py)."""
-    from edwards import fits
+    from edwards.stats import fits
 
     rng = np.random.default_rng(11)
     x = rng.gamma(3.0, 1 / 3.0, size=20000)
@@ -493,7 +493,7 @@ def test_read_theory_checks_every_field_and_names_the_file(tmp_path, iso_solve, 
 def test_read_fabric_goes_through_the_checked_tables_reader(tmp_path):
     import h5py
 
-    from edwards.tables import TablesFormatError
+    from edwards.formats.tables import TablesFormatError
     from test_rule_theory import write_fixture_ensemble
 
     path = tmp_path / "ensemble.h5"

@@ -1,4 +1,4 @@
-"""edwards.verdicts: fit claims tested as fits against scales from the data (one test per rule),
+"""edwards.report.verdicts: fit claims tested as fits against scales from the data (one test per rule),
 on synthetic populations with known answers, and the report's text of every verdict."""
 
 from __future__ import annotations
@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy import special, stats as sps
 
-from edwards import claims, fits, verdicts as V
+from edwards.report import claims, verdicts as V
+from edwards.stats import fits
 from test_stats import sample_s, sample_t, synthetic_tables
 
 N_PACK = 10
@@ -193,8 +194,8 @@ def test_report_verdicts_from_the_paper_form_and_the_neighbours_form():
 
 
 def test_claim_rows_carry_the_verdicts_their_thresholds_and_text():
-    from edwards import report
-    from edwards.stats import dem_summary
+    from edwards.report import parameters as report
+    from edwards.stats.ensemble import dem_summary
 
     g, c = _tables(beta_of_z4=6.0)
     fit = dem_summary(g, c, n_bootstrap=30, histograms=False)

@@ -9,7 +9,7 @@ import re
 import pytest
 
 from conftest import run_snakemake
-from edwards.figure_specs import FIGURES
+from edwards.figures.specs import FIGURES
 from test_rule_figures import build_smoke
 
 pytestmark = pytest.mark.slow

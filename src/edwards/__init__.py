@@ -3,50 +3,86 @@
 A reproduction of P. T. Metzger and C. M. Donahue, "Elegance of disordered granular
 packings: a validation of Edwards' hypothesis", Phys. Rev. Lett. 94, 148001 (2005).
 
-Modules and subpackages (one concept each; :data:`MODULES` lists them and a test keeps it complete):
+The package has one folder per stage of the workflow, in the order of :data:`STAGES`; a
+module imports only from its own stage and earlier ones (``tests/test_layering.py``).
+:data:`MODULES` lists the stages and the one module at the top, :mod:`edwards.results`.
 
-- :mod:`edwards.paper`         the paper's numbers (sigma = 1/4, beta = 5, 1/Z, 2Z - 4, Z = 3, 4, 5, ...).
-- :mod:`edwards.config`        cross-field scene checks, names, scene reuse, precision floor.
-- :mod:`edwards.scene`         a scene as one value: anisotropy, headline mode, figure loading, DEM spec.
-- :mod:`edwards.dem`           DEM engine (subpackage): seeded blocked packings of discs.
-- :mod:`edwards.h5io`          the one HDF5 dataset writer and checked reader (checksums, seals).
-- :mod:`edwards.recover`       the recovery after an interrupted run (refused while jobs live).
-- :mod:`edwards.packing_io`    the packing HDF5 format (written atomically, read with checks).
-- :mod:`edwards.order`         crystallisation diagnostics: hexatic order, Z = 6 fraction.
-- :mod:`edwards.loads`         per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
-- :mod:`edwards.tables`        the grain and contact tables (HDF5) and their pandas readers.
-- :mod:`edwards.fits`          every estimator of sigma and beta, for the DEM and the theory alike.
-- :mod:`edwards.bootstrap`     per-packing sufficient statistics and bootstrap replicates of the fits.
-- :mod:`edwards.stats`         histograms with resampling errors, DEM fits with intervals, P_f features.
-- :mod:`edwards.transport`     the transport equation (eqs. 2-4; subpackage), per loading; its
-                               registry of theory modes (:mod:`edwards.transport.modes`).
-- :mod:`edwards.sensitivity`   fabric and closure sensitivity of the transport equation.
-- :mod:`edwards.verdicts`      fit claims tested as fits; thresholds from the data (noise, scale).
-- :mod:`edwards.claims`        the paper's claims, each judged once: the rows and the summary.
-- :mod:`edwards.results_io`    checked readers of dem_fits.json and fit_parameters.json.
-- :mod:`edwards.results`       one scene's results by name: :func:`open_results` (tables, fits,
-                               claims, figure data, theory densities with coordinates).
-- :mod:`edwards.figures`       the paper's figures: data and plot functions, style, output.
-- :mod:`edwards.figures_aniso` the figures away from isotropy (P_x and P_y, theory by Z).
-- :mod:`edwards.figure_specs`  one specification per figure (inputs, data, plot, caption).
-- :mod:`edwards.report`        the fit-parameter report (claims beside this run's values).
-- :mod:`edwards.report_byz`    its section "The theory by coordination number" (per-Z verdicts).
-- :mod:`edwards.report_md`     its markdown text, one function per section.
-- :mod:`edwards.report_aniso`  the report away from isotropy: DEM against theory, ratio check.
-- :mod:`edwards.report_html`   report.md as an HTML page, shown inside ``snakemake --report``.
-- :mod:`edwards.tradeoff`      the speed-accuracy study: generated scenes and metrics.
-- :mod:`edwards.tradeoff_figure` its figure (error against time).
-- :mod:`edwards.distances`     L1 distances between the DEM's and the theory's densities.
-- :mod:`edwards.atomic`        the one atomic writer of every output.
-- :mod:`edwards.provenance`    versions, git commit, parameters and source files of outputs.
-- :mod:`edwards.lineage`       what each output was made from, checked by every stage.
-- :mod:`edwards.paths`         the layout of every file: one path template per kind.
-- :mod:`edwards.workflow_jobs` the workflow's jobs of a scene: rule names, benchmark paths, reuse.
-- :mod:`edwards.joblog`        the log of one workflow job (overwritten; failures logged).
-- :mod:`edwards.progress`      progress lines of long jobs: elapsed time, the stopping rule.
+- :mod:`edwards.base`        what every stage stands on; imports nothing of the package.
+
+  - :mod:`edwards.base.paper`        the paper's numbers (sigma = 1/4, beta = 5, 1/Z, 2Z - 4, Z = 3, 4, 5, ...).
+  - :mod:`edwards.base.paths`        the layout of every file: one path template per kind.
+  - :mod:`edwards.base.atomic`       the one atomic writer of every output.
+  - :mod:`edwards.base.provenance`   versions, git commit, parameters and source files of outputs.
+
+- :mod:`edwards.formats`     the files between two stages: each format's writer, checked reader
+  and version.
+
+  - :mod:`edwards.formats.h5io`      the one HDF5 dataset writer and checked reader (checksums, seals).
+  - :mod:`edwards.formats.packing`   the packing file (``packings/seed*.h5``; DEM -> tables).
+  - :mod:`edwards.formats.tables`    the grain and contact tables (``tables/*.h5``; tables ->
+    fits and theory), their columns and pandas readers.
+  - :mod:`edwards.formats.fits_json` ``dem_fits.json`` and ``fit_parameters.json`` (fits ->
+    figures, report, studies).
+
+  The theory's files are written and read by the transport stage itself
+  (:mod:`edwards.transport.io`, :mod:`edwards.transport.mixture_io`): they serialise its
+  result types.
+
+- :mod:`edwards.dem`         DEM engine (subpackage): seeded blocked packings of discs.
+- :mod:`edwards.tables`      from a packing to its tables.
+
+  - :mod:`edwards.tables.loads`      per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
+  - :mod:`edwards.tables.order`      crystallisation diagnostics: hexatic order, Z = 6 fraction.
+
+- :mod:`edwards.stats`       the DEM's fits and their uncertainties (also used by the theory).
+
+  - :mod:`edwards.stats.fits`        every estimator of sigma and beta, for the DEM and the theory alike.
+  - :mod:`edwards.stats.bootstrap`   per-packing sufficient statistics and bootstrap replicates of the fits.
+  - :mod:`edwards.stats.ensemble`    histograms with resampling errors, DEM fits with intervals,
+    P_f features (``dem_fits.json``).
+  - :mod:`edwards.stats.distances`   L1 distances between the DEM's and the theory's densities.
+
+- :mod:`edwards.transport`   the transport equation (eqs. 2-4; subpackage), per loading; its
+  registry of theory modes (:mod:`edwards.transport.modes`) and its files.
+- :mod:`edwards.pipeline`    the workflow's side: the validated scene, what each output was made
+  from, the jobs. It knows every computing stage's parameters, so it stands above them.
+
+  - :mod:`edwards.pipeline.config`   cross-field scene checks, names, scene reuse, precision floor.
+  - :mod:`edwards.pipeline.scene`    a scene as one value: anisotropy, headline mode, figure loading, DEM spec.
+  - :mod:`edwards.pipeline.lineage`  what each output was made from, checked by every stage.
+  - :mod:`edwards.pipeline.jobs`     the workflow's jobs of a scene: rule names, benchmark paths, reuse.
+  - :mod:`edwards.pipeline.joblog`   the log of one workflow job (overwritten; failures logged).
+  - :mod:`edwards.pipeline.progress` progress lines of long jobs: elapsed time, the stopping rule.
+  - :mod:`edwards.pipeline.recover`  the recovery after an interrupted run (refused while jobs live).
+
+- :mod:`edwards.figures`     the paper's figures.
+
+  - :mod:`edwards.figures.plots`     data and plot functions, style, output.
+  - :mod:`edwards.figures.specs`     one specification per figure (inputs, data, plot, caption).
+  - :mod:`edwards.figures.aniso`     the figures away from isotropy (P_x and P_y, theory by Z).
+
+- :mod:`edwards.report`      the fit-parameter report and the paper's claims judged.
+
+  - :mod:`edwards.report.verdicts`   fit claims tested as fits; thresholds from the data (noise, scale).
+  - :mod:`edwards.report.claims`     the paper's claims, each judged once: the rows and the summary.
+  - :mod:`edwards.report.parameters` ``fit_parameters.json``: the claims beside this run's values.
+  - :mod:`edwards.report.byz`        its section "The theory by coordination number" (per-Z verdicts).
+  - :mod:`edwards.report.markdown`   ``report.md``, one function per section.
+  - :mod:`edwards.report.aniso`      the report away from isotropy: DEM against theory, ratio check.
+  - :mod:`edwards.report.html`       ``report.md`` as an HTML page, shown inside ``snakemake --report``.
+
+- :mod:`edwards.studies`     studies beyond the paper's figures.
+
+  - :mod:`edwards.studies.sensitivity`     fabric and closure sensitivity of the transport
+    equation (subpackage).
+  - :mod:`edwards.studies.tradeoff`        the speed-accuracy study: generated scenes and metrics.
+  - :mod:`edwards.studies.tradeoff_figure` its figure (error against time).
+
+- :mod:`edwards.results`     one scene's results by name: :func:`open_results` (tables, fits,
+  claims, figure data, theory densities with coordinates); it reads every stage's files.
 """
 
-from .provenance import __version__  # noqa: E402,F401  (one home: edwards.provenance)
+from .base.provenance import __version__  # noqa: F401  (one home: edwards.base.provenance)
 
 
 def open_results(path):
@@ -57,9 +93,8 @@ def open_results(path):
     return _open(path)
 
 
-MODULES = ("paper", "config", "scene", "h5io", "recover", "dem", "packing_io", "order", "loads",
-           "tables", "fits", "bootstrap", "stats", "transport", "sensitivity", "verdicts",
-           "claims", "results_io", "results", "figures", "figures_aniso", "figure_specs",
-           "report", "report_md", "report_aniso", "report_byz", "report_html", "tradeoff", "tradeoff_figure",
-           "distances", "atomic", "provenance", "lineage", "paths", "workflow_jobs", "joblog",
-           "progress")
+#: The stages, earliest first: a module may import from its own stage and earlier ones only.
+STAGES = ("base", "formats", "dem", "tables", "stats", "transport", "pipeline", "figures",
+          "report", "studies")
+
+MODULES = STAGES + ("results",)

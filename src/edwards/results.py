@@ -4,7 +4,7 @@
 returns a :class:`Results` whose attributes read, through the project's checked readers, the
 files the workflow wrote for that scene (``results/README.md`` lists them):
 
-* ``grains``, ``contacts``: the ensemble tables as DataFrames (:func:`edwards.tables.read_tables`);
+* ``grains``, ``contacts``: the ensemble tables as DataFrames (:func:`edwards.formats.tables.read_tables`);
 * ``fits``: ``dem_fits.json``; ``fit_parameters``: ``fit_parameters.json``; ``claims``: its claim
   rows as a DataFrame (one row per claim and reading);
 * ``figure(name)``: the CSV of the numbers a figure plots, as a DataFrame;
@@ -13,7 +13,7 @@ files the workflow wrote for that scene (``results/README.md`` lists them):
   density (``P_f``, ``P_x``, ``P_s``, ``P_t``: columns ``lo``, ``hi``, ``centre`` of each bin
   and ``density``; ``P_ftheta``: ``f_lo``, ``f_hi``, ``f``, ``phi_lo``, ``phi_hi``, ``phi``,
   ``density``, one row per cell);
-* ``packing(seed)``: one packing (:func:`edwards.packing_io.read_packing`).
+* ``packing(seed)``: one packing (:func:`edwards.formats.packing.read_packing`).
 
 Nothing is read before it is asked for, and each file is read once.
 """
@@ -85,8 +85,8 @@ class Results:
         return f"Results({str(self.root)!r})"
 
     def _file(self, kind: str, **fields) -> Path:
-        """The file of ``kind`` (a template of :data:`edwards.paths.RESULTS`) in this folder."""
-        from . import paths
+        """The file of ``kind`` (a template of :data:`edwards.base.paths.RESULTS`) in this folder."""
+        from .base import paths
 
         prefix = "results/{scene}/"
         template = paths.RESULTS[kind]
@@ -102,7 +102,7 @@ class Results:
     # --- tables and fits
     @cached_property
     def _tables(self) -> tuple[pd.DataFrame, pd.DataFrame]:
-        from .tables import read_tables
+        from .formats.tables import read_tables
 
         return read_tables(self._file("ensemble"))
 
@@ -119,14 +119,14 @@ class Results:
     @cached_property
     def fits(self) -> dict:
         """``dem_fits.json`` (σ and β per population with intervals, P_f features, Z counts)."""
-        from .results_io import read_dem_fits
+        from .formats.fits_json import read_dem_fits
 
         return read_dem_fits(self._file("dem_fits"))
 
     @cached_property
     def fit_parameters(self) -> dict:
-        """``report/fit_parameters.json`` (the report's numbers; schema in edwards.report)."""
-        from .results_io import read_fit_parameters
+        """``report/fit_parameters.json`` (the report's numbers; schema in edwards.report.parameters)."""
+        from .formats.fits_json import read_fit_parameters
 
         return read_fit_parameters(self._file("fit_parameters"))
 
@@ -201,8 +201,8 @@ class Results:
         return sorted(int(p.stem[len("seed"):]) for p in (self.root / "packings").glob("seed*.h5"))
 
     def packing(self, seed: int):
-        """The packing of ``seed`` (:class:`edwards.packing_io.Packing`)."""
-        from .packing_io import read_packing
+        """The packing of ``seed`` (:class:`edwards.formats.packing.Packing`)."""
+        from .formats.packing import read_packing
 
         return read_packing(self._file("packing", seed=int(seed)))
 

@@ -1,5 +1,5 @@
 # Helpers shared by every rules file: config validation, scene lookup, target lists, the jobs
-# and benchmark files of a scene (edwards.workflow_jobs), the speed-accuracy study's scenes.
+# and benchmark files of a scene (edwards.pipeline.jobs), the speed-accuracy study's scenes.
 
 import copy
 import hashlib
@@ -7,13 +7,13 @@ import math
 
 from snakemake.utils import validate
 
-import edwards.lineage as _prov  # what each stage's inputs must record
-import edwards.tradeoff as _tradeoff
-import edwards.workflow_jobs as _jobs  # rule names and benchmark paths of the jobs
-from edwards import paths  # the layout of every file (one template per kind)
-from edwards.config import (NAME_PATTERN, ConfigError, check_config, check_size,
-                            pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
-from edwards.scene import Scene, is_anisotropic, stress_ratio as _stress_ratio
+import edwards.pipeline.lineage as _prov  # what each stage's inputs must record
+import edwards.studies.tradeoff as _tradeoff
+import edwards.pipeline.jobs as _jobs  # rule names and benchmark paths of the jobs
+from edwards.base import paths  # the layout of every file (one template per kind)
+from edwards.pipeline.config import (NAME_PATTERN, ConfigError, check_config, check_size,
+                                     pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
+from edwards.pipeline.scene import Scene, is_anisotropic, stress_ratio as _stress_ratio
 
 check_size(config)  # an alias bomb is refused before the validator expands it
 validate(config, schema="../schemas/config.schema.yaml")
@@ -34,10 +34,10 @@ if TRADEOFF_CFG["knobs"]:
         validate(_gen, schema="../schemas/config.schema.yaml")
         config["scenes"].update(_gen["scenes"])
 
-# every scene (hand-written and generated): names, physics, reuse keys (edwards.config)
+# every scene (hand-written and generated): names, physics, reuse keys (edwards.pipeline.config)
 check_config(config)
 SCENE = config["scene"]
-# every scene as one value (edwards.scene.Scene): headline mode, figure loading, anisotropy,
+# every scene as one value (edwards.pipeline.scene.Scene): headline mode, figure loading, anisotropy,
 # DEM spec, decided once
 SCENES = {_name: Scene.from_config(config, _name) for _name in config["scenes"]}
 
@@ -136,7 +136,7 @@ def listed_loadings(wildcards):
 
 
 def pack_mem_mb(scene):
-    """Memory request of one packing job (MB; edwards.config.pack_memory_mb)."""
+    """Memory request of one packing job (MB; edwards.pipeline.config.pack_memory_mb)."""
     return _pack_memory_mb(scene["n_grains"])
 
 
@@ -180,7 +180,7 @@ def solves(loading, mode):
 
 def figure_theory_files(scene):
     """The Z = 4 theory files the figures compare with: the figure loading ("isotropic", else
-    the scene's first; edwards.scene.figure_loading), every Z = 4 mode."""
+    the scene's first; edwards.pipeline.scene.figure_loading), every Z = 4 mode."""
     sc = SCENES[scene]
     return [theory_file(scene, sc.figure_loading, m) for m in sc.modes if not by_z_mode(m)]
 

@@ -1,18 +1,18 @@
-# Stage 4: the paper's figures, one rule per entry of edwards.figure_specs.SPECS (inputs,
+# Stage 4: the paper's figures, one rule per entry of edwards.figures.specs.SPECS (inputs,
 # data and plot functions, title, caption), all run by workflow/scripts/figure.py. Every rule
 # pulls only what its figure draws (fig. 2: one packing; figs. 1 and 3: the tables and one
 # theory file; figs. 4 and 5: the tables and the DEM fits, and the theory files only for a
-# scene whose configuration is anisotropic, edwards.scene.Scene.anisotropic). Outputs: PDF (paper), PNG (quick
+# scene whose configuration is anisotropic, edwards.pipeline.scene.Scene.anisotropic). Outputs: PDF (paper), PNG (quick
 # look) and CSV (the plotted numbers) under results/{scene}/figures/.
 
-import edwards.figure_specs
-import edwards.figures
-import edwards.figures_aniso
+import edwards.figures.specs
+import edwards.figures.plots
+import edwards.figures.aniso
 
 # the plotting code (by content, a param of every figure rule): editing it reruns the figures only
 FIGURES_CODE = code_digest("workflow/scripts/figure.py",
-                           *(m.__file__ for m in (edwards.figures, edwards.figures_aniso,
-                                                  edwards.figure_specs)))
+                           *(m.__file__ for m in (edwards.figures.plots, edwards.figures.aniso,
+                                                  edwards.figures.specs)))
 # where each input kind of a specification comes from (reuse resolved)
 FIGURE_INPUTS = {
     "tables": lambda w: ensemble_file(w.scene),
@@ -24,7 +24,7 @@ FIGURE_INPUTS = {
 
 
 def anisotropic_scene(scene):
-    """The scene's configuration is anisotropic (edwards.scene.Scene.anisotropic)."""
+    """The scene's configuration is anisotropic (edwards.pipeline.scene.Scene.anisotropic)."""
     return SCENES[scene].anisotropic
 
 
@@ -44,7 +44,7 @@ def figure_runtime_min(wildcards, inputs):
     return 3
 
 
-for _spec in edwards.figure_specs.SPECS.values():
+for _spec in edwards.figures.specs.SPECS.values():
 
     rule:
         name:
@@ -71,10 +71,10 @@ for _spec in edwards.figure_specs.SPECS.values():
         params:
             figure=_spec.name,
             caption=_spec.caption,
-            # only the scene keys the figure reads (edwards.figure_specs.scene_settings)
-            scene=lambda w, _n=_spec.name: edwards.figure_specs.scene_settings(_n, scene_cfg(w.scene)),
+            # only the scene keys the figure reads (edwards.figures.specs.scene_settings)
+            scene=lambda w, _n=_spec.name: edwards.figures.specs.scene_settings(_n, scene_cfg(w.scene)),
             code=FIGURES_CODE,
-            # what the inputs must record (edwards.lineage.check_inputs), only for the kinds
+            # what the inputs must record (edwards.pipeline.lineage.check_inputs), only for the kinds
             # this figure reads
             expect=lambda w, _k=_spec.inputs, _a=_spec.anisotropic_inputs: _prov.expectation(
                 (*_k, *(_a if anisotropic_scene(w.scene) else ())), scene_cfg(w.scene),
@@ -91,7 +91,7 @@ TARGET_HOOKS.append(
     lambda scene: expand(
         paths.RESULTS["figure"],
         scene=scene,
-        name=edwards.figure_specs.FIGURES,
+        name=edwards.figures.specs.FIGURES,
         ext=("pdf", "png"),
     )
 )

@@ -1,4 +1,4 @@
-# Stage 1: one seeded DEM packing per job (see edwards.dem and edwards.packing_io).
+# Stage 1: one seeded DEM packing per job (see edwards.dem and edwards.formats.packing).
 
 rule pack:
     output:
@@ -9,8 +9,8 @@ rule pack:
         paths.benchmark("pack", "seed{seed}")
     params:
         # only what the job reads (a change to fits, theory, figures or report re-plans no
-        # packing): the DEM's parameters as one mapping (edwards.scene.Scene.dem: the scene's
-        # DEM keys and the shared dem: block, edwards.config.DEM_PARAMETERS), the script's digest
+        # packing): the DEM's parameters as one mapping (edwards.pipeline.scene.Scene.dem: the scene's
+        # DEM keys and the shared dem: block, edwards.pipeline.config.DEM_PARAMETERS), the script's digest
         dem=lambda w: SCENES[w.scene].dem,
         code=code_digest("workflow/scripts/pack.py"),
     threads: 1

@@ -1,19 +1,19 @@
-# Stage 5: the fit-parameter report (see edwards.report): the paper's claims beside this run's
+# Stage 5: the fit-parameter report (see edwards.report.parameters): the paper's claims beside this run's
 # values, sample sizes, scene, protocol, versions and the wall time of every upstream rule.
 
-import edwards.claims
-import edwards.report
-import edwards.report_md
-import edwards.report_aniso
-import edwards.report_html
-import edwards.verdicts
+import edwards.report.claims
+import edwards.report.parameters
+import edwards.report.markdown
+import edwards.report.aniso
+import edwards.report.html
+import edwards.report.verdicts
 
 
 # editing the report code (or the claims and verdicts) reruns the report only (by content, a param)
 REPORT_CODE = code_digest("workflow/scripts/report.py",
-                          *(m.__file__ for m in (edwards.report, edwards.report_md,
-                                                 edwards.report_aniso, edwards.report_html,
-                                                 edwards.claims, edwards.verdicts)))
+                          *(m.__file__ for m in (edwards.report.parameters, edwards.report.markdown,
+                                                 edwards.report.aniso, edwards.report.html,
+                                                 edwards.report.claims, edwards.report.verdicts)))
 
 
 rule report:
@@ -52,7 +52,7 @@ rule report:
         # builds without it)
         sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
-        # what the inputs must record (edwards.lineage.check_inputs)
+        # what the inputs must record (edwards.pipeline.lineage.check_inputs)
         expect=lambda w: _prov.scene_expectation(scene_cfg(w.scene), config["dem"]),
         code=REPORT_CODE,
     threads: 1

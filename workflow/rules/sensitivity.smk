@@ -1,10 +1,10 @@
 # Fabric and closure sensitivity of the theory (target `sensitivity`; config `sensitivity:`,
-# see edwards.sensitivity): one job per (fabric, closure) solve, then a table and fig. 6.
+# see edwards.studies.sensitivity): one job per (fabric, closure) solve, then a table and fig. 6.
 #
 #   snakemake --cores 2 sensitivity   # results/<scene>/sensitivity/{sensitivity.csv,.md,
 #                                     #   fig6_sensitivity.pdf,.png,.csv}
 
-import edwards.sensitivity as _sensitivity
+import edwards.studies.sensitivity as _sensitivity
 
 SENS_CFG = config["sensitivity"]
 try:
@@ -39,7 +39,7 @@ rule sensitivity_solve:
         ratio=config["loadings"][SENS_CFG["loading"]]["ratio"],
         min_fabrics=SENS_CFG["min_fabrics"],
         n_bootstrap=SENS_CFG["n_bootstrap"],
-        # what its tables must record (edwards.lineage), when it reads them
+        # what its tables must record (edwards.pipeline.lineage), when it reads them
         expect=lambda w: _prov.expectation(("tables",), scene_cfg(w.scene), config["dem"]),
     threads: 1
     resources:
@@ -67,7 +67,7 @@ rule sensitivity_table:
         paths.benchmark("sensitivity_table", "sensitivity_table")
     params:
         min_fabrics=SENS_CFG["min_fabrics"],
-        # what its tables and fits must record (edwards.lineage)
+        # what its tables and fits must record (edwards.pipeline.lineage)
         expect=lambda w: _prov.expectation(("tables", "fits"), scene_cfg(w.scene),
                                            config["dem"]),
     threads: 1

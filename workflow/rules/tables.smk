@@ -1,6 +1,6 @@
 # Stage 2: packings -> per-seed grain and contact tables -> ensemble tables -> DEM fits
-# (boundary layer, Cartesian loads of eq. 1, Z populations; see edwards.loads, edwards.tables,
-# edwards.stats).
+# (boundary layer, Cartesian loads of eq. 1, Z populations; see edwards.tables.loads, edwards.formats.tables,
+# edwards.stats.ensemble).
 
 rule grains:
     input:

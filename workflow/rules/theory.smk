@@ -20,7 +20,7 @@ rule theory:
         loading=lambda w: config["loadings"][w.loading],
         scene_loadings=listed_loadings,
         code=code_digest("workflow/scripts/theory.py"),
-        # what its tables must record (edwards.lineage), when it reads them
+        # what its tables must record (edwards.pipeline.lineage), when it reads them
         tables=lambda w: (_prov.tables_expectation(scene_cfg(w.scene), config["dem"])
                           if _theory_input(w) else None),
     threads: 1

@@ -1,5 +1,5 @@
 # Speed against accuracy (target `tradeoff`): one knob at a time varied from the base scene
-# (config `tradeoff:`, see edwards.tradeoff). The generated scenes are added to
+# (config `tradeoff:`, see edwards.studies.tradeoff). The generated scenes are added to
 # config["scenes"] here, at parse time, validated like hand-written ones, so that one DAG
 # builds them all; settings that change only seeds or only the theory reuse the base's
 # packings / tables (keys `packings_from` / `tables_from`, resolved by `reuse_scene`).
@@ -7,9 +7,9 @@
 #   snakemake --cores 2 tradeoff      # results/tradeoff/{tradeoff.csv,.md,recommendation.md,
 #                                     #   tradeoff_error_vs_time.pdf,.png,.csv}
 
-import edwards.figures
-import edwards.tradeoff_figure
-from edwards.provenance import source_file
+import edwards.figures.plots
+import edwards.studies.tradeoff_figure
+from edwards.base.provenance import source_file
 
 rule tradeoff_table:
     input:
@@ -25,7 +25,7 @@ rule tradeoff_table:
         paths.STUDY_BENCHMARK.format(rule="tradeoff_table")
     params:
         rows=lambda w: _tradeoff_study(),
-        # what each row's theory, fits and ensemble must record (edwards.lineage.check_study)
+        # what each row's theory, fits and ensemble must record (edwards.pipeline.lineage.check_study)
         expect=lambda w: {r["scene"]: _prov.expectation(_prov.STUDY_INPUTS, scene_cfg(r["scene"]),
                                                         config["dem"]) for r in TRADEOFF_ROWS},
         base=TRADEOFF_CFG["base"],
@@ -43,7 +43,7 @@ rule tradeoff_table:
 rule tradeoff_figure:
     input:
         csv=paths.RESULTS["tradeoff_csv"],
-        code=[source_file(edwards.tradeoff_figure), source_file(edwards.figures)],
+        code=[source_file(edwards.studies.tradeoff_figure), source_file(edwards.figures.plots)],
     output:
         pdf=paths.path("tradeoff_figure", ext="pdf"),
         png=paths.path("tradeoff_figure", ext="png"),

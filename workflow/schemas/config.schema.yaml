@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
   Configuration of the Metzger & Donahue (2005) reproduction. Validated before any job starts;
   defaults below are filled in by snakemake.utils.validate. Cross-field checks (min <= max,
-  duplicate seeds, pressure limits, the scene's existence) live in edwards.config.
+  duplicate seeds, pressure limits, the scene's existence) live in edwards.pipeline.config.
 type: object
 required: [scene, scenes]
 additionalProperties: false
@@ -47,7 +47,7 @@ properties:
   tradeoff:
     type: object
     default: {}
-    description: Settings of the speed-accuracy study (target `tradeoff`; see edwards.tradeoff).
+    description: Settings of the speed-accuracy study (target `tradeoff`; see edwards.studies.tradeoff).
     additionalProperties: false
     properties:
       base: {type: string, default: paper, description: Scene the knobs are varied from.}
@@ -71,7 +71,7 @@ properties:
   sensitivity:
     type: object
     default: {}
-    description: "Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under results/<scene>/sensitivity/; see edwards.sensitivity). Sample sizes and solver settings are the scene's `theory` block."
+    description: "Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under results/<scene>/sensitivity/; see edwards.studies.sensitivity). Sample sizes and solver settings are the scene's `theory` block."
     additionalProperties: false
     properties:
       loading: {type: string, default: isotropic, description: "Loading solved (a key of the top-level `loadings`)."}
@@ -128,7 +128,7 @@ $defs:
         type: object
         default: {}
         additionalProperties: false
-        description: Settings of the figures (edwards.figure_specs); the resampling seed is fit.seed.
+        description: Settings of the figures (edwards.figures.specs); the resampling seed is fit.seed.
         properties:
           n_resample: {type: integer, minimum: 2, default: 200, description: "Bootstrap resamples of packings (or grains) for the one-standard-error band of every DEM curve."}
           window_diameters: {type: number, exclusiveMinimum: 0, default: 30.0, description: "Fig. 2: side of the corner window, in mean diameters."}
@@ -136,7 +136,7 @@ $defs:
         type: object
         default: {}
         additionalProperties: false
-        description: Settings of the report's shape distances (edwards.distances.shape_distances); every verdict threshold comes from the data (edwards.verdicts).
+        description: Settings of the report's shape distances (edwards.stats.distances.shape_distances); every verdict threshold comes from the data (edwards.report.verdicts).
         properties:
           n_bootstrap: {type: integer, minimum: 20, default: 200, description: Bootstrap replicates of the shape distances between theory and DEM.}
           seed: {type: integer, minimum: 0, default: 0, description: Seed of the shape distances' bootstrap.}
@@ -151,7 +151,7 @@ $defs:
             minItems: 1
             uniqueItems: true
             default: [separable, full]
-            description: "Theory modes solved, one job and file per (loading, mode); each a non-diagnostic mode of the registry edwards.transport.modes (checked by edwards.config): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The scene's headline theory is the paper's mode (separable) if listed, else the first (edwards.transport.modes.headline). On every coordination number in the DEM's proportions (edwards.transport.mixture; isotropic loadings and the packings' fabric only): full_by_z, separable_by_z, and the diagnostic dem_p_by_z (the DEM's measured P inserted once)."
+            description: "Theory modes solved, one job and file per (loading, mode); each a non-diagnostic mode of the registry edwards.transport.modes (checked by edwards.pipeline.config): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The scene's headline theory is the paper's mode (separable) if listed, else the first (edwards.transport.modes.headline). On every coordination number in the DEM's proportions (edwards.transport.mixture; isotropic loadings and the packings' fabric only): full_by_z, separable_by_z, and the diagnostic dem_p_by_z (the DEM's measured P inserted once)."
           populations:
             type: array
             items: {type: integer, minimum: 3, maximum: 8}

@@ -1,13 +1,13 @@
-"""Rule `dem_fits`: ensemble tables -> dem_fits.json (edwards.stats.dem_summary)."""
+"""Rule `dem_fits`: ensemble tables -> dem_fits.json (edwards.stats.ensemble.dem_summary)."""
 
 from pathlib import Path
 
-from edwards.lineage import check_tables
-from edwards.provenance import git_commit, versions
-from edwards.results_io import write_result_json
-from edwards.stats import dem_summary
-from edwards.tables import read_attrs, read_tables
-from edwards.joblog import job_log
+from edwards.pipeline.lineage import check_tables
+from edwards.base.provenance import git_commit, versions
+from edwards.formats.fits_json import write_result_json
+from edwards.stats.ensemble import dem_summary
+from edwards.formats.tables import read_attrs, read_tables
+from edwards.pipeline.joblog import job_log
 
 with job_log(snakemake.log[0], "dem_fits") as log:  # noqa: F821
     src, out = snakemake.input[0], Path(snakemake.output[0])

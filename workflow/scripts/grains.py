@@ -1,12 +1,12 @@
-"""Rule `grains`: one packing -> per-seed grain and contact tables (edwards.loads)."""
+"""Rule `grains`: one packing -> per-seed grain and contact tables (edwards.tables.loads)."""
 
 from pathlib import Path
 
-from edwards.loads import boundary_length, packing_tables
-from edwards.packing_io import PackingFormatError, read_packing
-from edwards.lineage import check_parameters, recorded_parameters, tables_made_from
-from edwards.tables import write_tables
-from edwards.joblog import job_log
+from edwards.tables.loads import boundary_length, packing_tables
+from edwards.formats.packing import PackingFormatError, read_packing
+from edwards.pipeline.lineage import check_parameters, recorded_parameters, tables_made_from
+from edwards.formats.tables import write_tables
+from edwards.pipeline.joblog import job_log
 
 with job_log(snakemake.log[0], "grains") as log:  # noqa: F821
     src = snakemake.input[0]

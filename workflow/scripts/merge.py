@@ -1,8 +1,8 @@
 """Rule `merge`: all per-seed tables of a scene -> results/<scene>/tables/ensemble.h5."""
 
-from edwards.lineage import check_tables, tables_made_from
-from edwards.tables import merge_tables
-from edwards.joblog import job_log
+from edwards.pipeline.lineage import check_tables, tables_made_from
+from edwards.formats.tables import merge_tables
+from edwards.pipeline.joblog import job_log
 
 with job_log(snakemake.log[0], "merge") as log:  # noqa: F821
     scene = snakemake.wildcards.scene

@@ -2,18 +2,21 @@
 
 import json
 
-from edwards import dem, lineage, order, provenance
-from edwards.progress import with_elapsed
-from edwards.joblog import job_log
-from edwards.packing_io import write_packing
+from edwards import dem
+from edwards.pipeline import lineage
+from edwards.tables import order
+from edwards.base import provenance
+from edwards.pipeline.progress import with_elapsed
+from edwards.pipeline.joblog import job_log
+from edwards.formats.packing import write_packing
 
 with job_log(snakemake.log[0], "pack",  # noqa: F821
              failure="packing failed; no output written") as log:
     seed = int(snakemake.wildcards.seed)
     # the DEM's parameters: one spec from the scene and the shared dem: block
-    # (edwards.scene.Scene.dem, edwards.config.DEM_PARAMETERS); nothing else of the scene
+    # (edwards.pipeline.scene.Scene.dem, edwards.pipeline.config.DEM_PARAMETERS); nothing else of the scene
     spec = dict(snakemake.params.dem)
-    # recorded as every consumer expects them (edwards.lineage.packing_record: stress_ratio
+    # recorded as every consumer expects them (edwards.pipeline.lineage.packing_record: stress_ratio
     # only when biaxial, so isotropic packings keep the parameters they always had)
     params = dict(scene=snakemake.wildcards.scene, seed=seed,
                   **lineage.packing_record(spec))

@@ -1,21 +1,23 @@
 """Rule `report`: DEM fits + theory files + ensemble tables + packings + benchmarks ->
-report.md, its HTML page summary.html, fit_parameters.json (edwards.report, edwards.claims,
-edwards.report_html)."""
+report.md, its HTML page summary.html, fit_parameters.json (edwards.report.parameters, edwards.report.claims,
+edwards.report.html)."""
 
 from collections import defaultdict
 
 import h5py
 
-from edwards import atomic, lineage, report, report_aniso, report_byz, report_html, verdicts
-from edwards.scene import stress_ratio
-from edwards.distances import dem_shape_samples, shape_distances, theory_shape_densities
-from edwards.provenance import git_commit, versions
-from edwards.results_io import read_dem_fits
-from edwards.sensitivity import read_recommendation
-from edwards.tables import read_tables
+from edwards.base import atomic
+from edwards.pipeline import lineage
+from edwards.report import parameters, aniso as report_aniso, byz, html as report_html, verdicts
+from edwards.pipeline.scene import stress_ratio
+from edwards.stats.distances import dem_shape_samples, shape_distances, theory_shape_densities
+from edwards.base.provenance import git_commit, versions
+from edwards.formats.fits_json import read_dem_fits
+from edwards.studies.sensitivity import read_recommendation
+from edwards.formats.tables import read_tables
 from edwards.transport import read_theory
 from edwards.transport.mixture_io import is_mixture_file, read_mixture
-from edwards.joblog import job_log
+from edwards.pipeline.joblog import job_log
 
 with job_log(snakemake.log[0], "report") as log:  # noqa: F821
     p = snakemake.params
@@ -55,19 +57,19 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
                                                         seed=cfg["seed"])} if aniso else None
     fit_verdicts = verdicts.report_verdicts(grains, contacts, {} if aniso else fig_th,
                                             n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])
-    fp = report.fit_parameters(
+    fp = parameters.fit_parameters(
         dem_fits, dict(theories), scene=scene, scene_parameters=p.scene, loadings=p.loadings,
         figure_loading=p.figure_loading, shapes=shapes,
         sensitivity=read_recommendation(p.sensitivity_md),
-        packings=report.read_packing_attrs(snakemake.input.packings),
-        timings=report.read_benchmarks(snakemake.input.benchmarks, root="."),
+        packings=parameters.read_packing_attrs(snakemake.input.packings),
+        timings=parameters.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
         anisotropy_inputs=aniso_inputs, verdicts=fit_verdicts)
-    by_z = report_byz.section(grains, contacts, dem_fits,
-                              mixtures.get(p.figure_loading, {}))
-    fp["theory_by_z"] = report._clean(by_z) if by_z else None
-    report.write_json(fp, snakemake.output.json)
-    md = report.render_markdown(fp) + "\n" + "\n".join(report_byz.render(fp["theory_by_z"] or {}))
+    by_z = byz.section(grains, contacts, dem_fits,
+                       mixtures.get(p.figure_loading, {}))
+    fp["theory_by_z"] = parameters._clean(by_z) if by_z else None
+    parameters.write_json(fp, snakemake.output.json)
+    md = parameters.render_markdown(fp) + "\n" + "\n".join(byz.render(fp["theory_by_z"] or {}))
     atomic.write_text(snakemake.output.md, md)
     atomic.write_text(snakemake.output.html,
                       report_html.markdown_page(md, f"Fit parameters: scene {scene}"))

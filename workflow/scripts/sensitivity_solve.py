@@ -1,6 +1,6 @@
 """Rule `sensitivity_solve`: one (fabric, closure) of the sensitivity grid -> a theory file.
 
-Selects the fabric (edwards.sensitivity.select_fabric), solves the transport equation with the
+Selects the fabric (edwards.studies.sensitivity.select_fabric), solves the transport equation with the
 scene's theory settings, adds the standard deviation of s and, for a fabric that uses all its
 quadruples, a fabric bootstrap; everything about the fabric goes into the file's parameters
 (key ``sensitivity``).
@@ -8,9 +8,11 @@ quadruples, a fabric bootstrap; everything about the fabric goes into the file's
 
 import time
 
-from edwards import lineage, sensitivity, transport
-from edwards.joblog import job_log
-from edwards.tables import read_tables
+from edwards.pipeline import lineage
+from edwards.studies import sensitivity
+from edwards import transport
+from edwards.pipeline.joblog import job_log
+from edwards.formats.tables import read_tables
 
 
 def main(smk, log):

@@ -1,19 +1,21 @@
 """Rule `sensitivity_table`: the grid's theory files + the DEM's tables and fits ->
-results/<scene>/sensitivity/sensitivity.csv and sensitivity.md (edwards.sensitivity)."""
+results/<scene>/sensitivity/sensitivity.csv and sensitivity.md (edwards.studies.sensitivity)."""
 
 
 import pandas as pd
 
-from edwards.results_io import read_dem_fits
-from edwards import atomic, lineage, sensitivity
-from edwards.distances import dem_densities
-from edwards.tables import read_tables
+from edwards.formats.fits_json import read_dem_fits
+from edwards.base import atomic
+from edwards.pipeline import lineage
+from edwards.studies import sensitivity
+from edwards.stats.distances import dem_densities
+from edwards.formats.tables import read_tables
 from edwards.transport import BETA_PAPER_ESTIMATOR, read_theory
-from edwards.joblog import job_log
+from edwards.pipeline.joblog import job_log
 
 with job_log(snakemake.log[0], "sensitivity_table") as log:  # noqa: F821
     smk = snakemake  # noqa: F821
-    # tables and fits made from this config's packings (edwards.lineage)
+    # tables and fits made from this config's packings (edwards.pipeline.lineage)
     lineage.check_inputs({"ensemble": smk.input.ensemble, "fits": smk.input.fits},
                          dict(smk.params.expect))
     dem = dem_densities(*read_tables(smk.input.ensemble))

@@ -12,10 +12,11 @@ import time
 
 import numpy as np
 
-from edwards import lineage, transport
-from edwards.joblog import job_log
-from edwards.progress import with_elapsed
-from edwards.tables import read_tables
+from edwards.pipeline import lineage
+from edwards import transport
+from edwards.pipeline.joblog import job_log
+from edwards.pipeline.progress import with_elapsed
+from edwards.formats.tables import read_tables
 from edwards.transport import mixture, mixture_io, refinement
 
 

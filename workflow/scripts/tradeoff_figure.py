@@ -1,18 +1,19 @@
 """Rule `tradeoff_figure`: tradeoff.csv -> error against wall time, one curve per knob
-(edwards.tradeoff_figure), written through the figure helpers (PDF, PNG, CSV, provenance)."""
+(edwards.studies.tradeoff_figure), written through the figure helpers (PDF, PNG, CSV, provenance)."""
 
 import pandas as pd
 
-from edwards import figures, tradeoff_figure
-from edwards.joblog import job_log
+from edwards.figures import plots
+from edwards.studies import tradeoff_figure
+from edwards.pipeline.joblog import job_log
 
 with job_log(snakemake.log[0], "tradeoff_figure") as log:  # noqa: F821
     p = snakemake.params
     data = tradeoff_figure.error_vs_time_data(pd.read_csv(snakemake.input.csv), p.base)
     fig = tradeoff_figure.new_tradeoff_figure()
     tradeoff_figure.plot_error_vs_time(fig, data)
-    figures.write_outputs(
+    plots.write_outputs(
         fig, data, snakemake.output.pdf, snakemake.output.png, snakemake.output.data,
         title="Speed against accuracy: error against wall time, one curve per knob",
-        provenance=figures.provenance("tradeoff", p.base_scene, base=p.base,
-                                      table=snakemake.input.csv))
+        provenance=plots.provenance("tradeoff", p.base_scene, base=p.base,
+                                    table=snakemake.input.csv))

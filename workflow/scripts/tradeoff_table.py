@@ -1,17 +1,19 @@
 """Rule `tradeoff_table`: theory files, DEM fits, ensembles and benchmarks of every setting
--> results/tradeoff/tradeoff.csv, tradeoff.md, recommendation.md (edwards.tradeoff)."""
+-> results/tradeoff/tradeoff.csv, tradeoff.md, recommendation.md (edwards.studies.tradeoff)."""
 
 import pandas as pd
 
-from edwards import atomic, lineage, tradeoff
-from edwards.results_io import read_dem_fits
-from edwards.tables import read_tables
+from edwards.base import atomic
+from edwards.pipeline import lineage
+from edwards.studies import tradeoff
+from edwards.formats.fits_json import read_dem_fits
+from edwards.formats.tables import read_tables
 from edwards.transport import read_theory
-from edwards.joblog import job_log
+from edwards.pipeline.joblog import job_log
 
 with job_log(snakemake.log[0], "tradeoff_table") as log:  # noqa: F821
     rows = list(snakemake.params.rows)
-    # every theory, fits and ensemble file made by its row's scene (edwards.lineage)
+    # every theory, fits and ensemble file made by its row's scene (edwards.pipeline.lineage)
     lineage.check_study(rows, dict(snakemake.params.expect))
     theory = {p: read_theory(p) for p in {r["theory"] for r in rows}}
     fits = {p: read_dem_fits(p) for p in {r["fits"] for r in rows if r["fits"]}}

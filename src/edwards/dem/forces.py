@@ -15,7 +15,7 @@ and the pressure is half its trace, :math:`P = \frac{1}{2A}\big[\sum_\text{pairs
 walls' force per length :math:`2h_y` and :math:`\sigma_{yy}` the y walls' per :math:`2h_x`.
 
 Arrays: x (N, 2) centres, r0 (N,) radii at scale 1, s the common radius scale (radii s r0).
-Wall ids are those of :data:`edwards.packing_io.WALL_IDS`.
+Wall ids are those of :data:`edwards.formats.packing.WALL_IDS`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import numba as nb
 import numpy as np
 import scipy.sparse as sp
 
-from ..packing_io import WALL_IDS
+from ..formats.packing import WALL_IDS
 from .cell import Cell
 from .neighbours import NeighbourList
 

@@ -1,6 +1,6 @@
 """The DEM's limits: the ranges of its parameters that it can run, and the float64 floor
 of its force balance. :func:`edwards.dem.pack` refuses values outside them, and
-:mod:`edwards.config` refuses a scene with them before any job (the config imports them from
+:mod:`edwards.pipeline.config` refuses a scene with them before any job (the config imports them from
 here; the DEM does not import the config).
 """
 
@@ -21,7 +21,7 @@ PRESSURE_MAX = 0.05
 #: "Biaxial stress"); a ratio inside the range that flows stops with an error naming it.
 STRESS_RATIO_RANGE = (0.8, 1.25)
 #: The DEM's ``stress_ratio`` when none is given: the isotropic packing of the paper (a
-#: scene's default in the schema is the same number; :func:`edwards.scene.stress_ratio`).
+#: scene's default in the schema is the same number; :func:`edwards.pipeline.scene.stress_ratio`).
 STRESS_RATIO_DEFAULT = 1.0
 
 #: Stability limit of the explicit integrator for grain mass m = 1 and spring constant k = 1:

@@ -29,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..packing_io import WALL_IDS
+from ..formats.packing import WALL_IDS
 from .cell import Cell, Loading
 from .forces import Contacts, contact_list, hessian_from_contacts, net_forces
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..packing_io import Packing
-from ..provenance import __version__
+from ..formats.packing import Packing
+from ..base.provenance import __version__
 from .cell import Cell, Loading
 from .certificate import stability_eigenvalues
 from .deposit import deposit, draw_radii

@@ -1,7 +1,7 @@
 """The DEM's parameters as one value: :class:`DemSpec` (what a scene sets, besides the seed).
 
 Its fields are the keywords of :func:`edwards.dem.pack` besides the seed and the run switches
-(:data:`edwards.config.DEM_PARAMETERS` lists where a config holds each); :meth:`DemSpec.check`
+(:data:`edwards.pipeline.config.DEM_PARAMETERS` lists where a config holds each); :meth:`DemSpec.check`
 refuses a value the DEM cannot run, naming it, before any work; :meth:`DemSpec.loading` is the
 loading of the cell (:class:`~.cell.Loading`) that its ``stress_ratio`` asks for.
 """
@@ -43,7 +43,7 @@ class DemSpec:
 
     @classmethod
     def from_mapping(cls, m: Mapping) -> "DemSpec":
-        """The spec of a mapping with these keys (e.g. :attr:`edwards.scene.Scene.dem`);
+        """The spec of a mapping with these keys (e.g. :attr:`edwards.pipeline.scene.Scene.dem`);
         ValueError naming an unknown key."""
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(m) - names)

@@ -1,13 +1,13 @@
-"""The theory's entry points to :mod:`edwards.fits` (float-valued; NaN where not fitted).
+"""The theory's entry points to :mod:`edwards.stats.fits` (float-valued; NaN where not fitted).
 
-Every estimate of the theory goes through :mod:`edwards.fits`, the module the DEM tables use,
+Every estimate of the theory goes through :mod:`edwards.stats.fits`, the module the DEM tables use,
 with the same bounds, binning and out-of-range policy; the theory's states enter as weighted
 samples.
 """
 
 from __future__ import annotations
 
-from .. import fits
+from ..stats import fits
 
 SIGMA_ESTIMATORS = fits.SIGMA_ESTIMATORS
 BETA_ESTIMATORS = fits.BETA_ESTIMATORS
@@ -20,13 +20,13 @@ ps_density = fits.ps_density
 
 
 def fit_sigma(s, weights=None, estimator: str = "mle", bins=fits.S_BINS) -> float:
-    """sigma of P_s from (weighted) samples: :func:`edwards.fits.fit_sigma` (``.value``)."""
+    """sigma of P_s from (weighted) samples: :func:`edwards.stats.fits.fit_sigma` (``.value``)."""
     return fits.fit_sigma(s, weights, estimator, bins=bins).value
 
 
 def fit_beta(t, weights=None, estimator: str = "mle", bins=fits.T_BINS,
              tail=fits.TAIL) -> float:
-    """beta of eq. (5) from (weighted) samples: :func:`edwards.fits.fit_beta` (``.value``)."""
+    """beta of eq. (5) from (weighted) samples: :func:`edwards.stats.fits.fit_beta` (``.value``)."""
     return fits.fit_beta(t, weights, estimator, bins=bins, tail=tail).value
 
 

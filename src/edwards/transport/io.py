@@ -11,9 +11,9 @@ import numpy as np
 from .fitting import BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_ESTIMATORS
 from .solver import HISTORY_NAMES, TransportResult
 
-#: 2: fits/ holds every estimator of edwards.fits (sigma mle, lsq, sd) with a status each.
+#: 2: fits/ holds every estimator of edwards.stats.fits (sigma mle, lsq, sd) with a status each.
 #: 3: every dataset Fletcher-32 checksummed with ``units``, ``description`` (densities also
-#: ``bin_edges``, the paths of their coordinates), the metadata sealed (:mod:`edwards.h5io`).
+#: ``bin_edges``, the paths of their coordinates), the metadata sealed (:mod:`edwards.formats.h5io`).
 FORMAT_VERSION = 3
 
 _ARRAYS = {"grids": ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges"),
@@ -69,10 +69,10 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
     """Write ``result`` to ``path`` atomically (temporary file in the same folder, then
     ``os.replace``); layout in the package docstring. ``extra_params`` joins the recorded
     parameters (e.g. the scene's theory config); ``made_from`` (what the input tables were
-    made from, :func:`edwards.lineage.tables_expectation`) is stored as the JSON attribute
+    made from, :func:`edwards.pipeline.lineage.tables_expectation`) is stored as the JSON attribute
     ``made_from`` that the theory's consumers check."""
-    from .. import h5io
-    from ..provenance import h5_attrs
+    from ..formats import h5io
+    from ..base.provenance import h5_attrs
 
     path = Path(path)
     status = result.fit_status or {}
@@ -131,7 +131,7 @@ def _need(path, h5, name):
 
 
 def _read_arrays(path, h5) -> dict:
-    from .. import h5io
+    from ..formats import h5io
 
     kw = {}
     for grp, names in _ARRAYS.items():
@@ -159,7 +159,7 @@ def read_theory(path) -> TransportResult:
     (truncated, corrupted), of another format version, or lacks an attribute, a dataset or a
     fit, or holds a density whose shape does not match its grid.
     """
-    from .. import h5io
+    from ..formats import h5io
 
     with h5io.reading(path, TheoryFormatError), \
             h5io.open_file(path, TheoryFormatError, "theory") as h5:

@@ -149,7 +149,7 @@ def dem_load_ratio(grains) -> dict:
 def read_dem_load_ratio(path) -> dict:
     """:func:`dem_load_ratio` of an ``ensemble.h5`` tables file (checked reader; errors name
     the file)."""
-    from ..tables import read_tables
+    from ..formats.tables import read_tables
 
     grains, _ = read_tables(path)
     try:

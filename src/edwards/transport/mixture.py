@@ -71,7 +71,7 @@ import numpy as np
 from numba import njit
 from scipy import optimize
 
-from .. import fits
+from ..stats import fits
 from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .density import smooth_log_density

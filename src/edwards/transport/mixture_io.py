@@ -4,11 +4,11 @@ back checked (kind, format version, attributes, datasets, shapes); every error n
 
 Layout (``kind = "mixture"``, format version :data:`FORMAT_VERSION`)
 -----------------------------------------------------------------
-Every dataset is written by :func:`edwards.h5io.write_dataset` (chunked, Fletcher-32,
+Every dataset is written by :func:`edwards.formats.h5io.write_dataset` (chunked, Fletcher-32,
 ``units`` and ``description``; densities also ``bin_edges``, the paths of their coordinates),
 the metadata sealed (``digest_sha256``), and read back by the checked reader of
-:mod:`edwards.h5io`. ``made_from`` (JSON, what the input tables were made from,
-:func:`edwards.lineage.tables_expectation`) is checked by the theory's consumers.
+:mod:`edwards.formats.h5io`. ``made_from`` (JSON, what the input tables were made from,
+:func:`edwards.pipeline.lineage.tables_expectation`) is checked by the theory's consumers.
 
 Root attributes: ``kind``, ``format_version``, ``loading``, ``mode``, ``closure``,
 ``converged``, ``iterations``, ``lambda`` (units 1/<f>), ``mean_z`` (:math:`\bar Z`),
@@ -104,7 +104,7 @@ def _write_fits(attrs, sigma, beta, status):
 def is_mixture_file(path) -> bool:
     """Whether ``path`` is a theory file of kind ``mixture`` (False if unreadable or corrupted:
     its reader then says why)."""
-    from .. import h5io
+    from ..formats import h5io
 
     try:
         with h5io.open_file(path, TheoryFormatError, "theory") as h5:
@@ -114,7 +114,7 @@ def is_mixture_file(path) -> bool:
 
 
 def _write(group, name, data, doc_key):
-    from .. import h5io
+    from ..formats import h5io
 
     units, doc = _DOCS[doc_key]
     extra = ({"bin_edges": json.dumps(_EDGES[name])} if name in _EDGES else {})
@@ -125,9 +125,9 @@ def _write(group, name, data, doc_key):
 def write_mixture(res: MixtureResult, path, extra_params: dict | None = None,
                   made_from: dict | None = None) -> Path:
     """Write ``res`` to ``path`` atomically (layout in the module docstring); ``made_from``:
-    what the input tables were made from (:func:`edwards.lineage.tables_expectation`)."""
-    from .. import h5io
-    from ..provenance import h5_attrs
+    what the input tables were made from (:func:`edwards.pipeline.lineage.tables_expectation`)."""
+    from ..formats import h5io
+    from ..base.provenance import h5_attrs
 
     path = Path(path)
     with h5io.create_file(path) as h5:
@@ -184,7 +184,7 @@ def _get(path, attrs, name, typ, where=""):
 
 
 def _dataset(path, h5, name, shape=None, finite=True):
-    from .. import h5io
+    from ..formats import h5io
 
     a = np.asarray(h5io.read_dataset(h5, name, path=path, error=TheoryFormatError, kind="f",
                                      ndim=None if shape is None else len(shape), shape=shape),
@@ -205,9 +205,9 @@ def _read_fits(path, attrs, where):
 
 def read_mixture(path) -> MixtureResult:
     """Read a mixture theory file (:func:`write_mixture`) into a :class:`MixtureResult`
-    through the checked reader of :mod:`edwards.h5io` (format version, seal, checksums, dtypes,
+    through the checked reader of :mod:`edwards.formats.h5io` (format version, seal, checksums, dtypes,
     shapes, no links); raises :class:`edwards.transport.TheoryFormatError` naming the file."""
-    from .. import h5io
+    from ..formats import h5io
 
     with h5io.reading(path, TheoryFormatError), \
             h5io.open_file(path, TheoryFormatError, "theory") as h5:

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
-from .. import fits
+from ..stats import fits
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
 from .kernels import (_accumulate, _conditional_logmean, _conditional_mean, _log_pfactor,
                       _log_proposal_correction, _weights, load_samples)
@@ -99,7 +99,7 @@ class TransportResult:
     weights: np.ndarray | None = None
     t: np.ndarray | None = None
     s: np.ndarray | None = None
-    #: "<sigma|beta>_<estimator>" -> "fitted" or "not fitted (...)" (edwards.fits statuses)
+    #: "<sigma|beta>_<estimator>" -> "fitted" or "not fitted (...)" (edwards.stats.fits statuses)
     fit_status: dict | None = None
     #: where the target ratio came from: ``{"ratio_source": "config"}`` or, for a loading
     #: ``ratio: from_tables``, "tables" with the DEM's ratios (:data:`.io.SOURCE_ATTRS`)
@@ -263,7 +263,7 @@ def _observe(W, st: States, grid: Grid, fade_edge: bool = False) -> Observables:
 
 def _params_of(mom: Moments) -> tuple[float, float, float]:
     """sigma (mle), beta (mle) and beta (moments) from the moments of one iteration (t in
-    units of its weighted mean, so ln<t> = 0); NaN where :mod:`edwards.fits` does not fit."""
+    units of its weighted mean, so ln<t> = 0); NaN where :mod:`edwards.stats.fits` does not fit."""
     return (fits.sigma_mle_from_s2(mom.s2).value, fits.beta_mle_from_c(-mom.log_t).value,
             fits.beta_moments_from(mom.t1, mom.t2).value)
 
@@ -365,7 +365,7 @@ def _masses(obs: Observables) -> np.ndarray:
 
 
 def _fits(st: States, cur: Iterate) -> tuple[dict, dict, dict]:
-    """Every estimator of :mod:`edwards.fits` on the final states, weighted by ``cur.W``:
+    """Every estimator of :mod:`edwards.stats.fits` on the final states, weighted by ``cur.W``:
     sigma and beta {estimator: value (NaN unless fitted)} and the statuses."""
     s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
     res = {"sigma": {e: fits.fit_sigma(s_state, cur.W, e) for e in SIGMA_ESTIMATORS},

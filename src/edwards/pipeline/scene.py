@@ -1,0 +1,142 @@
+"""A scene as one value: everything the workflow, the figures and the report decide about a
+scene from its configuration, computed once (:meth:`Scene.from_config`).
+
+The decisions (each defined here and nowhere else):
+
+* **anisotropic** -- :func:`is_anisotropic`: a ratio (a DEM stress ratio
+  :math:`\\sigma_{xx}/\\sigma_{yy}`, a theory loading's :math:`\\langle w_x\\rangle/\\langle
+  w_y\\rangle`) is isotropic iff it is within :data:`ISOTROPIC_RTOL` of 1 (rounding only). A
+  scene's configuration is anisotropic when its ``stress_ratio`` is not 1 or its figure
+  loading's ratio is not the number 1 (``from_tables``: the DEM's measured ratio, known only
+  from the tables; the figures and the report then decide from the data with the same
+  predicate).
+* **stress_ratio** -- the scene's ``stress_ratio``, :data:`STRESS_RATIO_DEFAULT` (isotropic)
+  when absent (:func:`stress_ratio`; the schema's default is the same number).
+* **figure_loading** -- :func:`figure_loading`: the loading the figures and the report's
+  verdicts compare with the DEM, ``"isotropic"`` if the scene lists it, else its first.
+* **headline_mode** -- :func:`edwards.transport.modes.headline` of the scene's
+  ``theory.modes``: the paper's mode if listed, else the first.
+* **dem** -- the DEM's parameters (the keywords of :func:`edwards.dem.pack` besides the seed),
+  one mapping from the scene's keys and the shared ``dem:`` block
+  (:data:`edwards.pipeline.config.DEM_PARAMETERS`, :func:`dem_spec`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+
+from .config import DEM_PARAMETERS, STRESS_RATIO_DEFAULT
+from ..transport import modes as _modes
+
+__all__ = ["ISOTROPIC_RTOL", "STRESS_RATIO_DEFAULT", "Scene", "dem_spec", "figure_loading",
+           "is_anisotropic", "stress_ratio"]
+
+#: A ratio counts as 1 (isotropic) within this absolute distance from 1 (rounding only).
+ISOTROPIC_RTOL = 1e-12
+
+
+def is_anisotropic(*ratios: float | None) -> bool:
+    r"""True if any of ``ratios`` (stress ratios :math:`\sigma_{xx}/\sigma_{yy}` or load
+    ratios :math:`\langle w_x\rangle/\langle w_y\rangle`; None: not known, taken as 1) is
+    farther than :data:`ISOTROPIC_RTOL` from 1."""
+    return any(r is not None and abs(float(r) - 1.0) > ISOTROPIC_RTOL for r in ratios)
+
+
+def stress_ratio(scene: Mapping) -> float:
+    """The scene's target :math:`\\sigma_{xx}/\\sigma_{yy}` (:data:`STRESS_RATIO_DEFAULT` when
+    the mapping has none)."""
+    return float(scene.get("stress_ratio", STRESS_RATIO_DEFAULT))
+
+
+def figure_loading(loadings: Sequence[str]) -> str:
+    """The loading whose theory the figures (and the report's verdicts) compare with the DEM:
+    ``"isotropic"`` if ``loadings`` lists it, else the first; ValueError if empty."""
+    loadings = list(loadings)
+    if not loadings:
+        raise ValueError("the scene lists no loading")
+    return "isotropic" if "isotropic" in loadings else loadings[0]
+
+
+def dem_spec(scene: Mapping, dem: Mapping) -> dict:
+    """The DEM's parameters of a scene, in the order of :data:`edwards.pipeline.config.DEM_PARAMETERS`:
+    the scene's keys and the shared ``dem:`` block's (``dem``), ``stress_ratio`` defaulted by
+    :func:`stress_ratio`. KeyError naming a missing key."""
+    spec = {}
+    for k, where in DEM_PARAMETERS.items():
+        src = scene if where == "scene" else dem
+        if k == "stress_ratio":
+            spec[k] = stress_ratio(scene)
+        elif k not in src:
+            raise KeyError(f"{'scene' if where == 'scene' else 'dem'} key {k!r} is missing "
+                           f"(a DEM parameter)")
+        else:
+            spec[k] = src[k]
+    return spec
+
+
+def _ratio_anisotropic(ratio) -> bool:
+    """A loading's configured ratio: a number (anisotropic unless 1) or ``from_tables``
+    (possibly anisotropic: the DEM's measured ratio)."""
+    if isinstance(ratio, bool) or not isinstance(ratio, (int, float)):
+        return True
+    return is_anisotropic(ratio)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scene:
+    """One scene of a validated config (:meth:`from_config`).
+
+    name : the scene's name (``results/<name>/...``).
+    scene : the scene's mapping (as validated; not copied).
+    seeds : one packing per seed.
+    loadings : names of the loadings the theory is solved for.
+    modes : the theory modes solved (``theory.modes``), in the scene's order.
+    stress_ratio : target sigma_xx / sigma_yy of the DEM.
+    anisotropic : the configuration may be anisotropic (the DEM's stress ratio, or the figure
+        loading's ratio; module docstring).
+    headline_mode : the mode that stands for the paper's theory.
+    figure_loading : the loading the figures and the verdicts compare with.
+    dem : the DEM's parameters (:func:`dem_spec`; a fresh dict).
+    """
+
+    name: str
+    scene: Mapping
+    seeds: tuple[int, ...]
+    loadings: tuple[str, ...]
+    modes: tuple[str, ...]
+    stress_ratio: float
+    anisotropic: bool
+    headline_mode: str | None
+    figure_loading: str
+    dem: Mapping
+
+    @classmethod
+    def from_config(cls, config: Mapping, name: str) -> "Scene":
+        """The scene ``name`` of a schema-validated config (``config["scenes"][name]``, with
+        the top-level ``loadings`` and ``dem``). ValueError naming the key for an unknown
+        scene, loading or theory mode."""
+        scenes = config["scenes"]
+        if name not in scenes:
+            raise ValueError(f"scene {name!r} does not exist (defined: {sorted(scenes)})")
+        sc = scenes[name]
+        loadings = tuple(sc["loadings"])
+        defined = config.get("loadings", {})
+        for lname in loadings:
+            if lname not in defined:
+                raise ValueError(f"scenes.{name}.loadings: loading {lname!r} is not defined "
+                                 f"under `loadings:` (defined: {sorted(defined)})")
+        modes = tuple(sc["theory"]["modes"])
+        for m in modes:
+            try:
+                _modes.get(m)
+            except ValueError as exc:
+                raise ValueError(f"scenes.{name}.theory.modes: {exc}") from None
+        ratio = stress_ratio(sc)
+        fig = figure_loading(loadings)
+        aniso = is_anisotropic(ratio) or _ratio_anisotropic(
+            (defined.get(fig) or {}).get("ratio", 1.0))
+        return cls(name=name, scene=sc, seeds=tuple(sc["seeds"]),
+                   loadings=loadings, modes=modes, stress_ratio=ratio, anisotropic=aniso,
+                   headline_mode=_modes.headline(modes), figure_loading=fig,
+                   dem=dem_spec(sc, config.get("dem", {})))

@@ -1,0 +1,454 @@
+r"""The paper's claims, each judged once against this run: the verdict rule and the summary.
+
+Every claim of Metzger & Donahue (PRL 2005) that a number can test is one entry of
+:data:`CLAIMS`, with the sentence of the paper it tests. :func:`claims` turns the DEM fits, the
+theory's fits and the shape distances into the rows of the report's claim table; one claim can
+have several rows (a row per Z population, per reading of :math:`\sigma`, per theory mode),
+and :func:`summary` counts each claim once.
+
+Verdict rules
+-------------
+The rules, the distances and the thresholds are :mod:`edwards.report.verdicts`; every row carries its
+verdict, the thresholds it used (``thresholds``) and where they came from
+(``threshold_source``), so a reader can redo the judgement.
+
+* **Fit claims** (``sigma`` read as the parameter of the paper's form, ``beta`` per
+  population, the theory's ``sigma = 1/4`` and ``beta = 5``): the paper's form against the best
+  form of its family (maximum likelihood), both measured by the L1 distance to the population,
+  the excess compared with the noise floor (two halves of the packings) and with half the
+  distance to the neighbouring population (:func:`edwards.report.verdicts.fit_verdict`). The headline
+  estimate and every other estimator are shown; none of them widens a verdict.
+* **Numbers** (``sigma`` read as the standard deviation of s, <beta> and <Z>): the paper's value
+  inside the 95% interval (``agrees``), within half the gap between the measured values of
+  neighbouring Z populations (``close``; only where such a scale exists), else ``disagrees``.
+* **Shapes** (theory against DEM): L1 against the DEM's noise floor and half the distance
+  between the DEM's Z = 4 population and its nearest significant neighbour
+  (:func:`edwards.report.verdicts.shape_verdict`).
+* **P_f(0) and the tail**: the DEM's P_f(0) > 0 and its tail slope < 0 by their 95% intervals;
+  the DEM's tail tested for its form (exponential, or curved, over
+  :data:`edwards.report.verdicts.TAIL_RANGE`); the theory's P_f(0), tail slope and tail curvature
+  compared in magnitude with the DEM's, like for like (the DEM's samples on the theory's bins,
+  the one definition :func:`edwards.stats.fits.density_features`).
+* ``not judged``: no estimate; ``not applicable``: a claim that assumes isotropy
+  (:data:`ISOTROPIC_CLAIMS`) on an anisotropic loading; shown, never counted.
+
+Readings
+--------
+* :math:`\sigma`: the paper fits :math:`P_s \propto \cos(\pi s/2)\,e^{-s^2/2\sigma^2}` and
+  calls :math:`\sigma` "the standard deviation". Reading ``form`` -- the paper's reading, a fit
+  of its form -- and reading ``sd``, the standard deviation of :math:`s`: both judged, as
+  separate rows; the summary states the paper's reading first and never picks the better one.
+* :math:`\beta`: a fit claim; the headline estimate shown beside it is maximum likelihood
+  for the DEM and the estimator named by the theory file for the theory
+  (``beta_paper_estimator``).
+* The theory: ``the theory`` of the paper is the separable solution of eq. (4)
+  (``paper_mode``); the full fixed point of eqs. (2)-(3) is judged in rows of its own, named,
+  and does not set a claim's verdict in the summary.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+from ..base import paper
+from . import verdicts as V
+from ..transport import modes as _modes
+
+#: The mode that stands for the paper's theory when none is named (the registry's paper mode).
+PAPER_MODE = _modes.headline(_modes.names())
+
+
+#: A Z population is "significant" above this fraction of the interior non-rattlers.
+SIGNIFICANT_FRACTION = V.SIGNIFICANT_FRACTION
+Z_KEYS = tuple(str(z) for z in paper.Z_POPULATIONS)
+SHAPES = ("P_f", "P_x", "P_s", "P_t")
+#: Claims that assume isotropy: the centred P_s form (sigma = 1/4, 1/Z; s is the shear of a
+#: grain in the x-y frame) and the isotropic solution's beta = 5. Away from isotropy their
+#: rows are shown with the verdict ``not applicable`` and do not count
+#: (:mod:`edwards.report.aniso` states the like-for-like comparison instead). The claims on
+#: t by Z, Z, P_f and the shapes make no reference to a direction and stay judged.
+ISOTROPIC_CLAIMS = ("sigma_dem", "sigma_theory", "sigma_by_z", "beta_theory")
+NOT_APPLICABLE = ("not applicable", "not applicable (an isotropic law; the loading is "
+                  "anisotropic: see 'Away from isotropy')")
+
+#: id -> (short name, the paper's sentence it tests)
+CLAIMS: dict[str, tuple[str, str]] = {
+    "sigma_dem": ("sigma = 1/4 for the DEM (fig. 3)",
+                  "We can fit them to a functional form, P_s(s) = cos(pi s/2) exp(-s^2/2 sigma^2)"
+                  " with sigma = 1/4."),
+    "sigma_theory": ("sigma = 1/4 for the theory (fig. 3)",
+                     "The distribution of the latter, P_s(s) ... demonstrates remarkable "
+                     "agreement between the DEM data and the theory. We can fit them to a "
+                     "functional form ... with sigma = 1/4."),
+    "sigma_by_z": ("sigma = 1/Z per population (fig. 4)",
+                   "a good fit to each population is made simply by writing sigma = 1/Z."),
+    "beta_theory": ("beta = 5 for the theory (eq. 5)",
+                    "The other statistically independent variable, t, was also analyzed in the "
+                    "theory and found to have the distribution P_t(t) = t^(beta-1) e^(-beta t)"
+                    " ... where beta = 5."),
+    "beta_by_z": ("beta = 2Z - 4 per population (fig. 5)",
+                  "all three populations are fit perfectly by Eq. 5, using beta = 2Z - 4 as the "
+                  "only parameter."),
+    "mean_beta": ("<beta> = <Z> iff <Z> = 4",
+                  "averaging over all the grains in the packing, <beta> = <Z> if and only if "
+                  "<Z> = 4. This also happens to be the condition for mechanical isostaticity "
+                  "and ... it really is satisfied for the present case."),
+    "populations": ("significant Z = 3, 4, 5 populations",
+                    "the DEM produces significant populations for Z = 3, 4, and 5."),
+    "pf_zero": ("P_f(0) > 0 (fragility, fig. 1)",
+                "the non-zero probability density at zero force, P_f(0) > 0, related to the "
+                "tipping of grains (fragility)."),
+    "tail": ("an exponential tail of P_f (fig. 1)",
+             "the wide tail related to the heterogeneity of stresses in a packing (force "
+             "chains)."),
+    "forms": ("the theory predicts the correct forms of P_f, P_x, P_s, P_t",
+              "In summary, the theory predicts the correct forms for P_f(f), P_x(f_x), P_s(s) "
+              "and P_t(t)."),
+}
+
+
+# ----------------------------------------------------------------------------- the rule
+def _finite(v) -> float | None:
+    if v is None or isinstance(v, bool):
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _row(claim: str, source: str, quantity: str, paper, value, ci=None, estimates=None, *,
+         n=None, population=None, reading=None, headline=None, counts=True,
+         verdict: Mapping | None = None) -> dict:
+    """One row; ``verdict``: :meth:`edwards.report.verdicts.Verdict.as_dict` (code, text,
+    distances, thresholds, threshold source)."""
+    est = {k: _finite(v) for k, v in (estimates or {}).items()}
+    vals = [v for v in [_finite(value), *est.values()] if v is not None]
+    vd = dict(verdict or V.not_judged("no verdict").as_dict())
+    return {"claim_id": claim, "claim": CLAIMS[claim][0], "sentence": CLAIMS[claim][1],
+            "source": source, "population": population, "reading": reading,
+            "quantity": quantity, "headline": headline, "paper": _finite(paper),
+            "value": _finite(value), "ci95": None if ci is None else [_finite(c) for c in ci],
+            "estimates": est, "range": [min(vals), max(vals)] if vals else None,
+            "n": None if n is None else int(n), "verdict": vd["verdict"],
+            "verdict_text": vd["verdict_text"], "distances": vd.get("distances") or {},
+            "thresholds": vd.get("thresholds") or {},
+            "threshold_source": vd.get("threshold_source") or "",
+            "counts": bool(counts)}
+
+
+# ----------------------------------------------------------------------------- rows
+def _value(e: Mapping | None):
+    return None if not e else e.get("value")
+
+
+def _ci(e: Mapping | None):
+    return None if not e else e.get("ci95")
+
+
+def _fit(verdicts: Mapping | None, *path) -> dict:
+    """A verdict of the :func:`edwards.report.verdicts.report_verdicts` mapping, or ``not judged``."""
+    d = verdicts
+    for k in path:
+        d = (d or {}).get(k) if isinstance(d, Mapping) else None
+    return d if d else V.not_judged("no samples given for a fit verdict").as_dict()
+
+
+def sd_scale(dem_sigma: Mapping, key: str, significant: Sequence[str]) -> tuple[float | None, str]:
+    """The scale of the standard-deviation reading: the smallest gap between the measured sd
+    of s of population ``key`` (Z = 4 for "all" and the theory) and of a neighbouring
+    significant Z population."""
+    z = "4" if key == "all" else key
+    here = _value((dem_sigma.get(z) or {}).get("sd"))
+    gaps = {k: abs(here - _value(dem_sigma[k]["sd"])) for k in significant
+            if k in dem_sigma and abs(int(k) - int(z)) == 1 and here is not None
+            and _value((dem_sigma[k] or {}).get("sd")) is not None}
+    if not gaps:
+        return None, "none"
+    k = min(gaps, key=gaps.get)
+    return gaps[k], f"gap between the DEM's sd of s at Z = {z} and Z = {k}"
+
+
+def _sigma_rows(claim, source, entry, paper, population, *, counts, form_verdict, sd_sc,
+                mode=None):
+    """Two rows of a sigma claim: reading ``form`` (the paper's: a fit of its form, judged as
+    a fit) and reading ``sd`` (the standard deviation of s, judged as a number)."""
+    m = f", {mode}" if mode else ""
+    f = entry.get("form") or {}
+    rows = [_row(claim, source, f"sigma (Gaussian parameter of the paper's form{m})", paper,
+                 _value(f), _ci(f), {"lsq": _value(entry.get("lsq"))}, n=entry.get("n"),
+                 population=population, reading="form", headline="mle", counts=counts,
+                 verdict=form_verdict)]
+    sd = entry.get("sd") or {}
+    rows.append(_row(claim, source, f"sigma (standard deviation of s{m})", paper, _value(sd),
+                     _ci(sd), n=entry.get("n"), population=population, reading="sd",
+                     headline="sd", counts=counts,
+                     verdict=V.value_verdict(paper, _value(sd), _ci(sd), scale=sd_sc[0],
+                                             scale_source=sd_sc[1]).as_dict()))
+    return rows
+
+
+def _beta_row(claim, source, entry, paper, population, headline, *, counts, verdict,
+              mode=None):
+    e = entry.get(headline) or {}
+    est = {k: _value(v) for k, v in entry.items()
+           if k != headline and isinstance(v, Mapping) and "value" in v}
+    q = f"beta (fit of eq. 5; headline {headline}{', ' + mode if mode else ''})"
+    return _row(claim, source, q, paper, _value(e), _ci(e), est, n=entry.get("n"),
+                population=population, headline=headline, counts=counts, verdict=verdict)
+
+
+def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
+              estimator: str = "mle") -> tuple[float | None, list[float] | None]:
+    r"""Population average :math:`\langle\beta\rangle = \sum_Z x_Z \beta_Z` over the fitted
+    Z populations (fractions :math:`x_Z` renormalised over them), with a normal-approximation
+    95% interval from the per-population intervals (standard error = width / 3.92, the
+    populations treated as independent, the fractions as fixed)."""
+    num, var, tot = 0.0, 0.0, 0.0
+    for z, e in beta.items():
+        if z == "all" or z not in fraction:
+            continue
+        est = e.get(estimator) or {}
+        v, ci = _finite(est.get("value")), est.get("ci95")
+        if v is None:
+            continue
+        x = float(fraction[z])
+        num += x * v
+        tot += x
+        if ci is not None and None not in ci:
+            var += (x * (ci[1] - ci[0]) / 3.92) ** 2
+    if tot == 0:
+        return None, None
+    m, h = num / tot, 1.96 * math.sqrt(var) / tot
+    return m, ([m - h, m + h] if var > 0 else None)
+
+
+def _significant(dem: Mapping, verdicts: Mapping | None) -> list[str]:
+    if verdicts and verdicts.get("significant") is not None:
+        return list(verdicts["significant"])
+    frac = dem.get("Z_fraction", {})
+    return sorted((z for z in frac if float(frac[z]) >= SIGNIFICANT_FRACTION), key=int)
+
+
+def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
+    rows = []
+    sig, beta = dem["sigma"], dem["beta"]
+    signif = _significant(dem, verdicts)
+    rows += _sigma_rows("sigma_dem", "DEM", sig.get("all", {}), paper.SIGMA, "all",
+                        counts=True, form_verdict=_fit(verdicts, "sigma_form", "all"),
+                        sd_sc=sd_scale(sig, "all", signif))
+    for z in Z_KEYS:
+        rows += _sigma_rows("sigma_by_z", "DEM", sig.get(z, {}), paper.sigma(z), f"Z = {z}",
+                            counts=True, form_verdict=_fit(verdicts, "sigma_form", z),
+                            sd_sc=sd_scale(sig, z, signif))
+    for z in Z_KEYS:
+        rows.append(_beta_row("beta_by_z", "DEM", beta.get(z, {}), paper.beta(z),
+                              f"Z = {z}", "mle", counts=True,
+                              verdict=_fit(verdicts, "beta_form", z)))
+    mz, mz_ci = dem.get("mean_Z_nonrattler"), dem.get("mean_Z_ci95")
+    mb, mb_ci = mean_beta(beta, dem.get("Z_fraction", {}))
+    rows.append(_row("mean_beta", "DEM", "<beta> = sum_Z x_Z beta_Z (mle) against <Z>",
+                     mz, mb, mb_ci, n=dem.get("n_nonrattlers"), population="all",
+                     headline="mle", verdict=V.value_verdict(mz, mb, mb_ci).as_dict()
+                     if mz is not None else None))
+    rows.append(_row("mean_beta", "DEM", "<Z> of non-rattlers against 4 (isostatic)", 4.0, mz,
+                     mz_ci, n=dem.get("n_nonrattlers"), population="all",
+                     verdict=V.value_verdict(4.0, mz, mz_ci).as_dict()))
+    frac, cnt = dem.get("Z_fraction", {}), dem.get("Z_count", {})
+    small = [z for z in Z_KEYS if float(frac.get(z, 0.0)) < SIGNIFICANT_FRACTION]
+    text = ("agrees (" + ", ".join(f"Z = {z}: {float(frac.get(z, 0.0)):.1%}" for z in Z_KEYS)
+            + f"; each >= {SIGNIFICANT_FRACTION:.0%})" if not small else
+            "disagrees (below 5%: Z = " + ", ".join(small) + ")")
+    rows.append(_row(
+        "populations", "DEM", "fractions of Z = 3, 4, 5 among interior non-rattlers",
+        SIGNIFICANT_FRACTION, min(float(frac.get(z, 0.0)) for z in Z_KEYS),
+        estimates={f"Z = {z}": frac.get(z, 0.0) for z in Z_KEYS},
+        n=sum(int(cnt.get(z, 0)) for z in Z_KEYS), population="Z = 3, 4, 5",
+        verdict={"verdict": "disagrees" if small else "agrees", "verdict_text": text,
+                 "thresholds": {"fraction": SIGNIFICANT_FRACTION},
+                 "threshold_source": "a population is significant above 5% of the grains"}))
+    pf = dem.get("pf_features", {})
+    n_c = pf.get("n_contacts")
+    rows.append(_row("pf_zero", "DEM", "P_f(0) (f/<f>)", 0.0, _value(pf.get("p0")),
+                     _ci(pf.get("p0")), n=n_c,
+                     verdict=V.sign_verdict(_value(pf.get("p0")), _ci(pf.get("p0")), +1)
+                     .as_dict()))
+    ts = pf.get("tail_slope")
+    rows.append(_row("tail", "DEM", "tail slope of f/<f> > 1.5 (mle)", 0.0, _value(ts), _ci(ts),
+                     n=n_c, verdict=V.sign_verdict(_value(ts), _ci(ts), -1).as_dict()))
+    dt = (verdicts or {}).get("dem_tail")
+    rows.append(_row("tail", "DEM", "form of the tail: curvature of ln P_f over f/<f> in "
+                     f"[{V.TAIL_RANGE[0]:g}, {V.TAIL_RANGE[1]:g}] (0: exponential)", 0.0,
+                     None if not dt else dt.get("curvature"), None if not dt else dt.get("ci95"),
+                     n=None if not dt else dt.get("n_tail"),
+                     verdict=None if not dt else dt["verdict"]))
+    return rows
+
+
+def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
+                 paper_mode: str | None, verdicts: Mapping | None, dem: Mapping) -> list[dict]:
+    """Rows of the theory claims, for every mode (``theory``: {mode: entry}); the paper's mode
+    sets the summary."""
+    rows = []
+    signif = _significant(dem, verdicts)
+    sd_sc = sd_scale(dem["sigma"], "4", signif)
+    scales = (verdicts or {}).get("shape_scale") or {}
+    for mode, th in theory.items():
+        src = f"theory ({mode})"
+        counts = mode == paper_mode
+        rows += _sigma_rows("sigma_theory", src, th["sigma"], paper.SIGMA, "Z = 4 (theory)",
+                            counts=counts, mode=mode, sd_sc=sd_sc,
+                            form_verdict=_fit(verdicts, "theory", mode, "sigma_form"))
+        rows.append(_beta_row("beta_theory", src, th["beta"], paper.BETA, "Z = 4 (theory)",
+                              th.get("beta_paper_estimator", "lsq_log"), counts=counts,
+                              mode=mode, verdict=_fit(verdicts, "theory", mode, "beta_form")))
+        feats = ((verdicts or {}).get("theory") or {}).get(mode, {}).get("features") or {}
+        for cid, key, q in (("pf_zero", "p0", "P_f(0) against the DEM's, like for like"),
+                            ("tail", "tail_slope", "tail slope against the DEM's, like for like"),
+                            ("tail", "tail_curvature",
+                             "tail curvature against the DEM's, like for like")):
+            f = feats.get(key)
+            value = (f or {}).get("theory")
+            if f is None and key != "tail_curvature":
+                value = _value(th.get("pf_features", {}).get(key))
+            rows.append(_row(cid, src, f"{q} ({mode})", None if not f else f["dem"], value,
+                             None if not f else f["dem_ci95"], None, counts=counts,
+                             verdict=None if not f else f["verdict"]))
+        for name, d in (shapes.get(mode) or {}).items():
+            sc = scales.get(name) or {}
+            v = V.shape_verdict(d.get("l1"), d.get("ci95"), d.get("noise_floor"),
+                                sc.get("scale"), sc.get("source", ""))
+            rows.append(_row("forms", src, f"L1({name}: theory {mode}, DEM)", 0.0, d.get("l1"),
+                             d.get("ci95"), None, n=d.get("n"), population="all",
+                             counts=counts, verdict=v.as_dict()))
+    return rows
+
+
+def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | None = None,
+           paper_mode: str | None = PAPER_MODE, verdicts: Mapping | None = None,
+           anisotropic: bool = False, tolerance: float | None = None) -> list[dict]:
+    """Every row of the claim table.
+
+    ``dem``: ``sigma`` and ``beta`` {population: entry} (entry: {estimator or reading:
+    {value, ci95}, n}), ``Z_fraction``, ``Z_count``, ``mean_Z_nonrattler``, ``mean_Z_ci95``,
+    ``n_nonrattlers``, ``pf_features`` ({``p0``, ``tail_slope``: {value, ci95}}, ``n_contacts``).
+    ``theory``: {mode: {``sigma``, ``beta`` (entries as the DEM's, without intervals),
+    ``beta_paper_estimator``, ``pf_features``}} for the loading the paper discusses
+    (isotropic). ``shapes``: {mode: :func:`edwards.stats.distances.shape_distances`}.
+    ``verdicts``: :func:`edwards.report.verdicts.report_verdicts` (the fit claims, the tail's form,
+    the like-for-like features and the shape scales; without it those rows are ``not
+    judged``). ``anisotropic``: the loading is not isotropic; rows of :data:`ISOTROPIC_CLAIMS`
+    get the verdict ``not applicable`` and do not count. ``tolerance``: unused (kept for old
+    callers; no verdict of the paper's claims uses a fixed tolerance).
+    """
+    rows = _dem_rows(dem, verdicts)
+    rows += _theory_rows(theory, shapes or {}, paper_mode, verdicts, dem)
+    if anisotropic:
+        for r in rows:
+            if r["claim_id"] in ISOTROPIC_CLAIMS:
+                r["verdict"], r["verdict_text"] = NOT_APPLICABLE
+                r["counts"] = False
+    order = list(CLAIMS)
+    return sorted(rows, key=lambda r: order.index(r["claim_id"]))
+
+
+# ----------------------------------------------------------------------------- beyond
+def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
+                tolerance: float | None = None) -> list[dict]:
+    """Comparisons the paper does not make: beta = 5 for the DEM P_t of all grains, and the
+    theory against the DEM's Z = 4 grains (the theory's own fabric) estimator by estimator.
+
+    Rows: {``quantity``, ``estimator``, ``dem`` {value, ci95}, ``theory`` {mode: value},
+    ``verdicts`` {mode: code}}: the theory's value judged against the DEM's interval
+    (:func:`edwards.report.verdicts.value_verdict`, no scale: agrees or disagrees). ``tolerance``:
+    unused."""
+    out = []
+    b_all = dem["beta"].get("all", {})
+    out.append({"quantity": "beta of the DEM P_t of all grains against 5 (eq. 5 is the "
+                            "theory's value, not a claim about the DEM)",
+                "estimator": "mle", "dem": b_all.get("mle"), "theory": {},
+                "verdicts": {"paper 5": V.value_verdict(paper.BETA, _value(b_all.get("mle")),
+                                                        _ci(b_all.get("mle"))).code}})
+    for q in ("sigma", "beta"):
+        d4 = dem[q].get("4", {})
+        for est, e in d4.items():
+            if not isinstance(e, Mapping) or "value" not in e:
+                continue
+            th = {m: _value(t[q].get(est)) for m, t in theory.items()}
+            out.append({"quantity": f"{q} (Z = 4)", "estimator": est, "dem": dict(e),
+                        "theory": th,
+                        # the theory's value in the role of the claim, the DEM's estimate
+                        # with its interval in the role of the measurement
+                        "verdicts": {m: V.value_verdict(v, _value(e), _ci(e)).code
+                                     if v is not None else "not judged"
+                                     for m, v in th.items()}})
+    return out
+
+
+# ----------------------------------------------------------------------------- summary
+_RANK = {"agrees": 0, "close": 1, "disagrees": 2, "not judged": 3, "not applicable": 4}
+
+
+def claim_verdicts(rows: Sequence[Mapping]) -> dict[str, dict[str, str]]:
+    """{claim_id: {reading: verdict}}: each claim once (per reading of sigma), the worst
+    verdict over its counted rows (populations), ignoring rows that do not count (modes other
+    than the paper's)."""
+    out: dict[str, dict[str, str]] = {}
+    for r in rows:
+        if not r["counts"]:
+            continue
+        reading = r["reading"] or "-"
+        cur = out.setdefault(r["claim_id"], {}).get(reading)
+        if cur is None or _RANK[r["verdict"]] > _RANK[cur]:
+            out[r["claim_id"]][reading] = r["verdict"]
+    return out
+
+
+#: The readings of a claim in the order the summary states them: the paper's first.
+READING_ORDER = ("form", "sd", "-")
+READING_NAMES = {"form": "read as the parameter of the paper's form (the paper's reading)",
+                 "sd": "read as the standard deviation of s"}
+
+
+def _paper_reading(verdicts: Mapping[str, str]) -> str:
+    return next(k for k in READING_ORDER if k in verdicts)
+
+
+def _reading_text(claim_id: str, verdicts: Mapping[str, str]) -> str:
+    name = CLAIMS[claim_id][0]
+    if set(verdicts) <= {"-"}:
+        return name
+    parts = [f"{READING_NAMES.get(k, k)}: {verdicts[k]}" for k in READING_ORDER
+             if k in verdicts]
+    return f"{name} ({'; '.join(parts)})"
+
+
+def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str:
+    """Plain sentences: what reproduces, what is close, what does not. A claim with two
+    readings is filed under the verdict of the paper's reading and both verdicts are stated,
+    the paper's first; the better one is never picked."""
+    cv = claim_verdicts(rows)
+    groups = {"agrees": [], "close": [], "disagrees": [], "not judged": []}
+    for cid, verdicts in cv.items():
+        groups[verdicts[_paper_reading(verdicts)]].append(_reading_text(cid, verdicts))
+    n = len(cv)
+    k = len(groups["agrees"])
+    s = [f"Of the paper's {n} claims tested here (the theory being the paper's "
+         f"{paper_mode} solution), {k} {'reproduces' if k == 1 else 'reproduce'} within noise"
+         + (": " + "; ".join(groups["agrees"]) if groups["agrees"] else "") + "."]
+    if groups["close"]:
+        k = len(groups["close"])
+        s.append(f"{k} {'is' if k == 1 else 'are'} not within noise but nearer the population "
+                 "than half the distance to its neighbouring population: "
+                 + "; ".join(groups["close"]) + ".")
+    if groups["disagrees"]:
+        s.append(f"{len(groups['disagrees'])} "
+                 f"{'does' if len(groups['disagrees']) == 1 else 'do'} not reproduce: "
+                 + "; ".join(groups["disagrees"]) + ".")
+    if groups["not judged"]:
+        s.append("Not judged (no estimate): " + "; ".join(groups["not judged"]) + ".")
+    na = [c for c in CLAIMS if any(r["claim_id"] == c and r["verdict"] == NOT_APPLICABLE[0]
+                                   for r in rows)]
+    if na:
+        s.append("Not applicable to an anisotropic loading (shown, not judged): "
+                 + "; ".join(CLAIMS[c][0] for c in na) + ".")
+    return " ".join(s)

@@ -1,0 +1,741 @@
+r"""Verdicts a referee would accept: fit claims tested as fits, every threshold from the data.
+
+A claim of the paper that "a form with the paper's parameter fits a population" is tested as a
+fit, not as a parameter value; a claim that two densities agree is judged against the scale
+that separates the DEM's own populations. Every verdict is a :class:`Verdict`: its code, its
+text, the distances it used, the thresholds it compared them with and where each threshold
+came from (:attr:`Verdict.threshold_source`).
+
+Distances
+---------
+The primary distance is L1 between densities on fixed bins,
+:math:`L_1(p, q) = \sum_b |p_b - q_b|\Delta_b \in [0, 2]` (:func:`edwards.stats.distances.l1_distance`;
+bins :data:`edwards.stats.fits.S_BINS` for :math:`P_s`, :data:`edwards.stats.fits.T_BINS` for :math:`P_t`
+in units of the population's mean t). The Kolmogorov-Smirnov distance of samples to the form
+is shown beside it (:func:`ks_distance`) and never changes a verdict. The best form of a family
+is its maximum-likelihood member (the primary estimator, declared here; the other estimators of
+:mod:`edwards.stats.fits` are shown by the report and never widen a verdict).
+
+Thresholds
+----------
+* **Noise floor** :math:`N`: the L1 distance between the densities of the two halves of the
+  population (alternate packings, :func:`halves`; alternate samples of a seeded shuffle with one
+  packing), i.e. how far two independent measurements of the population lie apart. For the
+  theory (one deterministic solve) the floor is that of the DEM population it is compared with:
+  the resolution of the data against which the paper judged it.
+* **Physical scale** :math:`S`: the distance to the neighbouring population. For a DEM Z
+  population, the smallest L1 distance between its density and that of a neighbouring
+  significant Z population (Z +- 1), measured; for a population without measured neighbours
+  (all grains, the theory), the smallest L1 distance between the paper's form and the forms of
+  the paper's neighbouring parameters (sigma = 1/(Z +- 1); beta +- 2, the step of
+  beta = 2Z - 4). For a single number (the standard deviation of s), the smallest gap between
+  the measured values of neighbouring Z populations.
+
+Rules
+-----
+Fit claim (:func:`fit_verdict`, :func:`density_fit_verdict`): with :math:`D_p` the distance of
+the population to the form with the paper's parameter, :math:`D_b` to the best form, and the
+excess :math:`E = D_p - D_b`:
+
+* ``agrees`` -- :math:`E \le N`: the paper's form fits as well as the best form, within noise;
+* ``close`` -- :math:`N < E \le S/2`: it does not fit as well, but it lies nearer this
+  population than the midpoint to the neighbouring one (it still tells the population from its
+  neighbour);
+* ``disagrees`` -- :math:`E > S/2`.
+
+The text also says when the best form itself misses the population (:math:`D_b > N`).
+
+Shape claim (:func:`shape_verdict`, theory against DEM): ``agrees`` when the lower end of the
+L1 interval is not above :math:`N`; ``close`` when L1 :math:`\le S/2`; else ``disagrees``.
+
+Number against the paper's (:func:`value_verdict`): ``agrees`` inside the 95% interval;
+``close`` within :math:`S/2` of the paper's value (when a scale exists); else ``disagrees``.
+
+Theory against DEM, like for like (:func:`feature_comparison`): :math:`P_f(0)`, the tail slope
+(the one definition, :func:`edwards.stats.fits.density_features`) and the tail's curvature
+(:func:`tail_curvature`) of the DEM's samples binned on the theory's own edges, with bootstrap
+intervals over packings; the theory's value ``agrees`` inside the DEM's interval, else
+``disagrees`` with the relative difference stated.
+
+Tail form (:func:`tail_form_verdict`): is :math:`\ln P_f` straight (exponential) over
+:data:`TAIL_RANGE`? A Poisson maximum-likelihood fit of :math:`\ln P = a + b x + c x^2` to the
+bin counts; ``agrees`` (exponential) when the 95% bootstrap interval of the curvature :math:`c`
+contains 0, else ``disagrees`` with the local slopes at both ends of the range.
+
+Every function takes samples (with optional weights and packing ids) or densities on bins and
+returns a :class:`Verdict`; :meth:`Verdict.as_dict` is JSON-able. Seeds are explicit.
+
+Public API: :class:`Verdict`, :class:`Sample`, :data:`FAMILIES`; :func:`fit_verdict` (samples),
+:func:`density_fit_verdict` (a density), :func:`shape_verdict`, :func:`theory_vs_population`
+(a theory density against a DEM Z population, e.g. a theory solved per coordination number),
+:func:`value_verdict`, :func:`sign_verdict`, :func:`tail_form` / :func:`tail_form_verdict`,
+:func:`feature_comparison`; the scales :func:`noise_floor`, :func:`population_distance`,
+:func:`form_scale`; the DEM's populations :func:`dem_samples`; everything the report needs at
+once, :func:`report_verdicts`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
+
+import numpy as np
+from scipy import special
+
+from ..stats import fits
+from ..base import paper
+from ..stats.distances import l1_distance, rebin_density
+
+#: Primary distance of every fit and shape verdict (the Kolmogorov-Smirnov distance is shown).
+PRIMARY_DISTANCE = "l1"
+#: Range (f/<f>) over which the tail's form is tested, and its bins.
+TAIL_RANGE = (fits.TAIL_START, 5.0)
+TAIL_FORM_EDGES = np.arange(TAIL_RANGE[0], TAIL_RANGE[1] + 1e-9, 0.25)
+#: Bootstrap replicates of the like-for-like features and of the tail form (default).
+N_BOOTSTRAP = 200
+
+AGREES, CLOSE, DISAGREES, NOT_JUDGED = "agrees", "close", "disagrees", "not judged"
+
+
+@dataclasses.dataclass(frozen=True)
+class Verdict:
+    """One verdict: ``code`` (agrees / close / disagrees / not judged), ``text`` (the report's
+    words), ``distances`` {name: value}, ``thresholds`` {name: value}, ``threshold_source``
+    (where each threshold came from, in words) and ``parameters`` {name: value} (e.g. the
+    paper's and the best form's parameter)."""
+
+    code: str
+    text: str
+    distances: Mapping = dataclasses.field(default_factory=dict)
+    thresholds: Mapping = dataclasses.field(default_factory=dict)
+    threshold_source: str = ""
+    parameters: Mapping = dataclasses.field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        def num(v):
+            if v is None or isinstance(v, (bool, str)):
+                return v
+            if isinstance(v, (list, tuple)):
+                return [num(x) for x in v]
+            v = float(v)
+            return v if math.isfinite(v) else None
+        return {"verdict": self.code, "verdict_text": self.text,
+                "distances": {k: num(v) for k, v in self.distances.items()},
+                "thresholds": {k: num(v) for k, v in self.thresholds.items()},
+                "threshold_source": self.threshold_source,
+                "parameters": {k: num(v) for k, v in self.parameters.items()}}
+
+
+def not_judged(why: str) -> Verdict:
+    return Verdict(NOT_JUDGED, f"not judged ({why})")
+
+
+class Sample(NamedTuple):
+    """Samples of one population: ``values`` (n,), ``groups`` (n,) packing ids (None: one
+    packing), ``weights`` (n,) >= 0 (None: all 1)."""
+
+    values: np.ndarray
+    groups: np.ndarray | None = None
+    weights: np.ndarray | None = None
+
+
+# ----------------------------------------------------------------------------- families
+class Family(NamedTuple):
+    """A one-parameter form of the paper: ``name``, ``parameter``, fixed ``edges`` of its L1
+    distance, the form averaged over bins ``bin_average(edges, p)``, its CDF ``cdf(x, p)``,
+    the maximum-likelihood fit ``fit(x, w) -> Fit`` and the samples' units ``normalise(x, w)``
+    (t in units of its weighted mean; s as it is)."""
+
+    name: str
+    parameter: str
+    edges: np.ndarray
+    bin_average: callable
+    cdf: callable
+    fit: callable
+    normalise: callable
+
+
+_S_FINE = np.linspace(-1.0, 1.0, 4001)
+
+
+def _ps_cdf(x, sigma):
+    edges = _S_FINE
+    mass = fits.ps_bin_average(edges, sigma) * np.diff(edges)
+    cdf = np.concatenate([[0.0], np.cumsum(mass)])
+    return np.interp(x, edges, cdf / cdf[-1])
+
+
+def _wmean(x, w):
+    return float(np.mean(x)) if w is None else float(np.sum(w * x) / np.sum(w))
+
+
+FAMILIES = {
+    "P_s": Family("P_s", "sigma", fits.S_BINS, fits.ps_bin_average, _ps_cdf,
+                  lambda x, w: fits.fit_sigma(x, w, "mle"), lambda x, w: x),
+    "P_t": Family("P_t", "beta", fits.T_BINS, fits.pt_bin_average,
+                  lambda x, b: special.gammainc(b, b * np.maximum(x, 0.0)),
+                  lambda x, w: fits.fit_beta(x, w, "mle"), lambda x, w: x / _wmean(x, w)),
+}
+
+
+def _family(f) -> Family:
+    if isinstance(f, Family):
+        return f
+    if f not in FAMILIES:
+        raise ValueError(f"family {f!r}: choose from {sorted(FAMILIES)}")
+    return FAMILIES[f]
+
+
+# ----------------------------------------------------------------------------- distances
+def _density(x, w, edges) -> np.ndarray:
+    return fits.density(x, edges, w)
+
+
+def ks_distance(x, cdf, weights=None) -> float:
+    """Kolmogorov-Smirnov distance sup |F_n - F| of (weighted) samples ``x`` (n,) to a CDF
+    (a callable of an array)."""
+    x = np.asarray(x, dtype=np.float64)
+    w = np.ones(x.size) if weights is None else np.asarray(weights, dtype=np.float64)
+    o = np.argsort(x, kind="stable")
+    xs, ws = x[o], w[o] / w.sum()
+    hi = np.cumsum(ws)
+    lo = hi - ws
+    f = cdf(xs)
+    return float(max(np.max(hi - f), np.max(f - lo)))
+
+
+def halves(groups, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Masks (n,) of the two halves of a population: alternate packings in sorted order when
+    ``groups`` holds at least two, else alternate samples of a shuffle seeded by ``seed``."""
+    if groups is not None and np.unique(groups).size >= 2:
+        seeds = np.unique(groups)
+        first = np.isin(groups, seeds[0::2])
+    else:
+        first = np.zeros(n, bool)
+        first[np.random.default_rng(seed).permutation(n)[: n // 2]] = True
+    return first, ~first
+
+
+def noise_floor(sample: Sample, edges, normalise=None, seed: int = 0) -> float:
+    """L1 distance between the densities (on ``edges``) of the two halves of ``sample``
+    (:func:`halves`), each in its own units (``normalise(x, w)``, e.g. t/<t>)."""
+    x = np.asarray(sample.values, dtype=np.float64)
+    w = None if sample.weights is None else np.asarray(sample.weights, dtype=np.float64)
+    a, b = halves(sample.groups, x.size, seed)
+    norm = normalise or (lambda v, u: v)
+    dens = []
+    for m in (a, b):
+        wm = None if w is None else w[m]
+        dens.append(_density(norm(x[m], wm), wm, edges))
+    return l1_distance(dens[0], dens[1], edges)
+
+
+def population_distance(a: Sample, b: Sample, edges, normalise=None) -> float:
+    """L1 distance between the densities of two populations on ``edges`` (each in its own
+    units, ``normalise``)."""
+    norm = normalise or (lambda v, u: v)
+    d = [_density(norm(np.asarray(s.values, float), s.weights), s.weights, edges) for s in (a, b)]
+    return l1_distance(d[0], d[1], edges)
+
+
+def form_scale(family, paper: float, neighbour_params: Sequence[float]) -> float | None:
+    """Smallest L1 distance between the form at ``paper`` and the forms at the neighbouring
+    parameters (on the family's edges); None without neighbours."""
+    fam = _family(family)
+    e = fam.edges
+    ref = fam.bin_average(e, paper)
+    ds = [l1_distance(ref, fam.bin_average(e, q), e) for q in neighbour_params]
+    return min(ds) if ds else None
+
+
+# ----------------------------------------------------------------------------- the rules
+def _g(v) -> str:
+    return "–" if v is None or not math.isfinite(v) else f"{v:.3g}"
+
+
+def _fit_rule(d_paper, d_best, floor, scale, *, paper, best, parameter, floor_src, scale_src,
+              ks=None) -> Verdict:
+    excess = d_paper - d_best
+    best_note = (f"; the best form itself is {_g(d_best)} from the data, above the noise floor:"
+                 " the family misses part of the shape" if d_best > floor else "")
+    head = (f"L1 to the paper's form ({parameter} = {paper:.4g}) {_g(d_paper)}, to the best form "
+            f"({parameter} = {_g(best)}) {_g(d_best)}: excess {_g(excess)}")
+    sc = f"half the neighbour scale {_g(None if scale is None else scale / 2)}"
+    if excess <= floor:
+        code, rule = AGREES, (f"the paper's form fits as well as the best form: {head} <= noise "
+                              f"floor {_g(floor)}")
+    elif scale is not None and excess <= scale / 2:
+        code, rule = CLOSE, (f"fits less well than the best form but nearer this population "
+                             f"than its neighbour: {head} > noise floor {_g(floor)}, <= {sc}")
+    else:
+        code, rule = DISAGREES, (f"the paper's form does not fit: {head} > noise floor "
+                                 f"{_g(floor)}" + (f" and > {sc}" if scale is not None else ""))
+    dist = {"paper": d_paper, "best": d_best, "excess": excess}
+    if ks is not None:
+        dist.update({"ks_paper": ks[0], "ks_best": ks[1]})
+    return Verdict(code, f"{code} ({rule}{best_note})", dist,
+                   {"noise_floor": floor, "half_scale": None if scale is None else scale / 2,
+                    "scale": scale},
+                   f"noise floor: {floor_src}; scale: {scale_src}",
+                   {"paper": paper, "best": best})
+
+
+def fit_verdict(sample: Sample, family, paper: float, *,
+                neighbours: Mapping[str, Sample] | None = None,
+                neighbour_params: Sequence[float] = (), seed: int = 0,
+                min_samples: int = 20) -> Verdict:
+    """Does the form with the paper's parameter fit this population as well as the best form
+    of its family, within noise? (the rule of the module docstring).
+
+    ``sample``: the population (values in any units: ``family.normalise`` puts them in the
+    form's); ``family``: "P_s" or "P_t" (or a :class:`Family`); ``paper``: the paper's
+    parameter; ``neighbours``: {label: Sample} of the neighbouring populations (the scale, when
+    given), else ``neighbour_params`` (the paper's parameters of the neighbours).
+    """
+    fam = _family(family)
+    x = np.asarray(sample.values, dtype=np.float64)
+    w = sample.weights
+    if x.size < min_samples:
+        return not_judged(f"n = {x.size} < {min_samples}")
+    fit = fam.fit(x, w)
+    if not fit.fitted:
+        return not_judged(f"best form {fit.status}")
+    xn = fam.normalise(x, w)
+    dens = _density(xn, w, fam.edges)
+    d_paper = l1_distance(dens, fam.bin_average(fam.edges, paper), fam.edges)
+    d_best = l1_distance(dens, fam.bin_average(fam.edges, fit.value), fam.edges)
+    floor = noise_floor(sample, fam.edges, fam.normalise, seed)
+    ks = (ks_distance(xn, lambda v: fam.cdf(v, paper), w),
+          ks_distance(xn, lambda v: fam.cdf(v, fit.value), w))
+    if neighbours:
+        ds = {k: population_distance(sample, s, fam.edges, fam.normalise)
+              for k, s in neighbours.items()}
+        lab = min(ds, key=ds.get)
+        scale, src = ds[lab], f"L1 to the neighbouring population {lab}"
+    else:
+        scale = form_scale(fam, paper, neighbour_params)
+        src = ("L1 between the paper's form and the forms at the neighbouring parameters "
+               + ", ".join(f"{q:.4g}" for q in neighbour_params)) if scale is not None else "none"
+    return _fit_rule(d_paper, d_best, floor, scale, paper=paper, best=fit.value,
+                     parameter=fam.parameter, ks=ks, scale_src=src,
+                     floor_src="L1 between two halves of the population "
+                               + ("(alternate packings)" if sample.groups is not None
+                                  and np.unique(sample.groups).size >= 2
+                                  else "(alternate samples)"))
+
+
+def density_fit_verdict(density, edges, family, paper: float, best: float, *,
+                        floor: float | None, floor_source: str,
+                        neighbour_params: Sequence[float] = (), scale: float | None = None,
+                        scale_source: str | None = None) -> Verdict:
+    """:func:`fit_verdict` for a density on bins (the theory): ``density`` (B,) on ``edges``
+    (B+1,) is moved onto the family's edges (:func:`edwards.stats.distances.rebin_density`; ``P_t``
+    densities must be in units of their mean), ``best`` is the family's best parameter for it
+    (the theory's maximum-likelihood fit), ``floor`` the noise floor to use (the DEM
+    population's, named in ``floor_source``); the scale is ``scale`` if given, else the forms
+    at ``neighbour_params``."""
+    fam = _family(family)
+    if floor is None:
+        return not_judged("no noise floor")
+    if best is None or not math.isfinite(best):
+        return not_judged("best form not fitted")
+    d = rebin_density(density, edges, fam.edges)
+    d_paper = l1_distance(d, fam.bin_average(fam.edges, paper), fam.edges)
+    d_best = l1_distance(d, fam.bin_average(fam.edges, best), fam.edges)
+    if scale is None:
+        scale = form_scale(fam, paper, neighbour_params)
+        scale_source = ("L1 between the paper's form and the forms at the neighbouring "
+                        "parameters " + ", ".join(f"{q:.4g}" for q in neighbour_params)
+                        if scale is not None else "none")
+    return _fit_rule(d_paper, d_best, floor, scale, paper=paper, best=best,
+                     parameter=fam.parameter, floor_src=floor_source,
+                     scale_src=scale_source or "none")
+
+
+def shape_verdict(l1: float | None, ci=None, floor: float | None = None,
+                  scale: float | None = None, scale_source: str = "",
+                  floor_source: str = "L1 between two halves of the DEM packings") -> Verdict:
+    """Theory against a DEM population: ``l1`` (its 95% interval ``ci``), the DEM's noise
+    floor and the scale (the L1 distance between the DEM population and its neighbour)."""
+    if l1 is None or not math.isfinite(l1):
+        return not_judged("no distance")
+    lo = ci[0] if ci else l1
+    th = {"noise_floor": floor, "half_scale": None if scale is None else scale / 2,
+          "scale": scale}
+    src = f"noise floor: {floor_source}; scale: {scale_source or 'none'}"
+    if floor is not None and lo <= floor:
+        code, why = AGREES, f"L1 {_g(l1)} not above the DEM's noise floor {_g(floor)}"
+    elif scale is not None and l1 <= scale / 2:
+        code, why = CLOSE, (f"L1 {_g(l1)} above the noise floor {_g(floor)} but within half "
+                            f"the distance to the neighbouring population, {_g(scale / 2)}")
+    else:
+        code, why = DISAGREES, (f"L1 {_g(l1)} above the noise floor {_g(floor)}"
+                                + (f" and half the distance to the neighbouring population "
+                                   f"{_g(scale / 2)}" if scale is not None else ""))
+    return Verdict(code, f"{code} ({why})", {"l1": l1, "l1_low": lo}, th, src)
+
+
+def value_verdict(paper: float, value, ci=None, *, scale: float | None = None,
+                  scale_source: str = "", claimed: str = "paper's value") -> Verdict:
+    """A number against the paper's: inside the 95% interval ``ci`` (agrees), within half the
+    ``scale`` (close), else disagrees. No other estimator widens it. ``claimed`` names the
+    number in the role of the paper's in the text (e.g. "theory's value")."""
+    v = None if value is None else float(value)
+    if v is None or not math.isfinite(v):
+        return not_judged("no estimate")
+    has_ci = ci is not None and all(c is not None and math.isfinite(c) for c in ci)
+    th = {"ci95": list(ci) if has_ci else None, "half_scale": None if scale is None
+          else scale / 2, "scale": scale}
+    src = ("95% bootstrap interval" if has_ci else "no interval") + (
+        f"; scale: {scale_source}" if scale is not None else "")
+    where = f"95% interval [{ci[0]:.4g}, {ci[1]:.4g}]" if has_ci else "no interval"
+    if has_ci and ci[0] <= paper <= ci[1]:
+        return Verdict(AGREES, f"agrees ({claimed} inside the {where})", {}, th, src)
+    diff = v - paper
+    rel = f"{diff / abs(paper):+.1%}" if paper else f"{diff:+.3g}"
+    if scale is not None and abs(diff) <= scale / 2:
+        return Verdict(CLOSE, f"close ({rel}; outside the {where}; within half the scale "
+                              f"{scale / 2:.3g}: {scale_source})", {}, th, src)
+    return Verdict(DISAGREES, f"disagrees ({rel}; outside the {where}"
+                   + (f"; beyond half the scale {scale / 2:.3g}: {scale_source}"
+                      if scale is not None else "") + ")", {}, th, src)
+
+
+def sign_verdict(value, ci=None, sign: int = +1) -> Verdict:
+    """The sign of a number (P_f(0) > 0: ``sign`` +1; a decaying tail: -1): agrees when the
+    95% interval lies on that side of 0 (or, without an interval, the value does)."""
+    v = None if value is None else float(value)
+    if v is None or not math.isfinite(v):
+        return not_judged("no estimate")
+    side = "above" if sign > 0 else "below"
+    if ci is not None and None not in ci:
+        ok = ci[0] > 0 if sign > 0 else ci[1] < 0
+        return Verdict(AGREES if ok else DISAGREES,
+                       f"agrees (95% interval {side} 0)" if ok else
+                       f"disagrees (95% interval [{ci[0]:.3g}, {ci[1]:.3g}] includes 0)",
+                       {}, {"ci95": list(ci)}, "95% bootstrap interval")
+    ok = sign * v > 0
+    return Verdict(AGREES if ok else DISAGREES, ("agrees" if ok else "disagrees")
+                   + f" ({v:.3g}; one deterministic solve, no interval)", {}, {}, "none")
+
+
+# ----------------------------------------------------------------------------- tails
+def tail_curvature(counts, edges) -> tuple[float, float, float] | None:
+    r"""Poisson maximum-likelihood fit of :math:`\ln(\text{count}_b/\Delta_b) = a + b x_b +
+    c x_b^2` (bin centres, :math:`x` in f/<f>) to bin counts (B,) on ``edges`` (B+1,): returns
+    ``(c, slope at the first centre, slope at the last centre)`` or None (fewer than four
+    non-empty bins). Counts need not be integers (a theory density times a pseudo-size)."""
+    n = np.asarray(counts, dtype=np.float64)
+    e = np.asarray(edges, dtype=np.float64)
+    x = 0.5 * (e[1:] + e[:-1])
+    if np.sum(n > 0) < 4:
+        return None
+    xc = x - x.mean()
+    X = np.stack([np.ones_like(xc), xc, xc * xc], axis=1)
+    off = np.log(np.diff(e))
+    beta = np.linalg.lstsq(X[n > 0], np.log(n[n > 0]) - off[n > 0], rcond=None)[0]
+    for _ in range(50):                       # Newton (IRLS) on the Poisson likelihood
+        mu = np.exp(np.clip(X @ beta + off, -700, 700))
+        step = np.linalg.solve(X.T @ (mu[:, None] * X) + 1e-12 * np.eye(3), X.T @ (n - mu))
+        beta = beta + step
+        if np.max(np.abs(step)) < 1e-10:
+            break
+    c, b = beta[2], beta[1]
+    return float(c), float(b + 2 * c * xc[0]), float(b + 2 * c * xc[-1])
+
+
+def _binned_replicates(sample: Sample, edge_sets: Sequence[np.ndarray], n_bootstrap: int,
+                       rng) -> tuple[list, list, np.ndarray, np.ndarray]:
+    """Bin counts of ``sample`` on each of ``edge_sets``, for the sample and for every bootstrap
+    replicate, without materialising a replicate's samples: the values are counted once on the
+    union of the edges (plus a cell below and one above), per packing; a replicate is a
+    multiplicity of packings (:func:`edwards.stats.bootstrap.resample_packings`) or, resampling single
+    values, a multinomial draw of the pooled cell counts (the same law). Returns ``(point
+    counts per edge set (B_k,), replicate counts per edge set (R, B_k), point total, replicate
+    totals (R,))``; totals include the values outside every edge set."""
+    from ..stats.bootstrap import resample_packings
+
+    x = np.asarray(sample.values, dtype=np.float64)
+    w = np.ones(x.size) if sample.weights is None else np.asarray(sample.weights, float)
+    cuts = np.unique(np.concatenate([np.asarray(e, float) for e in edge_sets]))
+    cell = np.searchsorted(cuts, x, side="right")          # 0 below, len(cuts) above
+    cell[x == cuts[-1]] = len(cuts) - 1                     # numpy's closed right edge
+    nc = len(cuts) + 1
+    groups = np.zeros(x.size, np.int64) if sample.groups is None else sample.groups
+    seeds, code = np.unique(groups, return_inverse=True)
+    counts = np.zeros((seeds.size, nc))
+    np.add.at(counts, (code, cell), w)
+    if resample_packings(seeds.size):
+        m = rng.multinomial(seeds.size, np.full(seeds.size, 1 / seeds.size), size=n_bootstrap)
+        reps = m @ counts
+    else:
+        pooled = counts.sum(axis=0)
+        reps = rng.multinomial(int(round(pooled.sum())), pooled / pooled.sum(),
+                               size=n_bootstrap).astype(np.float64)
+    point = counts.sum(axis=0)
+    mids = 0.5 * (np.concatenate([[cuts[0] - 1], cuts]) + np.concatenate([cuts, [cuts[-1] + 1]]))
+    pts, rps = [], []
+    for e in edge_sets:
+        b = np.searchsorted(np.asarray(e, float), mids, side="right") - 1
+        A = np.zeros((nc, len(e) - 1))
+        ok = (b >= 0) & (b < len(e) - 1)
+        A[np.arange(nc)[ok], b[ok]] = 1.0
+        pts.append(point @ A)
+        rps.append(reps @ A)
+    return pts, rps, point.sum(), reps.sum(axis=1)
+
+
+def _ci(reps) -> list[float] | None:
+    r = np.asarray(reps, dtype=np.float64)
+    r = r[np.isfinite(r)]
+    return None if r.size < 2 else [float(v) for v in np.percentile(r, [2.5, 97.5])]
+
+
+def tail_form(sample: Sample, *, n_bootstrap: int = N_BOOTSTRAP, seed: int = 0,
+              edges=TAIL_FORM_EDGES) -> dict:
+    """Curvature of ln P_f over :data:`TAIL_RANGE` of samples f/<f> (already in those units)
+    with its bootstrap interval: {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
+    ``n_tail``, ``range``}."""
+    edges = np.asarray(edges, dtype=np.float64)
+    (pc,), (rc,), _, _ = _binned_replicates(sample, [edges], n_bootstrap,
+                                             np.random.default_rng(seed))
+    point = tail_curvature(pc, edges)
+    reps = [np.nan if r is None else r[0] for r in (tail_curvature(c, edges) for c in rc)]
+    return {"curvature": None if point is None else point[0], "ci95": _ci(reps),
+            "slope_start": None if point is None else point[1],
+            "slope_end": None if point is None else point[2],
+            "n_tail": int(round(pc.sum())), "range": [float(edges[0]), float(edges[-1])]}
+
+
+def tail_form_verdict(form: Mapping) -> Verdict:
+    """``agrees`` (exponential over the range) when the curvature's 95% interval contains 0;
+    else ``disagrees`` (the tail curves), with the local slopes at both ends."""
+    c, ci = form.get("curvature"), form.get("ci95")
+    if c is None:
+        return not_judged("too few tail bins")
+    lo, hi = form["range"]
+    slopes = (f"local slope of ln P_f {form['slope_start']:.3g} near f/<f> = {lo:g} and "
+              f"{form['slope_end']:.3g} near {hi:g}")
+    th = {"ci95": ci}
+    if ci is None:
+        return Verdict(NOT_JUDGED, f"not judged (no interval; {slopes})", {"curvature": c}, th)
+    if ci[0] <= 0 <= ci[1]:
+        return Verdict(AGREES, f"agrees (exponential over f/<f> in [{lo:g}, {hi:g}]: curvature "
+                               f"{c:.3g}, 95% interval [{ci[0]:.3g}, {ci[1]:.3g}] contains 0; "
+                               f"{slopes})", {"curvature": c}, th,
+                       "95% bootstrap interval of the curvature")
+    return Verdict(DISAGREES, f"disagrees (the tail curves over f/<f> in [{lo:g}, {hi:g}]: "
+                              f"curvature {c:.3g}, 95% interval [{ci[0]:.3g}, {ci[1]:.3g}]; "
+                              f"{slopes})", {"curvature": c}, th,
+                   "95% bootstrap interval of the curvature")
+
+
+def feature_comparison(sample: Sample, density, edges, *, n_bootstrap: int = N_BOOTSTRAP,
+                       seed: int = 0) -> dict[str, dict]:
+    """The theory's P_f against the DEM's, like for like: the DEM's samples f/<f> binned on the
+    theory's ``edges`` (B+1,), P_f(0) and the tail slope by the one definition
+    (:func:`edwards.stats.fits.density_features`) and the tail curvature (:func:`tail_curvature` on
+    :data:`TAIL_FORM_EDGES`, the theory's density moved onto them), each with the DEM's
+    bootstrap interval. Returns {``p0``, ``tail_slope``, ``tail_curvature``: {``dem``,
+    ``dem_ci95``, ``theory``, ``verdict`` (:meth:`Verdict.as_dict`)}}."""
+    e = np.asarray(edges, dtype=np.float64)
+    th = fits.density_features(density, e)
+    th_tail = np.asarray(rebin_density(density, e, TAIL_FORM_EDGES)) * np.diff(TAIL_FORM_EDGES)
+    th_c = tail_curvature(th_tail * 1e6, TAIL_FORM_EDGES)
+    (pe, pt), (re_, rt), tot, rtot = _binned_replicates(
+        sample, [e, TAIL_FORM_EDGES], n_bootstrap, np.random.default_rng(seed))
+
+    def measure(ce, ct, total):
+        f = fits.density_features(fits.normalise_counts(ce, total, e), e)
+        c = tail_curvature(ct, TAIL_FORM_EDGES)
+        return (f["p0"]["value"], f["tail_slope"]["value"], None if c is None else c[0])
+
+    point = measure(pe, pt, tot)
+    reps = np.array([[np.nan if v is None else v for v in measure(a, b, t)]
+                     for a, b, t in zip(re_, rt, rtot)])
+    theory = (th["p0"]["value"], th["tail_slope"]["value"], None if th_c is None else th_c[0])
+    out = {}
+    for k, name in enumerate(("p0", "tail_slope", "tail_curvature")):
+        ci = _ci(reps[:, k])
+        out[name] = {"dem": point[k], "dem_ci95": ci, "theory": theory[k],
+                     "verdict": _like_for_like(theory[k], point[k], ci, name).as_dict()}
+    return out
+
+
+_FEATURE_NAMES = {"p0": "P_f(0)", "tail_slope": "tail slope", "tail_curvature": "tail curvature"}
+
+
+def _like_for_like(theory, dem, ci, name) -> Verdict:
+    if theory is None or dem is None:
+        return not_judged("no estimate")
+    th = {"ci95": ci}
+    src = "the DEM's 95% bootstrap interval on the theory's bins"
+    if ci is not None and ci[0] <= theory <= ci[1]:
+        return Verdict(AGREES, f"agrees (the theory's {_FEATURE_NAMES[name]} {theory:.3g} inside "
+                               f"the DEM's 95% interval [{ci[0]:.3g}, {ci[1]:.3g}])",
+                       {"theory": theory, "dem": dem}, th, src)
+    rel = f"{theory / dem - 1:+.0%} against the DEM's {dem:.3g}" if dem else f"DEM {dem:.3g}"
+    where = f"95% interval [{ci[0]:.3g}, {ci[1]:.3g}]" if ci else "no interval"
+    return Verdict(DISAGREES, f"disagrees (the theory's {_FEATURE_NAMES[name]} {theory:.3g}: "
+                              f"{rel}, outside its {where})", {"theory": theory, "dem": dem},
+                   th, src)
+
+
+# ----------------------------------------------------------------------------- the report's
+#: A Z population is a neighbour (and judged) above this fraction of the interior non-rattlers.
+SIGNIFICANT_FRACTION = 0.05
+
+
+#: The paper's neighbouring parameters of a population without measured neighbours: sigma =
+#: 1/Z at Z = 3, 5 around sigma = 1/4 (the theory's Z = 4); beta +- 2 (the step of
+#: beta = 2Z - 4 between neighbouring Z) around 5.
+SIGMA_NEIGHBOURS = (paper.sigma_z(paper.Z_THEORY - 1), paper.sigma_z(paper.Z_THEORY + 1))
+BETA_NEIGHBOURS = (paper.BETA - 2.0, paper.BETA + 2.0)
+
+
+def dem_samples(grains, contacts) -> dict[str, dict[str, Sample]]:
+    """The DEM's populations as :class:`Sample` s with the packing (seed) of each value:
+    ``{"P_s": {key: s}, "P_t": {key: t}, "P_f": {key: f}}`` for key "all" and str(Z) of every Z
+    among interior non-rattlers. P_s, P_t: the grains (t in any units: the families normalise
+    it); P_f: "all" = the unique contact rows of non-rattlers (each contact once), str(Z) = the
+    contact rows of the grains with that Z; forces in units of each population's mean."""
+    from ..stats.ensemble import force_rows
+
+    nr = ~grains["rattler"].to_numpy(bool)
+    z, seed = grains["z"].to_numpy(np.int64), grains["seed"].to_numpy()
+    s, t = grains["s"].to_numpy(np.float64), grains["t"].to_numpy(np.float64)
+    keys = ["all"] + [str(k) for k in np.unique(z[nr])]
+    out = {"P_s": {}, "P_t": {}, "P_f": {}}
+    import pandas as pd
+
+    key = pd.MultiIndex.from_arrays([seed, grains["grain"].to_numpy()])
+    ckey = pd.MultiIndex.from_arrays([contacts["seed"].to_numpy(),
+                                      contacts["grain"].to_numpy()])
+    cz = pd.Series(np.where(nr, z, -1), index=key).reindex(ckey).to_numpy()
+    f, cs = contacts["force"].to_numpy(np.float64), contacts["seed"].to_numpy()
+    uniq = force_rows(grains, contacts)
+    for k in keys:
+        m = nr if k == "all" else nr & (z == int(k))
+        out["P_s"][k] = Sample(s[m], seed[m])
+        out["P_t"][k] = Sample(t[m], seed[m])
+        cm = uniq if k == "all" else cz == int(k)
+        fv = f[cm]
+        out["P_f"][k] = Sample(fv / fv.mean() if fv.size and fv.mean() > 0 else fv, cs[cm])
+    return out
+
+
+def _significant(samples: Mapping[str, Sample]) -> list[str]:
+    n = {k: len(v.values) for k, v in samples.items() if k != "all"}
+    tot = sum(n.values())
+    return sorted((k for k, v in n.items() if tot and v / tot >= SIGNIFICANT_FRACTION), key=int)
+
+
+def _neighbours(key: str, keys: Sequence[str]) -> list[str]:
+    return [k for k in keys if k != "all" and abs(int(k) - int(key)) == 1] if key != "all" else []
+
+
+def _neighbour_scale(samples, key, keys, edges, normalise=None) -> tuple[float | None, str]:
+    nb = _neighbours(key, keys)
+    if not nb:
+        return None, "none"
+    d = {k: population_distance(samples[key], samples[k], edges, normalise) for k in nb}
+    k = min(d, key=d.get)
+    return d[k], f"L1 between the DEM's Z = {key} and Z = {k} populations"
+
+
+def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sample],
+                         key: str, *, significant: Sequence[str] | None = None,
+                         seed: int = 0) -> Verdict:
+    """A theory density against one DEM population, judged by :func:`shape_verdict`: the L1
+    distance between the theory's ``density`` (B,) on ``edges`` (moved onto the DEM's bins:
+    :data:`edwards.stats.fits.S_BINS` for "P_s", :data:`edwards.stats.fits.T_BINS` for "P_t" in units of
+    the mean, :data:`edwards.stats.ensemble.PF_BINS` for "P_f" in units of the mean force) and the
+    density of ``populations[key]`` (e.g. :func:`dem_samples` ``[name]``), against that
+    population's noise floor (two halves) and half its distance to the nearest significant
+    neighbouring Z population (``significant``: the Z keys that count as neighbours; default:
+    those above :data:`SIGNIFICANT_FRACTION`). For a theory solved per coordination number,
+    ``key`` is its Z."""
+    from ..stats.ensemble import PF_BINS
+
+    e_pop, norm = {"P_s": (fits.S_BINS, None), "P_t": (fits.T_BINS, FAMILIES["P_t"].normalise),
+                   "P_f": (PF_BINS, None)}[name]
+    pop = populations[key]
+    x = np.asarray(pop.values, dtype=np.float64)
+    xn = x if norm is None else norm(x, pop.weights)
+    l1 = l1_distance(rebin_density(density, edges, e_pop), _density(xn, pop.weights, e_pop),
+                     e_pop)
+    floor = noise_floor(pop, e_pop, norm, seed)
+    sig = list(significant) if significant is not None else _significant(populations)
+    scale, src = _neighbour_scale(populations, key, sig, e_pop, norm)
+    return shape_verdict(l1, None, floor, scale, src,
+                         floor_source=f"L1 between two halves of the DEM's population {key}")
+
+
+def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
+                    n_bootstrap: int = N_BOOTSTRAP, seed: int = 0,
+                    min_samples: int = 20) -> dict:
+    """Every verdict input of the report's claim table, JSON-able (``verdicts`` of
+    ``fit_parameters.json``; :func:`edwards.report.claims.claims` turns it into rows).
+
+    ``grains``, ``contacts``: the DEM tables (:func:`edwards.formats.tables.read_tables`); ``theories``:
+    {mode: :class:`edwards.transport.TransportResult`} of the loading the claims are about.
+    Returns {``significant``: [Z keys], ``sigma_form`` / ``beta_form``: {key: verdict} (DEM fit
+    claims, :func:`fit_verdict`; beta per significant Z), ``noise_floor`` {``P_s``, ``P_t``:
+    {key: L1}}, ``shape_scale`` {``P_f``, ``P_x``, ``P_s``, ``P_t``: {``scale``, ``source``}}
+    (the DEM's Z = 4 population against its nearest significant neighbour, the theory's
+    population), ``dem_tail`` (:func:`tail_form` with its ``verdict``), ``theory`` {mode:
+    {``sigma_form``, ``beta_form`` (:func:`density_fit_verdict`), ``features``
+    (:func:`feature_comparison`)}}}.
+    """
+    smp = dem_samples(grains, contacts)
+    sig = _significant(smp["P_s"])
+    ps, pt = FAMILIES["P_s"], FAMILIES["P_t"]
+    out = {"significant": sig, "sigma_form": {}, "beta_form": {},
+           "noise_floor": {"P_s": {}, "P_t": {}}, "primary_distance": PRIMARY_DISTANCE}
+    for k in ["all"] + [k for k in smp["P_s"] if k != "all"]:
+        if len(smp["P_s"][k].values) < min_samples:
+            continue
+        out["noise_floor"]["P_s"][k] = noise_floor(smp["P_s"][k], ps.edges, None, seed)
+        out["noise_floor"]["P_t"][k] = noise_floor(smp["P_t"][k], pt.edges, pt.normalise, seed)
+    for k in ["all"] + sig:
+        nb = {f"Z = {j}": smp["P_s"][j] for j in _neighbours(k, sig)}
+        out["sigma_form"][k] = fit_verdict(
+            smp["P_s"][k], ps, paper.sigma(k), neighbours=nb, neighbour_params=SIGMA_NEIGHBOURS,
+            seed=seed, min_samples=min_samples).as_dict()
+        if k != "all":
+            nb = {f"Z = {j}": smp["P_t"][j] for j in _neighbours(k, sig)}
+            out["beta_form"][k] = fit_verdict(smp["P_t"][k], pt, paper.beta(k), neighbours=nb,
+                                              seed=seed, min_samples=min_samples).as_dict()
+    # the scale of theory-vs-DEM shapes: the DEM's Z = 4 (the theory's Z) against its neighbour
+    from ..stats.ensemble import PF_BINS
+
+    sc = {}
+    for name, fam_edges, norm, pop in (("P_f", PF_BINS, None, "P_f"), ("P_x", PF_BINS, None, "P_f"),
+                                       ("P_s", ps.edges, None, "P_s"),
+                                       ("P_t", pt.edges, pt.normalise, "P_t")):
+        z4 = str(paper.Z_THEORY)
+        s_, src = (_neighbour_scale(smp[pop], z4, sig, fam_edges, norm) if z4 in sig
+                   else (None, f"no significant Z = {z4} population"))
+        sc[name] = {"scale": s_, "source": src + (" (contact forces)" if name == "P_x" else "")}
+    out["shape_scale"] = sc
+    form = tail_form(smp["P_f"]["all"], n_bootstrap=n_bootstrap, seed=seed)
+    out["dem_tail"] = {**form, "verdict": tail_form_verdict(form).as_dict()}
+    th_out = {}
+    floor_s = out["noise_floor"]["P_s"].get(str(paper.Z_THEORY))
+    floor_t = out["noise_floor"]["P_t"].get(str(paper.Z_THEORY))
+    for mode, r in (theories or {}).items():
+        th_out[mode] = {
+            "sigma_form": density_fit_verdict(
+                r.P_s, r.s_edges, ps, paper.SIGMA, r.sigma.get("mle"), floor=floor_s,
+                floor_source="the DEM's Z = 4 population, two halves of the packings",
+                neighbour_params=SIGMA_NEIGHBOURS).as_dict(),
+            "beta_form": density_fit_verdict(
+                r.P_t, r.t_edges, pt, paper.BETA, r.beta.get("mle"), floor=floor_t,
+                floor_source="the DEM's Z = 4 population, two halves of the packings",
+                neighbour_params=BETA_NEIGHBOURS).as_dict(),
+            "features": feature_comparison(smp["P_f"]["all"], r.P_f, r.f_edges,
+                                           n_bootstrap=n_bootstrap, seed=seed)}
+    out["theory"] = th_out
+    return out

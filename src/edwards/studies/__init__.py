@@ -1,0 +1,2 @@
+"""Studies beyond the paper's figures: fabric and closure sensitivity, speed against accuracy.
+Its modules are listed in :mod:`edwards`."""
