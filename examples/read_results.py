@@ -24,9 +24,9 @@ def main(path: str) -> None:
 
     print("DEM by Z          sigma [95%]               paper 1/Z   beta [95%]              paper 2Z-4")
     for z in ("3", "4", "5"):
-        s, b = fits["sigma"][z], fits["beta"][z]
-        print(f"  Z = {z} (n = {s['n']:4d})  {s['value']:.4f} [{s['ci95'][0]:.4f}, {s['ci95'][1]:.4f}]"
-              f"   {1 / int(z):.4f}      {b['value']:.3f} [{b['ci95'][0]:.3f}, {b['ci95'][1]:.3f}]"
+        s, b = fits.estimate("sigma", z), fits.estimate("beta", z)
+        print(f"  Z = {z} (n = {s.n:4d})  {s.value:.4f} [{s.ci95[0]:.4f}, {s.ci95[1]:.4f}]"
+              f"   {1 / int(z):.4f}      {b.value:.3f} [{b.ci95[0]:.3f}, {b.ci95[1]:.3f}]"
               f"   {2 * int(z) - 4}")
 
     th = res.theory()                       # isotropic loading, the paper's separable mode

@@ -12,6 +12,8 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import functools  # noqa: E402
+import json  # noqa: E402
 import shutil  # noqa: E402
 import subprocess  # noqa: E402
 import tempfile  # noqa: E402
@@ -38,6 +40,32 @@ def json_numbers(obj):
             yield from json_numbers(v)
     elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
         yield obj
+
+
+@functools.cache
+def _small_dem_summary() -> str:
+    from edwards.stats.ensemble import dem_summary
+    from test_stats import synthetic_tables
+
+    g, c = synthetic_tables(n_seeds=2)
+    return json.dumps(dem_summary(g, c, n_bootstrap=10, histograms=False))
+
+
+def dem_fits_of(values=None, **fields):
+    """A valid :class:`edwards.formats.fits_json.DemFits` of small synthetic tables.
+    ``values`` {(quantity, population) or (quantity, population, estimator): (value, ci95)}
+    sets those estimates (value None: not fitted); ``fields`` sets top-level fields (e.g.
+    ``made_from``)."""
+    from edwards.formats.fits_json import DemFits
+
+    obj = json.loads(_small_dem_summary())
+    for (q, pop, *est), (v, ci) in (values or {}).items():
+        e = obj[q][str(pop)]
+        e = e["estimators"][est[0]] if est else e
+        e.update(value=v, ci95=None if v is None or ci is None else list(ci),
+                 status="fitted" if v is not None else "not fitted (a test)")
+    obj.update(fields)
+    return DemFits.from_json(obj)
 
 
 def copy_workflow(dest: Path) -> Path:

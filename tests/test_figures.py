@@ -230,8 +230,9 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     np.testing.assert_allclose(ty.y, fa.theory_component_density(th["separable"], "y")[0])
     tx = df[(df.panel == "P_x") & (df.curve == "theory separable")]
     np.testing.assert_allclose(tx.y, th["separable"].P_x)          # f_x/<f>, not rescaled
-    fits_in = {"sigma": {}, "beta": {}}
-    inp = {"tables": (g, c), "theories": th, "fits": fits_in}
+    from conftest import dem_fits_of
+
+    inp = {"tables": (g, c), "theories": th, "fits": dem_fits_of()}
     d4, _, _ = specs._fig4_data(inp, scene)
     assert not d4.curve.isin(["fit", "fit_sd"]).any()             # no isotropic law drawn
     t4 = d4[d4.curve == "theory separable"]

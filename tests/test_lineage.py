@@ -74,7 +74,6 @@ def test_theory_fits_and_packings_are_checked(tmp_path):
 
     from edwards import transport
     from edwards.formats.packing import write_packing
-    from edwards.formats.fits_json import write_result_json
 
     exp = pv.scene_expectation({**SCENE, "theory": {"fabric": "packings", "n_loads": 8}}, DEM)
     res = transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),
@@ -89,10 +88,13 @@ def test_theory_fits_and_packings_are_checked(tmp_path):
     transport.write_theory(res, th, extra_params={"theory": exp["theory"]})
     with pytest.raises(pv.ProvenanceError, match="th.h5: attribute 'made_from' is missing"):
         pv.check_inputs({"theory": th}, exp)
+    from conftest import dem_fits_of
+
     fits = tmp_path / "dem_fits.json"
-    write_result_json(fits, {"made_from": {**exp["tables"], "seeds": [1]}})
     with pytest.raises(pv.ProvenanceError, match=r"dem_fits\.json: made with seeds = \[1\]"):
-        pv.check_fits(fits, json.loads(fits.read_text()), exp["tables"])
+        pv.check_fits(fits, dem_fits_of(made_from={**exp["tables"], "seeds": [1]}), exp["tables"])
+    with pytest.raises(pv.ProvenanceError, match=r"dem_fits\.json: field 'made_from' is missing"):
+        pv.check_fits(fits, dem_fits_of(), exp["tables"])
     p = make_packing()
     p.attrs["parameters"] = json.dumps({"scene": "s", "seed": 1,
                                         **pv.packing_parameters({**SCENE, "n_grains": 400}, DEM)})

@@ -144,7 +144,7 @@ def test_kill_edit_recover_refuses_while_orphans_live_then_rebuilds_never_mixes(
     assert [read_packing(p).n_grains for p in packings] == [400, 400]
     for t in (*tables, wf / f"results/{RACE}/tables/ensemble.h5"):
         assert read_attrs(t)["made_from"]["packing"]["n_grains"] == 400, t
-    assert read_dem_fits(wf / RACE_FITS)["made_from"]["made_from"]["packing"]["n_grains"] \
+    assert read_dem_fits(wf / RACE_FITS).made_from["made_from"]["packing"]["n_grains"] \
         == 400
     plain = run_snakemake(wf, RACE_FITS, "--config", f"scene={RACE}")
     assert "Nothing to be done" in plain.stdout + plain.stderr

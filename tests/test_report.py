@@ -12,6 +12,7 @@ import numpy as np
 
 from conftest import json_numbers
 from edwards.report import claims, parameters
+from edwards.formats.fits_json import DemFits
 from edwards.stats.ensemble import dem_summary
 from test_stats import synthetic_tables
 
@@ -32,7 +33,7 @@ def fake_result(loading="isotropic", ratio=1.0, beta_lsq_log=5.2, converged=True
 @pytest.fixture(scope="module")
 def dem_fits():
     g, c = synthetic_tables(n_seeds=6)
-    return json.loads(json.dumps(dem_summary(g, c, n_bootstrap=30, histograms=False)))
+    return DemFits.from_json(dem_summary(g, c, n_bootstrap=30, histograms=False))
 
 
 def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from edwards.report import claims, parameters, aniso
-from edwards.formats.fits_json import read_fit_parameters
+from edwards.formats.fits_json import DemFits, as_json, read_fit_parameters
 from edwards.stats.ensemble import dem_summary
 from test_report import fake_result
 from test_stats import synthetic_tables
@@ -49,7 +49,7 @@ def theory(ratio, mean_s=0.10, sd=0.24, mode="separable", achieved=None):
 
 
 def _fits(g, c):
-    return json.loads(json.dumps(dem_summary(g, c, n_bootstrap=40, histograms=False)))
+    return DemFits.from_json(dem_summary(g, c, n_bootstrap=40, histograms=False))
 
 
 def _fp(g, c, theories, *, scene=None, stress=(), fits=None):
@@ -109,7 +109,7 @@ def test_known_moments_of_s_are_reported_with_their_numbers(aniso_tables, tmp_pa
     assert "| mean of s | Z = 4 | 0.1 [" in md
     assert json.loads(json.dumps(fp, allow_nan=False)) == fp
     parameters.write_json(fp, tmp_path / "fit_parameters.json")
-    assert read_fit_parameters(tmp_path / "fit_parameters.json")["anisotropy"] == a
+    assert as_json(read_fit_parameters(tmp_path / "fit_parameters.json").raw["anisotropy"]) == a
 
 
 def test_an_isotropic_ensemble_keeps_the_paper_claims():

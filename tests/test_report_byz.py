@@ -65,8 +65,10 @@ def test_section_on_a_small_mixture_and_dem_table():
     contacts = pd.DataFrame({"seed": np.repeat(grains["seed"], 3),
                              "grain": np.repeat(grains["grain"], 3),
                              "force": rng.exponential(size=3 * n), "unique": True})
-    dem_fits = {"sigma_sd": {"4": {"value": 0.25, "ci95": [0.24, 0.26], "n": 100}},
-                "sigma": {}, "beta": {"4": {"estimators": {"lsq_log": {"value": 4.0}}}}}
+    from conftest import dem_fits_of
+
+    dem_fits = dem_fits_of({("sigma_sd", 4): (0.25, (0.24, 0.26)),
+                            ("beta", 4, "lsq_log"): (4.0, None)})
     sec = byz.section(grains, contacts, dem_fits, mx)
     assert sec["excluded"] == {"6": 3} and sorted(sec["populations"]) == ["3", "4", "5"]
     row = next(r for r in sec["rows"] if r["quantity"] == "beta" and r["z"] == 4)

@@ -169,17 +169,19 @@ def test_rms_s_and_dem_reference():
         assert S.rms_s_from_sigma(sig) == pytest.approx(np.sqrt(m2), rel=1e-8)
     # large σ: the cos(πs/2) limit, <s²> = 1 - 8/π²
     assert S.rms_s_from_sigma(1e3) == pytest.approx(np.sqrt(1 - 8 / np.pi ** 2), rel=1e-5)
-    ref = S.dem_reference({"sigma": {"4": {"value": 0.25}}, "beta": {"4": {"value": 4.0}}},
-                          "lsq_log")
-    assert ref["sd"] == pytest.approx(S.rms_s_from_sigma(0.25)) and ref["beta"] == 4.0
-    assert ref["beta_estimator"] == "mle" and ref["sd_source"] == "rms of s from sigma"
-    # a file with every estimator and the standard deviation of s: those are used
-    full = {"sigma": {"4": {"value": 0.25}}, "sigma_sd": {"4": {"value": 0.23}},
-            "beta": {"4": {"value": 4.0, "estimators": {"lsq_log": {"value": 4.2}}}}}
+    from conftest import dem_fits_of
+
+    # the Z = 4 population's sigma, its standard deviation of s and beta by the estimator
+    full = dem_fits_of({("sigma", 4): (0.25, None), ("sigma_sd", 4): (0.23, None),
+                        ("beta", 4, "mle"): (4.0, None), ("beta", 4, "lsq_log"): (4.2, None)})
     ref = S.dem_reference(full, "lsq_log")
-    assert (ref["sd"], ref["beta"], ref["beta_estimator"]) == (0.23, 4.2, "lsq_log")
-    with pytest.raises(ValueError, match="Z = 4"):
-        S.dem_reference({"sigma": {"4": {"value": None}}, "beta": {"4": {"value": 4.0}}})
+    assert (ref["sigma"], ref["sd"], ref["beta"], ref["beta_estimator"]) == \
+        (0.25, 0.23, 4.2, "lsq_log")
+    assert S.dem_reference(full)["beta"] == 4.0                    # by default: mle
+    with pytest.raises(ValueError, match="Z = 4 is not fitted"):
+        S.dem_reference(dem_fits_of({("sigma", 4): (None, None)}))
+    with pytest.raises(ValueError, match="no estimator 'median' of 'beta'"):
+        S.dem_reference(full, "median")
 
 
 def test_state_sd_weights_each_fabric_equally():
@@ -253,7 +255,7 @@ def test_rule_sensitivity_smoke(workflow_dir):
                  made_from=smoke_made_from())
     # a dem_fits.json as the rule writes it (the sensitivity reads it through the checked
     # reader: format version, digest, fields)
-    from edwards.formats.fits_json import write_result_json
+    from edwards.formats.fits_json import write_dem_fits
     from edwards.stats.ensemble import dem_summary
     from edwards.formats.tables import read_tables
 
@@ -263,7 +265,7 @@ def test_rule_sensitivity_smoke(workflow_dir):
     # figure marks (written, with its digest, by the rule's own writer)
     fits["sigma"]["4"]["value"], fits["beta"]["4"]["value"] = 0.28, 3.9
     fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 2]}   # as dem_fits records it
-    write_result_json(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
+    write_dem_fits(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
     cfg_path = workflow_dir / "config/config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["sensitivity"] = {"closures": ["full"], "monodisperse_tolerances": [],
@@ -300,7 +302,7 @@ def test_rule_sensitivity_smoke(workflow_dir):
     assert set(fig["curve"]) >= {"full: hard-core", "full: dem"}
     # fits from another config (other seeds recorded) are refused, naming the file
     fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 3]}
-    write_result_json(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
+    write_dem_fits(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
     proc = run_snakemake(workflow_dir, "sensitivity", "--allowed-rules", "sensitivity_table",
                          "sensitivity_figure", "sensitivity", "--config", "scene=smoke",
                          check=False)

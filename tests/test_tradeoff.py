@@ -58,11 +58,13 @@ def test_density_l1_refuses_different_bins():
 
 
 def fits(sig4, beta4, ci=(0.2, 0.3), status4="fitted"):
-    e = lambda v, c: {"value": v, "ci95": list(c) if c else None}  # noqa: E731
-    return {"sigma": {"3": e(0.3, ci), "4": e(sig4 if status4 == "fitted" else None, ci),
-                      "5": e(0.2, None), "all": e(0.25, ci)},
-            "beta": {"3": e(2.0, (1.5, 2.5)), "4": e(beta4, (3.0, 5.0)), "5": e(6.0, None),
-                     "all": e(5.0, (4.0, 6.0))}}
+    from conftest import dem_fits_of
+
+    return dem_fits_of({("sigma", "3"): (0.3, ci),
+                        ("sigma", "4"): (sig4 if status4 == "fitted" else None, ci),
+                        ("sigma", "5"): (0.2, None), ("sigma", "all"): (0.25, ci),
+                        ("beta", "3"): (2.0, (1.5, 2.5)), ("beta", "4"): (beta4, (3.0, 5.0)),
+                        ("beta", "5"): (6.0, None), ("beta", "all"): (5.0, (4.0, 6.0))})
 
 
 def test_fit_deltas_sign_is_setting_minus_reference_and_none_when_unfitted():

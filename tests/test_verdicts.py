@@ -195,10 +195,11 @@ def test_report_verdicts_from_the_paper_form_and_the_neighbours_form():
 
 def test_claim_rows_carry_the_verdicts_their_thresholds_and_text():
     from edwards.report import parameters as report
+    from edwards.formats.fits_json import DemFits
     from edwards.stats.ensemble import dem_summary
 
     g, c = _tables(beta_of_z4=6.0)
-    fit = dem_summary(g, c, n_bootstrap=30, histograms=False)
+    fit = DemFits.from_json(dem_summary(g, c, n_bootstrap=30, histograms=False))
     ver = V.report_verdicts(g, c, n_bootstrap=30)
     fp = report.fit_parameters(fit, {}, scene="unit", scene_parameters={}, verdicts=ver)
     rows = {(r["claim_id"], r["population"], r["reading"]): r for r in fp["claims"]

@@ -117,15 +117,17 @@ class Results:
         return self._tables[1]
 
     @cached_property
-    def fits(self) -> dict:
-        """``dem_fits.json`` (σ and β per population with intervals, P_f features, Z counts)."""
+    def fits(self):
+        """``dem_fits.json`` (σ and β per population with intervals, P_f features, Z counts) as
+        a :class:`edwards.formats.fits_json.DemFits`: e.g. ``fits.estimate("beta", 4)``."""
         from .formats.fits_json import read_dem_fits
 
         return read_dem_fits(self._file("dem_fits"))
 
     @cached_property
-    def fit_parameters(self) -> dict:
-        """``report/fit_parameters.json`` (the report's numbers; schema in edwards.report.parameters)."""
+    def fit_parameters(self):
+        """``report/fit_parameters.json`` (the report's numbers; fields in
+        :mod:`edwards.report.parameters`) as a :class:`edwards.formats.fits_json.FitParameters`."""
         from .formats.fits_json import read_fit_parameters
 
         return read_fit_parameters(self._file("fit_parameters"))
@@ -134,7 +136,9 @@ class Results:
     def claims(self) -> pd.DataFrame:
         """The report's claim rows (``claim``, ``source``, ``population``, ``quantity``,
         ``paper``, ``value``, ``ci95``, ``verdict``, ...), one row per claim and reading."""
-        return pd.DataFrame(self.fit_parameters["claims"])
+        from .formats.fits_json import as_json
+
+        return pd.DataFrame(as_json(self.fit_parameters.raw["claims"]))
 
     # --- figures
     @property

@@ -4,7 +4,7 @@ from pathlib import Path
 
 from edwards.pipeline.lineage import check_tables
 from edwards.base.provenance import git_commit, versions
-from edwards.formats.fits_json import write_result_json
+from edwards.formats.fits_json import write_dem_fits
 from edwards.stats.ensemble import dem_summary
 from edwards.formats.tables import read_attrs, read_tables
 from edwards.pipeline.joblog import job_log
@@ -22,7 +22,7 @@ with job_log(snakemake.log[0], "dem_fits") as log:  # noqa: F821
     summary["provenance"] = {"versions": versions(), "git_commit": git_commit(),
                              "parameters": fit}
     summary["made_from"] = dict(snakemake.params.tables)   # checked by figures and report
-    write_result_json(out, summary)
+    write_dem_fits(out, summary)
     for q in ("sigma", "beta"):
         for k, e in summary[q].items():
             log.info("%s[%s] = %s %s (%s; paper %s)", q, k, e["value"], e["ci95"], e["status"],

@@ -595,11 +595,12 @@ def plot_shear_ratio(ax, df: pd.DataFrame):
     legend_above(ax)
 
 
-def _fit_label(entry: Mapping | None, symbol: str) -> str:
-    if not entry or entry.get("value") is None:
+def _fit_label(entry, symbol: str) -> str:
+    """The legend's free fit: ``entry`` an :class:`edwards.formats.fits_json.Estimate` or None."""
+    if entry is None or entry.value is None:
         return f"free {symbol}: not fitted"
-    ci = entry.get("ci95")
-    txt = f"free {symbol} = {entry['value']:.3f}"
+    ci = entry.ci95
+    txt = f"free {symbol} = {entry.value:.3f}"
     if ci:
         txt += f" [{ci[0]:.3f}, {ci[1]:.3f}]"
     return txt
@@ -644,7 +645,9 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
 def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping):
     r"""Fig. 4 on ``ax``: :math:`P_s(s)` per Z, shifted, with :math:`\sigma = 1/Z` dashed.
 
-    ``sigma_fits``: ``dem_fits.json["sigma"]`` (free-:math:`\sigma` values for the legend)."""
+    ``sigma_fits``: {population: Estimate} of ``dem_fits.json``'s sigma
+    (:meth:`edwards.formats.fits_json.DemFits.estimates`; free-:math:`\sigma` values for the
+    legend)."""
     _plot_by_z(ax, df, sigma_fits, r"$\sigma$",
                lambda: r"Gaussian parameter $\sigma = 1/Z$ (dashed)",
                r"$s$", r"$P_s(s)$ (shifted)", -0.95)

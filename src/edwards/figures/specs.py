@@ -117,8 +117,8 @@ def _mixture_provenance(inp) -> dict:
 
 
 def _free(inp, q):
-    return {f"free_{q}": {k: inp["fits"][q][k]["value"] for k in ("3", "4", "5")
-                          if k in inp["fits"][q]}}
+    return {f"free_{q}": {k: e.value for k, e in inp["fits"].estimates(q).items()
+                          if k in ("3", "4", "5")}}
 
 
 def _fig4_data(inp, scene):
@@ -146,7 +146,7 @@ def _fig5_data(inp, scene):
 
 def _fig4_plot(ax, d, inp):
     if not d.attrs.get("anisotropic"):
-        return plots.plot_shear_ratio_by_z(ax, d, inp["fits"]["sigma"])
+        return plots.plot_shear_ratio_by_z(ax, d, inp["fits"].estimates("sigma"))
     grains = inp["tables"][0]
     figures_aniso.plot_by_z(ax, d, {z: figures_aniso.s_moments_label(grains, z)
                                     for z in plots.Z_VALUES},
@@ -157,9 +157,9 @@ def _fig4_plot(ax, d, inp):
 
 def _fig5_plot(ax, d, inp):
     if not d.attrs.get("anisotropic"):
-        return plots.plot_hydrostatic_load_by_z(ax, d, inp["fits"]["beta"])
+        return plots.plot_hydrostatic_load_by_z(ax, d, inp["fits"].estimates("beta"))
     symbol = r"$\beta$"
-    labels = {z: f"DEM, Z = {z}; {plots._fit_label(inp['fits']['beta'].get(str(z)), symbol)}"
+    labels = {z: f"DEM, Z = {z}; {plots._fit_label(inp['fits'].estimate('beta', z), symbol)}"
               for z in plots.Z_VALUES}
     figures_aniso.plot_by_z(ax, d, labels, r"$t/\langle t\rangle_Z$", r"$P_t(t)$ (shifted)",
                             3.0, r"$t^{\beta-1}e^{-\beta t}$, $\beta = 2Z-4$ (dashed)")

@@ -105,13 +105,15 @@ def check_tables(path, expected: dict, error=ProvenanceError) -> None:
                     f"rerun")
 
 
-def check_fits(path, fits: dict, expected: dict, error=ProvenanceError) -> None:
-    """Refuse a ``dem_fits.json`` (read by :func:`edwards.formats.fits_json.read_dem_fits`) whose
+def check_fits(path, fits, expected: dict, error=ProvenanceError) -> None:
+    """Refuse a ``dem_fits.json`` (:class:`edwards.formats.fits_json.DemFits`) whose
     ``made_from`` differs from ``expected`` (:func:`tables_expectation`)."""
-    if "made_from" not in fits:
+    from ..formats.fits_json import as_json
+
+    if fits.made_from is None:
         raise error(f"{path}: field 'made_from' is missing: it does not say what it was made "
                     f"from; delete it and rerun")
-    check_parameters(path, fits["made_from"], expected, error=error)
+    check_parameters(path, as_json(fits.made_from), expected, error=error)
 
 
 def check_theory(path, expected_theory: dict, expected_tables: dict, *,

@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from . import verdicts
+from ..formats.fits_json import DemFits
 from ..transport.fitting import BETA_PAPER_ESTIMATOR
 
 #: The mode whose numbers the answer sentence states (Edwards' measure, not an approximation).
@@ -51,11 +52,9 @@ def _num(v):
     return None if v is None or not np.isfinite(v) else float(v)
 
 
-def _dem_value(dem_fits: Mapping, group: str, est: str | None, z: int) -> dict:
-    e = (dem_fits.get(group) or {}).get(str(z)) or {}
-    if est is not None:
-        e = (e.get("estimators") or {}).get(est) or {}
-    return {"value": _num(e.get("value")), "ci95": e.get("ci95"), "n": e.get("n")}
+def _dem_value(dem_fits: DemFits, group: str, est: str | None, z: int) -> dict:
+    e = dem_fits.estimate(group, z, est)
+    return {**e.as_json(), "value": _num(e.value)}
 
 
 def shape_rows(grains: pd.DataFrame, contacts: pd.DataFrame, mixtures: Mapping, zs) -> list[dict]:
@@ -85,7 +84,7 @@ def shape_rows(grains: pd.DataFrame, contacts: pd.DataFrame, mixtures: Mapping, 
     return rows
 
 
-def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: Mapping,
+def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits,
             mixtures: Mapping) -> dict:
     """The section as a JSON-able dict: ``populations`` (per Z: fraction, fabric sizes, flags),
     ``rows`` (per Z and quantity: DEM, theory per mode, paper), ``shapes``

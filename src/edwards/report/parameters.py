@@ -131,7 +131,7 @@ from . import aniso as report_aniso
 from ..pipeline import scene as scene_mod
 from ..transport import BETA_PAPER_ESTIMATOR
 from ..transport import modes as modes_mod
-from ..formats.fits_json import SCHEMA_VERSION  # noqa: F401  (the format's version, re-exported)
+from ..formats.fits_json import SCHEMA_VERSION, DemFits, as_json  # noqa: F401  (SCHEMA_VERSION re-exported)
 
 #: Packing attributes listed in the report.
 PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fraction",
@@ -279,31 +279,33 @@ def _dem_entry(e: Mapping) -> dict:
     return {k: e.get(k) for k in keys if k in e}
 
 
-def _dem_section(dem_fits: Mapping, packings: Sequence[Mapping]) -> dict:
-    _, mean_z_ci = mean_z_interval(dem_fits["Z_count"])
-    pf = dem_fits["pf_features"]
+def _dem_section(fits: DemFits, packings: Sequence[Mapping]) -> dict:
+    _, mean_z_ci = mean_z_interval(fits.z_count)
+    pf = as_json(fits.pf_features)
+
+    def entries(quantity, pick):
+        return {k: pick(as_json(fits.entry(quantity, k))) for k in fits.populations(quantity)}
+
     return {
-        "n_packings": int(dem_fits["n_packings"]), "seeds": list(dem_fits["seeds"]),
-        "n_interior_grains": int(dem_fits["n_interior_grains"]),
-        "n_rattlers": int(dem_fits["n_rattlers"]),
-        "rattler_fraction": dem_fits.get("rattler_fraction"),
-        "n_nonrattlers": int(dem_fits["n_nonrattlers"]),
+        "n_packings": fits.n_packings, "seeds": list(fits.seeds),
+        "n_interior_grains": fits.n_interior_grains, "n_rattlers": fits.n_rattlers,
+        "rattler_fraction": fits.rattler_fraction, "n_nonrattlers": fits.n_nonrattlers,
         "n_contacts": int(pf["n_contacts"]),
-        "Z_count": dict(dem_fits["Z_count"]), "Z_fraction": dict(dem_fits["Z_fraction"]),
-        "mean_Z_nonrattler": dem_fits["mean_Z_nonrattler"], "mean_Z_ci95": mean_z_ci,
-        "resampled": dem_fits.get("resampled"), "n_bootstrap": dem_fits.get("n_bootstrap"),
-        "sigma": {k: _dem_entry(e) for k, e in dem_fits["sigma"].items()},
-        "sigma_sd": {k: dict(e) for k, e in dem_fits.get("sigma_sd", {}).items()},
-        "beta": {k: _dem_entry(e) for k, e in dem_fits["beta"].items()},
+        "Z_count": dict(fits.z_count), "Z_fraction": dict(fits.z_fraction),
+        "mean_Z_nonrattler": fits.mean_z, "mean_Z_ci95": mean_z_ci,
+        "resampled": fits.resampled, "n_bootstrap": fits.n_bootstrap,
+        "sigma": entries("sigma", _dem_entry),
+        "sigma_sd": entries("sigma_sd", dict),
+        "beta": entries("beta", _dem_entry),
         "pf_features": {"p0": pf["p0"], "peak": pf["peak"], "tail_slope": pf["tail_slope"],
                         "p0_positive": bool(pf["p0_positive"]), "n_contacts": pf["n_contacts"]},
-        "boundary_width": dem_fits.get("boundary_width"),
+        "boundary_width": fits.boundary_width,
         "packings": [dict(p) for p in packings],
         "protocol": packings[0].get("protocol") if packings else None,
     }
 
 
-def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene: str,
+def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: str,
                    scene_parameters: Mapping, loadings: Mapping | None = None,
                    figure_loading: str | None = None, packings: Sequence[Mapping] = (),
                    shapes: Mapping | None = None, paper_mode: str | None = None,
@@ -315,7 +317,8 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
                    verdicts: Mapping | None = None) -> dict:
     """Assemble the ``fit_parameters.json`` mapping (schema in the module docstring).
 
-    ``dem_fits``: the parsed ``dem_fits.json``; ``theories``: {loading: {mode:
+    ``dem_fits``: ``dem_fits.json`` as read (:func:`edwards.formats.fits_json.read_dem_fits`,
+    or ``DemFits.from_json`` of :func:`edwards.stats.ensemble.dem_summary`); ``theories``: {loading: {mode:
     TransportResult}}; ``shapes``: {mode: :func:`edwards.stats.distances.shape_distances`} of the
     figure loading; ``paper_mode``: the mode that stands for the paper's theory (None: the
     headline of the figure loading's modes, :func:`edwards.transport.modes.headline`);
@@ -376,7 +379,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
         "timings": dict(timings or {"rules": {}, "total_s": 0.0, "files": []}),
         "provenance": {
             "versions": dict(versions or {}), "git_commit": git_commit,
-            "dem_fits_git_commit": dem_fits.get("provenance", {}).get("git_commit"),
+            "dem_fits_git_commit": dem_fits.git_commit,
             "theory_git_commits": dict(theory_commits or {}),
         },
     }
@@ -387,8 +390,8 @@ from .markdown import mode_name, render_markdown  # noqa: E402,F401  (the report
 
 
 def write_json(obj: Mapping, path: str | Path) -> None:
-    """Write ``obj`` as JSON (no NaN allowed) with its digest, creating the folder
-    (:func:`edwards.formats.fits_json.write_result_json`)."""
-    from ..formats.fits_json import write_result_json
+    """Write ``obj`` as ``fit_parameters.json`` (no NaN allowed), checked against its schema,
+    with its digest (:func:`edwards.formats.fits_json.write_fit_parameters`)."""
+    from ..formats.fits_json import write_fit_parameters
 
-    write_result_json(path, obj)
+    write_fit_parameters(path, obj)

@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from ..base import paper
+from ..formats.fits_json import DemFits, Estimate
 from ..pipeline.config import DEM_KEYS, ConfigError, assign_reuse
 from ..stats.distances import dem_densities, density_l1, l1_distance, theory_densities  # noqa: F401
 
@@ -260,31 +261,30 @@ def attribute_time(jobs: Sequence[tuple[str, str, str]], seconds: Mapping, owner
 
 
 # ----------------------------------------------------------------------------- accuracy
-def _value(entry):
-    v = entry.get("value") if entry else None
-    return None if v is None or not math.isfinite(v) else float(v)
+def _value(e: Estimate):
+    return None if e.value is None or not math.isfinite(e.value) else e.value
 
 
-def fit_deltas(fits: Mapping, ref: Mapping, keys: Sequence[str] = Z_KEYS) -> dict:
+def fit_deltas(fits: DemFits, ref: DemFits, keys: Sequence[str] = Z_KEYS) -> dict:
     """``dsigma_<Z>``, ``dbeta_<Z>`` = value(fits) - value(ref) of the maximum-likelihood fits
-    of ``dem_fits.json`` mappings; None where either is not fitted. Also ``sigma_<Z>`` and
+    of two ``dem_fits.json``; None where either is not fitted. Also ``sigma_<Z>`` and
     ``beta_<Z>`` (the setting's values)."""
     out = {}
     for q in ("sigma", "beta"):
         for k in keys:
-            v = _value(fits.get(q, {}).get(k))
-            r = _value(ref.get(q, {}).get(k))
+            v = _value(fits.estimate(q, k))
+            r = _value(ref.estimate(q, k))
             out[f"{q}_{k}"] = v
             out[f"d{q}_{k}"] = None if v is None or r is None else v - r
     return out
 
 
-def ci_widths(fits: Mapping, keys: Sequence[str] = Z_KEYS) -> dict:
+def ci_widths(fits: DemFits, keys: Sequence[str] = Z_KEYS) -> dict:
     """``ci_sigma_<Z>``, ``ci_beta_<Z>``: width hi - lo of the 95% intervals (None if absent)."""
     out = {}
     for q in ("sigma", "beta"):
         for k in keys:
-            ci = (fits.get(q, {}).get(k) or {}).get("ci95")
+            ci = fits.estimate(q, k).ci95
             out[f"ci_{q}_{k}"] = None if not ci else float(ci[1] - ci[0])
     return out
 
@@ -339,7 +339,7 @@ def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densiti
 
     ``rows``: :func:`plan` rows extended with the paths ``theory``, ``fits``, ``ensemble``
     (None for theory knobs) and ``jobs``; ``theory`` {path: TransportResult}; ``fits``
-    {path: dem_fits mapping}; ``densities`` {path: :func:`dem_densities` of that ensemble};
+    {path: :class:`edwards.formats.fits_json.DemFits`}; ``densities`` {path: :func:`dem_densities` of that ensemble};
     ``seconds`` {job tuple: wall seconds}; ``cpu_seconds`` (optional) {job tuple: CPU
     seconds}, giving ``cpu_total_s`` and ``cpu_own_s``. The reference of a row is the row of the same knob
     with ``reference`` True. DEM knobs get fit deltas, CI widths and DEM-density L1 distances;
@@ -366,8 +366,8 @@ def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densiti
             f, fr = fits[r["fits"]], fits[ref["fits"]]
             rec.update(fit_deltas(f, fr))
             rec.update(ci_widths(f))
-            rec.update(mean_Z=f.get("mean_Z_nonrattler"), resampled=f.get("resampled"),
-                       n_interior_grains=f.get("n_interior_grains"))
+            rec.update(mean_Z=f.mean_z, resampled=f.resampled,
+                       n_interior_grains=f.n_interior_grains)
             l1 = density_l1(densities[r["ensemble"]], densities[ref["ensemble"]])
             rec["l1_source"] = "dem"
         else:

@@ -9,6 +9,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ...base import paper
+from ...formats.fits_json import DemFits
 from ...stats import ensemble
 
 #: The paper's theory values (:mod:`edwards.base.paper`).
@@ -57,22 +58,16 @@ def pf_features_density(P_f, edges) -> dict[str, float]:
             for k in ("p0", "tail_slope")}
 
 
-def dem_reference(dem_fits: Mapping, beta_estimator: str = "mle", z: str = "4") -> dict:
+def dem_reference(dem_fits: DemFits, beta_estimator: str = "mle", z: str = "4") -> dict:
     """The DEM Z = ``z`` population's values from ``dem_fits.json``: ``sigma`` (maximum
-    likelihood), ``sd`` (its ``sigma_sd`` entry, the standard deviation of s, where the file
-    has one; else the rms of s implied by σ, :func:`rms_s_from_sigma`), ``beta`` by
-    ``beta_estimator`` where the file lists the estimators (else maximum likelihood), and
-    ``sd_source``, ``beta_estimator`` saying which was used."""
-    sig, b = dem_fits["sigma"][z], dem_fits["beta"][z]
-    if sig.get("value") is None or b.get("value") is None:
-        raise ValueError(f"dem_fits.json: population Z = {z} is not fitted")
-    sd = (dem_fits.get("sigma_sd") or {}).get(z, {}).get("value")
-    est = (b.get("estimators") or {}).get(beta_estimator, {}).get("value")
-    return {"sigma": float(sig["value"]),
-            "sd": float(sd) if sd is not None else rms_s_from_sigma(float(sig["value"])),
-            "sd_source": "sigma_sd" if sd is not None else "rms of s from sigma",
-            "beta": float(est) if est is not None else float(b["value"]),
-            "beta_estimator": beta_estimator if est is not None else "mle"}
+    likelihood), ``sd`` (its ``sigma_sd`` entry, the standard deviation of s), ``beta`` by
+    ``beta_estimator``, and ``sd_source``, ``beta_estimator`` saying which was used."""
+    sig, b = dem_fits.estimate("sigma", z), dem_fits.estimate("beta", z, beta_estimator)
+    sd = dem_fits.estimate("sigma_sd", z)
+    if not (sig.fitted and b.fitted and sd.fitted):
+        raise ValueError(f"{dem_fits.path}: population Z = {z} is not fitted")
+    return {"sigma": sig.value, "sd": sd.value, "sd_source": "sigma_sd", "beta": b.value,
+            "beta_estimator": beta_estimator}
 
 
 def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> dict:
