@@ -7,8 +7,9 @@
 Times ``run_fire`` (the whole FIRE step: force kernel, integrator passes, barostat, Verlet
 rebuilds) from each packing's blocked state at its own target pressure (isotropic loading; with
 ``--stress-ratio``, the biaxial loading at that ratio, the cell's aspect free), with the
-convergence test disabled so that every step runs; CPU time of this process (``time.process_time``), the
-best of ``--rounds`` rounds (the least disturbed by other jobs on shared cores). The same
+convergence test disabled so that every step runs; CPU time of this process
+(``time.process_time``), the best of ``--rounds`` rounds (the least disturbed by other jobs on
+shared cores). The same
 packing files go to every label, so that two versions of the kernel (e.g. the code of two
 commits, each on ``PYTHONPATH``) run the same configurations; run the labels alternately, each
 in its own process. Appends to ``<out>.csv`` and rewrites ``<out>.md``: all rows, then the best

@@ -13,7 +13,7 @@ import scipy.sparse as sp
 from dem_reference import brute_force_rect, random_overlapping
 from edwards import dem
 from edwards.config import DEM_KEYS, ConfigError, check_config, check_scene, reuse_keys
-from edwards.dem import Cell, Loading, contact_list, net_forces, stress_targets, stress_tensor
+from edwards.dem import Cell, Loading, contact_list, net_forces, stress_targets
 from edwards.dem.newton import bordered_system
 from edwards.figures import network_window
 from edwards.loads import interior_mask

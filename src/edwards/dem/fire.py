@@ -43,6 +43,7 @@ FIRE_N_NEG_MAX = 20000
 #: Status codes of a FIRE run.
 RUNNING, CONVERGED, NAN, ESCAPED, OVERFLOW = 0, 1, 2, 3, 4
 
+
 class FireState(NamedTuple):
     """FIRE integrator state carried between runs (all floats for the kernel's array).
 
