@@ -95,16 +95,26 @@ def measure(path: str, rounds: int, ratio: float) -> dict:
                 load=round(os.getloadavg()[0], 2))
 
 
+#: Everything from this line on in the markdown file is kept when the tables are rewritten.
+NOTES_MARKER = "## Notes"
+
+
 def write_tables(out: Path, df: pd.DataFrame) -> None:
-    """All rows, then the best steps per second per (label, size), side by side."""
+    """All rows, then the best steps per second per (label, size), side by side; the file's
+    notes section (if any) is kept."""
+    path = out.with_suffix(".md")
+    notes = ""
+    if path.exists() and NOTES_MARKER in path.read_text():
+        old = path.read_text()
+        notes = "\n" + old[old.index(NOTES_MARKER):]
     best = df.pivot_table(index=["stress_ratio", "n_grains"], columns="label",
                           values="fire_steps_per_cpu_second", aggfunc="max")
     text = ("# FIRE steps per CPU second (`python perf/bench_fire_step.py`)\n\n"
             "Best of the runs per label (each run: best of its rounds); CPU time of the "
             "measuring process, `OPENBLAS_NUM_THREADS=1`, `nice -n 5`, load = 1-minute load "
             "average at the end of the run.\n\n" + best.reset_index().to_markdown(index=False)
-            + "\n\n## All runs\n\n" + df.to_markdown(index=False) + "\n")
-    write_text(out.with_suffix(".md"), text)
+            + "\n\n## All runs\n\n" + df.to_markdown(index=False) + "\n" + notes)
+    write_text(path, text)
 
 
 def main(argv=None) -> None:
