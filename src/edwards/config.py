@@ -178,71 +178,12 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
         return f"scenes.{name}.{k}"
 
     check_finite(scene, f"scenes.{name}")
-    for k in INTEGER_KEYS:
-        v = _get(scene, k)
-        if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
-            raise ConfigError(f"{key(k)} = {v!r}: must be an integer (write {int(v)})"
-                              if isinstance(v, float) and v.is_integer()
-                              else f"{key(k)} = {v!r}: must be an integer")
-    n = scene["n_grains"]
-    if n < 2:
-        raise ConfigError(f"{key('n_grains')} = {n!r}: a packing needs at least 2 grains")
-    need_mb, have_mb = pack_memory_mb(n), (machine_memory_mb() if memory_mb is None
-                                           else memory_mb)
-    if need_mb > have_mb:
-        raise ConfigError(f"{key('n_grains')} = {n!r}: one pack job needs about "
-                          f"{need_mb:.3g} MB (edwards.config.pack_memory_mb), more than the "
-                          f"{have_mb:.3g} MB of this machine")
-    dmin, dmax = scene["diameter_min"], scene["diameter_max"]
-    lo_d, hi_d = DIAMETER_RANGE
-    for k, d in (("diameter_min", dmin), ("diameter_max", dmax)):
-        if not (d > 0 and math.isfinite(d)):
-            raise ConfigError(f"{key(k)} = {d!r}: diameters must be positive and finite")
-        if not lo_d <= d <= hi_d:
-            raise ConfigError(f"{key(k)} = {d!r}: diameters must lie in [{lo_d:g}, {hi_d:g}] "
-                              f"(the cell size, from N x diameter^2, must stay a finite float64)")
-    if dmin > dmax:
-        raise ConfigError(f"{key('diameter_min')} = {dmin!r} is larger than "
-                          f"{key('diameter_max')} = {dmax!r}")
-    seeds = list(scene["seeds"])
-    for s in seeds:
-        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX:
-            raise ConfigError(f"{key('seeds')}: seed {s!r} is not an integer in [0, 2**63 - 1] "
-                              f"(seeds are stored as int64)")
-    dup = sorted({s for s in seeds if seeds.count(s) > 1})
-    if dup:
-        raise ConfigError(f"{key('seeds')} = {seeds!r}: duplicate seeds {dup}")
-    p = scene["pressure"]
-    if not (p > 0 and math.isfinite(p)):
-        raise ConfigError(f"{key('pressure')} = {p!r}: the target pressure must be positive")
-    if p > PRESSURE_MAX:
-        raise ConfigError(
-            f"{key('pressure')} = {p!r} exceeds {PRESSURE_MAX}: overlaps would be about "
-            f"{p:.0%} of a diameter, too deformed for linear springs to stand for rigid grains")
-    ratio = scene.get("stress_ratio", STRESS_RATIO_DEFAULT)
-    lo, hi = STRESS_RATIO_RANGE
-    if not (lo <= ratio <= hi):
-        raise ConfigError(f"{key('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
-                          f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
-    ftol = scene["force_tolerance"]
-    if not (0 < ftol < 1):
-        raise ConfigError(f"{key('force_tolerance')} = {ftol!r}: must lie in (0, 1)")
-    floor = precision_floor(n, p, dmin, dmax)
-    if ftol < floor:
-        raise ConfigError(
-            f"{key('force_tolerance')} = {ftol!r} is below the float64 precision floor "
-            f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} (positions of size L/2 "
-            f"resolve overlaps only to ~1e-16 L, while overlaps are ~pressure x diameter); "
-            f"raise force_tolerance to at least {floor:.1e} or raise the pressure")
-    ptol = scene["pressure_tolerance"]
-    if not (0 < ptol < 1):
-        raise ConfigError(f"{key('pressure_tolerance')} = {ptol!r}: must lie in (0, 1)")
-    if ptol < floor:
-        raise ConfigError(
-            f"{key('pressure_tolerance')} = {ptol!r} is below the float64 precision floor "
-            f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} (the smallest wall move, "
-            f"1e-16 L, changes the overlaps by that fraction of pressure x diameter); raise "
-            f"pressure_tolerance to at least {floor:.1e}")
+    _check_integers(key, scene)
+    _check_size(key, scene, memory_mb)
+    _check_diameters(key, scene)
+    _check_seeds(key, scene)
+    _check_pressure(key, scene)
+    _check_tolerances(key, scene)
     bw = scene["boundary_width"]
     if not (bw >= 0 and math.isfinite(bw)):
         raise ConfigError(f"{key('boundary_width')} = {bw!r}: must be >= 0")
@@ -260,6 +201,99 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
             if lname not in loadings:
                 raise ConfigError(f"{key('loadings')}: loading {lname!r} is not defined under "
                                   f"`loadings:` (defined: {sorted(loadings)})")
+
+
+def _check_integers(key, scene: Mapping) -> None:
+    """Every key of :data:`INTEGER_KEYS` present is an int (400.0 and True are not)."""
+    for k in INTEGER_KEYS:
+        v = _get(scene, k)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
+            raise ConfigError(f"{key(k)} = {v!r}: must be an integer (write {int(v)})"
+                              if isinstance(v, float) and v.is_integer()
+                              else f"{key(k)} = {v!r}: must be an integer")
+
+
+def _check_size(key, scene: Mapping, memory_mb: float | None) -> None:
+    """At least 2 grains, and a pack job that fits the memory (``memory_mb``, default this
+    machine's)."""
+    n = scene["n_grains"]
+    if n < 2:
+        raise ConfigError(f"{key('n_grains')} = {n!r}: a packing needs at least 2 grains")
+    need_mb, have_mb = pack_memory_mb(n), (machine_memory_mb() if memory_mb is None
+                                           else memory_mb)
+    if need_mb > have_mb:
+        raise ConfigError(f"{key('n_grains')} = {n!r}: one pack job needs about "
+                          f"{need_mb:.3g} MB (edwards.config.pack_memory_mb), more than the "
+                          f"{have_mb:.3g} MB of this machine")
+
+
+def _check_diameters(key, scene: Mapping) -> None:
+    """Both diameters positive, finite, within :data:`DIAMETER_RANGE`, min <= max."""
+    dmin, dmax = scene["diameter_min"], scene["diameter_max"]
+    lo_d, hi_d = DIAMETER_RANGE
+    for k, d in (("diameter_min", dmin), ("diameter_max", dmax)):
+        if not (d > 0 and math.isfinite(d)):
+            raise ConfigError(f"{key(k)} = {d!r}: diameters must be positive and finite")
+        if not lo_d <= d <= hi_d:
+            raise ConfigError(f"{key(k)} = {d!r}: diameters must lie in [{lo_d:g}, {hi_d:g}] "
+                              f"(the cell size, from N x diameter^2, must stay a finite float64)")
+    if dmin > dmax:
+        raise ConfigError(f"{key('diameter_min')} = {dmin!r} is larger than "
+                          f"{key('diameter_max')} = {dmax!r}")
+
+
+def _check_seeds(key, scene: Mapping) -> None:
+    """Seeds are distinct integers in [0, :data:`SEED_MAX`]."""
+    seeds = list(scene["seeds"])
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX:
+            raise ConfigError(f"{key('seeds')}: seed {s!r} is not an integer in [0, 2**63 - 1] "
+                              f"(seeds are stored as int64)")
+    dup = sorted({s for s in seeds if seeds.count(s) > 1})
+    if dup:
+        raise ConfigError(f"{key('seeds')} = {seeds!r}: duplicate seeds {dup}")
+
+
+def _check_pressure(key, scene: Mapping) -> None:
+    """The target pressure in (0, :data:`PRESSURE_MAX`], the stress ratio within
+    :data:`STRESS_RATIO_RANGE`."""
+    p = scene["pressure"]
+    if not (p > 0 and math.isfinite(p)):
+        raise ConfigError(f"{key('pressure')} = {p!r}: the target pressure must be positive")
+    if p > PRESSURE_MAX:
+        raise ConfigError(
+            f"{key('pressure')} = {p!r} exceeds {PRESSURE_MAX}: overlaps would be about "
+            f"{p:.0%} of a diameter, too deformed for linear springs to stand for rigid grains")
+    ratio = scene.get("stress_ratio", STRESS_RATIO_DEFAULT)
+    lo, hi = STRESS_RATIO_RANGE
+    if not (lo <= ratio <= hi):
+        raise ConfigError(f"{key('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
+                          f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
+
+
+def _check_tolerances(key, scene: Mapping) -> None:
+    """Force and pressure tolerances in (0, 1) and above the float64 precision floor
+    (:func:`precision_floor`) of the scene's size and pressure."""
+    n, p = scene["n_grains"], scene["pressure"]
+    ftol = scene["force_tolerance"]
+    if not (0 < ftol < 1):
+        raise ConfigError(f"{key('force_tolerance')} = {ftol!r}: must lie in (0, 1)")
+    floor = precision_floor(n, p, scene["diameter_min"], scene["diameter_max"])
+    if ftol < floor:
+        raise ConfigError(
+            f"{key('force_tolerance')} = {ftol!r} is below the float64 precision floor "
+            f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} (positions of size L/2 "
+            f"resolve overlaps only to ~1e-16 L, while overlaps are ~pressure x diameter); "
+            f"raise force_tolerance to at least {floor:.1e} or raise the pressure")
+    ptol = scene["pressure_tolerance"]
+    if not (0 < ptol < 1):
+        raise ConfigError(f"{key('pressure_tolerance')} = {ptol!r}: must lie in (0, 1)")
+    if ptol < floor:
+        raise ConfigError(
+            f"{key('pressure_tolerance')} = {ptol!r} is below the float64 precision floor "
+            f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} (the smallest wall move, "
+            f"1e-16 L, changes the overlaps by that fraction of pressure x diameter); raise "
+            f"pressure_tolerance to at least {floor:.1e}")
 
 
 def _check_modes(key, scene: Mapping) -> None:

@@ -680,27 +680,10 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         + f"; mean Z = {zbar:.5f}, identity lambda <t> = {(zbar - 4) / 2:+.5f}")
     hist = {k: [] for k in HISTORY_NAMES}
     phist = {p.z: {k: [] for k in POP_HISTORY_NAMES} for p in pops}
-    if closure == "flat":
-        cur = _observe([_flat(p, lambda_flat) for p in pops], lambda_flat, pops, grid, zbar)
-        _record(hist, phist, cur, pops, np.nan)
-        converged, iterations = True, 0
-    else:
-        start = _observe([_flat(p, (p.z - 2) / p.t_ref) for p in pops], 0.0, pops, grid, zbar)
-        _record(hist, phist, start, pops, np.nan)
-        if closure == "dem_p":
-            logp, slope = dem_logp(*dem_p, grid)
-            bases = _bases("full", pops, logp, slope, grid, None)
-            lam = _multiplier(bases, pops, zbar, 0.0)
-            cur = _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
-            _record(hist, phist, cur, pops, np.nan)
-            converged, iterations = True, 1
-        else:
-            converged, iterations, cur = _iterate(
-                closure, pops, grid, zbar, start, hist, phist, log,
-                max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
-                tolerance_params=float(tolerance_params))
-            if not converged:
-                log(f"NOT CONVERGED after {iterations} iterations (L1={hist['l1'][-1]:.3e})")
+    converged, iterations, cur = _solve_closure(
+        closure, pops, grid, zbar, hist, phist, log, lambda_flat=lambda_flat, dem_p=dem_p,
+        max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
+        tolerance_params=float(tolerance_params))
     brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
     presults = {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
                                         brng, phist[p.z])
@@ -717,6 +700,33 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         P_x=cur.hx / grid.dx, populations=presults, all=_all_population(pops, cur.W, grid),
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params)
+
+
+def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, dem_p,
+                   max_iterations, tolerance_l1, tolerance_params):
+    """The weights of every population under ``closure``: ``(converged, iterations, cur)``
+    with ``cur`` the last observation (:func:`_observe`); ``hist``/``phist`` filled. ``flat``:
+    the flat measure at ``lambda_flat``, no iteration; ``dem_p``: one step from the flat start
+    with the DEM's measured p; otherwise the fixed-point iteration (:func:`_iterate`)."""
+    if closure == "flat":
+        cur = _observe([_flat(p, lambda_flat) for p in pops], lambda_flat, pops, grid, zbar)
+        _record(hist, phist, cur, pops, np.nan)
+        return True, 0, cur
+    start = _observe([_flat(p, (p.z - 2) / p.t_ref) for p in pops], 0.0, pops, grid, zbar)
+    _record(hist, phist, start, pops, np.nan)
+    if closure == "dem_p":
+        logp, slope = dem_logp(*dem_p, grid)
+        bases = _bases("full", pops, logp, slope, grid, None)
+        lam = _multiplier(bases, pops, zbar, 0.0)
+        cur = _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
+        _record(hist, phist, cur, pops, np.nan)
+        return True, 1, cur
+    converged, iterations, cur = _iterate(
+        closure, pops, grid, zbar, start, hist, phist, log, max_iterations=max_iterations,
+        tolerance_l1=tolerance_l1, tolerance_params=tolerance_params)
+    if not converged:
+        log(f"NOT CONVERGED after {iterations} iterations (L1={hist['l1'][-1]:.3e})")
+    return converged, iterations, cur
 
 
 def _flat(p: Population, lam: float) -> np.ndarray:
