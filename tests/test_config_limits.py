@@ -89,21 +89,14 @@ def test_nan_is_refused_outside_the_scenes(path, where):
         check_config(cfg, ratios=False)
 
 
-@pytest.mark.parametrize("name", [".", "..", ".hidden", "..."])
-def test_scene_names_that_leave_or_hide_in_results_are_refused(name):
+@pytest.mark.parametrize("name,why", [
+    *((n, "not starting with '\\.'") for n in (".", "..", ".hidden", "...")),  # leave, hide
+    *((n, "is reserved") for n in (*RESERVED_NAMES, "TradeOff"))])
+def test_scene_names_that_leave_hide_in_or_are_reserved_in_results_are_refused(name, why):
     cfg = smoke_config()
     cfg["scenes"][name] = cfg["scenes"].pop("smoke")
     cfg["scene"] = name
-    with pytest.raises(ConfigError, match=rf"scene name '{name}'.*not starting with '\.'"):
-        check_config(cfg, ratios=False)
-
-
-@pytest.mark.parametrize("name", [*RESERVED_NAMES, "TradeOff"])
-def test_reserved_scene_names_are_refused(name):
-    cfg = smoke_config()
-    cfg["scenes"][name] = cfg["scenes"].pop("smoke")
-    cfg["scene"] = name
-    with pytest.raises(ConfigError, match=f"scene name '{name}' is reserved"):
+    with pytest.raises(ConfigError, match=rf"scene name '{re.escape(name)}'.*{why}"):
         check_config(cfg, ratios=False)
 
 
