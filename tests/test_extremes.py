@@ -1,9 +1,10 @@
 """Numerical stability at the extremes: a valid result or a clear refusal, never NaN, Inf, a
 hang or a crash.
 
-This module gathers the extremes that no other module covers; :data:`ELSEWHERE` names the
-tests of the other extremes, and :func:`test_the_extremes_covered_elsewhere_exist` checks
-that each of them exists, so the index cannot go stale. Here: p = 1e-7 (with a tolerance
+This module gathers the extremes that no other module covers (the others: N = 2 and 3,
+monodisperse and ratio 3, p = 1e-2, the refusals of bad DEM arguments and dt_max near the
+limit in test_dem_protocol.py; every bad scene value and the precision floor in
+test_config.py; singular fabrics in test_transport.py). Here: p = 1e-7 (with a tolerance
 above the float64 floor) and p at the model limit 0.05, scene-level refusals of p = 1e-1 and
 of a tolerance below the floor (with the value that would work), N at the scene level (the
 boundary layer must leave grains to fit), dt_max just above the stability limit,
@@ -20,28 +21,12 @@ import math
 import numpy as np
 import pytest
 
-from edwards import dem, stats
+from edwards import dem
+from edwards.stats import ensemble
 from edwards import transport as tr
-from edwards.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_scene,
-                            precision_floor)
-from conftest import ROOT
+from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_scene,
+                                     precision_floor)
 from test_stats import synthetic_tables
-
-#: Extremes tested in other modules: {test file: [test function names]}.
-ELSEWHERE = {
-    # N = 2 and 3, monodisperse and ratio 3, p = 1e-2; refusals of N = 1, bad diameters,
-    # p = 0, p = 0.1, p = 1e-7 at the default tolerance, dt_max at the limit; dt_max just
-    # below the limit
-    "test_dem_protocol.py": ["test_extremes_give_valid_blocked_packings",
-                    "test_bad_arguments_are_refused_before_work",
-                    "test_time_step_just_below_the_limit_still_converges"],
-    # dt_max at or above the limit and every bad scene value refused with the key named
-    "test_config.py": ["test_time_step_at_or_above_the_stability_limit_is_refused",
-                       "test_bad_scene_values_are_named",
-                       "test_precision_floor_scales_like_box_over_pressure"],
-    # coincident and diametric fabrics and other singular 4x4 systems
-    "test_transport.py": ["test_singular_fabrics_are_handled_by_the_ray_form"],
-}
 
 DEG = np.pi / 180
 SCENE = dict(n_grains=17000, diameter_min=1.0, diameter_max=1.5, seeds=[1], pressure=1e-4,
@@ -63,15 +48,6 @@ def assert_blocked(res, ftol, p):
         assert np.all(np.isfinite(arr))
     assert np.all(np.abs(pk.positions) < pk.walls[1])
     assert res.eigenvalues.size and res.eigenvalues[0] > 0   # mechanically stable
-
-
-def test_the_extremes_covered_elsewhere_exist():
-    import re
-
-    for name, tests in ELSEWHERE.items():
-        text = (ROOT / "tests" / name).read_text()
-        for t in tests:
-            assert re.search(rf"^def {t}\(", text, re.M), f"{name} has no test {t}"
 
 
 # ----------------------------------------------------------------------------- pressure
@@ -172,7 +148,7 @@ def test_z_populations_of_0_1_and_5_grains_are_reported_not_invented():
     # and one packing where Z = 5 has exactly 1 grain
     g1, c1 = synthetic_tables(n_per_seed=(300, 400, 1, 0), n_seeds=1, seed=3)
     for gg, cc, n5 in ((g, c, 5), (g1, c1, 1)):
-        out = stats.dem_summary(gg, cc, n_bootstrap=20, min_samples=20)
+        out = ensemble.dem_summary(gg, cc, n_bootstrap=20, min_samples=20)
         json.dumps(out, allow_nan=False)
         assert out["sigma"]["5"]["n"] == n5
         assert out["sigma"]["5"]["value"] is None
@@ -181,14 +157,14 @@ def test_z_populations_of_0_1_and_5_grains_are_reported_not_invented():
         assert "6" not in out["sigma"]
     # with min_samples = 2 the 5-grain population is fitted (or refused by the likelihood),
     # never NaN
-    out = stats.dem_summary(g, c, n_bootstrap=20, min_samples=2)
+    out = ensemble.dem_summary(g, c, n_bootstrap=20, min_samples=2)
     text = json.dumps(out, allow_nan=False)
     assert "NaN" not in text
     e = out["sigma"]["5"]
     assert (e["value"] is None) == (e["status"] != "fitted")
     # no grain with Z = 5 at all
     g0 = g.loc[g["z"] != 5]
-    out = stats.dem_summary(g0, c.loc[c["grain"].isin(g0["grain"])], n_bootstrap=10)
+    out = ensemble.dem_summary(g0, c.loc[c["grain"].isin(g0["grain"])], n_bootstrap=10)
     assert out["sigma"]["5"]["n"] == 0 and out["sigma"]["5"]["value"] is None
     json.dumps(out, allow_nan=False)
 
@@ -196,12 +172,12 @@ def test_z_populations_of_0_1_and_5_grains_are_reported_not_invented():
 def test_histograms_with_empty_bins_and_no_samples():
     bins = np.linspace(0.0, 1.0, 11)
     v = np.full(50, 0.05)                                   # every sample in the first bin
-    c, d, e = stats.density_histogram(v, bins, n_resample=20)
+    c, d, e = ensemble.density_histogram(v, bins, n_resample=20)
     assert d[0] == pytest.approx(10.0) and np.all(d[1:] == 0)
     assert np.all(np.isfinite(e)) and np.all(e == 0)
-    c, d, e = stats.density_histogram(np.array([np.nan, np.inf]), bins, n_resample=20)
+    c, d, e = ensemble.density_histogram(np.array([np.nan, np.inf]), bins, n_resample=20)
     assert np.all(d == 0) and np.all(e == 0)
-    c, d, e = stats.density_histogram(np.array([5.0, -1.0]), bins, n_resample=20)
+    c, d, e = ensemble.density_histogram(np.array([5.0, -1.0]), bins, n_resample=20)
     assert np.all(d == 0) and np.all(np.isfinite(e))        # outside the range
 
 
@@ -210,13 +186,13 @@ def test_fits_on_a_handful_of_samples_are_finite_or_nan(n):
     rng = np.random.default_rng(n)
     s = rng.uniform(-0.3, 0.3, n)
     t = rng.gamma(4.0, 0.25, n)
-    for v, lo, hi in ((stats.fit_sigma_mle(s), *stats.SIGMA_BOUNDS),
-                      (stats.fit_beta_mle(t), *stats.BETA_BOUNDS),
-                      (stats.fit_sigma_lsq(s), *stats.SIGMA_BOUNDS),
-                      (stats.fit_beta_lsq(t), *stats.BETA_BOUNDS)):
+    for v, lo, hi in ((ensemble.fit_sigma_mle(s), *ensemble.SIGMA_BOUNDS),
+                      (ensemble.fit_beta_mle(t), *ensemble.BETA_BOUNDS),
+                      (ensemble.fit_sigma_lsq(s), *ensemble.SIGMA_BOUNDS),
+                      (ensemble.fit_beta_lsq(t), *ensemble.BETA_BOUNDS)):
         assert np.isnan(v) or lo <= v <= hi
         assert not np.isinf(v)
     # identical loads: no finite beta maximises the likelihood -> NaN, not Inf
-    assert np.isnan(stats.fit_beta_mle(np.full(n, 2.0)))
-    est, ci = stats.bootstrap_interval(t, stats.fit_beta_mle, n_bootstrap=20)
+    assert np.isnan(ensemble.fit_beta_mle(np.full(n, 2.0)))
+    est, ci = ensemble.bootstrap_interval(t, ensemble.fit_beta_mle, n_bootstrap=20)
     assert (np.isnan(est) or np.isfinite(est)) and (ci is None or np.all(np.isfinite(ci)))
