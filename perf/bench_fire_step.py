@@ -7,8 +7,9 @@
 Times ``run_fire`` (the whole FIRE step: force kernel, integrator passes, barostat, Verlet
 rebuilds) from each packing's blocked state at its own target pressure (isotropic loading; with
 ``--stress-ratio``, the biaxial loading at that ratio, the cell's aspect free), with the
-convergence test disabled so that every step runs; CPU time of this process (``time.process_time``), the
-best of ``--rounds`` rounds (the least disturbed by other jobs on shared cores). The same
+convergence test disabled so that every step runs; CPU time of this process
+(``time.process_time``), the best of ``--rounds`` rounds (the least disturbed by other jobs on
+shared cores). The same
 packing files go to every label, so that two versions of the kernel (e.g. the code of two
 commits, each on ``PYTHONPATH``) run the same configurations; run the labels alternately, each
 in its own process. Appends to ``<out>.csv`` and rewrites ``<out>.md``: all rows, then the best
@@ -31,8 +32,13 @@ import numpy as np
 import pandas as pd
 
 from edwards import dem
-from edwards.base.atomic import write_text
-from edwards.formats.packing import read_packing
+
+try:
+    from edwards.base.atomic import write_text
+    from edwards.formats.packing import read_packing
+except ImportError:                         # the flat modules of commit 0fabf1e and earlier
+    from edwards.atomic import write_text
+    from edwards.packing_io import read_packing
 
 #: FIRE steps per round, by size (about a second of CPU per round at 18 ns per particle-step).
 STEPS = {4000: 15000, 17000: 4000}
@@ -94,16 +100,26 @@ def measure(path: str, rounds: int, ratio: float) -> dict:
                 load=round(os.getloadavg()[0], 2))
 
 
+#: Everything from this line on in the markdown file is kept when the tables are rewritten.
+NOTES_MARKER = "## Notes"
+
+
 def write_tables(out: Path, df: pd.DataFrame) -> None:
-    """All rows, then the best steps per second per (label, size), side by side."""
+    """All rows, then the best steps per second per (label, size), side by side; the file's
+    notes section (if any) is kept."""
+    path = out.with_suffix(".md")
+    notes = ""
+    if path.exists() and NOTES_MARKER in path.read_text():
+        old = path.read_text()
+        notes = "\n" + old[old.index(NOTES_MARKER):]
     best = df.pivot_table(index=["stress_ratio", "n_grains"], columns="label",
                           values="fire_steps_per_cpu_second", aggfunc="max")
     text = ("# FIRE steps per CPU second (`python perf/bench_fire_step.py`)\n\n"
             "Best of the runs per label (each run: best of its rounds); CPU time of the "
             "measuring process, `OPENBLAS_NUM_THREADS=1`, `nice -n 5`, load = 1-minute load "
             "average at the end of the run.\n\n" + best.reset_index().to_markdown(index=False)
-            + "\n\n## All runs\n\n" + df.to_markdown(index=False) + "\n")
-    write_text(out.with_suffix(".md"), text)
+            + "\n\n## All runs\n\n" + df.to_markdown(index=False) + "\n" + notes)
+    write_text(path, text)
 
 
 def main(argv=None) -> None:
