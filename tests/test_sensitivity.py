@@ -178,6 +178,12 @@ def test_rms_s_and_dem_reference():
     assert (ref["sigma"], ref["sd"], ref["beta"], ref["beta_estimator"]) == \
         (0.25, 0.23, 4.2, "lsq_log")
     assert S.dem_reference(full)["beta"] == 4.0                    # by default: mle
+    # where the standard deviation of s or the estimator is not fitted: rms of s from σ, mle
+    part = dem_fits_of({("sigma", 4): (0.25, None), ("sigma_sd", 4): (None, None),
+                        ("beta", 4): (4.0, None), ("beta", 4, "lsq_log"): (None, None)})
+    ref = S.dem_reference(part, "lsq_log")
+    assert ref["sd"] == pytest.approx(S.rms_s_from_sigma(0.25)) and ref["beta"] == 4.0
+    assert ref["beta_estimator"] == "mle" and ref["sd_source"] == "rms of s from sigma"
     with pytest.raises(ValueError, match="Z = 4 is not fitted"):
         S.dem_reference(dem_fits_of({("sigma", 4): (None, None)}))
     with pytest.raises(ValueError, match="no estimator 'median' of 'beta'"):

@@ -60,14 +60,19 @@ def pf_features_density(P_f, edges) -> dict[str, float]:
 
 def dem_reference(dem_fits: DemFits, beta_estimator: str = "mle", z: str = "4") -> dict:
     """The DEM Z = ``z`` population's values from ``dem_fits.json``: ``sigma`` (maximum
-    likelihood), ``sd`` (its ``sigma_sd`` entry, the standard deviation of s), ``beta`` by
-    ``beta_estimator``, and ``sd_source``, ``beta_estimator`` saying which was used."""
-    sig, b = dem_fits.estimate("sigma", z), dem_fits.estimate("beta", z, beta_estimator)
-    sd = dem_fits.estimate("sigma_sd", z)
-    if not (sig.fitted and b.fitted and sd.fitted):
+    likelihood), ``sd`` (its ``sigma_sd`` estimate, the standard deviation of s, where fitted;
+    else the rms of s implied by σ, :func:`rms_s_from_sigma`), ``beta`` by ``beta_estimator``
+    where fitted (else maximum likelihood), and ``sd_source``, ``beta_estimator`` saying which
+    was used."""
+    sig, b = dem_fits.estimate("sigma", z), dem_fits.estimate("beta", z)
+    if not (sig.fitted and b.fitted):
         raise ValueError(f"{dem_fits.path}: population Z = {z} is not fitted")
-    return {"sigma": sig.value, "sd": sd.value, "sd_source": "sigma_sd", "beta": b.value,
-            "beta_estimator": beta_estimator}
+    sd, est = dem_fits.estimate("sigma_sd", z), dem_fits.estimate("beta", z, beta_estimator)
+    return {"sigma": sig.value,
+            "sd": sd.value if sd.fitted else rms_s_from_sigma(sig.value),
+            "sd_source": "sigma_sd" if sd.fitted else "rms of s from sigma",
+            "beta": est.value if est.fitted else b.value,
+            "beta_estimator": beta_estimator if est.fitted else "mle"}
 
 
 def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> dict:
