@@ -157,7 +157,7 @@ def _joint(nf=40, nphi=9, tilt=0.0):
 
 
 def test_component_density_from_the_joint_density_matches_sampling_and_mirrors():
-    from edwards.figures import aniso as fa
+    from edwards.stats import distances as fa
 
     P, fe, pe = _joint(tilt=0.5)
     edges = np.linspace(0, 6, 49)
@@ -185,18 +185,14 @@ def test_component_density_from_the_joint_density_matches_sampling_and_mirrors()
 
 
 def test_anisotropy_comes_from_the_ratios_not_the_name():
-    from edwards.figures import aniso as fa
+    from edwards.figures.specs import _anisotropic
 
-    assert not fa.is_anisotropic(1.0, 1.0) and not fa.is_anisotropic(None, None)
-    assert fa.is_anisotropic(1.3, 1.0) and fa.is_anisotropic(1.0, 1.5)
     iso = SimpleNamespace(ratio_target=1.0)
-    assert not fa.scene_anisotropic({"separable": iso}, {"stress_ratio": 1.0})
-    assert fa.scene_anisotropic({"separable": SimpleNamespace(ratio_target=1.2)}, {})
-    assert fa.scene_anisotropic({"separable": iso}, {"stress_ratio": 1.5})
-    import pandas as pd
-    x = plots.centers(np.linspace(-1, 1, 41))
-    assert fa.legend_side(pd.DataFrame({"x": x, "y": np.exp(-(x - 0.1) ** 2)})) == "upper left"
-    assert fa.legend_side(pd.DataFrame({"x": x, "y": np.exp(-(x + 0.1) ** 2)})) == "upper right"
+    assert not _anisotropic({"theories": {"separable": iso}}, {"stress_ratio": 1.0})
+    assert not _anisotropic({"theories": {"separable": iso}}, {})
+    assert _anisotropic({"theories": {"separable": SimpleNamespace(ratio_target=1.2)}}, {})
+    assert _anisotropic({"theories": {"separable": iso}}, {"stress_ratio": 1.5})
+    assert _anisotropic({}, {"stress_ratio": 1.5})          # figs. 4, 5 of an isotropic theory
 
 
 def _aniso_theory(ratio=1.4):
@@ -211,7 +207,8 @@ def _aniso_theory(ratio=1.4):
 
 
 def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
-    from edwards.figures import specs, aniso as fa
+    from edwards.stats import distances as fa
+    from edwards.figures import specs
 
     g, c = synthetic_tables(n_seeds=2)
     c["f_y"] = np.sqrt(c["force"] ** 2 - c["f_x"] ** 2)
@@ -232,12 +229,14 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     np.testing.assert_allclose(tx.y, th["separable"].P_x)          # f_x/<f>, not rescaled
     fits_in = {"sigma": {}, "beta": {}}
     inp = {"tables": (g, c), "theories": th, "fits": fits_in}
-    d4, _, _ = specs._fig4_data(inp, scene)
+    fig4, fig5 = (specs.SPECS[n].data for n in ("fig4_shear_ratio_by_Z",
+                                                "fig5_hydrostatic_load_by_Z"))
+    d4, _, _ = fig4(inp, scene)
     assert not d4.curve.isin(["fit", "fit_sd"]).any()             # no isotropic law drawn
     t4 = d4[d4.curve == "theory separable"]
     assert set(t4.panel) == {"Z=4"}
     assert (t4.offset == d4[(d4.panel == "Z=4") & (d4.curve == "DEM")].offset.iloc[0]).all()
-    d5, _, _ = specs._fig5_data(inp, scene)
+    d5, _, _ = fig5(inp, scene)
     assert {"fit", "theory separable"} <= set(d5.curve)
     # the same inputs at ratio 1 and stress ratio 1 give the isotropic figures exactly
     iso = {"separable": _aniso_theory(1.0)}
@@ -245,13 +244,83 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     d1, _, prov1 = specs._fig1_data({"tables": (g, c), "theories": iso}, scene1)
     assert "anisotropic" not in prov1
     assert d1.equals(plots.force_curves(g, c, iso, n_resample=10, seed=0))
-    d4i, _, _ = specs._fig4_data({**inp, "theories": iso}, scene1)
+    d4i, _, _ = fig4({**inp, "theories": iso}, scene1)
     assert d4i.equals(plots.shear_curves_by_z(g, n_resample=10, seed=0))
     for name in ("fig1_force_distribution", "fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z"):
         fig, ax = plots.new_figure()
         spec = specs.SPECS[name]
         drawn = spec.data(inp, scene)[0]
         spec.plot(ax, drawn, inp)
+
+
+
+def test_one_figure_path_serves_both_loadings():
+    """The same data and plot functions draw an isotropic and an anisotropic loading of the
+    same tables and theory; only what the loading decides differs (content, not bytes): the
+    force components and their unit in fig. 1, the centred form of fig. 4, the loading's
+    Z = 4 theory in figs. 4 and 5, the legends and the s = 0 mark."""
+    import pandas as pd
+
+    g, c = synthetic_tables(n_seeds=2)
+    c["f_y"] = np.sqrt(c["force"] ** 2 - c["f_x"] ** 2)
+    th = {"separable": _aniso_theory()}
+    kw = dict(n_resample=10, seed=0)
+    iso, an = (plots.force_curves(g, c, th, anisotropic=a, **kw) for a in (False, True))
+    assert not iso.attrs["anisotropic"] and an.attrs["anisotropic"]
+
+    def part(df, keep):
+        return df.loc[keep(df)].reset_index(drop=True)
+
+    # the main graph P_f is the same; the inset: f_x/<f_x> against f_x/<f>, and P_y only away
+    pd.testing.assert_frame_equal(part(iso, lambda d: d.panel == "P_f"),
+                                  part(an, lambda d: d.panel == "P_f"))
+    assert set(iso.panel) == {"P_f", "P_x"} and set(an.panel) == {"P_f", "P_x", "P_y"}
+    rows = ensemble.force_rows(g, c)
+    fx, f, seeds = c.loc[rows, "f_x"], c.loc[rows, "force"], c.loc[rows, "seed"].to_numpy()
+    for df, unit in ((iso, fx.mean()), (an, f.mean())):
+        dem = df[(df.panel == "P_x") & (df.curve == "DEM")]
+        _, ref, _ = ensemble.density_histogram(fx / unit, ensemble.PX_BINS, seeds, **kw)
+        np.testing.assert_allclose(dem.y, ref, rtol=1e-12)
+    ti = iso[(iso.panel == "P_x") & (iso.curve == "theory separable")]
+    ta = an[(an.panel == "P_x") & (an.curve == "theory separable")]
+    assert np.sum(ti.x * ti.y) / np.sum(ti.y) == pytest.approx(1.0, rel=1e-12)   # unit mean
+    np.testing.assert_allclose(ta.y, th["separable"].P_x)                         # as stored
+    # fig. 4: the paper's centred form only isotropic, the loading's theory on Z = 4 only
+    # away; the DEM curves and their stacking are the same
+    s_iso, s_an = (plots.shear_curves_by_z(g, theories=th, anisotropic=a, **kw)
+                   for a in (False, True))
+    assert {"fit", "fit_sd"} <= set(s_iso.curve) and "theory separable" not in set(s_iso.curve)
+    assert not s_an.curve.isin(["fit", "fit_sd"]).any()
+    t4 = s_an[s_an.curve == "theory separable"]
+    assert set(t4.panel) == {"Z=4"}
+    np.testing.assert_allclose(t4.y, th["separable"].P_s)
+    pd.testing.assert_frame_equal(part(s_iso, lambda d: d.curve == "DEM"),
+                                  part(s_an, lambda d: d.curve == "DEM"))
+    # fig. 5: beta = 2Z - 4 for both; away from isotropy the theory is added, nothing else
+    l_iso, l_an = (plots.load_curves_by_z(g, theories=th, anisotropic=a, **kw)
+                   for a in (False, True))
+    pd.testing.assert_frame_equal(l_iso, part(l_an, lambda d: d.curve != "theory separable"))
+    # the drawing: one plot function per figure for both frames
+    fits = {"3": {"value": 0.3}, "4": {"value": 0.25}, "5": {"value": 0.2}}
+    legends = {}
+    for name, df in (("iso", s_iso), ("an", s_an)):
+        fig, ax = plots.new_figure()
+        plots.plot_shear_ratio_by_z(ax, df, fits, g)
+        legends[name] = [t.get_text() for t in ax.get_legend().get_texts()]
+        vertical = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2
+                    and np.all(np.asarray(ln.get_xdata(), float) == 0.0)]
+        assert bool(vertical) is (name == "an")                     # the s = 0 mark
+    assert any("free $\\sigma$ = 0.250" in t for t in legends["iso"])
+    assert any("<s> =" in t for t in legends["an"]) and not any("free" in t for t in legends["an"])
+    assert any(t == plots._modes.MODES["separable"].label for t in legends["an"])
+    for df, n in ((iso, 1), (an, 2)):
+        fig, ax = plots.new_figure()
+        ins = plots.plot_force_distribution(ax, df)
+        assert len(ins.get_lines()) == n * 2                        # DEM and theory per component
+        assert ("langle f\\rangle" in ins.get_xlabel()) is (n == 2)
+        assert (ins.get_legend() is not None) is (n == 2)
+    with pytest.raises(ValueError, match="grains table"):
+        plots.plot_shear_ratio_by_z(plots.new_figure()[1], s_an, fits)
 
 
 # ----------------------------------------------------------------------------- legibility

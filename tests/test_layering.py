@@ -145,14 +145,14 @@ def test_the_scan_catches_an_import_from_a_later_stage(module, line, found):
 
 
 def test_the_scan_catches_a_cycle_inside_one_stage():
-    """figures.plots importing figures.aniso (which imports plots) closes the old cycle."""
-    text = _modules()["edwards.figures.plots"].read_text() + "\nfrom . import aniso\n"
-    assert ["edwards.figures.aniso", "edwards.figures.plots"] in cycles(
+    """figures.plots importing figures.specs (which imports plots) closes a cycle."""
+    text = _modules()["edwards.figures.plots"].read_text() + "\nfrom . import specs\n"
+    assert ["edwards.figures.plots", "edwards.figures.specs"] in cycles(
         import_graph({"edwards.figures.plots": text}))
 
 
 @pytest.mark.parametrize("module, forbidden", [
-    ("edwards.report.aniso", ("edwards.figures",)),       # the report draws nothing
+    ("edwards.report", ("edwards.figures",)),             # the report draws nothing
 ])
 def test_layering(module, forbidden):
     """No module of ``module`` imports, directly or through other modules, a module of any of

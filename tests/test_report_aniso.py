@@ -1,6 +1,7 @@
-"""The report away from isotropy (edwards.report.aniso, edwards.report.claims' not-applicable rows):
-known moments of s are reported as they are, an isotropic ensemble keeps the paper's claims,
-the ratio check's 1% boundary, the packings' stress."""
+"""The report away from isotropy (edwards.report.parameters' section "Away from isotropy",
+edwards.report.claims' not-applicable rows): known moments of s are reported as they are, an
+isotropic ensemble keeps the paper's claims, the ratio check's 1% boundary, the packings'
+stress."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ import h5py
 import numpy as np
 import pytest
 
-from edwards.report import claims, parameters, aniso
+from edwards.report import claims, parameters
+from edwards.report import verdicts as V
 from edwards.formats.fits_json import read_fit_parameters
 from edwards.stats.ensemble import dem_summary
 from test_report import fake_result
@@ -54,7 +56,7 @@ def _fits(g, c):
 
 def _fp(g, c, theories, *, scene=None, stress=(), fits=None):
     fits = fits or _fits(g, c)
-    moments = aniso.dem_moments(g, n_bootstrap=100, seed=1)
+    moments = parameters.dem_moments(g, n_bootstrap=100, seed=1)
     return parameters.fit_parameters(fits, {"dem": theories}, scene="unit",
                                      scene_parameters=scene or {}, figure_loading="dem",
                                      anisotropy_inputs={"moments": moments,
@@ -129,24 +131,24 @@ def test_an_isotropic_ensemble_keeps_the_paper_claims():
     md = parameters.render_markdown(fp)
     assert "Away from isotropy" not in md and "not applicable" not in md.lower()
     # the same ensemble is anisotropic as soon as the packings' stress ratio is not 1
-    assert aniso.anisotropic([1.0], 1.0, [1.5])
-    assert not aniso.anisotropic([1.0, 1.0], None, [None, 1.0])
+    assert parameters.anisotropic([1.0], 1.0, [1.5])
+    assert not parameters.anisotropic([1.0, 1.0], None, [None, 1.0])
 
 
 @pytest.mark.parametrize("achieved, passes", [(1.0099, True), (1.0101, False),
                                               (0.9901, True), (0.9899, False)])
 def test_ratio_check_at_the_one_percent_boundary(achieved, passes):
-    out = aniso.ratio_check(1.0, achieved)
+    out = parameters.ratio_check(1.0, achieved)
     assert out["passes"] is passes
     assert out["relative_difference"] == pytest.approx(achieved - 1.0, abs=1e-15)
-    assert aniso.ratio_check(None, achieved) == {"relative_difference": None,
+    assert parameters.ratio_check(None, achieved) == {"relative_difference": None,
                                                  "passes": None}
 
 
 def test_ratio_check_through_the_report(aniso_tables):
     g, c = aniso_tables
     fits = _fits(g, c)
-    dem = aniso.dem_moments(g)["ratio"]["value"]
+    dem = parameters.dem_moments(g)["ratio"]["value"]
     for factor, passes in ((1.009, True), (1.011, False)):
         th = {"separable": theory(dem, achieved=dem * factor)}
         a = _fp(g, c, th, fits=fits)["anisotropy"]
@@ -156,13 +158,13 @@ def test_ratio_check_through_the_report(aniso_tables):
 
 def test_dem_moments_resample_packings_or_grains():
     g, _ = shifted_tables(n_seeds=2)
-    m = aniso.dem_moments(g, n_bootstrap=200, seed=0)
+    m = parameters.dem_moments(g, n_bootstrap=200, seed=0)
     e = m["mean_s"]["4"]
     assert e["ci95"][0] < e["value"] < e["ci95"][1]
     # grains resampled: the interval is about 2 x 1.96 sd / sqrt(n)
     assert e["ci95"][1] - e["ci95"][0] == pytest.approx(2 * 1.96 * 0.24 / np.sqrt(e["n"]),
                                                          rel=0.25)
-    assert aniso.dem_moments(g, n_bootstrap=200, seed=0) == m         # same seed
+    assert parameters.dem_moments(g, n_bootstrap=200, seed=0) == m         # same seed
     assert m["mean_s"]["4"]["value"] == pytest.approx(0.10, abs=1e-12)
 
 
@@ -175,14 +177,14 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
                         stress_ratio_target=1.5)
     with h5py.File(tmp_path / "c.h5", "w") as h5:             # a file of an older version
         h5.attrs["seed"] = 3
-    a, b, c = aniso.packing_stress([tmp_path / f"{k}.h5" for k in "abc"])
+    a, b, c = parameters.packing_stress([tmp_path / f"{k}.h5" for k in "abc"])
     assert a["ratio"] == pytest.approx(1.5) and a["sigma_xy"] == 1e-9
     assert b["ratio"] == pytest.approx(1.5) and b["stress_ratio"] == 1.5
     assert c == {"seed": 3, "sigma_xx": None, "sigma_yy": None, "sigma_xy": None,
                  "ratio": None, "stress_ratio": None}
-    st = aniso._stress([a, b], None)
+    st = parameters._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
-    assert not aniso._stress([a, c], 1.5)["recorded"]
+    assert not parameters._stress([a, c], 1.5)["recorded"]
 
 
 # ----------------------------------------------------------------------------- verdicts
@@ -234,8 +236,8 @@ def test_moment_verdicts_use_the_dem_interval_and_half_the_gap_to_the_neighbouri
     assert "close: ±0.01 (half the gap between the DEM's mean of s at Z = 4 and Z = 3)" in md
     assert "close: ±0.025 (half the gap between the DEM's standard deviation of s" in md
     assert "beta (lsq_log) (shown, not counted)" in md
-    assert "threshold ±1%" in md and aniso.RATIO_SOURCE in md
-    assert a["ratio"]["thresholds"] == {"relative_difference": aniso.RATIO_TOLERANCE}
+    assert "threshold ±1%" in md and parameters.RATIO_SOURCE in md
+    assert a["ratio"]["thresholds"] == {"relative_difference": parameters.RATIO_TOLERANCE}
 
 
 def _density(x, edges):
@@ -259,7 +261,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     refs = {"same": {"P_t": (_density(samples["P_t"][0], e), e)},
             "z3": {"P_t": (_density(t3 / t3.mean(), e), e)}}
     shapes = {m: shape_distances(samples, r, n_bootstrap=40) for m, r in refs.items()}
-    scales = {m: aniso.shape_scales(g, c, r) for m, r in refs.items()}
+    scales = {m: V.shape_scales(g, c, r) for m, r in refs.items()}
     # the scale: L1 between the DEM's Z = 4 and Z = 3 or 5 populations of t/<t>_Z on e
     tz = {z: nr.t[nr.z == z].to_numpy() for z in (3, 4, 5)}
     d = {z: np.sum(np.abs(_density(tz[4] / tz[4].mean(), e)
@@ -269,7 +271,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     assert scales["same"]["P_t"]["scale"] == pytest.approx(d[k], rel=1e-12)
     assert scales["same"]["P_t"]["neighbour"] == str(k)
     th = {m: theory(ratio, mode=m) for m in refs}
-    moments = aniso.dem_moments(g, n_bootstrap=50, seed=1)
+    moments = parameters.dem_moments(g, n_bootstrap=50, seed=1)
     fp = parameters.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
                                    figure_loading="dem", shapes=shapes,
                                    anisotropy_inputs={"moments": moments, "stress": [],

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from edwards.stats import bootstrap, distances, ensemble
-from edwards.report import aniso
+from edwards.report import parameters
 
 K = bootstrap.MIN_PACKINGS
 
@@ -46,7 +46,7 @@ def test_every_bootstrap_switches_at_the_same_count(n_packings, spread):
     # moments of s away from isotropy
     s = np.tanh(v - 1.0)
     grains = pd.DataFrame({"rattler": False, "s": s, "z": 4, "t": v, "seed": g})
-    m = aniso.dem_moments(grains, n_bootstrap=50)["mean_s"]["all"]["ci95"]
+    m = parameters.dem_moments(grains, n_bootstrap=50)["mean_s"]["all"]["ci95"]
     assert bool(m[1] - m[0] > 1e-9) == spread
 
 

@@ -28,13 +28,13 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     # every composition uses it: the figures' (theories + scene) and the report's
     from types import SimpleNamespace
 
-    from edwards.figures import aniso as figures_aniso
-    from edwards.report import aniso as report_aniso
+    from edwards.figures.specs import _anisotropic
+    from edwards.report import parameters
     edge = SimpleNamespace(ratio_target=1.0 + 0.5 * tol)
-    assert not figures_aniso.scene_anisotropic({"separable": edge}, {"stress_ratio": 1.0})
-    assert figures_aniso.scene_anisotropic({"separable": edge}, {"stress_ratio": 1 + 2 * tol})
-    assert not report_aniso.anisotropic([1.0 + 0.5 * tol], None, [None])
-    assert report_aniso.anisotropic([1.0], 1.0, [1.0 + 2 * tol])
+    assert not _anisotropic({"theories": {"separable": edge}}, {"stress_ratio": 1.0})
+    assert _anisotropic({"theories": {"separable": edge}}, {"stress_ratio": 1 + 2 * tol})
+    assert not parameters.anisotropic([1.0 + 0.5 * tol], None, [None])
+    assert parameters.anisotropic([1.0], 1.0, [1.0 + 2 * tol])
 
 
 def test_stress_ratio_default_is_isotropic_and_the_schemas():

@@ -57,18 +57,18 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 
 - :mod:`edwards.figures`     the paper's figures.
 
-  - :mod:`edwards.figures.plots`     data and plot functions, style, output.
+  - :mod:`edwards.figures.plots`     data and plot functions, style, output; the loading
+    (isotropic or not) is a parameter of each.
   - :mod:`edwards.figures.specs`     one specification per figure (inputs, data, plot, caption).
-  - :mod:`edwards.figures.aniso`     the figures away from isotropy (P_x and P_y, theory by Z).
 
 - :mod:`edwards.report`      the fit-parameter report and the paper's claims judged.
 
   - :mod:`edwards.report.verdicts`   fit claims tested as fits; thresholds from the data (noise, scale).
   - :mod:`edwards.report.claims`     the paper's claims, each judged once: the rows and the summary.
-  - :mod:`edwards.report.parameters` ``fit_parameters.json``: the claims beside this run's values.
+  - :mod:`edwards.report.parameters` ``fit_parameters.json``: the claims beside this run's values,
+    for either loading (away from isotropy its section "Away from isotropy").
   - :mod:`edwards.report.byz`        its section "The theory by coordination number" (per-Z verdicts).
   - :mod:`edwards.report.markdown`   ``report.md``, one function per section.
-  - :mod:`edwards.report.aniso`      the report away from isotropy: DEM against theory, ratio check.
   - :mod:`edwards.report.html`       ``report.md`` as an HTML page, shown inside ``snakemake --report``.
 
 - :mod:`edwards.studies`     studies beyond the paper's figures.

@@ -7,12 +7,10 @@
 
 import edwards.figures.specs
 import edwards.figures.plots
-import edwards.figures.aniso
 
 # the plotting code (by content, a param of every figure rule): editing it reruns the figures only
 FIGURES_CODE = code_digest("workflow/scripts/figure.py",
-                           *(m.__file__ for m in (edwards.figures.plots, edwards.figures.aniso,
-                                                  edwards.figures.specs)))
+                           *(m.__file__ for m in (edwards.figures.plots, edwards.figures.specs)))
 # where each input kind of a specification comes from (reuse resolved)
 FIGURE_INPUTS = {
     "tables": lambda w: ensemble_file(w.scene),

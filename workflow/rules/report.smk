@@ -4,7 +4,6 @@
 import edwards.report.claims
 import edwards.report.parameters
 import edwards.report.markdown
-import edwards.report.aniso
 import edwards.report.html
 import edwards.report.verdicts
 
@@ -12,8 +11,8 @@ import edwards.report.verdicts
 # editing the report code (or the claims and verdicts) reruns the report only (by content, a param)
 REPORT_CODE = code_digest("workflow/scripts/report.py",
                           *(m.__file__ for m in (edwards.report.parameters, edwards.report.markdown,
-                                                 edwards.report.aniso, edwards.report.html,
-                                                 edwards.report.claims, edwards.report.verdicts)))
+                                                 edwards.report.html, edwards.report.claims,
+                                                 edwards.report.verdicts)))
 
 
 rule report:

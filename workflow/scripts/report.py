@@ -8,9 +8,8 @@ import h5py
 
 from edwards.base import atomic
 from edwards.pipeline import lineage
-from edwards.report import parameters, aniso as report_aniso, byz, html as report_html, verdicts
+from edwards.report import parameters, byz, html as report_html
 from edwards.pipeline.scene import stress_ratio
-from edwards.stats.distances import dem_shape_samples, shape_distances, theory_shape_densities
 from edwards.base.provenance import git_commit, versions
 from edwards.formats.fits_json import read_dem_fits
 from edwards.studies.sensitivity import read_recommendation
@@ -39,32 +38,19 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
     grains, contacts = read_tables(snakemake.input.ensemble)
     cfg = p.report
     fig_th = theories.get(p.figure_loading, {})
-    stress = report_aniso.packing_stress(snakemake.input.packings)
-    aniso = report_aniso.anisotropic([r.ratio_target for r in fig_th.values()],
-                                     stress_ratio(p.scene),
-                                     [s["stress_ratio"] for s in stress])
-    samples = dem_shape_samples(grains, contacts)
-    shapes, scales = {}, {}
-    for mode, r in fig_th.items():
-        smp, ref = (report_aniso.shape_inputs(grains, contacts, r) if aniso
-                    else (samples, theory_shape_densities(r)))
-        shapes[mode] = shape_distances(smp, ref, n_bootstrap=cfg["n_bootstrap"],
-                                       seed=cfg["seed"])
-        if aniso:
-            scales[mode] = report_aniso.shape_scales(grains, contacts, ref)
-    aniso_inputs = {"stress": stress, "shape_scales": scales,
-                    "moments": report_aniso.dem_moments(grains, n_bootstrap=cfg["n_bootstrap"],
-                                                        seed=cfg["seed"])} if aniso else None
-    fit_verdicts = verdicts.report_verdicts(grains, contacts, {} if aniso else fig_th,
-                                            n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])
+    stress = parameters.packing_stress(snakemake.input.packings)
+    aniso = parameters.anisotropic([r.ratio_target for r in fig_th.values()],
+                                   stress_ratio(p.scene), [s["stress_ratio"] for s in stress])
+    inputs = parameters.table_inputs(grains, contacts, fig_th, stress, anisotropic=aniso,
+                                     n_bootstrap=cfg["n_bootstrap"], seed=cfg["seed"])
     fp = parameters.fit_parameters(
         dem_fits, dict(theories), scene=scene, scene_parameters=p.scene, loadings=p.loadings,
-        figure_loading=p.figure_loading, shapes=shapes,
+        figure_loading=p.figure_loading, shapes=inputs["shapes"],
         sensitivity=read_recommendation(p.sensitivity_md),
         packings=parameters.read_packing_attrs(snakemake.input.packings),
         timings=parameters.read_benchmarks(snakemake.input.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(), theory_commits=commits,
-        anisotropy_inputs=aniso_inputs, verdicts=fit_verdicts)
+        anisotropy_inputs=inputs["anisotropy_inputs"], verdicts=inputs["verdicts"])
     by_z = byz.section(grains, contacts, dem_fits,
                        mixtures.get(p.figure_loading, {}))
     fp["theory_by_z"] = parameters._clean(by_z) if by_z else None

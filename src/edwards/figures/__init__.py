@@ -1,2 +1,2 @@
-"""The paper's figures: plot functions, one specification per figure, the anisotropic figures.
-Its modules are listed in :mod:`edwards`."""
+"""The paper's figures: plot functions (the loading a parameter of each), one specification
+per figure. Its modules are listed in :mod:`edwards`."""

@@ -21,6 +21,16 @@ checked against the tables:
 
 Plot functions (``plot_*``) take such a frame (and fit values) and an Axes, and draw.
 
+Loading. One code path serves every loading: the data functions take ``anisotropic`` (the
+decision of :func:`edwards.pipeline.scene.is_anisotropic`, made by :mod:`edwards.figures.specs` from
+the theories' ``ratio_target`` and the scene's ``stress_ratio``) and record it in the frame's
+``attrs["anisotropic"]``, which the plot functions read. Away from isotropy fig. 1's inset
+shows every force component of :func:`edwards.stats.distances.force_components` (P_x and P_y, both
+against :math:`\langle f\rangle`), figs. 3 and 4 mark s = 0, fig. 4 leaves out the centred
+form (an isotropic law) and labels each population by its mean and standard deviation of s,
+and figs. 4 and 5 draw the loading's Z = 4 theory on the Z = 4 panel. An isotropic loading
+draws the paper's figures.
+
 Units. Forces are in units of their sample mean, :math:`f/\langle f\rangle`; the Cartesian
 components :math:`f_x/\langle f_x\rangle` (the theory file stores :math:`P_x` against
 :math:`f_x/\langle f\rangle`; :func:`rescale_by_mean` converts it); t in units of its mean
@@ -46,6 +56,7 @@ import pandas as pd
 from ..stats import fits, ensemble
 from ..base import paper
 from ..base.atomic import atomic_path
+from ..stats.distances import force_components, theory_component_density
 from ..tables.loads import boundary_length
 from ..transport import modes as _modes
 from ..formats.packing import WALL_IDS
@@ -140,23 +151,50 @@ def _theory_curves(theories: Mapping) -> list[tuple[str, object]]:
                                                      order.index(m) if m in order else 99))]
 
 
-def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping, *,
-                 n_resample: int, seed: int) -> pd.DataFrame:
-    r"""Fig. 1 data: panels ``"P_f"`` (main) and ``"P_x"`` (inset), curves ``"DEM"`` and
-    ``"theory <mode>"`` for every mode solved.
+def _per_mean(v: np.ndarray, unit: np.ndarray) -> np.ndarray:
+    """``v`` in units of the mean of ``unit`` (unchanged when that mean is not positive)."""
+    return v / unit.mean() if unit.size and unit.mean() > 0 else v
 
-    DEM: :func:`edwards.stats.ensemble.distributions` (unique contact rows of non-rattler interior
-    grains; f/<f>, f_x/<f_x>; stderr by resampling). ``theories``: {mode:
-    :class:`edwards.transport.TransportResult`} (``P_f`` on ``f_edges``, ``P_x`` on
-    ``fx_edges`` rescaled to f_x/<f_x> by :func:`rescale_by_mean`).
+
+def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping, *,
+                 n_resample: int, seed: int, anisotropic: bool = False) -> pd.DataFrame:
+    r"""Fig. 1 data: panel ``"P_f"`` (main, :math:`f/\langle f\rangle`) and one inset panel
+    ``"P_<c>"`` per force component c of the loading
+    (:func:`edwards.stats.distances.force_components`), curves ``"DEM"`` and ``"theory <mode>"``
+    for every mode solved; the frame's ``attrs["anisotropic"]`` is ``anisotropic``.
+
+    Isotropic loading: ``"P_x"`` in :math:`f_x/\langle f_x\rangle` (the paper's inset; the
+    theory's ``P_x``, stored against :math:`f_x/\langle f\rangle`, rescaled by
+    :func:`rescale_by_mean`). Away from isotropy: ``"P_x"`` and ``"P_y"`` both in
+    :math:`f_c/\langle f\rangle` (the mean contact force of the main graph), so the
+    loading's anisotropy shows as two widths; the theory's component densities
+    :func:`edwards.stats.distances.theory_component_density`.
+
+    DEM: unique contact rows of non-rattler interior grains
+    (:func:`edwards.stats.ensemble.force_rows`), bands by resampling
+    (:func:`edwards.stats.ensemble.density_histogram`). ``theories``: {mode:
+    :class:`edwards.transport.TransportResult`}.
     """
-    d = ensemble.distributions(grains, contacts, n_resample=n_resample, seed=seed)
-    out = [_frame("P_f", "DEM", d["P_f"]["centers"], d["P_f"]["density"], d["P_f"]["stderr"]),
-           _frame("P_x", "DEM", d["P_x"]["centers"], d["P_x"]["density"], d["P_x"]["stderr"])]
+    cs = contacts.loc[ensemble.force_rows(grains, contacts)]
+    seeds = cs["seed"].to_numpy()
+    f = cs["force"].to_numpy(np.float64)
+    comps = force_components(anisotropic)
+    kw = dict(n_resample=n_resample, seed=seed)
+    out = [_frame("P_f", "DEM", *ensemble.density_histogram(_per_mean(f, f), ensemble.PF_BINS,
+                                                         seeds, **kw))]
+    for c in comps:
+        v = cs[f"f_{c}"].to_numpy(np.float64)
+        out.append(_frame(f"P_{c}", "DEM", *ensemble.density_histogram(
+            _per_mean(v, f if anisotropic else v), ensemble.PX_BINS, seeds, **kw)))
     for name, th in _theory_curves(theories):
         out.append(_frame("P_f", name, centers(th.f_edges), th.P_f))
-        out.append(_frame("P_x", name, *rescale_by_mean(centers(th.fx_edges), th.P_x)))
-    return pd.concat(out, ignore_index=True)
+        for c in comps:
+            dens, edges = theory_component_density(th, c)
+            xy = (centers(edges), dens)
+            out.append(_frame(f"P_{c}", name, *(xy if anisotropic else rescale_by_mean(*xy))))
+    df = pd.concat(out, ignore_index=True)
+    df.attrs["anisotropic"] = bool(anisotropic)
+    return df
 
 
 def _nonrattlers(grains: pd.DataFrame) -> pd.DataFrame:
@@ -164,15 +202,18 @@ def _nonrattlers(grains: pd.DataFrame) -> pd.DataFrame:
 
 
 def shear_curves(grains: pd.DataFrame, theories: Mapping, *, n_resample: int,
-                 seed: int) -> pd.DataFrame:
+                 seed: int, anisotropic: bool = False) -> pd.DataFrame:
     """Fig. 3 data: panel ``"P_s"``, curves ``"DEM"`` (interior non-rattlers, all Z) and
-    ``"theory <mode>"`` (``P_s`` on ``s_edges``) for every mode in ``theories``."""
+    ``"theory <mode>"`` (``P_s`` on ``s_edges``) for every mode in ``theories``; the same for
+    either loading (``attrs["anisotropic"]``: the plot then marks s = 0)."""
     g = _nonrattlers(grains)
     c, p, e = ensemble.density_histogram(g["s"].to_numpy(), ensemble.PS_BINS, _seeds(g),
-                                         n_resample=n_resample, seed=seed)
-    return pd.concat([_frame("P_s", "DEM", c, p, e)]
-                     + [_frame("P_s", name, centers(th.s_edges), th.P_s)
-                        for name, th in _theory_curves(theories)], ignore_index=True)
+                                      n_resample=n_resample, seed=seed)
+    df = pd.concat([_frame("P_s", "DEM", c, p, e)]
+                   + [_frame("P_s", name, centers(th.s_edges), th.P_s)
+                      for name, th in _theory_curves(theories)], ignore_index=True)
+    df.attrs["anisotropic"] = bool(anisotropic)
+    return df
 
 
 def _offsets(peaks: Sequence[float], gap: float = 1.15) -> list[float]:
@@ -201,7 +242,12 @@ def by_z_theory(mixtures: Mapping, variable: str) -> dict:
 
 
 def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, seed,
-          normalise: bool, fine: np.ndarray, param2=None, theory=None) -> pd.DataFrame:
+          normalise: bool, fine: np.ndarray, param2=None, theory=None, *,
+          fits_drawn: bool = True, z4_theories: Mapping | None = None) -> pd.DataFrame:
+    """Frames of figs. 4 and 5: per Z the DEM, the paper's form (``fit``, ``fit_sd``; left
+    out unless ``fits_drawn``, the offsets staying those with it), the theory by Z
+    (``theory``: :func:`by_z_theory`), then ``z4_theories`` ({mode: TransportResult}: the
+    loading's Z = 4 theory, its ``column`` density on the Z = 4 panel, at that offset)."""
     g = _nonrattlers(grains)
     theory = theory or {}
     curves = []
@@ -221,27 +267,41 @@ def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, see
     frames = []
     for (z, c, p, e, fit, fit2, _), off in zip(curves, offs):
         frames.append(_frame(f"Z={z}", "DEM", c, p, e, off))
-        frames.append(_frame(f"Z={z}", "fit", fine, fit, None, off))
-        if fit2 is not None:
-            frames.append(_frame(f"Z={z}", "fit_sd", fine, fit2, None, off))
+        if fits_drawn:
+            frames.append(_frame(f"Z={z}", "fit", fine, fit, None, off))
+            if fit2 is not None:
+                frames.append(_frame(f"Z={z}", "fit_sd", fine, fit2, None, off))
         for name, x, y in theory.get(z, []):
             frames.append(_frame(f"Z={z}", name, x, y, None, off))
+    z4 = dict(zip(Z_VALUES, offs)).get(paper.Z_THEORY, 0.0)
+    for name, th in _theory_curves(z4_theories or {}):
+        frames.append(_frame(f"Z={paper.Z_THEORY}", name,
+                             centers(th.s_edges if column == "s" else th.t_edges),
+                             th.P_s if column == "s" else th.P_t, None, z4))
     return pd.concat(frames, ignore_index=True)
 
 
-def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
-                      seed: int, mixtures: Mapping | None = None) -> pd.DataFrame:
+def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int, seed: int,
+                      mixtures: Mapping | None = None, theories: Mapping | None = None,
+                      anisotropic: bool = False) -> pd.DataFrame:
     r"""Fig. 4 data: panels ``"Z=3"``, ``"Z=4"``, ``"Z=5"``; curves ``"DEM"`` (histogram of s of
     interior non-rattlers with that Z), ``"fit"`` (:func:`edwards.stats.ensemble.ps_density` with the
     Gaussian parameter :math:`\sigma = 1/Z`) and ``"fit_sd"`` (the same form with the
     :math:`\sigma` whose standard deviation of s is 1/Z: the paper calls :math:`\sigma`
     "the standard deviation"), and ``"theory <mode>"`` for every drawn mode of the theory by
     coordination number in ``mixtures`` ({mode: MixtureResult}, :func:`by_z_theory`);
-    ``offset`` is the vertical shift of the panel's curves."""
+    ``offset`` is the vertical shift of the panel's curves.
+
+    Away from isotropy (``anisotropic``) the centred form (an isotropic law) is left out and
+    the loading's theory (``theories`` {mode: TransportResult}, its fabric that of the Z = 4
+    grains) is drawn on the Z = 4 panel; ``attrs["anisotropic"]`` says which."""
     fine = np.linspace(-1.0, 1.0, 201)
-    return _by_z(grains, "s", ensemble.PS_BINS, ensemble.ps_density, paper.sigma_z, n_resample,
-                 seed, False, fine, param2=sigma_with_sd,
-                 theory=by_z_theory(mixtures or {}, "s"))
+    df = _by_z(grains, "s", ensemble.PS_BINS, ensemble.ps_density, paper.sigma_z, n_resample,
+               seed, False, fine, param2=sigma_with_sd,
+               theory=by_z_theory(mixtures or {}, "s"), fits_drawn=not anisotropic,
+               z4_theories=theories if anisotropic else None)
+    df.attrs["anisotropic"] = bool(anisotropic)
+    return df
 
 
 def sigma_with_sd(z: float) -> float:
@@ -251,13 +311,19 @@ def sigma_with_sd(z: float) -> float:
     return float(fits.sigma_mle_from_s2(1.0 / float(z) ** 2).value)
 
 
-def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int,
-                     seed: int, mixtures: Mapping | None = None) -> pd.DataFrame:
+def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int, seed: int,
+                     mixtures: Mapping | None = None, theories: Mapping | None = None,
+                     anisotropic: bool = False) -> pd.DataFrame:
     r"""Fig. 5 data: as :func:`shear_curves_by_z` for :math:`t/\langle t\rangle_Z` with the fits
-    :func:`edwards.stats.ensemble.pt_density`, :math:`\beta = 2Z - 4`."""
+    :func:`edwards.stats.ensemble.pt_density`, :math:`\beta = 2Z - 4` (drawn for either
+    loading: not an isotropic law), and away from isotropy the loading's theory on the Z = 4
+    panel."""
     fine = np.linspace(0.0, float(ensemble.PT_BINS[-1]), 201)[1:]
-    return _by_z(grains, "t", ensemble.PT_BINS, ensemble.pt_density, paper.beta_z,
-                 n_resample, seed, True, fine, theory=by_z_theory(mixtures or {}, "t"))
+    df = _by_z(grains, "t", ensemble.PT_BINS, ensemble.pt_density, paper.beta_z,
+               n_resample, seed, True, fine, theory=by_z_theory(mixtures or {}, "t"),
+               z4_theories=theories if anisotropic else None)
+    df.attrs["anisotropic"] = bool(anisotropic)
+    return df
 
 
 def network_window(packing, boundary_width: float, window_diameters: float) -> dict:
@@ -338,15 +404,18 @@ def _theory_line(ax, c: pd.DataFrame, color, label, log: bool = False):
 
 
 def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
-                  labels: bool = True) -> list:
-    """Every ``theory <mode>`` curve of ``panel``, styled and labelled by the mode registry
-    (:mod:`edwards.transport.modes`: ``linestyle``, ``label``); ``color`` one colour for all,
-    or a callable mode -> colour. Returns the drawn lines (for :func:`_say_coinciding`)."""
+                  labels: bool = True, skip: Sequence[str] = ()) -> list:
+    """Every ``theory <mode>`` curve of ``panel`` (but the modes in ``skip``), styled and
+    labelled by the mode registry (:mod:`edwards.transport.modes`: ``linestyle``,
+    ``label``); ``color`` one colour for all, or a callable mode -> colour. Returns the drawn
+    lines (for :func:`_say_coinciding`)."""
     lines = []
     for curve in df.loc[df["panel"] == panel, "curve"].unique():
         if not curve.startswith("theory "):
             continue
         mode = curve.split(" ", 1)[1]
+        if mode in skip:
+            continue
         m = _modes.MODES.get(mode)
         ls, label = (m.linestyle, m.label) if m else ("--", f"theory ({mode})")
         c = _curve(df, panel, curve)
@@ -503,43 +572,41 @@ def legend_above(ax, **kw):
                      handlelength=2.2, **kw)
 
 
-# the anisotropic variants of the drawing (edwards.figures.aniso draws the rest)
-def plot_inset_xy(ins, df: pd.DataFrame, color_x, color_y, xmax: float = 5.0):
-    r"""The inset of fig. 1 away from isotropy: :math:`P_x` and :math:`P_y` (DEM solid with
-    band, theory in the style of its mode), forces in units of :math:`\langle f\rangle`."""
-
-    for comp, color in (("x", color_x), ("y", color_y)):
-        _dem_band(ins, _curve(df, f"P_{comp}", "DEM"), color, f"$P_{comp}$", log=True)
-        _theory_lines(ins, df, f"P_{comp}", color, log=True, labels=False)
-    ins.set_yscale("log")
-    ins.set_xlim(0, xmax)
-    log_ylim(ins)                      # every plotted point
-    _inset_ticks(ins)
-    ins.set_xlabel(r"$f_x/\langle f\rangle,\ f_y/\langle f\rangle$", fontsize=6, labelpad=1)
-    ins.set_ylabel(r"$P_x,\ P_y$", fontsize=6, labelpad=1)
-    ins.legend(loc="upper right", fontsize=5.5, handlelength=1.2, borderaxespad=0.2)
-
-
-def legend_side(curve: pd.DataFrame) -> str:
-    """Legend corner of fig. 3 away from isotropy: the side opposite to the DEM's mean of s
-    (``curve``: its frame rows, density ``y`` on bin centres ``x``)."""
-    y = curve["y"].to_numpy(float)
-    mean = float(np.sum(curve["x"].to_numpy(float) * y) / np.sum(y)) if y.sum() > 0 else 0.0
-    return "upper left" if mean > 0 else "upper right"
-
-
 def mark_isotropic_centre(ax) -> None:
     """A thin grey vertical line at s = 0 (the centre of every isotropic P_s)."""
     ax.axvline(0.0, color="0.6", linewidth=0.5, linestyle="-", zorder=0)
 
 
+def _plot_inset(ins, df: pd.DataFrame) -> None:
+    r"""The inset of fig. 1: the frame's force-component panels (``P_x``; away from
+    isotropy ``P_x`` and ``P_y``, :func:`force_curves`), DEM solid with band, theory in its
+    mode's line style; one component: coloured as the main graph (theory by mode); two: one
+    colour per component, with a legend."""
+    comps = [c for c in ("x", "y") if (df["panel"] == f"P_{c}").any()]
+    several = len(comps) > 1
+    colour = {"x": colors(1)[0], "y": colors(3)[2]}
+    for c in comps:
+        _dem_band(ins, _curve(df, f"P_{c}", "DEM"), colour[c], f"$P_{c}$" if several else None,
+                  log=True)
+        _theory_lines(ins, df, f"P_{c}", colour[c] if several else mode_color, log=True,
+                      labels=False)
+    ins.set_yscale("log")
+    ins.set_xlim(0, x_extent(df, [f"P_{c}" for c in comps]))
+    log_ylim(ins)                      # every plotted point
+    _inset_ticks(ins)
+    unit = r"\langle f\rangle" if df.attrs.get("anisotropic") else r"\langle f_x\rangle"
+    ins.set_xlabel(r",\ ".join(rf"$f_{c}/{unit}$" for c in comps), fontsize=6, labelpad=1)
+    ins.set_ylabel(r"$P_x,\ P_y$" if several else r"$P_x(f_x)$", fontsize=6, labelpad=1)
+    if several:
+        ins.legend(loc="upper right", fontsize=5.5, handlelength=1.2, borderaxespad=0.2)
+
+
 def plot_force_distribution(ax, df: pd.DataFrame, xmax: float | None = None):
     r"""Fig. 1 on ``ax``: semilogarithmic :math:`P_f(f)`, inset :math:`P_x(f_x)` (and
-    :math:`P_y(f_y)` when the frame has that panel, away from isotropy:
-    :func:`plot_inset_xy`); returns the inset. Both axes show every
-    plotted point (:func:`x_extent`, :func:`log_ylim`; ``xmax`` overrides the x limit of the
-    main graph); the legend sits above the axes; a theory curve hidden under another says
-    so (:func:`_say_coinciding`)."""
+    :math:`P_y(f_y)` away from isotropy: :func:`_plot_inset`); returns the inset. Both axes
+    show every plotted point (:func:`x_extent`, :func:`log_ylim`; ``xmax`` overrides the x
+    limit of the main graph); the legend sits above the axes; a theory curve hidden under
+    another says so (:func:`_say_coinciding`)."""
     c = colors(2)
     _dem_band(ax, _curve(df, "P_f", "DEM"), c[0], "DEM", log=True)
     lines = _theory_lines(ax, df, "P_f", mode_color, log=True)
@@ -550,21 +617,7 @@ def plot_force_distribution(ax, df: pd.DataFrame, xmax: float | None = None):
     ax.set_xlabel(r"$f/\langle f\rangle$")
     ax.set_ylabel(r"$P_f(f)$")
     legend_above(ax)
-    if (df["panel"] == "P_y").any():            # away from isotropy: P_x and P_y
-        return add_inset(ax, lambda ins: plot_inset_xy(ins, df, c[0], colors(3)[2],
-                                                       x_extent(df, ["P_x", "P_y"])))
-
-    def inset(ins):
-        _dem_band(ins, _curve(df, "P_x", "DEM"), c[0], None, log=True)
-        _theory_lines(ins, df, "P_x", mode_color, log=True, labels=False)
-        ins.set_yscale("log")
-        ins.set_xlim(0, x_extent(df, ["P_x"]))
-        log_ylim(ins)
-        _inset_ticks(ins)
-        ins.set_xlabel(r"$f_x/\langle f_x\rangle$", fontsize=6, labelpad=1)
-        ins.set_ylabel(r"$P_x(f_x)$", fontsize=6, labelpad=1)
-
-    return add_inset(ax, inset)
+    return add_inset(ax, lambda ins: _plot_inset(ins, df))
 
 
 def _inset_ticks(ins) -> None:
@@ -605,15 +658,32 @@ def _fit_label(entry: Mapping | None, symbol: str) -> str:
     return txt
 
 
-def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabel, ylabel,
-               label_x: float):
-    c = colors(len(Z_VALUES))
+def s_moments_label(grains: pd.DataFrame, z: int) -> str:
+    """Legend text of one population in fig. 4 away from isotropy: mean and standard
+    deviation of s of the interior non-rattlers with that Z."""
+    g = _nonrattlers(grains)
+    s = g.loc[g["z"].to_numpy() == z, "s"].to_numpy(np.float64)
+    s = s[np.isfinite(s)]
+    if s.size == 0:
+        return f"DEM, Z = {z}: no grains"
+    return f"DEM, Z = {z}; <s> = {s.mean():.3f}, sd = {s.std():.3f}"
+
+
+def plot_by_z(ax, df: pd.DataFrame, labels: Mapping[int, str], xlabel: str, ylabel: str,
+              label_x: float, fit_label: str | None = None) -> None:
+    r"""Figs. 4 and 5 on ``ax``, for either loading: per Z (stacked) the DEM solid with band
+    (legend ``labels[z]``), the paper's form dashed (``fit``) and its sd reading dotted
+    (``fit_sd``) where the frame has them, the theory by coordination number in the
+    population's colour (line style of its mode); then the loading's Z = 4 theory on the
+    Z = 4 panel (away from isotropy; one separate colour, style and legend of its mode).
+    ``fit_label``: the legend of the paper's form."""
+    c = colors(len(Z_VALUES) + 2)                 # the last: the Z = 4 theory of the loading
     for k, z in enumerate(Z_VALUES):
         panel = f"Z={z}"
-        dem, fit = _curve(df, panel, "DEM"), _curve(df, panel, "fit")
-        _dem_band(ax, dem, c[k], f"DEM, Z = {z}; {_fit_label(fits.get(str(z)), symbol)}")
-        _theory_line(ax, fit, c[k], None)
-        sd = _curve(df, panel, "fit_sd")
+        dem, fit, sd = (_curve(df, panel, n) for n in ("DEM", "fit", "fit_sd"))
+        _dem_band(ax, dem, c[k], labels.get(z, f"DEM, Z = {z}"))
+        if len(fit):
+            _theory_line(ax, fit, c[k], None)
         if len(sd):
             ax.plot(sd["x"], sd["y"] + sd["offset"], color=c[k], linestyle=":",
                     linewidth=THEORY_STYLE["linewidth"])
@@ -623,10 +693,13 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
                 ax.plot(th["x"], th["y"] + th["offset"], color=c[k],
                         linestyle=_modes.MODES[mode].linestyle, linewidth=0.9)
         off = float(dem["offset"].iloc[0]) if len(dem) else 0.0
+        ref = fit if len(fit) else dem             # the label sits above the paper's form
+        top = float(np.nanmax(ref["y"])) if len(ref) else 1.0
         ax.axhline(off, color="0.8", linewidth=0.4, zorder=0)
-        ax.text(label_x, off + 0.1 * max(float(fit["y"].max()), 1e-9), f"Z = {z}",
-                color=c[k], fontsize=7)
-    ax.plot([], [], color="0.25", label=f"fit {fit_text()}", **THEORY_STYLE)
+        ax.text(label_x, off + 0.1 * max(top, 1e-9), f"Z = {z}", color=c[k], fontsize=7)
+    _theory_lines(ax, df, f"Z={paper.Z_THEORY}", c[-1], skip=BY_Z_DRAWN)
+    if fit_label and (df["curve"] == "fit").any():
+        ax.plot([], [], color="0.25", label=fit_label, **THEORY_STYLE)
     if (df["curve"] == "fit_sd").any():
         ax.plot([], [], color="0.25", linestyle=":", linewidth=THEORY_STYLE["linewidth"],
                 label="fit: standard deviation of s = 1/Z (dotted)")
@@ -641,21 +714,38 @@ def _plot_by_z(ax, df: pd.DataFrame, fits: Mapping, symbol: str, fit_text, xlabe
               borderaxespad=0.0)
 
 
-def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping):
-    r"""Fig. 4 on ``ax``: :math:`P_s(s)` per Z, shifted, with :math:`\sigma = 1/Z` dashed.
+def _fit_labels(fits: Mapping, symbol: str) -> dict[int, str]:
+    return {z: f"DEM, Z = {z}; {_fit_label(fits.get(str(z)), symbol)}" for z in Z_VALUES}
 
-    ``sigma_fits``: ``dem_fits.json["sigma"]`` (free-:math:`\sigma` values for the legend)."""
-    _plot_by_z(ax, df, sigma_fits, r"$\sigma$",
-               lambda: r"Gaussian parameter $\sigma = 1/Z$ (dashed)",
-               r"$s$", r"$P_s(s)$ (shifted)", -0.95)
+
+def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping,
+                          grains: pd.DataFrame | None = None):
+    r"""Fig. 4 on ``ax``: :math:`P_s(s)` per Z, shifted, with :math:`\sigma = 1/Z` dashed and
+    the legend's free :math:`\sigma` (``sigma_fits``: ``dem_fits.json["sigma"]``). Away from
+    isotropy (the frame's ``attrs``, :func:`shear_curves_by_z`) the legend gives each
+    population's mean and standard deviation of s instead (``grains``: the grains table) and
+    a grey line marks s = 0."""
+    aniso = bool(df.attrs.get("anisotropic"))
+    if aniso and grains is None:
+        raise ValueError("fig. 4 away from isotropy: the grains table is needed for the "
+                         "legend's moments of s")
+    labels = ({z: s_moments_label(grains, z) for z in Z_VALUES} if aniso
+              else _fit_labels(sigma_fits, r"$\sigma$"))
+    plot_by_z(ax, df, labels, r"$s$", r"$P_s(s)$ (shifted)", -0.95,
+              r"fit Gaussian parameter $\sigma = 1/Z$ (dashed)")
+    if aniso:
+        mark_isotropic_centre(ax)
     ax.set_xlim(-1, 1)
     ax.set_xticks([-1.0, -0.5, 0.0, 0.5, 1.0])
 
 
 def plot_hydrostatic_load_by_z(ax, df: pd.DataFrame, beta_fits: Mapping):
-    r"""Fig. 5 on ``ax``: :math:`P_t(t)` per Z, shifted, with :math:`\beta = 2Z - 4` dashed."""
-    _plot_by_z(ax, df, beta_fits, r"$\beta$", lambda: r"$t^{\beta-1}e^{-\beta t}$, "
-               r"$\beta = 2Z-4$ (dashed)", r"$t/\langle t\rangle_Z$", r"$P_t(t)$ (shifted)", 3.0)
+    r"""Fig. 5 on ``ax``: :math:`P_t(t)` per Z, shifted, with :math:`\beta = 2Z - 4` dashed
+    (for either loading) and the legend's free :math:`\beta` (``beta_fits``:
+    ``dem_fits.json["beta"]``)."""
+    plot_by_z(ax, df, _fit_labels(beta_fits, r"$\beta$"), r"$t/\langle t\rangle_Z$",
+              r"$P_t(t)$ (shifted)", 3.0,
+              r"fit $t^{\beta-1}e^{-\beta t}$, $\beta = 2Z-4$ (dashed)")
     ax.set_xlim(0, float(ensemble.PT_BINS[-1]))
 
 

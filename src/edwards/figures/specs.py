@@ -26,9 +26,8 @@ from os import PathLike
 
 import pandas as pd
 
-from . import plots, aniso as figures_aniso
-from ..stats import ensemble
-from ..pipeline.scene import stress_ratio
+from . import plots
+from ..pipeline.scene import is_anisotropic, stress_ratio
 
 #: What a figure can read: the scene's ensemble tables, the theory files of the figures'
 #: loading (one per Z = 4 theory mode of the scene), ``dem_fits.json``, the first packing,
@@ -76,10 +75,18 @@ def _theory_provenance(inp) -> dict:
             "theory_modes": list(th)}
 
 
-def _anisotropic(inp, scene) -> dict:
-    """Provenance of a figure away from isotropy ({} for an isotropic scene, whose figures
+def _anisotropic(inp, scene) -> bool:
+    """The loading the figure draws is anisotropic (:func:`edwards.pipeline.scene.is_anisotropic` of
+    its theories' ``ratio_target`` and the scene's ``stress_ratio``): the figures' one
+    decision, from the data and the configuration, never from the scene's name."""
+    return is_anisotropic(*(r.ratio_target for r in (inp.get("theories") or {}).values()),
+                          stress_ratio(scene))
+
+
+def _loading_provenance(inp, scene) -> dict:
+    """Provenance of a figure away from isotropy ({} for an isotropic loading, whose figures
     and metadata stay those of the paper)."""
-    if not figures_aniso.scene_anisotropic(inp.get("theories") or {}, scene):
+    if not _anisotropic(inp, scene):
         return {}
     th = inp.get("theories") or {}
     return {"anisotropic": True, "stress_ratio": stress_ratio(scene),
@@ -88,10 +95,9 @@ def _anisotropic(inp, scene) -> dict:
 
 def _fig1_data(inp, scene):
     grains, contacts = inp["tables"]
-    aniso = _anisotropic(inp, scene)
-    curves = figures_aniso.force_curves_xy if aniso else plots.force_curves
-    df = curves(grains, contacts, inp["theories"], **_resampling(scene))
-    return df, df, {**_theory_provenance(inp), **aniso}
+    df = plots.force_curves(grains, contacts, inp["theories"],
+                            anisotropic=_anisotropic(inp, scene), **_resampling(scene))
+    return df, df, {**_theory_provenance(inp), **_loading_provenance(inp, scene)}
 
 
 def _fig2_data(inp, scene):
@@ -104,66 +110,29 @@ def _fig2_data(inp, scene):
 
 
 def _fig3_data(inp, scene):
-    df = plots.shear_curves(inp["tables"][0], inp["theories"], **_resampling(scene))
-    aniso = _anisotropic(inp, scene)
-    if aniso:
-        df.attrs["anisotropic"] = True
-    return df, df, {**_theory_provenance(inp), **aniso}
-
-
-def _mixture_provenance(inp) -> dict:
-    mx = inp.get("mixtures") or {}
-    return {"theory_by_z_modes": list(mx)} if mx else {}
+    df = plots.shear_curves(inp["tables"][0], inp["theories"],
+                            anisotropic=_anisotropic(inp, scene), **_resampling(scene))
+    return df, df, {**_theory_provenance(inp), **_loading_provenance(inp, scene)}
 
 
 def _free(inp, q):
-    return {f"free_{q}": {k: inp["fits"][q][k]["value"] for k in ("3", "4", "5")
-                          if k in inp["fits"][q]}}
+    return {f"free_{q}": {str(z): inp["fits"][q][str(z)]["value"] for z in plots.Z_VALUES
+                          if str(z) in inp["fits"][q]}}
 
 
-def _fig4_data(inp, scene):
-    df = plots.shear_curves_by_z(inp["tables"][0], mixtures=inp.get("mixtures") or {},
-                                 **_resampling(scene))
-    aniso = _anisotropic(inp, scene)
-    if not aniso:
-        return df, df, {**_free(inp, "sigma"), **_mixture_provenance(inp)}
-    # away from isotropy the paper's centred form sigma = 1/Z is not drawn; the theory is
-    df = figures_aniso.theory_on_z4(figures_aniso.drop_fits(df), inp["theories"], "s")
-    df.attrs["anisotropic"] = True
-    return df, df, {**_free(inp, "sigma"), **_theory_provenance(inp), **aniso}
-
-
-def _fig5_data(inp, scene):
-    df = plots.load_curves_by_z(inp["tables"][0], mixtures=inp.get("mixtures") or {},
-                                **_resampling(scene))
-    aniso = _anisotropic(inp, scene)
-    if not aniso:
-        return df, df, {**_free(inp, "beta"), **_mixture_provenance(inp)}
-    df = figures_aniso.theory_on_z4(df, inp["theories"], "t")
-    df.attrs["anisotropic"] = True
-    return df, df, {**_free(inp, "beta"), **_theory_provenance(inp), **aniso}
-
-
-def _fig4_plot(ax, d, inp):
-    if not d.attrs.get("anisotropic"):
-        return plots.plot_shear_ratio_by_z(ax, d, inp["fits"]["sigma"])
-    grains = inp["tables"][0]
-    figures_aniso.plot_by_z(ax, d, {z: figures_aniso.s_moments_label(grains, z)
-                                    for z in plots.Z_VALUES},
-                            r"$s$", r"$P_s(s)$ (shifted)", -0.95)
-    figures_aniso.mark_isotropic_centre(ax)
-    ax.set_xlim(-1, 1)
-
-
-def _fig5_plot(ax, d, inp):
-    if not d.attrs.get("anisotropic"):
-        return plots.plot_hydrostatic_load_by_z(ax, d, inp["fits"]["beta"])
-    symbol = r"$\beta$"
-    labels = {z: f"DEM, Z = {z}; {plots._fit_label(inp['fits']['beta'].get(str(z)), symbol)}"
-              for z in plots.Z_VALUES}
-    figures_aniso.plot_by_z(ax, d, labels, r"$t/\langle t\rangle_Z$", r"$P_t(t)$ (shifted)",
-                            3.0, r"$t^{\beta-1}e^{-\beta t}$, $\beta = 2Z-4$ (dashed)")
-    ax.set_xlim(0, float(ensemble.PT_BINS[-1]))
+def _by_z_data(curves, q):
+    """Figs. 4 and 5: ``curves`` (:func:`edwards.figures.plots.shear_curves_by_z` or
+    :func:`~edwards.figures.plots.load_curves_by_z`) of the tables, the theory by Z and, away from
+    isotropy, the loading's theory on Z = 4; provenance of all three."""
+    def data(inp, scene):
+        aniso = _anisotropic(inp, scene)
+        mx = inp.get("mixtures") or {}
+        df = curves(inp["tables"][0], mixtures=mx, theories=inp.get("theories") or {},
+                    anisotropic=aniso, **_resampling(scene))
+        return df, df, {**_free(inp, q), **({"theory_by_z_modes": list(mx)} if mx else {}),
+                        **(_theory_provenance(inp) if aniso else {}),
+                        **_loading_provenance(inp, scene)}
+    return data
 
 
 SPECS: dict[str, FigureSpec] = {s.name: s for s in (
@@ -209,7 +178,10 @@ fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
 theory is that of the scene's loading, P_s is off-centre and a thin grey line marks
 :math:`s = 0`."""),
     FigureSpec(
-        "fig4_shear_ratio_by_Z", ("tables", "fits", "mixtures"), _fig4_data, _fig4_plot,
+        "fig4_shear_ratio_by_Z", ("tables", "fits", "mixtures"),
+        _by_z_data(plots.shear_curves_by_z, "sigma"),
+        lambda ax, d, inp: plots.plot_shear_ratio_by_z(ax, d, inp["fits"]["sigma"],
+                                                       inp["tables"][0]),
         "Fig. 4: P_s(s) by coordination number Z with sigma = 1/Z",
         r"""**Fig. 4** (paper's Fig. 4). :math:`P_s(s)` of the DEM segregated by coordination
 number :math:`Z = 3, 4, 5` (shifted vertically for clarity; thin grey lines mark each
@@ -229,7 +201,9 @@ nearly coincide; for :math:`Z = 3` both lie on the DEM curve, since the shear of
 grain is fixed by its contact angles (Lami) and the theory's fabric is the DEM's.""",
         height=3.4, anisotropic_inputs=("theories",)),
     FigureSpec(
-        "fig5_hydrostatic_load_by_Z", ("tables", "fits", "mixtures"), _fig5_data, _fig5_plot,
+        "fig5_hydrostatic_load_by_Z", ("tables", "fits", "mixtures"),
+        _by_z_data(plots.load_curves_by_z, "beta"),
+        lambda ax, d, inp: plots.plot_hydrostatic_load_by_z(ax, d, inp["fits"]["beta"]),
         "Fig. 5: P_t(t) by coordination number Z with beta = 2Z - 4",
         r"""**Fig. 5** (paper's Fig. 5). Distribution :math:`P_t(t)` of the hydrostatic load
 :math:`t = w_x + w_y` (in units of its mean within each population) of the DEM grains

@@ -66,8 +66,10 @@ SHAPES = ("P_f", "P_x", "P_s", "P_t")
 #: Claims that assume isotropy: the centred P_s form (sigma = 1/4, 1/Z; s is the shear of a
 #: grain in the x-y frame) and the isotropic solution's beta = 5. Away from isotropy their
 #: rows are shown with the verdict ``not applicable`` and do not count
-#: (:mod:`edwards.report.aniso` states the like-for-like comparison instead). The claims on
-#: t by Z, Z, P_f and the shapes make no reference to a direction and stay judged.
+#: (:func:`edwards.report.parameters.anisotropy_section` states the like-for-like comparison
+#: instead).
+#: The claims on t by Z, Z, P_f and the shapes make no reference to a direction and stay
+#: judged.
 ISOTROPIC_CLAIMS = ("sigma_dem", "sigma_theory", "sigma_by_z", "beta_theory")
 NOT_APPLICABLE = ("not applicable", "not applicable (an isotropic law; the loading is "
                   "anisotropic: see 'Away from isotropy')")
@@ -156,16 +158,9 @@ def _fit(verdicts: Mapping | None, *path) -> dict:
 def sd_scale(dem_sigma: Mapping, key: str, significant: Sequence[str]) -> tuple[float | None, str]:
     """The scale of the standard-deviation reading: the smallest gap between the measured sd
     of s of population ``key`` (Z = 4 for "all" and the theory) and of a neighbouring
-    significant Z population."""
-    z = "4" if key == "all" else key
-    here = _value((dem_sigma.get(z) or {}).get("sd"))
-    gaps = {k: abs(here - _value(dem_sigma[k]["sd"])) for k in significant
-            if k in dem_sigma and abs(int(k) - int(z)) == 1 and here is not None
-            and _value((dem_sigma[k] or {}).get("sd")) is not None}
-    if not gaps:
-        return None, "none"
-    k = min(gaps, key=gaps.get)
-    return gaps[k], f"gap between the DEM's sd of s at Z = {z} and Z = {k}"
+    significant Z population (:func:`edwards.report.verdicts.neighbour_gap`)."""
+    return V.neighbour_gap({k: _value((e or {}).get("sd")) for k, e in dem_sigma.items()},
+                           "4" if key == "all" else key, significant, "sd of s")
 
 
 def _sigma_rows(claim, source, entry, paper, population, *, counts, form_verdict, sd_sc,
@@ -225,8 +220,7 @@ def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
 def _significant(dem: Mapping, verdicts: Mapping | None) -> list[str]:
     if verdicts and verdicts.get("significant") is not None:
         return list(verdicts["significant"])
-    frac = dem.get("Z_fraction", {})
-    return sorted((z for z in frac if float(frac[z]) >= SIGNIFICANT_FRACTION), key=int)
+    return V.significant_z(dem.get("Z_count", {}))
 
 
 def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:

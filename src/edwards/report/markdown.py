@@ -314,7 +314,7 @@ def render_markdown(fp: Mapping) -> str:
 
 
 def _anisotropy_md(fp: Mapping) -> list[str]:
-    """Section "Away from isotropy" (:func:`edwards.report.aniso.section`)."""
+    """Section "Away from isotropy" (:func:`edwards.report.parameters.anisotropy_section`)."""
     from .claims import CLAIMS
 
     a = fp["anisotropy"]

@@ -84,7 +84,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import special
 
-from ..stats import fits
+from ..stats import bootstrap, fits
 from ..base import paper
 from ..stats.distances import l1_distance, rebin_density
 
@@ -487,12 +487,6 @@ def _binned_replicates(sample: Sample, edge_sets: Sequence[np.ndarray], n_bootst
     return pts, rps, point.sum(), reps.sum(axis=1)
 
 
-def _ci(reps) -> list[float] | None:
-    r = np.asarray(reps, dtype=np.float64)
-    r = r[np.isfinite(r)]
-    return None if r.size < 2 else [float(v) for v in np.percentile(r, [2.5, 97.5])]
-
-
 def tail_form(sample: Sample, *, n_bootstrap: int = N_BOOTSTRAP, seed: int = 0,
               edges=TAIL_FORM_EDGES) -> dict:
     """Curvature of ln P_f over :data:`TAIL_RANGE` of samples f/<f> (already in those units)
@@ -503,7 +497,7 @@ def tail_form(sample: Sample, *, n_bootstrap: int = N_BOOTSTRAP, seed: int = 0,
                                              np.random.default_rng(seed))
     point = tail_curvature(pc, edges)
     reps = [np.nan if r is None else r[0] for r in (tail_curvature(c, edges) for c in rc)]
-    return {"curvature": None if point is None else point[0], "ci95": _ci(reps),
+    return {"curvature": None if point is None else point[0], "ci95": bootstrap.ci95(reps),
             "slope_start": None if point is None else point[1],
             "slope_end": None if point is None else point[2],
             "n_tail": int(round(pc.sum())), "range": [float(edges[0]), float(edges[-1])]}
@@ -558,7 +552,7 @@ def feature_comparison(sample: Sample, density, edges, *, n_bootstrap: int = N_B
     theory = (th["p0"]["value"], th["tail_slope"]["value"], None if th_c is None else th_c[0])
     out = {}
     for k, name in enumerate(("p0", "tail_slope", "tail_curvature")):
-        ci = _ci(reps[:, k])
+        ci = bootstrap.ci95(reps[:, k])
         out[name] = {"dem": point[k], "dem_ci95": ci, "theory": theory[k],
                      "verdict": _like_for_like(theory[k], point[k], ci, name).as_dict()}
     return out
@@ -595,19 +589,22 @@ SIGMA_NEIGHBOURS = (paper.sigma_z(paper.Z_THEORY - 1), paper.sigma_z(paper.Z_THE
 BETA_NEIGHBOURS = (paper.BETA - 2.0, paper.BETA + 2.0)
 
 
-def dem_samples(grains, contacts) -> dict[str, dict[str, Sample]]:
+def dem_samples(grains, contacts, components: Sequence[str] = ()
+                ) -> dict[str, dict[str, Sample]]:
     """The DEM's populations as :class:`Sample` s with the packing (seed) of each value:
     ``{"P_s": {key: s}, "P_t": {key: t}, "P_f": {key: f}}`` for key "all" and str(Z) of every Z
-    among interior non-rattlers. P_s, P_t: the grains (t in any units: the families normalise
-    it); P_f: "all" = the unique contact rows of non-rattlers (each contact once), str(Z) = the
-    contact rows of the grains with that Z; forces in units of each population's mean."""
+    among interior non-rattlers, and ``"P_x"``, ``"P_y"`` for the force ``components`` given
+    ("x", "y"). P_s, P_t: the grains (t in any units: the families normalise it); P_f and the
+    components: "all" = the unique contact rows of non-rattlers (each contact once), str(Z) =
+    the contact rows of the grains with that Z; forces and components in units of each
+    population's mean force."""
     from ..stats.ensemble import force_rows
 
     nr = ~grains["rattler"].to_numpy(bool)
     z, seed = grains["z"].to_numpy(np.int64), grains["seed"].to_numpy()
     s, t = grains["s"].to_numpy(np.float64), grains["t"].to_numpy(np.float64)
     keys = ["all"] + [str(k) for k in np.unique(z[nr])]
-    out = {"P_s": {}, "P_t": {}, "P_f": {}}
+    out = {"P_s": {}, "P_t": {}, "P_f": {}, **{f"P_{c}": {} for c in components}}
     import pandas as pd
 
     key = pd.MultiIndex.from_arrays([seed, grains["grain"].to_numpy()])
@@ -615,6 +612,7 @@ def dem_samples(grains, contacts) -> dict[str, dict[str, Sample]]:
                                       contacts["grain"].to_numpy()])
     cz = pd.Series(np.where(nr, z, -1), index=key).reindex(ckey).to_numpy()
     f, cs = contacts["force"].to_numpy(np.float64), contacts["seed"].to_numpy()
+    comp = {c: contacts[f"f_{c}"].to_numpy(np.float64) for c in components}
     uniq = force_rows(grains, contacts)
     for k in keys:
         m = nr if k == "all" else nr & (z == int(k))
@@ -622,14 +620,46 @@ def dem_samples(grains, contacts) -> dict[str, dict[str, Sample]]:
         out["P_t"][k] = Sample(t[m], seed[m])
         cm = uniq if k == "all" else cz == int(k)
         fv = f[cm]
-        out["P_f"][k] = Sample(fv / fv.mean() if fv.size and fv.mean() > 0 else fv, cs[cm])
+        unit = fv.mean() if fv.size and fv.mean() > 0 else 1.0
+        out["P_f"][k] = Sample(fv / unit, cs[cm])
+        for c, v in comp.items():
+            out[f"P_{c}"][k] = Sample(v[cm] / unit, cs[cm])
     return out
 
 
-def _significant(samples: Mapping[str, Sample]) -> list[str]:
-    n = {k: len(v.values) for k, v in samples.items() if k != "all"}
+def significant_z(counts: Mapping[str, int]) -> list[str]:
+    """The significant Z populations: the keys str(Z) of ``counts`` (interior non-rattlers
+    per Z; an "all" key is ignored) holding at least :data:`SIGNIFICANT_FRACTION` of their
+    total, in increasing Z. The one rule of which populations are judged and count as
+    neighbours (claims, verdicts and the comparison away from isotropy)."""
+    n = {str(k): int(v) for k, v in counts.items() if k != "all"}
     tot = sum(n.values())
     return sorted((k for k, v in n.items() if tot and v / tot >= SIGNIFICANT_FRACTION), key=int)
+
+
+def _significant(samples: Mapping[str, Sample]) -> list[str]:
+    return significant_z({k: len(v.values) for k, v in samples.items()})
+
+
+def neighbour_gap(values: Mapping[str, float | None], key: str, significant: Sequence[str],
+                  label: str) -> tuple[float | None, str]:
+    """The scale of a number measured per Z population: the smallest gap between the DEM's
+    value at Z = ``key`` and at a significant (``significant``) neighbouring Z (Z +- 1);
+    ``values``: {str(Z): value or None}, ``label``: the quantity's name in the source text.
+    Returns ``(gap, source)``, ``(None, "none")`` without a finite value at ``key`` or at a
+    neighbour."""
+    def finite(v):
+        return None if v is None or isinstance(v, bool) or not math.isfinite(float(v)) \
+            else float(v)
+
+    here = finite(values.get(key))
+    gaps = {k: abs(here - finite(values.get(k))) for k in significant
+            if here is not None and abs(int(k) - int(key)) == 1
+            and finite(values.get(k)) is not None}
+    if not gaps:
+        return None, "none"
+    k = min(gaps, key=gaps.get)
+    return gaps[k], f"gap between the DEM's {label} at Z = {key} and Z = {k}"
 
 
 def _neighbours(key: str, keys: Sequence[str]) -> list[str]:
@@ -671,6 +701,52 @@ def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sa
     scale, src = _neighbour_scale(populations, key, sig, e_pop, norm)
     return shape_verdict(l1, None, floor, scale, src,
                          floor_source=f"L1 between two halves of the DEM's population {key}")
+
+
+#: The densities whose shape scale :func:`shape_scales` measures.
+SHAPE_NAMES = ("P_f", "P_x", "P_y", "P_s", "P_t")
+
+
+def shape_scales(grains, contacts, references: Mapping, *,
+                 significant: Sequence[str] | None = None) -> dict[str, dict]:
+    """The scale of each shape verdict of the comparison away from isotropy: the L1 distance,
+    on the reference's (the theory's) bins, between the DEM's Z = 4 population (the theory's
+    Z) and its nearest significant neighbouring Z population (Z = 3 or 5), each population in
+    its own units (f/<f>_Z, f_x/<f>_Z, f_y/<f>_Z, s, t/<t>_Z; :func:`dem_samples`).
+
+    ``references``: {name: (density (B,), edges (B+1,))}
+    (:func:`edwards.stats.distances.theory_shape_densities`); ``significant``: Z keys that count as
+    neighbours (default :func:`significant_z`). Returns {name: {``scale`` (None without a
+    significant Z = 4 population or neighbour), ``neighbour`` (its Z key or None),
+    ``source`` (text)}}."""
+    names = [n for n in references if n in SHAPE_NAMES]
+    smp = dem_samples(grains, contacts, [n[2:] for n in names if n in ("P_x", "P_y")])
+    sig = (_significant(smp["P_s"]) if significant is None
+           else [str(k) for k in significant])
+    here = str(paper.Z_THEORY)
+
+    def values(name, k):
+        v = np.asarray(smp[name][k].values, dtype=np.float64)
+        return v / v.mean() if name == "P_t" and v.size else v
+
+    out = {}
+    for name, (_, edges) in references.items():
+        edges = np.asarray(edges, dtype=np.float64)
+        by_z = {k: v for k, v in smp.get(name, {}).items() if k != "all"} if name in names \
+            else {}
+        nb = [k for k in sig if abs(int(k) - int(here)) == 1 and k in by_z]
+        if here not in sig or here not in by_z or not nb:
+            out[name] = {"scale": None, "neighbour": None,
+                         "source": f"none (no significant Z = {here} population with a "
+                                   "significant neighbour)"}
+            continue
+        dens = {k: fits.density(values(name, k), edges) for k in (here, *nb)}
+        d = {k: l1_distance(dens[here], dens[k], edges) for k in nb}
+        k = min(d, key=d.get)
+        out[name] = {"scale": float(d[k]), "neighbour": k,
+                     "source": f"L1 between the DEM's Z = {here} and Z = {k} populations "
+                               "on the theory's bins"}
+    return out
 
 
 def report_verdicts(grains, contacts, theories: Mapping | None = None, *,

@@ -37,6 +37,15 @@ def resample_packings(n_packings: int, min_packings: int = MIN_PACKINGS) -> bool
     return int(n_packings) >= int(min_packings)
 
 
+def ci95(replicates) -> list[float] | None:
+    """The 95% percentile interval ``[2.5th, 97.5th percentile]`` of bootstrap
+    ``replicates`` (any shape, flattened; non-finite ones left out), or None with fewer than
+    two finite ones: the one interval rule of every bootstrap of the report."""
+    r = np.asarray(replicates, dtype=np.float64).ravel()
+    r = r[np.isfinite(r)]
+    return None if r.size < 2 else [float(v) for v in np.percentile(r, [2.5, 97.5])]
+
+
 #: Fine bins of the per-packing cumulative t and f histograms, on [0, FINE_RANGE x the mean].
 N_FINE = 50_000
 FINE_RANGE = 5.0

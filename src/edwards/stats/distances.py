@@ -12,7 +12,7 @@ tables through :func:`edwards.stats.ensemble.distributions` (bins :data:`edwards
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -177,19 +177,29 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
     return out
 
 
-def dem_shape_samples(grains, contacts) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def force_components(anisotropic: bool) -> tuple[str, ...]:
+    """The Cartesian force components a loading is compared in: ``("x",)`` for an isotropic
+    one (the paper's P_x; x and y are equivalent), ``("x", "y")`` away from isotropy (the
+    loading tells them apart). The one rule of the figures and the report."""
+    return ("x", "y") if anisotropic else ("x",)
+
+
+def dem_shape_samples(grains, contacts, components: Sequence[str] = ("x",)
+                      ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """The DEM values whose densities the theory predicts, in the theory's units, with the
     packing (seed) of each: {name: (values (N,), seeds (N,))}.
 
-    ``P_f``: f/<f> and ``P_x``: f_x/<f> (the same mean force) over the unique contact rows of
-    non-rattler interior grains (each force-bearing contact once); ``P_s``: s and ``P_t``:
-    t/<t> over the interior non-rattlers. Tables: :func:`edwards.formats.tables.read_tables`.
+    ``P_f``: f/<f> and, per force component ``c`` of ``components``
+    (:func:`force_components`), ``P_c``: f_c/<f> (the same mean force) over the unique
+    contact rows of non-rattler interior grains (each force-bearing contact once); ``P_s``: s
+    and ``P_t``: t/<t> over the interior non-rattlers. Order: P_f, P_x, P_s, P_t, then any
+    further component (P_y), the order in which :func:`shape_distances` draws its bootstrap
+    replicates. Tables: :func:`edwards.formats.tables.read_tables`.
     """
     from .ensemble import force_rows
 
     rows = force_rows(grains, contacts)
     f = contacts["force"].to_numpy(np.float64)[rows]
-    fx = contacts["f_x"].to_numpy(np.float64)[rows]
     cseed = contacts["seed"].to_numpy()[rows]
     nr = ~grains["rattler"].to_numpy(bool)
     s = grains["s"].to_numpy(np.float64)[nr]
@@ -197,15 +207,25 @@ def dem_shape_samples(grains, contacts) -> dict[str, tuple[np.ndarray, np.ndarra
     gseed = grains["seed"].to_numpy()[nr]
     mf = f.mean() if f.size else 1.0
     mt = t.mean() if t.size else 1.0
-    return {"P_f": (f / mf, cseed), "P_x": (fx / mf, cseed), "P_s": (s, gseed),
-            "P_t": (t / mt, gseed)}
+    comp = {f"P_{c}": (contacts[f"f_{c}"].to_numpy(np.float64)[rows] / mf, cseed)
+            for c in components}
+    return _paper_order({"P_f": (f / mf, cseed), **comp, "P_s": (s, gseed),
+                         "P_t": (t / mt, gseed)})
 
 
-def theory_shape_densities(result) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """P_f (f/<f>), P_x (f_x/<f>), P_s, P_t (t/<t>) of a
+def _paper_order(d: dict) -> dict:
+    """P_f, P_x, P_s, P_t first (those present), then the rest in their order."""
+    first = [k for k in ("P_f", "P_x", "P_s", "P_t") if k in d]
+    return {k: d[k] for k in first + [k for k in d if k not in first]}
+
+
+def theory_shape_densities(result, components: Sequence[str] = ("x",)
+                           ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """P_f (f/<f>), per force component ``c`` of ``components`` P_c (f_c/<f>,
+    :func:`theory_component_density`), P_s, P_t (t/<t>) of a
     :class:`edwards.transport.TransportResult`: {name: (density (B,), edges (B+1,))}."""
-    return {"P_x": (np.asarray(result.P_x), np.asarray(result.fx_edges)),
-            **theory_densities(result)}
+    return _paper_order({**{f"P_{c}": theory_component_density(result, c) for c in components},
+                         **theory_densities(result)})
 
 
 def theory_component_density(result, component: str) -> tuple[np.ndarray, np.ndarray]:

@@ -303,14 +303,7 @@ def bootstrap_interval(values, estimator: Callable[[np.ndarray], float], groups=
     groups = np.zeros(values.shape[0], np.int64) if groups is None else np.asarray(groups)
     res = _Resampler(groups, groups[:0], np.random.default_rng(seed), min_packings)
     reps = np.array([estimator(values[res.draw()[0]]) for _ in range(n_bootstrap)], float)
-    return float(estimator(values)), _ci(reps)
-
-
-def _ci(reps: np.ndarray) -> list[float] | None:
-    reps = reps[np.isfinite(reps)]
-    if reps.size < 2:
-        return None
-    return [float(v) for v in np.percentile(reps, [2.5, 97.5])]
+    return float(estimator(values)), bootstrap.ci95(reps)
 
 
 def _num(v) -> float | None:
@@ -324,7 +317,7 @@ def _estimate(fit: "fits.Fit", reps, n: int, min_samples: int) -> dict:
         return {"value": None, "ci95": None, "n": n, "status": f"not fitted (n = {n})"}
     if not fit.fitted:
         return {"value": None, "ci95": None, "n": n, "status": fit.status}
-    return {"value": float(fit.value), "ci95": _ci(reps), "n": n, "status": "fitted"}
+    return {"value": float(fit.value), "ci95": bootstrap.ci95(reps), "n": n, "status": "fitted"}
 
 
 def _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap, rng, min_packings):
@@ -385,12 +378,12 @@ def _population_entries(point, reps, n, key, min_samples, mean_z) -> dict:
 
 def _pf_entry(pf: dict, reps: dict) -> dict:
     """The ``pf_features`` entry of dem_summary: point values, intervals, definitions."""
-    ci_p0 = _ci(reps["p0"])
+    ci_p0 = bootstrap.ci95(reps["p0"])
     return {
         "p0": {"value": _num(pf["p0"]), "ci95": ci_p0},
         "p0_positive": bool(ci_p0 is not None and ci_p0[0] > 0),
-        "peak": {"value": _num(pf["peak"]), "ci95": _ci(reps["peak"])},
-        "tail_slope": {"value": _num(pf["tail_slope"]), "ci95": _ci(reps["tail_slope"])},
+        "peak": {"value": _num(pf["peak"]), "ci95": bootstrap.ci95(reps["peak"])},
+        "tail_slope": {"value": _num(pf["tail_slope"]), "ci95": bootstrap.ci95(reps["tail_slope"])},
         "n_contacts": int(pf["n"]), "n_tail": int(pf["n_tail"]),
         "p0_fit_range": [0.0, P0_RANGE], "p0_bin": P0_BIN, "peak_bin": PEAK_BIN,
         "tail_start": TAIL_START,
