@@ -112,6 +112,7 @@ def test_network_window_is_a_corner_touching_the_boundary_layer():
     assert len(whole["grains"]) == p.n_grains
 
 
+@pytest.mark.slow   # draws and lays out whole figures (seconds)
 def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     g, c = synthetic_tables(n_seeds=2)
     th = fake_theory()
@@ -206,6 +207,7 @@ def _aniso_theory(ratio=1.4):
                               "ratio_target": ratio, "loading": "dem"})
 
 
+@pytest.mark.slow   # draws and lays out whole figures (seconds)
 def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     from edwards.stats import distances as fa
     from edwards.figures import specs
@@ -355,6 +357,7 @@ def _fig1(theories):
     return fig, ax, ins, df
 
 
+@pytest.mark.slow   # draws and lays out whole figures (seconds)
 def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
     th = fake_theory()                         # P_f = exp(-f) on [0, 10]: down to 5e-5
     fig, ax, ins, df = _fig1({"separable": th})
@@ -374,6 +377,7 @@ def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
     assert not any(_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
 
 
+@pytest.mark.slow   # draws and lays out whole figures (seconds)
 def test_a_theory_curve_is_visible_or_said_to_coincide():
     th = fake_theory()
     other = SimpleNamespace(**{**vars(th), "P_f": np.exp(-1.3 * plots.centers(th.f_edges)),
