@@ -55,3 +55,18 @@ def test_no_rules_file_spells_a_path_of_its_own():
         code = [ln for ln in smk.read_text().splitlines() if not ln.lstrip().startswith("#")]
         bad = [ln.strip() for ln in code if literal.search(ln)]
         assert bad == [], (smk.name, bad)
+
+
+def test_the_rules_code_of_a_stage_is_every_module_of_its_folder():
+    """figures, report and the sensitivity digest or list every module of their folder (the
+    report's by-Z section included, which a hand-written list once left out)."""
+    from edwards.base.provenance import package_files
+
+    src = Path(__file__).resolve().parents[1] / "src" / "edwards"
+    for folder in ("figures", "report", "studies/sensitivity"):
+        got = {Path(p).resolve() for p in package_files(folder)}
+        assert got == set((src / folder).rglob("*.py")), folder
+    assert any(p.endswith("report/byz.py") for p in package_files("report"))
+    assert sensitivity.source_files() == package_files("studies/sensitivity")
+    with pytest.raises(ValueError, match="'nowhere' is not a folder of the package"):
+        package_files("nowhere")

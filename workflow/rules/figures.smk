@@ -6,11 +6,11 @@
 # look) and CSV (the plotted numbers) under results/{scene}/figures/.
 
 import edwards.figures.specs
-import edwards.figures.plots
+from edwards.base.provenance import package_files
 
-# the plotting code (by content, a param of every figure rule): editing it reruns the figures only
-FIGURES_CODE = code_digest("workflow/scripts/figure.py",
-                           *(m.__file__ for m in (edwards.figures.plots, edwards.figures.specs)))
+# the plotting code (by content, a param of every figure rule: any module of
+# src/edwards/figures/): editing it reruns the figures only
+FIGURES_CODE = code_digest("workflow/scripts/figure.py", *package_files("figures"))
 # where each input kind of a specification comes from (reuse resolved)
 FIGURE_INPUTS = {
     "tables": lambda w: ensemble_file(w.scene),

@@ -1,18 +1,11 @@
 # Stage 5: the fit-parameter report (see edwards.report.parameters): the paper's claims beside this run's
 # values, sample sizes, scene, protocol, versions and the wall time of every upstream rule.
 
-import edwards.report.claims
-import edwards.report.parameters
-import edwards.report.markdown
-import edwards.report.html
-import edwards.report.verdicts
+from edwards.base.provenance import package_files
 
-
-# editing the report code (or the claims and verdicts) reruns the report only (by content, a param)
-REPORT_CODE = code_digest("workflow/scripts/report.py",
-                          *(m.__file__ for m in (edwards.report.parameters, edwards.report.markdown,
-                                                 edwards.report.html, edwards.report.claims,
-                                                 edwards.report.verdicts)))
+# editing the report code (any module of src/edwards/report/: the claims, the verdicts, the
+# by-Z section, the text) reruns the report only (by content, a param)
+REPORT_CODE = code_digest("workflow/scripts/report.py", *package_files("report"))
 
 
 rule report:

@@ -44,14 +44,30 @@ def git_commit(path: str | Path | None = None) -> str:
         return "unknown"
 
 
+def _workflow_path(path) -> str:
+    import os
+
+    path = os.path.abspath(path)
+    rel = os.path.relpath(path)
+    return path if rel.startswith("..") else rel
+
+
 def source_file(module) -> str:
     """The source file of an imported module: relative to the working directory when below
     it, absolute otherwise (a workflow input, so editing that code makes its outputs stale)."""
-    import os
+    return _workflow_path(module.__file__)
 
-    path = os.path.abspath(module.__file__)
-    rel = os.path.relpath(path)
-    return path if rel.startswith("..") else rel
+
+def package_files(folder: str) -> list[str]:
+    """Every source file of one folder of the package (``folder`` below ``edwards/``, e.g. a
+    stage ``"report"`` or ``"studies/sensitivity"``), subfolders included, in path order, as
+    :func:`source_file` gives them: the code of the rules of that stage, so that a module
+    added to the folder is covered without editing a list."""
+    root = Path(__file__).resolve().parents[1]
+    where = root / folder
+    if not (where / "__init__.py").is_file():
+        raise ValueError(f"'{folder}' is not a folder of the package ({root})")
+    return [_workflow_path(p) for p in sorted(where.rglob("*.py"))]
 
 
 def h5_attrs(h5obj, params: dict | None = None) -> None:

@@ -38,8 +38,6 @@ smallest largest relative deviation (:func:`recommendation`).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from .fabrics import (BOOTSTRAP_STREAM, bootstrap_rng, check_loading, closures_of,  # noqa: F401
                       grain_anisotropy, grid, min_separation_deg, monodisperse_grains, rsa_fabric, select_fabric,
                       solve_files)
@@ -51,13 +49,8 @@ from .summary import (MD_COLUMNS, PAPER_BETA, PAPER_SIGMA, READINGS, TOLERANCE, 
 
 
 def source_files() -> list[str]:
-    """The package's source files (relative to the working directory when below it): the code
+    """The subpackage's source files (:func:`edwards.base.provenance.package_files`): the code
     inputs of the table and figure rules."""
-    import os
+    from ...base.provenance import package_files
 
-    here = Path(__file__).resolve().parent
-    out = []
-    for p in sorted(here.glob("*.py")):
-        rel = os.path.relpath(p)
-        out.append(str(p) if rel.startswith("..") else rel)
-    return out
+    return package_files("studies/sensitivity")
