@@ -185,6 +185,17 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
     st = parameters._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
     assert not parameters._stress([a, c], 1.5)["recorded"]
+    from edwards.formats import h5io
+    from edwards.formats.packing import PackingFormatError
+
+    with h5io.create_file(tmp_path / "d.h5") as h5:          # this version: with its digest
+        h5.attrs.update(seed=4, stress_xx=1.5e-4, stress_yy=1.0e-4)
+    assert parameters.packing_stress([tmp_path / "d.h5"])[0]["ratio"] == pytest.approx(1.5)
+    data = bytearray((tmp_path / "d.h5").read_bytes())
+    data[-1] ^= 1
+    (tmp_path / "d.h5").write_bytes(bytes(data))
+    with pytest.raises(PackingFormatError, match=r"d\.h5: its bytes do not match"):
+        parameters.packing_stress([tmp_path / "d.h5"])
 
 
 # ----------------------------------------------------------------------------- verdicts

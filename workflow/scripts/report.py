@@ -4,9 +4,8 @@ edwards.report.html)."""
 
 from collections import defaultdict
 
-import h5py
-
 from edwards.base import atomic
+from edwards.formats import h5io
 from edwards.pipeline import lineage
 from edwards.report import parameters, byz, html as report_html
 from edwards.pipeline.scene import stress_ratio
@@ -14,7 +13,7 @@ from edwards.base.provenance import git_commit, versions
 from edwards.formats.fits_json import read_dem_fits
 from edwards.studies.sensitivity import read_recommendation
 from edwards.formats.tables import read_tables
-from edwards.transport import read_theory
+from edwards.transport import TheoryFormatError, read_theory
 from edwards.transport.mixture_io import is_mixture_file, read_mixture
 from edwards.pipeline.joblog import job_log
 
@@ -33,7 +32,7 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
         else:
             r = read_theory(path)
             theories[r.loading][r.mode] = r
-        with h5py.File(path, "r") as h5:
+        with h5io.open_file(path, TheoryFormatError, "theory") as h5:   # digest checked
             commits[f"{r.loading}/{r.mode}"] = str(h5.attrs.get("git_commit", "unknown"))
     grains, contacts = read_tables(snakemake.input.ensemble)
     cfg = p.report

@@ -416,12 +416,15 @@ def packing_stress(paths: Sequence) -> list[dict]:
     tensor, walls included, units of k: attributes ``stress_xx``, ``stress_yy``,
     ``stress_xy`` of :mod:`edwards.formats.packing`), ``ratio`` = sigma_xx / sigma_yy and
     ``stress_ratio`` (attribute ``stress_ratio_target``); None where a file (of an older
-    version) does not record them."""
-    import h5py
+    version) does not record them. Each file is opened by the checked reader
+    (:func:`edwards.formats.h5io.open_file`: its whole-file digest first)."""
+    from ..formats import h5io
+    from ..formats.packing import PackingFormatError
 
     out = []
     for p in paths:
-        with h5py.File(p, "r") as h5:
+        with h5io.reading(p, PackingFormatError), \
+                h5io.open_file(p, PackingFormatError, "packing", digest="optional") as h5:
             a = dict(h5.attrs)
         xx, yy, xy = (float(a[k]) if k in a else None
                       for k in ("stress_xx", "stress_yy", "stress_xy"))
