@@ -229,8 +229,9 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     np.testing.assert_allclose(ty.y, fa.theory_component_density(th["separable"], "y")[0])
     tx = df[(df.panel == "P_x") & (df.curve == "theory separable")]
     np.testing.assert_allclose(tx.y, th["separable"].P_x)          # f_x/<f>, not rescaled
-    fits_in = {"sigma": {}, "beta": {}}
-    inp = {"tables": (g, c), "theories": th, "fits": fits_in}
+    from conftest import dem_fits_of
+
+    inp = {"tables": (g, c), "theories": th, "fits": dem_fits_of()}
     fig4, fig5 = (specs.SPECS[n].data for n in ("fig4_shear_ratio_by_Z",
                                                 "fig5_hydrostatic_load_by_Z"))
     d4, _, _ = fig4(inp, scene)
@@ -303,7 +304,9 @@ def test_one_figure_path_serves_both_loadings():
                    for a in (False, True))
     pd.testing.assert_frame_equal(l_iso, part(l_an, lambda d: d.curve != "theory separable"))
     # the drawing: one plot function per figure for both frames
-    fits = {"3": {"value": 0.3}, "4": {"value": 0.25}, "5": {"value": 0.2}}
+    from edwards.formats.fits_json import Estimate
+
+    fits = {str(z): Estimate(v, None, 100, "fitted") for z, v in ((3, 0.3), (4, 0.25), (5, 0.2))}
     legends = {}
     for name, df in (("iso", s_iso), ("an", s_an)):
         fig, ax = plots.new_figure()

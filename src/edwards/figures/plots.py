@@ -648,11 +648,12 @@ def plot_shear_ratio(ax, df: pd.DataFrame):
     legend_above(ax)
 
 
-def _fit_label(entry: Mapping | None, symbol: str) -> str:
-    if not entry or entry.get("value") is None:
+def _fit_label(entry, symbol: str) -> str:
+    """The legend's free fit: ``entry`` an :class:`edwards.formats.fits_json.Estimate` or None."""
+    if entry is None or entry.value is None:
         return f"free {symbol}: not fitted"
-    ci = entry.get("ci95")
-    txt = f"free {symbol} = {entry['value']:.3f}"
+    ci = entry.ci95
+    txt = f"free {symbol} = {entry.value:.3f}"
     if ci:
         txt += f" [{ci[0]:.3f}, {ci[1]:.3f}]"
     return txt
@@ -721,7 +722,8 @@ def _fit_labels(fits: Mapping, symbol: str) -> dict[int, str]:
 def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping,
                           grains: pd.DataFrame | None = None):
     r"""Fig. 4 on ``ax``: :math:`P_s(s)` per Z, shifted, with :math:`\sigma = 1/Z` dashed and
-    the legend's free :math:`\sigma` (``sigma_fits``: ``dem_fits.json["sigma"]``). Away from
+    the legend's free :math:`\sigma` (``sigma_fits``: {population: Estimate},
+    :meth:`edwards.formats.fits_json.DemFits.estimates` of ``"sigma"``). Away from
     isotropy (the frame's ``attrs``, :func:`shear_curves_by_z`) the legend gives each
     population's mean and standard deviation of s instead (``grains``: the grains table) and
     a grey line marks s = 0."""
@@ -741,8 +743,8 @@ def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping,
 
 def plot_hydrostatic_load_by_z(ax, df: pd.DataFrame, beta_fits: Mapping):
     r"""Fig. 5 on ``ax``: :math:`P_t(t)` per Z, shifted, with :math:`\beta = 2Z - 4` dashed
-    (for either loading) and the legend's free :math:`\beta` (``beta_fits``:
-    ``dem_fits.json["beta"]``)."""
+    (for either loading) and the legend's free :math:`\beta` (``beta_fits``: {population:
+    Estimate}, :meth:`edwards.formats.fits_json.DemFits.estimates` of ``"beta"``)."""
     plot_by_z(ax, df, _fit_labels(beta_fits, r"$\beta$"), r"$t/\langle t\rangle_Z$",
               r"$P_t(t)$ (shifted)", 3.0,
               r"fit $t^{\beta-1}e^{-\beta t}$, $\beta = 2Z-4$ (dashed)")

@@ -116,8 +116,9 @@ def _fig3_data(inp, scene):
 
 
 def _free(inp, q):
-    return {f"free_{q}": {str(z): inp["fits"][q][str(z)]["value"] for z in plots.Z_VALUES
-                          if str(z) in inp["fits"][q]}}
+    fits = inp["fits"]
+    return {f"free_{q}": {str(z): fits.estimate(q, z).value for z in plots.Z_VALUES
+                          if str(z) in fits.populations(q)}}
 
 
 def _by_z_data(curves, q):
@@ -180,7 +181,7 @@ theory is that of the scene's loading, P_s is off-centre and a thin grey line ma
     FigureSpec(
         "fig4_shear_ratio_by_Z", ("tables", "fits", "mixtures"),
         _by_z_data(plots.shear_curves_by_z, "sigma"),
-        lambda ax, d, inp: plots.plot_shear_ratio_by_z(ax, d, inp["fits"]["sigma"],
+        lambda ax, d, inp: plots.plot_shear_ratio_by_z(ax, d, inp["fits"].estimates("sigma"),
                                                        inp["tables"][0]),
         "Fig. 4: P_s(s) by coordination number Z with sigma = 1/Z",
         r"""**Fig. 4** (paper's Fig. 4). :math:`P_s(s)` of the DEM segregated by coordination
@@ -203,7 +204,7 @@ grain is fixed by its contact angles (Lami) and the theory's fabric is the DEM's
     FigureSpec(
         "fig5_hydrostatic_load_by_Z", ("tables", "fits", "mixtures"),
         _by_z_data(plots.load_curves_by_z, "beta"),
-        lambda ax, d, inp: plots.plot_hydrostatic_load_by_z(ax, d, inp["fits"]["beta"]),
+        lambda ax, d, inp: plots.plot_hydrostatic_load_by_z(ax, d, inp["fits"].estimates("beta")),
         "Fig. 5: P_t(t) by coordination number Z with beta = 2Z - 4",
         r"""**Fig. 5** (paper's Fig. 5). Distribution :math:`P_t(t)` of the hydrostatic load
 :math:`t = w_x + w_y` (in units of its mean within each population) of the DEM grains
@@ -239,7 +240,7 @@ def scene_settings(name: str, scene: Mapping) -> dict:
 def load_inputs(paths: Mapping[str, str]) -> dict:
     """Read each input through its checked reader: ``tables`` -> (grains, contacts) frames
     (:func:`edwards.formats.tables.read_tables`), ``theories`` (a list of paths) -> {mode:
-    TransportResult} (:func:`edwards.transport.read_theory`), ``fits`` -> mapping
+    TransportResult} (:func:`edwards.transport.read_theory`), ``fits`` -> DemFits
     (:func:`edwards.formats.fits_json.read_dem_fits`), ``packing`` -> Packing
     (:func:`edwards.formats.packing.read_packing`, contact ids checked), ``mixtures`` (a list of
     paths, possibly empty) -> {mode: MixtureResult}
