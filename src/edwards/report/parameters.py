@@ -471,30 +471,29 @@ def theory_record(result, entry: Mapping) -> dict:
             "beta_mle": entry["beta"].get("mle"), "beta_lsq_log": entry["beta"].get("lsq_log")}
 
 
-def _dem_value(dem: Mapping, moments: Mapping, key: str, pop: str) -> dict:
+def _dem_value(dem: DemFits, moments: Mapping, key: str, pop: str) -> dict:
     if key == "mean_s":
         return dict(moments["mean_s"].get(pop) or {"value": None, "ci95": None, "n": 0})
     if key == "sd_s":
-        e = dem.get("sigma_sd", {}).get(pop) or {}
-    else:
-        e = ((dem["beta"].get(pop) or {}).get("estimators") or {}).get(key.split("_", 1)[1]) or {}
-    return {"value": e.get("value"), "ci95": e.get("ci95"), "n": e.get("n")}
+        return dem.estimate("sigma_sd", pop).as_json()
+    return dem.estimate("beta", pop, key.split("_", 1)[1]).as_json()
 
 
-def value_scale(dem: Mapping, moments: Mapping, key: str,
+def value_scale(dem: DemFits, moments: Mapping, key: str,
                 significant: Sequence[str] | None = None) -> tuple[float | None, str]:
     """The scale of a moment verdict away from isotropy: the smallest gap between the DEM's
     value of quantity ``key`` (:data:`QUANTITIES`) at Z = 4 (the theory's Z; also for "all")
     and at a significant neighbouring Z (:func:`edwards.report.verdicts.neighbour_gap`;
-    ``significant`` default: :func:`edwards.report.verdicts.significant_z` of ``dem["Z_count"]``).
+    ``significant`` default: :func:`edwards.report.verdicts.significant_z` of the DEM's Z
+    counts; ``dem``: ``dem_fits.json``, :class:`edwards.formats.fits_json.DemFits`).
     Returns ``(gap or None, source)``."""
-    sig = (V.significant_z(dem.get("Z_count") or {}) if significant is None
+    sig = (V.significant_z(dem.z_count) if significant is None
            else [str(k) for k in significant])
     values = {k: _dem_value(dem, moments, key, k)["value"] for k in POPULATIONS if k != "all"}
     return V.neighbour_gap(values, str(paper.Z_THEORY), sig, dict(QUANTITIES)[key])
 
 
-def moment_rows(dem: Mapping, moments: Mapping, theory: Mapping[str, Mapping]) -> list[dict]:
+def moment_rows(dem: DemFits, moments: Mapping, theory: Mapping[str, Mapping]) -> list[dict]:
     """Rows {``key``, ``quantity``, ``population``, ``primary`` (the declared estimator,
     :data:`PRIMARY`), ``dem`` {value, ci95, n}, ``theory`` {mode: value}, ``verdicts`` {mode:
     code}, ``verdict_texts`` {mode: text}, ``thresholds`` {``ci95``, ``half_scale``,
@@ -504,7 +503,7 @@ def moment_rows(dem: Mapping, moments: Mapping, theory: Mapping[str, Mapping]) -
     :func:`value_scale`) on the populations of :data:`THEORY_POPULATIONS` only (the other
     rows: DEM only, no thresholds)."""
     rows = []
-    sig = V.significant_z(dem.get("Z_count") or {})
+    sig = V.significant_z(dem.z_count)
     for key, label in QUANTITIES:
         scale, scale_src = value_scale(dem, moments, key, sig)
         for pop in POPULATIONS:
@@ -543,7 +542,7 @@ def _stress(stress: Sequence[Mapping], target) -> dict:
             "max_relative_deviation": max(dev) if dev else None}
 
 
-def anisotropy_section(dem: Mapping, theories: Mapping, entries: Mapping[str, Mapping], *,
+def anisotropy_section(dem: DemFits, theories: Mapping, entries: Mapping[str, Mapping], *,
                                   moments: Mapping, shapes: Mapping, stress: Sequence[Mapping],
                        loading: str, stress_ratio, paper_mode: str | None,
                        shape_scales: Mapping[str, Mapping] | None = None) -> dict:
@@ -558,8 +557,9 @@ def anisotropy_section(dem: Mapping, theories: Mapping, entries: Mapping[str, Ma
     {``target``, ``recorded``, ``packings``, ``mean_ratio``, ``max_relative_deviation``},
     ``summary``.
 
-    ``theories``: {mode: TransportResult} and ``entries``: {mode: theory entry} of the
-    figures' loading; ``moments``: :func:`dem_moments`; ``shapes``: {mode: shape distances};
+    ``dem``: ``dem_fits.json`` (:class:`edwards.formats.fits_json.DemFits`); ``theories``:
+    {mode: TransportResult} and ``entries``: {mode: theory entry} of the figures' loading;
+    ``moments``: :func:`dem_moments`; ``shapes``: {mode: shape distances};
     ``shape_scales``: {mode: :func:`edwards.report.verdicts.shape_scales`} (without it a
     shape verdict has no scale: *agrees* within the noise floor, else *disagrees*);
     ``stress``: :func:`packing_stress`; ``stress_ratio``: the scene's target.
@@ -705,7 +705,7 @@ def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene:
             raise ValueError(f"scene {scene}: the loading is anisotropic but no anisotropy "
                              "inputs (DEM moments of s, packing stresses) were given")
         anisotropy = anisotropy_section(
-            dem, theories.get(figure_loading, {}), th.get(figure_loading, {}),
+            dem_fits, theories.get(figure_loading, {}), th.get(figure_loading, {}),
             moments=anisotropy_inputs["moments"], shapes=shapes or {}, stress=stress,
             loading=figure_loading, stress_ratio=stress_ratio, paper_mode=paper_mode,
             shape_scales=anisotropy_inputs.get("shape_scales"))
