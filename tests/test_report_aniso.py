@@ -262,6 +262,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
             "z3": {"P_t": (_density(t3 / t3.mean(), e), e)}}
     shapes = {m: shape_distances(samples, r, n_bootstrap=40) for m, r in refs.items()}
     scales = {m: V.shape_scales(g, c, r) for m, r in refs.items()}
+    assert scales["same"] == scales["z3"]                    # the DEM's, on the same bins
     # the scale: L1 between the DEM's Z = 4 and Z = 3 or 5 populations of t/<t>_Z on e
     tz = {z: nr.t[nr.z == z].to_numpy() for z in (3, 4, 5)}
     d = {z: np.sum(np.abs(_density(tz[4] / tz[4].mean(), e)
@@ -274,8 +275,8 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     moments = parameters.dem_moments(g, n_bootstrap=50, seed=1)
     fp = parameters.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
                                    figure_loading="dem", shapes=shapes,
-                                   anisotropy_inputs={"moments": moments, "stress": [],
-                                                      "shape_scales": scales})
+                                   anisotropy_inputs={"moments": moments, "stress": []},
+                                   verdicts={"shape_scale": scales["same"]})
     rows = {r["mode"]: r for r in fp["anisotropy"]["shapes"]}
     same, z3 = rows["same"], rows["z3"]
     assert same["l1"] == pytest.approx(0.0, abs=1e-12) and same["verdict"] == "agrees"

@@ -177,14 +177,24 @@ def _tables(beta_of_z4=None, curved=False):
 
 def test_report_verdicts_from_the_paper_form_and_the_neighbours_form():
     g, c = _tables()
-    out = V.report_verdicts(g, c, n_bootstrap=60)
+    e = np.linspace(0.0, 4.0, 33)                      # the theory's bins of t/<t>
+    out = V.report_verdicts(g, c, n_bootstrap=60, references={"P_t": (np.ones(32) / 4, e)})
     assert out["significant"] == ["3", "4", "5"]
     assert {k: v["verdict"] for k, v in out["beta_form"].items()} == {
         "3": "agrees", "4": "agrees", "5": "agrees"}
     assert {k: v["verdict"] for k, v in out["sigma_form"].items()} == {
         "all": out["sigma_form"]["all"]["verdict"], "3": "agrees", "4": "agrees", "5": "agrees"}
     assert out["dem_tail"]["verdict"]["verdict"] == "agrees"        # exponential forces
-    assert out["shape_scale"]["P_t"]["scale"] > 0.1
+    # the shape scale: L1 between the Z = 4 and its nearest neighbour's t/<t>_Z on those bins
+    t = {z: g.t[(g.z == z) & ~g.rattler].to_numpy() for z in (3, 4, 5)}
+    dens = {z: np.histogram(v / v.mean(), e)[0] / (v.size * np.diff(e)) for z, v in t.items()}
+    d = {z: np.sum(np.abs(dens[4] - dens[z]) * np.diff(e)) for z in (3, 5)}
+    k = min(d, key=d.get)
+    sc = out["shape_scale"]["P_t"]
+    assert sc["scale"] == pytest.approx(d[k], rel=1e-12) and sc["scale"] > 0.1
+    assert sc["neighbour"] == str(k) and "on the theory's bins" in sc["source"]
+    assert set(out["shape_scale"]) == {"P_t"}
+    assert V.report_verdicts(g, c, n_bootstrap=20)["shape_scale"] == {}   # no theory: none
     # Z = 4 grains drawn from the Z = 5 form: the Z = 4 fit claim fails; the others stand
     g, c = _tables(beta_of_z4=6.0, curved=True)
     out = V.report_verdicts(g, c, n_bootstrap=60)

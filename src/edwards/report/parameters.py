@@ -92,7 +92,9 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     The inputs of the fit and tail verdicts, :func:`edwards.report.verdicts.report_verdicts`
     (``significant`` Z keys, ``primary_distance``, ``sigma_form`` and ``beta_form`` {key:
     verdict}, ``noise_floor`` {``P_s``, ``P_t``: {key: L1}}, ``shape_scale`` {name: {``scale``,
-    ``source``}}, ``dem_tail`` {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
+    ``neighbour``, ``source``}} (:func:`edwards.report.verdicts.shape_scales`, on the
+    theory's bins; the scale of every shape verdict, in the claim table and in
+    ``anisotropy``), ``dem_tail`` {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
     ``n_tail``, ``range``, ``verdict``}, ``theory`` {mode: {``sigma_form``, ``beta_form``,
     ``features`` {``p0``, ``tail_slope``, ``tail_curvature``: {``dem``, ``dem_ci95``,
     ``theory``, ``verdict``}}}}); a verdict is {``verdict``, ``verdict_text``, ``distances``,
@@ -313,27 +315,32 @@ def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping],
     {mode: :func:`edwards.stats.distances.shape_distances`} of the theory of the figure loading
     (``theories``: {mode: TransportResult}) against the DEM in the loading's force components
     (:func:`edwards.stats.distances.force_components`), ``verdicts``
-    (:func:`edwards.report.verdicts.report_verdicts`; the theory's fit claims only for an isotropic
-    loading, where they apply) and ``anisotropy_inputs`` (None when isotropic; else
-    ``moments`` :func:`dem_moments`, ``stress`` (:func:`packing_stress`, given) and
-    ``shape_scales`` {mode: :func:`edwards.report.verdicts.shape_scales`}). Every bootstrap draws
-    from ``numpy.random.default_rng(seed)`` with ``n_bootstrap`` replicates."""
+    (:func:`edwards.report.verdicts.report_verdicts`: the theory's fit claims only for an isotropic
+    loading, where they apply; the shape scales on the theory's bins, one grid shared by the
+    loading's modes, else ValueError) and ``anisotropy_inputs`` (None when isotropic; else
+    ``moments`` :func:`dem_moments` and ``stress``, :func:`packing_stress`, given). Every
+    bootstrap draws from ``numpy.random.default_rng(seed)`` with ``n_bootstrap``
+    replicates."""
     from ..stats.distances import (dem_shape_samples, force_components, shape_distances,
                             theory_shape_densities)
 
     comps = force_components(anisotropic)
     samples = dem_shape_samples(grains, contacts, comps)
     refs = {m: theory_shape_densities(r, comps) for m, r in theories.items()}
+    grid = next(iter(refs.values()), {})
+    for m, ref in refs.items():
+        other = [n for n in grid if not np.array_equal(ref[n][1], grid[n][1])]
+        if other:
+            raise ValueError(f"theory mode {m!r}: {other} on other bins than mode "
+                             f"{next(iter(refs))!r}; the shape scales are measured on one grid")
     shapes = {m: shape_distances(samples, ref, n_bootstrap=n_bootstrap, seed=seed)
               for m, ref in refs.items()}
+    verdicts = V.report_verdicts(grains, contacts, {} if anisotropic else theories,
+                                 references=grid, n_bootstrap=n_bootstrap, seed=seed)
     inputs = None
     if anisotropic:
         inputs = {"stress": list(stress),
-                  "shape_scales": {m: V.shape_scales(grains, contacts, ref)
-                                   for m, ref in refs.items()},
                   "moments": dem_moments(grains, n_bootstrap=n_bootstrap, seed=seed)}
-    verdicts = V.report_verdicts(grains, contacts, {} if anisotropic else theories,
-                                 n_bootstrap=n_bootstrap, seed=seed)
     return {"shapes": shapes, "verdicts": verdicts, "anisotropy_inputs": inputs}
 
 
@@ -543,7 +550,7 @@ def _stress(stress: Sequence[Mapping], target) -> dict:
 def anisotropy_section(dem: Mapping, theories: Mapping, entries: Mapping[str, Mapping], *,
                                   moments: Mapping, shapes: Mapping, stress: Sequence[Mapping],
                        loading: str, stress_ratio, paper_mode: str | None,
-                       shape_scales: Mapping[str, Mapping] | None = None) -> dict:
+                       shape_scale: Mapping[str, Mapping] | None = None) -> dict:
     """``fit_parameters.json["anisotropy"]`` (README, "Figures and report"): ``loading``,
     ``paper_mode``, ``not_applicable`` (claim ids shown but not judged), ``theory`` {mode:
     :func:`theory_record`}, ``moments`` (:func:`moment_rows`), ``shapes`` [{``name``,
@@ -557,16 +564,17 @@ def anisotropy_section(dem: Mapping, theories: Mapping, entries: Mapping[str, Ma
 
     ``theories``: {mode: TransportResult} and ``entries``: {mode: theory entry} of the
     figures' loading; ``moments``: :func:`dem_moments`; ``shapes``: {mode: shape distances};
-    ``shape_scales``: {mode: :func:`edwards.report.verdicts.shape_scales`} (without it a
-    shape verdict has no scale: *agrees* within the noise floor, else *disagrees*);
-    ``stress``: :func:`packing_stress`; ``stress_ratio``: the scene's target.
+    ``shape_scale``: {name: :func:`edwards.report.verdicts.shape_scales` entry} (``verdicts``'
+    ``shape_scale``, the scale of the claim table's shape rows too; without it a shape
+    verdict has no scale: *agrees* within the noise floor, else *disagrees*); ``stress``:
+    :func:`packing_stress`; ``stress_ratio``: the scene's target.
     """
     th = {m: theory_record(theories[m], entries[m]) for m in entries}
     shape_rows = []
     for mode, by_name in shapes.items():
         for name in sorted(by_name, key=lambda k: SHAPES.index(k) if k in SHAPES else 99):
             d = by_name[name]
-            sc = ((shape_scales or {}).get(mode) or {}).get(name) or {}
+            sc = (shape_scale or {}).get(name) or {}
             v = V.shape_verdict(
                 claims_mod._finite(d.get("l1")), d.get("ci95"),
                 claims_mod._finite(d.get("noise_floor")), claims_mod._finite(sc.get("scale")),
@@ -671,8 +679,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
     ``sensitivity``: the recommendation sentence of the sensitivity study, if it ran;
     ``packings``: :func:`read_packing_attrs`; ``timings``: :func:`read_benchmarks`;
     ``anisotropy_inputs``: {``moments``: :func:`dem_moments`, ``stress``:
-    :func:`packing_stress`, optionally ``shape_scales`` {mode:
-    :func:`edwards.report.verdicts.shape_scales`}} (:func:`table_inputs`; needed when the scene is
+    :func:`packing_stress`} (:func:`table_inputs`; needed when the scene is
     anisotropic, which is decided here from the figure loading's ratio and the scene's or the
     packings' stress ratio); ``verdicts``: :func:`edwards.report.verdicts.report_verdicts` of the
     DEM tables and the figure loading's theories (without it the fit, tail-form and
@@ -702,7 +709,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
             dem, theories.get(figure_loading, {}), th.get(figure_loading, {}),
             moments=anisotropy_inputs["moments"], shapes=shapes or {}, stress=stress,
             loading=figure_loading, stress_ratio=stress_ratio, paper_mode=paper_mode,
-            shape_scales=anisotropy_inputs.get("shape_scales"))
+            shape_scale=(verdicts or {}).get("shape_scale"))
     out = {
         "schema_version": SCHEMA_VERSION,
         "scene": scene,

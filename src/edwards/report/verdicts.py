@@ -666,13 +666,17 @@ def _neighbours(key: str, keys: Sequence[str]) -> list[str]:
     return [k for k in keys if k != "all" and abs(int(k) - int(key)) == 1] if key != "all" else []
 
 
-def _neighbour_scale(samples, key, keys, edges, normalise=None) -> tuple[float | None, str]:
+def _neighbour_scale(samples, key, keys, edges, normalise=None
+                     ) -> tuple[float | None, str, str | None]:
+    """(L1 between population ``key`` and its nearest neighbouring Z population among
+    ``keys`` on ``edges``, source text, that neighbour's key); (None, "none", None) without
+    a neighbour."""
     nb = _neighbours(key, keys)
     if not nb:
-        return None, "none"
+        return None, "none", None
     d = {k: population_distance(samples[key], samples[k], edges, normalise) for k in nb}
     k = min(d, key=d.get)
-    return d[k], f"L1 between the DEM's Z = {key} and Z = {k} populations"
+    return d[k], f"L1 between the DEM's Z = {key} and Z = {k} populations", k
 
 
 def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sample],
@@ -698,7 +702,7 @@ def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sa
                      e_pop)
     floor = noise_floor(pop, e_pop, norm, seed)
     sig = list(significant) if significant is not None else _significant(populations)
-    scale, src = _neighbour_scale(populations, key, sig, e_pop, norm)
+    scale, src, _ = _neighbour_scale(populations, key, sig, e_pop, norm)
     return shape_verdict(l1, None, floor, scale, src,
                          floor_source=f"L1 between two halves of the DEM's population {key}")
 
@@ -709,63 +713,64 @@ SHAPE_NAMES = ("P_f", "P_x", "P_y", "P_s", "P_t")
 
 def shape_scales(grains, contacts, references: Mapping, *,
                  significant: Sequence[str] | None = None) -> dict[str, dict]:
-    """The scale of each shape verdict of the comparison away from isotropy: the L1 distance,
-    on the reference's (the theory's) bins, between the DEM's Z = 4 population (the theory's
-    Z) and its nearest significant neighbouring Z population (Z = 3 or 5), each population in
-    its own units (f/<f>_Z, f_x/<f>_Z, f_y/<f>_Z, s, t/<t>_Z; :func:`dem_samples`).
+    """The scale of each shape verdict of the theory against the DEM: the L1 distance, on the
+    reference's (the theory's) bins, the bins of the L1 it is compared with, between the
+    DEM's Z = 4 population (the theory's Z) and its nearest significant neighbouring Z
+    population (Z = 3 or 5), each population in its own units (f/<f>_Z, f_x/<f>_Z,
+    f_y/<f>_Z, s, t/<t>_Z; :func:`dem_samples`). The one definition, for either loading.
 
     ``references``: {name: (density (B,), edges (B+1,))}
     (:func:`edwards.stats.distances.theory_shape_densities`); ``significant``: Z keys that count as
     neighbours (default :func:`significant_z`). Returns {name: {``scale`` (None without a
     significant Z = 4 population or neighbour), ``neighbour`` (its Z key or None),
     ``source`` (text)}}."""
-    names = [n for n in references if n in SHAPE_NAMES]
-    smp = dem_samples(grains, contacts, [n[2:] for n in names if n in ("P_x", "P_y")])
+    smp = dem_samples(grains, contacts, _components(references))
     sig = (_significant(smp["P_s"]) if significant is None
            else [str(k) for k in significant])
+    return _shape_scales(smp, sig, references)
+
+
+def _components(references: Mapping) -> list[str]:
+    return [n[2:] for n in references if n in ("P_x", "P_y")]
+
+
+def _shape_scales(smp: Mapping, sig: Sequence[str], references: Mapping) -> dict[str, dict]:
     here = str(paper.Z_THEORY)
-
-    def values(name, k):
-        v = np.asarray(smp[name][k].values, dtype=np.float64)
-        return v / v.mean() if name == "P_t" and v.size else v
-
     out = {}
     for name, (_, edges) in references.items():
-        edges = np.asarray(edges, dtype=np.float64)
-        by_z = {k: v for k, v in smp.get(name, {}).items() if k != "all"} if name in names \
-            else {}
-        nb = [k for k in sig if abs(int(k) - int(here)) == 1 and k in by_z]
-        if here not in sig or here not in by_z or not nb:
-            out[name] = {"scale": None, "neighbour": None,
-                         "source": f"none (no significant Z = {here} population with a "
-                                   "significant neighbour)"}
-            continue
-        dens = {k: fits.density(values(name, k), edges) for k in (here, *nb)}
-        d = {k: l1_distance(dens[here], dens[k], edges) for k in nb}
-        k = min(d, key=d.get)
-        out[name] = {"scale": float(d[k]), "neighbour": k,
-                     "source": f"L1 between the DEM's Z = {here} and Z = {k} populations "
-                               "on the theory's bins"}
+        pops = {k: v for k, v in (smp.get(name) or {}).items() if k != "all"} \
+            if name in SHAPE_NAMES else {}
+        scale, src, nb = None, "none", None
+        if here in sig and here in pops:
+            norm = FAMILIES["P_t"].normalise if name == "P_t" else None
+            scale, src, nb = _neighbour_scale(pops, here, sig,
+                                              np.asarray(edges, dtype=np.float64), norm)
+        out[name] = ({"scale": float(scale), "neighbour": nb,
+                      "source": f"{src} on the theory's bins"} if scale is not None else
+                     {"scale": None, "neighbour": None,
+                      "source": f"none (no significant Z = {here} population with a "
+                                "significant neighbour)"})
     return out
 
 
 def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
-                    n_bootstrap: int = N_BOOTSTRAP, seed: int = 0,
-                    min_samples: int = 20) -> dict:
+                    references: Mapping | None = None, n_bootstrap: int = N_BOOTSTRAP,
+                    seed: int = 0, min_samples: int = 20) -> dict:
     """Every verdict input of the report's claim table, JSON-able (``verdicts`` of
     ``fit_parameters.json``; :func:`edwards.report.claims.claims` turns it into rows).
 
     ``grains``, ``contacts``: the DEM tables (:func:`edwards.formats.tables.read_tables`); ``theories``:
-    {mode: :class:`edwards.transport.TransportResult`} of the loading the claims are about.
+    {mode: :class:`edwards.transport.TransportResult`} whose fit claims are judged (those of
+    an isotropic loading); ``references``: {name: (density, edges)} of the loading's theory
+    (:func:`edwards.stats.distances.theory_shape_densities`; its bins and densities compared).
     Returns {``significant``: [Z keys], ``sigma_form`` / ``beta_form``: {key: verdict} (DEM fit
     claims, :func:`fit_verdict`; beta per significant Z), ``noise_floor`` {``P_s``, ``P_t``:
-    {key: L1}}, ``shape_scale`` {``P_f``, ``P_x``, ``P_s``, ``P_t``: {``scale``, ``source``}}
-    (the DEM's Z = 4 population against its nearest significant neighbour, the theory's
-    population), ``dem_tail`` (:func:`tail_form` with its ``verdict``), ``theory`` {mode:
-    {``sigma_form``, ``beta_form`` (:func:`density_fit_verdict`), ``features``
-    (:func:`feature_comparison`)}}}.
+    {key: L1}}, ``shape_scale`` {name of ``references``: {``scale``, ``neighbour``,
+    ``source``}} (:func:`shape_scales`; empty without references), ``dem_tail``
+    (:func:`tail_form` with its ``verdict``), ``theory`` {mode: {``sigma_form``, ``beta_form``
+    (:func:`density_fit_verdict`), ``features`` (:func:`feature_comparison`)}}}.
     """
-    smp = dem_samples(grains, contacts)
+    smp = dem_samples(grains, contacts, _components(references or {}))
     sig = _significant(smp["P_s"])
     ps, pt = FAMILIES["P_s"], FAMILIES["P_t"]
     out = {"significant": sig, "sigma_form": {}, "beta_form": {},
@@ -784,18 +789,7 @@ def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
             nb = {f"Z = {j}": smp["P_t"][j] for j in _neighbours(k, sig)}
             out["beta_form"][k] = fit_verdict(smp["P_t"][k], pt, paper.beta(k), neighbours=nb,
                                               seed=seed, min_samples=min_samples).as_dict()
-    # the scale of theory-vs-DEM shapes: the DEM's Z = 4 (the theory's Z) against its neighbour
-    from ..stats.ensemble import PF_BINS
-
-    sc = {}
-    for name, fam_edges, norm, pop in (("P_f", PF_BINS, None, "P_f"), ("P_x", PF_BINS, None, "P_f"),
-                                       ("P_s", ps.edges, None, "P_s"),
-                                       ("P_t", pt.edges, pt.normalise, "P_t")):
-        z4 = str(paper.Z_THEORY)
-        s_, src = (_neighbour_scale(smp[pop], z4, sig, fam_edges, norm) if z4 in sig
-                   else (None, f"no significant Z = {z4} population"))
-        sc[name] = {"scale": s_, "source": src + (" (contact forces)" if name == "P_x" else "")}
-    out["shape_scale"] = sc
+    out["shape_scale"] = _shape_scales(smp, sig, references or {})
     form = tail_form(smp["P_f"]["all"], n_bootstrap=n_bootstrap, seed=seed)
     out["dem_tail"] = {**form, "verdict": tail_form_verdict(form).as_dict()}
     th_out = {}
