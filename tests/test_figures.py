@@ -112,6 +112,7 @@ def test_network_window_is_a_corner_touching_the_boundary_layer():
     assert len(whole["grains"]) == p.n_grains
 
 
+@pytest.mark.slow   # draws and lays out whole figures (seconds)
 def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     g, c = synthetic_tables(n_seeds=2)
     th = fake_theory()
@@ -206,6 +207,7 @@ def _aniso_theory(ratio=1.4):
                               "ratio_target": ratio, "loading": "dem"})
 
 
+@pytest.mark.slow   # draws and lays out whole figures (seconds)
 def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     from edwards.stats import distances as fa
     from edwards.figures import specs
@@ -227,8 +229,9 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     np.testing.assert_allclose(ty.y, fa.theory_component_density(th["separable"], "y")[0])
     tx = df[(df.panel == "P_x") & (df.curve == "theory separable")]
     np.testing.assert_allclose(tx.y, th["separable"].P_x)          # f_x/<f>, not rescaled
-    fits_in = {"sigma": {}, "beta": {}}
-    inp = {"tables": (g, c), "theories": th, "fits": fits_in}
+    from conftest import dem_fits_of
+
+    inp = {"tables": (g, c), "theories": th, "fits": dem_fits_of()}
     fig4, fig5 = (specs.SPECS[n].data for n in ("fig4_shear_ratio_by_Z",
                                                 "fig5_hydrostatic_load_by_Z"))
     d4, _, _ = fig4(inp, scene)
@@ -301,7 +304,9 @@ def test_one_figure_path_serves_both_loadings():
                    for a in (False, True))
     pd.testing.assert_frame_equal(l_iso, part(l_an, lambda d: d.curve != "theory separable"))
     # the drawing: one plot function per figure for both frames
-    fits = {"3": {"value": 0.3}, "4": {"value": 0.25}, "5": {"value": 0.2}}
+    from edwards.formats.fits_json import Estimate
+
+    fits = {str(z): Estimate(v, None, 100, "fitted") for z, v in ((3, 0.3), (4, 0.25), (5, 0.2))}
     legends = {}
     for name, df in (("iso", s_iso), ("an", s_an)):
         fig, ax = plots.new_figure()
@@ -355,6 +360,7 @@ def _fig1(theories):
     return fig, ax, ins, df
 
 
+@pytest.mark.slow   # draws and lays out whole figures (seconds)
 def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
     th = fake_theory()                         # P_f = exp(-f) on [0, 10]: down to 5e-5
     fig, ax, ins, df = _fig1({"separable": th})
@@ -374,6 +380,7 @@ def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
     assert not any(_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
 
 
+@pytest.mark.slow   # draws and lays out whole figures (seconds)
 def test_a_theory_curve_is_visible_or_said_to_coincide():
     th = fake_theory()
     other = SimpleNamespace(**{**vars(th), "P_f": np.exp(-1.3 * plots.centers(th.f_edges)),

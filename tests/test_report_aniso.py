@@ -14,7 +14,7 @@ import pytest
 
 from edwards.report import claims, parameters
 from edwards.report import verdicts as V
-from edwards.formats.fits_json import read_fit_parameters
+from edwards.formats.fits_json import DemFits, as_json, read_fit_parameters
 from edwards.stats.ensemble import dem_summary
 from test_report import fake_result
 from test_stats import synthetic_tables
@@ -51,7 +51,7 @@ def theory(ratio, mean_s=0.10, sd=0.24, mode="separable", achieved=None):
 
 
 def _fits(g, c):
-    return json.loads(json.dumps(dem_summary(g, c, n_bootstrap=40, histograms=False)))
+    return DemFits.from_json(dem_summary(g, c, n_bootstrap=40, histograms=False))
 
 
 def _fp(g, c, theories, *, scene=None, stress=(), fits=None):
@@ -111,7 +111,7 @@ def test_known_moments_of_s_are_reported_with_their_numbers(aniso_tables, tmp_pa
     assert "| mean of s | Z = 4 | 0.1 [" in md
     assert json.loads(json.dumps(fp, allow_nan=False)) == fp
     parameters.write_json(fp, tmp_path / "fit_parameters.json")
-    assert read_fit_parameters(tmp_path / "fit_parameters.json")["anisotropy"] == a
+    assert as_json(read_fit_parameters(tmp_path / "fit_parameters.json").raw["anisotropy"]) == a
 
 
 def test_an_isotropic_ensemble_keeps_the_paper_claims():
@@ -185,6 +185,17 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
     st = parameters._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
     assert not parameters._stress([a, c], 1.5)["recorded"]
+    from edwards.formats import h5io
+    from edwards.formats.packing import PackingFormatError
+
+    with h5io.create_file(tmp_path / "d.h5") as h5:          # this version: with its digest
+        h5.attrs.update(seed=4, stress_xx=1.5e-4, stress_yy=1.0e-4)
+    assert parameters.packing_stress([tmp_path / "d.h5"])[0]["ratio"] == pytest.approx(1.5)
+    data = bytearray((tmp_path / "d.h5").read_bytes())
+    data[-1] ^= 1
+    (tmp_path / "d.h5").write_bytes(bytes(data))
+    with pytest.raises(PackingFormatError, match=r"d\.h5: its bytes do not match"):
+        parameters.packing_stress([tmp_path / "d.h5"])
 
 
 # ----------------------------------------------------------------------------- verdicts
