@@ -35,6 +35,20 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     assert _anisotropic({"theories": {"separable": edge}}, {"stress_ratio": 1 + 2 * tol})
     assert not parameters.anisotropic([1.0 + 0.5 * tol], None, [None])
     assert parameters.anisotropic([1.0], 1.0, [1.0 + 2 * tol])
+    # and every stage before them, from one home (edwards.base.loading): the DEM's cell, the
+    # transport equation's stopping rule, the configuration's refusal of the theory by Z
+    from edwards.base import loading
+    from edwards.dem.cell import Loading
+    from edwards.pipeline.config import ConfigError, _check_mixture_modes
+    from edwards.transport import solver
+    assert S.is_anisotropic is loading.is_anisotropic and S.ISOTROPIC_RTOL is loading.ISOTROPIC_RTOL
+    assert not Loading.from_stress_ratio(1e-3, 1.0 + 0.5 * tol).aspect_free
+    assert Loading.from_stress_ratio(1e-3, 1.0 + 2 * tol).aspect_free
+    assert solver._l1_stop(None, 1.0 + 0.5 * tol, 1e-4) == 1e-4     # isotropic: no floor
+    th = {"modes": ["separable_by_z"], "fabric": "packings"}
+    _check_mixture_modes(str, {"stress_ratio": 1.0 + 0.5 * tol}, th)
+    with pytest.raises(ConfigError, match="isotropic loadings only"):
+        _check_mixture_modes(str, {"stress_ratio": 1.0 + 2 * tol}, th)
 
 
 def test_stress_ratio_default_is_isotropic_and_the_schemas():

@@ -13,6 +13,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.base.paths`        the layout of every file: one path template per kind.
   - :mod:`edwards.base.atomic`       the one atomic writer of every output.
   - :mod:`edwards.base.provenance`   versions, git commit, parameters and source files of outputs.
+  - :mod:`edwards.base.loading`      the isotropic loading: one predicate of every stage.
 
 - :mod:`edwards.formats`     the files between two stages: each format's writer, checked reader
   and version.

@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from edwards.base.loading import is_anisotropic
 from edwards.pipeline import lineage
 from edwards import transport
 from edwards.pipeline.joblog import job_log
@@ -57,7 +58,7 @@ def target_ratio(loading, spec, ensemble, log):
 
 def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
     """A mixture mode: every coordination number of the tables in the DEM's proportions."""
-    if ratio != 1.0:
+    if is_anisotropic(ratio):
         raise ValueError(f"mode {mode!r} solves isotropic loadings only; loading {loading!r} "
                          f"has ratio {ratio:g}")
     ensemble = smk.input.get("ensemble")

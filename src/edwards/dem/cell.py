@@ -38,6 +38,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..base.loading import is_anisotropic
+
 #: Largest cell aspect max(hx/hy, hy/hx) before a run with a free aspect is stopped:
 #: frictionless discs have a small macroscopic friction, and above the stress ratio they can
 #: sustain the packing flows (the cell keeps stretching) instead of blocking.
@@ -120,9 +122,10 @@ class Loading(NamedTuple):
 
     @classmethod
     def from_stress_ratio(cls, pressure: float, ratio: float) -> "Loading":
-        """The DEM's loading for a scene's ``stress_ratio``: isotropic at exactly 1 (the
-        paper's), biaxial otherwise."""
-        return cls.isotropic(pressure) if ratio == 1.0 else cls.biaxial(pressure, ratio)
+        """The DEM's loading for a scene's ``stress_ratio``: isotropic at 1 (the paper's; up
+        to rounding, :func:`edwards.base.loading.is_anisotropic`), biaxial otherwise."""
+        return (cls.biaxial(pressure, ratio) if is_anisotropic(ratio)
+                else cls.isotropic(pressure))
 
     @property
     def txx(self) -> float:

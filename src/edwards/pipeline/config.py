@@ -11,6 +11,7 @@ import math
 import re
 from collections.abc import Mapping
 
+from ..base.loading import is_anisotropic
 # the DEM's own limits (edwards.dem.limits), re-exported: the checks here refuse a scene that
 # the DEM would refuse, before any job
 from ..dem.limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX,  # noqa: F401
@@ -354,7 +355,7 @@ def _check_mixture_modes(key, scene: Mapping, th: Mapping) -> None:
         raise ConfigError(f"{key('theory.modes')} lists {mixed}: these modes take every "
                           f"coordination number of the packings, but {key('theory.fabric')} = "
                           f"{th.get('fabric')!r}; use fabric: packings or drop them")
-    if scene.get("stress_ratio", 1.0) != 1.0:
+    if is_anisotropic(scene.get("stress_ratio", STRESS_RATIO_DEFAULT)):
         raise ConfigError(f"{key('theory.modes')} lists {mixed}, which solve isotropic "
                           f"loadings only, but {key('stress_ratio')} = "
                           f"{scene.get('stress_ratio')!r}")
@@ -527,7 +528,7 @@ def check_loading_ratios(name: str, scene: Mapping, loadings: Mapping) -> None:
         if loadings[lname]["ratio"] == "from_tables":
             continue  # measured on the DEM tables: checked by the theory job before solving
         ratio = float(loadings[lname]["ratio"])
-        if ratio == 1.0:
+        if not is_anisotropic(ratio):
             continue
         if th["fabric"] == "synthetic":
             ok = _ratio_attainable(ratio, th, th["min_separation_deg"], th["n_fabrics"])

@@ -3,7 +3,8 @@ scene from its configuration, computed once (:meth:`Scene.from_config`).
 
 The decisions (each defined here and nowhere else):
 
-* **anisotropic** -- :func:`is_anisotropic`: a ratio (a DEM stress ratio
+* **anisotropic** -- :func:`is_anisotropic` (defined in :mod:`edwards.base.loading`, for
+  every stage): a ratio (a DEM stress ratio
   :math:`\\sigma_{xx}/\\sigma_{yy}`, a theory loading's :math:`\\langle w_x\\rangle/\\langle
   w_y\\rangle`) is isotropic iff it is within :data:`ISOTROPIC_RTOL` of 1 (rounding only). A
   scene's configuration is anisotropic when its ``stress_ratio`` is not 1 or its figure
@@ -27,20 +28,11 @@ import dataclasses
 from collections.abc import Mapping, Sequence
 
 from .config import DEM_PARAMETERS, STRESS_RATIO_DEFAULT
+from ..base.loading import ISOTROPIC_RTOL, is_anisotropic  # noqa: F401  (the one predicate)
 from ..transport import modes as _modes
 
 __all__ = ["ISOTROPIC_RTOL", "STRESS_RATIO_DEFAULT", "Scene", "dem_spec", "figure_loading",
            "is_anisotropic", "stress_ratio"]
-
-#: A ratio counts as 1 (isotropic) within this absolute distance from 1 (rounding only).
-ISOTROPIC_RTOL = 1e-12
-
-
-def is_anisotropic(*ratios: float | None) -> bool:
-    r"""True if any of ``ratios`` (stress ratios :math:`\sigma_{xx}/\sigma_{yy}` or load
-    ratios :math:`\langle w_x\rangle/\langle w_y\rangle`; None: not known, taken as 1) is
-    farther than :data:`ISOTROPIC_RTOL` from 1."""
-    return any(r is not None and abs(float(r) - 1.0) > ISOTROPIC_RTOL for r in ratios)
 
 
 def stress_ratio(scene: Mapping) -> float:

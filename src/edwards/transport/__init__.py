@@ -48,7 +48,8 @@ Method
 * **Start.** The flat-measure solution (no :math:`P^{1/2}` factor, :math:`\lambda_x = \lambda_y`),
   or an analytic ``exponential`` / ``gamma2`` start (used to test that the fixed point does not
   depend on the start).
-* **Loading.** ``ratio == 1`` ("isotropic") solves at :math:`\lambda = 0`: the scaling identity
+* **Loading.** An isotropic ``ratio`` (1 up to rounding,
+  :func:`edwards.base.loading.is_anisotropic`) solves at :math:`\lambda = 0`: the scaling identity
   :math:`\lambda_x\langle w_x\rangle + \lambda_y\langle w_y\rangle = 0` makes that the strict
   fixed point. Other ratios :math:`R = \langle w_x\rangle/\langle w_y\rangle` use
   :math:`\lambda = \mu(1, -R)` (opposite signs, the identity holds by construction) with

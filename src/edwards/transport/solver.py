@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
+from ..base.loading import is_anisotropic
 from ..stats import fits
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
 from .kernels import (_accumulate, _conditional_logmean, _conditional_mean, _log_pfactor,
@@ -400,7 +401,7 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
 def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
     """The L1 change that stops the iteration: ``tolerance_l1``; for an anisotropic loading
     at least :data:`.loading.FLOOR_FRACTION` of the sampling error of P_ftheta."""
-    if ratio == 1.0:
+    if not is_anisotropic(ratio):
         return tolerance_l1
     return max(tolerance_l1, FLOOR_FRACTION * sampling_floor(cur.obs.hcic, cur.obs.hsq))
 
@@ -414,15 +415,16 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
     and parameter changes are divided by ``alpha`` (the map's own residual)."""
     cells = _separable_cells(st) if mode.startswith("separable") else None
     Wflat = _flat_weights(st) if mode == "separable_geometric" else None
+    aniso = is_anisotropic(ratio)
     converged, iterations, mu, prev = mode == "flat", 0, 0.0, cur
     reducing, l1_prev, raw_prev = 0, np.inf, np.inf
     for it in range(1, max_iterations + 1 if mode != "flat" else 1):
         iterations = it
         base = _load_factor(mode, st, grid, prev, prev.W, Wflat, cells) + st.corr
-        if ratio != 1.0:
+        if aniso:
             mu = multiplier(base, st.t, st.u, st.rs, ratio, mu)
-        lam = (mu, -ratio * mu) if ratio != 1.0 else (prev.lam_x, prev.lam_y)
-        cur = _update(base, st, grid, *lam, fade_edge=ratio != 1.0)
+        lam = (mu, -ratio * mu) if aniso else (prev.lam_x, prev.lam_y)
+        cur = _update(base, st, grid, *lam, fade_edge=aniso)
         cur = cur._replace(**dict(zip(("logp", "slope"), relax(prev.logp, prev.slope, cur.logp,
                                                                cur.slope, alpha))))
         raw = float(np.abs(_masses(cur.obs) - _masses(prev.obs)).sum())
@@ -430,7 +432,7 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
         _record(hist, cur, l1)
         _log_step(log, it, l1, dpar, cur)
         prev = cur
-        if ratio != 1.0 and it > 1 and raw >= raw_prev and alpha > RELAXATION_MIN:
+        if aniso and it > 1 and raw >= raw_prev and alpha > RELAXATION_MIN:
             alpha = next_relaxation(alpha)
             log(f"iteration {it}: the change did not shrink; relaxation now {alpha:.3g}")
         raw_prev = raw
@@ -499,7 +501,7 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
                   tolerance_params=float(tolerance_params), initial=initial,
                   lambda_flat=float(lambda_flat), t_scale_factor=float(t_scale_factor),
                   n_fabrics_input=int(theta.shape[0]), grids=g)
-    if ratio != 1.0:
+    if is_anisotropic(ratio):
         check_relaxation(relaxation)
         params["relaxation"] = float(relaxation)
     grid = _make_grid(g)
@@ -510,12 +512,12 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     log(f"start ({'flat measure' if mode == 'flat' or initial == 'flat' else initial}): "
         f"sigma={cur.sigma:.4f} beta_mle={cur.beta_mle:.4f} "
         f"beta_moments={cur.beta_moments:.4f} ratio={cur.ratio:.4f}")
-    if mode != "flat" and ratio != 1.0:
+    if mode != "flat" and is_anisotropic(ratio):
         check_attainable(st.t, st.u, st.rs, ratio)
     converged, iterations, cur = _iterate_to_fixed_point(
         st, grid, mode, float(ratio), cur, hist, log, max_iterations=int(max_iterations),
         tolerance_l1=tolerance_l1, tolerance_params=tolerance_params,
-        alpha=float(relaxation) if ratio != 1.0 else 1.0)
+        alpha=float(relaxation) if is_anisotropic(ratio) else 1.0)
     _log_end(log, mode, converged, iterations, hist)
     return _result(cur, st, grid, converged=converged, iterations=iterations, hist=hist,
                    params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
