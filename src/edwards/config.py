@@ -13,9 +13,9 @@ from collections.abc import Mapping
 
 # the DEM's own limits (edwards.dem.limits), re-exported: the checks here refuse a scene that
 # the DEM would refuse, before any job
-from .dem.limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX,  # noqa: F401
-                         ROUNDING_UNITS, STRESS_RATIO_DEFAULT, STRESS_RATIO_RANGE, mean_d2,
-                         precision_floor)
+from .dem.limits import (DT_MAX, DT_STABILITY_LIMIT, MINIMISER_DEFAULT,  # noqa: F401
+                         MINIMISERS, PRESSURE_MAX, ROUNDING_UNITS, STRESS_RATIO_DEFAULT,
+                         STRESS_RATIO_RANGE, mean_d2, precision_floor)
 
 
 #: Scene and loading names: the wildcard pattern of every path (``results/<scene>/...``).
@@ -43,7 +43,7 @@ PACKING_FRACTION_ESTIMATE = 0.84
 DEM_PARAMETERS = {"n_grains": "scene", "diameter_min": "scene", "diameter_max": "scene",
                   "pressure": "scene", "force_tolerance": "scene",
                   "pressure_tolerance": "scene", "dt_max": "dem", "max_steps": "dem",
-                  "stress_ratio": "scene"}
+                  "stress_ratio": "scene", "minimiser": "scene"}
 #: Scene keys that determine a packing (besides the seed and the shared ``dem:`` settings).
 DEM_KEYS = tuple(k for k, where in DEM_PARAMETERS.items() if where == "scene")
 
@@ -224,6 +224,15 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     if not (lo <= ratio <= hi):
         raise ConfigError(f"{key('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
                           f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
+    minimiser = scene.get("minimiser", MINIMISER_DEFAULT)
+    if minimiser not in MINIMISERS:
+        raise ConfigError(f"{key('minimiser')} = {minimiser!r}: must be one of "
+                          f"{list(MINIMISERS)}")
+    if minimiser == "lbfgs" and ratio != STRESS_RATIO_DEFAULT:
+        raise ConfigError(f"{key('minimiser')} = 'lbfgs' with {key('stress_ratio')} = "
+                          f"{ratio!r}: the L-BFGS slow phase has no cell-aspect degree of "
+                          f"freedom (edwards.dem.lbfgs); use minimiser: fire for a biaxial "
+                          f"scene")
     ftol = scene["force_tolerance"]
     if not (0 < ftol < 1):
         raise ConfigError(f"{key('force_tolerance')} = {ftol!r}: must lie in (0, 1)")

@@ -27,11 +27,14 @@ class ProvenanceError(ValueError):
 def packing_record(spec) -> dict:
     """What the rule ``pack`` records of the DEM's parameters ``spec``
     (:func:`edwards.scene.dem_spec`) in a packing's ``parameters`` attribute: all of them,
-    ``stress_ratio`` only when anisotropic (so isotropic packings keep the parameters they
-    always had)."""
+    ``stress_ratio`` only when anisotropic and ``minimiser`` only when not FIRE (so the
+    packings of FIRE's isotropic path keep the parameters they always had)."""
+    from .dem.limits import MINIMISER_DEFAULT
     from .scene import is_anisotropic
 
-    return {k: v for k, v in dict(spec).items() if k != "stress_ratio" or is_anisotropic(v)}
+    return {k: v for k, v in dict(spec).items()
+            if (k != "stress_ratio" or is_anisotropic(v))
+            and (k != "minimiser" or v != MINIMISER_DEFAULT)}
 
 
 def packing_parameters(scene, dem) -> dict:

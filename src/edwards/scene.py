@@ -26,7 +26,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 
-from .config import DEM_PARAMETERS, STRESS_RATIO_DEFAULT
+from .config import DEM_PARAMETERS, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
 from .transport import modes as _modes
 
 __all__ = ["ISOTROPIC_RTOL", "STRESS_RATIO_DEFAULT", "Scene", "dem_spec", "figure_loading",
@@ -61,12 +61,15 @@ def figure_loading(loadings: Sequence[str]) -> str:
 def dem_spec(scene: Mapping, dem: Mapping) -> dict:
     """The DEM's parameters of a scene, in the order of :data:`edwards.config.DEM_PARAMETERS`:
     the scene's keys and the shared ``dem:`` block's (``dem``), ``stress_ratio`` defaulted by
-    :func:`stress_ratio`. KeyError naming a missing key."""
+    :func:`stress_ratio` and ``minimiser`` by :data:`MINIMISER_DEFAULT`. KeyError naming a
+    missing key."""
     spec = {}
     for k, where in DEM_PARAMETERS.items():
         src = scene if where == "scene" else dem
         if k == "stress_ratio":
             spec[k] = stress_ratio(scene)
+        elif k == "minimiser":
+            spec[k] = scene.get("minimiser", MINIMISER_DEFAULT)
         elif k not in src:
             raise KeyError(f"{'scene' if where == 'scene' else 'dem'} key {k!r} is missing "
                            f"(a DEM parameter)")

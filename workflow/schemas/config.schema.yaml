@@ -118,6 +118,7 @@ $defs:
       force_tolerance: {type: number, default: 1.0e-9, description: "Blocked: max |net force| / mean contact force."}
       pressure_tolerance: {type: number, default: 1.0e-6, description: "Blocked: |P/pressure - 1| (with stress_ratio != 1: each of |sigma_xx/target_xx - 1| and |sigma_yy/target_yy - 1|)."}
       stress_ratio: {type: number, default: 1.0, description: "Target sigma_xx / sigma_yy of the DEM (biaxial cell; pressure stays the mean stress). 1 is the isotropic packing, bit for bit. Allowed [0.8, 1.25] (edwards.dem.limits.STRESS_RATIO_RANGE); frictionless discs flow rather than block above about 1.1-1.2 (README, Biaxial stress)."}
+      minimiser: {type: string, enum: [fire, lbfgs], default: fire, description: "Minimiser of the DEM's slow phase at the target pressure, before the Newton polish: fire (FIRE all the way) or lbfgs (FIRE to max|F|/<f> <= 1e-2, then L-BFGS on the enthalpy, edwards.dem.lbfgs; isotropic scenes only, refused with a stress_ratio other than 1). The ladder is FIRE either way; recorded in each packing (attribute minimiser)."}
       boundary_width: {type: number, minimum: 0, default: 4.0, description: "Discarded layer along each wall, in mean diameters of the packing's grains."}
       loadings:
         type: array

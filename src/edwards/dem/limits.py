@@ -23,6 +23,12 @@ STRESS_RATIO_RANGE = (0.8, 1.25)
 #: scene's default in the schema is the same number; :func:`edwards.scene.stress_ratio`).
 STRESS_RATIO_DEFAULT = 1.0
 
+#: Minimisers of the packing protocol's slow phase at the target pressure (``pack(minimiser=)``,
+#: a scene's ``minimiser``): FIRE, or L-BFGS on the enthalpy (:mod:`edwards.dem.lbfgs`,
+#: isotropic cells only). The default is FIRE, the protocol of every packing made before.
+MINIMISERS = ("fire", "lbfgs")
+MINIMISER_DEFAULT = "fire"
+
 #: Stability limit of the explicit integrator for grain mass m = 1 and spring constant k = 1:
 #: the fastest contact mode has omega = sqrt(2 Z_max k / m) with Z_max = 6, and a symplectic
 #: Euler step is stable only for dt < 2 / omega.

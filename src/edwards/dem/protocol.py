@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..provenance import __version__
-from .limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX, STRESS_RATIO_DEFAULT,
-                     STRESS_RATIO_RANGE, precision_floor)
+from .limits import (DT_MAX, DT_STABILITY_LIMIT, MINIMISER_DEFAULT, MINIMISERS, PRESSURE_MAX,
+                     STRESS_RATIO_DEFAULT, STRESS_RATIO_RANGE, precision_floor)
 from ..packing_io import Packing
 from .biaxial import contact_list_rect, net_forces_rect, stress_targets, stress_tensor
 from .biaxial_protocol import pack_biaxial
@@ -22,6 +22,7 @@ from .deposit import deposit, draw_radii
 from .errors import PackingError
 from .fire import CONVERGED, ESCAPED, NAN, OVERFLOW, FireParams, FireState, run_fire
 from .forces import contact_list, net_forces
+from .lbfgs import LBFGS_MAX_STEP, LbfgsParams, run_lbfgs
 from .neighbours import NeighbourList
 from .newton import newton_polish
 from .rattlers import contact_threshold, find_rattlers
@@ -78,6 +79,7 @@ class _Run:
     state: FireState = None
     steps: int = 0
     newton_steps: int = 0
+    lbfgs_evals: int = 0
     last_said: float = field(default_factory=time.perf_counter)
 
     def __post_init__(self):
@@ -174,16 +176,17 @@ def _polish(run: _Run, x, h, pressure, force_tolerance, pressure_tolerance):
 
 
 def _polish_at_target(run: _Run, pressure, force_tolerance, pressure_tolerance,
-                      polish_tolerance):
+                      polish_tolerance, relax=_relax):
     """FIRE at the target to ``polish_tolerance``, then the Newton polish in final units (radii
     exactly r0, lengths divided by s); if the polish fails, FIRE continues to a tighter
     tolerance and the polish is retried (after four failures at the final tolerance FIRE runs
-    to the criterion alone). Returns the blocked (x, h) in final units, or None."""
+    to the criterion alone). ``relax`` is the minimiser of this slow phase (:func:`_relax`,
+    FIRE, or :func:`_relax_lbfgs`). Returns the blocked (x, h) in final units, or None."""
     ftol = max(polish_tolerance, force_tolerance)
     ptol = max(1e-3, pressure_tolerance)
     attempts = 0
     while True:
-        _relax(run, pressure, ftol, ptol)
+        relax(run, pressure, ftol, ptol)
         s = run.scale
         out = _polish(run, run.x / s, run.h / s, pressure, force_tolerance, pressure_tolerance)
         if out is not None:
@@ -199,7 +202,7 @@ def _polish_at_target(run: _Run, pressure, force_tolerance, pressure_tolerance,
         run.say(f"Newton polish did not reach the criterion; FIRE continues to "
                 f"max|F|/<f> <= {ftol:g}")
         if ftol <= force_tolerance and ptol <= pressure_tolerance and attempts > 3:
-            _relax(run, pressure, force_tolerance, pressure_tolerance)
+            relax(run, pressure, force_tolerance, pressure_tolerance)
             return None
 
 
@@ -222,7 +225,8 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
          dt_max: float = DT_MAX, max_steps: int = 3_000_000, newton: bool = True,
          ladder: tuple = LADDER, polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
          progress_seconds: float = 5.0, certify: bool = True,
-         stress_ratio: float = STRESS_RATIO_DEFAULT) -> PackResult:
+         stress_ratio: float = STRESS_RATIO_DEFAULT,
+         minimiser: str = MINIMISER_DEFAULT) -> PackResult:
     """Make one blocked packing from ``seed``.
 
     Parameters
@@ -242,6 +246,10 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     stress_ratio : target sigma_xx / sigma_yy in [0.8, 1.25] at mean stress ``pressure``; 1 (the
         default) is the isotropic path, bit for bit; otherwise the cell's aspect is a further
         degree of freedom (:mod:`.biaxial`, :mod:`.biaxial_protocol`).
+    minimiser : the slow phase at the target pressure, one of :data:`MINIMISERS`: "fire" (FIRE
+        to ``polish_tolerance``) or "lbfgs" (FIRE to max|F|/<f> <= RUNG_FORCE_TOL, then the
+        L-BFGS of :mod:`.lbfgs` on the enthalpy to ``polish_tolerance``; isotropic only), both
+        followed by the Newton polish. The ladder is FIRE either way.
 
     Returns
     -------
@@ -250,6 +258,7 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     t0 = time.perf_counter()
     _check_args(n_grains, diameter_min, diameter_max, pressure, force_tolerance, dt_max,
                 stress_ratio)
+    _check_minimiser(minimiser, stress_ratio)
     say = progress if progress is not None else (lambda line: None)
     rng = np.random.default_rng(seed)
     r0 = draw_radii(n_grains, diameter_min, diameter_max, rng)
@@ -265,8 +274,14 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
         x, hx, hy = pack_biaxial(run, rungs, stress_ratio, force_tolerance, pressure_tolerance,
                                  polish_tolerance, newton)
     else:
+        if minimiser == "lbfgs":
+            protocol = protocol.replace(f", FIRE to {polish_tolerance:g}",
+                                        f", FIRE to {RUNG_FORCE_TOL:g}, L-BFGS to "
+                                        f"{polish_tolerance:g}")
+            if not newton:
+                protocol += f", FIRE to {RUNG_FORCE_TOL:g} then L-BFGS"
         x, hx = _pack_isotropic(run, rungs, pressure, force_tolerance, pressure_tolerance,
-                                polish_tolerance, newton)
+                                polish_tolerance, newton, minimiser)
         hy = hx
     meta = dict(seed=int(seed), pressure_target=float(pressure),
                 force_tolerance=float(force_tolerance),
@@ -274,7 +289,8 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
                 newton_steps=int(run.newton_steps), wall_seconds=time.perf_counter() - t0,
                 protocol=protocol, diameter_min=float(diameter_min),
                 diameter_max=float(diameter_max), dt_max=float(dt_max),
-                stress_ratio=float(stress_ratio))
+                stress_ratio=float(stress_ratio), minimiser=minimiser,
+                lbfgs_evaluations=int(run.lbfgs_evals))
     result = _record(x, run.r0, (hx, hy), meta, certify, say)
     result.fire_rebuilds = int(run.state.rebuilds)
     result.fire_restarts = int(run.state.restarts)
@@ -282,17 +298,18 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
 
 
 def _pack_isotropic(run: _Run, rungs, pressure, force_tolerance, pressure_tolerance,
-                    polish_tolerance, newton):
-    """The isotropic stages: the ladder, FIRE + Newton polish at the target, final units.
-    Returns the blocked (x, h) in final units."""
+                    polish_tolerance, newton, minimiser="fire"):
+    """The isotropic stages: the ladder, the slow phase (``minimiser``) + Newton polish at the
+    target, final units. Returns the blocked (x, h) in final units."""
     for p_rung in rungs[:-1]:
         _relax(run, p_rung, RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
+    relax = _slow_phase(run, pressure, minimiser)
     final = None
     if newton:
         final = _polish_at_target(run, pressure, force_tolerance, pressure_tolerance,
-                                  polish_tolerance)
+                                  polish_tolerance, relax)
     else:
-        _relax(run, pressure, force_tolerance, pressure_tolerance)
+        relax(run, pressure, force_tolerance, pressure_tolerance)
     if final is None:
         final = _to_final_units(run, pressure, force_tolerance, pressure_tolerance)
     return final
@@ -349,14 +366,76 @@ def _record(x, r0, sides, meta: dict, certify: bool, say) -> PackResult:
                  lowest_eigenvalue=float(eig[0]) if eig.size else float("nan"),
                  certificate_seconds=float(t_cert), package_version=__version__,
                  stress_ratio_target=meta["stress_ratio"], stress_xx=float(stress[0]),
-                 stress_yy=float(stress[1]), stress_xy=float(stress[2]))
+                 stress_yy=float(stress[1]), stress_xy=float(stress[2]),
+                 minimiser=meta["minimiser"], lbfgs_evaluations=meta["lbfgs_evaluations"])
     packing = Packing(positions=x, radii=r0.copy(), walls=np.array([-hx, hx, -hy, hy]),
                       residual_force=fres, z=z, rattler=rattler, contact_i=c.i,
                       contact_j=c.j, contact_overlap=c.overlap,
                       contact_force=c.overlap * 1.0,
                       contact_angle=np.arctan2(c.normal[:, 1], c.normal[:, 0]), attrs=attrs)
     say(f"blocked: N = {n}, P = {P:.9e}, phi = {phi:.5f}, max|F|/<f> = {ratio:.3e}, "
-        f"FIRE steps = {meta['fire_steps']}, Newton rounds = {meta['newton_steps']}, "
+        f"FIRE steps = {meta['fire_steps']}, L-BFGS evaluations = "
+        f"{meta['lbfgs_evaluations']}, Newton rounds = {meta['newton_steps']}, "
         f"rattlers = {rattler.sum()}, lowest eigenvalue = {attrs['lowest_eigenvalue']:.3e}, "
         f"{meta['wall_seconds']:.1f} s to blocked, {t_cert:.1f} s certificate")
     return PackResult(packing=packing, eigenvalues=eig)
+
+
+# ----------------------------------------------------------------------------------------
+# The slow phase by L-BFGS (edwards.dem.lbfgs): the only place the protocol runs it.
+def _check_minimiser(minimiser: str, stress_ratio: float) -> None:
+    """Refuse an unknown minimiser, and L-BFGS on the biaxial path (its enthalpy has no
+    cell-aspect degree of freedom)."""
+    if minimiser not in MINIMISERS:
+        raise ValueError(f"minimiser = {minimiser!r}: must be one of {list(MINIMISERS)}")
+    if minimiser == "lbfgs" and stress_ratio != 1.0:
+        raise ValueError(f"minimiser = 'lbfgs' with stress_ratio = {stress_ratio}: the L-BFGS "
+                         f"slow phase is isotropic only (use minimiser = 'fire')")
+
+
+def _slow_phase(run: _Run, pressure: float, minimiser: str):
+    """The relax function of the slow phase at the target: FIRE's :func:`_relax`, or, for
+    "lbfgs", FIRE to max|F|/<f> <= RUNG_FORCE_TOL (the far-from-balance phase) and then
+    :func:`_relax_lbfgs`."""
+    if minimiser != "lbfgs":
+        return _relax
+    _relax(run, pressure, RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
+    return _relax_lbfgs
+
+
+def _relax_lbfgs(run: _Run, p: float, ftol: float, ptol: float) -> None:
+    """L-BFGS on the enthalpy at target pressure ``p`` until max|F|/<f> <= ftol and
+    |P/p - 1| <= ptol, in chunks of growing length (progress lines between chunks; each chunk
+    starts with an empty history); the evaluations count against ``max_steps`` together with
+    FIRE's steps. Raises PackingError as :func:`_relax` does."""
+    stage = f"p={p:g} (L-BFGS)"
+    params = LbfgsParams(1.0, p, ftol, ptol, run.skin,
+                         max_step=LBFGS_MAX_STEP * run.skin,
+                         q_factor=run.params.q_factor)
+    chunk = 5000
+    P, ratio = 0.0, np.inf
+    while True:
+        budget = run.max_steps - run.steps - run.lbfgs_evals
+        if budget <= 0:
+            raise PackingError(
+                f"no convergence within max_steps = {run.max_steps} FIRE steps and L-BFGS "
+                f"evaluations (seed {run.seed}, stage {stage}: P = {P:.4e}, max|F|/<f> = "
+                f"{ratio:.3e}, target {ftol:g})")
+        out = run_lbfgs(run.x, run.r0, run.h, run.nl, run.state, params, min(chunk, budget))
+        run.state, P, ratio = out.state, out.pressure, out.force_ratio
+        run.lbfgs_evals += out.evaluations
+        if out.status == OVERFLOW:
+            s = run.scale
+            run.nl = NeighbourList(run.x, s * run.r0, run.h, run.skin,
+                                   capacity=2 * run.nl.i.size)
+            run.state = run.state._replace(s_ref=s)
+            continue
+        _raise_on_failure(run, out.status, stage)
+        now = time.perf_counter()
+        if now - run.last_said >= run.progress_seconds:
+            run.say(f"stage {stage} evaluation {run.lbfgs_evals} P = {P:.6e} max|F|/<f> = "
+                    f"{ratio:.3e} (stage stops at {ftol:g})")
+            run.last_said = now
+        if out.status == CONVERGED:
+            return
+        chunk = min(2 * chunk, 50000)
