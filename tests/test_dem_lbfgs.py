@@ -16,6 +16,7 @@ from dem_reference import brute_force, random_overlapping
 from edwards import dem
 from edwards.config import ConfigError, check_scene
 from edwards.dem import lbfgs
+from edwards.dem.cell import Cell
 from edwards.dem.fire import CONVERGED
 
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
@@ -63,7 +64,7 @@ def test_enthalpy_offset_differs_from_the_plain_form_by_a_constant():
     for q in (0.0, 0.7, -1.3):
         s = math.exp(q / qu)
         phi, _ = lbfgs.enthalpy(x, q, r, h, p, qu, q_ref=0.4)
-        c = dem.contact_list(x, s * r, h)
+        c = dem.contact_list(x, s * r, Cell.square(h))
         plain = (0.5 * np.sum(c.overlap**2) + p * 4 * h * h) / s**2
         const = p * 4 * h * h * math.exp(-2 * 0.4 / qu)
         assert phi + const == pytest.approx(plain, rel=1e-13)
@@ -110,7 +111,7 @@ def test_compact_direction_equals_the_two_loop_recursion(cnt, first):
 @pytest.mark.parametrize("float32", [False, True])
 def test_lbfgs_reaches_force_balance_at_the_target_pressure(float32):
     x, r, h = random_overlapping(80, 6, phi=0.85)
-    nl = dem.NeighbourList(x, r, h, 0.3)
+    nl = dem.NeighbourList.build(x, r, Cell.square(h), 0.3)
     params = lbfgs.LbfgsParams(k=1.0, p_target=1e-2, force_tol=1e-9, pressure_tol=1e-9,
                                skin=0.3, float32=float32)
     out = lbfgs.run_lbfgs(x, r, h, nl, dem.FireState.start(0.5), params, 200_000)
@@ -120,7 +121,7 @@ def test_lbfgs_reaches_force_balance_at_the_target_pressure(float32):
     f_ref, P_ref = brute_force(x, s * r, h)
     assert abs(P_ref / 1e-2 - 1) <= 1e-9
     assert abs(P_ref / out.pressure - 1) <= 1e-12
-    mean_force = dem.contact_list(x, s * r, h).overlap.mean()
+    mean_force = dem.contact_list(x, s * r, Cell.square(h)).overlap.mean()
     assert np.linalg.norm(f_ref, axis=1).max() <= 1.01e-9 * mean_force
 
 
@@ -139,7 +140,7 @@ def test_lbfgs_packing_is_blocked_and_certified(lbfgs_packing):
     assert np.linalg.norm(f, axis=1).max() <= 1e-9 * a["mean_contact_force"]
     assert P == pytest.approx(a["pressure"], rel=1e-12)
     assert lbfgs_packing.eigenvalues.size > 0 and lbfgs_packing.eigenvalues[0] > 0
-    c = dem.contact_list(pk.positions, pk.radii, pk.walls[1])
+    c = dem.contact_list(pk.positions, pk.radii, Cell.from_walls(pk.walls))
     ratt, z = dem.find_rattlers(pk.radii.size, c, dem.contact_threshold(c))
     np.testing.assert_array_equal(ratt, pk.rattler)
     assert np.all(z[~ratt] >= 3)

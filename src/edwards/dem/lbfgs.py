@@ -40,8 +40,9 @@ import numpy as np
 from . import fire as _fire_module
 from . import forces as _forces_module
 from . import neighbours as _neighbours_module
-from .fire import (CONVERGED, ESCAPED, NAN, OVERFLOW, RUNNING, _Q, _SREF, FireState,
-                   _rebuild, _stamp_with_dependencies)
+from .cell import Cell
+from .fire import (CONVERGED, NAN, RUNNING, _Q, _SREF, FireState,
+                   _rebuild, _stamp_with_dependencies, scale_unit)
 from .forces import _pair_force, _wall_gap, _wall_push
 from .neighbours import NeighbourList
 
@@ -115,8 +116,8 @@ def run_lbfgs(x: np.ndarray, r0: np.ndarray, half_box: float, nl: NeighbourList,
     f = np.zeros_like(x)
     st = state.to_array()
     counters = np.zeros(4, np.int64)
-    status, P, ratio = _lbfgs(x, f, r0, half_box, st, params, nl.i, nl.j, nl.m, nl.wall,
-                              nl.x_ref, hist, vecs, counters, max_evals)
+    status, P, ratio = _lbfgs(x, f, r0, half_box, st, params, nl, hist, vecs, counters,
+                              max_evals)
     return LbfgsOutcome(int(status), int(counters[_EVALS]), int(counters[_ITERS]),
                         int(counters[_RESETS]), int(counters[_BACKTRACKS]), float(P),
                         float(ratio), FireState.from_array(st))
@@ -132,12 +133,11 @@ def enthalpy(x: np.ndarray, q: float, r0: np.ndarray, half_box: float, pressure:
     +-half_box; pressure : p (units of k). Returns (phi, gradient (2N + 1,): d phi / dx
     flattened, then d phi / dq).
     """
-    n = x.shape[0]
     s = math.exp(q / q_unit)
     area = 4.0 * half_box**2
-    nl = NeighbourList(x, s * r0, half_box, 0.0)
+    nl = NeighbourList.build(x, s * r0, Cell.square(half_box), 0.0)
     f = np.zeros_like(x)
-    vir, _, _, f2 = _energy_forces(x, r0, s, half_box, k, nl.i, nl.j, nl.m[0], nl.wall, f)
+    vir, _, _, f2 = _energy_forces(x, r0, s, half_box, k, nl, f)
     pa0 = pressure * area * math.exp(-2.0 * q_ref / q_unit)
     phi = 0.5 * f2 / k / s**2 + pa0 * math.expm1(-2.0 * (q - q_ref) / q_unit)
     grad = np.concatenate([-f.reshape(-1) / s**2,
@@ -146,8 +146,9 @@ def enthalpy(x: np.ndarray, q: float, r0: np.ndarray, half_box: float, pressure:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _energy_forces(x, r0, s, h, k, pi, pj, m, wall, f):
-    """Add contact and wall forces to f (N, 2) (radii s r0, walls at +-h).
+def _energy_forces(x, r0, s, h, k, nl, f):
+    """Add contact and wall forces to f (N, 2) (radii s r0, walls at +-h; pairs and wall
+    candidates of the NeighbourList ``nl``).
 
     Returns (virial sum 2AP, sum of contact forces, number of contacts, sum of f^2 = 2kU)."""
     n = x.shape[0]
@@ -155,7 +156,10 @@ def _energy_forces(x, r0, s, h, k, pi, pj, m, wall, f):
     fsum = 0.0
     f2 = 0.0
     nc = 0
-    for p in range(m):
+    pi = nl.i
+    pj = nl.j
+    wall = nl.wall
+    for p in range(nl.m[0]):
         fm, d, gx, gy, dx, dy = _pair_force(x, r0, s, k, pi[p], pj[p], f)
         vir += fm * d
         fsum += fm
@@ -348,8 +352,7 @@ def compact_coefficients(order, cnt, sig, eta, SY, YY, gamma, cs, cy):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _lbfgs(x, f, r0, h, st, prm, nb_i, nb_j, nb_m, wall, x_ref, hist, vecs, counters,
-           max_evals):
+def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
     """The L-BFGS loop of :func:`run_lbfgs`; st is the FireState array (q, s_ref, rebuilds
     used), prm an LbfgsParams, hist (2m, 2N + 1) the history (rows s_0..s_{m-1},
     y_0..y_{m-1}), vecs (4, 2N + 1) work vectors. Returns (status, P, max|F|/<f>)."""
@@ -358,7 +361,7 @@ def _lbfgs(x, f, r0, h, st, prm, nb_i, nb_j, nb_m, wall, x_ref, hist, vecs, coun
     area = 4.0 * h * h
     k = prm.k
     p = prm.p_target
-    q_unit = prm.q_factor * math.sqrt(n) * 2.0 * np.mean(r0)
+    q_unit = scale_unit(r0, prm.q_factor)
     r0max = np.max(r0)
     q0 = st[_Q]
     # p A / s^2 = pA0 exp(-2 (q - q0) / q_u)
@@ -381,11 +384,11 @@ def _lbfgs(x, f, r0, h, st, prm, nb_i, nb_j, nb_m, wall, x_ref, hist, vecs, coun
     order = np.zeros(m, np.int64)
     x_acc = x.copy()       # the last accepted point (restored on an error status)
     status = RUNNING
-    mcount = nb_m[0]
+    x_ref = nl.x_ref
 
     # evaluation at the start
     s = math.exp(q_arr[0] / q_unit)
-    vir, fsum, nc, f2 = _energy_forces(x, r0, s, h, k, nb_i, nb_j, mcount, wall, f)
+    vir, fsum, nc, f2 = _energy_forces(x, r0, s, h, k, nl, f)
     inv_s2 = 1.0 / (s * s)
     u_s2 = 0.5 * f2 / k * inv_s2
     phi = u_s2 + pa0 * math.expm1(-2.0 * (q_arr[0] - q0) / q_unit)
@@ -455,11 +458,10 @@ def _lbfgs(x, f, r0, h, st, prm, nb_i, nb_j, nb_m, wall, x_ref, hist, vecs, coun
         for bt in range(LBFGS_MAX_BACKTRACKS + 1):
             s = math.exp(q_arr[0] / q_unit)
             if 2.0 * math.sqrt(maxd2) + 2.0 * r0max * max(s - st[_SREF], 0.0) >= prm.skin:
-                status = _rebuild(x, r0, s, h, prm.skin, nb_i, nb_j, nb_m, wall, x_ref, st)
+                status = _rebuild(x, r0, s, h, h, prm.skin, nl, st)
                 if status != RUNNING:
                     break
-                mcount = nb_m[0]
-            vir, fsum, nc, f2 = _energy_forces(x, r0, s, h, k, nb_i, nb_j, mcount, wall, f)
+            vir, fsum, nc, f2 = _energy_forces(x, r0, s, h, k, nl, f)
             inv_s2 = 1.0 / (s * s)
             u_s2 = 0.5 * f2 / k * inv_s2
             phi = u_s2 + pa0 * math.expm1(-2.0 * (q_arr[0] - q0) / q_unit)
