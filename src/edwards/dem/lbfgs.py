@@ -225,12 +225,19 @@ def _pass_a(f, g, gold, hist, inv_s2, gq, dots):
     gg += gq * gq
     gyg += ex * gq
     yy += ex * ex
-    for j in range(hist.shape[0]):
-        hj = hist[j]
-        acc = 0.0
+    # the 2m dots, one pair (s_j, y_j) per sweep: g is read m times, not 2m
+    m = hist.shape[0] // 2
+    for j in range(m):
+        sj = hist[j]
+        yj = hist[m + j]
+        acc_s = 0.0
+        acc_y = 0.0
         for a in range(nd):
-            acc += hj[a] * g[a]
-        dots[j] = acc
+            ga = g[a]
+            acc_s += sj[a] * ga
+            acc_y += yj[a] * ga
+        dots[j] = acc_s
+        dots[m + j] = acc_y
     return gg, gyg, yy, fmax2
 
 
@@ -253,17 +260,15 @@ def _pass_b(x, q_arr, g, gold, dvec, hist, ys, ds, cs, cy, gamma, write_y, x_ref
     else:
         for a in range(nd):
             dvec[a] = -gamma * g[a]
+    # one sweep per pair (s_j, y_j): d is read and written m times, not 2m
     for j in range(m):
-        c = cs[j]
-        if c != 0.0:
+        c1 = cs[j]
+        c2 = cy[j]
+        if c1 != 0.0 or c2 != 0.0:
             sj = hist[j]
-            for a in range(nd):
-                dvec[a] -= c * sj[a]
-        c = cy[j]
-        if c != 0.0:
             yj = hist[m + j]
             for a in range(nd):
-                dvec[a] -= c * yj[a]
+                dvec[a] -= c1 * sj[a] + c2 * yj[a]
     # store d in the history and take the step with the stored value (s exact)
     col = hist[ds]
     dg = 0.0

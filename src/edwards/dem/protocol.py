@@ -37,6 +37,9 @@ RUNG_FORCE_TOL = 1e-2
 RUNG_PRESSURE_TOL = 1e-2
 #: Force tolerance at which FIRE hands over to the Newton polish at the target.
 POLISH_FORCE_TOL = 1e-5
+#: The same for L-BFGS (minimiser "lbfgs"): its last decades cost more evaluations than the
+#: Newton polish needs them (perf/bench_lbfgs.md).
+LBFGS_POLISH_TOL = 1e-4
 #: Initial packing fraction of the random deposition (lower for a handful of grains, where a
 #: random sequential addition at 0.4 can fail to fit the last disc into the small cell).
 PHI_START = 0.4
@@ -199,9 +202,11 @@ def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tol
     """FIRE at the target to ``polish_tolerance``, then the Newton polish in final units (radii
     exactly r0, lengths divided by s); if the polish fails, FIRE continues to a tighter
     tolerance and the polish is retried (after four failures at the final tolerance FIRE runs
-    to the criterion alone). ``relax`` is the minimiser of this slow phase (:func:`_relax`,
-    FIRE, or :func:`_relax_lbfgs`, :func:`_slow_phase`). Returns the blocked (x, cell) in
-    final units, or None."""
+    to the criterion alone). ``relax`` is the minimiser of the slow phase before the first
+    polish (:func:`_relax`, FIRE, or :func:`_relax_lbfgs`, :func:`_slow_phase`); the retries
+    are FIRE's, which closes the last decade before a retry in a few thousand steps where
+    L-BFGS needs tens of thousands of evaluations (perf/bench_lbfgs.md). Returns the blocked
+    (x, cell) in final units, or None."""
     ftol = max(polish_tolerance, force_tolerance)
     ptol = max(1e-3, pressure_tolerance)
     attempts = 0
@@ -217,6 +222,7 @@ def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tol
             if _blocked(run, xn, cn, force_tolerance, pressure_tolerance):
                 return xn, cn
         attempts += 1
+        relax = _relax
         ftol = max(ftol * 0.1, force_tolerance)
         ptol = max(ptol * 0.1, pressure_tolerance)
         run.say(f"Newton polish did not reach the criterion; FIRE continues to "
@@ -241,7 +247,7 @@ def _to_final_units(run: _Run, force_tolerance, pressure_tolerance):
 def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: float, seed: int,
          *, force_tolerance: float = 1e-9, pressure_tolerance: float = 1e-6,
          dt_max: float = DT_MAX, max_steps: int = 3_000_000, newton: bool = True,
-         ladder: tuple = LADDER, polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
+         ladder: tuple = LADDER, polish_tolerance: float | None = None, progress=None,
          progress_seconds: float = 5.0, certify: bool = True,
          stress_ratio: float = STRESS_RATIO_DEFAULT,
          minimiser: str = MINIMISER_DEFAULT) -> PackResult:
@@ -253,7 +259,8 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     seed : seed of the numpy Generator (PCG64) that draws diameters and the deposition.
     newton : polish the final state with Newton iterations (default True).
     ladder : pressures above the target relaxed first (loose tolerance), if > 3x the target.
-    polish_tolerance : max|F|/<f> at which FIRE hands over to the Newton polish.
+    polish_tolerance : max|F|/<f> at which the slow phase hands over to the Newton polish
+        (default POLISH_FORCE_TOL for FIRE, LBFGS_POLISH_TOL for L-BFGS).
     progress : callable taking one line of text, called every ``progress_seconds`` seconds.
     certify : compute the lowest Hessian eigenvalues of the non-rattler subsystem.
 
@@ -270,7 +277,7 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
 
 def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
               newton: bool = True, ladder: tuple = LADDER,
-              polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
+              polish_tolerance: float | None = None, progress=None,
               progress_seconds: float = 5.0, certify: bool = True) -> PackResult:
     """Make one blocked packing of ``spec`` (checked first) from ``seed``.
 
@@ -283,6 +290,8 @@ def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
     t0 = time.perf_counter()
     spec.check()
     loading = spec.loading() if loading is None else loading
+    if polish_tolerance is None:
+        polish_tolerance = LBFGS_POLISH_TOL if spec.minimiser == "lbfgs" else POLISH_FORCE_TOL
     if loading.pressure != spec.pressure:
         raise ValueError(f"loading.pressure = {loading.pressure} is not the spec's pressure "
                          f"= {spec.pressure}")
