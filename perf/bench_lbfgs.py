@@ -13,7 +13,7 @@ force evaluations (their sum), Newton rounds, CPU seconds, blocked (max|F|/<f> a
 error within the criterion) and certified (lowest eigenvalue > 0), and the physics of the
 interior (centres farther than 4 mean diameters from every wall): packing fraction of the
 whole cell, <Z> of the non-rattlers, rattler fraction, the fractions of Z = 3, 4, 5, 6 among
-non-rattlers and P_f(0) (edwards.stats.pf_features) of the contact forces between interior
+non-rattlers and P_f(0) (edwards.stats.ensemble.pf_features) of the contact forces between interior
 non-rattlers. The summary gives each mean with its 95% t-interval over seeds, and the ratio of
 the minimisers' total CPU.
 
@@ -35,9 +35,9 @@ import pandas as pd
 from scipy import stats
 
 from edwards import dem
-from edwards.atomic import write_text
-from edwards.loads import boundary_length, interior_mask
-from edwards.stats import pf_features
+from edwards.base.atomic import write_text
+from edwards.tables.loads import boundary_length, interior_mask
+from edwards.stats.ensemble import pf_features
 
 MINIMISERS = ("fire", "lbfgs")
 BOUNDARY_WIDTH = 4.0

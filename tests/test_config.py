@@ -9,8 +9,9 @@ import yaml
 from snakemake.utils import validate
 
 from conftest import ROOT, run_snakemake
-from edwards.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
-                            check_scene, precision_floor)
+from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
+                                     check_scene, precision_floor)
+from edwards.studies.sensitivity import check_loading as check_sensitivity_loading
 
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
 
@@ -76,7 +77,10 @@ def test_precision_floor_scales_like_box_over_pressure():
     assert a < 1e-9  # the paper scene's criterion is reachable
 
 
+@pytest.mark.slow   # runs Snakemake
 def test_snakemake_refuses_bad_config_before_any_job(workflow_dir):
+    """The one end-to-end refusal: Snakemake stops at parse time with the checks' message
+    and starts no job (every other refusal is tested in process)."""
     cfg_path = workflow_dir / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["scenes"]["smoke"]["diameter_min"] = 3.0
@@ -87,30 +91,27 @@ def test_snakemake_refuses_bad_config_before_any_job(workflow_dir):
     assert not (workflow_dir / "results" / "smoke").exists()
 
 
-def test_snakemake_schema_rejects_wrong_types(workflow_dir):
-    cfg_path = workflow_dir / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
+def test_the_schema_rejects_wrong_types_with_the_value():
+    cfg = load_config()
     cfg["scenes"]["smoke"]["n_grains"] = "many"
-    cfg_path.write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=smoke", check=False)
-    assert proc.returncode != 0
-    assert "many" in proc.stdout + proc.stderr
+    with pytest.raises(Exception, match="many"):
+        validate(cfg, SCHEMA)
 
 
-def test_snakemake_refuses_a_sensitivity_loading_from_the_tables(workflow_dir):
-    cfg_path = workflow_dir / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["sensitivity"]["loading"] = "dem"   # ratio: from_tables
-    cfg_path.write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=smoke", check=False)
-    assert proc.returncode != 0
-    assert "sensitivity.loading = 'dem' has ratio 'from_tables'" in proc.stdout + proc.stderr
+def test_a_sensitivity_loading_from_the_tables_is_refused():
+    cfg = load_config()
+    with pytest.raises(ValueError, match="sensitivity.loading = 'dem' has ratio 'from_tables'"):
+        check_sensitivity_loading({**cfg["sensitivity"], "loading": "dem"}, cfg["loadings"])
+    with pytest.raises(ValueError, match="sensitivity.loading = 'nope' is not defined"):
+        check_sensitivity_loading({**cfg["sensitivity"], "loading": "nope"}, cfg["loadings"])
+    check_sensitivity_loading(cfg["sensitivity"], cfg["loadings"])
 
 
-def test_snakemake_refuses_unknown_scene(workflow_dir):
-    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=nope", check=False)
-    assert proc.returncode != 0
-    assert "scene = 'nope' does not exist" in proc.stdout + proc.stderr
+def test_an_unknown_scene_is_refused():
+    cfg = load_config()
+    cfg["scene"] = "nope"
+    with pytest.raises(ConfigError, match="scene = 'nope' does not exist"):
+        check_config(cfg)
 
 
 # ----------------------------------------------------------------------------- refused before packing
@@ -138,7 +139,7 @@ def test_a_boundary_layer_that_leaves_too_few_grains_is_refused(n, width):
 
 
 def test_interior_estimate_matches_the_smoke_packings():
-    from edwards.config import interior_estimate
+    from edwards.pipeline.config import interior_estimate
 
     # the smoke scene keeps 277 interior grains per packing on average (554 over 2 seeds)
     assert interior_estimate(600, 1.0, 1.5, 4.0) == pytest.approx(277, rel=0.1)
@@ -156,16 +157,6 @@ def test_names_that_no_wildcard_matches_are_refused_with_the_name(where, name):
         cfg["loadings"][name] = {"ratio": 1.2}
     with pytest.raises(ConfigError, match=rf"{where} name '{name}' does not match"):
         check_config(cfg)
-
-
-def test_snakemake_names_a_bad_scene_name_before_any_job(workflow_dir):
-    cfg_path = workflow_dir / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["scenes"]["smoke/2"] = cfg["scenes"]["smoke"]
-    cfg_path.write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake(workflow_dir, "-n", "--config", "scene=smoke", check=False)
-    assert proc.returncode != 0
-    assert "scene name 'smoke/2' does not match" in proc.stdout + proc.stderr
 
 
 def test_schema_descriptions_are_whole_strings():
@@ -203,25 +194,14 @@ def test_an_unattainable_loading_ratio_is_refused_before_packing(fabric):
 
 
 def test_contact_separation_of_the_paper_diameters():
-    from edwards.config import contact_separation_deg
+    from edwards.pipeline.config import contact_separation_deg
 
     assert contact_separation_deg(1.0, 1.0) == pytest.approx(60.0)
     assert contact_separation_deg(1.0, 1.5) == pytest.approx(47.156, abs=1e-3)
 
 
-def test_snakemake_refuses_an_unattainable_ratio_before_any_job(workflow_dir):
-    cfg_path = workflow_dir / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["loadings"]["compressed_x"]["ratio"] = 8.0
-    cfg_path.write_text(yaml.safe_dump(cfg))
-    proc = run_snakemake(workflow_dir, "--config", "scene=smoke", check=False)
-    assert proc.returncode != 0
-    assert "loadings.compressed_x.ratio = 8.0 (scene 'smoke'): not attainable" in proc.stdout + proc.stderr
-    assert not (workflow_dir / "results").exists()
-
-
 def test_theory_by_z_needs_the_packings_fabric_and_an_isotropic_scene():
-    from edwards.config import ConfigError, check_config
+    from edwards.pipeline.config import ConfigError, check_config
 
     cfg = load_config()
     cfg["scenes"]["smoke"]["theory"]["fabric"] = "synthetic"

@@ -14,7 +14,7 @@ from snakemake.utils import validate
 from conftest import ROOT
 from dem_reference import brute_force, random_overlapping
 from edwards import dem
-from edwards.config import ConfigError, check_scene
+from edwards.pipeline.config import ConfigError, check_scene
 from edwards.dem import lbfgs
 from edwards.dem.cell import Cell
 from edwards.dem.fire import CONVERGED
@@ -199,8 +199,8 @@ def test_schema_fills_the_minimiser_and_rejects_an_unknown_one():
 
 
 def test_packing_record_names_the_minimiser_only_when_not_fire():
-    from edwards.lineage import packing_record
-    from edwards.scene import dem_spec
+    from edwards.pipeline.lineage import packing_record
+    from edwards.pipeline.scene import dem_spec
 
     cfg = _config()
     scene = copy.deepcopy(cfg["scenes"]["smoke"])

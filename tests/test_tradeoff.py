@@ -1,4 +1,4 @@
-"""Tests of the speed-accuracy study (edwards.tradeoff, workflow/rules/tradeoff.smk).
+"""Tests of the speed-accuracy study (edwards.studies.tradeoff, workflow/rules/tradeoff.smk).
 
 Unit tests of the metrics with known answers, the plan (scene generation and reuse), a dry
 run of the shipped `tradeoff` target (reuse of the paper packings, validation of every
@@ -17,13 +17,13 @@ import yaml
 from snakemake.utils import validate
 
 from conftest import ROOT, run_snakemake
-from edwards import tradeoff as T
-from edwards.config import ConfigError, check_reuse, check_scene
+from edwards.studies import tradeoff as T
+from edwards.pipeline.config import ConfigError, check_reuse, check_scene
 
 
 def _workflow_jobs():
     """The workflow's job helper (rule names and benchmark paths of the jobs)."""
-    from edwards import workflow_jobs
+    from edwards.pipeline import jobs as workflow_jobs
 
     return workflow_jobs
 
@@ -191,6 +191,7 @@ def test_check_reuse_refuses_other_physics_or_foreign_seeds():
 
 
 # ----------------------------------------------------------------------------- workflow
+@pytest.mark.slow   # runs Snakemake
 def test_dry_run_reuses_paper_packings_for_seed_and_theory_knobs(workflow_dir):
     proc = run_snakemake(workflow_dir, "-n", "tradeoff", timeout=300)
     out = proc.stdout
@@ -226,6 +227,7 @@ MINI_TRADEOFF = dict(base="mini", n_bootstrap=20, loading="isotropic", knobs=dic
                                   dict(theory=dict(n_fabrics=200, n_loads=8))])))
 
 
+@pytest.mark.slow   # runs Snakemake: the whole study on a tiny scene
 def test_tiny_real_run_of_the_tradeoff_machinery(workflow_dir):
     cfg_path = workflow_dir / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())

@@ -8,7 +8,7 @@ import pytest
 from scipy import stats
 
 from edwards import transport as tr
-from edwards.h5io import write_dataset
+from edwards.formats.h5io import write_dataset
 from h5edit import resealed
 
 DEG = np.pi / 180
@@ -178,6 +178,7 @@ def test_flat_measure_gives_gamma2_and_mean_2_over_lambda():
     assert np.max(np.abs(cdf - exact)) < 0.01
 
 
+@pytest.mark.slow   # rejection sampling of the flat measure
 def test_flat_measure_s_uniform_between_rays_by_rejection_with_4x4():
     """Independent check: uniform w in a box, 4x4 solve, keep stable: s uniform on [s2, s1]."""
     rng = np.random.default_rng(3)
@@ -341,16 +342,16 @@ def test_half_plane_fabrics_are_dropped_and_counted():
 # Fits recover known parameters from weighted samples
 # ---------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("beta", [2.0, 5.0])
-def test_beta_estimators_recover_gamma_shape_from_weighted_samples(beta):
+def test_the_beta_of_the_theory_is_the_fits_estimator():
+    """tr.fit_beta is edwards.stats.fits.fit_beta's value (its recovery of known shapes from
+    weighted samples is tested in test_fits.py)."""
+    from edwards.stats import fits
+
     rng = np.random.default_rng(11)
-    # proposal Gamma(3, mean 1.3) reweighted to Gamma(beta, mean 1)
-    x = rng.gamma(3.0, 1.3 / 3.0, size=400000)
-    w = np.exp(stats.gamma.logpdf(x, beta, scale=1 / beta)
-               - stats.gamma.logpdf(x, 3.0, scale=1.3 / 3.0))
+    x = rng.gamma(3.0, 1 / 3.0, size=20000)
+    w = rng.uniform(0.5, 1.5, size=x.size)
     for est in tr.BETA_ESTIMATORS:
-        tol = 0.08 if est == "tail" else 0.03
-        assert tr.fit_beta(x * 2.7, w, est) == pytest.approx(beta, rel=tol), est
+        assert tr.fit_beta(x, w, est) == fits.fit_beta(x, w, est).value, est
 
 
 @pytest.mark.parametrize("sigma", [0.25, 0.4])
@@ -492,7 +493,7 @@ def test_read_theory_checks_every_field_and_names_the_file(tmp_path, iso_solve, 
 def test_read_fabric_goes_through_the_checked_tables_reader(tmp_path):
     import h5py
 
-    from edwards.tables import TablesFormatError
+    from edwards.formats.tables import TablesFormatError
     from test_rule_theory import write_fixture_ensemble
 
     path = tmp_path / "ensemble.h5"
