@@ -107,7 +107,8 @@ def run_lbfgs(x: np.ndarray, r0: np.ndarray, half_box: float, nl: NeighbourList,
     force evaluations; x (N, 2) is updated in place, r0 (N,) are the radii at scale 1, walls at
     +-half_box, nl the Verlet list (rebuilt in place). Stops at the criterion (max|F|/<f> <=
     force_tol and |P/p - 1| <= pressure_tol), at the budget, or with NAN, ESCAPED or OVERFLOW
-    (the list needs a larger capacity; x and q are then those of the last accepted point).
+    (the list needs a larger capacity; x and q are then those of the last accepted point, to
+    within rounding).
     The history starts empty at every call."""
     n = x.shape[0]
     m = int(params.history)
@@ -361,7 +362,6 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
     """The L-BFGS loop of :func:`run_lbfgs`; st is the FireState array (q, s_ref, rebuilds
     used), prm an LbfgsParams, hist (2m, 2N + 1) the history (rows s_0..s_{m-1},
     y_0..y_{m-1}), vecs (4, 2N + 1) work vectors. Returns (status, P, max|F|/<f>)."""
-    n = x.shape[0]
     m = hist.shape[0] // 2
     area = 4.0 * h * h
     k = prm.k
@@ -387,7 +387,6 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
     cy = np.zeros(m)
     scale = np.ones(m)     # actual s_j = scale[j] * stored column j
     order = np.zeros(m, np.int64)
-    x_acc = x.copy()       # the last accepted point (restored on an error status)
     status = RUNNING
     x_ref = nl.x_ref
 
@@ -428,10 +427,8 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
                 cs[j] = 0.0
                 cy[j] = 0.0
         ds = (newest + 1) % m    # the slot the new direction goes into (oldest dropped)
-        for a in range(n):
-            x_acc[a, 0] = x[a, 0]
-            x_acc[a, 1] = x[a, 1]
-        q_acc = q_arr[0]
+        # the accepted point is x - alpha d after any move below (restored so, not copied:
+        # a copy would be one more pass over the positions per iteration)
         dg, dmax, maxd2 = _pass_b(x, q_arr, g, gold, dvec, hist, newest, ds, cs, cy, gamma,
                                   have_pair, x_ref)
         if cnt == m:
@@ -443,10 +440,7 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
             for j in range(m):
                 cs[j] = 0.0
                 cy[j] = 0.0
-            for a in range(n):
-                x[a, 0] = x_acc[a, 0]
-                x[a, 1] = x_acc[a, 1]
-            q_arr[0] = q_acc
+            _shift(x, q_arr, dvec, -1.0, x_ref)
             dg, dmax, maxd2 = _pass_b(x, q_arr, g, gold, dvec, hist, newest, ds, cs, cy,
                                       gamma, False, x_ref)
         # swap g and gold: gold is now the gradient at the accepted point
@@ -499,19 +493,13 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
             maxd2 = _shift(x, q_arr, dvec, a_new - alpha, x_ref)
             alpha = a_new
         if status != RUNNING:
-            for a in range(n):
-                x[a, 0] = x_acc[a, 0]
-                x[a, 1] = x_acc[a, 1]
-            q_arr[0] = q_acc
+            _shift(x, q_arr, dvec, -alpha, x_ref)
             break
         counters[_ITERS] += 1
         if not accepted:
             # no decrease along d: back to the accepted point, with an empty history
             counters[_RESETS] += 1
-            for a in range(n):
-                x[a, 0] = x_acc[a, 0]
-                x[a, 1] = x_acc[a, 1]
-            q_arr[0] = q_acc
+            _shift(x, q_arr, dvec, -alpha, x_ref)
             phi = phi_acc
             u_s2 = u_acc
             g, gold = gold, g

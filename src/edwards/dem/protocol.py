@@ -37,9 +37,12 @@ RUNG_FORCE_TOL = 1e-2
 RUNG_PRESSURE_TOL = 1e-2
 #: Force tolerance at which FIRE hands over to the Newton polish at the target.
 POLISH_FORCE_TOL = 1e-5
-#: The same for L-BFGS (minimiser "lbfgs"): its last decades cost more evaluations than the
-#: Newton polish needs them (perf/bench_lbfgs.md).
-LBFGS_POLISH_TOL = 1e-4
+#: Force tolerance at which L-BFGS (minimiser "lbfgs") hands the slow phase back to FIRE for
+#: the last decade before the polish: there the enthalpy's decrease per step nears its rounding
+#: noise, and FIRE closes 1e-4 -> 1e-5 in a few thousand steps where L-BFGS needed tens of
+#: thousands of evaluations, while a Newton polish straight from 1e-4 failed more often, and a
+#: failed polish costs seconds at 17,000 grains (perf/bench_lbfgs.md).
+LBFGS_HANDOVER_TOL = 1e-4
 #: Initial packing fraction of the random deposition (lower for a handful of grains, where a
 #: random sequential addition at 0.4 can fail to fit the last disc into the small cell).
 PHI_START = 0.4
@@ -247,7 +250,7 @@ def _to_final_units(run: _Run, force_tolerance, pressure_tolerance):
 def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: float, seed: int,
          *, force_tolerance: float = 1e-9, pressure_tolerance: float = 1e-6,
          dt_max: float = DT_MAX, max_steps: int = 3_000_000, newton: bool = True,
-         ladder: tuple = LADDER, polish_tolerance: float | None = None, progress=None,
+         ladder: tuple = LADDER, polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
          progress_seconds: float = 5.0, certify: bool = True,
          stress_ratio: float = STRESS_RATIO_DEFAULT,
          minimiser: str = MINIMISER_DEFAULT) -> PackResult:
@@ -259,8 +262,8 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     seed : seed of the numpy Generator (PCG64) that draws diameters and the deposition.
     newton : polish the final state with Newton iterations (default True).
     ladder : pressures above the target relaxed first (loose tolerance), if > 3x the target.
-    polish_tolerance : max|F|/<f> at which the slow phase hands over to the Newton polish
-        (default POLISH_FORCE_TOL for FIRE, LBFGS_POLISH_TOL for L-BFGS).
+    polish_tolerance : max|F|/<f> at which FIRE hands over to the Newton polish (default
+        POLISH_FORCE_TOL).
     progress : callable taking one line of text, called every ``progress_seconds`` seconds.
     certify : compute the lowest Hessian eigenvalues of the non-rattler subsystem.
 
@@ -277,7 +280,7 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
 
 def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
               newton: bool = True, ladder: tuple = LADDER,
-              polish_tolerance: float | None = None, progress=None,
+              polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
               progress_seconds: float = 5.0, certify: bool = True) -> PackResult:
     """Make one blocked packing of ``spec`` (checked first) from ``seed``.
 
@@ -290,8 +293,6 @@ def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
     t0 = time.perf_counter()
     spec.check()
     loading = spec.loading() if loading is None else loading
-    if polish_tolerance is None:
-        polish_tolerance = LBFGS_POLISH_TOL if spec.minimiser == "lbfgs" else POLISH_FORCE_TOL
     if loading.pressure != spec.pressure:
         raise ValueError(f"loading.pressure = {loading.pressure} is not the spec's pressure "
                          f"= {spec.pressure}")
@@ -387,19 +388,26 @@ def _record(x, cell: Cell, r0, spec: DemSpec, loading: Loading, meta: dict, cert
 def _slow_phase_text(minimiser: str, polish_tolerance: float, newton: bool) -> str:
     """The protocol attribute's words for the stages at the target."""
     if minimiser == "lbfgs":
-        return (f", FIRE to {RUNG_FORCE_TOL:g}, L-BFGS to {polish_tolerance:g} then Newton "
-                f"polish" if newton else f", FIRE to {RUNG_FORCE_TOL:g} then L-BFGS")
+        return (f", FIRE to {RUNG_FORCE_TOL:g}, L-BFGS to {LBFGS_HANDOVER_TOL:g}, FIRE to "
+                + (f"{polish_tolerance:g} then Newton polish" if newton else "the criterion"))
     return f", FIRE to {polish_tolerance:g} then Newton polish" if newton else ""
 
 
 def _slow_phase(run: _Run, minimiser: str):
     """The relax function of the slow phase at the target: FIRE's :func:`_relax`, or, for
     "lbfgs", FIRE to max|F|/<f> <= RUNG_FORCE_TOL (the far-from-balance phase) and then
-    :func:`_relax_lbfgs`."""
+    :func:`_relax_lbfgs_fire`."""
     if minimiser != "lbfgs":
         return _relax
     _relax(run, run.loading, RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
-    return _relax_lbfgs
+    return _relax_lbfgs_fire
+
+
+def _relax_lbfgs_fire(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
+    """L-BFGS to max|F|/<f> <= max(ftol, LBFGS_HANDOVER_TOL), then FIRE to ftol."""
+    _relax_lbfgs(run, loading, max(ftol, LBFGS_HANDOVER_TOL), ptol)
+    if ftol < LBFGS_HANDOVER_TOL:
+        _relax(run, loading, ftol, ptol)
 
 
 def _relax_lbfgs(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
@@ -439,5 +447,8 @@ def _relax_lbfgs(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
                     f"max|F|/<f> = {out.force_ratio:.3e} (stage stops at {ftol:g})")
             run.last_said = now
         if out.status == CONVERGED:
+            # FIRE's velocities belong to the state before L-BFGS moved the grains
+            run.v.fill(0.0)
+            run.state = run.state._replace(q_dot=0.0)
             return
         chunk = min(2 * chunk, 50000)
