@@ -39,7 +39,9 @@ contacts included), ``packing_fraction`` (grain area / cell area), ``max_force_r
 ``git_commit``, ``parameters`` (JSON); the virial stress tensor ``stress_xx``, ``stress_yy``,
 ``stress_xy`` (units of k, wall contacts included; ``pressure`` = (stress_xx + stress_yy) / 2)
 and ``stress_ratio_target`` (the target stress_xx / stress_yy, 1 for an isotropic packing),
-written by every packing run of this version and not required of older files. The walls
+written by every packing run of this version and not required of older files; likewise
+``minimiser`` (the slow phase's, ``fire`` or ``lbfgs``) and ``lbfgs_evaluations`` (its
+L-BFGS force evaluations, 0 for FIRE). The walls
 are the true ones: x_max - x_min and y_max - y_min differ in a biaxial packing.
 """
 
