@@ -14,7 +14,7 @@ import pytest
 
 from edwards.report import claims, parameters
 from edwards.report import verdicts as V
-from edwards.formats.fits_json import read_fit_parameters
+from edwards.formats.fits_json import DemFits, as_json, read_fit_parameters
 from edwards.stats.ensemble import dem_summary
 from test_report import fake_result
 from test_stats import synthetic_tables
@@ -51,7 +51,7 @@ def theory(ratio, mean_s=0.10, sd=0.24, mode="separable", achieved=None):
 
 
 def _fits(g, c):
-    return json.loads(json.dumps(dem_summary(g, c, n_bootstrap=40, histograms=False)))
+    return DemFits.from_json(dem_summary(g, c, n_bootstrap=40, histograms=False))
 
 
 def _fp(g, c, theories, *, scene=None, stress=(), fits=None):
@@ -111,7 +111,7 @@ def test_known_moments_of_s_are_reported_with_their_numbers(aniso_tables, tmp_pa
     assert "| mean of s | Z = 4 | 0.1 [" in md
     assert json.loads(json.dumps(fp, allow_nan=False)) == fp
     parameters.write_json(fp, tmp_path / "fit_parameters.json")
-    assert read_fit_parameters(tmp_path / "fit_parameters.json")["anisotropy"] == a
+    assert as_json(read_fit_parameters(tmp_path / "fit_parameters.json").raw["anisotropy"]) == a
 
 
 def test_an_isotropic_ensemble_keeps_the_paper_claims():
@@ -185,6 +185,17 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
     st = parameters._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
     assert not parameters._stress([a, c], 1.5)["recorded"]
+    from edwards.formats import h5io
+    from edwards.formats.packing import PackingFormatError
+
+    with h5io.create_file(tmp_path / "d.h5") as h5:          # this version: with its digest
+        h5.attrs.update(seed=4, stress_xx=1.5e-4, stress_yy=1.0e-4)
+    assert parameters.packing_stress([tmp_path / "d.h5"])[0]["ratio"] == pytest.approx(1.5)
+    data = bytearray((tmp_path / "d.h5").read_bytes())
+    data[-1] ^= 1
+    (tmp_path / "d.h5").write_bytes(bytes(data))
+    with pytest.raises(PackingFormatError, match=r"d\.h5: its bytes do not match"):
+        parameters.packing_stress([tmp_path / "d.h5"])
 
 
 # ----------------------------------------------------------------------------- verdicts
@@ -262,6 +273,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
             "z3": {"P_t": (_density(t3 / t3.mean(), e), e)}}
     shapes = {m: shape_distances(samples, r, n_bootstrap=40) for m, r in refs.items()}
     scales = {m: V.shape_scales(g, c, r) for m, r in refs.items()}
+    assert scales["same"] == scales["z3"]                    # the DEM's, on the same bins
     # the scale: L1 between the DEM's Z = 4 and Z = 3 or 5 populations of t/<t>_Z on e
     tz = {z: nr.t[nr.z == z].to_numpy() for z in (3, 4, 5)}
     d = {z: np.sum(np.abs(_density(tz[4] / tz[4].mean(), e)
@@ -274,8 +286,8 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     moments = parameters.dem_moments(g, n_bootstrap=50, seed=1)
     fp = parameters.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
                                    figure_loading="dem", shapes=shapes,
-                                   anisotropy_inputs={"moments": moments, "stress": [],
-                                                      "shape_scales": scales})
+                                   anisotropy_inputs={"moments": moments, "stress": []},
+                                   verdicts={"shape_scale": scales["same"]})
     rows = {r["mode"]: r for r in fp["anisotropy"]["shapes"]}
     same, z3 = rows["same"], rows["z3"]
     assert same["l1"] == pytest.approx(0.0, abs=1e-12) and same["verdict"] == "agrees"

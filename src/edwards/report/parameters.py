@@ -92,7 +92,9 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     The inputs of the fit and tail verdicts, :func:`edwards.report.verdicts.report_verdicts`
     (``significant`` Z keys, ``primary_distance``, ``sigma_form`` and ``beta_form`` {key:
     verdict}, ``noise_floor`` {``P_s``, ``P_t``: {key: L1}}, ``shape_scale`` {name: {``scale``,
-    ``source``}}, ``dem_tail`` {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
+    ``neighbour``, ``source``}} (:func:`edwards.report.verdicts.shape_scales`, on the
+    theory's bins; the scale of every shape verdict, in the claim table and in
+    ``anisotropy``), ``dem_tail`` {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
     ``n_tail``, ``range``, ``verdict``}, ``theory`` {mode: {``sigma_form``, ``beta_form``,
     ``features`` {``p0``, ``tail_slope``, ``tail_curvature``: {``dem``, ``dem_ci95``,
     ``theory``, ``verdict``}}}}); a verdict is {``verdict``, ``verdict_text``, ``distances``,
@@ -157,7 +159,7 @@ from ..stats import bootstrap, fits
 from ..pipeline import scene as scene_mod
 from ..transport import BETA_PAPER_ESTIMATOR
 from ..transport import modes as modes_mod
-from ..formats.fits_json import SCHEMA_VERSION  # noqa: F401  (the format's version, re-exported)
+from ..formats.fits_json import SCHEMA_VERSION, DemFits, as_json  # noqa: F401  (SCHEMA_VERSION re-exported)
 
 #: Packing attributes listed in the report.
 PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fraction",
@@ -313,27 +315,32 @@ def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping],
     {mode: :func:`edwards.stats.distances.shape_distances`} of the theory of the figure loading
     (``theories``: {mode: TransportResult}) against the DEM in the loading's force components
     (:func:`edwards.stats.distances.force_components`), ``verdicts``
-    (:func:`edwards.report.verdicts.report_verdicts`; the theory's fit claims only for an isotropic
-    loading, where they apply) and ``anisotropy_inputs`` (None when isotropic; else
-    ``moments`` :func:`dem_moments`, ``stress`` (:func:`packing_stress`, given) and
-    ``shape_scales`` {mode: :func:`edwards.report.verdicts.shape_scales`}). Every bootstrap draws
-    from ``numpy.random.default_rng(seed)`` with ``n_bootstrap`` replicates."""
+    (:func:`edwards.report.verdicts.report_verdicts`: the theory's fit claims only for an isotropic
+    loading, where they apply; the shape scales on the theory's bins, one grid shared by the
+    loading's modes, else ValueError) and ``anisotropy_inputs`` (None when isotropic; else
+    ``moments`` :func:`dem_moments` and ``stress``, :func:`packing_stress`, given). Every
+    bootstrap draws from ``numpy.random.default_rng(seed)`` with ``n_bootstrap``
+    replicates."""
     from ..stats.distances import (dem_shape_samples, force_components, shape_distances,
                             theory_shape_densities)
 
     comps = force_components(anisotropic)
     samples = dem_shape_samples(grains, contacts, comps)
     refs = {m: theory_shape_densities(r, comps) for m, r in theories.items()}
+    grid = next(iter(refs.values()), {})
+    for m, ref in refs.items():
+        other = [n for n in grid if not np.array_equal(ref[n][1], grid[n][1])]
+        if other:
+            raise ValueError(f"theory mode {m!r}: {other} on other bins than mode "
+                             f"{next(iter(refs))!r}; the shape scales are measured on one grid")
     shapes = {m: shape_distances(samples, ref, n_bootstrap=n_bootstrap, seed=seed)
               for m, ref in refs.items()}
+    verdicts = V.report_verdicts(grains, contacts, {} if anisotropic else theories,
+                                 references=grid, n_bootstrap=n_bootstrap, seed=seed)
     inputs = None
     if anisotropic:
         inputs = {"stress": list(stress),
-                  "shape_scales": {m: V.shape_scales(grains, contacts, ref)
-                                   for m, ref in refs.items()},
                   "moments": dem_moments(grains, n_bootstrap=n_bootstrap, seed=seed)}
-    verdicts = V.report_verdicts(grains, contacts, {} if anisotropic else theories,
-                                 n_bootstrap=n_bootstrap, seed=seed)
     return {"shapes": shapes, "verdicts": verdicts, "anisotropy_inputs": inputs}
 
 
@@ -416,12 +423,15 @@ def packing_stress(paths: Sequence) -> list[dict]:
     tensor, walls included, units of k: attributes ``stress_xx``, ``stress_yy``,
     ``stress_xy`` of :mod:`edwards.formats.packing`), ``ratio`` = sigma_xx / sigma_yy and
     ``stress_ratio`` (attribute ``stress_ratio_target``); None where a file (of an older
-    version) does not record them."""
-    import h5py
+    version) does not record them. Each file is opened by the checked reader
+    (:func:`edwards.formats.h5io.open_file`: its whole-file digest first)."""
+    from ..formats import h5io
+    from ..formats.packing import PackingFormatError
 
     out = []
     for p in paths:
-        with h5py.File(p, "r") as h5:
+        with h5io.reading(p, PackingFormatError), \
+                h5io.open_file(p, PackingFormatError, "packing", digest="optional") as h5:
             a = dict(h5.attrs)
         xx, yy, xy = (float(a[k]) if k in a else None
                       for k in ("stress_xx", "stress_yy", "stress_xy"))
@@ -543,7 +553,7 @@ def _stress(stress: Sequence[Mapping], target) -> dict:
 def anisotropy_section(dem: Mapping, theories: Mapping, entries: Mapping[str, Mapping], *,
                                   moments: Mapping, shapes: Mapping, stress: Sequence[Mapping],
                        loading: str, stress_ratio, paper_mode: str | None,
-                       shape_scales: Mapping[str, Mapping] | None = None) -> dict:
+                       shape_scale: Mapping[str, Mapping] | None = None) -> dict:
     """``fit_parameters.json["anisotropy"]`` (README, "Figures and report"): ``loading``,
     ``paper_mode``, ``not_applicable`` (claim ids shown but not judged), ``theory`` {mode:
     :func:`theory_record`}, ``moments`` (:func:`moment_rows`), ``shapes`` [{``name``,
@@ -557,16 +567,17 @@ def anisotropy_section(dem: Mapping, theories: Mapping, entries: Mapping[str, Ma
 
     ``theories``: {mode: TransportResult} and ``entries``: {mode: theory entry} of the
     figures' loading; ``moments``: :func:`dem_moments`; ``shapes``: {mode: shape distances};
-    ``shape_scales``: {mode: :func:`edwards.report.verdicts.shape_scales`} (without it a
-    shape verdict has no scale: *agrees* within the noise floor, else *disagrees*);
-    ``stress``: :func:`packing_stress`; ``stress_ratio``: the scene's target.
+    ``shape_scale``: {name: :func:`edwards.report.verdicts.shape_scales` entry} (``verdicts``'
+    ``shape_scale``, the scale of the claim table's shape rows too; without it a shape
+    verdict has no scale: *agrees* within the noise floor, else *disagrees*); ``stress``:
+    :func:`packing_stress`; ``stress_ratio``: the scene's target.
     """
     th = {m: theory_record(theories[m], entries[m]) for m in entries}
     shape_rows = []
     for mode, by_name in shapes.items():
         for name in sorted(by_name, key=lambda k: SHAPES.index(k) if k in SHAPES else 99):
             d = by_name[name]
-            sc = ((shape_scales or {}).get(mode) or {}).get(name) or {}
+            sc = (shape_scale or {}).get(name) or {}
             v = V.shape_verdict(
                 claims_mod._finite(d.get("l1")), d.get("ci95"),
                 claims_mod._finite(d.get("noise_floor")), claims_mod._finite(sc.get("scale")),
@@ -628,31 +639,33 @@ def _dem_entry(e: Mapping) -> dict:
     return {k: e.get(k) for k in keys if k in e}
 
 
-def _dem_section(dem_fits: Mapping, packings: Sequence[Mapping]) -> dict:
-    _, mean_z_ci = mean_z_interval(dem_fits["Z_count"])
-    pf = dem_fits["pf_features"]
+def _dem_section(fits: DemFits, packings: Sequence[Mapping]) -> dict:
+    _, mean_z_ci = mean_z_interval(fits.z_count)
+    pf = as_json(fits.pf_features)
+
+    def entries(quantity, pick):
+        return {k: pick(as_json(fits.entry(quantity, k))) for k in fits.populations(quantity)}
+
     return {
-        "n_packings": int(dem_fits["n_packings"]), "seeds": list(dem_fits["seeds"]),
-        "n_interior_grains": int(dem_fits["n_interior_grains"]),
-        "n_rattlers": int(dem_fits["n_rattlers"]),
-        "rattler_fraction": dem_fits.get("rattler_fraction"),
-        "n_nonrattlers": int(dem_fits["n_nonrattlers"]),
+        "n_packings": fits.n_packings, "seeds": list(fits.seeds),
+        "n_interior_grains": fits.n_interior_grains, "n_rattlers": fits.n_rattlers,
+        "rattler_fraction": fits.rattler_fraction, "n_nonrattlers": fits.n_nonrattlers,
         "n_contacts": int(pf["n_contacts"]),
-        "Z_count": dict(dem_fits["Z_count"]), "Z_fraction": dict(dem_fits["Z_fraction"]),
-        "mean_Z_nonrattler": dem_fits["mean_Z_nonrattler"], "mean_Z_ci95": mean_z_ci,
-        "resampled": dem_fits.get("resampled"), "n_bootstrap": dem_fits.get("n_bootstrap"),
-        "sigma": {k: _dem_entry(e) for k, e in dem_fits["sigma"].items()},
-        "sigma_sd": {k: dict(e) for k, e in dem_fits.get("sigma_sd", {}).items()},
-        "beta": {k: _dem_entry(e) for k, e in dem_fits["beta"].items()},
+        "Z_count": dict(fits.z_count), "Z_fraction": dict(fits.z_fraction),
+        "mean_Z_nonrattler": fits.mean_z, "mean_Z_ci95": mean_z_ci,
+        "resampled": fits.resampled, "n_bootstrap": fits.n_bootstrap,
+        "sigma": entries("sigma", _dem_entry),
+        "sigma_sd": entries("sigma_sd", dict),
+        "beta": entries("beta", _dem_entry),
         "pf_features": {"p0": pf["p0"], "peak": pf["peak"], "tail_slope": pf["tail_slope"],
                         "p0_positive": bool(pf["p0_positive"]), "n_contacts": pf["n_contacts"]},
-        "boundary_width": dem_fits.get("boundary_width"),
+        "boundary_width": fits.boundary_width,
         "packings": [dict(p) for p in packings],
         "protocol": packings[0].get("protocol") if packings else None,
     }
 
 
-def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene: str,
+def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: str,
                    scene_parameters: Mapping, loadings: Mapping | None = None,
                    figure_loading: str | None = None, packings: Sequence[Mapping] = (),
                    shapes: Mapping | None = None, paper_mode: str | None = None,
@@ -664,15 +677,15 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
                    verdicts: Mapping | None = None) -> dict:
     """Assemble the ``fit_parameters.json`` mapping (schema in the module docstring).
 
-    ``dem_fits``: the parsed ``dem_fits.json``; ``theories``: {loading: {mode:
+    ``dem_fits``: ``dem_fits.json`` as read (:func:`edwards.formats.fits_json.read_dem_fits`,
+    or ``DemFits.from_json`` of :func:`edwards.stats.ensemble.dem_summary`); ``theories``: {loading: {mode:
     TransportResult}}; ``shapes``: {mode: :func:`edwards.stats.distances.shape_distances`} of the
     figure loading; ``paper_mode``: the mode that stands for the paper's theory (None: the
     headline of the figure loading's modes, :func:`edwards.transport.modes.headline`);
     ``sensitivity``: the recommendation sentence of the sensitivity study, if it ran;
     ``packings``: :func:`read_packing_attrs`; ``timings``: :func:`read_benchmarks`;
     ``anisotropy_inputs``: {``moments``: :func:`dem_moments`, ``stress``:
-    :func:`packing_stress`, optionally ``shape_scales`` {mode:
-    :func:`edwards.report.verdicts.shape_scales`}} (:func:`table_inputs`; needed when the scene is
+    :func:`packing_stress`} (:func:`table_inputs`; needed when the scene is
     anisotropic, which is decided here from the figure loading's ratio and the scene's or the
     packings' stress ratio); ``verdicts``: :func:`edwards.report.verdicts.report_verdicts` of the
     DEM tables and the figure loading's theories (without it the fit, tail-form and
@@ -702,7 +715,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
             dem, theories.get(figure_loading, {}), th.get(figure_loading, {}),
             moments=anisotropy_inputs["moments"], shapes=shapes or {}, stress=stress,
             loading=figure_loading, stress_ratio=stress_ratio, paper_mode=paper_mode,
-            shape_scales=anisotropy_inputs.get("shape_scales"))
+            shape_scale=(verdicts or {}).get("shape_scale"))
     out = {
         "schema_version": SCHEMA_VERSION,
         "scene": scene,
@@ -724,7 +737,7 @@ def fit_parameters(dem_fits: Mapping, theories: Mapping[str, Mapping], *, scene:
         "timings": dict(timings or {"rules": {}, "total_s": 0.0, "files": []}),
         "provenance": {
             "versions": dict(versions or {}), "git_commit": git_commit,
-            "dem_fits_git_commit": dem_fits.get("provenance", {}).get("git_commit"),
+            "dem_fits_git_commit": dem_fits.git_commit,
             "theory_git_commits": dict(theory_commits or {}),
         },
     }
@@ -735,8 +748,8 @@ from .markdown import mode_name, render_markdown  # noqa: E402,F401  (the report
 
 
 def write_json(obj: Mapping, path: str | Path) -> None:
-    """Write ``obj`` as JSON (no NaN allowed) with its digest, creating the folder
-    (:func:`edwards.formats.fits_json.write_result_json`)."""
-    from ..formats.fits_json import write_result_json
+    """Write ``obj`` as ``fit_parameters.json`` (no NaN allowed), checked against its schema,
+    with its digest (:func:`edwards.formats.fits_json.write_fit_parameters`)."""
+    from ..formats.fits_json import write_fit_parameters
 
-    write_result_json(path, obj)
+    write_fit_parameters(path, obj)
