@@ -49,6 +49,16 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     _check_mixture_modes(str, {"stress_ratio": 1.0 + 0.5 * tol}, th)
     with pytest.raises(ConfigError, match="isotropic loadings only"):
         _check_mixture_modes(str, {"stress_ratio": 1.0 + 2 * tol}, th)
+    # the L-BFGS slow phase: isotropic only, in the config and in the DEM's own check
+    from edwards.pipeline.config import _check_minimiser
+    from edwards.dem.spec import DemSpec
+    _check_minimiser(str, {"minimiser": "lbfgs", "stress_ratio": 1.0 + 0.5 * tol})
+    with pytest.raises(ConfigError, match="lbfgs"):
+        _check_minimiser(str, {"minimiser": "lbfgs", "stress_ratio": 1.0 + 2 * tol})
+    spec = S.Scene.from_config(load_config(), "smoke").dem
+    DemSpec(**{**spec, "minimiser": "lbfgs", "stress_ratio": 1.0 + 0.5 * tol}).check()
+    with pytest.raises(ValueError, match="lbfgs"):
+        DemSpec(**{**spec, "minimiser": "lbfgs", "stress_ratio": 1.0 + 2 * tol}).check()
 
 
 def test_stress_ratio_default_is_isotropic_and_the_schemas():

@@ -23,7 +23,8 @@ from .errors import PackingError
 from .fire import (CONVERGED, ESCAPED, NAN, OVERFLOW, FireParams, FireState, fire_cell,
                    run_fire, scale_unit)
 from .forces import contact_list, net_forces, stress_tensor
-from .limits import DT_MAX, STRESS_RATIO_DEFAULT
+from .lbfgs import LBFGS_MAX_STEP, LbfgsParams, run_lbfgs
+from .limits import DT_MAX, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
 from .neighbours import NeighbourList
 from .newton import newton_polish
 from .rattlers import contact_threshold, find_rattlers
@@ -36,6 +37,12 @@ RUNG_FORCE_TOL = 1e-2
 RUNG_PRESSURE_TOL = 1e-2
 #: Force tolerance at which FIRE hands over to the Newton polish at the target.
 POLISH_FORCE_TOL = 1e-5
+#: Force tolerance at which L-BFGS (minimiser "lbfgs") hands the slow phase back to FIRE for
+#: the last decade before the polish: there the enthalpy's decrease per step nears its rounding
+#: noise, and FIRE closes 1e-4 -> 1e-5 in a few thousand steps where L-BFGS needed tens of
+#: thousands of evaluations, while a Newton polish straight from 1e-4 failed more often, and a
+#: failed polish costs seconds at 17,000 grains (perf/bench_lbfgs.md).
+LBFGS_HANDOVER_TOL = 1e-4
 #: Initial packing fraction of the random deposition (lower for a handful of grains, where a
 #: random sequential addition at 0.4 can fail to fit the last disc into the small cell).
 PHI_START = 0.4
@@ -83,6 +90,7 @@ class _Run:
     state: FireState = None
     steps: int = 0
     newton_steps: int = 0
+    lbfgs_evals: int = 0
     last_said: float = field(default_factory=time.perf_counter)
 
     def __post_init__(self):
@@ -192,17 +200,22 @@ def _polish(run: _Run, x, cell: Cell, force_tolerance, pressure_tolerance):
     return out
 
 
-def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tolerance):
+def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tolerance,
+                      relax=_relax):
     """FIRE at the target to ``polish_tolerance``, then the Newton polish in final units (radii
     exactly r0, lengths divided by s); if the polish fails, FIRE continues to a tighter
     tolerance and the polish is retried (after four failures at the final tolerance FIRE runs
-    to the criterion alone). Returns the blocked (x, cell) in final units, or None."""
+    to the criterion alone). ``relax`` is the minimiser of the slow phase before the first
+    polish (:func:`_relax`, FIRE, or :func:`_relax_lbfgs`, :func:`_slow_phase`); the retries
+    are FIRE's, which closes the last decade before a retry in a few thousand steps where
+    L-BFGS needs tens of thousands of evaluations (perf/bench_lbfgs.md). Returns the blocked
+    (x, cell) in final units, or None."""
     ftol = max(polish_tolerance, force_tolerance)
     ptol = max(1e-3, pressure_tolerance)
     attempts = 0
     while True:
-        # the slow phase: FIRE at the target down to the polish tolerance
-        _relax(run, run.loading, ftol, ptol)
+        # the slow phase: FIRE (or L-BFGS) at the target down to the polish tolerance
+        relax(run, run.loading, ftol, ptol)
         out = _polish(run, *run.final_units(), force_tolerance, pressure_tolerance)
         if out is not None:
             xn, cn = out
@@ -212,12 +225,13 @@ def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tol
             if _blocked(run, xn, cn, force_tolerance, pressure_tolerance):
                 return xn, cn
         attempts += 1
+        relax = _relax
         ftol = max(ftol * 0.1, force_tolerance)
         ptol = max(ptol * 0.1, pressure_tolerance)
         run.say(f"Newton polish did not reach the criterion; FIRE continues to "
                 f"max|F|/<f> <= {ftol:g}")
         if ftol <= force_tolerance and ptol <= pressure_tolerance and attempts > 3:
-            _relax(run, run.loading, force_tolerance, pressure_tolerance)
+            relax(run, run.loading, force_tolerance, pressure_tolerance)
             return None
 
 
@@ -238,7 +252,8 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
          dt_max: float = DT_MAX, max_steps: int = 3_000_000, newton: bool = True,
          ladder: tuple = LADDER, polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
          progress_seconds: float = 5.0, certify: bool = True,
-         stress_ratio: float = STRESS_RATIO_DEFAULT) -> PackResult:
+         stress_ratio: float = STRESS_RATIO_DEFAULT,
+         minimiser: str = MINIMISER_DEFAULT) -> PackResult:
     """Make one blocked packing from ``seed``: :func:`pack_spec` of the :class:`~.spec.DemSpec`
     of the physical keywords (their meaning there), with the run switches below.
 
@@ -247,7 +262,8 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     seed : seed of the numpy Generator (PCG64) that draws diameters and the deposition.
     newton : polish the final state with Newton iterations (default True).
     ladder : pressures above the target relaxed first (loose tolerance), if > 3x the target.
-    polish_tolerance : max|F|/<f> at which FIRE hands over to the Newton polish.
+    polish_tolerance : max|F|/<f> at which FIRE hands over to the Newton polish (default
+        POLISH_FORCE_TOL).
     progress : callable taking one line of text, called every ``progress_seconds`` seconds.
     certify : compute the lowest Hessian eigenvalues of the non-rattler subsystem.
 
@@ -256,7 +272,7 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     PackResult with the packing (arrays and attributes of the packing file) and eigenvalues.
     """
     spec = DemSpec(n_grains, diameter_min, diameter_max, pressure, force_tolerance,
-                   pressure_tolerance, dt_max, max_steps, stress_ratio)
+                   pressure_tolerance, dt_max, max_steps, stress_ratio, minimiser)
     return pack_spec(spec, seed, newton=newton, ladder=ladder,
                      polish_tolerance=polish_tolerance, progress=progress,
                      progress_seconds=progress_seconds, certify=certify)
@@ -288,19 +304,21 @@ def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
                spec.max_steps, say, progress_seconds)
     rungs = [p for p in ladder if p > 3 * spec.pressure] + [spec.pressure]
     protocol = (loading.describe() + ", ladder " + " -> ".join(f"{p:g}" for p in rungs)
-                + (f", FIRE to {polish_tolerance:g} then Newton polish" if newton else ""))
+                + _slow_phase_text(spec.minimiser, polish_tolerance, newton))
     for p_rung in rungs[:-1]:
         _relax(run, loading.at(p_rung), RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
+    relax = _slow_phase(run, spec.minimiser)
     final = None
     if newton:
         final = _polish_at_target(run, spec.force_tolerance, spec.pressure_tolerance,
-                                  polish_tolerance)
+                                  polish_tolerance, relax)
     else:
-        _relax(run, loading, spec.force_tolerance, spec.pressure_tolerance)
+        relax(run, loading, spec.force_tolerance, spec.pressure_tolerance)
     if final is None:
         final = _to_final_units(run, spec.force_tolerance, spec.pressure_tolerance)
     meta = dict(seed=int(seed), fire_steps=int(run.steps), newton_steps=int(run.newton_steps),
-                wall_seconds=time.perf_counter() - t0, protocol=protocol)
+                wall_seconds=time.perf_counter() - t0, protocol=protocol,
+                lbfgs_evaluations=int(run.lbfgs_evals))
     result = _record(*final, run.r0, spec, loading, meta, certify, say)
     result.fire_rebuilds = int(run.state.rebuilds)
     result.fire_restarts = int(run.state.restarts)
@@ -349,14 +367,88 @@ def _record(x, cell: Cell, r0, spec: DemSpec, loading: Loading, meta: dict, cert
                  lowest_eigenvalue=float(eig[0]) if eig.size else float("nan"),
                  certificate_seconds=float(t_cert), package_version=__version__,
                  stress_ratio_target=float(loading.ratio), stress_xx=float(stress[0]),
-                 stress_yy=float(stress[1]), stress_xy=float(stress[2]))
+                 stress_yy=float(stress[1]), stress_xy=float(stress[2]),
+                 minimiser=spec.minimiser, lbfgs_evaluations=meta["lbfgs_evaluations"])
     packing = Packing(positions=x, radii=r0.copy(), walls=cell.walls,
                       residual_force=fres, z=z, rattler=rattler, contact_i=c.i,
                       contact_j=c.j, contact_overlap=c.overlap,
                       contact_force=c.overlap * 1.0,
                       contact_angle=np.arctan2(c.normal[:, 1], c.normal[:, 0]), attrs=attrs)
     say(f"blocked: N = {n}, P = {P:.9e}, phi = {phi:.5f}, max|F|/<f> = {ratio:.3e}, "
-        f"FIRE steps = {meta['fire_steps']}, Newton rounds = {meta['newton_steps']}, "
+        f"FIRE steps = {meta['fire_steps']}, L-BFGS evaluations = "
+        f"{meta['lbfgs_evaluations']}, Newton rounds = {meta['newton_steps']}, "
         f"rattlers = {rattler.sum()}, lowest eigenvalue = {attrs['lowest_eigenvalue']:.3e}, "
         f"{meta['wall_seconds']:.1f} s to blocked, {t_cert:.1f} s certificate")
     return PackResult(packing=packing, eigenvalues=eig)
+
+
+# ----------------------------------------------------------------------------------------
+# The slow phase by L-BFGS (edwards.dem.lbfgs): the only place the protocol runs it.
+
+def _slow_phase_text(minimiser: str, polish_tolerance: float, newton: bool) -> str:
+    """The protocol attribute's words for the stages at the target."""
+    if minimiser == "lbfgs":
+        return (f", FIRE to {RUNG_FORCE_TOL:g}, L-BFGS to {LBFGS_HANDOVER_TOL:g}, FIRE to "
+                + (f"{polish_tolerance:g} then Newton polish" if newton else "the criterion"))
+    return f", FIRE to {polish_tolerance:g} then Newton polish" if newton else ""
+
+
+def _slow_phase(run: _Run, minimiser: str):
+    """The relax function of the slow phase at the target: FIRE's :func:`_relax`, or, for
+    "lbfgs", FIRE to max|F|/<f> <= RUNG_FORCE_TOL (the far-from-balance phase) and then
+    :func:`_relax_lbfgs_fire`."""
+    if minimiser != "lbfgs":
+        return _relax
+    _relax(run, run.loading, RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
+    return _relax_lbfgs_fire
+
+
+def _relax_lbfgs_fire(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
+    """L-BFGS to max|F|/<f> <= max(ftol, LBFGS_HANDOVER_TOL), then FIRE to ftol."""
+    _relax_lbfgs(run, loading, max(ftol, LBFGS_HANDOVER_TOL), ptol)
+    if ftol < LBFGS_HANDOVER_TOL:
+        _relax(run, loading, ftol, ptol)
+
+
+def _relax_lbfgs(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
+    """L-BFGS on the enthalpy at the isotropic ``loading`` until max|F|/<f> <= ftol and
+    |P/p - 1| <= ptol, in chunks of growing length (progress lines between chunks; each chunk
+    starts with an empty history); the evaluations count against ``max_steps`` together with
+    FIRE's steps. Raises PackingError as :func:`_relax` does."""
+    if loading.aspect_free:
+        raise ValueError("the L-BFGS slow phase has no cell-aspect degree of freedom")
+    stage = f"p={loading.pressure:g} (L-BFGS)"
+    params = LbfgsParams(1.0, loading.pressure, ftol, ptol, run.skin,
+                         max_step=LBFGS_MAX_STEP * run.skin, q_factor=run.params.q_factor)
+    chunk = 5000
+    out = None
+    while True:
+        budget = run.max_steps - run.steps - run.lbfgs_evals
+        if budget <= 0:
+            where = "no step" if out is None else (f"P = {out.pressure:.4e}, max|F|/<f> = "
+                                                   f"{out.force_ratio:.3e}")
+            raise PackingError(
+                f"no convergence within max_steps = {run.max_steps} FIRE steps and L-BFGS "
+                f"evaluations (seed {run.seed}, stage {stage}: {where}, target {ftol:g})")
+        out = run_lbfgs(run.x, run.r0, run.cell0.hx, run.nl, run.state, params,
+                        min(chunk, budget))
+        run.state = out.state
+        run.lbfgs_evals += out.evaluations
+        if out.status == OVERFLOW:
+            s = run.scale
+            run.nl = NeighbourList.build(run.x, s * run.r0, run.cell(), run.skin,
+                                         capacity=2 * run.nl.i.size)
+            run.state = run.state._replace(s_ref=s)
+            continue
+        _raise_on_failure(run, out.status, stage)
+        now = time.perf_counter()
+        if now - run.last_said >= run.progress_seconds:
+            run.say(f"stage {stage} evaluation {run.lbfgs_evals} P = {out.pressure:.6e} "
+                    f"max|F|/<f> = {out.force_ratio:.3e} (stage stops at {ftol:g})")
+            run.last_said = now
+        if out.status == CONVERGED:
+            # FIRE's velocities belong to the state before L-BFGS moved the grains
+            run.v.fill(0.0)
+            run.state = run.state._replace(q_dot=0.0)
+            return
+        chunk = min(2 * chunk, 50000)

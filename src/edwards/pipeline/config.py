@@ -14,9 +14,9 @@ from collections.abc import Mapping
 from ..base.loading import is_anisotropic
 # the DEM's own limits (edwards.dem.limits), re-exported: the checks here refuse a scene that
 # the DEM would refuse, before any job
-from ..dem.limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX,  # noqa: F401
-                         ROUNDING_UNITS, STRESS_RATIO_DEFAULT, STRESS_RATIO_RANGE, mean_d2,
-                         precision_floor)
+from ..dem.limits import (DT_MAX, DT_STABILITY_LIMIT, MINIMISER_DEFAULT,  # noqa: F401
+                          MINIMISERS, PRESSURE_MAX, ROUNDING_UNITS, STRESS_RATIO_DEFAULT,
+                          STRESS_RATIO_RANGE, mean_d2, precision_floor)
 
 
 #: Scene and loading names: the wildcard pattern of every path (``results/<scene>/...``).
@@ -44,7 +44,7 @@ PACKING_FRACTION_ESTIMATE = 0.84
 DEM_PARAMETERS = {"n_grains": "scene", "diameter_min": "scene", "diameter_max": "scene",
                   "pressure": "scene", "force_tolerance": "scene",
                   "pressure_tolerance": "scene", "dt_max": "dem", "max_steps": "dem",
-                  "stress_ratio": "scene"}
+                  "stress_ratio": "scene", "minimiser": "scene"}
 #: Scene keys that determine a packing (besides the seed and the shared ``dem:`` settings).
 DEM_KEYS = tuple(k for k, where in DEM_PARAMETERS.items() if where == "scene")
 
@@ -184,6 +184,7 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     _check_diameters(key, scene)
     _check_seeds(key, scene)
     _check_pressure(key, scene)
+    _check_minimiser(key, scene)
     _check_tolerances(key, scene)
     bw = scene["boundary_width"]
     if not (bw >= 0 and math.isfinite(bw)):
@@ -270,6 +271,21 @@ def _check_pressure(key, scene: Mapping) -> None:
     if not (lo <= ratio <= hi):
         raise ConfigError(f"{key('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
                           f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
+
+
+def _check_minimiser(key, scene: Mapping) -> None:
+    """The slow phase's minimiser one of :data:`MINIMISERS`; ``lbfgs`` only on the isotropic
+    loading (its enthalpy has no cell-aspect degree of freedom)."""
+    minimiser = scene.get("minimiser", MINIMISER_DEFAULT)
+    if minimiser not in MINIMISERS:
+        raise ConfigError(f"{key('minimiser')} = {minimiser!r}: must be one of "
+                          f"{list(MINIMISERS)}")
+    ratio = scene.get("stress_ratio", STRESS_RATIO_DEFAULT)
+    if minimiser == "lbfgs" and is_anisotropic(ratio):
+        raise ConfigError(f"{key('minimiser')} = 'lbfgs' with {key('stress_ratio')} = "
+                          f"{ratio!r}: the L-BFGS slow phase has no cell-aspect degree of "
+                          f"freedom (edwards.dem.lbfgs); use minimiser: fire for a biaxial "
+                          f"scene")
 
 
 def _check_tolerances(key, scene: Mapping) -> None:

@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 
-from .config import DEM_PARAMETERS, STRESS_RATIO_DEFAULT
+from .config import DEM_PARAMETERS, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
 from ..base.loading import ISOTROPIC_RTOL, is_anisotropic  # noqa: F401  (the one predicate)
 from ..transport import modes as _modes
 
@@ -59,6 +59,8 @@ def dem_spec(scene: Mapping, dem: Mapping) -> dict:
         src = scene if where == "scene" else dem
         if k == "stress_ratio":
             spec[k] = stress_ratio(scene)
+        elif k == "minimiser":
+            spec[k] = scene.get("minimiser", MINIMISER_DEFAULT)
         elif k not in src:
             raise KeyError(f"{'scene' if where == 'scene' else 'dem'} key {k!r} is missing "
                            f"(a DEM parameter)")

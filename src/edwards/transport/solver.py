@@ -409,10 +409,11 @@ def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
 def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur: Iterate,
                             hist: dict, log, *, max_iterations: int, tolerance_l1: float,
                             tolerance_params: float, alpha: float):
-    """The iteration from the start ``cur``: (converged, iterations, last iterate). At
-    ``ratio != 1`` the multiplier is solved every step and the log density relaxed by
-    ``alpha``, shrunk whenever a step did not reduce the L1 change (:mod:`.loading`); the L1
-    and parameter changes are divided by ``alpha`` (the map's own residual)."""
+    """The iteration from the start ``cur``: (converged, iterations, last iterate). At an
+    anisotropic ``ratio`` (:func:`edwards.base.loading.is_anisotropic`) the multiplier is
+    solved every step and the log density relaxed by ``alpha``, shrunk whenever a step did not
+    reduce the L1 change (:mod:`.loading`); the L1 and parameter changes are divided by
+    ``alpha`` (the map's own residual)."""
     cells = _separable_cells(st) if mode.startswith("separable") else None
     Wflat = _flat_weights(st) if mode == "separable_geometric" else None
     aniso = is_anisotropic(ratio)
