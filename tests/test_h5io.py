@@ -241,11 +241,11 @@ def test_flips_that_crash_hdf5_itself_are_refused_before_it_reads_a_byte(written
 def test_the_whole_file_digest_and_its_header(written, tmp_path):
     """A file of this package starts with its digest header; a byte changed anywhere after
     it, or in the header, is refused naming the file; a file without a header (an older
-    version's) is refused where the digest is required and read where it is optional."""
+    version's or another program's) is refused."""
     src = written / "t.h5"
     data = src.read_bytes()
     assert data.startswith(b"edwards-sha256 ") and data[h5io.USERBLOCK:].startswith(b"\x89HDF")
-    assert h5io.check_file_digest(src, Bad) is True
+    h5io.check_file_digest(src, Bad)
     for pos, match in [(h5io.USERBLOCK + 100, "do not match its whole-file SHA-256"),
                        (len(data) - 1, "do not match its whole-file SHA-256"),
                        (3, "header of its whole-file digest is corrupted"),
@@ -260,6 +260,3 @@ def test_the_whole_file_digest_and_its_header(written, tmp_path):
     old = _file(tmp_path, "old.h5")          # written without the header
     with pytest.raises(Bad, match=r"old\.h5: has no whole-file digest"):
         h5io.open_file(old, Bad, "test")
-    assert h5io.check_file_digest(old, Bad, "optional") is False
-    with h5io.open_file(old, Bad, "test", digest="optional") as f:
-        assert f.attrs["format_version"] == 1

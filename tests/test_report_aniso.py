@@ -169,13 +169,16 @@ def test_dem_moments_resample_packings_or_grains():
 
 
 def test_packing_stress_reads_the_packing_attributes(tmp_path):
-    with h5py.File(tmp_path / "a.h5", "w") as h5:
+    from edwards.formats import h5io
+    from edwards.formats.packing import PackingFormatError
+
+    with h5io.create_file(tmp_path / "a.h5") as h5:
         h5.attrs.update(seed=1, stress_xx=1.5e-4, stress_yy=1.0e-4, stress_xy=1e-9,
                         stress_ratio_target=1.5)
-    with h5py.File(tmp_path / "b.h5", "w") as h5:
+    with h5io.create_file(tmp_path / "b.h5") as h5:
         h5.attrs.update(seed=2, stress_xx=3.0e-4, stress_yy=2.0e-4, stress_xy=0.0,
                         stress_ratio_target=1.5)
-    with h5py.File(tmp_path / "c.h5", "w") as h5:             # a file of an older version
+    with h5io.create_file(tmp_path / "c.h5") as h5:          # no stress recorded
         h5.attrs["seed"] = 3
     a, b, c = parameters.packing_stress([tmp_path / f"{k}.h5" for k in "abc"])
     assert a["ratio"] == pytest.approx(1.5) and a["sigma_xy"] == 1e-9
@@ -185,10 +188,11 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
     st = parameters._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
     assert not parameters._stress([a, c], 1.5)["recorded"]
-    from edwards.formats import h5io
-    from edwards.formats.packing import PackingFormatError
-
-    with h5io.create_file(tmp_path / "d.h5") as h5:          # this version: with its digest
+    with h5py.File(tmp_path / "e.h5", "w") as h5:             # without the whole-file digest
+        h5.attrs.update(seed=5, stress_xx=1.5e-4, stress_yy=1.0e-4)
+    with pytest.raises(PackingFormatError, match=r"e\.h5: has no whole-file digest"):
+        parameters.packing_stress([tmp_path / "e.h5"])
+    with h5io.create_file(tmp_path / "d.h5") as h5:
         h5.attrs.update(seed=4, stress_xx=1.5e-4, stress_yy=1.0e-4)
     assert parameters.packing_stress([tmp_path / "d.h5"])[0]["ratio"] == pytest.approx(1.5)
     data = bytearray((tmp_path / "d.h5").read_bytes())

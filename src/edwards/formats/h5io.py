@@ -23,9 +23,8 @@ file whose header or digest differs before HDF5 opens it: a corrupted object hea
 crash HDF5 itself (a single flipped bit turning a variable-length string attribute into a
 variable-length sequence ends the process with SIGSEGV when the attribute is read, h5py
 3.16 / HDF5 2.0), so the checks above, which run inside HDF5, cannot be the first line. A
-file without the header (it starts with the HDF5 signature) is accepted only where the
-reader allows files of older versions (``digest="optional"``: packings of format versions
-1 and 2 written before the header); anything else is refused.
+file without the header (it starts with the HDF5 signature: written by an older version of
+the package or by another program) is refused like any other.
 """
 
 from __future__ import annotations
@@ -157,16 +156,11 @@ def stamp(path: str | Path) -> None:
         fh.write(head)
 
 
-def check_file_digest(path: str | Path, error: type[Exception],
-                      digest: str = "required") -> bool:
+def check_file_digest(path: str | Path, error: type[Exception]) -> None:
     """Refuse ``path`` (``error`` naming it) unless its bytes match the digest in its header,
-    before HDF5 reads it. ``digest``: "required", or "optional" (a file without the header,
-    starting with the HDF5 signature, passes unchecked). Returns whether a digest was
-    checked."""
+    before HDF5 reads it."""
     with open(path, "rb") as fh:
         head = fh.read(USERBLOCK)
-        if head.startswith(_HDF5_SIGNATURE) and digest == "optional":
-            return False
         if head.startswith(_HDF5_SIGNATURE):
             raise error(f"{path}: has no whole-file digest (written by an older version or "
                         f"another program); regenerate it with this version of the package")
@@ -180,18 +174,16 @@ def check_file_digest(path: str | Path, error: type[Exception],
         if _sha256_after_userblock(fh) != hexd.decode():
             raise error(f"{path}: its bytes do not match its whole-file SHA-256 digest "
                         f"(corrupted or edited after writing)")
-    return True
 
 
-def open_file(path: str | Path, error: type[Exception], what: str, *,
-              digest: str = "required") -> h5py.File:
-    """Open ``path`` read-only after :func:`check_file_digest` (``digest``: "required" or
-    "optional"); ``error`` names the file if it is missing, corrupted or not HDF5."""
+def open_file(path: str | Path, error: type[Exception], what: str) -> h5py.File:
+    """Open ``path`` read-only after :func:`check_file_digest`; ``error`` names the file if it
+    is missing, corrupted or not HDF5."""
     path = Path(path)
     if not path.exists():
         raise error(f"{path}: no such {what} file")
     try:
-        check_file_digest(path, error, digest)
+        check_file_digest(path, error)
     except OSError as exc:
         raise error(f"{path}: unreadable ({exc})") from exc
     try:
@@ -258,12 +250,11 @@ def _hard_path(f: h5py.File, name: str, path, error) -> h5py.HLObject:
 
 def read_dataset(f: h5py.File, name: str, *, path, error: type[Exception],
                  kind: str | None = None, ndim: int | None = None,
-                 shape: tuple | None = None, checksum: bool = True) -> np.ndarray:
+                 shape: tuple | None = None) -> np.ndarray:
     """Read dataset ``name`` with every check of the module docstring.
 
     ``kind``: accepted numpy dtype kinds (e.g. "f", "iu", "b"); ``ndim``, ``shape``: expected
-    (``None`` entries of ``shape`` match any length); ``checksum``: require the Fletcher-32
-    filter (False only for files of a format version that predates it).
+    (``None`` entries of ``shape`` match any length); the Fletcher-32 filter is required.
     """
     ds = _hard_path(f, name, path, error)
     if not isinstance(ds, h5py.Dataset):
@@ -284,7 +275,7 @@ def read_dataset(f: h5py.File, name: str, *, path, error: type[Exception],
                     f"{tuple('any' if s is None else s for s in shape)}")
     if ds.external:
         raise error(f"{path}: dataset {name!r} is stored in external file(s) {ds.external}")
-    if checksum and not ds.fletcher32:
+    if not ds.fletcher32:
         raise error(f"{path}: dataset {name!r} has no Fletcher-32 checksum (written by "
                     f"another program or version)")
     try:

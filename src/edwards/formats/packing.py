@@ -1,7 +1,8 @@
 """The packing file: one blocked DEM packing in HDF5, written atomically, read with checks.
 
-Format version 2 (``attrs['format_version'] == 2``; version 1 files, identical but without
-checksums and seal, are still read). Lengths in units where the smallest
+Format version 3 (``attrs['format_version'] == 3``): the file starts with its whole-file
+SHA-256 (:mod:`edwards.formats.h5io`). Files of versions 1 and 2 (no whole-file digest) are
+refused; their packings came from an earlier DEM and are rebuilt by the workflow. Lengths in units where the smallest
 configured diameter is the configured ``diameter_min`` (1.0 in the paper); forces in units of
 the spring constant times length (k = 1); the cell is centred on the origin.
 
@@ -55,10 +56,10 @@ import numpy as np
 
 from . import h5io
 
-#: 2: every dataset Fletcher-32 checksummed with ``units`` and ``description``, the metadata
-#: sealed (:mod:`edwards.formats.h5io`); version 1 files (same content, no checksums) are still read.
-FORMAT_VERSION = 2
-SUPPORTED_VERSIONS = (1, 2)
+#: 3: the whole-file digest; every dataset Fletcher-32 checksummed with ``units`` and
+#: ``description``, the metadata sealed (:mod:`edwards.formats.h5io`). Earlier versions are refused.
+FORMAT_VERSION = 3
+SUPPORTED_VERSIONS = (3,)
 
 DATASETS = ("positions", "radii", "walls", "residual_force", "z", "rattler")
 CONTACT_DATASETS = ("i", "j", "overlap", "force", "angle")
@@ -151,7 +152,7 @@ def read_packing(path: str | Path) -> Packing:
     """
     path = Path(path)
     with h5io.reading(path, PackingFormatError):
-        with h5io.open_file(path, PackingFormatError, "packing", digest="optional") as f:
+        with h5io.open_file(path, PackingFormatError, "packing") as f:
             attrs, data = _read_fields(path, f)
         _check_shapes(path, attrs, data)
         packing = Packing(attrs=attrs, **data)
@@ -161,10 +162,8 @@ def read_packing(path: str | Path) -> Packing:
 
 def _read_fields(path: Path, f: h5py.File) -> tuple[dict, dict]:
     """Attributes and datasets of an open packing file, version and presence checked."""
-    version = h5io.format_version(f, path, PackingFormatError, SUPPORTED_VERSIONS)
-    checked = version >= 2      # version 1 predates checksums and the seal
-    if checked:
-        h5io.check_seal(f, path, PackingFormatError)
+    h5io.format_version(f, path, PackingFormatError, SUPPORTED_VERSIONS)
+    h5io.check_seal(f, path, PackingFormatError)
     for name in ATTRS:
         if name not in f.attrs:
             raise PackingFormatError(f"{path}: attribute {name!r} is missing")
@@ -172,7 +171,7 @@ def _read_fields(path: Path, f: h5py.File) -> tuple[dict, dict]:
     for name in (*DATASETS, *(f"contacts/{c}" for c in CONTACT_DATASETS)):
         key = name.replace("contacts/", "contact_")
         data[key] = h5io.read_dataset(f, name, path=path, error=PackingFormatError,
-                                      kind=_KINDS[name], checksum=checked)
+                                      kind=_KINDS[name])
     attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     return attrs, data
 

@@ -151,8 +151,7 @@ def check_packing(path, expected: dict, error=ProvenanceError) -> None:
     from ..formats import h5io
 
     with h5io.reading(path, PackingFormatError), \
-            h5io.open_file(path, PackingFormatError, "packing",
-                                digest="optional") as h5:
+            h5io.open_file(path, PackingFormatError, "packing") as h5:
         made = recorded_parameters(h5.attrs, path, error)
     check_parameters(path, made, expected, error=error)
 

@@ -431,7 +431,7 @@ def packing_stress(paths: Sequence) -> list[dict]:
     out = []
     for p in paths:
         with h5io.reading(p, PackingFormatError), \
-                h5io.open_file(p, PackingFormatError, "packing", digest="optional") as h5:
+                h5io.open_file(p, PackingFormatError, "packing") as h5:
             a = dict(h5.attrs)
         xx, yy, xy = (float(a[k]) if k in a else None
                       for k in ("stress_xx", "stress_yy", "stress_xy"))
