@@ -174,13 +174,16 @@ def _wall_gap(x, i, hx, hy, side):
 
 
 @nb.njit(cache=True)
-def _contact_list(x, r, hx, hy, pi, pj, m):
+def _contact_list(x, r, hx, hy, nl):
     """All overlapping pairs and wall contacts: (i, j, overlap, d_or_h, nx, ny).
 
     (nx, ny) is the unit vector from i towards j (or towards the wall); walls get the ids of
-    ``_WALL_CODES``; walls at +-hx in x and +-hy in y. Pairs come from the flat list
-    (pi, pj)[:m].
+    ``_WALL_CODES``; walls at +-hx in x and +-hy in y. Pairs come from the flat list of the
+    NeighbourList ``nl``.
     """
+    pi = nl.i
+    pj = nl.j
+    m = nl.m[0]
     n = x.shape[0]
     cap = m + 4 * n
     ci = np.empty(cap, np.int64)
@@ -236,7 +239,7 @@ def contact_list(x: np.ndarray, r: np.ndarray, cell: Cell) -> Contacts:
     x : (N, 2) centres; r : (N,) radii; ``cell`` the walls. Returns :class:`Contacts`.
     """
     nl = NeighbourList.build(x, r, cell, 0.0)
-    ci, cj, ov, dist, nx, ny = _contact_list(x, r, cell.hx, cell.hy, nl.i, nl.j, nl.pairs)
+    ci, cj, ov, dist, nx, ny = _contact_list(x, r, cell.hx, cell.hy, nl)
     return Contacts(ci, cj, ov, dist, np.stack([nx, ny], axis=1))
 
 
