@@ -169,13 +169,16 @@ def test_dem_moments_resample_packings_or_grains():
 
 
 def test_packing_stress_reads_the_packing_attributes(tmp_path):
-    with h5py.File(tmp_path / "a.h5", "w") as h5:
+    from edwards.formats import h5io
+    from edwards.formats.packing import PackingFormatError
+
+    with h5io.create_file(tmp_path / "a.h5") as h5:
         h5.attrs.update(seed=1, stress_xx=1.5e-4, stress_yy=1.0e-4, stress_xy=1e-9,
                         stress_ratio_target=1.5)
-    with h5py.File(tmp_path / "b.h5", "w") as h5:
+    with h5io.create_file(tmp_path / "b.h5") as h5:
         h5.attrs.update(seed=2, stress_xx=3.0e-4, stress_yy=2.0e-4, stress_xy=0.0,
                         stress_ratio_target=1.5)
-    with h5py.File(tmp_path / "c.h5", "w") as h5:             # a file of an older version
+    with h5io.create_file(tmp_path / "c.h5") as h5:          # no stress recorded
         h5.attrs["seed"] = 3
     a, b, c = parameters.packing_stress([tmp_path / f"{k}.h5" for k in "abc"])
     assert a["ratio"] == pytest.approx(1.5) and a["sigma_xy"] == 1e-9
@@ -185,10 +188,11 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
     st = parameters._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
     assert not parameters._stress([a, c], 1.5)["recorded"]
-    from edwards.formats import h5io
-    from edwards.formats.packing import PackingFormatError
-
-    with h5io.create_file(tmp_path / "d.h5") as h5:          # this version: with its digest
+    with h5py.File(tmp_path / "e.h5", "w") as h5:             # without the whole-file digest
+        h5.attrs.update(seed=5, stress_xx=1.5e-4, stress_yy=1.0e-4)
+    with pytest.raises(PackingFormatError, match=r"e\.h5: has no whole-file digest"):
+        parameters.packing_stress([tmp_path / "e.h5"])
+    with h5io.create_file(tmp_path / "d.h5") as h5:
         h5.attrs.update(seed=4, stress_xx=1.5e-4, stress_yy=1.0e-4)
     assert parameters.packing_stress([tmp_path / "d.h5"])[0]["ratio"] == pytest.approx(1.5)
     data = bytearray((tmp_path / "d.h5").read_bytes())
@@ -273,6 +277,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
             "z3": {"P_t": (_density(t3 / t3.mean(), e), e)}}
     shapes = {m: shape_distances(samples, r, n_bootstrap=40) for m, r in refs.items()}
     scales = {m: V.shape_scales(g, c, r) for m, r in refs.items()}
+    assert scales["same"] == scales["z3"]                    # the DEM's, on the same bins
     # the scale: L1 between the DEM's Z = 4 and Z = 3 or 5 populations of t/<t>_Z on e
     tz = {z: nr.t[nr.z == z].to_numpy() for z in (3, 4, 5)}
     d = {z: np.sum(np.abs(_density(tz[4] / tz[4].mean(), e)
@@ -285,8 +290,8 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     moments = parameters.dem_moments(g, n_bootstrap=50, seed=1)
     fp = parameters.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
                                    figure_loading="dem", shapes=shapes,
-                                   anisotropy_inputs={"moments": moments, "stress": [],
-                                                      "shape_scales": scales})
+                                   anisotropy_inputs={"moments": moments, "stress": []},
+                                   verdicts={"shape_scale": scales["same"]})
     rows = {r["mode"]: r for r in fp["anisotropy"]["shapes"]}
     same, z3 = rows["same"], rows["z3"]
     assert same["l1"] == pytest.approx(0.0, abs=1e-12) and same["verdict"] == "agrees"

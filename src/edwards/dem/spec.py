@@ -12,8 +12,8 @@ import dataclasses
 from collections.abc import Mapping
 
 from .cell import Loading
-from .limits import (DT_MAX, DT_STABILITY_LIMIT, PRESSURE_MAX, STRESS_RATIO_DEFAULT,
-                     STRESS_RATIO_RANGE, precision_floor)
+from .limits import (DT_MAX, DT_STABILITY_LIMIT, MINIMISER_DEFAULT, MINIMISERS, PRESSURE_MAX,
+                     STRESS_RATIO_DEFAULT, STRESS_RATIO_RANGE, precision_floor)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,6 +29,9 @@ class DemSpec:
     stress_ratio : target sigma_xx / sigma_yy in STRESS_RATIO_RANGE at mean stress
         ``pressure``; 1 is the isotropic loading (the cell's aspect frozen), otherwise the
         aspect is free (biaxial).
+    minimiser : the slow phase at the target pressure, one of MINIMISERS: "fire" (FIRE to the
+        polish tolerance) or "lbfgs" (FIRE to max|F|/<f> <= 1e-2, then the L-BFGS of
+        :mod:`.lbfgs` on the enthalpy; isotropic loading only), both before the Newton polish.
     """
 
     n_grains: int
@@ -40,6 +43,7 @@ class DemSpec:
     dt_max: float = DT_MAX
     max_steps: int = 3_000_000
     stress_ratio: float = STRESS_RATIO_DEFAULT
+    minimiser: str = MINIMISER_DEFAULT
 
     @classmethod
     def from_mapping(cls, m: Mapping) -> "DemSpec":
@@ -56,7 +60,8 @@ class DemSpec:
         return dataclasses.asdict(self)
 
     def loading(self) -> Loading:
-        """The cell's loading: isotropic at stress_ratio 1, biaxial otherwise."""
+        """The cell's loading: isotropic at stress_ratio 1 (up to rounding,
+        :func:`edwards.base.loading.is_anisotropic`), biaxial otherwise."""
         return Loading.from_stress_ratio(self.pressure, self.stress_ratio)
 
     def check(self) -> "DemSpec":
@@ -65,6 +70,12 @@ class DemSpec:
         if not (lo <= self.stress_ratio <= hi):
             raise ValueError(f"stress_ratio = {self.stress_ratio}: sigma_xx / sigma_yy must lie "
                              f"in [{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
+        if self.minimiser not in MINIMISERS:
+            raise ValueError(f"minimiser = {self.minimiser!r}: must be one of "
+                             f"{list(MINIMISERS)}")
+        if self.minimiser == "lbfgs" and self.loading().aspect_free:
+            raise ValueError(f"minimiser = 'lbfgs' with stress_ratio = {self.stress_ratio}: the "
+                             f"L-BFGS slow phase is isotropic only (use minimiser = 'fire')")
         if self.n_grains < 2:
             raise ValueError(f"n_grains = {self.n_grains}: a packing needs at least 2 grains")
         if not (0 < self.diameter_min <= self.diameter_max):
