@@ -199,3 +199,62 @@ def test_the_removed_report_tolerance_is_refused_by_the_schema():
     cfg["scenes"]["smoke"].setdefault("report", {})["tolerance"] = 0.1
     with pytest.raises(WorkflowError, match="tolerance"):
         validate(cfg, SCHEMA)
+
+
+# ------------------------------------------------- the DEM's limits: one check, two callers
+_FLOOR = precision_floor(600, 1e-3, 1.0, 1.5)     # the smoke scene's float64 floor
+#: DEM values (scene keys, or ``dem.<key>`` of the shared block) and whether the DEM can run
+#: them; the first key is the one a refusal names (others: a setting the config needs besides).
+DEM_CASES = [
+    ({"n_grains": 1}, False), ({"n_grains": 0}, False), ({"n_grains": 2, "boundary_width": 0.0, "fit.min_samples": 1}, True),
+    ({"diameter_min": 0.0}, False), ({"diameter_min": -1.0}, False),
+    ({"diameter_min": 2.0}, False), ({"diameter_min": 1e-200}, False),
+    ({"diameter_max": 1e300}, False), ({"diameter_min": 1.5}, True),
+    ({"pressure": 0.0}, False), ({"pressure": -1e-4}, False), ({"pressure": 0.1}, False),
+    ({"pressure": 0.05}, True),
+    ({"stress_ratio": 0.75}, False), ({"stress_ratio": 1.3}, False),
+    ({"stress_ratio": 0.8, "theory.modes": ["separable"]}, True),
+    ({"stress_ratio": 1.25, "theory.modes": ["separable"]}, True),
+    ({"minimiser": "newton"}, False), ({"minimiser": "lbfgs", "stress_ratio": 1.1}, False),
+    ({"minimiser": "lbfgs"}, True),
+    ({"force_tolerance": 0.0}, False), ({"force_tolerance": 1.0}, False),
+    ({"force_tolerance": 0.5 * _FLOOR}, False), ({"force_tolerance": 2 * _FLOOR}, True),
+    ({"pressure_tolerance": 0.0}, False), ({"pressure_tolerance": 2.0}, False),
+    ({"pressure_tolerance": 1e-300}, False), ({"pressure_tolerance": 2 * _FLOOR}, True),
+    ({"dem.dt_max": 0.0}, False), ({"dem.dt_max": 0.6}, False),
+    ({"dem.dt_max": 2.0 / math.sqrt(12.0)}, False), ({"dem.dt_max": 0.57}, True),
+    ({"dem.max_steps": 0}, False), ({"dem.max_steps": 1}, True),
+]
+
+
+@pytest.mark.parametrize("values,runs", DEM_CASES)
+def test_config_and_dem_refuse_the_same_dem_values(values, runs):
+    # the config's validation and DemSpec.check (what pack() runs first) accept and refuse
+    # the same values, with the same message but for the key: the config's names its path
+    from edwards.dem.spec import DemSpec
+    from edwards.pipeline.config import DEM_PARAMETERS, check_scene
+    from edwards.pipeline.scene import dem_spec
+
+    cfg = smoke_config(**{"pressure": 1e-3, **{k: v for k, v in values.items()
+                                               if not k.startswith("dem.")}})
+    cfg["dem"].update({k[4:]: v for k, v in values.items() if k.startswith("dem.")})
+    scene = cfg["scenes"]["smoke"]
+    spec = DemSpec.from_mapping(dem_spec(scene, cfg["dem"]))
+    if runs:
+        check_scene("smoke", scene, cfg["dem"], memory_mb=math.inf)
+        assert spec.check() is spec
+        return
+    with pytest.raises(ConfigError) as by_config:
+        check_scene("smoke", scene, cfg["dem"], memory_mb=math.inf)
+    with pytest.raises(ValueError) as by_dem:
+        spec.check()
+    first, value = next(iter(values.items()))
+    key = first.removeprefix("dem.")
+    path = first if first.startswith("dem.") else f"scenes.smoke.{first}"
+    assert str(by_config.value).startswith(f"{path} = {value!r}")
+    assert str(by_dem.value).startswith(f"{key} = {value!r}")
+    unprefixed = str(by_config.value)
+    for k, where in DEM_PARAMETERS.items():
+        unprefixed = unprefixed.replace(f"{'dem' if where == 'dem' else 'scenes.smoke'}.{k} ",
+                                        f"{k} ")
+    assert unprefixed == str(by_dem.value)

@@ -152,8 +152,8 @@ def test_stress_ratios_outside_the_range_are_refused(ratio):
 def test_a_ratio_frictionless_discs_cannot_sustain_stops_with_a_clear_error(monkeypatch):
     # 200 grains block at ratios the accepted range allows (finite size); widen the range to
     # reach one at which they flow, so that the run's own guard (the cell aspect) is what stops it
-    from edwards.dem import spec
-    monkeypatch.setattr(spec, "STRESS_RATIO_RANGE", (1.0 / 3.0, 3.0))
+    from edwards.dem import limits
+    monkeypatch.setattr(limits, "STRESS_RATIO_RANGE", (1.0 / 3.0, 3.0))
     with pytest.raises(dem.PackingError, match="flows at stress_ratio = 2"):
         dem.pack(200, 1.0, 1.5, 1e-3, 2, stress_ratio=2.0)
 

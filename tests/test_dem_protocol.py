@@ -91,7 +91,7 @@ def test_extremes_give_valid_blocked_packings(n, dmin, dmax, p):
     (dict(diameter_min=2.0), "diameters"),
     (dict(pressure=0.0), "pressure"),
     (dict(pressure=0.1), "pressure"),
-    (dict(pressure=1e-7), "float64 floor"),
+    (dict(pressure=1e-7), "float64 precision floor"),
     (dict(dt_max=DT_STABILITY_LIMIT), "dt_max"),
 ])
 def test_bad_arguments_are_refused_before_work(kwargs, match):

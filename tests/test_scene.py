@@ -50,11 +50,15 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     with pytest.raises(ConfigError, match="isotropic loadings only"):
         _check_mixture_modes(str, {"stress_ratio": 1.0 + 2 * tol}, th)
     # the L-BFGS slow phase: isotropic only, in the config and in the DEM's own check
-    from edwards.pipeline.config import _check_minimiser
+    from edwards.pipeline.config import check_scene
     from edwards.dem.spec import DemSpec
-    _check_minimiser(str, {"minimiser": "lbfgs", "stress_ratio": 1.0 + 0.5 * tol})
+    cfg = load_config()
+    smoke = copy.deepcopy(cfg["scenes"]["smoke"])
+    check_scene("smoke", {**smoke, "minimiser": "lbfgs", "stress_ratio": 1.0 + 0.5 * tol},
+                cfg["dem"])
     with pytest.raises(ConfigError, match="lbfgs"):
-        _check_minimiser(str, {"minimiser": "lbfgs", "stress_ratio": 1.0 + 2 * tol})
+        check_scene("smoke", {**smoke, "minimiser": "lbfgs", "stress_ratio": 1.0 + 2 * tol},
+                    cfg["dem"])
     spec = S.Scene.from_config(load_config(), "smoke").dem
     DemSpec(**{**spec, "minimiser": "lbfgs", "stress_ratio": 1.0 + 0.5 * tol}).check()
     with pytest.raises(ValueError, match="lbfgs"):

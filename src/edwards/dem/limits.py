@@ -1,12 +1,19 @@
-"""The DEM's limits: the ranges of its parameters that it can run, and the float64 floor
-of its force balance. :func:`edwards.dem.pack` refuses values outside them, and
-:mod:`edwards.pipeline.config` refuses a scene with them before any job (the config imports them from
-here; the DEM does not import the config).
+"""The DEM's limits: the ranges of its parameters that it can run, the float64 floor of its
+force balance, and the one check of them, :func:`check_parameters`.
+
+:meth:`edwards.dem.spec.DemSpec.check` (so :func:`edwards.dem.pack`) and
+:func:`edwards.pipeline.config.check_scene` both call :func:`check_parameters`, the config with
+its key paths (``scenes.<name>.<key>``, ``dem.<key>``) and its error type, so a scene is refused
+before any job exactly when the DEM would refuse it (the config imports this module; the DEM
+does not import the config).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
+
+from ..base.loading import is_anisotropic
 
 #: Largest target pressure P/k accepted. In 2-D with f = k * overlap, the mean overlap is
 #: about P/k of the mean diameter; beyond 5% the linear spring no longer stands for rigid
@@ -23,6 +30,10 @@ STRESS_RATIO_RANGE = (0.8, 1.25)
 #: The DEM's ``stress_ratio`` when none is given: the isotropic packing of the paper (a
 #: scene's default in the schema is the same number; :func:`edwards.pipeline.scene.stress_ratio`).
 STRESS_RATIO_DEFAULT = 1.0
+
+#: Diameters are refused outside this range (lengths are squared and multiplied by the
+#: number of grains to size the cell: beyond it float64 overflows or underflows).
+DIAMETER_RANGE = (1e-100, 1e100)
 
 #: Minimisers of the packing protocol's slow phase at the target pressure (``pack(minimiser=)``,
 #: a scene's ``minimiser``): FIRE, or L-BFGS on the enthalpy (:mod:`edwards.dem.lbfgs`,
@@ -68,3 +79,104 @@ def mean_d2(diameter_min: float, diameter_max: float) -> float:
     if diameter_max > diameter_min:
         return (diameter_max**3 - diameter_min**3) / (3.0 * (diameter_max - diameter_min))
     return diameter_min**2
+
+
+def check_parameters(values: Mapping, name: Callable[[str], str] = str,
+                     error: type[Exception] = ValueError) -> None:
+    """Refuse DEM parameters the DEM cannot run, before any work.
+
+    ``values`` maps every field of :class:`edwards.dem.spec.DemSpec` to its value (lengths in
+    diameters, stresses in units of k). ``name(key)`` is how a message names a parameter
+    (default: the key itself; the config passes its key path) and ``error`` the exception
+    raised (default ValueError; the config passes its ConfigError). Each message names the
+    parameter and its value. The steps, in order: n_grains, diameters, pressure, stress_ratio,
+    minimiser, the two tolerances (range and float64 floor, :func:`precision_floor`), dt_max
+    and max_steps.
+    """
+    for step in (_check_n_grains, _check_diameters, _check_pressure, _check_stress_ratio,
+                 _check_minimiser, _check_tolerances, _check_integrator):
+        step(values, name, error)
+
+
+def _check_n_grains(v: Mapping, name, error) -> None:
+    """At least 2 grains."""
+    n = v["n_grains"]
+    if not n >= 2:
+        raise error(f"{name('n_grains')} = {n!r}: a packing needs at least 2 grains")
+
+
+def _check_diameters(v: Mapping, name, error) -> None:
+    """Both diameters positive, finite, within :data:`DIAMETER_RANGE`, min <= max."""
+    dmin, dmax = v["diameter_min"], v["diameter_max"]
+    lo_d, hi_d = DIAMETER_RANGE
+    for k, d in (("diameter_min", dmin), ("diameter_max", dmax)):
+        if not (d > 0 and math.isfinite(d)):
+            raise error(f"{name(k)} = {d!r}: diameters must be positive and finite")
+        if not lo_d <= d <= hi_d:
+            raise error(f"{name(k)} = {d!r}: diameters must lie in [{lo_d:g}, {hi_d:g}] "
+                        f"(the cell size, from N x diameter^2, must stay a finite float64)")
+    if dmin > dmax:
+        raise error(f"{name('diameter_min')} = {dmin!r} is larger than "
+                    f"{name('diameter_max')} = {dmax!r} (diameters are uniform in [min, max])")
+
+
+def _check_pressure(v: Mapping, name, error) -> None:
+    """The target pressure in (0, :data:`PRESSURE_MAX`]."""
+    p = v["pressure"]
+    if not (p > 0 and math.isfinite(p)):
+        raise error(f"{name('pressure')} = {p!r}: the target pressure must be positive")
+    if p > PRESSURE_MAX:
+        raise error(
+            f"{name('pressure')} = {p!r} exceeds {PRESSURE_MAX}: overlaps would be about "
+            f"{p:.0%} of a diameter, too deformed for linear springs to stand for rigid grains")
+
+
+def _check_stress_ratio(v: Mapping, name, error) -> None:
+    """The stress ratio within :data:`STRESS_RATIO_RANGE`."""
+    ratio = v["stress_ratio"]
+    lo, hi = STRESS_RATIO_RANGE
+    if not (lo <= ratio <= hi):
+        raise error(f"{name('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
+                    f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
+
+
+def _check_minimiser(v: Mapping, name, error) -> None:
+    """The slow phase's minimiser one of :data:`MINIMISERS`; ``lbfgs`` only on the isotropic
+    loading (its enthalpy has no cell-aspect degree of freedom)."""
+    minimiser, ratio = v["minimiser"], v["stress_ratio"]
+    if minimiser not in MINIMISERS:
+        raise error(f"{name('minimiser')} = {minimiser!r}: must be one of {list(MINIMISERS)}")
+    if minimiser == "lbfgs" and is_anisotropic(ratio):
+        raise error(f"{name('minimiser')} = 'lbfgs' with {name('stress_ratio')} = {ratio!r}: "
+                    f"the L-BFGS slow phase has no cell-aspect degree of freedom "
+                    f"(edwards.dem.lbfgs); use minimiser fire for a biaxial loading")
+
+
+def _check_tolerances(v: Mapping, name, error) -> None:
+    """Force and pressure tolerances in (0, 1) and above the float64 precision floor
+    (:func:`precision_floor`) of the packing's size and pressure."""
+    n, p = v["n_grains"], v["pressure"]
+    floor = precision_floor(n, p, v["diameter_min"], v["diameter_max"])
+    why = {"force_tolerance": "positions of size L/2 resolve overlaps only to ~1e-16 L, while "
+                              "overlaps are ~pressure x diameter",
+           "pressure_tolerance": "the smallest wall move, 1e-16 L, changes the overlaps by "
+                                 "that fraction of pressure x diameter"}
+    for k, reason in why.items():
+        tol = v[k]
+        if not (0 < tol < 1):
+            raise error(f"{name(k)} = {tol!r}: must lie in (0, 1)")
+        if tol < floor:
+            raise error(f"{name(k)} = {tol!r} is below the float64 precision floor "
+                        f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} ({reason}); "
+                        f"raise {k} to at least {floor:.1e} or raise the pressure")
+
+
+def _check_integrator(v: Mapping, name, error) -> None:
+    """The FIRE time step below :data:`DT_STABILITY_LIMIT`, a step budget of at least 1."""
+    dt = v["dt_max"]
+    if not (0 < dt < DT_STABILITY_LIMIT):
+        raise error(f"{name('dt_max')} = {dt!r}: must lie in (0, {DT_STABILITY_LIMIT:.4f}), "
+                    f"the stability limit 2/sqrt(2 Z_max k/m) for Z_max = 6, k = m = 1")
+    if not v["max_steps"] >= 1:
+        raise error(f"{name('max_steps')} = {v['max_steps']!r}: the step budget must be "
+                    f"at least 1")

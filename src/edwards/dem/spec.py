@@ -2,18 +2,18 @@
 
 Its fields are the keywords of :func:`edwards.dem.pack` besides the seed and the run switches
 (:data:`edwards.pipeline.config.DEM_PARAMETERS` lists where a config holds each); :meth:`DemSpec.check`
-refuses a value the DEM cannot run, naming it, before any work; :meth:`DemSpec.loading` is the
+refuses a value the DEM cannot run, naming it, before any work (the one check of the DEM's
+limits, :func:`.limits.check_parameters`, that the config's validation calls too); :meth:`DemSpec.loading` is the
 loading of the cell (:class:`~.cell.Loading`) that its ``stress_ratio`` asks for.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from .cell import Loading
-from .limits import (DT_MAX, DT_STABILITY_LIMIT, MINIMISER_DEFAULT, MINIMISERS, PRESSURE_MAX,
-                     STRESS_RATIO_DEFAULT, STRESS_RATIO_RANGE, precision_floor)
+from .limits import DT_MAX, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT, check_parameters
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,32 +64,10 @@ class DemSpec:
         :func:`edwards.base.loading.is_anisotropic`), biaxial otherwise."""
         return Loading.from_stress_ratio(self.pressure, self.stress_ratio)
 
-    def check(self) -> "DemSpec":
-        """Refuse bad parameters with the offending value, before any work; returns self."""
-        lo, hi = STRESS_RATIO_RANGE
-        if not (lo <= self.stress_ratio <= hi):
-            raise ValueError(f"stress_ratio = {self.stress_ratio}: sigma_xx / sigma_yy must lie "
-                             f"in [{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
-        if self.minimiser not in MINIMISERS:
-            raise ValueError(f"minimiser = {self.minimiser!r}: must be one of "
-                             f"{list(MINIMISERS)}")
-        if self.minimiser == "lbfgs" and self.loading().aspect_free:
-            raise ValueError(f"minimiser = 'lbfgs' with stress_ratio = {self.stress_ratio}: the "
-                             f"L-BFGS slow phase is isotropic only (use minimiser = 'fire')")
-        if self.n_grains < 2:
-            raise ValueError(f"n_grains = {self.n_grains}: a packing needs at least 2 grains")
-        if not (0 < self.diameter_min <= self.diameter_max):
-            raise ValueError(f"diameters [{self.diameter_min}, {self.diameter_max}]: need "
-                             f"0 < min <= max")
-        if not (0 < self.pressure <= PRESSURE_MAX):
-            raise ValueError(f"pressure = {self.pressure}: need 0 < pressure <= {PRESSURE_MAX}")
-        if not (0 < self.dt_max < DT_STABILITY_LIMIT):
-            raise ValueError(f"dt_max = {self.dt_max}: need 0 < dt_max < "
-                             f"{DT_STABILITY_LIMIT:.4f}")
-        floor = precision_floor(self.n_grains, self.pressure, self.diameter_min,
-                                self.diameter_max)
-        if self.force_tolerance < floor:
-            raise ValueError(f"force_tolerance = {self.force_tolerance} is below the float64 "
-                             f"floor ~{floor:.1e} for n_grains = {self.n_grains} at pressure = "
-                             f"{self.pressure}")
+    def check(self, name: Callable[[str], str] = str,
+              error: type[Exception] = ValueError) -> "DemSpec":
+        """Refuse bad parameters with the offending value, before any work
+        (:func:`.limits.check_parameters`: ``name`` names a parameter in a message, ``error``
+        is raised); returns self."""
+        check_parameters(self.as_dict(), name, error)
         return self

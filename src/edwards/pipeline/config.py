@@ -12,11 +12,12 @@ import re
 from collections.abc import Mapping
 
 from ..base.loading import is_anisotropic
-# the DEM's own limits (edwards.dem.limits), re-exported: the checks here refuse a scene that
-# the DEM would refuse, before any job
-from ..dem.limits import (DT_MAX, DT_STABILITY_LIMIT, MINIMISER_DEFAULT,  # noqa: F401
-                          MINIMISERS, PRESSURE_MAX, ROUNDING_UNITS, STRESS_RATIO_DEFAULT,
-                          STRESS_RATIO_RANGE, mean_d2, precision_floor)
+# the DEM's own limits (edwards.dem.limits), re-exported; check_scene refuses a scene that the
+# DEM would refuse by calling the DEM's own check (DemSpec.check) with the config's key paths
+from ..dem.limits import (DIAMETER_RANGE, DT_MAX, DT_STABILITY_LIMIT,  # noqa: F401
+                          MINIMISER_DEFAULT, MINIMISERS, PRESSURE_MAX, ROUNDING_UNITS,
+                          STRESS_RATIO_DEFAULT, STRESS_RATIO_RANGE, mean_d2, precision_floor)
+from ..dem.spec import DemSpec
 
 
 #: Scene and loading names: the wildcard pattern of every path (``results/<scene>/...``).
@@ -48,10 +49,6 @@ DEM_PARAMETERS = {"n_grains": "scene", "diameter_min": "scene", "diameter_max": 
 #: Scene keys that determine a packing (besides the seed and the shared ``dem:`` settings).
 DEM_KEYS = tuple(k for k, where in DEM_PARAMETERS.items() if where == "scene")
 
-
-#: Diameters are refused outside this range (lengths are squared and multiplied by the
-#: number of grains to size the cell: beyond it float64 overflows or underflows).
-DIAMETER_RANGE = (1e-100, 1e100)
 
 #: Largest number of values (mappings, lists and scalars, counted with repetition) of a
 #: config: a YAML alias bomb would otherwise take minutes and gigabytes to validate and to
@@ -180,24 +177,15 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
 
     check_finite(scene, f"scenes.{name}")
     _check_integers(key, scene)
-    _check_size(key, scene, memory_mb)
-    _check_diameters(key, scene)
+    _check_memory(key, scene, memory_mb)
+    _check_dem(key, scene, dem)
     _check_seeds(key, scene)
-    _check_pressure(key, scene)
-    _check_minimiser(key, scene)
-    _check_tolerances(key, scene)
     bw = scene["boundary_width"]
     if not (bw >= 0 and math.isfinite(bw)):
         raise ConfigError(f"{key('boundary_width')} = {bw!r}: must be >= 0")
     _check_interior(key, scene)
     _check_modes(key, scene)
     _check_settings(key, scene)
-    if dem is not None:
-        dt = dem.get("dt_max", DT_MAX)
-        if not (dt > 0) or dt >= DT_STABILITY_LIMIT:
-            raise ConfigError(
-                f"dem.dt_max = {dt!r}: must lie in (0, {DT_STABILITY_LIMIT:.4f}), the stability "
-                f"limit 2/sqrt(2 Z_max k/m) for Z_max = 6, k = m = 1")
     if loadings is not None:
         for lname in scene.get("loadings", []):
             if lname not in loadings:
@@ -215,12 +203,9 @@ def _check_integers(key, scene: Mapping) -> None:
                               else f"{key(k)} = {v!r}: must be an integer")
 
 
-def _check_size(key, scene: Mapping, memory_mb: float | None) -> None:
-    """At least 2 grains, and a pack job that fits the memory (``memory_mb``, default this
-    machine's)."""
+def _check_memory(key, scene: Mapping, memory_mb: float | None) -> None:
+    """A pack job that fits the memory (``memory_mb``, default this machine's)."""
     n = scene["n_grains"]
-    if n < 2:
-        raise ConfigError(f"{key('n_grains')} = {n!r}: a packing needs at least 2 grains")
     need_mb, have_mb = pack_memory_mb(n), (machine_memory_mb() if memory_mb is None
                                            else memory_mb)
     if need_mb > have_mb:
@@ -229,19 +214,18 @@ def _check_size(key, scene: Mapping, memory_mb: float | None) -> None:
                           f"{have_mb:.3g} MB of this machine")
 
 
-def _check_diameters(key, scene: Mapping) -> None:
-    """Both diameters positive, finite, within :data:`DIAMETER_RANGE`, min <= max."""
-    dmin, dmax = scene["diameter_min"], scene["diameter_max"]
-    lo_d, hi_d = DIAMETER_RANGE
-    for k, d in (("diameter_min", dmin), ("diameter_max", dmax)):
-        if not (d > 0 and math.isfinite(d)):
-            raise ConfigError(f"{key(k)} = {d!r}: diameters must be positive and finite")
-        if not lo_d <= d <= hi_d:
-            raise ConfigError(f"{key(k)} = {d!r}: diameters must lie in [{lo_d:g}, {hi_d:g}] "
-                              f"(the cell size, from N x diameter^2, must stay a finite float64)")
-    if dmin > dmax:
-        raise ConfigError(f"{key('diameter_min')} = {dmin!r} is larger than "
-                          f"{key('diameter_max')} = {dmax!r}")
+def _check_dem(key, scene: Mapping, dem: Mapping | None) -> None:
+    """The DEM's own check of its parameters (:meth:`edwards.dem.spec.DemSpec.check`, the
+    limits of :mod:`edwards.dem.limits`) on the scene's DEM keys and the ``dem:`` block's
+    (its defaults where ``dem`` is None), each message naming the config key
+    (``scenes.<name>.<key>`` or ``dem.<key>``, :data:`DEM_PARAMETERS`)."""
+    blocks = {"scene": scene, "dem": dem or {}}
+    values = {k: blocks[where][k] for k, where in DEM_PARAMETERS.items() if k in blocks[where]}
+
+    def dem_key(k):
+        return f"dem.{k}" if DEM_PARAMETERS[k] == "dem" else key(k)
+
+    DemSpec(**values).check(dem_key, ConfigError)
 
 
 def _check_seeds(key, scene: Mapping) -> None:
@@ -254,63 +238,6 @@ def _check_seeds(key, scene: Mapping) -> None:
     dup = sorted({s for s in seeds if seeds.count(s) > 1})
     if dup:
         raise ConfigError(f"{key('seeds')} = {seeds!r}: duplicate seeds {dup}")
-
-
-def _check_pressure(key, scene: Mapping) -> None:
-    """The target pressure in (0, :data:`PRESSURE_MAX`], the stress ratio within
-    :data:`STRESS_RATIO_RANGE`."""
-    p = scene["pressure"]
-    if not (p > 0 and math.isfinite(p)):
-        raise ConfigError(f"{key('pressure')} = {p!r}: the target pressure must be positive")
-    if p > PRESSURE_MAX:
-        raise ConfigError(
-            f"{key('pressure')} = {p!r} exceeds {PRESSURE_MAX}: overlaps would be about "
-            f"{p:.0%} of a diameter, too deformed for linear springs to stand for rigid grains")
-    ratio = scene.get("stress_ratio", STRESS_RATIO_DEFAULT)
-    lo, hi = STRESS_RATIO_RANGE
-    if not (lo <= ratio <= hi):
-        raise ConfigError(f"{key('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
-                          f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
-
-
-def _check_minimiser(key, scene: Mapping) -> None:
-    """The slow phase's minimiser one of :data:`MINIMISERS`; ``lbfgs`` only on the isotropic
-    loading (its enthalpy has no cell-aspect degree of freedom)."""
-    minimiser = scene.get("minimiser", MINIMISER_DEFAULT)
-    if minimiser not in MINIMISERS:
-        raise ConfigError(f"{key('minimiser')} = {minimiser!r}: must be one of "
-                          f"{list(MINIMISERS)}")
-    ratio = scene.get("stress_ratio", STRESS_RATIO_DEFAULT)
-    if minimiser == "lbfgs" and is_anisotropic(ratio):
-        raise ConfigError(f"{key('minimiser')} = 'lbfgs' with {key('stress_ratio')} = "
-                          f"{ratio!r}: the L-BFGS slow phase has no cell-aspect degree of "
-                          f"freedom (edwards.dem.lbfgs); use minimiser: fire for a biaxial "
-                          f"scene")
-
-
-def _check_tolerances(key, scene: Mapping) -> None:
-    """Force and pressure tolerances in (0, 1) and above the float64 precision floor
-    (:func:`precision_floor`) of the scene's size and pressure."""
-    n, p = scene["n_grains"], scene["pressure"]
-    ftol = scene["force_tolerance"]
-    if not (0 < ftol < 1):
-        raise ConfigError(f"{key('force_tolerance')} = {ftol!r}: must lie in (0, 1)")
-    floor = precision_floor(n, p, scene["diameter_min"], scene["diameter_max"])
-    if ftol < floor:
-        raise ConfigError(
-            f"{key('force_tolerance')} = {ftol!r} is below the float64 precision floor "
-            f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} (positions of size L/2 "
-            f"resolve overlaps only to ~1e-16 L, while overlaps are ~pressure x diameter); "
-            f"raise force_tolerance to at least {floor:.1e} or raise the pressure")
-    ptol = scene["pressure_tolerance"]
-    if not (0 < ptol < 1):
-        raise ConfigError(f"{key('pressure_tolerance')} = {ptol!r}: must lie in (0, 1)")
-    if ptol < floor:
-        raise ConfigError(
-            f"{key('pressure_tolerance')} = {ptol!r} is below the float64 precision floor "
-            f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} (the smallest wall move, "
-            f"1e-16 L, changes the overlaps by that fraction of pressure x diameter); raise "
-            f"pressure_tolerance to at least {floor:.1e}")
 
 
 def _check_modes(key, scene: Mapping) -> None:
