@@ -3,6 +3,8 @@
     OPENBLAS_NUM_THREADS=1 nice -n 5 python perf/bench_lbfgs.py [--sizes 4000 17000]
         [--seeds 1 2 3 4 5 6 7 8] [--pressure 1e-4] [--out perf/bench_lbfgs]
     python perf/bench_lbfgs.py --profile [--sizes 17000] [--out perf/bench_lbfgs_profile]
+    python perf/bench_lbfgs.py --history [--sizes 4000] [--seeds 1 2 3 4]
+        [--out perf/bench_lbfgs_history]
 
 Every (size, seed) is packed by both minimisers in one process, one after the other (the order
 alternating with the seed, so that a change of the machine's load falls on both alike), with
@@ -20,6 +22,11 @@ the minimisers' total CPU.
 ``--profile``: CPU milliseconds of one evaluation's parts on a packing's slow-phase start
 state (FIRE at the target to max|F|/<f> <= 1e-2): the force kernel, L-BFGS's two history
 passes for several history lengths and precisions, and a whole FIRE step.
+
+``--history``: the slow phase alone, from each seed's slow-phase start state, to max|F|/<f>
+<= 1e-4 and |P/p - 1| <= 1e-3 (L-BFGS's hand-over), by FIRE and by L-BFGS with history
+lengths m = 3, 5, 10 in float32 and float64: force evaluations and CPU seconds, to choose m
+and the precision by measurement.
 
 Writes ``<out>.csv`` and ``<out>.md``.
 """
@@ -197,6 +204,66 @@ def profile(n, seed, pressure) -> pd.DataFrame:
     return out
 
 
+HISTORY_CONFIGS = [(m, f32) for m in (3, 5, 10) for f32 in (True, False)]
+
+
+def history_rows(n, seed, pressure) -> list[dict]:
+    """The slow phase alone by FIRE and by each L-BFGS configuration (module docstring)."""
+    from edwards.dem import lbfgs
+    from edwards.dem.fire import run_fire
+
+    run = slow_phase_start(n, seed, pressure)
+    x0, state0, s = run.x.copy(), run.state, run.scale
+    state0 = state0._replace(s_ref=s)
+    ftol, ptol = 1e-4, 1e-3
+    rows = []
+    x = x0.copy()
+    nl = dem.NeighbourList.build(x, s * run.r0, run.cell(), run.skin)
+    params = run.fire_params(run.loading, ftol, ptol)
+    v, f = np.zeros_like(x), np.zeros_like(x)
+    t = time.process_time()
+    out = run_fire(x, v, f, run.r0, run.cell0, nl, state0._replace(q_dot=0.0), params,
+                   3_000_000)
+    rows.append(dict(n_grains=n, seed=seed, minimiser="fire", history=0, precision="",
+                     evaluations=out.steps, cpu_seconds=round(time.process_time() - t, 2),
+                     converged=out.status == 1, force_ratio=out.force_ratio))
+    for m, f32 in HISTORY_CONFIGS:
+        x = x0.copy()
+        nl = dem.NeighbourList.build(x, s * run.r0, run.cell(), run.skin)
+        prm = lbfgs.LbfgsParams(1.0, pressure, ftol, ptol, run.skin, history=m,
+                                max_step=lbfgs.LBFGS_MAX_STEP * run.skin, float32=f32)
+        t = time.process_time()
+        out = lbfgs.run_lbfgs(x, run.r0, run.cell().hx, nl, state0, prm, 3_000_000)
+        rows.append(dict(n_grains=n, seed=seed, minimiser="lbfgs", history=m,
+                         precision="float32" if f32 else "float64",
+                         evaluations=out.evaluations,
+                         cpu_seconds=round(time.process_time() - t, 2),
+                         converged=out.status == 1, force_ratio=out.force_ratio,
+                         backtracks=out.backtracks, resets=out.resets))
+    return rows
+
+
+def history_md(df: pd.DataFrame, args, load) -> str:
+    lines = ["# The slow phase alone: FIRE and L-BFGS by history length and precision", "",
+             f"`OPENBLAS_NUM_THREADS=1 nice -n 5 python perf/bench_lbfgs.py --history --sizes "
+             f"{' '.join(map(str, args.sizes))} --seeds {' '.join(map(str, args.seeds))}` "
+             f"(load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end). "
+             "From each seed's slow-phase start (FIRE at the target to max|F|/<f> <= 1e-2) to "
+             "max|F|/<f> <= 1e-4, |P/p - 1| <= 1e-3; CPU seconds of the minimiser alone. "
+             "Mean ± 95% half-width over seeds.", ""]
+    for n, g in df.groupby("n_grains"):
+        lines += [f"## N = {n:,}, {g.seed.nunique()} seeds", "",
+                  "| minimiser | m | history | evaluations | CPU s | total CPU s | all converged |",
+                  "|---|---|---|---|---|---|---|"]
+        for (mn, m, prec), h in g.groupby(["minimiser", "history", "precision"], sort=False):
+            (me, he), (mc, hc) = ci95(h.evaluations), ci95(h.cpu_seconds)
+            lines.append(f"| {mn} | {m if m else ''} | {prec} | {me:.0f} ± {he:.0f} | "
+                         f"{mc:.2f} ± {hc:.2f} | {h.cpu_seconds.sum():.1f} | "
+                         f"{'yes' if h.converged.all() else 'no'} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[4000, 17000])
@@ -204,8 +271,18 @@ def main(argv=None):
     ap.add_argument("--pressure", type=float, default=1e-4)
     ap.add_argument("--out", default="perf/bench_lbfgs")
     ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--history", action="store_true")
     args = ap.parse_args(argv)
     load = os.getloadavg()[0]
+    if args.history:
+        rows = []
+        for n in args.sizes:
+            for seed in args.seeds:
+                rows += history_rows(n, seed, args.pressure)
+                print(pd.DataFrame(rows).tail(7).to_string(), flush=True)
+                pd.DataFrame(rows).to_csv(args.out + ".csv", index=False)
+        write_text(args.out + ".md", history_md(pd.DataFrame(rows), args, load) + "\n")
+        return
     if args.profile:
         tabs = []
         for n in args.sizes:
