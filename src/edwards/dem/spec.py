@@ -60,7 +60,8 @@ class DemSpec:
         return dataclasses.asdict(self)
 
     def loading(self) -> Loading:
-        """The cell's loading: isotropic at stress_ratio 1, biaxial otherwise."""
+        """The cell's loading: isotropic at stress_ratio 1 (up to rounding,
+        :func:`edwards.base.loading.is_anisotropic`), biaxial otherwise."""
         return Loading.from_stress_ratio(self.pressure, self.stress_ratio)
 
     def check(self) -> "DemSpec":
@@ -72,7 +73,7 @@ class DemSpec:
         if self.minimiser not in MINIMISERS:
             raise ValueError(f"minimiser = {self.minimiser!r}: must be one of "
                              f"{list(MINIMISERS)}")
-        if self.minimiser == "lbfgs" and self.stress_ratio != 1.0:
+        if self.minimiser == "lbfgs" and self.loading().aspect_free:
             raise ValueError(f"minimiser = 'lbfgs' with stress_ratio = {self.stress_ratio}: the "
                              f"L-BFGS slow phase is isotropic only (use minimiser = 'fire')")
         if self.n_grains < 2:

@@ -11,6 +11,7 @@ import math
 import re
 from collections.abc import Mapping
 
+from ..base.loading import is_anisotropic
 # the DEM's own limits (edwards.dem.limits), re-exported: the checks here refuse a scene that
 # the DEM would refuse, before any job
 from ..dem.limits import (DT_MAX, DT_STABILITY_LIMIT, MINIMISER_DEFAULT,  # noqa: F401
@@ -280,7 +281,7 @@ def _check_minimiser(key, scene: Mapping) -> None:
         raise ConfigError(f"{key('minimiser')} = {minimiser!r}: must be one of "
                           f"{list(MINIMISERS)}")
     ratio = scene.get("stress_ratio", STRESS_RATIO_DEFAULT)
-    if minimiser == "lbfgs" and ratio != STRESS_RATIO_DEFAULT:
+    if minimiser == "lbfgs" and is_anisotropic(ratio):
         raise ConfigError(f"{key('minimiser')} = 'lbfgs' with {key('stress_ratio')} = "
                           f"{ratio!r}: the L-BFGS slow phase has no cell-aspect degree of "
                           f"freedom (edwards.dem.lbfgs); use minimiser: fire for a biaxial "
@@ -370,7 +371,7 @@ def _check_mixture_modes(key, scene: Mapping, th: Mapping) -> None:
         raise ConfigError(f"{key('theory.modes')} lists {mixed}: these modes take every "
                           f"coordination number of the packings, but {key('theory.fabric')} = "
                           f"{th.get('fabric')!r}; use fabric: packings or drop them")
-    if scene.get("stress_ratio", 1.0) != 1.0:
+    if is_anisotropic(scene.get("stress_ratio", STRESS_RATIO_DEFAULT)):
         raise ConfigError(f"{key('theory.modes')} lists {mixed}, which solve isotropic "
                           f"loadings only, but {key('stress_ratio')} = "
                           f"{scene.get('stress_ratio')!r}")
@@ -543,7 +544,7 @@ def check_loading_ratios(name: str, scene: Mapping, loadings: Mapping) -> None:
         if loadings[lname]["ratio"] == "from_tables":
             continue  # measured on the DEM tables: checked by the theory job before solving
         ratio = float(loadings[lname]["ratio"])
-        if ratio == 1.0:
+        if not is_anisotropic(ratio):
             continue
         if th["fabric"] == "synthetic":
             ok = _ratio_attainable(ratio, th, th["min_separation_deg"], th["n_fabrics"])
