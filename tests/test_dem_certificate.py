@@ -58,3 +58,48 @@ def test_certificate_of_a_floppy_system_is_not_positive():
     H = sp.diags(np.r_[0.0, np.linspace(1.0, 2.0, 39)]).tocsr()
     got = dem.lowest_eigenvalues(H, 3)
     assert abs(got[0]) < 1e-12 and got[1] == pytest.approx(1.0)
+
+
+def test_unstable_mode_is_the_lowest_eigenpair(packing):
+    """The mode the protocol leaves a saddle along: the dense lowest eigenpair of the
+    non-rattlers' Hessian (eigenvalue and direction), zero on rattlers, unit norm, fixed sign."""
+    c = dem.contact_list(packing.positions, packing.radii, dem.Cell.from_walls(packing.walls))
+    val, mode = cert.unstable_mode(packing.n_grains, c, packing.rattler)
+    H = hessian_of(packing).toarray()
+    vals, vecs = np.linalg.eigh(H)
+    assert val == pytest.approx(vals[0], rel=1e-9)
+    assert mode.shape == (packing.n_grains, 2) and np.all(mode[packing.rattler] == 0)
+    v = mode[~packing.rattler].ravel()
+    assert np.linalg.norm(v) == pytest.approx(1.0, rel=1e-12)
+    assert abs(v @ vecs[:, 0]) == pytest.approx(1.0, rel=1e-8)
+    np.testing.assert_allclose(H @ v, val * v, atol=1e-10 * abs(H).max())
+    assert v[np.argmax(np.abs(v))] > 0
+    again = cert.unstable_mode(packing.n_grains, c, packing.rattler)[1]
+    assert np.array_equal(mode, again)
+
+
+def test_a_saddle_is_left_along_its_mode_and_certified(monkeypatch):
+    """A certificate with a negative eigenvalue is not written as blocked: the protocol
+    displaces the grains along the unstable mode and relaxes again, and the packing it
+    returns is blocked with a positive certificate; a saddle that stays one fails the pack."""
+    from edwards.dem import protocol
+
+    real = protocol.stability_eigenvalues
+    calls = []
+
+    def first_a_saddle(n, c, rattler, k=6):
+        vals = real(n, c, rattler, k)
+        calls.append(vals[0])
+        return np.r_[-abs(vals[0]), vals[1:]] if len(calls) == 1 else vals
+
+    monkeypatch.setattr(protocol, "stability_eigenvalues", first_a_saddle)
+    res = dem.pack(150, 1.0, 1.5, 1e-3, 2)
+    assert len(calls) == 2 and res.eigenvalues[0] > 0
+    assert res.packing.attrs["protocol"].endswith("1 saddle escape(s)")
+    assert res.packing.attrs["lowest_eigenvalue"] == res.eigenvalues[0]
+    assert res.packing.attrs["max_force_ratio"] <= 1e-9
+
+    monkeypatch.setattr(protocol, "stability_eigenvalues",
+                        lambda n, c, rattler, k=6: np.r_[-1.0, real(n, c, rattler, k)[1:]])
+    with pytest.raises(dem.PackingError, match=r"seed 2: still a saddle after 3 escapes"):
+        dem.pack(150, 1.0, 1.5, 1e-3, 2)

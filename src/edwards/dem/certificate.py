@@ -76,3 +76,29 @@ def stability_eigenvalues(n: int, c: Contacts, rattler: np.ndarray, k: int = 6) 
     if (~rattler).sum() < 2:
         return np.array([])
     return lowest_eigenvalues(hessian_from_contacts(n, c, ~rattler), k)
+
+
+def unstable_mode(n: int, c: Contacts, rattler: np.ndarray) -> tuple[float, np.ndarray]:
+    """The lowest eigenvalue of the non-rattlers' Hessian and its eigenvector as grain
+    displacements.
+
+    n : number of grains; c : the packing's contacts; rattler : (N,) bool. Returns
+    (eigenvalue in units of k, mode (N, 2) of unit 2-norm, zero on rattlers). Shift-invert
+    Lanczos about :data:`FAR_SHIFT` (the general method of :func:`lowest_eigenvalues`), with
+    the same fixed start vector, so the same packing gives the same mode; the mode's sign is
+    fixed by making its largest component positive.
+    """
+    active = ~rattler
+    H = hessian_from_contacts(n, c, active).tocsc()
+    if H.shape[0] < 8:
+        vals, vecs = np.linalg.eigh(H.toarray())
+        val, vec = vals[0], vecs[:, 0]
+    else:
+        v0 = np.random.default_rng(0).standard_normal(H.shape[0])
+        vals, vecs = spla.eigsh(H, k=1, sigma=FAR_SHIFT * abs(H.diagonal()).mean(),
+                                which="LM", v0=v0)
+        val, vec = vals[0], vecs[:, 0]
+    vec = vec * np.sign(vec[np.argmax(np.abs(vec))])
+    mode = np.zeros((n, 2))
+    mode[active] = vec.reshape(-1, 2)
+    return float(val), mode

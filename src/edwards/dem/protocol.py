@@ -17,7 +17,7 @@ import numpy as np
 from ..formats.packing import Packing
 from ..base.provenance import __version__
 from .cell import Cell, Loading
-from .certificate import stability_eigenvalues
+from .certificate import stability_eigenvalues, unstable_mode
 from .deposit import deposit, draw_radii
 from .errors import PackingError
 from .fire import (CONVERGED, ESCAPED, NAN, OVERFLOW, FireParams, FireState, fire_cell,
@@ -49,6 +49,9 @@ PHI_START = 0.4
 PHI_START_FEW = 0.2
 #: Verlet skin as a fraction of the smallest diameter.
 SKIN = 0.3
+#: Escapes from a force-balanced saddle (a certificate with a non-positive eigenvalue) before
+#: the pack fails: each displaces the grains along the unstable mode and relaxes again.
+SADDLE_ESCAPES = 3
 #: FIRE 2.0 parameters and barostat inertia factor of the packing protocol (FireParams fields
 #: n_delay, f_inc, f_dec, alpha0, f_alpha, q_factor; empty = the FireParams defaults).
 FIRE_TUNING: dict = {}
@@ -288,7 +291,9 @@ def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
     one (a :class:`~.cell.Loading` at the spec's pressure) for experiments. The other switches
     as in :func:`pack`. Stages: deposition into the loading's cell, FIRE down the ladder, FIRE
     to ``polish_tolerance`` and the Newton polish at the target (retried), final units, the
-    blocked check, rattlers and the certificate.
+    blocked check, rattlers and the certificate; a saddle (a non-positive lowest eigenvalue)
+    is left along its unstable mode and relaxed again, at most :data:`SADDLE_ESCAPES` times,
+    else :class:`PackingError`.
     """
     t0 = time.perf_counter()
     spec.check()
@@ -320,9 +325,43 @@ def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
                 wall_seconds=time.perf_counter() - t0, protocol=protocol,
                 lbfgs_evaluations=int(run.lbfgs_evals))
     result = _record(*final, run.r0, spec, loading, meta, certify, say)
+    for escape in range(1, SADDLE_ESCAPES + 1):
+        if not (result.eigenvalues.size and result.eigenvalues[0] <= 0.0):
+            break
+        _leave_saddle(run, result.packing, escape)
+        final = None
+        if newton:
+            final = _polish_at_target(run, spec.force_tolerance, spec.pressure_tolerance,
+                                      polish_tolerance)
+        else:
+            _relax(run, loading, spec.force_tolerance, spec.pressure_tolerance)
+        if final is None:
+            final = _to_final_units(run, spec.force_tolerance, spec.pressure_tolerance)
+        meta.update(fire_steps=int(run.steps), newton_steps=int(run.newton_steps),
+                    wall_seconds=time.perf_counter() - t0,
+                    protocol=protocol + f", {escape} saddle escape(s)")
+        result = _record(*final, run.r0, spec, loading, meta, certify, say)
+    if result.eigenvalues.size and result.eigenvalues[0] <= 0.0:
+        raise PackingError(f"seed {seed}: still a saddle after {SADDLE_ESCAPES} escapes "
+                           f"(lowest Hessian eigenvalue {result.eigenvalues[0]:.3e})")
     result.fire_rebuilds = int(run.state.rebuilds)
     result.fire_restarts = int(run.state.restarts)
     return result
+
+
+def _leave_saddle(run: _Run, packing: Packing, escape: int) -> None:
+    """Move the FIRE state off a force-balanced saddle (a packing whose certificate has a
+    non-positive eigenvalue): every non-rattler is displaced along the unstable mode of
+    :func:`~.certificate.unstable_mode`, scaled so that the largest grain displacement is the
+    mean contact overlap (k = 1: the mean contact force), at FIRE's scale s; velocities are
+    zeroed. The relaxation that follows then descends away from the saddle."""
+    c = contact_list(packing.positions, run.r0, Cell.from_walls(packing.walls))
+    val, mode = unstable_mode(packing.positions.shape[0], c, packing.rattler)
+    amp = packing.attrs["mean_contact_force"] / np.sqrt((mode**2).sum(axis=1)).max()
+    run.say(f"saddle (lowest eigenvalue {val:.3e}): escape {escape} along its mode, largest "
+            f"displacement {packing.attrs['mean_contact_force']:.3e}")
+    run.x += amp * run.scale * mode
+    run.v[:] = 0.0
 
 
 def _final_state(x, r0, cell: Cell, spec: DemSpec, loading: Loading, seed: int):
