@@ -123,6 +123,15 @@ class _Run:
         return self.x / s, self.cell().scaled(1.0 / s)
 
 
+def _grow_list(run: _Run) -> None:
+    """Rebuild the Verlet list with twice its pair capacity (a kernel stopped with OVERFLOW:
+    more pairs than the arrays hold), at the current scale and walls."""
+    s = run.scale
+    run.nl = NeighbourList.build(run.x, s * run.r0, run.cell(), run.skin,
+                                 capacity=2 * run.nl.i.size)
+    run.state = run.state._replace(s_ref=s)
+
+
 def _relax(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
     """FIRE at ``loading`` until max|F|/<f> <= ftol and its stress error <= ptol, in chunks
     of growing length (progress lines between chunks); raises PackingError on NaN, an escaped
@@ -147,10 +156,7 @@ def _relax(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
         run.state = out.state
         run.steps += out.steps
         if out.status == OVERFLOW:
-            s = run.scale
-            run.nl = NeighbourList.build(run.x, s * run.r0, run.cell(), run.skin,
-                                         capacity=2 * run.nl.i.size)
-            run.state = run.state._replace(s_ref=s)
+            _grow_list(run)
             continue
         _raise_on_failure(run, out.status, stage)
         cell = run.cell()
@@ -474,10 +480,7 @@ def _relax_lbfgs(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
         run.state = out.state
         run.lbfgs_evals += out.evaluations
         if out.status == OVERFLOW:
-            s = run.scale
-            run.nl = NeighbourList.build(run.x, s * run.r0, run.cell(), run.skin,
-                                         capacity=2 * run.nl.i.size)
-            run.state = run.state._replace(s_ref=s)
+            _grow_list(run)
             continue
         _raise_on_failure(run, out.status, stage)
         now = time.perf_counter()
