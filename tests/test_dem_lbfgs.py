@@ -8,18 +8,16 @@ import math
 
 import numpy as np
 import pytest
-import yaml
 from snakemake.utils import validate
 
-from conftest import ROOT
 from dem_reference import brute_force, random_overlapping
 from edwards import dem
 from edwards.pipeline.config import ConfigError, check_scene
 from edwards.dem import lbfgs
 from edwards.dem.cell import Cell
 from edwards.dem.fire import CONVERGED
+from test_config import SCHEMA, load_config
 
-SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
 
 
 def _q_unit(x, r):
@@ -166,15 +164,8 @@ def test_pack_refuses_a_bad_minimiser(kwargs, match):
         dem.pack(50, 1.0, 1.5, 1e-3, 1, **kwargs)
 
 
-def _config():
-    with open(ROOT / "config" / "config.yaml") as fh:
-        cfg = yaml.safe_load(fh)
-    validate(cfg, SCHEMA)
-    return cfg
-
-
 def test_config_refuses_lbfgs_on_a_biaxial_scene_naming_the_key():
-    cfg = _config()
+    cfg = load_config()
     scene = copy.deepcopy(cfg["scenes"]["biaxial_smoke"])
     scene["minimiser"] = "lbfgs"
     with pytest.raises(ConfigError, match=r"scenes\.biaxial_smoke\.minimiser = 'lbfgs' with "
@@ -189,7 +180,7 @@ def test_config_refuses_lbfgs_on_a_biaxial_scene_naming_the_key():
 
 
 def test_schema_fills_the_minimiser_and_rejects_an_unknown_one():
-    cfg = _config()
+    cfg = load_config()
     assert cfg["scenes"]["smoke"]["minimiser"] in ("fire", "lbfgs")
     assert cfg["scenes"]["biaxial"]["minimiser"] == "fire"
     bad = copy.deepcopy(cfg)
@@ -202,7 +193,7 @@ def test_packing_record_names_the_minimiser_only_when_not_fire():
     from edwards.pipeline.lineage import packing_record
     from edwards.pipeline.scene import dem_spec
 
-    cfg = _config()
+    cfg = load_config()
     scene = copy.deepcopy(cfg["scenes"]["smoke"])
     scene["minimiser"] = "fire"
     assert "minimiser" not in packing_record(dem_spec(scene, cfg["dem"]))

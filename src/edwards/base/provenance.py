@@ -70,10 +70,14 @@ def package_files(folder: str) -> list[str]:
     return [_workflow_path(p) for p in sorted(where.rglob("*.py"))]
 
 
-def h5_attrs(h5obj, params: dict | None = None) -> None:
-    """Write versions, git commit and ``params`` (as JSON) into the attributes of ``h5obj``."""
+def h5_attrs(h5obj, params: dict | None = None, made_from: dict | None = None) -> None:
+    """Write versions, git commit, ``params`` and ``made_from`` (the parameters of the inputs,
+    checked by the consumers: :mod:`edwards.pipeline.lineage`), both as JSON, into the
+    attributes of ``h5obj``."""
     h5obj.attrs["package_version"] = __version__
     h5obj.attrs["versions"] = json.dumps(versions(), sort_keys=True)
     h5obj.attrs["git_commit"] = git_commit()
     if params is not None:
         h5obj.attrs["parameters"] = json.dumps(params, sort_keys=True, default=str)
+    if made_from is not None:
+        h5obj.attrs["made_from"] = json.dumps(made_from, sort_keys=True)

@@ -129,9 +129,7 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
         f.attrs["boundary_width"] = float(boundary_width)
         f.attrs["boundary_lengths"] = json.dumps(
             {str(k): float(v) for k, v in (boundary_lengths or {}).items()}, sort_keys=True)
-        h5_attrs(f, params)
-        if made_from is not None:
-            f.attrs["made_from"] = json.dumps(made_from, sort_keys=True)
+        h5_attrs(f, params, made_from)
 
 
 def read_attrs(path: str | Path) -> dict:

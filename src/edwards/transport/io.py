@@ -113,9 +113,7 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
         params = dict(result.params)
         if extra_params:
             params.update(extra_params)
-        h5_attrs(h5, params)
-        if made_from is not None:
-            h5.attrs["made_from"] = json.dumps(made_from, sort_keys=True)
+        h5_attrs(h5, params, made_from)
     return path
 
 
