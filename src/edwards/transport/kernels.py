@@ -161,26 +161,28 @@ def _gap_limits(t, u, rs, ratio):
     return hi / F, lo / F
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _deposit_cic(hcic, hsq, x, p, wq, nf, fade_edge):
-    """Deposit weight ``wq`` of a contact at ``x`` = f/df - 1/2 (in bin-centre units) into
-    column ``p`` of ``hcic`` cloud-in-cell between bin centres, its squared shares into
-    ``hsq``; beyond the last centre it is left out (``fade_edge``: faded out linearly over the
-    last half bin and the half bin beyond). Used by every theory's accumulation."""
+@njit(cache=True, nogil=True)
+def _cic_split(x, nf, fade_edge):
+    """Cloud-in-cell shares of a contact at ``x`` = f/df - 1/2 (in bin-centre units) between
+    the bin centres of an ``nf``-bin force table: ``(j_lo, j_hi, w_lo, w_hi)``, bins as
+    unsigned integers and shares (dimensionless, summing to at most 1).
+
+    Below the first centre the whole weight goes to bin 0; beyond the last centre it is left
+    out (shares 0), or with ``fade_edge`` faded out linearly over the last half bin and the half
+    bin beyond (share ``nf - x`` in bin ``nf - 1``). Scalars in and out, no array arguments: an
+    array-writing helper inlined into the hot loops of :func:`_accumulate` costs numba about
+    ten times its own body (``perf/bench_accumulate.md``); a caller adds ``w_lo`` and ``w_hi``
+    (the latter possibly 0) to both bins."""
     if x <= 0.0:
-        hcic[0, p] += wq
-        hsq[0, p] += wq * wq
-    elif x < nf - 1:
+        return np.uint64(0), np.uint64(0), 1.0, 0.0
+    if x < nf - 1:
         jc = np.uint64(x)
         r = x - jc
-        hcic[jc, p] += (1.0 - r) * wq
-        hcic[jc + np.uint64(1), p] += r * wq
-        hsq[jc, p] += ((1.0 - r) * wq) ** 2
-        hsq[jc + np.uint64(1), p] += (r * wq) ** 2
-    elif fade_edge and x < nf:
-        r = nf - x
-        hcic[nf - 1, p] += r * wq
-        hsq[nf - 1, p] += (r * wq) ** 2
+        return jc, jc + np.uint64(1), 1.0 - r, r
+    if fade_edge and x < nf:
+        jn = np.uint64(nf - 1)
+        return jn, jn, nf - x, 0.0
+    return np.uint64(0), np.uint64(0), 0.0, 0.0
 
 
 @njit(cache=True, nogil=True)
@@ -230,7 +232,11 @@ def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt, f
                 else:
                     mom[5] += wq
                 # cloud-in-cell deposit between bin centres: continuous in <f>
-                _deposit_cic(hcic, hsq, f / df - 0.5, p, wq, nf, fade_edge)
+                jl, jh, rl, rh = _cic_split(f / df - 0.5, nf, fade_edge)
+                hcic[jl, p] += rl * wq
+                hcic[jh, p] += rh * wq
+                hsq[jl, p] += (rl * wq) ** 2
+                hsq[jh, p] += (rh * wq) ** 2
                 jx = np.uint64(f * cabs[i, g] / dx)
                 if jx < nx:
                     hx[jx] += wq

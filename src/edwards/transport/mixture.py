@@ -77,7 +77,7 @@ from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .density import smooth_log_density
 from .fabric import stream_rng
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .kernels import _conditional_logmean, _deposit_cic, _interp_logp, load_samples
+from .kernels import _cic_split, _conditional_logmean, _interp_logp, load_samples
 from .solver import MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, _grid_settings, \
     _make_grid, check_iteration
 from .stable_set import _rays_kernel, fold_angle
@@ -356,7 +356,11 @@ def _accumulate(W, t, phi, phib, cabs, s, mf, end_w, df, nf, nphi, dx, nx, ns, d
                 if j < nf:
                     hfp[j, p] += wq
                     hfz[j] += w / Z
-                _deposit_cic(hcic, hsq, f / df - 0.5, p, wq, nf, False)
+                jl, jh, rl, rh = _cic_split(f / df - 0.5, nf, False)
+                hcic[jl, p] += rl * wq
+                hcic[jh, p] += rh * wq
+                hsq[jl, p] += (rl * wq) ** 2
+                hsq[jh, p] += (rh * wq) ** 2
                 jx = np.uint64(f * cabs[i, g] / dx)
                 if jx < nx:
                     hx[jx] += wq
