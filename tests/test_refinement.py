@@ -61,3 +61,21 @@ def test_the_record_round_trips_through_the_theory_file(small, tmp_path):
             assert back["settings"][name]["relative_change"][q] == pytest.approx(v, rel=1e-12)
     assert transport.read_theory(transport.write_theory(base, tmp_path / "u.h5")).refinement \
         is None
+
+
+def test_shared_samples_give_the_numbers_of_a_fresh_draw_and_refuse_other_settings():
+    """A solve on the sample set of make_samples is the solve that draws its own (every
+    density and fit equal), and samples drawn with other settings are refused by name."""
+    theta = transport.synthetic_fabric(200, 60.0, transport.stream_rng(1, "fabric"))
+    kw = dict(mode="full", n_loads=8, seed=3, max_iterations=5)
+    samples = transport.make_samples(theta, n_loads=8, seed=3)
+    a = transport.solve(theta, 1.0, **kw)
+    b = transport.solve(theta, 1.0, samples=samples, **kw)
+    for name in ("P_ftheta", "P_f", "P_s", "P_t"):
+        assert np.array_equal(getattr(a, name), getattr(b, name))
+    assert a.sigma == b.sigma and a.beta == b.beta
+    with pytest.raises(ValueError, match="do not match"):
+        transport.solve(theta, 1.0, samples=transport.make_samples(theta, n_loads=8, seed=4),
+                        **kw)
+    with pytest.raises(ValueError, match="do not match"):
+        transport.solve(theta[1:], 1.0, samples=samples, **kw)

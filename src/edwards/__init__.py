@@ -52,6 +52,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.pipeline.scene`    a scene as one value: anisotropy, headline mode, figure loading, DEM spec.
   - :mod:`edwards.pipeline.lineage`  what each output was made from, checked by every stage.
   - :mod:`edwards.pipeline.jobs`     the workflow's jobs of a scene: rule names, benchmark paths, reuse.
+  - :mod:`edwards.pipeline.priority` job priorities from expected cost (longest first; a cost model per rule).
   - :mod:`edwards.pipeline.joblog`   the log of one workflow job (overwritten; failures logged).
   - :mod:`edwards.pipeline.progress` progress lines of long jobs: elapsed time, the stopping rule.
   - :mod:`edwards.pipeline.recover`  the recovery after an interrupted run (refused while jobs live).

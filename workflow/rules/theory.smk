@@ -2,6 +2,7 @@
 # (see edwards.transport; fabric = the Z = 4 grains of the scene's packings, or synthetic).
 
 from edwards.transport import modes as _modes
+from edwards.pipeline import priority as _priority  # expected cost -> priority (longest first)
 
 
 rule theory:
@@ -24,6 +25,8 @@ rule theory:
         tables=lambda w: (_prov.tables_expectation(scene_cfg(w.scene), config["dem"])
                           if _theory_input(w) else None),
     threads: 1
+    # the longest theory jobs start first (edwards.pipeline.priority: measured cost per mode)
+    priority: lambda w: _priority.job_priority("theory", scene_cfg(w.scene), dict(w.items()))
     resources:
         # the solve and its refinement check (edwards.transport.refinement): four more solves,
         # one of them with twice the loads (twice the memory of one solve's states)

@@ -109,9 +109,13 @@ def main(smk, log):
     theta, source = fabric(th, smk.input.get("ensemble"), log)
     log.info("scene %s loading %s ratio %g mode %s; fabric %s", scene, loading, ratio, mode,
              source)
+    # one sample set for the solve and every refinement that keeps the sampling settings
+    samples = transport.make_samples(theta, n_loads=int(th["n_loads"]), seed=int(th["seed"]),
+                                     log=log.info)
     try:
         res = transport.solve(theta, ratio, mode=mode, n_loads=int(th["n_loads"]),
                               seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
+                              samples=samples,
                               tolerance_l1=float(th["tolerance_l1"]),
                               tolerance_params=float(th["tolerance_params"]), loading=loading,
                               fabric_source=source,
@@ -124,7 +128,8 @@ def main(smk, log):
                          f"{smk.input.get('ensemble')}: {ratio:.6g}): {exc}") from exc
     # the refinement check of the numerical choices (bins, tail blend, loads; recorded in the
     # file and the report): four more solves from the same fabric
-    check = refinement.check(theta, ratio, base=res, mode=mode, n_loads=int(th["n_loads"]),
+    check = refinement.check(theta, ratio, base=res, samples=samples, mode=mode,
+                             n_loads=int(th["n_loads"]),
                              seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
                              tolerance_l1=float(th["tolerance_l1"]),
                              tolerance_params=float(th["tolerance_params"]))

@@ -169,7 +169,8 @@ from .loading import (FROM_TABLES, RELAXATION, attainable_range, dem_load_ratio,
 from .kernels import load_samples
 from . import modes
 from .solver import (DIAGNOSTIC_MODES, GRID_DEFAULTS, INITIALS, MIN_FABRICS, MIN_LOADS,
-                     MIN_REDUCING_ITERATIONS, MODES, TransportResult, solve)
+                     MIN_REDUCING_ITERATIONS, MODES, TransportResult, make_samples,
+                     solve)
 from .stable_set import fold_angle, solve_forces_4x4, stable_rays
 
 __all__ = ["BETA_BOUNDS", "BETA_ESTIMATORS", "BETA_PAPER_ESTIMATOR", "FORMAT_VERSION",
@@ -179,7 +180,7 @@ __all__ = ["BETA_BOUNDS", "BETA_ESTIMATORS", "BETA_PAPER_ESTIMATOR", "FORMAT_VER
            "MIN_REDUCING_ITERATIONS", "MODES", "SIGMA_BOUNDS", "SIGMA_ESTIMATORS",
            "TheoryFormatError", "TransportResult", "beta_from_histogram", "beta_mle_from_moment",
            "check_fabric", "fabric_from_tables", "fit_beta", "fit_sigma", "fold_angle",
-           "load_samples", "modes",
+           "load_samples", "make_samples", "modes",
            "ps_density", "read_fabric", "read_theory", "sigma_from_histogram",
            "smooth_log_density", "solve", "solve_forces_4x4", "stable_rays", "stream_rng",
            "synthetic_fabric", "write_theory"]

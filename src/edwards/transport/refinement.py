@@ -29,7 +29,8 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from .fitting import BETA_PAPER_ESTIMATOR
-from .solver import GRID_DEFAULTS, solve
+from .fabric import check_fabric
+from .solver import GRID_DEFAULTS, make_samples, samples_key, solve
 
 #: Relative change of sigma and beta below which a solve counts as converged in its numerics.
 TOLERANCE = 0.01
@@ -98,21 +99,38 @@ def _finite(v):
     return float(v) if v is not None and math.isfinite(v) else None
 
 
+def _key(theta, kw: Mapping) -> tuple:
+    """The sample key (:func:`.solver.samples_key`) of a solve at keyword arguments ``kw``."""
+    return samples_key(check_fabric(theta), int(kw.get("n_loads", 64)), int(kw.get("seed", 0)),
+                       float(kw.get("t_scale_factor", 1.25)), int(_grids(kw)["n_phi"]))
+
+
 def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
-          tolerance: float = TOLERANCE, **solve_kw) -> dict:
+          tolerance: float = TOLERANCE, samples=None, **solve_kw) -> dict:
     """Solve at ``solve_kw`` (or take ``base``, a :class:`TransportResult` already solved at
     them) and at each refinement (names of :data:`REFINEMENTS`, default all); returns the
     JSON-able record of :func:`record` plus ``settings_base`` (the base grid settings and
-    ``n_loads``). ``theta`` (F, 4) radians, ``ratio`` the target <w_x>/<w_y>."""
-    kw = {k: v for k, v in solve_kw.items() if k not in ("log", "keep_states")}
+    ``n_loads``). ``theta`` (F, 4) radians, ``ratio`` the target <w_x>/<w_y>.
+
+    The base's sample set (``samples``, from :func:`.solver.make_samples`, or drawn here once)
+    is reused by every refinement that keeps the sampling settings (all but ``loads_x2``):
+    the same numbers as drawing them again, without the cost."""
+    kw = {k: v for k, v in solve_kw.items() if k not in ("log", "keep_states", "samples")}
+    if samples is None:
+        samples = make_samples(theta, n_loads=int(kw.get("n_loads", 64)),
+                               seed=int(kw.get("seed", 0)),
+                               t_scale_factor=float(kw.get("t_scale_factor", 1.25)),
+                               grids=kw.get("grids"))
     if base is None:
-        base = solve(theta, ratio, **kw)
+        base = solve(theta, ratio, samples=samples, **kw)
     refined = {}
     for name in (list(REFINEMENTS) if refinements is None else refinements):
         if name not in REFINEMENTS:
             raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
+        rkw = REFINEMENTS[name][1](kw)
+        shared = samples if _key(theta, rkw) == tuple(samples.key) else None
         try:
-            r = solve(theta, ratio, **REFINEMENTS[name][1](kw))
+            r = solve(theta, ratio, samples=shared, **rkw)
         except ValueError:      # e.g. a ratio the refined samples cannot reach: fails
             refined[name] = {"values": {f"{q}_{e}": float("nan") for q, e in QUANTITIES},
                              "converged": False}

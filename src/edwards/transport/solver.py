@@ -10,6 +10,7 @@ named tuple (moments in :class:`Moments`).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from typing import NamedTuple
 
 import numpy as np
@@ -143,6 +144,7 @@ class States(NamedTuple):
     corr: np.ndarray    # (F, L) log flat measure / proposal
     t_ref: float        # estimate of <t> at mean force 1
     dropped: int        # fabrics without a stable state
+    key: tuple = ()     # what drew them (:func:`samples_key`): a solve reuses only a match
 
 
 class Moments(NamedTuple):
@@ -234,9 +236,29 @@ def _make_grid(g: dict) -> Grid:
                 blend_n=float(g["blend_n"]), blend_f_min=float(g["blend_f_min"]))
 
 
+def samples_key(theta, n_loads: int, seed: int, t_scale_factor: float, n_phi: int) -> tuple:
+    """What a sample set depends on: a digest of the fabric ``theta`` (F, 4) and the sampling
+    settings. Two solves with equal keys draw identical :class:`States`."""
+    theta = np.ascontiguousarray(theta, dtype=np.float64)
+    digest = hashlib.blake2b(theta.tobytes(), digest_size=16).hexdigest()
+    return (digest, theta.shape, int(n_loads), int(seed), float(t_scale_factor), int(n_phi))
+
+
+def make_samples(theta, *, n_loads: int = 64, seed: int = 0, t_scale_factor: float = 1.25,
+                 grids: dict | None = None, log=None) -> States:
+    """The fixed sample set of :func:`solve` (stable cones and load samples), drawn once so
+    that several solves with the same fabric, ``n_loads``, ``seed``, ``t_scale_factor`` and
+    ``n_phi`` (the refinement check's variants) share it: pass it as ``solve(samples=...)``.
+    Same arguments, same numbers as the draw inside :func:`solve`."""
+    theta = check_fabric(theta)
+    grid = _make_grid(_grid_settings(grids))
+    return _make_states(theta, n_loads, seed, t_scale_factor, grid, log or (lambda msg: None))
+
+
 def _make_states(theta, n_loads: int, seed: int, t_scale_factor: float, grid: Grid,
                  log) -> States:
     """Stable cones of the fabrics (dropping those without a stable state) and load samples."""
+    key = samples_key(theta, n_loads, seed, t_scale_factor, grid.nphi)
     rf, rs, nray = _rays_kernel(theta, 1e-9)
     good = nray > 0
     dropped = int((~good).sum())
@@ -253,7 +275,20 @@ def _make_states(theta, n_loads: int, seed: int, t_scale_factor: float, grid: Gr
     t_scale = t_scale_factor * t_ref / 2.0  # Gamma(2) mean = 2 * scale
     t, u = load_samples(theta.shape[0], int(n_loads), t_scale, stream_rng(seed, "loads"))
     return States(theta=theta, rf=rf, rs=rs, phib=phib, cabs=np.abs(np.cos(theta)), t=t, u=u,
-                  corr=_log_proposal_correction(t, t_scale), t_ref=t_ref, dropped=dropped)
+                  corr=_log_proposal_correction(t, t_scale), t_ref=t_ref, dropped=dropped,
+                  key=key)
+
+
+def _states_for(theta, n_loads, seed, t_scale_factor, grid: Grid, samples, log) -> States:
+    """``samples`` if they were drawn with these settings, else a fresh draw; ValueError
+    naming both keys when ``samples`` were drawn with others."""
+    if samples is None:
+        return _make_states(theta, n_loads, seed, t_scale_factor, grid, log)
+    want = samples_key(theta, n_loads, seed, t_scale_factor, grid.nphi)
+    if tuple(samples.key) != want:
+        raise ValueError(f"samples drawn with {samples.key[1:]} (fabric {samples.key[0]}) do "
+                         f"not match this solve's {want[1:]} (fabric {want[0]})")
+    return samples
 
 
 def _observe(W, st: States, grid: Grid, fade_edge: bool = False) -> Observables:
@@ -470,7 +505,7 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
           initial: str = "flat", lambda_flat: float = 1.0, t_scale_factor: float = 1.25,
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, relaxation: float = RELAXATION,
-          log=None) -> TransportResult:
+          samples: States | None = None, log=None) -> TransportResult:
     r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
     ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
 
@@ -491,6 +526,8 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         and not recorded, at ratio 1).
     grids : overrides of ``GRID_DEFAULTS``. ``keep_states``: keep the final (F, L) weights,
         ``t`` and ``s`` in the result. ``log``: callable(str) for progress lines.
+    samples : the sample set of :func:`make_samples` drawn with the same fabric and settings
+        (reused, not redrawn; the same numbers as a fresh draw), or None.
     """
     _check_params(mode, ratio, n_loads, max_iterations, tolerance_l1, tolerance_params, initial,
                   lambda_flat, t_scale_factor)
@@ -506,7 +543,7 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         check_relaxation(relaxation)
         params["relaxation"] = float(relaxation)
     grid = _make_grid(g)
-    st = _make_states(theta, n_loads, seed, t_scale_factor, grid, log)
+    st = _states_for(theta, n_loads, seed, t_scale_factor, grid, samples, log)
     cur = _start(st, grid, mode, initial, lambda_flat)
     hist = {k: [] for k in HISTORY_NAMES}
     _record(hist, cur, np.nan)
