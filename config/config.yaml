@@ -38,7 +38,7 @@ scenes:
       modes: [separable, full, separable_by_z, full_by_z, dem_p_by_z]
       n_fabrics: 2000
       n_loads: 16
-      max_iterations: 60
+      max_iterations: 200
     fit:
       n_bootstrap: 200
   biaxial:
@@ -76,7 +76,7 @@ scenes:
     theory:
       n_fabrics: 2000
       n_loads: 16
-      max_iterations: 60
+      max_iterations: 200
     fit:
       n_bootstrap: 200
 

@@ -23,9 +23,10 @@ def test_each_refinement_changes_one_choice():
     g = refinement.REFINEMENTS
     assert g["half_f_bins"][1](kw)["grids"]["n_f"] == 80
     assert g["loads_x2"][1](kw)["n_loads"] == 32 and g["loads_x2"][1](kw)["grids"] == {"n_f": 40}
-    b = g["blend_n_x4"][1](kw)["grids"]
-    assert b["blend_n"] == 4 * transport.GRID_DEFAULTS["blend_n"] and b["n_f"] == 40
-    assert g["blend_f_min_x2"][1](kw)["grids"]["blend_f_min"] == 2.0
+    b = g["tail_n_min_x4"][1](kw)["grids"]
+    assert b["tail_n_min"] == 4 * transport.GRID_DEFAULTS["tail_n_min"] and b["n_f"] == 40
+    assert g["tail_width_x2"][1](kw)["grids"]["tail_width"] == 2 * transport.GRID_DEFAULTS[
+        "tail_width"]
 
 
 def test_check_reports_the_changes_of_each_refined_solve(small):
@@ -79,3 +80,24 @@ def test_shared_samples_give_the_numbers_of_a_fresh_draw_and_refuse_other_settin
                         **kw)
     with pytest.raises(ValueError, match="do not match"):
         transport.solve(theta[1:], 1.0, samples=samples, **kw)
+
+
+def test_the_mixture_check_covers_every_population_and_shares_the_samples():
+    """check_mixture: one record with the quantities of every population; the variants that
+    keep the sampling reuse the base's populations (the same numbers as a fresh draw)."""
+    from edwards.transport import mixture
+
+    rng = np.random.default_rng(0)
+    fabrics = {z: transport.synthetic_fabric(150, s, rng, z=z) for z, s in ((4, 50.0), (5, 40.0))}
+    fr = {4: 0.6, 5: 0.4}
+    kw = dict(closure="full", n_loads=8, max_iterations=20, n_bootstrap=0,
+              grids={"pool_angles": True})
+    rec = refinement.check_mixture(fabrics, fr, **kw)
+    assert set(rec["settings"]) == set(refinement.REFINEMENTS)
+    assert {q.split("_")[0] for q in rec["quantities"]} == {"Z4", "Z5"}
+    fresh = mixture.solve_mixture(fabrics, fr, **refinement.REFINEMENTS["half_f_bins"][1](kw))
+    got = rec["settings"]["half_f_bins"]["values"]["Z5_beta_mle"]
+    assert got == pytest.approx(fresh.populations[5].beta["mle"], rel=1e-12)
+    with pytest.raises(ValueError, match="do not match"):
+        mixture.solve_mixture(fabrics, fr, samples=mixture.make_populations(
+            fabrics, fr, n_loads=8, seed=1), **kw)

@@ -202,7 +202,7 @@ def test_report_rule(smoke):
     for by_mode in fp["theory"].values():
         for th in by_mode.values():
             ref = th["refinement"]
-            assert set(ref["settings"]) == {"half_f_bins", "blend_n_x4", "blend_f_min_x2",
+            assert set(ref["settings"]) == {"half_f_bins", "tail_n_min_x4", "tail_width_x2",
                                             "loads_x2"}
             assert ref["passes"] == (ref["max_relative_change"] < ref["tolerance"])
     for mode in MODES:                                    # shape distances theory vs DEM

@@ -168,8 +168,8 @@ $defs:
           n_loads: {type: integer, minimum: 4, default: 64, description: "Load samples per fabric; at least 4 (edwards.transport.MIN_LOADS): with one the weights cannot change and every fit is degenerate."}
           seed: {type: integer, minimum: 0, default: 0}
           max_iterations: {type: integer, minimum: 1, default: 200}
-          tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
-          tolerance_params: {type: number, exclusiveMinimum: 0, default: 1.0e-3}
+          tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-6}
+          tolerance_params: {type: number, exclusiveMinimum: 0, default: 1.0e-5}
       fit:
         type: object
         default: {}

@@ -18,7 +18,7 @@ from edwards import transport
 from edwards.pipeline.joblog import job_log
 from edwards.pipeline.progress import with_elapsed
 from edwards.formats.tables import read_tables
-from edwards.transport import mixture, mixture_io, refinement
+from edwards.transport import angles, mixture, mixture_io, refinement
 
 
 def fabric(th, ensemble, log):
@@ -56,6 +56,21 @@ def target_ratio(loading, spec, ensemble, log):
                           "n_dem_grains_z4": dem["n_z4"]}
 
 
+def angle_columns(ends, ratio, log):
+    """(the angle test of the DEM's contact ends ``(forces, angles)`` or None, grid
+    overrides): the force table pools its angle columns unless the data show an angle
+    dependence or the loading is anisotropic (edwards.transport.angles)."""
+    test = None
+    if ends is not None:
+        test = angles.angle_test(*ends)
+        log.info("angle test of P(f | angle) on %d DEM contact ends: chi2 %.1f on %d dof, "
+                 "p = %.3g: %s", test["n_contacts"], test["statistic"], test["dof"], test["p"],
+                 test["verdict"])
+    pool = angles.pool_angles(test, is_anisotropic(ratio))
+    log.info("force table: %s", "angle columns pooled" if pool else "angle columns modelled")
+    return test, {"pool_angles": pool}
+
+
 def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
     """A mixture mode: every coordination number of the tables in the DEM's proportions."""
     if is_anisotropic(ratio):
@@ -66,25 +81,41 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
     inp = mixture.inputs_from_tables(grains, contacts, th["populations"],
                                      int(th["n_fabrics"]), int(th["seed"]), source=ensemble)
     log.info("scene %s loading %s mode %s; %s", scene, loading, mode, inp.description)
+    test, grids = angle_columns((inp.dem_forces, inp.dem_angles), ratio, log)
+    kw = dict(closure=mixture.MIXTURE_MODES[mode], n_loads=int(th["n_loads"]),
+              seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
+              tolerance_l1=float(th["tolerance_l1"]),
+              tolerance_params=float(th["tolerance_params"]),
+              dem_p=(inp.dem_forces, inp.dem_angles), n_available=inp.n_available,
+              min_population=int(th["min_population"]), grids=grids)
+    # one sample set for the solve and the refinements that keep the sampling settings
+    samples = mixture.make_populations(inp.fabrics, inp.fractions, n_loads=kw["n_loads"],
+                                       seed=kw["seed"], grids=grids,
+                                       n_available=inp.n_available)
     res = mixture.solve_mixture(
-        inp.fabrics, inp.fractions, closure=mixture.MIXTURE_MODES[mode],
-        n_loads=int(th["n_loads"]), seed=int(th["seed"]),
-        max_iterations=int(th["max_iterations"]), tolerance_l1=float(th["tolerance_l1"]),
-        tolerance_params=float(th["tolerance_params"]),
-        dem_p=(inp.dem_forces, inp.dem_angles), n_available=inp.n_available,
-        excluded=inp.excluded, min_population=int(th["min_population"]),
+        inp.fabrics, inp.fractions, **kw, samples=samples, excluded=inp.excluded,
         n_bootstrap=int(th["n_bootstrap_fabrics"]), loading=loading, mode=mode,
         fabric_source=inp.description,
         log=with_elapsed(log.info, max_iterations=int(th["max_iterations"]),
                          tolerance_l1=float(th["tolerance_l1"])))
+    check = None
+    if mixture.MIXTURE_MODES[mode] not in mixture.DIAGNOSTIC_CLOSURES:
+        # the refinement check of the numerical choices, for every population
+        check = refinement.check_mixture(inp.fabrics, inp.fractions, base=res, samples=samples,
+                                         **kw)
+        log.info("refinement check: largest relative change %s (%s the %.0f%% check)",
+                 check["max_relative_change"], "passes" if check["passes"] else "FAILS",
+                 100 * check["tolerance"])
+    res = dataclasses.replace(res, angle_test=test, refinement=check)
     if not res.converged:
         log.warning("theory NOT CONVERGED for %s/%s/%s after %d iterations", scene, loading,
                     mode, res.iterations)
     mixture_io.write_mixture(res, smk.output[0], made_from=dict(smk.params.tables),
                              extra_params={"scene": scene, "theory": th,
                                            "loading": {"name": loading, "ratio": ratio}})
-    log.info("converged=%s iterations=%d lambda=%.6g identity %.5f vs %.5f; %s (%.1f s)",
-             res.converged, res.iterations, res.lambda_, res.identity_lhs, res.identity_rhs,
+    log.info("converged=%s iterations=%d lambda=%.6g identity %.5f vs %.5f; convergence %s; "
+             "%s (%.1f s)", res.converged, res.iterations, res.lambda_, res.identity_lhs,
+             res.identity_rhs, res.convergence,
              "; ".join(f"Z={z}: sigma_mle={p.sigma['mle']:.4f} beta_lsq_log="
                        f"{p.beta['lsq_log']:.3f}" for z, p in res.populations.items()),
              time.time() - t0)
@@ -109,13 +140,16 @@ def main(smk, log):
     theta, source = fabric(th, smk.input.get("ensemble"), log)
     log.info("scene %s loading %s ratio %g mode %s; fabric %s", scene, loading, ratio, mode,
              source)
+    ensemble = smk.input.get("ensemble")
+    test, grids = angle_columns(angles.contact_ends(*read_tables(ensemble)) if ensemble
+                                else None, ratio, log)
     # one sample set for the solve and every refinement that keeps the sampling settings
     samples = transport.make_samples(theta, n_loads=int(th["n_loads"]), seed=int(th["seed"]),
-                                     log=log.info)
+                                     grids=grids, log=log.info)
     try:
         res = transport.solve(theta, ratio, mode=mode, n_loads=int(th["n_loads"]),
                               seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
-                              samples=samples,
+                              samples=samples, grids=grids,
                               tolerance_l1=float(th["tolerance_l1"]),
                               tolerance_params=float(th["tolerance_params"]), loading=loading,
                               fabric_source=source,
@@ -129,14 +163,15 @@ def main(smk, log):
     # the refinement check of the numerical choices (bins, tail blend, loads; recorded in the
     # file and the report): four more solves from the same fabric
     check = refinement.check(theta, ratio, base=res, samples=samples, mode=mode,
-                             n_loads=int(th["n_loads"]),
+                             n_loads=int(th["n_loads"]), grids=grids,
                              seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
                              tolerance_l1=float(th["tolerance_l1"]),
                              tolerance_params=float(th["tolerance_params"]))
     log.info("refinement check: largest relative change of sigma, beta %s (%s the %.0f%% "
              "check)", check["max_relative_change"], "passes" if check["passes"] else "FAILS",
              100 * check["tolerance"])
-    res = dataclasses.replace(res, loading_source=ratio_source, refinement=check)
+    res = dataclasses.replace(res, loading_source=ratio_source, refinement=check,
+                              angle_test=test)
     if not res.converged:
         log.warning("theory NOT CONVERGED for %s/%s/%s after %d iterations", scene, loading,
                     mode, res.iterations)
@@ -150,9 +185,9 @@ def main(smk, log):
                                          "loading": {"name": loading, "ratio": ratio,
                                                      **({} if ratio_source["ratio_source"]
                                                         == "config" else ratio_source)}})
-    log.info("converged=%s iterations=%d sigma=%s beta=%s lambda=(%.6g, %.6g) ratio=%.6g "
-             "(%.1f s)", res.converged, res.iterations, res.sigma, res.beta, res.lambda_x,
-             res.lambda_y, res.ratio_achieved, time.time() - t0)
+    log.info("converged=%s iterations=%d sigma=%s beta=%s lambda=(%.6g, %.6g) ratio=%.6g; "
+             "convergence %s (%.1f s)", res.converged, res.iterations, res.sigma, res.beta,
+             res.lambda_x, res.lambda_y, res.ratio_achieved, res.convergence, time.time() - t0)
 
 
 with job_log(snakemake.log[0], "theory") as _log:  # noqa: F821  (injected by Snakemake)

@@ -60,6 +60,39 @@ class TheoryFormatError(ValueError):
     """A theory file that is missing, truncated, corrupted or of another format version."""
 
 
+#: Optional groups of flat scalar attributes written from a result's dict of the same name:
+#: the convergence measures (``solver.convergence``) and the angle test (:mod:`.angles`).
+ATTR_GROUPS = ("convergence", "angle_test")
+
+
+def write_attr_groups(h5, result) -> None:
+    """Write each dict of :data:`ATTR_GROUPS` that ``result`` holds (not None) as a group of
+    scalar attributes, and its refinement record (``refinement/``, :mod:`.refinement`)."""
+    for name in ATTR_GROUPS:
+        d = getattr(result, name, None)
+        if d is not None:
+            g = h5.create_group(name)
+            for k, v in d.items():
+                g.attrs[k] = v
+    if getattr(result, "refinement", None) is not None:
+        from .refinement import flat_attrs
+
+        rg = h5.create_group("refinement")
+        for k, v in flat_attrs(result.refinement).items():
+            rg.attrs[k] = v
+
+
+def read_attr_groups(h5) -> dict:
+    """The groups of :func:`write_attr_groups` found in an open file: {name: dict}."""
+    out = {name: {k: _scalar(v) for k, v in h5[name].attrs.items()}
+           for name in ATTR_GROUPS if name in h5}
+    if "refinement" in h5:
+        from .refinement import from_attrs
+
+        out["refinement"] = from_attrs({k: _scalar(v) for k, v in h5["refinement"].attrs.items()})
+    return out
+
+
 def _fit_names():
     return [f"sigma_{e}" for e in SIGMA_ESTIMATORS] + [f"beta_{e}" for e in BETA_ESTIMATORS]
 
@@ -104,12 +137,7 @@ def write_theory(result: TransportResult, path, extra_params: dict | None = None
             units, doc = HISTORY_DOCS.get(k, ("1", f"{k} per iteration"))
             h5io.write_dataset(hg, k, np.asarray(v, dtype=np.float64), units=units,
                                description=doc)
-        if result.refinement is not None:
-            from .refinement import flat_attrs
-
-            rg = h5.create_group("refinement")
-            for k, v in flat_attrs(result.refinement).items():
-                rg.attrs[k] = v
+        write_attr_groups(h5, result)
         params = dict(result.params)
         if extra_params:
             params.update(extra_params)
@@ -196,9 +224,5 @@ def read_theory(path) -> TransportResult:
         except (TypeError, ValueError) as exc:
             raise TheoryFormatError(f"{path}: attribute 'parameters' is not JSON ({exc})") \
                 from exc
-        if "refinement" in h5:
-            from .refinement import from_attrs
-
-            kw["refinement"] = from_attrs({k: _scalar(v) for k, v in
-                                           h5["refinement"].attrs.items()})
+        kw.update(read_attr_groups(h5))
     return TransportResult(**kw)

@@ -38,6 +38,10 @@ def _log_proposal_correction(t, t_scale):
 
 @njit(cache=True, nogil=True, inline="always")
 def _interp_logp(f, p, logp, slope, df):
+    """ln P(f) in column ``p`` of ``logp`` (n_phi, n_f), tabulated at the bin centres
+    ``(j + 1/2) df``: linear between centres, flat below the first centre (P(0) = P at the
+    first centre: a finite P_f(0), however the histogram rises towards f = 0) and ``slope[p]``
+    beyond the last centre (:func:`.density.smooth_log_density`)."""
     nf = logp.shape[1]
     x = f / df - 0.5
     if x <= 0.0:
@@ -49,6 +53,39 @@ def _interp_logp(f, p, logp, slope, df):
     r = x - j
     pu = np.uint64(p)
     return (1.0 - r) * logp[pu, j] + r * logp[pu, j + np.uint64(1)]
+
+
+@njit(cache=True, nogil=True)
+def _dlogp(f, p, logp, slope, df):
+    """The exact derivative d ln P / df of :func:`_interp_logp` at f (units 1/<f>):
+    piecewise constant, the slope of the segment that holds f."""
+    nf = logp.shape[1]
+    x = f / df - 0.5
+    if x <= 0.0:
+        return 0.0
+    if x >= nf - 1:
+        return slope[p]
+    j = int(x)
+    return (logp[p, j + 1] - logp[p, j]) / df
+
+
+@njit(cache=True, nogil=True)
+def _score_moment(W, t, u, rf, phib, logp, slope, df):
+    r"""J = <(1/4) sum_gamma f_gamma d ln P(f_gamma, phi_gamma)/df> under the weights W (F, L)
+    (fabric totals 1/F, so sum W = 1), f in the units of ``logp`` (the P that weighted the
+    states). At a fixed point whose P is the contact-end distribution J = -1 (theory.md)."""
+    F, L = t.shape
+    acc = 0.0
+    for i in range(F):
+        for k in range(L):
+            a = t[i, k] * u[i, k]
+            b = t[i, k] - a
+            sg = 0.0
+            for g in range(4):
+                f = a * rf[i, 0, g] + b * rf[i, 1, g]
+                sg += f * _dlogp(f, phib[i, g], logp, slope, df)
+            acc += W[i, k] * 0.25 * sg
+    return acc
 
 
 @njit(cache=True, nogil=True)

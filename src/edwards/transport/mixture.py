@@ -74,12 +74,12 @@ from scipy import optimize
 from ..stats import fits
 from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
-from .density import smooth_log_density
+from .acceleration import Anderson
 from .fabric import stream_rng
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .kernels import _cic_split, _conditional_logmean, _interp_logp, load_samples
-from .solver import MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, _grid_settings, \
-    _make_grid, check_iteration
+from .kernels import _cic_split, _conditional_logmean, _dlogp, _interp_logp, load_samples
+from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
+    _grid_settings, _make_grid, _pack, check_iteration, grid_log_density
 from .stable_set import _rays_kernel, fold_angle
 
 #: Closures of the mixture solver (module docstring); the last two are diagnostics.
@@ -177,6 +177,12 @@ class MixtureResult:
     excluded: dict
     history: dict
     params: dict
+    #: convergence measures (:func:`convergence`): J, identity gap, scaling residual
+    convergence: dict | None = None
+    #: the angle test that decided the force table's angle columns (:mod:`.angles`), if any
+    angle_test: dict | None = None
+    #: the refinement check (:func:`edwards.transport.refinement.check_mixture`), if it ran
+    refinement: dict | None = None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -270,6 +276,22 @@ def _log_pfactor(t, phi, phib, logp, slope, df):
                 acc += _interp_logp(t[i, k] * phi[i, k, g], phib[i, g], logp, slope, df)
             out[i, k] = 0.5 * acc
     return out
+
+
+@njit(cache=True, nogil=True)
+def _score_sum(W, t, phi, phib, logp, slope, df):
+    r"""sum over states of W times sum_gamma f_gamma d ln P(f_gamma)/df (f = t phi in the units
+    of ``logp``): Z times the population's J (:func:`convergence`)."""
+    F, L, Z = phi.shape
+    acc = 0.0
+    for i in range(F):
+        for k in range(L):
+            sg = 0.0
+            for g in range(Z):
+                f = t[i, k] * phi[i, k, g]
+                sg += f * _dlogp(f, phib[i, g], logp, slope, df)
+            acc += W[i, k] * sg
+    return acc
 
 
 @njit(cache=True, nogil=True)
@@ -454,8 +476,7 @@ def _observe(W, lam, pops, grid, zbar) -> Step:
         params.append((fits.sigma_mle_from_s2(mom[0]).value,
                        fits.beta_mle_from_c(-mom[3]).value,
                        fits.beta_moments_from(mom[1], mom[2]).value))
-    logp, slope = smooth_log_density(hcic, hsq, grid.df, n_blend=grid.blend_n,
-                                     f_fit_min=grid.blend_f_min)
+    logp, slope = grid_log_density(hcic, hsq, grid)
     return Step(W=W, lam=lam, mean_force=mf, hfp=hfp, hcic=hcic, hsq=hsq, hx=hx, pops=out,
                 logp=logp, slope=slope, params=np.array(params, dtype=np.float64))
 
@@ -506,17 +527,27 @@ def dem_logp(forces, angles, grid, weights=None):
     np.add.at(hc, (hi[inside], p[inside]), (r * w)[inside])
     np.add.at(hq, (lo[inside], p[inside]), (((1 - r) * w) ** 2)[inside])
     np.add.at(hq, (hi[inside], p[inside]), ((r * w) ** 2)[inside])
-    return smooth_log_density(hc, hq, grid.df, n_blend=grid.blend_n, f_fit_min=grid.blend_f_min)
+    return grid_log_density(hc, hq, grid)
 
 
 def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iterations,
-             tolerance_l1, tolerance_params):
-    converged, iterations, reducing, l1_prev = False, 0, 0, np.inf
+             tolerance_l1, tolerance_params, acceleration="anderson"):
+    """The fixed-point iteration: ``(converged, iterations, last step, the step whose log
+    density weighted the last one)``; ``acceleration`` ``anderson`` mixes the log densities of
+    the ``full`` closure (:mod:`.acceleration`; ``separable`` remembers the previous weights,
+    so it iterates plainly)."""
+    acc = Anderson() if acceleration == "anderson" and closure == "full" else None
+    converged, iterations, reducing, l1_prev, used = False, 0, 0, np.inf, cur
     for it in range(1, max_iterations + 1):
         iterations = it
         bases = _bases(closure, pops, cur.logp, cur.slope, grid, cur.W)
         lam = _multiplier(bases, pops, zbar, cur.lam)
         nxt = _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
+        if acc is not None:
+            v = acc.step(_pack(cur.logp, cur.slope), _pack(nxt.logp, nxt.slope))
+            n = nxt.logp.size
+            nxt = nxt._replace(logp=v[:n].reshape(nxt.logp.shape),
+                               slope=np.minimum(v[n:], -0.1))
         m0 = cur.hfp / max(cur.hfp.sum(), 1e-300)
         m1 = nxt.hfp / max(nxt.hfp.sum(), 1e-300)
         l1 = float(np.abs(m1 - m0).sum())
@@ -528,11 +559,11 @@ def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iter
                        for p, q in zip(pops, nxt.params)))
         reducing += it > 1 and l1 < l1_prev
         l1_prev = l1
-        cur = nxt
+        used, cur = cur, nxt
         if l1 < tolerance_l1 and dpar < tolerance_params and reducing >= MIN_REDUCING_ITERATIONS:
             converged = True
             break
-    return converged, iterations, cur
+    return converged, iterations, cur, used
 
 
 def _record(hist, phist, step: Step, pops, l1) -> None:
@@ -636,6 +667,56 @@ def _check(closure, fabrics, fractions, n_loads, max_iterations, tolerance_l1,
         raise ValueError("closure 'dem_p' needs the DEM's contact forces and angles (dem_p=)")
 
 
+def mixture_key(fabrics: dict, fractions: dict, n_loads: int, seed: int, t_scale_factor: float,
+                n_phi: int) -> tuple:
+    """What the populations' sample sets depend on (a digest of every fabric and fraction and
+    the sampling settings): equal keys, identical samples."""
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=16)
+    for z in sorted(fabrics):
+        h.update(np.ascontiguousarray(fabrics[z], dtype=np.float64).tobytes())
+        h.update(np.float64(fractions[z]).tobytes())
+    return (h.hexdigest(), int(n_loads), int(seed), float(t_scale_factor), int(n_phi))
+
+
+def make_populations(fabrics: dict, fractions: dict, *, n_loads: int = 64, seed: int = 0,
+                     t_scale_factor: float = 1.25, grids: dict | None = None,
+                     n_available: dict | None = None) -> tuple:
+    """The sample sets of every population of a mixture solve, drawn once so that solves
+    with the same fabrics, fractions and sampling settings (the refinement check's variants)
+    share them: ``(key, [Population])`` for ``solve_mixture(samples=...)``."""
+    fabrics = {int(z): v for z, v in fabrics.items()}
+    fractions = {int(z): float(v) for z, v in fractions.items()}
+    grid = _make_grid(_grid_settings(grids))
+    return (mixture_key(fabrics, fractions, n_loads, seed, t_scale_factor, grid.nphi),
+            _draw_populations(fabrics, fractions, n_loads, seed, t_scale_factor, grid,
+                              n_available))
+
+
+def _draw_populations(fabrics, fractions, n_loads, seed, t_scale_factor, grid, n_available):
+    total = sum(fractions.values())
+    return [make_population(fabrics[z], z, fractions[z] / total, n_loads,
+                            population_rng(seed, z, "loads"), grid,
+                            t_scale_factor=t_scale_factor,
+                            n_available=(n_available or {}).get(z)) for z in sorted(fabrics)]
+
+
+def _populations_for(samples, fabrics, fractions, n_loads, seed, t_scale_factor, grid,
+                     n_available) -> list:
+    """``samples`` (:func:`make_populations`) if drawn with these settings, else a fresh draw;
+    ValueError naming both keys otherwise."""
+    if samples is None:
+        return _draw_populations(fabrics, fractions, n_loads, seed, t_scale_factor, grid,
+                                 n_available)
+    want = mixture_key(fabrics, fractions, n_loads, seed, t_scale_factor, grid.nphi)
+    if tuple(samples[0]) != want:
+        raise ValueError(f"mixture samples drawn with {samples[0][1:]} (fabrics "
+                         f"{samples[0][0]}) do not match this solve's {want[1:]} (fabrics "
+                         f"{want[0]})")
+    return samples[1]
+
+
 def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_loads: int = 64,
                   seed: int = 0, max_iterations: int = 200, tolerance_l1: float = 1e-4,
                   tolerance_params: float = 1e-3, t_scale_factor: float = 1.25,
@@ -643,6 +724,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
                   n_available: dict | None = None, excluded: dict | None = None,
                   min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",
                   mode: str = "", fabric_source: str = "", grids: dict | None = None,
+                  acceleration: str = "anderson", samples: tuple | None = None,
                   log=None) -> MixtureResult:
     r"""Solve the transport equation for a mixture of coordination numbers (module docstring).
 
@@ -657,7 +739,13 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
     min_population : fewer fabrics flag a population ``small_sample``.
     n_bootstrap : resamples of the fabrics for the fits' spread (0: none).
     grids : overrides of :data:`edwards.transport.solver.GRID_DEFAULTS`; ``log``: callable(str).
+    acceleration : :data:`edwards.transport.solver.ACCELERATIONS` (``anderson`` acts on the
+        ``full`` closure only).
+    samples : :func:`make_populations` drawn with the same fabrics, fractions and settings
+        (reused, the same numbers as a fresh draw), or None.
     """
+    if acceleration not in ACCELERATIONS:
+        raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
     fabrics = {int(z): v for z, v in fabrics.items()}
     fractions = {int(z): float(v) for z, v in fractions.items()}
     _check(closure, fabrics, fractions, n_loads, max_iterations, tolerance_l1, tolerance_params,
@@ -665,18 +753,14 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
     log = log or (lambda msg: None)
     g = _grid_settings(grids)
     grid = _make_grid(g)
-    total = sum(fractions.values())
-    zs = sorted(fabrics)
-    pops = [make_population(fabrics[z], z, fractions[z] / total, n_loads,
-                            population_rng(seed, z, "loads"), grid,
-                            t_scale_factor=t_scale_factor,
-                            n_available=(n_available or {}).get(z)) for z in zs]
+    pops = _populations_for(samples, fabrics, fractions, n_loads, seed, t_scale_factor, grid,
+                            n_available)
     zbar = _mean_z(pops)
     params = dict(closure=closure, n_loads=int(n_loads), seed=int(seed),
                   max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
                   tolerance_params=float(tolerance_params), t_scale_factor=float(t_scale_factor),
                   lambda_flat=float(lambda_flat), min_population=int(min_population),
-                  n_bootstrap=int(n_bootstrap), grids=g,
+                  n_bootstrap=int(n_bootstrap), grids=g, acceleration=acceleration,
                   populations={str(p.z): {"fraction": p.fraction, "n_fabrics": p.theta.shape[0],
                                           "n_input": int(fabrics[p.z].shape[0])} for p in pops})
     log(f"mixture {closure}: " + ", ".join(f"Z={p.z}: x={p.fraction:.4f} F={p.theta.shape[0]}"
@@ -684,10 +768,10 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         + f"; mean Z = {zbar:.5f}, identity lambda <t> = {(zbar - 4) / 2:+.5f}")
     hist = {k: [] for k in HISTORY_NAMES}
     phist = {p.z: {k: [] for k in POP_HISTORY_NAMES} for p in pops}
-    converged, iterations, cur = _solve_closure(
+    converged, iterations, cur, used = _solve_closure(
         closure, pops, grid, zbar, hist, phist, log, lambda_flat=lambda_flat, dem_p=dem_p,
         max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
-        tolerance_params=float(tolerance_params))
+        tolerance_params=float(tolerance_params), acceleration=acceleration)
     brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
     presults = {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
                                         brng, phist[p.z])
@@ -703,11 +787,12 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         P_ftheta=cur.hfp / (4 * grid.dphi * grid.df), P_f=cur.hfp.sum(axis=1) / grid.df,
         P_x=cur.hx / grid.dx, populations=presults, all=_all_population(pops, cur.W, grid),
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
-        history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params)
+        history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
+        convergence=convergence(pops, cur, used, grid, zbar))
 
 
 def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, dem_p,
-                   max_iterations, tolerance_l1, tolerance_params):
+                   max_iterations, tolerance_l1, tolerance_params, acceleration="anderson"):
     """The weights of every population under ``closure``: ``(converged, iterations, cur)``
     with ``cur`` the last observation (:func:`_observe`); ``hist``/``phist`` filled. ``flat``:
     the flat measure at ``lambda_flat``, no iteration; ``dem_p``: one step from the flat start
@@ -715,7 +800,7 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
     if closure == "flat":
         cur = _observe([_flat(p, lambda_flat) for p in pops], lambda_flat, pops, grid, zbar)
         _record(hist, phist, cur, pops, np.nan)
-        return True, 0, cur
+        return True, 0, cur, None
     start = _observe([_flat(p, (p.z - 2) / p.t_ref) for p in pops], 0.0, pops, grid, zbar)
     _record(hist, phist, start, pops, np.nan)
     if closure == "dem_p":
@@ -724,13 +809,34 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
         lam = _multiplier(bases, pops, zbar, 0.0)
         cur = _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
         _record(hist, phist, cur, pops, np.nan)
-        return True, 1, cur
-    converged, iterations, cur = _iterate(
+        return True, 1, cur, (logp, slope)
+    converged, iterations, cur, used = _iterate(
         closure, pops, grid, zbar, start, hist, phist, log, max_iterations=max_iterations,
-        tolerance_l1=tolerance_l1, tolerance_params=tolerance_params)
+        tolerance_l1=tolerance_l1, tolerance_params=tolerance_params, acceleration=acceleration)
     if not converged:
         log(f"NOT CONVERGED after {iterations} iterations (L1={hist['l1'][-1]:.3e})")
-    return converged, iterations, cur
+    return converged, iterations, cur, (used.logp, used.slope)
+
+
+def convergence(pops, cur: Step, used, grid, zbar: float) -> dict:
+    r"""The convergence measures of a mixture solve (module docstring, the scaling identity):
+    ``J`` = :math:`\sum_Z x_Z\langle\sum_\gamma f_\gamma\partial_f\ln P\rangle_Z/\bar Z`
+    with the exact derivative of the P that weighted the final states (``used`` = (logp,
+    slope); NaN without one), -1 at a fixed point whose P is the contact-end distribution;
+    ``identity_gap`` = :math:`\lambda\langle t\rangle - (\bar Z - 4)/2` (0 at the fixed
+    point); ``scaling_residual`` = :math:`\bar Z J/2 - \lambda\langle t\rangle + \bar Z - 2`,
+    the per-fabric scaling identity (0 for any P up to the Monte Carlo error), so that
+    ``identity_gap`` = :math:`(\bar Z/2)(J + 1)` - ``scaling_residual``."""
+    mean_t = sum(p.fraction * q[4] for p, q in zip(pops, cur.pops))
+    lt = cur.lam * mean_t
+    if used is None:
+        J = float("nan")
+    else:
+        J = sum(p.fraction * _score_sum(w, p.t, p.phi, p.phib, used[0], used[1], grid.df)
+                for p, w in zip(pops, cur.W)) / zbar
+    return {"J": float(J), "identity_gap": float(lt - (zbar - 4.0) / 2.0),
+            "scaling_residual": float(zbar * J / 2 - lt + zbar - 2.0),
+            "mean_force": float(cur.mean_force)}
 
 
 def _flat(p: Population, lam: float) -> np.ndarray:

@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .io import TheoryFormatError
+from .io import TheoryFormatError, read_attr_groups, write_attr_groups
 from .mixture import (HISTORY_NAMES, POP_HISTORY_NAMES, MixtureResult, PopulationResult)
 
 KIND = "mixture"
@@ -164,6 +164,7 @@ def write_mixture(res: MixtureResult, path, extra_params: dict | None = None,
         hg = h5.create_group("history")
         for k, v in res.history.items():
             _write(hg, k, v, f"history/{k}")
+        write_attr_groups(h5, res)
         params = dict(res.params)
         if extra_params:
             params.update(extra_params)
@@ -256,4 +257,5 @@ def read_mixture(path) -> MixtureResult:
         kw["history"] = {k: _dataset(path, h5, f"history/{k}", (None,), False)
                          for k in HISTORY_NAMES}
         kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
+        kw.update(read_attr_groups(h5))
     return MixtureResult(**kw)

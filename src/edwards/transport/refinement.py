@@ -1,9 +1,9 @@
 r"""Is a solve converged in its numerical choices? The refinement check of the theory.
 
 The force table :math:`P_{f\theta}` that the iteration feeds back is a histogram (bin width
-``f_max / n_f`` in f/<f>) whose thin far tail is blended into an exponential fit
-(:func:`.density.smooth_log_density`: ``blend_n`` effective samples at which a bin's own
-histogram and the fit weigh equally; the fit starts at ``blend_f_min``), and the ensemble is
+``f_max / n_f`` in f/<f>), its own density where the data are and a log-linear tail model
+beyond them (:func:`.density.smooth_log_density`: a bin is data with ``tail_n_min`` effective
+samples; the tail is fitted on the last ``tail_width`` of data), and the ensemble is
 represented by ``n_loads`` load samples per fabric. None of these is physics; a result that
 depends on them is a property of the numerics. On narrow-cone fabrics (hard-core separations
 of 65-75 deg) the thin tail carries the states that set :math:`\beta`, so these choices matter
@@ -52,11 +52,13 @@ def _with_grid(kw: Mapping, **changes) -> dict:
 REFINEMENTS: dict[str, tuple[str, Callable[[Mapping], dict]]] = {
     "half_f_bins": ("force-table bin width halved (n_f x 2)",
                     lambda kw: _with_grid(kw, n_f=2 * int(_grids(kw)["n_f"]))),
-    "blend_n_x4": ("exponential blend of the thin tail 4 x stronger (blend_n x 4)",
-                   lambda kw: _with_grid(kw, blend_n=4.0 * float(_grids(kw)["blend_n"]))),
-    "blend_f_min_x2": ("exponential fit of the tail started twice as far out (blend_f_min x 2)",
-                       lambda kw: _with_grid(kw, blend_f_min=2.0
-                                             * float(_grids(kw)["blend_f_min"]))),
+    "tail_n_min_x4": ("the data end moved in: a bin needs 4 x the samples to be data "
+                      "(tail_n_min x 4)",
+                      lambda kw: _with_grid(kw, tail_n_min=4.0
+                                            * float(_grids(kw)["tail_n_min"]))),
+    "tail_width_x2": ("the tail model fitted on twice the stretch of data (tail_width x 2)",
+                      lambda kw: _with_grid(kw, tail_width=2.0
+                                            * float(_grids(kw)["tail_width"]))),
     "loads_x2": ("twice the load samples per fabric (n_loads x 2; new samples)",
                  lambda kw: {**kw, "n_loads": 2 * int(kw.get("n_loads", 64))}),
 }
@@ -137,6 +139,53 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
             continue
         refined[name] = {"values": _values(r), "converged": r.converged}
     out = record(_values(base), refined, tolerance)
+    out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
+    return out
+
+
+def _mixture_values(res) -> dict[str, float]:
+    """{``Z<z>_<quantity>``: value} of every population of a mixture result."""
+    return {f"Z{z}_{q}_{e}": float((p.sigma if q == "sigma" else p.beta)[e])
+            for z, p in res.populations.items() for q, e in QUANTITIES}
+
+
+def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinements=None,
+                  tolerance: float = TOLERANCE, samples=None, **solve_kw) -> dict:
+    """The refinement check of a theory by coordination number
+    (:func:`edwards.transport.mixture.solve_mixture` at ``solve_kw``, or ``base`` already
+    solved there): the same record as :func:`check`, with the quantities of every population
+    (``Z<z>_sigma_mle``, ...). Refinements that keep the sampling reuse ``samples``
+    (:func:`edwards.transport.mixture.make_populations`, drawn here once if None)."""
+    from . import mixture
+
+    kw = {k: v for k, v in solve_kw.items() if k not in ("log", "samples")}
+    kw["n_bootstrap"] = 0       # the spread is the base's; the variants need the values
+    sample_kw = dict(n_loads=int(kw.get("n_loads", 64)), seed=int(kw.get("seed", 0)),
+                     t_scale_factor=float(kw.get("t_scale_factor", 1.25)))
+    if samples is None:
+        samples = mixture.make_populations(fabrics, fractions, grids=kw.get("grids"),
+                                           n_available=kw.get("n_available"), **sample_kw)
+    if base is None:
+        base = mixture.solve_mixture(fabrics, fractions, samples=samples, **kw)
+    refined = {}
+    for name in (list(REFINEMENTS) if refinements is None else refinements):
+        if name not in REFINEMENTS:
+            raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
+        rkw = REFINEMENTS[name][1](kw)
+        key = mixture.mixture_key({int(z): v for z, v in fabrics.items()},
+                                  {int(z): float(v) for z, v in fractions.items()},
+                                  int(rkw.get("n_loads", 64)), int(rkw.get("seed", 0)),
+                                  float(rkw.get("t_scale_factor", 1.25)),
+                                  int(_grids(rkw)["n_phi"]))
+        shared = samples if key == tuple(samples[0]) else None
+        try:
+            r = mixture.solve_mixture(fabrics, fractions, samples=shared, **rkw)
+        except ValueError:
+            refined[name] = {"values": {k: float("nan") for k in _mixture_values(base)},
+                             "converged": False}
+            continue
+        refined[name] = {"values": _mixture_values(r), "converged": r.converged}
+    out = record(_mixture_values(base), refined, tolerance)
     out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
     return out
 

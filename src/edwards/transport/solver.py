@@ -19,8 +19,9 @@ from .fabric import check_fabric, stream_rng
 from ..base.loading import is_anisotropic
 from ..stats import fits
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
+from .acceleration import Anderson
 from .kernels import (_accumulate, _conditional_logmean, _conditional_mean, _log_pfactor,
-                      _log_proposal_correction, _weights, load_samples)
+                      _log_proposal_correction, _score_moment, _weights, load_samples)
 from . import modes as _modes
 from .loading import (FLOOR_FRACTION, RELAXATION, RELAXATION_MIN, check_attainable,
                       check_relaxation, multiplier, next_relaxation, relax, sampling_floor)
@@ -39,13 +40,17 @@ MIN_LOADS = 4
 #: ``converged`` needs at least this many iterations that reduced the L1 change.
 MIN_REDUCING_ITERATIONS = 3
 
-#: Default histogram grids (documented in the package docstring) and the exponential blend of
-#: the force table's thin tail (:func:`.density.smooth_log_density`: ``blend_n`` effective
-#: samples at which a bin's histogram and the exponential fit weigh equally, ``blend_f_min`` the
-#: start of the fit in f/<f>). Numerical choices: :mod:`edwards.transport.refinement` measures
-#: how far sigma and beta move when they are refined.
-GRID_DEFAULTS = dict(n_f=80, f_max=10.0, n_phi=9, n_x=80, x_max=10.0, n_s=40, n_t=50, t_max=5.0,
-                     blend_n=10.0, blend_f_min=1.0)
+#: Default histogram grids (documented in the package docstring) and the force table's tail
+#: (:func:`.density.smooth_log_density`: the histogram's own density up to the last bin of a
+#: column with ``tail_n_min`` effective samples in every bin, a log-linear tail fitted on the
+#: last ``tail_width`` of data beyond; ``pool_angles``: one density for every angle, where no
+#: angle dependence is modelled). Numerical choices: :mod:`edwards.transport.refinement`
+#: measures how far sigma and beta move when they are refined.
+GRID_DEFAULTS = dict(n_f=160, f_max=10.0, n_phi=9, n_x=80, x_max=10.0, n_s=40, n_t=50, t_max=5.0,
+                     tail_n_min=50.0, tail_width=2.0, pool_angles=False)
+#: How the fixed point is iterated: ``anderson`` (:mod:`.acceleration`; the closures whose
+#: map has no memory, i.e. ``full`` at an isotropic loading) or ``plain``.
+ACCELERATIONS = ("anderson", "plain")
 
 #: Names of the per-iteration history (package docstring, "File layout").
 HISTORY_NAMES = ("l1", "sigma", "beta_mle", "beta_moments", "ratio", "lambda_x", "lambda_y",
@@ -108,6 +113,11 @@ class TransportResult:
     loading_source: dict | None = None
     #: the refinement check of the numerical choices (:func:`.refinement.check`), if it ran
     refinement: dict | None = None
+    #: the convergence measures (:func:`convergence`): J, identity gap, scaling residual
+    convergence: dict | None = None
+    #: the test for an angle dependence of the DEM's P(f | angle) that decided whether the
+    #: force table has angle columns (:func:`.angles.angle_test`), if one ran
+    angle_test: dict | None = None
 
 
 class Grid(NamedTuple):
@@ -127,8 +137,9 @@ class Grid(NamedTuple):
     fx_edges: np.ndarray
     s_edges: np.ndarray
     t_edges: np.ndarray
-    blend_n: float = 10.0
-    blend_f_min: float = 1.0
+    tail_n_min: float = 50.0
+    tail_width: float = 2.0
+    pool_angles: bool = False
 
 
 class States(NamedTuple):
@@ -221,6 +232,8 @@ def _grid_settings(grids: dict | None) -> dict:
         if unknown:
             raise ValueError(f"unknown grid key(s) {sorted(unknown)}")
         g.update(grids)
+    if int(g["n_f"]) < 2:
+        raise ValueError(f"grids n_f = {g['n_f']}: need >= 2 force bins")
     return g
 
 
@@ -233,7 +246,8 @@ def _make_grid(g: dict) -> Grid:
                 phi_edges=np.linspace(0, np.pi / 2, nphi + 1),
                 fx_edges=np.linspace(0, g["x_max"], nx + 1), s_edges=np.linspace(-1, 1, ns + 1),
                 t_edges=np.linspace(0, g["t_max"], nt + 1),
-                blend_n=float(g["blend_n"]), blend_f_min=float(g["blend_f_min"]))
+                tail_n_min=float(g["tail_n_min"]), tail_width=float(g["tail_width"]),
+                pool_angles=bool(g["pool_angles"]))
 
 
 def samples_key(theta, n_loads: int, seed: int, t_scale_factor: float, n_phi: int) -> tuple:
@@ -313,10 +327,15 @@ def _rel_change(cur: Iterate, prev: Iterate) -> float:
     return max(abs(a / b - 1) for a, b in pairs)
 
 
+def grid_log_density(hcic, hsq, grid: Grid):
+    """:func:`.density.smooth_log_density` with the grid's tail settings and angle pooling."""
+    return smooth_log_density(hcic, hsq, grid.df, n_min=grid.tail_n_min,
+                              tail_width=grid.tail_width, pool=grid.pool_angles)
+
+
 def _iterate(W, st, grid, lam_x, lam_y, mwx, mwy, ess, fade_edge=False) -> Iterate:
     obs = _observe(W, st, grid, fade_edge)
-    logp, slope = smooth_log_density(obs.hcic, obs.hsq, grid.df, n_blend=grid.blend_n,
-                                     f_fit_min=grid.blend_f_min)
+    logp, slope = grid_log_density(obs.hcic, obs.hsq, grid)
     sig, bml, bmo = _params_of(obs.mom)
     return Iterate(W=W, obs=obs, logp=logp, slope=slope, lam_x=lam_x, lam_y=lam_y,
                    ratio=mwx / mwy, ess=ess, sigma=sig, beta_mle=bml, beta_moments=bmo)
@@ -412,7 +431,8 @@ def _fits(st: States, cur: Iterate) -> tuple[dict, dict, dict]:
 
 
 def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist, params,
-            ratio, n_loads, seed, loading, fabric_source, mode, keep_states) -> TransportResult:
+            ratio, n_loads, seed, loading, fabric_source, mode, keep_states,
+            used=None) -> TransportResult:
     """The observables of the last iterate as densities, with their fits."""
     obs = cur.obs
     P_s = obs.hs / (2.0 / grid.ns)
@@ -430,7 +450,8 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         P_x=obs.hx / grid.dx, P_s=P_s, P_t=P_t, sigma=sigma, beta=beta,
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         weights=cur.W if keep_states else None, t=st.t if keep_states else None,
-        s=s_state if keep_states else None, fit_status=status)
+        s=s_state if keep_states else None, fit_status=status,
+        convergence=convergence(st, cur, used, grid))
 
 
 def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
@@ -441,18 +462,34 @@ def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
     return max(tolerance_l1, FLOOR_FRACTION * sampling_floor(cur.obs.hcic, cur.obs.hsq))
 
 
+def _pack(logp, slope) -> np.ndarray:
+    return np.concatenate([logp.ravel(), slope])
+
+
+def _accelerated(acc: Anderson, prev: Iterate, cur: Iterate) -> Iterate:
+    """``cur`` with its log density replaced by the Anderson iterate from ``prev`` (the point)
+    and ``cur`` (its map value); tail slopes kept normalisable."""
+    v = acc.step(_pack(prev.logp, prev.slope), _pack(cur.logp, cur.slope))
+    n = cur.logp.size
+    return cur._replace(logp=v[:n].reshape(cur.logp.shape), slope=np.minimum(v[n:], -0.1))
+
+
 def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur: Iterate,
                             hist: dict, log, *, max_iterations: int, tolerance_l1: float,
-                            tolerance_params: float, alpha: float):
-    """The iteration from the start ``cur``: (converged, iterations, last iterate). At an
-    anisotropic ``ratio`` (:func:`edwards.base.loading.is_anisotropic`) the multiplier is
-    solved every step and the log density relaxed by ``alpha``, shrunk whenever a step did not
-    reduce the L1 change (:mod:`.loading`); the L1 and parameter changes are divided by
-    ``alpha`` (the map's own residual)."""
+                            tolerance_params: float, alpha: float, acceleration: str):
+    """The iteration from the start ``cur``: (converged, iterations, last iterate, the iterate
+    whose log density weighted the last one's states). At an anisotropic ``ratio``
+    (:func:`edwards.base.loading.is_anisotropic`) the multiplier is solved every step and the
+    log density relaxed by ``alpha``, shrunk whenever a step did not reduce the L1 change
+    (:mod:`.loading`); the L1 and parameter changes are divided by ``alpha`` (the map's own
+    residual). ``acceleration`` ``anderson`` mixes the log densities (:mod:`.acceleration`)
+    where the map has no memory (``full``, isotropic)."""
     cells = _separable_cells(st) if mode.startswith("separable") else None
     Wflat = _flat_weights(st) if mode == "separable_geometric" else None
     aniso = is_anisotropic(ratio)
-    converged, iterations, mu, prev = mode == "flat", 0, 0.0, cur
+    acc = (Anderson() if acceleration == "anderson" and mode == "full" and not aniso
+           else None)
+    converged, iterations, mu, prev, used = mode == "flat", 0, 0.0, cur, None
     reducing, l1_prev, raw_prev = 0, np.inf, np.inf
     for it in range(1, max_iterations + 1 if mode != "flat" else 1):
         iterations = it
@@ -463,11 +500,13 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
         cur = _update(base, st, grid, *lam, fade_edge=aniso)
         cur = cur._replace(**dict(zip(("logp", "slope"), relax(prev.logp, prev.slope, cur.logp,
                                                                cur.slope, alpha))))
+        if acc is not None:
+            cur = _accelerated(acc, prev, cur)
         raw = float(np.abs(_masses(cur.obs) - _masses(prev.obs)).sum())
         l1, dpar = raw / alpha, _rel_change(cur, prev) / alpha
         _record(hist, cur, l1)
         _log_step(log, it, l1, dpar, cur)
-        prev = cur
+        used, prev = prev, cur
         if aniso and it > 1 and raw >= raw_prev and alpha > RELAXATION_MIN:
             alpha = next_relaxation(alpha)
             log(f"iteration {it}: the change did not shrink; relaxation now {alpha:.3g}")
@@ -481,7 +520,30 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
                 log(f"converged at the sampling floor: L1 change {l1:.3e} < {FLOOR_FRACTION:g} "
                     f"x the sampling error {sampling_floor(cur.obs.hcic, cur.obs.hsq):.3e}")
             break
-    return converged, iterations, cur
+    return converged, iterations, cur, used
+
+
+def convergence(st: States, cur: Iterate, used: Iterate | None, grid: Grid) -> dict:
+    r"""The convergence measures of a solve (theory.md, the scaling identity):
+
+    * ``J`` = :math:`\langle \tfrac14\sum_\gamma f_\gamma\,\partial_f\ln P(f_\gamma)\rangle`
+      with the exact derivative of the P that weighted the final states (``used``), -1 at a
+      fixed point whose P is the states' own contact-end distribution (NaN without a P: the
+      flat measure);
+    * ``identity_gap`` = :math:`\lambda_x\langle w_x\rangle + \lambda_y\langle w_y\rangle`,
+      0 at the strict fixed point (exactly 0 at an isotropic loading, where lambda = 0);
+    * ``scaling_residual`` = :math:`2J - \lambda\cdot\langle w\rangle + 2`: the per-fabric
+      scaling identity, 0 for any P up to the Monte Carlo error of the load samples.
+
+    ``mean_force`` is <f> in the units of that P (1 at the fixed point)."""
+    s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
+    wx = float(np.sum(cur.W * st.t * (1 + s_state) / 2))
+    wy = float(np.sum(cur.W * st.t * (1 - s_state) / 2))
+    gap = cur.lam_x * wx + cur.lam_y * wy
+    J = (float(_score_moment(cur.W, st.t, st.u, st.rf, st.phib, used.logp, used.slope, grid.df))
+         if used is not None else float("nan"))
+    return {"J": J, "identity_gap": float(gap), "scaling_residual": 2 * J - gap + 2,
+            "mean_force": float(cur.obs.mean_force)}
 
 
 def _log_step(log, it, l1, dpar, cur: Iterate) -> None:
@@ -505,7 +567,8 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
           initial: str = "flat", lambda_flat: float = 1.0, t_scale_factor: float = 1.25,
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, relaxation: float = RELAXATION,
-          samples: States | None = None, log=None) -> TransportResult:
+          samples: States | None = None, acceleration: str = "anderson",
+          log=None) -> TransportResult:
     r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
     ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
 
@@ -528,7 +591,11 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         ``t`` and ``s`` in the result. ``log``: callable(str) for progress lines.
     samples : the sample set of :func:`make_samples` drawn with the same fabric and settings
         (reused, not redrawn; the same numbers as a fresh draw), or None.
+    acceleration : one of :data:`ACCELERATIONS` (``anderson`` acts on ``full`` at an
+        isotropic loading only; the other closures iterate plainly).
     """
+    if acceleration not in ACCELERATIONS:
+        raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
     _check_params(mode, ratio, n_loads, max_iterations, tolerance_l1, tolerance_params, initial,
                   lambda_flat, t_scale_factor)
     theta = check_fabric(theta)
@@ -538,7 +605,7 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
                   max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
                   tolerance_params=float(tolerance_params), initial=initial,
                   lambda_flat=float(lambda_flat), t_scale_factor=float(t_scale_factor),
-                  n_fabrics_input=int(theta.shape[0]), grids=g)
+                  n_fabrics_input=int(theta.shape[0]), grids=g, acceleration=acceleration)
     if is_anisotropic(ratio):
         check_relaxation(relaxation)
         params["relaxation"] = float(relaxation)
@@ -552,11 +619,11 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         f"beta_moments={cur.beta_moments:.4f} ratio={cur.ratio:.4f}")
     if mode != "flat" and is_anisotropic(ratio):
         check_attainable(st.t, st.u, st.rs, ratio)
-    converged, iterations, cur = _iterate_to_fixed_point(
+    converged, iterations, cur, used = _iterate_to_fixed_point(
         st, grid, mode, float(ratio), cur, hist, log, max_iterations=int(max_iterations),
         tolerance_l1=tolerance_l1, tolerance_params=tolerance_params,
-        alpha=float(relaxation) if is_anisotropic(ratio) else 1.0)
+        alpha=float(relaxation) if is_anisotropic(ratio) else 1.0, acceleration=acceleration)
     _log_end(log, mode, converged, iterations, hist)
     return _result(cur, st, grid, converged=converged, iterations=iterations, hist=hist,
                    params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
-                   fabric_source=fabric_source, mode=mode, keep_states=keep_states)
+                   fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used)
