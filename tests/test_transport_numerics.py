@@ -151,3 +151,16 @@ def test_the_mixture_identity_gap_is_the_score_defect_and_shrinks_with_the_bins(
         assert abs(c["scaling_residual"]) < 2e-3
         gaps.append(abs(c["identity_gap"]))
     assert gaps[1] < gaps[0]
+
+
+def test_the_angle_test_counts_each_contact_once():
+    """A contact between two non-rattlers is two rows of the contacts table (one per end, the
+    second flagged not unique): the test takes it once, and rattlers' contacts not at all."""
+    import pandas as pd
+
+    grains = pd.DataFrame({"seed": [1, 1, 1], "grain": [0, 1, 2], "rattler": [False, False, True]})
+    contacts = pd.DataFrame({"seed": [1, 1, 1], "grain": [0, 1, 2], "other": [1, 0, 0],
+                             "force": [2.0, 2.0, 5.0], "angle": [0.3, 0.3 + np.pi, 1.0],
+                             "unique": [True, False, True]})
+    f, a = angles.contacts_once(grains, contacts)
+    assert f.tolist() == [2.0] and a.tolist() == [0.3]

@@ -57,13 +57,13 @@ def target_ratio(loading, spec, ensemble, log):
 
 
 def angle_columns(ends, ratio, log):
-    """(the angle test of the DEM's contact ends ``(forces, angles)`` or None, grid
+    """(the angle test of the DEM's contacts ``(forces, angles)`` (each once) or None, grid
     overrides): the force table pools its angle columns unless the data show an angle
     dependence or the loading is anisotropic (edwards.transport.angles)."""
     test = None
     if ends is not None:
         test = angles.angle_test(*ends)
-        log.info("angle test of P(f | angle) on %d DEM contact ends: chi2 %.1f on %d dof, "
+        log.info("angle test of P(f | angle) on %d DEM contacts: chi2 %.1f on %d dof, "
                  "p = %.3g: %s", test["n_contacts"], test["statistic"], test["dof"], test["p"],
                  test["verdict"])
     pool = angles.pool_angles(test, is_anisotropic(ratio))
@@ -81,7 +81,7 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
     inp = mixture.inputs_from_tables(grains, contacts, th["populations"],
                                      int(th["n_fabrics"]), int(th["seed"]), source=ensemble)
     log.info("scene %s loading %s mode %s; %s", scene, loading, mode, inp.description)
-    test, grids = angle_columns((inp.dem_forces, inp.dem_angles), ratio, log)
+    test, grids = angle_columns(angles.contacts_once(grains, contacts), ratio, log)
     kw = dict(closure=mixture.MIXTURE_MODES[mode], n_loads=int(th["n_loads"]),
               seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
               tolerance_l1=float(th["tolerance_l1"]),
@@ -141,7 +141,7 @@ def main(smk, log):
     log.info("scene %s loading %s ratio %g mode %s; fabric %s", scene, loading, ratio, mode,
              source)
     ensemble = smk.input.get("ensemble")
-    test, grids = angle_columns(angles.contact_ends(*read_tables(ensemble)) if ensemble
+    test, grids = angle_columns(angles.contacts_once(*read_tables(ensemble)) if ensemble
                                 else None, ratio, log)
     # one sample set for the solve and every refinement that keeps the sampling settings
     samples = transport.make_samples(theta, n_loads=int(th["n_loads"]), seed=int(th["seed"]),

@@ -115,7 +115,9 @@ def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits,
                          "paper": paper(z)})
     modes = {m: {"closure": r.closure, "converged": bool(r.converged),
                  "iterations": int(r.iterations), "lambda": r.lambda_, "mean_z": r.mean_z,
-                 "identity_lhs": r.identity_lhs, "identity_rhs": r.identity_rhs}
+                 "identity_lhs": r.identity_lhs, "identity_rhs": r.identity_rhs,
+                 "convergence": getattr(r, "convergence", None),
+                 "refinement": getattr(r, "refinement", None)}
              for m, r in mixtures.items()}
     excluded = {str(z): n for r in mixtures.values() for z, n in r.excluded.items()}
     out = {"primary_mode": PRIMARY_MODE, "populations": pops, "rows": rows,
@@ -262,10 +264,23 @@ def render(sec: Mapping) -> list[str]:
                          f"{fmt(v['distances'].get('l1'))} {v['verdict']}")
         L.append(f"| {r['z']} | {r['variable']} | {fmt(r.get('noise_floor'))} | "
                  f"{fmt(r.get('scale'))} | " + " | ".join(cells) + " |")
-    L += ["", "| mode | closure | converged | iterations | λ⟨f⟩ | mean Z | λ⟨t⟩ | (⟨Z⟩ − 4)/2 |",
-          "|---|---|---|---|---|---|---|---|"]
+    L += ["", "| mode | closure | converged | iterations | λ⟨f⟩ | mean Z | λ⟨t⟩ | (⟨Z⟩ − 4)/2 "
+          "| J | refinement (largest change) |", "|---|---|---|---|---|---|---|---|---|---|"]
     for m, d in sec["modes"].items():
+        conv, ref = d.get("convergence") or {}, d.get("refinement")
+        J = conv.get("J")
+        rtxt = _refinement_cell(ref)
         L.append(f"| {m} | {d['closure']} | {d['converged']} | {d['iterations']} | "
                  f"{d['lambda']:.5f} | {d['mean_z']:.4f} | {d['identity_lhs']:.5f} | "
-                 f"{d['identity_rhs']:.5f} |")
+                 f"{d['identity_rhs']:.5f} | {'n/a' if J is None or J != J else f'{J:.5f}'} | "
+                 f"{rtxt} |")
     return L + [""]
+
+
+def _refinement_cell(ref) -> str:
+    """The refinement check of one mode in a table cell: passes or FAILS, largest change."""
+    if not ref:
+        return "not run"
+    m = ref.get("max_relative_change")
+    return (f"{'passes' if ref['passes'] else '**FAILS**'} "
+            f"({'n/a' if m is None else f'{m:.2%}'})")

@@ -105,6 +105,22 @@ def _theory_table(th: Mapping) -> list[str]:
                    "beta (estimator value; * = compared with 5)", "P_f(0)", "tail slope"], rows)
 
 
+def _convergence_rows(name, mode, t: Mapping) -> list[list[str]]:
+    """Rows of the convergence measures of one solve (edwards.transport.solver.convergence)
+    and of the angle test that chose its force table's columns (edwards.transport.angles)."""
+    rows = []
+    c = t.get("convergence")
+    if c:
+        rows.append([name, mode, "J (-> -1)", _fmt(c.get("J")),
+                     f"identity gap {_fmt(c.get('identity_gap'))}, scaling residual "
+                     f"{_fmt(c.get('scaling_residual'))}, mean force {_fmt(c.get('mean_force'))}"])
+    a = t.get("angle_test")
+    if a:
+        rows.append([name, mode, "angle test of the DEM's P(f | angle)", a["verdict"],
+                     f"chi2 {_fmt(a['statistic'])} on {a['dof']} dof, p = {_fmt(a['p'])}"])
+    return rows
+
+
 def _refinement_md(th: Mapping) -> list[str]:
     """The refinement check of every solve (edwards.transport.refinement)."""
     rows = []
@@ -121,6 +137,7 @@ def _refinement_md(th: Mapping) -> list[str]:
                          f"{_pct(ref['max_relative_change'])}: "
                          + ("passes" if ref["passes"] else "**FAILS**")
                          + f" the {ref['tolerance']:.0%} check"])
+            rows += _convergence_rows(name, mode, t)
     if not rows:
         return []
     first = next(t["refinement"] for b in th.values() for t in b.values() if t.get("refinement"))

@@ -262,6 +262,10 @@ def theory_entry(result) -> dict:
         "beta_paper_estimator": BETA_PAPER_ESTIMATOR,
         "pf_features": {k: _num(v["value"]) for k, v in feats.items()},
         "refinement": getattr(result, "refinement", None),
+        # the convergence measures J, identity gap (edwards.transport.solver.convergence) and
+        # the angle test that chose the force table's columns (edwards.transport.angles)
+        "convergence": getattr(result, "convergence", None),
+        "angle_test": getattr(result, "angle_test", None),
     }
 
 

@@ -4,7 +4,8 @@ whether the theory's force table :math:`P_{f\theta}` has angle columns.
 Splitting the contact ends into ``n_phi`` folded-angle columns thins every column of the force
 table the iteration feeds back; where the data show no angle dependence the columns add noise
 and model nothing. :func:`angle_test` is Pearson's chi-squared test of independence of the
-force bin and the angle column on the DEM's contact ends (:func:`scipy.stats.chi2_contingency`
+force bin and the angle column on the DEM's contacts, each once (:func:`contacts_once`;
+:func:`scipy.stats.chi2_contingency`
 on the contingency table of counts): force bins of ``f_width`` in units of the mean force,
 the far tail merged into one bin so that every expected count is at least
 :data:`MIN_EXPECTED`. The verdict is ``"angle-dependent"`` when ``p < ALPHA``, else
@@ -79,10 +80,13 @@ def pool_angles(test: dict | None, anisotropic: bool) -> bool:
     return test is None or test["verdict"] == INDEPENDENT
 
 
-def contact_ends(grains, contacts):
-    """(forces (M,), angles (M,) radians) of every contact end of the non-rattler grains of
-    ensemble tables (pandas DataFrames in the ``ensemble.h5`` format: interior grains only)."""
+def contacts_once(grains, contacts):
+    """(forces (C,), angles (C,) radians) of the contacts of the non-rattler grains of ensemble
+    tables (pandas DataFrames in the ``ensemble.h5`` format: interior grains only), each
+    contact once (rows flagged ``unique``). A contact between two such grains has two ends with
+    the same force and the same folded angle: counting both would double every count of the
+    contingency table and the chi-squared statistic with it."""
     keep = grains.loc[~grains["rattler"].to_numpy(bool), ["seed", "grain"]]
-    ends = contacts[["seed", "grain", "force", "angle"]].merge(keep, on=["seed", "grain"],
-                                                               how="inner")
+    rows = contacts.loc[contacts["unique"].to_numpy(bool), ["seed", "grain", "force", "angle"]]
+    ends = rows.merge(keep, on=["seed", "grain"], how="inner")
     return ends["force"].to_numpy(np.float64), ends["angle"].to_numpy(np.float64)
