@@ -125,20 +125,29 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
                                grids=kw.get("grids"))
     if base is None:
         base = solve(theta, ratio, samples=samples, **kw)
+    def run(rkw):
+        shared = samples if _key(theta, rkw) == tuple(samples.key) else None
+        return solve(theta, ratio, samples=shared, **rkw)
+
+    return _checked(kw, refinements, run, _values, _values(base), tolerance)
+
+
+def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance) -> dict:
+    """Solve every refinement (``run(refined keyword arguments) -> result``; a ValueError,
+    e.g. a ratio the refined samples cannot reach, fails that refinement) and return the
+    record of :func:`record` with ``settings_base``."""
     refined = {}
     for name in (list(REFINEMENTS) if refinements is None else refinements):
         if name not in REFINEMENTS:
             raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
-        rkw = REFINEMENTS[name][1](kw)
-        shared = samples if _key(theta, rkw) == tuple(samples.key) else None
         try:
-            r = solve(theta, ratio, samples=shared, **rkw)
-        except ValueError:      # e.g. a ratio the refined samples cannot reach: fails
-            refined[name] = {"values": {f"{q}_{e}": float("nan") for q, e in QUANTITIES},
+            r = run(REFINEMENTS[name][1](kw))
+        except ValueError:
+            refined[name] = {"values": {k: float("nan") for k in base_values},
                              "converged": False}
             continue
-        refined[name] = {"values": _values(r), "converged": r.converged}
-    out = record(_values(base), refined, tolerance)
+        refined[name] = {"values": values(r), "converged": r.converged}
+    out = record(base_values, refined, tolerance)
     out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
     return out
 
@@ -167,27 +176,17 @@ def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinement
                                            n_available=kw.get("n_available"), **sample_kw)
     if base is None:
         base = mixture.solve_mixture(fabrics, fractions, samples=samples, **kw)
-    refined = {}
-    for name in (list(REFINEMENTS) if refinements is None else refinements):
-        if name not in REFINEMENTS:
-            raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
-        rkw = REFINEMENTS[name][1](kw)
-        key = mixture.mixture_key({int(z): v for z, v in fabrics.items()},
-                                  {int(z): float(v) for z, v in fractions.items()},
-                                  int(rkw.get("n_loads", 64)), int(rkw.get("seed", 0)),
-                                  float(rkw.get("t_scale_factor", 1.25)),
+    fabrics = {int(z): v for z, v in fabrics.items()}
+    fractions = {int(z): float(v) for z, v in fractions.items()}
+
+    def run(rkw):
+        key = mixture.mixture_key(fabrics, fractions, int(rkw.get("n_loads", 64)),
+                                  int(rkw.get("seed", 0)), float(rkw.get("t_scale_factor", 1.25)),
                                   int(_grids(rkw)["n_phi"]))
         shared = samples if key == tuple(samples[0]) else None
-        try:
-            r = mixture.solve_mixture(fabrics, fractions, samples=shared, **rkw)
-        except ValueError:
-            refined[name] = {"values": {k: float("nan") for k in _mixture_values(base)},
-                             "converged": False}
-            continue
-        refined[name] = {"values": _mixture_values(r), "converged": r.converged}
-    out = record(_mixture_values(base), refined, tolerance)
-    out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
-    return out
+        return mixture.solve_mixture(fabrics, fractions, samples=shared, **rkw)
+
+    return _checked(kw, refinements, run, _mixture_values, _mixture_values(base), tolerance)
 
 
 def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
