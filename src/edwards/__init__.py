@@ -45,6 +45,17 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 
 - :mod:`edwards.transport`   the transport equation (eqs. 2-4; subpackage), per loading; its
   registry of theory modes (:mod:`edwards.transport.modes`) and its files.
+- :mod:`edwards.fne`         the force network ensemble: Edwards' flat measure on the packings'
+  own contact networks, no single-grain closure (subpackage; per-packing sampling, its
+  files, the ensemble's per-Z numbers with the study's estimators).
+
+  - :mod:`edwards.fne.network`     the equilibrium matrix of a packing's contact network, refusals.
+  - :mod:`edwards.fne.basis`       its null space from one sparse LU of a square completion.
+  - :mod:`edwards.fne.sampler`     coordinate hit-and-run in the rounded (Dikin) frame (numba).
+  - :mod:`edwards.fne.diagnostics` integrated autocorrelation, split R-hat, ESS, MC errors.
+  - :mod:`edwards.fne.loads`       the tables' loads (eq. 1) of any force state.
+  - :mod:`edwards.fne.chains`      several chains of one packing, traces and snapshots.
+  - :mod:`edwards.fne.io`          the per-packing file ``fne/seed*.h5``.
 - :mod:`edwards.pipeline`    the workflow's side: the validated scene, what each output was made
   from, the jobs. It knows every computing stage's parameters, so it stands above them.
 
@@ -95,7 +106,7 @@ def open_results(path):
 
 
 #: The stages, earliest first: a module may import from its own stage and earlier ones only.
-STAGES = ("base", "formats", "dem", "tables", "stats", "transport", "pipeline", "figures",
-          "report", "studies")
+STAGES = ("base", "formats", "dem", "tables", "stats", "transport", "fne", "pipeline",
+          "figures", "report", "studies")
 
 MODULES = STAGES + ("results",)

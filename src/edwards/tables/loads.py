@@ -129,6 +129,31 @@ def contact_rows(packing: Packing) -> dict[str, np.ndarray]:
     return {k: v[keep] for k, v in rows.items()}
 
 
+def kept_rows(packing: Packing, boundary_width: float, *, source: str = "<packing>"
+              ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    """The tables' grains and rows: (kept (N,) bool, rows of the kept grains sorted by grain
+    then angle (:func:`contact_rows`), unique (R,) bool), the module's conventions; the one
+    place the tables and the force network ensemble (:mod:`edwards.fne`) take them from.
+    Raises :class:`BoundaryLayerError` (naming the cell size and the width) if no grain is kept.
+    """
+    width = boundary_length(packing.radii, boundary_width)
+    kept = interior_mask(packing.positions, packing.walls, width)
+    if not kept.any():
+        x0, x1, y0, y1 = (float(v) for v in packing.walls)
+        raise BoundaryLayerError(
+            f"{source}: a boundary layer of {boundary_width:g} mean diameters (width "
+            f"{width:.6g}) leaves no grains in the {x1 - x0:.6g} x {y1 - y0:.6g} cell; "
+            f"lower boundary_width or use more grains")
+    rows = contact_rows(packing)
+    sel = kept[rows["grain"]]
+    rows = {k: v[sel] for k, v in rows.items()}
+    order = np.lexsort((rows["angle"], rows["grain"]))
+    rows = {k: v[order] for k, v in rows.items()}
+    n_rows = np.bincount(rows["contact"], minlength=packing.contact_i.size)
+    unique = (n_rows[rows["contact"]] == 1) | rows["first"]
+    return kept, rows, unique
+
+
 def packing_tables(packing: Packing, boundary_width: float, *, source: str = "<packing>",
                    check_z: bool = True) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Grain and contact tables of one packing, as dicts of 1-D arrays (columns, dtypes above).
@@ -147,22 +172,7 @@ def packing_tables(packing: Packing, boundary_width: float, *, source: str = "<p
     check_contacts(packing, source)
     n = packing.n_grains
     seed = int(packing.attrs.get("seed", -1))
-    width = boundary_length(packing.radii, boundary_width)
-    kept = interior_mask(packing.positions, packing.walls, width)
-    if not kept.any():
-        x0, x1, y0, y1 = (float(v) for v in packing.walls)
-        raise BoundaryLayerError(
-            f"{source}: a boundary layer of {boundary_width:g} mean diameters (width "
-            f"{width:.6g}) leaves no grains in the {x1 - x0:.6g} x {y1 - y0:.6g} cell; "
-            f"lower boundary_width or use more grains")
-    rows = contact_rows(packing)
-    sel = kept[rows["grain"]]
-    rows = {k: v[sel] for k, v in rows.items()}
-    order = np.lexsort((rows["angle"], rows["grain"]))
-    rows = {k: v[order] for k, v in rows.items()}
-    n_rows = np.bincount(rows["contact"], minlength=packing.contact_i.size)
-    unique = (n_rows[rows["contact"]] == 1) | rows["first"]
-
+    kept, rows, unique = kept_rows(packing, boundary_width, source=source)
     z = np.asarray(packing.z, dtype=np.int64)
     if check_z:
         count = np.bincount(rows["grain"], minlength=n)

@@ -1,0 +1,218 @@
+r"""Several chains of the force network ensemble of one packing, with their convergence.
+
+:func:`sample_packing` builds the network (:mod:`edwards.fne.network`), its null space
+(:mod:`edwards.fne.basis`) and the rounded frame at the analytic centre
+(:mod:`edwards.fne.sampler`), then runs :attr:`FNESettings.n_chains` chains from different
+starts (:data:`STARTS`: the DEM's forces, the analytic centre, near-boundary points) for
+``n_sweeps`` sweeps each. Burn-in rule: the first ``burn_in`` fraction of every chain is
+discarded. After every sweep the *traced scalars* are recorded: per Z population of the
+interior non-rattlers sd(s) and :math:`\beta` by moments (:math:`\langle t\rangle^2/\mathrm{Var}\,t`,
+t of eq. 1), the same over all of them, P_f(0) (:func:`edwards.stats.ensemble.pf_features`)
+and a random linear functional of the forces; on the kept sweeps their integrated
+autocorrelation times, split-R-hat, ESS and Monte Carlo errors
+(:mod:`edwards.fne.diagnostics`). Every ``thin``-th kept sweep is a *snapshot*: the loads
+w_x, w_y of the kept grains and the P_f forces, which the ensemble step fits with the study's
+estimators. An isostatic network (k = 0) has one state, the DEM's: it is returned as the only
+snapshot and not sampled.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from ..formats.packing import Packing
+from ..stats.ensemble import pf_features
+from . import basis, diagnostics, sampler
+from .loads import LoadOperator
+from .network import NetworkError, build_network
+
+#: Start of chain c: STARTS[c] for c < 3, near-boundary for every further chain.
+STARTS = ("dem", "centre", "boundary")
+#: Fewest interior non-rattlers of a Z population whose scalars are traced.
+MIN_TRACED = 20
+
+
+@dataclasses.dataclass(frozen=True)
+class FNESettings:
+    """n_chains (>= 2), n_sweeps per chain, burn_in (fraction of each chain discarded, in
+    [0, 1)), thin (sweeps between snapshots), seed (the numpy Generator's)."""
+
+    n_chains: int = 4
+    n_sweeps: int = 200
+    burn_in: float = 0.5
+    thin: int = 10
+    seed: int = 0
+
+    def __post_init__(self):
+        if int(self.n_chains) < 2:
+            raise ValueError(f"fne n_chains = {self.n_chains}: need >= 2 (R-hat compares chains)")
+        if not 0.0 <= float(self.burn_in) < 1.0:
+            raise ValueError(f"fne burn_in = {self.burn_in}: need a fraction in [0, 1)")
+        if int(self.thin) < 1 or int(self.n_sweeps) < 4:
+            raise ValueError(f"fne thin = {self.thin}, n_sweeps = {self.n_sweeps}: need "
+                             f"thin >= 1 and n_sweeps >= 4")
+        if int(self.n_sweeps) * (1.0 - float(self.burn_in)) < max(4, int(self.thin)):
+            raise ValueError(f"fne n_sweeps = {self.n_sweeps}, burn_in = {self.burn_in}: fewer "
+                             f"than 4 kept sweeps or than one snapshot per chain")
+
+    @property
+    def n_burn(self) -> int:
+        return int(np.floor(float(self.burn_in) * int(self.n_sweeps)))
+
+
+def memory_bytes(n_contacts: int, k: int) -> int:
+    """Peak memory of one packing's sampling, estimated: the basis, the rounded directions and
+    the LU's right-hand sides, three (M, k) float64 arrays, plus 200 MB for the rest."""
+    return 3 * 8 * int(n_contacts) * int(k) + 200 * 2**20
+
+
+@dataclasses.dataclass
+class FNERun:
+    """Everything one packing's sampling returns (stored by :mod:`edwards.fne.io`)."""
+
+    network: dict
+    settings: FNESettings
+    timings: dict
+    trace_names: list
+    traces: np.ndarray            # (chains, sweeps, quantities)
+    diagnostics: dict             # name -> diagnostics.summary of the kept sweeps
+    grains: dict                  # grain, z, rattler (G,) and the DEM's w_x, w_y
+    snapshots: dict               # w_x, w_y (S, G), pf_force (S, P), chain, sweep (S,)
+    contact_mean: np.ndarray      # (M,) over kept sweeps
+    contact_sd: np.ndarray        # (M,)
+    starts: list = dataclasses.field(default_factory=list)
+
+
+class Tracer:
+    """The traced scalars of a state (module docstring), from its network forces f (M,)."""
+
+    def __init__(self, op: LoadOperator, contact: np.ndarray, rng: np.random.Generator):
+        self.op, self.contact = op, contact
+        nr = ~op.rattler
+        zs, counts = np.unique(op.z[nr], return_counts=True)
+        self.pops = [("all", nr)] + [(str(int(z)), nr & (op.z == z))
+                                     for z, c in zip(zs, counts) if c >= MIN_TRACED]
+        self.v = rng.standard_normal(contact.size)
+        self.names = ([f"sd_s_{p}" for p, _ in self.pops] + [f"beta_moments_{p}" for p, _ in
+                                                               self.pops] + ["p0", "projection"])
+
+    def __call__(self, f) -> np.ndarray:
+        F = self.op.full_forces(self.contact, f)
+        sh = self.op.shape(F)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self._scalars(F, sh, f)
+
+    def _scalars(self, F, sh, f) -> np.ndarray:
+        one = [m.sum() < 2 for _, m in self.pops]
+        sd = [np.nan if o else np.std(sh["s"][m], ddof=1) for o, (_, m) in zip(one, self.pops)]
+        bm = [np.nan if o else np.mean(sh["t"][m]) ** 2 / np.var(sh["t"][m], ddof=1)
+              for o, (_, m) in zip(one, self.pops)]
+        p0 = pf_features(F[self.op.pf_contact])["p0"]
+        return np.array(sd + bm + [p0, float(self.v @ f) / np.sqrt(self.v.size)])
+
+
+def _starts(rounding, net, settings, rng) -> tuple[list, list]:
+    names = [STARTS[c] if c < len(STARTS) else "boundary" for c in range(settings.n_chains)]
+    ys = [rounding.coordinates(net.dem_force) if n == "dem" else
+          np.zeros(rounding.k) if n == "centre" else sampler.near_boundary_start(rounding, rng)
+          for n in names]
+    return names, ys
+
+
+def _chain(rounding, y, settings, tracer, rng, acc):
+    """One chain: its traces (n_sweeps, Q) and its snapshots' network forces."""
+    trace, snaps = [], []
+    f = rounding.point(y)
+    for s in range(int(settings.n_sweeps)):
+        f, y = sampler.run_sweeps(rounding, y, 1, rng)
+        trace.append(tracer(f))
+        kept = s - settings.n_burn
+        if kept >= 0:
+            acc[0] += f
+            acc[1] += f * f
+            acc[2] += 1
+            if (kept + 1) % int(settings.thin) == 0:
+                snaps.append((s, f.copy()))
+    return np.array(trace), snaps
+
+
+def _network_summary(net) -> dict:
+    return {"n_nonrattlers": net.n_grains, "n_contacts": net.n_contacts,
+            "n_wall_contacts": net.n_wall_contacts, "rank": net.rank, "k": net.k,
+            "n_rows": int(net.A.shape[0]), "dem_residual": net.residual(net.dem_force)}
+
+
+def sample_packing(packing: Packing, boundary_width: float, settings: FNESettings, *,
+                   source: str = "<packing>", log=None) -> FNERun:
+    """Sample one packing's force network ensemble (module docstring); ``log(msg)`` gets
+    progress lines. Refusals (:class:`edwards.fne.network.NetworkError`) name ``source``."""
+    log = log or (lambda msg: None)
+    rng = np.random.default_rng(int(settings.seed))
+    clock = time.process_time
+    t0 = clock()
+    net = build_network(packing, source=source)
+    op = LoadOperator.of(packing, boundary_width, source=source)
+    if not np.any(~op.rattler):
+        raise NetworkError(f"{source}: no interior non-rattler inside the boundary layer of "
+                           f"{boundary_width:g} mean diameters: nothing to measure")
+    timings = {"matrix": clock() - t0}
+    log(f"network: {_network_summary(net)}; peak memory ~"
+        f"{memory_bytes(net.n_contacts, net.k) / 2**30:.2f} GB")
+    tracer = Tracer(op, net.contact, rng)
+    if net.k == 0:
+        return _isostatic(net, op, settings, tracer, timings)
+    t0 = clock()
+    B = basis.null_space(net, rng)
+    timings["basis"] = clock() - t0
+    t0 = clock()
+    rounding = sampler.Rounding.of(net.dem_force, B, source=source)
+    names, ys = _starts(rounding, net, settings, rng)
+    timings["start"] = clock() - t0
+    log(f"basis {timings['basis']:.1f} s, centre {timings['start']:.1f} s (CPU)")
+    t0 = clock()
+    acc = [np.zeros(net.n_contacts), np.zeros(net.n_contacts), 0]
+    traces, snaps = [], []
+    for c, y in enumerate(ys):
+        tr, sn = _chain(rounding, y, settings, tracer, rng, acc)
+        traces.append(tr)
+        snaps += [(c, s, f) for s, f in sn]
+        log(f"chain {c} ({names[c]}): {settings.n_sweeps} sweeps, {clock() - t0:.1f} s")
+    timings["sampling"] = clock() - t0
+    return _result(net, op, settings, tracer, timings, np.array(traces), snaps, acc, names)
+
+
+def _result(net, op, settings, tracer, timings, traces, snaps, acc, names) -> FNERun:
+    kept = traces[:, settings.n_burn:, :]
+    diag = ({n: diagnostics.summary(kept[:, :, q]) for q, n in enumerate(tracer.names)}
+            if traces.shape[1] > 1 else {})
+    F = op.full_forces(net.contact, np.array([f for _, _, f in snaps]))
+    w_x, w_y = op.loads(F)
+    dem = op.loads(op.dem_force)
+    mean = acc[0] / max(acc[2], 1)
+    sd = np.sqrt(np.maximum(acc[1] / max(acc[2], 1) - mean ** 2, 0.0))
+    return FNERun(
+        network=_network_summary(net), settings=settings, timings=timings,
+        trace_names=list(tracer.names), traces=traces, diagnostics=diag,
+        grains={"grain": op.grain, "z": op.z, "rattler": op.rattler, "dem_w_x": dem[0],
+                "dem_w_y": dem[1]},
+        snapshots={"w_x": w_x, "w_y": w_y, "pf_force": F[:, op.pf_contact],
+                   "chain": np.array([c for c, _, _ in snaps], np.int64),
+                   "sweep": np.array([s for _, s, _ in snaps], np.int64)},
+        contact_mean=mean, contact_sd=sd, starts=list(names))
+
+
+def _isostatic(net, op, settings, tracer, timings) -> FNERun:
+    """k = 0: the DEM's state is the only one (no chain, zero spread)."""
+    timings.update(basis=0.0, start=0.0, sampling=0.0)
+    tr = np.broadcast_to(tracer(net.dem_force), (1, 1, len(tracer.names))).copy()
+    snaps = [(0, 0, net.dem_force.copy())]
+    acc = [net.dem_force.copy(), net.dem_force ** 2, 1]
+    run = _result(net, op, dataclasses.replace(settings, burn_in=0.0), tracer, timings,
+                  tr, snaps, acc, ["dem"])
+    run.diagnostics = {n: {"mean": float(v), "sd": 0.0, "tau_int": 1.0, "rhat": 1.0,
+                           "ess": float("inf"), "mc_error": 0.0}
+                       for n, v in zip(tracer.names, tr[0, 0])}
+    return run

@@ -1,0 +1,156 @@
+r"""Uniform samples of the force polytope :math:`\{f \ge 0,\ A f = b\}` by coordinate
+hit-and-run in a rounded null-space basis.
+
+With a point :math:`f_c` of the polytope and an orthonormal null-space basis B (M, k),
+:math:`f = f_c + B x`. The *analytic centre* maximises :math:`\phi(x) = \sum_m \ln f_m`
+(damped Newton, gradient :math:`B^\top f^{-1}`, Hessian :math:`H = B^\top \mathrm{diag}(f^{-2})
+B`); its Dikin ellipsoid :math:`\{x: x^\top H x \le 1\}` lies inside the polytope, so the
+rounded directions :math:`D = B L^{-\top}` (:math:`H = L L^\top`) make it round. One step picks
+a coordinate j of :math:`y = L^\top x`, the chord :math:`f + t D_j \ge 0`, i.e.
+
+.. math::  t \in [t_-, t_+], \quad t_- = \max_{D_{mj} > 0} -f_m/D_{mj}, \quad
+           t_+ = \min_{D_{mj} < 0} -f_m/D_{mj},
+
+and a uniform t on it. Each step leaves the uniform (Lebesgue) measure of the polytope
+invariant in any linear coordinates; a *sweep* is k steps, one per coordinate in order.
+The numba kernel :func:`sweep_kernel` runs sweeps in place; the uniforms come from a seeded
+``numpy.random.Generator`` (same seed, same chain).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numba
+import numpy as np
+import scipy.linalg as sla
+
+from .network import NetworkError
+
+#: Newton iterations of the analytic centre (at most), and its stopping Newton decrement.
+CENTRE_ITERATIONS = 40
+CENTRE_DECREMENT = 1e-8
+#: Full Hessians computed before the centre's Newton steps reuse the last one.
+CENTRE_HESSIANS = 4
+#: Fraction of the chord to the boundary at which the near-boundary start sits.
+NEAR_BOUNDARY = 0.99
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _chord_reciprocals(f, d):  # pragma: no cover - compiled
+    """(max_m d_m / f_m, min_m d_m / f_m), both 0 when no d_m has that sign (f_m floored at
+    the smallest normal double: a force that round-off left at 0 or below bounds the chord)."""
+    wmax = 0.0
+    wmin = 0.0
+    for m in range(f.size):
+        w = d[m] / max(f[m], 2.2250738585072014e-308)
+        wmax = max(wmax, w)
+        wmin = min(wmin, w)
+    return wmax, wmin
+
+
+@numba.njit(cache=True, nogil=True)
+def sweep_kernel(f, y, Dt, u):  # pragma: no cover - compiled
+    r"""In place: ``u.shape[0]`` sweeps of coordinate hit-and-run; f (M,), y (k,), Dt (k, M)
+    the rounded directions (row j = column j of D), u (S, k) uniforms on [0, 1).
+
+    The chord of f + t d >= 0 is :math:`t \in [-1/w_+, -1/w_-]` with
+    :math:`w_\pm` the largest and smallest :math:`d_m / f_m` (one reduction per step)."""
+    k, M = Dt.shape
+    for s in range(u.shape[0]):
+        for j in range(k):
+            d = Dt[j]
+            wmax, wmin = _chord_reciprocals(f, d)
+            lo = -1.0 / wmax if wmax > 0.0 else -1e300
+            hi = -1.0 / wmin if wmin < 0.0 else 1e300
+            t = lo + u[s, j] * (hi - lo)
+            for m in range(M):
+                f[m] += t * d[m]
+            y[j] += t
+
+
+def _hessian(B, f):
+    r"""(k, k) :math:`B^\top \mathrm{diag}(f^{-2}) B`."""
+    Bs = B / f[:, None]
+    return Bs.T @ Bs
+
+
+def _max_step(f, d):
+    """Largest t > 0 with f + t d >= 0 (inf if d >= 0)."""
+    neg = d < 0
+    return float(np.min(-f[neg] / d[neg])) if neg.any() else np.inf
+
+
+def analytic_centre(f0, B, *, source: str = "<packing>"):
+    r"""(f_c, L): the analytic centre of :math:`\{f_0 + B x \ge 0\}` and the Cholesky factor of
+    its Hessian (damped Newton from the strictly positive f0; the Hessian recomputed in the
+    first :data:`CENTRE_HESSIANS` iterations, then reused)."""
+    f = np.array(f0, np.float64)
+    if not np.all(f > 0):
+        raise NetworkError(f"{source}: the start of the analytic centre is not strictly "
+                           f"positive (min f = {f.min():.3g}): empty interior")
+    L = None
+    for it in range(CENTRE_ITERATIONS):
+        g = B.T @ (1.0 / f)
+        if it < CENTRE_HESSIANS or L is None:
+            L = sla.cho_factor(_hessian(B, f), lower=True)
+        dx = sla.cho_solve(L, g)
+        dec = float(g @ dx)
+        d = B @ dx
+        step = min(1.0, 0.9 * _max_step(f, d))
+        f = f + step * d
+        if dec < CENTRE_DECREMENT and step == 1.0:
+            break
+    return f, np.tril(sla.cho_factor(_hessian(B, f), lower=True)[0])
+
+
+def rounded_directions(B, L) -> np.ndarray:
+    r"""(k, M) C-contiguous :math:`D^\top = (B L^{-\top})^\top = L^{-1} B^\top`."""
+    return np.ascontiguousarray(sla.solve_triangular(L, B.T, lower=True))
+
+
+@dataclasses.dataclass(frozen=True)
+class Rounding:
+    """The rounded frame of a polytope: centre f_c (M,), orthonormal basis B (M, k), the
+    Cholesky factor L (k, k) of the centre's Hessian and the directions Dt = L^{-1} B^T."""
+
+    centre: np.ndarray
+    B: np.ndarray
+    L: np.ndarray
+    Dt: np.ndarray
+
+    @classmethod
+    def of(cls, f0, B, *, source: str = "<packing>") -> "Rounding":
+        """The frame at the analytic centre of {f0 + B x >= 0}."""
+        fc, L = analytic_centre(f0, B, source=source)
+        return cls(fc, B, L, rounded_directions(B, L))
+
+    @property
+    def k(self) -> int:
+        return int(self.Dt.shape[0])
+
+    def coordinates(self, f) -> np.ndarray:
+        """y (k,) of a point f of the polytope: :math:`y = L^\top B^\top (f - f_c)`."""
+        return self.L.T @ (self.B.T @ (np.asarray(f, np.float64) - self.centre))
+
+    def point(self, y) -> np.ndarray:
+        """f = f_c + D y (resynchronises f with y, removing the drift of the steps)."""
+        return self.centre + self.Dt.T @ np.asarray(y, np.float64)
+
+
+def near_boundary_start(rounding: Rounding, rng: np.random.Generator) -> np.ndarray:
+    """y of a point :data:`NEAR_BOUNDARY` of the way from the centre to the boundary along a
+    random direction of the rounded frame."""
+    k = rounding.Dt.shape[0]
+    v = rng.standard_normal(k)
+    d = rounding.Dt.T @ v
+    return NEAR_BOUNDARY * _max_step(rounding.centre, d) * v
+
+
+def run_sweeps(rounding: Rounding, y, n: int, rng: np.random.Generator, *, resync: bool = True):
+    """(f, y) after n sweeps from y (copied); f resynchronised from y at the end."""
+    y = np.array(y, np.float64)
+    f = rounding.point(y)
+    if n:
+        sweep_kernel(f, y, rounding.Dt, rng.random((n, y.size)))
+    return (rounding.point(y) if resync else f), y

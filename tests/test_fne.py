@@ -1,0 +1,213 @@
+"""The force network ensemble (edwards.fne): the sampler is uniform on exact cases, the basis is
+the null space, small networks give the known answers, the loads are the tables', refusals."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from scipy import optimize, stats
+
+from edwards.fne import basis, diagnostics, sampler
+from edwards.fne.chains import FNESettings, sample_packing
+from edwards.fne.io import FNEFormatError, read_fne, write_fne
+from edwards.fne.loads import LoadOperator
+from edwards.fne.network import NetworkError, build_network
+from edwards.formats.packing import Packing
+from edwards.tables.loads import packing_tables
+from edwards.transport import cone
+from test_loads import geometry_packing, make_packing
+
+
+def frame(A, b, f0):
+    """The rounded frame of {f >= 0, A f = b} from a strictly positive point f0 (dense A)."""
+    B = sla.null_space(np.asarray(A, float))
+    return sampler.Rounding.of(np.asarray(f0, float), B)
+
+
+def chain(rounding, n, rng, y=None, thin=1):
+    """(n // thin, M) thinned states of one chain of n sweeps from y (default the centre)."""
+    y = np.zeros(rounding.k) if y is None else y
+    out = []
+    for s in range(n):
+        f, y = sampler.run_sweeps(rounding, y, 1, rng)
+        if (s + 1) % thin == 0:
+            out.append(f)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("d", [3, 6])
+def test_simplex_marginals_are_beta_1_d_minus_1(d):
+    """Uniform on {f >= 0, sum f = 1} in d dimensions: every f_m ~ Beta(1, d - 1)."""
+    rng = np.random.default_rng(d)
+    r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
+    f = chain(r, 6000, rng, thin=3)
+    assert np.allclose(f.sum(axis=1), 1.0, atol=1e-12) and f.min() >= -1e-14
+    for m in range(d):
+        assert stats.kstest(f[:, m], stats.beta(1, d - 1).cdf).pvalue > 1e-3
+
+
+def test_small_polytope_marginals_match_rejection_sampling():
+    """A 3-dimensional polytope in R^6: the chain's marginals against rejection sampling of
+    the null-space coordinates in a bounding box (two-sample KS)."""
+    rng = np.random.default_rng(7)
+    A = np.array([[1, 1, 1, 1, 1, 1], [1, -1, 0.5, 0, -0.3, 0.2], [0, 1, -1, 1, 0, -0.5]], float)
+    f0 = np.array([0.2, 0.15, 0.2, 0.15, 0.2, 0.1])
+    b = A @ f0
+    r = frame(A, b, f0)
+    f = chain(r, 6000, rng, thin=3)
+    B = r.B
+    x = rng.uniform(-0.7, 0.7, size=(400000, B.shape[1]))
+    g = f0 + x @ B.T
+    g = g[np.all(g >= 0, axis=1)]
+    assert np.abs((f - f0) @ B).max() < 0.65 and len(g) > 4000   # the box holds the polytope
+    assert np.abs(f @ A.T - b).max() < 1e-12
+    for m in range(6):
+        assert stats.ks_2samp(f[:, m], g[:4000, m]).pvalue > 1e-3
+
+
+def test_a_z5_grain_matches_the_cone_sampling_of_the_transport_package():
+    """The polytope of one Z = 5 grain at t = 1 (balance plus eq. 1's t): the FNE sampler and
+    the transport package's pulling triangulation give the same force marginals."""
+    theta = np.array([[0.3, 1.5, 2.6, 3.9, 5.1]])
+    rng = np.random.default_rng(3)
+    fc = cone.sample_slice(cone.simplices(theta), rng.random((1, 4000)), rng)[0]
+    c, s = np.cos(theta[0]), np.sin(theta[0])
+    A = np.stack([c, s, 0.5 * (np.abs(c) + np.abs(s))])
+    r = frame(A, [0, 0, 1], fc.mean(axis=0))
+    f = chain(r, 8000, rng, thin=2)
+    for m in range(5):
+        assert stats.ks_2samp(f[:, m], fc[:, m]).pvalue > 1e-3
+
+
+def test_diagnostics_of_independent_and_stuck_chains():
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((4, 4000))
+    d = diagnostics.summary(x)
+    assert abs(d["tau_int"] - 1) < 0.2 and abs(d["rhat"] - 1) < 0.01
+    assert d["mc_error"] == pytest.approx(1 / np.sqrt(16000), rel=0.2)
+    ar = np.zeros((4, 4000))                       # AR(1), rho = 0.9: tau = 19
+    for t in range(1, 4000):
+        ar[:, t] = 0.9 * ar[:, t - 1] + rng.standard_normal(4)
+    assert diagnostics.tau_int(ar) == pytest.approx(19, rel=0.25)
+    assert diagnostics.split_rhat(x + np.arange(4)[:, None]) > 1.5   # chains that never met
+
+
+# ------------------------------------------------------------------ networks of packings
+def balanced(p: Packing, seed=0) -> Packing:
+    """``p`` with strictly positive forces balancing every non-rattler (an LP: f >= 0.05 <f>,
+    grains' rows zero, mean force 1), as a blocked packing has."""
+    from edwards.fne.network import equilibrium_matrix, network_contacts
+
+    cid = network_contacts(p)
+    grains = np.flatnonzero(~p.rattler)
+    A = equilibrium_matrix(p.contact_i[cid], p.contact_j[cid], p.contact_angle[cid], grains,
+                           p.n_grains)[:2 * grains.size]
+    c = np.random.default_rng(seed).random(cid.size)
+    res = optimize.linprog(c, A_eq=np.vstack([A.toarray(), np.ones(cid.size)]),
+                           b_eq=np.r_[np.zeros(A.shape[0]), cid.size],
+                           bounds=(0.05, None), method="highs")
+    assert res.status == 0, res.message
+    f = p.contact_force.copy()
+    f[cid] = res.x * 1e-3
+    other = np.setdiff1d(np.arange(f.size), cid)
+    f[other] = 0.0
+    return dataclasses.replace(p, contact_force=f)
+
+
+@pytest.fixture(scope="module")
+def lattice():
+    return balanced(make_packing(n_side=9, seed=2, spacing=0.93))
+
+
+def test_the_basis_spans_the_null_space(lattice):
+    net = build_network(lattice)
+    B = basis.null_space(net, np.random.default_rng(0))
+    A, _ = net.reduced()
+    assert B.shape == (net.n_contacts, net.k) and net.k > 0
+    assert np.abs(A @ B).max() < 1e-12
+    assert np.abs(B.T @ B - np.eye(net.k)).max() < 1e-12
+    assert np.linalg.matrix_rank(A.toarray()) == net.rank == net.n_contacts - net.k
+
+
+def test_loads_of_the_dem_forces_are_the_tables(lattice):
+    grains, _ = packing_tables(lattice, 1.0, check_z=False)
+    op = LoadOperator.of(lattice, 1.0)
+    sh = op.shape(lattice.contact_force)
+    assert np.array_equal(op.grain, grains["grain"])
+    for k in ("w_x", "w_y", "t"):
+        np.testing.assert_allclose(sh[k], grains[k], rtol=1e-13, atol=0)
+    np.testing.assert_allclose(sh["s"], grains["s"], rtol=0, atol=1e-13)
+
+
+@pytest.fixture(scope="module")
+def lattice_run(lattice):
+    return sample_packing(lattice, 1.0, FNESettings(n_chains=3, n_sweeps=60, thin=6, seed=4))
+
+
+def test_samples_balance_and_z3_grains_keep_their_lami_s(lattice, lattice_run):
+    run = lattice_run
+    op = LoadOperator.of(lattice, 1.0)
+    dem = op.shape(lattice.contact_force)
+    t, s = run.snapshots["w_x"] + run.snapshots["w_y"], None
+    s = (run.snapshots["w_x"] - run.snapshots["w_y"]) / t
+    z3 = (run.grains["z"] == 3) & ~run.grains["rattler"]
+    assert z3.any() and s.shape[0] == 3 * 5
+    np.testing.assert_allclose(s[:, z3], np.broadcast_to(dem["s"][z3], s[:, z3].shape),
+                               atol=1e-9)
+    assert np.ptp(t[:, z3], axis=0).max() > 0          # their load t does move
+    net = build_network(lattice)
+    assert net.residual(run.contact_mean) < 1e-9
+    assert set(run.diagnostics) >= {"sd_s_all", "p0", "projection"}
+
+
+def test_same_seed_same_samples_and_the_file_round_trips(lattice, lattice_run, tmp_path):
+    again = sample_packing(lattice, 1.0, FNESettings(n_chains=3, n_sweeps=60, thin=6, seed=4))
+    np.testing.assert_array_equal(again.snapshots["w_x"], lattice_run.snapshots["w_x"])
+    path = tmp_path / "seed2.h5"
+    write_fne(lattice_run, path, seed=2, source="p.h5", params={"a": 1})
+    back = read_fne(path)
+    np.testing.assert_array_equal(back.snapshots["pf_force"], lattice_run.snapshots["pf_force"])
+    assert back.network == lattice_run.network and back.diagnostics == lattice_run.diagnostics
+    raw = bytearray(path.read_bytes())
+    raw[-100] ^= 1
+    path.write_bytes(bytes(raw))
+    with pytest.raises(FNEFormatError, match="seed2.h5"):
+        read_fne(path)
+
+
+def _box_grain(forces=(2e-3, 2e-3, 1e-3, 1e-3)):
+    """One disc of radius 0.5 touching the four walls of a unit box (isostatic: k = 0)."""
+    p = geometry_packing([[0.0, 0.0]], [0.5], [-0.4999, 0.4999, -0.4998, 0.4998])
+    f = np.array([forces[int(-j) - 1] for j in p.contact_j])
+    return dataclasses.replace(p, contact_force=f)
+
+
+def test_an_isostatic_network_returns_the_dem_forces():
+    p = _box_grain()
+    run = sample_packing(p, 0.0, FNESettings(seed=1))
+    assert run.network["k"] == 0 and run.starts == ["dem"]
+    np.testing.assert_array_equal(run.contact_mean, p.contact_force)
+    np.testing.assert_allclose(run.snapshots["w_x"][0], [2e-3])
+
+
+def test_refusals_name_the_file_and_the_reason(lattice):
+    raw = make_packing(n_side=9, seed=2, spacing=0.93)          # overlaps, not balanced
+    with pytest.raises(NetworkError, match=r"p\.h5: the DEM's forces do not balance"):
+        build_network(raw, source="p.h5")
+    # a grain between the two x walls and the floor: nothing holds it down (3 forces, 4 rows)
+    p = geometry_packing([[0.0, -0.1]], [0.5], [-0.4999, 0.4999, -0.5999, 0.6])
+    p = dataclasses.replace(p, contact_force=np.ones(p.contact_i.size) * 1e-3,
+                            rattler=np.zeros(1, bool))
+    net = build_network(p, source="q.h5", tolerance=np.inf)
+    with pytest.raises(NetworkError, match=r"q\.h5: floppy modes"):
+        basis.null_space(net, np.random.default_rng(0))
+    zero = dataclasses.replace(lattice, contact_force=np.where(
+        np.arange(lattice.contact_force.size) == 0, 0.0, lattice.contact_force))
+    with pytest.raises(NetworkError, match=r"r\.h5: .*empty"):
+        build_network(zero, source="r.h5")
+    from edwards.tables.loads import BoundaryLayerError
+    with pytest.raises(BoundaryLayerError, match="s.h5"):
+        sample_packing(lattice, 50.0, FNESettings(), source="s.h5")
