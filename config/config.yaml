@@ -17,10 +17,17 @@ scenes:
     loadings: [isotropic]       # one transport solve per name (see `loadings:` below)
     theory:
       # eq. (4) (the paper's approximation) first, then eqs. (2)-(3); then the theory by
-      # coordination number (every Z in the DEM's proportions) and its diagnostic
-      modes: [separable, full, separable_by_z, full_by_z, dem_p_by_z]
+      # coordination number (every Z in the DEM's proportions) and its diagnostic; and the
+      # force network ensemble on the packings' own contact networks (edwards.fne)
+      modes: [separable, full, separable_by_z, full_by_z, dem_p_by_z, fne]
       n_fabrics: 20000
       n_loads: 128
+    fne:
+      # 4 chains (DEM forces, analytic centre, two near-boundary starts) of 200 sweeps, the
+      # first half discarded; a snapshot every 10 sweeps (perf/bench_fne.md)
+      n_chains: 4
+      n_sweeps: 200
+      thin: 10
     fit:
       n_bootstrap: 1000
   smoke:
@@ -35,7 +42,7 @@ scenes:
     boundary_width: 4.0
     loadings: [isotropic, compressed_x]
     theory:
-      modes: [separable, full, separable_by_z, full_by_z, dem_p_by_z]
+      modes: [separable, full, separable_by_z, full_by_z, dem_p_by_z, fne]
       n_fabrics: 2000
       n_loads: 16
       max_iterations: 60

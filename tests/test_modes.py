@@ -23,7 +23,9 @@ from test_config import load_config
 
 def test_registry_holds_the_modes_in_order_with_one_paper_mode():
     assert tuple(modes.MODES) == ("full", "separable", "separable_geometric", "flat",
-                                  "separable_by_z", "full_by_z", "dem_p_by_z")
+                                  "separable_by_z", "full_by_z", "dem_p_by_z", "fne")
+    assert modes.names(populations="network") == ("fne",)           # edwards.fne, no solve
+    assert "fne" not in modes.transport_names() and len(modes.transport_names()) == 7
     assert [m for m, v in modes.MODES.items() if v.paper] == ["separable"]
     assert modes.names(diagnostic=True) == ("flat", "dem_p_by_z")
     assert modes.names(populations="z4", diagnostic=False) == (

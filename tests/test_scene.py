@@ -86,7 +86,8 @@ def test_scenes_of_the_shipped_config():
     cfg = load_config()
     paper, smoke, biax = (S.Scene.from_config(cfg, n) for n in ("paper", "smoke", "biaxial"))
     assert paper.seeds == tuple(range(1, 9)) and paper.loadings == ("isotropic",)
-    assert paper.modes == ("separable", "full", "separable_by_z", "full_by_z", "dem_p_by_z")
+    assert paper.modes == ("separable", "full", "separable_by_z", "full_by_z", "dem_p_by_z",
+                           "fne")
     assert paper.headline_mode == "separable"
     assert not paper.anisotropic and paper.stress_ratio == 1.0
     assert smoke.figure_loading == "isotropic" and not smoke.anisotropic   # compressed_x too

@@ -175,6 +175,10 @@ def by_z_mode(mode):
 def solves(loading, mode):
     """Whether (loading, mode) is solved: a theory by coordination number only at isotropic
     loadings (ratio 1), every other mode at every loading of the scene."""
+    from edwards.transport import modes
+
+    if modes.get(mode).populations == "network":   # edwards.fne: per packing, fne.smk
+        return False
     return not by_z_mode(mode) or config["loadings"][loading]["ratio"] == 1
 
 
@@ -182,7 +186,8 @@ def figure_theory_files(scene):
     """The Z = 4 theory files the figures compare with: the figure loading ("isotropic", else
     the scene's first; edwards.pipeline.scene.figure_loading), every Z = 4 mode."""
     sc = SCENES[scene]
-    return [theory_file(scene, sc.figure_loading, m) for m in sc.modes if not by_z_mode(m)]
+    return [theory_file(scene, sc.figure_loading, m) for m in sc.modes
+            if not by_z_mode(m) and solves(sc.figure_loading, m)]
 
 
 def figure_mixture_files(scene):

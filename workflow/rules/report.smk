@@ -14,6 +14,8 @@ rule report:
         ensemble=lambda w: ensemble_file(w.scene),
         theory=lambda w: theory_files(w.scene),
         packings=lambda w: packing_files(w.scene),
+        # the force network ensemble's summary, when the scene lists the mode fne (fne.smk)
+        fne=lambda w: [paths.path("fne_summary", scene=w.scene)] if fne_listed(w.scene) else [],
         # every upstream job, in the folder of the scene that runs it (reuse resolved); the
         # timing table reads exactly these files
         benchmarks=lambda w: scene_benchmarks(w.scene),

@@ -14,7 +14,7 @@ rule theory:
     benchmark:
         paths.benchmark("theory", "{loading}_{mode}")
     wildcard_constraints:
-        mode="|".join(_modes.names(listable=True)),  # every mode a scene may list
+        mode="|".join(_modes.transport_names(listable=True)),  # every solver mode a scene may list
     params:
         theory=theory_settings,
         loading=lambda w: config["loadings"][w.loading],

@@ -152,7 +152,7 @@ $defs:
             minItems: 1
             uniqueItems: true
             default: [separable, full]
-            description: "Theory modes solved, one job and file per (loading, mode); each a non-diagnostic mode of the registry edwards.transport.modes (checked by edwards.pipeline.config): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The scene's headline theory is the paper's mode (separable) if listed, else the first (edwards.transport.modes.headline). On every coordination number in the DEM's proportions (edwards.transport.mixture; isotropic loadings and the packings' fabric only): full_by_z, separable_by_z, and the diagnostic dem_p_by_z (the DEM's measured P inserted once)."
+            description: "Theory modes solved, one job and file per (loading, mode); each a non-diagnostic mode of the registry edwards.transport.modes (checked by edwards.pipeline.config): separable = eq. (4), arithmetic reading (the paper's approximation); separable_geometric = eq. (4), mean-field reading; full = the fixed point of eqs. (2)-(3). The scene's headline theory is the paper's mode (separable) if listed, else the first (edwards.transport.modes.headline). On every coordination number in the DEM's proportions (edwards.transport.mixture; isotropic loadings and the packings' fabric only): full_by_z, separable_by_z, and the diagnostic dem_p_by_z (the DEM's measured P inserted once). fne: the force network ensemble on the packings' own contact networks (edwards.fne; one job per packing, settings under `fne:`)."
           populations:
             type: array
             items: {type: integer, minimum: 3, maximum: 8}
@@ -170,6 +170,18 @@ $defs:
           max_iterations: {type: integer, minimum: 1, default: 200}
           tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
           tolerance_params: {type: number, exclusiveMinimum: 0, default: 1.0e-3}
+      fne:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: "The force network ensemble (theory mode `fne`, edwards.fne): per packing, chains of coordinate hit-and-run on the polytope of non-negative balanced contact forces at the DEM's wall forces."
+        properties:
+          n_chains: {type: integer, minimum: 2, default: 4, description: "Chains per packing, from the DEM's forces, the analytic centre and near-boundary points (split R-hat compares them)."}
+          n_sweeps: {type: integer, minimum: 4, default: 200, description: "Sweeps per chain (one sweep: k steps, k the null-space dimension)."}
+          burn_in: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.5, description: "Fraction of each chain discarded before the diagnostics and snapshots."}
+          thin: {type: integer, minimum: 1, default: 10, description: "Sweeps between stored snapshots of the kept part of each chain."}
+          seed: {type: integer, minimum: 0, default: 0, description: "Seed of the numpy Generator (added to the packing's seed)."}
+          max_memory_gb: {type: number, exclusiveMinimum: 0, default: 4.0, description: "A packing whose estimated peak memory exceeds this is refused before sampling."}
       fit:
         type: object
         default: {}

@@ -7,7 +7,7 @@ from collections import defaultdict
 from edwards.base import atomic
 from edwards.formats import h5io
 from edwards.pipeline import lineage
-from edwards.report import parameters, byz, html as report_html
+from edwards.report import parameters, byz, fne as fne_report, html as report_html
 from edwards.pipeline.scene import stress_ratio
 from edwards.base.provenance import git_commit, versions
 from edwards.formats.fits_json import read_dem_fits
@@ -53,13 +53,19 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
     by_z = byz.section(grains, contacts, dem_fits,
                        mixtures.get(p.figure_loading, {}))
     fp["theory_by_z"] = parameters._clean(by_z) if by_z else None
+    fne_sec = fne_report.section(fne_report.read_summary(snakemake.input.fne, p.expect),
+                                 fp["theory_by_z"], dem_fits.pf_features.get("p0"))
+    fp["fne"] = parameters._clean(fne_sec) if fne_sec else None
     parameters.write_json(fp, snakemake.output.json)
-    md = parameters.render_markdown(fp) + "\n" + "\n".join(byz.render(fp["theory_by_z"] or {}))
+    md = (parameters.render_markdown(fp) + "\n" + "\n".join(byz.render(fp["theory_by_z"] or {}))
+          + "\n" + "\n".join(fne_report.render(fp["fne"] or {})))
     atomic.write_text(snakemake.output.md, md)
     atomic.write_text(snakemake.output.html,
                       report_html.markdown_page(md, f"Fit parameters: scene {scene}"))
     if by_z:
         log.info("theory by coordination number: %s", by_z["answer"])
+    if fne_sec:
+        log.info("which part of Edwards' construction fails: %s", fne_sec["answer"])
     for pk in fp["dem"]["packings"]:
         for w in pk["crystal_warnings"]:
             log.warning("packing seed %s looks crystallised: %s", pk["seed"], w)

@@ -146,9 +146,12 @@ def _network_summary(net) -> dict:
 
 
 def sample_packing(packing: Packing, boundary_width: float, settings: FNESettings, *,
-                   source: str = "<packing>", log=None) -> FNERun:
+                   source: str = "<packing>", log=None,
+                   max_memory_bytes: float = float("inf")) -> FNERun:
     """Sample one packing's force network ensemble (module docstring); ``log(msg)`` gets
-    progress lines. Refusals (:class:`edwards.fne.network.NetworkError`) name ``source``."""
+    progress lines. Refusals (:class:`edwards.fne.network.NetworkError`) name ``source``; a
+    network whose :func:`memory_bytes` exceeds ``max_memory_bytes`` is refused before the
+    basis is built."""
     log = log or (lambda msg: None)
     rng = np.random.default_rng(int(settings.seed))
     clock = time.process_time
@@ -159,8 +162,13 @@ def sample_packing(packing: Packing, boundary_width: float, settings: FNESetting
         raise NetworkError(f"{source}: no interior non-rattler inside the boundary layer of "
                            f"{boundary_width:g} mean diameters: nothing to measure")
     timings = {"matrix": clock() - t0}
-    log(f"network: {_network_summary(net)}; peak memory ~"
-        f"{memory_bytes(net.n_contacts, net.k) / 2**30:.2f} GB")
+    need = memory_bytes(net.n_contacts, net.k)
+    log(f"network: {_network_summary(net)}; peak memory ~{need / 2**30:.2f} GB; "
+        f"{settings.n_chains} chains x {settings.n_sweeps} sweeps of {net.k} steps")
+    if need > max_memory_bytes:
+        raise NetworkError(f"{source}: the force network ensemble needs ~{need / 2**30:.2f} GB "
+                           f"(k = {net.k}, M = {net.n_contacts}), more than the "
+                           f"{max_memory_bytes / 2**30:.2f} GB allowed (fne.max_memory_gb)")
     tracer = Tracer(op, net.contact, rng)
     if net.k == 0:
         return _isostatic(net, op, settings, tracer, timings)

@@ -184,7 +184,8 @@ def answer(sec: Mapping) -> str:
         o = pattern(sec, q, mode)
         others[q] = f"{o['n_within']} of {o['n_judged']}"
     return (
-        f"Edwards' measure on the packings' own mixed-Z fabric ({mode}) gives beta "
+        f"Edwards' measure inside the single-grain closure (grains independent, one shared "
+        f"P_fθ) on the packings' own mixed-Z fabric ({mode}) gives beta "
         f"({BETA_PAPER_ESTIMATOR}) = {', '.join(fmt(v) for v in b['theory'])} for Z = {zs} "
         f"(DEM {', '.join(fmt(v) for v in b['dem'])}; the paper's 2Z - 4 = "
         f"{', '.join(f'{v:g}' for v in b['paper'])}; the flat measure alone Z - 2): it "

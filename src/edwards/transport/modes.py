@@ -21,9 +21,11 @@ import dataclasses
 from collections.abc import Sequence
 
 #: What :attr:`Mode.closure` may be (the load factor the solver computes, ``solver._load_factor``).
-CLOSURES = ("full", "separable", "separable_geometric", "flat", "dem_p")
-#: What :attr:`Mode.populations` may be.
-POPULATIONS = ("z4", "mixture")
+CLOSURES = ("full", "separable", "separable_geometric", "flat", "dem_p", "network")
+#: What :attr:`Mode.populations` may be: the Z = 4 grains, every Z population of the transport
+#: equation, or (``network``) every grain of the packings' own contact networks, sampled by
+#: :mod:`edwards.fne` per packing (no transport solve, no loading, no theory file).
+POPULATIONS = ("z4", "mixture", "network")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,7 +40,8 @@ class Mode:
     paper : the paper's theory (the headline mode; at most one registered mode).
     diagnostic : not a prediction (the flat measure; the DEM's P inserted once).
     populations : ``"z4"``: the theory of the Z = 4 grains only (:func:`edwards.transport.solve`);
-        ``"mixture"``: of every Z population (:func:`edwards.transport.mixture.solve_mixture`).
+        ``"mixture"``: of every Z population (:func:`edwards.transport.mixture.solve_mixture`);
+        ``"network"``: the force network ensemble of every packing (:mod:`edwards.fne`).
     listable : a scene may list it in ``theory.modes`` (one job and file per loading).
     """
 
@@ -126,3 +129,12 @@ register(Mode("full_by_z", "theory by Z, full fixed point", (0, (4, 1, 1, 1, 1, 
               populations="mixture"))
 register(Mode("dem_p_by_z", "theory by Z, the DEM's P inserted once", (0, (1, 2)), "dem_p",
               diagnostic=True, populations="mixture"))
+# Edwards' flat measure on the packings' own contact networks, no single-grain closure
+# (edwards.fne; one job per packing and a merge, not a transport solve)
+register(Mode("fne", "force network ensemble (the packings' own networks)", (0, (3, 1)),
+              "network", populations="network"))
+
+
+def transport_names(**kw) -> tuple[str, ...]:
+    """:func:`names` of the modes the transport solver runs (``populations`` z4 or mixture)."""
+    return tuple(m for m in names(**kw) if MODES[m].populations != "network")

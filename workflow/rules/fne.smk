@@ -1,0 +1,104 @@
+# Stage 3b: the force network ensemble (edwards.fne): Edwards' flat measure on every packing's
+# own contact network, one job per packing, then the scene's per-Z summary with the study's
+# estimators. Run when the scene lists the mode `fne` in theory.modes.
+
+from edwards.base.provenance import package_files
+from edwards.fne import cost as _fne_cost
+
+
+def fne_listed(scene):
+    return "fne" in scene_cfg(scene)["theory"]["modes"]
+
+
+def fne_files(scene):
+    return expand(paths.RESULTS["fne"], scene=scene, seed=scene_seeds(scene))
+
+
+def _fne_estimate(wildcards):
+    """Memory and CPU time of one packing (edwards.fne.cost.estimate, from the scene's size,
+    pressure and chain settings; the job logs the network's own numbers before sampling)."""
+    sc = scene_cfg(wildcards.scene)
+    return _fne_cost.estimate(sc["n_grains"], sc["pressure"], sc["fne"]["n_chains"],
+                              sc["fne"]["n_sweeps"])
+
+
+rule fne:
+    input:
+        lambda w: paths.path("packing", scene=reuse_scene(w.scene, "packings"), seed=w.seed),
+    output:
+        paths.RESULTS["fne"],
+    log:
+        paths.log("fne", "seed{seed}"),
+    benchmark:
+        paths.benchmark("fne", "seed{seed}")
+    params:
+        fne=lambda w: scene_cfg(w.scene)["fne"],
+        boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
+        packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
+        code=code_digest("workflow/scripts/fne.py", *package_files("fne")),
+    threads: 1
+    # after the packings, tables and short jobs; beside the long theory solves
+    priority: 5
+    resources:
+        mem_mb=lambda w: 400 + _fne_estimate(w)["memory_bytes"] // 2**20,
+        # x3 for a busy machine, plus start-up
+        runtime=lambda w: 2 + math.ceil(3 * _fne_estimate(w)["cpu_seconds"] / 60),
+    script:
+        "../scripts/fne.py"
+
+
+rule fne_summary:
+    input:
+        lambda w: fne_files(w.scene),
+    output:
+        paths.RESULTS["fne_summary"],
+    log:
+        paths.log("fne_summary", "summary"),
+    benchmark:
+        paths.benchmark("fne_summary", "summary")
+    params:
+        seeds=lambda w: scene_seeds(w.scene),
+        expect=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
+        code=code_digest("workflow/scripts/fne_summary.py", *package_files("fne")),
+    threads: 1
+    priority: 5
+    resources:
+        mem_mb=lambda w: 800 + _n_rows(w.scene) // 100,
+        runtime=lambda w: 3 + _n_rows(w.scene) // 20000,
+    script:
+        "../scripts/fne_summary.py"
+
+
+TARGET_HOOKS.append(
+    lambda scene: ([*fne_files(scene), paths.path("fne_summary", scene=scene)]
+                   if fne_listed(scene) else [])
+)
+
+
+rule fne_figure:
+    input:
+        paths.RESULTS["fit_parameters"],
+    output:
+        pdf=paths.pattern(paths.RESULTS["fne_figure"], ext="pdf"),
+        png=report(paths.pattern(paths.RESULTS["fne_figure"], ext="png"),
+                   caption="../report/figure.rst", category="Figures",
+                   labels={"figure": "fig_fne"}),
+        data=paths.pattern(paths.RESULTS["fne_figure"], ext="csv"),
+    log:
+        paths.log("fne_figure", "fig_fne"),
+    benchmark:
+        paths.benchmark("fne_figure", "fig_fne")
+    params:
+        code=code_digest("workflow/scripts/fne_figure.py", *package_files("figures")),
+    threads: 1
+    resources:
+        mem_mb=600,
+        runtime=3,
+    script:
+        "../scripts/fne_figure.py"
+
+
+TARGET_HOOKS.append(
+    lambda scene: (expand(paths.RESULTS["fne_figure"], scene=scene, ext=["pdf", "png", "csv"])
+                   if fne_listed(scene) else [])
+)
