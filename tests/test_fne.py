@@ -151,8 +151,9 @@ def test_samples_balance_and_z3_grains_keep_their_lami_s(lattice, lattice_run):
     run = lattice_run
     op = LoadOperator.of(lattice, 1.0)
     dem = op.shape(lattice.contact_force)
-    t, s = run.snapshots["w_x"] + run.snapshots["w_y"], None
-    s = (run.snapshots["w_x"] - run.snapshots["w_y"]) / t
+    t = run.snapshots["w_x"] + run.snapshots["w_y"]
+    with np.errstate(invalid="ignore"):        # kept rattlers without rows: t = 0
+        s = (run.snapshots["w_x"] - run.snapshots["w_y"]) / t
     z3 = (run.grains["z"] == 3) & ~run.grains["rattler"]
     assert z3.any() and s.shape[0] == 3 * 5
     np.testing.assert_allclose(s[:, z3], np.broadcast_to(dem["s"][z3], s[:, z3].shape),
@@ -211,3 +212,51 @@ def test_refusals_name_the_file_and_the_reason(lattice):
     from edwards.tables.loads import BoundaryLayerError
     with pytest.raises(BoundaryLayerError, match="s.h5"):
         sample_packing(lattice, 50.0, FNESettings(), source="s.h5")
+
+
+# ------------------------------------------------------------------ summary, report, figure
+def test_summary_uses_the_study_estimators_and_the_report_states_the_answer(lattice,
+                                                                             lattice_run):
+    from edwards.fne.ensemble import member_values, summarise
+    from edwards.figures import fne as fne_figure
+    from edwards.report import fne as fne_report
+    from edwards.stats import fits
+
+    run = lattice_run
+    summ = summarise([run, run], [2, 3])
+    keep = ~run.grains["rattler"]
+    # the DEM's own loads through the same path give the tables' fits
+    g, _ = packing_tables(lattice, 1.0, check_z=False)
+    nr = ~g["rattler"]
+    dem = member_values(run.grains["z"][keep], run.grains["dem_w_x"][None, keep],
+                        run.grains["dem_w_y"][None, keep], lattice.contact_force[None, :4])
+    assert dem["beta_mle_all"][0] == pytest.approx(
+        fits.fit_all(g["s"][nr], g["t"][nr])["beta"]["mle"].value, rel=1e-12)
+    n = summ["numbers"]["sd_s_all"]
+    assert n["sd"] > 0 and 0 < n["mc_error"] < n["sd"] and n["rhat"] >= 1 - 1e-9
+    assert summ["n_members"] == 15 and summ["freedom"]["contact_sd_over_mean"] > 0
+    z = 4
+    rows = [{"quantity": q, "label": q, "z": z, "paper": 1.0,
+             "dem": {"value": summ["numbers"][f"{k}_{z}"]["mean"], "ci95": [v0, v1]},
+             "theory": {"full_by_z": {"value": 10.0}}}
+            for q, k in fne_report.FNE_KEYS.items() if f"{k}_{z}" in summ["numbers"]
+            for v0, v1 in [(summ["numbers"][f"{k}_{z}"]["mean"] - 1,
+                            summ["numbers"][f"{k}_{z}"]["mean"] + 1)]]
+    sec = fne_report.section(summ, {"rows": rows, "modes": {"full_by_z": {}}})
+    assert "what fails is the single-grain closure" in sec["answer"]
+    assert "k/N" in sec["answer"] and "% of ⟨t⟩" in sec["answer"]
+    md = "\n".join(fne_report.render(sec))
+    assert md.startswith("## Which part of Edwards' construction fails")
+    df = fne_figure.frame(sec)
+    assert set(df["series"]) >= {"DEM", "FNE", "full_by_z", "paper",
+                                 "flat single grain (Z - 2)"}
+
+
+def test_cost_estimate_scales_with_pressure_and_a_large_network_is_refused(lattice):
+    from edwards.fne.cost import estimate
+
+    lo, hi = estimate(17000, 1e-4, 4, 200), estimate(17000, 1e-2, 4, 200)
+    assert 300 < lo["k"] < 450 and hi["k"] > 10 * lo["k"]
+    assert hi["memory_bytes"] > 5 * lo["memory_bytes"] and hi["cpu_seconds"] > 50 * lo["cpu_seconds"]
+    with pytest.raises(NetworkError, match=r"t\.h5: .* more than the"):
+        sample_packing(lattice, 1.0, FNESettings(), source="t.h5", max_memory_bytes=1.0)

@@ -37,8 +37,10 @@ rule fne:
         packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
         code=code_digest("workflow/scripts/fne.py", *package_files("fne")),
     threads: 1
-    # after the packings, tables and short jobs; beside the long theory solves
-    priority: 5
+    # below the packings and the rules on their path to the theory solves (priority 0 and
+    # up): each job needs one packing only, so it fills a core the DEM and the long solves
+    # leave idle instead of delaying them
+    priority: -1
     resources:
         mem_mb=lambda w: 400 + _fne_estimate(w)["memory_bytes"] // 2**20,
         # x3 for a busy machine, plus start-up
@@ -61,7 +63,7 @@ rule fne_summary:
         expect=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
         code=code_digest("workflow/scripts/fne_summary.py", *package_files("fne")),
     threads: 1
-    priority: 5
+    priority: -1
     resources:
         mem_mb=lambda w: 800 + _n_rows(w.scene) // 100,
         runtime=lambda w: 3 + _n_rows(w.scene) // 20000,

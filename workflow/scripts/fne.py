@@ -4,9 +4,8 @@ from pathlib import Path
 
 from edwards.fne.chains import FNESettings, sample_packing
 from edwards.fne.io import write_fne
-from edwards.formats.packing import PackingFormatError, read_packing
 from edwards.pipeline.joblog import job_log
-from edwards.pipeline.lineage import check_parameters, recorded_parameters, tables_made_from
+from edwards.pipeline.lineage import read_checked_packing, tables_made_from
 
 with job_log(snakemake.log[0], "fne") as log:  # noqa: F821
     smk = snakemake  # noqa: F821
@@ -15,13 +14,8 @@ with job_log(snakemake.log[0], "fne") as log:  # noqa: F821
     settings = FNESettings(n_chains=int(cfg["n_chains"]), n_sweeps=int(cfg["n_sweeps"]),
                            burn_in=float(cfg["burn_in"]), thin=int(cfg["thin"]),
                            seed=int(cfg["seed"]) + seed)
-    packing = read_packing(src)
-    if int(packing.attrs["seed"]) != seed:
-        raise PackingFormatError(f"{src}: attribute 'seed' = {packing.attrs['seed']} but the "
-                                 f"file name says seed {seed}")
-    made = recorded_parameters(packing.attrs, src)
     expected = dict(smk.params.packing)
-    check_parameters(src, made, expected)
+    packing, made = read_checked_packing(src, seed, expected)   # this config's, this seed's
     run = sample_packing(packing, width, settings, source=src, log=log.info,
                          max_memory_bytes=float(cfg["max_memory_gb"]) * 2**30)
     write_fne(run, smk.output[0], seed=seed, source=Path(src).as_posix(),

@@ -217,3 +217,20 @@ def scene_expectation(scene, dem) -> dict:
     """What the inputs of a scene's figures and report must record: ``tables``
     (:func:`tables_expectation`) and ``theory`` (the scene's theory settings)."""
     return {"tables": tables_expectation(scene, dem), "theory": dict(scene["theory"])}
+
+
+def read_checked_packing(path, seed: int, expected: dict):
+    """(packing, recorded parameters) of the packing file ``path`` of seed ``seed``, refused
+    (naming the file) when its ``seed`` attribute differs or its recorded parameters differ
+    from ``expected`` (:func:`packing_parameters`): the check of every rule reading a packing."""
+    from ..formats.packing import PackingFormatError, read_packing
+
+    packing = read_packing(path)
+    if int(packing.attrs["seed"]) != int(seed):
+        raise PackingFormatError(f"{path}: attribute 'seed' = {packing.attrs['seed']} but the "
+                                 f"file name says seed {seed}")
+    # made by this config (a packing of an edited config, e.g. renamed over the new one by an
+    # orphan job of an interrupted run, is refused naming the file and the key)
+    made = recorded_parameters(packing.attrs, path)
+    check_parameters(path, made, expected)
+    return packing, made

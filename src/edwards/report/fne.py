@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from .byz import PRIMARY_MODE
+from .byz import PRIMARY_MODE, _cell as byz_cell
 
 #: by-Z quantity key -> the FNE summary's quantity key.
 FNE_KEYS = {"sd_s": "sd_s", "sigma": "sigma", "beta": "beta_lsq_log", "beta_mle": "beta_mle",
@@ -120,16 +120,12 @@ def answer(sec: Mapping) -> str:
 
 
 def _cell(d: Mapping | None, err_key: str | None = None) -> str:
-    if not d or d.get("value") is None:
-        return "n/a"
-    txt = f"{d['value']:.3f}"
-    if d.get("ci95"):
-        txt += f" [{d['ci95'][0]:.3f}, {d['ci95'][1]:.3f}]"
-    elif err_key and d.get(err_key) is not None:
-        txt += f" ± {d[err_key]:.3f} (members ± {d.get('member_sd') or 0:.3f})"
-    elif d.get("spread") is not None:
-        txt += f" ± {d['spread']:.3f}"
-    return txt
+    """:func:`edwards.report.byz._cell`; an FNE cell (``err_key``) with its Monte Carlo
+    error and the members' spread."""
+    if d and d.get("value") is not None and err_key and d.get(err_key) is not None:
+        return (f"{d['value']:.3f} ± {d[err_key]:.3f} (members ± "
+                f"{d.get('member_sd') or 0:.3f})")
+    return byz_cell(d)
 
 
 def render(sec: Mapping) -> list[str]:
