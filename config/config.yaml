@@ -23,11 +23,12 @@ scenes:
       n_fabrics: 20000
       n_loads: 128
     fne:
-      # 4 chains (DEM forces, analytic centre, two near-boundary starts) of 200 sweeps, the
-      # first half discarded; a snapshot every 10 sweeps (perf/bench_fne.md)
+      # 4 chains (DEM forces, analytic centre, two near-boundary starts) of 100 sweeps, the
+      # first half discarded; a snapshot every 5 sweeps: ~20 CPU s per packing, Monte Carlo
+      # errors of beta below a fifth of the DEM's intervals (perf/bench_fne.md)
       n_chains: 4
-      n_sweeps: 200
-      thin: 10
+      n_sweeps: 100
+      thin: 5
     fit:
       n_bootstrap: 1000
   smoke:

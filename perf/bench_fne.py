@@ -97,7 +97,33 @@ def markdown(df, run, src) -> str:
                  for z in ZS]
         L.append(f"| {int(r['sweeps_per_chain'])} | {r['cpu_s']:.1f} | " + " | ".join(cells)
                  + f" | {f(r['p0'])} ± {f(r['mc_p0'])} | {f(r['max_rhat_traced'])} |")
-    return "\n".join(L) + "\n"
+    return "\n".join(L + [""] + reading(df)) + "\n"
+
+
+def reading(df) -> list[str]:
+    """The table's reading: the shortest chains whose Monte Carlo errors are all below a
+    fifth of the DEM's 95% half-intervals (one packing; the scene's 8 pooled have about
+    1/sqrt(8) of it), and the R-hat of the traced scalars there."""
+    ratio = np.nanmax(np.stack([df[f"mc_beta_{z}"] / df[f"dem_half_ci_beta_{z}"] for z in ZS]),
+                      axis=0)
+    ok = df[ratio < 0.2]
+    if ok.empty:
+        return ["No chain length brings every Monte Carlo error of beta below a fifth of the "
+                "DEM's half-interval."]
+    r = ok.iloc[0]
+    moves = {z: float(df[f"beta_{z}"].max() - df[f"beta_{z}"].min()) for z in ZS}
+    zmax = max(moves, key=moves.get)
+    return [f"Reading: from n = {int(r['sweeps_per_chain'])} sweeps per chain "
+            f"({r['cpu_s']:.1f} CPU s for this packing) every Monte Carlo error of beta is below "
+            f"a fifth of the DEM's 95% half-interval (largest ratio "
+            f"{ratio[ok.index[0]]:.2f}); the scene's estimate pools 8 packings, a further "
+            f"factor ~1/sqrt(8). The traced scalars' split-R-hat there is "
+            f"{r['max_rhat_traced']:.2f}: the chains from different starts have not met in "
+            f"the slowest directions (integrated autocorrelation of order 10^2 sweeps), so the "
+            f"Monte Carlo error takes the scatter of the chain means; the estimates of beta "
+            f"move between lengths by up to {moves[zmax]:.2f} (Z = {zmax}; DEM half-interval "
+            f"{df[f'dem_half_ci_beta_{zmax}'].iloc[0]:.2f}), more than the smallest quoted "
+            f"errors."]
 
 
 def main(argv=None):

@@ -32,7 +32,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled():
     assert len(paper["seeds"]) == 8 and paper["pressure"] == 1e-4
     assert paper["theory"]["modes"] == ["separable", "full", "separable_by_z", "full_by_z",
                                         "dem_p_by_z", "fne"]
-    assert paper["fne"] == {"n_chains": 4, "n_sweeps": 200, "thin": 10, "burn_in": 0.5,
+    assert paper["fne"] == {"n_chains": 4, "n_sweeps": 100, "thin": 5, "burn_in": 0.5,
                             "seed": 0, "max_memory_gb": 4.0}
     assert paper["theory"]["populations"] == [3, 4, 5, 6]   # a default filled by the schema
     for name, scene in cfg["scenes"].items():

@@ -56,6 +56,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.fne.loads`       the tables' loads (eq. 1) of any force state.
   - :mod:`edwards.fne.chains`      several chains of one packing, traces and snapshots.
   - :mod:`edwards.fne.io`          the per-packing file ``fne/seed*.h5``.
+  - :mod:`edwards.fne.ensemble`    the scene's members fitted with the study's estimators per Z.
+  - :mod:`edwards.fne.cost`        memory and CPU time of a packing, estimated before it starts.
 - :mod:`edwards.pipeline`    the workflow's side: the validated scene, what each output was made
   from, the jobs. It knows every computing stage's parameters, so it stands above them.
 

@@ -177,9 +177,9 @@ $defs:
         description: "The force network ensemble (theory mode `fne`, edwards.fne): per packing, chains of coordinate hit-and-run on the polytope of non-negative balanced contact forces at the DEM's wall forces."
         properties:
           n_chains: {type: integer, minimum: 2, default: 4, description: "Chains per packing, from the DEM's forces, the analytic centre and near-boundary points (split R-hat compares them)."}
-          n_sweeps: {type: integer, minimum: 4, default: 200, description: "Sweeps per chain (one sweep: k steps, k the null-space dimension)."}
+          n_sweeps: {type: integer, minimum: 4, default: 100, description: "Sweeps per chain (one sweep: k steps, k the null-space dimension)."}
           burn_in: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.5, description: "Fraction of each chain discarded before the diagnostics and snapshots."}
-          thin: {type: integer, minimum: 1, default: 10, description: "Sweeps between stored snapshots of the kept part of each chain."}
+          thin: {type: integer, minimum: 1, default: 5, description: "Sweeps between stored snapshots of the kept part of each chain."}
           seed: {type: integer, minimum: 0, default: 0, description: "Seed of the numpy Generator (added to the packing's seed)."}
           max_memory_gb: {type: number, exclusiveMinimum: 0, default: 4.0, description: "A packing whose estimated peak memory exceeds this is refused before sampling."}
       fit:

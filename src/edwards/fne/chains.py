@@ -41,9 +41,9 @@ class FNESettings:
     [0, 1)), thin (sweeps between snapshots), seed (the numpy Generator's)."""
 
     n_chains: int = 4
-    n_sweeps: int = 200
+    n_sweeps: int = 100
     burn_in: float = 0.5
-    thin: int = 10
+    thin: int = 5
     seed: int = 0
 
     def __post_init__(self):

@@ -167,6 +167,11 @@ def render(sec: Mapping) -> list[str]:
         L.append(f"| {c['seed']} | {n['n_nonrattlers']} | {n['n_contacts']} | {n['k']} | "
                  f"{c['max_rhat']:.3f} | {c['max_tau']:.1f} | {ess} | "
                  f"{s['matrix']:.1f}, {s['basis']:.1f}, {s['start']:.1f}, {s['sampling']:.1f} |")
+    if any(c["max_rhat"] > 1.1 for c in sec["convergence"]):
+        L += ["", "R̂ above 1.1: the chains from different starts have not met in the slowest "
+              "directions of the polytope within the kept sweeps, so τ_int (from the kept sweeps "
+              "of each chain) is a lower bound; every Monte Carlo error above is the larger of "
+              "sd/√ESS and the scatter of the chain means, which covers it."]
     return L + [""]
 
 
