@@ -23,15 +23,25 @@ BANDS = {n: 1 for n in FIGURES if n != "fig2_force_network"}
 THEORY_FIGS = {"fig1_force_distribution": 1, "fig3_shear_ratio": 1}   # the theory drawn
 FITS_FIGS = {"fig4_shear_ratio_by_Z": 1, "fig5_hydrostatic_load_by_Z": 1}
 TABLES = {"grains": 2, "merge": 1, "dem_fits": 1}
+#: the force network ensemble of the smoke scene (mode fne): one job per packing, the summary
+FNE = {"fne": 2, "fne_summary": 1}
+
+
+def _report(jobs: dict) -> dict:
+    """``jobs`` with the FNE figure wherever the report is planned (it draws the report's
+    numbers)."""
+    return {**jobs, "fne_figure": 1} if "report" in jobs else jobs
+
 
 #: group -> (overlay onto config/config.yaml, the jobs a dry run must plan)
 GROUPS = {
     "DEM key": ({"scenes": {"smoke": {"pressure_tolerance": 2.0e-6}}},
-                {"pack": 2, **TABLES, "theory": n_theory("smoke"), **FIGS, "report": 1}),
+                {"pack": 2, **TABLES, "theory": n_theory("smoke"), **FIGS, **FNE, "report": 1}),
     "DEM integrator": ({"dem": {"dt_max": 0.4}},
-                       {"pack": 2, **TABLES, "theory": n_theory("smoke"), **FIGS, "report": 1}),
+                       {"pack": 2, **TABLES, "theory": n_theory("smoke"), **FIGS, **FNE,
+                        "report": 1}),
     "boundary": ({"scenes": {"smoke": {"boundary_width": 3.5}}},
-                 {**TABLES, "theory": n_theory("smoke"), **FIGS, "report": 1}),
+                 {**TABLES, "theory": n_theory("smoke"), **FIGS, **FNE, "report": 1}),
     "fit.n_bootstrap": ({"scenes": {"smoke": {"fit": {"n_bootstrap": 100}}}},
                         {"dem_fits": 1, **FITS_FIGS, "report": 1}),
     "fit.seed": ({"scenes": {"smoke": {"fit": {"seed": 7}}}},
@@ -72,7 +82,7 @@ def overlay_plan(wf, overlay: dict | str) -> dict[str, int]:
 @pytest.mark.parametrize("group", GROUPS)
 def test_a_change_to_one_key_plans_exactly_the_jobs_that_read_it(built, group):
     overlay, want = GROUPS[group]
-    assert overlay_plan(built, overlay) == {**want, "all": 1}
+    assert overlay_plan(built, overlay) == {**_report(want), "all": 1}
 
 
 def test_the_example_overlay_plans_the_fits_and_what_reads_them(built):
@@ -81,7 +91,7 @@ def test_the_example_overlay_plans_the_fits_and_what_reads_them(built):
     example = yaml.safe_load((ROOT / "config" / "overlay.example.yaml").read_text())
     assert example["scene"] == "smoke" and set(example["scenes"]["smoke"]) == {"fit", "report"}
     assert overlay_plan(built, "config/overlay.example.yaml") == {
-        "dem_fits": 1, **FITS_FIGS, "report": 1, "all": 1}
+        "dem_fits": 1, **FITS_FIGS, "report": 1, "fne_figure": 1, "all": 1}
 
 
 def test_a_results_tree_copied_into_another_checkout_plans_nothing(built, tmp_path):
@@ -101,4 +111,4 @@ def test_a_results_tree_copied_into_another_checkout_plans_nothing(built, tmp_pa
     script.write_text(script.read_text() + "\n# an edit\n")
     proc = run_snakemake(other, "-n", "--config", "scene=smoke")
     assert job_counts(proc.stdout + proc.stderr) == {        # fig. 2 draws the packing only
-        **TABLES, "theory": n_theory("smoke"), **BANDS, "report": 1, "all": 1}
+        **TABLES, "theory": n_theory("smoke"), **BANDS, "report": 1, "fne_figure": 1, "all": 1}

@@ -210,7 +210,8 @@ def test_report_rule(smoke):
         for d in fp["shapes"][mode].values():
             assert d["ci95"][0] <= d["ci95"][1] and d["noise_floor"] > 0
     # exactly the upstream jobs, whichever other benchmark files exist (the figures' do)
-    assert set(fp["timings"]["rules"]) == {"pack", "grains", "merge", "dem_fits", "theory"}
+    assert set(fp["timings"]["rules"]) == {"pack", "grains", "merge", "dem_fits", "theory",
+                                           "fne", "fne_summary"}
     # crystallisation diagnostics: stored by the pack rule, shown in the report
     for pk in fp["dem"]["packings"]:
         attrs = read_packing(smoke / f"results/smoke/packings/seed{pk['seed']}.h5").attrs

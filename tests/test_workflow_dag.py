@@ -45,6 +45,8 @@ def n_theory(scene, loadings=None, populations=None, diagnostic=None):
     for lo in (sc["loadings"] if loadings is None else loadings):
         for m in sc["theory"]["modes"]:
             mode = modes.get(m)
+            if mode.populations == "network":      # edwards.fne: fne jobs, not theory jobs
+                continue
             if mode.populations == "mixture" and cfg["loadings"][lo]["ratio"] != 1:
                 continue
             if populations not in (None, mode.populations):
@@ -129,7 +131,8 @@ def test_a_change_to_plotting_code_reruns_only_plotting(smoke_workflow):
         os.utime(script)
         assert plan(wf, scene="smoke") == {}
         script.write_text(original + "\n# an edit to the report code\n")
-        assert plan(wf, scene="smoke") == {"report": 1, "all": 1}
+        # (and the FNE figure, which draws the report's numbers)
+        assert plan(wf, scene="smoke") == {"report": 1, "fne_figure": 1, "all": 1}
     finally:
         script.write_text(original)
         os.utime(script, ns=(st.st_atime_ns, st.st_mtime_ns))

@@ -242,6 +242,29 @@ def _theory_mem(wildcards):
     return 600 + int(per * 8 * _theory_states(wildcards) / 1e6)
 
 
+# --- used by fne.smk (and report.smk) ---
+
+from edwards.fne import cost as _fne_cost
+
+
+def fne_listed(scene):
+    """Whether the scene lists the force network ensemble (mode `fne` of theory.modes)."""
+    return "fne" in scene_cfg(scene)["theory"]["modes"]
+
+
+def fne_files(scene):
+    """The scene's per-packing FNE files (one per seed)."""
+    return expand(paths.RESULTS["fne"], scene=scene, seed=scene_seeds(scene))
+
+
+def _fne_estimate(wildcards):
+    """Memory and CPU time of one packing (edwards.fne.cost.estimate, from the scene's size,
+    pressure and chain settings; the job logs the network's own numbers before sampling)."""
+    sc = scene_cfg(wildcards.scene)
+    return _fne_cost.estimate(sc["n_grains"], sc["pressure"], sc["fne"]["n_chains"],
+                              sc["fne"]["n_sweeps"])
+
+
 # --- used by report.smk ---
 
 def report_scene(scene):

@@ -3,23 +3,6 @@
 # estimators. Run when the scene lists the mode `fne` in theory.modes.
 
 from edwards.base.provenance import package_files
-from edwards.fne import cost as _fne_cost
-
-
-def fne_listed(scene):
-    return "fne" in scene_cfg(scene)["theory"]["modes"]
-
-
-def fne_files(scene):
-    return expand(paths.RESULTS["fne"], scene=scene, seed=scene_seeds(scene))
-
-
-def _fne_estimate(wildcards):
-    """Memory and CPU time of one packing (edwards.fne.cost.estimate, from the scene's size,
-    pressure and chain settings; the job logs the network's own numbers before sampling)."""
-    sc = scene_cfg(wildcards.scene)
-    return _fne_cost.estimate(sc["n_grains"], sc["pressure"], sc["fne"]["n_chains"],
-                              sc["fne"]["n_sweeps"])
 
 
 rule fne:
