@@ -9,7 +9,10 @@ and 4 n sweeps at the measured cost per sweep). Beside it the DEM's 95% half-int
 same quantity from the scene's dem_fits.json (8 packings; one packing's would be about
 sqrt(8) wider). Writes CSV + Markdown.
 
-    python perf/bench_fne.py results/paper/packings/seed1.h5 results/paper/tables/dem_fits.json
+    python perf/bench_fne.py results/paper/packings/seed1.h5 results/paper/tables/dem_fits.json \
+        --summary results/paper/fne/summary.json      # and the scene's jobs, by phase
+
+    python perf/bench_fne.py --jobs-only results/paper/fne/summary.json   # that table only
 
 Timings are CPU seconds on a shared machine; they are a benchmark, never a test.
 """
@@ -126,21 +129,46 @@ def reading(df) -> list[str]:
             f"errors."]
 
 
+def jobs_table(summary_path) -> list[str]:
+    """The scene's fne jobs (``fne/summary.json``): per packing k and CPU s by phase."""
+    import json
+
+    d = json.loads(Path(summary_path).read_text())
+    st = d["settings"]
+    L = ["", f"## The scene's jobs ({st['n_chains']} chains x {st['n_sweeps']} sweeps, "
+         f"`{summary_path}`)", "", "| seed | k | matrix | basis | start | sampling | total |",
+         "|---|---|---|---|---|---|---|"]
+    for p in d["packings"]:
+        s = p["seconds"]
+        L.append(f"| {p['seed']} | {p['network']['k']} | {s['matrix']:.2f} | {s['basis']:.2f} | "
+                 f"{s['start']:.2f} | {s['sampling']:.2f} | {sum(s.values()):.1f} |")
+    return L
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("packing")
-    ap.add_argument("dem_fits")
+    ap.add_argument("packing", nargs="?")
+    ap.add_argument("dem_fits", nargs="?")
+    ap.add_argument("--summary", help="the scene's fne/summary.json: append its jobs' cost")
+    ap.add_argument("--jobs-only", metavar="SUMMARY",
+                    help="append the jobs table of SUMMARY to the existing Markdown only")
     ap.add_argument("--sweeps", type=int, default=400)
     ap.add_argument("--thin", type=int, default=5)
     ap.add_argument("--boundary-width", type=float, default=4.0)
     ap.add_argument("--out", default=str(Path(__file__).with_suffix("")))
     a = ap.parse_args(argv)
+    if a.jobs_only:
+        md = Path(a.out + ".md")
+        text = md.read_text().split("\n## The scene's jobs")[0].rstrip("\n")
+        md.write_text(text + "\n" + "\n".join(jobs_table(a.jobs_only)) + "\n")
+        return
     settings = FNESettings(n_chains=4, n_sweeps=a.sweeps, burn_in=0.0, thin=a.thin, seed=1)
     run = sample_packing(read_packing(a.packing), a.boundary_width, settings,
                          source=Path(a.packing).name, log=print)
     df = table(run, read_dem_fits(a.dem_fits), settings.n_chains)
     df.to_csv(a.out + ".csv", index=False, float_format="%.6g")
-    Path(a.out + ".md").write_text(markdown(df, run, Path(a.packing).name))
+    extra = "\n".join(jobs_table(a.summary)) + "\n" if a.summary else ""
+    Path(a.out + ".md").write_text(markdown(df, run, Path(a.packing).name) + extra)
     print(Path(a.out + ".md").read_text())
 
 
