@@ -74,6 +74,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.figures.plots`     data and plot functions, style, output; the loading
     (isotropic or not) is a parameter of each.
   - :mod:`edwards.figures.specs`     one specification per figure (inputs, data, plot, caption).
+  - :mod:`edwards.figures.fne`       the figure of the force network ensemble (beta, sd(s) by Z).
 
 - :mod:`edwards.report`      the fit-parameter report and the paper's claims judged.
 
@@ -82,6 +83,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.report.parameters` ``fit_parameters.json``: the claims beside this run's values,
     for either loading (away from isotropy its section "Away from isotropy").
   - :mod:`edwards.report.byz`        its section "The theory by coordination number" (per-Z verdicts).
+  - :mod:`edwards.report.fne`        its section "Which part of Edwards' construction fails" (FNE).
   - :mod:`edwards.report.markdown`   ``report.md``, one function per section.
   - :mod:`edwards.report.html`       ``report.md`` as an HTML page, shown inside ``snakemake --report``.
 
