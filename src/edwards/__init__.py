@@ -45,6 +45,19 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 
 - :mod:`edwards.transport`   the transport equation (eqs. 2-4; subpackage), per loading; its
   registry of theory modes (:mod:`edwards.transport.modes`) and its files.
+- :mod:`edwards.fne`         the force network ensemble: Edwards' flat measure on the packings'
+  own contact networks, no single-grain closure (subpackage; per-packing sampling, its
+  files, the ensemble's per-Z numbers with the study's estimators).
+
+  - :mod:`edwards.fne.network`     the equilibrium matrix of a packing's contact network, refusals.
+  - :mod:`edwards.fne.basis`       its null space from one sparse LU of a square completion.
+  - :mod:`edwards.fne.sampler`     coordinate hit-and-run in the rounded (Dikin) frame (numba).
+  - :mod:`edwards.fne.diagnostics` integrated autocorrelation, split R-hat, ESS, MC errors.
+  - :mod:`edwards.fne.loads`       the tables' loads (eq. 1) of any force state.
+  - :mod:`edwards.fne.chains`      several chains of one packing, traces and snapshots.
+  - :mod:`edwards.fne.io`          the per-packing file ``fne/seed*.h5``.
+  - :mod:`edwards.fne.ensemble`    the scene's members fitted with the study's estimators per Z.
+  - :mod:`edwards.fne.cost`        memory and CPU time of a packing, estimated before it starts.
 - :mod:`edwards.pipeline`    the workflow's side: the validated scene, what each output was made
   from, the jobs. It knows every computing stage's parameters, so it stands above them.
 
@@ -62,6 +75,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.figures.plots`     data and plot functions, style, output; the loading
     (isotropic or not) is a parameter of each.
   - :mod:`edwards.figures.specs`     one specification per figure (inputs, data, plot, caption).
+  - :mod:`edwards.figures.fne`       the figure of the force network ensemble (beta, sd(s) by Z).
 
 - :mod:`edwards.report`      the fit-parameter report and the paper's claims judged.
 
@@ -70,6 +84,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.report.parameters` ``fit_parameters.json``: the claims beside this run's values,
     for either loading (away from isotropy its section "Away from isotropy").
   - :mod:`edwards.report.byz`        its section "The theory by coordination number" (per-Z verdicts).
+  - :mod:`edwards.report.fne`        its section "Which part of Edwards' construction fails" (FNE).
   - :mod:`edwards.report.markdown`   ``report.md``, one function per section.
   - :mod:`edwards.report.html`       ``report.md`` as an HTML page, shown inside ``snakemake --report``.
 
@@ -96,7 +111,7 @@ def open_results(path):
 
 
 #: The stages, earliest first: a module may import from its own stage and earlier ones only.
-STAGES = ("base", "formats", "dem", "tables", "stats", "transport", "pipeline", "figures",
-          "report", "studies")
+STAGES = ("base", "formats", "dem", "tables", "stats", "transport", "fne", "pipeline",
+          "figures", "report", "studies")
 
 MODULES = STAGES + ("results",)

@@ -175,6 +175,10 @@ def by_z_mode(mode):
 def solves(loading, mode):
     """Whether (loading, mode) is solved: a theory by coordination number only at isotropic
     loadings (ratio 1), every other mode at every loading of the scene."""
+    from edwards.transport import modes
+
+    if modes.get(mode).populations == "network":   # edwards.fne: per packing, fne.smk
+        return False
     return not by_z_mode(mode) or config["loadings"][loading]["ratio"] == 1
 
 
@@ -182,7 +186,8 @@ def figure_theory_files(scene):
     """The Z = 4 theory files the figures compare with: the figure loading ("isotropic", else
     the scene's first; edwards.pipeline.scene.figure_loading), every Z = 4 mode."""
     sc = SCENES[scene]
-    return [theory_file(scene, sc.figure_loading, m) for m in sc.modes if not by_z_mode(m)]
+    return [theory_file(scene, sc.figure_loading, m) for m in sc.modes
+            if not by_z_mode(m) and solves(sc.figure_loading, m)]
 
 
 def figure_mixture_files(scene):
@@ -235,6 +240,29 @@ def _theory_mem(wildcards):
     # by Z also holds the forces of every state (Z floats) and its sampling intermediates
     per = 20 if _by_z_job(wildcards) else 12
     return 600 + int(per * 8 * _theory_states(wildcards) / 1e6)
+
+
+# --- used by fne.smk (and report.smk) ---
+
+from edwards.fne import cost as _fne_cost
+
+
+def fne_listed(scene):
+    """Whether the scene lists the force network ensemble (mode `fne` of theory.modes)."""
+    return "fne" in scene_cfg(scene)["theory"]["modes"]
+
+
+def fne_files(scene):
+    """The scene's per-packing FNE files (one per seed)."""
+    return expand(paths.RESULTS["fne"], scene=scene, seed=scene_seeds(scene))
+
+
+def _fne_estimate(wildcards):
+    """Memory and CPU time of one packing (edwards.fne.cost.estimate, from the scene's size,
+    pressure and chain settings; the job logs the network's own numbers before sampling)."""
+    sc = scene_cfg(wildcards.scene)
+    return _fne_cost.estimate(sc["n_grains"], sc["pressure"], sc["fne"]["n_chains"],
+                              sc["fne"]["n_sweeps"])
 
 
 # --- used by report.smk ---
