@@ -75,7 +75,7 @@ def test_each_claim_counted_once_and_sigma_readings_judged_separately():
                                                                 ("sigma (Z = 4)", "sd")}
 
 
-def test_shape_distance_zero_for_the_reference_itself_and_floor_from_halves():
+def test_shape_distance_zero_for_the_reference_itself_and_floor_from_splits():
     rng = np.random.default_rng(1)
     edges = np.linspace(0, 6, 49)
     v = rng.exponential(1.0, 40_000)
@@ -83,9 +83,9 @@ def test_shape_distance_zero_for_the_reference_itself_and_floor_from_halves():
     ref = np.histogram(v, edges)[0] / (v.size * np.diff(edges))
     d = distances.shape_distances({"P_f": (v, g)}, {"P_f": (ref, edges)}, n_bootstrap=50)["P_f"]
     assert d["l1"] == pytest.approx(0.0, abs=1e-12)
-    assert d["resampled"] == "packings" and d["noise_floor_n"] == [20_000, 20_000]
-    # two halves of independent draws: floor of order sqrt(bins / n)
-    assert 0.005 < d["noise_floor"] < 0.1
+    assert d["resampled"] == "packings" and d["noise_floor_splits"] == 35
+    # the full-sample noise of independent draws: floor of order sqrt(bins / n)
+    assert 0.005 < d["noise_floor"] < d["noise_upper"] < 0.1
     assert d["ci95"][0] >= 0 and d["ci95"][1] < 0.1
     # a different distribution: far away, far above the floor
     ref2 = np.histogram(rng.exponential(2.0, 40_000), edges)[0] / (40_000 * np.diff(edges))

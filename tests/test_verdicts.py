@@ -19,48 +19,61 @@ def _groups(n):
 
 
 # ----------------------------------------------------------------------------- distances
-def test_ks_distance_of_exact_quantiles_and_halves_by_packing():
+def test_ks_distance_of_exact_quantiles_and_the_floor_of_a_sample():
     n = 1000
     x = sps.gamma(4, scale=0.25).ppf((np.arange(n) + 0.5) / n)
     ks = V.ks_distance(x, lambda v: special.gammainc(4, 4 * v))
     assert ks == pytest.approx(0.5 / n, rel=1e-6)          # the midpoints of the steps
-    g = np.repeat([7, 3, 9, 1], 5)
-    a, b = V.halves(g, g.size)
-    assert set(g[a]) == {1, 7} and set(g[b]) == {3, 9}      # alternate seeds in sorted order
-    a, b = V.halves(None, 11, seed=2)
-    assert a.sum() == 5 and not (a & b).any() and (a | b).all()
+    fl = V.noise_floor(V.Sample(sample_t(4, 8000, np.random.default_rng(0)), _groups(8000)),
+                       fits.T_BINS, V.FAMILIES["P_t"].normalise)
+    assert fl.by == "packings" and fl.n_splits == 64 and fl.correction == pytest.approx(0.5)
+    assert "splits of the packings" in fl.source() and "full-sample" in fl.source()
 
 
-def test_noise_floor_scales_as_one_over_root_n():
-    rng = np.random.default_rng(0)
-    fl = [np.mean([V.noise_floor(V.Sample(sample_t(4, n, rng), _groups(n)), fits.T_BINS,
-                                 V.FAMILIES["P_t"].normalise) for _ in range(8)])
-          for n in (4000, 64000)]
-    assert fl[0] / fl[1] == pytest.approx(4.0, rel=0.25)
+def _rule(v):
+    """The verdict the fit rule gives from the numbers a verdict reports."""
+    d, th = v.distances, v.thresholds
+    zero, fits_ = d["excess_ci95"][0] <= 0, d["best"] <= th["noise_upper"]
+    if zero and fits_ and d["excess_ci95"][1] <= th["half_scale"]:
+        return "agrees"
+    if d["separation_ci95"][1] <= th["half_scale"]:
+        return "close"
+    return "not judged" if zero and fits_ else "disagrees"
 
 
-# ----------------------------------------------------------------------------- fit rule
+def _lognormal_t(n, rng):
+    """t off the family: a lognormal with eq. (5)'s mean 1 and variance 1/4 (beta = 4)."""
+    s = np.sqrt(np.log(1.25))
+    return sps.lognorm(s, scale=np.exp(-s * s / 2)).rvs(size=n, random_state=rng)
+
+
 @pytest.mark.parametrize("family, truth, paper, nb, want", [
     ("P_t", 4.0, 4.0, (2.0, 6.0), "agrees"),      # drawn from the paper's form: it fits
     ("P_s", 0.25, 0.25, (1 / 3, 1 / 5), "agrees"),
     ("P_t", 6.0, 4.0, (2.0, 6.0), "disagrees"),   # drawn from the neighbour's form: it does not
     ("P_s", 0.20, 0.25, (1 / 3, 1 / 5), "disagrees"),
-    ("P_t", 4.5, 4.0, (2.0, 6.0), "close"),        # between: beyond noise, nearer than midway
+    ("P_t", 4.4, 4.0, (2.0, 6.0), "close"),        # off by a small, well-resolved amount
+    ("P_s", 0.26, 0.25, (1 / 3, 1 / 5), "close"),
+    ("P_t", "lognormal", 4.0, (2.0, 6.0), "close"),  # a family that misfits: never "agrees"
 ])
 def test_fit_rule_on_synthetic_populations(family, truth, paper, nb, want):
     rng = np.random.default_rng(11)
     n = 40000
-    x = sample_t(truth, n, rng) if family == "P_t" else sample_s(truth, n, rng)
-    v = V.fit_verdict(V.Sample(x, _groups(n)), family, paper, neighbour_params=nb)
+    x = (_lognormal_t(n, rng) if truth == "lognormal" else
+         sample_t(truth, n, rng) if family == "P_t" else sample_s(truth, n, rng))
+    v = V.fit_verdict(V.Sample(x, _groups(n)), family, paper, neighbour_params=nb,
+                      n_bootstrap=100)
     assert v.code == want, v.text
     d, th = v.distances, v.thresholds
     assert d["excess"] == pytest.approx(d["paper"] - d["best"])
-    assert v.parameters["best"] == pytest.approx(truth, rel=0.03)
-    # the rule, from the numbers it reports
-    expect = ("agrees" if d["excess"] <= th["noise_floor"] else
-              "close" if d["excess"] <= th["half_scale"] else "disagrees")
-    assert expect == want
+    if truth != "lognormal":
+        assert v.parameters["best"] == pytest.approx(truth, rel=0.03)
+        assert d["best"] <= th["noise_upper"]           # on the family: within noise
+    else:
+        assert d["best"] > 2 * th["noise_upper"] and "misses the data" in v.text
+    assert _rule(v) == want                            # the rule, from the numbers it reports
     assert "noise floor" in v.threshold_source and "neighbouring parameters" in v.threshold_source
+    assert "splits of the packings" in v.threshold_source
     # the KS distance is shown and orders the forms the same way
     assert (d["ks_paper"] >= d["ks_best"]) == (d["paper"] >= d["best"])
 
@@ -70,7 +83,8 @@ def test_fit_rule_with_measured_neighbours_and_too_few_samples():
     n = 20000
     pop = {b: V.Sample(sample_t(b, n, rng), _groups(n)) for b in (2.0, 4.0, 6.0)}
     # the Z = 4 claim on grains that follow the Z = 5 form: scale from the measured Z = 3 and Z = 5
-    v = V.fit_verdict(pop[6.0], "P_t", 4.0, neighbours={"Z = 3": pop[2.0], "Z = 5": pop[4.0]})
+    v = V.fit_verdict(pop[6.0], "P_t", 4.0, neighbours={"Z = 3": pop[2.0], "Z = 5": pop[4.0]},
+                      n_bootstrap=60)
     assert v.code == "disagrees" and "neighbouring population" in v.threshold_source
     assert V.fit_verdict(V.Sample(np.ones(5)), "P_t", 4.0).code == "not judged"
 
@@ -88,16 +102,36 @@ def test_density_fit_rule_for_a_theory_density():
                                  floor_source="").code == "not judged"
 
 
+def test_like_things_judged_alike_the_dem_and_the_theory_under_one_rule():
+    """sigma = 1/4 read as the form's parameter: a DEM population whose best sigma is 0.299 and
+    a theory density whose best sigma is 0.297 get the same verdict; the theory's exact
+    distances borrow the resolution (interval offsets) of the DEM population."""
+    rng = np.random.default_rng(3)
+    n = 40000
+    dem = V.Sample(sample_s(0.299, n, rng), _groups(n))
+    v_dem = V.fit_verdict(dem, "P_s", 0.25, neighbour_params=(1 / 3, 1 / 5), n_bootstrap=100)
+    res = V.resolution_of(V.fit_distances(dem, "P_s", 0.25, n_bootstrap=100))
+    fl = V.noise_floor(dem, fits.S_BINS)
+    e = np.linspace(-1, 1, 201)
+    v_th = V.density_fit_verdict(fits.ps_bin_average(e, 0.297), e, "P_s", 0.25, 0.297,
+                                 floor=fl, floor_source="DEM", resolution=res,
+                                 resolution_source="the DEM", neighbour_params=(1 / 3, 1 / 5))
+    assert v_dem.code == v_th.code == "disagrees", (v_dem.text, v_th.text)   # 0.3: beyond midway to 1/3
+    assert v_th.distances["separation"] == pytest.approx(v_dem.distances["separation"], rel=0.1)
+    assert "offsets of the DEM" in v_th.text
+
+
 # ----------------------------------------------------------------------------- other rules
 @pytest.mark.parametrize("l1, ci, want", [(0.03, [0.02, 0.05], "agrees"),
                                           (0.08, [0.07, 0.09], "close"),
                                           (0.15, [0.14, 0.16], "disagrees"),
                                           (None, None, "not judged")])
 def test_shape_rule(l1, ci, want):
-    v = V.shape_verdict(l1, ci, floor=0.04, scale=0.22, scale_source="Z = 4 vs Z = 5")
+    v = V.shape_verdict(l1, ci, floor=0.03, upper=0.04, scale=0.22, scale_source="Z = 4 vs 5")
     assert v.code == want
     if l1 is not None:
-        assert v.thresholds == {"noise_floor": 0.04, "half_scale": 0.11, "scale": 0.22}
+        assert v.thresholds == {"noise_floor": 0.03, "noise_upper": 0.04, "half_scale": 0.11,
+                                "scale": 0.22}
 
 
 @pytest.mark.parametrize("value, ci, scale, want", [
@@ -180,10 +214,13 @@ def test_report_verdicts_from_the_paper_form_and_the_neighbours_form():
     e = np.linspace(0.0, 4.0, 33)                      # the theory's bins of t/<t>
     out = V.report_verdicts(g, c, n_bootstrap=60, references={"P_t": (np.ones(32) / 4, e)})
     assert out["significant"] == ["3", "4", "5"]
-    assert {k: v["verdict"] for k, v in out["beta_form"].items()} == {
-        "3": "agrees", "4": "agrees", "5": "agrees"}
-    assert {k: v["verdict"] for k, v in out["sigma_form"].items()} == {
-        "all": out["sigma_form"]["all"]["verdict"], "3": "agrees", "4": "agrees", "5": "agrees"}
+    # drawn from the paper's laws: nothing disagrees; a 95% rule lets a few by-Z claims fall
+    # to "close" (here sigma at Z = 3, whose best form lies 1.4 floors from 4800 samples)
+    by_z = [v["verdict"] for k, v in [*out["beta_form"].items(), *out["sigma_form"].items()]
+            if k != "all"]
+    assert set(by_z) <= {"agrees", "close"} and by_z.count("agrees") >= 4
+    # all grains: a mixture of the Z forms, not one member of the family
+    assert "misses the data" in out["sigma_form"]["all"]["verdict_text"]
     assert out["dem_tail"]["verdict"]["verdict"] == "agrees"        # exponential forces
     # the shape scale: L1 between the Z = 4 and its nearest neighbour's t/<t>_Z on those bins
     t = {z: g.t[(g.z == z) & ~g.rattler].to_numpy() for z in (3, 4, 5)}
@@ -215,10 +252,11 @@ def test_claim_rows_carry_the_verdicts_their_thresholds_and_text():
     rows = {(r["claim_id"], r["population"], r["reading"]): r for r in fp["claims"]
             if r["source"] == "DEM"}
     b4 = rows["beta_by_z", "Z = 4", None]
-    assert b4["verdict"] == "disagrees" and b4["verdict_text"].startswith("disagrees (the "
-                                                                          "paper's form does not fit")
-    assert set(b4["thresholds"]) == {"noise_floor", "half_scale", "scale"}
-    assert "two halves" in b4["threshold_source"] and "Z = 4 and Z =" not in b4["threshold_source"]
+    assert b4["verdict"] == "disagrees" and b4["verdict_text"].startswith(
+        "disagrees (E's interval excludes 0")
+    assert set(b4["thresholds"]) == {"noise_floor", "noise_upper", "half_scale", "scale"}
+    assert "splits of the packings" in b4["threshold_source"]
+    assert "Z = 4 and Z =" not in b4["threshold_source"]
     b3 = rows["beta_by_z", "Z = 3", None]
     assert b3["verdict"] == "agrees" and "fits as well as the best form" in b3["verdict_text"]
     sd = rows["sigma_by_z", "Z = 4", "sd"]
@@ -295,3 +333,9 @@ def test_theory_vs_population_per_z():
     assert v4.code == "agrees", v4.text
     assert v5.code == "disagrees" and "Z = 4 and Z = 5" in v5.threshold_source
     assert v5.distances["l1"] > v5.thresholds["half_scale"] > v4.distances["l1"]
+
+
+def test_a_value_without_an_interval_is_never_outside_the_no_interval():
+    v = V.value_verdict(0.25, 0.27, None, scale=0.01, scale_source="gap")
+    assert v.code == "disagrees" and "no interval" in v.text and "outside the no" not in v.text
+    assert "outside the 95% interval [0.26, 0.28]" in V.value_verdict(0.25, 0.27, [0.26, 0.28]).text

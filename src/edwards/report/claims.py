@@ -310,7 +310,8 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
         for name, d in (shapes.get(mode) or {}).items():
             sc = scales.get(name) or {}
             v = V.shape_verdict(d.get("l1"), d.get("ci95"), d.get("noise_floor"),
-                                sc.get("scale"), sc.get("source", ""))
+                                sc.get("scale"), sc.get("source", ""),
+                                upper=d.get("noise_upper"), floor_source=V.SHAPE_FLOOR_SOURCE)
             rows.append(_row("forms", src, f"L1({name}: theory {mode}, DEM)", 0.0, d.get("l1"),
                              d.get("ci95"), None, n=d.get("n"), population="all",
                              counts=counts, verdict=v.as_dict()))

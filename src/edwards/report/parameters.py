@@ -581,9 +581,8 @@ def anisotropy_section(dem: DemFits, theories: Mapping, entries: Mapping[str, Ma
             v = V.shape_verdict(
                 claims_mod._finite(d.get("l1")), d.get("ci95"),
                 claims_mod._finite(d.get("noise_floor")), claims_mod._finite(sc.get("scale")),
-                sc.get("source", ""),
-                floor_source="L1 between two halves of the DEM's packings (alternate seeds) "
-                             "on the theory's bins").as_dict()
+                sc.get("source", ""), upper=claims_mod._finite(d.get("noise_upper")),
+                floor_source=V.SHAPE_FLOOR_SOURCE).as_dict()
             shape_rows.append({"name": name, "mode": mode, "l1": d.get("l1"),
                                "ci95": d.get("ci95"), "noise_floor": d.get("noise_floor"),
                                "scale": sc.get("scale"), "neighbour": sc.get("neighbour"),

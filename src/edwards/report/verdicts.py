@@ -85,6 +85,9 @@ import numpy as np
 from scipy import special
 
 from ..stats import bootstrap, fits
+from ..stats import excess as _excess
+from ..stats import noise as _noise
+from ..stats.noise import NoiseFloor
 from ..base import paper
 from ..stats.distances import l1_distance, rebin_density
 
@@ -206,30 +209,14 @@ def ks_distance(x, cdf, weights=None) -> float:
     return float(max(np.max(hi - f), np.max(f - lo)))
 
 
-def halves(groups, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Masks (n,) of the two halves of a population: alternate packings in sorted order when
-    ``groups`` holds at least two, else alternate samples of a shuffle seeded by ``seed``."""
-    if groups is not None and np.unique(groups).size >= 2:
-        seeds = np.unique(groups)
-        first = np.isin(groups, seeds[0::2])
-    else:
-        first = np.zeros(n, bool)
-        first[np.random.default_rng(seed).permutation(n)[: n // 2]] = True
-    return first, ~first
-
-
-def noise_floor(sample: Sample, edges, normalise=None, seed: int = 0) -> float:
-    """L1 distance between the densities (on ``edges``) of the two halves of ``sample``
-    (:func:`halves`), each in its own units (``normalise(x, w)``, e.g. t/<t>)."""
-    x = np.asarray(sample.values, dtype=np.float64)
-    w = None if sample.weights is None else np.asarray(sample.weights, dtype=np.float64)
-    a, b = halves(sample.groups, x.size, seed)
-    norm = normalise or (lambda v, u: v)
-    dens = []
-    for m in (a, b):
-        wm = None if w is None else w[m]
-        dens.append(_density(norm(x[m], wm), wm, edges))
-    return l1_distance(dens[0], dens[1], edges)
+def noise_floor(sample: Sample, edges, normalise=None, seed: int = 0) -> NoiseFloor:
+    """The noise floor of ``sample``'s density on ``edges`` (each half in its own units,
+    ``normalise(x, w)``, e.g. t/<t>): :func:`edwards.stats.noise.noise_floor`, the mean over
+    the splits of the packings into halves corrected to the full sample, with its upper
+    value; ``numpy.random.default_rng(seed)``."""
+    return _noise.noise_floor(sample.values, edges, groups=sample.groups,
+                              weights=sample.weights, normalise=normalise,
+                              rng=np.random.default_rng(seed))
 
 
 def population_distance(a: Sample, b: Sample, edges, normalise=None) -> float:
@@ -255,44 +242,73 @@ def _g(v) -> str:
     return "–" if v is None or not math.isfinite(v) else f"{v:.3g}"
 
 
-def _fit_rule(d_paper, d_best, floor, scale, *, paper, best, parameter, floor_src, scale_src,
-              ks=None) -> Verdict:
-    excess = d_paper - d_best
-    best_note = (f"; the best form itself is {_g(d_best)} from the data, above the noise floor:"
-                 " the family misses part of the shape" if d_best > floor else "")
-    head = (f"L1 to the paper's form ({parameter} = {paper:.4g}) {_g(d_paper)}, to the best form "
-            f"({parameter} = {_g(best)}) {_g(d_best)}: excess {_g(excess)}")
-    sc = f"half the neighbour scale {_g(None if scale is None else scale / 2)}"
-    if excess <= floor:
-        code, rule = AGREES, (f"the paper's form fits as well as the best form: {head} <= noise "
-                              f"floor {_g(floor)}")
-    elif scale is not None and excess <= scale / 2:
-        code, rule = CLOSE, (f"fits less well than the best form but nearer this population "
-                             f"than its neighbour: {head} > noise floor {_g(floor)}, <= {sc}")
+def _fit_rule(point: Mapping, ci: Mapping, floor, scale, *, paper, parameter, floor_src,
+              scale_src, ks=None, resolution: str = "") -> Verdict:
+    """The fit rule of the module docstring from the distances ``point`` / ``ci``
+    (:class:`edwards.stats.excess.FitDistances`), the floor (``value``, ``upper``) and the
+    neighbour scale."""
+    E, d_b, d_p, sep, best = (point[k] for k in ("excess", "best", "paper", "separation",
+                                                 "parameter"))
+    e_ci = ci.get("excess") or [E, E]
+    s_ci = ci.get("separation") or [sep, sep]
+    half = None if scale is None else scale / 2
+    misfit = d_b > floor.upper
+    zero = e_ci[0] <= 0.0
+    resolved = half is None or e_ci[1] <= half
+    head = (f"excess E {_g(E)} [{_g(e_ci[0])}, {_g(e_ci[1])}] (L1 to the paper's form "
+            f"{parameter} = {paper:.4g} {_g(d_p)}, to the best form {parameter} = {_g(best)} "
+            f"{_g(d_b)}); separation of the forms {_g(sep)} [{_g(s_ci[0])}, {_g(s_ci[1])}]")
+    fam = (f"the family fits the data within noise (best form {_g(d_b)} <= upper noise "
+           f"{_g(floor.upper)})" if not misfit else
+           f"the family misses the data (best form {_g(d_b)} from it > upper noise "
+           f"{_g(floor.upper)}, floor {_g(floor.value)})")
+    exc = ("E's interval contains 0" if zero else
+           "E's interval excludes 0: the paper's form fits worse than the best")
+    near = ("no neighbour scale" if half is None else
+            f"the separation's interval {'within' if s_ci[1] <= half else 'reaches beyond'} "
+            f"half the neighbour scale {_g(half)}")
+    if zero and not misfit and resolved:
+        code = AGREES
+        rule = (f"the paper's form fits as well as the best form and {fam}: {head}; {exc}"
+                + ("" if half is None else f", its upper end <= half the neighbour scale "
+                   f"{_g(half)}"))
+    elif half is not None and s_ci[1] <= half:
+        code, rule = CLOSE, f"{exc}; {fam}; {near}: {head}"
+    elif zero and not misfit:
+        code, rule = NOT_JUDGED, (f"unresolved: {exc} but its upper end > half the neighbour "
+                                  f"scale {_g(half)}: {head}")
     else:
-        code, rule = DISAGREES, (f"the paper's form does not fit: {head} > noise floor "
-                                 f"{_g(floor)}" + (f" and > {sc}" if scale is not None else ""))
-    dist = {"paper": d_paper, "best": d_best, "excess": excess}
+        code, rule = DISAGREES, f"{exc}; {fam}; {near}: {head}"
+    dist = {"paper": d_p, "best": d_b, "excess": E, "separation": sep,
+            "excess_ci95": list(e_ci), "separation_ci95": list(s_ci)}
     if ks is not None:
         dist.update({"ks_paper": ks[0], "ks_best": ks[1]})
-    return Verdict(code, f"{code} ({rule}{best_note})", dist,
-                   {"noise_floor": floor, "half_scale": None if scale is None else scale / 2,
+    return Verdict(code, f"{code} ({rule}{resolution})", dist,
+                   {"noise_floor": floor.value, "noise_upper": floor.upper, "half_scale": half,
                     "scale": scale},
                    f"noise floor: {floor_src}; scale: {scale_src}",
                    {"paper": paper, "best": best})
 
 
+def _best(fam: Family):
+    def fit(x, w):
+        f = fam.fit(x, w)
+        return f.value if f.fitted else float("nan")
+    return fit
+
+
 def fit_verdict(sample: Sample, family, paper: float, *,
                 neighbours: Mapping[str, Sample] | None = None,
                 neighbour_params: Sequence[float] = (), seed: int = 0,
-                min_samples: int = 20) -> Verdict:
+                min_samples: int = 20, n_bootstrap: int = N_BOOTSTRAP) -> Verdict:
     """Does the form with the paper's parameter fit this population as well as the best form
-    of its family, within noise? (the rule of the module docstring).
+    of its family, and does the family fit it? (the rule of the module docstring).
 
     ``sample``: the population (values in any units: ``family.normalise`` puts them in the
     form's); ``family``: "P_s" or "P_t" (or a :class:`Family`); ``paper``: the paper's
     parameter; ``neighbours``: {label: Sample} of the neighbouring populations (the scale, when
-    given), else ``neighbour_params`` (the paper's parameters of the neighbours).
+    given), else ``neighbour_params`` (the paper's parameters of the neighbours); the
+    intervals: ``n_bootstrap`` replicates over packings from ``default_rng(seed)``.
     """
     fam = _family(family)
     x = np.asarray(sample.values, dtype=np.float64)
@@ -302,11 +318,9 @@ def fit_verdict(sample: Sample, family, paper: float, *,
     fit = fam.fit(x, w)
     if not fit.fitted:
         return not_judged(f"best form {fit.status}")
-    xn = fam.normalise(x, w)
-    dens = _density(xn, w, fam.edges)
-    d_paper = l1_distance(dens, fam.bin_average(fam.edges, paper), fam.edges)
-    d_best = l1_distance(dens, fam.bin_average(fam.edges, fit.value), fam.edges)
+    fd = fit_distances(sample, fam, paper, n_bootstrap=n_bootstrap, seed=seed)
     floor = noise_floor(sample, fam.edges, fam.normalise, seed)
+    xn = fam.normalise(x, w)
     ks = (ks_distance(xn, lambda v: fam.cdf(v, paper), w),
           ks_distance(xn, lambda v: fam.cdf(v, fit.value), w))
     if neighbours:
@@ -318,60 +332,103 @@ def fit_verdict(sample: Sample, family, paper: float, *,
         scale = form_scale(fam, paper, neighbour_params)
         src = ("L1 between the paper's form and the forms at the neighbouring parameters "
                + ", ".join(f"{q:.4g}" for q in neighbour_params)) if scale is not None else "none"
-    return _fit_rule(d_paper, d_best, floor, scale, paper=paper, best=fit.value,
-                     parameter=fam.parameter, ks=ks, scale_src=src,
-                     floor_src="L1 between two halves of the population "
-                               + ("(alternate packings)" if sample.groups is not None
-                                  and np.unique(sample.groups).size >= 2
-                                  else "(alternate samples)"))
+    return _fit_rule(fd.point, fd.ci95, floor, scale, paper=paper, parameter=fam.parameter,
+                     ks=ks, scale_src=src, floor_src=floor.source())
+
+
+def fit_distances(sample: Sample, family, paper: float, *, n_bootstrap: int = N_BOOTSTRAP,
+                  seed: int = 0):
+    """:func:`edwards.stats.excess.fit_distances` of a population against the family's form
+    at ``paper`` (its maximum-likelihood best form; intervals over packings,
+    ``default_rng(seed)``)."""
+    fam = _family(family)
+    return _excess.fit_distances(sample.values, fam.edges, form=fam.bin_average,
+                                 fit=_best(fam), paper=paper, groups=sample.groups,
+                                 weights=sample.weights, normalise=fam.normalise,
+                                 n_bootstrap=n_bootstrap, rng=np.random.default_rng(seed))
 
 
 def density_fit_verdict(density, edges, family, paper: float, best: float, *,
-                        floor: float | None, floor_source: str,
+                        floor, floor_source: str,
                         neighbour_params: Sequence[float] = (), scale: float | None = None,
-                        scale_source: str | None = None) -> Verdict:
-    """:func:`fit_verdict` for a density on bins (the theory): ``density`` (B,) on ``edges``
-    (B+1,) is moved onto the family's edges (:func:`edwards.stats.distances.rebin_density`; ``P_t``
-    densities must be in units of their mean), ``best`` is the family's best parameter for it
-    (the theory's maximum-likelihood fit), ``floor`` the noise floor to use (the DEM
-    population's, named in ``floor_source``); the scale is ``scale`` if given, else the forms
-    at ``neighbour_params``."""
+                        scale_source: str | None = None, resolution=None,
+                        resolution_source: str = "") -> Verdict:
+    """:func:`fit_verdict` for a density on bins (the theory), under the same rule: ``density``
+    (B,) on ``edges`` (B+1,) is moved onto the family's edges
+    (:func:`edwards.stats.distances.rebin_density`; ``P_t`` densities in units of their mean),
+    ``best`` is the family's best parameter for it (the theory's maximum-likelihood fit),
+    ``floor`` the noise floor of the data it is judged at (a :class:`NoiseFloor` or a
+    number, then also its upper value; the DEM population's, named in ``floor_source``);
+    ``resolution``: {``excess``, ``separation``: (low - point, high - point)}, the offsets of
+    that DEM population's 95% intervals, which the theory's exact distances borrow (the
+    resolution of the data; None: degenerate intervals); the scale is ``scale`` if given,
+    else the forms at ``neighbour_params``."""
     fam = _family(family)
     if floor is None:
         return not_judged("no noise floor")
     if best is None or not math.isfinite(best):
         return not_judged("best form not fitted")
+    if not hasattr(floor, "upper"):
+        floor = _noise.NoiseFloor(float(floor), float(floor), float(floor),
+                                  (float(floor), float(floor)), 1.0, 0, "given")
     d = rebin_density(density, edges, fam.edges)
-    d_paper = l1_distance(d, fam.bin_average(fam.edges, paper), fam.edges)
-    d_best = l1_distance(d, fam.bin_average(fam.edges, best), fam.edges)
+    point = _excess.distances_of(d, fam.edges, fam.bin_average, paper, best)
+    ci = {}
+    for k in ("excess", "separation"):
+        off = (resolution or {}).get(k)
+        ci[k] = ([point[k], point[k]] if off is None or None in off else
+                 [point[k] + off[0], point[k] + off[1]])
     if scale is None:
         scale = form_scale(fam, paper, neighbour_params)
         scale_source = ("L1 between the paper's form and the forms at the neighbouring "
                         "parameters " + ", ".join(f"{q:.4g}" for q in neighbour_params)
                         if scale is not None else "none")
-    return _fit_rule(d_paper, d_best, floor, scale, paper=paper, best=best,
-                     parameter=fam.parameter, floor_src=floor_source,
-                     scale_src=scale_source or "none")
+    note = (f"; intervals: the exact distances with the offsets of {resolution_source}"
+            if resolution else "; no sampling noise: intervals degenerate")
+    return _fit_rule(point, ci, floor, scale, paper=paper, parameter=fam.parameter,
+                     floor_src=floor_source, scale_src=scale_source or "none",
+                     resolution=note)
+
+
+def resolution_of(fd) -> dict:
+    """{``excess``, ``separation``: (low - point, high - point)} of a DEM population's fit
+    distances (:func:`fit_distances`): the resolution a theory's exact distances borrow."""
+    out = {}
+    for k in ("excess", "separation"):
+        c, v = fd.ci95.get(k), fd.point.get(k)
+        out[k] = None if c is None or v is None or not math.isfinite(v) else (c[0] - v, c[1] - v)
+    return out
+
+
+#: The floor of the shape distances (:func:`edwards.stats.distances.shape_distances`).
+SHAPE_FLOOR_SOURCE = ("mean over the splits of the DEM's packings into halves of the L1 "
+                      "between the halves, corrected to the full sample, on the theory's bins")
 
 
 def shape_verdict(l1: float | None, ci=None, floor: float | None = None,
                   scale: float | None = None, scale_source: str = "",
-                  floor_source: str = "L1 between two halves of the DEM packings") -> Verdict:
-    """Theory against a DEM population: ``l1`` (its 95% interval ``ci``), the DEM's noise
-    floor and the scale (the L1 distance between the DEM population and its neighbour)."""
+                  floor_source: str = "the DEM's packings split into halves",
+                  upper: float | None = None) -> Verdict:
+    """Theory against a DEM population: ``l1`` (its 95% interval ``ci``, shown), the DEM's
+    noise floor and its upper value ``upper`` (default: the floor) and the scale (the L1
+    distance between the DEM population and its neighbour). The rule of a distance of data
+    to a curve, the same as the family's misfit of a fit claim: ``agrees`` when the L1 is not
+    above the upper noise; ``close`` when it is within half the scale; else ``disagrees``."""
     if l1 is None or not math.isfinite(l1):
         return not_judged("no distance")
-    lo = ci[0] if ci else l1
-    th = {"noise_floor": floor, "half_scale": None if scale is None else scale / 2,
-          "scale": scale}
+    up = floor if upper is None else upper
+    th = {"noise_floor": floor, "noise_upper": up,
+          "half_scale": None if scale is None else scale / 2, "scale": scale}
     src = f"noise floor: {floor_source}; scale: {scale_source or 'none'}"
-    if floor is not None and lo <= floor:
-        code, why = AGREES, f"L1 {_g(l1)} not above the DEM's noise floor {_g(floor)}"
+    lo = ci[0] if ci else l1
+    if up is not None and l1 <= up:
+        code, why = AGREES, (f"L1 {_g(l1)} not above the DEM's upper noise {_g(up)} "
+                             f"(floor {_g(floor)})")
     elif scale is not None and l1 <= scale / 2:
-        code, why = CLOSE, (f"L1 {_g(l1)} above the noise floor {_g(floor)} but within half "
+        code, why = CLOSE, (f"L1 {_g(l1)} above the upper noise {_g(up)} but within half "
                             f"the distance to the neighbouring population, {_g(scale / 2)}")
     else:
-        code, why = DISAGREES, (f"L1 {_g(l1)} above the noise floor {_g(floor)}"
+        code, why = DISAGREES, (f"L1 {_g(l1)} above the upper noise {_g(up)}"
                                 + (f" and half the distance to the neighbouring population "
                                    f"{_g(scale / 2)}" if scale is not None else ""))
     return Verdict(code, f"{code} ({why})", {"l1": l1, "l1_low": lo}, th, src)
@@ -390,15 +447,17 @@ def value_verdict(paper: float, value, ci=None, *, scale: float | None = None,
           else scale / 2, "scale": scale}
     src = ("95% bootstrap interval" if has_ci else "no interval") + (
         f"; scale: {scale_source}" if scale is not None else "")
-    where = f"95% interval [{ci[0]:.4g}, {ci[1]:.4g}]" if has_ci else "no interval"
+    where = (f"outside the 95% interval [{ci[0]:.4g}, {ci[1]:.4g}]" if has_ci
+             else "no interval")
     if has_ci and ci[0] <= paper <= ci[1]:
-        return Verdict(AGREES, f"agrees ({claimed} inside the {where})", {}, th, src)
+        return Verdict(AGREES, f"agrees ({claimed} inside the 95% interval [{ci[0]:.4g}, "
+                               f"{ci[1]:.4g}])", {}, th, src)
     diff = v - paper
     rel = f"{diff / abs(paper):+.1%}" if paper else f"{diff:+.3g}"
     if scale is not None and abs(diff) <= scale / 2:
-        return Verdict(CLOSE, f"close ({rel}; outside the {where}; within half the scale "
+        return Verdict(CLOSE, f"close ({rel}; {where}; within half the scale "
                               f"{scale / 2:.3g}: {scale_source})", {}, th, src)
-    return Verdict(DISAGREES, f"disagrees ({rel}; outside the {where}"
+    return Verdict(DISAGREES, f"disagrees ({rel}; {where}"
                    + (f"; beyond half the scale {scale / 2:.3g}: {scale_source}"
                       if scale is not None else "") + ")", {}, th, src)
 
@@ -571,9 +630,9 @@ def _like_for_like(theory, dem, ci, name) -> Verdict:
                                f"the DEM's 95% interval [{ci[0]:.3g}, {ci[1]:.3g}])",
                        {"theory": theory, "dem": dem}, th, src)
     rel = f"{theory / dem - 1:+.0%} against the DEM's {dem:.3g}" if dem else f"DEM {dem:.3g}"
-    where = f"95% interval [{ci[0]:.3g}, {ci[1]:.3g}]" if ci else "no interval"
+    where = f"outside its 95% interval [{ci[0]:.3g}, {ci[1]:.3g}]" if ci else "no interval"
     return Verdict(DISAGREES, f"disagrees (the theory's {_FEATURE_NAMES[name]} {theory:.3g}: "
-                              f"{rel}, outside its {where})", {"theory": theory, "dem": dem},
+                              f"{rel}, {where})", {"theory": theory, "dem": dem},
                    th, src)
 
 
@@ -703,8 +762,8 @@ def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sa
     floor = noise_floor(pop, e_pop, norm, seed)
     sig = list(significant) if significant is not None else _significant(populations)
     scale, src, _ = _neighbour_scale(populations, key, sig, e_pop, norm)
-    return shape_verdict(l1, None, floor, scale, src,
-                         floor_source=f"L1 between two halves of the DEM's population {key}")
+    return shape_verdict(l1, None, floor.value, scale, src, upper=floor.upper,
+                         floor_source=f"the DEM's population {key}: {floor.source()}")
 
 
 #: The densities whose shape scale :func:`shape_scales` measures.
@@ -753,6 +812,11 @@ def _shape_scales(smp: Mapping, sig: Sequence[str], references: Mapping) -> dict
     return out
 
 
+def _theory_floor_source(fl) -> str:
+    return ("none" if fl is None else
+            f"the DEM's Z = {paper.Z_THEORY} population (the theory's fabric): {fl.source()}")
+
+
 def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
                     references: Mapping | None = None, n_bootstrap: int = N_BOOTSTRAP,
                     seed: int = 0, min_samples: int = 20) -> dict:
@@ -774,37 +838,51 @@ def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
     sig = _significant(smp["P_s"])
     ps, pt = FAMILIES["P_s"], FAMILIES["P_t"]
     out = {"significant": sig, "sigma_form": {}, "beta_form": {},
-           "noise_floor": {"P_s": {}, "P_t": {}}, "primary_distance": PRIMARY_DISTANCE}
+           "noise_floor": {"P_s": {}, "P_t": {}}, "noise_upper": {"P_s": {}, "P_t": {}},
+           "primary_distance": PRIMARY_DISTANCE}
+    floors = {}
     for k in ["all"] + [k for k in smp["P_s"] if k != "all"]:
         if len(smp["P_s"][k].values) < min_samples:
             continue
-        out["noise_floor"]["P_s"][k] = noise_floor(smp["P_s"][k], ps.edges, None, seed)
-        out["noise_floor"]["P_t"][k] = noise_floor(smp["P_t"][k], pt.edges, pt.normalise, seed)
+        for name, fam in (("P_s", ps), ("P_t", pt)):
+            fl = noise_floor(smp[name][k], fam.edges, None if name == "P_s" else fam.normalise,
+                             seed)
+            floors[name, k] = fl
+            out["noise_floor"][name][k], out["noise_upper"][name][k] = fl.value, fl.upper
+    kw = {"seed": seed, "min_samples": min_samples, "n_bootstrap": n_bootstrap}
     for k in ["all"] + sig:
         nb = {f"Z = {j}": smp["P_s"][j] for j in _neighbours(k, sig)}
         out["sigma_form"][k] = fit_verdict(
             smp["P_s"][k], ps, paper.sigma(k), neighbours=nb, neighbour_params=SIGMA_NEIGHBOURS,
-            seed=seed, min_samples=min_samples).as_dict()
+            **kw).as_dict()
         if k != "all":
             nb = {f"Z = {j}": smp["P_t"][j] for j in _neighbours(k, sig)}
             out["beta_form"][k] = fit_verdict(smp["P_t"][k], pt, paper.beta(k), neighbours=nb,
-                                              seed=seed, min_samples=min_samples).as_dict()
+                                              **kw).as_dict()
     out["shape_scale"] = _shape_scales(smp, sig, references or {})
     form = tail_form(smp["P_f"]["all"], n_bootstrap=n_bootstrap, seed=seed)
     out["dem_tail"] = {**form, "verdict": tail_form_verdict(form).as_dict()}
     th_out = {}
-    floor_s = out["noise_floor"]["P_s"].get(str(paper.Z_THEORY))
-    floor_t = out["noise_floor"]["P_t"].get(str(paper.Z_THEORY))
+    z4 = str(paper.Z_THEORY)
+    res = {}
+    if theories and ("P_s", z4) in floors:
+        res = {name: resolution_of(fit_distances(smp[name][z4], fam, claim,
+                                                 n_bootstrap=n_bootstrap, seed=seed))
+               for name, fam, claim in (("P_s", ps, paper.SIGMA), ("P_t", pt, paper.BETA))}
+    src = (f"the DEM's Z = {z4} population judged against the same form (the resolution of "
+           "the data the theory is compared with)")
     for mode, r in (theories or {}).items():
         th_out[mode] = {
             "sigma_form": density_fit_verdict(
-                r.P_s, r.s_edges, ps, paper.SIGMA, r.sigma.get("mle"), floor=floor_s,
-                floor_source="the DEM's Z = 4 population, two halves of the packings",
-                neighbour_params=SIGMA_NEIGHBOURS).as_dict(),
+                r.P_s, r.s_edges, ps, paper.SIGMA, r.sigma.get("mle"),
+                floor=floors.get(("P_s", z4)), resolution=res.get("P_s"),
+                resolution_source=src, neighbour_params=SIGMA_NEIGHBOURS,
+                floor_source=_theory_floor_source(floors.get(("P_s", z4)))).as_dict(),
             "beta_form": density_fit_verdict(
-                r.P_t, r.t_edges, pt, paper.BETA, r.beta.get("mle"), floor=floor_t,
-                floor_source="the DEM's Z = 4 population, two halves of the packings",
-                neighbour_params=BETA_NEIGHBOURS).as_dict(),
+                r.P_t, r.t_edges, pt, paper.BETA, r.beta.get("mle"),
+                floor=floors.get(("P_t", z4)), resolution=res.get("P_t"),
+                resolution_source=src, neighbour_params=BETA_NEIGHBOURS,
+                floor_source=_theory_floor_source(floors.get(("P_t", z4)))).as_dict(),
             "features": feature_comparison(smp["P_f"]["all"], r.P_f, r.f_edges,
                                            n_bootstrap=n_bootstrap, seed=seed)}
     out["theory"] = th_out

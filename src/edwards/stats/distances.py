@@ -16,26 +16,12 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from . import bootstrap, fits
+from . import bootstrap, fits, noise
+from .l1 import l1_distance  # noqa: F401  (the distance of this module, re-exported)
 
 #: Sub-cells per side of one (f, folded angle) cell when a force component's density is
 #: derived from :math:`P_{f\theta}` (density assumed uniform within a cell).
 SUBCELLS = 24
-
-
-def l1_distance(p, q, edges) -> float:
-    r"""L1 distance :math:`\sum_b |p_b - q_b|\,\Delta_b` of two densities on the same bins.
-
-    ``p``, ``q``: (B,) densities; ``edges``: (B+1,). 0 for identical densities, 2 for
-    normalised densities with disjoint supports. NaN entries are refused (ValueError).
-    """
-    p, q, e = (np.asarray(a, dtype=np.float64) for a in (p, q, edges))
-    if p.shape != q.shape or e.shape != (p.size + 1,):
-        raise ValueError(f"l1_distance: shapes {p.shape}, {q.shape} and edges {e.shape} "
-                         f"do not match")
-    if not (np.isfinite(p).all() and np.isfinite(q).all()):
-        raise ValueError("l1_distance: densities must be finite")
-    return float(np.sum(np.abs(p - q) * np.diff(e)))
 
 
 def rebin_density(density, edges, new_edges) -> np.ndarray:
@@ -107,16 +93,6 @@ def _density_from_counts(hist: np.ndarray, total: int, edges: np.ndarray) -> np.
             else np.zeros(edges.size - 1))
 
 
-def _halves(groups: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Masks of the two halves of the packings (alternate seeds in sorted order), or None with
-    fewer than two packings."""
-    seeds = np.unique(groups)
-    if seeds.size < 2:
-        return None
-    first = np.isin(groups, seeds[0::2])
-    return first, ~first
-
-
 def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
                     reference: Mapping[str, tuple[np.ndarray, np.ndarray]], *,
                     n_bootstrap: int = 200, seed: int = 0,
@@ -134,9 +110,10 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
       packings (at least ``min_packings`` of them) or single values (fewer;
       :func:`edwards.stats.bootstrap.resample_packings`), drawn from
       ``numpy.random.default_rng(seed)``;
-    - ``noise_floor``: the L1 distance between the DEM densities of the two halves of the
-      packings (alternate seeds), i.e. how far two independent DEM ensembles of half the size
-      lie apart (``None`` with one packing); ``noise_floor_n``: sizes of the halves;
+    - ``noise_floor``, ``noise_upper``: the DEM's noise floor and its upper value
+      (:func:`edwards.stats.noise.noise_floor`: the mean over the splits of the packings into
+      halves of the L1 between the halves, corrected to the full sample; ``None`` with one
+      packing); ``noise_floor_splits``: the number of splits;
     - ``n``: number of values, ``resampled``: "packings" or "values".
 
     Returns {name: mapping}; JSON-able.
@@ -163,15 +140,15 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
                                    minlength=v.size).astype(np.float64)
                 dens_b = _density_on(v, mult, edges)
             reps[b] = l1_distance(dens_b, dens, edges)
-        halves = _halves(g)
-        floor = None if halves is None else l1_distance(
-            _density_on(v[halves[0]], None, edges), _density_on(v[halves[1]], None, edges), edges)
+        floor = (noise.noise_floor(v, edges, groups=g, rng=np.random.default_rng(seed))
+                 if seeds.size >= 2 else None)
         out[name] = {
             "l1": l1,
             "ci95": [float(np.percentile(reps, 2.5)), float(np.percentile(reps, 97.5))]
             if n_bootstrap >= 20 else None,
-            "noise_floor": floor,
-            "noise_floor_n": None if halves is None else [int(h.sum()) for h in halves],
+            "noise_floor": None if floor is None else floor.value,
+            "noise_upper": None if floor is None else floor.upper,
+            "noise_floor_splits": None if floor is None else floor.n_splits,
             "n": int(v.size), "resampled": "packings" if by_packing else "values",
         }
     return out
