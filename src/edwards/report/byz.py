@@ -2,28 +2,33 @@ r"""The report's section "The theory by coordination number": the DEM's populati
 Edwards' measure on the packings' own mixed-Z fabric (:mod:`edwards.transport.mixture`).
 
 Per population Z (every Z the mixture solved), for each quantity — sd(s) (the standard
-deviation of s), the Gaussian parameter :math:`\sigma` of the paper's :math:`P_s` form
-(maximum likelihood) and :math:`\beta` of eq. (5) (the paper's estimator
-:data:`edwards.transport.BETA_PAPER_ESTIMATOR`, and maximum likelihood and moments beside
-it) — the DEM's value with its bootstrap 95% interval (``dem_fits.json``), each mode's theory
-value with its bootstrap spread over fabrics, and the paper's :math:`1/Z` or :math:`2Z - 4`.
+deviation of s), the Gaussian parameter :math:`\sigma` of the paper's :math:`P_s` form and
+:math:`\beta` of eq. (5), each by its headline estimator
+(:data:`edwards.stats.headline.HEADLINE`, maximum likelihood; for beta, least squares on
+:math:`\ln P_t` and moments beside it) — the DEM's value with its bootstrap 95% interval
+(``dem_fits.json``), each mode's theory value with its bootstrap spread over fabrics, and the
+paper's :math:`1/Z` or :math:`2Z - 4`.
+
+Per population the theory is judged against the DEM by intervals (:func:`judge`); the
+quantities of s at Z = 3 are fixed by the fabric and flagged, not counted
+(:func:`fixed_by_fabric`).
 
 Shapes: :func:`edwards.report.verdicts.theory_vs_population` (the report's one rule for a theory
 density against a DEM population): the L1 distance of :math:`P_s` and of :math:`P_t` (t in
-units of the population's mean) on the DEM's bins, against two scales measured on the DEM
-itself, the *noise floor* (the distance between the population's two halves of packings) and
-half the distance to the nearest significant neighbouring Z population.
+units of the population's mean) on the DEM's bins, against the DEM's upper noise
+(:mod:`edwards.stats.noise`) and half the distance to the nearest significant neighbouring Z
+population.
 
 The answer (:func:`answer`) is stated for the primary mode :data:`PRIMARY_MODE` (Edwards'
 measure itself; the separable closure and the diagnostic are shown beside it and never change
-the sentence): the slope of :math:`\beta` against Z of the theory, of the DEM and of the
-paper (2), fitted by least squares over the solved populations, and per population whether
-the theory's :math:`\beta` lies closer to the DEM's than half the distance to the neighbouring
-DEM population (the scale that separates the populations).
+the sentence): per population the verdict of :func:`judge`, and the slope of :math:`\beta`
+against Z — unweighted least squares, the DEM's with its bootstrap interval over packings
+(:func:`beta_slope`), against which the theory's slope and the paper's 2 are judged.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -31,21 +36,37 @@ import pandas as pd
 
 from . import verdicts
 from ..formats.fits_json import DemFits
-from ..transport.fitting import BETA_PAPER_ESTIMATOR
+from ..stats import bootstrap
+from ..stats import fits as _fits
+from ..stats import headline as _headline
 
 #: The mode whose numbers the answer sentence states (Edwards' measure, not an approximation).
 PRIMARY_MODE = "full_by_z"
+_BETA = _headline.headline("beta")
+_SIGMA = _headline.headline("sigma")
 #: Quantities of the table: (key, label, dem_fits group, dem estimator, theory group,
-#: theory estimator, paper's value as a function of Z).
+#: theory estimator, paper's value as a function of Z). The first beta row is the headline
+#: estimator (:data:`edwards.stats.headline.HEADLINE`); the others are shown beside it.
 QUANTITIES = (
     ("sd_s", "sd(s)", "sigma_sd", None, "sigma", "sd", lambda z: 1.0 / z),
-    ("sigma", "sigma (form, mle)", "sigma", "mle", "sigma", "mle", lambda z: 1.0 / z),
-    ("beta", f"beta ({BETA_PAPER_ESTIMATOR})", "beta", BETA_PAPER_ESTIMATOR, "beta",
-     BETA_PAPER_ESTIMATOR, lambda z: 2.0 * z - 4.0),
-    ("beta_mle", "beta (mle)", "beta", "mle", "beta", "mle", lambda z: 2.0 * z - 4.0),
+    ("sigma", f"sigma (form, {_SIGMA})", "sigma", _SIGMA, "sigma", _SIGMA, lambda z: 1.0 / z),
+    ("beta", f"beta ({_BETA}, headline)", "beta", _BETA, "beta", _BETA,
+     lambda z: 2.0 * z - 4.0),
+    ("beta_lsq_log", "beta (lsq_log)", "beta", "lsq_log", "beta", "lsq_log",
+     lambda z: 2.0 * z - 4.0),
     ("beta_moments", "beta (moments)", "beta", "moments", "beta", "moments",
      lambda z: 2.0 * z - 4.0),
 )
+#: Quantities of s, fixed at Z = 3 by the fabric: a grain with three contacts has its forces,
+#: hence its s, fixed by the contact directions up to one scale, so every measure gives the
+#: DEM's P_s at Z = 3 (shown, flagged, not evidence).
+S_QUANTITIES = ("sd_s", "sigma", "P_s")
+FABRIC_FIXED_Z = 3
+
+
+def fixed_by_fabric(quantity: str, z: int) -> bool:
+    """True where the quantity is fixed by the fabric (s at Z = 3: :data:`S_QUANTITIES`)."""
+    return int(z) == FABRIC_FIXED_Z and quantity in S_QUANTITIES
 
 
 def _num(v):
@@ -68,7 +89,8 @@ def shape_rows(grains: pd.DataFrame, contacts: pd.DataFrame, mixtures: Mapping, 
         for name in ("P_s", "P_t"):
             if str(z) not in samples[name]:
                 continue
-            row = {"z": int(z), "variable": name, "theory": {}}
+            row = {"z": int(z), "variable": name, "theory": {},
+                   "fixed_by_fabric": fixed_by_fabric(name, z)}
             for mode, res in mixtures.items():
                 pop = res.populations.get(z)
                 if pop is None:
@@ -93,6 +115,7 @@ def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits,
     if not mixtures:
         return {}
     zs = sorted({z for r in mixtures.values() for z in r.populations})
+    sig = verdicts.significant_z(dict(dem_fits.z_count))
     pops = {}
     for z in zs:
         r = next(r for r in mixtures.values() if z in r.populations)
@@ -120,37 +143,53 @@ def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits,
     excluded = {str(z): n for r in mixtures.values() for z, n in r.excluded.items()}
     out = {"primary_mode": PRIMARY_MODE, "populations": pops, "rows": rows,
            "shapes": shape_rows(grains, contacts, mixtures, zs), "modes": modes,
-           "excluded": excluded}
+           "excluded": excluded, "headline": dict(_headline.HEADLINE),
+           "beta_slope": beta_slope(grains, [z for z in zs if str(z) in sig])}
     out["answer"] = answer(out)
     return out
 
 
-def _slope(zs, vals, errs=None):
-    """Least-squares slope of ``vals`` against Z, weighted by 1/err^2 where every value has a
-    positive error (the DEM's 95% intervals / 3.92), else unweighted; None below 2 values."""
-    errs = errs or [None] * len(zs)
-    ok = [(z, v, e) for z, v, e in zip(zs, vals, errs) if v is not None]
+def _slope(zs, vals):
+    """Unweighted least-squares slope of ``vals`` against Z (every population alike); None
+    below 2 values."""
+    ok = [(z, v) for z, v in zip(zs, vals) if v is not None]
     if len(ok) < 2:
         return None
     z, v = (np.array([o[i] for o in ok], dtype=np.float64) for i in (0, 1))
-    e = [o[2] for o in ok]
-    w = None if any(x is None or not x > 0 for x in e) else 1.0 / np.asarray(e, np.float64)
-    return float(np.polyfit(z, v, 1, w=w)[0])
+    return float(np.polyfit(z, v, 1)[0])
 
 
-def _ci_err(d: Mapping):
-    ci = d.get("ci95")
-    return None if not ci or ci[0] is None or ci[1] is None else (ci[1] - ci[0]) / 3.92
+def judge(theory: float | None, spread: float | None, dem: float | None, ci,
+          half_distance: float | None, *, fixed: bool = False) -> dict:
+    """The theory's value against the DEM's, judged by intervals: ``agrees`` when the
+    difference is within the combined 95% half width :math:`h = \sqrt{h_{DEM}^2 + (1.96\,
+    s_{th})^2}` (:math:`h_{DEM}` the DEM interval's half on the theory's side, :math:`s_{th}`
+    the theory's spread over fabrics); ``close`` when within half the distance to the
+    neighbouring DEM population; else ``disagrees``. ``fixed``: the value is fixed by the
+    fabric (:func:`fixed_by_fabric`): judged and shown, flagged, not counted."""
+    if theory is None or dem is None:
+        return {"verdict": "not judged", "counted": False}
+    d = theory - dem
+    h_dem = None
+    if ci and ci[0] is not None and ci[1] is not None:
+        h_dem = (ci[1] - dem) if d > 0 else (dem - ci[0])
+    h = None if h_dem is None else math.hypot(h_dem, 1.96 * (spread or 0.0))
+    code = ("agrees" if h is not None and abs(d) <= h else
+            "close" if half_distance is not None and abs(d) < half_distance else "disagrees")
+    return {"verdict": code, "difference": d, "half_width": h, "half_distance": half_distance,
+            "in_half_widths": None if not h else abs(d) / h, "fixed_by_fabric": bool(fixed),
+            "counted": not fixed}
 
 
 def pattern(sec: Mapping, quantity: str, mode: str) -> dict:
     """Theory (``mode``) against the DEM across populations for one quantity: the values, the
-    least-squares slopes against Z, and per population whether the theory lies closer to the
-    DEM than half the distance to the nearest neighbouring DEM population (that half-distance
-    is the scale, printed with the verdict)."""
+    unweighted least-squares slopes against Z, and per population the verdict of
+    :func:`judge` (intervals; the half-distance to the nearest neighbouring DEM population is
+    the scale of ``close``; s at Z = 3 flagged as fixed by the fabric)."""
     rows = [r for r in sec["rows"] if r["quantity"] == quantity]
     zs = [r["z"] for r in rows]
     th = [r["theory"].get(mode, {}).get("value") for r in rows]
+    sp = [r["theory"].get(mode, {}).get("spread") for r in rows]
     dem = [r["dem"]["value"] for r in rows]
     close = []
     for i, r in enumerate(rows):
@@ -158,57 +197,110 @@ def pattern(sec: Mapping, quantity: str, mode: str) -> dict:
             continue
         nb = [abs(dem[j] - dem[i]) for j in (i - 1, i + 1)
               if 0 <= j < len(rows) and dem[j] is not None]
-        if nb:
-            close.append({"z": r["z"], "within": abs(th[i] - dem[i]) < 0.5 * min(nb),
-                          "half_distance": 0.5 * min(nb), "difference": th[i] - dem[i]})
+        half = 0.5 * min(nb) if nb else None
+        j = judge(th[i], sp[i], dem[i], r["dem"].get("ci95"), half,
+                  fixed=fixed_by_fabric(quantity, r["z"]))
+        close.append({"z": r["z"], "within": j["verdict"] == "agrees", **j})
+    counted = [c for c in close if c["counted"]]
     return {"z": zs, "theory": th, "dem": dem, "paper": [r["paper"] for r in rows],
-            "slope_theory": _slope(zs, th),
-            "slope_dem": _slope(zs, dem, [_ci_err(r["dem"]) for r in rows]),
+            "slope_theory": _slope(zs, th), "slope_dem": _slope(zs, dem),
             "slope_paper": _slope(zs, [r["paper"] for r in rows]), "close": close,
-            "n_within": sum(c["within"] for c in close), "n_judged": len(close)}
+            "n_within": sum(c["verdict"] == "agrees" for c in counted),
+            "n_close": sum(c["verdict"] == "close" for c in counted),
+            "n_judged": len(counted)}
+
+
+def beta_slope(grains: pd.DataFrame, zs, *, n_bootstrap: int = verdicts.N_BOOTSTRAP,
+               seed: int = 0) -> dict:
+    """The DEM's slope of the headline beta against Z over the populations ``zs`` with its
+    bootstrap interval over packings (:func:`edwards.stats.bootstrap.slope_over_packings`:
+    unweighted, the populations of one packing resampled together)."""
+    nr = ~grains["rattler"].to_numpy(bool)
+    z = grains["z"].to_numpy(np.int64)
+    t, g = grains["t"].to_numpy(np.float64), grains["seed"].to_numpy()
+    pops = {int(k): (t[nr & (z == int(k))], g[nr & (z == int(k))]) for k in zs
+            if np.sum(nr & (z == int(k))) >= 2}
+
+    def est(x, w):
+        f = _fits.fit_beta(x, w, _BETA)
+        return f.value if f.fitted else float("nan")
+
+    if len(pops) < 2:
+        return {"slope": None, "ci95": None, "values": {}, "n_bootstrap": 0, "by": None}
+    return bootstrap.slope_over_packings(pops, est, n_bootstrap=n_bootstrap,
+                                         rng=np.random.default_rng(seed))
+
+
+def slope_verdicts(slope: Mapping, theory_slope: float | None, paper: float = 2.0) -> dict:
+    """The paper's 2 per contact and the theory's slope against the DEM's interval:
+    {``paper``, ``theory``: ``agrees`` (inside), ``disagrees`` or ``not judged``}."""
+    ci = slope.get("ci95")
+
+    def v(x):
+        if x is None or ci is None:
+            return "not judged"
+        return "agrees" if ci[0] <= x <= ci[1] else "disagrees"
+
+    return {"paper": v(paper), "theory": v(theory_slope)}
+
+
+def _fmt(v):
+    return "n/a" if v is None else f"{v:.2f}"
+
+
+def _per_z(p: Mapping) -> str:
+    return "; ".join(
+        f"Z={c['z']}: {c['verdict']}"
+        + ("" if c.get("half_width") is None else
+           f" ({c['difference']:+.3f} against ±{c['half_width']:.3f})")
+        + (" — fixed by the fabric, not evidence" if c.get("fixed_by_fabric") else "")
+        for c in p["close"])
 
 
 def answer(sec: Mapping) -> str:
     """The sentence that answers whether Edwards' measure on the mixed-Z fabric predicts the
     paper's per-Z patterns (module docstring), with the scales it used."""
     mode = sec["primary_mode"] if sec["primary_mode"] in sec["modes"] else next(iter(sec["modes"]))
-    fmt = lambda v: "n/a" if v is None else f"{v:.2f}"  # noqa: E731
     b = pattern(sec, "beta", mode)
     sd = pattern(sec, "sd_s", mode)
     reproduces = b["n_judged"] > 0 and b["n_within"] == b["n_judged"]
     sd_ok = sd["n_judged"] > 0 and sd["n_within"] == sd["n_judged"]
     zs = ", ".join(map(str, b["z"]))
-    halves = ", ".join(f"Z={c['z']}: {c['half_distance']:.2f}" for c in b["close"])
-    others = {}
-    for q in ("beta_mle", "beta_moments"):
-        o = pattern(sec, q, mode)
-        others[q] = f"{o['n_within']} of {o['n_judged']}"
+    others = {q: pattern(sec, q, mode) for q in ("beta_lsq_log", "beta_moments")}
+    sl = sec.get("beta_slope") or {}
+    ci = sl.get("ci95")
+    sv = slope_verdicts(sl, b["slope_theory"]) if sl else {"paper": "not judged",
+                                                            "theory": "not judged"}
+    dem_slope = (f"{_fmt(sl.get('slope'))} [{_fmt(ci[0])}, {_fmt(ci[1])}] in the DEM "
+                 f"(unweighted least squares, 95% bootstrap interval over packings)"
+                 if ci else f"{_fmt(b['slope_dem'])} in the DEM (no interval)")
     return (
         f"Edwards' measure on the packings' own mixed-Z fabric ({mode}) gives beta "
-        f"({BETA_PAPER_ESTIMATOR}) = {', '.join(fmt(v) for v in b['theory'])} for Z = {zs} "
-        f"(DEM {', '.join(fmt(v) for v in b['dem'])}; the paper's 2Z - 4 = "
+        f"({_BETA}, the headline estimator) = {', '.join(_fmt(v) for v in b['theory'])} for "
+        f"Z = {zs} (DEM {', '.join(_fmt(v) for v in b['dem'])}; the paper's 2Z - 4 = "
         f"{', '.join(f'{v:g}' for v in b['paper'])}; the flat measure alone Z - 2): it "
-        f"{'reproduces' if reproduces else 'does not reproduce'} the DEM's beta by Z — beta "
-        f"rises by {fmt(b['slope_theory'])} per contact in the theory against "
-        f"{fmt(b['slope_dem'])} in the DEM (least squares weighted by its 95% intervals) and "
-        f"2 in the paper, and lies within half the "
-        f"distance to the neighbouring DEM population for {b['n_within']} of {b['n_judged']} "
-        f"populations (half-distances "
-        f"{halves}; beside it, not changing it: by mle {others['beta_mle']}, by moments "
-        f"{others['beta_moments']}); "
-        f"the standard deviation of s it {'reproduces' if sd_ok else 'does not reproduce'} "
-        f"(theory {', '.join(fmt(v) for v in sd['theory'])}, DEM "
-        f"{', '.join(fmt(v) for v in sd['dem'])}, paper 1/Z; within half the neighbour "
-        f"distance for {sd['n_within']} of {sd['n_judged']}). Shapes, {mode}: "
+        f"{'reproduces' if reproduces else 'does not reproduce'} the DEM's beta by Z — "
+        f"{b['n_within']} of {b['n_judged']} populations within the combined 95% half widths "
+        f"({_per_z(b)}); beta rises by {_fmt(b['slope_theory'])} per contact in the theory "
+        f"({sv['theory']} with the DEM's interval) against {dem_slope} and 2 in the paper "
+        f"({sv['paper']}); beside it, not changing it: by lsq_log "
+        f"{others['beta_lsq_log']['n_within']} of {others['beta_lsq_log']['n_judged']}, by "
+        f"moments {others['beta_moments']['n_within']} of {others['beta_moments']['n_judged']}"
+        f". The standard deviation of s it {'reproduces' if sd_ok else 'does not reproduce'}"
+        f" (theory {', '.join(_fmt(v) for v in sd['theory'])}, DEM "
+        f"{', '.join(_fmt(v) for v in sd['dem'])}, paper 1/Z; {sd['n_within']} of "
+        f"{sd['n_judged']} within the intervals: {_per_z(sd)}). Shapes, {mode}: "
         + "; ".join(f"{name} {_shape_counts(sec, name, mode)}" for name in ("P_s", "P_t"))
         + ".")
 
 
 def _shape_counts(sec: Mapping, name: str, mode: str) -> str:
-    codes = [r["theory"][mode]["verdict"] for r in sec.get("shapes", ())
-             if r["variable"] == name and mode in r["theory"]]
-    return ", ".join(f"{codes.count(c)} {c}" for c in ("agrees", "close", "disagrees")
-                     if codes.count(c)) or "not judged"
+    rows = [r for r in sec.get("shapes", ()) if r["variable"] == name and mode in r["theory"]]
+    codes = [r["theory"][mode]["verdict"] for r in rows if not r.get("fixed_by_fabric")]
+    fixed = [r["z"] for r in rows if r.get("fixed_by_fabric")]
+    return (", ".join(f"{codes.count(c)} {c}" for c in ("agrees", "close", "disagrees")
+                      if codes.count(c)) or "not judged") + (
+        f" (Z = {', '.join(map(str, fixed))} fixed by the fabric, not counted)" if fixed else "")
 
 
 def _cell(d: Mapping | None) -> str:
@@ -247,9 +339,24 @@ def render(sec: Mapping) -> list[str]:
         L.append(f"| {r['label']} | {r['z']} | {_cell(r['dem'])} | "
                  + " | ".join(_cell(r["theory"].get(m)) for m in modes)
                  + f" | {r['paper']:.3f} |")
-    L += ["", "Shapes (edwards.report.verdicts.theory_vs_population): L1 between the theory's and the "
-          "DEM's P_s and P_t (t/⟨t⟩_Z) on the DEM's bins, judged against the population's noise "
-          "floor (its two halves of packings) and half the distance to the nearest significant "
+    L += ["", "Theory against DEM per population (edwards.report.byz.judge): *agrees* = the "
+          "difference within the combined 95% half width √(h_DEM² + (1.96 s_th)²) (h_DEM the "
+          "DEM interval's half on the theory's side, s_th the theory's spread over fabrics), "
+          "*close* = within half the distance to the nearest neighbouring DEM population, "
+          "*disagrees* = beyond. s at Z = 3 (sd(s), sigma, P_s) is fixed by the fabric — a "
+          "three-contact grain's forces are fixed by its contact directions up to one scale — "
+          "so every measure gives it: shown, flagged, not counted.", ""]
+    sl = sec.get("beta_slope") or {}
+    if sl.get("ci95"):
+        L += [f"Slope of beta ({sec.get('headline', {}).get('beta', 'mle')}) against Z, DEM: "
+              f"{sl['slope']:.3f} [{sl['ci95'][0]:.3f}, {sl['ci95'][1]:.3f}] (unweighted least "
+              f"squares over Z = {', '.join(str(z) for z in sl['values'])}; 95% bootstrap "
+              f"interval, {sl['n_bootstrap']} replicates resampling {sl['by']}, every "
+              "population refitted).", ""]
+    L += ["Shapes (edwards.report.verdicts.theory_vs_population): L1 between the theory's and the "
+          "DEM's P_s and P_t (t/⟨t⟩_Z) on the DEM's bins, judged against the population's upper "
+          "noise (the noise floor: the mean over the splits of its packings into halves, "
+          "corrected to the full sample) and half the distance to the nearest significant "
           "neighbouring Z population; each cell: L1, verdict.", "",
           "| Z | P | noise floor | neighbour distance | " + " | ".join(modes) + " |",
           "|---|---|---|---|" + "---|" * len(modes)]

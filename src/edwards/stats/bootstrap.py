@@ -18,6 +18,7 @@ sample lies inside the fine bin of a scaled edge.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -229,3 +230,53 @@ def raw_population_replicates(s, t, codes, W) -> dict[str, np.ndarray]:
             for e, f in res[q].items():
                 out[f"{q}_{e}"][r] = f.value
     return out
+
+
+def slope_over_packings(populations, estimate, *, n_bootstrap: int = 200, rng=None,
+                        min_packings: int = MIN_PACKINGS) -> dict:
+    r"""The slope of an estimate against Z with a bootstrap interval over packings.
+
+    ``populations``: {Z (int): (values (n_Z,), packing ids (n_Z,))}; ``estimate(x, w) ->
+    float`` (NaN if not fitted) from samples and weights. The slope is the unweighted least
+    squares slope :math:`b = \sum_Z (Z - \bar Z)(\theta_Z - \bar\theta) / \sum_Z (Z - \bar
+    Z)^2` over the populations with a finite estimate, so every population counts alike and
+    no single one carries it. A replicate draws the packings once (a multinomial over the
+    union of the packings, at least ``min_packings`` of them, else over the values of each
+    population independently: :func:`resample_packings`), weights every population's
+    values by their packing's multiplicity and refits every population: the populations of
+    one packing move together, as they do in the data. ``rng``:
+    :class:`numpy.random.Generator` (default ``default_rng(0)``).
+
+    Returns {``slope``, ``ci95`` (:func:`ci95`), ``values`` {Z: estimate}, ``n_bootstrap``,
+    ``by`` ("packings" or "values")}; ValueError with fewer than two populations."""
+    if len(populations) < 2:
+        raise ValueError(f"{len(populations)} population(s): a slope needs two")
+    rng = np.random.default_rng(0) if rng is None else rng
+    zs = sorted(int(z) for z in populations)
+    data = {z: (np.asarray(populations[z][0], np.float64), np.asarray(populations[z][1]))
+            for z in zs}
+    seeds = np.unique(np.concatenate([g for _, g in data.values()]))
+    by_packing = resample_packings(seeds.size, min_packings)
+
+    def slope(vals):
+        z = np.array([k for k in zs if math.isfinite(vals[k])], np.float64)
+        v = np.array([vals[k] for k in zs if math.isfinite(vals[k])])
+        return (float(np.sum((z - z.mean()) * (v - v.mean())) / np.sum((z - z.mean()) ** 2))
+                if z.size >= 2 else float("nan"))
+
+    point = {z: float(estimate(x, np.ones(x.size))) for z, (x, _) in data.items()}
+    reps = np.empty(int(n_bootstrap))
+    for r in range(int(n_bootstrap)):
+        if by_packing:
+            m = rng.multinomial(seeds.size, np.full(seeds.size, 1.0 / seeds.size))
+            w = {z: m[np.searchsorted(seeds, g)].astype(np.float64) for z, (_, g) in data.items()}
+        else:
+            w = {z: rng.multinomial(x.size, np.full(x.size, 1.0 / x.size)).astype(np.float64)
+                 for z, (x, _) in data.items()}
+        vals = {}
+        for z, (x, _) in data.items():
+            keep = w[z] > 0
+            vals[z] = float(estimate(x[keep], w[z][keep])) if keep.sum() >= 2 else float("nan")
+        reps[r] = slope(vals)
+    return {"slope": slope(point), "ci95": ci95(reps), "values": point,
+            "n_bootstrap": int(n_bootstrap), "by": "packings" if by_packing else "values"}
