@@ -92,8 +92,10 @@ def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
     assert all(r["source"] in ("theory (separable)", "theory (full)") for r in th)
     assert all(r["counts"] == (r["source"] == "theory (separable)") for r in th)
     bt = next(r for r in th if r["claim_id"] == "beta_theory" and r["counts"])
-    # 2.7 is far from 5; the other estimators (4.8-5.1) span 5 but never widen a verdict
-    assert bt["value"] == 2.7 and "spread" not in bt["verdict_text"]
+    # the headline is maximum likelihood (4.9), the DEM's and the theory's alike; lsq_log's
+    # 2.7 is shown beside it and never changes a verdict
+    assert bt["value"] == 4.9 and bt["headline"] == "mle" and bt["estimates"]["lsq_log"] == 2.7
+    assert "spread" not in bt["verdict_text"]
     assert set(fp["claim_verdicts"]) == {r["claim_id"] for r in rows}
     md = parameters.render_markdown(fp)
     assert fp["summary"] in md and "## Beyond the paper" in md

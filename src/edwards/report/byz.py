@@ -161,7 +161,7 @@ def _slope(zs, vals):
 
 def judge(theory: float | None, spread: float | None, dem: float | None, ci,
           half_distance: float | None, *, fixed: bool = False) -> dict:
-    """The theory's value against the DEM's, judged by intervals: ``agrees`` when the
+    r"""The theory's value against the DEM's, judged by intervals: ``agrees`` when the
     difference is within the combined 95% half width :math:`h = \sqrt{h_{DEM}^2 + (1.96\,
     s_{th})^2}` (:math:`h_{DEM}` the DEM interval's half on the theory's side, :math:`s_{th}`
     the theory's spread over fabrics); ``close`` when within half the distance to the

@@ -38,9 +38,9 @@ Readings
   calls :math:`\sigma` "the standard deviation". Reading ``form`` -- the paper's reading, a fit
   of its form -- and reading ``sd``, the standard deviation of :math:`s`: both judged, as
   separate rows; the summary states the paper's reading first and never picks the better one.
-* :math:`\beta`: a fit claim; the headline estimate shown beside it is maximum likelihood
-  for the DEM and the estimator named by the theory file for the theory
-  (``beta_paper_estimator``).
+* :math:`\beta`: a fit claim; the headline estimate shown beside it is the declared headline
+  estimator (:data:`edwards.stats.headline.HEADLINE`, maximum likelihood) for the DEM and the
+  theory alike; the others are shown in the estimators' range.
 * The theory: ``the theory`` of the paper is the separable solution of eq. (4)
   (``paper_mode``); the full fixed point of eqs. (2)-(3) is judged in rows of its own, named,
   and does not set a claim's verdict in the summary.
@@ -52,6 +52,7 @@ import math
 from collections.abc import Mapping, Sequence
 
 from ..base import paper
+from ..stats import headline as _headline
 from . import verdicts as V
 from ..transport import modes as _modes
 
@@ -293,7 +294,7 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
                             counts=counts, mode=mode, sd_sc=sd_sc,
                             form_verdict=_fit(verdicts, "theory", mode, "sigma_form"))
         rows.append(_beta_row("beta_theory", src, th["beta"], paper.BETA, "Z = 4 (theory)",
-                              th.get("beta_paper_estimator", "lsq_log"), counts=counts,
+                              _headline.headline("beta"), counts=counts,
                               mode=mode, verdict=_fit(verdicts, "theory", mode, "beta_form")))
         feats = ((verdicts or {}).get("theory") or {}).get(mode, {}).get("features") or {}
         for cid, key, q in (("pf_zero", "p0", "P_f(0) against the DEM's, like for like"),

@@ -161,26 +161,31 @@ def _claims_md(fp: Mapping) -> list[str]:
     """The claim table and the paper's sentences."""
     L: list[str] = []
     L += ["## The paper's claims and this run", "",
-          "Verdicts (edwards.report.verdicts; every threshold is printed beside its verdict). **Fit "
-          "claims** (sigma read as the parameter of the paper's form, beta per population, the "
-          "theory's sigma = 1/4 and beta = 5): the L1 distance of the population to the form "
-          "with the paper's parameter against that to the best form of the family (maximum "
-          "likelihood); **agrees** = the excess is not above the noise floor (L1 between two "
-          "halves of the packings; for the theory, the DEM Z = 4 population's), **close** = "
-          "above it but not above half the distance to the neighbouring population (the DEM's "
-          "Z +- 1, or the paper's neighbouring parameters), **disagrees** = beyond. **Numbers** "
-          "(sigma read as the standard deviation of s, <beta>, <Z>): **agrees** inside the 95% "
-          "interval, **close** within half the gap to the neighbouring Z population's value, "
-          "**disagrees** beyond. **Shapes**: L1 of the theory to the DEM against the DEM's noise "
-          "floor and half the distance between the DEM's Z = 4 population and its neighbour, "
-          "on the theory's bins, each density in its own variable. "
-          "**P_f(0) and the tail**: the DEM's signs by their intervals and its tail's form "
-          "(curvature of ln P_f), the theory's values against the DEM's interval on the "
-          "theory's bins (like for like). The headline estimator of each quantity is declared "
-          "in advance; the others are shown in the estimators' range and never widen a verdict."
-          " Rows in bold count for the summary; rows of other theory modes are shown but do "
-          "not count.", ""]
+          "Verdicts (edwards.report.verdicts; every rule and threshold in docs/verdicts.md; "
+          "every threshold is printed beside its verdict). **Fit claims** (sigma read as the "
+          "parameter of the paper's form, beta per population, the theory's sigma = 1/4 and "
+          "beta = 5): the excess E = L1(data, paper's form) − L1(data, best form) with its 95% "
+          "bootstrap interval over packings, the family's misfit (the best form's L1 to the "
+          "data) against the upper noise, and the separation of the two forms against half "
+          "the neighbour scale; **agrees** = E's interval contains 0, the family fits within "
+          "noise and E's interval stays below half the neighbour scale; **close** = not so, "
+          "but the separation's interval lies within half the neighbour scale; "
+          "**disagrees** = beyond. The theory is judged under the same rule, its exact "
+          "distances with the interval offsets of the DEM population it is compared with. "
+          "**Noise floor**: the mean over every split of the packings into halves of the L1 "
+          "between the halves, corrected to the full sample (× 1/2 for equal halves); the "
+          "upper noise is its 97.5% point. **Numbers** (sigma read as the standard deviation "
+          "of s, <beta>, <Z>): **agrees** inside the 95% interval, **close** within half the "
+          "gap to the neighbouring Z population's value, **disagrees** beyond. **Shapes**: L1 "
+          "of the theory to the DEM against the DEM's upper noise and half the distance between "
+          "the DEM's Z = 4 population and its neighbour, on the theory's bins. **P_f(0) and the "
+          "tail**: the DEM's signs by their intervals and its tail's form (curvature of "
+          "ln P_f), the theory's values against the DEM's interval on the theory's bins (like "
+          "for like). One headline estimator per quantity (below); the others are shown in "
+          "the estimators' range and never widen a verdict. Rows in bold count for the "
+          "summary; rows of other theory modes are shown but do not count.", ""]
     L += _claim_table(fp["claims"])
+    L += _headline_md(((fp.get("verdicts") or {}).get("headline")) or {})
     L += ["", "The sentences of the paper tested:", ""]
     seen = []
     for r in fp["claims"]:
@@ -188,6 +193,35 @@ def _claims_md(fp: Mapping) -> list[str]:
             seen.append(r["claim_id"])
             L.append(f"- *{r['claim']}*: \"{r['sentence']}\"")
     return L
+
+
+def _headline_md(hl: Mapping) -> list[str]:
+    """The declared headline estimators beside the measured robustness of every estimator."""
+    if not hl:
+        return []
+    L = ["", "Headline estimators (edwards.stats.headline): declared once, re-measured here. "
+         "Bootstrap spread = median over the significant Z of the 95% interval's relative half "
+         "width; inversions = pairs of Z out of monotone order; refinement = the largest "
+         "relative change of the paper mode's theory value under the refinement check (– where "
+         "not recorded). Rule: among the estimators monotone in Z and stable under refinement, "
+         "the smallest spread.", ""]
+    rows = []
+    for q, h in hl.items():
+        for e, r in h["robustness"].items():
+            tag = " (headline)" if e == h["declared"] else ""
+            rows.append([q, e + tag, _pct_abs(r.get("spread")), _fmt(r.get("inversions")),
+                         ", ".join(_fmt(v) for v in r.get("values") or []),
+                         _pct_abs(r.get("refinement"))])
+        same = h["most_robust"] == h["declared"]
+        rows.append([q, "most robust by the rule", h["most_robust"] or "–",
+                     "–", "the declared headline" if same else
+                     f"**not the declared {h['declared']}**", "–"])
+    return L + _table(["quantity", "estimator", "bootstrap spread", "inversions in Z",
+                       "DEM values by Z", "refinement"], rows)
+
+
+def _pct_abs(v) -> str:
+    return "–" if v is None else f"{v:.2%}"
 
 
 def _dem_md(fp: Mapping) -> list[str]:

@@ -156,6 +156,7 @@ from ..tables.order import ORDER_ATTRS
 from . import claims as claims_mod
 from . import verdicts as V
 from ..stats import bootstrap, fits
+from ..stats import headline as headline_mod
 from ..pipeline import scene as scene_mod
 from ..transport import BETA_PAPER_ESTIMATOR
 from ..transport import modes as modes_mod
@@ -725,7 +726,9 @@ def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene:
         "dem": dem,
         "theory": th,
         "shapes": dict(shapes or {}),
-        "verdicts": None if verdicts is None else dict(verdicts),
+        "verdicts": None if verdicts is None else {
+            **verdicts, "headline": headline_section(dem_fits, th.get(figure_loading, {}),
+                                                     paper_mode, verdicts)},
         "claims": rows,
         "claim_verdicts": claims_mod.claim_verdicts(rows),
         "summary": claims_mod.summary(rows, paper_mode),
@@ -741,6 +744,36 @@ def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene:
         },
     }
     return _clean(out)
+
+
+def headline_section(dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mode: str | None,
+                     verdicts: Mapping) -> dict:
+    """The declared headline estimator of sigma and beta beside the measured robustness of
+    every estimator (:func:`edwards.stats.headline.robustness` on the DEM's significant Z
+    populations; the refinement change of the paper mode's theory where its refinement check
+    records the estimator) and the one :func:`edwards.stats.headline.most_robust` picks:
+    {quantity: {``declared``, ``most_robust``, ``robustness``}}."""
+    zs = [z for z in verdicts.get("significant") or [] if z != "all"]
+    ref = ((entries.get(paper_mode) or {}).get("refinement") or {})
+    out = {}
+    for q, ests in (("sigma", ("mle", "lsq")), ("beta", fits.BETA_ESTIMATORS)):
+        est = {}
+        for e in ests:
+            by_z = {}
+            for z in zs:
+                x = dem_fits.estimate(q, z, e)
+                by_z[z] = (x.value, None if x.ci95 is None else list(x.ci95))
+            est[e] = by_z
+        change = {}
+        for e in ests:
+            vals = [s["relative_change"].get(f"{q}_{e}") for s in (ref.get("settings") or {}).values()]
+            vals = [abs(v) for v in vals if v is not None]
+            change[e] = max(vals) if vals else None
+        rob = headline_mod.robustness(est, zs, change)
+        out[q] = {"declared": headline_mod.headline(q),
+                  "most_robust": headline_mod.most_robust(rob, ref.get("tolerance", 0.01)),
+                  "robustness": rob}
+    return out
 
 
 from .markdown import mode_name, render_markdown  # noqa: E402,F401  (the report's text)
