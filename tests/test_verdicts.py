@@ -313,13 +313,24 @@ def test_claim_table_tool_prints_each_row_with_its_threshold_before_and_after(tm
         (tmp_path / name / "report" / "fit_parameters.json").write_text(json.dumps(fp))
     tool.main([str(tmp_path / "a"), str(tmp_path / "b")])
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].split("\t")[-4:] == ["value [after]", "ci95 [after]", "verdict [after]",
+    assert lines[0].split("\t")[-5:-1] == ["value [after]", "ci95 [after]", "verdict [after]",
                                          "threshold [after]"]
     slope, form = lines[1].split("\t"), lines[2].split("\t")
     assert slope[8:10] == ["agrees", "95% interval below 0"]   # schema 3: the rule in the text
     assert slope[13] == "ci95 [-1.9, -1.7] (95% bootstrap interval)"
     assert form[6:10] == ["–"] * 4 and form[12] == "disagrees"  # new row: after only
     assert "before (schema 3): old." in lines[-3] and "after (schema 4): new." in lines[-1]
+    assert lines[0].endswith("\tchange") and slope[-1] == "" and form[-1] == "new"
+    # only the changed rows, and the closing note's Markdown table with the reason
+    new["claims"][0].update(verdict="close", verdict_text="close (E's interval excludes 0)")
+    (tmp_path / "b" / "report" / "fit_parameters.json").write_text(json.dumps(new))
+    tool.main(["--changed", str(tmp_path / "a"), str(tmp_path / "b")])
+    changed = [ln for ln in capsys.readouterr().out.splitlines()[1:] if "\t" in ln]
+    assert [ln.split("\t")[-1] for ln in changed] == ["agrees -> close", "new"]
+    tool.main(["--markdown", str(tmp_path / "a"), str(tmp_path / "b")])
+    md = capsys.readouterr().out.splitlines()
+    assert md[2].startswith("| an exponential tail | DEM | – | – | agrees | close | -1.8 -> -1.8")
+    assert md[2].endswith("close (E's interval excludes 0) |") and len(md) == 4
 
 
 def test_theory_vs_population_per_z():

@@ -3,12 +3,21 @@
 
     python tools/claim_table.py results/paper                       # one run
     python tools/claim_table.py OLD/results/paper results/paper     # before and after
+    python tools/claim_table.py --changed OLD/results/paper results/paper   # changed rows only
+    python tools/claim_table.py --markdown OLD/results/paper results/paper  # a closing note's table
+
+Either argument may also be a ``fit_parameters.json`` itself.
 
 Reads any schema version of ``fit_parameters.json`` (version 3 rows carry no thresholds: their
 rule is in the verdict text). Rows are matched by (claim, source, population, reading) and
 their order within that group (e.g. the DEM's tail: slope, then form); a row present on one
 side only is printed with "–" on the other; the quantity printed is the later run's.
-The summary sentences of each run follow the table. Output: tab-separated, one row per line.
+With two runs a last column ``change`` says how the verdict moved (``agrees -> close``; empty
+when it did not; the "(not counted)" mark is not a change). ``--changed`` keeps the rows whose
+verdict changed or that exist on one side only; ``--markdown`` prints those rows as a Markdown
+table with the after run's verdict text, which states the rule and the numbers that decided
+it (the explanation of the change). The summary sentences of each run follow the table.
+Output: tab-separated, one row per line.
 """
 
 from __future__ import annotations
@@ -53,19 +62,54 @@ def keyed(rows: list[dict]) -> dict[tuple, dict]:
     return out
 
 
+def change(before: dict | None, after: dict | None) -> str:
+    """How a row's verdict moved between two runs: "" (the same), "a -> b", "new" or
+    "removed"."""
+    if before is None or after is None:
+        return "new" if before is None else "removed"
+    return "" if before["verdict"] == after["verdict"] else \
+        f"{before['verdict']} -> {after['verdict']}"
+
+
+def markdown(runs: list[dict], rows: list[dict], order: list) -> list[str]:
+    """The rows whose verdict changed, as a Markdown table with the after run's verdict text."""
+    out = ["| claim | source | population | reading | before | after | value before -> after "
+           "| why (after) |", "|---|---|---|---|---|---|---|---|"]
+    for k in order:
+        b, a = rows[0].get(k), rows[1].get(k)
+        if not change(b, a):
+            continue
+        r = a or b
+        why = (a or {}).get("verdict_text", "–").replace("|", "\\|")
+        out.append(f"| {r['claim']} | {r['source']} | {_num(r.get('population'))} | "
+                   f"{_num(r.get('reading'))} | {(b or {}).get('verdict', '–')} | "
+                   f"{(a or {}).get('verdict', '–')} | {_num((b or {}).get('value'))} -> "
+                   f"{_num((a or {}).get('value'))} | {why} |")
+    return out
+
+
 def main(argv: list[str]) -> None:
-    if not 1 <= len(argv) <= 2:
+    flags = {a for a in argv if a.startswith("--")}
+    argv = [a for a in argv if not a.startswith("--")]
+    if not 1 <= len(argv) <= 2 or flags - {"--changed", "--markdown"} or (
+            flags and len(argv) != 2):
         raise SystemExit(__doc__)
     runs = [load(a) for a in argv]
+    rows = [keyed(fp["claims"]) for fp in runs]
+    order = list(dict.fromkeys(k for rs in rows[::-1] for k in rs))
+    if "--markdown" in flags:
+        print("\n".join(markdown(runs, rows, order)))
+        return
     cols = ["claim", "source", "population", "reading", "quantity", "paper"]
     for i, fp in enumerate(runs):
         tag = f" [{'before' if i == 0 else 'after'}]" if len(runs) == 2 else ""
         cols += [f"value{tag}", f"ci95{tag}", f"verdict{tag}", f"threshold{tag}"]
-    print("\t".join(cols))
-    rows = [keyed(fp["claims"]) for fp in runs]
-    order = list(dict.fromkeys(k for rs in rows[::-1] for k in rs))
+    print("\t".join(cols + (["change"] if len(runs) == 2 else [])))
     for k in order:
         first = next(rs[k] for rs in rows[::-1] if k in rs)
+        ch = change(rows[0].get(k), rows[1].get(k)) if len(runs) == 2 else None
+        if "--changed" in flags and not ch:
+            continue
         out = [first["claim"], first["source"], _num(first.get("population")),
                _num(first.get("reading")), first["quantity"], _num(first.get("paper"))]
         for rs in rows:
@@ -74,7 +118,7 @@ def main(argv: list[str]) -> None:
                     [_num(r.get("value")), _num(r.get("ci95")),
                      r["verdict"] + ("" if r.get("counts", True) else " (not counted)"),
                      threshold(r)])
-        print("\t".join(out))
+        print("\t".join(out + ([ch] if ch is not None else [])))
     for i, fp in enumerate(runs):
         tag = ("before" if i == 0 else "after") if len(runs) == 2 else "summary"
         print(f"\n{tag} (schema {fp['schema_version']}): {fp['summary']}")
