@@ -13,15 +13,16 @@ verdict, the thresholds it used (``thresholds``) and where they came from
 (``threshold_source``), so a reader can redo the judgement.
 
 * **Fit claims** (``sigma`` read as the parameter of the paper's form, ``beta`` per
-  population, the theory's ``sigma = 1/4`` and ``beta = 5``): the paper's form against the best
-  form of its family (maximum likelihood), both measured by the L1 distance to the population,
-  the excess compared with the noise floor (two halves of the packings) and with half the
-  distance to the neighbouring population (:func:`edwards.report.verdicts.fit_verdict`). The headline
+  population, the theory's ``sigma = 1/4`` and ``beta = 5``): the excess of the paper's form
+  over the best form of its family (maximum likelihood) in L1 to the population, with its
+  bootstrap interval over packings, against 0; the family's own misfit against the upper noise;
+  the separation of the two forms against half the distance to the neighbouring population
+  (:func:`edwards.report.verdicts.fit_verdict`; the theory under the same rule). The headline
   estimate and every other estimator are shown; none of them widens a verdict.
 * **Numbers** (``sigma`` read as the standard deviation of s, <beta> and <Z>): the paper's value
   inside the 95% interval (``agrees``), within half the gap between the measured values of
   neighbouring Z populations (``close``; only where such a scale exists), else ``disagrees``.
-* **Shapes** (theory against DEM): L1 against the DEM's noise floor and half the distance
+* **Shapes** (theory against DEM): L1 against the DEM's upper noise and half the distance
   between the DEM's Z = 4 population and its nearest significant neighbour
   (:func:`edwards.report.verdicts.shape_verdict`).
 * **P_f(0) and the tail**: the DEM's P_f(0) > 0 and its tail slope < 0 by their 95% intervals;

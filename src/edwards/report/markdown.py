@@ -386,8 +386,9 @@ def _anisotropy_md(fp: Mapping) -> list[str]:
     L += _table(["quantity", "population", "DEM [95%]", "n", *[f"theory {m}" for m in modes],
                  "thresholds"], body)
     L += ["", "Shape distances (L1 between the theory's and the DEM's densities, on the "
-          "theory's bins): *agrees* = the lower end of the L1 interval not above the noise floor "
-          "(L1 between two halves of the DEM packings), *close* = L1 within half the distance "
+          "theory's bins): *agrees* = the L1 not above the DEM's upper noise (the noise floor: "
+          "the mean over the splits of the packings into halves, corrected to the full "
+          "sample), *close* = L1 within half the distance "
           "between the DEM's Z = 4 population and its nearest significant neighbouring Z "
           "population (same bins), *disagrees* = neither.", ""]
     L += _table(["density", "mode", "L1 [95%]", "noise floor", "half neighbour distance",

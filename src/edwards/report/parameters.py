@@ -30,8 +30,8 @@ the data and the configuration, never the scene's name). It decides three things
   (whose fabric is that of the Z = 4 grains) judged on "all" and "Z = 4" by
   :func:`edwards.report.verdicts.value_verdict` with the scale :func:`value_scale` (half the
   gap to the nearest significant neighbouring Z); the shape distances of P_f, P_x, P_y, P_s,
-  P_t by :func:`edwards.report.verdicts.shape_verdict` (noise floor: two halves of the
-  packings; scale: :func:`edwards.report.verdicts.shape_scales`); the ratio check (the DEM's
+  P_t by :func:`edwards.report.verdicts.shape_verdict` (upper noise:
+  :mod:`edwards.stats.noise`; scale: :func:`edwards.report.verdicts.shape_scales`); the ratio check (the DEM's
   :math:`\langle w_x\rangle/\langle w_y\rangle` against each mode's achieved ratio,
   within :data:`RATIO_TOLERANCE`, a fixed requirement on the solve); the packings' achieved
   :math:`\sigma_{xx}/\sigma_{yy}` against the target. Every judged row carries
@@ -91,18 +91,24 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
 ``verdicts``
     The inputs of the fit and tail verdicts, :func:`edwards.report.verdicts.report_verdicts`
     (``significant`` Z keys, ``primary_distance``, ``sigma_form`` and ``beta_form`` {key:
-    verdict}, ``noise_floor`` {``P_s``, ``P_t``: {key: L1}}, ``shape_scale`` {name: {``scale``,
+    verdict}, ``noise_floor`` and ``noise_upper`` {``P_s``, ``P_t``: {key: L1}} (the noise
+    floor and the upper noise, :mod:`edwards.stats.noise`), ``headline`` {``sigma``,
+    ``beta``: {``declared``, ``most_robust``, ``robustness`` {estimator: {``spread``,
+    ``inversions``, ``values``, ``refinement``}}}} (:func:`headline_section`), ``shape_scale`` {name: {``scale``,
     ``neighbour``, ``source``}} (:func:`edwards.report.verdicts.shape_scales`, on the
     theory's bins; the scale of every shape verdict, in the claim table and in
     ``anisotropy``), ``dem_tail`` {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
     ``n_tail``, ``range``, ``verdict``}, ``theory`` {mode: {``sigma_form``, ``beta_form``,
     ``features`` {``p0``, ``tail_slope``, ``tail_curvature``: {``dem``, ``dem_ci95``,
     ``theory``, ``verdict``}}}}); a verdict is {``verdict``, ``verdict_text``, ``distances``,
-    ``thresholds``, ``threshold_source``, ``parameters``}. Null when the report was built
-    without the tables.
+    ``thresholds``, ``threshold_source``, ``parameters``}; a fit verdict's ``distances`` are
+    ``paper``, ``best``, ``excess``, ``separation``, ``excess_ci95``, ``separation_ci95``
+    (and ``ks_paper``, ``ks_best`` for samples), its ``thresholds`` ``noise_floor``,
+    ``noise_upper``, ``half_scale``, ``scale``. Null when the report was built without the
+    tables.
 ``shapes``
     {mode: {``P_f``, ``P_x``, ``P_s``, ``P_t``: {``l1``, ``ci95``, ``noise_floor``,
-    ``noise_floor_n``, ``n``, ``resampled``}}} (:func:`edwards.stats.distances.shape_distances`,
+    ``noise_upper``, ``noise_floor_splits``, ``n``, ``resampled``}}} (:func:`edwards.stats.distances.shape_distances`,
     theory of the figure loading against the DEM's interior non-rattlers).
 ``claims``
     [{``claim_id``, ``claim``, ``sentence`` (the paper's), ``source`` ("DEM" or "theory
@@ -129,10 +135,13 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     scene solves no ``*_by_z`` mode): ``primary_mode``, ``populations`` {Z: ``fraction``,
     ``n_fabrics``, ``n_available``, ``small_sample``, ``n_fabrics_dropped``}, ``rows``
     [{``quantity``, ``label``, ``z``, ``dem`` {``value``, ``ci95``, ``n``}, ``theory`` {mode:
-    {``value``, ``spread``}}, ``paper``}], ``shapes`` [{``z``, ``variable``,
-    ``noise_floor``, ``neighbour``, ``theory`` {mode: L1}}], ``modes`` {mode: ``closure``,
-    ``converged``, ``iterations``, ``lambda``, ``mean_z``, ``identity_lhs``,
-    ``identity_rhs``}, ``excluded`` {Z: DEM count}, ``answer`` (sentence).
+    {``value``, ``spread``}}, ``paper``}] (quantities ``sd_s``, ``sigma``, ``beta`` (the
+    headline estimator), ``beta_lsq_log``, ``beta_moments``), ``shapes`` [{``z``,
+    ``variable``, ``fixed_by_fabric``, ``noise_floor``, ``neighbour``, ``theory`` {mode:
+    L1}}], ``modes`` {mode: ``closure``, ``converged``, ``iterations``, ``lambda``,
+    ``mean_z``, ``identity_lhs``, ``identity_rhs``}, ``excluded`` {Z: DEM count},
+    ``headline`` {quantity: estimator}, ``beta_slope`` {``slope``, ``ci95``, ``values``,
+    ``n_bootstrap``, ``by``} (:func:`edwards.report.byz.beta_slope`), ``answer`` (sentence).
 ``timings``
     {``rules``: {rule: {``jobs``, ``total_s``, ``max_s``, ``max_rss_mb``}}, ``total_s`` (sum
     over jobs, i.e. CPU-serial time, not the elapsed time of a parallel run), ``files``

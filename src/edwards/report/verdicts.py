@@ -9,7 +9,7 @@ came from (:attr:`Verdict.threshold_source`).
 Distances
 ---------
 The primary distance is L1 between densities on fixed bins,
-:math:`L_1(p, q) = \sum_b |p_b - q_b|\Delta_b \in [0, 2]` (:func:`edwards.stats.distances.l1_distance`;
+:math:`L_1(p, q) = \sum_b |p_b - q_b|\Delta_b \in [0, 2]` (:func:`edwards.stats.l1.l1_distance`;
 bins :data:`edwards.stats.fits.S_BINS` for :math:`P_s`, :data:`edwards.stats.fits.T_BINS` for :math:`P_t`
 in units of the population's mean t). The Kolmogorov-Smirnov distance of samples to the form
 is shown beside it (:func:`ks_distance`) and never changes a verdict. The best form of a family
@@ -18,9 +18,13 @@ is its maximum-likelihood member (the primary estimator, declared here; the othe
 
 Thresholds
 ----------
-* **Noise floor** :math:`N`: the L1 distance between the densities of the two halves of the
-  population (alternate packings, :func:`halves`; alternate samples of a seeded shuffle with one
-  packing), i.e. how far two independent measurements of the population lie apart. For the
+* **Noise floor** :math:`N` (:func:`noise_floor`, :func:`edwards.stats.noise.noise_floor`): the
+  mean over every split of the population's packings into two halves (35 for 8 packings) of
+  the L1 distance between the halves' densities, each corrected to the full sample (times
+  :math:`(n/n_A + n/n_B)^{-1/2}`, 1/2 for equal halves): the expected L1 between the
+  population's density and its law. The **upper noise** :math:`N_{97.5}`: :math:`N` times the
+  97.5th percentile of the null distribution of that L1 in units of its mean
+  (:func:`edwards.stats.noise.noise_quantile`), the largest distance pure noise gives. For the
   theory (one deterministic solve) the floor is that of the DEM population it is compared with:
   the resolution of the data against which the paper judged it.
 * **Physical scale** :math:`S`: the distance to the neighbouring population. For a DEM Z
@@ -33,20 +37,31 @@ Thresholds
 
 Rules
 -----
-Fit claim (:func:`fit_verdict`, :func:`density_fit_verdict`): with :math:`D_p` the distance of
-the population to the form with the paper's parameter, :math:`D_b` to the best form, and the
-excess :math:`E = D_p - D_b`:
+Fit claim (:func:`fit_verdict`, :func:`density_fit_verdict`; distances
+:func:`edwards.stats.excess.fit_distances`): :math:`D_p` the L1 of the population to the form
+with the paper's parameter, :math:`D_b` to the best form (the family's misfit), the excess
+:math:`E = D_p - D_b` and the separation of the two forms :math:`\Delta`, each with its 95%
+bootstrap interval over packings (every replicate renormalised, rebinned and refitted):
 
-* ``agrees`` -- :math:`E \le N`: the paper's form fits as well as the best form, within noise;
-* ``close`` -- :math:`N < E \le S/2`: it does not fit as well, but it lies nearer this
-  population than the midpoint to the neighbouring one (it still tells the population from its
-  neighbour);
-* ``disagrees`` -- :math:`E > S/2`.
+* ``agrees`` ("fits perfectly") -- :math:`E`'s interval contains 0 (the paper's form fits as
+  well as the best), :math:`D_b \le N_{97.5}` (the family fits the data within noise) and
+  :math:`E`'s upper end :math:`\le S/2` (the data resolve the neighbour);
+* ``close`` -- not so, but :math:`\Delta`'s interval lies within :math:`S/2`: the best form is
+  nearer the paper's form than half-way to the neighbour; the text says which part failed
+  (:math:`E > 0` resolved, or the family misses the data);
+* ``not judged`` -- :math:`E`'s interval contains 0 and the family fits, but the interval
+  reaches beyond :math:`S/2` (unresolved);
+* ``disagrees`` -- otherwise.
 
-The text also says when the best form itself misses the population (:math:`D_b > N`).
+:math:`|E| \le \Delta` (triangle inequality): a family that misses the data lowers :math:`E`
+(both forms miss it alike) but not :math:`\Delta`, so the misfit cannot buy an ``agrees`` or a
+``close``. The theory is judged by the same rule: its distances are exact, their intervals the
+exact value plus the offsets of the DEM population's intervals (:func:`resolution_of`), so a
+theory whose best sigma is 0.297 and a DEM population whose best sigma is 0.299 get one verdict.
 
-Shape claim (:func:`shape_verdict`, theory against DEM): ``agrees`` when the lower end of the
-L1 interval is not above :math:`N`; ``close`` when L1 :math:`\le S/2`; else ``disagrees``.
+Shape claim (:func:`shape_verdict`, theory against DEM): ``agrees`` when L1
+:math:`\le N_{97.5}` (the rule of the family's misfit: a distance of data to a curve within
+noise); ``close`` when L1 :math:`\le S/2`; else ``disagrees``.
 
 Number against the paper's (:func:`value_verdict`): ``agrees`` inside the 95% interval;
 ``close`` within :math:`S/2` of the paper's value (when a scale exists); else ``disagrees``.
