@@ -25,8 +25,14 @@ def test_the_rule_prefers_monotone_stable_estimators_then_the_smallest_spread():
            "d": _est((2.2, 4.3, 6.5), 0.08)}          # monotone, stable, wider
     rob = H.robustness(est, ZS, {"a": 0.004, "c": 0.02, "b": None})
     assert rob["b"]["inversions"] == 1 and rob["a"]["spread"] == pytest.approx(0.05)
-    assert H.most_robust(rob, tolerance=0.01) == "a"
+    assert H.most_robust(rob, tolerance=0.01) == "a"      # d is narrower than nothing measured
     assert H.most_robust(rob, tolerance=0.05) == "c"      # c's 2% change now passes
+    # without any recorded refinement, the smallest spread among the monotone ones
+    assert H.most_robust(H.robustness(est, ZS)) == "c"
+    # monotonicity over every fitted Z, the spread over the significant ones only
+    est["a"]["6"] = (5.0, [0.0, 10.0])
+    rob = H.robustness(est, (*ZS, "6"), spread_zs=ZS)
+    assert rob["a"]["inversions"] == 1 and rob["a"]["spread"] == pytest.approx(0.05)
     assert H.HEADLINE == {"sigma": "mle", "beta": "mle"} and H.headline("beta") == "mle"
     with pytest.raises(ValueError, match="'gamma'"):
         H.headline("gamma")

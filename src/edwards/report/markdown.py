@@ -201,10 +201,10 @@ def _headline_md(hl: Mapping) -> list[str]:
         return []
     L = ["", "Headline estimators (edwards.stats.headline): declared once, re-measured here. "
          "Bootstrap spread = median over the significant Z of the 95% interval's relative half "
-         "width; inversions = pairs of Z out of monotone order; refinement = the largest "
-         "relative change of the paper mode's theory value under the refinement check (– where "
-         "not recorded). Rule: among the estimators monotone in Z and stable under refinement, "
-         "the smallest spread.", ""]
+         "width; inversions = pairs of fitted Z populations out of monotone order; refinement = "
+         "the largest relative change of the paper mode's theory value under the refinement "
+         "check (– where not recorded). Rule: among the estimators monotone in Z, those "
+         "measured stable under refinement first, then the smallest spread.", ""]
     rows = []
     for q, h in hl.items():
         for e, r in h["robustness"].items():
@@ -217,7 +217,7 @@ def _headline_md(hl: Mapping) -> list[str]:
                      "–", "the declared headline" if same else
                      f"**not the declared {h['declared']}**", "–"])
     return L + _table(["quantity", "estimator", "bootstrap spread", "inversions in Z",
-                       "DEM values by Z", "refinement"], rows)
+                       "DEM values by Z (every fitted Z)", "refinement"], rows)
 
 
 def _pct_abs(v) -> str:

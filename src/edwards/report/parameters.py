@@ -763,13 +763,15 @@ def headline_section(dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mo
     records the estimator) and the one :func:`edwards.stats.headline.most_robust` picks:
     {quantity: {``declared``, ``most_robust``, ``robustness``}}."""
     zs = [z for z in verdicts.get("significant") or [] if z != "all"]
+    every = sorted((z for z in dem_fits.populations("beta") if z != "all"
+                    and dem_fits.estimate("beta", z).value is not None), key=int)
     ref = ((entries.get(paper_mode) or {}).get("refinement") or {})
     out = {}
     for q, ests in (("sigma", ("mle", "lsq")), ("beta", fits.BETA_ESTIMATORS)):
         est = {}
         for e in ests:
             by_z = {}
-            for z in zs:
+            for z in every:
                 x = dem_fits.estimate(q, z, e)
                 by_z[z] = (x.value, None if x.ci95 is None else list(x.ci95))
             est[e] = by_z
@@ -778,7 +780,7 @@ def headline_section(dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mo
             vals = [s["relative_change"].get(f"{q}_{e}") for s in (ref.get("settings") or {}).values()]
             vals = [abs(v) for v in vals if v is not None]
             change[e] = max(vals) if vals else None
-        rob = headline_mod.robustness(est, zs, change)
+        rob = headline_mod.robustness(est, every, change, spread_zs=zs)
         out[q] = {"declared": headline_mod.headline(q),
                   "most_robust": headline_mod.most_robust(rob, ref.get("tolerance", 0.01)),
                   "robustness": rob}

@@ -277,7 +277,8 @@ def _fit_rule(point: Mapping, ci: Mapping, floor, scale, *, paper, parameter, fl
            f"{_g(floor.upper)})" if not misfit else
            f"the family misses the data (best form {_g(d_b)} from it > upper noise "
            f"{_g(floor.upper)}, floor {_g(floor.value)})")
-    exc = ("E's interval contains 0" if zero else
+    exc = ("E's interval lies below 0: the paper's form fits the data better than the "
+           "maximum-likelihood form" if e_ci[1] < 0 else "E's interval contains 0" if zero else
            "E's interval excludes 0: the paper's form fits worse than the best")
     near = ("no neighbour scale" if half is None else
             f"the separation's interval {'within' if s_ci[1] <= half else 'reaches beyond'} "

@@ -17,8 +17,10 @@ the most robust on the scene:
   where the refinement check does not record the estimator).
 
 Rule of :func:`most_robust`: among the estimators with no inversion (all of them if none is
-monotone) and whose refinement change, where recorded, is below the refinement tolerance,
-the one with the smallest bootstrap spread.
+monotone), those whose stability is measured and passes (refinement change recorded and below
+the refinement tolerance) come first -- an estimator the refinement check does not record
+cannot be called stable; among them (else among all the monotone ones) the smallest bootstrap
+spread.
 """
 
 from __future__ import annotations
@@ -60,16 +62,19 @@ def relative_spread(value, ci) -> float | None:
 
 
 def robustness(estimates: Mapping[str, Mapping[str, tuple]], zs: Sequence[str],
-               refinement: Mapping[str, float | None] | None = None) -> dict[str, dict]:
+               refinement: Mapping[str, float | None] | None = None,
+               spread_zs: Sequence[str] | None = None) -> dict[str, dict]:
     """The robustness of every estimator: ``estimates`` {estimator: {str(Z): (value, ci95)}}
-    of the DEM, ``zs`` the significant Z keys in increasing order, ``refinement``
-    {estimator: largest relative change of the theory's value, or None}. Returns {estimator:
-    {``spread`` (median relative half width), ``inversions``, ``values`` [per Z],
-    ``refinement``}}."""
+    of the DEM, ``zs`` the Z keys of the monotonicity check in increasing order (every fitted
+    population), ``spread_zs`` those of the spread (the significant ones; default ``zs``),
+    ``refinement`` {estimator: largest relative change of the theory's value, or None}.
+    Returns {estimator: {``spread`` (median relative half width), ``inversions``, ``values``
+    [per Z of ``zs``], ``refinement``}}."""
     out = {}
     for est, by_z in estimates.items():
         vals = [(by_z.get(z) or (None, None))[0] for z in zs]
-        sp = [relative_spread(*(by_z.get(z) or (None, None))) for z in zs]
+        sp = [relative_spread(*(by_z.get(z) or (None, None)))
+              for z in (zs if spread_zs is None else spread_zs)]
         sp = [s for s in sp if s is not None]
         out[est] = {"spread": float(np.median(sp)) if sp else None,
                     "inversions": inversions(vals), "values": vals,
@@ -83,7 +88,7 @@ def most_robust(rob: Mapping[str, Mapping], tolerance: float = 0.01) -> str | No
     ok = {k: r for k, r in rob.items() if r["spread"] is not None}
     mono = {k: r for k, r in ok.items() if r["inversions"] == 0} or ok
     stable = {k: r for k, r in mono.items()
-              if r["refinement"] is None or abs(r["refinement"]) < tolerance} or mono
+              if r["refinement"] is not None and abs(r["refinement"]) < tolerance} or mono
     return min(stable, key=lambda k: stable[k]["spread"]) if stable else None
 
 
