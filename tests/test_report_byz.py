@@ -129,3 +129,15 @@ def test_s_at_z3_is_flagged_as_fixed_by_the_fabric():
     assert sd["n_judged"] == 2 and sd["n_within"] == 0           # Z = 4, 5 are 20%, 25% high
     z3 = sd["close"][0]
     assert z3["fixed_by_fabric"] and not z3["counted"] and z3["verdict"] == "agrees"
+
+
+def test_the_theory_slope_is_taken_over_the_populations_of_the_dem_slope():
+    sec = _section((2.0, 4.0, 6.0), (2.0, 4.0, 6.0))
+    sec["rows"].append({"quantity": "beta", "label": "beta", "z": 6, "paper": 8.0,
+                        "dem": {"value": 8.0, "ci95": [7.0, 9.0]},
+                        "theory": {"full_by_z": {"value": 2.0, "spread": 0.01}}})
+    sec["beta_slope"] = {"slope": 2.0, "ci95": [1.9, 2.1], "values": {3: 2.0, 4: 4.0, 5: 6.0},
+                         "n_bootstrap": 10, "by": "packings"}
+    txt = byz.answer(sec)
+    assert "beta rises over Z = 3, 4, 5 by 2.00 per contact in the theory (agrees" in txt
+    assert "against 2.00 [1.90, 2.10] in the DEM" in txt and "2 in the paper (agrees)" in txt

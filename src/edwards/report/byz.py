@@ -269,8 +269,14 @@ def answer(sec: Mapping) -> str:
     others = {q: pattern(sec, q, mode) for q in ("beta_lsq_log", "beta_moments")}
     sl = sec.get("beta_slope") or {}
     ci = sl.get("ci95")
-    sv = slope_verdicts(sl, b["slope_theory"]) if sl else {"paper": "not judged",
-                                                            "theory": "not judged"}
+    slz = {int(z) for z in sl.get("values") or {}}
+    # the theory's slope over the populations of the DEM's slope (like for like)
+    th_slope = (_slope([z for z in b["z"] if z in slz],
+                       [v for z, v in zip(b["z"], b["theory"]) if z in slz])
+                if slz else b["slope_theory"])
+    sv = slope_verdicts(sl, th_slope) if sl else {"paper": "not judged",
+                                                  "theory": "not judged"}
+    over = f" over Z = {', '.join(str(z) for z in sorted(slz))}" if slz else ""
     dem_slope = (f"{_fmt(sl.get('slope'))} [{_fmt(ci[0])}, {_fmt(ci[1])}] in the DEM "
                  f"(unweighted least squares, 95% bootstrap interval over packings)"
                  if ci else f"{_fmt(b['slope_dem'])} in the DEM (no interval)")
@@ -281,7 +287,7 @@ def answer(sec: Mapping) -> str:
         f"{', '.join(f'{v:g}' for v in b['paper'])}; the flat measure alone Z - 2): it "
         f"{'reproduces' if reproduces else 'does not reproduce'} the DEM's beta by Z — "
         f"{b['n_within']} of {b['n_judged']} populations within the combined 95% half widths "
-        f"({_per_z(b)}); beta rises by {_fmt(b['slope_theory'])} per contact in the theory "
+        f"({_per_z(b)}); beta rises{over} by {_fmt(th_slope)} per contact in the theory "
         f"({sv['theory']} with the DEM's interval) against {dem_slope} and 2 in the paper "
         f"({sv['paper']}); beside it, not changing it: by lsq_log "
         f"{others['beta_lsq_log']['n_within']} of {others['beta_lsq_log']['n_judged']}, by "
