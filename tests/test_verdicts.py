@@ -350,3 +350,28 @@ def test_a_value_without_an_interval_is_never_outside_the_no_interval():
     v = V.value_verdict(0.25, 0.27, None, scale=0.01, scale_source="gap")
     assert v.code == "disagrees" and "no interval" in v.text and "outside the no" not in v.text
     assert "outside the 95% interval [0.26, 0.28]" in V.value_verdict(0.25, 0.27, [0.26, 0.28]).text
+
+
+def test_a_theory_on_the_paper_forms_agrees_at_the_resolution_of_the_dem():
+    """The theory's fit claims in report_verdicts: exact distances, intervals borrowed from the
+    DEM's Z = 4 population, the floor of that population; a theory on the paper's forms
+    (sigma = 1/4, beta = 5) agrees, one at sigma = 0.3 does not."""
+    from types import SimpleNamespace
+
+    g, c = _tables()
+    es, et, ef = np.linspace(-1, 1, 81), np.linspace(0, 5, 51), np.linspace(0, 6, 49)
+
+    def theory(sigma):
+        return SimpleNamespace(P_s=fits.ps_bin_average(es, sigma), s_edges=es, sigma={"mle": sigma},
+                               P_t=fits.pt_bin_average(et, 5.0), t_edges=et, beta={"mle": 5.0},
+                               P_f=np.exp(-0.5 * (ef[1:] + ef[:-1])), f_edges=ef)
+
+    out = V.report_verdicts(g, c, {"on": theory(0.25), "off": theory(0.3)}, n_bootstrap=40)
+    on, off = out["theory"]["on"], out["theory"]["off"]
+    assert on["sigma_form"]["verdict"] == on["beta_form"]["verdict"] == "agrees"
+    assert off["sigma_form"]["verdict"] == "disagrees"
+    lo, hi = on["sigma_form"]["distances"]["excess_ci95"]
+    assert lo < 0 < hi and "offsets of the DEM's Z = 4 population" in on["sigma_form"][
+        "verdict_text"]
+    assert on["sigma_form"]["thresholds"]["noise_floor"] == pytest.approx(
+        out["noise_floor"]["P_s"]["4"])

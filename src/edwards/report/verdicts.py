@@ -844,11 +844,12 @@ def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
     an isotropic loading); ``references``: {name: (density, edges)} of the loading's theory
     (:func:`edwards.stats.distances.theory_shape_densities`; its bins and densities compared).
     Returns {``significant``: [Z keys], ``sigma_form`` / ``beta_form``: {key: verdict} (DEM fit
-    claims, :func:`fit_verdict`; beta per significant Z), ``noise_floor`` {``P_s``, ``P_t``:
-    {key: L1}}, ``shape_scale`` {name of ``references``: {``scale``, ``neighbour``,
+    claims, :func:`fit_verdict`; beta per significant Z), ``noise_floor`` and ``noise_upper``
+    {``P_s``, ``P_t``: {key: L1}} (:func:`noise_floor`), ``shape_scale`` {name of ``references``: {``scale``, ``neighbour``,
     ``source``}} (:func:`shape_scales`; empty without references), ``dem_tail``
     (:func:`tail_form` with its ``verdict``), ``theory`` {mode: {``sigma_form``, ``beta_form``
-    (:func:`density_fit_verdict`), ``features`` (:func:`feature_comparison`)}}}.
+    (:func:`density_fit_verdict`, at the resolution of the DEM's Z = 4 population:
+    :func:`resolution_of`), ``features`` (:func:`feature_comparison`)}}}.
     """
     smp = dem_samples(grains, contacts, _components(references or {}))
     sig = _significant(smp["P_s"])
