@@ -42,6 +42,11 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.stats.ensemble`    histograms with resampling errors, DEM fits with intervals,
     P_f features (``dem_fits.json``).
   - :mod:`edwards.stats.distances`   L1 distances between the DEM's and the theory's densities.
+  - :mod:`edwards.stats.l1`          the L1 distance of two densities on the same bins.
+  - :mod:`edwards.stats.noise`       noise floors: the mean over every split into halves,
+    corrected to the full sample, and the upper noise.
+  - :mod:`edwards.stats.excess`      the distances of a fit claim with their bootstrap intervals.
+  - :mod:`edwards.stats.headline`    the declared headline estimators and their measured robustness.
 
 - :mod:`edwards.transport`   the transport equation (eqs. 2-4; subpackage), per loading; its
   registry of theory modes (:mod:`edwards.transport.modes`) and its files.
