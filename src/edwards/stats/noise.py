@@ -27,7 +27,9 @@ because each holds half the samples). The floor :math:`N` is the mean over the s
 density and its law, the distance a form that *is* the law would have from the data.
 The tests check it against Monte Carlo on synthetic populations (within 15%, sparse tail bins
 included). The spread over the splits of one population is not the sampling spread of a distance
-(the splits share the data; measured: it understates it by a factor 3). The upper noise
+(the splits share the data: on populations drawn from the family, 12000 and 8000 samples in
+10 packings, the best form lay above the 97.5th percentile over the splits in 17% and 8% of
+draws; above the upper noise below, in 2.5-5%). The upper noise
 :math:`N_{97.5}` -- the threshold of "within noise" -- is :math:`N` times the 97.5th percentile
 of the null distribution of the L1 in units of its mean, drawn as multinomial samples of the
 population's size from its own binned density (:func:`noise_quantile`): the shape of the
