@@ -434,7 +434,9 @@ def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str
          + (": " + "; ".join(groups["agrees"]) if groups["agrees"] else "") + "."]
     if groups["close"]:
         k = len(groups["close"])
-        s.append(f"{k} {'is' if k == 1 else 'are'} not within noise but nearer the population "
+        s.append(f"{k} {'is' if k == 1 else 'are'} not within noise (the paper's form fits "
+                 "resolvably worse than the best form of its family, or the family itself "
+                 "misses the data; a number outside its interval) but nearer the population "
                  "than half the distance to its neighbouring population: "
                  + "; ".join(groups["close"]) + ".")
     if groups["disagrees"]:
