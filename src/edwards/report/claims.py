@@ -13,15 +13,16 @@ verdict, the thresholds it used (``thresholds``) and where they came from
 (``threshold_source``), so a reader can redo the judgement.
 
 * **Fit claims** (``sigma`` read as the parameter of the paper's form, ``beta`` per
-  population, the theory's ``sigma = 1/4`` and ``beta = 5``): the paper's form against the best
-  form of its family (maximum likelihood), both measured by the L1 distance to the population,
-  the excess compared with the noise floor (two halves of the packings) and with half the
-  distance to the neighbouring population (:func:`edwards.report.verdicts.fit_verdict`). The headline
+  population, the theory's ``sigma = 1/4`` and ``beta = 5``): the excess of the paper's form
+  over the best form of its family (maximum likelihood) in L1 to the population, with its
+  bootstrap interval over packings, against 0; the family's own misfit against the upper noise;
+  the separation of the two forms against half the distance to the neighbouring population
+  (:func:`edwards.report.verdicts.fit_verdict`; the theory under the same rule). The headline
   estimate and every other estimator are shown; none of them widens a verdict.
 * **Numbers** (``sigma`` read as the standard deviation of s, <beta> and <Z>): the paper's value
   inside the 95% interval (``agrees``), within half the gap between the measured values of
   neighbouring Z populations (``close``; only where such a scale exists), else ``disagrees``.
-* **Shapes** (theory against DEM): L1 against the DEM's noise floor and half the distance
+* **Shapes** (theory against DEM): L1 against the DEM's upper noise and half the distance
   between the DEM's Z = 4 population and its nearest significant neighbour
   (:func:`edwards.report.verdicts.shape_verdict`).
 * **P_f(0) and the tail**: the DEM's P_f(0) > 0 and its tail slope < 0 by their 95% intervals;
@@ -38,9 +39,9 @@ Readings
   calls :math:`\sigma` "the standard deviation". Reading ``form`` -- the paper's reading, a fit
   of its form -- and reading ``sd``, the standard deviation of :math:`s`: both judged, as
   separate rows; the summary states the paper's reading first and never picks the better one.
-* :math:`\beta`: a fit claim; the headline estimate shown beside it is maximum likelihood
-  for the DEM and the estimator named by the theory file for the theory
-  (``beta_paper_estimator``).
+* :math:`\beta`: a fit claim; the headline estimate shown beside it is the declared headline
+  estimator (:data:`edwards.stats.headline.HEADLINE`, maximum likelihood) for the DEM and the
+  theory alike; the others are shown in the estimators' range.
 * The theory: ``the theory`` of the paper is the separable solution of eq. (4)
   (``paper_mode``); the full fixed point of eqs. (2)-(3) is judged in rows of its own, named,
   and does not set a claim's verdict in the summary.
@@ -52,6 +53,7 @@ import math
 from collections.abc import Mapping, Sequence
 
 from ..base import paper
+from ..stats import headline as _headline
 from . import verdicts as V
 from ..transport import modes as _modes
 
@@ -293,7 +295,7 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
                             counts=counts, mode=mode, sd_sc=sd_sc,
                             form_verdict=_fit(verdicts, "theory", mode, "sigma_form"))
         rows.append(_beta_row("beta_theory", src, th["beta"], paper.BETA, "Z = 4 (theory)",
-                              th.get("beta_paper_estimator", "lsq_log"), counts=counts,
+                              _headline.headline("beta"), counts=counts,
                               mode=mode, verdict=_fit(verdicts, "theory", mode, "beta_form")))
         feats = ((verdicts or {}).get("theory") or {}).get(mode, {}).get("features") or {}
         for cid, key, q in (("pf_zero", "p0", "P_f(0) against the DEM's, like for like"),
@@ -310,7 +312,8 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
         for name, d in (shapes.get(mode) or {}).items():
             sc = scales.get(name) or {}
             v = V.shape_verdict(d.get("l1"), d.get("ci95"), d.get("noise_floor"),
-                                sc.get("scale"), sc.get("source", ""))
+                                sc.get("scale"), sc.get("source", ""),
+                                upper=d.get("noise_upper"), floor_source=V.SHAPE_FLOOR_SOURCE)
             rows.append(_row("forms", src, f"L1({name}: theory {mode}, DEM)", 0.0, d.get("l1"),
                              d.get("ci95"), None, n=d.get("n"), population="all",
                              counts=counts, verdict=v.as_dict()))
@@ -431,7 +434,9 @@ def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str
          + (": " + "; ".join(groups["agrees"]) if groups["agrees"] else "") + "."]
     if groups["close"]:
         k = len(groups["close"])
-        s.append(f"{k} {'is' if k == 1 else 'are'} not within noise but nearer the population "
+        s.append(f"{k} {'is' if k == 1 else 'are'} not within noise (the paper's form fits "
+                 "resolvably worse than the best form of its family, or the family itself "
+                 "misses the data; a number outside its interval) but nearer the population "
                  "than half the distance to its neighbouring population: "
                  + "; ".join(groups["close"]) + ".")
     if groups["disagrees"]:
