@@ -212,3 +212,33 @@ def test_theory_by_z_needs_the_packings_fabric_and_an_isotropic_scene():
     cfg["scenes"]["biaxial_smoke"]["theory"]["modes"] = ["separable", "full_by_z"]
     with pytest.raises(ConfigError, match=r"full_by_z.*isotropic loadings only.*stress_ratio"):
         check_config(cfg, ratios=False)
+
+
+def test_an_empty_loadings_list_names_its_key_path():
+    cfg = load_config()
+    scene = copy.deepcopy(cfg["scenes"]["smoke"])
+    scene["loadings"] = []
+    with pytest.raises(ConfigError, match=r"scenes\.smoke\.loadings: lists no loading"):
+        check_scene("smoke", scene, cfg["dem"], cfg["loadings"])
+    with pytest.raises(Exception, match=r"should be non-empty|is too short"):
+        validate({"scene": "smoke", "scenes": {"smoke": scene}}, SCHEMA)
+
+
+@pytest.mark.parametrize("key,value", [("loadings", ["isotropic", "isotropic"]),
+                                       ("seeds", [1, 1])])
+def test_the_schema_refuses_duplicate_list_items(key, value):
+    scene = copy.deepcopy(load_config()["scenes"]["smoke"])
+    scene[key] = value
+    with pytest.raises(Exception, match="non-unique elements") as err:
+        validate({"scene": "smoke", "scenes": {"smoke": scene}}, SCHEMA)
+    assert key in str(err.value)
+
+
+@pytest.mark.parametrize("kind", ["scene", "loading"])
+def test_a_name_too_long_for_a_file_name_is_refused_with_its_reason(kind):
+    from edwards.pipeline.config import MAX_NAME_LENGTH, check_name
+
+    check_name(kind, "a" * MAX_NAME_LENGTH)
+    with pytest.raises(ConfigError, match=r"is 300 characters long, more than 100: it is part "
+                                          r"of its output files' names"):
+        check_name(kind, "a" * 300)

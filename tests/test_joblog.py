@@ -74,3 +74,37 @@ def test_a_log_that_cannot_be_written_fails_the_job(tmp_path):
     proc = _run(tmp_path, body)
     assert proc.returncode != 0 and "No space left" in proc.stderr
     assert "finished" not in proc.stdout
+
+
+def test_a_full_disk_is_the_logs_last_line_and_leaves_no_output(tmp_path):
+    """A theory write that fails with ENOSPC (a monkeypatched dataset write), then an error
+    of the library cleaning up after it: the log's last line names the full disk, and no file
+    is at the output path."""
+    out = tmp_path / "theory.h5"
+    body = f"""
+        import errno, os
+        import numpy as np
+        from edwards import transport
+        from edwards.formats import h5io
+        from edwards.pipeline.joblog import job_log
+
+        def full(*a, **k):
+            try:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            except OSError:
+                raise RuntimeError("Can't destroy cache (a library cleaning up)")
+
+        res = transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),
+                              n_loads=8, max_iterations=2)
+        h5io.write_dataset = full
+        with job_log({str(tmp_path / 'job.log')!r}, "theory"):
+            transport.write_theory(res, {str(out)!r})
+        """
+    run = _run(tmp_path, body)
+    assert run.returncode != 0
+    lines = (tmp_path / "job.log").read_text().strip().splitlines()
+    assert "Can't destroy cache" in "\n".join(lines[:-1])
+    assert lines[-1].endswith("theory failed: caused by OSError: [Errno 28] No space left on "
+                              "device"), lines[-1]
+    assert not out.exists()
+    assert not [p for p in tmp_path.iterdir() if p.suffix == ".h5" or ".tmp" in p.name]

@@ -15,6 +15,15 @@ SCENE = {"n_grains": 600, "diameter_min": 1.0, "diameter_max": 1.5, "pressure": 
          "force_tolerance": 1e-9, "pressure_tolerance": 1e-6, "boundary_width": 4.0,
          "seeds": [1, 2]}
 DEM = {"dt_max": 0.5, "max_steps": 3_000_000}
+LOADINGS = {"isotropic": {"ratio": 1.0}}
+#: What a theory file of scene "s" at the isotropic loading records of itself.
+IDENTITY = {"scene": "s", "loading": {"name": "isotropic", "ratio": 1.0}}
+
+
+def _theory_path(tmp_path, res):
+    path = tmp_path / "results" / "s" / "theory" / f"isotropic_{res.mode}.h5"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 def test_packing_parameters_are_the_dem_keys_and_stress_ratio_only_when_biaxial():
@@ -46,7 +55,8 @@ def test_a_key_that_was_not_recorded_is_a_mismatch():
 
 def _tables(tmp_path, made_from, seeds=(1, 2)):
     g, c = packing_tables(make_packing(), 0.5)
-    path = tmp_path / "ensemble.h5"
+    path = tmp_path / "results" / "s" / "tables" / "ensemble.h5"
+    path.parent.mkdir(parents=True, exist_ok=True)
     write_tables(path, g, c, scene="s", seeds=list(seeds), sources=[], boundary_width=4.0,
                  made_from=made_from)
     return path
@@ -75,32 +85,36 @@ def test_theory_fits_and_packings_are_checked(tmp_path):
     from edwards import transport
     from edwards.formats.packing import write_packing
 
-    exp = pv.scene_expectation({**SCENE, "theory": {"fabric": "packings", "n_loads": 8}}, DEM)
+    exp = pv.scene_expectation({**SCENE, "theory": {"fabric": "packings", "n_loads": 8}}, DEM,
+                               LOADINGS)
     res = transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),
                           n_loads=8, max_iterations=2)
-    th = tmp_path / "th.h5"
-    transport.write_theory(res, th, extra_params={"theory": exp["theory"]},
+    th = _theory_path(tmp_path, res)
+    transport.write_theory(res, th, extra_params={"theory": exp["theory"], **IDENTITY},
                            made_from=exp["tables"])
     pv.check_inputs({"theory": [th]}, exp)
     other = {**exp, "theory": {**exp["theory"], "n_loads": 16}}
-    with pytest.raises(pv.ProvenanceError, match=r"th\.h5: made with theory\.n_loads = 8"):
+    with pytest.raises(pv.ProvenanceError, match=r"isotropic_full\.h5: made with theory\.n_loads = 8"):
         pv.check_inputs({"theory": [th]}, other)
-    transport.write_theory(res, th, extra_params={"theory": exp["theory"]})
-    with pytest.raises(pv.ProvenanceError, match="th.h5: attribute 'made_from' is missing"):
+    transport.write_theory(res, th, extra_params={"theory": exp["theory"], **IDENTITY})
+    with pytest.raises(pv.ProvenanceError, match="isotropic_full.h5: attribute 'made_from' is missing"):
         pv.check_inputs({"theory": th}, exp)
     from conftest import dem_fits_of
 
-    fits = tmp_path / "dem_fits.json"
+    fits = tmp_path / "results" / "s" / "tables" / "dem_fits.json"
     with pytest.raises(pv.ProvenanceError, match=r"dem_fits\.json: made with seeds = \[1\]"):
-        pv.check_fits(fits, dem_fits_of(made_from={**exp["tables"], "seeds": [1]}), exp["tables"])
+        pv.check_fits(fits, dem_fits_of(made_from={**exp["tables"], "seeds": [1]}, scene="s"),
+                      exp["tables"])
     with pytest.raises(pv.ProvenanceError, match=r"dem_fits\.json: field 'made_from' is missing"):
-        pv.check_fits(fits, dem_fits_of(), exp["tables"])
+        pv.check_fits(fits, dem_fits_of(scene="s"), exp["tables"])
     p = make_packing()
     p.attrs["parameters"] = json.dumps({"scene": "s", "seed": 1,
                                         **pv.packing_parameters({**SCENE, "n_grains": 400}, DEM)})
-    write_packing(tmp_path / "p.h5", p)
-    with pytest.raises(pv.ProvenanceError, match=r"p\.h5: made with n_grains = 400"):
-        pv.check_inputs({"packings": [tmp_path / "p.h5"]}, exp)
+    pk = tmp_path / "results" / "s" / "packings" / "seed1.h5"
+    pk.parent.mkdir(parents=True)
+    write_packing(pk, p)
+    with pytest.raises(pv.ProvenanceError, match=r"seed1\.h5: made with n_grains = 400"):
+        pv.check_inputs({"packings": [pk]}, exp)
 
 
 def test_the_tradeoff_study_checks_every_row_against_its_own_scene(tmp_path):
@@ -114,13 +128,13 @@ def test_the_tradeoff_study_checks_every_row_against_its_own_scene(tmp_path):
 
     small = {**SCENE, "n_grains": 400, "theory": {"fabric": "packings", "n_loads": 8}}
     base = {**SCENE, "theory": {"fabric": "packings", "n_loads": 8}}
-    expect = {name: pv.expectation(pv.STUDY_INPUTS, sc, DEM)
+    expect = {name: pv.expectation(pv.STUDY_INPUTS, sc, DEM, LOADINGS)
               for name, sc in (("base", base), ("tradeoff_n400", small))}
     ens = _tables(tmp_path, pv.tables_made_from(pv.packing_parameters(SCENE, DEM), 4.0))
     res = transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),
                           n_loads=8, max_iterations=2)
-    th = transport.write_theory(res, tmp_path / "th.h5",
-                                extra_params={"theory": base["theory"]},
+    th = transport.write_theory(res, _theory_path(tmp_path, res),
+                                extra_params={"theory": base["theory"], **IDENTITY},
                                 made_from=expect["base"]["tables"])
     rows = [{"scene": "base", "theory": str(th), "fits": None, "ensemble": str(ens)},
             {"scene": "base", "theory": str(th), "fits": None, "ensemble": None}]
@@ -132,7 +146,8 @@ def test_the_tradeoff_study_checks_every_row_against_its_own_scene(tmp_path):
                              r"expects 400"):
         pv.check_study(bad, expect)
     with pytest.raises(pv.ProvenanceError,
-                       match=r"th\.h5: made with made_from\.packing\.n_grains = 600, but this "
+                       match=r"isotropic_full\.h5: made with made_from\.packing\.n_grains = 600, "
+                             r"but this "
                              r"run "
                              r"expects 400"):
         pv.check_study([{"scene": "tradeoff_n400", "theory": str(th), "fits": None,

@@ -24,7 +24,7 @@ def _fake_theory():
 
 def test_theory_densities_carry_their_bins():
     d = theory_densities(_fake_theory())
-    assert set(d) == {"P_f", "P_x", "P_s", "P_t", "P_ftheta"}
+    assert set(d) == {"P_f", "P_fx", "P_s", "P_t", "P_ftheta"}
     pf = d["P_f"]
     assert list(pf.columns) == ["lo", "hi", "centre", "density"]
     assert pf["centre"].tolist() == [0.5, 1.5, 2.5, 3.5]

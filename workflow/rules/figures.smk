@@ -76,7 +76,7 @@ for _spec in edwards.figures.specs.SPECS.values():
             # this figure reads
             expect=lambda w, _k=_spec.inputs, _a=_spec.anisotropic_inputs: _prov.expectation(
                 (*_k, *(_a if anisotropic_scene(w.scene) else ())), scene_cfg(w.scene),
-                config["dem"]),
+                config["dem"], config["loadings"]),
         threads: 1
         resources:
             mem_mb=lambda w, _i=_spec.inputs: figure_mem_mb(w, _i),

@@ -45,7 +45,8 @@ rule report:
         sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
         # what the inputs must record (edwards.pipeline.lineage.check_inputs)
-        expect=lambda w: _prov.scene_expectation(scene_cfg(w.scene), config["dem"]),
+        expect=lambda w: _prov.scene_expectation(scene_cfg(w.scene), config["dem"],
+                                                config["loadings"]),
         code=REPORT_CODE,
     threads: 1
     resources:

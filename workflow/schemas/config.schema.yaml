@@ -14,13 +14,16 @@ properties:
   scenes:
     type: object
     minProperties: 1
+    description: "Scene name -> its settings (the physics and the sample sizes of one study; outputs under results/<name>/)."
     additionalProperties:
       $ref: "#/$defs/scene"
   loadings:
     type: object
     default: {isotropic: {ratio: 1.0}}
+    description: "Loading name -> its target ratio; a scene solves the theory for the loadings it lists (scene key `loadings`)."
     additionalProperties:
       type: object
+      description: One mechanical loading of the transport equation.
       additionalProperties: false
       required: [ratio]
       properties:
@@ -32,6 +35,7 @@ properties:
   dem:
     type: object
     default: {}
+    description: Settings of the DEM's integrator shared by every scene.
     additionalProperties: false
     properties:
       dt_max:
@@ -59,6 +63,7 @@ properties:
         description: "Knob name -> {settings: [overrides of the base scene], common: overrides applied to every setting, reference: index of the setting compared against (default: the last)}."
         additionalProperties:
           type: object
+          description: "One knob: the settings of the base scene it varies."
           additionalProperties: false
           required: [settings]
           properties:
@@ -66,8 +71,9 @@ properties:
               type: array
               minItems: 2
               items: {type: object}
-            common: {type: object, default: {}}
-            reference: {type: integer}
+              description: "Overrides of the base scene, one generated scene each (at least 2)."
+            common: {type: object, default: {}, description: Overrides applied to every setting of the knob.}
+            reference: {type: integer, description: "Index of the setting the others are compared against (default: the last)."}
   sensitivity:
     type: object
     default: {}
@@ -83,16 +89,19 @@ properties:
       dem: {type: boolean, default: true, description: "Solve with the scene's DEM Z = 4 fabric (fabric `dem`)."}
       monodisperse_tolerances:
         type: array
+        uniqueItems: true
         items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
         default: [0.05, 0.10]
         description: "DEM fabric restricted to grains whose four neighbours' diameters lie within this relative tolerance of their own (fabrics `dem_mono_<percent>`)."
       separations_deg:
         type: array
+        uniqueItems: true
         items: {type: number, minimum: 0, exclusiveMaximum: 90}
         default: [50, 55, 60, 65, 70]
         description: "Synthetic isotropic hard-core fabrics with these minimum contact separations (fabrics `hardcore_<deg>`; 60 is the paper's monodisperse idealisation)."
       rsa_separations_deg:
         type: array
+        uniqueItems: true
         items: {type: number, minimum: 0, exclusiveMaximum: 90}
         default: [60]
         description: "Random-sequential-addition fabrics with these exclusion angles (fabrics `rsa_<deg>`)."
@@ -101,6 +110,7 @@ properties:
 $defs:
   scene:
     type: object
+    description: "One scene: the DEM keys, the seeds, the boundary layer, the loadings it solves, and the settings of its theory, fits, figures and report."
     additionalProperties: false
     required: [n_grains, seeds]
     properties:
@@ -112,6 +122,7 @@ $defs:
       seeds:
         type: array
         minItems: 1
+        uniqueItems: true
         items: {type: integer, minimum: 0, maximum: 9223372036854775807}
         description: "One packing per seed; integers in [0, 2**63 - 1] (stored as int64)."
       pressure: {type: number, default: 1.0e-4, description: Target pressure P/k.}
@@ -122,6 +133,8 @@ $defs:
       boundary_width: {type: number, minimum: 0, default: 4.0, description: "Discarded layer along each wall, in mean diameters of the packing's grains."}
       loadings:
         type: array
+        minItems: 1
+        uniqueItems: true
         items: {type: string}
         default: [isotropic]
         description: Names of loadings (keys of the top-level `loadings`) to solve the theory for.
@@ -144,6 +157,7 @@ $defs:
       theory:
         type: object
         default: {}
+        description: Settings of the transport equation's solves (rule `theory`).
         additionalProperties: false
         properties:
           modes:
@@ -166,15 +180,16 @@ $defs:
           min_separation_deg: {type: number, minimum: 0, maximum: 90, default: 60.0, description: Minimum contact separation of the synthetic fabric.}
           n_fabrics: {type: integer, minimum: 20, default: 20000, description: "Fabrics (Z = 4 quadruples; in mixture modes, per population) solved; at least 20 (edwards.transport.MIN_FABRICS), and the packings must hold that many Z = 4 non-rattlers."}
           n_loads: {type: integer, minimum: 4, default: 64, description: "Load samples per fabric; at least 4 (edwards.transport.MIN_LOADS): with one the weights cannot change and every fit is degenerate."}
-          seed: {type: integer, minimum: 0, default: 0}
-          max_iterations: {type: integer, minimum: 1, default: 200}
-          tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
-          tolerance_params: {type: number, exclusiveMinimum: 0, default: 1.0e-3}
+          seed: {type: integer, minimum: 0, default: 0, description: "Seed of the theory's random streams (fabric subsample and loads, separate streams)."}
+          max_iterations: {type: integer, minimum: 1, default: 200, description: Most iterations of one solve's fixed point.}
+          tolerance_l1: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: "A solve stops when the L1 change of P_ftheta per iteration falls below this (and the parameters' change below tolerance_params)."}
+          tolerance_params: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: "Largest relative change per iteration of the fitted sigma and beta at which a solve stops."}
       fit:
         type: object
         default: {}
+        description: Settings of the DEM fits (rule `dem_fits`).
         additionalProperties: false
         properties:
-          n_bootstrap: {type: integer, minimum: 10, default: 1000}
-          seed: {type: integer, minimum: 0, default: 0}
+          n_bootstrap: {type: integer, minimum: 10, default: 1000, description: "Bootstrap replicates (resampling packings) of the 95% intervals of the DEM fits."}
+          seed: {type: integer, minimum: 0, default: 0, description: "Seed of the fits' bootstrap (also the figures' resampling seed)."}
           min_samples: {type: integer, minimum: 2, default: 20, description: A population smaller than this is reported as not fitted.}

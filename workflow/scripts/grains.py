@@ -4,7 +4,7 @@ from pathlib import Path
 
 from edwards.tables.loads import boundary_length, packing_tables
 from edwards.formats.packing import PackingFormatError, read_packing
-from edwards.pipeline.lineage import check_parameters, recorded_parameters, tables_made_from
+from edwards.pipeline.lineage import check_packing, tables_made_from
 from edwards.formats.tables import write_tables
 from edwards.pipeline.joblog import job_log
 
@@ -16,11 +16,11 @@ with job_log(snakemake.log[0], "grains") as log:  # noqa: F821
     if int(packing.attrs["seed"]) != seed:
         raise PackingFormatError(f"{src}: attribute 'seed' = {packing.attrs['seed']} but the "
                                  f"file name says seed {seed}")
-    # made by this config (a packing of an edited config, e.g. renamed over the new one by an
-    # orphan job of an interrupted run, is refused naming the file and the key)
-    made = recorded_parameters(packing.attrs, src)
+    # the packing its path stands for (scene and seed), made by this config (a packing of an
+    # edited config, e.g. renamed over the new one by an orphan job of an interrupted run, is
+    # refused naming the file and the key)
     expected = dict(snakemake.params.packing)
-    check_parameters(src, made, expected)
+    made = check_packing(src, expected)
     grains, contacts = packing_tables(packing, width, source=src)
     length = boundary_length(packing.radii, width)
     write_tables(snakemake.output[0], grains, contacts, scene=scene, seeds=[seed],

@@ -100,7 +100,7 @@ class PackingFormatError(ValueError):
     """A packing file that is missing, truncated, corrupted or of another format version."""
 
 
-@dataclass
+@dataclass(repr=False)
 class Packing:
     """A blocked packing as held in memory. Shapes as in the module docstring."""
 
@@ -120,6 +120,16 @@ class Packing:
     @property
     def n_grains(self) -> int:
         return int(self.radii.shape[0])
+
+    def __repr__(self) -> str:
+        """One line: grains, contacts, rattlers and the recorded scene, seed and pressure (the
+        arrays are attributes: ``positions``, ``radii``, ``contact_force``, ...)."""
+        a = self.attrs
+        known = {k: a[k] for k in ("scene", "seed", "pressure", "packing_fraction") if k in a}
+        extra = "".join(f", {k}={v!r}" if isinstance(v, str) else f", {k}={float(v):.6g}"
+                        if k != "seed" else f", seed={int(v)}" for k, v in known.items())
+        return (f"Packing(n_grains={self.n_grains}, n_contacts={int(self.contact_i.shape[0])}, "
+                f"n_rattlers={int(np.count_nonzero(self.rattler))}{extra})")
 
 
 def write_packing(path: str | Path, packing: Packing) -> None:

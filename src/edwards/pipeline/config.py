@@ -145,14 +145,26 @@ def interior_estimate(n_grains: int, diameter_min: float, diameter_max: float,
     return n_grains * min(1.0, inner / max(box - d_mean, 1e-300)) ** 2
 
 
+#: Longest scene or loading name: each is one file or folder name of its outputs (a theory
+#: file ``<loading>_<mode>.h5``, a tradeoff scene ``<scene>_<knob>...``), and file systems
+#: allow 255 bytes a name.
+MAX_NAME_LENGTH = 100
+
+
 def check_name(kind: str, name) -> None:
     """Refuse a scene or loading name that the wildcards of the output paths cannot match,
     that starts with '.' (``.``, ``..`` or hidden: paths would leave ``results/`` or be
-    hidden) or that is reserved (:data:`RESERVED_NAMES`, compared ignoring case)."""
+    hidden), that is longer than :data:`MAX_NAME_LENGTH` or that is reserved
+    (:data:`RESERVED_NAMES`, compared ignoring case)."""
     if not isinstance(name, str) or re.fullmatch(NAME_PATTERN, name) is None:
         raise ConfigError(f"{kind} name {name!r} does not match {NAME_PATTERN} (letters, "
                           f"digits, '_', '.', '-', not starting with '.'): its output paths "
                           f"could not be built, or would leave results/ or be hidden")
+    if len(name.encode()) > MAX_NAME_LENGTH:
+        raise ConfigError(f"{kind} name {name[:40]!r}... is {len(name.encode())} characters "
+                          f"long, more than {MAX_NAME_LENGTH}: it is part of its output "
+                          f"files' names, and file systems allow 255 bytes a name; choose a "
+                          f"shorter name")
     if kind == "scene" and name.lower() in {r.lower() for r in RESERVED_NAMES}:
         reserved = {r.lower(): why for r, why in RESERVED_NAMES.items()}[name.lower()]
         raise ConfigError(f"scene name {name!r} is reserved: results/{name} is {reserved}; "
@@ -186,6 +198,9 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     _check_interior(key, scene)
     _check_modes(key, scene)
     _check_settings(key, scene)
+    if "loadings" in scene and not list(scene["loadings"]):
+        raise ConfigError(f"{key('loadings')}: lists no loading; list at least one key of the "
+                          f"top-level `loadings:` (or leave the key out: [isotropic])")
     if loadings is not None:
         for lname in scene.get("loadings", []):
             if lname not in loadings:
