@@ -44,8 +44,9 @@ TINY = dict(n_grains=400, diameter_min=1.0, diameter_max=1.5, seeds=[1], pressur
 
 
 def recovery_commands() -> list[list[str]]:
-    """The commands of the README's "Interrupted runs" section (its first bash block)."""
-    text = (ROOT / "README.md").read_text()
+    """The commands of the "Interrupted runs" section of docs/running.md (its first bash
+    block)."""
+    text = (ROOT / "docs" / "running.md").read_text()
     section = text.split("## Interrupted runs", 1)[1].split("\n## ", 1)[0]
     block = re.search(r"```bash\n(.*?)\n```", section, re.S).group(1)
     return [shlex.split(c) for c in block.strip().split("&&")]
