@@ -6,6 +6,7 @@ import json
 from types import SimpleNamespace
 
 import numpy as np
+import pandas as pd
 import pytest
 from PIL import Image
 
@@ -419,3 +420,47 @@ def test_fig2_has_units_on_both_axes_and_its_legend_off_the_network():
     fig.draw_without_rendering()
     assert "units of" in ax.get_xlabel() and "units of" in ax.get_ylabel()
     assert ax.get_legend().get_window_extent().y0 >= ax.get_window_extent().y1 - 1
+
+
+@pytest.mark.parametrize("which", ["s", "t"])
+def test_figs_4_and_5_are_legible_at_the_column_width(which):
+    """Legends at >= 7 pt; the theory by Z told apart by markers, not dash pattern alone, in a
+    legend of its own below the axes titled as beyond the paper; the sd reading of the fit
+    drawn over every other curve (it lay hidden under them at Z = 4 and 5); every curve's
+    shift written beside its label; the paper's form named normalised."""
+    from edwards.formats.fits_json import Estimate
+    from edwards.figures import specs
+
+    g, _ = synthetic_tables(n_seeds=2)
+    fn = plots.shear_curves_by_z if which == "s" else plots.load_curves_by_z
+    df = fn(g, n_resample=10, seed=0)
+    fit = df[df.curve == "fit"]
+    df = pd.concat([df, fit.assign(curve="theory separable_by_z"),
+                    fit.assign(curve="theory full_by_z")], ignore_index=True)
+    fits = {str(z): Estimate(0.3, (0.2, 0.4), 100, "fitted") for z in plots.Z_VALUES}
+    fig, ax = plots.new_figure(height=specs.BY_Z_HEIGHT)
+    if which == "s":
+        plots.plot_shear_ratio_by_z(ax, df, fits, g)
+    else:
+        plots.plot_hydrostatic_load_by_z(ax, df, fits)
+    fig.canvas.draw()
+    (below,) = fig.legends
+    for legend in (ax.get_legend(), below):
+        assert min(t.get_fontsize() for t in legend.get_texts()) >= 7
+    assert "beyond the paper" in below.get_title().get_text()
+    assert below.get_window_extent().y1 <= ax.get_window_extent().y0   # below the axes
+    assert ax.get_legend().get_window_extent().y0 >= ax.get_window_extent().y1 - 1
+    drawn = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
+    markers = {ln.get_marker() for ln in drawn if ln.get_marker() not in ("None", None, "")}
+    assert markers == {plots.BY_Z_MARKERS["separable_by_z"], plots.BY_Z_MARKERS["full_by_z"]}
+    if which == "s":
+        sd = [ln for ln in drawn if ln.get_linestyle() == ":"]
+        assert len(sd) == len(plots.Z_VALUES)
+        assert min(ln.get_zorder() for ln in sd) > max(ln.get_zorder() for ln in drawn
+                                                         if ln not in sd)
+    texts = [t.get_text() for t in ax.texts]
+    offs = sorted(df.loc[df.curve == "DEM", "offset"].unique())
+    for z, off in zip(plots.Z_VALUES, offs):
+        assert any(t.startswith(f"Z = {z}") and (off == 0 or f"+{off:.2f}" in t)
+                   for t in texts), texts
+    assert any("normalised" in t.get_text() for t in ax.get_legend().get_texts())

@@ -670,49 +670,76 @@ def s_moments_label(grains: pd.DataFrame, z: int) -> str:
     return f"DEM, Z = {z}; <s> = {s.mean():.3f}, sd = {s.std():.3f}"
 
 
+#: Figs. 4 and 5 at the paper's column width: legend and label font size (pt, at least 7 to be
+#: read in print), and the marker that tells each theory-by-Z mode apart beyond its dash
+#: pattern (open markers every few points, so the line stays visible under them).
+BY_Z_FONT = 7.0
+BY_Z_MARKERS = {"separable_by_z": "o", "full_by_z": "^"}
+#: Short legend texts of the theory by Z (the registry's labels name the mode at length).
+BY_Z_LEGEND = {"separable_by_z": "eq. (4) per population", "full_by_z": "full fixed point"}
+
+
+def _by_z_theory_style(mode: str, color) -> dict:
+    """Line and marker of a theory-by-Z curve in figs. 4 and 5: the registry's dash pattern
+    and an open marker of its own (:data:`BY_Z_MARKERS`)."""
+    return dict(color=color, linestyle=_modes.MODES[mode].linestyle, linewidth=0.9,
+                marker=BY_Z_MARKERS.get(mode, "s"), markersize=3.0, markevery=(1, 4),
+                markerfacecolor="none", markeredgewidth=0.6, zorder=3.5)
+
+
 def plot_by_z(ax, df: pd.DataFrame, labels: Mapping[int, str], xlabel: str, ylabel: str,
               label_x: float, fit_label: str | None = None) -> None:
-    r"""Figs. 4 and 5 on ``ax``, for either loading: per Z (stacked) the DEM solid with band
-    (legend ``labels[z]``), the paper's form dashed (``fit``) and its sd reading dotted
-    (``fit_sd``) where the frame has them, the theory by coordination number in the
-    population's colour (line style of its mode); then the loading's Z = 4 theory on the
-    Z = 4 panel (away from isotropy; one separate colour, style and legend of its mode).
-    ``fit_label``: the legend of the paper's form."""
+    r"""Figs. 4 and 5 on ``ax``, for either loading: per Z (stacked; each curve's zero a thin
+    grey line, its shift written beside its ``Z = ..`` label) the DEM solid with band (legend
+    ``labels[z]``), the paper's form dashed (``fit``) and its sd reading (``fit_sd``) dotted
+    in black on top of everything (it lies on the other curves at Z = 4 and 5), the theory by
+    coordination number in the population's colour with its mode's dash pattern and marker;
+    then the loading's Z = 4 theory on the Z = 4 panel (away from isotropy; one separate
+    colour, style and legend of its mode). Two legends at :data:`BY_Z_FONT` pt: above the
+    axes the paper's comparison (``fit_label``: the legend of the paper's form), below them
+    the theory by Z, titled as beyond the paper."""
     c = colors(len(Z_VALUES) + 2)                 # the last: the Z = 4 theory of the loading
     for k, z in enumerate(Z_VALUES):
         panel = f"Z={z}"
         dem, fit, sd = (_curve(df, panel, n) for n in ("DEM", "fit", "fit_sd"))
         _dem_band(ax, dem, c[k], labels.get(z, f"DEM, Z = {z}"))
         if len(fit):
-            _theory_line(ax, fit, c[k], None)
+            ax.plot(fit["x"], fit["y"] + fit["offset"], color=c[k], linestyle="--",
+                    linewidth=1.0, zorder=4)
         if len(sd):
-            ax.plot(sd["x"], sd["y"] + sd["offset"], color=c[k], linestyle=":",
-                    linewidth=THEORY_STYLE["linewidth"])
+            ax.plot(sd["x"], sd["y"] + sd["offset"], color="black", linestyle=":",
+                    linewidth=1.0, zorder=5)
         for mode in BY_Z_DRAWN:
             th = _curve(df, panel, f"theory {mode}")
             if len(th):
-                ax.plot(th["x"], th["y"] + th["offset"], color=c[k],
-                        linestyle=_modes.MODES[mode].linestyle, linewidth=0.9)
+                ax.plot(th["x"], th["y"] + th["offset"], **_by_z_theory_style(mode, c[k]))
         off = float(dem["offset"].iloc[0]) if len(dem) else 0.0
         ref = fit if len(fit) else dem             # the label sits above the paper's form
         top = float(np.nanmax(ref["y"])) if len(ref) else 1.0
         ax.axhline(off, color="0.8", linewidth=0.4, zorder=0)
-        ax.text(label_x, off + 0.1 * max(top, 1e-9), f"Z = {z}", color=c[k], fontsize=7)
+        shift = f" (+{off:.2f})" if off else ""
+        ax.text(label_x, off + 0.3 * max(top, 1e-9), f"Z = {z}{shift}", color=c[k],
+                fontsize=BY_Z_FONT)
     _theory_lines(ax, df, f"Z={paper.Z_THEORY}", c[-1], skip=BY_Z_DRAWN)
     if fit_label and (df["curve"] == "fit").any():
-        ax.plot([], [], color="0.25", label=fit_label, **THEORY_STYLE)
+        ax.plot([], [], color="0.25", label=fit_label, linestyle="--", linewidth=1.0)
     if (df["curve"] == "fit_sd").any():
-        ax.plot([], [], color="0.25", linestyle=":", linewidth=THEORY_STYLE["linewidth"],
+        ax.plot([], [], color="black", linestyle=":", linewidth=1.0,
                 label="fit: standard deviation of s = 1/Z (dotted)")
-    for mode in BY_Z_DRAWN:
-        if (df["curve"] == f"theory {mode}").any():
-            ax.plot([], [], color="0.25", linestyle=_modes.MODES[mode].linestyle,
-                    linewidth=0.9, label=_modes.MODES[mode].label)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_ylim(bottom=0)
-    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), fontsize=5.5, handlelength=3.2,
-              borderaxespad=0.0)
+    paper_legend = ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), fontsize=BY_Z_FONT,
+                             handlelength=2.6, borderaxespad=0.0)
+    beyond = [ax.plot([], [], **{**_by_z_theory_style(mode, "0.25"), "markevery": None})[0]
+              for mode in BY_Z_DRAWN if (df["curve"] == f"theory {mode}").any()]
+    if beyond:
+        names = [BY_Z_LEGEND.get(m, _modes.MODES[m].label) for m in BY_Z_DRAWN
+                 if (df["curve"] == f"theory {m}").any()]
+        ax.figure.legend(beyond, names, loc="outside lower left", ncols=2, fontsize=BY_Z_FONT,
+                         title_fontsize=BY_Z_FONT, handlelength=2.6, alignment="left",
+                         title="beyond the paper: the theory by Z (in each population's colour)")
+    assert ax.get_legend() is paper_legend
 
 
 def _fit_labels(fits: Mapping, symbol: str) -> dict[int, str]:
@@ -733,8 +760,9 @@ def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping,
                          "legend's moments of s")
     labels = ({z: s_moments_label(grains, z) for z in Z_VALUES} if aniso
               else _fit_labels(sigma_fits, r"$\sigma$"))
-    plot_by_z(ax, df, labels, r"$s$", r"$P_s(s)$ (shifted)", -0.95,
-              r"fit Gaussian parameter $\sigma = 1/Z$ (dashed)")
+    plot_by_z(ax, df, labels, r"$s$", r"$P_s(s)$ + shift", -0.95,
+              r"fit $\propto\cos(\pi s/2)e^{-s^2/2\sigma^2}$ (normalised), $\sigma = 1/Z$ "
+              r"(dashed)")
     if aniso:
         mark_isotropic_centre(ax)
     ax.set_xlim(-1, 1)
@@ -746,8 +774,8 @@ def plot_hydrostatic_load_by_z(ax, df: pd.DataFrame, beta_fits: Mapping):
     (for either loading) and the legend's free :math:`\beta` (``beta_fits``: {population:
     Estimate}, :meth:`edwards.formats.fits_json.DemFits.estimates` of ``"beta"``)."""
     plot_by_z(ax, df, _fit_labels(beta_fits, r"$\beta$"), r"$t/\langle t\rangle_Z$",
-              r"$P_t(t)$ (shifted)", 3.0,
-              r"fit $t^{\beta-1}e^{-\beta t}$, $\beta = 2Z-4$ (dashed)")
+              r"$P_t(t)$ + shift", 2.6,
+              r"fit $\propto t^{\beta-1}e^{-\beta t}$ (normalised), $\beta = 2Z-4$ (dashed)")
     ax.set_xlim(0, float(ensemble.PT_BINS[-1]))
 
 

@@ -136,6 +136,10 @@ def _by_z_data(curves, q):
     return data
 
 
+#: Height (inches) of figs. 4 and 5 at the paper's column width: the legend of the paper's
+#: comparison above the axes and that of the theory by Z below them, both at 7 pt.
+BY_Z_HEIGHT = 4.2
+
 SPECS: dict[str, FigureSpec] = {s.name: s for s in (
     FigureSpec(
         "fig1_force_distribution", ("tables", "theories"), _fig1_data,
@@ -185,22 +189,25 @@ theory is that of the scene's loading, P_s is off-centre and a thin grey line ma
                                                        inp["tables"][0]),
         "Fig. 4: P_s(s) by coordination number Z with sigma = 1/Z",
         r"""**Fig. 4** (paper's Fig. 4). :math:`P_s(s)` of the DEM segregated by coordination
-number :math:`Z = 3, 4, 5` (shifted vertically for clarity; thin grey lines mark each
-curve's zero). Solid: DEM with bootstrap band. The paper's one-parameter form
-:math:`P_s(s) \propto \cos(\pi s/2)\, e^{-s^2/2\sigma^2}` in its two readings: dashed,
-the Gaussian parameter :math:`\sigma = 1/Z`; dotted, the form whose standard deviation of
-:math:`s` is :math:`1/Z` (the paper calls :math:`\sigma` "the standard deviation"). The
+number :math:`Z = 3, 4, 5` (shifted vertically for clarity, by the amount written beside each
+curve's label; thin grey lines mark each curve's zero). Solid: DEM with bootstrap band. The
+paper's one-parameter form :math:`P_s(s) \propto \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`
+(normalised) in its two readings: dashed, in the population's colour, the Gaussian parameter
+:math:`\sigma = 1/Z`; dotted black, drawn over every other curve, the form whose standard
+deviation of :math:`s` is :math:`1/Z` (the paper calls :math:`\sigma` "the standard
+deviation"). The
 legend gives the free (maximum-likelihood) :math:`\sigma` of each population with its
 bootstrap 95% interval. Away from isotropy the centred form is not drawn (it is an isotropic
 law); the legend gives each population's mean and standard deviation of :math:`s`, a grey
 line marks :math:`s = 0`, and the theory of the scene's loading (its fabric is that of the
 Z = 4 grains) is drawn on the Z = 4 curve. Where the scene solves the theory by coordination
-number (modes ``*_by_z``), each population's :math:`P_s` of that theory is drawn in the
-population's colour: dash-dot, eq. (4) per population; dash-dot-dot, the full fixed point
+number (modes ``*_by_z``; beyond the paper, in the legend below the axes), each population's
+:math:`P_s` of that theory is drawn in the population's colour: dash-dot with open circles,
+eq. (4) per population; dash-dot-dot with open triangles, the full fixed point
 (Edwards' measure on the packings' own mixed-Z fabric, one shared :math:`P_{f\theta}`). The two
 nearly coincide; for :math:`Z = 3` both lie on the DEM curve, since the shear of a three-contact
 grain is fixed by its contact angles (Lami) and the theory's fabric is the DEM's.""",
-        height=3.4, anisotropic_inputs=("theories",)),
+        height=BY_Z_HEIGHT, anisotropic_inputs=("theories",)),
     FigureSpec(
         "fig5_hydrostatic_load_by_Z", ("tables", "fits", "mixtures"),
         _by_z_data(plots.load_curves_by_z, "beta"),
@@ -208,13 +215,14 @@ grain is fixed by its contact angles (Lami) and the theory's fabric is the DEM's
         "Fig. 5: P_t(t) by coordination number Z with beta = 2Z - 4",
         r"""**Fig. 5** (paper's Fig. 5). Distribution :math:`P_t(t)` of the hydrostatic load
 :math:`t = w_x + w_y` (in units of its mean within each population) of the DEM grains
-segregated by :math:`Z = 3, 4, 5` (shifted vertically). Solid: DEM with bootstrap band.
-Dashed: :math:`P_t(t) \propto t^{\beta-1} e^{-\beta t}` with :math:`\beta = 2Z - 4`
-(normalised). The legend gives the free (maximum-likelihood) :math:`\beta` with its
-bootstrap 95% interval. Away from isotropy the theory of the scene's loading is also drawn
-on the Z = 4 curve. Where the scene solves the theory by coordination number, each
-population's :math:`P_t` of that theory is drawn in its colour (dash-dot: eq. (4) per
-population; dash-dot-dot: the full fixed point).""", height=3.4,
+segregated by :math:`Z = 3, 4, 5` (shifted vertically, by the amount written beside each
+curve's label). Solid: DEM with bootstrap band. Dashed: :math:`P_t(t) \propto t^{\beta-1}
+e^{-\beta t}` with :math:`\beta = 2Z - 4` (normalised). The legend gives the free
+(maximum-likelihood) :math:`\beta` with its bootstrap 95% interval. Away from isotropy the
+theory of the scene's loading is also drawn on the Z = 4 curve. Where the scene solves the
+theory by coordination number (beyond the paper, in the legend below the axes), each
+population's :math:`P_t` of that theory is drawn in its colour (dash-dot with open circles:
+eq. (4) per population; dash-dot-dot with open triangles: the full fixed point).""", height=BY_Z_HEIGHT,
         anisotropic_inputs=("theories",)),
 )}
 
