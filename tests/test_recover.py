@@ -47,3 +47,12 @@ def test_with_nothing_alive_it_unlocks_then_reruns_incomplete(tmp_path, monkeypa
     assert recover.main(["--cores", "2", "--config", "scene=smoke"]) == 0
     assert calls == [["--unlock", "--cores", "2", "--config", "scene=smoke"],
                      ["--rerun-incomplete", "--cores", "2", "--config", "scene=smoke"]]
+
+
+def test_help_says_what_the_recovery_does(capsys):
+    from edwards.pipeline import recover
+
+    assert recover.main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m edwards.pipeline.recover")
+    assert "--unlock" in out and "--rerun-incomplete" in out and "refuses" in out

@@ -60,3 +60,44 @@ def test_every_output_of_the_smoke_scene_records_the_version(smoke_workflow):
     for name in FIGURES:
         meta = json.loads(Image.open(res / f"figures/{name}.png").text["Description"])
         assert meta["versions"]["edwards"] == v, name
+
+
+def _text_fields(obj, where=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _text_fields(v, f"{where}.{k}" if where else k)
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _text_fields(v, f"{where}[{i}]")
+    elif isinstance(obj, str):
+        yield where, obj
+
+
+def test_the_citation_exports_clean_bibtex():
+    """What a converter copies into BibTeX (titles, names, journal) holds none of BibTeX's
+    special characters (an unescaped & breaks the entry); the preferred citation has what a
+    @software entry needs. (The converter itself, cffconvert, is run when it is installed.)"""
+    import shutil
+    import subprocess
+
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
+    for where, text in _text_fields({k: cff[k] for k in ("title", "authors", "references",
+                                                         "preferred-citation")}):
+        if where.endswith(("doi", "url")):
+            continue
+        assert not re.search(r"[&%$#_{}~^\\]", text), f"{where}: {text!r}"
+    pref = cff["preferred-citation"]
+    assert pref["title"] == cff["title"] and pref["authors"] and pref["year"] == 2026
+    assert pref["version"] == edwards.__version__
+    if shutil.which("cffconvert"):
+        bib = subprocess.run(["cffconvert", "-f", "bibtex", "-i", str(ROOT / "CITATION.cff")],
+                             capture_output=True, text=True, check=True).stdout
+        assert "Metzger and Donahue" in bib and " & " not in bib
+
+
+def test_every_changelog_version_is_dated_with_its_commit():
+    changelog = (ROOT / "CHANGELOG.md").read_text()
+    heads = re.findall(r"^## (\S+)(.*)$", changelog, re.M)
+    assert heads
+    for version, rest in heads:
+        assert re.match(r" — \d{4}-\d{2}-\d{2} \(.*\b[0-9a-f]{7}\b.*\)$", rest), (version, rest)

@@ -158,3 +158,16 @@ def test_a_failed_refinement_check_is_flagged_and_tabled(dem_fits):
     assert "**Refinement check failed**" in md and "isotropic (separable: +10.00%)" in md
     assert "isotropic (full" not in md.split("**Refinement check failed**")[1].split("\n")[0]
     assert "| isotropic | separable | beta_mle | 3 | half_f_bins +10.00%, loads_x2 +0.03% |" in md
+
+
+def test_a_scene_of_few_small_packings_opens_its_summary_with_a_banner():
+    """The smoke scene's report (and so its summary.html page) says its verdicts are not
+    evidence; a scene of the paper's sizes has no banner."""
+    from edwards.report import markdown
+
+    small = {"n_interior_grains": 540, "n_packings": 2,
+             "packings": [{"n_grains": 600}, {"n_grains": 600}]}
+    (banner, blank) = markdown.small_sample_banner(small)
+    assert "Few small packings: verdicts are not evidence" in banner
+    assert "2 packing(s) of 600 grains, 540 interior grains" in banner and blank == ""
+    assert markdown.small_sample_banner({**small, "n_interior_grains": 110_000}) == []

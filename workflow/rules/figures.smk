@@ -7,6 +7,7 @@
 
 import edwards.figures.specs
 from edwards.base.provenance import package_files
+from edwards.pipeline.shown import brief, shown  # params as the HTML report shows them
 
 # the plotting code (by content, a param of every figure rule: any module of
 # src/edwards/figures/): editing it reruns the figures only
@@ -45,6 +46,7 @@ def figure_runtime_min(wildcards, inputs):
 for _spec in edwards.figures.specs.SPECS.values():
 
     rule:
+        """One of the paper's figures of a scene (its title in edwards.figures.specs): PDF, PNG, CSV."""
         name:
             _spec.name
         input:
@@ -68,21 +70,47 @@ for _spec in edwards.figures.specs.SPECS.values():
             paths.benchmark(_spec.name, _spec.name)
         params:
             figure=_spec.name,
-            caption=_spec.caption,
+            # the caption (reStructuredText, rendered in the report's figure entry); its
+            # title where the report lists the job's parameters
+            # (a function's value: Snakemake keeps it as it is, no wildcards applied)
+            caption=lambda w, _s=_spec: shown(_s.caption, _s.title),
             # only the scene keys the figure reads (edwards.figures.specs.scene_settings)
-            scene=lambda w, _n=_spec.name: edwards.figures.specs.scene_settings(_n, scene_cfg(w.scene)),
+            scene=lambda w, _n=_spec.name: (lambda s: shown(s, brief(s)))(
+                edwards.figures.specs.scene_settings(_n, scene_cfg(w.scene))),
             code=FIGURES_CODE,
             # what the inputs must record (edwards.pipeline.lineage.check_inputs), only for the kinds
             # this figure reads
-            expect=lambda w, _k=_spec.inputs, _a=_spec.anisotropic_inputs: _prov.expectation(
-                (*_k, *(_a if anisotropic_scene(w.scene) else ())), scene_cfg(w.scene),
-                config["dem"], config["loadings"]),
+            expect=lambda w, _k=_spec.inputs, _a=_spec.anisotropic_inputs: shown(
+                _prov.expectation((*_k, *(_a if anisotropic_scene(w.scene) else ())),
+                                  scene_cfg(w.scene), config["dem"], config["loadings"]),
+                "what its inputs must record (edwards.pipeline.lineage)"),
         threads: 1
         resources:
             mem_mb=lambda w, _i=_spec.inputs: figure_mem_mb(w, _i),
             runtime=lambda w, _i=_spec.inputs: figure_runtime_min(w, _i),
         script:
             "../scripts/figure.py"
+
+
+# each figure by its number, for the scene of --config (default `paper`): snakemake --cores 2 fig4
+for _spec in edwards.figures.specs.SPECS.values():
+
+    rule:
+        """A figure by its number, for the scene of --config: its PDF, PNG and CSV."""
+        name:
+            edwards.figures.specs.short_name(_spec.name)
+        input:
+            expand(paths.RESULTS["figure"], scene=SCENE, name=_spec.name, ext=("pdf", "png", "csv")),
+
+
+# the targets by number only collect files: never submitted to a cluster (tests/test_workflow_dag.py
+# checks that this list is every figure's)
+localrules:
+    fig1,
+    fig2,
+    fig3,
+    fig4,
+    fig5,
 
 
 TARGET_HOOKS.append(

@@ -1,6 +1,7 @@
 # Stage 1: one seeded DEM packing per job (see edwards.dem and edwards.formats.packing).
 
 rule pack:
+    """One seeded DEM packing of frictionless discs, blocked at the target pressure (results/<scene>/packings/seed<k>.h5)."""
     output:
         paths.RESULTS["packing"],
     log:

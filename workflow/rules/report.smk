@@ -2,6 +2,7 @@
 # values, sample sizes, scene, protocol, versions and the wall time of every upstream rule.
 
 from edwards.base.provenance import package_files
+from edwards.pipeline.shown import brief, shown  # params as the HTML report shows them
 
 # editing the report code (any module of src/edwards/report/: the claims, the verdicts, the
 # by-Z section, the text) reruns the report only (by content, a param)
@@ -9,6 +10,7 @@ REPORT_CODE = code_digest("workflow/scripts/report.py", *package_files("report")
 
 
 rule report:
+    """The paper's claims beside this run's values: report.md, summary.html, fit_parameters.json."""
     input:
         fits=paths.RESULTS["dem_fits"],
         ensemble=lambda w: ensemble_file(w.scene),
@@ -37,16 +39,20 @@ rule report:
     benchmark:
         paths.benchmark("report", "report")
     params:
-        scene=lambda w: report_scene(w.scene),
-        loadings=lambda w: {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]},
+        # the whole scene (report.md lists it under "Scene parameters")
+        scene=lambda w: shown(report_scene(w.scene), f"the settings of scene {w.scene} "
+                              f"(report.md, 'Scene parameters')"),
+        loadings=lambda w: (lambda l: shown(l, brief(l)))(
+            {k: config["loadings"][k] for k in scene_cfg(w.scene)["loadings"]}),
         report=lambda w: scene_cfg(w.scene)["report"],
         # quoted when the sensitivity study of the scene has run; not an input (the report
         # builds without it)
         sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
         # what the inputs must record (edwards.pipeline.lineage.check_inputs)
-        expect=lambda w: _prov.scene_expectation(scene_cfg(w.scene), config["dem"],
-                                                config["loadings"]),
+        expect=lambda w: shown(_prov.scene_expectation(scene_cfg(w.scene), config["dem"],
+                                                      config["loadings"]),
+                               "what its inputs must record (edwards.pipeline.lineage)"),
         code=REPORT_CODE,
     threads: 1
     resources:

@@ -20,6 +20,7 @@ SENS_FITS = lambda scene: paths.path("dem_fits", scene=reuse_scene(scene, "table
 
 
 rule sensitivity_solve:
+    """One theory solve of the sensitivity study: one fabric and one closure."""
     wildcard_constraints:
         fabric="|".join(SENS_FABRIC),
         closure="|".join(SENS_CLOSURES),
@@ -53,6 +54,7 @@ rule sensitivity_solve:
 
 
 rule sensitivity_table:
+    """The sensitivity of the theory to fabric and closure: sensitivity.csv and .md."""
     input:
         solves=lambda w: _sensitivity.solve_files(w.scene, SENS_FABRIC, SENS_CLOSURES),
         ensemble=lambda w: ensemble_file(w.scene),
@@ -80,6 +82,7 @@ rule sensitivity_table:
 
 
 rule sensitivity_figure:
+    """The figure of the sensitivity study (fig6_sensitivity)."""
     input:
         csv=paths.RESULTS["sensitivity_csv"],
         fits=lambda w: SENS_FITS(w.scene),
@@ -104,6 +107,7 @@ rule sensitivity_figure:
 
 # the study is its own target (not part of `rule all`): snakemake --cores 2 sensitivity
 rule sensitivity:
+    """The fabric and closure sensitivity study of the scene of --config (not part of `all`)."""
     input:
         paths.path("sensitivity_csv", scene=SCENE),
         paths.path("sensitivity_md", scene=SCENE),

@@ -3,6 +3,7 @@
 # edwards.stats.ensemble).
 
 rule grains:
+    """One packing -> its grain and contact tables, boundary layer discarded (tables/seed<k>.h5)."""
     input:
         lambda w: paths.path("packing", scene=reuse_scene(w.scene, "packings"), seed=w.seed),
     output:
@@ -25,6 +26,7 @@ rule grains:
 
 
 rule merge:
+    """All seeds' tables of a scene -> the ensemble tables (tables/ensemble.h5)."""
     input:
         lambda w: expand(paths.RESULTS["tables"], scene=w.scene, seed=scene_seeds(w.scene)),
     output:
@@ -46,6 +48,7 @@ rule merge:
 
 
 rule dem_fits:
+    """The DEM fits: sigma and beta per coordination number with bootstrap intervals, P_f features (tables/dem_fits.json)."""
     input:
         lambda w: ensemble_file(w.scene),
     output:

@@ -12,6 +12,7 @@ import edwards.studies.tradeoff_figure
 from edwards.base.provenance import source_file
 
 rule tradeoff_table:
+    """Speed against accuracy, per setting of each knob: tradeoff.csv, .md, recommendation.md."""
     input:
         unpack(_tradeoff_inputs),
         code=source_file(_tradeoff),
@@ -42,6 +43,7 @@ rule tradeoff_table:
 
 
 rule tradeoff_figure:
+    """The figure of the speed-accuracy study (error against time)."""
     input:
         csv=paths.RESULTS["tradeoff_csv"],
         code=[source_file(edwards.studies.tradeoff_figure), source_file(edwards.figures.plots)],
@@ -66,6 +68,7 @@ rule tradeoff_figure:
 
 # the study is its own target (not part of `rule all`): snakemake --cores 2 tradeoff
 rule tradeoff:
+    """The speed-accuracy study (not part of `all`): its table and figure."""
     input:
         rules.tradeoff_table.output,
         rules.tradeoff_figure.output,

@@ -230,6 +230,12 @@ eq. (4) per population; dash-dot-dot with open triangles: the full fixed point).
 FIGURES = tuple(SPECS)
 
 
+def short_name(name: str) -> str:
+    """A figure's target by number (``fig4_shear_ratio_by_Z`` -> ``fig4``): ``snakemake
+    fig4`` builds it for the scene of ``--config``."""
+    return name.split("_", 1)[0]
+
+
 def scene_settings(name: str, scene: Mapping) -> dict:
     """The part of a validated scene mapping that figure ``name`` reads (its
     :attr:`FigureSpec.scene_keys`), nested as in the scene; a key the scene lacks (e.g. an

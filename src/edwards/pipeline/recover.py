@@ -56,9 +56,30 @@ def live_processes(workdir: str | Path, proc: str | Path = "/proc") -> list[tupl
     return found
 
 
+#: What ``-h`` / ``--help`` prints (the recovery's own purpose; every other argument goes to
+#: Snakemake).
+USAGE = """usage: python -m edwards.pipeline.recover [SNAKEMAKE ARGUMENTS]
+
+Recover after an interrupted run (Ctrl-C, a killed snakemake or job, a lost node), from the
+workflow's folder. It first looks for live processes of this workflow on this machine (a run,
+or jobs of a killed run finishing as orphans) and, if there are any, lists them and refuses
+(exit code 2): wait for them or stop them with `kill PID`, then run it again. Otherwise it runs
+`snakemake --unlock ARGS` and then `snakemake --rerun-incomplete ARGS`.
+
+Give the same arguments as the interrupted run, e.g.
+  python -m edwards.pipeline.recover --cores 2 --config scene=smoke
+
+It cannot see jobs on other machines: on a cluster, check the queue first.
+Snakemake's own options: python -m snakemake --help"""
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Refuse while a run or a job of this folder is alive, else unlock and resume."""
+    """Refuse while a run or a job of this folder is alive, else unlock and resume;
+    ``-h`` / ``--help``: print :data:`USAGE`."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in ("-h", "--help"):
+        print(USAGE)
+        return 0
     try:
         alive = live_processes(Path.cwd())
     except OSError as exc:

@@ -279,8 +279,29 @@ def _provenance_md(fp: Mapping) -> list[str]:
     L.append("")
     return L
 
+#: Below this many interior grains (all packings) the report and its summary open with
+#: :func:`small_sample_banner`: the paper's scene has about 10^5.
+SMALL_SAMPLE_GRAINS = 5000
+
+
+def small_sample_banner(dem: Mapping) -> list[str]:
+    """The banner of a scene of few small packings (fewer than :data:`SMALL_SAMPLE_GRAINS`
+    interior grains, e.g. the smoke scene): its verdicts are not evidence."""
+    n = int(dem.get("n_interior_grains") or 0)
+    if n >= SMALL_SAMPLE_GRAINS:
+        return []
+    sizes = sorted({int(p["n_grains"]) for p in dem.get("packings", [])})
+    each = f" of {', '.join(map(str, sizes))} grains" if sizes else ""
+    return [f"> **Few small packings: verdicts are not evidence.** This scene has "
+            f"{dem['n_packings']} packing(s){each}, {n} interior grains (fewer than "
+            f"{SMALL_SAMPLE_GRAINS}): its intervals and noise floors are wide enough to agree "
+            f"with almost anything, so the verdicts below only show that the study runs. The "
+            f"paper's sizes are the scene `paper`.", ""]
+
+
 def render_markdown(fp: Mapping) -> str:
-    """``report.md`` from the :func:`fit_parameters` mapping."""
+    """``report.md`` from the :func:`fit_parameters` mapping (opening with
+    :func:`small_sample_banner` for a scene of few small packings)."""
     dem, th = fp["dem"], fp["theory"]
     L = [f"# Fit parameters: scene `{fp['scene']}`", "",
          "Metzger & Donahue, *Elegance of disordered granular packings: a validation of "
@@ -289,7 +310,7 @@ def render_markdown(fp: Mapping) -> str:
          f"{dem['resampled']}, {dem['n_bootstrap']} replicates) unless stated. \"the theory\" "
          f"of the paper is the separable solution of eq. (4): here mode `{fp['paper_mode']}`, "
          f"{mode_name(fp['paper_mode'])}; every theory number names its mode.", ""]
-    L += ["## Summary", "", fp["summary"], ""]
+    L += ["## Summary", "", *small_sample_banner(dem), fp["summary"], ""]
     bad = [f"{n} ({m})" for n, b in th.items() for m, t in b.items() if not t["converged"]]
     if bad:
         L += [f"**Warning: the theory solve NOT CONVERGED for {', '.join(bad)}**; its numbers "
