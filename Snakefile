@@ -1,7 +1,8 @@
 # Metzger & Donahue (PRL 2005), "Elegance of disordered granular packings": the whole study.
 #
 #   snakemake --cores 2                      # the paper scene: every figure and the report
-#   snakemake --cores 2 --config scene=smoke # a quick look (about a minute)
+#   snakemake --cores 2 --config scene=smoke # a quick look (2 small packings: not evidence)
+#   snakemake --cores 2 fig4 --config scene=smoke   # one figure by its number
 #
 # Stages, one rules file each: pack (DEM) -> tables (boundary layer, loads, merge)
 # -> theory (transport equation per loading) -> figures and report.
@@ -33,6 +34,7 @@ localrules:
 
 
 rule all:
+    """Every output of the scene of --config (default `paper`): packings, tables, fits, theory, figures 1-5, report."""
     input:
         all_targets(SCENE),
     default_target: True
