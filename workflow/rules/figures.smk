@@ -22,6 +22,13 @@ FIGURE_INPUTS = {
 }
 
 
+def figure_loadings(scene):
+    """The config's entry of the one loading whose theory the figures draw (a change to
+    another loading's ratio reruns no figure)."""
+    name = SCENES[scene].figure_loading
+    return {name: config["loadings"][name]}
+
+
 def anisotropic_scene(scene):
     """The scene's configuration is anisotropic (edwards.pipeline.scene.Scene.anisotropic)."""
     return SCENES[scene].anisotropic
@@ -81,8 +88,9 @@ for _spec in edwards.figures.specs.SPECS.values():
             # what the inputs must record (edwards.pipeline.lineage.check_inputs), only for the kinds
             # this figure reads
             expect=lambda w, _k=_spec.inputs, _a=_spec.anisotropic_inputs: shown(
-                _prov.expectation((*_k, *(_a if anisotropic_scene(w.scene) else ())),
-                                  scene_cfg(w.scene), config["dem"], config["loadings"]),
+                _prov.expectation((*(k for k in _k if k != "mixtures" or figure_mixture_files(w.scene)),
+                                   *(_a if anisotropic_scene(w.scene) else ())),
+                                  scene_cfg(w.scene), config["dem"], figure_loadings(w.scene)),
                 "what its inputs must record (edwards.pipeline.lineage)"),
         threads: 1
         resources:

@@ -28,7 +28,9 @@ rule tradeoff_table:
         rows=lambda w: _tradeoff_study(),
         # what each row's theory, fits and ensemble must record (edwards.pipeline.lineage.check_study)
         expect=lambda w: {r["scene"]: _prov.expectation(_prov.STUDY_INPUTS, scene_cfg(r["scene"]),
-                                                        config["dem"], config["loadings"])
+                                                        config["dem"],
+                                                        {TRADEOFF_LOADING:
+                                                         config["loadings"][TRADEOFF_LOADING]})
                          for r in TRADEOFF_ROWS},
         base=TRADEOFF_CFG["base"],
         loading=TRADEOFF_LOADING,

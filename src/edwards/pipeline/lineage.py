@@ -293,11 +293,16 @@ def check_packing(path, expected: dict | None, error=ProvenanceError, *,
     return made
 
 
+#: The input kinds of theory files (a theory by Z, ``mixtures``, included).
+THEORY_KINDS = ("theories", "theory", "mixtures")
+
+
 def check_inputs(inputs, expect: dict) -> None:
     """Check every input of a figure or the report against what the scene expects.
 
     ``inputs``: {kind: path or list of paths} with kinds ``tables`` / ``ensemble``, ``fits``,
-    ``theories`` / ``theory``, ``packing`` / ``packings`` (other kinds are ignored);
+    ``theories`` / ``theory`` / ``mixtures`` (:data:`THEORY_KINDS`), ``packing`` /
+    ``packings`` (other kinds are ignored);
     ``expect``: :func:`scene_expectation`.
     """
     from ..formats.fits_json import read_dem_fits
@@ -311,7 +316,7 @@ def check_inputs(inputs, expect: dict) -> None:
                 check_tables(p, expect["tables"])
             elif kind == "fits":
                 check_fits(p, read_dem_fits(p), expect["tables"])
-            elif kind in ("theories", "theory"):
+            elif kind in THEORY_KINDS:
                 check_theory(p, expect["theory"], expect["tables"],
                              tables_required=expect["theory"]["fabric"] == "packings",
                              loadings=expect["loadings"])
@@ -340,14 +345,15 @@ def expectation(kinds, scene, dem, loadings=None) -> dict:
     :func:`check_inputs`) need: ``packing`` for packings only, ``tables`` for tables and
     fits, ``theory`` and ``loadings`` (and ``tables``) for theory files; so that a setting a
     figure does not read does not change its expectation. ``loadings``: the config's
-    ``loadings:`` (needed for theory files)."""
+    ``loadings:``, or only those whose theory files the consumer reads (needed for theory
+    files; a loading left out is refused if one of its files is read)."""
     full = scene_expectation(scene, dem, loadings)
     out = {}
     if set(kinds) & {"packing", "packings"}:
         out["packing"] = full["tables"]["made_from"]["packing"]
-    if set(kinds) & {"tables", "ensemble", "fits", "theories", "theory"}:
+    if set(kinds) & {"tables", "ensemble", "fits", *THEORY_KINDS}:
         out["tables"] = full["tables"]
-    if set(kinds) & {"theories", "theory"}:
+    if set(kinds) & set(THEORY_KINDS):
         if loadings is None:
             raise ValueError("an expectation of theory files needs the config's loadings")
         out["theory"], out["loadings"] = full["theory"], full["loadings"]
@@ -357,10 +363,10 @@ def expectation(kinds, scene, dem, loadings=None) -> dict:
 def scene_expectation(scene, dem, loadings=None) -> dict:
     """What the inputs of a scene's figures and report must record: ``tables``
     (:func:`tables_expectation`), ``theory`` (the scene's theory settings) and ``loadings``
-    (:func:`loading_expectation` of the scene's loadings, from the config's ``loadings``;
-    absent when not given)."""
+    (:func:`loading_expectation` of the scene's loadings that ``loadings``, the config's
+    ``loadings`` or a part of it, defines; absent when not given)."""
     out = {"tables": tables_expectation(scene, dem), "theory": dict(scene["theory"])}
     if loadings is not None:
-        names = scene.get("loadings", list(loadings))
+        names = [n for n in scene.get("loadings", list(loadings)) if n in loadings]
         out["loadings"] = loading_expectation({n: loadings[n] for n in names})
     return out
