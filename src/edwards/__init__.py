@@ -55,6 +55,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.pipeline.joblog`   the log of one workflow job (overwritten; failures logged).
   - :mod:`edwards.pipeline.progress` progress lines of long jobs: elapsed time, the stopping rule.
   - :mod:`edwards.pipeline.recover`  the recovery after an interrupted run (refused while jobs live).
+  - :mod:`edwards.pipeline.shown`    rule params as Snakemake's HTML report shows them.
 
 - :mod:`edwards.figures`     the paper's figures.
 
