@@ -341,7 +341,8 @@ CLAIM_DOCS = {
     "claim": "the paper's claim", "source": "where the run's value comes from (DEM or theory)",
     "population": "the grains the value is of (e.g. Z = 4)", "quantity": "what is compared",
     "paper": "the paper's value", "value": "this run's value",
-    "ci95": "this run's 95% interval", "verdict": "reproduces, disagrees, or not comparable",
+    "ci95": "this run's 95% interval",
+    "verdict": "agrees, close, disagrees or not judged (the rules: the report's text)",
 }
 
 
