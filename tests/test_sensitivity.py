@@ -271,6 +271,7 @@ def test_rule_sensitivity_smoke(workflow_dir):
     # figure marks (written, with its digest, by the rule's own writer)
     fits["sigma"]["4"]["value"], fits["beta"]["4"]["value"] = 0.28, 3.9
     fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 2]}   # as dem_fits records it
+    fits["scene"] = "smoke"          # which scene's fits it is (edwards.pipeline.lineage.IDENTITY)
     write_dem_fits(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
     cfg_path = workflow_dir / "config/config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
