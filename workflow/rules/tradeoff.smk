@@ -12,6 +12,7 @@ import edwards.studies.tradeoff_figure
 from edwards.base.provenance import source_file
 
 rule tradeoff_table:
+    """Speed against accuracy, per setting of each knob: tradeoff.csv, .md, recommendation.md."""
     input:
         unpack(_tradeoff_inputs),
         code=source_file(_tradeoff),
@@ -27,7 +28,10 @@ rule tradeoff_table:
         rows=lambda w: _tradeoff_study(),
         # what each row's theory, fits and ensemble must record (edwards.pipeline.lineage.check_study)
         expect=lambda w: {r["scene"]: _prov.expectation(_prov.STUDY_INPUTS, scene_cfg(r["scene"]),
-                                                        config["dem"]) for r in TRADEOFF_ROWS},
+                                                        config["dem"],
+                                                        {TRADEOFF_LOADING:
+                                                         config["loadings"][TRADEOFF_LOADING]})
+                         for r in TRADEOFF_ROWS},
         base=TRADEOFF_CFG["base"],
         loading=TRADEOFF_LOADING,
     threads: 1
@@ -41,6 +45,7 @@ rule tradeoff_table:
 
 
 rule tradeoff_figure:
+    """The figure of the speed-accuracy study (error against time)."""
     input:
         csv=paths.RESULTS["tradeoff_csv"],
         code=[source_file(edwards.studies.tradeoff_figure), source_file(edwards.figures.plots)],
@@ -65,6 +70,7 @@ rule tradeoff_figure:
 
 # the study is its own target (not part of `rule all`): snakemake --cores 2 tradeoff
 rule tradeoff:
+    """The speed-accuracy study (not part of `all`): its table and figure."""
     input:
         rules.tradeoff_table.output,
         rules.tradeoff_figure.output,
