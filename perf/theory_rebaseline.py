@@ -52,10 +52,10 @@ def _meta(r) -> dict:
             f"{'passes' if ref['passes'] else 'FAILS'} {100 * (ref['max_relative_change'] or 0):.2f}%"}
 
 
-def _fmt(v) -> str:
+def _fmt(v, digits: int = 4) -> str:
     if v is None:
         return "–"
-    return v if isinstance(v, str) else f"{v:.4g}"
+    return v if isinstance(v, str) else f"{v:.{digits}g}"
 
 
 def main(argv=None):
@@ -63,6 +63,7 @@ def main(argv=None):
     ap.add_argument("--before", required=True)
     ap.add_argument("--after", required=True)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--label", default="", help="what the two folders are (the file's header)")
     a = ap.parse_args(argv)
     before, after = {}, {}
     for folder, into in ((a.before, before), (a.after, after)):
@@ -76,10 +77,10 @@ def main(argv=None):
             vb, va = b.get(q), f.get(q)
             ch = (f"{va / vb - 1:+.2%}" if isinstance(va, float) and isinstance(vb, float)
                   and vb not in (0.0,) and q in KEYS else "")
-            lines.append(f"| {key[0]} | {key[1]} | {q} | {_fmt(vb)} | {_fmt(va)} | {ch} |")
-    Path(a.out).write_text(f"# Theory numbers before and after\n\nbefore: `{a.before}`; "
-                           f"after: `{a.after}` (`python perf/theory_rebaseline.py`).\n\n"
-                           + "\n".join(lines) + "\n")
+            d = 6 if q in ("J", "identity_gap") else 4
+            lines.append(f"| {key[0]} | {key[1]} | {q} | {_fmt(vb, d)} | {_fmt(va, d)} | {ch} |")
+    Path(a.out).write_text(f"# Theory numbers before and after\n\n{a.label} (`python "
+                           f"perf/theory_rebaseline.py`).\n\n" + "\n".join(lines) + "\n")
     print(Path(a.out).read_text())
 
 

@@ -28,11 +28,11 @@ rule theory:
     # the longest theory jobs start first (edwards.pipeline.priority: measured cost per mode)
     priority: lambda w: _priority.job_priority("theory", scene_cfg(w.scene), dict(w.items()))
     resources:
-        # the solve and its refinement check (edwards.transport.refinement): four more solves,
-        # one of them with twice the loads (twice the memory of one solve's states)
-        # a Z = 4 mode adds the refinement check (four more solves); a theory by Z does not
-        mem_mb=lambda w: _theory_mem(w) if _by_z_job(w) else 2 * _theory_mem(w) - 600,
-        runtime=lambda w: _theory_runtime(w) * (1 if _by_z_job(w) else 6),
+        # the solve and its refinement check (edwards.transport.refinement): four more solves
+        # for every mode but the diagnostic dem_p_by_z, one of them with twice the loads (twice
+        # the memory of one solve's states)
+        mem_mb=lambda w: 2 * _theory_mem(w) - 600,
+        runtime=lambda w: _theory_runtime(w) * 6,
     script:
         "../scripts/theory.py"
 

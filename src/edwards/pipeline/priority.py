@@ -25,10 +25,11 @@ COST_MODELS: dict[str, Callable[[Mapping, Mapping], float]] = {}
 #: CPU seconds of a theory job besides its solves: imports, numba cache, reading the tables.
 THEORY_STARTUP_S = 4.0
 #: CPU seconds of one theory job per million states of one population (n_fabrics x n_loads),
-#: by mode, measured on the paper scene (20,000 x 128 states; the Z = 4 modes include their
-#: refinement check, a by-Z mode its populations). Only the order matters for priorities.
-THEORY_S_PER_MSTATE = {"full": 9.0, "separable": 8.0, "separable_geometric": 8.0,
-                       "full_by_z": 12.0, "separable_by_z": 7.0, "dem_p_by_z": 2.5}
+#: by mode: the paper scene's theory jobs (20,000 x 128 states; each job with its refinement
+#: check, a by-Z job with its populations) on a shared 2-core machine, perf/bench_workflow.md.
+#: Only the order matters for priorities.
+THEORY_S_PER_MSTATE = {"full": 25.0, "separable": 34.0, "separable_geometric": 34.0,
+                       "full_by_z": 104.0, "separable_by_z": 60.0, "dem_p_by_z": 9.0}
 
 
 def register(rule: str, model: Callable[[Mapping, Mapping], float]) -> None:
