@@ -235,7 +235,7 @@ def test_snakemake_report_html_has_every_figure(smoke, tmp_path):
     results = json.loads(re.search(r"var results = (\{.*?\});\n", html, re.S).group(1))
     # one entry per figure (its PNG), the summary page and the fit parameters; no PDF, no md
     names = sorted(Path(p).name for p in results)
-    assert names == sorted([*(f"{n}.png" for n in FIGURES), "summary.html",
+    assert names == sorted([*(f"{n}.png" for n in FIGURES), "fig_fne.png", "summary.html",
                             "fit_parameters.json"])
     assert "boundary layer" in html                       # a caption made it in
     # the summary page inside it carries the summary and every claim row of the report

@@ -3,6 +3,7 @@
 # estimators. Run when the scene lists the mode `fne` in theory.modes.
 
 from edwards.base.provenance import package_files
+from edwards.figures import fne as _fne_figure
 
 
 rule fne:
@@ -74,6 +75,7 @@ rule fne_figure:
     benchmark:
         paths.benchmark("fne_figure", "fig_fne")
     params:
+        caption=_fne_figure.CAPTION,     # shown by snakemake --report (figure.rst)
         code=code_digest("workflow/scripts/fne_figure.py", *package_files("figures")),
     threads: 1
     resources:

@@ -20,6 +20,16 @@ import pandas as pd
 from . import plots
 
 TITLE = "Which part of Edwards' construction fails: beta and sd(s) by Z"
+#: The caption of the HTML report (``snakemake --report``).
+CAPTION = r"""**Which part of Edwards' construction fails.** Left: :math:`\beta` (the paper's
+estimator, least squares on :math:`\ln P_t`) against the coordination number Z; right: the
+standard deviation of :math:`s`. Blue: the DEM with its bootstrap 95% intervals. Orange: the
+force network ensemble, Edwards' flat measure on the packings' own contact networks with no
+single-grain closure, with its Monte Carlo error. Dash-dotted: the theory by Z (the flat
+measure inside the single-grain closure; ``dem_p_by_z`` a diagnostic). Dashed: the paper's
+:math:`2Z - 4` and :math:`1/Z`; dotted: the flat single-grain measure's :math:`Z - 2`. The
+numbers and the convergence are in ``report.md``, section "Which part of Edwards'
+construction fails"."""
 PANELS = (("beta", r"$\beta$ (" "lsq_log" ")", lambda z: 2 * z - 4, "2Z - 4"),
           ("sd_s", "sd(s)", lambda z: 1.0 / z, "1/Z"))
 
