@@ -7,6 +7,7 @@ from edwards.figures import fne as _fne_figure
 
 
 rule fne:
+    """The force network ensemble of one packing: chains of hit-and-run on its non-negative balanced contact forces (results/<scene>/fne/seed<k>.h5)."""
     input:
         lambda w: paths.path("packing", scene=reuse_scene(w.scene, "packings"), seed=w.seed),
     output:
@@ -34,6 +35,7 @@ rule fne:
 
 
 rule fne_summary:
+    """The force network ensemble of every packing merged: the study's estimators per Z with Monte Carlo errors (results/<scene>/fne/summary.json)."""
     input:
         lambda w: fne_files(w.scene),
     output:
@@ -62,6 +64,7 @@ TARGET_HOOKS.append(
 
 
 rule fne_figure:
+    """Beta and sd(s) against Z: the DEM, the force network ensemble, each theory mode, 2Z - 4 and 1/Z (results/<scene>/figures/fig_fne.*)."""
     input:
         paths.RESULTS["fit_parameters"],
     output:
@@ -89,3 +92,14 @@ TARGET_HOOKS.append(
     lambda scene: (expand(paths.RESULTS["fne_figure"], scene=scene, ext=["pdf", "png", "csv"])
                    if fne_listed(scene) else [])
 )
+
+
+# the force network ensemble's figure by name, for the scene of --config: snakemake --cores 2 fig_fne
+rule fig_fne:
+    """The force network ensemble's figure, for the scene of --config: its PDF, PNG and CSV."""
+    input:
+        expand(paths.RESULTS["fne_figure"], scene=SCENE, ext=("pdf", "png", "csv")),
+
+
+localrules:
+    fig_fne,

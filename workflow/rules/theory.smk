@@ -6,6 +6,7 @@ from edwards.pipeline import priority as _priority  # expected cost -> priority 
 
 
 rule theory:
+    """One solve of the transport equation (eqs. 2-4) for one loading and mode (results/<scene>/theory/<loading>_<mode>.h5)."""
     input:
         unpack(_theory_input),
     output:
