@@ -1,5 +1,6 @@
 r"""The figure of "Which part of Edwards' construction fails" (:mod:`edwards.report.fne`):
-:math:`\beta` (the paper's estimator) and sd(s) against Z. The DEM with its bootstrap 95%
+:math:`\beta` (the headline estimator, :data:`edwards.stats.headline.HEADLINE`) and sd(s)
+against Z. The DEM with its bootstrap 95%
 intervals; the force network ensemble (the flat measure on the packings' own networks) with its
 Monte Carlo error; every theory-by-Z mode (the flat measure inside the single-grain closure);
 the paper's :math:`2Z - 4` and :math:`1/Z`; and the flat single-grain measure's :math:`Z - 2`
@@ -17,12 +18,13 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
+from ..stats.headline import headline
 from . import plots
 
 TITLE = "Which part of Edwards' construction fails: beta and sd(s) by Z"
 #: The caption of the HTML report (``snakemake --report``).
-CAPTION = r"""**Which part of Edwards' construction fails.** Left: :math:`\beta` (the paper's
-estimator, least squares on :math:`\ln P_t`) against the coordination number Z; right: the
+CAPTION = r"""**Which part of Edwards' construction fails.** Left: :math:`\beta` (the headline
+estimator, maximum likelihood) against the coordination number Z; right: the
 standard deviation of :math:`s`. Blue: the DEM with its bootstrap 95% intervals. Orange: the
 force network ensemble, Edwards' flat measure on the packings' own contact networks with no
 single-grain closure, with its Monte Carlo error. Dash-dotted: the theory by Z (the flat
@@ -30,7 +32,7 @@ measure inside the single-grain closure; ``dem_p_by_z`` a diagnostic). Dashed: t
 :math:`2Z - 4` and :math:`1/Z`; dotted: the flat single-grain measure's :math:`Z - 2`. The
 numbers and the convergence are in ``report.md``, section "Which part of Edwards'
 construction fails"."""
-PANELS = (("beta", r"$\beta$ (" "lsq_log" ")", lambda z: 2 * z - 4, "2Z - 4"),
+PANELS = (("beta", r"$\beta$ (" + headline("beta") + ")", lambda z: 2 * z - 4, "2Z - 4"),
           ("sd_s", "sd(s)", lambda z: 1.0 / z, "1/Z"))
 
 

@@ -3,9 +3,10 @@ r"""The report's section "Which part of Edwards' construction fails": the force 
 :mod:`edwards.fne`) beside the theory by coordination number (the flat measure *inside* the
 single-grain closure, :mod:`edwards.report.byz`) and the DEM.
 
-Per population Z and quantity (sd(s), the form's :math:`\sigma`, :math:`\beta` by the paper's
-estimator and by maximum likelihood and moments, from the by-Z section's rows): the DEM with its
-bootstrap 95% interval, the FNE's mean over its members with its Monte Carlo error and the
+Per population Z and quantity (sd(s), the form's :math:`\sigma`, :math:`\beta` by the
+headline estimator (maximum likelihood, :data:`edwards.stats.headline.HEADLINE`) and by least
+squares on ln P_t and moments, from the by-Z section's rows): the DEM with its bootstrap 95%
+interval, the FNE's mean over its members with its Monte Carlo error and the
 members' spread, every mode of the by-Z section, and the paper's 1/Z or 2Z - 4; P_f(0) beside
 them. The answer (:func:`answer`) counts, for :math:`\beta` and sd(s), the populations where
 the FNE and :data:`edwards.report.byz.PRIMARY_MODE` lie inside the DEM's interval (widened by
@@ -18,11 +19,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from .byz import PRIMARY_MODE, _cell as byz_cell
+from ..stats.headline import headline
+from .byz import PRIMARY_MODE, _cell as byz_cell, fixed_by_fabric
 
-#: by-Z quantity key -> the FNE summary's quantity key.
-FNE_KEYS = {"sd_s": "sd_s", "sigma": "sigma", "beta": "beta_lsq_log", "beta_mle": "beta_mle",
-            "beta_moments": "beta_moments"}
+#: by-Z quantity key -> the FNE summary's quantity key (``beta``: the headline estimator, as in
+#: the by-Z section and the claims).
+FNE_KEYS = {"sd_s": "sd_s", "sigma": "sigma", "beta": f"beta_{headline('beta')}",
+            "beta_lsq_log": "beta_lsq_log", "beta_moments": "beta_moments"}
 
 
 def _fne_cell(summary: Mapping, key: str, z) -> dict | None:
@@ -72,7 +75,9 @@ def section(summary: Mapping | None, by_z: Mapping | None, dem_pf: Mapping | Non
 
 
 def _counts(sec, quantity, which):
-    rows = [r for r in sec["rows"] if r["quantity"] == quantity and r[which] is not None]
+    # s at Z = 3 is fixed by the fabric (every measure gives it): shown, not counted
+    rows = [r for r in sec["rows"] if r["quantity"] == quantity and r[which] is not None
+            and not fixed_by_fabric(quantity, r["z"])]
     return sum(r[which] for r in rows), len(rows)
 
 
@@ -104,11 +109,13 @@ def answer(sec: Mapping) -> str:
     return (
         f"On the packings' own contact networks Edwards' flat measure (the force network "
         f"ensemble) gives beta = {', '.join(fmt((r['fne'] or {}).get('value')) for r in b)} "
-        f"for Z = {', '.join(str(r['z']) for r in b)} (DEM "
+        f"for Z = {', '.join(str(r['z']) for r in b)} ({headline('beta')}, the headline "
+        f"estimator; DEM "
         f"{', '.join(fmt(r['dem']['value']) for r in b)}; inside the closure, {PRIMARY_MODE}, "
         f"{', '.join(fmt(r['theory'].get(PRIMARY_MODE, {}).get('value')) for r in b)}; the "
         f"paper's 2Z - 4): the FNE lies inside the DEM's 95% interval for {fb} of {nb} "
-        f"populations in beta and {fs} of {ns} in sd(s), {PRIMARY_MODE} for {pb} of {npb} and "
+        f"populations in beta and {fs} of {ns} in sd(s) (Z = 3 not counted: fixed by the "
+        f"fabric), {PRIMARY_MODE} for {pb} of {npb} and "
         f"{ps_} of {nps}, so {_verdict(fb + fs, nb + ns, pb + ps_, npb + nps)}. At this "
         f"pressure the network leaves the forces little room (k/N = "
         f"{min(kn):.3f}-{max(kn):.3f} free directions per grain; a contact force moves by "
