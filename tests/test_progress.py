@@ -52,9 +52,26 @@ def test_the_theory_log_of_the_smoke_scene_shows_each_iteration_against_its_rule
 
     build_smoke(smoke_workflow)
     text = (smoke_workflow / "logs/smoke/theory/isotropic_full.log").read_text()
-    its = re.findall(r"\[elapsed +([\d.]+) s\] iteration (\d+): L1=(\S+) .*"
-                     r"\[(\d+)/60; stops at L1 < 0\.0001\]$", text, flags=re.M)
+    # the stopping rule the log must state: the smoke scene's own settings (schema defaults
+    # filled in), not numbers copied here
+    theory = _smoke_theory(smoke_workflow)
+    tol = re.escape(format(float(theory["tolerance_l1"]), "g"))
+    rule = rf"\[(\d+)/{int(theory['max_iterations'])}; stops at L1 < {tol}\]$"
+    its = re.findall(r"\[elapsed +([\d.]+) s\] iteration (\d+): L1=(\S+) .*" + rule, text,
+                     flags=re.M)
     assert len(its) >= 3
     assert [int(i[1]) for i in its] == list(range(1, len(its) + 1))
     assert all(int(i[1]) == int(i[3]) for i in its)
     assert [float(i[0]) for i in its] == sorted(float(i[0]) for i in its)
+
+
+def _smoke_theory(workflow) -> dict:
+    """The smoke scene's ``theory:`` block as the workflow validates it (defaults filled)."""
+    import yaml
+    from snakemake.utils import validate
+
+    with open(workflow / "config" / "config.yaml") as fh:
+        cfg = yaml.safe_load(fh)
+    validate(cfg, str(workflow / "workflow" / "schemas" / "config.schema.yaml"))
+    return cfg["scenes"]["smoke"]["theory"]
+
