@@ -85,7 +85,10 @@ def test_population_results_converge_in_fabrics_and_loads():
     beta by less than four fabric-bootstrap spreads plus the sample-size bias measured in
     perf/bench_mixture.md (1,000 against 16,000 fabrics x 256 loads: beta by up to 4%, beta by
     moments up to 5%, the shared P being estimated from fewer weighted contacts; a wrong
-    measure exponent moves beta by a whole unit)."""
+    measure exponent moves beta by a whole unit). With the force table as the data's own
+    density (0.4.0: no exponential blend, a tail model only beyond the data) the coarse solve
+    lies systematically lower, measured on this very case: beta by mle 3.7-4.5%, by moments
+    5.0-6.2% (Z = 3 the largest); the allowance is 5% and 7%."""
     fr = {3: 0.25, 4: 0.45, 5: 0.3}
     big = _fabrics(fr, 4000, seed=8)
     coarse = mixture.solve_mixture({z: f[:1000] for z, f in big.items()}, fr, n_loads=32,
@@ -93,8 +96,8 @@ def test_population_results_converge_in_fabrics_and_loads():
     fine = mixture.solve_mixture(big, fr, n_loads=96, seed=1, n_bootstrap=50)
     for z in fr:
         c, f = coarse.populations[z], fine.populations[z]
-        for q, e, bias in (("sigma", "mle", 0.01), ("beta", "mle", 0.04),
-                           ("beta", "moments", 0.05)):
+        for q, e, bias in (("sigma", "mle", 0.01), ("beta", "mle", 0.05),
+                           ("beta", "moments", 0.07)):
             d = abs(getattr(c, q)[e] - getattr(f, q)[e])
             assert d < 4 * c.spread[f"{q}_{e}"] + bias * abs(getattr(f, q)[e]), (z, q, e, d)
 

@@ -15,6 +15,7 @@ from snakemake.utils import validate
 from conftest import ROOT, run_snakemake
 from edwards.studies import sensitivity as S
 from edwards import transport as tr
+from edwards.transport import angles as _angles  # noqa: F401  (tr.angles)
 
 SCHEMA = str(ROOT / "workflow/schemas/config.schema.yaml")
 
@@ -290,10 +291,15 @@ def test_rule_sensitivity_smoke(workflow_dir):
     # 600 fixture grains < 2000 smoke fabrics: all used, flagged, bootstrapped
     assert dem["n_fabrics"] == 600 and dem["small_sample"] and dem["boot_sd_sigma_mle"] > 0
     # the hard-core row reproduces a direct solve with the smoke theory settings
-    th = cfg["scenes"]["smoke"]["theory"]
+    # (the scene's settings as the workflow validates them: the schema's defaults filled in)
+    validated = yaml.safe_load(cfg_path.read_text())
+    validate(validated, str(workflow_dir / "workflow/schemas/config.schema.yaml"))
+    th = validated["scenes"]["smoke"]["theory"]
     direct = tr.solve(tr.synthetic_fabric(th["n_fabrics"], 60.0, tr.stream_rng(0, "fabric")),
                       1.0, mode="full", n_loads=th["n_loads"],
-                      max_iterations=th["max_iterations"])
+                      max_iterations=th["max_iterations"], tolerance_l1=th["tolerance_l1"],
+                      tolerance_params=th["tolerance_params"],
+                      grids=tr.angles.force_table_grids(None, False)[1])
     assert df.iloc[1]["sigma_mle"] == pytest.approx(direct.sigma["mle"], rel=1e-9)
     assert df.iloc[1]["beta_lsq_log"] == pytest.approx(direct.beta["lsq_log"], rel=1e-9)
     # the DEM fabric's full solve is the scene's own theory, number for number

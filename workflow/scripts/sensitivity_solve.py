@@ -8,9 +8,11 @@ quadruples, a fabric bootstrap; everything about the fabric goes into the file's
 
 import time
 
+from edwards.base.loading import is_anisotropic
 from edwards.pipeline import lineage
 from edwards.studies import sensitivity
 from edwards import transport
+from edwards.transport import angles
 from edwards.pipeline.joblog import job_log
 from edwards.formats.tables import read_tables
 
@@ -32,6 +34,8 @@ def main(smk, log):
               seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
               tolerance_l1=float(th["tolerance_l1"]),
               tolerance_params=float(th["tolerance_params"]))
+    # the force table's angle columns decided as the theory rule decides them (the same data)
+    _, kw["grids"] = angles.force_table_grids(tables, is_anisotropic(float(p.ratio)), log.info)
     res = transport.solve(theta, loading=p.loading, fabric_source=info["source"],
                           keep_states=True, log=log.info, **kw)
     info["s_sd"] = float(res.sigma.get("sd", sensitivity.state_sd(res.weights, res.s)))

@@ -56,21 +56,6 @@ def target_ratio(loading, spec, ensemble, log):
                           "n_dem_grains_z4": dem["n_z4"]}
 
 
-def angle_columns(ends, ratio, log):
-    """(the angle test of the DEM's contacts ``(forces, angles)`` (each once) or None, grid
-    overrides): the force table pools its angle columns unless the data show an angle
-    dependence or the loading is anisotropic (edwards.transport.angles)."""
-    test = None
-    if ends is not None:
-        test = angles.angle_test(*ends)
-        log.info("angle test of P(f | angle) on %d DEM contacts: chi2 %.1f on %d dof, "
-                 "p = %.3g: %s", test["n_contacts"], test["statistic"], test["dof"], test["p"],
-                 test["verdict"])
-    pool = angles.pool_angles(test, is_anisotropic(ratio))
-    log.info("force table: %s", "angle columns pooled" if pool else "angle columns modelled")
-    return test, {"pool_angles": pool}
-
-
 def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
     """A mixture mode: every coordination number of the tables in the DEM's proportions."""
     if is_anisotropic(ratio):
@@ -81,7 +66,7 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
     inp = mixture.inputs_from_tables(grains, contacts, th["populations"],
                                      int(th["n_fabrics"]), int(th["seed"]), source=ensemble)
     log.info("scene %s loading %s mode %s; %s", scene, loading, mode, inp.description)
-    test, grids = angle_columns(angles.contacts_once(grains, contacts), ratio, log)
+    test, grids = angles.force_table_grids((grains, contacts), is_anisotropic(ratio), log.info)
     kw = dict(closure=mixture.MIXTURE_MODES[mode], n_loads=int(th["n_loads"]),
               seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
               tolerance_l1=float(th["tolerance_l1"]),
@@ -141,8 +126,8 @@ def main(smk, log):
     log.info("scene %s loading %s ratio %g mode %s; fabric %s", scene, loading, ratio, mode,
              source)
     ensemble = smk.input.get("ensemble")
-    test, grids = angle_columns(angles.contacts_once(*read_tables(ensemble)) if ensemble
-                                else None, ratio, log)
+    test, grids = angles.force_table_grids(read_tables(ensemble) if ensemble else None,
+                                           is_anisotropic(ratio), log.info)
     # one sample set for the solve and every refinement that keeps the sampling settings
     samples = transport.make_samples(theta, n_loads=int(th["n_loads"]), seed=int(th["seed"]),
                                      grids=grids, log=log.info)

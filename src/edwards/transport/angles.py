@@ -90,3 +90,22 @@ def contacts_once(grains, contacts):
     rows = contacts.loc[contacts["unique"].to_numpy(bool), ["seed", "grain", "force", "angle"]]
     ends = rows.merge(keep, on=["seed", "grain"], how="inner")
     return ends["force"].to_numpy(np.float64), ends["angle"].to_numpy(np.float64)
+
+
+def force_table_grids(tables, anisotropic: bool, log=None) -> tuple[dict | None, dict]:
+    """(the angle test of the DEM's contacts or None, the grid overrides of the solve): the one
+    decision of every solve that takes the packings' data, the theory rule's and the
+    sensitivity study's alike. ``tables``: (grains, contacts) of ensemble tables, or None for a
+    synthetic fabric (no data: pooled at isotropy, :func:`pool_angles`). The force table pools
+    its angle columns unless the data show an angle dependence or the loading is anisotropic.
+    ``log``: a callable taking a printf-style message and its arguments, or None."""
+    test = None if tables is None else angle_test(*contacts_once(*tables))
+    pool = pool_angles(test, anisotropic)
+    if log is not None:
+        if test is not None:
+            log("angle test of P(f | angle) on %d DEM contacts: chi2 %.1f on %d dof, p = %.3g: "
+                "%s", test["n_contacts"], test["statistic"], test["dof"], test["p"],
+                test["verdict"])
+        log("force table: %s", "angle columns pooled" if pool else "angle columns modelled")
+    return test, {"pool_angles": pool}
+
