@@ -32,7 +32,9 @@ def test_each_refinement_changes_one_choice():
 def test_check_reports_the_changes_of_each_refined_solve(small):
     theta, kw, base, rec = small
     assert set(rec["settings"]) == set(refinement.REFINEMENTS)
-    r = transport.solve(theta, 1.0, **refinement.REFINEMENTS["half_f_bins"][1](kw))
+    # the variant starts from the base's log density (the check's default warm start)
+    r = transport.solve(theta, 1.0, warm_start=base.final_density,
+                        **refinement.REFINEMENTS["half_f_bins"][1](kw))
     s = rec["settings"]["half_f_bins"]
     assert s["values"]["beta_mle"] == pytest.approx(r.beta["mle"], rel=1e-12)
     assert s["relative_change"]["beta_mle"] == pytest.approx(r.beta["mle"] / base.beta["mle"] - 1)
@@ -95,7 +97,10 @@ def test_the_mixture_check_covers_every_population_and_shares_the_samples():
     rec = refinement.check_mixture(fabrics, fr, **kw)
     assert set(rec["settings"]) == set(refinement.REFINEMENTS)
     assert {q.split("_")[0] for q in rec["quantities"]} == {"Z4", "Z5"}
-    fresh = mixture.solve_mixture(fabrics, fr, **refinement.REFINEMENTS["half_f_bins"][1](kw))
+    # a fresh draw of the base and of the variant (warm-started from that base, as the check)
+    base = mixture.solve_mixture(fabrics, fr, **kw)
+    fresh = mixture.solve_mixture(fabrics, fr, warm_start=base.final_density,
+                                  **refinement.REFINEMENTS["half_f_bins"][1](kw))
     got = rec["settings"]["half_f_bins"]["values"]["Z5_beta_mle"]
     assert got == pytest.approx(fresh.populations[5].beta["mle"], rel=1e-12)
     with pytest.raises(ValueError, match="do not match"):

@@ -144,9 +144,17 @@ def _refinement_md(th: Mapping) -> list[str]:
     return ["", "Refinement check of the numerical choices (edwards.transport.refinement): "
             "each solve repeated with " + "; ".join(f"`{k}` = {s['description']}"
                                                      for k, s in first["settings"].items())
-            + ". A solve passes when sigma and beta move by less than "
+            + _warm_phrase(first) + ". A solve passes when sigma and beta move by less than "
             f"{first['tolerance']:.0%} under every refinement.", ""] + _table(
         ["loading", "mode", "quantity", "value", "relative change per refinement"], rows)
+
+
+def _warm_phrase(ref: Mapping) -> str:
+    """How the refinement variants started, as a phrase of the table's text."""
+    if ref.get("warm_start"):
+        return (" (each refined solve warm-started from the base's converged P, re-binned "
+                "onto its force grid: the same fixed point)")
+    return ""
 
 
 def _pct(v) -> str:

@@ -145,7 +145,8 @@ plus provenance (``package_version``, ``versions``, ``git_commit``, ``parameters
                ``tolerance``, ``passes``, ``max_relative_change``, ``base_<q>`` and per
                refinement ``r`` ``<r>_<q>``, ``<r>_rel_<q>``, ``<r>_description``,
                ``<r>_converged`` for the quantities q = sigma_mle, sigma_sd, beta_mle and
-               beta of the paper's estimator.
+               beta of the paper's estimator; ``warm_start`` (bool): the refined solves
+               started from the base's converged log density (:mod:`edwards.transport.warm`).
 ``history/``   1-D per-iteration datasets: ``l1``, ``sigma``, ``beta_mle``, ``beta_moments``,
                ``ratio``, ``lambda_x``, ``lambda_y``, ``mean_ess``, ``mean_force`` (the
                ensemble's mean contact force in the units of the P used to weight it; 1 at a

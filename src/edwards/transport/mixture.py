@@ -81,6 +81,8 @@ from .kernels import _cic_split, _conditional_logmean, _dlogp, _interp_logp, loa
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
     _grid_settings, _make_grid, _pack, check_iteration, grid_log_density
 from .stable_set import _rays_kernel, fold_angle
+from .warm import WarmStart, on_grid
+from .warm import of_result as warm_of
 
 #: Closures of the mixture solver (module docstring); the last two are diagnostics.
 CLOSURES = ("full", "separable", "dem_p", "flat")
@@ -183,6 +185,9 @@ class MixtureResult:
     angle_test: dict | None = None
     #: the refinement check (:func:`edwards.transport.refinement.check_mixture`), if it ran
     refinement: dict | None = None
+    #: the log density the last step fed back (:class:`.warm.WarmStart`; in memory only, not
+    #: written): the warm start of a refinement variant
+    final_density: WarmStart | None = None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -725,7 +730,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
                   min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",
                   mode: str = "", fabric_source: str = "", grids: dict | None = None,
                   acceleration: str = "anderson", samples: tuple | None = None,
-                  log=None) -> MixtureResult:
+                  warm_start: WarmStart | None = None, log=None) -> MixtureResult:
     r"""Solve the transport equation for a mixture of coordination numbers (module docstring).
 
     Parameters
@@ -743,6 +748,9 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         ``full`` closure only).
     samples : :func:`make_populations` drawn with the same fabrics, fractions and settings
         (reused, the same numbers as a fresh draw), or None.
+    warm_start : start the fixed-point iteration from this log density (:class:`.warm.WarmStart`,
+        e.g. another solve's ``final_density``, re-binned onto this grid) instead of the flat
+        measure; the same fixed point. Not used by ``flat`` and ``dem_p``; not recorded.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -771,7 +779,8 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
     converged, iterations, cur, used = _solve_closure(
         closure, pops, grid, zbar, hist, phist, log, lambda_flat=lambda_flat, dem_p=dem_p,
         max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
-        tolerance_params=float(tolerance_params), acceleration=acceleration)
+        tolerance_params=float(tolerance_params), acceleration=acceleration,
+        warm_start=warm_start)
     brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
     presults = {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
                                         brng, phist[p.z])
@@ -788,11 +797,13 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         P_x=cur.hx / grid.dx, populations=presults, all=_all_population(pops, cur.W, grid),
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
-        convergence=convergence(pops, cur, used, grid, zbar))
+        convergence=convergence(pops, cur, used, grid, zbar),
+        final_density=warm_of(grid.f_edges, cur.logp, cur.slope))
 
 
 def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, dem_p,
-                   max_iterations, tolerance_l1, tolerance_params, acceleration="anderson"):
+                   max_iterations, tolerance_l1, tolerance_params, acceleration="anderson",
+                   warm_start=None):
     """The weights of every population under ``closure``: ``(converged, iterations, cur)``
     with ``cur`` the last observation (:func:`_observe`); ``hist``/``phist`` filled. ``flat``:
     the flat measure at ``lambda_flat``, no iteration; ``dem_p``: one step from the flat start
@@ -801,7 +812,10 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
         cur = _observe([_flat(p, lambda_flat) for p in pops], lambda_flat, pops, grid, zbar)
         _record(hist, phist, cur, pops, np.nan)
         return True, 0, cur, None
-    start = _observe([_flat(p, (p.z - 2) / p.t_ref) for p in pops], 0.0, pops, grid, zbar)
+    if warm_start is not None and closure != "dem_p":
+        start = _warm_step(warm_start, pops, grid, zbar)
+    else:
+        start = _observe([_flat(p, (p.z - 2) / p.t_ref) for p in pops], 0.0, pops, grid, zbar)
     _record(hist, phist, start, pops, np.nan)
     if closure == "dem_p":
         logp, slope = dem_logp(*dem_p, grid)
@@ -816,6 +830,16 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
     if not converged:
         log(f"NOT CONVERGED after {iterations} iterations (L1={hist['l1'][-1]:.3e})")
     return converged, iterations, cur, (used.logp, used.slope)
+
+
+def _warm_step(warm_start: WarmStart, pops, grid, zbar: float) -> Step:
+    """The start of the iteration from another solve's log density (re-binned onto ``grid``):
+    every population weighted by it under the full load factor, at the multiplier that gives
+    mean contact force 1."""
+    logp, slope = on_grid(warm_start, grid.f_edges, grid.nphi)
+    bases = _bases("full", pops, logp, slope, grid, None)
+    lam = _multiplier(bases, pops, zbar, 0.0)
+    return _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
 
 
 def convergence(pops, cur: Step, used, grid, zbar: float) -> dict:

@@ -17,6 +17,10 @@ every refinement. Note that ``loads_x2`` draws new load samples (the stratified 
 redrawn with twice as many points), so its change includes the Monte Carlo noise of the loads,
 which bounds how small a change can be resolved.
 
+Each variant starts from the base's converged log density (``warm_start``, the default;
+:mod:`.warm`, re-binned onto the variant's force grid), not from the flat measure: the same
+fixed point in fewer iterations. The record says so (``warm_start``).
+
 The record (:func:`check`) is JSON-able and is written into the theory file (group
 ``refinement/``, :func:`edwards.transport.write_theory`).
 """
@@ -76,11 +80,12 @@ def _rel(a: float, b: float) -> float | None:
 
 
 def record(base_values: Mapping[str, float], refined: Mapping[str, Mapping],
-           tolerance: float = TOLERANCE) -> dict:
+           tolerance: float = TOLERANCE, warm_start: bool = False) -> dict:
     """The refinement record from the base values {quantity: value} and, per refinement,
     {``values``: {quantity: value}, ``converged``: bool}: relative changes, the largest, and
     whether every change is below ``tolerance`` (a quantity that is not fitted at one setting
-    fails the check)."""
+    fails the check); ``warm_start``: whether the variants started from the base's log
+    density."""
     settings, worst = {}, 0.0
     for name, r in refined.items():
         rel = {k: _rel(r["values"][k], base_values[k]) for k in base_values}
@@ -92,7 +97,7 @@ def record(base_values: Mapping[str, float], refined: Mapping[str, Mapping],
                           "converged": bool(r.get("converged", True))}
     return {"tolerance": float(tolerance), "quantities": list(base_values),
             "base": {k: _finite(v) for k, v in base_values.items()}, "settings": settings,
-            "max_relative_change": _finite(worst),
+            "max_relative_change": _finite(worst), "warm_start": bool(warm_start),
             "passes": bool(worst < tolerance and all(s["converged"]
                                                      for s in settings.values()))}
 
@@ -108,7 +113,8 @@ def _key(theta, kw: Mapping) -> tuple:
 
 
 def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
-          tolerance: float = TOLERANCE, samples=None, **solve_kw) -> dict:
+          tolerance: float = TOLERANCE, samples=None, warm_start: bool = True,
+          **solve_kw) -> dict:
     """Solve at ``solve_kw`` (or take ``base``, a :class:`TransportResult` already solved at
     them) and at each refinement (names of :data:`REFINEMENTS`, default all); returns the
     JSON-able record of :func:`record` plus ``settings_base`` (the base grid settings and
@@ -116,8 +122,11 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
 
     The base's sample set (``samples``, from :func:`.solver.make_samples`, or drawn here once)
     is reused by every refinement that keeps the sampling settings (all but ``loads_x2``):
-    the same numbers as drawing them again, without the cost."""
-    kw = {k: v for k, v in solve_kw.items() if k not in ("log", "keep_states", "samples")}
+    the same numbers as drawing them again, without the cost. With ``warm_start`` every
+    refinement starts from the base's converged log density (``base.final_density``,
+    :mod:`.warm`); without it (or a ``base`` read from a file, which has none), cold."""
+    kw = {k: v for k, v in solve_kw.items()
+          if k not in ("log", "keep_states", "samples", "warm_start")}
     if samples is None:
         samples = make_samples(theta, n_loads=int(kw.get("n_loads", 64)),
                                seed=int(kw.get("seed", 0)),
@@ -125,14 +134,22 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
                                grids=kw.get("grids"))
     if base is None:
         base = solve(theta, ratio, samples=samples, **kw)
+    start = _warm_of(base, warm_start)
+
     def run(rkw):
         shared = samples if _key(theta, rkw) == tuple(samples.key) else None
-        return solve(theta, ratio, samples=shared, **rkw)
+        return solve(theta, ratio, samples=shared, warm_start=start, **rkw)
 
-    return _checked(kw, refinements, run, _values, _values(base), tolerance)
+    return _checked(kw, refinements, run, _values, _values(base), tolerance, start is not None)
 
 
-def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance) -> dict:
+def _warm_of(base, warm_start: bool):
+    """The base's final log density if the variants are to be warm-started, else None."""
+    return getattr(base, "final_density", None) if warm_start else None
+
+
+def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance,
+             warm: bool = False) -> dict:
     """Solve every refinement (``run(refined keyword arguments) -> result``; a ValueError,
     e.g. a ratio the refined samples cannot reach, fails that refinement) and return the
     record of :func:`record` with ``settings_base``."""
@@ -147,7 +164,7 @@ def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance
                              "converged": False}
             continue
         refined[name] = {"values": values(r), "converged": r.converged}
-    out = record(base_values, refined, tolerance)
+    out = record(base_values, refined, tolerance, warm)
     out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
     return out
 
@@ -159,15 +176,17 @@ def _mixture_values(res) -> dict[str, float]:
 
 
 def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinements=None,
-                  tolerance: float = TOLERANCE, samples=None, **solve_kw) -> dict:
+                  tolerance: float = TOLERANCE, samples=None, warm_start: bool = True,
+                  **solve_kw) -> dict:
     """The refinement check of a theory by coordination number
     (:func:`edwards.transport.mixture.solve_mixture` at ``solve_kw``, or ``base`` already
     solved there): the same record as :func:`check`, with the quantities of every population
     (``Z<z>_sigma_mle``, ...). Refinements that keep the sampling reuse ``samples``
-    (:func:`edwards.transport.mixture.make_populations`, drawn here once if None)."""
+    (:func:`edwards.transport.mixture.make_populations`, drawn here once if None); with
+    ``warm_start`` every refinement starts from the base's converged log density."""
     from . import mixture
 
-    kw = {k: v for k, v in solve_kw.items() if k not in ("log", "samples")}
+    kw = {k: v for k, v in solve_kw.items() if k not in ("log", "samples", "warm_start")}
     kw["n_bootstrap"] = 0       # the spread is the base's; the variants need the values
     sample_kw = dict(n_loads=int(kw.get("n_loads", 64)), seed=int(kw.get("seed", 0)),
                      t_scale_factor=float(kw.get("t_scale_factor", 1.25)))
@@ -184,19 +203,23 @@ def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinement
                                   int(rkw.get("seed", 0)), float(rkw.get("t_scale_factor", 1.25)),
                                   int(_grids(rkw)["n_phi"]))
         shared = samples if key == tuple(samples[0]) else None
-        return mixture.solve_mixture(fabrics, fractions, samples=shared, **rkw)
+        return mixture.solve_mixture(fabrics, fractions, samples=shared, warm_start=start,
+                                     **rkw)
 
-    return _checked(kw, refinements, run, _mixture_values, _mixture_values(base), tolerance)
+    start = _warm_of(base, warm_start)
+    return _checked(kw, refinements, run, _mixture_values, _mixture_values(base), tolerance,
+                    start is not None)
 
 
 def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
     """The record as HDF5 attributes of the ``refinement/`` group: ``tolerance``,
-    ``max_relative_change`` (NaN if a quantity was not fitted), ``passes``, ``base_<q>`` and,
-    per refinement ``r``, ``<r>_<q>``, ``<r>_rel_<q>``, ``<r>_description``."""
+    ``max_relative_change`` (NaN if a quantity was not fitted), ``passes``, ``warm_start``,
+    ``base_<q>`` and, per refinement ``r``, ``<r>_<q>``, ``<r>_rel_<q>``,
+    ``<r>_description``."""
     nan = float("nan")
     out = {"tolerance": rec["tolerance"], "passes": bool(rec["passes"]),
            "max_relative_change": nan if rec["max_relative_change"] is None
-           else rec["max_relative_change"]}
+           else rec["max_relative_change"], "warm_start": bool(rec.get("warm_start", False))}
     for q, v in rec["base"].items():
         out[f"base_{q}"] = nan if v is None else v
     for name, s in rec["settings"].items():
@@ -230,4 +253,5 @@ def from_attrs(attrs: Mapping) -> dict:
     return {"tolerance": float(attrs["tolerance"]), "quantities": qs,
             "base": {q: num(attrs[f"base_{q}"]) for q in qs}, "settings": settings,
             "max_relative_change": num(attrs["max_relative_change"]),
+            "warm_start": bool(attrs.get("warm_start", False)),
             "passes": bool(attrs["passes"])}

@@ -26,6 +26,7 @@ from . import modes as _modes
 from .loading import (FLOOR_FRACTION, RELAXATION, RELAXATION_MIN, check_attainable,
                       check_relaxation, multiplier, next_relaxation, relax, sampling_floor)
 from .stable_set import _rays_kernel, fold_angle
+from . import warm as _warm
 
 #: The modes of the registry (:mod:`.modes`): the predictions (eqs. (2)-(3), and two readings
 #: of eq. (4), see :func:`_load_factor`) and the diagnostics (``flat``: the flat measure
@@ -118,6 +119,9 @@ class TransportResult:
     #: the test for an angle dependence of the DEM's P(f | angle) that decided whether the
     #: force table has angle columns (:func:`.angles.angle_test`), if one ran
     angle_test: dict | None = None
+    #: the log density the last iterate fed back (:class:`.warm.WarmStart`; in memory only,
+    #: not written): the warm start of a refinement variant
+    final_density: _warm.WarmStart | None = None
 
 
 class Grid(NamedTuple):
@@ -341,11 +345,17 @@ def _iterate(W, st, grid, lam_x, lam_y, mwx, mwy, ess, fade_edge=False) -> Itera
                    ratio=mwx / mwy, ess=ess, sigma=sig, beta_mle=bml, beta_moments=bmo)
 
 
-def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float) -> Iterate:
-    """Iteration 0: the flat-measure solution, or one step from an analytic start."""
+def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float,
+           warm_start: _warm.WarmStart | None = None) -> Iterate:
+    """Iteration 0: the flat-measure solution, or one step from an analytic start, or from
+    ``warm_start`` (another solve's converged log density, re-binned onto ``grid``)."""
     W = np.empty(st.t.shape)
     lam = 0.0
-    if mode == "flat" or initial == "flat":
+    if warm_start is not None and mode != "flat":
+        logp, slope = _warm.on_grid(warm_start, grid.f_edges, grid.nphi)
+        A = _log_pfactor(st.t, st.u, st.rf, st.phib, logp, slope, grid.df)
+        mwx, mwy, ess = _weights(A + st.corr, st.t, st.u, st.rs, 0.0, 0.0, W)
+    elif mode == "flat" or initial == "flat":
         lf = lambda_flat if mode == "flat" else 2.0 / st.t_ref
         mwx, mwy, ess = _weights(st.corr, st.t, st.u, st.rs, lf, lf, W)
         if mode == "flat":
@@ -355,6 +365,13 @@ def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float) 
         A = _log_pfactor(st.t, st.u, st.rf, st.phib, logp, slope, grid.df)
         mwx, mwy, ess = _weights(A + st.corr, st.t, st.u, st.rs, 0.0, 0.0, W)
     return _iterate(W, st, grid, lam, lam, mwx, mwy, ess)
+
+
+def _start_name(mode: str, initial: str, warm_start) -> str:
+    """How a solve starts, for its log."""
+    if warm_start is not None and mode != "flat":
+        return "warm, another solve's log density"
+    return "flat measure" if mode == "flat" or initial == "flat" else initial
 
 
 def _flat_weights(st: States) -> np.ndarray:
@@ -451,7 +468,8 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         weights=cur.W if keep_states else None, t=st.t if keep_states else None,
         s=s_state if keep_states else None, fit_status=status,
-        convergence=convergence(st, cur, used, grid))
+        convergence=convergence(st, cur, used, grid),
+        final_density=_warm.of_result(grid.f_edges, cur.logp, cur.slope))
 
 
 def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
@@ -568,7 +586,7 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, relaxation: float = RELAXATION,
           samples: States | None = None, acceleration: str = "anderson",
-          log=None) -> TransportResult:
+          warm_start: _warm.WarmStart | None = None, log=None) -> TransportResult:
     r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
     ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
 
@@ -593,6 +611,9 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         (reused, not redrawn; the same numbers as a fresh draw), or None.
     acceleration : one of :data:`ACCELERATIONS` (``anderson`` acts on ``full`` at an
         isotropic loading only; the other closures iterate plainly).
+    warm_start : start from this log density (:class:`.warm.WarmStart`, e.g. another solve's
+        ``final_density``; re-binned onto this solve's force grid) instead of ``initial``. The
+        fixed point is the same; it is not recorded in ``params``.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -611,10 +632,10 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         params["relaxation"] = float(relaxation)
     grid = _make_grid(g)
     st = _states_for(theta, n_loads, seed, t_scale_factor, grid, samples, log)
-    cur = _start(st, grid, mode, initial, lambda_flat)
+    cur = _start(st, grid, mode, initial, lambda_flat, warm_start)
     hist = {k: [] for k in HISTORY_NAMES}
     _record(hist, cur, np.nan)
-    log(f"start ({'flat measure' if mode == 'flat' or initial == 'flat' else initial}): "
+    log(f"start ({_start_name(mode, initial, warm_start)}): "
         f"sigma={cur.sigma:.4f} beta_mle={cur.beta_mle:.4f} "
         f"beta_moments={cur.beta_moments:.4f} ratio={cur.ratio:.4f}")
     if mode != "flat" and is_anisotropic(ratio):
