@@ -38,13 +38,16 @@ MIN_TRACED = 20
 @dataclasses.dataclass(frozen=True)
 class FNESettings:
     """n_chains (>= 2), n_sweeps per chain, burn_in (fraction of each chain discarded, in
-    [0, 1)), thin (sweeps between snapshots), seed (the numpy Generator's)."""
+    [0, 1)), thin (sweeps between snapshots), seed (the numpy Generator's), radial_every
+    (coordinate steps between radial moves about the analytic centre,
+    :func:`edwards.fne.sampler.radial_kernel`; 0: none)."""
 
     n_chains: int = 4
     n_sweeps: int = 100
     burn_in: float = 0.5
     thin: int = 5
     seed: int = 0
+    radial_every: int = 0
 
     def __post_init__(self):
         if int(self.n_chains) < 2:
@@ -54,6 +57,9 @@ class FNESettings:
         if int(self.thin) < 1 or int(self.n_sweeps) < 4:
             raise ValueError(f"fne thin = {self.thin}, n_sweeps = {self.n_sweeps}: need "
                              f"thin >= 1 and n_sweeps >= 4")
+        if int(self.radial_every) < 0:
+            raise ValueError(f"fne radial_every = {self.radial_every}: need >= 0 (0: no "
+                             f"radial move)")
         if int(self.n_sweeps) * (1.0 - float(self.burn_in)) < max(4, int(self.thin)):
             raise ValueError(f"fne n_sweeps = {self.n_sweeps}, burn_in = {self.burn_in}: fewer "
                              f"than 4 kept sweeps or than one snapshot per chain")
@@ -127,7 +133,8 @@ def _chain(rounding, y, settings, tracer, rng, acc):
     trace, snaps = [], []
     f = rounding.point(y)
     for s in range(int(settings.n_sweeps)):
-        f, y = sampler.run_sweeps(rounding, y, 1, rng)
+        f, y = sampler.run_sweeps(rounding, y, 1, rng,
+                                  radial_every=int(settings.radial_every))
         trace.append(tracer(f))
         kept = s - settings.n_burn
         if kept >= 0:
@@ -171,6 +178,8 @@ def sample_packing(packing: Packing, boundary_width: float, settings: FNESetting
                            f"{max_memory_bytes / 2**30:.2f} GB allowed (fne.max_memory_gb)")
     tracer = Tracer(op, net.contact, rng)
     if net.k == 0:
+        log(f"isostatic network (k = 0, {net.n_contacts} contacts for {net.rank} independent "
+            f"balance rows): exactly one state, the DEM's forces; no chain is run")
         return _isostatic(net, op, settings, tracer, timings)
     t0 = clock()
     B = basis.null_space(net, rng)

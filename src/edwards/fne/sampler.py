@@ -13,6 +13,16 @@ a coordinate j of :math:`y = L^\top x`, the chord :math:`f + t D_j \ge 0`, i.e.
 
 and a uniform t on it. Each step leaves the uniform (Lebesgue) measure of the polytope
 invariant in any linear coordinates; a *sweep* is k steps, one per coordinate in order.
+
+*Radial move* (optional, every ``radial_every`` coordinate steps): in polar coordinates
+about the centre, :math:`y = r u` with :math:`|u| = 1`, the uniform measure has density
+:math:`\propto r^{k-1}` on :math:`[0, R(u)]`, R(u) where the ray :math:`f_c + s (f - f_c)`,
+s >= 0, leaves the polytope (convex, f_c interior). The move keeps u and redraws r exactly
+from that conditional, :math:`r = R\,U^{1/k}`: an exact Gibbs update of the uniform measure
+(one O(M) chord, :math:`s_+ = -1/\min_m ((f_m - f_{c,m})/f_{c,m})`). Hit-and-run alone moves
+the radial coordinate slowly in high dimension, and the spread-like scalars (sd(s), beta,
+P_f(0)) follow it.
+
 The numba kernel :func:`sweep_kernel` runs sweeps in place; the uniforms come from a seeded
 ``numpy.random.Generator`` (same seed, same chain).
 """
@@ -49,10 +59,37 @@ def _chord_reciprocals(f, d):  # pragma: no cover - compiled
     return wmax, wmin
 
 
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _ray_reciprocal(f, fc):  # pragma: no cover - compiled
+    """min_m (f_m - fc_m) / fc_m (0 when f >= fc everywhere): the ray fc + s (f - fc) leaves
+    {f >= 0} at s = -1 / that value."""
+    w = 0.0
+    for m in range(f.size):
+        w = min(w, (f[m] - fc[m]) / fc[m])
+    return w
+
+
 @numba.njit(cache=True, nogil=True)
-def sweep_kernel(f, y, Dt, u):  # pragma: no cover - compiled
+def radial_kernel(f, y, fc, u):  # pragma: no cover - compiled
+    r"""In place: the radial move about the centre fc (M,) (module docstring); f (M,) the
+    state, y (k,) its rounded coordinates (y = 0 at fc), u a uniform on [0, 1). The new point
+    is :math:`f_c + s (f - f_c)` with :math:`s = s_+ U^{1/k}`; y is scaled by s."""
+    w = _ray_reciprocal(f, fc)
+    if w >= 0.0:                      # at the centre (or an unbounded ray): nothing to move
+        return
+    s = (-1.0 / w) * u ** (1.0 / y.size)
+    for m in range(f.size):
+        f[m] = fc[m] + s * (f[m] - fc[m])
+    for j in range(y.size):
+        y[j] *= s
+
+
+@numba.njit(cache=True, nogil=True)
+def sweep_kernel(f, y, Dt, u, fc, v, every):  # pragma: no cover - compiled
     r"""In place: ``u.shape[0]`` sweeps of coordinate hit-and-run; f (M,), y (k,), Dt (k, M)
-    the rounded directions (row j = column j of D), u (S, k) uniforms on [0, 1).
+    the rounded directions (row j = column j of D), u (S, k) uniforms on [0, 1). With
+    ``every`` > 0, a radial move about fc (M,) after every ``every``-th step of a sweep, its
+    uniforms v (S, k // every); ``every`` = 0: none (v unused).
 
     The chord of f + t d >= 0 is :math:`t \in [-1/w_+, -1/w_-]` with
     :math:`w_\pm` the largest and smallest :math:`d_m / f_m` (one reduction per step)."""
@@ -67,6 +104,8 @@ def sweep_kernel(f, y, Dt, u):  # pragma: no cover - compiled
             for m in range(M):
                 f[m] += t * d[m]
             y[j] += t
+            if every > 0 and (j + 1) % every == 0:
+                radial_kernel(f, y, fc, v[s, (j + 1) // every - 1])
 
 
 def _hessian(B, f):
@@ -147,10 +186,20 @@ def near_boundary_start(rounding: Rounding, rng: np.random.Generator) -> np.ndar
     return NEAR_BOUNDARY * _max_step(rounding.centre, d) * v
 
 
-def run_sweeps(rounding: Rounding, y, n: int, rng: np.random.Generator, *, resync: bool = True):
-    """(f, y) after n sweeps from y (copied); f resynchronised from y at the end."""
+def run_sweeps(rounding: Rounding, y, n: int, rng: np.random.Generator, *, resync: bool = True,
+               radial_every: int = 0):
+    """(f, y) after n sweeps from y (copied); f resynchronised from y at the end. With
+    ``radial_every`` > 0 a radial move (module docstring) follows every ``radial_every``-th
+    coordinate step; its uniforms are drawn after the steps' (radial_every = 0 draws exactly
+    the random numbers of the plain sampler)."""
     y = np.array(y, np.float64)
     f = rounding.point(y)
+    every = int(radial_every)
+    if every < 0:
+        raise ValueError(f"radial_every = {radial_every}: need >= 0 (0: no radial move)")
     if n:
-        sweep_kernel(f, y, rounding.Dt, rng.random((n, y.size)))
+        u = rng.random((n, y.size))
+        nr = y.size // every if every else 0
+        v = rng.random((n, nr)) if nr else np.zeros((n, 1))
+        sweep_kernel(f, y, rounding.Dt, u, rounding.centre, v, every if nr else 0)
     return (rounding.point(y) if resync else f), y
