@@ -4,6 +4,7 @@ the null space, small networks give the known answers, the loads are the tables'
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 
 import numpy as np
 import pytest
@@ -12,7 +13,8 @@ from scipy import optimize, stats
 
 from edwards.fne import basis, diagnostics, sampler
 from edwards.fne.chains import FNESettings, sample_packing
-from edwards.fne.io import FNEFormatError, read_fne, write_fne
+from edwards.fne.io import FNEFormatError, read_fne, summary_provenance, write_fne
+from edwards.formats import h5io
 from edwards.fne.loads import LoadOperator
 from edwards.fne.network import NetworkError, build_network
 from edwards.formats.packing import Packing
@@ -27,37 +29,41 @@ def frame(A, b, f0):
     return sampler.Rounding.of(np.asarray(f0, float), B)
 
 
-def chain(rounding, n, rng, y=None, thin=1):
-    """(n // thin, M) thinned states of one chain of n sweeps from y (default the centre)."""
+def chain(rounding, n, rng, y=None, thin=1, radial_every=0):
+    """(n // thin, M) thinned states of one chain of n sweeps from y (default the centre),
+    with a radial move every ``radial_every`` coordinate steps (0: none)."""
     y = np.zeros(rounding.k) if y is None else y
     out = []
     for s in range(n):
-        f, y = sampler.run_sweeps(rounding, y, 1, rng)
+        f, y = sampler.run_sweeps(rounding, y, 1, rng, radial_every=radial_every)
         if (s + 1) % thin == 0:
             out.append(f)
     return np.array(out)
 
 
-@pytest.mark.parametrize("d", [3, 6])
-def test_simplex_marginals_are_beta_1_d_minus_1(d):
-    """Uniform on {f >= 0, sum f = 1} in d dimensions: every f_m ~ Beta(1, d - 1)."""
-    rng = np.random.default_rng(d)
+@pytest.mark.parametrize("d, radial_every", [(3, 0), (6, 0), (3, 1), (6, 1), (6, 3)])
+def test_simplex_marginals_are_beta_1_d_minus_1(d, radial_every):
+    """Uniform on {f >= 0, sum f = 1} in d dimensions: every f_m ~ Beta(1, d - 1), with and
+    without radial moves about the centre."""
+    rng = np.random.default_rng(d + 10 * radial_every)
     r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
-    f = chain(r, 6000, rng, thin=3)
+    f = chain(r, 6000, rng, thin=3, radial_every=radial_every)
     assert np.allclose(f.sum(axis=1), 1.0, atol=1e-12) and f.min() >= -1e-14
     for m in range(d):
         assert stats.kstest(f[:, m], stats.beta(1, d - 1).cdf).pvalue > 1e-3
 
 
-def test_small_polytope_marginals_match_rejection_sampling():
+@pytest.mark.parametrize("radial_every", [0, 1, 2])
+def test_small_polytope_marginals_match_rejection_sampling(radial_every):
     """A 3-dimensional polytope in R^6: the chain's marginals against rejection sampling of
-    the null-space coordinates in a bounding box (two-sample KS)."""
-    rng = np.random.default_rng(7)
+    the null-space coordinates in a bounding box (two-sample KS), with and without radial
+    moves."""
+    rng = np.random.default_rng(7 + radial_every)
     A = np.array([[1, 1, 1, 1, 1, 1], [1, -1, 0.5, 0, -0.3, 0.2], [0, 1, -1, 1, 0, -0.5]], float)
     f0 = np.array([0.2, 0.15, 0.2, 0.15, 0.2, 0.1])
     b = A @ f0
     r = frame(A, b, f0)
-    f = chain(r, 6000, rng, thin=3)
+    f = chain(r, 6000, rng, thin=3, radial_every=radial_every)
     B = r.B
     x = rng.uniform(-0.7, 0.7, size=(400000, B.shape[1]))
     g = f0 + x @ B.T
@@ -172,11 +178,33 @@ def test_same_seed_same_samples_and_the_file_round_trips(lattice, lattice_run, t
     back = read_fne(path)
     np.testing.assert_array_equal(back.snapshots["pf_force"], lattice_run.snapshots["pf_force"])
     assert back.network == lattice_run.network and back.diagnostics == lattice_run.diagnostics
+    assert back.settings == lattice_run.settings and back.settings.radial_every == 0
+    prov = summary_provenance([path], code="abc")
+    assert prov["code"] == "abc" and set(prov["inputs"]) == {str(path)}
+    body = path.read_bytes()[h5io.USERBLOCK:]
+    assert prov["inputs"][str(path)] == hashlib.sha256(body).hexdigest()
     raw = bytearray(path.read_bytes())
     raw[-100] ^= 1
     path.write_bytes(bytes(raw))
     with pytest.raises(FNEFormatError, match="seed2.h5"):
         read_fne(path)
+    with pytest.raises(FNEFormatError, match="seed2.h5"):   # no digest of a corrupted input
+        summary_provenance([path])
+
+
+def test_radial_moves_are_recorded_and_keep_balance(lattice, tmp_path):
+    """radial_every is a setting of the file; the chains with radial moves stay balanced and
+    non-negative, and differ from the plain chains (the moves happen)."""
+    s = FNESettings(n_chains=2, n_sweeps=20, thin=5, seed=4, radial_every=1)
+    run = sample_packing(lattice, 1.0, s)
+    write_fne(run, tmp_path / "seed1.h5", seed=1, source="p.h5")
+    assert read_fne(tmp_path / "seed1.h5").settings.radial_every == 1
+    net = build_network(lattice)
+    assert net.residual(run.contact_mean) < 1e-9 and run.snapshots["pf_force"].min() >= -1e-12
+    plain = sample_packing(lattice, 1.0, dataclasses.replace(s, radial_every=0))
+    assert not np.array_equal(plain.snapshots["w_x"], run.snapshots["w_x"])
+    with pytest.raises(ValueError, match="radial_every"):
+        FNESettings(radial_every=-1)
 
 
 def _box_grain(forces=(2e-3, 2e-3, 1e-3, 1e-3)):
@@ -188,8 +216,11 @@ def _box_grain(forces=(2e-3, 2e-3, 1e-3, 1e-3)):
 
 def test_an_isostatic_network_returns_the_dem_forces():
     p = _box_grain()
-    run = sample_packing(p, 0.0, FNESettings(seed=1))
+    lines = []
+    run = sample_packing(p, 0.0, FNESettings(seed=1), log=lines.append)
     assert run.network["k"] == 0 and run.starts == ["dem"]
+    assert any("isostatic network (k = 0" in ln and "exactly one state, the DEM's" in ln
+               for ln in lines)
     np.testing.assert_array_equal(run.contact_mean, p.contact_force)
     np.testing.assert_allclose(run.snapshots["w_x"][0], [2e-3])
 

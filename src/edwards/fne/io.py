@@ -8,8 +8,9 @@ provenance attributes of :func:`edwards.base.provenance.h5_attrs` (``parameters`
 Root attributes: ``format_version``, ``seed``, ``source`` (the packing file), ``isostatic``,
 the network's ``n_nonrattlers``, ``n_contacts``, ``n_wall_contacts``, ``n_rows``, ``rank``,
 ``k``, ``dem_residual``; the settings ``n_chains``, ``n_sweeps``, ``burn_in``, ``thin``,
-``rng_seed``; ``starts`` (JSON list), ``seconds_<phase>`` (CPU seconds of ``matrix``,
-``basis``, ``start``, ``sampling``), ``diagnostics`` (JSON: per traced scalar mean, sd,
+``rng_seed``, ``radial_every`` (0: no radial move; absent in older files: 0); ``starts``
+(JSON list), ``seconds_<phase>`` (CPU seconds of ``matrix``, ``basis``, ``start``,
+``sampling``), ``diagnostics`` (JSON: per traced scalar mean, sd,
 tau_int in sweeps, split R-hat, ESS, Monte Carlo error, over the kept sweeps).
 
 Datasets: ``grains/{grain, z, rattler, dem_w_x, dem_w_y}`` (G,) the kept grains in the tables'
@@ -83,11 +84,22 @@ def write_fne(run: FNERun, path, *, seed: int, source: str, params: dict | None 
         for k in ("n_chains", "n_sweeps", "burn_in", "thin"):
             f.attrs[k] = getattr(s, k)
         f.attrs["rng_seed"] = int(s.seed)
+        f.attrs["radial_every"] = int(s.radial_every)
         f.attrs["starts"] = json.dumps(run.starts)
         for ph in PHASES:
             f.attrs[f"seconds_{ph}"] = float(run.timings.get(ph, 0.0))
         f.attrs["diagnostics"] = json.dumps(run.diagnostics, sort_keys=True)
         h5_attrs(f, params, made_from)
+
+
+def summary_provenance(paths, code: str = "") -> dict:
+    """The lineage ``fne/summary.json`` records: package versions, git commit, the digest of
+    the rule's code (``code``) and the whole-file SHA-256 of every per-packing file read
+    (``inputs``: path -> digest), each checked against its header first."""
+    from ..base.provenance import git_commit, versions
+
+    return {"versions": versions(), "git_commit": git_commit(), "code": str(code),
+            "inputs": {str(p): h5io.file_digest(p, FNEFormatError) for p in paths}}
 
 
 def read_fne(path) -> FNERun:
@@ -103,7 +115,8 @@ def read_fne(path) -> FNERun:
            for k in ("n_nonrattlers", "n_contacts", "n_wall_contacts", "n_rows", "rank", "k",
                      "dem_residual")}
     settings = FNESettings(int(a["n_chains"]), int(a["n_sweeps"]), float(a["burn_in"]),
-                           int(a["thin"]), int(a["rng_seed"])) if int(a["n_chains"]) >= 2 \
+                           int(a["thin"]), int(a["rng_seed"]),
+                           int(a.get("radial_every", 0))) if int(a["n_chains"]) >= 2 \
         else dataclasses.replace(FNESettings(), seed=int(a["rng_seed"]))
     run = FNERun(net, settings, {ph: float(a[f"seconds_{ph}"]) for ph in PHASES}, names,
                  d["traces"], json.loads(a["diagnostics"]),

@@ -40,8 +40,8 @@ import numpy as np
 from ..base.atomic import atomic_path
 
 __all__ = ["DIGEST_ATTR", "USERBLOCK", "write_dataset", "seal", "create_file", "stamp",
-           "check_file_digest", "open_file", "format_version", "check_seal", "read_dataset",
-           "metadata_digest", "reading"]
+           "check_file_digest", "file_digest", "open_file", "format_version", "check_seal",
+           "read_dataset", "metadata_digest", "reading"]
 
 #: Root attribute holding the SHA-256 of the file's metadata (:func:`metadata_digest`).
 DIGEST_ATTR = "digest_sha256"
@@ -174,6 +174,14 @@ def check_file_digest(path: str | Path, error: type[Exception]) -> None:
         if _sha256_after_userblock(fh) != hexd.decode():
             raise error(f"{path}: its bytes do not match its whole-file SHA-256 digest "
                         f"(corrupted or edited after writing)")
+
+
+def file_digest(path: str | Path, error: type[Exception]) -> str:
+    """The whole-file SHA-256 (64 hex digits) of ``path``, after :func:`check_file_digest`
+    (a consumer records it as the lineage of its inputs)."""
+    check_file_digest(path, error)
+    with open(path, "rb") as fh:
+        return fh.read(len(_MAGIC) + 64)[len(_MAGIC):].decode()
 
 
 def open_file(path: str | Path, error: type[Exception], what: str) -> h5py.File:
