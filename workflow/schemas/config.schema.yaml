@@ -195,7 +195,7 @@ $defs:
           burn_in: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.5, description: "Fraction of each chain discarded before the diagnostics and snapshots."}
           thin: {type: integer, minimum: 1, default: 5, description: "Sweeps between stored snapshots of the kept part of each chain."}
           seed: {type: integer, minimum: 0, default: 0, description: "Seed of the numpy Generator (added to the packing's seed)."}
-          radial_every: {type: integer, minimum: 0, default: 0, description: "Coordinate steps between radial moves about the analytic centre (an exact Gibbs update of the radius, edwards.fne.sampler.radial_kernel; about the cost of one step each); 0: none. Measured on a paper packing (perf/bench_fne_radial.md), they do not make the chains mix faster, so the default is off."}
+          radial_every: {type: integer, minimum: 0, default: 0, description: "Coordinate steps between radial moves about the analytic centre (an exact Gibbs update of the radius, edwards.fne.sampler.radial_kernel; about the cost of one step each); 0: none. Measured on a paper packing (perf/bench_fne_radial.md) they lower the largest split R-hat at 400 sweeps from 1.87 to 1.50 at equal CPU, too little for a default: off."}
           max_memory_gb: {type: number, exclusiveMinimum: 0, default: 4.0, description: "A packing whose estimated peak memory exceeds this is refused before sampling."}
       fit:
         type: object
