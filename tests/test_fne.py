@@ -192,6 +192,21 @@ def test_same_seed_same_samples_and_the_file_round_trips(lattice, lattice_run, t
         summary_provenance([path])
 
 
+def test_passing_the_forces_to_run_sweeps_gives_the_same_numbers():
+    """run_sweeps(f=point(y)) skips one (M, k) product and changes no bit of the chain."""
+    d = 6
+    r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
+    out = []
+    for pass_f in (False, True):
+        rng, y = np.random.default_rng(2), np.zeros(r.k)
+        f, states = r.point(y), []
+        for _ in range(50):
+            f, y = sampler.run_sweeps(r, y, 1, rng, f=f if pass_f else None, radial_every=2)
+            states.append(f)
+        out.append(np.array(states))
+    np.testing.assert_array_equal(out[0], out[1])
+
+
 def test_radial_moves_are_recorded_and_keep_balance(lattice, tmp_path):
     """radial_every is a setting of the file; the chains with radial moves stay balanced and
     non-negative, and differ from the plain chains (the moves happen)."""

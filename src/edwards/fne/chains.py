@@ -133,7 +133,7 @@ def _chain(rounding, y, settings, tracer, rng, acc):
     trace, snaps = [], []
     f = rounding.point(y)
     for s in range(int(settings.n_sweeps)):
-        f, y = sampler.run_sweeps(rounding, y, 1, rng,
+        f, y = sampler.run_sweeps(rounding, y, 1, rng, f=f,
                                   radial_every=int(settings.radial_every))
         trace.append(tracer(f))
         kept = s - settings.n_burn

@@ -187,13 +187,14 @@ def near_boundary_start(rounding: Rounding, rng: np.random.Generator) -> np.ndar
 
 
 def run_sweeps(rounding: Rounding, y, n: int, rng: np.random.Generator, *, resync: bool = True,
-               radial_every: int = 0):
-    """(f, y) after n sweeps from y (copied); f resynchronised from y at the end. With
-    ``radial_every`` > 0 a radial move (module docstring) follows every ``radial_every``-th
-    coordinate step; its uniforms are drawn after the steps' (radial_every = 0 draws exactly
-    the random numbers of the plain sampler)."""
+               radial_every: int = 0, f=None):
+    """(f, y) after n sweeps from y (copied); f resynchronised from y at the end. ``f``: the
+    state's forces if the caller has them as :meth:`Rounding.point` of y (copied; saves that
+    (M, k) product, the same numbers). With ``radial_every`` > 0 a radial move (module
+    docstring) follows every ``radial_every``-th coordinate step; its uniforms are drawn after
+    the steps' (radial_every = 0 draws exactly the random numbers of the plain sampler)."""
     y = np.array(y, np.float64)
-    f = rounding.point(y)
+    f = rounding.point(y) if f is None else np.array(f, np.float64)
     every = int(radial_every)
     if every < 0:
         raise ValueError(f"radial_every = {radial_every}: need >= 0 (0: no radial move)")
