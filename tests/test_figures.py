@@ -21,7 +21,7 @@ def fake_theory():
     """A stand-in for a TransportResult: exponential P_f, P_x of f_x = f/2 (mean 1/2)."""
     fe = np.linspace(0, 10, 81)
     fc = plots.centers(fe)
-    return SimpleNamespace(f_edges=fe, P_f=np.exp(-fc), fx_edges=fe, P_x=2 * np.exp(-2 * fc),
+    return SimpleNamespace(f_edges=fe, P_f=np.exp(-fc), fx_edges=fe, P_fx=2 * np.exp(-2 * fc),
                            s_edges=np.linspace(-1, 1, 41),
                            P_s=ensemble.ps_density(plots.centers(np.linspace(-1, 1, 41)), 0.25),
                            loading="isotropic")
@@ -218,7 +218,7 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     th = {"separable": _aniso_theory()}
     scene = {"figures": {"n_resample": 10}, "fit": {"seed": 0}, "stress_ratio": 1.5}
     df, _, prov = specs._fig1_data({"tables": (g, c), "theories": th}, scene)
-    assert prov["anisotropic"] and set(df.panel) == {"P_f", "P_x", "P_y"}
+    assert prov["anisotropic"] and set(df.panel) == {"P_f", "P_fx", "P_fy"}
     rows = ensemble.force_rows(g, c)
     mean_f = c.loc[rows, "force"].mean()
     for comp in ("x", "y"):
@@ -226,10 +226,10 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
         _, ref, _ = ensemble.density_histogram(c.loc[rows, f"f_{comp}"] / mean_f, ensemble.PX_BINS,
                                                c.loc[rows, "seed"].to_numpy(), n_resample=10)
         np.testing.assert_allclose(dem.y, ref)
-    ty = df[(df.panel == "P_y") & (df.curve == "theory separable")]
+    ty = df[(df.panel == "P_fy") & (df.curve == "theory separable")]
     np.testing.assert_allclose(ty.y, fa.theory_component_density(th["separable"], "y")[0])
-    tx = df[(df.panel == "P_x") & (df.curve == "theory separable")]
-    np.testing.assert_allclose(tx.y, th["separable"].P_x)          # f_x/<f>, not rescaled
+    tx = df[(df.panel == "P_fx") & (df.curve == "theory separable")]
+    np.testing.assert_allclose(tx.y, th["separable"].P_fx)          # f_x/<f>, not rescaled
     from conftest import dem_fits_of
 
     inp = {"tables": (g, c), "theories": th, "fits": dem_fits_of()}
@@ -278,17 +278,17 @@ def test_one_figure_path_serves_both_loadings():
     # the main graph P_f is the same; the inset: f_x/<f_x> against f_x/<f>, and P_y only away
     pd.testing.assert_frame_equal(part(iso, lambda d: d.panel == "P_f"),
                                   part(an, lambda d: d.panel == "P_f"))
-    assert set(iso.panel) == {"P_f", "P_x"} and set(an.panel) == {"P_f", "P_x", "P_y"}
+    assert set(iso.panel) == {"P_f", "P_x"} and set(an.panel) == {"P_f", "P_fx", "P_fy"}
     rows = ensemble.force_rows(g, c)
     fx, f, seeds = c.loc[rows, "f_x"], c.loc[rows, "force"], c.loc[rows, "seed"].to_numpy()
-    for df, unit in ((iso, fx.mean()), (an, f.mean())):
-        dem = df[(df.panel == "P_x") & (df.curve == "DEM")]
+    for df, unit, panel in ((iso, fx.mean(), "P_x"), (an, f.mean(), "P_fx")):
+        dem = df[(df.panel == panel) & (df.curve == "DEM")]
         _, ref, _ = ensemble.density_histogram(fx / unit, ensemble.PX_BINS, seeds, **kw)
         np.testing.assert_allclose(dem.y, ref, rtol=1e-12)
     ti = iso[(iso.panel == "P_x") & (iso.curve == "theory separable")]
-    ta = an[(an.panel == "P_x") & (an.curve == "theory separable")]
+    ta = an[(an.panel == "P_fx") & (an.curve == "theory separable")]
     assert np.sum(ti.x * ti.y) / np.sum(ti.y) == pytest.approx(1.0, rel=1e-12)   # unit mean
-    np.testing.assert_allclose(ta.y, th["separable"].P_x)                         # as stored
+    np.testing.assert_allclose(ta.y, th["separable"].P_fx)                         # as stored
     # fig. 4: the paper's centred form only isotropic, the loading's theory on Z = 4 only
     # away; the DEM curves and their stacking are the same
     s_iso, s_an = (plots.shear_curves_by_z(g, theories=th, anisotropic=a, **kw)
@@ -464,3 +464,17 @@ def test_figs_4_and_5_are_legible_at_the_column_width(which):
         assert any(t.startswith(f"Z = {z}") and (off == 0 or f"+{off:.2f}" in t)
                    for t in texts), texts
     assert any("normalised" in t.get_text() for t in ax.get_legend().get_texts())
+
+
+def test_one_name_per_normalisation_of_the_force_components():
+    """P_x is the paper's f_x/<f_x> (fig. 1's inset at isotropy); P_fx, P_fy are f_c/<f>
+    (theory files, shape distances, fig. 1's CSV away from isotropy); no other name."""
+    from edwards.figures.plots import inset_panel
+    from edwards.stats.distances import component_of, per_force_name
+
+    assert inset_panel("x", False) == "P_x"
+    assert [inset_panel(c, True) for c in ("x", "y")] == ["P_fx", "P_fy"]
+    assert [component_of(per_force_name(c)) for c in ("x", "y")] == ["x", "y"]
+    assert component_of("P_x") is None and component_of("P_f") is None
+    with pytest.raises(ValueError, match="'z'"):
+        per_force_name("z")

@@ -27,7 +27,7 @@ def test_a_z4_mixture_reproduces_the_z4_solver_to_round_off(closure):
     pop = mix.populations[4]
     assert mix.iterations == ref.iterations and mix.converged == ref.converged
     assert mix.lambda_ == 0.0 and mix.mean_z == 4.0
-    for a, b in ((ref.P_f, mix.P_f), (ref.P_x, mix.P_x), (ref.P_ftheta, mix.P_ftheta),
+    for a, b in ((ref.P_f, mix.P_f), (ref.P_fx, mix.P_fx), (ref.P_ftheta, mix.P_ftheta),
                  (ref.P_s, pop.P_s), (ref.P_t, pop.P_t)):
         np.testing.assert_allclose(b, a, rtol=0, atol=1e-12)
     for e in transport.SIGMA_ESTIMATORS:

@@ -206,7 +206,7 @@ def test_report_rule(smoke):
                                             "loads_x2"}
             assert ref["passes"] == (ref["max_relative_change"] < ref["tolerance"])
     for mode in MODES:                                    # shape distances theory vs DEM
-        assert set(fp["shapes"][mode]) == {"P_f", "P_x", "P_s", "P_t"}
+        assert set(fp["shapes"][mode]) == {"P_f", "P_fx", "P_s", "P_t"}
         for d in fp["shapes"][mode].values():
             assert d["ci95"][0] <= d["ci95"][1] and d["noise_floor"] > 0
     # exactly the upstream jobs, whichever other benchmark files exist (the figures' do)
@@ -254,8 +254,8 @@ def test_biaxial_smoke_figures_and_report(smoke_workflow):
     run_snakemake(wf, "--config", "scene=biaxial_smoke")
     fig = wf / "results/biaxial_smoke/figures"
     f1 = pd.read_csv(fig / "fig1_force_distribution.csv")
-    assert {"P_f", "P_x", "P_y"} == set(f1.panel)
-    assert {"DEM", "theory separable", "theory full"} <= set(f1[f1.panel == "P_y"].curve)
+    assert {"P_f", "P_fx", "P_fy"} == set(f1.panel)
+    assert {"DEM", "theory separable", "theory full"} <= set(f1[f1.panel == "P_fy"].curve)
     f4 = pd.read_csv(fig / "fig4_shear_ratio_by_Z.csv")
     assert not f4.curve.isin(["fit", "fit_sd"]).any()
     assert set(f4[f4.curve.str.startswith("theory")].panel) == {"Z=4"}

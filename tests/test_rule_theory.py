@@ -90,7 +90,7 @@ def test_rule_theory_smoke(workflow_dir):
         assert r.n_fabrics == 2000 and r.n_loads == 16
         assert "packings" in r.fabric_source and "2000 of 2500" in r.fabric_source
         assert r.ratio_achieved == pytest.approx(ratio, rel=1e-6 if ratio != 1 else 0.03)
-        for P, e in ((r.P_f, r.f_edges), (r.P_x, r.fx_edges), (r.P_s, r.s_edges),
+        for P, e in ((r.P_f, r.f_edges), (r.P_fx, r.fx_edges), (r.P_s, r.s_edges),
                      (r.P_t, r.t_edges)):
             assert np.all(np.isfinite(P)) and np.all(P >= 0)
             mass = np.sum(P * np.diff(e))

@@ -150,7 +150,7 @@ def test_solver_on_singular_fabrics_is_finite():
     for mode in ("full", "separable"):
         for ratio in (1.0, 1.3):
             r = tr.solve(theta, ratio, mode=mode, n_loads=8, max_iterations=15)
-            for arr in (r.P_ftheta, r.P_f, r.P_x, r.P_s, r.P_t):
+            for arr in (r.P_ftheta, r.P_f, r.P_fx, r.P_s, r.P_t):
                 assert np.all(np.isfinite(arr)) and np.all(arr >= 0)
             # a fit is a value strictly inside the bounds, or NaN ("not fitted (at bound)"):
             # here <s^2> exceeds what the P_s form can reach, so sigma (mle) is not fitted
@@ -293,7 +293,7 @@ def test_loadings_far_from_isotropic(ratio):
     r = tr.solve(_synthetic(1000), ratio, n_loads=16, max_iterations=60)
     assert r.ratio_achieved == pytest.approx(ratio, rel=1e-6)
     assert np.sign(r.lambda_x) == np.sign(ratio - 1) * -1
-    for arr in (r.P_ftheta, r.P_f, r.P_x, r.P_s, r.P_t, *r.history.values()):
+    for arr in (r.P_ftheta, r.P_f, r.P_fx, r.P_s, r.P_t, *r.history.values()):
         assert np.all(np.isfinite(np.asarray(arr)[1:] if arr.ndim == 1 else arr))
 
 
@@ -467,7 +467,7 @@ def test_fits_carry_statuses_and_never_a_clamp_value(iso_solve, tmp_path):
     ("bad_shape", "'densities/P_t' has shape"),
     ("drop_fit", "fits@sigma_sd"),
     ("drop_attr", "attribute 'iterations' is missing"),
-    ("version", "format_version 2 is not the supported 3"),
+    ("version", f"format_version 2 is not the supported {tr.FORMAT_VERSION}"),
 ])
 def test_read_theory_checks_every_field_and_names_the_file(tmp_path, iso_solve, damage, match):
     import h5py

@@ -83,7 +83,7 @@ def test_extremes_of_the_attainable_range_are_stable_and_outside_is_refused():
     for ratio in (1.02 * lo, 0.98 * hi):
         r = tr.solve(theta, ratio, mode="full", n_loads=16, max_iterations=60)
         assert r.ratio_achieved == pytest.approx(ratio, rel=1e-6)
-        for arr in (r.P_ftheta, r.P_f, r.P_x, r.P_s, r.P_t, *r.history.values()):
+        for arr in (r.P_ftheta, r.P_f, r.P_fx, r.P_s, r.P_t, *r.history.values()):
             assert np.all(np.isfinite(np.asarray(arr)[1:] if arr.ndim == 1 else arr))
     for ratio in (0.98 * lo, 1.02 * hi):
         with pytest.raises(ValueError, match=r"not attainable .*attainable <w_x>/<w_y> in"):

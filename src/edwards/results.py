@@ -10,7 +10,7 @@ files the workflow wrote for that scene (``results/README.md`` lists them):
 * ``figure(name)``: the CSV of the numbers a figure plots, as a DataFrame;
 * ``theory(loading, mode)``: the solution (:class:`edwards.transport.TransportResult`), and
   ``densities(loading, mode)``: its densities with their coordinates, one DataFrame per
-  density (``P_f``, ``P_x``, ``P_s``, ``P_t``: columns ``lo``, ``hi``, ``centre`` of each bin
+  density (``P_f``, ``P_fx``, ``P_s``, ``P_t``: columns ``lo``, ``hi``, ``centre`` of each bin
   and ``density``; ``P_ftheta``: ``f_lo``, ``f_hi``, ``f``, ``phi_lo``, ``phi_hi``, ``phi``,
   ``density``, one row per cell);
 * ``packing(seed)``: one packing (:func:`edwards.formats.packing.read_packing`).
@@ -41,9 +41,9 @@ import numpy as np
 import pandas as pd
 
 #: The theory densities on one grid each (name -> name of the density in the file and of the
-#: edges it lives on). ``P_fx`` is the density of f_x/<f> (the theory file's ``P_x``), not of
-#: f_x/<f_x> (the ``P_x`` column of fig. 1's CSV): one name per normalisation.
-DENSITY_GRIDS = {"P_f": ("P_f", "f_edges"), "P_fx": ("P_x", "fx_edges"),
+#: edges it lives on). ``P_fx`` is the density of f_x/<f> (the theory file's ``P_fx``), not of
+#: f_x/<f_x> (the ``P_x`` panel of fig. 1's CSV at isotropy): one name per normalisation.
+DENSITY_GRIDS = {"P_f": ("P_f", "f_edges"), "P_fx": ("P_fx", "fx_edges"),
                  "P_s": ("P_s", "s_edges"), "P_t": ("P_t", "t_edges")}
 #: (units, description) of each density's coordinate and of the density.
 DENSITY_DOCS = {

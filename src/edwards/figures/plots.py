@@ -56,7 +56,7 @@ import pandas as pd
 from ..stats import fits, ensemble
 from ..base import paper
 from ..base.atomic import atomic_path
-from ..stats.distances import force_components, theory_component_density
+from ..stats.distances import force_components, per_force_name, theory_component_density
 from ..tables.loads import boundary_length
 from ..transport import modes as _modes
 from ..formats.packing import WALL_IDS
@@ -156,6 +156,14 @@ def _per_mean(v: np.ndarray, unit: np.ndarray) -> np.ndarray:
     return v / unit.mean() if unit.size and unit.mean() > 0 else v
 
 
+def inset_panel(component: str, anisotropic: bool) -> str:
+    r"""The fig. 1 CSV's panel name of a force component: ``"P_x"`` at isotropy (the paper's
+    :math:`f_x/\langle f_x\rangle`), :func:`edwards.stats.distances.per_force_name`
+    (``"P_fx"``, ``"P_fy"``: :math:`f_c/\langle f\rangle`) away from it. One name per
+    normalisation."""
+    return per_force_name(component) if anisotropic else f"P_{component}"
+
+
 def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping, *,
                  n_resample: int, seed: int, anisotropic: bool = False) -> pd.DataFrame:
     r"""Fig. 1 data: panel ``"P_f"`` (main, :math:`f/\langle f\rangle`) and one inset panel
@@ -164,8 +172,8 @@ def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping
     for every mode solved; the frame's ``attrs["anisotropic"]`` is ``anisotropic``.
 
     Isotropic loading: ``"P_x"`` in :math:`f_x/\langle f_x\rangle` (the paper's inset; the
-    theory's ``P_x``, stored against :math:`f_x/\langle f\rangle`, rescaled by
-    :func:`rescale_by_mean`). Away from isotropy: ``"P_x"`` and ``"P_y"`` both in
+    theory's ``P_fx``, stored against :math:`f_x/\langle f\rangle`, rescaled by
+    :func:`rescale_by_mean`). Away from isotropy: ``"P_fx"`` and ``"P_fy"`` both in
     :math:`f_c/\langle f\rangle` (the mean contact force of the main graph), so the
     loading's anisotropy shows as two widths; the theory's component densities
     :func:`edwards.stats.distances.theory_component_density`.
@@ -182,16 +190,17 @@ def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping
     kw = dict(n_resample=n_resample, seed=seed)
     out = [_frame("P_f", "DEM", *ensemble.density_histogram(_per_mean(f, f), ensemble.PF_BINS,
                                                          seeds, **kw))]
+    panel = {c: inset_panel(c, anisotropic) for c in comps}
     for c in comps:
         v = cs[f"f_{c}"].to_numpy(np.float64)
-        out.append(_frame(f"P_{c}", "DEM", *ensemble.density_histogram(
+        out.append(_frame(panel[c], "DEM", *ensemble.density_histogram(
             _per_mean(v, f if anisotropic else v), ensemble.PX_BINS, seeds, **kw)))
     for name, th in _theory_curves(theories):
         out.append(_frame("P_f", name, centers(th.f_edges), th.P_f))
         for c in comps:
             dens, edges = theory_component_density(th, c)
             xy = (centers(edges), dens)
-            out.append(_frame(f"P_{c}", name, *(xy if anisotropic else rescale_by_mean(*xy))))
+            out.append(_frame(panel[c], name, *(xy if anisotropic else rescale_by_mean(*xy))))
     df = pd.concat(out, ignore_index=True)
     df.attrs["anisotropic"] = bool(anisotropic)
     return df
@@ -579,19 +588,21 @@ def mark_isotropic_centre(ax) -> None:
 
 def _plot_inset(ins, df: pd.DataFrame) -> None:
     r"""The inset of fig. 1: the frame's force-component panels (``P_x``; away from
-    isotropy ``P_x`` and ``P_y``, :func:`force_curves`), DEM solid with band, theory in its
+    isotropy ``P_fx`` and ``P_fy``, :func:`force_curves`), DEM solid with band, theory in its
     mode's line style; one component: coloured as the main graph (theory by mode); two: one
     colour per component, with a legend."""
-    comps = [c for c in ("x", "y") if (df["panel"] == f"P_{c}").any()]
+    aniso = bool(df.attrs.get("anisotropic"))
+    panel = {c: inset_panel(c, aniso) for c in ("x", "y")}
+    comps = [c for c in ("x", "y") if (df["panel"] == panel[c]).any()]
     several = len(comps) > 1
     colour = {"x": colors(1)[0], "y": colors(3)[2]}
     for c in comps:
-        _dem_band(ins, _curve(df, f"P_{c}", "DEM"), colour[c], f"$P_{c}$" if several else None,
+        _dem_band(ins, _curve(df, panel[c], "DEM"), colour[c], f"$P_{c}$" if several else None,
                   log=True)
-        _theory_lines(ins, df, f"P_{c}", colour[c] if several else mode_color, log=True,
+        _theory_lines(ins, df, panel[c], colour[c] if several else mode_color, log=True,
                       labels=False)
     ins.set_yscale("log")
-    ins.set_xlim(0, x_extent(df, [f"P_{c}" for c in comps]))
+    ins.set_xlim(0, x_extent(df, [panel[c] for c in comps]))
     log_ylim(ins)                      # every plotted point
     _inset_ticks(ins)
     unit = r"\langle f\rangle" if df.attrs.get("anisotropic") else r"\langle f_x\rangle"

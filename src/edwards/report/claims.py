@@ -64,7 +64,7 @@ PAPER_MODE = _modes.headline(_modes.names())
 #: A Z population is "significant" above this fraction of the interior non-rattlers.
 SIGNIFICANT_FRACTION = V.SIGNIFICANT_FRACTION
 Z_KEYS = tuple(str(z) for z in paper.Z_POPULATIONS)
-SHAPES = ("P_f", "P_x", "P_s", "P_t")
+SHAPES = ("P_f", "P_fx", "P_s", "P_t")
 #: Claims that assume isotropy: the centred P_s form (sigma = 1/4, 1/Z; s is the shear of a
 #: grain in the x-y frame) and the isotropic solution's beta = 5. Away from isotropy their
 #: rows are shown with the verdict ``not applicable`` and do not count

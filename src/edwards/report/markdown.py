@@ -318,7 +318,7 @@ def _provenance_md(fp: Mapping) -> list[str]:
           f"- DEM: {dem['protocol'] or 'unknown'}.",
           f"- Boundary layer: grains with centres within {_fmt(dem['boundary_width'])} mean "
           "diameters of a wall are discarded (as in the paper).",
-          "- Populations: interior non-rattlers; P_f and P_x from each force-bearing contact once.",
+          "- Populations: interior non-rattlers; P_f and P_fx (f_x/⟨f⟩) from each force-bearing contact once.",
           f"- Figures compare the DEM with the theory for the `{fp['figure_loading']}` loading.", ""]
     if dem["packings"]:
         L += _packing_lines(dem["packings"])

@@ -20,7 +20,7 @@ packings a stress ratio :math:`\sigma_{xx}/\sigma_{yy} \ne 1` (:func:`anisotropi
 the data and the configuration, never the scene's name). It decides three things:
 
 * the force components of the shape distances (:func:`table_inputs`,
-  :func:`edwards.stats.distances.force_components`: P_x, or P_x and P_y);
+  :func:`edwards.stats.distances.force_components`: P_fx, or P_fx and P_fy, f_c/<f>);
 * the paper's claims that assume isotropy (:data:`edwards.report.claims.ISOTROPIC_CLAIMS`) are
   shown but not judged;
 * the section "Away from isotropy" (:func:`anisotropy_section`): DEM against the theory
@@ -29,7 +29,7 @@ the data and the configuration, never the scene's name). It decides three things
   of all interior non-rattlers and by Z with the DEM's 95% bootstrap intervals, the theory
   (whose fabric is that of the Z = 4 grains) judged on "all" and "Z = 4" by
   :func:`edwards.report.verdicts.value_verdict` with the scale :func:`value_scale` (half the
-  gap to the nearest significant neighbouring Z); the shape distances of P_f, P_x, P_y, P_s,
+  gap to the nearest significant neighbouring Z); the shape distances of P_f, P_fx, P_fy, P_s,
   P_t by :func:`edwards.report.verdicts.shape_verdict` (upper noise:
   :mod:`edwards.stats.noise`; scale: :func:`edwards.report.verdicts.shape_scales`); the ratio check (the DEM's
   :math:`\langle w_x\rangle/\langle w_y\rangle` against each mode's achieved ratio,
@@ -107,7 +107,7 @@ Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, hig
     ``noise_upper``, ``half_scale``, ``scale``. Null when the report was built without the
     tables.
 ``shapes``
-    {mode: {``P_f``, ``P_x``, ``P_s``, ``P_t``: {``l1``, ``ci95``, ``noise_floor``,
+    {mode: {``P_f``, ``P_fx``, ``P_s``, ``P_t``: {``l1``, ``ci95``, ``noise_floor``,
     ``noise_upper``, ``noise_floor_splits``, ``n``, ``resampled``}}} (:func:`edwards.stats.distances.shape_distances`,
     theory of the figure loading against the DEM's interior non-rattlers).
 ``claims``
@@ -374,7 +374,7 @@ QUANTITIES = (("mean_s", "mean of s"), ("sd_s", "standard deviation of s"),
 #: summary; the others are shown with their own verdict and never widen one.
 PRIMARY = ("mean_s", "sd_s", "beta_mle")
 #: The shape densities of the section, in the order of the table.
-SHAPES = ("P_f", "P_x", "P_y", "P_s", "P_t")
+SHAPES = ("P_f", "P_fx", "P_fy", "P_s", "P_t")
 
 
 

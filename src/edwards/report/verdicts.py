@@ -104,7 +104,7 @@ from ..stats import excess as _excess
 from ..stats import noise as _noise
 from ..stats.noise import NoiseFloor
 from ..base import paper
-from ..stats.distances import l1_distance, rebin_density
+from ..stats.distances import component_of, l1_distance, per_force_name, rebin_density
 
 #: Primary distance of every fit and shape verdict (the Kolmogorov-Smirnov distance is shown).
 PRIMARY_DISTANCE = "l1"
@@ -668,7 +668,7 @@ def dem_samples(grains, contacts, components: Sequence[str] = ()
                 ) -> dict[str, dict[str, Sample]]:
     """The DEM's populations as :class:`Sample` s with the packing (seed) of each value:
     ``{"P_s": {key: s}, "P_t": {key: t}, "P_f": {key: f}}`` for key "all" and str(Z) of every Z
-    among interior non-rattlers, and ``"P_x"``, ``"P_y"`` for the force ``components`` given
+    among interior non-rattlers, and ``"P_fx"``, ``"P_fy"`` for the force ``components`` given
     ("x", "y"). P_s, P_t: the grains (t in any units: the families normalise it); P_f and the
     components: "all" = the unique contact rows of non-rattlers (each contact once), str(Z) =
     the contact rows of the grains with that Z; forces and components in units of each
@@ -679,7 +679,7 @@ def dem_samples(grains, contacts, components: Sequence[str] = ()
     z, seed = grains["z"].to_numpy(np.int64), grains["seed"].to_numpy()
     s, t = grains["s"].to_numpy(np.float64), grains["t"].to_numpy(np.float64)
     keys = ["all"] + [str(k) for k in np.unique(z[nr])]
-    out = {"P_s": {}, "P_t": {}, "P_f": {}, **{f"P_{c}": {} for c in components}}
+    out = {"P_s": {}, "P_t": {}, "P_f": {}, **{per_force_name(c): {} for c in components}}
     import pandas as pd
 
     key = pd.MultiIndex.from_arrays([seed, grains["grain"].to_numpy()])
@@ -698,7 +698,7 @@ def dem_samples(grains, contacts, components: Sequence[str] = ()
         unit = fv.mean() if fv.size and fv.mean() > 0 else 1.0
         out["P_f"][k] = Sample(fv / unit, cs[cm])
         for c, v in comp.items():
-            out[f"P_{c}"][k] = Sample(v[cm] / unit, cs[cm])
+            out[per_force_name(c)][k] = Sample(v[cm] / unit, cs[cm])
     return out
 
 
@@ -783,7 +783,7 @@ def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sa
 
 
 #: The densities whose shape scale :func:`shape_scales` measures.
-SHAPE_NAMES = ("P_f", "P_x", "P_y", "P_s", "P_t")
+SHAPE_NAMES = ("P_f", "P_fx", "P_fy", "P_s", "P_t")
 
 
 def shape_scales(grains, contacts, references: Mapping, *,
@@ -806,7 +806,7 @@ def shape_scales(grains, contacts, references: Mapping, *,
 
 
 def _components(references: Mapping) -> list[str]:
-    return [n[2:] for n in references if n in ("P_x", "P_y")]
+    return [c for c in map(component_of, references) if c is not None]
 
 
 def _shape_scales(smp: Mapping, sig: Sequence[str], references: Mapping) -> dict[str, dict]:

@@ -161,16 +161,31 @@ def force_components(anisotropic: bool) -> tuple[str, ...]:
     return ("x", "y") if anisotropic else ("x",)
 
 
+def per_force_name(component: str) -> str:
+    r"""The name of the density of a force component in units of the mean contact force,
+    :math:`f_c/\langle f\rangle`: ``"P_fx"`` or ``"P_fy"``. ``P_x`` is kept for the paper's
+    :math:`f_x/\langle f_x\rangle` (fig. 1's inset at isotropy, the DEM's ``histograms``):
+    one name per normalisation."""
+    if component not in ("x", "y"):
+        raise ValueError(f"component = {component!r}: need 'x' or 'y'")
+    return f"P_f{component}"
+
+
+def component_of(name: str) -> str | None:
+    """The component ("x" or "y") of a :func:`per_force_name`, None for any other name."""
+    return name[3:] if name in ("P_fx", "P_fy") else None
+
+
 def dem_shape_samples(grains, contacts, components: Sequence[str] = ("x",)
                       ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """The DEM values whose densities the theory predicts, in the theory's units, with the
     packing (seed) of each: {name: (values (N,), seeds (N,))}.
 
     ``P_f``: f/<f> and, per force component ``c`` of ``components``
-    (:func:`force_components`), ``P_c``: f_c/<f> (the same mean force) over the unique
+    (:func:`force_components`), ``P_fc`` (:func:`per_force_name`): f_c/<f> (the same mean force) over the unique
     contact rows of non-rattler interior grains (each force-bearing contact once); ``P_s``: s
-    and ``P_t``: t/<t> over the interior non-rattlers. Order: P_f, P_x, P_s, P_t, then any
-    further component (P_y), the order in which :func:`shape_distances` draws its bootstrap
+    and ``P_t``: t/<t> over the interior non-rattlers. Order: P_f, P_fx, P_s, P_t, then any
+    further component (P_fy), the order in which :func:`shape_distances` draws its bootstrap
     replicates. Tables: :func:`edwards.formats.tables.read_tables`.
     """
     from .ensemble import force_rows
@@ -184,24 +199,24 @@ def dem_shape_samples(grains, contacts, components: Sequence[str] = ("x",)
     gseed = grains["seed"].to_numpy()[nr]
     mf = f.mean() if f.size else 1.0
     mt = t.mean() if t.size else 1.0
-    comp = {f"P_{c}": (contacts[f"f_{c}"].to_numpy(np.float64)[rows] / mf, cseed)
+    comp = {per_force_name(c): (contacts[f"f_{c}"].to_numpy(np.float64)[rows] / mf, cseed)
             for c in components}
     return _paper_order({"P_f": (f / mf, cseed), **comp, "P_s": (s, gseed),
                          "P_t": (t / mt, gseed)})
 
 
 def _paper_order(d: dict) -> dict:
-    """P_f, P_x, P_s, P_t first (those present), then the rest in their order."""
-    first = [k for k in ("P_f", "P_x", "P_s", "P_t") if k in d]
+    """P_f, P_fx, P_s, P_t first (those present), then the rest in their order."""
+    first = [k for k in ("P_f", "P_fx", "P_s", "P_t") if k in d]
     return {k: d[k] for k in first + [k for k in d if k not in first]}
 
 
 def theory_shape_densities(result, components: Sequence[str] = ("x",)
                            ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """P_f (f/<f>), per force component ``c`` of ``components`` P_c (f_c/<f>,
+    """P_f (f/<f>), per force component ``c`` of ``components`` P_fc (f_c/<f>,
     :func:`theory_component_density`), P_s, P_t (t/<t>) of a
     :class:`edwards.transport.TransportResult`: {name: (density (B,), edges (B+1,))}."""
-    return _paper_order({**{f"P_{c}": theory_component_density(result, c) for c in components},
+    return _paper_order({**{per_force_name(c): theory_component_density(result, c) for c in components},
                          **theory_densities(result)})
 
 
@@ -210,19 +225,19 @@ def theory_component_density(result, component: str) -> tuple[np.ndarray, np.nda
     (:math:`f|\sin\theta|`) of a theory solution, in units of :math:`\langle f\rangle`:
     ``(density (n_x,), edges (n_x+1,))`` on the file's ``fx_edges``.
 
-    ``x``: the file's ``P_x``. ``y``: the file's ``P_y`` if it has one, else derived from
+    ``x``: the file's ``P_fx``. ``y``: the file's ``P_fy`` if it has one, else derived from
     ``P_ftheta`` (n_f, n_phi) (density per unit f per radian of the full angle, folded bin
     mass / (4 dphi df)): each cell's mass spread uniformly over :data:`SUBCELLS` x
     :data:`SUBCELLS` points and histogrammed as :math:`f \sin\phi`. Normalised like
-    ``P_x``: total weight 1, mass beyond the grid omitted.
+    ``P_fx``: total weight 1, mass beyond the grid omitted.
     """
     if component == "x":
-        return np.asarray(result.P_x, float), np.asarray(result.fx_edges, float)
+        return np.asarray(result.P_fx, float), np.asarray(result.fx_edges, float)
     if component != "y":
         raise ValueError(f"component = {component!r}: need 'x' or 'y'")
-    if getattr(result, "P_y", None) is not None:
+    if getattr(result, "P_fy", None) is not None:
         edges = getattr(result, "fy_edges", None)
-        return np.asarray(result.P_y, float), np.asarray(
+        return np.asarray(result.P_fy, float), np.asarray(
             result.fx_edges if edges is None else edges, float)
     return derived_component_density(result.P_ftheta, result.f_edges, result.phi_edges,
                                      result.fx_edges, np.sin)

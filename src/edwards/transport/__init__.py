@@ -117,7 +117,7 @@ fitted (at bound)". ``lsq_log`` is the estimator compared with the paper's
 :math:`\beta = 5` (:data:`BETA_PAPER_ESTIMATOR`; the paper judged its fits on semilogarithmic
 plots).
 
-File layout of ``results/<scene>/theory/<loading>_<mode>.h5`` (format version 3)
+File layout of ``results/<scene>/theory/<loading>_<mode>.h5`` (format version 4)
 --------------------------------------------------------------------------------
 Root attributes: ``format_version``, ``loading``, ``ratio_target``, ``ratio_achieved``,
 (for a target measured on the DEM tables also :data:`SOURCE_ATTRS`: ``ratio_source`` =
@@ -133,7 +133,7 @@ plus provenance (``package_version``, ``versions``, ``git_commit``, ``parameters
                ``s_edges`` (n_s+1,) on [-1, 1]; ``t_edges`` (n_t+1,) t/<t> on [0, t_max].
 ``densities/`` ``P_ftheta`` (n_f, n_phi): joint density per unit f/<f> per radian of the full
                angle theta in [0, 2 pi) (folded bin mass / (4 dphi df)), so that its integral
-               over f and theta is 1 minus the mass beyond f_max; ``P_f`` (n_f,), ``P_x``
+               over f and theta is 1 minus the mass beyond f_max; ``P_f`` (n_f,), ``P_fx``
                (n_x,), ``P_s`` (n_s,), ``P_t`` (n_t,): densities per unit of their variable,
                normalised to total weight 1 (mass beyond the grid is omitted, not folded in).
 ``fits/``      attributes ``sigma_<est>`` for est in ``SIGMA_ESTIMATORS`` (mle, lsq, sd) and

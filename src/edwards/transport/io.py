@@ -14,12 +14,14 @@ from .solver import HISTORY_NAMES, TransportResult
 #: 2: fits/ holds every estimator of edwards.stats.fits (sigma mle, lsq, sd) with a status each.
 #: 3: every dataset Fletcher-32 checksummed with ``units``, ``description`` (densities also
 #: ``bin_edges``, the paths of their coordinates), the metadata sealed (:mod:`edwards.formats.h5io`).
-FORMAT_VERSION = 3
+#: 4: the x-component density is ``densities/P_fx`` (f_x/<f>; ``P_x`` is kept for the paper's
+#: f_x/<f_x>), one name per normalisation.
+FORMAT_VERSION = 4
 
 _ARRAYS = {"grids": ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges"),
-           "densities": ("P_ftheta", "P_f", "P_x", "P_s", "P_t")}
+           "densities": ("P_ftheta", "P_f", "P_fx", "P_s", "P_t")}
 #: Density -> the grid whose edges it lives on (its length is that grid's minus one).
-_SHAPES = {"P_f": ("f_edges",), "P_x": ("fx_edges",), "P_s": ("s_edges",), "P_t": ("t_edges",),
+_SHAPES = {"P_f": ("f_edges",), "P_fx": ("fx_edges",), "P_s": ("s_edges",), "P_t": ("t_edges",),
            "P_ftheta": ("f_edges", "phi_edges")}
 _SCALARS = ("loading", "mode", "ratio_target", "ratio_achieved", "lambda_x", "lambda_y",
             "converged", "iterations", "n_fabrics", "n_fabrics_dropped", "n_loads", "seed",
@@ -38,7 +40,7 @@ DATASET_DOCS = {
     "grids/t_edges": ("<t>", "bin edges of t/<t>"),
     "densities/P_ftheta": ("1/(<f> rad)", "joint density of f/<f> and the full angle theta"),
     "densities/P_f": ("1/<f>", "contact-force density per unit f/<f>"),
-    "densities/P_x": ("1/<f>", "density of f_x/<f> per unit"),
+    "densities/P_fx": ("1/<f>", "density of f_x/<f> per unit (the contact force's x component in units of the mean contact force)"),
     "densities/P_s": ("1", "density of the shear ratio s"),
     "densities/P_t": ("1/<t>", "density of the hydrostatic load t/<t>"),
 }

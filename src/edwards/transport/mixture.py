@@ -173,7 +173,7 @@ class MixtureResult:
     t_edges: np.ndarray
     P_ftheta: np.ndarray
     P_f: np.ndarray
-    P_x: np.ndarray
+    P_fx: np.ndarray
     populations: dict
     all: dict
     excluded: dict
@@ -794,7 +794,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         f_edges=grid.f_edges, phi_edges=grid.phi_edges, fx_edges=grid.fx_edges,
         s_edges=grid.s_edges, t_edges=grid.t_edges,
         P_ftheta=cur.hfp / (4 * grid.dphi * grid.df), P_f=cur.hfp.sum(axis=1) / grid.df,
-        P_x=cur.hx / grid.dx, populations=presults, all=_all_population(pops, cur.W, grid),
+        P_fx=cur.hx / grid.dx, populations=presults, all=_all_population(pops, cur.W, grid),
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         convergence=convergence(pops, cur, used, grid, zbar),

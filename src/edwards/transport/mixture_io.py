@@ -20,7 +20,7 @@ t\rangle`), ``identity_rhs`` (:math:`(\bar Z - 4)/2`), ``n_loads``, ``seed``,
 ``grids/``        bin edges as in the Z = 4 theory files (``f_edges``, ``phi_edges``,
                   ``fx_edges``, ``s_edges``, ``t_edges``).
 ``densities/``    the mixture's contact ends: ``P_ftheta`` (n_f, n_phi), ``P_f`` (n_f,),
-                  ``P_x`` (n_x,); every grain of every population: ``P_s`` (n_s,), ``P_t``
+                  ``P_fx`` (n_x,); every grain of every population: ``P_s`` (n_s,), ``P_t``
                   (n_t,) (t in units of the mixture's mean t).
 ``fits/``         attributes ``sigma_<est>``, ``beta_<est>`` and ``<name>_status`` of every
                   grain together (population "all").
@@ -51,7 +51,8 @@ from .mixture import (HISTORY_NAMES, POP_HISTORY_NAMES, MixtureResult, Populatio
 
 KIND = "mixture"
 #: 2: every dataset checksummed with units and description, the metadata sealed, made_from.
-FORMAT_VERSION = 2
+#: 3: ``densities/P_fx`` (f_x/<f>), formerly ``P_x``: one name per normalisation.
+FORMAT_VERSION = 3
 #: units and description of every dataset (name in a population group, or group/name)
 _DOCS = {
     "grids/f_edges": ("1", "bin edges of f/<f> (the mixture's mean contact force)"),
@@ -63,7 +64,7 @@ _DOCS = {
     "densities/P_ftheta": ("1/rad", "joint density of (f/<f>, theta) of the mixture's contact ends "
                                     "per unit f/<f> per radian of theta"),
     "densities/P_f": ("1", "density of f/<f> over the mixture's contact ends"),
-    "densities/P_x": ("1", "density of f_x/<f> over the mixture's contact ends"),
+    "densities/P_fx": ("1", "density of f_x/<f> over the mixture's contact ends"),
     "densities/P_s": ("1", "density of s over every grain of every population"),
     "densities/P_t": ("1", "density of t/<t> over every grain of every population"),
     "P_f": ("1", "density of f/<f> over this population's contact ends"),
@@ -80,7 +81,7 @@ _DOCS = {
     "history/mean_ess": ("1", "mean per-fabric effective sample size per iteration"),
 }
 _EDGES = {"P_ftheta": ["grids/f_edges", "grids/phi_edges"], "P_f": ["grids/f_edges"],
-          "P_x": ["grids/fx_edges"], "P_s": ["grids/s_edges"], "P_t": ["grids/t_edges"]}
+          "P_fx": ["grids/fx_edges"], "P_s": ["grids/s_edges"], "P_t": ["grids/t_edges"]}
 _GRIDS = ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges")
 _ROOT = (("loading", str), ("mode", str), ("closure", str), ("converged", bool),
          ("iterations", int), ("lambda", float), ("mean_z", float), ("mean_t", float),
@@ -139,7 +140,7 @@ def write_mixture(res: MixtureResult, path, extra_params: dict | None = None,
         for n in _GRIDS:
             _write(g, n, getattr(res, n), f"grids/{n}")
         d = h5.create_group("densities")
-        for n in ("P_ftheta", "P_f", "P_x"):
+        for n in ("P_ftheta", "P_f", "P_fx"):
             _write(d, n, getattr(res, n), f"densities/{n}")
         _write(d, "P_s", res.all["P_s"], "densities/P_s")
         _write(d, "P_t", res.all["P_t"], "densities/P_t")
@@ -225,7 +226,7 @@ def read_mixture(path) -> MixtureResult:
         ns, nt = kw["s_edges"].size - 1, kw["t_edges"].size - 1
         kw["P_ftheta"] = _dataset(path, h5, "densities/P_ftheta", (nf, nphi))
         kw["P_f"] = _dataset(path, h5, "densities/P_f", (nf,))
-        kw["P_x"] = _dataset(path, h5, "densities/P_x", (nx,))
+        kw["P_fx"] = _dataset(path, h5, "densities/P_fx", (nx,))
         if "fits" not in h5:
             raise TheoryFormatError(f"{path}: group 'fits' is missing")
         sig, bet, st = _read_fits(path, h5["fits"].attrs, "fits@")

@@ -67,7 +67,7 @@ class TransportResult:
     :func:`edwards.transport.read_theory`).
 
     Densities (package docstring, "File layout"): ``P_ftheta`` (n_f, n_phi), ``P_f`` (n_f,),
-    ``P_x`` (n_x,), ``P_s`` (n_s,), ``P_t`` (n_t,) on ``f_edges``, ``phi_edges``, ``fx_edges``,
+    ``P_fx`` (n_x,), ``P_s`` (n_s,), ``P_t`` (n_t,) on ``f_edges``, ``phi_edges``, ``fx_edges``,
     ``s_edges``, ``t_edges``. ``sigma`` / ``beta``: dicts estimator -> value. ``lambda_x``,
     ``lambda_y``: multipliers (units 1/<f>). ``history``: dict name -> (iterations+1,) array.
     ``params``: every input parameter. ``weights``, ``t``, ``s``: the final weighted states
@@ -97,7 +97,7 @@ class TransportResult:
     t_edges: np.ndarray
     P_ftheta: np.ndarray
     P_f: np.ndarray
-    P_x: np.ndarray
+    P_fx: np.ndarray
     P_s: np.ndarray
     P_t: np.ndarray
     sigma: dict
@@ -464,7 +464,7 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         mean_ess=float(cur.ess), f_edges=grid.f_edges, phi_edges=grid.phi_edges,
         fx_edges=grid.fx_edges, s_edges=grid.s_edges, t_edges=grid.t_edges,
         P_ftheta=obs.hfp / (4 * grid.dphi * grid.df), P_f=obs.hfp.sum(axis=1) / grid.df,
-        P_x=obs.hx / grid.dx, P_s=P_s, P_t=P_t, sigma=sigma, beta=beta,
+        P_fx=obs.hx / grid.dx, P_s=P_s, P_t=P_t, sigma=sigma, beta=beta,
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         weights=cur.W if keep_states else None, t=st.t if keep_states else None,
         s=s_state if keep_states else None, fit_status=status,
