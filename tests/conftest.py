@@ -24,8 +24,44 @@ import pytest  # noqa: E402
 from snakemake_server import Server  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+
+#: The test being run (:func:`pytest_runtest_protocol`), for the rule of :func:`require_slow`.
+_RUNNING: dict = {"item": None}
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    _RUNNING["item"] = item           # set before its fixtures, so theirs count as its own
+    try:
+        yield
+    finally:
+        _RUNNING["item"] = None
+
+
+def require_slow(what: str = "Snakemake") -> None:
+    """The rule of slow marking: a test that starts Snakemake (itself or through a fixture)
+    carries ``@pytest.mark.slow``, so the fast loop ``-m "not slow"`` never starts it. Raises
+    AssertionError naming the test otherwise; outside a test (no item running) it passes."""
+    item = _RUNNING["item"]
+    if item is not None and item.get_closest_marker("slow") is None:
+        raise AssertionError(f"{item.nodeid} starts {what} but is not marked slow: add "
+                             "@pytest.mark.slow (the rule of tests/conftest.py)")
+
+
+class _SlowOnlyServer(Server):
+    """:class:`snakemake_server.Server` that enforces :func:`require_slow` on every run."""
+
+    def run(self, *args, **kwargs):
+        require_slow()
+        return super().run(*args, **kwargs)
+
+    def start(self, *args, **kwargs):
+        require_slow()
+        return super().start(*args, **kwargs)
+
+
 #: Every :func:`run_snakemake` goes through one helper process (see snakemake_server).
-SERVER = Server()
+SERVER = _SlowOnlyServer()
 _OUT = tempfile.mkdtemp(prefix="snakemake-runs-")
 WORKFLOW_PARTS = ("Snakefile", "workflow", "config", "profiles", "environment.yml")
 
@@ -45,7 +81,7 @@ def json_numbers(obj):
 @functools.cache
 def _small_dem_summary() -> str:
     from edwards.stats.ensemble import dem_summary
-    from test_stats import synthetic_tables
+    from helpers import synthetic_tables
 
     g, c = synthetic_tables(n_seeds=2)
     return json.dumps(dem_summary(g, c, n_bootstrap=10, histograms=False))

@@ -8,19 +8,11 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from conftest import ROOT, run_snakemake
+from conftest import run_snakemake
 from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
                                      check_scene, precision_floor)
 from edwards.studies.sensitivity import check_loading as check_sensitivity_loading
-
-SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
-
-
-def load_config():
-    with open(ROOT / "config" / "config.yaml") as fh:
-        cfg = yaml.safe_load(fh)
-    validate(cfg, SCHEMA)
-    return cfg
+from helpers import SCHEMA, load_config
 
 
 def test_shipped_config_is_valid_and_defaults_are_filled():

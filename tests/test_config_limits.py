@@ -18,7 +18,7 @@ from edwards import transport
 from edwards.pipeline.config import (CONFIG_VALUES_MAX, RESERVED_NAMES, SEED_MAX, ConfigError,
                                      check_config, check_size, pack_memory_mb, precision_floor)
 
-from test_config import SCHEMA, load_config  # noqa: E402  (the shipped config, validated)
+from helpers import SCHEMA, load_config  # noqa: E402  (the shipped config, validated)
 
 
 def smoke_config(**scene_overrides):

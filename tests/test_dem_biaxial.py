@@ -21,7 +21,7 @@ from edwards.tables.order import packing_order
 from edwards.formats.packing import read_packing, write_packing
 from make_isotropic_reference import ARGS as REFERENCE_ARGS
 from make_isotropic_reference import PATH as REFERENCE_PATH
-from test_config import load_config
+from helpers import load_config
 
 RATIO = 1.1
 

@@ -16,7 +16,7 @@ from edwards.pipeline.config import ConfigError, check_scene
 from edwards.dem import lbfgs
 from edwards.dem.cell import Cell
 from edwards.dem.fire import CONVERGED
-from test_config import SCHEMA, load_config
+from helpers import SCHEMA, load_config
 
 
 

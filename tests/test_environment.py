@@ -68,6 +68,8 @@ def test_environment_yml_installs_the_lock_and_no_rule_asks_for_conda():
     assert py == ["python=3.11"]
     pip = next(d["pip"] for d in env["dependencies"] if isinstance(d, dict))
     assert pip == ["-r requirements.lock", "-e ."]
-    for smk in (ROOT / "workflow" / "rules").glob("*.smk"):
+    rules = sorted((ROOT / "workflow" / "rules").glob("*.smk"))
+    assert rules, "no rules file found"
+    for smk in rules:
         assert not re.search(r"^\s*conda:", smk.read_text(), re.M), smk.name
 

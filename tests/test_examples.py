@@ -19,7 +19,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_the_example_reads_the_smoke_results(smoke_workflow):
-    from test_rule_figures import build_smoke
+    from helpers import build_smoke
 
     wf = smoke_workflow
     build_smoke(wf)

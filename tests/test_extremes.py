@@ -26,7 +26,7 @@ from edwards.stats import ensemble
 from edwards import transport as tr
 from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_scene,
                                      precision_floor)
-from test_stats import synthetic_tables
+from helpers import synthetic_tables
 
 DEG = np.pi / 180
 SCENE = dict(n_grains=17000, diameter_min=1.0, diameter_max=1.5, seeds=[1], pressure=1e-4,

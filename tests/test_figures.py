@@ -13,8 +13,8 @@ from PIL import Image
 from edwards.figures import plots
 from edwards.stats import ensemble
 from edwards.tables.loads import boundary_length
-from test_loads import make_packing
-from test_stats import synthetic_tables
+from helpers import make_packing
+from helpers import synthetic_tables
 
 
 def fake_theory():

@@ -7,7 +7,7 @@ import pytest
 from scipy import integrate, stats
 
 from edwards.stats import fits
-from test_stats import sample_s, sample_t
+from helpers import sample_s, sample_t
 
 
 def _sd_of_form(sigma):

@@ -18,7 +18,7 @@ from edwards.fne.network import NetworkError, build_network
 from edwards.formats.packing import Packing
 from edwards.tables.loads import packing_tables
 from edwards.transport import cone
-from test_loads import geometry_packing, make_packing
+from helpers import geometry_packing, make_packing
 
 
 def frame(A, b, f0):

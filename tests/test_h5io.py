@@ -14,7 +14,7 @@ from edwards.formats import h5io, tables
 from edwards import transport
 from edwards.tables.loads import packing_tables
 from edwards.formats.packing import PackingFormatError, read_packing, write_packing
-from test_loads import make_packing
+from helpers import make_packing
 
 
 class Bad(ValueError):

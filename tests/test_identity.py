@@ -15,7 +15,7 @@ import pytest
 import edwards
 from edwards.pipeline import lineage as pv
 
-from test_lineage import DEM, SCENE
+from helpers import LINEAGE_DEM as DEM, LINEAGE_SCENE as SCENE
 
 LOADINGS = {"isotropic": {"ratio": 1.0}, "compressed_x": {"ratio": 1.5},
             "measured": {"ratio": "from_tables"}}
@@ -28,7 +28,7 @@ def _scene_dir(tmp_path, scene="s"):
 
 def _packing(tmp_path, seed, scene="s"):
     from edwards.formats.packing import write_packing
-    from test_loads import make_packing
+    from helpers import make_packing
 
     p = make_packing(seed=seed)
     p.attrs["parameters"] = json.dumps({"scene": scene, "seed": seed,
@@ -42,7 +42,7 @@ def _packing(tmp_path, seed, scene="s"):
 def _tables(tmp_path, name, seeds, scene="s"):
     from edwards.formats.tables import write_tables
     from edwards.tables.loads import packing_tables
-    from test_loads import make_packing
+    from helpers import make_packing
 
     g, c = packing_tables(make_packing(), 0.5)
     path = _scene_dir(tmp_path, scene) / "tables" / name

@@ -8,13 +8,10 @@ import pytest
 
 from edwards.pipeline import lineage as pv
 from edwards.formats.tables import write_tables
-from test_loads import make_packing
+from helpers import make_packing
 from edwards.tables.loads import packing_tables
+from helpers import LINEAGE_DEM as DEM, LINEAGE_SCENE as SCENE
 
-SCENE = {"n_grains": 600, "diameter_min": 1.0, "diameter_max": 1.5, "pressure": 1e-3,
-         "force_tolerance": 1e-9, "pressure_tolerance": 1e-6, "boundary_width": 4.0,
-         "seeds": [1, 2]}
-DEM = {"dt_max": 0.5, "max_steps": 3_000_000}
 LOADINGS = {"isotropic": {"ratio": 1.0}}
 #: What a theory file of scene "s" at the isotropic loading records of itself.
 IDENTITY = {"scene": "s", "loading": {"name": "isotropic", "ratio": 1.0}}

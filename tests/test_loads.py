@@ -9,76 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 from edwards.tables.loads import (BoundaryLayerError, cartesian_loads, interior_mask, packing_tables,
                                   shape_variables, wrap_angle)
 from edwards.formats.packing import ATTRS, Packing, PackingFormatError
-
-THRESHOLD = 1e-12
-
-
-def geometry_packing(positions, radii, walls, seed=1, threshold=THRESHOLD) -> Packing:
-    """Contacts, z, rattlers and residual forces computed from positions and radii."""
-    pos = np.asarray(positions, float)
-    radii = np.asarray(radii, float)
-    n = len(radii)
-    pairs = cKDTree(pos).query_pairs(2 * radii.max(), output_type="ndarray")
-    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
-    i, j = pairs[:, 0], pairs[:, 1]
-    d = pos[j] - pos[i]
-    dist = np.hypot(d[:, 0], d[:, 1])
-    ov = radii[i] + radii[j] - dist
-    m = ov > 0
-    i, j, ov, ang = i[m], j[m], ov[m], np.arctan2(d[m, 1], d[m, 0])
-    wi, wj, wov, wang = [], [], [], []
-    for wid, (axis, bound, sign, a) in enumerate(
-            [(0, walls[0], -1, np.pi), (0, walls[1], 1, 0.0),
-             (1, walls[2], -1, -np.pi / 2), (1, walls[3], 1, np.pi / 2)], start=1):
-        o = radii - sign * (bound - pos[:, axis])
-        k = np.flatnonzero(o > 0)
-        wi.append(k)
-        wj.append(np.full(k.size, -wid))
-        wov.append(o[k])
-        wang.append(np.full(k.size, a))
-    ci = np.concatenate([i, *wi]).astype(np.int64)
-    cj = np.concatenate([j, *wj]).astype(np.int64)
-    cov = np.concatenate([ov, *wov])
-    cang = wrap_angle(np.concatenate([ang, *wang]))
-    counted = cov > threshold
-    rattler = np.zeros(n, bool)
-    while True:   # iterative removal: fewer than 3 counted contacts with non-rattlers/walls
-        ok = counted & ~rattler[ci] & ((cj < 0) | ~rattler[np.maximum(cj, 0)])
-        zz = np.bincount(ci[ok], minlength=n) + np.bincount(cj[ok & (cj >= 0)], minlength=n)
-        new = ~rattler & (zz < 3)
-        if not new.any():
-            break
-        rattler |= new
-    z_all = np.bincount(ci[counted], minlength=n) + np.bincount(cj[counted & (cj >= 0)],
-                                                                minlength=n)
-    z = np.where(rattler, z_all, zz).astype(np.int32)
-    fvec = np.stack([np.cos(cang), np.sin(cang)], 1) * cov[:, None]
-    res = np.zeros((n, 2))
-    np.add.at(res, ci, -fvec)
-    np.add.at(res, cj[cj >= 0], fvec[cj >= 0])
-    attrs = {k: 0.0 for k in ATTRS if k != "format_version"}
-    attrs.update(seed=seed, n_grains=n, protocol="test", contact_threshold=threshold,
-                 diameter_min=float(2 * radii.min()), diameter_max=float(2 * radii.max()),
-                 package_version="test", mean_contact_force=float(cov.mean()) if cov.size else 0.0)
-    return Packing(positions=pos, radii=radii, walls=np.asarray(walls, float), residual_force=res,
-                   z=z, rattler=rattler, contact_i=ci, contact_j=cj, contact_overlap=cov,
-                   contact_force=cov.copy(), contact_angle=cang, attrs=attrs)
-
-
-def make_packing(n_side=20, seed=1, spacing=1.0) -> Packing:
-    """A jittered n_side x n_side lattice of discs, diameters in [0.95, 1.45], centred cell."""
-    rng = np.random.default_rng(seed)
-    g = (np.arange(n_side) - (n_side - 1) / 2) * spacing
-    pos = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
-    pos = pos + rng.uniform(-0.08, 0.08, pos.shape)
-    radii = 0.5 * rng.uniform(0.95, 1.45, len(pos))
-    half = (n_side / 2) * spacing
-    return geometry_packing(pos, radii, [-half, half, -half, half], seed=seed)
+from helpers import THRESHOLD, geometry_packing, make_packing
 
 
 def square_fabric(a, b):

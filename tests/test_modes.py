@@ -18,7 +18,7 @@ from edwards.pipeline.config import ConfigError, check_config
 from edwards.studies.sensitivity import grid
 from edwards.transport import modes
 from edwards.transport.modes import Mode
-from test_config import load_config
+from helpers import load_config
 
 
 def test_registry_holds_the_modes_in_order_with_one_paper_mode():
@@ -140,7 +140,7 @@ def test_report_names_modes_by_their_label_and_picks_the_headline():
 def _sensitivity_defaults():
     from snakemake.utils import validate
 
-    from test_config import SCHEMA
+    from helpers import SCHEMA
     cfg = {"scene": "x", "scenes": {"x": {"n_grains": 600, "seeds": [1]}}}
     validate(cfg, SCHEMA)
     return cfg["sensitivity"]

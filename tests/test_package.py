@@ -61,3 +61,22 @@ def test_every_module_of_a_stage_folder_is_in_the_module_list():
 def test_the_stages_are_the_package_folders():
     folders = {p.parent.name for p in (ROOT / "src" / "edwards").glob("*/__init__.py")}
     assert folders == set(edwards.STAGES)
+
+
+def test_a_test_that_starts_snakemake_unmarked_is_refused(tmp_path):
+    """The rule of slow marking (conftest.require_slow): this test is not marked slow, so
+    starting Snakemake from it fails before Snakemake starts, naming the test."""
+    from conftest import SERVER, require_slow
+
+    with pytest.raises(AssertionError, match="test_package.py::test_a_test_that_starts_snakemake"
+                                             "_unmarked_is_refused starts Snakemake but is not"):
+        SERVER.run(["--version"], tmp_path, {}, 10, str(tmp_path))
+    with pytest.raises(AssertionError, match="not marked slow"):
+        require_slow()
+
+
+@pytest.mark.slow
+def test_a_slow_test_may_start_snakemake():
+    from conftest import require_slow
+
+    require_slow()                         # marked: passes

@@ -13,7 +13,7 @@ from edwards.report import parameters
 from edwards.stats import ensemble
 from edwards.studies import tradeoff
 from edwards.studies.sensitivity import summary
-from test_config import SCHEMA, load_config
+from helpers import SCHEMA, load_config
 
 
 def test_the_papers_values():

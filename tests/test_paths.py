@@ -51,7 +51,9 @@ def test_the_job_list_and_the_library_use_the_templates():
 
 def test_no_rules_file_spells_a_path_of_its_own():
     literal = re.compile(r"""["'](results|logs|benchmarks)/""")
-    for smk in sorted((ROOT / "workflow" / "rules").glob("*.smk")):
+    rules = sorted((ROOT / "workflow" / "rules").glob("*.smk"))
+    assert rules, "no rules file found: the loop below would pass vacuously"
+    for smk in rules:
         code = [ln for ln in smk.read_text().splitlines() if not ln.lstrip().startswith("#")]
         bad = [ln.strip() for ln in code if literal.search(ln)]
         assert bad == [], (smk.name, bad)

@@ -48,7 +48,7 @@ def test_the_dem_protocol_reports_step_residual_and_its_targets():
 
 @pytest.mark.slow
 def test_the_theory_log_of_the_smoke_scene_shows_each_iteration_against_its_rule(smoke_workflow):
-    from test_rule_figures import build_smoke
+    from helpers import build_smoke
 
     build_smoke(smoke_workflow)
     text = (smoke_workflow / "logs/smoke/theory/isotropic_full.log").read_text()

@@ -20,7 +20,7 @@ from conftest import copy_workflow, run_snakemake, start_snakemake
 from edwards.formats.packing import read_packing
 from edwards.formats.fits_json import read_dem_fits
 from edwards.formats.tables import read_attrs
-from test_resume import SCENE, TINY, _workflow, recovery_commands
+from helpers import TINY_SCENE as SCENE, TINY, tiny_workflow as _workflow, recovery_commands
 
 pytestmark = pytest.mark.slow
 

@@ -35,7 +35,7 @@ def _jobs(plan: dict) -> str:
 
 def rerun_table() -> str:
     """The rerun table of docs/running.md, rendered from the plans of tests/test_rerun.py."""
-    from test_rerun import GROUPS
+    from helpers import GROUPS
 
     rows = ["| changed | rerun (the smoke scene's plan) |", "|---|---|"]
     rows += [f"| {CHANGED[g]} | {_jobs(plan)} |" for g, (_, plan) in GROUPS.items()]
@@ -61,7 +61,7 @@ def test_the_rerun_table_is_the_plans_of_test_rerun():
     assert MARK in text
     table = text.split(MARK, 1)[1].strip().split("\n\n", 1)[0]
     assert table == rerun_table()
-    from test_rerun import GROUPS
+    from helpers import GROUPS
 
     assert set(CHANGED) == set(GROUPS)
     # the theory reruns figs. 1, 3, 4 and 5 on a scene with a theory by Z (issue 35's stale row)

@@ -42,7 +42,7 @@ def test_the_citation_names_the_paper():
 
 @pytest.mark.slow
 def test_every_output_of_the_smoke_scene_records_the_version(smoke_workflow):
-    from test_rule_figures import build_smoke
+    from helpers import build_smoke
 
     wf = smoke_workflow
     build_smoke(wf)

@@ -4,30 +4,17 @@ from __future__ import annotations
 
 import json
 import math
-from types import SimpleNamespace
 
 import pytest
 
-import numpy as np
 
 from conftest import json_numbers
 from edwards.report import claims, parameters
 from edwards.formats.fits_json import DemFits
 from edwards.stats.ensemble import dem_summary
-from test_stats import synthetic_tables
+from helpers import synthetic_tables
+from helpers import fake_result
 
-
-def fake_result(loading="isotropic", ratio=1.0, beta_lsq_log=5.2, converged=True,
-                mode="full"):
-    edges = np.linspace(0.0, 10.0, 81)
-    c = 0.5 * (edges[1:] + edges[:-1])
-    return SimpleNamespace(
-        loading=loading, ratio_target=ratio, ratio_achieved=ratio, mode=mode,
-        fabric_source="synthetic", n_fabrics=100, n_fabrics_dropped=0, n_loads=16,
-        lambda_x=0.0, lambda_y=0.0, mean_ess=10.0, converged=converged, iterations=17,
-        sigma={"mle": 0.26, "lsq": float("nan"), "sd": 0.25},
-        beta={"moments": 4.8, "mle": 4.9, "lsq": 5.1, "lsq_log": beta_lsq_log, "tail": 3.0},
-        P_f=0.5 * np.exp(-0.5 * c) + 0.5 * c * np.exp(-c), f_edges=edges)
 
 
 @pytest.fixture(scope="module")

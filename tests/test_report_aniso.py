@@ -6,7 +6,6 @@ stress."""
 from __future__ import annotations
 
 import json
-from types import SimpleNamespace
 
 import h5py
 import numpy as np
@@ -16,8 +15,8 @@ from edwards.report import claims, parameters
 from edwards.report import verdicts as V
 from edwards.formats.fits_json import DemFits, as_json, read_fit_parameters
 from edwards.stats.ensemble import dem_summary
-from test_report import fake_result
-from test_stats import synthetic_tables
+from helpers import fake_result
+from helpers import synthetic_tables
 
 #: Mean and standard deviation of s per Z of the anisotropic synthetic ensemble.
 MOMENTS = {3: (0.12, 0.30), 4: (0.10, 0.24), 5: (0.07, 0.19), 6: (0.05, 0.15)}

@@ -11,55 +11,11 @@ import pytest
 import yaml
 
 from conftest import ROOT, copy_workflow, run_snakemake
-from edwards.figures.specs import FIGURES
-from test_rule_figures import build_smoke
-from test_workflow_dag import job_counts, n_theory
+from helpers import build_smoke
+from helpers import job_counts, n_theory
+from helpers import BANDS, FITS_FIGS, GROUPS, TABLES, _report
 
 pytestmark = pytest.mark.slow
-
-FIGS = {n: 1 for n in FIGURES}
-#: figures drawing DEM bands (figures.n_resample, fit.seed), and the one drawing a packing
-BANDS = {n: 1 for n in FIGURES if n != "fig2_force_network"}
-THEORY_FIGS = {"fig1_force_distribution": 1, "fig3_shear_ratio": 1}   # the theory drawn
-FITS_FIGS = {"fig4_shear_ratio_by_Z": 1, "fig5_hydrostatic_load_by_Z": 1}
-TABLES = {"grains": 2, "merge": 1, "dem_fits": 1}
-#: the force network ensemble of the smoke scene (mode fne): one job per packing, the summary
-FNE = {"fne": 2, "fne_summary": 1}
-
-
-def _report(jobs: dict) -> dict:
-    """``jobs`` with the FNE figure wherever the report is planned (it draws the report's
-    numbers)."""
-    return {**jobs, "fne_figure": 1} if "report" in jobs else jobs
-
-
-#: group -> (overlay onto config/config.yaml, the jobs a dry run must plan)
-GROUPS = {
-    "DEM key": ({"scenes": {"smoke": {"pressure_tolerance": 2.0e-6}}},
-                {"pack": 2, **TABLES, "theory": n_theory("smoke"), **FIGS, **FNE, "report": 1}),
-    "DEM integrator": ({"dem": {"dt_max": 0.4}},
-                       {"pack": 2, **TABLES, "theory": n_theory("smoke"), **FIGS, **FNE,
-                        "report": 1}),
-    "boundary": ({"scenes": {"smoke": {"boundary_width": 3.5}}},
-                 {**TABLES, "theory": n_theory("smoke"), **FIGS, **FNE, "report": 1}),
-    "fit.n_bootstrap": ({"scenes": {"smoke": {"fit": {"n_bootstrap": 100}}}},
-                        {"dem_fits": 1, **FITS_FIGS, "report": 1}),
-    "fit.seed": ({"scenes": {"smoke": {"fit": {"seed": 7}}}},
-                 {"dem_fits": 1, **BANDS, "report": 1}),
-    # every theory job, the figures that draw them (figs. 4 and 5: the theory by Z) and the
-    # report
-    "theory": ({"scenes": {"smoke": {"theory": {"n_loads": 12}}}},
-               {"theory": n_theory("smoke"), **THEORY_FIGS,
-                **({"fig4_shear_ratio_by_Z": 1, "fig5_hydrostatic_load_by_Z": 1}
-                   if n_theory("smoke", populations="mixture") else {}), "report": 1}),
-    # a loading the figures do not draw (they draw `isotropic`): its solves and the report
-    "loading": ({"loadings": {"compressed_x": {"ratio": 1.4}}},
-                {"theory": n_theory("smoke", ["compressed_x"]), "report": 1}),
-    "figures.n_resample": ({"scenes": {"smoke": {"figures": {"n_resample": 50}}}}, BANDS),
-    "figures.window_diameters": ({"scenes": {"smoke": {"figures": {"window_diameters": 20}}}},
-                                 {"fig2_force_network": 1}),
-    "report": ({"scenes": {"smoke": {"report": {"seed": 3}}}}, {"report": 1}),
-}
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from edwards.formats.fits_json import (ABSENT, DEM_FITS_VERSION, SCHEMA_VERSION,
                                        json_digest, read_dem_fits, read_fit_parameters,
                                        schema, write_dem_fits, write_fit_parameters)
 from edwards.stats.ensemble import dem_summary
-from test_stats import synthetic_tables
+from helpers import synthetic_tables
 
 
 @pytest.fixture(scope="module")

@@ -14,21 +14,19 @@ from __future__ import annotations
 
 import os
 import re
-import shlex
 import signal
 import time
 
 import pytest
-import yaml
 from PIL import Image
 
-from conftest import ROOT, copy_workflow, run_snakemake, start_snakemake
+from conftest import run_snakemake, start_snakemake
 from edwards.figures.specs import FIGURES
 from h5compare import csv_same, tree_differences
+from helpers import TINY_SCENE as SCENE, recovery_commands, tiny_workflow as _workflow
 
 pytestmark = pytest.mark.slow
 
-SCENE = "tiny"
 #: One seed and the report plus fig. 2: every stage (pack, grains, merge, dem_fits, theory,
 #: a figure, the report) in eight jobs; the clean run and the SIGKILL of the group build it.
 TARGETS = (f"results/{SCENE}/report/report.md", f"results/{SCENE}/figures/fig2_force_network.pdf")
@@ -37,28 +35,7 @@ FIGURE = (f"results/{SCENE}/figures/fig2_force_network.pdf",)
 #: The other interruptions hit the pack job: that job alone shows them (the SIGKILL of the
 #: group covers the downstream jobs).
 PACK = (f"results/{SCENE}/packings/seed1.h5",)
-TINY = dict(n_grains=400, diameter_min=1.0, diameter_max=1.5, seeds=[1], pressure=1e-3,
-            boundary_width=2.0, loadings=["isotropic"],
-            theory=dict(n_fabrics=300, n_loads=8, max_iterations=20),
-            fit=dict(n_bootstrap=20), figures=dict(n_resample=20))
 
-
-def recovery_commands() -> list[list[str]]:
-    """The commands of the "Interrupted runs" section of docs/running.md (its first bash
-    block)."""
-    text = (ROOT / "docs" / "running.md").read_text()
-    section = text.split("## Interrupted runs", 1)[1].split("\n## ", 1)[0]
-    block = re.search(r"```bash\n(.*?)\n```", section, re.S).group(1)
-    return [shlex.split(c) for c in block.strip().split("&&")]
-
-
-def _workflow(path):
-    wf = copy_workflow(path)
-    cfg_path = wf / "config" / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["scenes"][SCENE] = TINY
-    cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
-    return wf
 
 
 @pytest.fixture(scope="module")

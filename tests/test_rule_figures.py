@@ -25,17 +25,9 @@ from edwards.figures.specs import FIGURES
 from edwards.formats.packing import read_packing
 from edwards.formats.tables import read_tables
 from edwards.transport import read_theory
+from helpers import build_smoke
 
 pytestmark = pytest.mark.slow
-
-_BUILD: dict = {}
-
-
-def build_smoke(wf):
-    """Run ``snakemake --cores 2`` (rule all) on the smoke scene once; the completed process."""
-    if "proc" not in _BUILD:
-        _BUILD["proc"] = run_snakemake(wf, "--config", "scene=smoke")
-    return _BUILD["proc"]
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 
-import h5py
 import numpy as np
 import pytest
 
@@ -16,7 +15,7 @@ from conftest import run_snakemake
 from edwards.tables.loads import packing_tables
 from edwards.formats.packing import write_packing
 from edwards.formats.tables import read_attrs, read_tables
-from test_loads import make_packing
+from helpers import make_packing
 from h5edit import resealed
 
 pytestmark = pytest.mark.slow
@@ -30,7 +29,7 @@ def _packings(wf, seeds=(1, 2)):
     expects of a packing of this config)."""
     import json
 
-    from test_rule_theory import smoke_made_from
+    from helpers import smoke_made_from
 
     made = smoke_made_from()["packing"]
     out = {}

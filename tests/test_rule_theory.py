@@ -11,56 +11,10 @@ import pytest
 from conftest import run_snakemake
 from edwards import transport as tr
 from edwards.formats.tables import write_tables
+from helpers import smoke_made_from, write_fixture_ensemble
 
 pytestmark = pytest.mark.slow
 
-
-def smoke_made_from() -> dict:
-    """What the smoke scene's tables record in ``made_from`` (what the theory rule expects:
-    edwards.pipeline.lineage.tables_expectation of the shipped config)."""
-    import yaml
-    from snakemake.utils import validate
-
-    from conftest import ROOT
-    from edwards.pipeline.lineage import tables_expectation
-
-    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))
-    return tables_expectation(cfg["scenes"]["smoke"], cfg["dem"])["made_from"]
-
-
-def write_fixture_ensemble(path, n_z4=2500, seed=5, w_x=(1.0, 1.0, 1.0)):
-    """An ensemble.h5 in the tables format: Z = 4 grains (60 deg hard-core fabric), plus Z = 3
-    grains and Z = 4 rattlers that the fabric must leave out. ``w_x``: the loads w_x of the
-    three groups (w_y = 1)."""
-    rng = np.random.default_rng(seed)
-    fab4 = tr.synthetic_fabric(n_z4, 60.0, rng)
-    fab3 = tr.synthetic_fabric(300, 60.0, rng)[:, :3]
-    rat = tr.synthetic_fabric(200, 60.0, rng)
-    angs = list(fab4) + list(fab3) + list(rat)
-    z = np.array([4] * n_z4 + [3] * 300 + [4] * 200)
-    rattler = np.array([False] * (n_z4 + 300) + [True] * 200)
-    n = len(angs)
-    seeds = np.where(np.arange(n) % 2 == 0, 1, 2).astype(np.int64)
-    grain = np.arange(n, dtype=np.int64)
-    grains = {"seed": seeds, "grain": grain, "x": rng.uniform(size=n), "y": rng.uniform(size=n),
-              "diameter": rng.uniform(1, 1.5, size=n), "z": z.astype(np.int64),
-              "rattler": rattler, "w_x": np.repeat(np.asarray(w_x, float), [n_z4, 300, 200]),
-              "w_y": np.ones(n), "t": 2 * np.ones(n),
-              "s": np.zeros(n), "residual_force": np.zeros(n)}
-    cs, cg, ca = [], [], []
-    for i, a in enumerate(angs):
-        for v in a:
-            cs.append(seeds[i]), cg.append(i), ca.append(np.angle(np.exp(1j * v)))
-    m = len(ca)
-    ca = np.asarray(ca)
-    contacts = {"seed": np.asarray(cs, np.int64), "grain": np.asarray(cg, np.int64),
-                "other": rng.integers(0, n, size=m), "force": rng.exponential(size=m),
-                "angle": ca, "f_x": np.cos(ca), "f_y": np.sin(ca), "unique": np.ones(m, bool)}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_tables(path, grains, contacts, scene="smoke", seeds=[1, 2], sources=[],
-                 boundary_width=4.0, made_from=smoke_made_from())
-    return fab4
 
 
 MODES = ("separable", "full")   # the smoke scene's theory.modes (schema default)
@@ -71,7 +25,7 @@ def test_rule_theory_smoke(workflow_dir):
     # the reader keeps only the Z = 4 non-rattlers, sorted by (seed, grain): seed 1 (even) first
     np.testing.assert_allclose(tr.read_fabric(workflow_dir / "results/smoke/tables/ensemble.h5"),
                                np.concatenate([fab[0::2], fab[1::2]]), atol=1e-12)
-    targets = [f"results/smoke/theory/{l}_{m}.h5" for l in ("isotropic", "compressed_x")
+    targets = [f"results/smoke/theory/{lo}_{m}.h5" for lo in ("isotropic", "compressed_x")
                for m in MODES]
     # targets first: --config and --allowed-rules take several values
     run_snakemake(workflow_dir, *targets, "--allowed-rules", "theory", "--config",

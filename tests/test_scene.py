@@ -14,7 +14,7 @@ import yaml
 from edwards import dem
 from edwards.pipeline import scene as S
 from edwards.pipeline.config import DEM_KEYS, DEM_PARAMETERS, STRESS_RATIO_DEFAULT
-from test_config import SCHEMA, load_config
+from helpers import SCHEMA, load_config
 
 
 def test_anisotropy_predicate_at_the_tolerance_edge():

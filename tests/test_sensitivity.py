@@ -249,7 +249,7 @@ def test_summary_row_of_a_small_solve(tmp_path):
 @pytest.mark.slow
 def test_rule_sensitivity_smoke(workflow_dir):
     import h5py
-    from test_rule_theory import smoke_made_from, write_fixture_ensemble
+    from helpers import smoke_made_from, write_fixture_ensemble
 
     from edwards.formats.tables import write_tables
 

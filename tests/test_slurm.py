@@ -31,7 +31,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import copy_workflow, run_snakemake
+from conftest import copy_workflow
 from h5compare import h5_differences, json_same
 
 pytestmark = [

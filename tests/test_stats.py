@@ -10,23 +10,8 @@ import pytest
 from scipy import integrate
 
 from edwards.stats import ensemble
+from helpers import sample_s, sample_t, synthetic_tables
 
-
-def sample_s(sigma, n, rng):
-    """Exact samples of cos(pi s/2) exp(-s^2/2 sigma^2) on [-1, 1] (rejection from a normal)."""
-    out, have = [], 0
-    while have < n:
-        x = rng.normal(0.0, sigma, 4 * n)
-        x = x[np.abs(x) <= 1]
-        x = x[rng.random(x.size) < np.cos(0.5 * np.pi * x)]
-        out.append(x)
-        have += x.size
-    return np.concatenate(out)[:n] if out else np.zeros(0)
-
-
-def sample_t(beta, n, rng, scale=3.0):
-    """Exact samples of eq. (5) (Gamma, shape = rate = beta) in arbitrary units."""
-    return scale * rng.gamma(beta, 1.0 / beta, n)
 
 
 @pytest.mark.parametrize("sigma", [0.1, 0.25, 0.5, 1.0])
@@ -123,30 +108,6 @@ def test_pf_features_of_known_laws():
     assert feat["peak"] == pytest.approx(0.5, abs=0.11)
     assert ensemble.pf_features(rng.gamma(4.0, 0.25, 200_000))["peak"] == pytest.approx(0.75, abs=0.11)
 
-
-def synthetic_tables(n_per_seed=(400, 600, 300, 8), n_seeds=6, seed=0):
-    """Tables whose grains follow the paper's laws exactly: sigma = 1/Z, beta = 2Z - 4.
-
-    n_per_seed: grains per packing with Z = 3, 4, 5, 6 (Z = 6 too few for a fit). Each seed
-    also has 20 rattlers. Contact forces are exponential (P_f(0) = 1, tail slope -1).
-    """
-    rng = np.random.default_rng(seed)
-    rows = []
-    for sd in range(1, n_seeds + 1):
-        for zz, n in zip((3, 4, 5, 6), n_per_seed):
-            beta = max(2 * zz - 4, 1.0)
-            rows.append(pd.DataFrame({"seed": sd, "z": zz, "rattler": False,
-                                      "s": sample_s(1.0 / zz, n, rng),
-                                      "t": sample_t(beta, n, rng)}))
-        rows.append(pd.DataFrame({"seed": sd, "z": 1, "rattler": True, "s": np.nan,
-                                  "t": 0.0}, index=range(20)))
-    g = pd.concat(rows, ignore_index=True)
-    g["grain"] = g.groupby("seed").cumcount()
-    c = pd.DataFrame({"seed": g["seed"].repeat(2).to_numpy(), "grain": g["grain"].repeat(2).to_numpy()})
-    c["force"] = rng.exponential(1.0, len(c))
-    c["f_x"] = c["force"] * np.abs(np.cos(rng.uniform(-np.pi, np.pi, len(c))))
-    c["unique"] = np.tile([True, False], len(g))
-    return g, c
 
 
 def test_dem_summary_recovers_the_paper_laws_and_is_json():

@@ -144,6 +144,7 @@ def test_plan_of_the_shipped_config_reuses_paper_packings_and_names_scenes():
         assert sc["fit"]["n_bootstrap"] == cfg["tradeoff"]["n_bootstrap"] >= 200
         assert re.fullmatch(r"[A-Za-z0-9_.-]+", name)
     # every knob has exactly one reference; the p = 1e-5 setting carries its loosened tolerance
+    assert cfg["tradeoff"]["knobs"], "the shipped config lists no trade-off knob"
     for knob in cfg["tradeoff"]["knobs"]:
         assert sum(r["reference"] for r in rows if r["knob"] == knob) == 1
     p5 = [r for r in rows if r["knob"] == "pressure" and r["reference"]][0]

@@ -470,7 +470,6 @@ def test_fits_carry_statuses_and_never_a_clamp_value(iso_solve, tmp_path):
     ("version", f"format_version 2 is not the supported {tr.FORMAT_VERSION}"),
 ])
 def test_read_theory_checks_every_field_and_names_the_file(tmp_path, iso_solve, damage, match):
-    import h5py
 
     path = tr.write_theory(iso_solve, tmp_path / "isotropic_full.h5")
     with resealed(path) as h5:
@@ -491,10 +490,9 @@ def test_read_theory_checks_every_field_and_names_the_file(tmp_path, iso_solve, 
 
 
 def test_read_fabric_goes_through_the_checked_tables_reader(tmp_path):
-    import h5py
 
     from edwards.formats.tables import TablesFormatError
-    from test_rule_theory import write_fixture_ensemble
+    from helpers import write_fixture_ensemble
 
     path = tmp_path / "ensemble.h5"
     fab = write_fixture_ensemble(path, n_z4=60)

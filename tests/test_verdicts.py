@@ -9,7 +9,7 @@ from scipy import special, stats as sps
 
 from edwards.report import claims, verdicts as V
 from edwards.stats import fits
-from test_stats import sample_s, sample_t, synthetic_tables
+from helpers import sample_s, sample_t, synthetic_tables
 
 N_PACK = 10
 

@@ -10,51 +10,11 @@ import pytest
 
 from conftest import run_snakemake
 from edwards.figures.specs import FIGURES
-from test_rule_figures import build_smoke
+from helpers import build_smoke
+from helpers import job_counts, n_theory
 
 pytestmark = pytest.mark.slow
 
-
-def job_counts(text: str) -> dict[str, int]:
-    """The "Job stats" table of a Snakemake (9) run or dry run: {rule: count}, without total."""
-    m = re.search(r"Job stats:\njob\s+count\n[- ]+\n(.*?)\n(?:\n|$)", text, re.S)
-    if m is None:
-        return {}
-    out = {}
-    for line in m.group(1).splitlines():
-        name, count = line.split()
-        out[name] = int(count)
-    out.pop("total", None)
-    return out
-
-
-def n_theory(scene, loadings=None, populations=None, diagnostic=None):
-    """Theory jobs of a scene of the shipped config: one per loading and mode (a theory by Z
-    only at a loading of ratio 1), optionally only modes of the given registry
-    ``populations`` / ``diagnostic`` flag."""
-    from edwards.transport import modes
-    import yaml
-    from snakemake.utils import validate
-
-    from conftest import ROOT
-
-    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"))   # defaults
-    sc = cfg["scenes"][scene]
-    n = 0
-    for lo in (sc["loadings"] if loadings is None else loadings):
-        for m in sc["theory"]["modes"]:
-            mode = modes.get(m)
-            if mode.populations == "network":      # edwards.fne: fne jobs, not theory jobs
-                continue
-            if mode.populations == "mixture" and cfg["loadings"][lo]["ratio"] != 1:
-                continue
-            if populations not in (None, mode.populations):
-                continue
-            if diagnostic not in (None, mode.diagnostic):
-                continue
-            n += 1
-    return n
 
 
 def plan(wf, *targets, scene="paper"):

@@ -275,10 +275,10 @@ class Results:
         if not have:
             raise FileNotFoundError(f"{self.root / 'theory'}: no theory file built")
         if loading is None:
-            loadings = [l for l, _ in have]
+            loadings = [lo for lo, _ in have]
             loading = "isotropic" if "isotropic" in loadings else loadings[0]
         if mode is None:
-            modes = [m for l, m in have if l == loading]
+            modes = [m for lo, m in have if lo == loading]
             if not modes:
                 raise FileNotFoundError(f"{self.root / 'theory'}: no file for loading "
                                         f"{loading!r} (have: {have})")

@@ -52,7 +52,7 @@ def scene_jobs(scene: str, scenes: Mapping, loadings: Sequence[str], *, fits: st
     from ..transport import modes as _modes
 
     network = [m for m in modes if _modes.get(m).populations == "network"]
-    jobs += [(scene, "theory", f"{l}_{m}") for l in loadings for m in modes if m not in network]
+    jobs += [(scene, "theory", f"{lo}_{m}") for lo in loadings for m in modes if m not in network]
     if network:     # the force network ensemble: one job per packing and the summary
         jobs += [(scene, "fne", f"seed{s}") for s in scenes[scene]["seeds"]]
         jobs.append((scene, "fne_summary", "summary"))

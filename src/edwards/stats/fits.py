@@ -38,7 +38,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy import optimize, special
+from scipy import special
 
 SIGMA_ESTIMATORS = ("mle", "lsq", "sd")
 BETA_ESTIMATORS = ("mle", "moments", "lsq", "lsq_log", "tail")

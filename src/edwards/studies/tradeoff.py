@@ -47,9 +47,6 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Mapping, Sequence
-from pathlib import Path
-
-import numpy as np
 
 from ..base import paper
 from ..formats.fits_json import DemFits, Estimate

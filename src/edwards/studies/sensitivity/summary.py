@@ -10,7 +10,6 @@ import numpy as np
 
 from ...base import paper
 from ...formats.fits_json import DemFits
-from ...stats import ensemble
 
 #: The paper's theory values (:mod:`edwards.base.paper`).
 PAPER_SIGMA = paper.SIGMA
