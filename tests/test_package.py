@@ -80,3 +80,15 @@ def test_a_slow_test_may_start_snakemake():
     from conftest import require_slow
 
     require_slow()                         # marked: passes
+
+
+def test_no_test_module_imports_another():
+    """Shared test code lives in tests/helpers.py (or conftest and the reference modules):
+    a test module never imports from another test module."""
+    import re
+
+    tests = sorted((ROOT / "tests").glob("test_*.py"))
+    assert tests
+    pattern = re.compile(r"^\s*(from\s+test_\w+\s+import|import\s+test_\w+)", re.M)
+    bad = {p.name: pattern.findall(p.read_text()) for p in tests}
+    assert {k: v for k, v in bad.items() if v} == {}
