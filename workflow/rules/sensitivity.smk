@@ -5,6 +5,7 @@
 #                                     #   fig6_sensitivity.pdf,.png,.csv}
 
 import edwards.studies.sensitivity as _sensitivity
+from edwards.base.provenance import package_files
 
 SENS_CFG = config["sensitivity"]
 try:
@@ -42,6 +43,8 @@ rule sensitivity_solve:
         n_bootstrap=SENS_CFG["n_bootstrap"],
         # what its tables must record (edwards.pipeline.lineage), when it reads them
         expect=lambda w: _prov.expectation(("tables",), scene_cfg(w.scene), config["dem"]),
+        # the code it runs, by content (the rerun policy of common.smk), as the theory rule's
+        code=code_digest("workflow/scripts/sensitivity_solve.py"),
     threads: 1
     resources:
         mem_mb=_theory_mem,
@@ -59,7 +62,6 @@ rule sensitivity_table:
         solves=lambda w: _sensitivity.solve_files(w.scene, SENS_FABRIC, SENS_CLOSURES),
         ensemble=lambda w: ensemble_file(w.scene),
         fits=lambda w: SENS_FITS(w.scene),
-        code=_sensitivity.source_files(),
     output:
         csv=paths.RESULTS["sensitivity_csv"],
         md=paths.RESULTS["sensitivity_md"],
@@ -72,6 +74,7 @@ rule sensitivity_table:
         # what its tables and fits must record (edwards.pipeline.lineage)
         expect=lambda w: _prov.expectation(("tables", "fits"), scene_cfg(w.scene),
                                            config["dem"]),
+        code=code_digest("workflow/scripts/sensitivity_table.py", *_sensitivity.source_files()),
     threads: 1
     resources:
         # one ensemble table (~120 k grains, ~470 k contact rows) and the solve files
@@ -86,7 +89,6 @@ rule sensitivity_figure:
     input:
         csv=paths.RESULTS["sensitivity_csv"],
         fits=lambda w: SENS_FITS(w.scene),
-        code=_sensitivity.source_files(),
     output:
         pdf=paths.pattern(paths.RESULTS["sensitivity_figure"], ext="pdf"),
         png=paths.pattern(paths.RESULTS["sensitivity_figure"], ext="png"),
@@ -97,6 +99,8 @@ rule sensitivity_figure:
         paths.benchmark("sensitivity_figure", "fig6_sensitivity")
     params:
         scene=lambda w: scene_cfg(w.scene),
+        code=code_digest("workflow/scripts/sensitivity_figure.py", *_sensitivity.source_files(),
+                         *package_files("figures")),
     threads: 1
     resources:
         mem_mb=600,

@@ -7,15 +7,13 @@
 #   snakemake --cores 2 tradeoff      # results/tradeoff/{tradeoff.csv,.md,recommendation.md,
 #                                     #   tradeoff_error_vs_time.pdf,.png,.csv}
 
-import edwards.figures.plots
 import edwards.studies.tradeoff_figure
-from edwards.base.provenance import source_file
+from edwards.base.provenance import package_files, source_file
 
 rule tradeoff_table:
     """Speed against accuracy, per setting of each knob: tradeoff.csv, .md, recommendation.md."""
     input:
         unpack(_tradeoff_inputs),
-        code=source_file(_tradeoff),
     output:
         csv=paths.RESULTS["tradeoff_csv"],
         md=paths.RESULTS["tradeoff_md"],
@@ -34,6 +32,8 @@ rule tradeoff_table:
                          for r in TRADEOFF_ROWS},
         base=TRADEOFF_CFG["base"],
         loading=TRADEOFF_LOADING,
+        # the code it runs, by content (the rerun policy of common.smk)
+        code=code_digest("workflow/scripts/tradeoff_table.py", source_file(_tradeoff)),
     threads: 1
     resources:
         # one ensemble table at a time (~130 k grains, ~400 k contact rows) plus the theory files
@@ -48,7 +48,6 @@ rule tradeoff_figure:
     """The figure of the speed-accuracy study (error against time)."""
     input:
         csv=paths.RESULTS["tradeoff_csv"],
-        code=[source_file(edwards.studies.tradeoff_figure), source_file(edwards.figures.plots)],
     output:
         pdf=paths.path("tradeoff_figure", ext="pdf"),
         png=paths.path("tradeoff_figure", ext="png"),
@@ -60,6 +59,8 @@ rule tradeoff_figure:
     params:
         base=TRADEOFF_CFG["base"],
         base_scene=lambda w: scene_cfg(TRADEOFF_CFG["base"]),
+        code=code_digest("workflow/scripts/tradeoff_figure.py",
+                         source_file(edwards.studies.tradeoff_figure), *package_files("figures")),
     threads: 1
     resources:
         mem_mb=600,
