@@ -22,7 +22,7 @@ CHANGED = {
     "figures.window_diameters": "`figures.window_diameters`",
     "report": "a `report:` key",
 }
-MARK = "<!-- rerun table: generated from the plans of tests/test_rerun.py in tests/helpers.py (tests/test_readme.py) -->"
+MARK = "<!-- rerun table: generated from tests/helpers.py GROUPS (tests/test_readme.py) -->"
 
 
 def _jobs(plan: dict) -> str:
