@@ -1,6 +1,6 @@
-"""Edit a written HDF5 file in a test and seal and stamp it again (edwards.formats.h5io.seal, .stamp),
-so that the reader's own check of the edited field, not the seal or the whole-file digest, is
-what the test sees."""
+"""Edit a written HDF5 file in a test and seal and stamp it again (edwards.formats.h5io.seal,
+.stamp), so that the reader's own check of the edited field, not the seal or the whole-file digest,
+is what the test sees."""
 
 from __future__ import annotations
 

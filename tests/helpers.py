@@ -75,7 +75,8 @@ def synthetic_tables(n_per_seed=(400, 600, 300, 8), n_seeds=6, seed=0):
                                   "t": 0.0}, index=range(20)))
     g = pd.concat(rows, ignore_index=True)
     g["grain"] = g.groupby("seed").cumcount()
-    c = pd.DataFrame({"seed": g["seed"].repeat(2).to_numpy(), "grain": g["grain"].repeat(2).to_numpy()})
+    c = pd.DataFrame({"seed": g["seed"].repeat(2).to_numpy(),
+                      "grain": g["grain"].repeat(2).to_numpy()})
     c["force"] = rng.exponential(1.0, len(c))
     c["f_x"] = c["force"] * np.abs(np.cos(rng.uniform(-np.pi, np.pi, len(c))))
     c["unique"] = np.tile([True, False], len(g))

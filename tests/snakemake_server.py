@@ -31,8 +31,8 @@ import time
 import traceback
 
 #: Modules the Snakefile's parse imports: loaded once in the helper process.
-PRELOAD = ("snakemake.cli", "edwards.pipeline.config", "edwards.studies.tradeoff", "edwards.transport",
-           "edwards.figures.plots", "yaml")
+PRELOAD = ("snakemake.cli", "edwards.pipeline.config", "edwards.studies.tradeoff",
+           "edwards.transport", "edwards.figures.plots", "yaml")
 
 
 def _run_child(req: dict) -> None:

@@ -1,5 +1,5 @@
-"""edwards.report.claims: each claim once, the summary; edwards.stats.distances' shape distances. The rules
-of the paper's claims (and of the section away from isotropy): test_verdicts,
+"""edwards.report.claims: each claim once, the summary; edwards.stats.distances' shape distances.
+The rules of the paper's claims (and of the section away from isotropy): test_verdicts,
 test_report_aniso."""
 
 import numpy as np

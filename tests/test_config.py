@@ -108,7 +108,7 @@ def test_an_unknown_scene_is_refused():
         check_config(cfg)
 
 
-# ----------------------------------------------------------------------------- refused before packing
+# --------------------------------------------------------------------------- refused before packing
 @pytest.mark.parametrize("seed", [2**63, 2**64, -1])
 def test_seeds_beyond_int64_are_refused_by_the_checks_and_the_schema(seed):
     cfg = load_config()

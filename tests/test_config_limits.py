@@ -206,7 +206,8 @@ _FLOOR = precision_floor(600, 1e-3, 1.0, 1.5)     # the smoke scene's float64 fl
 #: DEM values (scene keys, or ``dem.<key>`` of the shared block) and whether the DEM can run
 #: them; the first key is the one a refusal names (others: a setting the config needs besides).
 DEM_CASES = [
-    ({"n_grains": 1}, False), ({"n_grains": 0}, False), ({"n_grains": 2, "boundary_width": 0.0, "fit.min_samples": 1}, True),
+    ({"n_grains": 1}, False), ({"n_grains": 0}, False),
+    ({"n_grains": 2, "boundary_width": 0.0, "fit.min_samples": 1}, True),
     ({"diameter_min": 0.0}, False), ({"diameter_min": -1.0}, False),
     ({"diameter_min": 2.0}, False), ({"diameter_min": 1e-200}, False),
     ({"diameter_max": 1e300}, False), ({"diameter_min": 1.5}, True),

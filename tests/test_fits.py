@@ -1,4 +1,5 @@
-"""edwards.stats.fits: the one fitting module of the DEM and the theory (recovery, weights, bounds)."""
+"""edwards.stats.fits: the one fitting module of the DEM and the theory
+(recovery, weights, bounds)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""The one HDF5 dataset writer and checked reader (edwards.formats.h5io) and the three file kinds that
-use it: checksums, seals, links, references, format versions, and random bit flips."""
+"""The one HDF5 dataset writer and checked reader (edwards.formats.h5io) and the three file kinds
+that use it: checksums, seals, links, references, format versions, and random bit flips."""
 
 from __future__ import annotations
 

@@ -91,10 +91,12 @@ def test_theory_fits_and_packings_are_checked(tmp_path):
                            made_from=exp["tables"])
     pv.check_inputs({"theory": [th]}, exp)
     other = {**exp, "theory": {**exp["theory"], "n_loads": 16}}
-    with pytest.raises(pv.ProvenanceError, match=r"isotropic_full\.h5: made with theory\.n_loads = 8"):
+    with pytest.raises(pv.ProvenanceError,
+                       match=r"isotropic_full\.h5: made with theory\.n_loads = 8"):
         pv.check_inputs({"theory": [th]}, other)
     transport.write_theory(res, th, extra_params={"theory": exp["theory"], **IDENTITY})
-    with pytest.raises(pv.ProvenanceError, match="isotropic_full.h5: attribute 'made_from' is missing"):
+    with pytest.raises(pv.ProvenanceError,
+                       match="isotropic_full.h5: attribute 'made_from' is missing"):
         pv.check_inputs({"theory": th}, exp)
     from conftest import dem_fits_of
 

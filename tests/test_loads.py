@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from edwards.tables.loads import (BoundaryLayerError, cartesian_loads, interior_mask, packing_tables,
-                                  shape_variables, wrap_angle)
+from edwards.tables.loads import (BoundaryLayerError, cartesian_loads, interior_mask,
+                                  packing_tables, shape_variables, wrap_angle)
 from edwards.formats.packing import ATTRS, Packing, PackingFormatError
 from helpers import THRESHOLD, geometry_packing, make_packing
 

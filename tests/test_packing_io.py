@@ -108,7 +108,7 @@ def test_bad_inputs_give_an_error_naming_the_file(tmp_path, packing, kind, damag
         reader(path)
 
 
-# ----------------------------------------------------------------------------- issue: every reader checked
+# ---------------------------------------------------------------------- issue: every reader checked
 def _written(tmp_path, packing, name="p.h5"):
     path = tmp_path / name
     write_packing(path, packing)

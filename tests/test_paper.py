@@ -55,7 +55,8 @@ def test_the_shipped_paper_scene_and_the_schema_defaults_are_the_papers_experime
 
 
 def test_comparisons_take_the_papers_numbers_from_one_module():
-    assert ensemble._paper("sigma", "all") == paper.SIGMA and ensemble._paper("beta", "all") == paper.BETA
+    assert (ensemble._paper("sigma", "all") == paper.SIGMA
+            and ensemble._paper("beta", "all") == paper.BETA)
     assert ensemble._paper("sigma", "3") == 1 / 3 and ensemble._paper("beta", "5") == 6.0
     assert plots.Z_VALUES == paper.Z_POPULATIONS
     assert parameters.POPULATIONS == ("all", "3", "4", "5")

@@ -39,4 +39,5 @@ def test_slurm_profile_dry_run_plans_every_job_with_resources(workflow_dir):
         assert res["slurm_account"] == "acct" and res["slurm_partition"] == "part"
     # the executor plugin loaded and nothing went wrong: no error or exception anywhere
     assert "Traceback" not in proc.stderr
-    assert not re.search(r"(?i)\b(error|exception)\b", proc.stdout + proc.stderr), proc.stderr[-2000:]
+    assert not re.search(r"(?i)\b(error|exception)\b",
+                         proc.stdout + proc.stderr), proc.stderr[-2000:]

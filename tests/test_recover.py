@@ -1,4 +1,5 @@
-"""The README's recovery (edwards.pipeline.recover) refuses while a process of the workflow is alive."""
+"""The README's recovery (edwards.pipeline.recover) refuses while a process of
+the workflow is alive."""
 
 from __future__ import annotations
 

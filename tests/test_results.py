@@ -19,7 +19,7 @@ def _fake_theory():
     pf = np.array([0.4, 0.3, 0.2, 0.1])
     return SimpleNamespace(f_edges=f, fx_edges=f, phi_edges=phi, s_edges=s, t_edges=f,
                            P_f=pf, P_fx=pf, P_s=np.array([0.5, 0.5]), P_t=pf,
-                           P_ftheta=np.outer(pf, [2 / np.pi, 2 / np.pi]))     # per radian on [0, pi/2]
+                           P_ftheta=np.outer(pf, [2 / np.pi, 2 / np.pi]))  # per radian on [0, pi/2]
 
 
 def test_theory_densities_carry_their_bins():

@@ -109,7 +109,8 @@ def test_a_dem_fits_file_violating_the_schema_is_refused_naming_file_and_field(t
 @pytest.mark.parametrize("edit,match", [
     (lambda d: d.pop("claims"), r"field 'claims' is missing"),
     (lambda d: d["claims"][0].pop("verdict"), r"field 'claims\.0\.verdict' is missing"),
-    (lambda d: d["claims"][1].update(value="high"), r"field 'claims\.1\.value' = 'high' is invalid"),
+    (lambda d: d["claims"][1].update(value="high"),
+     r"field 'claims\.1\.value' = 'high' is invalid"),
     (lambda d: d["dem"]["beta"]["4"].update(n=2.5), r"field 'dem\.beta\.4\.n' = 2\.5 is invalid"),
     (lambda d: d.update(tolerance=0.1), r"field 'tolerance' is not a field of fit_parameters"),
     (lambda d: d.update(anisotropic="no"), r"field 'anisotropic' = 'no' is invalid"),

@@ -89,8 +89,8 @@ def _interrupt(proc, kind):
 
 
 def recover(wf, cmd, targets, check=True):
-    """Run one README recovery command (``python -m edwards.pipeline.recover ...``) in ``wf`` with the
-    targets and the scene of the interrupted run; the completed process."""
+    """Run one README recovery command (``python -m edwards.pipeline.recover ...``) in ``wf`` with
+    the targets and the scene of the interrupted run; the completed process."""
     import subprocess
     import sys
 

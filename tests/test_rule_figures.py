@@ -185,7 +185,8 @@ def test_report_rule(smoke):
     assert set(fp["claim_verdicts"]) >= {"sigma_dem", "sigma_by_z", "beta_theory", "beta_by_z",
                                          "mean_beta", "populations", "pf_zero", "tail", "forms"}
     assert set(fp["claim_verdicts"]["sigma_by_z"]) == {"form", "sd"}
-    # every judged row names the thresholds it used and where they came from (edwards.report.verdicts)
+    # every judged row names the thresholds it used and where they came from
+    # (edwards.report.verdicts)
     for r in fp["claims"]:
         if r["verdict"] in ("agrees", "close", "disagrees"):
             assert r["thresholds"] and r["threshold_source"], r["quantity"]

@@ -1,5 +1,5 @@
-"""The Scene value (edwards.pipeline.scene): one anisotropy predicate and tolerance, the stress-ratio
-default, the figure loading, the headline mode and the DEM spec, decided once from the
+"""The Scene value (edwards.pipeline.scene): one anisotropy predicate and tolerance, the
+stress-ratio default, the figure loading, the headline mode and the DEM spec, decided once from the
 validated config."""
 
 from __future__ import annotations
@@ -70,7 +70,8 @@ def test_stress_ratio_default_is_isotropic_and_the_schemas():
     with open(SCHEMA) as fh:
         schema = yaml.safe_load(fh)
     assert schema["$defs"]["scene"]["properties"]["stress_ratio"]["default"] == STRESS_RATIO_DEFAULT
-    assert S.stress_ratio({}) == STRESS_RATIO_DEFAULT and S.stress_ratio({"stress_ratio": 1.1}) == 1.1
+    assert (S.stress_ratio({}) == STRESS_RATIO_DEFAULT
+            and S.stress_ratio({"stress_ratio": 1.1}) == 1.1)
     # the DEM's own default is the same constant
     assert inspect.signature(dem.pack).parameters["stress_ratio"].default is STRESS_RATIO_DEFAULT
 
@@ -113,8 +114,9 @@ def test_configuration_anisotropy_before_any_data():
     assert scene(["dem"]).anisotropic
     assert scene(["isotropic"], stress_ratio=1.1).anisotropic
     assert not scene(["isotropic"], stress_ratio=1.0 + 0.5 * S.ISOTROPIC_RTOL).anisotropic
-    assert scene(["isotropic"], theory={**base["scenes"]["smoke"]["theory"],
-                                        "modes": ["full", "separable"]}).headline_mode == "separable"
+    assert (scene(["isotropic"], theory={**base["scenes"]["smoke"]["theory"],
+                                         "modes": ["full", "separable"]}).headline_mode
+            == "separable")
     assert scene(["isotropic"], theory={**base["scenes"]["smoke"]["theory"],
                                         "modes": ["full"]}).headline_mode == "full"
     with pytest.raises(ValueError, match="scenes.smoke.loadings: loading 'x'"):

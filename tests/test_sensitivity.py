@@ -1,5 +1,5 @@
-"""Fabric and closure sensitivity (edwards.studies.sensitivity, rules sensitivity_*): the grid from the
-config, the fabric generators and selections, the per-solve numbers, the verdict sentences, and
+"""Fabric and closure sensitivity (edwards.studies.sensitivity, rules sensitivity_*): the grid from
+the config, the fabric generators and selections, the per-solve numbers, the verdict sentences, and
 one small grid point end to end through Snakemake on smoke sizes."""
 
 from __future__ import annotations

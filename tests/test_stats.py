@@ -16,7 +16,8 @@ from helpers import sample_s, sample_t, synthetic_tables
 
 @pytest.mark.parametrize("sigma", [0.1, 0.25, 0.5, 1.0])
 def test_ps_density_is_normalised(sigma):
-    assert integrate.quad(ensemble.ps_density, -1, 1, args=(sigma,))[0] == pytest.approx(1, abs=1e-9)
+    assert (integrate.quad(ensemble.ps_density, -1, 1, args=(sigma,))[0]
+            == pytest.approx(1, abs=1e-9))
 
 
 @pytest.mark.parametrize("beta", [0.7, 1.5, 5.0, 8.0])
@@ -33,7 +34,8 @@ def _coverage(draw, truth, estimators, n_sets=20, n=1000, n_bootstrap=40):
     for k in range(n_sets):
         x = draw(n, k)
         for est in estimators:
-            _, (lo, hi) = ensemble.bootstrap_interval(x, est, groups, n_bootstrap=n_bootstrap, seed=k)
+            _, (lo, hi) = ensemble.bootstrap_interval(x, est, groups, n_bootstrap=n_bootstrap,
+                                                      seed=k)
             hits[est] += lo <= truth <= hi
     return {est.__name__: h for est, h in hits.items()}
 
@@ -106,7 +108,8 @@ def test_pf_features_of_known_laws():
     feat = ensemble.pf_features(g)
     assert feat["p0"] == pytest.approx(0.0, abs=0.05)
     assert feat["peak"] == pytest.approx(0.5, abs=0.11)
-    assert ensemble.pf_features(rng.gamma(4.0, 0.25, 200_000))["peak"] == pytest.approx(0.75, abs=0.11)
+    assert (ensemble.pf_features(rng.gamma(4.0, 0.25, 200_000))["peak"]
+            == pytest.approx(0.75, abs=0.11))
 
 
 
@@ -119,7 +122,8 @@ def test_dem_summary_recovers_the_paper_laws_and_is_json():
     assert out["Z_count"] == {"3": 2400, "4": 3600, "5": 1800, "6": 48}
     assert out["Z_fraction"]["4"] == pytest.approx(3600 / 7848)
     assert out["rattler_fraction"] == pytest.approx(120 / (7848 + 120))
-    assert out["mean_Z_nonrattler"] == pytest.approx((3 * 2400 + 4 * 3600 + 5 * 1800 + 6 * 48) / 7848)
+    assert out["mean_Z_nonrattler"] == pytest.approx((3 * 2400 + 4 * 3600 + 5 * 1800 + 6 * 48)
+                                                     / 7848)
     for zz in (3, 4, 5):
         sig, bet = out["sigma"][str(zz)], out["beta"][str(zz)]
         assert sig["status"] == "fitted" and sig["paper"] == pytest.approx(1 / zz)

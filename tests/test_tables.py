@@ -8,7 +8,8 @@ import pytest
 
 from edwards.formats.tables import CONTACT_COLUMNS, GRAIN_COLUMNS
 from edwards.tables.loads import packing_tables
-from edwards.formats.tables import TablesFormatError, merge_tables, read_attrs, read_tables, write_tables
+from edwards.formats.tables import (TablesFormatError, merge_tables, read_attrs, read_tables,
+                                    write_tables)
 from helpers import make_packing
 from h5edit import resealed
 

@@ -24,7 +24,8 @@ def plan(wf, *targets, scene="paper"):
 
 def test_job_counts_parser():
     text = ("Job stats:\njob                   count\n------------------  -------\n"
-            "pack                      1\nfig2_force_network        1\ntotal                     2\n\n")
+            "pack                      1\nfig2_force_network        1\n"
+            "total                     2\n\n")
     assert job_counts(text) == {"pack": 1, "fig2_force_network": 1}
 
 

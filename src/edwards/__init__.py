@@ -9,7 +9,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 
 - :mod:`edwards.base`        what every stage stands on; imports nothing of the package.
 
-  - :mod:`edwards.base.paper`        the paper's numbers (sigma = 1/4, beta = 5, 1/Z, 2Z - 4, Z = 3, 4, 5, ...).
+  - :mod:`edwards.base.paper`        the paper's numbers (sigma = 1/4, beta = 5, 1/Z, 2Z - 4,
+    Z = 3, 4, 5, ...).
   - :mod:`edwards.base.paths`        the layout of every file: one path template per kind.
   - :mod:`edwards.base.atomic`       the one atomic writer of every output.
   - :mod:`edwards.base.provenance`   versions, git commit, parameters and source files of outputs.
@@ -18,7 +19,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 - :mod:`edwards.formats`     the files between two stages: each format's writer, checked reader
   and version.
 
-  - :mod:`edwards.formats.h5io`      the one HDF5 dataset writer and checked reader (checksums, seals).
+  - :mod:`edwards.formats.h5io`      the one HDF5 dataset writer and checked reader
+    (checksums, seals).
   - :mod:`edwards.formats.packing`   the packing file (``packings/seed*.h5``; DEM -> tables).
   - :mod:`edwards.formats.tables`    the grain and contact tables (``tables/*.h5``; tables ->
     fits and theory), their columns and pandas readers.
@@ -32,13 +34,16 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 - :mod:`edwards.dem`         DEM engine (subpackage): seeded blocked packings of discs.
 - :mod:`edwards.tables`      from a packing to its tables.
 
-  - :mod:`edwards.tables.loads`      per-grain Cartesian loads w_x, w_y, t, s (eq. 1) and contact rows.
+  - :mod:`edwards.tables.loads`      per-grain Cartesian loads w_x, w_y, t, s (eq. 1)
+    and contact rows.
   - :mod:`edwards.tables.order`      crystallisation diagnostics: hexatic order, Z = 6 fraction.
 
 - :mod:`edwards.stats`       the DEM's fits and their uncertainties (also used by the theory).
 
-  - :mod:`edwards.stats.fits`        every estimator of sigma and beta, for the DEM and the theory alike.
-  - :mod:`edwards.stats.bootstrap`   per-packing sufficient statistics and bootstrap replicates of the fits.
+  - :mod:`edwards.stats.fits`        every estimator of sigma and beta, for the DEM and
+    the theory alike.
+  - :mod:`edwards.stats.bootstrap`   per-packing sufficient statistics and bootstrap
+    replicates of the fits.
   - :mod:`edwards.stats.ensemble`    histograms with resampling errors, DEM fits with intervals,
     P_f features (``dem_fits.json``).
   - :mod:`edwards.stats.distances`   L1 distances between the DEM's and the theory's densities.
@@ -67,13 +72,17 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   from, the jobs. It knows every computing stage's parameters, so it stands above them.
 
   - :mod:`edwards.pipeline.config`   cross-field scene checks, names, scene reuse, precision floor.
-  - :mod:`edwards.pipeline.scene`    a scene as one value: anisotropy, headline mode, figure loading, DEM spec.
+  - :mod:`edwards.pipeline.scene`    a scene as one value: anisotropy, headline mode,
+    figure loading, DEM spec.
   - :mod:`edwards.pipeline.lineage`  what each output was made from, checked by every stage.
-  - :mod:`edwards.pipeline.jobs`     the workflow's jobs of a scene: rule names, benchmark paths, reuse.
-  - :mod:`edwards.pipeline.priority` job priorities from expected cost (longest first; a cost model per rule).
+  - :mod:`edwards.pipeline.jobs`     the workflow's jobs of a scene: rule names,
+    benchmark paths, reuse.
+  - :mod:`edwards.pipeline.priority` job priorities from expected cost
+    (longest first; a cost model per rule).
   - :mod:`edwards.pipeline.joblog`   the log of one workflow job (overwritten; failures logged).
   - :mod:`edwards.pipeline.progress` progress lines of long jobs: elapsed time, the stopping rule.
-  - :mod:`edwards.pipeline.recover`  the recovery after an interrupted run (refused while jobs live).
+  - :mod:`edwards.pipeline.recover`  the recovery after an interrupted run
+    (refused while jobs live).
   - :mod:`edwards.pipeline.shown`    rule params as Snakemake's HTML report shows them.
 
 - :mod:`edwards.figures`     the paper's figures.
@@ -85,14 +94,17 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 
 - :mod:`edwards.report`      the fit-parameter report and the paper's claims judged.
 
-  - :mod:`edwards.report.verdicts`   fit claims tested as fits; thresholds from the data (noise, scale).
+  - :mod:`edwards.report.verdicts`   fit claims tested as fits; thresholds from the data
+    (noise, scale).
   - :mod:`edwards.report.claims`     the paper's claims, each judged once: the rows and the summary.
   - :mod:`edwards.report.parameters` ``fit_parameters.json``: the claims beside this run's values,
     for either loading (away from isotropy its section "Away from isotropy").
-  - :mod:`edwards.report.byz`        its section "The theory by coordination number" (per-Z verdicts).
+  - :mod:`edwards.report.byz`        its section "The theory by coordination number"
+    (per-Z verdicts).
   - :mod:`edwards.report.fne`        its section "Which part of Edwards' construction fails" (FNE).
   - :mod:`edwards.report.markdown`   ``report.md``, one function per section.
-  - :mod:`edwards.report.html`       ``report.md`` as an HTML page, shown inside ``snakemake --report``.
+  - :mod:`edwards.report.html`       ``report.md`` as an HTML page, shown inside
+    ``snakemake --report``.
 
 - :mod:`edwards.studies`     studies beyond the paper's figures.
 

@@ -4,7 +4,8 @@
 returns a :class:`Results` whose attributes read, through the project's checked readers, the
 files the workflow wrote for that scene (``results/README.md`` lists them):
 
-* ``grains``, ``contacts``: the ensemble tables as DataFrames (:func:`edwards.formats.tables.read_tables`);
+* ``grains``, ``contacts``: the ensemble tables as DataFrames
+  (:func:`edwards.formats.tables.read_tables`);
 * ``fits``: ``dem_fits.json``; ``fit_parameters``: ``fit_parameters.json``; ``claims``: its claim
   rows as a DataFrame (one row per claim and reading);
 * ``figure(name)``: the CSV of the numbers a figure plots, as a DataFrame;
@@ -24,12 +25,12 @@ Every DataFrame carries its columns' units and descriptions in ``.attrs`` (``uni
 the configured diameters' units, forces in units of the spring constant k x length; a
 density's coordinates in units of its normalisation (``f/<f>``: the mean contact force).
 
-Every file is checked to be the one its path stands for (:func:`edwards.pipeline.lineage.check_identity`:
-a packing's seed, a theory file's loading and mode, and in ``results/<scene>`` the scene of
-every file; a copy of the folder elsewhere is checked below the folder only), and a
-theory file's loading against the ratio the scene's report lists for it: a file copied over
-another is refused, naming both. Nothing is read before it is asked for, and each file is
-read once.
+Every file is checked to be the one its path stands for
+(:func:`edwards.pipeline.lineage.check_identity`: a packing's seed, a theory file's loading and
+mode, and in ``results/<scene>`` the scene of every file; a copy of the folder elsewhere is checked
+below the folder only), and a theory file's loading against the ratio the scene's report lists for
+it: a file copied over another is refused, naming both. Nothing is read before it is asked for, and
+each file is read once.
 """
 
 from __future__ import annotations
@@ -168,7 +169,8 @@ class Results:
         return path
 
     def _file(self, kind: str, **fields) -> Path:
-        """The file of ``kind`` (a template of :data:`edwards.base.paths.RESULTS`) in this folder."""
+        """The file of ``kind`` (a template of :data:`edwards.base.paths.RESULTS`)
+        in this folder."""
         from .base import paths
 
         prefix = "results/{scene}/"

@@ -29,4 +29,5 @@ with job_log(snakemake.log[0], "dem_fits") as log:  # noqa: F821
                      e["paper"])
             log.info("  %s[%s] by estimator: %s", q, k,
                      {n: (x["value"], x["ci95"], x["status"]) for n, x in e["estimators"].items()})
-    log.info("P_f features: %s", {k: summary["pf_features"][k] for k in ("p0", "peak", "tail_slope")})
+    log.info("P_f features: %s",
+             {k: summary["pf_features"][k] for k in ("p0", "peak", "tail_slope")})

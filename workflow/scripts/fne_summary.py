@@ -1,4 +1,5 @@
-"""Rule `fne_summary`: the packings' FNE files -> the scene's per-Z numbers (edwards.fne.ensemble)."""
+"""Rule `fne_summary`: the packings' FNE files -> the scene's per-Z numbers
+(edwards.fne.ensemble)."""
 
 import json
 
@@ -20,4 +21,5 @@ with job_log(snakemake.log[0], "fne_summary") as log:  # noqa: F821
     out["made_from"] = expect["made_from"]
     write_json(smk.output[0], out)
     log.info("%d packings, %d members; %s", len(runs), out["n_members"],
-             {k: round(v["mean"], 4) for k, v in out["numbers"].items() if k.startswith("beta_lsq")})
+             {k: round(v["mean"], 4) for k, v in out["numbers"].items()
+              if k.startswith("beta_lsq")})

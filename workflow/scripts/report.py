@@ -1,6 +1,6 @@
 """Rule `report`: DEM fits + theory files + ensemble tables + packings + benchmarks ->
-report.md, its HTML page summary.html, fit_parameters.json (edwards.report.parameters, edwards.report.claims,
-edwards.report.html)."""
+report.md, its HTML page summary.html, fit_parameters.json (edwards.report.parameters,
+edwards.report.claims, edwards.report.html)."""
 
 from collections import defaultdict
 

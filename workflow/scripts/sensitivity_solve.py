@@ -1,7 +1,7 @@
 """Rule `sensitivity_solve`: one (fabric, closure) of the sensitivity grid -> a theory file.
 
-Selects the fabric (edwards.studies.sensitivity.select_fabric), solves the transport equation with the
-scene's theory settings, adds the standard deviation of s and, for a fabric that uses all its
+Selects the fabric (edwards.studies.sensitivity.select_fabric), solves the transport equation with
+the scene's theory settings, adds the standard deviation of s and, for a fabric that uses all its
 quadruples, a fabric bootstrap; everything about the fabric goes into the file's parameters
 (key ``sensitivity``).
 """

@@ -1,5 +1,6 @@
 """Rule `tradeoff_figure`: tradeoff.csv -> error against wall time, one curve per knob
-(edwards.studies.tradeoff_figure), written through the figure helpers (PDF, PNG, CSV, provenance)."""
+(edwards.studies.tradeoff_figure), written through the figure helpers
+(PDF, PNG, CSV, provenance)."""
 
 import pandas as pd
 

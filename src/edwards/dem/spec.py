@@ -1,10 +1,11 @@
 """The DEM's parameters as one value: :class:`DemSpec` (what a scene sets, besides the seed).
 
 Its fields are the keywords of :func:`edwards.dem.pack` besides the seed and the run switches
-(:data:`edwards.pipeline.config.DEM_PARAMETERS` lists where a config holds each); :meth:`DemSpec.check`
-refuses a value the DEM cannot run, naming it, before any work (the one check of the DEM's
-limits, :func:`.limits.check_parameters`, that the config's validation calls too); :meth:`DemSpec.loading` is the
-loading of the cell (:class:`~.cell.Loading`) that its ``stress_ratio`` asks for.
+(:data:`edwards.pipeline.config.DEM_PARAMETERS` lists where a config holds each);
+:meth:`DemSpec.check` refuses a value the DEM cannot run, naming it, before any work (the one check
+of the DEM's limits, :func:`.limits.check_parameters`, that the config's validation calls too);
+:meth:`DemSpec.loading` is the loading of the cell (:class:`~.cell.Loading`) that its
+``stress_ratio`` asks for.
 """
 
 from __future__ import annotations

@@ -294,8 +294,8 @@ def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int, seed: int,
                       mixtures: Mapping | None = None, theories: Mapping | None = None,
                       anisotropic: bool = False) -> pd.DataFrame:
     r"""Fig. 4 data: panels ``"Z=3"``, ``"Z=4"``, ``"Z=5"``; curves ``"DEM"`` (histogram of s of
-    interior non-rattlers with that Z), ``"fit"`` (:func:`edwards.stats.ensemble.ps_density` with the
-    Gaussian parameter :math:`\sigma = 1/Z`) and ``"fit_sd"`` (the same form with the
+    interior non-rattlers with that Z), ``"fit"`` (:func:`edwards.stats.ensemble.ps_density` with
+    the Gaussian parameter :math:`\sigma = 1/Z`) and ``"fit_sd"`` (the same form with the
     :math:`\sigma` whose standard deviation of s is 1/Z: the paper calls :math:`\sigma`
     "the standard deviation"), and ``"theory <mode>"`` for every drawn mode of the theory by
     coordination number in ``mixtures`` ({mode: MixtureResult}, :func:`by_z_theory`);
@@ -339,8 +339,8 @@ def network_window(packing, boundary_width: float, window_diameters: float) -> d
     """Fig. 2 data: the grains and contacts of the corner window of one packing.
 
     Returns ``window`` (x0, x1, y0, y1), ``walls``, ``boundary`` (layer width in length units,
-    :func:`edwards.tables.loads.boundary_length`), ``mean_force``, and frames ``grains`` (grain, x, y,
-    r, rattler, interior) and ``contacts`` (i, j, x0, y0, x1, y1, force, linewidth): every grain
+    :func:`edwards.tables.loads.boundary_length`), ``mean_force``, and frames ``grains`` (grain, x,
+    y, r, rattler, interior) and ``contacts`` (i, j, x0, y0, x1, y1, force, linewidth): every grain
     whose disc meets the window and every contact with an end inside the window.
     """
     pos, r, walls = packing.positions, packing.radii, np.asarray(packing.walls, float)
@@ -395,7 +395,8 @@ def _curve(df: pd.DataFrame, panel: str, curve: str) -> pd.DataFrame:
 
 
 def _dem_band(ax, c: pd.DataFrame, color, label, log: bool = False):
-    x, y, e, off = c["x"].to_numpy(), c["y"].to_numpy(), c["yerr"].to_numpy(), c["offset"].to_numpy()
+    x, y, e, off = (c["x"].to_numpy(), c["y"].to_numpy(), c["yerr"].to_numpy(),
+                    c["offset"].to_numpy())
     lo, hi = y - e, y + e
     if log:
         ok = y > 0
@@ -482,7 +483,8 @@ def covers(bbox, points: np.ndarray) -> int:
 #: Candidate places of fig. 1's inset (axes fractions x0, y0, width, height), tried in order:
 #: the upper right (as in the paper) at three sizes, then the lower left (empty when P_f
 #: falls steeply) with room for its labels inside the axes.
-INSET_PLACES = tuple([round(0.97 - w, 2), round(0.97 - w, 2), w, w] for w in (0.42, 0.36, 0.30)) + tuple(
+INSET_PLACES = tuple([round(0.97 - w, 2), round(0.97 - w, 2), w, w]
+                     for w in (0.42, 0.36, 0.30)) + tuple(
     [0.17, 0.19, w, w] for w in (0.40, 0.34, 0.28))
 
 
@@ -803,7 +805,8 @@ def plot_force_network(ax, net: Mapping):
     shade = dict(facecolor=c[1], alpha=0.35, edgecolor="none", zorder=2.5)
     # the discarded layer: within bl of any wall (drawn over the whole cell, clipped by limits)
     ax.add_patch(Rectangle((wx0, wy0), bl, wy1 - wy0, **shade,
-                           label=f"discarded boundary layer ({net['boundary'] / net['mean_diameter']:g} mean diameters)"))
+                           label="discarded boundary layer "
+                                 f"({net['boundary'] / net['mean_diameter']:g} mean diameters)"))
     ax.add_patch(Rectangle((wx1 - bl, wy0), bl, wy1 - wy0, **shade))
     ax.add_patch(Rectangle((wx0 + bl, wy0), wx1 - wx0 - 2 * bl, bl, **shade))
     ax.add_patch(Rectangle((wx0 + bl, wy1 - bl), wx1 - wx0 - 2 * bl, bl, **shade))

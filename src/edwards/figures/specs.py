@@ -154,7 +154,8 @@ for the isotropic loading (or the scene's first loading) with the packings' Z = 
 dashed, the paper's theory (the separable approximation, eq. 4); dotted, the full fixed point
 of eqs. (2)-(3); dash-dotted, eq. (4) with the geometric closure (where the scene solves
 it). The axes show every plotted point (the theory to its largest force); a theory curve
-hidden under another says so in the legend. Away from isotropy (loading ratio or stress ratio not 1) the inset shows
+hidden under another says so in the legend. """
+        r"""Away from isotropy (loading ratio or stress ratio not 1) the inset shows
 :math:`P_x(f_x)` and :math:`P_y(f_y)`, both against the mean contact force
 :math:`\langle f\rangle`, so the loading's anisotropy shows as two widths.""", height=3.0),
     FigureSpec(
@@ -222,8 +223,8 @@ e^{-\beta t}` with :math:`\beta = 2Z - 4` (normalised). The legend gives the fre
 theory of the scene's loading is also drawn on the Z = 4 curve. Where the scene solves the
 theory by coordination number (beyond the paper, in the legend below the axes), each
 population's :math:`P_t` of that theory is drawn in its colour (dash-dot with open circles:
-eq. (4) per population; dash-dot-dot with open triangles: the full fixed point).""", height=BY_Z_HEIGHT,
-        anisotropic_inputs=("theories",)),
+eq. (4) per population; dash-dot-dot with open triangles: the full fixed point).""",
+        height=BY_Z_HEIGHT, anisotropic_inputs=("theories",)),
 )}
 
 #: The figure names, in order: the one list the workflow and the tests use.

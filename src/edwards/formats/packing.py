@@ -2,9 +2,9 @@
 
 Format version 3 (``attrs['format_version'] == 3``): the file starts with its whole-file
 SHA-256 (:mod:`edwards.formats.h5io`). Files of versions 1 and 2 (no whole-file digest) are
-refused; their packings came from an earlier DEM and are rebuilt by the workflow. Lengths in units where the smallest
-configured diameter is the configured ``diameter_min`` (1.0 in the paper); forces in units of
-the spring constant times length (k = 1); the cell is centred on the origin.
+refused; their packings came from an earlier DEM and are rebuilt by the workflow. Lengths in units
+where the smallest configured diameter is the configured ``diameter_min`` (1.0 in the paper); forces
+in units of the spring constant times length (k = 1); the cell is centred on the origin.
 
 Datasets
 --------
@@ -26,8 +26,8 @@ Datasets
 
 Every dataset is chunked with the Fletcher-32 checksum filter and carries ``units`` and
 ``description`` attributes; the root attribute ``digest_sha256`` seals the metadata
-(:mod:`edwards.formats.h5io`). Every overlapping pair appears once (i < j). A contact counts toward Z only if its overlap
-exceeds ``contact_threshold``.
+(:mod:`edwards.formats.h5io`). Every overlapping pair appears once (i < j). A contact counts toward
+Z only if its overlap exceeds ``contact_threshold``.
 
 Attributes
 ----------

@@ -133,7 +133,8 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
 
 
 def read_attrs(path: str | Path) -> dict:
-    """Root attributes of a tables file, checked; ``seeds`` as a list of int, ``sources`` decoded."""
+    """Root attributes of a tables file, checked; ``seeds`` as a list of int,
+    ``sources`` decoded."""
     path = Path(path)
     with h5io.reading(path, TablesFormatError), _open(path) as f:
         return _attrs(path, f)

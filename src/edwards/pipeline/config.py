@@ -225,8 +225,8 @@ def _check_memory(key, scene: Mapping, memory_mb: float | None) -> None:
                                            else memory_mb)
     if need_mb > have_mb:
         raise ConfigError(f"{key('n_grains')} = {n!r}: one pack job needs about "
-                          f"{need_mb:.3g} MB (edwards.pipeline.config.pack_memory_mb), more than the "
-                          f"{have_mb:.3g} MB of this machine")
+                          f"{need_mb:.3g} MB (edwards.pipeline.config.pack_memory_mb), more than "
+                          f"the {have_mb:.3g} MB of this machine")
 
 
 def _check_dem(key, scene: Mapping, dem: Mapping | None) -> None:

@@ -2,9 +2,10 @@
 ``workflow/rules/common.smk``; used by the report's timings and the speed-accuracy table).
 
 A *job* is ``(scene_of_job, rule, stem)``: its benchmark file is
-``benchmarks/<scene_of_job>/<rule>/<stem>.tsv`` and its log ``logs/<scene_of_job>/<rule>/<stem>.log``.
-Reuse (``packings_from`` / ``tables_from``) is resolved here, so that the report and the
-speed-accuracy table read the benchmark files of the scene that ran each job.
+``benchmarks/<scene_of_job>/<rule>/<stem>.tsv`` and its log
+``logs/<scene_of_job>/<rule>/<stem>.log``. Reuse (``packings_from`` / ``tables_from``) is resolved
+here, so that the report and the speed-accuracy table read the benchmark files of the scene that ran
+each job.
 """
 
 from __future__ import annotations

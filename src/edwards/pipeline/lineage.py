@@ -9,8 +9,9 @@ Every consumer compares each input with what the scene expects (built from the v
 config by the same functions) and refuses a difference with :class:`ProvenanceError`,
 naming the file and the first differing key: ``grains`` its packing, ``merge`` the per-seed
 tables, ``dem_fits`` and ``theory`` the ensemble, every figure, the report and the tradeoff
-table all their inputs (:func:`check_inputs`, :func:`check_study`). The check does not depend on Snakemake's own records: a file
-written by an orphan job of an interrupted run after the config was edited is refused.
+table all their inputs (:func:`check_inputs`, :func:`check_study`). The check does not depend on
+Snakemake's own records: a file written by an orphan job of an interrupted run after the config was
+edited is refused.
 
 Every file also records which file it is (:data:`IDENTITY`: the fields of its path in
 :data:`edwards.base.paths.RESULTS`, e.g. a theory file its scene, loading and mode), and every
@@ -121,8 +122,8 @@ def packing_record(spec) -> dict:
 
 def packing_parameters(scene, dem) -> dict:
     """The parameters a packing of ``scene`` must record (besides the scene name and the
-    seed): :func:`packing_record` of :func:`edwards.pipeline.scene.dem_spec` (the DEM keys of the scene
-    and the shared ``dem:`` settings)."""
+    seed): :func:`packing_record` of :func:`edwards.pipeline.scene.dem_spec` (the DEM keys of the
+    scene and the shared ``dem:`` settings)."""
     from .scene import dem_spec
 
     return packing_record(dem_spec(scene, dem))

@@ -1,7 +1,7 @@
 """The recovery after an interrupted run, refused while the run or its orphan jobs are alive.
 
-``python -m edwards.pipeline.recover [snakemake arguments]`` (from the workflow's folder) first looks
-for live processes of this workflow: every process of this machine, other than itself and
+``python -m edwards.pipeline.recover [snakemake arguments]`` (from the workflow's folder) first
+looks for live processes of this workflow: every process of this machine, other than itself and
 its ancestors, whose working directory is this folder and whose command line names
 snakemake (a run, or a job it started: Snakemake runs each job as a ``snakemake`` process in
 the workflow's folder, and a job whose run was killed goes on as an orphan). It reads
@@ -83,14 +83,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         alive = live_processes(Path.cwd())
     except OSError as exc:
-        print(f"edwards.pipeline.recover: cannot list the processes of this machine ({exc}); make sure "
-              f"no snakemake run or job of this folder is alive, then run `snakemake --unlock` "
-              f"and `snakemake --rerun-incomplete` yourself", file=sys.stderr)
+        print(f"edwards.pipeline.recover: cannot list the processes of this machine ({exc}); "
+              f"make sure no snakemake run or job of this folder is alive, then run "
+              f"`snakemake --unlock` and `snakemake --rerun-incomplete` yourself", file=sys.stderr)
         return 2
     if alive:
         lines = "\n".join(f"  {pid}  {cmd[:160]}" for pid, cmd in alive)
-        print(f"edwards.pipeline.recover: refused: {len(alive)} process(es) of this workflow are still "
-              f"alive (a run, or jobs of a killed run finishing as orphans):\n{lines}\n"
+        print(f"edwards.pipeline.recover: refused: {len(alive)} process(es) of this workflow are "
+              f"still alive (a run, or jobs of a killed run finishing as orphans):\n{lines}\n"
               f"Wait until they end (an orphan job completes its output), or stop them with "
               f"`kill PID` (a killed job leaves no output under its final name); then run this "
               f"command again.", file=sys.stderr)

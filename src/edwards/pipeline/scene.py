@@ -51,9 +51,9 @@ def figure_loading(loadings: Sequence[str]) -> str:
 
 
 def dem_spec(scene: Mapping, dem: Mapping) -> dict:
-    """The DEM's parameters of a scene, in the order of :data:`edwards.pipeline.config.DEM_PARAMETERS`:
-    the scene's keys and the shared ``dem:`` block's (``dem``), ``stress_ratio`` defaulted by
-    :func:`stress_ratio`. KeyError naming a missing key."""
+    """The DEM's parameters of a scene, in the order of
+    :data:`edwards.pipeline.config.DEM_PARAMETERS`: the scene's keys and the shared ``dem:`` block's
+    (``dem``), ``stress_ratio`` defaulted by :func:`stress_ratio`. KeyError naming a missing key."""
     spec = {}
     for k, where in DEM_PARAMETERS.items():
         src = scene if where == "scene" else dem

@@ -18,12 +18,12 @@ after their overrides (``tradeoff_n1000``, ``tradeoff_seeds2``, ``tradeoff_ftol1
 *is* the base scene (no new jobs). Generated scenes get ``loadings = [tradeoff.loading]`` and
 ``fit.n_bootstrap = tradeoff.n_bootstrap``.
 
-Reuse (Snakemake shares jobs only when paths coincide; :func:`edwards.pipeline.config.assign_reuse`): a generated
-scene whose DEM keys (:data:`DEM_KEYS`) equal those of the base (or of another generated
-scene that makes its own packings) and whose seeds are a subset of that scene's gets
-``packings_from: <that scene>`` (its ``grains`` jobs read those packings; no ``pack`` job);
-if in addition its seeds and ``boundary_width`` are equal it gets ``tables_from`` (its
-``theory`` job reads that ensemble; no ``grains``/``merge`` jobs).
+Reuse (Snakemake shares jobs only when paths coincide;
+:func:`edwards.pipeline.config.assign_reuse`): a generated scene whose DEM keys (:data:`DEM_KEYS`)
+equal those of the base (or of another generated scene that makes its own packings) and whose seeds
+are a subset of that scene's gets ``packings_from: <that scene>`` (its ``grains`` jobs read those
+packings; no ``pack`` job); if in addition its seeds and ``boundary_width`` are equal it gets
+``tables_from`` (its ``theory`` job reads that ensemble; no ``grains``/``merge`` jobs).
 
 Wall time (:func:`attribute_time`; the jobs of a setting and their benchmark files are
 workflow knowledge, listed by the workflow's job helper): the ``s`` column of the benchmark
@@ -37,8 +37,8 @@ Accuracy (against the knob's reference setting; sign convention ``delta = value(
 value(reference)``): :func:`fit_deltas` (maximum-likelihood sigma and beta of each Z
 population from ``dem_fits.json``), :func:`theory_deltas` (theory sigma ``mle`` and beta
 ``lsq_log``, the estimator compared with the paper), :func:`l1_distance` of the P_f, P_s,
-P_t densities (DEM: :func:`dem_densities` on the fixed bins of :mod:`edwards.stats.ensemble`; theory:
-the densities of the theory file) and :func:`ci_widths` (95% bootstrap intervals, hi - lo).
+P_t densities (DEM: :func:`dem_densities` on the fixed bins of :mod:`edwards.stats.ensemble`;
+theory: the densities of the theory file) and :func:`ci_widths` (95% bootstrap intervals, hi - lo).
 All functions here are pure (no file access) except :func:`read_benchmark_seconds`.
 """
 
@@ -207,8 +207,8 @@ def plan(tradeoff: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
             note = str(own.get("note", ""))
             if common:
                 note = "; ".join(x for x in (f"whole knob at {_label_value(common)}", note) if x)
-            knob_rows.append(dict(knob=knob, index=i, label=label or "base", short=short or "base", scene=name,
-                                  reference=i == ref, kind=kind, note=note))
+            knob_rows.append(dict(knob=knob, index=i, label=label or "base", short=short or "base",
+                                  scene=name, reference=i == ref, kind=kind, note=note))
         knob_kind = "theory" if all(r["kind"] == "theory" for r in knob_rows) else "dem"
         for r in knob_rows:
             r["reference_scene"] = knob_rows[ref]["scene"]
@@ -336,19 +336,20 @@ def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densiti
 
     ``rows``: :func:`plan` rows extended with the paths ``theory``, ``fits``, ``ensemble``
     (None for theory knobs) and ``jobs``; ``theory`` {path: TransportResult}; ``fits``
-    {path: :class:`edwards.formats.fits_json.DemFits`}; ``densities`` {path: :func:`dem_densities` of that ensemble};
-    ``seconds`` {job tuple: wall seconds}; ``cpu_seconds`` (optional) {job tuple: CPU
-    seconds}, giving ``cpu_total_s`` and ``cpu_own_s``. The reference of a row is the row of the same knob
-    with ``reference`` True. DEM knobs get fit deltas, CI widths and DEM-density L1 distances;
-    theory knobs get theory-density L1 distances; every row gets the theory deltas and times.
+    {path: :class:`edwards.formats.fits_json.DemFits`}; ``densities`` {path: :func:`dem_densities`
+    of that ensemble}; ``seconds`` {job tuple: wall seconds}; ``cpu_seconds`` (optional)
+    {job tuple: CPU seconds}, giving ``cpu_total_s`` and ``cpu_own_s``. The reference of a row is
+    the row of the same knob with ``reference`` True. DEM knobs get fit deltas, CI widths and
+    DEM-density L1 distances; theory knobs get theory-density L1 distances; every row gets the
+    theory deltas and times.
     """
     by_scene = {(r["knob"], r["scene"]): r for r in rows}
     out = []
     for r in rows:
         ref = by_scene[(r["knob"], r["reference_scene"])]
         t = attribute_time([tuple(j) for j in r["jobs"]], seconds, r["scene"])
-        rec = {k: r.get(k) for k in ("knob", "index", "label", "short", "scene", "reference", "kind",
-                                     "n_grains", "n_seeds", "pressure", "force_tolerance",
+        rec = {k: r.get(k) for k in ("knob", "index", "label", "short", "scene", "reference",
+                                     "kind", "n_grains", "n_seeds", "pressure", "force_tolerance",
                                      "n_fabrics", "n_loads", "tolerance_l1", "n_bootstrap",
                                      "packings_from", "tables_from", "note")}
         rec["reference_scene"] = r["reference_scene"]
@@ -451,8 +452,8 @@ def recommendation_text(records: Sequence[Mapping], targets=TARGETS) -> str:
         cpu = (f", {best['cpu_total_s'] / 60:.1f} CPU-min" if best.get("cpu_total_s")
                is not None else "")
         lines.append(f"- **{text} to ±{tol:g}** costs {_describe(best)} ≈ "
-                     f"{best['time_total_s'] / 60:.1f} min on one core{cpu} (knob `{best['knob']}`, "
-                     f"setting {best['label']}, scene `{best['scene']}`{extra}).")
+                     f"{best['time_total_s'] / 60:.1f} min on one core{cpu} (knob "
+                     f"`{best['knob']}`, setting {best['label']}, scene `{best['scene']}`{extra}).")
     lines += ["", "Bias is measured against the most expensive setting of the same knob, so "
               "it does not include what that setting itself misses (e.g. finite size at "
               "17,000 grains). With fewer than 5 packings the intervals come from a bootstrap "

@@ -9,8 +9,9 @@ attributes by the rule ``pack`` and shown in the report):
   :math:`\theta_{kl}`), :math:`\psi_{6,k} = \frac{1}{n_k}\sum_l e^{6 i \theta_{kl}}`;
   ``psi6_local`` is the mean of :math:`|\psi_{6,k}|` over non-rattler grains with at least
   one bond (1 on a triangular lattice, whatever the orientation of its domains; about 0.64
-  for the paper's disordered packings, where grains have only 3-5 bonds), ``psi6_global`` = :math:`|\langle e^{6i\theta}\rangle|`
-  over all bonds (long-range orientational order; small for a polycrystal too);
+  for the paper's disordered packings, where grains have only 3-5 bonds),
+  ``psi6_global`` = :math:`|\langle e^{6i\theta}\rangle|` over all bonds (long-range
+  orientational order; small for a polycrystal too);
 - ``z6_fraction``: the fraction of non-rattler grains with exactly 6 counted contacts
   (walls included), the triangular lattice's coordination.
 

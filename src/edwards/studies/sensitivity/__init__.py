@@ -39,8 +39,8 @@ smallest largest relative deviation (:func:`recommendation`).
 from __future__ import annotations
 
 from .fabrics import (BOOTSTRAP_STREAM, bootstrap_rng, check_loading, closures_of,  # noqa: F401
-                      grain_anisotropy, grid, min_separation_deg, monodisperse_grains, rsa_fabric, select_fabric,
-                      solve_files)
+                      grain_anisotropy, grid, min_separation_deg, monodisperse_grains, rsa_fabric,
+                      select_fabric, solve_files)
 from .figure import DODGE_DEG, MARKERS, PANELS, figure_frame, plot_sensitivity  # noqa: F401
 from .summary import (MD_COLUMNS, PAPER_BETA, PAPER_SIGMA, READINGS, TOLERANCE,  # noqa: F401
                       bootstrap_fabric, dem_reference, deviation, markdown, ordering,
