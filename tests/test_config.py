@@ -8,19 +8,11 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from conftest import ROOT, run_snakemake
+from conftest import run_snakemake
 from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
                                      check_scene, precision_floor)
 from edwards.studies.sensitivity import check_loading as check_sensitivity_loading
-
-SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
-
-
-def load_config():
-    with open(ROOT / "config" / "config.yaml") as fh:
-        cfg = yaml.safe_load(fh)
-    validate(cfg, SCHEMA)
-    return cfg
+from helpers import SCHEMA, load_config
 
 
 def test_shipped_config_is_valid_and_defaults_are_filled():
@@ -116,7 +108,7 @@ def test_an_unknown_scene_is_refused():
         check_config(cfg)
 
 
-# ----------------------------------------------------------------------------- refused before packing
+# --------------------------------------------------------------------------- refused before packing
 @pytest.mark.parametrize("seed", [2**63, 2**64, -1])
 def test_seeds_beyond_int64_are_refused_by_the_checks_and_the_schema(seed):
     cfg = load_config()

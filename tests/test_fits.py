@@ -1,4 +1,5 @@
-"""edwards.stats.fits: the one fitting module of the DEM and the theory (recovery, weights, bounds)."""
+"""edwards.stats.fits: the one fitting module of the DEM and the theory
+(recovery, weights, bounds)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import pytest
 from scipy import integrate, stats
 
 from edwards.stats import fits
-from test_stats import sample_s, sample_t
+from helpers import sample_s, sample_t
 
 
 def _sd_of_form(sigma):

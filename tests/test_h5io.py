@@ -1,5 +1,5 @@
-"""The one HDF5 dataset writer and checked reader (edwards.formats.h5io) and the three file kinds that
-use it: checksums, seals, links, references, format versions, and random bit flips."""
+"""The one HDF5 dataset writer and checked reader (edwards.formats.h5io) and the three file kinds
+that use it: checksums, seals, links, references, format versions, and random bit flips."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from edwards.formats import h5io, tables
 from edwards import transport
 from edwards.tables.loads import packing_tables
 from edwards.formats.packing import PackingFormatError, read_packing, write_packing
-from test_loads import make_packing
+from helpers import make_packing
 
 
 class Bad(ValueError):

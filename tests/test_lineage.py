@@ -8,13 +8,10 @@ import pytest
 
 from edwards.pipeline import lineage as pv
 from edwards.formats.tables import write_tables
-from test_loads import make_packing
+from helpers import make_packing
 from edwards.tables.loads import packing_tables
+from helpers import LINEAGE_DEM as DEM, LINEAGE_SCENE as SCENE
 
-SCENE = {"n_grains": 600, "diameter_min": 1.0, "diameter_max": 1.5, "pressure": 1e-3,
-         "force_tolerance": 1e-9, "pressure_tolerance": 1e-6, "boundary_width": 4.0,
-         "seeds": [1, 2]}
-DEM = {"dt_max": 0.5, "max_steps": 3_000_000}
 LOADINGS = {"isotropic": {"ratio": 1.0}}
 #: What a theory file of scene "s" at the isotropic loading records of itself.
 IDENTITY = {"scene": "s", "loading": {"name": "isotropic", "ratio": 1.0}}
@@ -94,10 +91,12 @@ def test_theory_fits_and_packings_are_checked(tmp_path):
                            made_from=exp["tables"])
     pv.check_inputs({"theory": [th]}, exp)
     other = {**exp, "theory": {**exp["theory"], "n_loads": 16}}
-    with pytest.raises(pv.ProvenanceError, match=r"isotropic_full\.h5: made with theory\.n_loads = 8"):
+    with pytest.raises(pv.ProvenanceError,
+                       match=r"isotropic_full\.h5: made with theory\.n_loads = 8"):
         pv.check_inputs({"theory": [th]}, other)
     transport.write_theory(res, th, extra_params={"theory": exp["theory"], **IDENTITY})
-    with pytest.raises(pv.ProvenanceError, match="isotropic_full.h5: attribute 'made_from' is missing"):
+    with pytest.raises(pv.ProvenanceError,
+                       match="isotropic_full.h5: attribute 'made_from' is missing"):
         pv.check_inputs({"theory": th}, exp)
     from conftest import dem_fits_of
 

@@ -13,7 +13,7 @@ from edwards.report import parameters
 from edwards.stats import ensemble
 from edwards.studies import tradeoff
 from edwards.studies.sensitivity import summary
-from test_config import SCHEMA, load_config
+from helpers import SCHEMA, load_config
 
 
 def test_the_papers_values():
@@ -55,7 +55,8 @@ def test_the_shipped_paper_scene_and_the_schema_defaults_are_the_papers_experime
 
 
 def test_comparisons_take_the_papers_numbers_from_one_module():
-    assert ensemble._paper("sigma", "all") == paper.SIGMA and ensemble._paper("beta", "all") == paper.BETA
+    assert (ensemble._paper("sigma", "all") == paper.SIGMA
+            and ensemble._paper("beta", "all") == paper.BETA)
     assert ensemble._paper("sigma", "3") == 1 / 3 and ensemble._paper("beta", "5") == 6.0
     assert plots.Z_VALUES == paper.Z_POPULATIONS
     assert parameters.POPULATIONS == ("all", "3", "4", "5")

@@ -25,17 +25,9 @@ from edwards.figures.specs import FIGURES
 from edwards.formats.packing import read_packing
 from edwards.formats.tables import read_tables
 from edwards.transport import read_theory
+from helpers import build_smoke
 
 pytestmark = pytest.mark.slow
-
-_BUILD: dict = {}
-
-
-def build_smoke(wf):
-    """Run ``snakemake --cores 2`` (rule all) on the smoke scene once; the completed process."""
-    if "proc" not in _BUILD:
-        _BUILD["proc"] = run_snakemake(wf, "--config", "scene=smoke")
-    return _BUILD["proc"]
 
 
 @pytest.fixture(scope="module")
@@ -193,7 +185,8 @@ def test_report_rule(smoke):
     assert set(fp["claim_verdicts"]) >= {"sigma_dem", "sigma_by_z", "beta_theory", "beta_by_z",
                                          "mean_beta", "populations", "pf_zero", "tail", "forms"}
     assert set(fp["claim_verdicts"]["sigma_by_z"]) == {"form", "sd"}
-    # every judged row names the thresholds it used and where they came from (edwards.report.verdicts)
+    # every judged row names the thresholds it used and where they came from
+    # (edwards.report.verdicts)
     for r in fp["claims"]:
         if r["verdict"] in ("agrees", "close", "disagrees"):
             assert r["thresholds"] and r["threshold_source"], r["quantity"]

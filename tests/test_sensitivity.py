@@ -1,5 +1,5 @@
-"""Fabric and closure sensitivity (edwards.studies.sensitivity, rules sensitivity_*): the grid from the
-config, the fabric generators and selections, the per-solve numbers, the verdict sentences, and
+"""Fabric and closure sensitivity (edwards.studies.sensitivity, rules sensitivity_*): the grid from
+the config, the fabric generators and selections, the per-solve numbers, the verdict sentences, and
 one small grid point end to end through Snakemake on smoke sizes."""
 
 from __future__ import annotations
@@ -249,7 +249,7 @@ def test_summary_row_of_a_small_solve(tmp_path):
 @pytest.mark.slow
 def test_rule_sensitivity_smoke(workflow_dir):
     import h5py
-    from test_rule_theory import smoke_made_from, write_fixture_ensemble
+    from helpers import smoke_made_from, write_fixture_ensemble
 
     from edwards.formats.tables import write_tables
 

@@ -1,4 +1,5 @@
-"""Rule `fne_summary`: the packings' FNE files -> the scene's per-Z numbers (edwards.fne.ensemble)."""
+"""Rule `fne_summary`: the packings' FNE files -> the scene's per-Z numbers
+(edwards.fne.ensemble)."""
 
 import json
 
@@ -21,4 +22,5 @@ with job_log(snakemake.log[0], "fne_summary") as log:  # noqa: F821
     out["provenance"] = summary_provenance(list(smk.input), code=smk.params.code)
     write_json(smk.output[0], out)
     log.info("%d packings, %d members; %s", len(runs), out["n_members"],
-             {k: round(v["mean"], 4) for k, v in out["numbers"].items() if k.startswith("beta_lsq")})
+             {k: round(v["mean"], 4) for k, v in out["numbers"].items()
+              if k.startswith("beta_lsq")})

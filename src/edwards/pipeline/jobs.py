@@ -2,9 +2,10 @@
 ``workflow/rules/common.smk``; used by the report's timings and the speed-accuracy table).
 
 A *job* is ``(scene_of_job, rule, stem)``: its benchmark file is
-``benchmarks/<scene_of_job>/<rule>/<stem>.tsv`` and its log ``logs/<scene_of_job>/<rule>/<stem>.log``.
-Reuse (``packings_from`` / ``tables_from``) is resolved here, so that the report and the
-speed-accuracy table read the benchmark files of the scene that ran each job.
+``benchmarks/<scene_of_job>/<rule>/<stem>.tsv`` and its log
+``logs/<scene_of_job>/<rule>/<stem>.log``. Reuse (``packings_from`` / ``tables_from``) is resolved
+here, so that the report and the speed-accuracy table read the benchmark files of the scene that ran
+each job.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ def scene_jobs(scene: str, scenes: Mapping, loadings: Sequence[str], *, fits: st
     from ..transport import modes as _modes
 
     network = [m for m in modes if _modes.get(m).populations == "network"]
-    jobs += [(scene, "theory", f"{l}_{m}") for l in loadings for m in modes if m not in network]
+    jobs += [(scene, "theory", f"{lo}_{m}") for lo in loadings for m in modes if m not in network]
     if network:     # the force network ensemble: one job per packing and the summary
         jobs += [(scene, "fne", f"seed{s}") for s in scenes[scene]["seeds"]]
         jobs.append((scene, "fne_summary", "summary"))
