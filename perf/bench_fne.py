@@ -96,8 +96,8 @@ def markdown(df, run, src) -> str:
          + " | P_f(0) | max R̂ |", "|---|---|" + "---|" * len(ZS) + "---|---|"]
     f = lambda v, d=3: "n/a" if v is None or not np.isfinite(v) else f"{v:.{d}f}"  # noqa: E731
     for _, r in df.iterrows():
-        cells = [f"{f(r[f'beta_{z}'], 2)} ± {f(r[f'mc_beta_{z}'])} ({f(r[f'dem_half_ci_beta_{z}'], 2)})"
-                 for z in ZS]
+        cells = [f"{f(r[f'beta_{z}'], 2)} ± {f(r[f'mc_beta_{z}'])} "
+                 f"({f(r[f'dem_half_ci_beta_{z}'], 2)})" for z in ZS]
         L.append(f"| {int(r['sweeps_per_chain'])} | {r['cpu_s']:.1f} | " + " | ".join(cells)
                  + f" | {f(r['p0'])} ± {f(r['mc_p0'])} | {f(r['max_rhat_traced'])} |")
     return "\n".join(L + [""] + reading(df)) + "\n"

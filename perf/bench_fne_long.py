@@ -100,8 +100,8 @@ def markdown(df, run, cost, fit, thin, t_fit) -> str:
          f"of 4 chains (starts: the DEM's forces, the analytic centre, two near-boundary "
          f"points) x {run.settings.n_sweeps} sweeps, a snapshot every {thin} sweeps; a job of "
          f"n sweeps per chain is read off its first n sweeps, sweeps n/2..n kept.", "",
-         f"CPU seconds (shared, heavily loaded machine, low priority): matrix {t['matrix']:.2f}, basis "
-         f"{t['basis']:.2f}, start point {t['start']:.2f}, sampling {t['sampling']:.1f} "
+         f"CPU seconds (shared, heavily loaded machine, low priority): matrix "
+         f"{t['matrix']:.2f}, basis {t['basis']:.2f}, start point {t['start']:.2f}, sampling {t['sampling']:.1f} "
          f"({1e3 * cost['per_sweep']:.1f} ms per sweep of k steps, traced scalars included); "
          f"fitting the snapshots with the study's estimators {t_fit:.1f} (this script, all "
          f"lengths at once). The CPU s column is setup + 4 n sweeps.", "",
@@ -170,7 +170,8 @@ def reading(df, fit, cost) -> list[str]:
     if fit.get("late"):
         out.append(f"The {len(fit['late']['lengths'])} longest only: {need(fit['late'])}.")
     out.append(f"Today's 100 sweeps cost {c(100):.0f} CPU s per packing at this run's cost per "
-               f"sweep ({c(100, UNSHARED):.0f} at perf/bench_fne.md's). Between n = {ns[-2]} and n = {ns[-1]} (disjoint kept windows, sweeps "
+               f"sweep ({c(100, UNSHARED):.0f} at perf/bench_fne.md's). Between n = {ns[-2]} "
+               f"and n = {ns[-1]} (disjoint kept windows, sweeps "
                f"{ns[-2] // 2}..{ns[-2]} and {ns[-1] // 2}..{ns[-1]}) the beta estimates (mle "
                f"and lsq_log, Z = 3..6) move by at most {worst[0]:.1f} combined Monte Carlo "
                f"errors ({worst[1]}, {worst[2]:+.3f}); {n_out} of {len(drift)} move by more "

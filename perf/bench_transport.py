@@ -79,7 +79,8 @@ def main(argv=None):
             print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in rows[-1].items()},
                   flush=True)
     # separable approximation (eq. 4) and seed spread at the recommended size
-    extra = [] if a.only_separations else [run(theta_all, 20000, 64, a.seed, mode="separable", min_sep=a.min_separation)]
+    extra = [] if a.only_separations else [run(theta_all, 20000, 64, a.seed, mode="separable",
+                                               min_sep=a.min_separation)]
     for s in ((1, 2) if not a.only_separations else ()):
         extra.append(run(theta_all, 20000, 64, a.seed + s, min_sep=a.min_separation))
         extra[-1]["mode"] = f"full, seed {a.seed + s}"

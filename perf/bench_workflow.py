@@ -53,8 +53,8 @@ def markdown(df: pd.DataFrame, scene: str, label: str, elapsed: float | None) ->
     lines = [f"## {scene}: {label}", "",
              f"{platform.machine()}, 2 cores; elapsed "
              + (f"**{elapsed:.0f} s** (measured)" if elapsed else "not measured") + f"; critical "
-             f"path on 2 cores {critical_path(df):.0f} s; sum of job wall times {df['s'].sum():.0f} s, of "
-             f"CPU times {df['cpu'].sum():.0f} s.", "",
+             f"path on 2 cores {critical_path(df):.0f} s; sum of job wall times "
+             f"{df['s'].sum():.0f} s, of CPU times {df['cpu'].sum():.0f} s.", "",
              "| rule | jobs | wall sum (s) | wall max (s) | CPU sum (s) |", "|---|---|---|---|---|"]
     for r in order:
         x = g.loc[r]

@@ -49,7 +49,8 @@ def _meta(r) -> dict:
     return {"iterations": r.iterations, "J": conv.get("J"),
             "identity_gap": conv.get("identity_gap"),
             "refinement": None if not ref else
-            f"{'passes' if ref['passes'] else 'FAILS'} {100 * (ref['max_relative_change'] or 0):.2f}%"}
+            f"{'passes' if ref['passes'] else 'FAILS'} "
+            f"{100 * (ref['max_relative_change'] or 0):.2f}%"}
 
 
 def _fmt(v, digits: int = 4) -> str:

@@ -303,6 +303,7 @@ def test_cost_estimate_scales_with_pressure_and_a_large_network_is_refused(latti
 
     lo, hi = estimate(17000, 1e-4, 4, 200), estimate(17000, 1e-2, 4, 200)
     assert 300 < lo["k"] < 450 and hi["k"] > 10 * lo["k"]
-    assert hi["memory_bytes"] > 5 * lo["memory_bytes"] and hi["cpu_seconds"] > 50 * lo["cpu_seconds"]
+    assert hi["memory_bytes"] > 5 * lo["memory_bytes"]
+    assert hi["cpu_seconds"] > 50 * lo["cpu_seconds"]
     with pytest.raises(NetworkError, match=r"t\.h5: .* more than the"):
         sample_packing(lattice, 1.0, FNESettings(), source="t.h5", max_memory_bytes=1.0)

@@ -14,7 +14,8 @@ with job_log(snakemake.log[0], "pack",  # noqa: F821
              failure="packing failed; no output written") as log:
     seed = int(snakemake.wildcards.seed)
     # the DEM's parameters: one spec from the scene and the shared dem: block
-    # (edwards.pipeline.scene.Scene.dem, edwards.pipeline.config.DEM_PARAMETERS); nothing else of the scene
+    # (edwards.pipeline.scene.Scene.dem, edwards.pipeline.config.DEM_PARAMETERS); nothing else
+    # of the scene
     spec = dict(snakemake.params.dem)
     # recorded as every consumer expects them (edwards.pipeline.lineage.packing_record: stress_ratio
     # only when biaxial, so isotropic packings keep the parameters they always had)

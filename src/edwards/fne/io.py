@@ -24,7 +24,6 @@ from __future__ import annotations
 import dataclasses
 import json
 
-import numpy as np
 
 from ..base.provenance import h5_attrs
 from ..formats import h5io
