@@ -101,7 +101,8 @@ def markdown(df, run, cost, fit, thin, t_fit) -> str:
          f"points) x {run.settings.n_sweeps} sweeps, a snapshot every {thin} sweeps; a job of "
          f"n sweeps per chain is read off its first n sweeps, sweeps n/2..n kept.", "",
          f"CPU seconds (shared, heavily loaded machine, low priority): matrix "
-         f"{t['matrix']:.2f}, basis {t['basis']:.2f}, start point {t['start']:.2f}, sampling {t['sampling']:.1f} "
+         f"{t['matrix']:.2f}, basis {t['basis']:.2f}, start point {t['start']:.2f}, sampling "
+         f"{t['sampling']:.1f} "
          f"({1e3 * cost['per_sweep']:.1f} ms per sweep of k steps, traced scalars included); "
          f"fitting the snapshots with the study's estimators {t_fit:.1f} (this script, all "
          f"lengths at once). The CPU s column is setup + 4 n sweeps.", "",
