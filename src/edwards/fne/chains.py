@@ -8,9 +8,9 @@ starts (:data:`STARTS`: the DEM's forces, the analytic centre, near-boundary poi
 discarded. After every sweep the *traced scalars* are recorded: per Z population of the
 interior non-rattlers sd(s) and :math:`\beta` by moments
 (:math:`\langle t\rangle^2/\mathrm{Var}\,t`, t of eq. 1), the same over all of them, P_f(0)
-(:func:`edwards.stats.ensemble.pf_features`) and a random linear functional of the forces; on the kept sweeps their integrated
-autocorrelation times, split-R-hat, ESS and Monte Carlo errors
-(:mod:`edwards.fne.diagnostics`). Every ``thin``-th kept sweep is a *snapshot*: the loads
+(:func:`edwards.stats.ensemble.pf_features`) and a random linear functional of the forces;
+on the kept sweeps their integrated autocorrelation times, split-R-hat, ESS and Monte Carlo
+errors (:mod:`edwards.fne.diagnostics`). Every ``thin``-th kept sweep is a *snapshot*: the loads
 w_x, w_y of the kept grains and the P_f forces, which the ensemble step fits with the study's
 estimators. An isostatic network (k = 0) has one state, the DEM's: it is returned as the only
 snapshot and not sampled.
