@@ -116,6 +116,70 @@ def test_anderson_reaches_the_plain_iterations_fixed_point_in_fewer_steps():
         tr.solve(theta, 1.0, acceleration="newton", **kw)
 
 
+def test_cell_anderson_solves_a_linear_fixed_point_and_leaves_massless_cells_out():
+    """CellAnderson: the first call is the map value itself; on a linear contraction of the
+    cells with weight it converges like Anderson, a cell without weight stays at 0."""
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(5, 5))
+    A = 0.9 * A / np.max(np.abs(np.linalg.eigvals(A)))
+    b = rng.normal(size=5)
+    x_star = np.linalg.solve(np.eye(5) - A, b)
+    mass = np.array([1.0, 2.0, 0.5, 1.0, 3.0, 0.0])
+    acc = acceleration.CellAnderson(depth=5)
+    g0 = np.append(b, 7.0)
+    np.testing.assert_array_equal(acc.step(g0, mass), g0)
+    x = g0
+    for _ in range(12):
+        x = acc.step(np.append(A @ x[:5] + b, 7.0), mass)
+    assert np.max(np.abs(x[:5] - x_star)) < 1e-8
+    assert x[5] == 0.0
+
+
+def test_cell_values_reproduce_the_conditional_logmean():
+    """_from_cells(_cell_logmean(...)) is the separable closure's _conditional_logmean
+    exactly, cells without weight included (their states keep their own A)."""
+    from edwards.transport import kernels
+    rng = np.random.default_rng(4)
+    A = rng.normal(size=(50, 8))
+    W = rng.random((50, 8))
+    W[:, :2] = 0.0
+    cell = rng.integers(0, 30, size=(50, 8))
+    cell[:, :2] = 30                            # cell 30: no weight at all
+    vals, mass = kernels._cell_logmean(A, W, cell, 31)
+    assert mass[30] == 0.0 and vals[30] == 0.0
+    np.testing.assert_array_equal(kernels._from_cells(A, vals, mass, cell),
+                                  kernels._conditional_logmean(A, W, cell, 31))
+
+
+@pytest.mark.parametrize("kind", ["z4", "mixture"])
+def test_anderson_reaches_the_separable_closures_plain_fixed_point_in_fewer_steps(kind):
+    """The separable closure (eq. 4), accelerated on its cell values: the same fixed point as
+    the plain iteration (sigma, beta and P_f to the tolerance's effect) in fewer steps."""
+    tight = dict(max_iterations=200, tolerance_l1=1e-7, tolerance_params=1e-6,
+                 grids={"pool_angles": True})
+    if kind == "z4":
+        theta = tr.synthetic_fabric(2000, 60.0, tr.stream_rng(0, "fabric"))
+        plain, fast = (tr.solve(theta, 1.0, mode="separable", n_loads=32, acceleration=a,
+                                **tight) for a in ("plain", "anderson"))
+        pairs = [(fast, plain)]
+    else:
+        rng = np.random.default_rng(0)
+        sep = {3: 60.0, 4: 50.0, 5: 40.0, 6: 30.0}
+        fabrics = {z: tr.synthetic_fabric(800, sep[z], rng, z=z) for z in sep}
+        fr = {3: 0.26, 4: 0.43, 5: 0.26, 6: 0.05}
+        plain, fast = (mixture.solve_mixture(fabrics, fr, closure="separable", n_loads=32,
+                                             n_bootstrap=0, acceleration=a, **tight)
+                       for a in ("plain", "anderson"))
+        pairs = [(fast.populations[z], plain.populations[z]) for z in sep]
+    assert plain.converged and fast.converged
+    assert fast.iterations < 0.7 * plain.iterations
+    for f, p in pairs:
+        for e in ("mle", "sd"):
+            assert f.sigma[e] == pytest.approx(p.sigma[e], rel=1e-5)
+        assert f.beta["mle"] == pytest.approx(p.beta["mle"], rel=1e-5)
+    np.testing.assert_allclose(fast.P_f, plain.P_f, rtol=0, atol=1e-5 * plain.P_f.max())
+
+
 def test_the_z4_convergence_measures():
     """Isotropic: lambda = 0, so the identity gap is 0 and the per-fabric scaling identity
     makes J = -1 up to the Monte Carlo error of the load samples; the flat measure has no P."""

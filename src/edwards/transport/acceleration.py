@@ -68,3 +68,33 @@ def mix(X, G) -> np.ndarray:
     dG = np.diff(G, axis=0).T
     gamma = linalg.lstsq(dF, Fr[-1], cond=1e-12)[0]
     return G[-1] - dG @ gamma
+
+
+class CellAnderson:
+    r"""Anderson mixing of the separable closure's cell values (eq. 4, the arithmetic reading,
+    :func:`edwards.transport.solver._load_factor`).
+
+    The separable map remembers the previous weights (the conditional mean over a (t, s) cell
+    is weighted by them), so its state is not the log density but the per-cell log load factor
+    :math:`x_c = \ln\rho_w(t, s)` that made those weights: the weights, the histogram, the
+    log density and the next cell values :math:`g(x)_c` are functions of ``x`` alone (at an
+    isotropic loading; in the mixture with the multiplier solved from them). :meth:`step`
+    mixes these (n_cells,) vectors with :class:`Anderson` (its restart when the residual grows
+    included). The first call returns its map value unchanged (no point yet); cells without
+    weight (``mass`` 0) enter the mixing as 0 at both the point and the map value.
+    """
+
+    def __init__(self, depth: int = DEPTH):
+        self.anderson = Anderson(depth)
+        self.x: np.ndarray | None = None
+
+    def step(self, gx, mass) -> np.ndarray:
+        """The next cell values from the map value ``gx`` (n,) at the last point and the cells'
+        weight ``mass`` (n,) (:func:`.kernels._cell_logmean`)."""
+        gx = np.asarray(gx, dtype=np.float64)
+        if self.x is None or self.x.shape != gx.shape:
+            self.x = gx.copy()
+            return self.x
+        keep = np.asarray(mass) > 0
+        self.x = self.anderson.step(np.where(keep, self.x, 0.0), np.where(keep, gx, 0.0))
+        return self.x

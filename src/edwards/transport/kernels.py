@@ -325,6 +325,49 @@ def _conditional_logmean(A, Wprev, cell, ncell):
 
 
 @njit(cache=True, nogil=True)
+def _cell_logmean(A, Wprev, cell, ncell):
+    """Per (t, s) cell: the log of the Wprev-weighted mean of exp(A) (``vals`` (ncell,)) and
+    the cell's Wprev mass (``mass`` (ncell,)); a cell without weight (or whose mean
+    underflows) has mass 0 and value 0. :func:`_conditional_logmean` is
+    ``_from_cells(A, vals, mass, cell)`` (the same arithmetic); the separable closure's
+    accelerated iteration mixes ``vals`` between the two (:mod:`.acceleration`)."""
+    F, L = A.shape
+    mx = np.full(ncell, -np.inf)
+    for i in range(F):
+        for k in range(L):
+            c = cell[i, k]
+            if A[i, k] > mx[c]:
+                mx[c] = A[i, k]
+    num = np.zeros(ncell)
+    den = np.zeros(ncell)
+    for i in range(F):
+        for k in range(L):
+            c = cell[i, k]
+            num[c] += Wprev[i, k] * np.exp(A[i, k] - mx[c])
+            den[c] += Wprev[i, k]
+    vals = np.zeros(ncell)
+    mass = np.zeros(ncell)
+    for c in range(ncell):
+        if den[c] > 0.0 and num[c] > 0.0:
+            vals[c] = mx[c] + np.log(num[c] / den[c])
+            mass[c] = den[c]
+    return vals, mass
+
+
+@njit(cache=True, nogil=True)
+def _from_cells(A, vals, mass, cell):
+    """(F, L): every state's cell value ``vals[cell]``; states of a cell without mass keep
+    their own A (as :func:`_conditional_logmean`)."""
+    F, L = A.shape
+    out = np.empty((F, L))
+    for i in range(F):
+        for k in range(L):
+            c = cell[i, k]
+            out[i, k] = vals[c] if mass[c] > 0.0 else A[i, k]
+    return out
+
+
+@njit(cache=True, nogil=True)
 def _conditional_mean(A, Wref, cell, ncell):
     """The ``Wref``-weighted mean of A within each (t, s) cell, mapped back: (F, L) (states of
     a cell without weight keep their own A)."""

@@ -74,10 +74,11 @@ from scipy import optimize
 from ..stats import fits
 from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
-from .acceleration import Anderson
+from .acceleration import Anderson, CellAnderson
 from .fabric import stream_rng
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .kernels import _cic_split, _conditional_logmean, _dlogp, _interp_logp, load_samples
+from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _from_cells,
+                      _interp_logp, load_samples)
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
     _grid_settings, _make_grid, _pack, check_iteration, grid_log_density
 from .stable_set import _rays_kernel, fold_angle
@@ -495,15 +496,22 @@ def _weigh(bases, pops, lam) -> list:
     return W
 
 
-def _bases(closure, pops, logp, slope, grid, Wprev) -> list:
-    out = []
+def _bases(closure, pops, logp, slope, grid, Wprev, cacc: CellAnderson | None = None) -> list:
+    """Per population the log load factor plus the proposal correction (F, L) under
+    ``closure`` from the log density ``logp``, ``slope``; ``separable``: the conditional mean
+    over each (t, s) cell weighted by ``Wprev`` (per population), its cell values of every
+    population mixed together by ``cacc`` when given (:class:`.acceleration.CellAnderson`)."""
     ncell = SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1]
-    for i, p in enumerate(pops):
-        A = _log_pfactor(p.t, p.phi, p.phib, logp, slope, grid.df)
-        if closure == "separable":
-            A = _conditional_logmean(A, Wprev[i], p.cells, ncell)
-        out.append(A + p.corr)
-    return out
+    As = [_log_pfactor(p.t, p.phi, p.phib, logp, slope, grid.df) for p in pops]
+    if closure == "separable" and cacc is not None:
+        cv = [_cell_logmean(A, w, p.cells, ncell) for A, w, p in zip(As, Wprev, pops)]
+        mixed = cacc.step(np.concatenate([c[0] for c in cv]),
+                          np.concatenate([c[1] for c in cv]))
+        As = [_from_cells(A, mixed[i * ncell:(i + 1) * ncell], c[1], p.cells)
+              for i, (A, c, p) in enumerate(zip(As, cv, pops))]
+    elif closure == "separable":
+        As = [_conditional_logmean(A, w, p.cells, ncell) for A, w, p in zip(As, Wprev, pops)]
+    return [A + p.corr for A, p in zip(As, pops)]
 
 
 def _rel_change(a: np.ndarray, b: np.ndarray) -> float:
@@ -539,13 +547,14 @@ def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iter
              tolerance_l1, tolerance_params, acceleration="anderson"):
     """The fixed-point iteration: ``(converged, iterations, last step, the step whose log
     density weighted the last one)``; ``acceleration`` ``anderson`` mixes the log densities of
-    the ``full`` closure (:mod:`.acceleration`; ``separable`` remembers the previous weights,
-    so it iterates plainly)."""
+    the ``full`` closure and the cell values of the ``separable`` closure, which remembers the
+    previous weights (:mod:`.acceleration`)."""
     acc = Anderson() if acceleration == "anderson" and closure == "full" else None
+    cacc = CellAnderson() if acceleration == "anderson" and closure == "separable" else None
     converged, iterations, reducing, l1_prev, used = False, 0, 0, np.inf, cur
     for it in range(1, max_iterations + 1):
         iterations = it
-        bases = _bases(closure, pops, cur.logp, cur.slope, grid, cur.W)
+        bases = _bases(closure, pops, cur.logp, cur.slope, grid, cur.W, cacc)
         lam = _multiplier(bases, pops, zbar, cur.lam)
         nxt = _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
         if acc is not None:
@@ -745,7 +754,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
     n_bootstrap : resamples of the fabrics for the fits' spread (0: none).
     grids : overrides of :data:`edwards.transport.solver.GRID_DEFAULTS`; ``log``: callable(str).
     acceleration : :data:`edwards.transport.solver.ACCELERATIONS` (``anderson`` acts on the
-        ``full`` closure only).
+        ``full`` and ``separable`` closures).
     samples : :func:`make_populations` drawn with the same fabrics, fractions and settings
         (reused, the same numbers as a fresh draw), or None.
     warm_start : start the fixed-point iteration from this log density (:class:`.warm.WarmStart`,

@@ -19,9 +19,10 @@ from .fabric import check_fabric, stream_rng
 from ..base.loading import is_anisotropic
 from ..stats import fits
 from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .acceleration import Anderson
-from .kernels import (_accumulate, _conditional_logmean, _conditional_mean, _log_pfactor,
-                      _log_proposal_correction, _score_moment, _weights, load_samples)
+from .acceleration import Anderson, CellAnderson
+from .kernels import (_accumulate, _cell_logmean, _conditional_logmean, _conditional_mean,
+                      _from_cells, _log_pfactor, _log_proposal_correction, _score_moment,
+                      _weights, load_samples)
 from . import modes as _modes
 from .loading import (FLOOR_FRACTION, RELAXATION, RELAXATION_MIN, check_attainable,
                       check_relaxation, multiplier, next_relaxation, relax, sampling_floor)
@@ -49,8 +50,8 @@ MIN_REDUCING_ITERATIONS = 3
 #: measures how far sigma and beta move when they are refined.
 GRID_DEFAULTS = dict(n_f=160, f_max=10.0, n_phi=9, n_x=80, x_max=10.0, n_s=40, n_t=50, t_max=5.0,
                      tail_n_min=50.0, tail_width=2.0, pool_angles=False)
-#: How the fixed point is iterated: ``anderson`` (:mod:`.acceleration`; the closures whose
-#: map has no memory, i.e. ``full`` at an isotropic loading) or ``plain``.
+#: How the fixed point is iterated: ``anderson`` (:mod:`.acceleration`, at an isotropic
+#: loading: ``full`` mixes the log density, ``separable`` its cell values) or ``plain``.
 ACCELERATIONS = ("anderson", "plain")
 
 #: Names of the per-iteration history (package docstring, "File layout").
@@ -418,6 +419,17 @@ def _load_factor(mode: str, st: States, grid: Grid, cur: Iterate, Wprev, Wflat,
     return A
 
 
+def _separable_accelerated(acc: CellAnderson, st: States, grid: Grid, cur: Iterate,
+                           cells) -> np.ndarray:
+    r"""The ``separable`` load factor (F, L) of :func:`_load_factor` with its cell values
+    :math:`\ln E_{W}[e^A | t, s]` (``cells`` (F, L), :data:`SEPARABLE_CELLS`; ``W`` =
+    ``cur.W``, the weights the last cell values made) mixed by ``acc``
+    (:class:`.acceleration.CellAnderson`); without history, the plain closure's values."""
+    A = _log_pfactor(st.t, st.u, st.rf, st.phib, cur.logp, cur.slope, grid.df)
+    vals, mass = _cell_logmean(A, cur.W, cells, SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1])
+    return _from_cells(A, acc.step(vals, mass), mass, cells)
+
+
 def _update(base, st: States, grid: Grid, lam_x: float, lam_y: float,
             fade_edge: bool = False) -> Iterate:
     """Weights from the log load factor ``base`` and the multipliers, then their observables."""
@@ -500,18 +512,24 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
     (:func:`edwards.base.loading.is_anisotropic`) the multiplier is solved every step and the
     log density relaxed by ``alpha``, shrunk whenever a step did not reduce the L1 change
     (:mod:`.loading`); the L1 and parameter changes are divided by ``alpha`` (the map's own
-    residual). ``acceleration`` ``anderson`` mixes the log densities (:mod:`.acceleration`)
-    where the map has no memory (``full``, isotropic)."""
+    residual). ``acceleration`` ``anderson`` (isotropic only, :mod:`.acceleration`) mixes the
+    log densities of ``full`` and the cell values of ``separable``
+    (:func:`_separable_accelerated`); ``separable_geometric`` iterates plainly."""
     cells = _separable_cells(st) if mode.startswith("separable") else None
     Wflat = _flat_weights(st) if mode == "separable_geometric" else None
     aniso = is_anisotropic(ratio)
     acc = (Anderson() if acceleration == "anderson" and mode == "full" and not aniso
            else None)
+    cacc = (CellAnderson() if acceleration == "anderson" and mode == "separable" and not aniso
+            else None)
     converged, iterations, mu, prev, used = mode == "flat", 0, 0.0, cur, None
     reducing, l1_prev, raw_prev = 0, np.inf, np.inf
     for it in range(1, max_iterations + 1 if mode != "flat" else 1):
         iterations = it
-        base = _load_factor(mode, st, grid, prev, prev.W, Wflat, cells) + st.corr
+        if cacc is not None:
+            base = _separable_accelerated(cacc, st, grid, prev, cells) + st.corr
+        else:
+            base = _load_factor(mode, st, grid, prev, prev.W, Wflat, cells) + st.corr
         if aniso:
             mu = multiplier(base, st.t, st.u, st.rs, ratio, mu)
         lam = (mu, -ratio * mu) if aniso else (prev.lam_x, prev.lam_y)
@@ -609,8 +627,9 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         ``t`` and ``s`` in the result. ``log``: callable(str) for progress lines.
     samples : the sample set of :func:`make_samples` drawn with the same fabric and settings
         (reused, not redrawn; the same numbers as a fresh draw), or None.
-    acceleration : one of :data:`ACCELERATIONS` (``anderson`` acts on ``full`` at an
-        isotropic loading only; the other closures iterate plainly).
+    acceleration : one of :data:`ACCELERATIONS` (``anderson`` acts on ``full`` and
+        ``separable`` at an isotropic loading; ``separable_geometric`` and anisotropic
+        loadings iterate plainly).
     warm_start : start from this log density (:class:`.warm.WarmStart`, e.g. another solve's
         ``final_density``; re-binned onto this solve's force grid) instead of ``initial``. The
         fixed point is the same; it is not recorded in ``params``.
