@@ -114,3 +114,33 @@ def test_a_warm_mixture_variant_reaches_the_cold_fixed_point_in_fewer_iterations
         vc, vh = refinement._mixture_values(cold), refinement._mixture_values(hot)
         for q, v in vc.items():
             assert vh[q] == pytest.approx(v, rel=SAME), (closure, name, q)
+
+
+def test_a_separable_warm_start_is_the_bases_own_last_state():
+    """The separable closure's warm start carries its cell values (the state its map
+    remembers): from the base's final density at the base's own settings the start weights
+    are the base's last ones (same sigma and beta), for the Z = 4 solver and the mixture."""
+    theta = transport.synthetic_fabric(400, 60.0, transport.stream_rng(1, "fabric"))
+    kw = dict(mode="separable", n_loads=16, seed=2, **TIGHT)
+    base = transport.solve(theta, 1.0, **kw)
+    cells = base.final_density.cells
+    assert cells is not None and cells.shape == (np.prod(transport.solver.SEPARABLE_CELLS),)
+    again = transport.solve(theta, 1.0, warm_start=base.final_density, **kw)
+    for k in ("sigma", "beta_mle", "beta_moments"):
+        assert again.history[k][0] == pytest.approx(base.history[k][-1], rel=1e-12, abs=0), k
+    assert again.iterations <= base.iterations // 2
+    rng = np.random.default_rng(5)
+    fab = {z: transport.synthetic_fabric(400, s, rng, z=z)
+           for z, s in ((3, 60.0), (4, 50.0), (5, 40.0))}
+    fr = {3: 0.3, 4: 0.5, 5: 0.2}
+    mkw = dict(closure="separable", n_loads=16, seed=3, n_bootstrap=0, **TIGHT)
+    mbase = mixture.solve_mixture(fab, fr, **mkw)
+    assert mbase.final_density.cells.shape == (3 * np.prod(transport.solver.SEPARABLE_CELLS),)
+    magain = mixture.solve_mixture(fab, fr, warm_start=mbase.final_density, **mkw)
+    for z in fab:
+        h0, h1 = magain.populations[z].history, mbase.populations[z].history
+        for k in ("sigma", "beta_mle", "beta_moments"):
+            assert h0[k][0] == pytest.approx(h1[k][-1], rel=1e-10, abs=0), (z, k)
+    # the full closure has no cell values: its warm start is the log density alone
+    full = transport.solve(theta, 1.0, **dict(kw, mode="full"))
+    assert full.final_density.cells is None

@@ -84,17 +84,29 @@ class CellAnderson:
     weight (``mass`` 0) enter the mixing as 0 at both the point and the map value.
     """
 
-    def __init__(self, depth: int = DEPTH):
+    def __init__(self, depth: int = DEPTH, start=None):
         self.anderson = Anderson(depth)
-        self.x: np.ndarray | None = None
+        #: the point: the cell values that made the current weights (``start``, e.g. a warm
+        #: start's, NaN where it had no weight, else None until the first step)
+        self.x: np.ndarray | None = (None if start is None
+                                     else np.nan_to_num(np.asarray(start, np.float64), nan=0.0))
+        self.mass: np.ndarray | None = None
 
     def step(self, gx, mass) -> np.ndarray:
         """The next cell values from the map value ``gx`` (n,) at the last point and the cells'
         weight ``mass`` (n,) (:func:`.kernels._cell_logmean`)."""
         gx = np.asarray(gx, dtype=np.float64)
+        self.mass = np.asarray(mass, dtype=np.float64)
         if self.x is None or self.x.shape != gx.shape:
             self.x = gx.copy()
             return self.x
-        keep = np.asarray(mass) > 0
+        keep = self.mass > 0
         self.x = self.anderson.step(np.where(keep, self.x, 0.0), np.where(keep, gx, 0.0))
         return self.x
+
+    def values(self) -> np.ndarray | None:
+        """The current point (n,) with NaN in the cells without weight (a warm start's cell
+        values, :class:`.warm.WarmStart`), or None before the first step."""
+        if self.x is None or self.mass is None:
+            return None
+        return np.where(self.mass > 0, self.x, np.nan)

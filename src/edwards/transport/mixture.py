@@ -82,7 +82,7 @@ from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
     _grid_settings, _make_grid, _pack, check_iteration, grid_log_density
 from .stable_set import _rays_kernel, fold_angle
-from .warm import WarmStart, on_grid
+from .warm import WarmStart, cells_for, on_grid
 from .warm import of_result as warm_of
 
 #: Closures of the mixture solver (module docstring); the last two are diagnostics.
@@ -426,6 +426,9 @@ class Step(NamedTuple):
     logp: np.ndarray        # (n_phi, n_f) next log P
     slope: np.ndarray
     params: np.ndarray      # (n_pop, 3) sigma mle, beta mle, beta moments
+    #: the separable closure's cell values that made W (every population's in turn, NaN
+    #: without weight; :class:`.acceleration.CellAnderson`), where known; else None
+    cells: np.ndarray | None = None
 
 
 def _mean_z(pops) -> float:
@@ -550,7 +553,8 @@ def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iter
     the ``full`` closure and the cell values of the ``separable`` closure, which remembers the
     previous weights (:mod:`.acceleration`)."""
     acc = Anderson() if acceleration == "anderson" and closure == "full" else None
-    cacc = CellAnderson() if acceleration == "anderson" and closure == "separable" else None
+    cacc = (CellAnderson(start=cur.cells) if acceleration == "anderson"
+            and closure == "separable" else None)
     converged, iterations, reducing, l1_prev, used = False, 0, 0, np.inf, cur
     for it in range(1, max_iterations + 1):
         iterations = it
@@ -562,6 +566,8 @@ def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iter
             n = nxt.logp.size
             nxt = nxt._replace(logp=v[:n].reshape(nxt.logp.shape),
                                slope=np.minimum(v[n:], -0.1))
+        if cacc is not None:
+            nxt = nxt._replace(cells=cacc.values())
         m0 = cur.hfp / max(cur.hfp.sum(), 1e-300)
         m1 = nxt.hfp / max(nxt.hfp.sum(), 1e-300)
         l1 = float(np.abs(m1 - m0).sum())
@@ -807,7 +813,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         convergence=convergence(pops, cur, used, grid, zbar),
-        final_density=warm_of(grid.f_edges, cur.logp, cur.slope))
+        final_density=warm_of(grid.f_edges, cur.logp, cur.slope, cur.cells))
 
 
 def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, dem_p,
@@ -822,7 +828,7 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
         _record(hist, phist, cur, pops, np.nan)
         return True, 0, cur, None
     if warm_start is not None and closure != "dem_p":
-        start = _warm_step(warm_start, pops, grid, zbar)
+        start = _warm_step(warm_start, pops, grid, zbar, closure)
     else:
         start = _observe([_flat(p, (p.z - 2) / p.t_ref) for p in pops], 0.0, pops, grid, zbar)
     _record(hist, phist, start, pops, np.nan)
@@ -841,14 +847,22 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
     return converged, iterations, cur, (used.logp, used.slope)
 
 
-def _warm_step(warm_start: WarmStart, pops, grid, zbar: float) -> Step:
+def _warm_step(warm_start: WarmStart, pops, grid, zbar: float, closure: str = "full") -> Step:
     """The start of the iteration from another solve's log density (re-binned onto ``grid``):
     every population weighted by it under the full load factor, at the multiplier that gives
-    mean contact force 1."""
+    mean contact force 1; for ``separable`` with the warm start's cell values
+    (:func:`.warm.cells_for`), under those (the separable closure's own weights)."""
     logp, slope = on_grid(warm_start, grid.f_edges, grid.nphi)
     bases = _bases("full", pops, logp, slope, grid, None)
+    ncell = SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1]
+    cells = cells_for(warm_start, len(pops) * ncell) if closure == "separable" else None
+    if cells is not None:
+        v, m = np.nan_to_num(cells, nan=0.0), np.isfinite(cells) * 1.0
+        bases = [_from_cells(b - p.corr, v[i * ncell:(i + 1) * ncell],
+                             m[i * ncell:(i + 1) * ncell], p.cells) + p.corr
+                 for i, (b, p) in enumerate(zip(bases, pops))]
     lam = _multiplier(bases, pops, zbar, 0.0)
-    return _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
+    return _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)._replace(cells=cells)
 
 
 def convergence(pops, cur: Step, used, grid, zbar: float) -> dict:

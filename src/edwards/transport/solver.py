@@ -202,6 +202,9 @@ class Iterate(NamedTuple):
     sigma: float
     beta_mle: float
     beta_moments: float
+    #: the separable closure's cell values that made ``W`` (:class:`.acceleration.CellAnderson`,
+    #: NaN without weight), where the iteration or a warm start knows them; else None
+    cells: np.ndarray | None = None
 
 
 def check_iteration(n_loads, max_iterations, **positive) -> None:
@@ -352,9 +355,15 @@ def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float,
     ``warm_start`` (another solve's converged log density, re-binned onto ``grid``)."""
     W = np.empty(st.t.shape)
     lam = 0.0
+    cells = None
     if warm_start is not None and mode != "flat":
         logp, slope = _warm.on_grid(warm_start, grid.f_edges, grid.nphi)
         A = _log_pfactor(st.t, st.u, st.rf, st.phib, logp, slope, grid.df)
+        if mode == "separable":
+            cells = _warm.cells_for(warm_start, SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1])
+        if cells is not None:       # the separable closure's own weights of the warm start
+            A = _from_cells(A, np.nan_to_num(cells, nan=0.0), np.isfinite(cells) * 1.0,
+                            _separable_cells(st))
         mwx, mwy, ess = _weights(A + st.corr, st.t, st.u, st.rs, 0.0, 0.0, W)
     elif mode == "flat" or initial == "flat":
         lf = lambda_flat if mode == "flat" else 2.0 / st.t_ref
@@ -365,7 +374,7 @@ def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float,
         logp, slope = _analytic_logp(initial, grid.nphi, grid.df, grid.nf)
         A = _log_pfactor(st.t, st.u, st.rf, st.phib, logp, slope, grid.df)
         mwx, mwy, ess = _weights(A + st.corr, st.t, st.u, st.rs, 0.0, 0.0, W)
-    return _iterate(W, st, grid, lam, lam, mwx, mwy, ess)
+    return _iterate(W, st, grid, lam, lam, mwx, mwy, ess)._replace(cells=cells)
 
 
 def _start_name(mode: str, initial: str, warm_start) -> str:
@@ -481,7 +490,7 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         weights=cur.W if keep_states else None, t=st.t if keep_states else None,
         s=s_state if keep_states else None, fit_status=status,
         convergence=convergence(st, cur, used, grid),
-        final_density=_warm.of_result(grid.f_edges, cur.logp, cur.slope))
+        final_density=_warm.of_result(grid.f_edges, cur.logp, cur.slope, cur.cells))
 
 
 def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
@@ -520,8 +529,8 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
     aniso = is_anisotropic(ratio)
     acc = (Anderson() if acceleration == "anderson" and mode == "full" and not aniso
            else None)
-    cacc = (CellAnderson() if acceleration == "anderson" and mode == "separable" and not aniso
-            else None)
+    cacc = (CellAnderson(start=cur.cells) if acceleration == "anderson"
+            and mode == "separable" and not aniso else None)
     converged, iterations, mu, prev, used = mode == "flat", 0, 0.0, cur, None
     reducing, l1_prev, raw_prev = 0, np.inf, np.inf
     for it in range(1, max_iterations + 1 if mode != "flat" else 1):
@@ -538,6 +547,8 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
                                                                cur.slope, alpha))))
         if acc is not None:
             cur = _accelerated(acc, prev, cur)
+        if cacc is not None:
+            cur = cur._replace(cells=cacc.values())
         raw = float(np.abs(_masses(cur.obs) - _masses(prev.obs)).sum())
         l1, dpar = raw / alpha, _rel_change(cur, prev) / alpha
         _record(hist, cur, l1)

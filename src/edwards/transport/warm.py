@@ -19,14 +19,25 @@ import numpy as np
 
 class WarmStart(NamedTuple):
     """The log density of a converged solve: ``f_edges`` (n_f + 1,) in units of <f>,
-    ``logp`` (n_phi, n_f) at the bin centres, ``slope`` (n_phi,) in 1/<f>."""
+    ``logp`` (n_phi, n_f) at the bin centres, ``slope`` (n_phi,) in 1/<f>; for the separable
+    closure also ``cells``: its per-(t, s)-cell log load factor (n_cells,) that made the last
+    weights (every population's cells in turn for a mixture; NaN in a cell without weight;
+    :class:`.acceleration.CellAnderson`), else None."""
 
     f_edges: np.ndarray
     logp: np.ndarray
     slope: np.ndarray
+    cells: np.ndarray | None = None
 
 
-def of(f_edges, logp, slope) -> WarmStart:
+def cells_for(warm: WarmStart | None, n_cells: int) -> np.ndarray | None:
+    """The warm start's separable cell values if there are ``n_cells`` of them, else None."""
+    if warm is None or warm.cells is None or warm.cells.shape != (int(n_cells),):
+        return None
+    return warm.cells
+
+
+def of(f_edges, logp, slope, cells=None) -> WarmStart:
     """A :class:`WarmStart` of copies of the arrays, checked for consistent shapes."""
     f_edges = np.array(f_edges, dtype=np.float64)
     logp = np.array(logp, dtype=np.float64)
@@ -36,15 +47,18 @@ def of(f_edges, logp, slope) -> WarmStart:
                          f"{slope.shape} do not agree (need (n_phi, n_f), (n_f + 1,), (n_phi,))")
     if not (np.all(np.isfinite(logp)) and np.all(np.isfinite(slope))):
         raise ValueError("warm start: logp and slope must be finite")
-    return WarmStart(f_edges, logp, slope)
+    if cells is not None:
+        cells = np.array(cells, dtype=np.float64).ravel()
+    return WarmStart(f_edges, logp, slope, cells)
 
 
-def of_result(f_edges, logp, slope) -> WarmStart | None:
-    """:func:`of` for a solve's last log density, or None where it is not finite (a solve
-    that failed gives no warm start; the check then starts its variants cold)."""
+def of_result(f_edges, logp, slope, cells=None) -> WarmStart | None:
+    """:func:`of` for a solve's last log density (and separable cell values), or None where
+    the density is not finite (a solve that failed gives no warm start; the check then starts
+    its variants cold)."""
     if not (np.all(np.isfinite(logp)) and np.all(np.isfinite(slope))):
         return None
-    return of(f_edges, logp, slope)
+    return of(f_edges, logp, slope, cells)
 
 
 def on_grid(warm: WarmStart, f_edges, n_phi: int) -> tuple[np.ndarray, np.ndarray]:
