@@ -144,3 +144,20 @@ def test_a_separable_warm_start_is_the_bases_own_last_state():
     # the full closure has no cell values: its warm start is the log density alone
     full = transport.solve(theta, 1.0, **dict(kw, mode="full"))
     assert full.final_density.cells is None
+
+
+def test_a_variant_fits_only_the_quantities_it_is_compared_on(z4):
+    """fit_only: the requested estimates are the full solve's, bit for bit; the others NaN and
+    marked not requested (the mixture's ``all`` fits too)."""
+    theta, kw, base = z4
+    only = transport.solve(theta, 1.0, fit_only=refinement.QUANTITIES, **kw)
+    assert refinement._values(only) == refinement._values(base)
+    assert np.isnan(only.beta["tail"]) and only.fit_status["beta_tail"] == "not fitted (not requested)"
+    assert base.fit_status["beta_tail"] != "not fitted (not requested)"
+    rng = np.random.default_rng(5)
+    fab = {z: transport.synthetic_fabric(300, s, rng, z=z) for z, s in ((3, 60.0), (4, 50.0))}
+    mkw = dict(closure="full", n_loads=16, seed=3, n_bootstrap=0, **TIGHT)
+    full = mixture.solve_mixture(fab, {3: 0.4, 4: 0.6}, **mkw)
+    part = mixture.solve_mixture(fab, {3: 0.4, 4: 0.6}, fit_only=refinement.QUANTITIES, **mkw)
+    assert refinement._mixture_values(part) == refinement._mixture_values(full)
+    assert np.isnan(part.populations[3].sigma["lsq"]) and np.isnan(part.all["beta"]["mle"])

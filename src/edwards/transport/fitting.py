@@ -17,6 +17,27 @@ BETA_BOUNDS = fits.BETA_BOUNDS
 BETA_PAPER_ESTIMATOR = "lsq_log"
 
 ps_density = fits.ps_density
+#: The status of an estimate a solve was asked not to make (:func:`fit_estimates`).
+NOT_REQUESTED = "not fitted (not requested)"
+
+
+def fit_estimates(s, t, weights, only=None) -> tuple[dict, dict, dict]:
+    """sigma from ``s`` and beta from ``t`` (weighted samples, (n,) each, common ``weights``)
+    by every estimator of :mod:`edwards.stats.fits`, or only the ``(kind, estimator)`` pairs
+    in ``only`` (e.g. the refinement check's quantities; the others NaN with status
+    :data:`NOT_REQUESTED`): ``({estimator: sigma}, {estimator: beta}, {"<kind>_<estimator>":
+    status})``."""
+    out, status = {"sigma": {}, "beta": {}}, {}
+    for kind, ests, fit in (("sigma", SIGMA_ESTIMATORS, fits.fit_sigma),
+                            ("beta", BETA_ESTIMATORS, fits.fit_beta)):
+        x = s if kind == "sigma" else t
+        for e in ests:
+            if only is not None and (kind, e) not in only:
+                out[kind][e], status[f"{kind}_{e}"] = float("nan"), NOT_REQUESTED
+                continue
+            f = fit(x, weights, e)
+            out[kind][e], status[f"{kind}_{e}"] = f.value, f.status
+    return out["sigma"], out["beta"], status
 
 
 def fit_sigma(s, weights=None, estimator: str = "mle", bins=fits.S_BINS) -> float:

@@ -76,7 +76,7 @@ from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .acceleration import Anderson, CellAnderson
 from .fabric import stream_rng
-from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
+from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS, fit_estimates
 from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _from_cells,
                       _interp_logp, load_samples)
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
@@ -605,12 +605,10 @@ def _record(hist, phist, step: Step, pops, l1) -> None:
 # Fits and the result
 # ----------------------------------------------------------------------------------------------
 
-def _fit_all(s, t, w) -> tuple[dict, dict, dict]:
-    res = {"sigma": {e: fits.fit_sigma(s, w, e) for e in SIGMA_ESTIMATORS},
-           "beta": {e: fits.fit_beta(t, w, e) for e in BETA_ESTIMATORS}}
-    status = {f"{q}_{e}": f.status for q, d in res.items() for e, f in d.items()}
-    return ({e: f.value for e, f in res["sigma"].items()},
-            {e: f.value for e, f in res["beta"].items()}, status)
+def _fit_all(s, t, w, fit_only=None) -> tuple[dict, dict, dict]:
+    """sigma, beta {estimator: value} and statuses of weighted samples
+    (:func:`.fitting.fit_estimates`: every estimator, or the pairs of ``fit_only``)."""
+    return fit_estimates(s, t, w, fit_only)
 
 
 def fabric_spread(s, t, W, n_bootstrap: int, rng: np.random.Generator) -> dict:
@@ -638,9 +636,9 @@ def fabric_spread(s, t, W, n_bootstrap: int, rng: np.random.Generator) -> dict:
 
 
 def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, rng,
-                       history) -> PopulationResult:
+                       history, fit_only=None) -> PopulationResult:
     hfz, hs, ht, mom, mt, ess = q
-    sigma, beta, status = _fit_all(p.s, p.t, W)
+    sigma, beta, status = _fit_all(p.s, p.t, W, fit_only)
     spread = (fabric_spread(p.s, p.t, W, n_bootstrap, rng) if n_bootstrap > 0 else {})
     return PopulationResult(
         z=p.z, fraction=p.fraction, n_fabrics=p.theta.shape[0], n_fabrics_dropped=p.dropped,
@@ -650,13 +648,14 @@ def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, r
         history={k: np.asarray(v, dtype=np.float64) for k, v in history.items()})
 
 
-def _all_population(pops, W, grid) -> dict:
+def _all_population(pops, W, grid, fit_only=None) -> dict:
     """The grains of every population together (weights x_Z W): P_s, P_t (t in units of the
-    mixture's mean t) and fits."""
+    mixture's mean t) and fits (every estimator, or with ``fit_only`` (the per-population
+    pairs a caller asked for) none: all NaN, not requested)."""
     s = np.concatenate([p.s.ravel() for p in pops])
     t = np.concatenate([p.t.ravel() for p in pops])
     w = np.concatenate([p.fraction * wi.ravel() for p, wi in zip(pops, W)])
-    sigma, beta, status = _fit_all(s, t, w)
+    sigma, beta, status = _fit_all(s, t, w, None if fit_only is None else ())
     mt = float(np.sum(w * t) / np.sum(w))
     return {"P_s": fits.density(s, grid.s_edges, w), "P_t": fits.density(t / mt, grid.t_edges, w),
             "sigma": sigma, "beta": beta, "fit_status": status}
@@ -745,7 +744,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
                   min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",
                   mode: str = "", fabric_source: str = "", grids: dict | None = None,
                   acceleration: str = "anderson", samples: tuple | None = None,
-                  warm_start: WarmStart | None = None, log=None) -> MixtureResult:
+                  warm_start: WarmStart | None = None, fit_only=None, log=None) -> MixtureResult:
     r"""Solve the transport equation for a mixture of coordination numbers (module docstring).
 
     Parameters
@@ -766,6 +765,8 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
     warm_start : start the fixed-point iteration from this log density (:class:`.warm.WarmStart`,
         e.g. another solve's ``final_density``, re-binned onto this grid) instead of the flat
         measure; the same fixed point. Not used by ``flat`` and ``dem_p``; not recorded.
+    fit_only : fit only these ``(kind, estimator)`` pairs per population (the others and
+        ``all``'s fits NaN, not requested; :func:`.fitting.fit_estimates`); None: every one.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -798,7 +799,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         warm_start=warm_start)
     brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
     presults = {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
-                                        brng, phist[p.z])
+                                        brng, phist[p.z], fit_only)
                 for p, w, q in zip(pops, cur.W, cur.pops)}
     mean_t = sum(p.fraction * q[4] for p, q in zip(pops, cur.pops))
     return MixtureResult(
@@ -809,7 +810,8 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         f_edges=grid.f_edges, phi_edges=grid.phi_edges, fx_edges=grid.fx_edges,
         s_edges=grid.s_edges, t_edges=grid.t_edges,
         P_ftheta=cur.hfp / (4 * grid.dphi * grid.df), P_f=cur.hfp.sum(axis=1) / grid.df,
-        P_x=cur.hx / grid.dx, populations=presults, all=_all_population(pops, cur.W, grid),
+        P_x=cur.hx / grid.dx, populations=presults,
+        all=_all_population(pops, cur.W, grid, fit_only),
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         convergence=convergence(pops, cur, used, grid, zbar),

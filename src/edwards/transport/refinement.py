@@ -19,7 +19,8 @@ which bounds how small a change can be resolved.
 
 Each variant starts from the base's converged log density (``warm_start``, the default;
 :mod:`.warm`, re-binned onto the variant's force grid), not from the flat measure: the same
-fixed point in fewer iterations. The record says so (``warm_start``).
+fixed point in fewer iterations. The record says so (``warm_start``). A variant fits only
+the :data:`QUANTITIES` it is compared on (``fit_only``).
 
 The record (:func:`check`) is JSON-able and is written into the theory file (group
 ``refinement/``, :func:`edwards.transport.write_theory`).
@@ -138,7 +139,8 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
 
     def run(rkw):
         shared = samples if _key(theta, rkw) == tuple(samples.key) else None
-        return solve(theta, ratio, samples=shared, warm_start=start, **rkw)
+        return solve(theta, ratio, samples=shared, warm_start=start, fit_only=QUANTITIES,
+                     **rkw)
 
     return _checked(kw, refinements, run, _values, _values(base), tolerance, start is not None)
 
@@ -204,7 +206,7 @@ def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinement
                                   int(_grids(rkw)["n_phi"]))
         shared = samples if key == tuple(samples[0]) else None
         return mixture.solve_mixture(fabrics, fractions, samples=shared, warm_start=start,
-                                     **rkw)
+                                     fit_only=QUANTITIES, **rkw)
 
     start = _warm_of(base, warm_start)
     return _checked(kw, refinements, run, _mixture_values, _mixture_values(base), tolerance,

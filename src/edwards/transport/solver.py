@@ -18,7 +18,7 @@ from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
 from ..base.loading import is_anisotropic
 from ..stats import fits
-from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
+from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS, fit_estimates
 from .acceleration import Anderson, CellAnderson
 from .kernels import (_accumulate, _cell_logmean, _conditional_logmean, _conditional_mean,
                       _from_cells, _log_pfactor, _log_proposal_correction, _score_moment,
@@ -457,25 +457,22 @@ def _masses(obs: Observables) -> np.ndarray:
     return obs.hfp / max(obs.hfp.sum(), 1e-300)
 
 
-def _fits(st: States, cur: Iterate) -> tuple[dict, dict, dict]:
-    """Every estimator of :mod:`edwards.stats.fits` on the final states, weighted by ``cur.W``:
+def _fits(st: States, cur: Iterate, fit_only=None) -> tuple[dict, dict, dict]:
+    """Every estimator of :mod:`edwards.stats.fits` (or the ``(kind, estimator)`` pairs of
+    ``fit_only``, :func:`.fitting.fit_estimates`) on the final states, weighted by ``cur.W``:
     sigma and beta {estimator: value (NaN unless fitted)} and the statuses."""
     s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
-    res = {"sigma": {e: fits.fit_sigma(s_state, cur.W, e) for e in SIGMA_ESTIMATORS},
-           "beta": {e: fits.fit_beta(st.t, cur.W, e) for e in BETA_ESTIMATORS}}
-    status = {f"{q}_{e}": f.status for q, d in res.items() for e, f in d.items()}
-    return ({e: f.value for e, f in res["sigma"].items()},
-            {e: f.value for e, f in res["beta"].items()}, status)
+    return fit_estimates(s_state, st.t, cur.W, fit_only)
 
 
 def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist, params,
             ratio, n_loads, seed, loading, fabric_source, mode, keep_states,
-            used=None) -> TransportResult:
+            used=None, fit_only=None) -> TransportResult:
     """The observables of the last iterate as densities, with their fits."""
     obs = cur.obs
     P_s = obs.hs / (2.0 / grid.ns)
     P_t = obs.ht / grid.dt
-    sigma, beta, status = _fits(st, cur)
+    sigma, beta, status = _fits(st, cur, fit_only)
     s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
     return TransportResult(
         loading=loading, mode=mode, ratio_target=float(ratio), ratio_achieved=float(cur.ratio),
@@ -615,7 +612,8 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, relaxation: float = RELAXATION,
           samples: States | None = None, acceleration: str = "anderson",
-          warm_start: _warm.WarmStart | None = None, log=None) -> TransportResult:
+          warm_start: _warm.WarmStart | None = None, fit_only=None,
+          log=None) -> TransportResult:
     r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
     ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
 
@@ -644,6 +642,9 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     warm_start : start from this log density (:class:`.warm.WarmStart`, e.g. another solve's
         ``final_density``; re-binned onto this solve's force grid) instead of ``initial``. The
         fixed point is the same; it is not recorded in ``params``.
+    fit_only : fit only these ``(kind, estimator)`` pairs of the final states (e.g. the
+        refinement check's quantities; the others NaN, status ``not fitted (not
+        requested)``), or every estimator (None). Not recorded in ``params``.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -677,4 +678,5 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     _log_end(log, mode, converged, iterations, hist)
     return _result(cur, st, grid, converged=converged, iterations=iterations, hist=hist,
                    params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
-                   fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used)
+                   fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used,
+                   fit_only=fit_only)
