@@ -737,8 +737,8 @@ def _populations_for(samples, fabrics, fractions, n_loads, seed, t_scale_factor,
 
 
 def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_loads: int = 64,
-                  seed: int = 0, max_iterations: int = 200, tolerance_l1: float = 1e-4,
-                  tolerance_params: float = 1e-3, t_scale_factor: float = 1.25,
+                  seed: int = 0, max_iterations: int = 200, tolerance_l1: float = 1e-6,
+                  tolerance_params: float = 1e-5, t_scale_factor: float = 1.25,
                   lambda_flat: float = 1.0, dem_p: tuple | None = None,
                   n_available: dict | None = None, excluded: dict | None = None,
                   min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",

@@ -607,7 +607,7 @@ def _log_end(log, mode, converged, iterations, hist) -> None:
 
 
 def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, seed: int = 0,
-          max_iterations: int = 200, tolerance_l1: float = 1e-4, tolerance_params: float = 1e-3,
+          max_iterations: int = 200, tolerance_l1: float = 1e-6, tolerance_params: float = 1e-5,
           initial: str = "flat", lambda_flat: float = 1.0, t_scale_factor: float = 1.25,
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, relaxation: float = RELAXATION,
