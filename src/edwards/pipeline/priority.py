@@ -26,10 +26,11 @@ COST_MODELS: dict[str, Callable[[Mapping, Mapping], float]] = {}
 THEORY_STARTUP_S = 4.0
 #: CPU seconds of one theory job per million states of one population (n_fabrics x n_loads),
 #: by mode: the paper scene's theory jobs (20,000 x 128 states; each job with its refinement
-#: check, a by-Z job with its populations) on a shared 2-core machine, perf/bench_workflow.md.
-#: Only the order matters for priorities.
-THEORY_S_PER_MSTATE = {"full": 25.0, "separable": 34.0, "separable_geometric": 34.0,
-                       "full_by_z": 104.0, "separable_by_z": 60.0, "dem_p_by_z": 9.0}
+#: check, a by-Z job with its populations) on a shared 2-core machine,
+#: perf/bench_theory_floor.md (``separable_geometric``, which iterates plainly: the plain
+#: separable job's cost there). Only the order matters for priorities.
+THEORY_S_PER_MSTATE = {"full": 12.0, "separable": 11.0, "separable_geometric": 27.0,
+                       "full_by_z": 61.0, "separable_by_z": 57.0, "dem_p_by_z": 8.0}
 
 
 def register(rule: str, model: Callable[[Mapping, Mapping], float]) -> None:
