@@ -74,14 +74,15 @@ from scipy import optimize
 from ..stats import fits
 from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
-from .acceleration import Anderson
+from .acceleration import Anderson, CellAnderson
 from .fabric import stream_rng
-from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .kernels import _cic_split, _conditional_logmean, _dlogp, _interp_logp, load_samples
+from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS, fit_estimates
+from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _from_cells,
+                      _interp_logp, load_samples)
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
     _grid_settings, _make_grid, _pack, check_iteration, grid_log_density
 from .stable_set import _rays_kernel, fold_angle
-from .warm import WarmStart, on_grid
+from .warm import WarmStart, cells_for, on_grid
 from .warm import of_result as warm_of
 
 #: Closures of the mixture solver (module docstring); the last two are diagnostics.
@@ -425,6 +426,9 @@ class Step(NamedTuple):
     logp: np.ndarray        # (n_phi, n_f) next log P
     slope: np.ndarray
     params: np.ndarray      # (n_pop, 3) sigma mle, beta mle, beta moments
+    #: the separable closure's cell values that made W (every population's in turn, NaN
+    #: without weight; :class:`.acceleration.CellAnderson`), where known; else None
+    cells: np.ndarray | None = None
 
 
 def _mean_z(pops) -> float:
@@ -495,15 +499,22 @@ def _weigh(bases, pops, lam) -> list:
     return W
 
 
-def _bases(closure, pops, logp, slope, grid, Wprev) -> list:
-    out = []
+def _bases(closure, pops, logp, slope, grid, Wprev, cacc: CellAnderson | None = None) -> list:
+    """Per population the log load factor plus the proposal correction (F, L) under
+    ``closure`` from the log density ``logp``, ``slope``; ``separable``: the conditional mean
+    over each (t, s) cell weighted by ``Wprev`` (per population), its cell values of every
+    population mixed together by ``cacc`` when given (:class:`.acceleration.CellAnderson`)."""
     ncell = SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1]
-    for i, p in enumerate(pops):
-        A = _log_pfactor(p.t, p.phi, p.phib, logp, slope, grid.df)
-        if closure == "separable":
-            A = _conditional_logmean(A, Wprev[i], p.cells, ncell)
-        out.append(A + p.corr)
-    return out
+    As = [_log_pfactor(p.t, p.phi, p.phib, logp, slope, grid.df) for p in pops]
+    if closure == "separable" and cacc is not None:
+        cv = [_cell_logmean(A, w, p.cells, ncell) for A, w, p in zip(As, Wprev, pops)]
+        mixed = cacc.step(np.concatenate([c[0] for c in cv]),
+                          np.concatenate([c[1] for c in cv]))
+        As = [_from_cells(A, mixed[i * ncell:(i + 1) * ncell], c[1], p.cells)
+              for i, (A, c, p) in enumerate(zip(As, cv, pops))]
+    elif closure == "separable":
+        As = [_conditional_logmean(A, w, p.cells, ncell) for A, w, p in zip(As, Wprev, pops)]
+    return [A + p.corr for A, p in zip(As, pops)]
 
 
 def _rel_change(a: np.ndarray, b: np.ndarray) -> float:
@@ -539,13 +550,15 @@ def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iter
              tolerance_l1, tolerance_params, acceleration="anderson"):
     """The fixed-point iteration: ``(converged, iterations, last step, the step whose log
     density weighted the last one)``; ``acceleration`` ``anderson`` mixes the log densities of
-    the ``full`` closure (:mod:`.acceleration`; ``separable`` remembers the previous weights,
-    so it iterates plainly)."""
+    the ``full`` closure and the cell values of the ``separable`` closure, which remembers the
+    previous weights (:mod:`.acceleration`)."""
     acc = Anderson() if acceleration == "anderson" and closure == "full" else None
+    cacc = (CellAnderson(start=cur.cells) if acceleration == "anderson"
+            and closure == "separable" else None)
     converged, iterations, reducing, l1_prev, used = False, 0, 0, np.inf, cur
     for it in range(1, max_iterations + 1):
         iterations = it
-        bases = _bases(closure, pops, cur.logp, cur.slope, grid, cur.W)
+        bases = _bases(closure, pops, cur.logp, cur.slope, grid, cur.W, cacc)
         lam = _multiplier(bases, pops, zbar, cur.lam)
         nxt = _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
         if acc is not None:
@@ -553,6 +566,8 @@ def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iter
             n = nxt.logp.size
             nxt = nxt._replace(logp=v[:n].reshape(nxt.logp.shape),
                                slope=np.minimum(v[n:], -0.1))
+        if cacc is not None:
+            nxt = nxt._replace(cells=cacc.values())
         m0 = cur.hfp / max(cur.hfp.sum(), 1e-300)
         m1 = nxt.hfp / max(nxt.hfp.sum(), 1e-300)
         l1 = float(np.abs(m1 - m0).sum())
@@ -590,12 +605,10 @@ def _record(hist, phist, step: Step, pops, l1) -> None:
 # Fits and the result
 # ----------------------------------------------------------------------------------------------
 
-def _fit_all(s, t, w) -> tuple[dict, dict, dict]:
-    res = {"sigma": {e: fits.fit_sigma(s, w, e) for e in SIGMA_ESTIMATORS},
-           "beta": {e: fits.fit_beta(t, w, e) for e in BETA_ESTIMATORS}}
-    status = {f"{q}_{e}": f.status for q, d in res.items() for e, f in d.items()}
-    return ({e: f.value for e, f in res["sigma"].items()},
-            {e: f.value for e, f in res["beta"].items()}, status)
+def _fit_all(s, t, w, fit_only=None) -> tuple[dict, dict, dict]:
+    """sigma, beta {estimator: value} and statuses of weighted samples
+    (:func:`.fitting.fit_estimates`: every estimator, or the pairs of ``fit_only``)."""
+    return fit_estimates(s, t, w, fit_only)
 
 
 def fabric_spread(s, t, W, n_bootstrap: int, rng: np.random.Generator) -> dict:
@@ -623,9 +636,9 @@ def fabric_spread(s, t, W, n_bootstrap: int, rng: np.random.Generator) -> dict:
 
 
 def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, rng,
-                       history) -> PopulationResult:
+                       history, fit_only=None) -> PopulationResult:
     hfz, hs, ht, mom, mt, ess = q
-    sigma, beta, status = _fit_all(p.s, p.t, W)
+    sigma, beta, status = _fit_all(p.s, p.t, W, fit_only)
     spread = (fabric_spread(p.s, p.t, W, n_bootstrap, rng) if n_bootstrap > 0 else {})
     return PopulationResult(
         z=p.z, fraction=p.fraction, n_fabrics=p.theta.shape[0], n_fabrics_dropped=p.dropped,
@@ -635,13 +648,14 @@ def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, r
         history={k: np.asarray(v, dtype=np.float64) for k, v in history.items()})
 
 
-def _all_population(pops, W, grid) -> dict:
+def _all_population(pops, W, grid, fit_only=None) -> dict:
     """The grains of every population together (weights x_Z W): P_s, P_t (t in units of the
-    mixture's mean t) and fits."""
+    mixture's mean t) and fits (every estimator, or with ``fit_only`` (the per-population
+    pairs a caller asked for) none: all NaN, not requested)."""
     s = np.concatenate([p.s.ravel() for p in pops])
     t = np.concatenate([p.t.ravel() for p in pops])
     w = np.concatenate([p.fraction * wi.ravel() for p, wi in zip(pops, W)])
-    sigma, beta, status = _fit_all(s, t, w)
+    sigma, beta, status = _fit_all(s, t, w, None if fit_only is None else ())
     mt = float(np.sum(w * t) / np.sum(w))
     return {"P_s": fits.density(s, grid.s_edges, w), "P_t": fits.density(t / mt, grid.t_edges, w),
             "sigma": sigma, "beta": beta, "fit_status": status}
@@ -723,14 +737,14 @@ def _populations_for(samples, fabrics, fractions, n_loads, seed, t_scale_factor,
 
 
 def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_loads: int = 64,
-                  seed: int = 0, max_iterations: int = 200, tolerance_l1: float = 1e-4,
-                  tolerance_params: float = 1e-3, t_scale_factor: float = 1.25,
+                  seed: int = 0, max_iterations: int = 200, tolerance_l1: float = 1e-6,
+                  tolerance_params: float = 1e-5, t_scale_factor: float = 1.25,
                   lambda_flat: float = 1.0, dem_p: tuple | None = None,
                   n_available: dict | None = None, excluded: dict | None = None,
                   min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",
                   mode: str = "", fabric_source: str = "", grids: dict | None = None,
                   acceleration: str = "anderson", samples: tuple | None = None,
-                  warm_start: WarmStart | None = None, log=None) -> MixtureResult:
+                  warm_start: WarmStart | None = None, fit_only=None, log=None) -> MixtureResult:
     r"""Solve the transport equation for a mixture of coordination numbers (module docstring).
 
     Parameters
@@ -745,12 +759,14 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
     n_bootstrap : resamples of the fabrics for the fits' spread (0: none).
     grids : overrides of :data:`edwards.transport.solver.GRID_DEFAULTS`; ``log``: callable(str).
     acceleration : :data:`edwards.transport.solver.ACCELERATIONS` (``anderson`` acts on the
-        ``full`` closure only).
+        ``full`` and ``separable`` closures).
     samples : :func:`make_populations` drawn with the same fabrics, fractions and settings
         (reused, the same numbers as a fresh draw), or None.
     warm_start : start the fixed-point iteration from this log density (:class:`.warm.WarmStart`,
         e.g. another solve's ``final_density``, re-binned onto this grid) instead of the flat
         measure; the same fixed point. Not used by ``flat`` and ``dem_p``; not recorded.
+    fit_only : fit only these ``(kind, estimator)`` pairs per population (the others and
+        ``all``'s fits NaN, not requested; :func:`.fitting.fit_estimates`); None: every one.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -783,7 +799,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         warm_start=warm_start)
     brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
     presults = {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
-                                        brng, phist[p.z])
+                                        brng, phist[p.z], fit_only)
                 for p, w, q in zip(pops, cur.W, cur.pops)}
     mean_t = sum(p.fraction * q[4] for p, q in zip(pops, cur.pops))
     return MixtureResult(
@@ -794,11 +810,12 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         f_edges=grid.f_edges, phi_edges=grid.phi_edges, fx_edges=grid.fx_edges,
         s_edges=grid.s_edges, t_edges=grid.t_edges,
         P_ftheta=cur.hfp / (4 * grid.dphi * grid.df), P_f=cur.hfp.sum(axis=1) / grid.df,
-        P_fx=cur.hx / grid.dx, populations=presults, all=_all_population(pops, cur.W, grid),
+        P_fx=cur.hx / grid.dx, populations=presults,
+        all=_all_population(pops, cur.W, grid, fit_only),
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         convergence=convergence(pops, cur, used, grid, zbar),
-        final_density=warm_of(grid.f_edges, cur.logp, cur.slope))
+        final_density=warm_of(grid.f_edges, cur.logp, cur.slope, cur.cells))
 
 
 def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, dem_p,
@@ -813,7 +830,7 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
         _record(hist, phist, cur, pops, np.nan)
         return True, 0, cur, None
     if warm_start is not None and closure != "dem_p":
-        start = _warm_step(warm_start, pops, grid, zbar)
+        start = _warm_step(warm_start, pops, grid, zbar, closure)
     else:
         start = _observe([_flat(p, (p.z - 2) / p.t_ref) for p in pops], 0.0, pops, grid, zbar)
     _record(hist, phist, start, pops, np.nan)
@@ -832,14 +849,22 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
     return converged, iterations, cur, (used.logp, used.slope)
 
 
-def _warm_step(warm_start: WarmStart, pops, grid, zbar: float) -> Step:
+def _warm_step(warm_start: WarmStart, pops, grid, zbar: float, closure: str = "full") -> Step:
     """The start of the iteration from another solve's log density (re-binned onto ``grid``):
     every population weighted by it under the full load factor, at the multiplier that gives
-    mean contact force 1."""
+    mean contact force 1; for ``separable`` with the warm start's cell values
+    (:func:`.warm.cells_for`), under those (the separable closure's own weights)."""
     logp, slope = on_grid(warm_start, grid.f_edges, grid.nphi)
     bases = _bases("full", pops, logp, slope, grid, None)
+    ncell = SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1]
+    cells = cells_for(warm_start, len(pops) * ncell) if closure == "separable" else None
+    if cells is not None:
+        v, m = np.nan_to_num(cells, nan=0.0), np.isfinite(cells) * 1.0
+        bases = [_from_cells(b - p.corr, v[i * ncell:(i + 1) * ncell],
+                             m[i * ncell:(i + 1) * ncell], p.cells) + p.corr
+                 for i, (b, p) in enumerate(zip(bases, pops))]
     lam = _multiplier(bases, pops, zbar, 0.0)
-    return _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)
+    return _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)._replace(cells=cells)
 
 
 def convergence(pops, cur: Step, used, grid, zbar: float) -> dict:

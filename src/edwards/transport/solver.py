@@ -18,10 +18,11 @@ from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
 from ..base.loading import is_anisotropic
 from ..stats import fits
-from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS
-from .acceleration import Anderson
-from .kernels import (_accumulate, _conditional_logmean, _conditional_mean, _log_pfactor,
-                      _log_proposal_correction, _score_moment, _weights, load_samples)
+from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS, fit_estimates
+from .acceleration import Anderson, CellAnderson
+from .kernels import (_accumulate, _cell_logmean, _conditional_logmean, _conditional_mean,
+                      _from_cells, _log_pfactor, _log_proposal_correction, _score_moment,
+                      _weights, load_samples)
 from . import modes as _modes
 from .loading import (FLOOR_FRACTION, RELAXATION, RELAXATION_MIN, check_attainable,
                       check_relaxation, multiplier, next_relaxation, relax, sampling_floor)
@@ -49,8 +50,8 @@ MIN_REDUCING_ITERATIONS = 3
 #: measures how far sigma and beta move when they are refined.
 GRID_DEFAULTS = dict(n_f=160, f_max=10.0, n_phi=9, n_x=80, x_max=10.0, n_s=40, n_t=50, t_max=5.0,
                      tail_n_min=50.0, tail_width=2.0, pool_angles=False)
-#: How the fixed point is iterated: ``anderson`` (:mod:`.acceleration`; the closures whose
-#: map has no memory, i.e. ``full`` at an isotropic loading) or ``plain``.
+#: How the fixed point is iterated: ``anderson`` (:mod:`.acceleration`, at an isotropic
+#: loading: ``full`` mixes the log density, ``separable`` its cell values) or ``plain``.
 ACCELERATIONS = ("anderson", "plain")
 
 #: Names of the per-iteration history (package docstring, "File layout").
@@ -201,6 +202,9 @@ class Iterate(NamedTuple):
     sigma: float
     beta_mle: float
     beta_moments: float
+    #: the separable closure's cell values that made ``W`` (:class:`.acceleration.CellAnderson`,
+    #: NaN without weight), where the iteration or a warm start knows them; else None
+    cells: np.ndarray | None = None
 
 
 def check_iteration(n_loads, max_iterations, **positive) -> None:
@@ -351,9 +355,15 @@ def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float,
     ``warm_start`` (another solve's converged log density, re-binned onto ``grid``)."""
     W = np.empty(st.t.shape)
     lam = 0.0
+    cells = None
     if warm_start is not None and mode != "flat":
         logp, slope = _warm.on_grid(warm_start, grid.f_edges, grid.nphi)
         A = _log_pfactor(st.t, st.u, st.rf, st.phib, logp, slope, grid.df)
+        if mode == "separable":
+            cells = _warm.cells_for(warm_start, SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1])
+        if cells is not None:       # the separable closure's own weights of the warm start
+            A = _from_cells(A, np.nan_to_num(cells, nan=0.0), np.isfinite(cells) * 1.0,
+                            _separable_cells(st))
         mwx, mwy, ess = _weights(A + st.corr, st.t, st.u, st.rs, 0.0, 0.0, W)
     elif mode == "flat" or initial == "flat":
         lf = lambda_flat if mode == "flat" else 2.0 / st.t_ref
@@ -364,7 +374,7 @@ def _start(st: States, grid: Grid, mode: str, initial: str, lambda_flat: float,
         logp, slope = _analytic_logp(initial, grid.nphi, grid.df, grid.nf)
         A = _log_pfactor(st.t, st.u, st.rf, st.phib, logp, slope, grid.df)
         mwx, mwy, ess = _weights(A + st.corr, st.t, st.u, st.rs, 0.0, 0.0, W)
-    return _iterate(W, st, grid, lam, lam, mwx, mwy, ess)
+    return _iterate(W, st, grid, lam, lam, mwx, mwy, ess)._replace(cells=cells)
 
 
 def _start_name(mode: str, initial: str, warm_start) -> str:
@@ -418,6 +428,17 @@ def _load_factor(mode: str, st: States, grid: Grid, cur: Iterate, Wprev, Wflat,
     return A
 
 
+def _separable_accelerated(acc: CellAnderson, st: States, grid: Grid, cur: Iterate,
+                           cells) -> np.ndarray:
+    r"""The ``separable`` load factor (F, L) of :func:`_load_factor` with its cell values
+    :math:`\ln E_{W}[e^A | t, s]` (``cells`` (F, L), :data:`SEPARABLE_CELLS`; ``W`` =
+    ``cur.W``, the weights the last cell values made) mixed by ``acc``
+    (:class:`.acceleration.CellAnderson`); without history, the plain closure's values."""
+    A = _log_pfactor(st.t, st.u, st.rf, st.phib, cur.logp, cur.slope, grid.df)
+    vals, mass = _cell_logmean(A, cur.W, cells, SEPARABLE_CELLS[0] * SEPARABLE_CELLS[1])
+    return _from_cells(A, acc.step(vals, mass), mass, cells)
+
+
 def _update(base, st: States, grid: Grid, lam_x: float, lam_y: float,
             fade_edge: bool = False) -> Iterate:
     """Weights from the log load factor ``base`` and the multipliers, then their observables."""
@@ -436,25 +457,22 @@ def _masses(obs: Observables) -> np.ndarray:
     return obs.hfp / max(obs.hfp.sum(), 1e-300)
 
 
-def _fits(st: States, cur: Iterate) -> tuple[dict, dict, dict]:
-    """Every estimator of :mod:`edwards.stats.fits` on the final states, weighted by ``cur.W``:
+def _fits(st: States, cur: Iterate, fit_only=None) -> tuple[dict, dict, dict]:
+    """Every estimator of :mod:`edwards.stats.fits` (or the ``(kind, estimator)`` pairs of
+    ``fit_only``, :func:`.fitting.fit_estimates`) on the final states, weighted by ``cur.W``:
     sigma and beta {estimator: value (NaN unless fitted)} and the statuses."""
     s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
-    res = {"sigma": {e: fits.fit_sigma(s_state, cur.W, e) for e in SIGMA_ESTIMATORS},
-           "beta": {e: fits.fit_beta(st.t, cur.W, e) for e in BETA_ESTIMATORS}}
-    status = {f"{q}_{e}": f.status for q, d in res.items() for e, f in d.items()}
-    return ({e: f.value for e, f in res["sigma"].items()},
-            {e: f.value for e, f in res["beta"].items()}, status)
+    return fit_estimates(s_state, st.t, cur.W, fit_only)
 
 
 def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist, params,
             ratio, n_loads, seed, loading, fabric_source, mode, keep_states,
-            used=None) -> TransportResult:
+            used=None, fit_only=None) -> TransportResult:
     """The observables of the last iterate as densities, with their fits."""
     obs = cur.obs
     P_s = obs.hs / (2.0 / grid.ns)
     P_t = obs.ht / grid.dt
-    sigma, beta, status = _fits(st, cur)
+    sigma, beta, status = _fits(st, cur, fit_only)
     s_state = st.u * st.rs[:, :1] + (1 - st.u) * st.rs[:, 1:2]
     return TransportResult(
         loading=loading, mode=mode, ratio_target=float(ratio), ratio_achieved=float(cur.ratio),
@@ -469,7 +487,7 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         weights=cur.W if keep_states else None, t=st.t if keep_states else None,
         s=s_state if keep_states else None, fit_status=status,
         convergence=convergence(st, cur, used, grid),
-        final_density=_warm.of_result(grid.f_edges, cur.logp, cur.slope))
+        final_density=_warm.of_result(grid.f_edges, cur.logp, cur.slope, cur.cells))
 
 
 def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
@@ -500,18 +518,24 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
     (:func:`edwards.base.loading.is_anisotropic`) the multiplier is solved every step and the
     log density relaxed by ``alpha``, shrunk whenever a step did not reduce the L1 change
     (:mod:`.loading`); the L1 and parameter changes are divided by ``alpha`` (the map's own
-    residual). ``acceleration`` ``anderson`` mixes the log densities (:mod:`.acceleration`)
-    where the map has no memory (``full``, isotropic)."""
+    residual). ``acceleration`` ``anderson`` (isotropic only, :mod:`.acceleration`) mixes the
+    log densities of ``full`` and the cell values of ``separable``
+    (:func:`_separable_accelerated`); ``separable_geometric`` iterates plainly."""
     cells = _separable_cells(st) if mode.startswith("separable") else None
     Wflat = _flat_weights(st) if mode == "separable_geometric" else None
     aniso = is_anisotropic(ratio)
     acc = (Anderson() if acceleration == "anderson" and mode == "full" and not aniso
            else None)
+    cacc = (CellAnderson(start=cur.cells) if acceleration == "anderson"
+            and mode == "separable" and not aniso else None)
     converged, iterations, mu, prev, used = mode == "flat", 0, 0.0, cur, None
     reducing, l1_prev, raw_prev = 0, np.inf, np.inf
     for it in range(1, max_iterations + 1 if mode != "flat" else 1):
         iterations = it
-        base = _load_factor(mode, st, grid, prev, prev.W, Wflat, cells) + st.corr
+        if cacc is not None:
+            base = _separable_accelerated(cacc, st, grid, prev, cells) + st.corr
+        else:
+            base = _load_factor(mode, st, grid, prev, prev.W, Wflat, cells) + st.corr
         if aniso:
             mu = multiplier(base, st.t, st.u, st.rs, ratio, mu)
         lam = (mu, -ratio * mu) if aniso else (prev.lam_x, prev.lam_y)
@@ -520,6 +544,8 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
                                                                cur.slope, alpha))))
         if acc is not None:
             cur = _accelerated(acc, prev, cur)
+        if cacc is not None:
+            cur = cur._replace(cells=cacc.values())
         raw = float(np.abs(_masses(cur.obs) - _masses(prev.obs)).sum())
         l1, dpar = raw / alpha, _rel_change(cur, prev) / alpha
         _record(hist, cur, l1)
@@ -581,12 +607,13 @@ def _log_end(log, mode, converged, iterations, hist) -> None:
 
 
 def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, seed: int = 0,
-          max_iterations: int = 200, tolerance_l1: float = 1e-4, tolerance_params: float = 1e-3,
+          max_iterations: int = 200, tolerance_l1: float = 1e-6, tolerance_params: float = 1e-5,
           initial: str = "flat", lambda_flat: float = 1.0, t_scale_factor: float = 1.25,
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, relaxation: float = RELAXATION,
           samples: States | None = None, acceleration: str = "anderson",
-          warm_start: _warm.WarmStart | None = None, log=None) -> TransportResult:
+          warm_start: _warm.WarmStart | None = None, fit_only=None,
+          log=None) -> TransportResult:
     r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
     ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
 
@@ -609,11 +636,15 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         ``t`` and ``s`` in the result. ``log``: callable(str) for progress lines.
     samples : the sample set of :func:`make_samples` drawn with the same fabric and settings
         (reused, not redrawn; the same numbers as a fresh draw), or None.
-    acceleration : one of :data:`ACCELERATIONS` (``anderson`` acts on ``full`` at an
-        isotropic loading only; the other closures iterate plainly).
+    acceleration : one of :data:`ACCELERATIONS` (``anderson`` acts on ``full`` and
+        ``separable`` at an isotropic loading; ``separable_geometric`` and anisotropic
+        loadings iterate plainly).
     warm_start : start from this log density (:class:`.warm.WarmStart`, e.g. another solve's
         ``final_density``; re-binned onto this solve's force grid) instead of ``initial``. The
         fixed point is the same; it is not recorded in ``params``.
+    fit_only : fit only these ``(kind, estimator)`` pairs of the final states (e.g. the
+        refinement check's quantities; the others NaN, status ``not fitted (not
+        requested)``), or every estimator (None). Not recorded in ``params``.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -647,4 +678,5 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     _log_end(log, mode, converged, iterations, hist)
     return _result(cur, st, grid, converged=converged, iterations=iterations, hist=hist,
                    params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
-                   fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used)
+                   fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used,
+                   fit_only=fit_only)
