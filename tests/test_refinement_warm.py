@@ -20,9 +20,10 @@ SAME = 2e-4
 
 def _interp(f, logp, slope, edges):
     """The kernels' reading of a tabulated log density (kernels._interp_logp), column 0."""
-    c = 0.5 * (edges[1:] + edges[:-1])
-    out = np.interp(f, c, logp[0])
-    return np.where(f > c[-1], logp[0, -1] + slope[0] * (f - c[-1]), out)
+    from edwards.transport import kernels
+
+    df = float(edges[1] - edges[0])
+    return np.array([kernels._interp_logp(x, 0, logp, slope, df) for x in np.ravel(f)])
 
 
 def test_rebinning_keeps_the_function_the_kernels_read():

@@ -26,8 +26,11 @@ def test_the_density_is_the_histograms_own_inside_the_data_and_a_tail_beyond():
     neff = h ** 2 / np.where(h2 > 0, h2, 1)
     j_end = density.data_end(neff, 50.0)
     assert 40 < j_end < 79
-    # inside the data: the histogram itself, no model blended in
-    np.testing.assert_allclose(logp[:j_end + 1], np.log(h[:j_end + 1] / (h.sum() * df)),
+    # inside the data: the histogram itself, no model blended in, from the third bin on; the
+    # first two (a falling density) are the point values of the log-singular start
+    own = np.log(h[:j_end + 1] / (h.sum() * df))
+    np.testing.assert_allclose(logp[2:j_end + 1], own[2:], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(logp[:2], density.log_singular_start(own, np.ones(own.size))[:2],
                                rtol=0, atol=1e-13)
     # beyond the data (weight 0): a straight line in ln P with the slope of an exponential
     c = (np.arange(h.size) + 0.5) * df

@@ -36,16 +36,36 @@ def _log_proposal_correction(t, t_scale):
 # Numba kernels (hot paths)
 # ----------------------------------------------------------------------------------------------
 
+#: ln 3 = ln(c_1/c_0) of the first two bin centres (:func:`.density.log_singular_start`).
+_LN3 = 1.0986122886681098
+#: Smallest f/df read below the first centre (an exact zero force stays finite in ln P).
+_F_FLOOR = 1e-12
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _log_start_b(p, logp):
+    """b of the log-singular start of column ``p`` (:func:`.density.log_singular_start`):
+    (P(c_0) - P(c_1)) / ln 3, P in units of 1/<f>; <= 0 where the first centres do not fall."""
+    return (np.exp(logp[p, 0]) - np.exp(logp[p, 1])) / _LN3
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _interp_logp(f, p, logp, slope, df):
     """ln P(f) in column ``p`` of ``logp`` (n_phi, n_f), tabulated at the bin centres
-    ``(j + 1/2) df``: linear between centres, flat below the first centre (P(0) = P at the
-    first centre: a finite P_f(0), however the histogram rises towards f = 0) and ``slope[p]``
-    beyond the last centre (:func:`.density.smooth_log_density`)."""
+    ``c_j = (j + 1/2) df``: linear between centres from ``c_1`` on and ``slope[p]`` beyond the
+    last centre (:func:`.density.smooth_log_density`). Below ``c_1``, where the first two
+    centres fall (b > 0, :func:`_log_start_b`), P is the log-singular start
+    ``P(c_1) + b ln(c_1/f)`` through both (:func:`.density.log_singular_start`); otherwise
+    linear to ``c_0`` and flat below it (a finite P_f(0))."""
     nf = logp.shape[1]
     x = f / df - 0.5
-    if x <= 0.0:
-        return logp[p, 0]
+    if x < 1.0:
+        b = _log_start_b(p, logp)
+        if b > 0.0:
+            fe = max(f, _F_FLOOR * df)
+            return np.log(np.exp(logp[p, 1]) + b * np.log(1.5 * df / fe))
+        if x <= 0.0:
+            return logp[p, 0]
     if x >= nf - 1:
         return logp[p, nf - 1] + slope[p] * (f - (nf - 0.5) * df)
     # unsigned indices (x > 0 here): numba then drops its negative-index arithmetic
@@ -57,12 +77,19 @@ def _interp_logp(f, p, logp, slope, df):
 
 @njit(cache=True, nogil=True)
 def _dlogp(f, p, logp, slope, df):
-    """The exact derivative d ln P / df of :func:`_interp_logp` at f (units 1/<f>):
-    piecewise constant, the slope of the segment that holds f."""
+    """The exact derivative d ln P / df of :func:`_interp_logp` at f (units 1/<f>): on the
+    log-singular start ``-b / (f P(f))`` (so f d ln P/df -> 0 as f -> 0), elsewhere piecewise
+    constant, the slope of the segment that holds f (0 below the first centre of a flat
+    start)."""
     nf = logp.shape[1]
     x = f / df - 0.5
-    if x <= 0.0:
-        return 0.0
+    if x < 1.0:
+        b = _log_start_b(p, logp)
+        if b > 0.0:
+            fe = max(f, _F_FLOOR * df)
+            return -b / (fe * (np.exp(logp[p, 1]) + b * np.log(1.5 * df / fe)))
+        if x <= 0.0:
+            return 0.0
     if x >= nf - 1:
         return slope[p]
     j = int(x)

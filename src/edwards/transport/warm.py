@@ -7,7 +7,8 @@ A :class:`WarmStart` holds the log density a solve fed back last (``logp`` (n_ph
 the bin centres of ``f_edges`` (n_f + 1,), f in units of <f>, and the tail slopes (n_phi,)
 beyond the last centre, :func:`.density.smooth_log_density`). :func:`on_grid` evaluates it on
 another force grid with the interpolation the kernels use (:func:`.kernels._interp_logp`):
-linear between centres, flat below the first, the tail slope beyond the last.
+linear between centres, the log-singular start or flat below them, the tail slope beyond the
+last.
 """
 
 from __future__ import annotations
@@ -15,6 +16,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
+
+from .kernels import _interp_logp
 
 
 class WarmStart(NamedTuple):
@@ -58,12 +62,18 @@ def on_grid(warm: WarmStart, f_edges, n_phi: int) -> tuple[np.ndarray, np.ndarra
     f_edges = np.asarray(f_edges, dtype=np.float64)
     if f_edges.shape == warm.f_edges.shape and np.array_equal(f_edges, warm.f_edges):
         return warm.logp.copy(), warm.slope.copy()
-    c_old = 0.5 * (warm.f_edges[1:] + warm.f_edges[:-1])
+    df_old = float(warm.f_edges[1] - warm.f_edges[0])
     c_new = 0.5 * (f_edges[1:] + f_edges[:-1])
     logp = np.empty((warm.logp.shape[0], c_new.size))
     for p in range(logp.shape[0]):
-        row = np.interp(c_new, c_old, warm.logp[p])       # flat below the first centre
-        beyond = c_new > c_old[-1]
-        row[beyond] = warm.logp[p, -1] + warm.slope[p] * (c_new[beyond] - c_old[-1])
-        logp[p] = row
+        logp[p] = _read_column(c_new, p, warm.logp, warm.slope, df_old)
     return logp, warm.slope.copy()
+
+
+@njit(cache=True)
+def _read_column(f, p, logp, slope, df):
+    """ln P of column ``p`` of ``logp`` at the forces ``f`` (n,), as the kernels read it."""
+    out = np.empty(f.size)
+    for i in range(f.size):
+        out[i] = _interp_logp(f[i], p, logp, slope, df)
+    return out
