@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from edwards.report import claims, parameters
+from edwards.stats import populations
 from edwards.report import verdicts as V
 from edwards.formats.fits_json import DemFits, as_json, read_fit_parameters
 from edwards.stats.ensemble import dem_summary
@@ -56,7 +57,7 @@ def _fits(g, c):
 
 def _fp(g, c, theories, *, scene=None, stress=(), fits=None):
     fits = fits or _fits(g, c)
-    moments = parameters.dem_moments(g, n_bootstrap=100, seed=1)
+    moments = populations.dem_moments(g, n_bootstrap=100, seed=1)
     return parameters.fit_parameters(fits, {"dem": theories}, scene="unit",
                                      scene_parameters=scene or {}, figure_loading="dem",
                                      anisotropy_inputs={"moments": moments,
@@ -148,7 +149,7 @@ def test_ratio_check_at_the_one_percent_boundary(achieved, passes):
 def test_ratio_check_through_the_report(aniso_tables):
     g, c = aniso_tables
     fits = _fits(g, c)
-    dem = parameters.dem_moments(g)["ratio"]["value"]
+    dem = populations.dem_moments(g)["ratio"]["value"]
     for factor, passes in ((1.009, True), (1.011, False)):
         th = {"separable": theory(dem, achieved=dem * factor)}
         a = _fp(g, c, th, fits=fits)["anisotropy"]
@@ -158,13 +159,13 @@ def test_ratio_check_through_the_report(aniso_tables):
 
 def test_dem_moments_resample_packings_or_grains():
     g, _ = shifted_tables(n_seeds=2)
-    m = parameters.dem_moments(g, n_bootstrap=200, seed=0)
+    m = populations.dem_moments(g, n_bootstrap=200, seed=0)
     e = m["mean_s"]["4"]
     assert e["ci95"][0] < e["value"] < e["ci95"][1]
     # grains resampled: the interval is about 2 x 1.96 sd / sqrt(n)
     assert e["ci95"][1] - e["ci95"][0] == pytest.approx(2 * 1.96 * 0.24 / np.sqrt(e["n"]),
                                                          rel=0.25)
-    assert parameters.dem_moments(g, n_bootstrap=200, seed=0) == m         # same seed
+    assert populations.dem_moments(g, n_bootstrap=200, seed=0) == m         # same seed
     assert m["mean_s"]["4"]["value"] == pytest.approx(0.10, abs=1e-12)
 
 
@@ -287,7 +288,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     assert scales["same"]["P_t"]["scale"] == pytest.approx(d[k], rel=1e-12)
     assert scales["same"]["P_t"]["neighbour"] == str(k)
     th = {m: theory(ratio, mode=m) for m in refs}
-    moments = parameters.dem_moments(g, n_bootstrap=50, seed=1)
+    moments = populations.dem_moments(g, n_bootstrap=50, seed=1)
     fp = parameters.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
                                    figure_loading="dem", shapes=shapes,
                                    anisotropy_inputs={"moments": moments, "stress": []},

@@ -13,6 +13,7 @@ import pytest
 
 from edwards.stats import bootstrap, distances, ensemble
 from edwards.report import parameters
+from edwards.stats import populations
 
 K = bootstrap.MIN_PACKINGS
 
@@ -46,7 +47,7 @@ def test_every_bootstrap_switches_at_the_same_count(n_packings, spread):
     # moments of s away from isotropy
     s = np.tanh(v - 1.0)
     grains = pd.DataFrame({"rattler": False, "s": s, "z": 4, "t": v, "seed": g})
-    m = parameters.dem_moments(grains, n_bootstrap=50)["mean_s"]["all"]["ci95"]
+    m = populations.dem_moments(grains, n_bootstrap=50)["mean_s"]["all"]["ci95"]
     assert bool(m[1] - m[0] > 1e-9) == spread
 
 

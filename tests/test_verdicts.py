@@ -8,7 +8,7 @@ import pytest
 from scipy import special, stats as sps
 
 from edwards.report import claims, verdicts as V
-from edwards.stats import fits
+from edwards.stats import fits, populations
 from test_stats import sample_s, sample_t, synthetic_tables
 
 N_PACK = 10
@@ -335,7 +335,7 @@ def test_claim_table_tool_prints_each_row_with_its_threshold_before_and_after(tm
 
 def test_theory_vs_population_per_z():
     g, c = _tables()
-    pops = V.dem_samples(g, c)["P_t"]
+    pops = populations.dem_samples(g, c)["P_t"]
     e = np.linspace(0, 5, 51)
     # the exact form of each population's law against that population, and the Z = 5 law
     # against the Z = 4 population (the neighbour)

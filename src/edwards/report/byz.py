@@ -35,10 +35,13 @@ import numpy as np
 import pandas as pd
 
 from . import verdicts
+from .verdicts import AGREES, CLOSE, DISAGREES, NOT_JUDGED
+from ..base.numbers import finite
 from ..formats.fits_json import DemFits
 from ..stats import bootstrap
 from ..stats import fits as _fits
 from ..stats import headline as _headline
+from ..stats import populations
 
 #: The mode whose numbers the answer sentence states (Edwards' measure, not an approximation).
 PRIMARY_MODE = "full_by_z"
@@ -69,13 +72,9 @@ def fixed_by_fabric(quantity: str, z: int) -> bool:
     return int(z) == FABRIC_FIXED_Z and quantity in S_QUANTITIES
 
 
-def _num(v):
-    return None if v is None or not np.isfinite(v) else float(v)
-
-
 def _dem_value(dem_fits: DemFits, group: str, est: str | None, z: int) -> dict:
     e = dem_fits.estimate(group, z, est)
-    return {**e.as_json(), "value": _num(e.value)}
+    return {**e.as_json(), "value": finite(e.value)}
 
 
 def shape_rows(grains: pd.DataFrame, contacts: pd.DataFrame, mixtures: Mapping, zs) -> list[dict]:
@@ -83,7 +82,7 @@ def shape_rows(grains: pd.DataFrame, contacts: pd.DataFrame, mixtures: Mapping, 
     (:func:`edwards.report.verdicts.theory_vs_population`: L1 on the DEM's bins against the
     population's noise floor and half its distance to the nearest significant neighbouring
     Z), one row per (Z, density) with the verdict of every mode."""
-    samples = verdicts.dem_samples(grains, contacts)
+    samples = populations.dem_samples(grains, contacts)
     rows = []
     for z in zs:
         for name in ("P_s", "P_t"):
@@ -131,8 +130,8 @@ def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits,
                 p = res.populations.get(z)
                 if p is None:
                     continue
-                th[mode] = {"value": _num(getattr(p, tgroup).get(test)),
-                            "spread": _num(p.spread.get(f"{tgroup}_{test}", np.nan))}
+                th[mode] = {"value": finite(getattr(p, tgroup).get(test)),
+                            "spread": finite(p.spread.get(f"{tgroup}_{test}", np.nan))}
             rows.append({"quantity": key, "label": label, "z": int(z),
                          "dem": _dem_value(dem_fits, dgroup, dest, z), "theory": th,
                          "paper": paper(z)})
@@ -170,14 +169,14 @@ def judge(theory: float | None, spread: float | None, dem: float | None, ci,
     neighbouring DEM population; else ``disagrees``. ``fixed``: the value is fixed by the
     fabric (:func:`fixed_by_fabric`): judged and shown, flagged, not counted."""
     if theory is None or dem is None:
-        return {"verdict": "not judged", "counted": False}
+        return {"verdict": NOT_JUDGED, "counted": False}
     d = theory - dem
     h_dem = None
     if ci and ci[0] is not None and ci[1] is not None:
         h_dem = (ci[1] - dem) if d > 0 else (dem - ci[0])
     h = None if h_dem is None else math.hypot(h_dem, 1.96 * (spread or 0.0))
-    code = ("agrees" if h is not None and abs(d) <= h else
-            "close" if half_distance is not None and abs(d) < half_distance else "disagrees")
+    code = (AGREES if h is not None and abs(d) <= h else
+            CLOSE if half_distance is not None and abs(d) < half_distance else DISAGREES)
     return {"verdict": code, "difference": d, "half_width": h, "half_distance": half_distance,
             "in_half_widths": None if not h else abs(d) / h, "fixed_by_fabric": bool(fixed),
             "counted": not fixed}
@@ -202,13 +201,13 @@ def pattern(sec: Mapping, quantity: str, mode: str) -> dict:
         half = 0.5 * min(nb) if nb else None
         j = judge(th[i], sp[i], dem[i], r["dem"].get("ci95"), half,
                   fixed=fixed_by_fabric(quantity, r["z"]))
-        close.append({"z": r["z"], "within": j["verdict"] == "agrees", **j})
+        close.append({"z": r["z"], "within": j["verdict"] == AGREES, **j})
     counted = [c for c in close if c["counted"]]
     return {"z": zs, "theory": th, "dem": dem, "paper": [r["paper"] for r in rows],
             "slope_theory": _slope(zs, th), "slope_dem": _slope(zs, dem),
             "slope_paper": _slope(zs, [r["paper"] for r in rows]), "close": close,
-            "n_within": sum(c["verdict"] == "agrees" for c in counted),
-            "n_close": sum(c["verdict"] == "close" for c in counted),
+            "n_within": sum(c["verdict"] == AGREES for c in counted),
+            "n_close": sum(c["verdict"] == CLOSE for c in counted),
             "n_judged": len(counted)}
 
 
@@ -240,8 +239,8 @@ def slope_verdicts(slope: Mapping, theory_slope: float | None, paper: float = 2.
 
     def v(x):
         if x is None or ci is None:
-            return "not judged"
-        return "agrees" if ci[0] <= x <= ci[1] else "disagrees"
+            return NOT_JUDGED
+        return AGREES if ci[0] <= x <= ci[1] else DISAGREES
 
     return {"paper": v(paper), "theory": v(theory_slope)}
 
@@ -276,8 +275,8 @@ def answer(sec: Mapping) -> str:
     th_slope = (_slope([z for z in b["z"] if z in slz],
                        [v for z, v in zip(b["z"], b["theory"]) if z in slz])
                 if slz else b["slope_theory"])
-    sv = slope_verdicts(sl, th_slope) if sl else {"paper": "not judged",
-                                                  "theory": "not judged"}
+    sv = slope_verdicts(sl, th_slope) if sl else {"paper": NOT_JUDGED,
+                                                  "theory": NOT_JUDGED}
     over = f" over Z = {', '.join(str(z) for z in sorted(slz))}" if slz else ""
     dem_slope = (f"{_fmt(sl.get('slope'))} [{_fmt(ci[0])}, {_fmt(ci[1])}] in the DEM "
                  f"(unweighted least squares, 95% bootstrap interval over packings)"
@@ -307,8 +306,8 @@ def _shape_counts(sec: Mapping, name: str, mode: str) -> str:
     rows = [r for r in sec.get("shapes", ()) if r["variable"] == name and mode in r["theory"]]
     codes = [r["theory"][mode]["verdict"] for r in rows if not r.get("fixed_by_fabric")]
     fixed = [r["z"] for r in rows if r.get("fixed_by_fabric")]
-    return (", ".join(f"{codes.count(c)} {c}" for c in ("agrees", "close", "disagrees")
-                      if codes.count(c)) or "not judged") + (
+    return (", ".join(f"{codes.count(c)} {c}" for c in verdicts.JUDGED
+                      if codes.count(c)) or NOT_JUDGED) + (
         f" (Z = {', '.join(map(str, fixed))} fixed by the fabric, not counted)" if fixed else "")
 
 

@@ -53,6 +53,7 @@ import math
 from collections.abc import Mapping, Sequence
 
 from ..base import paper
+from ..base.numbers import finite
 from ..stats import headline as _headline
 from . import verdicts as V
 from ..transport import modes as _modes
@@ -64,7 +65,6 @@ PAPER_MODE = _modes.headline(_modes.names())
 #: A Z population is "significant" above this fraction of the interior non-rattlers.
 SIGNIFICANT_FRACTION = V.SIGNIFICANT_FRACTION
 Z_KEYS = tuple(str(z) for z in paper.Z_POPULATIONS)
-SHAPES = ("P_f", "P_fx", "P_s", "P_t")
 #: Claims that assume isotropy: the centred P_s form (sigma = 1/4, 1/Z; s is the shear of a
 #: grain in the x-y frame) and the isotropic solution's beta = 5. Away from isotropy their
 #: rows are shown with the verdict ``not applicable`` and do not count
@@ -73,7 +73,7 @@ SHAPES = ("P_f", "P_fx", "P_s", "P_t")
 #: The claims on t by Z, Z, P_f and the shapes make no reference to a direction and stay
 #: judged.
 ISOTROPIC_CLAIMS = ("sigma_dem", "sigma_theory", "sigma_by_z", "beta_theory")
-NOT_APPLICABLE = ("not applicable", "not applicable (an isotropic law; the loading is "
+NOT_APPLICABLE = (V.NOT_APPLICABLE, "not applicable (an isotropic law; the loading is "
                   "anisotropic: see 'Away from isotropy')")
 
 #: id -> (short name, the paper's sentence it tests)
@@ -113,11 +113,6 @@ CLAIMS: dict[str, tuple[str, str]] = {
 
 
 # ----------------------------------------------------------------------------- the rule
-def _finite(v) -> float | None:
-    if v is None or isinstance(v, bool):
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
 
 
 def _row(claim: str, source: str, quantity: str, paper, value, ci=None, estimates=None, *,
@@ -125,13 +120,13 @@ def _row(claim: str, source: str, quantity: str, paper, value, ci=None, estimate
          verdict: Mapping | None = None) -> dict:
     """One row; ``verdict``: :meth:`edwards.report.verdicts.Verdict.as_dict` (code, text,
     distances, thresholds, threshold source)."""
-    est = {k: _finite(v) for k, v in (estimates or {}).items()}
-    vals = [v for v in [_finite(value), *est.values()] if v is not None]
+    est = {k: finite(v) for k, v in (estimates or {}).items()}
+    vals = [v for v in [finite(value), *est.values()] if v is not None]
     vd = dict(verdict or V.not_judged("no verdict").as_dict())
     return {"claim_id": claim, "claim": CLAIMS[claim][0], "sentence": CLAIMS[claim][1],
             "source": source, "population": population, "reading": reading,
-            "quantity": quantity, "headline": headline, "paper": _finite(paper),
-            "value": _finite(value), "ci95": None if ci is None else [_finite(c) for c in ci],
+            "quantity": quantity, "headline": headline, "paper": finite(paper),
+            "value": finite(value), "ci95": None if ci is None else [finite(c) for c in ci],
             "estimates": est, "range": [min(vals), max(vals)] if vals else None,
             "n": None if n is None else int(n), "verdict": vd["verdict"],
             "verdict_text": vd["verdict_text"], "distances": vd.get("distances") or {},
@@ -205,7 +200,7 @@ def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
         if z == "all" or z not in fraction:
             continue
         est = e.get(estimator) or {}
-        v, ci = _finite(est.get("value")), est.get("ci95")
+        v, ci = finite(est.get("value")), est.get("ci95")
         if v is None:
             continue
         x = float(fraction[z])
@@ -259,9 +254,10 @@ def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
         SIGNIFICANT_FRACTION, min(float(frac.get(z, 0.0)) for z in Z_KEYS),
         estimates={f"Z = {z}": frac.get(z, 0.0) for z in Z_KEYS},
         n=sum(int(cnt.get(z, 0)) for z in Z_KEYS), population="Z = 3, 4, 5",
-        verdict={"verdict": "disagrees" if small else "agrees", "verdict_text": text,
-                 "thresholds": {"fraction": SIGNIFICANT_FRACTION},
-                 "threshold_source": "a population is significant above 5% of the grains"}))
+        verdict=V.Verdict(V.DISAGREES if small else V.AGREES, text,
+                          thresholds={"fraction": SIGNIFICANT_FRACTION},
+                          threshold_source="a population is significant above 5% of the "
+                                           "grains").as_dict()))
     pf = dem.get("pf_features", {})
     n_c = pf.get("n_contacts")
     rows.append(_row("pf_zero", "DEM", "P_f(0) (f/<f>)", 0.0, _value(pf.get("p0")),
@@ -376,13 +372,13 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
                         # the theory's value in the role of the claim, the DEM's estimate
                         # with its interval in the role of the measurement
                         "verdicts": {m: V.value_verdict(v, _value(e), _ci(e)).code
-                                     if v is not None else "not judged"
+                                     if v is not None else V.NOT_JUDGED
                                      for m, v in th.items()}})
     return out
 
 
 # ----------------------------------------------------------------------------- summary
-_RANK = {"agrees": 0, "close": 1, "disagrees": 2, "not judged": 3, "not applicable": 4}
+_RANK = {code: i for i, code in enumerate(V.CODES)}
 
 
 def claim_verdicts(rows: Sequence[Mapping]) -> dict[str, dict[str, str]]:
@@ -424,27 +420,27 @@ def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str
     readings is filed under the verdict of the paper's reading and both verdicts are stated,
     the paper's first; the better one is never picked."""
     cv = claim_verdicts(rows)
-    groups = {"agrees": [], "close": [], "disagrees": [], "not judged": []}
+    groups = {c: [] for c in (*V.JUDGED, V.NOT_JUDGED)}
     for cid, verdicts in cv.items():
         groups[verdicts[_paper_reading(verdicts)]].append(_reading_text(cid, verdicts))
     n = len(cv)
-    k = len(groups["agrees"])
+    k = len(groups[V.AGREES])
     s = [f"Of the paper's {n} claims tested here (the theory being the paper's "
          f"{paper_mode} solution), {k} {'reproduces' if k == 1 else 'reproduce'} within noise"
-         + (": " + "; ".join(groups["agrees"]) if groups["agrees"] else "") + "."]
-    if groups["close"]:
-        k = len(groups["close"])
+         + (": " + "; ".join(groups[V.AGREES]) if groups[V.AGREES] else "") + "."]
+    if groups[V.CLOSE]:
+        k = len(groups[V.CLOSE])
         s.append(f"{k} {'is' if k == 1 else 'are'} not within noise (the paper's form fits "
                  "resolvably worse than the best form of its family, or the family itself "
                  "misses the data; a number outside its interval) but nearer the population "
                  "than half the distance to its neighbouring population: "
-                 + "; ".join(groups["close"]) + ".")
-    if groups["disagrees"]:
-        s.append(f"{len(groups['disagrees'])} "
-                 f"{'does' if len(groups['disagrees']) == 1 else 'do'} not reproduce: "
-                 + "; ".join(groups["disagrees"]) + ".")
-    if groups["not judged"]:
-        s.append("Not judged (no estimate): " + "; ".join(groups["not judged"]) + ".")
+                 + "; ".join(groups[V.CLOSE]) + ".")
+    if groups[V.DISAGREES]:
+        s.append(f"{len(groups[V.DISAGREES])} "
+                 f"{'does' if len(groups[V.DISAGREES]) == 1 else 'do'} not reproduce: "
+                 + "; ".join(groups[V.DISAGREES]) + ".")
+    if groups[V.NOT_JUDGED]:
+        s.append("Not judged (no estimate): " + "; ".join(groups[V.NOT_JUDGED]) + ".")
     na = [c for c in CLAIMS if any(r["claim_id"] == c and r["verdict"] == NOT_APPLICABLE[0]
                                    for r in rows)]
     if na:

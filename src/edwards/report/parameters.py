@@ -161,11 +161,14 @@ import numpy as np
 import pandas as pd
 
 from ..base import atomic, paper
+from ..base.numbers import finite, json_number
 from ..tables.order import ORDER_ATTRS
 from . import claims as claims_mod
 from . import verdicts as V
-from ..stats import bootstrap, fits
+from ..stats import fits
 from ..stats import headline as headline_mod
+from ..stats.distances import SHAPE_NAMES
+from ..stats.populations import POPULATIONS, dem_moments  # noqa: F401  (re-exported)
 from ..pipeline import scene as scene_mod
 from ..transport import BETA_PAPER_ESTIMATOR
 from ..transport import modes as modes_mod
@@ -332,7 +335,7 @@ def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping],
     (:func:`edwards.report.verdicts.report_verdicts`: the theory's fit claims only for an isotropic
     loading, where they apply; the shape scales on the theory's bins, one grid shared by the
     loading's modes, else ValueError) and ``anisotropy_inputs`` (None when isotropic; else
-    ``moments`` :func:`dem_moments` and ``stress``, :func:`packing_stress`, given). Every
+    ``moments`` :func:`edwards.stats.populations.dem_moments` and ``stress``, :func:`packing_stress`, given). Every
     bootstrap draws from ``numpy.random.default_rng(seed)`` with ``n_bootstrap``
     replicates."""
     from ..stats.distances import (dem_shape_samples, force_components, shape_distances,
@@ -364,8 +367,8 @@ def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping],
 RATIO_TOLERANCE = 0.01
 #: Where the ratio check's threshold comes from (printed beside it).
 RATIO_SOURCE = "fixed: the theory's achieved ratio must be the DEM's to within 1%"
-#: Populations of the moment table, and those the theory (Z = 4 fabric) is compared with.
-POPULATIONS = ("all", *(str(z) for z in paper.Z_POPULATIONS))
+#: Populations the theory (Z = 4 fabric) is compared with (the moment table's:
+#: :data:`edwards.stats.populations.POPULATIONS`).
 THEORY_POPULATIONS = ("all", str(paper.Z_THEORY))
 #: Quantities of the moment table: (key, label).
 QUANTITIES = (("mean_s", "mean of s"), ("sd_s", "standard deviation of s"),
@@ -374,62 +377,8 @@ QUANTITIES = (("mean_s", "mean of s"), ("sd_s", "standard deviation of s"),
 #: summary; the others are shown with their own verdict and never widen one.
 PRIMARY = ("mean_s", "sd_s", "beta_mle")
 #: The shape densities of the section, in the order of the table.
-SHAPES = ("P_f", "P_fx", "P_fy", "P_s", "P_t")
+SHAPES = SHAPE_NAMES
 
-
-
-def _loads(grains) -> tuple[np.ndarray, np.ndarray]:
-    """w_x, w_y of every row: the table's columns, or from t and s (w = t (1 +- s) / 2)."""
-    if "w_x" in grains and "w_y" in grains:
-        return grains["w_x"].to_numpy(np.float64), grains["w_y"].to_numpy(np.float64)
-    t, s = grains["t"].to_numpy(np.float64), grains["s"].to_numpy(np.float64)
-    return 0.5 * t * (1 + s), 0.5 * t * (1 - s)
-
-
-def dem_moments(grains, *, n_bootstrap: int = 200, seed: int = 0,
-                min_packings: int = bootstrap.MIN_PACKINGS) -> dict:
-    r"""The DEM's mean of s per population and its
-    :math:`\langle w_x\rangle/\langle w_y\rangle`, with bootstrap 95% intervals.
-
-    ``grains``: the interior grains table (:func:`edwards.formats.tables.read_tables`); rattlers are
-    left out. Resampling units: packings when there are at least ``min_packings``, grains
-    otherwise (:func:`edwards.stats.bootstrap.resample_packings`);
-    ``numpy.random.default_rng(seed)``.
-    Returns ``{"mean_s": {population: {value, ci95, n}}, "ratio": {value, ci95, n}}`` with
-    populations "all" and str(Z) for Z in 3, 4, 5 (value None without grains); the ratio is
-    :math:`\sum w_x / \sum w_y` over all interior non-rattlers.
-    """
-    nr = ~grains["rattler"].to_numpy(bool)
-    s = grains["s"].to_numpy(np.float64)[nr]
-    z = grains["z"].to_numpy(np.int64)[nr]
-    wx, wy = (w[nr] for w in _loads(grains))
-    seeds = grains["seed"].to_numpy()[nr]
-    useeds = np.unique(seeds)
-    by_packing = bootstrap.resample_packings(useeds.size, min_packings)
-    codes = np.searchsorted(useeds, seeds) if by_packing else np.arange(s.size)
-    n_units = useeds.size if by_packing else s.size
-    W = bootstrap.draw(n_units, 0, int(n_bootstrap), np.random.default_rng(seed),
-                       by_packing).grains
-
-    def unit_sums(values, mask):
-        return np.bincount(codes[mask], weights=values[mask], minlength=n_units)
-
-    out = {"mean_s": {}}
-    for key in POPULATIONS:
-        m = np.ones(s.size, bool) if key == "all" else z == int(key)
-        n = int(m.sum())
-        if n == 0:
-            out["mean_s"][key] = {"value": None, "ci95": None, "n": 0}
-            continue
-        with np.errstate(invalid="ignore", divide="ignore"):
-            reps = (W @ unit_sums(s, m)) / (W @ unit_sums(np.ones(s.size), m))
-        out["mean_s"][key] = {"value": float(s[m].mean()), "ci95": bootstrap.ci95(reps), "n": n}
-    every = np.ones(s.size, bool)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        reps = (W @ unit_sums(wx, every)) / (W @ unit_sums(wy, every))
-    out["ratio"] = {"value": float(wx.sum() / wy.sum()) if s.size else None,
-                    "ci95": bootstrap.ci95(reps), "n": int(s.size)}
-    return out
 
 
 def packing_stress(paths: Sequence) -> list[dict]:
@@ -533,10 +482,10 @@ def moment_rows(dem: DemFits, moments: Mapping, theory: Mapping[str, Mapping]) -
             th = {m: t.get(key) for m, t in theory.items()} if judged_here else {}
             judged = {m: V.value_verdict(v, d["value"], d["ci95"], scale=scale,
                                          scale_source=scale_src, claimed="theory's value")
-                      if claims_mod._finite(v) is not None else V.not_judged("no estimate")
+                      if finite(v) is not None else V.not_judged("no estimate")
                       for m, v in th.items()}
             ci = d["ci95"]
-            has_ci = ci is not None and all(claims_mod._finite(c) is not None for c in ci)
+            has_ci = ci is not None and all(finite(c) is not None for c in ci)
             thresholds = {"ci95": list(ci) if has_ci else None,
                           "half_scale": None if scale is None else scale / 2, "scale": scale}
             source = (("the DEM's 95% bootstrap interval" if has_ci else "no interval")
@@ -580,7 +529,7 @@ def anisotropy_section(dem: DemFits, theories: Mapping, entries: Mapping[str, Ma
 
     ``dem``: ``dem_fits.json`` (:class:`edwards.formats.fits_json.DemFits`); ``theories``:
     {mode: TransportResult} and ``entries``: {mode: theory entry} of the figures' loading;
-    ``moments``: :func:`dem_moments`; ``shapes``: {mode: shape distances};
+    ``moments``: :func:`edwards.stats.populations.dem_moments`; ``shapes``: {mode: shape distances};
     ``shape_scale``: {name: :func:`edwards.report.verdicts.shape_scales` entry} (``verdicts``'
     ``shape_scale``, the scale of the claim table's shape rows too; without it a shape
     verdict has no scale: *agrees* within the noise floor, else *disagrees*); ``stress``:
@@ -593,9 +542,9 @@ def anisotropy_section(dem: DemFits, theories: Mapping, entries: Mapping[str, Ma
             d = by_name[name]
             sc = (shape_scale or {}).get(name) or {}
             v = V.shape_verdict(
-                claims_mod._finite(d.get("l1")), d.get("ci95"),
-                claims_mod._finite(d.get("noise_floor")), claims_mod._finite(sc.get("scale")),
-                sc.get("source", ""), upper=claims_mod._finite(d.get("noise_upper")),
+                finite(d.get("l1")), d.get("ci95"),
+                finite(d.get("noise_floor")), finite(sc.get("scale")),
+                sc.get("source", ""), upper=finite(d.get("noise_upper")),
                 floor_source=V.SHAPE_FLOOR_SOURCE).as_dict()
             shape_rows.append({"name": name, "mode": mode, "l1": d.get("l1"),
                                "ci95": d.get("ci95"), "noise_floor": d.get("noise_floor"),
@@ -625,7 +574,7 @@ def anisotropy_summary(sec: Mapping) -> str:
     codes = [r["verdicts"][mode] for r in sec["moments"]
              if mode in r["verdicts"] and r.get("primary", True)]
     codes += [r["verdict"] for r in sec["shapes"] if r["mode"] == mode]
-    n = {c: codes.count(c) for c in ("agrees", "close", "disagrees", "not judged")}
+    n = {c: codes.count(c) for c in (*V.JUDGED, V.NOT_JUDGED)}
 
     def verb(k, one, many):
         return f"{n[k]} {one if n[k] == 1 else many}"
@@ -697,7 +646,7 @@ def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene:
     headline of the figure loading's modes, :func:`edwards.transport.modes.headline`);
     ``sensitivity``: the recommendation sentence of the sensitivity study, if it ran;
     ``packings``: :func:`read_packing_attrs`; ``timings``: :func:`read_benchmarks`;
-    ``anisotropy_inputs``: {``moments``: :func:`dem_moments`, ``stress``:
+    ``anisotropy_inputs``: {``moments``: :func:`edwards.stats.populations.dem_moments`, ``stress``:
     :func:`packing_stress`} (:func:`table_inputs`; needed when the scene is
     anisotropic, which is decided here from the figure loading's ratio and the scene's or the
     packings' stress ratio); ``verdicts``: :func:`edwards.report.verdicts.report_verdicts` of the

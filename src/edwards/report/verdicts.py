@@ -80,12 +80,12 @@ contains 0, else ``disagrees`` with the local slopes at both ends of the range.
 Every function takes samples (with optional weights and packing ids) or densities on bins and
 returns a :class:`Verdict`; :meth:`Verdict.as_dict` is JSON-able. Seeds are explicit.
 
-Public API: :class:`Verdict`, :class:`Sample`, :data:`FAMILIES`; :func:`fit_verdict` (samples),
+Public API: :class:`Verdict`, :class:`Sample` (:mod:`edwards.stats.populations`), :data:`FAMILIES`; :func:`fit_verdict` (samples),
 :func:`density_fit_verdict` (a density), :func:`shape_verdict`, :func:`theory_vs_population`
 (a theory density against a DEM Z population, e.g. a theory solved per coordination number),
 :func:`value_verdict`, :func:`sign_verdict`, :func:`tail_form` / :func:`tail_form_verdict`,
 :func:`feature_comparison`; the scales :func:`noise_floor`, :func:`population_distance`,
-:func:`form_scale`; the DEM's populations :func:`dem_samples`; everything the report needs at
+:func:`form_scale`; the DEM's populations :func:`edwards.stats.populations.dem_samples`; everything the report needs at
 once, :func:`report_verdicts`.
 """
 
@@ -103,7 +103,10 @@ from ..stats import bootstrap, fits
 from ..stats import excess as _excess
 from ..stats import noise as _noise
 from ..stats.noise import NoiseFloor
+from ..stats.populations import Sample, dem_samples  # noqa: F401  (the populations, re-exported)
 from ..base import paper
+from ..base.numbers import finite
+from ..stats.distances import SHAPE_NAMES as _SHAPE_NAMES
 from ..stats.distances import component_of, l1_distance, per_force_name, rebin_density
 
 #: Primary distance of every fit and shape verdict (the Kolmogorov-Smirnov distance is shown).
@@ -115,6 +118,13 @@ TAIL_FORM_EDGES = np.arange(TAIL_RANGE[0], TAIL_RANGE[1] + 1e-9, 0.25)
 N_BOOTSTRAP = 200
 
 AGREES, CLOSE, DISAGREES, NOT_JUDGED = "agrees", "close", "disagrees", "not judged"
+#: A claim shown but not judged: one that assumes isotropy on an anisotropic loading.
+NOT_APPLICABLE = "not applicable"
+#: Every verdict code, from the best to the worst (the order in which a claim's verdict
+#: over its rows is the worst; :func:`edwards.report.claims.claim_verdicts`).
+CODES = (AGREES, CLOSE, DISAGREES, NOT_JUDGED, NOT_APPLICABLE)
+#: The codes that judge (counted in a summary), in that order.
+JUDGED = (AGREES, CLOSE, DISAGREES)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,8 +147,7 @@ class Verdict:
                 return v
             if isinstance(v, (list, tuple)):
                 return [num(x) for x in v]
-            v = float(v)
-            return v if math.isfinite(v) else None
+            return finite(v)
         return {"verdict": self.code, "verdict_text": self.text,
                 "distances": {k: num(v) for k, v in self.distances.items()},
                 "thresholds": {k: num(v) for k, v in self.thresholds.items()},
@@ -148,15 +157,6 @@ class Verdict:
 
 def not_judged(why: str) -> Verdict:
     return Verdict(NOT_JUDGED, f"not judged ({why})")
-
-
-class Sample(NamedTuple):
-    """Samples of one population: ``values`` (n,), ``groups`` (n,) packing ids (None: one
-    packing), ``weights`` (n,) >= 0 (None: all 1)."""
-
-    values: np.ndarray
-    groups: np.ndarray | None = None
-    weights: np.ndarray | None = None
 
 
 # ----------------------------------------------------------------------------- families
@@ -207,10 +207,6 @@ def _family(f) -> Family:
 
 
 # ----------------------------------------------------------------------------- distances
-def _density(x, w, edges) -> np.ndarray:
-    return fits.density(x, edges, w)
-
-
 def ks_distance(x, cdf, weights=None) -> float:
     """Kolmogorov-Smirnov distance sup |F_n - F| of (weighted) samples ``x`` (n,) to a CDF
     (a callable of an array)."""
@@ -238,7 +234,8 @@ def population_distance(a: Sample, b: Sample, edges, normalise=None) -> float:
     """L1 distance between the densities of two populations on ``edges`` (each in its own
     units, ``normalise``)."""
     norm = normalise or (lambda v, u: v)
-    d = [_density(norm(np.asarray(s.values, float), s.weights), s.weights, edges) for s in (a, b)]
+    d = [fits.density(norm(np.asarray(s.values, float), s.weights), edges, s.weights)
+         for s in (a, b)]
     return l1_distance(d[0], d[1], edges)
 
 
@@ -664,44 +661,6 @@ SIGMA_NEIGHBOURS = (paper.sigma_z(paper.Z_THEORY - 1), paper.sigma_z(paper.Z_THE
 BETA_NEIGHBOURS = (paper.BETA - 2.0, paper.BETA + 2.0)
 
 
-def dem_samples(grains, contacts, components: Sequence[str] = ()
-                ) -> dict[str, dict[str, Sample]]:
-    """The DEM's populations as :class:`Sample` s with the packing (seed) of each value:
-    ``{"P_s": {key: s}, "P_t": {key: t}, "P_f": {key: f}}`` for key "all" and str(Z) of every Z
-    among interior non-rattlers, and ``"P_fx"``, ``"P_fy"`` for the force ``components`` given
-    ("x", "y"). P_s, P_t: the grains (t in any units: the families normalise it); P_f and the
-    components: "all" = the unique contact rows of non-rattlers (each contact once), str(Z) =
-    the contact rows of the grains with that Z; forces and components in units of each
-    population's mean force."""
-    from ..stats.ensemble import force_rows
-
-    nr = ~grains["rattler"].to_numpy(bool)
-    z, seed = grains["z"].to_numpy(np.int64), grains["seed"].to_numpy()
-    s, t = grains["s"].to_numpy(np.float64), grains["t"].to_numpy(np.float64)
-    keys = ["all"] + [str(k) for k in np.unique(z[nr])]
-    out = {"P_s": {}, "P_t": {}, "P_f": {}, **{per_force_name(c): {} for c in components}}
-    import pandas as pd
-
-    key = pd.MultiIndex.from_arrays([seed, grains["grain"].to_numpy()])
-    ckey = pd.MultiIndex.from_arrays([contacts["seed"].to_numpy(),
-                                      contacts["grain"].to_numpy()])
-    cz = pd.Series(np.where(nr, z, -1), index=key).reindex(ckey).to_numpy()
-    f, cs = contacts["force"].to_numpy(np.float64), contacts["seed"].to_numpy()
-    comp = {c: contacts[f"f_{c}"].to_numpy(np.float64) for c in components}
-    uniq = force_rows(grains, contacts)
-    for k in keys:
-        m = nr if k == "all" else nr & (z == int(k))
-        out["P_s"][k] = Sample(s[m], seed[m])
-        out["P_t"][k] = Sample(t[m], seed[m])
-        cm = uniq if k == "all" else cz == int(k)
-        fv = f[cm]
-        unit = fv.mean() if fv.size and fv.mean() > 0 else 1.0
-        out["P_f"][k] = Sample(fv / unit, cs[cm])
-        for c, v in comp.items():
-            out[per_force_name(c)][k] = Sample(v[cm] / unit, cs[cm])
-    return out
-
-
 def significant_z(counts: Mapping[str, int]) -> list[str]:
     """The significant Z populations: the keys str(Z) of ``counts`` (interior non-rattlers
     per Z; an "all" key is ignored) holding at least :data:`SIGNIFICANT_FRACTION` of their
@@ -723,10 +682,6 @@ def neighbour_gap(values: Mapping[str, float | None], key: str, significant: Seq
     ``values``: {str(Z): value or None}, ``label``: the quantity's name in the source text.
     Returns ``(gap, source)``, ``(None, "none")`` without a finite value at ``key`` or at a
     neighbour."""
-    def finite(v):
-        return None if v is None or isinstance(v, bool) or not math.isfinite(float(v)) \
-            else float(v)
-
     here = finite(values.get(key))
     gaps = {k: abs(here - finite(values.get(k))) for k in significant
             if here is not None and abs(int(k) - int(key)) == 1
@@ -773,7 +728,7 @@ def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sa
     pop = populations[key]
     x = np.asarray(pop.values, dtype=np.float64)
     xn = x if norm is None else norm(x, pop.weights)
-    l1 = l1_distance(rebin_density(density, edges, e_pop), _density(xn, pop.weights, e_pop),
+    l1 = l1_distance(rebin_density(density, edges, e_pop), fits.density(xn, e_pop, pop.weights),
                      e_pop)
     floor = noise_floor(pop, e_pop, norm, seed)
     sig = list(significant) if significant is not None else _significant(populations)
@@ -782,8 +737,9 @@ def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sa
                          floor_source=f"the DEM's population {key}: {floor.source()}")
 
 
-#: The densities whose shape scale :func:`shape_scales` measures.
-SHAPE_NAMES = ("P_f", "P_fx", "P_fy", "P_s", "P_t")
+#: The densities whose shape scale :func:`shape_scales` measures:
+#: :data:`edwards.stats.distances.SHAPE_NAMES`.
+SHAPE_NAMES = _SHAPE_NAMES
 
 
 def shape_scales(grains, contacts, references: Mapping, *,

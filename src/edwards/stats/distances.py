@@ -19,6 +19,13 @@ import numpy as np
 from . import bootstrap, fits, noise
 from .l1 import l1_distance  # noqa: F401  (the distance of this module, re-exported)
 
+#: The densities whose shapes the theory predicts, in the order of every table: f/<f>, the
+#: force components f_x/<f>, f_y/<f>, s, t/<t>.
+SHAPE_NAMES = ("P_f", "P_fx", "P_fy", "P_s", "P_t")
+#: The order in which :func:`shape_distances` draws its bootstrap replicates: the paper's
+#: four densities first, then any further component (P_fy).
+DRAW_ORDER = tuple(n for n in SHAPE_NAMES if n != "P_fy")
+
 #: Sub-cells per side of one (f, folded angle) cell when a force component's density is
 #: derived from :math:`P_{f\theta}` (density assumed uniform within a cell).
 SUBCELLS = 24
@@ -207,7 +214,7 @@ def dem_shape_samples(grains, contacts, components: Sequence[str] = ("x",)
 
 def _paper_order(d: dict) -> dict:
     """P_f, P_fx, P_s, P_t first (those present), then the rest in their order."""
-    first = [k for k in ("P_f", "P_fx", "P_s", "P_t") if k in d]
+    first = [k for k in DRAW_ORDER if k in d]
     return {k: d[k] for k in first + [k for k in d if k not in first]}
 
 

@@ -37,6 +37,7 @@ import pandas as pd
 from ..formats.fits_json import DEM_FITS_VERSION
 from . import bootstrap, fits
 from ..base import paper
+from ..base.numbers import finite
 
 #: Fewest packings for which the bootstrap resamples packings rather than grains.
 MIN_PACKINGS = bootstrap.MIN_PACKINGS   # the resampling rule: bootstrap.resample_packings
@@ -306,8 +307,6 @@ def bootstrap_interval(values, estimator: Callable[[np.ndarray], float], groups=
     return float(estimator(values)), bootstrap.ci95(reps)
 
 
-def _num(v) -> float | None:
-    return float(v) if v is not None and np.isfinite(v) else None
 
 
 
@@ -367,7 +366,7 @@ def _population_entries(point, reps, n, key, min_samples, mean_z) -> dict:
             e["moments"] = {"value": est[q]["moments"]["value"],
                             "ci95": est[q]["moments"]["ci95"]}
             if key == "all":
-                e["paper_2Z_minus_4"] = _num(2.0 * mean_z - 4.0) if mean_z is not None else None
+                e["paper_2Z_minus_4"] = finite(2.0 * mean_z - 4.0) if mean_z is not None else None
                 e["paper_note"] = ("the paper gives beta = 5 for t/<t> over all grains from the "
                                    "theory (eq. 5) and beta = 2Z - 4 per Z population of the DEM; "
                                    "'paper' holds 5, 'paper_2Z_minus_4' uses <Z> of non-rattlers")
@@ -380,10 +379,10 @@ def _pf_entry(pf: dict, reps: dict) -> dict:
     """The ``pf_features`` entry of dem_summary: point values, intervals, definitions."""
     ci_p0 = bootstrap.ci95(reps["p0"])
     return {
-        "p0": {"value": _num(pf["p0"]), "ci95": ci_p0},
+        "p0": {"value": finite(pf["p0"]), "ci95": ci_p0},
         "p0_positive": bool(ci_p0 is not None and ci_p0[0] > 0),
-        "peak": {"value": _num(pf["peak"]), "ci95": bootstrap.ci95(reps["peak"])},
-        "tail_slope": {"value": _num(pf["tail_slope"]), "ci95": bootstrap.ci95(reps["tail_slope"])},
+        "peak": {"value": finite(pf["peak"]), "ci95": bootstrap.ci95(reps["peak"])},
+        "tail_slope": {"value": finite(pf["tail_slope"]), "ci95": bootstrap.ci95(reps["tail_slope"])},
         "n_contacts": int(pf["n"]), "n_tail": int(pf["n_tail"]),
         "p0_fit_range": [0.0, P0_RANGE], "p0_bin": P0_BIN, "peak_bin": PEAK_BIN,
         "tail_start": TAIL_START,
