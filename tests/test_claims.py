@@ -57,18 +57,18 @@ def test_each_claim_counted_once_and_sigma_readings_judged_separately():
     assert cv["populations"] == {"-": "agrees"}
     # the theory's sd 0.25 against 1/4 with no interval: "close" only by the measured scale
     # (half the gap between the DEM's sd at Z = 4 and Z = 5, (0.252 - 0.201) / 2)
-    sd = next(r for r in rows if r["claim_id"] == "sigma_theory" and r["reading"] == "sd"
-              and r["counts"])
-    assert sd["thresholds"]["half_scale"] == pytest.approx(0.0255)
-    assert sd["verdict"] == "close"
+    sd = next(r for r in rows if r.claim_id == "sigma_theory" and r.reading == "sd"
+              and r.counts)
+    assert sd.verdict.thresholds["half_scale"] == pytest.approx(0.0255)
+    assert sd.verdict.code == "close"
     # full-mode rows exist, are named, but do not count
-    full = [r for r in rows if r["source"] == "theory (full)"]
-    assert full and not any(r["counts"] for r in full)
-    assert all("full" in r["quantity"] for r in full)
+    full = [r for r in rows if r.source == "theory (full)"]
+    assert full and not any(r.counts for r in full)
+    assert all("full" in r.quantity for r in full)
     text = claims.summary(rows)
     assert len(text) < 2000 and "standard deviation" in text
     # beyond the paper: the DEM beta of all grains against 5 is not a claim row
-    assert not any(r["claim_id"] == "beta_theory" and r["source"] == "DEM" for r in rows)
+    assert not any(r.claim_id == "beta_theory" and r.source == "DEM" for r in rows)
     b = claims.beyond_rows(dem, {"separable": th})
     assert b[0]["verdicts"]["paper 5"] == "disagrees"
     assert {(r["quantity"], r["estimator"]) for r in b[1:]} >= {("beta (Z = 4)", "mle"),

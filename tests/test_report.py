@@ -169,7 +169,10 @@ def test_a_scene_of_few_small_packings_opens_its_summary_with_a_banner():
 
     small = {"n_interior_grains": 540, "n_packings": 2,
              "packings": [{"n_grains": 600}, {"n_grains": 600}]}
-    (banner, blank) = markdown.small_sample_banner(small)
+    from types import SimpleNamespace
+
+    (banner, blank) = markdown.small_sample_banner(SimpleNamespace(**small))
     assert "Few small packings: verdicts are not evidence" in banner
     assert "2 packing(s) of 600 grains, 540 interior grains" in banner and blank == ""
-    assert markdown.small_sample_banner({**small, "n_interior_grains": 110_000}) == []
+    assert markdown.small_sample_banner(
+        SimpleNamespace(**{**small, "n_interior_grains": 110_000})) == []

@@ -15,6 +15,7 @@ import pytest
 from edwards.report import claims, parameters
 from edwards.stats import populations
 from edwards.report import verdicts as V
+from edwards.report.model import to_json
 from edwards.formats.fits_json import DemFits, as_json, read_fit_parameters
 from edwards.stats.ensemble import dem_summary
 from test_report import fake_result
@@ -126,7 +127,7 @@ def test_an_isotropic_ensemble_keeps_the_paper_claims():
     cd = parameters._claims_dem(fp["dem"])
     today = claims.claims(cd, parameters._claims_theory(fp["theory"]["isotropic"]),
                           paper_mode="separable")
-    assert fp["claims"] == today
+    assert fp["claims"] == [to_json(r) for r in today]
     assert not any(r["verdict"] == "not applicable" for r in fp["claims"])
     assert set(fp["claim_verdicts"]) >= set(claims.ISOTROPIC_CLAIMS)
     md = parameters.render_markdown(fp)

@@ -8,6 +8,7 @@ import pytest
 from scipy import special, stats as sps
 
 from edwards.report import claims, verdicts as V
+from edwards.report.model import ClaimRow
 from edwards.stats import fits, populations
 from test_stats import sample_s, sample_t, synthetic_tables
 
@@ -282,7 +283,7 @@ def test_the_summary_never_picks_the_better_reading():
                  verdict_text="disagrees (x)"),
             dict(row, claim_id="sigma_by_z", reading="sd", verdict="agrees",
                  verdict_text="agrees (x)")]
-    s = claims.summary(rows)
+    s = claims.summary([ClaimRow.from_json(r) for r in rows])
     assert "0 reproduce" in s and "1 does not reproduce" in s
     assert s.index("paper's reading): disagrees") < s.index("standard deviation of s: agrees")
 

@@ -87,6 +87,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 
 - :mod:`edwards.report`      the fit-parameter report and the paper's claims judged.
 
+  - :mod:`edwards.report.model`      the report as frozen dataclasses, and its one ``to_json``.
+  - :mod:`edwards.report.build`      the report in one step: inputs -> model -> the three files.
   - :mod:`edwards.report.verdicts`   fit claims tested as fits; thresholds from the data (noise, scale).
   - :mod:`edwards.report.claims`     the paper's claims, each judged once: the rows and the summary.
   - :mod:`edwards.report.parameters` ``fit_parameters.json``: the claims beside this run's values,

@@ -7,11 +7,13 @@ from __future__ import annotations
 import math
 import numbers
 
+import numpy as np
+
 
 def finite(v) -> float | None:
     """``float(v)`` when ``v`` is a finite real number (Python or numpy), else None (None,
     NaN, +-inf, a bool, a string)."""
-    if v is None or isinstance(v, (bool, str)) or type(v).__name__ == "bool_":
+    if v is None or isinstance(v, (bool, str, np.bool_)):
         return None
     try:
         x = float(v)
@@ -23,7 +25,7 @@ def finite(v) -> float | None:
 def json_number(v):
     """A JSON leaf of a number: a bool (Python or numpy) as bool, an integer as int, a finite
     real as float, a non-finite real as None; anything else unchanged."""
-    if isinstance(v, bool) or type(v).__name__ == "bool_":
+    if isinstance(v, (bool, np.bool_)):
         return bool(v)
     if isinstance(v, numbers.Integral):
         return int(v)

@@ -49,6 +49,7 @@ Readings
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 
@@ -56,6 +57,7 @@ from ..base import paper
 from ..base.numbers import finite
 from ..stats import headline as _headline
 from . import verdicts as V
+from .model import ClaimRow
 from ..transport import modes as _modes
 
 #: The mode that stands for the paper's theory when none is named (the registry's paper mode).
@@ -117,22 +119,20 @@ CLAIMS: dict[str, tuple[str, str]] = {
 
 def _row(claim: str, source: str, quantity: str, paper, value, ci=None, estimates=None, *,
          n=None, population=None, reading=None, headline=None, counts=True,
-         verdict: Mapping | None = None) -> dict:
-    """One row; ``verdict``: :meth:`edwards.report.verdicts.Verdict.as_dict` (code, text,
-    distances, thresholds, threshold source)."""
+         verdict: V.Verdict | Mapping | None = None) -> ClaimRow:
+    """One row (:class:`edwards.report.model.ClaimRow`); ``verdict``: a
+    :class:`edwards.report.verdicts.Verdict` or its :meth:`~edwards.report.verdicts.Verdict.as_dict`
+    (None: not judged). A number that is not finite is no estimate (None)."""
     est = {k: finite(v) for k, v in (estimates or {}).items()}
     vals = [v for v in [finite(value), *est.values()] if v is not None]
-    vd = dict(verdict or V.not_judged("no verdict").as_dict())
-    return {"claim_id": claim, "claim": CLAIMS[claim][0], "sentence": CLAIMS[claim][1],
-            "source": source, "population": population, "reading": reading,
-            "quantity": quantity, "headline": headline, "paper": finite(paper),
-            "value": finite(value), "ci95": None if ci is None else [finite(c) for c in ci],
-            "estimates": est, "range": [min(vals), max(vals)] if vals else None,
-            "n": None if n is None else int(n), "verdict": vd["verdict"],
-            "verdict_text": vd["verdict_text"], "distances": vd.get("distances") or {},
-            "thresholds": vd.get("thresholds") or {},
-            "threshold_source": vd.get("threshold_source") or "",
-            "counts": bool(counts)}
+    v = verdict if isinstance(verdict, V.Verdict) else (
+        V.Verdict.from_dict(verdict) if verdict else V.not_judged("no verdict"))
+    return ClaimRow(claim_id=claim, claim=CLAIMS[claim][0], sentence=CLAIMS[claim][1],
+                    source=source, population=population, reading=reading, quantity=quantity,
+                    headline=headline, paper=finite(paper), value=finite(value),
+                    ci95=None if ci is None else [finite(c) for c in ci], estimates=est,
+                    range=[min(vals), max(vals)] if vals else None,
+                    n=None if n is None else int(n), verdict=v, counts=bool(counts))
 
 
 # ----------------------------------------------------------------------------- rows
@@ -336,12 +336,12 @@ def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | Non
     rows = _dem_rows(dem, verdicts)
     rows += _theory_rows(theory, shapes or {}, paper_mode, verdicts, dem)
     if anisotropic:
-        for r in rows:
-            if r["claim_id"] in ISOTROPIC_CLAIMS:
-                r["verdict"], r["verdict_text"] = NOT_APPLICABLE
-                r["counts"] = False
+        code, text = NOT_APPLICABLE
+        rows = [dataclasses.replace(r, counts=False,
+                                    verdict=dataclasses.replace(r.verdict, code=code, text=text))
+                if r.claim_id in ISOTROPIC_CLAIMS else r for r in rows]
     order = list(CLAIMS)
-    return sorted(rows, key=lambda r: order.index(r["claim_id"]))
+    return sorted(rows, key=lambda r: order.index(r.claim_id))
 
 
 # ----------------------------------------------------------------------------- beyond
@@ -372,7 +372,7 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
                         # the theory's value in the role of the claim, the DEM's estimate
                         # with its interval in the role of the measurement
                         "verdicts": {m: V.value_verdict(v, _value(e), _ci(e)).code
-                                     if v is not None else V.NOT_JUDGED
+                                     if finite(v) is not None else V.NOT_JUDGED
                                      for m, v in th.items()}})
     return out
 
@@ -381,18 +381,18 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
 _RANK = {code: i for i, code in enumerate(V.CODES)}
 
 
-def claim_verdicts(rows: Sequence[Mapping]) -> dict[str, dict[str, str]]:
+def claim_verdicts(rows: Sequence[ClaimRow]) -> dict[str, dict[str, str]]:
     """{claim_id: {reading: verdict}}: each claim once (per reading of sigma), the worst
     verdict over its counted rows (populations), ignoring rows that do not count (modes other
     than the paper's)."""
     out: dict[str, dict[str, str]] = {}
     for r in rows:
-        if not r["counts"]:
+        if not r.counts:
             continue
-        reading = r["reading"] or "-"
-        cur = out.setdefault(r["claim_id"], {}).get(reading)
-        if cur is None or _RANK[r["verdict"]] > _RANK[cur]:
-            out[r["claim_id"]][reading] = r["verdict"]
+        reading = r.reading or "-"
+        cur = out.setdefault(r.claim_id, {}).get(reading)
+        if cur is None or _RANK[r.verdict.code] > _RANK[cur]:
+            out[r.claim_id][reading] = r.verdict.code
     return out
 
 
@@ -415,7 +415,7 @@ def _reading_text(claim_id: str, verdicts: Mapping[str, str]) -> str:
     return f"{name} ({'; '.join(parts)})"
 
 
-def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str:
+def summary(rows: Sequence[ClaimRow], paper_mode: str | None = PAPER_MODE) -> str:
     """Plain sentences: what reproduces, what is close, what does not. A claim with two
     readings is filed under the verdict of the paper's reading and both verdicts are stated,
     the paper's first; the better one is never picked."""
@@ -441,7 +441,7 @@ def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str
                  + "; ".join(groups[V.DISAGREES]) + ".")
     if groups[V.NOT_JUDGED]:
         s.append("Not judged (no estimate): " + "; ".join(groups[V.NOT_JUDGED]) + ".")
-    na = [c for c in CLAIMS if any(r["claim_id"] == c and r["verdict"] == NOT_APPLICABLE[0]
+    na = [c for c in CLAIMS if any(r.claim_id == c and r.verdict.code == V.NOT_APPLICABLE
                                    for r in rows)]
     if na:
         s.append("Not applicable to an anisotropic loading (shown, not judged): "

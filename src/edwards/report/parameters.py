@@ -1,9 +1,11 @@
 r"""The fit-parameter report: the paper's claims beside this run's numbers.
 
-:func:`fit_parameters` assembles ``results/<scene>/report/fit_parameters.json`` from the DEM
-fits (``dem_fits.json``, :func:`edwards.stats.ensemble.dem_summary`), the theory files
-(:func:`edwards.transport.read_theory`), the packing attributes, the scene configuration and the
-Snakemake benchmark files; :func:`render_markdown` turns it into ``report.md``.
+:func:`build_report` assembles the report's model (:class:`edwards.report.model.Report`,
+whose :func:`edwards.report.model.to_json` is ``results/<scene>/report/fit_parameters.json``)
+from the DEM fits (``dem_fits.json``, :func:`edwards.stats.ensemble.dem_summary`), the theory
+files (:func:`edwards.transport.read_theory`), the packing attributes, the scene configuration
+and the Snakemake benchmark files; :func:`edwards.report.markdown.render` turns it into
+``report.md``; :func:`edwards.report.build.build` runs the whole step from the rule's inputs.
 
 Verdicts
 --------
@@ -38,117 +40,11 @@ the data and the configuration, never the scene's name). It decides three things
   ``thresholds`` and ``threshold_source``. Units: s and the ratios are dimensionless; beta
   of t in units of its mean within the population.
 
-Schema of ``fit_parameters.json`` (``schema_version`` 4)
---------------------------------------------------------
-Every number is a JSON number or ``null`` (never NaN); intervals are ``[low, high]`` or
-``null``.
-
-``schema_version``
-    4 (3: verdicts by the estimators' spread and a fixed 10% tolerance, no ``verdicts``, no
-    ``thresholds``/``threshold_source``/``distances`` per claim row, P_f(0) of the theory below
-    0.5 and its tail slope by least squares on [1.5, 4], no ``refinement`` per theory; 2: no
-    ``anisotropic``/``anisotropy``, no verdict ``not applicable``; 1: one theory per loading,
-    verdicts per estimator, sigma in one reading).
-``scene``
-    The scene name; ``scene_parameters``: the scene's mapping from ``config/config.yaml``;
-    ``loadings``: {name: loading mapping} of the scene; ``figure_loading``: the loading the
-    figures compare with ("isotropic", else the first listed).
-``dem``
-    ``n_packings``, ``seeds``, ``n_interior_grains``, ``n_rattlers``, ``rattler_fraction``,
-    ``n_nonrattlers``, ``n_contacts`` (unique force-bearing contacts in P_f), ``Z_count`` and
-    ``Z_fraction`` {str(Z): ...} (interior non-rattlers), ``mean_Z_nonrattler``,
-    ``mean_Z_ci95``, ``resampled`` ("packings" or "grains"), ``n_bootstrap``;
-    ``sigma`` and ``beta``: {key: entry} for key "all", "3", "4", "5" (and any other Z that
-    occurs); entry = ``value`` (maximum likelihood, null if not fitted), ``ci95``, ``n``
-    (grains), ``paper`` (sigma: 1/4 for "all", 1/Z; beta: 5 for "all", 2Z - 4), ``status``,
-    ``method`` ("mle"), ``lsq`` {``value``, ``ci95``}, for beta ``moments``, and
-    ``estimators`` {name: {``value``, ``ci95``, ``n``, ``status``}} for every estimator of
-    :mod:`edwards.stats.fits` (sigma: ``mle`` = the Gaussian parameter of the paper's form, ``lsq``,
-    ``sd`` = the standard deviation of s; beta: ``mle``, ``moments``, ``lsq``, ``lsq_log``,
-    ``tail``); ``sigma_sd`` {key: {``value``, ``ci95``, ``n``, ``status``, ``paper``}};
-    ``pf_features``: ``p0``, ``peak``, ``tail_slope`` each {``value``, ``ci95``} (f/<f>),
-    ``p0_positive`` (bool), ``n_contacts``;
-    ``packings``: [{``seed``, ``n_grains``, ``pressure``, ``pressure_target``,
-    ``packing_fraction``, ``max_force_ratio``, ``fire_steps``, ``newton_steps``,
-    ``wall_seconds``, ``n_rattlers``, ``psi6_local``, ``psi6_global``, ``z6_fraction``
-    (crystallisation diagnostics, :mod:`edwards.tables.order`), ``crystal_warnings`` (list of text,
-    empty unless above :data:`edwards.tables.order.PSI6_WARN` / :data:`edwards.tables.order.Z6_WARN`)}] and
-    ``protocol`` (text, the first packing's).
-``paper_mode``
-    The theory mode that stands for the paper's theory (``separable`` when solved).
-``theory``
-    {loading: {mode: {``ratio_target``, ``ratio_achieved``, ``mode``, ``fabric_source``,
-    ``n_fabrics``, ``n_fabrics_dropped``, ``n_loads``, ``lambda_x``, ``lambda_y``,
-    ``mean_ess``, ``converged`` (bool), ``iterations`` (int), ``sigma`` {estimator: value}
-    for ``mle``, ``lsq``, ``sd``, ``beta`` {estimator: value} for ``moments``, ``mle``,
-    ``lsq``, ``lsq_log``, ``tail``, ``beta_paper_estimator`` (the estimator compared with
-    beta = 5), ``pf_features`` {``p0``, ``tail_slope``} of its P_f density (the one
-    definition, :func:`edwards.stats.fits.density_features`), ``refinement`` (the refinement check
-    recorded in the theory file, :mod:`edwards.transport.refinement`: ``tolerance``,
-    ``quantities``, ``base``, ``settings`` {name: {``description``, ``values``,
-    ``relative_change``, ``max_relative_change``, ``converged``}}, ``max_relative_change``,
-    ``passes``; null when the file has none)}}}.
-``verdicts``
-    The inputs of the fit and tail verdicts, :func:`edwards.report.verdicts.report_verdicts`
-    (``significant`` Z keys, ``primary_distance``, ``sigma_form`` and ``beta_form`` {key:
-    verdict}, ``noise_floor`` and ``noise_upper`` {``P_s``, ``P_t``: {key: L1}} (the noise
-    floor and the upper noise, :mod:`edwards.stats.noise`), ``headline`` {``sigma``,
-    ``beta``: {``declared``, ``most_robust``, ``robustness`` {estimator: {``spread``,
-    ``inversions``, ``values``, ``refinement``}}}} (:func:`headline_section`), ``shape_scale`` {name: {``scale``,
-    ``neighbour``, ``source``}} (:func:`edwards.report.verdicts.shape_scales`, on the
-    theory's bins; the scale of every shape verdict, in the claim table and in
-    ``anisotropy``), ``dem_tail`` {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
-    ``n_tail``, ``range``, ``verdict``}, ``theory`` {mode: {``sigma_form``, ``beta_form``,
-    ``features`` {``p0``, ``tail_slope``, ``tail_curvature``: {``dem``, ``dem_ci95``,
-    ``theory``, ``verdict``}}}}); a verdict is {``verdict``, ``verdict_text``, ``distances``,
-    ``thresholds``, ``threshold_source``, ``parameters``}; a fit verdict's ``distances`` are
-    ``paper``, ``best``, ``excess``, ``separation``, ``excess_ci95``, ``separation_ci95``
-    (and ``ks_paper``, ``ks_best`` for samples), its ``thresholds`` ``noise_floor``,
-    ``noise_upper``, ``half_scale``, ``scale``. Null when the report was built without the
-    tables.
-``shapes``
-    {mode: {``P_f``, ``P_fx``, ``P_s``, ``P_t``: {``l1``, ``ci95``, ``noise_floor``,
-    ``noise_upper``, ``noise_floor_splits``, ``n``, ``resampled``}}} (:func:`edwards.stats.distances.shape_distances`,
-    theory of the figure loading against the DEM's interior non-rattlers).
-``claims``
-    [{``claim_id``, ``claim``, ``sentence`` (the paper's), ``source`` ("DEM" or "theory
-    (<mode>)"), ``population``, ``reading`` ("form", "sd" or null), ``quantity``, ``headline``
-    (estimator), ``paper``, ``value``, ``ci95``, ``estimates`` {estimator: value}, ``range``,
-    ``n``, ``verdict`` ("agrees", "close", "disagrees", "not judged"), ``verdict_text``,
-    ``distances``, ``thresholds`` {name: value} and ``threshold_source`` (what the verdict
-    compared, with what, and where each threshold came from; :mod:`edwards.report.verdicts`),
-    ``counts`` (false for theory modes other than ``paper_mode``)}], the rows of the claim
-    table (:func:`edwards.report.claims.claims`; verdict ``not applicable``, not counted, for the
-    claims that assume isotropy on an anisotropic loading); ``claim_verdicts`` {claim_id:
-    {reading: verdict}}
-    (each claim once); ``summary`` (sentences); ``beyond_paper``
-    (:func:`edwards.report.claims.beyond_rows`); ``sensitivity`` (the sensitivity study's
-    recommendation, or null).
-``anisotropic``, ``anisotropy``
-    Whether the figures' loading or the packings' stress state is anisotropic
-    (:func:`edwards.pipeline.scene.is_anisotropic`), and then the like-for-like comparison
-    :func:`anisotropy_section` (else ``null``): ``loading``, ``paper_mode``,
-    ``not_applicable``, ``theory``, ``moments``, ``shapes``, ``ratio``, ``stress``,
-    ``summary``.
-``theory_by_z``
-    The theory by coordination number (:func:`edwards.report.byz.section`; ``null`` when the
-    scene solves no ``*_by_z`` mode): ``primary_mode``, ``populations`` {Z: ``fraction``,
-    ``n_fabrics``, ``n_available``, ``small_sample``, ``n_fabrics_dropped``}, ``rows``
-    [{``quantity``, ``label``, ``z``, ``dem`` {``value``, ``ci95``, ``n``}, ``theory`` {mode:
-    {``value``, ``spread``}}, ``paper``}] (quantities ``sd_s``, ``sigma``, ``beta`` (the
-    headline estimator), ``beta_lsq_log``, ``beta_moments``), ``shapes`` [{``z``,
-    ``variable``, ``fixed_by_fabric``, ``noise_floor``, ``neighbour``, ``theory`` {mode:
-    L1}}], ``modes`` {mode: ``closure``, ``converged``, ``iterations``, ``lambda``,
-    ``mean_z``, ``identity_lhs``, ``identity_rhs``}, ``excluded`` {Z: DEM count},
-    ``headline`` {quantity: estimator}, ``beta_slope`` {``slope``, ``ci95``, ``values``,
-    ``n_bootstrap``, ``by``} (:func:`edwards.report.byz.beta_slope`), ``answer`` (sentence).
-``timings``
-    {``rules``: {rule: {``jobs``, ``total_s``, ``max_s``, ``max_rss_mb``}}, ``total_s`` (sum
-    over jobs, i.e. CPU-serial time, not the elapsed time of a parallel run), ``files``
-    (benchmark files read, relative paths)}.
-``provenance``
-    {``versions``, ``git_commit`` (at report time), ``dem_fits_git_commit``,
-    ``theory_git_commits`` {"<loading>/<mode>": commit}}.
+Schema
+------
+The schema of ``fit_parameters.json`` is documented once, in :mod:`edwards.report.model` (the
+dataclasses, their fields and their meaning; ``fit_parameters.schema.json`` names exactly
+those fields).
 """
 
 from __future__ import annotations
@@ -164,6 +60,7 @@ from ..base import atomic, paper
 from ..base.numbers import finite, json_number
 from ..tables.order import ORDER_ATTRS
 from . import claims as claims_mod
+from . import model as M
 from . import verdicts as V
 from ..stats import fits
 from ..stats import headline as headline_mod
@@ -179,27 +76,10 @@ PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fra
                  "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds", "n_rattlers")
 
 
-def _num(v):
-    """A JSON-safe number: float/int, or None for None/NaN/inf."""
-    if v is None:
-        return None
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    v = float(v)
-    return v if math.isfinite(v) else None
-
-
-def _clean(obj):
-    """Recursively replace NaN/inf by None and numpy scalars by Python ones."""
-    if isinstance(obj, Mapping):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (float, int, np.floating, np.integer, np.bool_)) and not isinstance(obj, bool):
-        return _num(obj)
-    return obj
+def _scalar(v):
+    """A numpy scalar as the Python value it holds (NaN kept: :func:`edwards.report.model.to_json`
+    writes a non-finite number as null)."""
+    return v.item() if isinstance(v, np.generic) else v
 
 
 # ----------------------------------------------------------------------------- inputs
@@ -250,11 +130,11 @@ def read_packing_attrs(paths: Sequence[str | Path]) -> list[dict]:
     for p in paths:
         packing = read_packing(p)
         a = packing.attrs
-        d = {k: _num(a.get(k)) for k in PACKING_ATTRS}
+        d = {k: _scalar(a.get(k)) for k in PACKING_ATTRS}
         d["protocol"] = a.get("protocol")
         order = ({k: float(a[k]) for k in ORDER_ATTRS} if all(k in a for k in ORDER_ATTRS)
                  else packing_order(packing))
-        d.update({k: _num(order[k]) for k in ORDER_ATTRS})
+        d.update({k: _scalar(order[k]) for k in ORDER_ATTRS})
         d["crystal_warnings"] = crystallised(order)
         out.append(d)
     return out
@@ -264,16 +144,16 @@ def theory_entry(result) -> dict:
     """The ``theory[loading][mode]`` entry of the schema from a TransportResult."""
     feats = fits.density_features(result.P_f, result.f_edges)
     return {
-        "ratio_target": _num(result.ratio_target), "ratio_achieved": _num(result.ratio_achieved),
+        "ratio_target": _scalar(result.ratio_target), "ratio_achieved": _scalar(result.ratio_achieved),
         "mode": result.mode, "fabric_source": result.fabric_source,
         "n_fabrics": int(result.n_fabrics), "n_fabrics_dropped": int(result.n_fabrics_dropped),
-        "n_loads": int(result.n_loads), "lambda_x": _num(result.lambda_x),
-        "lambda_y": _num(result.lambda_y), "mean_ess": _num(result.mean_ess),
+        "n_loads": int(result.n_loads), "lambda_x": _scalar(result.lambda_x),
+        "lambda_y": _scalar(result.lambda_y), "mean_ess": _scalar(result.mean_ess),
         "converged": bool(result.converged), "iterations": int(result.iterations),
-        "sigma": {k: _num(v) for k, v in result.sigma.items()},
-        "beta": {k: _num(v) for k, v in result.beta.items()},
+        "sigma": {k: _scalar(v) for k, v in result.sigma.items()},
+        "beta": {k: _scalar(v) for k, v in result.beta.items()},
         "beta_paper_estimator": BETA_PAPER_ESTIMATOR,
-        "pf_features": {k: _num(v["value"]) for k, v in feats.items()},
+        "pf_features": {k: _scalar(v["value"]) for k, v in feats.items()},
         "refinement": getattr(result, "refinement", None),
         # the convergence measures J, identity gap (edwards.transport.solver.convergence) and
         # the angle test that chose the force table's columns (edwards.transport.angles)
@@ -311,10 +191,12 @@ def _claims_theory(entries: Mapping[str, Mapping]) -> dict:
     """Theory entries {mode: entry} in the layout of :func:`edwards.report.claims.claims`."""
     out = {}
     for mode, t in entries.items():
-        sig = {("form" if k == "mle" else k): {"value": v} for k, v in t["sigma"].items()}
-        out[mode] = {"sigma": sig, "beta": {k: {"value": v} for k, v in t["beta"].items()},
+        sig = {("form" if k == "mle" else k): {"value": finite(v)} for k, v in t["sigma"].items()}
+        out[mode] = {"sigma": sig,
+                     "beta": {k: {"value": finite(v)} for k, v in t["beta"].items()},
                      "beta_paper_estimator": t["beta_paper_estimator"],
-                     "pf_features": {k: {"value": v} for k, v in t["pf_features"].items()}}
+                     "pf_features": {k: {"value": finite(v)}
+                                     for k, v in t["pf_features"].items()}}
     return out
 
 
@@ -627,17 +509,19 @@ def _dem_section(fits: DemFits, packings: Sequence[Mapping]) -> dict:
     }
 
 
-def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: str,
-                   scene_parameters: Mapping, loadings: Mapping | None = None,
-                   figure_loading: str | None = None, packings: Sequence[Mapping] = (),
-                   shapes: Mapping | None = None, paper_mode: str | None = None,
-                   sensitivity: str | None = None,
-                   timings: Mapping | None = None, versions: Mapping | None = None,
-                   git_commit: str | None = None,
-                   theory_commits: Mapping[str, str] | None = None,
-                   anisotropy_inputs: Mapping | None = None,
-                   verdicts: Mapping | None = None) -> dict:
-    """Assemble the ``fit_parameters.json`` mapping (schema in the module docstring).
+def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: str,
+                 scene_parameters: Mapping, loadings: Mapping | None = None,
+                 figure_loading: str | None = None, packings: Sequence[Mapping] = (),
+                 shapes: Mapping | None = None, paper_mode: str | None = None,
+                 sensitivity: str | None = None,
+                 timings: Mapping | None = None, versions: Mapping | None = None,
+                 git_commit: str | None = None,
+                 theory_commits: Mapping[str, str] | None = None,
+                 anisotropy_inputs: Mapping | None = None,
+                 verdicts: Mapping | None = None, theory_by_z: Mapping | None = None,
+                 fne: Mapping | None = None) -> M.Report:
+    """The report as a :class:`edwards.report.model.Report` (its JSON:
+    :func:`edwards.report.model.to_json`, schema in :mod:`edwards.report.model`).
 
     ``dem_fits``: ``dem_fits.json`` as read (:func:`edwards.formats.fits_json.read_dem_fits`,
     or ``DemFits.from_json`` of :func:`edwards.stats.ensemble.dem_summary`); ``theories``: {loading: {mode:
@@ -651,21 +535,22 @@ def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene:
     anisotropic, which is decided here from the figure loading's ratio and the scene's or the
     packings' stress ratio); ``verdicts``: :func:`edwards.report.verdicts.report_verdicts` of the
     DEM tables and the figure loading's theories (without it the fit, tail-form and
-    like-for-like rows are *not judged*).
+    like-for-like rows are *not judged*); ``theory_by_z``: :func:`edwards.report.byz.section`
+    and ``fne``: :func:`edwards.report.fne.section` (empty or None: no such section).
     """
     th = {name: {mode: theory_entry(r) for mode, r in by_mode.items()}
           for name, by_mode in theories.items()}
-    loads = list(theories)
-    if figure_loading is None and loads:
-        figure_loading = scene_mod.figure_loading(loads)
+    if figure_loading is None and theories:
+        figure_loading = scene_mod.figure_loading(list(theories))
+    fig = th.get(figure_loading, {})
     if paper_mode is None:
-        paper_mode = modes_mod.headline(list(th.get(figure_loading, {})))
+        paper_mode = modes_mod.headline(list(fig))
     dem = _dem_section(dem_fits, packings)
     stress = list((anisotropy_inputs or {}).get("stress") or [])
     stress_ratio = scene_mod.stress_ratio(scene_parameters)
-    aniso = anisotropic([t["ratio_target"] for t in th.get(figure_loading, {}).values()],
+    aniso = anisotropic([t["ratio_target"] for t in fig.values()],
                         stress_ratio, [p.get("stress_ratio") for p in stress])
-    cdem, cth = _claims_dem(dem), _claims_theory(th.get(figure_loading, {}))
+    cdem, cth = _claims_dem(dem), _claims_theory(fig)
     rows = claims_mod.claims(cdem, cth, shapes=shapes or {}, paper_mode=paper_mode,
                              verdicts=verdicts, anisotropic=aniso)
     anisotropy = None
@@ -673,39 +558,36 @@ def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene:
         if not anisotropy_inputs or "moments" not in anisotropy_inputs:
             raise ValueError(f"scene {scene}: the loading is anisotropic but no anisotropy "
                              "inputs (DEM moments of s, packing stresses) were given")
-        anisotropy = anisotropy_section(
-            dem_fits, theories.get(figure_loading, {}), th.get(figure_loading, {}),
+        anisotropy = M.AnisotropySection.from_mapping(anisotropy_section(
+            dem_fits, theories.get(figure_loading, {}), fig,
             moments=anisotropy_inputs["moments"], shapes=shapes or {}, stress=stress,
             loading=figure_loading, stress_ratio=stress_ratio, paper_mode=paper_mode,
-            shape_scale=(verdicts or {}).get("shape_scale"))
-    out = {
-        "schema_version": SCHEMA_VERSION,
-        "scene": scene,
-        "scene_parameters": dict(scene_parameters),
-        "loadings": dict(loadings or {}),
-        "figure_loading": figure_loading,
-        "paper_mode": paper_mode,
-        "dem": dem,
-        "theory": th,
-        "shapes": dict(shapes or {}),
-        "verdicts": None if verdicts is None else {
-            **verdicts, "headline": headline_section(dem_fits, th.get(figure_loading, {}),
-                                                     paper_mode, verdicts)},
-        "claims": rows,
-        "claim_verdicts": claims_mod.claim_verdicts(rows),
-        "summary": claims_mod.summary(rows, paper_mode),
-        "beyond_paper": claims_mod.beyond_rows(cdem, cth),
-        "sensitivity": sensitivity,
-        "anisotropic": bool(aniso),
-        "anisotropy": anisotropy,
-        "timings": dict(timings or {"rules": {}, "total_s": 0.0, "files": []}),
-        "provenance": {
-            "versions": dict(versions or {}), "git_commit": git_commit,
-            "dem_fits_git_commit": dem_fits.git_commit,
-            "theory_git_commits": dict(theory_commits or {}),
-        },
-    }
-    return _clean(out)
+            shape_scale=(verdicts or {}).get("shape_scale")))
+    return M.Report(
+        schema_version=SCHEMA_VERSION, scene=scene, scene_parameters=dict(scene_parameters),
+        loadings=dict(loadings or {}), figure_loading=figure_loading, paper_mode=paper_mode,
+        dem=M.DemSection.from_mapping(dem),
+        theory={n: {m: M.TheoryEntry.from_mapping(e) for m, e in b.items()}
+                for n, b in th.items()},
+        shapes=dict(shapes or {}),
+        verdicts=None if verdicts is None else {
+            **verdicts, "headline": headline_section(dem_fits, fig, paper_mode, verdicts)},
+        claims=tuple(rows), claim_verdicts=claims_mod.claim_verdicts(rows),
+        summary=claims_mod.summary(rows, paper_mode),
+        beyond_paper=claims_mod.beyond_rows(cdem, cth), sensitivity=sensitivity,
+        anisotropic=bool(aniso), anisotropy=anisotropy,
+        timings=dict(timings or {"rules": {}, "total_s": 0.0, "files": []}),
+        provenance={"versions": dict(versions or {}), "git_commit": git_commit,
+                    "dem_fits_git_commit": dem_fits.git_commit,
+                    "theory_git_commits": dict(theory_commits or {})},
+        theory_by_z=M.ByZSection.from_mapping(theory_by_z) if theory_by_z else None,
+        fne=M.FneSection.from_mapping(fne) if fne else None)
+
+
+def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], **kw) -> dict:
+    """The ``fit_parameters.json`` mapping: :func:`edwards.report.model.to_json` of
+    :func:`build_report` (same arguments)."""
+    return M.to_json(build_report(dem_fits, theories, **kw))
 
 
 def headline_section(dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mode: str | None,
@@ -743,9 +625,10 @@ def headline_section(dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mo
 from .markdown import mode_name, render_markdown  # noqa: E402,F401  (the report's text)
 
 
-def write_json(obj: Mapping, path: str | Path) -> None:
-    """Write ``obj`` as ``fit_parameters.json`` (no NaN allowed), checked against its schema,
-    with its digest (:func:`edwards.formats.fits_json.write_fit_parameters`)."""
+def write_json(report, path: str | Path) -> None:
+    """Write ``report`` (a :class:`edwards.report.model.Report` or its JSON mapping) as
+    ``fit_parameters.json``, checked against its schema, with its digest
+    (:func:`edwards.formats.fits_json.write_fit_parameters`)."""
     from ..formats.fits_json import write_fit_parameters
 
-    write_fit_parameters(path, obj)
+    write_fit_parameters(path, M.to_json(report))

@@ -155,6 +155,14 @@ class Verdict:
                 "parameters": {k: num(v) for k, v in self.parameters.items()}}
 
 
+    @classmethod
+    def from_dict(cls, d: Mapping) -> "Verdict":
+        """The verdict of its :meth:`as_dict` mapping (missing parts empty)."""
+        return cls(d["verdict"], d["verdict_text"], dict(d.get("distances") or {}),
+                   dict(d.get("thresholds") or {}), d.get("threshold_source") or "",
+                   dict(d.get("parameters") or {}))
+
+
 def not_judged(why: str) -> Verdict:
     return Verdict(NOT_JUDGED, f"not judged ({why})")
 
