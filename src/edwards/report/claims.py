@@ -1,7 +1,9 @@
 r"""The paper's claims, each judged once against this run: the verdict rule and the summary.
 
 Every claim of Metzger & Donahue (PRL 2005) that a number can test is one entry of
-:data:`CLAIMS`, with the sentence of the paper it tests. :func:`claims` turns the DEM fits, the
+:data:`CLAIMS`, with the sentence of the paper it tests; its rows are made here (a new claim:
+its entry, its rows in :func:`_dem_rows` or :func:`_theory_rows`, and its test; the JSON, the
+schema and ``report.md`` take any row). :func:`claims` turns the DEM fits, the
 theory's fits and the shape distances into the rows of the report's claim table; one claim can
 have several rows (a row per Z population, per reading of :math:`\sigma`, per theory mode),
 and :func:`summary` counts each claim once.
@@ -175,7 +177,7 @@ def _sigma_rows(claim, source, entry, paper, population, *, counts, form_verdict
                      _ci(sd), n=entry.get("n"), population=population, reading="sd",
                      headline="sd", counts=counts,
                      verdict=V.value_verdict(paper, _value(sd), _ci(sd), scale=sd_sc[0],
-                                             scale_source=sd_sc[1]).as_dict()))
+                                             scale_source=sd_sc[1])))
     return rows
 
 
@@ -239,11 +241,11 @@ def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
     mb, mb_ci = mean_beta(beta, dem.get("Z_fraction", {}))
     rows.append(_row("mean_beta", "DEM", "<beta> = sum_Z x_Z beta_Z (mle) against <Z>",
                      mz, mb, mb_ci, n=dem.get("n_nonrattlers"), population="all",
-                     headline="mle", verdict=V.value_verdict(mz, mb, mb_ci).as_dict()
+                     headline="mle", verdict=V.value_verdict(mz, mb, mb_ci)
                      if mz is not None else None))
     rows.append(_row("mean_beta", "DEM", "<Z> of non-rattlers against 4 (isostatic)", 4.0, mz,
                      mz_ci, n=dem.get("n_nonrattlers"), population="all",
-                     verdict=V.value_verdict(4.0, mz, mz_ci).as_dict()))
+                     verdict=V.value_verdict(4.0, mz, mz_ci)))
     frac, cnt = dem.get("Z_fraction", {}), dem.get("Z_count", {})
     small = [z for z in Z_KEYS if float(frac.get(z, 0.0)) < SIGNIFICANT_FRACTION]
     text = ("agrees (" + ", ".join(f"Z = {z}: {float(frac.get(z, 0.0)):.1%}" for z in Z_KEYS)
@@ -257,16 +259,16 @@ def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
         verdict=V.Verdict(V.DISAGREES if small else V.AGREES, text,
                           thresholds={"fraction": SIGNIFICANT_FRACTION},
                           threshold_source="a population is significant above 5% of the "
-                                           "grains").as_dict()))
+                                           "grains")))
     pf = dem.get("pf_features", {})
     n_c = pf.get("n_contacts")
     rows.append(_row("pf_zero", "DEM", "P_f(0) (f/<f>)", 0.0, _value(pf.get("p0")),
                      _ci(pf.get("p0")), n=n_c,
                      verdict=V.sign_verdict(_value(pf.get("p0")), _ci(pf.get("p0")), +1)
-                     .as_dict()))
+                     ))
     ts = pf.get("tail_slope")
     rows.append(_row("tail", "DEM", "tail slope of f/<f> > 1.5 (mle)", 0.0, _value(ts), _ci(ts),
-                     n=n_c, verdict=V.sign_verdict(_value(ts), _ci(ts), -1).as_dict()))
+                     n=n_c, verdict=V.sign_verdict(_value(ts), _ci(ts), -1)))
     dt = (verdicts or {}).get("dem_tail")
     rows.append(_row("tail", "DEM", "form of the tail: curvature of ln P_f over f/<f> in "
                      f"[{V.TAIL_RANGE[0]:g}, {V.TAIL_RANGE[1]:g}] (0: exponential)", 0.0,
@@ -312,14 +314,15 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
                                 upper=d.get("noise_upper"), floor_source=V.SHAPE_FLOOR_SOURCE)
             rows.append(_row("forms", src, f"L1({name}: theory {mode}, DEM)", 0.0, d.get("l1"),
                              d.get("ci95"), None, n=d.get("n"), population="all",
-                             counts=counts, verdict=v.as_dict()))
+                             counts=counts, verdict=v))
     return rows
 
 
 def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | None = None,
            paper_mode: str | None = PAPER_MODE, verdicts: Mapping | None = None,
-           anisotropic: bool = False, tolerance: float | None = None) -> list[dict]:
-    """Every row of the claim table.
+           anisotropic: bool = False, tolerance: float | None = None) -> list[ClaimRow]:
+    """Every row of the claim table (:class:`edwards.report.model.ClaimRow`, in the order of
+    :data:`CLAIMS`).
 
     ``dem``: ``sigma`` and ``beta`` {population: entry} (entry: {estimator or reading:
     {value, ci95}, n}), ``Z_fraction``, ``Z_count``, ``mean_Z_nonrattler``, ``mean_Z_ci95``,

@@ -78,7 +78,7 @@ bin counts; ``agrees`` (exponential) when the 95% bootstrap interval of the curv
 contains 0, else ``disagrees`` with the local slopes at both ends of the range.
 
 Every function takes samples (with optional weights and packing ids) or densities on bins and
-returns a :class:`Verdict`; :meth:`Verdict.as_dict` is JSON-able. Seeds are explicit.
+returns a :class:`Verdict`; :meth:`Verdict.as_dict` is JSON through :func:`edwards.report.model.to_json`. Seeds are explicit.
 
 Public API: :class:`Verdict`, :class:`Sample` (:mod:`edwards.stats.populations`), :data:`FAMILIES`; :func:`fit_verdict` (samples),
 :func:`density_fit_verdict` (a density), :func:`shape_verdict`, :func:`theory_vs_population`
@@ -142,17 +142,16 @@ class Verdict:
     parameters: Mapping = dataclasses.field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        def num(v):
-            if v is None or isinstance(v, (bool, str)):
-                return v
-            if isinstance(v, (list, tuple)):
-                return [num(x) for x in v]
-            return finite(v)
+        """{``verdict``, ``verdict_text``, ``distances``, ``thresholds``,
+        ``threshold_source``, ``parameters``} with the numbers as they are (intervals as
+        lists); :func:`edwards.report.model.to_json` makes it JSON."""
+        def seq(v):
+            return list(v) if isinstance(v, tuple) else v
         return {"verdict": self.code, "verdict_text": self.text,
-                "distances": {k: num(v) for k, v in self.distances.items()},
-                "thresholds": {k: num(v) for k, v in self.thresholds.items()},
+                "distances": {k: seq(v) for k, v in self.distances.items()},
+                "thresholds": {k: seq(v) for k, v in self.thresholds.items()},
                 "threshold_source": self.threshold_source,
-                "parameters": {k: num(v) for k, v in self.parameters.items()}}
+                "parameters": {k: seq(v) for k, v in self.parameters.items()}}
 
 
     @classmethod
