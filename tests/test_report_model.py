@@ -102,3 +102,22 @@ def test_a_new_claim_row_touches_only_the_claim_and_its_test(dem_fits, monkeypat
     assert [r for r in back["claims"] if r["claim_id"] == "z_max"][0]["value"] == 5.0
     md = markdown.render(rep)
     assert "Z <= 6 (a test claim)" in md and "no grain has more than six contacts." in md
+
+
+def test_earlier_version_4_files_still_pass_the_schema(dem_fits):  # noqa: F811
+    """Version-4 files written before the by-Z section had ``headline``/``beta_slope``, the
+    theory entries ``convergence``/``angle_test`` and the report an ``fne`` key stay
+    readable; an unknown field in a section is refused."""
+    from edwards.formats.fits_json import ResultsFormatError, check_schema
+
+    j = parameters.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}},
+                                  scene="unit", scene_parameters={})
+    j["theory_by_z"] = {"primary_mode": "full_by_z", "populations": {}, "rows": [],
+                        "shapes": [], "modes": {}, "excluded": {}, "answer": "x"}
+    for e in (e for b in j["theory"].values() for e in b.values()):
+        del e["convergence"], e["angle_test"]
+    del j["fne"]
+    check_schema(j, "fit_parameters", "old.json")
+    j["theory_by_z"]["extra"] = 1
+    with pytest.raises(ResultsFormatError, match="theory_by_z"):
+        check_schema(j, "fit_parameters", "old.json")
