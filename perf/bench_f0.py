@@ -47,8 +47,8 @@ def main() -> None:
                                        grids=grids, n_available=inp.n_available)
     p3 = next(p for p in samples[1] if p.z == 3)
     rmin = np.min(p3.phi[:, 0, :], axis=1)
-    rows = [f"| n_f | iterations | CPU s | J | identity gap | mixture P_f, bin 0 | Z = 3 P_f, "
-            f"bin 0 | " + " | ".join(f"beta_{z} (mle)" for z in sorted(inp.fabrics)) + " |",
+    rows = ["| n_f | iterations | CPU s | J | identity gap | mixture P_f, bin 0 | Z = 3 P_f, "
+            "bin 0 | " + " | ".join(f"beta_{z} (mle)" for z in sorted(inp.fabrics)) + " |",
             "|" + "---|" * (7 + len(inp.fabrics))]
     warm = None
     for nf in (int(x) for x in a.n_f.split(",")):

@@ -141,6 +141,18 @@ def workflow_dir(tmp_path):
     return copy_workflow(tmp_path / "wf")
 
 
+@pytest.fixture(scope="module")
+def dem_fits():
+    """The DEM's fits (:class:`edwards.formats.fits_json.DemFits`) of synthetic tables that
+    follow the paper's laws exactly (``helpers.synthetic_tables``, six packings)."""
+    from edwards.formats.fits_json import DemFits
+    from edwards.stats.ensemble import dem_summary
+    from helpers import synthetic_tables
+
+    g, c = synthetic_tables(n_seeds=6)
+    return DemFits.from_json(dem_summary(g, c, n_bootstrap=30, histograms=False))
+
+
 @pytest.fixture(scope="session")
 def smoke_workflow(tmp_path_factory):
     """A session-wide copy of the workflow in which the smoke scene's jobs may be built once.

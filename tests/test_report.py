@@ -10,17 +10,8 @@ import pytest
 
 from conftest import json_numbers
 from edwards.report import claims, parameters
-from edwards.formats.fits_json import DemFits
-from edwards.stats.ensemble import dem_summary
-from helpers import synthetic_tables
 from helpers import fake_result
 
-
-
-@pytest.fixture(scope="module")
-def dem_fits():
-    g, c = synthetic_tables(n_seeds=6)
-    return DemFits.from_json(dem_summary(g, c, n_bootstrap=30, histograms=False))
 
 
 def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
@@ -156,7 +147,10 @@ def test_a_scene_of_few_small_packings_opens_its_summary_with_a_banner():
 
     small = {"n_interior_grains": 540, "n_packings": 2,
              "packings": [{"n_grains": 600}, {"n_grains": 600}]}
-    (banner, blank) = markdown.small_sample_banner(small)
+    from types import SimpleNamespace
+
+    (banner, blank) = markdown.small_sample_banner(SimpleNamespace(**small))
     assert "Few small packings: verdicts are not evidence" in banner
     assert "2 packing(s) of 600 grains, 540 interior grains" in banner and blank == ""
-    assert markdown.small_sample_banner({**small, "n_interior_grains": 110_000}) == []
+    assert markdown.small_sample_banner(
+        SimpleNamespace(**{**small, "n_interior_grains": 110_000})) == []

@@ -8,7 +8,8 @@ import pytest
 from scipy import special, stats as sps
 
 from edwards.report import claims, verdicts as V
-from edwards.stats import fits
+from edwards.report.model import ClaimRow
+from edwards.stats import fits, populations
 from helpers import sample_s, sample_t, synthetic_tables
 
 N_PACK = 10
@@ -282,7 +283,7 @@ def test_the_summary_never_picks_the_better_reading():
                  verdict_text="disagrees (x)"),
             dict(row, claim_id="sigma_by_z", reading="sd", verdict="agrees",
                  verdict_text="agrees (x)")]
-    s = claims.summary(rows)
+    s = claims.summary([ClaimRow.from_json(r) for r in rows])
     assert "0 reproduce" in s and "1 does not reproduce" in s
     assert s.index("paper's reading): disagrees") < s.index("standard deviation of s: agrees")
 
@@ -335,7 +336,7 @@ def test_claim_table_tool_prints_each_row_with_its_threshold_before_and_after(tm
 
 def test_theory_vs_population_per_z():
     g, c = _tables()
-    pops = V.dem_samples(g, c)["P_t"]
+    pops = populations.dem_samples(g, c)["P_t"]
     e = np.linspace(0, 5, 51)
     # the exact form of each population's law against that population, and the Z = 5 law
     # against the Z = 4 population (the neighbour)

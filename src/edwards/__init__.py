@@ -14,6 +14,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.base.paths`        the layout of every file: one path template per kind.
   - :mod:`edwards.base.atomic`       the one atomic writer of every output.
   - :mod:`edwards.base.provenance`   versions, git commit, parameters and source files of outputs.
+  - :mod:`edwards.base.numbers`      "a finite number or None": one rule, and the rule of a JSON leaf.
   - :mod:`edwards.base.loading`      the isotropic loading: one predicate of every stage.
 
 - :mod:`edwards.formats`     the files between two stages: each format's writer, checked reader
@@ -51,6 +52,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.stats.noise`       noise floors: the mean over every split into halves,
     corrected to the full sample, and the upper noise.
   - :mod:`edwards.stats.excess`      the distances of a fit claim with their bootstrap intervals.
+  - :mod:`edwards.stats.populations` the DEM's populations as samples; mean of s and <w_x>/<w_y> with intervals.
   - :mod:`edwards.stats.headline`    the declared headline estimators and their measured robustness.
 
 - :mod:`edwards.transport`   the transport equation (eqs. 2-4; subpackage), per loading; its
@@ -94,6 +96,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
 
 - :mod:`edwards.report`      the fit-parameter report and the paper's claims judged.
 
+  - :mod:`edwards.report.model`      the report as frozen dataclasses, and its one ``to_json``.
+  - :mod:`edwards.report.build`      the report in one step: inputs -> model -> the three files.
   - :mod:`edwards.report.verdicts`   fit claims tested as fits; thresholds from the data
     (noise, scale).
   - :mod:`edwards.report.claims`     the paper's claims, each judged once: the rows and the summary.

@@ -1,7 +1,9 @@
 r"""The paper's claims, each judged once against this run: the verdict rule and the summary.
 
 Every claim of Metzger & Donahue (PRL 2005) that a number can test is one entry of
-:data:`CLAIMS`, with the sentence of the paper it tests. :func:`claims` turns the DEM fits, the
+:data:`CLAIMS`, with the sentence of the paper it tests; its rows are made here (a new claim:
+its entry, its rows in :func:`_dem_rows` or :func:`_theory_rows`, and its test; the JSON, the
+schema and ``report.md`` take any row). :func:`claims` turns the DEM fits, the
 theory's fits and the shape distances into the rows of the report's claim table; one claim can
 have several rows (a row per Z population, per reading of :math:`\sigma`, per theory mode),
 and :func:`summary` counts each claim once.
@@ -49,12 +51,15 @@ Readings
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 
 from ..base import paper
+from ..base.numbers import finite
 from ..stats import headline as _headline
 from . import verdicts as V
+from .model import ClaimRow
 from ..transport import modes as _modes
 
 #: The mode that stands for the paper's theory when none is named (the registry's paper mode).
@@ -64,7 +69,6 @@ PAPER_MODE = _modes.headline(_modes.names())
 #: A Z population is "significant" above this fraction of the interior non-rattlers.
 SIGNIFICANT_FRACTION = V.SIGNIFICANT_FRACTION
 Z_KEYS = tuple(str(z) for z in paper.Z_POPULATIONS)
-SHAPES = ("P_f", "P_fx", "P_s", "P_t")
 #: Claims that assume isotropy: the centred P_s form (sigma = 1/4, 1/Z; s is the shear of a
 #: grain in the x-y frame) and the isotropic solution's beta = 5. Away from isotropy their
 #: rows are shown with the verdict ``not applicable`` and do not count
@@ -73,7 +77,7 @@ SHAPES = ("P_f", "P_fx", "P_s", "P_t")
 #: The claims on t by Z, Z, P_f and the shapes make no reference to a direction and stay
 #: judged.
 ISOTROPIC_CLAIMS = ("sigma_dem", "sigma_theory", "sigma_by_z", "beta_theory")
-NOT_APPLICABLE = ("not applicable", "not applicable (an isotropic law; the loading is "
+NOT_APPLICABLE = (V.NOT_APPLICABLE, "not applicable (an isotropic law; the loading is "
                   "anisotropic: see 'Away from isotropy')")
 
 #: id -> (short name, the paper's sentence it tests)
@@ -113,31 +117,24 @@ CLAIMS: dict[str, tuple[str, str]] = {
 
 
 # ----------------------------------------------------------------------------- the rule
-def _finite(v) -> float | None:
-    if v is None or isinstance(v, bool):
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
 
 
 def _row(claim: str, source: str, quantity: str, paper, value, ci=None, estimates=None, *,
          n=None, population=None, reading=None, headline=None, counts=True,
-         verdict: Mapping | None = None) -> dict:
-    """One row; ``verdict``: :meth:`edwards.report.verdicts.Verdict.as_dict` (code, text,
-    distances, thresholds, threshold source)."""
-    est = {k: _finite(v) for k, v in (estimates or {}).items()}
-    vals = [v for v in [_finite(value), *est.values()] if v is not None]
-    vd = dict(verdict or V.not_judged("no verdict").as_dict())
-    return {"claim_id": claim, "claim": CLAIMS[claim][0], "sentence": CLAIMS[claim][1],
-            "source": source, "population": population, "reading": reading,
-            "quantity": quantity, "headline": headline, "paper": _finite(paper),
-            "value": _finite(value), "ci95": None if ci is None else [_finite(c) for c in ci],
-            "estimates": est, "range": [min(vals), max(vals)] if vals else None,
-            "n": None if n is None else int(n), "verdict": vd["verdict"],
-            "verdict_text": vd["verdict_text"], "distances": vd.get("distances") or {},
-            "thresholds": vd.get("thresholds") or {},
-            "threshold_source": vd.get("threshold_source") or "",
-            "counts": bool(counts)}
+         verdict: V.Verdict | Mapping | None = None) -> ClaimRow:
+    """One row (:class:`edwards.report.model.ClaimRow`); ``verdict``: a
+    :class:`edwards.report.verdicts.Verdict` or its :meth:`~edwards.report.verdicts.Verdict.as_dict`
+    (None: not judged). A number that is not finite is no estimate (None)."""
+    est = {k: finite(v) for k, v in (estimates or {}).items()}
+    vals = [v for v in [finite(value), *est.values()] if v is not None]
+    v = verdict if isinstance(verdict, V.Verdict) else (
+        V.Verdict.from_dict(verdict) if verdict else V.not_judged("no verdict"))
+    return ClaimRow(claim_id=claim, claim=CLAIMS[claim][0], sentence=CLAIMS[claim][1],
+                    source=source, population=population, reading=reading, quantity=quantity,
+                    headline=headline, paper=finite(paper), value=finite(value),
+                    ci95=None if ci is None else [finite(c) for c in ci], estimates=est,
+                    range=[min(vals), max(vals)] if vals else None,
+                    n=None if n is None else int(n), verdict=v, counts=bool(counts))
 
 
 # ----------------------------------------------------------------------------- rows
@@ -180,7 +177,7 @@ def _sigma_rows(claim, source, entry, paper, population, *, counts, form_verdict
                      _ci(sd), n=entry.get("n"), population=population, reading="sd",
                      headline="sd", counts=counts,
                      verdict=V.value_verdict(paper, _value(sd), _ci(sd), scale=sd_sc[0],
-                                             scale_source=sd_sc[1]).as_dict()))
+                                             scale_source=sd_sc[1])))
     return rows
 
 
@@ -205,7 +202,7 @@ def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
         if z == "all" or z not in fraction:
             continue
         est = e.get(estimator) or {}
-        v, ci = _finite(est.get("value")), est.get("ci95")
+        v, ci = finite(est.get("value")), est.get("ci95")
         if v is None:
             continue
         x = float(fraction[z])
@@ -244,11 +241,11 @@ def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
     mb, mb_ci = mean_beta(beta, dem.get("Z_fraction", {}))
     rows.append(_row("mean_beta", "DEM", "<beta> = sum_Z x_Z beta_Z (mle) against <Z>",
                      mz, mb, mb_ci, n=dem.get("n_nonrattlers"), population="all",
-                     headline="mle", verdict=V.value_verdict(mz, mb, mb_ci).as_dict()
+                     headline="mle", verdict=V.value_verdict(mz, mb, mb_ci)
                      if mz is not None else None))
     rows.append(_row("mean_beta", "DEM", "<Z> of non-rattlers against 4 (isostatic)", 4.0, mz,
                      mz_ci, n=dem.get("n_nonrattlers"), population="all",
-                     verdict=V.value_verdict(4.0, mz, mz_ci).as_dict()))
+                     verdict=V.value_verdict(4.0, mz, mz_ci)))
     frac, cnt = dem.get("Z_fraction", {}), dem.get("Z_count", {})
     small = [z for z in Z_KEYS if float(frac.get(z, 0.0)) < SIGNIFICANT_FRACTION]
     text = ("agrees (" + ", ".join(f"Z = {z}: {float(frac.get(z, 0.0)):.1%}" for z in Z_KEYS)
@@ -259,18 +256,19 @@ def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
         SIGNIFICANT_FRACTION, min(float(frac.get(z, 0.0)) for z in Z_KEYS),
         estimates={f"Z = {z}": frac.get(z, 0.0) for z in Z_KEYS},
         n=sum(int(cnt.get(z, 0)) for z in Z_KEYS), population="Z = 3, 4, 5",
-        verdict={"verdict": "disagrees" if small else "agrees", "verdict_text": text,
-                 "thresholds": {"fraction": SIGNIFICANT_FRACTION},
-                 "threshold_source": "a population is significant above 5% of the grains"}))
+        verdict=V.Verdict(V.DISAGREES if small else V.AGREES, text,
+                          thresholds={"fraction": SIGNIFICANT_FRACTION},
+                          threshold_source="a population is significant above 5% of the "
+                                           "grains")))
     pf = dem.get("pf_features", {})
     n_c = pf.get("n_contacts")
     rows.append(_row("pf_zero", "DEM", "P_f(0) (f/<f>)", 0.0, _value(pf.get("p0")),
                      _ci(pf.get("p0")), n=n_c,
                      verdict=V.sign_verdict(_value(pf.get("p0")), _ci(pf.get("p0")), +1)
-                     .as_dict()))
+                     ))
     ts = pf.get("tail_slope")
     rows.append(_row("tail", "DEM", "tail slope of f/<f> > 1.5 (mle)", 0.0, _value(ts), _ci(ts),
-                     n=n_c, verdict=V.sign_verdict(_value(ts), _ci(ts), -1).as_dict()))
+                     n=n_c, verdict=V.sign_verdict(_value(ts), _ci(ts), -1)))
     dt = (verdicts or {}).get("dem_tail")
     rows.append(_row("tail", "DEM", "form of the tail: curvature of ln P_f over f/<f> in "
                      f"[{V.TAIL_RANGE[0]:g}, {V.TAIL_RANGE[1]:g}] (0: exponential)", 0.0,
@@ -316,14 +314,15 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
                                 upper=d.get("noise_upper"), floor_source=V.SHAPE_FLOOR_SOURCE)
             rows.append(_row("forms", src, f"L1({name}: theory {mode}, DEM)", 0.0, d.get("l1"),
                              d.get("ci95"), None, n=d.get("n"), population="all",
-                             counts=counts, verdict=v.as_dict()))
+                             counts=counts, verdict=v))
     return rows
 
 
 def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | None = None,
            paper_mode: str | None = PAPER_MODE, verdicts: Mapping | None = None,
-           anisotropic: bool = False, tolerance: float | None = None) -> list[dict]:
-    """Every row of the claim table.
+           anisotropic: bool = False, tolerance: float | None = None) -> list[ClaimRow]:
+    """Every row of the claim table (:class:`edwards.report.model.ClaimRow`, in the order of
+    :data:`CLAIMS`).
 
     ``dem``: ``sigma`` and ``beta`` {population: entry} (entry: {estimator or reading:
     {value, ci95}, n}), ``Z_fraction``, ``Z_count``, ``mean_Z_nonrattler``, ``mean_Z_ci95``,
@@ -340,12 +339,12 @@ def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | Non
     rows = _dem_rows(dem, verdicts)
     rows += _theory_rows(theory, shapes or {}, paper_mode, verdicts, dem)
     if anisotropic:
-        for r in rows:
-            if r["claim_id"] in ISOTROPIC_CLAIMS:
-                r["verdict"], r["verdict_text"] = NOT_APPLICABLE
-                r["counts"] = False
+        code, text = NOT_APPLICABLE
+        rows = [dataclasses.replace(r, counts=False,
+                                    verdict=dataclasses.replace(r.verdict, code=code, text=text))
+                if r.claim_id in ISOTROPIC_CLAIMS else r for r in rows]
     order = list(CLAIMS)
-    return sorted(rows, key=lambda r: order.index(r["claim_id"]))
+    return sorted(rows, key=lambda r: order.index(r.claim_id))
 
 
 # ----------------------------------------------------------------------------- beyond
@@ -376,27 +375,27 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
                         # the theory's value in the role of the claim, the DEM's estimate
                         # with its interval in the role of the measurement
                         "verdicts": {m: V.value_verdict(v, _value(e), _ci(e)).code
-                                     if v is not None else "not judged"
+                                     if finite(v) is not None else V.NOT_JUDGED
                                      for m, v in th.items()}})
     return out
 
 
 # ----------------------------------------------------------------------------- summary
-_RANK = {"agrees": 0, "close": 1, "disagrees": 2, "not judged": 3, "not applicable": 4}
+_RANK = {code: i for i, code in enumerate(V.CODES)}
 
 
-def claim_verdicts(rows: Sequence[Mapping]) -> dict[str, dict[str, str]]:
+def claim_verdicts(rows: Sequence[ClaimRow]) -> dict[str, dict[str, str]]:
     """{claim_id: {reading: verdict}}: each claim once (per reading of sigma), the worst
     verdict over its counted rows (populations), ignoring rows that do not count (modes other
     than the paper's)."""
     out: dict[str, dict[str, str]] = {}
     for r in rows:
-        if not r["counts"]:
+        if not r.counts:
             continue
-        reading = r["reading"] or "-"
-        cur = out.setdefault(r["claim_id"], {}).get(reading)
-        if cur is None or _RANK[r["verdict"]] > _RANK[cur]:
-            out[r["claim_id"]][reading] = r["verdict"]
+        reading = r.reading or "-"
+        cur = out.setdefault(r.claim_id, {}).get(reading)
+        if cur is None or _RANK[r.verdict.code] > _RANK[cur]:
+            out[r.claim_id][reading] = r.verdict.code
     return out
 
 
@@ -419,33 +418,33 @@ def _reading_text(claim_id: str, verdicts: Mapping[str, str]) -> str:
     return f"{name} ({'; '.join(parts)})"
 
 
-def summary(rows: Sequence[Mapping], paper_mode: str | None = PAPER_MODE) -> str:
+def summary(rows: Sequence[ClaimRow], paper_mode: str | None = PAPER_MODE) -> str:
     """Plain sentences: what reproduces, what is close, what does not. A claim with two
     readings is filed under the verdict of the paper's reading and both verdicts are stated,
     the paper's first; the better one is never picked."""
     cv = claim_verdicts(rows)
-    groups = {"agrees": [], "close": [], "disagrees": [], "not judged": []}
+    groups = {c: [] for c in (*V.JUDGED, V.NOT_JUDGED)}
     for cid, verdicts in cv.items():
         groups[verdicts[_paper_reading(verdicts)]].append(_reading_text(cid, verdicts))
     n = len(cv)
-    k = len(groups["agrees"])
+    k = len(groups[V.AGREES])
     s = [f"Of the paper's {n} claims tested here (the theory being the paper's "
          f"{paper_mode} solution), {k} {'reproduces' if k == 1 else 'reproduce'} within noise"
-         + (": " + "; ".join(groups["agrees"]) if groups["agrees"] else "") + "."]
-    if groups["close"]:
-        k = len(groups["close"])
+         + (": " + "; ".join(groups[V.AGREES]) if groups[V.AGREES] else "") + "."]
+    if groups[V.CLOSE]:
+        k = len(groups[V.CLOSE])
         s.append(f"{k} {'is' if k == 1 else 'are'} not within noise (the paper's form fits "
                  "resolvably worse than the best form of its family, or the family itself "
                  "misses the data; a number outside its interval) but nearer the population "
                  "than half the distance to its neighbouring population: "
-                 + "; ".join(groups["close"]) + ".")
-    if groups["disagrees"]:
-        s.append(f"{len(groups['disagrees'])} "
-                 f"{'does' if len(groups['disagrees']) == 1 else 'do'} not reproduce: "
-                 + "; ".join(groups["disagrees"]) + ".")
-    if groups["not judged"]:
-        s.append("Not judged (no estimate): " + "; ".join(groups["not judged"]) + ".")
-    na = [c for c in CLAIMS if any(r["claim_id"] == c and r["verdict"] == NOT_APPLICABLE[0]
+                 + "; ".join(groups[V.CLOSE]) + ".")
+    if groups[V.DISAGREES]:
+        s.append(f"{len(groups[V.DISAGREES])} "
+                 f"{'does' if len(groups[V.DISAGREES]) == 1 else 'do'} not reproduce: "
+                 + "; ".join(groups[V.DISAGREES]) + ".")
+    if groups[V.NOT_JUDGED]:
+        s.append("Not judged (no estimate): " + "; ".join(groups[V.NOT_JUDGED]) + ".")
+    na = [c for c in CLAIMS if any(r.claim_id == c and r.verdict.code == V.NOT_APPLICABLE
                                    for r in rows)]
     if na:
         s.append("Not applicable to an anisotropic loading (shown, not judged): "

@@ -76,7 +76,7 @@ from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .acceleration import Anderson, CellAnderson
 from .fabric import stream_rng
-from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS, fit_estimates
+from .fitting import fit_estimates
 from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _from_cells,
                       _interp_logp, load_samples)
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \

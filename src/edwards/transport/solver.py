@@ -18,7 +18,7 @@ from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
 from ..base.loading import is_anisotropic
 from ..stats import fits
-from .fitting import BETA_ESTIMATORS, SIGMA_ESTIMATORS, fit_estimates
+from .fitting import fit_estimates
 from .acceleration import Anderson, CellAnderson
 from .kernels import (_accumulate, _cell_logmean, _conditional_logmean, _conditional_mean,
                       _from_cells, _log_pfactor, _log_proposal_correction, _score_moment,
