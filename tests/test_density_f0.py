@@ -21,7 +21,8 @@ def _kernel_average(P, j, df=DF):
         lo = integrate.quad(P, 0.0, 0.5 * df, limit=200)[0]
         ramp = integrate.quad(lambda f: (1.5 - f / df) * P(f), 0.5 * df, 1.5 * df)[0]
         return (lo + ramp) / df
-    tri = lambda f: (1.0 - abs(f - c) / df) * P(f)
+    def tri(f):
+        return (1.0 - abs(f - c) / df) * P(f)
     return (integrate.quad(tri, c - df, c)[0] + integrate.quad(tri, c, c + df)[0]) / df
 
 
@@ -36,7 +37,8 @@ def test_a_log_singular_density_is_read_back_exactly_below_the_second_centre():
     """P = a + b ln(df/f) deposited cloud-in-cell: the start recovers its point values at the
     first two centres, and the kernels read P itself (and its exact derivative) below c_1."""
     a, b = 0.7, 0.25
-    P = lambda f: a + b * np.log(DF / f)
+    def P(f):
+        return a + b * np.log(DF / f)
     nf = 8
     hat = np.array([_kernel_average(P, j) for j in range(nf)])
     lp = density.log_singular_start(np.log(hat), np.ones(nf))

@@ -153,7 +153,8 @@ def test_a_variant_fits_only_the_quantities_it_is_compared_on(z4):
     theta, kw, base = z4
     only = transport.solve(theta, 1.0, fit_only=refinement.QUANTITIES, **kw)
     assert refinement._values(only) == refinement._values(base)
-    assert np.isnan(only.beta["tail"]) and only.fit_status["beta_tail"] == "not fitted (not requested)"
+    assert (np.isnan(only.beta["tail"])
+            and only.fit_status["beta_tail"] == "not fitted (not requested)")
     assert base.fit_status["beta_tail"] != "not fitted (not requested)"
     rng = np.random.default_rng(5)
     fab = {z: transport.synthetic_fabric(300, s, rng, z=z) for z, s in ((3, 60.0), (4, 50.0))}

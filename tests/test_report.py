@@ -17,7 +17,8 @@ from helpers import fake_result
 def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
     theories = {"isotropic": {"full": fake_result()},
                 "compressed_x": {"full": fake_result("compressed_x", 1.5)}}
-    fp = parameters.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={"n_grains": 9},
+    fp = parameters.fit_parameters(dem_fits, theories, scene="unit",
+                                   scene_parameters={"n_grains": 9},
                                    versions={"numpy": "x"}, git_commit="abc",
                                    timings={"rules": {}, "total_s": 0.0, "files": []})
     path = tmp_path / "fit_parameters.json"
@@ -116,8 +117,8 @@ def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
     assert "packing seed 1 looks" not in md
     assert "| psi6_local | z6_fraction |" in md.replace("| wall_seconds ", "")
     # the claims do not change with the diagnostics
-    plain = parameters.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
-                                      scene_parameters={})
+    plain = parameters.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}},
+                                      scene="unit", scene_parameters={})
     assert fp["claims"] == plain["claims"]
 
 

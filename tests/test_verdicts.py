@@ -1,4 +1,5 @@
-"""edwards.report.verdicts: fit claims tested as fits against scales from the data (one test per rule),
+"""edwards.report.verdicts: fit claims tested as fits against scales from the data (one test per
+rule),
 on synthetic populations with known answers, and the report's text of every verdict."""
 
 from __future__ import annotations
@@ -117,7 +118,8 @@ def test_like_things_judged_alike_the_dem_and_the_theory_under_one_rule():
     v_th = V.density_fit_verdict(fits.ps_bin_average(e, 0.297), e, "P_s", 0.25, 0.297,
                                  floor=fl, floor_source="DEM", resolution=res,
                                  resolution_source="the DEM", neighbour_params=(1 / 3, 1 / 5))
-    assert v_dem.code == v_th.code == "disagrees", (v_dem.text, v_th.text)   # 0.3: beyond midway to 1/3
+    # 0.3: beyond midway to 1/3
+    assert v_dem.code == v_th.code == "disagrees", (v_dem.text, v_th.text)
     assert v_th.distances["separation"] == pytest.approx(v_dem.distances["separation"], rel=0.1)
     assert "offsets of the DEM" in v_th.text
 

@@ -14,7 +14,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.base.paths`        the layout of every file: one path template per kind.
   - :mod:`edwards.base.atomic`       the one atomic writer of every output.
   - :mod:`edwards.base.provenance`   versions, git commit, parameters and source files of outputs.
-  - :mod:`edwards.base.numbers`      "a finite number or None": one rule, and the rule of a JSON leaf.
+  - :mod:`edwards.base.numbers`      "a finite number or None": one rule, and the rule of a JSON
+    leaf.
   - :mod:`edwards.base.loading`      the isotropic loading: one predicate of every stage.
 
 - :mod:`edwards.formats`     the files between two stages: each format's writer, checked reader
@@ -52,7 +53,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.stats.noise`       noise floors: the mean over every split into halves,
     corrected to the full sample, and the upper noise.
   - :mod:`edwards.stats.excess`      the distances of a fit claim with their bootstrap intervals.
-  - :mod:`edwards.stats.populations` the DEM's populations as samples; mean of s and <w_x>/<w_y> with intervals.
+  - :mod:`edwards.stats.populations` the DEM's populations as samples; mean of s and <w_x>/<w_y>
+    with intervals.
   - :mod:`edwards.stats.headline`    the declared headline estimators and their measured robustness.
 
 - :mod:`edwards.transport`   the transport equation (eqs. 2-4; subpackage), per loading; its

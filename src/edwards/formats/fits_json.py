@@ -34,7 +34,8 @@ from typing import Any, NamedTuple
 #: population, sigma_sd); its writer, :func:`edwards.stats.ensemble.dem_summary`, imports it.
 DEM_FITS_VERSION = 2
 #: Version of the ``fit_parameters.json`` format (the contract between the writer,
-#: :func:`edwards.report.model.to_json` of :func:`edwards.report.build.build`, and the readers; the writer imports it).
+#: :func:`edwards.report.model.to_json` of :func:`edwards.report.build.build`, and the readers; the
+#: writer imports it).
 SCHEMA_VERSION = 4
 #: The schema file of each JSON result, in ``schemas/`` beside this module.
 SCHEMA_FILES = {"dem_fits": "dem_fits.schema.json",

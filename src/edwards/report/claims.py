@@ -10,7 +10,8 @@ and :func:`summary` counts each claim once.
 
 Verdict rules
 -------------
-The rules, the distances and the thresholds are :mod:`edwards.report.verdicts`; every row carries its
+The rules, the distances and the thresholds are :mod:`edwards.report.verdicts`; every row carries
+its
 verdict, the thresholds it used (``thresholds``) and where they came from
 (``threshold_source``), so a reader can redo the judgement.
 
@@ -147,7 +148,8 @@ def _ci(e: Mapping | None):
 
 
 def _fit(verdicts: Mapping | None, *path) -> dict:
-    """A verdict of the :func:`edwards.report.verdicts.report_verdicts` mapping, or ``not judged``."""
+    """A verdict of the :func:`edwards.report.verdicts.report_verdicts` mapping, or
+    ``not judged``."""
     d = verdicts
     for k in path:
         d = (d or {}).get(k) if isinstance(d, Mapping) else None

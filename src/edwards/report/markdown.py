@@ -93,8 +93,10 @@ def _dem_table(dem: M.DemSection) -> list[str]:
 
         def v(e, name):
             x = e.get(name) or {}
-            return f"{_fmt(x.get('value'))} {_fmt_ci(x.get('ci95'))}" if x.get("value") is not None else "–"
-        rows.append([k, _fmt(s.get("n")), v(se, "mle"), v(se, "sd"), _fmt((se.get("lsq") or {}).get("value")),
+            return (f"{_fmt(x.get('value'))} {_fmt_ci(x.get('ci95'))}"
+                    if x.get("value") is not None else "–")
+        rows.append([k, _fmt(s.get("n")), v(se, "mle"), v(se, "sd"),
+                     _fmt((se.get("lsq") or {}).get("value")),
                      _fmt(s.get("paper")), v(be, "mle"),
                      ", ".join(f"{e} {_fmt((be.get(e) or {}).get('value'))}"
                                for e in ("moments", "lsq", "lsq_log", "tail")),
@@ -334,7 +336,8 @@ def _provenance_md(fp: M.Report) -> list[str]:
           f"- DEM: {dem.protocol or 'unknown'}.",
           f"- Boundary layer: grains with centres within {_fmt(dem.boundary_width)} mean "
           "diameters of a wall are discarded (as in the paper).",
-          "- Populations: interior non-rattlers; P_f and P_fx (f_x/⟨f⟩) from each force-bearing contact once.",
+          "- Populations: interior non-rattlers; P_f and P_fx (f_x/⟨f⟩) from each force-bearing "
+          "contact once.",
           f"- Figures compare the DEM with the theory for the `{fp.figure_loading}` loading.", ""]
     if dem.packings:
         L += _packing_lines(dem.packings)

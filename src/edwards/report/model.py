@@ -52,7 +52,8 @@ meaning:
     ``packing_fraction``, ``max_force_ratio``, ``fire_steps``, ``newton_steps``,
     ``wall_seconds``, ``n_rattlers``, ``psi6_local``, ``psi6_global``, ``z6_fraction``
     (crystallisation diagnostics, :mod:`edwards.tables.order`), ``crystal_warnings`` (list of text,
-    empty unless above :data:`edwards.tables.order.PSI6_WARN` / :data:`edwards.tables.order.Z6_WARN`)}] and
+    empty unless above :data:`edwards.tables.order.PSI6_WARN` /
+    :data:`edwards.tables.order.Z6_WARN`)}] and
     ``protocol`` (text, the first packing's).
 ``paper_mode``
     The theory mode that stands for the paper's theory (``separable`` when solved).
@@ -91,7 +92,8 @@ meaning:
     tables.
 ``shapes``
     {mode: {``P_f``, ``P_fx``, ``P_s``, ``P_t``: {``l1``, ``ci95``, ``noise_floor``,
-    ``noise_upper``, ``noise_floor_splits``, ``n``, ``resampled``}}} (:func:`edwards.stats.distances.shape_distances`,
+    ``noise_upper``, ``noise_floor_splits``, ``n``, ``resampled``}}}
+    (:func:`edwards.stats.distances.shape_distances`,
     theory of the figure loading against the DEM's interior non-rattlers).
 ``claims``
     [{``claim_id``, ``claim``, ``sentence`` (the paper's), ``source`` ("DEM" or "theory

@@ -33,7 +33,8 @@ the data and the configuration, never the scene's name). It decides three things
   :func:`edwards.report.verdicts.value_verdict` with the scale :func:`value_scale` (half the
   gap to the nearest significant neighbouring Z); the shape distances of P_f, P_fx, P_fy, P_s,
   P_t by :func:`edwards.report.verdicts.shape_verdict` (upper noise:
-  :mod:`edwards.stats.noise`; scale: :func:`edwards.report.verdicts.shape_scales`); the ratio check (the DEM's
+  :mod:`edwards.stats.noise`; scale: :func:`edwards.report.verdicts.shape_scales`); the ratio check
+  (the DEM's
   :math:`\langle w_x\rangle/\langle w_y\rangle` against each mode's achieved ratio,
   within :data:`RATIO_TOLERANCE`, a fixed requirement on the solve); the packings' achieved
   :math:`\sigma_{xx}/\sigma_{yy}` against the target. Every judged row carries
@@ -144,7 +145,8 @@ def theory_entry(result) -> dict:
     """The ``theory[loading][mode]`` entry of the schema from a TransportResult."""
     feats = fits.density_features(result.P_f, result.f_edges)
     return {
-        "ratio_target": _scalar(result.ratio_target), "ratio_achieved": _scalar(result.ratio_achieved),
+        "ratio_target": _scalar(result.ratio_target),
+        "ratio_achieved": _scalar(result.ratio_achieved),
         "mode": result.mode, "fabric_source": result.fabric_source,
         "n_fabrics": int(result.n_fabrics), "n_fabrics_dropped": int(result.n_fabrics_dropped),
         "n_loads": int(result.n_loads), "lambda_x": _scalar(result.lambda_x),
@@ -217,7 +219,8 @@ def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping],
     (:func:`edwards.report.verdicts.report_verdicts`: the theory's fit claims only for an isotropic
     loading, where they apply; the shape scales on the theory's bins, one grid shared by the
     loading's modes, else ValueError) and ``anisotropy_inputs`` (None when isotropic; else
-    ``moments`` :func:`edwards.stats.populations.dem_moments` and ``stress``, :func:`packing_stress`, given). Every
+    ``moments`` :func:`edwards.stats.populations.dem_moments` and ``stress``,
+    :func:`packing_stress`, given). Every
     bootstrap draws from ``numpy.random.default_rng(seed)`` with ``n_bootstrap``
     replicates."""
     from ..stats.distances import (dem_shape_samples, force_components, shape_distances,
@@ -524,7 +527,8 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     :func:`edwards.report.model.to_json`, schema in :mod:`edwards.report.model`).
 
     ``dem_fits``: ``dem_fits.json`` as read (:func:`edwards.formats.fits_json.read_dem_fits`,
-    or ``DemFits.from_json`` of :func:`edwards.stats.ensemble.dem_summary`); ``theories``: {loading: {mode:
+    or ``DemFits.from_json`` of :func:`edwards.stats.ensemble.dem_summary`); ``theories``: {loading:
+    {mode:
     TransportResult}}; ``shapes``: {mode: :func:`edwards.stats.distances.shape_distances`} of the
     figure loading; ``paper_mode``: the mode that stands for the paper's theory (None: the
     headline of the figure loading's modes, :func:`edwards.transport.modes.headline`);
@@ -612,7 +616,8 @@ def headline_section(dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mo
             est[e] = by_z
         change = {}
         for e in ests:
-            vals = [s["relative_change"].get(f"{q}_{e}") for s in (ref.get("settings") or {}).values()]
+            vals = [s["relative_change"].get(f"{q}_{e}")
+                    for s in (ref.get("settings") or {}).values()]
             vals = [abs(v) for v in vals if v is not None]
             change[e] = max(vals) if vals else None
         rob = headline_mod.robustness(est, every, change, spread_zs=zs)

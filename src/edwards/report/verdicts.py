@@ -10,7 +10,8 @@ Distances
 ---------
 The primary distance is L1 between densities on fixed bins,
 :math:`L_1(p, q) = \sum_b |p_b - q_b|\Delta_b \in [0, 2]` (:func:`edwards.stats.l1.l1_distance`;
-bins :data:`edwards.stats.fits.S_BINS` for :math:`P_s`, :data:`edwards.stats.fits.T_BINS` for :math:`P_t`
+bins :data:`edwards.stats.fits.S_BINS` for :math:`P_s`, :data:`edwards.stats.fits.T_BINS` for
+:math:`P_t`
 in units of the population's mean t). The Kolmogorov-Smirnov distance of samples to the form
 is shown beside it (:func:`ks_distance`) and never changes a verdict. The best form of a family
 is its maximum-likelihood member (the primary estimator, declared here; the other estimators of
@@ -78,14 +79,17 @@ bin counts; ``agrees`` (exponential) when the 95% bootstrap interval of the curv
 contains 0, else ``disagrees`` with the local slopes at both ends of the range.
 
 Every function takes samples (with optional weights and packing ids) or densities on bins and
-returns a :class:`Verdict`; :meth:`Verdict.as_dict` is JSON through :func:`edwards.report.model.to_json`. Seeds are explicit.
+returns a :class:`Verdict`; :meth:`Verdict.as_dict` is JSON through
+:func:`edwards.report.model.to_json`. Seeds are explicit.
 
-Public API: :class:`Verdict`, :class:`Sample` (:mod:`edwards.stats.populations`), :data:`FAMILIES`; :func:`fit_verdict` (samples),
+Public API: :class:`Verdict`, :class:`Sample` (:mod:`edwards.stats.populations`), :data:`FAMILIES`;
+:func:`fit_verdict` (samples),
 :func:`density_fit_verdict` (a density), :func:`shape_verdict`, :func:`theory_vs_population`
 (a theory density against a DEM Z population, e.g. a theory solved per coordination number),
 :func:`value_verdict`, :func:`sign_verdict`, :func:`tail_form` / :func:`tail_form_verdict`,
 :func:`feature_comparison`; the scales :func:`noise_floor`, :func:`population_distance`,
-:func:`form_scale`; the DEM's populations :func:`edwards.stats.populations.dem_samples`; everything the report needs at
+:func:`form_scale`; the DEM's populations :func:`edwards.stats.populations.dem_samples`; everything
+the report needs at
 once, :func:`report_verdicts`.
 """
 
@@ -530,7 +534,8 @@ def _binned_replicates(sample: Sample, edge_sets: Sequence[np.ndarray], n_bootst
     """Bin counts of ``sample`` on each of ``edge_sets``, for the sample and for every bootstrap
     replicate, without materialising a replicate's samples: the values are counted once on the
     union of the edges (plus a cell below and one above), per packing; a replicate is a
-    multiplicity of packings (:func:`edwards.stats.bootstrap.resample_packings`) or, resampling single
+    multiplicity of packings (:func:`edwards.stats.bootstrap.resample_packings`) or, resampling
+    single
     values, a multinomial draw of the pooled cell counts (the same law). Returns ``(point
     counts per edge set (B_k,), replicate counts per edge set (R, B_k), point total, replicate
     totals (R,))``; totals include the values outside every edge set."""
@@ -721,7 +726,8 @@ def theory_vs_population(density, edges, name: str, populations: Mapping[str, Sa
                          seed: int = 0) -> Verdict:
     """A theory density against one DEM population, judged by :func:`shape_verdict`: the L1
     distance between the theory's ``density`` (B,) on ``edges`` (moved onto the DEM's bins:
-    :data:`edwards.stats.fits.S_BINS` for "P_s", :data:`edwards.stats.fits.T_BINS` for "P_t" in units of
+    :data:`edwards.stats.fits.S_BINS` for "P_s", :data:`edwards.stats.fits.T_BINS` for "P_t" in
+    units of
     the mean, :data:`edwards.stats.ensemble.PF_BINS` for "P_f" in units of the mean force) and the
     density of ``populations[key]`` (e.g. :func:`dem_samples` ``[name]``), against that
     population's noise floor (two halves) and half its distance to the nearest significant
@@ -802,13 +808,15 @@ def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
     """Every verdict input of the report's claim table, JSON-able (``verdicts`` of
     ``fit_parameters.json``; :func:`edwards.report.claims.claims` turns it into rows).
 
-    ``grains``, ``contacts``: the DEM tables (:func:`edwards.formats.tables.read_tables`); ``theories``:
+    ``grains``, ``contacts``: the DEM tables (:func:`edwards.formats.tables.read_tables`);
+    ``theories``:
     {mode: :class:`edwards.transport.TransportResult`} whose fit claims are judged (those of
     an isotropic loading); ``references``: {name: (density, edges)} of the loading's theory
     (:func:`edwards.stats.distances.theory_shape_densities`; its bins and densities compared).
     Returns {``significant``: [Z keys], ``sigma_form`` / ``beta_form``: {key: verdict} (DEM fit
     claims, :func:`fit_verdict`; beta per significant Z), ``noise_floor`` and ``noise_upper``
-    {``P_s``, ``P_t``: {key: L1}} (:func:`noise_floor`), ``shape_scale`` {name of ``references``: {``scale``, ``neighbour``,
+    {``P_s``, ``P_t``: {key: L1}} (:func:`noise_floor`), ``shape_scale`` {name of ``references``:
+    {``scale``, ``neighbour``,
     ``source``}} (:func:`shape_scales`; empty without references), ``dem_tail``
     (:func:`tail_form` with its ``verdict``), ``theory`` {mode: {``sigma_form``, ``beta_form``
     (:func:`density_fit_verdict`, at the resolution of the DEM's Z = 4 population:

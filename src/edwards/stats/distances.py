@@ -2,7 +2,8 @@ r"""Shape distances between densities on the same bins: DEM against theory, sett
 setting.
 
 A density is a pair ``(density (B,), edges (B+1,))`` on fixed bins; the DEM's come from the
-tables through :func:`edwards.stats.ensemble.distributions` (bins :data:`edwards.stats.ensemble.PF_BINS`,
+tables through :func:`edwards.stats.ensemble.distributions` (bins
+:data:`edwards.stats.ensemble.PF_BINS`,
 ``PS_BINS``, ``PT_BINS``), the theory's from a :class:`edwards.transport.TransportResult`.
 
 .. math::
@@ -189,7 +190,8 @@ def dem_shape_samples(grains, contacts, components: Sequence[str] = ("x",)
     packing (seed) of each: {name: (values (N,), seeds (N,))}.
 
     ``P_f``: f/<f> and, per force component ``c`` of ``components``
-    (:func:`force_components`), ``P_fc`` (:func:`per_force_name`): f_c/<f> (the same mean force) over the unique
+    (:func:`force_components`), ``P_fc`` (:func:`per_force_name`): f_c/<f> (the same mean force)
+    over the unique
     contact rows of non-rattler interior grains (each force-bearing contact once); ``P_s``: s
     and ``P_t``: t/<t> over the interior non-rattlers. Order: P_f, P_fx, P_s, P_t, then any
     further component (P_fy), the order in which :func:`shape_distances` draws its bootstrap
@@ -223,7 +225,8 @@ def theory_shape_densities(result, components: Sequence[str] = ("x",)
     """P_f (f/<f>), per force component ``c`` of ``components`` P_fc (f_c/<f>,
     :func:`theory_component_density`), P_s, P_t (t/<t>) of a
     :class:`edwards.transport.TransportResult`: {name: (density (B,), edges (B+1,))}."""
-    return _paper_order({**{per_force_name(c): theory_component_density(result, c) for c in components},
+    return _paper_order({**{per_force_name(c): theory_component_density(result, c)
+                            for c in components},
                          **theory_densities(result)})
 
 

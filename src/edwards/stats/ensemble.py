@@ -137,7 +137,8 @@ def fit_sigma_mle(s) -> float:
 
 
 def fit_sigma_lsq(s, bins=PS_BINS) -> float:
-    r"""Least-squares :math:`\sigma` on the density histogram of s (``edwards.stats.fits``, ``lsq``)."""
+    r"""Least-squares :math:`\sigma` on the density histogram of s (``edwards.stats.fits``,
+    ``lsq``)."""
     return fits.fit_sigma(s, None, "lsq", bins=bins).value
 
 
@@ -320,7 +321,8 @@ def _estimate(fit: "fits.Fit", reps, n: int, min_samples: int) -> dict:
 
 
 def _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap, rng, min_packings):
-    """Replicates of every estimator per population and of the P_f features (edwards.stats.bootstrap:
+    """Replicates of every estimator per population and of the P_f features
+    (edwards.stats.bootstrap:
     sufficient statistics per packing, or per grain / contact row with few packings)."""
     g_seed, c_seed = grains["seed"].to_numpy(), contacts["seed"].to_numpy()
     seeds = np.unique(np.concatenate([g_seed, c_seed]))
@@ -382,7 +384,8 @@ def _pf_entry(pf: dict, reps: dict) -> dict:
         "p0": {"value": finite(pf["p0"]), "ci95": ci_p0},
         "p0_positive": bool(ci_p0 is not None and ci_p0[0] > 0),
         "peak": {"value": finite(pf["peak"]), "ci95": bootstrap.ci95(reps["peak"])},
-        "tail_slope": {"value": finite(pf["tail_slope"]), "ci95": bootstrap.ci95(reps["tail_slope"])},
+        "tail_slope": {"value": finite(pf["tail_slope"]),
+                       "ci95": bootstrap.ci95(reps["tail_slope"])},
         "n_contacts": int(pf["n"]), "n_tail": int(pf["n_tail"]),
         "p0_fit_range": [0.0, P0_RANGE], "p0_bin": P0_BIN, "peak_bin": PEAK_BIN,
         "tail_start": TAIL_START,
@@ -397,7 +400,8 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
 
     Parameters
     ----------
-    grains, contacts : tables from :func:`edwards.formats.tables.read_tables` (interior grains only).
+    grains, contacts : tables from :func:`edwards.formats.tables.read_tables` (interior grains
+        only).
     n_bootstrap : bootstrap replicates for the 95% intervals and histogram errors.
     seed : seed of the ``numpy.random.Generator`` (same seed, same numbers).
     min_samples : a population with fewer grains is "not fitted (n = ...)".
@@ -415,8 +419,8 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
       {key: entry} for key "all" and str(Z) of every Z among non-rattlers (always "3", "4",
       "5"). Entry: ``value`` (maximum likelihood), ``ci95``, ``n``, ``status``, ``method``
       "mle", ``paper``, ``lsq`` {``value``, ``ci95``}, and ``estimators`` {name: {``value``,
-      ``ci95``, ``n``, ``status``}} for every estimator of :mod:`edwards.stats.fits` (sigma: ``mle``,
-      ``lsq``, ``sd``; beta: ``mle``, ``moments``, ``lsq``, ``lsq_log``, ``tail``). beta
+      ``ci95``, ``n``, ``status``}} for every estimator of :mod:`edwards.stats.fits` (sigma:
+      ``mle``, ``lsq``, ``sd``; beta: ``mle``, ``moments``, ``lsq``, ``lsq_log``, ``tail``). beta
       entries also carry ``moments`` {``value``, ``ci95``} and, for "all",
       ``paper_2Z_minus_4`` with a ``paper_note``;
     - ``sigma_sd``: {key: {``value``, ``ci95``, ``n``, ``status``, ``paper``}}, the standard

@@ -18,7 +18,8 @@ Estimators (every one returns a :class:`Fit`: ``value`` and ``status``):
   parameter by least squares of the bin-averaged form on the density histogram (:data:`S_BINS`);
   ``sd`` -- the standard deviation of ``s`` itself (no form; the paper's wording);
 - :math:`\beta`: ``mle`` (Gamma shape with mean 1, :math:`\ln\beta - \psi(\beta) =
-  \ln\langle t\rangle - \langle\ln t\rangle`), ``moments`` (:math:`\langle t\rangle^2/\mathrm{Var}\,t`),
+  \ln\langle t\rangle - \langle\ln t\rangle`), ``moments``
+  (:math:`\langle t\rangle^2/\mathrm{Var}\,t`),
   ``lsq`` (least squares of the bin-averaged density on the histogram of :math:`t/\langle t\rangle`,
   :data:`T_BINS`, every bin), ``lsq_log`` (the same on :math:`\ln P_t`, populated bins with centres
   :math:`\le` ``TAIL[1]``), ``tail`` (linear least squares of
@@ -62,7 +63,8 @@ _BIN_X, _BIN_W = np.polynomial.legendre.leggauss(8)
 
 
 class Fit(NamedTuple):
-    """One estimate: ``value`` (NaN unless fitted) and ``status`` ("fitted" or "not fitted (...)")."""
+    """One estimate: ``value`` (NaN unless fitted) and ``status``
+    ("fitted" or "not fitted (...)")."""
 
     value: float
     status: str
@@ -434,7 +436,8 @@ def fit_all(s, t, weights=None) -> dict[str, dict[str, Fit]]:
 
 
 #: The one definition of P_f(0) and of the tail slope (f in units of its mean), for the DEM's
-#: samples (:func:`edwards.stats.ensemble.pf_features`, :func:`edwards.stats.bootstrap.force_replicates`) and
+#: samples (:func:`edwards.stats.ensemble.pf_features`,
+#: :func:`edwards.stats.bootstrap.force_replicates`) and
 #: for any density on bins, the theory's included (:func:`density_features`):
 #: ``p0`` -- the intercept at 0 of a least-squares quadratic through the density on the bins
 #: below P0_RANGE (samples: bins of width P0_BIN; a density: its own bins, at least three);

@@ -82,7 +82,8 @@ Method
   ``linestyle`` (figures), ``closure`` (what the solver computes), ``paper`` (the paper's
   theory: ``separable``), ``diagnostic`` (not a prediction: ``flat``) and ``populations``
   (``z4``: the Z = 4 grains only). Everything that decides about a mode reads it: the solver's
-  accepted modes, the config check of ``theory.modes`` (:func:`edwards.pipeline.config.check_scene`),
+  accepted modes, the config check of ``theory.modes``
+  (:func:`edwards.pipeline.config.check_scene`),
   the theory rule's wildcard, the sensitivity closures, the figures' styles and the report's
   names. **Headline rule** (one, :func:`~edwards.transport.modes.headline`): of the modes
   a scene solves, the paper's mode if listed, else the first; it names the default theory

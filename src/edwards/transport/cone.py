@@ -5,7 +5,8 @@ A disc with contacts at angles :math:`\theta_1..\theta_Z` carries normal forces
 form the null space :math:`N` (dimension :math:`Z - 2`) of the 2 x Z matrix of the contact
 normals; the stable states are the cone :math:`C = N \cap \{f \ge 0\}`. Its extreme rays are the
 three-contact (Lami) equilibria with non-negative forces,
-:math:`f_j : f_k : f_m = \sin(\theta_m-\theta_k) : \sin(\theta_j-\theta_m) : \sin(\theta_k-\theta_j)`.
+:math:`f_j : f_k : f_m =
+\sin(\theta_m-\theta_k) : \sin(\theta_j-\theta_m) : \sin(\theta_k-\theta_j)`.
 
 Slicing at the grain's hydrostatic load (eq. 1)
 

@@ -131,7 +131,8 @@ def smooth_log_density(hist, hist_sq, df: float, n_min: float = TAIL_N_MIN,
     ``hist`` (n_f, n_phi) weighted cloud-in-cell bin masses, ``hist_sq`` the sums of squared
     weights. Each column (with ``pool``: the columns summed, one density for every angle) is
     :func:`column_log_density`: the histogram's own density where the data are (no model
-    blended in), a log-linear tail beyond them, handed over continuously; a column without data takes the pooled one,
+    blended in), a log-linear tail beyond them, handed over continuously; a column without data
+    takes the pooled one,
     and without any data the exponential :math:`\ln P = -f`. Between bin centres the kernels
     interpolate ln P linearly from the second centre on; below it, P is the log-singular curve
     of :func:`log_singular_start` where the first two centres fall, else ln P is linear to the

@@ -83,7 +83,8 @@ def fabric_from_tables(grains, contacts, z: int = 4) -> np.ndarray:
 
 def read_fabric(path, z: int = 4) -> np.ndarray:
     """Fabric (F, z) of an ``ensemble.h5`` tables file, read through the checked reader
-    :func:`edwards.formats.tables.read_tables` (format version, columns, shapes, dtypes); every error
+    :func:`edwards.formats.tables.read_tables` (format version, columns, shapes, dtypes); every
+    error
     names the file."""
     from ..formats.tables import read_tables
 

@@ -13,7 +13,8 @@ from .solver import HISTORY_NAMES, TransportResult
 
 #: 2: fits/ holds every estimator of edwards.stats.fits (sigma mle, lsq, sd) with a status each.
 #: 3: every dataset Fletcher-32 checksummed with ``units``, ``description`` (densities also
-#: ``bin_edges``, the paths of their coordinates), the metadata sealed (:mod:`edwards.formats.h5io`).
+#: ``bin_edges``, the paths of their coordinates), the metadata sealed
+#: (:mod:`edwards.formats.h5io`).
 #: 4: the x-component density is ``densities/P_fx`` (f_x/<f>; ``P_x`` is kept for the paper's
 #: f_x/<f_x>), one name per normalisation.
 FORMAT_VERSION = 4
@@ -40,7 +41,8 @@ DATASET_DOCS = {
     "grids/t_edges": ("<t>", "bin edges of t/<t>"),
     "densities/P_ftheta": ("1/(<f> rad)", "joint density of f/<f> and the full angle theta"),
     "densities/P_f": ("1/<f>", "contact-force density per unit f/<f>"),
-    "densities/P_fx": ("1/<f>", "density of f_x/<f> per unit (the contact force's x component in units of the mean contact force)"),
+    "densities/P_fx": ("1/<f>", "density of f_x/<f> per unit (the contact force's x component "
+                                "in units of the mean contact force)"),
     "densities/P_s": ("1", "density of the shear ratio s"),
     "densities/P_t": ("1/<t>", "density of the hydrostatic load t/<t>"),
 }

@@ -205,7 +205,8 @@ def _read_fits(path, attrs, where):
 
 def read_mixture(path) -> MixtureResult:
     """Read a mixture theory file (:func:`write_mixture`) into a :class:`MixtureResult`
-    through the checked reader of :mod:`edwards.formats.h5io` (format version, seal, checksums, dtypes,
+    through the checked reader of :mod:`edwards.formats.h5io` (format version, seal, checksums,
+    dtypes,
     shapes, no links); raises :class:`edwards.transport.TheoryFormatError` naming the file."""
     from ..formats import h5io
 

@@ -2,7 +2,8 @@ r"""The fixed-point solver of the transport equation (eqs. 2-4): a short loop ov
 
 :func:`solve` = :func:`_make_grid` (bin edges, built once) -> :func:`_make_states` (stable
 cones and the fixed load samples) -> :func:`_start` -> per iteration: the mode's closure of the
-load factor (:func:`_load_factor`), the multiplier search (:func:`.loading.multiplier`) and the update
+load factor (:func:`_load_factor`), the multiplier search (:func:`.loading.multiplier`) and the
+update
 (:func:`_update`) -> :func:`_result`. Observables of one iteration are an :class:`Observables`
 named tuple (moments in :class:`Moments`).
 """

@@ -140,7 +140,8 @@ def solve_forces_4x4(theta, w_x, w_y) -> np.ndarray:
 
     Rows of :math:`M`: :math:`\cos\theta_\gamma`, :math:`\sin\theta_\gamma`,
     :math:`|\cos\theta_\gamma|`, :math:`|\sin\theta_\gamma|`. ``theta`` (N, 4) radians, ``w_x``,
-    ``w_y`` (N,); returns (N, 4). Singular fabrics (coincident or diametric contacts, :func:`stable_rays`) give ``nan`` rows; the
+    ``w_y`` (N,); returns (N, 4). Singular fabrics (coincident or diametric contacts,
+    :func:`stable_rays`) give ``nan`` rows; the
     production code uses the ray form instead.
     """
     theta = np.atleast_2d(np.asarray(theta, dtype=np.float64))
