@@ -139,8 +139,9 @@ def test_cell_anderson_solves_a_linear_fixed_point_and_leaves_massless_cells_out
 
 
 def test_cell_values_reproduce_the_conditional_logmean():
-    """_from_cells(_cell_logmean(...)) is the separable closure's _conditional_logmean
-    exactly, cells without weight included (their states keep their own A)."""
+    """_conditional_logmean (= _from_cells of _cell_logmean) against a brute-force reference:
+    per (t, s) cell the log of the W-weighted mean of exp(A), cells without weight included
+    (their states keep their own A)."""
     from edwards.transport import kernels
     rng = np.random.default_rng(4)
     A = rng.normal(size=(50, 8))
@@ -150,6 +151,13 @@ def test_cell_values_reproduce_the_conditional_logmean():
     cell[:, :2] = 30                            # cell 30: no weight at all
     vals, mass = kernels._cell_logmean(A, W, cell, 31)
     assert mass[30] == 0.0 and vals[30] == 0.0
+    ref = A.copy()
+    for c in range(30):
+        m = cell == c
+        if W[m].sum() > 0:
+            ref[m] = np.log(np.sum(W[m] * np.exp(A[m])) / W[m].sum())
+    np.testing.assert_allclose(kernels._conditional_logmean(A, W, cell, 31), ref,
+                               rtol=0, atol=1e-13)
     np.testing.assert_array_equal(kernels._from_cells(A, vals, mass, cell),
                                   kernels._conditional_logmean(A, W, cell, 31))
 

@@ -325,39 +325,20 @@ def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt, f
 
 @njit(cache=True, nogil=True)
 def _conditional_logmean(A, Wprev, cell, ncell):
-    """log of the Wprev-weighted mean of exp(A) within each (t, s) cell, mapped back: (F, L)."""
-    F, L = A.shape
-    mx = np.full(ncell, -np.inf)
-    for i in range(F):
-        for k in range(L):
-            c = cell[i, k]
-            if A[i, k] > mx[c]:
-                mx[c] = A[i, k]
-    num = np.zeros(ncell)
-    den = np.zeros(ncell)
-    for i in range(F):
-        for k in range(L):
-            c = cell[i, k]
-            num[c] += Wprev[i, k] * np.exp(A[i, k] - mx[c])
-            den[c] += Wprev[i, k]
-    out = np.empty((F, L))
-    for i in range(F):
-        for k in range(L):
-            c = cell[i, k]
-            if den[c] > 0.0 and num[c] > 0.0:
-                out[i, k] = mx[c] + np.log(num[c] / den[c])
-            else:
-                out[i, k] = A[i, k]
-    return out
+    """log of the Wprev-weighted mean of exp(A) within each (t, s) cell, mapped back: (F, L)
+    (:func:`_cell_logmean`, then :func:`_from_cells`; states of a cell without weight keep
+    their own A)."""
+    vals, mass = _cell_logmean(A, Wprev, cell, ncell)
+    return _from_cells(A, vals, mass, cell)
 
 
 @njit(cache=True, nogil=True)
 def _cell_logmean(A, Wprev, cell, ncell):
     """Per (t, s) cell: the log of the Wprev-weighted mean of exp(A) (``vals`` (ncell,)) and
     the cell's Wprev mass (``mass`` (ncell,)); a cell without weight (or whose mean
-    underflows) has mass 0 and value 0. :func:`_conditional_logmean` is
-    ``_from_cells(A, vals, mass, cell)`` (the same arithmetic); the separable closure's
-    accelerated iteration mixes ``vals`` between the two (:mod:`.acceleration`)."""
+    underflows) has mass 0 and value 0. :func:`_conditional_logmean` is this followed by
+    :func:`_from_cells`; the separable closure's accelerated iteration mixes ``vals`` between
+    the two (:mod:`.acceleration`)."""
     F, L = A.shape
     mx = np.full(ncell, -np.inf)
     for i in range(F):
