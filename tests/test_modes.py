@@ -16,7 +16,7 @@ from edwards.report import claims, parameters, markdown
 from edwards.figures import plots
 from edwards.pipeline.config import ConfigError, check_config
 from edwards.studies.sensitivity import grid
-from edwards.transport import modes
+from edwards.transport import mixture, modes
 from edwards.transport.modes import Mode
 from helpers import load_config
 
@@ -37,7 +37,7 @@ def test_registry_holds_the_modes_in_order_with_one_paper_mode():
     # the package's tuples are the registry's names (nothing else keeps a list)
     assert tr.MODES == modes.names(populations="z4", diagnostic=False)
     assert tr.DIAGNOSTIC_MODES == modes.names(populations="z4", diagnostic=True)
-    assert tuple(tr.mixture.MIXTURE_MODES) == modes.names(populations="mixture")
+    assert tuple(mixture.MIXTURE_MODES) == modes.names(populations="mixture")
 
 
 def test_unknown_mode_is_refused_with_the_choices_named():
@@ -151,3 +151,25 @@ def test_sensitivity_closures_come_from_the_registry():
     assert closures == list(modes.names(diagnostic=False, populations="z4"))
     with pytest.raises(ValueError, match="'flat'"):
         grid(dict(_sensitivity_defaults(), closures=["flat"]))
+
+
+def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch):
+    """Dispatch by Mode.closure, not by the name: a mode registered under a new name on the
+    separable closure gives the separable solution to the bit (and keeps its own name)."""
+    import numpy as np
+
+    from edwards import transport as tr
+    from edwards.transport import modes as M
+
+    monkeypatch.setitem(M.MODES, "separable_alias",
+                        M.Mode("separable_alias", "an alias (test)", "--", "separable"))
+    theta = tr.synthetic_fabric(400, 60.0, tr.stream_rng(0, "fabric"))
+    kw = dict(n_loads=16, max_iterations=60, grids={"pool_angles": True})
+    ref = tr.solve(theta, 1.0, mode="separable", **kw)
+    alias = tr.solve(theta, 1.0, mode="separable_alias", **kw)
+    full = tr.solve(theta, 1.0, mode="full", **kw)
+    assert alias.mode == "separable_alias" and alias.iterations == ref.iterations
+    np.testing.assert_array_equal(alias.P_f, ref.P_f)
+    np.testing.assert_array_equal(alias.P_t, ref.P_t)
+    assert alias.beta == ref.beta
+    assert not np.array_equal(alias.P_t, full.P_t)       # not solved as `full`

@@ -651,6 +651,9 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
     _check_params(mode, ratio, n_loads, max_iterations, tolerance_l1, tolerance_params, initial,
                   lambda_flat, t_scale_factor)
+    # what is solved is the mode's closure (edwards.transport.modes), not its name: a mode
+    # registered on an existing closure is solved as that closure
+    closure = _modes.get(mode).closure
     theta = check_fabric(theta)
     g = _grid_settings(grids)
     log = log or (lambda msg: None)
@@ -664,19 +667,19 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
         params["relaxation"] = float(relaxation)
     grid = _make_grid(g)
     st = _states_for(theta, n_loads, seed, t_scale_factor, grid, samples, log)
-    cur = _start(st, grid, mode, initial, lambda_flat, warm_start)
+    cur = _start(st, grid, closure, initial, lambda_flat, warm_start)
     hist = {k: [] for k in HISTORY_NAMES}
     _record(hist, cur, np.nan)
-    log(f"start ({_start_name(mode, initial, warm_start)}): "
+    log(f"start ({_start_name(closure, initial, warm_start)}): "
         f"sigma={cur.sigma:.4f} beta_mle={cur.beta_mle:.4f} "
         f"beta_moments={cur.beta_moments:.4f} ratio={cur.ratio:.4f}")
-    if mode != "flat" and is_anisotropic(ratio):
+    if closure != "flat" and is_anisotropic(ratio):
         check_attainable(st.t, st.u, st.rs, ratio)
     converged, iterations, cur, used = _iterate_to_fixed_point(
-        st, grid, mode, float(ratio), cur, hist, log, max_iterations=int(max_iterations),
+        st, grid, closure, float(ratio), cur, hist, log, max_iterations=int(max_iterations),
         tolerance_l1=tolerance_l1, tolerance_params=tolerance_params,
         alpha=float(relaxation) if is_anisotropic(ratio) else 1.0, acceleration=acceleration)
-    _log_end(log, mode, converged, iterations, hist)
+    _log_end(log, closure, converged, iterations, hist)
     return _result(cur, st, grid, converged=converged, iterations=iterations, hist=hist,
                    params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
                    fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used,
