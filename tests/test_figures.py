@@ -222,7 +222,7 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     rows = ensemble.force_rows(g, c)
     mean_f = c.loc[rows, "force"].mean()
     for comp in ("x", "y"):
-        dem = df[(df.panel == f"P_{comp}") & (df.curve == "DEM")]
+        dem = df[(df.panel == f"P_f{comp}") & (df.curve == "DEM")]
         _, ref, _ = ensemble.density_histogram(c.loc[rows, f"f_{comp}"] / mean_f, ensemble.PX_BINS,
                                                c.loc[rows, "seed"].to_numpy(), n_resample=10)
         np.testing.assert_allclose(dem.y, ref)
