@@ -155,3 +155,15 @@ def test_a_scene_of_few_small_packings_opens_its_summary_with_a_banner():
     assert "2 packing(s) of 600 grains, 540 interior grains" in banner and blank == ""
     assert markdown.small_sample_banner(
         SimpleNamespace(**{**small, "n_interior_grains": 110_000})) == []
+
+
+def test_a_refinement_change_prints_with_the_digits_it_is_judged_by():
+    """A by-Z refinement cell shows the largest change to three decimals beside the tolerance:
+    1.0019% fails the 1% check and must not print as 1.00%."""
+    from edwards.report.byz import _refinement_cell
+
+    assert _refinement_cell({"passes": False, "max_relative_change": 0.010019,
+                             "tolerance": 0.01}) == "**FAILS** (1.002% against 1%)"
+    assert _refinement_cell({"passes": True, "max_relative_change": 0.00889,
+                             "tolerance": 0.01}) == "passes (0.889% against 1%)"
+    assert _refinement_cell(None) == "not run"

@@ -391,9 +391,12 @@ def render(sec: Mapping) -> list[str]:
 
 
 def _refinement_cell(ref) -> str:
-    """The refinement check of one mode in a table cell: passes or FAILS, largest change."""
+    """The refinement check of one mode in a table cell: passes or FAILS, the largest change
+    against the check's tolerance, to three decimals (a change of 1.0019% must not print as
+    the 1.00% it fails against)."""
     if not ref:
         return "not run"
-    m = ref.get("max_relative_change")
+    m, tol = ref.get("max_relative_change"), ref.get("tolerance")
+    against = "" if tol is None else f" against {tol:.0%}"
     return (f"{'passes' if ref['passes'] else '**FAILS**'} "
-            f"({'n/a' if m is None else f'{m:.2%}'})")
+            f"({'n/a' if m is None else f'{m:.3%}'}{against})")
