@@ -106,3 +106,77 @@ def test_the_mixture_check_covers_every_population_and_shares_the_samples():
     with pytest.raises(ValueError, match="do not match"):
         mixture.solve_mixture(fabrics, fr, samples=mixture.make_populations(
             fabrics, fr, n_loads=8, seed=1), **kw)
+
+
+def test_batch_means_recover_the_monte_carlo_error_of_independent_replicates():
+    """fitting.batch_errors on one sample set estimates the spread of the estimate over
+    independent sample sets (iid loads, equal weights: batch means are unbiased there)."""
+    from edwards.transport import fitting
+
+    only = (("sigma", "sd"), ("beta", "mle"), ("beta", "moments"))
+    F, L, B = 100, 64, 8
+    rng = np.random.default_rng(5)
+
+    def draw():
+        s = np.clip(rng.normal(0.0, 0.25, (F, L)), -1, 1)
+        t = rng.gamma(4.0, 0.25, (F, L))
+        return s, t, np.full((F, L), 1.0 / (F * L))
+
+    reps = {f"{k}_{e}": [] for k, e in only}
+    ses = {k: [] for k in reps}
+    for _ in range(60):
+        s, t, w = draw()
+        sig, bet, _ = fitting.fit_estimates(s, t, w, only)
+        for k, e in only:
+            reps[f"{k}_{e}"].append((sig if k == "sigma" else bet)[e])
+        for k, v in fitting.batch_errors(s, t, w, only, B).items():
+            ses[k].append(v)
+    for k in reps:
+        ratio = np.mean(ses[k]) / np.std(reps[k], ddof=1)
+        assert 0.7 < ratio < 1.4, (k, ratio)
+    # too few load columns for the batches, or one batch: no error, not a number
+    s, t, w = draw()
+    assert all(np.isnan(v) for v in fitting.batch_errors(s[:, :10], t[:, :10], w[:, :10],
+                                                         only, 8).values())
+    assert all(np.isnan(v) for v in fitting.batch_errors(s, t, w, only, 1).values())
+
+
+def test_a_redrawing_refinement_is_judged_by_its_monte_carlo_errors_and_a_kept_one_by_1pct():
+    """The same 1.5% change fails under a refinement that keeps the samples, passes under
+    loads_x2 when the combined Monte Carlo errors put its threshold at 3 x hypot(0.5, 0.5)% =
+    2.12%, and fails under loads_x2 when the errors are small; the thresholds are recorded and
+    round-trip through the file's attributes."""
+    base = {"beta_mle": 4.0}
+    ch = {"values": {"beta_mle": 4.06}}
+    se = {"beta_mle": 0.02}                  # 0.5% of 4.0
+    kept = refinement.record(base, {"half_f_bins": ch}, base_mc=se)
+    assert not kept["passes"] and kept["settings"]["half_f_bins"]["threshold"]["beta_mle"] == 0.01
+    redrawn = refinement.record(base, {"loads_x2": {**ch, "mc_error": se}}, base_mc=se)
+    thr = redrawn["settings"]["loads_x2"]["threshold"]["beta_mle"]
+    assert thr == pytest.approx(refinement.MC_Z * np.hypot(0.005, 0.005))
+    assert redrawn["passes"] and redrawn["worst"]["quantity"] == "beta_mle"
+    small_se = {"beta_mle": 0.001}
+    sharp = refinement.record(base, {"loads_x2": {**ch, "mc_error": small_se}},
+                              base_mc=small_se)
+    assert not sharp["passes"] and sharp["settings"]["loads_x2"]["threshold"]["beta_mle"] == 0.01
+    # no Monte Carlo errors (a base read from a file): the tolerance
+    assert not refinement.record(base, {"loads_x2": {**ch, "mc_error": se}})["passes"]
+    back = refinement.from_attrs(refinement.flat_attrs(redrawn))
+    assert back["passes"] and back["worst"] == redrawn["worst"]
+    assert back["mc_error"] == redrawn["mc_error"]
+    # a group written before thresholds were recorded reads with the tolerance as threshold
+    old = {k: v for k, v in refinement.flat_attrs(redrawn).items()
+           if "threshold" not in k and "mc_" not in k}
+    assert not refinement.from_attrs(old)["passes"]
+
+
+def test_a_solve_asked_for_monte_carlo_errors_has_the_same_numbers(small):
+    theta, kw, base, _ = small
+    r = transport.solve(theta, 1.0, **kw, **refinement.BASE_MC)
+    assert r.sigma == base.sigma and r.beta == base.beta
+    assert np.array_equal(r.P_t, base.P_t) and base.mc_error is None
+    assert set(r.mc_error) == {f"{k}_{e}" for k, e in refinement.QUANTITIES}
+    # 8 load samples cannot make 8 batches of at least 2: not estimated
+    assert all(np.isnan(v) for v in r.mc_error.values())
+    r16 = transport.solve(theta, 1.0, **{**kw, "n_loads": 16}, **refinement.BASE_MC)
+    assert all(np.isfinite(v) and v > 0 for v in r16.mc_error.values())

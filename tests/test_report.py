@@ -167,3 +167,8 @@ def test_a_refinement_change_prints_with_the_digits_it_is_judged_by():
     assert _refinement_cell({"passes": True, "max_relative_change": 0.00889,
                              "tolerance": 0.01}) == "passes (0.889% against 1%)"
     assert _refinement_cell(None) == "not run"
+    worst = {"passes": True, "max_relative_change": 0.010019, "tolerance": 0.01,
+             "worst": {"setting": "loads_x2", "quantity": "Z6_beta_lsq_log",
+                       "relative_change": -0.010019, "threshold": 0.0135}}
+    assert _refinement_cell(worst) == "passes (worst: loads_x2 Z6_beta_lsq_log 1.002% against " \
+        "1.350%)"

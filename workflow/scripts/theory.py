@@ -79,6 +79,7 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
                                        n_available=inp.n_available)
     res = mixture.solve_mixture(
         inp.fabrics, inp.fractions, **kw, samples=samples, excluded=inp.excluded,
+        **refinement.BASE_MC,
         n_bootstrap=int(th["n_bootstrap_fabrics"]), loading=loading, mode=mode,
         fabric_source=inp.description,
         log=with_elapsed(log.info, max_iterations=int(th["max_iterations"]),
@@ -88,9 +89,7 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
         # the refinement check of the numerical choices, for every population
         check = refinement.check_mixture(inp.fabrics, inp.fractions, base=res, samples=samples,
                                          **kw)
-        log.info("refinement check: largest relative change %s (%s the %.0f%% check)",
-                 check["max_relative_change"], "passes" if check["passes"] else "FAILS",
-                 100 * check["tolerance"])
+        log.info("refinement check: %s", refinement.summary(check))
     res = dataclasses.replace(res, angle_test=test, refinement=check)
     if not res.converged:
         log.warning("theory NOT CONVERGED for %s/%s/%s after %d iterations", scene, loading,
@@ -137,7 +136,7 @@ def main(smk, log):
                               samples=samples, grids=grids,
                               tolerance_l1=float(th["tolerance_l1"]),
                               tolerance_params=float(th["tolerance_params"]), loading=loading,
-                              fabric_source=source,
+                              fabric_source=source, **refinement.BASE_MC,
                               log=with_elapsed(log.info, max_iterations=int(th["max_iterations"]),
                                                tolerance_l1=float(th["tolerance_l1"])))
     except ValueError as exc:
@@ -152,9 +151,7 @@ def main(smk, log):
                              seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
                              tolerance_l1=float(th["tolerance_l1"]),
                              tolerance_params=float(th["tolerance_params"]))
-    log.info("refinement check: largest relative change of sigma, beta %s (%s the %.0f%% "
-             "check)", check["max_relative_change"], "passes" if check["passes"] else "FAILS",
-             100 * check["tolerance"])
+    log.info("refinement check of sigma, beta: %s", refinement.summary(check))
     res = dataclasses.replace(res, loading_source=ratio_source, refinement=check,
                               angle_test=test)
     if not res.converged:

@@ -391,12 +391,18 @@ def render(sec: Mapping) -> list[str]:
 
 
 def _refinement_cell(ref) -> str:
-    """The refinement check of one mode in a table cell: passes or FAILS, the largest change
-    against the check's tolerance, to three decimals (a change of 1.0019% must not print as
-    the 1.00% it fails against)."""
+    """The refinement check of one mode in a table cell: passes or FAILS, the worst quantity's
+    change beside its threshold (edwards.transport.refinement: the tolerance, or for redrawn
+    samples the larger of it and their Monte Carlo allowance), to three decimals (a change of
+    1.0019% must not print as the 1.00% it is judged against)."""
     if not ref:
         return "not run"
-    m, tol = ref.get("max_relative_change"), ref.get("tolerance")
-    against = "" if tol is None else f" against {tol:.0%}"
-    return (f"{'passes' if ref['passes'] else '**FAILS**'} "
-            f"({'n/a' if m is None else f'{m:.3%}'}{against})")
+    verdict = "passes" if ref["passes"] else "**FAILS**"
+    w = ref.get("worst")
+    if w is None:
+        m, tol = ref.get("max_relative_change"), ref.get("tolerance")
+        against = "" if tol is None else f" against {tol:.0%}"
+        return f"{verdict} ({'n/a' if m is None else f'{m:.3%}'}{against})"
+    r = w["relative_change"]
+    return (f"{verdict} (worst: {w['setting']} {w['quantity']} "
+            f"{'n/a' if r is None else f'{abs(r):.3%}'} against {w['threshold']:.3%})")

@@ -149,12 +149,10 @@ def _refinement_md(th: Mapping[str, Mapping[str, M.TheoryEntry]]) -> list[str]:
                 continue
             for q in ref["quantities"]:
                 ch = ", ".join(f"{k} {_pct(s['relative_change'].get(q))}"
+                               + _threshold_phrase(s, q, ref["tolerance"])
                                for k, s in ref["settings"].items())
                 rows.append([name, mode, q, _fmt(ref["base"].get(q)), ch])
-            rows.append([name, mode, "largest change", "–",
-                         f"{_pct(ref['max_relative_change'])}: "
-                         + ("passes" if ref["passes"] else "**FAILS**")
-                         + f" the {ref['tolerance']:.0%} check"])
+            rows.append([name, mode, "largest change", "–", _worst_phrase(ref)])
             rows += _convergence_rows(name, mode, t)
     if not rows:
         return []
@@ -163,8 +161,31 @@ def _refinement_md(th: Mapping[str, Mapping[str, M.TheoryEntry]]) -> list[str]:
             "each solve repeated with " + "; ".join(f"`{k}` = {s['description']}"
                                                      for k, s in first["settings"].items())
             + _warm_phrase(first) + ". A solve passes when sigma and beta move by less than "
-            f"{first['tolerance']:.0%} under every refinement.", ""] + _table(
+            f"{first['tolerance']:.0%} under every refinement that keeps the samples, and under "
+            "one that redraws them by less than the larger of that and "
+            f"{first.get('mc_z', 3):g} combined Monte Carlo errors of the base and the variant "
+            f"({first.get('mc_batches', 8)} batch means of the load samples; printed in "
+            "brackets beside the change where it is the larger).", ""] + _table(
         ["loading", "mode", "quantity", "value", "relative change per refinement"], rows)
+
+
+def _threshold_phrase(setting: Mapping, q: str, tolerance: float) -> str:
+    """`` (threshold x%)`` where a refinement's threshold for ``q`` exceeds the tolerance."""
+    t = (setting.get("threshold") or {}).get(q)
+    return "" if t is None or t <= tolerance else f" (threshold {t:.2%})"
+
+
+def _worst_phrase(ref: Mapping) -> str:
+    """The largest change and the worst quantity against its threshold, and the verdict."""
+    verdict = "passes" if ref["passes"] else "**FAILS**"
+    w = ref.get("worst")
+    if w is None:
+        return (f"{_pct(ref['max_relative_change'])}: {verdict} the {ref['tolerance']:.0%} "
+                "check")
+    r = w["relative_change"]
+    return (f"{_pct(ref['max_relative_change'])}; worst against its threshold: "
+            f"{w['setting']} {w['quantity']} {'–' if r is None else f'{abs(r):.3%}'} against "
+            f"{w['threshold']:.3%}: {verdict}")
 
 
 def _warm_phrase(ref: Mapping) -> str:

@@ -7,6 +7,8 @@ samples.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..stats import fits
 
 SIGMA_ESTIMATORS = fits.SIGMA_ESTIMATORS
@@ -38,6 +40,45 @@ def fit_estimates(s, t, weights, only=None) -> tuple[dict, dict, dict]:
             f = fit(x, weights, e)
             out[kind][e], status[f"{kind}_{e}"] = f.value, f.status
     return out["sigma"], out["beta"], status
+
+
+def batch_errors(s, t, weights, only, n_batches: int) -> dict[str, float]:
+    r"""Monte Carlo errors of the ``(kind, estimator)`` pairs in ``only`` from the load samples,
+    by batch means: {"<kind>_<estimator>": standard error}.
+
+    ``s``, ``t``, ``weights``: (F, L) states of F fabrics x L load samples, every fabric's
+    weights summing to 1/F (the solvers' per-fabric softmax). Batch b keeps the load columns
+    :math:`l \equiv b \pmod B` (``B = n_batches``), renormalises every fabric's weights on them
+    to 1/F (what a solve with L/B load samples would weigh) and fits each pair; the standard
+    error of the full-sample estimate is
+
+    .. math::  \mathrm{se} = \mathrm{sd}_b(v_b) / \sqrt{B}.
+
+    A batch is a random subset of every fabric's Latin-hypercube strata (the column order is a
+    random permutation per fabric), so it is less stratified than the full sample and the
+    error is an overestimate of the full sample's; the fixed point's own feedback (the force
+    table estimated from the same states) is not in it. NaN where fewer than 2 batches fit
+    or ``n_batches`` < 2, or L < 2 ``n_batches``."""
+    s, t, w = (np.asarray(a, dtype=np.float64) for a in (s, t, weights))
+    B = int(n_batches)
+    keys = [f"{kind}_{e}" for kind, e in only]
+    if B < 2 or t.ndim != 2 or t.shape[1] < 2 * B:
+        return {k: float("nan") for k in keys}
+    F = t.shape[0]
+    vals = {k: [] for k in keys}
+    for b in range(B):
+        wb = w[:, b::B]
+        tot = wb.sum(axis=1, keepdims=True)
+        wb = np.where(tot > 0, wb / np.where(tot > 0, tot, 1.0), 0.0) / F
+        sig, bet, _ = fit_estimates(s[:, b::B], t[:, b::B], wb, only)
+        for kind, e in only:
+            vals[f"{kind}_{e}"].append((sig if kind == "sigma" else bet)[e])
+    out = {}
+    for k, v in vals.items():
+        v = np.asarray(v, dtype=np.float64)
+        v = v[np.isfinite(v)]
+        out[k] = float(np.std(v, ddof=1) / np.sqrt(B)) if v.size >= 2 else float("nan")
+    return out
 
 
 def fit_sigma(s, weights=None, estimator: str = "mle", bins=fits.S_BINS) -> float:

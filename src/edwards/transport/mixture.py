@@ -76,7 +76,7 @@ from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .acceleration import Anderson, CellAnderson
 from .fabric import stream_rng
-from .fitting import fit_estimates
+from .fitting import batch_errors, fit_estimates
 from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _from_cells,
                       _interp_logp, load_samples)
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
@@ -189,6 +189,10 @@ class MixtureResult:
     #: the log density the last step fed back (:class:`.warm.WarmStart`; in memory only, not
     #: written): the warm start of a refinement variant
     final_density: WarmStart | None = None
+    #: Monte Carlo errors from the load samples of the ``mc_quantities`` a solve was asked
+    #: for, every population (:func:`.fitting.batch_errors`; {"Z<z>_<kind>_<estimator>": se};
+    #: in memory only)
+    mc_error: dict | None = None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -648,6 +652,12 @@ def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, r
         history={k: np.asarray(v, dtype=np.float64) for k, v in history.items()})
 
 
+def _mc_errors(pops, W, quantities, n_batches: int) -> dict:
+    """{"Z<z>_<kind>_<estimator>": se} of every population (:func:`.fitting.batch_errors`)."""
+    return {f"Z{p.z}_{k}": v for p, w in zip(pops, W)
+            for k, v in batch_errors(p.s, p.t, w, tuple(quantities), n_batches).items()}
+
+
 def _all_population(pops, W, grid, fit_only=None) -> dict:
     """The grains of every population together (weights x_Z W): P_s, P_t (t in units of the
     mixture's mean t) and fits (every estimator, or with ``fit_only`` (the per-population
@@ -744,7 +754,8 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
                   min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",
                   mode: str = "", fabric_source: str = "", grids: dict | None = None,
                   acceleration: str = "anderson", samples: tuple | None = None,
-                  warm_start: WarmStart | None = None, fit_only=None, log=None) -> MixtureResult:
+                  warm_start: WarmStart | None = None, fit_only=None, mc_quantities=None,
+                  mc_batches: int = 8, log=None) -> MixtureResult:
     r"""Solve the transport equation for a mixture of coordination numbers (module docstring).
 
     Parameters
@@ -767,6 +778,9 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         measure; the same fixed point. Not used by ``flat`` and ``dem_p``; not recorded.
     fit_only : fit only these ``(kind, estimator)`` pairs per population (the others and
         ``all``'s fits NaN, not requested; :func:`.fitting.fit_estimates`); None: every one.
+    mc_quantities, mc_batches : the ``(kind, estimator)`` pairs whose Monte Carlo error from
+        the load samples is estimated per population by ``mc_batches`` batch means of the final
+        states (:func:`.fitting.batch_errors`; the result's ``mc_error``), or None (none).
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -815,7 +829,9 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         convergence=convergence(pops, cur, used, grid, zbar),
-        final_density=warm_of(grid.f_edges, cur.logp, cur.slope, cur.cells))
+        final_density=warm_of(grid.f_edges, cur.logp, cur.slope, cur.cells),
+        mc_error=None if mc_quantities is None else _mc_errors(pops, cur.W, mc_quantities,
+                                                               mc_batches))
 
 
 def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, dem_p,

@@ -12,10 +12,20 @@ most there.
 :func:`check` solves once at the given settings and once per refinement of :data:`REFINEMENTS`
 (each changes one choice), and reports, for :data:`QUANTITIES` (sigma ``mle`` and ``sd``, beta
 ``mle`` and the paper's estimator), the value at every setting and the relative change from the
-base. The check *passes* when every quantity moves by less than :data:`TOLERANCE` (1 %) under
-every refinement. Note that ``loads_x2`` draws new load samples (the stratified samples are
-redrawn with twice as many points), so its change includes the Monte Carlo noise of the loads,
-which bounds how small a change can be resolved.
+base. The check *passes* when every quantity moves by less than its threshold under every
+refinement: :data:`TOLERANCE` (1 %) for a refinement that keeps the samples (the change is the
+numerics' alone). A refinement of :data:`REDRAWS` (``loads_x2``) draws new load samples (the
+stratified samples are redrawn with twice as many points), so its change also holds the Monte
+Carlo noise of the loads, which bounds how small a change it can resolve: its threshold for a
+quantity is
+
+.. math::  \max\big(\mathrm{TOLERANCE},\ z\,\sqrt{\mathrm{se}_0^2 + \mathrm{se}_1^2}\,/\,|v_0|\big),
+
+with :math:`\mathrm{se}_0, \mathrm{se}_1` the Monte Carlo errors of the base's and the
+variant's value from their load samples (:data:`MC_BATCHES` batch means,
+:func:`.fitting.batch_errors`) and :math:`z` = :data:`MC_Z`: a change inside it is not evidence
+that the numerics are unconverged. The record keeps every threshold and Monte Carlo error beside
+the change, and the *worst* quantity: the largest change in units of its threshold.
 
 Each variant starts from the base's converged log density (``warm_start``, the default;
 :mod:`.warm`, re-binned onto the variant's force grid), not from the flat measure: the same
@@ -41,6 +51,15 @@ from .solver import GRID_DEFAULTS, make_samples, samples_key, solve
 TOLERANCE = 0.01
 #: The quantities compared: (kind, estimator).
 QUANTITIES = (("sigma", "mle"), ("sigma", "sd"), ("beta", "mle"), ("beta", BETA_PAPER_ESTIMATOR))
+#: The refinements that draw new samples (their change includes the samples' Monte Carlo noise).
+REDRAWS = frozenset({"loads_x2"})
+#: Batch means of the Monte Carlo errors (:func:`.fitting.batch_errors`) and the number of
+#: combined Monte Carlo errors a redrawing refinement's change may reach before it counts.
+MC_BATCHES = 8
+MC_Z = 3.0
+#: The keyword arguments of a base solve whose refinement check is to judge redrawn samples by
+#: their Monte Carlo errors (:func:`edwards.transport.solve`, ``solve_mixture``).
+BASE_MC = {"mc_quantities": QUANTITIES, "mc_batches": MC_BATCHES}
 
 
 def _grids(kw: Mapping) -> dict:
@@ -81,30 +100,80 @@ def _rel(a: float, b: float) -> float | None:
 
 
 def record(base_values: Mapping[str, float], refined: Mapping[str, Mapping],
-           tolerance: float = TOLERANCE, warm_start: bool = False) -> dict:
+           tolerance: float = TOLERANCE, warm_start: bool = False,
+           base_mc: Mapping[str, float] | None = None) -> dict:
     """The refinement record from the base values {quantity: value} and, per refinement,
-    {``values``: {quantity: value}, ``converged``: bool}: relative changes, the largest, and
-    whether every change is below ``tolerance`` (a quantity that is not fitted at one setting
-    fails the check); ``warm_start``: whether the variants started from the base's log
-    density."""
-    settings, worst = {}, 0.0
+    {``values``: {quantity: value}, ``converged``: bool, ``mc_error``: {quantity: se} or
+    None}: relative changes, the threshold of each (module docstring; ``base_mc`` the base's
+    Monte Carlo errors), the largest change, the worst quantity (the largest change in units of
+    its threshold) and whether every change is below its threshold (a quantity that is not
+    fitted at one setting fails the check); ``warm_start``: whether the variants started from
+    the base's log density."""
+    settings = {}
     for name, r in refined.items():
         rel = {k: _rel(r["values"][k], base_values[k]) for k in base_values}
-        m = max((abs(v) if v is not None else math.inf) for v in rel.values())
-        worst = max(worst, m)
+        thr = {k: _threshold(name, k, base_values, base_mc, r.get("mc_error"), tolerance)
+               for k in base_values}
         settings[name] = {"description": REFINEMENTS[name][0] if name in REFINEMENTS else name,
                           "values": {k: _finite(v) for k, v in r["values"].items()},
-                          "relative_change": rel, "max_relative_change": _finite(m),
+                          "relative_change": rel, "threshold": thr,
+                          "mc_error": {k: _finite((r.get("mc_error") or {}).get(k))
+                                       for k in base_values},
                           "converged": bool(r.get("converged", True))}
-    return {"tolerance": float(tolerance), "quantities": list(base_values),
-            "base": {k: _finite(v) for k, v in base_values.items()}, "settings": settings,
-            "max_relative_change": _finite(worst), "warm_start": bool(warm_start),
-            "passes": bool(worst < tolerance and all(s["converged"]
-                                                     for s in settings.values()))}
+    out = {"tolerance": float(tolerance), "quantities": list(base_values),
+           "base": {k: _finite(v) for k, v in base_values.items()},
+           "mc_error": {k: _finite((base_mc or {}).get(k)) for k in base_values},
+           "mc_z": MC_Z, "mc_batches": MC_BATCHES, "settings": settings,
+           "warm_start": bool(warm_start)}
+    return _summarised(out)
+
+
+def _threshold(name, q, base_values, base_mc, mc, tolerance) -> float:
+    """The threshold of quantity ``q`` under refinement ``name`` (module docstring)."""
+    if name not in REDRAWS or not base_mc or not mc:
+        return float(tolerance)
+    v0, s0, s1 = base_values[q], base_mc.get(q), mc.get(q)
+    if not all(x is not None and math.isfinite(x) for x in (v0, s0, s1)) or v0 == 0:
+        return float(tolerance)
+    return max(float(tolerance), MC_Z * math.hypot(s0, s1) / abs(v0))
+
+
+def _summarised(rec: dict) -> dict:
+    """``rec`` with, per setting, ``max_relative_change``; overall ``max_relative_change``,
+    ``worst`` ({setting, quantity, relative_change, threshold}: the largest change in units of
+    its threshold) and ``passes``."""
+    worst, wratio, largest = None, -1.0, 0.0
+    for name, st in rec["settings"].items():
+        m = 0.0
+        for q in rec["quantities"]:
+            r, t = st["relative_change"][q], st["threshold"][q]
+            a = abs(r) if r is not None else math.inf
+            m = max(m, a)
+            if a / t > wratio:
+                wratio = a / t
+                worst = {"setting": name, "quantity": q, "relative_change": _finite(r),
+                         "threshold": t}
+        st["max_relative_change"] = _finite(m)
+        largest = max(largest, m)
+    rec["max_relative_change"] = _finite(largest)
+    rec["worst"] = worst
+    rec["passes"] = bool(wratio < 1.0 and all(s["converged"] for s in rec["settings"].values()))
+    return rec
 
 
 def _finite(v):
     return float(v) if v is not None and math.isfinite(v) else None
+
+
+def summary(rec: Mapping) -> str:
+    """One line of a log: the verdict, the largest change and the worst quantity against its
+    threshold."""
+    w = rec.get("worst") or {}
+    r = w.get("relative_change")
+    return (f"{'passes' if rec['passes'] else 'FAILS'}: largest relative change "
+            f"{rec['max_relative_change']}; worst {w.get('setting')} {w.get('quantity')} "
+            f"{'n/a' if r is None else f'{abs(r):.4%}'} against its threshold "
+            f"{w.get('threshold', float('nan')):.4%}")
 
 
 def _key(theta, kw: Mapping) -> tuple:
@@ -134,15 +203,17 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
                                t_scale_factor=float(kw.get("t_scale_factor", 1.25)),
                                grids=kw.get("grids"))
     if base is None:
-        base = solve(theta, ratio, samples=samples, **kw)
+        base = solve(theta, ratio, samples=samples, **BASE_MC, **kw)
     start = _warm_of(base, warm_start)
 
-    def run(rkw):
+    def run(rkw, redraws):
         shared = samples if _key(theta, rkw) == tuple(samples.key) else None
         return solve(theta, ratio, samples=shared, warm_start=start, fit_only=QUANTITIES,
+                     mc_quantities=QUANTITIES if redraws else None, mc_batches=MC_BATCHES,
                      **rkw)
 
-    return _checked(kw, refinements, run, _values, _values(base), tolerance, start is not None)
+    return _checked(kw, refinements, run, _values, _values(base), tolerance, start is not None,
+                    getattr(base, "mc_error", None))
 
 
 def _warm_of(base, warm_start: bool):
@@ -151,22 +222,24 @@ def _warm_of(base, warm_start: bool):
 
 
 def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance,
-             warm: bool = False) -> dict:
-    """Solve every refinement (``run(refined keyword arguments) -> result``; a ValueError,
-    e.g. a ratio the refined samples cannot reach, fails that refinement) and return the
-    record of :func:`record` with ``settings_base``."""
+             warm: bool = False, base_mc: Mapping | None = None) -> dict:
+    """Solve every refinement (``run(refined keyword arguments, redraws) -> result``, with
+    ``redraws`` whether it is one of :data:`REDRAWS` (its Monte Carlo errors are wanted); a
+    ValueError, e.g. a ratio the refined samples cannot reach, fails that refinement) and
+    return the record of :func:`record` with ``settings_base``."""
     refined = {}
     for name in (list(REFINEMENTS) if refinements is None else refinements):
         if name not in REFINEMENTS:
             raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
         try:
-            r = run(REFINEMENTS[name][1](kw))
+            r = run(REFINEMENTS[name][1](kw), name in REDRAWS)
         except ValueError:
             refined[name] = {"values": {k: float("nan") for k in base_values},
                              "converged": False}
             continue
-        refined[name] = {"values": values(r), "converged": r.converged}
-    out = record(base_values, refined, tolerance, warm)
+        refined[name] = {"values": values(r), "converged": r.converged,
+                         "mc_error": getattr(r, "mc_error", None)}
+    out = record(base_values, refined, tolerance, warm, base_mc)
     out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
     return out
 
@@ -196,50 +269,63 @@ def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinement
         samples = mixture.make_populations(fabrics, fractions, grids=kw.get("grids"),
                                            n_available=kw.get("n_available"), **sample_kw)
     if base is None:
-        base = mixture.solve_mixture(fabrics, fractions, samples=samples, **kw)
+        base = mixture.solve_mixture(fabrics, fractions, samples=samples, **BASE_MC, **kw)
     fabrics = {int(z): v for z, v in fabrics.items()}
     fractions = {int(z): float(v) for z, v in fractions.items()}
 
-    def run(rkw):
+    def run(rkw, redraws):
         key = mixture.mixture_key(fabrics, fractions, int(rkw.get("n_loads", 64)),
                                   int(rkw.get("seed", 0)), float(rkw.get("t_scale_factor", 1.25)),
                                   int(_grids(rkw)["n_phi"]))
         shared = samples if key == tuple(samples[0]) else None
         return mixture.solve_mixture(fabrics, fractions, samples=shared, warm_start=start,
-                                     fit_only=QUANTITIES, **rkw)
+                                     fit_only=QUANTITIES,
+                                     mc_quantities=QUANTITIES if redraws else None,
+                                     mc_batches=MC_BATCHES, **rkw)
 
     start = _warm_of(base, warm_start)
     return _checked(kw, refinements, run, _mixture_values, _mixture_values(base), tolerance,
-                    start is not None)
+                    start is not None, getattr(base, "mc_error", None))
 
 
 def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
     """The record as HDF5 attributes of the ``refinement/`` group: ``tolerance``,
     ``max_relative_change`` (NaN if a quantity was not fitted), ``passes``, ``warm_start``,
-    ``base_<q>`` and, per refinement ``r``, ``<r>_<q>``, ``<r>_rel_<q>``,
-    ``<r>_description``."""
+    ``mc_z``, ``mc_batches``, ``base_<q>``, ``mc_error_<q>`` (the base's Monte Carlo error, NaN
+    if not estimated) and, per refinement ``r``, ``<r>_<q>``, ``<r>_rel_<q>``,
+    ``<r>_threshold_<q>``, ``<r>_mc_error_<q>``, ``<r>_converged``, ``<r>_description``."""
     nan = float("nan")
+
+    def num(v):
+        return nan if v is None else v
+
     out = {"tolerance": rec["tolerance"], "passes": bool(rec["passes"]),
-           "max_relative_change": nan if rec["max_relative_change"] is None
-           else rec["max_relative_change"], "warm_start": bool(rec.get("warm_start", False))}
+           "max_relative_change": num(rec["max_relative_change"]),
+           "warm_start": bool(rec.get("warm_start", False)),
+           "mc_z": float(rec.get("mc_z", MC_Z)), "mc_batches": int(rec.get("mc_batches", 0))}
     for q, v in rec["base"].items():
-        out[f"base_{q}"] = nan if v is None else v
+        out[f"base_{q}"] = num(v)
+        out[f"mc_error_{q}"] = num((rec.get("mc_error") or {}).get(q))
     for name, s in rec["settings"].items():
         out[f"{name}_description"] = s["description"]
         out[f"{name}_converged"] = bool(s["converged"])
         for q in rec["quantities"]:
-            v, r = s["values"][q], s["relative_change"][q]
-            out[f"{name}_{q}"] = nan if v is None else v
-            out[f"{name}_rel_{q}"] = nan if r is None else r
+            out[f"{name}_{q}"] = num(s["values"][q])
+            out[f"{name}_rel_{q}"] = num(s["relative_change"][q])
+            out[f"{name}_threshold_{q}"] = float(s["threshold"][q])
+            out[f"{name}_mc_error_{q}"] = num(s["mc_error"][q])
     return out
 
 
 def from_attrs(attrs: Mapping) -> dict:
-    """Inverse of :func:`flat_attrs` (attributes of a ``refinement/`` group) -> the record."""
+    """Inverse of :func:`flat_attrs` (attributes of a ``refinement/`` group) -> the record;
+    a group written before the thresholds were recorded reads with every threshold the
+    tolerance and no Monte Carlo errors."""
     def num(v):
         v = float(v)
         return v if np.isfinite(v) else None
 
+    tol = float(attrs["tolerance"])
     qs = [k[len("base_"):] for k in attrs if k.startswith("base_")]
     names = [k[:-len("_description")] for k in attrs if k.endswith("_description")]
     settings = {}
@@ -248,12 +334,13 @@ def from_attrs(attrs: Mapping) -> dict:
         settings[n] = {"description": desc.decode() if isinstance(desc, bytes) else str(desc),
                        "values": {q: num(attrs[f"{n}_{q}"]) for q in qs},
                        "relative_change": {q: num(attrs[f"{n}_rel_{q}"]) for q in qs},
+                       "threshold": {q: float(attrs.get(f"{n}_threshold_{q}", tol))
+                                     for q in qs},
+                       "mc_error": {q: num(attrs.get(f"{n}_mc_error_{q}", np.nan)) for q in qs},
                        "converged": bool(attrs[f"{n}_converged"])}
-        rel = settings[n]["relative_change"].values()
-        settings[n]["max_relative_change"] = (None if any(r is None for r in rel)
-                                              else max(abs(r) for r in rel))
-    return {"tolerance": float(attrs["tolerance"]), "quantities": qs,
-            "base": {q: num(attrs[f"base_{q}"]) for q in qs}, "settings": settings,
-            "max_relative_change": num(attrs["max_relative_change"]),
-            "warm_start": bool(attrs.get("warm_start", False)),
-            "passes": bool(attrs["passes"])}
+    rec = {"tolerance": tol, "quantities": qs,
+           "base": {q: num(attrs[f"base_{q}"]) for q in qs},
+           "mc_error": {q: num(attrs.get(f"mc_error_{q}", np.nan)) for q in qs},
+           "mc_z": float(attrs.get("mc_z", MC_Z)), "mc_batches": int(attrs.get("mc_batches", 0)),
+           "settings": settings, "warm_start": bool(attrs.get("warm_start", False))}
+    return _summarised(rec)

@@ -19,7 +19,7 @@ from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
 from ..base.loading import is_anisotropic
 from ..stats import fits
-from .fitting import fit_estimates
+from .fitting import batch_errors, fit_estimates
 from .acceleration import Anderson, CellAnderson
 from .kernels import (_accumulate, _cell_logmean, _conditional_logmean, _conditional_mean,
                       _from_cells, _log_pfactor, _log_proposal_correction, _score_moment,
@@ -124,6 +124,9 @@ class TransportResult:
     #: the log density the last iterate fed back (:class:`.warm.WarmStart`; in memory only,
     #: not written): the warm start of a refinement variant
     final_density: _warm.WarmStart | None = None
+    #: Monte Carlo errors from the load samples of the ``mc_quantities`` a solve was asked
+    #: for (:func:`.fitting.batch_errors`; {"<kind>_<estimator>": se}; in memory only)
+    mc_error: dict | None = None
 
 
 class Grid(NamedTuple):
@@ -468,7 +471,7 @@ def _fits(st: States, cur: Iterate, fit_only=None) -> tuple[dict, dict, dict]:
 
 def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist, params,
             ratio, n_loads, seed, loading, fabric_source, mode, keep_states,
-            used=None, fit_only=None) -> TransportResult:
+            used=None, fit_only=None, mc=None) -> TransportResult:
     """The observables of the last iterate as densities, with their fits."""
     obs = cur.obs
     P_s = obs.hs / (2.0 / grid.ns)
@@ -488,7 +491,8 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         weights=cur.W if keep_states else None, t=st.t if keep_states else None,
         s=s_state if keep_states else None, fit_status=status,
         convergence=convergence(st, cur, used, grid),
-        final_density=_warm.of_result(grid.f_edges, cur.logp, cur.slope, cur.cells))
+        final_density=_warm.of_result(grid.f_edges, cur.logp, cur.slope, cur.cells),
+        mc_error=None if mc is None else batch_errors(s_state, st.t, cur.W, mc[0], mc[1]))
 
 
 def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
@@ -613,7 +617,8 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, relaxation: float = RELAXATION,
           samples: States | None = None, acceleration: str = "anderson",
-          warm_start: _warm.WarmStart | None = None, fit_only=None,
+          warm_start: _warm.WarmStart | None = None, fit_only=None, mc_quantities=None,
+          mc_batches: int = 8,
           log=None) -> TransportResult:
     r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
     ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
@@ -646,6 +651,10 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     fit_only : fit only these ``(kind, estimator)`` pairs of the final states (e.g. the
         refinement check's quantities; the others NaN, status ``not fitted (not
         requested)``), or every estimator (None). Not recorded in ``params``.
+    mc_quantities, mc_batches : the ``(kind, estimator)`` pairs whose Monte Carlo error from
+        the load samples is estimated by ``mc_batches`` batch means of the final states
+        (:func:`.fitting.batch_errors`; the result's ``mc_error``), or None (none). The values
+        are unchanged; not recorded in ``params``.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -683,4 +692,5 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     return _result(cur, st, grid, converged=converged, iterations=iterations, hist=hist,
                    params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
                    fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used,
-                   fit_only=fit_only)
+                   fit_only=fit_only,
+                   mc=None if mc_quantities is None else (tuple(mc_quantities), int(mc_batches)))
