@@ -652,8 +652,11 @@ def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, r
         history={k: np.asarray(v, dtype=np.float64) for k, v in history.items()})
 
 
-def _mc_errors(pops, W, quantities, n_batches: int) -> dict:
-    """{"Z<z>_<kind>_<estimator>": se} of every population (:func:`.fitting.batch_errors`)."""
+def _mc_errors(pops, W, quantities, n_batches: int) -> dict | None:
+    """{"Z<z>_<kind>_<estimator>": se} of every population (:func:`.fitting.batch_errors`);
+    None if no ``quantities`` were asked for."""
+    if quantities is None:
+        return None
     return {f"Z{p.z}_{k}": v for p, w in zip(pops, W)
             for k, v in batch_errors(p.s, p.t, w, tuple(quantities), n_batches).items()}
 
@@ -778,9 +781,8 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         measure; the same fixed point. Not used by ``flat`` and ``dem_p``; not recorded.
     fit_only : fit only these ``(kind, estimator)`` pairs per population (the others and
         ``all``'s fits NaN, not requested; :func:`.fitting.fit_estimates`); None: every one.
-    mc_quantities, mc_batches : the ``(kind, estimator)`` pairs whose Monte Carlo error from
-        the load samples is estimated per population by ``mc_batches`` batch means of the final
-        states (:func:`.fitting.batch_errors`; the result's ``mc_error``), or None (none).
+    mc_quantities, mc_batches : ``(kind, estimator)`` pairs whose Monte Carlo error is
+        estimated per population by batch means (:func:`.fitting.batch_errors`), or None.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -799,11 +801,8 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
                   tolerance_params=float(tolerance_params), t_scale_factor=float(t_scale_factor),
                   lambda_flat=float(lambda_flat), min_population=int(min_population),
                   n_bootstrap=int(n_bootstrap), grids=g, acceleration=acceleration,
-                  populations={str(p.z): {"fraction": p.fraction, "n_fabrics": p.theta.shape[0],
-                                          "n_input": int(fabrics[p.z].shape[0])} for p in pops})
-    log(f"mixture {closure}: " + ", ".join(f"Z={p.z}: x={p.fraction:.4f} F={p.theta.shape[0]}"
-                                           f" (dropped {p.dropped})" for p in pops)
-        + f"; mean Z = {zbar:.5f}, identity lambda <t> = {(zbar - 4) / 2:+.5f}")
+                  populations=_population_params(pops, fabrics))
+    _log_populations(log, closure, pops, zbar)
     hist = {k: [] for k in HISTORY_NAMES}
     phist = {p.z: {k: [] for k in POP_HISTORY_NAMES} for p in pops}
     converged, iterations, cur, used = _solve_closure(
@@ -811,10 +810,8 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
         tolerance_params=float(tolerance_params), acceleration=acceleration,
         warm_start=warm_start)
-    brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
-    presults = {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
-                                        brng, phist[p.z], fit_only)
-                for p, w, q in zip(pops, cur.W, cur.pops)}
+    presults = _population_results(pops, cur, grid, min_population, n_bootstrap, seed, phist,
+                                   fit_only)
     mean_t = sum(p.fraction * q[4] for p, q in zip(pops, cur.pops))
     return MixtureResult(
         loading=loading, mode=mode, closure=closure, converged=bool(converged),
@@ -830,8 +827,29 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         convergence=convergence(pops, cur, used, grid, zbar),
         final_density=warm_of(grid.f_edges, cur.logp, cur.slope, cur.cells),
-        mc_error=None if mc_quantities is None else _mc_errors(pops, cur.W, mc_quantities,
-                                                               mc_batches))
+        mc_error=_mc_errors(pops, cur.W, mc_quantities, mc_batches))
+
+
+def _population_results(pops, cur, grid, min_population, n_bootstrap, seed, phist,
+                        fit_only) -> dict:
+    """{Z: :class:`PopulationResult`} of the last step ``cur`` (the fabric bootstrap's generator
+    a child of ``seed``)."""
+    brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
+    return {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
+                                    brng, phist[p.z], fit_only)
+            for p, w, q in zip(pops, cur.W, cur.pops)}
+
+
+def _population_params(pops, fabrics) -> dict:
+    """{"<z>": {fraction, n_fabrics (solved), n_input}} of the solve's ``params``."""
+    return {str(p.z): {"fraction": p.fraction, "n_fabrics": p.theta.shape[0],
+                       "n_input": int(fabrics[p.z].shape[0])} for p in pops}
+
+
+def _log_populations(log, closure, pops, zbar) -> None:
+    log(f"mixture {closure}: " + ", ".join(f"Z={p.z}: x={p.fraction:.4f} F={p.theta.shape[0]}"
+                                           f" (dropped {p.dropped})" for p in pops)
+        + f"; mean Z = {zbar:.5f}, identity lambda <t> = {(zbar - 4) / 2:+.5f}")
 
 
 def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, dem_p,

@@ -495,6 +495,11 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         mc_error=None if mc is None else batch_errors(s_state, st.t, cur.W, mc[0], mc[1]))
 
 
+def _log_start(log, name: str, cur: Iterate) -> None:
+    log(f"start ({name}): sigma={cur.sigma:.4f} beta_mle={cur.beta_mle:.4f} "
+        f"beta_moments={cur.beta_moments:.4f} ratio={cur.ratio:.4f}")
+
+
 def _l1_stop(cur: Iterate, ratio: float, tolerance_l1: float) -> float:
     """The L1 change that stops the iteration: ``tolerance_l1``; for an anisotropic loading
     at least :data:`.loading.FLOOR_FRACTION` of the sampling error of P_ftheta."""
@@ -651,10 +656,8 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     fit_only : fit only these ``(kind, estimator)`` pairs of the final states (e.g. the
         refinement check's quantities; the others NaN, status ``not fitted (not
         requested)``), or every estimator (None). Not recorded in ``params``.
-    mc_quantities, mc_batches : the ``(kind, estimator)`` pairs whose Monte Carlo error from
-        the load samples is estimated by ``mc_batches`` batch means of the final states
-        (:func:`.fitting.batch_errors`; the result's ``mc_error``), or None (none). The values
-        are unchanged; not recorded in ``params``.
+    mc_quantities, mc_batches : ``(kind, estimator)`` pairs whose Monte Carlo error is
+        estimated by batch means (:func:`.fitting.batch_errors`; ``mc_error``), or None.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -679,9 +682,7 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     cur = _start(st, grid, closure, initial, lambda_flat, warm_start)
     hist = {k: [] for k in HISTORY_NAMES}
     _record(hist, cur, np.nan)
-    log(f"start ({_start_name(closure, initial, warm_start)}): "
-        f"sigma={cur.sigma:.4f} beta_mle={cur.beta_mle:.4f} "
-        f"beta_moments={cur.beta_moments:.4f} ratio={cur.ratio:.4f}")
+    _log_start(log, _start_name(closure, initial, warm_start), cur)
     if closure != "flat" and is_anisotropic(ratio):
         check_attainable(st.t, st.u, st.rs, ratio)
     converged, iterations, cur, used = _iterate_to_fixed_point(
@@ -692,5 +693,5 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     return _result(cur, st, grid, converged=converged, iterations=iterations, hist=hist,
                    params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
                    fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used,
-                   fit_only=fit_only,
-                   mc=None if mc_quantities is None else (tuple(mc_quantities), int(mc_batches)))
+                   fit_only=fit_only, mc=None if mc_quantities is None
+                   else (tuple(mc_quantities), int(mc_batches)))
