@@ -29,7 +29,7 @@ import pandas as pd
 
 from edwards import transport
 from edwards.formats.tables import read_tables
-from edwards.transport import angles, mixture, mixture_io, refinement
+from edwards.transport import angles, mixture, mixture_io, modes, refinement
 
 MODES = ("separable", "full", "separable_by_z", "full_by_z", "dem_p_by_z")
 
@@ -55,7 +55,7 @@ def _settings(scene_dir: Path, mode: str) -> dict:
 def _warm_up(mode, inputs, kw):
     """Compile (or load) the kernels on a small solve of the same kind (200 fabrics, 8 loads)."""
     small = dict(kw, n_loads=8, max_iterations=3, tolerance_l1=1e-2, tolerance_params=1e-1)
-    if mode in mixture.MIXTURE_MODES:
+    if modes.by_z(mode):
         fab = {z: v[:200] for z, v in inputs.fabrics.items()}
         mixture.solve_mixture(fab, inputs.fractions, n_bootstrap=2, **small)
     else:
@@ -71,11 +71,11 @@ def run_mode(scene_dir: Path, mode: str, rows: list, label: str, write_dir=None)
     t0 = time.process_time()
     w0 = time.time()
     tables = read_tables(ensemble)
-    if mode in mixture.MIXTURE_MODES:
+    if modes.by_z(mode):
         inp = mixture.inputs_from_tables(*tables, th["populations"], int(th["n_fabrics"]),
                                          int(th["seed"]), source=ensemble)
         _, grids = angles.force_table_grids(tables, False, lambda *m: None)
-        kw = dict(closure=mixture.MIXTURE_MODES[mode], n_loads=int(th["n_loads"]),
+        kw = dict(closure=modes.get(mode).closure, n_loads=int(th["n_loads"]),
                   seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
                   tolerance_l1=float(th["tolerance_l1"]),
                   tolerance_params=float(th["tolerance_params"]),
@@ -136,7 +136,7 @@ def run_mode(scene_dir: Path, mode: str, rows: list, label: str, write_dir=None)
     if write_dir:
         out = Path(write_dir) / f"isotropic_{mode}.h5"
         out.parent.mkdir(parents=True, exist_ok=True)
-        (mixture_io.write_mixture if mode in mixture.MIXTURE_MODES
+        (mixture_io.write_mixture if modes.by_z(mode)
          else transport.write_theory)(res, out)
 
 

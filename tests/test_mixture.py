@@ -8,7 +8,7 @@ import pytest
 from scipy import stats
 
 from edwards import transport
-from edwards.transport import mixture, mixture_io
+from edwards.transport import mixture, mixture_io, modes
 
 SEP = {3: 60.0, 4: 50.0, 5: 40.0, 6: 30.0}
 
@@ -176,7 +176,10 @@ def test_the_file_round_trips_and_a_damaged_one_is_refused_by_name(tmp_path):
                                 n_bootstrap=10, mode="full_by_z", loading="isotropic",
                                 excluded={6: 4})
     path = mixture_io.write_mixture(res, tmp_path / "isotropic_full_by_z.h5")
+    # the file's kind is the registry's predicate of the mode it records
     assert mixture_io.is_mixture_file(path)
+    assert not mixture_io.is_mixture_file(_z4_file(tmp_path))
+    assert not mixture_io.is_mixture_file(tmp_path / "absent.h5")
     back = mixture_io.read_mixture(path)
     assert back.mode == "full_by_z" and back.excluded == {6: 4}
     assert back.lambda_ == res.lambda_ and back.identity_rhs == res.identity_rhs
@@ -209,7 +212,7 @@ def _z4_file(tmp_path):
 def test_no_mode_name_ends_with_another_one():
     """Theory files are ``<loading>_<mode>.h5``: a mode ending in ``_<other mode>`` would make
     the file name ambiguous to the workflow's wildcards."""
-    names = transport.MODES + tuple(mixture.MIXTURE_MODES)
+    names = modes.names()
     for a in names:
         for b in names:
             assert a == b or not a.endswith("_" + b), (a, b)

@@ -16,7 +16,7 @@ from edwards.report import claims, parameters, markdown
 from edwards.figures import plots
 from edwards.pipeline.config import ConfigError, check_config
 from edwards.studies.sensitivity import grid
-from edwards.transport import mixture, modes
+from edwards.transport import modes
 from edwards.transport.modes import Mode
 from helpers import load_config
 
@@ -37,7 +37,10 @@ def test_registry_holds_the_modes_in_order_with_one_paper_mode():
     # the package's tuples are the registry's names (nothing else keeps a list)
     assert tr.MODES == modes.names(populations="z4", diagnostic=False)
     assert tr.DIAGNOSTIC_MODES == modes.names(populations="z4", diagnostic=True)
-    assert tuple(mixture.MIXTURE_MODES) == modes.names(populations="mixture")
+    # the one by-Z predicate
+    assert tuple(m for m in modes.MODES if modes.by_z(m)) == modes.names(populations="mixture")
+    with pytest.raises(ValueError, match="'both'"):
+        modes.by_z("both")
 
 
 def test_unknown_mode_is_refused_with_the_choices_named():

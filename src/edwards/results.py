@@ -298,8 +298,7 @@ class Results:
 
         loading, mode = self._default_theory(loading, mode)
         path = self._file("theory", loading=loading, mode=mode)
-        mixture = mode in modes.MODES and modes.get(mode).populations == "mixture"
-        result = read_mixture(path) if mixture else read_theory(path)
+        result = read_mixture(path) if modes.by_z(mode) else read_theory(path)
         lineage.check_theory_file(path, self._report_loadings(),
                                   within_scene=self._within_scene)
         return result

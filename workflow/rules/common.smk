@@ -10,6 +10,7 @@ from snakemake.utils import validate
 import edwards.pipeline.lineage as _prov  # what each stage's inputs must record
 import edwards.studies.tradeoff as _tradeoff
 import edwards.pipeline.jobs as _jobs  # rule names and benchmark paths of the jobs
+import edwards.transport.modes as _modes  # the registry of theory modes (one by-Z predicate)
 from edwards.base import paths  # the layout of every file (one template per kind)
 from edwards.pipeline.config import (NAME_PATTERN, ConfigError, check_config, check_size,
                                      pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
@@ -165,21 +166,12 @@ def theory_file(scene, loading, mode=None):
     return paths.path("theory", scene=scene, loading=loading, mode=mode)
 
 
-def by_z_mode(mode):
-    """Whether ``mode`` is a theory by coordination number (registry populations "mixture")."""
-    from edwards.transport import modes
-
-    return modes.get(mode).populations == "mixture"
-
-
 def solves(loading, mode):
     """Whether (loading, mode) is solved: a theory by coordination number only at isotropic
     loadings (ratio 1), every other mode at every loading of the scene."""
-    from edwards.transport import modes
-
-    if modes.get(mode).populations == "network":   # edwards.fne: per packing, fne.smk
+    if _modes.get(mode).populations == "network":   # edwards.fne: per packing, fne.smk
         return False
-    return not by_z_mode(mode) or config["loadings"][loading]["ratio"] == 1
+    return not _modes.by_z(mode) or config["loadings"][loading]["ratio"] == 1
 
 
 def figure_theory_files(scene):
@@ -187,17 +179,15 @@ def figure_theory_files(scene):
     the scene's first; edwards.pipeline.scene.figure_loading), every Z = 4 mode."""
     sc = SCENES[scene]
     return [theory_file(scene, sc.figure_loading, m) for m in sc.modes
-            if not by_z_mode(m) and solves(sc.figure_loading, m)]
+            if not _modes.by_z(m) and solves(sc.figure_loading, m)]
 
 
 def figure_mixture_files(scene):
     """The theory files by coordination number the figures draw (figure loading; the
     registry's predictions, not its diagnostics), if any."""
-    from edwards.transport import modes
-
     sc = SCENES[scene]
     return [theory_file(scene, sc.figure_loading, m) for m in sc.modes
-            if by_z_mode(m) and not modes.get(m).diagnostic and solves(sc.figure_loading, m)]
+            if _modes.by_z(m) and not _modes.get(m).diagnostic and solves(sc.figure_loading, m)]
 
 
 def theory_files(scene):
@@ -217,7 +207,7 @@ def _theory_input(wildcards):
 def _by_z_job(wildcards):
     """A job of a theory by Z (a ``mode`` wildcard naming one; sensitivity jobs have none)."""
     mode = getattr(wildcards, "mode", None)
-    return mode is not None and by_z_mode(mode)
+    return mode is not None and _modes.by_z(mode)
 
 
 def _theory_states(wildcards):

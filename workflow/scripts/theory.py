@@ -18,7 +18,7 @@ from edwards import transport
 from edwards.pipeline.joblog import job_log
 from edwards.pipeline.progress import with_elapsed
 from edwards.formats.tables import read_tables
-from edwards.transport import angles, mixture, mixture_io, refinement
+from edwards.transport import angles, mixture, mixture_io, modes, refinement
 
 
 def fabric(th, ensemble, log):
@@ -67,7 +67,7 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
                                      int(th["n_fabrics"]), int(th["seed"]), source=ensemble)
     log.info("scene %s loading %s mode %s; %s", scene, loading, mode, inp.description)
     test, grids = angles.force_table_grids((grains, contacts), is_anisotropic(ratio), log.info)
-    kw = dict(closure=mixture.MIXTURE_MODES[mode], n_loads=int(th["n_loads"]),
+    kw = dict(closure=modes.get(mode).closure, n_loads=int(th["n_loads"]),
               seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
               tolerance_l1=float(th["tolerance_l1"]),
               tolerance_params=float(th["tolerance_params"]),
@@ -84,7 +84,7 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
         log=with_elapsed(log.info, max_iterations=int(th["max_iterations"]),
                          tolerance_l1=float(th["tolerance_l1"])))
     check = None
-    if mixture.MIXTURE_MODES[mode] not in mixture.DIAGNOSTIC_CLOSURES:
+    if modes.get(mode).closure not in mixture.DIAGNOSTIC_CLOSURES:
         # the refinement check of the numerical choices, for every population
         check = refinement.check_mixture(inp.fabrics, inp.fractions, base=res, samples=samples,
                                          **kw)
@@ -120,7 +120,7 @@ def main(smk, log):
         lineage.check_tables(smk.input.get("ensemble"), dict(smk.params.tables))
     ratio, ratio_source = target_ratio(loading, smk.params.loading, smk.input.get("ensemble"),
                                        log)
-    if mode in mixture.MIXTURE_MODES:
+    if modes.by_z(mode):
         return solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0)
     theta, source = fabric(th, smk.input.get("ensemble"), log)
     log.info("scene %s loading %s ratio %g mode %s; fabric %s", scene, loading, ratio, mode,

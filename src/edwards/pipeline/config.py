@@ -304,9 +304,9 @@ def _check_settings(key, scene: Mapping) -> None:
 def _check_mixture_modes(key, scene: Mapping, th: Mapping) -> None:
     """The theory by coordination number (``*_by_z`` modes) needs the packings' fabric (its
     populations are the DEM's) and solves isotropic loadings only (one multiplier)."""
-    from ..transport.mixture import MIXTURE_MODES
+    from ..transport import modes
 
-    mixed = [m for m in th.get("modes", ()) if m in MIXTURE_MODES]
+    mixed = [m for m in th.get("modes", ()) if m in modes.MODES and modes.by_z(m)]
     if not mixed:
         return
     if th.get("fabric", "packings") != "packings":

@@ -90,7 +90,7 @@ Method
   file of a scene, the report's ``paper_mode`` (the mode whose verdicts count) and the first
   theory curve of a figure. A new mode is one :func:`~edwards.transport.modes.register` call
   in ``modes.py`` (plus its closure in the solver).
-* **Modes by coordination number** (``edwards.transport.mixture.MIXTURE_MODES``:
+* **Modes by coordination number** (:func:`edwards.transport.modes.by_z`:
   ``full_by_z``, ``separable_by_z``, diagnostic ``dem_p_by_z``): the same equations on a
   mixture of populations Z = 3, 4, 5, 6 in the DEM's proportions, each on its own stable cone
   (:mod:`edwards.transport.cone`), one shared :math:`P_{f\theta}`, one multiplier fixed by the

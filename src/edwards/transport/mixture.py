@@ -72,7 +72,6 @@ from numba import njit
 from scipy import optimize
 
 from ..stats import fits
-from . import modes as _modes
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .acceleration import Anderson, CellAnderson
 from .fabric import stream_rng
@@ -88,9 +87,6 @@ from .warm import of_result as warm_of
 #: Closures of the mixture solver (module docstring); the last two are diagnostics.
 CLOSURES = ("full", "separable", "dem_p", "flat")
 DIAGNOSTIC_CLOSURES = ("dem_p", "flat")
-#: Theory modes of the mixture (``populations == "mixture"`` in the registry
-#: :mod:`edwards.transport.modes`) and their closures.
-MIXTURE_MODES = {m: _modes.MODES[m].closure for m in _modes.names(populations="mixture")}
 #: Coordination numbers solved by default (the DEM's interior non-rattlers have Z = 3..6; Z >= 7
 #: is a fraction of a per mille and is left out, counted).
 DEFAULT_POPULATIONS = (3, 4, 5, 6)

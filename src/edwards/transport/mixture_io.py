@@ -103,15 +103,20 @@ def _write_fits(attrs, sigma, beta, status):
 
 
 def is_mixture_file(path) -> bool:
-    """Whether ``path`` is a theory file of kind ``mixture`` (False if unreadable or corrupted:
-    its reader then says why)."""
+    """Whether ``path`` is the file of a theory by coordination number: the mode the file
+    records (its ``mode`` attribute) is one by the registry's predicate
+    (:func:`edwards.transport.modes.by_z`). False if unreadable, corrupted or of an unknown
+    mode: its reader then says why."""
     from ..formats import h5io
+    from . import modes
 
     try:
         with h5io.open_file(path, TheoryFormatError, "theory") as h5:
-            return h5.attrs.get("kind", "") in (KIND, KIND.encode())
+            mode = h5.attrs.get("mode", "")
     except (OSError, TheoryFormatError):
         return False
+    mode = mode.decode() if isinstance(mode, bytes) else str(mode)
+    return mode in modes.MODES and modes.by_z(mode)
 
 
 def _write(group, name, data, doc_key):

@@ -105,6 +105,17 @@ def names(*, populations: str | None = None, diagnostic: bool | None = None,
                  and (listable is None or m.listable == listable))
 
 
+def by_z(name: str) -> bool:
+    """Whether mode ``name`` is a theory by coordination number: its ``populations`` are
+    ``"mixture"`` (every Z population of the packings,
+    :func:`edwards.transport.mixture.solve_mixture`; files :mod:`edwards.transport.mixture_io`).
+    The one by-Z predicate: the config check, the theory job, the workflow's file lists, the
+    report's reader (:func:`edwards.transport.mixture_io.is_mixture_file`, from the mode a file
+    records) and :mod:`edwards.results` ask it. ValueError naming the choices for an unknown
+    mode."""
+    return get(name).populations == "mixture"
+
+
 def headline(modes: Sequence[str]) -> str | None:
     """The headline mode of a list of modes (a scene's ``theory.modes``, the modes solved at
     a loading): the paper's mode if listed, else the first, else None."""
