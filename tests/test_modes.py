@@ -63,6 +63,11 @@ def test_register_refuses_duplicates_a_second_paper_mode_and_bad_fields():
     with pytest.raises(ValueError, match="paper's mode is already 'separable'"):
         modes.register(Mode("other_paper", "x", "-", "separable", paper=True))
     assert "other_paper" not in modes.MODES
+    # a theory stem <loading>_<mode> splits one way: no name ends with "_<another mode>"
+    for clash in ("iso_full", "by_z"):          # ends with _full; separable_by_z ends with _by_z
+        with pytest.raises(ValueError, match="_<another mode>"):
+            modes.register(Mode(clash, "x", "-", "full"))
+        assert clash not in modes.MODES
     with pytest.raises(ValueError, match="closure"):
         Mode("x", "x", "-", "arithmetic")
     with pytest.raises(ValueError, match="populations"):

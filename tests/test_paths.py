@@ -49,6 +49,40 @@ def test_the_job_list_and_the_library_use_the_templates():
                      for f in ("dem", "hardcore_60")]
 
 
+def test_theory_stems_are_built_and_parsed_in_one_place():
+    """paths.theory_stem and its inverse split_theory_stem: the file, the job list and the
+    results' listing agree; loadings and modes with "_" split at the longest mode that fits."""
+    from edwards.transport import modes
+
+    names = modes.names()
+    for loading in ("isotropic", "compressed_x", "a_b_c"):
+        for mode in names:
+            stem = paths.theory_stem(loading, mode)
+            assert paths.split_theory_stem(stem, names) == (loading, mode)
+            assert paths.path("theory", scene="s", loading=loading, mode=mode) == \
+                f"results/s/theory/{stem}.h5"
+    # "separable_by_z" also ends with "_z" and "by_z": the registered mode wins, whole
+    assert paths.split_theory_stem("iso_separable_by_z", ["z", "by_z", "separable_by_z"]) == \
+        ("iso", "separable_by_z")
+    for bad in ("isotropic", "_separable", "isotropic_unknown"):
+        with pytest.raises(ValueError, match=repr(bad)):
+            paths.split_theory_stem(bad, names)
+    # the job list builds the stems the rules log and benchmark under
+    cfg = {"a": {"seeds": [3], "theory": {"modes": ["separable", "full_by_z", "fne"]}},
+           "b": {"seeds": [3], "packings_from": "a", "tables_from": "a",
+                 "theory": {"modes": ["full"]}}}
+    got = jobs.scene_jobs("a", cfg, ["iso_x"])
+    assert got == [("a", "pack", "seed3"), ("a", "grains", "seed3"), ("a", "merge", "ensemble"),
+                   ("a", "dem_fits", "dem_fits"), ("a", "theory", "iso_x_separable"),
+                   ("a", "theory", "iso_x_full_by_z"), ("a", "fne", "seed3"),
+                   ("a", "fne_summary", "summary")]
+    for _, rule, stem in got:
+        if rule != "theory":
+            assert paths.STEMS[rule].format(seed=3) == stem
+    assert [j[0] for j in jobs.scene_jobs("b", cfg, ["iso"])][:3] == ["a", "a", "a"]
+    assert jobs.scene_jobs("b", cfg, ["iso"])[-1] == ("b", "theory", "iso_full")
+
+
 def test_no_rules_file_spells_a_path_of_its_own():
     literal = re.compile(r"""["'](results|logs|benchmarks)/""")
     rules = sorted((ROOT / "workflow" / "rules").glob("*.smk"))

@@ -261,15 +261,15 @@ class Results:
     @property
     def theories(self) -> list[tuple[str, str]]:
         """(loading, mode) of every theory file of the scene, sorted."""
+        from .base import paths
         from .transport import modes
 
         out = []
         for p in sorted((self.root / "theory").glob("*.h5")):
-            # the file is <loading>_<mode>.h5 and modes contain "_": the longest mode that fits
-            mode = max((m for m in modes.names() if p.stem.endswith("_" + m)), key=len,
-                       default=None)
-            if mode is not None:
-                out.append((p.stem[: -len(mode) - 1], mode))
+            try:        # the file is <loading>_<mode>.h5 (edwards.base.paths.theory_stem)
+                out.append(paths.split_theory_stem(p.stem, modes.names()))
+            except ValueError:
+                continue
         return out
 
     def _default_theory(self, loading, mode) -> tuple[str, str]:

@@ -82,14 +82,7 @@ def scene_benchmarks(scene):
     jobs = _jobs.scene_jobs(scene, config["scenes"], scene_cfg(scene)["loadings"], fits="own")
     modes = scene_cfg(scene)["theory"]["modes"]
     return [_jobs.benchmark_path(j) for j in jobs
-            if j[1] != "theory" or solves(*_theory_stem(j[2], modes))]
-
-
-def _theory_stem(stem, modes):
-    """(loading, mode) of a theory job's stem ``<loading>_<mode>`` (no mode name ends with
-    ``_<another mode>``, tests/test_mixture.py, so the split is unique)."""
-    mode = next(m for m in modes if stem.endswith(f"_{m}"))
-    return stem[:-len(mode) - 1], mode
+            if j[1] != "theory" or solves(*paths.split_theory_stem(j[2], modes))]
 
 
 def all_targets(scene):

@@ -13,9 +13,9 @@ rule fne:
     output:
         paths.RESULTS["fne"],
     log:
-        paths.log("fne", "seed{seed}"),
+        paths.log("fne", paths.STEMS["fne"]),
     benchmark:
-        paths.benchmark("fne", "seed{seed}")
+        paths.benchmark("fne", paths.STEMS["fne"])
     params:
         fne=lambda w: scene_cfg(w.scene)["fne"],
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
@@ -41,9 +41,9 @@ rule fne_summary:
     output:
         paths.RESULTS["fne_summary"],
     log:
-        paths.log("fne_summary", "summary"),
+        paths.log("fne_summary", paths.STEMS["fne_summary"]),
     benchmark:
-        paths.benchmark("fne_summary", "summary")
+        paths.benchmark("fne_summary", paths.STEMS["fne_summary"])
     params:
         seeds=lambda w: scene_seeds(w.scene),
         expect=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),

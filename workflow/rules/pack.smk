@@ -5,9 +5,9 @@ rule pack:
     output:
         paths.RESULTS["packing"],
     log:
-        paths.log("pack", "seed{seed}"),
+        paths.log("pack", paths.STEMS["pack"]),
     benchmark:
-        paths.benchmark("pack", "seed{seed}")
+        paths.benchmark("pack", paths.STEMS["pack"])
     params:
         # only what the job reads (a change to fits, theory, figures or report re-plans no
         # packing): the DEM's parameters as one mapping (edwards.pipeline.scene.Scene.dem: the scene's

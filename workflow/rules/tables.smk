@@ -9,9 +9,9 @@ rule grains:
     output:
         paths.RESULTS["tables"],
     log:
-        paths.log("grains", "seed{seed}"),
+        paths.log("grains", paths.STEMS["grains"]),
     benchmark:
-        paths.benchmark("grains", "seed{seed}")
+        paths.benchmark("grains", paths.STEMS["grains"])
     params:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
         # what the packing must record (refused otherwise: a file of another config)
@@ -32,9 +32,9 @@ rule merge:
     output:
         paths.RESULTS["ensemble"],
     log:
-        paths.log("merge", "ensemble"),
+        paths.log("merge", paths.STEMS["merge"]),
     benchmark:
-        paths.benchmark("merge", "ensemble")
+        paths.benchmark("merge", paths.STEMS["merge"])
     params:
         packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
@@ -54,9 +54,9 @@ rule dem_fits:
     output:
         paths.RESULTS["dem_fits"],
     log:
-        paths.log("dem_fits", "dem_fits"),
+        paths.log("dem_fits", paths.STEMS["dem_fits"]),
     benchmark:
-        paths.benchmark("dem_fits", "dem_fits")
+        paths.benchmark("dem_fits", paths.STEMS["dem_fits"])
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
         tables=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),

@@ -12,9 +12,9 @@ rule theory:
     output:
         paths.RESULTS["theory"],
     log:
-        paths.log("theory", "{loading}_{mode}"),
+        paths.log("theory", paths.STEMS["theory"]),
     benchmark:
-        paths.benchmark("theory", "{loading}_{mode}")
+        paths.benchmark("theory", paths.STEMS["theory"])
     wildcard_constraints:
         mode="|".join(_modes.transport_names(listable=True)),  # every solver mode a scene may list
     params:

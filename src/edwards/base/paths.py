@@ -12,6 +12,17 @@ fills every field.
 from __future__ import annotations
 
 import string
+from collections.abc import Iterable
+
+#: The stem of every job's log and benchmark, by rule (:data:`LOG`, :data:`BENCHMARK`): the
+#: stem of the file the job writes, so that a job's output, log and benchmark share one name.
+#: The rules (``workflow/rules/*.smk``) and the job list (:mod:`edwards.pipeline.jobs`) take
+#: the stems from here; :func:`theory_stem` and :func:`split_theory_stem` build and parse the
+#: theory's.
+STEMS = {
+    "pack": "seed{seed}", "grains": "seed{seed}", "merge": "ensemble", "dem_fits": "dem_fits",
+    "theory": "{loading}_{mode}", "fne": "seed{seed}", "fne_summary": "summary",
+}
 
 #: Output files, by kind.
 RESULTS = {
@@ -19,7 +30,7 @@ RESULTS = {
     "tables": "results/{scene}/tables/seed{seed}.h5",
     "ensemble": "results/{scene}/tables/ensemble.h5",
     "dem_fits": "results/{scene}/tables/dem_fits.json",
-    "theory": "results/{scene}/theory/{loading}_{mode}.h5",
+    "theory": "results/{scene}/theory/" + STEMS["theory"] + ".h5",
     "fne": "results/{scene}/fne/seed{seed}.h5",
     "fne_summary": "results/{scene}/fne/summary.json",
     "fne_figure": "results/{scene}/figures/fig_fne.{ext}",
@@ -79,3 +90,22 @@ def log(rule: str, stem: str, scene: str = "{scene}") -> str:
 def benchmark(rule: str, stem: str, scene: str = "{scene}") -> str:
     """The benchmark file of a job (``scene`` a wildcard unless given)."""
     return BENCHMARK.format(scene=scene, rule=rule, stem=stem)
+
+
+def theory_stem(loading: str, mode: str) -> str:
+    """The stem ``<loading>_<mode>`` of a theory file, its job's log and benchmark
+    (:data:`STEMS`); :func:`split_theory_stem` is its inverse."""
+    return STEMS["theory"].format(loading=loading, mode=mode)
+
+
+def split_theory_stem(stem: str, modes: Iterable[str]) -> tuple[str, str]:
+    """(loading, mode) of a theory stem ``<loading>_<mode>`` (:func:`theory_stem`), the mode one
+    of ``modes`` (the registry's names, or a scene's ``theory.modes``). Loadings and modes
+    contain ``_``: the longest mode of ``modes`` that ends the stem after a non-empty loading
+    (no registered mode ends with ``_<another mode>``, :func:`edwards.transport.modes.register`,
+    so the split is unique). ValueError naming the stem when no mode fits."""
+    fit = [m for m in modes if stem.endswith("_" + m) and len(stem) > len(m) + 1]
+    if not fit:
+        raise ValueError(f"{stem!r} is not <loading>_<mode> for a mode of {sorted(modes)}")
+    mode = max(fit, key=len)
+    return stem[: -len(mode) - 1], mode

@@ -72,12 +72,17 @@ MODES: dict[str, Mode] = {}
 
 
 def register(mode: Mode) -> Mode:
-    """Add ``mode`` to :data:`MODES` and return it; ValueError on a duplicate name or a second
-    ``paper`` mode."""
+    """Add ``mode`` to :data:`MODES` and return it; ValueError on a duplicate name, a name
+    ending with ``_<another mode>`` (or that another ends with) or a second ``paper`` mode."""
     if not isinstance(mode, Mode):
         raise TypeError(f"register({mode!r}): need a Mode")
     if mode.name in MODES:
         raise ValueError(f"mode {mode.name!r} is already registered")
+    # a theory stem <loading>_<mode> must split one way (edwards.base.paths.split_theory_stem)
+    clash = [m for m in MODES if mode.name.endswith("_" + m) or m.endswith("_" + mode.name)]
+    if clash:
+        raise ValueError(f"mode {mode.name!r}: a mode name may not end with '_<another mode>' "
+                         f"(theory files are <loading>_<mode>.h5): clashes with {clash}")
     if mode.paper and any(m.paper for m in MODES.values()):
         raise ValueError(f"mode {mode.name!r}: the paper's mode is already "
                          f"{next(m.name for m in MODES.values() if m.paper)!r}")
