@@ -15,6 +15,7 @@ from edwards.report import claims, parameters
 from edwards.stats import populations
 from edwards.report import verdicts as V
 from edwards.report.model import to_json
+from edwards.pipeline.scene import anisotropic_loading
 from edwards.formats.fits_json import DemFits, as_json, read_fit_parameters
 from edwards.stats.ensemble import dem_summary
 from helpers import fake_result
@@ -132,8 +133,8 @@ def test_an_isotropic_ensemble_keeps_the_paper_claims():
     md = parameters.render_markdown(fp)
     assert "Away from isotropy" not in md and "not applicable" not in md.lower()
     # the same ensemble is anisotropic as soon as the packings' stress ratio is not 1
-    assert parameters.anisotropic([1.0], 1.0, [1.5])
-    assert not parameters.anisotropic([1.0, 1.0], None, [None, 1.0])
+    assert anisotropic_loading([1.0], 1.0, [1.5])
+    assert not anisotropic_loading([1.0, 1.0], None, [None, 1.0])
 
 
 @pytest.mark.parametrize("achieved, passes", [(1.0099, True), (1.0101, False),

@@ -29,12 +29,11 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     from types import SimpleNamespace
 
     from edwards.figures.specs import _anisotropic
-    from edwards.report import parameters
     edge = SimpleNamespace(ratio_target=1.0 + 0.5 * tol)
     assert not _anisotropic({"theories": {"separable": edge}}, {"stress_ratio": 1.0})
     assert _anisotropic({"theories": {"separable": edge}}, {"stress_ratio": 1 + 2 * tol})
-    assert not parameters.anisotropic([1.0 + 0.5 * tol], None, [None])
-    assert parameters.anisotropic([1.0], 1.0, [1.0 + 2 * tol])
+    assert not S.anisotropic_loading([1.0 + 0.5 * tol], None, [None])
+    assert S.anisotropic_loading([1.0], 1.0, [1.0 + 2 * tol])
     # and every stage before them, from one home (edwards.base.loading): the DEM's cell, the
     # transport equation's stopping rule, the configuration's refusal of the theory by Z
     from edwards.base import loading
@@ -155,3 +154,24 @@ def test_dem_spec_names_a_missing_key():
         S.dem_spec(sc, cfg["dem"])
     with pytest.raises(KeyError, match="'max_steps'"):
         S.dem_spec(cfg["scenes"]["smoke"], {"dt_max": 0.5})
+
+
+def test_one_anisotropy_decision_for_the_scene_the_figures_and_the_report():
+    """Scene.anisotropic, the figures and the report decide with one function,
+    S.anisotropic_loading; a ratio known only from the tables counts as anisotropic."""
+    from edwards.figures import specs
+    from edwards.report import build, parameters
+    from edwards.transport.loading import FROM_TABLES
+
+    assert not S.anisotropic_loading() and not S.anisotropic_loading([1.0, 1], 1.0, [None, 1.0])
+    assert S.anisotropic_loading([FROM_TABLES]) and S.anisotropic_loading([1.0], None, [0.8])
+    assert S.anisotropic_loading([], 1.2) and S.anisotropic_loading([1.3], 1.0)
+    assert specs.anisotropic_loading is S.anisotropic_loading
+    assert build.anisotropic_loading is S.anisotropic_loading
+    assert not hasattr(parameters, "anisotropic")          # no copy of the rule
+    cfg = load_config()
+    cfg["loadings"]["measured"] = {"ratio": FROM_TABLES}
+    for loadings, aniso in ((["isotropic"], False), (["measured"], True),
+                            (["measured", "isotropic"], False)):   # the figure loading decides
+        cfg["scenes"]["smoke"]["loadings"] = loadings
+        assert S.Scene.from_config(cfg, "smoke").anisotropic is aniso, loadings

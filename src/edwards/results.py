@@ -273,23 +273,30 @@ class Results:
         return out
 
     def _default_theory(self, loading, mode) -> tuple[str, str]:
+        """(loading, mode) with the scene's defaults for those not given: the figure loading
+        (:func:`edwards.pipeline.scene.figure_loading`) and the headline mode
+        (:func:`edwards.transport.modes.headline`) of the built files, the decisions
+        :class:`edwards.pipeline.scene.Scene` makes from the config."""
+        from .pipeline import scene
+        from .transport import modes
+
         have = self.theories
         if not have:
             raise FileNotFoundError(f"{self.root / 'theory'}: no theory file built")
         if loading is None:
-            loadings = [lo for lo, _ in have]
-            loading = "isotropic" if "isotropic" in loadings else loadings[0]
+            loading = scene.figure_loading(dict.fromkeys(lo for lo, _ in have))
         if mode is None:
-            modes = [m for lo, m in have if lo == loading]
-            if not modes:
+            built = [m for lo, m in have if lo == loading]
+            if not built:
                 raise FileNotFoundError(f"{self.root / 'theory'}: no file for loading "
                                         f"{loading!r} (have: {have})")
-            mode = "separable" if "separable" in modes else modes[0]
+            mode = modes.headline(built)
         return loading, mode
 
     def theory(self, loading: str | None = None, mode: str | None = None):
-        """The solution for ``loading`` (default ``isotropic``, else the first built) in
-        ``mode`` (default ``separable``, the paper's approximation, else the first built); a
+        """The solution for ``loading`` (default: the figure loading, ``isotropic`` if built,
+        else the first) in ``mode`` (default: the headline mode, the paper's approximation
+        ``separable`` if built, else the first); a
         theory by Z (``*_by_z``) is read with :func:`edwards.transport.mixture_io.read_mixture`."""
         from .transport import modes, read_theory
         from .transport.mixture_io import read_mixture

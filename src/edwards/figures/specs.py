@@ -27,7 +27,7 @@ from os import PathLike
 import pandas as pd
 
 from . import plots
-from ..pipeline.scene import is_anisotropic, stress_ratio
+from ..pipeline.scene import anisotropic_loading, stress_ratio
 
 #: What a figure can read: the scene's ensemble tables, the theory files of the figures'
 #: loading (one per Z = 4 theory mode of the scene), ``dem_fits.json``, the first packing,
@@ -76,11 +76,12 @@ def _theory_provenance(inp) -> dict:
 
 
 def _anisotropic(inp, scene) -> bool:
-    """The loading the figure draws is anisotropic (:func:`edwards.pipeline.scene.is_anisotropic` of
-    its theories' ``ratio_target`` and the scene's ``stress_ratio``): the figures' one
-    decision, from the data and the configuration, never from the scene's name."""
-    return is_anisotropic(*(r.ratio_target for r in (inp.get("theories") or {}).values()),
-                          stress_ratio(scene))
+    """The loading the figure draws is anisotropic: the one decision
+    (:func:`edwards.pipeline.scene.anisotropic_loading`) of its theories' ``ratio_target`` and the
+    scene's ``stress_ratio``, from the data and the configuration, never from the scene's
+    name."""
+    return anisotropic_loading([r.ratio_target for r in (inp.get("theories") or {}).values()],
+                               stress_ratio(scene))
 
 
 def _loading_provenance(inp, scene) -> dict:

@@ -3,14 +3,16 @@ scene from its configuration, computed once (:meth:`Scene.from_config`).
 
 The decisions (each defined here and nowhere else):
 
-* **anisotropic** -- :func:`is_anisotropic` (defined in :mod:`edwards.base.loading`, for
-  every stage): a ratio (a DEM stress ratio
-  :math:`\\sigma_{xx}/\\sigma_{yy}`, a theory loading's :math:`\\langle w_x\\rangle/\\langle
-  w_y\\rangle`) is isotropic iff it is within :data:`ISOTROPIC_RTOL` of 1 (rounding only). A
-  scene's configuration is anisotropic when its ``stress_ratio`` is not 1 or its figure
-  loading's ratio is not the number 1 (``from_tables``: the DEM's measured ratio, known only
-  from the tables; the figures and the report then decide from the data with the same
-  predicate).
+* **anisotropic** -- :func:`anisotropic_loading`, the one decision: the loading the figures
+  and the report compare with the DEM is anisotropic when the scene's ``stress_ratio``, a
+  packing's recorded stress ratio or a ratio target of the figure loading is not 1
+  (:func:`is_anisotropic`, defined in :mod:`edwards.base.loading` for every stage: a ratio is
+  isotropic iff it is within :data:`ISOTROPIC_RTOL` of 1, rounding only). A scene's
+  configuration (:attr:`Scene.anisotropic`) asks it with the figure loading's configured ratio
+  (``from_tables``, the DEM's measured ratio known only from the tables, counts as
+  anisotropic); the figures (:mod:`edwards.figures.specs`) and the report
+  (:mod:`edwards.report.build`, :func:`edwards.report.parameters.build_report`) ask it with the
+  ratio targets their theory files record.
 * **stress_ratio** -- the scene's ``stress_ratio``, :data:`STRESS_RATIO_DEFAULT` (isotropic)
   when absent (:func:`stress_ratio`; the schema's default is the same number).
 * **figure_loading** -- :func:`figure_loading`: the loading the figures and the report's
@@ -25,14 +27,15 @@ The decisions (each defined here and nowhere else):
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from collections.abc import Mapping, Sequence
 
 from .config import DEM_PARAMETERS, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
 from ..base.loading import ISOTROPIC_RTOL, is_anisotropic  # noqa: F401  (the one predicate)
 from ..transport import modes as _modes
 
-__all__ = ["ISOTROPIC_RTOL", "STRESS_RATIO_DEFAULT", "Scene", "dem_spec", "figure_loading",
-           "is_anisotropic", "stress_ratio"]
+__all__ = ["ISOTROPIC_RTOL", "STRESS_RATIO_DEFAULT", "Scene", "anisotropic_loading", "dem_spec",
+           "figure_loading", "is_anisotropic", "stress_ratio"]
 
 
 def stress_ratio(scene: Mapping) -> float:
@@ -69,12 +72,20 @@ def dem_spec(scene: Mapping, dem: Mapping) -> dict:
     return spec
 
 
-def _ratio_anisotropic(ratio) -> bool:
-    """A loading's configured ratio: a number (anisotropic unless 1) or ``from_tables``
-    (possibly anisotropic: the DEM's measured ratio)."""
-    if isinstance(ratio, bool) or not isinstance(ratio, (int, float)):
+def anisotropic_loading(ratio_targets: Sequence = (), stress_ratio: float | None = None,
+                        packing_ratios: Sequence = ()) -> bool:
+    r"""The one anisotropy decision (module docstring): True if any of the figure loading's
+    ratio targets :math:`\langle w_x\rangle/\langle w_y\rangle` (``ratio_targets``: one per
+    theory mode, or the loading's configured ratio), the scene's ``stress_ratio``
+    :math:`\sigma_{xx}/\sigma_{yy}` or a packing's recorded stress ratio (``packing_ratios``)
+    differs from 1 (:func:`is_anisotropic`; None: not known, taken as 1). A ratio target that
+    is not a number (``from_tables``, :data:`edwards.transport.loading.FROM_TABLES`: the DEM's
+    measured ratio) counts as anisotropic."""
+    targets = list(ratio_targets)
+    if any(r is not None and (isinstance(r, bool) or not isinstance(r, numbers.Real))
+           for r in targets):
         return True
-    return is_anisotropic(ratio)
+    return is_anisotropic(stress_ratio, *targets, *packing_ratios)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,8 +98,8 @@ class Scene:
     loadings : names of the loadings the theory is solved for.
     modes : the theory modes solved (``theory.modes``), in the scene's order.
     stress_ratio : target sigma_xx / sigma_yy of the DEM.
-    anisotropic : the configuration may be anisotropic (the DEM's stress ratio, or the figure
-        loading's ratio; module docstring).
+    anisotropic : the configuration may be anisotropic (:func:`anisotropic_loading` of the
+        figure loading's configured ratio and the DEM's stress ratio; module docstring).
     headline_mode : the mode that stands for the paper's theory.
     figure_loading : the loading the figures and the verdicts compare with.
     dem : the DEM's parameters (:func:`dem_spec`; a fresh dict).
@@ -128,8 +139,7 @@ class Scene:
                 raise ValueError(f"scenes.{name}.theory.modes: {exc}") from None
         ratio = stress_ratio(sc)
         fig = figure_loading(loadings)
-        aniso = is_anisotropic(ratio) or _ratio_anisotropic(
-            (defined.get(fig) or {}).get("ratio", 1.0))
+        aniso = anisotropic_loading([(defined.get(fig) or {}).get("ratio", 1.0)], ratio)
         return cls(name=name, scene=sc, seeds=tuple(sc["seeds"]),
                    loadings=loadings, modes=modes, stress_ratio=ratio, anisotropic=aniso,
                    headline_mode=_modes.headline(modes), figure_loading=fig,

@@ -19,7 +19,7 @@ from typing import Any
 
 from ..base import atomic
 from ..formats.fits_json import DemFits
-from ..pipeline.scene import stress_ratio
+from ..pipeline.scene import anisotropic_loading, stress_ratio
 from . import byz, fne, parameters
 from . import html as report_html
 from . import markdown
@@ -63,9 +63,9 @@ class ReportInputs:
 def build(inp: ReportInputs) -> M.Report:
     """The report's model from its inputs (module docstring)."""
     fig_th = inp.theories.get(inp.figure_loading, {})
-    aniso = parameters.anisotropic([r.ratio_target for r in fig_th.values()],
-                                   stress_ratio(inp.scene_parameters),
-                                   [s["stress_ratio"] for s in inp.stress])
+    aniso = anisotropic_loading([r.ratio_target for r in fig_th.values()],
+                                stress_ratio(inp.scene_parameters),
+                                [s["stress_ratio"] for s in inp.stress])
     tables = parameters.table_inputs(inp.grains, inp.contacts, fig_th, inp.stress,
                                      anisotropic=aniso, n_bootstrap=inp.n_bootstrap,
                                      seed=inp.seed)

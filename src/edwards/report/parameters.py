@@ -18,8 +18,9 @@ Loading
 -------
 One code path serves every loading; the loading is its parameter. It is anisotropic when the
 figures' loading has a target :math:`\langle w_x\rangle/\langle w_y\rangle \ne 1` or the
-packings a stress ratio :math:`\sigma_{xx}/\sigma_{yy} \ne 1` (:func:`anisotropic`, from
-the data and the configuration, never the scene's name). It decides three things:
+packings a stress ratio :math:`\sigma_{xx}/\sigma_{yy} \ne 1`
+(:func:`edwards.pipeline.scene.anisotropic_loading`, the one decision, from the data and the
+configuration, never the scene's name). It decides three things:
 
 * the force components of the shape distances (:func:`table_inputs`,
   :func:`edwards.stats.distances.force_components`: P_fx, or P_fx and P_fy, f_c/<f>);
@@ -203,13 +204,6 @@ def _claims_theory(entries: Mapping[str, Mapping]) -> dict:
 
 
 # ----------------------------------------------------------------------------- the loading
-def anisotropic(ratio_targets, stress_ratio=None, packing_ratios=()) -> bool:
-    """The report's decision (:func:`edwards.pipeline.scene.is_anisotropic`): any of the figure
-    loading's theory ratios (one per mode), the scene's ``stress_ratio`` or a packing's
-    recorded ``stress_ratio`` differs from 1."""
-    return scene_mod.is_anisotropic(stress_ratio, *ratio_targets, *packing_ratios)
-
-
 def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping], *,
                  anisotropic: bool, n_bootstrap: int, seed: int) -> dict:
     """What :func:`fit_parameters` reads from the DEM tables, for either loading: ``shapes``
@@ -552,8 +546,8 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     dem = _dem_section(dem_fits, packings)
     stress = list((anisotropy_inputs or {}).get("stress") or [])
     stress_ratio = scene_mod.stress_ratio(scene_parameters)
-    aniso = anisotropic([t["ratio_target"] for t in fig.values()],
-                        stress_ratio, [p.get("stress_ratio") for p in stress])
+    aniso = scene_mod.anisotropic_loading([t["ratio_target"] for t in fig.values()],
+                                          stress_ratio, [p.get("stress_ratio") for p in stress])
     cdem, cth = _claims_dem(dem), _claims_theory(fig)
     rows = claims_mod.claims(cdem, cth, shapes=shapes or {}, paper_mode=paper_mode,
                              verdicts=verdicts, anisotropic=aniso)
