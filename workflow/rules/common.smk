@@ -15,6 +15,7 @@ from edwards.base import paths  # the layout of every file (one template per kin
 from edwards.pipeline.config import (NAME_PATTERN, ConfigError, check_config, check_size,
                                      pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
 from edwards.pipeline.scene import Scene, is_anisotropic, stress_ratio as _stress_ratio
+from edwards.transport.loading import FROM_TABLES  # a loading's ratio measured on the tables
 
 check_size(config)  # an alias bomb is refused before the validator expands it
 validate(config, schema="../schemas/config.schema.yaml")
@@ -192,7 +193,7 @@ def theory_files(scene):
 def _theory_input(wildcards):
     # the tables: for the packings' fabric, or for a target ratio measured on them
     if (scene_cfg(wildcards.scene)["theory"]["fabric"] == "packings"
-            or config["loadings"][wildcards.loading]["ratio"] == "from_tables"):
+            or config["loadings"][wildcards.loading]["ratio"] == FROM_TABLES):
         return {"ensemble": ensemble_file(wildcards.scene)}
     return {}
 

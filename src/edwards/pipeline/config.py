@@ -481,9 +481,11 @@ def check_loading_ratios(name: str, scene: Mapping, loadings: Mapping) -> None:
     always attainable (solved at zero multipliers); a ``from_tables`` ratio is known only
     from the tables and is checked by the theory job.
     """
+    from ..transport.loading import FROM_TABLES
+
     th = scene["theory"]
     for lname in scene["loadings"]:
-        if loadings[lname]["ratio"] == "from_tables":
+        if loadings[lname]["ratio"] == FROM_TABLES:
             continue  # measured on the DEM tables: checked by the theory job before solving
         ratio = float(loadings[lname]["ratio"])
         if not is_anisotropic(ratio):

@@ -92,10 +92,12 @@ def check_loading(path, recorded: dict, expected: dict, *, mixture: bool = False
     if name not in expected:
         raise error(f"{path}: solved for loading {name!r}, which this run does not list "
                     f"(listed: {sorted(expected)}); delete it and rerun")
+    from ..transport.loading import FROM_TABLES
+
     want = expected[name]["ratio"]
     source = recorded.get("ratio_source", None if mixture else "config")
     ratio = recorded.get("ratio")
-    if want == "from_tables":
+    if want == FROM_TABLES:
         if source not in ("tables", None):
             raise error(f"{path}: loading {name!r} solved with ratio {ratio!r} from the "
                         f"config, but this run measures its ratio on the tables "
