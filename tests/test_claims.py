@@ -6,49 +6,63 @@ import numpy as np
 import pytest
 
 from edwards.report import claims
+from edwards.report import model as M
 from edwards.stats import distances, fits
 from edwards.report import verdicts as V
 
 
 def test_mean_beta_is_the_fraction_weighted_average_with_propagated_interval():
-    beta = {"all": {"mle": {"value": 9.0}},
-            "3": {"mle": {"value": 2.0, "ci95": [1.9, 2.1]}},
-            "4": {"mle": {"value": 4.0, "ci95": [3.8, 4.2]}},
-            "7": {"mle": {"value": None}}}
+    # DemSection.beta: {population: {"estimators": {estimator: {value, ci95}}, ...}}
+    beta = {"all": {"estimators": {"mle": {"value": 9.0}}},
+            "3": {"estimators": {"mle": {"value": 2.0, "ci95": [1.9, 2.1]}}},
+            "4": {"estimators": {"mle": {"value": 4.0, "ci95": [3.8, 4.2]}}},
+            "7": {"estimators": {"mle": {"value": None}}}}
     m, ci = claims.mean_beta(beta, {"3": 0.25, "4": 0.75, "7": 0.01})
     assert m == pytest.approx(0.25 * 2 + 0.75 * 4)
     se = np.hypot(0.25 * 0.2 / 3.92, 0.75 * 0.4 / 3.92)
     assert ci == pytest.approx([m - 1.96 * se, m + 1.96 * se])
 
 
-def _entry(v, w=0.01, **others):
-    e = {"n": 1000}
-    e.update({k: {"value": x, "ci95": [x - w, x + w]} for k, x in others.items()})
-    return e
+def _entry(w=0.01, **estimates):
+    return {"n": 1000, "estimators": {k: {"value": x, "ci95": [x - w, x + w]}
+                                      for k, x in estimates.items()}}
 
 
 def _dem(sd, form):
-    sig = {k: {"form": {"value": form[k], "ci95": [form[k] - .005, form[k] + .005]},
-               "sd": {"value": sd[k], "ci95": [sd[k] - .005, sd[k] + .005]},
-               "lsq": {"value": form[k]}, "n": 1000} for k in sd}
-    beta = {k: _entry(0, mle=b, moments=b + 0.4, lsq=b + 0.1)
+    """The report model's DEM section (the claims read its fields as they are)."""
+    sig = {k: {"n": 1000, "estimators": {
+        "mle": {"value": form[k], "ci95": [form[k] - .005, form[k] + .005]},
+        "lsq": {"value": form[k]},
+        "sd": {"value": sd[k], "ci95": [sd[k] - .005, sd[k] + .005]}}} for k in sd}
+    beta = {k: _entry(mle=b, moments=b + 0.4, lsq=b + 0.1)
             for k, b in {"all": 2.5, "3": 1.7, "4": 3.9, "5": 6.2}.items()}
-    return {"sigma": sig, "beta": beta, "Z_fraction": {"3": 0.28, "4": 0.44, "5": 0.25},
-            "Z_count": {"3": 280, "4": 440, "5": 250}, "mean_Z_nonrattler": 4.04,
-            "mean_Z_ci95": [4.03, 4.05], "n_nonrattlers": 1000,
-            "pf_features": {"p0": {"value": 0.49, "ci95": [0.48, 0.5]},
-                            "tail_slope": {"value": -1.77, "ci95": [-1.79, -1.76]},
-                            "n_contacts": 2000}}
+    return M.DemSection(
+        n_packings=8, seeds=list(range(1, 9)), n_interior_grains=1000, n_rattlers=0,
+        rattler_fraction=0.0, n_nonrattlers=1000, n_contacts=2000,
+        Z_count={"3": 280, "4": 440, "5": 250}, Z_fraction={"3": 0.28, "4": 0.44, "5": 0.25},
+        mean_Z_nonrattler=4.04, mean_Z_ci95=[4.03, 4.05], resampled="packings", n_bootstrap=10,
+        sigma=sig, sigma_sd={}, beta=beta,
+        pf_features={"p0": {"value": 0.49, "ci95": [0.48, 0.5]},
+                     "tail_slope": {"value": -1.77, "ci95": [-1.79, -1.76]},
+                     "n_contacts": 2000},
+        boundary_width=None, packings=[], protocol=None)
+
+
+def _theory(mode):
+    """A theory entry of the report model (sigma and beta by estimator, no intervals)."""
+    return M.TheoryEntry(
+        ratio_target=1.0, ratio_achieved=1.0, mode=mode, fabric_source="test", n_fabrics=100,
+        n_fabrics_dropped=0, n_loads=8, lambda_x=0.0, lambda_y=0.0, mean_ess=None,
+        converged=True, iterations=1, sigma={"mle": 0.29, "lsq": 0.295, "sd": 0.25},
+        beta={"mle": 3.1, "lsq_log": 3.3, "tail": 3.7}, beta_paper_estimator="lsq_log",
+        pf_features={"p0": 0.5, "tail_slope": -1.5}, refinement=None, convergence=None,
+        angle_test=None)
 
 
 def test_each_claim_counted_once_and_sigma_readings_judged_separately():
     dem = _dem(sd={"all": 0.27, "3": 0.333, "4": 0.252, "5": 0.201},
                form={"all": 0.30, "3": 0.437, "4": 0.282, "5": 0.214})
-    th = {"sigma": {"form": {"value": 0.29}, "lsq": {"value": 0.295}, "sd": {"value": 0.25}},
-          "beta": {"mle": {"value": 3.1}, "lsq_log": {"value": 3.3}, "tail": {"value": 3.7}},
-          "beta_paper_estimator": "lsq_log",
-          "pf_features": {"p0": {"value": 0.5}, "tail_slope": {"value": -1.5}}}
-    rows = claims.claims(dem, {"separable": th, "full": th})
+    rows = claims.claims(dem, {"separable": _theory("separable"), "full": _theory("full")})
     cv = claims.claim_verdicts(rows)
     assert set(cv) == set(claims.CLAIMS) - {"forms"}          # no shapes given
     # without samples the fit claims are not judged; the sd reading is a number
@@ -69,10 +83,15 @@ def test_each_claim_counted_once_and_sigma_readings_judged_separately():
     assert len(text) < 2000 and "standard deviation" in text
     # beyond the paper: the DEM beta of all grains against 5 is not a claim row
     assert not any(r.claim_id == "beta_theory" and r.source == "DEM" for r in rows)
-    b = claims.beyond_rows(dem, {"separable": th})
+    b = claims.beyond_rows(dem, {"separable": _theory("separable")})
     assert b[0]["verdicts"]["paper 5"] == "disagrees"
-    assert {(r["quantity"], r["estimator"]) for r in b[1:]} >= {("beta (Z = 4)", "mle"),
-                                                                ("sigma (Z = 4)", "sd")}
+    assert [(r["quantity"], r["estimator"]) for r in b[1:]] == [
+        ("sigma (Z = 4)", "form"), ("sigma (Z = 4)", "lsq"), ("sigma (Z = 4)", "sd"),
+        ("beta (Z = 4)", "mle"), ("beta (Z = 4)", "moments"), ("beta (Z = 4)", "lsq")]
+    # the theory's value beside the DEM's: sigma's reading "form" is its mle
+    assert b[1]["theory"] == {"separable": 0.29} and b[4]["theory"] == {"separable": 3.1}
+    assert b[6]["theory"] == {"separable": None} and b[6]["verdicts"] == {"separable":
+                                                                         "not judged"}
 
 
 def test_shape_distance_zero_for_the_reference_itself_and_floor_from_splits():

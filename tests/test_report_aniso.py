@@ -14,7 +14,7 @@ import pytest
 from edwards.report import claims, parameters
 from edwards.stats import populations
 from edwards.report import verdicts as V
-from edwards.report.model import to_json
+from edwards.report.model import DemSection, TheoryEntry, to_json
 from edwards.pipeline.scene import anisotropic_loading
 from edwards.formats.fits_json import DemFits, as_json, read_fit_parameters
 from edwards.stats.ensemble import dem_summary
@@ -124,8 +124,10 @@ def test_an_isotropic_ensemble_keeps_the_paper_claims():
     fp = parameters.fit_parameters(fits, {"isotropic": th}, scene="unit",
                                    scene_parameters={"stress_ratio": 1.0})
     assert fp["anisotropic"] is False and fp["anisotropy"] is None
-    cd = parameters._claims_dem(fp["dem"])
-    today = claims.claims(cd, parameters._claims_theory(fp["theory"]["isotropic"]),
+    # the claims read the model's sections (here read back from the JSON) as they are
+    today = claims.claims(DemSection.from_mapping(fp["dem"]),
+                          {m: TheoryEntry.from_mapping(e)
+                           for m, e in fp["theory"]["isotropic"].items()},
                           paper_mode="separable")
     assert fp["claims"] == [to_json(r) for r in today]
     assert not any(r["verdict"] == "not applicable" for r in fp["claims"])

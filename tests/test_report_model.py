@@ -88,18 +88,21 @@ def test_a_new_claim_row_touches_only_the_claim_and_its_test(dem_fits, monkeypat
                                                  "than six contacts."))
     dem_rows = claims._dem_rows
 
-    def with_new(dem, verdicts):
+    def with_new(dem, verdicts):       # reads the model's DemSection as it is
+        z_max = float(max(int(z) for z, n in dem.Z_count.items() if n))
         return dem_rows(dem, verdicts) + [claims._row(
-            "z_max", "DEM", "largest Z", 6.0, 5.0, verdict=V.value_verdict(6.0, 5.0, [4.0, 6.0]))]
+            "z_max", "DEM", "largest Z", 6.0, z_max,
+            verdict=V.value_verdict(6.0, z_max, [z_max, z_max]))]
     monkeypatch.setattr(claims, "_dem_rows", with_new)
     theories = {"isotropic": {"separable": fake_result(mode="separable")}}
     rep = parameters.build_report(dem_fits, theories, scene="unit", scene_parameters={})
-    assert rep.claim_verdicts["z_max"] == {"-": "agrees"}
+    z_max = max(int(z) for z, n in rep.dem.Z_count.items() if n)
+    assert rep.claim_verdicts["z_max"] == {"-": "agrees" if z_max == 6 else "disagrees"}
     assert "Z <= 6 (a test claim)" in rep.summary
     path = tmp_path / "fit_parameters.json"
     parameters.write_json(rep, path)
     back = json.loads(path.read_text())
-    assert [r for r in back["claims"] if r["claim_id"] == "z_max"][0]["value"] == 5.0
+    assert [r for r in back["claims"] if r["claim_id"] == "z_max"][0]["value"] == z_max
     md = markdown.render(rep)
     assert "Z <= 6 (a test claim)" in md and "no grain has more than six contacts." in md
 

@@ -3,8 +3,10 @@ r"""The paper's claims, each judged once against this run: the verdict rule and 
 Every claim of Metzger & Donahue (PRL 2005) that a number can test is one entry of
 :data:`CLAIMS`, with the sentence of the paper it tests; its rows are made here (a new claim:
 its entry, its rows in :func:`_dem_rows` or :func:`_theory_rows`, and its test; the JSON, the
-schema and ``report.md`` take any row). :func:`claims` turns the DEM fits, the
-theory's fits and the shape distances into the rows of the report's claim table; one claim can
+schema and ``report.md`` take any row). :func:`claims` turns the report model's DEM section
+(:class:`edwards.report.model.DemSection`), its theory entries
+(:class:`edwards.report.model.TheoryEntry`) and the shape distances into the rows of the
+report's claim table, reading the dataclasses' fields as they are; one claim can
 have several rows (a row per Z population, per reading of :math:`\sigma`, per theory mode),
 and :func:`summary` counts each claim once.
 
@@ -60,7 +62,7 @@ from ..base import paper
 from ..base.numbers import finite
 from ..stats import headline as _headline
 from . import verdicts as V
-from .model import ClaimRow
+from .model import ClaimRow, DemSection, TheoryEntry
 from ..transport import modes as _modes
 
 #: The mode that stands for the paper's theory when none is named (the registry's paper mode).
@@ -138,6 +140,37 @@ def _row(claim: str, source: str, quantity: str, paper, value, ci=None, estimate
                     n=None if n is None else int(n), verdict=v, counts=bool(counts))
 
 
+# ----------------------------------------------------------------------------- the model, read
+#: The readings of sigma: (reading, estimator of :mod:`edwards.stats.fits`). The paper's reading
+#: ``form`` is the maximum-likelihood parameter of its form; ``sd`` the standard deviation of s.
+SIGMA_READINGS = (("form", "mle"), ("lsq", "lsq"), ("sd", "sd"))
+
+
+def _estimators(entry: Mapping | None) -> dict:
+    """{estimator: {value, ci95, ...}} of one DEM population of
+    :attr:`edwards.report.model.DemSection.sigma` or ``.beta`` (its ``estimators``)."""
+    return dict((entry or {}).get("estimators") or {})
+
+
+def _dem_sigma(entry: Mapping | None) -> dict:
+    """{reading: {value, ci95}} of one DEM population of ``DemSection.sigma``
+    (:data:`SIGMA_READINGS`; None for an estimator not fitted)."""
+    est = _estimators(entry)
+    return {r: est.get(e) for r, e in SIGMA_READINGS}
+
+
+def _theory_values(values: Mapping[str, float]) -> dict:
+    """{estimator: {value}} of a theory entry's ``sigma`` or ``beta`` (no interval; a number
+    that is not finite is no estimate)."""
+    return {k: {"value": finite(v)} for k, v in values.items()}
+
+
+def _theory_sigma(th: TheoryEntry) -> dict:
+    """{reading: {value}} of a theory entry's sigma (:data:`SIGMA_READINGS`)."""
+    return {r: {"value": finite(th.sigma.get(e))} for r, e in SIGMA_READINGS
+            if e in th.sigma}
+
+
 # ----------------------------------------------------------------------------- rows
 def _value(e: Mapping | None):
     return None if not e else e.get("value")
@@ -159,37 +192,41 @@ def _fit(verdicts: Mapping | None, *path) -> dict:
 def sd_scale(dem_sigma: Mapping, key: str, significant: Sequence[str]) -> tuple[float | None, str]:
     """The scale of the standard-deviation reading: the smallest gap between the measured sd
     of s of population ``key`` (Z = 4 for "all" and the theory) and of a neighbouring
-    significant Z population (:func:`edwards.report.verdicts.neighbour_gap`)."""
-    return V.neighbour_gap({k: _value((e or {}).get("sd")) for k, e in dem_sigma.items()},
+    significant Z population (:func:`edwards.report.verdicts.neighbour_gap`); ``dem_sigma``:
+    :attr:`edwards.report.model.DemSection.sigma`."""
+    return V.neighbour_gap({k: _value(_estimators(e).get("sd")) for k, e in dem_sigma.items()},
                            "4" if key == "all" else key, significant, "sd of s")
 
 
-def _sigma_rows(claim, source, entry, paper, population, *, counts, form_verdict, sd_sc,
+def _sigma_rows(claim, source, readings, n, paper, population, *, counts, form_verdict, sd_sc,
                 mode=None):
     """Two rows of a sigma claim: reading ``form`` (the paper's: a fit of its form, judged as
-    a fit) and reading ``sd`` (the standard deviation of s, judged as a number)."""
+    a fit) and reading ``sd`` (the standard deviation of s, judged as a number);
+    ``readings``: {reading: {value, ci95}} (:func:`_dem_sigma`, :func:`_theory_sigma`)."""
     m = f", {mode}" if mode else ""
-    f = entry.get("form") or {}
+    f = readings.get("form") or {}
     rows = [_row(claim, source, f"sigma (Gaussian parameter of the paper's form{m})", paper,
-                 _value(f), _ci(f), {"lsq": _value(entry.get("lsq"))}, n=entry.get("n"),
+                 _value(f), _ci(f), {"lsq": _value(readings.get("lsq"))}, n=n,
                  population=population, reading="form", headline="mle", counts=counts,
                  verdict=form_verdict)]
-    sd = entry.get("sd") or {}
+    sd = readings.get("sd") or {}
     rows.append(_row(claim, source, f"sigma (standard deviation of s{m})", paper, _value(sd),
-                     _ci(sd), n=entry.get("n"), population=population, reading="sd",
+                     _ci(sd), n=n, population=population, reading="sd",
                      headline="sd", counts=counts,
                      verdict=V.value_verdict(paper, _value(sd), _ci(sd), scale=sd_sc[0],
                                              scale_source=sd_sc[1])))
     return rows
 
 
-def _beta_row(claim, source, entry, paper, population, headline, *, counts, verdict,
+def _beta_row(claim, source, estimates, n, paper, population, headline, *, counts, verdict,
               mode=None):
-    e = entry.get(headline) or {}
-    est = {k: _value(v) for k, v in entry.items()
+    """The row of a beta claim; ``estimates``: {estimator: {value, ci95}} (:func:`_estimators`
+    of the DEM, :func:`_theory_values` of the theory)."""
+    e = estimates.get(headline) or {}
+    est = {k: _value(v) for k, v in estimates.items()
            if k != headline and isinstance(v, Mapping) and "value" in v}
     q = f"beta (fit of eq. 5; headline {headline}{', ' + mode if mode else ''})"
-    return _row(claim, source, q, paper, _value(e), _ci(e), est, n=entry.get("n"),
+    return _row(claim, source, q, paper, _value(e), _ci(e), est, n=n,
                 population=population, headline=headline, counts=counts, verdict=verdict)
 
 
@@ -198,12 +235,13 @@ def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
     r"""Population average :math:`\langle\beta\rangle = \sum_Z x_Z \beta_Z` over the fitted
     Z populations (fractions :math:`x_Z` renormalised over them), with a normal-approximation
     95% interval from the per-population intervals (standard error = width / 3.92, the
-    populations treated as independent, the fractions as fixed)."""
+    populations treated as independent, the fractions as fixed); ``beta``:
+    :attr:`edwards.report.model.DemSection.beta` (each population's ``estimators``)."""
     num, var, tot = 0.0, 0.0, 0.0
     for z, e in beta.items():
         if z == "all" or z not in fraction:
             continue
-        est = e.get(estimator) or {}
+        est = _estimators(e).get(estimator) or {}
         v, ci = finite(est.get("value")), est.get("ci95")
         if v is None:
             continue
@@ -218,37 +256,42 @@ def mean_beta(beta: Mapping[str, Mapping], fraction: Mapping[str, float],
     return m, ([m - h, m + h] if var > 0 else None)
 
 
-def _significant(dem: Mapping, verdicts: Mapping | None) -> list[str]:
+def _significant(dem: DemSection, verdicts: Mapping | None) -> list[str]:
     if verdicts and verdicts.get("significant") is not None:
         return list(verdicts["significant"])
-    return V.significant_z(dem.get("Z_count", {}))
+    return V.significant_z(dem.Z_count)
 
 
-def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
+def _dem_rows(dem: DemSection, verdicts: Mapping | None) -> list[ClaimRow]:
     rows = []
-    sig, beta = dem["sigma"], dem["beta"]
+    sig, beta = dem.sigma, dem.beta
     signif = _significant(dem, verdicts)
-    rows += _sigma_rows("sigma_dem", "DEM", sig.get("all", {}), paper.SIGMA, "all",
-                        counts=True, form_verdict=_fit(verdicts, "sigma_form", "all"),
+
+    def n(entries, z):
+        return (entries.get(z) or {}).get("n")
+    rows += _sigma_rows("sigma_dem", "DEM", _dem_sigma(sig.get("all")), n(sig, "all"),
+                        paper.SIGMA, "all", counts=True,
+                        form_verdict=_fit(verdicts, "sigma_form", "all"),
                         sd_sc=sd_scale(sig, "all", signif))
     for z in Z_KEYS:
-        rows += _sigma_rows("sigma_by_z", "DEM", sig.get(z, {}), paper.sigma(z), f"Z = {z}",
-                            counts=True, form_verdict=_fit(verdicts, "sigma_form", z),
+        rows += _sigma_rows("sigma_by_z", "DEM", _dem_sigma(sig.get(z)), n(sig, z),
+                            paper.sigma(z), f"Z = {z}", counts=True,
+                            form_verdict=_fit(verdicts, "sigma_form", z),
                             sd_sc=sd_scale(sig, z, signif))
     for z in Z_KEYS:
-        rows.append(_beta_row("beta_by_z", "DEM", beta.get(z, {}), paper.beta(z),
-                              f"Z = {z}", "mle", counts=True,
+        rows.append(_beta_row("beta_by_z", "DEM", _estimators(beta.get(z)), n(beta, z),
+                              paper.beta(z), f"Z = {z}", "mle", counts=True,
                               verdict=_fit(verdicts, "beta_form", z)))
-    mz, mz_ci = dem.get("mean_Z_nonrattler"), dem.get("mean_Z_ci95")
-    mb, mb_ci = mean_beta(beta, dem.get("Z_fraction", {}))
+    mz, mz_ci = dem.mean_Z_nonrattler, dem.mean_Z_ci95
+    mb, mb_ci = mean_beta(beta, dem.Z_fraction)
     rows.append(_row("mean_beta", "DEM", "<beta> = sum_Z x_Z beta_Z (mle) against <Z>",
-                     mz, mb, mb_ci, n=dem.get("n_nonrattlers"), population="all",
+                     mz, mb, mb_ci, n=dem.n_nonrattlers, population="all",
                      headline="mle", verdict=V.value_verdict(mz, mb, mb_ci)
                      if mz is not None else None))
     rows.append(_row("mean_beta", "DEM", "<Z> of non-rattlers against 4 (isostatic)", 4.0, mz,
-                     mz_ci, n=dem.get("n_nonrattlers"), population="all",
+                     mz_ci, n=dem.n_nonrattlers, population="all",
                      verdict=V.value_verdict(4.0, mz, mz_ci)))
-    frac, cnt = dem.get("Z_fraction", {}), dem.get("Z_count", {})
+    frac, cnt = dem.Z_fraction, dem.Z_count
     small = [z for z in Z_KEYS if float(frac.get(z, 0.0)) < SIGNIFICANT_FRACTION]
     text = ("agrees (" + ", ".join(f"Z = {z}: {float(frac.get(z, 0.0)):.1%}" for z in Z_KEYS)
             + f"; each >= {SIGNIFICANT_FRACTION:.0%})" if not small else
@@ -262,7 +305,7 @@ def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
                           thresholds={"fraction": SIGNIFICANT_FRACTION},
                           threshold_source="a population is significant above 5% of the "
                                            "grains")))
-    pf = dem.get("pf_features", {})
+    pf = dem.pf_features
     n_c = pf.get("n_contacts")
     rows.append(_row("pf_zero", "DEM", "P_f(0) (f/<f>)", 0.0, _value(pf.get("p0")),
                      _ci(pf.get("p0")), n=n_c,
@@ -280,22 +323,23 @@ def _dem_rows(dem: Mapping, verdicts: Mapping | None) -> list[dict]:
     return rows
 
 
-def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
-                 paper_mode: str | None, verdicts: Mapping | None, dem: Mapping) -> list[dict]:
-    """Rows of the theory claims, for every mode (``theory``: {mode: entry}); the paper's mode
-    sets the summary."""
+def _theory_rows(theory: Mapping[str, TheoryEntry], shapes: Mapping[str, Mapping],
+                 paper_mode: str | None, verdicts: Mapping | None,
+                 dem: DemSection) -> list[ClaimRow]:
+    """Rows of the theory claims, for every mode (``theory``: {mode: TheoryEntry}); the paper's
+    mode sets the summary."""
     rows = []
     signif = _significant(dem, verdicts)
-    sd_sc = sd_scale(dem["sigma"], "4", signif)
+    sd_sc = sd_scale(dem.sigma, "4", signif)
     scales = (verdicts or {}).get("shape_scale") or {}
     for mode, th in theory.items():
         src = f"theory ({mode})"
         counts = mode == paper_mode
-        rows += _sigma_rows("sigma_theory", src, th["sigma"], paper.SIGMA, "Z = 4 (theory)",
-                            counts=counts, mode=mode, sd_sc=sd_sc,
+        rows += _sigma_rows("sigma_theory", src, _theory_sigma(th), None, paper.SIGMA,
+                            "Z = 4 (theory)", counts=counts, mode=mode, sd_sc=sd_sc,
                             form_verdict=_fit(verdicts, "theory", mode, "sigma_form"))
-        rows.append(_beta_row("beta_theory", src, th["beta"], paper.BETA, "Z = 4 (theory)",
-                              _headline.headline("beta"), counts=counts,
+        rows.append(_beta_row("beta_theory", src, _theory_values(th.beta), None, paper.BETA,
+                              "Z = 4 (theory)", _headline.headline("beta"), counts=counts,
                               mode=mode, verdict=_fit(verdicts, "theory", mode, "beta_form")))
         feats = ((verdicts or {}).get("theory") or {}).get(mode, {}).get("features") or {}
         for cid, key, q in (("pf_zero", "p0", "P_f(0) against the DEM's, like for like"),
@@ -305,7 +349,7 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
             f = feats.get(key)
             value = (f or {}).get("theory")
             if f is None and key != "tail_curvature":
-                value = _value(th.get("pf_features", {}).get(key))
+                value = finite(th.pf_features.get(key))
             rows.append(_row(cid, src, f"{q} ({mode})", None if not f else f["dem"], value,
                              None if not f else f["dem_ci95"], None, counts=counts,
                              verdict=None if not f else f["verdict"]))
@@ -320,18 +364,20 @@ def _theory_rows(theory: Mapping[str, Mapping], shapes: Mapping[str, Mapping],
     return rows
 
 
-def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | None = None,
+def claims(dem: DemSection, theory: Mapping[str, TheoryEntry], *,
+           shapes: Mapping | None = None,
            paper_mode: str | None = PAPER_MODE, verdicts: Mapping | None = None,
            anisotropic: bool = False, tolerance: float | None = None) -> list[ClaimRow]:
     """Every row of the claim table (:class:`edwards.report.model.ClaimRow`, in the order of
     :data:`CLAIMS`).
 
-    ``dem``: ``sigma`` and ``beta`` {population: entry} (entry: {estimator or reading:
-    {value, ci95}, n}), ``Z_fraction``, ``Z_count``, ``mean_Z_nonrattler``, ``mean_Z_ci95``,
-    ``n_nonrattlers``, ``pf_features`` ({``p0``, ``tail_slope``: {value, ci95}}, ``n_contacts``).
-    ``theory``: {mode: {``sigma``, ``beta`` (entries as the DEM's, without intervals),
-    ``beta_paper_estimator``, ``pf_features``}} for the loading the paper discusses
-    (isotropic). ``shapes``: {mode: :func:`edwards.stats.distances.shape_distances`}.
+    ``dem``: the report's :class:`edwards.report.model.DemSection` (read: ``sigma`` and
+    ``beta`` {population: {``estimators``: {estimator: {value, ci95}}, ``n``}}, ``Z_fraction``,
+    ``Z_count``, ``mean_Z_nonrattler``, ``mean_Z_ci95``, ``n_nonrattlers``, ``pf_features``
+    ({``p0``, ``tail_slope``: {value, ci95}}, ``n_contacts``)). ``theory``: {mode:
+    :class:`edwards.report.model.TheoryEntry`} of the loading the paper discusses (isotropic;
+    read: ``sigma``, ``beta`` {estimator: value}, ``pf_features``). ``shapes``: {mode:
+    :func:`edwards.stats.distances.shape_distances`}.
     ``verdicts``: :func:`edwards.report.verdicts.report_verdicts` (the fit claims, the tail's form,
     the like-for-like features and the shape scales; without it those rows are ``not
     judged``). ``anisotropic``: the loading is not isotropic; rows of :data:`ISOTROPIC_CLAIMS`
@@ -350,7 +396,7 @@ def claims(dem: Mapping, theory: Mapping[str, Mapping], *, shapes: Mapping | Non
 
 
 # ----------------------------------------------------------------------------- beyond
-def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
+def beyond_rows(dem: DemSection, theory: Mapping[str, TheoryEntry],
                 tolerance: float | None = None) -> list[dict]:
     """Comparisons the paper does not make: beta = 5 for the DEM P_t of all grains, and the
     theory against the DEM's Z = 4 grains (the theory's own fabric) estimator by estimator.
@@ -360,18 +406,20 @@ def beyond_rows(dem: Mapping, theory: Mapping[str, Mapping],
     (:func:`edwards.report.verdicts.value_verdict`, no scale: agrees or disagrees). ``tolerance``:
     unused."""
     out = []
-    b_all = dem["beta"].get("all", {})
+    b_all = _estimators(dem.beta.get("all"))
     out.append({"quantity": "beta of the DEM P_t of all grains against 5 (eq. 5 is the "
                             "theory's value, not a claim about the DEM)",
                 "estimator": "mle", "dem": b_all.get("mle"), "theory": {},
                 "verdicts": {"paper 5": V.value_verdict(paper.BETA, _value(b_all.get("mle")),
                                                         _ci(b_all.get("mle"))).code}})
-    for q in ("sigma", "beta"):
-        d4 = dem[q].get("4", {})
+    of_theory = {m: {"sigma": _theory_sigma(t), "beta": _theory_values(t.beta)}
+                 for m, t in theory.items()}
+    for q, d4 in (("sigma", _dem_sigma(dem.sigma.get("4"))),
+                  ("beta", _estimators(dem.beta.get("4")))):
         for est, e in d4.items():
             if not isinstance(e, Mapping) or "value" not in e:
                 continue
-            th = {m: _value(t[q].get(est)) for m, t in theory.items()}
+            th = {m: _value(t[q].get(est)) for m, t in of_theory.items()}
             out.append({"quantity": f"{q} (Z = 4)", "estimator": est, "dem": dict(e),
                         "theory": th,
                         # the theory's value in the role of the claim, the DEM's estimate

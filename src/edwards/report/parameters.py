@@ -178,31 +178,6 @@ def mean_z_interval(z_count: Mapping[str, int]) -> tuple[float | None, list[floa
     return m, [m - h, m + h]
 
 
-def _claims_dem(dem: Mapping) -> dict:
-    """The DEM part of the schema in the layout of :func:`edwards.report.claims.claims`: sigma
-    entries by reading (``form`` = the maximum-likelihood Gaussian parameter, ``lsq``, ``sd``)
-    and beta entries by estimator, each {value, ci95}."""
-    def est(e):
-        return dict(e.get("estimators") or {})
-    sig = {k: {"form": est(e).get("mle"), "lsq": est(e).get("lsq"), "sd": est(e).get("sd"),
-               "n": e.get("n")} for k, e in dem["sigma"].items()}
-    beta = {k: {**est(e), "n": e.get("n")} for k, e in dem["beta"].items()}
-    return {**dem, "sigma": sig, "beta": beta}
-
-
-def _claims_theory(entries: Mapping[str, Mapping]) -> dict:
-    """Theory entries {mode: entry} in the layout of :func:`edwards.report.claims.claims`."""
-    out = {}
-    for mode, t in entries.items():
-        sig = {("form" if k == "mle" else k): {"value": finite(v)} for k, v in t["sigma"].items()}
-        out[mode] = {"sigma": sig,
-                     "beta": {k: {"value": finite(v)} for k, v in t["beta"].items()},
-                     "beta_paper_estimator": t["beta_paper_estimator"],
-                     "pf_features": {k: {"value": finite(v)}
-                                     for k, v in t["pf_features"].items()}}
-    return out
-
-
 # ----------------------------------------------------------------------------- the loading
 def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping], *,
                  anisotropic: bool, n_bootstrap: int, seed: int) -> dict:
@@ -538,18 +513,21 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     """
     th = {name: {mode: theory_entry(r) for mode, r in by_mode.items()}
           for name, by_mode in theories.items()}
+    th_model = {n: {m: M.TheoryEntry.from_mapping(e) for m, e in b.items()}
+                for n, b in th.items()}
     if figure_loading is None and theories:
         figure_loading = scene_mod.figure_loading(list(theories))
     fig = th.get(figure_loading, {})
     if paper_mode is None:
         paper_mode = modes_mod.headline(list(fig))
     dem = _dem_section(dem_fits, packings)
+    dem_model = M.DemSection.from_mapping(dem)
+    fig_model = th_model.get(figure_loading, {})
     stress = list((anisotropy_inputs or {}).get("stress") or [])
     stress_ratio = scene_mod.stress_ratio(scene_parameters)
     aniso = scene_mod.anisotropic_loading([t["ratio_target"] for t in fig.values()],
                                           stress_ratio, [p.get("stress_ratio") for p in stress])
-    cdem, cth = _claims_dem(dem), _claims_theory(fig)
-    rows = claims_mod.claims(cdem, cth, shapes=shapes or {}, paper_mode=paper_mode,
+    rows = claims_mod.claims(dem_model, fig_model, shapes=shapes or {}, paper_mode=paper_mode,
                              verdicts=verdicts, anisotropic=aniso)
     anisotropy = None
     if aniso:
@@ -564,15 +542,13 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     return M.Report(
         schema_version=SCHEMA_VERSION, scene=scene, scene_parameters=dict(scene_parameters),
         loadings=dict(loadings or {}), figure_loading=figure_loading, paper_mode=paper_mode,
-        dem=M.DemSection.from_mapping(dem),
-        theory={n: {m: M.TheoryEntry.from_mapping(e) for m, e in b.items()}
-                for n, b in th.items()},
+        dem=dem_model, theory=th_model,
         shapes=dict(shapes or {}),
         verdicts=None if verdicts is None else {
             **verdicts, "headline": headline_section(dem_fits, fig, paper_mode, verdicts)},
         claims=tuple(rows), claim_verdicts=claims_mod.claim_verdicts(rows),
         summary=claims_mod.summary(rows, paper_mode),
-        beyond_paper=claims_mod.beyond_rows(cdem, cth), sensitivity=sensitivity,
+        beyond_paper=claims_mod.beyond_rows(dem_model, fig_model), sensitivity=sensitivity,
         anisotropic=bool(aniso), anisotropy=anisotropy,
         timings=dict(timings or {"rules": {}, "total_s": 0.0, "files": []}),
         provenance={"versions": dict(versions or {}), "git_commit": git_commit,
