@@ -161,16 +161,48 @@ def test_sensitivity_closures_come_from_the_registry():
         grid(dict(_sensitivity_defaults(), closures=["flat"]))
 
 
-def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch):
-    """Dispatch by Mode.closure, not by the name: a mode registered under a new name on the
-    separable closure gives the separable solution to the bit (and keeps its own name)."""
+def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch, tmp_path):
+    """Adding a theory mode on an existing closure touches the registry, the config and a
+    test only: a mode registered (in a temporary registry) under a new name on the separable
+    closure is accepted by the config, classified by the one by-Z predicate, gets its stems,
+    paths and jobs, and gives the separable solution to the bit (keeping its own name)."""
     import numpy as np
 
     from edwards import transport as tr
+    from edwards.base import paths
+    from edwards.formats import h5io
+    from edwards.pipeline import jobs
+    from edwards.pipeline.scene import Scene
+    from edwards.transport import mixture_io
     from edwards.transport import modes as M
 
-    monkeypatch.setitem(M.MODES, "separable_alias",
-                        M.Mode("separable_alias", "an alias (test)", "--", "separable"))
+    monkeypatch.setattr(M, "MODES", dict(M.MODES))          # a temporary registry
+    M.register(M.Mode("separable_alias", "an alias (test)", "--", "separable"))
+    M.register(M.Mode("separable_alias_mix", "an alias by Z (test)", "-.", "separable",
+                      populations="mixture"))
+    # the one by-Z predicate, and the file kind read from the mode a file records
+    assert not M.by_z("separable_alias") and M.by_z("separable_alias_mix")
+    for mode, by_z in (("separable_alias", False), ("separable_alias_mix", True)):
+        with h5io.create_file(tmp_path / f"isotropic_{mode}.h5") as h5:
+            h5.attrs["mode"] = mode
+        assert mixture_io.is_mixture_file(tmp_path / f"isotropic_{mode}.h5") is by_z
+    # the config accepts it (one line of theory.modes) and the scene's decisions follow
+    cfg = load_config()
+    cfg["scenes"]["smoke"]["theory"]["modes"] = ["separable_alias", "full"]
+    check_config(copy.deepcopy(cfg), ratios=False)
+    sc = Scene.from_config(cfg, "smoke")
+    assert sc.headline_mode == "separable_alias"          # not the paper's: the first listed
+    # its stem, file and job, parsed back the one way
+    stem = paths.theory_stem("isotropic", "separable_alias")
+    assert stem == "isotropic_separable_alias"
+    assert paths.split_theory_stem(stem, M.names()) == ("isotropic", "separable_alias")
+    assert paths.split_theory_stem("iso_separable_alias_mix", M.names()) == (
+        "iso", "separable_alias_mix")
+    assert paths.path("theory", scene="smoke", loading="isotropic", mode="separable_alias") \
+        == "results/smoke/theory/isotropic_separable_alias.h5"
+    got = jobs.scene_jobs("smoke", cfg["scenes"], ["isotropic"])
+    assert [j for j in got if j[1] == "theory"] == [
+        ("smoke", "theory", "isotropic_separable_alias"), ("smoke", "theory", "isotropic_full")]
     theta = tr.synthetic_fabric(400, 60.0, tr.stream_rng(0, "fabric"))
     kw = dict(n_loads=16, max_iterations=60, grids={"pool_angles": True})
     ref = tr.solve(theta, 1.0, mode="separable", **kw)
