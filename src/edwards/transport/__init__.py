@@ -89,7 +89,9 @@ Method
   a scene solves, the paper's mode if listed, else the first; it names the default theory
   file of a scene, the report's ``paper_mode`` (the mode whose verdicts count) and the first
   theory curve of a figure. A new mode is one :func:`~edwards.transport.modes.register` call
-  in ``modes.py`` (plus its closure in the solver).
+  in ``modes.py`` (plus its closure in the solver, if new; a mode on an existing closure is
+  solved as that closure, classified by :func:`~edwards.transport.modes.by_z` and named in
+  files and jobs by :func:`edwards.base.paths.theory_stem`: tests/test_modes.py).
 * **Modes by coordination number** (:func:`edwards.transport.modes.by_z`:
   ``full_by_z``, ``separable_by_z``, diagnostic ``dem_p_by_z``): the same equations on a
   mixture of populations Z = 3, 4, 5, 6 in the DEM's proportions, each on its own stable cone
