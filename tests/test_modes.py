@@ -16,7 +16,7 @@ from edwards.report import claims, parameters, markdown
 from edwards.figures import plots
 from edwards.pipeline.config import ConfigError, check_config
 from edwards.studies.sensitivity import grid
-from edwards.transport import mixture, modes
+from edwards.transport import modes
 from edwards.transport.modes import Mode
 from helpers import load_config
 
@@ -37,7 +37,10 @@ def test_registry_holds_the_modes_in_order_with_one_paper_mode():
     # the package's tuples are the registry's names (nothing else keeps a list)
     assert tr.MODES == modes.names(populations="z4", diagnostic=False)
     assert tr.DIAGNOSTIC_MODES == modes.names(populations="z4", diagnostic=True)
-    assert tuple(mixture.MIXTURE_MODES) == modes.names(populations="mixture")
+    # the one by-Z predicate
+    assert tuple(m for m in modes.MODES if modes.by_z(m)) == modes.names(populations="mixture")
+    with pytest.raises(ValueError, match="'both'"):
+        modes.by_z("both")
 
 
 def test_unknown_mode_is_refused_with_the_choices_named():
@@ -60,6 +63,11 @@ def test_register_refuses_duplicates_a_second_paper_mode_and_bad_fields():
     with pytest.raises(ValueError, match="paper's mode is already 'separable'"):
         modes.register(Mode("other_paper", "x", "-", "separable", paper=True))
     assert "other_paper" not in modes.MODES
+    # a theory stem <loading>_<mode> splits one way: no name ends with "_<another mode>"
+    for clash in ("iso_full", "by_z"):          # ends with _full; separable_by_z ends with _by_z
+        with pytest.raises(ValueError, match="_<another mode>"):
+            modes.register(Mode(clash, "x", "-", "full"))
+        assert clash not in modes.MODES
     with pytest.raises(ValueError, match="closure"):
         Mode("x", "x", "-", "arithmetic")
     with pytest.raises(ValueError, match="populations"):
@@ -153,16 +161,48 @@ def test_sensitivity_closures_come_from_the_registry():
         grid(dict(_sensitivity_defaults(), closures=["flat"]))
 
 
-def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch):
-    """Dispatch by Mode.closure, not by the name: a mode registered under a new name on the
-    separable closure gives the separable solution to the bit (and keeps its own name)."""
+def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch, tmp_path):
+    """Adding a theory mode on an existing closure touches the registry, the config and a
+    test only: a mode registered (in a temporary registry) under a new name on the separable
+    closure is accepted by the config, classified by the one by-Z predicate, gets its stems,
+    paths and jobs, and gives the separable solution to the bit (keeping its own name)."""
     import numpy as np
 
     from edwards import transport as tr
+    from edwards.base import paths
+    from edwards.formats import h5io
+    from edwards.pipeline import jobs
+    from edwards.pipeline.scene import Scene
+    from edwards.transport import mixture_io
     from edwards.transport import modes as M
 
-    monkeypatch.setitem(M.MODES, "separable_alias",
-                        M.Mode("separable_alias", "an alias (test)", "--", "separable"))
+    monkeypatch.setattr(M, "MODES", dict(M.MODES))          # a temporary registry
+    M.register(M.Mode("separable_alias", "an alias (test)", "--", "separable"))
+    M.register(M.Mode("separable_alias_mix", "an alias by Z (test)", "-.", "separable",
+                      populations="mixture"))
+    # the one by-Z predicate, and the file kind read from the mode a file records
+    assert not M.by_z("separable_alias") and M.by_z("separable_alias_mix")
+    for mode, by_z in (("separable_alias", False), ("separable_alias_mix", True)):
+        with h5io.create_file(tmp_path / f"isotropic_{mode}.h5") as h5:
+            h5.attrs["mode"] = mode
+        assert mixture_io.is_mixture_file(tmp_path / f"isotropic_{mode}.h5") is by_z
+    # the config accepts it (one line of theory.modes) and the scene's decisions follow
+    cfg = load_config()
+    cfg["scenes"]["smoke"]["theory"]["modes"] = ["separable_alias", "full"]
+    check_config(copy.deepcopy(cfg), ratios=False)
+    sc = Scene.from_config(cfg, "smoke")
+    assert sc.headline_mode == "separable_alias"          # not the paper's: the first listed
+    # its stem, file and job, parsed back the one way
+    stem = paths.theory_stem("isotropic", "separable_alias")
+    assert stem == "isotropic_separable_alias"
+    assert paths.split_theory_stem(stem, M.names()) == ("isotropic", "separable_alias")
+    assert paths.split_theory_stem("iso_separable_alias_mix", M.names()) == (
+        "iso", "separable_alias_mix")
+    assert paths.path("theory", scene="smoke", loading="isotropic", mode="separable_alias") \
+        == "results/smoke/theory/isotropic_separable_alias.h5"
+    got = jobs.scene_jobs("smoke", cfg["scenes"], ["isotropic"])
+    assert [j for j in got if j[1] == "theory"] == [
+        ("smoke", "theory", "isotropic_separable_alias"), ("smoke", "theory", "isotropic_full")]
     theta = tr.synthetic_fabric(400, 60.0, tr.stream_rng(0, "fabric"))
     kw = dict(n_loads=16, max_iterations=60, grids={"pool_angles": True})
     ref = tr.solve(theta, 1.0, mode="separable", **kw)

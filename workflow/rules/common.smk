@@ -10,10 +10,12 @@ from snakemake.utils import validate
 import edwards.pipeline.lineage as _prov  # what each stage's inputs must record
 import edwards.studies.tradeoff as _tradeoff
 import edwards.pipeline.jobs as _jobs  # rule names and benchmark paths of the jobs
+import edwards.transport.modes as _modes  # the registry of theory modes (one by-Z predicate)
 from edwards.base import paths  # the layout of every file (one template per kind)
 from edwards.pipeline.config import (NAME_PATTERN, ConfigError, check_config, check_size,
                                      pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
 from edwards.pipeline.scene import Scene, is_anisotropic, stress_ratio as _stress_ratio
+from edwards.transport.loading import FROM_TABLES  # a loading's ratio measured on the tables
 
 check_size(config)  # an alias bomb is refused before the validator expands it
 validate(config, schema="../schemas/config.schema.yaml")
@@ -81,14 +83,7 @@ def scene_benchmarks(scene):
     jobs = _jobs.scene_jobs(scene, config["scenes"], scene_cfg(scene)["loadings"], fits="own")
     modes = scene_cfg(scene)["theory"]["modes"]
     return [_jobs.benchmark_path(j) for j in jobs
-            if j[1] != "theory" or solves(*_theory_stem(j[2], modes))]
-
-
-def _theory_stem(stem, modes):
-    """(loading, mode) of a theory job's stem ``<loading>_<mode>`` (no mode name ends with
-    ``_<another mode>``, tests/test_mixture.py, so the split is unique)."""
-    mode = next(m for m in modes if stem.endswith(f"_{m}"))
-    return stem[:-len(mode) - 1], mode
+            if j[1] != "theory" or solves(*paths.split_theory_stem(j[2], modes))]
 
 
 def all_targets(scene):
@@ -165,21 +160,12 @@ def theory_file(scene, loading, mode=None):
     return paths.path("theory", scene=scene, loading=loading, mode=mode)
 
 
-def by_z_mode(mode):
-    """Whether ``mode`` is a theory by coordination number (registry populations "mixture")."""
-    from edwards.transport import modes
-
-    return modes.get(mode).populations == "mixture"
-
-
 def solves(loading, mode):
     """Whether (loading, mode) is solved: a theory by coordination number only at isotropic
     loadings (ratio 1), every other mode at every loading of the scene."""
-    from edwards.transport import modes
-
-    if modes.get(mode).populations == "network":   # edwards.fne: per packing, fne.smk
+    if _modes.get(mode).populations == "network":   # edwards.fne: per packing, fne.smk
         return False
-    return not by_z_mode(mode) or config["loadings"][loading]["ratio"] == 1
+    return not _modes.by_z(mode) or config["loadings"][loading]["ratio"] == 1
 
 
 def figure_theory_files(scene):
@@ -187,17 +173,15 @@ def figure_theory_files(scene):
     the scene's first; edwards.pipeline.scene.figure_loading), every Z = 4 mode."""
     sc = SCENES[scene]
     return [theory_file(scene, sc.figure_loading, m) for m in sc.modes
-            if not by_z_mode(m) and solves(sc.figure_loading, m)]
+            if not _modes.by_z(m) and solves(sc.figure_loading, m)]
 
 
 def figure_mixture_files(scene):
     """The theory files by coordination number the figures draw (figure loading; the
     registry's predictions, not its diagnostics), if any."""
-    from edwards.transport import modes
-
     sc = SCENES[scene]
     return [theory_file(scene, sc.figure_loading, m) for m in sc.modes
-            if by_z_mode(m) and not modes.get(m).diagnostic and solves(sc.figure_loading, m)]
+            if _modes.by_z(m) and not _modes.get(m).diagnostic and solves(sc.figure_loading, m)]
 
 
 def theory_files(scene):
@@ -209,7 +193,7 @@ def theory_files(scene):
 def _theory_input(wildcards):
     # the tables: for the packings' fabric, or for a target ratio measured on them
     if (scene_cfg(wildcards.scene)["theory"]["fabric"] == "packings"
-            or config["loadings"][wildcards.loading]["ratio"] == "from_tables"):
+            or config["loadings"][wildcards.loading]["ratio"] == FROM_TABLES):
         return {"ensemble": ensemble_file(wildcards.scene)}
     return {}
 
@@ -217,7 +201,7 @@ def _theory_input(wildcards):
 def _by_z_job(wildcards):
     """A job of a theory by Z (a ``mode`` wildcard naming one; sensitivity jobs have none)."""
     mode = getattr(wildcards, "mode", None)
-    return mode is not None and by_z_mode(mode)
+    return mode is not None and _modes.by_z(mode)
 
 
 def _theory_states(wildcards):
