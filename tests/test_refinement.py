@@ -33,8 +33,11 @@ def test_check_reports_the_changes_of_each_refined_solve(small):
     theta, kw, base, rec = small
     assert set(rec["settings"]) == set(refinement.REFINEMENTS)
     # the variant starts from the base's log density (the check's default warm start)
+    # at the variants' stopping rule (each tolerance at least VARIANT_TOLERANCES)
+    vkw = refinement.REFINEMENTS["half_f_bins"][1](kw)
+    assert rec["variant_tolerances"] == refinement.VARIANT_TOLERANCES
     r = transport.solve(theta, 1.0, warm_start=base.final_density,
-                        **refinement.REFINEMENTS["half_f_bins"][1](kw))
+                        **{**vkw, **refinement.VARIANT_TOLERANCES})
     s = rec["settings"]["half_f_bins"]
     assert s["values"]["beta_mle"] == pytest.approx(r.beta["mle"], rel=1e-12)
     assert s["relative_change"]["beta_mle"] == pytest.approx(r.beta["mle"] / base.beta["mle"] - 1)
@@ -58,6 +61,7 @@ def test_the_record_round_trips_through_the_theory_file(small, tmp_path):
     path = transport.write_theory(dataclasses.replace(base, refinement=rec), tmp_path / "t.h5")
     back = transport.read_theory(path).refinement
     assert back["passes"] == rec["passes"] and back["tolerance"] == rec["tolerance"]
+    assert back["variant_tolerances"] == rec["variant_tolerances"]
     for name, s in rec["settings"].items():
         assert back["settings"][name]["description"] == s["description"]
         for q, v in s["relative_change"].items():
@@ -100,7 +104,8 @@ def test_the_mixture_check_covers_every_population_and_shares_the_samples():
     # a fresh draw of the base and of the variant (warm-started from that base, as the check)
     base = mixture.solve_mixture(fabrics, fr, **kw)
     fresh = mixture.solve_mixture(fabrics, fr, warm_start=base.final_density,
-                                  **refinement.REFINEMENTS["half_f_bins"][1](kw))
+                                  **{**refinement.REFINEMENTS["half_f_bins"][1](kw),
+                                     **refinement.VARIANT_TOLERANCES})
     got = rec["settings"]["half_f_bins"]["values"]["Z5_beta_mle"]
     assert got == pytest.approx(fresh.populations[5].beta["mle"], rel=1e-12)
     with pytest.raises(ValueError, match="do not match"):

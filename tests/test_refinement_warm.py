@@ -82,7 +82,7 @@ def test_the_check_warm_starts_its_variants_and_says_so(z4):
     rec = refinement.check(theta, 1.0, base=base, refinements=["half_f_bins"], **kw)
     assert rec["warm_start"] is True
     hot = transport.solve(theta, 1.0, warm_start=base.final_density,
-                          **refinement.REFINEMENTS["half_f_bins"][1](kw))
+                          **refinement._variant_stop(refinement.REFINEMENTS["half_f_bins"][1](kw)))
     assert rec["settings"]["half_f_bins"]["values"] == pytest.approx(_values(hot), rel=1e-12)
     cold = refinement.check(theta, 1.0, base=base, refinements=["half_f_bins"],
                             warm_start=False, **kw)
@@ -163,3 +163,18 @@ def test_a_variant_fits_only_the_quantities_it_is_compared_on(z4):
     part = mixture.solve_mixture(fab, {3: 0.4, 4: 0.6}, fit_only=refinement.QUANTITIES, **mkw)
     assert refinement._mixture_values(part) == refinement._mixture_values(full)
     assert np.isnan(part.populations[3].sigma["lsq"]) and np.isnan(part.all["beta"]["mle"])
+
+
+@pytest.mark.parametrize("name", list(refinement.REFINEMENTS))
+def test_the_variants_stopping_rule_costs_far_less_than_the_checks_tolerance(z4, name):
+    """A variant stopped at VARIANT_TOLERANCES gives the values of the same variant stopped at
+    the base's tolerances to well within a tenth of the check's 1% tolerance, in no more
+    iterations."""
+    theta, kw, base = z4
+    rkw = refinement.REFINEMENTS[name][1](kw)
+    tight = transport.solve(theta, 1.0, warm_start=base.final_density, **rkw)
+    loose = transport.solve(theta, 1.0, warm_start=base.final_density,
+                            **refinement._variant_stop(rkw))
+    assert loose.converged and loose.iterations <= tight.iterations
+    for q, v in _values(tight).items():
+        assert _values(loose)[q] == pytest.approx(v, rel=refinement.TOLERANCE / 10), (name, q)

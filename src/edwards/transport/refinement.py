@@ -29,7 +29,8 @@ the change, and the *worst* quantity: the largest change in units of its thresho
 
 Each variant starts from the base's converged log density (``warm_start``, the default;
 :mod:`.warm`, re-binned onto the variant's force grid), not from the flat measure: the same
-fixed point in fewer iterations. The record says so (``warm_start``). A variant fits only
+fixed point in fewer iterations. A variant stops at :data:`VARIANT_TOLERANCES` (or the base's
+tolerances where those are looser): its stopping error is far below the check's tolerance. The record says so (``warm_start``). A variant fits only
 the :data:`QUANTITIES` it is compared on (``fit_only``).
 
 The record (:func:`check`) is JSON-able and is written into the theory file (group
@@ -57,6 +58,11 @@ REDRAWS = frozenset({"loads_x2"})
 #: combined Monte Carlo errors a redrawing refinement's change may reach before it counts.
 MC_BATCHES = 8
 MC_Z = 3.0
+#: The stopping rule of a refinement variant (each at least the base's): a variant is compared
+#: with the base to the check's 1% tolerance, so its own stopping error need only be far below
+#: that. On the paper scene's separable_by_z these stop the variants 20% sooner and move their
+#: values by at most 1e-4 relative against the base's stopping rule (docs/theory-numerics.md).
+VARIANT_TOLERANCES = {"tolerance_l1": 1e-4, "tolerance_params": 1e-4}
 #: The keyword arguments of a base solve whose refinement check is to judge redrawn samples by
 #: their Monte Carlo errors (:func:`edwards.transport.solve`, ``solve_mixture``).
 BASE_MC = {"mc_quantities": QUANTITIES, "mc_batches": MC_BATCHES}
@@ -232,7 +238,7 @@ def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance
         if name not in REFINEMENTS:
             raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
         try:
-            r = run(REFINEMENTS[name][1](kw), name in REDRAWS)
+            r = run(_variant_stop(REFINEMENTS[name][1](kw)), name in REDRAWS)
         except ValueError:
             refined[name] = {"values": {k: float("nan") for k in base_values},
                              "converged": False}
@@ -241,7 +247,16 @@ def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance
                          "mc_error": getattr(r, "mc_error", None)}
     out = record(base_values, refined, tolerance, warm, base_mc)
     out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
+    out["variant_tolerances"] = {k: v for k, v in _variant_stop(kw).items()
+                                 if k in VARIANT_TOLERANCES}
     return out
+
+
+def _variant_stop(kw: Mapping) -> dict:
+    """``kw`` with the variant's stopping rule: each tolerance the larger of the base's (the
+    solvers' defaults if not given) and :data:`VARIANT_TOLERANCES`."""
+    base = {"tolerance_l1": 1e-6, "tolerance_params": 1e-5}
+    return {**kw, **{k: max(float(kw.get(k, base[k])), v) for k, v in VARIANT_TOLERANCES.items()}}
 
 
 def _mixture_values(res) -> dict[str, float]:
@@ -291,7 +306,8 @@ def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinement
 def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
     """The record as HDF5 attributes of the ``refinement/`` group: ``tolerance``,
     ``max_relative_change`` (NaN if a quantity was not fitted), ``passes``, ``warm_start``,
-    ``mc_z``, ``mc_batches``, ``base_<q>``, ``mc_error_<q>`` (the base's Monte Carlo error, NaN
+    ``mc_z``, ``mc_batches``, ``variant_tolerance_l1``, ``variant_tolerance_params`` (the
+    variants' stopping rule), ``base_<q>``, ``mc_error_<q>`` (the base's Monte Carlo error, NaN
     if not estimated) and, per refinement ``r``, ``<r>_<q>``, ``<r>_rel_<q>``,
     ``<r>_threshold_<q>``, ``<r>_mc_error_<q>``, ``<r>_converged``, ``<r>_description``."""
     nan = float("nan")
@@ -303,6 +319,8 @@ def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
            "max_relative_change": num(rec["max_relative_change"]),
            "warm_start": bool(rec.get("warm_start", False)),
            "mc_z": float(rec.get("mc_z", MC_Z)), "mc_batches": int(rec.get("mc_batches", 0))}
+    for k, v in (rec.get("variant_tolerances") or {}).items():
+        out[f"variant_{k}"] = float(v)
     for q, v in rec["base"].items():
         out[f"base_{q}"] = num(v)
         out[f"mc_error_{q}"] = num((rec.get("mc_error") or {}).get(q))
@@ -343,4 +361,7 @@ def from_attrs(attrs: Mapping) -> dict:
            "mc_error": {q: num(attrs.get(f"mc_error_{q}", np.nan)) for q in qs},
            "mc_z": float(attrs.get("mc_z", MC_Z)), "mc_batches": int(attrs.get("mc_batches", 0)),
            "settings": settings, "warm_start": bool(attrs.get("warm_start", False))}
+    vt = {k: float(attrs[f"variant_{k}"]) for k in VARIANT_TOLERANCES if f"variant_{k}" in attrs}
+    if vt:
+        rec["variant_tolerances"] = vt
     return _summarised(rec)
