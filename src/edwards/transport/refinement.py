@@ -30,7 +30,8 @@ the change, and the *worst* quantity: the largest change in units of its thresho
 Each variant starts from the base's converged log density (``warm_start``, the default;
 :mod:`.warm`, re-binned onto the variant's force grid), not from the flat measure: the same
 fixed point in fewer iterations. A variant stops at :data:`VARIANT_TOLERANCES` (or the base's
-tolerances where those are looser): its stopping error is far below the check's tolerance. The record says so (``warm_start``). A variant fits only
+tolerances where those are looser): its stopping error is far below the check's tolerance.
+The record says so (``warm_start``). A variant fits only
 the :data:`QUANTITIES` it is compared on (``fit_only``).
 
 The record (:func:`check`) is JSON-able and is written into the theory file (group
