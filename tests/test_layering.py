@@ -133,8 +133,8 @@ def test_no_stage_imports_a_later_stage():
 
 @pytest.mark.parametrize("module, line, found", [
     # a format that reads the report's writer (the edge results_io -> report once had)
-    ("edwards.formats.fits_json", "from edwards.report import parameters",
-     ("edwards.formats.fits_json", "edwards.report.parameters")),
+    ("edwards.formats.fits_json", "from edwards.report import sections",
+     ("edwards.formats.fits_json", "edwards.report.sections")),
     # the DEM reading the config validator, relatively and inside a function
     ("edwards.dem.protocol", "def f():\n    from ..pipeline.config import check_scene",
      ("edwards.dem.protocol", "edwards.pipeline.config")),

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import edwards.transport as tr
-from edwards.report import claims, parameters, markdown
+from edwards.report import claims, sections, markdown
 from edwards.figures import plots
 from edwards.pipeline.config import ConfigError, check_config
 from edwards.studies.sensitivity import grid
@@ -142,7 +142,7 @@ def test_figures_take_style_label_and_order_from_the_registry():
 def test_report_names_modes_by_their_label_and_picks_the_headline():
     assert markdown.mode_name("separable") == modes.get("separable").label
     assert markdown.mode_name("unregistered") == "unregistered"
-    assert parameters.mode_name is markdown.mode_name
+    assert sections.mode_name is markdown.mode_name
 
 
 def _sensitivity_defaults():

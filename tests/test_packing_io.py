@@ -135,7 +135,7 @@ def test_truncated_packing_is_a_format_error_naming_the_file(tmp_path, packing):
 
 def test_report_and_fig2_read_packings_through_the_checks(tmp_path, packing):
     from edwards.figures import specs
-    from edwards.report import parameters as report
+    from edwards.report import sections as report
 
     path = _written(tmp_path, packing)
     with resealed(path) as f:

@@ -9,7 +9,7 @@ import yaml
 
 from edwards.figures import plots
 from edwards.base import paper
-from edwards.report import parameters
+from edwards.report import sections
 from edwards.stats import ensemble
 from edwards.studies import tradeoff
 from edwards.studies.sensitivity import summary
@@ -59,7 +59,7 @@ def test_comparisons_take_the_papers_numbers_from_one_module():
             and ensemble._paper("beta", "all") == paper.BETA)
     assert ensemble._paper("sigma", "3") == 1 / 3 and ensemble._paper("beta", "5") == 6.0
     assert plots.Z_VALUES == paper.Z_POPULATIONS
-    assert parameters.POPULATIONS == ("all", "3", "4", "5")
-    assert parameters.THEORY_POPULATIONS == ("all", "4")
+    assert sections.POPULATIONS == ("all", "3", "4", "5")
+    assert sections.THEORY_POPULATIONS == ("all", "4")
     assert tradeoff.Z_KEYS == ("3", "4", "5", "all")
     assert (summary.PAPER_SIGMA, summary.PAPER_BETA) == (paper.SIGMA, paper.BETA)

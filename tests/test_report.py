@@ -1,4 +1,4 @@
-"""edwards.report.parameters: the fit_parameters.json schema, the verdicts and report.md."""
+"""edwards.report.sections: the fit_parameters.json schema, the verdicts and report.md."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 
 from conftest import json_numbers
-from edwards.report import claims, parameters
+from edwards.report import claims, sections
 from helpers import fake_result
 
 
@@ -17,14 +17,14 @@ from helpers import fake_result
 def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
     theories = {"isotropic": {"full": fake_result()},
                 "compressed_x": {"full": fake_result("compressed_x", 1.5)}}
-    fp = parameters.fit_parameters(dem_fits, theories, scene="unit",
+    fp = sections.fit_parameters(dem_fits, theories, scene="unit",
                                    scene_parameters={"n_grains": 9},
                                    versions={"numpy": "x"}, git_commit="abc",
                                    timings={"rules": {}, "total_s": 0.0, "files": []})
     path = tmp_path / "fit_parameters.json"
-    parameters.write_json(fp, path)
+    sections.write_json(fp, path)
     back = json.loads(path.read_text())
-    assert back["schema_version"] == parameters.SCHEMA_VERSION and back["scene"] == "unit"
+    assert back["schema_version"] == sections.SCHEMA_VERSION and back["scene"] == "unit"
     assert back["figure_loading"] == "isotropic"
     dem = back["dem"]
     for k in ("n_packings", "n_interior_grains", "Z_fraction", "mean_Z_nonrattler"):
@@ -45,7 +45,7 @@ def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
 
 
 def test_mean_z_interval():
-    m, ci = parameters.mean_z_interval({"3": 100, "4": 200, "5": 100})
+    m, ci = sections.mean_z_interval({"3": 100, "4": 200, "5": 100})
     assert m == pytest.approx(4.0) and ci[0] < 4.0 < ci[1]
     assert ci[1] - ci[0] == pytest.approx(2 * 1.96 * math.sqrt(200 / 399) / 20, rel=1e-9)
 
@@ -54,7 +54,7 @@ def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
     theories = {"isotropic": {"separable": fake_result(beta_lsq_log=2.7, mode="separable"),
                               "full": fake_result(beta_lsq_log=3.5, converged=False)},
                 "compressed_x": {"full": fake_result("compressed_x", 1.5, beta_lsq_log=1.0)}}
-    fp = parameters.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={})
+    fp = sections.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={})
     assert fp["paper_mode"] == "separable"
     rows = fp["claims"]
     assert {r["claim_id"] for r in rows} == set(claims.CLAIMS) - {"forms"}
@@ -76,7 +76,7 @@ def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
     assert bt["value"] == 4.9 and bt["headline"] == "mle" and bt["estimates"]["lsq_log"] == 2.7
     assert "spread" not in bt["verdict_text"]
     assert set(fp["claim_verdicts"]) == {r["claim_id"] for r in rows}
-    md = parameters.render_markdown(fp)
+    md = sections.render_markdown(fp)
     assert fp["summary"] in md and "## Beyond the paper" in md
     assert "NOT CONVERGED" in md                       # the full mode's solve did not converge
     assert "beta = 5 (eq. 5, the theory's value) for the DEM" not in md
@@ -94,7 +94,7 @@ def test_read_benchmarks_sums_jobs_by_rule(tmp_path):
     bad = tmp_path / "benchmarks" / "x" / "merge" / "e.tsv"
     bad.parent.mkdir()
     bad.write_text("")
-    t = parameters.read_benchmarks(sorted(tmp_path.rglob("*.tsv")), root=tmp_path)
+    t = sections.read_benchmarks(sorted(tmp_path.rglob("*.tsv")), root=tmp_path)
     assert t["rules"]["pack"] == {"jobs": 2, "total_s": 5.0, "max_s": 3.0, "max_rss_mb": 100.5}
     assert t["rules"]["theory"]["total_s"] == 5.0
     assert t["total_s"] == 10.0 and "merge" not in t["rules"]
@@ -110,14 +110,14 @@ def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
                  "z6_fraction": 0.2,
                  "crystal_warnings": order.crystallised({"psi6_local": 0.87,
                                                          "z6_fraction": 0.2})}]
-    fp = parameters.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
+    fp = sections.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
                                    scene_parameters={}, packings=packings)
-    md = parameters.render_markdown(fp)
+    md = sections.render_markdown(fp)
     assert "WARNING: packing seed 2 looks crystallised: hexatic order psi6 = 0.87 > 0.75" in md
     assert "packing seed 1 looks" not in md
     assert "| psi6_local | z6_fraction |" in md.replace("| wall_seconds ", "")
     # the claims do not change with the diagnostics
-    plain = parameters.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}},
+    plain = sections.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}},
                                       scene="unit", scene_parameters={})
     assert fp["claims"] == plain["claims"]
 
@@ -132,10 +132,10 @@ def test_a_failed_refinement_check_is_flagged_and_tabled(dem_fits):
                            {"half_f_bins": {"values": {"sigma_mle": 0.25, "beta_mle": 3.01}}})
     bad, good = fake_result(mode="separable"), fake_result(mode="full")
     bad.refinement, good.refinement = rec, ok
-    fp = parameters.fit_parameters(dem_fits, {"isotropic": {"separable": bad, "full": good}},
+    fp = sections.fit_parameters(dem_fits, {"isotropic": {"separable": bad, "full": good}},
                                    scene="unit", scene_parameters={})
     assert fp["theory"]["isotropic"]["separable"]["refinement"]["passes"] is False
-    md = parameters.render_markdown(fp)
+    md = sections.render_markdown(fp)
     assert "**Refinement check failed**" in md and "isotropic (separable: +10.00%)" in md
     assert "isotropic (full" not in md.split("**Refinement check failed**")[1].split("\n")[0]
     assert "| isotropic | separable | beta_mle | 3 | half_f_bins +10.00%, loads_x2 +0.03% |" in md

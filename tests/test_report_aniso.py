@@ -1,4 +1,4 @@
-"""The report away from isotropy (edwards.report.parameters' section "Away from isotropy",
+"""The report away from isotropy (edwards.report.sections' section "Away from isotropy",
 edwards.report.claims' not-applicable rows): known moments of s are reported as they are, an
 isotropic ensemble keeps the paper's claims, the ratio check's 1% boundary, the packings'
 stress."""
@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from edwards.report import claims, parameters
+from edwards.report import claims, sections
 from edwards.stats import populations
 from edwards.report import verdicts as V
 from edwards.report.model import DemSection, TheoryEntry, to_json
@@ -59,7 +59,7 @@ def _fits(g, c):
 def _fp(g, c, theories, *, scene=None, stress=(), fits=None):
     fits = fits or _fits(g, c)
     moments = populations.dem_moments(g, n_bootstrap=100, seed=1)
-    return parameters.fit_parameters(fits, {"dem": theories}, scene="unit",
+    return sections.fit_parameters(fits, {"dem": theories}, scene="unit",
                                      scene_parameters=scene or {}, figure_loading="dem",
                                      anisotropy_inputs={"moments": moments,
                                                         "stress": list(stress)})
@@ -76,7 +76,7 @@ def test_known_moments_of_s_are_reported_with_their_numbers(aniso_tables, tmp_pa
     ratio = float((nr.t * (1 + nr.s)).sum() / (nr.t * (1 - nr.s)).sum())
     th = {"separable": theory(ratio), "full": theory(ratio, mean_s=0.30, mode="full")}
     fp = _fp(g, c, th, scene={"stress_ratio": 1.5})
-    assert fp["anisotropic"] is True and fp["schema_version"] == parameters.SCHEMA_VERSION
+    assert fp["anisotropic"] is True and fp["schema_version"] == sections.SCHEMA_VERSION
     a = fp["anisotropy"]
     rows = {(r["key"], r["population"]): r for r in a["moments"]}
     for z, (m, v) in MOMENTS.items():
@@ -108,11 +108,11 @@ def test_known_moments_of_s_are_reported_with_their_numbers(aniso_tables, tmp_pa
     assert not set(fp["claim_verdicts"]) & set(claims.ISOTROPIC_CLAIMS)
     assert {"beta_by_z", "populations", "pf_zero", "tail"} <= set(fp["claim_verdicts"])
     assert "Not applicable to an anisotropic loading" in fp["summary"]
-    md = parameters.render_markdown(fp)
+    md = sections.render_markdown(fp)
     assert "## Away from isotropy" in md and a["summary"] in md
     assert "| mean of s | Z = 4 | 0.1 [" in md
     assert json.loads(json.dumps(fp, allow_nan=False)) == fp
-    parameters.write_json(fp, tmp_path / "fit_parameters.json")
+    sections.write_json(fp, tmp_path / "fit_parameters.json")
     assert as_json(read_fit_parameters(tmp_path / "fit_parameters.json").raw["anisotropy"]) == a
 
 
@@ -121,7 +121,7 @@ def test_an_isotropic_ensemble_keeps_the_paper_claims():
     fits = _fits(g, c)
     th = {"separable": fake_result("isotropic", 1.0, mode="separable"),
           "full": fake_result("isotropic", 1.0)}
-    fp = parameters.fit_parameters(fits, {"isotropic": th}, scene="unit",
+    fp = sections.fit_parameters(fits, {"isotropic": th}, scene="unit",
                                    scene_parameters={"stress_ratio": 1.0})
     assert fp["anisotropic"] is False and fp["anisotropy"] is None
     # the claims read the model's sections (here read back from the JSON) as they are
@@ -132,7 +132,7 @@ def test_an_isotropic_ensemble_keeps_the_paper_claims():
     assert fp["claims"] == [to_json(r) for r in today]
     assert not any(r["verdict"] == "not applicable" for r in fp["claims"])
     assert set(fp["claim_verdicts"]) >= set(claims.ISOTROPIC_CLAIMS)
-    md = parameters.render_markdown(fp)
+    md = sections.render_markdown(fp)
     assert "Away from isotropy" not in md and "not applicable" not in md.lower()
     # the same ensemble is anisotropic as soon as the packings' stress ratio is not 1
     assert anisotropic_loading([1.0], 1.0, [1.5])
@@ -142,10 +142,10 @@ def test_an_isotropic_ensemble_keeps_the_paper_claims():
 @pytest.mark.parametrize("achieved, passes", [(1.0099, True), (1.0101, False),
                                               (0.9901, True), (0.9899, False)])
 def test_ratio_check_at_the_one_percent_boundary(achieved, passes):
-    out = parameters.ratio_check(1.0, achieved)
+    out = sections.ratio_check(1.0, achieved)
     assert out["passes"] is passes
     assert out["relative_difference"] == pytest.approx(achieved - 1.0, abs=1e-15)
-    assert parameters.ratio_check(None, achieved) == {"relative_difference": None,
+    assert sections.ratio_check(None, achieved) == {"relative_difference": None,
                                                  "passes": None}
 
 
@@ -184,26 +184,26 @@ def test_packing_stress_reads_the_packing_attributes(tmp_path):
                         stress_ratio_target=1.5)
     with h5io.create_file(tmp_path / "c.h5") as h5:          # no stress recorded
         h5.attrs["seed"] = 3
-    a, b, c = parameters.packing_stress([tmp_path / f"{k}.h5" for k in "abc"])
+    a, b, c = sections.packing_stress([tmp_path / f"{k}.h5" for k in "abc"])
     assert a["ratio"] == pytest.approx(1.5) and a["sigma_xy"] == 1e-9
     assert b["ratio"] == pytest.approx(1.5) and b["stress_ratio"] == 1.5
     assert c == {"seed": 3, "sigma_xx": None, "sigma_yy": None, "sigma_xy": None,
                  "ratio": None, "stress_ratio": None}
-    st = parameters._stress([a, b], None)
+    st = sections._stress([a, b], None)
     assert st["target"] == 1.5 and st["recorded"] and st["max_relative_deviation"] < 1e-12
-    assert not parameters._stress([a, c], 1.5)["recorded"]
+    assert not sections._stress([a, c], 1.5)["recorded"]
     with h5py.File(tmp_path / "e.h5", "w") as h5:             # without the whole-file digest
         h5.attrs.update(seed=5, stress_xx=1.5e-4, stress_yy=1.0e-4)
     with pytest.raises(PackingFormatError, match=r"e\.h5: has no whole-file digest"):
-        parameters.packing_stress([tmp_path / "e.h5"])
+        sections.packing_stress([tmp_path / "e.h5"])
     with h5io.create_file(tmp_path / "d.h5") as h5:
         h5.attrs.update(seed=4, stress_xx=1.5e-4, stress_yy=1.0e-4)
-    assert parameters.packing_stress([tmp_path / "d.h5"])[0]["ratio"] == pytest.approx(1.5)
+    assert sections.packing_stress([tmp_path / "d.h5"])[0]["ratio"] == pytest.approx(1.5)
     data = bytearray((tmp_path / "d.h5").read_bytes())
     data[-1] ^= 1
     (tmp_path / "d.h5").write_bytes(bytes(data))
     with pytest.raises(PackingFormatError, match=r"d\.h5: its bytes do not match"):
-        parameters.packing_stress([tmp_path / "d.h5"])
+        sections.packing_stress([tmp_path / "d.h5"])
 
 
 # ----------------------------------------------------------------------------- verdicts
@@ -251,12 +251,12 @@ def test_moment_verdicts_use_the_dem_interval_and_half_the_gap_to_the_neighbouri
     counted = sum(1 for r in a["moments"] if r["primary"] and "separable" in r["verdicts"])
     assert counted == 6 and a["shapes"] == []       # mean, sd, beta mle on "all" and Z = 4
     assert "of 6 like-for-like comparisons" in a["summary"]
-    md = parameters.render_markdown(fp)
+    md = sections.render_markdown(fp)
     assert "close: ±0.01 (half the gap between the DEM's mean of s at Z = 4 and Z = 3)" in md
     assert "close: ±0.025 (half the gap between the DEM's standard deviation of s" in md
     assert "beta (lsq_log) (shown, not counted)" in md
-    assert "threshold ±1%" in md and parameters.RATIO_SOURCE in md
-    assert a["ratio"]["thresholds"] == {"relative_difference": parameters.RATIO_TOLERANCE}
+    assert "threshold ±1%" in md and sections.RATIO_SOURCE in md
+    assert a["ratio"]["thresholds"] == {"relative_difference": sections.RATIO_TOLERANCE}
 
 
 def _density(x, edges):
@@ -292,7 +292,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     assert scales["same"]["P_t"]["neighbour"] == str(k)
     th = {m: theory(ratio, mode=m) for m in refs}
     moments = populations.dem_moments(g, n_bootstrap=50, seed=1)
-    fp = parameters.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
+    fp = sections.fit_parameters(_fits(g, c), {"dem": th}, scene="unit", scene_parameters={},
                                    figure_loading="dem", shapes=shapes,
                                    anisotropy_inputs={"moments": moments, "stress": []},
                                    verdicts={"shape_scale": scales["same"]})
@@ -304,7 +304,7 @@ def test_shape_verdicts_use_the_noise_floor_and_half_the_distance_to_the_neighbo
     assert z3["thresholds"]["noise_floor"] == z3["noise_floor"]
     assert f"Z = 4 and Z = {k} populations" in z3["threshold_source"]
     assert f"{z3['thresholds']['half_scale']:.3g}" in z3["verdict_text"]
-    md = parameters.render_markdown(fp)
+    md = sections.render_markdown(fp)
     assert (f"| P_t | z3 | {z3['l1']:.4g} [" in md
             and f"| {z3['noise_floor']:.3g} | {z3['thresholds']['half_scale']:.3g} | "
                 f"Z = 4 vs Z = {k} | disagrees |" in md)

@@ -13,7 +13,7 @@ import pytest
 
 from conftest import ROOT, json_numbers
 from edwards.formats.fits_json import schema as load_schema
-from edwards.report import claims, markdown, model as M, parameters
+from edwards.report import claims, markdown, model as M, sections
 from edwards.report import verdicts as V
 from helpers import fake_result
 
@@ -69,7 +69,7 @@ def test_to_json_is_where_a_non_finite_number_becomes_null():
 def test_report_round_trips_through_its_json(dem_fits):  # noqa: F811
     theories = {"isotropic": {"separable": fake_result(mode="separable"),
                               "full": fake_result()}}
-    rep = parameters.build_report(dem_fits, theories, scene="unit", scene_parameters={})
+    rep = sections.build_report(dem_fits, theories, scene="unit", scene_parameters={})
     assert isinstance(rep.dem, M.DemSection) and isinstance(rep.claims[0], M.ClaimRow)
     assert isinstance(rep.theory["isotropic"]["full"], M.TheoryEntry)
     assert math.isnan(rep.theory["isotropic"]["full"].sigma["lsq"])   # NaN kept in the model
@@ -78,7 +78,7 @@ def test_report_round_trips_through_its_json(dem_fits):  # noqa: F811
     assert all(math.isfinite(v) for v in json_numbers(j))
     assert M.to_json(M.Report.from_json(j)) == j
     assert markdown.render_markdown(rep) == markdown.render_markdown(j)
-    assert j == parameters.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={})
+    assert j == sections.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={})
 
 
 def test_a_new_claim_row_touches_only_the_claim_and_its_test(dem_fits, monkeypatch, tmp_path):  # noqa: F811
@@ -95,12 +95,12 @@ def test_a_new_claim_row_touches_only_the_claim_and_its_test(dem_fits, monkeypat
             verdict=V.value_verdict(6.0, z_max, [z_max, z_max]))]
     monkeypatch.setattr(claims, "_dem_rows", with_new)
     theories = {"isotropic": {"separable": fake_result(mode="separable")}}
-    rep = parameters.build_report(dem_fits, theories, scene="unit", scene_parameters={})
+    rep = sections.build_report(dem_fits, theories, scene="unit", scene_parameters={})
     z_max = max(int(z) for z, n in rep.dem.Z_count.items() if n)
     assert rep.claim_verdicts["z_max"] == {"-": "agrees" if z_max == 6 else "disagrees"}
     assert "Z <= 6 (a test claim)" in rep.summary
     path = tmp_path / "fit_parameters.json"
-    parameters.write_json(rep, path)
+    sections.write_json(rep, path)
     back = json.loads(path.read_text())
     assert [r for r in back["claims"] if r["claim_id"] == "z_max"][0]["value"] == z_max
     md = markdown.render(rep)
@@ -113,7 +113,7 @@ def test_earlier_version_4_files_still_pass_the_schema(dem_fits):  # noqa: F811
     readable; an unknown field in a section is refused."""
     from edwards.formats.fits_json import ResultsFormatError, check_schema
 
-    j = parameters.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}},
+    j = sections.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}},
                                   scene="unit", scene_parameters={})
     j["theory_by_z"] = {"primary_mode": "full_by_z", "populations": {}, "rows": [],
                         "shapes": [], "modes": {}, "excluded": {}, "answer": "x"}

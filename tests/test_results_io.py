@@ -24,7 +24,7 @@ def fits():
 
 @pytest.fixture(scope="module")
 def fit_params(fits):
-    from edwards.report.parameters import fit_parameters
+    from edwards.report.sections import fit_parameters
 
     fp = fit_parameters(DemFits.from_json(fits), {}, scene="unit", scene_parameters={"x": 1},
                         timings={"rules": {}, "total_s": 0.0, "files": []},

@@ -160,7 +160,7 @@ def test_one_anisotropy_decision_for_the_scene_the_figures_and_the_report():
     """Scene.anisotropic, the figures and the report decide with one function,
     S.anisotropic_loading; a ratio known only from the tables counts as anisotropic."""
     from edwards.figures import specs
-    from edwards.report import build, parameters
+    from edwards.report import build, sections
     from edwards.transport.loading import FROM_TABLES
 
     assert not S.anisotropic_loading() and not S.anisotropic_loading([1.0, 1], 1.0, [None, 1.0])
@@ -168,7 +168,7 @@ def test_one_anisotropy_decision_for_the_scene_the_figures_and_the_report():
     assert S.anisotropic_loading([], 1.2) and S.anisotropic_loading([1.3], 1.0)
     assert specs.anisotropic_loading is S.anisotropic_loading
     assert build.anisotropic_loading is S.anisotropic_loading
-    assert not hasattr(parameters, "anisotropic")          # no copy of the rule
+    assert not hasattr(sections, "anisotropic")          # no copy of the rule
     cfg = load_config()
     cfg["loadings"]["measured"] = {"ratio": FROM_TABLES}
     for loadings, aniso in ((["isotropic"], False), (["measured"], True),

@@ -244,7 +244,7 @@ def test_report_verdicts_from_the_paper_form_and_the_neighbours_form():
 
 
 def test_claim_rows_carry_the_verdicts_their_thresholds_and_text():
-    from edwards.report import parameters as report
+    from edwards.report import sections as report
     from edwards.formats.fits_json import DemFits
     from edwards.stats.ensemble import dem_summary
 

@@ -103,7 +103,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.report.verdicts`   fit claims tested as fits; thresholds from the data
     (noise, scale).
   - :mod:`edwards.report.claims`     the paper's claims, each judged once: the rows and the summary.
-  - :mod:`edwards.report.parameters` ``fit_parameters.json``: the claims beside this run's values,
+  - :mod:`edwards.report.sections` ``fit_parameters.json``: the claims beside this run's values,
     for either loading (away from isotropy its section "Away from isotropy").
   - :mod:`edwards.report.byz`        its section "The theory by coordination number"
     (per-Z verdicts).

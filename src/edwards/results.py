@@ -224,7 +224,7 @@ class Results:
     @cached_property
     def fit_parameters(self):
         """``report/fit_parameters.json`` (the report's numbers; fields in
-        :mod:`edwards.report.parameters`) as a :class:`edwards.formats.fits_json.FitParameters`."""
+        :mod:`edwards.report.sections`) as a :class:`edwards.formats.fits_json.FitParameters`."""
         from .formats.fits_json import read_fit_parameters
 
         path = self._file("fit_parameters")

@@ -7,7 +7,7 @@ import math
 
 from snakemake.utils import validate
 
-import edwards.pipeline.lineage as _prov  # what each stage's inputs must record
+import edwards.pipeline.lineage as _lineage  # what each stage's inputs must record
 import edwards.studies.tradeoff as _tradeoff
 import edwards.pipeline.jobs as _jobs  # rule names and benchmark paths of the jobs
 import edwards.transport.modes as _modes  # the registry of theory modes (one by-Z predicate)

@@ -88,7 +88,7 @@ for _spec in edwards.figures.specs.SPECS.values():
             # what the inputs must record (edwards.pipeline.lineage.check_inputs), only for the kinds
             # this figure reads
             expect=lambda w, _k=_spec.inputs, _a=_spec.anisotropic_inputs: shown(
-                _prov.expectation((*(k for k in _k if k != "mixtures" or figure_mixture_files(w.scene)),
+                _lineage.expectation((*(k for k in _k if k != "mixtures" or figure_mixture_files(w.scene)),
                                    *(_a if anisotropic_scene(w.scene) else ())),
                                   scene_cfg(w.scene), config["dem"], figure_loadings(w.scene)),
                 "what its inputs must record (edwards.pipeline.lineage)"),

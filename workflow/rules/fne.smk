@@ -19,7 +19,7 @@ rule fne:
     params:
         fne=lambda w: scene_cfg(w.scene)["fne"],
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
-        packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
+        packing=lambda w: _lineage.packing_parameters(scene_cfg(w.scene), config["dem"]),
         code=code_digest("workflow/scripts/fne.py", *package_files("fne")),
     threads: 1
     # below the packings and the rules on their path to the theory solves (priority 0 and
@@ -46,7 +46,7 @@ rule fne_summary:
         paths.benchmark("fne_summary", paths.STEMS["fne_summary"])
     params:
         seeds=lambda w: scene_seeds(w.scene),
-        expect=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
+        expect=lambda w: _lineage.tables_expectation(scene_cfg(w.scene), config["dem"]),
         code=code_digest("workflow/scripts/fne_summary.py", *package_files("fne")),
     threads: 1
     priority: -1

@@ -1,4 +1,4 @@
-# Stage 5: the fit-parameter report (see edwards.report.parameters): the paper's claims beside this run's
+# Stage 5: the fit-parameter report (see edwards.report.sections): the paper's claims beside this run's
 # values, sample sizes, scene, protocol, versions and the wall time of every upstream rule.
 
 from edwards.base.provenance import package_files
@@ -52,7 +52,7 @@ rule report:
         sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
         # what the inputs must record (edwards.pipeline.lineage.check_inputs)
-        expect=lambda w: shown(_prov.scene_expectation(scene_cfg(w.scene), config["dem"],
+        expect=lambda w: shown(_lineage.scene_expectation(scene_cfg(w.scene), config["dem"],
                                                       config["loadings"]),
                                "what its inputs must record (edwards.pipeline.lineage)"),
         code=REPORT_CODE,

@@ -42,7 +42,7 @@ rule sensitivity_solve:
         min_fabrics=SENS_CFG["min_fabrics"],
         n_bootstrap=SENS_CFG["n_bootstrap"],
         # what its tables must record (edwards.pipeline.lineage), when it reads them
-        expect=lambda w: _prov.expectation(("tables",), scene_cfg(w.scene), config["dem"]),
+        expect=lambda w: _lineage.expectation(("tables",), scene_cfg(w.scene), config["dem"]),
         # the code it runs, by content (the rerun policy of common.smk), as the theory rule's
         code=code_digest("workflow/scripts/sensitivity_solve.py"),
     threads: 1
@@ -72,7 +72,7 @@ rule sensitivity_table:
     params:
         min_fabrics=SENS_CFG["min_fabrics"],
         # what its tables and fits must record (edwards.pipeline.lineage)
-        expect=lambda w: _prov.expectation(("tables", "fits"), scene_cfg(w.scene),
+        expect=lambda w: _lineage.expectation(("tables", "fits"), scene_cfg(w.scene),
                                            config["dem"]),
         code=code_digest("workflow/scripts/sensitivity_table.py", *_sensitivity.source_files()),
     threads: 1

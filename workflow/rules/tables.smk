@@ -15,7 +15,7 @@ rule grains:
     params:
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
         # what the packing must record (refused otherwise: a file of another config)
-        packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
+        packing=lambda w: _lineage.packing_parameters(scene_cfg(w.scene), config["dem"]),
         code=code_digest("workflow/scripts/grains.py"),
     threads: 1
     resources:
@@ -36,7 +36,7 @@ rule merge:
     benchmark:
         paths.benchmark("merge", paths.STEMS["merge"])
     params:
-        packing=lambda w: _prov.packing_parameters(scene_cfg(w.scene), config["dem"]),
+        packing=lambda w: _lineage.packing_parameters(scene_cfg(w.scene), config["dem"]),
         boundary_width=lambda w: scene_cfg(w.scene)["boundary_width"],
         code=code_digest("workflow/scripts/merge.py"),
     threads: 1
@@ -59,7 +59,7 @@ rule dem_fits:
         paths.benchmark("dem_fits", paths.STEMS["dem_fits"])
     params:
         fit=lambda w: scene_cfg(w.scene)["fit"],
-        tables=lambda w: _prov.tables_expectation(scene_cfg(w.scene), config["dem"]),
+        tables=lambda w: _lineage.tables_expectation(scene_cfg(w.scene), config["dem"]),
         code=code_digest("workflow/scripts/dem_fits.py"),
     threads: 1
     resources:

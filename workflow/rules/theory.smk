@@ -23,7 +23,7 @@ rule theory:
         scene_loadings=listed_loadings,
         code=code_digest("workflow/scripts/theory.py"),
         # what its tables must record (edwards.pipeline.lineage), when it reads them
-        tables=lambda w: (_prov.tables_expectation(scene_cfg(w.scene), config["dem"])
+        tables=lambda w: (_lineage.tables_expectation(scene_cfg(w.scene), config["dem"])
                           if _theory_input(w) else None),
     threads: 1
     # the longest theory jobs start first (edwards.pipeline.priority: measured cost per mode)

@@ -25,7 +25,7 @@ rule tradeoff_table:
     params:
         rows=lambda w: _tradeoff_study(),
         # what each row's theory, fits and ensemble must record (edwards.pipeline.lineage.check_study)
-        expect=lambda w: {r["scene"]: _prov.expectation(_prov.STUDY_INPUTS, scene_cfg(r["scene"]),
+        expect=lambda w: {r["scene"]: _lineage.expectation(_lineage.STUDY_INPUTS, scene_cfg(r["scene"]),
                                                         config["dem"],
                                                         {TRADEOFF_LOADING:
                                                          config["loadings"][TRADEOFF_LOADING]})

@@ -12,7 +12,7 @@ from edwards.pipeline import lineage
 from edwards.pipeline.joblog import job_log
 from edwards.report import build as report_build
 from edwards.report import fne as fne_report
-from edwards.report import parameters
+from edwards.report import sections
 from edwards.report.verdicts import DISAGREES
 from edwards.studies.sensitivity import read_recommendation
 from edwards.transport import TheoryFormatError, read_theory
@@ -46,11 +46,11 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
         scene=snakemake.wildcards.scene, scene_parameters=p.scene,  # noqa: F821
         loadings=p.loadings, figure_loading=p.figure_loading,
         dem_fits=read_dem_fits(inp.fits), theories=theories, mixtures=mixtures,
-        grains=grains, contacts=contacts, stress=parameters.packing_stress(inp.packings),
-        packings=parameters.read_packing_attrs(inp.packings),
+        grains=grains, contacts=contacts, stress=sections.packing_stress(inp.packings),
+        packings=sections.read_packing_attrs(inp.packings),
         n_bootstrap=p.report["n_bootstrap"], seed=p.report["seed"], theory_commits=commits,
         sensitivity=read_recommendation(p.sensitivity_md),
-        timings=parameters.read_benchmarks(inp.benchmarks, root="."),
+        timings=sections.read_benchmarks(inp.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(),
         fne_summary=fne_report.read_summary(inp.fne, p.expect)))
     report_build.write(report, snakemake.output.json, snakemake.output.md,  # noqa: F821

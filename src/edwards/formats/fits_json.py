@@ -139,7 +139,7 @@ def write_dem_fits(path: str | Path, obj: Mapping) -> Path:
 
 
 def write_fit_parameters(path: str | Path, obj: Mapping) -> Path:
-    """Write ``fit_parameters.json`` (:func:`edwards.report.parameters.fit_parameters`) after
+    """Write ``fit_parameters.json`` (:func:`edwards.report.sections.fit_parameters`) after
     checking it against its schema."""
     return _write(path, obj, "fit_parameters")
 
@@ -330,7 +330,7 @@ def read_dem_fits(path: str | Path) -> DemFits:
 # ----------------------------------------------------------------------------- fit_parameters
 class ClaimRow(NamedTuple):
     """One row of the report's claims (one claim in one reading, for one source): see
-    the docstring of :mod:`edwards.report.parameters`, key ``claims``."""
+    the docstring of :mod:`edwards.report.sections`, key ``claims``."""
 
     claim_id: str
     claim: str

@@ -11,7 +11,7 @@ The decisions (each defined here and nowhere else):
   configuration (:attr:`Scene.anisotropic`) asks it with the figure loading's configured ratio
   (``from_tables``, the DEM's measured ratio known only from the tables, counts as
   anisotropic); the figures (:mod:`edwards.figures.specs`) and the report
-  (:mod:`edwards.report.build`, :func:`edwards.report.parameters.build_report`) ask it with the
+  (:mod:`edwards.report.build`, :func:`edwards.report.sections.build_report`) ask it with the
   ratio targets their theory files record.
 * **stress_ratio** -- the scene's ``stress_ratio``, :data:`STRESS_RATIO_DEFAULT` (isotropic)
   when absent (:func:`stress_ratio`; the schema's default is the same number).

@@ -3,10 +3,10 @@ them) -> :func:`build` -> the model (:class:`edwards.report.model.Report`) -> :f
 (``fit_parameters.json``, ``report.md``, ``summary.html``).
 
 :func:`build` runs every statistic the report needs on the DEM tables once
-(:func:`edwards.report.parameters.table_inputs`: shape distances, verdict inputs, the moments
+(:func:`edwards.report.sections.table_inputs`: shape distances, verdict inputs, the moments
 away from isotropy), the section by coordination number (:func:`edwards.report.byz.section`)
 and the FNE section (:func:`edwards.report.fne.section`), and assembles the model
-(:func:`edwards.report.parameters.build_report`). Bootstraps draw from
+(:func:`edwards.report.sections.build_report`). Bootstraps draw from
 ``numpy.random.default_rng(seed)`` with ``n_bootstrap`` replicates.
 """
 
@@ -20,7 +20,7 @@ from typing import Any
 from ..base import atomic
 from ..formats.fits_json import DemFits
 from ..pipeline.scene import anisotropic_loading, stress_ratio
-from . import byz, fne, parameters
+from . import byz, fne, sections
 from . import html as report_html
 from . import markdown
 from . import model as M
@@ -33,9 +33,9 @@ class ReportInputs:
     :func:`edwards.transport.mixture_io.read_mixture`); ``theory_commits``: {"<loading>/<mode>":
     git commit}; ``grains``, ``contacts``: the ensemble tables
     (:func:`edwards.formats.tables.read_tables`); ``stress``:
-    :func:`edwards.report.parameters.packing_stress`; ``packings``:
-    :func:`edwards.report.parameters.read_packing_attrs`; ``timings``:
-    :func:`edwards.report.parameters.read_benchmarks`; ``sensitivity``: the sensitivity
+    :func:`edwards.report.sections.packing_stress`; ``packings``:
+    :func:`edwards.report.sections.read_packing_attrs`; ``timings``:
+    :func:`edwards.report.sections.read_benchmarks`; ``sensitivity``: the sensitivity
     study's recommendation (or None); ``fne_summary``: :func:`edwards.report.fne.read_summary`
     (or None)."""
 
@@ -66,14 +66,14 @@ def build(inp: ReportInputs) -> M.Report:
     aniso = anisotropic_loading([r.ratio_target for r in fig_th.values()],
                                 stress_ratio(inp.scene_parameters),
                                 [s["stress_ratio"] for s in inp.stress])
-    tables = parameters.table_inputs(inp.grains, inp.contacts, fig_th, inp.stress,
+    tables = sections.table_inputs(inp.grains, inp.contacts, fig_th, inp.stress,
                                      anisotropic=aniso, n_bootstrap=inp.n_bootstrap,
                                      seed=inp.seed)
     by_z = byz.section(inp.grains, inp.contacts, inp.dem_fits,
                        inp.mixtures.get(inp.figure_loading, {}))
     fne_sec = fne.section(inp.fne_summary, M.to_json(by_z) if by_z else None,
                           inp.dem_fits.pf_features.get("p0"))
-    return parameters.build_report(
+    return sections.build_report(
         inp.dem_fits, dict(inp.theories), scene=inp.scene,
         scene_parameters=inp.scene_parameters, loadings=inp.loadings,
         figure_loading=inp.figure_loading, shapes=tables["shapes"],
@@ -88,7 +88,7 @@ def write(report: M.Report, json_path: str | Path, md_path: str | Path,
     """Write ``fit_parameters.json`` (:func:`edwards.report.model.to_json`, schema-checked),
     ``report.md`` (:func:`edwards.report.markdown.render`) and its HTML page; returns the
     markdown text."""
-    parameters.write_json(report, json_path)
+    sections.write_json(report, json_path)
     md = markdown.render(report)
     atomic.write_text(md_path, md)
     atomic.write_text(html_path,

@@ -75,7 +75,7 @@ Z_KEYS = tuple(str(z) for z in paper.Z_POPULATIONS)
 #: Claims that assume isotropy: the centred P_s form (sigma = 1/4, 1/Z; s is the shear of a
 #: grain in the x-y frame) and the isotropic solution's beta = 5. Away from isotropy their
 #: rows are shown with the verdict ``not applicable`` and do not count
-#: (:func:`edwards.report.parameters.anisotropy_section` states the like-for-like comparison
+#: (:func:`edwards.report.sections.anisotropy_section` states the like-for-like comparison
 #: instead).
 #: The claims on t by Z, Z, P_f and the shapes make no reference to a direction and stay
 #: judged.

@@ -1,5 +1,5 @@
 r"""``report.md`` from the report's model (:class:`edwards.report.model.Report`,
-:func:`edwards.report.parameters.build_report`): :func:`render` (the whole page),
+:func:`edwards.report.sections.build_report`): :func:`render` (the whole page),
 :func:`render_markdown` (all but the sections by Z and of the FNE, which
 :func:`edwards.report.byz.render` and :func:`edwards.report.fne.render` draw from their JSON
 form) and its sections, one function each. A number that is not finite is printed "–"."""
@@ -453,7 +453,7 @@ def render_markdown(fp: M.Report) -> str:
 
 
 def _anisotropy_md(a: M.AnisotropySection) -> list[str]:
-    """Section "Away from isotropy" (:func:`edwards.report.parameters.anisotropy_section`)."""
+    """Section "Away from isotropy" (:func:`edwards.report.sections.anisotropy_section`)."""
     from .claims import CLAIMS
 
     modes = list(a.theory)

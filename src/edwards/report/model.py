@@ -78,7 +78,7 @@ meaning:
     floor and the upper noise, :mod:`edwards.stats.noise`), ``headline`` {``sigma``,
     ``beta``: {``declared``, ``most_robust``, ``robustness`` {estimator: {``spread``,
     ``inversions``, ``values``, ``refinement``}}}}
-    (:func:`edwards.report.parameters.headline_section`), ``shape_scale`` {name: {``scale``,
+    (:func:`edwards.report.sections.headline_section`), ``shape_scale`` {name: {``scale``,
     ``neighbour``, ``source``}} (:func:`edwards.report.verdicts.shape_scales`, on the
     theory's bins; the scale of every shape verdict, in the claim table and in
     ``anisotropy``), ``dem_tail`` {``curvature``, ``ci95``, ``slope_start``, ``slope_end``,
@@ -111,7 +111,7 @@ meaning:
 ``anisotropic``, ``anisotropy``
     Whether the figures' loading or the packings' stress state is anisotropic
     (:func:`edwards.pipeline.scene.is_anisotropic`), and then the like-for-like comparison
-    :func:`edwards.report.parameters.anisotropy_section` (else ``null``): ``loading``,
+    :func:`edwards.report.sections.anisotropy_section` (else ``null``): ``loading``,
     ``paper_mode``, ``not_applicable``, ``theory``, ``moments``, ``shapes``, ``ratio``,
     ``stress``, ``summary``.
 ``theory_by_z``
@@ -290,7 +290,7 @@ class ClaimRow:
 @dataclasses.dataclass(frozen=True)
 class AnisotropySection(_FromMapping):
     """``anisotropy``: the DEM against the theory solved at its own loading, like for like
-    (:func:`edwards.report.parameters.anisotropy_section`)."""
+    (:func:`edwards.report.sections.anisotropy_section`)."""
 
     loading: str
     paper_mode: str | None
