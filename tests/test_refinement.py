@@ -113,9 +113,9 @@ def test_the_mixture_check_covers_every_population_and_shares_the_samples():
             fabrics, fr, n_loads=8, seed=1), **kw)
 
 
-def test_batch_means_recover_the_monte_carlo_error_of_independent_replicates():
-    """fitting.batch_errors on one sample set estimates the spread of the estimate over
-    independent sample sets (iid loads, equal weights: batch means are unbiased there)."""
+def test_the_jackknife_recovers_the_monte_carlo_error_of_independent_replicates():
+    """fitting.jackknife_errors on one sample set estimates the spread of the estimate over
+    independent sample sets (iid loads, equal weights)."""
     from edwards.transport import fitting
 
     only = (("sigma", "sd"), ("beta", "mle"), ("beta", "moments"))
@@ -134,16 +134,16 @@ def test_batch_means_recover_the_monte_carlo_error_of_independent_replicates():
         sig, bet, _ = fitting.fit_estimates(s, t, w, only)
         for k, e in only:
             reps[f"{k}_{e}"].append((sig if k == "sigma" else bet)[e])
-        for k, v in fitting.batch_errors(s, t, w, only, B).items():
+        for k, v in fitting.jackknife_errors(s, t, w, only, B).items():
             ses[k].append(v)
     for k in reps:
         ratio = np.mean(ses[k]) / np.std(reps[k], ddof=1)
         assert 0.7 < ratio < 1.4, (k, ratio)
-    # too few load columns for the batches, or one batch: no error, not a number
+    # fewer load columns than groups, or one group: no error, not a number
     s, t, w = draw()
-    assert all(np.isnan(v) for v in fitting.batch_errors(s[:, :10], t[:, :10], w[:, :10],
-                                                         only, 8).values())
-    assert all(np.isnan(v) for v in fitting.batch_errors(s, t, w, only, 1).values())
+    assert all(np.isnan(v) for v in fitting.jackknife_errors(s[:, :6], t[:, :6], w[:, :6],
+                                                             only, 8).values())
+    assert all(np.isnan(v) for v in fitting.jackknife_errors(s, t, w, only, 1).values())
 
 
 def test_a_redrawing_refinement_is_judged_by_its_monte_carlo_errors_and_a_kept_one_by_1pct():
@@ -181,7 +181,5 @@ def test_a_solve_asked_for_monte_carlo_errors_has_the_same_numbers(small):
     assert r.sigma == base.sigma and r.beta == base.beta
     assert np.array_equal(r.P_t, base.P_t) and base.mc_error is None
     assert set(r.mc_error) == {f"{k}_{e}" for k, e in refinement.QUANTITIES}
-    # 8 load samples cannot make 8 batches of at least 2: not estimated
-    assert all(np.isnan(v) for v in r.mc_error.values())
     r16 = transport.solve(theta, 1.0, **{**kw, "n_loads": 16}, **refinement.BASE_MC)
     assert all(np.isfinite(v) and v > 0 for v in r16.mc_error.values())

@@ -164,8 +164,8 @@ def _refinement_md(th: Mapping[str, Mapping[str, M.TheoryEntry]]) -> list[str]:
             f"{first['tolerance']:.0%} under every refinement that keeps the samples, and under "
             "one that redraws them by less than the larger of that and "
             f"{first.get('mc_z', 3):g} combined Monte Carlo errors of the base and the variant "
-            f"({first.get('mc_batches', 8)} batch means of the load samples; printed in "
-            "brackets beside the change where it is the larger).", ""] + _table(
+            f"(a delete-a-group jackknife over {first.get('mc_groups', 8)} groups of load "
+            "samples; printed in brackets beside the change where it is the larger).", ""] + _table(
         ["loading", "mode", "quantity", "value", "relative change per refinement"], rows)
 
 

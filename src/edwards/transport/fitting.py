@@ -42,42 +42,49 @@ def fit_estimates(s, t, weights, only=None) -> tuple[dict, dict, dict]:
     return out["sigma"], out["beta"], status
 
 
-def batch_errors(s, t, weights, only, n_batches: int) -> dict[str, float]:
+def jackknife_errors(s, t, weights, only, n_groups: int) -> dict[str, float]:
     r"""Monte Carlo errors of the ``(kind, estimator)`` pairs in ``only`` from the load samples,
-    by batch means: {"<kind>_<estimator>": standard error}.
+    by the delete-a-group jackknife: {"<kind>_<estimator>": standard error}.
 
     ``s``, ``t``, ``weights``: (F, L) states of F fabrics x L load samples, every fabric's
-    weights summing to 1/F (the solvers' per-fabric softmax). Batch b keeps the load columns
-    :math:`l \equiv b \pmod B` (``B = n_batches``), renormalises every fabric's weights on them
-    to 1/F (what a solve with L/B load samples would weigh) and fits each pair; the standard
-    error of the full-sample estimate is
+    weights summing to 1/F (the solvers' per-fabric softmax). Group g holds the load columns
+    :math:`l \equiv g \pmod G` (``G = n_groups``); replicate g leaves it out, renormalises
+    every fabric's weights on the other columns to 1/F (what a solve with those load samples
+    would weigh) and fits each pair, :math:`v_{(g)}`; then
 
-    .. math::  \mathrm{se} = \mathrm{sd}_b(v_b) / \sqrt{B}.
+    .. math::  \mathrm{se}^2 = \frac{G - 1}{G} \sum_g \big(v_{(g)} - \bar v\big)^2 .
 
-    A batch is a random subset of every fabric's Latin-hypercube strata (the column order is a
-    random permutation per fabric), so it is less stratified than the full sample and the
-    error is an overestimate of the full sample's; the fixed point's own feedback (the force
-    table estimated from the same states) is not in it. NaN where fewer than 2 batches fit
-    or ``n_batches`` < 2, or L < 2 ``n_batches``."""
+    Each replicate keeps (G - 1)/G of the samples, so a fit whose behaviour depends on the
+    sample size is judged at nearly its own size. What it measures is the load samples' noise
+    at the fixed point's weights; the fixed point's own feedback (the force table estimated
+    from the same states, which moves every weight) is not in it. Against the spread of 6
+    solves on independently redrawn loads (paper scene, ``separable_by_z``) it is 1.0-3.3
+    times that spread for 13 of 14 quantities that vary, and 0.20 times it for Z = 6's
+    ``lsq_log`` beta, whose tail fit the feedback amplifies (docs/theory-numerics.md). NaN where
+    fewer than 2 replicates fit, ``n_groups`` < 2 or
+    L < ``n_groups``."""
     s, t, w = (np.asarray(a, dtype=np.float64) for a in (s, t, weights))
-    B = int(n_batches)
+    G = int(n_groups)
     keys = [f"{kind}_{e}" for kind, e in only]
-    if B < 2 or t.ndim != 2 or t.shape[1] < 2 * B:
+    if G < 2 or t.ndim != 2 or t.shape[1] < G:
         return {k: float("nan") for k in keys}
-    F = t.shape[0]
+    F, L = t.shape
     vals = {k: [] for k in keys}
-    for b in range(B):
-        wb = w[:, b::B]
-        tot = wb.sum(axis=1, keepdims=True)
-        wb = np.where(tot > 0, wb / np.where(tot > 0, tot, 1.0), 0.0) / F
-        sig, bet, _ = fit_estimates(s[:, b::B], t[:, b::B], wb, only)
+    for g in range(G):
+        keep = np.arange(L) % G != g
+        wg = w[:, keep]
+        tot = wg.sum(axis=1, keepdims=True)
+        wg = np.where(tot > 0, wg / np.where(tot > 0, tot, 1.0), 0.0) / F
+        sig, bet, _ = fit_estimates(s[:, keep], t[:, keep], wg, only)
         for kind, e in only:
             vals[f"{kind}_{e}"].append((sig if kind == "sigma" else bet)[e])
     out = {}
     for k, v in vals.items():
         v = np.asarray(v, dtype=np.float64)
         v = v[np.isfinite(v)]
-        out[k] = float(np.std(v, ddof=1) / np.sqrt(B)) if v.size >= 2 else float("nan")
+        n = v.size
+        out[k] = (float(np.sqrt((n - 1) / n * np.sum((v - v.mean()) ** 2))) if n >= 2
+                  else float("nan"))
     return out
 
 

@@ -75,7 +75,7 @@ from ..stats import fits
 from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .acceleration import Anderson, CellAnderson
 from .fabric import stream_rng
-from .fitting import batch_errors, fit_estimates
+from .fitting import jackknife_errors, fit_estimates
 from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _from_cells,
                       _interp_logp, load_samples)
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
@@ -186,7 +186,7 @@ class MixtureResult:
     #: written): the warm start of a refinement variant
     final_density: WarmStart | None = None
     #: Monte Carlo errors from the load samples of the ``mc_quantities`` a solve was asked
-    #: for, every population (:func:`.fitting.batch_errors`; {"Z<z>_<kind>_<estimator>": se};
+    #: for, every population (:func:`.fitting.jackknife_errors`; {"Z<z>_<kind>_<estimator>": se};
     #: in memory only)
     mc_error: dict | None = None
 
@@ -649,12 +649,12 @@ def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, r
 
 
 def _mc_errors(pops, W, quantities, n_batches: int) -> dict | None:
-    """{"Z<z>_<kind>_<estimator>": se} of every population (:func:`.fitting.batch_errors`);
+    """{"Z<z>_<kind>_<estimator>": se} of every population (:func:`.fitting.jackknife_errors`);
     None if no ``quantities`` were asked for."""
     if quantities is None:
         return None
     return {f"Z{p.z}_{k}": v for p, w in zip(pops, W)
-            for k, v in batch_errors(p.s, p.t, w, tuple(quantities), n_batches).items()}
+            for k, v in jackknife_errors(p.s, p.t, w, tuple(quantities), n_batches).items()}
 
 
 def _all_population(pops, W, grid, fit_only=None) -> dict:
@@ -754,7 +754,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
                   mode: str = "", fabric_source: str = "", grids: dict | None = None,
                   acceleration: str = "anderson", samples: tuple | None = None,
                   warm_start: WarmStart | None = None, fit_only=None, mc_quantities=None,
-                  mc_batches: int = 8, log=None) -> MixtureResult:
+                  mc_groups: int = 8, log=None) -> MixtureResult:
     r"""Solve the transport equation for a mixture of coordination numbers (module docstring).
 
     Parameters
@@ -777,8 +777,9 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         measure; the same fixed point. Not used by ``flat`` and ``dem_p``; not recorded.
     fit_only : fit only these ``(kind, estimator)`` pairs per population (the others and
         ``all``'s fits NaN, not requested; :func:`.fitting.fit_estimates`); None: every one.
-    mc_quantities, mc_batches : ``(kind, estimator)`` pairs whose Monte Carlo error is
-        estimated per population by batch means (:func:`.fitting.batch_errors`), or None.
+    mc_quantities, mc_groups : ``(kind, estimator)`` pairs whose Monte Carlo error is
+        estimated per population by a jackknife over load groups
+        (:func:`.fitting.jackknife_errors`), or None.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -823,7 +824,7 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
         convergence=convergence(pops, cur, used, grid, zbar),
         final_density=warm_of(grid.f_edges, cur.logp, cur.slope, cur.cells),
-        mc_error=_mc_errors(pops, cur.W, mc_quantities, mc_batches))
+        mc_error=_mc_errors(pops, cur.W, mc_quantities, mc_groups))
 
 
 def _population_results(pops, cur, grid, min_population, n_bootstrap, seed, phist,

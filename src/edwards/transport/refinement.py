@@ -22,10 +22,14 @@ quantity is
 .. math::  \max\big(\mathrm{TOLERANCE},\ z\,\sqrt{\mathrm{se}_0^2 + \mathrm{se}_1^2}\,/\,|v_0|\big),
 
 with :math:`\mathrm{se}_0, \mathrm{se}_1` the Monte Carlo errors of the base's and the
-variant's value from their load samples (:data:`MC_BATCHES` batch means,
-:func:`.fitting.batch_errors`) and :math:`z` = :data:`MC_Z`: a change inside it is not evidence
-that the numerics are unconverged. The record keeps every threshold and Monte Carlo error beside
-the change, and the *worst* quantity: the largest change in units of its threshold.
+variant's value from their load samples (a delete-a-group jackknife over :data:`MC_GROUPS`
+groups of load samples, :func:`.fitting.jackknife_errors`) and :math:`z` = :data:`MC_Z`: a change
+inside it is not evidence that the numerics are unconverged. The jackknife omits the fixed
+point's feedback (the force table estimated from the same states); where that feedback is
+large (Z = 6's lsq_log beta on the paper scene) the threshold is stricter than the real Monte
+Carlo error would make it (docs/theory-numerics.md). The record keeps every threshold
+and Monte Carlo error beside the change, and the *worst* quantity: the largest change in units
+of its threshold.
 
 Each variant starts from the base's converged log density (``warm_start``, the default;
 :mod:`.warm`, re-binned onto the variant's force grid), not from the flat measure: the same
@@ -55,9 +59,10 @@ TOLERANCE = 0.01
 QUANTITIES = (("sigma", "mle"), ("sigma", "sd"), ("beta", "mle"), ("beta", BETA_PAPER_ESTIMATOR))
 #: The refinements that draw new samples (their change includes the samples' Monte Carlo noise).
 REDRAWS = frozenset({"loads_x2"})
-#: Batch means of the Monte Carlo errors (:func:`.fitting.batch_errors`) and the number of
-#: combined Monte Carlo errors a redrawing refinement's change may reach before it counts.
-MC_BATCHES = 8
+#: Load-sample groups of the jackknife Monte Carlo errors (:func:`.fitting.jackknife_errors`)
+#: and the number of combined Monte Carlo errors a redrawing refinement's change may reach
+#: before it counts.
+MC_GROUPS = 8
 MC_Z = 3.0
 #: The stopping rule of a refinement variant (each at least the base's): a variant is compared
 #: with the base to the check's 1% tolerance, so its own stopping error need only be far below
@@ -66,7 +71,7 @@ MC_Z = 3.0
 VARIANT_TOLERANCES = {"tolerance_l1": 1e-4, "tolerance_params": 1e-4}
 #: The keyword arguments of a base solve whose refinement check is to judge redrawn samples by
 #: their Monte Carlo errors (:func:`edwards.transport.solve`, ``solve_mixture``).
-BASE_MC = {"mc_quantities": QUANTITIES, "mc_batches": MC_BATCHES}
+BASE_MC = {"mc_quantities": QUANTITIES, "mc_groups": MC_GROUPS}
 
 
 def _grids(kw: Mapping) -> dict:
@@ -130,7 +135,7 @@ def record(base_values: Mapping[str, float], refined: Mapping[str, Mapping],
     out = {"tolerance": float(tolerance), "quantities": list(base_values),
            "base": {k: _finite(v) for k, v in base_values.items()},
            "mc_error": {k: _finite((base_mc or {}).get(k)) for k in base_values},
-           "mc_z": MC_Z, "mc_batches": MC_BATCHES, "settings": settings,
+           "mc_z": MC_Z, "mc_groups": MC_GROUPS, "settings": settings,
            "warm_start": bool(warm_start)}
     return _summarised(out)
 
@@ -216,7 +221,7 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
     def run(rkw, redraws):
         shared = samples if _key(theta, rkw) == tuple(samples.key) else None
         return solve(theta, ratio, samples=shared, warm_start=start, fit_only=QUANTITIES,
-                     mc_quantities=QUANTITIES if redraws else None, mc_batches=MC_BATCHES,
+                     mc_quantities=QUANTITIES if redraws else None, mc_groups=MC_GROUPS,
                      **rkw)
 
     return _checked(kw, refinements, run, _values, _values(base), tolerance, start is not None,
@@ -297,7 +302,7 @@ def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinement
         return mixture.solve_mixture(fabrics, fractions, samples=shared, warm_start=start,
                                      fit_only=QUANTITIES,
                                      mc_quantities=QUANTITIES if redraws else None,
-                                     mc_batches=MC_BATCHES, **rkw)
+                                     mc_groups=MC_GROUPS, **rkw)
 
     start = _warm_of(base, warm_start)
     return _checked(kw, refinements, run, _mixture_values, _mixture_values(base), tolerance,
@@ -307,7 +312,7 @@ def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinement
 def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
     """The record as HDF5 attributes of the ``refinement/`` group: ``tolerance``,
     ``max_relative_change`` (NaN if a quantity was not fitted), ``passes``, ``warm_start``,
-    ``mc_z``, ``mc_batches``, ``variant_tolerance_l1``, ``variant_tolerance_params`` (the
+    ``mc_z``, ``mc_groups``, ``variant_tolerance_l1``, ``variant_tolerance_params`` (the
     variants' stopping rule), ``base_<q>``, ``mc_error_<q>`` (the base's Monte Carlo error, NaN
     if not estimated) and, per refinement ``r``, ``<r>_<q>``, ``<r>_rel_<q>``,
     ``<r>_threshold_<q>``, ``<r>_mc_error_<q>``, ``<r>_converged``, ``<r>_description``."""
@@ -319,7 +324,7 @@ def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
     out = {"tolerance": rec["tolerance"], "passes": bool(rec["passes"]),
            "max_relative_change": num(rec["max_relative_change"]),
            "warm_start": bool(rec.get("warm_start", False)),
-           "mc_z": float(rec.get("mc_z", MC_Z)), "mc_batches": int(rec.get("mc_batches", 0))}
+           "mc_z": float(rec.get("mc_z", MC_Z)), "mc_groups": int(rec.get("mc_groups", 0))}
     for k, v in (rec.get("variant_tolerances") or {}).items():
         out[f"variant_{k}"] = float(v)
     for q, v in rec["base"].items():
@@ -360,7 +365,7 @@ def from_attrs(attrs: Mapping) -> dict:
     rec = {"tolerance": tol, "quantities": qs,
            "base": {q: num(attrs[f"base_{q}"]) for q in qs},
            "mc_error": {q: num(attrs.get(f"mc_error_{q}", np.nan)) for q in qs},
-           "mc_z": float(attrs.get("mc_z", MC_Z)), "mc_batches": int(attrs.get("mc_batches", 0)),
+           "mc_z": float(attrs.get("mc_z", MC_Z)), "mc_groups": int(attrs.get("mc_groups", 0)),
            "settings": settings, "warm_start": bool(attrs.get("warm_start", False))}
     vt = {k: float(attrs[f"variant_{k}"]) for k in VARIANT_TOLERANCES if f"variant_{k}" in attrs}
     if vt:

@@ -19,7 +19,7 @@ from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
 from ..base.loading import is_anisotropic
 from ..stats import fits
-from .fitting import batch_errors, fit_estimates
+from .fitting import jackknife_errors, fit_estimates
 from .acceleration import Anderson, CellAnderson
 from .kernels import (_accumulate, _cell_logmean, _conditional_logmean, _conditional_mean,
                       _from_cells, _log_pfactor, _log_proposal_correction, _score_moment,
@@ -125,7 +125,7 @@ class TransportResult:
     #: not written): the warm start of a refinement variant
     final_density: _warm.WarmStart | None = None
     #: Monte Carlo errors from the load samples of the ``mc_quantities`` a solve was asked
-    #: for (:func:`.fitting.batch_errors`; {"<kind>_<estimator>": se}; in memory only)
+    #: for (:func:`.fitting.jackknife_errors`; {"<kind>_<estimator>": se}; in memory only)
     mc_error: dict | None = None
 
 
@@ -492,7 +492,7 @@ def _result(cur: Iterate, st: States, grid: Grid, *, converged, iterations, hist
         s=s_state if keep_states else None, fit_status=status,
         convergence=convergence(st, cur, used, grid),
         final_density=_warm.of_result(grid.f_edges, cur.logp, cur.slope, cur.cells),
-        mc_error=None if mc is None else batch_errors(s_state, st.t, cur.W, mc[0], mc[1]))
+        mc_error=None if mc is None else jackknife_errors(s_state, st.t, cur.W, mc[0], mc[1]))
 
 
 def _log_start(log, name: str, cur: Iterate) -> None:
@@ -623,7 +623,7 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
           keep_states: bool = False, relaxation: float = RELAXATION,
           samples: States | None = None, acceleration: str = "anderson",
           warm_start: _warm.WarmStart | None = None, fit_only=None, mc_quantities=None,
-          mc_batches: int = 8,
+          mc_groups: int = 8,
           log=None) -> TransportResult:
     r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
     ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
@@ -656,8 +656,9 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
     fit_only : fit only these ``(kind, estimator)`` pairs of the final states (e.g. the
         refinement check's quantities; the others NaN, status ``not fitted (not
         requested)``), or every estimator (None). Not recorded in ``params``.
-    mc_quantities, mc_batches : ``(kind, estimator)`` pairs whose Monte Carlo error is
-        estimated by batch means (:func:`.fitting.batch_errors`; ``mc_error``), or None.
+    mc_quantities, mc_groups : ``(kind, estimator)`` pairs whose Monte Carlo error is
+        estimated by a jackknife over load groups (:func:`.fitting.jackknife_errors`;
+        ``mc_error``), or None.
     """
     if acceleration not in ACCELERATIONS:
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
@@ -694,4 +695,4 @@ def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, s
                    params=params, ratio=ratio, n_loads=n_loads, seed=seed, loading=loading,
                    fabric_source=fabric_source, mode=mode, keep_states=keep_states, used=used,
                    fit_only=fit_only, mc=None if mc_quantities is None
-                   else (tuple(mc_quantities), int(mc_batches)))
+                   else (tuple(mc_quantities), int(mc_groups)))
