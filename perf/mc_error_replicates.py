@@ -90,9 +90,9 @@ def write(rows: list[dict], command: str) -> str:
           "The jackknife measures the load samples' noise at the fixed point's weights; the "
           "solves on redrawn loads also carry the fixed point's feedback (the force table "
           "estimated from the same states). Where the ratio is below 1 the feedback dominates: "
-          "Z = 6's lsq_log beta. Everywhere else the jackknife is at least the spread (0.99 at the least) "
-          "(conservative: a fabric's loads are a Latin hypercube, a group a random part of its "
-          "strata). Batch means agree with the jackknife, so sample size is not the cause.", ""]
+          "Z = 6's lsq_log beta. Everywhere else the jackknife is at least the spread "
+          "(0.99 at the least; conservative: a fabric's loads are a Latin hypercube, a group a random part of "
+          "its strata). Batch means agree with the jackknife, so sample size is not the cause.", ""]
     return "\n".join(L)
 
 
