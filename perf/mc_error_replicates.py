@@ -91,8 +91,8 @@ def write(rows: list[dict], command: str) -> str:
           "solves on redrawn loads also carry the fixed point's feedback (the force table "
           "estimated from the same states). Where the ratio is below 1 the feedback dominates: "
           "Z = 6's lsq_log beta. Everywhere else the jackknife is at least the spread "
-          "(0.99 at the least; conservative: a fabric's loads are a Latin hypercube, a group a random part of "
-          "its strata). Batch means agree with the jackknife, so sample size is not the cause.", ""]
+          "(0.99 at the least; conservative: a fabric's loads are a Latin hypercube, a group "
+          "a random part of its strata). Batch means agree with the jackknife, so sample size is not the cause.", ""]
     return "\n".join(L)
 
 
