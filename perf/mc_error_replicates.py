@@ -92,7 +92,8 @@ def write(rows: list[dict], command: str) -> str:
           "estimated from the same states). Where the ratio is below 1 the feedback dominates: "
           "Z = 6's lsq_log beta. Everywhere else the jackknife is at least the spread "
           "(0.99 at the least; conservative: a fabric's loads are a Latin hypercube, a group "
-          "a random part of its strata). Batch means agree with the jackknife, so sample size is not the cause.", ""]
+          "a random part of its strata). Batch means agree with the jackknife, so sample "
+          "size is not the cause.", ""]
     return "\n".join(L)
 
 
