@@ -296,6 +296,35 @@ def test_summary_uses_the_study_estimators_and_the_report_states_the_answer(latt
     df = fne_figure.frame(sec)
     assert set(df["series"]) >= {"DEM", "FNE", "full_by_z", "paper",
                                  "flat single grain (Z - 2)"}
+    # every chain's members' mean recorded, in the order of the chains' starts
+    assert summ["chain_starts"] == run.starts
+    bc = summ["numbers"]["beta_mle_all"]["by_chain"]
+    assert len(bc) == len(run.starts) and np.mean(bc) == pytest.approx(
+        summ["numbers"]["beta_mle_all"]["mean"], rel=1e-12)
+    assert [c["start"] for c in sec["starts"]["chains"]] == run.starts
+
+
+def test_the_answer_by_start_names_a_chain_that_disagrees():
+    """report.fne.starts: the counts of the answer from each chain's members alone, and the
+    chains' largest spread against the DEM's half-width; a chain whose mean leaves the DEM's
+    interval changes its counts, and the sentence says the answer depends on the start."""
+    from edwards.report import fne as fne_report
+
+    def row(q, z, by_chain):
+        return {"quantity": q, "z": z, "dem": {"value": 1.0, "ci95": [0.9, 1.1]},
+                "fne": {"value": float(np.mean(by_chain)), "mc_error": 0.001,
+                        "by_chain": by_chain}}
+
+    agree = fne_report.starts([row("beta", 4, [1.0, 1.02]), row("sd_s", 4, [1.0, 1.0])],
+                              ["dem", "centre"])
+    assert [c["beta"] for c in agree["chains"]] == [[1, 1], [1, 1]]
+    assert agree["spread"]["beta"]["fraction_of_dem_halfwidth"] == pytest.approx(0.2)
+    assert "every start gives the answer above" in fne_report._starts_sentence(agree)
+    split = fne_report.starts([row("beta", 4, [1.0, 1.3]), row("sd_s", 3, [5.0, 9.0])],
+                              ["dem", "boundary"])
+    assert [c["beta"] for c in split["chains"]] == [[1, 1], [0, 1]]
+    assert split["chains"][0]["sd_s"] == [0, 0]            # Z = 3's s: fixed by the fabric
+    assert "depends on where the chains started" in fne_report._starts_sentence(split)
 
 
 def test_cost_estimate_scales_with_pressure_and_a_large_network_is_refused(lattice):

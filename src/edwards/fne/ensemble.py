@@ -90,8 +90,10 @@ def freedom(runs: Sequence[FNERun]) -> dict:
 
 def summarise(runs: Sequence[FNERun], seeds: Sequence[int]) -> dict:
     """The JSON-able summary of the scene's FNE: per quantity and population the members'
-    mean, sd, Monte Carlo error, tau_int (snapshots), split R-hat and ESS; the freedom; per
-    packing the network, the cost by phase and the traced scalars' convergence."""
+    mean, sd, Monte Carlo error, tau_int (snapshots), split R-hat, ESS and the mean of each
+    chain's members (``by_chain``, in the order of ``chain_starts``: where chain c of every
+    packing started); the freedom; per packing the network, the cost by phase and the traced
+    scalars' convergence."""
     z, wx, wy, pf = _pooled(runs)
     chain = runs[0].snapshots["chain"]
     values = member_values(z, wx, wy, pf)
@@ -100,12 +102,15 @@ def summarise(runs: Sequence[FNERun], seeds: Sequence[int]) -> dict:
         if np.all(np.isfinite(x)):
             numbers[name] = diagnostics.summary(_by_chain(x, chain)) if np.unique(chain).size \
                 > 1 and x.size >= 4 else {"mean": float(x.mean()), "sd": 0.0, "mc_error": 0.0}
+            # the members' mean of each chain (chains ordered as ``chain_starts``)
+            numbers[name]["by_chain"] = [float(v) for v in _by_chain(x, chain).mean(axis=1)]
     packings = [{"seed": int(s), "network": r.network, "seconds": r.timings,
                  "starts": r.starts, "convergence": r.diagnostics}
                 for s, r in zip(seeds, runs)]
     st = runs[0].settings
     return {"n_packings": len(runs), "seeds": [int(s) for s in seeds],
             "n_members": int(wx.shape[0]),
+            "chain_starts": [str(v) for v in runs[0].starts],
             "settings": {"n_chains": st.n_chains, "n_sweeps": st.n_sweeps,
                          "burn_in": st.burn_in, "thin": st.thin},
             "numbers": numbers, "freedom": freedom(runs), "packings": packings}

@@ -33,7 +33,8 @@ def _fne_cell(summary: Mapping, key: str, z) -> dict | None:
     if n is None:
         return None
     return {"value": n["mean"], "mc_error": n.get("mc_error"), "member_sd": n.get("sd"),
-            "rhat": n.get("rhat"), "ess": n.get("ess"), "tau_int": n.get("tau_int")}
+            "rhat": n.get("rhat"), "ess": n.get("ess"), "tau_int": n.get("tau_int"),
+            "by_chain": n.get("by_chain")}
 
 
 def _inside(dem: Mapping, fne: Mapping | None, value, widen: float = 0.0):
@@ -46,7 +47,8 @@ def _inside(dem: Mapping, fne: Mapping | None, value, widen: float = 0.0):
 def section(summary: Mapping | None, by_z: Mapping | None, dem_pf: Mapping | None = None) -> dict:
     """The section as a JSON-able dict (empty without an FNE summary): ``rows`` (per by-Z row:
     DEM, FNE, each theory mode, paper, and whether FNE and the primary mode lie inside the
-    DEM's interval), ``pf0``, ``freedom``, ``convergence`` (per packing), ``cost``, ``answer``."""
+    DEM's interval), ``pf0``, ``freedom``, ``convergence`` (per packing), ``starts``
+    (:func:`starts`), ``answer``."""
     if not summary:
         return {}
     rows = []
@@ -70,8 +72,66 @@ def section(summary: Mapping | None, by_z: Mapping | None, dem_pf: Mapping | Non
                             "min_ess": min((c["ess"] for c in p["convergence"].values()),
                                            default=None)}
                            for p in summary["packings"]]}
+    out["starts"] = starts(rows, summary.get("chain_starts") or [])
     out["answer"] = answer(out)
     return out
+
+
+def starts(rows, names) -> dict:
+    """Does the answer depend on where the chains started? Per chain c (``names[c]``: its
+    start in every packing) the counts of :func:`answer` from that chain's members alone
+    (``beta``, ``sd_s``: [inside the DEM's interval, populations]); and per quantity the
+    largest spread of the chains' means over the populations against the DEM's 95% half-width
+    there (``spread``: {quantity: {``z``, ``spread``, ``fraction_of_dem_halfwidth``}})."""
+    per, spread = [], {}
+    for c, name in enumerate(names):
+        counts = {}
+        for q in ("beta", "sd_s"):
+            ok = n = 0
+            for r in rows:
+                bc = ((r["fne"] or {}).get("by_chain") or [])
+                if r["quantity"] != q or fixed_by_fabric(q, r["z"]) or c >= len(bc):
+                    continue
+                inside = _inside(r["dem"], None, bc[c], 2.0 * float(r["fne"]["mc_error"] or 0))
+                if inside is not None:
+                    ok, n = ok + inside, n + 1
+            counts[q] = [int(ok), int(n)]
+        per.append({"chain": c, "start": str(name), **counts})
+    for q in ("beta", "sd_s"):
+        best = None
+        for r in rows:
+            bc = ((r["fne"] or {}).get("by_chain") or [])
+            ci = r["dem"].get("ci95")
+            if r["quantity"] != q or fixed_by_fabric(q, r["z"]) or len(bc) < 2 or not ci \
+                    or ci[0] is None:
+                continue
+            sp, half = max(bc) - min(bc), 0.5 * (ci[1] - ci[0])
+            frac = sp / half if half > 0 else None
+            if best is None or (frac or 0) > (best["fraction_of_dem_halfwidth"] or 0):
+                best = {"z": r["z"], "spread": sp, "fraction_of_dem_halfwidth": frac}
+        if best:
+            spread[q] = best
+    return {"chains": per, "spread": spread}
+
+
+def _starts_sentence(st: Mapping) -> str:
+    """The start-dependence sentence of the section (empty without chains)."""
+    if not st or not st.get("chains"):
+        return ""
+    ch = st["chains"]
+    same = all(c["beta"] == ch[0]["beta"] and c["sd_s"] == ch[0]["sd_s"] for c in ch)
+    sp = "; ".join(
+        f"{'beta' if q == 'beta' else 'sd(s)'} by at most {d['spread']:.3g} (Z = {d['z']}, "
+        + ("n/a" if d["fraction_of_dem_halfwidth"] is None
+           else f"{100 * d['fraction_of_dem_halfwidth']:.0f}%") + " of the DEM's 95% half-width)"
+        for q, d in st["spread"].items())
+    counts = ", ".join(f"{c['start']} (chain {c['chain']}): beta {c['beta'][0]} of "
+                       f"{c['beta'][1]}, sd(s) {c['sd_s'][0]} of {c['sd_s'][1]}" for c in ch)
+    return (f"Each chain's members alone, by where the chain started in every packing: {counts} "
+            f"inside the DEM's interval. The chains' means differ by {sp}: "
+            + ("every start gives the answer above." if same
+               else "the answer depends on where the chains started: the chains have not "
+                    "forgotten their starts at this precision."))
 
 
 def _counts(sec, quantity, which):
@@ -179,6 +239,8 @@ def render(sec: Mapping) -> list[str]:
               "directions of the polytope within the kept sweeps, so τ_int (from the kept sweeps "
               "of each chain) is a lower bound; every Monte Carlo error above is the larger of "
               "sd/√ESS and the scatter of the chain means, which covers it."]
+    if _starts_sentence(sec.get("starts") or {}):
+        L += ["", _starts_sentence(sec["starts"])]
     return L + [""]
 
 

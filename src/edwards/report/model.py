@@ -129,7 +129,9 @@ meaning:
 ``fne``
     Which part of Edwards' construction fails (:func:`edwards.report.fne.section`; ``null``
     without the force network ensemble): ``rows``, ``modes``, ``pf0``, ``freedom``,
-    ``settings``, ``n_members``, ``convergence``, ``answer``.
+    ``settings``, ``n_members``, ``convergence``, ``answer``, ``starts`` (per chain start the
+    answer's counts from that chain alone; the chains' largest spread against the DEM's
+    interval; :func:`edwards.report.fne.starts`).
 ``timings``
     {``rules``: {rule: {``jobs``, ``total_s``, ``max_s``, ``max_rss_mb``}}, ``total_s`` (sum
     over jobs, i.e. CPU-serial time, not the elapsed time of a parallel run), ``files``
@@ -330,6 +332,8 @@ class FneSection(_FromMapping):
     n_members: Any
     convergence: Sequence[Mapping]
     answer: str
+    #: does the answer depend on where the chains started (:func:`edwards.report.fne.starts`)
+    starts: Mapping | None = None
 
 
 @dataclasses.dataclass(frozen=True)
