@@ -74,6 +74,112 @@ def test_small_polytope_marginals_match_rejection_sampling(radial_every):
         assert stats.ks_2samp(f[:, m], g[:4000, m]).pvalue > 1e-3
 
 
+def rerounded_chain(rounding, pilot, n, rng, thin=1, starts=2):
+    """(n // thin, M) thinned states of chain 0 after re-rounding: ``starts`` chains (the
+    centre and near-boundary points) run ``pilot`` sweeps in the Dikin frame, the frame is
+    re-rounded by their pooled pilot covariance, and chain 0 continues n sweeps from its own
+    pilot state; also the new frame."""
+    ys = [np.zeros(rounding.k)] + [sampler.near_boundary_start(rounding, rng)
+                                   for _ in range(starts - 1)]
+    pilots, ends = [], []
+    for y in ys:
+        for _ in range(pilot):
+            _, y = sampler.run_sweeps(rounding, y, 1, rng)
+            pilots.append(y)
+        ends.append(y)
+    new, Lc = rounding.rerounded(sampler.pilot_covariance(np.array(pilots)))
+    return chain(new, n, rng, y=sla.solve_triangular(Lc, ends[0], lower=True), thin=thin), new
+
+
+@pytest.mark.parametrize("d", [3, 6])
+def test_simplex_marginals_stay_beta_with_pilot_rerounding(d):
+    """The simplex's Beta(1, d - 1) marginals from a chain in the frame re-rounded by a short
+    pilot's covariance (two chains of 5 pilot sweeps)."""
+    rng = np.random.default_rng(40 + d)
+    r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
+    f, new = rerounded_chain(r, 5, 6000, rng, thin=3)
+    assert not np.allclose(new.Dt, r.Dt)                       # the frame did change
+    assert np.allclose(f.sum(axis=1), 1.0, atol=1e-12) and f.min() >= -1e-14
+    for m in range(d):
+        assert stats.kstest(f[:, m], stats.beta(1, d - 1).cdf).pvalue > 1e-3
+
+
+def test_small_polytope_marginals_match_rejection_sampling_with_pilot_rerounding():
+    """The 3-dimensional polytope in R^6 of the rejection-sampling test, sampled in the frame
+    re-rounded by a pilot: the same marginals (two-sample KS)."""
+    rng = np.random.default_rng(17)
+    A = np.array([[1, 1, 1, 1, 1, 1], [1, -1, 0.5, 0, -0.3, 0.2], [0, 1, -1, 1, 0, -0.5]], float)
+    f0 = np.array([0.2, 0.15, 0.2, 0.15, 0.2, 0.1])
+    b = A @ f0
+    r = frame(A, b, f0)
+    f, new = rerounded_chain(r, 20, 6000, rng, thin=3, starts=3)
+    B = r.B
+    x = rng.uniform(-0.7, 0.7, size=(400000, B.shape[1]))
+    g = f0 + x @ B.T
+    g = g[np.all(g >= 0, axis=1)]
+    assert np.abs(f @ A.T - b).max() < 1e-12 and len(g) > 4000
+    for m in range(6):
+        assert stats.ks_2samp(f[:, m], g[:4000, m]).pvalue > 1e-3
+
+
+def _crowded_parallelogram(R):
+    """The parallelogram {0 <= x <= 1, 0 <= u <= 1}, u = y + x / 2, as {f >= 0, A f = b} in
+    R^(R + 3) with the facet x >= 0 repeated R times (f_1 = ... = f_R = x, f_(R+1) = 1 - x,
+    f_(R+2) = u, f_(R+3) = 1 - u): the analytic centre sits at x = R / (R + 1) and its Dikin
+    ellipsoid is R / sqrt(8) times thinner in x than in u, a frame far from the uniform
+    measure's shape. Uniform: x, u ~ U(0, 1), independent."""
+    A = np.zeros((R + 1, R + 3))
+    A[np.arange(R - 1), 0], A[np.arange(R - 1), np.arange(1, R)] = 1.0, -1.0
+    A[R - 1, [0, R]] = 1.0
+    A[R, [R + 1, R + 2]] = 1.0
+    f0 = np.r_[np.full(R, 0.4), 0.6, 0.3, 0.7]
+    return A, A @ f0, f0
+
+
+def test_rerounding_rounds_a_badly_rounded_polytope_and_keeps_its_marginals():
+    """On the crowded parallelogram the Dikin frame is elongated: the kept chain's
+    coordinates have a covariance far from isotropic (condition number ~ R^2 / 8); in the
+    re-rounded frame it is more than ten times closer to isotropic, and the marginals stay
+    U(0, 1)."""
+    R = 40
+    A, b, f0 = _crowded_parallelogram(R)
+    r = frame(A, b, f0)
+    assert r.centre[0] == pytest.approx(R / (R + 1), rel=1e-4)   # Newton decrement 1e-8
+    rng = np.random.default_rng(5)
+    f, new = rerounded_chain(r, 200, 8000, rng, thin=2, starts=3)
+    assert np.abs(f @ A.T - b).max() < 1e-12 and f.min() >= -1e-14
+    for m in (0, R + 1):
+        assert stats.kstest(f[:, m], stats.uniform.cdf).pvalue > 1e-3
+    cond = [np.linalg.cond(np.cov(np.array([fr.coordinates(x) for x in f]), rowvar=False))
+            for fr in (r, new)]
+    assert cond[0] > 100 and cond[1] < 10       # shrinkage (PILOT_SHRINK) keeps a little
+
+
+def test_pilot_covariance_is_shrunk_to_full_rank():
+    ys = np.random.default_rng(0).standard_normal((3, 5))            # 3 samples in 5 dims
+    C = sampler.pilot_covariance(ys, shrink=0.2)
+    raw = np.cov(ys, rowvar=False)
+    np.testing.assert_allclose(np.diag(C), np.diag(raw), rtol=1e-12)
+    np.testing.assert_allclose(C - np.diag(np.diag(C)), 0.8 * (raw - np.diag(np.diag(raw))),
+                               atol=1e-15)
+    assert np.linalg.eigvalsh(C).min() > 0 and np.linalg.matrix_rank(raw) == 2
+    with pytest.raises(ValueError, match="shrink"):
+        sampler.pilot_covariance(ys, shrink=0.0)
+
+
+def test_rerounded_frame_is_the_same_points_in_new_coordinates():
+    """point(L_C^-1 y) of the new frame is point(y) of the old; coordinates() inverts it."""
+    d = 7
+    r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
+    rng = np.random.default_rng(1)
+    M = rng.standard_normal((r.k, r.k))
+    new, Lc = r.rerounded(M @ M.T + np.eye(r.k))
+    y = 0.01 * rng.standard_normal(r.k)
+    z = sla.solve_triangular(Lc, y, lower=True)
+    np.testing.assert_allclose(new.point(z), r.point(y), atol=1e-15)
+    np.testing.assert_allclose(new.coordinates(r.point(y)), z, atol=1e-12)
+
+
 def test_a_z5_grain_matches_the_cone_sampling_of_the_transport_package():
     """The polytope of one Z = 5 grain at t = 1 (balance plus eq. 1's t): the FNE sampler and
     the transport package's pulling triangulation give the same force marginals."""
@@ -220,6 +326,29 @@ def test_radial_moves_are_recorded_and_keep_balance(lattice, tmp_path):
     assert not np.array_equal(plain.snapshots["w_x"], run.snapshots["w_x"])
     with pytest.raises(ValueError, match="radial_every"):
         FNESettings(radial_every=-1)
+
+
+def test_pilot_rerounding_in_sample_packing(lattice, tmp_path):
+    """reround_sweeps is a setting of the file; same seed, same chains; balanced and
+    non-negative; not the plain chains; the pilot must lie inside the burn-in."""
+    s = FNESettings(n_chains=3, n_sweeps=40, thin=5, seed=4, reround_sweeps=10)
+    lines = []
+    run = sample_packing(lattice, 1.0, s, log=lines.append)
+    assert any("re-rounded by the covariance of 30 pilot sweeps" in ln for ln in lines)
+    again = sample_packing(lattice, 1.0, s)
+    np.testing.assert_array_equal(again.traces, run.traces)
+    np.testing.assert_array_equal(again.snapshots["w_x"], run.snapshots["w_x"])
+    assert run.traces.shape[:2] == (3, 40) and run.snapshots["w_x"].shape[0] == 3 * 4
+    np.testing.assert_array_equal(run.snapshots["chain"], np.repeat(np.arange(3), 4))
+    net = build_network(lattice)
+    assert net.residual(run.contact_mean) < 1e-9 and run.snapshots["pf_force"].min() >= -1e-12
+    plain = sample_packing(lattice, 1.0, dataclasses.replace(s, reround_sweeps=0))
+    np.testing.assert_array_equal(plain.traces[:, :10], plain.traces[:, :10])
+    assert not np.array_equal(plain.snapshots["w_x"], run.snapshots["w_x"])
+    write_fne(run, tmp_path / "seed1.h5", seed=1, source="p.h5")
+    assert read_fne(tmp_path / "seed1.h5").settings == s
+    with pytest.raises(ValueError, match="reround_sweeps"):
+        FNESettings(n_sweeps=40, burn_in=0.5, reround_sweeps=21)
 
 
 def _box_grain(forces=(2e-3, 2e-3, 1e-3, 1e-3)):

@@ -196,6 +196,7 @@ $defs:
           thin: {type: integer, minimum: 1, default: 5, description: "Sweeps between stored snapshots of the kept part of each chain."}
           seed: {type: integer, minimum: 0, default: 0, description: "Seed of the numpy Generator (added to the packing's seed)."}
           radial_every: {type: integer, minimum: 0, default: 0, description: "Coordinate steps between radial moves about the analytic centre (an exact Gibbs update of the radius, edwards.fne.sampler.radial_kernel; about the cost of one step each); 0: none. Measured on a paper packing (perf/bench_fne_radial.md) they lower the largest split R-hat at 400 sweeps from 1.87 to 1.50 at equal CPU, too little for a default: off."}
+          reround_sweeps: {type: integer, minimum: 0, default: 0, description: "Pilot sweeps per chain after which the coordinate frame is re-rounded by the pooled covariance of every chain's pilot coordinates (edwards.fne.sampler.pilot_covariance, shrunk toward its diagonal; the chains continue from their own states in the new, fixed frame); at most the burn-in sweeps (the pilot is burn-in); 0: the Dikin frame throughout. Measured on two paper packings (perf/bench_fne_rounding.md) it does not lower the largest split R-hat at equal CPU: off."}
           max_memory_gb: {type: number, exclusiveMinimum: 0, default: 4.0, description: "A packing whose estimated peak memory exceeds this is refused before sampling."}
       fit:
         type: object

@@ -14,7 +14,8 @@ with job_log(snakemake.log[0], "fne") as log:  # noqa: F821
     settings = FNESettings(n_chains=int(cfg["n_chains"]), n_sweeps=int(cfg["n_sweeps"]),
                            burn_in=float(cfg["burn_in"]), thin=int(cfg["thin"]),
                            seed=int(cfg["seed"]) + seed,
-                           radial_every=int(cfg.get("radial_every", 0)))
+                           radial_every=int(cfg.get("radial_every", 0)),
+                           reround_sweeps=int(cfg.get("reround_sweeps", 0)))
     expected = dict(smk.params.packing)
     packing, made = read_checked_packing(src, seed, expected)   # this config's, this seed's
     run = sample_packing(packing, width, settings, source=src, log=log.info,

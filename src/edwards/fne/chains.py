@@ -5,7 +5,12 @@ r"""Several chains of the force network ensemble of one packing, with their conv
 (:mod:`edwards.fne.sampler`), then runs :attr:`FNESettings.n_chains` chains from different
 starts (:data:`STARTS`: the DEM's forces, the analytic centre, near-boundary points) for
 ``n_sweeps`` sweeps each. Burn-in rule: the first ``burn_in`` fraction of every chain is
-discarded. After every sweep the *traced scalars* are recorded: per Z population of the
+discarded. With ``reround_sweeps`` = P > 0 every chain first runs a pilot of P sweeps in the
+Dikin frame; the pooled covariance of all chains' pilot coordinates re-rounds the frame
+(:func:`edwards.fne.sampler.pilot_covariance`, :meth:`edwards.fne.sampler.Rounding.rerounded`)
+and each chain continues from its own pilot state (the chains stay as far apart as their
+pilots left them) in the new, fixed frame. The pilot lies inside the discarded part (P <=
+the burn-in sweeps), so every kept sweep is a step of an exact MCMC of the uniform measure. After every sweep the *traced scalars* are recorded: per Z population of the
 interior non-rattlers sd(s) and :math:`\beta` by moments
 (:math:`\langle t\rangle^2/\mathrm{Var}\,t`, t of eq. 1), the same over all of them, P_f(0)
 (:func:`edwards.stats.ensemble.pf_features`) and a random linear functional of the forces;
@@ -22,6 +27,7 @@ import dataclasses
 import time
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..formats.packing import Packing
 from ..stats.ensemble import pf_features
@@ -40,7 +46,9 @@ class FNESettings:
     """n_chains (>= 2), n_sweeps per chain, burn_in (fraction of each chain discarded, in
     [0, 1)), thin (sweeps between snapshots), seed (the numpy Generator's), radial_every
     (coordinate steps between radial moves about the analytic centre,
-    :func:`edwards.fne.sampler.radial_kernel`; 0: none)."""
+    :func:`edwards.fne.sampler.radial_kernel`; 0: none), reround_sweeps (pilot sweeps per
+    chain after which the frame is re-rounded by the pilot's covariance, module docstring;
+    0: none, the Dikin frame throughout; at most the burn-in sweeps)."""
 
     n_chains: int = 4
     n_sweeps: int = 100
@@ -48,6 +56,7 @@ class FNESettings:
     thin: int = 5
     seed: int = 0
     radial_every: int = 0
+    reround_sweeps: int = 0
 
     def __post_init__(self):
         if int(self.n_chains) < 2:
@@ -60,6 +69,9 @@ class FNESettings:
         if int(self.radial_every) < 0:
             raise ValueError(f"fne radial_every = {self.radial_every}: need >= 0 (0: no "
                              f"radial move)")
+        if not 0 <= int(self.reround_sweeps) <= self.n_burn:
+            raise ValueError(f"fne reround_sweeps = {self.reround_sweeps}: need 0 (none) up to "
+                             f"the {self.n_burn} burn-in sweeps (the pilot is burn-in)")
         if int(self.n_sweeps) * (1.0 - float(self.burn_in)) < max(4, int(self.thin)):
             raise ValueError(f"fne n_sweeps = {self.n_sweeps}, burn_in = {self.burn_in}: fewer "
                              f"than 4 kept sweeps or than one snapshot per chain")
@@ -128,14 +140,17 @@ def _starts(rounding, net, settings, rng) -> tuple[list, list]:
     return names, ys
 
 
-def _chain(rounding, y, settings, tracer, rng, acc):
-    """One chain: its traces (n_sweeps, Q) and its snapshots' network forces."""
-    trace, snaps = [], []
-    f = rounding.point(y)
-    for s in range(int(settings.n_sweeps)):
+def _chain(rounding, y, sweeps, settings, tracer, rng, acc, f=None):
+    """Sweeps ``sweeps`` (a range of sweep indices) of one chain from y (forces f, default
+    point(y)): their traces (len, Q), the snapshots' network forces, the final (f, y) and the
+    coordinates y after every sweep (len, k)."""
+    trace, snaps, ys = [], [], []
+    f = rounding.point(y) if f is None else f
+    for s in sweeps:
         f, y = sampler.run_sweeps(rounding, y, 1, rng, f=f,
                                   radial_every=int(settings.radial_every))
         trace.append(tracer(f))
+        ys.append(y)
         kept = s - settings.n_burn
         if kept >= 0:
             acc[0] += f
@@ -143,7 +158,36 @@ def _chain(rounding, y, settings, tracer, rng, acc):
             acc[2] += 1
             if (kept + 1) % int(settings.thin) == 0:
                 snaps.append((s, f.copy()))
-    return np.array(trace), snaps
+    return np.array(trace).reshape(len(sweeps), -1), snaps, (f, y), np.array(ys)
+
+
+def run_chains(rounding, ys, settings, tracer, rng, acc, log=lambda msg: None, names=None):
+    """Every chain from its start ys[c] (class docstring's settings; module docstring's
+    pilot): traces (chains, n_sweeps, Q), snapshots [(chain, sweep, f)] and the frame the
+    kept sweeps used. Without a pilot the chains run one after the other, each all its sweeps
+    (the random numbers of the plain sampler); with one, every chain's pilot, then every
+    chain's rest."""
+    t0 = time.process_time()
+    names = names or [str(c) for c in range(len(ys))]
+    n, pilot = int(settings.n_sweeps), int(settings.reround_sweeps)
+    parts = [range(0, n)] if pilot == 0 else [range(0, pilot), range(pilot, n)]
+    states = [(None, np.asarray(y, np.float64)) for y in ys]
+    traces, snaps = [[] for _ in ys], []
+    for i, sweeps in enumerate(parts):
+        coords = []
+        for c, (f, y) in enumerate(states):
+            tr, sn, states[c], yc = _chain(rounding, y, sweeps, settings, tracer, rng, acc, f)
+            traces[c].append(tr)
+            snaps += [(c, s, g) for s, g in sn]
+            coords.append(yc)
+            log(f"chain {c} ({names[c]}): sweeps {sweeps.start}..{sweeps.stop}, "
+                f"{time.process_time() - t0:.1f} s")
+        if i + 1 < len(parts):
+            rounding, Lc = rounding.rerounded(sampler.pilot_covariance(np.concatenate(coords)))
+            states = [(f, sla.solve_triangular(Lc, y, lower=True)) for f, y in states]
+            log(f"re-rounded by the covariance of {sum(len(x) for x in coords)} pilot sweeps")
+    snaps.sort(key=lambda x: (x[0], x[1]))
+    return np.array([np.concatenate(t) for t in traces]), snaps, rounding
 
 
 def _network_summary(net) -> dict:
@@ -191,14 +235,9 @@ def sample_packing(packing: Packing, boundary_width: float, settings: FNESetting
     log(f"basis {timings['basis']:.1f} s, centre {timings['start']:.1f} s (CPU)")
     t0 = clock()
     acc = [np.zeros(net.n_contacts), np.zeros(net.n_contacts), 0]
-    traces, snaps = [], []
-    for c, y in enumerate(ys):
-        tr, sn = _chain(rounding, y, settings, tracer, rng, acc)
-        traces.append(tr)
-        snaps += [(c, s, f) for s, f in sn]
-        log(f"chain {c} ({names[c]}): {settings.n_sweeps} sweeps, {clock() - t0:.1f} s")
+    traces, snaps, _ = run_chains(rounding, ys, settings, tracer, rng, acc, log, names)
     timings["sampling"] = clock() - t0
-    return _result(net, op, settings, tracer, timings, np.array(traces), snaps, acc, names)
+    return _result(net, op, settings, tracer, timings, traces, snaps, acc, names)
 
 
 def _result(net, op, settings, tracer, timings, traces, snaps, acc, names) -> FNERun:

@@ -23,6 +23,18 @@ from that conditional, :math:`r = R\,U^{1/k}`: an exact Gibbs update of the unif
 the radial coordinate slowly in high dimension, and the spread-like scalars (sd(s), beta,
 P_f(0)) follow it.
 
+*Re-rounding from a pilot* (optional; as in CHRR, Haraldsdottir et al. 2017, and
+Cousins-Vempala): the Dikin ellipsoid is only guaranteed to lie within a factor ~m (m
+constraints) of the polytope, so its frame can be poorly rounded. After a pilot of P sweeps of
+every chain, :func:`pilot_covariance` pools the covariance C (k, k) of the pilot's coordinates
+y over all chains and sweeps, shrunk toward its diagonal (:data:`PILOT_SHRINK`; full rank when
+there are fewer pilot samples than k), and :meth:`Rounding.rerounded` continues with the
+directions :math:`D' = D\,L_C` (:math:`C = L_C L_C^\top`, coordinates :math:`y' = L_C^{-1} y`).
+The frame is then fixed: every step of the kept chain is an exact hit-and-run step of the
+uniform measure in *some* linear frame, so the kept chain is an exact (time-homogeneous) MCMC
+of it; the pilot's states depend on the frame's choice only through the start of the kept
+chain, i.e. the pilot is burn-in (its sweeps must lie inside the discarded part).
+
 The numba kernel :func:`sweep_kernel` runs sweeps in place; the uniforms come from a seeded
 ``numpy.random.Generator`` (same seed, same chain).
 """
@@ -44,6 +56,8 @@ CENTRE_DECREMENT = 1e-8
 CENTRE_HESSIANS = 4
 #: Fraction of the chord to the boundary at which the near-boundary start sits.
 NEAR_BOUNDARY = 0.99
+#: Weight of the diagonal in the shrunk pilot covariance, (1 - w) C + w diag(C).
+PILOT_SHRINK = 0.1
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True)
@@ -150,8 +164,9 @@ def rounded_directions(B, L) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class Rounding:
-    """The rounded frame of a polytope: centre f_c (M,), orthonormal basis B (M, k), the
-    Cholesky factor L (k, k) of the centre's Hessian and the directions Dt = L^{-1} B^T."""
+    """The rounded frame of a polytope: centre f_c (M,), orthonormal basis B (M, k), L (k, k)
+    with coordinates y = L^T B^T (f - f_c) (the Cholesky factor of the centre's Hessian; after
+    :meth:`rerounded` a general invertible matrix) and the directions Dt = L^{-1} B^T."""
 
     centre: np.ndarray
     B: np.ndarray
@@ -175,6 +190,32 @@ class Rounding:
     def point(self, y) -> np.ndarray:
         """f = f_c + D y (resynchronises f with y, removing the drift of the steps)."""
         return self.centre + self.Dt.T @ np.asarray(y, np.float64)
+
+    def rerounded(self, C) -> tuple["Rounding", np.ndarray]:
+        r"""(the frame with directions :math:`D' = D L_C`, L_C (k, k)) for a symmetric positive
+        definite C (k, k) in this frame's coordinates, :math:`C = L_C L_C^\top` (Cholesky).
+        The same centre and basis; a point's new coordinates are :math:`L_C^{-1} y`
+        (:meth:`coordinates` of the new frame: its L is :math:`L L_C^{-\top}`, no longer
+        triangular)."""
+        Lc = np.linalg.cholesky(np.asarray(C, np.float64))
+        L = self.L @ sla.solve_triangular(Lc, np.eye(self.k), lower=True).T
+        return Rounding(self.centre, self.B, L, np.ascontiguousarray(Lc.T @ self.Dt)), Lc
+
+
+def pilot_covariance(ys, shrink: float = PILOT_SHRINK) -> np.ndarray:
+    r"""(k, k) pooled covariance of pilot coordinates ys (n, k) (all chains' sweeps stacked;
+    about one mean, so chains that have not met yet widen C in the direction that separates
+    them), shrunk toward its diagonal: :math:`(1 - w) C + w\,\mathrm{diag}(C)`, w = ``shrink``
+    in (0, 1]; diagonal entries floored at 1e-12 of their mean (a coordinate the pilot never
+    moved)."""
+    ys = np.atleast_2d(np.asarray(ys, np.float64))
+    if ys.shape[0] < 2 or not 0.0 < float(shrink) <= 1.0:
+        raise ValueError(f"pilot covariance of {ys.shape[0]} samples, shrink = {shrink}: need "
+                         f">= 2 samples and shrink in (0, 1]")
+    C = np.atleast_2d(np.cov(ys, rowvar=False))
+    i = np.diag_indices_from(C)
+    C[i] = np.maximum(C[i], 1e-12 * max(float(np.mean(C[i])), 1e-300))
+    return (1.0 - float(shrink)) * C + float(shrink) * np.diag(C[i])
 
 
 def near_boundary_start(rounding: Rounding, rng: np.random.Generator) -> np.ndarray:
