@@ -10,8 +10,9 @@ Dikin frame; the pooled covariance of all chains' pilot coordinates re-rounds th
 (:func:`edwards.fne.sampler.pilot_covariance`, :meth:`edwards.fne.sampler.Rounding.rerounded`)
 and each chain continues from its own pilot state (the chains stay as far apart as their
 pilots left them) in the new, fixed frame. The pilot lies inside the discarded part (P <=
-the burn-in sweeps), so every kept sweep is a step of an exact MCMC of the uniform measure. After every sweep the *traced scalars* are recorded: per Z population of the
-interior non-rattlers sd(s) and :math:`\beta` by moments
+the burn-in sweeps), so every kept sweep is a step of an exact MCMC of the uniform measure.
+After every sweep the *traced scalars* are recorded: per Z population of the interior
+non-rattlers sd(s) and :math:`\beta` by moments
 (:math:`\langle t\rangle^2/\mathrm{Var}\,t`, t of eq. 1), the same over all of them, P_f(0)
 (:func:`edwards.stats.ensemble.pf_features`) and a random linear functional of the forces;
 on the kept sweeps their integrated autocorrelation times, split-R-hat, ESS and Monte Carlo

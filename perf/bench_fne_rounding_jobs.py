@@ -1,0 +1,70 @@
+"""The paper scene's FNE jobs with and without the pilot re-rounding, at the workflow's settings.
+
+Per packing the job of rule ``fne`` (4 chains x ``n_sweeps``, the first half discarded, a
+snapshot every 5 sweeps, seed = fne.seed + the packing's seed) is run with
+``reround_sweeps`` = each value of ``--reround`` (0: today's sampler); per run the largest
+split-R-hat, largest tau_int (sweeps) and smallest ESS over the traced scalars and the CPU
+seconds by phase. Writes Markdown (a table per setting, one row per packing).
+
+    python perf/bench_fne_rounding_jobs.py results/paper/packings/seed{1..8}.h5 --reround 0 50
+
+Timings are CPU seconds on a shared machine; they are a benchmark, never a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from edwards.fne.chains import FNESettings, sample_packing
+from edwards.formats.packing import read_packing
+
+OUT = Path(__file__).with_suffix(".md")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("packings", nargs="+")
+    ap.add_argument("--reround", type=int, nargs="+", default=[0, 50])
+    ap.add_argument("--sweeps", type=int, default=100)
+    ap.add_argument("--boundary-width", type=float, default=4.0)
+    ap.add_argument("--append", action="store_true", help="add the tables to the Markdown")
+    a = ap.parse_args(argv)
+    L = [] if a.append else [
+         "# Force network ensemble: the paper scene's jobs with the pilot re-rounding", "",
+         f"Rule `fne`'s settings: 4 chains x {a.sweeps} sweeps, burn-in 0.5, thin 5, seed = "
+         "the packing's; `reround_sweeps` = P re-rounds the frame after P pilot sweeps per "
+         "chain (P = 0: today's sampler). CPU seconds on a shared 2-core machine (low "
+         "priority)."]
+    L += ["", "    python perf/bench_fne_rounding_jobs.py " + " ".join(argv or sys.argv[1:]), ""]
+    for p in a.reround:
+        L += [f"## reround_sweeps = {p}", "",
+              "| packing | k | max R-hat | max tau_int | min ESS | CPU s: setup, sampling |",
+              "|---|---|---|---|---|---|"]
+        worst = []
+        for path in a.packings:
+            seed = int(re.search(r"(\d+)\.h5$", path).group(1))
+            s = FNESettings(n_chains=4, n_sweeps=a.sweeps, burn_in=0.5, thin=5, seed=seed,
+                            reround_sweeps=p)
+            run = sample_packing(read_packing(path), a.boundary_width, s, source=path)
+            d = run.diagnostics
+            t = run.timings
+            rh = max(v["rhat"] for v in d.values())
+            worst.append(rh)
+            L.append(f"| {Path(path).stem} | {run.network['k']} | {rh:.2f} | "
+                     f"{max(v['tau_int'] for v in d.values()):.1f} | "
+                     f"{min(v['ess'] for v in d.values()):.1f} | "
+                     f"{t['matrix'] + t['basis'] + t['start']:.1f}, {t['sampling']:.1f} |")
+            print(L[-1], flush=True)
+        L += ["", f"Largest R-hat: median {np.median(worst):.2f}, range {min(worst):.2f} to "
+              f"{max(worst):.2f}.", ""]
+    OUT.write_text((OUT.read_text() if a.append and OUT.exists() else "") + "\n".join(L))
+    print("\n".join(L))
+
+
+if __name__ == "__main__":
+    main()
