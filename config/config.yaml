@@ -25,14 +25,13 @@ scenes:
     fne:
       # 4 chains (DEM forces, analytic centre, two near-boundary starts) of 100 sweeps, the
       # first half discarded; a snapshot every 5 sweeps: ~20 CPU s per packing, Monte Carlo
-      # errors of beta below a fifth of the DEM's intervals (perf/bench_fne.md). The frame is
-      # re-rounded after a pilot of the 50 burn-in sweeps (same CPU): the largest split R-hat
-      # of the eight packings falls from a median 2.98 to 2.16 (perf/bench_fne_rounding_jobs.md),
-      # still far above 1.1 (perf/bench_fne_rounding.md: the slow directions)
+      # errors of beta below a fifth of the DEM's intervals (perf/bench_fne.md). No pilot
+      # re-rounding (reround_sweeps): at this length it trims the largest split R-hat a little
+      # but moves beta by several Monte Carlo errors (perf/bench_fne_rounding_jobs.md): neither
+      # sampler has converged here (perf/bench_fne_rounding.md: the slow directions)
       n_chains: 4
       n_sweeps: 100
       thin: 5
-      reround_sweeps: 50
     fit:
       n_bootstrap: 1000
   smoke:

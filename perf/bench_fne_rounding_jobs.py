@@ -4,7 +4,10 @@ Per packing the job of rule ``fne`` (4 chains x ``n_sweeps``, the first half dis
 snapshot every 5 sweeps, seed = fne.seed + the packing's seed) is run with
 ``reround_sweeps`` = each value of ``--reround`` (0: today's sampler); per run the largest
 split-R-hat, largest tau_int (sweeps) and smallest ESS over the traced scalars and the CPU
-seconds by phase. Writes Markdown (a table per setting, one row per packing).
+seconds by phase; then the scene's numbers from all packings' snapshots
+(edwards.fne.ensemble.summarise, as rule ``fne_summary``): beta (mle) and sd(s) per Z with
+their Monte Carlo errors and the members' R-hat, side by side for every setting. Writes
+Markdown.
 
     python perf/bench_fne_rounding_jobs.py results/paper/packings/seed{1..8}.h5 --reround 0 50
 
@@ -21,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from edwards.fne.chains import FNESettings, sample_packing
+from edwards.fne.ensemble import summarise
 from edwards.formats.packing import read_packing
 
 OUT = Path(__file__).with_suffix(".md")
@@ -41,7 +45,9 @@ def main(argv=None):
          "chain (P = 0: today's sampler). CPU seconds on a shared 2-core machine (low "
          "priority)."]
     L += ["", "    python perf/bench_fne_rounding_jobs.py " + " ".join(argv or sys.argv[1:]), ""]
+    scene = {}
     for p in a.reround:
+        runs, seeds = [], []
         L += [f"## reround_sweeps = {p}", "",
               "| packing | k | max R-hat | max tau_int | min ESS | CPU s: setup, sampling |",
               "|---|---|---|---|---|---|"]
@@ -51,6 +57,8 @@ def main(argv=None):
             s = FNESettings(n_chains=4, n_sweeps=a.sweeps, burn_in=0.5, thin=5, seed=seed,
                             reround_sweeps=p)
             run = sample_packing(read_packing(path), a.boundary_width, s, source=path)
+            runs.append(run)
+            seeds.append(seed)
             d = run.diagnostics
             t = run.timings
             rh = max(v["rhat"] for v in d.values())
@@ -62,6 +70,24 @@ def main(argv=None):
             print(L[-1], flush=True)
         L += ["", f"Largest R-hat: median {np.median(worst):.2f}, range {min(worst):.2f} to "
               f"{max(worst):.2f}.", ""]
+        scene[p] = summarise(runs, seeds)["numbers"]
+    L += ["## The scene's numbers (all packings' snapshots pooled)", "",
+          "mean ± Monte Carlo error (members' R-hat); last column: the difference of the last "
+          "setting from the first in combined Monte Carlo errors.", "",
+          "| quantity | " + " | ".join(f"reround_sweeps = {p}" for p in a.reround)
+          + " | difference |", "|---|" + "---|" * (len(a.reround) + 1)]
+    for key in ("beta_mle", "sd_s"):
+        for z in ("3", "4", "5", "6", "all"):
+            q = f"{key}_{z}"
+            cells = [scene[p].get(q) for p in a.reround]
+            if any(c is None for c in cells):
+                continue
+            first, last = cells[0], cells[-1]
+            e = np.hypot(first["mc_error"], last["mc_error"])
+            L.append(f"| {q} | " + " | ".join(f"{c['mean']:.4f} ± {c['mc_error']:.4f} "
+                                              f"({c.get('rhat', float('nan')):.2f})" for c in cells)
+                     + f" | {(last['mean'] - first['mean']) / e if e > 0 else float('nan'):+.1f} |")
+    L.append("")
     OUT.write_text((OUT.read_text() if a.append and OUT.exists() else "") + "\n".join(L))
     print("\n".join(L))
 
