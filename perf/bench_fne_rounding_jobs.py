@@ -28,6 +28,10 @@ from edwards.fne.ensemble import summarise
 from edwards.formats.packing import read_packing
 
 OUT = Path(__file__).with_suffix(".md")
+NOTE = ("The chains depend on the BLAS's thread count through round-off, which they amplify: "
+        "rule `fne`'s jobs run with one thread, so the same seed gives them other chains than "
+        "a run with more (seed1, plain: max R-hat 2.30 with the default threads, 1.94 with "
+        "one, as in the workflow).")
 
 
 def main(argv=None):
@@ -43,7 +47,7 @@ def main(argv=None):
          f"Rule `fne`'s settings: 4 chains x {a.sweeps} sweeps, burn-in 0.5, thin 5, seed = "
          "the packing's; `reround_sweeps` = P re-rounds the frame after P pilot sweeps per "
          "chain (P = 0: today's sampler). CPU seconds on a shared 2-core machine (low "
-         "priority)."]
+         "priority). " + NOTE]
     L += ["", "    python perf/bench_fne_rounding_jobs.py " + " ".join(argv or sys.argv[1:]), ""]
     scene = {}
     for p in a.reround:

@@ -36,7 +36,8 @@ of it; the pilot's states depend on the frame's choice only through the start of
 chain, i.e. the pilot is burn-in (its sweeps must lie inside the discarded part).
 
 The numba kernel :func:`sweep_kernel` runs sweeps in place; the uniforms come from a seeded
-``numpy.random.Generator`` (same seed, same chain).
+``numpy.random.Generator`` (same seed, same chain, for the same BLAS thread count: the
+chains amplify the round-off of the frame's matrix products).
 """
 
 from __future__ import annotations
