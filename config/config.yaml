@@ -25,7 +25,10 @@ scenes:
     fne:
       # 4 chains (DEM forces, analytic centre, two near-boundary starts) of 100 sweeps, the
       # first half discarded; a snapshot every 5 sweeps: ~20 CPU s per packing, Monte Carlo
-      # errors of beta below a fifth of the DEM's intervals (perf/bench_fne.md)
+      # errors of beta below a fifth of the DEM's intervals (perf/bench_fne.md). No pilot
+      # re-rounding (reround_sweeps): at this length it trims the largest split R-hat a little
+      # but moves beta by several Monte Carlo errors (perf/bench_fne_rounding_jobs.md): neither
+      # sampler has converged here (perf/bench_fne_rounding.md: the slow directions)
       n_chains: 4
       n_sweeps: 100
       thin: 5
