@@ -454,6 +454,11 @@ def test_the_answer_by_start_names_a_chain_that_disagrees():
     assert [c["beta"] for c in split["chains"]] == [[1, 1], [0, 1]]
     assert split["chains"][0]["sd_s"] == [0, 0]            # Z = 3's s: fixed by the fabric
     assert "depends on where the chains started" in fne_report._starts_sentence(split)
+    # the FNE's widening: twice its Monte Carlo error, or half its chains' range if larger
+    assert fne_report.fne_widening({"mc_error": 0.01, "by_chain": [1.0, 1.01]}) == 0.02
+    assert fne_report.fne_widening({"mc_error": 0.01, "by_chain": [1.0, 1.1]}) == \
+        pytest.approx(0.05)
+    assert fne_report.fne_widening(None) == 0.0
 
 
 def test_cost_estimate_scales_with_pressure_and_a_large_network_is_refused(lattice):

@@ -9,8 +9,9 @@ squares on ln P_t and moments, from the by-Z section's rows): the DEM with its b
 interval, the FNE's mean over its members with its Monte Carlo error and the
 members' spread, every mode of the by-Z section, and the paper's 1/Z or 2Z - 4; P_f(0) beside
 them. The answer (:func:`answer`) counts, for :math:`\beta` and sd(s), the populations where
-the FNE and :data:`edwards.report.byz.PRIMARY_MODE` lie inside the DEM's interval (widened by
-twice the FNE's Monte Carlo error), and states the polytope's thinness: what this pressure can
+the FNE and :data:`edwards.report.byz.PRIMARY_MODE` lie inside the DEM's interval (widened for
+the FNE by :func:`fne_widening`: the larger of twice its Monte Carlo error and half the range of
+its chains' means), and states the polytope's thinness: what this pressure can
 tell (the network's constraints against the closure) and cannot (the flat measure against other
 measures on so thin a polytope).
 """
@@ -37,6 +38,17 @@ def _fne_cell(summary: Mapping, key: str, z) -> dict | None:
             "by_chain": n.get("by_chain")}
 
 
+def fne_widening(f: Mapping | None) -> float:
+    """How far the FNE may sit outside the DEM's interval and count as inside: the larger of
+    twice its Monte Carlo error and half the range of its chains' means (chains that have not
+    met, R-hat > 1.1, leave the mean uncertain by at least their disagreement)."""
+    if not f:
+        return 0.0
+    bc = [v for v in (f.get("by_chain") or []) if v is not None]
+    half_range = 0.5 * (max(bc) - min(bc)) if len(bc) >= 2 else 0.0
+    return max(2.0 * float(f.get("mc_error") or 0.0), half_range)
+
+
 def _inside(dem: Mapping, fne: Mapping | None, value, widen: float = 0.0):
     ci = dem.get("ci95")
     if value is None or not ci or ci[0] is None:
@@ -54,7 +66,7 @@ def section(summary: Mapping | None, by_z: Mapping | None, dem_pf: Mapping | Non
     rows = []
     for r in (by_z or {}).get("rows", ()):
         f = _fne_cell(summary, r["quantity"], r["z"])
-        widen = 2.0 * float((f or {}).get("mc_error") or 0.0)
+        widen = fne_widening(f)
         prim = r["theory"].get(PRIMARY_MODE, {}).get("value")
         rows.append({**r, "fne": f,
                      "fne_inside": _inside(r["dem"], f, f and f["value"], widen),
@@ -92,7 +104,7 @@ def starts(rows, names) -> dict:
                 bc = ((r["fne"] or {}).get("by_chain") or [])
                 if r["quantity"] != q or fixed_by_fabric(q, r["z"]) or c >= len(bc):
                     continue
-                inside = _inside(r["dem"], None, bc[c], 2.0 * float(r["fne"]["mc_error"] or 0))
+                inside = _inside(r["dem"], None, bc[c], fne_widening(r["fne"]))
                 if inside is not None:
                     ok, n = ok + inside, n + 1
             counts[q] = [int(ok), int(n)]
@@ -238,7 +250,10 @@ def render(sec: Mapping) -> list[str]:
         L += ["", "R̂ above 1.1: the chains from different starts have not met in the slowest "
               "directions of the polytope within the kept sweeps, so τ_int (from the kept sweeps "
               "of each chain) is a lower bound; every Monte Carlo error above is the larger of "
-              "sd/√ESS and the scatter of the chain means, which covers it."]
+              "sd/√ESS and the scatter of the chain means, which covers it only as far as the "
+              "chains' starts span the polytope: a lower bound. The FNE counts as inside the "
+              "DEM's interval when within the larger of twice its Monte Carlo error and half "
+              "the range of its chains' means of it."]
     if _starts_sentence(sec.get("starts") or {}):
         L += ["", _starts_sentence(sec["starts"])]
     return L + [""]
