@@ -50,7 +50,9 @@ def _same(x, y, ignore) -> bool:
             return json_same(json.loads(x), json.loads(y), ignore)
         except (ValueError, TypeError):
             return x == y
-    return np.array_equal(np.asarray(x), np.asarray(y))
+    x, y = np.asarray(x), np.asarray(y)
+    # NaN equals NaN by content (e.g. a Monte Carlo error a refinement did not estimate)
+    return np.array_equal(x, y, equal_nan=x.dtype.kind == "f" and y.dtype.kind == "f")
 
 
 def json_same(x, y, ignore=VOLATILE) -> bool:

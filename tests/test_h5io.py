@@ -260,3 +260,19 @@ def test_the_whole_file_digest_and_its_header(written, tmp_path):
     old = _file(tmp_path, "old.h5")          # written without the header
     with pytest.raises(Bad, match=r"old\.h5: has no whole-file digest"):
         h5io.open_file(old, Bad, "test")
+
+
+def test_the_content_comparison_takes_nan_attributes_as_equal(tmp_path):
+    """tests/h5compare: two files whose float attributes are NaN in the same places are equal
+    by content; a NaN against a number is a difference."""
+    from h5compare import h5_differences
+
+    paths = []
+    for name, v in (("a", float("nan")), ("b", float("nan")), ("c", 1.0)):
+        p = tmp_path / f"{name}.h5"
+        with h5py.File(p, "w") as f:
+            f.create_group("g").attrs["x"] = v
+        paths.append(p)
+    assert h5_differences(paths[0], paths[1]) == []
+    diffs = h5_differences(paths[0], paths[2])
+    assert len(diffs) == 1 and diffs[0].startswith("g@x: ")
