@@ -378,7 +378,8 @@ def render(sec: Mapping) -> list[str]:
         L.append(f"| {r['z']} | {r['variable']} | {fmt(r.get('noise_floor'))} | "
                  f"{fmt(r.get('scale'))} | " + " | ".join(cells) + " |")
     L += ["", "| mode | closure | converged | iterations | λ⟨f⟩ | mean Z | λ⟨t⟩ | (⟨Z⟩ − 4)/2 "
-          "| J | refinement (worst change against its threshold) |", "|---|---|---|---|---|---|---|---|---|---|"]
+          "| J | refinement (worst change against its threshold) |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
     for m, d in sec["modes"].items():
         conv, ref = d.get("convergence") or {}, d.get("refinement")
         J = conv.get("J")
