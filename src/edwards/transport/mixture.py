@@ -79,7 +79,8 @@ from .fitting import jackknife_errors, fit_estimates
 from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _from_cells,
                       _interp_logp, load_samples)
 from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
-    _grid_settings, _make_grid, _pack, check_iteration, grid_log_density
+    TOLERANCE_L1, TOLERANCE_PARAMS, _grid_settings, _make_grid, _pack, check_iteration, \
+    grid_log_density
 from .stable_set import _rays_kernel, fold_angle
 from .warm import WarmStart, cells_for, on_grid
 from .warm import of_result as warm_of
@@ -746,8 +747,8 @@ def _populations_for(samples, fabrics, fractions, n_loads, seed, t_scale_factor,
 
 
 def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_loads: int = 64,
-                  seed: int = 0, max_iterations: int = 200, tolerance_l1: float = 1e-6,
-                  tolerance_params: float = 1e-5, t_scale_factor: float = 1.25,
+                  seed: int = 0, max_iterations: int = 200, tolerance_l1: float = TOLERANCE_L1,
+                  tolerance_params: float = TOLERANCE_PARAMS, t_scale_factor: float = 1.25,
                   lambda_flat: float = 1.0, dem_p: tuple | None = None,
                   n_available: dict | None = None, excluded: dict | None = None,
                   min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",

@@ -51,7 +51,8 @@ import numpy as np
 
 from .fitting import BETA_PAPER_ESTIMATOR
 from .fabric import check_fabric
-from .solver import GRID_DEFAULTS, make_samples, samples_key, solve
+from .solver import (GRID_DEFAULTS, TOLERANCE_L1, TOLERANCE_PARAMS, make_samples, samples_key,
+                     solve)
 
 #: Relative change of sigma and beta below which a solve counts as converged in its numerics.
 TOLERANCE = 0.01
@@ -261,7 +262,7 @@ def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance
 def _variant_stop(kw: Mapping) -> dict:
     """``kw`` with the variant's stopping rule: each tolerance the larger of the base's (the
     solvers' defaults if not given) and :data:`VARIANT_TOLERANCES`."""
-    base = {"tolerance_l1": 1e-6, "tolerance_params": 1e-5}
+    base = {"tolerance_l1": TOLERANCE_L1, "tolerance_params": TOLERANCE_PARAMS}
     return {**kw, **{k: max(float(kw.get(k, base[k])), v) for k, v in VARIANT_TOLERANCES.items()}}
 
 

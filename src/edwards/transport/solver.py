@@ -59,6 +59,11 @@ ACCELERATIONS = ("anderson", "plain")
 HISTORY_NAMES = ("l1", "sigma", "beta_mle", "beta_moments", "ratio", "lambda_x", "lambda_y",
                  "mean_ess", "mean_force")
 
+#: The stopping rule of a solve unless given (``solve``, ``solve_mixture``): the L1 change of
+#: the force table and the relative change of sigma and beta between iterations.
+TOLERANCE_L1 = 1e-6
+TOLERANCE_PARAMS = 1e-5
+
 #: (t, s) cells of the separable closure: n_t cells up to the 0.999 quantile of t, n_s in s.
 SEPARABLE_CELLS = (80, 40)
 
@@ -617,13 +622,13 @@ def _log_end(log, mode, converged, iterations, hist) -> None:
 
 
 def solve(theta, ratio: float = 1.0, *, mode: str = "full", n_loads: int = 64, seed: int = 0,
-          max_iterations: int = 200, tolerance_l1: float = 1e-6, tolerance_params: float = 1e-5,
-          initial: str = "flat", lambda_flat: float = 1.0, t_scale_factor: float = 1.25,
+          max_iterations: int = 200, tolerance_l1: float = TOLERANCE_L1,
+          tolerance_params: float = TOLERANCE_PARAMS, initial: str = "flat",
+          lambda_flat: float = 1.0, t_scale_factor: float = 1.25,
           loading: str = "", fabric_source: str = "", grids: dict | None = None,
           keep_states: bool = False, relaxation: float = RELAXATION,
-          samples: States | None = None, acceleration: str = "anderson",
-          warm_start: _warm.WarmStart | None = None, fit_only=None, mc_quantities=None,
-          mc_groups: int = 8,
+          samples: States | None = None, acceleration: str = "anderson", warm_start:
+          _warm.WarmStart | None = None, fit_only=None, mc_quantities=None, mc_groups: int = 8,
           log=None) -> TransportResult:
     r"""Solve the transport equation: eqs. 2-3 (``mode='full'``) or eq. 4 (``separable``,
     ``separable_geometric``; the two readings of its closure, :func:`_load_factor`).
