@@ -47,6 +47,38 @@ def test_each_figure_pulls_only_what_it_needs(workflow_dir):
     assert not any(k.startswith("fig") for k in jobs)
 
 
+def _dry_run_jobs(wf, target, scene):
+    """Every job Snakemake plans for ``target`` from nothing (``--forceall``): a list of
+    (rule, {field: text}) from the dry run's job blocks."""
+    proc = run_snakemake(wf, "-n", "--forceall", target, "--config", f"scene={scene}")
+    jobs = []
+    for line in (proc.stdout + proc.stderr).splitlines():
+        head = re.match(r"^(?:local)?rule (\w+):$", line)
+        field = re.match(r"^    (\w+): (.*)$", line)
+        if head:
+            jobs.append((head.group(1), {}))
+        elif field and jobs:
+            jobs[-1][1][field.group(1)] = field.group(2)
+    return jobs
+
+
+@pytest.mark.parametrize("scene", ["paper", "smoke", "tradeoff_seeds2"])
+def test_the_reports_job_list_is_the_dag_snakemake_builds(workflow_dir, scene):
+    """The report's timing table reads the benchmark files that its rule declares as inputs,
+    a list built by ``edwards.pipeline.jobs.scene_jobs`` (written by hand). Snakemake already
+    refuses a listed file that no planned job writes; this checks the other way: every job of
+    Snakemake's own plan of the report (pack, grains, merge, fits, theory, FNE, reuse resolved)
+    is listed, so the list is exactly the DAG."""
+    jobs = _dry_run_jobs(workflow_dir, f"results/{scene}/report/fit_parameters.json", scene)
+    report = [f for rule, f in jobs if rule == "report"]
+    assert len(report) == 1, f"{len(report)} report jobs planned for scene {scene}"
+    listed = {x for x in report[0]["input"].split(", ") if x.startswith("benchmarks/")}
+    planned = {f["benchmark"] for rule, f in jobs if rule != "report" and "benchmark" in f}
+    assert len(planned) >= 5, f"only {len(planned)} upstream jobs planned for scene {scene}"
+    assert listed == planned, (f"listed, not planned: {sorted(listed - planned)}; "
+                               f"planned, not listed: {sorted(planned - listed)}")
+
+
 def test_rule_all_is_the_default_target_with_every_figure_and_the_report(workflow_dir):
     jobs = plan(workflow_dir)
     assert jobs["all"] == 1 and jobs["report"] == 1
