@@ -46,7 +46,7 @@ def fire_step_ns(packing, steps=5000):
 
 def _isotropic_params(pressure, skin):
     """FIRE settings at the isotropic loading with the convergence test disabled."""
-    return dem.FireParams.for_loading(dem.Loading.isotropic(pressure), 0.0, 0.0, 0.5, skin)
+    return dem.FireParams.for_barostat(dem.Barostat.isotropic(pressure), 0.0, 0.0, 0.5, skin)
 
 
 def certificate_seconds(packing):

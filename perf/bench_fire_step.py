@@ -56,7 +56,7 @@ def _runner(packing, ratio):
     if hasattr(dem, "Cell"):
         cell = dem.Cell.from_walls(walls)
         nl = dem.NeighbourList.build(x, r0, cell, skin)
-        params = dem.FireParams.for_loading(dem.Loading.from_stress_ratio(p, ratio), 0.0, 0.0,
+        params = dem.FireParams.for_barostat(dem.Barostat.from_stress_ratio(p, ratio), 0.0, 0.0,
                                             0.5, skin)
         fire, first = dem.run_fire, (x, v, f, r0, cell)
     elif ratio == 1.0:                      # the kernel's call up to commit 0fabf1e

@@ -103,7 +103,7 @@ def time_ours(pk, skin: float, steps: int) -> float:
     x, r0, cell = pk.positions.copy(), pk.radii.copy(), dem.Cell.from_walls(pk.walls)
     v, f = np.zeros_like(x), np.zeros_like(x)
     nl = dem.NeighbourList.build(x, r0, cell, skin)
-    params = dem.FireParams.for_loading(dem.Loading.isotropic(pk.attrs["pressure_target"]),
+    params = dem.FireParams.for_barostat(dem.Barostat.isotropic(pk.attrs["pressure_target"]),
                                         0.0, 0.0, 0.5, skin)
     state = dem.run_fire(x, v, f, r0, cell, nl, dem.FireState.start(0.5), params, 10).state
     t = time.process_time()

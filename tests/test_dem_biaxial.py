@@ -1,4 +1,4 @@
-"""Tests of the biaxial loading of the DEM (edwards.dem.cell.Loading with a free aspect): the
+"""Tests of the biaxial loading of the DEM (edwards.dem.cell.Barostat with a free aspect): the
 stress-controlled cell of two side lengths, its stress tensor and Newton polish, and the
 isotropic loading (aspect frozen) of the same driver."""
 
@@ -13,7 +13,7 @@ import scipy.sparse as sp
 from dem_reference import brute_force_rect, random_overlapping
 from edwards import dem
 from edwards.pipeline.config import DEM_KEYS, ConfigError, check_config, check_scene, reuse_keys
-from edwards.dem import Cell, Loading, contact_list, net_forces, stress_targets
+from edwards.dem import Cell, Barostat, contact_list, net_forces, stress_targets
 from edwards.dem.newton import bordered_system
 from edwards.figures.plots import network_window
 from edwards.tables.loads import interior_mask
@@ -54,7 +54,7 @@ def test_bordered_system_matches_finite_differences(free):
     loading's stress rows B^T (S - tA) / A0) in the positions and the walls' log-strains u."""
     x, r, h = random_overlapping(40, 5)
     cell = Cell(1.1 * h, h / 1.1)
-    loading = Loading(1.5e-2, 2.0, True) if free else Loading.isotropic(1.5e-2)
+    loading = Barostat(1.5e-2, 2.0, True) if free else Barostat.isotropic(1.5e-2)
     B = loading.strain_basis()
     t = np.array([loading.txx, loading.tyy])
     area0 = 0.7 * cell.area
@@ -163,7 +163,7 @@ def test_a_free_aspect_at_ratio_one_blocks_with_both_stresses_at_the_pressure():
     loading): blocked and certified with each normal stress at the target, not only the mean,
     and a cell that is no longer exactly square."""
     spec = dem.DemSpec(300, 1.0, 1.5, 1e-3)
-    res = dem.pack_spec(spec, 6, loading=Loading.biaxial(1e-3, 1.0))
+    res = dem.pack_spec(spec, 6, barostat=Barostat.biaxial(1e-3, 1.0))
     pk, a = res.packing, res.packing.attrs
     hx, hy = pk.walls[1], pk.walls[3]
     f_ref, s_ref = brute_force_rect(pk.positions, pk.radii, hx, hy)

@@ -10,7 +10,7 @@ import pytest
 
 from dem_reference import brute_force, brute_force_rect, random_overlapping
 from edwards import dem
-from edwards.dem import Cell, Loading
+from edwards.dem import Cell, Barostat
 from edwards.dem.fire import CONVERGED
 
 
@@ -28,7 +28,7 @@ def test_fire_reaches_force_balance_at_the_target_pressure():
     v, f = np.zeros_like(x), np.zeros_like(x)
     cell = Cell.square(h)
     nl = dem.NeighbourList.build(x, r, cell, 0.3)
-    params = dem.FireParams.for_loading(Loading.isotropic(1e-2), force_tol=1e-8,
+    params = dem.FireParams.for_barostat(Barostat.isotropic(1e-2), force_tol=1e-8,
                                         pressure_tol=1e-8, dt_max=0.5, skin=0.3)
     out = dem.run_fire(x, v, f, r, cell, nl, dem.FireState.start(0.5), params, 200_000)
     assert out.status == CONVERGED and out.force_ratio <= 1e-8
@@ -51,9 +51,9 @@ def test_fire_with_a_free_aspect_reaches_both_normal_stresses():
     x, r, h = random_overlapping(120, 8, phi=0.85)
     v, f = np.zeros_like(x), np.zeros_like(x)
     cell0 = Cell.square(h)
-    loading = Loading.biaxial(1e-2, 1.15)
+    loading = Barostat.biaxial(1e-2, 1.15)
     nl = dem.NeighbourList.build(x, r, cell0, 0.3)
-    params = dem.FireParams.for_loading(loading, force_tol=1e-8, pressure_tol=1e-8,
+    params = dem.FireParams.for_barostat(loading, force_tol=1e-8, pressure_tol=1e-8,
                                         dt_max=0.5, skin=0.3)
     out = dem.run_fire(x, v, f, r, cell0, nl, dem.FireState.start(0.5), params, 400_000)
     assert out.status == CONVERGED

@@ -125,7 +125,7 @@ def test_newton_polish_returns_the_best_state_it_saw():
     pk = res.packing
     x, r, cell = pk.positions, pk.radii, dem.Cell.from_walls(pk.walls)
     lines = []
-    out = dem.newton_polish(x, r, cell, dem.Loading.isotropic(1e-3), pk.rattler, 1e-9, 1e-6,
+    out = dem.newton_polish(x, r, cell, dem.Barostat.isotropic(1e-3), pk.rattler, 1e-9, 1e-6,
                             log=lines.append)
     assert out is not None
     logged = [float(line.rsplit("= ", 1)[1]) for line in lines]

@@ -34,15 +34,16 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     assert _anisotropic({"theories": {"separable": edge}}, {"stress_ratio": 1 + 2 * tol})
     assert not S.anisotropic_loading([1.0 + 0.5 * tol], None, [None])
     assert S.anisotropic_loading([1.0], 1.0, [1.0 + 2 * tol])
-    # and every stage before them, from one home (edwards.base.loading): the DEM's cell, the
+    # and every stage before them, from one home (edwards.base.isotropy): the DEM's cell, the
     # transport equation's stopping rule, the configuration's refusal of the theory by Z
-    from edwards.base import loading
-    from edwards.dem.cell import Loading
+    from edwards.base import isotropy
+    from edwards.dem.cell import Barostat
     from edwards.pipeline.config import ConfigError, _check_mixture_modes
     from edwards.transport import solver
-    assert S.is_anisotropic is loading.is_anisotropic and S.ISOTROPIC_RTOL is loading.ISOTROPIC_RTOL
-    assert not Loading.from_stress_ratio(1e-3, 1.0 + 0.5 * tol).aspect_free
-    assert Loading.from_stress_ratio(1e-3, 1.0 + 2 * tol).aspect_free
+    assert S.is_anisotropic is isotropy.is_anisotropic
+    assert S.ISOTROPIC_RTOL is isotropy.ISOTROPIC_RTOL
+    assert not Barostat.from_stress_ratio(1e-3, 1.0 + 0.5 * tol).aspect_free
+    assert Barostat.from_stress_ratio(1e-3, 1.0 + 2 * tol).aspect_free
     assert solver._l1_stop(None, 1.0 + 0.5 * tol, 1e-4) == 1e-4     # isotropic: no floor
     th = {"modes": ["separable_by_z"], "fabric": "packings"}
     _check_mixture_modes(str, {"stress_ratio": 1.0 + 0.5 * tol}, th)
@@ -140,7 +141,7 @@ def test_dem_keys_are_the_schemas_and_the_dem_pack_keywords():
     # the DEM's spec value has exactly these fields, in the order a packing records them
     assert [f.name for f in dataclasses.fields(dem.DemSpec)] == list(DEM_PARAMETERS)
     spec = dem.DemSpec.from_mapping(S.Scene.from_config(load_config(), "biaxial").dem)
-    assert spec.stress_ratio == 1.1 and spec.loading().aspect_free
+    assert spec.stress_ratio == 1.1 and spec.barostat().aspect_free
     with pytest.raises(ValueError, match=r"\['n_seeds'\] are not DEM parameters"):
         dem.DemSpec.from_mapping({**spec.as_dict(), "n_seeds": 3})
 
@@ -161,7 +162,7 @@ def test_one_anisotropy_decision_for_the_scene_the_figures_and_the_report():
     S.anisotropic_loading; a ratio known only from the tables counts as anisotropic."""
     from edwards.figures import specs
     from edwards.report import build, sections
-    from edwards.transport.loading import FROM_TABLES
+    from edwards.transport.anisotropy import FROM_TABLES
 
     assert not S.anisotropic_loading() and not S.anisotropic_loading([1.0, 1], 1.0, [None, 1.0])
     assert S.anisotropic_loading([FROM_TABLES]) and S.anisotropic_loading([1.0], None, [0.8])

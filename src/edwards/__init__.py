@@ -16,7 +16,7 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.base.provenance`   versions, git commit, parameters and source files of outputs.
   - :mod:`edwards.base.numbers`      "a finite number or None": one rule, and the rule of a JSON
     leaf.
-  - :mod:`edwards.base.loading`      the isotropic loading: one predicate of every stage.
+  - :mod:`edwards.base.isotropy`      the isotropic loading: one predicate of every stage.
 
 - :mod:`edwards.formats`     the files between two stages: each format's writer, checked reader
   and version.

@@ -15,7 +15,7 @@ from edwards.base import paths  # the layout of every file (one template per kin
 from edwards.pipeline.config import (NAME_PATTERN, ConfigError, check_config, check_size,
                                      pack_memory_mb as _pack_memory_mb, reuse_scene as _reuse)
 from edwards.pipeline.scene import Scene, is_anisotropic, stress_ratio as _stress_ratio
-from edwards.transport.loading import FROM_TABLES  # a loading's ratio measured on the tables
+from edwards.transport.anisotropy import FROM_TABLES  # a loading's ratio measured on the tables
 
 check_size(config)  # an alias bomb is refused before the validator expands it
 validate(config, schema="../schemas/config.schema.yaml")

@@ -8,7 +8,7 @@ quadruples, a fabric bootstrap; everything about the fabric goes into the file's
 
 import time
 
-from edwards.base.loading import is_anisotropic
+from edwards.base.isotropy import is_anisotropic
 from edwards.pipeline import lineage
 from edwards.studies import sensitivity
 from edwards import transport

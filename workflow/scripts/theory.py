@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from edwards.base.loading import is_anisotropic
+from edwards.base.isotropy import is_anisotropic
 from edwards.pipeline import lineage
 from edwards import transport
 from edwards.pipeline.joblog import job_log

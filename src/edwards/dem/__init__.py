@@ -6,11 +6,11 @@ square cell with flat walls, then their diameters grow by a common factor while 
 until the packing is *blocked* at the target stress.
 
 The cell is a value, :class:`Cell` (walls at :math:`\pm h_x, \pm h_y`), and what its walls
-carry is another, :class:`Loading` (:mod:`.cell`): the isotropic loading of the paper freezes
+carry is another, :class:`Barostat` (:mod:`.cell`): the isotropic loading of the paper freezes
 the cell's aspect and controls the mean stress; the biaxial one (``stress_ratio`` =
 :math:`\sigma_{xx}/\sigma_{yy} \ne 1`) frees the aspect and controls both normal stresses. One
 force kernel, one Verlet list, one FIRE kernel, one Newton polish and one protocol driver
-serve every cell and loading.
+serve every cell and barostat.
 
 Model
 -----
@@ -37,13 +37,13 @@ float64 floor in a few iterations. Afterwards all lengths are rescaled so that t
 exactly the drawn ones in ``[diameter_min, diameter_max]``; :math:`P/k` is scale invariant in 2-D.
 
 Blocked criterion: ``max_i |F_i| <= force_tolerance * <f>`` (wall forces included, ``<f>`` the
-mean contact force) and the loading's stress error (:meth:`Loading.stress_error`: ``|P/p - 1|``
+mean contact force) and the loading's stress error (:meth:`Barostat.stress_error`: ``|P/p - 1|``
 on a frozen aspect, each normal stress's on a free one) ``<= pressure_tolerance``.
 
 Rattlers: grains with fewer than 3 contacts (walls count), removed iteratively; a contact counts
 only if its overlap exceeds ``CONTACT_THRESHOLD`` times the mean overlap.
 
-Modules, one concept each: :mod:`.cell` (the cell and its loading), :mod:`.spec` (the DEM's
+Modules, one concept each: :mod:`.cell` (the cell and its barostat), :mod:`.spec` (the DEM's
 parameters as one value), :mod:`.neighbours` (cell list, Verlet list), :mod:`.forces` (forces,
 stress, contact list, Hessian), :mod:`.fire` (the FIRE integrator and its state),
 :mod:`.newton` (the Newton polish), :mod:`.deposit` (diameters, random deposition),
@@ -51,7 +51,7 @@ stress, contact list, Hessian), :mod:`.fire` (the FIRE integrator and its state)
 (:func:`pack`, :func:`pack_spec`).
 """
 
-from .cell import ASPECT_UNIT, MAX_ASPECT, Cell, Loading, stress_targets
+from .cell import ASPECT_UNIT, MAX_ASPECT, Cell, Barostat, stress_targets
 from .certificate import lowest_eigenvalues, stability_eigenvalues
 from .deposit import deposit, draw_radii
 from .errors import PackingError
@@ -70,7 +70,7 @@ from .spec import DemSpec
 __all__ = [
     "ASPECT_UNIT", "Balance", "CONTACT_THRESHOLD", "Cell", "Contacts", "DemSpec",
     "FIRE_ALPHA0", "FIRE_F_ALPHA", "FIRE_F_DEC", "FIRE_F_INC", "FIRE_N_DELAY",
-    "FIRE_N_NEG_MAX", "FireOutcome", "FireParams", "FireState", "LADDER", "Loading",
+    "FIRE_N_NEG_MAX", "FireOutcome", "FireParams", "FireState", "LADDER", "Barostat",
     "MAX_ASPECT", "NeighbourList", "PHI_START", "PHI_START_FEW", "POLISH_FORCE_TOL",
     "PackResult", "PackingError", "RUNG_FORCE_TOL", "RUNG_PRESSURE_TOL", "SKIN",
     "contact_list", "contact_threshold", "deposit", "draw_radii", "find_rattlers",

@@ -1,18 +1,18 @@
-r"""The cell and its loading: the two values that every DEM kernel and stage is a function of.
+r"""The cell and its barostat: the two values that every DEM kernel and stage is a function of.
 
 :class:`Cell` -- the hard-walled rectangle :math:`[-h_x, h_x] \times [-h_y, h_y]` (a square
 when :math:`h_x = h_y`), as freud's ``Box`` or jax-md's ``space`` make the simulation cell a
 value: forces, contact lists, the Verlet list, FIRE and the Newton polish take one and serve
 every shape.
 
-:class:`Loading` -- what the walls are asked to carry (the barostat): target normal stresses
+:class:`Barostat` -- what the walls are asked to carry (the barostat): target normal stresses
 :math:`t_{xx}, t_{yy}` (units of k) and which shapes of the cell may change to reach them.
 
-* ``aspect_free = False`` (isotropic loading, the paper's): the cell's aspect
+* ``aspect_free = False`` (isotropic barostat, the paper's): the cell's aspect
   :math:`h_x/h_y` is frozen; only the mean stress :math:`(\sigma_{xx} + \sigma_{yy})/2` is
   controlled (the cell's size, through the common radius scale in FIRE and the walls in the
   Newton polish).
-* ``aspect_free = True`` (biaxial loading): the log-aspect :math:`\eta` is a further degree of
+* ``aspect_free = True`` (biaxial barostat): the log-aspect :math:`\eta` is a further degree of
   freedom, :math:`h_x = h_{x0} e^{\eta/2}`, :math:`h_y = h_{y0} e^{-\eta/2}` (area-preserving
   pure shear); a change of :math:`\eta` moves the grains affinely with the walls (as a
   Parrinello-Rahman barostat), so its generalised force is the exact derivative of the
@@ -24,9 +24,9 @@ every shape.
   with :math:`\rho = t_{xx}/t_{yy}` and :math:`p` the target mean stress; both normal stresses
   are controlled.
 
-The blocked criterion's stress part is :meth:`Loading.stress_error`: the relative error of the
+The blocked criterion's stress part is :meth:`Barostat.stress_error`: the relative error of the
 mean stress on a frozen aspect, the larger of the two normal stresses' otherwise. In the Newton
-polish the loading's :meth:`Loading.strain_basis` B (2 x k) says which log-strains
+polish the loading's :meth:`Barostat.strain_basis` B (2 x k) says which log-strains
 :math:`(\varepsilon_x, \varepsilon_y) = B u` of the walls are unknowns, and its rows
 :math:`B^T (S - tA) = 0` are the stress equations (:mod:`.newton`).
 """
@@ -38,7 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..base.loading import is_anisotropic
+from ..base.isotropy import is_anisotropic
 
 #: Largest cell aspect max(hx/hy, hy/hx) before a run with a free aspect is stopped:
 #: frictionless discs have a small macroscopic friction, and above the stress ratio they can
@@ -101,7 +101,7 @@ def stress_targets(pressure: float, ratio: float) -> tuple[float, float]:
     return pressure + 0.5 * d, pressure - 0.5 * d
 
 
-class Loading(NamedTuple):
+class Barostat(NamedTuple):
     """Target mean stress ``pressure`` (units of k), target sigma_xx / sigma_yy ``ratio`` and
     whether the cell's aspect is free (module docstring). Build with :meth:`isotropic`,
     :meth:`biaxial` or :meth:`from_stress_ratio`."""
@@ -111,19 +111,19 @@ class Loading(NamedTuple):
     aspect_free: bool
 
     @classmethod
-    def isotropic(cls, pressure: float) -> "Loading":
+    def isotropic(cls, pressure: float) -> "Barostat":
         """Mean stress ``pressure`` on a cell of frozen aspect."""
         return cls(float(pressure), 1.0, False)
 
     @classmethod
-    def biaxial(cls, pressure: float, ratio: float) -> "Loading":
+    def biaxial(cls, pressure: float, ratio: float) -> "Barostat":
         """Mean stress ``pressure`` and sigma_xx / sigma_yy = ``ratio``, the aspect free."""
         return cls(float(pressure), float(ratio), True)
 
     @classmethod
-    def from_stress_ratio(cls, pressure: float, ratio: float) -> "Loading":
+    def from_stress_ratio(cls, pressure: float, ratio: float) -> "Barostat":
         """The DEM's loading for a scene's ``stress_ratio``: isotropic at 1 (the paper's; up
-        to rounding, :func:`edwards.base.loading.is_anisotropic`), biaxial otherwise."""
+        to rounding, :func:`edwards.base.isotropy.is_anisotropic`), biaxial otherwise."""
         return (cls.biaxial(pressure, ratio) if is_anisotropic(ratio)
                 else cls.isotropic(pressure))
 
@@ -137,11 +137,11 @@ class Loading(NamedTuple):
 
     @property
     def difference(self) -> float:
-        """The target stress difference D = t_xx - t_yy (0 on the isotropic loading)."""
+        """The target stress difference D = t_xx - t_yy (0 on the isotropic barostat)."""
         txx, tyy = stress_targets(self.pressure, self.ratio)
         return txx - tyy
 
-    def at(self, pressure: float) -> "Loading":
+    def at(self, pressure: float) -> "Barostat":
         """The same loading (ratio, free aspect) at another mean stress (a ladder rung)."""
         return self._replace(pressure=float(pressure))
 

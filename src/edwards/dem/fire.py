@@ -1,10 +1,10 @@
-r"""Stress-controlled FIRE 2.0 (Bitzek et al. 2006; Guénolé et al. 2020) in any cell and loading.
+r"""Stress-controlled FIRE 2.0 (Bitzek et al. 2006; Guénolé et al. 2020) in any cell and barostat.
 
 Degrees of freedom: the positions x (N, 2) (mass 1); the scale coordinate q of the common
 radius scale :math:`s = \exp(q / q_u)`, :math:`q_u` = ``q_factor`` :math:`\sqrt{N}\langle
 d\rangle` (:func:`scale_unit`; radii s r0), driven by the generalised force
 :math:`2A(p - P)/q_u`; and, when the loading frees the cell's aspect
-(:class:`~.cell.Loading`), the aspect coordinate :math:`\xi = \eta\, u\, q_u` (length; u =
+(:class:`~.cell.Barostat`), the aspect coordinate :math:`\xi = \eta\, u\, q_u` (length; u =
 ``aspect_unit``) of the log-aspect :math:`\eta` (walls at :math:`\pm h_{x0} e^{\eta/2}`,
 :math:`\pm h_{y0} e^{-\eta/2}`, the grains strained affinely with them), driven by
 :math:`F_\eta / (u q_u)` (:mod:`.cell`). On a frozen aspect :math:`\xi` and its velocity stay
@@ -28,7 +28,7 @@ import numpy as np
 
 from . import forces as _forces_module
 from . import neighbours as _neighbours_module
-from .cell import ASPECT_UNIT, Cell, Loading
+from .cell import ASPECT_UNIT, Cell, Barostat
 from .forces import _add_forces, _forces
 from .neighbours import NeighbourList, _neighbour_list
 
@@ -88,12 +88,12 @@ _Q, _VQ, _SREF, _DT, _ALPHA, _NPOS, _NNEG, _STEPS, _REBUILDS, _XI, _VXI, _RESTAR
 
 class FireParams(NamedTuple):
     """Fixed settings of a FIRE run: spring constant k, target mean stress p (P/k),
-    convergence tolerances (max|F|/<f>; the loading's stress error, :meth:`.Loading.
+    convergence tolerances (max|F|/<f>; the loading's stress error, :meth:`.Barostat.
     stress_error`), largest time step and the Verlet skin (length); the FIRE 2.0 parameters
     (defaults: the module constants) and the barostat's inertia factor q_factor (q_u =
     q_factor sqrt(N) <d>); the loading's target stress difference D = t_xx - t_yy, whether
     the aspect is free and the aspect coordinate's unit (in units of q_u). Build from a
-    loading with :meth:`for_loading`."""
+    loading with :meth:`for_barostat`."""
 
     k: float
     p_target: float
@@ -112,11 +112,11 @@ class FireParams(NamedTuple):
     aspect_unit: float = ASPECT_UNIT
 
     @classmethod
-    def for_loading(cls, loading: Loading, force_tol: float, pressure_tol: float,
+    def for_barostat(cls, barostat: Barostat, force_tol: float, pressure_tol: float,
                     dt_max: float, skin: float, k: float = 1.0, **tuning) -> "FireParams":
-        """The settings of a run at ``loading``; ``tuning``: FIRE 2.0 fields and q_factor."""
-        return cls(k, loading.pressure, force_tol, pressure_tol, dt_max, skin, **tuning,
-                   d_target=loading.difference, aspect_free=loading.aspect_free)
+        """The settings of a run at ``barostat``; ``tuning``: FIRE 2.0 fields and q_factor."""
+        return cls(k, barostat.pressure, force_tol, pressure_tol, dt_max, skin, **tuning,
+                   d_target=barostat.difference, aspect_free=barostat.aspect_free)
 
 
 class FireOutcome(NamedTuple):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 
-from ..base.loading import is_anisotropic
+from ..base.isotropy import is_anisotropic
 
 #: Largest target pressure P/k accepted. In 2-D with f = k * overlap, the mean overlap is
 #: about P/k of the mean diameter; beyond 5% the linear spring no longer stands for rigid

@@ -1,7 +1,7 @@
-r"""Newton polish of a nearly blocked state on its fixed contact network, in any cell and loading.
+r"""Newton polish of a nearly blocked state on its fixed contact network, in any cell and barostat.
 
 Unknowns: all positions x and the k cell unknowns u of the loading
-(:meth:`~.cell.Loading.strain_basis` B, 2 x k): the walls move alone, by the log-strains
+(:meth:`~.cell.Barostat.strain_basis` B, 2 x k): the walls move alone, by the log-strains
 :math:`(\varepsilon_x, \varepsilon_y) = B u` (one unknown, :math:`B = (1, 1)^T`, on a frozen
 aspect; two, :math:`B = I`, when the aspect is free); the radii stay the drawn ones.
 Equations: F(x, h) = 0 and the loading's stress rows :math:`B^T (S - tA) = 0`, with
@@ -30,7 +30,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..formats.packing import WALL_IDS
-from .cell import Cell, Loading
+from .cell import Cell, Barostat
 from .forces import Contacts, contact_list, hessian_from_contacts, net_forces
 
 
@@ -62,7 +62,7 @@ def _stress_gradients(n: int, c: Contacts, k: float):
     return gxx, gyy, dh[0], dh[1], bx, by
 
 
-def bordered_system(x: np.ndarray, cell: Cell, loading: Loading, c: Contacts, area0: float,
+def bordered_system(x: np.ndarray, cell: Cell, barostat: Barostat, c: Contacts, area0: float,
                     k: float, reg: sp.spmatrix) -> sp.csc_matrix:
     """The (2N + k) x (2N + k) matrix of the module docstring from contacts ``c``.
 
@@ -70,13 +70,13 @@ def bordered_system(x: np.ndarray, cell: Cell, loading: Loading, c: Contacts, ar
     regularisation added to H.
     """
     n = x.shape[0]
-    B = loading.strain_basis()
+    B = barostat.strain_basis()
     DB = np.array([[cell.hx], [cell.hy]]) * B
     H = hessian_from_contacts(n, c, None, k) + reg
     gxx, gyy, sxx_hx, syy_hy, bx, by = _stress_gradients(n, c, k)
     border = np.stack([bx.reshape(-1), by.reshape(-1)], 1) @ DB
     rows = B.T @ np.stack([gxx.reshape(-1), gyy.reshape(-1)], 0) / area0
-    t = np.array([loading.txx, loading.tyy])
+    t = np.array([barostat.txx, barostat.tyy])
     ds_dh = np.diag([sxx_hx, syy_hy]) - np.outer(t, [4.0 * cell.hy, 4.0 * cell.hx])
     corner = B.T @ ds_dh @ DB / area0
     return sp.bmat([[H, sp.csr_matrix(-border)], [sp.csr_matrix(rows), corner]], format="csc")
@@ -94,23 +94,23 @@ def _solve(J: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray | None:
     return delta if np.all(np.isfinite(delta)) else None
 
 
-def newton_polish(x: np.ndarray, r: np.ndarray, cell: Cell, loading: Loading,
+def newton_polish(x: np.ndarray, r: np.ndarray, cell: Cell, barostat: Barostat,
                   rattler: np.ndarray, ftol: float, ptol: float, k: float = 1.0,
                   max_iter: int = 12, log=None) -> tuple[np.ndarray, Cell] | None:
     """Newton iterations on all positions and the loading's cell unknowns (module docstring).
 
     x : (N, 2) centres, r : (N,) radii, ``cell`` the walls; rattler : (N,) bool, whose degrees
     of freedom get a tiny diagonal regularisation (their Hessian rows may vanish); ftol, ptol :
-    the blocked criterion (ptol on :meth:`.Loading.stress_error`). Stops when the criterion is
+    the blocked criterion (ptol on :meth:`.Barostat.stress_error`). Stops when the criterion is
     met or the residual stops falling. Returns (x, cell), the best state seen, or None if the
     system could not be solved.
     """
     x = x.copy()
     n = x.shape[0]
-    B = loading.strain_basis()
+    B = barostat.strain_basis()
     reg = sp.diags(np.repeat(rattler.astype(float), 2) * 1e-6 * k)
     area0 = cell.area
-    t = np.array([loading.txx, loading.tyy])
+    t = np.array([barostat.txx, barostat.tyy])
     best = None
     stalled = 0
     history = []
@@ -118,7 +118,7 @@ def newton_polish(x: np.ndarray, r: np.ndarray, cell: Cell, loading: Loading,
         c = contact_list(x, r, cell)
         bal = net_forces(x, r, cell, k)
         ratio = bal.force_ratio
-        err = loading.stress_error(bal.stress_xx, bal.stress_yy)
+        err = barostat.stress_error(bal.stress_xx, bal.stress_yy)
         if log is not None:
             log(f"newton {it}: stress error = {err:.3e}, max|F|/<f> = {ratio:.3e}")
         # the first steps may open or close contacts of numerically zero overlap and raise
@@ -145,7 +145,7 @@ def newton_polish(x: np.ndarray, r: np.ndarray, cell: Cell, loading: Loading,
             break
         if (ratio <= 0.1 * ftol and err <= 0.1 * ptol) or it == max_iter:
             break
-        J = bordered_system(x, cell, loading, c, area0, k, reg)
+        J = bordered_system(x, cell, barostat, c, area0, k, reg)
         s = np.array([bal.stress_xx, bal.stress_yy]) * cell.area
         rhs = np.concatenate([bal.forces.reshape(-1), B.T @ (t * cell.area - s) / area0])
         delta = _solve(J, rhs)

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..formats.packing import Packing
 from ..base.provenance import __version__
-from .cell import Cell, Loading
+from .cell import Cell, Barostat
 from .certificate import stability_eigenvalues, unstable_mode
 from .deposit import deposit, draw_radii
 from .errors import PackingError
@@ -80,7 +80,7 @@ class _Run:
     x: np.ndarray          # (N, 2) centres
     r0: np.ndarray         # (N,) drawn radii
     cell0: Cell            # the deposited cell (walls at log-aspect 0, scale s)
-    loading: Loading
+    barostat: Barostat
     seed: int
     dt_max: float
     skin: float
@@ -100,12 +100,12 @@ class _Run:
         self.v = np.zeros_like(self.x)
         self.f = np.zeros_like(self.x)
         self.nl = NeighbourList.build(self.x, self.r0, self.cell0, self.skin)
-        self.params = self.fire_params(self.loading, 0.0, 0.0)
+        self.params = self.fire_params(self.barostat, 0.0, 0.0)
         self.state = FireState.start(self.dt_max, self.params.alpha0)
         self.q_unit = scale_unit(self.r0, self.params.q_factor)
 
-    def fire_params(self, loading: Loading, ftol: float, ptol: float) -> FireParams:
-        return FireParams.for_loading(loading, ftol, ptol, self.dt_max, self.skin,
+    def fire_params(self, barostat: Barostat, ftol: float, ptol: float) -> FireParams:
+        return FireParams.for_barostat(barostat, ftol, ptol, self.dt_max, self.skin,
                                       **FIRE_TUNING)
 
     @property
@@ -132,13 +132,13 @@ def _grow_list(run: _Run) -> None:
     run.state = run.state._replace(s_ref=s)
 
 
-def _relax(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
-    """FIRE at ``loading`` until max|F|/<f> <= ftol and its stress error <= ptol, in chunks
+def _relax(run: _Run, barostat: Barostat, ftol: float, ptol: float) -> None:
+    """FIRE at ``barostat`` until max|F|/<f> <= ftol and its stress error <= ptol, in chunks
     of growing length (progress lines between chunks); raises PackingError on NaN, an escaped
     grain, a flowing cell or an exhausted step budget."""
-    stage = f"p={loading.pressure:g}" + (f" ratio={loading.ratio:g}" if loading.aspect_free
+    stage = f"p={barostat.pressure:g}" + (f" ratio={barostat.ratio:g}" if barostat.aspect_free
                                          else "")
-    params = run.fire_params(loading, ftol, ptol)
+    params = run.fire_params(barostat, ftol, ptol)
     chunk = 2000
     out = None
     while True:
@@ -146,7 +146,7 @@ def _relax(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
         if budget <= 0:
             where = "no step" if out is None else (
                 f"P = {out.pressure:.4e}, " + (f"sigma_xx = {out.stress_xx:.4e}, sigma_yy = "
-                                               f"{out.stress_yy:.4e}, " if loading.aspect_free
+                                               f"{out.stress_yy:.4e}, " if barostat.aspect_free
                                                else "") + f"max|F|/<f> = {out.force_ratio:.3e}")
             raise PackingError(
                 f"no convergence within max_steps = {run.max_steps} FIRE steps (seed "
@@ -160,14 +160,14 @@ def _relax(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
             continue
         _raise_on_failure(run, out.status, stage)
         cell = run.cell()
-        why = loading.check_aspect(cell)
+        why = barostat.check_aspect(cell)
         if why is not None:
             raise PackingError(f"{why} (seed {run.seed}, stage {stage}, step {run.steps}, "
                                f"sigma_xx/sigma_yy = {out.stress_xx / out.stress_yy:.4f})")
         now = time.perf_counter()
         if now - run.last_said >= run.progress_seconds:
             shape = (f" sigma_xx = {out.stress_xx:.6e} sigma_yy = {out.stress_yy:.6e} hx/hy = "
-                     f"{cell.aspect:.5f}" if loading.aspect_free else "")
+                     f"{cell.aspect:.5f}" if barostat.aspect_free else "")
             run.say(f"stage {stage} step {run.steps} (budget {run.max_steps}) P = "
                     f"{out.pressure:.6e} max|F|/<f> = {out.force_ratio:.3e} (stage stops at "
                     f"{ftol:g}) dt = {run.state.dt:.3f}{shape}")
@@ -194,7 +194,7 @@ def _blocked(run: _Run, x, cell: Cell, force_tolerance, pressure_tolerance) -> b
     every centre inside the walls."""
     bal = net_forces(x, run.r0, cell)
     return bool(bal.force_ratio <= force_tolerance and cell.contains(x)
-                and run.loading.stress_error(bal.stress_xx, bal.stress_yy)
+                and run.barostat.stress_error(bal.stress_xx, bal.stress_yy)
                 <= pressure_tolerance)
 
 
@@ -203,7 +203,7 @@ def _polish(run: _Run, x, cell: Cell, force_tolerance, pressure_tolerance):
     the system could not be solved."""
     c = contact_list(x, run.r0, cell)
     ratt, _ = find_rattlers(x.shape[0], c, contact_threshold(c))
-    out = newton_polish(x, run.r0, cell, run.loading, ratt, force_tolerance,
+    out = newton_polish(x, run.r0, cell, run.barostat, ratt, force_tolerance,
                         pressure_tolerance, 1.0, log=run.say)
     run.newton_steps += 1
     return out
@@ -224,7 +224,7 @@ def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tol
     attempts = 0
     while True:
         # the slow phase: FIRE (or L-BFGS) at the target down to the polish tolerance
-        relax(run, run.loading, ftol, ptol)
+        relax(run, run.barostat, ftol, ptol)
         out = _polish(run, *run.final_units(), force_tolerance, pressure_tolerance)
         if out is not None:
             xn, cn = out
@@ -240,7 +240,7 @@ def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tol
         run.say(f"Newton polish did not reach the criterion; FIRE continues to "
                 f"max|F|/<f> <= {ftol:g}")
         if ftol <= force_tolerance and ptol <= pressure_tolerance and attempts > 3:
-            relax(run, run.loading, force_tolerance, pressure_tolerance)
+            relax(run, run.barostat, force_tolerance, pressure_tolerance)
             return None
 
 
@@ -287,14 +287,14 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
                      progress_seconds=progress_seconds, certify=certify)
 
 
-def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
+def pack_spec(spec: DemSpec, seed: int, *, barostat: Barostat | None = None,
               newton: bool = True, ladder: tuple = LADDER,
               polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
               progress_seconds: float = 5.0, certify: bool = True) -> PackResult:
     """Make one blocked packing of ``spec`` (checked first) from ``seed``.
 
-    ``loading`` : the cell's loading, by default ``spec.loading()`` (its stress ratio); another
-    one (a :class:`~.cell.Loading` at the spec's pressure) for experiments. The other switches
+    ``barostat`` : the cell's barostat, by default ``spec.barostat()`` (its stress ratio); another
+    one (a :class:`~.cell.Barostat` at the spec's pressure) for experiments. The other switches
     as in :func:`pack`. Stages: deposition into the loading's cell, FIRE down the ladder, FIRE
     to ``polish_tolerance`` and the Newton polish at the target (retried), final units, the
     blocked check, rattlers and the certificate; a saddle (a non-positive lowest eigenvalue)
@@ -303,34 +303,34 @@ def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
     """
     t0 = time.perf_counter()
     spec.check()
-    loading = spec.loading() if loading is None else loading
-    if loading.pressure != spec.pressure:
-        raise ValueError(f"loading.pressure = {loading.pressure} is not the spec's pressure "
+    barostat = spec.barostat() if barostat is None else barostat
+    if barostat.pressure != spec.pressure:
+        raise ValueError(f"barostat.pressure = {barostat.pressure} is not the spec's pressure "
                          f"= {spec.pressure}")
     say = progress if progress is not None else (lambda line: None)
     rng = np.random.default_rng(seed)
     r0 = draw_radii(spec.n_grains, spec.diameter_min, spec.diameter_max, rng)
     x, cell, order = deposit(r0, PHI_START if spec.n_grains >= 50 else PHI_START_FEW, rng)
-    run = _Run(x, r0[order], cell, loading, seed, spec.dt_max, SKIN * spec.diameter_min,
+    run = _Run(x, r0[order], cell, barostat, seed, spec.dt_max, SKIN * spec.diameter_min,
                spec.max_steps, say, progress_seconds)
     rungs = [p for p in ladder if p > 3 * spec.pressure] + [spec.pressure]
-    protocol = (loading.describe() + ", ladder " + " -> ".join(f"{p:g}" for p in rungs)
+    protocol = (barostat.describe() + ", ladder " + " -> ".join(f"{p:g}" for p in rungs)
                 + _slow_phase_text(spec.minimiser, polish_tolerance, newton))
     for p_rung in rungs[:-1]:
-        _relax(run, loading.at(p_rung), RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
+        _relax(run, barostat.at(p_rung), RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
     relax = _slow_phase(run, spec.minimiser)
     final = None
     if newton:
         final = _polish_at_target(run, spec.force_tolerance, spec.pressure_tolerance,
                                   polish_tolerance, relax)
     else:
-        relax(run, loading, spec.force_tolerance, spec.pressure_tolerance)
+        relax(run, barostat, spec.force_tolerance, spec.pressure_tolerance)
     if final is None:
         final = _to_final_units(run, spec.force_tolerance, spec.pressure_tolerance)
     meta = dict(seed=int(seed), fire_steps=int(run.steps), newton_steps=int(run.newton_steps),
                 wall_seconds=time.perf_counter() - t0, protocol=protocol,
                 lbfgs_evaluations=int(run.lbfgs_evals))
-    result = _record(*final, run.r0, spec, loading, meta, certify, say)
+    result = _record(*final, run.r0, spec, barostat, meta, certify, say)
     for escape in range(1, SADDLE_ESCAPES + 1):
         if not (result.eigenvalues.size and result.eigenvalues[0] <= 0.0):
             break
@@ -340,13 +340,13 @@ def pack_spec(spec: DemSpec, seed: int, *, loading: Loading | None = None,
             final = _polish_at_target(run, spec.force_tolerance, spec.pressure_tolerance,
                                       polish_tolerance)
         else:
-            _relax(run, loading, spec.force_tolerance, spec.pressure_tolerance)
+            _relax(run, barostat, spec.force_tolerance, spec.pressure_tolerance)
         if final is None:
             final = _to_final_units(run, spec.force_tolerance, spec.pressure_tolerance)
         meta.update(fire_steps=int(run.steps), newton_steps=int(run.newton_steps),
                     wall_seconds=time.perf_counter() - t0,
                     protocol=protocol + f", {escape} saddle escape(s)")
-        result = _record(*final, run.r0, spec, loading, meta, certify, say)
+        result = _record(*final, run.r0, spec, barostat, meta, certify, say)
     if result.eigenvalues.size and result.eigenvalues[0] <= 0.0:
         raise PackingError(f"seed {seed}: still a saddle after {SADDLE_ESCAPES} escapes "
                            f"(lowest Hessian eigenvalue {result.eigenvalues[0]:.3e})")
@@ -370,12 +370,12 @@ def _leave_saddle(run: _Run, packing: Packing, escape: int) -> None:
     run.v[:] = 0.0
 
 
-def _final_state(x, r0, cell: Cell, spec: DemSpec, loading: Loading, seed: int):
+def _final_state(x, r0, cell: Cell, spec: DemSpec, barostat: Barostat, seed: int):
     """Residual forces, pressure, mean contact force, max|F|/<f> and contacts of the final
     state; raises PackingError if it is not blocked (force balance and the loading's stress
     error)."""
     bal = net_forces(x, r0, cell)
-    err = loading.stress_error(bal.stress_xx, bal.stress_yy)
+    err = barostat.stress_error(bal.stress_xx, bal.stress_yy)
     ratio = bal.force_ratio
     if not (ratio <= spec.force_tolerance and err <= spec.pressure_tolerance):
         raise PackingError(f"seed {seed}: final state not blocked after rescaling "
@@ -385,13 +385,13 @@ def _final_state(x, r0, cell: Cell, spec: DemSpec, loading: Loading, seed: int):
     return bal.forces, bal.pressure, bal.mean_force, ratio, contact_list(x, r0, cell)
 
 
-def _record(x, cell: Cell, r0, spec: DemSpec, loading: Loading, meta: dict, certify: bool,
+def _record(x, cell: Cell, r0, spec: DemSpec, barostat: Barostat, meta: dict, certify: bool,
             say) -> PackResult:
     """Check the final state (x (N, 2), radii r0 (N,), walls of ``cell``) against the blocked
     criterion, find rattlers, certify, and assemble the packing with its attributes (``meta``
     holds the run's: seed, steps, protocol, wall seconds)."""
     n = x.shape[0]
-    fres, P, fmean, ratio, c = _final_state(x, r0, cell, spec, loading, meta["seed"])
+    fres, P, fmean, ratio, c = _final_state(x, r0, cell, spec, barostat, meta["seed"])
     stress = stress_tensor(c, cell.area)
     thr = contact_threshold(c)
     rattler, z = find_rattlers(n, c, thr)
@@ -411,7 +411,7 @@ def _record(x, cell: Cell, r0, spec: DemSpec, loading: Loading, meta: dict, cert
                  n_rattlers=int(rattler.sum()), dt_max=float(spec.dt_max),
                  lowest_eigenvalue=float(eig[0]) if eig.size else float("nan"),
                  certificate_seconds=float(t_cert), package_version=__version__,
-                 stress_ratio_target=float(loading.ratio), stress_xx=float(stress[0]),
+                 stress_ratio_target=float(barostat.ratio), stress_xx=float(stress[0]),
                  stress_yy=float(stress[1]), stress_xy=float(stress[2]),
                  minimiser=spec.minimiser, lbfgs_evaluations=meta["lbfgs_evaluations"])
     packing = Packing(positions=x, radii=r0.copy(), walls=cell.walls,
@@ -444,26 +444,26 @@ def _slow_phase(run: _Run, minimiser: str):
     :func:`_relax_lbfgs_fire`."""
     if minimiser != "lbfgs":
         return _relax
-    _relax(run, run.loading, RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
+    _relax(run, run.barostat, RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
     return _relax_lbfgs_fire
 
 
-def _relax_lbfgs_fire(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
+def _relax_lbfgs_fire(run: _Run, barostat: Barostat, ftol: float, ptol: float) -> None:
     """L-BFGS to max|F|/<f> <= max(ftol, LBFGS_HANDOVER_TOL), then FIRE to ftol."""
-    _relax_lbfgs(run, loading, max(ftol, LBFGS_HANDOVER_TOL), ptol)
+    _relax_lbfgs(run, barostat, max(ftol, LBFGS_HANDOVER_TOL), ptol)
     if ftol < LBFGS_HANDOVER_TOL:
-        _relax(run, loading, ftol, ptol)
+        _relax(run, barostat, ftol, ptol)
 
 
-def _relax_lbfgs(run: _Run, loading: Loading, ftol: float, ptol: float) -> None:
-    """L-BFGS on the enthalpy at the isotropic ``loading`` until max|F|/<f> <= ftol and
+def _relax_lbfgs(run: _Run, barostat: Barostat, ftol: float, ptol: float) -> None:
+    """L-BFGS on the enthalpy at the isotropic ``barostat`` until max|F|/<f> <= ftol and
     |P/p - 1| <= ptol, in chunks of growing length (progress lines between chunks; each chunk
     starts with an empty history); the evaluations count against ``max_steps`` together with
     FIRE's steps. Raises PackingError as :func:`_relax` does."""
-    if loading.aspect_free:
+    if barostat.aspect_free:
         raise ValueError("the L-BFGS slow phase has no cell-aspect degree of freedom")
-    stage = f"p={loading.pressure:g} (L-BFGS)"
-    params = LbfgsParams(1.0, loading.pressure, ftol, ptol, run.skin,
+    stage = f"p={barostat.pressure:g} (L-BFGS)"
+    params = LbfgsParams(1.0, barostat.pressure, ftol, ptol, run.skin,
                          max_step=LBFGS_MAX_STEP * run.skin, q_factor=run.params.q_factor)
     chunk = 5000
     out = None

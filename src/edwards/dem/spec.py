@@ -4,7 +4,7 @@ Its fields are the keywords of :func:`edwards.dem.pack` besides the seed and the
 (:data:`edwards.pipeline.config.DEM_PARAMETERS` lists where a config holds each);
 :meth:`DemSpec.check` refuses a value the DEM cannot run, naming it, before any work (the one check
 of the DEM's limits, :func:`.limits.check_parameters`, that the config's validation calls too);
-:meth:`DemSpec.loading` is the loading of the cell (:class:`~.cell.Loading`) that its
+:meth:`DemSpec.barostat` is the loading of the cell (:class:`~.cell.Barostat`) that its
 ``stress_ratio`` asks for.
 """
 
@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping
 
-from .cell import Loading
+from .cell import Barostat
 from .limits import DT_MAX, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT, check_parameters
 
 
@@ -60,10 +60,10 @@ class DemSpec:
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
-    def loading(self) -> Loading:
-        """The cell's loading: isotropic at stress_ratio 1 (up to rounding,
-        :func:`edwards.base.loading.is_anisotropic`), biaxial otherwise."""
-        return Loading.from_stress_ratio(self.pressure, self.stress_ratio)
+    def barostat(self) -> Barostat:
+        """The cell's barostat: isotropic at stress_ratio 1 (up to rounding,
+        :func:`edwards.base.isotropy.is_anisotropic`), biaxial otherwise."""
+        return Barostat.from_stress_ratio(self.pressure, self.stress_ratio)
 
     def check(self, name: Callable[[str], str] = str,
               error: type[Exception] = ValueError) -> "DemSpec":

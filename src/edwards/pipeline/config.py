@@ -11,7 +11,7 @@ import math
 import re
 from collections.abc import Mapping
 
-from ..base.loading import is_anisotropic
+from ..base.isotropy import is_anisotropic
 # the DEM's own limits (edwards.dem.limits), re-exported; check_scene refuses a scene that the
 # DEM would refuse by calling the DEM's own check (DemSpec.check) with the config's key paths
 from ..dem.limits import (DIAMETER_RANGE, DT_MAX, DT_STABILITY_LIMIT,  # noqa: F401
@@ -481,7 +481,7 @@ def check_loading_ratios(name: str, scene: Mapping, loadings: Mapping) -> None:
     always attainable (solved at zero multipliers); a ``from_tables`` ratio is known only
     from the tables and is checked by the theory job.
     """
-    from ..transport.loading import FROM_TABLES
+    from ..transport.anisotropy import FROM_TABLES
 
     th = scene["theory"]
     for lname in scene["loadings"]:

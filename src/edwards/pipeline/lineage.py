@@ -92,7 +92,7 @@ def check_loading(path, recorded: dict, expected: dict, *, mixture: bool = False
     if name not in expected:
         raise error(f"{path}: solved for loading {name!r}, which this run does not list "
                     f"(listed: {sorted(expected)}); delete it and rerun")
-    from ..transport.loading import FROM_TABLES
+    from ..transport.anisotropy import FROM_TABLES
 
     want = expected[name]["ratio"]
     source = recorded.get("ratio_source", None if mixture else "config")

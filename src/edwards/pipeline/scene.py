@@ -6,7 +6,7 @@ The decisions (each defined here and nowhere else):
 * **anisotropic** -- :func:`anisotropic_loading`, the one decision: the loading the figures
   and the report compare with the DEM is anisotropic when the scene's ``stress_ratio``, a
   packing's recorded stress ratio or a ratio target of the figure loading is not 1
-  (:func:`is_anisotropic`, defined in :mod:`edwards.base.loading` for every stage: a ratio is
+  (:func:`is_anisotropic`, defined in :mod:`edwards.base.isotropy` for every stage: a ratio is
   isotropic iff it is within :data:`ISOTROPIC_RTOL` of 1, rounding only). A scene's
   configuration (:attr:`Scene.anisotropic`) asks it with the figure loading's configured ratio
   (``from_tables``, the DEM's measured ratio known only from the tables, counts as
@@ -31,7 +31,7 @@ import numbers
 from collections.abc import Mapping, Sequence
 
 from .config import DEM_PARAMETERS, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
-from ..base.loading import ISOTROPIC_RTOL, is_anisotropic  # noqa: F401  (the one predicate)
+from ..base.isotropy import ISOTROPIC_RTOL, is_anisotropic  # noqa: F401  (the one predicate)
 from ..transport import modes as _modes
 
 __all__ = ["ISOTROPIC_RTOL", "STRESS_RATIO_DEFAULT", "Scene", "anisotropic_loading", "dem_spec",
@@ -79,7 +79,7 @@ def anisotropic_loading(ratio_targets: Sequence = (), stress_ratio: float | None
     theory mode, or the loading's configured ratio), the scene's ``stress_ratio``
     :math:`\sigma_{xx}/\sigma_{yy}` or a packing's recorded stress ratio (``packing_ratios``)
     differs from 1 (:func:`is_anisotropic`; None: not known, taken as 1). A ratio target that
-    is not a number (``from_tables``, :data:`edwards.transport.loading.FROM_TABLES`: the DEM's
+    is not a number (``from_tables``, :data:`edwards.transport.anisotropy.FROM_TABLES`: the DEM's
     measured ratio) counts as anisotropic."""
     targets = list(ratio_targets)
     if any(r is not None and (isinstance(r, bool) or not isinstance(r, numbers.Real))

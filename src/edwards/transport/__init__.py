@@ -49,14 +49,14 @@ Method
   or an analytic ``exponential`` / ``gamma2`` start (used to test that the fixed point does not
   depend on the start).
 * **Loading.** An isotropic ``ratio`` (1 up to rounding,
-  :func:`edwards.base.loading.is_anisotropic`) solves at :math:`\lambda = 0`: the scaling identity
+  :func:`edwards.base.isotropy.is_anisotropic`) solves at :math:`\lambda = 0`: the scaling identity
   :math:`\lambda_x\langle w_x\rangle + \lambda_y\langle w_y\rangle = 0` makes that the strict
   fixed point. Other ratios :math:`R = \langle w_x\rangle/\langle w_y\rangle` use
   :math:`\lambda = \mu(1, -R)` (opposite signs, the identity holds by construction) with
   :math:`\mu` found by root finding at every iteration; :math:`\lambda` is in units of the
   inverse mean contact force.
   The anisotropic iteration is relaxed and its histogram edge continuous
-  (:mod:`edwards.transport.loading`, which also holds the attainable range and the target
+  (:mod:`edwards.transport.anisotropy`, which also holds the attainable range and the target
   ratio measured on the DEM tables, ``ratio: from_tables``).
   *Caveat, measured:* with multipliers of opposite sign the factor :math:`e^{|\lambda_x| w_x}`
   is bounded only by :math:`\prod P^{1/2}`; for states carried by a near-axial diametric pair
@@ -168,7 +168,7 @@ from .fitting import (BETA_BOUNDS, BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_
                       SIGMA_ESTIMATORS, beta_from_histogram, beta_mle_from_moment, fit_beta,
                       fit_sigma, ps_density, sigma_from_histogram)
 from .io import FORMAT_VERSION, SOURCE_ATTRS, TheoryFormatError, read_theory, write_theory
-from .loading import (FROM_TABLES, RELAXATION, attainable_range, dem_load_ratio,
+from .anisotropy import (FROM_TABLES, RELAXATION, attainable_range, dem_load_ratio,
                       read_dem_load_ratio)
 from .kernels import load_samples
 from . import modes

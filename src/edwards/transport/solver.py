@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from .density import _analytic_logp, smooth_log_density
 from .fabric import check_fabric, stream_rng
-from ..base.loading import is_anisotropic
+from ..base.isotropy import is_anisotropic
 from ..stats import fits
 from .fitting import jackknife_errors, fit_estimates
 from .acceleration import Anderson, CellAnderson
@@ -25,7 +25,7 @@ from .kernels import (_accumulate, _cell_logmean, _conditional_logmean, _conditi
                       _from_cells, _log_pfactor, _log_proposal_correction, _score_moment,
                       _weights, load_samples)
 from . import modes as _modes
-from .loading import (FLOOR_FRACTION, RELAXATION, RELAXATION_MIN, check_attainable,
+from .anisotropy import (FLOOR_FRACTION, RELAXATION, RELAXATION_MIN, check_attainable,
                       check_relaxation, multiplier, next_relaxation, relax, sampling_floor)
 from .stable_set import _rays_kernel, fold_angle
 from . import warm as _warm
@@ -530,7 +530,7 @@ def _iterate_to_fixed_point(st: States, grid: Grid, mode: str, ratio: float, cur
                             tolerance_params: float, alpha: float, acceleration: str):
     """The iteration from the start ``cur``: (converged, iterations, last iterate, the iterate
     whose log density weighted the last one's states). At an anisotropic ``ratio``
-    (:func:`edwards.base.loading.is_anisotropic`) the multiplier is solved every step and the
+    (:func:`edwards.base.isotropy.is_anisotropic`) the multiplier is solved every step and the
     log density relaxed by ``alpha``, shrunk whenever a step did not reduce the L1 change
     (:mod:`.loading`); the L1 and parameter changes are divided by ``alpha`` (the map's own
     residual). ``acceleration`` ``anderson`` (isotropic only, :mod:`.acceleration`) mixes the

@@ -1,4 +1,4 @@
-"""Anisotropic loadings of the transport solve (edwards.transport.loading): convergence, ratio
+"""Anisotropic loadings of the transport solve (edwards.transport.anisotropy): convergence, ratio
 recovery, mirror symmetry, the attainable range, and the target ratio from the DEM tables."""
 
 from __future__ import annotations
