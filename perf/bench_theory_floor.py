@@ -29,7 +29,7 @@ import pandas as pd
 
 from edwards import transport
 from edwards.formats.tables import read_tables
-from edwards.transport import angles, mixture, mixture_io, modes, refinement
+from edwards.transport import angles, mixture, modes, refinement
 
 MODES = ("separable", "full", "separable_by_z", "full_by_z", "dem_p_by_z")
 
@@ -136,8 +136,7 @@ def run_mode(scene_dir: Path, mode: str, rows: list, label: str, write_dir=None)
     if write_dir:
         out = Path(write_dir) / f"isotropic_{mode}.h5"
         out.parent.mkdir(parents=True, exist_ok=True)
-        (mixture_io.write_mixture if modes.by_z(mode)
-         else transport.write_theory)(res, out)
+        transport.write_theory(res, out)
 
 
 def summary(df: pd.DataFrame) -> list[str]:

@@ -16,7 +16,6 @@ from pathlib import Path
 
 from edwards import transport as tr
 from edwards.stats import fits
-from edwards.transport import mixture_io
 
 KEYS = ("sigma_mle", "sigma_sd") + tuple(f"beta_{e}" for e in tr.BETA_ESTIMATORS) + ("P_f(0)",)
 
@@ -31,10 +30,8 @@ def _row(sigma, beta, P_f, f_edges) -> dict:
 def numbers(path: Path) -> dict:
     """{(file, population): {quantity: value}} of one theory file, with its convergence."""
     stem = path.stem
-    try:
-        r = mixture_io.read_mixture(path)
-    except tr.TheoryFormatError:
-        r = tr.read_theory(path)
+    r = tr.read_theory(path)
+    if not tr.modes.by_z(r.mode):
         vals = _row(r.sigma, r.beta, r.P_f, r.f_edges)
         return {(stem, "Z = 4"): {**vals, **_meta(r)}}
     out = {}

@@ -8,7 +8,10 @@ import pytest
 from scipy import stats
 
 from edwards import transport
-from edwards.transport import mixture, mixture_io, modes
+from h5compare import h5_differences
+from h5edit import resealed
+from edwards.transport import io as theory_io
+from edwards.transport import mixture, modes
 
 SEP = {3: 60.0, 4: 50.0, 5: 40.0, 6: 30.0}
 
@@ -175,21 +178,34 @@ def test_the_file_round_trips_and_a_damaged_one_is_refused_by_name(tmp_path):
     res = mixture.solve_mixture(fab, {3: 0.3, 4: 0.5, 5: 0.2}, n_loads=8, seed=0,
                                 n_bootstrap=10, mode="full_by_z", loading="isotropic",
                                 excluded={6: 4})
-    path = mixture_io.write_mixture(res, tmp_path / "isotropic_full_by_z.h5")
-    # the file's kind is the registry's predicate of the mode it records
-    assert mixture_io.is_mixture_file(path)
-    assert not mixture_io.is_mixture_file(_z4_file(tmp_path))
-    assert not mixture_io.is_mixture_file(tmp_path / "absent.h5")
-    back = mixture_io.read_mixture(path)
+    path = transport.write_theory(res, tmp_path / "isotropic_full_by_z.h5")
+    # the file's layout is the registry's predicate of the mode it records
+    assert theory_io.records_by_z("full_by_z") and not theory_io.records_by_z("full")
+    back = transport.read_theory(path)
+    assert isinstance(back, transport.TheoryResult) and back.closure == "full"
     assert back.mode == "full_by_z" and back.excluded == {6: 4}
     assert back.lambda_ == res.lambda_ and back.identity_rhs == res.identity_rhs
+    assert back.lambda_x is None and back.ratio_target is None     # the Z = 4 theory's fields
+    assert back.sigma == res.all["sigma"] and back.beta == res.all["beta"]
+    np.testing.assert_array_equal(back.P_s, res.all["P_s"])
+    np.testing.assert_array_equal(back.P_ftheta, res.P_ftheta)
+    assert sorted(back.populations) == [3, 4, 5]
+    assert back.n_fabrics == sum(p.n_fabrics for p in res.populations.values())
     for z, p in res.populations.items():
         q = back.populations[z]
         np.testing.assert_array_equal(q.P_t, p.P_t)
         assert q.sigma == p.sigma and q.beta == p.beta and q.spread == p.spread
-        assert q.small_sample == p.small_sample
-    with pytest.raises(transport.TheoryFormatError, match="read it with"):
-        transport.read_theory(path) if False else mixture_io.read_mixture(_z4_file(tmp_path))
+        assert q.small_sample == p.small_sample and q.fraction == p.fraction
+        assert q.n_available == p.n_available and q.mean_t == p.mean_t
+        assert list(q.history) == list(p.history)
+    # written again from what was read: equal by content
+    again = transport.write_theory(back, tmp_path / "again" / "isotropic_full_by_z.h5")
+    assert h5_differences(path, again) == [] and h5_differences(again, path) == []
+    z4 = _z4_file(tmp_path)                   # a Z = 4 file that claims a mode by Z is refused
+    with resealed(z4) as h5:
+        h5.attrs["mode"] = "full_by_z"
+    with pytest.raises(transport.TheoryFormatError, match="z4.h5.*kind 'z4', not 'mixture'"):
+        transport.read_theory(z4)
     with h5py.File(path, "r") as h5:         # every dataset checksummed and described
         names = []
         h5.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
@@ -200,7 +216,7 @@ def test_the_file_round_trips_and_a_damaged_one_is_refused_by_name(tmp_path):
     with h5py.File(path, "a") as h5:
         del h5["populations/Z4/P_s"]
     with pytest.raises(transport.TheoryFormatError, match=r"isotropic_full_by_z.h5.*digest"):
-        mixture_io.read_mixture(path)
+        transport.read_theory(path)
 
 
 def _z4_file(tmp_path):

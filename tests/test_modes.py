@@ -173,7 +173,7 @@ def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch, tm
     from edwards.formats import h5io
     from edwards.pipeline import jobs
     from edwards.pipeline.scene import Scene
-    from edwards.transport import mixture_io
+    from edwards.transport import io as theory_io
     from edwards.transport import modes as M
 
     monkeypatch.setattr(M, "MODES", dict(M.MODES))          # a temporary registry
@@ -185,7 +185,10 @@ def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch, tm
     for mode, by_z in (("separable_alias", False), ("separable_alias_mix", True)):
         with h5io.create_file(tmp_path / f"isotropic_{mode}.h5") as h5:
             h5.attrs["mode"] = mode
-        assert mixture_io.is_mixture_file(tmp_path / f"isotropic_{mode}.h5") is by_z
+        assert theory_io.records_by_z(mode) is by_z
+        with pytest.raises(tr.TheoryFormatError) as err:     # the reader takes the mode's layout
+            tr.read_theory(tmp_path / f"isotropic_{mode}.h5")
+        assert ("not 'mixture'" in str(err.value)) is by_z, err.value
     # the config accepts it (one line of theory.modes) and the scene's decisions follow
     cfg = load_config()
     cfg["scenes"]["smoke"]["theory"]["modes"] = ["separable_alias", "full"]

@@ -17,7 +17,8 @@ def _fake_theory():
     phi = np.linspace(0.0, np.pi / 2, 3)        # 2 bins
     s = np.linspace(-1.0, 1.0, 3)
     pf = np.array([0.4, 0.3, 0.2, 0.1])
-    return SimpleNamespace(f_edges=f, fx_edges=f, phi_edges=phi, s_edges=s, t_edges=f,
+    return SimpleNamespace(mode="full", f_edges=f, fx_edges=f, phi_edges=phi, s_edges=s,
+                           t_edges=f,
                            P_f=pf, P_fx=pf, P_s=np.array([0.5, 0.5]), P_t=pf,
                            P_ftheta=np.outer(pf, [2 / np.pi, 2 / np.pi]))  # per radian on [0, pi/2]
 
@@ -80,14 +81,14 @@ def test_a_theory_by_z_is_read_with_its_populations(tmp_path):
     import numpy as np
 
     from edwards import open_results, transport
-    from edwards.transport import mixture, mixture_io
+    from edwards.transport import mixture
 
     rng = np.random.default_rng(0)
     fab = {z: transport.synthetic_fabric(100, 360.0 / z / 2, rng, z=z) for z in (3, 4, 5)}
     res = mixture.solve_mixture(fab, {3: 0.3, 4: 0.5, 5: 0.2}, n_loads=8, seed=0,
                                 n_bootstrap=0, mode="full_by_z", loading="isotropic")
     (tmp_path / "theory").mkdir()
-    mixture_io.write_mixture(res, tmp_path / "theory" / "isotropic_full_by_z.h5")
+    transport.write_theory(res, tmp_path / "theory" / "isotropic_full_by_z.h5")
     r = open_results(tmp_path)
     assert r.theories == [("isotropic", "full_by_z")]
     d = r.densities("isotropic", "full_by_z")

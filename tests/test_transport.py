@@ -10,6 +10,7 @@ from scipy import stats
 from edwards import transport as tr
 from edwards.formats.h5io import write_dataset
 from h5edit import resealed
+from h5compare import h5_differences
 
 DEG = np.pi / 180
 
@@ -401,6 +402,22 @@ def test_write_read_roundtrip(tmp_path, iso_solve):
     assert back.sigma == iso_solve.sigma and back.beta == iso_solve.beta
     assert back.converged is True and back.params["scene"] == "test"
     np.testing.assert_array_equal(back.history["l1"], iso_solve.history["l1"])
+    # the one result type: the Z = 4 theory is one population (Z = 4, fraction 1)
+    assert isinstance(back, tr.TheoryResult) and back.closure == iso_solve.mode
+    assert list(back.populations) == [4]
+    pop = back.populations[4]
+    assert pop.fraction == 1.0 and pop.n_fabrics == iso_solve.n_fabrics == back.n_fabrics
+    assert pop.mean_ess == iso_solve.mean_ess == back.mean_ess
+    assert back.n_fabrics_dropped == iso_solve.n_fabrics_dropped
+    assert pop.sigma == iso_solve.sigma and pop.beta == iso_solve.beta
+    np.testing.assert_array_equal(pop.P_s, iso_solve.P_s)
+    np.testing.assert_array_equal(pop.history["sigma"], iso_solve.history["sigma"])
+    assert back.lambda_x == iso_solve.lambda_x and back.ratio_target == iso_solve.ratio_target
+    assert back.lambda_ is None and back.excluded is None      # the fields of a theory by Z
+    # the converter gives what the reader gives; written again from what was read: equal
+    assert tr.as_theory(iso_solve).populations[4].n_fabrics == pop.n_fabrics
+    again = tr.write_theory(back, tmp_path / "again" / "isotropic.h5")
+    assert h5_differences(out, again) == [] and h5_differences(again, out) == []
 
 
 # ---------------------------------------------------------------------------------------------

@@ -30,8 +30,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
     figures, report, studies).
 
   The theory's files are written and read by the transport stage itself
-  (:mod:`edwards.transport.io`, :mod:`edwards.transport.mixture_io`): they serialise its
-  result types.
+  (:mod:`edwards.transport.io`, every mode's file): they serialise its one result type
+  (:class:`edwards.transport.result.TheoryResult`).
 
 - :mod:`edwards.dem`         DEM engine (subpackage): seeded blocked packings of discs.
 - :mod:`edwards.tables`      from a packing to its tables.

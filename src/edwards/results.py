@@ -9,7 +9,7 @@ files the workflow wrote for that scene (``results/README.md`` lists them):
 * ``fits``: ``dem_fits.json``; ``fit_parameters``: ``fit_parameters.json``; ``claims``: its claim
   rows as a DataFrame (one row per claim and reading);
 * ``figure(name)``: the CSV of the numbers a figure plots, as a DataFrame;
-* ``theory(loading, mode)``: the solution (:class:`edwards.transport.TransportResult`), and
+* ``theory(loading, mode)``: the solution (:class:`edwards.transport.TheoryResult`), and
   ``densities(loading, mode)``: its densities with their coordinates, one DataFrame per
   density (``P_f``, ``P_fx``, ``P_s``, ``P_t``: columns ``lo``, ``hi``, ``centre`` of each bin
   and ``density``; ``P_ftheta``: ``f_lo``, ``f_hi``, ``f``, ``phi_lo``, ``phi_hi``, ``phi``,
@@ -82,23 +82,25 @@ def _bins(edges: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def theory_densities(result) -> dict[str, pd.DataFrame]:
-    """The densities of a :class:`edwards.transport.TransportResult` (or of a theory by Z,
-    :class:`edwards.transport.mixture.MixtureResult`: ``P_s``, ``P_t`` of all its grains, and
-    ``P_f_by_z``, ``P_s_by_z``, ``P_t_by_z`` with a column ``z``) with their coordinates:
+    """The densities of a theory result (:class:`edwards.transport.result.TheoryResult`, or a
+    Z = 4 solver's :class:`~edwards.transport.solver.TransportResult`; ``P_s``, ``P_t`` of all its
+    grains, and for a theory by Z, :func:`edwards.transport.modes.by_z`, also ``P_f_by_z``,
+    ``P_s_by_z``, ``P_t_by_z`` with a column ``z``) with their coordinates:
     ``P_f`` (f/<f>), ``P_fx`` (f_x/<f>), ``P_s`` (s), ``P_t`` (t/<t>), each a DataFrame of
     ``lo``, ``hi``, ``centre``, ``density`` (a probability density: sum of density x width is
     1), and ``P_ftheta`` (per unit f/<f> per radian of the folded contact angle), one row per
     (f, phi) cell with both bins' ``_lo``, ``_hi`` and centres ``f``, ``phi``. Units and
     descriptions of every column in each frame's ``.attrs`` (:data:`DENSITY_DOCS`)."""
+    from .transport import modes
+
     out = {}
     for name, (stored, grid) in DENSITY_GRIDS.items():
-        dens = np.asarray(getattr(result, stored) if hasattr(result, stored)
-                          else result.all[stored], dtype=np.float64)
+        dens = np.asarray(getattr(result, stored), dtype=np.float64)
         b = _bins(getattr(result, grid))
         if dens.shape != b["lo"].shape:
             raise ValueError(f"{name}: {dens.shape[0]} values on {b['lo'].shape[0]} bins")
         out[name] = _density_frame(name, b, dens)
-    if hasattr(result, "populations"):       # a theory by Z: one row block per population
+    if modes.by_z(result.mode):             # a theory by Z: one row block per population
         for name, grid in (("P_f", "f_edges"), ("P_s", "s_edges"), ("P_t", "t_edges")):
             b = _bins(getattr(result, grid))
             out[f"{name}_by_z"] = _documented(pd.concat(
@@ -296,16 +298,16 @@ class Results:
     def theory(self, loading: str | None = None, mode: str | None = None):
         """The solution for ``loading`` (default: the figure loading, ``isotropic`` if built,
         else the first) in ``mode`` (default: the headline mode, the paper's approximation
-        ``separable`` if built, else the first); a
-        theory by Z (``*_by_z``) is read with :func:`edwards.transport.mixture_io.read_mixture`."""
-        from .transport import modes, read_theory
-        from .transport.mixture_io import read_mixture
+        ``separable`` if built, else the first), a
+        :class:`edwards.transport.result.TheoryResult` (:func:`edwards.transport.read_theory`;
+        a theory by Z has one population per Z)."""
+        from .transport import read_theory
 
         from .pipeline import lineage
 
         loading, mode = self._default_theory(loading, mode)
         path = self._file("theory", loading=loading, mode=mode)
-        result = read_mixture(path) if modes.by_z(mode) else read_theory(path)
+        result = read_theory(path)
         lineage.check_theory_file(path, self._report_loadings(),
                                   within_scene=self._within_scene)
         return result

@@ -15,21 +15,17 @@ from edwards.report import fne as fne_report
 from edwards.report import sections
 from edwards.report.verdicts import DISAGREES
 from edwards.studies.sensitivity import read_recommendation
-from edwards.transport import TheoryFormatError, read_theory
-from edwards.transport.mixture_io import is_mixture_file, read_mixture
+from edwards.transport import TheoryFormatError, modes, read_theory
 
 
 def read_theories(paths):
-    """{loading: {mode: result}} of the theory files and of the mixture files, and
-    {"<loading>/<mode>": git commit} (each file's digest checked)."""
+    """{loading: {mode: result}} of the Z = 4 theory files and of the files by Z (the
+    registry's predicate, edwards.transport.modes.by_z), and {"<loading>/<mode>": git commit}
+    (each file's digest checked)."""
     theories, mixtures, commits = defaultdict(dict), defaultdict(dict), {}
     for path in paths:
-        if is_mixture_file(path):
-            r = read_mixture(path)
-            mixtures[r.loading][r.mode] = r
-        else:
-            r = read_theory(path)
-            theories[r.loading][r.mode] = r
+        r = read_theory(path)
+        (mixtures if modes.by_z(r.mode) else theories)[r.loading][r.mode] = r
         with h5io.open_file(path, TheoryFormatError, "theory") as h5:
             commits[f"{r.loading}/{r.mode}"] = str(h5.attrs.get("git_commit", "unknown"))
     return dict(theories), dict(mixtures), commits

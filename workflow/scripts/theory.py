@@ -18,7 +18,7 @@ from edwards import transport
 from edwards.pipeline.joblog import job_log
 from edwards.pipeline.progress import with_elapsed
 from edwards.formats.tables import read_tables
-from edwards.transport import angles, mixture, mixture_io, modes, refinement
+from edwards.transport import angles, mixture, modes, refinement
 
 
 def fabric(th, ensemble, log):
@@ -94,9 +94,9 @@ def solve_mixture_mode(smk, scene, loading, mode, th, ratio, log, t0):
     if not res.converged:
         log.warning("theory NOT CONVERGED for %s/%s/%s after %d iterations", scene, loading,
                     mode, res.iterations)
-    mixture_io.write_mixture(res, smk.output[0], made_from=dict(smk.params.tables),
-                             extra_params={"scene": scene, "theory": th,
-                                           "loading": {"name": loading, "ratio": ratio}})
+    transport.write_theory(res, smk.output[0], made_from=dict(smk.params.tables),
+                           extra_params={"scene": scene, "theory": th,
+                                         "loading": {"name": loading, "ratio": ratio}})
     log.info("converged=%s iterations=%d lambda=%.6g identity %.5f vs %.5f; convergence %s; "
              "%s (%.1f s)", res.converged, res.iterations, res.lambda_, res.identity_lhs,
              res.identity_rhs, res.convergence,

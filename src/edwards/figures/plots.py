@@ -181,7 +181,7 @@ def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping
     DEM: unique contact rows of non-rattler interior grains
     (:func:`edwards.stats.ensemble.force_rows`), bands by resampling
     (:func:`edwards.stats.ensemble.density_histogram`). ``theories``: {mode:
-    :class:`edwards.transport.TransportResult`}.
+    :class:`edwards.transport.TheoryResult`}.
     """
     cs = contacts.loc[ensemble.force_rows(grains, contacts)]
     seeds = cs["seed"].to_numpy()
@@ -236,7 +236,7 @@ def _offsets(peaks: Sequence[float], gap: float = 1.15) -> list[float]:
 
 def by_z_theory(mixtures: Mapping, variable: str) -> dict:
     """{Z: [(curve name, x, density)]} of the theory by coordination number: for every drawn
-    mode of ``mixtures`` ({mode: MixtureResult}) the population's ``P_s`` (``variable``
+    mode of ``mixtures`` ({mode: TheoryResult} by Z) the population's ``P_s`` (``variable``
     "s") or ``P_t`` (t in units of the population's mean) at the bin centres."""
     out = {}
     for mode in BY_Z_DRAWN:
@@ -255,7 +255,7 @@ def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, see
           fits_drawn: bool = True, z4_theories: Mapping | None = None) -> pd.DataFrame:
     """Frames of figs. 4 and 5: per Z the DEM, the paper's form (``fit``, ``fit_sd``; left
     out unless ``fits_drawn``, the offsets staying those with it), the theory by Z
-    (``theory``: :func:`by_z_theory`), then ``z4_theories`` ({mode: TransportResult}: the
+    (``theory``: :func:`by_z_theory`), then ``z4_theories`` ({mode: TheoryResult}: the
     loading's Z = 4 theory, its ``column`` density on the Z = 4 panel, at that offset)."""
     g = _nonrattlers(grains)
     theory = theory or {}
@@ -298,11 +298,11 @@ def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int, seed: int,
     the Gaussian parameter :math:`\sigma = 1/Z`) and ``"fit_sd"`` (the same form with the
     :math:`\sigma` whose standard deviation of s is 1/Z: the paper calls :math:`\sigma`
     "the standard deviation"), and ``"theory <mode>"`` for every drawn mode of the theory by
-    coordination number in ``mixtures`` ({mode: MixtureResult}, :func:`by_z_theory`);
+    coordination number in ``mixtures`` ({mode: TheoryResult} by Z, :func:`by_z_theory`);
     ``offset`` is the vertical shift of the panel's curves.
 
     Away from isotropy (``anisotropic``) the centred form (an isotropic law) is left out and
-    the loading's theory (``theories`` {mode: TransportResult}, its fabric that of the Z = 4
+    the loading's theory (``theories`` {mode: TheoryResult}, its fabric that of the Z = 4
     grains) is drawn on the Z = 4 panel; ``attrs["anisotropic"]`` says which."""
     fine = np.linspace(-1.0, 1.0, 201)
     df = _by_z(grains, "s", ensemble.PS_BINS, ensemble.ps_density, paper.sigma_z, n_resample,

@@ -256,11 +256,12 @@ def scene_settings(name: str, scene: Mapping) -> dict:
 def load_inputs(paths: Mapping[str, str]) -> dict:
     """Read each input through its checked reader: ``tables`` -> (grains, contacts) frames
     (:func:`edwards.formats.tables.read_tables`), ``theories`` (a list of paths) -> {mode:
-    TransportResult} (:func:`edwards.transport.read_theory`), ``fits`` -> DemFits
+    TheoryResult} (:func:`edwards.transport.read_theory`), ``fits`` -> DemFits
     (:func:`edwards.formats.fits_json.read_dem_fits`), ``packing`` -> Packing
     (:func:`edwards.formats.packing.read_packing`, contact ids checked), ``mixtures`` (a list of
-    paths, possibly empty) -> {mode: MixtureResult}
-    (:func:`edwards.transport.mixture_io.read_mixture`). ``paths`` is kept under
+    paths, possibly empty) -> {mode: TheoryResult} by Z
+    (:func:`edwards.transport.read_theory`, the one reader of every mode's file; results
+    :class:`edwards.transport.result.TheoryResult`). ``paths`` is kept under
     ``"paths"``."""
     from ..formats.packing import read_packing
     from ..formats.fits_json import read_dem_fits
@@ -271,14 +272,8 @@ def load_inputs(paths: Mapping[str, str]) -> dict:
         results = [read_theory(p) for p in ([ps] if isinstance(ps, (str, PathLike)) else ps)]
         return {r.mode: r for r in results}
 
-    def read_mixtures(ps):
-        from ..transport.mixture_io import read_mixture
-
-        results = [read_mixture(p) for p in ([ps] if isinstance(ps, (str, PathLike)) else ps)]
-        return {r.mode: r for r in results}
-
     readers = {"tables": read_tables, "theories": read_theories, "fits": read_dem_fits,
-               "packing": read_packing, "mixtures": read_mixtures}
+               "packing": read_packing, "mixtures": read_theories}
     out = {"paths": {k: (str(v) if isinstance(v, (str, PathLike)) else [str(x) for x in v])
                      for k, v in paths.items()}}
     for kind, path in paths.items():

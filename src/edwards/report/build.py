@@ -28,9 +28,10 @@ from . import model as M
 
 @dataclasses.dataclass(frozen=True)
 class ReportInputs:
-    """What the report reads. ``theories``, ``mixtures``: {loading: {mode: result}} (theory
-    files, :func:`edwards.transport.read_theory`; mixture files,
-    :func:`edwards.transport.mixture_io.read_mixture`); ``theory_commits``: {"<loading>/<mode>":
+    """What the report reads. ``theories``, ``mixtures``: {loading: {mode:
+    :class:`edwards.transport.result.TheoryResult`}} of the Z = 4 modes and of the modes by Z
+    (:func:`edwards.transport.modes.by_z`; both read by :func:`edwards.transport.read_theory`);
+    ``theory_commits``: {"<loading>/<mode>":
     git commit}; ``grains``, ``contacts``: the ensemble tables
     (:func:`edwards.formats.tables.read_tables`); ``stress``:
     :func:`edwards.report.sections.packing_stress`; ``packings``:

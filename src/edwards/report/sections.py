@@ -143,7 +143,7 @@ def read_packing_attrs(paths: Sequence[str | Path]) -> list[dict]:
 
 
 def theory_entry(result) -> dict:
-    """The ``theory[loading][mode]`` entry of the schema from a TransportResult."""
+    """The ``theory[loading][mode]`` entry of the schema from a TheoryResult."""
     feats = fits.density_features(result.P_f, result.f_edges)
     return {
         "ratio_target": _scalar(result.ratio_target),
@@ -183,7 +183,7 @@ def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping],
                  anisotropic: bool, n_bootstrap: int, seed: int) -> dict:
     """What :func:`fit_parameters` reads from the DEM tables, for either loading: ``shapes``
     {mode: :func:`edwards.stats.distances.shape_distances`} of the theory of the figure loading
-    (``theories``: {mode: TransportResult}) against the DEM in the loading's force components
+    (``theories``: {mode: TheoryResult}) against the DEM in the loading's force components
     (:func:`edwards.stats.distances.force_components`), ``verdicts``
     (:func:`edwards.report.verdicts.report_verdicts`: the theory's fit claims only for an isotropic
     loading, where they apply; the shape scales on the theory's bins, one grid shared by the
@@ -382,7 +382,7 @@ def anisotropy_section(dem: DemFits, theories: Mapping, entries: Mapping[str, Ma
     ``summary``.
 
     ``dem``: ``dem_fits.json`` (:class:`edwards.formats.fits_json.DemFits`); ``theories``:
-    {mode: TransportResult} and ``entries``: {mode: theory entry} of the figures' loading;
+    {mode: TheoryResult} and ``entries``: {mode: theory entry} of the figures' loading;
     ``moments``: :func:`edwards.stats.populations.dem_moments`; ``shapes``: {mode: shape distances};
     ``shape_scale``: {name: :func:`edwards.report.verdicts.shape_scales` entry} (``verdicts``'
     ``shape_scale``, the scale of the claim table's shape rows too; without it a shape
@@ -498,7 +498,7 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     ``dem_fits``: ``dem_fits.json`` as read (:func:`edwards.formats.fits_json.read_dem_fits`,
     or ``DemFits.from_json`` of :func:`edwards.stats.ensemble.dem_summary`); ``theories``: {loading:
     {mode:
-    TransportResult}}; ``shapes``: {mode: :func:`edwards.stats.distances.shape_distances`} of the
+    TheoryResult}}; ``shapes``: {mode: :func:`edwards.stats.distances.shape_distances`} of the
     figure loading; ``paper_mode``: the mode that stands for the paper's theory (None: the
     headline of the figure loading's modes, :func:`edwards.transport.modes.headline`);
     ``sensitivity``: the recommendation sentence of the sensitivity study, if it ran;

@@ -810,7 +810,7 @@ def report_verdicts(grains, contacts, theories: Mapping | None = None, *,
 
     ``grains``, ``contacts``: the DEM tables (:func:`edwards.formats.tables.read_tables`);
     ``theories``:
-    {mode: :class:`edwards.transport.TransportResult`} whose fit claims are judged (those of
+    {mode: :class:`edwards.transport.TheoryResult`} whose fit claims are judged (those of
     an isotropic loading); ``references``: {name: (density, edges)} of the loading's theory
     (:func:`edwards.stats.distances.theory_shape_densities`; its bins and densities compared).
     Returns {``significant``: [Z keys], ``sigma_form`` / ``beta_form``: {key: verdict} (DEM fit

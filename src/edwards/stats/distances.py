@@ -4,7 +4,7 @@ setting.
 A density is a pair ``(density (B,), edges (B+1,))`` on fixed bins; the DEM's come from the
 tables through :func:`edwards.stats.ensemble.distributions` (bins
 :data:`edwards.stats.ensemble.PF_BINS`,
-``PS_BINS``, ``PT_BINS``), the theory's from a :class:`edwards.transport.TransportResult`.
+``PS_BINS``, ``PT_BINS``), the theory's from a :class:`edwards.transport.TheoryResult`.
 
 .. math::
 
@@ -54,7 +54,7 @@ def dem_densities(grains, contacts) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 
 def theory_densities(result) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """P_f, P_s, P_t of a :class:`edwards.transport.TransportResult` with their edges."""
+    """P_f, P_s, P_t of a :class:`edwards.transport.TheoryResult` with their edges."""
     return {"P_f": (np.asarray(result.P_f), np.asarray(result.f_edges)),
             "P_s": (np.asarray(result.P_s), np.asarray(result.s_edges)),
             "P_t": (np.asarray(result.P_t), np.asarray(result.t_edges))}
@@ -224,7 +224,7 @@ def theory_shape_densities(result, components: Sequence[str] = ("x",)
                            ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """P_f (f/<f>), per force component ``c`` of ``components`` P_fc (f_c/<f>,
     :func:`theory_component_density`), P_s, P_t (t/<t>) of a
-    :class:`edwards.transport.TransportResult`: {name: (density (B,), edges (B+1,))}."""
+    :class:`edwards.transport.TheoryResult`: {name: (density (B,), edges (B+1,))}."""
     return _paper_order({**{per_force_name(c): theory_component_density(result, c)
                             for c in components},
                          **theory_densities(result)})

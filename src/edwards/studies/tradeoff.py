@@ -335,7 +335,7 @@ def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densiti
     """One record per study row (pure: everything is passed in already loaded).
 
     ``rows``: :func:`plan` rows extended with the paths ``theory``, ``fits``, ``ensemble``
-    (None for theory knobs) and ``jobs``; ``theory`` {path: TransportResult}; ``fits``
+    (None for theory knobs) and ``jobs``; ``theory`` {path: TheoryResult}; ``fits``
     {path: :class:`edwards.formats.fits_json.DemFits`}; ``densities`` {path: :func:`dem_densities`
     of that ensemble}; ``seconds`` {job tuple: wall seconds}; ``cpu_seconds`` (optional)
     {job tuple: CPU seconds}, giving ``cpu_total_s`` and ``cpu_own_s``. The reference of a row is

@@ -97,7 +97,15 @@ Method
   mixture of populations Z = 3, 4, 5, 6 in the DEM's proportions, each on its own stable cone
   (:mod:`edwards.transport.cone`), one shared :math:`P_{f\theta}`, one multiplier fixed by the
   scaling identity :math:`\lambda\langle t\rangle = (\bar Z - 4)/2`
-  (:mod:`edwards.transport.mixture`; files :mod:`edwards.transport.mixture_io`).
+  (:mod:`edwards.transport.mixture`; files in the layout by Z of :mod:`edwards.transport.io`).
+* **Results** (:mod:`edwards.transport.result`). The solvers return their working objects
+  (:class:`TransportResult`, :class:`~edwards.transport.mixture.MixtureResult`, with the
+  in-memory states a refinement needs); what consumers read is one type,
+  :class:`~edwards.transport.result.TheoryResult`: the fields every mode shares and
+  ``populations`` {Z: :class:`~edwards.transport.result.Population`} (the Z = 4 theory is one
+  population). :func:`~edwards.transport.result.as_theory` converts at the boundary;
+  :func:`write_theory` and :func:`read_theory` (:mod:`edwards.transport.io`) write and read
+  every mode's file.
 * **Degenerate settings.** At least :data:`MIN_FABRICS` fabrics with a stable state and
   :data:`MIN_LOADS` load samples per fabric (the workflow's schema holds the same minima), else
   ``ValueError`` naming the value.
@@ -120,8 +128,9 @@ fitted (at bound)". ``lsq_log`` is the estimator compared with the paper's
 :math:`\beta = 5` (:data:`BETA_PAPER_ESTIMATOR`; the paper judged its fits on semilogarithmic
 plots).
 
-File layout of ``results/<scene>/theory/<loading>_<mode>.h5`` (format version 4)
---------------------------------------------------------------------------------
+File layout of ``results/<scene>/theory/<loading>_<mode>.h5`` (format version 4, Z = 4)
+---------------------------------------------------------------------------------------
+(A mode by Z has the layout of :mod:`edwards.transport.io`, ``kind = "mixture"``.)
 Root attributes: ``format_version``, ``loading``, ``ratio_target``, ``ratio_achieved``,
 (for a target measured on the DEM tables also :data:`SOURCE_ATTRS`: ``ratio_source`` =
 "tables", ``ratio_dem``, ``ratio_dem_z4``, ``n_dem_grains``, ``n_dem_grains_z4``; absent,
@@ -168,6 +177,7 @@ from .fitting import (BETA_BOUNDS, BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_
                       SIGMA_ESTIMATORS, beta_from_histogram, beta_mle_from_moment, fit_beta,
                       fit_sigma, ps_density, sigma_from_histogram)
 from .io import FORMAT_VERSION, SOURCE_ATTRS, TheoryFormatError, read_theory, write_theory
+from .result import Population, TheoryResult, as_theory
 from .loading import (FROM_TABLES, RELAXATION, attainable_range, dem_load_ratio,
                       read_dem_load_ratio)
 from .kernels import load_samples
@@ -182,7 +192,8 @@ __all__ = ["BETA_BOUNDS", "BETA_ESTIMATORS", "BETA_PAPER_ESTIMATOR", "FORMAT_VER
            "read_dem_load_ratio",
            "DIAGNOSTIC_MODES", "GRID_DEFAULTS", "INITIALS", "MIN_FABRICS", "MIN_LOADS",
            "MIN_REDUCING_ITERATIONS", "MODES", "SIGMA_BOUNDS", "SIGMA_ESTIMATORS",
-           "TheoryFormatError", "TransportResult", "beta_from_histogram", "beta_mle_from_moment",
+           "Population", "TheoryFormatError", "TheoryResult", "TransportResult", "as_theory",
+           "beta_from_histogram", "beta_mle_from_moment",
            "check_fabric", "fabric_from_tables", "fit_beta", "fit_sigma", "fold_angle",
            "load_samples", "make_samples", "modes",
            "ps_density", "read_fabric", "read_theory", "sigma_from_histogram",

@@ -146,8 +146,10 @@ class PopulationResult:
 
 @dataclasses.dataclass(frozen=True)
 class MixtureResult:
-    """Everything one mixture solve produced (:func:`solve_mixture`; written by
-    :func:`edwards.transport.mixture_io.write_mixture`). ``populations``: {Z: PopulationResult};
+    """Everything one mixture solve produced (:func:`solve_mixture`; the solver's working
+    object, read by consumers as a :class:`edwards.transport.result.TheoryResult`,
+    :func:`edwards.transport.result.as_theory`; written by
+    :func:`edwards.transport.write_theory`). ``populations``: {Z: PopulationResult};
     ``all``: the grains of every population together (``P_s``, ``P_t``, fits, statuses);
     ``excluded``: {Z: DEM grain count} of coordination numbers not solved."""
 

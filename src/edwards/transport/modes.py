@@ -113,10 +113,11 @@ def names(*, populations: str | None = None, diagnostic: bool | None = None,
 def by_z(name: str) -> bool:
     """Whether mode ``name`` is a theory by coordination number: its ``populations`` are
     ``"mixture"`` (every Z population of the packings,
-    :func:`edwards.transport.mixture.solve_mixture`; files :mod:`edwards.transport.mixture_io`).
-    The one by-Z predicate: the config check, the theory job, the workflow's file lists, the
-    report's reader (:func:`edwards.transport.mixture_io.is_mixture_file`, from the mode a file
-    records) and :mod:`edwards.results` ask it. ValueError naming the choices for an unknown
+    :func:`edwards.transport.mixture.solve_mixture`; its file has the layout by Z of
+    :mod:`edwards.transport.io`). The one by-Z predicate: the config check, the theory job, the
+    workflow's file lists, the theory file's writer and reader
+    (:func:`edwards.transport.io.records_by_z`, from the mode a file records), the report and
+    :mod:`edwards.results` ask it. ValueError naming the choices for an unknown
     mode."""
     return get(name).populations == "mixture"
 

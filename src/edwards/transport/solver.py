@@ -70,8 +70,9 @@ SEPARABLE_CELLS = (80, 40)
 
 @dataclasses.dataclass(frozen=True)
 class TransportResult:
-    r"""Everything one solve produced (compute with :func:`solve`, read with
-    :func:`edwards.transport.read_theory`).
+    r"""Everything one solve produced (compute with :func:`solve`; the solver's working object:
+    consumers read a :class:`edwards.transport.result.TheoryResult`,
+    :func:`edwards.transport.result.as_theory`, :func:`edwards.transport.read_theory`).
 
     Densities (package docstring, "File layout"): ``P_ftheta`` (n_f, n_phi), ``P_f`` (n_f,),
     ``P_fx`` (n_x,), ``P_s`` (n_s,), ``P_t`` (n_t,) on ``f_edges``, ``phi_edges``, ``fx_edges``,
