@@ -91,6 +91,8 @@ def test_a_theory_by_z_is_read_with_its_populations(tmp_path):
     transport.write_theory(res, tmp_path / "theory" / "isotropic_full_by_z.h5")
     r = open_results(tmp_path)
     assert r.theories == [("isotropic", "full_by_z")]
+    th = r.theory("isotropic", "full_by_z")        # the one result type, one population per Z
+    assert isinstance(th, transport.TheoryResult) and sorted(th.populations) == [3, 4, 5]
     d = r.densities("isotropic", "full_by_z")
     assert sorted(d["P_t_by_z"]["z"].unique()) == [3, 4, 5]
     for z, p in res.populations.items():
