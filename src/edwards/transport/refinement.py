@@ -51,6 +51,7 @@ import numpy as np
 
 from .fitting import BETA_PAPER_ESTIMATOR
 from .fabric import check_fabric
+from ..base.numbers import finite
 from .solver import (GRID_DEFAULTS, TOLERANCE_L1, TOLERANCE_PARAMS, make_samples, samples_key,
                      solve)
 
@@ -128,14 +129,14 @@ def record(base_values: Mapping[str, float], refined: Mapping[str, Mapping],
         thr = {k: _threshold(name, k, base_values, base_mc, r.get("mc_error"), tolerance)
                for k in base_values}
         settings[name] = {"description": REFINEMENTS[name][0] if name in REFINEMENTS else name,
-                          "values": {k: _finite(v) for k, v in r["values"].items()},
+                          "values": {k: finite(v) for k, v in r["values"].items()},
                           "relative_change": rel, "threshold": thr,
-                          "mc_error": {k: _finite((r.get("mc_error") or {}).get(k))
+                          "mc_error": {k: finite((r.get("mc_error") or {}).get(k))
                                        for k in base_values},
                           "converged": bool(r.get("converged", True))}
     out = {"tolerance": float(tolerance), "quantities": list(base_values),
-           "base": {k: _finite(v) for k, v in base_values.items()},
-           "mc_error": {k: _finite((base_mc or {}).get(k)) for k in base_values},
+           "base": {k: finite(v) for k, v in base_values.items()},
+           "mc_error": {k: finite((base_mc or {}).get(k)) for k in base_values},
            "mc_z": MC_Z, "mc_groups": MC_GROUPS, "settings": settings,
            "warm_start": bool(warm_start)}
     return _summarised(out)
@@ -164,18 +165,14 @@ def _summarised(rec: dict) -> dict:
             m = max(m, a)
             if a / t > wratio:
                 wratio = a / t
-                worst = {"setting": name, "quantity": q, "relative_change": _finite(r),
+                worst = {"setting": name, "quantity": q, "relative_change": finite(r),
                          "threshold": t}
-        st["max_relative_change"] = _finite(m)
+        st["max_relative_change"] = finite(m)
         largest = max(largest, m)
-    rec["max_relative_change"] = _finite(largest)
+    rec["max_relative_change"] = finite(largest)
     rec["worst"] = worst
     rec["passes"] = bool(wratio < 1.0 and all(s["converged"] for s in rec["settings"].values()))
     return rec
-
-
-def _finite(v):
-    return float(v) if v is not None and math.isfinite(v) else None
 
 
 def summary(rec: Mapping) -> str:
