@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from ..base.isotropy import is_anisotropic
 # the DEM's own limits (edwards.dem.limits), re-exported; check_scene refuses a scene that the
@@ -197,6 +197,7 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
         raise ConfigError(f"{key('boundary_width')} = {bw!r}: must be >= 0")
     _check_interior(key, scene)
     _check_modes(key, scene)
+    _check_fne_memory(key, scene)
     _check_settings(key, scene)
     if "loadings" in scene and not list(scene["loadings"]):
         raise ConfigError(f"{key('loadings')}: lists no loading; list at least one key of the "
@@ -227,6 +228,29 @@ def _check_memory(key, scene: Mapping, memory_mb: float | None) -> None:
         raise ConfigError(f"{key('n_grains')} = {n!r}: one pack job needs about "
                           f"{need_mb:.3g} MB (edwards.pipeline.config.pack_memory_mb), more than "
                           f"the {have_mb:.3g} MB of this machine")
+
+
+def _check_fne_memory(key, scene: Mapping) -> None:
+    """A scene listing the mode ``fne`` whose sampling of one packing would need more than
+    ``fne.max_memory_gb`` is refused before any job (:func:`edwards.fne.cost.estimate`: the
+    null-space dimension k from the measured pressure scaling, k/N ~ 0.022 (p/1e-4)^0.54,
+    i.e. k ~ N (<Z> - 4) / 2; memory three (M, k) float64 arrays)."""
+    if "fne" not in (scene.get("theory") or {}).get("modes", ()):
+        return
+    from ..fne import cost
+
+    f = scene.get("fne") or {}
+    e = cost.estimate(scene["n_grains"], scene["pressure"], int(f.get("n_chains", 4)),
+                      int(f.get("n_sweeps", 100)))
+    limit = float(f.get("max_memory_gb", 4.0))
+    need = e["memory_bytes"] / 2**30
+    if need > limit:
+        raise ConfigError(
+            f"{key('fne.max_memory_gb')} = {limit:g}: the force network ensemble of one packing "
+            f"({scene['n_grains']} grains at p = {scene['pressure']:g}) needs about {need:.2f} GB "
+            f"(estimated k = {e['k']} null-space dimensions x M = {e['contacts']} contacts, "
+            f"edwards.fne.cost.estimate) and {e['cpu_seconds'] / 3600:.2g} CPU-hours; use fewer "
+            f"grains, a lower pressure, drop the mode fne or raise fne.max_memory_gb")
 
 
 def _check_dem(key, scene: Mapping, dem: Mapping | None) -> None:
@@ -376,16 +400,19 @@ def reuse_keys(base_name: str, base: Mapping, scene: Mapping) -> dict:
     return out
 
 
-def assign_reuse(base_name: str, base: Mapping, new: dict) -> None:
+def assign_reuse(base_name: str, base: Mapping, new: dict,
+                 others: Sequence[tuple[str, Mapping]] = ()) -> None:
     """Set ``packings_from`` / ``tables_from`` of the derived scenes ``new`` (in place).
 
     Scenes are visited by decreasing number of seeds (the base first among equals); a scene
-    reuses the first *owner* visited before it (the base or a scene that makes its own
-    packings) with equal DEM keys and a superset of its seeds (:func:`reuse_keys`), else it
-    becomes an owner. So no scene reuses a scene that reuses another.
+    reuses the first *owner* visited before it (the base, then ``others`` -- existing
+    (name, scene) pairs that make their own packings, e.g. another study's generated scenes
+    --, then a scene of ``new`` that makes its own packings) with equal DEM keys and a
+    superset of its seeds (:func:`reuse_keys`), else it becomes an owner. So no scene reuses
+    a scene that reuses another.
     """
     order = sorted(new, key=lambda n: (-len(new[n]["seeds"]), n))
-    owners = [(base_name, base)]
+    owners = [(base_name, base), *[(n, s) for n, s in others if not s.get("packings_from")]]
     for name in order:
         sc = new[name]
         for oname, osc in owners:
