@@ -26,6 +26,7 @@ include: "workflow/rules/fne.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/tradeoff.smk"
+include: "workflow/rules/pressure.smk"
 include: "workflow/rules/sensitivity.smk"
 
 

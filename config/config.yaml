@@ -159,6 +159,25 @@ tradeoff:
         - {theory: {tolerance_l1: 1.0e-4, tolerance_params: 1.0e-3}}
         - {theory: {tolerance_l1: 1.0e-5, tolerance_params: 1.0e-4}}
 
+# The answer across pressure (target `pressure`, outputs under results/pressure/; see
+# edwards.studies.pressure and docs/pressure.md): one generated scene per pressure
+# (pressure_p1e-03, ...) from the base with `common` overrides; packings shared with any
+# scene of equal DEM keys (e.g. the tradeoff study's 4,000-grain scenes). 4,000 grains x 4
+# seeds: at 1e-2 one 17,000-grain FNE needs 8-17 CPU-hours (issue 33's table).
+pressure:
+  base: paper
+  loading: isotropic
+  common:
+    n_grains: 4000
+    seeds: [1, 2, 3, 4]
+    theory: {modes: [full_by_z, dem_p_by_z, fne]}
+    fit: {n_bootstrap: 200}
+  pressures:
+    - {pressure: 1.0e-5, force_tolerance: 1.0e-8}   # 1e-9 is below the float64 floor at 1e-5
+    - 1.0e-4
+    - 1.0e-3
+    - 1.0e-2
+
 # Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under
 # results/<scene>/sensitivity/; see edwards.sensitivity): every (fabric, closure) is one solve
 # of the isotropic transport equation with the scene's theory sample sizes.

@@ -35,7 +35,7 @@ def test_pattern_fills_some_fields_and_path_all():
 def test_every_result_lives_under_results_and_every_scene_file_under_its_scene():
     for kind, t in paths.RESULTS.items():
         assert t.startswith("results/"), kind
-        if not kind.startswith("tradeoff"):
+        if not kind.startswith(("tradeoff", "pressure")):
             assert t.startswith("results/{scene}/"), kind
     # distinct kinds, distinct files
     assert len(set(paths.RESULTS.values())) == len(paths.RESULTS)

@@ -118,6 +118,9 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
     equation (subpackage).
   - :mod:`edwards.studies.tradeoff`        the speed-accuracy study: generated scenes and metrics.
   - :mod:`edwards.studies.tradeoff_figure` its figure (error against time).
+  - :mod:`edwards.studies.pressure`        the study across pressure: generated scenes, the
+    jamming exponent, DEM against the FNE, the limit p -> 0.
+  - :mod:`edwards.studies.pressure_figure` its figure (sd(s), beta per Z against <Z> - 4).
 
 - :mod:`edwards.results`     one scene's results by name: :func:`open_results` (tables, fits,
   claims, figure data, theory densities with coordinates); it reads every stage's files.

@@ -74,6 +74,32 @@ properties:
               description: "Overrides of the base scene, one generated scene each (at least 2)."
             common: {type: object, default: {}, description: Overrides applied to every setting of the knob.}
             reference: {type: integer, description: "Index of the setting the others are compared against (default: the last)."}
+  pressure:
+    type: object
+    default: {}
+    description: "Settings of the study across pressure (target `pressure`, outputs under results/pressure/; see edwards.studies.pressure): one generated scene per pressure, named pressure_p<p>."
+    additionalProperties: false
+    properties:
+      base: {type: string, default: paper, description: Scene the pressure scenes are derived from.}
+      loading: {type: string, default: isotropic, description: "The loading of the generated scenes (the theory by coordination number solves isotropic loadings only)."}
+      common:
+        type: object
+        default: {n_grains: 4000, seeds: [1, 2, 3, 4], theory: {modes: [full_by_z, dem_p_by_z, fne]}, fit: {n_bootstrap: 200}}
+        description: "Overrides of the base scene applied at every pressure (scene keys; `n_seeds: k` for the first k seeds; `theory` and `fit` merged key by key)."
+      pressures:
+        type: array
+        minItems: 2
+        default: [1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2]
+        description: "The pressures, each a number or a mapping {pressure: p, <overrides of that scene>} (e.g. a looser force_tolerance at 1e-5)."
+        items:
+          anyOf:
+            - {type: number, exclusiveMinimum: 0}
+            - type: object
+              required: [pressure]
+              properties:
+                pressure: {type: number, exclusiveMinimum: 0}
+      n_bootstrap: {type: integer, minimum: 10, default: 2000, description: "Bootstrap replicates (over packings, within each pressure) of the fit <Z> - 4 = A p^a."}
+      seed: {type: integer, minimum: 0, default: 0, description: Seed of that bootstrap.}
   sensitivity:
     type: object
     default: {}

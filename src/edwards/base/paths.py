@@ -46,6 +46,10 @@ RESULTS = {
     "tradeoff_md": "results/tradeoff/tradeoff.md",
     "tradeoff_recommendation": "results/tradeoff/recommendation.md",
     "tradeoff_figure": "results/tradeoff/tradeoff_error_vs_time.{ext}",
+    "pressure_csv": "results/pressure/pressure.csv",
+    "pressure_md": "results/pressure/pressure.md",
+    "pressure_json": "results/pressure/pressure.json",
+    "pressure_figure": "results/pressure/fig_pressure.{ext}",
 }
 #: Log and benchmark (wall time, memory) of a job ``(scene, rule, stem)`` of a scene.
 LOG = "logs/{scene}/{rule}/{stem}.log"
@@ -53,6 +57,9 @@ BENCHMARK = "benchmarks/{scene}/{rule}/{stem}.tsv"
 #: Log and benchmark of a job of the speed-accuracy study (no scene).
 STUDY_LOG = "logs/tradeoff/{rule}.log"
 STUDY_BENCHMARK = "benchmarks/tradeoff/{rule}.tsv"
+#: Log and benchmark of a job of the study across pressure (no scene).
+PRESSURE_LOG = "logs/pressure/{rule}.log"
+PRESSURE_BENCHMARK = "benchmarks/pressure/{rule}.tsv"
 
 
 def fields(template: str) -> tuple[str, ...]:

@@ -1,0 +1,470 @@
+r"""The answer across pressure: generated scenes, the jamming exponent, DEM against the FNE,
+and the limit p -> 0 (target ``pressure``, outputs under ``results/pressure/``).
+
+Planning (:func:`plan`): the ``pressure:`` block names a ``base`` scene (the paper scene by
+default), ``common`` overrides of it (scene keys, ``n_seeds``, ``theory`` and ``fit`` merged
+key by key: :func:`edwards.studies.tradeoff.apply_overrides`) and a list of ``pressures``,
+each a number or a mapping ``{pressure: p, <overrides>}`` (e.g. a looser force tolerance at
+1e-5, the float64 floor). One scene per pressure, named :func:`scene_name` (``pressure_p1e-03``),
+with ``loadings = [pressure.loading]``; a pressure whose scene equals the base *is* the base.
+Reuse (:func:`edwards.pipeline.config.assign_reuse`): a generated scene whose DEM keys equal
+those of the base or of another scene that makes its own packings (e.g. a tradeoff scene) and
+whose seeds are a subset of its seeds reuses those packings (and, with equal seeds and
+boundary width, its tables).
+
+Analysis (pure functions; inputs already loaded):
+
+- :func:`fit_power_law`: :math:`\langle Z\rangle - 4 = A p^a` (O'Hern et al. 2003: a = 1/2
+  near jamming) on the per-packing interior :math:`\langle Z\rangle` (non-rattlers outside
+  the boundary layer, the tables' grains), by weighted least squares on the per-pressure
+  means (``scipy.optimize.curve_fit``, weights the standard errors over packings); the 95%
+  intervals of a and A are percentiles of a seeded bootstrap over packings within each
+  pressure (the curve_fit covariance is reported beside them).
+- :func:`rows_at_pressure`: per Z and quantity (sd(s), beta by maximum likelihood) the DEM
+  with its bootstrap interval (``dem_fits.json``), the FNE's mean, member sd and Monte Carlo
+  error (``fne/summary.json``), the theory by coordination number (``full_by_z``,
+  ``dem_p_by_z``), the paper's 1/Z and 2Z - 4, and :math:`z = (\mathrm{DEM} -
+  \overline{\mathrm{FNE}}) / \mathrm{sd_{members}}`: "is the DEM a typical member of the FNE?".
+- :func:`chi_square`: the z's of one pressure and quantity combined as
+  :math:`\chi^2 = \sum_Z z_Z^2` with one degree of freedom per Z, *assuming the populations'
+  z's independent* (the populations are disjoint sets of grains, but they share one contact
+  network, so forces of neighbouring grains of different Z are correlated; the p-value is
+  indicative). sd(s) at Z = 3 is fixed by the fabric (every measure gives the DEM's) and is
+  left out.
+- :func:`extrapolate`: per Z and quantity, a weighted linear fit of the DEM's values against
+  :math:`x = \langle Z\rangle - 4` (weights from the 95% intervals, half width / 1.96), the
+  intercept at x = 0 with a 95% interval (covariance scaled by the reduced chi-square when it
+  exceeds 1, Birge), and whether the paper's value lies inside.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from scipy import optimize, stats
+
+from ..base import paper
+from ..pipeline.config import ConfigError, assign_reuse
+from ..report.byz import fixed_by_fabric
+from ..stats import headline as _headline
+from .tradeoff import _fmt, apply_overrides
+
+PREFIX = "pressure_"
+#: Z populations of the table: the paper's (3, 4, 5) and 6 (the mixture modes' default
+#: populations; few grains, and the crystallisation flag's coordination).
+Z_POPULATIONS = (*(int(z) for z in paper.Z_POPULATIONS), 6)
+#: (key, dem_fits group, dem_fits estimator, FNE summary key, theory group, theory estimator,
+#: paper's value as a function of Z): the quantities compared.
+QUANTITIES = (
+    ("sd_s", "sigma_sd", None, "sd_s", "sigma", "sd", lambda z: 1.0 / z),
+    ("beta", "beta", "mle", "beta_mle", "beta", _headline.headline("beta"),
+     lambda z: 2.0 * z - 4.0),
+)
+#: Theory modes by coordination number shown beside the DEM and the FNE.
+THEORY_MODES = ("full_by_z", "dem_p_by_z")
+
+
+class PressureError(ConfigError):
+    """A ``pressure:`` block that cannot be planned; the message names the entry."""
+
+
+# ----------------------------------------------------------------------------- planning
+def scene_name(pressure: float) -> str:
+    """Name of the generated scene at ``pressure``: ``pressure_p1e-03``."""
+    return f"{PREFIX}p{_fmt(float(pressure))}"
+
+
+def _entry(item, i: int) -> dict:
+    """One ``pressures`` entry as overrides with ``pressure`` (a number or a mapping)."""
+    where = f"pressure.pressures[{i}]"
+    own = dict(item) if isinstance(item, Mapping) else {"pressure": item}
+    p = own.get("pressure")
+    if isinstance(p, bool) or not isinstance(p, (int, float)) or not (
+            math.isfinite(p) and p > 0):
+        raise PressureError(f"{where}: pressure = {p!r}: must be a number > 0")
+    own["pressure"] = float(p)
+    return own
+
+
+def _owners(scenes: Mapping, base_name: str) -> list[tuple[str, Mapping]]:
+    """Existing scenes that make their own packings (candidates for reuse), base excluded."""
+    return [(n, s) for n, s in sorted(scenes.items())
+            if n != base_name and not s.get("packings_from")]
+
+
+def plan(block: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
+    """Generated scenes and the study's rows (module docstring).
+
+    ``block``: the validated ``pressure:`` block (``base``, ``loading``, ``common``,
+    ``pressures``); ``scenes``: every scene so far (the base and any generated ones, which
+    may be reused). Returns ``(new_scenes, rows)``: ``new_scenes`` {name: scene} to add;
+    ``rows`` one per pressure, sorted by pressure: ``pressure``, ``scene``, ``index``.
+    Raises :class:`PressureError` naming the entry.
+    """
+    base_name = block["base"]
+    if base_name not in scenes:
+        raise PressureError(f"pressure.base = {base_name!r}: no such scene "
+                            f"(defined: {sorted(scenes)})")
+    base = scenes[base_name]
+    common = dict(block.get("common") or {})
+    items = list(block.get("pressures") or [])
+    if len(items) < 2:
+        raise PressureError(f"pressure.pressures = {items!r}: need at least 2 pressures")
+    new, rows = {}, []
+    for i, item in enumerate(items):
+        own = _entry(item, i)
+        where = f"pressure.pressures[{i}] (p = {own['pressure']:g})"
+        merged = {**common, **own}
+        for sub in ("theory", "fit"):
+            if sub in common and sub in own:
+                merged[sub] = {**common[sub], **own[sub]}
+        sc = apply_overrides(base, merged, where=where)
+        sc["loadings"] = [block["loading"]]
+        if sc == {**base, "loadings": sc["loadings"]} and block["loading"] in base["loadings"]:
+            name = base_name
+        else:
+            name = scene_name(own["pressure"])
+            if name in new:
+                raise PressureError(f"{where}: pressure {own['pressure']:g} is listed twice")
+            sc.pop("packings_from", None)
+            sc.pop("tables_from", None)
+            new[name] = sc
+        rows.append({"pressure": own["pressure"], "scene": name, "index": i})
+    assign_reuse(base_name, base, new, others=_owners(scenes, base_name))
+    return new, sorted(rows, key=lambda r: r["pressure"])
+
+
+# ----------------------------------------------------------------------------- <Z> - 4 vs p
+def _power(p, amp, a):
+    return amp * np.power(p, a)
+
+
+def _fit_means(p, means, sem, p0=None) -> tuple[float, float, np.ndarray]:
+    """(A, a, covariance) of the weighted fit of ``means - 4 = A p^a`` (start: ``p0``, else
+    a straight line through the positive ``ln(means - 4)``; means at or below 4 -- a finite
+    packing's interior can be hypostatic at the lowest pressures -- enter the fit itself)."""
+    if p0 is None:
+        pos = means > 4.0
+        if np.count_nonzero(pos) < 2:
+            raise ValueError("fewer than 2 pressures with <Z> > 4: no power law to start from")
+        a0, ln_a0 = np.polyfit(np.log(p[pos]), np.log(means[pos] - 4.0), 1)
+        p0 = (math.exp(ln_a0), a0)
+    sig = sem if np.all(sem > 0) else None
+    (amp, a), cov = optimize.curve_fit(_power, p, means - 4.0, p0=p0, sigma=sig,
+                                       absolute_sigma=False, maxfev=10000)
+    return float(amp), float(a), cov
+
+
+def fit_power_law(pressures: Sequence[float], mean_z: Sequence[Sequence[float]], *,
+                  n_bootstrap: int = 2000, seed: int = 0, level: float = 0.95) -> dict:
+    r"""Fit :math:`\langle Z\rangle - 4 = A p^a` to per-packing interior means.
+
+    Parameters
+    ----------
+    pressures : (P,) target pressures (units of the contact stiffness, P >= 2).
+    mean_z : P sequences, the interior non-rattler :math:`\langle Z\rangle` of each packing
+        at that pressure (at least one each; standard errors need two).
+    n_bootstrap, seed : replicates of the bootstrap over packings (within each pressure) and
+        the seed of its ``numpy.random.Generator``.
+
+    Returns ``A``, ``a`` (point fit), ``A_ci``, ``a_ci`` (bootstrap percentile intervals),
+    ``A_se``, ``a_se`` (curve_fit covariance), ``mean``, ``sem`` (P,), ``n_bootstrap``.
+    """
+    p = np.asarray(pressures, np.float64)
+    groups = [np.asarray(g, np.float64) for g in mean_z]
+    if p.size < 2 or len(groups) != p.size or any(g.size == 0 for g in groups):
+        raise ValueError("need >= 2 pressures, each with >= 1 packing")
+    means = np.array([g.mean() for g in groups])
+    sem = np.array([g.std(ddof=1) / math.sqrt(g.size) if g.size > 1 else 0.0 for g in groups])
+    amp, a, cov = _fit_means(p, means, sem)
+    rng = np.random.default_rng(seed)
+    reps = []
+    for _ in range(int(n_bootstrap)):
+        draws = [g[rng.integers(0, g.size, g.size)] for g in groups]
+        m = np.array([d.mean() for d in draws])
+        s = np.array([d.std(ddof=1) / math.sqrt(d.size) if d.size > 1 else 0.0
+                      for d in draws])
+        try:
+            reps.append(_fit_means(p, m, s, p0=(amp, a))[:2])
+        except (RuntimeError, ValueError):
+            continue
+    q = 100 * np.array([(1 - level) / 2, (1 + level) / 2])
+    r = np.array(reps) if reps else np.full((1, 2), np.nan)
+    return {"A": amp, "a": a, "A_ci": [float(v) for v in np.percentile(r[:, 0], q)],
+            "a_ci": [float(v) for v in np.percentile(r[:, 1], q)],
+            "A_se": float(math.sqrt(cov[0, 0])), "a_se": float(math.sqrt(cov[1, 1])),
+            "mean": means.tolist(), "sem": sem.tolist(), "n_bootstrap": len(reps)}
+
+
+def packing_mean_z(seed, z, rattler) -> dict[int, float]:
+    """{seed: mean Z of its non-rattlers} from the tables' grain columns (each (G,))."""
+    seed, z, keep = np.asarray(seed), np.asarray(z, np.float64), ~np.asarray(rattler, bool)
+    return {int(s): float(z[keep & (seed == s)].mean()) for s in np.unique(seed[keep])}
+
+
+# ----------------------------------------------------------------------------- per Z
+def _num(v):
+    return None if v is None or not isinstance(v, (int, float)) or not math.isfinite(v) \
+        else float(v)
+
+
+def dem_value(dem_fits: Mapping, group: str, est: str | None, z) -> tuple:
+    """(value, lo, hi) of one population's fit in a ``dem_fits.json`` mapping (None absent)."""
+    e = (dem_fits.get(group) or {}).get(str(z)) or {}
+    if est is not None:
+        e = (e.get("estimators") or {}).get(est) or {}
+    ci = e.get("ci95") or [None, None]
+    return _num(e.get("value")), _num(ci[0]), _num(ci[1])
+
+
+def mixture_values(result) -> dict[int, dict[str, float]]:
+    """{Z: {quantity: value}} of a theory by coordination number (a
+    :class:`edwards.transport.mixture` result: ``populations[Z].sigma`` / ``.beta`` dicts)."""
+    out = {}
+    for z, pop in result.populations.items():
+        out[int(z)] = {key: _num(getattr(pop, tg).get(te))
+                       for key, _, _, _, tg, te, _ in QUANTITIES}
+    return out
+
+
+def z_value(dem, fne_mean, fne_sd):
+    """(DEM - FNE mean) / sd over FNE members; None if undefined (sd 0 or a value absent)."""
+    if dem is None or fne_mean is None or not fne_sd:
+        return None
+    return (dem - fne_mean) / fne_sd
+
+
+def rows_at_pressure(scene: str, pressure: float, dem_fits: Mapping, fne: Mapping | None,
+                     theory: Mapping[str, Mapping], zs: Sequence[int] = Z_POPULATIONS
+                     ) -> list[dict]:
+    """One record per (Z, quantity) at one pressure (module docstring).
+
+    ``dem_fits``: the scene's ``dem_fits.json`` mapping; ``fne``: its ``fne/summary.json``
+    mapping (None: no FNE); ``theory`` {mode: :func:`mixture_values`}.
+    """
+    mean_z = float(dem_fits["mean_Z_nonrattler"])
+    nums = (fne or {}).get("numbers", {})
+    out = []
+    for key, group, est, fkey, _, _, paper_of in QUANTITIES:
+        for z in zs:
+            dem, lo, hi = dem_value(dem_fits, group, est, z)
+            f = nums.get(f"{fkey}_{z}") or {}
+            rec = {"scene": scene, "pressure": float(pressure), "mean_Z": mean_z,
+                   "dZ": mean_z - 4.0, "z": int(z), "quantity": key,
+                   "fraction": _num((dem_fits.get("Z_fraction") or {}).get(str(z))),
+                   "dem": dem, "dem_lo": lo, "dem_hi": hi,
+                   "fne_mean": _num(f.get("mean")), "fne_sd": _num(f.get("sd")),
+                   "fne_mc_error": _num(f.get("mc_error")),
+                   "fixed_by_fabric": fixed_by_fabric(key, z), "paper": paper_of(z)}
+            rec["zscore"] = z_value(dem, rec["fne_mean"], rec["fne_sd"])
+            for mode in THEORY_MODES:
+                rec[mode] = (theory.get(mode) or {}).get(int(z), {}).get(key)
+            out.append(rec)
+    return out
+
+
+def chi_square(records: Sequence[Mapping]) -> list[dict]:
+    """Per (pressure, quantity): chi2 = sum of z^2 over Z (fixed-by-fabric rows and rows
+    without a z left out), dof, the p-value (``scipy.stats.chi2.sf``), the Z's used.
+    Assumes the populations' z's independent (module docstring)."""
+    groups: dict = {}
+    for r in records:
+        if r["zscore"] is None or r["fixed_by_fabric"]:
+            continue
+        groups.setdefault((r["pressure"], r["quantity"]), []).append(r)
+    out = []
+    for (p, q), rs in sorted(groups.items()):
+        chi2 = float(sum(r["zscore"] ** 2 for r in rs))
+        out.append({"pressure": p, "quantity": q, "chi2": chi2, "dof": len(rs),
+                    "p_value": float(stats.chi2.sf(chi2, len(rs))),
+                    "zs": [r["z"] for r in rs]})
+    return out
+
+
+def extrapolate(x, y, lo, hi, *, level: float = 0.95) -> dict:
+    r"""The intercept at x = 0 of a weighted linear fit y = c0 + c1 x.
+
+    ``x`` (P,) :math:`\langle Z\rangle - 4`; ``y`` (P,) values with 95% intervals
+    [``lo``, ``hi``] (weights 1 / sd^2, sd = (hi - lo) / (2 x 1.96); equal weights if any is
+    missing or zero). Returns ``intercept``, ``slope``, ``ci`` (the intercept's interval at
+    ``level``, covariance scaled by max(1, chi2/dof)), ``chi2``, ``dof``; NaN values for
+    fewer than 2 points (3 needed for an interval from the scatter).
+    """
+    x, y = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    sd = (np.asarray(hi, np.float64) - np.asarray(lo, np.float64)) / (2 * 1.959963984540054)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y, sd = x[ok], y[ok], sd[ok]
+    nan = {"intercept": math.nan, "slope": math.nan, "ci": [math.nan, math.nan],
+           "chi2": math.nan, "dof": max(0, int(x.size) - 2), "n": int(x.size)}
+    if x.size < 2:
+        return nan
+    weighted = bool(np.all(np.isfinite(sd)) and np.all(sd > 0))
+    w = 1.0 / sd if weighted else np.ones_like(x)
+    (c1, c0), cov = np.polyfit(x, y, 1, w=w, cov="unscaled")
+    dof = int(x.size) - 2
+    chi2 = float(np.sum((w * (y - (c0 + c1 * x))) ** 2))
+    if not weighted:   # unit weights: the scatter is the only yardstick
+        cov = cov * (chi2 / dof if dof > 0 else math.nan)
+    elif dof > 0:      # Birge: a line that misses the points widens the interval
+        cov = cov * max(1.0, chi2 / dof)
+    half = float(stats.norm.ppf(0.5 + level / 2) * math.sqrt(cov[1, 1]))
+    return {"intercept": float(c0), "slope": float(c1), "ci": [float(c0 - half),
+            float(c0 + half)], "chi2": chi2, "dof": dof, "n": int(x.size)}
+
+
+def limits(records: Sequence[Mapping]) -> list[dict]:
+    """Per (Z, quantity): :func:`extrapolate` of the DEM against <Z> - 4 over the pressures,
+    the paper's value and whether it lies inside the interval (None if no interval)."""
+    groups: dict = {}
+    for r in records:
+        groups.setdefault((r["quantity"], r["z"]), []).append(r)
+    out = []
+    for (q, z), every in sorted(groups.items()):
+        rs = [r for r in every if r["dem"] is not None]
+        e = extrapolate([r["dZ"] for r in rs], [r["dem"] for r in rs],
+                        [r["dem_lo"] if r["dem_lo"] is not None else math.nan for r in rs],
+                        [r["dem_hi"] if r["dem_hi"] is not None else math.nan for r in rs])
+        paper_v = every[0]["paper"]
+        ci = e["ci"]
+        inside = None if not all(map(math.isfinite, ci)) or paper_v is None else \
+            bool(ci[0] <= paper_v <= ci[1])
+        out.append({"quantity": q, "z": z, **e, "paper": paper_v, "paper_inside": inside})
+    return out
+
+
+# ----------------------------------------------------------------------------- stability
+def fne_estimate(scene: Mapping) -> dict:
+    r"""Memory and CPU of one packing's FNE before it starts (:func:`edwards.fne.cost.estimate`:
+    :math:`k \approx N(\langle Z\rangle - 4)/2` with the measured scaling
+    :math:`k/N \approx 0.022 (p/10^{-4})^{0.54}`), with ``gb`` and the limit ``max_gb``."""
+    from ..fne import cost
+
+    f = scene.get("fne") or {}
+    e = cost.estimate(scene["n_grains"], scene["pressure"], int(f.get("n_chains", 4)),
+                      int(f.get("n_sweeps", 100)))
+    return {**e, "gb": e["memory_bytes"] / 2**30, "max_gb": float(f.get("max_memory_gb", 4.0))}
+
+
+def crystal_flags(dem_fits: Mapping, packings: Sequence[Mapping] = ()) -> dict:
+    """``z6_fraction`` (interior non-rattlers, ``dem_fits.json``), the packings' largest
+    ``psi6_local`` and the warnings (:mod:`edwards.tables.order` thresholds)."""
+    from ..tables.order import PSI6_WARN, Z6_WARN
+
+    z6 = _num((dem_fits.get("Z_fraction") or {}).get("6")) or 0.0
+    psi = [p["psi6_local"] for p in packings if _num(p.get("psi6_local")) is not None]
+    warn = []
+    if z6 > Z6_WARN:
+        warn.append(f"Z = 6 fraction {z6:.3f} > {Z6_WARN}")
+    if psi and max(psi) > PSI6_WARN:
+        warn.append(f"psi6 {max(psi):.2f} > {PSI6_WARN}")
+    return {"z6_fraction": z6, "psi6_local_max": max(psi) if psi else None,
+            "crystallised": bool(warn), "crystal_warnings": "; ".join(warn)}
+
+
+# ----------------------------------------------------------------------------- the study
+def pressure_summary(row: Mapping, dem_fits: Mapping, fne: Mapping | None,
+                     packings: Sequence[Mapping], seconds: Mapping[str, float]) -> dict:
+    """One record per pressure: scene, sizes, <Z>, the crystallisation flags, the FNE's
+    estimated and measured null-space dimension and memory, and the job seconds by rule."""
+    nets = [p["network"] for p in (fne or {}).get("packings", [])]
+    est = row.get("estimate") or {}
+    return {"pressure": row["pressure"], "scene": row["scene"], "n_grains": row["n_grains"],
+            "n_seeds": len(row["seeds"]), "force_tolerance": row["force_tolerance"],
+            "packings_from": row.get("packings_from", ""),
+            "mean_Z": float(dem_fits["mean_Z_nonrattler"]),
+            "dZ": float(dem_fits["mean_Z_nonrattler"]) - 4.0,
+            "n_nonrattlers": dem_fits.get("n_nonrattlers"),
+            "rattler_fraction": dem_fits.get("rattler_fraction"),
+            **crystal_flags(dem_fits, packings),
+            "k_estimate": est.get("k"), "fne_gb_estimate": est.get("gb"),
+            "fne_cpu_s_estimate": est.get("cpu_seconds"),
+            "k_measured": float(np.mean([n["k"] for n in nets])) if nets else None,
+            "k_per_grain": (float(np.mean([n["k"] / n["n_nonrattlers"] for n in nets]))
+                            if nets else None),
+            "contact_sd_over_mean": ((fne or {}).get("freedom") or {}).get(
+                "contact_sd_over_mean"),
+            **{f"time_{k}_s": v for k, v in sorted(seconds.items())}}
+
+
+def study(rows: Sequence[Mapping], inputs: Mapping[str, Mapping], *, n_bootstrap: int = 2000,
+          seed: int = 0) -> dict:
+    """The whole study from loaded inputs.
+
+    ``rows``: :func:`plan` rows extended with paths (the workflow's); ``inputs`` {scene:
+    {"dem_fits": mapping, "fne": mapping or None, "theory": {mode: :func:`mixture_values`},
+    "mean_z": {seed: <Z>} (:func:`packing_mean_z`), "packings": [attrs], "seconds":
+    {rule: s}}}. Returns ``records`` (per pressure, Z, quantity), ``pressures`` (per
+    pressure), ``chi2``, ``limits``, ``power_law``.
+    """
+    records, summaries = [], []
+    for r in rows:
+        d = inputs[r["scene"]]
+        records += rows_at_pressure(r["scene"], r["pressure"], d["dem_fits"], d["fne"],
+                                    d["theory"])
+        summaries.append(pressure_summary(r, d["dem_fits"], d["fne"], d["packings"],
+                                          d["seconds"]))
+    fit = fit_power_law([r["pressure"] for r in rows],
+                        [list(inputs[r["scene"]]["mean_z"].values()) for r in rows],
+                        n_bootstrap=n_bootstrap, seed=seed)
+    return {"records": records, "pressures": summaries, "chi2": chi_square(records),
+            "limits": limits(records), "power_law": fit}
+
+
+def _c(v, fmt=".3g") -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return format(v, fmt) if isinstance(v, (int, float)) else str(v)
+
+
+def _ci(lo, hi) -> str:
+    return "–" if lo is None or hi is None else f"[{lo:.3g}, {hi:.3g}]"
+
+
+def markdown(result: Mapping) -> str:
+    """The study as Markdown: the power law, per pressure the state and the flags, per
+    (pressure, Z) the numbers, the chi-squares and the p -> 0 limits."""
+    f = result["power_law"]
+    L = ["# The answer across pressure", "",
+         f"<Z> − 4 = A p^a: **a = {f['a']:.3f}** (95% bootstrap over packings "
+         f"{_ci(*f['a_ci'])}; curve_fit ± {f['a_se']:.2g}), A = {f['A']:.3g} "
+         f"{_ci(*f['A_ci'])}; O'Hern et al. (2003): a = 1/2.", "",
+         "| p | scene | N × seeds | <Z> | <Z> − 4 | Z=6 fraction | crystallised | k (est.) | "
+         "k (measured) | FNE GB (est.) | contact sd/mean |", "|" + "---|" * 11]
+    for s in result["pressures"]:
+        L.append(f"| {s['pressure']:g} | {s['scene']} | {s['n_grains']} × {s['n_seeds']} | "
+                 f"{s['mean_Z']:.4f} | {s['dZ']:.4f} | {_c(s['z6_fraction'])} | "
+                 f"{_c(s['crystallised'])} | {_c(s['k_estimate'])} | {_c(s['k_measured'])} | "
+                 f"{_c(s['fne_gb_estimate'], '.2f')} | {_c(s['contact_sd_over_mean'])} |")
+    L += ["", "Per pressure and Z: DEM (95% interval), FNE mean ± Monte Carlo error "
+          "(member sd), z = (DEM − FNE) / member sd, the theory by Z and the paper "
+          "(sd(s): 1/Z; β (mle): 2Z − 4). sd(s) at Z = 3 is fixed by the fabric (†).", "",
+          "| p | quantity | Z | DEM | 95% | FNE | MC err | member sd | z | full_by_z | "
+          "dem_p_by_z | paper |", "|" + "---|" * 12]
+    for r in result["records"]:
+        dagger = " †" if r["fixed_by_fabric"] else ""
+        L.append(f"| {r['pressure']:g} | {r['quantity']} | {r['z']}{dagger} | "
+                 f"{_c(r['dem'], '.4g')} | {_ci(r['dem_lo'], r['dem_hi'])} | "
+                 f"{_c(r['fne_mean'], '.4g')} | {_c(r['fne_mc_error'], '.2g')} | "
+                 f"{_c(r['fne_sd'], '.2g')} | {_c(r['zscore'], '+.2f')} | "
+                 f"{_c(r['full_by_z'], '.4g')} | {_c(r['dem_p_by_z'], '.4g')} | "
+                 f"{r['paper']:.4g} |")
+    L += ["", "Combined over Z (χ² = Σ z², one degree of freedom per Z, the populations' z's "
+          "taken as independent):", "", "| p | quantity | χ² | dof | p-value | Z |",
+          "|---|---|---|---|---|---|"]
+    for c in result["chi2"]:
+        L.append(f"| {c['pressure']:g} | {c['quantity']} | {c['chi2']:.3g} | {c['dof']} | "
+                 f"{c['p_value']:.3g} | {c['zs']} |")
+    L += ["", "The limit p → 0: the DEM's values extrapolated linearly in <Z> − 4 to 0 "
+          "(weighted; 95% interval, widened by the reduced χ² when above 1):", "",
+          "| quantity | Z | at <Z> = 4 | 95% | slope | χ²/dof | paper | paper inside |",
+          "|---|---|---|---|---|---|---|---|"]
+    for e in result["limits"]:
+        L.append(f"| {e['quantity']} | {e['z']} | {_c(e['intercept'], '.4g')} | "
+                 f"{_ci(*e['ci']) if all(map(math.isfinite, e['ci'])) else '–'} | "
+                 f"{_c(e['slope'], '.3g')} | {_c(e['chi2'])}/{e['dof']} | "
+                 f"{_c(e['paper'], '.4g')} | {_c(e['paper_inside'])} |")
+    return "\n".join(L) + "\n"

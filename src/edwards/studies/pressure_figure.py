@@ -1,0 +1,100 @@
+r"""The figure of the study across pressure (target ``pressure``).
+
+:func:`figure_data` turns the study's result (:func:`edwards.studies.pressure.study`, as
+stored in ``results/pressure/pressure.json``) into the tidy frame of exactly what is drawn
+(columns of :data:`edwards.figures.plots.COLUMNS` plus ``z``, ``source``): panels sd(s) and
+beta (maximum likelihood) per Z against :math:`\langle Z\rangle - 4` -- the DEM with its
+95% interval (``yerr`` the half width), the FNE's mean (``yerr`` the member sd), ``full_by_z``,
+``dem_p_by_z`` and the paper's 1/Z and 2Z - 4 (drawn at x = 0) -- and the panel
+:math:`\langle Z\rangle - 4` against p with the fitted power law (source ``fit``).
+:func:`plot` draws that frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from ..figures import plots
+
+PANELS = (("sd_s", "sd(s)"), ("beta", "β (mle)"), ("dZ", "<Z> − 4"))
+SOURCES = ("dem", "fne", "full_by_z", "dem_p_by_z", "paper")
+
+
+def _row(panel, source, z, x, y, yerr=np.nan):
+    return {"panel": panel, "curve": f"{source} Z={z}" if z is not None else source,
+            "x": x, "y": y, "yerr": yerr, "offset": 0.0, "z": z, "source": source}
+
+
+def figure_data(result: Mapping) -> pd.DataFrame:
+    """The plotted points (module docstring); None values become NaN."""
+    out = []
+    for r in result["records"]:
+        q, z, x = r["quantity"], r["z"], r["dZ"]
+        lo, hi = r["dem_lo"], r["dem_hi"]
+        half = 0.5 * (hi - lo) if lo is not None and hi is not None else np.nan
+        out.append(_row(q, "dem", z, x, r["dem"], half))
+        out.append(_row(q, "fne", z, x, r["fne_mean"], r["fne_sd"]))
+        for m in ("full_by_z", "dem_p_by_z"):
+            out.append(_row(q, m, z, x, r[m]))
+    for q, z in sorted({(r["quantity"], r["z"]) for r in result["records"]}):
+        paper_v = next(r["paper"] for r in result["records"] if (r["quantity"], r["z"]) == (q, z))
+        out.append(_row(q, "paper", z, 0.0, paper_v))
+    for s in result["pressures"]:
+        out.append(_row("dZ", "dem", None, s["pressure"], s["dZ"]))
+    f = result["power_law"]
+    ps = np.array([s["pressure"] for s in result["pressures"]], float)
+    for p in np.geomspace(ps.min() / 2, ps.max() * 2, 30):
+        out.append(_row("dZ", "fit", None, p, f["A"] * p ** f["a"]))
+    return pd.DataFrame(out).astype({"y": float, "yerr": float})
+
+
+_STYLE = {"dem": dict(marker="o", ls="-"), "fne": dict(marker="s", ls="none", mfc="white"),
+          "full_by_z": dict(marker="none", ls="--"), "dem_p_by_z": dict(marker="none", ls=":"),
+          "paper": dict(marker="*", ls="none", ms=9)}
+
+
+def plot(fig, data: pd.DataFrame, result: Mapping) -> None:
+    """Draw :func:`figure_data` on ``fig``: three panels in a row, colour = Z, style = source."""
+    axes = fig.subplots(1, len(PANELS))
+    zs = sorted({int(z) for z in data["z"].dropna()})
+    for ax, (panel, label) in zip(axes[:2], PANELS[:2]):
+        d = data[data["panel"] == panel]
+        for i, z in enumerate(zs):
+            for src in SOURCES:
+                g = d[(d["z"] == z) & (d["source"] == src)].sort_values("x")
+                if g.empty or not np.isfinite(g["y"]).any():
+                    continue
+                kw = dict(_STYLE[src])
+                lab = f"Z = {z}" if src == "dem" else None
+                if src in ("dem", "fne"):
+                    ax.errorbar(g["x"], g["y"], yerr=g["yerr"], color=f"C{i}", ms=4, capsize=2,
+                                label=lab, **kw)
+                else:
+                    ax.plot(g["x"], g["y"], color=f"C{i}", **kw)
+        ax.set_xlabel("<Z> − 4")
+        ax.set_ylabel(label)
+    ax = axes[2]
+    d = data[data["panel"] == "dZ"]
+    pts, fit = d[d["source"] == "dem"], d[d["source"] == "fit"]
+    f = result["power_law"]
+    ax.plot(pts["x"], pts["y"], "o", color="k")
+    ax.plot(fit["x"], fit["y"], "-", color="C3",
+            label=f"a = {f['a']:.3f} [{f['a_ci'][0]:.3f}, {f['a_ci'][1]:.3f}]")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("p")
+    ax.set_ylabel("<Z> − 4")
+    ax.legend(fontsize=7)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("DEM (filled, 95% intervals), FNE (open, ± member sd), full_by_z (dashed), "
+                 "dem_p_by_z (dotted), paper 1/Z and 2Z − 4 (stars at 0)", fontsize=8)
+
+
+def new_pressure_figure():
+    """A styled figure sized for :data:`PANELS` (no pyplot state)."""
+    fig, ax = plots.new_figure(width=4.0 * len(PANELS), height=3.8)
+    fig.delaxes(ax)
+    return fig
