@@ -211,6 +211,8 @@ def test_plan_refusals_name_the_bad_value():
         P.plan({**base, "pressures": [1e-3, {"pressure": 1e-3}]}, cfg["scenes"])
     with pytest.raises(ConfigError, match=r"p = 0.01.*unknown scene key 'n_grain'"):
         P.plan({**base, "pressures": [1e-3, {"pressure": 1e-2, "n_grain": 5}]}, cfg["scenes"])
+    with pytest.raises(P.PressureError, match="need at least 2 pressures"):
+        P.plan({**base, "pressures": [1e-3]}, cfg["scenes"])
     with pytest.raises(P.PressureError, match="no such scene"):
         P.plan({**base, "base": "nope", "pressures": [1e-3, 1e-2]}, cfg["scenes"])
     # a bad override reaches the scene checks, which name the generated scene and the value

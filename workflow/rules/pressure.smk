@@ -2,56 +2,14 @@
 # edwards.studies.pressure and docs/pressure.md). The generated scenes (pressure_p1e-03, ...)
 # are added to config["scenes"] in common.smk, at parse time, validated like hand-written ones
 # (a scene whose FNE would not fit fne.max_memory_gb is refused there); their packs, tables,
-# fits, theory and fne jobs are the existing rules', reached through the inputs below.
+# fits, theory and fne jobs are the existing rules', reached through pressure_table's inputs
+# (_pressure_study, _pressure_inputs in common.smk).
 #
 #   snakemake --cores 2 pressure      # results/pressure/{pressure.csv,.md,.json,
 #                                     #   fig_pressure.pdf,.png,.csv}
 
 import edwards.studies.pressure_figure
 from edwards.base.provenance import source_file
-
-PRESSURE_MODES = _pressure.THEORY_MODES
-
-
-def _pressure_study():
-    """Rows of the study (one per pressure) with every path the table reads (JSON-able)."""
-    rows = []
-    for r in PRESSURE_ROWS:
-        sc = scene_cfg(r["scene"])
-        modes = [m for m in sc["theory"]["modes"] if m in PRESSURE_MODES or m == "fne"]
-        jobs = _jobs.scene_jobs(r["scene"], config["scenes"], [PRESSURE_CFG["loading"]],
-                                fits="tables", modes=modes)
-        rows.append({
-            **r,
-            "n_grains": sc["n_grains"], "seeds": list(sc["seeds"]),
-            "force_tolerance": sc["force_tolerance"],
-            "packings_from": sc.get("packings_from", ""), "tables_from": sc.get("tables_from", ""),
-            "fits": paths.path("dem_fits", scene=reuse_scene(r["scene"], "tables")),
-            "ensemble": ensemble_file(r["scene"]),
-            "packings": packing_files(r["scene"]),
-            "fne": paths.path("fne_summary", scene=r["scene"]) if fne_listed(r["scene"]) else None,
-            "theory": {m: theory_file(r["scene"], PRESSURE_CFG["loading"], m)
-                       for m in PRESSURE_MODES if m in sc["theory"]["modes"]},
-            "estimate": _pressure.fne_estimate(sc),
-            "jobs": [list(j) for j in jobs],
-            "benchmarks": [_jobs.benchmark_path(j) for j in jobs],
-        })
-    return rows
-
-
-def _pressure_inputs(wildcards):
-    if not PRESSURE_ROWS:
-        raise ConfigError("pressure.pressures is empty: nothing to measure (see config.yaml)")
-    rows = _pressure_study()
-    uniq = lambda xs: sorted({x for x in xs if x})
-    return {
-        "fits": uniq(r["fits"] for r in rows),
-        "ensembles": uniq(r["ensemble"] for r in rows),
-        "packings": uniq(p for r in rows for p in r["packings"]),
-        "fne": uniq(r["fne"] for r in rows),
-        "theory": uniq(t for r in rows for t in r["theory"].values()),
-        "benchmarks": uniq(b for r in rows for b in r["benchmarks"]),
-    }
 
 
 rule pressure_table:

@@ -88,9 +88,8 @@ properties:
         description: "Overrides of the base scene applied at every pressure (scene keys; `n_seeds: k` for the first k seeds; `theory` and `fit` merged key by key)."
       pressures:
         type: array
-        minItems: 2
         default: [1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2]
-        description: "The pressures, each a number or a mapping {pressure: p, <overrides of that scene>} (e.g. a looser force_tolerance at 1e-5)."
+        description: "The pressures (at least 2; empty: no study, no generated scenes), each a number or a mapping {pressure: p, <overrides of that scene>} (e.g. a looser force_tolerance at 1e-5)."
         items:
           anyOf:
             - {type: number, exclusiveMinimum: 0}
