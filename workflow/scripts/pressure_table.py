@@ -13,7 +13,7 @@ from edwards.pipeline.joblog import job_log
 from edwards.report.sections import read_packing_attrs
 from edwards.studies import pressure
 from edwards.studies.tradeoff import read_benchmark_seconds
-from edwards.transport.mixture_io import read_mixture
+from edwards.transport.io import read_theory
 
 
 def _load(row):
@@ -28,7 +28,7 @@ def _load(row):
     for job, b in zip(row["jobs"], row["benchmarks"]):
         seconds[job[1]] = seconds.get(job[1], 0.0) + read_benchmark_seconds(b)
     return {"dem_fits": dem_fits, "fne": fne,
-            "theory": {m: pressure.mixture_values(read_mixture(p))
+            "theory": {m: pressure.mixture_values(read_theory(p))
                        for m, p in row["theory"].items()},
             "mean_z": pressure.packing_mean_z(grains["seed"], grains["z"], grains["rattler"]),
             "packings": read_packing_attrs(row["packings"]), "seconds": seconds}

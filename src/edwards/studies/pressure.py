@@ -221,7 +221,7 @@ def dem_value(dem_fits: Mapping, group: str, est: str | None, z) -> tuple:
 
 def mixture_values(result) -> dict[int, dict[str, float]]:
     """{Z: {quantity: value}} of a theory by coordination number (a
-    :class:`edwards.transport.mixture` result: ``populations[Z].sigma`` / ``.beta`` dicts)."""
+    :class:`edwards.transport.TheoryResult`: ``populations[Z].sigma`` / ``.beta`` dicts)."""
     out = {}
     for z, pop in result.populations.items():
         out[int(z)] = {key: _num(getattr(pop, tg).get(te))
