@@ -367,3 +367,32 @@ def write_fixture_ensemble(path, n_z4=2500, seed=5, w_x=(1.0, 1.0, 1.0)):
     write_tables(path, grains, contacts, scene="smoke", seeds=[1, 2], sources=[],
                  boundary_width=4.0, made_from=smoke_made_from())
     return fab4
+
+
+def _fit_entry(w=0.01, **estimates):
+    return {"n": 1000, "estimators": {k: {"value": x, "ci95": [x - w, x + w]}
+                                      for k, x in estimates.items()}}
+
+
+def dem_section(sd, form):
+    """The report model's DEM section (:class:`edwards.report.model.DemSection`) of synthetic
+    fits: sigma by ``sd`` and ``form`` {population: value}; the claims read its fields as they
+    are."""
+    sig = {k: {"n": 1000, "estimators": {
+        "mle": {"value": form[k], "ci95": [form[k] - .005, form[k] + .005]},
+        "lsq": {"value": form[k]},
+        "sd": {"value": sd[k], "ci95": [sd[k] - .005, sd[k] + .005]}}} for k in sd}
+    beta = {k: _fit_entry(mle=b, moments=b + 0.4, lsq=b + 0.1)
+            for k, b in {"all": 2.5, "3": 1.7, "4": 3.9, "5": 6.2}.items()}
+    from edwards.report import model as M
+
+    return M.DemSection(
+        n_packings=8, seeds=list(range(1, 9)), n_interior_grains=1000, n_rattlers=0,
+        rattler_fraction=0.0, n_nonrattlers=1000, n_contacts=2000,
+        Z_count={"3": 280, "4": 440, "5": 250}, Z_fraction={"3": 0.28, "4": 0.44, "5": 0.25},
+        mean_Z_nonrattler=4.04, mean_Z_ci95=[4.03, 4.05], resampled="packings", n_bootstrap=10,
+        sigma=sig, sigma_sd={}, beta=beta,
+        pf_features={"p0": {"value": 0.49, "ci95": [0.48, 0.5]},
+                     "tail_slope": {"value": -1.77, "ci95": [-1.79, -1.76]},
+                     "n_contacts": 2000},
+        boundary_width=None, packings=[], protocol=None)

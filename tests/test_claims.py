@@ -10,6 +10,8 @@ from edwards.report import model as M
 from edwards.stats import distances, fits
 from edwards.report import verdicts as V
 
+from helpers import dem_section as _dem
+
 
 def test_mean_beta_is_the_fraction_weighted_average_with_propagated_interval():
     # DemSection.beta: {population: {"estimators": {estimator: {value, ci95}}, ...}}
@@ -21,31 +23,6 @@ def test_mean_beta_is_the_fraction_weighted_average_with_propagated_interval():
     assert m == pytest.approx(0.25 * 2 + 0.75 * 4)
     se = np.hypot(0.25 * 0.2 / 3.92, 0.75 * 0.4 / 3.92)
     assert ci == pytest.approx([m - 1.96 * se, m + 1.96 * se])
-
-
-def _entry(w=0.01, **estimates):
-    return {"n": 1000, "estimators": {k: {"value": x, "ci95": [x - w, x + w]}
-                                      for k, x in estimates.items()}}
-
-
-def _dem(sd, form):
-    """The report model's DEM section (the claims read its fields as they are)."""
-    sig = {k: {"n": 1000, "estimators": {
-        "mle": {"value": form[k], "ci95": [form[k] - .005, form[k] + .005]},
-        "lsq": {"value": form[k]},
-        "sd": {"value": sd[k], "ci95": [sd[k] - .005, sd[k] + .005]}}} for k in sd}
-    beta = {k: _entry(mle=b, moments=b + 0.4, lsq=b + 0.1)
-            for k, b in {"all": 2.5, "3": 1.7, "4": 3.9, "5": 6.2}.items()}
-    return M.DemSection(
-        n_packings=8, seeds=list(range(1, 9)), n_interior_grains=1000, n_rattlers=0,
-        rattler_fraction=0.0, n_nonrattlers=1000, n_contacts=2000,
-        Z_count={"3": 280, "4": 440, "5": 250}, Z_fraction={"3": 0.28, "4": 0.44, "5": 0.25},
-        mean_Z_nonrattler=4.04, mean_Z_ci95=[4.03, 4.05], resampled="packings", n_bootstrap=10,
-        sigma=sig, sigma_sd={}, beta=beta,
-        pf_features={"p0": {"value": 0.49, "ci95": [0.48, 0.5]},
-                     "tail_slope": {"value": -1.77, "ci95": [-1.79, -1.76]},
-                     "n_contacts": 2000},
-        boundary_width=None, packings=[], protocol=None)
 
 
 def _theory(mode):

@@ -33,6 +33,8 @@ rule pressure_table:
             for r in PRESSURE_ROWS},
         n_bootstrap=PRESSURE_CFG["n_bootstrap"],
         seed=PRESSURE_CFG["seed"],
+        # the scene whose report takes the fitted <Z> - 4 = A p^a as its reference
+        base=PRESSURE_CFG["base"],
         # the code it runs, by content (the rerun policy of common.smk)
         code=code_digest("workflow/scripts/pressure_table.py", source_file(_pressure)),
     threads: 1

@@ -50,6 +50,9 @@ rule report:
         # quoted when the sensitivity study of the scene has run; not an input (the report
         # builds without it)
         sensitivity_md=lambda w: paths.path("sensitivity_md", scene=w.scene),
+        # the pressure study's fit <Z> - 4 = A p^a, the reference of the <Z> = 4 row when the
+        # study has run from this scene (target `pressure`); not an input either
+        pressure_json=paths.path("pressure_json"),
         figure_loading=lambda w: SCENES[w.scene].figure_loading,
         # what the inputs must record (edwards.pipeline.lineage.check_inputs)
         expect=lambda w: shown(_lineage.scene_expectation(scene_cfg(w.scene), config["dem"],

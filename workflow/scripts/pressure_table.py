@@ -47,6 +47,7 @@ with job_log(snakemake.log[0], "pressure_table") as log:  # noqa: F821
         log.info("read %s (p = %g)", r["scene"], r["pressure"])
     result = pressure.study(rows, inputs, n_bootstrap=int(smk.params.n_bootstrap),
                             seed=int(smk.params.seed))
+    result["base"] = str(smk.params.base)     # the scene whose report reads the reference
     with atomic.atomic_path(smk.output.csv) as tmp:
         pd.DataFrame(result["records"]).to_csv(tmp, index=False)
     atomic.write_text(smk.output.json, json.dumps(result, indent=1, default=float) + "\n")

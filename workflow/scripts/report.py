@@ -48,7 +48,9 @@ with job_log(snakemake.log[0], "report") as log:  # noqa: F821
         sensitivity=read_recommendation(p.sensitivity_md),
         timings=sections.read_benchmarks(inp.benchmarks, root="."),
         versions=versions(), git_commit=git_commit(),
-        fne_summary=fne_report.read_summary(inp.fne, p.expect)))
+        fne_summary=fne_report.read_summary(inp.fne, p.expect),
+        pressure_study=sections.read_pressure_study(
+            p.pressure_json, snakemake.wildcards.scene)))  # noqa: F821
     report_build.write(report, snakemake.output.json, snakemake.output.md,  # noqa: F821
                        snakemake.output.html)
     if report.theory_by_z:

@@ -38,7 +38,8 @@ class ReportInputs:
     :func:`edwards.report.sections.read_packing_attrs`; ``timings``:
     :func:`edwards.report.sections.read_benchmarks`; ``sensitivity``: the sensitivity
     study's recommendation (or None); ``fne_summary``: :func:`edwards.report.fne.read_summary`
-    (or None)."""
+    (or None); ``pressure_study``: the pressure study's ``pressure.json`` (or None: it has not
+    run), whose power law is the finite-pressure reference of <Z>."""
 
     scene: str
     scene_parameters: Mapping
@@ -59,6 +60,7 @@ class ReportInputs:
     versions: Mapping | None = None
     git_commit: str | None = None
     fne_summary: Mapping | None = None
+    pressure_study: Mapping | None = None
 
 
 def build(inp: ReportInputs) -> M.Report:
@@ -81,7 +83,8 @@ def build(inp: ReportInputs) -> M.Report:
         sensitivity=inp.sensitivity, packings=inp.packings, timings=inp.timings,
         versions=inp.versions, git_commit=inp.git_commit, theory_commits=inp.theory_commits,
         anisotropy_inputs=tables["anisotropy_inputs"], verdicts=tables["verdicts"],
-        theory_by_z=by_z or None, fne=fne_sec or None)
+        theory_by_z=by_z or None, fne=fne_sec or None,
+        z_reference=sections.z_reference(inp.pressure_study, inp.scene_parameters))
 
 
 def write(report: M.Report, json_path: str | Path, md_path: str | Path,

@@ -262,7 +262,32 @@ def _significant(dem: DemSection, verdicts: Mapping | None) -> list[str]:
     return V.significant_z(dem.Z_count)
 
 
-def _dem_rows(dem: DemSection, verdicts: Mapping | None) -> list[ClaimRow]:
+def _isostatic_row(mz, mz_ci, n, z_reference: Mapping | None) -> ClaimRow:
+    """The DEM's interior <Z> against the isostatic 4 of the claim <beta> = <Z> iff <Z> = 4:
+    against 4 + A p^a at the scene's pressure when the pressure study has run
+    (``z_reference``: :func:`edwards.stats.scaling.reference`; agrees when it lies inside the
+    DEM's 95% interval, close within half the width of its own interval), else against 4 with
+    no finite-pressure reference (and the row says so)."""
+    if not z_reference:
+        return _row("mean_beta", "DEM", "<Z> of non-rattlers against 4 (isostatic; no "
+                    "finite-pressure reference: the pressure study has not run)", 4.0, mz,
+                    mz_ci, n=n, population="all", verdict=V.value_verdict(4.0, mz, mz_ci))
+    ref, (lo, hi) = z_reference["value"], z_reference["ci"]
+    a, (a_lo, a_hi) = z_reference["a"], z_reference["a_ci"]
+    span = (f"fitted over p = {z_reference['pressures']}" if z_reference.get("pressures")
+            else "fitted by the pressure study")
+    quantity = (f"<Z> of non-rattlers against 4 + A p^a at p = {z_reference['pressure']:g} "
+                f"(finite-pressure reference of the pressure study, {span}: a = {a:.3f} "
+                f"[{a_lo:.3f}, {a_hi:.3f}], reference [{lo:.4f}, {hi:.4f}]; 4 at p -> 0)")
+    verdict = V.value_verdict(ref, mz, mz_ci, scale=hi - lo,
+                              scale_source="the width of the reference's 95% interval",
+                              claimed="finite-pressure reference")
+    return _row("mean_beta", "DEM", quantity, ref, mz, mz_ci, n=n, population="all",
+                verdict=verdict)
+
+
+def _dem_rows(dem: DemSection, verdicts: Mapping | None,
+              z_reference: Mapping | None = None) -> list[ClaimRow]:
     rows = []
     sig, beta = dem.sigma, dem.beta
     signif = _significant(dem, verdicts)
@@ -288,9 +313,7 @@ def _dem_rows(dem: DemSection, verdicts: Mapping | None) -> list[ClaimRow]:
                      mz, mb, mb_ci, n=dem.n_nonrattlers, population="all",
                      headline="mle", verdict=V.value_verdict(mz, mb, mb_ci)
                      if mz is not None else None))
-    rows.append(_row("mean_beta", "DEM", "<Z> of non-rattlers against 4 (isostatic)", 4.0, mz,
-                     mz_ci, n=dem.n_nonrattlers, population="all",
-                     verdict=V.value_verdict(4.0, mz, mz_ci)))
+    rows.append(_isostatic_row(mz, mz_ci, dem.n_nonrattlers, z_reference))
     frac, cnt = dem.Z_fraction, dem.Z_count
     small = [z for z in Z_KEYS if float(frac.get(z, 0.0)) < SIGNIFICANT_FRACTION]
     text = ("agrees (" + ", ".join(f"Z = {z}: {float(frac.get(z, 0.0)):.1%}" for z in Z_KEYS)
@@ -367,7 +390,8 @@ def _theory_rows(theory: Mapping[str, TheoryEntry], shapes: Mapping[str, Mapping
 def claims(dem: DemSection, theory: Mapping[str, TheoryEntry], *,
            shapes: Mapping | None = None,
            paper_mode: str | None = PAPER_MODE, verdicts: Mapping | None = None,
-           anisotropic: bool = False, tolerance: float | None = None) -> list[ClaimRow]:
+           anisotropic: bool = False, tolerance: float | None = None,
+           z_reference: Mapping | None = None) -> list[ClaimRow]:
     """Every row of the claim table (:class:`edwards.report.model.ClaimRow`, in the order of
     :data:`CLAIMS`).
 
@@ -382,9 +406,11 @@ def claims(dem: DemSection, theory: Mapping[str, TheoryEntry], *,
     the like-for-like features and the shape scales; without it those rows are ``not
     judged``). ``anisotropic``: the loading is not isotropic; rows of :data:`ISOTROPIC_CLAIMS`
     get the verdict ``not applicable`` and do not count. ``tolerance``: unused (kept for old
-    callers; no verdict of the paper's claims uses a fixed tolerance).
+    callers; no verdict of the paper's claims uses a fixed tolerance). ``z_reference``: the
+    finite-pressure reference of <Z> (:func:`edwards.stats.scaling.reference`; None: the
+    pressure study has not run).
     """
-    rows = _dem_rows(dem, verdicts)
+    rows = _dem_rows(dem, verdicts, z_reference)
     rows += _theory_rows(theory, shapes or {}, paper_mode, verdicts, dem)
     if anisotropic:
         code, text = NOT_APPLICABLE

@@ -51,6 +51,7 @@ those fields).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -66,6 +67,7 @@ from . import model as M
 from . import verdicts as V
 from ..stats import fits
 from ..stats import headline as headline_mod
+from ..stats import scaling
 from ..stats.distances import SHAPE_NAMES
 from ..stats.populations import POPULATIONS, dem_moments  # noqa: F401  (re-exported)
 from ..pipeline import scene as scene_mod
@@ -491,7 +493,7 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
                  theory_commits: Mapping[str, str] | None = None,
                  anisotropy_inputs: Mapping | None = None,
                  verdicts: Mapping | None = None, theory_by_z: Mapping | None = None,
-                 fne: Mapping | None = None) -> M.Report:
+                 fne: Mapping | None = None, z_reference: Mapping | None = None) -> M.Report:
     """The report as a :class:`edwards.report.model.Report` (its JSON:
     :func:`edwards.report.model.to_json`, schema in :mod:`edwards.report.model`).
 
@@ -509,7 +511,9 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     packings' stress ratio); ``verdicts``: :func:`edwards.report.verdicts.report_verdicts` of the
     DEM tables and the figure loading's theories (without it the fit, tail-form and
     like-for-like rows are *not judged*); ``theory_by_z``: :func:`edwards.report.byz.section`
-    and ``fne``: :func:`edwards.report.fne.section` (empty or None: no such section).
+    and ``fne``: :func:`edwards.report.fne.section` (empty or None: no such section);
+    ``z_reference``: the finite-pressure reference of <Z> at the scene's pressure
+    (:func:`z_reference`; None: the pressure study has not run).
     """
     th = {name: {mode: theory_entry(r) for mode, r in by_mode.items()}
           for name, by_mode in theories.items()}
@@ -528,7 +532,7 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     aniso = scene_mod.anisotropic_loading([t["ratio_target"] for t in fig.values()],
                                           stress_ratio, [p.get("stress_ratio") for p in stress])
     rows = claims_mod.claims(dem_model, fig_model, shapes=shapes or {}, paper_mode=paper_mode,
-                             verdicts=verdicts, anisotropic=aniso)
+                             verdicts=verdicts, anisotropic=aniso, z_reference=z_reference)
     anisotropy = None
     if aniso:
         if not anisotropy_inputs or "moments" not in anisotropy_inputs:
@@ -607,3 +611,29 @@ def write_json(report, path: str | Path) -> None:
     from ..formats.fits_json import write_fit_parameters
 
     write_fit_parameters(path, M.to_json(report))
+
+
+def read_pressure_study(path, scene: str) -> dict | None:
+    """The pressure study's ``pressure.json`` at ``path`` when it exists and its base scene is
+    ``scene`` (its power law is then that scene's finite-pressure reference of <Z>), else None
+    (the study has not run, or it was made from another scene)."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    study = json.loads(path.read_text())
+    return study if study.get("base") == scene else None
+
+
+def z_reference(pressure_study: Mapping | None, scene_parameters: Mapping) -> dict | None:
+    """The pressure study's reference of <Z> at the scene's pressure
+    (:func:`edwards.stats.scaling.reference` of its ``power_law``; the study's pressures
+    listed), or None when the study has not run (``pressure_study`` None: no
+    ``results/pressure/pressure.json``) or its fit has no replicates."""
+    if not pressure_study:
+        return None
+    ref = scaling.reference(pressure_study.get("power_law") or {},
+                            scene_parameters.get("pressure"))
+    if ref is not None:
+        ref["pressures"] = ", ".join(f"{r['pressure']:g}" for r in
+                                     pressure_study.get("pressures") or [])
+    return ref

@@ -170,7 +170,9 @@ def fit_power_law(pressures: Sequence[float], mean_z: Sequence[Sequence[float]],
         the seed of its ``numpy.random.Generator``.
 
     Returns ``A``, ``a`` (point fit), ``A_ci``, ``a_ci`` (bootstrap percentile intervals),
-    ``A_se``, ``a_se`` (curve_fit covariance), ``mean``, ``sem`` (P,), ``n_bootstrap``.
+    ``A_se``, ``a_se`` (curve_fit covariance), ``mean``, ``sem`` (P,), ``n_bootstrap`` and
+    ``replicates`` (the bootstrap ``[A, a]`` pairs: :func:`edwards.stats.scaling.reference`
+    turns them into the interval of <Z> at one pressure).
     """
     p = np.asarray(pressures, np.float64)
     groups = [np.asarray(g, np.float64) for g in mean_z]
@@ -195,7 +197,8 @@ def fit_power_law(pressures: Sequence[float], mean_z: Sequence[Sequence[float]],
     return {"A": amp, "a": a, "A_ci": [float(v) for v in np.percentile(r[:, 0], q)],
             "a_ci": [float(v) for v in np.percentile(r[:, 1], q)],
             "A_se": float(math.sqrt(cov[0, 0])), "a_se": float(math.sqrt(cov[1, 1])),
-            "mean": means.tolist(), "sem": sem.tolist(), "n_bootstrap": len(reps)}
+            "mean": means.tolist(), "sem": sem.tolist(), "n_bootstrap": len(reps),
+            "replicates": r.tolist() if reps else []}
 
 
 def packing_mean_z(seed, z, rattler) -> dict[int, float]:
