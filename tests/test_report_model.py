@@ -88,9 +88,9 @@ def test_a_new_claim_row_touches_only_the_claim_and_its_test(dem_fits, monkeypat
                                                  "than six contacts."))
     dem_rows = claims._dem_rows
 
-    def with_new(dem, verdicts):       # reads the model's DemSection as it is
+    def with_new(dem, verdicts, *rest):    # reads the model's DemSection as it is
         z_max = float(max(int(z) for z, n in dem.Z_count.items() if n))
-        return dem_rows(dem, verdicts) + [claims._row(
+        return dem_rows(dem, verdicts, *rest) + [claims._row(
             "z_max", "DEM", "largest Z", 6.0, z_max,
             verdict=V.value_verdict(6.0, z_max, [z_max, z_max]))]
     monkeypatch.setattr(claims, "_dem_rows", with_new)

@@ -56,6 +56,8 @@ module imports only from its own stage and earlier ones (``tests/test_layering.p
   - :mod:`edwards.stats.populations` the DEM's populations as samples; mean of s and <w_x>/<w_y>
     with intervals.
   - :mod:`edwards.stats.headline`    the declared headline estimators and their measured robustness.
+  - :mod:`edwards.stats.scaling`     the finite-pressure reference of <Z>: 4 + A p^a from the
+                                     pressure study's fit and its bootstrap replicates.
 
 - :mod:`edwards.transport`   the transport equation (eqs. 2-4; subpackage), per loading; its
   registry of theory modes (:mod:`edwards.transport.modes`) and its files.
