@@ -180,6 +180,130 @@ def test_rerounded_frame_is_the_same_points_in_new_coordinates():
     np.testing.assert_allclose(new.coordinates(r.point(y)), z, atol=1e-12)
 
 
+def billiard_chain(rounding, n, rng, length, cap=1000, thin=1, reflect_sign=2.0):
+    """(n // thin, M) thinned states of n billiard trajectories from the centre, and the
+    numbers of reflections and capped (rejected) trajectories."""
+    y, out, refl, capped = np.zeros(rounding.k), [], 0, 0
+    for s in range(n):
+        f, y, a, b = sampler.run_billiard(rounding, y, 1, rng, length=length, cap=cap,
+                                          reflect_sign=reflect_sign)
+        refl, capped = refl + a, capped + b
+        if (s + 1) % thin == 0:
+            out.append(f)
+    return np.array(out), refl, capped
+
+
+@pytest.mark.parametrize("d, cap, length, n, thin", [(3, 1000, 40.0, 6000, 2),
+                                                     (6, 1000, 40.0, 6000, 2),
+                                                     (6, 6, 15.0, 20000, 5)])
+def test_billiard_simplex_marginals_are_beta_1_d_minus_1(d, cap, length, n, thin):
+    """Uniform on {f >= 0, sum f = 1}: the billiard walk's f_m ~ Beta(1, d - 1), also with a
+    cap of 6 reflections that rejects ~40 % of the trajectories (the rejection is exact)."""
+    rng = np.random.default_rng(60 + d + cap)
+    r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
+    f, refl, capped = billiard_chain(r, n, rng, length=length, cap=cap, thin=thin)
+    assert capped > 0.2 * n if cap < 10 else (refl > 5 * n and capped == 0)   # the cap bites
+    assert np.allclose(f.sum(axis=1), 1.0, atol=1e-12) and f.min() >= -1e-14
+    for m in range(d):
+        assert stats.kstest(f[:, m], stats.beta(1, d - 1).cdf).pvalue > 1e-3
+
+
+def test_billiard_matches_rejection_sampling_and_a_wrong_reflection_does_not():
+    """The 3-dimensional polytope in R^6 of the rejection-sampling test: the billiard walk's
+    marginals against rejection sampling (two-sample KS); the same walk with a wrong
+    reflection (v - 1.5 (n.v)/|n|^2 n, which changes the speed) fails it, and fails the
+    simplex's Beta marginals."""
+    rng = np.random.default_rng(27)
+    A = np.array([[1, 1, 1, 1, 1, 1], [1, -1, 0.5, 0, -0.3, 0.2], [0, 1, -1, 1, 0, -0.5]], float)
+    f0 = np.array([0.2, 0.15, 0.2, 0.15, 0.2, 0.1])
+    b = A @ f0
+    r = frame(A, b, f0)
+    x = rng.uniform(-0.7, 0.7, size=(400000, r.B.shape[1]))
+    g = f0 + x @ r.B.T
+    g = g[np.all(g >= 0, axis=1)][:4000]
+    f, refl, _ = billiard_chain(r, 6000, rng, length=20.0, thin=2)
+    assert np.abs(f @ A.T - b).max() < 1e-12 and refl > 6000
+    assert min(stats.ks_2samp(f[:, m], g[:, m]).pvalue for m in range(6)) > 1e-3
+    bad, _, _ = billiard_chain(r, 6000, rng, length=20.0, thin=2, reflect_sign=1.5)
+    assert min(stats.ks_2samp(bad[:, m], g[:, m]).pvalue for m in range(6)) < 1e-6
+    s = frame(np.ones((1, 6)), [1.0], np.full(6, 1.0 / 6))
+    bad, _, _ = billiard_chain(s, 6000, rng, length=40.0, thin=2, reflect_sign=1.5)
+    assert min(stats.kstest(bad[:, m], stats.beta(1, 5).cdf).pvalue for m in range(6)) < 1e-6
+
+
+def test_billiard_reverses_exactly_and_keeps_balance():
+    """A trajectory's end with its velocity reversed retraces it to the start (the reversal
+    that makes the move exact), through several reflections; the forces stay on {A f = b}."""
+    d = 6
+    r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
+    rng = np.random.default_rng(3)
+    y0 = 0.3 * sampler.near_boundary_start(r, rng)
+    z = rng.standard_normal((1, r.k))
+    f, y = r.point(y0), y0.copy()
+    refl, capped = sampler.billiard_kernel(f, y, r.Dt, z, np.array([30.0]), 1000, 2.0)
+    assert refl >= 5 and capped == 0 and abs(f.sum() - 1.0) < 1e-12 and f.min() >= 0.0
+    # the final velocity: replay with a recorder is not exposed; reverse by the flow's
+    # symmetry instead: from the end, the reversed final velocity returns to y0
+    v = _billiard_final_velocity(r, y0, z[0], 30.0)
+    f2, y2 = r.point(y), y.copy()
+    sampler.billiard_kernel(f2, y2, r.Dt, -v[None, :] * np.sqrt(r.k), np.array([30.0]), 1000,
+                            2.0)
+    assert np.allclose(y2, y0, atol=1e-9)
+
+
+def _billiard_final_velocity(r, y0, z, length):
+    """The final velocity of the billiard trajectory from y0 with velocity z / sqrt(k) (a
+    plain-numpy replay of the kernel's flow, for the reversal test)."""
+    v, f, left = z / np.sqrt(r.k), r.point(y0), length
+    while True:
+        w = r.Dt.T @ v
+        neg = w < 0
+        t = np.min(-f[neg] / w[neg]) if neg.any() else np.inf
+        if t >= left:
+            return v
+        f, left = f + t * w, left - t
+        m = int(np.flatnonzero(neg)[np.argmin(-f[neg] / w[neg])])
+        n = r.Dt[:, m]
+        v = v - 2.0 * (n @ v) / (n @ n) * n
+
+
+def _reference_sweeps(rounding, y, u, v, every):
+    """Plain-numpy coordinate hit-and-run with radial moves (the kernel's definition: one
+    reduction pass, then the update, per step), for the fused kernel's test."""
+    f, y, k = rounding.point(y), np.array(y, float), rounding.k
+    for s in range(u.shape[0]):
+        for j in range(k):
+            d = rounding.Dt[j]
+            w = d / np.maximum(f, 2.2250738585072014e-308)
+            wmax, wmin = max(w.max(), 0.0), min(w.min(), 0.0)
+            lo = -1.0 / wmax if wmax > 0.0 else -1e300
+            hi = -1.0 / wmin if wmin < 0.0 else 1e300
+            t = lo + u[s, j] * (hi - lo)
+            f, y[j] = f + t * d, y[j] + t
+            if every and (j + 1) % every == 0:
+                r = min(((f - rounding.centre) / rounding.centre).min(), 0.0)
+                if r < 0.0:
+                    sc = (-1.0 / r) * v[s, (j + 1) // every - 1] ** (1.0 / k)
+                    f, y = rounding.centre + sc * (f - rounding.centre), y * sc
+    return f, y
+
+
+@pytest.mark.parametrize("every", [0, 2])
+def test_the_fused_sweep_kernel_is_the_two_pass_definition(every):
+    """sweep_kernel (update fused with the next step's reduction) gives the numbers of the
+    plain two-pass definition, with and without radial moves, on the 6-simplex."""
+    r = frame(np.ones((1, 6)), [1.0], np.full(6, 1.0 / 6))
+    rng = np.random.default_rng(5)
+    y0 = 0.5 * sampler.near_boundary_start(r, rng)
+    u, v = rng.random((3, r.k)), rng.random((3, max(r.k // max(every, 1), 1)))
+    f, y = r.point(y0), y0.copy()
+    sampler.sweep_kernel(f, y, r.Dt, u, r.centre, v, every)
+    fr, yr = _reference_sweeps(r, y0, u, v, every)
+    assert np.allclose(y, yr, rtol=1e-10, atol=1e-13) and np.allclose(f, fr, rtol=1e-10,
+                                                                      atol=1e-13)
+    assert not np.allclose(y, y0)
+
+
 def test_a_z5_grain_matches_the_cone_sampling_of_the_transport_package():
     """The polytope of one Z = 5 grain at t = 1 (balance plus eq. 1's t): the FNE sampler and
     the transport package's pulling triangulation give the same force marginals."""

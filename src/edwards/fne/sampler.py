@@ -99,6 +99,21 @@ def radial_kernel(f, y, fc, u):  # pragma: no cover - compiled
         y[j] *= s
 
 
+@numba.njit(cache=True, nogil=True, fastmath={"nnan", "ninf", "nsz", "reassoc", "arcp"})
+def _step_and_chord(f, dprev, t, d):  # pragma: no cover - compiled
+    """In place f += t dprev, then :func:`_chord_reciprocals` (f, d) of the updated f, in one
+    pass over f (no contraction to fused multiply-adds: the same numbers as the two passes)."""
+    wmax = 0.0
+    wmin = 0.0
+    for m in range(f.size):
+        fm = f[m] + t * dprev[m]
+        f[m] = fm
+        w = d[m] / max(fm, 2.2250738585072014e-308)
+        wmax = max(wmax, w)
+        wmin = min(wmin, w)
+    return wmax, wmin
+
+
 @numba.njit(cache=True, nogil=True)
 def sweep_kernel(f, y, Dt, u, fc, v, every):  # pragma: no cover - compiled
     r"""In place: ``u.shape[0]`` sweeps of coordinate hit-and-run; f (M,), y (k,), Dt (k, M)
@@ -107,20 +122,29 @@ def sweep_kernel(f, y, Dt, u, fc, v, every):  # pragma: no cover - compiled
     uniforms v (S, k // every); ``every`` = 0: none (v unused).
 
     The chord of f + t d >= 0 is :math:`t \in [-1/w_+, -1/w_-]` with
-    :math:`w_\pm` the largest and smallest :math:`d_m / f_m` (one reduction per step)."""
+    :math:`w_\pm` the largest and smallest :math:`d_m / f_m` (one reduction per step). Step
+    j's update of f is fused with step j + 1's reduction (:func:`_step_and_chord`): one pass
+    over f per step, the numbers of an update pass followed by a reduction pass."""
     k, M = Dt.shape
     for s in range(u.shape[0]):
+        t = 0.0                      # pending update f += t * Dt[prev]
+        prev = 0
         for j in range(k):
             d = Dt[j]
-            wmax, wmin = _chord_reciprocals(f, d)
+            wmax, wmin = _step_and_chord(f, Dt[prev], t, d)
             lo = -1.0 / wmax if wmax > 0.0 else -1e300
             hi = -1.0 / wmin if wmin < 0.0 else 1e300
             t = lo + u[s, j] * (hi - lo)
-            for m in range(M):
-                f[m] += t * d[m]
             y[j] += t
+            prev = j
             if every > 0 and (j + 1) % every == 0:
+                for m in range(M):
+                    f[m] += t * d[m]
+                t = 0.0
                 radial_kernel(f, y, fc, v[s, (j + 1) // every - 1])
+        d = Dt[prev]
+        for m in range(M):
+            f[m] += t * d[m]
 
 
 def _hessian(B, f):
@@ -246,3 +270,116 @@ def run_sweeps(rounding: Rounding, y, n: int, rng: np.random.Generator, *, resyn
         v = rng.random((n, nr)) if nr else np.zeros((n, 1))
         sweep_kernel(f, y, rounding.Dt, u, rounding.centre, v, every if nr else 0)
     return (rounding.point(y) if resync else f), y
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _hit(f, w):  # pragma: no cover - compiled
+    """(t, m): the first time t > 0 at which f + t w leaves {f >= 0} and the facet m it
+    crosses (inf, -1 when w >= 0); f floored at the smallest normal double as in
+    :func:`_chord_reciprocals`."""
+    best = 0.0
+    arg = -1
+    for m in range(f.size):
+        r = w[m] / max(f[m], 2.2250738585072014e-308)
+        if r < best:
+            best = r
+            arg = m
+    return (-1.0 / best, arg) if arg >= 0 else (np.inf, -1)
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _axpy_rows(w, Dt, c):  # pragma: no cover - compiled
+    """In place w += Dt.T @ c (w (M,), Dt (k, M), c (k,)), streaming Dt row by row."""
+    k, M = Dt.shape
+    for j in range(k):
+        cj = c[j]
+        if cj != 0.0:
+            d = Dt[j]
+            for m in range(M):
+                w[m] += cj * d[m]
+
+
+@numba.njit(cache=True, nogil=True)
+def billiard_kernel(f, y, Dt, z, lengths, cap, reflect_sign):  # pragma: no cover - compiled
+    r"""In place: ``lengths.size`` trajectories of the reflective (billiard) walk of the
+    uniform measure in the rounded frame; f (M,), y (k,), Dt (k, M) as :func:`sweep_kernel`,
+    z (S, k) standard normals (velocity of trajectory s: :math:`v = z_s / \sqrt{k}`, speed
+    ~1), lengths (S,) the durations T_s (so about the distances, in the frame's units), cap
+    the most reflections per trajectory. Returns (reflections, capped) counts.
+
+    A trajectory moves y + t v in straight lines and reflects specularly off the facet
+    :math:`f_m = 0` it meets (normal :math:`n = D^\top e_m` = column m of Dt in y-space):
+    :math:`v \leftarrow v - 2 (n\cdot v)/|n|^2\, n`, with :math:`n\cdot v = w_m`, w = D v the
+    M-space velocity, updated by one pass over Dt (:math:`w \leftarrow w - \alpha D n`).
+    The flow preserves the speed and the volume, and reversing the final velocity retraces it,
+    so with a fresh Gaussian velocity each trajectory is an exact MCMC step of the uniform
+    measure (Chevallier, Pion and Cazals 2018). A trajectory that would need more than ``cap``
+    reflections is rejected (the start kept): the set {at most cap reflections} is invariant
+    under that reversal, so the rejection keeps detailed balance. ``reflect_sign`` is 2 for
+    the specular reflection (any other value: a deliberately wrong reflection, for tests)."""
+    k, M = Dt.shape
+    scale = 1.0 / np.sqrt(k)
+    f0 = np.empty(M)
+    y0 = np.empty(k)
+    w = np.empty(M)
+    v = np.empty(k)
+    n = np.empty(k)
+    refl, capped = 0, 0
+    for s in range(lengths.size):
+        f0[:] = f
+        y0[:] = y
+        for j in range(k):
+            v[j] = z[s, j] * scale
+        w[:] = 0.0
+        _axpy_rows(w, Dt, v)
+        left = lengths[s]
+        hits = 0
+        while True:
+            t, m = _hit(f, w)
+            step = min(t, left)
+            for i in range(M):
+                f[i] += step * w[i]
+            for j in range(k):
+                y[j] += step * v[j]
+            left -= step
+            if left <= 0.0:
+                break
+            hits += 1
+            if hits > cap:
+                break
+            nn = 0.0
+            for j in range(k):
+                n[j] = Dt[j, m]
+                nn += n[j] * n[j]
+            a = reflect_sign * w[m] / nn
+            for j in range(k):
+                v[j] -= a * n[j]
+                n[j] *= -a
+            _axpy_rows(w, Dt, n)
+            f[m] = max(f[m], 0.0)
+        if hits > cap:
+            f[:] = f0
+            y[:] = y0
+            capped += 1
+        else:
+            refl += hits
+    return refl, capped
+
+
+def run_billiard(rounding: Rounding, y, n: int, rng: np.random.Generator, *, length: float,
+                 cap: int, f=None, reflect_sign: float = 2.0):
+    """(f, y, reflections, capped) after n billiard trajectories (:func:`billiard_kernel`)
+    from y (copied), durations uniform on [0, ``length``]; f resynchronised from y at the end
+    (``f``: the state's forces if the caller has them, copied). The velocities' normals are
+    drawn before the durations' uniforms."""
+    y = np.array(y, np.float64)
+    f = rounding.point(y) if f is None else np.array(f, np.float64)
+    if not (float(length) > 0.0 and int(cap) >= 0):
+        raise ValueError(f"billiard length = {length}, cap = {cap}: need length > 0, cap >= 0")
+    refl = capped = 0
+    if n:
+        z = rng.standard_normal((n, y.size))
+        lengths = float(length) * rng.random(n)
+        refl, capped = billiard_kernel(f, y, rounding.Dt, z, lengths, int(cap),
+                                       float(reflect_sign))
+    return rounding.point(y), y, int(refl), int(capped)
