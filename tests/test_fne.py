@@ -180,13 +180,15 @@ def test_rerounded_frame_is_the_same_points_in_new_coordinates():
     np.testing.assert_allclose(new.coordinates(r.point(y)), z, atol=1e-12)
 
 
-def billiard_chain(rounding, n, rng, length, cap=1000, thin=1, reflect_sign=2.0):
+def billiard_chain(rounding, n, rng, length, cap=1000, thin=1, reflect_sign=2.0, columns=3):
     """(n // thin, M) thinned states of n billiard trajectories from the centre, and the
-    numbers of reflections and capped (rejected) trajectories."""
+    numbers of reflections and capped (rejected) trajectories; a column cache of ``columns``
+    facets (3: some facets cached, the others not)."""
     y, out, refl, capped = np.zeros(rounding.k), [], 0, 0
+    cache = sampler.billiard_cache(rounding, columns)
     for s in range(n):
         f, y, a, b = sampler.run_billiard(rounding, y, 1, rng, length=length, cap=cap,
-                                          reflect_sign=reflect_sign)
+                                          reflect_sign=reflect_sign, cache=cache)
         refl, capped = refl + a, capped + b
         if (s + 1) % thin == 0:
             out.append(f)
@@ -240,15 +242,32 @@ def test_billiard_reverses_exactly_and_keeps_balance():
     y0 = 0.3 * sampler.near_boundary_start(r, rng)
     z = rng.standard_normal((1, r.k))
     f, y = r.point(y0), y0.copy()
-    refl, capped = sampler.billiard_kernel(f, y, r.Dt, z, np.array([30.0]), 1000, 2.0)
+    refl, capped = sampler.billiard_kernel(f, y, r.Dt, z, np.array([30.0]), 1000, 2.0,
+                                           *sampler.billiard_cache(r, 0))
     assert refl >= 5 and capped == 0 and abs(f.sum() - 1.0) < 1e-12 and f.min() >= 0.0
     # the final velocity: replay with a recorder is not exposed; reverse by the flow's
     # symmetry instead: from the end, the reversed final velocity returns to y0
     v = _billiard_final_velocity(r, y0, z[0], 30.0)
     f2, y2 = r.point(y), y.copy()
     sampler.billiard_kernel(f2, y2, r.Dt, -v[None, :] * np.sqrt(r.k), np.array([30.0]), 1000,
-                            2.0)
+                            2.0, *sampler.billiard_cache(r, 3))
     assert np.allclose(y2, y0, atol=1e-9)
+
+
+def test_billiard_column_cache_gives_the_same_trajectory():
+    """A trajectory with a full column cache, a partial one and none: the same end point (the
+    cached D n is the same column up to round-off); the cache fills with the facets met."""
+    r = frame(np.ones((1, 6)), [1.0], np.full(6, 1.0 / 6))
+    rng = np.random.default_rng(8)
+    y0, z = 0.3 * sampler.near_boundary_start(r, rng), rng.standard_normal((3, r.k))
+    ends = []
+    for columns in (0, 2, 6):
+        f, y, cache = r.point(y0), y0.copy(), sampler.billiard_cache(r, columns)
+        refl, _ = sampler.billiard_kernel(f, y, r.Dt, z, np.array([20.0, 20.0, 20.0]), 1000,
+                                          2.0, *cache)
+        ends.append(y)
+        assert cache[2][0] == min(columns, np.count_nonzero(cache[0] >= 0)) and refl >= 5
+    assert np.allclose(ends[0], ends[1], atol=1e-9) and np.allclose(ends[0], ends[2], atol=1e-9)
 
 
 def _billiard_final_velocity(r, y0, z, length):

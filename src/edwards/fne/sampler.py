@@ -35,6 +35,11 @@ uniform measure in *some* linear frame, so the kept chain is an exact (time-homo
 of it; the pilot's states depend on the frame's choice only through the start of the kept
 chain, i.e. the pilot is burn-in (its sweeps must lie inside the discarded part).
 
+*Billiard walk* (:func:`billiard_kernel`, :func:`run_billiard`; not used by the chains):
+reflective Hamiltonian Monte Carlo of the uniform measure in the rounded frame (straight lines,
+specular reflections off the facets, a fresh Gaussian velocity per trajectory); exact, measured
+no faster per CPU second than coordinate hit-and-run on a paper packing (docs/fne.md).
+
 The numba kernel :func:`sweep_kernel` runs sweeps in place; the uniforms come from a seeded
 ``numpy.random.Generator`` (same seed, same chain, for the same BLAS thread count: the
 chains amplify the round-off of the frame's matrix products).
@@ -300,7 +305,8 @@ def _axpy_rows(w, Dt, c):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def billiard_kernel(f, y, Dt, z, lengths, cap, reflect_sign):  # pragma: no cover - compiled
+def billiard_kernel(f, y, Dt, z, lengths, cap, reflect_sign, slot, cols,
+                    used):  # pragma: no cover - compiled
     r"""In place: ``lengths.size`` trajectories of the reflective (billiard) walk of the
     uniform measure in the rounded frame; f (M,), y (k,), Dt (k, M) as :func:`sweep_kernel`,
     z (S, k) standard normals (velocity of trajectory s: :math:`v = z_s / \sqrt{k}`, speed
@@ -316,7 +322,12 @@ def billiard_kernel(f, y, Dt, z, lengths, cap, reflect_sign):  # pragma: no cove
     measure (Chevallier, Pion and Cazals 2018). A trajectory that would need more than ``cap``
     reflections is rejected (the start kept): the set {at most cap reflections} is invariant
     under that reversal, so the rejection keeps detailed balance. ``reflect_sign`` is 2 for
-    the specular reflection (any other value: a deliberately wrong reflection, for tests)."""
+    the specular reflection (any other value: a deliberately wrong reflection, for tests).
+
+    Column cache of :math:`D n_m = D D^\top e_m` (the same numbers up to round-off): slot
+    (M,) int64, the row of cols (C, M) holding facet m's column (-1: none), used (1,) int64
+    the rows filled; the first C facets met are cached, and a reflection off a cached facet
+    costs O(M) instead of a pass over Dt. C = 0: no cache."""
     k, M = Dt.shape
     scale = 1.0 / np.sqrt(k)
     f0 = np.empty(M)
@@ -354,8 +365,21 @@ def billiard_kernel(f, y, Dt, z, lengths, cap, reflect_sign):  # pragma: no cove
             a = reflect_sign * w[m] / nn
             for j in range(k):
                 v[j] -= a * n[j]
-                n[j] *= -a
-            _axpy_rows(w, Dt, n)
+            i = slot[m]
+            if i < 0 and used[0] < cols.shape[0]:
+                i = used[0]
+                used[0] += 1
+                slot[m] = i
+                cols[i, :] = 0.0
+                _axpy_rows(cols[i], Dt, n)
+            if i >= 0:
+                col = cols[i]
+                for q in range(M):
+                    w[q] -= a * col[q]
+            else:
+                for j in range(k):
+                    n[j] *= -a
+                _axpy_rows(w, Dt, n)
             f[m] = max(f[m], 0.0)
         if hits > cap:
             f[:] = f0
@@ -366,12 +390,20 @@ def billiard_kernel(f, y, Dt, z, lengths, cap, reflect_sign):  # pragma: no cove
     return refl, capped
 
 
+def billiard_cache(rounding: Rounding, columns: int) -> tuple:
+    """An empty column cache of :func:`billiard_kernel` for ``columns`` facets (8 M bytes
+    each) of this frame (shared by every chain in it)."""
+    M = rounding.Dt.shape[1]
+    return (np.full(M, -1, np.int64), np.empty((int(columns), M)), np.zeros(1, np.int64))
+
+
 def run_billiard(rounding: Rounding, y, n: int, rng: np.random.Generator, *, length: float,
-                 cap: int, f=None, reflect_sign: float = 2.0):
+                 cap: int, f=None, reflect_sign: float = 2.0, cache=None):
     """(f, y, reflections, capped) after n billiard trajectories (:func:`billiard_kernel`)
     from y (copied), durations uniform on [0, ``length``]; f resynchronised from y at the end
-    (``f``: the state's forces if the caller has them, copied). The velocities' normals are
-    drawn before the durations' uniforms."""
+    (``f``: the state's forces if the caller has them, copied); ``cache``: a
+    :func:`billiard_cache` of this frame (default none). The velocities' normals are drawn
+    before the durations' uniforms."""
     y = np.array(y, np.float64)
     f = rounding.point(y) if f is None else np.array(f, np.float64)
     if not (float(length) > 0.0 and int(cap) >= 0):
@@ -380,6 +412,7 @@ def run_billiard(rounding: Rounding, y, n: int, rng: np.random.Generator, *, len
     if n:
         z = rng.standard_normal((n, y.size))
         lengths = float(length) * rng.random(n)
+        cache = billiard_cache(rounding, 0) if cache is None else cache
         refl, capped = billiard_kernel(f, y, rounding.Dt, z, lengths, int(cap),
-                                       float(reflect_sign))
+                                       float(reflect_sign), *cache)
     return rounding.point(y), y, int(refl), int(capped)
