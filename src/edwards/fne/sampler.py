@@ -37,8 +37,9 @@ chain, i.e. the pilot is burn-in (its sweeps must lie inside the discarded part)
 
 *Billiard walk* (:func:`billiard_kernel`, :func:`run_billiard`; not used by the chains):
 reflective Hamiltonian Monte Carlo of the uniform measure in the rounded frame (straight lines,
-specular reflections off the facets, a fresh Gaussian velocity per trajectory); exact, measured
-no faster per CPU second than coordinate hit-and-run on a paper packing (docs/fne.md).
+specular reflections off the facets, a fresh Gaussian velocity per trajectory); exact; with its
+column cache (:func:`billiard_cache`) it mixes 3 times faster per CPU second than coordinate
+hit-and-run on a paper packing (docs/fne.md).
 
 The numba kernel :func:`sweep_kernel` runs sweeps in place; the uniforms come from a seeded
 ``numpy.random.Generator`` (same seed, same chain, for the same BLAS thread count: the
