@@ -471,6 +471,27 @@ def test_radial_moves_are_recorded_and_keep_balance(lattice, tmp_path):
         FNESettings(radial_every=-1)
 
 
+def test_billiard_move_in_sample_packing(lattice, tmp_path):
+    """move = billiard is a setting of the file (with its length, cap and cache); same seed,
+    same chains; balanced and non-negative; different from hit-and-run; refused with radial
+    moves or an unknown move."""
+    s = FNESettings(n_chains=2, n_sweeps=20, thin=5, seed=4, move="billiard",
+                    billiard_length=20.0, billiard_cache=8)
+    run = sample_packing(lattice, 1.0, s)
+    write_fne(run, tmp_path / "seed1.h5", seed=1, source="p.h5")
+    back = read_fne(tmp_path / "seed1.h5").settings
+    assert (back.move, back.billiard_length, back.billiard_cache) == ("billiard", 20.0, 8)
+    net = build_network(lattice)
+    assert net.residual(run.contact_mean) < 1e-9 and run.snapshots["pf_force"].min() >= -1e-12
+    assert np.array_equal(sample_packing(lattice, 1.0, s).traces, run.traces)
+    plain = sample_packing(lattice, 1.0, dataclasses.replace(s, move="hit_and_run"))
+    assert not np.array_equal(plain.snapshots["w_x"], run.snapshots["w_x"])
+    with pytest.raises(ValueError, match="radial_every"):
+        dataclasses.replace(s, radial_every=2)
+    with pytest.raises(ValueError, match="move"):
+        FNESettings(move="gibbs")
+
+
 def test_pilot_rerounding_in_sample_packing(lattice, tmp_path):
     """reround_sweeps is a setting of the file; same seed, same chains; balanced and
     non-negative; not the plain chains; the pilot must lie inside the burn-in."""

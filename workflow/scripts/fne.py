@@ -15,7 +15,11 @@ with job_log(snakemake.log[0], "fne") as log:  # noqa: F821
                            burn_in=float(cfg["burn_in"]), thin=int(cfg["thin"]),
                            seed=int(cfg["seed"]) + seed,
                            radial_every=int(cfg.get("radial_every", 0)),
-                           reround_sweeps=int(cfg.get("reround_sweeps", 0)))
+                           reround_sweeps=int(cfg.get("reround_sweeps", 0)),
+                           move=str(cfg.get("move", "hit_and_run")),
+                           billiard_length=float(cfg.get("billiard_length", 160.0)),
+                           billiard_cap=int(cfg.get("billiard_cap", 2000)),
+                           billiard_cache=int(cfg.get("billiard_cache", 1024)))
     expected = dict(smk.params.packing)
     packing, made = read_checked_packing(src, seed, expected)   # this config's, this seed's
     run = sample_packing(packing, width, settings, source=src, log=log.info,

@@ -38,6 +38,8 @@ from .network import NetworkError, build_network
 
 #: Start of chain c: STARTS[c] for c < 3, near-boundary for every further chain.
 STARTS = ("dem", "centre", "boundary")
+#: The moves of a chain (FNESettings.move).
+MOVES = ("hit_and_run", "billiard")
 #: Fewest interior non-rattlers of a Z population whose scalars are traced.
 MIN_TRACED = 20
 
@@ -49,7 +51,11 @@ class FNESettings:
     (coordinate steps between radial moves about the analytic centre,
     :func:`edwards.fne.sampler.radial_kernel`; 0: none), reround_sweeps (pilot sweeps per
     chain after which the frame is re-rounded by the pilot's covariance, module docstring;
-    0: none, the Dikin frame throughout; at most the burn-in sweeps)."""
+    0: none, the Dikin frame throughout; at most the burn-in sweeps), move (``hit_and_run``:
+    coordinate sweeps; ``billiard``: one billiard trajectory per "sweep",
+    :func:`edwards.fne.sampler.run_billiard`, durations uniform on [0, billiard_length], at
+    most billiard_cap reflections, a column cache of billiard_cache facets shared by the
+    chains; no radial moves or pilot re-rounding with it)."""
 
     n_chains: int = 4
     n_sweeps: int = 100
@@ -58,8 +64,13 @@ class FNESettings:
     seed: int = 0
     radial_every: int = 0
     reround_sweeps: int = 0
+    move: str = "hit_and_run"
+    billiard_length: float = 160.0
+    billiard_cap: int = 2000
+    billiard_cache: int = 1024
 
     def __post_init__(self):
+        self._check_move()
         if int(self.n_chains) < 2:
             raise ValueError(f"fne n_chains = {self.n_chains}: need >= 2 (R-hat compares chains)")
         if not 0.0 <= float(self.burn_in) < 1.0:
@@ -76,6 +87,17 @@ class FNESettings:
         if int(self.n_sweeps) * (1.0 - float(self.burn_in)) < max(4, int(self.thin)):
             raise ValueError(f"fne n_sweeps = {self.n_sweeps}, burn_in = {self.burn_in}: fewer "
                              f"than 4 kept sweeps or than one snapshot per chain")
+
+    def _check_move(self):
+        if self.move not in MOVES:
+            raise ValueError(f"fne move = {self.move!r}: need one of {MOVES}")
+        if self.move == "billiard" and (int(self.radial_every) or int(self.reround_sweeps)):
+            raise ValueError("fne move = 'billiard': radial_every and reround_sweeps must be 0")
+        if not (float(self.billiard_length) > 0 and int(self.billiard_cap) >= 0
+                and int(self.billiard_cache) >= 0):
+            raise ValueError(f"fne billiard_length = {self.billiard_length}, billiard_cap = "
+                             f"{self.billiard_cap}, billiard_cache = {self.billiard_cache}: need "
+                             f"length > 0, cap >= 0, cache >= 0")
 
     @property
     def n_burn(self) -> int:
@@ -141,15 +163,24 @@ def _starts(rounding, net, settings, rng) -> tuple[list, list]:
     return names, ys
 
 
-def _chain(rounding, y, sweeps, settings, tracer, rng, acc, f=None):
+def _step(rounding, y, f, settings, rng, cache):
+    """(f, y) after one sweep of the chain's move (a billiard trajectory: one "sweep")."""
+    if settings.move == "billiard":
+        f, y, _, _ = sampler.run_billiard(rounding, y, 1, rng, f=f, cache=cache,
+                                          length=float(settings.billiard_length),
+                                          cap=int(settings.billiard_cap))
+        return f, y
+    return sampler.run_sweeps(rounding, y, 1, rng, f=f, radial_every=int(settings.radial_every))
+
+
+def _chain(rounding, y, sweeps, settings, tracer, rng, acc, f=None, cache=None):
     """Sweeps ``sweeps`` (a range of sweep indices) of one chain from y (forces f, default
     point(y)): their traces (len, Q), the snapshots' network forces, the final (f, y) and the
     coordinates y after every sweep (len, k)."""
     trace, snaps, ys = [], [], []
     f = rounding.point(y) if f is None else f
     for s in sweeps:
-        f, y = sampler.run_sweeps(rounding, y, 1, rng, f=f,
-                                  radial_every=int(settings.radial_every))
+        f, y = _step(rounding, y, f, settings, rng, cache)
         trace.append(tracer(f))
         ys.append(y)
         kept = s - settings.n_burn
@@ -173,11 +204,14 @@ def run_chains(rounding, ys, settings, tracer, rng, acc, log=lambda msg: None, n
     n, pilot = int(settings.n_sweeps), int(settings.reround_sweeps)
     parts = [range(0, n)] if pilot == 0 else [range(0, pilot), range(pilot, n)]
     states = [(None, np.asarray(y, np.float64)) for y in ys]
+    cache = (sampler.billiard_cache(rounding, int(settings.billiard_cache))
+             if settings.move == "billiard" else None)
     traces, snaps = [[] for _ in ys], []
     for i, sweeps in enumerate(parts):
         coords = []
         for c, (f, y) in enumerate(states):
-            tr, sn, states[c], yc = _chain(rounding, y, sweeps, settings, tracer, rng, acc, f)
+            tr, sn, states[c], yc = _chain(rounding, y, sweeps, settings, tracer, rng, acc, f,
+                                           cache)
             traces[c].append(tr)
             snaps += [(c, s, g) for s, g in sn]
             coords.append(yc)
@@ -214,7 +248,8 @@ def sample_packing(packing: Packing, boundary_width: float, settings: FNESetting
         raise NetworkError(f"{source}: no interior non-rattler inside the boundary layer of "
                            f"{boundary_width:g} mean diameters: nothing to measure")
     timings = {"matrix": clock() - t0}
-    need = memory_bytes(net.n_contacts, net.k)
+    need = memory_bytes(net.n_contacts, net.k) + (8 * net.n_contacts * int(settings.billiard_cache)
+                                                   if settings.move == "billiard" else 0)
     log(f"network: {_network_summary(net)}; peak memory ~{need / 2**30:.2f} GB; "
         f"{settings.n_chains} chains x {settings.n_sweeps} sweeps of {net.k} steps")
     if need > max_memory_bytes:

@@ -9,7 +9,9 @@ Root attributes: ``format_version``, ``seed``, ``source`` (the packing file), ``
 the network's ``n_nonrattlers``, ``n_contacts``, ``n_wall_contacts``, ``n_rows``, ``rank``,
 ``k``, ``dem_residual``; the settings ``n_chains``, ``n_sweeps``, ``burn_in``, ``thin``,
 ``rng_seed``, ``radial_every`` (0: no radial move; absent in older files: 0),
-``reround_sweeps`` (0: no pilot re-rounding; absent in older files: 0); ``starts``
+``reround_sweeps`` (0: no pilot re-rounding; absent in older files: 0), ``move``
+(``hit_and_run`` or ``billiard``; absent in older files: ``hit_and_run``), ``billiard_length``,
+``billiard_cap``, ``billiard_cache`` (absent in older files: the defaults); ``starts``
 (JSON list), ``seconds_<phase>`` (CPU seconds of ``matrix``, ``basis``, ``start``,
 ``sampling``), ``diagnostics`` (JSON: per traced scalar mean, sd,
 tau_int in sweeps, split R-hat, ESS, Monte Carlo error, over the kept sweeps).
@@ -86,6 +88,10 @@ def write_fne(run: FNERun, path, *, seed: int, source: str, params: dict | None 
         f.attrs["rng_seed"] = int(s.seed)
         f.attrs["radial_every"] = int(s.radial_every)
         f.attrs["reround_sweeps"] = int(s.reround_sweeps)
+        f.attrs["move"] = str(s.move)
+        f.attrs["billiard_length"] = float(s.billiard_length)
+        f.attrs["billiard_cap"] = int(s.billiard_cap)
+        f.attrs["billiard_cache"] = int(s.billiard_cache)
         f.attrs["starts"] = json.dumps(run.starts)
         for ph in PHASES:
             f.attrs[f"seconds_{ph}"] = float(run.timings.get(ph, 0.0))
@@ -117,7 +123,10 @@ def read_fne(path) -> FNERun:
                      "dem_residual")}
     settings = FNESettings(int(a["n_chains"]), int(a["n_sweeps"]), float(a["burn_in"]),
                            int(a["thin"]), int(a["rng_seed"]),
-                           int(a.get("radial_every", 0)), int(a.get("reround_sweeps", 0))) \
+                           int(a.get("radial_every", 0)), int(a.get("reround_sweeps", 0)),
+                           str(a.get("move", "hit_and_run")),
+                           float(a.get("billiard_length", 160.0)),
+                           int(a.get("billiard_cap", 2000)), int(a.get("billiard_cache", 1024))) \
         if int(a["n_chains"]) >= 2 \
         else dataclasses.replace(FNESettings(), seed=int(a["rng_seed"]))
     run = FNERun(net, settings, {ph: float(a[f"seconds_{ph}"]) for ph in PHASES}, names,

@@ -35,7 +35,7 @@ uniform measure in *some* linear frame, so the kept chain is an exact (time-homo
 of it; the pilot's states depend on the frame's choice only through the start of the kept
 chain, i.e. the pilot is burn-in (its sweeps must lie inside the discarded part).
 
-*Billiard walk* (:func:`billiard_kernel`, :func:`run_billiard`; not used by the chains):
+*Billiard walk* (:func:`billiard_kernel`, :func:`run_billiard`; the chains' ``move`` billiard):
 reflective Hamiltonian Monte Carlo of the uniform measure in the rounded frame (straight lines,
 specular reflections off the facets, a fresh Gaussian velocity per trajectory); exact; with its
 column cache (:func:`billiard_cache`) it mixes 3 times faster per CPU second than coordinate
