@@ -23,12 +23,11 @@ scenes:
       n_fabrics: 20000
       n_loads: 128
     fne:
-      # 4 chains (DEM forces, analytic centre, two near-boundary starts) of 100 sweeps, the
-      # first half discarded; a snapshot every 5 sweeps: ~20 CPU s per packing, Monte Carlo
-      # errors of beta below a fifth of the DEM's intervals (perf/bench_fne.md). No pilot
-      # re-rounding (reround_sweeps): at this length it trims the largest split R-hat a little
-      # but moves beta by several Monte Carlo errors (perf/bench_fne_rounding_jobs.md): neither
-      # sampler has converged here (perf/bench_fne_rounding.md: the slow directions)
+      # 4 chains (DEM forces, analytic centre, two near-boundary starts) of 100 billiard
+      # trajectories (fne.move, the default: reflective HMC of the uniform measure with a
+      # column cache), the first half discarded, a snapshot every 5: largest split R-hat
+      # 1.03-1.06 on the eight packings at 31-46 CPU s each (perf/bench_fne_billiard_jobs.md);
+      # coordinate hit-and-run (move: hit_and_run) left 1.94-3.90 at this length
       n_chains: 4
       n_sweeps: 100
       thin: 5

@@ -26,7 +26,7 @@ def test_shipped_config_is_valid_and_defaults_are_filled():
                                         "dem_p_by_z", "fne"]
     assert paper["fne"] == {"n_chains": 4, "n_sweeps": 100, "thin": 5, "burn_in": 0.5,
                             "seed": 0, "max_memory_gb": 4.0, "radial_every": 0,
-                            "reround_sweeps": 0, "move": "hit_and_run",
+                            "reround_sweeps": 0, "move": "billiard",
                             "billiard_length": 160.0, "billiard_cap": 2000,
                             "billiard_cache": 1024}
     assert paper["theory"]["populations"] == [3, 4, 5, 6]   # a default filled by the schema

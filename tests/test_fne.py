@@ -459,7 +459,8 @@ def test_passing_the_forces_to_run_sweeps_gives_the_same_numbers():
 def test_radial_moves_are_recorded_and_keep_balance(lattice, tmp_path):
     """radial_every is a setting of the file; the chains with radial moves stay balanced and
     non-negative, and differ from the plain chains (the moves happen)."""
-    s = FNESettings(n_chains=2, n_sweeps=20, thin=5, seed=4, radial_every=1)
+    s = FNESettings(n_chains=2, n_sweeps=20, thin=5, seed=4, radial_every=1,
+                    move="hit_and_run")
     run = sample_packing(lattice, 1.0, s)
     write_fne(run, tmp_path / "seed1.h5", seed=1, source="p.h5")
     assert read_fne(tmp_path / "seed1.h5").settings.radial_every == 1
@@ -495,7 +496,8 @@ def test_billiard_move_in_sample_packing(lattice, tmp_path):
 def test_pilot_rerounding_in_sample_packing(lattice, tmp_path):
     """reround_sweeps is a setting of the file; same seed, same chains; balanced and
     non-negative; not the plain chains; the pilot must lie inside the burn-in."""
-    s = FNESettings(n_chains=3, n_sweeps=40, thin=5, seed=4, reround_sweeps=10)
+    s = FNESettings(n_chains=3, n_sweeps=40, thin=5, seed=4, reround_sweeps=10,
+                    move="hit_and_run")
     lines = []
     run = sample_packing(lattice, 1.0, s, log=lines.append)
     assert any("re-rounded by the covariance of 30 pilot sweeps" in ln for ln in lines)
@@ -572,7 +574,8 @@ def test_summary_uses_the_study_estimators_and_the_report_states_the_answer(latt
     assert dem["beta_mle_all"][0] == pytest.approx(
         fits.fit_all(g["s"][nr], g["t"][nr])["beta"]["mle"].value, rel=1e-12)
     n = summ["numbers"]["sd_s_all"]
-    assert n["sd"] > 0 and 0 < n["mc_error"] < n["sd"] and n["rhat"] >= 1 - 1e-9
+    # split R-hat of a few members per chain may lie below 1 (its (n - 1) / n term)
+    assert n["sd"] > 0 and 0 < n["mc_error"] < n["sd"] and 0 < n["rhat"] < 1.5
     assert summ["n_members"] == 15 and summ["freedom"]["contact_sd_over_mean"] > 0
     z = 4
     rows = [{"quantity": q, "label": q, "z": z, "paper": 1.0,
@@ -628,9 +631,15 @@ def test_the_answer_by_start_names_a_chain_that_disagrees():
 def test_cost_estimate_scales_with_pressure_and_a_large_network_is_refused(lattice):
     from edwards.fne.cost import estimate
 
-    lo, hi = estimate(17000, 1e-4, 4, 200), estimate(17000, 1e-2, 4, 200)
+    hr = {"move": "hit_and_run", "n_sweeps": 200}
+    lo, hi = estimate(17000, 1e-4, hr), estimate(17000, 1e-2, hr)
     assert 300 < lo["k"] < 450 and hi["k"] > 10 * lo["k"]
     assert hi["memory_bytes"] > 5 * lo["memory_bytes"]
     assert hi["cpu_seconds"] > 50 * lo["cpu_seconds"]
+    # the billiard: its column cache in the memory, its trajectories' cost by their length
+    bl = estimate(17000, 1e-4, {"move": "billiard", "n_sweeps": 200, "billiard_cache": 1024})
+    assert bl["memory_bytes"] - lo["memory_bytes"] == 8 * lo["contacts"] * 1024
+    half = estimate(17000, 1e-4, {"move": "billiard", "n_sweeps": 200, "billiard_length": 80})
+    assert lo["cpu_seconds"] < half["cpu_seconds"] < bl["cpu_seconds"]
     with pytest.raises(NetworkError, match=r"t\.h5: .* more than the"):
         sample_packing(lattice, 1.0, FNESettings(), source="t.h5", max_memory_bytes=1.0)

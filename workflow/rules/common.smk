@@ -261,8 +261,7 @@ def _fne_estimate(wildcards):
     """Memory and CPU time of one packing (edwards.fne.cost.estimate, from the scene's size,
     pressure and chain settings; the job logs the network's own numbers before sampling)."""
     sc = scene_cfg(wildcards.scene)
-    return _fne_cost.estimate(sc["n_grains"], sc["pressure"], sc["fne"]["n_chains"],
-                              sc["fne"]["n_sweeps"])
+    return _fne_cost.estimate(sc["n_grains"], sc["pressure"], sc["fne"])
 
 
 # --- used by report.smk ---

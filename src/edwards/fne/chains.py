@@ -64,7 +64,7 @@ class FNESettings:
     seed: int = 0
     radial_every: int = 0
     reround_sweeps: int = 0
-    move: str = "hit_and_run"
+    move: str = "billiard"
     billiard_length: float = 160.0
     billiard_cap: int = 2000
     billiard_cache: int = 1024

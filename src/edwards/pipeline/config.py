@@ -240,8 +240,7 @@ def _check_fne_memory(key, scene: Mapping) -> None:
     from ..fne import cost
 
     f = scene.get("fne") or {}
-    e = cost.estimate(scene["n_grains"], scene["pressure"], int(f.get("n_chains", 4)),
-                      int(f.get("n_sweeps", 100)))
+    e = cost.estimate(scene["n_grains"], scene["pressure"], f)
     limit = float(f.get("max_memory_gb", 4.0))
     need = e["memory_bytes"] / 2**30
     if need > limit:

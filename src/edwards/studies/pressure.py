@@ -345,8 +345,7 @@ def fne_estimate(scene: Mapping) -> dict:
     from ..fne import cost
 
     f = scene.get("fne") or {}
-    e = cost.estimate(scene["n_grains"], scene["pressure"], int(f.get("n_chains", 4)),
-                      int(f.get("n_sweeps", 100)))
+    e = cost.estimate(scene["n_grains"], scene["pressure"], f)
     return {**e, "gb": e["memory_bytes"] / 2**30, "max_gb": float(f.get("max_memory_gb", 4.0))}
 
 
