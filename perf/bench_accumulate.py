@@ -71,8 +71,10 @@ HELPER_DEPOSIT = "_deposit_helper(hcic, hsq, f / df - 0.5, p, wq, nf, fade_edge)
 
 def _helper_source() -> str:
     body = textwrap.indent(INLINED_DEPOSIT.replace("x = f / df - 0.5\n", ""), "    ")
-    return ('@njit(nogil=True, inline="always")\n'
-            "def _deposit_helper(hcic, hsq, x, p, wq, nf, fade_edge):\n" + body)
+    return (
+        '@njit(nogil=True, inline="always")\n'
+        "def _deposit_helper(hcic, hsq, x, p, wq, nf, fade_edge):\n" + body
+    )
 
 
 def variant(name: str, deposit: str):
@@ -81,11 +83,14 @@ def variant(name: str, deposit: str):
     indent = " " * 16
     old = textwrap.indent(PRODUCTION_DEPOSIT, indent)
     if old not in src:
-        raise RuntimeError("kernels._accumulate no longer writes its deposit as "
-                           "PRODUCTION_DEPOSIT: update this benchmark")
-    src = src.replace(old, textwrap.indent(deposit, indent)).replace("def _accumulate",
-                                                                     f"def {name}")
-    src = "@njit(nogil=True)\n" + src[src.index("def "):]
+        raise RuntimeError(
+            "kernels._accumulate no longer writes its deposit as "
+            "PRODUCTION_DEPOSIT: update this benchmark"
+        )
+    src = src.replace(old, textwrap.indent(deposit, indent)).replace(
+        "def _accumulate", f"def {name}"
+    )
+    src = "@njit(nogil=True)\n" + src[src.index("def ") :]
     ns = {"np": np, "njit": njit}
     exec(compile(_helper_source(), "<helper>", "exec"), ns)
     exec(compile(src, f"<{name}>", "exec"), ns)
@@ -93,7 +98,7 @@ def variant(name: str, deposit: str):
 
 
 def cpu_times(fn, args, repeats: int) -> list[float]:
-    fn(*args)       # compile / warm up
+    fn(*args)  # compile / warm up
     out = []
     for _ in range(repeats):
         t0 = time.process_time()
@@ -116,8 +121,10 @@ def iteration_phases(grid, st, W, repeats: int) -> dict[str, float]:
     A = K._log_pfactor(st.t, st.u, st.rf, st.phib, logp, slope, grid.df)
     Wn = np.empty_like(W)
     phases = {
-        "load factor (_log_pfactor)": (K._log_pfactor,
-                                       (st.t, st.u, st.rf, st.phib, logp, slope, grid.df)),
+        "load factor (_log_pfactor)": (
+            K._log_pfactor,
+            (st.t, st.u, st.rf, st.phib, logp, slope, grid.df),
+        ),
         "weights (_weights)": (K._weights, (A + st.corr, st.t, st.u, st.rs, 0.0, 0.0, Wn)),
         "accumulate (_accumulate)": (S._observe, (W, st, grid)),
         "log density (smooth_log_density)": (smooth_log_density, (obs.hcic, obs.hsq, grid.df)),
@@ -137,18 +144,42 @@ def main(argv=None):
     n_states = st.t.size
     rows = []
     ref = None
-    for name, fn in (("production", K._accumulate),
-                     ("inlined", variant("inlined", INLINED_DEPOSIT)),
-                     ("inline_helper", variant("inline_helper", HELPER_DEPOSIT))):
-        args = (W, st.t, st.u, st.rf, st.rs, st.phib, st.cabs, grid.df, grid.nf, grid.nphi,
-                grid.dx, grid.nx, grid.ns, grid.dt, grid.nt, False)
+    for name, fn in (
+        ("production", K._accumulate),
+        ("inlined", variant("inlined", INLINED_DEPOSIT)),
+        ("inline_helper", variant("inline_helper", HELPER_DEPOSIT)),
+    ):
+        args = (
+            W,
+            st.t,
+            st.u,
+            st.rf,
+            st.rs,
+            st.phib,
+            st.cabs,
+            grid.df,
+            grid.nf,
+            grid.nphi,
+            grid.dx,
+            grid.nx,
+            grid.ns,
+            grid.dt,
+            grid.nt,
+            False,
+        )
         out = fn(*args)
         ref = out if ref is None else ref
         same = all(np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(out, ref))
         ts = cpu_times(fn, args, a.repeats)
-        rows.append(dict(kernel=name, bitwise_equal_to_production=same,
-                         cpu_best_s=min(ts), cpu_median_s=float(np.median(ts)),
-                         ns_per_contact=1e9 * min(ts) / (4 * n_states)))
+        rows.append(
+            dict(
+                kernel=name,
+                bitwise_equal_to_production=same,
+                cpu_best_s=min(ts),
+                cpu_median_s=float(np.median(ts)),
+                ns_per_contact=1e9 * min(ts) / (4 * n_states),
+            )
+        )
         print(rows[-1], flush=True)
     df = pd.DataFrame(rows)
     df["vs_inlined"] = df.cpu_best_s / float(df.loc[df.kernel == "inlined", "cpu_best_s"].iloc[0])
@@ -159,16 +190,20 @@ def main(argv=None):
     ph["per_M_states_s"] = ph.cpu_best_s / (n_states / 1e6)
     df.to_csv(a.out + ".csv", index=False)
     with open(a.out + ".md", "w") as fh:
-        fh.write(f"# The accumulation kernel against its inlined body\n\n"
-                 f"`python perf/bench_accumulate.py --fabrics {a.fabrics} --loads {a.loads}`: "
-                 f"{a.fabrics} synthetic 60 deg fabrics x {a.loads} loads = {n_states / 1e6:.2f} "
-                 f"M states, flat-measure weights; CPU seconds, best of {a.repeats}; machine "
-                 f"load at the end {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores. "
-                 f"`vs_inlined` > 1.5 means the production kernel pays a call penalty.\n\n")
+        fh.write(
+            f"# The accumulation kernel against its inlined body\n\n"
+            f"`python perf/bench_accumulate.py --fabrics {a.fabrics} --loads {a.loads}`: "
+            f"{a.fabrics} synthetic 60 deg fabrics x {a.loads} loads = {n_states / 1e6:.2f} "
+            f"M states, flat-measure weights; CPU seconds, best of {a.repeats}; machine "
+            f"load at the end {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores. "
+            f"`vs_inlined` > 1.5 means the production kernel pays a call penalty.\n\n"
+        )
         fh.write(df.to_markdown(index=False, floatfmt=".4g"))
-        fh.write(f"\n\n## One iteration of the full fixed point, by phase\n\nThe floor measured "
-                 f"while planning is about 0.1 s per iteration for 2.56 M states on a quiet "
-                 f"core; this run: {total:.3f} s.\n\n")
+        fh.write(
+            f"\n\n## One iteration of the full fixed point, by phase\n\nThe floor measured "
+            f"while planning is about 0.1 s per iteration for 2.56 M states on a quiet "
+            f"core; this run: {total:.3f} s.\n\n"
+        )
         fh.write(ph.to_markdown(index=False, floatfmt=".4g"))
         fh.write("\n")
     print(open(a.out + ".md").read())

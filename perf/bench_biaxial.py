@@ -28,8 +28,9 @@ from edwards.tables.loads import packing_tables
 
 def measure(n: int, ratio: float, seed: int, pressure: float) -> dict:
     """One packing's row (see the module docstring)."""
-    row = dict(n_grains=n, stress_ratio=ratio, seed=seed, pressure=pressure,
-               load=os.getloadavg()[0])
+    row = dict(
+        n_grains=n, stress_ratio=ratio, seed=seed, pressure=pressure, load=os.getloadavg()[0]
+    )
     t = time.process_time()
     try:
         res = dem.pack(n, 1.0, 1.5, pressure, seed, stress_ratio=ratio)
@@ -40,14 +41,20 @@ def measure(n: int, ratio: float, seed: int, pressure: float) -> dict:
     a = pk.attrs
     grains, _ = packing_tables(pk, 4.0)
     nonr = ~grains["rattler"]
-    row.update(cpu_seconds=round(time.process_time() - t, 1), fire_steps=a["fire_steps"],
-               newton_rounds=a["newton_steps"],
-               sxx_over_syy=a["stress_xx"] / a["stress_yy"],
-               hx_over_hy=pk.walls[1] / pk.walls[3], packing_fraction=a["packing_fraction"],
-               mean_z=grains["z"][nonr].mean(),
-               wx_over_wy=grains["w_x"][nonr].mean() / grains["w_y"][nonr].mean(),
-               interior_nonrattlers=int(nonr.sum()), lowest_eigenvalue=a["lowest_eigenvalue"],
-               max_force_ratio=a["max_force_ratio"], error="")
+    row.update(
+        cpu_seconds=round(time.process_time() - t, 1),
+        fire_steps=a["fire_steps"],
+        newton_rounds=a["newton_steps"],
+        sxx_over_syy=a["stress_xx"] / a["stress_yy"],
+        hx_over_hy=pk.walls[1] / pk.walls[3],
+        packing_fraction=a["packing_fraction"],
+        mean_z=grains["z"][nonr].mean(),
+        wx_over_wy=grains["w_x"][nonr].mean() / grains["w_y"][nonr].mean(),
+        interior_nonrattlers=int(nonr.sum()),
+        lowest_eigenvalue=a["lowest_eigenvalue"],
+        max_force_ratio=a["max_force_ratio"],
+        error="",
+    )
     return row
 
 
@@ -61,11 +68,16 @@ def write_markdown(path: Path, df: pd.DataFrame) -> None:
     if path.exists():
         old = path.read_text()
         if NOTES_MARKER in old:
-            notes = "\n" + old[old.index(NOTES_MARKER):]
-    write_text(path, "# Biaxial packings\n\n`python perf/bench_biaxial.py` (CPU seconds of "
-               "`pack`, certificate included; load = 1-minute load average at the start; "
-               "w_x/w_y = ratio of the interior non-rattlers' means)\n\n"
-               + _counts_as_int(df).to_markdown(index=False, floatfmt=".4g") + "\n" + notes)
+            notes = "\n" + old[old.index(NOTES_MARKER) :]
+    write_text(
+        path,
+        "# Biaxial packings\n\n`python perf/bench_biaxial.py` (CPU seconds of "
+        "`pack`, certificate included; load = 1-minute load average at the start; "
+        "w_x/w_y = ratio of the interior non-rattlers' means)\n\n"
+        + _counts_as_int(df).to_markdown(index=False, floatfmt=".4g")
+        + "\n"
+        + notes,
+    )
 
 
 def _counts_as_int(df: pd.DataFrame) -> pd.DataFrame:
@@ -85,7 +97,7 @@ def main(argv=None) -> None:
     ap.add_argument("--pressure", type=float, default=1e-4)
     ap.add_argument("--out", default="perf/bench_biaxial")
     args = ap.parse_args(argv)
-    dem.pack(100, 1.0, 1.5, 1e-3, 0, stress_ratio=1.1)   # compile (cached kernels) first
+    dem.pack(100, 1.0, 1.5, 1e-3, 0, stress_ratio=1.1)  # compile (cached kernels) first
     out = Path(args.out)
     csv = out.with_suffix(".csv")
     for n in args.sizes:
@@ -94,8 +106,11 @@ def main(argv=None) -> None:
                 row = measure(n, ratio, seed, args.pressure)
                 print(row, flush=True)
                 old = pd.read_csv(csv, keep_default_na=False) if csv.exists() else None
-                df = pd.DataFrame([row]) if old is None else pd.concat(
-                    [old, pd.DataFrame([row])], ignore_index=True)
+                df = (
+                    pd.DataFrame([row])
+                    if old is None
+                    else pd.concat([old, pd.DataFrame([row])], ignore_index=True)
+                )
                 write_text(csv, df.to_csv(index=False))
                 write_markdown(out.with_suffix(".md"), df)
 

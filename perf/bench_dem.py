@@ -97,20 +97,33 @@ def profile(n, seed, pressure):
     t_build = _min_cpu(lambda: dem.NeighbourList.build(x, r0, cell, skin), 10)
     steps, rebuilds = pk.attrs["fire_steps"], res.fire_rebuilds
     per = 1e9 / n
-    rows = [dict(part="force kernel", ns_per_particle_step=t_force * per),
-            dict(part="integrator passes + pressure control",
-                 ns_per_particle_step=(t_step - t_force) * per),
-            dict(part="Verlet-list rebuilds (amortised)",
-                 ns_per_particle_step=rebuilds * t_build / steps * per)]
+    rows = [
+        dict(part="force kernel", ns_per_particle_step=t_force * per),
+        dict(
+            part="integrator passes + pressure control",
+            ns_per_particle_step=(t_step - t_force) * per,
+        ),
+        dict(
+            part="Verlet-list rebuilds (amortised)",
+            ns_per_particle_step=rebuilds * t_build / steps * per,
+        ),
+    ]
     total = sum(r["ns_per_particle_step"] for r in rows)
     for r in rows:
         r["share"] = f"{r['ns_per_particle_step'] / total:.0%}"
         r["ns_per_particle_step"] = round(r["ns_per_particle_step"], 1)
     rows.append(dict(part="FIRE step total", ns_per_particle_step=round(total, 1), share="100%"))
-    info = dict(n_grains=n, seed=seed, fire_steps=steps, rebuilds=rebuilds,
-                steps_per_rebuild=round(steps / max(rebuilds, 1)), pairs_in_list=int(nl.m[0]),
-                ms_per_rebuild=round(t_build * 1e3, 2), pack_cpu_seconds=round(cpu, 1),
-                pack_cpu_ns_per_particle_step=round(cpu / steps * per, 1))
+    info = dict(
+        n_grains=n,
+        seed=seed,
+        fire_steps=steps,
+        rebuilds=rebuilds,
+        steps_per_rebuild=round(steps / max(rebuilds, 1)),
+        pairs_in_list=int(nl.m[0]),
+        ms_per_rebuild=round(t_build * 1e3, 2),
+        pack_cpu_seconds=round(cpu, 1),
+        pack_cpu_ns_per_particle_step=round(cpu / steps * per, 1),
+    )
     return pd.DataFrame(rows), info
 
 
@@ -126,20 +139,30 @@ def certificate_methods(path, repeats=3):
 
     def general():
         shift = cert.FAR_SHIFT * abs(H.diagonal()).mean()
-        return np.sort(spla.eigsh(H, k=6, sigma=shift, which="LM", v0=v0,
-                                  return_eigenvectors=False))
+        return np.sort(
+            spla.eigsh(H, k=6, sigma=shift, which="LM", v0=v0, return_eigenvectors=False)
+        )
 
     rows = []
     for rep in range(repeats):
-        for name, fn in (("general (before)", general),
-                         ("inertia + near shift (after)", lambda: dem.lowest_eigenvalues(H))):
+        for name, fn in (
+            ("general (before)", general),
+            ("inertia + near shift (after)", lambda: dem.lowest_eigenvalues(H)),
+        ):
             t = time.process_time()
             w = time.perf_counter()
             ev = fn()
             cpu = round(time.process_time() - t, 2)
-            rows.append(dict(method=name, repeat=rep, cpu_seconds=cpu,
-                             wall_seconds=round(time.perf_counter() - w, 2),
-                             lowest=f"{ev[0]:.15e}", sixth=f"{ev[5]:.15e}"))
+            rows.append(
+                dict(
+                    method=name,
+                    repeat=rep,
+                    cpu_seconds=cpu,
+                    wall_seconds=round(time.perf_counter() - w, 2),
+                    lowest=f"{ev[0]:.15e}",
+                    sixth=f"{ev[5]:.15e}",
+                )
+            )
             print(rows[-1], flush=True)
     return pd.DataFrame(rows), H.shape[0]
 
@@ -152,8 +175,9 @@ def main(argv=None):
     ap.add_argument("--out", default="perf/results/dem")
     ap.add_argument("--certificate", help="time the certificate methods on this packing file")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--profile", action="store_true",
-                    help="time breakdown of one packing per size and seed")
+    ap.add_argument(
+        "--profile", action="store_true", help="time breakdown of one packing per size and seed"
+    )
     args = ap.parse_args(argv)
     if args.profile:
         dem.pack(100, 1.0, 1.5, 1e-3, 0)
@@ -161,15 +185,21 @@ def main(argv=None):
         for n in args.sizes:
             for seed in args.seeds:
                 df, info = profile(n, seed, args.pressure)
-                text += [", ".join(f"{k} = {v}" for k, v in info.items()), "",
-                         df.to_markdown(index=False), ""]
+                text += [
+                    ", ".join(f"{k} = {v}" for k, v in info.items()),
+                    "",
+                    df.to_markdown(index=False),
+                    "",
+                ]
                 print("\n".join(text[-4:]), flush=True)
         write_text(Path(args.out).with_suffix(".md"), "\n".join(text))
         return
     if args.certificate:
         df, dim = certificate_methods(args.certificate, args.repeats)
-        write_text(Path(args.out).with_suffix(".md"),
-                   df.to_markdown(index=False, disable_numparse=True) + "\n")
+        write_text(
+            Path(args.out).with_suffix(".md"),
+            df.to_markdown(index=False, disable_numparse=True) + "\n",
+        )
         return
     dem.pack(100, 1.0, 1.5, 1e-3, 0)  # warm-up: load the cached kernels
     rows = []
@@ -181,16 +211,23 @@ def main(argv=None):
             seconds = time.perf_counter() - t
             cpu = time.process_time() - c
             a = res.packing.attrs
-            rows.append(dict(n_grains=n, seed=seed, pressure=args.pressure,
-                             seconds=round(seconds, 2), cpu_seconds=round(cpu, 2),
-                             fire_steps=a["fire_steps"],
-                             newton_rounds=a["newton_steps"],
-                             ns_per_particle_step=round(seconds / a["fire_steps"] / n * 1e9, 1),
-                             cpu_ns_per_particle_step=round(cpu / a["fire_steps"] / n * 1e9, 1),
-                             fire_kernel_ns=round(fire_step_ns(res.packing), 1),
-                             certificate_cpu_seconds=round(certificate_seconds(res.packing), 2),
-                             packing_fraction=round(a["packing_fraction"], 4),
-                             max_force_ratio=f"{a['max_force_ratio']:.2e}"))
+            rows.append(
+                dict(
+                    n_grains=n,
+                    seed=seed,
+                    pressure=args.pressure,
+                    seconds=round(seconds, 2),
+                    cpu_seconds=round(cpu, 2),
+                    fire_steps=a["fire_steps"],
+                    newton_rounds=a["newton_steps"],
+                    ns_per_particle_step=round(seconds / a["fire_steps"] / n * 1e9, 1),
+                    cpu_ns_per_particle_step=round(cpu / a["fire_steps"] / n * 1e9, 1),
+                    fire_kernel_ns=round(fire_step_ns(res.packing), 1),
+                    certificate_cpu_seconds=round(certificate_seconds(res.packing), 2),
+                    packing_fraction=round(a["packing_fraction"], 4),
+                    max_force_ratio=f"{a['max_force_ratio']:.2e}",
+                )
+            )
             print(rows[-1], flush=True)
     df = pd.DataFrame(rows)
     out = Path(args.out)

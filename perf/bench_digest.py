@@ -30,13 +30,20 @@ N_GRAIN_ROWS, N_CONTACT_ROWS = 119_921, 465_437
 
 def synthetic(rng):
     """Columns of the documented dtypes, random values (the digest does not look at them)."""
+
     def cols(spec, n):
         out = {}
         for name, dt in spec.items():
             kind = np.dtype(dt).kind
-            out[name] = (rng.random(n) < 0.5 if kind == "b" else
-                         rng.integers(0, 17_000, n) if kind in "iu" else rng.random(n))
+            out[name] = (
+                rng.random(n) < 0.5
+                if kind == "b"
+                else rng.integers(0, 17_000, n)
+                if kind in "iu"
+                else rng.random(n)
+            )
         return out
+
     return cols(GRAIN_COLUMNS, N_GRAIN_ROWS), cols(CONTACT_COLUMNS, N_CONTACT_ROWS)
 
 
@@ -60,23 +67,35 @@ def main():
         path = Path(d) / "ensemble.h5"
 
         def write():
-            tables.write_tables(path, g, c, scene="paper", seeds=list(range(1, 9)),
-                                sources=[], boundary_width=4.0)
-        rows = [("write_tables (digest included)", timed(write, a.repeat)),
-                ("h5io.stamp (the digest's share of a write)",
-                 timed(lambda: h5io.stamp(path), a.repeat)),
-                ("h5io.check_file_digest (before every read)",
-                 timed(lambda: h5io.check_file_digest(path, ValueError), a.repeat)),
-                ("read_tables (digest included)",
-                 timed(lambda: tables.read_tables(path), a.repeat))]
+            tables.write_tables(
+                path, g, c, scene="paper", seeds=list(range(1, 9)), sources=[], boundary_width=4.0
+            )
+
+        rows = [
+            ("write_tables (digest included)", timed(write, a.repeat)),
+            (
+                "h5io.stamp (the digest's share of a write)",
+                timed(lambda: h5io.stamp(path), a.repeat),
+            ),
+            (
+                "h5io.check_file_digest (before every read)",
+                timed(lambda: h5io.check_file_digest(path, ValueError), a.repeat),
+            ),
+            ("read_tables (digest included)", timed(lambda: tables.read_tables(path), a.repeat)),
+        ]
         size = path.stat().st_size
-    lines = ["# The whole-file digest on a paper-sized tables file", "",
-             f"`python perf/bench_digest.py --repeat {a.repeat}`: a synthetic ensemble of "
-             f"{N_GRAIN_ROWS:,} grain rows and {N_CONTACT_ROWS:,} contact rows "
-             f"({size / 1e6:.1f} MB); wall seconds over {a.repeat} runs. Machine: "
-             f"{platform.machine()}, {platform.python_implementation()} "
-             f"{platform.python_version()}.", "",
-             "| step | median s | min s | max s |", "|---|---|---|---|"]
+    lines = [
+        "# The whole-file digest on a paper-sized tables file",
+        "",
+        f"`python perf/bench_digest.py --repeat {a.repeat}`: a synthetic ensemble of "
+        f"{N_GRAIN_ROWS:,} grain rows and {N_CONTACT_ROWS:,} contact rows "
+        f"({size / 1e6:.1f} MB); wall seconds over {a.repeat} runs. Machine: "
+        f"{platform.machine()}, {platform.python_implementation()} "
+        f"{platform.python_version()}.",
+        "",
+        "| step | median s | min s | max s |",
+        "|---|---|---|---|",
+    ]
     for name, t in rows:
         lines.append(f"| {name} | {statistics.median(t):.3f} | {min(t):.3f} | {max(t):.3f} |")
     Path(a.out).write_text("\n".join(lines) + "\n")

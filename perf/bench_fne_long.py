@@ -44,22 +44,25 @@ def members(run, n_min: int) -> tuple[dict, np.ndarray, np.ndarray]:
     sw, ch = run.snapshots["sweep"], run.snapshots["chain"]
     sel = sw >= n_min // 2
     keep = ~run.grains["rattler"]
-    vals = member_values(run.grains["z"][keep], run.snapshots["w_x"][sel][:, keep],
-                         run.snapshots["w_y"][sel][:, keep], run.snapshots["pf_force"][sel])
+    vals = member_values(
+        run.grains["z"][keep],
+        run.snapshots["w_x"][sel][:, keep],
+        run.snapshots["w_y"][sel][:, keep],
+        run.snapshots["pf_force"][sel],
+    )
     return vals, sw[sel], ch[sel]
 
 
 def rows_for(run, n: int, vals, sw, ch, cpu_s: float) -> list[dict]:
     """Long-format rows of a job of n sweeps per chain (module docstring)."""
     out = []
-    tr = run.traces[:, n // 2:n, :]
+    tr = run.traces[:, n // 2 : n, :]
     for q, name in enumerate(run.trace_names):
         x = tr[:, :, q]
         if not np.all(np.isfinite(x)):
             continue
         d = diagnostics.summary(x)
-        out.append({"sweeps_per_chain": n, "cpu_s": cpu_s, "kind": "traced", "quantity": name,
-                    **d})
+        out.append({"sweeps_per_chain": n, "cpu_s": cpu_s, "kind": "traced", "quantity": name, **d})
     sel = (sw >= n // 2) & (sw < n)
     chains = np.unique(ch[sel])
     for z in ZS:
@@ -68,9 +71,16 @@ def rows_for(run, n: int, vals, sw, ch, cpu_s: float) -> list[dict]:
             if x is None or not np.all(np.isfinite(x[sel])):
                 continue
             d = diagnostics.summary(np.stack([x[sel][ch[sel] == c] for c in chains]))
-            d["tau_int"] *= run.settings.thin          # snapshots -> sweeps
-            out.append({"sweeps_per_chain": n, "cpu_s": cpu_s, "kind": "estimate",
-                        "quantity": f"beta_{est}_{z}", **d})
+            d["tau_int"] *= run.settings.thin  # snapshots -> sweeps
+            out.append(
+                {
+                    "sweeps_per_chain": n,
+                    "cpu_s": cpu_s,
+                    "kind": "estimate",
+                    "quantity": f"beta_{est}_{z}",
+                    **d,
+                }
+            )
     return out
 
 
@@ -81,10 +91,17 @@ def extrapolate(df, last: int | None = None) -> dict:
     mm = m if last is None else m.iloc[-last:]
     n, r = mm.index.to_numpy(float), mm.to_numpy() - 1.0
     b, loga = np.polyfit(np.log(n), np.log(r), 1)
-    need = {thr: (float(np.exp((np.log(thr - 1.0) - loga) / b)) if b < 0 else float("inf"))
-            for thr in (1.1, 1.05)}
-    return {"slope": float(b), "a": float(np.exp(loga)), "need": need, "max_rhat": m,
-            "lengths": [int(v) for v in n]}
+    need = {
+        thr: (float(np.exp((np.log(thr - 1.0) - loga) / b)) if b < 0 else float("inf"))
+        for thr in (1.1, 1.05)
+    }
+    return {
+        "slope": float(b),
+        "a": float(np.exp(loga)),
+        "need": need,
+        "max_rhat": m,
+        "lengths": [int(v) for v in n],
+    }
 
 
 def fmt(v, d=3):
@@ -94,44 +111,60 @@ def fmt(v, d=3):
 def markdown(df, run, cost, fit, thin, t_fit) -> str:
     t, net = run.timings, run.network
     ns = sorted(df.sweeps_per_chain.unique())
-    L = ["# Force network ensemble: long chains, R-hat against length", "",
-         f"The paper scene's seed 1 packing: {net['n_nonrattlers']} non-rattlers, "
-         f"{net['n_contacts']} network contacts, null-space dimension k = {net['k']}. One run "
-         f"of 4 chains (starts: the DEM's forces, the analytic centre, two near-boundary "
-         f"points) x {run.settings.n_sweeps} sweeps, a snapshot every {thin} sweeps; a job of "
-         f"n sweeps per chain is read off its first n sweeps, sweeps n/2..n kept.", "",
-         f"CPU seconds (shared, heavily loaded machine, low priority): matrix "
-         f"{t['matrix']:.2f}, basis {t['basis']:.2f}, start point {t['start']:.2f}, sampling "
-         f"{t['sampling']:.1f} "
-         f"({1e3 * cost['per_sweep']:.1f} ms per sweep of k steps, traced scalars included); "
-         f"fitting the snapshots with the study's estimators {t_fit:.1f} (this script, all "
-         f"lengths at once). The CPU s column is setup + 4 n sweeps.", "",
-         "## Split-R-hat / tau_int (sweeps) / ESS of each traced scalar", "",
-         "| scalar | " + " | ".join(f"n = {n}" for n in ns) + " |",
-         "|---|" + "---|" * len(ns)]
+    L = [
+        "# Force network ensemble: long chains, R-hat against length",
+        "",
+        f"The paper scene's seed 1 packing: {net['n_nonrattlers']} non-rattlers, "
+        f"{net['n_contacts']} network contacts, null-space dimension k = {net['k']}. One run "
+        f"of 4 chains (starts: the DEM's forces, the analytic centre, two near-boundary "
+        f"points) x {run.settings.n_sweeps} sweeps, a snapshot every {thin} sweeps; a job of "
+        f"n sweeps per chain is read off its first n sweeps, sweeps n/2..n kept.",
+        "",
+        f"CPU seconds (shared, heavily loaded machine, low priority): matrix "
+        f"{t['matrix']:.2f}, basis {t['basis']:.2f}, start point {t['start']:.2f}, sampling "
+        f"{t['sampling']:.1f} "
+        f"({1e3 * cost['per_sweep']:.1f} ms per sweep of k steps, traced scalars included); "
+        f"fitting the snapshots with the study's estimators {t_fit:.1f} (this script, all "
+        f"lengths at once). The CPU s column is setup + 4 n sweeps.",
+        "",
+        "## Split-R-hat / tau_int (sweeps) / ESS of each traced scalar",
+        "",
+        "| scalar | " + " | ".join(f"n = {n}" for n in ns) + " |",
+        "|---|" + "---|" * len(ns),
+    ]
     tr = df[df.kind == "traced"]
     for q in tr.quantity.unique():
         cells = []
         for n in ns:
             r = tr[(tr.quantity == q) & (tr.sweeps_per_chain == n)]
-            cells.append("n/a" if r.empty else
-                         f"{r.rhat.iloc[0]:.2f} / {r.tau_int.iloc[0]:.0f} / {r.ess.iloc[0]:.0f}")
+            cells.append(
+                "n/a"
+                if r.empty
+                else f"{r.rhat.iloc[0]:.2f} / {r.tau_int.iloc[0]:.0f} / {r.ess.iloc[0]:.0f}"
+            )
         L.append(f"| {q} | " + " | ".join(cells) + " |")
     cpu = df.groupby("sweeps_per_chain")["cpu_s"].first()
-    L.append("| **max R-hat** | " + " | ".join(f"**{fit['max_rhat'][n]:.2f}**" for n in ns)
-             + " |")
+    L.append("| **max R-hat** | " + " | ".join(f"**{fit['max_rhat'][n]:.2f}**" for n in ns) + " |")
     L.append("| CPU s per packing | " + " | ".join(f"{cpu[n]:.0f}" for n in ns) + " |")
-    L += ["", "## beta of this packing per Z (± Monte Carlo error; R-hat of the members)", "",
-          "| estimator | Z | " + " | ".join(f"n = {n}" for n in ns) + " |",
-          "|---|---|" + "---|" * len(ns)]
+    L += [
+        "",
+        "## beta of this packing per Z (± Monte Carlo error; R-hat of the members)",
+        "",
+        "| estimator | Z | " + " | ".join(f"n = {n}" for n in ns) + " |",
+        "|---|---|" + "---|" * len(ns),
+    ]
     es = df[df.kind == "estimate"]
     for est in ("mle", "lsq_log"):
         for z in ZS:
             cells = []
             for n in ns:
                 r = es[(es.quantity == f"beta_{est}_{z}") & (es.sweeps_per_chain == n)]
-                cells.append("n/a" if r.empty else f"{r['mean'].iloc[0]:.3f} ± "
-                             f"{r.mc_error.iloc[0]:.3f} ({r.rhat.iloc[0]:.2f})")
+                cells.append(
+                    "n/a"
+                    if r.empty
+                    else f"{r['mean'].iloc[0]:.3f} ± "
+                    f"{r.mc_error.iloc[0]:.3f} ({r.rhat.iloc[0]:.2f})"
+                )
             L.append(f"| {est} | {z} | " + " | ".join(cells) + " |")
     return "\n".join(L + ["", "## Reading", ""] + reading(df, fit, cost)) + "\n"
 
@@ -144,15 +177,20 @@ def reading(df, fit, cost) -> list[str]:
         parts = []
         for thr in (1.1, 1.05):
             n = f["need"][thr]
-            parts.append(f"R-hat < {thr} at n ≈ {n:.3g} sweeps per chain ({c(n) / 3600:.3g} CPU h "
-                         f"per packing, {scene(n):.3g} h wall for the scene's {N_PACKINGS} "
-                         f"packings on {N_CORES} cores; at perf/bench_fne.md's cost "
-                         f"{c(n, UNSHARED) / 3600:.3g} CPU h and {scene(n, UNSHARED):.3g} h)"
-                         if np.isfinite(n) and n < 1e7 else
-                         f"R-hat < {thr}: n ≈ {n:.2g} (beyond any budget)" if np.isfinite(n) else
-                         f"R-hat < {thr}: not reached (R-hat does not fall with n)")
-        return f"a = {f['a']:.3g}, b = {f['slope']:.2f} over n = " \
+            parts.append(
+                f"R-hat < {thr} at n ≈ {n:.3g} sweeps per chain ({c(n) / 3600:.3g} CPU h "
+                f"per packing, {scene(n):.3g} h wall for the scene's {N_PACKINGS} "
+                f"packings on {N_CORES} cores; at perf/bench_fne.md's cost "
+                f"{c(n, UNSHARED) / 3600:.3g} CPU h and {scene(n, UNSHARED):.3g} h)"
+                if np.isfinite(n) and n < 1e7
+                else f"R-hat < {thr}: n ≈ {n:.2g} (beyond any budget)"
+                if np.isfinite(n)
+                else f"R-hat < {thr}: not reached (R-hat does not fall with n)"
+            )
+        return (
+            f"a = {f['a']:.3g}, b = {f['slope']:.2f} over n = "
             f"{', '.join(map(str, f['lengths']))}: " + "; ".join(parts)
+        )
 
     ns = sorted(df.sweeps_per_chain.unique())
     es = df[df.kind == "estimate"]
@@ -165,18 +203,22 @@ def reading(df, fit, cost) -> list[str]:
     drift.sort(reverse=True)
     worst = drift[0]
     n_out = sum(d > 2 for d, _, _ in drift)
-    out = [f"Fit: the largest split-R-hat over the traced scalars, R-hat - 1 = a n^b, by "
-           f"log-log least squares (b = -0.5 would be chains that have met and only average "
-           f"down). All lengths: {need(fit)}."]
+    out = [
+        f"Fit: the largest split-R-hat over the traced scalars, R-hat - 1 = a n^b, by "
+        f"log-log least squares (b = -0.5 would be chains that have met and only average "
+        f"down). All lengths: {need(fit)}."
+    ]
     if fit.get("late"):
         out.append(f"The {len(fit['late']['lengths'])} longest only: {need(fit['late'])}.")
-    out.append(f"Today's 100 sweeps cost {c(100):.0f} CPU s per packing at this run's cost per "
-               f"sweep ({c(100, UNSHARED):.0f} at perf/bench_fne.md's). Between n = {ns[-2]} "
-               f"and n = {ns[-1]} (disjoint kept windows, sweeps "
-               f"{ns[-2] // 2}..{ns[-2]} and {ns[-1] // 2}..{ns[-1]}) the beta estimates (mle "
-               f"and lsq_log, Z = 3..6) move by at most {worst[0]:.1f} combined Monte Carlo "
-               f"errors ({worst[1]}, {worst[2]:+.3f}); {n_out} of {len(drift)} move by more "
-               f"than 2. One packing, one seed: the extrapolations are indicative only.")
+    out.append(
+        f"Today's 100 sweeps cost {c(100):.0f} CPU s per packing at this run's cost per "
+        f"sweep ({c(100, UNSHARED):.0f} at perf/bench_fne.md's). Between n = {ns[-2]} "
+        f"and n = {ns[-1]} (disjoint kept windows, sweeps "
+        f"{ns[-2] // 2}..{ns[-2]} and {ns[-1] // 2}..{ns[-1]}) the beta estimates (mle "
+        f"and lsq_log, Z = 3..6) move by at most {worst[0]:.1f} combined Monte Carlo "
+        f"errors ({worst[1]}, {worst[2]:+.3f}); {n_out} of {len(drift)} move by more "
+        f"than 2. One packing, one seed: the extrapolations are indicative only."
+    )
     return out
 
 
@@ -194,20 +236,28 @@ def main(argv=None):
     if a.cache and Path(a.cache).exists():
         run = pickle.loads(Path(a.cache).read_bytes())
     else:
-        run = sample_packing(read_packing(a.packing), a.boundary_width, settings,
-                             source=Path(a.packing).name, log=lambda m: print(m, flush=True))
+        run = sample_packing(
+            read_packing(a.packing),
+            a.boundary_width,
+            settings,
+            source=Path(a.packing).name,
+            log=lambda m: print(m, flush=True),
+        )
         if a.cache:
             Path(a.cache).write_bytes(pickle.dumps(run))
     lengths = [n for n in LENGTHS if n <= a.sweeps]
     t0 = time.process_time()
     vals, sw, ch = members(run, min(lengths))
     t_fit = time.process_time() - t0
-    cost = {"setup": sum(run.timings[k] for k in ("matrix", "basis", "start")),
-            "per_sweep": run.timings["sampling"] / (settings.n_chains * settings.n_sweeps)}
+    cost = {
+        "setup": sum(run.timings[k] for k in ("matrix", "basis", "start")),
+        "per_sweep": run.timings["sampling"] / (settings.n_chains * settings.n_sweeps),
+    }
     rows = []
     for n in lengths:
-        rows += rows_for(run, n, vals, sw, ch,
-                         cost["setup"] + settings.n_chains * n * cost["per_sweep"])
+        rows += rows_for(
+            run, n, vals, sw, ch, cost["setup"] + settings.n_chains * n * cost["per_sweep"]
+        )
     df = pd.DataFrame(rows)
     df.to_csv(a.out + ".csv", index=False, float_format="%.6g")
     fit = extrapolate(df)

@@ -35,10 +35,16 @@ ZS = ("3", "4", "5", "6")
 
 def run_variant(packing, name, every, a) -> tuple[pd.DataFrame, dict]:
     """Long-format rows (bench_fne_long.rows_for plus ``radial_every``) and the timings."""
-    settings = FNESettings(n_chains=4, n_sweeps=a.sweeps, burn_in=0.0, thin=a.thin, seed=1,
-                           radial_every=every)
-    run = sample_packing(packing, a.boundary_width, settings, source=name,
-                         log=lambda m: print(f"[radial_every={every}] {m}", flush=True))
+    settings = FNESettings(
+        n_chains=4, n_sweeps=a.sweeps, burn_in=0.0, thin=a.thin, seed=1, radial_every=every
+    )
+    run = sample_packing(
+        packing,
+        a.boundary_width,
+        settings,
+        source=name,
+        log=lambda m: print(f"[radial_every={every}] {m}", flush=True),
+    )
     lengths = [n for n in LENGTHS if n <= a.sweeps]
     vals, sw, ch = members(run, min(lengths))
     setup = sum(run.timings[k] for k in ("matrix", "basis", "start"))
@@ -48,29 +54,41 @@ def run_variant(packing, name, every, a) -> tuple[pd.DataFrame, dict]:
         rows += rows_for(run, n, vals, sw, ch, setup + settings.n_chains * n * per_sweep)
     df = pd.DataFrame(rows)
     df["radial_every"] = every
-    return df, {"setup": setup, "per_sweep": per_sweep, "k": run.network["k"],
-                "M": run.network["n_contacts"]}
+    return df, {
+        "setup": setup,
+        "per_sweep": per_sweep,
+        "k": run.network["k"],
+        "M": run.network["n_contacts"],
+    }
 
 
 def markdown(df, cost, a) -> str:
     ev = sorted(df.radial_every.unique())
     ns = sorted(df.sweeps_per_chain.unique())
     c0 = cost[ev[0]]
-    L = ["# Force network ensemble: radial moves about the analytic centre", "",
-         f"The paper scene's seed 1 packing (k = {c0['k']}, M = {c0['M']} network contacts). "
-         f"Per variant one run of 4 chains (starts: the DEM's forces, the analytic centre, two "
-         f"near-boundary points; seed 1) x {a.sweeps} sweeps; a job of n sweeps per chain is "
-         f"read off its first n sweeps, sweeps n/2..n kept. radial_every = 0 is the plain "
-         f"coordinate hit-and-run; radial_every = j adds a radial move after every j-th of "
-         f"the k coordinate steps of a sweep (k // j per sweep).", "",
-         "    python perf/bench_fne_radial.py results/paper/packings/seed1.h5 --sweeps "
-         f"{a.sweeps} --radial-every {' '.join(map(str, a.radial_every))}", "",
-         "CPU seconds on a shared machine (low priority); setup = matrix + basis + start point.",
-         "", "## Largest split-R-hat / largest tau_int (sweeps) over the traced scalars; "
-         "CPU s per packing", "",
-         "| radial_every | radial moves per sweep | setup CPU s | ms per sweep | "
-         + " | ".join(f"n = {n}" for n in ns) + " |",
-         "|---|---|---|---|" + "---|" * len(ns)]
+    L = [
+        "# Force network ensemble: radial moves about the analytic centre",
+        "",
+        f"The paper scene's seed 1 packing (k = {c0['k']}, M = {c0['M']} network contacts). "
+        f"Per variant one run of 4 chains (starts: the DEM's forces, the analytic centre, two "
+        f"near-boundary points; seed 1) x {a.sweeps} sweeps; a job of n sweeps per chain is "
+        f"read off its first n sweeps, sweeps n/2..n kept. radial_every = 0 is the plain "
+        f"coordinate hit-and-run; radial_every = j adds a radial move after every j-th of "
+        f"the k coordinate steps of a sweep (k // j per sweep).",
+        "",
+        "    python perf/bench_fne_radial.py results/paper/packings/seed1.h5 --sweeps "
+        f"{a.sweeps} --radial-every {' '.join(map(str, a.radial_every))}",
+        "",
+        "CPU seconds on a shared machine (low priority); setup = matrix + basis + start point.",
+        "",
+        "## Largest split-R-hat / largest tau_int (sweeps) over the traced scalars; "
+        "CPU s per packing",
+        "",
+        "| radial_every | radial moves per sweep | setup CPU s | ms per sweep | "
+        + " | ".join(f"n = {n}" for n in ns)
+        + " |",
+        "|---|---|---|---|" + "---|" * len(ns),
+    ]
     tr = df[df.kind == "traced"]
     for e in ev:
         cells = []
@@ -78,28 +96,51 @@ def markdown(df, cost, a) -> str:
             r = tr[(tr.radial_every == e) & (tr.sweeps_per_chain == n)]
             cells.append(f"{r.rhat.max():.2f} / {r.tau_int.max():.0f} / {r.cpu_s.iloc[0]:.0f} s")
         per = c0["k"] // e if e else 0
-        L.append(f"| {e} | {per} | {cost[e]['setup']:.1f} | {1e3 * cost[e]['per_sweep']:.1f} | "
-                 + " | ".join(cells) + " |")
-    L += ["", "## Split-R-hat of each traced scalar at the longest n", "",
-          "| scalar | " + " | ".join(f"radial_every = {e}" for e in ev) + " |",
-          "|---|" + "---|" * len(ev)]
+        L.append(
+            f"| {e} | {per} | {cost[e]['setup']:.1f} | {1e3 * cost[e]['per_sweep']:.1f} | "
+            + " | ".join(cells)
+            + " |"
+        )
+    L += [
+        "",
+        "## Split-R-hat of each traced scalar at the longest n",
+        "",
+        "| scalar | " + " | ".join(f"radial_every = {e}" for e in ev) + " |",
+        "|---|" + "---|" * len(ev),
+    ]
     last = tr[tr.sweeps_per_chain == ns[-1]]
     for q in last.quantity.unique():
-        L.append(f"| {q} | " + " | ".join(
-            f"{last[(last.radial_every == e) & (last.quantity == q)].rhat.iloc[0]:.2f}"
-            for e in ev) + " |")
-    L += ["", "## beta (mle) of this packing per Z (± Monte Carlo error; R-hat of the "
-          "members)", "", "| radial_every | Z | " + " | ".join(f"n = {n}" for n in ns) + " |",
-          "|---|---|" + "---|" * len(ns)]
+        L.append(
+            f"| {q} | "
+            + " | ".join(
+                f"{last[(last.radial_every == e) & (last.quantity == q)].rhat.iloc[0]:.2f}"
+                for e in ev
+            )
+            + " |"
+        )
+    L += [
+        "",
+        "## beta (mle) of this packing per Z (± Monte Carlo error; R-hat of the members)",
+        "",
+        "| radial_every | Z | " + " | ".join(f"n = {n}" for n in ns) + " |",
+        "|---|---|" + "---|" * len(ns),
+    ]
     es = df[df.kind == "estimate"]
     for e in ev:
         for z in ZS:
             cells = []
             for n in ns:
-                r = es[(es.radial_every == e) & (es.quantity == f"beta_mle_{z}")
-                       & (es.sweeps_per_chain == n)]
-                cells.append("n/a" if r.empty else f"{r['mean'].iloc[0]:.3f} ± "
-                             f"{r.mc_error.iloc[0]:.3f} ({r.rhat.iloc[0]:.2f})")
+                r = es[
+                    (es.radial_every == e)
+                    & (es.quantity == f"beta_mle_{z}")
+                    & (es.sweeps_per_chain == n)
+                ]
+                cells.append(
+                    "n/a"
+                    if r.empty
+                    else f"{r['mean'].iloc[0]:.3f} ± "
+                    f"{r.mc_error.iloc[0]:.3f} ({r.rhat.iloc[0]:.2f})"
+                )
             L.append(f"| {e} | {z} | " + " | ".join(cells) + " |")
     return "\n".join(L) + "\n"
 

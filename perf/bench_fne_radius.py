@@ -36,7 +36,7 @@ def frame(packing, width: float, settings: FNESettings):
     rng = np.random.default_rng(int(settings.seed))
     net = build_network(packing)
     op = LoadOperator.of(packing, width)
-    Tracer(op, net.contact, rng)                 # consumes the tracer's random functional
+    Tracer(op, net.contact, rng)  # consumes the tracer's random functional
     rounding = sampler.Rounding.of(net.dem_force, basis.null_space(net, rng))
     names, ys = _starts(rounding, net, settings, rng)
     return rounding, names, ys
@@ -76,33 +76,43 @@ def main(argv=None):
     rounding, names, ys = frame(read_packing(a.packing), a.boundary_width, settings)
     t_setup = time.process_time() - t0
     at = [s for s in (0,) + AT if s <= a.sweeps]
-    L = ["# Force network ensemble: the chains' radius in the rounded frame", "",
-         f"The paper scene's seed 1 packing, k = {rounding.k}; the starts of "
-         f"edwards.fne.chains.sample_packing with seed 1. |y| of each chain's state after n "
-         f"sweeps (the Dikin ellipsoid of the analytic centre is |y| <= 1), plain and with a "
-         f"radial move every {a.radial_every} coordinate steps.", "",
-         f"    python perf/bench_fne_radius.py results/paper/packings/seed1.h5 --sweeps "
-         f"{a.sweeps} --radial-every {a.radial_every} --draws {a.draws}", "",
-         "| chain (start) | radial_every | " + " | ".join(f"n = {s}" for s in at) + " |",
-         "|---|---|" + "---|" * len(at)]
+    L = [
+        "# Force network ensemble: the chains' radius in the rounded frame",
+        "",
+        f"The paper scene's seed 1 packing, k = {rounding.k}; the starts of "
+        f"edwards.fne.chains.sample_packing with seed 1. |y| of each chain's state after n "
+        f"sweeps (the Dikin ellipsoid of the analytic centre is |y| <= 1), plain and with a "
+        f"radial move every {a.radial_every} coordinate steps.",
+        "",
+        f"    python perf/bench_fne_radius.py results/paper/packings/seed1.h5 --sweeps "
+        f"{a.sweeps} --radial-every {a.radial_every} --draws {a.draws}",
+        "",
+        "| chain (start) | radial_every | " + " | ".join(f"n = {s}" for s in at) + " |",
+        "|---|---|" + "---|" * len(at),
+    ]
     finals, t0 = [], time.process_time()
     for every in (0, a.radial_every):
         rng = np.random.default_rng(100 + every)
         for c, (name, y) in enumerate(zip(names, ys)):
             r, yf = radii(rounding, y, a.sweeps, every, rng)
             finals.append((c, name, every, yf))
-            L.append(f"| {c} ({name}) | {every} | " + " | ".join(f"{r[s]:.1f}" for s in at)
-                     + " |")
+            L.append(f"| {c} ({name}) | {every} | " + " | ".join(f"{r[s]:.1f}" for s in at) + " |")
     t_chain = time.process_time() - t0
-    L += ["", f"## r'/r of {a.draws} radial moves from each chain's final state", "",
-          "| chain (start) | radial_every of the run | 5% | 50% | 95% | mean |r'/r - 1| |",
-          "|---|---|---|---|---|---|"]
+    L += [
+        "",
+        f"## r'/r of {a.draws} radial moves from each chain's final state",
+        "",
+        "| chain (start) | radial_every of the run | 5% | 50% | 95% | mean |r'/r - 1| |",
+        "|---|---|---|---|---|---|",
+    ]
     rng = np.random.default_rng(7)
     for c, name, every, yf in finals:
         q = radial_ratios(rounding, yf, a.draws, rng)
-        L.append(f"| {c} ({name}) | {every} | {np.quantile(q, 0.05):.4f} | "
-                 f"{np.median(q):.4f} | {np.quantile(q, 0.95):.4f} | "
-                 f"{np.mean(np.abs(q - 1)):.4f} |")
+        L.append(
+            f"| {c} ({name}) | {every} | {np.quantile(q, 0.05):.4f} | "
+            f"{np.median(q):.4f} | {np.quantile(q, 0.95):.4f} | "
+            f"{np.mean(np.abs(q - 1)):.4f} |"
+        )
     L += ["", f"CPU s: setup {t_setup:.1f}, chains {t_chain:.1f} (shared machine)."]
     Path(a.out).write_text("\n".join(L) + "\n")
     print("\n".join(L))

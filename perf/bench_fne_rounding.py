@@ -86,35 +86,47 @@ def setup(path, width):
 def coordinate_run(net, op, tracer, rounding, names, ys, sweeps, pilot, thin):
     """A run of the package's sampler (chains.run_chains) with reround_sweeps = pilot."""
     burn = max(pilot, 1)
-    s = chains.FNESettings(n_chains=4, n_sweeps=sweeps, burn_in=(burn + 0.5) / sweeps,
-                           thin=thin, seed=1, reround_sweeps=pilot)
+    s = chains.FNESettings(
+        n_chains=4,
+        n_sweeps=sweeps,
+        burn_in=(burn + 0.5) / sweeps,
+        thin=thin,
+        seed=1,
+        reround_sweeps=pilot,
+    )
     rng = np.random.default_rng(100 + pilot)
     acc = [np.zeros(net.n_contacts), np.zeros(net.n_contacts), 0]
     c0 = time.process_time()
     traces, snaps, _ = chains.run_chains(rounding, ys, s, tracer, rng, acc, names=names)
     cpu = time.process_time() - c0
     run = chains._result(net, op, s, tracer, {}, traces, snaps, acc, names)
-    run.network_snaps = snaps          # the snapshots' network forces, for slow_directions
+    run.network_snaps = snaps  # the snapshots' network forces, for slow_directions
     return run, cpu / (4 * sweeps)
 
 
 def random_run(rounding, ys, tracer, blocks, pilot, per_sweep):
     """Pilot of ``pilot`` coordinate sweeps (as reround), then random-direction hit-and-run
     in the re-rounded frame: traces (4, pilot + blocks, Q), steps per block, CPU per block."""
-    rng = np.random.default_rng(100 + pilot)        # the pilot's random numbers as reround's
-    pil = chains.FNESettings(n_chains=4, n_sweeps=pilot + 8, burn_in=(pilot + 0.5) / (pilot + 8),
-                             seed=1, reround_sweeps=pilot)
+    rng = np.random.default_rng(100 + pilot)  # the pilot's random numbers as reround's
+    pil = chains.FNESettings(
+        n_chains=4,
+        n_sweeps=pilot + 8,
+        burn_in=(pilot + 0.5) / (pilot + 8),
+        seed=1,
+        reround_sweeps=pilot,
+    )
     states, tr_pilot, coords = [], [], []
     for y in ys:
-        tr, _, st, yc = chains._chain(rounding, np.asarray(y, float), range(pilot), pil,
-                                      tracer, rng, [0, 0, 0])
+        tr, _, st, yc = chains._chain(
+            rounding, np.asarray(y, float), range(pilot), pil, tracer, rng, [0, 0, 0]
+        )
         states.append(st)
         tr_pilot.append(tr)
         coords.append(yc)
     new, Lc = rounding.rerounded(sampler.pilot_covariance(np.concatenate(coords)))
     # block size: CPU of one coordinate sweep
     f = states[0][0].copy()
-    direction_kernel(f.copy(), np.zeros((1, f.size)), np.zeros(1))      # compiled (or loaded)
+    direction_kernel(f.copy(), np.zeros((1, f.size)), np.zeros(1))  # compiled (or loaded)
     c0 = time.process_time()
     g = rng.standard_normal((32, new.k))
     direction_kernel(f, np.ascontiguousarray(g @ new.Dt), rng.random(32))
@@ -155,20 +167,34 @@ def slow_directions(rounding, snaps, sweeps, top=(0, 1, 2, 5, 10, 50)):
             d = np.ascontiguousarray(rounding.Dt.T @ U[:, i])
             wmax, wmin = sampler._chord_reciprocals(f, d)
             chords.append(-1.0 / wmin + 1.0 / wmax)
-        out.append({"pc": i, "sd": float(np.sqrt(lam[i])),
-                    "between": float(np.var(x.mean(axis=1)) / lam[i]),
-                    "rhat": diagnostics.split_rhat(x), "chord": float(np.median(chords))})
+        out.append(
+            {
+                "pc": i,
+                "sd": float(np.sqrt(lam[i])),
+                "between": float(np.var(x.mean(axis=1)) / lam[i]),
+                "rhat": diagnostics.split_rhat(x),
+                "chord": float(np.median(chords)),
+            }
+        )
     return out
 
 
 def traced_rows(traces, names, n, offset, cpu_s, variant):
     out = []
-    tr = traces[:, offset + n // 2:offset + n, :]
+    tr = traces[:, offset + n // 2 : offset + n, :]
     for q, name in enumerate(names):
         x = tr[:, :, q]
         if np.all(np.isfinite(x)):
-            out.append({"variant": variant, "sweeps_per_chain": n, "cpu_s": cpu_s,
-                        "kind": "traced", "quantity": name, **diagnostics.summary(x)})
+            out.append(
+                {
+                    "variant": variant,
+                    "sweeps_per_chain": n,
+                    "cpu_s": cpu_s,
+                    "kind": "traced",
+                    "quantity": name,
+                    **diagnostics.summary(x),
+                }
+            )
     return out
 
 
@@ -183,22 +209,33 @@ def estimate_rows(run, n, vals, sw, ch, cpu_s, variant):
                 continue
             d = diagnostics.summary(np.stack([x[sel][ch[sel] == c] for c in cs]))
             d["tau_int"] *= run.settings.thin
-            out.append({"variant": variant, "sweeps_per_chain": n, "cpu_s": cpu_s,
-                        "kind": "estimate", "quantity": f"{key}_{z}", **d})
+            out.append(
+                {
+                    "variant": variant,
+                    "sweeps_per_chain": n,
+                    "cpu_s": cpu_s,
+                    "kind": "estimate",
+                    "quantity": f"{key}_{z}",
+                    **d,
+                }
+            )
     return out
 
 
 def bench(a):
     net, op, tracer, rounding, names, ys, t_setup = setup(a.packing, a.boundary_width)
     print(f"setup {t_setup:.1f} CPU s, k = {net.k}, M = {net.n_contacts}", flush=True)
-    rows, info = [], {"seed": Path(a.packing).stem, "k": net.k, "M": net.n_contacts,
-                      "setup": t_setup}
+    rows, info = (
+        [],
+        {"seed": Path(a.packing).stem, "k": net.k, "M": net.n_contacts, "setup": t_setup},
+    )
     lengths = [n for n in a.lengths if n <= a.sweeps]
     per_sweep0 = None
     for pilot in a.pilots:
         variant = "plain" if pilot == 0 else f"reround {pilot}"
-        run, per_sweep = coordinate_run(net, op, tracer, rounding, names, ys, a.sweeps, pilot,
-                                        a.thin)
+        run, per_sweep = coordinate_run(
+            net, op, tracer, rounding, names, ys, a.sweeps, pilot, a.thin
+        )
         per_sweep0 = per_sweep0 or per_sweep
         print(f"{variant}: {1e3 * per_sweep:.1f} ms per sweep", flush=True)
         info[variant] = per_sweep
@@ -212,8 +249,9 @@ def bench(a):
             rows += estimate_rows(run, n, vals, sw, ch, cpu, variant)
     for pilot in a.random:
         variant = f"random {pilot}"
-        tr, b, per_step, per_block = random_run(rounding, ys, tracer, a.sweeps - pilot, pilot,
-                                                per_sweep0)
+        tr, b, per_step, per_block = random_run(
+            rounding, ys, tracer, a.sweeps - pilot, pilot, per_sweep0
+        )
         print(f"{variant}: {b} steps per block, {1e3 * per_step:.2f} ms per step", flush=True)
         info[variant] = (b, per_step, per_block)
         for n in [n for n in lengths if n // 2 >= pilot]:
@@ -226,32 +264,52 @@ def bench(a):
 
 def markdown(df, info, a) -> str:
     slow = info.get("slow", [])
-    L = [f"## {info['seed']} (k = {info['k']}, M = {info['M']})", "",
-         f"Setup (matrix, basis, centre, starts) {info['setup']:.1f} CPU s. Cost per coordinate "
-         f"sweep (k steps, tracing included): "
-         + ", ".join(f"{v} {1e3 * c:.1f} ms" for v, c in info.items()
-                     if v.startswith(("plain", "reround"))) + ". "
-         + " ".join(f"{v}: blocks of {c[0]} random-direction steps ({1e3 * c[1]:.2f} ms per "
-                    f"step; {1e3 * c[2]:.1f} ms per block, tracing included)." for v, c in
-                    info.items() if v.startswith("random")), "",
-         "Largest split-R-hat / largest tau_int (sweeps or blocks) / smallest ESS over the "
-         "traced scalars; CPU s per packing of a job of n sweeps per chain (setup + 4 n "
-         "sweeps, or + 4 P pilot sweeps + 4 (n - P) blocks):", "",
-         "| variant | " + " | ".join(f"n = {n}" for n in sorted(df.sweeps_per_chain.unique()))
-         + " |", "|---|" + "---|" * df.sweeps_per_chain.nunique()]
+    L = [
+        f"## {info['seed']} (k = {info['k']}, M = {info['M']})",
+        "",
+        f"Setup (matrix, basis, centre, starts) {info['setup']:.1f} CPU s. Cost per coordinate "
+        f"sweep (k steps, tracing included): "
+        + ", ".join(
+            f"{v} {1e3 * c:.1f} ms" for v, c in info.items() if v.startswith(("plain", "reround"))
+        )
+        + ". "
+        + " ".join(
+            f"{v}: blocks of {c[0]} random-direction steps ({1e3 * c[1]:.2f} ms per "
+            f"step; {1e3 * c[2]:.1f} ms per block, tracing included)."
+            for v, c in info.items()
+            if v.startswith("random")
+        ),
+        "",
+        "Largest split-R-hat / largest tau_int (sweeps or blocks) / smallest ESS over the "
+        "traced scalars; CPU s per packing of a job of n sweeps per chain (setup + 4 n "
+        "sweeps, or + 4 P pilot sweeps + 4 (n - P) blocks):",
+        "",
+        "| variant | "
+        + " | ".join(f"n = {n}" for n in sorted(df.sweeps_per_chain.unique()))
+        + " |",
+        "|---|" + "---|" * df.sweeps_per_chain.nunique(),
+    ]
     tr = df[df.kind == "traced"]
     ns = sorted(df.sweeps_per_chain.unique())
     for v in tr.variant.unique():
         cells = []
         for n in ns:
             r = tr[(tr.variant == v) & (tr.sweeps_per_chain == n)]
-            cells.append("—" if r.empty else f"{r.rhat.max():.2f} / {r.tau_int.max():.0f} / "
-                         f"{r.ess.min():.0f} ({r.cpu_s.iloc[0]:.0f} s)")
+            cells.append(
+                "—"
+                if r.empty
+                else f"{r.rhat.max():.2f} / {r.tau_int.max():.0f} / "
+                f"{r.ess.min():.0f} ({r.cpu_s.iloc[0]:.0f} s)"
+            )
         L.append(f"| {v} | " + " | ".join(cells) + " |")
     nmax = max(ns)
-    L += ["", f"Split-R-hat of each traced scalar at n = {nmax}:", "",
-          "| scalar | " + " | ".join(tr.variant.unique()) + " |",
-          "|---|" + "---|" * tr.variant.nunique()]
+    L += [
+        "",
+        f"Split-R-hat of each traced scalar at n = {nmax}:",
+        "",
+        "| scalar | " + " | ".join(tr.variant.unique()) + " |",
+        "|---|" + "---|" * tr.variant.nunique(),
+    ]
     for q in tr.quantity.unique():
         cells = []
         for v in tr.variant.unique():
@@ -259,26 +317,40 @@ def markdown(df, info, a) -> str:
             cells.append("—" if r.empty else f"{r.rhat.iloc[0]:.2f}")
         L.append(f"| {q} | " + " | ".join(cells) + " |")
     if slow:
-        L += ["", f"Slow directions of the plain run (its snapshots of sweeps {a.sweeps // 2}.."
-              f"{a.sweeps}, Dikin-frame coordinates): per principal direction of their pooled "
-              "covariance its sd, the share of its variance between the 4 chains' means, its "
-              "split-R-hat, and the median chord of a hit-and-run step along it from the "
-              "chains' last snapshots:", "",
-              "| principal direction | sd | between-chain share | split-R-hat | chord |",
-              "|---|---|---|---|---|"]
-        L += [f"| {d['pc'] + 1} | {d['sd']:.2f} | {d['between']:.2f} | {d['rhat']:.2f} | "
-              f"{d['chord']:.2f} |" for d in slow]
+        L += [
+            "",
+            f"Slow directions of the plain run (its snapshots of sweeps {a.sweeps // 2}.."
+            f"{a.sweeps}, Dikin-frame coordinates): per principal direction of their pooled "
+            "covariance its sd, the share of its variance between the 4 chains' means, its "
+            "split-R-hat, and the median chord of a hit-and-run step along it from the "
+            "chains' last snapshots:",
+            "",
+            "| principal direction | sd | between-chain share | split-R-hat | chord |",
+            "|---|---|---|---|---|",
+        ]
+        L += [
+            f"| {d['pc'] + 1} | {d['sd']:.2f} | {d['between']:.2f} | {d['rhat']:.2f} | "
+            f"{d['chord']:.2f} |"
+            for d in slow
+        ]
     es = df[df.kind == "estimate"]
-    L += ["", f"beta (mle) and sd(s) of this packing per Z at n = {nmax} (± Monte Carlo "
-          "error; R-hat of the snapshots):", "",
-          "| quantity | " + " | ".join(es.variant.unique()) + " |",
-          "|---|" + "---|" * es.variant.nunique()]
+    L += [
+        "",
+        f"beta (mle) and sd(s) of this packing per Z at n = {nmax} (± Monte Carlo "
+        "error; R-hat of the snapshots):",
+        "",
+        "| quantity | " + " | ".join(es.variant.unique()) + " |",
+        "|---|" + "---|" * es.variant.nunique(),
+    ]
     for q in es.quantity.unique():
         cells = []
         for v in es.variant.unique():
             r = es[(es.variant == v) & (es.sweeps_per_chain == nmax) & (es.quantity == q)]
-            cells.append("—" if r.empty else f"{r['mean'].iloc[0]:.4f} ± "
-                         f"{r.mc_error.iloc[0]:.4f} ({r.rhat.iloc[0]:.2f})")
+            cells.append(
+                "—"
+                if r.empty
+                else f"{r['mean'].iloc[0]:.4f} ± {r.mc_error.iloc[0]:.4f} ({r.rhat.iloc[0]:.2f})"
+            )
         L.append(f"| {q} | " + " | ".join(cells) + " |")
     return "\n".join(L) + "\n"
 
@@ -311,7 +383,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     df, info = bench(a)
     csv, md = OUT.with_suffix(".csv"), OUT.with_suffix(".md")
-    cmd = ("    python perf/bench_fne_rounding.py " + " ".join(argv or sys.argv[1:]) + "\n\n")
+    cmd = "    python perf/bench_fne_rounding.py " + " ".join(argv or sys.argv[1:]) + "\n\n"
     if a.append and csv.exists():
         df = pd.concat([pd.read_csv(csv), df])
         text = md.read_text() + "\n" + cmd + markdown(df[df.packing == info["seed"]], info, a)

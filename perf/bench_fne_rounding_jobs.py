@@ -28,10 +28,12 @@ from edwards.fne.ensemble import summarise
 from edwards.formats.packing import read_packing
 
 OUT = Path(__file__).with_suffix(".md")
-NOTE = ("The chains depend on the BLAS's thread count through round-off, which they amplify: "
-        "rule `fne`'s jobs run with one thread, so the same seed gives them other chains than "
-        "a run with more (seed1, plain: max R-hat 2.30 with the default threads, 1.94 with "
-        "one, as in the workflow).")
+NOTE = (
+    "The chains depend on the BLAS's thread count through round-off, which they amplify: "
+    "rule `fne`'s jobs run with one thread, so the same seed gives them other chains than "
+    "a run with more (seed1, plain: max R-hat 2.30 with the default threads, 1.94 with "
+    "one, as in the workflow)."
+)
 
 
 def main(argv=None):
@@ -42,24 +44,34 @@ def main(argv=None):
     ap.add_argument("--boundary-width", type=float, default=4.0)
     ap.add_argument("--append", action="store_true", help="add the tables to the Markdown")
     a = ap.parse_args(argv)
-    L = [] if a.append else [
-         "# Force network ensemble: the paper scene's jobs with the pilot re-rounding", "",
-         f"Rule `fne`'s settings: 4 chains x {a.sweeps} sweeps, burn-in 0.5, thin 5, seed = "
-         "the packing's; `reround_sweeps` = P re-rounds the frame after P pilot sweeps per "
-         "chain (P = 0: today's sampler). CPU seconds on a shared 2-core machine (low "
-         "priority). " + NOTE]
+    L = (
+        []
+        if a.append
+        else [
+            "# Force network ensemble: the paper scene's jobs with the pilot re-rounding",
+            "",
+            f"Rule `fne`'s settings: 4 chains x {a.sweeps} sweeps, burn-in 0.5, thin 5, seed = "
+            "the packing's; `reround_sweeps` = P re-rounds the frame after P pilot sweeps per "
+            "chain (P = 0: today's sampler). CPU seconds on a shared 2-core machine (low "
+            "priority). " + NOTE,
+        ]
+    )
     L += ["", "    python perf/bench_fne_rounding_jobs.py " + " ".join(argv or sys.argv[1:]), ""]
     scene = {}
     for p in a.reround:
         runs, seeds = [], []
-        L += [f"## reround_sweeps = {p}", "",
-              "| packing | k | max R-hat | max tau_int | min ESS | CPU s: setup, sampling |",
-              "|---|---|---|---|---|---|"]
+        L += [
+            f"## reround_sweeps = {p}",
+            "",
+            "| packing | k | max R-hat | max tau_int | min ESS | CPU s: setup, sampling |",
+            "|---|---|---|---|---|---|",
+        ]
         worst = []
         for path in a.packings:
             seed = int(re.search(r"(\d+)\.h5$", path).group(1))
-            s = FNESettings(n_chains=4, n_sweeps=a.sweeps, burn_in=0.5, thin=5, seed=seed,
-                            reround_sweeps=p)
+            s = FNESettings(
+                n_chains=4, n_sweeps=a.sweeps, burn_in=0.5, thin=5, seed=seed, reround_sweeps=p
+            )
             run = sample_packing(read_packing(path), a.boundary_width, s, source=path)
             runs.append(run)
             seeds.append(seed)
@@ -67,19 +79,31 @@ def main(argv=None):
             t = run.timings
             rh = max(v["rhat"] for v in d.values())
             worst.append(rh)
-            L.append(f"| {Path(path).stem} | {run.network['k']} | {rh:.2f} | "
-                     f"{max(v['tau_int'] for v in d.values()):.1f} | "
-                     f"{min(v['ess'] for v in d.values()):.1f} | "
-                     f"{t['matrix'] + t['basis'] + t['start']:.1f}, {t['sampling']:.1f} |")
+            L.append(
+                f"| {Path(path).stem} | {run.network['k']} | {rh:.2f} | "
+                f"{max(v['tau_int'] for v in d.values()):.1f} | "
+                f"{min(v['ess'] for v in d.values()):.1f} | "
+                f"{t['matrix'] + t['basis'] + t['start']:.1f}, {t['sampling']:.1f} |"
+            )
             print(L[-1], flush=True)
-        L += ["", f"Largest R-hat: median {np.median(worst):.2f}, range {min(worst):.2f} to "
-              f"{max(worst):.2f}.", ""]
+        L += [
+            "",
+            f"Largest R-hat: median {np.median(worst):.2f}, range {min(worst):.2f} to "
+            f"{max(worst):.2f}.",
+            "",
+        ]
         scene[p] = summarise(runs, seeds)["numbers"]
-    L += ["## The scene's numbers (all packings' snapshots pooled)", "",
-          "mean ± Monte Carlo error (members' R-hat); last column: the difference of the last "
-          "setting from the first in combined Monte Carlo errors.", "",
-          "| quantity | " + " | ".join(f"reround_sweeps = {p}" for p in a.reround)
-          + " | difference |", "|---|" + "---|" * (len(a.reround) + 1)]
+    L += [
+        "## The scene's numbers (all packings' snapshots pooled)",
+        "",
+        "mean ± Monte Carlo error (members' R-hat); last column: the difference of the last "
+        "setting from the first in combined Monte Carlo errors.",
+        "",
+        "| quantity | "
+        + " | ".join(f"reround_sweeps = {p}" for p in a.reround)
+        + " | difference |",
+        "|---|" + "---|" * (len(a.reround) + 1),
+    ]
     for key in ("beta_mle", "sd_s"):
         for z in ("3", "4", "5", "6", "all"):
             q = f"{key}_{z}"
@@ -88,9 +112,14 @@ def main(argv=None):
                 continue
             first, last = cells[0], cells[-1]
             e = np.hypot(first["mc_error"], last["mc_error"])
-            L.append(f"| {q} | " + " | ".join(f"{c['mean']:.4f} ± {c['mc_error']:.4f} "
-                                              f"({c.get('rhat', float('nan')):.2f})" for c in cells)
-                     + f" | {(last['mean'] - first['mean']) / e if e > 0 else float('nan'):+.1f} |")
+            L.append(
+                f"| {q} | "
+                + " | ".join(
+                    f"{c['mean']:.4f} ± {c['mc_error']:.4f} ({c.get('rhat', float('nan')):.2f})"
+                    for c in cells
+                )
+                + f" | {(last['mean'] - first['mean']) / e if e > 0 else float('nan'):+.1f} |"
+            )
     L.append("")
     OUT.write_text((OUT.read_text() if a.append and OUT.exists() else "") + "\n".join(L))
     print("\n".join(L))

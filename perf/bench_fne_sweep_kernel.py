@@ -68,23 +68,37 @@ def main(argv=None):
     y0 = np.asarray(ys[2], np.float64)
     f0 = R.point(y0)
     zero = np.zeros((a.sweeps, 1))
-    kernels = {"two passes": lambda f, y, uu: two_pass_kernel(f, y, R.Dt, uu),
-               "fused (sweep_kernel)": lambda f, y, uu: sampler.sweep_kernel(
-                   f, y, R.Dt, uu, R.centre, zero[:uu.shape[0]], 0)}
+    kernels = {
+        "two passes": lambda f, y, uu: two_pass_kernel(f, y, R.Dt, uu),
+        "fused (sweep_kernel)": lambda f, y, uu: sampler.sweep_kernel(
+            f, y, R.Dt, uu, R.centre, zero[: uu.shape[0]], 0
+        ),
+    }
     res = {}
     for name, fn in kernels.items():
-        fn(f0.copy(), y0.copy(), u[:1])                       # compiled (or loaded)
+        fn(f0.copy(), y0.copy(), u[:1])  # compiled (or loaded)
         res[name] = timed(fn, f0, y0, u, a.repeat)
     (f1, y1, c1), (f2, y2, c2) = res.values()
     same = bool(np.array_equal(f1, f2) and np.array_equal(y1, y2))
-    L = ["# Force network ensemble: the coordinate sweep kernel, two passes against one", "",
-         __doc__.split("\n\n")[1].replace("\n", " "), "",
-         "    python perf/bench_fne_sweep_kernel.py " + " ".join(argv or sys.argv[1:]), "",
-         f"{Path(a.packing).stem}: k = {net.k}, M = {net.n_contacts}; {a.sweeps} sweeps, best "
-         f"of {a.repeat}.", "", "| kernel | CPU ms per sweep |", "|---|---|"]
+    L = [
+        "# Force network ensemble: the coordinate sweep kernel, two passes against one",
+        "",
+        __doc__.split("\n\n")[1].replace("\n", " "),
+        "",
+        "    python perf/bench_fne_sweep_kernel.py " + " ".join(argv or sys.argv[1:]),
+        "",
+        f"{Path(a.packing).stem}: k = {net.k}, M = {net.n_contacts}; {a.sweeps} sweeps, best "
+        f"of {a.repeat}.",
+        "",
+        "| kernel | CPU ms per sweep |",
+        "|---|---|",
+    ]
     L += [f"| {n} | {1e3 * r[2]:.1f} |" for n, r in res.items()]
-    L += ["", f"Speed-up {c1 / c2:.2f}x; bitwise the same forces and coordinates: "
-          f"{'yes' if same else 'no'}."]
+    L += [
+        "",
+        f"Speed-up {c1 / c2:.2f}x; bitwise the same forces and coordinates: "
+        f"{'yes' if same else 'no'}.",
+    ]
     OUT.write_text("\n".join(L) + "\n")
     print("\n".join(L))
 

@@ -46,15 +46,18 @@ def main():
         rows[(f, L)] = run(f, L, fabrics)
         print(f, L, f"{rows[(f, L)][0]:.1f} s", flush=True)
     ref = rows[(fmax, lmax)][1]
-    lines = [f"# Theory by Z: speed against accuracy ({platform.node()}, "
-             f"{time.strftime('%Y-%m-%d')})", "",
-             "`python perf/bench_mixture.py`: closure `full`, synthetic hard-core fabrics "
-             f"(minimum separations {SEP} degrees), fractions {FRACTIONS}; every population "
-             f"with the given fabrics; reference: {fmax} fabrics x {lmax} loads. ± is the "
-             "fabric-bootstrap spread of the setting. Wall times on a shared 2-core machine.",
-             "", "| fabrics | loads | s | it | Z | sigma mle | beta mle | beta moments | "
-             "beta lsq_log | d sigma | d beta mle | d beta moments |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# Theory by Z: speed against accuracy ({platform.node()}, {time.strftime('%Y-%m-%d')})",
+        "",
+        "`python perf/bench_mixture.py`: closure `full`, synthetic hard-core fabrics "
+        f"(minimum separations {SEP} degrees), fractions {FRACTIONS}; every population "
+        f"with the given fabrics; reference: {fmax} fabrics x {lmax} loads. ± is the "
+        "fabric-bootstrap spread of the setting. Wall times on a shared 2-core machine.",
+        "",
+        "| fabrics | loads | s | it | Z | sigma mle | beta mle | beta moments | "
+        "beta lsq_log | d sigma | d beta mle | d beta moments |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for (f, L), (sec, r) in rows.items():
         for z, p in r.populations.items():
             q = ref.populations[z]
@@ -63,7 +66,8 @@ def main():
                 f"{p.spread['sigma_mle']:.4f} | {p.beta['mle']:.3f} ± {p.spread['beta_mle']:.3f}"
                 f" | {p.beta['moments']:.3f} | {p.beta['lsq_log']:.3f} | "
                 f"{p.sigma['mle'] - q.sigma['mle']:+.4f} | {p.beta['mle'] - q.beta['mle']:+.3f}"
-                f" | {p.beta['moments'] - q.beta['moments']:+.3f} |")
+                f" | {p.beta['moments'] - q.beta['moments']:+.3f} |"
+            )
     Path(a.out).write_text("\n".join(lines) + "\n")
     print("wrote", a.out)
 

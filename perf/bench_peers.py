@@ -40,6 +40,7 @@ def _load_lammps():
         if f.name == "libmpi.so.12":
             ctypes.CDLL(str(f.locate()), mode=ctypes.RTLD_GLOBAL)
     from lammps import lammps
+
     return lammps
 
 
@@ -57,17 +58,27 @@ def lammps_system(lammps, pk, skin: float, grow: float = 1.0):
     h = float(pk.walls[1])
     L = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
     for line in [
-            "units lj", "dimension 2", "atom_style sphere", "atom_modify map array",
-            "boundary f f p", "comm_modify vel yes", "newton on",
-            f"region box block {-h} {h} {-h} {h} -0.5 0.5",
-            "create_box 1 box", f"neighbor {skin} bin", "neigh_modify delay 0 every 1 check yes",
-            "pair_style granular",
-            "pair_coeff * * hooke 1.0 0.0 tangential linear_nohistory 0.0 0.0",
-            f"fix walls all wall/gran granular hooke 1.0 0.0 tangential linear_nohistory "
-            f"0.0 0.0 xplane {-h} {h}",
-            f"fix wallsy all wall/gran granular hooke 1.0 0.0 tangential linear_nohistory "
-            f"0.0 0.0 yplane {-h} {h}",
-            "fix integrate all nve/sphere", "fix plane all enforce2d", "timestep 0.05"]:
+        "units lj",
+        "dimension 2",
+        "atom_style sphere",
+        "atom_modify map array",
+        "boundary f f p",
+        "comm_modify vel yes",
+        "newton on",
+        f"region box block {-h} {h} {-h} {h} -0.5 0.5",
+        "create_box 1 box",
+        f"neighbor {skin} bin",
+        "neigh_modify delay 0 every 1 check yes",
+        "pair_style granular",
+        "pair_coeff * * hooke 1.0 0.0 tangential linear_nohistory 0.0 0.0",
+        f"fix walls all wall/gran granular hooke 1.0 0.0 tangential linear_nohistory "
+        f"0.0 0.0 xplane {-h} {h}",
+        f"fix wallsy all wall/gran granular hooke 1.0 0.0 tangential linear_nohistory "
+        f"0.0 0.0 yplane {-h} {h}",
+        "fix integrate all nve/sphere",
+        "fix plane all enforce2d",
+        "timestep 0.05",
+    ]:
         L.command(line)
     n = pk.n_grains
     x3 = np.zeros((n, 3))
@@ -103,8 +114,9 @@ def time_ours(pk, skin: float, steps: int) -> float:
     x, r0, cell = pk.positions.copy(), pk.radii.copy(), dem.Cell.from_walls(pk.walls)
     v, f = np.zeros_like(x), np.zeros_like(x)
     nl = dem.NeighbourList.build(x, r0, cell, skin)
-    params = dem.FireParams.for_barostat(dem.Barostat.isotropic(pk.attrs["pressure_target"]),
-                                        0.0, 0.0, 0.5, skin)
+    params = dem.FireParams.for_barostat(
+        dem.Barostat.isotropic(pk.attrs["pressure_target"]), 0.0, 0.0, 0.5, skin
+    )
     state = dem.run_fire(x, v, f, r0, cell, nl, dem.FireState.start(0.5), params, 10).state
     t = time.process_time()
     out = dem.run_fire(x, v, f, r0, cell, nl, state, params, steps)
@@ -139,19 +151,29 @@ def main(argv=None):
         for _ in range(args.repeats):
             ours.append(time_ours(pk, skin, args.steps))
             peer.append(time_lammps(lammps, pk, skin, args.steps))
-        rows.append(dict(n_grains=n, steps=args.steps, ours_ns=round(min(ours), 1),
-                         lammps_ns=round(min(peer), 1),
-                         ratio_lammps_over_ours=round(min(peer) / min(ours), 1),
-                         force_diff_blocked=f"{force_check(lammps, pk, skin, 1.0):.1e}",
-                         force_diff_grown=f"{force_check(lammps, pk, skin, 1.001):.1e}"))
+        rows.append(
+            dict(
+                n_grains=n,
+                steps=args.steps,
+                ours_ns=round(min(ours), 1),
+                lammps_ns=round(min(peer), 1),
+                ratio_lammps_over_ours=round(min(peer) / min(ours), 1),
+                force_diff_blocked=f"{force_check(lammps, pk, skin, 1.0):.1e}",
+                force_diff_grown=f"{force_check(lammps, pk, skin, 1.001):.1e}",
+            )
+        )
         print(rows[-1], flush=True)
     df = pd.DataFrame(rows)
     out = Path(args.out)
     write_text(out.with_suffix(".csv"), df.to_csv(index=False))
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
-    write_text(out.with_suffix(".md"), MD_HEAD.format(load=load, steps=args.steps,
-                                                      repeats=args.repeats)
-               + df.to_markdown(index=False, disable_numparse=True) + "\n" + MD_TAIL)
+    write_text(
+        out.with_suffix(".md"),
+        MD_HEAD.format(load=load, steps=args.steps, repeats=args.repeats)
+        + df.to_markdown(index=False, disable_numparse=True)
+        + "\n"
+        + MD_TAIL,
+    )
     return df
 
 

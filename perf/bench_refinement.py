@@ -50,8 +50,12 @@ def main() -> None:
     ap.add_argument("--n-loads", type=int, default=128)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--grids", default="{}", help="JSON overrides of GRID_DEFAULTS (the base)")
-    ap.add_argument("--refinements", nargs="*", default=list(refinement.REFINEMENTS),
-                    help="refinements to run (none: only the base solve)")
+    ap.add_argument(
+        "--refinements",
+        nargs="*",
+        default=list(refinement.REFINEMENTS),
+        help="refinements to run (none: only the base solve)",
+    )
     ap.add_argument("--out", required=True, help="output stem (.csv, .md)")
     a = ap.parse_args()
     grids = json.loads(a.grids)
@@ -66,38 +70,65 @@ def main() -> None:
             rec = refinement.check(theta, 1.0, base=base, refinements=a.refinements, **kw)
             sec = time.time() - t0
             recs.append((label, mode, rec, sec))
-            rows.append({"fabric": label, "mode": mode, "setting": "base",
-                         "converged": base.converged, **rec["base"], "seconds": sec})
+            rows.append(
+                {
+                    "fabric": label,
+                    "mode": mode,
+                    "setting": "base",
+                    "converged": base.converged,
+                    **rec["base"],
+                    "seconds": sec,
+                }
+            )
             for name, s in rec["settings"].items():
-                rows.append({"fabric": label, "mode": mode, "setting": name,
-                             "converged": s["converged"], **s["values"],
-                             **{f"rel_{q}": v for q, v in s["relative_change"].items()}})
+                rows.append(
+                    {
+                        "fabric": label,
+                        "mode": mode,
+                        "setting": name,
+                        "converged": s["converged"],
+                        **s["values"],
+                        **{f"rel_{q}": v for q, v in s["relative_change"].items()},
+                    }
+                )
             m = rec["max_relative_change"]
-            print(f"{label} {mode}: base {rec['base']}; max change "
-                  f"{'–' if m is None else f'{m:.3%}'} "
-                  f"({'passes' if rec['passes'] else 'FAILS'}) {sec:.0f} s", flush=True)
+            print(
+                f"{label} {mode}: base {rec['base']}; max change "
+                f"{'–' if m is None else f'{m:.3%}'} "
+                f"({'passes' if rec['passes'] else 'FAILS'}) {sec:.0f} s",
+                flush=True,
+            )
             pd.DataFrame(rows).to_csv(a.out + ".csv", index=False)
     q = refinement.QUANTITIES
     cols = [f"{k}_{e}" for k, e in q]
-    lines = [f"Refinement check (edwards.transport.refinement): base grids "
-             f"{json.dumps({**transport.GRID_DEFAULTS, **grids})}, {a.n_fabrics} fabrics x "
-             f"{a.n_loads} loads, seed {a.seed}. Each cell: value at the base settings, then the "
-             "relative change under each refinement ("
-             + ", ".join(f"{n}: {refinement.REFINEMENTS[n][0]}" for n in a.refinements) + ").",
-             "", "| fabric | mode | " + " | ".join(cols) + " | max change | check |",
-             "|" + "---|" * (len(cols) + 4)]
+    lines = [
+        f"Refinement check (edwards.transport.refinement): base grids "
+        f"{json.dumps({**transport.GRID_DEFAULTS, **grids})}, {a.n_fabrics} fabrics x "
+        f"{a.n_loads} loads, seed {a.seed}. Each cell: value at the base settings, then the "
+        "relative change under each refinement ("
+        + ", ".join(f"{n}: {refinement.REFINEMENTS[n][0]}" for n in a.refinements)
+        + ").",
+        "",
+        "| fabric | mode | " + " | ".join(cols) + " | max change | check |",
+        "|" + "---|" * (len(cols) + 4),
+    ]
     for label, mode, rec, _ in recs:
         cells = []
         for c in cols:
-            ch = ", ".join("–" if s["relative_change"][c] is None
-                           else f"{s['relative_change'][c]:+.2%}"
-                           for s in rec["settings"].values())
+            ch = ", ".join(
+                "–" if s["relative_change"][c] is None else f"{s['relative_change'][c]:+.2%}"
+                for s in rec["settings"].values()
+            )
             b = rec["base"][c]
             cells.append(("–" if b is None else f"{b:.4f}") + f" ({ch})")
         m = rec["max_relative_change"]
-        lines.append(f"| {label} | {mode} | " + " | ".join(cells)
-                     + f" | {'–' if m is None else f'{m:.2%}'} | "
-                     + ("passes" if rec["passes"] else "**fails**") + " |")
+        lines.append(
+            f"| {label} | {mode} | "
+            + " | ".join(cells)
+            + f" | {'–' if m is None else f'{m:.2%}'} | "
+            + ("passes" if rec["passes"] else "**fails**")
+            + " |"
+        )
     with open(a.out + ".md", "w", encoding="utf-8") as fh:
         fh.write("\n".join(lines) + "\n")
 

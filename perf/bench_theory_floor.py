@@ -62,6 +62,104 @@ def _warm_up(mode, inputs, kw):
         transport.solve(inputs[:200], 1.0, **small)
 
 
+def _solve_columns(calls) -> dict:
+    """``<name>_s`` and ``<name>_it`` of every timed solve (the base, then the refinements)."""
+    names = ["base"] + (list(refinement.REFINEMENTS) if len(calls) > 1 else [])
+    out = {}
+    for name, (cpu, its, conv) in zip(names, calls):
+        out[f"{name}_s"] = cpu
+        out[f"{name}_it"] = its if conv else f"{its} (not converged)"
+    return out
+
+
+def _time_by_z(mode, th, tables, ensemble, row, t0):
+    """The steps of a theory job by Z: (result with its refinement record, timer)."""
+    inp = mixture.inputs_from_tables(
+        *tables, th["populations"], int(th["n_fabrics"]), int(th["seed"]), source=ensemble
+    )
+    _, grids = angles.force_table_grids(tables, False, lambda *m: None)
+    kw = dict(
+        closure=modes.get(mode).closure,
+        n_loads=int(th["n_loads"]),
+        seed=int(th["seed"]),
+        max_iterations=int(th["max_iterations"]),
+        tolerance_l1=float(th["tolerance_l1"]),
+        tolerance_params=float(th["tolerance_params"]),
+        dem_p=(inp.dem_forces, inp.dem_angles),
+        n_available=inp.n_available,
+        min_population=int(th["min_population"]),
+        grids=grids,
+    )
+    row["inputs_s"] = time.process_time() - t0
+    _warm_up(mode, inp, kw)
+    t1 = time.process_time()
+    samples = mixture.make_populations(
+        inp.fabrics,
+        inp.fractions,
+        n_loads=kw["n_loads"],
+        seed=kw["seed"],
+        grids=grids,
+        n_available=inp.n_available,
+    )
+    row["samples_s"] = time.process_time() - t1
+    timer = Timer(mixture.solve_mixture)
+    mixture.solve_mixture = timer
+    try:
+        res = mixture.solve_mixture(
+            inp.fabrics,
+            inp.fractions,
+            **kw,
+            samples=samples,
+            excluded=inp.excluded,
+            n_bootstrap=int(th["n_bootstrap_fabrics"]),
+        )
+        if kw["closure"] not in mixture.DIAGNOSTIC_CLOSURES:
+            res = dataclasses.replace(
+                res,
+                refinement=refinement.check_mixture(
+                    inp.fabrics, inp.fractions, base=res, samples=samples, **kw
+                ),
+            )
+    finally:
+        mixture.solve_mixture = timer.fn
+    return res, timer
+
+
+def _time_z4(mode, th, tables, ensemble, row, t0):
+    """The steps of a Z = 4 theory job: (result with its refinement record, timer)."""
+    rng = transport.stream_rng(int(th["seed"]), "fabric")
+    theta_all = transport.read_fabric(ensemble)
+    n = min(int(th["n_fabrics"]), theta_all.shape[0])
+    theta = theta_all[np.sort(rng.choice(theta_all.shape[0], size=n, replace=False))]
+    _, grids = angles.force_table_grids(tables, False, lambda *m: None)
+    kw = dict(
+        mode=mode,
+        n_loads=int(th["n_loads"]),
+        seed=int(th["seed"]),
+        max_iterations=int(th["max_iterations"]),
+        grids=grids,
+        tolerance_l1=float(th["tolerance_l1"]),
+        tolerance_params=float(th["tolerance_params"]),
+    )
+    row["inputs_s"] = time.process_time() - t0
+    _warm_up(mode, theta, kw)
+    t1 = time.process_time()
+    samples = transport.make_samples(
+        theta, n_loads=int(th["n_loads"]), seed=int(th["seed"]), grids=grids
+    )
+    row["samples_s"] = time.process_time() - t1
+    timer = Timer(refinement.solve)
+    res = timer(theta, 1.0, samples=samples, **kw)
+    refinement.solve = timer
+    try:
+        res = dataclasses.replace(
+            res, refinement=refinement.check(theta, 1.0, base=res, samples=samples, **kw)
+        )
+    finally:
+        refinement.solve = timer.fn
+    return res, timer
+
+
 def run_mode(scene_dir: Path, mode: str, rows: list, label: str, write_dir=None):
     """Time one theory job's steps (a row of ``rows``); with ``write_dir``, write its base
     result with the refinement record there (to compare with the scene's theory files)."""
@@ -71,64 +169,8 @@ def run_mode(scene_dir: Path, mode: str, rows: list, label: str, write_dir=None)
     t0 = time.process_time()
     w0 = time.time()
     tables = read_tables(ensemble)
-    if modes.by_z(mode):
-        inp = mixture.inputs_from_tables(*tables, th["populations"], int(th["n_fabrics"]),
-                                         int(th["seed"]), source=ensemble)
-        _, grids = angles.force_table_grids(tables, False, lambda *m: None)
-        kw = dict(closure=modes.get(mode).closure, n_loads=int(th["n_loads"]),
-                  seed=int(th["seed"]), max_iterations=int(th["max_iterations"]),
-                  tolerance_l1=float(th["tolerance_l1"]),
-                  tolerance_params=float(th["tolerance_params"]),
-                  dem_p=(inp.dem_forces, inp.dem_angles), n_available=inp.n_available,
-                  min_population=int(th["min_population"]), grids=grids)
-        row["inputs_s"] = time.process_time() - t0
-        _warm_up(mode, inp, kw)
-        t1 = time.process_time()
-        samples = mixture.make_populations(inp.fabrics, inp.fractions, n_loads=kw["n_loads"],
-                                           seed=kw["seed"], grids=grids,
-                                           n_available=inp.n_available)
-        row["samples_s"] = time.process_time() - t1
-        timer = Timer(mixture.solve_mixture)
-        mixture.solve_mixture = timer
-        try:
-            res = mixture.solve_mixture(inp.fabrics, inp.fractions, **kw, samples=samples,
-                                        excluded=inp.excluded,
-                                        n_bootstrap=int(th["n_bootstrap_fabrics"]))
-            if kw["closure"] not in mixture.DIAGNOSTIC_CLOSURES:
-                res = dataclasses.replace(res, refinement=refinement.check_mixture(
-                    inp.fabrics, inp.fractions, base=res, samples=samples, **kw))
-        finally:
-            mixture.solve_mixture = timer.fn
-    else:
-        rng = transport.stream_rng(int(th["seed"]), "fabric")
-        theta_all = transport.read_fabric(ensemble)
-        n = min(int(th["n_fabrics"]), theta_all.shape[0])
-        theta = theta_all[np.sort(rng.choice(theta_all.shape[0], size=n, replace=False))]
-        _, grids = angles.force_table_grids(tables, False, lambda *m: None)
-        kw = dict(mode=mode, n_loads=int(th["n_loads"]), seed=int(th["seed"]),
-                  max_iterations=int(th["max_iterations"]), grids=grids,
-                  tolerance_l1=float(th["tolerance_l1"]),
-                  tolerance_params=float(th["tolerance_params"]))
-        row["inputs_s"] = time.process_time() - t0
-        _warm_up(mode, theta, kw)
-        t1 = time.process_time()
-        samples = transport.make_samples(theta, n_loads=int(th["n_loads"]), seed=int(th["seed"]),
-                                         grids=grids)
-        row["samples_s"] = time.process_time() - t1
-        timer = Timer(refinement.solve)
-        res = timer(theta, 1.0, samples=samples, **kw)
-        refinement.solve = timer
-        try:
-            res = dataclasses.replace(res, refinement=refinement.check(
-                theta, 1.0, base=res, samples=samples, **kw))
-        finally:
-            refinement.solve = timer.fn
-    names = ["base"] + (list(refinement.REFINEMENTS) if len(timer.calls) > 1 else [])
-    for name, (cpu, its, conv) in zip(names, timer.calls):
-        row[f"{name}_s"] = cpu
-        row[f"{name}_it"] = its
-        if not conv:
-            row[f"{name}_it"] = f"{its} (not converged)"
+    res, timer = (_time_by_z if modes.by_z(mode) else _time_z4)(mode, th, tables, ensemble, row, t0)
+    row.update(_solve_columns(timer.calls))
     row["total_cpu_s"] = row["inputs_s"] + row["samples_s"] + sum(c[0] for c in timer.calls)
     row["total_wall_s"] = time.time() - w0
     rows.append(row)
@@ -150,8 +192,11 @@ def summary(df: pd.DataFrame) -> list[str]:
             sel = df[(df["mode"] == mode) & (df["label"] == lab)]
             if len(sel):
                 x = sel.iloc[-1]
-                var = sum(float(x.get(f"{n}_s", 0) or 0) for n in refinement.REFINEMENTS
-                          if pd.notna(x.get(f"{n}_s")))
+                var = sum(
+                    float(x.get(f"{n}_s", 0) or 0)
+                    for n in refinement.REFINEMENTS
+                    if pd.notna(x.get(f"{n}_s"))
+                )
                 r[f"{lab} base it"] = x["base_it"]
                 r[f"{lab} base CPU s"] = float(x["base_s"])
                 r[f"{lab} variants CPU s"] = var
@@ -162,10 +207,12 @@ def summary(df: pd.DataFrame) -> list[str]:
         cpu = sorted(df[df["label"] == lab]["total_cpu_s"].astype(float), reverse=True)
         cores = [0.0, 0.0]
         for c in cpu:
-            cores[cores.index(min(cores))] += c + 4.0    # + the job's start-up (priority.py)
-        out.append(f"\n`{lab}`: the {len(cpu)} theory jobs sum to {sum(cpu):.0f} CPU s; on 2 "
-                   f"free cores, longest first (plus 4 s start-up each), the theory phase takes "
-                   f"about {max(cores):.0f} s.")
+            cores[cores.index(min(cores))] += c + 4.0  # + the job's start-up (priority.py)
+        out.append(
+            f"\n`{lab}`: the {len(cpu)} theory jobs sum to {sum(cpu):.0f} CPU s; on 2 "
+            f"free cores, longest first (plus 4 s start-up each), the theory phase takes "
+            f"about {max(cores):.0f} s."
+        )
     return out
 
 
@@ -175,13 +222,15 @@ def main():
     ap.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES)
     ap.add_argument("--label", default="after")
     ap.add_argument("--stem", default=str(Path(__file__).with_name("bench_theory_floor")))
-    ap.add_argument("--write-dir", default=None,
-                    help="write every job's theory file here (default: none)")
-    ap.add_argument("--report-only", action="store_true",
-                    help="rewrite STEM.md from STEM.csv without solving")
+    ap.add_argument(
+        "--write-dir", default=None, help="write every job's theory file here (default: none)"
+    )
+    ap.add_argument(
+        "--report-only", action="store_true", help="rewrite STEM.md from STEM.csv without solving"
+    )
     a = ap.parse_args()
     rows = []
-    for mode in ([] if a.report_only else a.modes):
+    for mode in [] if a.report_only else a.modes:
         run_mode(Path(a.scene_dir), mode, rows, a.label, a.write_dir)
     df = pd.DataFrame(rows)
     csv = Path(a.stem + ".csv")
@@ -192,14 +241,19 @@ def main():
         old = old[~((old["label"] == a.label) & old["mode"].isin(a.modes))]
         df = pd.concat([old, df], ignore_index=True)
     df.to_csv(csv, index=False)
-    md = ["# The theory jobs of the paper scene, phase by phase\n",
-          "`python perf/bench_theory_floor.py --label LABEL [--modes ...]` per code version "
-          "(the rows of every label are kept in the CSV; `--report-only` rewrites this file); "
-          "CPU seconds (`time.process_time`) of one process, numba cache warm (a small solve "
-          f"first); load average at the end {os.getloadavg()[0]:.2f} on {os.cpu_count()} "
-          "cores, shared. `*_it`: fixed-point iterations of that solve; `samples_s`: the "
-          "base's sample set (`loads_x2` draws its own inside its solve).\n",
-          *summary(df), "\n## Every step\n", df.to_markdown(index=False, floatfmt=".4g"), ""]
+    md = [
+        "# The theory jobs of the paper scene, phase by phase\n",
+        "`python perf/bench_theory_floor.py --label LABEL [--modes ...]` per code version "
+        "(the rows of every label are kept in the CSV; `--report-only` rewrites this file); "
+        "CPU seconds (`time.process_time`) of one process, numba cache warm (a small solve "
+        f"first); load average at the end {os.getloadavg()[0]:.2f} on {os.cpu_count()} "
+        "cores, shared. `*_it`: fixed-point iterations of that solve; `samples_s`: the "
+        "base's sample set (`loads_x2` draws its own inside its solve).\n",
+        *summary(df),
+        "\n## Every step\n",
+        df.to_markdown(index=False, floatfmt=".4g"),
+        "",
+    ]
     Path(a.stem + ".md").write_text("\n".join(md))
 
 

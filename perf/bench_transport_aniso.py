@@ -31,20 +31,28 @@ def main(argv=None):
     a = ap.parse_args(argv)
     theta = transport.read_fabric(a.ensemble)
     n = min(a.n_fabrics, theta.shape[0])
-    idx = np.sort(transport.stream_rng(0, "fabric").choice(theta.shape[0], size=n,
-                                                            replace=False))
+    idx = np.sort(transport.stream_rng(0, "fabric").choice(theta.shape[0], size=n, replace=False))
     t0 = time.time()
-    r = transport.solve(theta[idx], a.ratio, mode=a.mode, n_loads=a.n_loads, seed=0,
-                        max_iterations=a.max_iterations, relaxation=a.relaxation)
+    r = transport.solve(
+        theta[idx],
+        a.ratio,
+        mode=a.mode,
+        n_loads=a.n_loads,
+        seed=0,
+        max_iterations=a.max_iterations,
+        relaxation=a.relaxation,
+    )
     wall = time.time() - t0
     h = r.history
     for i in range(len(h["l1"])):
         print(i, " ".join(f"{k}={h[k][i]:.5g}" for k in h))
-    print(f"RESULT ratio={a.ratio} mode={a.mode} converged={r.converged} "
-          f"iterations={r.iterations} wall_s={wall:.1f} achieved={r.ratio_achieved:.10g} "
-          f"sigma_mle={r.sigma['mle']:.4f} beta_mle={r.beta['mle']:.4f} "
-          f"beta_lsq_log={r.beta['lsq_log']:.3f} lambda_x={r.lambda_x:.4f} "
-          f"mean_force={h['mean_force'][-1]:.4f}")
+    print(
+        f"RESULT ratio={a.ratio} mode={a.mode} converged={r.converged} "
+        f"iterations={r.iterations} wall_s={wall:.1f} achieved={r.ratio_achieved:.10g} "
+        f"sigma_mle={r.sigma['mle']:.4f} beta_mle={r.beta['mle']:.4f} "
+        f"beta_lsq_log={r.beta['lsq_log']:.3f} lambda_x={r.lambda_x:.4f} "
+        f"mean_force={h['mean_force'][-1]:.4f}"
+    )
 
 
 if __name__ == "__main__":

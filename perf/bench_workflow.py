@@ -18,17 +18,34 @@ from pathlib import Path
 
 import pandas as pd
 
-STAGES = (("pack",), ("grains",), ("merge",), ("dem_fits", "theory"),
-          ("fig1_force_distribution", "fig2_force_network", "fig3_shear_ratio",
-           "fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z", "report"))
+STAGES = (
+    ("pack",),
+    ("grains",),
+    ("merge",),
+    ("dem_fits", "theory"),
+    (
+        "fig1_force_distribution",
+        "fig2_force_network",
+        "fig3_shear_ratio",
+        "fig4_shear_ratio_by_Z",
+        "fig5_hydrostatic_load_by_Z",
+        "report",
+    ),
+)
 
 
 def read(scene: str, root: Path = Path(".")) -> pd.DataFrame:
     rows = []
     for p in sorted((root / "benchmarks" / scene).glob("*/*.tsv")):
         df = pd.read_csv(p, sep="\t")
-        rows.append({"rule": p.parent.name, "job": p.stem, "s": float(df["s"].iloc[-1]),
-                     "cpu": float(df["cpu_time"].iloc[-1])})
+        rows.append(
+            {
+                "rule": p.parent.name,
+                "job": p.stem,
+                "s": float(df["s"].iloc[-1]),
+                "cpu": float(df["cpu_time"].iloc[-1]),
+            }
+        )
     if not rows:
         raise SystemExit(f"no benchmark files under {root / 'benchmarks' / scene}")
     return pd.DataFrame(rows)
@@ -46,20 +63,28 @@ def critical_path(df: pd.DataFrame, cores: int = 2) -> float:
 
 
 def markdown(df: pd.DataFrame, scene: str, label: str, elapsed: float | None) -> str:
-    g = df.groupby("rule").agg(jobs=("s", "size"), wall_sum=("s", "sum"), wall_max=("s", "max"),
-                               cpu_sum=("cpu", "sum"))
+    g = df.groupby("rule").agg(
+        jobs=("s", "size"), wall_sum=("s", "sum"), wall_max=("s", "max"), cpu_sum=("cpu", "sum")
+    )
     order = [r for stage in STAGES for r in stage if r in g.index]
     order += [r for r in g.index if r not in order]
-    lines = [f"## {scene}: {label}", "",
-             f"{platform.machine()}, 2 cores; elapsed "
-             + (f"**{elapsed:.0f} s** (measured)" if elapsed else "not measured") + f"; critical "
-             f"path on 2 cores {critical_path(df):.0f} s; sum of job wall times "
-             f"{df['s'].sum():.0f} s, of CPU times {df['cpu'].sum():.0f} s.", "",
-             "| rule | jobs | wall sum (s) | wall max (s) | CPU sum (s) |", "|---|---|---|---|---|"]
+    lines = [
+        f"## {scene}: {label}",
+        "",
+        f"{platform.machine()}, 2 cores; elapsed "
+        + (f"**{elapsed:.0f} s** (measured)" if elapsed else "not measured")
+        + f"; critical "
+        f"path on 2 cores {critical_path(df):.0f} s; sum of job wall times "
+        f"{df['s'].sum():.0f} s, of CPU times {df['cpu'].sum():.0f} s.",
+        "",
+        "| rule | jobs | wall sum (s) | wall max (s) | CPU sum (s) |",
+        "|---|---|---|---|---|",
+    ]
     for r in order:
         x = g.loc[r]
-        lines.append(f"| {r} | {int(x.jobs)} | {x.wall_sum:.1f} | {x.wall_max:.1f} | "
-                     f"{x.cpu_sum:.1f} |")
+        lines.append(
+            f"| {r} | {int(x.jobs)} | {x.wall_sum:.1f} | {x.wall_max:.1f} | {x.cpu_sum:.1f} |"
+        )
     return "\n".join(lines) + "\n"
 
 

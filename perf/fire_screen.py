@@ -37,6 +37,7 @@ def traced_run_fire(trace):
             trace.append((params.p_target, int(state.steps), out.force_ratio))
             if out.status != 0 or done >= max_steps:
                 return out._replace(steps=done)
+
     return run
 
 
@@ -68,8 +69,12 @@ def main():
     ap.add_argument("--dt", type=float, default=dem.protocol.DT_MAX)
     ap.add_argument("--tuning", default="{}", help="JSON of FireParams fields")
     ap.add_argument("--ladder", type=float, nargs="*", default=list(dem.LADDER))
-    ap.add_argument("--rung-force-tol", type=float, default=protocol.RUNG_FORCE_TOL,
-                    help="max|F|/<f> that ends each ladder rung above the target")
+    ap.add_argument(
+        "--rung-force-tol",
+        type=float,
+        default=protocol.RUNG_FORCE_TOL,
+        help="max|F|/<f> that ends each ladder rung above the target",
+    )
     a = ap.parse_args()
     protocol.FIRE_TUNING.update(json.loads(a.tuning))
     protocol.RUNG_FORCE_TOL = a.rung_force_tol
@@ -79,18 +84,31 @@ def main():
     for seed in a.seeds:
         trace.clear()
         t = time.process_time()
-        res = dem.pack(a.n, 1.0, 1.5, a.pressure, seed, dt_max=a.dt, ladder=tuple(a.ladder),
-                       certify=False)
+        res = dem.pack(
+            a.n, 1.0, 1.5, a.pressure, seed, dt_max=a.dt, ladder=tuple(a.ladder), certify=False
+        )
         at = res.packing.attrs
         stages, reach = summary(trace, a.pressure)
         total += at["fire_steps"]
-        print(json.dumps(dict(seed=seed, fire_steps=at["fire_steps"],
-                              newton_rounds=at["newton_steps"], restarts=res.fire_restarts,
-                              phi=round(at["packing_fraction"], 5),
-                              cpu_seconds=round(time.process_time() - t, 1),
-                              stage_steps=stages, target_steps_to=reach)), flush=True)
-    print(f"total FIRE steps {total} (n = {a.n}, dt_max = {a.dt}, tuning {a.tuning}, "
-          f"ladder {a.ladder}, rung force tolerance {a.rung_force_tol:g})")
+        print(
+            json.dumps(
+                dict(
+                    seed=seed,
+                    fire_steps=at["fire_steps"],
+                    newton_rounds=at["newton_steps"],
+                    restarts=res.fire_restarts,
+                    phi=round(at["packing_fraction"], 5),
+                    cpu_seconds=round(time.process_time() - t, 1),
+                    stage_steps=stages,
+                    target_steps_to=reach,
+                )
+            ),
+            flush=True,
+        )
+    print(
+        f"total FIRE steps {total} (n = {a.n}, dt_max = {a.dt}, tuning {a.tuning}, "
+        f"ladder {a.ladder}, rung force tolerance {a.rung_force_tol:g})"
+    )
 
 
 if __name__ == "__main__":

@@ -39,21 +39,34 @@ def one(n, p, seed, dmin=1.0, dmax=1.5):
     a = pk.attrs
     nr = ~pk.rattler
     g, c = packing_tables(pk, 4.0)
-    return dict(pressure=p, seed=seed, n_grains=n, force_tolerance=ftol,
-                wall_s=wall, fire_steps=a["fire_steps"], newton_steps=a["newton_steps"],
-                phi=a["packing_fraction"], max_force_ratio=a["max_force_ratio"],
-                mean_Z_nonrattler=float(pk.z[nr].mean()) if nr.any() else np.nan,
-                rattler_fraction=float(pk.rattler.mean()),
-                mean_overlap_rel=float(pk.contact_overlap.mean() / (2 * pk.radii.mean())),
-                lowest_eigenvalue=a["lowest_eigenvalue"]), g, c
+    return (
+        dict(
+            pressure=p,
+            seed=seed,
+            n_grains=n,
+            force_tolerance=ftol,
+            wall_s=wall,
+            fire_steps=a["fire_steps"],
+            newton_steps=a["newton_steps"],
+            phi=a["packing_fraction"],
+            max_force_ratio=a["max_force_ratio"],
+            mean_Z_nonrattler=float(pk.z[nr].mean()) if nr.any() else np.nan,
+            rattler_fraction=float(pk.rattler.mean()),
+            mean_overlap_rel=float(pk.contact_overlap.mean() / (2 * pk.radii.mean())),
+            lowest_eigenvalue=a["lowest_eigenvalue"],
+        ),
+        g,
+        c,
+    )
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=1000)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--pressures", type=float, nargs="+",
-                    default=[1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7])
+    ap.add_argument(
+        "--pressures", type=float, nargs="+", default=[1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
+    )
     ap.add_argument("--out", default="perf/pressure_sweep")
     args = ap.parse_args()
     rows = []
@@ -65,15 +78,25 @@ def main():
             gs.append(pd.DataFrame(g))
             cs.append(pd.DataFrame(c))
             print(r, flush=True)
-        summ = dem_summary(pd.concat(gs, ignore_index=True), pd.concat(cs, ignore_index=True),
-                           n_bootstrap=10, histograms=False)
+        summ = dem_summary(
+            pd.concat(gs, ignore_index=True),
+            pd.concat(cs, ignore_index=True),
+            n_bootstrap=10,
+            histograms=False,
+        )
         row = pd.DataFrame(rs).mean(numeric_only=True).to_dict()
-        row.update(pressure=p, n_seeds=len(args.seeds), seeds=" ".join(map(str, args.seeds)),
-                   Z_excess=row["mean_Z_nonrattler"] - 4.0,
-                   mean_Z_interior=summ["mean_Z_nonrattler"],
-                   sigma_all=summ["sigma"]["all"]["value"], sigma_4=summ["sigma"]["4"]["value"],
-                   beta_all=summ["beta"]["all"]["value"], beta_4=summ["beta"]["4"]["value"],
-                   pf_p0=summ["pf_features"]["p0"]["value"])
+        row.update(
+            pressure=p,
+            n_seeds=len(args.seeds),
+            seeds=" ".join(map(str, args.seeds)),
+            Z_excess=row["mean_Z_nonrattler"] - 4.0,
+            mean_Z_interior=summ["mean_Z_nonrattler"],
+            sigma_all=summ["sigma"]["all"]["value"],
+            sigma_4=summ["sigma"]["4"]["value"],
+            beta_all=summ["beta"]["all"]["value"],
+            beta_4=summ["beta"]["4"]["value"],
+            pf_p0=summ["pf_features"]["p0"]["value"],
+        )
         row.pop("seed", None)
         rows.append(row)
         df = pd.DataFrame(rows)

@@ -43,11 +43,15 @@ def numbers(path: Path) -> dict:
 def _meta(r) -> dict:
     conv = getattr(r, "convergence", None) or {}
     ref = getattr(r, "refinement", None)
-    return {"iterations": r.iterations, "J": conv.get("J"),
-            "identity_gap": conv.get("identity_gap"),
-            "refinement": None if not ref else
-            f"{'passes' if ref['passes'] else 'FAILS'} "
-            f"{100 * (ref['max_relative_change'] or 0):.2f}%"}
+    return {
+        "iterations": r.iterations,
+        "J": conv.get("J"),
+        "identity_gap": conv.get("identity_gap"),
+        "refinement": None
+        if not ref
+        else f"{'passes' if ref['passes'] else 'FAILS'} "
+        f"{100 * (ref['max_relative_change'] or 0):.2f}%",
+    }
 
 
 def _fmt(v, digits: int = 4) -> str:
@@ -67,18 +71,28 @@ def main(argv=None):
     for folder, into in ((a.before, before), (a.after, after)):
         for p in sorted(Path(folder).glob("*.h5")):
             into.update(numbers(p))
-    lines = ["| file | population | quantity | before | after | change |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| file | population | quantity | before | after | change |",
+        "|---|---|---|---|---|---|",
+    ]
     for key in sorted(set(before) | set(after)):
         b, f = before.get(key, {}), after.get(key, {})
         for q in KEYS + ("iterations", "J", "identity_gap", "refinement"):
             vb, va = b.get(q), f.get(q)
-            ch = (f"{va / vb - 1:+.2%}" if isinstance(va, float) and isinstance(vb, float)
-                  and vb not in (0.0,) and q in KEYS else "")
+            ch = (
+                f"{va / vb - 1:+.2%}"
+                if isinstance(va, float)
+                and isinstance(vb, float)
+                and vb not in (0.0,)
+                and q in KEYS
+                else ""
+            )
             d = 6 if q in ("J", "identity_gap") else 4
             lines.append(f"| {key[0]} | {key[1]} | {q} | {_fmt(vb, d)} | {_fmt(va, d)} | {ch} |")
-    Path(a.out).write_text(f"# Theory numbers before and after\n\n{a.label} (`python "
-                           f"perf/theory_rebaseline.py`).\n\n" + "\n".join(lines) + "\n")
+    Path(a.out).write_text(
+        f"# Theory numbers before and after\n\n{a.label} (`python "
+        f"perf/theory_rebaseline.py`).\n\n" + "\n".join(lines) + "\n"
+    )
     print(Path(a.out).read_text())
 
 

@@ -31,7 +31,7 @@ _RUNNING: dict = {"item": None}
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item, nextitem):
-    _RUNNING["item"] = item           # set before its fixtures, so theirs count as its own
+    _RUNNING["item"] = item  # set before its fixtures, so theirs count as its own
     try:
         yield
     finally:
@@ -44,8 +44,10 @@ def require_slow(what: str = "Snakemake") -> None:
     AssertionError naming the test otherwise; outside a test (no item running) it passes."""
     item = _RUNNING["item"]
     if item is not None and item.get_closest_marker("slow") is None:
-        raise AssertionError(f"{item.nodeid} starts {what} but is not marked slow: add "
-                             "@pytest.mark.slow (the rule of tests/conftest.py)")
+        raise AssertionError(
+            f"{item.nodeid} starts {what} but is not marked slow: add "
+            "@pytest.mark.slow (the rule of tests/conftest.py)"
+        )
 
 
 class _SlowOnlyServer(Server):
@@ -98,8 +100,11 @@ def dem_fits_of(values=None, **fields):
     for (q, pop, *est), (v, ci) in (values or {}).items():
         e = obj[q][str(pop)]
         e = e["estimators"][est[0]] if est else e
-        e.update(value=v, ci95=None if v is None or ci is None else list(ci),
-                 status="fitted" if v is not None else "not fitted (a test)")
+        e.update(
+            value=v,
+            ci95=None if v is None or ci is None else list(ci),
+            status="fitted" if v is not None else "not fitted (a test)",
+        )
     obj.update(fields)
     return DemFits.from_json(obj)
 
@@ -116,15 +121,17 @@ def copy_workflow(dest: Path) -> Path:
     return dest
 
 
-def run_snakemake(workdir: Path, *args: str, check: bool = True,
-                  timeout: float = 900) -> subprocess.CompletedProcess:
+def run_snakemake(
+    workdir: Path, *args: str, check: bool = True, timeout: float = 900
+) -> subprocess.CompletedProcess:
     """Run ``snakemake --cores 2 ARGS`` in ``workdir`` with this interpreter (as ``python -m
     snakemake`` would, through :data:`SERVER`); return the completed process."""
     proc = SERVER.run(["--cores", "2", *args], workdir, dict(os.environ), timeout, _OUT)
     if check and proc.returncode != 0:
         raise AssertionError(
             f"snakemake {' '.join(args)} failed ({proc.returncode}):\n"
-            f"--- stdout ---\n{proc.stdout[-5000:]}\n--- stderr ---\n{proc.stderr[-8000:]}")
+            f"--- stdout ---\n{proc.stdout[-5000:]}\n--- stderr ---\n{proc.stderr[-8000:]}"
+        )
     return proc
 
 

@@ -8,18 +8,31 @@ import h5py
 import numpy as np
 
 #: Attributes that legitimately differ between two runs of the same config.
-VOLATILE = {"wall_seconds", "git_commit", "versions", "created", "sources", "source",
-            "provenance", "seconds", "elapsed", "timing", "timings", "wall_time",
-            "certificate_seconds",
-            # the SHA-256 seal of a file's metadata (edwards.formats.h5io) or of a JSON result
-            # (edwards.formats.fits_json): it covers the volatile entries above too
-            "digest_sha256"}
+VOLATILE = {
+    "wall_seconds",
+    "git_commit",
+    "versions",
+    "created",
+    "sources",
+    "source",
+    "provenance",
+    "seconds",
+    "elapsed",
+    "timing",
+    "timings",
+    "wall_time",
+    "certificate_seconds",
+    # the SHA-256 seal of a file's metadata (edwards.formats.h5io) or of a JSON result
+    # (edwards.formats.fits_json): it covers the volatile entries above too
+    "digest_sha256",
+}
 
 
 def h5_differences(a, b, ignore=VOLATILE) -> list[str]:
     """Names of datasets or attributes whose content differs between HDF5 files a and b."""
     diffs = []
     with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
+
         def visit(name, obj):
             if name not in fb:
                 diffs.append(f"{name}: missing in {b}")
@@ -27,8 +40,10 @@ def h5_differences(a, b, ignore=VOLATILE) -> list[str]:
             other = fb[name]
             if isinstance(obj, h5py.Dataset):
                 x, y = obj[()], other[()]
-                if not (np.shape(x) == np.shape(y) and np.array_equal(x, y, equal_nan=
-                        np.asarray(x).dtype.kind == "f")):
+                if not (
+                    np.shape(x) == np.shape(y)
+                    and np.array_equal(x, y, equal_nan=np.asarray(x).dtype.kind == "f")
+                ):
                     diffs.append(f"{name}: data differ")
             for key, val in obj.attrs.items():
                 if key in ignore:
@@ -37,6 +52,7 @@ def h5_differences(a, b, ignore=VOLATILE) -> list[str]:
                     diffs.append(f"{name}@{key}: missing")
                 elif not _same(val, other.attrs[key], ignore):
                     diffs.append(f"{name}@{key}: {val!r} != {other.attrs[key]!r}")
+
         visit("/", fa["/"])
         fa.visititems(visit)
     return diffs

@@ -19,10 +19,18 @@ PATH = Path(__file__).with_name("data") / "isotropic_reference.npz"
 
 def main():
     pk = dem.pack(*ARGS).packing
-    np.savez_compressed(PATH, positions=pk.positions, radii=pk.radii, walls=pk.walls,
-                        residual_force=pk.residual_force, contact_i=pk.contact_i,
-                        contact_j=pk.contact_j, contact_overlap=pk.contact_overlap,
-                        fire_steps=pk.attrs["fire_steps"], pressure=pk.attrs["pressure"])
+    np.savez_compressed(
+        PATH,
+        positions=pk.positions,
+        radii=pk.radii,
+        walls=pk.walls,
+        residual_force=pk.residual_force,
+        contact_i=pk.contact_i,
+        contact_j=pk.contact_j,
+        contact_overlap=pk.contact_overlap,
+        fire_steps=pk.attrs["fire_steps"],
+        pressure=pk.attrs["pressure"],
+    )
 
 
 if __name__ == "__main__":

@@ -31,8 +31,14 @@ import time
 import traceback
 
 #: Modules the Snakefile's parse imports: loaded once in the helper process.
-PRELOAD = ("snakemake.cli", "edwards.pipeline.config", "edwards.studies.tradeoff",
-           "edwards.transport", "edwards.figures.plots", "yaml")
+PRELOAD = (
+    "snakemake.cli",
+    "edwards.pipeline.config",
+    "edwards.studies.tradeoff",
+    "edwards.transport",
+    "edwards.figures.plots",
+    "yaml",
+)
 
 
 def _run_child(req: dict) -> None:
@@ -60,7 +66,7 @@ def _run_child(req: dict) -> None:
             code = 0
         except SystemExit as exc:
             code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    except BaseException:     # noqa: BLE001  (any failure is the run's, reported as such)
+    except BaseException:  # noqa: BLE001  (any failure is the run's, reported as such)
         traceback.print_exc()
     finally:
         _clean_up_temporary_folders()
@@ -139,9 +145,13 @@ class Server:
         self.active: Run | None = None
 
     def _start(self) -> None:
-        self.proc = subprocess.Popen([self.python, __file__], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                                     env=dict(os.environ))
+        self.proc = subprocess.Popen(
+            [self.python, __file__],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            env=dict(os.environ),
+        )
         self._buffer = b""
         if json.loads(self._readline(None)) != {"ready": True}:
             raise RuntimeError("snakemake_server did not start")

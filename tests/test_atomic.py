@@ -29,7 +29,7 @@ def test_failure_keeps_an_older_complete_file(tmp_path):
     out = tmp_path / "c.txt"
     out.write_text("old")
     with pytest.raises(ValueError):
-        atomic.write_json(out, {"x": float("nan")})   # NaN refused before anything is renamed
+        atomic.write_json(out, {"x": float("nan")})  # NaN refused before anything is renamed
     assert out.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["c.txt"]
 

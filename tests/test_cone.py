@@ -15,10 +15,10 @@ def _slice_frame(theta):
     """A point of the t = 1 slice and an orthonormal basis (Z, Z-3) of its directions."""
     A = np.stack([np.cos(theta), np.sin(theta)])
     g = 0.5 * (np.abs(np.cos(theta)) + np.abs(np.sin(theta)))
-    N = np.linalg.svd(A)[2][2:].T                       # (Z, Z-2): null space of A
+    N = np.linalg.svd(A)[2][2:].T  # (Z, Z-2): null space of A
     gN = g @ N
-    c0 = N @ (gN / (gN @ gN))                          # in N with g.f = 1
-    D = N @ np.linalg.svd(gN[None, :])[2][1:].T        # (Z, Z-3): in N with g.f = 0
+    c0 = N @ (gN / (gN @ gN))  # in N with g.f = 1
+    D = N @ np.linalg.svd(gN[None, :])[2][1:].T  # (Z, Z-3): in N with g.f = 0
     return c0, D
 
 
@@ -27,7 +27,7 @@ def _rejection(theta, n, rng):
     acceptance (slice volume estimate) and the box volume."""
     _, rays, valid = cone.lami_rays(theta[None])
     c0, D = _slice_frame(theta)
-    y = (rays[0, valid[0]] - c0) @ D                   # vertices in slice coordinates
+    y = (rays[0, valid[0]] - c0) @ D  # vertices in slice coordinates
     lo, hi = y.min(0) - 1e-9, y.max(0) + 1e-9
     u = lo + (hi - lo) * rng.uniform(size=(n, D.shape[1]))
     f = c0 + u @ D.T
@@ -84,25 +84,27 @@ def test_slice_samples_are_uniform_in_the_lebesgue_measure(z):
     simp = cone.simplices(th)
     for i in range(th.shape[0]):
         ref, _ = _rejection(th[i], 300_000, rng)
-        one = cone.Simplices(simp.vertices[i:i + 1], simp.volume[i:i + 1], simp.n_rays[i:i + 1])
+        one = cone.Simplices(
+            simp.vertices[i : i + 1], simp.volume[i : i + 1], simp.n_rays[i : i + 1]
+        )
         x = cone.sample_slice(one, rng.uniform(size=(1, 20_000)), rng)[0]
         assert len(ref) > 2000
         for g in range(z):
             p = stats.ks_2samp(ref[:, g], x[:, g]).pvalue
             assert p > 1e-4, (i, g, p)
-        assert cone.in_cone(np.repeat(th[i:i + 1], 50, 0), x[:50]).all()
+        assert cone.in_cone(np.repeat(th[i : i + 1], 50, 0), x[:50]).all()
 
 
 def test_a_point_outside_the_cone_is_refused():
     th = _fabrics(5, 50, np.random.default_rng(3), 20.0)
     simp = cone.simplices(th)
     big = simp.volume.argmax(axis=1)
-    inside = simp.vertices[np.arange(50), big].mean(axis=1)   # the largest simplex's centroid
+    inside = simp.vertices[np.arange(50), big].mean(axis=1)  # the largest simplex's centroid
     assert cone.in_cone(th, inside).all()
     out = inside.copy()
-    out[:, 0] = -0.1                                  # a tensile contact
+    out[:, 0] = -0.1  # a tensile contact
     assert not cone.in_cone(th, out).any()
-    bent = inside + 0.2 * np.eye(5)[None, 1]           # out of force balance
+    bent = inside + 0.2 * np.eye(5)[None, 1]  # out of force balance
     assert not cone.in_cone(th, bent).any()
 
 
@@ -115,8 +117,9 @@ def dem_tables():
 
 def _grain_forces(grains, contacts, z):
     sel = grains.loc[(grains["z"] == z) & ~grains["rattler"], ["seed", "grain", "s"]]
-    c = contacts.merge(sel, on=["seed", "grain"]).sort_values(["seed", "grain", "angle"],
-                                                              kind="mergesort")
+    c = contacts.merge(sel, on=["seed", "grain"]).sort_values(
+        ["seed", "grain", "angle"], kind="mergesort"
+    )
     th = np.mod(c["angle"].to_numpy().reshape(-1, z), 2 * np.pi)
     f = c["force"].to_numpy().reshape(-1, z)
     o = np.argsort(th, axis=1)
@@ -143,5 +146,5 @@ def test_dem_z3_grains_have_the_lami_s_of_their_contact_angles(dem_tables):
     assert th.shape[0] >= 10
     _, rays, valid = cone.lami_rays(th)
     assert valid[:, 0].all()
-    s_lami = (rays[:, 0] * np.abs(np.cos(th))).sum(1) - 1.0     # 2 w_x - 1 at t = 1
+    s_lami = (rays[:, 0] * np.abs(np.cos(th))).sum(1) - 1.0  # 2 w_x - 1 at t = 1
     np.testing.assert_allclose(s_lami, s, atol=1e-7)

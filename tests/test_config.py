@@ -9,8 +9,14 @@ import yaml
 from snakemake.utils import validate
 
 from conftest import run_snakemake
-from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_config,
-                                     check_scene, precision_floor)
+from edwards.pipeline.config import (
+    DT_STABILITY_LIMIT,
+    PRESSURE_MAX,
+    ConfigError,
+    check_config,
+    check_scene,
+    precision_floor,
+)
 from edwards.studies.sensitivity import check_loading as check_sensitivity_loading
 from helpers import SCHEMA, load_config
 
@@ -22,29 +28,47 @@ def test_shipped_config_is_valid_and_defaults_are_filled():
     assert paper["n_grains"] == 17000
     assert (paper["diameter_min"], paper["diameter_max"]) == (1.0, 1.5)
     assert len(paper["seeds"]) == 8 and paper["pressure"] == 1e-4
-    assert paper["theory"]["modes"] == ["separable", "full", "separable_by_z", "full_by_z",
-                                        "dem_p_by_z", "fne"]
-    assert paper["fne"] == {"n_chains": 4, "n_sweeps": 100, "thin": 5, "burn_in": 0.5,
-                            "seed": 0, "max_memory_gb": 4.0, "radial_every": 0,
-                            "reround_sweeps": 0, "move": "billiard",
-                            "billiard_length": 160.0, "billiard_cap": 2000,
-                            "billiard_cache": 1024}
-    assert paper["theory"]["populations"] == [3, 4, 5, 6]   # a default filled by the schema
+    assert paper["theory"]["modes"] == [
+        "separable",
+        "full",
+        "separable_by_z",
+        "full_by_z",
+        "dem_p_by_z",
+        "fne",
+    ]
+    assert paper["fne"] == {
+        "n_chains": 4,
+        "n_sweeps": 100,
+        "thin": 5,
+        "burn_in": 0.5,
+        "seed": 0,
+        "max_memory_gb": 4.0,
+        "radial_every": 0,
+        "reround_sweeps": 0,
+        "move": "billiard",
+        "billiard_length": 160.0,
+        "billiard_cap": 2000,
+        "billiard_cache": 1024,
+    }
+    assert paper["theory"]["populations"] == [3, 4, 5, 6]  # a default filled by the schema
     for name, scene in cfg["scenes"].items():
         check_scene(name, scene, cfg["dem"], cfg["loadings"])
 
 
-@pytest.mark.parametrize("key,value,match", [
-    ("n_grains", 1, "n_grains = 1"),
-    ("diameter_min", -1.0, "diameter_min = -1.0"),
-    ("diameter_min", 2.0, "diameter_min = 2.0 is larger than"),
-    ("seeds", [1, 2, 2], "duplicate seeds"),
-    ("pressure", 0.0, "pressure = 0.0"),
-    ("pressure", 0.1, f"exceeds {PRESSURE_MAX}"),
-    ("force_tolerance", 1e-12, "precision floor"),
-    ("pressure_tolerance", 0.0, "pressure_tolerance"),
-    ("loadings", ["nonexistent"], "'nonexistent' is not defined"),
-])
+@pytest.mark.parametrize(
+    "key,value,match",
+    [
+        ("n_grains", 1, "n_grains = 1"),
+        ("diameter_min", -1.0, "diameter_min = -1.0"),
+        ("diameter_min", 2.0, "diameter_min = 2.0 is larger than"),
+        ("seeds", [1, 2, 2], "duplicate seeds"),
+        ("pressure", 0.0, "pressure = 0.0"),
+        ("pressure", 0.1, f"exceeds {PRESSURE_MAX}"),
+        ("force_tolerance", 1e-12, "precision floor"),
+        ("pressure_tolerance", 0.0, "pressure_tolerance"),
+        ("loadings", ["nonexistent"], "'nonexistent' is not defined"),
+    ],
+)
 def test_bad_scene_values_are_named(key, value, match):
     cfg = load_config()
     scene = copy.deepcopy(cfg["scenes"]["smoke"])
@@ -74,7 +98,7 @@ def test_precision_floor_scales_like_box_over_pressure():
     assert a < 1e-9  # the paper scene's criterion is reachable
 
 
-@pytest.mark.slow   # runs Snakemake
+@pytest.mark.slow  # runs Snakemake
 def test_snakemake_refuses_bad_config_before_any_job(workflow_dir):
     """The one end-to-end refusal: Snakemake stops at parse time with the checks' message
     and starts no job (every other refusal is tested in process)."""
@@ -130,8 +154,11 @@ def test_a_boundary_layer_that_leaves_too_few_grains_is_refused(n, width):
     cfg = load_config()
     scene = copy.deepcopy(cfg["scenes"]["smoke"])
     scene.update(n_grains=n, boundary_width=width)
-    with pytest.raises(ConfigError, match=rf"n_grains = {n} with scenes\.smoke\.boundary_width "
-                                          rf"= {width}: .* fewer than fit\.min_samples = 20"):
+    with pytest.raises(
+        ConfigError,
+        match=rf"n_grains = {n} with scenes\.smoke\.boundary_width "
+        rf"= {width}: .* fewer than fit\.min_samples = 20",
+    ):
         check_scene("smoke", scene, cfg["dem"], cfg["loadings"])
 
 
@@ -144,8 +171,9 @@ def test_interior_estimate_matches_the_smoke_packings():
     assert interior_estimate(2, 1.0, 1.5, 4.0) == 0.0
 
 
-@pytest.mark.parametrize("where,name", [("scene", "bad/name"), ("scene", "a b"),
-                                        ("loading", "x:y")])
+@pytest.mark.parametrize(
+    "where,name", [("scene", "bad/name"), ("scene", "a b"), ("loading", "x:y")]
+)
 def test_names_that_no_wildcard_matches_are_refused_with_the_name(where, name):
     cfg = load_config()
     if where == "scene":
@@ -180,13 +208,16 @@ def test_schema_descriptions_are_whole_strings():
 def test_an_unattainable_loading_ratio_is_refused_before_packing(fabric):
     cfg = load_config()
     cfg["scenes"]["smoke"]["theory"]["fabric"] = fabric
-    if fabric == "synthetic":       # the theory by Z needs the packings (a test below)
+    if fabric == "synthetic":  # the theory by Z needs the packings (a test below)
         cfg["scenes"]["smoke"]["theory"]["modes"] = ["separable", "full"]
-    check_config(cfg)                                   # compressed_x: ratio 1.5 is fine
+    check_config(cfg)  # compressed_x: ratio 1.5 is fine
     for ratio in (5.0, 0.2):
         cfg["loadings"]["compressed_x"]["ratio"] = ratio
-        with pytest.raises(ConfigError, match=rf"loadings\.compressed_x\.ratio = {ratio} "
-                                              rf"\(scene 'smoke'\): not attainable by a {fabric}"):
+        with pytest.raises(
+            ConfigError,
+            match=rf"loadings\.compressed_x\.ratio = {ratio} "
+            rf"\(scene 'smoke'\): not attainable by a {fabric}",
+        ):
             check_config(cfg)
 
 
@@ -202,8 +233,11 @@ def test_theory_by_z_needs_the_packings_fabric_and_an_isotropic_scene():
 
     cfg = load_config()
     cfg["scenes"]["smoke"]["theory"]["fabric"] = "synthetic"
-    with pytest.raises(ConfigError, match=r"scenes.smoke.theory.modes.*full_by_z.*"
-                                          r"theory.fabric = 'synthetic'"):
+    with pytest.raises(
+        ConfigError,
+        match=r"scenes.smoke.theory.modes.*full_by_z.*"
+        r"theory.fabric = 'synthetic'",
+    ):
         check_config(cfg, ratios=False)
     cfg = load_config()
     cfg["scenes"]["biaxial_smoke"]["theory"]["modes"] = ["separable", "full_by_z"]
@@ -221,8 +255,7 @@ def test_an_empty_loadings_list_names_its_key_path():
         validate({"scene": "smoke", "scenes": {"smoke": scene}}, SCHEMA)
 
 
-@pytest.mark.parametrize("key,value", [("loadings", ["isotropic", "isotropic"]),
-                                       ("seeds", [1, 1])])
+@pytest.mark.parametrize("key,value", [("loadings", ["isotropic", "isotropic"]), ("seeds", [1, 1])])
 def test_the_schema_refuses_duplicate_list_items(key, value):
     scene = copy.deepcopy(load_config()["scenes"]["smoke"])
     scene[key] = value
@@ -236,6 +269,9 @@ def test_a_name_too_long_for_a_file_name_is_refused_with_its_reason(kind):
     from edwards.pipeline.config import MAX_NAME_LENGTH, check_name
 
     check_name(kind, "a" * MAX_NAME_LENGTH)
-    with pytest.raises(ConfigError, match=r"is 300 characters long, more than 100: it is part "
-                                          r"of its output files' names"):
+    with pytest.raises(
+        ConfigError,
+        match=r"is 300 characters long, more than 100: it is part "
+        r"of its output files' names",
+    ):
         check_name(kind, "a" * 300)

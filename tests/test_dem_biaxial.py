@@ -36,8 +36,15 @@ def test_the_reference_packing_is_reproduced_bit_for_bit():
     # tests/make_isotropic_reference.py)
     ref = np.load(REFERENCE_PATH)
     pk = dem.pack(*REFERENCE_ARGS, stress_ratio=1.0).packing
-    for name in ("positions", "radii", "walls", "residual_force", "contact_i", "contact_j",
-                 "contact_overlap"):
+    for name in (
+        "positions",
+        "radii",
+        "walls",
+        "residual_force",
+        "contact_i",
+        "contact_j",
+        "contact_overlap",
+    ):
         assert np.array_equal(getattr(pk, name), ref[name]), name
     assert pk.attrs["fire_steps"] == int(ref["fire_steps"])
     assert pk.attrs["pressure"] == float(ref["pressure"])
@@ -58,8 +65,9 @@ def test_bordered_system_matches_finite_differences(free):
     B = loading.strain_basis()
     t = np.array([loading.txx, loading.tyy])
     area0 = 0.7 * cell.area
-    J = bordered_system(x, cell, loading, contact_list(x, r, cell), area0, 1.0,
-                        sp.csr_matrix((2 * x.shape[0],) * 2)).toarray()
+    J = bordered_system(
+        x, cell, loading, contact_list(x, r, cell), area0, 1.0, sp.csr_matrix((2 * x.shape[0],) * 2)
+    ).toarray()
     n2 = 2 * x.shape[0]
 
     def residual(z):
@@ -85,7 +93,7 @@ def test_biaxial_packing_is_blocked_for_both_stress_components(biaxial):
     pk = biaxial.packing
     a = pk.attrs
     hx, hy = pk.walls[1], pk.walls[3]
-    assert pk.walls[0] == -hx and pk.walls[2] == -hy and hx < hy   # sigma_xx > sigma_yy
+    assert pk.walls[0] == -hx and pk.walls[2] == -hy and hx < hy  # sigma_xx > sigma_yy
     f_ref, s_ref = brute_force_rect(pk.positions, pk.radii, hx, hy)
     txx, tyy = stress_targets(1e-3, RATIO)
     assert abs(s_ref[0] / txx - 1) <= 1e-6 and abs(s_ref[1] / tyy - 1) <= 1e-6
@@ -94,10 +102,12 @@ def test_biaxial_packing_is_blocked_for_both_stress_components(biaxial):
     assert a["pressure"] == pytest.approx(1e-3, rel=1e-6)
     assert a["stress_ratio_target"] == RATIO
     assert (s_ref[0], s_ref[1], s_ref[2]) == pytest.approx(
-        (a["stress_xx"], a["stress_yy"], a["stress_xy"]), rel=1e-10, abs=1e-15)
+        (a["stress_xx"], a["stress_yy"], a["stress_xy"]), rel=1e-10, abs=1e-15
+    )
     assert biaxial.eigenvalues[0] > 0
     assert a["packing_fraction"] == pytest.approx(
-        np.pi * np.sum(pk.radii**2) / (4 * hx * hy), rel=1e-14)
+        np.pi * np.sum(pk.radii**2) / (4 * hx * hy), rel=1e-14
+    )
 
 
 def test_virial_stress_equals_each_walls_force_per_length(biaxial):
@@ -134,14 +144,15 @@ def test_biaxial_packing_round_trips_and_its_interior_uses_both_sides(biaxial, t
     assert np.all(np.abs(x) < hx) and np.all(np.abs(y) < hy)
     on_x = np.isin(back.contact_j, (-1, -2))
     gap = hx - np.abs(x[back.contact_i[on_x]])
-    assert np.allclose(back.radii[back.contact_i[on_x]] - gap, back.contact_overlap[on_x],
-                       rtol=0, atol=1e-12)
+    assert np.allclose(
+        back.radii[back.contact_i[on_x]] - gap, back.contact_overlap[on_x], rtol=0, atol=1e-12
+    )
 
 
 @pytest.mark.parametrize("ratio", [0.75, 1.3, 1.5, 3.5, 0.0, -1.0])
 def test_stress_ratios_outside_the_range_are_refused(ratio):
     with pytest.raises(ValueError, match=f"stress_ratio = {ratio}"):
-        dem.pack(10**7, 1.0, 1.5, 1e-3, 1, stress_ratio=ratio)   # refused before any work
+        dem.pack(10**7, 1.0, 1.5, 1e-3, 1, stress_ratio=ratio)  # refused before any work
     cfg = load_config()
     scene = copy.deepcopy(cfg["scenes"]["smoke"])
     scene["stress_ratio"] = ratio
@@ -153,6 +164,7 @@ def test_a_ratio_frictionless_discs_cannot_sustain_stops_with_a_clear_error(monk
     # 200 grains block at ratios the accepted range allows (finite size); widen the range to
     # reach one at which they flow, so that the run's own guard (the cell aspect) is what stops it
     from edwards.dem import limits
+
     monkeypatch.setattr(limits, "STRESS_RATIO_RANGE", (1.0 / 3.0, 3.0))
     with pytest.raises(dem.PackingError, match="flows at stress_ratio = 2"):
         dem.pack(200, 1.0, 1.5, 1e-3, 2, stress_ratio=2.0)
@@ -179,14 +191,14 @@ def test_a_free_aspect_at_ratio_one_blocks_with_both_stresses_at_the_pressure():
 def test_force_network_window_and_order_use_the_true_walls(biaxial):
     pk = biaxial.packing
     hx, hy = pk.walls[1], pk.walls[3]
-    net = network_window(pk, 4.0, 1e3)           # a window larger than the cell: all of it
+    net = network_window(pk, 4.0, 1e3)  # a window larger than the cell: all of it
     assert net["window"] == (-hx, hx, -hy, hy)
     c = net["contacts"]
     assert np.all(c.loc[c["j"] == -2, "x1"] == hx) and np.all(c.loc[c["j"] == -4, "y1"] == hy)
     g = net["grains"]
     dist = np.minimum.reduce([g.x + hx, hx - g.x, g.y + hy, hy - g.y])
     assert np.array_equal(g["interior"].to_numpy(), dist > net["boundary"])
-    assert 0.5 < packing_order(pk)["psi6_local"] < 0.75   # disordered, as the isotropic ones
+    assert 0.5 < packing_order(pk)["psi6_local"] < 0.75  # disordered, as the isotropic ones
 
 
 def test_biaxial_scenes_are_valid_and_never_reuse_isotropic_packings():
@@ -195,7 +207,7 @@ def test_biaxial_scenes_are_valid_and_never_reuse_isotropic_packings():
     scenes = cfg["scenes"]
     for name in ("biaxial", "biaxial_smoke"):
         assert scenes[name]["stress_ratio"] == 1.1
-    assert scenes["paper"]["stress_ratio"] == 1.0            # the schema's default
+    assert scenes["paper"]["stress_ratio"] == 1.0  # the schema's default
     # the stress ratio is a DEM key: same grains and pressure, other packings
     assert "stress_ratio" in DEM_KEYS
     assert reuse_keys("smoke", scenes["smoke"], scenes["biaxial_smoke"]) == {}

@@ -25,8 +25,9 @@ def general_method(H, k=6):
     """The certificate before the fast path: shift-invert about -1e-3 mean |H_ii|."""
     shift = cert.FAR_SHIFT * abs(H.diagonal()).mean()
     v0 = np.random.default_rng(0).standard_normal(H.shape[0])
-    return np.sort(spla.eigsh(H.tocsc(), k=k, sigma=shift, which="LM", v0=v0,
-                              return_eigenvectors=False))
+    return np.sort(
+        spla.eigsh(H.tocsc(), k=k, sigma=shift, which="LM", v0=v0, return_eigenvectors=False)
+    )
 
 
 def test_lowest_eigenvalues_equal_dense_and_general_method(packing):
@@ -99,7 +100,10 @@ def test_a_saddle_is_left_along_its_mode_and_certified(monkeypatch):
     assert res.packing.attrs["lowest_eigenvalue"] == res.eigenvalues[0]
     assert res.packing.attrs["max_force_ratio"] <= 1e-9
 
-    monkeypatch.setattr(protocol, "stability_eigenvalues",
-                        lambda n, c, rattler, k=6: np.r_[-1.0, real(n, c, rattler, k)[1:]])
+    monkeypatch.setattr(
+        protocol,
+        "stability_eigenvalues",
+        lambda n, c, rattler, k=6: np.r_[-1.0, real(n, c, rattler, k)[1:]],
+    )
     with pytest.raises(dem.PackingError, match=r"seed 2: still a saddle after 3 escapes"):
         dem.pack(150, 1.0, 1.5, 1e-3, 2)

@@ -15,8 +15,18 @@ from edwards.dem.fire import CONVERGED
 
 
 def test_fire_state_round_trips_through_the_kernel_array():
-    st = dem.FireState(q=0.3, q_dot=-1e-3, s_ref=1.01, dt=0.2, alpha=0.1, n_pos=5.0,
-                       n_neg=0.0, steps=123.0, rebuilds=4.0, restarts=2.0)
+    st = dem.FireState(
+        q=0.3,
+        q_dot=-1e-3,
+        s_ref=1.01,
+        dt=0.2,
+        alpha=0.1,
+        n_pos=5.0,
+        n_neg=0.0,
+        steps=123.0,
+        rebuilds=4.0,
+        restarts=2.0,
+    )
     a = st.to_array()
     assert a.shape == (len(dem.FireState._fields),) and a.dtype == np.float64
     assert dem.FireState.from_array(a) == st
@@ -28,8 +38,9 @@ def test_fire_reaches_force_balance_at_the_target_pressure():
     v, f = np.zeros_like(x), np.zeros_like(x)
     cell = Cell.square(h)
     nl = dem.NeighbourList.build(x, r, cell, 0.3)
-    params = dem.FireParams.for_barostat(Barostat.isotropic(1e-2), force_tol=1e-8,
-                                        pressure_tol=1e-8, dt_max=0.5, skin=0.3)
+    params = dem.FireParams.for_barostat(
+        Barostat.isotropic(1e-2), force_tol=1e-8, pressure_tol=1e-8, dt_max=0.5, skin=0.3
+    )
     out = dem.run_fire(x, v, f, r, cell, nl, dem.FireState.start(0.5), params, 200_000)
     assert out.status == CONVERGED and out.force_ratio <= 1e-8
     assert out.state.steps == out.steps > 0 and out.state.rebuilds >= 1
@@ -53,8 +64,9 @@ def test_fire_with_a_free_aspect_reaches_both_normal_stresses():
     cell0 = Cell.square(h)
     loading = Barostat.biaxial(1e-2, 1.15)
     nl = dem.NeighbourList.build(x, r, cell0, 0.3)
-    params = dem.FireParams.for_barostat(loading, force_tol=1e-8, pressure_tol=1e-8,
-                                        dt_max=0.5, skin=0.3)
+    params = dem.FireParams.for_barostat(
+        loading, force_tol=1e-8, pressure_tol=1e-8, dt_max=0.5, skin=0.3
+    )
     out = dem.run_fire(x, v, f, r, cell0, nl, dem.FireState.start(0.5), params, 400_000)
     assert out.status == CONVERGED
     cell = dem.fire_cell(cell0, out.state, params, r)

@@ -29,8 +29,9 @@ def test_forces_and_pressure_match_brute_force_in_a_square(n, seed):
     assert bal.max_force == pytest.approx(np.linalg.norm(f_ref, axis=1).max(), rel=1e-12)
 
 
-@pytest.mark.parametrize("n,seed,aspect", [(7, 1, 1.3), (60, 2, 0.7), (300, 3, 1.1),
-                                           (300, 4, 2.0), (300, 5, 1.0)])
+@pytest.mark.parametrize(
+    "n,seed,aspect", [(7, 1, 1.3), (60, 2, 0.7), (300, 3, 1.1), (300, 4, 2.0), (300, 5, 1.0)]
+)
 def test_forces_and_stress_match_brute_force_in_a_rectangle(n, seed, aspect):
     x, r, cell = _in_cell(n, seed, aspect)
     bal = dem.net_forces(x, r, cell)
@@ -51,13 +52,13 @@ def test_verlet_list_holds_every_pair_within_the_cutoff(aspect):
     candidates, in a square and in elongated cells."""
     x, r, cell = _in_cell(400, 7, aspect)
     skin = 0.3
-    nl = dem.NeighbourList.build(x, r, cell, skin, capacity=8)      # grown until it fits
-    got = set(zip(nl.i[:nl.pairs].tolist(), nl.j[:nl.pairs].tolist()))
+    nl = dem.NeighbourList.build(x, r, cell, skin, capacity=8)  # grown until it fits
+    got = set(zip(nl.i[: nl.pairs].tolist(), nl.j[: nl.pairs].tolist()))
     d = np.linalg.norm(x[:, None] - x[None], axis=2)
     i, j = np.nonzero(np.triu(d < r[:, None] + r[None] + skin, 1))
     assert got == set(zip(i.tolist(), j.tolist()))
-    near = ((np.abs(x[:, 0]) > cell.hx - r - skin) | (np.abs(x[:, 1]) > cell.hy - r - skin))
-    assert list(nl.wall[:nl.wall[-1]]) == list(np.flatnonzero(near))
+    near = (np.abs(x[:, 0]) > cell.hx - r - skin) | (np.abs(x[:, 1]) > cell.hy - r - skin)
+    assert list(nl.wall[: nl.wall[-1]]) == list(np.flatnonzero(near))
 
 
 def test_contact_list_newtons_third_law_and_angles():

@@ -19,7 +19,6 @@ from edwards.dem.fire import CONVERGED
 from helpers import SCHEMA, load_config
 
 
-
 def _q_unit(x, r):
     return math.sqrt(x.shape[0]) * 2.0 * np.mean(r)
 
@@ -36,6 +35,7 @@ def test_gradient_is_the_derivative_of_the_enthalpy(seed):
     fd = np.empty_like(grad)
     eps = 1e-6
     for a in range(grad.size):
+
         def at(t):
             xx, qq = x.copy().reshape(-1), q
             if a < xx.size:
@@ -43,6 +43,7 @@ def test_gradient_is_the_derivative_of_the_enthalpy(seed):
             else:
                 qq += t
             return lbfgs.enthalpy(xx.reshape(x.shape), qq, r, h, p, qu, q_ref)[0]
+
         fd[a] = (at(eps) - at(-eps)) / (2 * eps)
     scale = np.abs(grad).max()
     assert np.abs(fd - grad).max() <= 1e-6 * scale
@@ -91,7 +92,7 @@ def test_compact_direction_equals_the_two_loop_recursion(cnt, first):
     rng = np.random.default_rng(cnt + 10 * first)
     m, dim = 5, 40
     A = rng.standard_normal((dim, dim))
-    A = A @ A.T + dim * np.eye(dim)        # SPD: s . y > 0
+    A = A @ A.T + dim * np.eye(dim)  # SPD: s . y > 0
     S = [rng.standard_normal(dim) for _ in range(cnt)]
     Y = [A @ s + 0.1 * rng.standard_normal(dim) for s in S]
     g = rng.standard_normal(dim)
@@ -110,8 +111,9 @@ def test_compact_direction_equals_the_two_loop_recursion(cnt, first):
 def test_lbfgs_reaches_force_balance_at_the_target_pressure(float32):
     x, r, h = random_overlapping(80, 6, phi=0.85)
     nl = dem.NeighbourList.build(x, r, Cell.square(h), 0.3)
-    params = lbfgs.LbfgsParams(k=1.0, p_target=1e-2, force_tol=1e-9, pressure_tol=1e-9,
-                               skin=0.3, float32=float32)
+    params = lbfgs.LbfgsParams(
+        k=1.0, p_target=1e-2, force_tol=1e-9, pressure_tol=1e-9, skin=0.3, float32=float32
+    )
     out = lbfgs.run_lbfgs(x, r, h, nl, dem.FireState.start(0.5), params, 200_000)
     assert out.status == CONVERGED and out.force_ratio <= 1e-9
     assert 0 < out.iterations <= out.evaluations
@@ -155,10 +157,13 @@ def test_lbfgs_same_seed_same_packing(lbfgs_packing):
     assert not np.array_equal(fire.positions, pk.positions)
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    (dict(minimiser="bfgs"), "minimiser = 'bfgs'"),
-    (dict(minimiser="lbfgs", stress_ratio=1.1), "minimiser = 'lbfgs' with stress_ratio"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(minimiser="bfgs"), "minimiser = 'bfgs'"),
+        (dict(minimiser="lbfgs", stress_ratio=1.1), "minimiser = 'lbfgs' with stress_ratio"),
+    ],
+)
 def test_pack_refuses_a_bad_minimiser(kwargs, match):
     with pytest.raises(ValueError, match=match):
         dem.pack(50, 1.0, 1.5, 1e-3, 1, **kwargs)
@@ -168,8 +173,11 @@ def test_config_refuses_lbfgs_on_a_biaxial_scene_naming_the_key():
     cfg = load_config()
     scene = copy.deepcopy(cfg["scenes"]["biaxial_smoke"])
     scene["minimiser"] = "lbfgs"
-    with pytest.raises(ConfigError, match=r"scenes\.biaxial_smoke\.minimiser = 'lbfgs' with "
-                                          r"scenes\.biaxial_smoke\.stress_ratio = 1\.1"):
+    with pytest.raises(
+        ConfigError,
+        match=r"scenes\.biaxial_smoke\.minimiser = 'lbfgs' with "
+        r"scenes\.biaxial_smoke\.stress_ratio = 1\.1",
+    ):
         check_scene("biaxial_smoke", scene, cfg["dem"], cfg["loadings"])
     scene = copy.deepcopy(cfg["scenes"]["smoke"])
     scene["minimiser"] = "lbfgs"

@@ -54,8 +54,9 @@ def test_rattlers_and_coordination(small_packing):
     keep = pk.contact_overlap > thr
     i, j = pk.contact_i[keep], pk.contact_j[keep]
     ok = ~pk.rattler[i] & ((j < 0) | ~pk.rattler[np.maximum(j, 0)])
-    z = np.bincount(i[ok], minlength=pk.n_grains) + np.bincount(j[ok & (j >= 0)],
-                                                                minlength=pk.n_grains)
+    z = np.bincount(i[ok], minlength=pk.n_grains) + np.bincount(
+        j[ok & (j >= 0)], minlength=pk.n_grains
+    )
     assert np.array_equal(z[nonr], pk.z[nonr])
 
 
@@ -68,13 +69,16 @@ def test_same_seed_same_packing_different_seed_different():
     assert not np.array_equal(a.radii, c.radii)
 
 
-@pytest.mark.parametrize("n,dmin,dmax,p", [
-    (2, 1.0, 1.5, 1e-4),     # two discs wedged along a diagonal
-    (3, 1.0, 1.5, 1e-4),
-    (200, 1.0, 1.0, 1e-4),   # monodisperse (crystallises in patches)
-    (200, 1.0, 1.5, 1e-2),   # strongly compressed
-    (200, 1.0, 3.0, 1e-4),   # diameter ratio 3
-])
+@pytest.mark.parametrize(
+    "n,dmin,dmax,p",
+    [
+        (2, 1.0, 1.5, 1e-4),  # two discs wedged along a diagonal
+        (3, 1.0, 1.5, 1e-4),
+        (200, 1.0, 1.0, 1e-4),  # monodisperse (crystallises in patches)
+        (200, 1.0, 1.5, 1e-2),  # strongly compressed
+        (200, 1.0, 3.0, 1e-4),  # diameter ratio 3
+    ],
+)
 def test_extremes_give_valid_blocked_packings(n, dmin, dmax, p):
     res = dem.pack(n, dmin, dmax, p, 7)
     a = res.packing.attrs
@@ -85,15 +89,18 @@ def test_extremes_give_valid_blocked_packings(n, dmin, dmax, p):
     assert res.eigenvalues[0] > 0
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    (dict(n_grains=1), "at least 2"),
-    (dict(diameter_min=0.0), "diameters"),
-    (dict(diameter_min=2.0), "diameters"),
-    (dict(pressure=0.0), "pressure"),
-    (dict(pressure=0.1), "pressure"),
-    (dict(pressure=1e-7), "float64 precision floor"),
-    (dict(dt_max=DT_STABILITY_LIMIT), "dt_max"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(n_grains=1), "at least 2"),
+        (dict(diameter_min=0.0), "diameters"),
+        (dict(diameter_min=2.0), "diameters"),
+        (dict(pressure=0.0), "pressure"),
+        (dict(pressure=0.1), "pressure"),
+        (dict(pressure=1e-7), "float64 precision floor"),
+        (dict(dt_max=DT_STABILITY_LIMIT), "dt_max"),
+    ],
+)
 def test_bad_arguments_are_refused_before_work(kwargs, match):
     args = dict(n_grains=100, diameter_min=1.0, diameter_max=1.5, pressure=1e-4, seed=0)
     args.update(kwargs)
@@ -120,18 +127,28 @@ def test_fire_without_newton_reaches_the_same_criterion():
 def test_newton_polish_returns_the_best_state_it_saw():
     # a FIRE state at max|F|/<f> ~ 1e-5, polished: the state returned is the iterate with the
     # smallest residual up to the first one that met the criterion without halving it
-    res = dem.pack(400, 1.0, 1.5, 1e-3, 3, newton=False, force_tolerance=1e-5,
-                   pressure_tolerance=1e-3, certify=False)
+    res = dem.pack(
+        400,
+        1.0,
+        1.5,
+        1e-3,
+        3,
+        newton=False,
+        force_tolerance=1e-5,
+        pressure_tolerance=1e-3,
+        certify=False,
+    )
     pk = res.packing
     x, r, cell = pk.positions, pk.radii, dem.Cell.from_walls(pk.walls)
     lines = []
-    out = dem.newton_polish(x, r, cell, dem.Barostat.isotropic(1e-3), pk.rattler, 1e-9, 1e-6,
-                            log=lines.append)
+    out = dem.newton_polish(
+        x, r, cell, dem.Barostat.isotropic(1e-3), pk.rattler, 1e-9, 1e-6, log=lines.append
+    )
     assert out is not None
     logged = [float(line.rsplit("= ", 1)[1]) for line in lines]
     bal = dem.net_forces(out[0], r, out[1])
     fmax, fmean, P = bal.max_force, bal.mean_force, bal.pressure
-    assert out[1].hx == out[1].hy                 # the frozen aspect keeps the square
+    assert out[1].hx == out[1].hy  # the frozen aspect keeps the square
     # the documented rule: the smallest residual seen, except that the last iterate, if it
     # met the criterion without halving a best state that had already met it, is not taken
     last, before = logged[-1], min(logged[:-1], default=np.inf)

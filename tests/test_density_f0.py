@@ -21,8 +21,10 @@ def _kernel_average(P, j, df=DF):
         lo = integrate.quad(P, 0.0, 0.5 * df, limit=200)[0]
         ramp = integrate.quad(lambda f: (1.5 - f / df) * P(f), 0.5 * df, 1.5 * df)[0]
         return (lo + ramp) / df
+
     def tri(f):
         return (1.0 - abs(f - c) / df) * P(f)
+
     return (integrate.quad(tri, c - df, c)[0] + integrate.quad(tri, c, c + df)[0]) / df
 
 
@@ -37,8 +39,10 @@ def test_a_log_singular_density_is_read_back_exactly_below_the_second_centre():
     """P = a + b ln(df/f) deposited cloud-in-cell: the start recovers its point values at the
     first two centres, and the kernels read P itself (and its exact derivative) below c_1."""
     a, b = 0.7, 0.25
+
     def P(f):
         return a + b * np.log(DF / f)
+
     nf = 8
     hat = np.array([_kernel_average(P, j) for j in range(nf)])
     lp = density.log_singular_start(np.log(hat), np.ones(nf))
@@ -47,8 +51,7 @@ def test_a_log_singular_density_is_read_back_exactly_below_the_second_centre():
     np.testing.assert_array_equal(lp[2:], np.log(hat[2:]))
     table, slope = lp[None, :], np.array([-1.0])
     for f in (1e-6, 1e-3, 0.01, 0.5 * DF, 0.08, 1.4 * DF):
-        assert np.exp(kernels._interp_logp(f, 0, table, slope, DF)) == pytest.approx(P(f),
-                                                                                    rel=1e-9)
+        assert np.exp(kernels._interp_logp(f, 0, table, slope, DF)) == pytest.approx(P(f), rel=1e-9)
         exact = -b / (f * P(f))
         assert kernels._dlogp(f, 0, table, slope, DF) == pytest.approx(exact, rel=1e-9)
     # f d ln P/df -> 0 at f -> 0 (the score's integrand stays finite) and an exact zero force
@@ -64,12 +67,13 @@ def test_the_derivative_is_the_derivative_of_the_interpolation_everywhere():
     for p in (0, 1):
         for f in np.concatenate([rng.uniform(0.002, 6 * DF, 200), [0.3 * DF, 0.7 * DF]]):
             if np.min(np.abs(f / DF - 0.5 - np.arange(6))) < 1e-3:
-                continue                    # kinks at the centres
+                continue  # kinks at the centres
             h = 1e-7 * DF
-            num = (kernels._interp_logp(f + h, p, lp, slope, DF)
-                   - kernels._interp_logp(f - h, p, lp, slope, DF)) / (2 * h)
-            assert kernels._dlogp(f, p, lp, slope, DF) == pytest.approx(num, rel=1e-5,
-                                                                      abs=1e-6)
+            num = (
+                kernels._interp_logp(f + h, p, lp, slope, DF)
+                - kernels._interp_logp(f - h, p, lp, slope, DF)
+            ) / (2 * h)
+            assert kernels._dlogp(f, p, lp, slope, DF) == pytest.approx(num, rel=1e-5, abs=1e-6)
 
 
 def test_a_density_that_rises_from_zero_keeps_its_histogram_and_a_flat_start():
@@ -120,4 +124,4 @@ def test_the_warm_start_rebins_the_function_the_kernels_read():
     c = 0.5 * (edges[1:] + edges[:-1])
     want = [kernels._interp_logp(f, 0, lp, slope, DF) for f in c]
     np.testing.assert_allclose(new[0], want, rtol=0, atol=1e-14)
-    assert new[0, 0] > lp[0, 0]             # the singular start, not flat below c_0
+    assert new[0, 0] > lp[0, 0]  # the singular start, not flat below c_0

@@ -36,8 +36,10 @@ def lock_pins() -> dict[str, tuple[Version, Marker | None]]:
 
 def project_requirements() -> list[Requirement]:
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    return [Requirement(r) for r in
-            (*project["dependencies"], *project["optional-dependencies"]["test"])]
+    return [
+        Requirement(r)
+        for r in (*project["dependencies"], *project["optional-dependencies"]["test"])
+    ]
 
 
 def test_the_lock_satisfies_every_range_of_pyproject():
@@ -72,4 +74,3 @@ def test_environment_yml_installs_the_lock_and_no_rule_asks_for_conda():
     assert rules, "no rules file found"
     for smk in rules:
         assert not re.search(r"^\s*conda:", smk.read_text(), re.M), smk.name
-

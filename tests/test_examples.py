@@ -23,16 +23,25 @@ def test_the_example_reads_the_smoke_results(smoke_workflow):
 
     wf = smoke_workflow
     build_smoke(wf)
-    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "read_results.py"),
-                           "results/smoke"], cwd=wf, capture_output=True, text=True,
-                          timeout=300, env=dict(os.environ))
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "read_results.py"), "results/smoke"],
+        cwd=wf,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ),
+    )
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout
     fits = json.loads((wf / "results/smoke/tables/dem_fits.json").read_text())
     assert f"scene smoke: 2 packings, {fits['n_interior_grains']} interior grains" in out
     for z in ("3", "4", "5"):
-        line = re.search(rf"^  Z = {z} \(n = +(\d+)\)  ([\d.]+) \[[\d., ]+\]   ([\d.]+) +"
-                         rf"([\d.]+) \[", out, re.M)
+        line = re.search(
+            rf"^  Z = {z} \(n = +(\d+)\)  ([\d.]+) \[[\d., ]+\]   ([\d.]+) +"
+            rf"([\d.]+) \[",
+            out,
+            re.M,
+        )
         assert int(line.group(1)) == fits["sigma"][z]["n"]
         assert float(line.group(2)) == pytest.approx(fits["sigma"][z]["value"], abs=5e-5)
         assert float(line.group(3)) == pytest.approx(1 / int(z), abs=5e-5)
@@ -42,7 +51,7 @@ def test_the_example_reads_the_smoke_results(smoke_workflow):
         beta = h5["fits"].attrs["beta_lsq_log"]
         pt = h5["densities/P_t"][()]
     assert f"beta (lsq_log) = {beta:.3f}" in out
-    centres = 0.5 * (edges[1:] + edges[:-1])      # the mean of t/<t> from density and bins
+    centres = 0.5 * (edges[1:] + edges[:-1])  # the mean of t/<t> from density and bins
     mean_t = float(np.sum(centres * pt * np.diff(edges)))
     assert f"from P_t and its bins: {mean_t:.4f}" in out
     assert mean_t == pytest.approx(1.0, abs=0.02)

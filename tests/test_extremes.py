@@ -24,14 +24,27 @@ import pytest
 from edwards import dem
 from edwards.stats import ensemble
 from edwards import transport as tr
-from edwards.pipeline.config import (DT_STABILITY_LIMIT, PRESSURE_MAX, ConfigError, check_scene,
-                                     precision_floor)
+from edwards.pipeline.config import (
+    DT_STABILITY_LIMIT,
+    PRESSURE_MAX,
+    ConfigError,
+    check_scene,
+    precision_floor,
+)
 from helpers import synthetic_tables
 
 DEG = np.pi / 180
-SCENE = dict(n_grains=17000, diameter_min=1.0, diameter_max=1.5, seeds=[1], pressure=1e-4,
-             force_tolerance=1e-9, pressure_tolerance=1e-6, boundary_width=4.0,
-             loadings=["isotropic"])
+SCENE = dict(
+    n_grains=17000,
+    diameter_min=1.0,
+    diameter_max=1.5,
+    seeds=[1],
+    pressure=1e-4,
+    force_tolerance=1e-9,
+    pressure_tolerance=1e-6,
+    boundary_width=4.0,
+    loadings=["isotropic"],
+)
 
 
 def scene(**kw):
@@ -47,7 +60,7 @@ def assert_blocked(res, ftol, p):
     for arr in (pk.positions, pk.radii, pk.contact_force, pk.residual_force):
         assert np.all(np.isfinite(arr))
     assert np.all(np.abs(pk.positions) < pk.walls[1])
-    assert res.eigenvalues.size and res.eigenvalues[0] > 0   # mechanically stable
+    assert res.eigenvalues.size and res.eigenvalues[0] > 0  # mechanically stable
 
 
 # ----------------------------------------------------------------------------- pressure
@@ -76,8 +89,11 @@ def test_pressure_at_the_model_limit_is_valid_and_beyond_is_refused():
 
 def test_tolerance_below_the_floor_is_refused_with_the_value_that_works():
     floor = f"{precision_floor(1000, 1e-7, 1.0, 1.5):.1e}"
-    with pytest.raises(ConfigError, match=rf"force_tolerance = 1e-09 .* floor ~{floor} .* "
-                                          rf"pressure = 1e-07.*at least {floor}"):
+    with pytest.raises(
+        ConfigError,
+        match=rf"force_tolerance = 1e-09 .* floor ~{floor} .* "
+        rf"pressure = 1e-07.*at least {floor}",
+    ):
         check_scene("x", scene(n_grains=1000, pressure=1e-7))
     check_scene("x", scene(n_grains=1000, pressure=1e-7, force_tolerance=3e-7))
     # the paper scene sits just above its floor, p = 1e-5 just below
@@ -118,10 +134,17 @@ def test_time_step_just_above_the_stability_limit_is_refused():
 # ----------------------------------------------------------------------------- fabrics
 @pytest.mark.parametrize("eps", [1e-12, 1e-9, 1e-6, 1e-3])
 def test_nearly_collinear_fabrics_are_finite_or_dropped(eps):
-    base = np.array([[0.0, 90.0, 180.0, 270.0],      # square, two diametric pairs
-                     [0.0, 60.0, 180.0, 240.0],      # two diametric pairs at 60 deg
-                     [0.0, 0.0, 180.0, 180.0],       # all four on one line
-                     [0.0, 120.0, 240.0, 240.0]]) * DEG
+    base = (
+        np.array(
+            [
+                [0.0, 90.0, 180.0, 270.0],  # square, two diametric pairs
+                [0.0, 60.0, 180.0, 240.0],  # two diametric pairs at 60 deg
+                [0.0, 0.0, 180.0, 180.0],  # all four on one line
+                [0.0, 120.0, 240.0, 240.0],
+            ]
+        )
+        * DEG
+    )
     theta = base + eps * np.array([[0, 1, -1, 1], [1, 0, 1, -1], [0, 1, 0, -1], [0, 1, -1, 1]])
     rf, rs, n = tr.stable_rays(theta)
     assert np.all(np.isfinite(rf)) and np.all(np.isfinite(rs))
@@ -171,14 +194,14 @@ def test_z_populations_of_0_1_and_5_grains_are_reported_not_invented():
 
 def test_histograms_with_empty_bins_and_no_samples():
     bins = np.linspace(0.0, 1.0, 11)
-    v = np.full(50, 0.05)                                   # every sample in the first bin
+    v = np.full(50, 0.05)  # every sample in the first bin
     c, d, e = ensemble.density_histogram(v, bins, n_resample=20)
     assert d[0] == pytest.approx(10.0) and np.all(d[1:] == 0)
     assert np.all(np.isfinite(e)) and np.all(e == 0)
     c, d, e = ensemble.density_histogram(np.array([np.nan, np.inf]), bins, n_resample=20)
     assert np.all(d == 0) and np.all(e == 0)
     c, d, e = ensemble.density_histogram(np.array([5.0, -1.0]), bins, n_resample=20)
-    assert np.all(d == 0) and np.all(np.isfinite(e))        # outside the range
+    assert np.all(d == 0) and np.all(np.isfinite(e))  # outside the range
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 5, 8])
@@ -186,10 +209,12 @@ def test_fits_on_a_handful_of_samples_are_finite_or_nan(n):
     rng = np.random.default_rng(n)
     s = rng.uniform(-0.3, 0.3, n)
     t = rng.gamma(4.0, 0.25, n)
-    for v, lo, hi in ((ensemble.fit_sigma_mle(s), *ensemble.SIGMA_BOUNDS),
-                      (ensemble.fit_beta_mle(t), *ensemble.BETA_BOUNDS),
-                      (ensemble.fit_sigma_lsq(s), *ensemble.SIGMA_BOUNDS),
-                      (ensemble.fit_beta_lsq(t), *ensemble.BETA_BOUNDS)):
+    for v, lo, hi in (
+        (ensemble.fit_sigma_mle(s), *ensemble.SIGMA_BOUNDS),
+        (ensemble.fit_beta_mle(t), *ensemble.BETA_BOUNDS),
+        (ensemble.fit_sigma_lsq(s), *ensemble.SIGMA_BOUNDS),
+        (ensemble.fit_beta_lsq(t), *ensemble.BETA_BOUNDS),
+    ):
         assert np.isnan(v) or lo <= v <= hi
         assert not np.isinf(v)
     # identical loads: no finite beta maximises the likelihood -> NaN, not Inf

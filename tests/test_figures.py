@@ -21,15 +21,20 @@ def fake_theory():
     """A stand-in for a TransportResult: exponential P_f, P_x of f_x = f/2 (mean 1/2)."""
     fe = np.linspace(0, 10, 81)
     fc = plots.centers(fe)
-    return SimpleNamespace(f_edges=fe, P_f=np.exp(-fc), fx_edges=fe, P_fx=2 * np.exp(-2 * fc),
-                           s_edges=np.linspace(-1, 1, 41),
-                           P_s=ensemble.ps_density(plots.centers(np.linspace(-1, 1, 41)), 0.25),
-                           loading="isotropic")
+    return SimpleNamespace(
+        f_edges=fe,
+        P_f=np.exp(-fc),
+        fx_edges=fe,
+        P_fx=2 * np.exp(-2 * fc),
+        s_edges=np.linspace(-1, 1, 41),
+        P_s=ensemble.ps_density(plots.centers(np.linspace(-1, 1, 41)), 0.25),
+        loading="isotropic",
+    )
 
 
 def test_rescale_by_mean_gives_unit_mean_and_keeps_the_normalisation():
     x = plots.centers(np.linspace(0, 20, 401))
-    p = 2 * np.exp(-2 * x)                       # mean 1/2
+    p = 2 * np.exp(-2 * x)  # mean 1/2
     u, q = plots.rescale_by_mean(x, p)
     du = np.diff(u)[0]
     assert np.sum(u * q) * du == pytest.approx(1.0, rel=1e-3)
@@ -71,8 +76,11 @@ def test_by_z_curves_are_histograms_with_the_paper_fits_and_stacked(which):
         dem = df[(df.panel == f"Z={z}") & (df.curve == "DEM")]
         fit = df[(df.panel == f"Z={z}") & (df.curve == "fit")]
         np.testing.assert_allclose(dem.y, dens)
-        model = (ensemble.ps_density(fit.x, 1.0 / z) if which == "s"
-                 else ensemble.pt_density(fit.x, 2.0 * z - 4.0))
+        model = (
+            ensemble.ps_density(fit.x, 1.0 / z)
+            if which == "s"
+            else ensemble.pt_density(fit.x, 2.0 * z - 4.0)
+        )
         np.testing.assert_allclose(fit.y, model)
         assert dem.offset.nunique() == 1 and (fit.offset == dem.offset.iloc[0]).all()
         if which == "s":
@@ -80,10 +88,10 @@ def test_by_z_curves_are_histograms_with_the_paper_fits_and_stacked(which):
             sd = df[(df.panel == f"Z={z}") & (df.curve == "fit_sd")]
             x, y = sd.x.to_numpy(), sd.y.to_numpy()
             w = np.full(x.size, x[1] - x[0])
-            w[[0, -1]] /= 2                                # trapezoid on the fine grid
+            w[[0, -1]] /= 2  # trapezoid on the fine grid
             m0, m2 = np.sum(w * y), np.sum(w * x**2 * y)
             assert np.sqrt(m2 / m0) == pytest.approx(1.0 / z, rel=2e-3)
-            assert plots.sigma_with_sd(z) > 1.0 / z     # the Gaussian parameter is larger
+            assert plots.sigma_with_sd(z) > 1.0 / z  # the Gaussian parameter is larger
         offsets.append(dem.offset.iloc[0])
     assert offsets[0] == 0 and np.all(np.diff(offsets) > 0)
     # stacked without overlap: each baseline is above the previous curve's peak
@@ -102,9 +110,10 @@ def test_network_window_is_a_corner_touching_the_boundary_layer():
     assert net["boundary"] == pytest.approx(boundary_length(p.radii, 4.0))
     g, c = net["grains"], net["contacts"]
     np.testing.assert_allclose(g[["x", "y"]], p.positions[g.grain])
-    assert g.interior.any() and (~g.interior).any()      # the window holds both kinds
-    np.testing.assert_allclose(c.linewidth / c.force,
-                               plots.LINE_WIDTH_PER_MEAN_FORCE / p.contact_force.mean())
+    assert g.interior.any() and (~g.interior).any()  # the window holds both kinds
+    np.testing.assert_allclose(
+        c.linewidth / c.force, plots.LINE_WIDTH_PER_MEAN_FORCE / p.contact_force.mean()
+    )
     grain_grain = c.j >= 0
     np.testing.assert_allclose(c.loc[grain_grain, ["x1", "y1"]], p.positions[c.j[grain_grain]])
     # a window larger than the cell is clipped to it
@@ -113,15 +122,14 @@ def test_network_window_is_a_corner_touching_the_boundary_layer():
     assert len(whole["grains"]) == p.n_grains
 
 
-@pytest.mark.slow   # draws and lays out whole figures (seconds)
+@pytest.mark.slow  # draws and lays out whole figures (seconds)
 def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     g, c = synthetic_tables(n_seeds=2)
     th = fake_theory()
     fig, ax = plots.new_figure()
     assert fig.get_size_inches()[0] == pytest.approx(plots.COLUMN_WIDTH)
     both = {"separable": th, "full": th}
-    ins = plots.plot_force_distribution(ax, plots.force_curves(g, c, both, n_resample=10,
-                                                               seed=0))
+    ins = plots.plot_force_distribution(ax, plots.force_curves(g, c, both, n_resample=10, seed=0))
     assert ax.get_yscale() == "log" and ins.get_yscale() == "log"
     styles = {ln.get_label().split(",\n")[0]: ln.get_linestyle() for ln in ax.get_lines()}
     # the paper's theory (separable, eq. 4) dashed, the full fixed point dotted
@@ -133,9 +141,15 @@ def test_plots_follow_the_conventions_and_save_with_metadata(tmp_path):
     assert "theory (full fixed point, eqs. 2-3),\n  coincides with the dashed curve" in labels
     assert "P_f" in ax.get_ylabel() and "P_x" in ins.get_ylabel()
     prov = plots.provenance("unit", {"n_grains": 1})
-    plots.write_outputs(fig, plots.force_curves(g, c, both, n_resample=10, seed=0),
-                        tmp_path / "a.pdf", tmp_path / "a.png", tmp_path / "a.csv",
-                        title="test figure", provenance=prov)
+    plots.write_outputs(
+        fig,
+        plots.force_curves(g, c, both, n_resample=10, seed=0),
+        tmp_path / "a.pdf",
+        tmp_path / "a.png",
+        tmp_path / "a.csv",
+        title="test figure",
+        provenance=prov,
+    )
     assert (tmp_path / "a.pdf").read_bytes()[:5] == b"%PDF-"
     im = Image.open(tmp_path / "a.png")
     assert im.size[0] == pytest.approx(plots.COLUMN_WIDTH * 200, abs=2)
@@ -181,9 +195,12 @@ def test_component_density_from_the_joint_density_matches_sampling_and_mirrors()
     assert np.sum(dx * np.diff(edges)) <= 1.0 + 1e-12
     # an angle-symmetric density (no tilt) gives P_x = P_y exactly (mirror phi -> pi/2 - phi)
     P0, fe0, pe0 = _joint(tilt=0.0)
-    np.testing.assert_allclose(fa.derived_component_density(P0, fe0, pe0, edges, np.cos)[0],
-                               fa.derived_component_density(P0, fe0, pe0, edges, np.sin)[0],
-                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        fa.derived_component_density(P0, fe0, pe0, edges, np.cos)[0],
+        fa.derived_component_density(P0, fe0, pe0, edges, np.sin)[0],
+        rtol=1e-9,
+        atol=1e-12,
+    )
 
 
 def test_anisotropy_comes_from_the_ratios_not_the_name():
@@ -194,21 +211,29 @@ def test_anisotropy_comes_from_the_ratios_not_the_name():
     assert not _anisotropic({"theories": {"separable": iso}}, {})
     assert _anisotropic({"theories": {"separable": SimpleNamespace(ratio_target=1.2)}}, {})
     assert _anisotropic({"theories": {"separable": iso}}, {"stress_ratio": 1.5})
-    assert _anisotropic({}, {"stress_ratio": 1.5})          # figs. 4, 5 of an isotropic theory
+    assert _anisotropic({}, {"stress_ratio": 1.5})  # figs. 4, 5 of an isotropic theory
 
 
 def _aniso_theory(ratio=1.4):
     th = fake_theory()
     P, fe, pe = _joint(nf=80, tilt=0.4)
     fe = np.linspace(0, 10, 81)
-    return SimpleNamespace(**{**vars(th), "P_ftheta": P, "f_edges": fe, "phi_edges": pe,
-                              "P_f": np.exp(-plots.centers(fe)),
-                              "t_edges": np.linspace(0, 4, 41),
-                              "P_t": ensemble.pt_density(plots.centers(np.linspace(0, 4, 41)), 5.0),
-                              "ratio_target": ratio, "loading": "dem"})
+    return SimpleNamespace(
+        **{
+            **vars(th),
+            "P_ftheta": P,
+            "f_edges": fe,
+            "phi_edges": pe,
+            "P_f": np.exp(-plots.centers(fe)),
+            "t_edges": np.linspace(0, 4, 41),
+            "P_t": ensemble.pt_density(plots.centers(np.linspace(0, 4, 41)), 5.0),
+            "ratio_target": ratio,
+            "loading": "dem",
+        }
+    )
 
 
-@pytest.mark.slow   # draws and lays out whole figures (seconds)
+@pytest.mark.slow  # draws and lays out whole figures (seconds)
 def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     from edwards.stats import distances as fa
     from edwards.figures import specs
@@ -223,20 +248,25 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
     mean_f = c.loc[rows, "force"].mean()
     for comp in ("x", "y"):
         dem = df[(df.panel == f"P_f{comp}") & (df.curve == "DEM")]
-        _, ref, _ = ensemble.density_histogram(c.loc[rows, f"f_{comp}"] / mean_f, ensemble.PX_BINS,
-                                               c.loc[rows, "seed"].to_numpy(), n_resample=10)
+        _, ref, _ = ensemble.density_histogram(
+            c.loc[rows, f"f_{comp}"] / mean_f,
+            ensemble.PX_BINS,
+            c.loc[rows, "seed"].to_numpy(),
+            n_resample=10,
+        )
         np.testing.assert_allclose(dem.y, ref)
     ty = df[(df.panel == "P_fy") & (df.curve == "theory separable")]
     np.testing.assert_allclose(ty.y, fa.theory_component_density(th["separable"], "y")[0])
     tx = df[(df.panel == "P_fx") & (df.curve == "theory separable")]
-    np.testing.assert_allclose(tx.y, th["separable"].P_fx)          # f_x/<f>, not rescaled
+    np.testing.assert_allclose(tx.y, th["separable"].P_fx)  # f_x/<f>, not rescaled
     from conftest import dem_fits_of
 
     inp = {"tables": (g, c), "theories": th, "fits": dem_fits_of()}
-    fig4, fig5 = (specs.SPECS[n].data for n in ("fig4_shear_ratio_by_Z",
-                                                "fig5_hydrostatic_load_by_Z"))
+    fig4, fig5 = (
+        specs.SPECS[n].data for n in ("fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z")
+    )
     d4, _, _ = fig4(inp, scene)
-    assert not d4.curve.isin(["fit", "fit_sd"]).any()             # no isotropic law drawn
+    assert not d4.curve.isin(["fit", "fit_sd"]).any()  # no isotropic law drawn
     t4 = d4[d4.curve == "theory separable"]
     assert set(t4.panel) == {"Z=4"}
     assert (t4.offset == d4[(d4.panel == "Z=4") & (d4.curve == "DEM")].offset.iloc[0]).all()
@@ -257,7 +287,6 @@ def test_anisotropic_figure_data_shows_both_components_and_the_theory_by_z():
         spec.plot(ax, drawn, inp)
 
 
-
 def test_one_figure_path_serves_both_loadings():
     """The same data and plot functions draw an isotropic and an anisotropic loading of the
     same tables and theory; only what the loading decides differs (content, not bytes): the
@@ -276,8 +305,9 @@ def test_one_figure_path_serves_both_loadings():
         return df.loc[keep(df)].reset_index(drop=True)
 
     # the main graph P_f is the same; the inset: f_x/<f_x> against f_x/<f>, and P_y only away
-    pd.testing.assert_frame_equal(part(iso, lambda d: d.panel == "P_f"),
-                                  part(an, lambda d: d.panel == "P_f"))
+    pd.testing.assert_frame_equal(
+        part(iso, lambda d: d.panel == "P_f"), part(an, lambda d: d.panel == "P_f")
+    )
     assert set(iso.panel) == {"P_f", "P_x"} and set(an.panel) == {"P_f", "P_fx", "P_fy"}
     rows = ensemble.force_rows(g, c)
     fx, f, seeds = c.loc[rows, "f_x"], c.loc[rows, "force"], c.loc[rows, "seed"].to_numpy()
@@ -287,22 +317,25 @@ def test_one_figure_path_serves_both_loadings():
         np.testing.assert_allclose(dem.y, ref, rtol=1e-12)
     ti = iso[(iso.panel == "P_x") & (iso.curve == "theory separable")]
     ta = an[(an.panel == "P_fx") & (an.curve == "theory separable")]
-    assert np.sum(ti.x * ti.y) / np.sum(ti.y) == pytest.approx(1.0, rel=1e-12)   # unit mean
-    np.testing.assert_allclose(ta.y, th["separable"].P_fx)                         # as stored
+    assert np.sum(ti.x * ti.y) / np.sum(ti.y) == pytest.approx(1.0, rel=1e-12)  # unit mean
+    np.testing.assert_allclose(ta.y, th["separable"].P_fx)  # as stored
     # fig. 4: the paper's centred form only isotropic, the loading's theory on Z = 4 only
     # away; the DEM curves and their stacking are the same
-    s_iso, s_an = (plots.shear_curves_by_z(g, theories=th, anisotropic=a, **kw)
-                   for a in (False, True))
+    s_iso, s_an = (
+        plots.shear_curves_by_z(g, theories=th, anisotropic=a, **kw) for a in (False, True)
+    )
     assert {"fit", "fit_sd"} <= set(s_iso.curve) and "theory separable" not in set(s_iso.curve)
     assert not s_an.curve.isin(["fit", "fit_sd"]).any()
     t4 = s_an[s_an.curve == "theory separable"]
     assert set(t4.panel) == {"Z=4"}
     np.testing.assert_allclose(t4.y, th["separable"].P_s)
-    pd.testing.assert_frame_equal(part(s_iso, lambda d: d.curve == "DEM"),
-                                  part(s_an, lambda d: d.curve == "DEM"))
+    pd.testing.assert_frame_equal(
+        part(s_iso, lambda d: d.curve == "DEM"), part(s_an, lambda d: d.curve == "DEM")
+    )
     # fig. 5: beta = 2Z - 4 for both; away from isotropy the theory is added, nothing else
-    l_iso, l_an = (plots.load_curves_by_z(g, theories=th, anisotropic=a, **kw)
-                   for a in (False, True))
+    l_iso, l_an = (
+        plots.load_curves_by_z(g, theories=th, anisotropic=a, **kw) for a in (False, True)
+    )
     pd.testing.assert_frame_equal(l_iso, part(l_an, lambda d: d.curve != "theory separable"))
     # the drawing: one plot function per figure for both frames
     from edwards.formats.fits_json import Estimate
@@ -313,16 +346,19 @@ def test_one_figure_path_serves_both_loadings():
         fig, ax = plots.new_figure()
         plots.plot_shear_ratio_by_z(ax, df, fits, g)
         legends[name] = [t.get_text() for t in ax.get_legend().get_texts()]
-        vertical = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2
-                    and np.all(np.asarray(ln.get_xdata(), float) == 0.0)]
-        assert bool(vertical) is (name == "an")                     # the s = 0 mark
+        vertical = [
+            ln
+            for ln in ax.get_lines()
+            if len(ln.get_xdata()) == 2 and np.all(np.asarray(ln.get_xdata(), float) == 0.0)
+        ]
+        assert bool(vertical) is (name == "an")  # the s = 0 mark
     assert any("free $\\sigma$ = 0.250" in t for t in legends["iso"])
     assert any("<s> =" in t for t in legends["an"]) and not any("free" in t for t in legends["an"])
     assert any(t == plots._modes.MODES["separable"].label for t in legends["an"])
     for df, n in ((iso, 1), (an, 2)):
         fig, ax = plots.new_figure()
         ins = plots.plot_force_distribution(ax, df)
-        assert len(ins.get_lines()) == n * 2                        # DEM and theory per component
+        assert len(ins.get_lines()) == n * 2  # DEM and theory per component
         assert ("langle f\\rangle" in ins.get_xlabel()) is (n == 2)
         assert (ins.get_legend() is not None) is (n == 2)
     with pytest.raises(ValueError, match="grains table"):
@@ -333,8 +369,7 @@ def test_one_figure_path_serves_both_loadings():
 def _drawn(ax):
     """Data coordinates (n, 2) of every vertex of the lines and bands of ``ax`` with y > 0
     on a log axis (what is plotted), limits not applied."""
-    pts = [np.column_stack([ln.get_xdata(), ln.get_ydata()]).astype(float)
-           for ln in ax.get_lines()]
+    pts = [np.column_stack([ln.get_xdata(), ln.get_ydata()]).astype(float) for ln in ax.get_lines()]
     pts += [np.asarray(p.vertices, float) for c in ax.collections for p in c.get_paths()]
     p = np.concatenate([q for q in pts if len(q)])
     return p[p[:, 1] > 0] if ax.get_yscale() == "log" else p
@@ -361,11 +396,11 @@ def _fig1(theories):
     return fig, ax, ins, df
 
 
-@pytest.mark.slow   # draws and lays out whole figures (seconds)
+@pytest.mark.slow  # draws and lays out whole figures (seconds)
 def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
-    th = fake_theory()                         # P_f = exp(-f) on [0, 10]: down to 5e-5
+    th = fake_theory()  # P_f = exp(-f) on [0, 10]: down to 5e-5
     fig, ax, ins, df = _fig1({"separable": th})
-    for a in (ax, ins):                        # no plotted point cut by an axis
+    for a in (ax, ins):  # no plotted point cut by an axis
         p = _drawn(a)
         (x0, x1), (y0, y1) = a.get_xlim(), a.get_ylim()
         assert p[:, 0].min() >= x0 and p[:, 0].max() <= x1
@@ -374,38 +409,41 @@ def test_fig1_shows_every_point_with_legend_and_inset_off_the_data():
     pts = plots.drawn_points(ax)
     legend = ax.get_legend().get_window_extent()
     assert plots.covers(legend, pts) == 0
-    assert legend.y0 >= ax.get_window_extent().y1 - 1            # above the axes
-    assert plots.covers(ins.get_tightbbox(), pts) == 0         # inset with its labels
-    boxes = _tick_label_boxes(ins)                               # inset labels apart
+    assert legend.y0 >= ax.get_window_extent().y1 - 1  # above the axes
+    assert plots.covers(ins.get_tightbbox(), pts) == 0  # inset with its labels
+    boxes = _tick_label_boxes(ins)  # inset labels apart
     assert len(boxes) >= 4
-    assert not any(_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
+    assert not any(_overlap(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1 :])
 
 
-@pytest.mark.slow   # draws and lays out whole figures (seconds)
+@pytest.mark.slow  # draws and lays out whole figures (seconds)
 def test_a_theory_curve_is_visible_or_said_to_coincide():
     th = fake_theory()
-    other = SimpleNamespace(**{**vars(th), "P_f": np.exp(-1.3 * plots.centers(th.f_edges)),
-                               "P_s": th.P_s * 0.6})
+    other = SimpleNamespace(
+        **{**vars(th), "P_f": np.exp(-1.3 * plots.centers(th.f_edges)), "P_s": th.P_s * 0.6}
+    )
     _, ax, _, _ = _fig1({"separable": th, "full": other})
     labels = [ln.get_label() for ln in ax.get_lines() if ln.get_label().startswith("theory")]
     assert len(labels) == 2 and not any("coincides" in lab for lab in labels)
     colours = {ln.get_label(): ln.get_color() for ln in ax.get_lines()}
-    assert len({colours[lab] for lab in labels}) == 2           # and told apart by colour
+    assert len({colours[lab] for lab in labels}) == 2  # and told apart by colour
     g, _ = synthetic_tables(n_seeds=2)
-    for theories, said in (({"separable": th, "full": th}, True),
-                           ({"separable": th, "full": other}, False)):
+    for theories, said in (
+        ({"separable": th, "full": th}, True),
+        ({"separable": th, "full": other}, False),
+    ):
         fig, ax = plots.new_figure()
         plots.plot_shear_ratio(ax, plots.shear_curves(g, theories, n_resample=10, seed=0))
-        said_now = any("coincides with the dashed curve" in ln.get_label()
-                       for ln in ax.get_lines())
+        said_now = any("coincides with the dashed curve" in ln.get_label() for ln in ax.get_lines())
         assert said_now is said
 
 
 def test_fig3_ticks_apart_and_legend_above():
     g, _ = synthetic_tables(n_seeds=2)
     fig, ax = plots.new_figure()
-    plots.plot_shear_ratio(ax, plots.shear_curves(g, {"separable": fake_theory()},
-                                                  n_resample=10, seed=0))
+    plots.plot_shear_ratio(
+        ax, plots.shear_curves(g, {"separable": fake_theory()}, n_resample=10, seed=0)
+    )
     fig.draw_without_rendering()
     boxes = [lab.get_window_extent() for lab in ax.get_xticklabels() if lab.get_text()]
     assert len(boxes) >= 3 and not any(_overlap(a, b) for a, b in zip(boxes, boxes[1:]))
@@ -435,8 +473,10 @@ def test_figs_4_and_5_are_legible_at_the_column_width(which):
     fn = plots.shear_curves_by_z if which == "s" else plots.load_curves_by_z
     df = fn(g, n_resample=10, seed=0)
     fit = df[df.curve == "fit"]
-    df = pd.concat([df, fit.assign(curve="theory separable_by_z"),
-                    fit.assign(curve="theory full_by_z")], ignore_index=True)
+    df = pd.concat(
+        [df, fit.assign(curve="theory separable_by_z"), fit.assign(curve="theory full_by_z")],
+        ignore_index=True,
+    )
     fits = {str(z): Estimate(0.3, (0.2, 0.4), 100, "fitted") for z in plots.Z_VALUES}
     fig, ax = plots.new_figure(height=specs.BY_Z_HEIGHT)
     if which == "s":
@@ -448,7 +488,7 @@ def test_figs_4_and_5_are_legible_at_the_column_width(which):
     for legend in (ax.get_legend(), below):
         assert min(t.get_fontsize() for t in legend.get_texts()) >= 7
     assert "beyond the paper" in below.get_title().get_text()
-    assert below.get_window_extent().y1 <= ax.get_window_extent().y0   # below the axes
+    assert below.get_window_extent().y1 <= ax.get_window_extent().y0  # below the axes
     assert ax.get_legend().get_window_extent().y0 >= ax.get_window_extent().y1 - 1
     drawn = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
     markers = {ln.get_marker() for ln in drawn if ln.get_marker() not in ("None", None, "")}
@@ -456,13 +496,15 @@ def test_figs_4_and_5_are_legible_at_the_column_width(which):
     if which == "s":
         sd = [ln for ln in drawn if ln.get_linestyle() == ":"]
         assert len(sd) == len(plots.Z_VALUES)
-        assert min(ln.get_zorder() for ln in sd) > max(ln.get_zorder() for ln in drawn
-                                                         if ln not in sd)
+        assert min(ln.get_zorder() for ln in sd) > max(
+            ln.get_zorder() for ln in drawn if ln not in sd
+        )
     texts = [t.get_text() for t in ax.texts]
     offs = sorted(df.loc[df.curve == "DEM", "offset"].unique())
     for z, off in zip(plots.Z_VALUES, offs):
-        assert any(t.startswith(f"Z = {z}") and (off == 0 or f"+{off:.2f}" in t)
-                   for t in texts), texts
+        assert any(t.startswith(f"Z = {z}") and (off == 0 or f"+{off:.2f}" in t) for t in texts), (
+            texts
+        )
     assert any("normalised" in t.get_text() for t in ax.get_legend().get_texts())
 
 

@@ -31,7 +31,7 @@ def test_sigma_estimators_recover_the_form_unweighted(sigma):
 def test_sigma_estimators_recover_the_form_weighted(sigma):
     rng = np.random.default_rng(4)
     s = rng.uniform(-1, 1, 400_000)
-    w = fits.ps_density(s, sigma)     # importance weights: uniform proposal -> the form
+    w = fits.ps_density(s, sigma)  # importance weights: uniform proposal -> the form
     for est in ("mle", "lsq"):
         assert fits.fit_sigma(s, w, est).value == pytest.approx(sigma, rel=0.02), est
     assert fits.fit_sigma(s, w, "sd").value == pytest.approx(_sd_of_form(sigma), rel=0.01)
@@ -49,8 +49,9 @@ def test_beta_estimators_recover_gamma_shape_unweighted(beta):
 def test_beta_estimators_recover_gamma_shape_weighted(beta):
     rng = np.random.default_rng(11)
     x = rng.gamma(3.0, 1.3 / 3.0, size=400_000)
-    w = np.exp(stats.gamma.logpdf(x, beta, scale=1 / beta)
-               - stats.gamma.logpdf(x, 3.0, scale=1.3 / 3.0))
+    w = np.exp(
+        stats.gamma.logpdf(x, beta, scale=1 / beta) - stats.gamma.logpdf(x, 3.0, scale=1.3 / 3.0)
+    )
     for est in fits.BETA_ESTIMATORS:
         tol = 0.08 if est == "tail" else 0.03
         assert fits.fit_beta(2.7 * x, w, est).value == pytest.approx(beta, rel=tol), est
@@ -60,7 +61,7 @@ def test_integer_weights_equal_repeated_samples():
     rng = np.random.default_rng(6)
     s = sample_s(0.3, 3000, rng)
     t = sample_t(4.0, 3000, rng)
-    k = rng.integers(0, 4, 3000)                  # 0 drops the sample
+    k = rng.integers(0, 4, 3000)  # 0 drops the sample
     rep_s, rep_t = np.repeat(s, k), np.repeat(t, k)
     a, b = fits.fit_all(s, t, weights=k.astype(float)), fits.fit_all(rep_s, rep_t)
     for q in ("sigma", "beta"):
@@ -90,10 +91,16 @@ def test_at_bound_is_not_fitted_never_the_bound():
 
 def test_bin_averages_integrate_to_the_form():
     e = np.linspace(0, 4, 41)
-    np.testing.assert_allclose(fits.pt_bin_average(e, 3.0) * np.diff(e),
-                               [integrate.quad(fits.pt_density, a, b, args=(3.0,))[0]
-                                for a, b in zip(e[:-1], e[1:])], rtol=1e-8, atol=1e-14)
+    np.testing.assert_allclose(
+        fits.pt_bin_average(e, 3.0) * np.diff(e),
+        [integrate.quad(fits.pt_density, a, b, args=(3.0,))[0] for a, b in zip(e[:-1], e[1:])],
+        rtol=1e-8,
+        atol=1e-14,
+    )
     e = fits.S_BINS
-    np.testing.assert_allclose(fits.ps_bin_average(e, 0.25) * np.diff(e),
-                               [integrate.quad(fits.ps_density, a, b, args=(0.25,))[0]
-                                for a, b in zip(e[:-1], e[1:])], rtol=1e-8, atol=1e-14)
+    np.testing.assert_allclose(
+        fits.ps_bin_average(e, 0.25) * np.diff(e),
+        [integrate.quad(fits.ps_density, a, b, args=(0.25,))[0] for a, b in zip(e[:-1], e[1:])],
+        rtol=1e-8,
+        atol=1e-14,
+    )

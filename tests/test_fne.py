@@ -68,7 +68,7 @@ def test_small_polytope_marginals_match_rejection_sampling(radial_every):
     x = rng.uniform(-0.7, 0.7, size=(400000, B.shape[1]))
     g = f0 + x @ B.T
     g = g[np.all(g >= 0, axis=1)]
-    assert np.abs((f - f0) @ B).max() < 0.65 and len(g) > 4000   # the box holds the polytope
+    assert np.abs((f - f0) @ B).max() < 0.65 and len(g) > 4000  # the box holds the polytope
     assert np.abs(f @ A.T - b).max() < 1e-12
     for m in range(6):
         assert stats.ks_2samp(f[:, m], g[:4000, m]).pvalue > 1e-3
@@ -79,8 +79,9 @@ def rerounded_chain(rounding, pilot, n, rng, thin=1, starts=2):
     centre and near-boundary points) run ``pilot`` sweeps in the Dikin frame, the frame is
     re-rounded by their pooled pilot covariance, and chain 0 continues n sweeps from its own
     pilot state; also the new frame."""
-    ys = [np.zeros(rounding.k)] + [sampler.near_boundary_start(rounding, rng)
-                                   for _ in range(starts - 1)]
+    ys = [np.zeros(rounding.k)] + [
+        sampler.near_boundary_start(rounding, rng) for _ in range(starts - 1)
+    ]
     pilots, ends = [], []
     for y in ys:
         for _ in range(pilot):
@@ -98,7 +99,7 @@ def test_simplex_marginals_stay_beta_with_pilot_rerounding(d):
     rng = np.random.default_rng(40 + d)
     r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
     f, new = rerounded_chain(r, 5, 6000, rng, thin=3)
-    assert not np.allclose(new.Dt, r.Dt)                       # the frame did change
+    assert not np.allclose(new.Dt, r.Dt)  # the frame did change
     assert np.allclose(f.sum(axis=1), 1.0, atol=1e-12) and f.min() >= -1e-14
     for m in range(d):
         assert stats.kstest(f[:, m], stats.beta(1, d - 1).cdf).pvalue > 1e-3
@@ -144,24 +145,27 @@ def test_rerounding_rounds_a_badly_rounded_polytope_and_keeps_its_marginals():
     R = 40
     A, b, f0 = _crowded_parallelogram(R)
     r = frame(A, b, f0)
-    assert r.centre[0] == pytest.approx(R / (R + 1), rel=1e-4)   # Newton decrement 1e-8
+    assert r.centre[0] == pytest.approx(R / (R + 1), rel=1e-4)  # Newton decrement 1e-8
     rng = np.random.default_rng(5)
     f, new = rerounded_chain(r, 200, 8000, rng, thin=2, starts=3)
     assert np.abs(f @ A.T - b).max() < 1e-12 and f.min() >= -1e-14
     for m in (0, R + 1):
         assert stats.kstest(f[:, m], stats.uniform.cdf).pvalue > 1e-3
-    cond = [np.linalg.cond(np.cov(np.array([fr.coordinates(x) for x in f]), rowvar=False))
-            for fr in (r, new)]
-    assert cond[0] > 100 and cond[1] < 10       # shrinkage (PILOT_SHRINK) keeps a little
+    cond = [
+        np.linalg.cond(np.cov(np.array([fr.coordinates(x) for x in f]), rowvar=False))
+        for fr in (r, new)
+    ]
+    assert cond[0] > 100 and cond[1] < 10  # shrinkage (PILOT_SHRINK) keeps a little
 
 
 def test_pilot_covariance_is_shrunk_to_full_rank():
-    ys = np.random.default_rng(0).standard_normal((3, 5))            # 3 samples in 5 dims
+    ys = np.random.default_rng(0).standard_normal((3, 5))  # 3 samples in 5 dims
     C = sampler.pilot_covariance(ys, shrink=0.2)
     raw = np.cov(ys, rowvar=False)
     np.testing.assert_allclose(np.diag(C), np.diag(raw), rtol=1e-12)
-    np.testing.assert_allclose(C - np.diag(np.diag(C)), 0.8 * (raw - np.diag(np.diag(raw))),
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        C - np.diag(np.diag(C)), 0.8 * (raw - np.diag(np.diag(raw))), atol=1e-15
+    )
     assert np.linalg.eigvalsh(C).min() > 0 and np.linalg.matrix_rank(raw) == 2
     with pytest.raises(ValueError, match="shrink"):
         sampler.pilot_covariance(ys, shrink=0.0)
@@ -187,24 +191,26 @@ def billiard_chain(rounding, n, rng, length, cap=1000, thin=1, reflect_sign=2.0,
     y, out, refl, capped = np.zeros(rounding.k), [], 0, 0
     cache = sampler.billiard_cache(rounding, columns)
     for s in range(n):
-        f, y, a, b = sampler.run_billiard(rounding, y, 1, rng, length=length, cap=cap,
-                                          reflect_sign=reflect_sign, cache=cache)
+        f, y, a, b = sampler.run_billiard(
+            rounding, y, 1, rng, length=length, cap=cap, reflect_sign=reflect_sign, cache=cache
+        )
         refl, capped = refl + a, capped + b
         if (s + 1) % thin == 0:
             out.append(f)
     return np.array(out), refl, capped
 
 
-@pytest.mark.parametrize("d, cap, length, n, thin", [(3, 1000, 40.0, 6000, 2),
-                                                     (6, 1000, 40.0, 6000, 2),
-                                                     (6, 6, 15.0, 20000, 5)])
+@pytest.mark.parametrize(
+    "d, cap, length, n, thin",
+    [(3, 1000, 40.0, 6000, 2), (6, 1000, 40.0, 6000, 2), (6, 6, 15.0, 20000, 5)],
+)
 def test_billiard_simplex_marginals_are_beta_1_d_minus_1(d, cap, length, n, thin):
     """Uniform on {f >= 0, sum f = 1}: the billiard walk's f_m ~ Beta(1, d - 1), also with a
     cap of 6 reflections that rejects ~40 % of the trajectories (the rejection is exact)."""
     rng = np.random.default_rng(60 + d + cap)
     r = frame(np.ones((1, d)), [1.0], np.full(d, 1.0 / d))
     f, refl, capped = billiard_chain(r, n, rng, length=length, cap=cap, thin=thin)
-    assert capped > 0.2 * n if cap < 10 else (refl > 5 * n and capped == 0)   # the cap bites
+    assert capped > 0.2 * n if cap < 10 else (refl > 5 * n and capped == 0)  # the cap bites
     assert np.allclose(f.sum(axis=1), 1.0, atol=1e-12) and f.min() >= -1e-14
     for m in range(d):
         assert stats.kstest(f[:, m], stats.beta(1, d - 1).cdf).pvalue > 1e-3
@@ -242,15 +248,24 @@ def test_billiard_reverses_exactly_and_keeps_balance():
     y0 = 0.3 * sampler.near_boundary_start(r, rng)
     z = rng.standard_normal((1, r.k))
     f, y = r.point(y0), y0.copy()
-    refl, capped = sampler.billiard_kernel(f, y, r.Dt, z, np.array([30.0]), 1000, 2.0,
-                                           *sampler.billiard_cache(r, 0))
+    refl, capped = sampler.billiard_kernel(
+        f, y, r.Dt, z, np.array([30.0]), 1000, 2.0, *sampler.billiard_cache(r, 0)
+    )
     assert refl >= 5 and capped == 0 and abs(f.sum() - 1.0) < 1e-12 and f.min() >= 0.0
     # the final velocity: replay with a recorder is not exposed; reverse by the flow's
     # symmetry instead: from the end, the reversed final velocity returns to y0
     v = _billiard_final_velocity(r, y0, z[0], 30.0)
     f2, y2 = r.point(y), y.copy()
-    sampler.billiard_kernel(f2, y2, r.Dt, -v[None, :] * np.sqrt(r.k), np.array([30.0]), 1000,
-                            2.0, *sampler.billiard_cache(r, 3))
+    sampler.billiard_kernel(
+        f2,
+        y2,
+        r.Dt,
+        -v[None, :] * np.sqrt(r.k),
+        np.array([30.0]),
+        1000,
+        2.0,
+        *sampler.billiard_cache(r, 3),
+    )
     assert np.allclose(y2, y0, atol=1e-9)
 
 
@@ -263,8 +278,9 @@ def test_billiard_column_cache_gives_the_same_trajectory():
     ends = []
     for columns in (0, 2, 6):
         f, y, cache = r.point(y0), y0.copy(), sampler.billiard_cache(r, columns)
-        refl, _ = sampler.billiard_kernel(f, y, r.Dt, z, np.array([20.0, 20.0, 20.0]), 1000,
-                                          2.0, *cache)
+        refl, _ = sampler.billiard_kernel(
+            f, y, r.Dt, z, np.array([20.0, 20.0, 20.0]), 1000, 2.0, *cache
+        )
         ends.append(y)
         assert cache[2][0] == min(columns, np.count_nonzero(cache[0] >= 0)) and refl >= 5
     assert np.allclose(ends[0], ends[1], atol=1e-9) and np.allclose(ends[0], ends[2], atol=1e-9)
@@ -318,8 +334,7 @@ def test_the_fused_sweep_kernel_is_the_two_pass_definition(every):
     f, y = r.point(y0), y0.copy()
     sampler.sweep_kernel(f, y, r.Dt, u, r.centre, v, every)
     fr, yr = _reference_sweeps(r, y0, u, v, every)
-    assert np.allclose(y, yr, rtol=1e-10, atol=1e-13) and np.allclose(f, fr, rtol=1e-10,
-                                                                      atol=1e-13)
+    assert np.allclose(y, yr, rtol=1e-10, atol=1e-13) and np.allclose(f, fr, rtol=1e-10, atol=1e-13)
     assert not np.allclose(y, y0)
 
 
@@ -343,11 +358,11 @@ def test_diagnostics_of_independent_and_stuck_chains():
     d = diagnostics.summary(x)
     assert abs(d["tau_int"] - 1) < 0.2 and abs(d["rhat"] - 1) < 0.01
     assert d["mc_error"] == pytest.approx(1 / np.sqrt(16000), rel=0.2)
-    ar = np.zeros((4, 4000))                       # AR(1), rho = 0.9: tau = 19
+    ar = np.zeros((4, 4000))  # AR(1), rho = 0.9: tau = 19
     for t in range(1, 4000):
         ar[:, t] = 0.9 * ar[:, t - 1] + rng.standard_normal(4)
     assert diagnostics.tau_int(ar) == pytest.approx(19, rel=0.25)
-    assert diagnostics.split_rhat(x + np.arange(4)[:, None]) > 1.5   # chains that never met
+    assert diagnostics.split_rhat(x + np.arange(4)[:, None]) > 1.5  # chains that never met
 
 
 # ------------------------------------------------------------------ networks of packings
@@ -358,12 +373,17 @@ def balanced(p: Packing, seed=0) -> Packing:
 
     cid = network_contacts(p)
     grains = np.flatnonzero(~p.rattler)
-    A = equilibrium_matrix(p.contact_i[cid], p.contact_j[cid], p.contact_angle[cid], grains,
-                           p.n_grains)[:2 * grains.size]
+    A = equilibrium_matrix(
+        p.contact_i[cid], p.contact_j[cid], p.contact_angle[cid], grains, p.n_grains
+    )[: 2 * grains.size]
     c = np.random.default_rng(seed).random(cid.size)
-    res = optimize.linprog(c, A_eq=np.vstack([A.toarray(), np.ones(cid.size)]),
-                           b_eq=np.r_[np.zeros(A.shape[0]), cid.size],
-                           bounds=(0.05, None), method="highs")
+    res = optimize.linprog(
+        c,
+        A_eq=np.vstack([A.toarray(), np.ones(cid.size)]),
+        b_eq=np.r_[np.zeros(A.shape[0]), cid.size],
+        bounds=(0.05, None),
+        method="highs",
+    )
     assert res.status == 0, res.message
     f = p.contact_force.copy()
     f[cid] = res.x * 1e-3
@@ -407,13 +427,12 @@ def test_samples_balance_and_z3_grains_keep_their_lami_s(lattice, lattice_run):
     op = LoadOperator.of(lattice, 1.0)
     dem = op.shape(lattice.contact_force)
     t = run.snapshots["w_x"] + run.snapshots["w_y"]
-    with np.errstate(invalid="ignore"):        # kept rattlers without rows: t = 0
+    with np.errstate(invalid="ignore"):  # kept rattlers without rows: t = 0
         s = (run.snapshots["w_x"] - run.snapshots["w_y"]) / t
     z3 = (run.grains["z"] == 3) & ~run.grains["rattler"]
     assert z3.any() and s.shape[0] == 3 * 5
-    np.testing.assert_allclose(s[:, z3], np.broadcast_to(dem["s"][z3], s[:, z3].shape),
-                               atol=1e-9)
-    assert np.ptp(t[:, z3], axis=0).max() > 0          # their load t does move
+    np.testing.assert_allclose(s[:, z3], np.broadcast_to(dem["s"][z3], s[:, z3].shape), atol=1e-9)
+    assert np.ptp(t[:, z3], axis=0).max() > 0  # their load t does move
     net = build_network(lattice)
     assert net.residual(run.contact_mean) < 1e-9
     assert set(run.diagnostics) >= {"sd_s_all", "p0", "projection"}
@@ -430,14 +449,14 @@ def test_same_seed_same_samples_and_the_file_round_trips(lattice, lattice_run, t
     assert back.settings == lattice_run.settings and back.settings.radial_every == 0
     prov = summary_provenance([path], code="abc")
     assert prov["code"] == "abc" and set(prov["inputs"]) == {str(path)}
-    body = path.read_bytes()[h5io.USERBLOCK:]
+    body = path.read_bytes()[h5io.USERBLOCK :]
     assert prov["inputs"][str(path)] == hashlib.sha256(body).hexdigest()
     raw = bytearray(path.read_bytes())
     raw[-100] ^= 1
     path.write_bytes(bytes(raw))
     with pytest.raises(FNEFormatError, match="seed2.h5"):
         read_fne(path)
-    with pytest.raises(FNEFormatError, match="seed2.h5"):   # no digest of a corrupted input
+    with pytest.raises(FNEFormatError, match="seed2.h5"):  # no digest of a corrupted input
         summary_provenance([path])
 
 
@@ -459,8 +478,7 @@ def test_passing_the_forces_to_run_sweeps_gives_the_same_numbers():
 def test_radial_moves_are_recorded_and_keep_balance(lattice, tmp_path):
     """radial_every is a setting of the file; the chains with radial moves stay balanced and
     non-negative, and differ from the plain chains (the moves happen)."""
-    s = FNESettings(n_chains=2, n_sweeps=20, thin=5, seed=4, radial_every=1,
-                    move="hit_and_run")
+    s = FNESettings(n_chains=2, n_sweeps=20, thin=5, seed=4, radial_every=1, move="hit_and_run")
     run = sample_packing(lattice, 1.0, s)
     write_fne(run, tmp_path / "seed1.h5", seed=1, source="p.h5")
     assert read_fne(tmp_path / "seed1.h5").settings.radial_every == 1
@@ -476,8 +494,15 @@ def test_billiard_move_in_sample_packing(lattice, tmp_path):
     """move = billiard is a setting of the file (with its length, cap and cache); same seed,
     same chains; balanced and non-negative; different from hit-and-run; refused with radial
     moves or an unknown move."""
-    s = FNESettings(n_chains=2, n_sweeps=20, thin=5, seed=4, move="billiard",
-                    billiard_length=20.0, billiard_cache=8)
+    s = FNESettings(
+        n_chains=2,
+        n_sweeps=20,
+        thin=5,
+        seed=4,
+        move="billiard",
+        billiard_length=20.0,
+        billiard_cache=8,
+    )
     run = sample_packing(lattice, 1.0, s)
     write_fne(run, tmp_path / "seed1.h5", seed=1, source="p.h5")
     back = read_fne(tmp_path / "seed1.h5").settings
@@ -496,8 +521,7 @@ def test_billiard_move_in_sample_packing(lattice, tmp_path):
 def test_pilot_rerounding_in_sample_packing(lattice, tmp_path):
     """reround_sweeps is a setting of the file; same seed, same chains; balanced and
     non-negative; not the plain chains; the pilot must lie inside the burn-in."""
-    s = FNESettings(n_chains=3, n_sweeps=40, thin=5, seed=4, reround_sweeps=10,
-                    move="hit_and_run")
+    s = FNESettings(n_chains=3, n_sweeps=40, thin=5, seed=4, reround_sweeps=10, move="hit_and_run")
     lines = []
     run = sample_packing(lattice, 1.0, s, log=lines.append)
     assert any("re-rounded by the covariance of 30 pilot sweeps" in ln for ln in lines)
@@ -529,35 +553,41 @@ def test_an_isostatic_network_returns_the_dem_forces():
     lines = []
     run = sample_packing(p, 0.0, FNESettings(seed=1), log=lines.append)
     assert run.network["k"] == 0 and run.starts == ["dem"]
-    assert any("isostatic network (k = 0" in ln and "exactly one state, the DEM's" in ln
-               for ln in lines)
+    assert any(
+        "isostatic network (k = 0" in ln and "exactly one state, the DEM's" in ln for ln in lines
+    )
     np.testing.assert_array_equal(run.contact_mean, p.contact_force)
     np.testing.assert_allclose(run.snapshots["w_x"][0], [2e-3])
 
 
 def test_refusals_name_the_file_and_the_reason(lattice):
-    raw = make_packing(n_side=9, seed=2, spacing=0.93)          # overlaps, not balanced
+    raw = make_packing(n_side=9, seed=2, spacing=0.93)  # overlaps, not balanced
     with pytest.raises(NetworkError, match=r"p\.h5: the DEM's forces do not balance"):
         build_network(raw, source="p.h5")
     # a grain between the two x walls and the floor: nothing holds it down (3 forces, 4 rows)
     p = geometry_packing([[0.0, -0.1]], [0.5], [-0.4999, 0.4999, -0.5999, 0.6])
-    p = dataclasses.replace(p, contact_force=np.ones(p.contact_i.size) * 1e-3,
-                            rattler=np.zeros(1, bool))
+    p = dataclasses.replace(
+        p, contact_force=np.ones(p.contact_i.size) * 1e-3, rattler=np.zeros(1, bool)
+    )
     net = build_network(p, source="q.h5", tolerance=np.inf)
     with pytest.raises(NetworkError, match=r"q\.h5: floppy modes"):
         basis.null_space(net, np.random.default_rng(0))
-    zero = dataclasses.replace(lattice, contact_force=np.where(
-        np.arange(lattice.contact_force.size) == 0, 0.0, lattice.contact_force))
+    zero = dataclasses.replace(
+        lattice,
+        contact_force=np.where(
+            np.arange(lattice.contact_force.size) == 0, 0.0, lattice.contact_force
+        ),
+    )
     with pytest.raises(NetworkError, match=r"r\.h5: .*empty"):
         build_network(zero, source="r.h5")
     from edwards.tables.loads import BoundaryLayerError
+
     with pytest.raises(BoundaryLayerError, match="s.h5"):
         sample_packing(lattice, 50.0, FNESettings(), source="s.h5")
 
 
 # ------------------------------------------------------------------ summary, report, figure
-def test_summary_uses_the_study_estimators_and_the_report_states_the_answer(lattice,
-                                                                             lattice_run):
+def test_summary_uses_the_study_estimators_and_the_report_states_the_answer(lattice, lattice_run):
     from edwards.fne.ensemble import member_values, summarise
     from edwards.figures import fne as fne_figure
     from edwards.report import fne as fne_report
@@ -569,34 +599,48 @@ def test_summary_uses_the_study_estimators_and_the_report_states_the_answer(latt
     # the DEM's own loads through the same path give the tables' fits
     g, _ = packing_tables(lattice, 1.0, check_z=False)
     nr = ~g["rattler"]
-    dem = member_values(run.grains["z"][keep], run.grains["dem_w_x"][None, keep],
-                        run.grains["dem_w_y"][None, keep], lattice.contact_force[None, :4])
+    dem = member_values(
+        run.grains["z"][keep],
+        run.grains["dem_w_x"][None, keep],
+        run.grains["dem_w_y"][None, keep],
+        lattice.contact_force[None, :4],
+    )
     assert dem["beta_mle_all"][0] == pytest.approx(
-        fits.fit_all(g["s"][nr], g["t"][nr])["beta"]["mle"].value, rel=1e-12)
+        fits.fit_all(g["s"][nr], g["t"][nr])["beta"]["mle"].value, rel=1e-12
+    )
     n = summ["numbers"]["sd_s_all"]
     # split R-hat of a few members per chain may lie below 1 (its (n - 1) / n term)
     assert n["sd"] > 0 and 0 < n["mc_error"] < n["sd"] and 0 < n["rhat"] < 1.5
     assert summ["n_members"] == 15 and summ["freedom"]["contact_sd_over_mean"] > 0
     z = 4
-    rows = [{"quantity": q, "label": q, "z": z, "paper": 1.0,
-             "dem": {"value": summ["numbers"][f"{k}_{z}"]["mean"], "ci95": [v0, v1]},
-             "theory": {"full_by_z": {"value": 10.0}}}
-            for q, k in fne_report.FNE_KEYS.items() if f"{k}_{z}" in summ["numbers"]
-            for v0, v1 in [(summ["numbers"][f"{k}_{z}"]["mean"] - 1,
-                            summ["numbers"][f"{k}_{z}"]["mean"] + 1)]]
+    rows = [
+        {
+            "quantity": q,
+            "label": q,
+            "z": z,
+            "paper": 1.0,
+            "dem": {"value": summ["numbers"][f"{k}_{z}"]["mean"], "ci95": [v0, v1]},
+            "theory": {"full_by_z": {"value": 10.0}},
+        }
+        for q, k in fne_report.FNE_KEYS.items()
+        if f"{k}_{z}" in summ["numbers"]
+        for v0, v1 in [
+            (summ["numbers"][f"{k}_{z}"]["mean"] - 1, summ["numbers"][f"{k}_{z}"]["mean"] + 1)
+        ]
+    ]
     sec = fne_report.section(summ, {"rows": rows, "modes": {"full_by_z": {}}})
     assert "what fails is the single-grain closure" in sec["answer"]
     assert "k/N" in sec["answer"] and "% of ⟨t⟩" in sec["answer"]
     md = "\n".join(fne_report.render(sec))
     assert md.startswith("## Which part of Edwards' construction fails")
     df = fne_figure.frame(sec)
-    assert set(df["series"]) >= {"DEM", "FNE", "full_by_z", "paper",
-                                 "flat single grain (Z - 2)"}
+    assert set(df["series"]) >= {"DEM", "FNE", "full_by_z", "paper", "flat single grain (Z - 2)"}
     # every chain's members' mean recorded, in the order of the chains' starts
     assert summ["chain_starts"] == run.starts
     bc = summ["numbers"]["beta_mle_all"]["by_chain"]
     assert len(bc) == len(run.starts) and np.mean(bc) == pytest.approx(
-        summ["numbers"]["beta_mle_all"]["mean"], rel=1e-12)
+        summ["numbers"]["beta_mle_all"]["mean"], rel=1e-12
+    )
     assert [c["start"] for c in sec["starts"]["chains"]] == run.starts
 
 
@@ -607,24 +651,30 @@ def test_the_answer_by_start_names_a_chain_that_disagrees():
     from edwards.report import fne as fne_report
 
     def row(q, z, by_chain):
-        return {"quantity": q, "z": z, "dem": {"value": 1.0, "ci95": [0.9, 1.1]},
-                "fne": {"value": float(np.mean(by_chain)), "mc_error": 0.001,
-                        "by_chain": by_chain}}
+        return {
+            "quantity": q,
+            "z": z,
+            "dem": {"value": 1.0, "ci95": [0.9, 1.1]},
+            "fne": {"value": float(np.mean(by_chain)), "mc_error": 0.001, "by_chain": by_chain},
+        }
 
-    agree = fne_report.starts([row("beta", 4, [1.0, 1.02]), row("sd_s", 4, [1.0, 1.0])],
-                              ["dem", "centre"])
+    agree = fne_report.starts(
+        [row("beta", 4, [1.0, 1.02]), row("sd_s", 4, [1.0, 1.0])], ["dem", "centre"]
+    )
     assert [c["beta"] for c in agree["chains"]] == [[1, 1], [1, 1]]
     assert agree["spread"]["beta"]["fraction_of_dem_halfwidth"] == pytest.approx(0.2)
     assert "every start gives the answer above" in fne_report._starts_sentence(agree)
-    split = fne_report.starts([row("beta", 4, [1.0, 1.3]), row("sd_s", 3, [5.0, 9.0])],
-                              ["dem", "boundary"])
+    split = fne_report.starts(
+        [row("beta", 4, [1.0, 1.3]), row("sd_s", 3, [5.0, 9.0])], ["dem", "boundary"]
+    )
     assert [c["beta"] for c in split["chains"]] == [[1, 1], [0, 1]]
-    assert split["chains"][0]["sd_s"] == [0, 0]            # Z = 3's s: fixed by the fabric
+    assert split["chains"][0]["sd_s"] == [0, 0]  # Z = 3's s: fixed by the fabric
     assert "depends on where the chains started" in fne_report._starts_sentence(split)
     # the FNE's widening: twice its Monte Carlo error, or half its chains' range if larger
     assert fne_report.fne_widening({"mc_error": 0.01, "by_chain": [1.0, 1.01]}) == 0.02
-    assert fne_report.fne_widening({"mc_error": 0.01, "by_chain": [1.0, 1.1]}) == \
-        pytest.approx(0.05)
+    assert fne_report.fne_widening({"mc_error": 0.01, "by_chain": [1.0, 1.1]}) == pytest.approx(
+        0.05
+    )
     assert fne_report.fne_widening(None) == 0.0
 
 

@@ -54,11 +54,14 @@ def test_datasets_are_checksummed_chunked_documented_and_exact(tmp_path):
             h5io.write_dataset(f, "s", 1.0, units="1", description="scalar")
 
 
-@pytest.mark.parametrize("kw,match", [
-    ({"kind": "i"}, r"f\.h5: dataset 'x' has dtype float64, expected kind 'i'"),
-    ({"shape": (4,)}, r"f\.h5: dataset 'x' has shape \(5,\), expected \(4,\)"),
-    ({"ndim": 2}, r"f\.h5: dataset 'x' has shape \(5,\), expected 2 dimension"),
-])
+@pytest.mark.parametrize(
+    "kw,match",
+    [
+        ({"kind": "i"}, r"f\.h5: dataset 'x' has dtype float64, expected kind 'i'"),
+        ({"shape": (4,)}, r"f\.h5: dataset 'x' has shape \(5,\), expected \(4,\)"),
+        ({"ndim": 2}, r"f\.h5: dataset 'x' has shape \(5,\), expected 2 dimension"),
+    ],
+)
 def test_dtype_and_shape_are_checked(tmp_path, kw, match):
     path = _file(tmp_path)
     with pytest.raises(Bad, match=match):
@@ -78,18 +81,31 @@ def test_links_references_strings_and_external_storage_are_refused(tmp_path):
         f.create_dataset("text", data=np.array([b"ab", b"cd"]))
         f.create_dataset("outside", shape=(5,), dtype="f8", external=[(str(raw), 0, 40)])
         f.create_dataset("plain", data=np.arange(5.0))
-    for name, match in [("soft", "SoftLink"), ("ext", "ExternalLink"), ("grp/flag", "SoftLink"),
-                        ("refs", "references"), ("text", "references, strings"),
-                        ("outside", "external file"), ("plain", "no Fletcher-32"),
-                        ("missing", "is missing"), ("g", "is a group")]:
+    for name, match in [
+        ("soft", "SoftLink"),
+        ("ext", "ExternalLink"),
+        ("grp/flag", "SoftLink"),
+        ("refs", "references"),
+        ("text", "references, strings"),
+        ("outside", "external file"),
+        ("plain", "no Fletcher-32"),
+        ("missing", "is missing"),
+        ("g", "is a group"),
+    ]:
         with pytest.raises(Bad, match=rf"f\.h5: .*'{name}'.*{match}|f\.h5: '{name}'.*{match}"):
             read(path, name)
 
 
-@pytest.mark.parametrize("value,match", [(1.7, "is not an integer"), ("x", "is not an integer"),
-                                         (True, "is not an integer"),
-                                         (np.float64(1.0), "is not an integer"),
-                                         (3, "format_version 3 is not the supported 1")])
+@pytest.mark.parametrize(
+    "value,match",
+    [
+        (1.7, "is not an integer"),
+        ("x", "is not an integer"),
+        (True, "is not an integer"),
+        (np.float64(1.0), "is not an integer"),
+        (3, "format_version 3 is not the supported 1"),
+    ],
+)
 def test_format_version_must_be_a_supported_integer(tmp_path, value, match):
     path = _file(tmp_path)
     with h5py.File(path, "a") as f:
@@ -124,16 +140,19 @@ def written(tmp_path_factory):
     packing = make_packing()
     write_packing(d / "p.h5", packing)
     g, c = packing_tables(packing, 0.5)
-    tables.write_tables(d / "t.h5", g, c, scene="unit", seeds=[4], sources=["p.h5"],
-                        boundary_width=0.5)
+    tables.write_tables(
+        d / "t.h5", g, c, scene="unit", seeds=[4], sources=["p.h5"], boundary_width=0.5
+    )
     theta = transport.synthetic_fabric(300, 60.0, np.random.default_rng(0))
     transport.write_theory(transport.solve(theta, n_loads=8, max_iterations=3), d / "th.h5")
     return d
 
 
-KINDS = {"packing": ("p.h5", read_packing, PackingFormatError),
-         "tables": ("t.h5", tables.read_tables, tables.TablesFormatError),
-         "theory": ("th.h5", transport.read_theory, transport.TheoryFormatError)}
+KINDS = {
+    "packing": ("p.h5", read_packing, PackingFormatError),
+    "tables": ("t.h5", tables.read_tables, tables.TablesFormatError),
+    "theory": ("th.h5", transport.read_theory, transport.TheoryFormatError),
+}
 
 
 def test_every_dataset_of_every_kind_has_units_description_and_a_checksum(written):
@@ -145,7 +164,7 @@ def test_every_dataset_of_every_kind_has_units_description_and_a_checksum(writte
             for n in names:
                 assert f[n].fletcher32, n
                 assert "units" in f[n].attrs and f[n].attrs["description"], n
-    with h5py.File(written / "th.h5", "r") as f:   # coordinates beside the densities
+    with h5py.File(written / "th.h5", "r") as f:  # coordinates beside the densities
         for n in ("P_f", "P_ftheta", "P_s"):
             edges = __import__("json").loads(f[f"densities/{n}"].attrs["bin_edges"])
             assert [f[e].shape[0] - 1 for e in edges] == list(f[f"densities/{n}"].shape)
@@ -162,7 +181,8 @@ def _same(a, b) -> bool:
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return np.shape(a) == np.shape(b) and np.array_equal(
-            a, b, equal_nan=np.asarray(a).dtype.kind == "f")
+            a, b, equal_nan=np.asarray(a).dtype.kind == "f"
+        )
     return a == b or (a != a and b != b)
 
 
@@ -180,13 +200,13 @@ def test_random_bit_flips_are_refused_naming_the_file_or_change_nothing(written,
         path.write_bytes(bytes(b))
         try:
             got = reader(path)
-        except error as exc:             # only the reader's own error, naming the file
+        except error as exc:  # only the reader's own error, naming the file
             assert str(path) in str(exc)
             outcomes["refused"] += 1
             continue
         assert _same(ref, got), f"{kind}: a flipped bit was read as different data"
         outcomes["equal"] += 1
-    assert outcomes["refused"] > 20      # many bytes of a small file matter (the flips hit)
+    assert outcomes["refused"] > 20  # many bytes of a small file matter (the flips hit)
 
 
 #: The datatype message HDF5 writes for every ``str`` attribute: version 1, class 9
@@ -223,19 +243,21 @@ def test_flips_that_crash_hdf5_itself_are_refused_before_it_reads_a_byte(written
     for kind, (name, _, _) in KINDS.items():
         data = (written / name).read_bytes()
         hits = [i for i in range(len(data)) if data.startswith(VLEN_STRING, i)]
-        assert len(hits) >= 10, kind         # units and description of every dataset, ...
-        for k, i in enumerate(hits[::max(1, len(hits) // 8)]):
+        assert len(hits) >= 10, kind  # units and description of every dataset, ...
+        for k, i in enumerate(hits[:: max(1, len(hits) // 8)]):
             b = bytearray(data)
             b[i + 1] ^= 0b10
             path = tmp_path / f"{kind}{k}.h5"
             path.write_bytes(bytes(b))
             args.append(f"{kind}={path}")
-    proc = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True,
-                          text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-c", _CHILD, *args], capture_output=True, text=True, timeout=300
+    )
     assert proc.returncode == 0, f"the reader crashed ({proc.returncode}): {proc.stderr[-2000:]}"
     lines = proc.stdout.splitlines()
     assert len(lines) == len(args) and all(
-        line.startswith("refused ") and line.endswith(" named") for line in lines), lines
+        line.startswith("refused ") and line.endswith(" named") for line in lines
+    ), lines
 
 
 def test_the_whole_file_digest_and_its_header(written, tmp_path):
@@ -244,20 +266,22 @@ def test_the_whole_file_digest_and_its_header(written, tmp_path):
     version's or another program's) is refused."""
     src = written / "t.h5"
     data = src.read_bytes()
-    assert data.startswith(b"edwards-sha256 ") and data[h5io.USERBLOCK:].startswith(b"\x89HDF")
+    assert data.startswith(b"edwards-sha256 ") and data[h5io.USERBLOCK :].startswith(b"\x89HDF")
     h5io.check_file_digest(src, Bad)
-    for pos, match in [(h5io.USERBLOCK + 100, "do not match its whole-file SHA-256"),
-                       (len(data) - 1, "do not match its whole-file SHA-256"),
-                       (3, "header of its whole-file digest is corrupted"),
-                       (20, "(header of its whole-file digest is corrupted|do not match)"),
-                       (h5io.USERBLOCK - 1, "header of its whole-file digest is corrupted")]:
+    for pos, match in [
+        (h5io.USERBLOCK + 100, "do not match its whole-file SHA-256"),
+        (len(data) - 1, "do not match its whole-file SHA-256"),
+        (3, "header of its whole-file digest is corrupted"),
+        (20, "(header of its whole-file digest is corrupted|do not match)"),
+        (h5io.USERBLOCK - 1, "header of its whole-file digest is corrupted"),
+    ]:
         b = bytearray(data)
         b[pos] ^= 1
         path = tmp_path / "c.h5"
         path.write_bytes(bytes(b))
         with pytest.raises(Bad, match=rf"c\.h5: .*{match}"):
             h5io.check_file_digest(path, Bad)
-    old = _file(tmp_path, "old.h5")          # written without the header
+    old = _file(tmp_path, "old.h5")  # written without the header
     with pytest.raises(Bad, match=r"old\.h5: has no whole-file digest"):
         h5io.open_file(old, Bad, "test")
 

@@ -19,14 +19,16 @@ def test_inversions_count_pairs_out_of_the_majority_order():
 
 
 def test_the_rule_prefers_monotone_stable_estimators_then_the_smallest_spread():
-    est = {"a": _est((2.1, 4.0, 5.9), 0.05),          # monotone, 5% spread
-           "b": _est((2.0, 6.6, 6.1), 0.02),          # the narrowest, but not monotone in Z
-           "c": _est((2.0, 4.1, 6.0), 0.03),          # monotone, 3%, unstable under refinement
-           "d": _est((2.2, 4.3, 6.5), 0.08)}          # monotone, stable, wider
+    est = {
+        "a": _est((2.1, 4.0, 5.9), 0.05),  # monotone, 5% spread
+        "b": _est((2.0, 6.6, 6.1), 0.02),  # the narrowest, but not monotone in Z
+        "c": _est((2.0, 4.1, 6.0), 0.03),  # monotone, 3%, unstable under refinement
+        "d": _est((2.2, 4.3, 6.5), 0.08),
+    }  # monotone, stable, wider
     rob = H.robustness(est, ZS, {"a": 0.004, "c": 0.02, "b": None})
     assert rob["b"]["inversions"] == 1 and rob["a"]["spread"] == pytest.approx(0.05)
-    assert H.most_robust(rob, tolerance=0.01) == "a"      # d is narrower than nothing measured
-    assert H.most_robust(rob, tolerance=0.05) == "c"      # c's 2% change now passes
+    assert H.most_robust(rob, tolerance=0.01) == "a"  # d is narrower than nothing measured
+    assert H.most_robust(rob, tolerance=0.05) == "c"  # c's 2% change now passes
     # without any recorded refinement, the smallest spread among the monotone ones
     assert H.most_robust(H.robustness(est, ZS)) == "c"
     # monotonicity over every fitted Z, the spread over the significant ones only

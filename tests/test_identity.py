@@ -17,8 +17,11 @@ from edwards.pipeline import lineage as pv
 
 from helpers import LINEAGE_DEM as DEM, LINEAGE_SCENE as SCENE
 
-LOADINGS = {"isotropic": {"ratio": 1.0}, "compressed_x": {"ratio": 1.5},
-            "measured": {"ratio": "from_tables"}}
+LOADINGS = {
+    "isotropic": {"ratio": 1.0},
+    "compressed_x": {"ratio": 1.5},
+    "measured": {"ratio": "from_tables"},
+}
 THEORY = {"fabric": "synthetic", "n_loads": 8}
 
 
@@ -31,8 +34,9 @@ def _packing(tmp_path, seed, scene="s"):
     from helpers import make_packing
 
     p = make_packing(seed=seed)
-    p.attrs["parameters"] = json.dumps({"scene": scene, "seed": seed,
-                                        **pv.packing_parameters(SCENE, DEM)})
+    p.attrs["parameters"] = json.dumps(
+        {"scene": scene, "seed": seed, **pv.packing_parameters(SCENE, DEM)}
+    )
     path = _scene_dir(tmp_path, scene) / "packings" / f"seed{seed}.h5"
     path.parent.mkdir(parents=True, exist_ok=True)
     write_packing(path, p)
@@ -47,8 +51,16 @@ def _tables(tmp_path, name, seeds, scene="s"):
     g, c = packing_tables(make_packing(), 0.5)
     path = _scene_dir(tmp_path, scene) / "tables" / name
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_tables(path, g, c, scene=scene, seeds=list(seeds), sources=[], boundary_width=4.0,
-                 made_from=pv.tables_made_from(pv.packing_parameters(SCENE, DEM), 4.0))
+    write_tables(
+        path,
+        g,
+        c,
+        scene=scene,
+        seeds=list(seeds),
+        sources=[],
+        boundary_width=4.0,
+        made_from=pv.tables_made_from(pv.packing_parameters(SCENE, DEM), 4.0),
+    )
     return path
 
 
@@ -56,8 +68,9 @@ def _tables(tmp_path, name, seeds, scene="s"):
 def solved():
     from edwards import transport
 
-    return transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),
-                           n_loads=8, max_iterations=2)
+    return transport.solve(
+        transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)), n_loads=8, max_iterations=2
+    )
 
 
 def _theory(tmp_path, result, loading, ratio, scene="s", source=None):
@@ -65,9 +78,15 @@ def _theory(tmp_path, result, loading, ratio, scene="s", source=None):
 
     path = _scene_dir(tmp_path, scene) / "theory" / f"{loading}_{result.mode}.h5"
     path.parent.mkdir(parents=True, exist_ok=True)
-    transport.write_theory(result, path, extra_params={
-        "scene": scene, "theory": THEORY,
-        "loading": {"name": loading, "ratio": ratio, **(source or {})}})
+    transport.write_theory(
+        result,
+        path,
+        extra_params={
+            "scene": scene,
+            "theory": THEORY,
+            "loading": {"name": loading, "ratio": ratio, **(source or {})},
+        },
+    )
     return path
 
 
@@ -139,8 +158,11 @@ def test_dem_fits_of_another_scene_are_refused(tmp_path):
 def test_the_isotropic_theory_copied_over_a_compressed_loading_is_refused(tmp_path, solved):
     """The probe of issue 35: `cp theory/isotropic_separable.h5
     theory/compressed_x_separable.h5` was accepted by the report and by open_results."""
-    expect = {"tables": pv.tables_expectation(SCENE, DEM), "theory": THEORY,
-              "loadings": pv.loading_expectation(LOADINGS)}
+    expect = {
+        "tables": pv.tables_expectation(SCENE, DEM),
+        "theory": THEORY,
+        "loadings": pv.loading_expectation(LOADINGS),
+    }
     iso = _theory(tmp_path, solved, "isotropic", 1.0)
     comp = _theory(tmp_path, solved, "compressed_x", 1.5)
     pv.check_inputs({"theory": [iso, comp]}, expect)
@@ -157,10 +179,13 @@ def test_a_theory_file_whose_ratio_is_not_the_configs_is_refused(tmp_path, solve
     ratio of the config where the config measures it on the tables (and the reverse)."""
     exp = pv.loading_expectation(LOADINGS)
     comp = _theory(tmp_path, solved, "compressed_x", 1.25)
-    with pytest.raises(pv.ProvenanceError, match=r"compressed_x_\w+\.h5: loading "
-                                                 r"'compressed_x' solved with ratio 1\.25 "
-                                                 r"\(of the config\), but this run expects "
-                                                 r"ratio 1\.5"):
+    with pytest.raises(
+        pv.ProvenanceError,
+        match=r"compressed_x_\w+\.h5: loading "
+        r"'compressed_x' solved with ratio 1\.25 "
+        r"\(of the config\), but this run expects "
+        r"ratio 1\.5",
+    ):
         pv.check_theory_file(comp, exp)
     measured = _theory(tmp_path, solved, "measured", 1.3)
     with pytest.raises(pv.ProvenanceError, match="measures its ratio on the tables"):
@@ -178,8 +203,15 @@ def test_a_file_that_does_not_record_which_it_is_is_refused(tmp_path):
     with pytest.raises(pv.ProvenanceError, match=r"seed2\.h5: does not record its seed"):
         pv.check_identity(tmp_path / "results/s/packings/seed2.h5", "packing", {"scene": "s"})
     pv.check_identity("results/s/packings/seed2.h5", "packing", {"scene": "s", "seed": 2})
-    pv.check_identity("elsewhere/s2/theory/a_full.h5", "theory",
-                      {"scene": "s", "loading": "a", "mode": "full"}, within_scene=True)
+    pv.check_identity(
+        "elsewhere/s2/theory/a_full.h5",
+        "theory",
+        {"scene": "s", "loading": "a", "mode": "full"},
+        within_scene=True,
+    )
     with pytest.raises(pv.ProvenanceError, match="not the one its path stands for"):
-        pv.check_identity("results/s/theory/a_full.h5", "theory",
-                          {"scene": "s", "loading": "a", "mode": "separable"})
+        pv.check_identity(
+            "results/s/theory/a_full.h5",
+            "theory",
+            {"scene": "s", "loading": "a", "mode": "separable"},
+        )

@@ -11,19 +11,21 @@ import pytest
 
 from edwards.pipeline.joblog import job_log
 
+
 def _run(tmp_path, body: str) -> subprocess.CompletedProcess:
     """Run ``body`` in a fresh interpreter (logging is process-global, as in a job)."""
     script = tmp_path / "job.py"
     script.write_text(textwrap.dedent(body))
-    return subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                          cwd=tmp_path)
+    return subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, cwd=tmp_path
+    )
 
 
 def test_a_rerun_overwrites_the_log_and_levels_are_per_logger(tmp_path):
     body = f"""
         import logging
         from edwards.pipeline.joblog import job_log
-        with job_log({str(tmp_path / 'job.log')!r}, "job") as log:
+        with job_log({str(tmp_path / "job.log")!r}, "job") as log:
             log.info("run %s", open("n").read() if __import__("os").path.exists("n") else "1")
             logging.getLogger("some.library").info("library chatter")
             logging.getLogger("some.library").warning("library warning")
@@ -32,7 +34,7 @@ def test_a_rerun_overwrites_the_log_and_levels_are_per_logger(tmp_path):
     (tmp_path / "n").write_text("2")
     assert _run(tmp_path, body).returncode == 0
     text = (tmp_path / "job.log").read_text()
-    assert "run 2" in text and "run 1" not in text          # overwritten, not appended
+    assert "run 2" in text and "run 1" not in text  # overwritten, not appended
     assert "library warning" in text and "library chatter" not in text
     assert " INFO job run 2" in text
 
@@ -41,7 +43,7 @@ def test_a_failure_inside_the_block_is_logged_and_raised(tmp_path):
     body = f"""
         from edwards.pipeline.joblog import job_log
         params = {{}}
-        with job_log({str(tmp_path / 'job.log')!r}, "job", failure="job failed; no output") as log:
+        with job_log({str(tmp_path / "job.log")!r}, "job", failure="job failed; no output") as log:
             n = params["n_grains"]            # reading a parameter is inside the block
         """
     proc = _run(tmp_path, body)
@@ -58,7 +60,7 @@ def test_in_process_the_exception_propagates(tmp_path):
             raise ValueError("bad")
     text = (tmp_path / "a.log").read_text()
     assert "INFO unit start" in text and "ERROR unit unit failed" in text
-    logging.basicConfig(force=True)          # leave the test process's logging as it was
+    logging.basicConfig(force=True)  # leave the test process's logging as it was
 
 
 @pytest.mark.skipif(not __import__("os").path.exists("/dev/full"), reason="needs /dev/full")
@@ -97,14 +99,15 @@ def test_a_full_disk_is_the_logs_last_line_and_leaves_no_output(tmp_path):
         res = transport.solve(transport.synthetic_fabric(100, 60.0, np.random.default_rng(0)),
                               n_loads=8, max_iterations=2)
         h5io.write_dataset = full
-        with job_log({str(tmp_path / 'job.log')!r}, "theory"):
+        with job_log({str(tmp_path / "job.log")!r}, "theory"):
             transport.write_theory(res, {str(out)!r})
         """
     run = _run(tmp_path, body)
     assert run.returncode != 0
     lines = (tmp_path / "job.log").read_text().strip().splitlines()
     assert "Can't destroy cache" in "\n".join(lines[:-1])
-    assert lines[-1].endswith("theory failed: caused by OSError: [Errno 28] No space left on "
-                              "device"), lines[-1]
+    assert lines[-1].endswith(
+        "theory failed: caused by OSError: [Errno 28] No space left on device"
+    ), lines[-1]
     assert not out.exists()
     assert not [p for p in tmp_path.iterdir() if p.suffix == ".h5" or ".tmp" in p.name]

@@ -29,7 +29,7 @@ def _resolve(node: ast.ImportFrom, here: str, is_pkg: bool) -> str:
     if not node.level:
         return node.module or ""
     base = here.split(".") if is_pkg else here.split(".")[:-1]
-    base = base[:len(base) - (node.level - 1)]
+    base = base[: len(base) - (node.level - 1)]
     return ".".join(base + ([node.module] if node.module else []))
 
 
@@ -52,7 +52,7 @@ def import_graph(sources: dict[str, str] | None = None) -> dict[str, set[str]]:
                     sub = f"{base}.{a.name}"
                     targets.append(sub if sub in texts else base)
             for t in targets:
-                while t and t not in texts:       # edwards.x.y.attr -> the module edwards.x.y
+                while t and t not in texts:  # edwards.x.y.attr -> the module edwards.x.y
                     t = t.rpartition(".")[0]
                 if t and t != name:
                     graph[name].add(t)
@@ -113,9 +113,9 @@ def test_the_scan_sees_a_cycle_when_there_is_one():
 
 def test_the_scan_reads_relative_and_lazy_imports():
     g = import_graph()
-    assert "edwards.stats.fits" in g["edwards.transport.solver"]          # absolute
-    assert "edwards.transport.fitting" in g["edwards.transport.io"]       # from .fitting import
-    assert "edwards.transport.modes" in g["edwards.pipeline.config"]      # inside a function
+    assert "edwards.stats.fits" in g["edwards.transport.solver"]  # absolute
+    assert "edwards.transport.fitting" in g["edwards.transport.io"]  # from .fitting import
+    assert "edwards.transport.modes" in g["edwards.pipeline.config"]  # inside a function
 
 
 def test_every_module_is_in_a_stage_or_at_the_top():
@@ -131,14 +131,23 @@ def test_no_stage_imports_a_later_stage():
     assert later_stage_imports(import_graph()) == []
 
 
-@pytest.mark.parametrize("module, line, found", [
-    # a format that reads the report's writer (the edge results_io -> report once had)
-    ("edwards.formats.fits_json", "from edwards.report import sections",
-     ("edwards.formats.fits_json", "edwards.report.sections")),
-    # the DEM reading the config validator, relatively and inside a function
-    ("edwards.dem.protocol", "def f():\n    from ..pipeline.config import check_scene",
-     ("edwards.dem.protocol", "edwards.pipeline.config")),
-])
+@pytest.mark.parametrize(
+    "module, line, found",
+    [
+        # a format that reads the report's writer (the edge results_io -> report once had)
+        (
+            "edwards.formats.fits_json",
+            "from edwards.report import sections",
+            ("edwards.formats.fits_json", "edwards.report.sections"),
+        ),
+        # the DEM reading the config validator, relatively and inside a function
+        (
+            "edwards.dem.protocol",
+            "def f():\n    from ..pipeline.config import check_scene",
+            ("edwards.dem.protocol", "edwards.pipeline.config"),
+        ),
+    ],
+)
 def test_the_scan_catches_an_import_from_a_later_stage(module, line, found):
     text = _modules()[module].read_text() + "\n\n" + line + "\n"
     assert found in later_stage_imports(import_graph({module: text}))
@@ -148,12 +157,16 @@ def test_the_scan_catches_a_cycle_inside_one_stage():
     """figures.plots importing figures.specs (which imports plots) closes a cycle."""
     text = _modules()["edwards.figures.plots"].read_text() + "\nfrom . import specs\n"
     assert ["edwards.figures.plots", "edwards.figures.specs"] in cycles(
-        import_graph({"edwards.figures.plots": text}))
+        import_graph({"edwards.figures.plots": text})
+    )
 
 
-@pytest.mark.parametrize("module, forbidden", [
-    ("edwards.report", ("edwards.figures",)),             # the report draws nothing
-])
+@pytest.mark.parametrize(
+    "module, forbidden",
+    [
+        ("edwards.report", ("edwards.figures",))  # the report draws nothing
+    ],
+)
 def test_layering(module, forbidden):
     """No module of ``module`` imports, directly or through other modules, a module of any of
     the packages ``forbidden`` (rules within the order of the stages)."""

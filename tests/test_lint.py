@@ -1,6 +1,7 @@
-"""The code as written: ruff's lint (pyflakes and pycodestyle at the line length of
-pyproject.toml, ``[tool.ruff]``) finds nothing in the package, the workflow, the tools, the
-benchmarks and the tests."""
+"""The code as written: ruff's lint (pyflakes, pycodestyle at the line length of
+pyproject.toml, ``[tool.ruff]``, and the statement limit of a function) finds nothing in the
+package, the workflow, the tools, the benchmarks and the tests, and ``ruff format`` would
+change none of them (``[tool.ruff.format]``)."""
 
 from __future__ import annotations
 
@@ -15,8 +16,31 @@ CODE = ("src", "workflow", "tools", "perf", "tests")
 
 def test_the_code_has_no_lint():
     folders = [d for d in CODE if (ROOT / d).is_dir()]
-    assert folders == list(CODE)                       # no folder moved away unnoticed
-    proc = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache",
-                           "--output-format", "concise", *folders],
-                          cwd=ROOT, capture_output=True, text=True)
+    assert folders == list(CODE)  # no folder moved away unnoticed
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ruff",
+            "check",
+            "--no-cache",
+            "--output-format",
+            "concise",
+            *folders,
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stdout[-6000:] + proc.stderr[-2000:]
+
+
+def test_the_code_is_formatted():
+    folders = [d for d in CODE if (ROOT / d).is_dir()]
+    proc = subprocess.run(
+        [sys.executable, "-m", "ruff", "format", "--check", "--no-cache", *folders],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stdout[-6000:] + proc.stderr[-2000:]

@@ -10,8 +10,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from edwards.tables.loads import (BoundaryLayerError, cartesian_loads, interior_mask,
-                                  packing_tables, shape_variables, wrap_angle)
+from edwards.tables.loads import (
+    BoundaryLayerError,
+    cartesian_loads,
+    interior_mask,
+    packing_tables,
+    shape_variables,
+    wrap_angle,
+)
 from edwards.formats.packing import ATTRS, Packing, PackingFormatError
 from helpers import THRESHOLD, geometry_packing, make_packing
 
@@ -23,11 +29,20 @@ def square_fabric(a, b):
     pos = np.vstack([[0.0, 0.0], np.stack([np.cos(ang), np.sin(ang)], 1) * (1.0 - forces)[:, None]])
     attrs = {k: 0.0 for k in ATTRS if k != "format_version"}
     attrs.update(seed=7, n_grains=5, protocol="test", contact_threshold=THRESHOLD)
-    return Packing(positions=pos, radii=np.full(5, 0.5), walls=np.array([-20.0, 20, -20, 20]),
-                   residual_force=np.zeros((5, 2)), z=np.array([4, 1, 1, 1, 1], np.int32),
-                   rattler=np.zeros(5, bool), contact_i=np.zeros(4, np.int64),
-                   contact_j=np.arange(1, 5, dtype=np.int64), contact_overlap=forces.copy(),
-                   contact_force=forces, contact_angle=wrap_angle(ang), attrs=attrs)
+    return Packing(
+        positions=pos,
+        radii=np.full(5, 0.5),
+        walls=np.array([-20.0, 20, -20, 20]),
+        residual_force=np.zeros((5, 2)),
+        z=np.array([4, 1, 1, 1, 1], np.int32),
+        rattler=np.zeros(5, bool),
+        contact_i=np.zeros(4, np.int64),
+        contact_j=np.arange(1, 5, dtype=np.int64),
+        contact_overlap=forces.copy(),
+        contact_force=forces,
+        contact_angle=wrap_angle(ang),
+        attrs=attrs,
+    )
 
 
 @pytest.mark.parametrize("a, b", [(0.3, 0.1), (0.05, 0.2), (0.1, 0.1)])
@@ -40,8 +55,9 @@ def test_square_fabric_gives_wx_a_wy_b(a, b):
     assert row["s"] == pytest.approx((a - b) / (a + b))
     assert row["z"] == 4
     mine = c["grain"] == 0
-    np.testing.assert_allclose(np.sort(c["angle"][mine]), [-np.pi / 2, 0, np.pi / 2, np.pi],
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        np.sort(c["angle"][mine]), [-np.pi / 2, 0, np.pi / 2, np.pi], atol=1e-15
+    )
     np.testing.assert_allclose(np.sort(c["f_x"][mine]), np.sort([a, a, 0, 0]), atol=1e-15)
     # the neighbours see the contact from the other side: angle + pi, same force
     for k, phi in zip(range(1, 5), [np.pi, -np.pi / 2, 0.0, np.pi / 2]):
@@ -63,15 +79,16 @@ def test_cartesian_loads_vectorised_matches_eq1():
         assert w_x[k] == pytest.approx(0.5 * np.sum(f[m] * np.abs(np.cos(a[m]))), abs=1e-14)
         assert w_y[k] == pytest.approx(0.5 * np.sum(f[m] * np.abs(np.sin(a[m]))), abs=1e-14)
     t, s = shape_variables(w_x, w_y)
-    assert np.isnan(s[7]) and t[7] == 0     # grain without contacts
+    assert np.isnan(s[7]) and t[7] == 0  # grain without contacts
     assert np.all(np.abs(s[:6]) <= 1)
 
 
 def test_grain_exactly_at_the_width_is_dropped():
     walls = [-10.0, 10.0, -10.0, 10.0]
     width = 4.0
-    pos = np.array([[-6.0, 0.0], [-5.999, 0.0], [6.0, 0.0], [0.0, 6.0 - 1e-9], [0.0, -6.0],
-                    [0.0, 0.0]])
+    pos = np.array(
+        [[-6.0, 0.0], [-5.999, 0.0], [6.0, 0.0], [0.0, 6.0 - 1e-9], [0.0, -6.0], [0.0, 0.0]]
+    )
     assert interior_mask(pos, walls, width).tolist() == [False, True, False, True, False, True]
     # through the tables: mean diameter 1.0, width 4 diameters, same decision
     p = geometry_packing(pos, np.full(len(pos), 0.5), walls)
@@ -100,11 +117,14 @@ def _transformed(p: Packing, matrix) -> Packing:
     return geometry_packing(pos, p.radii, [-half, half, -half, half], seed=p.attrs["seed"])
 
 
-@pytest.mark.parametrize("matrix, sign, swap", [
-    ([[-1, 0], [0, 1]], 1, False),     # mirror x -> -x: w_x, w_y and s unchanged
-    ([[1, 0], [0, -1]], 1, False),     # mirror y -> -y
-    ([[0, -1], [1, 0]], -1, True),     # rotation by 90 degrees: w_x <-> w_y, s -> -s
-])
+@pytest.mark.parametrize(
+    "matrix, sign, swap",
+    [
+        ([[-1, 0], [0, 1]], 1, False),  # mirror x -> -x: w_x, w_y and s unchanged
+        ([[1, 0], [0, -1]], 1, False),  # mirror y -> -y
+        ([[0, -1], [1, 0]], -1, True),  # rotation by 90 degrees: w_x <-> w_y, s -> -s
+    ],
+)
 def test_mirror_and_rotation_symmetries_of_s(matrix, sign, swap):
     p = make_packing(n_side=16, seed=5)
     g0, c0 = packing_tables(p, 2.0)
@@ -146,8 +166,8 @@ def test_unique_marks_each_contact_once():
     key = lo * 10_000 + hi
     keys, inv, counts = np.unique(key, return_inverse=True, return_counts=True)
     per_key = np.bincount(inv, weights=c["unique"].astype(float))
-    np.testing.assert_array_equal(per_key, 1.0)    # exactly one unique row per contact
-    assert (counts == 2).sum() > 100                # many contacts have both rows
+    np.testing.assert_array_equal(per_key, 1.0)  # exactly one unique row per contact
+    assert (counts == 2).sum() > 100  # many contacts have both rows
     # a contact with a dropped grain appears once, and is unique
     kept = np.zeros(p.n_grains, bool)
     kept[g["grain"]] = True

@@ -22,14 +22,25 @@ from helpers import load_config
 
 
 def test_registry_holds_the_modes_in_order_with_one_paper_mode():
-    assert tuple(modes.MODES) == ("full", "separable", "separable_geometric", "flat",
-                                  "separable_by_z", "full_by_z", "dem_p_by_z", "fne")
-    assert modes.names(populations="network") == ("fne",)           # edwards.fne, no solve
+    assert tuple(modes.MODES) == (
+        "full",
+        "separable",
+        "separable_geometric",
+        "flat",
+        "separable_by_z",
+        "full_by_z",
+        "dem_p_by_z",
+        "fne",
+    )
+    assert modes.names(populations="network") == ("fne",)  # edwards.fne, no solve
     assert "fne" not in modes.transport_names() and len(modes.transport_names()) == 7
     assert [m for m, v in modes.MODES.items() if v.paper] == ["separable"]
     assert modes.names(diagnostic=True) == ("flat", "dem_p_by_z")
     assert modes.names(populations="z4", diagnostic=False) == (
-        "full", "separable", "separable_geometric")
+        "full",
+        "separable",
+        "separable_geometric",
+    )
     assert modes.names(populations="mixture") == ("separable_by_z", "full_by_z", "dem_p_by_z")
     assert modes.names(listable=False) == ("flat",)
     for name, m in modes.MODES.items():
@@ -64,7 +75,7 @@ def test_register_refuses_duplicates_a_second_paper_mode_and_bad_fields():
         modes.register(Mode("other_paper", "x", "-", "separable", paper=True))
     assert "other_paper" not in modes.MODES
     # a theory stem <loading>_<mode> splits one way: no name ends with "_<another mode>"
-    for clash in ("iso_full", "by_z"):          # ends with _full; separable_by_z ends with _by_z
+    for clash in ("iso_full", "by_z"):  # ends with _full; separable_by_z ends with _by_z
         with pytest.raises(ValueError, match="_<another mode>"):
             modes.register(Mode(clash, "x", "-", "full"))
         assert clash not in modes.MODES
@@ -79,8 +90,7 @@ def test_register_refuses_duplicates_a_second_paper_mode_and_bad_fields():
 
 
 def test_a_registered_mode_is_a_choice_everywhere_until_removed():
-    new = modes.register(Mode("toy_mixture", "theory (toy)", "-", "full",
-                              populations="mixture"))
+    new = modes.register(Mode("toy_mixture", "theory (toy)", "-", "full", populations="mixture"))
     try:
         assert modes.get("toy_mixture") is new
         assert modes.names(populations="mixture")[-1] == "toy_mixture"
@@ -90,7 +100,7 @@ def test_a_registered_mode_is_a_choice_everywhere_until_removed():
         assert modes.headline(["toy_mixture", "separable"]) == "separable"
         cfg = load_config()
         cfg["scenes"]["smoke"]["theory"]["modes"] = ["toy_mixture"]
-        check_config(cfg, ratios=False)                  # accepted by the config check
+        check_config(cfg, ratios=False)  # accepted by the config check
         # the sensitivity grid varies Z = 4 fabrics: a mixture mode is not one of its closures
         _, closures = grid(dict(_sensitivity_defaults(), closures=None))
         assert closures == ["full", "separable", "separable_geometric"]
@@ -123,16 +133,33 @@ def test_figures_take_style_label_and_order_from_the_registry():
     th = {m: SimpleNamespace(name=m) for m in ("full", "separable_geometric", "separable")}
     # the headline (paper's) mode first, then registry order
     assert [c for c, _ in plots._theory_curves(th)] == [
-        "theory separable", "theory full", "theory separable_geometric"]
+        "theory separable",
+        "theory full",
+        "theory separable_geometric",
+    ]
     assert [c for c, _ in plots._theory_curves({"full": 1, "flat": 2})] == [
-        "theory full", "theory flat"]
+        "theory full",
+        "theory flat",
+    ]
     import pandas as pd
     from matplotlib.figure import Figure
 
     ax = Figure().add_subplot()
-    df = pd.concat([pd.DataFrame({"panel": "P_f", "curve": f"theory {m}", "x": [1.0, 2.0],
-                                  "y": [1.0, 0.5], "yerr": np.nan, "offset": 0.0})
-                    for m in modes.MODES])
+    df = pd.concat(
+        [
+            pd.DataFrame(
+                {
+                    "panel": "P_f",
+                    "curve": f"theory {m}",
+                    "x": [1.0, 2.0],
+                    "y": [1.0, 0.5],
+                    "yerr": np.nan,
+                    "offset": 0.0,
+                }
+            )
+            for m in modes.MODES
+        ]
+    )
     plots._theory_lines(ax, df, "P_f", "k")
     got = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
     assert set(got) == {m.label for m in modes.MODES.values()}
@@ -149,6 +176,7 @@ def _sensitivity_defaults():
     from snakemake.utils import validate
 
     from helpers import SCHEMA
+
     cfg = {"scene": "x", "scenes": {"x": {"n_grains": 600, "seeds": [1]}}}
     validate(cfg, SCHEMA)
     return cfg["sensitivity"]
@@ -176,17 +204,20 @@ def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch, tm
     from edwards.transport import io as theory_io
     from edwards.transport import modes as M
 
-    monkeypatch.setattr(M, "MODES", dict(M.MODES))          # a temporary registry
+    monkeypatch.setattr(M, "MODES", dict(M.MODES))  # a temporary registry
     M.register(M.Mode("separable_alias", "an alias (test)", "--", "separable"))
-    M.register(M.Mode("separable_alias_mix", "an alias by Z (test)", "-.", "separable",
-                      populations="mixture"))
+    M.register(
+        M.Mode(
+            "separable_alias_mix", "an alias by Z (test)", "-.", "separable", populations="mixture"
+        )
+    )
     # the one by-Z predicate, and the file kind read from the mode a file records
     assert not M.by_z("separable_alias") and M.by_z("separable_alias_mix")
     for mode, by_z in (("separable_alias", False), ("separable_alias_mix", True)):
         with h5io.create_file(tmp_path / f"isotropic_{mode}.h5") as h5:
             h5.attrs["mode"] = mode
         assert theory_io.records_by_z(mode) is by_z
-        with pytest.raises(tr.TheoryFormatError) as err:     # the reader takes the mode's layout
+        with pytest.raises(tr.TheoryFormatError) as err:  # the reader takes the mode's layout
             tr.read_theory(tmp_path / f"isotropic_{mode}.h5")
         assert ("not 'mixture'" in str(err.value)) is by_z, err.value
     # the config accepts it (one line of theory.modes) and the scene's decisions follow
@@ -194,18 +225,24 @@ def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch, tm
     cfg["scenes"]["smoke"]["theory"]["modes"] = ["separable_alias", "full"]
     check_config(copy.deepcopy(cfg), ratios=False)
     sc = Scene.from_config(cfg, "smoke")
-    assert sc.headline_mode == "separable_alias"          # not the paper's: the first listed
+    assert sc.headline_mode == "separable_alias"  # not the paper's: the first listed
     # its stem, file and job, parsed back the one way
     stem = paths.theory_stem("isotropic", "separable_alias")
     assert stem == "isotropic_separable_alias"
     assert paths.split_theory_stem(stem, M.names()) == ("isotropic", "separable_alias")
     assert paths.split_theory_stem("iso_separable_alias_mix", M.names()) == (
-        "iso", "separable_alias_mix")
-    assert paths.path("theory", scene="smoke", loading="isotropic", mode="separable_alias") \
+        "iso",
+        "separable_alias_mix",
+    )
+    assert (
+        paths.path("theory", scene="smoke", loading="isotropic", mode="separable_alias")
         == "results/smoke/theory/isotropic_separable_alias.h5"
+    )
     got = jobs.scene_jobs("smoke", cfg["scenes"], ["isotropic"])
     assert [j for j in got if j[1] == "theory"] == [
-        ("smoke", "theory", "isotropic_separable_alias"), ("smoke", "theory", "isotropic_full")]
+        ("smoke", "theory", "isotropic_separable_alias"),
+        ("smoke", "theory", "isotropic_full"),
+    ]
     theta = tr.synthetic_fabric(400, 60.0, tr.stream_rng(0, "fabric"))
     kw = dict(n_loads=16, max_iterations=60, grids={"pool_angles": True})
     ref = tr.solve(theta, 1.0, mode="separable", **kw)
@@ -215,4 +252,4 @@ def test_a_mode_on_an_existing_closure_is_solved_as_that_closure(monkeypatch, tm
     np.testing.assert_array_equal(alias.P_f, ref.P_f)
     np.testing.assert_array_equal(alias.P_t, ref.P_t)
     assert alias.beta == ref.beta
-    assert not np.array_equal(alias.P_t, full.P_t)       # not solved as `full`
+    assert not np.array_equal(alias.P_t, full.P_t)  # not solved as `full`

@@ -22,7 +22,7 @@ def test_a_triangular_lattice_has_psi6_one_and_interior_z6():
     pts, i, j, ang = _lattice_contacts()
     n = len(pts)
     z = np.bincount(np.concatenate([i, j]), minlength=n)
-    for rot in (0.0, 0.3):                      # any orientation of the lattice
+    for rot in (0.0, 0.3):  # any orientation of the lattice
         o = order.crystal_order(i, j, ang + rot, np.ones(i.size), 0.5, np.zeros(n, bool), z)
         assert o["psi6_local"] == pytest.approx(1.0)
         assert o["psi6_global"] == pytest.approx(1.0)

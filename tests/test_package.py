@@ -13,7 +13,7 @@ from conftest import ROOT
 def test_the_module_list_is_complete_and_importable():
     pkg = ROOT / "src" / "edwards"
     files = {p.stem for p in pkg.glob("*.py") if p.stem != "__init__"}
-    files |= {p.parent.name for p in pkg.glob("*/__init__.py")}     # subpackages (dem, transport)
+    files |= {p.parent.name for p in pkg.glob("*/__init__.py")}  # subpackages (dem, transport)
     assert set(edwards.MODULES) == files
     assert len(edwards.MODULES) == len(set(edwards.MODULES))
     for name in edwards.MODULES:
@@ -21,7 +21,7 @@ def test_the_module_list_is_complete_and_importable():
         assert f":mod:`edwards.{name}`" in edwards.__doc__, name
 
 
-@pytest.mark.slow   # runs Snakemake
+@pytest.mark.slow  # runs Snakemake
 def test_snakemake_runs_of_the_tests_leave_no_runtime_cache_behind(tmp_path):
     """A run through the tests' launcher (a fork that ends with os._exit) removes the runtime
     source cache it made under the user's cache folder (here a private one)."""
@@ -32,12 +32,13 @@ def test_snakemake_runs_of_the_tests_leave_no_runtime_cache_behind(tmp_path):
     wf = copy_workflow(tmp_path / "wf")
     cache = tmp_path / "cache"
     env = {**os.environ, "XDG_CACHE_HOME": str(cache)}
-    proc = SERVER.run(["--cores", "1", "-n", "--config", "scene=smoke"], wf, env, 300,
-                      str(tmp_path))
+    proc = SERVER.run(
+        ["--cores", "1", "-n", "--config", "scene=smoke"], wf, env, 300, str(tmp_path)
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     runtime = cache / "snakemake" / "snakemake" / "source-cache" / "snakemake-runtime-cache"
-    assert runtime.is_dir()                      # the run did use the private cache ...
-    assert list(runtime.iterdir()) == []         # ... and left nothing in it
+    assert runtime.is_dir()  # the run did use the private cache ...
+    assert list(runtime.iterdir()) == []  # ... and left nothing in it
 
 
 def test_every_module_of_a_stage_folder_is_in_the_module_list():
@@ -68,8 +69,11 @@ def test_a_test_that_starts_snakemake_unmarked_is_refused(tmp_path):
     starting Snakemake from it fails before Snakemake starts, naming the test."""
     from conftest import SERVER, require_slow
 
-    with pytest.raises(AssertionError, match="test_package.py::test_a_test_that_starts_snakemake"
-                                             "_unmarked_is_refused starts Snakemake but is not"):
+    with pytest.raises(
+        AssertionError,
+        match="test_package.py::test_a_test_that_starts_snakemake"
+        "_unmarked_is_refused starts Snakemake but is not",
+    ):
         SERVER.run(["--version"], tmp_path, {}, 10, str(tmp_path))
     with pytest.raises(AssertionError, match="not marked slow"):
         require_slow()
@@ -79,7 +83,7 @@ def test_a_test_that_starts_snakemake_unmarked_is_refused(tmp_path):
 def test_a_slow_test_may_start_snakemake():
     from conftest import require_slow
 
-    require_slow()                         # marked: passes
+    require_slow()  # marked: passes
 
 
 def test_no_test_module_imports_another():

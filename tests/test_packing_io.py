@@ -7,8 +7,13 @@ import pytest
 
 from edwards import dem, transport
 from edwards.formats import tables
-from edwards.formats.packing import (ATTRS, FORMAT_VERSION, PackingFormatError, read_packing,
-                                     write_packing)
+from edwards.formats.packing import (
+    ATTRS,
+    FORMAT_VERSION,
+    PackingFormatError,
+    read_packing,
+    write_packing,
+)
 from edwards.formats.h5io import write_dataset
 from h5edit import resealed
 
@@ -24,8 +29,19 @@ def test_round_trip_keeps_every_array_and_attribute(tmp_path, packing):
     path = tmp_path / "p.h5"
     write_packing(path, packing)
     back = read_packing(path)
-    for name in ("positions", "radii", "walls", "residual_force", "z", "rattler",
-                 "contact_i", "contact_j", "contact_overlap", "contact_force", "contact_angle"):
+    for name in (
+        "positions",
+        "radii",
+        "walls",
+        "residual_force",
+        "z",
+        "rattler",
+        "contact_i",
+        "contact_j",
+        "contact_overlap",
+        "contact_force",
+        "contact_angle",
+    ):
         assert np.array_equal(getattr(back, name), getattr(packing, name)), name
     assert back.attrs["format_version"] == FORMAT_VERSION
     for key in ATTRS:
@@ -76,6 +92,7 @@ def _theory_file(tmp_path):
 
 def _tables_file(tmp_path, packing):
     from edwards.tables.loads import packing_tables
+
     g, c = packing_tables(packing, 0.5)
     path = tmp_path / "tables.h5"
     tables.write_tables(path, g, c, scene="t", seeds=[4], sources=["p.h5"], boundary_width=0.5)
@@ -89,11 +106,17 @@ def test_bad_inputs_give_an_error_naming_the_file(tmp_path, packing, kind, damag
         path, reader, error = tmp_path / "p.h5", read_packing, PackingFormatError
         write_packing(path, packing)
     elif kind == "tables":
-        path, reader, error = _tables_file(tmp_path, packing), tables.read_tables, \
-            tables.TablesFormatError
+        path, reader, error = (
+            _tables_file(tmp_path, packing),
+            tables.read_tables,
+            tables.TablesFormatError,
+        )
     else:
-        path, reader, error = _theory_file(tmp_path), transport.read_theory, \
-            transport.TheoryFormatError
+        path, reader, error = (
+            _theory_file(tmp_path),
+            transport.read_theory,
+            transport.TheoryFormatError,
+        )
     data = path.read_bytes()
     if damage == "truncated":
         path.write_bytes(data[: len(data) // 2])
@@ -119,7 +142,7 @@ def test_bit_flipped_contact_ids_are_refused_by_the_reader_with_the_file_named(t
     path = _written(tmp_path, packing)
     with resealed(path) as f:
         i = f["contacts/i"][()]
-        i[0] = 600 + packing.n_grains          # a flipped bit: an id beyond the grains
+        i[0] = 600 + packing.n_grains  # a flipped bit: an id beyond the grains
         f["contacts/i"][...] = i
     with pytest.raises(PackingFormatError, match=r"p\.h5: dataset 'contacts/i' holds grain ids"):
         read_packing(path)

@@ -39,7 +39,7 @@ def test_mean_beta_equals_mean_z_iff_mean_z_is_four():
         mean_beta = float(w @ [paper.beta_z(k) for k in paper.Z_POPULATIONS])
         assert mean_beta == pytest.approx(2 * mean_z - 4)
         assert (abs(mean_beta - mean_z) < 1e-12) == (abs(mean_z - 4) < 1e-12)
-    w = np.array([0.25, 0.5, 0.25])                                # <Z> = 4 exactly
+    w = np.array([0.25, 0.5, 0.25])  # <Z> = 4 exactly
     assert w @ [paper.beta_z(k) for k in paper.Z_POPULATIONS] == pytest.approx(4.0)
 
 
@@ -55,8 +55,10 @@ def test_the_shipped_paper_scene_and_the_schema_defaults_are_the_papers_experime
 
 
 def test_comparisons_take_the_papers_numbers_from_one_module():
-    assert (ensemble._paper("sigma", "all") == paper.SIGMA
-            and ensemble._paper("beta", "all") == paper.BETA)
+    assert (
+        ensemble._paper("sigma", "all") == paper.SIGMA
+        and ensemble._paper("beta", "all") == paper.BETA
+    )
     assert ensemble._paper("sigma", "3") == 1 / 3 and ensemble._paper("beta", "5") == 6.0
     assert plots.Z_VALUES == paper.Z_POPULATIONS
     assert sections.POPULATIONS == ("all", "3", "4", "5")

@@ -17,10 +17,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_pattern_fills_some_fields_and_path_all():
     assert paths.fields(paths.RESULTS["theory"]) == ("scene", "loading", "mode")
-    assert paths.pattern(paths.RESULTS["figure"], name="fig1", ext="pdf") == \
-        "results/{scene}/figures/fig1.pdf"
-    assert paths.path("theory", scene="smoke", loading="isotropic", mode="separable") == \
-        "results/smoke/theory/isotropic_separable.h5"
+    assert (
+        paths.pattern(paths.RESULTS["figure"], name="fig1", ext="pdf")
+        == "results/{scene}/figures/fig1.pdf"
+    )
+    assert (
+        paths.path("theory", scene="smoke", loading="isotropic", mode="separable")
+        == "results/smoke/theory/isotropic_separable.h5"
+    )
     assert paths.path("tradeoff_csv") == "results/tradeoff/tradeoff.csv"
     assert paths.log("pack", "seed{seed}") == "logs/{scene}/pack/seed{seed}.log"
     assert paths.benchmark("merge", "ensemble", "paper") == "benchmarks/paper/merge/ensemble.tsv"
@@ -42,11 +46,14 @@ def test_every_result_lives_under_results_and_every_scene_file_under_its_scene()
 
 
 def test_the_job_list_and_the_library_use_the_templates():
-    assert jobs.benchmark_path(("paper", "theory", "isotropic_full")) == \
-        paths.benchmark("theory", "isotropic_full", "paper")
+    assert jobs.benchmark_path(("paper", "theory", "isotropic_full")) == paths.benchmark(
+        "theory", "isotropic_full", "paper"
+    )
     files = sensitivity.solve_files("smoke", ["dem", {"name": "hardcore_60"}], ["full"])
-    assert files == [paths.path("sensitivity_solve", scene="smoke", fabric=f, closure="full")
-                     for f in ("dem", "hardcore_60")]
+    assert files == [
+        paths.path("sensitivity_solve", scene="smoke", fabric=f, closure="full")
+        for f in ("dem", "hardcore_60")
+    ]
 
 
 def test_theory_stems_are_built_and_parsed_in_one_place():
@@ -59,23 +66,39 @@ def test_theory_stems_are_built_and_parsed_in_one_place():
         for mode in names:
             stem = paths.theory_stem(loading, mode)
             assert paths.split_theory_stem(stem, names) == (loading, mode)
-            assert paths.path("theory", scene="s", loading=loading, mode=mode) == \
-                f"results/s/theory/{stem}.h5"
+            assert (
+                paths.path("theory", scene="s", loading=loading, mode=mode)
+                == f"results/s/theory/{stem}.h5"
+            )
     # "separable_by_z" also ends with "_z" and "by_z": the registered mode wins, whole
-    assert paths.split_theory_stem("iso_separable_by_z", ["z", "by_z", "separable_by_z"]) == \
-        ("iso", "separable_by_z")
+    assert paths.split_theory_stem("iso_separable_by_z", ["z", "by_z", "separable_by_z"]) == (
+        "iso",
+        "separable_by_z",
+    )
     for bad in ("isotropic", "_separable", "isotropic_unknown"):
         with pytest.raises(ValueError, match=repr(bad)):
             paths.split_theory_stem(bad, names)
     # the job list builds the stems the rules log and benchmark under
-    cfg = {"a": {"seeds": [3], "theory": {"modes": ["separable", "full_by_z", "fne"]}},
-           "b": {"seeds": [3], "packings_from": "a", "tables_from": "a",
-                 "theory": {"modes": ["full"]}}}
+    cfg = {
+        "a": {"seeds": [3], "theory": {"modes": ["separable", "full_by_z", "fne"]}},
+        "b": {
+            "seeds": [3],
+            "packings_from": "a",
+            "tables_from": "a",
+            "theory": {"modes": ["full"]},
+        },
+    }
     got = jobs.scene_jobs("a", cfg, ["iso_x"])
-    assert got == [("a", "pack", "seed3"), ("a", "grains", "seed3"), ("a", "merge", "ensemble"),
-                   ("a", "dem_fits", "dem_fits"), ("a", "theory", "iso_x_separable"),
-                   ("a", "theory", "iso_x_full_by_z"), ("a", "fne", "seed3"),
-                   ("a", "fne_summary", "summary")]
+    assert got == [
+        ("a", "pack", "seed3"),
+        ("a", "grains", "seed3"),
+        ("a", "merge", "ensemble"),
+        ("a", "dem_fits", "dem_fits"),
+        ("a", "theory", "iso_x_separable"),
+        ("a", "theory", "iso_x_full_by_z"),
+        ("a", "fne", "seed3"),
+        ("a", "fne_summary", "summary"),
+    ]
     for _, rule, stem in got:
         if rule != "theory":
             assert paths.STEMS[rule].format(seed=3) == stem

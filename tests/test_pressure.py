@@ -40,13 +40,13 @@ def test_power_law_recovers_exponent_and_prefactor_with_covering_intervals():
     rng = np.random.default_rng(7)
     ps = [1e-5, 1e-4, 1e-3, 1e-2]
     amp, a = 0.45, 0.5
-    groups = [4 + amp * p ** a * (1 + 0.04 * rng.standard_normal(6)) for p in ps]
+    groups = [4 + amp * p**a * (1 + 0.04 * rng.standard_normal(6)) for p in ps]
     f = P.fit_power_law(ps, groups, n_bootstrap=400, seed=1)
     assert f["a"] == pytest.approx(a, abs=0.02) and f["A"] == pytest.approx(amp, rel=0.08)
     assert f["a_ci"][0] <= a <= f["a_ci"][1] and f["A_ci"][0] <= amp <= f["A_ci"][1]
     assert f["a_ci"][1] - f["a_ci"][0] < 0.05 and f["n_bootstrap"] == 400
     # exact data: the point fit is exact
-    exact = P.fit_power_law(ps, [[4 + 0.3 * p ** 0.6] * 3 for p in ps], n_bootstrap=10)
+    exact = P.fit_power_law(ps, [[4 + 0.3 * p**0.6] * 3 for p in ps], n_bootstrap=10)
     assert exact["a"] == pytest.approx(0.6, abs=1e-6) and exact["A"] == pytest.approx(0.3, 1e-5)
 
 
@@ -73,13 +73,15 @@ def test_extrapolation_recovers_a_known_intercept():
 
 
 def _dem_fits(mean_z, sd, beta, half=0.01):
-    return {"mean_Z_nonrattler": mean_z, "Z_fraction": {"3": 0.3, "4": 0.4, "5": 0.25,
-                                                        "6": 0.05},
-            "sigma_sd": {str(z): {"value": v, "ci95": [v - half, v + half]}
-                         for z, v in sd.items()},
-            "beta": {str(z): {"estimators": {"mle": {"value": v, "ci95": [v - 10 * half,
-                                                                          v + 10 * half]}}}
-                     for z, v in beta.items()}}
+    return {
+        "mean_Z_nonrattler": mean_z,
+        "Z_fraction": {"3": 0.3, "4": 0.4, "5": 0.25, "6": 0.05},
+        "sigma_sd": {str(z): {"value": v, "ci95": [v - half, v + half]} for z, v in sd.items()},
+        "beta": {
+            str(z): {"estimators": {"mle": {"value": v, "ci95": [v - 10 * half, v + 10 * half]}}}
+            for z, v in beta.items()
+        },
+    }
 
 
 def _fne(sd, beta, member_sd):
@@ -88,8 +90,11 @@ def _fne(sd, beta, member_sd):
         nums[f"sd_s_{z}"] = {"mean": v, "sd": member_sd, "mc_error": member_sd / 5}
     for z, v in beta.items():
         nums[f"beta_mle_{z}"] = {"mean": v, "sd": 10 * member_sd, "mc_error": member_sd}
-    return {"numbers": nums, "packings": [{"network": {"k": 20, "n_nonrattlers": 950}}],
-            "freedom": {"contact_sd_over_mean": 0.1}}
+    return {
+        "numbers": nums,
+        "packings": [{"network": {"k": 20, "n_nonrattlers": 950}}],
+        "freedom": {"contact_sd_over_mean": 0.1},
+    }
 
 
 def test_z_values_and_chi_square_on_a_synthetic_fne():
@@ -110,6 +115,7 @@ def test_z_values_and_chi_square_on_a_synthetic_fne():
     assert chi["sd_s"]["zs"] == [4, 5, 6] and chi["sd_s"]["chi2"] == pytest.approx(12.0)
     assert chi["beta"]["dof"] == 4 and chi["beta"]["chi2"] == pytest.approx(4.0)
     from scipy import stats
+
     assert chi["beta"]["p_value"] == pytest.approx(stats.chi2.sf(4.0, 4))
     # no FNE: no z
     assert all(r["zscore"] is None for r in P.rows_at_pressure("s", 1e-3, dem, None, th))
@@ -118,16 +124,28 @@ def test_z_values_and_chi_square_on_a_synthetic_fne():
 def _result():
     rows, inputs = [], {}
     for i, p in enumerate([1e-4, 1e-3, 1e-2]):
-        dz = 0.4 * p ** 0.5
+        dz = 0.4 * p**0.5
         zs = (3, 4, 5, 6)
-        rows.append({"pressure": p, "scene": f"s{i}", "n_grains": 1000, "seeds": [1, 2],
-                     "force_tolerance": 1e-9, "estimate": {"k": 10, "gb": 0.2}})
+        rows.append(
+            {
+                "pressure": p,
+                "scene": f"s{i}",
+                "n_grains": 1000,
+                "seeds": [1, 2],
+                "force_tolerance": 1e-9,
+                "estimate": {"k": 10, "gb": 0.2},
+            }
+        )
         inputs[f"s{i}"] = {
-            "dem_fits": _dem_fits(4 + dz, {z: 1 / z + 0.1 * dz for z in zs},
-                                  {z: 2 * z - 4 + 5 * dz for z in zs}),
+            "dem_fits": _dem_fits(
+                4 + dz, {z: 1 / z + 0.1 * dz for z in zs}, {z: 2 * z - 4 + 5 * dz for z in zs}
+            ),
             "fne": _fne({z: 1 / z for z in zs}, {z: 2 * z - 4 for z in zs}, 0.01),
-            "theory": {}, "mean_z": {1: 4 + dz * 0.99, 2: 4 + dz * 1.01},
-            "packings": [{"psi6_local": 0.64}], "seconds": {"pack": 3.0}}
+            "theory": {},
+            "mean_z": {1: 4 + dz * 0.99, 2: 4 + dz * 1.01},
+            "packings": [{"psi6_local": 0.64}],
+            "seconds": {"pack": 3.0},
+        }
     return P.study(rows, inputs, n_bootstrap=50)
 
 
@@ -170,8 +188,12 @@ def test_plan_of_the_shipped_config_names_and_reuses():
     cfg = shipped_config()
     scenes = all_scenes(cfg)
     new, rows = P.plan(cfg["pressure"], scenes)
-    assert [r["scene"] for r in rows] == ["pressure_p1e-05", "pressure_p1e-04",
-                                          "pressure_p1e-03", "pressure_p1e-02"]
+    assert [r["scene"] for r in rows] == [
+        "pressure_p1e-05",
+        "pressure_p1e-04",
+        "pressure_p1e-03",
+        "pressure_p1e-02",
+    ]
     assert [r["pressure"] for r in rows] == [1e-5, 1e-4, 1e-3, 1e-2]
     for name, sc in new.items():
         assert sc["n_grains"] == 4000 and sc["seeds"] == [1, 2, 3, 4]
@@ -195,8 +217,7 @@ def test_plan_of_the_shipped_config_names_and_reuses():
 
 def test_a_pressure_equal_to_the_base_is_the_base():
     cfg = shipped_config()
-    block = {"base": "smoke", "loading": "isotropic", "common": {},
-             "pressures": [1e-3, 1e-2]}
+    block = {"base": "smoke", "loading": "isotropic", "common": {}, "pressures": [1e-3, 1e-2]}
     new, rows = P.plan(block, cfg["scenes"])
     assert rows[0]["scene"] == "smoke" and list(new) == ["pressure_p1e-02"]
     assert new["pressure_p1e-02"]["loadings"] == ["isotropic"]
@@ -216,24 +237,31 @@ def test_plan_refusals_name_the_bad_value():
     with pytest.raises(P.PressureError, match="no such scene"):
         P.plan({**base, "base": "nope", "pressures": [1e-3, 1e-2]}, cfg["scenes"])
     # a bad override reaches the scene checks, which name the generated scene and the value
-    new, _ = P.plan({**base, "pressures": [1e-3, {"pressure": 1e-2, "force_tolerance": -1.0}]},
-                    cfg["scenes"])
+    new, _ = P.plan(
+        {**base, "pressures": [1e-3, {"pressure": 1e-2, "force_tolerance": -1.0}]}, cfg["scenes"]
+    )
     with pytest.raises(ConfigError, match=r"scenes.pressure_p1e-02.force_tolerance.*-1"):
         check_scene("pressure_p1e-02", new["pressure_p1e-02"], cfg["dem"], cfg["loadings"])
 
 
 def test_an_fne_that_would_not_fit_is_refused_naming_scene_and_estimate():
     cfg = shipped_config()
-    block = {"base": "paper", "loading": "isotropic",
-             "common": {"theory": {"modes": ["full_by_z", "fne"]}},
-             "pressures": [1e-4, 1e-2]}
+    block = {
+        "base": "paper",
+        "loading": "isotropic",
+        "common": {"theory": {"modes": ["full_by_z", "fne"]}},
+        "pressures": [1e-4, 1e-2],
+    }
     new, _ = P.plan(block, cfg["scenes"])
-    sc = new["pressure_p1e-02"]         # 17,000 grains at 1e-2: k ~ 4,300, ~3.4 GB
+    sc = new["pressure_p1e-02"]  # 17,000 grains at 1e-2: k ~ 4,300, ~3.4 GB
     est = P.fne_estimate(sc)
     assert 3000 < est["k"] < 6000 and 2.5 < est["gb"] < 4.0
     sc["fne"] = {**sc.get("fne", {}), "max_memory_gb": 2.0}
-    with pytest.raises(ConfigError, match=r"scenes.pressure_p1e-02.fne.max_memory_gb = 2: "
-                                          r".*17000 grains at p = 0.01.*needs about 3\.\d+ GB"):
+    with pytest.raises(
+        ConfigError,
+        match=r"scenes.pressure_p1e-02.fne.max_memory_gb = 2: "
+        r".*17000 grains at p = 0.01.*needs about 3\.\d+ GB",
+    ):
         check_scene("pressure_p1e-02", sc, cfg["dem"], cfg["loadings"])
     # without the mode fne nothing is estimated
     sc["theory"]["modes"] = ["full_by_z"]
@@ -241,12 +269,15 @@ def test_an_fne_that_would_not_fit_is_refused_naming_scene_and_estimate():
 
 
 # ----------------------------------------------------------------------------- workflow
-@pytest.mark.slow   # runs Snakemake
+@pytest.mark.slow  # runs Snakemake
 def test_dry_run_plans_every_pressure_and_shares_packings(workflow_dir):
     proc = run_snakemake(workflow_dir, "-n", "pressure", timeout=300)
     out = proc.stdout
-    produced = [p.strip() for line in re.findall(r"^\s*output: (.*)$", out, flags=re.M)
-                for p in line.split(",")]
+    produced = [
+        p.strip()
+        for line in re.findall(r"^\s*output: (.*)$", out, flags=re.M)
+        for p in line.split(",")
+    ]
     cfg = shipped_config()
     new, _ = P.plan(cfg["pressure"], all_scenes(cfg))
     for name, sc in new.items():
@@ -263,36 +294,54 @@ def test_dry_run_plans_every_pressure_and_shares_packings(workflow_dir):
     assert "pressure_table" not in run_snakemake(workflow_dir, "-n", timeout=300).stdout
 
 
-MINI = dict(n_grains=300, diameter_min=1.0, diameter_max=1.5, seeds=[1, 2], pressure=1e-3,
-            force_tolerance=1e-9, pressure_tolerance=1e-6, boundary_width=2.0,
-            loadings=["isotropic"],
-            theory=dict(modes=["full_by_z", "dem_p_by_z", "fne"], n_fabrics=100, n_loads=8,
-                        max_iterations=20),
-            fne=dict(n_chains=2, n_sweeps=20, thin=2), fit=dict(n_bootstrap=20))
+MINI = dict(
+    n_grains=300,
+    diameter_min=1.0,
+    diameter_max=1.5,
+    seeds=[1, 2],
+    pressure=1e-3,
+    force_tolerance=1e-9,
+    pressure_tolerance=1e-6,
+    boundary_width=2.0,
+    loadings=["isotropic"],
+    theory=dict(
+        modes=["full_by_z", "dem_p_by_z", "fne"], n_fabrics=100, n_loads=8, max_iterations=20
+    ),
+    fne=dict(n_chains=2, n_sweeps=20, thin=2),
+    fit=dict(n_bootstrap=20),
+)
 
 
-@pytest.mark.slow   # runs Snakemake: the whole study at a tiny size
+@pytest.mark.slow  # runs Snakemake: the whole study at a tiny size
 def test_tiny_real_run_builds_the_table_and_the_figure(workflow_dir):
     cfg_path = workflow_dir / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["scenes"]["mini"] = MINI
-    cfg["pressure"] = {"base": "mini", "common": {}, "pressures": [1e-3, 1e-2],
-                       "n_bootstrap": 50}
+    cfg["pressure"] = {"base": "mini", "common": {}, "pressures": [1e-3, 1e-2], "n_bootstrap": 50}
     cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     run_snakemake(workflow_dir, "pressure", timeout=900)
     res = workflow_dir / "results" / "pressure"
-    for name in ("pressure.csv", "pressure.md", "pressure.json", "fig_pressure.pdf",
-                 "fig_pressure.png", "fig_pressure.csv"):
+    for name in (
+        "pressure.csv",
+        "pressure.md",
+        "pressure.json",
+        "fig_pressure.pdf",
+        "fig_pressure.png",
+        "fig_pressure.csv",
+    ):
         assert (res / name).stat().st_size > 0, name
     df = pd.read_csv(res / "pressure.csv")
     assert sorted(set(df["pressure"])) == [1e-3, 1e-2]
     assert set(df["scene"]) == {"mini", "pressure_p1e-02"}
     z4 = df[(df["z"] == 4)]
-    assert np.isfinite(z4[["dem", "fne_mean", "fne_sd", "zscore", "full_by_z",
-                           "dem_p_by_z"]]).all().all()
+    assert (
+        np.isfinite(z4[["dem", "fne_mean", "fne_sd", "zscore", "full_by_z", "dem_p_by_z"]])
+        .all()
+        .all()
+    )
     out = json.loads((res / "pressure.json").read_text())
     dz = [s["dZ"] for s in out["pressures"]]
-    assert dz[1] > dz[0] > 0       # more contacts at the higher pressure
+    assert dz[1] > dz[0] > 0  # more contacts at the higher pressure
     assert np.isfinite(out["power_law"]["a"]) and out["power_law"]["a"] > 0
     k = [s["k_measured"] for s in out["pressures"]]
     assert k[1] > k[0] > 0

@@ -10,13 +10,15 @@ SCENE = {"theory": {"n_fabrics": 20000, "n_loads": 128}}
 
 
 def test_the_longest_theory_jobs_come_first():
-    p = {m: priority.job_priority("theory", SCENE, {"mode": m})
-         for m in priority.THEORY_S_PER_MSTATE}
+    p = {
+        m: priority.job_priority("theory", SCENE, {"mode": m}) for m in priority.THEORY_S_PER_MSTATE
+    }
     order = sorted(p, key=p.get, reverse=True)
     assert order[0] == max(priority.THEORY_S_PER_MSTATE, key=priority.THEORY_S_PER_MSTATE.get)
     assert order[-1] == "dem_p_by_z"
-    small = priority.job_priority("theory", {"theory": {"n_fabrics": 2000, "n_loads": 16}},
-                                  {"mode": "full"})
+    small = priority.job_priority(
+        "theory", {"theory": {"n_fabrics": 2000, "n_loads": 16}}, {"mode": "full"}
+    )
     assert 0 < small < p["full"]
 
 

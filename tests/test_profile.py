@@ -24,8 +24,15 @@ def _jobs(text):
 
 
 def test_slurm_profile_dry_run_plans_every_job_with_resources(workflow_dir):
-    proc = run_snakemake(workflow_dir, "-n", "--profile", "profiles/slurm",
-                         "--default-resources", "slurm_account=acct", "slurm_partition=part")
+    proc = run_snakemake(
+        workflow_dir,
+        "-n",
+        "--profile",
+        "profiles/slurm",
+        "--default-resources",
+        "slurm_account=acct",
+        "slurm_partition=part",
+    )
     jobs = _jobs(proc.stdout)
     rules = [rule for rule, _ in jobs]
     assert rules.count("pack") == 8
@@ -39,5 +46,6 @@ def test_slurm_profile_dry_run_plans_every_job_with_resources(workflow_dir):
         assert res["slurm_account"] == "acct" and res["slurm_partition"] == "part"
     # the executor plugin loaded and nothing went wrong: no error or exception anywhere
     assert "Traceback" not in proc.stderr
-    assert not re.search(r"(?i)\b(error|exception)\b",
-                         proc.stdout + proc.stderr), proc.stderr[-2000:]
+    assert not re.search(r"(?i)\b(error|exception)\b", proc.stdout + proc.stderr), proc.stderr[
+        -2000:
+    ]

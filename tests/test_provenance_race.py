@@ -38,16 +38,16 @@ def _set_n_grains(wf, n, scene=SCENE):
 
 def test_a_packing_of_an_edited_config_is_refused_not_mixed(tmp_path):
     wf = _workflow(tmp_path / "wf")
-    run_snakemake(wf, PACKING, "--config", f"scene={SCENE}")        # config A: 400 grains
+    run_snakemake(wf, PACKING, "--config", f"scene={SCENE}")  # config A: 400 grains
     old = tmp_path / "orphan.h5"
     shutil.copy2(wf / PACKING, old)
-    _set_n_grains(wf, TINY["n_grains"] - 50)                         # config B: 350 grains
+    _set_n_grains(wf, TINY["n_grains"] - 50)  # config B: 350 grains
     run_snakemake(wf, PACKING, "--config", f"scene={SCENE}")
-    shutil.copy(old, wf / PACKING)   # the orphan of run A renames its packing over B's
+    shutil.copy(old, wf / PACKING)  # the orphan of run A renames its packing over B's
     proc = run_snakemake(wf, FITS, "--config", f"scene={SCENE}", check=False)
     assert proc.returncode != 0
     log = (wf / "logs" / SCENE / "grains" / "seed1.log").read_text()
-    assert (f"{PACKING}: made with n_grains = 400, but this run expects 350" in log), log
+    assert f"{PACKING}: made with n_grains = 400, but this run expects 350" in log, log
     assert not (wf / TABLES).exists() and not (wf / FITS).exists()
     # the remedy the message names: delete it and rerun; then everything is of config B
     (wf / PACKING).unlink()
@@ -86,8 +86,13 @@ def _group(pgid: int) -> list[int]:
 
 def _recover(wf):
     (cmd,) = recovery_commands()
-    return subprocess.run([sys.executable, *cmd[1:], RACE_FITS, "--config", f"scene={RACE}"],
-                          cwd=wf, capture_output=True, text=True, timeout=900)
+    return subprocess.run(
+        [sys.executable, *cmd[1:], RACE_FITS, "--config", f"scene={RACE}"],
+        cwd=wf,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc (Linux)")
@@ -113,8 +118,8 @@ def test_kill_edit_recover_refuses_while_orphans_live_then_rebuilds_never_mixes(
             os.killpg(run.pid, signal.SIGKILL)
             pytest.fail("the pack jobs did not start while the run was alive")
         time.sleep(0.02)
-    os.killpg(run.pid, signal.SIGSTOP)       # hold the run and its jobs
-    os.kill(run.pid, signal.SIGKILL)         # snakemake alone dies: its jobs are orphans
+    os.killpg(run.pid, signal.SIGSTOP)  # hold the run and its jobs
+    os.kill(run.pid, signal.SIGKILL)  # snakemake alone dies: its jobs are orphans
     run.wait(timeout=60)
     try:
         orphans = _group(run.pid)
@@ -123,20 +128,23 @@ def test_kill_edit_recover_refuses_while_orphans_live_then_rebuilds_never_mixes(
         refused = _recover(wf)
         assert refused.returncode == 2, refused.stderr
         assert "refused" in refused.stderr and "still alive" in refused.stderr
-        listed = {int(line.split()[0]) for line in refused.stderr.splitlines()
-                  if line.startswith("  ") and line.split()[0].isdigit()}
+        listed = {
+            int(line.split()[0])
+            for line in refused.stderr.splitlines()
+            if line.startswith("  ") and line.split()[0].isdigit()
+        }
         assert set(orphans) <= listed, (orphans, refused.stderr)
     finally:
-        os.killpg(run.pid, signal.SIGCONT)   # the orphans finish their packings
+        os.killpg(run.pid, signal.SIGCONT)  # the orphans finish their packings
     deadline = time.time() + 600
     while _group(run.pid) and time.time() < deadline:
         time.sleep(0.1)
     assert not _group(run.pid), "the orphan pack jobs did not end"
     packings = [wf / f"results/{RACE}/packings/seed{s}.h5" for s in RACE_SCENE["seeds"]]
-    assert [read_packing(p).n_grains for p in packings] == [600, 600]   # the old config's
+    assert [read_packing(p).n_grains for p in packings] == [600, 600]  # the old config's
     done = _recover(wf)
     tables = [wf / f"results/{RACE}/tables/seed{s}.h5" for s in RACE_SCENE["seeds"]]
-    if done.returncode != 0:      # allowed: a refusal naming a stale packing and the key
+    if done.returncode != 0:  # allowed: a refusal naming a stale packing and the key
         logs = "".join(p.read_text() for p in (wf / "logs" / RACE / "grains").glob("*.log"))
         assert "made with n_grains = 600, but this run expects 400" in logs, done.stderr
         assert not (wf / RACE_FITS).exists()
@@ -144,7 +152,6 @@ def test_kill_edit_recover_refuses_while_orphans_live_then_rebuilds_never_mixes(
     assert [read_packing(p).n_grains for p in packings] == [400, 400]
     for t in (*tables, wf / f"results/{RACE}/tables/ensemble.h5"):
         assert read_attrs(t)["made_from"]["packing"]["n_grains"] == 400, t
-    assert read_dem_fits(wf / RACE_FITS).made_from["made_from"]["packing"]["n_grains"] \
-        == 400
+    assert read_dem_fits(wf / RACE_FITS).made_from["made_from"]["packing"]["n_grains"] == 400
     plain = run_snakemake(wf, RACE_FITS, "--config", f"scene={RACE}")
     assert "Nothing to be done" in plain.stdout + plain.stderr

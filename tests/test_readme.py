@@ -11,7 +11,7 @@ from conftest import ROOT
 #: What each group of tests/test_rerun.py changes, as the rerun table says it.
 CHANGED = {
     "DEM key": "a DEM key (`n_grains`, `diameter_min`, `diameter_max`, `pressure`, "
-               "`stress_ratio`, `force_tolerance`, `pressure_tolerance`, `minimiser`)",
+    "`stress_ratio`, `force_tolerance`, `pressure_tolerance`, `minimiser`)",
     "DEM integrator": "a key of `dem:` (e.g. `dem.dt_max`)",
     "boundary": "`boundary_width`",
     "fit.n_bootstrap": "`fit.n_bootstrap`, `fit.min_samples`",
@@ -68,8 +68,9 @@ def test_the_rerun_table_is_the_plans_of_test_rerun():
     assert "| a `theory:` key | `theory`, fig. 1, fig. 3, fig. 4, fig. 5, `report` |" in table
 
 
-@pytest.mark.parametrize("page", ["README.md", "docs/README.md", "results/README.md",
-                                  "config/README.md"])
+@pytest.mark.parametrize(
+    "page", ["README.md", "docs/README.md", "results/README.md", "config/README.md"]
+)
 def test_relative_links_point_to_files(page):
     """Every relative link of the README and the documentation index names a file of the
     repository (the pages others add, docs/fne.md, docs/verdicts.md, docs/theory-numerics.md,
@@ -87,8 +88,14 @@ def test_the_readme_is_a_quick_start():
     text = (ROOT / "README.md").read_text()
     sections = re.split(r"(?m)^## ", text)[1:]
     assert [s.split("\n", 1)[0] for s in sections] == [
-        "1. Install", "2. A first run: the smoke scene", "3. The paper's scene", "4. One figure",
-        "5. The HTML report", "6. Reading the results in Python", "7. Citing"]
+        "1. Install",
+        "2. A first run: the smoke scene",
+        "3. The paper's scene",
+        "4. One figure",
+        "5. The HTML report",
+        "6. Reading the results in Python",
+        "7. Citing",
+    ]
     for s in sections:
         assert len(s.splitlines()) <= 30, s.split("\n", 1)[0]
     assert not re.search(r"\d+(\.\d+)? ?(s|min|minutes|seconds)\b", text)
@@ -97,8 +104,9 @@ def test_the_readme_is_a_quick_start():
 def _config_readme():
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("config_readme",
-                                                  ROOT / "tools" / "config_readme.py")
+    spec = importlib.util.spec_from_file_location(
+        "config_readme", ROOT / "tools" / "config_readme.py"
+    )
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -113,7 +121,13 @@ def test_config_readme_documents_every_key_of_the_schema():
     schema = yaml.safe_load(mod.SCHEMA.read_text())
     assert (ROOT / "config" / "README.md").read_text() == mod.render(schema)
     paths = [p for p, _ in mod.keys(schema)]
-    assert {"scene", "scenes.<name>.seeds", "scenes.<name>.theory.n_loads",
-            "loadings.<name>.ratio", "dem.dt_max", "tradeoff.knobs.<name>.settings"} <= set(paths)
+    assert {
+        "scene",
+        "scenes.<name>.seeds",
+        "scenes.<name>.theory.n_loads",
+        "loadings.<name>.ratio",
+        "dem.dt_max",
+        "tradeoff.knobs.<name>.settings",
+    } <= set(paths)
     for path, node in mod.keys(schema):
         assert node.get("description"), f"{path}: no description in the schema"

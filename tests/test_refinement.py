@@ -25,8 +25,10 @@ def test_each_refinement_changes_one_choice():
     assert g["loads_x2"][1](kw)["n_loads"] == 32 and g["loads_x2"][1](kw)["grids"] == {"n_f": 40}
     b = g["tail_n_min_x4"][1](kw)["grids"]
     assert b["tail_n_min"] == 4 * transport.GRID_DEFAULTS["tail_n_min"] and b["n_f"] == 40
-    assert g["tail_width_x2"][1](kw)["grids"]["tail_width"] == 2 * transport.GRID_DEFAULTS[
-        "tail_width"]
+    assert (
+        g["tail_width_x2"][1](kw)["grids"]["tail_width"]
+        == 2 * transport.GRID_DEFAULTS["tail_width"]
+    )
 
 
 def test_check_reports_the_changes_of_each_refined_solve(small):
@@ -36,8 +38,9 @@ def test_check_reports_the_changes_of_each_refined_solve(small):
     # at the variants' stopping rule (each tolerance at least VARIANT_TOLERANCES)
     vkw = refinement.REFINEMENTS["half_f_bins"][1](kw)
     assert rec["variant_tolerances"] == refinement.VARIANT_TOLERANCES
-    r = transport.solve(theta, 1.0, warm_start=base.final_density,
-                        **{**vkw, **refinement.VARIANT_TOLERANCES})
+    r = transport.solve(
+        theta, 1.0, warm_start=base.final_density, **{**vkw, **refinement.VARIANT_TOLERANCES}
+    )
     s = rec["settings"]["half_f_bins"]
     assert s["values"]["beta_mle"] == pytest.approx(r.beta["mle"], rel=1e-12)
     assert s["relative_change"]["beta_mle"] == pytest.approx(r.beta["mle"] / base.beta["mle"] - 1)
@@ -66,8 +69,7 @@ def test_the_record_round_trips_through_the_theory_file(small, tmp_path):
         assert back["settings"][name]["description"] == s["description"]
         for q, v in s["relative_change"].items():
             assert back["settings"][name]["relative_change"][q] == pytest.approx(v, rel=1e-12)
-    assert transport.read_theory(transport.write_theory(base, tmp_path / "u.h5")).refinement \
-        is None
+    assert transport.read_theory(transport.write_theory(base, tmp_path / "u.h5")).refinement is None
 
 
 def test_shared_samples_give_the_numbers_of_a_fresh_draw_and_refuse_other_settings():
@@ -82,8 +84,7 @@ def test_shared_samples_give_the_numbers_of_a_fresh_draw_and_refuse_other_settin
         assert np.array_equal(getattr(a, name), getattr(b, name))
     assert a.sigma == b.sigma and a.beta == b.beta
     with pytest.raises(ValueError, match="do not match"):
-        transport.solve(theta, 1.0, samples=transport.make_samples(theta, n_loads=8, seed=4),
-                        **kw)
+        transport.solve(theta, 1.0, samples=transport.make_samples(theta, n_loads=8, seed=4), **kw)
     with pytest.raises(ValueError, match="do not match"):
         transport.solve(theta[1:], 1.0, samples=samples, **kw)
 
@@ -96,21 +97,26 @@ def test_the_mixture_check_covers_every_population_and_shares_the_samples():
     rng = np.random.default_rng(0)
     fabrics = {z: transport.synthetic_fabric(150, s, rng, z=z) for z, s in ((4, 50.0), (5, 40.0))}
     fr = {4: 0.6, 5: 0.4}
-    kw = dict(closure="full", n_loads=8, max_iterations=20, n_bootstrap=0,
-              grids={"pool_angles": True})
+    kw = dict(
+        closure="full", n_loads=8, max_iterations=20, n_bootstrap=0, grids={"pool_angles": True}
+    )
     rec = refinement.check_mixture(fabrics, fr, **kw)
     assert set(rec["settings"]) == set(refinement.REFINEMENTS)
     assert {q.split("_")[0] for q in rec["quantities"]} == {"Z4", "Z5"}
     # a fresh draw of the base and of the variant (warm-started from that base, as the check)
     base = mixture.solve_mixture(fabrics, fr, **kw)
-    fresh = mixture.solve_mixture(fabrics, fr, warm_start=base.final_density,
-                                  **{**refinement.REFINEMENTS["half_f_bins"][1](kw),
-                                     **refinement.VARIANT_TOLERANCES})
+    fresh = mixture.solve_mixture(
+        fabrics,
+        fr,
+        warm_start=base.final_density,
+        **{**refinement.REFINEMENTS["half_f_bins"][1](kw), **refinement.VARIANT_TOLERANCES},
+    )
     got = rec["settings"]["half_f_bins"]["values"]["Z5_beta_mle"]
     assert got == pytest.approx(fresh.populations[5].beta["mle"], rel=1e-12)
     with pytest.raises(ValueError, match="do not match"):
-        mixture.solve_mixture(fabrics, fr, samples=mixture.make_populations(
-            fabrics, fr, n_loads=8, seed=1), **kw)
+        mixture.solve_mixture(
+            fabrics, fr, samples=mixture.make_populations(fabrics, fr, n_loads=8, seed=1), **kw
+        )
 
 
 def test_the_jackknife_recovers_the_monte_carlo_error_of_independent_replicates():
@@ -141,8 +147,10 @@ def test_the_jackknife_recovers_the_monte_carlo_error_of_independent_replicates(
         assert 0.7 < ratio < 1.4, (k, ratio)
     # fewer load columns than groups, or one group: no error, not a number
     s, t, w = draw()
-    assert all(np.isnan(v) for v in fitting.jackknife_errors(s[:, :6], t[:, :6], w[:, :6],
-                                                             only, 8).values())
+    assert all(
+        np.isnan(v)
+        for v in fitting.jackknife_errors(s[:, :6], t[:, :6], w[:, :6], only, 8).values()
+    )
     assert all(np.isnan(v) for v in fitting.jackknife_errors(s, t, w, only, 1).values())
 
 
@@ -153,7 +161,7 @@ def test_a_redrawing_refinement_is_judged_by_its_monte_carlo_errors_and_a_kept_o
     round-trip through the file's attributes."""
     base = {"beta_mle": 4.0}
     ch = {"values": {"beta_mle": 4.06}}
-    se = {"beta_mle": 0.02}                  # 0.5% of 4.0
+    se = {"beta_mle": 0.02}  # 0.5% of 4.0
     kept = refinement.record(base, {"half_f_bins": ch}, base_mc=se)
     assert not kept["passes"] and kept["settings"]["half_f_bins"]["threshold"]["beta_mle"] == 0.01
     redrawn = refinement.record(base, {"loads_x2": {**ch, "mc_error": se}}, base_mc=se)
@@ -161,8 +169,7 @@ def test_a_redrawing_refinement_is_judged_by_its_monte_carlo_errors_and_a_kept_o
     assert thr == pytest.approx(refinement.MC_Z * np.hypot(0.005, 0.005))
     assert redrawn["passes"] and redrawn["worst"]["quantity"] == "beta_mle"
     small_se = {"beta_mle": 0.001}
-    sharp = refinement.record(base, {"loads_x2": {**ch, "mc_error": small_se}},
-                              base_mc=small_se)
+    sharp = refinement.record(base, {"loads_x2": {**ch, "mc_error": small_se}}, base_mc=small_se)
     assert not sharp["passes"] and sharp["settings"]["loads_x2"]["threshold"]["beta_mle"] == 0.01
     # no Monte Carlo errors (a base read from a file): the tolerance
     assert not refinement.record(base, {"loads_x2": {**ch, "mc_error": se}})["passes"]
@@ -170,8 +177,11 @@ def test_a_redrawing_refinement_is_judged_by_its_monte_carlo_errors_and_a_kept_o
     assert back["passes"] and back["worst"] == redrawn["worst"]
     assert back["mc_error"] == redrawn["mc_error"]
     # a group written before thresholds were recorded reads with the tolerance as threshold
-    old = {k: v for k, v in refinement.flat_attrs(redrawn).items()
-           if "threshold" not in k and "mc_" not in k}
+    old = {
+        k: v
+        for k, v in refinement.flat_attrs(redrawn).items()
+        if "threshold" not in k and "mc_" not in k
+    }
     assert not refinement.from_attrs(old)["passes"]
 
 

@@ -12,8 +12,9 @@ from edwards.transport import mixture, refinement, warm
 
 #: the scene's tolerances; angle columns pooled, as the paper scene's force table (a small
 #: fabric's table per angle column is mostly tail model)
-TIGHT = dict(tolerance_l1=1e-6, tolerance_params=1e-5, max_iterations=200,
-             grids={"pool_angles": True})
+TIGHT = dict(
+    tolerance_l1=1e-6, tolerance_params=1e-5, max_iterations=200, grids={"pool_angles": True}
+)
 #: warm and cold stop within a few parameter tolerances of the same fixed point
 SAME = 2e-4
 
@@ -38,8 +39,9 @@ def test_rebinning_keeps_the_function_the_kernels_read():
     c = 0.5 * (fine[1:] + fine[:-1])
     np.testing.assert_allclose(lp2[0], _interp(c, logp, slope, edges), rtol=0, atol=1e-12)
     f = np.linspace(10, 14, 101)
-    np.testing.assert_allclose(_interp(f, lp2, sl2, fine), _interp(f, logp, slope, edges),
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        _interp(f, lp2, sl2, fine), _interp(f, logp, slope, edges), rtol=0, atol=1e-12
+    )
     same, _ = warm.on_grid(warm.of(edges, logp, slope), edges, 1)
     np.testing.assert_array_equal(same, logp)
 
@@ -48,8 +50,11 @@ def test_a_warm_start_of_another_shape_is_refused_by_name():
     with pytest.raises(ValueError, match="do not agree"):
         warm.of(np.linspace(0, 10, 41), np.zeros((1, 39)), np.zeros(1))
     with pytest.raises(ValueError, match="angle columns"):
-        warm.on_grid(warm.of(np.linspace(0, 10, 41), np.zeros((2, 40)), np.zeros(2)),
-                     np.linspace(0, 10, 41), 1)
+        warm.on_grid(
+            warm.of(np.linspace(0, 10, 41), np.zeros((2, 40)), np.zeros(2)),
+            np.linspace(0, 10, 41),
+            1,
+        )
 
 
 def _values(res):
@@ -81,11 +86,16 @@ def test_the_check_warm_starts_its_variants_and_says_so(z4):
     theta, kw, base = z4
     rec = refinement.check(theta, 1.0, base=base, refinements=["half_f_bins"], **kw)
     assert rec["warm_start"] is True
-    hot = transport.solve(theta, 1.0, warm_start=base.final_density,
-                          **refinement._variant_stop(refinement.REFINEMENTS["half_f_bins"][1](kw)))
+    hot = transport.solve(
+        theta,
+        1.0,
+        warm_start=base.final_density,
+        **refinement._variant_stop(refinement.REFINEMENTS["half_f_bins"][1](kw)),
+    )
     assert rec["settings"]["half_f_bins"]["values"] == pytest.approx(_values(hot), rel=1e-12)
-    cold = refinement.check(theta, 1.0, base=base, refinements=["half_f_bins"],
-                            warm_start=False, **kw)
+    cold = refinement.check(
+        theta, 1.0, base=base, refinements=["half_f_bins"], warm_start=False, **kw
+    )
     assert cold["warm_start"] is False
     assert refinement.from_attrs(refinement.flat_attrs(rec))["warm_start"] is True
 
@@ -100,8 +110,10 @@ def test_the_base_solve_is_unchanged_by_a_warm_start_elsewhere(z4):
 @pytest.mark.parametrize("closure", ["full", "separable"])
 def test_a_warm_mixture_variant_reaches_the_cold_fixed_point_in_fewer_iterations(closure):
     rng = np.random.default_rng(5)
-    fab = {z: transport.synthetic_fabric(400, s, rng, z=z)
-           for z, s in ((3, 60.0), (4, 50.0), (5, 40.0))}
+    fab = {
+        z: transport.synthetic_fabric(400, s, rng, z=z)
+        for z, s in ((3, 60.0), (4, 50.0), (5, 40.0))
+    }
     fr = {3: 0.3, 4: 0.5, 5: 0.2}
     kw = dict(closure=closure, n_loads=16, seed=3, n_bootstrap=0, **TIGHT)
     base = mixture.solve_mixture(fab, fr, **kw)
@@ -131,8 +143,10 @@ def test_a_separable_warm_start_is_the_bases_own_last_state():
         assert again.history[k][0] == pytest.approx(base.history[k][-1], rel=1e-12, abs=0), k
     assert again.iterations <= base.iterations // 2
     rng = np.random.default_rng(5)
-    fab = {z: transport.synthetic_fabric(400, s, rng, z=z)
-           for z, s in ((3, 60.0), (4, 50.0), (5, 40.0))}
+    fab = {
+        z: transport.synthetic_fabric(400, s, rng, z=z)
+        for z, s in ((3, 60.0), (4, 50.0), (5, 40.0))
+    }
     fr = {3: 0.3, 4: 0.5, 5: 0.2}
     mkw = dict(closure="separable", n_loads=16, seed=3, n_bootstrap=0, **TIGHT)
     mbase = mixture.solve_mixture(fab, fr, **mkw)
@@ -153,8 +167,9 @@ def test_a_variant_fits_only_the_quantities_it_is_compared_on(z4):
     theta, kw, base = z4
     only = transport.solve(theta, 1.0, fit_only=refinement.QUANTITIES, **kw)
     assert refinement._values(only) == refinement._values(base)
-    assert (np.isnan(only.beta["tail"])
-            and only.fit_status["beta_tail"] == "not fitted (not requested)")
+    assert (
+        np.isnan(only.beta["tail"]) and only.fit_status["beta_tail"] == "not fitted (not requested)"
+    )
     assert base.fit_status["beta_tail"] != "not fitted (not requested)"
     rng = np.random.default_rng(5)
     fab = {z: transport.synthetic_fabric(300, s, rng, z=z) for z, s in ((3, 60.0), (4, 50.0))}
@@ -173,8 +188,9 @@ def test_the_variants_stopping_rule_costs_far_less_than_the_checks_tolerance(z4,
     theta, kw, base = z4
     rkw = refinement.REFINEMENTS[name][1](kw)
     tight = transport.solve(theta, 1.0, warm_start=base.final_density, **rkw)
-    loose = transport.solve(theta, 1.0, warm_start=base.final_density,
-                            **refinement._variant_stop(rkw))
+    loose = transport.solve(
+        theta, 1.0, warm_start=base.final_density, **refinement._variant_stop(rkw)
+    )
     assert loose.converged and loose.iterations <= tight.iterations
     for q, v in _values(tight).items():
         assert _values(loose)[q] == pytest.approx(v, rel=refinement.TOLERANCE / 10), (name, q)

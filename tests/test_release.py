@@ -37,7 +37,11 @@ def test_the_citation_names_the_paper():
     assert paper["doi"] == "10.1103/PhysRevLett.94.148001"
     assert [a["family-names"] for a in paper["authors"]] == ["Metzger", "Donahue"]
     assert (paper["journal"], paper["volume"], paper["start"], paper["year"]) == (
-        "Physical Review Letters", 94, 148001, 2005)
+        "Physical Review Letters",
+        94,
+        148001,
+        2005,
+    )
 
 
 @pytest.mark.slow
@@ -81,8 +85,9 @@ def test_the_citation_exports_clean_bibtex():
     import subprocess
 
     cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
-    for where, text in _text_fields({k: cff[k] for k in ("title", "authors", "references",
-                                                         "preferred-citation")}):
+    for where, text in _text_fields(
+        {k: cff[k] for k in ("title", "authors", "references", "preferred-citation")}
+    ):
         if where.endswith(("doi", "url")):
             continue
         assert not re.search(r"[&%$#_{}~^\\]", text), f"{where}: {text!r}"
@@ -90,8 +95,12 @@ def test_the_citation_exports_clean_bibtex():
     assert pref["title"] == cff["title"] and pref["authors"] and pref["year"] == 2026
     assert pref["version"] == edwards.__version__
     if shutil.which("cffconvert"):
-        bib = subprocess.run(["cffconvert", "-f", "bibtex", "-i", str(ROOT / "CITATION.cff")],
-                             capture_output=True, text=True, check=True).stdout
+        bib = subprocess.run(
+            ["cffconvert", "-f", "bibtex", "-i", str(ROOT / "CITATION.cff")],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
         assert "Metzger and Donahue" in bib and " & " not in bib
 
 

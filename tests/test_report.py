@@ -13,14 +13,20 @@ from edwards.report import claims, sections
 from helpers import fake_result
 
 
-
 def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
-    theories = {"isotropic": {"full": fake_result()},
-                "compressed_x": {"full": fake_result("compressed_x", 1.5)}}
-    fp = sections.fit_parameters(dem_fits, theories, scene="unit",
-                                   scene_parameters={"n_grains": 9},
-                                   versions={"numpy": "x"}, git_commit="abc",
-                                   timings={"rules": {}, "total_s": 0.0, "files": []})
+    theories = {
+        "isotropic": {"full": fake_result()},
+        "compressed_x": {"full": fake_result("compressed_x", 1.5)},
+    }
+    fp = sections.fit_parameters(
+        dem_fits,
+        theories,
+        scene="unit",
+        scene_parameters={"n_grains": 9},
+        versions={"numpy": "x"},
+        git_commit="abc",
+        timings={"rules": {}, "total_s": 0.0, "files": []},
+    )
     path = tmp_path / "fit_parameters.json"
     sections.write_json(fp, path)
     back = json.loads(path.read_text())
@@ -40,7 +46,7 @@ def test_fit_parameters_has_the_documented_schema(dem_fits, tmp_path):
     for th in (b["full"] for b in back["theory"].values()):
         assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
         assert th["converged"] is True and th["iterations"] == 17
-        assert th["sigma"]["lsq"] is None                          # NaN never reaches the JSON
+        assert th["sigma"]["lsq"] is None  # NaN never reaches the JSON
     assert all(math.isfinite(v) for v in json_numbers(back))
 
 
@@ -51,9 +57,13 @@ def test_mean_z_interval():
 
 
 def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
-    theories = {"isotropic": {"separable": fake_result(beta_lsq_log=2.7, mode="separable"),
-                              "full": fake_result(beta_lsq_log=3.5, converged=False)},
-                "compressed_x": {"full": fake_result("compressed_x", 1.5, beta_lsq_log=1.0)}}
+    theories = {
+        "isotropic": {
+            "separable": fake_result(beta_lsq_log=2.7, mode="separable"),
+            "full": fake_result(beta_lsq_log=3.5, converged=False),
+        },
+        "compressed_x": {"full": fake_result("compressed_x", 1.5, beta_lsq_log=1.0)},
+    }
     fp = sections.fit_parameters(dem_fits, theories, scene="unit", scene_parameters={})
     assert fp["paper_mode"] == "separable"
     rows = fp["claims"]
@@ -78,10 +88,15 @@ def test_claims_cover_the_paper_once_each_and_name_every_theory_mode(dem_fits):
     assert set(fp["claim_verdicts"]) == {r["claim_id"] for r in rows}
     md = sections.render_markdown(fp)
     assert fp["summary"] in md and "## Beyond the paper" in md
-    assert "NOT CONVERGED" in md                       # the full mode's solve did not converge
+    assert "NOT CONVERGED" in md  # the full mode's solve did not converge
     assert "beta = 5 (eq. 5, the theory's value) for the DEM" not in md
-    for section in ("## Sample sizes", "## Scene parameters", "## Protocol", "## Versions",
-                    "## Wall time per rule"):
+    for section in (
+        "## Sample sizes",
+        "## Scene parameters",
+        "## Protocol",
+        "## Versions",
+        "## Wall time per rule",
+    ):
         assert section in md
 
 
@@ -104,36 +119,61 @@ def test_read_benchmarks_sums_jobs_by_rule(tmp_path):
 def test_crystallised_packings_are_flagged_in_the_packing_section(dem_fits):
     from edwards.tables import order
 
-    packings = [{"seed": 1, "n_grains": 200, "psi6_local": 0.64, "psi6_global": 0.05,
-                 "z6_fraction": 0.03, "crystal_warnings": []},
-                {"seed": 2, "n_grains": 200, "psi6_local": 0.87, "psi6_global": 0.6,
-                 "z6_fraction": 0.2,
-                 "crystal_warnings": order.crystallised({"psi6_local": 0.87,
-                                                         "z6_fraction": 0.2})}]
-    fp = sections.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit",
-                                   scene_parameters={}, packings=packings)
+    packings = [
+        {
+            "seed": 1,
+            "n_grains": 200,
+            "psi6_local": 0.64,
+            "psi6_global": 0.05,
+            "z6_fraction": 0.03,
+            "crystal_warnings": [],
+        },
+        {
+            "seed": 2,
+            "n_grains": 200,
+            "psi6_local": 0.87,
+            "psi6_global": 0.6,
+            "z6_fraction": 0.2,
+            "crystal_warnings": order.crystallised({"psi6_local": 0.87, "z6_fraction": 0.2}),
+        },
+    ]
+    fp = sections.fit_parameters(
+        dem_fits,
+        {"isotropic": {"full": fake_result()}},
+        scene="unit",
+        scene_parameters={},
+        packings=packings,
+    )
     md = sections.render_markdown(fp)
     assert "WARNING: packing seed 2 looks crystallised: hexatic order psi6 = 0.87 > 0.75" in md
     assert "packing seed 1 looks" not in md
     assert "| psi6_local | z6_fraction |" in md.replace("| wall_seconds ", "")
     # the claims do not change with the diagnostics
-    plain = sections.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}},
-                                      scene="unit", scene_parameters={})
+    plain = sections.fit_parameters(
+        dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit", scene_parameters={}
+    )
     assert fp["claims"] == plain["claims"]
 
 
 def test_a_failed_refinement_check_is_flagged_and_tabled(dem_fits):
     from edwards.transport import refinement
 
-    rec = refinement.record({"sigma_mle": 0.25, "beta_mle": 3.0},
-                            {"half_f_bins": {"values": {"sigma_mle": 0.2501, "beta_mle": 3.3}},
-                             "loads_x2": {"values": {"sigma_mle": 0.25, "beta_mle": 3.001}}})
-    ok = refinement.record({"sigma_mle": 0.25, "beta_mle": 3.0},
-                           {"half_f_bins": {"values": {"sigma_mle": 0.25, "beta_mle": 3.01}}})
+    rec = refinement.record(
+        {"sigma_mle": 0.25, "beta_mle": 3.0},
+        {
+            "half_f_bins": {"values": {"sigma_mle": 0.2501, "beta_mle": 3.3}},
+            "loads_x2": {"values": {"sigma_mle": 0.25, "beta_mle": 3.001}},
+        },
+    )
+    ok = refinement.record(
+        {"sigma_mle": 0.25, "beta_mle": 3.0},
+        {"half_f_bins": {"values": {"sigma_mle": 0.25, "beta_mle": 3.01}}},
+    )
     bad, good = fake_result(mode="separable"), fake_result(mode="full")
     bad.refinement, good.refinement = rec, ok
-    fp = sections.fit_parameters(dem_fits, {"isotropic": {"separable": bad, "full": good}},
-                                   scene="unit", scene_parameters={})
+    fp = sections.fit_parameters(
+        dem_fits, {"isotropic": {"separable": bad, "full": good}}, scene="unit", scene_parameters={}
+    )
     assert fp["theory"]["isotropic"]["separable"]["refinement"]["passes"] is False
     md = sections.render_markdown(fp)
     assert "**Refinement check failed**" in md and "isotropic (separable: +10.00%)" in md
@@ -146,15 +186,20 @@ def test_a_scene_of_few_small_packings_opens_its_summary_with_a_banner():
     evidence; a scene of the paper's sizes has no banner."""
     from edwards.report import markdown
 
-    small = {"n_interior_grains": 540, "n_packings": 2,
-             "packings": [{"n_grains": 600}, {"n_grains": 600}]}
+    small = {
+        "n_interior_grains": 540,
+        "n_packings": 2,
+        "packings": [{"n_grains": 600}, {"n_grains": 600}],
+    }
     from types import SimpleNamespace
 
     (banner, blank) = markdown.small_sample_banner(SimpleNamespace(**small))
     assert "Few small packings: verdicts are not evidence" in banner
     assert "2 packing(s) of 600 grains, 540 interior grains" in banner and blank == ""
-    assert markdown.small_sample_banner(
-        SimpleNamespace(**{**small, "n_interior_grains": 110_000})) == []
+    assert (
+        markdown.small_sample_banner(SimpleNamespace(**{**small, "n_interior_grains": 110_000}))
+        == []
+    )
 
 
 def test_a_refinement_change_prints_with_the_digits_it_is_judged_by():
@@ -162,13 +207,26 @@ def test_a_refinement_change_prints_with_the_digits_it_is_judged_by():
     1.0019% fails the 1% check and must not print as 1.00%."""
     from edwards.report.byz import _refinement_cell
 
-    assert _refinement_cell({"passes": False, "max_relative_change": 0.010019,
-                             "tolerance": 0.01}) == "**FAILS** (1.002% against 1%)"
-    assert _refinement_cell({"passes": True, "max_relative_change": 0.00889,
-                             "tolerance": 0.01}) == "passes (0.889% against 1%)"
+    assert (
+        _refinement_cell({"passes": False, "max_relative_change": 0.010019, "tolerance": 0.01})
+        == "**FAILS** (1.002% against 1%)"
+    )
+    assert (
+        _refinement_cell({"passes": True, "max_relative_change": 0.00889, "tolerance": 0.01})
+        == "passes (0.889% against 1%)"
+    )
     assert _refinement_cell(None) == "not run"
-    worst = {"passes": True, "max_relative_change": 0.010019, "tolerance": 0.01,
-             "worst": {"setting": "loads_x2", "quantity": "Z6_beta_lsq_log",
-                       "relative_change": -0.010019, "threshold": 0.0135}}
-    assert _refinement_cell(worst) == "passes (worst: loads_x2 Z6_beta_lsq_log 1.002% against " \
-        "1.350%)"
+    worst = {
+        "passes": True,
+        "max_relative_change": 0.010019,
+        "tolerance": 0.01,
+        "worst": {
+            "setting": "loads_x2",
+            "quantity": "Z6_beta_lsq_log",
+            "relative_change": -0.010019,
+            "threshold": 0.0135,
+        },
+    }
+    assert (
+        _refinement_cell(worst) == "passes (worst: loads_x2 Z6_beta_lsq_log 1.002% against 1.350%)"
+    )

@@ -12,12 +12,21 @@ from edwards.transport import mixture
 
 def _section(theory_beta, dem_beta, theory_sd=(0.33, 0.25, 0.2), dem_sd=(0.33, 0.25, 0.2)):
     rows = []
-    for key, th, dem, paper in (("beta", theory_beta, dem_beta, lambda z: 2 * z - 4),
-                                ("sd_s", theory_sd, dem_sd, lambda z: 1 / z)):
+    for key, th, dem, paper in (
+        ("beta", theory_beta, dem_beta, lambda z: 2 * z - 4),
+        ("sd_s", theory_sd, dem_sd, lambda z: 1 / z),
+    ):
         for z, a, b in zip((3, 4, 5), th, dem):
-            rows.append({"quantity": key, "label": key, "z": z, "paper": paper(z),
-                         "dem": {"value": b, "ci95": [b - 0.1 * b, b + 0.1 * b]},
-                         "theory": {"full_by_z": {"value": a, "spread": 0.01}}})
+            rows.append(
+                {
+                    "quantity": key,
+                    "label": key,
+                    "z": z,
+                    "paper": paper(z),
+                    "dem": {"value": b, "ci95": [b - 0.1 * b, b + 0.1 * b]},
+                    "theory": {"full_by_z": {"value": a, "spread": 0.01}},
+                }
+            )
     return {"primary_mode": "full_by_z", "rows": rows, "modes": {"full_by_z": {}}}
 
 
@@ -29,7 +38,7 @@ def test_a_theory_on_the_dem_values_reproduces_the_pattern():
     txt = byz.answer(sec)
     assert "it reproduces the DEM's beta by Z" in txt
     assert "3 of 3 populations within the combined 95% half widths" in txt
-    assert "Z=5: agrees (-0.100 against ±0.610)" in txt           # hypot(0.61, 1.96 x 0.01)
+    assert "Z=5: agrees (-0.100 against ±0.610)" in txt  # hypot(0.61, 1.96 x 0.01)
 
 
 def test_a_theory_at_the_neighbouring_population_does_not():
@@ -39,8 +48,10 @@ def test_a_theory_at_the_neighbouring_population_does_not():
     assert b["n_within"] == 0 and b["slope_theory"] == pytest.approx(1.0)
     txt = byz.answer(sec)
     assert "does not reproduce the DEM's beta by Z" in txt
-    assert "rises by 1.00 per contact in the theory (not judged with the DEM's interval) " \
-           "against 2.00 in the DEM (no interval)" in txt
+    assert (
+        "rises by 1.00 per contact in the theory (not judged with the DEM's interval) "
+        "against 2.00 in the DEM (no interval)" in txt
+    )
     # the sd(s) verdict is separate and unaffected; Z = 3 is fixed by the fabric, not counted
     assert "The standard deviation of s it reproduces" in txt
     assert "2 of 2 within the intervals" in txt and "fixed by the fabric, not evidence" in txt
@@ -62,27 +73,49 @@ def test_the_scale_is_half_the_nearest_neighbour_distance():
 def test_section_on_a_small_mixture_and_dem_table():
     rng = np.random.default_rng(0)
     fab = {z: transport.synthetic_fabric(300, 360.0 / z / 2, rng, z=z) for z in (3, 4, 5)}
-    mx = {m: mixture.solve_mixture(fab, {3: 0.3, 4: 0.5, 5: 0.2}, closure=c, n_loads=8,
-                                   seed=0, n_bootstrap=10, mode=m, loading="isotropic",
-                                   excluded={6: 3})
-          for m, c in (("full_by_z", "full"), ("separable_by_z", "separable"))}
+    mx = {
+        m: mixture.solve_mixture(
+            fab,
+            {3: 0.3, 4: 0.5, 5: 0.2},
+            closure=c,
+            n_loads=8,
+            seed=0,
+            n_bootstrap=10,
+            mode=m,
+            loading="isotropic",
+            excluded={6: 3},
+        )
+        for m, c in (("full_by_z", "full"), ("separable_by_z", "separable"))
+    }
     n = 400
-    grains = pd.DataFrame({"seed": np.repeat([1, 2], n // 2), "grain": np.arange(n),
-                           "z": rng.choice([3, 4, 5], n), "rattler": np.zeros(n, bool),
-                           "s": rng.uniform(-0.5, 0.5, n), "t": rng.gamma(3.0, 1.0, n)})
-    contacts = pd.DataFrame({"seed": np.repeat(grains["seed"], 3),
-                             "grain": np.repeat(grains["grain"], 3),
-                             "force": rng.exponential(size=3 * n), "unique": True})
+    grains = pd.DataFrame(
+        {
+            "seed": np.repeat([1, 2], n // 2),
+            "grain": np.arange(n),
+            "z": rng.choice([3, 4, 5], n),
+            "rattler": np.zeros(n, bool),
+            "s": rng.uniform(-0.5, 0.5, n),
+            "t": rng.gamma(3.0, 1.0, n),
+        }
+    )
+    contacts = pd.DataFrame(
+        {
+            "seed": np.repeat(grains["seed"], 3),
+            "grain": np.repeat(grains["grain"], 3),
+            "force": rng.exponential(size=3 * n),
+            "unique": True,
+        }
+    )
     from conftest import dem_fits_of
 
-    dem_fits = dem_fits_of({("sigma_sd", 4): (0.25, (0.24, 0.26)),
-                            ("beta", 4, "mle"): (4.0, None)})
+    dem_fits = dem_fits_of({("sigma_sd", 4): (0.25, (0.24, 0.26)), ("beta", 4, "mle"): (4.0, None)})
     sec = byz.section(grains, contacts, dem_fits, mx)
     assert sec["excluded"] == {"6": 3} and sorted(sec["populations"]) == ["3", "4", "5"]
     row = next(r for r in sec["rows"] if r["quantity"] == "beta" and r["z"] == 4)
     assert row["dem"]["value"] == 4.0 and row["paper"] == 4.0
     assert row["theory"]["full_by_z"]["value"] == pytest.approx(
-        mx["full_by_z"].populations[4].beta["mle"])
+        mx["full_by_z"].populations[4].beta["mle"]
+    )
     for r in sec["shapes"]:
         assert r["noise_floor"] > 0 and set(r["theory"]) == set(mx)
         for v in r["theory"].values():
@@ -105,8 +138,16 @@ def test_the_slope_of_beta_against_z_with_its_interval_over_packings():
     for seed in range(1, 9):
         for z, n in ((3, 600), (4, 900), (5, 450), (6, 60)):
             b = 2.0 * z - 4.0
-            rows.append(pd.DataFrame({"seed": seed, "z": z, "rattler": False,
-                                      "t": sps.gamma(b, scale=1 / b).rvs(n, random_state=rng)}))
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "seed": seed,
+                        "z": z,
+                        "rattler": False,
+                        "t": sps.gamma(b, scale=1 / b).rvs(n, random_state=rng),
+                    }
+                )
+            )
     g = pd.concat(rows, ignore_index=True)
     sl = byz.beta_slope(g, [3, 4, 5, 6], n_bootstrap=100)
     assert sl["by"] == "packings" and sl["ci95"][0] < 2.0 < sl["ci95"][1]
@@ -126,18 +167,30 @@ def test_s_at_z3_is_flagged_as_fixed_by_the_fabric():
     assert not byz.fixed_by_fabric("beta", 3) and not byz.fixed_by_fabric("sd_s", 4)
     sec = _section((2.0, 4.0, 6.0), (2.0, 4.0, 6.0), theory_sd=(0.33, 0.3, 0.25))
     sd = byz.pattern(sec, "sd_s", "full_by_z")
-    assert sd["n_judged"] == 2 and sd["n_within"] == 0           # Z = 4, 5 are 20%, 25% high
+    assert sd["n_judged"] == 2 and sd["n_within"] == 0  # Z = 4, 5 are 20%, 25% high
     z3 = sd["close"][0]
     assert z3["fixed_by_fabric"] and not z3["counted"] and z3["verdict"] == "agrees"
 
 
 def test_the_theory_slope_is_taken_over_the_populations_of_the_dem_slope():
     sec = _section((2.0, 4.0, 6.0), (2.0, 4.0, 6.0))
-    sec["rows"].append({"quantity": "beta", "label": "beta", "z": 6, "paper": 8.0,
-                        "dem": {"value": 8.0, "ci95": [7.0, 9.0]},
-                        "theory": {"full_by_z": {"value": 2.0, "spread": 0.01}}})
-    sec["beta_slope"] = {"slope": 2.0, "ci95": [1.9, 2.1], "values": {3: 2.0, 4: 4.0, 5: 6.0},
-                         "n_bootstrap": 10, "by": "packings"}
+    sec["rows"].append(
+        {
+            "quantity": "beta",
+            "label": "beta",
+            "z": 6,
+            "paper": 8.0,
+            "dem": {"value": 8.0, "ci95": [7.0, 9.0]},
+            "theory": {"full_by_z": {"value": 2.0, "spread": 0.01}},
+        }
+    )
+    sec["beta_slope"] = {
+        "slope": 2.0,
+        "ci95": [1.9, 2.1],
+        "values": {3: 2.0, 4: 4.0, 5: 6.0},
+        "n_bootstrap": 10,
+        "by": "packings",
+    }
     txt = byz.answer(sec)
     assert "beta rises over Z = 3, 4, 5 by 2.00 per contact in the theory (agrees" in txt
     assert "against 2.00 [1.90, 2.10] in the DEM" in txt and "2 in the paper (agrees)" in txt

@@ -36,8 +36,7 @@ def test_the_schema_names_exactly_the_fields_of_each_dataclass(section):
 
 def test_results_readme_lists_the_keys_generated_from_the_schema():
     text = (ROOT / "results" / "README.md").read_text()
-    block = re.search(r"<!-- fit_parameters keys: generated.*?-->\n(.*?)<!-- end -->", text,
-                      re.S)
+    block = re.search(r"<!-- fit_parameters keys: generated.*?-->\n(.*?)<!-- end -->", text, re.S)
     assert block, "results/README.md has no generated key list"
     assert block.group(1) == M.schema_keys_markdown(_schema())
 
@@ -50,11 +49,26 @@ def test_the_model_docstring_documents_every_top_level_and_section_key():
 
 
 def test_to_json_is_where_a_non_finite_number_becomes_null():
-    row = claims._row("pf_zero", "DEM", "q", 0.0, np.float64(0.5), [0.1, 0.9],
-                      verdict=V.Verdict(V.AGREES, "agrees (x)", {"d": float("nan")},
-                                        {"t": np.float32(0.25)}, "s"))
-    j = M.to_json({"a": float("inf"), "n": np.int64(3), "b": np.bool_(True),
-                   "v": np.array([1.0, np.nan]), "row": row})
+    row = claims._row(
+        "pf_zero",
+        "DEM",
+        "q",
+        0.0,
+        np.float64(0.5),
+        [0.1, 0.9],
+        verdict=V.Verdict(
+            V.AGREES, "agrees (x)", {"d": float("nan")}, {"t": np.float32(0.25)}, "s"
+        ),
+    )
+    j = M.to_json(
+        {
+            "a": float("inf"),
+            "n": np.int64(3),
+            "b": np.bool_(True),
+            "v": np.array([1.0, np.nan]),
+            "row": row,
+        }
+    )
     assert j["a"] is None and j["n"] == 3 and type(j["n"]) is int and j["b"] is True
     assert j["v"] == [1.0, None]
     assert list(j["row"]) == list(M.ClaimRow.json_keys())
@@ -67,14 +81,13 @@ def test_to_json_is_where_a_non_finite_number_becomes_null():
 
 
 def test_report_round_trips_through_its_json(dem_fits):  # noqa: F811
-    theories = {"isotropic": {"separable": fake_result(mode="separable"),
-                              "full": fake_result()}}
+    theories = {"isotropic": {"separable": fake_result(mode="separable"), "full": fake_result()}}
     rep = sections.build_report(dem_fits, theories, scene="unit", scene_parameters={})
     assert isinstance(rep.dem, M.DemSection) and isinstance(rep.claims[0], M.ClaimRow)
     assert isinstance(rep.theory["isotropic"]["full"], M.TheoryEntry)
-    assert math.isnan(rep.theory["isotropic"]["full"].sigma["lsq"])   # NaN kept in the model
+    assert math.isnan(rep.theory["isotropic"]["full"].sigma["lsq"])  # NaN kept in the model
     j = M.to_json(rep)
-    assert j["theory"]["isotropic"]["full"]["sigma"]["lsq"] is None   # null in the JSON
+    assert j["theory"]["isotropic"]["full"]["sigma"]["lsq"] is None  # null in the JSON
     assert all(math.isfinite(v) for v in json_numbers(j))
     assert M.to_json(M.Report.from_json(j)) == j
     assert markdown.render_markdown(rep) == markdown.render_markdown(j)
@@ -84,15 +97,24 @@ def test_report_round_trips_through_its_json(dem_fits):  # noqa: F811
 def test_a_new_claim_row_touches_only_the_claim_and_its_test(dem_fits, monkeypatch, tmp_path):  # noqa: F811
     """A claim added to claims.CLAIMS with its rows reaches the JSON (schema-checked), the
     claim verdicts, the summary and report.md with no other change."""
-    monkeypatch.setitem(claims.CLAIMS, "z_max", ("Z <= 6 (a test claim)", "no grain has more "
-                                                 "than six contacts."))
+    monkeypatch.setitem(
+        claims.CLAIMS, "z_max", ("Z <= 6 (a test claim)", "no grain has more than six contacts.")
+    )
     dem_rows = claims._dem_rows
 
-    def with_new(dem, verdicts, *rest):    # reads the model's DemSection as it is
+    def with_new(dem, verdicts, *rest):  # reads the model's DemSection as it is
         z_max = float(max(int(z) for z, n in dem.Z_count.items() if n))
-        return dem_rows(dem, verdicts, *rest) + [claims._row(
-            "z_max", "DEM", "largest Z", 6.0, z_max,
-            verdict=V.value_verdict(6.0, z_max, [z_max, z_max]))]
+        return dem_rows(dem, verdicts, *rest) + [
+            claims._row(
+                "z_max",
+                "DEM",
+                "largest Z",
+                6.0,
+                z_max,
+                verdict=V.value_verdict(6.0, z_max, [z_max, z_max]),
+            )
+        ]
+
     monkeypatch.setattr(claims, "_dem_rows", with_new)
     theories = {"isotropic": {"separable": fake_result(mode="separable")}}
     rep = sections.build_report(dem_fits, theories, scene="unit", scene_parameters={})
@@ -113,10 +135,18 @@ def test_earlier_version_4_files_still_pass_the_schema(dem_fits):  # noqa: F811
     readable; an unknown field in a section is refused."""
     from edwards.formats.fits_json import ResultsFormatError, check_schema
 
-    j = sections.fit_parameters(dem_fits, {"isotropic": {"full": fake_result()}},
-                                  scene="unit", scene_parameters={})
-    j["theory_by_z"] = {"primary_mode": "full_by_z", "populations": {}, "rows": [],
-                        "shapes": [], "modes": {}, "excluded": {}, "answer": "x"}
+    j = sections.fit_parameters(
+        dem_fits, {"isotropic": {"full": fake_result()}}, scene="unit", scene_parameters={}
+    )
+    j["theory_by_z"] = {
+        "primary_mode": "full_by_z",
+        "populations": {},
+        "rows": [],
+        "shapes": [],
+        "modes": {},
+        "excluded": {},
+        "answer": "x",
+    }
     for e in (e for b in j["theory"].values() for e in b.values()):
         del e["convergence"], e["angle_test"]
     del j["fne"]

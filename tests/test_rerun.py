@@ -47,7 +47,12 @@ def test_the_example_overlay_plans_the_fits_and_what_reads_them(built):
     example = yaml.safe_load((ROOT / "config" / "overlay.example.yaml").read_text())
     assert example["scene"] == "smoke" and set(example["scenes"]["smoke"]) == {"fit", "report"}
     assert overlay_plan(built, "config/overlay.example.yaml") == {
-        "dem_fits": 1, **FITS_FIGS, "report": 1, "fne_figure": 1, "all": 1}
+        "dem_fits": 1,
+        **FITS_FIGS,
+        "report": 1,
+        "fne_figure": 1,
+        "all": 1,
+    }
 
 
 def test_a_results_tree_copied_into_another_checkout_plans_nothing(built, tmp_path):
@@ -66,5 +71,11 @@ def test_a_results_tree_copied_into_another_checkout_plans_nothing(built, tmp_pa
     script = other / "workflow/scripts/grains.py"
     script.write_text(script.read_text() + "\n# an edit\n")
     proc = run_snakemake(other, "-n", "--config", "scene=smoke")
-    assert job_counts(proc.stdout + proc.stderr) == {        # fig. 2 draws the packing only
-        **TABLES, "theory": n_theory("smoke"), **BANDS, "report": 1, "fne_figure": 1, "all": 1}
+    assert job_counts(proc.stdout + proc.stderr) == {  # fig. 2 draws the packing only
+        **TABLES,
+        "theory": n_theory("smoke"),
+        **BANDS,
+        "report": 1,
+        "fne_figure": 1,
+        "all": 1,
+    }

@@ -37,7 +37,6 @@ FIGURE = (f"results/{SCENE}/figures/fig2_force_network.pdf",)
 PACK = (f"results/{SCENE}/packings/seed1.h5",)
 
 
-
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory):
     wf = _workflow(tmp_path_factory.mktemp("clean") / "wf")
@@ -71,11 +70,11 @@ def _wait_for(proc, path, text, timeout=300):
 
 
 def _interrupt(proc, kind):
-    if kind == "snakemake_sigkill":     # the orphaned pack jobs run on and finish
+    if kind == "snakemake_sigkill":  # the orphaned pack jobs run on and finish
         os.kill(proc.pid, signal.SIGKILL)
     elif kind in ("group_sigkill", "figure_sigkill"):
         os.killpg(proc.pid, signal.SIGKILL)
-    elif kind == "sigint_once":         # one Ctrl-C: the terminal signals the whole group
+    elif kind == "sigint_once":  # one Ctrl-C: the terminal signals the whole group
         os.killpg(proc.pid, signal.SIGINT)
     elif kind == "sigint_twice":
         os.killpg(proc.pid, signal.SIGINT)
@@ -84,7 +83,7 @@ def _interrupt(proc, kind):
             os.killpg(proc.pid, signal.SIGINT)
     proc.wait(timeout=300)
     deadline = time.time() + 300
-    while _alive(proc.pid) and time.time() < deadline:   # orphans, if any, finish
+    while _alive(proc.pid) and time.time() < deadline:  # orphans, if any, finish
         time.sleep(0.1)
 
 
@@ -95,11 +94,17 @@ def recover(wf, cmd, targets, check=True):
     import sys
 
     assert cmd[:3] == ["python", "-m", "edwards.pipeline.recover"], cmd
-    proc = subprocess.run([sys.executable, *cmd[1:], *targets, "--config", f"scene={SCENE}"],
-                          cwd=wf, capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, *cmd[1:], *targets, "--config", f"scene={SCENE}"],
+        cwd=wf,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     if check and proc.returncode != 0:
-        raise AssertionError(f"{cmd} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n"
-                             f"{proc.stderr[-5000:]}")
+        raise AssertionError(
+            f"{cmd} failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}"
+        )
     return proc
 
 
@@ -114,15 +119,18 @@ def test_the_recovery_refuses_while_orphan_jobs_are_alive(tmp_path, clean):
     (cmd,) = recovery_commands()
     refused = recover(wf, cmd, PACK, check=False)
     orphan_alive = _alive(proc.pid)
-    if orphan_alive or refused.returncode != 0:        # the orphan may just have ended
+    if orphan_alive or refused.returncode != 0:  # the orphan may just have ended
         assert refused.returncode == 2, refused.stderr
         assert "refused" in refused.stderr and "still alive" in refused.stderr
     deadline = time.time() + 300
-    while _alive(proc.pid) and time.time() < deadline:   # the orphan finishes its packing
+    while _alive(proc.pid) and time.time() < deadline:  # the orphan finishes its packing
         time.sleep(0.1)
     recover(wf, cmd, PACK)
-    diffs = [d for d in tree_differences(clean / "results" / SCENE, wf / "results" / SCENE)
-             if not re.search(r"(^|/)\.[^/]*\.tmp", d) and not d.startswith(f"only in {clean}")]
+    diffs = [
+        d
+        for d in tree_differences(clean / "results" / SCENE, wf / "results" / SCENE)
+        if not re.search(r"(^|/)\.[^/]*\.tmp", d) and not d.startswith(f"only in {clean}")
+    ]
     assert diffs == [], diffs
 
 
@@ -140,8 +148,9 @@ def _no_partial_figures(wf, clean_wf):
             assert csv_same(csv, clean_wf / csv.relative_to(wf)), csv
 
 
-@pytest.mark.parametrize("kind", ["snakemake_sigkill", "group_sigkill", "sigint_once",
-                                  "sigint_twice", "figure_sigkill"])
+@pytest.mark.parametrize(
+    "kind", ["snakemake_sigkill", "group_sigkill", "sigint_once", "sigint_twice", "figure_sigkill"]
+)
 def test_interrupted_run_recovers_with_the_readme_command(tmp_path, clean, kind):
     wf = _workflow(tmp_path / "wf")
     targets = {"group_sigkill": TARGETS, "figure_sigkill": FIGURE}.get(kind, PACK)
@@ -162,7 +171,10 @@ def test_interrupted_run_recovers_with_the_readme_command(tmp_path, clean, kind)
         recover(wf, cmd, targets)
     for t in targets:
         assert (wf / t).exists(), t
-    diffs = [d for d in tree_differences(clean / "results" / SCENE, wf / "results" / SCENE)
-             if not re.search(r"(^|/)\.[^/]*\.tmp", d)      # debris of a killed write
-             and not (targets != TARGETS and d.startswith(f"only in {clean}"))]
+    diffs = [
+        d
+        for d in tree_differences(clean / "results" / SCENE, wf / "results" / SCENE)
+        if not re.search(r"(^|/)\.[^/]*\.tmp", d)  # debris of a killed write
+        and not (targets != TARGETS and d.startswith(f"only in {clean}"))
+    ]
     assert diffs == [], diffs

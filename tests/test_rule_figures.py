@@ -46,7 +46,7 @@ def _check_files(wf, name):
     im = Image.open(png)
     im.verify()
     im = Image.open(png)
-    assert 600 <= im.size[0] <= 760                    # one PRL column (3.4 in) at 200 dpi
+    assert 600 <= im.size[0] <= 760  # one PRL column (3.4 in) at 200 dpi
     meta = json.loads(im.text["Description"])
     # the scene settings the figure read, and only those (edwards.figures.specs.scene_settings)
     keys = set(figure_specs.SPECS[name].scene_keys)
@@ -66,7 +66,7 @@ def tables(smoke):
     return read_tables(smoke / "results/smoke/tables/ensemble.h5")
 
 
-MODES = ("separable", "full")      # the smoke scene's theory.modes
+MODES = ("separable", "full")  # the smoke scene's theory.modes
 
 
 @pytest.fixture(scope="module")
@@ -84,10 +84,9 @@ def test_fig1_force_distribution(smoke, tables, theory):
         np.testing.assert_allclose(dem.x, ref[panel]["centers"])
         np.testing.assert_allclose(dem.y, ref[panel]["density"], rtol=1e-8)
         np.testing.assert_allclose(dem.yerr, ref[panel]["stderr"], rtol=1e-8)
-        assert (dem.yerr > 0).any()                      # resampling bands exist
-    for m in MODES:                                       # every mode, each its own curve
-        np.testing.assert_allclose(_curve(df, "P_f", f"theory {m}").y, theory[m].P_f,
-                                   rtol=1e-8)
+        assert (dem.yerr > 0).any()  # resampling bands exist
+    for m in MODES:  # every mode, each its own curve
+        np.testing.assert_allclose(_curve(df, "P_f", f"theory {m}").y, theory[m].P_f, rtol=1e-8)
         tx = _curve(df, "P_x", f"theory {m}")
         assert np.sum(tx.x * tx.y) / np.sum(tx.y) == pytest.approx(1.0)
 
@@ -102,11 +101,11 @@ def test_fig2_force_network(smoke):
     np.testing.assert_allclose(g[["x", "y"]], p.positions[idx], rtol=1e-9)
     np.testing.assert_allclose(g.r, p.radii[idx], rtol=1e-9)
     x0, x1, y0, y1 = meta["window"]
-    assert (x0, y0) == pytest.approx((p.walls[0], p.walls[2]))   # the corner: walls in view
+    assert (x0, y0) == pytest.approx((p.walls[0], p.walls[2]))  # the corner: walls in view
     g_int = g.interior.astype(bool)
-    assert g_int.any() and (~g_int).any()                # the boundary layer is in the window
+    assert g_int.any() and (~g_int).any()  # the boundary layer is in the window
     ratio = c.linewidth / c.force
-    np.testing.assert_allclose(ratio, ratio.iloc[0], rtol=1e-8)   # width proportional to force
+    np.testing.assert_allclose(ratio, ratio.iloc[0], rtol=1e-8)  # width proportional to force
     ref = {(int(i), int(j)): f for i, j, f in zip(p.contact_i, p.contact_j, p.contact_force)}
     want = [ref[(int(i), int(j))] for i, j in zip(c.i, c.j)]
     np.testing.assert_allclose(c.force, want, rtol=1e-8)
@@ -115,17 +114,18 @@ def test_fig2_force_network(smoke):
 def test_fig3_shear_ratio(smoke, tables, theory):
     df, _ = _check_files(smoke, "fig3_shear_ratio")
     g = tables[0][~tables[0].rattler]
-    _, dens, err = ensemble.density_histogram(g.s.to_numpy(), ensemble.PS_BINS, g.seed.to_numpy(),
-                                              n_resample=200, seed=0)
+    _, dens, err = ensemble.density_histogram(
+        g.s.to_numpy(), ensemble.PS_BINS, g.seed.to_numpy(), n_resample=200, seed=0
+    )
     np.testing.assert_allclose(_curve(df, "P_s", "DEM").y, dens, rtol=1e-8)
     np.testing.assert_allclose(_curve(df, "P_s", "DEM").yerr, err, rtol=1e-8)
     for m in MODES:
-        np.testing.assert_allclose(_curve(df, "P_s", f"theory {m}").y, theory[m].P_s,
-                                   rtol=1e-8)
+        np.testing.assert_allclose(_curve(df, "P_s", f"theory {m}").y, theory[m].P_s, rtol=1e-8)
 
 
-@pytest.mark.parametrize("name,column", [("fig4_shear_ratio_by_Z", "s"),
-                                         ("fig5_hydrostatic_load_by_Z", "t")])
+@pytest.mark.parametrize(
+    "name,column", [("fig4_shear_ratio_by_Z", "s"), ("fig5_hydrostatic_load_by_Z", "t")]
+)
 def test_fig4_fig5_by_Z(smoke, tables, name, column):
     df, meta = _check_files(smoke, name)
     fits = json.loads((smoke / "results/smoke/tables/dem_fits.json").read_text())
@@ -142,16 +142,19 @@ def test_fig4_fig5_by_Z(smoke, tables, name, column):
         _, dens, _ = ensemble.density_histogram(v, bins, gz.seed.to_numpy(), n_resample=200, seed=0)
         dem, fit = _curve(df, f"Z={z}", "DEM"), _curve(df, f"Z={z}", "fit")
         np.testing.assert_allclose(dem.y, dens, rtol=1e-8)
-        model = (ensemble.ps_density(fit.x, 1.0 / z) if column == "s"
-                 else ensemble.pt_density(fit.x, 2.0 * z - 4.0))
+        model = (
+            ensemble.ps_density(fit.x, 1.0 / z)
+            if column == "s"
+            else ensemble.pt_density(fit.x, 2.0 * z - 4.0)
+        )
         np.testing.assert_allclose(fit.y, model, rtol=1e-8)
-        if column == "s":      # the second reading of sigma: the form whose sd of s is 1/Z
+        if column == "s":  # the second reading of sigma: the form whose sd of s is 1/Z
             sd = _curve(df, f"Z={z}", "fit_sd")
             from edwards.figures.plots import sigma_with_sd
-            np.testing.assert_allclose(sd.y, ensemble.ps_density(sd.x, sigma_with_sd(z)),
-                                       rtol=1e-8)
+
+            np.testing.assert_allclose(sd.y, ensemble.ps_density(sd.x, sigma_with_sd(z)), rtol=1e-8)
         off = dem.offset.iloc[0]
-        assert off >= last_top - 1e-9                     # shifted vertically, no overlap
+        assert off >= last_top - 1e-9  # shifted vertically, no overlap
         last_top = max((dem.y + dem.offset).max(), (fit.y + fit.offset).max())
 
 
@@ -160,7 +163,7 @@ def test_report_rule(smoke):
     fp = json.loads((rep / "fit_parameters.json").read_text())
     fits = json.loads((smoke / "results/smoke/tables/dem_fits.json").read_text())
     assert fp["scene"] == "smoke" and fp["schema_version"] == 4
-    assert fp["anisotropic"] is False and fp["anisotropy"] is None     # figures: isotropic
+    assert fp["anisotropic"] is False and fp["anisotropy"] is None  # figures: isotropic
     assert all(math.isfinite(v) for v in json_numbers(fp))
     dem = fp["dem"]
     assert dem["n_packings"] == 2 and dem["n_interior_grains"] == fits["n_interior_grains"]
@@ -182,8 +185,17 @@ def test_report_rule(smoke):
             assert set(th["beta"]) == {"moments", "mle", "lsq", "lsq_log", "tail"}
     # one verdict per claim and reading; the paper's theory is the separable mode
     assert fp["paper_mode"] == "separable"
-    assert set(fp["claim_verdicts"]) >= {"sigma_dem", "sigma_by_z", "beta_theory", "beta_by_z",
-                                         "mean_beta", "populations", "pf_zero", "tail", "forms"}
+    assert set(fp["claim_verdicts"]) >= {
+        "sigma_dem",
+        "sigma_by_z",
+        "beta_theory",
+        "beta_by_z",
+        "mean_beta",
+        "populations",
+        "pf_zero",
+        "tail",
+        "forms",
+    }
     assert set(fp["claim_verdicts"]["sigma_by_z"]) == {"form", "sd"}
     # every judged row names the thresholds it used and where they came from
     # (edwards.report.verdicts)
@@ -195,16 +207,27 @@ def test_report_rule(smoke):
     for by_mode in fp["theory"].values():
         for th in by_mode.values():
             ref = th["refinement"]
-            assert set(ref["settings"]) == {"half_f_bins", "tail_n_min_x4", "tail_width_x2",
-                                            "loads_x2"}
+            assert set(ref["settings"]) == {
+                "half_f_bins",
+                "tail_n_min_x4",
+                "tail_width_x2",
+                "loads_x2",
+            }
             assert ref["passes"] == (ref["max_relative_change"] < ref["tolerance"])
-    for mode in MODES:                                    # shape distances theory vs DEM
+    for mode in MODES:  # shape distances theory vs DEM
         assert set(fp["shapes"][mode]) == {"P_f", "P_fx", "P_s", "P_t"}
         for d in fp["shapes"][mode].values():
             assert d["ci95"][0] <= d["ci95"][1] and d["noise_floor"] > 0
     # exactly the upstream jobs, whichever other benchmark files exist (the figures' do)
-    assert set(fp["timings"]["rules"]) == {"pack", "grains", "merge", "dem_fits", "theory",
-                                           "fne", "fne_summary"}
+    assert set(fp["timings"]["rules"]) == {
+        "pack",
+        "grains",
+        "merge",
+        "dem_fits",
+        "theory",
+        "fne",
+        "fne_summary",
+    }
     # crystallisation diagnostics: stored by the pack rule, shown in the report
     for pk in fp["dem"]["packings"]:
         attrs = read_packing(smoke / f"results/smoke/packings/seed{pk['seed']}.h5").attrs
@@ -214,8 +237,16 @@ def test_report_rule(smoke):
     md = (rep / "report.md").read_text()
     assert "| claim | source |" in md
     assert fp["summary"] in md and "## Beyond the paper" in md
-    for s in ("## Sample sizes", "## Scene parameters", "## Protocol", "## Versions",
-              "## Wall time per rule", "lsq_log", "psi6_local", "Refinement check"):
+    for s in (
+        "## Sample sizes",
+        "## Scene parameters",
+        "## Protocol",
+        "## Versions",
+        "## Wall time per rule",
+        "lsq_log",
+        "psi6_local",
+        "Refinement check",
+    ):
         assert s in md
     assert "/tmp" not in md and "/tmp" not in json.dumps(fp)
 
@@ -224,13 +255,14 @@ def test_snakemake_report_html_has_every_figure(smoke, tmp_path):
     out = smoke / "smoke_report.html"
     run_snakemake(smoke, "--report", out.name, "--config", "scene=smoke")
     html = out.read_text(errors="replace")
-    assert len(html) > 100_000                            # figures embedded (self-contained)
+    assert len(html) > 100_000  # figures embedded (self-contained)
     results = json.loads(re.search(r"var results = (\{.*?\});\n", html, re.S).group(1))
     # one entry per figure (its PNG), the summary page and the fit parameters; no PDF, no md
     names = sorted(Path(p).name for p in results)
-    assert names == sorted([*(f"{n}.png" for n in FIGURES), "fig_fne.png", "summary.html",
-                            "fit_parameters.json"])
-    assert "boundary layer" in html                       # a caption made it in
+    assert names == sorted(
+        [*(f"{n}.png" for n in FIGURES), "fig_fne.png", "summary.html", "fit_parameters.json"]
+    )
+    assert "boundary layer" in html  # a caption made it in
     # the summary page inside it carries the summary and every claim row of the report
     page = next(v for k, v in results.items() if k.endswith("summary.html"))
     assert page["data_uri"].startswith("data:text/html")

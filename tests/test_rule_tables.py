@@ -66,8 +66,9 @@ def test_grains_merge_and_fits_on_the_smoke_scene(workflow_dir):
     fits = json.loads((wf / "results/smoke/tables/dem_fits.json").read_text())
     assert fits["n_packings"] == 2 and fits["scene"] == "smoke"
     assert fits["n_interior_grains"] == len(g)
-    assert fits["Z_count"] == {str(k): int(v) for k, v in
-                               g[~g.rattler].z.value_counts().sort_index().items()}
+    assert fits["Z_count"] == {
+        str(k): int(v) for k, v in g[~g.rattler].z.value_counts().sort_index().items()
+    }
     assert fits["n_bootstrap"] == 200
     for q in ("sigma", "beta"):
         for key in ("all", "3", "4", "5"):
@@ -82,8 +83,10 @@ def test_grains_merge_and_fits_on_the_smoke_scene(workflow_dir):
         assert list((wf / "logs/smoke" / rule).glob("*.log")), rule
         assert list((wf / "benchmarks/smoke" / rule).glob("*.tsv")), rule
     # the whole file is valid strict JSON (no NaN)
-    json.loads((wf / "results/smoke/tables/dem_fits.json").read_text(),
-               parse_constant=lambda x: pytest.fail(f"non-JSON constant {x}"))
+    json.loads(
+        (wf / "results/smoke/tables/dem_fits.json").read_text(),
+        parse_constant=lambda x: pytest.fail(f"non-JSON constant {x}"),
+    )
 
 
 def test_bad_packing_file_fails_the_rule_naming_file_and_field(workflow_dir):

@@ -23,12 +23,13 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     assert not S.is_anisotropic(1.0, 1)
     assert not S.is_anisotropic(1.0 + 0.5 * tol) and not S.is_anisotropic(1.0 - 0.5 * tol)
     assert S.is_anisotropic(1.0 + 2 * tol) and S.is_anisotropic(1.0 - 2 * tol)
-    assert S.is_anisotropic(None, 1.0, 1.1)            # any of the ratios
+    assert S.is_anisotropic(None, 1.0, 1.1)  # any of the ratios
     assert S.is_anisotropic(float("inf"))
     # every composition uses it: the figures' (theories + scene) and the report's
     from types import SimpleNamespace
 
     from edwards.figures.specs import _anisotropic
+
     edge = SimpleNamespace(ratio_target=1.0 + 0.5 * tol)
     assert not _anisotropic({"theories": {"separable": edge}}, {"stress_ratio": 1.0})
     assert _anisotropic({"theories": {"separable": edge}}, {"stress_ratio": 1 + 2 * tol})
@@ -40,11 +41,12 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     from edwards.dem.cell import Barostat
     from edwards.pipeline.config import ConfigError, _check_mixture_modes
     from edwards.transport import solver
+
     assert S.is_anisotropic is isotropy.is_anisotropic
     assert S.ISOTROPIC_RTOL is isotropy.ISOTROPIC_RTOL
     assert not Barostat.from_stress_ratio(1e-3, 1.0 + 0.5 * tol).aspect_free
     assert Barostat.from_stress_ratio(1e-3, 1.0 + 2 * tol).aspect_free
-    assert solver._l1_stop(None, 1.0 + 0.5 * tol, 1e-4) == 1e-4     # isotropic: no floor
+    assert solver._l1_stop(None, 1.0 + 0.5 * tol, 1e-4) == 1e-4  # isotropic: no floor
     th = {"modes": ["separable_by_z"], "fabric": "packings"}
     _check_mixture_modes(str, {"stress_ratio": 1.0 + 0.5 * tol}, th)
     with pytest.raises(ConfigError, match="isotropic loadings only"):
@@ -52,13 +54,16 @@ def test_anisotropy_predicate_at_the_tolerance_edge():
     # the L-BFGS slow phase: isotropic only, in the config and in the DEM's own check
     from edwards.pipeline.config import check_scene
     from edwards.dem.spec import DemSpec
+
     cfg = load_config()
     smoke = copy.deepcopy(cfg["scenes"]["smoke"])
-    check_scene("smoke", {**smoke, "minimiser": "lbfgs", "stress_ratio": 1.0 + 0.5 * tol},
-                cfg["dem"])
+    check_scene(
+        "smoke", {**smoke, "minimiser": "lbfgs", "stress_ratio": 1.0 + 0.5 * tol}, cfg["dem"]
+    )
     with pytest.raises(ConfigError, match="lbfgs"):
-        check_scene("smoke", {**smoke, "minimiser": "lbfgs", "stress_ratio": 1.0 + 2 * tol},
-                    cfg["dem"])
+        check_scene(
+            "smoke", {**smoke, "minimiser": "lbfgs", "stress_ratio": 1.0 + 2 * tol}, cfg["dem"]
+        )
     spec = S.Scene.from_config(load_config(), "smoke").dem
     DemSpec(**{**spec, "minimiser": "lbfgs", "stress_ratio": 1.0 + 0.5 * tol}).check()
     with pytest.raises(ValueError, match="lbfgs"):
@@ -70,8 +75,9 @@ def test_stress_ratio_default_is_isotropic_and_the_schemas():
     with open(SCHEMA) as fh:
         schema = yaml.safe_load(fh)
     assert schema["$defs"]["scene"]["properties"]["stress_ratio"]["default"] == STRESS_RATIO_DEFAULT
-    assert (S.stress_ratio({}) == STRESS_RATIO_DEFAULT
-            and S.stress_ratio({"stress_ratio": 1.1}) == 1.1)
+    assert (
+        S.stress_ratio({}) == STRESS_RATIO_DEFAULT and S.stress_ratio({"stress_ratio": 1.1}) == 1.1
+    )
     # the DEM's own default is the same constant
     assert inspect.signature(dem.pack).parameters["stress_ratio"].default is STRESS_RATIO_DEFAULT
 
@@ -87,11 +93,10 @@ def test_scenes_of_the_shipped_config():
     cfg = load_config()
     paper, smoke, biax = (S.Scene.from_config(cfg, n) for n in ("paper", "smoke", "biaxial"))
     assert paper.seeds == tuple(range(1, 9)) and paper.loadings == ("isotropic",)
-    assert paper.modes == ("separable", "full", "separable_by_z", "full_by_z", "dem_p_by_z",
-                           "fne")
+    assert paper.modes == ("separable", "full", "separable_by_z", "full_by_z", "dem_p_by_z", "fne")
     assert paper.headline_mode == "separable"
     assert not paper.anisotropic and paper.stress_ratio == 1.0
-    assert smoke.figure_loading == "isotropic" and not smoke.anisotropic   # compressed_x too
+    assert smoke.figure_loading == "isotropic" and not smoke.anisotropic  # compressed_x too
     assert biax.anisotropic and biax.stress_ratio == 1.1 and biax.figure_loading == "dem"
     assert paper.dem == {**{k: cfg["scenes"]["paper"][k] for k in DEM_KEYS}, **cfg["dem"]}
     assert list(paper.dem) == list(DEM_PARAMETERS)
@@ -114,11 +119,19 @@ def test_configuration_anisotropy_before_any_data():
     assert scene(["dem"]).anisotropic
     assert scene(["isotropic"], stress_ratio=1.1).anisotropic
     assert not scene(["isotropic"], stress_ratio=1.0 + 0.5 * S.ISOTROPIC_RTOL).anisotropic
-    assert (scene(["isotropic"], theory={**base["scenes"]["smoke"]["theory"],
-                                         "modes": ["full", "separable"]}).headline_mode
-            == "separable")
-    assert scene(["isotropic"], theory={**base["scenes"]["smoke"]["theory"],
-                                        "modes": ["full"]}).headline_mode == "full"
+    assert (
+        scene(
+            ["isotropic"],
+            theory={**base["scenes"]["smoke"]["theory"], "modes": ["full", "separable"]},
+        ).headline_mode
+        == "separable"
+    )
+    assert (
+        scene(
+            ["isotropic"], theory={**base["scenes"]["smoke"]["theory"], "modes": ["full"]}
+        ).headline_mode
+        == "full"
+    )
     with pytest.raises(ValueError, match="scenes.smoke.loadings: loading 'x'"):
         scene(["x"])
     with pytest.raises(ValueError, match="scenes.smoke.theory.modes: mode = 'both'"):
@@ -135,8 +148,15 @@ def test_dem_keys_are_the_schemas_and_the_dem_pack_keywords():
     assert set(DEM_PARAMETERS.values()) == {"scene", "dem"}
     assert DEM_KEYS == tuple(k for k, w in DEM_PARAMETERS.items() if w == "scene")
     # every physical keyword of the DEM is a config key (seed and run switches aside)
-    switches = {"seed", "newton", "ladder", "polish_tolerance", "progress", "progress_seconds",
-                "certify"}
+    switches = {
+        "seed",
+        "newton",
+        "ladder",
+        "polish_tolerance",
+        "progress",
+        "progress_seconds",
+        "certify",
+    }
     assert set(inspect.signature(dem.pack).parameters) - switches == set(DEM_PARAMETERS)
     # the DEM's spec value has exactly these fields, in the order a packing records them
     assert [f.name for f in dataclasses.fields(dem.DemSpec)] == list(DEM_PARAMETERS)
@@ -169,10 +189,13 @@ def test_one_anisotropy_decision_for_the_scene_the_figures_and_the_report():
     assert S.anisotropic_loading([], 1.2) and S.anisotropic_loading([1.3], 1.0)
     assert specs.anisotropic_loading is S.anisotropic_loading
     assert build.anisotropic_loading is S.anisotropic_loading
-    assert not hasattr(sections, "anisotropic")          # no copy of the rule
+    assert not hasattr(sections, "anisotropic")  # no copy of the rule
     cfg = load_config()
     cfg["loadings"]["measured"] = {"ratio": FROM_TABLES}
-    for loadings, aniso in ((["isotropic"], False), (["measured"], True),
-                            (["measured", "isotropic"], False)):   # the figure loading decides
+    for loadings, aniso in (
+        (["isotropic"], False),
+        (["measured"], True),
+        (["measured", "isotropic"], False),
+    ):  # the figure loading decides
         cfg["scenes"]["smoke"]["loadings"] = loadings
         assert S.Scene.from_config(cfg, "smoke").anisotropic is aniso, loadings

@@ -30,14 +30,21 @@ def _defaults() -> dict:
 def test_grid_from_schema_defaults():
     fabrics, closures = S.grid(_defaults(), tr.MODES)
     assert [f["name"] for f in fabrics] == [
-        "dem", "dem_mono_5", "dem_mono_10", "hardcore_50", "hardcore_55", "hardcore_60",
-        "hardcore_65", "hardcore_70", "rsa_60"]
+        "dem",
+        "dem_mono_5",
+        "dem_mono_10",
+        "hardcore_50",
+        "hardcore_55",
+        "hardcore_60",
+        "hardcore_65",
+        "hardcore_70",
+        "rsa_60",
+    ]
     assert closures == [m for m in tr.MODES if m != "flat"]
     assert {"full", "separable"} <= set(closures)
     mono = fabrics[1]
     assert mono["source"] == "packings" and mono["tolerance"] == pytest.approx(0.05)
-    assert fabrics[5] == {"name": "hardcore_60", "source": "synthetic",
-                          "min_separation_deg": 60.0}
+    assert fabrics[5] == {"name": "hardcore_60", "source": "synthetic", "min_separation_deg": 60.0}
     files = S.solve_files("paper", fabrics, closures)
     assert len(files) == len(fabrics) * len(closures)
     assert files[0] == f"results/paper/sensitivity/solves/dem/{closures[0]}.h5"
@@ -48,12 +55,22 @@ def test_grid_from_schema_defaults():
 
 
 def test_grid_follows_the_config_and_refuses_bad_values():
-    cfg = {**_defaults(), "closures": ["full"], "dem": False, "monodisperse_tolerances": [],
-           "separations_deg": [62.5], "rsa_separations_deg": []}
+    cfg = {
+        **_defaults(),
+        "closures": ["full"],
+        "dem": False,
+        "monodisperse_tolerances": [],
+        "separations_deg": [62.5],
+        "rsa_separations_deg": [],
+    }
     fabrics, closures = S.grid(cfg, tr.MODES)
     assert [f["name"] for f in fabrics] == ["hardcore_62.5"] and closures == ["full"]
-    for bad, word in ((["flat"], "'flat'"), (["full", "nope"], "'nope'"), ([], "distinct"),
-                      (["full", "full"], "distinct")):
+    for bad, word in (
+        (["flat"], "'flat'"),
+        (["full", "nope"], "'nope'"),
+        ([], "distinct"),
+        (["full", "full"], "distinct"),
+    ):
         with pytest.raises(ValueError, match=word):
             S.grid({**cfg, "closures": bad}, tr.MODES)
     with pytest.raises(ValueError, match="95"):
@@ -98,8 +115,13 @@ def test_min_separation_exact():
 def _tables():
     """Grains 0..4 Z = 4 (seed 1) with chosen neighbour diameters, neighbours 10..19."""
     d_own = {0: 1.0, 1: 1.2, 2: 1.0, 3: 1.0, 4: 1.0}
-    neigh = {0: [1.0, 1.04, 0.96, 1.049], 1: [1.2, 1.2, 1.2, 1.5], 2: [1.0, 1.0, 1.0, 1.0],
-             3: [1.0, 1.0, 1.0, 1.0], 4: [1.0, 1.0, 1.09, 1.0]}
+    neigh = {
+        0: [1.0, 1.04, 0.96, 1.049],
+        1: [1.2, 1.2, 1.2, 1.5],
+        2: [1.0, 1.0, 1.0, 1.0],
+        3: [1.0, 1.0, 1.0, 1.0],
+        4: [1.0, 1.0, 1.09, 1.0],
+    }
     rows, crow, nid = [], [], 10
     for g, d in d_own.items():
         rows.append({"seed": 1, "grain": g, "diameter": d, "z": 4, "rattler": g == 3})
@@ -120,9 +142,13 @@ def test_monodisperse_grains_exact():
     assert counts == {"n_candidates": 4, "n_unknown_neighbour": 1, "n_selected": 1}
     sel10, _ = S.monodisperse_grains(grains, contacts, 0.10)
     assert sel10["grain"].tolist() == [0, 4]
-    theta, info = S.select_fabric({"name": "dem_mono_10", "source": "packings",
-                                   "tolerance": 0.10}, 20000, np.random.default_rng(0),
-                                  (grains, contacts), min_fabrics=1000)
+    theta, info = S.select_fabric(
+        {"name": "dem_mono_10", "source": "packings", "tolerance": 0.10},
+        20000,
+        np.random.default_rng(0),
+        (grains, contacts),
+        min_fabrics=1000,
+    )
     assert theta.shape == (2, 4) and info["n_available"] == 2 and info["small_sample"]
     np.testing.assert_allclose(S.min_separation_deg(theta), [90.0, 90.0])
 
@@ -130,12 +156,18 @@ def test_monodisperse_grains_exact():
 def test_dem_fabric_is_the_theory_rules_subsample():
     rng = np.random.default_rng(1)
     fab = tr.synthetic_fabric(300, 55.0, rng)
-    grains = pd.DataFrame({"seed": 1, "grain": np.arange(300), "diameter": 1.0, "z": 4,
-                           "rattler": False})
-    contacts = pd.DataFrame({"seed": 1, "grain": np.repeat(np.arange(300), 4),
-                             "other": 0, "angle": fab.ravel()})
-    theta, info = S.select_fabric({"name": "dem", "source": "packings", "tolerance": None},
-                                  100, tr.stream_rng(0, "fabric"), (grains, contacts))
+    grains = pd.DataFrame(
+        {"seed": 1, "grain": np.arange(300), "diameter": 1.0, "z": 4, "rattler": False}
+    )
+    contacts = pd.DataFrame(
+        {"seed": 1, "grain": np.repeat(np.arange(300), 4), "other": 0, "angle": fab.ravel()}
+    )
+    theta, info = S.select_fabric(
+        {"name": "dem", "source": "packings", "tolerance": None},
+        100,
+        tr.stream_rng(0, "fabric"),
+        (grains, contacts),
+    )
     idx = np.sort(tr.stream_rng(0, "fabric").choice(300, size=100, replace=False))
     np.testing.assert_allclose(theta, fab[idx])
     assert info["n_used"] == 100 and not info["small_sample"]
@@ -148,7 +180,7 @@ def test_rebin_density_exact_on_sub_edges_and_mass():
     sub = e[::2][:21]
     q = S.rebin_density(p, e, sub)
     np.testing.assert_allclose(q, 0.5 * (p[0:40:2] + p[1:40:2]))
-    other = np.linspace(0, 6, 61)   # finer-than / shifted edges: mass conserved, 0 beyond
+    other = np.linspace(0, 6, 61)  # finer-than / shifted edges: mass conserved, 0 beyond
     r = S.rebin_density(p, e, other)
     assert np.sum(r * 0.1) == pytest.approx(np.sum(p * 0.1)) and np.all(r[50:] == 0)
 
@@ -165,23 +197,39 @@ def test_pf_features_density_of_an_exponential():
 def test_rms_s_and_dem_reference():
     s = np.linspace(-1, 1, 200001)
     for sig in (0.2, 0.25, 0.4):
-        g = np.cos(np.pi * s / 2) * np.exp(-s ** 2 / (2 * sig ** 2))
-        m2 = np.trapezoid(s ** 2 * g, s) / np.trapezoid(g, s)
+        g = np.cos(np.pi * s / 2) * np.exp(-(s**2) / (2 * sig**2))
+        m2 = np.trapezoid(s**2 * g, s) / np.trapezoid(g, s)
         assert S.rms_s_from_sigma(sig) == pytest.approx(np.sqrt(m2), rel=1e-8)
     # large σ: the cos(πs/2) limit, <s²> = 1 - 8/π²
-    assert S.rms_s_from_sigma(1e3) == pytest.approx(np.sqrt(1 - 8 / np.pi ** 2), rel=1e-5)
+    assert S.rms_s_from_sigma(1e3) == pytest.approx(np.sqrt(1 - 8 / np.pi**2), rel=1e-5)
     from conftest import dem_fits_of
 
     # the Z = 4 population's sigma, its standard deviation of s and beta by the estimator
-    full = dem_fits_of({("sigma", 4): (0.25, None), ("sigma_sd", 4): (0.23, None),
-                        ("beta", 4, "mle"): (4.0, None), ("beta", 4, "lsq_log"): (4.2, None)})
+    full = dem_fits_of(
+        {
+            ("sigma", 4): (0.25, None),
+            ("sigma_sd", 4): (0.23, None),
+            ("beta", 4, "mle"): (4.0, None),
+            ("beta", 4, "lsq_log"): (4.2, None),
+        }
+    )
     ref = S.dem_reference(full, "lsq_log")
-    assert (ref["sigma"], ref["sd"], ref["beta"], ref["beta_estimator"]) == \
-        (0.25, 0.23, 4.2, "lsq_log")
-    assert S.dem_reference(full)["beta"] == 4.0                    # by default: mle
+    assert (ref["sigma"], ref["sd"], ref["beta"], ref["beta_estimator"]) == (
+        0.25,
+        0.23,
+        4.2,
+        "lsq_log",
+    )
+    assert S.dem_reference(full)["beta"] == 4.0  # by default: mle
     # where the standard deviation of s or the estimator is not fitted: rms of s from σ, mle
-    part = dem_fits_of({("sigma", 4): (0.25, None), ("sigma_sd", 4): (None, None),
-                        ("beta", 4): (4.0, None), ("beta", 4, "lsq_log"): (None, None)})
+    part = dem_fits_of(
+        {
+            ("sigma", 4): (0.25, None),
+            ("sigma_sd", 4): (None, None),
+            ("beta", 4): (4.0, None),
+            ("beta", 4, "lsq_log"): (None, None),
+        }
+    )
     ref = S.dem_reference(part, "lsq_log")
     assert ref["sd"] == pytest.approx(S.rms_s_from_sigma(0.25)) and ref["beta"] == 4.0
     assert ref["beta_estimator"] == "mle" and ref["sd_source"] == "rms of s from sigma"
@@ -198,14 +246,24 @@ def test_state_sd_weights_each_fabric_equally():
 
 
 def _row(fabric, closure, sig, sd, beta, lo=None, hi=None):
-    return {"fabric": fabric, "closure": closure, "kind": "synthetic", "sigma_mle": sig,
-            "sigma_sd": sd, "beta_paper": beta, "beta_min": lo or beta, "beta_max": hi or beta}
+    return {
+        "fabric": fabric,
+        "closure": closure,
+        "kind": "synthetic",
+        "sigma_mle": sig,
+        "sigma_sd": sd,
+        "beta_paper": beta,
+        "beta_min": lo or beta,
+        "beta_max": hi or beta,
+    }
 
 
 def test_recommendation_sentences():
-    rows = [_row("dem", "full", 0.29, 0.26, 3.2, 3.0, 3.5),
-            _row("hardcore_60", "full", 0.26, 0.236, 3.9, 3.6, 4.6),
-            _row("hardcore_65", "full", 0.232, 0.21, 4.9, 4.4, 5.8)]
+    rows = [
+        _row("dem", "full", 0.29, 0.26, 3.2, 3.0, 3.5),
+        _row("hardcore_60", "full", 0.26, 0.236, 3.9, 3.6, 4.6),
+        _row("hardcore_65", "full", 0.232, 0.21, 4.9, 4.4, 5.8),
+    ]
     first, second, dem = S.recommendation(rows, "lsq_log")
     assert "closest" in first and "(hardcore_65, full)" in first and "-7%" in first
     assert "within ±10% of both: (hardcore_65, full)." in first
@@ -214,20 +272,31 @@ def test_recommendation_sentences():
     assert "(hardcore_60, full: β 3.60–4.60)" in first
     assert dem.startswith("With the DEM's own fabric the closest closure is (dem, full)")
     # a fit at a bound (NaN) is never the closest
-    rows += [_row("hardcore_70", "full", float("nan"), 0.2, 5.0),
-             _row("hardcore_69", "full", 0.25, 0.2, float("nan"))]
+    rows += [
+        _row("hardcore_70", "full", float("nan"), 0.2, 5.0),
+        _row("hardcore_69", "full", 0.25, 0.2, float("nan")),
+    ]
     assert "(hardcore_65, full)" in S.recommendation(rows, "lsq_log")[0]
 
 
 def test_summary_row_of_a_small_solve(tmp_path):
     theta = tr.synthetic_fabric(400, 60.0, np.random.default_rng(2))
     res = tr.solve(theta, 1.0, mode="full", n_loads=16, keep_states=True, max_iterations=60)
-    info = {"fabric": "hardcore_60", "kind": "synthetic", "min_separation_deg": 60.0,
-            "median_min_separation_deg": float(np.median(S.min_separation_deg(theta))),
-            "n_available": 400}
-    dem = {k: (np.full(len(e) - 1, 1.0 / (e[-1] - e[0])), e) for k, e in
-           (("P_f", np.linspace(0, 6, 61)), ("P_s", np.linspace(-1, 1, 41)),
-            ("P_t", np.linspace(0, 4, 41)))}
+    info = {
+        "fabric": "hardcore_60",
+        "kind": "synthetic",
+        "min_separation_deg": 60.0,
+        "median_min_separation_deg": float(np.median(S.min_separation_deg(theta))),
+        "n_available": 400,
+    }
+    dem = {
+        k: (np.full(len(e) - 1, 1.0 / (e[-1] - e[0])), e)
+        for k, e in (
+            ("P_f", np.linspace(0, 6, 61)),
+            ("P_s", np.linspace(-1, 1, 41)),
+            ("P_t", np.linspace(0, 4, 41)),
+        )
+    }
     row = S.summary_row(res, info, dem, S.state_sd(res.weights, res.s))
     assert row["x_deg"] == 60.0 and row["median_min_separation_deg"] > 60.0
     assert row["beta_min"] <= row["beta_paper"] <= row["beta_max"]
@@ -257,9 +326,16 @@ def test_rule_sensitivity_smoke(workflow_dir):
     write_fixture_ensemble(raw, n_z4=600)
     with h5py.File(raw, "r") as h5:
         grains, contacts = ({k: h5[g][k][()] for k in h5[g]} for g in ("grains", "contacts"))
-    write_tables(workflow_dir / "results/smoke/tables/ensemble.h5", grains, contacts,
-                 scene="smoke", seeds=[1, 2], sources=[], boundary_width=4.0,
-                 made_from=smoke_made_from())
+    write_tables(
+        workflow_dir / "results/smoke/tables/ensemble.h5",
+        grains,
+        contacts,
+        scene="smoke",
+        seeds=[1, 2],
+        sources=[],
+        boundary_width=4.0,
+        made_from=smoke_made_from(),
+    )
     # a dem_fits.json as the rule writes it (the sensitivity reads it through the checked
     # reader: format version, digest, fields)
     from edwards.formats.fits_json import write_dem_fits
@@ -271,22 +347,36 @@ def test_rule_sensitivity_smoke(workflow_dir):
     # the fixture's loads are synthetic (constant): give its Z = 4 entries the values the
     # figure marks (written, with its digest, by the rule's own writer)
     fits["sigma"]["4"]["value"], fits["beta"]["4"]["value"] = 0.28, 3.9
-    fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 2]}   # as dem_fits records it
-    fits["scene"] = "smoke"          # which scene's fits it is (edwards.pipeline.lineage.IDENTITY)
+    fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 2]}  # as dem_fits records it
+    fits["scene"] = "smoke"  # which scene's fits it is (edwards.pipeline.lineage.IDENTITY)
     write_dem_fits(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
     cfg_path = workflow_dir / "config/config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["sensitivity"] = {"closures": ["full"], "monodisperse_tolerances": [],
-                          "separations_deg": [60], "rsa_separations_deg": [],
-                          "n_bootstrap": 2, "min_fabrics": 1000}
+    cfg["sensitivity"] = {
+        "closures": ["full"],
+        "monodisperse_tolerances": [],
+        "separations_deg": [60],
+        "rsa_separations_deg": [],
+        "n_bootstrap": 2,
+        "min_fabrics": 1000,
+    }
     cfg_path.write_text(yaml.safe_dump(cfg))
-    run_snakemake(workflow_dir, "sensitivity", "results/smoke/theory/isotropic_full.h5",
-                  "--allowed-rules", "sensitivity_solve", "sensitivity_table",
-                  "sensitivity_figure", "sensitivity", "theory", "--config", "scene=smoke")
+    run_snakemake(
+        workflow_dir,
+        "sensitivity",
+        "results/smoke/theory/isotropic_full.h5",
+        "--allowed-rules",
+        "sensitivity_solve",
+        "sensitivity_table",
+        "sensitivity_figure",
+        "sensitivity",
+        "theory",
+        "--config",
+        "scene=smoke",
+    )
     out = workflow_dir / "results/smoke/sensitivity"
     df = pd.read_csv(out / "sensitivity.csv")
-    assert df[["fabric", "closure"]].values.tolist() == [["dem", "full"],
-                                                         ["hardcore_60", "full"]]
+    assert df[["fabric", "closure"]].values.tolist() == [["dem", "full"], ["hardcore_60", "full"]]
     dem = df.iloc[0]
     # 600 fixture grains < 2000 smoke fabrics: all used, flagged, bootstrapped
     assert dem["n_fabrics"] == 600 and dem["small_sample"] and dem["boot_sd_sigma_mle"] > 0
@@ -295,11 +385,16 @@ def test_rule_sensitivity_smoke(workflow_dir):
     validated = yaml.safe_load(cfg_path.read_text())
     validate(validated, str(workflow_dir / "workflow/schemas/config.schema.yaml"))
     th = validated["scenes"]["smoke"]["theory"]
-    direct = tr.solve(tr.synthetic_fabric(th["n_fabrics"], 60.0, tr.stream_rng(0, "fabric")),
-                      1.0, mode="full", n_loads=th["n_loads"],
-                      max_iterations=th["max_iterations"], tolerance_l1=th["tolerance_l1"],
-                      tolerance_params=th["tolerance_params"],
-                      grids=tr.angles.force_table_grids(None, False)[1])
+    direct = tr.solve(
+        tr.synthetic_fabric(th["n_fabrics"], 60.0, tr.stream_rng(0, "fabric")),
+        1.0,
+        mode="full",
+        n_loads=th["n_loads"],
+        max_iterations=th["max_iterations"],
+        tolerance_l1=th["tolerance_l1"],
+        tolerance_params=th["tolerance_params"],
+        grids=tr.angles.force_table_grids(None, False)[1],
+    )
     assert df.iloc[1]["sigma_mle"] == pytest.approx(direct.sigma["mle"], rel=1e-9)
     assert df.iloc[1]["beta_lsq_log"] == pytest.approx(direct.beta["lsq_log"], rel=1e-9)
     # the DEM fabric's full solve is the scene's own theory, number for number
@@ -316,9 +411,17 @@ def test_rule_sensitivity_smoke(workflow_dir):
     # fits from another config (other seeds recorded) are refused, naming the file
     fits["made_from"] = {"made_from": smoke_made_from(), "seeds": [1, 3]}
     write_dem_fits(workflow_dir / "results/smoke/tables/dem_fits.json", fits)
-    proc = run_snakemake(workflow_dir, "sensitivity", "--allowed-rules", "sensitivity_table",
-                         "sensitivity_figure", "sensitivity", "--config", "scene=smoke",
-                         check=False)
+    proc = run_snakemake(
+        workflow_dir,
+        "sensitivity",
+        "--allowed-rules",
+        "sensitivity_table",
+        "sensitivity_figure",
+        "sensitivity",
+        "--config",
+        "scene=smoke",
+        check=False,
+    )
     assert proc.returncode != 0
     log = (workflow_dir / "logs/smoke/sensitivity_table/sensitivity_table.log").read_text()
     assert "dem_fits.json" in log and "seeds" in log
@@ -328,8 +431,14 @@ def test_rule_sensitivity_smoke(workflow_dir):
 def test_grain_anisotropy_exact_and_ordering_sentence():
     th = np.deg2rad([[0.0, 90.0, 180.0, 270.0], [0.0, 180.0, 0.0, 180.0], [0, 60, 180, 240]])
     np.testing.assert_allclose(S.grain_anisotropy(th), [0.0, 1.0, 0.5], atol=1e-12)
-    rows = [{**_row(f"f{i}", "full", 0.2 + 0.02 * i, 0.2, 5.0 - 0.3 * i), "fabric_a2": 0.1 * i,
-             "median_min_separation_deg": [60.0, 50.0, 70.0, 65.0][i]} for i in range(4)]
+    rows = [
+        {
+            **_row(f"f{i}", "full", 0.2 + 0.02 * i, 0.2, 5.0 - 0.3 * i),
+            "fabric_a2": 0.1 * i,
+            "median_min_separation_deg": [60.0, 50.0, 70.0, 65.0][i],
+        }
+        for i in range(4)
+    ]
     (sentence,) = S.ordering(rows)
     assert "4 fabrics of closure `full`" in sentence
     assert "a₂ is +1.00 for σ and -1.00 for β" in sentence

@@ -19,9 +19,9 @@ def test_a_shown_param_is_its_value_but_in_the_report():
     caption = shown("**Fig. 1** :math:`P_f`\nmore", "Fig. 1: P_f")
     scene = shown({"n_grains": 600, "theory": {"n_loads": 8}}, "the scene")
     assert f"caption={caption}, scene={scene}" == "caption=Fig. 1: P_f, scene=the scene"
-    assert repr(caption) == repr("**Fig. 1** :math:`P_f`\nmore")        # the rerun trigger
+    assert repr(caption) == repr("**Fig. 1** :math:`P_f`\nmore")  # the rerun trigger
     assert repr(scene) == repr({"n_grains": 600, "theory": {"n_loads": 8}})
-    assert str(caption) == "**Fig. 1** :math:`P_f`\nmore"                # the caption template
+    assert str(caption) == "**Fig. 1** :math:`P_f`\nmore"  # the caption template
     assert json.loads(json.dumps(scene)) == {"n_grains": 600, "theory": {"n_loads": 8}}
     back = pickle.loads(pickle.dumps(scene))
     assert back == scene and f"{back}" == "the scene"
@@ -40,5 +40,4 @@ def test_every_figure_is_a_target_by_its_number():
     text = (ROOT / "workflow" / "rules" / "figures.smk").read_text()
     block = re.search(r"\nlocalrules:\n((?:    \w+,\n)+)", text).group(1)
     assert block.split() == [f"{specs.short_name(n)}," for n in specs.FIGURES]
-    assert [specs.short_name(n) for n in specs.FIGURES] == ["fig1", "fig2", "fig3", "fig4",
-                                                            "fig5"]
+    assert [specs.short_name(n) for n in specs.FIGURES] == ["fig1", "fig2", "fig3", "fig4", "fig5"]

@@ -36,9 +36,10 @@ from h5compare import h5_differences, json_same
 
 pytestmark = [
     pytest.mark.slow,
-    pytest.mark.skipif(shutil.which("sbatch") is None
-                       or os.environ.get("EDWARDS_SLURM_TEST") != "1",
-                       reason="opt-in: needs sbatch on PATH and EDWARDS_SLURM_TEST=1"),
+    pytest.mark.skipif(
+        shutil.which("sbatch") is None or os.environ.get("EDWARDS_SLURM_TEST") != "1",
+        reason="opt-in: needs sbatch on PATH and EDWARDS_SLURM_TEST=1",
+    ),
 ]
 
 ACCOUNT = os.environ.get("EDWARDS_SLURM_ACCOUNT", "edwards")
@@ -49,13 +50,18 @@ PARTITION = os.environ.get("EDWARDS_SLURM_PARTITION", "local")
 LIMIT = int(os.environ.get("EDWARDS_SLURM_TIMEOUT", "1200"))
 SQUEUE_FORMAT = "%i|%T|%k|%V|%S|%e"
 SUBMITTED = re.compile(
-    r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/")
+    r"has been submitted with SLURM jobid (\d+) \(log: \S*/(rule|group)_([\w.]+)/"
+)
 
 
 def _squeue() -> dict[str, dict]:
     """Every job squeue still knows (MinJobAge after its end): id -> state, comment, times."""
-    out = subprocess.run(["squeue", "--states=all", "--noheader", "-o", SQUEUE_FORMAT],
-                         capture_output=True, text=True, timeout=30)
+    out = subprocess.run(
+        ["squeue", "--states=all", "--noheader", "-o", SQUEUE_FORMAT],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     jobs = {}
     for line in out.stdout.splitlines():
         parts = line.strip().split("|")
@@ -84,16 +90,31 @@ class Monitor(threading.Thread):
             if jobid in self.before:
                 continue
             self.jobs[jobid] = info
-            if (self.cancelled is None and info["state"] == "RUNNING"
-                    and info["comment"].startswith("rule_pack")):
+            if (
+                self.cancelled is None
+                and info["state"] == "RUNNING"
+                and info["comment"].startswith("rule_pack")
+            ):
                 subprocess.run(["scancel", jobid], check=True, timeout=30)
                 self.cancelled = jobid
 
 
 def _sacct_states(jobids) -> dict[str, str] | None:
     """Final states from sacct, or None on a cluster without job accounting."""
-    proc = subprocess.run(["sacct", "-X", "--parsable2", "--noheader", "--format=JobIdRaw,State",
-                           "-j", ",".join(jobids)], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [
+            "sacct",
+            "-X",
+            "--parsable2",
+            "--noheader",
+            "--format=JobIdRaw,State",
+            "-j",
+            ",".join(jobids),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     if proc.returncode != 0:
         return None
     return dict(line.split("|", 1) for line in proc.stdout.splitlines() if "|" in line)
@@ -122,8 +143,14 @@ def overhead(jobs: dict[str, dict], log: str, benchmarks: Path) -> dict[str, flo
             t = datetime.strptime(stamp, "%a %b %d %H:%M:%S %Y").timestamp()
             finished[slurm_of[job]] = min(t, finished.get(slurm_of[job], t))
     noticed = sum(t - _seconds(jobs[j]["end"]) for j, t in finished.items())
-    return dict(jobs=len(jobs), queued=queued, in_job=in_job, rule=round(rule, 1),
-                startup=round(in_job - rule, 1), noticed=noticed)
+    return dict(
+        jobs=len(jobs),
+        queued=queued,
+        in_job=in_job,
+        rule=round(rule, 1),
+        startup=round(in_job - rule, 1),
+        noticed=noticed,
+    )
 
 
 def _slurm_jobs_of_rule_jobs(log: str) -> dict[str, str]:
@@ -147,21 +174,37 @@ def _slurm_jobs_of_rule_jobs(log: str) -> dict[str, str]:
 def _require_cluster():
     ping = subprocess.run(["scontrol", "ping"], capture_output=True, text=True, timeout=30)
     if ping.returncode != 0 or "UP" not in ping.stdout:
-        pytest.fail(f"no SLURM controller answers ({ping.stdout.strip()} {ping.stderr.strip()}); "
-                    "start one with `bash tools/local_slurm.sh up`")
+        pytest.fail(
+            f"no SLURM controller answers ({ping.stdout.strip()} {ping.stderr.strip()}); "
+            "start one with `bash tools/local_slurm.sh up`"
+        )
 
 
 def _cluster_run(workdir: Path) -> tuple[subprocess.CompletedProcess, Monitor, float]:
-    cmd = ["nice", "-n", "5", "timeout", "-k", "30", str(LIMIT),
-           sys.executable, "-m", "snakemake", "--profile", "profiles/slurm",
-           "--config", "scene=smoke",
-           "--default-resources", f"slurm_account={ACCOUNT}", f"slurm_partition={PARTITION}"]
+    cmd = [
+        "nice",
+        "-n",
+        "5",
+        "timeout",
+        "-k",
+        "30",
+        str(LIMIT),
+        sys.executable,
+        "-m",
+        "snakemake",
+        "--profile",
+        "profiles/slurm",
+        "--config",
+        "scene=smoke",
+        "--default-resources",
+        f"slurm_account={ACCOUNT}",
+        f"slurm_partition={PARTITION}",
+    ]
     monitor = Monitor(before=set(_squeue()))
     monitor.start()
     start = time.monotonic()
     try:
-        proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True,
-                              timeout=LIMIT + 60)
+        proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=LIMIT + 60)
     finally:
         monitor.done.set()
         monitor.join(timeout=60)
@@ -180,9 +223,23 @@ def runs(tmp_path_factory):
     local, cluster = copy_workflow(base / "local"), copy_workflow(base / "cluster")
     # The local run goes while the cluster run mostly waits (job start-up, status polls).
     local_run = subprocess.Popen(
-        ["nice", "-n", "5", sys.executable, "-m", "snakemake", "--cores", "2",
-         "--config", "scene=smoke"], cwd=local, stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT, text=True)
+        [
+            "nice",
+            "-n",
+            "5",
+            sys.executable,
+            "-m",
+            "snakemake",
+            "--cores",
+            "2",
+            "--config",
+            "scene=smoke",
+        ],
+        cwd=local,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         proc, monitor, cluster_seconds = _cluster_run(cluster)
         local_log, _ = local_run.communicate(timeout=LIMIT)
@@ -190,21 +247,29 @@ def runs(tmp_path_factory):
         if local_run.poll() is None:
             local_run.kill()
     elapsed = re.search(r"Elapsed time: (\d+):(\d+):([\d.]+)", local_log or "")
-    local_seconds = (int(elapsed[1]) * 3600 + int(elapsed[2]) * 60 + float(elapsed[3])
-                     if elapsed else float("nan"))
+    local_seconds = (
+        int(elapsed[1]) * 3600 + int(elapsed[2]) * 60 + float(elapsed[3])
+        if elapsed
+        else float("nan")
+    )
     assert local_run.returncode == 0, f"local run failed:\n{local_log[-8000:]}"
     log = proc.stdout + proc.stderr
     (cluster / "cluster_run.log").write_text(log)
     assert proc.returncode == 0, (
         f"cluster run failed (rc {proc.returncode}; 124, 137 or -9: ended by timeout after "
         f"{LIMIT} s):\n"
-        f"{log[-8000:]}")
+        f"{log[-8000:]}"
+    )
     submitted = {m.group(1): m.group(3) for m in SUBMITTED.finditer(log)}
     jobs = {j: monitor.jobs[j] for j in submitted if j in monitor.jobs}
-    times = overhead({j: v for j, v in jobs.items() if j != monitor.cancelled}, log,
-                     cluster / "benchmarks" / "smoke")
-    summary = dict(local_seconds=round(local_seconds, 1), cluster_seconds=round(cluster_seconds, 1),
-                   **times)
+    times = overhead(
+        {j: v for j, v in jobs.items() if j != monitor.cancelled},
+        log,
+        cluster / "benchmarks" / "smoke",
+    )
+    summary = dict(
+        local_seconds=round(local_seconds, 1), cluster_seconds=round(cluster_seconds, 1), **times
+    )
     print("\nsmoke scene, local vs one-node SLURM:", json.dumps(summary))
     return dict(local=local, cluster=cluster, log=log, submitted=submitted, monitor=monitor)
 
@@ -248,8 +313,11 @@ def test_cancelled_job_is_reported_and_resubmitted(runs):
     jobid = monitor.cancelled
     assert f"SLURM-job '{jobid}' failed, SLURM status is: 'CANCELLED'" in log
     seed = re.search(r"wildcards_(\S+)", monitor.jobs[jobid]["comment"]).group(1)
-    again = [j for j, info in monitor.jobs.items() if j in submitted and j != jobid
-             and info["comment"] == monitor.jobs[jobid]["comment"]]
+    again = [
+        j
+        for j, info in monitor.jobs.items()
+        if j in submitted and j != jobid and info["comment"] == monitor.jobs[jobid]["comment"]
+    ]
     assert len(again) == 1 and int(again[0]) > int(jobid), (seed, again)
     assert monitor.jobs[again[0]]["state"] == "COMPLETED"
 

@@ -8,16 +8,30 @@ import pytest
 
 from edwards.formats.tables import CONTACT_COLUMNS, GRAIN_COLUMNS
 from edwards.tables.loads import packing_tables
-from edwards.formats.tables import (TablesFormatError, merge_tables, read_attrs, read_tables,
-                                    write_tables)
+from edwards.formats.tables import (
+    TablesFormatError,
+    merge_tables,
+    read_attrs,
+    read_tables,
+    write_tables,
+)
 from helpers import make_packing
 from h5edit import resealed
 
 
 def _write_seed(path, seed, width=2.0):
     g, c = packing_tables(make_packing(n_side=14, seed=seed), width)
-    write_tables(path, g, c, scene="unit", seeds=[seed], sources=[f"packings/seed{seed}.h5"],
-                 boundary_width=width, boundary_lengths={seed: 2.4}, params={"seed": seed})
+    write_tables(
+        path,
+        g,
+        c,
+        scene="unit",
+        seeds=[seed],
+        sources=[f"packings/seed{seed}.h5"],
+        boundary_width=width,
+        boundary_lengths={seed: 2.4},
+        params={"seed": seed},
+    )
     return g, c
 
 
@@ -35,15 +49,22 @@ def test_round_trip_keeps_columns_dtypes_and_values(tmp_path):
     assert a["sources"] == ["packings/seed3.h5"] and a["boundary_width"] == 2.0
     assert a["boundary_lengths"] == {"3": 2.4}
     assert "git_commit" in a and "versions" in a and '"seed": 3' in a["parameters"]
-    with h5py.File(path) as f:     # one 1-D dataset per column
+    with h5py.File(path) as f:  # one 1-D dataset per column
         assert all(f["grains"][k].ndim == 1 for k in GRAIN_COLUMNS)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["seed3.h5"]   # no temporary left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["seed3.h5"]  # no temporary left
 
 
 def test_absolute_sources_are_stored_by_name(tmp_path):
     g, c = packing_tables(make_packing(n_side=10), 1.0)
-    write_tables(tmp_path / "t.h5", g, c, scene="unit", seeds=[1],
-                 sources=[tmp_path / "seed1.h5"], boundary_width=1.0)
+    write_tables(
+        tmp_path / "t.h5",
+        g,
+        c,
+        scene="unit",
+        seeds=[1],
+        sources=[tmp_path / "seed1.h5"],
+        boundary_width=1.0,
+    )
     assert read_attrs(tmp_path / "t.h5")["sources"] == ["seed1.h5"]
 
 
@@ -56,8 +77,10 @@ def test_merge_concatenates_seeds_and_records_sources(tmp_path):
     g, c = read_tables(out)
     assert len(g) == sum(len(p[0]["grain"]) for p in parts)
     assert len(c) == sum(len(p[1]["grain"]) for p in parts)
-    assert g.groupby("seed").size().to_dict() == {1: len(parts[0][0]["grain"]),
-                                                   2: len(parts[1][0]["grain"])}
+    assert g.groupby("seed").size().to_dict() == {
+        1: len(parts[0][0]["grain"]),
+        2: len(parts[1][0]["grain"]),
+    }
     np.testing.assert_array_equal(g.loc[g.seed == 2, "w_x"].to_numpy(), parts[1][0]["w_x"])
 
 

@@ -27,6 +27,7 @@ def _workflow_jobs():
 
     return workflow_jobs
 
+
 SCHEMA = str(ROOT / "workflow" / "schemas" / "config.schema.yaml")
 
 
@@ -39,8 +40,8 @@ def shipped_config():
 # ----------------------------------------------------------------------------- metrics
 def test_l1_distance_identical_disjoint_and_refusals():
     edges = np.linspace(0.0, 4.0, 5)
-    p = np.array([0.5, 0.5, 0.0, 0.0])     # normalised on [0, 2)
-    q = np.array([0.0, 0.0, 0.5, 0.5])     # normalised on [2, 4)
+    p = np.array([0.5, 0.5, 0.0, 0.0])  # normalised on [0, 2)
+    q = np.array([0.0, 0.0, 0.5, 0.5])  # normalised on [2, 4)
     assert T.l1_distance(p, p, edges) == 0.0
     assert T.l1_distance(p, q, edges) == pytest.approx(2.0)
     assert T.l1_distance(p, 0.5 * (p + q), edges) == pytest.approx(1.0)
@@ -60,11 +61,18 @@ def test_density_l1_refuses_different_bins():
 def fits(sig4, beta4, ci=(0.2, 0.3), status4="fitted"):
     from conftest import dem_fits_of
 
-    return dem_fits_of({("sigma", "3"): (0.3, ci),
-                        ("sigma", "4"): (sig4 if status4 == "fitted" else None, ci),
-                        ("sigma", "5"): (0.2, None), ("sigma", "all"): (0.25, ci),
-                        ("beta", "3"): (2.0, (1.5, 2.5)), ("beta", "4"): (beta4, (3.0, 5.0)),
-                        ("beta", "5"): (6.0, None), ("beta", "all"): (5.0, (4.0, 6.0))})
+    return dem_fits_of(
+        {
+            ("sigma", "3"): (0.3, ci),
+            ("sigma", "4"): (sig4 if status4 == "fitted" else None, ci),
+            ("sigma", "5"): (0.2, None),
+            ("sigma", "all"): (0.25, ci),
+            ("beta", "3"): (2.0, (1.5, 2.5)),
+            ("beta", "4"): (beta4, (3.0, 5.0)),
+            ("beta", "5"): (6.0, None),
+            ("beta", "all"): (5.0, (4.0, 6.0)),
+        }
+    )
 
 
 def test_fit_deltas_sign_is_setting_minus_reference_and_none_when_unfitted():
@@ -84,13 +92,19 @@ def test_ci_widths():
 
 
 def test_shared_jobs_are_counted_in_full_in_total_and_not_in_own():
-    scenes = {"paper": {"seeds": [1, 2, 3]},
-              "tradeoff_seeds2": {"seeds": [1, 2], "packings_from": "paper"},
-              "tradeoff_theory_f5": {"seeds": [1, 2, 3], "packings_from": "paper",
-                                     "tables_from": "paper"}}
+    scenes = {
+        "paper": {"seeds": [1, 2, 3]},
+        "tradeoff_seeds2": {"seeds": [1, 2], "packings_from": "paper"},
+        "tradeoff_theory_f5": {
+            "seeds": [1, 2, 3],
+            "packings_from": "paper",
+            "tables_from": "paper",
+        },
+    }
     J = _workflow_jobs()
-    jobs = J.scene_jobs("tradeoff_seeds2", scenes, ["isotropic"], fits="tables",
-                        modes=["separable"])
+    jobs = J.scene_jobs(
+        "tradeoff_seeds2", scenes, ["isotropic"], fits="tables", modes=["separable"]
+    )
     assert ("tradeoff_seeds2", "theory", "isotropic_separable") in jobs
     assert ("paper", "pack", "seed1") in jobs and ("paper", "pack", "seed3") not in jobs
     assert ("tradeoff_seeds2", "grains", "seed2") in jobs
@@ -102,8 +116,9 @@ def test_shared_jobs_are_counted_in_full_in_total_and_not_in_own():
     assert t["reused"] == pytest.approx(20.0)
     assert t["by_rule"]["pack"] == pytest.approx(20.0)
     assert J.benchmark_path(jobs[0]) == "benchmarks/paper/pack/seed1.tsv"
-    jobs = J.scene_jobs("tradeoff_theory_f5", scenes, ["isotropic"], fits=None,
-                        modes=["separable", "full"])
+    jobs = J.scene_jobs(
+        "tradeoff_theory_f5", scenes, ["isotropic"], fits=None, modes=["separable", "full"]
+    )
     assert [j[2] for j in jobs if j[1] == "theory"] == ["isotropic_separable", "isotropic_full"]
     assert {j[0] for j in jobs if j[1] != "theory"} == {"paper"}
     assert not any(j[1] == "dem_fits" for j in jobs)
@@ -112,10 +127,12 @@ def test_shared_jobs_are_counted_in_full_in_total_and_not_in_own():
 
 
 def test_cheapest_within_requires_bias_and_half_width():
-    rows = [dict(dsigma_4=0.001, ci_sigma_4=0.05, time_total_s=10.0),   # too wide
-            dict(dsigma_4=0.004, ci_sigma_4=0.01, time_total_s=50.0),   # ok
-            dict(dsigma_4=0.0, ci_sigma_4=0.008, time_total_s=100.0),   # ok, dearer
-            dict(dsigma_4=None, ci_sigma_4=None, time_total_s=1.0)]
+    rows = [
+        dict(dsigma_4=0.001, ci_sigma_4=0.05, time_total_s=10.0),  # too wide
+        dict(dsigma_4=0.004, ci_sigma_4=0.01, time_total_s=50.0),  # ok
+        dict(dsigma_4=0.0, ci_sigma_4=0.008, time_total_s=100.0),  # ok, dearer
+        dict(dsigma_4=None, ci_sigma_4=None, time_total_s=1.0),
+    ]
     assert T.cheapest_within(rows, "sigma_4", 0.01, "ci_sigma_4")["time_total_s"] == 50.0
     assert T.cheapest_within(rows, "sigma_4", 0.01, None)["time_total_s"] == 10.0
     assert T.cheapest_within(rows, "sigma_4", 1e-4, "ci_sigma_4") is None
@@ -132,13 +149,16 @@ def test_plan_of_the_shipped_config_reuses_paper_packings_and_names_scenes():
     for name, sc in new.items():
         if name.startswith("tradeoff_seeds") and "_p" not in name:
             assert sc["packings_from"] == "paper" and "tables_from" not in sc
-            assert sc["seeds"] == cfg["scenes"]["paper"]["seeds"][:len(sc["seeds"])]
+            assert sc["seeds"] == cfg["scenes"]["paper"]["seeds"][: len(sc["seeds"])]
         if name.startswith("tradeoff_theory"):
             assert sc["tables_from"] == "paper" and sc["packings_from"] == "paper"
-        if name in ("tradeoff_n1000", "tradeoff_n4000") or name.startswith("tradeoff_ftol") \
-                or "_p1e" in name:
+        if (
+            name in ("tradeoff_n1000", "tradeoff_n4000")
+            or name.startswith("tradeoff_ftol")
+            or "_p1e" in name
+        ):
             assert "packings_from" not in sc, name
-        if name == "tradeoff_n4000_seeds4":     # p = 1e-4 of the pressure knob
+        if name == "tradeoff_n4000_seeds4":  # p = 1e-4 of the pressure knob
             assert sc["packings_from"] == "tradeoff_n4000"
         assert sc["loadings"] == ["isotropic"]
         assert sc["fit"]["n_bootstrap"] == cfg["tradeoff"]["n_bootstrap"] >= 200
@@ -165,12 +185,18 @@ def test_every_generated_scene_passes_config_validation():
 
 def test_plan_refusals_name_the_setting():
     cfg = shipped_config()
-    tr = {"base": "paper", "loading": "isotropic",
-          "knobs": {"seeds": {"settings": [{"n_seeds": 1}, {"n_seeds": 99}]}}}
+    tr = {
+        "base": "paper",
+        "loading": "isotropic",
+        "knobs": {"seeds": {"settings": [{"n_seeds": 1}, {"n_seeds": 99}]}},
+    }
     with pytest.raises(T.TradeoffError, match=r"seeds.settings\[1\].*n_seeds = 99"):
         T.plan(tr, cfg["scenes"])
-    tr = {"base": "paper", "loading": "isotropic",
-          "knobs": {"x": {"settings": [{"n_grain": 5}, {}]}}}
+    tr = {
+        "base": "paper",
+        "loading": "isotropic",
+        "knobs": {"x": {"settings": [{"n_grain": 5}, {}]}},
+    }
     with pytest.raises(T.TradeoffError, match="unknown scene key 'n_grain'"):
         T.plan(tr, cfg["scenes"])
     with pytest.raises(T.TradeoffError, match="no such scene"):
@@ -194,7 +220,7 @@ def test_check_reuse_refuses_other_physics_or_foreign_seeds():
 
 
 # ----------------------------------------------------------------------------- workflow
-@pytest.mark.slow   # runs Snakemake
+@pytest.mark.slow  # runs Snakemake
 def test_dry_run_reuses_paper_packings_for_seed_and_theory_knobs(workflow_dir):
     proc = run_snakemake(workflow_dir, "-n", "tradeoff", timeout=300)
     out = proc.stdout
@@ -203,34 +229,57 @@ def test_dry_run_reuses_paper_packings_for_seed_and_theory_knobs(workflow_dir):
     packs = [p for p in produced if "/packings/" in p]
     assert packs, "no pack job planned"
     # seeds and theory knobs: no packing of their own; theory knobs: no tables either
-    assert not [p for p in packs if re.match(r"results/tradeoff_(seeds\d+|theory)[/_]", p)
-                and "_p1e" not in p]
-    assert not [p for p in produced if p.startswith("results/tradeoff_theory")
-                and "/tables/" in p]
+    assert not [
+        p
+        for p in packs
+        if re.match(r"results/tradeoff_(seeds\d+|theory)[/_]", p) and "_p1e" not in p
+    ]
+    assert not [p for p in produced if p.startswith("results/tradeoff_theory") and "/tables/" in p]
     cfg = shipped_config()
     new, _ = T.plan(cfg["tradeoff"], cfg["scenes"])
-    n_packs = sum(len(sc["seeds"]) for n, sc in {**new, "paper": cfg["scenes"]["paper"]}.items()
-                  if "packings_from" not in sc)
+    n_packs = sum(
+        len(sc["seeds"])
+        for n, sc in {**new, "paper": cfg["scenes"]["paper"]}.items()
+        if "packings_from" not in sc
+    )
     assert len(set(packs)) == n_packs
     # the tradeoff is not part of `all`
     proc = run_snakemake(workflow_dir, "-n", timeout=300)
     assert "tradeoff_table" not in proc.stdout
 
 
-MINI_SCENE = dict(n_grains=200, diameter_min=1.0, diameter_max=1.5, seeds=[1, 2],
-                  pressure=1e-3, force_tolerance=1e-9, pressure_tolerance=1e-6,
-                  boundary_width=2.0, loadings=["isotropic"],
-                  theory=dict(n_fabrics=200, n_loads=8, max_iterations=10),
-                  fit=dict(n_bootstrap=20))
-MINI_TRADEOFF = dict(base="mini", n_bootstrap=20, loading="isotropic", knobs=dict(
-    n_grains=dict(settings=[dict(n_grains=100), dict(n_grains=200)]),
-    seeds=dict(settings=[dict(n_seeds=1), dict(n_seeds=2)]),
-    pressure=dict(common=dict(n_seeds=1), settings=[dict(pressure=1e-2), dict(pressure=1e-3)]),
-    theory_samples=dict(settings=[dict(theory=dict(n_fabrics=60, n_loads=4)),
-                                  dict(theory=dict(n_fabrics=200, n_loads=8))])))
+MINI_SCENE = dict(
+    n_grains=200,
+    diameter_min=1.0,
+    diameter_max=1.5,
+    seeds=[1, 2],
+    pressure=1e-3,
+    force_tolerance=1e-9,
+    pressure_tolerance=1e-6,
+    boundary_width=2.0,
+    loadings=["isotropic"],
+    theory=dict(n_fabrics=200, n_loads=8, max_iterations=10),
+    fit=dict(n_bootstrap=20),
+)
+MINI_TRADEOFF = dict(
+    base="mini",
+    n_bootstrap=20,
+    loading="isotropic",
+    knobs=dict(
+        n_grains=dict(settings=[dict(n_grains=100), dict(n_grains=200)]),
+        seeds=dict(settings=[dict(n_seeds=1), dict(n_seeds=2)]),
+        pressure=dict(common=dict(n_seeds=1), settings=[dict(pressure=1e-2), dict(pressure=1e-3)]),
+        theory_samples=dict(
+            settings=[
+                dict(theory=dict(n_fabrics=60, n_loads=4)),
+                dict(theory=dict(n_fabrics=200, n_loads=8)),
+            ]
+        ),
+    ),
+)
 
 
-@pytest.mark.slow   # runs Snakemake: the whole study on a tiny scene
+@pytest.mark.slow  # runs Snakemake: the whole study on a tiny scene
 def test_tiny_real_run_of_the_tradeoff_machinery(workflow_dir):
     cfg_path = workflow_dir / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
@@ -239,9 +288,14 @@ def test_tiny_real_run_of_the_tradeoff_machinery(workflow_dir):
     cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     run_snakemake(workflow_dir, "tradeoff", timeout=600)
     res = workflow_dir / "results" / "tradeoff"
-    for name in ("tradeoff.csv", "tradeoff.md", "recommendation.md",
-                 "tradeoff_error_vs_time.pdf", "tradeoff_error_vs_time.png",
-                 "tradeoff_error_vs_time.csv"):
+    for name in (
+        "tradeoff.csv",
+        "tradeoff.md",
+        "recommendation.md",
+        "tradeoff_error_vs_time.pdf",
+        "tradeoff_error_vs_time.png",
+        "tradeoff_error_vs_time.csv",
+    ):
         assert (res / name).stat().st_size > 0, name
     # the figure's CSV is what it plots: every setting once per panel, errors >= the floor
     plotted = pd.read_csv(res / "tradeoff_error_vs_time.csv")

@@ -34,12 +34,13 @@ def aniso_solve():
 # Geometry: rays against exact results and against the 4x4 oracle
 # ---------------------------------------------------------------------------------------------
 
+
 def test_square_fabric_rays_are_the_two_diametric_pairs():
     rf, rs, n = tr.stable_rays(np.array([[0, 90, 180, 270]]) * DEG)
     assert n[0] == 2
     np.testing.assert_allclose(rs[0], [1.0, -1.0], atol=1e-12)
-    np.testing.assert_allclose(rf[0, 0], [1, 0, 1, 0], atol=1e-12)   # w = (1, 0)
-    np.testing.assert_allclose(rf[0, 1], [0, 1, 0, 1], atol=1e-12)   # w = (0, 1)
+    np.testing.assert_allclose(rf[0, 0], [1, 0, 1, 0], atol=1e-12)  # w = (1, 0)
+    np.testing.assert_allclose(rf[0, 1], [0, 1, 0, 1], atol=1e-12)  # w = (0, 1)
 
 
 @pytest.mark.parametrize("alpha_deg", [10.0, 30.0, 60.0])
@@ -63,7 +64,7 @@ def test_family_fixed_point_any_P_keeps_exponential():
     r = tr.solve(theta, 1.0, n_loads=32, initial="exponential", max_iterations=3)
     k = np.sin(a) + np.cos(a)
     assert r.history["ratio"][-1] == pytest.approx((1 + np.sin(a)) / np.cos(a), rel=0.02)
-    assert r.history["beta_moments"][-1] == pytest.approx((1 + k) ** 2 / (1 + k ** 2), rel=0.03)
+    assert r.history["beta_moments"][-1] == pytest.approx((1 + k) ** 2 / (1 + k**2), rel=0.03)
     c = 0.5 * (r.f_edges[1:] + r.f_edges[:-1])
     sel = c < 4
     np.testing.assert_allclose(r.P_f[sel], np.exp(-c[sel]), rtol=0.08, atol=0.01)
@@ -88,7 +89,7 @@ def test_stable_cone_matches_4x4_solve_on_random_fabrics():
     theta = rng.uniform(0, 2 * np.pi, size=(3000, 4))
     rf, rs, n = tr.stable_rays(theta)
     has = n > 0
-    assert 0.2 < has.mean() < 0.8          # both spanning and half-plane fabrics occur
+    assert 0.2 < has.mean() < 0.8  # both spanning and half-plane fabrics occur
     # every fabric without rays really has its contacts in one half plane (a gap > pi)
     srt = np.sort(theta, axis=1)
     gaps = np.diff(np.concatenate([srt, srt[:, :1] + 2 * np.pi], axis=1), axis=1)
@@ -119,7 +120,7 @@ def test_stable_cone_matches_4x4_solve_on_random_fabrics():
 
 SINGULAR = {
     "mirror_diametric_45": [45, 135, 225, 315],
-    "tan_surface": [20, 160, 230, 310],           # |tan t1 tan t3| = |tan t2 tan t4|
+    "tan_surface": [20, 160, 230, 310],  # |tan t1 tan t3| = |tan t2 tan t4|
     "three_in_quadrant_one_opposite": [10, 20, 30, 200],
     "coincident": [10, 10, 150, 250],
     "diametric_pair_half_plane": [0, 60, 120, 180],
@@ -136,18 +137,22 @@ def test_singular_fabrics_are_handled_by_the_ray_form(name):
     for r in rf[0]:
         assert abs(np.sum(r * np.cos(theta[0]))) < 1e-9
         assert abs(np.sum(r * np.sin(theta[0]))) < 1e-9
-        assert 0.5 * np.sum(r * (np.abs(np.cos(theta[0])) + np.abs(np.sin(theta[0])))) \
-            == pytest.approx(1.0)
+        assert 0.5 * np.sum(
+            r * (np.abs(np.cos(theta[0])) + np.abs(np.sin(theta[0])))
+        ) == pytest.approx(1.0)
     if name != "coincident":
-        M = np.stack([np.cos(theta), np.sin(theta), np.abs(np.cos(theta)),
-                      np.abs(np.sin(theta))], axis=1)
-        assert np.linalg.cond(M[0]) > 1e10            # the 4x4 solve is singular here
+        M = np.stack(
+            [np.cos(theta), np.sin(theta), np.abs(np.cos(theta)), np.abs(np.sin(theta))], axis=1
+        )
+        assert np.linalg.cond(M[0]) > 1e10  # the 4x4 solve is singular here
         assert rs[0, 0] == pytest.approx(rs[0, 1], abs=1e-9)  # stable interval is a point
 
 
 def test_solver_on_singular_fabrics_is_finite():
-    theta = np.vstack([np.tile(np.array(v, float) * DEG, (50, 1)) for v in SINGULAR.values()]
-                      + [_synthetic(300, sep=0.0)])
+    theta = np.vstack(
+        [np.tile(np.array(v, float) * DEG, (50, 1)) for v in SINGULAR.values()]
+        + [_synthetic(300, sep=0.0)]
+    )
     for mode in ("full", "separable"):
         for ratio in (1.0, 1.3):
             r = tr.solve(theta, ratio, mode=mode, n_loads=8, max_iterations=15)
@@ -155,8 +160,9 @@ def test_solver_on_singular_fabrics_is_finite():
                 assert np.all(np.isfinite(arr)) and np.all(arr >= 0)
             # a fit is a value strictly inside the bounds, or NaN ("not fitted (at bound)"):
             # here <s^2> exceeds what the P_s form can reach, so sigma (mle) is not fitted
-            for v, (lo, hi) in [(v, tr.SIGMA_BOUNDS) for v in r.sigma.values()] + \
-                    [(v, tr.BETA_BOUNDS) for v in r.beta.values()]:
+            for v, (lo, hi) in [(v, tr.SIGMA_BOUNDS) for v in r.sigma.values()] + [
+                (v, tr.BETA_BOUNDS) for v in r.beta.values()
+            ]:
                 assert np.isnan(v) or lo < v < hi
             assert np.isfinite(r.beta["mle"]) and np.isfinite(r.beta["moments"])
 
@@ -164,6 +170,7 @@ def test_solver_on_singular_fabrics_is_finite():
 # ---------------------------------------------------------------------------------------------
 # Flat measure, scaling identity, isotropy
 # ---------------------------------------------------------------------------------------------
+
 
 def test_flat_measure_gives_gamma2_and_mean_2_over_lambda():
     lam = 0.7
@@ -179,7 +186,7 @@ def test_flat_measure_gives_gamma2_and_mean_2_over_lambda():
     assert np.max(np.abs(cdf - exact)) < 0.01
 
 
-@pytest.mark.slow   # rejection sampling of the flat measure
+@pytest.mark.slow  # rejection sampling of the flat measure
 def test_flat_measure_s_uniform_between_rays_by_rejection_with_4x4():
     """Independent check: uniform w in a box, 4x4 solve, keep stable: s uniform on [s2, s1]."""
     rng = np.random.default_rng(3)
@@ -188,7 +195,7 @@ def test_flat_measure_s_uniform_between_rays_by_rejection_with_4x4():
     for i in range(theta.shape[0]):
         wx, wy = rng.uniform(0, 1, size=(2, 200000))
         f = tr.solve_forces_4x4(np.tile(theta[i], (wx.size, 1)), wx, wy)
-        keep = np.all(f >= 0, axis=1) & (wx + wy <= 1)   # a triangle: uniform in s
+        keep = np.all(f >= 0, axis=1) & (wx + wy <= 1)  # a triangle: uniform in s
         s = ((wx - wy) / (wx + wy))[keep]
         assert keep.sum() > 500
         lo, hi = rs[i, 1], rs[i, 0]
@@ -212,16 +219,18 @@ def test_scaling_identity_fixes_the_force_scale(iso_solve):
 
 def test_isotropy_at_lambda_zero(iso_solve, aniso_solve):
     """At lambda = 0 P_ftheta is the same in every folded-angle column; not so when loaded."""
+
     def column_means(r):
         c = 0.5 * (r.f_edges[1:] + r.f_edges[:-1])
         m = r.P_ftheta.sum(axis=0)
         return (c[:, None] * r.P_ftheta).sum(axis=0) / m
+
     iso = column_means(iso_solve)
     assert np.max(np.abs(iso / iso.mean() - 1)) < 0.04
     assert iso_solve.lambda_x == 0.0 and iso_solve.lambda_y == 0.0
     assert iso_solve.ratio_achieved == pytest.approx(1.0, abs=0.02)
     an = column_means(aniso_solve)
-    assert an[0] > 1.15 * an[-1]           # contacts along x carry more force
+    assert an[0] > 1.15 * an[-1]  # contacts along x carry more force
 
 
 def test_anisotropic_loading_meets_ratio_with_opposite_multipliers(aniso_solve):
@@ -229,7 +238,7 @@ def test_anisotropic_loading_meets_ratio_with_opposite_multipliers(aniso_solve):
     assert r.converged
     assert r.ratio_achieved == pytest.approx(1.5, rel=1e-6)
     assert r.lambda_x < 0 < r.lambda_y
-    assert r.lambda_y == pytest.approx(-1.5 * r.lambda_x)   # lambda_x <w_x> + lambda_y <w_y> = 0
+    assert r.lambda_y == pytest.approx(-1.5 * r.lambda_x)  # lambda_x <w_x> + lambda_y <w_y> = 0
     # the P-column along x is heavier than along y (see test_isotropy_at_lambda_zero)
 
 
@@ -237,10 +246,13 @@ def test_anisotropic_loading_meets_ratio_with_opposite_multipliers(aniso_solve):
 # Convergence and reproducibility
 # ---------------------------------------------------------------------------------------------
 
+
 def test_convergence_from_different_starts_reaches_same_answer(iso_solve):
     theta = _synthetic(3000)
-    res = [iso_solve] + [tr.solve(theta, 1.0, n_loads=16, initial=i, max_iterations=120)
-                         for i in ("exponential", "gamma2")]
+    res = [iso_solve] + [
+        tr.solve(theta, 1.0, n_loads=16, initial=i, max_iterations=120)
+        for i in ("exponential", "gamma2")
+    ]
     for r in res:
         assert r.converged
         l1 = r.history["l1"][1:]
@@ -256,7 +268,7 @@ def test_isotropic_fixed_point_values_for_60_degree_fabric(iso_solve):
     r = iso_solve
     assert 0.22 < r.sigma["mle"] < 0.29
     assert 3.0 < r.beta["mle"] < r.beta["lsq_log"] < 5.5
-    assert r.P_f[0] > 0.1                       # P_f(0) > 0 (fragility)
+    assert r.P_f[0] > 0.1  # P_f(0) > 0 (fragility)
     c = 0.5 * (r.f_edges[1:] + r.f_edges[:-1])
     assert np.sum(r.P_f * c) * (c[1] - c[0]) == pytest.approx(1.0, rel=0.01)  # mean force 1
 
@@ -280,6 +292,7 @@ def test_not_converged_is_reported():
 # ---------------------------------------------------------------------------------------------
 # Extremes and bad input
 # ---------------------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("lam", [1e-8, 1e6])
 def test_extreme_flat_multipliers_are_finite(lam):
@@ -305,24 +318,27 @@ def test_unattainable_ratio_is_a_clear_error():
 
 def test_tiny_samples_and_empty_bins_stay_finite():
     r = tr.solve(_synthetic(tr.MIN_FABRICS), 1.0, n_loads=tr.MIN_LOADS, max_iterations=10)
-    assert (r.P_f == 0).any()          # empty bins exist ...
+    assert (r.P_f == 0).any()  # empty bins exist ...
     for arr in (r.P_ftheta, r.P_f, r.P_s, r.P_t):
         assert np.all(np.isfinite(arr))  # ... and nothing is NaN or Inf
     logp, slope = tr.smooth_log_density(np.zeros((10, 3)), np.zeros((10, 3)), 0.5)
     assert np.all(np.isfinite(logp)) and np.all(slope < 0)
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    (dict(theta=np.zeros((3, 3))), "shape"),
-    (dict(theta=np.array([[0, 1, 2, np.nan]])), "non-finite"),
-    (dict(mode="both"), "mode = 'both'"),
-    (dict(ratio=-1.0), "ratio = -1.0"),
-    (dict(n_loads=0), "n_loads = 0"),
-    (dict(n_loads=1), "n_loads = 1: need >= 4"),
-    (dict(theta=_synthetic(19)), "19 fabric"),
-    (dict(tolerance_l1=0.0), "tolerance_l1 = 0.0"),
-    (dict(initial="uniform"), "initial = 'uniform'"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(theta=np.zeros((3, 3))), "shape"),
+        (dict(theta=np.array([[0, 1, 2, np.nan]])), "non-finite"),
+        (dict(mode="both"), "mode = 'both'"),
+        (dict(ratio=-1.0), "ratio = -1.0"),
+        (dict(n_loads=0), "n_loads = 0"),
+        (dict(n_loads=1), "n_loads = 1: need >= 4"),
+        (dict(theta=_synthetic(19)), "19 fabric"),
+        (dict(tolerance_l1=0.0), "tolerance_l1 = 0.0"),
+        (dict(initial="uniform"), "initial = 'uniform'"),
+    ],
+)
 def test_bad_input_names_the_value(kwargs, match):
     args = dict(theta=_synthetic(50), ratio=1.0)
     args.update(kwargs)
@@ -343,6 +359,7 @@ def test_half_plane_fabrics_are_dropped_and_counted():
 # Fits recover known parameters from weighted samples
 # ---------------------------------------------------------------------------------------------
 
+
 def test_the_beta_of_the_theory_is_the_fits_estimator():
     """tr.fit_beta is edwards.stats.fits.fit_beta's value (its recovery of known shapes from
     weighted samples is tested in test_fits.py)."""
@@ -358,9 +375,9 @@ def test_the_beta_of_the_theory_is_the_fits_estimator():
 @pytest.mark.parametrize("sigma", [0.25, 0.4])
 def test_sigma_estimators_recover_sigma_from_weighted_samples(sigma):
     rng = np.random.default_rng(12)
-    s = np.concatenate([rng.uniform(-1, 1, 300000), [-1.0, 1.0]])   # s = +-1 included
+    s = np.concatenate([rng.uniform(-1, 1, 300000), [-1.0, 1.0]])  # s = +-1 included
     w = tr.ps_density(s, sigma)
-    for est in ("mle", "lsq"):   # the form's parameter ("sd" is tested in test_fits.py)
+    for est in ("mle", "lsq"):  # the form's parameter ("sd" is tested in test_fits.py)
         assert tr.fit_sigma(s, w, est) == pytest.approx(sigma, rel=0.02), est
     with pytest.raises(ValueError, match="weights"):
         tr.fit_sigma(s, -w)
@@ -370,19 +387,31 @@ def test_sigma_estimators_recover_sigma_from_weighted_samples(sigma):
 # Fabric tables and files
 # ---------------------------------------------------------------------------------------------
 
+
 def _tables(theta_by_grain, z_by_grain, rattler_by_grain, seed=1):
-    g = pd.DataFrame({"seed": seed, "grain": np.arange(len(z_by_grain)),
-                      "z": z_by_grain, "rattler": rattler_by_grain})
+    g = pd.DataFrame(
+        {
+            "seed": seed,
+            "grain": np.arange(len(z_by_grain)),
+            "z": z_by_grain,
+            "rattler": rattler_by_grain,
+        }
+    )
     rows = [(seed, i, a) for i, angs in enumerate(theta_by_grain) for a in angs]
     c = pd.DataFrame(rows, columns=["seed", "grain", "angle"])
     return g, c
 
 
 def test_fabric_from_tables_selects_z4_non_rattlers_in_order():
-    angs = [[0.1, 2.0, -2.0], [3.0, -1.0, 1.0, 0.2], [0.5, 1.5, 2.5, -2.0, -0.5],
-            [0.3, 1.8, -2.8, -1.2], [0.3, 1.8, -2.8, -1.2]]
+    angs = [
+        [0.1, 2.0, -2.0],
+        [3.0, -1.0, 1.0, 0.2],
+        [0.5, 1.5, 2.5, -2.0, -0.5],
+        [0.3, 1.8, -2.8, -1.2],
+        [0.3, 1.8, -2.8, -1.2],
+    ]
     g, c = _tables(angs, [3, 4, 5, 4, 4], [False, False, False, False, True])
-    c = c.sample(frac=1.0, random_state=0)                 # order of rows must not matter
+    c = c.sample(frac=1.0, random_state=0)  # order of rows must not matter
     fab = tr.fabric_from_tables(g, c)
     assert fab.shape == (2, 4)
     np.testing.assert_allclose(fab[0], np.sort(np.mod([3.0, -1.0, 1.0, 0.2], 2 * np.pi)))
@@ -396,7 +425,7 @@ def test_fabric_from_tables_selects_z4_non_rattlers_in_order():
 def test_write_read_roundtrip(tmp_path, iso_solve):
     out = tmp_path / "theory" / "isotropic.h5"
     tr.write_theory(iso_solve, out, extra_params={"scene": "test"})
-    assert [p.name for p in out.parent.iterdir()] == ["isotropic.h5"]   # no temporary left
+    assert [p.name for p in out.parent.iterdir()] == ["isotropic.h5"]  # no temporary left
     back = tr.read_theory(out)
     np.testing.assert_array_equal(back.P_ftheta, iso_solve.P_ftheta)
     assert back.sigma == iso_solve.sigma and back.beta == iso_solve.beta
@@ -413,7 +442,7 @@ def test_write_read_roundtrip(tmp_path, iso_solve):
     np.testing.assert_array_equal(pop.P_s, iso_solve.P_s)
     np.testing.assert_array_equal(pop.history["sigma"], iso_solve.history["sigma"])
     assert back.lambda_x == iso_solve.lambda_x and back.ratio_target == iso_solve.ratio_target
-    assert back.lambda_ is None and back.excluded is None      # the fields of a theory by Z
+    assert back.lambda_ is None and back.excluded is None  # the fields of a theory by Z
     # the converter gives what the reader gives; written again from what was read: equal
     assert tr.as_theory(iso_solve).populations[4].n_fabrics == pop.n_fabrics
     again = tr.write_theory(back, tmp_path / "again" / "isotropic.h5")
@@ -424,10 +453,12 @@ def test_write_read_roundtrip(tmp_path, iso_solve):
 # Modes, degenerate settings, checked files
 # ---------------------------------------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def geo_solve():
-    return tr.solve(_synthetic(3000), 1.0, mode="separable_geometric", n_loads=16,
-                    max_iterations=120)
+    return tr.solve(
+        _synthetic(3000), 1.0, mode="separable_geometric", n_loads=16, max_iterations=120
+    )
 
 
 def test_modes_are_listed_and_the_geometric_closure_converges_isotropically(geo_solve):
@@ -446,8 +477,9 @@ def test_modes_are_listed_and_the_geometric_closure_converges_isotropically(geo_
     assert r.history["mean_force"][-1] == pytest.approx(1.0, abs=0.02)
 
 
-def test_the_two_separable_readings_and_the_full_fixed_point_differ_as_measured(iso_solve,
-                                                                                geo_solve):
+def test_the_two_separable_readings_and_the_full_fixed_point_differ_as_measured(
+    iso_solve, geo_solve
+):
     """Same fabric (3000 x 16): both readings of eq. (4) give a smaller beta than the full
     fixed point (planning measurement at 20,000 x 64: 3.0 / 2.9 against 3.6), sigma within
     a few per cent of each other."""
@@ -472,20 +504,24 @@ def test_converged_needs_iterations_that_reduced_the_change(iso_solve):
 
 def test_fits_carry_statuses_and_never_a_clamp_value(iso_solve, tmp_path):
     assert set(iso_solve.sigma) == {"mle", "lsq", "sd"}
-    assert set(iso_solve.fit_status) == {f"sigma_{e}" for e in tr.SIGMA_ESTIMATORS} | \
-        {f"beta_{e}" for e in tr.BETA_ESTIMATORS}
+    assert set(iso_solve.fit_status) == {f"sigma_{e}" for e in tr.SIGMA_ESTIMATORS} | {
+        f"beta_{e}" for e in tr.BETA_ESTIMATORS
+    }
     assert all(v == "fitted" for v in iso_solve.fit_status.values())
     back = tr.read_theory(tr.write_theory(iso_solve, tmp_path / "t.h5"))
     assert back.fit_status == iso_solve.fit_status
 
 
-@pytest.mark.parametrize("damage,match", [
-    ("drop_dataset", "'densities/P_s' is missing"),
-    ("bad_shape", "'densities/P_t' has shape"),
-    ("drop_fit", "fits@sigma_sd"),
-    ("drop_attr", "attribute 'iterations' is missing"),
-    ("version", f"format_version 2 is not the supported {tr.FORMAT_VERSION}"),
-])
+@pytest.mark.parametrize(
+    "damage,match",
+    [
+        ("drop_dataset", "'densities/P_s' is missing"),
+        ("bad_shape", "'densities/P_t' has shape"),
+        ("drop_fit", "fits@sigma_sd"),
+        ("drop_attr", "attribute 'iterations' is missing"),
+        ("version", f"format_version 2 is not the supported {tr.FORMAT_VERSION}"),
+    ],
+)
 def test_read_theory_checks_every_field_and_names_the_file(tmp_path, iso_solve, damage, match):
 
     path = tr.write_theory(iso_solve, tmp_path / "isotropic_full.h5")

@@ -29,13 +29,13 @@ def test_anisotropic_solves_converge_and_meet_the_ratio(fabric, ratio, mode):
     # 80 force bins: the anisotropic stop is a fraction of the sampling error of the force
     # table, which grows as the root of the number of bins; at 160 bins and this sample size
     # it stops a little before the two orders of magnitude asserted below
-    r = tr.solve(fabric, ratio, mode=mode, n_loads=N_LOADS, max_iterations=200,
-                 grids={"n_f": 80})
+    r = tr.solve(fabric, ratio, mode=mode, n_loads=N_LOADS, max_iterations=200, grids={"n_f": 80})
     assert r.converged and r.iterations < 200
     assert r.ratio_achieved == pytest.approx(ratio, rel=1e-6)
     # multipliers of opposite sign with lambda . <w> = 0 (the scaling identity)
     assert np.sign(r.lambda_x) == -np.sign(ratio - 1) and r.lambda_y == pytest.approx(
-        -ratio * r.lambda_x)
+        -ratio * r.lambda_x
+    )
     assert r.params["relaxation"] == tr.RELAXATION
     # the change of P_ftheta fell by two orders of magnitude from the first step
     assert r.history["l1"][-1] < 0.01 * r.history["l1"][1]
@@ -45,10 +45,16 @@ def test_anisotropic_solves_converge_and_meet_the_ratio(fabric, ratio, mode):
 
 
 def test_relaxation_moves_the_iteration_not_the_fixed_point(fabric):
-    a = tr.solve(fabric, 1.5, mode="full", n_loads=N_LOADS, max_iterations=200,
-                 tolerance_l1=2e-5)
-    b = tr.solve(fabric, 1.5, mode="full", n_loads=N_LOADS, max_iterations=400,
-                 tolerance_l1=2e-5, relaxation=0.4)
+    a = tr.solve(fabric, 1.5, mode="full", n_loads=N_LOADS, max_iterations=200, tolerance_l1=2e-5)
+    b = tr.solve(
+        fabric,
+        1.5,
+        mode="full",
+        n_loads=N_LOADS,
+        max_iterations=400,
+        tolerance_l1=2e-5,
+        relaxation=0.4,
+    )
     assert a.converged and b.converged
     assert a.sigma["mle"] == pytest.approx(b.sigma["mle"], rel=2e-3)
     assert a.beta["mle"] == pytest.approx(b.beta["mle"], rel=5e-3)
@@ -61,10 +67,11 @@ def test_mirror_symmetry_ratio_and_inverse_with_x_y_swapped():
     lambda_y, s -> -s, folded angle phi -> pi/2 - phi (equal up to the load samples, which
     are not mirrored)."""
     theta = _fabric(4000, seed=7)
-    g = {"n_f": 80}     # the bin noise of P_ftheta at this sample size is what atol allows for
+    g = {"n_f": 80}  # the bin noise of P_ftheta at this sample size is what atol allows for
     a = tr.solve(theta, 1.5, mode="full", n_loads=N_LOADS, max_iterations=200, grids=g)
-    b = tr.solve(np.pi / 2 - theta, 1 / 1.5, mode="full", n_loads=N_LOADS, max_iterations=200,
-                 grids=g)
+    b = tr.solve(
+        np.pi / 2 - theta, 1 / 1.5, mode="full", n_loads=N_LOADS, max_iterations=200, grids=g
+    )
     assert a.converged and b.converged
     assert a.lambda_x == pytest.approx(b.lambda_y, rel=0.03)
     assert a.lambda_y == pytest.approx(b.lambda_x, rel=0.03)
@@ -94,8 +101,9 @@ def _samples(theta, n_loads, seed=0):
     """The solver's load samples of ``theta`` (t, u, ray s values) at its default settings."""
     from edwards.transport.solver import GRID_DEFAULTS, _make_grid, _make_states
 
-    st = _make_states(tr.check_fabric(theta), n_loads, seed, 1.25, _make_grid(GRID_DEFAULTS),
-                      lambda m: None)
+    st = _make_states(
+        tr.check_fabric(theta), n_loads, seed, 1.25, _make_grid(GRID_DEFAULTS), lambda m: None
+    )
     return st.t, st.u, st.rs
 
 
@@ -106,10 +114,18 @@ def test_bad_relaxation_is_refused():
 
 # ------------------------------------------------------------------ the ratio from the tables
 
+
 def _grains(wx, wy, z, rattler):
     n = len(wx)
-    return pd.DataFrame({"w_x": wx, "w_y": wy, "z": np.asarray(z, np.int64),
-                         "rattler": np.asarray(rattler, bool), "seed": np.ones(n, np.int64)})
+    return pd.DataFrame(
+        {
+            "w_x": wx,
+            "w_y": wy,
+            "z": np.asarray(z, np.int64),
+            "rattler": np.asarray(rattler, bool),
+            "seed": np.ones(n, np.int64),
+        }
+    )
 
 
 def test_dem_load_ratio_is_the_ratio_of_means_over_non_rattlers():
@@ -118,7 +134,7 @@ def test_dem_load_ratio_is_the_ratio_of_means_over_non_rattlers():
     z = rng.integers(3, 7, size=n)
     ratt = rng.uniform(size=n) < 0.1
     wx, wy = rng.exponential(1.5, size=n), rng.exponential(1.0, size=n)
-    wx[ratt] = 100.0   # rattlers must not count
+    wx[ratt] = 100.0  # rattlers must not count
     d = tr.dem_load_ratio(_grains(wx, wy, z, ratt))
     keep = ~ratt
     assert d["ratio"] == pytest.approx(wx[keep].mean() / wy[keep].mean(), rel=1e-12)
@@ -147,8 +163,13 @@ def test_loading_source_is_written_for_tables_and_absent_for_config(tmp_path):
     with h5py.File(tmp_path / "config.h5") as h5:
         assert not set(tr.SOURCE_ATTRS) & set(h5.attrs)
     assert tr.read_theory(tmp_path / "config.h5").loading_source == {"ratio_source": "config"}
-    src = {"ratio_source": "tables", "ratio_dem": 1.2, "ratio_dem_z4": 1.3, "n_dem_grains": 50,
-           "n_dem_grains_z4": 20}
+    src = {
+        "ratio_source": "tables",
+        "ratio_dem": 1.2,
+        "ratio_dem_z4": 1.3,
+        "n_dem_grains": 50,
+        "n_dem_grains_z4": 20,
+    }
     tr.write_theory(dataclasses.replace(r, loading_source=src), tmp_path / "tables.h5")
     assert tr.read_theory(tmp_path / "tables.h5").loading_source == src
     with resealed(tmp_path / "tables.h5") as h5:
@@ -180,7 +201,7 @@ def test_cloud_in_cell_edge_is_continuous_when_faded(fade):
 
     W, t, u = np.ones((1, 1)), np.ones((1, 1)), np.full((1, 1), 0.5)
     rf = np.zeros((1, 2, 4))
-    rf[0, :, 0] = 1.0               # one loaded contact: f / <f> = 4
+    rf[0, :, 0] = 1.0  # one loaded contact: f / <f> = 4
     rs, phib, cabs = np.zeros((1, 2)), np.zeros((1, 4), np.int64), np.ones((1, 4))
     nf = 4
 

@@ -30,8 +30,12 @@ def cic_reference(f, p, w, df, nf, nphi, fade_edge):
     below, inner = x <= 0, (x > 0) & (x < nf - 1)
     edge = (x >= nf - 1) & (x < nf) & fade_edge
     hc, hq = np.zeros((nf, nphi)), np.zeros((nf, nphi))
-    for sel, j, v in ((below, np.zeros_like(lo), w), (inner, lo, w_lo),
-                      (inner, lo + 1, w_hi), (edge, np.full_like(lo, nf - 1), (nf - x) * w)):
+    for sel, j, v in (
+        (below, np.zeros_like(lo), w),
+        (inner, lo, w_lo),
+        (inner, lo + 1, w_hi),
+        (edge, np.full_like(lo, nf - 1), (nf - x) * w),
+    ):
         np.add.at(hc, (j[sel], p[sel]), v[sel])
         np.add.at(hq, (j[sel], p[sel]), v[sel] ** 2)
     return hc, hq
@@ -77,8 +81,16 @@ def z4_reference(W, t, u, rf, rs, phib, cabs, fade_edge):
     hs = np.bincount(js.ravel(), weights=W.ravel(), minlength=NS)
     tn = t / mt
     ht = binned(tn.ravel(), DT, NT, W.ravel())
-    mom = np.array([np.sum(W * s * s), np.sum(W * tn), np.sum(W * tn * tn),
-                    np.sum(W * np.log(tn)), np.sum(W * s), we[j >= NF].sum()])
+    mom = np.array(
+        [
+            np.sum(W * s * s),
+            np.sum(W * tn),
+            np.sum(W * tn * tn),
+            np.sum(W * np.log(tn)),
+            np.sum(W * s),
+            we[j >= NF].sum(),
+        ]
+    )
     return hfp, hcic, hsq, hx, hs, ht, mom, mf, mt
 
 
@@ -94,8 +106,9 @@ def test_z4_accumulate_matches_numpy_reference(fade_edge):
     # the draw reaches every branch of the deposit: below the first centre, the faded last
     # half bin and beyond the grid
     W, t, u, rf = args[:4]
-    f = ((t * u)[..., None] * rf[:, None, 0, :]
-         + (t * (1 - u))[..., None] * rf[:, None, 1, :]) / got[7]
+    f = (
+        (t * u)[..., None] * rf[:, None, 0, :] + (t * (1 - u))[..., None] * rf[:, None, 1, :]
+    ) / got[7]
     x = f / DF - 0.5
     assert (x <= 0).any() and ((x >= NF - 1) & (x < NF)).any() and (x >= NF).any()
 
@@ -113,8 +126,29 @@ def test_mixture_accumulate_matches_numpy_reference():
     mf, end_w = 1.3, 0.37
     hfp, hcic, hsq = (np.zeros((NF, NPHI)) for _ in range(3))
     hx, hfz = np.zeros(NX), np.zeros(NF)
-    hs, ht, mom, mt = mixture._accumulate(W, t, phi, phib, cabs, s, mf, end_w, DF, NF, NPHI, DX,
-                                          NX, NS, DT, NT, hfp, hcic, hsq, hx, hfz)
+    hs, ht, mom, mt = mixture._accumulate(
+        W,
+        t,
+        phi,
+        phib,
+        cabs,
+        s,
+        mf,
+        end_w,
+        DF,
+        NF,
+        NPHI,
+        DX,
+        NX,
+        NS,
+        DT,
+        NT,
+        hfp,
+        hcic,
+        hsq,
+        hx,
+        hfz,
+    )
     f = (t[..., None] * phi / mf).ravel()
     p = np.broadcast_to(phib[:, None, :], phi.shape).ravel()
     we = (end_w * np.broadcast_to(W[..., None], phi.shape)).ravel()
@@ -127,22 +161,41 @@ def test_mixture_accumulate_matches_numpy_reference():
     mt_ref = np.sum(W * t)
     tn = t / mt_ref
     js = np.clip(np.floor((s + 1) / (2.0 / NS)).astype(np.int64), 0, NS - 1)
-    for g, w in ((hfp, ref_hfp), (hcic, ref_hcic), (hsq, ref_hsq),
-                 (hx, binned(f * np.broadcast_to(cabs[:, None, :], phi.shape).ravel(), DX, NX,
-                             we)),
-                 (hfz, binned(f, DF, NF, wz)),
-                 (hs, np.bincount(js.ravel(), weights=W.ravel(), minlength=NS)),
-                 (ht, binned(tn.ravel(), DT, NT, W.ravel())),
-                 (mom, [np.sum(W * s * s), np.sum(W * tn), np.sum(W * tn * tn),
-                        np.sum(W * np.log(tn)), np.sum(W * s)]), (mt, mt_ref)):
+    for g, w in (
+        (hfp, ref_hfp),
+        (hcic, ref_hcic),
+        (hsq, ref_hsq),
+        (hx, binned(f * np.broadcast_to(cabs[:, None, :], phi.shape).ravel(), DX, NX, we)),
+        (hfz, binned(f, DF, NF, wz)),
+        (hs, np.bincount(js.ravel(), weights=W.ravel(), minlength=NS)),
+        (ht, binned(tn.ravel(), DT, NT, W.ravel())),
+        (
+            mom,
+            [
+                np.sum(W * s * s),
+                np.sum(W * tn),
+                np.sum(W * tn * tn),
+                np.sum(W * np.log(tn)),
+                np.sum(W * s),
+            ],
+        ),
+        (mt, mt_ref),
+    ):
         np.testing.assert_allclose(g, w, rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("x, fade, want", [
-    (-0.3, False, (0, 0, 1.0, 0.0)), (0.0, True, (0, 0, 1.0, 0.0)),
-    (2.25, False, (2, 3, 0.75, 0.25)), (10.999, False, (10, 11, 0.001, 0.999)),
-    (11.25, False, (0, 0, 0.0, 0.0)), (11.25, True, (11, 11, 0.75, 0.0)),
-    (12.5, True, (0, 0, 0.0, 0.0))])
+@pytest.mark.parametrize(
+    "x, fade, want",
+    [
+        (-0.3, False, (0, 0, 1.0, 0.0)),
+        (0.0, True, (0, 0, 1.0, 0.0)),
+        (2.25, False, (2, 3, 0.75, 0.25)),
+        (10.999, False, (10, 11, 0.001, 0.999)),
+        (11.25, False, (0, 0, 0.0, 0.0)),
+        (11.25, True, (11, 11, 0.75, 0.0)),
+        (12.5, True, (0, 0, 0.0, 0.0)),
+    ],
+)
 def test_cic_split_shares(x, fade, want):
     got = kernels._cic_split(x, NF, fade)
     assert tuple(int(v) for v in got[:2]) == want[:2]

@@ -23,15 +23,16 @@ def test_the_density_is_the_histograms_own_inside_the_data_and_a_tail_beyond():
     h, h2 = _column(rng)
     df = 0.125
     logp, m = density.column_log_density(h, h2, df, n_min=50.0)
-    neff = h ** 2 / np.where(h2 > 0, h2, 1)
+    neff = h**2 / np.where(h2 > 0, h2, 1)
     j_end = density.data_end(neff, 50.0)
     assert 40 < j_end < 79
     # inside the data: the histogram itself, no model blended in, from the third bin on; the
     # first two (a falling density) are the point values of the log-singular start
-    own = np.log(h[:j_end + 1] / (h.sum() * df))
-    np.testing.assert_allclose(logp[2:j_end + 1], own[2:], rtol=0, atol=1e-13)
-    np.testing.assert_allclose(logp[:2], density.log_singular_start(own, np.ones(own.size))[:2],
-                               rtol=0, atol=1e-13)
+    own = np.log(h[: j_end + 1] / (h.sum() * df))
+    np.testing.assert_allclose(logp[2 : j_end + 1], own[2:], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(
+        logp[:2], density.log_singular_start(own, np.ones(own.size))[:2], rtol=0, atol=1e-13
+    )
     # beyond the data (weight 0): a straight line in ln P with the slope of an exponential
     c = (np.arange(h.size) + 0.5) * df
     beyond = np.flatnonzero(density.data_weight(neff, 50.0) == 0)
@@ -46,8 +47,9 @@ def test_the_density_is_the_histograms_own_inside_the_data_and_a_tail_beyond():
         lp_eps, _ = density.column_log_density(h_eps, h2 * (1 + eps) ** 2, df, n_min=50.0)
         assert np.max(np.abs(lp_eps - logp)) < 1e-3
     # an empty column has no data: the pooled density stands in, never -inf
-    lp, sl = tr.smooth_log_density(np.stack([h, np.zeros_like(h)], 1),
-                                   np.stack([h2, np.zeros_like(h2)], 1), df)
+    lp, sl = tr.smooth_log_density(
+        np.stack([h, np.zeros_like(h)], 1), np.stack([h2, np.zeros_like(h2)], 1), df
+    )
     np.testing.assert_array_equal(lp[1], lp[0])
     assert np.all(np.isfinite(lp)) and c.size == lp.shape[1]
 
@@ -64,8 +66,7 @@ def test_pooled_columns_share_one_density():
 
 
 @pytest.mark.parametrize("dependent", [True, False])
-def test_the_angle_test_finds_a_built_in_angle_dependence_and_none_where_there_is_none(
-        dependent):
+def test_the_angle_test_finds_a_built_in_angle_dependence_and_none_where_there_is_none(dependent):
     rng = np.random.default_rng(5)
     n = 60_000
     theta = rng.uniform(0, 2 * np.pi, n)
@@ -91,7 +92,7 @@ def test_the_angle_test_refuses_bad_input_by_name():
 def test_anderson_solves_a_linear_fixed_point_in_a_few_steps():
     rng = np.random.default_rng(2)
     A = rng.normal(size=(6, 6))
-    A = 0.9 * A / np.max(np.abs(np.linalg.eigvals(A)))     # contraction, rate 0.9
+    A = 0.9 * A / np.max(np.abs(np.linalg.eigvals(A)))  # contraction, rate 0.9
     b = rng.normal(size=6)
     x_star = np.linalg.solve(np.eye(6) - A, b)
     acc, x = acceleration.Anderson(depth=6), np.zeros(6)
@@ -101,13 +102,19 @@ def test_anderson_solves_a_linear_fixed_point_in_a_few_steps():
     x = np.zeros(6)
     for _ in range(10):
         x = A @ x + b
-    assert np.max(np.abs(x - x_star)) > 1e-3          # the plain iteration is far from it
+    assert np.max(np.abs(x - x_star)) > 1e-3  # the plain iteration is far from it
 
 
 def test_anderson_reaches_the_plain_iterations_fixed_point_in_fewer_steps():
     theta = tr.synthetic_fabric(2000, 60.0, tr.stream_rng(0, "fabric"))
-    kw = dict(mode="full", n_loads=32, max_iterations=200, tolerance_l1=1e-7,
-              tolerance_params=1e-6, grids={"pool_angles": True})
+    kw = dict(
+        mode="full",
+        n_loads=32,
+        max_iterations=200,
+        tolerance_l1=1e-7,
+        tolerance_params=1e-6,
+        grids={"pool_angles": True},
+    )
     plain = tr.solve(theta, 1.0, acceleration="plain", **kw)
     fast = tr.solve(theta, 1.0, acceleration="anderson", **kw)
     assert plain.converged and fast.converged
@@ -143,12 +150,13 @@ def test_cell_values_reproduce_the_conditional_logmean():
     per (t, s) cell the log of the W-weighted mean of exp(A), cells without weight included
     (their states keep their own A)."""
     from edwards.transport import kernels
+
     rng = np.random.default_rng(4)
     A = rng.normal(size=(50, 8))
     W = rng.random((50, 8))
     W[:, :2] = 0.0
     cell = rng.integers(0, 30, size=(50, 8))
-    cell[:, :2] = 30                            # cell 30: no weight at all
+    cell[:, :2] = 30  # cell 30: no weight at all
     vals, mass = kernels._cell_logmean(A, W, cell, 31)
     assert mass[30] == 0.0 and vals[30] == 0.0
     ref = A.copy()
@@ -156,31 +164,39 @@ def test_cell_values_reproduce_the_conditional_logmean():
         m = cell == c
         if W[m].sum() > 0:
             ref[m] = np.log(np.sum(W[m] * np.exp(A[m])) / W[m].sum())
-    np.testing.assert_allclose(kernels._conditional_logmean(A, W, cell, 31), ref,
-                               rtol=0, atol=1e-13)
-    np.testing.assert_array_equal(kernels._from_cells(A, vals, mass, cell),
-                                  kernels._conditional_logmean(A, W, cell, 31))
+    np.testing.assert_allclose(
+        kernels._conditional_logmean(A, W, cell, 31), ref, rtol=0, atol=1e-13
+    )
+    np.testing.assert_array_equal(
+        kernels._from_cells(A, vals, mass, cell), kernels._conditional_logmean(A, W, cell, 31)
+    )
 
 
 @pytest.mark.parametrize("kind", ["z4", "mixture"])
 def test_anderson_reaches_the_separable_closures_plain_fixed_point_in_fewer_steps(kind):
     """The separable closure (eq. 4), accelerated on its cell values: the same fixed point as
     the plain iteration (sigma, beta and P_f to the tolerance's effect) in fewer steps."""
-    tight = dict(max_iterations=200, tolerance_l1=1e-7, tolerance_params=1e-6,
-                 grids={"pool_angles": True})
+    tight = dict(
+        max_iterations=200, tolerance_l1=1e-7, tolerance_params=1e-6, grids={"pool_angles": True}
+    )
     if kind == "z4":
         theta = tr.synthetic_fabric(2000, 60.0, tr.stream_rng(0, "fabric"))
-        plain, fast = (tr.solve(theta, 1.0, mode="separable", n_loads=32, acceleration=a,
-                                **tight) for a in ("plain", "anderson"))
+        plain, fast = (
+            tr.solve(theta, 1.0, mode="separable", n_loads=32, acceleration=a, **tight)
+            for a in ("plain", "anderson")
+        )
         pairs = [(fast, plain)]
     else:
         rng = np.random.default_rng(0)
         sep = {3: 60.0, 4: 50.0, 5: 40.0, 6: 30.0}
         fabrics = {z: tr.synthetic_fabric(800, sep[z], rng, z=z) for z in sep}
         fr = {3: 0.26, 4: 0.43, 5: 0.26, 6: 0.05}
-        plain, fast = (mixture.solve_mixture(fabrics, fr, closure="separable", n_loads=32,
-                                             n_bootstrap=0, acceleration=a, **tight)
-                       for a in ("plain", "anderson"))
+        plain, fast = (
+            mixture.solve_mixture(
+                fabrics, fr, closure="separable", n_loads=32, n_bootstrap=0, acceleration=a, **tight
+            )
+            for a in ("plain", "anderson")
+        )
         pairs = [(fast.populations[z], plain.populations[z]) for z in sep]
     assert plain.converged and fast.converged
     assert fast.iterations < 0.7 * plain.iterations
@@ -195,8 +211,15 @@ def test_the_z4_convergence_measures():
     """Isotropic: lambda = 0, so the identity gap is 0 and the per-fabric scaling identity
     makes J = -1 up to the Monte Carlo error of the load samples; the flat measure has no P."""
     theta = tr.synthetic_fabric(2000, 60.0, tr.stream_rng(0, "fabric"))
-    r = tr.solve(theta, 1.0, mode="full", n_loads=32, tolerance_l1=1e-6,
-                 tolerance_params=1e-5, grids={"pool_angles": True})
+    r = tr.solve(
+        theta,
+        1.0,
+        mode="full",
+        n_loads=32,
+        tolerance_l1=1e-6,
+        tolerance_params=1e-5,
+        grids={"pool_angles": True},
+    )
     c = r.convergence
     assert c["identity_gap"] == 0.0
     assert c["J"] == pytest.approx(-1.0, abs=1e-3)
@@ -215,14 +238,22 @@ def test_the_mixture_identity_gap_is_the_score_defect_and_shrinks_with_the_bins(
     fr = {4: 0.43, 5: 0.26, 6: 0.05}
     gaps = []
     for nf in (80, 160):
-        r = mixture.solve_mixture(fabrics, fr, closure="full", n_loads=32, tolerance_l1=1e-7,
-                                  tolerance_params=1e-6, n_bootstrap=0,
-                                  grids={"n_f": nf, "pool_angles": True})
+        r = mixture.solve_mixture(
+            fabrics,
+            fr,
+            closure="full",
+            n_loads=32,
+            tolerance_l1=1e-7,
+            tolerance_params=1e-6,
+            n_bootstrap=0,
+            grids={"n_f": nf, "pool_angles": True},
+        )
         c = r.convergence
         assert r.converged
         assert c["identity_gap"] == pytest.approx(r.identity_lhs - r.identity_rhs, abs=1e-12)
-        assert c["identity_gap"] == pytest.approx(r.mean_z / 2 * (c["J"] + 1)
-                                                  - c["scaling_residual"], abs=1e-10)
+        assert c["identity_gap"] == pytest.approx(
+            r.mean_z / 2 * (c["J"] + 1) - c["scaling_residual"], abs=1e-10
+        )
         assert abs(c["scaling_residual"]) < 2e-3
         gaps.append(abs(c["identity_gap"]))
     assert gaps[1] < gaps[0]
@@ -234,8 +265,15 @@ def test_the_angle_test_counts_each_contact_once():
     import pandas as pd
 
     grains = pd.DataFrame({"seed": [1, 1, 1], "grain": [0, 1, 2], "rattler": [False, False, True]})
-    contacts = pd.DataFrame({"seed": [1, 1, 1], "grain": [0, 1, 2], "other": [1, 0, 0],
-                             "force": [2.0, 2.0, 5.0], "angle": [0.3, 0.3 + np.pi, 1.0],
-                             "unique": [True, False, True]})
+    contacts = pd.DataFrame(
+        {
+            "seed": [1, 1, 1],
+            "grain": [0, 1, 2],
+            "other": [1, 0, 0],
+            "force": [2.0, 2.0, 5.0],
+            "angle": [0.3, 0.3 + np.pi, 1.0],
+            "unique": [True, False, True],
+        }
+    )
     f, a = angles.contacts_once(grains, contacts)
     assert f.tolist() == [2.0] and a.tolist() == [0.3]

@@ -16,29 +16,32 @@ from helpers import job_counts, n_theory
 pytestmark = pytest.mark.slow
 
 
-
 def plan(wf, *targets, scene="paper"):
     proc = run_snakemake(wf, "-n", *targets, "--config", f"scene={scene}")
     return job_counts(proc.stdout + proc.stderr)
 
 
 def test_job_counts_parser():
-    text = ("Job stats:\njob                   count\n------------------  -------\n"
-            "pack                      1\nfig2_force_network        1\n"
-            "total                     2\n\n")
+    text = (
+        "Job stats:\njob                   count\n------------------  -------\n"
+        "pack                      1\nfig2_force_network        1\n"
+        "total                     2\n\n"
+    )
     assert job_counts(text) == {"pack": 1, "fig2_force_network": 1}
 
 
 def test_each_figure_pulls_only_what_it_needs(workflow_dir):
     fig = "results/paper/figures/{}.pdf"
     assert plan(workflow_dir, fig.format("fig2_force_network")) == {
-        "pack": 1, "fig2_force_network": 1}
+        "pack": 1,
+        "fig2_force_network": 1,
+    }
     for name in ("fig4_shear_ratio_by_Z", "fig5_hydrostatic_load_by_Z"):
         jobs = plan(workflow_dir, fig.format(name))
         # the theory by Z that the figure draws (its predictions, not the diagnostic)
         assert jobs["theory"] == n_theory("paper", ["isotropic"], "mixture", False) == 2
         assert jobs[name] == 1 and jobs["pack"] == 8 and jobs["dem_fits"] == 1
-    for name in ("fig1_force_distribution", "fig3_shear_ratio"):   # every Z = 4 mode drawn
+    for name in ("fig1_force_distribution", "fig3_shear_ratio"):  # every Z = 4 mode drawn
         jobs = plan(workflow_dir, fig.format(name))
         assert jobs["theory"] == n_theory("paper", ["isotropic"], "z4")
         assert "dem_fits" not in jobs and jobs[name] == 1
@@ -75,8 +78,10 @@ def test_the_reports_job_list_is_the_dag_snakemake_builds(workflow_dir, scene):
     listed = {x for x in report[0]["input"].split(", ") if x.startswith("benchmarks/")}
     planned = {f["benchmark"] for rule, f in jobs if rule != "report" and "benchmark" in f}
     assert len(planned) >= 5, f"only {len(planned)} upstream jobs planned for scene {scene}"
-    assert listed == planned, (f"listed, not planned: {sorted(listed - planned)}; "
-                               f"planned, not listed: {sorted(planned - listed)}")
+    assert listed == planned, (
+        f"listed, not planned: {sorted(listed - planned)}; "
+        f"planned, not listed: {sorted(planned - listed)}"
+    )
 
 
 def test_rule_all_is_the_default_target_with_every_figure_and_the_report(workflow_dir):
@@ -91,9 +96,17 @@ def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
     wf = smoke_workflow
     proc = build_smoke(wf)
     jobs = job_counts(proc.stdout + proc.stderr)
-    if jobs:                                   # this call built it (else an earlier test did)
-        want = {"pack": 2, "grains": 2, "merge": 1, "dem_fits": 1, "theory": n_theory("smoke"),
-                **{n: 1 for n in FIGURES}, "report": 1, "all": 1}
+    if jobs:  # this call built it (else an earlier test did)
+        want = {
+            "pack": 2,
+            "grains": 2,
+            "merge": 1,
+            "dem_fits": 1,
+            "theory": n_theory("smoke"),
+            **{n: 1 for n in FIGURES},
+            "report": 1,
+            "all": 1,
+        }
         assert {k: jobs.get(k) for k in want} == want
     for name in FIGURES:
         for ext in ("pdf", "png", "csv"):
@@ -101,7 +114,7 @@ def test_the_whole_smoke_dag_end_to_end(smoke_workflow):
         assert (wf / f"benchmarks/smoke/{name}/{name}.tsv").exists()
         assert (wf / f"logs/smoke/{name}/{name}.log").exists()
     assert (wf / "results/smoke/report/report.md").exists()
-    assert plan(wf, scene="smoke") == {}               # nothing left to do
+    assert plan(wf, scene="smoke") == {}  # nothing left to do
 
 
 def test_a_change_to_plotting_code_reruns_only_plotting(smoke_workflow):
@@ -141,8 +154,9 @@ def test_lint_is_clean(workflow_dir):
     # Snakemake runs in, which imports the package while it reads them (README, "Set-up")
     assert "Lints for snakefile" not in text, text[-3000:]
     lints = re.findall(r"^    \* (.*?):$", text, flags=re.M)
-    assert lints and set(lints) == {"Specify a conda environment or container for each rule."}, \
+    assert lints and set(lints) == {"Specify a conda environment or container for each rule."}, (
         text[-3000:]
+    )
 
 
 def _planned_outputs(wf, *targets, scene):
@@ -156,26 +170,38 @@ def test_a_reusing_scene_plans_no_pack_job_of_its_own(workflow_dir):
 
     cfg_path = workflow_dir / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
-    cfg["scenes"]["again"] = {**cfg["scenes"]["smoke"], "packings_from": "smoke",
-                              "fit": {"n_bootstrap": 50}}
-    cfg["scenes"]["same"] = {**cfg["scenes"]["smoke"], "tables_from": "smoke",
-                             "packings_from": "smoke"}
+    cfg["scenes"]["again"] = {
+        **cfg["scenes"]["smoke"],
+        "packings_from": "smoke",
+        "fit": {"n_bootstrap": 50},
+    }
+    cfg["scenes"]["same"] = {
+        **cfg["scenes"]["smoke"],
+        "tables_from": "smoke",
+        "packings_from": "smoke",
+    }
     cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     for scene in ("again", "same"):
         produced = _planned_outputs(workflow_dir, scene=scene)
         packs = [p for p in produced if "/packings/" in p]
-        assert sorted(packs) == ["results/smoke/packings/seed1.h5",
-                                 "results/smoke/packings/seed2.h5"], packs
+        assert sorted(packs) == [
+            "results/smoke/packings/seed1.h5",
+            "results/smoke/packings/seed2.h5",
+        ], packs
         assert not [p for p in produced if p.startswith(f"results/{scene}/packings/")]
         # the report reads the owner's pack benchmarks: no benchmark of its own is planned
         assert not [p for p in produced if p.startswith(f"benchmarks/{scene}/pack/")]
     same = _planned_outputs(workflow_dir, scene="same")
-    assert not [p for p in same if p.startswith("results/same/tables/seed")
-                or p == "results/same/tables/ensemble.h5"]
+    assert not [
+        p
+        for p in same
+        if p.startswith("results/same/tables/seed") or p == "results/same/tables/ensemble.h5"
+    ]
 
 
 def test_the_tradeoff_seeds_report_plans_no_duplicate_packings(workflow_dir):
-    produced = _planned_outputs(workflow_dir, "results/tradeoff_seeds2/report/report.md",
-                                scene="paper")
+    produced = _planned_outputs(
+        workflow_dir, "results/tradeoff_seeds2/report/report.md", scene="paper"
+    )
     packs = [p for p in produced if "/packings/" in p]
     assert packs and all(p.startswith("results/paper/packings/") for p in packs), packs

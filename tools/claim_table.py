@@ -47,7 +47,8 @@ def threshold(row: dict) -> str:
     th = {k: v for k, v in (row.get("thresholds") or {}).items() if v is not None}
     if th:
         return "; ".join(f"{k} {_num(v)}" for k, v in th.items()) + (
-            f" ({row['threshold_source']})" if row.get("threshold_source") else "")
+            f" ({row['threshold_source']})" if row.get("threshold_source") else ""
+        )
     text = row.get("verdict_text", "")
     return text.split(" (", 1)[1].rstrip(")") if " (" in text else "–"
 
@@ -67,32 +68,39 @@ def change(before: dict | None, after: dict | None) -> str:
     "removed"."""
     if before is None or after is None:
         return "new" if before is None else "removed"
-    return "" if before["verdict"] == after["verdict"] else \
-        f"{before['verdict']} -> {after['verdict']}"
+    return (
+        ""
+        if before["verdict"] == after["verdict"]
+        else f"{before['verdict']} -> {after['verdict']}"
+    )
 
 
 def markdown(runs: list[dict], rows: list[dict], order: list) -> list[str]:
     """The rows whose verdict changed, as a Markdown table with the after run's verdict text."""
-    out = ["| claim | source | population | reading | before | after | value before -> after "
-           "| why (after) |", "|---|---|---|---|---|---|---|---|"]
+    out = [
+        "| claim | source | population | reading | before | after | value before -> after "
+        "| why (after) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for k in order:
         b, a = rows[0].get(k), rows[1].get(k)
         if not change(b, a):
             continue
         r = a or b
         why = (a or {}).get("verdict_text", "–").replace("|", "\\|")
-        out.append(f"| {r['claim']} | {r['source']} | {_num(r.get('population'))} | "
-                   f"{_num(r.get('reading'))} | {(b or {}).get('verdict', '–')} | "
-                   f"{(a or {}).get('verdict', '–')} | {_num((b or {}).get('value'))} -> "
-                   f"{_num((a or {}).get('value'))} | {why} |")
+        out.append(
+            f"| {r['claim']} | {r['source']} | {_num(r.get('population'))} | "
+            f"{_num(r.get('reading'))} | {(b or {}).get('verdict', '–')} | "
+            f"{(a or {}).get('verdict', '–')} | {_num((b or {}).get('value'))} -> "
+            f"{_num((a or {}).get('value'))} | {why} |"
+        )
     return out
 
 
 def main(argv: list[str]) -> None:
     flags = {a for a in argv if a.startswith("--")}
     argv = [a for a in argv if not a.startswith("--")]
-    if not 1 <= len(argv) <= 2 or flags - {"--changed", "--markdown"} or (
-            flags and len(argv) != 2):
+    if not 1 <= len(argv) <= 2 or flags - {"--changed", "--markdown"} or (flags and len(argv) != 2):
         raise SystemExit(__doc__)
     runs = [load(a) for a in argv]
     rows = [keyed(fp["claims"]) for fp in runs]
@@ -110,14 +118,26 @@ def main(argv: list[str]) -> None:
         ch = change(rows[0].get(k), rows[1].get(k)) if len(runs) == 2 else None
         if "--changed" in flags and not ch:
             continue
-        out = [first["claim"], first["source"], _num(first.get("population")),
-               _num(first.get("reading")), first["quantity"], _num(first.get("paper"))]
+        out = [
+            first["claim"],
+            first["source"],
+            _num(first.get("population")),
+            _num(first.get("reading")),
+            first["quantity"],
+            _num(first.get("paper")),
+        ]
         for rs in rows:
             r = rs.get(k)
-            out += (["–"] * 4 if r is None else
-                    [_num(r.get("value")), _num(r.get("ci95")),
-                     r["verdict"] + ("" if r.get("counts", True) else " (not counted)"),
-                     threshold(r)])
+            out += (
+                ["–"] * 4
+                if r is None
+                else [
+                    _num(r.get("value")),
+                    _num(r.get("ci95")),
+                    r["verdict"] + ("" if r.get("counts", True) else " (not counted)"),
+                    threshold(r),
+                ]
+            )
         print("\t".join(out + ([ch] if ch is not None else [])))
     for i, fp in enumerate(runs):
         tag = ("before" if i == 0 else "after") if len(runs) == 2 else "summary"

@@ -75,9 +75,11 @@ def keys(schema: dict) -> list[tuple[str, dict]]:
 def render(schema: dict) -> str:
     rows = []
     for path, node in keys(schema):
-        default = (f"`{json.dumps(node['default'])}`" if "default" in node else "")
-        rows.append(f"| `{path}` | {_cell(_type(node))} | {_cell(default)} | "
-                    f"{_cell(node.get('description', ''))} |")
+        default = f"`{json.dumps(node['default'])}`" if "default" in node else ""
+        rows.append(
+            f"| `{path}` | {_cell(_type(node))} | {_cell(default)} | "
+            f"{_cell(node.get('description', ''))} |"
+        )
     return HEADER + "\n".join(rows) + "\n"
 
 

@@ -140,7 +140,18 @@ def open_results(path):
 
 
 #: The stages, earliest first: a module may import from its own stage and earlier ones only.
-STAGES = ("base", "formats", "dem", "tables", "stats", "transport", "fne", "pipeline",
-          "figures", "report", "studies")
+STAGES = (
+    "base",
+    "formats",
+    "dem",
+    "tables",
+    "stats",
+    "transport",
+    "fne",
+    "pipeline",
+    "figures",
+    "report",
+    "studies",
+)
 
 MODULES = STAGES + ("results",)

@@ -44,20 +44,27 @@ import pandas as pd
 #: The theory densities on one grid each (name -> name of the density in the file and of the
 #: edges it lives on). ``P_fx`` is the density of f_x/<f> (the theory file's ``P_fx``), not of
 #: f_x/<f_x> (the ``P_x`` panel of fig. 1's CSV at isotropy): one name per normalisation.
-DENSITY_GRIDS = {"P_f": ("P_f", "f_edges"), "P_fx": ("P_fx", "fx_edges"),
-                 "P_s": ("P_s", "s_edges"), "P_t": ("P_t", "t_edges")}
+DENSITY_GRIDS = {
+    "P_f": ("P_f", "f_edges"),
+    "P_fx": ("P_fx", "fx_edges"),
+    "P_s": ("P_s", "s_edges"),
+    "P_t": ("P_t", "t_edges"),
+}
 #: (units, description) of each density's coordinate and of the density.
 DENSITY_DOCS = {
     "P_f": ("<f>", "contact force f/<f>", "1/<f>", "density of f/<f>"),
-    "P_fx": ("<f>", "x-component of a contact force f_x/<f> (normalised by the mean force "
-                    "<f>, not by <f_x>)", "1/<f>", "density of f_x/<f>"),
+    "P_fx": (
+        "<f>",
+        "x-component of a contact force f_x/<f> (normalised by the mean force <f>, not by <f_x>)",
+        "1/<f>",
+        "density of f_x/<f>",
+    ),
     "P_s": ("1", "shear ratio s = (w_x - w_y)/(w_x + w_y)", "1", "density of s"),
     "P_t": ("<t>", "hydrostatic load t/<t>", "1/<t>", "density of t/<t>"),
 }
 
 
-def _documented(frame: pd.DataFrame, units: dict, description: dict, source=None
-                ) -> pd.DataFrame:
+def _documented(frame: pd.DataFrame, units: dict, description: dict, source=None) -> pd.DataFrame:
     """``frame`` with ``.attrs``: ``units`` and ``description`` of its columns (those known),
     and ``source`` (the file it was read from)."""
     frame.attrs["units"] = {c: units[c] for c in frame.columns if c in units}
@@ -70,9 +77,13 @@ def _documented(frame: pd.DataFrame, units: dict, description: dict, source=None
 def _density_frame(name: str, b: dict, dens, extra: dict | None = None) -> pd.DataFrame:
     cu, cd, du, dd = DENSITY_DOCS[name]
     cols = {"lo": cu, "hi": cu, "centre": cu, "density": du, "z": ""}
-    desc = {"lo": f"lower bin edge of {cd}", "hi": f"upper bin edge of {cd}",
-            "centre": f"bin centre of {cd}", "density": f"{dd} (sum of density x width is 1)",
-            "z": "coordination number of the population"}
+    desc = {
+        "lo": f"lower bin edge of {cd}",
+        "hi": f"upper bin edge of {cd}",
+        "centre": f"bin centre of {cd}",
+        "density": f"{dd} (sum of density x width is 1)",
+        "z": "coordination number of the population",
+    }
     return _documented(pd.DataFrame({**(extra or {}), **b, "density": dens}), cols, desc)
 
 
@@ -100,23 +111,39 @@ def theory_densities(result) -> dict[str, pd.DataFrame]:
         if dens.shape != b["lo"].shape:
             raise ValueError(f"{name}: {dens.shape[0]} values on {b['lo'].shape[0]} bins")
         out[name] = _density_frame(name, b, dens)
-    if modes.by_z(result.mode):             # a theory by Z: one row block per population
+    if modes.by_z(result.mode):  # a theory by Z: one row block per population
         for name, grid in (("P_f", "f_edges"), ("P_s", "s_edges"), ("P_t", "t_edges")):
             b = _bins(getattr(result, grid))
-            out[f"{name}_by_z"] = _documented(pd.concat(
-                [_density_frame(name, b, getattr(p, name), {"z": int(z)})
-                 for z, p in result.populations.items()], ignore_index=True),
-                *_by_z_docs(name))
+            out[f"{name}_by_z"] = _documented(
+                pd.concat(
+                    [
+                        _density_frame(name, b, getattr(p, name), {"z": int(z)})
+                        for z, p in result.populations.items()
+                    ],
+                    ignore_index=True,
+                ),
+                *_by_z_docs(name),
+            )
     f, phi = _bins(result.f_edges), _bins(result.phi_edges)
     pft = np.asarray(result.P_ftheta, dtype=np.float64)
     if pft.shape != (f["lo"].size, phi["lo"].size):
         raise ValueError(f"P_ftheta: shape {pft.shape}, grids ({f['lo'].size}, {phi['lo'].size})")
     fi, pj = np.meshgrid(np.arange(f["lo"].size), np.arange(phi["lo"].size), indexing="ij")
     fi, pj = fi.ravel(), pj.ravel()
-    out["P_ftheta"] = _documented(pd.DataFrame({
-        "f_lo": f["lo"][fi], "f_hi": f["hi"][fi], "f": f["centre"][fi],
-        "phi_lo": phi["lo"][pj], "phi_hi": phi["hi"][pj], "phi": phi["centre"][pj],
-        "density": pft.ravel()}), *_PFTHETA_DOCS)
+    out["P_ftheta"] = _documented(
+        pd.DataFrame(
+            {
+                "f_lo": f["lo"][fi],
+                "f_hi": f["hi"][fi],
+                "f": f["centre"][fi],
+                "phi_lo": phi["lo"][pj],
+                "phi_hi": phi["hi"][pj],
+                "phi": phi["centre"][pj],
+                "density": pft.ravel(),
+            }
+        ),
+        *_PFTHETA_DOCS,
+    )
     return out
 
 
@@ -127,13 +154,25 @@ def _by_z_docs(name: str) -> tuple[dict, dict]:
 
 #: (units, descriptions) of the columns of ``P_ftheta``.
 _PFTHETA_DOCS = (
-    {"f_lo": "<f>", "f_hi": "<f>", "f": "<f>", "phi_lo": "rad", "phi_hi": "rad", "phi": "rad",
-     "density": "1/(<f> rad)"},
-    {"f_lo": "lower bin edge of f/<f>", "f_hi": "upper bin edge of f/<f>",
-     "f": "bin centre of f/<f>", "phi_lo": "lower bin edge of the folded contact angle",
-     "phi_hi": "upper bin edge of the folded contact angle",
-     "phi": "bin centre of the folded contact angle in [0, pi/2]",
-     "density": "joint density per unit f/<f> per radian of the folded angle"})
+    {
+        "f_lo": "<f>",
+        "f_hi": "<f>",
+        "f": "<f>",
+        "phi_lo": "rad",
+        "phi_hi": "rad",
+        "phi": "rad",
+        "density": "1/(<f> rad)",
+    },
+    {
+        "f_lo": "lower bin edge of f/<f>",
+        "f_hi": "upper bin edge of f/<f>",
+        "f": "bin centre of f/<f>",
+        "phi_lo": "lower bin edge of the folded contact angle",
+        "phi_hi": "upper bin edge of the folded contact angle",
+        "phi": "bin centre of the folded contact angle in [0, pi/2]",
+        "density": "joint density per unit f/<f> per radian of the folded angle",
+    },
+)
 
 
 class Results:
@@ -149,8 +188,10 @@ class Results:
     def __init__(self, root: str | Path):
         self.root = Path(root)
         if not self.root.is_dir():
-            raise FileNotFoundError(f"{self.root}: no such results folder (build the scene "
-                                    f"with `snakemake --cores 2 --config scene=NAME`)")
+            raise FileNotFoundError(
+                f"{self.root}: no such results folder (build the scene "
+                f"with `snakemake --cores 2 --config scene=NAME`)"
+            )
         self.scene = self.root.name
 
     def __repr__(self) -> str:
@@ -179,10 +220,13 @@ class Results:
         template = paths.RESULTS[kind]
         if not template.startswith(prefix):
             raise ValueError(f"{kind}: not a file of one scene ({template})")
-        path = self.root / paths.pattern(template[len(prefix):], **fields)
+        path = self.root / paths.pattern(template[len(prefix) :], **fields)
         if not path.exists():
-            hint = (" (a scene with `tables_from:` reads another scene's tables)"
-                    if kind in ("ensemble", "dem_fits") else "")
+            hint = (
+                " (a scene with `tables_from:` reads another scene's tables)"
+                if kind in ("ensemble", "dem_fits")
+                else ""
+            )
             raise FileNotFoundError(f"{path}: not built{hint}")
         return path
 
@@ -197,8 +241,12 @@ class Results:
         frames = read_tables(path)
         for frame, table in zip(frames, ("grains", "contacts")):
             docs = COLUMN_DOCS[table]
-            _documented(frame, {c: u for c, (u, _) in docs.items()},
-                        {c: d for c, (_, d) in docs.items()}, path)
+            _documented(
+                frame,
+                {c: u for c, (u, _) in docs.items()},
+                {c: d for c, (_, d) in docs.items()},
+                path,
+            )
         return frames
 
     @property
@@ -240,8 +288,12 @@ class Results:
         ``paper``, ``value``, ``ci95``, ``verdict``, ...), one row per claim and reading."""
         from .formats.fits_json import as_json
 
-        return _documented(pd.DataFrame(as_json(self.fit_parameters.raw["claims"])), {},
-                           CLAIM_DOCS, self.fit_parameters.path)
+        return _documented(
+            pd.DataFrame(as_json(self.fit_parameters.raw["claims"])),
+            {},
+            CLAIM_DOCS,
+            self.fit_parameters.path,
+        )
 
     # --- figures
     @property
@@ -268,7 +320,7 @@ class Results:
 
         out = []
         for p in sorted((self.root / "theory").glob("*.h5")):
-            try:        # the file is <loading>_<mode>.h5 (edwards.base.paths.theory_stem)
+            try:  # the file is <loading>_<mode>.h5 (edwards.base.paths.theory_stem)
                 out.append(paths.split_theory_stem(p.stem, modes.names()))
             except ValueError:
                 continue
@@ -290,8 +342,9 @@ class Results:
         if mode is None:
             built = [m for lo, m in have if lo == loading]
             if not built:
-                raise FileNotFoundError(f"{self.root / 'theory'}: no file for loading "
-                                        f"{loading!r} (have: {have})")
+                raise FileNotFoundError(
+                    f"{self.root / 'theory'}: no file for loading {loading!r} (have: {have})"
+                )
             mode = modes.headline(built)
         return loading, mode
 
@@ -308,8 +361,7 @@ class Results:
         loading, mode = self._default_theory(loading, mode)
         path = self._file("theory", loading=loading, mode=mode)
         result = read_theory(path)
-        lineage.check_theory_file(path, self._report_loadings(),
-                                  within_scene=self._within_scene)
+        lineage.check_theory_file(path, self._report_loadings(), within_scene=self._within_scene)
         return result
 
     def _report_loadings(self) -> dict | None:
@@ -323,8 +375,9 @@ class Results:
             return None
         return lineage.loading_expectation(listed) if listed else None
 
-    def densities(self, loading: str | None = None, mode: str | None = None
-                  ) -> dict[str, pd.DataFrame]:
+    def densities(
+        self, loading: str | None = None, mode: str | None = None
+    ) -> dict[str, pd.DataFrame]:
         """:func:`theory_densities` of :meth:`theory` (same defaults)."""
         return theory_densities(self.theory(loading, mode))
 
@@ -333,7 +386,7 @@ class Results:
     def seeds(self) -> list[int]:
         """Seeds of the packing files in ``packings/`` (none for a scene with
         ``packings_from:``)."""
-        return sorted(int(p.stem[len("seed"):]) for p in (self.root / "packings").glob("seed*.h5"))
+        return sorted(int(p.stem[len("seed") :]) for p in (self.root / "packings").glob("seed*.h5"))
 
     def packing(self, seed: int):
         """The packing of ``seed`` (:class:`edwards.formats.packing.Packing`)."""
@@ -348,9 +401,12 @@ class Results:
 
 #: Descriptions of the columns of :attr:`Results.claims` (the report's claim rows).
 CLAIM_DOCS = {
-    "claim": "the paper's claim", "source": "where the run's value comes from (DEM or theory)",
-    "population": "the grains the value is of (e.g. Z = 4)", "quantity": "what is compared",
-    "paper": "the paper's value", "value": "this run's value",
+    "claim": "the paper's claim",
+    "source": "where the run's value comes from (DEM or theory)",
+    "population": "the grains the value is of (e.g. Z = 4)",
+    "quantity": "what is compared",
+    "paper": "the paper's value",
+    "value": "this run's value",
     "ci95": "this run's 95% interval",
     "verdict": "agrees, close, disagrees or not judged (the rules: the report's text)",
 }

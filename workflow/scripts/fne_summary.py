@@ -21,6 +21,9 @@ with job_log(snakemake.log[0], "fne_summary") as log:  # noqa: F821
     out["made_from"] = expect["made_from"]
     out["provenance"] = summary_provenance(list(smk.input), code=smk.params.code)
     write_json(smk.output[0], out)
-    log.info("%d packings, %d members; %s", len(runs), out["n_members"],
-             {k: round(v["mean"], 4) for k, v in out["numbers"].items()
-              if k.startswith("beta_lsq")})
+    log.info(
+        "%d packings, %d members; %s",
+        len(runs),
+        out["n_members"],
+        {k: round(v["mean"], 4) for k, v in out["numbers"].items() if k.startswith("beta_lsq")},
+    )

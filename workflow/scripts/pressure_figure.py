@@ -16,7 +16,12 @@ with job_log(snakemake.log[0], "pressure_figure") as log:  # noqa: F821
     fig = pressure_figure.new_pressure_figure()
     pressure_figure.plot(fig, data, result)
     plots.write_outputs(
-        fig, data, smk.output.pdf, smk.output.png, smk.output.data,
+        fig,
+        data,
+        smk.output.pdf,
+        smk.output.png,
+        smk.output.data,
         title="The answer across pressure: sd(s) and beta per Z against <Z> - 4",
-        provenance=plots.provenance("pressure", {}, table=smk.input.json))
+        provenance=plots.provenance("pressure", {}, table=smk.input.json),
+    )
     log.info("%d plotted points", len(data))

@@ -33,26 +33,47 @@ def read_theories(paths):
 
 with job_log(snakemake.log[0], "report") as log:  # noqa: F821
     p, inp = snakemake.params, snakemake.input  # noqa: F821
-    lineage.check_inputs({"fits": inp.fits, "ensemble": inp.ensemble,
-                          "theory": list(inp.theory), "packings": list(inp.packings)},
-                         p.expect)
+    lineage.check_inputs(
+        {
+            "fits": inp.fits,
+            "ensemble": inp.ensemble,
+            "theory": list(inp.theory),
+            "packings": list(inp.packings),
+        },
+        p.expect,
+    )
     theories, mixtures, commits = read_theories(inp.theory)
     grains, contacts = read_tables(inp.ensemble)
-    report = report_build.build(report_build.ReportInputs(
-        scene=snakemake.wildcards.scene, scene_parameters=p.scene,  # noqa: F821
-        loadings=p.loadings, figure_loading=p.figure_loading,
-        dem_fits=read_dem_fits(inp.fits), theories=theories, mixtures=mixtures,
-        grains=grains, contacts=contacts, stress=sections.packing_stress(inp.packings),
-        packings=sections.read_packing_attrs(inp.packings),
-        n_bootstrap=p.report["n_bootstrap"], seed=p.report["seed"], theory_commits=commits,
-        sensitivity=read_recommendation(p.sensitivity_md),
-        timings=sections.read_benchmarks(inp.benchmarks, root="."),
-        versions=versions(), git_commit=git_commit(),
-        fne_summary=fne_report.read_summary(inp.fne, p.expect),
-        pressure_study=sections.read_pressure_study(
-            p.pressure_json, snakemake.wildcards.scene)))  # noqa: F821
-    report_build.write(report, snakemake.output.json, snakemake.output.md,  # noqa: F821
-                       snakemake.output.html)
+    report = report_build.build(
+        report_build.ReportInputs(
+            scene=snakemake.wildcards.scene,
+            scene_parameters=p.scene,  # noqa: F821
+            loadings=p.loadings,
+            figure_loading=p.figure_loading,
+            dem_fits=read_dem_fits(inp.fits),
+            theories=theories,
+            mixtures=mixtures,
+            grains=grains,
+            contacts=contacts,
+            stress=sections.packing_stress(inp.packings),
+            packings=sections.read_packing_attrs(inp.packings),
+            n_bootstrap=p.report["n_bootstrap"],
+            seed=p.report["seed"],
+            theory_commits=commits,
+            sensitivity=read_recommendation(p.sensitivity_md),
+            timings=sections.read_benchmarks(inp.benchmarks, root="."),
+            versions=versions(),
+            git_commit=git_commit(),
+            fne_summary=fne_report.read_summary(inp.fne, p.expect),
+            pressure_study=sections.read_pressure_study(p.pressure_json, snakemake.wildcards.scene),
+        )
+    )  # noqa: F821
+    report_build.write(
+        report,
+        snakemake.output.json,
+        snakemake.output.md,  # noqa: F821
+        snakemake.output.html,
+    )
     if report.theory_by_z:
         log.info("theory by coordination number: %s", report.theory_by_z.answer)
     if report.fne:

@@ -19,8 +19,12 @@ with job_log(snakemake.log[0], "sensitivity_figure") as log:  # noqa: F821
     axes = fig.subplots(3, 1, sharex=True)
     sensitivity.plot_sensitivity(axes, df, dem_ref, BETA_PAPER_ESTIMATOR)
     plots.write_outputs(
-        fig, sensitivity.figure_frame(df), smk.output.pdf, smk.output.png, smk.output.csv,
+        fig,
+        sensitivity.figure_frame(df),
+        smk.output.pdf,
+        smk.output.png,
+        smk.output.csv,
         title="Fig. 6: fabric and closure sensitivity of the theory's sigma and beta",
-        provenance=plots.provenance(smk.wildcards.scene, smk.params.scene,
-                                    dem_reference=dem_ref))
+        provenance=plots.provenance(smk.wildcards.scene, smk.params.scene, dem_reference=dem_ref),
+    )
     log.info("fig6: %d solves", len(df))

@@ -14,7 +14,13 @@ with job_log(snakemake.log[0], "tradeoff_figure") as log:  # noqa: F821
     fig = tradeoff_figure.new_tradeoff_figure()
     tradeoff_figure.plot_error_vs_time(fig, data)
     plots.write_outputs(
-        fig, data, snakemake.output.pdf, snakemake.output.png, snakemake.output.data,
+        fig,
+        data,
+        snakemake.output.pdf,
+        snakemake.output.png,
+        snakemake.output.data,
         title="Speed against accuracy: error against wall time, one curve per knob",
-        provenance=plots.provenance("tradeoff", p.base_scene, base=p.base,
-                                    table=snakemake.input.csv))
+        provenance=plots.provenance(
+            "tradeoff", p.base_scene, base=p.base, table=snakemake.input.csv
+        ),
+    )

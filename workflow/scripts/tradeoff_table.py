@@ -40,6 +40,7 @@ with job_log(snakemake.log[0], "tradeoff_table") as log:  # noqa: F821
         "maximum-likelihood fits (dem_fits.json), L1 of the DEM densities, 95% "
         "interval widths; theory knobs: L1 of the theory densities. Δσ/Δβ theory: "
         f"σ (mle) and β (lsq_log) of results/<scene>/theory/{snakemake.params.loading}.h5.\n\n"
-        + tradeoff.markdown_table(records, base))
+        + tradeoff.markdown_table(records, base),
+    )
     atomic.write_text(snakemake.output.recommendation, tradeoff.recommendation_text(records))
     log.info("%d settings written", len(records))

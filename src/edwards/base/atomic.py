@@ -53,16 +53,17 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}",
-                               dir=path.parent)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent
+    )
     os.close(fd)
     tmp = Path(tmp)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())
-        _fsync(tmp)                 # the content on disk before the name points at it
+        _fsync(tmp)  # the content on disk before the name points at it
         os.replace(tmp, path)
-        _fsync(path.parent)         # and the rename itself
+        _fsync(path.parent)  # and the rename itself
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -20,8 +20,13 @@ from collections.abc import Iterable
 #: the stems from here; :func:`theory_stem` and :func:`split_theory_stem` build and parse the
 #: theory's.
 STEMS = {
-    "pack": "seed{seed}", "grains": "seed{seed}", "merge": "ensemble", "dem_fits": "dem_fits",
-    "theory": "{loading}_{mode}", "fne": "seed{seed}", "fne_summary": "summary",
+    "pack": "seed{seed}",
+    "grains": "seed{seed}",
+    "merge": "ensemble",
+    "dem_fits": "dem_fits",
+    "theory": "{loading}_{mode}",
+    "fne": "seed{seed}",
+    "fne_summary": "summary",
 }
 
 #: Output files, by kind.

@@ -13,8 +13,17 @@ from pathlib import Path
 __version__ = "0.6.0"
 
 #: Packages whose versions are recorded in every output.
-TRACKED = ("numpy", "scipy", "numba", "llvmlite", "pandas", "h5py", "matplotlib",
-           "seaborn", "snakemake")
+TRACKED = (
+    "numpy",
+    "scipy",
+    "numba",
+    "llvmlite",
+    "pandas",
+    "h5py",
+    "matplotlib",
+    "seaborn",
+    "snakemake",
+)
 
 
 def versions() -> dict[str, str]:
@@ -35,10 +44,21 @@ def git_commit(path: str | Path | None = None) -> str:
     """
     where = Path(path) if path is not None else Path(__file__).resolve().parent
     try:
-        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True,
-                             text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=where, capture_output=True, text=True, timeout=10).stdout.strip()
+        sha = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=where,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=where,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
         return sha + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"

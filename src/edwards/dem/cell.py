@@ -124,8 +124,7 @@ class Barostat(NamedTuple):
     def from_stress_ratio(cls, pressure: float, ratio: float) -> "Barostat":
         """The DEM's loading for a scene's ``stress_ratio``: isotropic at 1 (the paper's; up
         to rounding, :func:`edwards.base.isotropy.is_anisotropic`), biaxial otherwise."""
-        return (cls.biaxial(pressure, ratio) if is_anisotropic(ratio)
-                else cls.isotropic(pressure))
+        return cls.biaxial(pressure, ratio) if is_anisotropic(ratio) else cls.isotropic(pressure)
 
     @property
     def txx(self) -> float:
@@ -160,8 +159,10 @@ class Barostat(NamedTuple):
     def describe(self) -> str:
         """The protocol's words for this loading (recorded in each packing file)."""
         if self.aspect_free:
-            return (f"FIRE2 biaxial stress-controlled (sigma_xx/sigma_yy = {self.ratio:g}, "
-                    f"affine cell aspect)")
+            return (
+                f"FIRE2 biaxial stress-controlled (sigma_xx/sigma_yy = {self.ratio:g}, "
+                f"affine cell aspect)"
+            )
         return "FIRE2 pressure-controlled"
 
     def check_aspect(self, cell: Cell) -> str | None:
@@ -169,7 +170,9 @@ class Barostat(NamedTuple):
         aspect: the packing flows), or None."""
         a = cell.aspect
         if self.aspect_free and max(a, 1.0 / a) > MAX_ASPECT:
-            return (f"the packing flows at stress_ratio = {self.ratio:g}: cell aspect hx/hy = "
-                    f"{a:.3f} beyond {MAX_ASPECT:g}; frictionless discs cannot sustain this "
-                    f"stress ratio, use one closer to 1")
+            return (
+                f"the packing flows at stress_ratio = {self.ratio:g}: cell aspect hx/hy = "
+                f"{a:.3f} beyond {MAX_ASPECT:g}; frictionless discs cannot sustain this "
+                f"stress ratio, use one closer to 1"
+            )
         return None

@@ -47,11 +47,18 @@ def lowest_eigenvalues(H: sp.spmatrix, k: int = 6) -> np.ndarray:
     lu = _ldl_pivoted_lu(H, shift)
     if lu is not None and not np.any(lu.U.diagonal() < 0):
         op = spla.LinearOperator(H.shape, matvec=lu.solve, dtype=float)
-        vals = spla.eigsh(H, k=k, sigma=shift, which="LM", v0=v0, OPinv=op, tol=EIGEN_TOL,
-                          return_eigenvectors=False)
+        vals = spla.eigsh(
+            H,
+            k=k,
+            sigma=shift,
+            which="LM",
+            v0=v0,
+            OPinv=op,
+            tol=EIGEN_TOL,
+            return_eigenvectors=False,
+        )
         return np.sort(vals)
-    vals = spla.eigsh(H, k=k, sigma=FAR_SHIFT * scale, which="LM", v0=v0,
-                      return_eigenvectors=False)
+    vals = spla.eigsh(H, k=k, sigma=FAR_SHIFT * scale, which="LM", v0=v0, return_eigenvectors=False)
     return np.sort(vals)
 
 
@@ -61,8 +68,9 @@ def _ldl_pivoted_lu(H: sp.csc_matrix, shift: float):
     with warnings.catch_warnings():
         warnings.simplefilter("error", spla.MatrixRankWarning)
         try:
-            return spla.splu(A, permc_spec="COLAMD", diag_pivot_thresh=0.0,
-                             options=dict(SymmetricMode=True))
+            return spla.splu(
+                A, permc_spec="COLAMD", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True)
+            )
         except (RuntimeError, spla.MatrixRankWarning):
             return None
 
@@ -95,8 +103,9 @@ def unstable_mode(n: int, c: Contacts, rattler: np.ndarray) -> tuple[float, np.n
         val, vec = vals[0], vecs[:, 0]
     else:
         v0 = np.random.default_rng(0).standard_normal(H.shape[0])
-        vals, vecs = spla.eigsh(H, k=1, sigma=FAR_SHIFT * abs(H.diagonal()).mean(),
-                                which="LM", v0=v0)
+        vals, vecs = spla.eigsh(
+            H, k=1, sigma=FAR_SHIFT * abs(H.diagonal()).mean(), which="LM", v0=v0
+        )
         val, vec = vals[0], vecs[:, 0]
     vec = vec * np.sign(vec[np.argmax(np.abs(vec))])
     mode = np.zeros((n, 2))

@@ -60,8 +60,9 @@ def _fits(px, py, ri, cx, cy, nx, ny, head, nxt, pos, r0):
     return True
 
 
-def draw_radii(n: int, diameter_min: float, diameter_max: float,
-               rng: np.random.Generator) -> np.ndarray:
+def draw_radii(
+    n: int, diameter_min: float, diameter_max: float, rng: np.random.Generator
+) -> np.ndarray:
     """Radii (n,) of diameters uniform in [diameter_min, diameter_max], from ``rng``."""
     return 0.5 * rng.uniform(diameter_min, diameter_max, size=n)
 
@@ -87,8 +88,10 @@ def deposit(r0: np.ndarray, phi: float, rng: np.random.Generator, aspect: float 
         if placed == n:
             break
         if cand.shape[0] > max(1000 * n, 200_000):
-            raise PackingError(f"random deposition of {n} grains at phi = {phi} failed "
-                               f"after {cand.shape[0]} attempts")
+            raise PackingError(
+                f"random deposition of {n} grains at phi = {phi} failed "
+                f"after {cand.shape[0]} attempts"
+            )
         cand = np.concatenate([cand, rng.uniform(-1.0, 1.0, size=cand.shape)])
     nx = max(int(2 * cell.hx / grid), 1)
     ny = max(int(2 * cell.hy / grid), 1)

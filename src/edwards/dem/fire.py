@@ -82,8 +82,22 @@ class FireState(NamedTuple):
 
 # positions of the FireState fields in the kernel's state array (numba compile-time constants)
 _Q, _VQ, _SREF, _DT, _ALPHA, _NPOS, _NNEG, _STEPS, _REBUILDS, _XI, _VXI, _RESTARTS = (
-    FireState._fields.index(k) for k in ("q", "q_dot", "s_ref", "dt", "alpha", "n_pos", "n_neg",
-                                         "steps", "rebuilds", "xi", "xi_dot", "restarts"))
+    FireState._fields.index(k)
+    for k in (
+        "q",
+        "q_dot",
+        "s_ref",
+        "dt",
+        "alpha",
+        "n_pos",
+        "n_neg",
+        "steps",
+        "rebuilds",
+        "xi",
+        "xi_dot",
+        "restarts",
+    )
+)
 
 
 class FireParams(NamedTuple):
@@ -112,11 +126,28 @@ class FireParams(NamedTuple):
     aspect_unit: float = ASPECT_UNIT
 
     @classmethod
-    def for_barostat(cls, barostat: Barostat, force_tol: float, pressure_tol: float,
-                    dt_max: float, skin: float, k: float = 1.0, **tuning) -> "FireParams":
+    def for_barostat(
+        cls,
+        barostat: Barostat,
+        force_tol: float,
+        pressure_tol: float,
+        dt_max: float,
+        skin: float,
+        k: float = 1.0,
+        **tuning,
+    ) -> "FireParams":
         """The settings of a run at ``barostat``; ``tuning``: FIRE 2.0 fields and q_factor."""
-        return cls(k, barostat.pressure, force_tol, pressure_tol, dt_max, skin, **tuning,
-                   d_target=barostat.difference, aspect_free=barostat.aspect_free)
+        return cls(
+            k,
+            barostat.pressure,
+            force_tol,
+            pressure_tol,
+            dt_max,
+            skin,
+            **tuning,
+            d_target=barostat.difference,
+            aspect_free=barostat.aspect_free,
+        )
 
 
 class FireOutcome(NamedTuple):
@@ -148,9 +179,17 @@ def fire_cell(cell0: Cell, state: FireState, params: FireParams, r0: np.ndarray)
     return cell0.sheared(state.xi / (params.aspect_unit * scale_unit(r0, params.q_factor)))
 
 
-def run_fire(x: np.ndarray, v: np.ndarray, f: np.ndarray, r0: np.ndarray, cell0: Cell,
-             nl: NeighbourList, state: FireState, params: FireParams,
-             max_steps: int) -> FireOutcome:
+def run_fire(
+    x: np.ndarray,
+    v: np.ndarray,
+    f: np.ndarray,
+    r0: np.ndarray,
+    cell0: Cell,
+    nl: NeighbourList,
+    state: FireState,
+    params: FireParams,
+    max_steps: int,
+) -> FireOutcome:
     """Run stress-controlled FIRE for at most ``max_steps`` steps from ``state``.
 
     x, v, f : (N, 2) positions, velocities and forces, updated in place; r0 : (N,) radii at
@@ -160,10 +199,18 @@ def run_fire(x: np.ndarray, v: np.ndarray, f: np.ndarray, r0: np.ndarray, cell0:
     ESCAPED, OVERFLOW: the list needs a larger capacity).
     """
     st = state.to_array()
-    status, steps, P, ratio, sxx, syy = _fire(x, v, f, r0, cell0.hx, cell0.hy, st, params, nl,
-                                              max_steps)
-    return FireOutcome(int(status), int(steps), float(P), float(ratio), FireState.from_array(st),
-                       float(sxx), float(syy))
+    status, steps, P, ratio, sxx, syy = _fire(
+        x, v, f, r0, cell0.hx, cell0.hy, st, params, nl, max_steps
+    )
+    return FireOutcome(
+        int(status),
+        int(steps),
+        float(P),
+        float(ratio),
+        FireState.from_array(st),
+        float(sxx),
+        float(syy),
+    )
 
 
 @nb.njit(cache=True)
@@ -278,8 +325,7 @@ def _rebuild(x, r0, s, hx, hy, skin, nl, st):
     status = _escaped(x, hx, hy)
     if status != RUNNING:
         return status
-    return _accept_list(_neighbour_list(x, s * r0, hx, hy, skin, nl.i, nl.j, nl.wall), x, nl,
-                        st, s)
+    return _accept_list(_neighbour_list(x, s * r0, hx, hy, skin, nl.i, nl.j, nl.wall), x, nl, st, s)
 
 
 @nb.njit(cache=True, inline="always")
@@ -315,7 +361,7 @@ def _sides(hx0, hy0, xi, xi_unit):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _fire(x, v, f, r0, hx0, hy0, st, prm, nl, max_steps):
+def _fire(x, v, f, r0, hx0, hy0, st, prm, nl, max_steps):  # noqa: PLR0915  (numba kernel: one loop nest)
     """The FIRE loop of :func:`run_fire`; st is the FireState array, prm a FireParams, nl a
     NeighbourList, walls at +-hx0, +-hy0 at log-aspect 0.
 
@@ -358,8 +404,9 @@ def _fire(x, v, f, r0, hx0, hy0, st, prm, nl, max_steps):
             break
         if step == max_steps:
             break
-        frozen = _adapt(st, power, prm.dt_max, prm.n_delay, prm.f_inc, prm.f_dec, prm.alpha0,
-                        prm.f_alpha)
+        frozen = _adapt(
+            st, power, prm.dt_max, prm.n_delay, prm.f_inc, prm.f_dec, prm.alpha0, prm.f_alpha
+        )
         if frozen < 0:
             break
         if frozen > 0:
@@ -371,8 +418,17 @@ def _fire(x, v, f, r0, hx0, hy0, st, prm, nl, max_steps):
         st[_VXI] = a1 * st[_VXI] + b2 * fe
         dxi = dt * st[_VXI]
         st[_XI] += dxi
-        maxd2 = _move(x, v, f, nl.x_ref, a1, b2, dt, math.exp(0.5 * dxi / xi_unit),
-                      math.exp(-0.5 * dxi / xi_unit))
+        maxd2 = _move(
+            x,
+            v,
+            f,
+            nl.x_ref,
+            a1,
+            b2,
+            dt,
+            math.exp(0.5 * dxi / xi_unit),
+            math.exp(-0.5 * dxi / xi_unit),
+        )
         st[_Q] += dt * st[_VQ]
         s = math.exp(st[_Q] / q_unit)
         hx, hy = _sides(hx0, hy0, st[_XI], xi_unit)

@@ -280,8 +280,16 @@ def net_forces(x: np.ndarray, r: np.ndarray, cell: Cell, k: float = 1.0) -> Bala
     return Balance(f, sxx / area, (trace - sxx) / area, (fsum / nc if nc else 0.0), fmax)
 
 
-def forces_on_list(x: np.ndarray, r0: np.ndarray, s: float, cell: Cell, nl: NeighbourList,
-                   f: np.ndarray, k: float = 1.0, tensor: bool = False):
+def forces_on_list(
+    x: np.ndarray,
+    r0: np.ndarray,
+    s: float,
+    cell: Cell,
+    nl: NeighbourList,
+    f: np.ndarray,
+    k: float = 1.0,
+    tensor: bool = False,
+):
     """Forces into f (N, 2) at radius scale s (radii s r0) from the Verlet list ``nl``, as one
     FIRE step computes them (``tensor``: on a free aspect). Returns (S, S_xx, sum of contact
     forces, contacts, max|F_i|) with S = 2 A P the virial trace and S_xx = A sigma_xx (NaN
@@ -298,8 +306,9 @@ def stress_tensor(c: Contacts, area: float, k: float = 1.0) -> np.ndarray:
     return np.array([np.sum(fd * nx * nx), np.sum(fd * ny * ny), np.sum(fd * nx * ny)]) / area
 
 
-def hessian(x: np.ndarray, r: np.ndarray, cell: Cell, active: np.ndarray | None = None,
-            k: float = 1.0) -> sp.csr_matrix:
+def hessian(
+    x: np.ndarray, r: np.ndarray, cell: Cell, active: np.ndarray | None = None, k: float = 1.0
+) -> sp.csr_matrix:
     r"""Sparse Hessian (2N, 2N) of the elastic energy :math:`U = \frac{k}{2}\sum \delta^2`.
 
     Pair block: :math:`k\,[\hat n\hat n^T - (\delta/d)(I - \hat n\hat n^T)]`; wall contact: k on
@@ -309,8 +318,9 @@ def hessian(x: np.ndarray, r: np.ndarray, cell: Cell, active: np.ndarray | None 
     return hessian_from_contacts(x.shape[0], contact_list(x, r, cell), active, k)
 
 
-def hessian_from_contacts(n: int, c: Contacts, active: np.ndarray | None = None,
-                          k: float = 1.0) -> sp.csr_matrix:
+def hessian_from_contacts(
+    n: int, c: Contacts, active: np.ndarray | None = None, k: float = 1.0
+) -> sp.csr_matrix:
     """The Hessian of :func:`hessian` from a contact list ``c`` of ``n`` grains."""
     pair = c.j >= 0
     i, j = c.i[pair], c.j[pair]
@@ -330,8 +340,9 @@ def hessian_from_contacts(n: int, c: Contacts, active: np.ndarray | None = None,
     rows.append(2 * wi + axis)
     cols.append(2 * wi + axis)
     vals.append(np.full(wi.size, k))
-    H = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(2 * n, 2 * n)).tocsr()
+    H = sp.coo_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(2 * n, 2 * n)
+    ).tocsr()
     if active is not None:
         dof = np.flatnonzero(np.repeat(active, 2))
         H = H[dof][:, dof]

@@ -41,8 +41,17 @@ from . import fire as _fire_module
 from . import forces as _forces_module
 from . import neighbours as _neighbours_module
 from .cell import Cell
-from .fire import (CONVERGED, NAN, RUNNING, _Q, _SREF, FireState,
-                   _rebuild, _stamp_with_dependencies, scale_unit)
+from .fire import (
+    CONVERGED,
+    NAN,
+    RUNNING,
+    _Q,
+    _SREF,
+    FireState,
+    _rebuild,
+    _stamp_with_dependencies,
+    scale_unit,
+)
 from .forces import _pair_force, _wall_gap, _wall_push
 from .neighbours import NeighbourList
 
@@ -101,8 +110,15 @@ class LbfgsOutcome(NamedTuple):
     state: FireState
 
 
-def run_lbfgs(x: np.ndarray, r0: np.ndarray, half_box: float, nl: NeighbourList,
-              state: FireState, params: LbfgsParams, max_evals: int) -> LbfgsOutcome:
+def run_lbfgs(
+    x: np.ndarray,
+    r0: np.ndarray,
+    half_box: float,
+    nl: NeighbourList,
+    state: FireState,
+    params: LbfgsParams,
+    max_evals: int,
+) -> LbfgsOutcome:
     """Minimise the enthalpy (module docstring) from (x, state.q) for at most ``max_evals``
     force evaluations; x (N, 2) is updated in place, r0 (N,) are the radii at scale 1, walls at
     +-half_box, nl the Verlet list (rebuilt in place). Stops at the criterion (max|F|/<f> <=
@@ -117,15 +133,29 @@ def run_lbfgs(x: np.ndarray, r0: np.ndarray, half_box: float, nl: NeighbourList,
     f = np.zeros_like(x)
     st = state.to_array()
     counters = np.zeros(4, np.int64)
-    status, P, ratio = _lbfgs(x, f, r0, half_box, st, params, nl, hist, vecs, counters,
-                              max_evals)
-    return LbfgsOutcome(int(status), int(counters[_EVALS]), int(counters[_ITERS]),
-                        int(counters[_RESETS]), int(counters[_BACKTRACKS]), float(P),
-                        float(ratio), FireState.from_array(st))
+    status, P, ratio = _lbfgs(x, f, r0, half_box, st, params, nl, hist, vecs, counters, max_evals)
+    return LbfgsOutcome(
+        int(status),
+        int(counters[_EVALS]),
+        int(counters[_ITERS]),
+        int(counters[_RESETS]),
+        int(counters[_BACKTRACKS]),
+        float(P),
+        float(ratio),
+        FireState.from_array(st),
+    )
 
 
-def enthalpy(x: np.ndarray, q: float, r0: np.ndarray, half_box: float, pressure: float,
-             q_unit: float, q_ref: float = 0.0, k: float = 1.0):
+def enthalpy(
+    x: np.ndarray,
+    q: float,
+    r0: np.ndarray,
+    half_box: float,
+    pressure: float,
+    q_unit: float,
+    q_ref: float = 0.0,
+    k: float = 1.0,
+):
     r"""The enthalpy :math:`\Phi` of the module docstring and its gradient, as the kernel
     computes them (the offset form: :math:`U/s^2 + p A_0\,\mathrm{expm1}(-2(q - q_{ref})/q_u)`,
     which differs from :math:`\Phi` by the constant :math:`p A_0`).
@@ -141,8 +171,7 @@ def enthalpy(x: np.ndarray, q: float, r0: np.ndarray, half_box: float, pressure:
     vir, _, _, f2 = _energy_forces(x, r0, s, half_box, k, nl, f)
     pa0 = pressure * area * math.exp(-2.0 * q_ref / q_unit)
     phi = 0.5 * f2 / k / s**2 + pa0 * math.expm1(-2.0 * (q - q_ref) / q_unit)
-    grad = np.concatenate([-f.reshape(-1) / s**2,
-                           [(vir - 2.0 * pressure * area) / s**2 / q_unit]])
+    grad = np.concatenate([-f.reshape(-1) / s**2, [(vir - 2.0 * pressure * area) / s**2 / q_unit]])
     return phi, grad
 
 
@@ -358,7 +387,7 @@ def compact_coefficients(order, cnt, sig, eta, SY, YY, gamma, cs, cy):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
+def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):  # noqa: PLR0915  (numba kernel: one loop nest)
     """The L-BFGS loop of :func:`run_lbfgs`; st is the FireState array (q, s_ref, rebuilds
     used), prm an LbfgsParams, hist (2m, 2N + 1) the history (rows s_0..s_{m-1},
     y_0..y_{m-1}), vecs (4, 2N + 1) work vectors. Returns (status, P, max|F|/<f>)."""
@@ -385,7 +414,7 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
     YY = np.zeros((m, m))
     cs = np.zeros(m)
     cy = np.zeros(m)
-    scale = np.ones(m)     # actual s_j = scale[j] * stored column j
+    scale = np.ones(m)  # actual s_j = scale[j] * stored column j
     order = np.zeros(m, np.int64)
     status = RUNNING
     x_ref = nl.x_ref
@@ -402,10 +431,10 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
     P = vir / (2.0 * area)
     fmean = fsum / nc if nc > 0 else 0.0
     ratio = math.sqrt(fmax2) / fmean if fmean > 0 else np.inf
-    cnt = 0                # pairs in the history
-    newest = m - 1         # slot of the newest pair
+    cnt = 0  # pairs in the history
+    newest = m - 1  # slot of the newest pair
     gamma = 0.1 / k * s * s  # initial inverse Hessian scale: steepest descent with dt^2 ~ 0.1
-    have_pair = False      # pass B writes the y of a newly accepted pair
+    have_pair = False  # pass B writes the y of a newly accepted pair
     while True:
         if not (math.isfinite(P) and math.isfinite(phi)):
             status = NAN
@@ -421,18 +450,19 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
         if cnt > 0:
             compact_coefficients(order, cnt, sig, eta, SY, YY, gamma, cs, cy)
             for j in range(m):
-                cs[j] *= scale[j]    # the coefficients of the stored (unscaled) columns
+                cs[j] *= scale[j]  # the coefficients of the stored (unscaled) columns
         else:
             for j in range(m):
                 cs[j] = 0.0
                 cy[j] = 0.0
-        ds = (newest + 1) % m    # the slot the new direction goes into (oldest dropped)
+        ds = (newest + 1) % m  # the slot the new direction goes into (oldest dropped)
         # the accepted point is x - alpha d after any move below (restored so, not copied:
         # a copy would be one more pass over the positions per iteration)
-        dg, dmax, maxd2 = _pass_b(x, q_arr, g, gold, dvec, hist, newest, ds, cs, cy, gamma,
-                                  have_pair, x_ref)
+        dg, dmax, maxd2 = _pass_b(
+            x, q_arr, g, gold, dvec, hist, newest, ds, cs, cy, gamma, have_pair, x_ref
+        )
         if cnt == m:
-            cnt -= 1             # the slot ds held the oldest pair
+            cnt -= 1  # the slot ds held the oldest pair
         if not dg < 0.0:
             # not a descent direction: drop the history, steepest descent
             counters[_RESETS] += 1
@@ -441,8 +471,9 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
                 cs[j] = 0.0
                 cy[j] = 0.0
             _shift(x, q_arr, dvec, -1.0, x_ref)
-            dg, dmax, maxd2 = _pass_b(x, q_arr, g, gold, dvec, hist, newest, ds, cs, cy,
-                                      gamma, False, x_ref)
+            dg, dmax, maxd2 = _pass_b(
+                x, q_arr, g, gold, dvec, hist, newest, ds, cs, cy, gamma, False, x_ref
+            )
         # swap g and gold: gold is now the gradient at the accepted point
         g, gold = gold, g
         alpha = 1.0
@@ -540,5 +571,6 @@ def _lbfgs(x, f, r0, h, st, prm, nl, hist, vecs, counters, max_evals):
     return status, P, ratio
 
 
-_stamp_with_dependencies((_lbfgs, _energy_forces),
-                         (_forces_module, _neighbours_module, _fire_module))
+_stamp_with_dependencies(
+    (_lbfgs, _energy_forces), (_forces_module, _neighbours_module, _fire_module)
+)

@@ -55,8 +55,13 @@ DT_MAX = 0.5
 ROUNDING_UNITS = 4.0
 
 
-def precision_floor(n_grains: int, pressure: float, diameter_min: float, diameter_max: float,
-                    packing_fraction: float = 0.84) -> float:
+def precision_floor(
+    n_grains: int,
+    pressure: float,
+    diameter_min: float,
+    diameter_max: float,
+    packing_fraction: float = 0.84,
+) -> float:
     r"""Smallest reachable ``max |net force| / <f>`` in float64, estimated before packing.
 
     Positions of magnitude :math:`L/2` (the cell is centred on the origin) carry an absolute
@@ -81,8 +86,9 @@ def mean_d2(diameter_min: float, diameter_max: float) -> float:
     return diameter_min**2
 
 
-def check_parameters(values: Mapping, name: Callable[[str], str] = str,
-                     error: type[Exception] = ValueError) -> None:
+def check_parameters(
+    values: Mapping, name: Callable[[str], str] = str, error: type[Exception] = ValueError
+) -> None:
     """Refuse DEM parameters the DEM cannot run, before any work.
 
     ``values`` maps every field of :class:`edwards.dem.spec.DemSpec` to its value (lengths in
@@ -93,8 +99,15 @@ def check_parameters(values: Mapping, name: Callable[[str], str] = str,
     minimiser, the two tolerances (range and float64 floor, :func:`precision_floor`), dt_max
     and max_steps.
     """
-    for step in (_check_n_grains, _check_diameters, _check_pressure, _check_stress_ratio,
-                 _check_minimiser, _check_tolerances, _check_integrator):
+    for step in (
+        _check_n_grains,
+        _check_diameters,
+        _check_pressure,
+        _check_stress_ratio,
+        _check_minimiser,
+        _check_tolerances,
+        _check_integrator,
+    ):
         step(values, name, error)
 
 
@@ -113,11 +126,15 @@ def _check_diameters(v: Mapping, name, error) -> None:
         if not (d > 0 and math.isfinite(d)):
             raise error(f"{name(k)} = {d!r}: diameters must be positive and finite")
         if not lo_d <= d <= hi_d:
-            raise error(f"{name(k)} = {d!r}: diameters must lie in [{lo_d:g}, {hi_d:g}] "
-                        f"(the cell size, from N x diameter^2, must stay a finite float64)")
+            raise error(
+                f"{name(k)} = {d!r}: diameters must lie in [{lo_d:g}, {hi_d:g}] "
+                f"(the cell size, from N x diameter^2, must stay a finite float64)"
+            )
     if dmin > dmax:
-        raise error(f"{name('diameter_min')} = {dmin!r} is larger than "
-                    f"{name('diameter_max')} = {dmax!r} (diameters are uniform in [min, max])")
+        raise error(
+            f"{name('diameter_min')} = {dmin!r} is larger than "
+            f"{name('diameter_max')} = {dmax!r} (diameters are uniform in [min, max])"
+        )
 
 
 def _check_pressure(v: Mapping, name, error) -> None:
@@ -128,7 +145,8 @@ def _check_pressure(v: Mapping, name, error) -> None:
     if p > PRESSURE_MAX:
         raise error(
             f"{name('pressure')} = {p!r} exceeds {PRESSURE_MAX}: overlaps would be about "
-            f"{p:.0%} of a diameter, too deformed for linear springs to stand for rigid grains")
+            f"{p:.0%} of a diameter, too deformed for linear springs to stand for rigid grains"
+        )
 
 
 def _check_stress_ratio(v: Mapping, name, error) -> None:
@@ -136,8 +154,10 @@ def _check_stress_ratio(v: Mapping, name, error) -> None:
     ratio = v["stress_ratio"]
     lo, hi = STRESS_RATIO_RANGE
     if not (lo <= ratio <= hi):
-        raise error(f"{name('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
-                    f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)")
+        raise error(
+            f"{name('stress_ratio')} = {ratio!r}: sigma_xx / sigma_yy must lie in "
+            f"[{lo:g}, {hi:g}] (frictionless discs flow beyond it)"
+        )
 
 
 def _check_minimiser(v: Mapping, name, error) -> None:
@@ -147,9 +167,11 @@ def _check_minimiser(v: Mapping, name, error) -> None:
     if minimiser not in MINIMISERS:
         raise error(f"{name('minimiser')} = {minimiser!r}: must be one of {list(MINIMISERS)}")
     if minimiser == "lbfgs" and is_anisotropic(ratio):
-        raise error(f"{name('minimiser')} = 'lbfgs' with {name('stress_ratio')} = {ratio!r}: "
-                    f"the L-BFGS slow phase has no cell-aspect degree of freedom "
-                    f"(edwards.dem.lbfgs); use minimiser fire for a biaxial loading")
+        raise error(
+            f"{name('minimiser')} = 'lbfgs' with {name('stress_ratio')} = {ratio!r}: "
+            f"the L-BFGS slow phase has no cell-aspect degree of freedom "
+            f"(edwards.dem.lbfgs); use minimiser fire for a biaxial loading"
+        )
 
 
 def _check_tolerances(v: Mapping, name, error) -> None:
@@ -157,26 +179,31 @@ def _check_tolerances(v: Mapping, name, error) -> None:
     (:func:`precision_floor`) of the packing's size and pressure."""
     n, p = v["n_grains"], v["pressure"]
     floor = precision_floor(n, p, v["diameter_min"], v["diameter_max"])
-    why = {"force_tolerance": "positions of size L/2 resolve overlaps only to ~1e-16 L, while "
-                              "overlaps are ~pressure x diameter",
-           "pressure_tolerance": "the smallest wall move, 1e-16 L, changes the overlaps by "
-                                 "that fraction of pressure x diameter"}
+    why = {
+        "force_tolerance": "positions of size L/2 resolve overlaps only to ~1e-16 L, while "
+        "overlaps are ~pressure x diameter",
+        "pressure_tolerance": "the smallest wall move, 1e-16 L, changes the overlaps by "
+        "that fraction of pressure x diameter",
+    }
     for k, reason in why.items():
         tol = v[k]
         if not (0 < tol < 1):
             raise error(f"{name(k)} = {tol!r}: must lie in (0, 1)")
         if tol < floor:
-            raise error(f"{name(k)} = {tol!r} is below the float64 precision floor "
-                        f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} ({reason}); "
-                        f"raise {k} to at least {floor:.1e} or raise the pressure")
+            raise error(
+                f"{name(k)} = {tol!r} is below the float64 precision floor "
+                f"~{floor:.1e} for n_grains = {n} at pressure = {p!r} ({reason}); "
+                f"raise {k} to at least {floor:.1e} or raise the pressure"
+            )
 
 
 def _check_integrator(v: Mapping, name, error) -> None:
     """The FIRE time step below :data:`DT_STABILITY_LIMIT`, a step budget of at least 1."""
     dt = v["dt_max"]
     if not (0 < dt < DT_STABILITY_LIMIT):
-        raise error(f"{name('dt_max')} = {dt!r}: must lie in (0, {DT_STABILITY_LIMIT:.4f}), "
-                    f"the stability limit 2/sqrt(2 Z_max k/m) for Z_max = 6, k = m = 1")
+        raise error(
+            f"{name('dt_max')} = {dt!r}: must lie in (0, {DT_STABILITY_LIMIT:.4f}), "
+            f"the stability limit 2/sqrt(2 Z_max k/m) for Z_max = 6, k = m = 1"
+        )
     if not v["max_steps"] >= 1:
-        raise error(f"{name('max_steps')} = {v['max_steps']!r}: the step budget must be "
-                    f"at least 1")
+        raise error(f"{name('max_steps')} = {v['max_steps']!r}: the step budget must be at least 1")

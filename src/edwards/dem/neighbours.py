@@ -65,8 +65,12 @@ def _wall_candidates(x, r, hx, hy, extra, wall):
     nw = 0
     for i in range(n):
         reach = r[i] + extra
-        if (x[i, 0] + hx < reach or hx - x[i, 0] < reach or x[i, 1] + hy < reach
-                or hy - x[i, 1] < reach):
+        if (
+            x[i, 0] + hx < reach
+            or hx - x[i, 0] < reach
+            or x[i, 1] + hy < reach
+            or hy - x[i, 1] < reach
+        ):
             wall[nw] = i
             nw += 1
     wall[n] = nw
@@ -113,8 +117,9 @@ class NeighbourList(NamedTuple):
     x_ref: np.ndarray
 
     @classmethod
-    def build(cls, x: np.ndarray, r: np.ndarray, cell: Cell, extra: float,
-              capacity: int | None = None) -> "NeighbourList":
+    def build(
+        cls, x: np.ndarray, r: np.ndarray, cell: Cell, extra: float, capacity: int | None = None
+    ) -> "NeighbourList":
         """The list of centres x (N, 2) with radii r (N,) in ``cell``, cutoffs r_i + r_j +
         ``extra`` (the Verlet skin, a length); ``capacity`` pairs to start with (doubled
         until they fit; default 6 N + 16)."""

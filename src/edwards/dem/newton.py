@@ -39,7 +39,7 @@ def _stress_gradients(n: int, c: Contacts, k: float):
     ``c``: g_aa = dS_aa/dx, b_a = dF/dh_a (S_xx does not depend on h_y, nor S_yy on h_x)."""
     pair = c.j >= 0
     i, j = c.i[pair], c.j[pair]
-    u = -c.normal[pair]                      # unit vector from j towards i
+    u = -c.normal[pair]  # unit vector from j towards i
     d = c.distance[pair]
     fp = k * c.overlap[pair]
     ux, uy = u[:, 0], u[:, 1]
@@ -51,19 +51,28 @@ def _stress_gradients(n: int, c: Contacts, k: float):
         np.add.at(g, j, -dd)
     bx, by = np.zeros((n, 2)), np.zeros((n, 2))
     dh = [0.0, 0.0]
-    for axis, (lo, hi), g, b in ((0, ("x_min", "x_max"), gxx, bx),
-                                 (1, ("y_min", "y_max"), gyy, by)):
+    for axis, (lo, hi), g, b in (
+        (0, ("x_min", "x_max"), gxx, bx),
+        (1, ("y_min", "y_max"), gyy, by),
+    ):
         for wall, sign in ((WALL_IDS[lo], 1.0), (WALL_IDS[hi], -1.0)):
             w = c.j == wall
-            slope = k * (c.overlap[w] - c.distance[w])   # d(f gap)/d gap
+            slope = k * (c.overlap[w] - c.distance[w])  # d(f gap)/d gap
             np.add.at(g[:, axis], c.i[w], sign * slope)
             np.add.at(b[:, axis], c.i[w], -sign * k)
             dh[axis] += slope.sum()
     return gxx, gyy, dh[0], dh[1], bx, by
 
 
-def bordered_system(x: np.ndarray, cell: Cell, barostat: Barostat, c: Contacts, area0: float,
-                    k: float, reg: sp.spmatrix) -> sp.csc_matrix:
+def bordered_system(
+    x: np.ndarray,
+    cell: Cell,
+    barostat: Barostat,
+    c: Contacts,
+    area0: float,
+    k: float,
+    reg: sp.spmatrix,
+) -> sp.csc_matrix:
     """The (2N + k) x (2N + k) matrix of the module docstring from contacts ``c``.
 
     x : (N, 2) centres in ``cell``; area0 : the row scale of the stress rows; reg : (2N, 2N)
@@ -94,9 +103,18 @@ def _solve(J: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray | None:
     return delta if np.all(np.isfinite(delta)) else None
 
 
-def newton_polish(x: np.ndarray, r: np.ndarray, cell: Cell, barostat: Barostat,
-                  rattler: np.ndarray, ftol: float, ptol: float, k: float = 1.0,
-                  max_iter: int = 12, log=None) -> tuple[np.ndarray, Cell] | None:
+def newton_polish(
+    x: np.ndarray,
+    r: np.ndarray,
+    cell: Cell,
+    barostat: Barostat,
+    rattler: np.ndarray,
+    ftol: float,
+    ptol: float,
+    k: float = 1.0,
+    max_iter: int = 12,
+    log=None,
+) -> tuple[np.ndarray, Cell] | None:
     """Newton iterations on all positions and the loading's cell unknowns (module docstring).
 
     x : (N, 2) centres, r : (N,) radii, ``cell`` the walls; rattler : (N,) bool, whose degrees
@@ -151,7 +169,7 @@ def newton_polish(x: np.ndarray, r: np.ndarray, cell: Cell, barostat: Barostat,
         delta = _solve(J, rhs)
         if delta is None:
             return None
-        x = x + delta[:2 * n].reshape(n, 2)
-        eps = B @ delta[2 * n:]
+        x = x + delta[: 2 * n].reshape(n, 2)
+        eps = B @ delta[2 * n :]
         cell = Cell(cell.hx * math.exp(eps[0]), cell.hy * math.exp(eps[1]))
     return best[1], best[2]

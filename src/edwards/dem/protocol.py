@@ -20,8 +20,17 @@ from .cell import Cell, Barostat
 from .certificate import stability_eigenvalues, unstable_mode
 from .deposit import deposit, draw_radii
 from .errors import PackingError
-from .fire import (CONVERGED, ESCAPED, NAN, OVERFLOW, FireParams, FireState, fire_cell,
-                   run_fire, scale_unit)
+from .fire import (
+    CONVERGED,
+    ESCAPED,
+    NAN,
+    OVERFLOW,
+    FireParams,
+    FireState,
+    fire_cell,
+    run_fire,
+    scale_unit,
+)
 from .forces import contact_list, net_forces, stress_tensor
 from .lbfgs import LBFGS_MAX_STEP, LbfgsParams, run_lbfgs
 from .limits import DT_MAX, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
@@ -77,9 +86,9 @@ class _Run:
     """The mutable state of one packing run (FIRE arrays at radius scale s = exp(q / q_unit);
     the walls those of ``cell0`` sheared by the FIRE state's aspect, :meth:`cell`)."""
 
-    x: np.ndarray          # (N, 2) centres
-    r0: np.ndarray         # (N,) drawn radii
-    cell0: Cell            # the deposited cell (walls at log-aspect 0, scale s)
+    x: np.ndarray  # (N, 2) centres
+    r0: np.ndarray  # (N,) drawn radii
+    cell0: Cell  # the deposited cell (walls at log-aspect 0, scale s)
     barostat: Barostat
     seed: int
     dt_max: float
@@ -105,8 +114,7 @@ class _Run:
         self.q_unit = scale_unit(self.r0, self.params.q_factor)
 
     def fire_params(self, barostat: Barostat, ftol: float, ptol: float) -> FireParams:
-        return FireParams.for_barostat(barostat, ftol, ptol, self.dt_max, self.skin,
-                                      **FIRE_TUNING)
+        return FireParams.for_barostat(barostat, ftol, ptol, self.dt_max, self.skin, **FIRE_TUNING)
 
     @property
     def scale(self) -> float:
@@ -127,8 +135,9 @@ def _grow_list(run: _Run) -> None:
     """Rebuild the Verlet list with twice its pair capacity (a kernel stopped with OVERFLOW:
     more pairs than the arrays hold), at the current scale and walls."""
     s = run.scale
-    run.nl = NeighbourList.build(run.x, s * run.r0, run.cell(), run.skin,
-                                 capacity=2 * run.nl.i.size)
+    run.nl = NeighbourList.build(
+        run.x, s * run.r0, run.cell(), run.skin, capacity=2 * run.nl.i.size
+    )
     run.state = run.state._replace(s_ref=s)
 
 
@@ -136,23 +145,35 @@ def _relax(run: _Run, barostat: Barostat, ftol: float, ptol: float) -> None:
     """FIRE at ``barostat`` until max|F|/<f> <= ftol and its stress error <= ptol, in chunks
     of growing length (progress lines between chunks); raises PackingError on NaN, an escaped
     grain, a flowing cell or an exhausted step budget."""
-    stage = f"p={barostat.pressure:g}" + (f" ratio={barostat.ratio:g}" if barostat.aspect_free
-                                         else "")
+    stage = f"p={barostat.pressure:g}" + (
+        f" ratio={barostat.ratio:g}" if barostat.aspect_free else ""
+    )
     params = run.fire_params(barostat, ftol, ptol)
     chunk = 2000
     out = None
     while True:
         budget = run.max_steps - run.steps
         if budget <= 0:
-            where = "no step" if out is None else (
-                f"P = {out.pressure:.4e}, " + (f"sigma_xx = {out.stress_xx:.4e}, sigma_yy = "
-                                               f"{out.stress_yy:.4e}, " if barostat.aspect_free
-                                               else "") + f"max|F|/<f> = {out.force_ratio:.3e}")
+            where = (
+                "no step"
+                if out is None
+                else (
+                    f"P = {out.pressure:.4e}, "
+                    + (
+                        f"sigma_xx = {out.stress_xx:.4e}, sigma_yy = {out.stress_yy:.4e}, "
+                        if barostat.aspect_free
+                        else ""
+                    )
+                    + f"max|F|/<f> = {out.force_ratio:.3e}"
+                )
+            )
             raise PackingError(
                 f"no convergence within max_steps = {run.max_steps} FIRE steps (seed "
-                f"{run.seed}, stage {stage}: {where}, target {ftol:g})")
-        out = run_fire(run.x, run.v, run.f, run.r0, run.cell0, run.nl, run.state, params,
-                       min(chunk, budget))
+                f"{run.seed}, stage {stage}: {where}, target {ftol:g})"
+            )
+        out = run_fire(
+            run.x, run.v, run.f, run.r0, run.cell0, run.nl, run.state, params, min(chunk, budget)
+        )
         run.state = out.state
         run.steps += out.steps
         if out.status == OVERFLOW:
@@ -162,15 +183,23 @@ def _relax(run: _Run, barostat: Barostat, ftol: float, ptol: float) -> None:
         cell = run.cell()
         why = barostat.check_aspect(cell)
         if why is not None:
-            raise PackingError(f"{why} (seed {run.seed}, stage {stage}, step {run.steps}, "
-                               f"sigma_xx/sigma_yy = {out.stress_xx / out.stress_yy:.4f})")
+            raise PackingError(
+                f"{why} (seed {run.seed}, stage {stage}, step {run.steps}, "
+                f"sigma_xx/sigma_yy = {out.stress_xx / out.stress_yy:.4f})"
+            )
         now = time.perf_counter()
         if now - run.last_said >= run.progress_seconds:
-            shape = (f" sigma_xx = {out.stress_xx:.6e} sigma_yy = {out.stress_yy:.6e} hx/hy = "
-                     f"{cell.aspect:.5f}" if barostat.aspect_free else "")
-            run.say(f"stage {stage} step {run.steps} (budget {run.max_steps}) P = "
-                    f"{out.pressure:.6e} max|F|/<f> = {out.force_ratio:.3e} (stage stops at "
-                    f"{ftol:g}) dt = {run.state.dt:.3f}{shape}")
+            shape = (
+                f" sigma_xx = {out.stress_xx:.6e} sigma_yy = {out.stress_yy:.6e} hx/hy = "
+                f"{cell.aspect:.5f}"
+                if barostat.aspect_free
+                else ""
+            )
+            run.say(
+                f"stage {stage} step {run.steps} (budget {run.max_steps}) P = "
+                f"{out.pressure:.6e} max|F|/<f> = {out.force_ratio:.3e} (stage stops at "
+                f"{ftol:g}) dt = {run.state.dt:.3f}{shape}"
+            )
             run.last_said = now
         if out.status == CONVERGED:
             return
@@ -179,23 +208,29 @@ def _relax(run: _Run, barostat: Barostat, ftol: float, ptol: float) -> None:
 
 def _raise_on_failure(run: _Run, status: int, stage: str) -> None:
     if status == NAN:
-        raise PackingError(f"NaN in the FIRE state (seed {run.seed}, stage {stage}, "
-                           f"step {run.steps})")
+        raise PackingError(
+            f"NaN in the FIRE state (seed {run.seed}, stage {stage}, step {run.steps})"
+        )
     if status == ESCAPED:
         cell = run.cell()
-        bad = np.flatnonzero(~((np.abs(run.x[:, 0]) < cell.hx + 1.0)
-                               & (np.abs(run.x[:, 1]) < cell.hy + 1.0)))
-        raise PackingError(f"grain {int(bad[0])} left the cell (seed {run.seed}, stage "
-                           f"{stage}, step {run.steps}, position {run.x[bad[0]]})")
+        bad = np.flatnonzero(
+            ~((np.abs(run.x[:, 0]) < cell.hx + 1.0) & (np.abs(run.x[:, 1]) < cell.hy + 1.0))
+        )
+        raise PackingError(
+            f"grain {int(bad[0])} left the cell (seed {run.seed}, stage "
+            f"{stage}, step {run.steps}, position {run.x[bad[0]]})"
+        )
 
 
 def _blocked(run: _Run, x, cell: Cell, force_tolerance, pressure_tolerance) -> bool:
     """The blocked criterion in final units: force balance, the loading's stress error and
     every centre inside the walls."""
     bal = net_forces(x, run.r0, cell)
-    return bool(bal.force_ratio <= force_tolerance and cell.contains(x)
-                and run.barostat.stress_error(bal.stress_xx, bal.stress_yy)
-                <= pressure_tolerance)
+    return bool(
+        bal.force_ratio <= force_tolerance
+        and cell.contains(x)
+        and run.barostat.stress_error(bal.stress_xx, bal.stress_yy) <= pressure_tolerance
+    )
 
 
 def _polish(run: _Run, x, cell: Cell, force_tolerance, pressure_tolerance):
@@ -203,14 +238,16 @@ def _polish(run: _Run, x, cell: Cell, force_tolerance, pressure_tolerance):
     the system could not be solved."""
     c = contact_list(x, run.r0, cell)
     ratt, _ = find_rattlers(x.shape[0], c, contact_threshold(c))
-    out = newton_polish(x, run.r0, cell, run.barostat, ratt, force_tolerance,
-                        pressure_tolerance, 1.0, log=run.say)
+    out = newton_polish(
+        x, run.r0, cell, run.barostat, ratt, force_tolerance, pressure_tolerance, 1.0, log=run.say
+    )
     run.newton_steps += 1
     return out
 
 
-def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tolerance,
-                      relax=_relax):
+def _polish_at_target(
+    run: _Run, force_tolerance, pressure_tolerance, polish_tolerance, relax=_relax
+):
     """FIRE at the target to ``polish_tolerance``, then the Newton polish in final units (radii
     exactly r0, lengths divided by s); if the polish fails, FIRE continues to a tighter
     tolerance and the polish is retried (after four failures at the final tolerance FIRE runs
@@ -229,16 +266,16 @@ def _polish_at_target(run: _Run, force_tolerance, pressure_tolerance, polish_tol
         if out is not None:
             xn, cn = out
             bal = net_forces(xn, run.r0, cn)
-            run.say(f"after Newton: P = {bal.pressure:.9e}, max|F|/<f> = "
-                    f"{bal.force_ratio:.3e}")
+            run.say(f"after Newton: P = {bal.pressure:.9e}, max|F|/<f> = {bal.force_ratio:.3e}")
             if _blocked(run, xn, cn, force_tolerance, pressure_tolerance):
                 return xn, cn
         attempts += 1
         relax = _relax
         ftol = max(ftol * 0.1, force_tolerance)
         ptol = max(ptol * 0.1, pressure_tolerance)
-        run.say(f"Newton polish did not reach the criterion; FIRE continues to "
-                f"max|F|/<f> <= {ftol:g}")
+        run.say(
+            f"Newton polish did not reach the criterion; FIRE continues to max|F|/<f> <= {ftol:g}"
+        )
         if ftol <= force_tolerance and ptol <= pressure_tolerance and attempts > 3:
             relax(run, run.barostat, force_tolerance, pressure_tolerance)
             return None
@@ -256,13 +293,26 @@ def _to_final_units(run: _Run, force_tolerance, pressure_tolerance):
     return x, cell
 
 
-def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: float, seed: int,
-         *, force_tolerance: float = 1e-9, pressure_tolerance: float = 1e-6,
-         dt_max: float = DT_MAX, max_steps: int = 3_000_000, newton: bool = True,
-         ladder: tuple = LADDER, polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
-         progress_seconds: float = 5.0, certify: bool = True,
-         stress_ratio: float = STRESS_RATIO_DEFAULT,
-         minimiser: str = MINIMISER_DEFAULT) -> PackResult:
+def pack(
+    n_grains: int,
+    diameter_min: float,
+    diameter_max: float,
+    pressure: float,
+    seed: int,
+    *,
+    force_tolerance: float = 1e-9,
+    pressure_tolerance: float = 1e-6,
+    dt_max: float = DT_MAX,
+    max_steps: int = 3_000_000,
+    newton: bool = True,
+    ladder: tuple = LADDER,
+    polish_tolerance: float = POLISH_FORCE_TOL,
+    progress=None,
+    progress_seconds: float = 5.0,
+    certify: bool = True,
+    stress_ratio: float = STRESS_RATIO_DEFAULT,
+    minimiser: str = MINIMISER_DEFAULT,
+) -> PackResult:
     """Make one blocked packing from ``seed``: :func:`pack_spec` of the :class:`~.spec.DemSpec`
     of the physical keywords (their meaning there), with the run switches below.
 
@@ -280,17 +330,42 @@ def pack(n_grains: int, diameter_min: float, diameter_max: float, pressure: floa
     -------
     PackResult with the packing (arrays and attributes of the packing file) and eigenvalues.
     """
-    spec = DemSpec(n_grains, diameter_min, diameter_max, pressure, force_tolerance,
-                   pressure_tolerance, dt_max, max_steps, stress_ratio, minimiser)
-    return pack_spec(spec, seed, newton=newton, ladder=ladder,
-                     polish_tolerance=polish_tolerance, progress=progress,
-                     progress_seconds=progress_seconds, certify=certify)
+    spec = DemSpec(
+        n_grains,
+        diameter_min,
+        diameter_max,
+        pressure,
+        force_tolerance,
+        pressure_tolerance,
+        dt_max,
+        max_steps,
+        stress_ratio,
+        minimiser,
+    )
+    return pack_spec(
+        spec,
+        seed,
+        newton=newton,
+        ladder=ladder,
+        polish_tolerance=polish_tolerance,
+        progress=progress,
+        progress_seconds=progress_seconds,
+        certify=certify,
+    )
 
 
-def pack_spec(spec: DemSpec, seed: int, *, barostat: Barostat | None = None,
-              newton: bool = True, ladder: tuple = LADDER,
-              polish_tolerance: float = POLISH_FORCE_TOL, progress=None,
-              progress_seconds: float = 5.0, certify: bool = True) -> PackResult:
+def pack_spec(
+    spec: DemSpec,
+    seed: int,
+    *,
+    barostat: Barostat | None = None,
+    newton: bool = True,
+    ladder: tuple = LADDER,
+    polish_tolerance: float = POLISH_FORCE_TOL,
+    progress=None,
+    progress_seconds: float = 5.0,
+    certify: bool = True,
+) -> PackResult:
     """Make one blocked packing of ``spec`` (checked first) from ``seed``.
 
     ``barostat`` : the cell's barostat, by default ``spec.barostat()`` (its stress ratio); another
@@ -305,31 +380,52 @@ def pack_spec(spec: DemSpec, seed: int, *, barostat: Barostat | None = None,
     spec.check()
     barostat = spec.barostat() if barostat is None else barostat
     if barostat.pressure != spec.pressure:
-        raise ValueError(f"barostat.pressure = {barostat.pressure} is not the spec's pressure "
-                         f"= {spec.pressure}")
+        raise ValueError(
+            f"barostat.pressure = {barostat.pressure} is not the spec's pressure = {spec.pressure}"
+        )
     say = progress if progress is not None else (lambda line: None)
     rng = np.random.default_rng(seed)
     r0 = draw_radii(spec.n_grains, spec.diameter_min, spec.diameter_max, rng)
     x, cell, order = deposit(r0, PHI_START if spec.n_grains >= 50 else PHI_START_FEW, rng)
-    run = _Run(x, r0[order], cell, barostat, seed, spec.dt_max, SKIN * spec.diameter_min,
-               spec.max_steps, say, progress_seconds)
+    run = _Run(
+        x,
+        r0[order],
+        cell,
+        barostat,
+        seed,
+        spec.dt_max,
+        SKIN * spec.diameter_min,
+        spec.max_steps,
+        say,
+        progress_seconds,
+    )
     rungs = [p for p in ladder if p > 3 * spec.pressure] + [spec.pressure]
-    protocol = (barostat.describe() + ", ladder " + " -> ".join(f"{p:g}" for p in rungs)
-                + _slow_phase_text(spec.minimiser, polish_tolerance, newton))
+    protocol = (
+        barostat.describe()
+        + ", ladder "
+        + " -> ".join(f"{p:g}" for p in rungs)
+        + _slow_phase_text(spec.minimiser, polish_tolerance, newton)
+    )
     for p_rung in rungs[:-1]:
         _relax(run, barostat.at(p_rung), RUNG_FORCE_TOL, RUNG_PRESSURE_TOL)
     relax = _slow_phase(run, spec.minimiser)
     final = None
     if newton:
-        final = _polish_at_target(run, spec.force_tolerance, spec.pressure_tolerance,
-                                  polish_tolerance, relax)
+        final = _polish_at_target(
+            run, spec.force_tolerance, spec.pressure_tolerance, polish_tolerance, relax
+        )
     else:
         relax(run, barostat, spec.force_tolerance, spec.pressure_tolerance)
     if final is None:
         final = _to_final_units(run, spec.force_tolerance, spec.pressure_tolerance)
-    meta = dict(seed=int(seed), fire_steps=int(run.steps), newton_steps=int(run.newton_steps),
-                wall_seconds=time.perf_counter() - t0, protocol=protocol,
-                lbfgs_evaluations=int(run.lbfgs_evals))
+    meta = dict(
+        seed=int(seed),
+        fire_steps=int(run.steps),
+        newton_steps=int(run.newton_steps),
+        wall_seconds=time.perf_counter() - t0,
+        protocol=protocol,
+        lbfgs_evaluations=int(run.lbfgs_evals),
+    )
     result = _record(*final, run.r0, spec, barostat, meta, certify, say)
     for escape in range(1, SADDLE_ESCAPES + 1):
         if not (result.eigenvalues.size and result.eigenvalues[0] <= 0.0):
@@ -337,19 +433,25 @@ def pack_spec(spec: DemSpec, seed: int, *, barostat: Barostat | None = None,
         _leave_saddle(run, result.packing, escape)
         final = None
         if newton:
-            final = _polish_at_target(run, spec.force_tolerance, spec.pressure_tolerance,
-                                      polish_tolerance)
+            final = _polish_at_target(
+                run, spec.force_tolerance, spec.pressure_tolerance, polish_tolerance
+            )
         else:
             _relax(run, barostat, spec.force_tolerance, spec.pressure_tolerance)
         if final is None:
             final = _to_final_units(run, spec.force_tolerance, spec.pressure_tolerance)
-        meta.update(fire_steps=int(run.steps), newton_steps=int(run.newton_steps),
-                    wall_seconds=time.perf_counter() - t0,
-                    protocol=protocol + f", {escape} saddle escape(s)")
+        meta.update(
+            fire_steps=int(run.steps),
+            newton_steps=int(run.newton_steps),
+            wall_seconds=time.perf_counter() - t0,
+            protocol=protocol + f", {escape} saddle escape(s)",
+        )
         result = _record(*final, run.r0, spec, barostat, meta, certify, say)
     if result.eigenvalues.size and result.eigenvalues[0] <= 0.0:
-        raise PackingError(f"seed {seed}: still a saddle after {SADDLE_ESCAPES} escapes "
-                           f"(lowest Hessian eigenvalue {result.eigenvalues[0]:.3e})")
+        raise PackingError(
+            f"seed {seed}: still a saddle after {SADDLE_ESCAPES} escapes "
+            f"(lowest Hessian eigenvalue {result.eigenvalues[0]:.3e})"
+        )
     result.fire_rebuilds = int(run.state.rebuilds)
     result.fire_restarts = int(run.state.restarts)
     return result
@@ -364,8 +466,10 @@ def _leave_saddle(run: _Run, packing: Packing, escape: int) -> None:
     c = contact_list(packing.positions, run.r0, Cell.from_walls(packing.walls))
     val, mode = unstable_mode(packing.positions.shape[0], c, packing.rattler)
     amp = packing.attrs["mean_contact_force"] / np.sqrt((mode**2).sum(axis=1)).max()
-    run.say(f"saddle (lowest eigenvalue {val:.3e}): escape {escape} along its mode, largest "
-            f"displacement {packing.attrs['mean_contact_force']:.3e}")
+    run.say(
+        f"saddle (lowest eigenvalue {val:.3e}): escape {escape} along its mode, largest "
+        f"displacement {packing.attrs['mean_contact_force']:.3e}"
+    )
     run.x += amp * run.scale * mode
     run.v[:] = 0.0
 
@@ -378,15 +482,18 @@ def _final_state(x, r0, cell: Cell, spec: DemSpec, barostat: Barostat, seed: int
     err = barostat.stress_error(bal.stress_xx, bal.stress_yy)
     ratio = bal.force_ratio
     if not (ratio <= spec.force_tolerance and err <= spec.pressure_tolerance):
-        raise PackingError(f"seed {seed}: final state not blocked after rescaling "
-                           f"(P = {bal.pressure:.6e}, sigma_xx = {bal.stress_xx:.6e}, "
-                           f"sigma_yy = {bal.stress_yy:.6e}, stress error {err:.3e}, "
-                           f"max|F|/<f> = {ratio:.3e})")
+        raise PackingError(
+            f"seed {seed}: final state not blocked after rescaling "
+            f"(P = {bal.pressure:.6e}, sigma_xx = {bal.stress_xx:.6e}, "
+            f"sigma_yy = {bal.stress_yy:.6e}, stress error {err:.3e}, "
+            f"max|F|/<f> = {ratio:.3e})"
+        )
     return bal.forces, bal.pressure, bal.mean_force, ratio, contact_list(x, r0, cell)
 
 
-def _record(x, cell: Cell, r0, spec: DemSpec, barostat: Barostat, meta: dict, certify: bool,
-            say) -> PackResult:
+def _record(
+    x, cell: Cell, r0, spec: DemSpec, barostat: Barostat, meta: dict, certify: bool, say
+) -> PackResult:
     """Check the final state (x (N, 2), radii r0 (N,), walls of ``cell``) against the blocked
     criterion, find rattlers, certify, and assemble the packing with its attributes (``meta``
     holds the run's: seed, steps, protocol, wall seconds)."""
@@ -399,42 +506,71 @@ def _record(x, cell: Cell, r0, spec: DemSpec, barostat: Barostat, meta: dict, ce
     eig = stability_eigenvalues(n, c, rattler) if certify else np.array([])
     t_cert = time.perf_counter() - t_cert
     phi = float(np.pi * np.sum(r0**2) / cell.area)
-    attrs = dict(seed=meta["seed"], n_grains=int(n), pressure_target=float(spec.pressure),
-                 pressure=float(P), packing_fraction=phi, max_force_ratio=float(ratio),
-                 force_tolerance=float(spec.force_tolerance),
-                 pressure_tolerance=float(spec.pressure_tolerance),
-                 fire_steps=meta["fire_steps"], newton_steps=meta["newton_steps"],
-                 wall_seconds=float(meta["wall_seconds"]), spring_constant=1.0,
-                 grain_mass=1.0, protocol=meta["protocol"],
-                 diameter_min=float(spec.diameter_min), diameter_max=float(spec.diameter_max),
-                 contact_threshold=float(thr), mean_contact_force=float(fmean),
-                 n_rattlers=int(rattler.sum()), dt_max=float(spec.dt_max),
-                 lowest_eigenvalue=float(eig[0]) if eig.size else float("nan"),
-                 certificate_seconds=float(t_cert), package_version=__version__,
-                 stress_ratio_target=float(barostat.ratio), stress_xx=float(stress[0]),
-                 stress_yy=float(stress[1]), stress_xy=float(stress[2]),
-                 minimiser=spec.minimiser, lbfgs_evaluations=meta["lbfgs_evaluations"])
-    packing = Packing(positions=x, radii=r0.copy(), walls=cell.walls,
-                      residual_force=fres, z=z, rattler=rattler, contact_i=c.i,
-                      contact_j=c.j, contact_overlap=c.overlap,
-                      contact_force=c.overlap * 1.0,
-                      contact_angle=np.arctan2(c.normal[:, 1], c.normal[:, 0]), attrs=attrs)
-    say(f"blocked: N = {n}, P = {P:.9e}, phi = {phi:.5f}, max|F|/<f> = {ratio:.3e}, "
+    attrs = dict(
+        seed=meta["seed"],
+        n_grains=int(n),
+        pressure_target=float(spec.pressure),
+        pressure=float(P),
+        packing_fraction=phi,
+        max_force_ratio=float(ratio),
+        force_tolerance=float(spec.force_tolerance),
+        pressure_tolerance=float(spec.pressure_tolerance),
+        fire_steps=meta["fire_steps"],
+        newton_steps=meta["newton_steps"],
+        wall_seconds=float(meta["wall_seconds"]),
+        spring_constant=1.0,
+        grain_mass=1.0,
+        protocol=meta["protocol"],
+        diameter_min=float(spec.diameter_min),
+        diameter_max=float(spec.diameter_max),
+        contact_threshold=float(thr),
+        mean_contact_force=float(fmean),
+        n_rattlers=int(rattler.sum()),
+        dt_max=float(spec.dt_max),
+        lowest_eigenvalue=float(eig[0]) if eig.size else float("nan"),
+        certificate_seconds=float(t_cert),
+        package_version=__version__,
+        stress_ratio_target=float(barostat.ratio),
+        stress_xx=float(stress[0]),
+        stress_yy=float(stress[1]),
+        stress_xy=float(stress[2]),
+        minimiser=spec.minimiser,
+        lbfgs_evaluations=meta["lbfgs_evaluations"],
+    )
+    packing = Packing(
+        positions=x,
+        radii=r0.copy(),
+        walls=cell.walls,
+        residual_force=fres,
+        z=z,
+        rattler=rattler,
+        contact_i=c.i,
+        contact_j=c.j,
+        contact_overlap=c.overlap,
+        contact_force=c.overlap * 1.0,
+        contact_angle=np.arctan2(c.normal[:, 1], c.normal[:, 0]),
+        attrs=attrs,
+    )
+    say(
+        f"blocked: N = {n}, P = {P:.9e}, phi = {phi:.5f}, max|F|/<f> = {ratio:.3e}, "
         f"FIRE steps = {meta['fire_steps']}, L-BFGS evaluations = "
         f"{meta['lbfgs_evaluations']}, Newton rounds = {meta['newton_steps']}, "
         f"rattlers = {rattler.sum()}, lowest eigenvalue = {attrs['lowest_eigenvalue']:.3e}, "
-        f"{meta['wall_seconds']:.1f} s to blocked, {t_cert:.1f} s certificate")
+        f"{meta['wall_seconds']:.1f} s to blocked, {t_cert:.1f} s certificate"
+    )
     return PackResult(packing=packing, eigenvalues=eig)
 
 
 # ----------------------------------------------------------------------------------------
 # The slow phase by L-BFGS (edwards.dem.lbfgs): the only place the protocol runs it.
 
+
 def _slow_phase_text(minimiser: str, polish_tolerance: float, newton: bool) -> str:
     """The protocol attribute's words for the stages at the target."""
     if minimiser == "lbfgs":
-        return (f", FIRE to {RUNG_FORCE_TOL:g}, L-BFGS to {LBFGS_HANDOVER_TOL:g}, FIRE to "
-                + (f"{polish_tolerance:g} then Newton polish" if newton else "the criterion"))
+        return f", FIRE to {RUNG_FORCE_TOL:g}, L-BFGS to {LBFGS_HANDOVER_TOL:g}, FIRE to " + (
+            f"{polish_tolerance:g} then Newton polish" if newton else "the criterion"
+        )
     return f", FIRE to {polish_tolerance:g} then Newton polish" if newton else ""
 
 
@@ -463,20 +599,30 @@ def _relax_lbfgs(run: _Run, barostat: Barostat, ftol: float, ptol: float) -> Non
     if barostat.aspect_free:
         raise ValueError("the L-BFGS slow phase has no cell-aspect degree of freedom")
     stage = f"p={barostat.pressure:g} (L-BFGS)"
-    params = LbfgsParams(1.0, barostat.pressure, ftol, ptol, run.skin,
-                         max_step=LBFGS_MAX_STEP * run.skin, q_factor=run.params.q_factor)
+    params = LbfgsParams(
+        1.0,
+        barostat.pressure,
+        ftol,
+        ptol,
+        run.skin,
+        max_step=LBFGS_MAX_STEP * run.skin,
+        q_factor=run.params.q_factor,
+    )
     chunk = 5000
     out = None
     while True:
         budget = run.max_steps - run.steps - run.lbfgs_evals
         if budget <= 0:
-            where = "no step" if out is None else (f"P = {out.pressure:.4e}, max|F|/<f> = "
-                                                   f"{out.force_ratio:.3e}")
+            where = (
+                "no step"
+                if out is None
+                else (f"P = {out.pressure:.4e}, max|F|/<f> = {out.force_ratio:.3e}")
+            )
             raise PackingError(
                 f"no convergence within max_steps = {run.max_steps} FIRE steps and L-BFGS "
-                f"evaluations (seed {run.seed}, stage {stage}: {where}, target {ftol:g})")
-        out = run_lbfgs(run.x, run.r0, run.cell0.hx, run.nl, run.state, params,
-                        min(chunk, budget))
+                f"evaluations (seed {run.seed}, stage {stage}: {where}, target {ftol:g})"
+            )
+        out = run_lbfgs(run.x, run.r0, run.cell0.hx, run.nl, run.state, params, min(chunk, budget))
         run.state = out.state
         run.lbfgs_evals += out.evaluations
         if out.status == OVERFLOW:
@@ -485,8 +631,10 @@ def _relax_lbfgs(run: _Run, barostat: Barostat, ftol: float, ptol: float) -> Non
         _raise_on_failure(run, out.status, stage)
         now = time.perf_counter()
         if now - run.last_said >= run.progress_seconds:
-            run.say(f"stage {stage} evaluation {run.lbfgs_evals} P = {out.pressure:.6e} "
-                    f"max|F|/<f> = {out.force_ratio:.3e} (stage stops at {ftol:g})")
+            run.say(
+                f"stage {stage} evaluation {run.lbfgs_evals} P = {out.pressure:.6e} "
+                f"max|F|/<f> = {out.force_ratio:.3e} (stage stops at {ftol:g})"
+            )
             run.last_said = now
         if out.status == CONVERGED:
             # FIRE's velocities belong to the state before L-BFGS moved the grains

@@ -53,8 +53,9 @@ class DemSpec:
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(m) - names)
         if unknown:
-            raise ValueError(f"DEM spec keys {unknown} are not DEM parameters "
-                             f"(known: {sorted(names)})")
+            raise ValueError(
+                f"DEM spec keys {unknown} are not DEM parameters (known: {sorted(names)})"
+            )
         return cls(**m)
 
     def as_dict(self) -> dict:
@@ -65,8 +66,9 @@ class DemSpec:
         :func:`edwards.base.isotropy.is_anisotropic`), biaxial otherwise."""
         return Barostat.from_stress_ratio(self.pressure, self.stress_ratio)
 
-    def check(self, name: Callable[[str], str] = str,
-              error: type[Exception] = ValueError) -> "DemSpec":
+    def check(
+        self, name: Callable[[str], str] = str, error: type[Exception] = ValueError
+    ) -> "DemSpec":
         """Refuse bad parameters with the offending value, before any work
         (:func:`.limits.check_parameters`: ``name`` names a parameter in a message, ``error``
         is raised); returns self."""

@@ -32,8 +32,10 @@ measure inside the single-grain closure; ``dem_p_by_z`` a diagnostic). Dashed: t
 :math:`2Z - 4` and :math:`1/Z`; dotted: the flat single-grain measure's :math:`Z - 2`. The
 numbers and the convergence are in ``report.md``, section "Which part of Edwards'
 construction fails"."""
-PANELS = (("beta", r"$\beta$ (" + headline("beta") + ")", lambda z: 2 * z - 4, "2Z - 4"),
-          ("sd_s", "sd(s)", lambda z: 1.0 / z, "1/Z"))
+PANELS = (
+    ("beta", r"$\beta$ (" + headline("beta") + ")", lambda z: 2 * z - 4, "2Z - 4"),
+    ("sd_s", "sd(s)", lambda z: 1.0 / z, "1/Z"),
+)
 
 
 def frame(sec: Mapping) -> pd.DataFrame:
@@ -71,17 +73,41 @@ def plot(axes, df: pd.DataFrame) -> None:
             g = g.sort_values("z")
             if name == "DEM":
                 err = np.abs(np.vstack([g["value"] - g["lo"], g["hi"] - g["value"]]).astype(float))
-                ax.errorbar(g["z"], g["value"], yerr=err, fmt="o-", color=colours[name],
-                            capsize=2, label="DEM [95%]", lw=1.2, ms=3)
+                ax.errorbar(
+                    g["z"],
+                    g["value"],
+                    yerr=err,
+                    fmt="o-",
+                    color=colours[name],
+                    capsize=2,
+                    label="DEM [95%]",
+                    lw=1.2,
+                    ms=3,
+                )
             elif name == "FNE":
-                ax.errorbar(g["z"], g["value"], yerr=(g["hi"] - g["value"]).astype(float),
-                            fmt="s-", color=colours[name], capsize=2, ms=3, lw=1.2,
-                            label="FNE (own networks)")
+                ax.errorbar(
+                    g["z"],
+                    g["value"],
+                    yerr=(g["hi"] - g["value"]).astype(float),
+                    fmt="s-",
+                    color=colours[name],
+                    capsize=2,
+                    ms=3,
+                    lw=1.2,
+                    label="FNE (own networks)",
+                )
             elif name == "paper":
                 ax.plot(g["z"], g["value"], "k--", lw=0.9, label=f"paper {paper}")
             else:
-                ax.plot(g["z"], g["value"], ":" if "flat" in name else "-.", lw=0.9,
-                        color=colours[name], label=name, marker="." if "flat" not in name else None)
+                ax.plot(
+                    g["z"],
+                    g["value"],
+                    ":" if "flat" in name else "-.",
+                    lw=0.9,
+                    color=colours[name],
+                    label=name,
+                    marker="." if "flat" not in name else None,
+                )
         ax.set_xticks(sorted(d["z"].unique()))
         ax.set_xlabel("Z")
         ax.set_ylabel(label)
@@ -92,14 +118,23 @@ def render(fp: Mapping, scene: str, pdf, png, csv) -> pd.DataFrame:
     """Draw the figure of ``fp["fne"]`` and write PDF, PNG and CSV atomically."""
     sec = fp.get("fne")
     if not sec:
-        raise ValueError(f"scene {scene!r}: fit_parameters.json has no 'fne' section (list the "
-                         f"mode fne in theory.modes)")
+        raise ValueError(
+            f"scene {scene!r}: fit_parameters.json has no 'fne' section (list the "
+            f"mode fne in theory.modes)"
+        )
     df = frame(sec)
     from matplotlib.figure import Figure
 
     plots.apply_style()
     fig = Figure(figsize=(2 * plots.COLUMN_WIDTH, plots.FIG_HEIGHT), layout="constrained")
     plot(fig.subplots(1, 2), df)
-    plots.write_outputs(fig, df, pdf, png, csv, title=TITLE,
-                        provenance=plots.provenance(scene, {"fne": sec.get("settings", {})}))
+    plots.write_outputs(
+        fig,
+        df,
+        pdf,
+        png,
+        csv,
+        title=TITLE,
+        provenance=plots.provenance(scene, {"fne": sec.get("settings", {})}),
+    )
     return df

@@ -86,11 +86,22 @@ def apply_style() -> None:
     """Set the seaborn theme used by every figure (rcParams; idempotent)."""
     import seaborn as sns
 
-    sns.set_theme(context="paper", style="ticks", palette=PALETTE, font_scale=0.9,
-                  rc={"axes.linewidth": 0.6, "xtick.major.width": 0.6,
-                      "ytick.major.width": 0.6, "lines.linewidth": 1.2,
-                      "legend.frameon": False, "legend.fontsize": 6.5,
-                      "savefig.dpi": 300, "pdf.fonttype": 42})
+    sns.set_theme(
+        context="paper",
+        style="ticks",
+        palette=PALETTE,
+        font_scale=0.9,
+        rc={
+            "axes.linewidth": 0.6,
+            "xtick.major.width": 0.6,
+            "ytick.major.width": 0.6,
+            "lines.linewidth": 1.2,
+            "legend.frameon": False,
+            "legend.fontsize": 6.5,
+            "savefig.dpi": 300,
+            "pdf.fonttype": 42,
+        },
+    )
 
 
 def colors(n: int = 6) -> list:
@@ -114,8 +125,9 @@ def _frame(panel: str, curve: str, x, y, yerr=None, offset: float = 0.0) -> pd.D
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     e = np.full_like(y, np.nan) if yerr is None else np.asarray(yerr, dtype=np.float64)
-    return pd.DataFrame({"panel": panel, "curve": curve, "x": x, "y": y, "yerr": e,
-                         "offset": float(offset)})
+    return pd.DataFrame(
+        {"panel": panel, "curve": curve, "x": x, "y": y, "yerr": e, "offset": float(offset)}
+    )
 
 
 def centers(edges) -> np.ndarray:
@@ -146,9 +158,10 @@ def _theory_curves(theories: Mapping) -> list[tuple[str, object]]:
     last."""
     order = list(_modes.MODES)
     first = _modes.headline([m for m in order if m in theories])
-    return [(f"theory {m}", theories[m])
-            for m in sorted(theories, key=lambda m: (m != first,
-                                                     order.index(m) if m in order else 99))]
+    return [
+        (f"theory {m}", theories[m])
+        for m in sorted(theories, key=lambda m: (m != first, order.index(m) if m in order else 99))
+    ]
 
 
 def _per_mean(v: np.ndarray, unit: np.ndarray) -> np.ndarray:
@@ -164,8 +177,15 @@ def inset_panel(component: str, anisotropic: bool) -> str:
     return per_force_name(component) if anisotropic else f"P_{component}"
 
 
-def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping, *,
-                 n_resample: int, seed: int, anisotropic: bool = False) -> pd.DataFrame:
+def force_curves(
+    grains: pd.DataFrame,
+    contacts: pd.DataFrame,
+    theories: Mapping,
+    *,
+    n_resample: int,
+    seed: int,
+    anisotropic: bool = False,
+) -> pd.DataFrame:
     r"""Fig. 1 data: panel ``"P_f"`` (main, :math:`f/\langle f\rangle`) and one inset panel
     ``"P_<c>"`` per force component c of the loading
     (:func:`edwards.stats.distances.force_components`), curves ``"DEM"`` and ``"theory <mode>"``
@@ -188,13 +208,25 @@ def force_curves(grains: pd.DataFrame, contacts: pd.DataFrame, theories: Mapping
     f = cs["force"].to_numpy(np.float64)
     comps = force_components(anisotropic)
     kw = dict(n_resample=n_resample, seed=seed)
-    out = [_frame("P_f", "DEM", *ensemble.density_histogram(_per_mean(f, f), ensemble.PF_BINS,
-                                                         seeds, **kw))]
+    out = [
+        _frame(
+            "P_f",
+            "DEM",
+            *ensemble.density_histogram(_per_mean(f, f), ensemble.PF_BINS, seeds, **kw),
+        )
+    ]
     panel = {c: inset_panel(c, anisotropic) for c in comps}
     for c in comps:
         v = cs[f"f_{c}"].to_numpy(np.float64)
-        out.append(_frame(panel[c], "DEM", *ensemble.density_histogram(
-            _per_mean(v, f if anisotropic else v), ensemble.PX_BINS, seeds, **kw)))
+        out.append(
+            _frame(
+                panel[c],
+                "DEM",
+                *ensemble.density_histogram(
+                    _per_mean(v, f if anisotropic else v), ensemble.PX_BINS, seeds, **kw
+                ),
+            )
+        )
     for name, th in _theory_curves(theories):
         out.append(_frame("P_f", name, centers(th.f_edges), th.P_f))
         for c in comps:
@@ -210,17 +242,29 @@ def _nonrattlers(grains: pd.DataFrame) -> pd.DataFrame:
     return grains.loc[~grains["rattler"].to_numpy(bool)]
 
 
-def shear_curves(grains: pd.DataFrame, theories: Mapping, *, n_resample: int,
-                 seed: int, anisotropic: bool = False) -> pd.DataFrame:
+def shear_curves(
+    grains: pd.DataFrame,
+    theories: Mapping,
+    *,
+    n_resample: int,
+    seed: int,
+    anisotropic: bool = False,
+) -> pd.DataFrame:
     """Fig. 3 data: panel ``"P_s"``, curves ``"DEM"`` (interior non-rattlers, all Z) and
     ``"theory <mode>"`` (``P_s`` on ``s_edges``) for every mode in ``theories``; the same for
     either loading (``attrs["anisotropic"]``: the plot then marks s = 0)."""
     g = _nonrattlers(grains)
-    c, p, e = ensemble.density_histogram(g["s"].to_numpy(), ensemble.PS_BINS, _seeds(g),
-                                      n_resample=n_resample, seed=seed)
-    df = pd.concat([_frame("P_s", "DEM", c, p, e)]
-                   + [_frame("P_s", name, centers(th.s_edges), th.P_s)
-                      for name, th in _theory_curves(theories)], ignore_index=True)
+    c, p, e = ensemble.density_histogram(
+        g["s"].to_numpy(), ensemble.PS_BINS, _seeds(g), n_resample=n_resample, seed=seed
+    )
+    df = pd.concat(
+        [_frame("P_s", "DEM", c, p, e)]
+        + [
+            _frame("P_s", name, centers(th.s_edges), th.P_s)
+            for name, th in _theory_curves(theories)
+        ],
+        ignore_index=True,
+    )
     df.attrs["anisotropic"] = bool(anisotropic)
     return df
 
@@ -250,9 +294,22 @@ def by_z_theory(mixtures: Mapping, variable: str) -> dict:
     return out
 
 
-def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, seed,
-          normalise: bool, fine: np.ndarray, param2=None, theory=None, *,
-          fits_drawn: bool = True, z4_theories: Mapping | None = None) -> pd.DataFrame:
+def _by_z(
+    grains: pd.DataFrame,
+    column: str,
+    bins,
+    model,
+    param,
+    n_resample,
+    seed,
+    normalise: bool,
+    fine: np.ndarray,
+    param2=None,
+    theory=None,
+    *,
+    fits_drawn: bool = True,
+    z4_theories: Mapping | None = None,
+) -> pd.DataFrame:
     """Frames of figs. 4 and 5: per Z the DEM, the paper's form (``fit``, ``fit_sd``; left
     out unless ``fits_drawn``, the offsets staying those with it), the theory by Z
     (``theory``: :func:`by_z_theory`), then ``z4_theories`` ({mode: TheoryResult}: the
@@ -268,9 +325,12 @@ def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, see
         c, p, e = ensemble.density_histogram(v, bins, _seeds(gz), n_resample=n_resample, seed=seed)
         fit = model(fine, param(z))
         fit2 = None if param2 is None else model(fine, param2(z))
-        top = max(np.nanmax(p + e) if p.size else 0, fit.max(),
-                  0 if fit2 is None else fit2.max(),
-                  *[float(np.max(y)) for _, _, y in theory.get(z, [])])
+        top = max(
+            np.nanmax(p + e) if p.size else 0,
+            fit.max(),
+            0 if fit2 is None else fit2.max(),
+            *[float(np.max(y)) for _, _, y in theory.get(z, [])],
+        )
         curves.append((z, c, p, e, fit, fit2, top))
     offs = _offsets([c[-1] for c in curves])
     frames = []
@@ -284,15 +344,28 @@ def _by_z(grains: pd.DataFrame, column: str, bins, model, param, n_resample, see
             frames.append(_frame(f"Z={z}", name, x, y, None, off))
     z4 = dict(zip(Z_VALUES, offs)).get(paper.Z_THEORY, 0.0)
     for name, th in _theory_curves(z4_theories or {}):
-        frames.append(_frame(f"Z={paper.Z_THEORY}", name,
-                             centers(th.s_edges if column == "s" else th.t_edges),
-                             th.P_s if column == "s" else th.P_t, None, z4))
+        frames.append(
+            _frame(
+                f"Z={paper.Z_THEORY}",
+                name,
+                centers(th.s_edges if column == "s" else th.t_edges),
+                th.P_s if column == "s" else th.P_t,
+                None,
+                z4,
+            )
+        )
     return pd.concat(frames, ignore_index=True)
 
 
-def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int, seed: int,
-                      mixtures: Mapping | None = None, theories: Mapping | None = None,
-                      anisotropic: bool = False) -> pd.DataFrame:
+def shear_curves_by_z(
+    grains: pd.DataFrame,
+    *,
+    n_resample: int,
+    seed: int,
+    mixtures: Mapping | None = None,
+    theories: Mapping | None = None,
+    anisotropic: bool = False,
+) -> pd.DataFrame:
     r"""Fig. 4 data: panels ``"Z=3"``, ``"Z=4"``, ``"Z=5"``; curves ``"DEM"`` (histogram of s of
     interior non-rattlers with that Z), ``"fit"`` (:func:`edwards.stats.ensemble.ps_density` with
     the Gaussian parameter :math:`\sigma = 1/Z`) and ``"fit_sd"`` (the same form with the
@@ -305,10 +378,21 @@ def shear_curves_by_z(grains: pd.DataFrame, *, n_resample: int, seed: int,
     the loading's theory (``theories`` {mode: TheoryResult}, its fabric that of the Z = 4
     grains) is drawn on the Z = 4 panel; ``attrs["anisotropic"]`` says which."""
     fine = np.linspace(-1.0, 1.0, 201)
-    df = _by_z(grains, "s", ensemble.PS_BINS, ensemble.ps_density, paper.sigma_z, n_resample,
-               seed, False, fine, param2=sigma_with_sd,
-               theory=by_z_theory(mixtures or {}, "s"), fits_drawn=not anisotropic,
-               z4_theories=theories if anisotropic else None)
+    df = _by_z(
+        grains,
+        "s",
+        ensemble.PS_BINS,
+        ensemble.ps_density,
+        paper.sigma_z,
+        n_resample,
+        seed,
+        False,
+        fine,
+        param2=sigma_with_sd,
+        theory=by_z_theory(mixtures or {}, "s"),
+        fits_drawn=not anisotropic,
+        z4_theories=theories if anisotropic else None,
+    )
     df.attrs["anisotropic"] = bool(anisotropic)
     return df
 
@@ -320,17 +404,33 @@ def sigma_with_sd(z: float) -> float:
     return float(fits.sigma_mle_from_s2(1.0 / float(z) ** 2).value)
 
 
-def load_curves_by_z(grains: pd.DataFrame, *, n_resample: int, seed: int,
-                     mixtures: Mapping | None = None, theories: Mapping | None = None,
-                     anisotropic: bool = False) -> pd.DataFrame:
+def load_curves_by_z(
+    grains: pd.DataFrame,
+    *,
+    n_resample: int,
+    seed: int,
+    mixtures: Mapping | None = None,
+    theories: Mapping | None = None,
+    anisotropic: bool = False,
+) -> pd.DataFrame:
     r"""Fig. 5 data: as :func:`shear_curves_by_z` for :math:`t/\langle t\rangle_Z` with the fits
     :func:`edwards.stats.ensemble.pt_density`, :math:`\beta = 2Z - 4` (drawn for either
     loading: not an isotropic law), and away from isotropy the loading's theory on the Z = 4
     panel."""
     fine = np.linspace(0.0, float(ensemble.PT_BINS[-1]), 201)[1:]
-    df = _by_z(grains, "t", ensemble.PT_BINS, ensemble.pt_density, paper.beta_z,
-               n_resample, seed, True, fine, theory=by_z_theory(mixtures or {}, "t"),
-               z4_theories=theories if anisotropic else None)
+    df = _by_z(
+        grains,
+        "t",
+        ensemble.PT_BINS,
+        ensemble.pt_density,
+        paper.beta_z,
+        n_resample,
+        seed,
+        True,
+        fine,
+        theory=by_z_theory(mixtures or {}, "t"),
+        z4_theories=theories if anisotropic else None,
+    )
     df.attrs["anisotropic"] = bool(anisotropic)
     return df
 
@@ -349,22 +449,38 @@ def network_window(packing, boundary_width: float, window_diameters: float) -> d
     wx0, wy0 = walls[0], walls[2]
     win = (wx0, min(wx0 + side, walls[1]), wy0, min(wy0 + side, walls[3]))
     bl = boundary_length(r, boundary_width)
-    meets = ((pos[:, 0] + r > win[0]) & (pos[:, 0] - r < win[1])
-             & (pos[:, 1] + r > win[2]) & (pos[:, 1] - r < win[3]))
-    dist = np.minimum.reduce([pos[:, 0] - walls[0], walls[1] - pos[:, 0],
-                              pos[:, 1] - walls[2], walls[3] - pos[:, 1]])
+    meets = (
+        (pos[:, 0] + r > win[0])
+        & (pos[:, 0] - r < win[1])
+        & (pos[:, 1] + r > win[2])
+        & (pos[:, 1] - r < win[3])
+    )
+    dist = np.minimum.reduce(
+        [pos[:, 0] - walls[0], walls[1] - pos[:, 0], pos[:, 1] - walls[2], walls[3] - pos[:, 1]]
+    )
     idx = np.flatnonzero(meets)
-    grains = pd.DataFrame({"grain": idx, "x": pos[idx, 0], "y": pos[idx, 1], "r": r[idx],
-                           "rattler": packing.rattler[idx].astype(bool),
-                           "interior": dist[idx] > bl})
+    grains = pd.DataFrame(
+        {
+            "grain": idx,
+            "x": pos[idx, 0],
+            "y": pos[idx, 1],
+            "r": r[idx],
+            "rattler": packing.rattler[idx].astype(bool),
+            "interior": dist[idx] > bl,
+        }
+    )
     ci, cj, f = packing.contact_i, packing.contact_j, packing.contact_force
     mean_force = float(np.mean(f)) if f.size else 1.0
     p0 = pos[ci]
     p1 = np.empty_like(p0)
     grain_j = cj >= 0
     p1[grain_j] = pos[cj[grain_j]]
-    wall_pt = {WALL_IDS["x_min"]: (walls[0], None), WALL_IDS["x_max"]: (walls[1], None),
-               WALL_IDS["y_min"]: (None, walls[2]), WALL_IDS["y_max"]: (None, walls[3])}
+    wall_pt = {
+        WALL_IDS["x_min"]: (walls[0], None),
+        WALL_IDS["x_max"]: (walls[1], None),
+        WALL_IDS["y_min"]: (None, walls[2]),
+        WALL_IDS["y_max"]: (None, walls[3]),
+    }
     for wid, (wxv, wyv) in wall_pt.items():
         m = cj == wid
         p1[m, 0] = wxv if wxv is not None else p0[m, 0]
@@ -374,19 +490,36 @@ def network_window(packing, boundary_width: float, window_diameters: float) -> d
         return (p[:, 0] >= win[0]) & (p[:, 0] <= win[1]) & (p[:, 1] >= win[2]) & (p[:, 1] <= win[3])
 
     keep = inside(p0) | inside(p1)
-    contacts = pd.DataFrame({"i": ci[keep], "j": cj[keep], "x0": p0[keep, 0], "y0": p0[keep, 1],
-                             "x1": p1[keep, 0], "y1": p1[keep, 1], "force": f[keep],
-                             "linewidth": LINE_WIDTH_PER_MEAN_FORCE * f[keep] / mean_force})
-    return {"window": win, "walls": tuple(walls), "boundary": bl, "mean_force": mean_force,
-            "mean_diameter": d_mean, "grains": grains, "contacts": contacts}
+    contacts = pd.DataFrame(
+        {
+            "i": ci[keep],
+            "j": cj[keep],
+            "x0": p0[keep, 0],
+            "y0": p0[keep, 1],
+            "x1": p1[keep, 0],
+            "y1": p1[keep, 1],
+            "force": f[keep],
+            "linewidth": LINE_WIDTH_PER_MEAN_FORCE * f[keep] / mean_force,
+        }
+    )
+    return {
+        "window": win,
+        "walls": tuple(walls),
+        "boundary": bl,
+        "mean_force": mean_force,
+        "mean_diameter": d_mean,
+        "grains": grains,
+        "contacts": contacts,
+    }
 
 
 def network_frame(net: Mapping) -> pd.DataFrame:
     """Fig. 2 data as one tidy frame (``kind`` "grain" or "contact"), for the CSV."""
     g = net["grains"].assign(kind="grain")
     c = net["contacts"].assign(kind="contact")
-    return pd.concat([g, c], ignore_index=True)[["kind", *g.columns.drop("kind"),
-                                                  *c.columns.drop("kind")]]
+    return pd.concat([g, c], ignore_index=True)[
+        ["kind", *g.columns.drop("kind"), *c.columns.drop("kind")]
+    ]
 
 
 # ----------------------------------------------------------------------------- plots
@@ -395,8 +528,12 @@ def _curve(df: pd.DataFrame, panel: str, curve: str) -> pd.DataFrame:
 
 
 def _dem_band(ax, c: pd.DataFrame, color, label, log: bool = False):
-    x, y, e, off = (c["x"].to_numpy(), c["y"].to_numpy(), c["yerr"].to_numpy(),
-                    c["offset"].to_numpy())
+    x, y, e, off = (
+        c["x"].to_numpy(),
+        c["y"].to_numpy(),
+        c["yerr"].to_numpy(),
+        c["offset"].to_numpy(),
+    )
     lo, hi = y - e, y + e
     if log:
         ok = y > 0
@@ -413,8 +550,15 @@ def _theory_line(ax, c: pd.DataFrame, color, label, log: bool = False):
     ax.plot(x, y, color=color, label=label, **THEORY_STYLE)
 
 
-def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
-                  labels: bool = True, skip: Sequence[str] = ()) -> list:
+def _theory_lines(
+    ax,
+    df: pd.DataFrame,
+    panel: str,
+    color,
+    log: bool = False,
+    labels: bool = True,
+    skip: Sequence[str] = (),
+) -> list:
     """Every ``theory <mode>`` curve of ``panel`` (but the modes in ``skip``), styled and
     labelled by the mode registry (:mod:`edwards.transport.modes`: ``linestyle``,
     ``label``); ``color`` one colour for all, or a callable mode -> colour. Returns the drawn
@@ -432,9 +576,14 @@ def _theory_lines(ax, df: pd.DataFrame, panel: str, color, log: bool = False,
         x, y = c["x"].to_numpy(), c["y"].to_numpy() + c["offset"].to_numpy()
         if log:
             x, y = x[y > 0], y[y > 0]
-        (line,) = ax.plot(x, y, color=color(mode) if callable(color) else color,
-                          label=label if labels else None, linestyle=ls,
-                          linewidth=THEORY_STYLE["linewidth"])
+        (line,) = ax.plot(
+            x,
+            y,
+            color=color(mode) if callable(color) else color,
+            label=label if labels else None,
+            linestyle=ls,
+            linewidth=THEORY_STYLE["linewidth"],
+        )
         lines.append(line)
     return lines
 
@@ -475,17 +624,21 @@ def covers(bbox, points: np.ndarray) -> int:
     """How many of ``points`` (display coordinates) lie inside ``bbox``."""
     if not len(points):
         return 0
-    inside = ((points[:, 0] >= bbox.x0) & (points[:, 0] <= bbox.x1)
-              & (points[:, 1] >= bbox.y0) & (points[:, 1] <= bbox.y1))
+    inside = (
+        (points[:, 0] >= bbox.x0)
+        & (points[:, 0] <= bbox.x1)
+        & (points[:, 1] >= bbox.y0)
+        & (points[:, 1] <= bbox.y1)
+    )
     return int(inside.sum())
 
 
 #: Candidate places of fig. 1's inset (axes fractions x0, y0, width, height), tried in order:
 #: the upper right (as in the paper) at three sizes, then the lower left (empty when P_f
 #: falls steeply) with room for its labels inside the axes.
-INSET_PLACES = tuple([round(0.97 - w, 2), round(0.97 - w, 2), w, w]
-                     for w in (0.42, 0.36, 0.30)) + tuple(
-    [0.17, 0.19, w, w] for w in (0.40, 0.34, 0.28))
+INSET_PLACES = tuple(
+    [round(0.97 - w, 2), round(0.97 - w, 2), w, w] for w in (0.42, 0.36, 0.30)
+) + tuple([0.17, 0.19, w, w] for w in (0.40, 0.34, 0.28))
 
 
 def add_inset(ax, draw, places=INSET_PLACES):
@@ -497,7 +650,7 @@ def add_inset(ax, draw, places=INSET_PLACES):
     for k, place in enumerate(places):
         ins = ax.inset_axes(place)
         draw(ins)
-        fig.draw_without_rendering()                 # layout, so the boxes are final
+        fig.draw_without_rendering()  # layout, so the boxes are final
         n = covers(ins.get_tightbbox(), drawn_points(ax))
         if n == 0:
             return ins
@@ -559,7 +712,7 @@ def log_ylim(ax, floor_pad: float = 0.3) -> tuple[float, float]:
     for line in ax.get_lines():
         x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
         vals.append(y[(x >= x0) & (x <= x1) & (y > 0)])
-    for coll in ax.collections:                     # fill_between bands
+    for coll in ax.collections:  # fill_between bands
         for path in coll.get_paths():
             v = path.vertices
             vals.append(v[(v[:, 0] >= x0) & (v[:, 0] <= x1) & (v[:, 1] > 0), 1])
@@ -579,8 +732,9 @@ def x_extent(df: pd.DataFrame, panels, minimum: float = 5.0) -> float:
 
 def legend_above(ax, **kw):
     """The legend above the axes (outside the data), left-aligned, one entry per row."""
-    return ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0,
-                     handlelength=2.2, **kw)
+    return ax.legend(
+        loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0, handlelength=2.2, **kw
+    )
 
 
 def mark_isotropic_centre(ax) -> None:
@@ -599,13 +753,15 @@ def _plot_inset(ins, df: pd.DataFrame) -> None:
     several = len(comps) > 1
     colour = {"x": colors(1)[0], "y": colors(3)[2]}
     for c in comps:
-        _dem_band(ins, _curve(df, panel[c], "DEM"), colour[c], f"$P_{c}$" if several else None,
-                  log=True)
-        _theory_lines(ins, df, panel[c], colour[c] if several else mode_color, log=True,
-                      labels=False)
+        _dem_band(
+            ins, _curve(df, panel[c], "DEM"), colour[c], f"$P_{c}$" if several else None, log=True
+        )
+        _theory_lines(
+            ins, df, panel[c], colour[c] if several else mode_color, log=True, labels=False
+        )
     ins.set_yscale("log")
     ins.set_xlim(0, x_extent(df, [panel[c] for c in comps]))
-    log_ylim(ins)                      # every plotted point
+    log_ylim(ins)  # every plotted point
     _inset_ticks(ins)
     unit = r"\langle f\rangle" if df.attrs.get("anisotropic") else r"\langle f_x\rangle"
     ins.set_xlabel(r",\ ".join(rf"$f_{c}/{unit}$" for c in comps), fontsize=6, labelpad=1)
@@ -653,7 +809,7 @@ def plot_shear_ratio(ax, df: pd.DataFrame):
     if df.attrs.get("anisotropic"):
         mark_isotropic_centre(ax)
     ax.set_xlim(-1, 1)
-    ax.set_xticks([-1.0, -0.5, 0.0, 0.5, 1.0])        # labels that do not run together
+    ax.set_xticks([-1.0, -0.5, 0.0, 0.5, 1.0])  # labels that do not run together
     ax.set_ylim(bottom=0)
     _say_coinciding(ax, lines)
     ax.set_xlabel(r"$s = (w_x - w_y)/t$")
@@ -695,13 +851,28 @@ BY_Z_LEGEND = {"separable_by_z": "eq. (4) per population", "full_by_z": "full fi
 def _by_z_theory_style(mode: str, color) -> dict:
     """Line and marker of a theory-by-Z curve in figs. 4 and 5: the registry's dash pattern
     and an open marker of its own (:data:`BY_Z_MARKERS`)."""
-    return dict(color=color, linestyle=_modes.MODES[mode].linestyle, linewidth=0.9,
-                marker=BY_Z_MARKERS.get(mode, "s"), markersize=3.0, markevery=(1, 4),
-                markerfacecolor="none", markeredgewidth=0.6, zorder=3.5)
+    return dict(
+        color=color,
+        linestyle=_modes.MODES[mode].linestyle,
+        linewidth=0.9,
+        marker=BY_Z_MARKERS.get(mode, "s"),
+        markersize=3.0,
+        markevery=(1, 4),
+        markerfacecolor="none",
+        markeredgewidth=0.6,
+        zorder=3.5,
+    )
 
 
-def plot_by_z(ax, df: pd.DataFrame, labels: Mapping[int, str], xlabel: str, ylabel: str,
-              label_x: float, fit_label: str | None = None) -> None:
+def plot_by_z(
+    ax,
+    df: pd.DataFrame,
+    labels: Mapping[int, str],
+    xlabel: str,
+    ylabel: str,
+    label_x: float,
+    fit_label: str | None = None,
+) -> None:
     r"""Figs. 4 and 5 on ``ax``, for either loading: per Z (stacked; each curve's zero a thin
     grey line, its shift written beside its ``Z = ..`` label) the DEM solid with band (legend
     ``labels[z]``), the paper's form dashed (``fit``) and its sd reading (``fit_sd``) dotted
@@ -711,47 +882,85 @@ def plot_by_z(ax, df: pd.DataFrame, labels: Mapping[int, str], xlabel: str, ylab
     colour, style and legend of its mode). Two legends at :data:`BY_Z_FONT` pt: above the
     axes the paper's comparison (``fit_label``: the legend of the paper's form), below them
     the theory by Z, titled as beyond the paper."""
-    c = colors(len(Z_VALUES) + 2)                 # the last: the Z = 4 theory of the loading
+    c = colors(len(Z_VALUES) + 2)  # the last: the Z = 4 theory of the loading
     for k, z in enumerate(Z_VALUES):
         panel = f"Z={z}"
         dem, fit, sd = (_curve(df, panel, n) for n in ("DEM", "fit", "fit_sd"))
         _dem_band(ax, dem, c[k], labels.get(z, f"DEM, Z = {z}"))
         if len(fit):
-            ax.plot(fit["x"], fit["y"] + fit["offset"], color=c[k], linestyle="--",
-                    linewidth=1.0, zorder=4)
+            ax.plot(
+                fit["x"],
+                fit["y"] + fit["offset"],
+                color=c[k],
+                linestyle="--",
+                linewidth=1.0,
+                zorder=4,
+            )
         if len(sd):
-            ax.plot(sd["x"], sd["y"] + sd["offset"], color="black", linestyle=":",
-                    linewidth=1.0, zorder=5)
+            ax.plot(
+                sd["x"],
+                sd["y"] + sd["offset"],
+                color="black",
+                linestyle=":",
+                linewidth=1.0,
+                zorder=5,
+            )
         for mode in BY_Z_DRAWN:
             th = _curve(df, panel, f"theory {mode}")
             if len(th):
                 ax.plot(th["x"], th["y"] + th["offset"], **_by_z_theory_style(mode, c[k]))
         off = float(dem["offset"].iloc[0]) if len(dem) else 0.0
-        ref = fit if len(fit) else dem             # the label sits above the paper's form
+        ref = fit if len(fit) else dem  # the label sits above the paper's form
         top = float(np.nanmax(ref["y"])) if len(ref) else 1.0
         ax.axhline(off, color="0.8", linewidth=0.4, zorder=0)
         shift = f" (+{off:.2f})" if off else ""
-        ax.text(label_x, off + 0.3 * max(top, 1e-9), f"Z = {z}{shift}", color=c[k],
-                fontsize=BY_Z_FONT)
+        ax.text(
+            label_x, off + 0.3 * max(top, 1e-9), f"Z = {z}{shift}", color=c[k], fontsize=BY_Z_FONT
+        )
     _theory_lines(ax, df, f"Z={paper.Z_THEORY}", c[-1], skip=BY_Z_DRAWN)
     if fit_label and (df["curve"] == "fit").any():
         ax.plot([], [], color="0.25", label=fit_label, linestyle="--", linewidth=1.0)
     if (df["curve"] == "fit_sd").any():
-        ax.plot([], [], color="black", linestyle=":", linewidth=1.0,
-                label="fit: standard deviation of s = 1/Z (dotted)")
+        ax.plot(
+            [],
+            [],
+            color="black",
+            linestyle=":",
+            linewidth=1.0,
+            label="fit: standard deviation of s = 1/Z (dotted)",
+        )
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_ylim(bottom=0)
-    paper_legend = ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), fontsize=BY_Z_FONT,
-                             handlelength=2.6, borderaxespad=0.0)
-    beyond = [ax.plot([], [], **{**_by_z_theory_style(mode, "0.25"), "markevery": None})[0]
-              for mode in BY_Z_DRAWN if (df["curve"] == f"theory {mode}").any()]
+    paper_legend = ax.legend(
+        loc="lower left",
+        bbox_to_anchor=(0.0, 1.01),
+        fontsize=BY_Z_FONT,
+        handlelength=2.6,
+        borderaxespad=0.0,
+    )
+    beyond = [
+        ax.plot([], [], **{**_by_z_theory_style(mode, "0.25"), "markevery": None})[0]
+        for mode in BY_Z_DRAWN
+        if (df["curve"] == f"theory {mode}").any()
+    ]
     if beyond:
-        names = [BY_Z_LEGEND.get(m, _modes.MODES[m].label) for m in BY_Z_DRAWN
-                 if (df["curve"] == f"theory {m}").any()]
-        ax.figure.legend(beyond, names, loc="outside lower left", ncols=2, fontsize=BY_Z_FONT,
-                         title_fontsize=BY_Z_FONT, handlelength=2.6, alignment="left",
-                         title="beyond the paper: the theory by Z (in each population's colour)")
+        names = [
+            BY_Z_LEGEND.get(m, _modes.MODES[m].label)
+            for m in BY_Z_DRAWN
+            if (df["curve"] == f"theory {m}").any()
+        ]
+        ax.figure.legend(
+            beyond,
+            names,
+            loc="outside lower left",
+            ncols=2,
+            fontsize=BY_Z_FONT,
+            title_fontsize=BY_Z_FONT,
+            handlelength=2.6,
+            alignment="left",
+            title="beyond the paper: the theory by Z (in each population's colour)",
+        )
     assert ax.get_legend() is paper_legend
 
 
@@ -759,8 +968,9 @@ def _fit_labels(fits: Mapping, symbol: str) -> dict[int, str]:
     return {z: f"DEM, Z = {z}; {_fit_label(fits.get(str(z)), symbol)}" for z in Z_VALUES}
 
 
-def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping,
-                          grains: pd.DataFrame | None = None):
+def plot_shear_ratio_by_z(
+    ax, df: pd.DataFrame, sigma_fits: Mapping, grains: pd.DataFrame | None = None
+):
     r"""Fig. 4 on ``ax``: :math:`P_s(s)` per Z, shifted, with :math:`\sigma = 1/Z` dashed and
     the legend's free :math:`\sigma` (``sigma_fits``: {population: Estimate},
     :meth:`edwards.formats.fits_json.DemFits.estimates` of ``"sigma"``). Away from
@@ -769,13 +979,24 @@ def plot_shear_ratio_by_z(ax, df: pd.DataFrame, sigma_fits: Mapping,
     a grey line marks s = 0."""
     aniso = bool(df.attrs.get("anisotropic"))
     if aniso and grains is None:
-        raise ValueError("fig. 4 away from isotropy: the grains table is needed for the "
-                         "legend's moments of s")
-    labels = ({z: s_moments_label(grains, z) for z in Z_VALUES} if aniso
-              else _fit_labels(sigma_fits, r"$\sigma$"))
-    plot_by_z(ax, df, labels, r"$s$", r"$P_s(s)$ + shift", -0.95,
-              r"fit $\propto\cos(\pi s/2)e^{-s^2/2\sigma^2}$ (normalised), $\sigma = 1/Z$ "
-              r"(dashed)")
+        raise ValueError(
+            "fig. 4 away from isotropy: the grains table is needed for the legend's moments of s"
+        )
+    labels = (
+        {z: s_moments_label(grains, z) for z in Z_VALUES}
+        if aniso
+        else _fit_labels(sigma_fits, r"$\sigma$")
+    )
+    plot_by_z(
+        ax,
+        df,
+        labels,
+        r"$s$",
+        r"$P_s(s)$ + shift",
+        -0.95,
+        r"fit $\propto\cos(\pi s/2)e^{-s^2/2\sigma^2}$ (normalised), $\sigma = 1/Z$ "
+        r"(dashed)",
+    )
     if aniso:
         mark_isotropic_centre(ax)
     ax.set_xlim(-1, 1)
@@ -786,9 +1007,15 @@ def plot_hydrostatic_load_by_z(ax, df: pd.DataFrame, beta_fits: Mapping):
     r"""Fig. 5 on ``ax``: :math:`P_t(t)` per Z, shifted, with :math:`\beta = 2Z - 4` dashed
     (for either loading) and the legend's free :math:`\beta` (``beta_fits``: {population:
     Estimate}, :meth:`edwards.formats.fits_json.DemFits.estimates` of ``"beta"``)."""
-    plot_by_z(ax, df, _fit_labels(beta_fits, r"$\beta$"), r"$t/\langle t\rangle_Z$",
-              r"$P_t(t)$ + shift", 2.6,
-              r"fit $\propto t^{\beta-1}e^{-\beta t}$ (normalised), $\beta = 2Z-4$ (dashed)")
+    plot_by_z(
+        ax,
+        df,
+        _fit_labels(beta_fits, r"$\beta$"),
+        r"$t/\langle t\rangle_Z$",
+        r"$P_t(t)$ + shift",
+        2.6,
+        r"fit $\propto t^{\beta-1}e^{-\beta t}$ (normalised), $\beta = 2Z-4$ (dashed)",
+    )
     ax.set_xlim(0, float(ensemble.PT_BINS[-1]))
 
 
@@ -804,32 +1031,72 @@ def plot_force_network(ax, net: Mapping):
     # drawn over the grains (translucent) so the discarded layer stays visible
     shade = dict(facecolor=c[1], alpha=0.35, edgecolor="none", zorder=2.5)
     # the discarded layer: within bl of any wall (drawn over the whole cell, clipped by limits)
-    ax.add_patch(Rectangle((wx0, wy0), bl, wy1 - wy0, **shade,
-                           label="discarded boundary layer "
-                                 f"({net['boundary'] / net['mean_diameter']:g} mean diameters)"))
+    ax.add_patch(
+        Rectangle(
+            (wx0, wy0),
+            bl,
+            wy1 - wy0,
+            **shade,
+            label="discarded boundary layer "
+            f"({net['boundary'] / net['mean_diameter']:g} mean diameters)",
+        )
+    )
     ax.add_patch(Rectangle((wx1 - bl, wy0), bl, wy1 - wy0, **shade))
     ax.add_patch(Rectangle((wx0 + bl, wy0), wx1 - wx0 - 2 * bl, bl, **shade))
     ax.add_patch(Rectangle((wx0 + bl, wy1 - bl), wx1 - wx0 - 2 * bl, bl, **shade))
-    ax.add_patch(Rectangle((wx0 + bl, wy0 + bl), wx1 - wx0 - 2 * bl, wy1 - wy0 - 2 * bl,
-                           facecolor="none", edgecolor=c[1], linestyle="--", linewidth=0.8,
-                           zorder=2.6))
+    ax.add_patch(
+        Rectangle(
+            (wx0 + bl, wy0 + bl),
+            wx1 - wx0 - 2 * bl,
+            wy1 - wy0 - 2 * bl,
+            facecolor="none",
+            edgecolor=c[1],
+            linestyle="--",
+            linewidth=0.8,
+            zorder=2.6,
+        )
+    )
     g = net["grains"]
-    face = np.where(g["rattler"].to_numpy(bool)[:, None], np.array([[1.0, 1.0, 1.0, 1.0]]),
-                    np.array([[0.85, 0.85, 0.85, 1.0]]))
-    ax.add_collection(EllipseCollection(2 * g["r"].to_numpy(), 2 * g["r"].to_numpy(),
-                                        np.zeros(len(g)), units="xy",
-                                        offsets=g[["x", "y"]].to_numpy(),
-                                        offset_transform=ax.transData, facecolors=face,
-                                        edgecolors="0.45", linewidths=0.3, zorder=1))
+    face = np.where(
+        g["rattler"].to_numpy(bool)[:, None],
+        np.array([[1.0, 1.0, 1.0, 1.0]]),
+        np.array([[0.85, 0.85, 0.85, 1.0]]),
+    )
+    ax.add_collection(
+        EllipseCollection(
+            2 * g["r"].to_numpy(),
+            2 * g["r"].to_numpy(),
+            np.zeros(len(g)),
+            units="xy",
+            offsets=g[["x", "y"]].to_numpy(),
+            offset_transform=ax.transData,
+            facecolors=face,
+            edgecolors="0.45",
+            linewidths=0.3,
+            zorder=1,
+        )
+    )
     ct = net["contacts"]
     segs = np.stack([ct[["x0", "y0"]].to_numpy(), ct[["x1", "y1"]].to_numpy()], axis=1)
-    ax.add_collection(LineCollection(segs, linewidths=ct["linewidth"].to_numpy(), colors="k",
-                                     capstyle="round", zorder=2))
+    ax.add_collection(
+        LineCollection(
+            segs, linewidths=ct["linewidth"].to_numpy(), colors="k", capstyle="round", zorder=2
+        )
+    )
     # the legend's sample at the mean force's width x 2 (the collection's first is arbitrary)
-    ax.plot([], [], color="k", linewidth=2 * LINE_WIDTH_PER_MEAN_FORCE,
-            label="contact, line width ∝ force")
-    for xa, xb, ya, yb in ((wx0, wx0, wy0, wy1), (wx1, wx1, wy0, wy1), (wx0, wx1, wy0, wy0),
-                           (wx0, wx1, wy1, wy1)):
+    ax.plot(
+        [],
+        [],
+        color="k",
+        linewidth=2 * LINE_WIDTH_PER_MEAN_FORCE,
+        label="contact, line width ∝ force",
+    )
+    for xa, xb, ya, yb in (
+        (wx0, wx0, wy0, wy1),
+        (wx1, wx1, wy0, wy1),
+        (wx0, wx1, wy0, wy0),
+        (wx0, wx1, wy1, wy1),
+    ):
         ax.plot([xa, xb], [ya, yb], color="k", linewidth=1.5, zorder=3)
     pad = 0.02 * (x1 - x0)
     ax.set_xlim(x0 - pad, x1)
@@ -845,12 +1112,16 @@ def provenance(scene: str, scene_params: Mapping, **extra) -> dict:
     """What a figure records about how it was made: scene, its parameters, versions, commit."""
     from ..base.provenance import git_commit, versions
 
-    return {"scene": scene, "scene_parameters": dict(scene_params), "versions": versions(),
-            "git_commit": git_commit(), **extra}
+    return {
+        "scene": scene,
+        "scene_parameters": dict(scene_params),
+        "versions": versions(),
+        "git_commit": git_commit(),
+        **extra,
+    }
 
 
-def save_figure(fig, pdf: str | Path, png: str | Path, *, title: str,
-                provenance: Mapping) -> None:
+def save_figure(fig, pdf: str | Path, png: str | Path, *, title: str, provenance: Mapping) -> None:
     """Save ``fig`` as PDF and PNG with provenance in the file metadata.
 
     PDF: ``Title``, ``Subject`` (JSON of ``provenance``), ``Keywords``, ``Creator``. PNG: the same
@@ -859,16 +1130,28 @@ def save_figure(fig, pdf: str | Path, png: str | Path, *, title: str,
     info = json.dumps(provenance, sort_keys=True, default=str)
     creator = f"edwards {provenance.get('versions', {}).get('edwards', '')}".strip()
     with atomic_path(pdf) as tmp:
-        fig.savefig(tmp, format="pdf", metadata={"Title": title, "Subject": info,
-                                                  "Creator": creator,
-                                                  "Keywords": "Metzger Donahue 2005; Edwards"})
+        fig.savefig(
+            tmp,
+            format="pdf",
+            metadata={
+                "Title": title,
+                "Subject": info,
+                "Creator": creator,
+                "Keywords": "Metzger Donahue 2005; Edwards",
+            },
+        )
     with atomic_path(png) as tmp:
-        fig.savefig(tmp, format="png", dpi=200,
-                    metadata={"Title": title, "Description": info, "Software": creator})
+        fig.savefig(
+            tmp,
+            format="png",
+            dpi=200,
+            metadata={"Title": title, "Description": info, "Software": creator},
+        )
 
 
-def write_outputs(fig, data: pd.DataFrame, pdf, png, csv, *, title: str,
-                  provenance: Mapping) -> None:
+def write_outputs(
+    fig, data: pd.DataFrame, pdf, png, csv, *, title: str, provenance: Mapping
+) -> None:
     """Save the figure (:func:`save_figure`) and its plotted data as CSV (``csv``)."""
     save_figure(fig, pdf, png, title=title, provenance=provenance)
     with atomic_path(csv) as tmp:

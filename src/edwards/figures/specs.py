@@ -61,8 +61,9 @@ class FigureSpec:
     def __post_init__(self):
         bad = [k for k in (*self.inputs, *self.anisotropic_inputs) if k not in INPUT_KINDS]
         if bad:
-            raise ValueError(f"figure {self.name}: unknown input kind(s) {bad} "
-                             f"(known: {INPUT_KINDS})")
+            raise ValueError(
+                f"figure {self.name}: unknown input kind(s) {bad} (known: {INPUT_KINDS})"
+            )
 
 
 def _resampling(scene: Mapping) -> dict:
@@ -71,8 +72,10 @@ def _resampling(scene: Mapping) -> dict:
 
 def _theory_provenance(inp) -> dict:
     th = inp.get("theories") or {}
-    return {"theory_loading": next(iter(th.values())).loading if th else None,
-            "theory_modes": list(th)}
+    return {
+        "theory_loading": next(iter(th.values())).loading if th else None,
+        "theory_modes": list(th),
+    }
 
 
 def _anisotropic(inp, scene) -> bool:
@@ -80,8 +83,9 @@ def _anisotropic(inp, scene) -> bool:
     (:func:`edwards.pipeline.scene.anisotropic_loading`) of its theories' ``ratio_target`` and the
     scene's ``stress_ratio``, from the data and the configuration, never from the scene's
     name."""
-    return anisotropic_loading([r.ratio_target for r in (inp.get("theories") or {}).values()],
-                               stress_ratio(scene))
+    return anisotropic_loading(
+        [r.ratio_target for r in (inp.get("theories") or {}).values()], stress_ratio(scene)
+    )
 
 
 def _loading_provenance(inp, scene) -> dict:
@@ -90,50 +94,88 @@ def _loading_provenance(inp, scene) -> dict:
     if not _anisotropic(inp, scene):
         return {}
     th = inp.get("theories") or {}
-    return {"anisotropic": True, "stress_ratio": stress_ratio(scene),
-            "theory_ratio_target": {m: float(r.ratio_target) for m, r in th.items()}}
+    return {
+        "anisotropic": True,
+        "stress_ratio": stress_ratio(scene),
+        "theory_ratio_target": {m: float(r.ratio_target) for m, r in th.items()},
+    }
 
 
 def _fig1_data(inp, scene):
     grains, contacts = inp["tables"]
-    df = plots.force_curves(grains, contacts, inp["theories"],
-                            anisotropic=_anisotropic(inp, scene), **_resampling(scene))
+    df = plots.force_curves(
+        grains,
+        contacts,
+        inp["theories"],
+        anisotropic=_anisotropic(inp, scene),
+        **_resampling(scene),
+    )
     return df, df, {**_theory_provenance(inp), **_loading_provenance(inp, scene)}
 
 
 def _fig2_data(inp, scene):
     packing = inp["packing"]
-    net = plots.network_window(packing, scene["boundary_width"],
-                               scene["figures"]["window_diameters"])
-    return net, plots.network_frame(net), {
-        "packing": inp["paths"]["packing"], "seed": int(packing.attrs["seed"]),
-        "window": [float(v) for v in net["window"]]}
+    net = plots.network_window(
+        packing, scene["boundary_width"], scene["figures"]["window_diameters"]
+    )
+    return (
+        net,
+        plots.network_frame(net),
+        {
+            "packing": inp["paths"]["packing"],
+            "seed": int(packing.attrs["seed"]),
+            "window": [float(v) for v in net["window"]],
+        },
+    )
 
 
 def _fig3_data(inp, scene):
-    df = plots.shear_curves(inp["tables"][0], inp["theories"],
-                            anisotropic=_anisotropic(inp, scene), **_resampling(scene))
+    df = plots.shear_curves(
+        inp["tables"][0],
+        inp["theories"],
+        anisotropic=_anisotropic(inp, scene),
+        **_resampling(scene),
+    )
     return df, df, {**_theory_provenance(inp), **_loading_provenance(inp, scene)}
 
 
 def _free(inp, q):
     fits = inp["fits"]
-    return {f"free_{q}": {str(z): fits.estimate(q, z).value for z in plots.Z_VALUES
-                          if str(z) in fits.populations(q)}}
+    return {
+        f"free_{q}": {
+            str(z): fits.estimate(q, z).value
+            for z in plots.Z_VALUES
+            if str(z) in fits.populations(q)
+        }
+    }
 
 
 def _by_z_data(curves, q):
     """Figs. 4 and 5: ``curves`` (:func:`edwards.figures.plots.shear_curves_by_z` or
     :func:`~edwards.figures.plots.load_curves_by_z`) of the tables, the theory by Z and, away from
     isotropy, the loading's theory on Z = 4; provenance of all three."""
+
     def data(inp, scene):
         aniso = _anisotropic(inp, scene)
         mx = inp.get("mixtures") or {}
-        df = curves(inp["tables"][0], mixtures=mx, theories=inp.get("theories") or {},
-                    anisotropic=aniso, **_resampling(scene))
-        return df, df, {**_free(inp, q), **({"theory_by_z_modes": list(mx)} if mx else {}),
-                        **(_theory_provenance(inp) if aniso else {}),
-                        **_loading_provenance(inp, scene)}
+        df = curves(
+            inp["tables"][0],
+            mixtures=mx,
+            theories=inp.get("theories") or {},
+            anisotropic=aniso,
+            **_resampling(scene),
+        )
+        return (
+            df,
+            df,
+            {
+                **_free(inp, q),
+                **({"theory_by_z_modes": list(mx)} if mx else {}),
+                **(_theory_provenance(inp) if aniso else {}),
+                **_loading_provenance(inp, scene),
+            },
+        )
+
     return data
 
 
@@ -141,56 +183,73 @@ def _by_z_data(curves, q):
 #: comparison above the axes and that of the theory by Z below them, both at 7 pt.
 BY_Z_HEIGHT = 4.2
 
-SPECS: dict[str, FigureSpec] = {s.name: s for s in (
-    FigureSpec(
-        "fig1_force_distribution", ("tables", "theories"), _fig1_data,
-        lambda ax, d, inp: plots.plot_force_distribution(ax, d),
-        "Fig. 1: contact force distribution P_f(f), inset P_x(f_x)",
-        r"""**Fig. 1** (paper's Fig. 1). Distribution of contact force magnitudes :math:`P_f(f)`,
-:math:`f` in units of the mean contact force, on a semilogarithmic axis (main graph), and of
-the Cartesian component :math:`P_x(f_x)`, :math:`f_x/\langle f_x\rangle` (inset). Solid: DEM
-(each force-bearing contact of the interior non-rattler grains counted once; the band is one
+SPECS: dict[str, FigureSpec] = {
+    s.name: s
+    for s in (
+        FigureSpec(
+            "fig1_force_distribution",
+            ("tables", "theories"),
+            _fig1_data,
+            lambda ax, d, inp: plots.plot_force_distribution(ax, d),
+            "Fig. 1: contact force distribution P_f(f), inset P_x(f_x)",
+            r"""**Fig. 1** (paper's Fig. 1). Distribution of contact force magnitudes
+:math:`P_f(f)`, :math:`f` in units of the mean contact force, on a semilogarithmic axis
+(main graph), and of the Cartesian component :math:`P_x(f_x)`,
+:math:`f_x/\langle f_x\rangle` (inset). Solid: DEM (each force-bearing contact of the interior
+non-rattler grains counted once; the band is one
 bootstrap standard error per bin). Theory, the numerical solution of the transport equation
 for the isotropic loading (or the scene's first loading) with the packings' Z = 4 fabric:
 dashed, the paper's theory (the separable approximation, eq. 4); dotted, the full fixed point
 of eqs. (2)-(3); dash-dotted, eq. (4) with the geometric closure (where the scene solves
 it). The axes show every plotted point (the theory to its largest force); a theory curve
 hidden under another says so in the legend. """
-        r"""Away from isotropy (loading ratio or stress ratio not 1) the inset shows
+            r"""Away from isotropy (loading ratio or stress ratio not 1) the inset shows
 :math:`P_x(f_x)` and :math:`P_y(f_y)`, both against the mean contact force
-:math:`\langle f\rangle`, so the loading's anisotropy shows as two widths.""", height=3.0),
-    FigureSpec(
-        "fig2_force_network", ("packing",), _fig2_data,
-        lambda ax, d, inp: plots.plot_force_network(ax, d),
-        "Fig. 2: portion of a DEM packing, line width proportional to contact force",
-        r"""**Fig. 2** (paper's Fig. 2). A corner of one DEM packing (the scene's first seed): a
+:math:`\langle f\rangle`, so the loading's anisotropy shows as two widths.""",
+            height=3.0,
+        ),
+        FigureSpec(
+            "fig2_force_network",
+            ("packing",),
+            _fig2_data,
+            lambda ax, d, inp: plots.plot_force_network(ax, d),
+            "Fig. 2: portion of a DEM packing, line width proportional to contact force",
+            r"""**Fig. 2** (paper's Fig. 2). A corner of one DEM packing (the scene's first seed): a
 window of up to ``figures.window_diameters`` mean diameters at the corner (x_min, y_min) of
 the cell. Grains are drawn as discs (rattlers white), each contact as a line between centres
 (to the wall for a wall contact) whose width is proportional to its force. The shaded band,
 bounded by the dashed line, is the boundary layer (``boundary_width`` mean diameters along
 each wall) whose grains are discarded from the statistics; the thick black lines are the
-hard walls.""", height=plots.COLUMN_WIDTH,
-        scene_keys=("boundary_width", "figures.window_diameters")),
-    FigureSpec(
-        "fig3_shear_ratio", ("tables", "theories"), _fig3_data,
-        lambda ax, d, inp: plots.plot_shear_ratio(ax, d),
-        "Fig. 3: distribution of the shear ratio P_s(s)",
-        r"""**Fig. 3** (paper's Fig. 3). Distribution :math:`P_s(s)` of :math:`s = (w_x - w_y)/t`,
-the shear borne by single grains. Solid: DEM (interior non-rattler grains, all Z; band = one
-bootstrap standard error). Theory (transport equation, isotropic loading): dashed, the
-paper's separable approximation (eq. 4); dotted, the full fixed point (eqs. 2-3); where the
+hard walls.""",
+            height=plots.COLUMN_WIDTH,
+            scene_keys=("boundary_width", "figures.window_diameters"),
+        ),
+        FigureSpec(
+            "fig3_shear_ratio",
+            ("tables", "theories"),
+            _fig3_data,
+            lambda ax, d, inp: plots.plot_shear_ratio(ax, d),
+            "Fig. 3: distribution of the shear ratio P_s(s)",
+            r"""**Fig. 3** (paper's Fig. 3). Distribution :math:`P_s(s)` of
+:math:`s = (w_x - w_y)/t`, the shear borne by single grains. Solid: DEM (interior
+non-rattler grains, all Z; band = one bootstrap standard error). Theory (transport
+equation, isotropic loading): dashed, the paper's separable approximation (eq. 4); dotted, the
+full fixed point (eqs. 2-3); where the
 two coincide the legend says so. The paper
 fits both with :math:`P_s(s) = \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`,
 :math:`\sigma = 1/4`; this run's fitted values are in ``report.md``. Away from isotropy the
 theory is that of the scene's loading, P_s is off-centre and a thin grey line marks
-:math:`s = 0`."""),
-    FigureSpec(
-        "fig4_shear_ratio_by_Z", ("tables", "fits", "mixtures"),
-        _by_z_data(plots.shear_curves_by_z, "sigma"),
-        lambda ax, d, inp: plots.plot_shear_ratio_by_z(ax, d, inp["fits"].estimates("sigma"),
-                                                       inp["tables"][0]),
-        "Fig. 4: P_s(s) by coordination number Z with sigma = 1/Z",
-        r"""**Fig. 4** (paper's Fig. 4). :math:`P_s(s)` of the DEM segregated by coordination
+:math:`s = 0`.""",
+        ),
+        FigureSpec(
+            "fig4_shear_ratio_by_Z",
+            ("tables", "fits", "mixtures"),
+            _by_z_data(plots.shear_curves_by_z, "sigma"),
+            lambda ax, d, inp: plots.plot_shear_ratio_by_z(
+                ax, d, inp["fits"].estimates("sigma"), inp["tables"][0]
+            ),
+            "Fig. 4: P_s(s) by coordination number Z with sigma = 1/Z",
+            r"""**Fig. 4** (paper's Fig. 4). :math:`P_s(s)` of the DEM segregated by coordination
 number :math:`Z = 3, 4, 5` (shifted vertically for clarity, by the amount written beside each
 curve's label; thin grey lines mark each curve's zero). Solid: DEM with bootstrap band. The
 paper's one-parameter form :math:`P_s(s) \propto \cos(\pi s/2)\, e^{-s^2/2\sigma^2}`
@@ -209,13 +268,18 @@ eq. (4) per population; dash-dot-dot with open triangles, the full fixed point
 (Edwards' measure on the packings' own mixed-Z fabric, one shared :math:`P_{f\theta}`). The two
 nearly coincide; for :math:`Z = 3` both lie on the DEM curve, since the shear of a three-contact
 grain is fixed by its contact angles (Lami) and the theory's fabric is the DEM's.""",
-        height=BY_Z_HEIGHT, anisotropic_inputs=("theories",)),
-    FigureSpec(
-        "fig5_hydrostatic_load_by_Z", ("tables", "fits", "mixtures"),
-        _by_z_data(plots.load_curves_by_z, "beta"),
-        lambda ax, d, inp: plots.plot_hydrostatic_load_by_z(ax, d, inp["fits"].estimates("beta")),
-        "Fig. 5: P_t(t) by coordination number Z with beta = 2Z - 4",
-        r"""**Fig. 5** (paper's Fig. 5). Distribution :math:`P_t(t)` of the hydrostatic load
+            height=BY_Z_HEIGHT,
+            anisotropic_inputs=("theories",),
+        ),
+        FigureSpec(
+            "fig5_hydrostatic_load_by_Z",
+            ("tables", "fits", "mixtures"),
+            _by_z_data(plots.load_curves_by_z, "beta"),
+            lambda ax, d, inp: plots.plot_hydrostatic_load_by_z(
+                ax, d, inp["fits"].estimates("beta")
+            ),
+            "Fig. 5: P_t(t) by coordination number Z with beta = 2Z - 4",
+            r"""**Fig. 5** (paper's Fig. 5). Distribution :math:`P_t(t)` of the hydrostatic load
 :math:`t = w_x + w_y` (in units of its mean within each population) of the DEM grains
 segregated by :math:`Z = 3, 4, 5` (shifted vertically, by the amount written beside each
 curve's label). Solid: DEM with bootstrap band. Dashed: :math:`P_t(t) \propto t^{\beta-1}
@@ -225,8 +289,11 @@ theory of the scene's loading is also drawn on the Z = 4 curve. Where the scene 
 theory by coordination number (beyond the paper, in the legend below the axes), each
 population's :math:`P_t` of that theory is drawn in its colour (dash-dot with open circles:
 eq. (4) per population; dash-dot-dot with open triangles: the full fixed point).""",
-        height=BY_Z_HEIGHT, anisotropic_inputs=("theories",)),
-)}
+            height=BY_Z_HEIGHT,
+            anisotropic_inputs=("theories",),
+        ),
+    )
+}
 
 #: The figure names, in order: the one list the workflow and the tests use.
 FIGURES = tuple(SPECS)
@@ -272,17 +339,27 @@ def load_inputs(paths: Mapping[str, str]) -> dict:
         results = [read_theory(p) for p in ([ps] if isinstance(ps, (str, PathLike)) else ps)]
         return {r.mode: r for r in results}
 
-    readers = {"tables": read_tables, "theories": read_theories, "fits": read_dem_fits,
-               "packing": read_packing, "mixtures": read_theories}
-    out = {"paths": {k: (str(v) if isinstance(v, (str, PathLike)) else [str(x) for x in v])
-                     for k, v in paths.items()}}
+    readers = {
+        "tables": read_tables,
+        "theories": read_theories,
+        "fits": read_dem_fits,
+        "packing": read_packing,
+        "mixtures": read_theories,
+    }
+    out = {
+        "paths": {
+            k: (str(v) if isinstance(v, (str, PathLike)) else [str(x) for x in v])
+            for k, v in paths.items()
+        }
+    }
     for kind, path in paths.items():
         out[kind] = readers[kind](path)
     return out
 
 
-def render(name: str, paths: Mapping[str, str], scene_name: str, scene: Mapping,
-           pdf, png, csv) -> pd.DataFrame:
+def render(
+    name: str, paths: Mapping[str, str], scene_name: str, scene: Mapping, pdf, png, csv
+) -> pd.DataFrame:
     """Read the inputs of figure ``name``, draw it and write PDF, PNG (provenance in the
     metadata, with the scene settings the figure read: :func:`scene_settings`) and CSV (the
     plotted frame) atomically; return the frame."""
@@ -290,12 +367,17 @@ def render(name: str, paths: Mapping[str, str], scene_name: str, scene: Mapping,
     missing = [k for k in spec.inputs if k not in paths]
     if missing:
         raise ValueError(f"figure {name}: input(s) {missing} not given")
-    inp = load_inputs({k: paths[k] for k in (*spec.inputs, *spec.anisotropic_inputs)
-                       if k in paths})
+    inp = load_inputs({k: paths[k] for k in (*spec.inputs, *spec.anisotropic_inputs) if k in paths})
     drawn, frame, extra = spec.data(inp, scene_settings(name, scene))
     fig, ax = plots.new_figure(height=spec.height)
     spec.plot(ax, drawn, inp)
-    plots.write_outputs(fig, frame, pdf, png, csv, title=spec.title,
-                        provenance=plots.provenance(scene_name, scene_settings(name, scene),
-                                                    **extra))
+    plots.write_outputs(
+        fig,
+        frame,
+        pdf,
+        png,
+        csv,
+        title=spec.title,
+        provenance=plots.provenance(scene_name, scene_settings(name, scene), **extra),
+    )
     return frame

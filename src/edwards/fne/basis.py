@@ -33,8 +33,11 @@ RANK_TOLERANCE = 1e-10
 
 def completion_rows(k: int, m: int, rng: np.random.Generator, nnz: int = ROW_NNZ):
     """(k, m) sparse CSR: random rows with ``nnz`` standard normal entries at distinct columns."""
-    cols = np.concatenate([rng.choice(m, size=min(nnz, m), replace=False) for _ in range(k)]) \
-        if k else np.zeros(0, np.int64)
+    cols = (
+        np.concatenate([rng.choice(m, size=min(nnz, m), replace=False) for _ in range(k)])
+        if k
+        else np.zeros(0, np.int64)
+    )
     rows = np.repeat(np.arange(k), min(nnz, m))
     return sp.csr_matrix((rng.standard_normal(rows.size), (rows, cols)), shape=(k, m))
 
@@ -47,17 +50,21 @@ def null_space(net: Network, rng: np.random.Generator) -> np.ndarray:
     r, m = A.shape
     k = m - r
     if k < 0:
-        raise NetworkError(f"{net.source}: floppy modes: {m} network contacts for {r} "
-                           f"independent balance rows (2N + 2, N = {net.n_grains}): at least "
-                           f"{-k} motions no contact resists")
+        raise NetworkError(
+            f"{net.source}: floppy modes: {m} network contacts for {r} "
+            f"independent balance rows (2N + 2, N = {net.n_grains}): at least "
+            f"{-k} motions no contact resists"
+        )
     if k == 0:
         return np.zeros((m, 0))
     T = sp.vstack([A, completion_rows(k, m, rng)]).tocsc()
     try:
         lu = spla.splu(T, permc_spec="COLAMD")
     except RuntimeError as exc:
-        raise NetworkError(f"{net.source}: floppy modes: the equilibrium matrix completed by "
-                           f"{k} random rows is singular ({exc})") from exc
+        raise NetworkError(
+            f"{net.source}: floppy modes: the equilibrium matrix completed by "
+            f"{k} random rows is singular ({exc})"
+        ) from exc
     rhs = np.zeros((m, k))
     rhs[r + np.arange(k), np.arange(k)] = 1.0
     X = lu.solve(rhs)
@@ -66,7 +73,9 @@ def null_space(net: Network, rng: np.random.Generator) -> np.ndarray:
     scale = abs(A).max()
     bad = np.max(np.abs(A @ Q)) / scale if np.all(np.isfinite(Q)) else np.inf
     if not (d.min() > RANK_TOLERANCE * d.max() and bad <= NULL_TOLERANCE):
-        raise NetworkError(f"{net.source}: floppy modes: the null-space basis from the "
-                           f"completed equilibrium matrix has max|A B| = {bad:.3g} and a rank "
-                           f"ratio {d.min() / d.max():.3g} (a nearly singular network)")
+        raise NetworkError(
+            f"{net.source}: floppy modes: the null-space basis from the "
+            f"completed equilibrium matrix has max|A B| = {bad:.3g} and a rank "
+            f"ratio {d.min() / d.max():.3g} (a nearly singular network)"
+        )
     return Q

@@ -76,28 +76,40 @@ class FNESettings:
         if not 0.0 <= float(self.burn_in) < 1.0:
             raise ValueError(f"fne burn_in = {self.burn_in}: need a fraction in [0, 1)")
         if int(self.thin) < 1 or int(self.n_sweeps) < 4:
-            raise ValueError(f"fne thin = {self.thin}, n_sweeps = {self.n_sweeps}: need "
-                             f"thin >= 1 and n_sweeps >= 4")
+            raise ValueError(
+                f"fne thin = {self.thin}, n_sweeps = {self.n_sweeps}: need "
+                f"thin >= 1 and n_sweeps >= 4"
+            )
         if int(self.radial_every) < 0:
-            raise ValueError(f"fne radial_every = {self.radial_every}: need >= 0 (0: no "
-                             f"radial move)")
+            raise ValueError(
+                f"fne radial_every = {self.radial_every}: need >= 0 (0: no radial move)"
+            )
         if not 0 <= int(self.reround_sweeps) <= self.n_burn:
-            raise ValueError(f"fne reround_sweeps = {self.reround_sweeps}: need 0 (none) up to "
-                             f"the {self.n_burn} burn-in sweeps (the pilot is burn-in)")
+            raise ValueError(
+                f"fne reround_sweeps = {self.reround_sweeps}: need 0 (none) up to "
+                f"the {self.n_burn} burn-in sweeps (the pilot is burn-in)"
+            )
         if int(self.n_sweeps) * (1.0 - float(self.burn_in)) < max(4, int(self.thin)):
-            raise ValueError(f"fne n_sweeps = {self.n_sweeps}, burn_in = {self.burn_in}: fewer "
-                             f"than 4 kept sweeps or than one snapshot per chain")
+            raise ValueError(
+                f"fne n_sweeps = {self.n_sweeps}, burn_in = {self.burn_in}: fewer "
+                f"than 4 kept sweeps or than one snapshot per chain"
+            )
 
     def _check_move(self):
         if self.move not in MOVES:
             raise ValueError(f"fne move = {self.move!r}: need one of {MOVES}")
         if self.move == "billiard" and (int(self.radial_every) or int(self.reround_sweeps)):
             raise ValueError("fne move = 'billiard': radial_every and reround_sweeps must be 0")
-        if not (float(self.billiard_length) > 0 and int(self.billiard_cap) >= 0
-                and int(self.billiard_cache) >= 0):
-            raise ValueError(f"fne billiard_length = {self.billiard_length}, billiard_cap = "
-                             f"{self.billiard_cap}, billiard_cache = {self.billiard_cache}: need "
-                             f"length > 0, cap >= 0, cache >= 0")
+        if not (
+            float(self.billiard_length) > 0
+            and int(self.billiard_cap) >= 0
+            and int(self.billiard_cache) >= 0
+        ):
+            raise ValueError(
+                f"fne billiard_length = {self.billiard_length}, billiard_cap = "
+                f"{self.billiard_cap}, billiard_cache = {self.billiard_cache}: need "
+                f"length > 0, cap >= 0, cache >= 0"
+            )
 
     @property
     def n_burn(self) -> int:
@@ -118,12 +130,12 @@ class FNERun:
     settings: FNESettings
     timings: dict
     trace_names: list
-    traces: np.ndarray            # (chains, sweeps, quantities)
-    diagnostics: dict             # name -> diagnostics.summary of the kept sweeps
-    grains: dict                  # grain, z, rattler (G,) and the DEM's w_x, w_y
-    snapshots: dict               # w_x, w_y (S, G), pf_force (S, P), chain, sweep (S,)
-    contact_mean: np.ndarray      # (M,) over kept sweeps
-    contact_sd: np.ndarray        # (M,)
+    traces: np.ndarray  # (chains, sweeps, quantities)
+    diagnostics: dict  # name -> diagnostics.summary of the kept sweeps
+    grains: dict  # grain, z, rattler (G,) and the DEM's w_x, w_y
+    snapshots: dict  # w_x, w_y (S, G), pf_force (S, P), chain, sweep (S,)
+    contact_mean: np.ndarray  # (M,) over kept sweeps
+    contact_sd: np.ndarray  # (M,)
     starts: list = dataclasses.field(default_factory=list)
 
 
@@ -134,11 +146,15 @@ class Tracer:
         self.op, self.contact = op, contact
         nr = ~op.rattler
         zs, counts = np.unique(op.z[nr], return_counts=True)
-        self.pops = [("all", nr)] + [(str(int(z)), nr & (op.z == z))
-                                     for z, c in zip(zs, counts) if c >= MIN_TRACED]
+        self.pops = [("all", nr)] + [
+            (str(int(z)), nr & (op.z == z)) for z, c in zip(zs, counts) if c >= MIN_TRACED
+        ]
         self.v = rng.standard_normal(contact.size)
-        self.names = ([f"sd_s_{p}" for p, _ in self.pops] + [f"beta_moments_{p}" for p, _ in
-                                                               self.pops] + ["p0", "projection"])
+        self.names = (
+            [f"sd_s_{p}" for p, _ in self.pops]
+            + [f"beta_moments_{p}" for p, _ in self.pops]
+            + ["p0", "projection"]
+        )
 
     def __call__(self, f) -> np.ndarray:
         F = self.op.full_forces(self.contact, f)
@@ -149,26 +165,40 @@ class Tracer:
     def _scalars(self, F, sh, f) -> np.ndarray:
         one = [m.sum() < 2 for _, m in self.pops]
         sd = [np.nan if o else np.std(sh["s"][m], ddof=1) for o, (_, m) in zip(one, self.pops)]
-        bm = [np.nan if o else np.mean(sh["t"][m]) ** 2 / np.var(sh["t"][m], ddof=1)
-              for o, (_, m) in zip(one, self.pops)]
+        bm = [
+            np.nan if o else np.mean(sh["t"][m]) ** 2 / np.var(sh["t"][m], ddof=1)
+            for o, (_, m) in zip(one, self.pops)
+        ]
         p0 = pf_features(F[self.op.pf_contact])["p0"]
         return np.array(sd + bm + [p0, float(self.v @ f) / np.sqrt(self.v.size)])
 
 
 def _starts(rounding, net, settings, rng) -> tuple[list, list]:
     names = [STARTS[c] if c < len(STARTS) else "boundary" for c in range(settings.n_chains)]
-    ys = [rounding.coordinates(net.dem_force) if n == "dem" else
-          np.zeros(rounding.k) if n == "centre" else sampler.near_boundary_start(rounding, rng)
-          for n in names]
+    ys = [
+        rounding.coordinates(net.dem_force)
+        if n == "dem"
+        else np.zeros(rounding.k)
+        if n == "centre"
+        else sampler.near_boundary_start(rounding, rng)
+        for n in names
+    ]
     return names, ys
 
 
 def _step(rounding, y, f, settings, rng, cache):
     """(f, y) after one sweep of the chain's move (a billiard trajectory: one "sweep")."""
     if settings.move == "billiard":
-        f, y, _, _ = sampler.run_billiard(rounding, y, 1, rng, f=f, cache=cache,
-                                          length=float(settings.billiard_length),
-                                          cap=int(settings.billiard_cap))
+        f, y, _, _ = sampler.run_billiard(
+            rounding,
+            y,
+            1,
+            rng,
+            f=f,
+            cache=cache,
+            length=float(settings.billiard_length),
+            cap=int(settings.billiard_cap),
+        )
         return f, y
     return sampler.run_sweeps(rounding, y, 1, rng, f=f, radial_every=int(settings.radial_every))
 
@@ -204,19 +234,25 @@ def run_chains(rounding, ys, settings, tracer, rng, acc, log=lambda msg: None, n
     n, pilot = int(settings.n_sweeps), int(settings.reround_sweeps)
     parts = [range(0, n)] if pilot == 0 else [range(0, pilot), range(pilot, n)]
     states = [(None, np.asarray(y, np.float64)) for y in ys]
-    cache = (sampler.billiard_cache(rounding, int(settings.billiard_cache))
-             if settings.move == "billiard" else None)
+    cache = (
+        sampler.billiard_cache(rounding, int(settings.billiard_cache))
+        if settings.move == "billiard"
+        else None
+    )
     traces, snaps = [[] for _ in ys], []
     for i, sweeps in enumerate(parts):
         coords = []
         for c, (f, y) in enumerate(states):
-            tr, sn, states[c], yc = _chain(rounding, y, sweeps, settings, tracer, rng, acc, f,
-                                           cache)
+            tr, sn, states[c], yc = _chain(
+                rounding, y, sweeps, settings, tracer, rng, acc, f, cache
+            )
             traces[c].append(tr)
             snaps += [(c, s, g) for s, g in sn]
             coords.append(yc)
-            log(f"chain {c} ({names[c]}): sweeps {sweeps.start}..{sweeps.stop}, "
-                f"{time.process_time() - t0:.1f} s")
+            log(
+                f"chain {c} ({names[c]}): sweeps {sweeps.start}..{sweeps.stop}, "
+                f"{time.process_time() - t0:.1f} s"
+            )
         if i + 1 < len(parts):
             rounding, Lc = rounding.rerounded(sampler.pilot_covariance(np.concatenate(coords)))
             states = [(f, sla.solve_triangular(Lc, y, lower=True)) for f, y in states]
@@ -226,14 +262,26 @@ def run_chains(rounding, ys, settings, tracer, rng, acc, log=lambda msg: None, n
 
 
 def _network_summary(net) -> dict:
-    return {"n_nonrattlers": net.n_grains, "n_contacts": net.n_contacts,
-            "n_wall_contacts": net.n_wall_contacts, "rank": net.rank, "k": net.k,
-            "n_rows": int(net.A.shape[0]), "dem_residual": net.residual(net.dem_force)}
+    return {
+        "n_nonrattlers": net.n_grains,
+        "n_contacts": net.n_contacts,
+        "n_wall_contacts": net.n_wall_contacts,
+        "rank": net.rank,
+        "k": net.k,
+        "n_rows": int(net.A.shape[0]),
+        "dem_residual": net.residual(net.dem_force),
+    }
 
 
-def sample_packing(packing: Packing, boundary_width: float, settings: FNESettings, *,
-                   source: str = "<packing>", log=None,
-                   max_memory_bytes: float = float("inf")) -> FNERun:
+def sample_packing(
+    packing: Packing,
+    boundary_width: float,
+    settings: FNESettings,
+    *,
+    source: str = "<packing>",
+    log=None,
+    max_memory_bytes: float = float("inf"),
+) -> FNERun:
     """Sample one packing's force network ensemble (module docstring); ``log(msg)`` gets
     progress lines. Refusals (:class:`edwards.fne.network.NetworkError`) name ``source``; a
     network whose :func:`memory_bytes` exceeds ``max_memory_bytes`` is refused before the
@@ -245,21 +293,30 @@ def sample_packing(packing: Packing, boundary_width: float, settings: FNESetting
     net = build_network(packing, source=source)
     op = LoadOperator.of(packing, boundary_width, source=source)
     if not np.any(~op.rattler):
-        raise NetworkError(f"{source}: no interior non-rattler inside the boundary layer of "
-                           f"{boundary_width:g} mean diameters: nothing to measure")
+        raise NetworkError(
+            f"{source}: no interior non-rattler inside the boundary layer of "
+            f"{boundary_width:g} mean diameters: nothing to measure"
+        )
     timings = {"matrix": clock() - t0}
-    need = memory_bytes(net.n_contacts, net.k) + (8 * net.n_contacts * int(settings.billiard_cache)
-                                                   if settings.move == "billiard" else 0)
-    log(f"network: {_network_summary(net)}; peak memory ~{need / 2**30:.2f} GB; "
-        f"{settings.n_chains} chains x {settings.n_sweeps} sweeps of {net.k} steps")
+    need = memory_bytes(net.n_contacts, net.k) + (
+        8 * net.n_contacts * int(settings.billiard_cache) if settings.move == "billiard" else 0
+    )
+    log(
+        f"network: {_network_summary(net)}; peak memory ~{need / 2**30:.2f} GB; "
+        f"{settings.n_chains} chains x {settings.n_sweeps} sweeps of {net.k} steps"
+    )
     if need > max_memory_bytes:
-        raise NetworkError(f"{source}: the force network ensemble needs ~{need / 2**30:.2f} GB "
-                           f"(k = {net.k}, M = {net.n_contacts}), more than the "
-                           f"{max_memory_bytes / 2**30:.2f} GB allowed (fne.max_memory_gb)")
+        raise NetworkError(
+            f"{source}: the force network ensemble needs ~{need / 2**30:.2f} GB "
+            f"(k = {net.k}, M = {net.n_contacts}), more than the "
+            f"{max_memory_bytes / 2**30:.2f} GB allowed (fne.max_memory_gb)"
+        )
     tracer = Tracer(op, net.contact, rng)
     if net.k == 0:
-        log(f"isostatic network (k = 0, {net.n_contacts} contacts for {net.rank} independent "
-            f"balance rows): exactly one state, the DEM's forces; no chain is run")
+        log(
+            f"isostatic network (k = 0, {net.n_contacts} contacts for {net.rank} independent "
+            f"balance rows): exactly one state, the DEM's forces; no chain is run"
+        )
         return _isostatic(net, op, settings, tracer, timings)
     t0 = clock()
     B = basis.null_space(net, rng)
@@ -277,23 +334,42 @@ def sample_packing(packing: Packing, boundary_width: float, settings: FNESetting
 
 
 def _result(net, op, settings, tracer, timings, traces, snaps, acc, names) -> FNERun:
-    kept = traces[:, settings.n_burn:, :]
-    diag = ({n: diagnostics.summary(kept[:, :, q]) for q, n in enumerate(tracer.names)}
-            if traces.shape[1] > 1 else {})
+    kept = traces[:, settings.n_burn :, :]
+    diag = (
+        {n: diagnostics.summary(kept[:, :, q]) for q, n in enumerate(tracer.names)}
+        if traces.shape[1] > 1
+        else {}
+    )
     F = op.full_forces(net.contact, np.array([f for _, _, f in snaps]))
     w_x, w_y = op.loads(F)
     dem = op.loads(op.dem_force)
     mean = acc[0] / max(acc[2], 1)
-    sd = np.sqrt(np.maximum(acc[1] / max(acc[2], 1) - mean ** 2, 0.0))
+    sd = np.sqrt(np.maximum(acc[1] / max(acc[2], 1) - mean**2, 0.0))
     return FNERun(
-        network=_network_summary(net), settings=settings, timings=timings,
-        trace_names=list(tracer.names), traces=traces, diagnostics=diag,
-        grains={"grain": op.grain, "z": op.z, "rattler": op.rattler, "dem_w_x": dem[0],
-                "dem_w_y": dem[1]},
-        snapshots={"w_x": w_x, "w_y": w_y, "pf_force": F[:, op.pf_contact],
-                   "chain": np.array([c for c, _, _ in snaps], np.int64),
-                   "sweep": np.array([s for _, s, _ in snaps], np.int64)},
-        contact_mean=mean, contact_sd=sd, starts=list(names))
+        network=_network_summary(net),
+        settings=settings,
+        timings=timings,
+        trace_names=list(tracer.names),
+        traces=traces,
+        diagnostics=diag,
+        grains={
+            "grain": op.grain,
+            "z": op.z,
+            "rattler": op.rattler,
+            "dem_w_x": dem[0],
+            "dem_w_y": dem[1],
+        },
+        snapshots={
+            "w_x": w_x,
+            "w_y": w_y,
+            "pf_force": F[:, op.pf_contact],
+            "chain": np.array([c for c, _, _ in snaps], np.int64),
+            "sweep": np.array([s for _, s, _ in snaps], np.int64),
+        },
+        contact_mean=mean,
+        contact_sd=sd,
+        starts=list(names),
+    )
 
 
 def _isostatic(net, op, settings, tracer, timings) -> FNERun:
@@ -301,10 +377,27 @@ def _isostatic(net, op, settings, tracer, timings) -> FNERun:
     timings.update(basis=0.0, start=0.0, sampling=0.0)
     tr = np.broadcast_to(tracer(net.dem_force), (1, 1, len(tracer.names))).copy()
     snaps = [(0, 0, net.dem_force.copy())]
-    acc = [net.dem_force.copy(), net.dem_force ** 2, 1]
-    run = _result(net, op, dataclasses.replace(settings, burn_in=0.0), tracer, timings,
-                  tr, snaps, acc, ["dem"])
-    run.diagnostics = {n: {"mean": float(v), "sd": 0.0, "tau_int": 1.0, "rhat": 1.0,
-                           "ess": float("inf"), "mc_error": 0.0}
-                       for n, v in zip(tracer.names, tr[0, 0])}
+    acc = [net.dem_force.copy(), net.dem_force**2, 1]
+    run = _result(
+        net,
+        op,
+        dataclasses.replace(settings, burn_in=0.0),
+        tracer,
+        timings,
+        tr,
+        snaps,
+        acc,
+        ["dem"],
+    )
+    run.diagnostics = {
+        n: {
+            "mean": float(v),
+            "sd": 0.0,
+            "tau_int": 1.0,
+            "rhat": 1.0,
+            "ess": float("inf"),
+            "mc_error": 0.0,
+        }
+        for n, v in zip(tracer.names, tr[0, 0])
+    }
     return run

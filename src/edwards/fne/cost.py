@@ -36,15 +36,24 @@ def estimate(n_grains: int, pressure: float, fne: Mapping | None = None) -> dict
     the settings ``fne`` (a scene's ``fne`` block or :class:`~.chains.FNESettings` fields;
     missing keys take the settings' defaults)."""
     d = FNESettings()
-    f = {n: (fne or {}).get(n, getattr(d, n)) for n in ("n_chains", "n_sweeps", "move",
-                                                        "billiard_length", "billiard_cache")}
+    f = {
+        n: (fne or {}).get(n, getattr(d, n))
+        for n in ("n_chains", "n_sweeps", "move", "billiard_length", "billiard_cache")
+    }
     k = null_dimension(n_grains, pressure)
     m = int(2.02 * 0.96 * n_grains)
     billiard = f["move"] == "billiard"
-    per = (NS_PER_KM_BILLIARD * float(f["billiard_length"]) / BILLIARD_LENGTH_REF if billiard
-           else NS_PER_KM)
+    per = (
+        NS_PER_KM_BILLIARD * float(f["billiard_length"]) / BILLIARD_LENGTH_REF
+        if billiard
+        else NS_PER_KM
+    )
     sampling = int(f["n_chains"]) * int(f["n_sweeps"]) * per * 1e-9 * k * m
     setup = NS_PER_MK2 * 1e-9 * m * k * k * 4 + 1.0
     cache = 8 * m * int(f["billiard_cache"]) if billiard else 0
-    return {"k": k, "contacts": m, "memory_bytes": memory_bytes(m, k) + cache,
-            "cpu_seconds": sampling + setup}
+    return {
+        "k": k,
+        "contacts": m,
+        "memory_bytes": memory_bytes(m, k) + cache,
+        "cpu_seconds": sampling + setup,
+    }

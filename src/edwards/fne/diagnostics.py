@@ -53,7 +53,7 @@ def split_rhat(x) -> float:
     """Split-R-hat of (m, n) chains (n >= 4); 1.0 when every half is constant and equal."""
     x = np.atleast_2d(np.asarray(x, np.float64))
     h = x.shape[1] // 2
-    halves = np.concatenate([x[:, :h], x[:, x.shape[1] - h:]], axis=0)
+    halves = np.concatenate([x[:, :h], x[:, x.shape[1] - h :]], axis=0)
     n = halves.shape[1]
     w = halves.var(axis=1, ddof=1).mean()
     b = n * halves.mean(axis=1).var(ddof=1)
@@ -70,5 +70,11 @@ def summary(x) -> dict:
     ess = x.size / tau
     sd = float(x.std(ddof=1)) if x.size > 1 else 0.0
     between = float(x.mean(axis=1).std(ddof=1) / np.sqrt(x.shape[0])) if x.shape[0] > 1 else 0.0
-    return {"mean": float(x.mean()), "sd": sd, "tau_int": tau, "rhat": split_rhat(x),
-            "ess": float(ess), "mc_error": float(max(sd / np.sqrt(ess), between))}
+    return {
+        "mean": float(x.mean()),
+        "sd": sd,
+        "tau_int": tau,
+        "rhat": split_rhat(x),
+        "ess": float(ess),
+        "mc_error": float(max(sd / np.sqrt(ess), between)),
+    }

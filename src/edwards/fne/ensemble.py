@@ -28,9 +28,13 @@ from . import diagnostics
 from .chains import FNERun
 
 #: (key, fits group, estimator) of every per-Z quantity.
-QUANTITIES = (("sd_s", "sigma", "sd"), ("sigma", "sigma", "mle"),
-              ("beta_lsq_log", "beta", "lsq_log"), ("beta_mle", "beta", "mle"),
-              ("beta_moments", "beta", "moments"))
+QUANTITIES = (
+    ("sd_s", "sigma", "sd"),
+    ("sigma", "sigma", "mle"),
+    ("beta_lsq_log", "beta", "lsq_log"),
+    ("beta_mle", "beta", "mle"),
+    ("beta_moments", "beta", "moments"),
+)
 PF_FEATURES = ("p0", "peak", "tail_slope")
 #: Fewest grains of a population per member for its numbers.
 MIN_GRAINS = 20
@@ -40,8 +44,10 @@ def _pooled(runs: Sequence[FNERun]):
     """(z (G,), w_x (S, G), w_y (S, G), pf (S, P)) of the kept non-rattlers of every run."""
     n = {r.snapshots["w_x"].shape[0] for r in runs}
     if len(n) != 1:
-        raise ValueError(f"the packings' FNE files hold different numbers of snapshots {n}: "
-                         f"sample them with the same settings")
+        raise ValueError(
+            f"the packings' FNE files hold different numbers of snapshots {n}: "
+            f"sample them with the same settings"
+        )
     keep = [~r.grains["rattler"] for r in runs]
     z = np.concatenate([r.grains["z"][k] for r, k in zip(runs, keep)])
     wx = np.concatenate([r.snapshots["w_x"][:, k] for r, k in zip(runs, keep)], axis=1)
@@ -55,8 +61,9 @@ def member_values(z, w_x, w_y, pf) -> dict[str, np.ndarray]:
     t = w_x + w_y
     with np.errstate(invalid="ignore", divide="ignore"):
         s = (w_x - w_y) / t
-    pops = [("all", np.ones(z.size, bool))] + [(str(int(v)), z == v) for v in np.unique(z)
-                                                if np.count_nonzero(z == v) >= MIN_GRAINS]
+    pops = [("all", np.ones(z.size, bool))] + [
+        (str(int(v)), z == v) for v in np.unique(z) if np.count_nonzero(z == v) >= MIN_GRAINS
+    ]
     out = {}
     for name, m in pops:
         fitted = [fits.fit_all(s[j, m], t[j, m]) for j in range(t.shape[0])]
@@ -80,12 +87,17 @@ def freedom(runs: Sequence[FNERun]) -> dict:
     z, wx, wy, _ = _pooled(runs)
     t = wx + wy
     sd_t = t.std(axis=0, ddof=1) if t.shape[0] > 1 else np.zeros(t.shape[1])
-    per_z = {str(int(v)): float(np.mean(sd_t[z == v]) / np.mean(t[:, z == v]))
-             for v in np.unique(z) if np.count_nonzero(z == v) >= MIN_GRAINS}
-    return {"contact_sd_over_mean": float(np.mean(contact)),
-            "contact_sd_over_mean_per_packing": contact,
-            "grain_sd_t_over_mean_t": float(np.mean(sd_t) / np.mean(t)),
-            "grain_sd_t_over_mean_t_by_z": per_z}
+    per_z = {
+        str(int(v)): float(np.mean(sd_t[z == v]) / np.mean(t[:, z == v]))
+        for v in np.unique(z)
+        if np.count_nonzero(z == v) >= MIN_GRAINS
+    }
+    return {
+        "contact_sd_over_mean": float(np.mean(contact)),
+        "contact_sd_over_mean_per_packing": contact,
+        "grain_sd_t_over_mean_t": float(np.mean(sd_t) / np.mean(t)),
+        "grain_sd_t_over_mean_t_by_z": per_z,
+    }
 
 
 def summarise(runs: Sequence[FNERun], seeds: Sequence[int]) -> dict:
@@ -100,17 +112,36 @@ def summarise(runs: Sequence[FNERun], seeds: Sequence[int]) -> dict:
     numbers = {}
     for name, x in values.items():
         if np.all(np.isfinite(x)):
-            numbers[name] = diagnostics.summary(_by_chain(x, chain)) if np.unique(chain).size \
-                > 1 and x.size >= 4 else {"mean": float(x.mean()), "sd": 0.0, "mc_error": 0.0}
+            numbers[name] = (
+                diagnostics.summary(_by_chain(x, chain))
+                if np.unique(chain).size > 1 and x.size >= 4
+                else {"mean": float(x.mean()), "sd": 0.0, "mc_error": 0.0}
+            )
             # the members' mean of each chain (chains ordered as ``chain_starts``)
             numbers[name]["by_chain"] = [float(v) for v in _by_chain(x, chain).mean(axis=1)]
-    packings = [{"seed": int(s), "network": r.network, "seconds": r.timings,
-                 "starts": r.starts, "convergence": r.diagnostics}
-                for s, r in zip(seeds, runs)]
+    packings = [
+        {
+            "seed": int(s),
+            "network": r.network,
+            "seconds": r.timings,
+            "starts": r.starts,
+            "convergence": r.diagnostics,
+        }
+        for s, r in zip(seeds, runs)
+    ]
     st = runs[0].settings
-    return {"n_packings": len(runs), "seeds": [int(s) for s in seeds],
-            "n_members": int(wx.shape[0]),
-            "chain_starts": [str(v) for v in runs[0].starts],
-            "settings": {"n_chains": st.n_chains, "n_sweeps": st.n_sweeps,
-                         "burn_in": st.burn_in, "thin": st.thin},
-            "numbers": numbers, "freedom": freedom(runs), "packings": packings}
+    return {
+        "n_packings": len(runs),
+        "seeds": [int(s) for s in seeds],
+        "n_members": int(wx.shape[0]),
+        "chain_starts": [str(v) for v in runs[0].starts],
+        "settings": {
+            "n_chains": st.n_chains,
+            "n_sweeps": st.n_sweeps,
+            "burn_in": st.burn_in,
+            "thin": st.thin,
+        },
+        "numbers": numbers,
+        "freedom": freedom(runs),
+        "packings": packings,
+    }

@@ -42,13 +42,17 @@ _DATA = {
     "grains/dem_w_y": ("k length", "w_y of eq. (1) from the DEM's forces"),
     "snapshots/w_x": ("k length", "w_x of every kept grain in each snapshot"),
     "snapshots/w_y": ("k length", "w_y of every kept grain in each snapshot"),
-    "snapshots/pf_force": ("k length", "forces of the P_f rows (unique rows of kept "
-                                       "non-rattlers) in each snapshot"),
+    "snapshots/pf_force": (
+        "k length",
+        "forces of the P_f rows (unique rows of kept non-rattlers) in each snapshot",
+    ),
     "snapshots/chain": ("", "chain of each snapshot"),
     "snapshots/sweep": ("", "sweep of each snapshot within its chain"),
     "contacts/mean": ("k length", "mean force of each network contact over the kept sweeps"),
-    "contacts/sd": ("k length", "standard deviation of each network contact's force over "
-                                "the kept sweeps"),
+    "contacts/sd": (
+        "k length",
+        "standard deviation of each network contact's force over the kept sweeps",
+    ),
     "traces": ("1", "traced scalars after every sweep (chains, sweeps, quantities)"),
 }
 
@@ -66,14 +70,25 @@ def _array(run: FNERun, name: str):
     return getattr(run, group)[leaf]
 
 
-def write_fne(run: FNERun, path, *, seed: int, source: str, params: dict | None = None,
-              made_from: dict | None = None) -> None:
+def write_fne(
+    run: FNERun,
+    path,
+    *,
+    seed: int,
+    source: str,
+    params: dict | None = None,
+    made_from: dict | None = None,
+) -> None:
     """Write ``run`` atomically to ``path`` (an interrupted write leaves no file)."""
     with h5io.create_file(path) as f:
         for name, (units, doc) in _DATA.items():
-            ds = h5io.write_dataset(f.require_group(name.rpartition("/")[0] or "/"),
-                                    name.rpartition("/")[2], _array(run, name), units=units,
-                                    description=doc)
+            ds = h5io.write_dataset(
+                f.require_group(name.rpartition("/")[0] or "/"),
+                name.rpartition("/")[2],
+                _array(run, name),
+                units=units,
+                description=doc,
+            )
             if name == "traces":
                 ds.attrs["names"] = json.dumps(run.trace_names)
         f.attrs["format_version"] = FORMAT_VERSION
@@ -105,34 +120,66 @@ def summary_provenance(paths, code: str = "") -> dict:
     (``inputs``: path -> digest), each checked against its header first."""
     from ..base.provenance import git_commit, versions
 
-    return {"versions": versions(), "git_commit": git_commit(), "code": str(code),
-            "inputs": {str(p): h5io.file_digest(p, FNEFormatError) for p in paths}}
+    return {
+        "versions": versions(),
+        "git_commit": git_commit(),
+        "code": str(code),
+        "inputs": {str(p): h5io.file_digest(p, FNEFormatError) for p in paths},
+    }
 
 
 def read_fne(path) -> FNERun:
     """Read a file of :func:`write_fne` with every check of :mod:`edwards.formats.h5io`."""
-    with h5io.open_file(path, FNEFormatError, "force network ensemble") as f, \
-            h5io.reading(path, FNEFormatError):
+    with (
+        h5io.open_file(path, FNEFormatError, "force network ensemble") as f,
+        h5io.reading(path, FNEFormatError),
+    ):
         h5io.format_version(f, path, FNEFormatError, FORMAT_VERSION)
         h5io.check_seal(f, path, FNEFormatError)
         a = dict(f.attrs)
         d = {n: h5io.read_dataset(f, n, path=path, error=FNEFormatError) for n in _DATA}
         names = json.loads(f["traces"].attrs["names"])
-    net = {k: a[k].item() if hasattr(a[k], "item") else a[k]
-           for k in ("n_nonrattlers", "n_contacts", "n_wall_contacts", "n_rows", "rank", "k",
-                     "dem_residual")}
-    settings = FNESettings(int(a["n_chains"]), int(a["n_sweeps"]), float(a["burn_in"]),
-                           int(a["thin"]), int(a["rng_seed"]),
-                           int(a.get("radial_every", 0)), int(a.get("reround_sweeps", 0)),
-                           str(a.get("move", "hit_and_run")),
-                           float(a.get("billiard_length", 160.0)),
-                           int(a.get("billiard_cap", 2000)), int(a.get("billiard_cache", 1024))) \
-        if int(a["n_chains"]) >= 2 \
+    net = {
+        k: a[k].item() if hasattr(a[k], "item") else a[k]
+        for k in (
+            "n_nonrattlers",
+            "n_contacts",
+            "n_wall_contacts",
+            "n_rows",
+            "rank",
+            "k",
+            "dem_residual",
+        )
+    }
+    settings = (
+        FNESettings(
+            int(a["n_chains"]),
+            int(a["n_sweeps"]),
+            float(a["burn_in"]),
+            int(a["thin"]),
+            int(a["rng_seed"]),
+            int(a.get("radial_every", 0)),
+            int(a.get("reround_sweeps", 0)),
+            str(a.get("move", "hit_and_run")),
+            float(a.get("billiard_length", 160.0)),
+            int(a.get("billiard_cap", 2000)),
+            int(a.get("billiard_cache", 1024)),
+        )
+        if int(a["n_chains"]) >= 2
         else dataclasses.replace(FNESettings(), seed=int(a["rng_seed"]))
-    run = FNERun(net, settings, {ph: float(a[f"seconds_{ph}"]) for ph in PHASES}, names,
-                 d["traces"], json.loads(a["diagnostics"]),
-                 {k.split("/")[1]: d[k] for k in d if k.startswith("grains/")},
-                 {k.split("/")[1]: d[k] for k in d if k.startswith("snapshots/")},
-                 d["contacts/mean"], d["contacts/sd"], json.loads(a["starts"]))
+    )
+    run = FNERun(
+        net,
+        settings,
+        {ph: float(a[f"seconds_{ph}"]) for ph in PHASES},
+        names,
+        d["traces"],
+        json.loads(a["diagnostics"]),
+        {k.split("/")[1]: d[k] for k in d if k.startswith("grains/")},
+        {k.split("/")[1]: d[k] for k in d if k.startswith("snapshots/")},
+        d["contacts/mean"],
+        d["contacts/sd"],
+        json.loads(a["starts"]),
+    )
     run.attrs = a
     return run

@@ -49,8 +49,15 @@ class LoadOperator:
         Wy = sp.csr_matrix((0.5 * np.abs(np.sin(a)), (r, c)), shape=shape)
         ratt = np.asarray(packing.rattler, bool)
         pf = rows["contact"][unique & ~ratt[rows["grain"]]]
-        return cls(grain, np.asarray(packing.z, np.int64)[grain], ratt[grain], Wx, Wy, pf,
-                   np.asarray(packing.contact_force, np.float64))
+        return cls(
+            grain,
+            np.asarray(packing.z, np.int64)[grain],
+            ratt[grain],
+            Wx,
+            Wy,
+            pf,
+            np.asarray(packing.contact_force, np.float64),
+        )
 
     def full_forces(self, contact: np.ndarray, f) -> np.ndarray:
         """(C,) or (S, C): the DEM's forces with the network contacts ``contact`` set to ``f``

@@ -85,8 +85,9 @@ class Network:
     def reduced(self) -> tuple[sp.csr_matrix, np.ndarray]:
         """(A', b'): the grains' rows and the walls of :data:`KEPT_WALLS` (2N + 2 rows)."""
         names = list(WALL_IDS)
-        keep = np.r_[np.arange(2 * self.n_grains),
-                     [2 * self.n_grains + names.index(w) for w in KEPT_WALLS]]
+        keep = np.r_[
+            np.arange(2 * self.n_grains), [2 * self.n_grains + names.index(w) for w in KEPT_WALLS]
+        ]
         return self.A[keep], self.b[keep]
 
     def residual(self, f: np.ndarray) -> float:
@@ -126,12 +127,15 @@ def equilibrium_matrix(i, j, angle, grains, n_all: int) -> sp.csr_matrix:
         rows.append(np.full(int(w.sum()), 2 * grains.size + q))
         cols.append(m[w])
         vals.append(np.abs(c[w]) if q < 2 else np.abs(s[w]))
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(2 * grains.size + 4, i.size))
+    return sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(2 * grains.size + 4, i.size),
+    )
 
 
-def build_network(packing: Packing, *, source: str = "<packing>",
-                  tolerance: float = BALANCE_TOLERANCE) -> Network:
+def build_network(
+    packing: Packing, *, source: str = "<packing>", tolerance: float = BALANCE_TOLERANCE
+) -> Network:
     """The :class:`Network` of a packing, with the wall totals of the DEM's forces.
 
     Refuses (:class:`NetworkError`, naming ``source``): a network without contacts or with a
@@ -148,16 +152,20 @@ def build_network(packing: Packing, *, source: str = "<packing>",
     f = np.asarray(packing.contact_force, np.float64)[cid]
     if not np.all(f > 0):
         m = int(np.argmin(f))
-        raise NetworkError(f"{source}: the DEM force of network contact {int(cid[m])} is "
-                           f"{f[m]:.3g} <= 0: no strictly positive state is known (the force "
-                           f"polytope's interior may be empty)")
+        raise NetworkError(
+            f"{source}: the DEM force of network contact {int(cid[m])} is "
+            f"{f[m]:.3g} <= 0: no strictly positive state is known (the force "
+            f"polytope's interior may be empty)"
+        )
     A = equilibrium_matrix(i, j, angle, grains, packing.n_grains)
     b = np.zeros(A.shape[0])
     b[-4:] = (A @ f)[-4:]
     net = Network(cid, i, j, angle, f, grains, A, b, source)
     res = net.residual(f)
     if not res <= tolerance:
-        raise NetworkError(f"{source}: the DEM's forces do not balance on the contact network: "
-                           f"max |A f - b| = {res:.3g} x <f> > {tolerance:g} (an unblocked "
-                           f"packing, or rattlers carrying force)")
+        raise NetworkError(
+            f"{source}: the DEM's forces do not balance on the contact network: "
+            f"max |A f - b| = {res:.3g} x <f> > {tolerance:g} (an unblocked "
+            f"packing, or rattlers carrying force)"
+        )
     return net

@@ -96,7 +96,7 @@ def radial_kernel(f, y, fc, u):  # pragma: no cover - compiled
     state, y (k,) its rounded coordinates (y = 0 at fc), u a uniform on [0, 1). The new point
     is :math:`f_c + s (f - f_c)` with :math:`s = s_+ U^{1/k}`; y is scaled by s."""
     w = _ray_reciprocal(f, fc)
-    if w >= 0.0:                      # at the centre (or an unbounded ray): nothing to move
+    if w >= 0.0:  # at the centre (or an unbounded ray): nothing to move
         return
     s = (-1.0 / w) * u ** (1.0 / y.size)
     for m in range(f.size):
@@ -133,7 +133,7 @@ def sweep_kernel(f, y, Dt, u, fc, v, every):  # pragma: no cover - compiled
     over f per step, the numbers of an update pass followed by a reduction pass."""
     k, M = Dt.shape
     for s in range(u.shape[0]):
-        t = 0.0                      # pending update f += t * Dt[prev]
+        t = 0.0  # pending update f += t * Dt[prev]
         prev = 0
         for j in range(k):
             d = Dt[j]
@@ -171,8 +171,10 @@ def analytic_centre(f0, B, *, source: str = "<packing>"):
     first :data:`CENTRE_HESSIANS` iterations, then reused)."""
     f = np.array(f0, np.float64)
     if not np.all(f > 0):
-        raise NetworkError(f"{source}: the start of the analytic centre is not strictly "
-                           f"positive (min f = {f.min():.3g}): empty interior")
+        raise NetworkError(
+            f"{source}: the start of the analytic centre is not strictly "
+            f"positive (min f = {f.min():.3g}): empty interior"
+        )
     L = None
     for it in range(CENTRE_ITERATIONS):
         g = B.T @ (1.0 / f)
@@ -241,8 +243,10 @@ def pilot_covariance(ys, shrink: float = PILOT_SHRINK) -> np.ndarray:
     moved)."""
     ys = np.atleast_2d(np.asarray(ys, np.float64))
     if ys.shape[0] < 2 or not 0.0 < float(shrink) <= 1.0:
-        raise ValueError(f"pilot covariance of {ys.shape[0]} samples, shrink = {shrink}: need "
-                         f">= 2 samples and shrink in (0, 1]")
+        raise ValueError(
+            f"pilot covariance of {ys.shape[0]} samples, shrink = {shrink}: need "
+            f">= 2 samples and shrink in (0, 1]"
+        )
     C = np.atleast_2d(np.cov(ys, rowvar=False))
     i = np.diag_indices_from(C)
     C[i] = np.maximum(C[i], 1e-12 * max(float(np.mean(C[i])), 1e-300))
@@ -258,8 +262,16 @@ def near_boundary_start(rounding: Rounding, rng: np.random.Generator) -> np.ndar
     return NEAR_BOUNDARY * _max_step(rounding.centre, d) * v
 
 
-def run_sweeps(rounding: Rounding, y, n: int, rng: np.random.Generator, *, resync: bool = True,
-               radial_every: int = 0, f=None):
+def run_sweeps(
+    rounding: Rounding,
+    y,
+    n: int,
+    rng: np.random.Generator,
+    *,
+    resync: bool = True,
+    radial_every: int = 0,
+    f=None,
+):
     """(f, y) after n sweeps from y (copied); f resynchronised from y at the end. ``f``: the
     state's forces if the caller has them as :meth:`Rounding.point` of y (copied; saves that
     (M, k) product, the same numbers). With ``radial_every`` > 0 a radial move (module
@@ -306,8 +318,9 @@ def _axpy_rows(w, Dt, c):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def billiard_kernel(f, y, Dt, z, lengths, cap, reflect_sign, slot, cols,
-                    used):  # pragma: no cover - compiled
+def billiard_kernel(  # noqa: PLR0915  (numba kernel: one loop nest)
+    f, y, Dt, z, lengths, cap, reflect_sign, slot, cols, used
+):  # pragma: no cover - compiled
     r"""In place: ``lengths.size`` trajectories of the reflective (billiard) walk of the
     uniform measure in the rounded frame; f (M,), y (k,), Dt (k, M) as :func:`sweep_kernel`,
     z (S, k) standard normals (velocity of trajectory s: :math:`v = z_s / \sqrt{k}`, speed
@@ -398,8 +411,18 @@ def billiard_cache(rounding: Rounding, columns: int) -> tuple:
     return (np.full(M, -1, np.int64), np.empty((int(columns), M)), np.zeros(1, np.int64))
 
 
-def run_billiard(rounding: Rounding, y, n: int, rng: np.random.Generator, *, length: float,
-                 cap: int, f=None, reflect_sign: float = 2.0, cache=None):
+def run_billiard(
+    rounding: Rounding,
+    y,
+    n: int,
+    rng: np.random.Generator,
+    *,
+    length: float,
+    cap: int,
+    f=None,
+    reflect_sign: float = 2.0,
+    cache=None,
+):
     """(f, y, reflections, capped) after n billiard trajectories (:func:`billiard_kernel`)
     from y (copied), durations uniform on [0, ``length``]; f resynchronised from y at the end
     (``f``: the state's forces if the caller has them, copied); ``cache``: a
@@ -414,6 +437,7 @@ def run_billiard(rounding: Rounding, y, n: int, rng: np.random.Generator, *, len
         z = rng.standard_normal((n, y.size))
         lengths = float(length) * rng.random(n)
         cache = billiard_cache(rounding, 0) if cache is None else cache
-        refl, capped = billiard_kernel(f, y, rounding.Dt, z, lengths, int(cap),
-                                       float(reflect_sign), *cache)
+        refl, capped = billiard_kernel(
+            f, y, rounding.Dt, z, lengths, int(cap), float(reflect_sign), *cache
+        )
     return rounding.point(y), y, int(refl), int(capped)

@@ -38,8 +38,7 @@ DEM_FITS_VERSION = 2
 #: writer imports it).
 SCHEMA_VERSION = 4
 #: The schema file of each JSON result, in ``schemas/`` beside this module.
-SCHEMA_FILES = {"dem_fits": "dem_fits.schema.json",
-                "fit_parameters": "fit_parameters.schema.json"}
+SCHEMA_FILES = {"dem_fits": "dem_fits.schema.json", "fit_parameters": "fit_parameters.schema.json"}
 #: Field of every JSON result holding the SHA-256 of the rest (:func:`json_digest`).
 DIGEST_FIELD = "digest_sha256"
 #: The quantities of ``dem_fits.json`` that hold one entry per population.
@@ -58,10 +57,12 @@ def _validators() -> dict:
     from referencing import Registry, Resource
 
     here = Path(__file__).with_name("schemas")
-    schemas = {k: json.loads((here / f).read_text(encoding="utf-8"))
-               for k, f in SCHEMA_FILES.items()}
+    schemas = {
+        k: json.loads((here / f).read_text(encoding="utf-8")) for k, f in SCHEMA_FILES.items()
+    }
     registry = Registry().with_resources(
-        [(SCHEMA_FILES[k], Resource.from_contents(s)) for k, s in schemas.items()])
+        [(SCHEMA_FILES[k], Resource.from_contents(s)) for k, s in schemas.items()]
+    )
     out = {}
     for kind, schema in schemas.items():
         jsonschema.Draft202012Validator.check_schema(schema)
@@ -91,8 +92,10 @@ def check_schema(obj: Mapping, kind: str, path: str | Path) -> None:
     """Refuse ``obj`` (the content of the file ``path``) unless it is valid against the schema
     of ``kind``: :class:`ResultsFormatError` naming the file and the first invalid field (in
     the order of the fields' names, so the same file gives the same message)."""
-    errors = sorted(_validators()[kind].iter_errors(obj),
-                    key=lambda e: ([str(p) for p in e.absolute_path], e.message))
+    errors = sorted(
+        _validators()[kind].iter_errors(obj),
+        key=lambda e: ([str(p) for p in e.absolute_path], e.message),
+    )
     if not errors:
         return
     e = errors[0]
@@ -100,10 +103,12 @@ def check_schema(obj: Mapping, kind: str, path: str | Path) -> None:
     if e.validator == "required":
         raise ResultsFormatError(f"{path}: field '{name}' is missing")
     if e.validator == "additionalProperties":
-        raise ResultsFormatError(f"{path}: field '{name}' is not a field of {kind} (schema "
-                                 f"{SCHEMA_FILES[kind]})")
-    raise ResultsFormatError(f"{path}: field '{name}' = {e.instance!r:.60} is invalid: "
-                             f"{e.message:.200}")
+        raise ResultsFormatError(
+            f"{path}: field '{name}' is not a field of {kind} (schema {SCHEMA_FILES[kind]})"
+        )
+    raise ResultsFormatError(
+        f"{path}: field '{name}' = {e.instance!r:.60} is invalid: {e.message:.200}"
+    )
 
 
 # ----------------------------------------------------------------------------- files
@@ -146,11 +151,15 @@ def write_fit_parameters(path: str | Path, obj: Mapping) -> Path:
 
 def _check_digest(path: Path, obj: Mapping) -> None:
     if DIGEST_FIELD not in obj:
-        raise ResultsFormatError(f"{path}: field '{DIGEST_FIELD}' is missing (not written by "
-                                 f"this package, or by an older version); rebuild it")
+        raise ResultsFormatError(
+            f"{path}: field '{DIGEST_FIELD}' is missing (not written by "
+            f"this package, or by an older version); rebuild it"
+        )
     if obj[DIGEST_FIELD] != json_digest(obj):
-        raise ResultsFormatError(f"{path}: content does not match '{DIGEST_FIELD}' (edited or "
-                                 f"corrupted after writing); rebuild it")
+        raise ResultsFormatError(
+            f"{path}: content does not match '{DIGEST_FIELD}' (edited or "
+            f"corrupted after writing); rebuild it"
+        )
 
 
 def _check_version(path: Path, obj: Mapping, field: str, supported: int, hint: str) -> None:
@@ -171,11 +180,9 @@ def read_json_object(path: str | Path, what: str) -> dict:
     try:
         obj = json.loads(path.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ResultsFormatError(f"{path}: not valid JSON, truncated or corrupted ({exc})") \
-            from exc
+        raise ResultsFormatError(f"{path}: not valid JSON, truncated or corrupted ({exc})") from exc
     if not isinstance(obj, dict):
-        raise ResultsFormatError(f"{path}: expected a JSON object, found "
-                                 f"{type(obj).__name__}")
+        raise ResultsFormatError(f"{path}: expected a JSON object, found {type(obj).__name__}")
     return obj
 
 
@@ -215,8 +222,12 @@ class Estimate(NamedTuple):
     @classmethod
     def from_json(cls, entry: Mapping) -> Estimate:
         v = entry["value"]
-        return cls(None if v is None else float(v), _interval(entry["ci95"]), int(entry["n"]),
-                   str(entry["status"]))
+        return cls(
+            None if v is None else float(v),
+            _interval(entry["ci95"]),
+            int(entry["n"]),
+            str(entry["status"]),
+        )
 
     @property
     def fitted(self) -> bool:
@@ -224,8 +235,11 @@ class Estimate(NamedTuple):
 
     def as_json(self) -> dict:
         """``{"value", "ci95", "n"}`` as the file writes them (the interval as a list)."""
-        return {"value": self.value, "ci95": None if self.ci95 is None else list(self.ci95),
-                "n": self.n}
+        return {
+            "value": self.value,
+            "ci95": None if self.ci95 is None else list(self.ci95),
+            "n": self.n,
+        }
 
 
 #: The estimate of a population the file does not hold.
@@ -267,14 +281,25 @@ class DemFits:
         raw = _frozen(obj)
         provenance = obj.get("provenance")
         return cls(
-            path=str(path), n_packings=obj["n_packings"], seeds=tuple(obj["seeds"]),
-            resampled=obj["resampled"], n_bootstrap=obj["n_bootstrap"],
-            min_samples=obj["min_samples"], n_interior_grains=obj["n_interior_grains"],
-            n_rattlers=obj["n_rattlers"], rattler_fraction=obj["rattler_fraction"],
-            n_nonrattlers=obj["n_nonrattlers"], mean_z=obj["mean_Z_nonrattler"],
-            z_count=raw["Z_count"], z_fraction=raw["Z_fraction"], pf_features=raw["pf_features"],
-            boundary_width=obj.get("boundary_width"), made_from=raw.get("made_from"),
-            git_commit=provenance["git_commit"] if provenance else None, raw=raw)
+            path=str(path),
+            n_packings=obj["n_packings"],
+            seeds=tuple(obj["seeds"]),
+            resampled=obj["resampled"],
+            n_bootstrap=obj["n_bootstrap"],
+            min_samples=obj["min_samples"],
+            n_interior_grains=obj["n_interior_grains"],
+            n_rattlers=obj["n_rattlers"],
+            rattler_fraction=obj["rattler_fraction"],
+            n_nonrattlers=obj["n_nonrattlers"],
+            mean_z=obj["mean_Z_nonrattler"],
+            z_count=raw["Z_count"],
+            z_fraction=raw["Z_fraction"],
+            pf_features=raw["pf_features"],
+            boundary_width=obj.get("boundary_width"),
+            made_from=raw.get("made_from"),
+            git_commit=provenance["git_commit"] if provenance else None,
+            raw=raw,
+        )
 
     def populations(self, quantity: str = "sigma") -> tuple[str, ...]:
         """The population keys of ``quantity`` ("all" and str(Z)), in the file's order."""
@@ -289,8 +314,9 @@ class DemFits:
             raise KeyError(f"{self.path}: no population '{key}' in '{quantity}'")
         return entries[key]
 
-    def estimate(self, quantity: str, population: str | int = "all",
-                 estimator: str | None = None) -> Estimate:
+    def estimate(
+        self, quantity: str, population: str | int = "all", estimator: str | None = None
+    ) -> Estimate:
         """One estimate: ``quantity`` "sigma" (the Gaussian parameter of the paper's form),
         "sigma_sd" (the standard deviation of s) or "beta"; ``population`` "all" or a Z;
         ``estimator`` None for the headline (maximum likelihood) or a name of
@@ -302,8 +328,10 @@ class DemFits:
             return ABSENT
         if estimator is not None and quantity != "sigma_sd":
             if estimator not in e["estimators"]:
-                raise ValueError(f"{self.path}: no estimator '{estimator}' of '{quantity}' "
-                                 f"(has {sorted(e['estimators'])})")
+                raise ValueError(
+                    f"{self.path}: no estimator '{estimator}' of '{quantity}' "
+                    f"(has {sorted(e['estimators'])})"
+                )
             e = e["estimators"][estimator]
         return Estimate.from_json(e)
 
@@ -377,18 +405,27 @@ class FitParameters:
     raw: Mapping[str, Any]
 
     @classmethod
-    def from_json(cls, obj: Mapping, path: str | Path = "<fit_parameters in memory>"
-                  ) -> FitParameters:
+    def from_json(
+        cls, obj: Mapping, path: str | Path = "<fit_parameters in memory>"
+    ) -> FitParameters:
         obj = json.loads(json.dumps(dict(obj), allow_nan=False))
         obj.pop(DIGEST_FIELD, None)
         check_schema(obj, "fit_parameters", path)
         raw = _frozen(obj)
-        return cls(path=str(path), scene=obj["scene"], scene_parameters=raw["scene_parameters"],
-                   figure_loading=obj["figure_loading"], paper_mode=obj["paper_mode"],
-                   anisotropic=obj["anisotropic"],
-                   claims=tuple(ClaimRow.from_json(r) for r in obj["claims"]),
-                   summary=obj["summary"], dem=raw["dem"], theory=raw["theory"],
-                   git_commit=obj["provenance"]["git_commit"], raw=raw)
+        return cls(
+            path=str(path),
+            scene=obj["scene"],
+            scene_parameters=raw["scene_parameters"],
+            figure_loading=obj["figure_loading"],
+            paper_mode=obj["paper_mode"],
+            anisotropic=obj["anisotropic"],
+            claims=tuple(ClaimRow.from_json(r) for r in obj["claims"]),
+            summary=obj["summary"],
+            dem=raw["dem"],
+            theory=raw["theory"],
+            git_commit=obj["provenance"]["git_commit"],
+            raw=raw,
+        )
 
 
 def read_fit_parameters(path: str | Path) -> FitParameters:

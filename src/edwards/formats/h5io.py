@@ -39,9 +39,22 @@ import numpy as np
 
 from ..base.atomic import atomic_path
 
-__all__ = ["DIGEST_ATTR", "USERBLOCK", "write_dataset", "seal", "create_file", "stamp",
-           "check_file_digest", "file_digest", "open_file", "format_version", "check_seal",
-           "read_dataset", "metadata_digest", "reading"]
+__all__ = [
+    "DIGEST_ATTR",
+    "USERBLOCK",
+    "write_dataset",
+    "seal",
+    "create_file",
+    "stamp",
+    "check_file_digest",
+    "file_digest",
+    "open_file",
+    "format_version",
+    "check_seal",
+    "read_dataset",
+    "metadata_digest",
+    "reading",
+]
 
 #: Root attribute holding the SHA-256 of the file's metadata (:func:`metadata_digest`).
 DIGEST_ATTR = "digest_sha256"
@@ -51,24 +64,31 @@ _MAGIC = b"edwards-sha256 "
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
-def write_dataset(group: h5py.Group, name: str, data, *, units: str, description: str,
-                  **attrs) -> h5py.Dataset:
+def write_dataset(
+    group: h5py.Group, name: str, data, *, units: str, description: str, **attrs
+) -> h5py.Dataset:
     """Write ``data`` (an array of at least one dimension; numbers or booleans) as dataset
     ``name`` of ``group``: chunked, Fletcher-32 checksummed, with ``units`` ("1" for a
     dimensionless number, "" for an id or a flag), ``description`` and any further ``attrs``.
     Values are stored exactly (the filter does not change them)."""
     arr = np.asarray(data)
     if arr.ndim == 0:
-        raise ValueError(f"{group.name}/{name}: a dataset needs at least one dimension "
-                         f"(store a scalar as an attribute)")
+        raise ValueError(
+            f"{group.name}/{name}: a dataset needs at least one dimension "
+            f"(store a scalar as an attribute)"
+        )
     if arr.dtype.kind not in "biuf":
         raise TypeError(f"{group.name}/{name}: dtype {arr.dtype} is not a number or a bool")
     # chunks: one chunk of the whole array up to ~1 MB rows (h5py's guess for larger ones);
     # an empty dataset gets a one-row chunk (a chunk dimension must be >= 1)
     chunks = tuple(max(1, s) for s in arr.shape) if arr.nbytes <= 2**20 else True
-    ds = group.create_dataset(name, data=arr, chunks=chunks, fletcher32=True,
-                              maxshape=tuple(None if n == 0 else n for n in arr.shape)
-                              if arr.size == 0 else None)
+    ds = group.create_dataset(
+        name,
+        data=arr,
+        chunks=chunks,
+        fletcher32=True,
+        maxshape=tuple(None if n == 0 else n for n in arr.shape) if arr.size == 0 else None,
+    )
     ds.attrs["units"] = units
     ds.attrs["description"] = description
     for k, v in attrs.items():
@@ -86,8 +106,9 @@ def reading(path, error: type[Exception]):
     except error:
         raise
     except Exception as exc:  # noqa: BLE001  (a corrupted file can fail anywhere in h5py)
-        raise error(f"{path}: unreadable, truncated or corrupted "
-                    f"({type(exc).__name__}: {exc})") from exc
+        raise error(
+            f"{path}: unreadable, truncated or corrupted ({type(exc).__name__}: {exc})"
+        ) from exc
 
 
 def _value_bytes(v) -> bytes:
@@ -162,18 +183,27 @@ def check_file_digest(path: str | Path, error: type[Exception]) -> None:
     with open(path, "rb") as fh:
         head = fh.read(USERBLOCK)
         if head.startswith(_HDF5_SIGNATURE):
-            raise error(f"{path}: has no whole-file digest (written by an older version or "
-                        f"another program); regenerate it with this version of the package")
-        hexd = head[len(_MAGIC):len(_MAGIC) + 64]
-        tail = head[len(_MAGIC) + 64:]
-        if (len(head) < USERBLOCK or not head.startswith(_MAGIC)
-                or any(c not in b"0123456789abcdef" for c in hexd)
-                or tail != b"\n" + b"\0" * (len(tail) - 1)):
-            raise error(f"{path}: the header of its whole-file digest is corrupted (or it is "
-                        f"not a file of this package)")
+            raise error(
+                f"{path}: has no whole-file digest (written by an older version or "
+                f"another program); regenerate it with this version of the package"
+            )
+        hexd = head[len(_MAGIC) : len(_MAGIC) + 64]
+        tail = head[len(_MAGIC) + 64 :]
+        if (
+            len(head) < USERBLOCK
+            or not head.startswith(_MAGIC)
+            or any(c not in b"0123456789abcdef" for c in hexd)
+            or tail != b"\n" + b"\0" * (len(tail) - 1)
+        ):
+            raise error(
+                f"{path}: the header of its whole-file digest is corrupted (or it is "
+                f"not a file of this package)"
+            )
         if _sha256_after_userblock(fh) != hexd.decode():
-            raise error(f"{path}: its bytes do not match its whole-file SHA-256 digest "
-                        f"(corrupted or edited after writing)")
+            raise error(
+                f"{path}: its bytes do not match its whole-file SHA-256 digest "
+                f"(corrupted or edited after writing)"
+            )
 
 
 def file_digest(path: str | Path, error: type[Exception]) -> str:
@@ -181,7 +211,7 @@ def file_digest(path: str | Path, error: type[Exception]) -> str:
     (a consumer records it as the lineage of its inputs)."""
     check_file_digest(path, error)
     with open(path, "rb") as fh:
-        return fh.read(len(_MAGIC) + 64)[len(_MAGIC):].decode()
+        return fh.read(len(_MAGIC) + 64)[len(_MAGIC) :].decode()
 
 
 def open_file(path: str | Path, error: type[Exception], what: str) -> h5py.File:
@@ -197,12 +227,16 @@ def open_file(path: str | Path, error: type[Exception], what: str) -> h5py.File:
     try:
         return h5py.File(path, "r")
     except OSError as exc:
-        raise error(f"{path}: not a readable HDF5 file, truncated or corrupted ({exc})") \
-            from exc
+        raise error(f"{path}: not a readable HDF5 file, truncated or corrupted ({exc})") from exc
 
 
-def format_version(f: h5py.File, path, error: type[Exception], supported: int | Sequence[int],
-                   hint: str = "regenerate it with this version of the package") -> int:
+def format_version(
+    f: h5py.File,
+    path,
+    error: type[Exception],
+    supported: int | Sequence[int],
+    hint: str = "regenerate it with this version of the package",
+) -> int:
     """The root ``format_version``: an integer (not a float, a string or a bool) among
     ``supported``, else ``error`` naming the file and the value."""
     if "format_version" not in f.attrs:
@@ -215,8 +249,9 @@ def format_version(f: h5py.File, path, error: type[Exception], supported: int | 
     v = int(v)
     ok = (supported,) if isinstance(supported, int) else tuple(supported)
     if v not in ok:
-        raise error(f"{path}: format_version {v} is not the supported "
-                    f"{' or '.join(map(str, ok))}; {hint}")
+        raise error(
+            f"{path}: format_version {v} is not the supported {' or '.join(map(str, ok))}; {hint}"
+        )
     return v
 
 
@@ -232,8 +267,10 @@ def check_seal(f: h5py.File, path, error: type[Exception]) -> None:
     if isinstance(stored, bytes):
         stored = stored.decode()
     if stored != actual:
-        raise error(f"{path}: attributes or dataset headers do not match {DIGEST_ATTR!r} "
-                    f"(corrupted or edited after writing)")
+        raise error(
+            f"{path}: attributes or dataset headers do not match {DIGEST_ATTR!r} "
+            f"(corrupted or edited after writing)"
+        )
 
 
 def _hard_path(f: h5py.File, name: str, path, error) -> h5py.HLObject:
@@ -247,8 +284,10 @@ def _hard_path(f: h5py.File, name: str, path, error) -> h5py.HLObject:
         if link is None:
             raise error(f"{path}: dataset {name!r} is missing")
         if not isinstance(link, h5py.HardLink):
-            raise error(f"{path}: {name!r} is reached through a {type(link).__name__}, "
-                        f"not stored in the file")
+            raise error(
+                f"{path}: {name!r} is reached through a {type(link).__name__}, "
+                f"not stored in the file"
+            )
         try:
             obj = obj[part]
         except (OSError, KeyError, ValueError, RuntimeError) as exc:
@@ -256,9 +295,16 @@ def _hard_path(f: h5py.File, name: str, path, error) -> h5py.HLObject:
     return obj
 
 
-def read_dataset(f: h5py.File, name: str, *, path, error: type[Exception],
-                 kind: str | None = None, ndim: int | None = None,
-                 shape: tuple | None = None) -> np.ndarray:
+def read_dataset(
+    f: h5py.File,
+    name: str,
+    *,
+    path,
+    error: type[Exception],
+    kind: str | None = None,
+    ndim: int | None = None,
+    shape: tuple | None = None,
+) -> np.ndarray:
     """Read dataset ``name`` with every check of the module docstring.
 
     ``kind``: accepted numpy dtype kinds (e.g. "f", "iu", "b"); ``ndim``, ``shape``: expected
@@ -268,26 +314,36 @@ def read_dataset(f: h5py.File, name: str, *, path, error: type[Exception],
     if not isinstance(ds, h5py.Dataset):
         raise error(f"{path}: {name!r} is a group, expected a dataset")
     dt = ds.dtype
-    if (h5py.check_dtype(ref=dt) is not None or h5py.check_dtype(vlen=dt) is not None
-            or dt.kind not in "biuf"):
-        raise error(f"{path}: dataset {name!r} has dtype {dt} (references, strings or "
-                    f"compound data are not accepted)")
+    if (
+        h5py.check_dtype(ref=dt) is not None
+        or h5py.check_dtype(vlen=dt) is not None
+        or dt.kind not in "biuf"
+    ):
+        raise error(
+            f"{path}: dataset {name!r} has dtype {dt} (references, strings or "
+            f"compound data are not accepted)"
+        )
     if kind is not None and dt.kind not in kind:
         raise error(f"{path}: dataset {name!r} has dtype {dt}, expected kind {kind!r}")
     if ndim is not None and ds.ndim != ndim:
-        raise error(f"{path}: dataset {name!r} has shape {ds.shape}, expected {ndim} "
-                    f"dimension(s)")
-    if shape is not None and (len(shape) != ds.ndim or any(
-            s is not None and s != t for s, t in zip(shape, ds.shape))):
-        raise error(f"{path}: dataset {name!r} has shape {ds.shape}, expected "
-                    f"{tuple('any' if s is None else s for s in shape)}")
+        raise error(f"{path}: dataset {name!r} has shape {ds.shape}, expected {ndim} dimension(s)")
+    if shape is not None and (
+        len(shape) != ds.ndim or any(s is not None and s != t for s, t in zip(shape, ds.shape))
+    ):
+        raise error(
+            f"{path}: dataset {name!r} has shape {ds.shape}, expected "
+            f"{tuple('any' if s is None else s for s in shape)}"
+        )
     if ds.external:
         raise error(f"{path}: dataset {name!r} is stored in external file(s) {ds.external}")
     if not ds.fletcher32:
-        raise error(f"{path}: dataset {name!r} has no Fletcher-32 checksum (written by "
-                    f"another program or version)")
+        raise error(
+            f"{path}: dataset {name!r} has no Fletcher-32 checksum (written by "
+            f"another program or version)"
+        )
     try:
         return ds[()]
     except (OSError, ValueError, RuntimeError) as exc:
-        raise error(f"{path}: dataset {name!r} failed its checksum or cannot be read, "
-                    f"corrupted ({exc})") from exc
+        raise error(
+            f"{path}: dataset {name!r} failed its checksum or cannot be read, corrupted ({exc})"
+        ) from exc

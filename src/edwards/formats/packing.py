@@ -70,25 +70,54 @@ DATASET_DOCS = {
     "radii": ("length", "grain radii (diameter / 2)"),
     "walls": ("length", "x_min, x_max, y_min, y_max of the hard walls"),
     "residual_force": ("k length", "net force on each grain (contacts and walls), x, y"),
-    "z": ("", "counted contacts per grain, walls included; for a non-rattler only contacts "
-               "with non-rattlers"),
+    "z": (
+        "",
+        "counted contacts per grain, walls included; for a non-rattler only contacts "
+        "with non-rattlers",
+    ),
     "rattler": ("", "fewer than 3 contacts after iterative removal"),
     "contacts/i": ("", "first grain of the contact (row of positions)"),
-    "contacts/j": ("", "second grain (> i), or a wall: -1 x_min, -2 x_max, -3 y_min, "
-                       "-4 y_max"),
+    "contacts/j": ("", "second grain (> i), or a wall: -1 x_min, -2 x_max, -3 y_min, -4 y_max"),
     "contacts/overlap": ("length", "r_i + r_j - |x_i - x_j| (or r_i - distance to the wall)"),
     "contacts/force": ("k length", "normal force magnitude k x overlap"),
-    "contacts/angle": ("rad", "direction from the centre of i towards j (or the wall), "
-                              "in (-pi, pi]"),
+    "contacts/angle": (
+        "rad",
+        "direction from the centre of i towards j (or the wall), in (-pi, pi]",
+    ),
 }
 #: dtype kinds accepted on reading
-_KINDS = {"positions": "f", "radii": "f", "walls": "f", "residual_force": "f", "z": "iu",
-          "rattler": "b", "contacts/i": "iu", "contacts/j": "i", "contacts/overlap": "f",
-          "contacts/force": "f", "contacts/angle": "f"}
-ATTRS = ("format_version", "seed", "n_grains", "pressure_target", "pressure",
-         "packing_fraction", "max_force_ratio", "force_tolerance", "pressure_tolerance",
-         "fire_steps", "wall_seconds", "spring_constant", "protocol", "diameter_min",
-         "diameter_max", "contact_threshold", "package_version")
+_KINDS = {
+    "positions": "f",
+    "radii": "f",
+    "walls": "f",
+    "residual_force": "f",
+    "z": "iu",
+    "rattler": "b",
+    "contacts/i": "iu",
+    "contacts/j": "i",
+    "contacts/overlap": "f",
+    "contacts/force": "f",
+    "contacts/angle": "f",
+}
+ATTRS = (
+    "format_version",
+    "seed",
+    "n_grains",
+    "pressure_target",
+    "pressure",
+    "packing_fraction",
+    "max_force_ratio",
+    "force_tolerance",
+    "pressure_tolerance",
+    "fire_steps",
+    "wall_seconds",
+    "spring_constant",
+    "protocol",
+    "diameter_min",
+    "diameter_max",
+    "contact_threshold",
+    "package_version",
+)
 
 #: Wall ids used in ``contacts/j`` (the one definition: loads, tables and figures use it).
 WALL_IDS = {"x_min": -1, "x_max": -2, "y_min": -3, "y_max": -4}
@@ -126,10 +155,18 @@ class Packing:
         arrays are attributes: ``positions``, ``radii``, ``contact_force``, ...)."""
         a = self.attrs
         known = {k: a[k] for k in ("scene", "seed", "pressure", "packing_fraction") if k in a}
-        extra = "".join(f", {k}={v!r}" if isinstance(v, str) else f", {k}={float(v):.6g}"
-                        if k != "seed" else f", seed={int(v)}" for k, v in known.items())
-        return (f"Packing(n_grains={self.n_grains}, n_contacts={int(self.contact_i.shape[0])}, "
-                f"n_rattlers={int(np.count_nonzero(self.rattler))}{extra})")
+        extra = "".join(
+            f", {k}={v!r}"
+            if isinstance(v, str)
+            else f", {k}={float(v):.6g}"
+            if k != "seed"
+            else f", seed={int(v)}"
+            for k, v in known.items()
+        )
+        return (
+            f"Packing(n_grains={self.n_grains}, n_contacts={int(self.contact_i.shape[0])}, "
+            f"n_rattlers={int(np.count_nonzero(self.rattler))}{extra})"
+        )
 
 
 def write_packing(path: str | Path, packing: Packing) -> None:
@@ -140,13 +177,19 @@ def write_packing(path: str | Path, packing: Packing) -> None:
     """
     with h5io.create_file(path) as f:
         for name in DATASETS:
-            h5io.write_dataset(f, name, getattr(packing, name), units=DATASET_DOCS[name][0],
-                               description=DATASET_DOCS[name][1])
+            h5io.write_dataset(
+                f,
+                name,
+                getattr(packing, name),
+                units=DATASET_DOCS[name][0],
+                description=DATASET_DOCS[name][1],
+            )
         g = f.create_group("contacts")
         for name in CONTACT_DATASETS:
             units, doc = DATASET_DOCS[f"contacts/{name}"]
-            h5io.write_dataset(g, name, getattr(packing, f"contact_{name}"), units=units,
-                               description=doc)
+            h5io.write_dataset(
+                g, name, getattr(packing, f"contact_{name}"), units=units, description=doc
+            )
         f.attrs["format_version"] = FORMAT_VERSION
         for k, v in packing.attrs.items():
             if k not in ("format_version", h5io.DIGEST_ATTR):
@@ -180,25 +223,35 @@ def _read_fields(path: Path, f: h5py.File) -> tuple[dict, dict]:
     data = {}
     for name in (*DATASETS, *(f"contacts/{c}" for c in CONTACT_DATASETS)):
         key = name.replace("contacts/", "contact_")
-        data[key] = h5io.read_dataset(f, name, path=path, error=PackingFormatError,
-                                      kind=_KINDS[name])
+        data[key] = h5io.read_dataset(
+            f, name, path=path, error=PackingFormatError, kind=_KINDS[name]
+        )
     attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     return attrs, data
 
 
 def _check_shapes(path: Path, attrs: dict, data: dict) -> None:
     n = int(attrs["n_grains"])
-    shapes = {"positions": (n, 2), "radii": (n,), "walls": (4,), "residual_force": (n, 2),
-              "z": (n,), "rattler": (n,)}
+    shapes = {
+        "positions": (n, 2),
+        "radii": (n,),
+        "walls": (4,),
+        "residual_force": (n, 2),
+        "z": (n,),
+        "rattler": (n,),
+    }
     for name, shape in shapes.items():
         if data[name].shape != shape:
             raise PackingFormatError(
-                f"{path}: dataset {name!r} has shape {data[name].shape}, expected {shape}")
+                f"{path}: dataset {name!r} has shape {data[name].shape}, expected {shape}"
+            )
     m = data["contact_i"].shape
     for name in CONTACT_DATASETS:
         if data[f"contact_{name}"].shape != m:
-            raise PackingFormatError(f"{path}: dataset 'contacts/{name}' has shape "
-                                     f"{data[f'contact_{name}'].shape}, expected {m}")
+            raise PackingFormatError(
+                f"{path}: dataset 'contacts/{name}' has shape "
+                f"{data[f'contact_{name}'].shape}, expected {m}"
+            )
 
 
 def check_contacts(packing: Packing, source: str = "<packing>") -> None:
@@ -211,14 +264,18 @@ def check_contacts(packing: Packing, source: str = "<packing>") -> None:
     if "contact_threshold" not in packing.attrs:
         raise PackingFormatError(f"{source}: attribute 'contact_threshold' is missing")
     if i.size and (i.min() < 0 or i.max() >= n):
-        raise PackingFormatError(f"{source}: dataset 'contacts/i' holds grain ids outside "
-                                 f"[0, {n}) (min {i.min()}, max {i.max()})")
+        raise PackingFormatError(
+            f"{source}: dataset 'contacts/i' holds grain ids outside "
+            f"[0, {n}) (min {i.min()}, max {i.max()})"
+        )
     bad = ((j >= 0) & ((j >= n) | (j <= i))) | (j < WALL_ID_MIN)
     if np.any(bad):
         k = int(np.flatnonzero(bad)[0])
-        raise PackingFormatError(f"{source}: dataset 'contacts/j' row {k} = {int(j[k])} for i = "
-                                 f"{int(i[k])} (need i < j < {n}, or a wall id "
-                                 f"{WALL_ID_MIN}..-1)")
+        raise PackingFormatError(
+            f"{source}: dataset 'contacts/j' row {k} = {int(j[k])} for i = "
+            f"{int(i[k])} (need i < j < {n}, or a wall id "
+            f"{WALL_ID_MIN}..-1)"
+        )
     for name in ("force", "angle", "overlap"):
         v = np.asarray(getattr(packing, f"contact_{name}"))
         if not np.all(np.isfinite(v)):

@@ -42,14 +42,29 @@ from ..base.provenance import h5_attrs
 #: sealed (:mod:`edwards.formats.h5io`).
 #: Column order of the grain table (dtype per column).
 GRAIN_COLUMNS = {
-    "seed": np.int64, "grain": np.int64, "x": np.float64, "y": np.float64,
-    "diameter": np.float64, "z": np.int64, "rattler": np.bool_, "w_x": np.float64,
-    "w_y": np.float64, "t": np.float64, "s": np.float64, "residual_force": np.float64,
+    "seed": np.int64,
+    "grain": np.int64,
+    "x": np.float64,
+    "y": np.float64,
+    "diameter": np.float64,
+    "z": np.int64,
+    "rattler": np.bool_,
+    "w_x": np.float64,
+    "w_y": np.float64,
+    "t": np.float64,
+    "s": np.float64,
+    "residual_force": np.float64,
 }
 #: Column order of the contact table (dtype per column).
 CONTACT_COLUMNS = {
-    "seed": np.int64, "grain": np.int64, "other": np.int64, "force": np.float64,
-    "angle": np.float64, "f_x": np.float64, "f_y": np.float64, "unique": np.bool_,
+    "seed": np.int64,
+    "grain": np.int64,
+    "other": np.int64,
+    "force": np.float64,
+    "angle": np.float64,
+    "f_x": np.float64,
+    "f_y": np.float64,
+    "unique": np.bool_,
 }
 FORMAT_VERSION = 2
 TABLES = {"grains": GRAIN_COLUMNS, "contacts": CONTACT_COLUMNS}
@@ -59,14 +74,13 @@ COLUMN_DOCS = {
     "grains": {
         "seed": ("", "seed of the packing"),
         "grain": ("", "grain index in the packing file"),
-        "x": ("length", "centre x"), "y": ("length", "centre y"),
+        "x": ("length", "centre x"),
+        "y": ("length", "centre y"),
         "diameter": ("length", "diameter"),
         "z": ("", "counted contacts (walls included; for a non-rattler only non-rattlers)"),
         "rattler": ("", "rattler flag"),
-        "w_x": ("k length", "Cartesian load (1/2) sum f |cos theta| over the grain's rows "
-                            "(eq. 1)"),
-        "w_y": ("k length", "Cartesian load (1/2) sum f |sin theta| over the grain's rows "
-                            "(eq. 1)"),
+        "w_x": ("k length", "Cartesian load (1/2) sum f |cos theta| over the grain's rows (eq. 1)"),
+        "w_y": ("k length", "Cartesian load (1/2) sum f |sin theta| over the grain's rows (eq. 1)"),
         "t": ("k length", "hydrostatic load w_x + w_y"),
         "s": ("1", "shear ratio (w_x - w_y) / (w_x + w_y)"),
         "residual_force": ("k length", "magnitude of the net force on the grain"),
@@ -94,11 +108,19 @@ def _source_name(p) -> str:
     return p.name if p.is_absolute() else p.as_posix()
 
 
-def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
-                 contacts: Mapping[str, np.ndarray], *, scene: str, seeds: Sequence[int],
-                 sources: Sequence[str | Path], boundary_width: float,
-                 boundary_lengths: Mapping | None = None, params: dict | None = None,
-                 made_from: Mapping | None = None) -> None:
+def write_tables(
+    path: str | Path,
+    grains: Mapping[str, np.ndarray],
+    contacts: Mapping[str, np.ndarray],
+    *,
+    scene: str,
+    seeds: Sequence[int],
+    sources: Sequence[str | Path],
+    boundary_width: float,
+    boundary_lengths: Mapping | None = None,
+    params: dict | None = None,
+    made_from: Mapping | None = None,
+) -> None:
     """Write the two tables to ``path`` atomically (temporary file in the same folder, rename).
 
     ``grains`` and ``contacts`` map every column name to a 1-D array (or pandas Series) of
@@ -117,8 +139,9 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
                     raise KeyError(f"{path}: table {gname!r} lacks column {col!r}")
                 arr = np.asarray(data[col], dtype=dt)
                 if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
-                    raise ValueError(f"{path}: column {gname}/{col} has shape {arr.shape}, "
-                                     f"expected ({n},)")
+                    raise ValueError(
+                        f"{path}: column {gname}/{col} has shape {arr.shape}, expected ({n},)"
+                    )
                 n = arr.shape[0]
                 units, doc = COLUMN_DOCS[gname][col]
                 h5io.write_dataset(g, col, arr, units=units, description=doc)
@@ -128,7 +151,8 @@ def write_tables(path: str | Path, grains: Mapping[str, np.ndarray],
         f.attrs["sources"] = json.dumps([_source_name(s) for s in sources])
         f.attrs["boundary_width"] = float(boundary_width)
         f.attrs["boundary_lengths"] = json.dumps(
-            {str(k): float(v) for k, v in (boundary_lengths or {}).items()}, sort_keys=True)
+            {str(k): float(v) for k, v in (boundary_lengths or {}).items()}, sort_keys=True
+        )
         h5_attrs(f, params, made_from)
 
 
@@ -145,8 +169,9 @@ def _open(path: Path) -> h5py.File:
 
 
 def _attrs(path: Path, f: h5py.File) -> dict:
-    h5io.format_version(f, path, TablesFormatError, FORMAT_VERSION,
-                        "rebuild the tables with this package")
+    h5io.format_version(
+        f, path, TablesFormatError, FORMAT_VERSION, "rebuild the tables with this package"
+    )
     h5io.check_seal(f, path, TablesFormatError)
     for name in ATTRS:
         if name not in f.attrs:
@@ -160,8 +185,10 @@ def _attrs(path: Path, f: h5py.File) -> dict:
         if "made_from" in out:
             out["made_from"] = json.loads(out["made_from"])
     except (TypeError, ValueError) as exc:
-        raise TablesFormatError(f"{path}: attribute 'sources', 'boundary_width' or "
-                                f"'boundary_lengths' unreadable ({exc})") from exc
+        raise TablesFormatError(
+            f"{path}: attribute 'sources', 'boundary_width' or "
+            f"'boundary_lengths' unreadable ({exc})"
+        ) from exc
     return out
 
 
@@ -178,17 +205,28 @@ def read_tables(path: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
         for gname, cols in TABLES.items():
             data, n = {}, None
             for col, dt in cols.items():
-                arr = h5io.read_dataset(f, f"{gname}/{col}", path=path,
-                                        error=TablesFormatError, kind=np.dtype(dt).kind,
-                                        shape=(n,))
+                arr = h5io.read_dataset(
+                    f,
+                    f"{gname}/{col}",
+                    path=path,
+                    error=TablesFormatError,
+                    kind=np.dtype(dt).kind,
+                    shape=(n,),
+                )
                 n = arr.shape[0]
                 data[col] = arr.astype(dt, copy=False)
             frames.append(pd.DataFrame(data, columns=list(cols)))
     return frames[0], frames[1]
 
 
-def merge_tables(paths: Sequence[str | Path], out: str | Path, *, scene: str,
-                 params: dict | None = None, made_from: Mapping | None = None) -> dict:
+def merge_tables(
+    paths: Sequence[str | Path],
+    out: str | Path,
+    *,
+    scene: str,
+    params: dict | None = None,
+    made_from: Mapping | None = None,
+) -> dict:
     """Concatenate per-seed tables files into the ensemble file ``out``; return its attributes.
 
     Every input must be of this format version with the same ``boundary_width``; seeds must not
@@ -203,8 +241,9 @@ def merge_tables(paths: Sequence[str | Path], out: str | Path, *, scene: str,
         if width is None:
             width = a["boundary_width"]
         elif a["boundary_width"] != width:
-            raise TablesFormatError(f"{p}: boundary_width {a['boundary_width']} differs from "
-                                    f"{width} of {paths[0]}")
+            raise TablesFormatError(
+                f"{p}: boundary_width {a['boundary_width']} differs from {width} of {paths[0]}"
+            )
         dup = sorted(set(a["seeds"]) & set(seeds))
         if dup:
             raise TablesFormatError(f"{p}: seeds {dup} already merged from another file")
@@ -214,7 +253,16 @@ def merge_tables(paths: Sequence[str | Path], out: str | Path, *, scene: str,
         contacts.append(c)
     g = pd.concat(grains, ignore_index=True)
     c = pd.concat(contacts, ignore_index=True)
-    write_tables(out, g, c, scene=scene, seeds=seeds, sources=list(paths),
-                 boundary_width=width, boundary_lengths=lengths, params=params,
-                 made_from=made_from)
+    write_tables(
+        out,
+        g,
+        c,
+        scene=scene,
+        seeds=seeds,
+        sources=list(paths),
+        boundary_width=width,
+        boundary_lengths=lengths,
+        params=params,
+        made_from=made_from,
+    )
     return read_attrs(out)

@@ -12,11 +12,22 @@ import re
 from collections.abc import Mapping, Sequence
 
 from ..base.isotropy import is_anisotropic
+
 # the DEM's own limits (edwards.dem.limits), re-exported; check_scene refuses a scene that the
 # DEM would refuse by calling the DEM's own check (DemSpec.check) with the config's key paths
-from ..dem.limits import (DIAMETER_RANGE, DT_MAX, DT_STABILITY_LIMIT,  # noqa: F401
-                          MINIMISER_DEFAULT, MINIMISERS, PRESSURE_MAX, ROUNDING_UNITS,
-                          STRESS_RATIO_DEFAULT, STRESS_RATIO_RANGE, mean_d2, precision_floor)
+from ..dem.limits import (
+    DIAMETER_RANGE,  # noqa: F401
+    DT_MAX,  # noqa: F401
+    DT_STABILITY_LIMIT,  # noqa: F401
+    MINIMISER_DEFAULT,  # noqa: F401
+    MINIMISERS,  # noqa: F401
+    PRESSURE_MAX,  # noqa: F401
+    ROUNDING_UNITS,  # noqa: F401
+    STRESS_RATIO_DEFAULT,
+    STRESS_RATIO_RANGE,  # noqa: F401
+    mean_d2,
+    precision_floor,  # noqa: F401
+)
 from ..dem.spec import DemSpec
 
 
@@ -26,8 +37,10 @@ NAME_PATTERN = r"[A-Za-z0-9_-][A-Za-z0-9_.-]*"
 #: Names that are taken at the top level of ``results/`` (and of ``logs/``,
 #: ``benchmarks/``) by something other than a scene: this folder's README and the
 #: speed-accuracy study's own folder (rule ``tradeoff_table``).
-RESERVED_NAMES = {"README.md": "the description of results/",
-                  "tradeoff": "the folder of the speed-accuracy study"}
+RESERVED_NAMES = {
+    "README.md": "the description of results/",
+    "tradeoff": "the folder of the speed-accuracy study",
+}
 
 #: Largest seed: numpy's generator takes any non-negative integer, but seeds are stored as
 #: int64 HDF5 attributes and table columns.
@@ -42,10 +55,18 @@ PACKING_FRACTION_ESTIMATE = 0.84
 #: progress/diagnostic switches), in the order a packing records them, each with where the
 #: config holds it: ``"scene"`` (a key of the scene) or ``"dem"`` (the top-level ``dem:``
 #: block shared by every scene). One spec per scene: :func:`edwards.pipeline.scene.dem_spec`.
-DEM_PARAMETERS = {"n_grains": "scene", "diameter_min": "scene", "diameter_max": "scene",
-                  "pressure": "scene", "force_tolerance": "scene",
-                  "pressure_tolerance": "scene", "dt_max": "dem", "max_steps": "dem",
-                  "stress_ratio": "scene", "minimiser": "scene"}
+DEM_PARAMETERS = {
+    "n_grains": "scene",
+    "diameter_min": "scene",
+    "diameter_max": "scene",
+    "pressure": "scene",
+    "force_tolerance": "scene",
+    "pressure_tolerance": "scene",
+    "dt_max": "dem",
+    "max_steps": "dem",
+    "stress_ratio": "scene",
+    "minimiser": "scene",
+}
 #: Scene keys that determine a packing (besides the seed and the shared ``dem:`` settings).
 DEM_KEYS = tuple(k for k, where in DEM_PARAMETERS.items() if where == "scene")
 
@@ -57,9 +78,19 @@ CONFIG_VALUES_MAX = 100_000
 
 #: Keys that must be integers wherever they appear in a scene (the schema's ``integer``
 #: also accepts 400.0). Dotted paths below ``scenes.<name>``.
-INTEGER_KEYS = ("n_grains", "theory.n_fabrics", "theory.n_loads", "theory.seed",
-                "theory.max_iterations", "fit.n_bootstrap", "fit.seed", "fit.min_samples",
-                "report.n_bootstrap", "report.seed", "figures.n_resample")
+INTEGER_KEYS = (
+    "n_grains",
+    "theory.n_fabrics",
+    "theory.n_loads",
+    "theory.seed",
+    "theory.max_iterations",
+    "fit.n_bootstrap",
+    "fit.seed",
+    "fit.min_samples",
+    "report.n_bootstrap",
+    "report.seed",
+    "figures.n_resample",
+)
 
 #: Memory of one pack job (MB): the interpreter and numba (~300 MB) plus ~20 kB per grain,
 #: about twice the measured peak (180-310 MB at 17,000 grains; README, "On a cluster").
@@ -96,8 +127,10 @@ def check_size(config, limit: int = CONFIG_VALUES_MAX) -> None:
         v = stack.pop()
         count += 1
         if count > limit:
-            raise ConfigError(f"the config holds more than {limit} values (YAML aliases "
-                              f"expanding?): refused before validation")
+            raise ConfigError(
+                f"the config holds more than {limit} values (YAML aliases "
+                f"expanding?): refused before validation"
+            )
         if isinstance(v, Mapping):
             stack.extend(v.values())
         elif isinstance(v, (list, tuple)):
@@ -126,9 +159,13 @@ def _get(scene: Mapping, dotted: str):
     return v
 
 
-def interior_estimate(n_grains: int, diameter_min: float, diameter_max: float,
-                      boundary_width: float,
-                      packing_fraction: float = PACKING_FRACTION_ESTIMATE) -> float:
+def interior_estimate(
+    n_grains: int,
+    diameter_min: float,
+    diameter_max: float,
+    boundary_width: float,
+    packing_fraction: float = PACKING_FRACTION_ESTIMATE,
+) -> float:
     r"""Expected number of grains kept by a boundary layer of ``boundary_width`` mean diameters.
 
     The cell side is :math:`L = \sqrt{N\pi\langle d^2\rangle/(4\phi)}`; centres fill the
@@ -137,8 +174,9 @@ def interior_estimate(n_grains: int, diameter_min: float, diameter_max: float,
     :math:`N\,[(L - 2w)/(L - \langle d\rangle)]^2` grains remain (0 if :math:`L \le 2w`).
     """
     d_mean = 0.5 * (diameter_min + diameter_max)
-    box = math.sqrt(n_grains * math.pi * mean_d2(diameter_min, diameter_max)
-                    / (4.0 * packing_fraction))
+    box = math.sqrt(
+        n_grains * math.pi * mean_d2(diameter_min, diameter_max) / (4.0 * packing_fraction)
+    )
     inner = box - 2.0 * boundary_width * d_mean
     if inner <= 0:
         return 0.0
@@ -157,22 +195,33 @@ def check_name(kind: str, name) -> None:
     hidden), that is longer than :data:`MAX_NAME_LENGTH` or that is reserved
     (:data:`RESERVED_NAMES`, compared ignoring case)."""
     if not isinstance(name, str) or re.fullmatch(NAME_PATTERN, name) is None:
-        raise ConfigError(f"{kind} name {name!r} does not match {NAME_PATTERN} (letters, "
-                          f"digits, '_', '.', '-', not starting with '.'): its output paths "
-                          f"could not be built, or would leave results/ or be hidden")
+        raise ConfigError(
+            f"{kind} name {name!r} does not match {NAME_PATTERN} (letters, "
+            f"digits, '_', '.', '-', not starting with '.'): its output paths "
+            f"could not be built, or would leave results/ or be hidden"
+        )
     if len(name.encode()) > MAX_NAME_LENGTH:
-        raise ConfigError(f"{kind} name {name[:40]!r}... is {len(name.encode())} characters "
-                          f"long, more than {MAX_NAME_LENGTH}: it is part of its output "
-                          f"files' names, and file systems allow 255 bytes a name; choose a "
-                          f"shorter name")
+        raise ConfigError(
+            f"{kind} name {name[:40]!r}... is {len(name.encode())} characters "
+            f"long, more than {MAX_NAME_LENGTH}: it is part of its output "
+            f"files' names, and file systems allow 255 bytes a name; choose a "
+            f"shorter name"
+        )
     if kind == "scene" and name.lower() in {r.lower() for r in RESERVED_NAMES}:
         reserved = {r.lower(): why for r, why in RESERVED_NAMES.items()}[name.lower()]
-        raise ConfigError(f"scene name {name!r} is reserved: results/{name} is {reserved}; "
-                          f"choose another name")
+        raise ConfigError(
+            f"scene name {name!r} is reserved: results/{name} is {reserved}; choose another name"
+        )
 
 
-def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
-                loadings: Mapping | None = None, *, memory_mb: float | None = None) -> None:
+def check_scene(
+    name: str,
+    scene: Mapping,
+    dem: Mapping | None = None,
+    loadings: Mapping | None = None,
+    *,
+    memory_mb: float | None = None,
+) -> None:
     """Raise :class:`ConfigError` if ``scene`` cannot be run.
 
     Parameters
@@ -184,6 +233,7 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
         ``scene['loadings']`` must be a key of it.
     memory_mb : memory a pack job may use (default: this machine's, :func:`machine_memory_mb`).
     """
+
     def key(k):
         return f"scenes.{name}.{k}"
 
@@ -200,13 +250,17 @@ def check_scene(name: str, scene: Mapping, dem: Mapping | None = None,
     _check_fne_memory(key, scene)
     _check_settings(key, scene)
     if "loadings" in scene and not list(scene["loadings"]):
-        raise ConfigError(f"{key('loadings')}: lists no loading; list at least one key of the "
-                          f"top-level `loadings:` (or leave the key out: [isotropic])")
+        raise ConfigError(
+            f"{key('loadings')}: lists no loading; list at least one key of the "
+            f"top-level `loadings:` (or leave the key out: [isotropic])"
+        )
     if loadings is not None:
         for lname in scene.get("loadings", []):
             if lname not in loadings:
-                raise ConfigError(f"{key('loadings')}: loading {lname!r} is not defined under "
-                                  f"`loadings:` (defined: {sorted(loadings)})")
+                raise ConfigError(
+                    f"{key('loadings')}: loading {lname!r} is not defined under "
+                    f"`loadings:` (defined: {sorted(loadings)})"
+                )
 
 
 def _check_integers(key, scene: Mapping) -> None:
@@ -214,20 +268,23 @@ def _check_integers(key, scene: Mapping) -> None:
     for k in INTEGER_KEYS:
         v = _get(scene, k)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int)):
-            raise ConfigError(f"{key(k)} = {v!r}: must be an integer (write {int(v)})"
-                              if isinstance(v, float) and v.is_integer()
-                              else f"{key(k)} = {v!r}: must be an integer")
+            raise ConfigError(
+                f"{key(k)} = {v!r}: must be an integer (write {int(v)})"
+                if isinstance(v, float) and v.is_integer()
+                else f"{key(k)} = {v!r}: must be an integer"
+            )
 
 
 def _check_memory(key, scene: Mapping, memory_mb: float | None) -> None:
     """A pack job that fits the memory (``memory_mb``, default this machine's)."""
     n = scene["n_grains"]
-    need_mb, have_mb = pack_memory_mb(n), (machine_memory_mb() if memory_mb is None
-                                           else memory_mb)
+    need_mb, have_mb = pack_memory_mb(n), (machine_memory_mb() if memory_mb is None else memory_mb)
     if need_mb > have_mb:
-        raise ConfigError(f"{key('n_grains')} = {n!r}: one pack job needs about "
-                          f"{need_mb:.3g} MB (edwards.pipeline.config.pack_memory_mb), more than "
-                          f"the {have_mb:.3g} MB of this machine")
+        raise ConfigError(
+            f"{key('n_grains')} = {n!r}: one pack job needs about "
+            f"{need_mb:.3g} MB (edwards.pipeline.config.pack_memory_mb), more than "
+            f"the {have_mb:.3g} MB of this machine"
+        )
 
 
 def _check_fne_memory(key, scene: Mapping) -> None:
@@ -249,7 +306,8 @@ def _check_fne_memory(key, scene: Mapping) -> None:
             f"({scene['n_grains']} grains at p = {scene['pressure']:g}) needs about {need:.2f} GB "
             f"(estimated k = {e['k']} null-space dimensions x M = {e['contacts']} contacts, "
             f"edwards.fne.cost.estimate) and {e['cpu_seconds'] / 3600:.2g} CPU-hours; use fewer "
-            f"grains, a lower pressure, drop the mode fne or raise fne.max_memory_gb")
+            f"grains, a lower pressure, drop the mode fne or raise fne.max_memory_gb"
+        )
 
 
 def _check_dem(key, scene: Mapping, dem: Mapping | None) -> None:
@@ -271,8 +329,10 @@ def _check_seeds(key, scene: Mapping) -> None:
     seeds = list(scene["seeds"])
     for s in seeds:
         if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX:
-            raise ConfigError(f"{key('seeds')}: seed {s!r} is not an integer in [0, 2**63 - 1] "
-                              f"(seeds are stored as int64)")
+            raise ConfigError(
+                f"{key('seeds')}: seed {s!r} is not an integer in [0, 2**63 - 1] "
+                f"(seeds are stored as int64)"
+            )
     dup = sorted({s for s in seeds if seeds.count(s) > 1})
     if dup:
         raise ConfigError(f"{key('seeds')} = {seeds!r}: duplicate seeds {dup}")
@@ -286,8 +346,9 @@ def _check_modes(key, scene: Mapping) -> None:
     allowed = modes.names(listable=True)
     for m in (scene.get("theory") or {}).get("modes", ()):
         if m not in allowed:
-            raise ConfigError(f"{key('theory.modes')}: mode {m!r} is not a theory mode "
-                              f"(choose from {allowed})")
+            raise ConfigError(
+                f"{key('theory.modes')}: mode {m!r} is not a theory mode (choose from {allowed})"
+            )
 
 
 def _check_settings(key, scene: Mapping) -> None:
@@ -299,29 +360,34 @@ def _check_settings(key, scene: Mapping) -> None:
     for k in ("theory.seed", "fit.seed", "report.seed"):
         v = _get(scene, k)
         if v is not None and not 0 <= v <= SEED_MAX:
-            raise ConfigError(f"{key(k)} = {v!r}: seeds must lie in [0, 2**63 - 1] (numpy's "
-                              f"generators take them, HDF5 stores them as int64)")
+            raise ConfigError(
+                f"{key(k)} = {v!r}: seeds must lie in [0, 2**63 - 1] (numpy's "
+                f"generators take them, HDF5 stores them as int64)"
+            )
     th = scene.get("theory")
     if th:
-        for k, least in (("n_fabrics", MIN_FABRICS), ("n_loads", MIN_LOADS),
-                         ("max_iterations", 1)):
+        for k, least in (("n_fabrics", MIN_FABRICS), ("n_loads", MIN_LOADS), ("max_iterations", 1)):
             if k in th and th[k] < least:
-                raise ConfigError(f"{key('theory.' + k)} = {th[k]!r}: the solver needs at "
-                                  f"least {least}")
+                raise ConfigError(
+                    f"{key('theory.' + k)} = {th[k]!r}: the solver needs at least {least}"
+                )
         lo, hi = MIN_SEPARATION_RANGE
         sep = th.get("min_separation_deg")
         if sep is not None and not lo <= sep < hi:
-            raise ConfigError(f"{key('theory.min_separation_deg')} = {sep!r}: the synthetic "
-                              f"fabric needs {lo:g} <= value < {hi:g} (four contacts "
-                              f"{hi:g} degrees apart fill the circle)")
+            raise ConfigError(
+                f"{key('theory.min_separation_deg')} = {sep!r}: the synthetic "
+                f"fabric needs {lo:g} <= value < {hi:g} (four contacts "
+                f"{hi:g} degrees apart fill the circle)"
+            )
         for k in ("tolerance_l1", "tolerance_params"):
             if k in th and not th[k] > 0:
                 raise ConfigError(f"{key('theory.' + k)} = {th[k]!r}: must be > 0")
         _check_mixture_modes(key, scene, th)
     fig = scene.get("figures") or {}
     if "window_diameters" in fig and not fig["window_diameters"] > 0:
-        raise ConfigError(f"{key('figures.window_diameters')} = {fig['window_diameters']!r}: "
-                          f"must be > 0")
+        raise ConfigError(
+            f"{key('figures.window_diameters')} = {fig['window_diameters']!r}: must be > 0"
+        )
 
 
 def _check_mixture_modes(key, scene: Mapping, th: Mapping) -> None:
@@ -333,13 +399,17 @@ def _check_mixture_modes(key, scene: Mapping, th: Mapping) -> None:
     if not mixed:
         return
     if th.get("fabric", "packings") != "packings":
-        raise ConfigError(f"{key('theory.modes')} lists {mixed}: these modes take every "
-                          f"coordination number of the packings, but {key('theory.fabric')} = "
-                          f"{th.get('fabric')!r}; use fabric: packings or drop them")
+        raise ConfigError(
+            f"{key('theory.modes')} lists {mixed}: these modes take every "
+            f"coordination number of the packings, but {key('theory.fabric')} = "
+            f"{th.get('fabric')!r}; use fabric: packings or drop them"
+        )
     if is_anisotropic(scene.get("stress_ratio", STRESS_RATIO_DEFAULT)):
-        raise ConfigError(f"{key('theory.modes')} lists {mixed}, which solve isotropic "
-                          f"loadings only, but {key('stress_ratio')} = "
-                          f"{scene.get('stress_ratio')!r}")
+        raise ConfigError(
+            f"{key('theory.modes')} lists {mixed}, which solve isotropic "
+            f"loadings only, but {key('stress_ratio')} = "
+            f"{scene.get('stress_ratio')!r}"
+        )
 
 
 def _check_interior(key, scene: Mapping) -> None:
@@ -352,11 +422,13 @@ def _check_interior(key, scene: Mapping) -> None:
             f"{key('n_grains')} = {n} with {key('boundary_width')} = {bw!r}: the boundary "
             f"layer leaves about {kept:.0f} interior grains, fewer than fit.min_samples = "
             f"{need} (no population could be fitted); use more grains or a narrower "
-            f"boundary_width")
+            f"boundary_width"
+        )
 
 
-def check_config(config: Mapping, *, ratios: bool = True,
-                 memory_mb: float | None = None) -> Mapping:
+def check_config(
+    config: Mapping, *, ratios: bool = True, memory_mb: float | None = None
+) -> Mapping:
     """Check a schema-validated config before any job: names, every scene, reuse keys and
     (``ratios``) the loading ratios (:func:`check_loading_ratios`).
 
@@ -372,8 +444,7 @@ def check_config(config: Mapping, *, ratios: bool = True,
         check_name("loading", lname)
     for sname, scene in config["scenes"].items():
         check_name("scene", sname)
-        check_scene(sname, scene, config.get("dem"), config.get("loadings"),
-                    memory_mb=memory_mb)
+        check_scene(sname, scene, config.get("dem"), config.get("loadings"), memory_mb=memory_mb)
     for sname in config["scenes"]:
         check_reuse(sname, config["scenes"])
     if ratios:
@@ -393,14 +464,17 @@ def reuse_keys(base_name: str, base: Mapping, scene: Mapping) -> dict:
     out = {}
     if all(scene[k] == base[k] for k in DEM_KEYS) and set(scene["seeds"]) <= set(base["seeds"]):
         out["packings_from"] = base_name
-        if list(scene["seeds"]) == list(base["seeds"]) and \
-                scene["boundary_width"] == base["boundary_width"]:
+        if (
+            list(scene["seeds"]) == list(base["seeds"])
+            and scene["boundary_width"] == base["boundary_width"]
+        ):
             out["tables_from"] = base_name
     return out
 
 
-def assign_reuse(base_name: str, base: Mapping, new: dict,
-                 others: Sequence[tuple[str, Mapping]] = ()) -> None:
+def assign_reuse(
+    base_name: str, base: Mapping, new: dict, others: Sequence[tuple[str, Mapping]] = ()
+) -> None:
     """Set ``packings_from`` / ``tables_from`` of the derived scenes ``new`` (in place).
 
     Scenes are visited by decreasing number of seeds (the base first among equals); a scene
@@ -433,24 +507,35 @@ def check_reuse(name: str, scenes: Mapping) -> None:
         if src is None:
             continue
         if src not in scenes:
-            raise ConfigError(f"scenes.{name}.{key} = {src!r}: no such scene "
-                              f"(defined: {sorted(scenes)})")
+            raise ConfigError(
+                f"scenes.{name}.{key} = {src!r}: no such scene (defined: {sorted(scenes)})"
+            )
         other = scenes[src]
         if other.get("packings_from") or other.get("tables_from"):
-            raise ConfigError(f"scenes.{name}.{key} = {src!r}: that scene reuses another "
-                              f"scene itself; name the original")
+            raise ConfigError(
+                f"scenes.{name}.{key} = {src!r}: that scene reuses another "
+                f"scene itself; name the original"
+            )
         bad = [k for k in DEM_KEYS if sc[k] != other[k]]
         if bad:
-            raise ConfigError(f"scenes.{name}.{key} = {src!r}: {bad[0]} differs "
-                              f"({sc[bad[0]]!r} vs {other[bad[0]]!r})")
+            raise ConfigError(
+                f"scenes.{name}.{key} = {src!r}: {bad[0]} differs "
+                f"({sc[bad[0]]!r} vs {other[bad[0]]!r})"
+            )
         if not set(sc["seeds"]) <= set(other["seeds"]):
-            raise ConfigError(f"scenes.{name}.{key} = {src!r}: seeds "
-                              f"{sorted(set(sc['seeds']) - set(other['seeds']))} are not "
-                              f"seeds of {src!r}")
-        if key == "tables_from" and (list(sc["seeds"]) != list(other["seeds"]) or
-                                     sc["boundary_width"] != other["boundary_width"]):
-            raise ConfigError(f"scenes.{name}.tables_from = {src!r}: seeds and "
-                              f"boundary_width must equal those of {src!r}")
+            raise ConfigError(
+                f"scenes.{name}.{key} = {src!r}: seeds "
+                f"{sorted(set(sc['seeds']) - set(other['seeds']))} are not "
+                f"seeds of {src!r}"
+            )
+        if key == "tables_from" and (
+            list(sc["seeds"]) != list(other["seeds"])
+            or sc["boundary_width"] != other["boundary_width"]
+        ):
+            raise ConfigError(
+                f"scenes.{name}.tables_from = {src!r}: seeds and "
+                f"boundary_width must equal those of {src!r}"
+            )
 
 
 def reuse_scene(scenes: Mapping, scene: str, what: str) -> str:
@@ -480,8 +565,9 @@ def contact_separation_deg(diameter_min: float, diameter_max: float) -> float:
     return math.degrees(2.0 * math.asin(r / (big + r)))
 
 
-def _ratio_attainable(ratio: float, theory: Mapping, min_separation_deg: float,
-                      n_fabrics: int) -> bool:
+def _ratio_attainable(
+    ratio: float, theory: Mapping, min_separation_deg: float, n_fabrics: int
+) -> bool:
     """Whether the theory's own test (:func:`edwards.transport.solve` with no iteration)
     accepts ``ratio`` on a hard-core synthetic fabric with the scene's load samples."""
     from .. import transport
@@ -489,8 +575,13 @@ def _ratio_attainable(ratio: float, theory: Mapping, min_separation_deg: float,
     rng = transport.stream_rng(int(theory["seed"]), "fabric")
     theta = transport.synthetic_fabric(int(n_fabrics), float(min_separation_deg), rng)
     try:
-        transport.solve(theta, float(ratio), n_loads=int(theory["n_loads"]),
-                        seed=int(theory["seed"]), max_iterations=0)
+        transport.solve(
+            theta,
+            float(ratio),
+            n_loads=int(theory["n_loads"]),
+            seed=int(theory["seed"]),
+            max_iterations=0,
+        )
     except ValueError as exc:
         if "not attainable" in str(exc):
             return False
@@ -521,12 +612,16 @@ def check_loading_ratios(name: str, scene: Mapping, loadings: Mapping) -> None:
             tested = ratio
         else:
             tested = ratio / RATIO_TEST_MARGIN if ratio > 1 else ratio * RATIO_TEST_MARGIN
-            ok = _ratio_attainable(tested, th, contact_separation_deg(
-                scene["diameter_min"], scene["diameter_max"]),
-                min(th["n_fabrics"], RATIO_TEST_FABRICS))
+            ok = _ratio_attainable(
+                tested,
+                th,
+                contact_separation_deg(scene["diameter_min"], scene["diameter_max"]),
+                min(th["n_fabrics"], RATIO_TEST_FABRICS),
+            )
         if not ok:
             raise ConfigError(
                 f"loadings.{lname}.ratio = {ratio!r} (scene {name!r}): not attainable by a "
                 f"{th['fabric']} fabric with theory.n_loads = {th['n_loads']} (the solver's "
                 f"test fails at ratio {tested:.3g}; more load samples per fabric widen the "
-                f"range, about 2.1 / 2.4 / 3.0 at 8 / 16 / 128); refused before packing")
+                f"range, about 2.1 / 2.4 / 3.0 at 8 / 16 / 128); refused before packing"
+            )

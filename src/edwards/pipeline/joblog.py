@@ -55,8 +55,12 @@ def job_log(path, name: str, *, failure: str | None = None) -> Iterator[logging.
     """Log the job ``name`` to ``path`` (overwritten) for the duration of the block and yield
     its logger; an exception inside is logged (``failure``, default ``"<name> failed"``,
     with the traceback) and re-raised."""
-    logging.basicConfig(handlers=[StrictFileHandler(str(path), mode="w", encoding="utf-8")],
-                        level=logging.WARNING, format=FORMAT, force=True)
+    logging.basicConfig(
+        handlers=[StrictFileHandler(str(path), mode="w", encoding="utf-8")],
+        level=logging.WARNING,
+        format=FORMAT,
+        force=True,
+    )
     log = logging.getLogger(name)
     log.setLevel(logging.INFO)
     try:
@@ -65,8 +69,9 @@ def job_log(path, name: str, *, failure: str | None = None) -> Iterator[logging.
         log.exception(failure or f"{name} failed")
         root = cause(exc)
         if root is not exc:
-            log.error("%s: caused by %s: %s", failure or f"{name} failed",
-                      type(root).__name__, root)
+            log.error(
+                "%s: caused by %s: %s", failure or f"{name} failed", type(root).__name__, root
+            )
         raise
     finally:
         for h in logging.getLogger().handlers:

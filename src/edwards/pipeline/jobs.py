@@ -23,8 +23,14 @@ def benchmark_path(job: Sequence[str]) -> str:
     return paths.benchmark(rule, stem, scene)
 
 
-def scene_jobs(scene: str, scenes: Mapping, loadings: Sequence[str], *, fits: str | None = "own",
-               modes: Sequence[str] | None = None) -> list[tuple[str, str, str]]:
+def scene_jobs(
+    scene: str,
+    scenes: Mapping,
+    loadings: Sequence[str],
+    *,
+    fits: str | None = "own",
+    modes: Sequence[str] | None = None,
+) -> list[tuple[str, str, str]]:
     """The upstream jobs ``(scene_of_job, rule, stem)`` that scene ``scene``'s results need.
 
     ``pack`` jobs of the packings' owner, ``grains`` and ``merge`` of the tables' owner (one
@@ -52,9 +58,13 @@ def scene_jobs(scene: str, scenes: Mapping, loadings: Sequence[str], *, fits: st
     from ..transport import modes as _modes
 
     network = [m for m in modes if _modes.get(m).populations == "network"]
-    jobs += [(scene, "theory", paths.theory_stem(lo, m)) for lo in loadings for m in modes
-             if m not in network]
-    if network:     # the force network ensemble: one job per packing and the summary
+    jobs += [
+        (scene, "theory", paths.theory_stem(lo, m))
+        for lo in loadings
+        for m in modes
+        if m not in network
+    ]
+    if network:  # the force network ensemble: one job per packing and the summary
         jobs += [(scene, "fne", stem["fne"].format(seed=s)) for s in scenes[scene]["seeds"]]
         jobs.append((scene, "fne_summary", stem["fne_summary"]))
     return jobs

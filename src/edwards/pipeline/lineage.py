@@ -50,8 +50,9 @@ def _describe(identity: dict) -> str:
     return ", ".join(f"{k} {v!r}" for k, v in identity.items())
 
 
-def check_identity(path, kind: str, recorded: dict, *, within_scene: bool = False,
-                   error=ProvenanceError) -> None:
+def check_identity(
+    path, kind: str, recorded: dict, *, within_scene: bool = False, error=ProvenanceError
+) -> None:
     """Refuse a file of ``kind`` whose own record (``recorded``: the fields of
     :data:`IDENTITY`) names another path than ``path``: it was copied or renamed over the file
     its path stands for. ``within_scene``: compare only the part below ``results/<scene>/``
@@ -59,20 +60,24 @@ def check_identity(path, kind: str, recorded: dict, *, within_scene: bool = Fals
     from ..base import paths
 
     keys = IDENTITY[kind]
-    if within_scene:        # any scene: the part below results/<scene>/ is compared
+    if within_scene:  # any scene: the part below results/<scene>/ is compared
         recorded = {**recorded, "scene": recorded.get("scene") or "<any>"}
     missing = [k for k in keys if recorded.get(k) in (None, "")]
     if missing:
-        raise error(f"{path}: does not record its {' and '.join(missing)}, so it cannot be "
-                    f"told from another {kind} file (an older version?); delete it and rerun")
+        raise error(
+            f"{path}: does not record its {' and '.join(missing)}, so it cannot be "
+            f"told from another {kind} file (an older version?); delete it and rerun"
+        )
     identity = {k: recorded[k] for k in keys}
     own = paths.path(kind, **identity)
     want = own.split("/", 2)[2] if within_scene else own
     got = os.path.normpath(os.fspath(path)).replace(os.sep, "/")
     if not (got == want or got.endswith("/" + want)):
-        raise error(f"{path}: this is the {kind} file {own} ({_describe(identity)}), not the "
-                    f"one its path stands for: it was copied or renamed over it; delete "
-                    f"{path} and rerun")
+        raise error(
+            f"{path}: this is the {kind} file {own} ({_describe(identity)}), not the "
+            f"one its path stands for: it was copied or renamed over it; delete "
+            f"{path} and rerun"
+        )
 
 
 def loading_expectation(loadings: dict) -> dict:
@@ -81,8 +86,9 @@ def loading_expectation(loadings: dict) -> dict:
     return {name: {"ratio": spec["ratio"]} for name, spec in dict(loadings).items()}
 
 
-def check_loading(path, recorded: dict, expected: dict, *, mixture: bool = False,
-                  error=ProvenanceError) -> None:
+def check_loading(
+    path, recorded: dict, expected: dict, *, mixture: bool = False, error=ProvenanceError
+) -> None:
     """Refuse a theory file whose recorded loading (``parameters.loading``: name, ratio and
     ``ratio_source``, absent for a number of the config) is not what the config says of that
     name (``expected``: :func:`loading_expectation`): another ratio, or a ratio from the tables
@@ -90,8 +96,10 @@ def check_loading(path, recorded: dict, expected: dict, *, mixture: bool = False
     record the ratio's source; only its ratio is compared with a number of the config."""
     name = recorded.get("name")
     if name not in expected:
-        raise error(f"{path}: solved for loading {name!r}, which this run does not list "
-                    f"(listed: {sorted(expected)}); delete it and rerun")
+        raise error(
+            f"{path}: solved for loading {name!r}, which this run does not list "
+            f"(listed: {sorted(expected)}); delete it and rerun"
+        )
     from ..transport.anisotropy import FROM_TABLES
 
     want = expected[name]["ratio"]
@@ -99,14 +107,18 @@ def check_loading(path, recorded: dict, expected: dict, *, mixture: bool = False
     ratio = recorded.get("ratio")
     if want == FROM_TABLES:
         if source not in ("tables", None):
-            raise error(f"{path}: loading {name!r} solved with ratio {ratio!r} from the "
-                        f"config, but this run measures its ratio on the tables "
-                        f"(ratio: from_tables); delete it and rerun")
+            raise error(
+                f"{path}: loading {name!r} solved with ratio {ratio!r} from the "
+                f"config, but this run measures its ratio on the tables "
+                f"(ratio: from_tables); delete it and rerun"
+            )
         return
     if source == "tables" or not isinstance(ratio, (int, float)) or float(ratio) != float(want):
         how = "measured on the tables" if source == "tables" else "of the config"
-        raise error(f"{path}: loading {name!r} solved with ratio {ratio!r} ({how}), but this "
-                    f"run expects ratio {want!r} for it; delete it and rerun")
+        raise error(
+            f"{path}: loading {name!r} solved with ratio {ratio!r} ({how}), but this "
+            f"run expects ratio {want!r} for it; delete it and rerun"
+        )
 
 
 def packing_record(spec) -> dict:
@@ -117,9 +129,12 @@ def packing_record(spec) -> dict:
     from ..dem.limits import MINIMISER_DEFAULT
     from .scene import is_anisotropic
 
-    return {k: v for k, v in dict(spec).items()
-            if (k != "stress_ratio" or is_anisotropic(v))
-            and (k != "minimiser" or v != MINIMISER_DEFAULT)}
+    return {
+        k: v
+        for k, v in dict(spec).items()
+        if (k != "stress_ratio" or is_anisotropic(v))
+        and (k != "minimiser" or v != MINIMISER_DEFAULT)
+    }
 
 
 def packing_parameters(scene, dem) -> dict:
@@ -135,8 +150,7 @@ def recorded_parameters(attrs, path, error=ProvenanceError) -> dict:
     """The ``parameters`` JSON of an HDF5 output's attributes, as a dict."""
     raw = attrs.get("parameters")
     if raw is None:
-        raise error(f"{path}: attribute 'parameters' is missing: it does not say how it was "
-                    f"made")
+        raise error(f"{path}: attribute 'parameters' is missing: it does not say how it was made")
     try:
         out = json.loads(raw.decode() if isinstance(raw, bytes) else raw)
     except (TypeError, ValueError) as exc:
@@ -146,8 +160,7 @@ def recorded_parameters(attrs, path, error=ProvenanceError) -> dict:
     return out
 
 
-def check_parameters(path, recorded, expected, *, what: str = "",
-                     error=ProvenanceError) -> None:
+def check_parameters(path, recorded, expected, *, what: str = "", error=ProvenanceError) -> None:
     """Refuse an input whose recorded parameters differ from ``expected`` at any key of
     ``expected`` (a stale file of another config, e.g. written by an orphan job of an
     interrupted run after the config was edited). ``what`` prefixes the key in messages."""
@@ -157,9 +170,11 @@ def check_parameters(path, recorded, expected, *, what: str = "",
             check_parameters(path, got, want, what=f"{what}{k}.", error=error)
             continue
         if json.dumps(got, sort_keys=True) != json.dumps(want, sort_keys=True):
-            raise error(f"{path}: made with {what}{k} = {got!r}, but this run expects "
-                        f"{want!r}: it comes from another config (an orphan job of an "
-                        f"interrupted run?); delete it and rerun")
+            raise error(
+                f"{path}: made with {what}{k} = {got!r}, but this run expects "
+                f"{want!r}: it comes from another config (an orphan job of an "
+                f"interrupted run?); delete it and rerun"
+            )
 
 
 def tables_made_from(packing: dict, boundary_width: float) -> dict:
@@ -171,13 +186,13 @@ def tables_made_from(packing: dict, boundary_width: float) -> dict:
 def tables_expectation(scene, dem) -> dict:
     """What a scene's ensemble tables must hold: ``made_from`` (:func:`tables_made_from`) and
     the seeds in order."""
-    return {"made_from": tables_made_from(packing_parameters(scene, dem),
-                                          scene["boundary_width"]),
-            "seeds": list(scene["seeds"])}
+    return {
+        "made_from": tables_made_from(packing_parameters(scene, dem), scene["boundary_width"]),
+        "seeds": list(scene["seeds"]),
+    }
 
 
-def check_tables(path, expected: dict, error=ProvenanceError, *, kind: str = "ensemble"
-                 ) -> None:
+def check_tables(path, expected: dict, error=ProvenanceError, *, kind: str = "ensemble") -> None:
     """Refuse a tables file (``kind`` ``"ensemble"`` or a per-seed ``"tables"``) not made as
     ``expected`` (:func:`tables_expectation`; ``seeds`` optional): its identity
     (:func:`check_identity`: scene, and the seed of a per-seed file), its ``made_from``
@@ -187,13 +202,17 @@ def check_tables(path, expected: dict, error=ProvenanceError, *, kind: str = "en
     attrs = read_attrs(path)
     check_identity(path, kind, tables_identity(attrs), error=error)
     if "made_from" not in attrs:
-        raise error(f"{path}: attribute 'made_from' is missing: it does not say what it was "
-                    f"made from (an older version?); delete it and rerun")
+        raise error(
+            f"{path}: attribute 'made_from' is missing: it does not say what it was "
+            f"made from (an older version?); delete it and rerun"
+        )
     check_parameters(path, attrs["made_from"], expected["made_from"], error=error)
     if "seeds" in expected and list(attrs["seeds"]) != list(expected["seeds"]):
-        raise error(f"{path}: holds seeds {attrs['seeds']}, but this run expects "
-                    f"{list(expected['seeds'])}: it comes from another config; delete it and "
-                    f"rerun")
+        raise error(
+            f"{path}: holds seeds {attrs['seeds']}, but this run expects "
+            f"{list(expected['seeds'])}: it comes from another config; delete it and "
+            f"rerun"
+        )
 
 
 def tables_identity(attrs) -> dict:
@@ -211,8 +230,10 @@ def check_fits(path, fits, expected: dict, error=ProvenanceError) -> None:
 
     check_identity(path, "dem_fits", {"scene": fits.raw.get("scene")}, error=error)
     if fits.made_from is None:
-        raise error(f"{path}: field 'made_from' is missing: it does not say what it was made "
-                    f"from; delete it and rerun")
+        raise error(
+            f"{path}: field 'made_from' is missing: it does not say what it was made "
+            f"from; delete it and rerun"
+        )
     check_parameters(path, as_json(fits.made_from), expected, error=error)
 
 
@@ -223,22 +244,30 @@ def theory_identity(path, error=ProvenanceError) -> tuple[dict, dict, bool]:
     from ..formats import h5io
     from ..transport import TheoryFormatError
 
-    with h5io.reading(path, TheoryFormatError), \
-            h5io.open_file(path, TheoryFormatError, "theory") as h5:
+    with (
+        h5io.reading(path, TheoryFormatError),
+        h5io.open_file(path, TheoryFormatError, "theory") as h5,
+    ):
         made = recorded_parameters(h5.attrs, path, error)
         name, mode, kind = (h5.attrs.get(k) for k in ("loading", "mode", "kind"))
     loading = made.get("loading") if isinstance(made.get("loading"), dict) else {}
-    name = str(name) if name else loading.get("name")    # "" or absent: not named by the solve
+    name = str(name) if name else loading.get("name")  # "" or absent: not named by the solve
     if loading.get("name", name) != name:
-        raise error(f"{path}: solved for loading {name!r} but records the parameters of "
-                    f"loading {loading.get('name')!r}; delete it and rerun")
-    identity = {"scene": made.get("scene"), "loading": name,
-                "mode": None if mode is None else str(mode)}
+        raise error(
+            f"{path}: solved for loading {name!r} but records the parameters of "
+            f"loading {loading.get('name')!r}; delete it and rerun"
+        )
+    identity = {
+        "scene": made.get("scene"),
+        "loading": name,
+        "mode": None if mode is None else str(mode),
+    }
     return identity, loading, kind is not None
 
 
-def check_theory_file(path, loadings: dict, *, within_scene: bool = False,
-                      error=ProvenanceError) -> None:
+def check_theory_file(
+    path, loadings: dict, *, within_scene: bool = False, error=ProvenanceError
+) -> None:
     """Refuse a theory file that is not the one its path stands for
     (:func:`check_identity`: scene, loading, mode) or whose loading's ratio or ratio source is
     not the config's (:func:`check_loading`; ``loadings``: :func:`loading_expectation`, None
@@ -249,9 +278,15 @@ def check_theory_file(path, loadings: dict, *, within_scene: bool = False,
         check_loading(path, loading, loadings, mixture=mixture, error=error)
 
 
-def check_theory(path, expected_theory: dict, expected_tables: dict, *,
-                 tables_required: bool, loadings: dict | None = None,
-                 error=ProvenanceError) -> None:
+def check_theory(
+    path,
+    expected_theory: dict,
+    expected_tables: dict,
+    *,
+    tables_required: bool,
+    loadings: dict | None = None,
+    error=ProvenanceError,
+) -> None:
     """Refuse a theory file (already read by :func:`edwards.transport.read_theory`) that is
     not the one its path stands for or not of its loading (:func:`check_theory_file`,
     ``loadings``: :func:`loading_expectation`), whose recorded ``parameters.theory`` differ
@@ -262,24 +297,33 @@ def check_theory(path, expected_theory: dict, expected_tables: dict, *,
     from ..transport import TheoryFormatError
 
     check_theory_file(path, loadings, error=error)
-    with h5io.reading(path, TheoryFormatError), \
-            h5io.open_file(path, TheoryFormatError, "theory") as h5:
+    with (
+        h5io.reading(path, TheoryFormatError),
+        h5io.open_file(path, TheoryFormatError, "theory") as h5,
+    ):
         made = recorded_parameters(h5.attrs, path, error)
         made_from = h5.attrs.get("made_from")
         made_from = json.loads(made_from) if made_from is not None else None
     # every theory setting but ``modes`` (a theory job records its own mode only)
-    check_parameters(path, made.get("theory", {}),
-                     {k: v for k, v in dict(expected_theory).items() if k != "modes"},
-                     what="theory.", error=error)
+    check_parameters(
+        path,
+        made.get("theory", {}),
+        {k: v for k, v in dict(expected_theory).items() if k != "modes"},
+        what="theory.",
+        error=error,
+    )
     if made_from is None and tables_required:
-        raise error(f"{path}: attribute 'made_from' is missing: it does not say which "
-                    f"tables it was solved from; delete it and rerun")
+        raise error(
+            f"{path}: attribute 'made_from' is missing: it does not say which "
+            f"tables it was solved from; delete it and rerun"
+        )
     if made_from is not None:
         check_parameters(path, made_from, expected_tables, error=error)
 
 
-def check_packing(path, expected: dict | None, error=ProvenanceError, *,
-                  within_scene: bool = False) -> dict:
+def check_packing(
+    path, expected: dict | None, error=ProvenanceError, *, within_scene: bool = False
+) -> dict:
     """Refuse a packing file that is not the one its path stands for (:func:`check_identity`:
     the scene and seed of its ``parameters``) or whose recorded ``parameters`` differ from
     ``expected`` (:func:`packing_parameters`; None: the identity only). Returns the recorded
@@ -287,8 +331,10 @@ def check_packing(path, expected: dict | None, error=ProvenanceError, *,
     from ..formats.packing import PackingFormatError
     from ..formats import h5io
 
-    with h5io.reading(path, PackingFormatError), \
-            h5io.open_file(path, PackingFormatError, "packing") as h5:
+    with (
+        h5io.reading(path, PackingFormatError),
+        h5io.open_file(path, PackingFormatError, "packing") as h5,
+    ):
         made = recorded_parameters(h5.attrs, path, error)
     check_identity(path, "packing", made, within_scene=within_scene, error=error)
     if expected is not None:
@@ -320,12 +366,20 @@ def check_inputs(inputs, expect: dict) -> None:
             elif kind == "fits":
                 check_fits(p, read_dem_fits(p), expect["tables"])
             elif kind in THEORY_KINDS:
-                check_theory(p, expect["theory"], expect["tables"],
-                             tables_required=expect["theory"]["fabric"] == "packings",
-                             loadings=expect["loadings"])
+                check_theory(
+                    p,
+                    expect["theory"],
+                    expect["tables"],
+                    tables_required=expect["theory"]["fabric"] == "packings",
+                    loadings=expect["loadings"],
+                )
             elif kind in ("packing", "packings"):
-                check_packing(p, expect["packing"] if "packing" in expect
-                              else expect["tables"]["made_from"]["packing"])
+                check_packing(
+                    p,
+                    expect["packing"]
+                    if "packing" in expect
+                    else expect["tables"]["made_from"]["packing"],
+                )
 
 
 #: The input files of a row of the tradeoff study (:func:`edwards.studies.tradeoff.study_table`):
@@ -339,8 +393,9 @@ def check_study(rows, expect: dict) -> None:
     of :data:`STUDY_INPUTS`); a scene without an expectation is an error of the caller
     (KeyError)."""
     for r in rows:
-        check_inputs({kind: r[key] for kind, key in STUDY_INPUTS.items() if r.get(key)},
-                     expect[r["scene"]])
+        check_inputs(
+            {kind: r[key] for kind, key in STUDY_INPUTS.items() if r.get(key)}, expect[r["scene"]]
+        )
 
 
 def expectation(kinds, scene, dem, loadings=None) -> dict:
@@ -384,8 +439,9 @@ def read_checked_packing(path, seed: int, expected: dict):
 
     packing = read_packing(path)
     if int(packing.attrs["seed"]) != int(seed):
-        raise PackingFormatError(f"{path}: attribute 'seed' = {packing.attrs['seed']} but the "
-                                 f"file name says seed {seed}")
+        raise PackingFormatError(
+            f"{path}: attribute 'seed' = {packing.attrs['seed']} but the file name says seed {seed}"
+        )
     # the packing its path stands for (scene and seed), made by this config (a packing of an
     # edited config, e.g. renamed over the new one by an orphan job of an interrupted run, is
     # refused naming the file and the key)

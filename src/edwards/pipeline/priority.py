@@ -29,8 +29,14 @@ THEORY_STARTUP_S = 4.0
 #: check, a by-Z job with its populations) on a shared 2-core machine,
 #: perf/bench_theory_floor.md (``separable_geometric``, which iterates plainly: the plain
 #: separable job's cost there). Only the order matters for priorities.
-THEORY_S_PER_MSTATE = {"full": 12.0, "separable": 11.0, "separable_geometric": 27.0,
-                       "full_by_z": 61.0, "separable_by_z": 57.0, "dem_p_by_z": 8.0}
+THEORY_S_PER_MSTATE = {
+    "full": 12.0,
+    "separable": 11.0,
+    "separable_geometric": 27.0,
+    "full_by_z": 61.0,
+    "separable_by_z": 57.0,
+    "dem_p_by_z": 8.0,
+}
 
 
 def register(rule: str, model: Callable[[Mapping, Mapping], float]) -> None:
@@ -45,8 +51,8 @@ def theory_cost(scene_cfg: Mapping, wildcards: Mapping) -> float:
     ``theory:`` block is ``scene_cfg["theory"]``; ValueError naming an unknown mode."""
     mode = wildcards["mode"]
     if mode not in THEORY_S_PER_MSTATE:
-        _modes.get(mode)        # ValueError for a mode that is not registered at all
-        per = max(THEORY_S_PER_MSTATE.values())     # a new mode: assume it is long
+        _modes.get(mode)  # ValueError for a mode that is not registered at all
+        per = max(THEORY_S_PER_MSTATE.values())  # a new mode: assume it is long
     else:
         per = THEORY_S_PER_MSTATE[mode]
     th = scene_cfg["theory"]

@@ -48,11 +48,10 @@ def live_processes(workdir: str | Path, proc: str | Path = "/proc") -> list[tupl
         try:
             cwd = Path(os.readlink(entry / "cwd")).resolve()
             args = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:       # gone, a zombie, or another user's process
+        except OSError:  # gone, a zombie, or another user's process
             continue
         if cwd == workdir and any(b"snakemake" in a for a in args):
-            found.append((int(entry.name), " ".join(a.decode(errors="replace")
-                                                    for a in args if a)))
+            found.append((int(entry.name), " ".join(a.decode(errors="replace") for a in args if a)))
     return found
 
 
@@ -83,17 +82,23 @@ def main(argv: list[str] | None = None) -> int:
     try:
         alive = live_processes(Path.cwd())
     except OSError as exc:
-        print(f"edwards.pipeline.recover: cannot list the processes of this machine ({exc}); "
-              f"make sure no snakemake run or job of this folder is alive, then run "
-              f"`snakemake --unlock` and `snakemake --rerun-incomplete` yourself", file=sys.stderr)
+        print(
+            f"edwards.pipeline.recover: cannot list the processes of this machine ({exc}); "
+            f"make sure no snakemake run or job of this folder is alive, then run "
+            f"`snakemake --unlock` and `snakemake --rerun-incomplete` yourself",
+            file=sys.stderr,
+        )
         return 2
     if alive:
         lines = "\n".join(f"  {pid}  {cmd[:160]}" for pid, cmd in alive)
-        print(f"edwards.pipeline.recover: refused: {len(alive)} process(es) of this workflow are "
-              f"still alive (a run, or jobs of a killed run finishing as orphans):\n{lines}\n"
-              f"Wait until they end (an orphan job completes its output), or stop them with "
-              f"`kill PID` (a killed job leaves no output under its final name); then run this "
-              f"command again.", file=sys.stderr)
+        print(
+            f"edwards.pipeline.recover: refused: {len(alive)} process(es) of this workflow are "
+            f"still alive (a run, or jobs of a killed run finishing as orphans):\n{lines}\n"
+            f"Wait until they end (an orphan job completes its output), or stop them with "
+            f"`kill PID` (a killed job leaves no output under its final name); then run this "
+            f"command again.",
+            file=sys.stderr,
+        )
         return 2
     snakemake = [sys.executable, "-m", "snakemake"]
     code = subprocess.run([*snakemake, "--unlock", *argv]).returncode

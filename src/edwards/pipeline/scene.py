@@ -34,8 +34,16 @@ from .config import DEM_PARAMETERS, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
 from ..base.isotropy import ISOTROPIC_RTOL, is_anisotropic  # noqa: F401  (the one predicate)
 from ..transport import modes as _modes
 
-__all__ = ["ISOTROPIC_RTOL", "STRESS_RATIO_DEFAULT", "Scene", "anisotropic_loading", "dem_spec",
-           "figure_loading", "is_anisotropic", "stress_ratio"]
+__all__ = [
+    "ISOTROPIC_RTOL",
+    "STRESS_RATIO_DEFAULT",
+    "Scene",
+    "anisotropic_loading",
+    "dem_spec",
+    "figure_loading",
+    "is_anisotropic",
+    "stress_ratio",
+]
 
 
 def stress_ratio(scene: Mapping) -> float:
@@ -65,15 +73,17 @@ def dem_spec(scene: Mapping, dem: Mapping) -> dict:
         elif k == "minimiser":
             spec[k] = scene.get("minimiser", MINIMISER_DEFAULT)
         elif k not in src:
-            raise KeyError(f"{'scene' if where == 'scene' else 'dem'} key {k!r} is missing "
-                           f"(a DEM parameter)")
+            raise KeyError(
+                f"{'scene' if where == 'scene' else 'dem'} key {k!r} is missing (a DEM parameter)"
+            )
         else:
             spec[k] = src[k]
     return spec
 
 
-def anisotropic_loading(ratio_targets: Sequence = (), stress_ratio: float | None = None,
-                        packing_ratios: Sequence = ()) -> bool:
+def anisotropic_loading(
+    ratio_targets: Sequence = (), stress_ratio: float | None = None, packing_ratios: Sequence = ()
+) -> bool:
     r"""The one anisotropy decision (module docstring): True if any of the figure loading's
     ratio targets :math:`\langle w_x\rangle/\langle w_y\rangle` (``ratio_targets``: one per
     theory mode, or the loading's configured ratio), the scene's ``stress_ratio``
@@ -82,8 +92,9 @@ def anisotropic_loading(ratio_targets: Sequence = (), stress_ratio: float | None
     is not a number (``from_tables``, :data:`edwards.transport.anisotropy.FROM_TABLES`: the DEM's
     measured ratio) counts as anisotropic."""
     targets = list(ratio_targets)
-    if any(r is not None and (isinstance(r, bool) or not isinstance(r, numbers.Real))
-           for r in targets):
+    if any(
+        r is not None and (isinstance(r, bool) or not isinstance(r, numbers.Real)) for r in targets
+    ):
         return True
     return is_anisotropic(stress_ratio, *targets, *packing_ratios)
 
@@ -129,8 +140,10 @@ class Scene:
         defined = config.get("loadings", {})
         for lname in loadings:
             if lname not in defined:
-                raise ValueError(f"scenes.{name}.loadings: loading {lname!r} is not defined "
-                                 f"under `loadings:` (defined: {sorted(defined)})")
+                raise ValueError(
+                    f"scenes.{name}.loadings: loading {lname!r} is not defined "
+                    f"under `loadings:` (defined: {sorted(defined)})"
+                )
         modes = tuple(sc["theory"]["modes"])
         for m in modes:
             try:
@@ -140,7 +153,15 @@ class Scene:
         ratio = stress_ratio(sc)
         fig = figure_loading(loadings)
         aniso = anisotropic_loading([(defined.get(fig) or {}).get("ratio", 1.0)], ratio)
-        return cls(name=name, scene=sc, seeds=tuple(sc["seeds"]),
-                   loadings=loadings, modes=modes, stress_ratio=ratio, anisotropic=aniso,
-                   headline_mode=_modes.headline(modes), figure_loading=fig,
-                   dem=dem_spec(sc, config.get("dem", {})))
+        return cls(
+            name=name,
+            scene=sc,
+            seeds=tuple(sc["seeds"]),
+            loadings=loadings,
+            modes=modes,
+            stress_ratio=ratio,
+            anisotropic=aniso,
+            headline_mode=_modes.headline(modes),
+            figure_loading=fig,
+            dem=dem_spec(sc, config.get("dem", {})),
+        )

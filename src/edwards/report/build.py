@@ -66,35 +66,58 @@ class ReportInputs:
 def build(inp: ReportInputs) -> M.Report:
     """The report's model from its inputs (module docstring)."""
     fig_th = inp.theories.get(inp.figure_loading, {})
-    aniso = anisotropic_loading([r.ratio_target for r in fig_th.values()],
-                                stress_ratio(inp.scene_parameters),
-                                [s["stress_ratio"] for s in inp.stress])
-    tables = sections.table_inputs(inp.grains, inp.contacts, fig_th, inp.stress,
-                                     anisotropic=aniso, n_bootstrap=inp.n_bootstrap,
-                                     seed=inp.seed)
-    by_z = byz.section(inp.grains, inp.contacts, inp.dem_fits,
-                       inp.mixtures.get(inp.figure_loading, {}))
-    fne_sec = fne.section(inp.fne_summary, M.to_json(by_z) if by_z else None,
-                          inp.dem_fits.pf_features.get("p0"))
+    aniso = anisotropic_loading(
+        [r.ratio_target for r in fig_th.values()],
+        stress_ratio(inp.scene_parameters),
+        [s["stress_ratio"] for s in inp.stress],
+    )
+    tables = sections.table_inputs(
+        inp.grains,
+        inp.contacts,
+        fig_th,
+        inp.stress,
+        anisotropic=aniso,
+        n_bootstrap=inp.n_bootstrap,
+        seed=inp.seed,
+    )
+    by_z = byz.section(
+        inp.grains, inp.contacts, inp.dem_fits, inp.mixtures.get(inp.figure_loading, {})
+    )
+    fne_sec = fne.section(
+        inp.fne_summary, M.to_json(by_z) if by_z else None, inp.dem_fits.pf_features.get("p0")
+    )
     return sections.build_report(
-        inp.dem_fits, dict(inp.theories), scene=inp.scene,
-        scene_parameters=inp.scene_parameters, loadings=inp.loadings,
-        figure_loading=inp.figure_loading, shapes=tables["shapes"],
-        sensitivity=inp.sensitivity, packings=inp.packings, timings=inp.timings,
-        versions=inp.versions, git_commit=inp.git_commit, theory_commits=inp.theory_commits,
-        anisotropy_inputs=tables["anisotropy_inputs"], verdicts=tables["verdicts"],
-        theory_by_z=by_z or None, fne=fne_sec or None,
-        z_reference=sections.z_reference(inp.pressure_study, inp.scene_parameters))
+        inp.dem_fits,
+        dict(inp.theories),
+        scene=inp.scene,
+        scene_parameters=inp.scene_parameters,
+        loadings=inp.loadings,
+        figure_loading=inp.figure_loading,
+        shapes=tables["shapes"],
+        sensitivity=inp.sensitivity,
+        packings=inp.packings,
+        timings=inp.timings,
+        versions=inp.versions,
+        git_commit=inp.git_commit,
+        theory_commits=inp.theory_commits,
+        anisotropy_inputs=tables["anisotropy_inputs"],
+        verdicts=tables["verdicts"],
+        theory_by_z=by_z or None,
+        fne=fne_sec or None,
+        z_reference=sections.z_reference(inp.pressure_study, inp.scene_parameters),
+    )
 
 
-def write(report: M.Report, json_path: str | Path, md_path: str | Path,
-          html_path: str | Path) -> str:
+def write(
+    report: M.Report, json_path: str | Path, md_path: str | Path, html_path: str | Path
+) -> str:
     """Write ``fit_parameters.json`` (:func:`edwards.report.model.to_json`, schema-checked),
     ``report.md`` (:func:`edwards.report.markdown.render`) and its HTML page; returns the
     markdown text."""
     sections.write_json(report, json_path)
     md = markdown.render(report)
     atomic.write_text(md_path, md)
-    atomic.write_text(html_path,
-                      report_html.markdown_page(md, f"Fit parameters: scene {report.scene}"))
+    atomic.write_text(
+        html_path, report_html.markdown_page(md, f"Fit parameters: scene {report.scene}")
+    )
     return md

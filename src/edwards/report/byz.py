@@ -53,12 +53,25 @@ _SIGMA = _headline.headline("sigma")
 QUANTITIES = (
     ("sd_s", "sd(s)", "sigma_sd", None, "sigma", "sd", lambda z: 1.0 / z),
     ("sigma", f"sigma (form, {_SIGMA})", "sigma", _SIGMA, "sigma", _SIGMA, lambda z: 1.0 / z),
-    ("beta", f"beta ({_BETA}, headline)", "beta", _BETA, "beta", _BETA,
-     lambda z: 2.0 * z - 4.0),
-    ("beta_lsq_log", "beta (lsq_log)", "beta", "lsq_log", "beta", "lsq_log",
-     lambda z: 2.0 * z - 4.0),
-    ("beta_moments", "beta (moments)", "beta", "moments", "beta", "moments",
-     lambda z: 2.0 * z - 4.0),
+    ("beta", f"beta ({_BETA}, headline)", "beta", _BETA, "beta", _BETA, lambda z: 2.0 * z - 4.0),
+    (
+        "beta_lsq_log",
+        "beta (lsq_log)",
+        "beta",
+        "lsq_log",
+        "beta",
+        "lsq_log",
+        lambda z: 2.0 * z - 4.0,
+    ),
+    (
+        "beta_moments",
+        "beta (moments)",
+        "beta",
+        "moments",
+        "beta",
+        "moments",
+        lambda z: 2.0 * z - 4.0,
+    ),
 )
 #: Quantities of s, fixed at Z = 3 by the fabric: a grain with three contacts has its forces,
 #: hence its s, fixed by the contact directions up to one scale, so every measure gives the
@@ -88,14 +101,17 @@ def shape_rows(grains: pd.DataFrame, contacts: pd.DataFrame, mixtures: Mapping, 
         for name in ("P_s", "P_t"):
             if str(z) not in samples[name]:
                 continue
-            row = {"z": int(z), "variable": name, "theory": {},
-                   "fixed_by_fabric": fixed_by_fabric(name, z)}
+            row = {
+                "z": int(z),
+                "variable": name,
+                "theory": {},
+                "fixed_by_fabric": fixed_by_fabric(name, z),
+            }
             for mode, res in mixtures.items():
                 pop = res.populations.get(z)
                 if pop is None:
                     continue
-                dens, edges = ((pop.P_s, res.s_edges) if name == "P_s"
-                               else (pop.P_t, res.t_edges))
+                dens, edges = (pop.P_s, res.s_edges) if name == "P_s" else (pop.P_t, res.t_edges)
                 v = verdicts.theory_vs_population(dens, edges, name, samples[name], str(z))
                 row["theory"][mode] = v.as_dict()
                 row["noise_floor"] = v.thresholds.get("noise_floor")
@@ -105,8 +121,9 @@ def shape_rows(grains: pd.DataFrame, contacts: pd.DataFrame, mixtures: Mapping, 
     return rows
 
 
-def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits,
-            mixtures: Mapping) -> dict:
+def section(
+    grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits, mixtures: Mapping
+) -> dict:
     """The section as a JSON-able dict: ``populations`` (per Z: fraction, fabric sizes, flags),
     ``rows`` (per Z and quantity: DEM, theory per mode, paper), ``shapes``
     (:func:`shape_rows`), ``modes`` (per mode: closure, convergence, multiplier, the scaling
@@ -119,9 +136,13 @@ def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits,
     for z in zs:
         r = next(r for r in mixtures.values() if z in r.populations)
         p = r.populations[z]
-        pops[str(z)] = {"fraction": p.fraction, "n_fabrics": p.n_fabrics,
-                        "n_available": p.n_available, "small_sample": bool(p.small_sample),
-                        "n_fabrics_dropped": p.n_fabrics_dropped}
+        pops[str(z)] = {
+            "fraction": p.fraction,
+            "n_fabrics": p.n_fabrics,
+            "n_available": p.n_available,
+            "small_sample": bool(p.small_sample),
+            "n_fabrics_dropped": p.n_fabrics_dropped,
+        }
     rows = []
     for key, label, dgroup, dest, tgroup, test, paper in QUANTITIES:
         for z in zs:
@@ -130,22 +151,45 @@ def section(grains: pd.DataFrame, contacts: pd.DataFrame, dem_fits: DemFits,
                 p = res.populations.get(z)
                 if p is None:
                     continue
-                th[mode] = {"value": finite(getattr(p, tgroup).get(test)),
-                            "spread": finite(p.spread.get(f"{tgroup}_{test}", np.nan))}
-            rows.append({"quantity": key, "label": label, "z": int(z),
-                         "dem": _dem_value(dem_fits, dgroup, dest, z), "theory": th,
-                         "paper": paper(z)})
-    modes = {m: {"closure": r.closure, "converged": bool(r.converged),
-                 "iterations": int(r.iterations), "lambda": r.lambda_, "mean_z": r.mean_z,
-                 "identity_lhs": r.identity_lhs, "identity_rhs": r.identity_rhs,
-                 "convergence": getattr(r, "convergence", None),
-                 "refinement": getattr(r, "refinement", None)}
-             for m, r in mixtures.items()}
+                th[mode] = {
+                    "value": finite(getattr(p, tgroup).get(test)),
+                    "spread": finite(p.spread.get(f"{tgroup}_{test}", np.nan)),
+                }
+            rows.append(
+                {
+                    "quantity": key,
+                    "label": label,
+                    "z": int(z),
+                    "dem": _dem_value(dem_fits, dgroup, dest, z),
+                    "theory": th,
+                    "paper": paper(z),
+                }
+            )
+    modes = {
+        m: {
+            "closure": r.closure,
+            "converged": bool(r.converged),
+            "iterations": int(r.iterations),
+            "lambda": r.lambda_,
+            "mean_z": r.mean_z,
+            "identity_lhs": r.identity_lhs,
+            "identity_rhs": r.identity_rhs,
+            "convergence": getattr(r, "convergence", None),
+            "refinement": getattr(r, "refinement", None),
+        }
+        for m, r in mixtures.items()
+    }
     excluded = {str(z): n for r in mixtures.values() for z, n in r.excluded.items()}
-    out = {"primary_mode": PRIMARY_MODE, "populations": pops, "rows": rows,
-           "shapes": shape_rows(grains, contacts, mixtures, zs), "modes": modes,
-           "excluded": excluded, "headline": dict(_headline.HEADLINE),
-           "beta_slope": beta_slope(grains, [z for z in zs if str(z) in sig])}
+    out = {
+        "primary_mode": PRIMARY_MODE,
+        "populations": pops,
+        "rows": rows,
+        "shapes": shape_rows(grains, contacts, mixtures, zs),
+        "modes": modes,
+        "excluded": excluded,
+        "headline": dict(_headline.HEADLINE),
+        "beta_slope": beta_slope(grains, [z for z in zs if str(z) in sig]),
+    }
     out["answer"] = answer(out)
     return out
 
@@ -160,8 +204,15 @@ def _slope(zs, vals):
     return float(np.polyfit(z, v, 1)[0])
 
 
-def judge(theory: float | None, spread: float | None, dem: float | None, ci,
-          half_distance: float | None, *, fixed: bool = False) -> dict:
+def judge(
+    theory: float | None,
+    spread: float | None,
+    dem: float | None,
+    ci,
+    half_distance: float | None,
+    *,
+    fixed: bool = False,
+) -> dict:
     r"""The theory's value against the DEM's, judged by intervals: ``agrees`` when the
     difference is within the combined 95% half width :math:`h = \sqrt{h_{DEM}^2 + (1.96\,
     s_{th})^2}` (:math:`h_{DEM}` the DEM interval's half on the theory's side, :math:`s_{th}`
@@ -175,11 +226,22 @@ def judge(theory: float | None, spread: float | None, dem: float | None, ci,
     if ci and ci[0] is not None and ci[1] is not None:
         h_dem = (ci[1] - dem) if d > 0 else (dem - ci[0])
     h = None if h_dem is None else math.hypot(h_dem, 1.96 * (spread or 0.0))
-    code = (AGREES if h is not None and abs(d) <= h else
-            CLOSE if half_distance is not None and abs(d) < half_distance else DISAGREES)
-    return {"verdict": code, "difference": d, "half_width": h, "half_distance": half_distance,
-            "in_half_widths": None if not h else abs(d) / h, "fixed_by_fabric": bool(fixed),
-            "counted": not fixed}
+    code = (
+        AGREES
+        if h is not None and abs(d) <= h
+        else CLOSE
+        if half_distance is not None and abs(d) < half_distance
+        else DISAGREES
+    )
+    return {
+        "verdict": code,
+        "difference": d,
+        "half_width": h,
+        "half_distance": half_distance,
+        "in_half_widths": None if not h else abs(d) / h,
+        "fixed_by_fabric": bool(fixed),
+        "counted": not fixed,
+    }
 
 
 def pattern(sec: Mapping, quantity: str, mode: str) -> dict:
@@ -196,31 +258,51 @@ def pattern(sec: Mapping, quantity: str, mode: str) -> dict:
     for i, r in enumerate(rows):
         if th[i] is None or dem[i] is None:
             continue
-        nb = [abs(dem[j] - dem[i]) for j in (i - 1, i + 1)
-              if 0 <= j < len(rows) and dem[j] is not None]
+        nb = [
+            abs(dem[j] - dem[i])
+            for j in (i - 1, i + 1)
+            if 0 <= j < len(rows) and dem[j] is not None
+        ]
         half = 0.5 * min(nb) if nb else None
-        j = judge(th[i], sp[i], dem[i], r["dem"].get("ci95"), half,
-                  fixed=fixed_by_fabric(quantity, r["z"]))
+        j = judge(
+            th[i],
+            sp[i],
+            dem[i],
+            r["dem"].get("ci95"),
+            half,
+            fixed=fixed_by_fabric(quantity, r["z"]),
+        )
         close.append({"z": r["z"], "within": j["verdict"] == AGREES, **j})
     counted = [c for c in close if c["counted"]]
-    return {"z": zs, "theory": th, "dem": dem, "paper": [r["paper"] for r in rows],
-            "slope_theory": _slope(zs, th), "slope_dem": _slope(zs, dem),
-            "slope_paper": _slope(zs, [r["paper"] for r in rows]), "close": close,
-            "n_within": sum(c["verdict"] == AGREES for c in counted),
-            "n_close": sum(c["verdict"] == CLOSE for c in counted),
-            "n_judged": len(counted)}
+    return {
+        "z": zs,
+        "theory": th,
+        "dem": dem,
+        "paper": [r["paper"] for r in rows],
+        "slope_theory": _slope(zs, th),
+        "slope_dem": _slope(zs, dem),
+        "slope_paper": _slope(zs, [r["paper"] for r in rows]),
+        "close": close,
+        "n_within": sum(c["verdict"] == AGREES for c in counted),
+        "n_close": sum(c["verdict"] == CLOSE for c in counted),
+        "n_judged": len(counted),
+    }
 
 
-def beta_slope(grains: pd.DataFrame, zs, *, n_bootstrap: int = verdicts.N_BOOTSTRAP,
-               seed: int = 0) -> dict:
+def beta_slope(
+    grains: pd.DataFrame, zs, *, n_bootstrap: int = verdicts.N_BOOTSTRAP, seed: int = 0
+) -> dict:
     """The DEM's slope of the headline beta against Z over the populations ``zs`` with its
     bootstrap interval over packings (:func:`edwards.stats.bootstrap.slope_over_packings`:
     unweighted, the populations of one packing resampled together)."""
     nr = ~grains["rattler"].to_numpy(bool)
     z = grains["z"].to_numpy(np.int64)
     t, g = grains["t"].to_numpy(np.float64), grains["seed"].to_numpy()
-    pops = {int(k): (t[nr & (z == int(k))], g[nr & (z == int(k))]) for k in zs
-            if np.sum(nr & (z == int(k))) >= 2}
+    pops = {
+        int(k): (t[nr & (z == int(k))], g[nr & (z == int(k))])
+        for k in zs
+        if np.sum(nr & (z == int(k))) >= 2
+    }
 
     def est(x, w):
         f = _fits.fit_beta(x, w, _BETA)
@@ -228,8 +310,9 @@ def beta_slope(grains: pd.DataFrame, zs, *, n_bootstrap: int = verdicts.N_BOOTST
 
     if len(pops) < 2:
         return {"slope": None, "ci95": None, "values": {}, "n_bootstrap": 0, "by": None}
-    return bootstrap.slope_over_packings(pops, est, n_bootstrap=n_bootstrap,
-                                         rng=np.random.default_rng(seed))
+    return bootstrap.slope_over_packings(
+        pops, est, n_bootstrap=n_bootstrap, rng=np.random.default_rng(seed)
+    )
 
 
 def slope_verdicts(slope: Mapping, theory_slope: float | None, paper: float = 2.0) -> dict:
@@ -252,10 +335,14 @@ def _fmt(v):
 def _per_z(p: Mapping) -> str:
     return "; ".join(
         f"Z={c['z']}: {c['verdict']}"
-        + ("" if c.get("half_width") is None else
-           f" ({c['difference']:+.3f} against ±{c['half_width']:.3f})")
+        + (
+            ""
+            if c.get("half_width") is None
+            else f" ({c['difference']:+.3f} against ±{c['half_width']:.3f})"
+        )
         + (" — fixed by the fabric, not evidence" if c.get("fixed_by_fabric") else "")
-        for c in p["close"])
+        for c in p["close"]
+    )
 
 
 def answer(sec: Mapping) -> str:
@@ -272,15 +359,21 @@ def answer(sec: Mapping) -> str:
     ci = sl.get("ci95")
     slz = {int(z) for z in sl.get("values") or {}}
     # the theory's slope over the populations of the DEM's slope (like for like)
-    th_slope = (_slope([z for z in b["z"] if z in slz],
-                       [v for z, v in zip(b["z"], b["theory"]) if z in slz])
-                if slz else b["slope_theory"])
-    sv = slope_verdicts(sl, th_slope) if sl else {"paper": NOT_JUDGED,
-                                                  "theory": NOT_JUDGED}
+    th_slope = (
+        _slope(
+            [z for z in b["z"] if z in slz], [v for z, v in zip(b["z"], b["theory"]) if z in slz]
+        )
+        if slz
+        else b["slope_theory"]
+    )
+    sv = slope_verdicts(sl, th_slope) if sl else {"paper": NOT_JUDGED, "theory": NOT_JUDGED}
     over = f" over Z = {', '.join(str(z) for z in sorted(slz))}" if slz else ""
-    dem_slope = (f"{_fmt(sl.get('slope'))} [{_fmt(ci[0])}, {_fmt(ci[1])}] in the DEM "
-                 f"(unweighted least squares, 95% bootstrap interval over packings)"
-                 if ci else f"{_fmt(b['slope_dem'])} in the DEM (no interval)")
+    dem_slope = (
+        f"{_fmt(sl.get('slope'))} [{_fmt(ci[0])}, {_fmt(ci[1])}] in the DEM "
+        f"(unweighted least squares, 95% bootstrap interval over packings)"
+        if ci
+        else f"{_fmt(b['slope_dem'])} in the DEM (no interval)"
+    )
     return (
         f"Edwards' measure inside the single-grain closure (grains independent, one shared "
         f"P_fθ) on the packings' own mixed-Z fabric ({mode}) gives beta "
@@ -299,16 +392,17 @@ def answer(sec: Mapping) -> str:
         f"{', '.join(_fmt(v) for v in sd['dem'])}, paper 1/Z; {sd['n_within']} of "
         f"{sd['n_judged']} within the intervals: {_per_z(sd)}). Shapes, {mode}: "
         + "; ".join(f"{name} {_shape_counts(sec, name, mode)}" for name in ("P_s", "P_t"))
-        + ".")
+        + "."
+    )
 
 
 def _shape_counts(sec: Mapping, name: str, mode: str) -> str:
     rows = [r for r in sec.get("shapes", ()) if r["variable"] == name and mode in r["theory"]]
     codes = [r["theory"][mode]["verdict"] for r in rows if not r.get("fixed_by_fabric")]
     fixed = [r["z"] for r in rows if r.get("fixed_by_fabric")]
-    return (", ".join(f"{codes.count(c)} {c}" for c in verdicts.JUDGED
-                      if codes.count(c)) or NOT_JUDGED) + (
-        f" (Z = {', '.join(map(str, fixed))} fixed by the fabric, not counted)" if fixed else "")
+    return (
+        ", ".join(f"{codes.count(c)} {c}" for c in verdicts.JUDGED if codes.count(c)) or NOT_JUDGED
+    ) + (f" (Z = {', '.join(map(str, fixed))} fixed by the fabric, not counted)" if fixed else "")
 
 
 def _cell(d: Mapping | None) -> str:
@@ -327,67 +421,99 @@ def render(sec: Mapping) -> list[str]:
     if not sec:
         return []
     modes = list(sec["modes"])
-    L = ["## The theory by coordination number", "",
-         "Edwards' density of single-grain states solved for every coordination number of the "
-         "packings in the DEM's proportions (one shared P_fθ over contact ends, one multiplier; "
-         "edwards.transport.mixture). Theory values: ± is the bootstrap spread over the "
-         f"population's fabrics. Primary mode of the answer: `{sec['primary_mode']}`; "
-         "`dem_p_by_z` is a diagnostic (the DEM's measured P_fθ inserted once, not "
-         "self-consistent).", "", f"**Answer.** {sec['answer']}", ""]
+    L = [
+        "## The theory by coordination number",
+        "",
+        "Edwards' density of single-grain states solved for every coordination number of the "
+        "packings in the DEM's proportions (one shared P_fθ over contact ends, one multiplier; "
+        "edwards.transport.mixture). Theory values: ± is the bootstrap spread over the "
+        f"population's fabrics. Primary mode of the answer: `{sec['primary_mode']}`; "
+        "`dem_p_by_z` is a diagnostic (the DEM's measured P_fθ inserted once, not "
+        "self-consistent).",
+        "",
+        f"**Answer.** {sec['answer']}",
+        "",
+    ]
     L += ["| Z | x_Z | fabrics (of DEM grains) | small sample |", "|---|---|---|---|"]
     for z, p in sec["populations"].items():
-        L.append(f"| {z} | {p['fraction']:.4f} | {p['n_fabrics']} ({p['n_available']}) | "
-                 f"{'yes' if p['small_sample'] else 'no'} |")
+        L.append(
+            f"| {z} | {p['fraction']:.4f} | {p['n_fabrics']} ({p['n_available']}) | "
+            f"{'yes' if p['small_sample'] else 'no'} |"
+        )
     if sec["excluded"]:
-        L += ["", "Not solved (DEM grains): " + ", ".join(f"Z = {z}: {n}" for z, n in
-                                                         sec["excluded"].items())]
-    L += ["", "| quantity | Z | DEM [95%] | " + " | ".join(f"theory {m}" for m in modes)
-          + " | paper |", "|---|---|---|" + "---|" * len(modes) + "---|"]
+        L += [
+            "",
+            "Not solved (DEM grains): "
+            + ", ".join(f"Z = {z}: {n}" for z, n in sec["excluded"].items()),
+        ]
+    L += [
+        "",
+        "| quantity | Z | DEM [95%] | " + " | ".join(f"theory {m}" for m in modes) + " | paper |",
+        "|---|---|---|" + "---|" * len(modes) + "---|",
+    ]
     for r in sec["rows"]:
-        L.append(f"| {r['label']} | {r['z']} | {_cell(r['dem'])} | "
-                 + " | ".join(_cell(r["theory"].get(m)) for m in modes)
-                 + f" | {r['paper']:.3f} |")
-    L += ["", "Theory against DEM per population (edwards.report.byz.judge): *agrees* = the "
-          "difference within the combined 95% half width √(h_DEM² + (1.96 s_th)²) (h_DEM the "
-          "DEM interval's half on the theory's side, s_th the theory's spread over fabrics), "
-          "*close* = within half the distance to the nearest neighbouring DEM population, "
-          "*disagrees* = beyond. s at Z = 3 (sd(s), sigma, P_s) is fixed by the fabric — a "
-          "three-contact grain's forces are fixed by its contact directions up to one scale — "
-          "so every measure gives it: shown, flagged, not counted.", ""]
+        L.append(
+            f"| {r['label']} | {r['z']} | {_cell(r['dem'])} | "
+            + " | ".join(_cell(r["theory"].get(m)) for m in modes)
+            + f" | {r['paper']:.3f} |"
+        )
+    L += [
+        "",
+        "Theory against DEM per population (edwards.report.byz.judge): *agrees* = the "
+        "difference within the combined 95% half width √(h_DEM² + (1.96 s_th)²) (h_DEM the "
+        "DEM interval's half on the theory's side, s_th the theory's spread over fabrics), "
+        "*close* = within half the distance to the nearest neighbouring DEM population, "
+        "*disagrees* = beyond. s at Z = 3 (sd(s), sigma, P_s) is fixed by the fabric — a "
+        "three-contact grain's forces are fixed by its contact directions up to one scale — "
+        "so every measure gives it: shown, flagged, not counted.",
+        "",
+    ]
     sl = sec.get("beta_slope") or {}
     if sl.get("ci95"):
-        L += [f"Slope of beta ({sec.get('headline', {}).get('beta', 'mle')}) against Z, DEM: "
-              f"{sl['slope']:.3f} [{sl['ci95'][0]:.3f}, {sl['ci95'][1]:.3f}] (unweighted least "
-              f"squares over Z = {', '.join(str(z) for z in sl['values'])}; 95% bootstrap "
-              f"interval, {sl['n_bootstrap']} replicates resampling {sl['by']}, every "
-              "population refitted).", ""]
-    L += ["Shapes (edwards.report.verdicts.theory_vs_population): L1 between the theory's and the "
-          "DEM's P_s and P_t (t/⟨t⟩_Z) on the DEM's bins, judged against the population's upper "
-          "noise (the noise floor: the mean over the splits of its packings into halves, "
-          "corrected to the full sample) and half the distance to the nearest significant "
-          "neighbouring Z population; each cell: L1, verdict.", "",
-          "| Z | P | noise floor | neighbour distance | " + " | ".join(modes) + " |",
-          "|---|---|---|---|" + "---|" * len(modes)]
+        L += [
+            f"Slope of beta ({sec.get('headline', {}).get('beta', 'mle')}) against Z, DEM: "
+            f"{sl['slope']:.3f} [{sl['ci95'][0]:.3f}, {sl['ci95'][1]:.3f}] (unweighted least "
+            f"squares over Z = {', '.join(str(z) for z in sl['values'])}; 95% bootstrap "
+            f"interval, {sl['n_bootstrap']} replicates resampling {sl['by']}, every "
+            "population refitted).",
+            "",
+        ]
+    L += [
+        "Shapes (edwards.report.verdicts.theory_vs_population): L1 between the theory's and the "
+        "DEM's P_s and P_t (t/⟨t⟩_Z) on the DEM's bins, judged against the population's upper "
+        "noise (the noise floor: the mean over the splits of its packings into halves, "
+        "corrected to the full sample) and half the distance to the nearest significant "
+        "neighbouring Z population; each cell: L1, verdict.",
+        "",
+        "| Z | P | noise floor | neighbour distance | " + " | ".join(modes) + " |",
+        "|---|---|---|---|" + "---|" * len(modes),
+    ]
     fmt = lambda v: "n/a" if v is None else f"{v:.3f}"  # noqa: E731
     for r in sec["shapes"]:
         cells = []
         for m in modes:
             v = r["theory"].get(m)
-            cells.append("n/a" if v is None else
-                         f"{fmt(v['distances'].get('l1'))} {v['verdict']}")
-        L.append(f"| {r['z']} | {r['variable']} | {fmt(r.get('noise_floor'))} | "
-                 f"{fmt(r.get('scale'))} | " + " | ".join(cells) + " |")
-    L += ["", "| mode | closure | converged | iterations | λ⟨f⟩ | mean Z | λ⟨t⟩ | (⟨Z⟩ − 4)/2 "
-          "| J | refinement (worst change against its threshold) |",
-          "|---|---|---|---|---|---|---|---|---|---|"]
+            cells.append("n/a" if v is None else f"{fmt(v['distances'].get('l1'))} {v['verdict']}")
+        L.append(
+            f"| {r['z']} | {r['variable']} | {fmt(r.get('noise_floor'))} | "
+            f"{fmt(r.get('scale'))} | " + " | ".join(cells) + " |"
+        )
+    L += [
+        "",
+        "| mode | closure | converged | iterations | λ⟨f⟩ | mean Z | λ⟨t⟩ | (⟨Z⟩ − 4)/2 "
+        "| J | refinement (worst change against its threshold) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for m, d in sec["modes"].items():
         conv, ref = d.get("convergence") or {}, d.get("refinement")
         J = conv.get("J")
         rtxt = _refinement_cell(ref)
-        L.append(f"| {m} | {d['closure']} | {d['converged']} | {d['iterations']} | "
-                 f"{d['lambda']:.5f} | {d['mean_z']:.4f} | {d['identity_lhs']:.5f} | "
-                 f"{d['identity_rhs']:.5f} | {'n/a' if J is None or J != J else f'{J:.5f}'} | "
-                 f"{rtxt} |")
+        L.append(
+            f"| {m} | {d['closure']} | {d['converged']} | {d['iterations']} | "
+            f"{d['lambda']:.5f} | {d['mean_z']:.4f} | {d['identity_lhs']:.5f} | "
+            f"{d['identity_rhs']:.5f} | {'n/a' if J is None or J != J else f'{J:.5f}'} | "
+            f"{rtxt} |"
+        )
     return L + [""]
 
 
@@ -405,5 +531,7 @@ def _refinement_cell(ref) -> str:
         against = "" if tol is None else f" against {tol:.0%}"
         return f"{verdict} ({'n/a' if m is None else f'{m:.3%}'}{against})"
     r = w["relative_change"]
-    return (f"{verdict} (worst: {w['setting']} {w['quantity']} "
-            f"{'n/a' if r is None else f'{abs(r):.3%}'} against {w['threshold']:.3%})")
+    return (
+        f"{verdict} (worst: {w['setting']} {w['quantity']} "
+        f"{'n/a' if r is None else f'{abs(r):.3%}'} against {w['threshold']:.3%})"
+    )

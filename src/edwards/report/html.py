@@ -26,9 +26,11 @@ def markdown_page(md: str, title: str) -> str:
     text ``md`` (headings, paragraphs, lists, emphasis, code and pipe tables), titled
     ``title``. Raw HTML in ``md`` is shown as text, so ``<beta>`` stays ``<beta>``."""
     conv = markdown.Markdown(extensions=["tables", "sane_lists"], output_format="html")
-    conv.preprocessors.deregister("html_block")      # text in angle brackets is text, not tags
+    conv.preprocessors.deregister("html_block")  # text in angle brackets is text, not tags
     conv.inlinePatterns.deregister("html")
     body = conv.convert(md)
-    return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-            f"<title>{html.escape(title)}</title>\n<style>{STYLE}</style>\n</head>\n"
-            f"<body>\n{body}\n</body>\n</html>\n")
+    return (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        f"<title>{html.escape(title)}</title>\n<style>{STYLE}</style>\n</head>\n"
+        f"<body>\n{body}\n</body>\n</html>\n"
+    )

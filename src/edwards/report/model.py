@@ -161,8 +161,11 @@ def to_json(obj) -> Any:
     if isinstance(obj, Verdict):
         return to_json(obj.as_dict())
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        items = obj.json_items() if hasattr(obj, "json_items") else (
-            (f.name, getattr(obj, f.name)) for f in dataclasses.fields(obj))
+        items = (
+            obj.json_items()
+            if hasattr(obj, "json_items")
+            else ((f.name, getattr(obj, f.name)) for f in dataclasses.fields(obj))
+        )
         return {k: to_json(v) for k, v in items}
     if isinstance(obj, Mapping):
         return {str(k): to_json(v) for k, v in obj.items()}
@@ -176,8 +179,11 @@ def to_json(obj) -> Any:
 def json_keys(cls) -> tuple[str, ...]:
     """The JSON keys of a section's dataclass, in order (:meth:`ClaimRow.json_keys` for a
     claim row)."""
-    return cls.json_keys() if hasattr(cls, "json_keys") else tuple(
-        f.name for f in dataclasses.fields(cls))
+    return (
+        cls.json_keys()
+        if hasattr(cls, "json_keys")
+        else tuple(f.name for f in dataclasses.fields(cls))
+    )
 
 
 class _FromMapping:
@@ -187,8 +193,9 @@ class _FromMapping:
         names = [f.name for f in dataclasses.fields(cls)]
         extra, missing = set(d) - set(names), set(names) - set(d)
         if extra or missing:
-            raise ValueError(f"{cls.__name__}: unknown fields {sorted(extra)}, missing "
-                             f"{sorted(missing)}")
+            raise ValueError(
+                f"{cls.__name__}: unknown fields {sorted(extra)}, missing {sorted(missing)}"
+            )
         return cls(**{k: d[k] for k in names})
 
 
@@ -273,7 +280,7 @@ class ClaimRow:
     def json_keys(cls) -> tuple[str, ...]:
         names = [f.name for f in dataclasses.fields(cls)]
         i = names.index("verdict")
-        return (*names[:i], *cls._VERDICT_KEYS, *names[i + 1:])
+        return (*names[:i], *cls._VERDICT_KEYS, *names[i + 1 :])
 
     @classmethod
     def from_json(cls, d: Mapping) -> "ClaimRow":
@@ -283,8 +290,13 @@ class ClaimRow:
 
     def json_items(self):
         v = self.verdict
-        flat = {"verdict": v.code, "verdict_text": v.text, "distances": dict(v.distances),
-                "thresholds": dict(v.thresholds), "threshold_source": v.threshold_source}
+        flat = {
+            "verdict": v.code,
+            "verdict_text": v.text,
+            "distances": dict(v.distances),
+            "thresholds": dict(v.thresholds),
+            "threshold_source": v.threshold_source,
+        }
         for name in self.json_keys():
             yield name, flat[name] if name in flat else getattr(self, name)
 
@@ -367,23 +379,37 @@ class Report:
     def from_json(cls, d: Mapping) -> "Report":
         """The model of a ``fit_parameters.json`` mapping (:func:`to_json` of a report, or the
         file as read): the inverse of :func:`to_json` up to the numbers it made null."""
+
         def opt(section, key):
             return section.from_mapping(d[key]) if d.get(key) else None
 
         top = {f.name: d.get(f.name) for f in dataclasses.fields(cls)}
-        return cls(**{**top, "dem": DemSection.from_mapping(d["dem"]),
-                      "theory": {n: {m: TheoryEntry.from_mapping(e) for m, e in b.items()}
-                                 for n, b in d["theory"].items()},
-                      "claims": tuple(ClaimRow.from_json(r) for r in d["claims"]),
-                      "anisotropy": opt(AnisotropySection, "anisotropy"),
-                      "theory_by_z": opt(ByZSection, "theory_by_z"),
-                      "fne": opt(FneSection, "fne")})
+        return cls(
+            **{
+                **top,
+                "dem": DemSection.from_mapping(d["dem"]),
+                "theory": {
+                    n: {m: TheoryEntry.from_mapping(e) for m, e in b.items()}
+                    for n, b in d["theory"].items()
+                },
+                "claims": tuple(ClaimRow.from_json(r) for r in d["claims"]),
+                "anisotropy": opt(AnisotropySection, "anisotropy"),
+                "theory_by_z": opt(ByZSection, "theory_by_z"),
+                "fne": opt(FneSection, "fne"),
+            }
+        )
 
 
 #: {schema $defs name (or "" for the top level): the dataclass whose JSON keys it names}.
-SCHEMA_SECTIONS = {"": Report, "dem": DemSection, "theory": TheoryEntry, "claim": ClaimRow,
-                   "anisotropy": AnisotropySection, "theory_by_z": ByZSection,
-                   "fne": FneSection}
+SCHEMA_SECTIONS = {
+    "": Report,
+    "dem": DemSection,
+    "theory": TheoryEntry,
+    "claim": ClaimRow,
+    "anisotropy": AnisotropySection,
+    "theory_by_z": ByZSection,
+    "fne": FneSection,
+}
 
 
 def schema_properties(schema: Mapping, section: str) -> list[str]:
@@ -396,8 +422,19 @@ def schema_properties(schema: Mapping, section: str) -> list[str]:
 def schema_keys_markdown(schema: Mapping) -> str:
     """The key list of ``fit_parameters.json`` for ``results/README.md``, generated from its
     JSON Schema: one line per section, its keys in order."""
-    names = {"": "top level", "dem": "`dem`", "theory": "`theory[loading][mode]`",
-             "claim": "`claims[i]`", "anisotropy": "`anisotropy`",
-             "theory_by_z": "`theory_by_z`", "fne": "`fne`"}
-    return "\n".join(f"* {names[s]}: " + ", ".join(f"`{k}`" for k in schema_properties(schema, s))
-                     for s in SCHEMA_SECTIONS) + "\n"
+    names = {
+        "": "top level",
+        "dem": "`dem`",
+        "theory": "`theory[loading][mode]`",
+        "claim": "`claims[i]`",
+        "anisotropy": "`anisotropy`",
+        "theory_by_z": "`theory_by_z`",
+        "fne": "`fne`",
+    }
+    return (
+        "\n".join(
+            f"* {names[s]}: " + ", ".join(f"`{k}`" for k in schema_properties(schema, s))
+            for s in SCHEMA_SECTIONS
+        )
+        + "\n"
+    )

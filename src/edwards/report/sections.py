@@ -76,8 +76,18 @@ from ..transport import modes as modes_mod
 from ..formats.fits_json import SCHEMA_VERSION, DemFits, as_json  # noqa: F401  (SCHEMA_VERSION re-exported)
 
 #: Packing attributes listed in the report.
-PACKING_ATTRS = ("seed", "n_grains", "pressure", "pressure_target", "packing_fraction",
-                 "max_force_ratio", "fire_steps", "newton_steps", "wall_seconds", "n_rattlers")
+PACKING_ATTRS = (
+    "seed",
+    "n_grains",
+    "pressure",
+    "pressure_target",
+    "packing_fraction",
+    "max_force_ratio",
+    "fire_steps",
+    "newton_steps",
+    "wall_seconds",
+    "n_rattlers",
+)
 
 
 def _scalar(v):
@@ -136,8 +146,11 @@ def read_packing_attrs(paths: Sequence[str | Path]) -> list[dict]:
         a = packing.attrs
         d = {k: _scalar(a.get(k)) for k in PACKING_ATTRS}
         d["protocol"] = a.get("protocol")
-        order = ({k: float(a[k]) for k in ORDER_ATTRS} if all(k in a for k in ORDER_ATTRS)
-                 else packing_order(packing))
+        order = (
+            {k: float(a[k]) for k in ORDER_ATTRS}
+            if all(k in a for k in ORDER_ATTRS)
+            else packing_order(packing)
+        )
         d.update({k: _scalar(order[k]) for k in ORDER_ATTRS})
         d["crystal_warnings"] = crystallised(order)
         out.append(d)
@@ -150,11 +163,16 @@ def theory_entry(result) -> dict:
     return {
         "ratio_target": _scalar(result.ratio_target),
         "ratio_achieved": _scalar(result.ratio_achieved),
-        "mode": result.mode, "fabric_source": result.fabric_source,
-        "n_fabrics": int(result.n_fabrics), "n_fabrics_dropped": int(result.n_fabrics_dropped),
-        "n_loads": int(result.n_loads), "lambda_x": _scalar(result.lambda_x),
-        "lambda_y": _scalar(result.lambda_y), "mean_ess": _scalar(result.mean_ess),
-        "converged": bool(result.converged), "iterations": int(result.iterations),
+        "mode": result.mode,
+        "fabric_source": result.fabric_source,
+        "n_fabrics": int(result.n_fabrics),
+        "n_fabrics_dropped": int(result.n_fabrics_dropped),
+        "n_loads": int(result.n_loads),
+        "lambda_x": _scalar(result.lambda_x),
+        "lambda_y": _scalar(result.lambda_y),
+        "mean_ess": _scalar(result.mean_ess),
+        "converged": bool(result.converged),
+        "iterations": int(result.iterations),
         "sigma": {k: _scalar(v) for k, v in result.sigma.items()},
         "beta": {k: _scalar(v) for k, v in result.beta.items()},
         "beta_paper_estimator": BETA_PAPER_ESTIMATOR,
@@ -181,8 +199,16 @@ def mean_z_interval(z_count: Mapping[str, int]) -> tuple[float | None, list[floa
 
 
 # ----------------------------------------------------------------------------- the loading
-def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping], *,
-                 anisotropic: bool, n_bootstrap: int, seed: int) -> dict:
+def table_inputs(
+    grains,
+    contacts,
+    theories: Mapping,
+    stress: Sequence[Mapping],
+    *,
+    anisotropic: bool,
+    n_bootstrap: int,
+    seed: int,
+) -> dict:
     """What :func:`fit_parameters` reads from the DEM tables, for either loading: ``shapes``
     {mode: :func:`edwards.stats.distances.shape_distances`} of the theory of the figure loading
     (``theories``: {mode: TheoryResult}) against the DEM in the loading's force components
@@ -194,8 +220,12 @@ def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping],
     :func:`packing_stress`, given). Every
     bootstrap draws from ``numpy.random.default_rng(seed)`` with ``n_bootstrap``
     replicates."""
-    from ..stats.distances import (dem_shape_samples, force_components, shape_distances,
-                            theory_shape_densities)
+    from ..stats.distances import (
+        dem_shape_samples,
+        force_components,
+        shape_distances,
+        theory_shape_densities,
+    )
 
     comps = force_components(anisotropic)
     samples = dem_shape_samples(grains, contacts, comps)
@@ -204,16 +234,28 @@ def table_inputs(grains, contacts, theories: Mapping, stress: Sequence[Mapping],
     for m, ref in refs.items():
         other = [n for n in grid if not np.array_equal(ref[n][1], grid[n][1])]
         if other:
-            raise ValueError(f"theory mode {m!r}: {other} on other bins than mode "
-                             f"{next(iter(refs))!r}; the shape scales are measured on one grid")
-    shapes = {m: shape_distances(samples, ref, n_bootstrap=n_bootstrap, seed=seed)
-              for m, ref in refs.items()}
-    verdicts = V.report_verdicts(grains, contacts, {} if anisotropic else theories,
-                                 references=grid, n_bootstrap=n_bootstrap, seed=seed)
+            raise ValueError(
+                f"theory mode {m!r}: {other} on other bins than mode "
+                f"{next(iter(refs))!r}; the shape scales are measured on one grid"
+            )
+    shapes = {
+        m: shape_distances(samples, ref, n_bootstrap=n_bootstrap, seed=seed)
+        for m, ref in refs.items()
+    }
+    verdicts = V.report_verdicts(
+        grains,
+        contacts,
+        {} if anisotropic else theories,
+        references=grid,
+        n_bootstrap=n_bootstrap,
+        seed=seed,
+    )
     inputs = None
     if anisotropic:
-        inputs = {"stress": list(stress),
-                  "moments": dem_moments(grains, n_bootstrap=n_bootstrap, seed=seed)}
+        inputs = {
+            "stress": list(stress),
+            "moments": dem_moments(grains, n_bootstrap=n_bootstrap, seed=seed),
+        }
     return {"shapes": shapes, "verdicts": verdicts, "anisotropy_inputs": inputs}
 
 
@@ -227,14 +269,17 @@ RATIO_SOURCE = "fixed: the theory's achieved ratio must be the DEM's to within 1
 #: :data:`edwards.stats.populations.POPULATIONS`).
 THEORY_POPULATIONS = ("all", str(paper.Z_THEORY))
 #: Quantities of the moment table: (key, label).
-QUANTITIES = (("mean_s", "mean of s"), ("sd_s", "standard deviation of s"),
-              ("beta_mle", "beta (mle)"), ("beta_lsq_log", "beta (lsq_log)"))
+QUANTITIES = (
+    ("mean_s", "mean of s"),
+    ("sd_s", "standard deviation of s"),
+    ("beta_mle", "beta (mle)"),
+    ("beta_lsq_log", "beta (lsq_log)"),
+)
 #: The primary estimator of each quantity, declared in advance: only these rows count in the
 #: summary; the others are shown with their own verdict and never widen one.
 PRIMARY = ("mean_s", "sd_s", "beta_mle")
 #: The shape densities of the section, in the order of the table.
 SHAPES = SHAPE_NAMES
-
 
 
 def packing_stress(paths: Sequence) -> list[dict]:
@@ -249,16 +294,26 @@ def packing_stress(paths: Sequence) -> list[dict]:
 
     out = []
     for p in paths:
-        with h5io.reading(p, PackingFormatError), \
-                h5io.open_file(p, PackingFormatError, "packing") as h5:
+        with (
+            h5io.reading(p, PackingFormatError),
+            h5io.open_file(p, PackingFormatError, "packing") as h5,
+        ):
             a = dict(h5.attrs)
-        xx, yy, xy = (float(a[k]) if k in a else None
-                      for k in ("stress_xx", "stress_yy", "stress_xy"))
-        out.append({"seed": int(a["seed"]) if "seed" in a else None, "sigma_xx": xx,
-                    "sigma_yy": yy, "sigma_xy": xy,
-                    "ratio": xx / yy if xx is not None and yy else None,
-                    "stress_ratio": float(a["stress_ratio_target"])
-                    if "stress_ratio_target" in a else None})
+        xx, yy, xy = (
+            float(a[k]) if k in a else None for k in ("stress_xx", "stress_yy", "stress_xy")
+        )
+        out.append(
+            {
+                "seed": int(a["seed"]) if "seed" in a else None,
+                "sigma_xx": xx,
+                "sigma_yy": yy,
+                "sigma_xy": xy,
+                "ratio": xx / yy if xx is not None and yy else None,
+                "stress_ratio": float(a["stress_ratio_target"])
+                if "stress_ratio_target" in a
+                else None,
+            }
+        )
     return out
 
 
@@ -271,8 +326,9 @@ def theory_mean_s(result) -> float:
     return float(np.sum(0.5 * (e[1:] + e[:-1]) * m) / np.sum(m))
 
 
-def ratio_check(dem_ratio: float | None, achieved: float | None,
-                tolerance: float = RATIO_TOLERANCE) -> dict:
+def ratio_check(
+    dem_ratio: float | None, achieved: float | None, tolerance: float = RATIO_TOLERANCE
+) -> dict:
     """``relative_difference`` = achieved / DEM - 1 and ``passes`` (|.| <= ``tolerance``);
     both None without the two numbers."""
     if dem_ratio is None or achieved is None or not np.isfinite([dem_ratio, achieved]).all():
@@ -289,12 +345,21 @@ def theory_record(result, entry: Mapping) -> dict:
     standard deviation of s, beta by the two estimators of the moment table. ``entry``:
     :func:`theory_entry` of the same solve."""
     src = getattr(result, "loading_source", None) or {}
-    extra = {k: (v if isinstance(v, str) else float(v)) for k, v in src.items()
-             if isinstance(v, (str, int, float, np.floating, np.integer))}
-    return {"ratio_target": entry["ratio_target"], "ratio_achieved": entry["ratio_achieved"],
-            "converged": entry["converged"], "recorded": extra,
-            "mean_s": theory_mean_s(result), "sd_s": entry["sigma"].get("sd"),
-            "beta_mle": entry["beta"].get("mle"), "beta_lsq_log": entry["beta"].get("lsq_log")}
+    extra = {
+        k: (v if isinstance(v, str) else float(v))
+        for k, v in src.items()
+        if isinstance(v, (str, int, float, np.floating, np.integer))
+    }
+    return {
+        "ratio_target": entry["ratio_target"],
+        "ratio_achieved": entry["ratio_achieved"],
+        "converged": entry["converged"],
+        "recorded": extra,
+        "mean_s": theory_mean_s(result),
+        "sd_s": entry["sigma"].get("sd"),
+        "beta_mle": entry["beta"].get("mle"),
+        "beta_lsq_log": entry["beta"].get("lsq_log"),
+    }
 
 
 def _dem_value(dem: DemFits, moments: Mapping, key: str, pop: str) -> dict:
@@ -305,16 +370,16 @@ def _dem_value(dem: DemFits, moments: Mapping, key: str, pop: str) -> dict:
     return dem.estimate("beta", pop, key.split("_", 1)[1]).as_json()
 
 
-def value_scale(dem: DemFits, moments: Mapping, key: str,
-                significant: Sequence[str] | None = None) -> tuple[float | None, str]:
+def value_scale(
+    dem: DemFits, moments: Mapping, key: str, significant: Sequence[str] | None = None
+) -> tuple[float | None, str]:
     """The scale of a moment verdict away from isotropy: the smallest gap between the DEM's
     value of quantity ``key`` (:data:`QUANTITIES`) at Z = 4 (the theory's Z; also for "all")
     and at a significant neighbouring Z (:func:`edwards.report.verdicts.neighbour_gap`;
     ``significant`` default: :func:`edwards.report.verdicts.significant_z` of the DEM's Z
     counts; ``dem``: ``dem_fits.json``, :class:`edwards.formats.fits_json.DemFits`).
     Returns ``(gap or None, source)``."""
-    sig = (V.significant_z(dem.z_count) if significant is None
-           else [str(k) for k in significant])
+    sig = V.significant_z(dem.z_count) if significant is None else [str(k) for k in significant]
     values = {k: _dem_value(dem, moments, key, k)["value"] for k in POPULATIONS if k != "all"}
     return V.neighbour_gap(values, str(paper.Z_THEORY), sig, dict(QUANTITIES)[key])
 
@@ -336,42 +401,77 @@ def moment_rows(dem: DemFits, moments: Mapping, theory: Mapping[str, Mapping]) -
             d = _dem_value(dem, moments, key, pop)
             judged_here = pop in THEORY_POPULATIONS
             th = {m: t.get(key) for m, t in theory.items()} if judged_here else {}
-            judged = {m: V.value_verdict(v, d["value"], d["ci95"], scale=scale,
-                                         scale_source=scale_src, claimed="theory's value")
-                      if finite(v) is not None else V.not_judged("no estimate")
-                      for m, v in th.items()}
+            judged = {
+                m: V.value_verdict(
+                    v,
+                    d["value"],
+                    d["ci95"],
+                    scale=scale,
+                    scale_source=scale_src,
+                    claimed="theory's value",
+                )
+                if finite(v) is not None
+                else V.not_judged("no estimate")
+                for m, v in th.items()
+            }
             ci = d["ci95"]
             has_ci = ci is not None and all(finite(c) is not None for c in ci)
-            thresholds = {"ci95": list(ci) if has_ci else None,
-                          "half_scale": None if scale is None else scale / 2, "scale": scale}
-            source = (("the DEM's 95% bootstrap interval" if has_ci else "no interval")
-                      + f"; scale: {scale_src}")
-            rows.append({"key": key, "quantity": label,
-                         "population": "all" if pop == "all" else f"Z = {pop}",
-                         "primary": key in PRIMARY, "dem": d, "theory": th,
-                         "verdicts": {m: v.code for m, v in judged.items()},
-                         "verdict_texts": {m: v.text for m, v in judged.items()},
-                         "thresholds": thresholds if judged_here else {},
-                         "threshold_source": source if judged_here else "",
-                         "scale_source": scale_src if judged_here else ""})
+            thresholds = {
+                "ci95": list(ci) if has_ci else None,
+                "half_scale": None if scale is None else scale / 2,
+                "scale": scale,
+            }
+            source = (
+                "the DEM's 95% bootstrap interval" if has_ci else "no interval"
+            ) + f"; scale: {scale_src}"
+            rows.append(
+                {
+                    "key": key,
+                    "quantity": label,
+                    "population": "all" if pop == "all" else f"Z = {pop}",
+                    "primary": key in PRIMARY,
+                    "dem": d,
+                    "theory": th,
+                    "verdicts": {m: v.code for m, v in judged.items()},
+                    "verdict_texts": {m: v.text for m, v in judged.items()},
+                    "thresholds": thresholds if judged_here else {},
+                    "threshold_source": source if judged_here else "",
+                    "scale_source": scale_src if judged_here else "",
+                }
+            )
     return rows
 
 
 def _stress(stress: Sequence[Mapping], target) -> dict:
     recorded = [p for p in stress if p.get("ratio") is not None]
-    t = target if target is not None else next(
-        (p["stress_ratio"] for p in stress if p.get("stress_ratio") is not None), None)
+    t = (
+        target
+        if target is not None
+        else next((p["stress_ratio"] for p in stress if p.get("stress_ratio") is not None), None)
+    )
     dev = [abs(p["ratio"] / t - 1.0) for p in recorded] if t else []
-    return {"target": t, "recorded": bool(recorded) and len(recorded) == len(stress),
-            "packings": [dict(p) for p in stress],
-            "mean_ratio": float(np.mean([p["ratio"] for p in recorded])) if recorded else None,
-            "max_relative_deviation": max(dev) if dev else None}
+    return {
+        "target": t,
+        "recorded": bool(recorded) and len(recorded) == len(stress),
+        "packings": [dict(p) for p in stress],
+        "mean_ratio": float(np.mean([p["ratio"] for p in recorded])) if recorded else None,
+        "max_relative_deviation": max(dev) if dev else None,
+    }
 
 
-def anisotropy_section(dem: DemFits, theories: Mapping, entries: Mapping[str, Mapping], *,
-                                  moments: Mapping, shapes: Mapping, stress: Sequence[Mapping],
-                       loading: str, stress_ratio, paper_mode: str | None,
-                       shape_scale: Mapping[str, Mapping] | None = None) -> dict:
+def anisotropy_section(
+    dem: DemFits,
+    theories: Mapping,
+    entries: Mapping[str, Mapping],
+    *,
+    moments: Mapping,
+    shapes: Mapping,
+    stress: Sequence[Mapping],
+    loading: str,
+    stress_ratio,
+    paper_mode: str | None,
+    shape_scale: Mapping[str, Mapping] | None = None,
+) -> dict:
     """``fit_parameters.json["anisotropy"]`` (README, "Figures and report"): ``loading``,
     ``paper_mode``, ``not_applicable`` (claim ids shown but not judged), ``theory`` {mode:
     :func:`theory_record`}, ``moments`` (:func:`moment_rows`), ``shapes`` [{``name``,
@@ -398,27 +498,54 @@ def anisotropy_section(dem: DemFits, theories: Mapping, entries: Mapping[str, Ma
             d = by_name[name]
             sc = (shape_scale or {}).get(name) or {}
             v = V.shape_verdict(
-                finite(d.get("l1")), d.get("ci95"),
-                finite(d.get("noise_floor")), finite(sc.get("scale")),
-                sc.get("source", ""), upper=finite(d.get("noise_upper")),
-                floor_source=V.SHAPE_FLOOR_SOURCE).as_dict()
-            shape_rows.append({"name": name, "mode": mode, "l1": d.get("l1"),
-                               "ci95": d.get("ci95"), "noise_floor": d.get("noise_floor"),
-                               "scale": sc.get("scale"), "neighbour": sc.get("neighbour"),
-                               "verdict": v["verdict"], "verdict_text": v["verdict_text"],
-                               "thresholds": v["thresholds"],
-                               "threshold_source": v["threshold_source"]})
+                finite(d.get("l1")),
+                d.get("ci95"),
+                finite(d.get("noise_floor")),
+                finite(sc.get("scale")),
+                sc.get("source", ""),
+                upper=finite(d.get("noise_upper")),
+                floor_source=V.SHAPE_FLOOR_SOURCE,
+            ).as_dict()
+            shape_rows.append(
+                {
+                    "name": name,
+                    "mode": mode,
+                    "l1": d.get("l1"),
+                    "ci95": d.get("ci95"),
+                    "noise_floor": d.get("noise_floor"),
+                    "scale": sc.get("scale"),
+                    "neighbour": sc.get("neighbour"),
+                    "verdict": v["verdict"],
+                    "verdict_text": v["verdict_text"],
+                    "thresholds": v["thresholds"],
+                    "threshold_source": v["threshold_source"],
+                }
+            )
     dem_ratio = moments["ratio"]
-    ratio = {"dem": dict(dem_ratio), "tolerance": RATIO_TOLERANCE,
-             "thresholds": {"relative_difference": RATIO_TOLERANCE},
-             "threshold_source": RATIO_SOURCE,
-             "theory": {m: {"achieved": t["ratio_achieved"], "target": t["ratio_target"],
-                            **ratio_check(dem_ratio["value"], t["ratio_achieved"])}
-                        for m, t in th.items()}}
-    out = {"loading": loading, "paper_mode": paper_mode,
-           "not_applicable": list(claims_mod.ISOTROPIC_CLAIMS), "theory": th,
-           "moments": moment_rows(dem, moments, th), "shapes": shape_rows,
-           "ratio": ratio, "stress": _stress(stress, stress_ratio)}
+    ratio = {
+        "dem": dict(dem_ratio),
+        "tolerance": RATIO_TOLERANCE,
+        "thresholds": {"relative_difference": RATIO_TOLERANCE},
+        "threshold_source": RATIO_SOURCE,
+        "theory": {
+            m: {
+                "achieved": t["ratio_achieved"],
+                "target": t["ratio_target"],
+                **ratio_check(dem_ratio["value"], t["ratio_achieved"]),
+            }
+            for m, t in th.items()
+        },
+    }
+    out = {
+        "loading": loading,
+        "paper_mode": paper_mode,
+        "not_applicable": list(claims_mod.ISOTROPIC_CLAIMS),
+        "theory": th,
+        "moments": moment_rows(dem, moments, th),
+        "shapes": shape_rows,
+        "ratio": ratio,
+        "stress": _stress(stress, stress_ratio),
+    }
     out["summary"] = anisotropy_summary(out)
     return out
 
@@ -427,8 +554,11 @@ def anisotropy_summary(sec: Mapping) -> str:
     """One or two sentences: the paper mode's like-for-like verdicts (the primary estimators'
     rows and the shapes) and the ratio check."""
     mode = sec["paper_mode"]
-    codes = [r["verdicts"][mode] for r in sec["moments"]
-             if mode in r["verdicts"] and r.get("primary", True)]
+    codes = [
+        r["verdicts"][mode]
+        for r in sec["moments"]
+        if mode in r["verdicts"] and r.get("primary", True)
+    ]
     codes += [r["verdict"] for r in sec["shapes"] if r["mode"] == mode]
     n = {c: codes.count(c) for c in (*V.JUDGED, V.NOT_JUDGED)}
 
@@ -436,18 +566,22 @@ def anisotropy_summary(sec: Mapping) -> str:
         return f"{n[k]} {one if n[k] == 1 else many}"
 
     unjudged = f" ({n['not judged']} not judged)" if n["not judged"] else ""
-    s = (f"Away from isotropy (loading `{sec['loading']}`, theory mode {mode}): of "
-         f"{len(codes)} like-for-like comparisons of the theory with the DEM (moments of s, "
-         f"beta by maximum likelihood, shapes; thresholds from the data), "
-         f"{verb('agrees', 'agrees', 'agree')}, "
-         f"{verb('close', 'is close', 'are close')} and "
-         f"{verb('disagrees', 'disagrees', 'disagree')}{unjudged}.")
+    s = (
+        f"Away from isotropy (loading `{sec['loading']}`, theory mode {mode}): of "
+        f"{len(codes)} like-for-like comparisons of the theory with the DEM (moments of s, "
+        f"beta by maximum likelihood, shapes; thresholds from the data), "
+        f"{verb('agrees', 'agrees', 'agree')}, "
+        f"{verb('close', 'is close', 'are close')} and "
+        f"{verb('disagrees', 'disagrees', 'disagree')}{unjudged}."
+    )
     r = sec["ratio"]
     rc = r["theory"].get(mode) or {}
     if rc.get("passes") is not None:
-        s += (f" The theory's achieved <w_x>/<w_y> = {rc['achieved']:.4g} is "
-              f"{rc['relative_difference']:+.2%} from the DEM's {r['dem']['value']:.4g}: "
-              f"{'passes' if rc['passes'] else 'FAILS'} the {r['tolerance']:.0%} check.")
+        s += (
+            f" The theory's achieved <w_x>/<w_y> = {rc['achieved']:.4g} is "
+            f"{rc['relative_difference']:+.2%} from the DEM's {r['dem']['value']:.4g}: "
+            f"{'passes' if rc['passes'] else 'FAILS'} the {r['tolerance']:.0%} check."
+        )
     return s
 
 
@@ -465,35 +599,57 @@ def _dem_section(fits: DemFits, packings: Sequence[Mapping]) -> dict:
         return {k: pick(as_json(fits.entry(quantity, k))) for k in fits.populations(quantity)}
 
     return {
-        "n_packings": fits.n_packings, "seeds": list(fits.seeds),
-        "n_interior_grains": fits.n_interior_grains, "n_rattlers": fits.n_rattlers,
-        "rattler_fraction": fits.rattler_fraction, "n_nonrattlers": fits.n_nonrattlers,
+        "n_packings": fits.n_packings,
+        "seeds": list(fits.seeds),
+        "n_interior_grains": fits.n_interior_grains,
+        "n_rattlers": fits.n_rattlers,
+        "rattler_fraction": fits.rattler_fraction,
+        "n_nonrattlers": fits.n_nonrattlers,
         "n_contacts": int(pf["n_contacts"]),
-        "Z_count": dict(fits.z_count), "Z_fraction": dict(fits.z_fraction),
-        "mean_Z_nonrattler": fits.mean_z, "mean_Z_ci95": mean_z_ci,
-        "resampled": fits.resampled, "n_bootstrap": fits.n_bootstrap,
+        "Z_count": dict(fits.z_count),
+        "Z_fraction": dict(fits.z_fraction),
+        "mean_Z_nonrattler": fits.mean_z,
+        "mean_Z_ci95": mean_z_ci,
+        "resampled": fits.resampled,
+        "n_bootstrap": fits.n_bootstrap,
         "sigma": entries("sigma", _dem_entry),
         "sigma_sd": entries("sigma_sd", dict),
         "beta": entries("beta", _dem_entry),
-        "pf_features": {"p0": pf["p0"], "peak": pf["peak"], "tail_slope": pf["tail_slope"],
-                        "p0_positive": bool(pf["p0_positive"]), "n_contacts": pf["n_contacts"]},
+        "pf_features": {
+            "p0": pf["p0"],
+            "peak": pf["peak"],
+            "tail_slope": pf["tail_slope"],
+            "p0_positive": bool(pf["p0_positive"]),
+            "n_contacts": pf["n_contacts"],
+        },
         "boundary_width": fits.boundary_width,
         "packings": [dict(p) for p in packings],
         "protocol": packings[0].get("protocol") if packings else None,
     }
 
 
-def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: str,
-                 scene_parameters: Mapping, loadings: Mapping | None = None,
-                 figure_loading: str | None = None, packings: Sequence[Mapping] = (),
-                 shapes: Mapping | None = None, paper_mode: str | None = None,
-                 sensitivity: str | None = None,
-                 timings: Mapping | None = None, versions: Mapping | None = None,
-                 git_commit: str | None = None,
-                 theory_commits: Mapping[str, str] | None = None,
-                 anisotropy_inputs: Mapping | None = None,
-                 verdicts: Mapping | None = None, theory_by_z: Mapping | None = None,
-                 fne: Mapping | None = None, z_reference: Mapping | None = None) -> M.Report:
+def build_report(
+    dem_fits: DemFits,
+    theories: Mapping[str, Mapping],
+    *,
+    scene: str,
+    scene_parameters: Mapping,
+    loadings: Mapping | None = None,
+    figure_loading: str | None = None,
+    packings: Sequence[Mapping] = (),
+    shapes: Mapping | None = None,
+    paper_mode: str | None = None,
+    sensitivity: str | None = None,
+    timings: Mapping | None = None,
+    versions: Mapping | None = None,
+    git_commit: str | None = None,
+    theory_commits: Mapping[str, str] | None = None,
+    anisotropy_inputs: Mapping | None = None,
+    verdicts: Mapping | None = None,
+    theory_by_z: Mapping | None = None,
+    fne: Mapping | None = None,
+    z_reference: Mapping | None = None,
+) -> M.Report:
     """The report as a :class:`edwards.report.model.Report` (its JSON:
     :func:`edwards.report.model.to_json`, schema in :mod:`edwards.report.model`).
 
@@ -515,10 +671,11 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     ``z_reference``: the finite-pressure reference of <Z> at the scene's pressure
     (:func:`z_reference`; None: the pressure study has not run).
     """
-    th = {name: {mode: theory_entry(r) for mode, r in by_mode.items()}
-          for name, by_mode in theories.items()}
-    th_model = {n: {m: M.TheoryEntry.from_mapping(e) for m, e in b.items()}
-                for n, b in th.items()}
+    th = {
+        name: {mode: theory_entry(r) for mode, r in by_mode.items()}
+        for name, by_mode in theories.items()
+    }
+    th_model = {n: {m: M.TheoryEntry.from_mapping(e) for m, e in b.items()} for n, b in th.items()}
     if figure_loading is None and theories:
         figure_loading = scene_mod.figure_loading(list(theories))
     fig = th.get(figure_loading, {})
@@ -529,37 +686,71 @@ def build_report(dem_fits: DemFits, theories: Mapping[str, Mapping], *, scene: s
     fig_model = th_model.get(figure_loading, {})
     stress = list((anisotropy_inputs or {}).get("stress") or [])
     stress_ratio = scene_mod.stress_ratio(scene_parameters)
-    aniso = scene_mod.anisotropic_loading([t["ratio_target"] for t in fig.values()],
-                                          stress_ratio, [p.get("stress_ratio") for p in stress])
-    rows = claims_mod.claims(dem_model, fig_model, shapes=shapes or {}, paper_mode=paper_mode,
-                             verdicts=verdicts, anisotropic=aniso, z_reference=z_reference)
+    aniso = scene_mod.anisotropic_loading(
+        [t["ratio_target"] for t in fig.values()],
+        stress_ratio,
+        [p.get("stress_ratio") for p in stress],
+    )
+    rows = claims_mod.claims(
+        dem_model,
+        fig_model,
+        shapes=shapes or {},
+        paper_mode=paper_mode,
+        verdicts=verdicts,
+        anisotropic=aniso,
+        z_reference=z_reference,
+    )
     anisotropy = None
     if aniso:
         if not anisotropy_inputs or "moments" not in anisotropy_inputs:
-            raise ValueError(f"scene {scene}: the loading is anisotropic but no anisotropy "
-                             "inputs (DEM moments of s, packing stresses) were given")
-        anisotropy = M.AnisotropySection.from_mapping(anisotropy_section(
-            dem_fits, theories.get(figure_loading, {}), fig,
-            moments=anisotropy_inputs["moments"], shapes=shapes or {}, stress=stress,
-            loading=figure_loading, stress_ratio=stress_ratio, paper_mode=paper_mode,
-            shape_scale=(verdicts or {}).get("shape_scale")))
+            raise ValueError(
+                f"scene {scene}: the loading is anisotropic but no anisotropy "
+                "inputs (DEM moments of s, packing stresses) were given"
+            )
+        anisotropy = M.AnisotropySection.from_mapping(
+            anisotropy_section(
+                dem_fits,
+                theories.get(figure_loading, {}),
+                fig,
+                moments=anisotropy_inputs["moments"],
+                shapes=shapes or {},
+                stress=stress,
+                loading=figure_loading,
+                stress_ratio=stress_ratio,
+                paper_mode=paper_mode,
+                shape_scale=(verdicts or {}).get("shape_scale"),
+            )
+        )
     return M.Report(
-        schema_version=SCHEMA_VERSION, scene=scene, scene_parameters=dict(scene_parameters),
-        loadings=dict(loadings or {}), figure_loading=figure_loading, paper_mode=paper_mode,
-        dem=dem_model, theory=th_model,
+        schema_version=SCHEMA_VERSION,
+        scene=scene,
+        scene_parameters=dict(scene_parameters),
+        loadings=dict(loadings or {}),
+        figure_loading=figure_loading,
+        paper_mode=paper_mode,
+        dem=dem_model,
+        theory=th_model,
         shapes=dict(shapes or {}),
-        verdicts=None if verdicts is None else {
-            **verdicts, "headline": headline_section(dem_fits, fig, paper_mode, verdicts)},
-        claims=tuple(rows), claim_verdicts=claims_mod.claim_verdicts(rows),
+        verdicts=None
+        if verdicts is None
+        else {**verdicts, "headline": headline_section(dem_fits, fig, paper_mode, verdicts)},
+        claims=tuple(rows),
+        claim_verdicts=claims_mod.claim_verdicts(rows),
         summary=claims_mod.summary(rows, paper_mode),
-        beyond_paper=claims_mod.beyond_rows(dem_model, fig_model), sensitivity=sensitivity,
-        anisotropic=bool(aniso), anisotropy=anisotropy,
+        beyond_paper=claims_mod.beyond_rows(dem_model, fig_model),
+        sensitivity=sensitivity,
+        anisotropic=bool(aniso),
+        anisotropy=anisotropy,
         timings=dict(timings or {"rules": {}, "total_s": 0.0, "files": []}),
-        provenance={"versions": dict(versions or {}), "git_commit": git_commit,
-                    "dem_fits_git_commit": dem_fits.git_commit,
-                    "theory_git_commits": dict(theory_commits or {})},
+        provenance={
+            "versions": dict(versions or {}),
+            "git_commit": git_commit,
+            "dem_fits_git_commit": dem_fits.git_commit,
+            "theory_git_commits": dict(theory_commits or {}),
+        },
         theory_by_z=M.ByZSection.from_mapping(theory_by_z) if theory_by_z else None,
-        fne=M.FneSection.from_mapping(fne) if fne else None)
+        fne=M.FneSection.from_mapping(fne) if fne else None,
+    )
 
 
 def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], **kw) -> dict:
@@ -568,17 +759,24 @@ def fit_parameters(dem_fits: DemFits, theories: Mapping[str, Mapping], **kw) -> 
     return M.to_json(build_report(dem_fits, theories, **kw))
 
 
-def headline_section(dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mode: str | None,
-                     verdicts: Mapping) -> dict:
+def headline_section(
+    dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mode: str | None, verdicts: Mapping
+) -> dict:
     """The declared headline estimator of sigma and beta beside the measured robustness of
     every estimator (:func:`edwards.stats.headline.robustness` on the DEM's significant Z
     populations; the refinement change of the paper mode's theory where its refinement check
     records the estimator) and the one :func:`edwards.stats.headline.most_robust` picks:
     {quantity: {``declared``, ``most_robust``, ``robustness``}}."""
     zs = [z for z in verdicts.get("significant") or [] if z != "all"]
-    every = sorted((z for z in dem_fits.populations("beta") if z != "all"
-                    and dem_fits.estimate("beta", z).value is not None), key=int)
-    ref = ((entries.get(paper_mode) or {}).get("refinement") or {})
+    every = sorted(
+        (
+            z
+            for z in dem_fits.populations("beta")
+            if z != "all" and dem_fits.estimate("beta", z).value is not None
+        ),
+        key=int,
+    )
+    ref = (entries.get(paper_mode) or {}).get("refinement") or {}
     out = {}
     for q, ests in (("sigma", ("mle", "lsq")), ("beta", fits.BETA_ESTIMATORS)):
         est = {}
@@ -590,14 +788,17 @@ def headline_section(dem_fits: DemFits, entries: Mapping[str, Mapping], paper_mo
             est[e] = by_z
         change = {}
         for e in ests:
-            vals = [s["relative_change"].get(f"{q}_{e}")
-                    for s in (ref.get("settings") or {}).values()]
+            vals = [
+                s["relative_change"].get(f"{q}_{e}") for s in (ref.get("settings") or {}).values()
+            ]
             vals = [abs(v) for v in vals if v is not None]
             change[e] = max(vals) if vals else None
         rob = headline_mod.robustness(est, every, change, spread_zs=zs)
-        out[q] = {"declared": headline_mod.headline(q),
-                  "most_robust": headline_mod.most_robust(rob, ref.get("tolerance", 0.01)),
-                  "robustness": rob}
+        out[q] = {
+            "declared": headline_mod.headline(q),
+            "most_robust": headline_mod.most_robust(rob, ref.get("tolerance", 0.01)),
+            "robustness": rob,
+        }
     return out
 
 
@@ -631,9 +832,9 @@ def z_reference(pressure_study: Mapping | None, scene_parameters: Mapping) -> di
     ``results/pressure/pressure.json``) or its fit has no replicates."""
     if not pressure_study:
         return None
-    ref = scaling.reference(pressure_study.get("power_law") or {},
-                            scene_parameters.get("pressure"))
+    ref = scaling.reference(pressure_study.get("power_law") or {}, scene_parameters.get("pressure"))
     if ref is not None:
-        ref["pressures"] = ", ".join(f"{r['pressure']:g}" for r in
-                                     pressure_study.get("pressures") or [])
+        ref["pressures"] = ", ".join(
+            f"{r['pressure']:g}" for r in pressure_study.get("pressures") or []
+        )
     return ref

@@ -68,15 +68,15 @@ class Scaled(NamedTuple):
 class Units(NamedTuple):
     """Sufficient statistics of one population per resampling unit (U units)."""
 
-    sums: np.ndarray        # (U, 7): n, n(t > 0), sum s, sum s^2, sum t, sum t^2, sum ln t
-    hs: sparse.csr_matrix   # (U, len(S_BINS) - 1) counts of s in fits.S_BINS
+    sums: np.ndarray  # (U, 7): n, n(t > 0), sum s, sum s^2, sum t, sum t^2, sum ln t
+    hs: sparse.csr_matrix  # (U, len(S_BINS) - 1) counts of s in fits.S_BINS
     t: Scaled
 
 
 class ForceUnits(NamedTuple):
     """Sufficient statistics of the contact forces per resampling unit."""
 
-    sums: np.ndarray        # (U, 2): n, sum f
+    sums: np.ndarray  # (U, 2): n, sum f
     f: Scaled
 
 
@@ -91,8 +91,13 @@ def _scaled(x, codes, n_units: int, cumulative: bool) -> Scaled:
     hn = sparse.csr_matrix((np.ones(x.size), (codes, b)), shape=shape).toarray()
     hx = sparse.csr_matrix((x, (codes, b)), shape=shape).toarray()
     pad = np.zeros((n_units, 1))
-    return Scaled(np.concatenate([pad, np.cumsum(hn, axis=1)], axis=1),
-                  np.concatenate([pad, np.cumsum(hx, axis=1)], axis=1), width, x, codes)
+    return Scaled(
+        np.concatenate([pad, np.cumsum(hn, axis=1)], axis=1),
+        np.concatenate([pad, np.cumsum(hx, axis=1)], axis=1),
+        width,
+        x,
+        codes,
+    )
 
 
 def population_units(s, t, codes, n_units: int, cumulative: bool = True) -> Units:
@@ -112,8 +117,10 @@ def population_units(s, t, codes, n_units: int, cumulative: bool = True) -> Unit
 def force_units(f, codes, n_units: int, cumulative: bool = True) -> ForceUnits:
     """:class:`ForceUnits` of the contact forces ``f`` (n,) with the unit of each (n,)."""
     f = np.asarray(f, dtype=np.float64)
-    sums = np.stack([np.bincount(codes, minlength=n_units),
-                     np.bincount(codes, weights=f, minlength=n_units)], axis=1).astype(float)
+    sums = np.stack(
+        [np.bincount(codes, minlength=n_units), np.bincount(codes, weights=f, minlength=n_units)],
+        axis=1,
+    ).astype(float)
     return ForceUnits(sums, _scaled(f, codes, n_units, cumulative))
 
 
@@ -122,10 +129,10 @@ def _below(sc: Scaled, W, x):
     Packing units: the fine cumulative of every packing interpolated at ``x`` (counts rounded
     to whole numbers), weighted by the multiplicities; grain units: exact."""
     if sc.cum_n is None:
-        Wc = W[:, sc.codes]                                    # (R, n)
+        Wc = W[:, sc.codes]  # (R, n)
         n, sm = np.empty(x.shape), np.empty(x.shape)
         for k in range(x.shape[1]):
-            ind = sc.x[None, :] < x[:, k:k + 1]                # (R, n)
+            ind = sc.x[None, :] < x[:, k : k + 1]  # (R, n)
             n[:, k], sm[:, k] = (Wc * ind).sum(axis=1), (Wc * ind * sc.x).sum(axis=1)
         return n, sm
     u = np.clip(np.nan_to_num(x / sc.width, nan=0.0, posinf=N_FINE), 0, N_FINE)
@@ -157,17 +164,21 @@ def population_replicates(u: Units, W) -> dict[str, np.ndarray]:
         ds = fits.normalise_counts(np.asarray(u.hs.T @ W.T).T, n, fits.S_BINS)
         dt = _rescaled_density(u.t, W, m_t, n, fits.T_BINS)
     few = n < fits.MIN_SAMPLES
-    out = {"sigma_mle": fits.sigma_mle_batch(m_s2)[0], "sigma_sd": fits.sd_batch(m_s, m_s2)[0],
-           "sigma_lsq": fits.sigma_lsq_batch(ds)[0],
-           "beta_mle": np.where(npos >= fits.MIN_SAMPLES, fits.beta_mle_batch(c)[0], np.nan),
-           "beta_moments": fits.beta_moments_batch(m_t, m_t2)[0]}
+    out = {
+        "sigma_mle": fits.sigma_mle_batch(m_s2)[0],
+        "sigma_sd": fits.sd_batch(m_s, m_s2)[0],
+        "sigma_lsq": fits.sigma_lsq_batch(ds)[0],
+        "beta_mle": np.where(npos >= fits.MIN_SAMPLES, fits.beta_mle_batch(c)[0], np.nan),
+        "beta_moments": fits.beta_moments_batch(m_t, m_t2)[0],
+    }
     for est in ("lsq", "lsq_log", "tail"):
         out[f"beta_{est}"] = fits.beta_density_batch(dt, fits.T_BINS, est)[0]
     return {k: np.where(few, np.nan, v) for k, v in out.items()}
 
 
-def force_replicates(u: ForceUnits, W, *, p0_bin, p0_range, peak_bin, peak_range,
-                     tail_start) -> dict[str, np.ndarray]:
+def force_replicates(
+    u: ForceUnits, W, *, p0_bin, p0_range, peak_bin, peak_range, tail_start
+) -> dict[str, np.ndarray]:
     """P_f features (``p0``, ``peak``, ``tail_slope``; definitions of
     :func:`edwards.stats.ensemble.pf_features`) for every replicate, (R,) each."""
     W = np.asarray(W, dtype=np.float64)
@@ -177,7 +188,7 @@ def force_replicates(u: ForceUnits, W, *, p0_bin, p0_range, peak_bin, peak_range
         m = S[:, 1] / n
         e0 = np.arange(0.0, p0_range + 1e-12, p0_bin)
         d0 = _rescaled_density(u.f, W, m, n, e0)
-        X = np.vander(0.5 * (e0[1:] + e0[:-1]), 3)          # quadratic, intercept last
+        X = np.vander(0.5 * (e0[1:] + e0[:-1]), 3)  # quadratic, intercept last
         p0 = (np.linalg.pinv(X) @ d0.T)[2]
         ep = np.arange(0.0, peak_range + 1e-12, peak_bin)
         cp = np.diff(_below(u.f, W, m[:, None] * ep[None, :])[0], axis=1)
@@ -188,8 +199,11 @@ def force_replicates(u: ForceUnits, W, *, p0_bin, p0_range, peak_bin, peak_range
         excess = (S[:, 1] - below_f) / m - tail_start * n_tail
         slope = np.where((n_tail >= 2) & (excess > 0), -n_tail / excess, np.nan)
     ok = n >= 2
-    return {"p0": np.where(ok, p0, np.nan), "peak": np.where(ok, peak, np.nan),
-            "tail_slope": np.where(ok, slope, np.nan)}
+    return {
+        "p0": np.where(ok, p0, np.nan),
+        "peak": np.where(ok, peak, np.nan),
+        "tail_slope": np.where(ok, slope, np.nan),
+    }
 
 
 class Draws(NamedTuple):
@@ -204,8 +218,9 @@ def draw(grain_units, contact_units, n_bootstrap: int, rng, by_packing: bool) ->
     """Bootstrap multiplicities: whole packings (one draw shared by grains and contacts) or,
     independently, single grains and single contact rows. ``*_units``: number of units."""
     if by_packing:
-        w = rng.multinomial(grain_units, np.full(grain_units, 1.0 / grain_units),
-                            size=n_bootstrap).astype(np.float64)
+        w = rng.multinomial(
+            grain_units, np.full(grain_units, 1.0 / grain_units), size=n_bootstrap
+        ).astype(np.float64)
         return Draws(w, w, True)
 
     def single(n):
@@ -220,8 +235,9 @@ def raw_population_replicates(s, t, codes, W) -> dict[str, np.ndarray]:
     """Reference path of :func:`population_replicates`: every replicate refitted from its
     samples (each sample repeated by its unit's multiplicity). Slow; used by the tests."""
     s, t = np.asarray(s, dtype=np.float64), np.asarray(t, dtype=np.float64)
-    names = [f"sigma_{e}" for e in fits.SIGMA_ESTIMATORS] + \
-        [f"beta_{e}" for e in fits.BETA_ESTIMATORS]
+    names = [f"sigma_{e}" for e in fits.SIGMA_ESTIMATORS] + [
+        f"beta_{e}" for e in fits.BETA_ESTIMATORS
+    ]
     out = {k: np.full(len(W), np.nan) for k in names}
     for r, w in enumerate(np.asarray(W)):
         k = w[codes].astype(np.int64)
@@ -232,8 +248,9 @@ def raw_population_replicates(s, t, codes, W) -> dict[str, np.ndarray]:
     return out
 
 
-def slope_over_packings(populations, estimate, *, n_bootstrap: int = 200, rng=None,
-                        min_packings: int = MIN_PACKINGS) -> dict:
+def slope_over_packings(
+    populations, estimate, *, n_bootstrap: int = 200, rng=None, min_packings: int = MIN_PACKINGS
+) -> dict:
     r"""The slope of an estimate against Z with a bootstrap interval over packings.
 
     ``populations``: {Z (int): (values (n_Z,), packing ids (n_Z,))}; ``estimate(x, w) ->
@@ -253,16 +270,20 @@ def slope_over_packings(populations, estimate, *, n_bootstrap: int = 200, rng=No
         raise ValueError(f"{len(populations)} population(s): a slope needs two")
     rng = np.random.default_rng(0) if rng is None else rng
     zs = sorted(int(z) for z in populations)
-    data = {z: (np.asarray(populations[z][0], np.float64), np.asarray(populations[z][1]))
-            for z in zs}
+    data = {
+        z: (np.asarray(populations[z][0], np.float64), np.asarray(populations[z][1])) for z in zs
+    }
     seeds = np.unique(np.concatenate([g for _, g in data.values()]))
     by_packing = resample_packings(seeds.size, min_packings)
 
     def slope(vals):
         z = np.array([k for k in zs if math.isfinite(vals[k])], np.float64)
         v = np.array([vals[k] for k in zs if math.isfinite(vals[k])])
-        return (float(np.sum((z - z.mean()) * (v - v.mean())) / np.sum((z - z.mean()) ** 2))
-                if z.size >= 2 else float("nan"))
+        return (
+            float(np.sum((z - z.mean()) * (v - v.mean())) / np.sum((z - z.mean()) ** 2))
+            if z.size >= 2
+            else float("nan")
+        )
 
     point = {z: float(estimate(x, np.ones(x.size))) for z, (x, _) in data.items()}
     reps = np.empty(int(n_bootstrap))
@@ -271,12 +292,19 @@ def slope_over_packings(populations, estimate, *, n_bootstrap: int = 200, rng=No
             m = rng.multinomial(seeds.size, np.full(seeds.size, 1.0 / seeds.size))
             w = {z: m[np.searchsorted(seeds, g)].astype(np.float64) for z, (_, g) in data.items()}
         else:
-            w = {z: rng.multinomial(x.size, np.full(x.size, 1.0 / x.size)).astype(np.float64)
-                 for z, (x, _) in data.items()}
+            w = {
+                z: rng.multinomial(x.size, np.full(x.size, 1.0 / x.size)).astype(np.float64)
+                for z, (x, _) in data.items()
+            }
         vals = {}
         for z, (x, _) in data.items():
             keep = w[z] > 0
             vals[z] = float(estimate(x[keep], w[z][keep])) if keep.sum() >= 2 else float("nan")
         reps[r] = slope(vals)
-    return {"slope": slope(point), "ci95": ci95(reps), "values": point,
-            "n_bootstrap": int(n_bootstrap), "by": "packings" if by_packing else "values"}
+    return {
+        "slope": slope(point),
+        "ci95": ci95(reps),
+        "values": point,
+        "n_bootstrap": int(n_bootstrap),
+        "by": "packings" if by_packing else "values",
+    }

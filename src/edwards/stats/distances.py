@@ -48,16 +48,20 @@ def dem_densities(grains, contacts) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     from . import ensemble as stats
 
     d = stats.distributions(grains, contacts, n_resample=2, seed=0)
-    return {"P_f": (np.asarray(d["P_f"]["density"]), stats.PF_BINS),
-            "P_s": (np.asarray(d["P_s"]["all"]["density"]), stats.PS_BINS),
-            "P_t": (np.asarray(d["P_t"]["all"]["density"]), stats.PT_BINS)}
+    return {
+        "P_f": (np.asarray(d["P_f"]["density"]), stats.PF_BINS),
+        "P_s": (np.asarray(d["P_s"]["all"]["density"]), stats.PS_BINS),
+        "P_t": (np.asarray(d["P_t"]["all"]["density"]), stats.PT_BINS),
+    }
 
 
 def theory_densities(result) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """P_f, P_s, P_t of a :class:`edwards.transport.TheoryResult` with their edges."""
-    return {"P_f": (np.asarray(result.P_f), np.asarray(result.f_edges)),
-            "P_s": (np.asarray(result.P_s), np.asarray(result.s_edges)),
-            "P_t": (np.asarray(result.P_t), np.asarray(result.t_edges))}
+    return {
+        "P_f": (np.asarray(result.P_f), np.asarray(result.f_edges)),
+        "P_s": (np.asarray(result.P_s), np.asarray(result.s_edges)),
+        "P_t": (np.asarray(result.P_t), np.asarray(result.t_edges)),
+    }
 
 
 def density_l1(a: Mapping, b: Mapping) -> dict[str, float]:
@@ -89,22 +93,30 @@ def _packing_counts(values: np.ndarray, code: np.ndarray, n_groups: int, edges: 
     and the total sum_g m_g sizes[g]: integer sums, so :func:`_density_from_counts` gives the
     same density, bit for bit, as :func:`_density_on` with the weights m_g of every value
     (whose float sums of integers are exact)."""
-    counts = np.stack([np.histogram(values[code == g], bins=edges)[0]
-                       for g in range(n_groups)]).astype(np.int64)
+    counts = np.stack(
+        [np.histogram(values[code == g], bins=edges)[0] for g in range(n_groups)]
+    ).astype(np.int64)
     return counts, np.bincount(code, minlength=n_groups).astype(np.int64)
 
 
 def _density_from_counts(hist: np.ndarray, total: int, edges: np.ndarray) -> np.ndarray:
     """Probability density of integer bin counts (B,) out of ``total`` values on ``edges``
     (the normalisation of :func:`_density_on`)."""
-    return (fits.normalise_counts(hist.astype(np.float64), float(total), edges) if total > 0
-            else np.zeros(edges.size - 1))
+    return (
+        fits.normalise_counts(hist.astype(np.float64), float(total), edges)
+        if total > 0
+        else np.zeros(edges.size - 1)
+    )
 
 
-def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
-                    reference: Mapping[str, tuple[np.ndarray, np.ndarray]], *,
-                    n_bootstrap: int = 200, seed: int = 0,
-                    min_packings: int = bootstrap.MIN_PACKINGS) -> dict:
+def shape_distances(
+    samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
+    reference: Mapping[str, tuple[np.ndarray, np.ndarray]],
+    *,
+    n_bootstrap: int = 200,
+    seed: int = 0,
+    min_packings: int = bootstrap.MIN_PACKINGS,
+) -> dict:
     r"""L1 distance between DEM samples and reference densities (the theory), with a bootstrap
     interval and the DEM's own noise floor.
 
@@ -140,24 +152,29 @@ def shape_distances(samples: Mapping[str, tuple[np.ndarray, np.ndarray]],
             counts, sizes = _packing_counts(v, code, seeds.size, edges)
         for b in range(int(n_bootstrap)):
             if by_packing:
-                mult = np.bincount(rng.integers(0, seeds.size, seeds.size),
-                                   minlength=seeds.size)
+                mult = np.bincount(rng.integers(0, seeds.size, seeds.size), minlength=seeds.size)
                 dens_b = _density_from_counts(mult @ counts, int(mult @ sizes), edges)
             else:
-                mult = np.bincount(rng.integers(0, v.size, v.size),
-                                   minlength=v.size).astype(np.float64)
+                mult = np.bincount(rng.integers(0, v.size, v.size), minlength=v.size).astype(
+                    np.float64
+                )
                 dens_b = _density_on(v, mult, edges)
             reps[b] = l1_distance(dens_b, dens, edges)
-        floor = (noise.noise_floor(v, edges, groups=g, rng=np.random.default_rng(seed))
-                 if seeds.size >= 2 else None)
+        floor = (
+            noise.noise_floor(v, edges, groups=g, rng=np.random.default_rng(seed))
+            if seeds.size >= 2
+            else None
+        )
         out[name] = {
             "l1": l1,
             "ci95": [float(np.percentile(reps, 2.5)), float(np.percentile(reps, 97.5))]
-            if n_bootstrap >= 20 else None,
+            if n_bootstrap >= 20
+            else None,
             "noise_floor": None if floor is None else floor.value,
             "noise_upper": None if floor is None else floor.upper,
             "noise_floor_splits": None if floor is None else floor.n_splits,
-            "n": int(v.size), "resampled": "packings" if by_packing else "values",
+            "n": int(v.size),
+            "resampled": "packings" if by_packing else "values",
         }
     return out
 
@@ -184,8 +201,9 @@ def component_of(name: str) -> str | None:
     return name[3:] if name in ("P_fx", "P_fy") else None
 
 
-def dem_shape_samples(grains, contacts, components: Sequence[str] = ("x",)
-                      ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def dem_shape_samples(
+    grains, contacts, components: Sequence[str] = ("x",)
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """The DEM values whose densities the theory predicts, in the theory's units, with the
     packing (seed) of each: {name: (values (N,), seeds (N,))}.
 
@@ -208,10 +226,11 @@ def dem_shape_samples(grains, contacts, components: Sequence[str] = ("x",)
     gseed = grains["seed"].to_numpy()[nr]
     mf = f.mean() if f.size else 1.0
     mt = t.mean() if t.size else 1.0
-    comp = {per_force_name(c): (contacts[f"f_{c}"].to_numpy(np.float64)[rows] / mf, cseed)
-            for c in components}
-    return _paper_order({"P_f": (f / mf, cseed), **comp, "P_s": (s, gseed),
-                         "P_t": (t / mt, gseed)})
+    comp = {
+        per_force_name(c): (contacts[f"f_{c}"].to_numpy(np.float64)[rows] / mf, cseed)
+        for c in components
+    }
+    return _paper_order({"P_f": (f / mf, cseed), **comp, "P_s": (s, gseed), "P_t": (t / mt, gseed)})
 
 
 def _paper_order(d: dict) -> dict:
@@ -220,14 +239,18 @@ def _paper_order(d: dict) -> dict:
     return {k: d[k] for k in first + [k for k in d if k not in first]}
 
 
-def theory_shape_densities(result, components: Sequence[str] = ("x",)
-                           ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def theory_shape_densities(
+    result, components: Sequence[str] = ("x",)
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """P_f (f/<f>), per force component ``c`` of ``components`` P_fc (f_c/<f>,
     :func:`theory_component_density`), P_s, P_t (t/<t>) of a
     :class:`edwards.transport.TheoryResult`: {name: (density (B,), edges (B+1,))}."""
-    return _paper_order({**{per_force_name(c): theory_component_density(result, c)
-                            for c in components},
-                         **theory_densities(result)})
+    return _paper_order(
+        {
+            **{per_force_name(c): theory_component_density(result, c) for c in components},
+            **theory_densities(result),
+        }
+    )
 
 
 def theory_component_density(result, component: str) -> tuple[np.ndarray, np.ndarray]:
@@ -248,23 +271,26 @@ def theory_component_density(result, component: str) -> tuple[np.ndarray, np.nda
     if getattr(result, "P_fy", None) is not None:
         edges = getattr(result, "fy_edges", None)
         return np.asarray(result.P_fy, float), np.asarray(
-            result.fx_edges if edges is None else edges, float)
-    return derived_component_density(result.P_ftheta, result.f_edges, result.phi_edges,
-                                     result.fx_edges, np.sin)
+            result.fx_edges if edges is None else edges, float
+        )
+    return derived_component_density(
+        result.P_ftheta, result.f_edges, result.phi_edges, result.fx_edges, np.sin
+    )
 
 
-def derived_component_density(P_ftheta, f_edges, phi_edges, edges, trig) -> tuple[np.ndarray,
-                                                                                  np.ndarray]:
+def derived_component_density(
+    P_ftheta, f_edges, phi_edges, edges, trig
+) -> tuple[np.ndarray, np.ndarray]:
     r"""Density of :math:`f\,\mathrm{trig}(\phi)` from the folded joint density ``P_ftheta``
     (n_f, n_phi) on ``f_edges`` (n_f+1,), ``phi_edges`` (n_phi+1,) (radians in
     [0, pi/2]), histogrammed on ``edges``; ``trig``: ``np.cos`` (x) or ``np.sin`` (y)."""
     P = np.asarray(P_ftheta, float)
     fe, pe, e = (np.asarray(a, float) for a in (f_edges, phi_edges, edges))
-    mass = 4.0 * np.outer(np.diff(fe), np.diff(pe)) * P            # folded bin masses
+    mass = 4.0 * np.outer(np.diff(fe), np.diff(pe)) * P  # folded bin masses
     u = (np.arange(SUBCELLS) + 0.5) / SUBCELLS
     f = (fe[:-1, None] + np.diff(fe)[:, None] * u[None, :]).ravel()
     phi = (pe[:-1, None] + np.diff(pe)[:, None] * u[None, :]).ravel()
     comp = f[:, None] * trig(phi)[None, :]
-    w = np.repeat(np.repeat(mass, SUBCELLS, axis=0), SUBCELLS, axis=1) / SUBCELLS ** 2
+    w = np.repeat(np.repeat(mass, SUBCELLS, axis=0), SUBCELLS, axis=1) / SUBCELLS**2
     h, _ = np.histogram(comp.ravel(), bins=e, weights=w.ravel())
     return h / np.diff(e), e

@@ -40,7 +40,7 @@ from ..base import paper
 from ..base.numbers import finite
 
 #: Fewest packings for which the bootstrap resamples packings rather than grains.
-MIN_PACKINGS = bootstrap.MIN_PACKINGS   # the resampling rule: bootstrap.resample_packings
+MIN_PACKINGS = bootstrap.MIN_PACKINGS  # the resampling rule: bootstrap.resample_packings
 #: Bins of the histograms (s on [-1, 1]; t/<t> on [0, 4]; f/<f> and f_x/<f_x> on [0, 6]).
 PS_BINS = np.linspace(-1.0, 1.0, 41)
 PT_BINS = np.linspace(0.0, 4.0, 41)
@@ -66,9 +66,15 @@ def _group_codes(groups, n: int) -> tuple[np.ndarray, int]:
     return codes.ravel(), int(codes.max()) + 1 if n else 0
 
 
-def density_histogram(values, bins, groups=None, *, n_resample: int = 200, seed: int = 0,
-                      min_packings: int = MIN_PACKINGS
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def density_histogram(
+    values,
+    bins,
+    groups=None,
+    *,
+    n_resample: int = 200,
+    seed: int = 0,
+    min_packings: int = MIN_PACKINGS,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     r"""Probability-density histogram with resampling errors.
 
     Parameters
@@ -94,8 +100,9 @@ def density_histogram(values, bins, groups=None, *, n_resample: int = 200, seed:
     values = np.asarray(values, dtype=np.float64).ravel()
     bins = np.asarray(bins, dtype=np.float64)
     finite = np.isfinite(values)
-    codes, n_groups = _group_codes(None if groups is None else np.asarray(groups).ravel()[finite],
-                                   int(finite.sum()))
+    codes, n_groups = _group_codes(
+        None if groups is None else np.asarray(groups).ravel()[finite], int(finite.sum())
+    )
     v = values[finite]
     widths = np.diff(bins)
     centers = 0.5 * (bins[1:] + bins[:-1])
@@ -104,7 +111,7 @@ def density_histogram(values, bins, groups=None, *, n_resample: int = 200, seed:
         return centers, np.zeros(nb), np.zeros(nb)
     b = np.searchsorted(bins, v, side="right") - 1
     b[v == bins[-1]] = nb - 1
-    b = np.where((b >= 0) & (b < nb), b, nb)          # bin nb = outside the range
+    b = np.where((b >= 0) & (b < nb), b, nb)  # bin nb = outside the range
     counts = np.bincount(codes * (nb + 1) + b, minlength=n_groups * (nb + 1))
     counts = counts.reshape(n_groups, nb + 1)
     totals = counts.sum(axis=1)
@@ -229,14 +236,21 @@ def force_rows(grains: pd.DataFrame, contacts: pd.DataFrame) -> np.ndarray:
     return contacts["unique"].to_numpy(bool) & ~r.astype(bool)
 
 
-def distributions(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_resample: int = 200,
-                  seed: int = 0, min_packings: int = MIN_PACKINGS) -> dict:
+def distributions(
+    grains: pd.DataFrame,
+    contacts: pd.DataFrame,
+    *,
+    n_resample: int = 200,
+    seed: int = 0,
+    min_packings: int = MIN_PACKINGS,
+) -> dict:
     """Every histogram of the paper's figures, as JSON-able lists.
 
     Keys: ``P_f`` (f/<f>), ``P_x`` (f_x/<f_x>), each ``{"centers", "density", "stderr",
     "n"}``; ``P_s`` and ``P_t`` (t/<t> within the population) keyed by ``"all"`` and str(Z),
     each the same mapping. Groups for the errors are the seeds.
     """
+
     def pack(c, d, e, n):
         return {"centers": c.tolist(), "density": d.tolist(), "stderr": e.tolist(), "n": int(n)}
 
@@ -284,16 +298,24 @@ class _Resampler:
     def draw(self) -> tuple[np.ndarray, np.ndarray]:
         if self.by_packing:
             pick = self.rng.integers(0, self.seeds.size, self.seeds.size)
-            return (np.concatenate([self.g_idx[k] for k in pick]),
-                    np.concatenate([self.c_idx[k] for k in pick]))
+            return (
+                np.concatenate([self.g_idx[k] for k in pick]),
+                np.concatenate([self.c_idx[k] for k in pick]),
+            )
         gi = self.rng.integers(0, self.ng, self.ng) if self.ng else np.zeros(0, np.int64)
         ci = self.rng.integers(0, self.nc, self.nc) if self.nc else np.zeros(0, np.int64)
         return gi, ci
 
 
-def bootstrap_interval(values, estimator: Callable[[np.ndarray], float], groups=None, *,
-                       n_bootstrap: int = 1000, seed: int = 0,
-                       min_packings: int = MIN_PACKINGS) -> tuple[float, list[float] | None]:
+def bootstrap_interval(
+    values,
+    estimator: Callable[[np.ndarray], float],
+    groups=None,
+    *,
+    n_bootstrap: int = 1000,
+    seed: int = 0,
+    min_packings: int = MIN_PACKINGS,
+) -> tuple[float, list[float] | None]:
     """Estimate and bootstrap 95% percentile interval of ``estimator(values)``.
 
     ``values`` (n,), ``groups`` (n,) packing ids or None. Packings are resampled with
@@ -306,9 +328,6 @@ def bootstrap_interval(values, estimator: Callable[[np.ndarray], float], groups=
     res = _Resampler(groups, groups[:0], np.random.default_rng(seed), min_packings)
     reps = np.array([estimator(values[res.draw()[0]]) for _ in range(n_bootstrap)], float)
     return float(estimator(values)), bootstrap.ci95(reps)
-
-
-
 
 
 def _estimate(fit: "fits.Fit", reps, n: int, min_samples: int) -> dict:
@@ -328,11 +347,19 @@ def _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap, rng, min_packi
     seeds = np.unique(np.concatenate([g_seed, c_seed]))
     by_packing = bootstrap.resample_packings(seeds.size, min_packings)
     if by_packing:
-        g_code, c_code, ng, nc = (np.searchsorted(seeds, g_seed), np.searchsorted(seeds, c_seed),
-                                  seeds.size, seeds.size)
+        g_code, c_code, ng, nc = (
+            np.searchsorted(seeds, g_seed),
+            np.searchsorted(seeds, c_seed),
+            seeds.size,
+            seeds.size,
+        )
     else:
-        g_code, c_code, ng, nc = (np.arange(len(grains)), np.arange(len(contacts)),
-                                  len(grains), len(contacts))
+        g_code, c_code, ng, nc = (
+            np.arange(len(grains)),
+            np.arange(len(contacts)),
+            len(grains),
+            len(contacts),
+        )
     draws = bootstrap.draw(ng, nc, n_bootstrap, rng, by_packing)
     ratt, z = grains["rattler"].to_numpy(bool), grains["z"].to_numpy(np.int64)
     s, t = grains["s"].to_numpy(np.float64), grains["t"].to_numpy(np.float64)
@@ -341,11 +368,18 @@ def _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap, rng, min_packi
         m = ~ratt if key == "all" else (~ratt) & (z == int(key))
         u = bootstrap.population_units(s[m], t[m], g_code[m], ng, cumulative=by_packing)
         reps[key] = bootstrap.population_replicates(u, draws.grains)
-    fu = bootstrap.force_units(contacts["force"].to_numpy(np.float64)[frows], c_code[frows], nc,
-                               cumulative=by_packing)
-    pf = bootstrap.force_replicates(fu, draws.contacts, p0_bin=P0_BIN, p0_range=P0_RANGE,
-                                    peak_bin=PEAK_BIN, peak_range=PEAK_RANGE,
-                                    tail_start=TAIL_START)
+    fu = bootstrap.force_units(
+        contacts["force"].to_numpy(np.float64)[frows], c_code[frows], nc, cumulative=by_packing
+    )
+    pf = bootstrap.force_replicates(
+        fu,
+        draws.contacts,
+        p0_bin=P0_BIN,
+        p0_range=P0_RANGE,
+        peak_bin=PEAK_BIN,
+        peak_range=PEAK_RANGE,
+        tail_start=TAIL_START,
+    )
     return reps, pf, by_packing
 
 
@@ -355,23 +389,32 @@ def _paper(q: str, key: str) -> float:
 
 def _population_entries(point, reps, n, key, min_samples, mean_z) -> dict:
     """The ``sigma``, ``sigma_sd`` and ``beta`` entries of one population (dem_summary)."""
-    est = {q: {e: _estimate(point[q][e], reps[f"{q}_{e}"], n, min_samples)
-               for e in point[q]} for q in ("sigma", "beta")}
+    est = {
+        q: {e: _estimate(point[q][e], reps[f"{q}_{e}"], n, min_samples) for e in point[q]}
+        for q in ("sigma", "beta")
+    }
     out = {}
     for q in ("sigma", "beta"):
         head = est[q]["mle"]
-        e = {**head, "method": "mle", "paper": _paper(q, key),
-             "lsq": {"value": est[q]["lsq"]["value"] if head["value"] is not None else None,
-                     "ci95": est[q]["lsq"]["ci95"] if head["value"] is not None else None},
-             "estimators": est[q]}
+        e = {
+            **head,
+            "method": "mle",
+            "paper": _paper(q, key),
+            "lsq": {
+                "value": est[q]["lsq"]["value"] if head["value"] is not None else None,
+                "ci95": est[q]["lsq"]["ci95"] if head["value"] is not None else None,
+            },
+            "estimators": est[q],
+        }
         if q == "beta":
-            e["moments"] = {"value": est[q]["moments"]["value"],
-                            "ci95": est[q]["moments"]["ci95"]}
+            e["moments"] = {"value": est[q]["moments"]["value"], "ci95": est[q]["moments"]["ci95"]}
             if key == "all":
                 e["paper_2Z_minus_4"] = finite(2.0 * mean_z - 4.0) if mean_z is not None else None
-                e["paper_note"] = ("the paper gives beta = 5 for t/<t> over all grains from the "
-                                   "theory (eq. 5) and beta = 2Z - 4 per Z population of the DEM; "
-                                   "'paper' holds 5, 'paper_2Z_minus_4' uses <Z> of non-rattlers")
+                e["paper_note"] = (
+                    "the paper gives beta = 5 for t/<t> over all grains from the "
+                    "theory (eq. 5) and beta = 2Z - 4 per Z population of the DEM; "
+                    "'paper' holds 5, 'paper_2Z_minus_4' uses <Z> of non-rattlers"
+                )
         out[q] = e
     out["sigma_sd"] = {**est["sigma"]["sd"], "paper": _paper("sigma", key)}
     return out
@@ -384,18 +427,30 @@ def _pf_entry(pf: dict, reps: dict) -> dict:
         "p0": {"value": finite(pf["p0"]), "ci95": ci_p0},
         "p0_positive": bool(ci_p0 is not None and ci_p0[0] > 0),
         "peak": {"value": finite(pf["peak"]), "ci95": bootstrap.ci95(reps["peak"])},
-        "tail_slope": {"value": finite(pf["tail_slope"]),
-                       "ci95": bootstrap.ci95(reps["tail_slope"])},
-        "n_contacts": int(pf["n"]), "n_tail": int(pf["n_tail"]),
-        "p0_fit_range": [0.0, P0_RANGE], "p0_bin": P0_BIN, "peak_bin": PEAK_BIN,
+        "tail_slope": {
+            "value": finite(pf["tail_slope"]),
+            "ci95": bootstrap.ci95(reps["tail_slope"]),
+        },
+        "n_contacts": int(pf["n"]),
+        "n_tail": int(pf["n_tail"]),
+        "p0_fit_range": [0.0, P0_RANGE],
+        "p0_bin": P0_BIN,
+        "peak_bin": PEAK_BIN,
         "tail_start": TAIL_START,
         "units": "f / <f> over unique contact rows of non-rattler interior grains",
     }
 
 
-def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: int = 1000,
-                seed: int = 0, min_samples: int = 20, min_packings: int = MIN_PACKINGS,
-                histograms: bool = True) -> dict:
+def dem_summary(
+    grains: pd.DataFrame,
+    contacts: pd.DataFrame,
+    *,
+    n_bootstrap: int = 1000,
+    seed: int = 0,
+    min_samples: int = 20,
+    min_packings: int = MIN_PACKINGS,
+    histograms: bool = True,
+) -> dict:
     r"""Everything the report needs from the DEM tables, as a plain JSON-able dict.
 
     Parameters
@@ -440,15 +495,18 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
     keys = _population_keys(grains)
     ratt, z = grains["rattler"].to_numpy(bool), grains["z"].to_numpy(np.int64)
     frows = force_rows(grains, contacts)
-    reps, pf_reps, by_packing = _bootstrap_tables(grains, contacts, frows, keys, n_bootstrap,
-                                                  rng, min_packings)
+    reps, pf_reps, by_packing = _bootstrap_tables(
+        grains, contacts, frows, keys, n_bootstrap, rng, min_packings
+    )
     entries = {}
     for key in keys:
         m = ~ratt if key == "all" else (~ratt) & (z == int(key))
-        point = fits.fit_all(grains["s"].to_numpy(np.float64)[m],
-                             grains["t"].to_numpy(np.float64)[m])
-        entries[key] = _population_entries(point, reps[key], int(m.sum()), key, min_samples,
-                                           pops["mean_Z_nonrattler"])
+        point = fits.fit_all(
+            grains["s"].to_numpy(np.float64)[m], grains["t"].to_numpy(np.float64)[m]
+        )
+        entries[key] = _population_entries(
+            point, reps[key], int(m.sum()), key, min_samples, pops["mean_Z_nonrattler"]
+        )
     pf = pf_features(contacts["force"].to_numpy(np.float64)[frows])
     g_seed = grains["seed"].to_numpy()
     out = {
@@ -462,14 +520,21 @@ def dem_summary(grains: pd.DataFrame, contacts: pd.DataFrame, *, n_bootstrap: in
         **pops,
         **{q: {k: entries[k][q] for k in keys} for q in ("sigma", "sigma_sd", "beta")},
         "pf_features": _pf_entry(pf, pf_reps),
-        "settings": {"ps_bins": PS_BINS.tolist(), "pt_bins": PT_BINS.tolist(),
-                     "pf_bins": PF_BINS.tolist(), "px_bins": PX_BINS.tolist(),
-                     "fit_s_bins": fits.S_BINS.tolist(), "fit_t_bins": fits.T_BINS.tolist(),
-                     "tail_range": list(fits.TAIL),
-                     "sigma_bounds": list(SIGMA_BOUNDS), "beta_bounds": list(BETA_BOUNDS),
-                     "min_packings": int(min_packings)},
+        "settings": {
+            "ps_bins": PS_BINS.tolist(),
+            "pt_bins": PT_BINS.tolist(),
+            "pf_bins": PF_BINS.tolist(),
+            "px_bins": PX_BINS.tolist(),
+            "fit_s_bins": fits.S_BINS.tolist(),
+            "fit_t_bins": fits.T_BINS.tolist(),
+            "tail_range": list(fits.TAIL),
+            "sigma_bounds": list(SIGMA_BOUNDS),
+            "beta_bounds": list(BETA_BOUNDS),
+            "min_packings": int(min_packings),
+        },
     }
     if histograms:
-        out["histograms"] = distributions(grains, contacts, n_resample=max(n_bootstrap, 2),
-                                          seed=seed, min_packings=min_packings)
+        out["histograms"] = distributions(
+            grains, contacts, n_resample=max(n_bootstrap, 2), seed=seed, min_packings=min_packings
+        )
     return out

@@ -59,18 +59,38 @@ def distances_of(density, edges, form: Callable, paper: float, best: float) -> d
     qp = form(e, paper)
     d_p = l1_distance(density, qp, e)
     if best is None or not np.isfinite(best):
-        return {"paper": d_p, "best": np.nan, "excess": np.nan, "separation": np.nan,
-                "parameter": np.nan}
+        return {
+            "paper": d_p,
+            "best": np.nan,
+            "excess": np.nan,
+            "separation": np.nan,
+            "parameter": np.nan,
+        }
     qb = form(e, best)
     d_b = l1_distance(density, qb, e)
-    return {"paper": d_p, "best": d_b, "excess": d_p - d_b,
-            "separation": l1_distance(qp, qb, e), "parameter": float(best)}
+    return {
+        "paper": d_p,
+        "best": d_b,
+        "excess": d_p - d_b,
+        "separation": l1_distance(qp, qb, e),
+        "parameter": float(best),
+    }
 
 
-def fit_distances(values, edges, *, form: Callable, fit: Callable, paper: float,
-                  groups=None, weights=None, normalise: Callable | None = None,
-                  n_bootstrap: int = 200, rng=None,
-                  min_packings: int = bootstrap.MIN_PACKINGS) -> FitDistances:
+def fit_distances(
+    values,
+    edges,
+    *,
+    form: Callable,
+    fit: Callable,
+    paper: float,
+    groups=None,
+    weights=None,
+    normalise: Callable | None = None,
+    n_bootstrap: int = 200,
+    rng=None,
+    min_packings: int = bootstrap.MIN_PACKINGS,
+) -> FitDistances:
     """The distances of a fit claim (module docstring) of the population ``values`` (n,) with
     their bootstrap intervals.
 

@@ -168,7 +168,7 @@ def sigma_mle_batch(s2):
     lg, m2 = _m2_table()
     inside = np.isfinite(s2) & (s2 > m2[0]) & (s2 < m2[-1])
     x = np.interp(np.where(inside, s2, m2[0]), m2, lg)
-    for _ in range(4):   # d E[s^2] / d ln sigma = Var(s^2) / sigma^2
+    for _ in range(4):  # d E[s^2] / d ln sigma = Var(s^2) / sigma^2
         a, b = _ps_m2_m4(np.exp(x))
         x = np.clip(x - (a - s2) * np.exp(2 * x) / np.maximum(b - a * a, 1e-300), lg[0], lg[-1])
     v, codes = _bound_codes(np.where(inside, np.exp(x), np.nan), SIGMA_BOUNDS)
@@ -200,7 +200,7 @@ def beta_mle_batch(c):
     cc = np.where(inside, c, 1.0)
     b = (3 - cc + np.sqrt((cc - 3) ** 2 + 24 * cc)) / (12 * cc)
     x = np.log(np.clip(b, lo, hi))
-    for _ in range(8):   # d(ln b - psi(b)) / d ln b = 1 - b psi'(b)
+    for _ in range(8):  # d(ln b - psi(b)) / d ln b = 1 - b psi'(b)
         b = np.exp(x)
         g = np.log(b) - special.digamma(b) - cc
         x = np.clip(x - g / (1 - b * special.polygamma(1, b)), np.log(lo), np.log(hi))
@@ -215,8 +215,9 @@ def beta_moments_batch(m1, m2):
     """``moments`` beta = <t>^2 / Var t from the first two moments of t (any units)."""
     m1 = np.asarray(m1, dtype=np.float64)
     var = np.asarray(m2, dtype=np.float64) - m1 * m1
-    return _bound_codes(np.where(var > 0, m1 * m1 / np.where(var > 0, var, 1.0), np.nan),
-                        BETA_BOUNDS)
+    return _bound_codes(
+        np.where(var > 0, m1 * m1 / np.where(var > 0, var, 1.0), np.nan), BETA_BOUNDS
+    )
 
 
 def beta_moments_from(m1: float, m2: float) -> Fit:
@@ -232,7 +233,7 @@ def _ps_bin_average_many(edges, sigma) -> np.ndarray:
     sig = np.asarray(sigma, dtype=np.float64)[:, None]
     g = np.where(np.abs(x) <= 1, np.cos(0.5 * np.pi * x), 0.0) * np.exp(-0.5 * x**2 / sig**2)
     g = (g * np.tile(_BIN_W, mid.size)).reshape(sig.shape[0], mid.size, _BIN_W.size).sum(axis=2)
-    g = g * half[None, :]                       # bin integrals, unnormalised
+    g = g * half[None, :]  # bin integrals, unnormalised
     tiles = edges[0] == -1.0 and edges[-1] == 1.0
     norm = g.sum(axis=1) if tiles else _ps_norm_m2(sigma)[0]
     return g / (norm[:, None] * np.diff(edges)[None, :])
@@ -289,8 +290,10 @@ def _lsq_batch(model, data, mask, bounds, log: bool = False):
     f = np.take_along_axis(sse, np.stack([jj - 1, jj, jj + 1], axis=1), axis=1)
     for step in range(3):
         if step:
-            f = np.stack([((predict(np.exp(x + k * h)) - d) ** 2 * mk).sum(axis=1)
-                          for k in (-1, 0, 1)], axis=1)
+            f = np.stack(
+                [((predict(np.exp(x + k * h)) - d) ** 2 * mk).sum(axis=1) for k in (-1, 0, 1)],
+                axis=1,
+            )
         den = f[:, 0] - 2 * f[:, 1] + f[:, 2]
         x = x + np.where(den > 0, 0.5 * h * (f[:, 0] - f[:, 2]) / np.where(den > 0, den, 1), 0)
         h = h / 10
@@ -331,7 +334,7 @@ def beta_density_batch(densities, edges, estimator: str, tail=TAIL):
         sel = pos & (c <= tail[1])[None, :]
         v, k = _lsq_batch(model, np.log(np.where(sel, D, 1.0)), sel, BETA_BOUNDS, log=True)
         return _few(v, k, sel.sum(axis=1) >= 3)
-    if estimator == "tail":   # ln P + ln t = c0 + beta (ln t - t), per row over its bins
+    if estimator == "tail":  # ln P + ln t = c0 + beta (ln t - t), per row over its bins
         sel = (pos & ((c >= tail[0]) & (c <= tail[1]))[None, :]).astype(np.float64)
         x = np.log(np.where(c > 0, c, 1.0)) - c
         y = np.log(np.where(pos, D, 1.0)) + np.log(np.where(c > 0, c, 1.0))[None, :]
@@ -343,8 +346,7 @@ def beta_density_batch(densities, edges, estimator: str, tail=TAIL):
     raise ValueError(f"beta estimator {estimator!r}: choose from {BETA_ESTIMATORS}")
 
 
-def beta_from_density(density, edges, estimator: str, beta0: float | None = None,
-                      tail=TAIL) -> Fit:
+def beta_from_density(density, edges, estimator: str, beta0: float | None = None, tail=TAIL) -> Fit:
     """``lsq``, ``lsq_log`` or ``tail`` beta from one density histogram of t/<t> on ``edges``."""
     return _fit_of(*beta_density_batch(density, edges, estimator, tail))
 
@@ -431,8 +433,10 @@ def fit_beta(t, weights=None, estimator: str = "mle", bins=T_BINS, tail=TAIL) ->
 def fit_all(s, t, weights=None) -> dict[str, dict[str, Fit]]:
     """Every estimator: ``{"sigma": {est: Fit}, "beta": {est: Fit}}`` from samples of one
     population (``s``, ``t`` (n,), optional common ``weights`` (n,))."""
-    return {"sigma": {e: fit_sigma(s, weights, e) for e in SIGMA_ESTIMATORS},
-            "beta": {e: fit_beta(t, weights, e) for e in BETA_ESTIMATORS}}
+    return {
+        "sigma": {e: fit_sigma(s, weights, e) for e in SIGMA_ESTIMATORS},
+        "beta": {e: fit_beta(t, weights, e) for e in BETA_ESTIMATORS},
+    }
 
 
 #: The one definition of P_f(0) and of the tail slope (f in units of its mean), for the DEM's

@@ -40,8 +40,9 @@ HEADLINE = {"sigma": "mle", "beta": "mle"}
 def headline(quantity: str) -> str:
     """The headline estimator of ``quantity`` ("sigma" or "beta"); ValueError otherwise."""
     if quantity not in HEADLINE:
-        raise ValueError(f"quantity {quantity!r}: the headline estimators are declared for "
-                         f"{sorted(HEADLINE)}")
+        raise ValueError(
+            f"quantity {quantity!r}: the headline estimators are declared for {sorted(HEADLINE)}"
+        )
     return HEADLINE[quantity]
 
 
@@ -61,9 +62,12 @@ def relative_spread(value, ci) -> float | None:
     return float((ci[1] - ci[0]) / (2 * abs(value)))
 
 
-def robustness(estimates: Mapping[str, Mapping[str, tuple]], zs: Sequence[str],
-               refinement: Mapping[str, float | None] | None = None,
-               spread_zs: Sequence[str] | None = None) -> dict[str, dict]:
+def robustness(
+    estimates: Mapping[str, Mapping[str, tuple]],
+    zs: Sequence[str],
+    refinement: Mapping[str, float | None] | None = None,
+    spread_zs: Sequence[str] | None = None,
+) -> dict[str, dict]:
     """The robustness of every estimator: ``estimates`` {estimator: {str(Z): (value, ci95)}}
     of the DEM, ``zs`` the Z keys of the monotonicity check in increasing order (every fitted
     population), ``spread_zs`` those of the spread (the significant ones; default ``zs``),
@@ -73,12 +77,17 @@ def robustness(estimates: Mapping[str, Mapping[str, tuple]], zs: Sequence[str],
     out = {}
     for est, by_z in estimates.items():
         vals = [(by_z.get(z) or (None, None))[0] for z in zs]
-        sp = [relative_spread(*(by_z.get(z) or (None, None)))
-              for z in (zs if spread_zs is None else spread_zs)]
+        sp = [
+            relative_spread(*(by_z.get(z) or (None, None)))
+            for z in (zs if spread_zs is None else spread_zs)
+        ]
         sp = [s for s in sp if s is not None]
-        out[est] = {"spread": float(np.median(sp)) if sp else None,
-                    "inversions": inversions(vals), "values": vals,
-                    "refinement": (refinement or {}).get(est)}
+        out[est] = {
+            "spread": float(np.median(sp)) if sp else None,
+            "inversions": inversions(vals),
+            "values": vals,
+            "refinement": (refinement or {}).get(est),
+        }
     return out
 
 
@@ -87,10 +96,12 @@ def most_robust(rob: Mapping[str, Mapping], tolerance: float = 0.01) -> str | No
     spread)."""
     ok = {k: r for k, r in rob.items() if r["spread"] is not None}
     mono = {k: r for k, r in ok.items() if r["inversions"] == 0} or ok
-    stable = {k: r for k, r in mono.items()
-              if r["refinement"] is not None and abs(r["refinement"]) < tolerance} or mono
+    stable = {
+        k: r
+        for k, r in mono.items()
+        if r["refinement"] is not None and abs(r["refinement"]) < tolerance
+    } or mono
     return min(stable, key=lambda k: stable[k]["spread"]) if stable else None
 
 
-__all__ = ["HEADLINE", "headline", "inversions", "most_robust", "relative_spread",
-           "robustness"]
+__all__ = ["HEADLINE", "headline", "inversions", "most_robust", "relative_spread", "robustness"]

@@ -19,8 +19,9 @@ def l1_distance(p, q, edges) -> float:
     """
     p, q, e = (np.asarray(a, dtype=np.float64) for a in (p, q, edges))
     if p.shape != q.shape or e.shape != (p.size + 1,):
-        raise ValueError(f"l1_distance: shapes {p.shape}, {q.shape} and edges {e.shape} "
-                         f"do not match")
+        raise ValueError(
+            f"l1_distance: shapes {p.shape}, {q.shape} and edges {e.shape} do not match"
+        )
     if not (np.isfinite(p).all() and np.isfinite(q).all()):
         raise ValueError("l1_distance: densities must be finite")
     return float(np.sum(np.abs(p - q) * np.diff(e)))

@@ -72,10 +72,12 @@ class NoiseFloor(NamedTuple):
 
     def source(self) -> str:
         """The floor's origin in words (printed beside a verdict)."""
-        return (f"mean over {self.n_splits} splits of the {self.by} into halves of the L1 "
-                f"between the halves (mean {self.half_mean:.3g}, range "
-                f"{self.half_range[0]:.3g}-{self.half_range[1]:.3g}) times {self.correction:.3g}"
-                " (full-sample correction)")
+        return (
+            f"mean over {self.n_splits} splits of the {self.by} into halves of the L1 "
+            f"between the halves (mean {self.half_mean:.3g}, range "
+            f"{self.half_range[0]:.3g}-{self.half_range[1]:.3g}) times {self.correction:.3g}"
+            " (full-sample correction)"
+        )
 
 
 def full_sample_correction(n_a: float, n_b: float) -> float:
@@ -122,9 +124,16 @@ def _identity(x, w):
     return x
 
 
-def noise_floor(values, edges, *, groups=None, weights=None,
-                normalise: Callable | None = None, max_splits: int = MAX_SPLITS,
-                rng=None) -> NoiseFloor:
+def noise_floor(
+    values,
+    edges,
+    *,
+    groups=None,
+    weights=None,
+    normalise: Callable | None = None,
+    max_splits: int = MAX_SPLITS,
+    rng=None,
+) -> NoiseFloor:
     """The noise floor (module docstring) of the density of ``values`` (n,) on ``edges``
     (B+1,), each half in its own units ``normalise(x, w)`` (e.g. t/<t>; default: as given).
     ``groups`` (n,): the packing of each value (splits of whole packings when there are at
@@ -155,12 +164,20 @@ def noise_floor(values, edges, *, groups=None, weights=None,
     xn = norm(x, w)
     inside = fits.density(xn, e, w) * np.diff(e)
     upper = full * noise_quantile(inside, w.sum(), rng=rng)
-    return NoiseFloor(full, upper, float(half.mean()), (float(half.min()), float(half.max())),
-                      float(corr.mean()), len(masks), by)
+    return NoiseFloor(
+        full,
+        upper,
+        float(half.mean()),
+        (float(half.min()), float(half.max())),
+        float(corr.mean()),
+        len(masks),
+        by,
+    )
 
 
-def noise_quantile(probabilities, n: float, *, q: float = 97.5, n_draws: int = N_DRAWS,
-                   rng=None) -> float:
+def noise_quantile(
+    probabilities, n: float, *, q: float = 97.5, n_draws: int = N_DRAWS, rng=None
+) -> float:
     r"""The ``q``-th percentile of the L1 of pure noise in units of its mean: ``n_draws``
     multinomial samples of size ``n`` from the bin probabilities ``probabilities`` (B,) (the
     rest of the mass in one cell outside the bins), each one's L1 to the law
@@ -170,8 +187,9 @@ def noise_quantile(probabilities, n: float, *, q: float = 97.5, n_draws: int = N
     :math:`N_{97.5} = N 	imes` this ratio. ``rng``: :class:`numpy.random.Generator`."""
     p = np.asarray(probabilities, dtype=np.float64)
     if np.any(p < 0) or p.sum() > 1 + 1e-9 or not n >= 1:
-        raise ValueError(f"bin probabilities (sum {p.sum():.6g}) and n = {n}: need p >= 0, "
-                         "sum <= 1, n >= 1")
+        raise ValueError(
+            f"bin probabilities (sum {p.sum():.6g}) and n = {n}: need p >= 0, sum <= 1, n >= 1"
+        )
     rng = np.random.default_rng(0) if rng is None else rng
     full = np.append(p, max(0.0, 1.0 - p.sum()))
     m = int(round(n))
@@ -192,5 +210,14 @@ def expected_noise_l1(probabilities, n: int) -> float:
     return float(math.sqrt(2.0 / math.pi) * np.sum(np.sqrt(q * (1 - q) / n)))
 
 
-__all__ = ["MAX_SPLITS", "N_DRAWS", "N_VALUE_SPLITS", "NoiseFloor", "balanced_splits",
-           "expected_noise_l1", "full_sample_correction", "noise_floor", "noise_quantile"]
+__all__ = [
+    "MAX_SPLITS",
+    "N_DRAWS",
+    "N_VALUE_SPLITS",
+    "NoiseFloor",
+    "balanced_splits",
+    "expected_noise_l1",
+    "full_sample_correction",
+    "noise_floor",
+    "noise_quantile",
+]

@@ -32,8 +32,7 @@ class Sample(NamedTuple):
     weights: np.ndarray | None = None
 
 
-def dem_samples(grains, contacts, components: Sequence[str] = ()
-                ) -> dict[str, dict[str, Sample]]:
+def dem_samples(grains, contacts, components: Sequence[str] = ()) -> dict[str, dict[str, Sample]]:
     """The DEM's populations as :class:`Sample` s with the packing (seed) of each value:
     ``{"P_s": {key: s}, "P_t": {key: t}, "P_f": {key: f}}`` for key "all" and str(Z) of every Z
     among interior non-rattlers, and ``"P_fx"``, ``"P_fy"`` for the force ``components`` given
@@ -52,8 +51,7 @@ def dem_samples(grains, contacts, components: Sequence[str] = ()
     keys = ["all"] + [str(k) for k in np.unique(z[nr])]
     out = {"P_s": {}, "P_t": {}, "P_f": {}, **{per_force_name(c): {} for c in components}}
     key = pd.MultiIndex.from_arrays([seed, grains["grain"].to_numpy()])
-    ckey = pd.MultiIndex.from_arrays([contacts["seed"].to_numpy(),
-                                      contacts["grain"].to_numpy()])
+    ckey = pd.MultiIndex.from_arrays([contacts["seed"].to_numpy(), contacts["grain"].to_numpy()])
     cz = pd.Series(np.where(nr, z, -1), index=key).reindex(ckey).to_numpy()
     f, cs = contacts["force"].to_numpy(np.float64), contacts["seed"].to_numpy()
     comp = {c: contacts[f"f_{c}"].to_numpy(np.float64) for c in components}
@@ -80,8 +78,9 @@ def loads(grains) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * t * (1 + s), 0.5 * t * (1 - s)
 
 
-def dem_moments(grains, *, n_bootstrap: int = 200, seed: int = 0,
-                min_packings: int = bootstrap.MIN_PACKINGS) -> dict:
+def dem_moments(
+    grains, *, n_bootstrap: int = 200, seed: int = 0, min_packings: int = bootstrap.MIN_PACKINGS
+) -> dict:
     r"""The DEM's mean of s per population and its
     :math:`\langle w_x\rangle/\langle w_y\rangle`, with bootstrap 95% intervals.
 
@@ -102,8 +101,7 @@ def dem_moments(grains, *, n_bootstrap: int = 200, seed: int = 0,
     by_packing = bootstrap.resample_packings(useeds.size, min_packings)
     codes = np.searchsorted(useeds, seeds) if by_packing else np.arange(s.size)
     n_units = useeds.size if by_packing else s.size
-    W = bootstrap.draw(n_units, 0, int(n_bootstrap), np.random.default_rng(seed),
-                       by_packing).grains
+    W = bootstrap.draw(n_units, 0, int(n_bootstrap), np.random.default_rng(seed), by_packing).grains
 
     def unit_sums(values, mask):
         return np.bincount(codes[mask], weights=values[mask], minlength=n_units)
@@ -121,6 +119,9 @@ def dem_moments(grains, *, n_bootstrap: int = 200, seed: int = 0,
     every = np.ones(s.size, bool)
     with np.errstate(invalid="ignore", divide="ignore"):
         reps = (W @ unit_sums(wx, every)) / (W @ unit_sums(wy, every))
-    out["ratio"] = {"value": float(wx.sum() / wy.sum()) if s.size else None,
-                    "ci95": bootstrap.ci95(reps), "n": int(s.size)}
+    out["ratio"] = {
+        "value": float(wx.sum() / wy.sum()) if s.size else None,
+        "ci95": bootstrap.ci95(reps),
+        "n": int(s.size),
+    }
     return out

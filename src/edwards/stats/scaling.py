@@ -44,5 +44,11 @@ def reference(power_law: Mapping, pressure: float, *, level: float = 0.95) -> di
     z = Z_ISOSTATIC + reps[:, 0] * p ** reps[:, 1]
     q = 100.0 * np.array([(1.0 - level) / 2.0, (1.0 + level) / 2.0])
     lo, hi = (float(v) for v in np.percentile(z, q))
-    return {"value": float(Z_ISOSTATIC + excess(p, amp, a)), "ci": [lo, hi], "A": amp, "a": a,
-            "a_ci": list(power_law.get("a_ci") or [None, None]), "pressure": p}
+    return {
+        "value": float(Z_ISOSTATIC + excess(p, amp, a)),
+        "ci": [lo, hi],
+        "A": amp,
+        "a": a,
+        "a_ci": list(power_law.get("a_ci") or [None, None]),
+        "pressure": p,
+    }

@@ -59,8 +59,15 @@ Z_POPULATIONS = (*(int(z) for z in paper.Z_POPULATIONS), 6)
 #: paper's value as a function of Z): the quantities compared.
 QUANTITIES = (
     ("sd_s", "sigma_sd", None, "sd_s", "sigma", "sd", lambda z: 1.0 / z),
-    ("beta", "beta", "mle", "beta_mle", "beta", _headline.headline("beta"),
-     lambda z: 2.0 * z - 4.0),
+    (
+        "beta",
+        "beta",
+        "mle",
+        "beta_mle",
+        "beta",
+        _headline.headline("beta"),
+        lambda z: 2.0 * z - 4.0,
+    ),
 )
 #: Theory modes by coordination number shown beside the DEM and the FNE.
 THEORY_MODES = ("full_by_z", "dem_p_by_z")
@@ -81,8 +88,7 @@ def _entry(item, i: int) -> dict:
     where = f"pressure.pressures[{i}]"
     own = dict(item) if isinstance(item, Mapping) else {"pressure": item}
     p = own.get("pressure")
-    if isinstance(p, bool) or not isinstance(p, (int, float)) or not (
-            math.isfinite(p) and p > 0):
+    if isinstance(p, bool) or not isinstance(p, (int, float)) or not (math.isfinite(p) and p > 0):
         raise PressureError(f"{where}: pressure = {p!r}: must be a number > 0")
     own["pressure"] = float(p)
     return own
@@ -90,8 +96,9 @@ def _entry(item, i: int) -> dict:
 
 def _owners(scenes: Mapping, base_name: str) -> list[tuple[str, Mapping]]:
     """Existing scenes that make their own packings (candidates for reuse), base excluded."""
-    return [(n, s) for n, s in sorted(scenes.items())
-            if n != base_name and not s.get("packings_from")]
+    return [
+        (n, s) for n, s in sorted(scenes.items()) if n != base_name and not s.get("packings_from")
+    ]
 
 
 def plan(block: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
@@ -105,8 +112,9 @@ def plan(block: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
     """
     base_name = block["base"]
     if base_name not in scenes:
-        raise PressureError(f"pressure.base = {base_name!r}: no such scene "
-                            f"(defined: {sorted(scenes)})")
+        raise PressureError(
+            f"pressure.base = {base_name!r}: no such scene (defined: {sorted(scenes)})"
+        )
     base = scenes[base_name]
     common = dict(block.get("common") or {})
     items = list(block.get("pressures") or [])
@@ -152,13 +160,20 @@ def _fit_means(p, means, sem, p0=None) -> tuple[float, float, np.ndarray]:
         a0, ln_a0 = np.polyfit(np.log(p[pos]), np.log(means[pos] - 4.0), 1)
         p0 = (math.exp(ln_a0), a0)
     sig = sem if np.all(sem > 0) else None
-    (amp, a), cov = optimize.curve_fit(_power, p, means - 4.0, p0=p0, sigma=sig,
-                                       absolute_sigma=False, maxfev=10000)
+    (amp, a), cov = optimize.curve_fit(
+        _power, p, means - 4.0, p0=p0, sigma=sig, absolute_sigma=False, maxfev=10000
+    )
     return float(amp), float(a), cov
 
 
-def fit_power_law(pressures: Sequence[float], mean_z: Sequence[Sequence[float]], *,
-                  n_bootstrap: int = 2000, seed: int = 0, level: float = 0.95) -> dict:
+def fit_power_law(
+    pressures: Sequence[float],
+    mean_z: Sequence[Sequence[float]],
+    *,
+    n_bootstrap: int = 2000,
+    seed: int = 0,
+    level: float = 0.95,
+) -> dict:
     r"""Fit :math:`\langle Z\rangle - 4 = A p^a` to per-packing interior means.
 
     Parameters
@@ -186,19 +201,25 @@ def fit_power_law(pressures: Sequence[float], mean_z: Sequence[Sequence[float]],
     for _ in range(int(n_bootstrap)):
         draws = [g[rng.integers(0, g.size, g.size)] for g in groups]
         m = np.array([d.mean() for d in draws])
-        s = np.array([d.std(ddof=1) / math.sqrt(d.size) if d.size > 1 else 0.0
-                      for d in draws])
+        s = np.array([d.std(ddof=1) / math.sqrt(d.size) if d.size > 1 else 0.0 for d in draws])
         try:
             reps.append(_fit_means(p, m, s, p0=(amp, a))[:2])
         except (RuntimeError, ValueError):
             continue
     q = 100 * np.array([(1 - level) / 2, (1 + level) / 2])
     r = np.array(reps) if reps else np.full((1, 2), np.nan)
-    return {"A": amp, "a": a, "A_ci": [float(v) for v in np.percentile(r[:, 0], q)],
-            "a_ci": [float(v) for v in np.percentile(r[:, 1], q)],
-            "A_se": float(math.sqrt(cov[0, 0])), "a_se": float(math.sqrt(cov[1, 1])),
-            "mean": means.tolist(), "sem": sem.tolist(), "n_bootstrap": len(reps),
-            "replicates": r.tolist() if reps else []}
+    return {
+        "A": amp,
+        "a": a,
+        "A_ci": [float(v) for v in np.percentile(r[:, 0], q)],
+        "a_ci": [float(v) for v in np.percentile(r[:, 1], q)],
+        "A_se": float(math.sqrt(cov[0, 0])),
+        "a_se": float(math.sqrt(cov[1, 1])),
+        "mean": means.tolist(),
+        "sem": sem.tolist(),
+        "n_bootstrap": len(reps),
+        "replicates": r.tolist() if reps else [],
+    }
 
 
 def packing_mean_z(seed, z, rattler) -> dict[int, float]:
@@ -209,8 +230,9 @@ def packing_mean_z(seed, z, rattler) -> dict[int, float]:
 
 # ----------------------------------------------------------------------------- per Z
 def _num(v):
-    return None if v is None or not isinstance(v, (int, float)) or not math.isfinite(v) \
-        else float(v)
+    return (
+        None if v is None or not isinstance(v, (int, float)) or not math.isfinite(v) else float(v)
+    )
 
 
 def dem_value(dem_fits: Mapping, group: str, est: str | None, z) -> tuple:
@@ -227,8 +249,9 @@ def mixture_values(result) -> dict[int, dict[str, float]]:
     :class:`edwards.transport.TheoryResult`: ``populations[Z].sigma`` / ``.beta`` dicts)."""
     out = {}
     for z, pop in result.populations.items():
-        out[int(z)] = {key: _num(getattr(pop, tg).get(te))
-                       for key, _, _, _, tg, te, _ in QUANTITIES}
+        out[int(z)] = {
+            key: _num(getattr(pop, tg).get(te)) for key, _, _, _, tg, te, _ in QUANTITIES
+        }
     return out
 
 
@@ -239,9 +262,14 @@ def z_value(dem, fne_mean, fne_sd):
     return (dem - fne_mean) / fne_sd
 
 
-def rows_at_pressure(scene: str, pressure: float, dem_fits: Mapping, fne: Mapping | None,
-                     theory: Mapping[str, Mapping], zs: Sequence[int] = Z_POPULATIONS
-                     ) -> list[dict]:
+def rows_at_pressure(
+    scene: str,
+    pressure: float,
+    dem_fits: Mapping,
+    fne: Mapping | None,
+    theory: Mapping[str, Mapping],
+    zs: Sequence[int] = Z_POPULATIONS,
+) -> list[dict]:
     """One record per (Z, quantity) at one pressure (module docstring).
 
     ``dem_fits``: the scene's ``dem_fits.json`` mapping; ``fne``: its ``fne/summary.json``
@@ -254,13 +282,23 @@ def rows_at_pressure(scene: str, pressure: float, dem_fits: Mapping, fne: Mappin
         for z in zs:
             dem, lo, hi = dem_value(dem_fits, group, est, z)
             f = nums.get(f"{fkey}_{z}") or {}
-            rec = {"scene": scene, "pressure": float(pressure), "mean_Z": mean_z,
-                   "dZ": mean_z - 4.0, "z": int(z), "quantity": key,
-                   "fraction": _num((dem_fits.get("Z_fraction") or {}).get(str(z))),
-                   "dem": dem, "dem_lo": lo, "dem_hi": hi,
-                   "fne_mean": _num(f.get("mean")), "fne_sd": _num(f.get("sd")),
-                   "fne_mc_error": _num(f.get("mc_error")),
-                   "fixed_by_fabric": fixed_by_fabric(key, z), "paper": paper_of(z)}
+            rec = {
+                "scene": scene,
+                "pressure": float(pressure),
+                "mean_Z": mean_z,
+                "dZ": mean_z - 4.0,
+                "z": int(z),
+                "quantity": key,
+                "fraction": _num((dem_fits.get("Z_fraction") or {}).get(str(z))),
+                "dem": dem,
+                "dem_lo": lo,
+                "dem_hi": hi,
+                "fne_mean": _num(f.get("mean")),
+                "fne_sd": _num(f.get("sd")),
+                "fne_mc_error": _num(f.get("mc_error")),
+                "fixed_by_fabric": fixed_by_fabric(key, z),
+                "paper": paper_of(z),
+            }
             rec["zscore"] = z_value(dem, rec["fne_mean"], rec["fne_sd"])
             for mode in THEORY_MODES:
                 rec[mode] = (theory.get(mode) or {}).get(int(z), {}).get(key)
@@ -280,9 +318,16 @@ def chi_square(records: Sequence[Mapping]) -> list[dict]:
     out = []
     for (p, q), rs in sorted(groups.items()):
         chi2 = float(sum(r["zscore"] ** 2 for r in rs))
-        out.append({"pressure": p, "quantity": q, "chi2": chi2, "dof": len(rs),
-                    "p_value": float(stats.chi2.sf(chi2, len(rs))),
-                    "zs": [r["z"] for r in rs]})
+        out.append(
+            {
+                "pressure": p,
+                "quantity": q,
+                "chi2": chi2,
+                "dof": len(rs),
+                "p_value": float(stats.chi2.sf(chi2, len(rs))),
+                "zs": [r["z"] for r in rs],
+            }
+        )
     return out
 
 
@@ -299,8 +344,14 @@ def extrapolate(x, y, lo, hi, *, level: float = 0.95) -> dict:
     sd = (np.asarray(hi, np.float64) - np.asarray(lo, np.float64)) / (2 * 1.959963984540054)
     ok = np.isfinite(x) & np.isfinite(y)
     x, y, sd = x[ok], y[ok], sd[ok]
-    nan = {"intercept": math.nan, "slope": math.nan, "ci": [math.nan, math.nan],
-           "chi2": math.nan, "dof": max(0, int(x.size) - 2), "n": int(x.size)}
+    nan = {
+        "intercept": math.nan,
+        "slope": math.nan,
+        "ci": [math.nan, math.nan],
+        "chi2": math.nan,
+        "dof": max(0, int(x.size) - 2),
+        "n": int(x.size),
+    }
     if x.size < 2:
         return nan
     weighted = bool(np.all(np.isfinite(sd)) and np.all(sd > 0))
@@ -308,13 +359,19 @@ def extrapolate(x, y, lo, hi, *, level: float = 0.95) -> dict:
     (c1, c0), cov = np.polyfit(x, y, 1, w=w, cov="unscaled")
     dof = int(x.size) - 2
     chi2 = float(np.sum((w * (y - (c0 + c1 * x))) ** 2))
-    if not weighted:   # unit weights: the scatter is the only yardstick
+    if not weighted:  # unit weights: the scatter is the only yardstick
         cov = cov * (chi2 / dof if dof > 0 else math.nan)
-    elif dof > 0:      # Birge: a line that misses the points widens the interval
+    elif dof > 0:  # Birge: a line that misses the points widens the interval
         cov = cov * max(1.0, chi2 / dof)
     half = float(stats.norm.ppf(0.5 + level / 2) * math.sqrt(cov[1, 1]))
-    return {"intercept": float(c0), "slope": float(c1), "ci": [float(c0 - half),
-            float(c0 + half)], "chi2": chi2, "dof": dof, "n": int(x.size)}
+    return {
+        "intercept": float(c0),
+        "slope": float(c1),
+        "ci": [float(c0 - half), float(c0 + half)],
+        "chi2": chi2,
+        "dof": dof,
+        "n": int(x.size),
+    }
 
 
 def limits(records: Sequence[Mapping]) -> list[dict]:
@@ -326,13 +383,19 @@ def limits(records: Sequence[Mapping]) -> list[dict]:
     out = []
     for (q, z), every in sorted(groups.items()):
         rs = [r for r in every if r["dem"] is not None]
-        e = extrapolate([r["dZ"] for r in rs], [r["dem"] for r in rs],
-                        [r["dem_lo"] if r["dem_lo"] is not None else math.nan for r in rs],
-                        [r["dem_hi"] if r["dem_hi"] is not None else math.nan for r in rs])
+        e = extrapolate(
+            [r["dZ"] for r in rs],
+            [r["dem"] for r in rs],
+            [r["dem_lo"] if r["dem_lo"] is not None else math.nan for r in rs],
+            [r["dem_hi"] if r["dem_hi"] is not None else math.nan for r in rs],
+        )
         paper_v = every[0]["paper"]
         ci = e["ci"]
-        inside = None if not all(map(math.isfinite, ci)) or paper_v is None else \
-            bool(ci[0] <= paper_v <= ci[1])
+        inside = (
+            None
+            if not all(map(math.isfinite, ci)) or paper_v is None
+            else bool(ci[0] <= paper_v <= ci[1])
+        )
         out.append({"quantity": q, "z": z, **e, "paper": paper_v, "paper_inside": inside})
     return out
 
@@ -361,37 +424,57 @@ def crystal_flags(dem_fits: Mapping, packings: Sequence[Mapping] = ()) -> dict:
         warn.append(f"Z = 6 fraction {z6:.3f} > {Z6_WARN}")
     if psi and max(psi) > PSI6_WARN:
         warn.append(f"psi6 {max(psi):.2f} > {PSI6_WARN}")
-    return {"z6_fraction": z6, "psi6_local_max": max(psi) if psi else None,
-            "crystallised": bool(warn), "crystal_warnings": "; ".join(warn)}
+    return {
+        "z6_fraction": z6,
+        "psi6_local_max": max(psi) if psi else None,
+        "crystallised": bool(warn),
+        "crystal_warnings": "; ".join(warn),
+    }
 
 
 # ----------------------------------------------------------------------------- the study
-def pressure_summary(row: Mapping, dem_fits: Mapping, fne: Mapping | None,
-                     packings: Sequence[Mapping], seconds: Mapping[str, float]) -> dict:
+def pressure_summary(
+    row: Mapping,
+    dem_fits: Mapping,
+    fne: Mapping | None,
+    packings: Sequence[Mapping],
+    seconds: Mapping[str, float],
+) -> dict:
     """One record per pressure: scene, sizes, <Z>, the crystallisation flags, the FNE's
     estimated and measured null-space dimension and memory, and the job seconds by rule."""
     nets = [p["network"] for p in (fne or {}).get("packings", [])]
     est = row.get("estimate") or {}
-    return {"pressure": row["pressure"], "scene": row["scene"], "n_grains": row["n_grains"],
-            "n_seeds": len(row["seeds"]), "force_tolerance": row["force_tolerance"],
-            "packings_from": row.get("packings_from", ""),
-            "mean_Z": float(dem_fits["mean_Z_nonrattler"]),
-            "dZ": float(dem_fits["mean_Z_nonrattler"]) - 4.0,
-            "n_nonrattlers": dem_fits.get("n_nonrattlers"),
-            "rattler_fraction": dem_fits.get("rattler_fraction"),
-            **crystal_flags(dem_fits, packings),
-            "k_estimate": est.get("k"), "fne_gb_estimate": est.get("gb"),
-            "fne_cpu_s_estimate": est.get("cpu_seconds"),
-            "k_measured": float(np.mean([n["k"] for n in nets])) if nets else None,
-            "k_per_grain": (float(np.mean([n["k"] / n["n_nonrattlers"] for n in nets]))
-                            if nets else None),
-            "contact_sd_over_mean": ((fne or {}).get("freedom") or {}).get(
-                "contact_sd_over_mean"),
-            **{f"time_{k}_s": v for k, v in sorted(seconds.items())}}
+    return {
+        "pressure": row["pressure"],
+        "scene": row["scene"],
+        "n_grains": row["n_grains"],
+        "n_seeds": len(row["seeds"]),
+        "force_tolerance": row["force_tolerance"],
+        "packings_from": row.get("packings_from", ""),
+        "mean_Z": float(dem_fits["mean_Z_nonrattler"]),
+        "dZ": float(dem_fits["mean_Z_nonrattler"]) - 4.0,
+        "n_nonrattlers": dem_fits.get("n_nonrattlers"),
+        "rattler_fraction": dem_fits.get("rattler_fraction"),
+        **crystal_flags(dem_fits, packings),
+        "k_estimate": est.get("k"),
+        "fne_gb_estimate": est.get("gb"),
+        "fne_cpu_s_estimate": est.get("cpu_seconds"),
+        "k_measured": float(np.mean([n["k"] for n in nets])) if nets else None,
+        "k_per_grain": (
+            float(np.mean([n["k"] / n["n_nonrattlers"] for n in nets])) if nets else None
+        ),
+        "contact_sd_over_mean": ((fne or {}).get("freedom") or {}).get("contact_sd_over_mean"),
+        **{f"time_{k}_s": v for k, v in sorted(seconds.items())},
+    }
 
 
-def study(rows: Sequence[Mapping], inputs: Mapping[str, Mapping], *, n_bootstrap: int = 2000,
-          seed: int = 0) -> dict:
+def study(
+    rows: Sequence[Mapping],
+    inputs: Mapping[str, Mapping],
+    *,
+    n_bootstrap: int = 2000,
+    seed: int = 0,
+) -> dict:
     """The whole study from loaded inputs.
 
     ``rows``: :func:`plan` rows extended with paths (the workflow's); ``inputs`` {scene:
@@ -403,15 +486,21 @@ def study(rows: Sequence[Mapping], inputs: Mapping[str, Mapping], *, n_bootstrap
     records, summaries = [], []
     for r in rows:
         d = inputs[r["scene"]]
-        records += rows_at_pressure(r["scene"], r["pressure"], d["dem_fits"], d["fne"],
-                                    d["theory"])
-        summaries.append(pressure_summary(r, d["dem_fits"], d["fne"], d["packings"],
-                                          d["seconds"]))
-    fit = fit_power_law([r["pressure"] for r in rows],
-                        [list(inputs[r["scene"]]["mean_z"].values()) for r in rows],
-                        n_bootstrap=n_bootstrap, seed=seed)
-    return {"records": records, "pressures": summaries, "chi2": chi_square(records),
-            "limits": limits(records), "power_law": fit}
+        records += rows_at_pressure(r["scene"], r["pressure"], d["dem_fits"], d["fne"], d["theory"])
+        summaries.append(pressure_summary(r, d["dem_fits"], d["fne"], d["packings"], d["seconds"]))
+    fit = fit_power_law(
+        [r["pressure"] for r in rows],
+        [list(inputs[r["scene"]]["mean_z"].values()) for r in rows],
+        n_bootstrap=n_bootstrap,
+        seed=seed,
+    )
+    return {
+        "records": records,
+        "pressures": summaries,
+        "chi2": chi_square(records),
+        "limits": limits(records),
+        "power_law": fit,
+    }
 
 
 def _c(v, fmt=".3g") -> str:
@@ -430,43 +519,70 @@ def markdown(result: Mapping) -> str:
     """The study as Markdown: the power law, per pressure the state and the flags, per
     (pressure, Z) the numbers, the chi-squares and the p -> 0 limits."""
     f = result["power_law"]
-    L = ["# The answer across pressure", "",
-         f"<Z> − 4 = A p^a: **a = {f['a']:.3f}** (95% bootstrap over packings "
-         f"{_ci(*f['a_ci'])}; curve_fit ± {f['a_se']:.2g}), A = {f['A']:.3g} "
-         f"{_ci(*f['A_ci'])}; O'Hern et al. (2003): a = 1/2.", "",
-         "| p | scene | N × seeds | <Z> | <Z> − 4 | Z=6 fraction | crystallised | k (est.) | "
-         "k (measured) | FNE GB (est.) | contact sd/mean |", "|" + "---|" * 11]
+    L = [
+        "# The answer across pressure",
+        "",
+        f"<Z> − 4 = A p^a: **a = {f['a']:.3f}** (95% bootstrap over packings "
+        f"{_ci(*f['a_ci'])}; curve_fit ± {f['a_se']:.2g}), A = {f['A']:.3g} "
+        f"{_ci(*f['A_ci'])}; O'Hern et al. (2003): a = 1/2.",
+        "",
+        "| p | scene | N × seeds | <Z> | <Z> − 4 | Z=6 fraction | crystallised | k (est.) | "
+        "k (measured) | FNE GB (est.) | contact sd/mean |",
+        "|" + "---|" * 11,
+    ]
     for s in result["pressures"]:
-        L.append(f"| {s['pressure']:g} | {s['scene']} | {s['n_grains']} × {s['n_seeds']} | "
-                 f"{s['mean_Z']:.4f} | {s['dZ']:.4f} | {_c(s['z6_fraction'])} | "
-                 f"{_c(s['crystallised'])} | {_c(s['k_estimate'])} | {_c(s['k_measured'])} | "
-                 f"{_c(s['fne_gb_estimate'], '.2f')} | {_c(s['contact_sd_over_mean'])} |")
-    L += ["", "Per pressure and Z: DEM (95% interval), FNE mean ± Monte Carlo error "
-          "(member sd), z = (DEM − FNE) / member sd, the theory by Z and the paper "
-          "(sd(s): 1/Z; β (mle): 2Z − 4). sd(s) at Z = 3 is fixed by the fabric (†).", "",
-          "| p | quantity | Z | DEM | 95% | FNE | MC err | member sd | z | full_by_z | "
-          "dem_p_by_z | paper |", "|" + "---|" * 12]
+        L.append(
+            f"| {s['pressure']:g} | {s['scene']} | {s['n_grains']} × {s['n_seeds']} | "
+            f"{s['mean_Z']:.4f} | {s['dZ']:.4f} | {_c(s['z6_fraction'])} | "
+            f"{_c(s['crystallised'])} | {_c(s['k_estimate'])} | {_c(s['k_measured'])} | "
+            f"{_c(s['fne_gb_estimate'], '.2f')} | {_c(s['contact_sd_over_mean'])} |"
+        )
+    L += [
+        "",
+        "Per pressure and Z: DEM (95% interval), FNE mean ± Monte Carlo error "
+        "(member sd), z = (DEM − FNE) / member sd, the theory by Z and the paper "
+        "(sd(s): 1/Z; β (mle): 2Z − 4). sd(s) at Z = 3 is fixed by the fabric (†).",
+        "",
+        "| p | quantity | Z | DEM | 95% | FNE | MC err | member sd | z | full_by_z | "
+        "dem_p_by_z | paper |",
+        "|" + "---|" * 12,
+    ]
     for r in result["records"]:
         dagger = " †" if r["fixed_by_fabric"] else ""
-        L.append(f"| {r['pressure']:g} | {r['quantity']} | {r['z']}{dagger} | "
-                 f"{_c(r['dem'], '.4g')} | {_ci(r['dem_lo'], r['dem_hi'])} | "
-                 f"{_c(r['fne_mean'], '.4g')} | {_c(r['fne_mc_error'], '.2g')} | "
-                 f"{_c(r['fne_sd'], '.2g')} | {_c(r['zscore'], '+.2f')} | "
-                 f"{_c(r['full_by_z'], '.4g')} | {_c(r['dem_p_by_z'], '.4g')} | "
-                 f"{r['paper']:.4g} |")
-    L += ["", "Combined over Z (χ² = Σ z², one degree of freedom per Z, the populations' z's "
-          "taken as independent):", "", "| p | quantity | χ² | dof | p-value | Z |",
-          "|---|---|---|---|---|---|"]
+        L.append(
+            f"| {r['pressure']:g} | {r['quantity']} | {r['z']}{dagger} | "
+            f"{_c(r['dem'], '.4g')} | {_ci(r['dem_lo'], r['dem_hi'])} | "
+            f"{_c(r['fne_mean'], '.4g')} | {_c(r['fne_mc_error'], '.2g')} | "
+            f"{_c(r['fne_sd'], '.2g')} | {_c(r['zscore'], '+.2f')} | "
+            f"{_c(r['full_by_z'], '.4g')} | {_c(r['dem_p_by_z'], '.4g')} | "
+            f"{r['paper']:.4g} |"
+        )
+    L += [
+        "",
+        "Combined over Z (χ² = Σ z², one degree of freedom per Z, the populations' z's "
+        "taken as independent):",
+        "",
+        "| p | quantity | χ² | dof | p-value | Z |",
+        "|---|---|---|---|---|---|",
+    ]
     for c in result["chi2"]:
-        L.append(f"| {c['pressure']:g} | {c['quantity']} | {c['chi2']:.3g} | {c['dof']} | "
-                 f"{c['p_value']:.3g} | {c['zs']} |")
-    L += ["", "The limit p → 0: the DEM's values extrapolated linearly in <Z> − 4 to 0 "
-          "(weighted; 95% interval, widened by the reduced χ² when above 1):", "",
-          "| quantity | Z | at <Z> = 4 | 95% | slope | χ²/dof | paper | paper inside |",
-          "|---|---|---|---|---|---|---|---|"]
+        L.append(
+            f"| {c['pressure']:g} | {c['quantity']} | {c['chi2']:.3g} | {c['dof']} | "
+            f"{c['p_value']:.3g} | {c['zs']} |"
+        )
+    L += [
+        "",
+        "The limit p → 0: the DEM's values extrapolated linearly in <Z> − 4 to 0 "
+        "(weighted; 95% interval, widened by the reduced χ² when above 1):",
+        "",
+        "| quantity | Z | at <Z> = 4 | 95% | slope | χ²/dof | paper | paper inside |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for e in result["limits"]:
-        L.append(f"| {e['quantity']} | {e['z']} | {_c(e['intercept'], '.4g')} | "
-                 f"{_ci(*e['ci']) if all(map(math.isfinite, e['ci'])) else '–'} | "
-                 f"{_c(e['slope'], '.3g')} | {_c(e['chi2'])}/{e['dof']} | "
-                 f"{_c(e['paper'], '.4g')} | {_c(e['paper_inside'])} |")
+        L.append(
+            f"| {e['quantity']} | {e['z']} | {_c(e['intercept'], '.4g')} | "
+            f"{_ci(*e['ci']) if all(map(math.isfinite, e['ci'])) else '–'} | "
+            f"{_c(e['slope'], '.3g')} | {_c(e['chi2'])}/{e['dof']} | "
+            f"{_c(e['paper'], '.4g')} | {_c(e['paper_inside'])} |"
+        )
     return "\n".join(L) + "\n"

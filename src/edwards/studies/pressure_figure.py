@@ -24,8 +24,16 @@ SOURCES = ("dem", "fne", "full_by_z", "dem_p_by_z", "paper")
 
 
 def _row(panel, source, z, x, y, yerr=np.nan):
-    return {"panel": panel, "curve": f"{source} Z={z}" if z is not None else source,
-            "x": x, "y": y, "yerr": yerr, "offset": 0.0, "z": z, "source": source}
+    return {
+        "panel": panel,
+        "curve": f"{source} Z={z}" if z is not None else source,
+        "x": x,
+        "y": y,
+        "yerr": yerr,
+        "offset": 0.0,
+        "z": z,
+        "source": source,
+    }
 
 
 def figure_data(result: Mapping) -> pd.DataFrame:
@@ -51,9 +59,13 @@ def figure_data(result: Mapping) -> pd.DataFrame:
     return pd.DataFrame(out).astype({"y": float, "yerr": float})
 
 
-_STYLE = {"dem": dict(marker="o", ls="-"), "fne": dict(marker="s", ls="none", mfc="white"),
-          "full_by_z": dict(marker="none", ls="--"), "dem_p_by_z": dict(marker="none", ls=":"),
-          "paper": dict(marker="*", ls="none", ms=9)}
+_STYLE = {
+    "dem": dict(marker="o", ls="-"),
+    "fne": dict(marker="s", ls="none", mfc="white"),
+    "full_by_z": dict(marker="none", ls="--"),
+    "dem_p_by_z": dict(marker="none", ls=":"),
+    "paper": dict(marker="*", ls="none", ms=9),
+}
 
 
 def plot(fig, data: pd.DataFrame, result: Mapping) -> None:
@@ -70,8 +82,16 @@ def plot(fig, data: pd.DataFrame, result: Mapping) -> None:
                 kw = dict(_STYLE[src])
                 lab = f"Z = {z}" if src == "dem" else None
                 if src in ("dem", "fne"):
-                    ax.errorbar(g["x"], g["y"], yerr=g["yerr"], color=f"C{i}", ms=4, capsize=2,
-                                label=lab, **kw)
+                    ax.errorbar(
+                        g["x"],
+                        g["y"],
+                        yerr=g["yerr"],
+                        color=f"C{i}",
+                        ms=4,
+                        capsize=2,
+                        label=lab,
+                        **kw,
+                    )
                 else:
                     ax.plot(g["x"], g["y"], color=f"C{i}", **kw)
         ax.set_xlabel("<Z> − 4")
@@ -81,16 +101,24 @@ def plot(fig, data: pd.DataFrame, result: Mapping) -> None:
     pts, fit = d[d["source"] == "dem"], d[d["source"] == "fit"]
     f = result["power_law"]
     ax.plot(pts["x"], pts["y"], "o", color="k")
-    ax.plot(fit["x"], fit["y"], "-", color="C3",
-            label=f"a = {f['a']:.3f} [{f['a_ci'][0]:.3f}, {f['a_ci'][1]:.3f}]")
+    ax.plot(
+        fit["x"],
+        fit["y"],
+        "-",
+        color="C3",
+        label=f"a = {f['a']:.3f} [{f['a_ci'][0]:.3f}, {f['a_ci'][1]:.3f}]",
+    )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("p")
     ax.set_ylabel("<Z> − 4")
     ax.legend(fontsize=7)
     axes[0].legend(fontsize=7)
-    fig.suptitle("DEM (filled, 95% intervals), FNE (open, ± member sd), full_by_z (dashed), "
-                 "dem_p_by_z (dotted), paper 1/Z and 2Z − 4 (stars at 0)", fontsize=8)
+    fig.suptitle(
+        "DEM (filled, 95% intervals), FNE (open, ± member sd), full_by_z (dashed), "
+        "dem_p_by_z (dotted), paper 1/Z and 2Z − 4 (stars at 0)",
+        fontsize=8,
+    )
 
 
 def new_pressure_figure():

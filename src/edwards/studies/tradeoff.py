@@ -56,12 +56,27 @@ from ..stats.distances import dem_densities, density_l1, l1_distance, theory_den
 #: Z populations compared (keys of dem_fits.json's ``sigma``/``beta``): the paper's, and all.
 Z_KEYS = (*(str(z) for z in paper.Z_POPULATIONS), "all")
 #: Short names of override keys in generated scene names, in this order.
-NAME_TOKENS = (("n_grains", "n"), ("n_seeds", "seeds"), ("diameter_min", "dmin"),
-               ("diameter_max", "dmax"), ("pressure", "p"), ("force_tolerance", "ftol"),
-               ("pressure_tolerance", "ptol"), ("boundary_width", "bw"))
-THEORY_TOKENS = (("mode", "m"), ("fabric", "fab"), ("n_fabrics", "f"), ("n_loads", "l"),
-                 ("seed", "s"), ("max_iterations", "it"), ("tolerance_l1", "l1tol"),
-                 ("tolerance_params", "ptol"), ("min_separation_deg", "sep"))
+NAME_TOKENS = (
+    ("n_grains", "n"),
+    ("n_seeds", "seeds"),
+    ("diameter_min", "dmin"),
+    ("diameter_max", "dmax"),
+    ("pressure", "p"),
+    ("force_tolerance", "ftol"),
+    ("pressure_tolerance", "ptol"),
+    ("boundary_width", "bw"),
+)
+THEORY_TOKENS = (
+    ("mode", "m"),
+    ("fabric", "fab"),
+    ("n_fabrics", "f"),
+    ("n_loads", "l"),
+    ("seed", "s"),
+    ("max_iterations", "it"),
+    ("tolerance_l1", "l1tol"),
+    ("tolerance_params", "ptol"),
+    ("min_separation_deg", "sep"),
+)
 PREFIX = "tradeoff_"
 
 
@@ -89,8 +104,9 @@ def scene_name(overrides: Mapping) -> str:
     parts = [f"{tok}{_fmt(overrides[k])}" for k, tok in NAME_TOKENS if k in overrides]
     th = overrides.get("theory") or {}
     if th:
-        parts.append("theory_" + "_".join(f"{tok}{_fmt(th[k])}" for k, tok in THEORY_TOKENS
-                                          if k in th))
+        parts.append(
+            "theory_" + "_".join(f"{tok}{_fmt(th[k])}" for k, tok in THEORY_TOKENS if k in th)
+        )
     fit = overrides.get("fit") or {}
     if fit:
         parts.append("fit_" + "_".join(f"{k[:4]}{_fmt(v)}" for k, v in sorted(fit.items())))
@@ -124,8 +140,10 @@ def apply_overrides(base: Mapping, overrides: Mapping, *, where: str = "") -> di
         if k == "n_seeds":
             seeds = list(base["seeds"])
             if not (isinstance(v, int) and 1 <= v <= len(seeds)):
-                raise TradeoffError(f"{where}: n_seeds = {v!r}: need an integer in "
-                                    f"[1, {len(seeds)}] (the base scene has seeds {seeds})")
+                raise TradeoffError(
+                    f"{where}: n_seeds = {v!r}: need an integer in "
+                    f"[1, {len(seeds)}] (the base scene has seeds {seeds})"
+                )
             sc["seeds"] = seeds[:v]
         elif k in ("theory", "fit"):
             if not isinstance(v, Mapping):
@@ -160,8 +178,9 @@ def plan(tradeoff: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
     """
     base_name = tradeoff["base"]
     if base_name not in scenes:
-        raise TradeoffError(f"tradeoff.base = {base_name!r}: no such scene "
-                            f"(defined: {sorted(scenes)})")
+        raise TradeoffError(
+            f"tradeoff.base = {base_name!r}: no such scene (defined: {sorted(scenes)})"
+        )
     base = scenes[base_name]
     loading = tradeoff["loading"]
     n_boot = tradeoff.get("n_bootstrap")
@@ -197,18 +216,23 @@ def plan(tradeoff: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
                 sc.pop("packings_from", None)
                 sc.pop("tables_from", None)
                 if name in new and new[name] != sc:
-                    raise TradeoffError(f"{where}: scene {name} generated twice with "
-                                        f"different contents")
+                    raise TradeoffError(
+                        f"{where}: scene {name} generated twice with different contents"
+                    )
                 new[name] = sc
-            label = ", ".join(f"{k}={_label_value(v)}" for k, v in own.items() if k != "note")
-            short = "/".join(_label_value(v) if not isinstance(v, Mapping) else
-                             "/".join(_label_value(x) for x in v.values())
-                             for k, v in own.items() if k != "note")
-            note = str(own.get("note", ""))
-            if common:
-                note = "; ".join(x for x in (f"whole knob at {_label_value(common)}", note) if x)
-            knob_rows.append(dict(knob=knob, index=i, label=label or "base", short=short or "base",
-                                  scene=name, reference=i == ref, kind=kind, note=note))
+            label, short, note = _setting_labels(own, common)
+            knob_rows.append(
+                dict(
+                    knob=knob,
+                    index=i,
+                    label=label or "base",
+                    short=short or "base",
+                    scene=name,
+                    reference=i == ref,
+                    kind=kind,
+                    note=note,
+                )
+            )
         knob_kind = "theory" if all(r["kind"] == "theory" for r in knob_rows) else "dem"
         for r in knob_rows:
             r["reference_scene"] = knob_rows[ref]["scene"]
@@ -216,9 +240,28 @@ def plan(tradeoff: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
         rows += knob_rows
     assign_reuse(base_name, base, new)
     if loading not in base.get("loadings", []) and any(r["scene"] == base_name for r in rows):
-        raise TradeoffError(f"tradeoff.loading = {loading!r} is not a loading of the base "
-                            f"scene {base_name!r} ({base.get('loadings')})")
+        raise TradeoffError(
+            f"tradeoff.loading = {loading!r} is not a loading of the base "
+            f"scene {base_name!r} ({base.get('loadings')})"
+        )
     return new, rows
+
+
+def _setting_labels(own: Mapping, common: Mapping) -> tuple[str, str, str]:
+    """(label, short, note) of one setting's own overrides ``own`` (module docstring of
+    :func:`plan`'s rows), its knob's ``common`` overrides named in the note."""
+    label = ", ".join(f"{k}={_label_value(v)}" for k, v in own.items() if k != "note")
+    short = "/".join(
+        _label_value(v)
+        if not isinstance(v, Mapping)
+        else "/".join(_label_value(x) for x in v.values())
+        for k, v in own.items()
+        if k != "note"
+    )
+    note = str(own.get("note", ""))
+    if common:
+        note = "; ".join(x for x in (f"whole knob at {_label_value(common)}", note) if x)
+    return label, short, note
 
 
 def _label_value(v):
@@ -237,8 +280,9 @@ def read_benchmark_seconds(path, column: str = "s") -> float:
     return float(pd.read_csv(path, sep="\t")[column].sum())
 
 
-def attribute_time(jobs: Sequence[tuple[str, str, str]], seconds: Mapping, owner: str
-                   ) -> dict[str, float]:
+def attribute_time(
+    jobs: Sequence[tuple[str, str, str]], seconds: Mapping, owner: str
+) -> dict[str, float]:
     """Wall time of a setting from the seconds of its jobs.
 
     ``seconds`` maps each job tuple to its measured wall seconds. Returns ``total`` (every
@@ -290,22 +334,28 @@ def theory_values(result) -> dict:
     """Theory sigma (``mle``) and beta (``lsq_log``, compared with the paper's 5)."""
     from ..transport import BETA_PAPER_ESTIMATOR
 
-    return {"sigma_theory": float(result.sigma["mle"]),
-            "beta_theory": float(result.beta[BETA_PAPER_ESTIMATOR]),
-            "theory_converged": bool(result.converged),
-            "theory_iterations": int(result.iterations)}
+    return {
+        "sigma_theory": float(result.sigma["mle"]),
+        "beta_theory": float(result.beta[BETA_PAPER_ESTIMATOR]),
+        "theory_converged": bool(result.converged),
+        "theory_iterations": int(result.iterations),
+    }
 
 
 def theory_deltas(result, ref) -> dict:
     """``dsigma_theory``, ``dbeta_theory`` = setting - reference (see :func:`theory_values`)."""
     a, b = theory_values(result), theory_values(ref)
-    return {**a, "dsigma_theory": a["sigma_theory"] - b["sigma_theory"],
-            "dbeta_theory": a["beta_theory"] - b["beta_theory"]}
+    return {
+        **a,
+        "dsigma_theory": a["sigma_theory"] - b["sigma_theory"],
+        "dbeta_theory": a["beta_theory"] - b["beta_theory"],
+    }
 
 
 # ----------------------------------------------------------------------------- recommendation
-def cheapest_within(rows: Sequence[Mapping], quantity: str, tolerance: float,
-                    ci: str | None = None) -> Mapping | None:
+def cheapest_within(
+    rows: Sequence[Mapping], quantity: str, tolerance: float, ci: str | None = None
+) -> Mapping | None:
     """The row of least ``time_total_s`` whose error on ``quantity`` is within ``tolerance``.
 
     The error is ``max(|d<quantity>|, half width of the 95% interval ci_<quantity>)`` (the
@@ -330,8 +380,14 @@ def cheapest_within(rows: Sequence[Mapping], quantity: str, tolerance: float,
 
 
 # ----------------------------------------------------------------------------- the table
-def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densities: Mapping,
-                seconds: Mapping, cpu_seconds: Mapping | None = None) -> list[dict]:
+def study_table(
+    rows: Sequence[Mapping],
+    theory: Mapping,
+    fits: Mapping,
+    densities: Mapping,
+    seconds: Mapping,
+    cpu_seconds: Mapping | None = None,
+) -> list[dict]:
     """One record per study row (pure: everything is passed in already loaded).
 
     ``rows``: :func:`plan` rows extended with the paths ``theory``, ``fits``, ``ensemble``
@@ -348,14 +404,37 @@ def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densiti
     for r in rows:
         ref = by_scene[(r["knob"], r["reference_scene"])]
         t = attribute_time([tuple(j) for j in r["jobs"]], seconds, r["scene"])
-        rec = {k: r.get(k) for k in ("knob", "index", "label", "short", "scene", "reference",
-                                     "kind", "n_grains", "n_seeds", "pressure", "force_tolerance",
-                                     "n_fabrics", "n_loads", "tolerance_l1", "n_bootstrap",
-                                     "packings_from", "tables_from", "note")}
+        rec = {
+            k: r.get(k)
+            for k in (
+                "knob",
+                "index",
+                "label",
+                "short",
+                "scene",
+                "reference",
+                "kind",
+                "n_grains",
+                "n_seeds",
+                "pressure",
+                "force_tolerance",
+                "n_fabrics",
+                "n_loads",
+                "tolerance_l1",
+                "n_bootstrap",
+                "packings_from",
+                "tables_from",
+                "note",
+            )
+        }
         rec["reference_scene"] = r["reference_scene"]
-        rec.update(time_total_s=t["total"], time_own_s=t["own"], time_reused_s=t["reused"],
-                   time_total_min=t["total"] / 60.0,
-                   **{f"time_{k}_s": v for k, v in sorted(t["by_rule"].items())})
+        rec.update(
+            time_total_s=t["total"],
+            time_own_s=t["own"],
+            time_reused_s=t["reused"],
+            time_total_min=t["total"] / 60.0,
+            **{f"time_{k}_s": v for k, v in sorted(t["by_rule"].items())},
+        )
         if cpu_seconds is not None:
             c = attribute_time([tuple(j) for j in r["jobs"]], cpu_seconds, r["scene"])
             rec.update(cpu_total_s=c["total"], cpu_own_s=c["own"], cpu_total_min=c["total"] / 60)
@@ -364,26 +443,41 @@ def study_table(rows: Sequence[Mapping], theory: Mapping, fits: Mapping, densiti
             f, fr = fits[r["fits"]], fits[ref["fits"]]
             rec.update(fit_deltas(f, fr))
             rec.update(ci_widths(f))
-            rec.update(mean_Z=f.mean_z, resampled=f.resampled,
-                       n_interior_grains=f.n_interior_grains)
+            rec.update(
+                mean_Z=f.mean_z, resampled=f.resampled, n_interior_grains=f.n_interior_grains
+            )
             l1 = density_l1(densities[r["ensemble"]], densities[ref["ensemble"]])
             rec["l1_source"] = "dem"
         else:
-            l1 = density_l1(theory_densities(theory[r["theory"]]),
-                            theory_densities(theory[ref["theory"]]))
+            l1 = density_l1(
+                theory_densities(theory[r["theory"]]), theory_densities(theory[ref["theory"]])
+            )
             rec["l1_source"] = "theory"
         rec.update({f"l1_{k}": v for k, v in l1.items()})
         out.append(rec)
     return out
 
 
-MD_COLUMNS = (("knob", "knob"), ("label", "setting"), ("scene", "scene"),
-              ("time_total_min", "time (min)"), ("time_own_s", "own (s)"),
-              ("cpu_total_min", "CPU (min)"),
-              ("dsigma_4", "Δσ₄"), ("dbeta_4", "Δβ₄"), ("dsigma_all", "Δσ"), ("dbeta_all", "Δβ"),
-              ("dsigma_theory", "Δσ theory"), ("dbeta_theory", "Δβ theory"),
-              ("l1_P_f", "L1 P_f"), ("l1_P_s", "L1 P_s"), ("l1_P_t", "L1 P_t"),
-              ("ci_sigma_4", "CI σ₄"), ("ci_beta_4", "CI β₄"), ("note", "note"))
+MD_COLUMNS = (
+    ("knob", "knob"),
+    ("label", "setting"),
+    ("scene", "scene"),
+    ("time_total_min", "time (min)"),
+    ("time_own_s", "own (s)"),
+    ("cpu_total_min", "CPU (min)"),
+    ("dsigma_4", "Δσ₄"),
+    ("dbeta_4", "Δβ₄"),
+    ("dsigma_all", "Δσ"),
+    ("dbeta_all", "Δβ"),
+    ("dsigma_theory", "Δσ theory"),
+    ("dbeta_theory", "Δβ theory"),
+    ("l1_P_f", "L1 P_f"),
+    ("l1_P_s", "L1 P_s"),
+    ("l1_P_t", "L1 P_t"),
+    ("ci_sigma_4", "CI σ₄"),
+    ("ci_beta_4", "CI β₄"),
+    ("note", "note"),
+)
 
 
 def _cell(v) -> str:
@@ -419,17 +513,21 @@ def markdown_table(records: Sequence[Mapping], base: str) -> str:
 
 #: Default accuracy targets of the recommendation: (quantity, tolerance, CI column or None,
 #: kind of knob that can reach it, text).
-TARGETS = (("sigma_4", 0.01, "ci_sigma_4", "dem", "σ₄ (DEM, Z = 4)"),
-           ("beta_4", 0.5, "ci_beta_4", "dem", "β₄ (DEM, Z = 4)"),
-           ("sigma_all", 0.01, "ci_sigma_all", "dem", "σ (DEM, all grains)"),
-           ("sigma_theory", 0.005, None, "theory", "σ of the theory"),
-           ("beta_theory", 0.1, None, "theory", "β of the theory (lsq_log)"))
+TARGETS = (
+    ("sigma_4", 0.01, "ci_sigma_4", "dem", "σ₄ (DEM, Z = 4)"),
+    ("beta_4", 0.5, "ci_beta_4", "dem", "β₄ (DEM, Z = 4)"),
+    ("sigma_all", 0.01, "ci_sigma_all", "dem", "σ (DEM, all grains)"),
+    ("sigma_theory", 0.005, None, "theory", "σ of the theory"),
+    ("beta_theory", 0.1, None, "theory", "β of the theory (lsq_log)"),
+)
 
 
 def _describe(r) -> str:
-    return (f"{r['n_grains']:,} grains × {r['n_seeds']} seed(s) at p = {r['pressure']:g}, "
-            f"force tolerance {r['force_tolerance']:g}, theory {r['n_fabrics']} fabrics × "
-            f"{r['n_loads']} loads (tolerance_l1 {r['tolerance_l1']:g})")
+    return (
+        f"{r['n_grains']:,} grains × {r['n_seeds']} seed(s) at p = {r['pressure']:g}, "
+        f"force tolerance {r['force_tolerance']:g}, theory {r['n_fabrics']} fabrics × "
+        f"{r['n_loads']} loads (tolerance_l1 {r['tolerance_l1']:g})"
+    )
 
 
 def recommendation_text(records: Sequence[Mapping], targets=TARGETS) -> str:
@@ -445,17 +543,28 @@ def recommendation_text(records: Sequence[Mapping], targets=TARGETS) -> str:
         cand = [r for r in records if r.get("kind") == kind]
         best = cheapest_within(cand, q, tol, ci)
         if best is None:
-            lines.append(f"- **{text} to ±{tol:g}**: no measured setting reaches it (bias "
-                         f"against the reference{' and 95% half width' if ci else ''}).")
+            lines.append(
+                f"- **{text} to ±{tol:g}**: no measured setting reaches it (bias "
+                f"against the reference{' and 95% half width' if ci else ''})."
+            )
             continue
         extra = "" if kind == "dem" else f"; the theory solve itself ≈ {best['time_own_s']:.0f} s"
-        cpu = (f", {best['cpu_total_s'] / 60:.1f} CPU-min" if best.get("cpu_total_s")
-               is not None else "")
-        lines.append(f"- **{text} to ±{tol:g}** costs {_describe(best)} ≈ "
-                     f"{best['time_total_s'] / 60:.1f} min on one core{cpu} (knob "
-                     f"`{best['knob']}`, setting {best['label']}, scene `{best['scene']}`{extra}).")
-    lines += ["", "Bias is measured against the most expensive setting of the same knob, so "
-              "it does not include what that setting itself misses (e.g. finite size at "
-              "17,000 grains). With fewer than 5 packings the intervals come from a bootstrap "
-              "over grains, which ignores correlations within a packing and is too narrow.", ""]
+        cpu = (
+            f", {best['cpu_total_s'] / 60:.1f} CPU-min"
+            if best.get("cpu_total_s") is not None
+            else ""
+        )
+        lines.append(
+            f"- **{text} to ±{tol:g}** costs {_describe(best)} ≈ "
+            f"{best['time_total_s'] / 60:.1f} min on one core{cpu} (knob "
+            f"`{best['knob']}`, setting {best['label']}, scene `{best['scene']}`{extra})."
+        )
+    lines += [
+        "",
+        "Bias is measured against the most expensive setting of the same knob, so "
+        "it does not include what that setting itself misses (e.g. finite size at "
+        "17,000 grains). With fewer than 5 packings the intervals come from a bootstrap "
+        "over grains, which ignores correlations within a packing and is too narrow.",
+        "",
+    ]
     return "\n".join(lines)

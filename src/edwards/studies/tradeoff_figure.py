@@ -16,9 +16,11 @@ import pandas as pd
 from ..figures import plots
 
 #: Panels of the figure: (DEM column, theory column, y label).
-PANELS = (("dsigma_4", "dsigma_theory", "|Δσ| (DEM: Z = 4; theory knobs: theory σ)"),
-          ("dbeta_4", "dbeta_theory", "|Δβ| (DEM: Z = 4; theory knobs: theory β)"),
-          ("l1_P_f", "l1_P_f", "L1 distance of P_f"))
+PANELS = (
+    ("dsigma_4", "dsigma_theory", "|Δσ| (DEM: Z = 4; theory knobs: theory σ)"),
+    ("dbeta_4", "dbeta_theory", "|Δβ| (DEM: Z = 4; theory knobs: theory β)"),
+    ("l1_P_f", "l1_P_f", "L1 distance of P_f"),
+)
 
 
 def _floor(df: pd.DataFrame, dem_col: str, th_col: str) -> float:
@@ -46,11 +48,22 @@ def error_vs_time_data(df: pd.DataFrame, base: str) -> pd.DataFrame:
             y = np.abs(g[th_col if theory else dem_col].to_numpy(float))
             y = np.where(np.isfinite(y) & (y > floor), y, floor)
             order = np.argsort(x, kind="stable")
-            frames.append(pd.DataFrame({
-                "panel": ylabel, "curve": knob, "x": x[order], "y": y[order], "yerr": np.nan,
-                "offset": floor, "label": g["short"].astype(str).to_numpy()[order],
-                "reference": g["reference"].to_numpy(bool)[order],
-                "base": (g["scene"] == base).to_numpy()[order], "theory": theory}))
+            frames.append(
+                pd.DataFrame(
+                    {
+                        "panel": ylabel,
+                        "curve": knob,
+                        "x": x[order],
+                        "y": y[order],
+                        "yerr": np.nan,
+                        "offset": floor,
+                        "label": g["short"].astype(str).to_numpy()[order],
+                        "reference": g["reference"].to_numpy(bool)[order],
+                        "base": (g["scene"] == base).to_numpy()[order],
+                        "theory": theory,
+                    }
+                )
+            )
     return pd.concat(frames, ignore_index=True)
 
 
@@ -64,15 +77,24 @@ def plot_error_vs_time(fig, data: pd.DataFrame) -> None:
         for i, (knob, g) in enumerate(panel.groupby("curve", sort=False)):
             theory = bool(g["theory"].iloc[0])
             x, y = g["x"].to_numpy(), g["y"].to_numpy()
-            line, = ax.plot(x, y, "--" if theory else "-", marker="o", ms=4, color=f"C{i}",
-                            label=f"{knob} (x: theory only)" if theory else knob)
+            (line,) = ax.plot(
+                x,
+                y,
+                "--" if theory else "-",
+                marker="o",
+                ms=4,
+                color=f"C{i}",
+                label=f"{knob} (x: theory only)" if theory else knob,
+            )
             ref, b = g["reference"].to_numpy(bool), g["base"].to_numpy(bool)
             ax.plot(x[ref], y[ref], "o", mfc="white", color=line.get_color(), ms=7)
             for xi, yi, lab in zip(x, y, g["label"]):
-                ax.annotate(str(lab), (xi, yi), fontsize=6, xytext=(3, 3),
-                            textcoords="offset points")
-            ax.plot(x[b], y[b], "*", color="k", ms=11, zorder=5,
-                    label="paper scene" if i == 0 else None)
+                ax.annotate(
+                    str(lab), (xi, yi), fontsize=6, xytext=(3, 3), textcoords="offset points"
+                )
+            ax.plot(
+                x[b], y[b], "*", color="k", ms=11, zorder=5, label="paper scene" if i == 0 else None
+            )
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("wall time (min, one core)")
@@ -86,8 +108,11 @@ def plot_error_vs_time(fig, data: pd.DataFrame) -> None:
                 handles.append(h)
                 labels.append(lab)
     fig.legend(handles, labels, fontsize=7, loc="outside lower center", ncol=max(len(labels), 1))
-    fig.suptitle("Error against the most expensive setting of each knob (open: reference; "
-                 "dotted: floor for zero or tiny errors; star: paper scene)", fontsize=9)
+    fig.suptitle(
+        "Error against the most expensive setting of each knob (open: reference; "
+        "dotted: floor for zero or tiny errors; star: paper scene)",
+        fontsize=9,
+    )
 
 
 def new_tradeoff_figure():

@@ -44,7 +44,6 @@ from ..formats.packing import Packing, PackingFormatError, check_contacts  # noq
 from ..formats.tables import CONTACT_COLUMNS, GRAIN_COLUMNS
 
 
-
 class BoundaryLayerError(ValueError):
     """The boundary layer leaves no grain of the packing."""
 
@@ -76,8 +75,9 @@ def interior_mask(positions: np.ndarray, walls: np.ndarray, width: float) -> np.
     return dist > width
 
 
-def cartesian_loads(grain: np.ndarray, force: np.ndarray, angle: np.ndarray,
-                    n_grains: int) -> tuple[np.ndarray, np.ndarray]:
+def cartesian_loads(
+    grain: np.ndarray, force: np.ndarray, angle: np.ndarray, n_grains: int
+) -> tuple[np.ndarray, np.ndarray]:
     r"""Eq. (1): :math:`w_x, w_y` of every grain from its contact rows; two (n_grains,) arrays.
 
     ``grain`` (M,) int row owner, ``force`` (M,) magnitudes, ``angle`` (M,) radians from the
@@ -118,7 +118,9 @@ def contact_rows(packing: Packing) -> dict[str, np.ndarray]:
     grain = np.concatenate([i, j[gg]])
     other = np.concatenate([j, i[gg]])
     rows = {
-        "grain": grain, "other": other, "force": np.concatenate([f, f[gg]]),
+        "grain": grain,
+        "other": other,
+        "force": np.concatenate([f, f[gg]]),
         "angle": np.concatenate([wrap_angle(a), wrap_angle(a[gg] + np.pi)]),
         "contact": np.concatenate([cid, cid[gg]]),
         "first": np.concatenate([np.ones(i.size, bool), np.zeros(int(gg.sum()), bool)]),
@@ -129,8 +131,9 @@ def contact_rows(packing: Packing) -> dict[str, np.ndarray]:
     return {k: v[keep] for k, v in rows.items()}
 
 
-def kept_rows(packing: Packing, boundary_width: float, *, source: str = "<packing>"
-              ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+def kept_rows(
+    packing: Packing, boundary_width: float, *, source: str = "<packing>"
+) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
     """The tables' grains and rows: (kept (N,) bool, rows of the kept grains sorted by grain
     then angle (:func:`contact_rows`), unique (R,) bool), the module's conventions; the one
     place the tables and the force network ensemble (:mod:`edwards.fne`) take them from.
@@ -143,7 +146,8 @@ def kept_rows(packing: Packing, boundary_width: float, *, source: str = "<packin
         raise BoundaryLayerError(
             f"{source}: a boundary layer of {boundary_width:g} mean diameters (width "
             f"{width:.6g}) leaves no grains in the {x1 - x0:.6g} x {y1 - y0:.6g} cell; "
-            f"lower boundary_width or use more grains")
+            f"lower boundary_width or use more grains"
+        )
     rows = contact_rows(packing)
     sel = kept[rows["grain"]]
     rows = {k: v[sel] for k, v in rows.items()}
@@ -154,8 +158,9 @@ def kept_rows(packing: Packing, boundary_width: float, *, source: str = "<packin
     return kept, rows, unique
 
 
-def packing_tables(packing: Packing, boundary_width: float, *, source: str = "<packing>",
-                   check_z: bool = True) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+def packing_tables(
+    packing: Packing, boundary_width: float, *, source: str = "<packing>", check_z: bool = True
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Grain and contact tables of one packing, as dicts of 1-D arrays (columns, dtypes above).
 
     Parameters
@@ -182,25 +187,36 @@ def packing_tables(packing: Packing, boundary_width: float, *, source: str = "<p
             raise PackingFormatError(
                 f"{source}: dataset 'z' says grain {g} has {int(z[g])} contacts but "
                 f"{int(count[g])} contacts have overlap > contact_threshold "
-                f"(rattler={bool(packing.rattler[g])}); {bad.size} grains disagree")
+                f"(rattler={bool(packing.rattler[g])}); {bad.size} grains disagree"
+            )
 
     w_x, w_y = cartesian_loads(rows["grain"], rows["force"], rows["angle"], n)
     t, s = shape_variables(w_x, w_y)
     idx = np.flatnonzero(kept)
     pos = np.asarray(packing.positions, dtype=np.float64)
     grains = {
-        "seed": np.full(idx.size, seed, np.int64), "grain": idx.astype(np.int64),
-        "x": pos[idx, 0], "y": pos[idx, 1],
+        "seed": np.full(idx.size, seed, np.int64),
+        "grain": idx.astype(np.int64),
+        "x": pos[idx, 0],
+        "y": pos[idx, 1],
         "diameter": 2.0 * np.asarray(packing.radii, dtype=np.float64)[idx],
-        "z": z[idx], "rattler": np.asarray(packing.rattler, dtype=bool)[idx],
-        "w_x": w_x[idx], "w_y": w_y[idx], "t": t[idx], "s": s[idx],
+        "z": z[idx],
+        "rattler": np.asarray(packing.rattler, dtype=bool)[idx],
+        "w_x": w_x[idx],
+        "w_y": w_y[idx],
+        "t": t[idx],
+        "s": s[idx],
         "residual_force": np.hypot(*np.asarray(packing.residual_force, np.float64)[idx].T),
     }
     a = rows["angle"]
     contacts = {
-        "seed": np.full(a.size, seed, np.int64), "grain": rows["grain"],
-        "other": rows["other"], "force": rows["force"], "angle": a,
-        "f_x": rows["force"] * np.abs(np.cos(a)), "f_y": rows["force"] * np.abs(np.sin(a)),
+        "seed": np.full(a.size, seed, np.int64),
+        "grain": rows["grain"],
+        "other": rows["other"],
+        "force": rows["force"],
+        "angle": a,
+        "f_x": rows["force"] * np.abs(np.cos(a)),
+        "f_y": rows["force"] * np.abs(np.sin(a)),
         "unique": unique,
     }
     grains = {k: np.asarray(grains[k], dtype=dt) for k, dt in GRAIN_COLUMNS.items()}

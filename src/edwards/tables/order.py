@@ -36,8 +36,9 @@ PSI6_WARN = 0.75
 Z6_WARN = 0.10
 
 
-def crystal_order(contact_i, contact_j, contact_angle, contact_overlap, threshold: float,
-                  rattler, z) -> dict[str, float]:
+def crystal_order(
+    contact_i, contact_j, contact_angle, contact_overlap, threshold: float, rattler, z
+) -> dict[str, float]:
     """``psi6_local``, ``psi6_global`` and ``z6_fraction`` of one packing (module docstring).
 
     ``contact_*`` (M,) as in the packing file (j < 0 a wall, ignored for bonds); a contact
@@ -60,24 +61,37 @@ def crystal_order(contact_i, contact_j, contact_angle, contact_overlap, threshol
     glob = float(np.hypot(c.sum(), s.sum()) / c.size) if c.size else 0.0
     nonr = ~rattler
     z6 = float(np.mean(np.asarray(z)[nonr] == 6)) if nonr.any() else 0.0
-    return {"psi6_local": float(local.mean()) if local.size else 0.0,
-            "psi6_global": glob, "z6_fraction": z6}
+    return {
+        "psi6_local": float(local.mean()) if local.size else 0.0,
+        "psi6_global": glob,
+        "z6_fraction": z6,
+    }
 
 
 def packing_order(packing) -> dict[str, float]:
     """:func:`crystal_order` of a :class:`edwards.formats.packing.Packing`."""
-    return crystal_order(packing.contact_i, packing.contact_j, packing.contact_angle,
-                         packing.contact_overlap, float(packing.attrs["contact_threshold"]),
-                         packing.rattler, packing.z)
+    return crystal_order(
+        packing.contact_i,
+        packing.contact_j,
+        packing.contact_angle,
+        packing.contact_overlap,
+        float(packing.attrs["contact_threshold"]),
+        packing.rattler,
+        packing.z,
+    )
 
 
 def crystallised(order: dict) -> list[str]:
     """Warnings (empty if none) for a :func:`crystal_order` result above the thresholds."""
     out = []
     if order["psi6_local"] > PSI6_WARN:
-        out.append(f"hexatic order psi6 = {order['psi6_local']:.2f} > {PSI6_WARN} "
-                   f"(crystallised: not a disordered packing)")
+        out.append(
+            f"hexatic order psi6 = {order['psi6_local']:.2f} > {PSI6_WARN} "
+            f"(crystallised: not a disordered packing)"
+        )
     if order["z6_fraction"] > Z6_WARN:
-        out.append(f"Z = 6 fraction = {order['z6_fraction']:.2f} > {Z6_WARN} "
-                   f"(triangular-lattice coordination)")
+        out.append(
+            f"Z = 6 fraction = {order['z6_fraction']:.2f} > {Z6_WARN} "
+            f"(triangular-lattice coordination)"
+        )
     return out

@@ -173,29 +173,88 @@ Forces are in units of the mean contact force <f>; ``f_x = f |cos theta|`` likew
 
 from .density import smooth_log_density
 from .fabric import check_fabric, fabric_from_tables, read_fabric, stream_rng, synthetic_fabric
-from .fitting import (BETA_BOUNDS, BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_BOUNDS,
-                      SIGMA_ESTIMATORS, beta_from_histogram, beta_mle_from_moment, fit_beta,
-                      fit_sigma, ps_density, sigma_from_histogram)
+from .fitting import (
+    BETA_BOUNDS,
+    BETA_ESTIMATORS,
+    BETA_PAPER_ESTIMATOR,
+    SIGMA_BOUNDS,
+    SIGMA_ESTIMATORS,
+    beta_from_histogram,
+    beta_mle_from_moment,
+    fit_beta,
+    fit_sigma,
+    ps_density,
+    sigma_from_histogram,
+)
 from .io import FORMAT_VERSION, SOURCE_ATTRS, TheoryFormatError, read_theory, write_theory
 from .result import PopulationResult, TheoryResult, as_theory
-from .anisotropy import (FROM_TABLES, RELAXATION, attainable_range, dem_load_ratio,
-                      read_dem_load_ratio)
+from .anisotropy import (
+    FROM_TABLES,
+    RELAXATION,
+    attainable_range,
+    dem_load_ratio,
+    read_dem_load_ratio,
+)
 from .kernels import load_samples
 from . import modes
-from .solver import (DIAGNOSTIC_MODES, GRID_DEFAULTS, INITIALS, MIN_FABRICS, MIN_LOADS,
-                     MIN_REDUCING_ITERATIONS, MODES, TransportResult, make_samples,
-                     solve)
+from .solver import (
+    DIAGNOSTIC_MODES,
+    GRID_DEFAULTS,
+    INITIALS,
+    MIN_FABRICS,
+    MIN_LOADS,
+    MIN_REDUCING_ITERATIONS,
+    MODES,
+    TransportResult,
+    make_samples,
+    solve,
+)
 from .stable_set import fold_angle, solve_forces_4x4, stable_rays
 
-__all__ = ["BETA_BOUNDS", "BETA_ESTIMATORS", "BETA_PAPER_ESTIMATOR", "FORMAT_VERSION",
-           "FROM_TABLES", "RELAXATION", "SOURCE_ATTRS", "attainable_range", "dem_load_ratio",
-           "read_dem_load_ratio",
-           "DIAGNOSTIC_MODES", "GRID_DEFAULTS", "INITIALS", "MIN_FABRICS", "MIN_LOADS",
-           "MIN_REDUCING_ITERATIONS", "MODES", "SIGMA_BOUNDS", "SIGMA_ESTIMATORS",
-           "PopulationResult", "TheoryFormatError", "TheoryResult", "TransportResult", "as_theory",
-           "beta_from_histogram", "beta_mle_from_moment",
-           "check_fabric", "fabric_from_tables", "fit_beta", "fit_sigma", "fold_angle",
-           "load_samples", "make_samples", "modes",
-           "ps_density", "read_fabric", "read_theory", "sigma_from_histogram",
-           "smooth_log_density", "solve", "solve_forces_4x4", "stable_rays", "stream_rng",
-           "synthetic_fabric", "write_theory"]
+__all__ = [
+    "BETA_BOUNDS",
+    "BETA_ESTIMATORS",
+    "BETA_PAPER_ESTIMATOR",
+    "FORMAT_VERSION",
+    "FROM_TABLES",
+    "RELAXATION",
+    "SOURCE_ATTRS",
+    "attainable_range",
+    "dem_load_ratio",
+    "read_dem_load_ratio",
+    "DIAGNOSTIC_MODES",
+    "GRID_DEFAULTS",
+    "INITIALS",
+    "MIN_FABRICS",
+    "MIN_LOADS",
+    "MIN_REDUCING_ITERATIONS",
+    "MODES",
+    "SIGMA_BOUNDS",
+    "SIGMA_ESTIMATORS",
+    "PopulationResult",
+    "TheoryFormatError",
+    "TheoryResult",
+    "TransportResult",
+    "as_theory",
+    "beta_from_histogram",
+    "beta_mle_from_moment",
+    "check_fabric",
+    "fabric_from_tables",
+    "fit_beta",
+    "fit_sigma",
+    "fold_angle",
+    "load_samples",
+    "make_samples",
+    "modes",
+    "ps_density",
+    "read_fabric",
+    "read_theory",
+    "sigma_from_histogram",
+    "smooth_log_density",
+    "solve",
+    "solve_forces_4x4",
+    "stable_rays",
+    "stream_rng",
+    "synthetic_fabric",
+    "write_theory",
+]

@@ -45,12 +45,12 @@ class Anderson:
         norm = float(np.linalg.norm(gx - x))
         if not np.isfinite(norm):
             raise ValueError("Anderson step: the map value is not finite")
-        if norm > self.last_norm:       # the residual grew: restart from the plain step
+        if norm > self.last_norm:  # the residual grew: restart from the plain step
             self.xs, self.gs = [], []
         self.last_norm = norm
         self.xs.append(x.ravel().copy())
         self.gs.append(gx.ravel().copy())
-        self.xs, self.gs = self.xs[-(self.depth + 1):], self.gs[-(self.depth + 1):]
+        self.xs, self.gs = self.xs[-(self.depth + 1) :], self.gs[-(self.depth + 1) :]
         return mix(np.array(self.xs), np.array(self.gs)).reshape(gx.shape)
 
 
@@ -59,12 +59,11 @@ def mix(X, G) -> np.ndarray:
     (k, n) of their map values, most recent last; with one point, the plain step ``G[-1]``."""
     X, G = np.asarray(X, dtype=np.float64), np.asarray(G, dtype=np.float64)
     if X.shape != G.shape or X.ndim != 2:
-        raise ValueError(f"Anderson histories of shapes {X.shape} and {G.shape}: need equal "
-                         f"(k, n)")
+        raise ValueError(f"Anderson histories of shapes {X.shape} and {G.shape}: need equal (k, n)")
     if X.shape[0] < 2:
         return G[-1].copy()
     Fr = G - X
-    dF = np.diff(Fr, axis=0).T              # (n, k-1)
+    dF = np.diff(Fr, axis=0).T  # (n, k-1)
     dG = np.diff(G, axis=0).T
     gamma = linalg.lstsq(dF, Fr[-1], cond=1e-12)[0]
     return G[-1] - dG @ gamma
@@ -88,8 +87,9 @@ class CellAnderson:
         self.anderson = Anderson(depth)
         #: the point: the cell values that made the current weights (``start``, e.g. a warm
         #: start's, NaN where it had no weight, else None until the first step)
-        self.x: np.ndarray | None = (None if start is None
-                                     else np.nan_to_num(np.asarray(start, np.float64), nan=0.0))
+        self.x: np.ndarray | None = (
+            None if start is None else np.nan_to_num(np.asarray(start, np.float64), nan=0.0)
+        )
         self.mass: np.ndarray | None = None
 
     def step(self, gx, mass) -> np.ndarray:

@@ -36,8 +36,9 @@ def contingency(forces, angles, n_phi: int = 9, f_width: float = 0.5) -> np.ndar
     f = np.asarray(forces, dtype=np.float64)
     a = np.asarray(angles, dtype=np.float64)
     if f.shape != a.shape or f.ndim != 1 or f.size == 0:
-        raise ValueError(f"angle test: forces {f.shape} and angles {a.shape} must be equal "
-                         f"non-empty 1-D arrays")
+        raise ValueError(
+            f"angle test: forces {f.shape} and angles {a.shape} must be equal non-empty 1-D arrays"
+        )
     if not (np.all(np.isfinite(f)) and np.all(f >= 0) and np.all(np.isfinite(a))):
         raise ValueError("angle test: forces must be finite and >= 0, angles finite")
     if f.mean() <= 0:
@@ -52,8 +53,7 @@ def contingency(forces, angles, n_phi: int = 9, f_width: float = 0.5) -> np.ndar
     return table
 
 
-def angle_test(forces, angles, n_phi: int = 9, f_width: float = 0.5,
-               alpha: float = ALPHA) -> dict:
+def angle_test(forces, angles, n_phi: int = 9, f_width: float = 0.5, alpha: float = ALPHA) -> dict:
     """The chi-squared test of independence of force and angle (module docstring) on contact
     ends ``forces`` (M,) (any unit) and ``angles`` (M,) radians: {``statistic``, ``dof``,
     ``p``, ``alpha``, ``verdict``, ``n_contacts``, ``n_force_bins``, ``n_phi``}. Columns
@@ -65,10 +65,17 @@ def angle_test(forces, angles, n_phi: int = 9, f_width: float = 0.5,
     else:
         res = stats.chi2_contingency(table, correction=False)
         stat, p, dof = float(res.statistic), float(res.pvalue), int(res.dof)
-    return {"statistic": stat, "dof": dof, "p": p, "alpha": float(alpha),
-            "verdict": DEPENDENT if p < alpha else INDEPENDENT,
-            "n_contacts": int(np.asarray(forces).size), "n_force_bins": int(table.shape[0]),
-            "n_phi": int(n_phi), "f_width": float(f_width)}
+    return {
+        "statistic": stat,
+        "dof": dof,
+        "p": p,
+        "alpha": float(alpha),
+        "verdict": DEPENDENT if p < alpha else INDEPENDENT,
+        "n_contacts": int(np.asarray(forces).size),
+        "n_force_bins": int(table.shape[0]),
+        "n_phi": int(n_phi),
+        "f_width": float(f_width),
+    }
 
 
 def pool_angles(test: dict | None, anisotropic: bool) -> bool:
@@ -103,9 +110,13 @@ def force_table_grids(tables, anisotropic: bool, log=None) -> tuple[dict | None,
     pool = pool_angles(test, anisotropic)
     if log is not None:
         if test is not None:
-            log("angle test of P(f | angle) on %d DEM contacts: chi2 %.1f on %d dof, p = %.3g: "
-                "%s", test["n_contacts"], test["statistic"], test["dof"], test["p"],
-                test["verdict"])
+            log(
+                "angle test of P(f | angle) on %d DEM contacts: chi2 %.1f on %d dof, p = %.3g: %s",
+                test["n_contacts"],
+                test["statistic"],
+                test["dof"],
+                test["p"],
+                test["verdict"],
+            )
         log("force table: %s", "angle columns pooled" if pool else "angle columns modelled")
     return test, {"pool_angles": pool}
-

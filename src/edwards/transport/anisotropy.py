@@ -53,6 +53,7 @@ def attainable_range(t, u, rs) -> tuple[float, float]:
     fabric's weight concentrated on its smallest (largest) sampled :math:`w_x/w_y`
     (:math:`\mu \to \pm\infty`). Returns ``(lo, hi)``; bisection on the sign of the limits of
     :math:`\langle w_x - R w_y\rangle`."""
+
     def reachable(R):  # R lies inside the range iff the gap changes sign over mu
         ghi, glo = _gap_limits(t, u, rs, float(R))
         return ghi > 0 > glo
@@ -76,8 +77,10 @@ def check_attainable(t, u, rs, ratio: float) -> None:
     ghi, glo = _gap_limits(t, u, rs, float(ratio))
     if not (ghi > 0 > glo):
         lo, hi = attainable_range(t, u, rs)
-        raise ValueError(f"loading ratio = {float(ratio)!r}: not attainable with these fabrics "
-                         f"and load samples (attainable <w_x>/<w_y> in ({lo:.4g}, {hi:.4g}))")
+        raise ValueError(
+            f"loading ratio = {float(ratio)!r}: not attainable with these fabrics "
+            f"and load samples (attainable <w_x>/<w_y> in ({lo:.4g}, {hi:.4g}))"
+        )
 
 
 def multiplier(base, t, u, rs, ratio: float, mu: float) -> float:
@@ -92,7 +95,7 @@ def multiplier(base, t, u, rs, ratio: float, mu: float) -> float:
     g0 = gfun(mu)
     step = max(0.05, abs(mu) * 0.2)
     lo_, hi_ = mu, mu
-    if g0 > 0:   # need larger mu
+    if g0 > 0:  # need larger mu
         hi_ = mu + step
         while gfun(hi_) > 0:
             lo_, hi_ = hi_, hi_ + (step := step * 2)
@@ -111,8 +114,10 @@ def relax(logp_used, slope_used, logp_new, slope_new, alpha: float):
     """The relaxed log density (n_phi, n_f) and tail slopes (n_phi,) for the next step."""
     if alpha == 1.0:
         return logp_new, slope_new
-    return ((1 - alpha) * logp_used + alpha * logp_new,
-            (1 - alpha) * slope_used + alpha * slope_new)
+    return (
+        (1 - alpha) * logp_used + alpha * logp_new,
+        (1 - alpha) * slope_used + alpha * slope_new,
+    )
 
 
 # ------------------------------------------------------------------ loadings from the DEM tables
@@ -139,8 +144,10 @@ def dem_load_ratio(grains) -> dict:
         n = int(m.sum())
         mx, my = (float(wx[m].mean()), float(wy[m].mean())) if n else (np.nan, np.nan)
         if not key and not (n and np.isfinite(mx) and np.isfinite(my) and my > 0 and mx > 0):
-            raise ValueError(f"DEM tables: {n} interior non-rattler grain(s) with mean w_x = "
-                             f"{mx!r}, mean w_y = {my!r}: no <w_x>/<w_y> to take the loading from")
+            raise ValueError(
+                f"DEM tables: {n} interior non-rattler grain(s) with mean w_x = "
+                f"{mx!r}, mean w_y = {my!r}: no <w_x>/<w_y> to take the loading from"
+            )
         out[f"ratio{key}"] = mx / my if n and my > 0 else float("nan")
         out[f"n{key}"] = n
     return out

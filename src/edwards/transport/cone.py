@@ -112,7 +112,7 @@ def _edge(rays, valid, triples, removed):
     """The two extreme rays of the four-contact sub-fabric left after ``removed``: the most
     distant pair of its valid rays, (F, Z) each, and (F,) bool (two distinct rays exist)."""
     keep = np.flatnonzero(np.all(~np.isin(triples, list(removed)), axis=1))
-    r = rays[:, keep]                       # (F, 4, Z)
+    r = rays[:, keep]  # (F, 4, Z)
     ok = valid[:, keep]
     d = np.abs(r[:, :, None, :] - r[:, None, :, :]).sum(axis=3)
     d = np.where(ok[:, :, None] & ok[:, None, :], d, -1.0)
@@ -126,9 +126,9 @@ def _edge(rays, valid, triples, removed):
 class Simplices(NamedTuple):
     """The pulling triangulation of every fabric's slice polytope (module docstring)."""
 
-    vertices: np.ndarray   # (F, S, d+1, Z) forces at t = 1 of every simplex's vertices
-    volume: np.ndarray     # (F, S) d-volume of every simplex (0 where degenerate)
-    n_rays: np.ndarray     # (F,) valid Lami rays (0: no stable state)
+    vertices: np.ndarray  # (F, S, d+1, Z) forces at t = 1 of every simplex's vertices
+    volume: np.ndarray  # (F, S) d-volume of every simplex (0 where degenerate)
+    n_rays: np.ndarray  # (F,) valid Lami rays (0: no stable state)
 
 
 def simplices(theta, tol: float = RAY_TOL) -> Simplices:
@@ -155,7 +155,7 @@ def simplices(theta, tol: float = RAY_TOL) -> Simplices:
         ea, eb, ok = _edge(rays, valid, triples, chain)
         verts[:, c, d - 1], verts[:, c, d] = ea, eb
         good[:, c] &= ok
-    E = verts[:, :, 1:] - verts[:, :, :1]            # (F, S, d, Z)
+    E = verts[:, :, 1:] - verts[:, :, :1]  # (F, S, d, Z)
     gram = np.einsum("fsaz,fsbz->fsab", E, E)
     vol = np.sqrt(np.maximum(np.linalg.det(gram), 0.0)) / math.factorial(d)
     vol = np.where(good, vol, 0.0)
@@ -185,10 +185,10 @@ def sample_slice(simp: Simplices, u, rng: np.random.Generator):
     cum = np.cumsum(simp.volume, axis=1)
     tot = np.where(cum[:, -1] > 0, cum[:, -1], 1.0)
     target = u * tot[:, None]
-    idx = np.minimum((cum[:, None, :] <= target[:, :, None]).sum(axis=2), S - 1)   # (F, L)
+    idx = np.minimum((cum[:, None, :] <= target[:, :, None]).sum(axis=2), S - 1)  # (F, L)
     g = rng.exponential(size=(F, L, k))
     bary = g / g.sum(axis=2, keepdims=True)
-    V = simp.vertices[np.arange(F)[:, None], idx]          # (F, L, k, Z)
+    V = simp.vertices[np.arange(F)[:, None], idx]  # (F, L, k, Z)
     return np.einsum("flk,flkz->flz", bary, V)
 
 
@@ -210,9 +210,9 @@ def in_cone(theta, f, tol: float = 1e-7) -> np.ndarray:
     ac, asn = _loads_row(theta)
     x = f / (0.5 * (f * (ac + asn)).sum(axis=1))[:, None]
     simp = simplices(theta)
-    v0 = simp.vertices[:, :, 0]                            # (F, S, Z)
-    E = simp.vertices[:, :, 1:] - v0[:, :, None]            # (F, S, d, Z)
-    rhs = x[:, None, :] - v0                                # (F, S, Z)
+    v0 = simp.vertices[:, :, 0]  # (F, S, Z)
+    E = simp.vertices[:, :, 1:] - v0[:, :, None]  # (F, S, d, Z)
+    rhs = x[:, None, :] - v0  # (F, S, Z)
     # least squares for the barycentric coordinates (E^T lam = rhs), then the residual
     gram = np.einsum("fsaz,fsbz->fsab", E, E)
     b = np.einsum("fsaz,fsz->fsa", E, rhs)

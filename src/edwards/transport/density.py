@@ -58,7 +58,7 @@ def _tail_line(logp, neff, omega, centres, tail_width, min_slope):
     w = w[w > 0]
     xm, ym = np.sum(w * x) / np.sum(w), np.sum(w * y) / np.sum(w)
     m = np.sum(w * (x - xm) * (y - ym)) / max(np.sum(w * (x - xm) ** 2), 1e-300)
-    if m > min_slope:   # keep the tail normalisable: refit the intercept at the bound
+    if m > min_slope:  # keep the tail normalisable: refit the intercept at the bound
         m = min_slope
     return ym - m * xm, float(m)
 
@@ -94,8 +94,14 @@ def log_singular_start(lp, omega) -> np.ndarray:
     return out
 
 
-def column_log_density(h, h2, df: float, n_min: float = TAIL_N_MIN,
-                       tail_width: float = TAIL_WIDTH, min_slope: float = -0.1):
+def column_log_density(
+    h,
+    h2,
+    df: float,
+    n_min: float = TAIL_N_MIN,
+    tail_width: float = TAIL_WIDTH,
+    min_slope: float = -0.1,
+):
     r"""ln P at the ``n_f`` bin centres of one force-table column and its tail slope.
 
     ``h`` (n_f,) cloud-in-cell masses of f/<f>, ``h2`` their sums of squared weights. Inside
@@ -108,7 +114,7 @@ def column_log_density(h, h2, df: float, n_min: float = TAIL_N_MIN,
     without two bins of data is None. Returns ``(logp (n_f,), slope)`` or None."""
     h = np.asarray(h, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
-        neff = np.where(h2 > 0, h ** 2 / np.where(h2 > 0, h2, 1.0), 0.0)
+        neff = np.where(h2 > 0, h**2 / np.where(h2 > 0, h2, 1.0), 0.0)
     omega = data_weight(neff, n_min)
     if h.sum() <= 0:
         return None
@@ -123,9 +129,15 @@ def column_log_density(h, h2, df: float, n_min: float = TAIL_N_MIN,
     return log_singular_start(lp, omega), line[1]
 
 
-def smooth_log_density(hist, hist_sq, df: float, n_min: float = TAIL_N_MIN,
-                       tail_width: float = TAIL_WIDTH, min_slope: float = -0.1,
-                       pool: bool = False):
+def smooth_log_density(
+    hist,
+    hist_sq,
+    df: float,
+    n_min: float = TAIL_N_MIN,
+    tail_width: float = TAIL_WIDTH,
+    min_slope: float = -0.1,
+    pool: bool = False,
+):
     r"""The log force density the iteration feeds back, per folded-angle column: (n_phi, n_f).
 
     ``hist`` (n_f, n_phi) weighted cloud-in-cell bin masses, ``hist_sq`` the sums of squared
@@ -144,14 +156,18 @@ def smooth_log_density(hist, hist_sq, df: float, n_min: float = TAIL_N_MIN,
     hist_sq = np.asarray(hist_sq, dtype=np.float64)
     nf, nphi = hist.shape
     centres = (np.arange(nf) + 0.5) * df
-    pooled = column_log_density(hist.sum(axis=1), hist_sq.sum(axis=1), df, n_min, tail_width,
-                                min_slope)
+    pooled = column_log_density(
+        hist.sum(axis=1), hist_sq.sum(axis=1), df, n_min, tail_width, min_slope
+    )
     if pooled is None:
         pooled = (-centres, -1.0)
     logp, slope = np.empty((nphi, nf)), np.empty(nphi)
     for p in range(nphi):
-        col = pooled if pool else column_log_density(hist[:, p], hist_sq[:, p], df, n_min,
-                                                     tail_width, min_slope)
+        col = (
+            pooled
+            if pool
+            else column_log_density(hist[:, p], hist_sq[:, p], df, n_min, tail_width, min_slope)
+        )
         logp[p], slope[p] = col if col is not None else pooled
     return logp, slope
 

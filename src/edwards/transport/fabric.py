@@ -16,8 +16,9 @@ import numpy as np
 MIN_SEPARATION_RANGE = (0.0, 90.0)
 
 
-def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator,
-                     z: int = 4) -> np.ndarray:
+def synthetic_fabric(
+    n: int, min_separation_deg: float, rng: np.random.Generator, z: int = 4
+) -> np.ndarray:
     r"""Isotropic hard-core fabric: ``n`` z-tuples of contact angles, shape (n, z), radians.
 
     ``z`` angles uniform on the circle conditioned on every circular gap being at least
@@ -35,8 +36,9 @@ def synthetic_fabric(n: int, min_separation_deg: float, rng: np.random.Generator
     d = np.deg2rad(float(min_separation_deg))
     lo, hi = MIN_SEPARATION_RANGE[0], MIN_SEPARATION_RANGE[1] * 4.0 / z
     if not lo <= min_separation_deg < hi:
-        raise ValueError(f"min_separation_deg = {min_separation_deg}: need {lo:g} <= value "
-                         f"< {hi:g} for z = {z}")
+        raise ValueError(
+            f"min_separation_deg = {min_separation_deg}: need {lo:g} <= value < {hi:g} for z = {z}"
+        )
     out = np.empty((0, z))
     while out.shape[0] < n:
         m = 2 * (n - out.shape[0]) + 16
@@ -57,13 +59,17 @@ def fabric_from_tables(grains, contacts, z: int = 4) -> np.ndarray:
     and the angles of a grain by value, so the result is deterministic. A grain whose number of
     contact rows differs from ``z`` raises ``ValueError`` naming it.
     """
-    for name, df, cols in (("grains", grains, ("seed", "grain", "z", "rattler")),
-                           ("contacts", contacts, ("seed", "grain", "angle"))):
+    for name, df, cols in (
+        ("grains", grains, ("seed", "grain", "z", "rattler")),
+        ("contacts", contacts, ("seed", "grain", "angle")),
+    ):
         missing = [c for c in cols if c not in df.columns]
         if missing:
             raise ValueError(f"{name} table lacks column(s) {missing}")
-    sel = grains.loc[(grains["z"].to_numpy() == z) & ~grains["rattler"].to_numpy().astype(bool),
-                     ["seed", "grain"]]
+    sel = grains.loc[
+        (grains["z"].to_numpy() == z) & ~grains["rattler"].to_numpy().astype(bool),
+        ["seed", "grain"],
+    ]
     if len(sel) == 0:
         return np.empty((0, z))
     c = contacts[["seed", "grain", "angle"]].merge(sel, on=["seed", "grain"], how="inner")
@@ -75,8 +81,7 @@ def fabric_from_tables(grains, contacts, z: int = 4) -> np.ndarray:
         raise ValueError(f"{missing} grain(s) with z == {z} have no contact rows")
     if len(bad):
         (seed, grain), cnt = next(iter(bad.items()))
-        raise ValueError(f"grain (seed={seed}, grain={grain}) has z == {z} but {cnt} contact "
-                         f"rows")
+        raise ValueError(f"grain (seed={seed}, grain={grain}) has z == {z} but {cnt} contact rows")
     ang = np.mod(c["angle"].to_numpy(dtype=np.float64), 2 * np.pi)
     return np.sort(ang.reshape(-1, z), axis=1)
 

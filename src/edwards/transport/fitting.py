@@ -30,8 +30,10 @@ def fit_estimates(s, t, weights, only=None) -> tuple[dict, dict, dict]:
     :data:`NOT_REQUESTED`): ``({estimator: sigma}, {estimator: beta}, {"<kind>_<estimator>":
     status})``."""
     out, status = {"sigma": {}, "beta": {}}, {}
-    for kind, ests, fit in (("sigma", SIGMA_ESTIMATORS, fits.fit_sigma),
-                            ("beta", BETA_ESTIMATORS, fits.fit_beta)):
+    for kind, ests, fit in (
+        ("sigma", SIGMA_ESTIMATORS, fits.fit_sigma),
+        ("beta", BETA_ESTIMATORS, fits.fit_beta),
+    ):
         x = s if kind == "sigma" else t
         for e in ests:
             if only is not None and (kind, e) not in only:
@@ -83,8 +85,9 @@ def jackknife_errors(s, t, weights, only, n_groups: int) -> dict[str, float]:
         v = np.asarray(v, dtype=np.float64)
         v = v[np.isfinite(v)]
         n = v.size
-        out[k] = (float(np.sqrt((n - 1) / n * np.sum((v - v.mean()) ** 2))) if n >= 2
-                  else float("nan"))
+        out[k] = (
+            float(np.sqrt((n - 1) / n * np.sum((v - v.mean()) ** 2))) if n >= 2 else float("nan")
+        )
     return out
 
 
@@ -93,8 +96,7 @@ def fit_sigma(s, weights=None, estimator: str = "mle", bins=fits.S_BINS) -> floa
     return fits.fit_sigma(s, weights, estimator, bins=bins).value
 
 
-def fit_beta(t, weights=None, estimator: str = "mle", bins=fits.T_BINS,
-             tail=fits.TAIL) -> float:
+def fit_beta(t, weights=None, estimator: str = "mle", bins=fits.T_BINS, tail=fits.TAIL) -> float:
     """beta of eq. (5) from (weighted) samples: :func:`edwards.stats.fits.fit_beta` (``.value``)."""
     return fits.fit_beta(t, weights, estimator, bins=bins, tail=tail).value
 
@@ -109,8 +111,6 @@ def sigma_from_histogram(h, edges, sigma0: float = 0.25) -> float:
     return fits.sigma_lsq_from_density(h, edges, sigma0).value
 
 
-def beta_from_histogram(h, edges, estimator: str, beta0: float = 4.0,
-                        tail=fits.TAIL) -> float:
+def beta_from_histogram(h, edges, estimator: str, beta0: float = 4.0, tail=fits.TAIL) -> float:
     """``lsq``, ``lsq_log`` or ``tail`` beta from a density histogram of t/<t>."""
     return fits.beta_from_density(h, edges, estimator, beta0, tail).value
-

@@ -56,8 +56,14 @@ import numpy as np
 
 from .fitting import BETA_ESTIMATORS, BETA_PAPER_ESTIMATOR, SIGMA_ESTIMATORS
 from .mixture import HISTORY_NAMES as MIXTURE_HISTORY_NAMES
-from .result import POP_HISTORY_NAMES, PopulationResult, TheoryResult, as_theory, closure_of, \
-    one_population
+from .result import (
+    POP_HISTORY_NAMES,
+    PopulationResult,
+    TheoryResult,
+    as_theory,
+    closure_of,
+    one_population,
+)
 from .solver import HISTORY_NAMES
 
 #: 2: fits/ holds every estimator of edwards.stats.fits (sigma mle, lsq, sd) with a status each.
@@ -68,14 +74,34 @@ from .solver import HISTORY_NAMES
 #: f_x/<f_x>), one name per normalisation.
 FORMAT_VERSION = 4
 
-_ARRAYS = {"grids": ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges"),
-           "densities": ("P_ftheta", "P_f", "P_fx", "P_s", "P_t")}
+_ARRAYS = {
+    "grids": ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges"),
+    "densities": ("P_ftheta", "P_f", "P_fx", "P_s", "P_t"),
+}
 #: Density -> the grid whose edges it lives on (its length is that grid's minus one).
-_SHAPES = {"P_f": ("f_edges",), "P_fx": ("fx_edges",), "P_s": ("s_edges",), "P_t": ("t_edges",),
-           "P_ftheta": ("f_edges", "phi_edges")}
-_SCALARS = ("loading", "mode", "ratio_target", "ratio_achieved", "lambda_x", "lambda_y",
-            "converged", "iterations", "n_fabrics", "n_fabrics_dropped", "n_loads", "seed",
-            "fabric_source", "mean_ess")
+_SHAPES = {
+    "P_f": ("f_edges",),
+    "P_fx": ("fx_edges",),
+    "P_s": ("s_edges",),
+    "P_t": ("t_edges",),
+    "P_ftheta": ("f_edges", "phi_edges"),
+}
+_SCALARS = (
+    "loading",
+    "mode",
+    "ratio_target",
+    "ratio_achieved",
+    "lambda_x",
+    "lambda_y",
+    "converged",
+    "iterations",
+    "n_fabrics",
+    "n_fabrics_dropped",
+    "n_loads",
+    "seed",
+    "fabric_source",
+    "mean_ess",
+)
 #: Root attributes of a solve whose target ratio was measured on the DEM tables (absent when it
 #: is a number of the config, so that such files keep their content): the source ("tables"),
 #: the DEM's <w_x>/<w_y> over the interior non-rattler grains (all Z) and over its Z = 4 ones,
@@ -90,8 +116,11 @@ DATASET_DOCS = {
     "grids/t_edges": ("<t>", "bin edges of t/<t>"),
     "densities/P_ftheta": ("1/(<f> rad)", "joint density of f/<f> and the full angle theta"),
     "densities/P_f": ("1/<f>", "contact-force density per unit f/<f>"),
-    "densities/P_fx": ("1/<f>", "density of f_x/<f> per unit (the contact force's x component "
-                                "in units of the mean contact force)"),
+    "densities/P_fx": (
+        "1/<f>",
+        "density of f_x/<f> per unit (the contact force's x component "
+        "in units of the mean contact force)",
+    ),
     "densities/P_s": ("1", "density of the shear ratio s"),
     "densities/P_t": ("1/<t>", "density of the hydrostatic load t/<t>"),
 }
@@ -137,8 +166,11 @@ def write_attr_groups(h5, result) -> None:
 
 def read_attr_groups(h5) -> dict:
     """The groups of :func:`write_attr_groups` found in an open file: {name: dict}."""
-    out = {name: {k: _scalar(v) for k, v in h5[name].attrs.items()}
-           for name in ATTR_GROUPS if name in h5}
+    out = {
+        name: {k: _scalar(v) for k, v in h5[name].attrs.items()}
+        for name in ATTR_GROUPS
+        if name in h5
+    }
     if "refinement" in h5:
         from .refinement import from_attrs
 
@@ -160,8 +192,9 @@ def records_by_z(mode) -> bool:
     return mode in modes.MODES and modes.by_z(mode)
 
 
-def write_theory(result, path, extra_params: dict | None = None,
-                 made_from: dict | None = None) -> Path:
+def write_theory(
+    result, path, extra_params: dict | None = None, made_from: dict | None = None
+) -> Path:
     """Write ``result`` (a :class:`~edwards.transport.result.TheoryResult` or a solver's
     working result, :func:`~edwards.transport.result.as_theory`) to ``path`` atomically
     (temporary file in the same folder, then ``os.replace``) in the layout of its mode
@@ -201,21 +234,23 @@ def _write_z4(h5, result: TheoryResult) -> None:
         gr = h5.create_group(grp)
         for n in names:
             units, doc = DATASET_DOCS[f"{grp}/{n}"]
-            extra = ({"bin_edges": json.dumps([f"grids/{e}" for e in _SHAPES[n]])}
-                     if n in _SHAPES else {})
-            h5io.write_dataset(gr, n, getattr(result, n), units=units, description=doc,
-                               **extra)
+            extra = (
+                {"bin_edges": json.dumps([f"grids/{e}" for e in _SHAPES[n]])}
+                if n in _SHAPES
+                else {}
+            )
+            h5io.write_dataset(gr, n, getattr(result, n), units=units, description=doc, **extra)
     fits = h5.create_group("fits")
     for q, d in (("sigma", result.sigma), ("beta", result.beta)):
         for k, v in d.items():
             fits.attrs[f"{q}_{k}"] = v
-            fits.attrs[f"{q}_{k}_status"] = status.get(f"{q}_{k}", "fitted"
-                                                       if np.isfinite(v) else "not fitted")
+            fits.attrs[f"{q}_{k}_status"] = status.get(
+                f"{q}_{k}", "fitted" if np.isfinite(v) else "not fitted"
+            )
     hg = h5.create_group("history")
     for k, v in result.history.items():
         units, doc = HISTORY_DOCS.get(k, ("1", f"{k} per iteration"))
-        h5io.write_dataset(hg, k, np.asarray(v, dtype=np.float64), units=units,
-                           description=doc)
+        h5io.write_dataset(hg, k, np.asarray(v, dtype=np.float64), units=units, description=doc)
 
 
 def _scalar(v):
@@ -235,16 +270,19 @@ def _read_arrays(path, h5) -> dict:
     kw = {}
     for grp, names in _ARRAYS.items():
         for n in names:
-            kw[n] = np.asarray(h5io.read_dataset(h5, f"{grp}/{n}", path=path,
-                                                 error=TheoryFormatError, kind="f"),
-                               dtype=np.float64)
+            kw[n] = np.asarray(
+                h5io.read_dataset(h5, f"{grp}/{n}", path=path, error=TheoryFormatError, kind="f"),
+                dtype=np.float64,
+            )
             if not np.all(np.isfinite(kw[n])):
                 raise TheoryFormatError(f"{path}: '{grp}/{n}' holds non-finite values")
     for n, grids in _SHAPES.items():
         want = tuple(kw[e].size - 1 for e in grids)
         if kw[n].shape != want:
-            raise TheoryFormatError(f"{path}: 'densities/{n}' has shape {kw[n].shape}, "
-                                    f"expected {want} from {', '.join(grids)}")
+            raise TheoryFormatError(
+                f"{path}: 'densities/{n}' has shape {kw[n].shape}, "
+                f"expected {want} from {', '.join(grids)}"
+            )
     for e in _ARRAYS["grids"]:
         if kw[e].ndim != 1 or kw[e].size < 2 or np.any(np.diff(kw[e]) <= 0):
             raise TheoryFormatError(f"{path}: 'grids/{e}' is not increasing 1-D bin edges")
@@ -262,8 +300,10 @@ def read_theory(path) -> TheoryResult:
     """
     from ..formats import h5io
 
-    with h5io.reading(path, TheoryFormatError), \
-            h5io.open_file(path, TheoryFormatError, "theory") as h5:
+    with (
+        h5io.reading(path, TheoryFormatError),
+        h5io.open_file(path, TheoryFormatError, "theory") as h5,
+    ):
         by_z = records_by_z(_scalar(h5.attrs.get("mode", "")))
         return (_read_by_z if by_z else _read_z4)(path, h5)
 
@@ -299,18 +339,21 @@ def _read_z4(path, h5) -> TheoryResult:
     missing = [k for k in HISTORY_NAMES if k not in hist]
     if missing:
         raise TheoryFormatError(f"{path}: history dataset(s) {missing} missing")
-    kw["history"] = {k: h5io.read_dataset(h5, f"history/{k}", path=path,
-                                          error=TheoryFormatError, kind="f", ndim=1)
-                     for k in hist}
+    kw["history"] = {
+        k: h5io.read_dataset(
+            h5, f"history/{k}", path=path, error=TheoryFormatError, kind="f", ndim=1
+        )
+        for k in hist
+    }
     try:
         kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
     except (TypeError, ValueError) as exc:
-        raise TheoryFormatError(f"{path}: attribute 'parameters' is not JSON ({exc})") \
-            from exc
+        raise TheoryFormatError(f"{path}: attribute 'parameters' is not JSON ({exc})") from exc
     kw.update(read_attr_groups(h5))
     own = {k: kw.pop(k) for k in ("n_fabrics", "n_fabrics_dropped", "mean_ess")}
-    pop = one_population(**own, **{k: kw[k] for k in ("P_f", "P_s", "P_t", "sigma", "beta",
-                                                       "fit_status", "history")})
+    pop = one_population(
+        **own, **{k: kw[k] for k in ("P_f", "P_s", "P_t", "sigma", "beta", "fit_status", "history")}
+    )
     return TheoryResult(**kw, closure=closure_of(kw["mode"]), populations={4: pop})
 
 
@@ -331,10 +374,16 @@ _BY_Z_DOCS = {
     "grids/phi_edges": ("rad", "bin edges of the folded contact angle in [0, pi/2]"),
     "grids/fx_edges": ("1", "bin edges of f_x/<f>"),
     "grids/s_edges": ("1", "bin edges of s = (w_x - w_y)/t"),
-    "grids/t_edges": ("1", "bin edges of t in units of its mean (the mixture's for densities/P_t, "
-                           "the population's for populations/Z<k>/P_t)"),
-    "densities/P_ftheta": ("1/rad", "joint density of (f/<f>, theta) of the mixture's contact ends "
-                                    "per unit f/<f> per radian of theta"),
+    "grids/t_edges": (
+        "1",
+        "bin edges of t in units of its mean (the mixture's for densities/P_t, "
+        "the population's for populations/Z<k>/P_t)",
+    ),
+    "densities/P_ftheta": (
+        "1/rad",
+        "joint density of (f/<f>, theta) of the mixture's contact ends "
+        "per unit f/<f> per radian of theta",
+    ),
     "densities/P_f": ("1", "density of f/<f> over the mixture's contact ends"),
     "densities/P_fx": ("1", "density of f_x/<f> over the mixture's contact ends"),
     "densities/P_s": ("1", "density of s over every grain of every population"),
@@ -344,23 +393,50 @@ _BY_Z_DOCS = {
     "P_t": ("1", "density of t/<t>_Z over this population's grains"),
     "history/l1": ("1", "L1 change of the contact-end masses of P_ftheta per iteration"),
     "history/lambda": ("1/<f>", "the multiplier per iteration"),
-    "history/mean_force": ("<f>", "mean contact force of the weighted ensemble in the units of "
-                                  "the P that weighted it (1 by construction)"),
+    "history/mean_force": (
+        "<f>",
+        "mean contact force of the weighted ensemble in the units of "
+        "the P that weighted it (1 by construction)",
+    ),
     "history/identity": ("1", "lambda <t> - (<Z> - 4)/2 per iteration (0 at a true fixed point)"),
     "history/sigma": ("1", "sigma (mle) of the population per iteration"),
     "history/beta_mle": ("1", "beta (mle) of the population per iteration"),
     "history/beta_moments": ("1", "beta (moments) of the population per iteration"),
     "history/mean_ess": ("1", "mean per-fabric effective sample size per iteration"),
 }
-_EDGES = {"P_ftheta": ["grids/f_edges", "grids/phi_edges"], "P_f": ["grids/f_edges"],
-          "P_fx": ["grids/fx_edges"], "P_s": ["grids/s_edges"], "P_t": ["grids/t_edges"]}
+_EDGES = {
+    "P_ftheta": ["grids/f_edges", "grids/phi_edges"],
+    "P_f": ["grids/f_edges"],
+    "P_fx": ["grids/fx_edges"],
+    "P_s": ["grids/s_edges"],
+    "P_t": ["grids/t_edges"],
+}
 _GRIDS = ("f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges")
-_ROOT = (("loading", str), ("mode", str), ("closure", str), ("converged", bool),
-         ("iterations", int), ("lambda", float), ("mean_z", float), ("mean_t", float),
-         ("identity_lhs", float), ("identity_rhs", float), ("n_loads", int), ("seed", int),
-         ("fabric_source", str))
-_POP = (("z", int), ("fraction", float), ("n_fabrics", int), ("n_fabrics_dropped", int),
-        ("n_available", int), ("small_sample", bool), ("mean_ess", float), ("mean_t", float))
+_ROOT = (
+    ("loading", str),
+    ("mode", str),
+    ("closure", str),
+    ("converged", bool),
+    ("iterations", int),
+    ("lambda", float),
+    ("mean_z", float),
+    ("mean_t", float),
+    ("identity_lhs", float),
+    ("identity_rhs", float),
+    ("n_loads", int),
+    ("seed", int),
+    ("fabric_source", str),
+)
+_POP = (
+    ("z", int),
+    ("fraction", float),
+    ("n_fabrics", int),
+    ("n_fabrics_dropped", int),
+    ("n_available", int),
+    ("small_sample", bool),
+    ("mean_ess", float),
+    ("mean_t", float),
+)
 
 
 def _write_fits(attrs, sigma, beta, status):
@@ -374,9 +450,10 @@ def _write(group, name, data, doc_key):
     from ..formats import h5io
 
     units, doc = _BY_Z_DOCS[doc_key]
-    extra = ({"bin_edges": json.dumps(_EDGES[name])} if name in _EDGES else {})
-    h5io.write_dataset(group, name, np.asarray(data, dtype=np.float64), units=units,
-                       description=doc, **extra)
+    extra = {"bin_edges": json.dumps(_EDGES[name])} if name in _EDGES else {}
+    h5io.write_dataset(
+        group, name, np.asarray(data, dtype=np.float64), units=units, description=doc, **extra
+    )
 
 
 def _write_by_z(h5, res: TheoryResult) -> None:
@@ -417,8 +494,9 @@ def _write_by_z(h5, res: TheoryResult) -> None:
 
 def _get(path, attrs, name, typ, where=""):
     if name not in attrs:
-        raise TheoryFormatError(f"{path}: attribute {where}{name!r} is missing; rerun the "
-                                f"theory rule")
+        raise TheoryFormatError(
+            f"{path}: attribute {where}{name!r} is missing; rerun the theory rule"
+        )
     v = attrs[name]
     v = v.item() if hasattr(v, "item") else v
     v = v.decode() if isinstance(v, bytes) else v
@@ -428,9 +506,18 @@ def _get(path, attrs, name, typ, where=""):
 def _dataset(path, h5, name, shape=None, finite=True):
     from ..formats import h5io
 
-    a = np.asarray(h5io.read_dataset(h5, name, path=path, error=TheoryFormatError, kind="f",
-                                     ndim=None if shape is None else len(shape), shape=shape),
-                   dtype=np.float64)
+    a = np.asarray(
+        h5io.read_dataset(
+            h5,
+            name,
+            path=path,
+            error=TheoryFormatError,
+            kind="f",
+            ndim=None if shape is None else len(shape),
+            shape=shape,
+        ),
+        dtype=np.float64,
+    )
     if finite and not np.all(np.isfinite(a)):
         raise TheoryFormatError(f"{path}: '{name}' holds non-finite values")
     return a
@@ -440,9 +527,11 @@ def _read_fits(path, attrs, where):
     missing = [n for n in _fit_names() if n not in attrs or f"{n}_status" not in attrs]
     if missing:
         raise TheoryFormatError(f"{path}: fit(s) {where}{missing} missing")
-    return ({e: float(attrs[f"sigma_{e}"]) for e in SIGMA_ESTIMATORS},
-            {e: float(attrs[f"beta_{e}"]) for e in BETA_ESTIMATORS},
-            {n: str(attrs[f"{n}_status"]) for n in _fit_names()})
+    return (
+        {e: float(attrs[f"sigma_{e}"]) for e in SIGMA_ESTIMATORS},
+        {e: float(attrs[f"beta_{e}"]) for e in BETA_ESTIMATORS},
+        {n: str(attrs[f"{n}_status"]) for n in _fit_names()},
+    )
 
 
 def _read_by_z(path, h5) -> TheoryResult:
@@ -451,10 +540,13 @@ def _read_by_z(path, h5) -> TheoryResult:
 
     kind = _get(path, h5.attrs, "kind", str) if "kind" in h5.attrs else "z4"
     if kind != KIND:
-        raise TheoryFormatError(f"{path}: records mode {h5.attrs['mode']!r} (a theory by Z) "
-                                f"but is a theory file of kind {kind!r}, not {KIND!r}")
-    h5io.format_version(h5, path, TheoryFormatError, MIXTURE_FORMAT_VERSION,
-                        "rerun the theory rule")
+        raise TheoryFormatError(
+            f"{path}: records mode {h5.attrs['mode']!r} (a theory by Z) "
+            f"but is a theory file of kind {kind!r}, not {KIND!r}"
+        )
+    h5io.format_version(
+        h5, path, TheoryFormatError, MIXTURE_FORMAT_VERSION, "rerun the theory rule"
+    )
     h5io.check_seal(h5, path, TheoryFormatError)
     kw = {("lambda_" if k == "lambda" else k): _get(path, h5.attrs, k, t) for k, t in _ROOT}
     for n in _GRIDS:
@@ -469,9 +561,13 @@ def _read_by_z(path, h5) -> TheoryResult:
     if "fits" not in h5:
         raise TheoryFormatError(f"{path}: group 'fits' is missing")
     sig, bet, st = _read_fits(path, h5["fits"].attrs, "fits@")
-    kw.update(P_s=_dataset(path, h5, "densities/P_s", (ns,)),
-              P_t=_dataset(path, h5, "densities/P_t", (nt,)), sigma=sig, beta=bet,
-              fit_status=st)
+    kw.update(
+        P_s=_dataset(path, h5, "densities/P_s", (ns,)),
+        P_t=_dataset(path, h5, "densities/P_t", (nt,)),
+        sigma=sig,
+        beta=bet,
+        fit_status=st,
+    )
     if "populations" not in h5 or not len(h5["populations"]):
         raise TheoryFormatError(f"{path}: no 'populations' group or no population in it")
     pops = {}
@@ -479,23 +575,27 @@ def _read_by_z(path, h5) -> TheoryResult:
         where = f"populations/{name}@"
         pk = {k: _get(path, gz.attrs, k, t, where) for k, t in _POP}
         pk["sigma"], pk["beta"], pk["fit_status"] = _read_fits(path, gz.attrs, where)
-        pk["spread"] = {k[len("spread_"):]: float(v) for k, v in gz.attrs.items()
-                        if k.startswith("spread_")}
+        pk["spread"] = {
+            k[len("spread_") :]: float(v) for k, v in gz.attrs.items() if k.startswith("spread_")
+        }
         base = f"populations/{name}"
         pk["P_f"] = _dataset(path, h5, f"{base}/P_f", (nf,))
         pk["P_s"] = _dataset(path, h5, f"{base}/P_s", (ns,))
         pk["P_t"] = _dataset(path, h5, f"{base}/P_t", (nt,))
-        pk["history"] = {k: _dataset(path, h5, f"{base}/history/{k}", (None,), False)
-                         for k in POP_HISTORY_NAMES}
+        pk["history"] = {
+            k: _dataset(path, h5, f"{base}/history/{k}", (None,), False) for k in POP_HISTORY_NAMES
+        }
         if name != f"Z{pk['z']}":
             raise TheoryFormatError(f"{path}: group {name!r} holds z = {pk['z']}")
         pops[pk["z"]] = PopulationResult(**pk)
     kw["populations"] = dict(sorted(pops.items()))
-    kw["excluded"] = ({int(k[1:]): int(v) for k, v in h5["excluded"].attrs.items()}
-                      if "excluded" in h5 else {})
+    kw["excluded"] = (
+        {int(k[1:]): int(v) for k, v in h5["excluded"].attrs.items()} if "excluded" in h5 else {}
+    )
     # history: NaN where a quantity is undefined (the start's L1 change, an unfitted beta)
-    kw["history"] = {k: _dataset(path, h5, f"history/{k}", (None,), False)
-                     for k in MIXTURE_HISTORY_NAMES}
+    kw["history"] = {
+        k: _dataset(path, h5, f"history/{k}", (None,), False) for k in MIXTURE_HISTORY_NAMES
+    }
     kw["params"] = json.loads(h5.attrs.get("parameters", "{}"))
     kw.update(read_attr_groups(h5))
     return TheoryResult(**kw)

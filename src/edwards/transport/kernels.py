@@ -266,10 +266,20 @@ def _accumulate(W, t, u, rf, rs, phib, cabs, df, nf, nphi, dx, nx, ns, dt, nt, f
     mt = 0.0
     for i in range(F):
         for k in range(L):
-            mf += W[i, k] * 0.25 * (rf[i, 0, 0] + rf[i, 0, 1] + rf[i, 0, 2] + rf[i, 0, 3]) \
-                * t[i, k] * u[i, k]
-            mf += W[i, k] * 0.25 * (rf[i, 1, 0] + rf[i, 1, 1] + rf[i, 1, 2] + rf[i, 1, 3]) \
-                * t[i, k] * (1.0 - u[i, k])
+            mf += (
+                W[i, k]
+                * 0.25
+                * (rf[i, 0, 0] + rf[i, 0, 1] + rf[i, 0, 2] + rf[i, 0, 3])
+                * t[i, k]
+                * u[i, k]
+            )
+            mf += (
+                W[i, k]
+                * 0.25
+                * (rf[i, 1, 0] + rf[i, 1, 1] + rf[i, 1, 2] + rf[i, 1, 3])
+                * t[i, k]
+                * (1.0 - u[i, k])
+            )
             mt += W[i, k] * t[i, k]
     hfp = np.zeros((nf, nphi))
     hcic = np.zeros((nf, nphi))

@@ -76,11 +76,28 @@ from .cone import lami_rays, sample_slice, simplices, stratified_gamma
 from .acceleration import Anderson, CellAnderson
 from .fabric import stream_rng
 from .fitting import jackknife_errors, fit_estimates
-from .kernels import (_cell_logmean, _cic_split, _conditional_logmean, _dlogp, _from_cells,
-                      _interp_logp, load_samples)
-from .solver import ACCELERATIONS, MIN_FABRICS, MIN_REDUCING_ITERATIONS, SEPARABLE_CELLS, \
-    TOLERANCE_L1, TOLERANCE_PARAMS, _grid_settings, _make_grid, _pack, check_iteration, \
-    grid_log_density
+from .kernels import (
+    _cell_logmean,
+    _cic_split,
+    _conditional_logmean,
+    _dlogp,
+    _from_cells,
+    _interp_logp,
+    load_samples,
+)
+from .solver import (
+    ACCELERATIONS,
+    MIN_FABRICS,
+    MIN_REDUCING_ITERATIONS,
+    SEPARABLE_CELLS,
+    TOLERANCE_L1,
+    TOLERANCE_PARAMS,
+    _grid_settings,
+    _make_grid,
+    _pack,
+    check_iteration,
+    grid_log_density,
+)
 from .stable_set import _rays_kernel, fold_angle
 from .warm import WarmStart, cells_for, on_grid
 from .warm import of_result as warm_of
@@ -92,8 +109,7 @@ DIAGNOSTIC_CLOSURES = ("dem_p", "flat")
 #: is a fraction of a per mille and is left out, counted).
 DEFAULT_POPULATIONS = (3, 4, 5, 6)
 #: Estimators whose bootstrap spread over fabrics is recorded per population.
-BOOTSTRAP_ESTIMATORS = (("sigma", "mle"), ("sigma", "sd"), ("beta", "mle"),
-                        ("beta", "moments"))
+BOOTSTRAP_ESTIMATORS = (("sigma", "mle"), ("sigma", "sd"), ("beta", "mle"), ("beta", "moments"))
 #: Names of the per-iteration mixture history.
 HISTORY_NAMES = ("l1", "lambda", "mean_force", "identity")
 #: Names of the per-iteration history of each population.
@@ -104,19 +120,19 @@ class Population(NamedTuple):
     """The fixed sample set of one coordination number (shapes: F fabrics, L loads, Z)."""
 
     z: int
-    fraction: float         # x_Z, the DEM's fraction (renormalised over solved populations)
-    theta: np.ndarray       # (F, Z) fabrics with a stable state, radians
-    t: np.ndarray           # (F, L) hydrostatic load of every sample (units: mean force)
-    phi: np.ndarray         # (F, L, Z) forces of the sample at t = 1
-    s: np.ndarray           # (F, L) s of the sample (fixed along t)
-    fsum: np.ndarray        # (F, L) sum of the forces at t = 1
-    phib: np.ndarray        # (F, Z) folded-angle bin of every contact
-    cabs: np.ndarray        # (F, Z) |cos theta|
-    corr: np.ndarray        # (F, L) log(flat measure / proposal)
-    cells: np.ndarray       # (F, L) separable (t, s) cell of every sample
-    t_ref: float            # estimate of <t> at mean force 1: Z/2 <|cos| + |sin|>
-    dropped: int            # fabrics without a stable state (or of zero cone volume)
-    n_available: int        # DEM grains of this Z the fabrics were drawn from
+    fraction: float  # x_Z, the DEM's fraction (renormalised over solved populations)
+    theta: np.ndarray  # (F, Z) fabrics with a stable state, radians
+    t: np.ndarray  # (F, L) hydrostatic load of every sample (units: mean force)
+    phi: np.ndarray  # (F, L, Z) forces of the sample at t = 1
+    s: np.ndarray  # (F, L) s of the sample (fixed along t)
+    fsum: np.ndarray  # (F, L) sum of the forces at t = 1
+    phib: np.ndarray  # (F, Z) folded-angle bin of every contact
+    cabs: np.ndarray  # (F, Z) |cos theta|
+    corr: np.ndarray  # (F, L) log(flat measure / proposal)
+    cells: np.ndarray  # (F, L) separable (t, s) cell of every sample
+    t_ref: float  # estimate of <t> at mean force 1: Z/2 <|cos| + |sin|>
+    dropped: int  # fabrics without a stable state (or of zero cone volume)
+    n_available: int  # DEM grains of this Z the fabrics were drawn from
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,8 +177,8 @@ class MixtureResult:
     lambda_: float
     mean_z: float
     mean_t: float
-    identity_lhs: float     # lambda <t>
-    identity_rhs: float     # (mean_z - 4) / 2
+    identity_lhs: float  # lambda <t>
+    identity_rhs: float  # (mean_z - 4) / 2
     n_loads: int
     seed: int
     fabric_source: str
@@ -198,6 +214,7 @@ class MixtureResult:
 # Samples
 # ----------------------------------------------------------------------------------------------
 
+
 def population_rng(seed: int, z: int, stream: str) -> np.random.Generator:
     """The generator of population ``z`` for ``stream`` ("fabric" or "loads"): Z = 4 uses
     :func:`edwards.transport.stream_rng` itself (so its fabric subsample and samples are those
@@ -208,17 +225,24 @@ def population_rng(seed: int, z: int, stream: str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(key, 1000 + z)))
 
 
-def make_population(theta, z: int, fraction: float, n_loads: int, rng: np.random.Generator,
-                    grid, *, t_scale_factor: float = 1.25, n_available: int | None = None
-                    ) -> Population:
+def make_population(
+    theta,
+    z: int,
+    fraction: float,
+    n_loads: int,
+    rng: np.random.Generator,
+    grid,
+    *,
+    t_scale_factor: float = 1.25,
+    n_available: int | None = None,
+) -> Population:
     r"""The fixed sample set of one population (module docstring, "Samples").
 
     ``theta`` (F, z) radians; fabrics without a stable state (Z >= 5: of zero cone volume) are
     dropped and counted. ``grid``: :func:`edwards.transport.solver._make_grid`."""
     theta = np.mod(np.asarray(theta, dtype=np.float64), 2 * np.pi)
     if theta.ndim != 2 or theta.shape[1] != z or z < 3:
-        raise ValueError(f"population Z = {z}: fabric must have shape (F, {z}), got "
-                         f"{theta.shape}")
+        raise ValueError(f"population Z = {z}: fabric must have shape (F, {z}), got {theta.shape}")
     L = int(n_loads)
     F0 = theta.shape[0]
     if z == 3:
@@ -234,12 +258,15 @@ def make_population(theta, z: int, fraction: float, n_loads: int, rng: np.random
         simp = simplices(theta)
         good = simp.volume.sum(axis=1) > 0
         theta = theta[good]
-        simp = simp._replace(vertices=simp.vertices[good], volume=simp.volume[good],
-                             n_rays=simp.n_rays[good])
+        simp = simp._replace(
+            vertices=simp.vertices[good], volume=simp.volume[good], n_rays=simp.n_rays[good]
+        )
     F = theta.shape[0]
     if F < MIN_FABRICS:
-        raise ValueError(f"population Z = {z}: {F} fabric(s) with a stable state "
-                         f"({F0 - F} dropped): need >= {MIN_FABRICS}")
+        raise ValueError(
+            f"population Z = {z}: {F} fabric(s) with a stable state "
+            f"({F0 - F} dropped): need >= {MIN_FABRICS}"
+        )
     ac, asn = np.abs(np.cos(theta)), np.abs(np.sin(theta))
     t_ref = 0.5 * z * float(np.mean(ac + asn))
     t_scale = t_scale_factor * t_ref / (z - 2)
@@ -253,25 +280,37 @@ def make_population(theta, z: int, fraction: float, n_loads: int, rng: np.random
             phi = np.broadcast_to(ray[:, None, :], (F, L, 3)).copy()
         else:
             phi = sample_slice(simp, u, rng)
-        s = np.einsum("flz,fz->fl", phi, ac) - 1.0        # 2 w_x - 1 at t = 1
+        s = np.einsum("flz,fz->fl", phi, ac) - 1.0  # 2 w_x - 1 at t = 1
     s = np.clip(s, -1.0, 1.0)
     dphi = (np.pi / 2) / grid.nphi
     phib = np.minimum((fold_angle(theta) / dphi).astype(np.int64), grid.nphi - 1)
     n_tc, n_sc = SEPARABLE_CELLS
     tcell_max = float(np.quantile(t, 0.999))
-    cells = (np.minimum((t / tcell_max * n_tc).astype(np.int64), n_tc - 1) * n_sc
-             + np.minimum(((s + 1) / 2 * n_sc).astype(np.int64), n_sc - 1))
-    return Population(z=int(z), fraction=float(fraction), theta=theta,
-                      t=np.ascontiguousarray(t), phi=np.ascontiguousarray(phi),
-                      s=np.ascontiguousarray(s), fsum=np.ascontiguousarray(phi.sum(axis=2)),
-                      phib=phib, cabs=np.ascontiguousarray(ac), corr=t / t_scale,
-                      cells=cells, t_ref=t_ref, dropped=F0 - F,
-                      n_available=int(F0 if n_available is None else n_available))
+    cells = np.minimum((t / tcell_max * n_tc).astype(np.int64), n_tc - 1) * n_sc + np.minimum(
+        ((s + 1) / 2 * n_sc).astype(np.int64), n_sc - 1
+    )
+    return Population(
+        z=int(z),
+        fraction=float(fraction),
+        theta=theta,
+        t=np.ascontiguousarray(t),
+        phi=np.ascontiguousarray(phi),
+        s=np.ascontiguousarray(s),
+        fsum=np.ascontiguousarray(phi.sum(axis=2)),
+        phib=phib,
+        cabs=np.ascontiguousarray(ac),
+        corr=t / t_scale,
+        cells=cells,
+        t_ref=t_ref,
+        dropped=F0 - F,
+        n_available=int(F0 if n_available is None else n_available),
+    )
 
 
 # ----------------------------------------------------------------------------------------------
 # Kernels (hot paths over fabrics x loads x contacts)
 # ----------------------------------------------------------------------------------------------
+
 
 @njit(cache=True, nogil=True)
 def _log_pfactor(t, phi, phib, logp, slope, df):
@@ -361,8 +400,9 @@ def _force_moment(base, t, fsum, lam):
 
 
 @njit(cache=True, nogil=True)
-def _accumulate(W, t, phi, phib, cabs, s, mf, end_w, df, nf, nphi, dx, nx, ns, dt, nt,
-                hfp, hcic, hsq, hx, hfz):
+def _accumulate(
+    W, t, phi, phib, cabs, s, mf, end_w, df, nf, nphi, dx, nx, ns, dt, nt, hfp, hcic, hsq, hx, hfz
+):
     """Add one population's states (weights W, fabric totals 1/F) to the shared contact-end
     histograms (each end weighing ``end_w`` W; forces in units of ``mf``) and fill its own
     P_f masses ``hfz`` (ends weighing W / Z); returns its (n_s,), (n_t,) masses and moments
@@ -415,20 +455,21 @@ def _accumulate(W, t, phi, phib, cabs, s, mf, end_w, df, nf, nphi, dx, nx, ns, d
 # The iteration
 # ----------------------------------------------------------------------------------------------
 
+
 class Step(NamedTuple):
     """One iteration's weights and observables."""
 
-    W: list                 # per population (F, L) weights, fabric totals 1/F
+    W: list  # per population (F, L) weights, fabric totals 1/F
     lam: float
-    mean_force: float       # <f> of the ensemble in the units of the P that weighted it
-    hfp: np.ndarray         # (n_f, n_phi) contact-end masses
+    mean_force: float  # <f> of the ensemble in the units of the P that weighted it
+    hfp: np.ndarray  # (n_f, n_phi) contact-end masses
     hcic: np.ndarray
     hsq: np.ndarray
     hx: np.ndarray
-    pops: list              # per population (hfz, hs, ht, mom, mt, ess)
-    logp: np.ndarray        # (n_phi, n_f) next log P
+    pops: list  # per population (hfz, hs, ht, mom, mt, ess)
+    logp: np.ndarray  # (n_phi, n_f) next log P
     slope: np.ndarray
-    params: np.ndarray      # (n_pop, 3) sigma mle, beta mle, beta moments
+    params: np.ndarray  # (n_pop, 3) sigma mle, beta mle, beta moments
     #: the separable closure's cell values that made W (every population's in turn, NaN
     #: without weight; :class:`.acceleration.CellAnderson`), where known; else None
     cells: np.ndarray | None = None
@@ -468,8 +509,10 @@ def _multiplier(bases, pops, zbar: float, lam0: float) -> float:
         if gap(lo)[0] > 0 > gap(hi)[0]:
             return float(optimize.brentq(lambda x: gap(x)[0], lo, hi, xtol=1e-14, rtol=1e-13))
         lo, hi = lo - 2 * (hi - lo), hi + 2 * (hi - lo)
-    raise ValueError("mixture: no multiplier gives mean contact force 1 within the load "
-                     "samples; raise n_loads or t_scale_factor")
+    raise ValueError(
+        "mixture: no multiplier gives mean contact force 1 within the load "
+        "samples; raise n_loads or t_scale_factor"
+    )
 
 
 def _observe(W, lam, pops, grid, zbar) -> Step:
@@ -479,18 +522,52 @@ def _observe(W, lam, pops, grid, zbar) -> Step:
     out, params = [], []
     for w, p in zip(W, pops):
         hfz = np.zeros(grid.nf)
-        hs, ht, mom, mt = _accumulate(w, p.t, p.phi, p.phib, p.cabs, p.s, mf,
-                                      p.fraction / zbar, grid.df, grid.nf, grid.nphi, grid.dx,
-                                      grid.nx, grid.ns, grid.dt, grid.nt, hfp, hcic, hsq, hx,
-                                      hfz)
+        hs, ht, mom, mt = _accumulate(
+            w,
+            p.t,
+            p.phi,
+            p.phib,
+            p.cabs,
+            p.s,
+            mf,
+            p.fraction / zbar,
+            grid.df,
+            grid.nf,
+            grid.nphi,
+            grid.dx,
+            grid.nx,
+            grid.ns,
+            grid.dt,
+            grid.nt,
+            hfp,
+            hcic,
+            hsq,
+            hx,
+            hfz,
+        )
         ess = float(np.mean(1.0 / np.sum((w * w.shape[0]) ** 2, axis=1)))
         out.append((hfz, hs, ht, mom, float(mt), ess))
-        params.append((fits.sigma_mle_from_s2(mom[0]).value,
-                       fits.beta_mle_from_c(-mom[3]).value,
-                       fits.beta_moments_from(mom[1], mom[2]).value))
+        params.append(
+            (
+                fits.sigma_mle_from_s2(mom[0]).value,
+                fits.beta_mle_from_c(-mom[3]).value,
+                fits.beta_moments_from(mom[1], mom[2]).value,
+            )
+        )
     logp, slope = grid_log_density(hcic, hsq, grid)
-    return Step(W=W, lam=lam, mean_force=mf, hfp=hfp, hcic=hcic, hsq=hsq, hx=hx, pops=out,
-                logp=logp, slope=slope, params=np.array(params, dtype=np.float64))
+    return Step(
+        W=W,
+        lam=lam,
+        mean_force=mf,
+        hfp=hfp,
+        hcic=hcic,
+        hsq=hsq,
+        hx=hx,
+        pops=out,
+        logp=logp,
+        slope=slope,
+        params=np.array(params, dtype=np.float64),
+    )
 
 
 def _weigh(bases, pops, lam) -> list:
@@ -511,10 +588,11 @@ def _bases(closure, pops, logp, slope, grid, Wprev, cacc: CellAnderson | None = 
     As = [_log_pfactor(p.t, p.phi, p.phib, logp, slope, grid.df) for p in pops]
     if closure == "separable" and cacc is not None:
         cv = [_cell_logmean(A, w, p.cells, ncell) for A, w, p in zip(As, Wprev, pops)]
-        mixed = cacc.step(np.concatenate([c[0] for c in cv]),
-                          np.concatenate([c[1] for c in cv]))
-        As = [_from_cells(A, mixed[i * ncell:(i + 1) * ncell], c[1], p.cells)
-              for i, (A, c, p) in enumerate(zip(As, cv, pops))]
+        mixed = cacc.step(np.concatenate([c[0] for c in cv]), np.concatenate([c[1] for c in cv]))
+        As = [
+            _from_cells(A, mixed[i * ncell : (i + 1) * ncell], c[1], p.cells)
+            for i, (A, c, p) in enumerate(zip(As, cv, pops))
+        ]
     elif closure == "separable":
         As = [_conditional_logmean(A, w, p.cells, ncell) for A, w, p in zip(As, Wprev, pops)]
     return [A + p.corr for A, p in zip(As, pops)]
@@ -549,15 +627,31 @@ def dem_logp(forces, angles, grid, weights=None):
     return grid_log_density(hc, hq, grid)
 
 
-def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iterations,
-             tolerance_l1, tolerance_params, acceleration="anderson"):
+def _iterate(
+    closure,
+    pops,
+    grid,
+    zbar,
+    cur: Step,
+    hist,
+    phist,
+    log,
+    *,
+    max_iterations,
+    tolerance_l1,
+    tolerance_params,
+    acceleration="anderson",
+):
     """The fixed-point iteration: ``(converged, iterations, last step, the step whose log
     density weighted the last one)``; ``acceleration`` ``anderson`` mixes the log densities of
     the ``full`` closure and the cell values of the ``separable`` closure, which remembers the
     previous weights (:mod:`.acceleration`)."""
     acc = Anderson() if acceleration == "anderson" and closure == "full" else None
-    cacc = (CellAnderson(start=cur.cells) if acceleration == "anderson"
-            and closure == "separable" else None)
+    cacc = (
+        CellAnderson(start=cur.cells)
+        if acceleration == "anderson" and closure == "separable"
+        else None
+    )
     converged, iterations, reducing, l1_prev, used = False, 0, 0, np.inf, cur
     for it in range(1, max_iterations + 1):
         iterations = it
@@ -567,8 +661,7 @@ def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iter
         if acc is not None:
             v = acc.step(_pack(cur.logp, cur.slope), _pack(nxt.logp, nxt.slope))
             n = nxt.logp.size
-            nxt = nxt._replace(logp=v[:n].reshape(nxt.logp.shape),
-                               slope=np.minimum(v[n:], -0.1))
+            nxt = nxt._replace(logp=v[:n].reshape(nxt.logp.shape), slope=np.minimum(v[n:], -0.1))
         if cacc is not None:
             nxt = nxt._replace(cells=cacc.values())
         m0 = cur.hfp / max(cur.hfp.sum(), 1e-300)
@@ -576,10 +669,13 @@ def _iterate(closure, pops, grid, zbar, cur: Step, hist, phist, log, *, max_iter
         l1 = float(np.abs(m1 - m0).sum())
         dpar = _rel_change(nxt.params, cur.params)
         _record(hist, phist, nxt, pops, l1)
-        log(f"iteration {it}: L1={l1:.3e} dpar={dpar:.2e} lambda={lam:.5g} "
+        log(
+            f"iteration {it}: L1={l1:.3e} dpar={dpar:.2e} lambda={lam:.5g} "
             f"identity {hist['identity'][-1]:+.2e} "
-            + " ".join(f"Z{p.z}: sigma={q[0]:.4f} beta={q[1]:.3f}"
-                       for p, q in zip(pops, nxt.params)))
+            + " ".join(
+                f"Z{p.z}: sigma={q[0]:.4f} beta={q[1]:.3f}" for p, q in zip(pops, nxt.params)
+            )
+        )
         reducing += it > 1 and l1 < l1_prev
         l1_prev = l1
         used, cur = cur, nxt
@@ -608,6 +704,7 @@ def _record(hist, phist, step: Step, pops, l1) -> None:
 # Fits and the result
 # ----------------------------------------------------------------------------------------------
 
+
 def _fit_all(s, t, w, fit_only=None) -> tuple[dict, dict, dict]:
     """sigma, beta {estimator: value} and statuses of weighted samples
     (:func:`.fitting.fit_estimates`: every estimator, or the pairs of ``fit_only``)."""
@@ -620,16 +717,28 @@ def fabric_spread(s, t, W, n_bootstrap: int, rng: np.random.Generator) -> dict:
     of weighted moments, so a replicate is one product of its fabric counts with the per-fabric
     moment sums): {"<sigma|beta>_<estimator>": sd}, NaN where fewer than 2 replicates fit."""
     F = s.shape[0]
-    g = np.stack([W.sum(1), (W * s).sum(1), (W * s * s).sum(1), (W * t).sum(1),
-                  (W * t * t).sum(1), (W * np.log(t)).sum(1)], axis=1)      # (F, 6)
-    counts = np.stack([np.bincount(rng.integers(0, F, F), minlength=F)
-                       for _ in range(int(n_bootstrap))]).astype(np.float64)
+    g = np.stack(
+        [
+            W.sum(1),
+            (W * s).sum(1),
+            (W * s * s).sum(1),
+            (W * t).sum(1),
+            (W * t * t).sum(1),
+            (W * np.log(t)).sum(1),
+        ],
+        axis=1,
+    )  # (F, 6)
+    counts = np.stack(
+        [np.bincount(rng.integers(0, F, F), minlength=F) for _ in range(int(n_bootstrap))]
+    ).astype(np.float64)
     m = counts @ g
-    m = m[:, 1:] / m[:, :1]                 # <s>, <s^2>, <t>, <t^2>, <log t>
-    vals = {"sigma_mle": fits.sigma_mle_batch(m[:, 1])[0],
-            "sigma_sd": fits.sd_batch(m[:, 0], m[:, 1])[0],
-            "beta_mle": fits.beta_mle_batch(np.log(m[:, 2]) - m[:, 4])[0],
-            "beta_moments": fits.beta_moments_batch(m[:, 2], m[:, 3])[0]}
+    m = m[:, 1:] / m[:, :1]  # <s>, <s^2>, <t>, <t^2>, <log t>
+    vals = {
+        "sigma_mle": fits.sigma_mle_batch(m[:, 1])[0],
+        "sigma_sd": fits.sd_batch(m[:, 0], m[:, 1])[0],
+        "beta_mle": fits.beta_mle_batch(np.log(m[:, 2]) - m[:, 4])[0],
+        "beta_moments": fits.beta_moments_batch(m[:, 2], m[:, 3])[0],
+    }
     out = {}
     for k, v in vals.items():
         v = np.asarray(v, dtype=np.float64)
@@ -638,17 +747,30 @@ def fabric_spread(s, t, W, n_bootstrap: int, rng: np.random.Generator) -> dict:
     return out
 
 
-def _population_result(p: Population, W, q, grid, min_population, n_bootstrap, rng,
-                       history, fit_only=None) -> PopulationResult:
+def _population_result(
+    p: Population, W, q, grid, min_population, n_bootstrap, rng, history, fit_only=None
+) -> PopulationResult:
     hfz, hs, ht, mom, mt, ess = q
     sigma, beta, status = _fit_all(p.s, p.t, W, fit_only)
-    spread = (fabric_spread(p.s, p.t, W, n_bootstrap, rng) if n_bootstrap > 0 else {})
+    spread = fabric_spread(p.s, p.t, W, n_bootstrap, rng) if n_bootstrap > 0 else {}
     return PopulationResult(
-        z=p.z, fraction=p.fraction, n_fabrics=p.theta.shape[0], n_fabrics_dropped=p.dropped,
-        n_available=p.n_available, small_sample=p.theta.shape[0] < min_population,
-        mean_ess=ess, mean_t=mt, P_f=hfz / grid.df, P_s=hs / (2.0 / grid.ns), P_t=ht / grid.dt,
-        sigma=sigma, beta=beta, fit_status=status, spread=spread,
-        history={k: np.asarray(v, dtype=np.float64) for k, v in history.items()})
+        z=p.z,
+        fraction=p.fraction,
+        n_fabrics=p.theta.shape[0],
+        n_fabrics_dropped=p.dropped,
+        n_available=p.n_available,
+        small_sample=p.theta.shape[0] < min_population,
+        mean_ess=ess,
+        mean_t=mt,
+        P_f=hfz / grid.df,
+        P_s=hs / (2.0 / grid.ns),
+        P_t=ht / grid.dt,
+        sigma=sigma,
+        beta=beta,
+        fit_status=status,
+        spread=spread,
+        history={k: np.asarray(v, dtype=np.float64) for k, v in history.items()},
+    )
 
 
 def _mc_errors(pops, W, quantities, n_batches: int) -> dict | None:
@@ -656,8 +778,11 @@ def _mc_errors(pops, W, quantities, n_batches: int) -> dict | None:
     None if no ``quantities`` were asked for."""
     if quantities is None:
         return None
-    return {f"Z{p.z}_{k}": v for p, w in zip(pops, W)
-            for k, v in jackknife_errors(p.s, p.t, w, tuple(quantities), n_batches).items()}
+    return {
+        f"Z{p.z}_{k}": v
+        for p, w in zip(pops, W)
+        for k, v in jackknife_errors(p.s, p.t, w, tuple(quantities), n_batches).items()
+    }
 
 
 def _all_population(pops, W, grid, fit_only=None) -> dict:
@@ -669,37 +794,61 @@ def _all_population(pops, W, grid, fit_only=None) -> dict:
     w = np.concatenate([p.fraction * wi.ravel() for p, wi in zip(pops, W)])
     sigma, beta, status = _fit_all(s, t, w, None if fit_only is None else ())
     mt = float(np.sum(w * t) / np.sum(w))
-    return {"P_s": fits.density(s, grid.s_edges, w), "P_t": fits.density(t / mt, grid.t_edges, w),
-            "sigma": sigma, "beta": beta, "fit_status": status}
+    return {
+        "P_s": fits.density(s, grid.s_edges, w),
+        "P_t": fits.density(t / mt, grid.t_edges, w),
+        "sigma": sigma,
+        "beta": beta,
+        "fit_status": status,
+    }
 
 
 # ----------------------------------------------------------------------------------------------
 # Entry point
 # ----------------------------------------------------------------------------------------------
 
-def _check(closure, fabrics, fractions, n_loads, max_iterations, tolerance_l1,
-           tolerance_params, lambda_flat, dem_p):
+
+def _check(
+    closure,
+    fabrics,
+    fractions,
+    n_loads,
+    max_iterations,
+    tolerance_l1,
+    tolerance_params,
+    lambda_flat,
+    dem_p,
+):
     if closure not in CLOSURES:
         raise ValueError(f"closure = {closure!r}: choose from {CLOSURES}")
     if not fabrics:
         raise ValueError("mixture: no population to solve")
     if set(fabrics) != set(fractions):
-        raise ValueError(f"mixture: fabrics for Z = {sorted(fabrics)} but fractions for "
-                         f"Z = {sorted(fractions)}")
+        raise ValueError(
+            f"mixture: fabrics for Z = {sorted(fabrics)} but fractions for Z = {sorted(fractions)}"
+        )
     for z, x in fractions.items():
         if int(z) < 3:
-            raise ValueError(f"mixture: population Z = {z}: need Z >= 3 (a grain with fewer "
-                             f"contacts is a rattler)")
+            raise ValueError(
+                f"mixture: population Z = {z}: need Z >= 3 (a grain with fewer "
+                f"contacts is a rattler)"
+            )
         if not (np.isfinite(x) and x > 0):
             raise ValueError(f"mixture: fraction of Z = {z} is {x!r}: need a finite value > 0")
-    check_iteration(n_loads, max_iterations, tolerance_l1=tolerance_l1,
-                    tolerance_params=tolerance_params, lambda_flat=lambda_flat)
+    check_iteration(
+        n_loads,
+        max_iterations,
+        tolerance_l1=tolerance_l1,
+        tolerance_params=tolerance_params,
+        lambda_flat=lambda_flat,
+    )
     if closure == "dem_p" and dem_p is None:
         raise ValueError("closure 'dem_p' needs the DEM's contact forces and angles (dem_p=)")
 
 
-def mixture_key(fabrics: dict, fractions: dict, n_loads: int, seed: int, t_scale_factor: float,
-                n_phi: int) -> tuple:
+def mixture_key(
+    fabrics: dict, fractions: dict, n_loads: int, seed: int, t_scale_factor: float, n_phi: int
+) -> tuple:
     """What the populations' sample sets depend on (a digest of every fabric and fraction and
     the sampling settings): equal keys, identical samples."""
     import hashlib
@@ -711,53 +860,93 @@ def mixture_key(fabrics: dict, fractions: dict, n_loads: int, seed: int, t_scale
     return (h.hexdigest(), int(n_loads), int(seed), float(t_scale_factor), int(n_phi))
 
 
-def make_populations(fabrics: dict, fractions: dict, *, n_loads: int = 64, seed: int = 0,
-                     t_scale_factor: float = 1.25, grids: dict | None = None,
-                     n_available: dict | None = None) -> tuple:
+def make_populations(
+    fabrics: dict,
+    fractions: dict,
+    *,
+    n_loads: int = 64,
+    seed: int = 0,
+    t_scale_factor: float = 1.25,
+    grids: dict | None = None,
+    n_available: dict | None = None,
+) -> tuple:
     """The sample sets of every population of a mixture solve, drawn once so that solves
     with the same fabrics, fractions and sampling settings (the refinement check's variants)
     share them: ``(key, [Population])`` for ``solve_mixture(samples=...)``."""
     fabrics = {int(z): v for z, v in fabrics.items()}
     fractions = {int(z): float(v) for z, v in fractions.items()}
     grid = _make_grid(_grid_settings(grids))
-    return (mixture_key(fabrics, fractions, n_loads, seed, t_scale_factor, grid.nphi),
-            _draw_populations(fabrics, fractions, n_loads, seed, t_scale_factor, grid,
-                              n_available))
+    return (
+        mixture_key(fabrics, fractions, n_loads, seed, t_scale_factor, grid.nphi),
+        _draw_populations(fabrics, fractions, n_loads, seed, t_scale_factor, grid, n_available),
+    )
 
 
 def _draw_populations(fabrics, fractions, n_loads, seed, t_scale_factor, grid, n_available):
     total = sum(fractions.values())
-    return [make_population(fabrics[z], z, fractions[z] / total, n_loads,
-                            population_rng(seed, z, "loads"), grid,
-                            t_scale_factor=t_scale_factor,
-                            n_available=(n_available or {}).get(z)) for z in sorted(fabrics)]
+    return [
+        make_population(
+            fabrics[z],
+            z,
+            fractions[z] / total,
+            n_loads,
+            population_rng(seed, z, "loads"),
+            grid,
+            t_scale_factor=t_scale_factor,
+            n_available=(n_available or {}).get(z),
+        )
+        for z in sorted(fabrics)
+    ]
 
 
-def _populations_for(samples, fabrics, fractions, n_loads, seed, t_scale_factor, grid,
-                     n_available) -> list:
+def _populations_for(
+    samples, fabrics, fractions, n_loads, seed, t_scale_factor, grid, n_available
+) -> list:
     """``samples`` (:func:`make_populations`) if drawn with these settings, else a fresh draw;
     ValueError naming both keys otherwise."""
     if samples is None:
-        return _draw_populations(fabrics, fractions, n_loads, seed, t_scale_factor, grid,
-                                 n_available)
+        return _draw_populations(
+            fabrics, fractions, n_loads, seed, t_scale_factor, grid, n_available
+        )
     want = mixture_key(fabrics, fractions, n_loads, seed, t_scale_factor, grid.nphi)
     if tuple(samples[0]) != want:
-        raise ValueError(f"mixture samples drawn with {samples[0][1:]} (fabrics "
-                         f"{samples[0][0]}) do not match this solve's {want[1:]} (fabrics "
-                         f"{want[0]})")
+        raise ValueError(
+            f"mixture samples drawn with {samples[0][1:]} (fabrics "
+            f"{samples[0][0]}) do not match this solve's {want[1:]} (fabrics "
+            f"{want[0]})"
+        )
     return samples[1]
 
 
-def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_loads: int = 64,
-                  seed: int = 0, max_iterations: int = 200, tolerance_l1: float = TOLERANCE_L1,
-                  tolerance_params: float = TOLERANCE_PARAMS, t_scale_factor: float = 1.25,
-                  lambda_flat: float = 1.0, dem_p: tuple | None = None,
-                  n_available: dict | None = None, excluded: dict | None = None,
-                  min_population: int = 1000, n_bootstrap: int = 100, loading: str = "",
-                  mode: str = "", fabric_source: str = "", grids: dict | None = None,
-                  acceleration: str = "anderson", samples: tuple | None = None,
-                  warm_start: WarmStart | None = None, fit_only=None, mc_quantities=None,
-                  mc_groups: int = 8, log=None) -> MixtureResult:
+def solve_mixture(
+    fabrics: dict,
+    fractions: dict,
+    *,
+    closure: str = "full",
+    n_loads: int = 64,
+    seed: int = 0,
+    max_iterations: int = 200,
+    tolerance_l1: float = TOLERANCE_L1,
+    tolerance_params: float = TOLERANCE_PARAMS,
+    t_scale_factor: float = 1.25,
+    lambda_flat: float = 1.0,
+    dem_p: tuple | None = None,
+    n_available: dict | None = None,
+    excluded: dict | None = None,
+    min_population: int = 1000,
+    n_bootstrap: int = 100,
+    loading: str = "",
+    mode: str = "",
+    fabric_source: str = "",
+    grids: dict | None = None,
+    acceleration: str = "anderson",
+    samples: tuple | None = None,
+    warm_start: WarmStart | None = None,
+    fit_only=None,
+    mc_quantities=None,
+    mc_groups: int = 8,
+    log=None,
+) -> MixtureResult:
     r"""Solve the transport equation for a mixture of coordination numbers (module docstring).
 
     Parameters
@@ -788,73 +977,148 @@ def solve_mixture(fabrics: dict, fractions: dict, *, closure: str = "full", n_lo
         raise ValueError(f"acceleration = {acceleration!r}: choose from {ACCELERATIONS}")
     fabrics = {int(z): v for z, v in fabrics.items()}
     fractions = {int(z): float(v) for z, v in fractions.items()}
-    _check(closure, fabrics, fractions, n_loads, max_iterations, tolerance_l1, tolerance_params,
-           lambda_flat, dem_p)
+    _check(
+        closure,
+        fabrics,
+        fractions,
+        n_loads,
+        max_iterations,
+        tolerance_l1,
+        tolerance_params,
+        lambda_flat,
+        dem_p,
+    )
     log = log or (lambda msg: None)
     g = _grid_settings(grids)
     grid = _make_grid(g)
-    pops = _populations_for(samples, fabrics, fractions, n_loads, seed, t_scale_factor, grid,
-                            n_available)
+    pops = _populations_for(
+        samples, fabrics, fractions, n_loads, seed, t_scale_factor, grid, n_available
+    )
     zbar = _mean_z(pops)
-    params = dict(closure=closure, n_loads=int(n_loads), seed=int(seed),
-                  max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
-                  tolerance_params=float(tolerance_params), t_scale_factor=float(t_scale_factor),
-                  lambda_flat=float(lambda_flat), min_population=int(min_population),
-                  n_bootstrap=int(n_bootstrap), grids=g, acceleration=acceleration,
-                  populations=_population_params(pops, fabrics))
+    params = dict(
+        closure=closure,
+        n_loads=int(n_loads),
+        seed=int(seed),
+        max_iterations=int(max_iterations),
+        tolerance_l1=float(tolerance_l1),
+        tolerance_params=float(tolerance_params),
+        t_scale_factor=float(t_scale_factor),
+        lambda_flat=float(lambda_flat),
+        min_population=int(min_population),
+        n_bootstrap=int(n_bootstrap),
+        grids=g,
+        acceleration=acceleration,
+        populations=_population_params(pops, fabrics),
+    )
     _log_populations(log, closure, pops, zbar)
     hist = {k: [] for k in HISTORY_NAMES}
     phist = {p.z: {k: [] for k in POP_HISTORY_NAMES} for p in pops}
     converged, iterations, cur, used = _solve_closure(
-        closure, pops, grid, zbar, hist, phist, log, lambda_flat=lambda_flat, dem_p=dem_p,
-        max_iterations=int(max_iterations), tolerance_l1=float(tolerance_l1),
-        tolerance_params=float(tolerance_params), acceleration=acceleration,
-        warm_start=warm_start)
-    presults = _population_results(pops, cur, grid, min_population, n_bootstrap, seed, phist,
-                                   fit_only)
+        closure,
+        pops,
+        grid,
+        zbar,
+        hist,
+        phist,
+        log,
+        lambda_flat=lambda_flat,
+        dem_p=dem_p,
+        max_iterations=int(max_iterations),
+        tolerance_l1=float(tolerance_l1),
+        tolerance_params=float(tolerance_params),
+        acceleration=acceleration,
+        warm_start=warm_start,
+    )
+    presults = _population_results(
+        pops, cur, grid, min_population, n_bootstrap, seed, phist, fit_only
+    )
     mean_t = sum(p.fraction * q[4] for p, q in zip(pops, cur.pops))
     return MixtureResult(
-        loading=loading, mode=mode, closure=closure, converged=bool(converged),
-        iterations=int(iterations), lambda_=float(cur.lam), mean_z=zbar, mean_t=float(mean_t),
-        identity_lhs=float(cur.lam * mean_t), identity_rhs=(zbar - 4.0) / 2.0,
-        n_loads=int(n_loads), seed=int(seed), fabric_source=fabric_source,
-        f_edges=grid.f_edges, phi_edges=grid.phi_edges, fx_edges=grid.fx_edges,
-        s_edges=grid.s_edges, t_edges=grid.t_edges,
-        P_ftheta=cur.hfp / (4 * grid.dphi * grid.df), P_f=cur.hfp.sum(axis=1) / grid.df,
-        P_fx=cur.hx / grid.dx, populations=presults,
+        loading=loading,
+        mode=mode,
+        closure=closure,
+        converged=bool(converged),
+        iterations=int(iterations),
+        lambda_=float(cur.lam),
+        mean_z=zbar,
+        mean_t=float(mean_t),
+        identity_lhs=float(cur.lam * mean_t),
+        identity_rhs=(zbar - 4.0) / 2.0,
+        n_loads=int(n_loads),
+        seed=int(seed),
+        fabric_source=fabric_source,
+        f_edges=grid.f_edges,
+        phi_edges=grid.phi_edges,
+        fx_edges=grid.fx_edges,
+        s_edges=grid.s_edges,
+        t_edges=grid.t_edges,
+        P_ftheta=cur.hfp / (4 * grid.dphi * grid.df),
+        P_f=cur.hfp.sum(axis=1) / grid.df,
+        P_fx=cur.hx / grid.dx,
+        populations=presults,
         all=_all_population(pops, cur.W, grid, fit_only),
         excluded={int(k): int(v) for k, v in (excluded or {}).items()},
-        history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()}, params=params,
+        history={k: np.asarray(v, dtype=np.float64) for k, v in hist.items()},
+        params=params,
         convergence=convergence(pops, cur, used, grid, zbar),
         final_density=warm_of(grid.f_edges, cur.logp, cur.slope, cur.cells),
-        mc_error=_mc_errors(pops, cur.W, mc_quantities, mc_groups))
+        mc_error=_mc_errors(pops, cur.W, mc_quantities, mc_groups),
+    )
 
 
-def _population_results(pops, cur, grid, min_population, n_bootstrap, seed, phist,
-                        fit_only) -> dict:
+def _population_results(
+    pops, cur, grid, min_population, n_bootstrap, seed, phist, fit_only
+) -> dict:
     """{Z: :class:`PopulationResult`} of the last step ``cur`` (the fabric bootstrap's generator
     a child of ``seed``)."""
     brng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(2,)))
-    return {p.z: _population_result(p, w, q, grid, int(min_population), int(n_bootstrap),
-                                    brng, phist[p.z], fit_only)
-            for p, w, q in zip(pops, cur.W, cur.pops)}
+    return {
+        p.z: _population_result(
+            p, w, q, grid, int(min_population), int(n_bootstrap), brng, phist[p.z], fit_only
+        )
+        for p, w, q in zip(pops, cur.W, cur.pops)
+    }
 
 
 def _population_params(pops, fabrics) -> dict:
     """{"<z>": {fraction, n_fabrics (solved), n_input}} of the solve's ``params``."""
-    return {str(p.z): {"fraction": p.fraction, "n_fabrics": p.theta.shape[0],
-                       "n_input": int(fabrics[p.z].shape[0])} for p in pops}
+    return {
+        str(p.z): {
+            "fraction": p.fraction,
+            "n_fabrics": p.theta.shape[0],
+            "n_input": int(fabrics[p.z].shape[0]),
+        }
+        for p in pops
+    }
 
 
 def _log_populations(log, closure, pops, zbar) -> None:
-    log(f"mixture {closure}: " + ", ".join(f"Z={p.z}: x={p.fraction:.4f} F={p.theta.shape[0]}"
-                                           f" (dropped {p.dropped})" for p in pops)
-        + f"; mean Z = {zbar:.5f}, identity lambda <t> = {(zbar - 4) / 2:+.5f}")
+    log(
+        f"mixture {closure}: "
+        + ", ".join(
+            f"Z={p.z}: x={p.fraction:.4f} F={p.theta.shape[0]} (dropped {p.dropped})" for p in pops
+        )
+        + f"; mean Z = {zbar:.5f}, identity lambda <t> = {(zbar - 4) / 2:+.5f}"
+    )
 
 
-def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, dem_p,
-                   max_iterations, tolerance_l1, tolerance_params, acceleration="anderson",
-                   warm_start=None):
+def _solve_closure(
+    closure,
+    pops,
+    grid,
+    zbar,
+    hist,
+    phist,
+    log,
+    *,
+    lambda_flat,
+    dem_p,
+    max_iterations,
+    tolerance_l1,
+    tolerance_params,
+    acceleration="anderson",
+    warm_start=None,
+):
     """The weights of every population under ``closure``: ``(converged, iterations, cur)``
     with ``cur`` the last observation (:func:`_observe`); ``hist``/``phist`` filled. ``flat``:
     the flat measure at ``lambda_flat``, no iteration; ``dem_p``: one step from the flat start
@@ -876,8 +1140,19 @@ def _solve_closure(closure, pops, grid, zbar, hist, phist, log, *, lambda_flat, 
         _record(hist, phist, cur, pops, np.nan)
         return True, 1, cur, (logp, slope)
     converged, iterations, cur, used = _iterate(
-        closure, pops, grid, zbar, start, hist, phist, log, max_iterations=max_iterations,
-        tolerance_l1=tolerance_l1, tolerance_params=tolerance_params, acceleration=acceleration)
+        closure,
+        pops,
+        grid,
+        zbar,
+        start,
+        hist,
+        phist,
+        log,
+        max_iterations=max_iterations,
+        tolerance_l1=tolerance_l1,
+        tolerance_params=tolerance_params,
+        acceleration=acceleration,
+    )
     if not converged:
         log(f"NOT CONVERGED after {iterations} iterations (L1={hist['l1'][-1]:.3e})")
     return converged, iterations, cur, (used.logp, used.slope)
@@ -894,9 +1169,13 @@ def _warm_step(warm_start: WarmStart, pops, grid, zbar: float, closure: str = "f
     cells = cells_for(warm_start, len(pops) * ncell) if closure == "separable" else None
     if cells is not None:
         v, m = np.nan_to_num(cells, nan=0.0), np.isfinite(cells) * 1.0
-        bases = [_from_cells(b - p.corr, v[i * ncell:(i + 1) * ncell],
-                             m[i * ncell:(i + 1) * ncell], p.cells) + p.corr
-                 for i, (b, p) in enumerate(zip(bases, pops))]
+        bases = [
+            _from_cells(
+                b - p.corr, v[i * ncell : (i + 1) * ncell], m[i * ncell : (i + 1) * ncell], p.cells
+            )
+            + p.corr
+            for i, (b, p) in enumerate(zip(bases, pops))
+        ]
     lam = _multiplier(bases, pops, zbar, 0.0)
     return _observe(_weigh(bases, pops, lam), lam, pops, grid, zbar)._replace(cells=cells)
 
@@ -915,11 +1194,19 @@ def convergence(pops, cur: Step, used, grid, zbar: float) -> dict:
     if used is None:
         J = float("nan")
     else:
-        J = sum(p.fraction * _score_sum(w, p.t, p.phi, p.phib, used[0], used[1], grid.df)
-                for p, w in zip(pops, cur.W)) / zbar
-    return {"J": float(J), "identity_gap": float(lt - (zbar - 4.0) / 2.0),
-            "scaling_residual": float(zbar * J / 2 - lt + zbar - 2.0),
-            "mean_force": float(cur.mean_force)}
+        J = (
+            sum(
+                p.fraction * _score_sum(w, p.t, p.phi, p.phib, used[0], used[1], grid.df)
+                for p, w in zip(pops, cur.W)
+            )
+            / zbar
+        )
+    return {
+        "J": float(J),
+        "identity_gap": float(lt - (zbar - 4.0) / 2.0),
+        "scaling_residual": float(zbar * J / 2 - lt + zbar - 2.0),
+        "mean_force": float(cur.mean_force),
+    }
 
 
 def _flat(p: Population, lam: float) -> np.ndarray:
@@ -933,20 +1220,22 @@ def _flat(p: Population, lam: float) -> np.ndarray:
 # Inputs from the DEM tables
 # ----------------------------------------------------------------------------------------------
 
+
 class MixtureInputs(NamedTuple):
     """What a mixture solve takes from the DEM tables (:func:`inputs_from_tables`)."""
 
-    fabrics: dict           # {Z: (F_Z, Z) angles}, a seeded subsample of at most n_fabrics
-    fractions: dict         # {Z: x_Z} among the interior non-rattlers of the solved Z
-    n_available: dict       # {Z: DEM grains}
-    excluded: dict          # {Z: DEM grains} of Z not solved (not listed, or too few grains)
+    fabrics: dict  # {Z: (F_Z, Z) angles}, a seeded subsample of at most n_fabrics
+    fractions: dict  # {Z: x_Z} among the interior non-rattlers of the solved Z
+    n_available: dict  # {Z: DEM grains}
+    excluded: dict  # {Z: DEM grains} of Z not solved (not listed, or too few grains)
     dem_forces: np.ndarray  # (M,) contact-end forces of the solved populations' grains
     dem_angles: np.ndarray  # (M,) their angles, radians
     description: str
 
 
-def inputs_from_tables(grains, contacts, populations, n_fabrics: int, seed: int,
-                       source: str = "tables") -> MixtureInputs:
+def inputs_from_tables(
+    grains, contacts, populations, n_fabrics: int, seed: int, source: str = "tables"
+) -> MixtureInputs:
     """The populations' fabrics, fractions and contact ends from ``ensemble.h5`` tables
     (pandas DataFrames in its format; interior grains only).
 
@@ -964,24 +1253,33 @@ def inputs_from_tables(grains, contacts, populations, n_fabrics: int, seed: int,
     wanted = sorted(int(z) for z in populations)
     solved = [z for z in wanted if count.get(z, 0) >= MIN_FABRICS]
     if not solved:
-        raise ValueError(f"{source}: no population of Z in {wanted} has >= {MIN_FABRICS} "
-                         f"interior non-rattler grains (counts {count})")
+        raise ValueError(
+            f"{source}: no population of Z in {wanted} has >= {MIN_FABRICS} "
+            f"interior non-rattler grains (counts {count})"
+        )
     excluded = {z: c for z, c in count.items() if z not in solved}
     fabrics = {}
     for z in solved:
         th = fabric_from_tables(grains, contacts, z=z)
         n = min(int(n_fabrics), th.shape[0])
-        idx = np.sort(population_rng(seed, z, "fabric").choice(th.shape[0], size=n,
-                                                               replace=False))
+        idx = np.sort(population_rng(seed, z, "fabric").choice(th.shape[0], size=n, replace=False))
         fabrics[z] = th[idx]
     tot = sum(count[z] for z in solved)
     keep = grains.loc[~ratt & np.isin(z_all, solved), ["seed", "grain"]]
-    ends = contacts[["seed", "grain", "force", "angle"]].merge(keep, on=["seed", "grain"],
-                                                               how="inner")
-    desc = (f"packings: {source}, populations " + ", ".join(
-        f"Z={z}: {fabrics[z].shape[0]} of {count[z]}" for z in solved)
-        + (f"; excluded {excluded}" if excluded else ""))
-    return MixtureInputs(fabrics=fabrics, fractions={z: count[z] / tot for z in solved},
-                         n_available={z: count[z] for z in solved}, excluded=excluded,
-                         dem_forces=ends["force"].to_numpy(np.float64),
-                         dem_angles=ends["angle"].to_numpy(np.float64), description=desc)
+    ends = contacts[["seed", "grain", "force", "angle"]].merge(
+        keep, on=["seed", "grain"], how="inner"
+    )
+    desc = (
+        f"packings: {source}, populations "
+        + ", ".join(f"Z={z}: {fabrics[z].shape[0]} of {count[z]}" for z in solved)
+        + (f"; excluded {excluded}" if excluded else "")
+    )
+    return MixtureInputs(
+        fabrics=fabrics,
+        fractions={z: count[z] / tot for z in solved},
+        n_available={z: count[z] for z in solved},
+        excluded=excluded,
+        dem_forces=ends["force"].to_numpy(np.float64),
+        dem_angles=ends["angle"].to_numpy(np.float64),
+        description=desc,
+    )

@@ -58,11 +58,13 @@ class Mode:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"Mode.name = {self.name!r}: need a non-empty string")
         if self.closure not in CLOSURES:
-            raise ValueError(f"mode {self.name!r}: closure = {self.closure!r}: choose from "
-                             f"{CLOSURES}")
+            raise ValueError(
+                f"mode {self.name!r}: closure = {self.closure!r}: choose from {CLOSURES}"
+            )
         if self.populations not in POPULATIONS:
-            raise ValueError(f"mode {self.name!r}: populations = {self.populations!r}: choose "
-                             f"from {POPULATIONS}")
+            raise ValueError(
+                f"mode {self.name!r}: populations = {self.populations!r}: choose from {POPULATIONS}"
+            )
         if self.paper and self.diagnostic:
             raise ValueError(f"mode {self.name!r}: the paper's theory cannot be a diagnostic")
 
@@ -81,11 +83,15 @@ def register(mode: Mode) -> Mode:
     # a theory stem <loading>_<mode> must split one way (edwards.base.paths.split_theory_stem)
     clash = [m for m in MODES if mode.name.endswith("_" + m) or m.endswith("_" + mode.name)]
     if clash:
-        raise ValueError(f"mode {mode.name!r}: a mode name may not end with '_<another mode>' "
-                         f"(theory files are <loading>_<mode>.h5): clashes with {clash}")
+        raise ValueError(
+            f"mode {mode.name!r}: a mode name may not end with '_<another mode>' "
+            f"(theory files are <loading>_<mode>.h5): clashes with {clash}"
+        )
     if mode.paper and any(m.paper for m in MODES.values()):
-        raise ValueError(f"mode {mode.name!r}: the paper's mode is already "
-                         f"{next(m.name for m in MODES.values() if m.paper)!r}")
+        raise ValueError(
+            f"mode {mode.name!r}: the paper's mode is already "
+            f"{next(m.name for m in MODES.values() if m.paper)!r}"
+        )
     MODES[mode.name] = mode
     return mode
 
@@ -98,16 +104,20 @@ def get(name: str) -> Mode:
         raise ValueError(f"mode = {name!r}: choose from {tuple(MODES)}") from None
 
 
-def names(*, populations: str | None = None, diagnostic: bool | None = None,
-          listable: bool | None = None) -> tuple[str, ...]:
+def names(
+    *, populations: str | None = None, diagnostic: bool | None = None, listable: bool | None = None
+) -> tuple[str, ...]:
     """Names of the registered modes in registry order, optionally only those with the given
     ``populations``, ``diagnostic`` and/or ``listable`` flag (None: either)."""
     if populations is not None and populations not in POPULATIONS:
         raise ValueError(f"populations = {populations!r}: choose from {POPULATIONS}")
-    return tuple(m.name for m in MODES.values()
-                 if (populations is None or m.populations == populations)
-                 and (diagnostic is None or m.diagnostic == diagnostic)
-                 and (listable is None or m.listable == listable))
+    return tuple(
+        m.name
+        for m in MODES.values()
+        if (populations is None or m.populations == populations)
+        and (diagnostic is None or m.diagnostic == diagnostic)
+        and (listable is None or m.listable == listable)
+    )
 
 
 def by_z(name: str) -> bool:
@@ -133,23 +143,54 @@ def headline(modes: Sequence[str]) -> str | None:
 
 
 register(Mode("full", "theory (full fixed point, eqs. 2-3)", ":", "full"))
-register(Mode("separable", "theory (the paper's approximation, eq. 4)", "--", "separable",
-              paper=True))
-register(Mode("separable_geometric", "theory (eq. 4, geometric closure)", "-.",
-              "separable_geometric"))
+register(
+    Mode("separable", "theory (the paper's approximation, eq. 4)", "--", "separable", paper=True)
+)
+register(
+    Mode("separable_geometric", "theory (eq. 4, geometric closure)", "-.", "separable_geometric")
+)
 register(Mode("flat", "flat measure", (0, (1, 3)), "flat", diagnostic=True, listable=False))
 # the theory by coordination number (edwards.transport.mixture); in figs. 4 and 5 the paper's
 # own fits are dashed and dotted, hence dash-dot and dash-dot-dot
-register(Mode("separable_by_z", "theory by Z, eq. (4) per population", "-.", "separable",
-              populations="mixture"))
-register(Mode("full_by_z", "theory by Z, full fixed point", (0, (4, 1, 1, 1, 1, 1)), "full",
-              populations="mixture"))
-register(Mode("dem_p_by_z", "theory by Z, the DEM's P inserted once", (0, (1, 2)), "dem_p",
-              diagnostic=True, populations="mixture"))
+register(
+    Mode(
+        "separable_by_z",
+        "theory by Z, eq. (4) per population",
+        "-.",
+        "separable",
+        populations="mixture",
+    )
+)
+register(
+    Mode(
+        "full_by_z",
+        "theory by Z, full fixed point",
+        (0, (4, 1, 1, 1, 1, 1)),
+        "full",
+        populations="mixture",
+    )
+)
+register(
+    Mode(
+        "dem_p_by_z",
+        "theory by Z, the DEM's P inserted once",
+        (0, (1, 2)),
+        "dem_p",
+        diagnostic=True,
+        populations="mixture",
+    )
+)
 # Edwards' flat measure on the packings' own contact networks, no single-grain closure
 # (edwards.fne; one job per packing and a merge, not a transport solve)
-register(Mode("fne", "force network ensemble (the packings' own networks)", (0, (3, 1)),
-              "network", populations="network"))
+register(
+    Mode(
+        "fne",
+        "force network ensemble (the packings' own networks)",
+        (0, (3, 1)),
+        "network",
+        populations="network",
+    )
+)
 
 
 def transport_names(**kw) -> tuple[str, ...]:

@@ -52,8 +52,7 @@ import numpy as np
 from .fitting import BETA_PAPER_ESTIMATOR
 from .fabric import check_fabric
 from ..base.numbers import finite
-from .solver import (GRID_DEFAULTS, TOLERANCE_L1, TOLERANCE_PARAMS, make_samples, samples_key,
-                     solve)
+from .solver import GRID_DEFAULTS, TOLERANCE_L1, TOLERANCE_PARAMS, make_samples, samples_key, solve
 
 #: Relative change of sigma and beta below which a solve counts as converged in its numerics.
 TOLERANCE = 0.01
@@ -88,23 +87,27 @@ def _with_grid(kw: Mapping, **changes) -> dict:
 
 #: name -> (description, function(solve keyword arguments) -> refined keyword arguments).
 REFINEMENTS: dict[str, tuple[str, Callable[[Mapping], dict]]] = {
-    "half_f_bins": ("force-table bin width halved (n_f x 2)",
-                    lambda kw: _with_grid(kw, n_f=2 * int(_grids(kw)["n_f"]))),
-    "tail_n_min_x4": ("the data end moved in: a bin needs 4 x the samples to be data "
-                      "(tail_n_min x 4)",
-                      lambda kw: _with_grid(kw, tail_n_min=4.0
-                                            * float(_grids(kw)["tail_n_min"]))),
-    "tail_width_x2": ("the tail model fitted on twice the stretch of data (tail_width x 2)",
-                      lambda kw: _with_grid(kw, tail_width=2.0
-                                            * float(_grids(kw)["tail_width"]))),
-    "loads_x2": ("twice the load samples per fabric (n_loads x 2; new samples)",
-                 lambda kw: {**kw, "n_loads": 2 * int(kw.get("n_loads", 64))}),
+    "half_f_bins": (
+        "force-table bin width halved (n_f x 2)",
+        lambda kw: _with_grid(kw, n_f=2 * int(_grids(kw)["n_f"])),
+    ),
+    "tail_n_min_x4": (
+        "the data end moved in: a bin needs 4 x the samples to be data (tail_n_min x 4)",
+        lambda kw: _with_grid(kw, tail_n_min=4.0 * float(_grids(kw)["tail_n_min"])),
+    ),
+    "tail_width_x2": (
+        "the tail model fitted on twice the stretch of data (tail_width x 2)",
+        lambda kw: _with_grid(kw, tail_width=2.0 * float(_grids(kw)["tail_width"])),
+    ),
+    "loads_x2": (
+        "twice the load samples per fabric (n_loads x 2; new samples)",
+        lambda kw: {**kw, "n_loads": 2 * int(kw.get("n_loads", 64))},
+    ),
 }
 
 
 def _values(res) -> dict[str, float]:
-    return {f"{q}_{e}": float((res.sigma if q == "sigma" else res.beta)[e])
-            for q, e in QUANTITIES}
+    return {f"{q}_{e}": float((res.sigma if q == "sigma" else res.beta)[e]) for q, e in QUANTITIES}
 
 
 def _rel(a: float, b: float) -> float | None:
@@ -113,9 +116,13 @@ def _rel(a: float, b: float) -> float | None:
     return a / b - 1.0
 
 
-def record(base_values: Mapping[str, float], refined: Mapping[str, Mapping],
-           tolerance: float = TOLERANCE, warm_start: bool = False,
-           base_mc: Mapping[str, float] | None = None) -> dict:
+def record(
+    base_values: Mapping[str, float],
+    refined: Mapping[str, Mapping],
+    tolerance: float = TOLERANCE,
+    warm_start: bool = False,
+    base_mc: Mapping[str, float] | None = None,
+) -> dict:
     """The refinement record from the base values {quantity: value} and, per refinement,
     {``values``: {quantity: value}, ``converged``: bool, ``mc_error``: {quantity: se} or
     None}: relative changes, the threshold of each (module docstring; ``base_mc`` the base's
@@ -126,19 +133,28 @@ def record(base_values: Mapping[str, float], refined: Mapping[str, Mapping],
     settings = {}
     for name, r in refined.items():
         rel = {k: _rel(r["values"][k], base_values[k]) for k in base_values}
-        thr = {k: _threshold(name, k, base_values, base_mc, r.get("mc_error"), tolerance)
-               for k in base_values}
-        settings[name] = {"description": REFINEMENTS[name][0] if name in REFINEMENTS else name,
-                          "values": {k: finite(v) for k, v in r["values"].items()},
-                          "relative_change": rel, "threshold": thr,
-                          "mc_error": {k: finite((r.get("mc_error") or {}).get(k))
-                                       for k in base_values},
-                          "converged": bool(r.get("converged", True))}
-    out = {"tolerance": float(tolerance), "quantities": list(base_values),
-           "base": {k: finite(v) for k, v in base_values.items()},
-           "mc_error": {k: finite((base_mc or {}).get(k)) for k in base_values},
-           "mc_z": MC_Z, "mc_groups": MC_GROUPS, "settings": settings,
-           "warm_start": bool(warm_start)}
+        thr = {
+            k: _threshold(name, k, base_values, base_mc, r.get("mc_error"), tolerance)
+            for k in base_values
+        }
+        settings[name] = {
+            "description": REFINEMENTS[name][0] if name in REFINEMENTS else name,
+            "values": {k: finite(v) for k, v in r["values"].items()},
+            "relative_change": rel,
+            "threshold": thr,
+            "mc_error": {k: finite((r.get("mc_error") or {}).get(k)) for k in base_values},
+            "converged": bool(r.get("converged", True)),
+        }
+    out = {
+        "tolerance": float(tolerance),
+        "quantities": list(base_values),
+        "base": {k: finite(v) for k, v in base_values.items()},
+        "mc_error": {k: finite((base_mc or {}).get(k)) for k in base_values},
+        "mc_z": MC_Z,
+        "mc_groups": MC_GROUPS,
+        "settings": settings,
+        "warm_start": bool(warm_start),
+    }
     return _summarised(out)
 
 
@@ -165,8 +181,12 @@ def _summarised(rec: dict) -> dict:
             m = max(m, a)
             if a / t > wratio:
                 wratio = a / t
-                worst = {"setting": name, "quantity": q, "relative_change": finite(r),
-                         "threshold": t}
+                worst = {
+                    "setting": name,
+                    "quantity": q,
+                    "relative_change": finite(r),
+                    "threshold": t,
+                }
         st["max_relative_change"] = finite(m)
         largest = max(largest, m)
     rec["max_relative_change"] = finite(largest)
@@ -180,21 +200,36 @@ def summary(rec: Mapping) -> str:
     threshold."""
     w = rec.get("worst") or {}
     r = w.get("relative_change")
-    return (f"{'passes' if rec['passes'] else 'FAILS'}: largest relative change "
-            f"{rec['max_relative_change']}; worst {w.get('setting')} {w.get('quantity')} "
-            f"{'n/a' if r is None else f'{abs(r):.4%}'} against its threshold "
-            f"{w.get('threshold', float('nan')):.4%}")
+    return (
+        f"{'passes' if rec['passes'] else 'FAILS'}: largest relative change "
+        f"{rec['max_relative_change']}; worst {w.get('setting')} {w.get('quantity')} "
+        f"{'n/a' if r is None else f'{abs(r):.4%}'} against its threshold "
+        f"{w.get('threshold', float('nan')):.4%}"
+    )
 
 
 def _key(theta, kw: Mapping) -> tuple:
     """The sample key (:func:`.solver.samples_key`) of a solve at keyword arguments ``kw``."""
-    return samples_key(check_fabric(theta), int(kw.get("n_loads", 64)), int(kw.get("seed", 0)),
-                       float(kw.get("t_scale_factor", 1.25)), int(_grids(kw)["n_phi"]))
+    return samples_key(
+        check_fabric(theta),
+        int(kw.get("n_loads", 64)),
+        int(kw.get("seed", 0)),
+        float(kw.get("t_scale_factor", 1.25)),
+        int(_grids(kw)["n_phi"]),
+    )
 
 
-def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
-          tolerance: float = TOLERANCE, samples=None, warm_start: bool = True,
-          **solve_kw) -> dict:
+def check(
+    theta,
+    ratio: float = 1.0,
+    *,
+    base=None,
+    refinements=None,
+    tolerance: float = TOLERANCE,
+    samples=None,
+    warm_start: bool = True,
+    **solve_kw,
+) -> dict:
     """Solve at ``solve_kw`` (or take ``base``, a :class:`TransportResult` already solved at
     them) and at each refinement (names of :data:`REFINEMENTS`, default all); returns the
     JSON-able record of :func:`record` plus ``settings_base`` (the base grid settings and
@@ -205,25 +240,46 @@ def check(theta, ratio: float = 1.0, *, base=None, refinements=None,
     the same numbers as drawing them again, without the cost. With ``warm_start`` every
     refinement starts from the base's converged log density (``base.final_density``,
     :mod:`.warm`); without it (or a ``base`` read from a file, which has none), cold."""
-    kw = {k: v for k, v in solve_kw.items()
-          if k not in ("log", "keep_states", "samples", "warm_start")}
+    kw = {
+        k: v
+        for k, v in solve_kw.items()
+        if k not in ("log", "keep_states", "samples", "warm_start")
+    }
     if samples is None:
-        samples = make_samples(theta, n_loads=int(kw.get("n_loads", 64)),
-                               seed=int(kw.get("seed", 0)),
-                               t_scale_factor=float(kw.get("t_scale_factor", 1.25)),
-                               grids=kw.get("grids"))
+        samples = make_samples(
+            theta,
+            n_loads=int(kw.get("n_loads", 64)),
+            seed=int(kw.get("seed", 0)),
+            t_scale_factor=float(kw.get("t_scale_factor", 1.25)),
+            grids=kw.get("grids"),
+        )
     if base is None:
         base = solve(theta, ratio, samples=samples, **BASE_MC, **kw)
     start = _warm_of(base, warm_start)
 
     def run(rkw, redraws):
         shared = samples if _key(theta, rkw) == tuple(samples.key) else None
-        return solve(theta, ratio, samples=shared, warm_start=start, fit_only=QUANTITIES,
-                     mc_quantities=QUANTITIES if redraws else None, mc_groups=MC_GROUPS,
-                     **rkw)
+        return solve(
+            theta,
+            ratio,
+            samples=shared,
+            warm_start=start,
+            fit_only=QUANTITIES,
+            mc_quantities=QUANTITIES if redraws else None,
+            mc_groups=MC_GROUPS,
+            **rkw,
+        )
 
-    return _checked(kw, refinements, run, _values, _values(base), tolerance, start is not None,
-                    getattr(base, "mc_error", None))
+    return _checked(
+        kw,
+        refinements,
+        run,
+        _values,
+        _values(base),
+        tolerance,
+        start is not None,
+        getattr(base, "mc_error", None),
+    )
 
 
 def _warm_of(base, warm_start: bool):
@@ -231,28 +287,39 @@ def _warm_of(base, warm_start: bool):
     return getattr(base, "final_density", None) if warm_start else None
 
 
-def _checked(kw: Mapping, refinements, run, values, base_values: dict, tolerance,
-             warm: bool = False, base_mc: Mapping | None = None) -> dict:
+def _checked(
+    kw: Mapping,
+    refinements,
+    run,
+    values,
+    base_values: dict,
+    tolerance,
+    warm: bool = False,
+    base_mc: Mapping | None = None,
+) -> dict:
     """Solve every refinement (``run(refined keyword arguments, redraws) -> result``, with
     ``redraws`` whether it is one of :data:`REDRAWS` (its Monte Carlo errors are wanted); a
     ValueError, e.g. a ratio the refined samples cannot reach, fails that refinement) and
     return the record of :func:`record` with ``settings_base``."""
     refined = {}
-    for name in (list(REFINEMENTS) if refinements is None else refinements):
+    for name in list(REFINEMENTS) if refinements is None else refinements:
         if name not in REFINEMENTS:
             raise ValueError(f"refinement {name!r}: choose from {list(REFINEMENTS)}")
         try:
             r = run(_variant_stop(REFINEMENTS[name][1](kw)), name in REDRAWS)
         except ValueError:
-            refined[name] = {"values": {k: float("nan") for k in base_values},
-                             "converged": False}
+            refined[name] = {"values": {k: float("nan") for k in base_values}, "converged": False}
             continue
-        refined[name] = {"values": values(r), "converged": r.converged,
-                         "mc_error": getattr(r, "mc_error", None)}
+        refined[name] = {
+            "values": values(r),
+            "converged": r.converged,
+            "mc_error": getattr(r, "mc_error", None),
+        }
     out = record(base_values, refined, tolerance, warm, base_mc)
     out["settings_base"] = {"grids": _grids(kw), "n_loads": int(kw.get("n_loads", 64))}
-    out["variant_tolerances"] = {k: v for k, v in _variant_stop(kw).items()
-                                 if k in VARIANT_TOLERANCES}
+    out["variant_tolerances"] = {
+        k: v for k, v in _variant_stop(kw).items() if k in VARIANT_TOLERANCES
+    }
     return out
 
 
@@ -265,13 +332,24 @@ def _variant_stop(kw: Mapping) -> dict:
 
 def _mixture_values(res) -> dict[str, float]:
     """{``Z<z>_<quantity>``: value} of every population of a mixture result."""
-    return {f"Z{z}_{q}_{e}": float((p.sigma if q == "sigma" else p.beta)[e])
-            for z, p in res.populations.items() for q, e in QUANTITIES}
+    return {
+        f"Z{z}_{q}_{e}": float((p.sigma if q == "sigma" else p.beta)[e])
+        for z, p in res.populations.items()
+        for q, e in QUANTITIES
+    }
 
 
-def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinements=None,
-                  tolerance: float = TOLERANCE, samples=None, warm_start: bool = True,
-                  **solve_kw) -> dict:
+def check_mixture(
+    fabrics: Mapping,
+    fractions: Mapping,
+    *,
+    base=None,
+    refinements=None,
+    tolerance: float = TOLERANCE,
+    samples=None,
+    warm_start: bool = True,
+    **solve_kw,
+) -> dict:
     """The refinement check of a theory by coordination number
     (:func:`edwards.transport.mixture.solve_mixture` at ``solve_kw``, or ``base`` already
     solved there): the same record as :func:`check`, with the quantities of every population
@@ -281,30 +359,57 @@ def check_mixture(fabrics: Mapping, fractions: Mapping, *, base=None, refinement
     from . import mixture
 
     kw = {k: v for k, v in solve_kw.items() if k not in ("log", "samples", "warm_start")}
-    kw["n_bootstrap"] = 0       # the spread is the base's; the variants need the values
-    sample_kw = dict(n_loads=int(kw.get("n_loads", 64)), seed=int(kw.get("seed", 0)),
-                     t_scale_factor=float(kw.get("t_scale_factor", 1.25)))
+    kw["n_bootstrap"] = 0  # the spread is the base's; the variants need the values
+    sample_kw = dict(
+        n_loads=int(kw.get("n_loads", 64)),
+        seed=int(kw.get("seed", 0)),
+        t_scale_factor=float(kw.get("t_scale_factor", 1.25)),
+    )
     if samples is None:
-        samples = mixture.make_populations(fabrics, fractions, grids=kw.get("grids"),
-                                           n_available=kw.get("n_available"), **sample_kw)
+        samples = mixture.make_populations(
+            fabrics,
+            fractions,
+            grids=kw.get("grids"),
+            n_available=kw.get("n_available"),
+            **sample_kw,
+        )
     if base is None:
         base = mixture.solve_mixture(fabrics, fractions, samples=samples, **BASE_MC, **kw)
     fabrics = {int(z): v for z, v in fabrics.items()}
     fractions = {int(z): float(v) for z, v in fractions.items()}
 
     def run(rkw, redraws):
-        key = mixture.mixture_key(fabrics, fractions, int(rkw.get("n_loads", 64)),
-                                  int(rkw.get("seed", 0)), float(rkw.get("t_scale_factor", 1.25)),
-                                  int(_grids(rkw)["n_phi"]))
+        key = mixture.mixture_key(
+            fabrics,
+            fractions,
+            int(rkw.get("n_loads", 64)),
+            int(rkw.get("seed", 0)),
+            float(rkw.get("t_scale_factor", 1.25)),
+            int(_grids(rkw)["n_phi"]),
+        )
         shared = samples if key == tuple(samples[0]) else None
-        return mixture.solve_mixture(fabrics, fractions, samples=shared, warm_start=start,
-                                     fit_only=QUANTITIES,
-                                     mc_quantities=QUANTITIES if redraws else None,
-                                     mc_groups=MC_GROUPS, **rkw)
+        return mixture.solve_mixture(
+            fabrics,
+            fractions,
+            samples=shared,
+            warm_start=start,
+            fit_only=QUANTITIES,
+            mc_quantities=QUANTITIES if redraws else None,
+            mc_groups=MC_GROUPS,
+            **rkw,
+        )
 
     start = _warm_of(base, warm_start)
-    return _checked(kw, refinements, run, _mixture_values, _mixture_values(base), tolerance,
-                    start is not None, getattr(base, "mc_error", None))
+    return _checked(
+        kw,
+        refinements,
+        run,
+        _mixture_values,
+        _mixture_values(base),
+        tolerance,
+        start is not None,
+        getattr(base, "mc_error", None),
+    )
 
 
 def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
@@ -319,10 +424,14 @@ def flat_attrs(rec: Mapping) -> dict[str, float | str | bool]:
     def num(v):
         return nan if v is None else v
 
-    out = {"tolerance": rec["tolerance"], "passes": bool(rec["passes"]),
-           "max_relative_change": num(rec["max_relative_change"]),
-           "warm_start": bool(rec.get("warm_start", False)),
-           "mc_z": float(rec.get("mc_z", MC_Z)), "mc_groups": int(rec.get("mc_groups", 0))}
+    out = {
+        "tolerance": rec["tolerance"],
+        "passes": bool(rec["passes"]),
+        "max_relative_change": num(rec["max_relative_change"]),
+        "warm_start": bool(rec.get("warm_start", False)),
+        "mc_z": float(rec.get("mc_z", MC_Z)),
+        "mc_groups": int(rec.get("mc_groups", 0)),
+    }
     for k, v in (rec.get("variant_tolerances") or {}).items():
         out[f"variant_{k}"] = float(v)
     for q, v in rec["base"].items():
@@ -343,28 +452,35 @@ def from_attrs(attrs: Mapping) -> dict:
     """Inverse of :func:`flat_attrs` (attributes of a ``refinement/`` group) -> the record;
     a group written before the thresholds were recorded reads with every threshold the
     tolerance and no Monte Carlo errors."""
+
     def num(v):
         v = float(v)
         return v if np.isfinite(v) else None
 
     tol = float(attrs["tolerance"])
-    qs = [k[len("base_"):] for k in attrs if k.startswith("base_")]
-    names = [k[:-len("_description")] for k in attrs if k.endswith("_description")]
+    qs = [k[len("base_") :] for k in attrs if k.startswith("base_")]
+    names = [k[: -len("_description")] for k in attrs if k.endswith("_description")]
     settings = {}
     for n in names:
         desc = attrs[f"{n}_description"]
-        settings[n] = {"description": desc.decode() if isinstance(desc, bytes) else str(desc),
-                       "values": {q: num(attrs[f"{n}_{q}"]) for q in qs},
-                       "relative_change": {q: num(attrs[f"{n}_rel_{q}"]) for q in qs},
-                       "threshold": {q: float(attrs.get(f"{n}_threshold_{q}", tol))
-                                     for q in qs},
-                       "mc_error": {q: num(attrs.get(f"{n}_mc_error_{q}", np.nan)) for q in qs},
-                       "converged": bool(attrs[f"{n}_converged"])}
-    rec = {"tolerance": tol, "quantities": qs,
-           "base": {q: num(attrs[f"base_{q}"]) for q in qs},
-           "mc_error": {q: num(attrs.get(f"mc_error_{q}", np.nan)) for q in qs},
-           "mc_z": float(attrs.get("mc_z", MC_Z)), "mc_groups": int(attrs.get("mc_groups", 0)),
-           "settings": settings, "warm_start": bool(attrs.get("warm_start", False))}
+        settings[n] = {
+            "description": desc.decode() if isinstance(desc, bytes) else str(desc),
+            "values": {q: num(attrs[f"{n}_{q}"]) for q in qs},
+            "relative_change": {q: num(attrs[f"{n}_rel_{q}"]) for q in qs},
+            "threshold": {q: float(attrs.get(f"{n}_threshold_{q}", tol)) for q in qs},
+            "mc_error": {q: num(attrs.get(f"{n}_mc_error_{q}", np.nan)) for q in qs},
+            "converged": bool(attrs[f"{n}_converged"]),
+        }
+    rec = {
+        "tolerance": tol,
+        "quantities": qs,
+        "base": {q: num(attrs[f"base_{q}"]) for q in qs},
+        "mc_error": {q: num(attrs.get(f"mc_error_{q}", np.nan)) for q in qs},
+        "mc_z": float(attrs.get("mc_z", MC_Z)),
+        "mc_groups": int(attrs.get("mc_groups", 0)),
+        "settings": settings,
+        "warm_start": bool(attrs.get("warm_start", False)),
+    }
     vt = {k: float(attrs[f"variant_{k}"]) for k in VARIANT_TOLERANCES if f"variant_{k}" in attrs}
     if vt:
         rec["variant_tolerances"] = vt

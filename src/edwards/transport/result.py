@@ -143,22 +143,62 @@ def closure_of(mode: str) -> str:
     return modes.MODES[mode].closure if mode in modes.MODES else mode
 
 
-def one_population(*, n_fabrics, n_fabrics_dropped, mean_ess, P_f, P_s, P_t, sigma, beta,
-                   fit_status, history) -> PopulationResult:
+def one_population(
+    *, n_fabrics, n_fabrics_dropped, mean_ess, P_f, P_s, P_t, sigma, beta, fit_status, history
+) -> PopulationResult:
     """The single population (Z = 4, fraction 1) of a Z = 4 solve from its fields (of a
     :class:`edwards.transport.solver.TransportResult` or read from its file); its history is
     the solve's of :data:`POP_HISTORY_NAMES`."""
-    return PopulationResult(z=4, fraction=1.0, n_fabrics=n_fabrics,
-                      n_fabrics_dropped=n_fabrics_dropped, mean_ess=mean_ess, P_f=P_f, P_s=P_s,
-                      P_t=P_t, sigma=sigma, beta=beta, fit_status=fit_status or {},
-                      history={k: history[k] for k in POP_HISTORY_NAMES if k in history})
+    return PopulationResult(
+        z=4,
+        fraction=1.0,
+        n_fabrics=n_fabrics,
+        n_fabrics_dropped=n_fabrics_dropped,
+        mean_ess=mean_ess,
+        P_f=P_f,
+        P_s=P_s,
+        P_t=P_t,
+        sigma=sigma,
+        beta=beta,
+        fit_status=fit_status or {},
+        history={k: history[k] for k in POP_HISTORY_NAMES if k in history},
+    )
 
 
-_POP = ("n_fabrics", "n_fabrics_dropped", "mean_ess", "P_f", "P_s", "P_t", "sigma", "beta",
-        "fit_status", "history")
-_SHARED = ("loading", "mode", "converged", "iterations", "n_loads", "seed", "fabric_source",
-           "f_edges", "phi_edges", "fx_edges", "s_edges", "t_edges", "P_ftheta", "P_f", "P_fx",
-           "history", "params", "refinement", "convergence", "angle_test")
+_POP = (
+    "n_fabrics",
+    "n_fabrics_dropped",
+    "mean_ess",
+    "P_f",
+    "P_s",
+    "P_t",
+    "sigma",
+    "beta",
+    "fit_status",
+    "history",
+)
+_SHARED = (
+    "loading",
+    "mode",
+    "converged",
+    "iterations",
+    "n_loads",
+    "seed",
+    "fabric_source",
+    "f_edges",
+    "phi_edges",
+    "fx_edges",
+    "s_edges",
+    "t_edges",
+    "P_ftheta",
+    "P_f",
+    "P_fx",
+    "history",
+    "params",
+    "refinement",
+    "convergence",
+    "angle_test",
+)
 
 
 def as_theory(res) -> TheoryResult:
@@ -170,21 +210,55 @@ def as_theory(res) -> TheoryResult:
         return res
     kw = {k: getattr(res, k) for k in _SHARED}
     if isinstance(res, MixtureResult):
-        pops = {z: PopulationResult(
-            z=p.z, fraction=p.fraction, n_fabrics=p.n_fabrics,
-            n_fabrics_dropped=p.n_fabrics_dropped, mean_ess=p.mean_ess, P_f=p.P_f, P_s=p.P_s,
-            P_t=p.P_t, sigma=p.sigma, beta=p.beta, fit_status=p.fit_status, history=p.history,
-            n_available=p.n_available, small_sample=p.small_sample, mean_t=p.mean_t,
-            spread=p.spread) for z, p in res.populations.items()}
+        pops = {
+            z: PopulationResult(
+                z=p.z,
+                fraction=p.fraction,
+                n_fabrics=p.n_fabrics,
+                n_fabrics_dropped=p.n_fabrics_dropped,
+                mean_ess=p.mean_ess,
+                P_f=p.P_f,
+                P_s=p.P_s,
+                P_t=p.P_t,
+                sigma=p.sigma,
+                beta=p.beta,
+                fit_status=p.fit_status,
+                history=p.history,
+                n_available=p.n_available,
+                small_sample=p.small_sample,
+                mean_t=p.mean_t,
+                spread=p.spread,
+            )
+            for z, p in res.populations.items()
+        }
         return TheoryResult(
-            **kw, closure=res.closure, P_s=res.all["P_s"], P_t=res.all["P_t"],
-            sigma=res.all["sigma"], beta=res.all["beta"], fit_status=res.all["fit_status"],
-            populations=pops, lambda_=res.lambda_, mean_z=res.mean_z, mean_t=res.mean_t,
-            identity_lhs=res.identity_lhs, identity_rhs=res.identity_rhs,
-            excluded=res.excluded)
+            **kw,
+            closure=res.closure,
+            P_s=res.all["P_s"],
+            P_t=res.all["P_t"],
+            sigma=res.all["sigma"],
+            beta=res.all["beta"],
+            fit_status=res.all["fit_status"],
+            populations=pops,
+            lambda_=res.lambda_,
+            mean_z=res.mean_z,
+            mean_t=res.mean_t,
+            identity_lhs=res.identity_lhs,
+            identity_rhs=res.identity_rhs,
+            excluded=res.excluded,
+        )
     return TheoryResult(
-        **kw, closure=closure_of(res.mode), P_s=res.P_s, P_t=res.P_t, sigma=res.sigma,
-        beta=res.beta, fit_status=res.fit_status,
+        **kw,
+        closure=closure_of(res.mode),
+        P_s=res.P_s,
+        P_t=res.P_t,
+        sigma=res.sigma,
+        beta=res.beta,
+        fit_status=res.fit_status,
         populations={4: one_population(**{k: getattr(res, k) for k in _POP})},
-        ratio_target=res.ratio_target, ratio_achieved=res.ratio_achieved,
-        lambda_x=res.lambda_x, lambda_y=res.lambda_y, loading_source=res.loading_source)
+        ratio_target=res.ratio_target,
+        ratio_achieved=res.ratio_achieved,
+        lambda_x=res.lambda_x,
+        lambda_y=res.lambda_y,
+        loading_source=res.loading_source,
+    )

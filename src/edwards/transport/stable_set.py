@@ -146,8 +146,9 @@ def solve_forces_4x4(theta, w_x, w_y) -> np.ndarray:
     """
     theta = np.atleast_2d(np.asarray(theta, dtype=np.float64))
     n = theta.shape[0]
-    M = np.stack([np.cos(theta), np.sin(theta), np.abs(np.cos(theta)), np.abs(np.sin(theta))],
-                 axis=1)
+    M = np.stack(
+        [np.cos(theta), np.sin(theta), np.abs(np.cos(theta)), np.abs(np.sin(theta))], axis=1
+    )
     rhs = np.zeros((n, 4))
     rhs[:, 2] = 2 * np.broadcast_to(np.asarray(w_x, dtype=np.float64), (n,))
     rhs[:, 3] = 2 * np.broadcast_to(np.asarray(w_y, dtype=np.float64), (n,))

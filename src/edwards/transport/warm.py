@@ -47,8 +47,10 @@ def of(f_edges, logp, slope, cells=None) -> WarmStart:
     logp = np.array(logp, dtype=np.float64)
     slope = np.array(slope, dtype=np.float64)
     if logp.ndim != 2 or f_edges.shape != (logp.shape[1] + 1,) or slope.shape != logp.shape[:1]:
-        raise ValueError(f"warm start: logp {logp.shape}, f_edges {f_edges.shape} and slope "
-                         f"{slope.shape} do not agree (need (n_phi, n_f), (n_f + 1,), (n_phi,))")
+        raise ValueError(
+            f"warm start: logp {logp.shape}, f_edges {f_edges.shape} and slope "
+            f"{slope.shape} do not agree (need (n_phi, n_f), (n_f + 1,), (n_phi,))"
+        )
     if not (np.all(np.isfinite(logp)) and np.all(np.isfinite(slope))):
         raise ValueError("warm start: logp and slope must be finite")
     if cells is not None:
@@ -71,8 +73,10 @@ def on_grid(warm: WarmStart, f_edges, n_phi: int) -> tuple[np.ndarray, np.ndarra
     centres; the tail slopes carried over. Unchanged arrays (copies) when the grids agree.
     ValueError if the angle columns differ (``n_phi``)."""
     if warm.logp.shape[0] != int(n_phi):
-        raise ValueError(f"warm start has {warm.logp.shape[0]} angle columns, the solve "
-                         f"{int(n_phi)}: re-binning is over the force bins only")
+        raise ValueError(
+            f"warm start has {warm.logp.shape[0]} angle columns, the solve "
+            f"{int(n_phi)}: re-binning is over the force bins only"
+        )
     f_edges = np.asarray(f_edges, dtype=np.float64)
     if f_edges.shape == warm.f_edges.shape and np.array_equal(f_edges, warm.f_edges):
         return warm.logp.copy(), warm.slope.copy()

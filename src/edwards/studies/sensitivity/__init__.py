@@ -38,14 +38,39 @@ smallest largest relative deviation (:func:`recommendation`).
 
 from __future__ import annotations
 
-from .fabrics import (BOOTSTRAP_STREAM, bootstrap_rng, check_loading, closures_of,  # noqa: F401
-                      grain_anisotropy, grid, min_separation_deg, monodisperse_grains, rsa_fabric,
-                      select_fabric, solve_files)
+from .fabrics import (
+    BOOTSTRAP_STREAM,  # noqa: F401
+    bootstrap_rng,  # noqa: F401
+    check_loading,  # noqa: F401
+    closures_of,  # noqa: F401
+    grain_anisotropy,  # noqa: F401
+    grid,  # noqa: F401
+    min_separation_deg,  # noqa: F401
+    monodisperse_grains,  # noqa: F401
+    rsa_fabric,  # noqa: F401
+    select_fabric,  # noqa: F401
+    solve_files,  # noqa: F401
+)
 from .figure import DODGE_DEG, MARKERS, PANELS, figure_frame, plot_sensitivity  # noqa: F401
-from .summary import (MD_COLUMNS, PAPER_BETA, PAPER_SIGMA, READINGS, TOLERANCE,  # noqa: F401
-                      bootstrap_fabric, dem_reference, deviation, markdown, ordering,
-                      pf_features_density, read_recommendation, rebin_density, recommendation,
-                      rms_s_from_sigma, state_sd, summary_row)
+from .summary import (
+    MD_COLUMNS,  # noqa: F401
+    PAPER_BETA,  # noqa: F401
+    PAPER_SIGMA,  # noqa: F401
+    READINGS,  # noqa: F401
+    TOLERANCE,  # noqa: F401
+    bootstrap_fabric,  # noqa: F401
+    dem_reference,  # noqa: F401
+    deviation,  # noqa: F401
+    markdown,  # noqa: F401
+    ordering,  # noqa: F401
+    pf_features_density,  # noqa: F401
+    read_recommendation,  # noqa: F401
+    rebin_density,  # noqa: F401
+    recommendation,  # noqa: F401
+    rms_s_from_sigma,  # noqa: F401
+    state_sd,  # noqa: F401
+    summary_row,  # noqa: F401
+)
 
 
 def source_files() -> list[str]:

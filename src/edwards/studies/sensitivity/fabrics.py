@@ -22,8 +22,13 @@ def closures_of(modes: Sequence[str] | None = None) -> list[str]:
     ``"z4"``: the grid varies Z = 4 fabrics), among ``modes`` (None: every registered mode),
     in registry order."""
     pool = _modes.names() if modes is None else modes
-    return [m for m in pool if m in _modes.MODES and not _modes.MODES[m].diagnostic
-            and _modes.MODES[m].populations == "z4"]
+    return [
+        m
+        for m in pool
+        if m in _modes.MODES
+        and not _modes.MODES[m].diagnostic
+        and _modes.MODES[m].populations == "z4"
+    ]
 
 
 def check_loading(cfg: Mapping, loadings: Mapping) -> None:
@@ -32,13 +37,17 @@ def check_loading(cfg: Mapping, loadings: Mapping) -> None:
     synthetic fabrics, which have no DEM tables)."""
     name = cfg["loading"]
     if name not in loadings:
-        raise ValueError(f"sensitivity.loading = {name!r} is not defined in `loadings:` "
-                         f"(defined: {sorted(loadings)})")
+        raise ValueError(
+            f"sensitivity.loading = {name!r} is not defined in `loadings:` "
+            f"(defined: {sorted(loadings)})"
+        )
     ratio = loadings[name]["ratio"]
     if isinstance(ratio, bool) or not isinstance(ratio, (int, float)):
-        raise ValueError(f"sensitivity.loading = {name!r} has ratio {ratio!r}: the "
-                         f"sensitivity study solves synthetic fabrics too, which have no DEM "
-                         f"tables; give it a loading with a numeric ratio")
+        raise ValueError(
+            f"sensitivity.loading = {name!r} has ratio {ratio!r}: the "
+            f"sensitivity study solves synthetic fabrics too, which have no DEM "
+            f"tables; give it a loading with a numeric ratio"
+        )
 
 
 def grid(cfg: Mapping, modes: Sequence[str] | None = None) -> tuple[list[dict], list[str]]:
@@ -56,8 +65,10 @@ def grid(cfg: Mapping, modes: Sequence[str] | None = None) -> tuple[list[dict], 
     closures = list(closures)
     for c in closures:
         if c not in allowed:
-            raise ValueError(f"sensitivity.closures: {c!r} is not a closure of the solver "
-                             f"(choose from {allowed})")
+            raise ValueError(
+                f"sensitivity.closures: {c!r} is not a closure of the solver "
+                f"(choose from {allowed})"
+            )
     if not closures or len(set(closures)) != len(closures):
         raise ValueError(f"sensitivity.closures = {closures}: need distinct closures")
     fabrics = []
@@ -66,15 +77,19 @@ def grid(cfg: Mapping, modes: Sequence[str] | None = None) -> tuple[list[dict], 
     for tol in cfg.get("monodisperse_tolerances", []):
         if not 0 < tol < 1:
             raise ValueError(f"sensitivity.monodisperse_tolerances: {tol} must be in (0, 1)")
-        fabrics.append({"name": f"dem_mono_{100 * tol:g}", "source": "packings",
-                        "tolerance": float(tol)})
-    for key, src, label in (("separations_deg", "synthetic", "hardcore"),
-                            ("rsa_separations_deg", "rsa", "rsa")):
+        fabrics.append(
+            {"name": f"dem_mono_{100 * tol:g}", "source": "packings", "tolerance": float(tol)}
+        )
+    for key, src, label in (
+        ("separations_deg", "synthetic", "hardcore"),
+        ("rsa_separations_deg", "rsa", "rsa"),
+    ):
         for d in cfg.get(key, []):
             if not 0 <= d < 90:
                 raise ValueError(f"sensitivity.{key}: {d} deg must be in [0, 90)")
-            fabrics.append({"name": f"{label}_{float(d):g}", "source": src,
-                            "min_separation_deg": float(d)})
+            fabrics.append(
+                {"name": f"{label}_{float(d):g}", "source": src, "min_separation_deg": float(d)}
+            )
     names = [f["name"] for f in fabrics]
     if not fabrics or len(set(names)) != len(names):
         raise ValueError(f"sensitivity: fabrics {names} are empty or repeat a name")
@@ -85,8 +100,11 @@ def solve_files(scene: str, fabrics, closures: Sequence[str]) -> list[str]:
     """The solve files of the grid: ``results/<scene>/sensitivity/solves/<fabric>/<closure>.h5``
     (``fabrics``: names, or specs with ``name``), fabric-major."""
     names = [f if isinstance(f, str) else f["name"] for f in fabrics]
-    return [paths.path("sensitivity_solve", scene=scene, fabric=f, closure=c)
-            for f in names for c in closures]
+    return [
+        paths.path("sensitivity_solve", scene=scene, fabric=f, closure=c)
+        for f in names
+        for c in closures
+    ]
 
 
 # ----------------------------------------------------------------------------- fabrics
@@ -127,8 +145,9 @@ def rsa_fabric(n: int, min_separation_deg: float, rng: np.random.Generator) -> n
             cum = np.cumsum(free, axis=1)
             x = rng.uniform(size=m) * cum[:, -1]
             j = np.minimum((cum <= x[:, None]).sum(axis=1), a.shape[1] - 1)
-            before = np.where(j > 0, np.take_along_axis(cum, (j - 1)[:, None].clip(0), 1)[:, 0],
-                              0.0)
+            before = np.where(
+                j > 0, np.take_along_axis(cum, (j - 1)[:, None].clip(0), 1)[:, 0], 0.0
+            )
             new = np.take_along_axis(a, j[:, None], 1)[:, 0] + d + (x - before)
             ok &= cum[:, -1] > 0
             ang = np.concatenate([a, np.mod(new, 2 * np.pi)[:, None]], axis=1)
@@ -139,8 +158,9 @@ def rsa_fabric(n: int, min_separation_deg: float, rng: np.random.Generator) -> n
     return out[:n].copy()
 
 
-def monodisperse_grains(grains: pd.DataFrame, contacts: pd.DataFrame, tolerance: float,
-                        z: int = 4) -> tuple[pd.DataFrame, dict]:
+def monodisperse_grains(
+    grains: pd.DataFrame, contacts: pd.DataFrame, tolerance: float, z: int = 4
+) -> tuple[pd.DataFrame, dict]:
     """Non-rattler grains with ``z`` contacts whose neighbours' diameters all lie within
     ``±tolerance`` (relative) of their own: ``(grains rows, counts)``.
 
@@ -150,31 +170,38 @@ def monodisperse_grains(grains: pd.DataFrame, contacts: pd.DataFrame, tolerance:
     ``counts``: ``n_candidates`` (z-grains), ``n_unknown_neighbour``, ``n_selected``.
     """
     cand = grains.loc[(grains["z"].to_numpy() == z) & ~grains["rattler"].to_numpy(bool)]
-    diam = pd.Series(grains["diameter"].to_numpy(np.float64),
-                     index=pd.MultiIndex.from_arrays([grains["seed"], grains["grain"]]))
-    c = contacts[["seed", "grain", "other"]].merge(cand[["seed", "grain", "diameter"]],
-                                                   on=["seed", "grain"], how="inner")
+    diam = pd.Series(
+        grains["diameter"].to_numpy(np.float64),
+        index=pd.MultiIndex.from_arrays([grains["seed"], grains["grain"]]),
+    )
+    c = contacts[["seed", "grain", "other"]].merge(
+        cand[["seed", "grain", "diameter"]], on=["seed", "grain"], how="inner"
+    )
     other = c["other"].to_numpy()
     dn = diam.reindex(pd.MultiIndex.from_arrays([c["seed"], np.where(other < 0, -1, other)]))
     dn = np.where(other < 0, np.nan, dn.to_numpy())
     rel = np.abs(dn / c["diameter"].to_numpy(np.float64) - 1.0)
     c = c.assign(unknown=np.isnan(dn), close=rel <= tolerance)
-    per = c.groupby(["seed", "grain"], sort=True).agg(unknown=("unknown", "any"),
-                                                      close=("close", "all"))
+    per = c.groupby(["seed", "grain"], sort=True).agg(
+        unknown=("unknown", "any"), close=("close", "all")
+    )
     keep = per.index[per["close"].to_numpy() & ~per["unknown"].to_numpy()]
     sel = cand.set_index(["seed", "grain"]).loc[keep].reset_index()
-    return sel, {"n_candidates": int(len(cand)), "n_unknown_neighbour": int(per["unknown"].sum()),
-                 "n_selected": int(len(sel))}
+    return sel, {
+        "n_candidates": int(len(cand)),
+        "n_unknown_neighbour": int(per["unknown"].sum()),
+        "n_selected": int(len(sel)),
+    }
 
 
 def bootstrap_rng(seed: int) -> np.random.Generator:
     """Generator of the fabric bootstrap, independent of the solver's two streams."""
-    return np.random.default_rng(np.random.SeedSequence(int(seed),
-                                                        spawn_key=(BOOTSTRAP_STREAM,)))
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(BOOTSTRAP_STREAM,)))
 
 
-def select_fabric(spec: Mapping, n_fabrics: int, rng: np.random.Generator, tables=None,
-                  min_fabrics: int = 0) -> tuple[np.ndarray, dict]:
+def select_fabric(
+    spec: Mapping, n_fabrics: int, rng: np.random.Generator, tables=None, min_fabrics: int = 0
+) -> tuple[np.ndarray, dict]:
     """The fabric of one grid point: ``(theta (F, 4) rad, info)``.
 
     ``packings`` fabrics need ``tables = (grains, contacts)``; more than ``n_fabrics``
@@ -199,16 +226,19 @@ def select_fabric(spec: Mapping, n_fabrics: int, rng: np.random.Generator, table
         idx = np.sort(rng.choice(theta_all.shape[0], size=n, replace=False))
         theta = theta_all[idx]
         info["n_available"] = int(theta_all.shape[0])
-        info["source"] = (f"packings, {n} of {theta_all.shape[0]} Z = 4 non-rattler fabrics"
-                          + (f" with neighbours within ±{100 * spec['tolerance']:g}% in diameter"
-                             if spec.get("tolerance") is not None else ""))
+        info["source"] = f"packings, {n} of {theta_all.shape[0]} Z = 4 non-rattler fabrics" + (
+            f" with neighbours within ±{100 * spec['tolerance']:g}% in diameter"
+            if spec.get("tolerance") is not None
+            else ""
+        )
     else:
         gen = transport.synthetic_fabric if spec["source"] == "synthetic" else rsa_fabric
         theta = gen(int(n_fabrics), spec["min_separation_deg"], rng)
         info["n_available"] = int(n_fabrics)
         info["min_separation_deg"] = spec["min_separation_deg"]
-        kind = ("synthetic hard-core" if spec["source"] == "synthetic"
-                else "random sequential addition")
+        kind = (
+            "synthetic hard-core" if spec["source"] == "synthetic" else "random sequential addition"
+        )
         info["source"] = f"{kind}, min separation {spec['min_separation_deg']:g} deg"
     info["n_used"] = int(theta.shape[0])
     info["small_sample"] = spec["source"] == "packings" and info["n_available"] < min_fabrics

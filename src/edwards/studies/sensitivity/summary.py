@@ -53,8 +53,10 @@ def pf_features_density(P_f, edges) -> dict[str, float]:
     from ...stats import fits
 
     f = fits.density_features(P_f, edges)
-    return {k: float("nan") if f[k]["value"] is None else float(f[k]["value"])
-            for k in ("p0", "tail_slope")}
+    return {
+        k: float("nan") if f[k]["value"] is None else float(f[k]["value"])
+        for k in ("p0", "tail_slope")
+    }
 
 
 def dem_reference(dem_fits: DemFits, beta_estimator: str = "mle", z: str = "4") -> dict:
@@ -67,11 +69,13 @@ def dem_reference(dem_fits: DemFits, beta_estimator: str = "mle", z: str = "4") 
     if not (sig.fitted and b.fitted):
         raise ValueError(f"{dem_fits.path}: population Z = {z} is not fitted")
     sd, est = dem_fits.estimate("sigma_sd", z), dem_fits.estimate("beta", z, beta_estimator)
-    return {"sigma": sig.value,
-            "sd": sd.value if sd.fitted else rms_s_from_sigma(sig.value),
-            "sd_source": "sigma_sd" if sd.fitted else "rms of s from sigma",
-            "beta": est.value if est.fitted else b.value,
-            "beta_estimator": beta_estimator if est.fitted else "mle"}
+    return {
+        "sigma": sig.value,
+        "sd": sd.value if sd.fitted else rms_s_from_sigma(sig.value),
+        "sd_source": "sigma_sd" if sd.fitted else "rms of s from sigma",
+        "beta": est.value if est.fitted else b.value,
+        "beta_estimator": beta_estimator if est.fitted else "mle",
+    }
 
 
 def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> dict:
@@ -80,12 +84,17 @@ def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> d
     (:func:`edwards.stats.distances.dem_densities`) and the standard deviation of s."""
     from ...stats.distances import l1_distance, theory_densities
 
-    row = {"fabric": info["fabric"], "kind": info["kind"], "closure": result.mode,
-           "x_deg": info.get("min_separation_deg", info["median_min_separation_deg"]),
-           "median_min_separation_deg": info["median_min_separation_deg"],
-           "fabric_a2": info.get("mean_anisotropy", float("nan")),
-           "n_available": info["n_available"], "n_fabrics": int(result.n_fabrics),
-           "n_loads": int(result.n_loads)}
+    row = {
+        "fabric": info["fabric"],
+        "kind": info["kind"],
+        "closure": result.mode,
+        "x_deg": info.get("min_separation_deg", info["median_min_separation_deg"]),
+        "median_min_separation_deg": info["median_min_separation_deg"],
+        "fabric_a2": info.get("mean_anisotropy", float("nan")),
+        "n_available": info["n_available"],
+        "n_fabrics": int(result.n_fabrics),
+        "n_loads": int(result.n_loads),
+    }
     row.update({f"sigma_{k}": float(v) for k, v in result.sigma.items() if k != "sd"})
     row["sigma_sd"] = float(s_sd)
     row.update({f"beta_{k}": float(v) for k, v in result.beta.items()})
@@ -93,9 +102,10 @@ def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> d
 
     row["beta_paper"] = row[f"beta_{BETA_PAPER_ESTIMATOR}"]
     bvals = [v for k, v in row.items() if k.startswith("beta_") and k != "beta_paper"]
-    fin = [v for v in bvals if np.isfinite(v)]   # a fit at a bound is NaN ("not fitted")
-    row["beta_min"], row["beta_max"] = ((float(min(fin)), float(max(fin))) if fin
-                                        else (float("nan"), float("nan")))
+    fin = [v for v in bvals if np.isfinite(v)]  # a fit at a bound is NaN ("not fitted")
+    row["beta_min"], row["beta_max"] = (
+        (float(min(fin)), float(max(fin))) if fin else (float("nan"), float("nan"))
+    )
     row.update({f"pf_{k}": v for k, v in pf_features_density(result.P_f, result.f_edges).items()})
     for name, (p, e) in theory_densities(result).items():
         dp, de = dem_densities[name]
@@ -109,8 +119,7 @@ def summary_row(result, info: Mapping, dem_densities: Mapping, s_sd: float) -> d
     return row
 
 
-def bootstrap_fabric(theta, n_replicates: int, rng: np.random.Generator, solve_kw: Mapping
-                     ) -> dict:
+def bootstrap_fabric(theta, n_replicates: int, rng: np.random.Generator, solve_kw: Mapping) -> dict:
     """Standard deviations of σ (``mle``), of the sd of s and of β (the paper's estimator)
     over ``n_replicates`` solves on fabrics resampled with replacement from ``theta`` (F, 4):
     the sampling error of a fabric known only through F quadruples. ``solve_kw``: keyword
@@ -126,8 +135,12 @@ def bootstrap_fabric(theta, n_replicates: int, rng: np.random.Generator, solve_k
     if len(vals) < 2:
         return {}
     sd = np.std(np.asarray(vals), axis=0, ddof=1)
-    return {"n": len(vals), "sigma_mle": float(sd[0]), "sigma_sd": float(sd[1]),
-            "beta_paper": float(sd[2])}
+    return {
+        "n": len(vals),
+        "sigma_mle": float(sd[0]),
+        "sigma_sd": float(sd[1]),
+        "beta_paper": float(sd[2]),
+    }
 
 
 # ----------------------------------------------------------------------------- verdicts
@@ -144,13 +157,17 @@ def _reaches_beta_band(row: Mapping) -> bool:
 
 
 def _pt(row: Mapping, sigma_column: str) -> str:
-    return (f"({row['fabric']}, {row['closure']}) with σ = {row[sigma_column]:.3f} "
-            f"({row[sigma_column] / PAPER_SIGMA - 1:+.0%}) and β = {row['beta_paper']:.2f} "
-            f"({row['beta_paper'] / PAPER_BETA - 1:+.0%})")
+    return (
+        f"({row['fabric']}, {row['closure']}) with σ = {row[sigma_column]:.3f} "
+        f"({row[sigma_column] / PAPER_SIGMA - 1:+.0%}) and β = {row['beta_paper']:.2f} "
+        f"({row['beta_paper'] / PAPER_BETA - 1:+.0%})"
+    )
 
 
-READINGS = (("sigma_mle", "σ read as the Gaussian parameter of P_s"),
-            ("sigma_sd", "σ read as the standard deviation of s"))
+READINGS = (
+    ("sigma_mle", "σ read as the Gaussian parameter of P_s"),
+    ("sigma_sd", "σ read as the standard deviation of s"),
+)
 
 
 def recommendation(records: Sequence[Mapping], beta_estimator: str) -> list[str]:
@@ -162,19 +179,32 @@ def recommendation(records: Sequence[Mapping], beta_estimator: str) -> list[str]
     for col, text in READINGS:
         best = min(records, key=lambda r: deviation(r, col))
         ok = [r for r in records if deviation(r, col) <= TOLERANCE]
-        band = [r for r in records if abs(r[col] / PAPER_SIGMA - 1) <= TOLERANCE
-                and _reaches_beta_band(r) and r not in ok]
-        s = (f"With {text} and β by `{beta_estimator}`, the closest to the paper's "
-             f"(σ = 1/4, β = 5) is {_pt(best, col)}; ")
+        band = [
+            r
+            for r in records
+            if abs(r[col] / PAPER_SIGMA - 1) <= TOLERANCE and _reaches_beta_band(r) and r not in ok
+        ]
+        s = (
+            f"With {text} and β by `{beta_estimator}`, the closest to the paper's "
+            f"(σ = 1/4, β = 5) is {_pt(best, col)}; "
+        )
         if ok:
-            s += ("within ±10% of both: " + "; ".join(f"({r['fabric']}, {r['closure']})"
-                                                      for r in ok) + ".")
+            s += (
+                "within ±10% of both: "
+                + "; ".join(f"({r['fabric']}, {r['closure']})" for r in ok)
+                + "."
+            )
         else:
             s += f"no (fabric, closure) reaches both within ±{TOLERANCE:.0%}."
         if band:
-            s += (" With another β estimator inside its range, both would be reached by "
-                  + "; ".join(f"({r['fabric']}, {r['closure']}: β {r['beta_min']:.2f}–"
-                              f"{r['beta_max']:.2f})" for r in band) + ".")
+            s += (
+                " With another β estimator inside its range, both would be reached by "
+                + "; ".join(
+                    f"({r['fabric']}, {r['closure']}: β {r['beta_min']:.2f}–{r['beta_max']:.2f})"
+                    for r in band
+                )
+                + "."
+            )
         out.append(s)
     out += ordering(records)
     dem = [r for r in records if r["fabric"] == "dem"]
@@ -192,30 +222,52 @@ def ordering(records: Sequence[Mapping]) -> list[str]:
 
     out = []
     for closure in dict.fromkeys(r["closure"] for r in records):
-        rs = [r for r in records if r["closure"] == closure and np.isfinite(r.get("fabric_a2",
-                                                                                  np.nan))]
+        rs = [
+            r
+            for r in records
+            if r["closure"] == closure and np.isfinite(r.get("fabric_a2", np.nan))
+        ]
         if len(rs) < 4:
             continue
-        rho = {(q, x): spearmanr([r[q] for r in rs], [r[x] for r in rs])[0]
-               for q in ("sigma_mle", "beta_paper")
-               for x in ("fabric_a2", "median_min_separation_deg")}
+        rho = {
+            (q, x): spearmanr([r[q] for r in rs], [r[x] for r in rs])[0]
+            for q in ("sigma_mle", "beta_paper")
+            for x in ("fabric_a2", "median_min_separation_deg")
+        }
         sep = "median_min_separation_deg"
-        out.append(f"Across the {len(rs)} fabrics of closure `{closure}`, the rank correlation "
-                   f"with the mean grain anisotropy a₂ is {rho['sigma_mle', 'fabric_a2']:+.2f} "
-                   f"for σ and {rho['beta_paper', 'fabric_a2']:+.2f} for β; with the median "
-                   f"minimum contact separation {rho['sigma_mle', sep]:+.2f} and "
-                   f"{rho['beta_paper', sep]:+.2f}.")
+        out.append(
+            f"Across the {len(rs)} fabrics of closure `{closure}`, the rank correlation "
+            f"with the mean grain anisotropy a₂ is {rho['sigma_mle', 'fabric_a2']:+.2f} "
+            f"for σ and {rho['beta_paper', 'fabric_a2']:+.2f} for β; with the median "
+            f"minimum contact separation {rho['sigma_mle', sep]:+.2f} and "
+            f"{rho['beta_paper', sep]:+.2f}."
+        )
     return out
 
 
-MD_COLUMNS = (("fabric", "fabric"), ("closure", "closure"), ("n_fabrics", "F"),
-              ("median_min_separation_deg", "median min sep (°)"), ("fabric_a2", "a₂"),
-              ("sigma_mle", "σ mle"), ("sigma_lsq", "σ lsq"), ("sigma_sd", "sd(s)"),
-              ("beta_moments", "β moments"), ("beta_mle", "β mle"), ("beta_lsq", "β lsq"),
-              ("beta_lsq_log", "β lsq_log"), ("beta_tail", "β tail"),
-              ("pf_p0", "P_f(0)"), ("pf_tail_slope", "tail slope"), ("l1_P_f", "L1 P_f"),
-              ("l1_P_s", "L1 P_s"), ("l1_P_t", "L1 P_t"), ("iterations", "iter."),
-              ("converged", "conv."), ("note", "note"))
+MD_COLUMNS = (
+    ("fabric", "fabric"),
+    ("closure", "closure"),
+    ("n_fabrics", "F"),
+    ("median_min_separation_deg", "median min sep (°)"),
+    ("fabric_a2", "a₂"),
+    ("sigma_mle", "σ mle"),
+    ("sigma_lsq", "σ lsq"),
+    ("sigma_sd", "sd(s)"),
+    ("beta_moments", "β moments"),
+    ("beta_mle", "β mle"),
+    ("beta_lsq", "β lsq"),
+    ("beta_lsq_log", "β lsq_log"),
+    ("beta_tail", "β tail"),
+    ("pf_p0", "P_f(0)"),
+    ("pf_tail_slope", "tail slope"),
+    ("l1_P_f", "L1 P_f"),
+    ("l1_P_s", "L1 P_s"),
+    ("l1_P_t", "L1 P_t"),
+    ("iterations", "iter."),
+    ("converged", "conv."),
+    ("note", "note"),
+)
 
 
 def _note(r: Mapping, min_fabrics: int) -> str:
@@ -223,29 +275,46 @@ def _note(r: Mapping, min_fabrics: int) -> str:
     if r.get("small_sample"):
         parts.append(f"small sample: {r['n_available']} < {min_fabrics} grains")
     if np.isfinite(r.get("boot_sd_sigma_mle", np.nan)):
-        parts.append(f"bootstrap sd: σ ±{r['boot_sd_sigma_mle']:.3f}, sd(s) "
-                     f"±{r['boot_sd_sigma_sd']:.3f}, β ±{r['boot_sd_beta_paper']:.2f}")
+        parts.append(
+            f"bootstrap sd: σ ±{r['boot_sd_sigma_mle']:.3f}, sd(s) "
+            f"±{r['boot_sd_sigma_sd']:.3f}, β ±{r['boot_sd_beta_paper']:.2f}"
+        )
     return "; ".join(parts)
 
 
-def markdown(records: Sequence[Mapping], dem_ref: Mapping, *, scene: str, beta_estimator: str,
-             min_fabrics: int) -> str:
+def markdown(
+    records: Sequence[Mapping],
+    dem_ref: Mapping,
+    *,
+    scene: str,
+    beta_estimator: str,
+    min_fabrics: int,
+) -> str:
     """sensitivity.md: recommendation sentences, the DEM's reference values, one row per
     solve."""
     head = [h for _, h in MD_COLUMNS]
-    lines = [f"# Fabric and closure sensitivity of the theory (scene `{scene}`)", "",
-             "**Recommendation.** " + recommendation(records, beta_estimator)[0], ""]
+    lines = [
+        f"# Fabric and closure sensitivity of the theory (scene `{scene}`)",
+        "",
+        "**Recommendation.** " + recommendation(records, beta_estimator)[0],
+        "",
+    ]
     lines += [f"- {s}" for s in recommendation(records, beta_estimator)[1:]]
-    lines += ["", f"Paper: σ = 1/4, β = 5 (theory); DEM Z = 4 population of this scene "
-              f"(dem_fits.json): σ = {dem_ref['sigma']:.3f} (mle), sd(s) = {dem_ref['sd']:.3f} "
-              f"({dem_ref['sd_source']}), β = {dem_ref['beta']:.2f} "
-              f"({dem_ref['beta_estimator']}). A value reaches the paper's "
-              f"within ±{TOLERANCE:.0%}. σ mle/lsq: Gaussian parameter of P_s ∝ cos(πs/2) "
-              "exp(−s²/2σ²); sd(s): standard deviation of s. L1: shape distance to the DEM's "
-              "P_f, P_s, P_t (all non-rattlers). median min sep: median over quadruples of the "
-              "smallest gap between contacts (synthetic fabrics: the hard-core bound is in "
-              "the name); a₂: mean over grains of |⟨exp(2iθ)⟩| over their four contacts.", "",
-              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += [
+        "",
+        f"Paper: σ = 1/4, β = 5 (theory); DEM Z = 4 population of this scene "
+        f"(dem_fits.json): σ = {dem_ref['sigma']:.3f} (mle), sd(s) = {dem_ref['sd']:.3f} "
+        f"({dem_ref['sd_source']}), β = {dem_ref['beta']:.2f} "
+        f"({dem_ref['beta_estimator']}). A value reaches the paper's "
+        f"within ±{TOLERANCE:.0%}. σ mle/lsq: Gaussian parameter of P_s ∝ cos(πs/2) "
+        "exp(−s²/2σ²); sd(s): standard deviation of s. L1: shape distance to the DEM's "
+        "P_f, P_s, P_t (all non-rattlers). median min sep: median over quadruples of the "
+        "smallest gap between contacts (synthetic fabrics: the hard-core bound is in "
+        "the name); a₂: mean over grains of |⟨exp(2iθ)⟩| over their four contacts.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
     for r in records:
         cells = []
         for k, _ in MD_COLUMNS:
@@ -253,8 +322,13 @@ def markdown(records: Sequence[Mapping], dem_ref: Mapping, *, scene: str, beta_e
             if isinstance(v, bool):
                 cells.append("yes" if v else "**no**")
             elif isinstance(v, float):
-                cells.append("–" if not math.isfinite(v) else
-                             f"{v:.1f}" if k.startswith("median") else f"{v:.3f}")
+                cells.append(
+                    "–"
+                    if not math.isfinite(v)
+                    else f"{v:.1f}"
+                    if k.startswith("median")
+                    else f"{v:.3f}"
+                )
             else:
                 cells.append(str(v))
         lines.append("| " + " | ".join(cells) + " |")
@@ -271,5 +345,5 @@ def read_recommendation(path) -> str | None:
         return None
     for line in path.read_text(encoding="utf-8").splitlines():
         if line.startswith("**Recommendation.** "):
-            return line[len("**Recommendation.** "):].strip()
+            return line[len("**Recommendation.** ") :].strip()
     raise ValueError(f"{path}: no '**Recommendation.**' line")
