@@ -693,3 +693,15 @@ def test_cost_estimate_scales_with_pressure_and_a_large_network_is_refused(latti
     assert lo["cpu_seconds"] < half["cpu_seconds"] < bl["cpu_seconds"]
     with pytest.raises(NetworkError, match=r"t\.h5: .* more than the"):
         sample_packing(lattice, 1.0, FNESettings(), source="t.h5", max_memory_bytes=1.0)
+
+
+def test_the_report_names_a_chains_step_by_its_move(lattice_run):
+    """The summary records the move; the report counts billiard trajectories, not sweeps."""
+    from edwards.fne.ensemble import summarise
+    from edwards.report import fne as fne_report
+
+    summ = summarise([lattice_run], [1])
+    assert summ["settings"]["move"] == lattice_run.settings.move
+    assert fne_report.step_unit({"move": "billiard"}) == "trajectories"
+    assert fne_report.step_unit({"move": "hit_and_run"}) == "sweeps"
+    assert fne_report.step_unit({}) == "sweeps"  # a summary from before the move

@@ -140,6 +140,7 @@ def summarise(runs: Sequence[FNERun], seeds: Sequence[int]) -> dict:
             "n_sweeps": st.n_sweeps,
             "burn_in": st.burn_in,
             "thin": st.thin,
+            "move": st.move,
         },
         "numbers": numbers,
         "freedom": freedom(runs),

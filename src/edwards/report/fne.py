@@ -257,12 +257,20 @@ def _cell(d: Mapping | None, err_key: str | None = None) -> str:
     return byz_cell(d)
 
 
+def step_unit(settings) -> str:
+    """What one step of a chain is, in words: ``trajectories`` of the billiard walk (the
+    summary's ``move``), ``sweeps`` of coordinate hit-and-run (also a summary written before
+    the move was recorded)."""
+    return "trajectories" if (settings or {}).get("move") == "billiard" else "sweeps"
+
+
 def render(sec: Mapping) -> list[str]:
     """Markdown lines of the section (empty without the FNE)."""
     if not sec:
         return []
     modes = sec["modes"]
     st = sec["settings"]
+    unit = step_unit(st)
     L = [
         "## Which part of Edwards' construction fails",
         "",
@@ -272,8 +280,8 @@ def render(sec: Mapping) -> list[str]:
         "closure); the per-grain loads of its members measured exactly as the tables measure "
         "the DEM's. The theory by Z (`*_by_z`) is the flat measure inside the single-grain "
         f"closure. FNE: mean over {sec['n_members']} members (each pooled over the packings "
-        f"like the DEM; {st['n_chains']} chains x {st['n_sweeps']} sweeps per packing, the "
-        f"first {100 * st['burn_in']:.0f}% discarded, a member every {st['thin']} sweeps) ± "
+        f"like the DEM; {st['n_chains']} chains x {st['n_sweeps']} {unit} per packing, the "
+        f"first {100 * st['burn_in']:.0f}% discarded, a member every {st['thin']} {unit}) ± "
         "its Monte Carlo error (members ± their spread).",
         "",
         f"**Answer.** {sec['answer']}",
@@ -302,7 +310,7 @@ def render(sec: Mapping) -> list[str]:
         + ", ".join(f"Z = {z}: {v:.4f}" for z, v in fr["grain_sd_t_over_mean_t_by_z"].items())
         + ").",
         "",
-        "| seed | N | M | k | max R̂ | max τ_int (sweeps) | min ESS | CPU s: matrix, "
+        f"| seed | N | M | k | max R̂ | max τ_int ({unit}) | min ESS | CPU s: matrix, "
         "basis, start, sampling |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -318,7 +326,7 @@ def render(sec: Mapping) -> list[str]:
         L += [
             "",
             "R̂ above 1.1: the chains from different starts have not met in the slowest "
-            "directions of the polytope within the kept sweeps, so τ_int (from the kept sweeps "
+            f"directions of the polytope within the kept {unit}, so τ_int (from the kept {unit} "
             "of each chain) is a lower bound; every Monte Carlo error above is the larger of "
             "sd/√ESS and the scatter of the chain means, which covers it only as far as the "
             "chains' starts span the polytope: a lower bound. The FNE counts as inside the "
