@@ -46,6 +46,7 @@ import numpy as np
 from scipy import optimize, stats
 
 from ..base import paper
+from ..base.numbers import finite
 from ..pipeline.config import ConfigError, assign_reuse
 from ..report.byz import fixed_by_fabric
 from ..stats import headline as _headline
@@ -229,19 +230,13 @@ def packing_mean_z(seed, z, rattler) -> dict[int, float]:
 
 
 # ----------------------------------------------------------------------------- per Z
-def _num(v):
-    return (
-        None if v is None or not isinstance(v, (int, float)) or not math.isfinite(v) else float(v)
-    )
-
-
 def dem_value(dem_fits: Mapping, group: str, est: str | None, z) -> tuple:
     """(value, lo, hi) of one population's fit in a ``dem_fits.json`` mapping (None absent)."""
     e = (dem_fits.get(group) or {}).get(str(z)) or {}
     if est is not None:
         e = (e.get("estimators") or {}).get(est) or {}
     ci = e.get("ci95") or [None, None]
-    return _num(e.get("value")), _num(ci[0]), _num(ci[1])
+    return finite(e.get("value")), finite(ci[0]), finite(ci[1])
 
 
 def mixture_values(result) -> dict[int, dict[str, float]]:
@@ -250,7 +245,7 @@ def mixture_values(result) -> dict[int, dict[str, float]]:
     out = {}
     for z, pop in result.populations.items():
         out[int(z)] = {
-            key: _num(getattr(pop, tg).get(te)) for key, _, _, _, tg, te, _ in QUANTITIES
+            key: finite(getattr(pop, tg).get(te)) for key, _, _, _, tg, te, _ in QUANTITIES
         }
     return out
 
@@ -289,13 +284,13 @@ def rows_at_pressure(
                 "dZ": mean_z - 4.0,
                 "z": int(z),
                 "quantity": key,
-                "fraction": _num((dem_fits.get("Z_fraction") or {}).get(str(z))),
+                "fraction": finite((dem_fits.get("Z_fraction") or {}).get(str(z))),
                 "dem": dem,
                 "dem_lo": lo,
                 "dem_hi": hi,
-                "fne_mean": _num(f.get("mean")),
-                "fne_sd": _num(f.get("sd")),
-                "fne_mc_error": _num(f.get("mc_error")),
+                "fne_mean": finite(f.get("mean")),
+                "fne_sd": finite(f.get("sd")),
+                "fne_mc_error": finite(f.get("mc_error")),
                 "fixed_by_fabric": fixed_by_fabric(key, z),
                 "paper": paper_of(z),
             }
@@ -417,8 +412,8 @@ def crystal_flags(dem_fits: Mapping, packings: Sequence[Mapping] = ()) -> dict:
     ``psi6_local`` and the warnings (:mod:`edwards.tables.order` thresholds)."""
     from ..tables.order import PSI6_WARN, Z6_WARN
 
-    z6 = _num((dem_fits.get("Z_fraction") or {}).get("6")) or 0.0
-    psi = [p["psi6_local"] for p in packings if _num(p.get("psi6_local")) is not None]
+    z6 = finite((dem_fits.get("Z_fraction") or {}).get("6")) or 0.0
+    psi = [p["psi6_local"] for p in packings if finite(p.get("psi6_local")) is not None]
     warn = []
     if z6 > Z6_WARN:
         warn.append(f"Z = 6 fraction {z6:.3f} > {Z6_WARN}")
