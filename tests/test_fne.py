@@ -705,3 +705,50 @@ def test_the_report_names_a_chains_step_by_its_move(lattice_run):
     assert fne_report.step_unit({"move": "billiard"}) == "trajectories"
     assert fne_report.step_unit({"move": "hit_and_run"}) == "sweeps"
     assert fne_report.step_unit({}) == "sweeps"  # a summary from before the move
+
+
+def test_the_centre_is_the_analytic_centre_and_round_trips(lattice, lattice_run, tmp_path):
+    """The stored centre maximises sum ln f over the polytope: B^T (1/f_c) = 0 on the null-space
+    basis, f_c > 0, in balance; its loads are the LoadOperator's of f_c; the file keeps it and a
+    file written without it reads with an empty centre."""
+    from edwards.fne.ensemble import summarise
+
+    net = build_network(lattice)
+    B = basis.null_space(net, np.random.default_rng(0))
+    fc, info = sampler.converged_centre(sampler.Rounding.of(net.dem_force, B).centre, B)
+    assert info["converged"] and info["decrement"] < 1e-12
+    assert fc.min() > 0 and net.residual(fc) < 1e-9
+    assert np.abs(B.T @ (1.0 / fc)).max() < 1e-9 * np.abs(1.0 / fc).max()
+    # the maximiser of sum ln f: every feasible step away lowers it
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        d = B @ rng.standard_normal(net.k)
+        t = 0.1 * sampler._max_step(fc, d)
+        assert np.sum(np.log(fc + t * d)) < np.sum(np.log(fc))
+    op = LoadOperator.of(lattice, 1.0)
+    w_x, _ = op.loads(op.full_forces(net.contact, fc))
+    run = lattice_run
+    assert run.centre["w_x"].shape == (1, run.grains["grain"].size)
+    np.testing.assert_allclose(run.centre["w_x"][0], w_x, rtol=1e-9, atol=1e-15)
+    path = tmp_path / "c.h5"
+    write_fne(run, path, seed=2, source="p.h5")
+    back = read_fne(path)
+    for k in ("w_x", "w_y", "pf_force"):
+        np.testing.assert_array_equal(back.centre[k], run.centre[k])
+    old = tmp_path / "old.h5"
+    write_fne(dataclasses.replace(run, centre={}), old, seed=2, source="p.h5")
+    assert read_fne(old).centre == {}
+    summ = summarise([run, run], [2, 3])
+    assert summ["centre"]["beta_mle_all"] is not None
+    assert summarise([dataclasses.replace(run, centre={})], [2])["centre"] is None
+    # every member kept, ordered as the snapshots (chain, then sweep)
+    assert len(summ["members"]["sd_s_all"]) == summ["n_members"] == 15
+    assert np.mean(summ["members"]["sd_s_all"]) == pytest.approx(
+        summ["numbers"]["sd_s_all"]["mean"], rel=1e-12
+    )
+
+
+def test_an_isostatic_network_has_its_dem_state_as_centre():
+    p = _box_grain()
+    run = sample_packing(p, 0.0, FNESettings(seed=1))
+    np.testing.assert_array_equal(run.centre["w_x"], run.snapshots["w_x"])

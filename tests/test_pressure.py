@@ -159,9 +159,19 @@ def test_study_limits_find_the_paper_at_zero_and_the_figure_data():
     s = res["pressures"][0]
     assert s["crystallised"] is False and s["k_measured"] == 20 and s["time_pack_s"] == 3.0
     md = P.markdown(res)
-    assert "a = 0.500" in md and "| 0.01 | beta | 6 |" in md
+    assert "a = 0.500" in md and "| 0.01 | default | beta | 6 |" in md
     data = PF.figure_data(json.loads(json.dumps(res)))
-    assert set(data["source"]) == {"dem", "fne", "full_by_z", "dem_p_by_z", "paper", "fit"}
+    assert set(data["source"]) == {
+        "dem",
+        "fne",
+        "centre",
+        "full_by_z",
+        "dem_p_by_z",
+        "paper",
+        "fit",
+        "freedom",
+        "k_per_grain",
+    }
     assert len(data[(data["panel"] == "beta") & (data["source"] == "dem")]) == 3 * 4
 
 
@@ -174,6 +184,153 @@ def test_a_population_fitted_at_no_pressure_gives_no_limit_and_renders():
     lim = {(e["quantity"], e["z"]): e for e in res["limits"]}
     assert lim[("beta", 6)]["paper"] == 8.0 and lim[("beta", 6)]["paper_inside"] is None
     assert "| beta | 6 | – |" in P.markdown(res)
+
+
+# ----------------------------------------------------------------------------- typicality
+def test_typicality_in_one_dimension_is_the_t_prediction_interval():
+    """q = 1: F(1, n - 1) = t^2, so p is the two-sided t prediction-interval p-value of a new
+    point against n members, exactly."""
+    from scipy import stats
+
+    rng = np.random.default_rng(2)
+    x = rng.standard_normal((25, 1))
+    d = np.array([1.7 - x.mean()])
+    t = abs(d[0]) / (x.std(ddof=1) * np.sqrt(1 + 1 / 25))
+    out = P.typicality(d, x)
+    assert out["p_value"] == pytest.approx(2 * stats.t.sf(t, 24), rel=1e-10)
+    assert out["d2"] == pytest.approx(d[0] ** 2 / x.var(ddof=1), rel=1e-12)
+    # the printed threshold is where p = 0.05
+    crit = P.typicality(np.array([np.sqrt(out["critical"] * x.var(ddof=1))]), x)
+    assert crit["p_value"] == pytest.approx(0.05, rel=1e-8)
+
+
+def test_typicality_keeps_its_level_under_correlation_and_the_independent_sum_does_not():
+    """Points drawn from the members' own strongly correlated law: Hotelling's test rejects
+    about 5% of them; the sum of squared z's (independence assumed) rejects far more."""
+    from scipy import stats
+
+    rng = np.random.default_rng(5)
+    q, n = 4, 400
+    C = 0.9 * np.ones((q, q)) + 0.1 * np.eye(q)
+    L = np.linalg.cholesky(C)
+    trials = 600
+    hot = ind = 0
+    for _ in range(trials):
+        X = rng.standard_normal((n, q)) @ L.T
+        y = L @ rng.standard_normal(q)
+        d = y - X.mean(axis=0)
+        hot += P.typicality(d, X)["p_value"] < 0.05
+        z = d / X.std(axis=0, ddof=1)
+        ind += stats.chi2.sf(np.sum(z**2), q) < 0.05
+    # binomial(600, 0.05): sd 5.3 rejections
+    assert abs(hot - 0.05 * trials) < 4 * np.sqrt(trials * 0.05 * 0.95)
+    assert ind > 2 * hot
+    # correlation measured; a point far off the members' main axis is not typical
+    out = P.typicality(np.array([1.0, -1.0, 1.0, -1.0]), X)
+    assert out["max_abs_corr"] == pytest.approx(0.9, abs=0.03) and out["p_value"] < 1e-6
+    # too few effective members for q populations: no p-value, said as None
+    few = P.typicality(np.zeros(q), X, n_eff=q)
+    assert few["p_value"] is None and few["critical"] is None and few["d2"] == 0.0
+
+
+def _fne_members(sd, beta, member_sd, n=40, seed=0, centre_shift=0.0):
+    """A summary with members drawn around the given means (correlated across Z)."""
+    rng = np.random.default_rng(seed)
+    common = rng.standard_normal(n)
+    fne = _fne(sd, beta, member_sd)
+    members, centre = {}, {}
+    for key, vals, scale in (("sd_s", sd, member_sd), ("beta_mle", beta, 10 * member_sd)):
+        for z, v in vals.items():
+            x = v + scale * (0.8 * common + 0.6 * rng.standard_normal(n))
+            members[f"{key}_{z}"] = x.tolist()
+            fne["numbers"][f"{key}_{z}"].update(mean=float(x.mean()), sd=float(x.std(ddof=1)))
+            fne["numbers"][f"{key}_{z}"]["ess"] = float(n)
+            centre[f"{key}_{z}"] = float(x.mean()) + centre_shift * scale
+    fne["members"], fne["centre"] = members, centre
+    return fne
+
+
+def test_correlated_tests_judge_the_dem_and_the_centre_by_the_members():
+    zs = (3, 4, 5, 6)
+    fne = _fne_members({z: 1 / z for z in zs}, {z: 2 * z - 4 for z in zs}, 0.01, centre_shift=6)
+    dem = _dem_fits(4.05, {z: 1 / z for z in zs}, {z: 2 * z - 4 for z in zs})
+    rec = P.rows_at_pressure("s", 1e-3, dem, fne, {}, protocol="default")
+    by = {(r["quantity"], r["z"]): r for r in rec}
+    assert by[("beta", 4)]["zscore_centre"] > 4  # 6 scales off the mean, in member sds ~ 1
+    tests = {t["quantity"]: t for t in P.correlated_tests(rec, {"s": fne})}
+    assert tests["sd_s"]["zs"] == [4, 5, 6] and tests["beta"]["zs"] == [3, 4, 5, 6]
+    for t in tests.values():
+        assert t["dem"]["p_value"] > 0.05 and t["dem"]["d2"] < t["dem"]["critical"]
+        assert t["centre"]["p_value"] < 1e-3 and t["centre"]["d2"] > t["centre"]["critical"]
+        assert t["dem"]["n"] == 40 and t["dem"]["max_abs_corr"] > 0.4
+    # a summary without members (an older one) gives no correlated test
+    assert P.correlated_tests(rec, {"s": _fne({4: 0.25}, {4: 4.0}, 0.01)}) == []
+    md = P.markdown(
+        {
+            "power_law": {"a": 0.5, "a_ci": [0.4, 0.6], "a_se": 0.01, "A": 1.0, "A_ci": [1, 1]},
+            "pressures": [],
+            "records": rec,
+            "chi2": P.chi_square(rec),
+            "typicality": list(tests.values()),
+            "protocols": [],
+            "limits": [],
+        }
+    )
+    assert "5% critical D²" in md and "| 0.001 | default | beta | [3, 4, 5, 6] |" in md
+
+
+def test_protocol_comparison_differences_and_their_z():
+    zs = (4,)
+    base = P.rows_at_pressure(
+        "a", 1e-3, _dem_fits(4.1, {4: 0.25}, {4: 4.0}), _fne({4: 0.25}, {4: 4.0}, 0.01), {}
+    )
+    other = P.rows_at_pressure(
+        "b",
+        1e-3,
+        _dem_fits(4.1, {4: 0.27}, {4: 4.0}),
+        _fne({4: 0.25}, {4: 4.0}, 0.01),
+        {},
+        zs=zs,
+        protocol="quench",
+    )
+    cmp = {r["quantity"]: r for r in P.protocol_comparison(base + other)}
+    # sd(s): 0.02 apart, each interval half width 0.01 -> se = 0.01 sqrt(2) / 1.96
+    assert cmp["sd_s"]["difference"] == pytest.approx(0.02)
+    assert cmp["sd_s"]["z_difference"] == pytest.approx(
+        0.02 / (0.01 * np.sqrt(2) / 1.959963984540054)
+    )
+    assert cmp["beta"]["difference"] == pytest.approx(0.0) and cmp["beta"]["protocol"] == "quench"
+    assert cmp["sd_s"]["zscore_other"] == pytest.approx(2.0)
+    # the limits and the power law use the default protocol only
+    assert {(e["quantity"], e["z"]) for e in P.limits(base + other)} == {
+        ("sd_s", z) for z in P.Z_POPULATIONS
+    } | {("beta", z) for z in P.Z_POPULATIONS}
+    assert all(e["n"] <= 1 for e in P.limits(base + other))
+
+
+def test_plan_of_a_protocol_names_its_scene_and_never_shares_packings():
+    cfg = shipped_config()
+    scenes = all_scenes(cfg)
+    block = {**cfg["pressure"], "protocols": [{"name": "quench", "pressure": 1e-3, "ladder": []}]}
+    new, rows = P.plan(block, scenes)
+    assert rows[-1] == {
+        "pressure": 1e-3,
+        "scene": "pressure_p1e-03_quench",
+        "index": 0,
+        "protocol": "quench",
+    }
+    assert [r["protocol"] for r in rows[:-1]] == ["default"] * 4
+    sc = new["pressure_p1e-03_quench"]
+    assert sc["ladder"] == [] and sc["n_grains"] == 4000
+    assert "packings_from" not in sc and "tables_from" not in sc
+    one = {"scene": "pressure_p1e-03_quench", "scenes": {"pressure_p1e-03_quench": sc}}
+    validate(one, SCHEMA)
+    with pytest.raises(P.PressureError, match=r"protocols\[0\] \(quench\): pressure = 0.002"):
+        P.plan({**block, "protocols": [{"name": "quench", "pressure": 2e-3}]}, scenes)
+    with pytest.raises(P.PressureError, match="the same scene as the study's"):
+        P.plan({**block, "protocols": [{"name": "same", "pressure": 1e-3}]}, scenes)
+    with pytest.raises(P.PressureError, match="name = 'de fault'"):
+        P.plan({**block, "protocols": [{"name": "de fault", "pressure": 1e-3}]}, scenes)
 
 
 def test_crystal_flags():

@@ -97,6 +97,16 @@ properties:
               required: [pressure]
               properties:
                 pressure: {type: number, exclusiveMinimum: 0}
+      protocols:
+        type: array
+        default: []
+        description: "Other packing protocols, each compared with the study's own at one of its pressures: a mapping {name: <letters, digits, _>, pressure: p, <overrides of that scene>} (e.g. `ladder: []`, a direct compression from the random deposition); scene pressure_p<p>_<name>, its own packings; left out of the power law and the p -> 0 limits."
+        items:
+          type: object
+          required: [name, pressure]
+          properties:
+            name: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+            pressure: {type: number, exclusiveMinimum: 0}
       n_bootstrap: {type: integer, minimum: 10, default: 2000, description: "Bootstrap replicates (over packings, within each pressure) of the fit <Z> - 4 = A p^a."}
       seed: {type: integer, minimum: 0, default: 0, description: Seed of that bootstrap.}
   sensitivity:

@@ -137,6 +137,10 @@ class FNERun:
     contact_mean: np.ndarray  # (M,) over kept sweeps
     contact_sd: np.ndarray  # (M,)
     starts: list = dataclasses.field(default_factory=list)
+    # w_x, w_y (1, G), pf_force (1, P) at the analytic centre of the polytope (the maximiser
+    # of sum ln f, another point measure on it, sampler.converged_centre; the DEM's state when
+    # k = 0) and the Newton decrement (1,) it was left at; empty: not stored
+    centre: dict = dataclasses.field(default_factory=dict)
 
 
 class Tracer:
@@ -330,7 +334,24 @@ def sample_packing(
     acc = [np.zeros(net.n_contacts), np.zeros(net.n_contacts), 0]
     traces, snaps, _ = run_chains(rounding, ys, settings, tracer, rng, acc, log, names)
     timings["sampling"] = clock() - t0
-    return _result(net, op, settings, tracer, timings, traces, snaps, acc, names)
+    t0 = clock()
+    fc, info = sampler.converged_centre(rounding.centre, B, source=source)
+    timings["centre"] = clock() - t0
+    log(
+        f"analytic centre: {info['iterations']} Newton steps, decrement "
+        f"{info['decrement']:.2g} ({'converged' if info['converged'] else 'NOT converged'}), "
+        f"{timings['centre']:.1f} s (CPU)"
+    )
+    run = _result(net, op, settings, tracer, timings, traces, snaps, acc, names)
+    run.centre = {**_centre(net, op, fc), "decrement": np.array([info["decrement"]])}
+    return run
+
+
+def _centre(net, op, f) -> dict:
+    """The loads (1, G) and P_f forces (1, P) of one network state f (M,)."""
+    F = op.full_forces(net.contact, np.asarray(f, np.float64)[None, :])
+    w_x, w_y = op.loads(F)
+    return {"w_x": w_x, "w_y": w_y, "pf_force": F[:, op.pf_contact]}
 
 
 def _result(net, op, settings, tracer, timings, traces, snaps, acc, names) -> FNERun:
@@ -374,7 +395,7 @@ def _result(net, op, settings, tracer, timings, traces, snaps, acc, names) -> FN
 
 def _isostatic(net, op, settings, tracer, timings) -> FNERun:
     """k = 0: the DEM's state is the only one (no chain, zero spread)."""
-    timings.update(basis=0.0, start=0.0, sampling=0.0)
+    timings.update(basis=0.0, start=0.0, sampling=0.0, centre=0.0)
     tr = np.broadcast_to(tracer(net.dem_force), (1, 1, len(tracer.names))).copy()
     snaps = [(0, 0, net.dem_force.copy())]
     acc = [net.dem_force.copy(), net.dem_force**2, 1]
@@ -389,6 +410,7 @@ def _isostatic(net, op, settings, tracer, timings) -> FNERun:
         acc,
         ["dem"],
     )
+    run.centre = {**_centre(net, op, net.dem_force), "decrement": np.zeros(1)}
     run.diagnostics = {
         n: {
             "mean": float(v),

@@ -11,6 +11,12 @@ yardstick "is the DEM a typical member") and the Monte Carlo error of the mean
 (:func:`edwards.fne.diagnostics.summary` over the members arranged by chain: integrated
 autocorrelation, split-R-hat, ESS).
 
+The analytic centre of every packing's polytope (the maximiser of :math:`\sum_m \ln f_m`,
+another point measure on the same set of force states) is fitted the same way, as one member
+(``centre``): the yardstick asks whether the test tells it from the flat measure. Every
+member's value is kept (``members``) so that a consumer can measure the correlations between
+populations (they share one network).
+
 The polytope's freedom: per network contact the force's sd over the kept sweeps against its
 mean (:math:`\overline{\mathrm{sd}(f)}/\bar f`), per grain the sd of t over the snapshots
 against the population's :math:`\langle t\rangle_Z`.
@@ -40,9 +46,10 @@ PF_FEATURES = ("p0", "peak", "tail_slope")
 MIN_GRAINS = 20
 
 
-def _pooled(runs: Sequence[FNERun]):
-    """(z (G,), w_x (S, G), w_y (S, G), pf (S, P)) of the kept non-rattlers of every run."""
-    n = {r.snapshots["w_x"].shape[0] for r in runs}
+def _pooled(runs: Sequence[FNERun], part: str = "snapshots"):
+    """(z (G,), w_x (S, G), w_y (S, G), pf (S, P)) of the kept non-rattlers of every run, of
+    its snapshots (``part="snapshots"``) or of its analytic centre (``"centre"``, S = 1)."""
+    n = {getattr(r, part)["w_x"].shape[0] for r in runs}
     if len(n) != 1:
         raise ValueError(
             f"the packings' FNE files hold different numbers of snapshots {n}: "
@@ -50,9 +57,9 @@ def _pooled(runs: Sequence[FNERun]):
         )
     keep = [~r.grains["rattler"] for r in runs]
     z = np.concatenate([r.grains["z"][k] for r, k in zip(runs, keep)])
-    wx = np.concatenate([r.snapshots["w_x"][:, k] for r, k in zip(runs, keep)], axis=1)
-    wy = np.concatenate([r.snapshots["w_y"][:, k] for r, k in zip(runs, keep)], axis=1)
-    pf = np.concatenate([r.snapshots["pf_force"] for r in runs], axis=1)
+    wx = np.concatenate([getattr(r, part)["w_x"][:, k] for r, k in zip(runs, keep)], axis=1)
+    wy = np.concatenate([getattr(r, part)["w_y"][:, k] for r, k in zip(runs, keep)], axis=1)
+    pf = np.concatenate([getattr(r, part)["pf_force"] for r in runs], axis=1)
     return z, wx, wy, pf
 
 
@@ -104,8 +111,10 @@ def summarise(runs: Sequence[FNERun], seeds: Sequence[int]) -> dict:
     """The JSON-able summary of the scene's FNE: per quantity and population the members'
     mean, sd, Monte Carlo error, tau_int (snapshots), split R-hat, ESS and the mean of each
     chain's members (``by_chain``, in the order of ``chain_starts``: where chain c of every
-    packing started); the freedom; per packing the network, the cost by phase and the traced
-    scalars' convergence."""
+    packing started); every member's value (``members``: name -> (S,) list, members ordered
+    by chain, then sweep); the analytic centre's values (``centre``: name -> value; None
+    when a packing's file does not hold its centre); the freedom; per packing the network,
+    the cost by phase and the traced scalars' convergence."""
     z, wx, wy, pf = _pooled(runs)
     chain = runs[0].snapshots["chain"]
     values = member_values(z, wx, wy, pf)
@@ -119,6 +128,12 @@ def summarise(runs: Sequence[FNERun], seeds: Sequence[int]) -> dict:
             )
             # the members' mean of each chain (chains ordered as ``chain_starts``)
             numbers[name]["by_chain"] = [float(v) for v in _by_chain(x, chain).mean(axis=1)]
+    centre = None
+    if all(r.centre for r in runs):
+        centre = {
+            name: float(v[0]) if np.isfinite(v[0]) else None
+            for name, v in member_values(*_pooled(runs, "centre")).items()
+        }
     packings = [
         {
             "seed": int(s),
@@ -143,6 +158,12 @@ def summarise(runs: Sequence[FNERun], seeds: Sequence[int]) -> dict:
             "move": st.move,
         },
         "numbers": numbers,
+        "members": {name: [float(v) for v in values[name]] for name in numbers},
+        "centre": centre,
+        # the largest Newton decrement a packing's centre was left at (None: no centre)
+        "centre_decrement": (
+            max(float(r.centre.get("decrement", [np.nan])[0]) for r in runs) if centre else None
+        ),
         "freedom": freedom(runs),
         "packings": packings,
     }

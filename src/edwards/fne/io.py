@@ -13,13 +13,17 @@ the network's ``n_nonrattlers``, ``n_contacts``, ``n_wall_contacts``, ``n_rows``
 (``hit_and_run`` or ``billiard``; absent in older files: ``hit_and_run``), ``billiard_length``,
 ``billiard_cap``, ``billiard_cache`` (absent in older files: the defaults); ``starts``
 (JSON list), ``seconds_<phase>`` (CPU seconds of ``matrix``, ``basis``, ``start``,
-``sampling``), ``diagnostics`` (JSON: per traced scalar mean, sd,
-tau_int in sweeps, split R-hat, ESS, Monte Carlo error, over the kept sweeps).
+``sampling``, ``centre``; a phase absent in older files: 0), ``diagnostics`` (JSON: per
+traced scalar mean, sd, tau_int in sweeps, split R-hat, ESS, Monte Carlo error, over the kept
+sweeps).
 
 Datasets: ``grains/{grain, z, rattler, dem_w_x, dem_w_y}`` (G,) the kept grains in the tables'
 order; ``snapshots/{w_x, w_y}`` (S, G), ``snapshots/pf_force`` (S, P), ``snapshots/{chain,
 sweep}`` (S,); ``contacts/{mean, sd}`` (M,) per network contact over the kept sweeps;
-``traces`` (chains, sweeps, Q) with attribute ``names``.
+``traces`` (chains, sweeps, Q) with attribute ``names``; ``centre/{w_x, w_y}`` (1, G),
+``centre/pf_force`` (1, P) and ``centre/decrement`` (1,): the same at the analytic centre of
+the polytope (the maximiser of the sum of ln f, and the Newton decrement it was left at; the
+DEM's state when k = 0; absent in older files: not read).
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from ..formats import h5io
 from .chains import FNERun, FNESettings
 
 FORMAT_VERSION = 1
-PHASES = ("matrix", "basis", "start", "sampling")
+PHASES = ("matrix", "basis", "start", "sampling", "centre")
 _DATA = {
     "grains/grain": ("", "packing index of each kept grain (the tables' order)"),
     "grains/z": ("", "counted contacts of the grain (the packing's z)"),
@@ -55,6 +59,13 @@ _DATA = {
     ),
     "traces": ("1", "traced scalars after every sweep (chains, sweeps, quantities)"),
 }
+#: Datasets of the analytic centre (absent in files written before it was stored).
+_CENTRE = {
+    "centre/w_x": ("k length", "w_x of every kept grain at the polytope's analytic centre"),
+    "centre/w_y": ("k length", "w_y of every kept grain at the polytope's analytic centre"),
+    "centre/pf_force": ("k length", "forces of the P_f rows at the polytope's analytic centre"),
+    "centre/decrement": ("1", "Newton decrement at which the analytic centre was left"),
+}
 
 
 class FNEFormatError(ValueError):
@@ -70,6 +81,11 @@ def _array(run: FNERun, name: str):
     return getattr(run, group)[leaf]
 
 
+def _names(run: FNERun) -> dict:
+    """The datasets ``run`` writes: every one of :data:`_DATA`, the centre's when it has one."""
+    return {**_DATA, **(_CENTRE if run.centre else {})}
+
+
 def write_fne(
     run: FNERun,
     path,
@@ -81,7 +97,7 @@ def write_fne(
 ) -> None:
     """Write ``run`` atomically to ``path`` (an interrupted write leaves no file)."""
     with h5io.create_file(path) as f:
-        for name, (units, doc) in _DATA.items():
+        for name, (units, doc) in _names(run).items():
             ds = h5io.write_dataset(
                 f.require_group(name.rpartition("/")[0] or "/"),
                 name.rpartition("/")[2],
@@ -137,7 +153,8 @@ def read_fne(path) -> FNERun:
         h5io.format_version(f, path, FNEFormatError, FORMAT_VERSION)
         h5io.check_seal(f, path, FNEFormatError)
         a = dict(f.attrs)
-        d = {n: h5io.read_dataset(f, n, path=path, error=FNEFormatError) for n in _DATA}
+        names_here = {**_DATA, **{n: v for n, v in _CENTRE.items() if n in f}}
+        d = {n: h5io.read_dataset(f, n, path=path, error=FNEFormatError) for n in names_here}
         names = json.loads(f["traces"].attrs["names"])
     net = {
         k: a[k].item() if hasattr(a[k], "item") else a[k]
@@ -171,7 +188,7 @@ def read_fne(path) -> FNERun:
     run = FNERun(
         net,
         settings,
-        {ph: float(a[f"seconds_{ph}"]) for ph in PHASES},
+        {ph: float(a.get(f"seconds_{ph}", 0.0)) for ph in PHASES},
         names,
         d["traces"],
         json.loads(a["diagnostics"]),
@@ -180,6 +197,7 @@ def read_fne(path) -> FNERun:
         d["contacts/mean"],
         d["contacts/sd"],
         json.loads(a["starts"]),
+        {k.split("/")[1]: d[k] for k in d if k.startswith("centre/")},
     )
     run.attrs = a
     return run

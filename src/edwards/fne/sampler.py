@@ -61,6 +61,10 @@ CENTRE_ITERATIONS = 40
 CENTRE_DECREMENT = 1e-8
 #: Full Hessians computed before the centre's Newton steps reuse the last one.
 CENTRE_HESSIANS = 4
+#: The converged analytic centre (:func:`converged_centre`, the FNE's point measure of
+#: comparison): full Newton steps, at most this many, to this Newton decrement.
+CONVERGED_ITERATIONS = 100
+CONVERGED_DECREMENT = 1e-12
 #: Fraction of the chord to the boundary at which the near-boundary start sits.
 NEAR_BOUNDARY = 0.99
 #: Weight of the diagonal in the shrunk pilot covariance, (1 - w) C + w diag(C).
@@ -188,6 +192,32 @@ def analytic_centre(f0, B, *, source: str = "<packing>"):
         if dec < CENTRE_DECREMENT and step == 1.0:
             break
     return f, np.tril(sla.cho_factor(_hessian(B, f), lower=True)[0])
+
+
+def converged_centre(f0, B, *, source: str = "<packing>") -> tuple[np.ndarray, dict]:
+    r"""(f_c (M,), info): the analytic centre of :math:`\{f_0 + B x \ge 0\}`, the maximiser
+    of :math:`\sum_m \ln f_m` over the polytope, to a Newton decrement
+    :math:`g^\top H^{-1} g` below :data:`CONVERGED_DECREMENT` (g = :math:`B^\top f^{-1}`,
+    H = :math:`B^\top \mathrm{diag}(f^{-2}) B`, a full Hessian every step; damped as in
+    :func:`analytic_centre`, whose reused Hessian leaves a frame centre that need not be
+    converged: any interior point rounds the frame, but a point measure needs its own point).
+    ``info``: ``iterations``, ``decrement`` (the last), ``converged``. Costs M k^2 per step."""
+    f = np.array(f0, np.float64)
+    if not np.all(f > 0):
+        raise NetworkError(
+            f"{source}: the start of the analytic centre is not strictly "
+            f"positive (min f = {f.min():.3g}): empty interior"
+        )
+    dec, it = np.inf, 0
+    for it in range(1, CONVERGED_ITERATIONS + 1):
+        g = B.T @ (1.0 / f)
+        dx = sla.cho_solve(sla.cho_factor(_hessian(B, f), lower=True), g)
+        dec = float(g @ dx)
+        if dec < CONVERGED_DECREMENT:
+            break
+        d = B @ dx
+        f = f + min(1.0, 0.9 * _max_step(f, d)) * d
+    return f, {"iterations": it, "decrement": dec, "converged": bool(dec < CONVERGED_DECREMENT)}
 
 
 def rounded_directions(B, L) -> np.ndarray:

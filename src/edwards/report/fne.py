@@ -311,7 +311,7 @@ def render(sec: Mapping) -> list[str]:
         + ").",
         "",
         f"| seed | N | M | k | max R̂ | max τ_int ({unit}) | min ESS | CPU s: matrix, "
-        "basis, start, sampling |",
+        "basis, start, sampling, centre |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for c in sec["convergence"]:
@@ -320,7 +320,8 @@ def render(sec: Mapping) -> list[str]:
         L.append(
             f"| {c['seed']} | {n['n_nonrattlers']} | {n['n_contacts']} | {n['k']} | "
             f"{c['max_rhat']:.3f} | {c['max_tau']:.1f} | {ess} | "
-            f"{s['matrix']:.1f}, {s['basis']:.1f}, {s['start']:.1f}, {s['sampling']:.1f} |"
+            f"{s['matrix']:.1f}, {s['basis']:.1f}, {s['start']:.1f}, {s['sampling']:.1f}, "
+            f"{s.get('centre', 0.0):.1f} |"
         )
     if any(c["max_rhat"] > 1.1 for c in sec["convergence"]):
         L += [

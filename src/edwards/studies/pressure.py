@@ -43,6 +43,7 @@ import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+import scipy.linalg as sla
 from scipy import optimize, stats
 
 from ..base import paper
@@ -72,6 +73,8 @@ QUANTITIES = (
 )
 #: Theory modes by coordination number shown beside the DEM and the FNE.
 THEORY_MODES = ("full_by_z", "dem_p_by_z")
+#: The protocol of the scenes of ``pressures`` (the base's packing protocol).
+DEFAULT_PROTOCOL = "default"
 
 
 class PressureError(ConfigError):
@@ -102,14 +105,49 @@ def _owners(scenes: Mapping, base_name: str) -> list[tuple[str, Mapping]]:
     ]
 
 
+def _scene_at(base: Mapping, common: Mapping, own: Mapping, loading: str, where: str) -> dict:
+    """The base with the common and the entry's overrides (``theory`` and ``fit`` merged key by
+    key, the entry's last) and ``loadings = [loading]``."""
+    merged = {**common, **own}
+    for sub in ("theory", "fit"):
+        if sub in common and sub in own:
+            merged[sub] = {**common[sub], **own[sub]}
+    sc = apply_overrides(base, merged, where=where)
+    sc["loadings"] = [loading]
+    return sc
+
+
+def _protocol_entry(item, i: int, pressures: Sequence[float]) -> tuple[str, dict]:
+    """(name, overrides with ``pressure``) of one ``protocols`` entry; its pressure must be one
+    of the study's (the comparison is at equal pressure)."""
+    where = f"pressure.protocols[{i}]"
+    if not isinstance(item, Mapping) or not isinstance(item.get("name"), str):
+        raise PressureError(f"{where} = {item!r}: need a mapping with a name and a pressure")
+    own = dict(item)
+    name = own.pop("name")
+    if not name or name == DEFAULT_PROTOCOL or not name.replace("_", "").isalnum():
+        raise PressureError(
+            f"{where}: name = {name!r}: need letters, digits and _ (not {DEFAULT_PROTOCOL!r})"
+        )
+    own = _entry(own, i)
+    if not any(math.isclose(own["pressure"], p, rel_tol=1e-12) for p in pressures):
+        raise PressureError(
+            f"{where} ({name}): pressure = {own['pressure']:g} is not one of the study's "
+            f"pressures {[float(p) for p in pressures]}: a protocol is compared at equal pressure"
+        )
+    return name, own
+
+
 def plan(block: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
     """Generated scenes and the study's rows (module docstring).
 
     ``block``: the validated ``pressure:`` block (``base``, ``loading``, ``common``,
-    ``pressures``); ``scenes``: every scene so far (the base and any generated ones, which
-    may be reused). Returns ``(new_scenes, rows)``: ``new_scenes`` {name: scene} to add;
-    ``rows`` one per pressure, sorted by pressure: ``pressure``, ``scene``, ``index``.
-    Raises :class:`PressureError` naming the entry.
+    ``pressures``, ``protocols``); ``scenes``: every scene so far (the base and any generated
+    ones, which may be reused). Returns ``(new_scenes, rows)``: ``new_scenes`` {name: scene}
+    to add; ``rows`` one per pressure, sorted by pressure (``pressure``, ``scene``,
+    ``index``, ``protocol`` = :data:`DEFAULT_PROTOCOL`), then one per protocol entry
+    (``protocol`` its name, scene ``pressure_p1e-03_<name>``). Raises :class:`PressureError`
+    naming the entry.
     """
     base_name = block["base"]
     if base_name not in scenes:
@@ -121,16 +159,11 @@ def plan(block: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
     items = list(block.get("pressures") or [])
     if len(items) < 2:
         raise PressureError(f"pressure.pressures = {items!r}: need at least 2 pressures")
-    new, rows = {}, []
+    new, rows, at = {}, [], {}
     for i, item in enumerate(items):
         own = _entry(item, i)
         where = f"pressure.pressures[{i}] (p = {own['pressure']:g})"
-        merged = {**common, **own}
-        for sub in ("theory", "fit"):
-            if sub in common and sub in own:
-                merged[sub] = {**common[sub], **own[sub]}
-        sc = apply_overrides(base, merged, where=where)
-        sc["loadings"] = [block["loading"]]
+        sc = _scene_at(base, common, own, block["loading"], where)
         if sc == {**base, "loadings": sc["loadings"]} and block["loading"] in base["loadings"]:
             name = base_name
         else:
@@ -140,9 +173,27 @@ def plan(block: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
             sc.pop("packings_from", None)
             sc.pop("tables_from", None)
             new[name] = sc
-        rows.append({"pressure": own["pressure"], "scene": name, "index": i})
+        at[own["pressure"]] = sc
+        rows.append(
+            {"pressure": own["pressure"], "scene": name, "index": i, "protocol": DEFAULT_PROTOCOL}
+        )
+    rows.sort(key=lambda r: r["pressure"])
+    for i, item in enumerate(block.get("protocols") or []):
+        label, own = _protocol_entry(item, i, list(at))
+        where = f"pressure.protocols[{i}] ({label})"
+        sc = _scene_at(base, common, own, block["loading"], where)
+        sc.pop("packings_from", None)
+        sc.pop("tables_from", None)
+        ref = next(v for p, v in at.items() if math.isclose(p, own["pressure"], rel_tol=1e-12))
+        if sc == ref:
+            raise PressureError(f"{where}: the same scene as the study's at this pressure")
+        name = f"{scene_name(own['pressure'])}_{label}"
+        if name in new:
+            raise PressureError(f"{where}: protocol {label!r} is listed twice")
+        new[name] = sc
+        rows.append({"pressure": own["pressure"], "scene": name, "index": i, "protocol": label})
     assign_reuse(base_name, base, new, others=_owners(scenes, base_name))
-    return new, sorted(rows, key=lambda r: r["pressure"])
+    return new, rows
 
 
 # ----------------------------------------------------------------------------- <Z> - 4 vs p
@@ -264,14 +315,18 @@ def rows_at_pressure(
     fne: Mapping | None,
     theory: Mapping[str, Mapping],
     zs: Sequence[int] = Z_POPULATIONS,
+    protocol: str = DEFAULT_PROTOCOL,
 ) -> list[dict]:
     """One record per (Z, quantity) at one pressure (module docstring).
 
     ``dem_fits``: the scene's ``dem_fits.json`` mapping; ``fne``: its ``fne/summary.json``
-    mapping (None: no FNE); ``theory`` {mode: :func:`mixture_values`}.
+    mapping (None: no FNE); ``theory`` {mode: :func:`mixture_values`}; ``protocol`` the
+    packing protocol's label. ``centre`` and ``zscore_centre``: the analytic centre's value
+    and its z against the FNE (None when the summary has no centre).
     """
     mean_z = float(dem_fits["mean_Z_nonrattler"])
     nums = (fne or {}).get("numbers", {})
+    centre = (fne or {}).get("centre") or {}
     out = []
     for key, group, est, fkey, _, _, paper_of in QUANTITIES:
         for z in zs:
@@ -279,6 +334,7 @@ def rows_at_pressure(
             f = nums.get(f"{fkey}_{z}") or {}
             rec = {
                 "scene": scene,
+                "protocol": protocol,
                 "pressure": float(pressure),
                 "mean_Z": mean_z,
                 "dZ": mean_z - 4.0,
@@ -295,6 +351,8 @@ def rows_at_pressure(
                 "paper": paper_of(z),
             }
             rec["zscore"] = z_value(dem, rec["fne_mean"], rec["fne_sd"])
+            rec["centre"] = finite(centre.get(f"{fkey}_{z}"))
+            rec["zscore_centre"] = z_value(rec["centre"], rec["fne_mean"], rec["fne_sd"])
             for mode in THEORY_MODES:
                 rec[mode] = (theory.get(mode) or {}).get(int(z), {}).get(key)
             out.append(rec)
@@ -302,25 +360,157 @@ def rows_at_pressure(
 
 
 def chi_square(records: Sequence[Mapping]) -> list[dict]:
-    """Per (pressure, quantity): chi2 = sum of z^2 over Z (fixed-by-fabric rows and rows
+    """Per (scene, quantity): chi2 = sum of z^2 over Z (fixed-by-fabric rows and rows
     without a z left out), dof, the p-value (``scipy.stats.chi2.sf``), the Z's used.
     Assumes the populations' z's independent (module docstring)."""
     groups: dict = {}
     for r in records:
         if r["zscore"] is None or r["fixed_by_fabric"]:
             continue
-        groups.setdefault((r["pressure"], r["quantity"]), []).append(r)
+        groups.setdefault((r["pressure"], r["scene"], r["quantity"]), []).append(r)
     out = []
-    for (p, q), rs in sorted(groups.items()):
+    for (p, scene, q), rs in sorted(groups.items()):
         chi2 = float(sum(r["zscore"] ** 2 for r in rs))
         out.append(
             {
                 "pressure": p,
+                "scene": scene,
+                "protocol": rs[0]["protocol"],
                 "quantity": q,
                 "chi2": chi2,
                 "dof": len(rs),
                 "p_value": float(stats.chi2.sf(chi2, len(rs))),
                 "zs": [r["z"] for r in rs],
+            }
+        )
+    return out
+
+
+def typicality(d, members, *, n_eff: float | None = None, level: float = 0.95) -> dict:
+    r"""Is a point d away from the FNE mean a typical member? Hotelling's test of one new
+    observation against the members' mean and covariance.
+
+    ``d`` (q,): point minus the members' mean per population; ``members`` (S, q): the members'
+    values (their sample covariance :math:`\hat\Sigma` carries the correlations between
+    populations, which share one contact network); ``n_eff``: the effective number of
+    independent members (the members are autocorrelated along their chains; default S).
+
+    .. math::  D^2 = d^\top \hat\Sigma^{-1} d, \qquad
+               F = \frac{n}{n+1}\,\frac{n-q}{q(n-1)}\,D^2 \sim F(q, n-q)
+
+    for a point drawn from the members' (Gaussian) distribution, n = ``n_eff``. Returns
+    ``d2``, ``p_value`` (``scipy.stats.f.sf``), ``critical`` (the D^2 at which p = 1 -
+    ``level``: the threshold, from the data), ``n``, ``dim`` and ``max_abs_corr`` (the largest
+    correlation between two populations); p_value and critical None when n <= q or the
+    covariance is singular.
+    """
+    d = np.asarray(d, np.float64)
+    X = np.asarray(members, np.float64)
+    q = int(d.size)
+    n = float(X.shape[0] if n_eff is None else min(float(n_eff), X.shape[0]))
+    out = {"d2": None, "p_value": None, "critical": None, "n": n, "dim": q, "max_abs_corr": None}
+    if q == 0 or X.shape[0] < 2 or X.shape[1] != q:
+        return out
+    C = np.atleast_2d(np.cov(X, rowvar=False))
+    sd = np.sqrt(np.diag(C))
+    if not np.all(sd > 0):
+        return out
+    R = C / np.outer(sd, sd)
+    out["max_abs_corr"] = float(np.max(np.abs(R - np.eye(q)))) if q > 1 else 0.0
+    try:
+        d2 = float(d @ sla.solve(C, d, assume_a="pos"))
+    except (sla.LinAlgError, ValueError):
+        return out
+    out["d2"] = d2
+    if n <= q + 0.5:
+        return out
+    scale = n / (n + 1.0) * (n - q) / (q * (n - 1.0))
+    out["p_value"] = float(stats.f.sf(scale * d2, q, n - q))
+    out["critical"] = float(stats.f.ppf(level, q, n - q) / scale)
+    return out
+
+
+def correlated_tests(records: Sequence[Mapping], fne: Mapping[str, Mapping | None]) -> list[dict]:
+    """Per (scene, quantity): :func:`typicality` of the DEM and of the analytic centre, over
+    the populations with a z (fixed-by-fabric rows left out), with the members of
+    ``fne[scene]`` (an ``fne/summary.json`` mapping with ``members``) and n_eff the smallest
+    ESS of those populations' numbers. Scenes without members are left out."""
+    fkeys = {q[0]: q[3] for q in QUANTITIES}
+    groups: dict = {}
+    for r in records:
+        if r["zscore"] is None or r["fixed_by_fabric"]:
+            continue
+        groups.setdefault((r["pressure"], r["scene"], r["quantity"]), []).append(r)
+    out = []
+    for (p, scene, q), rs in sorted(groups.items()):
+        summary = fne.get(scene) or {}
+        names = [f"{fkeys[q]}_{r['z']}" for r in rs]
+        members = summary.get("members") or {}
+        if not all(n in members for n in names):
+            continue
+        X = np.array([members[n] for n in names]).T
+        ess = [float(summary["numbers"][n].get("ess", X.shape[0])) for n in names]
+        n_eff = min([X.shape[0], *(e for e in ess if math.isfinite(e))])
+        rec = {
+            "pressure": p,
+            "scene": scene,
+            "protocol": rs[0]["protocol"],
+            "quantity": q,
+            "zs": [r["z"] for r in rs],
+            "dem": typicality([r["dem"] - r["fne_mean"] for r in rs], X, n_eff=n_eff),
+        }
+        have_centre = all(r["centre"] is not None for r in rs)
+        rec["centre"] = (
+            typicality([r["centre"] - r["fne_mean"] for r in rs], X, n_eff=n_eff)
+            if have_centre
+            else None
+        )
+        out.append(rec)
+    return out
+
+
+def protocol_comparison(records: Sequence[Mapping]) -> list[dict]:
+    """Per non-default protocol, Z and quantity: the DEM's value against the default
+    protocol's at the same pressure, the difference and its z (standard errors from the 95%
+    intervals, half width / 1.96, the two sets of packings independent); None where a value
+    or an interval is missing."""
+    ref = {
+        (r["pressure"], r["quantity"], r["z"]): r
+        for r in records
+        if r["protocol"] == DEFAULT_PROTOCOL
+    }
+    out = []
+    for r in records:
+        if r["protocol"] == DEFAULT_PROTOCOL:
+            continue
+        b = ref.get((r["pressure"], r["quantity"], r["z"]))
+        if b is None:
+            continue
+        vals = (r["dem"], r["dem_lo"], r["dem_hi"], b["dem"], b["dem_lo"], b["dem_hi"])
+        diff = zd = None
+        if all(v is not None for v in vals):
+            se = math.hypot(r["dem_hi"] - r["dem_lo"], b["dem_hi"] - b["dem_lo"]) / (
+                2 * 1.959963984540054
+            )
+            diff = r["dem"] - b["dem"]
+            zd = diff / se if se > 0 else None
+        out.append(
+            {
+                "pressure": r["pressure"],
+                "protocol": r["protocol"],
+                "scene": r["scene"],
+                "default_scene": b["scene"],
+                "quantity": r["quantity"],
+                "z": r["z"],
+                "fixed_by_fabric": r["fixed_by_fabric"],
+                "default": b["dem"],
+                "default_ci": [b["dem_lo"], b["dem_hi"]],
+                "other": r["dem"],
+                "other_ci": [r["dem_lo"], r["dem_hi"]],
+                "difference": diff,
+                "z_difference": zd,
+                "zscore_default": b["zscore"],
+                "zscore_other": r["zscore"],
             }
         )
     return out
@@ -370,11 +560,13 @@ def extrapolate(x, y, lo, hi, *, level: float = 0.95) -> dict:
 
 
 def limits(records: Sequence[Mapping]) -> list[dict]:
-    """Per (Z, quantity): :func:`extrapolate` of the DEM against <Z> - 4 over the pressures,
-    the paper's value and whether it lies inside the interval (None if no interval)."""
+    """Per (Z, quantity): :func:`extrapolate` of the DEM against <Z> - 4 over the pressures
+    (the default protocol's scenes), the paper's value and whether it lies inside the
+    interval (None if no interval)."""
     groups: dict = {}
     for r in records:
-        groups.setdefault((r["quantity"], r["z"]), []).append(r)
+        if r["protocol"] == DEFAULT_PROTOCOL:
+            groups.setdefault((r["quantity"], r["z"]), []).append(r)
     out = []
     for (q, z), every in sorted(groups.items()):
         rs = [r for r in every if r["dem"] is not None]
@@ -435,13 +627,21 @@ def pressure_summary(
     packings: Sequence[Mapping],
     seconds: Mapping[str, float],
 ) -> dict:
-    """One record per pressure: scene, sizes, <Z>, the crystallisation flags, the FNE's
-    estimated and measured null-space dimension and memory, and the job seconds by rule."""
+    """One record per pressure: scene, protocol, sizes, <Z>, the crystallisation flags, the
+    FNE's estimated and measured null-space dimension and memory, its largest split R-hat
+    (every packing's traced scalars) and CPU seconds, and the job seconds by rule."""
     nets = [p["network"] for p in (fne or {}).get("packings", [])]
+    rhat = [
+        finite(d.get("rhat"))
+        for p in (fne or {}).get("packings", [])
+        for d in (p.get("convergence") or {}).values()
+    ]
+    rhat = [v for v in rhat if v is not None]
     est = row.get("estimate") or {}
     return {
         "pressure": row["pressure"],
         "scene": row["scene"],
+        "protocol": row.get("protocol", DEFAULT_PROTOCOL),
         "n_grains": row["n_grains"],
         "n_seeds": len(row["seeds"]),
         "force_tolerance": row["force_tolerance"],
@@ -459,6 +659,12 @@ def pressure_summary(
             float(np.mean([n["k"] / n["n_nonrattlers"] for n in nets])) if nets else None
         ),
         "contact_sd_over_mean": ((fne or {}).get("freedom") or {}).get("contact_sd_over_mean"),
+        "fne_max_rhat": max(rhat) if rhat else None,
+        "fne_cpu_s": (
+            float(sum(sum((p.get("seconds") or {}).values()) for p in fne["packings"]))
+            if fne and fne.get("packings")
+            else None
+        ),
         **{f"time_{k}_s": v for k, v in sorted(seconds.items())},
     }
 
@@ -476,16 +682,26 @@ def study(
     {"dem_fits": mapping, "fne": mapping or None, "theory": {mode: :func:`mixture_values`},
     "mean_z": {seed: <Z>} (:func:`packing_mean_z`), "packings": [attrs], "seconds":
     {rule: s}}}. Returns ``records`` (per pressure, Z, quantity), ``pressures`` (per
-    pressure), ``chi2``, ``limits``, ``power_law``.
+    pressure), ``chi2``, ``typicality`` (:func:`correlated_tests`), ``protocols``
+    (:func:`protocol_comparison`), ``limits`` and ``power_law`` (both of the default
+    protocol's rows only).
     """
     records, summaries = [], []
     for r in rows:
         d = inputs[r["scene"]]
-        records += rows_at_pressure(r["scene"], r["pressure"], d["dem_fits"], d["fne"], d["theory"])
+        records += rows_at_pressure(
+            r["scene"],
+            r["pressure"],
+            d["dem_fits"],
+            d["fne"],
+            d["theory"],
+            protocol=r.get("protocol", DEFAULT_PROTOCOL),
+        )
         summaries.append(pressure_summary(r, d["dem_fits"], d["fne"], d["packings"], d["seconds"]))
+    main = [r for r in rows if r.get("protocol", DEFAULT_PROTOCOL) == DEFAULT_PROTOCOL]
     fit = fit_power_law(
-        [r["pressure"] for r in rows],
-        [list(inputs[r["scene"]]["mean_z"].values()) for r in rows],
+        [r["pressure"] for r in main],
+        [list(inputs[r["scene"]]["mean_z"].values()) for r in main],
         n_bootstrap=n_bootstrap,
         seed=seed,
     )
@@ -493,6 +709,10 @@ def study(
         "records": records,
         "pressures": summaries,
         "chi2": chi_square(records),
+        "typicality": correlated_tests(
+            records, {r["scene"]: inputs[r["scene"]]["fne"] for r in rows}
+        ),
+        "protocols": protocol_comparison(records),
         "limits": limits(records),
         "power_law": fit,
     }
@@ -510,9 +730,7 @@ def _ci(lo, hi) -> str:
     return "–" if lo is None or hi is None else f"[{lo:.3g}, {hi:.3g}]"
 
 
-def markdown(result: Mapping) -> str:
-    """The study as Markdown: the power law, per pressure the state and the flags, per
-    (pressure, Z) the numbers, the chi-squares and the p -> 0 limits."""
+def _md_pressures(result: Mapping) -> list[str]:
     f = result["power_law"]
     L = [
         "# The answer across pressure",
@@ -521,51 +739,103 @@ def markdown(result: Mapping) -> str:
         f"{_ci(*f['a_ci'])}; curve_fit ± {f['a_se']:.2g}), A = {f['A']:.3g} "
         f"{_ci(*f['A_ci'])}; O'Hern et al. (2003): a = 1/2.",
         "",
-        "| p | scene | N × seeds | <Z> | <Z> − 4 | Z=6 fraction | crystallised | k (est.) | "
-        "k (measured) | FNE GB (est.) | contact sd/mean |",
-        "|" + "---|" * 11,
+        "| p | scene | protocol | N × seeds | <Z> | <Z> − 4 | Z=6 fraction | crystallised | "
+        "k (est.) | k (measured) | FNE GB (est.) | contact sd/mean | FNE max R̂ | FNE CPU s |",
+        "|" + "---|" * 14,
     ]
     for s in result["pressures"]:
         L.append(
-            f"| {s['pressure']:g} | {s['scene']} | {s['n_grains']} × {s['n_seeds']} | "
+            f"| {s['pressure']:g} | {s['scene']} | {s.get('protocol', DEFAULT_PROTOCOL)} | "
+            f"{s['n_grains']} × {s['n_seeds']} | "
             f"{s['mean_Z']:.4f} | {s['dZ']:.4f} | {_c(s['z6_fraction'])} | "
             f"{_c(s['crystallised'])} | {_c(s['k_estimate'])} | {_c(s['k_measured'])} | "
-            f"{_c(s['fne_gb_estimate'], '.2f')} | {_c(s['contact_sd_over_mean'])} |"
+            f"{_c(s['fne_gb_estimate'], '.2f')} | {_c(s['contact_sd_over_mean'])} | "
+            f"{_c(s.get('fne_max_rhat'), '.3f')} | {_c(s.get('fne_cpu_s'), '.0f')} |"
         )
-    L += [
+    return L
+
+
+def _md_records(result: Mapping) -> list[str]:
+    L = [
         "",
         "Per pressure and Z: DEM (95% interval), FNE mean ± Monte Carlo error "
-        "(member sd), z = (DEM − FNE) / member sd, the theory by Z and the paper "
-        "(sd(s): 1/Z; β (mle): 2Z − 4). sd(s) at Z = 3 is fixed by the fabric (†).",
+        "(member sd), z = (DEM − FNE) / member sd, the analytic centre of the same "
+        "polytopes and its z, the theory by Z and the paper (sd(s): 1/Z; β (mle): 2Z − 4). "
+        "sd(s) at Z = 3 is fixed by the fabric (†).",
         "",
-        "| p | quantity | Z | DEM | 95% | FNE | MC err | member sd | z | full_by_z | "
-        "dem_p_by_z | paper |",
-        "|" + "---|" * 12,
+        "| p | protocol | quantity | Z | DEM | 95% | FNE | MC err | member sd | z | centre | "
+        "z (centre) | full_by_z | dem_p_by_z | paper |",
+        "|" + "---|" * 15,
     ]
     for r in result["records"]:
         dagger = " †" if r["fixed_by_fabric"] else ""
         L.append(
-            f"| {r['pressure']:g} | {r['quantity']} | {r['z']}{dagger} | "
+            f"| {r['pressure']:g} | {r.get('protocol', DEFAULT_PROTOCOL)} | {r['quantity']} | "
+            f"{r['z']}{dagger} | "
             f"{_c(r['dem'], '.4g')} | {_ci(r['dem_lo'], r['dem_hi'])} | "
             f"{_c(r['fne_mean'], '.4g')} | {_c(r['fne_mc_error'], '.2g')} | "
             f"{_c(r['fne_sd'], '.2g')} | {_c(r['zscore'], '+.2f')} | "
+            f"{_c(r.get('centre'), '.4g')} | {_c(r.get('zscore_centre'), '+.2f')} | "
             f"{_c(r['full_by_z'], '.4g')} | {_c(r['dem_p_by_z'], '.4g')} | "
             f"{r['paper']:.4g} |"
         )
-    L += [
+    return L
+
+
+def _md_combined(result: Mapping) -> list[str]:
+    L = [
         "",
-        "Combined over Z (χ² = Σ z², one degree of freedom per Z, the populations' z's "
-        "taken as independent):",
+        "Combined over Z. Σ z²: the populations' z's taken as independent (χ², one degree of "
+        "freedom per Z). D²: Hotelling's test of one point against the FNE members with their "
+        "measured covariance between populations (n = the smallest ESS of the populations' "
+        "members; F(q, n − q)); a point is typical when its p ≥ 0.05, i.e. D² below the "
+        "printed 5% critical value. The analytic centre is tested the same way: where it is "
+        "not typical the test tells the flat measure from another measure on the same polytopes.",
         "",
-        "| p | quantity | χ² | dof | p-value | Z |",
-        "|---|---|---|---|---|---|",
+        "| p | protocol | quantity | Z | Σ z² | p (indep.) | D² DEM | p | D² centre | p | "
+        "5% critical D² | n | max abs corr |",
+        "|" + "---|" * 13,
     ]
-    for c in result["chi2"]:
+    chi = {(c["scene"], c["quantity"]): c for c in result["chi2"]}
+    for t in result.get("typicality", []):
+        c = chi.get((t["scene"], t["quantity"])) or {}
+        dm, ce = t["dem"], t.get("centre") or {}
         L.append(
-            f"| {c['pressure']:g} | {c['quantity']} | {c['chi2']:.3g} | {c['dof']} | "
-            f"{c['p_value']:.3g} | {c['zs']} |"
+            f"| {t['pressure']:g} | {t['protocol']} | {t['quantity']} | {t['zs']} | "
+            f"{_c(c.get('chi2'))} | {_c(c.get('p_value'))} | {_c(dm['d2'])} | "
+            f"{_c(dm['p_value'])} | {_c(ce.get('d2'))} | {_c(ce.get('p_value'))} | "
+            f"{_c(dm['critical'])} | {_c(dm['n'], '.0f')} | {_c(dm['max_abs_corr'], '.2f')} |"
         )
-    L += [
+    return L
+
+
+def _md_protocols(result: Mapping) -> list[str]:
+    rows = [r for r in result.get("protocols", []) if not r["fixed_by_fabric"]]
+    if not rows:
+        return []
+    L = [
+        "",
+        "Another protocol at the same pressure: the DEM's values of each protocol (95% "
+        "intervals), their difference and its z (standard errors from the intervals, the "
+        "packings independent), and each protocol's z against its own FNE.",
+        "",
+        "| p | protocol | quantity | Z | default | 95% | other | 95% | difference | z (diff.) | "
+        "z vs FNE (default) | z vs FNE (other) |",
+        "|" + "---|" * 12,
+    ]
+    for r in rows:
+        L.append(
+            f"| {r['pressure']:g} | {r['protocol']} | {r['quantity']} | {r['z']} | "
+            f"{_c(r['default'], '.4g')} | {_ci(*r['default_ci'])} | {_c(r['other'], '.4g')} | "
+            f"{_ci(*r['other_ci'])} | {_c(r['difference'], '+.3g')} | "
+            f"{_c(r['z_difference'], '+.2f')} | {_c(r['zscore_default'], '+.2f')} | "
+            f"{_c(r['zscore_other'], '+.2f')} |"
+        )
+    return L
+
+
+def _md_limits(result: Mapping) -> list[str]:
+    L = [
         "",
         "The limit p → 0: the DEM's values extrapolated linearly in <Z> − 4 to 0 "
         "(weighted; 95% interval, widened by the reduced χ² when above 1):",
@@ -580,4 +850,19 @@ def markdown(result: Mapping) -> str:
             f"{_c(e['slope'], '.3g')} | {_c(e['chi2'])}/{e['dof']} | "
             f"{_c(e['paper'], '.4g')} | {_c(e['paper_inside'])} |"
         )
+    return L
+
+
+def markdown(result: Mapping) -> str:
+    """The study as Markdown: the power law, per pressure the state, the flags and the FNE's
+    convergence, per (pressure, Z) the numbers, the combined tests (independent and with the
+    measured correlations, for the DEM and the analytic centre), the protocol comparison and
+    the p -> 0 limits."""
+    L = (
+        _md_pressures(result)
+        + _md_records(result)
+        + _md_combined(result)
+        + _md_protocols(result)
+        + _md_limits(result)
+    )
     return "\n".join(L) + "\n"

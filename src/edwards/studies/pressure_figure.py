@@ -5,9 +5,11 @@ stored in ``results/pressure/pressure.json``) into the tidy frame of exactly wha
 (columns of :data:`edwards.figures.plots.COLUMNS` plus ``z``, ``source``): panels sd(s) and
 beta (maximum likelihood) per Z against :math:`\langle Z\rangle - 4` -- the DEM with its
 95% interval (``yerr`` the half width), the FNE's mean (``yerr`` the member sd), ``full_by_z``,
-``dem_p_by_z`` and the paper's 1/Z and 2Z - 4 (drawn at x = 0) -- and the panel
-:math:`\langle Z\rangle - 4` against p with the fitted power law (source ``fit``).
-:func:`plot` draws that frame.
+``dem_p_by_z``, the analytic centre of the same polytopes (``centre``), the DEM of another
+packing protocol (``protocol``) and the paper's 1/Z and 2Z - 4 (drawn at x = 0) -- the panel
+:math:`\langle Z\rangle - 4` against p with the fitted power law (source ``fit``), and the
+network's freedom against p: the ensemble's contact force sd over its mean (``freedom``) and
+the null-space dimension per non-rattler k/N (``k_per_grain``). :func:`plot` draws that frame.
 """
 
 from __future__ import annotations
@@ -19,8 +21,14 @@ import pandas as pd
 
 from ..figures import plots
 
-PANELS = (("sd_s", "sd(s)"), ("beta", "β (mle)"), ("dZ", "<Z> − 4"))
-SOURCES = ("dem", "fne", "full_by_z", "dem_p_by_z", "paper")
+PANELS = (
+    ("sd_s", "sd(s)"),
+    ("beta", "β (mle)"),
+    ("dZ", "<Z> − 4"),
+    ("freedom", "the network's freedom"),
+)
+SOURCES = ("dem", "fne", "centre", "protocol", "full_by_z", "dem_p_by_z", "paper")
+DEFAULT_PROTOCOL = "default"
 
 
 def _row(panel, source, z, x, y, yerr=np.nan):
@@ -43,17 +51,26 @@ def figure_data(result: Mapping) -> pd.DataFrame:
         q, z, x = r["quantity"], r["z"], r["dZ"]
         lo, hi = r["dem_lo"], r["dem_hi"]
         half = 0.5 * (hi - lo) if lo is not None and hi is not None else np.nan
+        if r.get("protocol", DEFAULT_PROTOCOL) != DEFAULT_PROTOCOL:
+            out.append(_row(q, "protocol", z, x, r["dem"], half))
+            continue
         out.append(_row(q, "dem", z, x, r["dem"], half))
         out.append(_row(q, "fne", z, x, r["fne_mean"], r["fne_sd"]))
+        out.append(_row(q, "centre", z, x, r.get("centre")))
         for m in ("full_by_z", "dem_p_by_z"):
             out.append(_row(q, m, z, x, r[m]))
     for q, z in sorted({(r["quantity"], r["z"]) for r in result["records"]}):
         paper_v = next(r["paper"] for r in result["records"] if (r["quantity"], r["z"]) == (q, z))
         out.append(_row(q, "paper", z, 0.0, paper_v))
-    for s in result["pressures"]:
+    main = [
+        s for s in result["pressures"] if s.get("protocol", DEFAULT_PROTOCOL) == DEFAULT_PROTOCOL
+    ]
+    for s in main:
         out.append(_row("dZ", "dem", None, s["pressure"], s["dZ"]))
+        out.append(_row("freedom", "freedom", None, s["pressure"], s["contact_sd_over_mean"]))
+        out.append(_row("freedom", "k_per_grain", None, s["pressure"], s.get("k_per_grain")))
     f = result["power_law"]
-    ps = np.array([s["pressure"] for s in result["pressures"]], float)
+    ps = np.array([s["pressure"] for s in main], float)
     for p in np.geomspace(ps.min() / 2, ps.max() * 2, 30):
         out.append(_row("dZ", "fit", None, p, f["A"] * p ** f["a"]))
     return pd.DataFrame(out).astype({"y": float, "yerr": float})
@@ -62,6 +79,8 @@ def figure_data(result: Mapping) -> pd.DataFrame:
 _STYLE = {
     "dem": dict(marker="o", ls="-"),
     "fne": dict(marker="s", ls="none", mfc="white"),
+    "centre": dict(marker="x", ls="none"),
+    "protocol": dict(marker="D", ls="none", mfc="white"),
     "full_by_z": dict(marker="none", ls="--"),
     "dem_p_by_z": dict(marker="none", ls=":"),
     "paper": dict(marker="*", ls="none", ms=9),
@@ -81,7 +100,7 @@ def plot(fig, data: pd.DataFrame, result: Mapping) -> None:
                     continue
                 kw = dict(_STYLE[src])
                 lab = f"Z = {z}" if src == "dem" else None
-                if src in ("dem", "fne"):
+                if src in ("dem", "fne", "protocol"):
                     ax.errorbar(
                         g["x"],
                         g["y"],
@@ -113,12 +132,30 @@ def plot(fig, data: pd.DataFrame, result: Mapping) -> None:
     ax.set_xlabel("p")
     ax.set_ylabel("<Z> − 4")
     ax.legend(fontsize=7)
+    _freedom_panel(axes[3], data[data["panel"] == "freedom"])
     axes[0].legend(fontsize=7)
     fig.suptitle(
-        "DEM (filled, 95% intervals), FNE (open, ± member sd), full_by_z (dashed), "
-        "dem_p_by_z (dotted), paper 1/Z and 2Z − 4 (stars at 0)",
+        "DEM (filled circles, 95% intervals), FNE (open squares, ± member sd), analytic "
+        "centre (×), another protocol (open diamonds), full_by_z (dashed), dem_p_by_z "
+        "(dotted), paper 1/Z and 2Z − 4 (stars at 0)",
         fontsize=8,
     )
+
+
+def _freedom_panel(ax, d: pd.DataFrame) -> None:
+    """The network's freedom against p: contact force sd / mean and k / N."""
+    for src, style, label in (
+        ("freedom", "o-", "contact force sd / mean (FNE)"),
+        ("k_per_grain", "s--", "k / N (null-space dimension per non-rattler)"),
+    ):
+        g = d[d["source"] == src].sort_values("x")
+        if np.isfinite(g["y"]).any():
+            ax.plot(g["x"], g["y"], style, color="k" if src == "freedom" else "C7", label=label)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("p")
+    ax.set_ylabel("the network's freedom")
+    ax.legend(fontsize=7)
 
 
 def new_pressure_figure():
