@@ -99,6 +99,12 @@ def test_extremes_give_valid_blocked_packings(n, dmin, dmax, p):
         (dict(pressure=0.1), "pressure"),
         (dict(pressure=1e-7), "float64 precision floor"),
         (dict(dt_max=DT_STABILITY_LIMIT), "dt_max"),
+        (dict(ladder=[-1]), r"ladder = \[-1\.0\]: rung -1\.0"),
+        (dict(ladder=["a"]), r"ladder = \['a'\]: rung 'a'"),
+        (dict(ladder=[0.1]), r"ladder = \[0\.1\]: rung 0\.1 exceeds 0\.05"),
+        (dict(ladder=[float("inf")]), r"rung inf is not a positive finite"),
+        (dict(ladder=[True]), r"rung True"),
+        (dict(ladder=0.01), r"ladder = 0\.01: must be a list"),
     ],
 )
 def test_bad_arguments_are_refused_before_work(kwargs, match):
@@ -106,6 +112,32 @@ def test_bad_arguments_are_refused_before_work(kwargs, match):
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         dem.pack(**args)
+
+
+def test_direct_compression_is_blocked_and_the_default_ladder_unchanged():
+    """``ladder=[]`` packs straight from the deposition to the target (a quench): blocked, its
+    protocol lists no rung above the target, another packing than the default ladder's;
+    the default is the explicit ``LADDER`` (and the same list) bit for bit."""
+    spec = dem.DemSpec(120, 1.0, 1.5, 1e-3)
+    assert spec.ladder == dem.LADDER == (1e-2, 1e-3)
+    quench = dem.pack(120, 1.0, 1.5, 1e-3, 3, ladder=[], certify=False).packing
+    a = quench.attrs
+    assert a["max_force_ratio"] <= 1e-9 and abs(a["pressure"] / 1e-3 - 1) <= 1e-6
+    rungs = a["protocol"].split(", ladder ")[1].split(",")[0].split(" -> ")
+    assert rungs == ["0.001"]
+    default = dem.pack_spec(spec, 3, certify=False).packing
+    assert ", ladder 0.01 -> 0.001, " in default.attrs["protocol"]
+    assert not np.array_equal(quench.positions, default.positions)
+    explicit = dem.pack_spec(
+        dem.DemSpec(120, 1.0, 1.5, 1e-3, ladder=[0.01, 0.001]), 3, certify=False
+    ).packing
+    for name in ("positions", "radii", "walls", "residual_force", "contact_force"):
+        assert np.array_equal(getattr(explicit, name), getattr(default, name)), name
+    assert explicit.attrs["fire_steps"] == default.attrs["fire_steps"]
+    # a list is held as a tuple of floats: one value, hashable
+    assert dem.DemSpec(120, 1.0, 1.5, 1e-3, ladder=[1e-2, 1e-3]) == spec
+    assert dem.DemSpec(120, 1.0, 1.5, 1e-3, ladder=[]).ladder == ()
+    hash(dem.DemSpec(120, 1.0, 1.5, 1e-3, ladder=[0.02]))
 
 
 def test_time_step_just_below_the_limit_still_converges():

@@ -98,8 +98,10 @@ def test_scenes_of_the_shipped_config():
     assert not paper.anisotropic and paper.stress_ratio == 1.0
     assert smoke.figure_loading == "isotropic" and not smoke.anisotropic  # compressed_x too
     assert biax.anisotropic and biax.stress_ratio == 1.1 and biax.figure_loading == "dem"
-    assert paper.dem == {**{k: cfg["scenes"]["paper"][k] for k in DEM_KEYS}, **cfg["dem"]}
-    assert list(paper.dem) == list(DEM_PARAMETERS)
+    # every DEM parameter but the ladder, left out at its default (the pack params unchanged)
+    keys = [k for k in DEM_KEYS if k != "ladder"]
+    assert paper.dem == {**{k: cfg["scenes"]["paper"][k] for k in keys}, **cfg["dem"]}
+    assert list(paper.dem) == [k for k in DEM_PARAMETERS if k != "ladder"]
     with pytest.raises(ValueError, match="'nope' does not exist"):
         S.Scene.from_config(cfg, "nope")
 
@@ -148,15 +150,7 @@ def test_dem_keys_are_the_schemas_and_the_dem_pack_keywords():
     assert set(DEM_PARAMETERS.values()) == {"scene", "dem"}
     assert DEM_KEYS == tuple(k for k, w in DEM_PARAMETERS.items() if w == "scene")
     # every physical keyword of the DEM is a config key (seed and run switches aside)
-    switches = {
-        "seed",
-        "newton",
-        "ladder",
-        "polish_tolerance",
-        "progress",
-        "progress_seconds",
-        "certify",
-    }
+    switches = {"seed", "newton", "polish_tolerance", "progress", "progress_seconds", "certify"}
     assert set(inspect.signature(dem.pack).parameters) - switches == set(DEM_PARAMETERS)
     # the DEM's spec value has exactly these fields, in the order a packing records them
     assert [f.name for f in dataclasses.fields(dem.DemSpec)] == list(DEM_PARAMETERS)
@@ -199,3 +193,56 @@ def test_one_anisotropy_decision_for_the_scene_the_figures_and_the_report():
     ):  # the figure loading decides
         cfg["scenes"]["smoke"]["loadings"] = loadings
         assert S.Scene.from_config(cfg, "smoke").anisotropic is aniso, loadings
+
+
+def test_ladder_is_a_dem_key_left_out_of_the_spec_at_its_default():
+    """The pressure ladder (scene key ``ladder``): absent from ``Scene.dem`` and the packing
+    record at the default (the ``pack`` params and the recorded parameters of every scene made
+    before the key), carried as a list of floats otherwise; a bad ladder refused by the schema
+    and by the DEM's check, naming it."""
+    from snakemake.utils import validate
+    from snakemake_interface_common.exceptions import WorkflowError
+
+    from edwards.pipeline import lineage
+    from edwards.pipeline.config import ConfigError, check_config, check_scene
+
+    cfg = load_config()
+    with open(SCHEMA) as fh:
+        schema = yaml.safe_load(fh)
+    assert schema["$defs"]["scene"]["properties"]["ladder"]["default"] == list(dem.LADDER)
+    for name, sc in cfg["scenes"].items():
+        assert sc["ladder"] == list(dem.LADDER)  # the schema's default
+        spec = S.Scene.from_config(cfg, name).dem
+        assert "ladder" not in spec, name
+        assert "ladder" not in lineage.packing_parameters(sc, cfg["dem"]), name
+        assert dem.DemSpec.from_mapping(spec).ladder == dem.LADDER
+    # the default written out (as a tuple, or with other spellings) is the default
+    assert "ladder" not in S.dem_spec(
+        {**cfg["scenes"]["smoke"], "ladder": (1e-2, 0.001)}, cfg["dem"]
+    )
+    assert "ladder" not in lineage.packing_record(dem.DemSpec(100, 1.0, 1.5, 1e-4).as_dict())
+    for ladder, held in (([0.01], [0.01]), ([], []), ([3e-2, 1], [0.03, 1.0])):
+        cfg = load_config()
+        cfg["scenes"]["smoke"]["ladder"] = ladder
+        spec = S.Scene.from_config(cfg, "smoke").dem
+        assert spec["ladder"] == held and list(spec)[-1] == "ladder"
+        assert lineage.packing_record(spec)["ladder"] == held
+        assert lineage.packing_parameters(cfg["scenes"]["smoke"], cfg["dem"])["ladder"] == held
+        assert lineage.packing_record(dem.DemSpec.from_mapping(spec).as_dict())["ladder"] == held
+        assert dem.DemSpec.from_mapping(spec).ladder == tuple(held)
+    cfg = load_config()
+    cfg["scenes"]["smoke"]["ladder"] = [0.01]
+    check_config(cfg)
+    smoke = copy.deepcopy(cfg["scenes"]["smoke"])
+    for bad, match in (
+        ([-1], r"scenes\.smoke\.ladder = \[-1\.0\]: rung -1\.0"),
+        (["a"], r"scenes\.smoke\.ladder = \['a'\]: rung 'a'"),
+        ([0.2], r"scenes\.smoke\.ladder = \[0\.2\]: rung 0\.2 exceeds"),
+        (0.01, r"scenes\.smoke\.ladder = 0\.01: must be a list"),
+    ):
+        with pytest.raises(ConfigError, match=match):
+            check_scene("smoke", {**smoke, "ladder": bad}, cfg["dem"])
+    for bad in ([-1], ["a"], [0], 0.01):
+        one = {"scene": "smoke", "scenes": {"smoke": {**copy.deepcopy(smoke), "ladder": bad}}}
+        with pytest.raises(WorkflowError, match=r"\['ladder'\]"):
+            validate(one, SCHEMA)

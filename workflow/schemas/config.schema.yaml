@@ -155,6 +155,11 @@ $defs:
       pressure_tolerance: {type: number, default: 1.0e-6, description: "Blocked: |P/pressure - 1| (with stress_ratio != 1: each of |sigma_xx/target_xx - 1| and |sigma_yy/target_yy - 1|)."}
       stress_ratio: {type: number, default: 1.0, description: "Target sigma_xx / sigma_yy of the DEM (biaxial cell; pressure stays the mean stress). 1 is the isotropic packing, bit for bit. Allowed [0.8, 1.25] (edwards.dem.limits.STRESS_RATIO_RANGE); frictionless discs flow rather than block above about 1.1-1.2 (README, Biaxial stress)."}
       minimiser: {type: string, enum: [fire, lbfgs], default: fire, description: "Minimiser of the DEM's slow phase at the target pressure, before the Newton polish: fire (FIRE all the way) or lbfgs (FIRE to max|F|/<f> <= 1e-2, then L-BFGS on the enthalpy, edwards.dem.lbfgs; isotropic scenes only, refused with a stress_ratio other than 1). The ladder is FIRE either way; recorded in each packing (attribute minimiser)."}
+      ladder:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: [0.01, 0.001]
+        description: "The DEM's pressure ladder: pressures relaxed first (FIRE at a loose tolerance), in this order, each only if it exceeds 3x the target pressure, before the target itself. [] compresses the random deposition directly to the target (a quench). Each at most 0.05 (edwards.dem.limits.PRESSURE_MAX). Recorded in a packing's parameters only when not the default (every packing made before the key existed used it); a scene reuses only packings of the same ladder."
       boundary_width: {type: number, minimum: 0, default: 4.0, description: "Discarded layer along each wall, in mean diameters of the packing's grains."}
       loadings:
         type: array

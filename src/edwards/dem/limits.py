@@ -11,6 +11,7 @@ does not import the config).
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable, Mapping
 
 from ..base.isotropy import is_anisotropic
@@ -30,6 +31,12 @@ STRESS_RATIO_RANGE = (0.8, 1.25)
 #: The DEM's ``stress_ratio`` when none is given: the isotropic packing of the paper (a
 #: scene's default in the schema is the same number; :func:`edwards.pipeline.scene.stress_ratio`).
 STRESS_RATIO_DEFAULT = 1.0
+
+#: The packing protocol's pressure ladder when none is given (a scene's ``ladder``, a
+#: :class:`~.spec.DemSpec`'s field): the pressures above the target relaxed first, in this
+#: order, each only if it exceeds 3x the target; the protocol of every packing made before
+#: the key existed. An empty ladder compresses the random deposition directly to the target.
+LADDER = (1e-2, 1e-3)
 
 #: Diameters are refused outside this range (lengths are squared and multiplied by the
 #: number of grains to size the cell: beyond it float64 overflows or underflows).
@@ -53,6 +60,17 @@ DT_MAX = 0.5
 #: Number of float64 rounding units (relative 2**-52) of the largest coordinate that one net
 #: force can be resolved to, measured on blocked packings (see README, "Precision floor").
 ROUNDING_UNITS = 4.0
+
+
+def normal_ladder(value):
+    """A pressure ladder as the DEM holds it: a list or tuple of real numbers (bools aside) as a
+    tuple of floats, so that ``[0.01, 0.001]``, ``(1e-2, 1e-3)`` and :data:`LADDER` are one
+    value; anything else unchanged (for :func:`check_parameters` to refuse, naming it)."""
+    if isinstance(value, (list, tuple)) and all(
+        isinstance(p, numbers.Real) and not isinstance(p, bool) for p in value
+    ):
+        return tuple(float(p) for p in value)
+    return value
 
 
 def precision_floor(
@@ -97,7 +115,7 @@ def check_parameters(
     raised (default ValueError; the config passes its ConfigError). Each message names the
     parameter and its value. The steps, in order: n_grains, diameters, pressure, stress_ratio,
     minimiser, the two tolerances (range and float64 floor, :func:`precision_floor`), dt_max
-    and max_steps.
+    and max_steps, and the ladder.
     """
     for step in (
         _check_n_grains,
@@ -107,6 +125,7 @@ def check_parameters(
         _check_minimiser,
         _check_tolerances,
         _check_integrator,
+        _check_ladder,
     ):
         step(values, name, error)
 
@@ -207,3 +226,28 @@ def _check_integrator(v: Mapping, name, error) -> None:
         )
     if not v["max_steps"] >= 1:
         raise error(f"{name('max_steps')} = {v['max_steps']!r}: the step budget must be at least 1")
+
+
+def _check_ladder(v: Mapping, name, error) -> None:
+    """The pressure ladder a list (or tuple) of positive finite numbers, none above
+    :data:`PRESSURE_MAX` (empty: direct compression to the target)."""
+    ladder = v["ladder"]
+    if not isinstance(ladder, (list, tuple)):
+        raise error(
+            f"{name('ladder')} = {ladder!r}: must be a list of pressures relaxed before the target "
+            f"([] compresses directly to the target)"
+        )
+    for p in ladder:
+        if (
+            isinstance(p, bool)
+            or not isinstance(p, numbers.Real)
+            or not (p > 0 and math.isfinite(p))
+        ):
+            raise error(
+                f"{name('ladder')} = {list(ladder)!r}: rung {p!r} is not a positive finite pressure"
+            )
+        if p > PRESSURE_MAX:
+            raise error(
+                f"{name('ladder')} = {list(ladder)!r}: rung {p!r} exceeds {PRESSURE_MAX} (the "
+                f"largest pressure linear springs stand for rigid grains at)"
+            )

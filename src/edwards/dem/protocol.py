@@ -33,14 +33,14 @@ from .fire import (
 )
 from .forces import contact_list, net_forces, stress_tensor
 from .lbfgs import LBFGS_MAX_STEP, LbfgsParams, run_lbfgs
-from .limits import DT_MAX, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
+
+# LADDER: the default pressure ladder above the target (DemSpec.ladder), defined in .limits
+from .limits import DT_MAX, LADDER, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
 from .neighbours import NeighbourList
 from .newton import newton_polish
 from .rattlers import contact_threshold, find_rattlers
 from .spec import DemSpec
 
-#: Pressure ladder above the target (each rung used only if it exceeds 3x the target).
-LADDER = (1e-2, 1e-3)
 #: Loose force tolerance (fraction of <f>) and pressure tolerance on intermediate rungs.
 RUNG_FORCE_TOL = 1e-2
 RUNG_PRESSURE_TOL = 1e-2
@@ -305,13 +305,13 @@ def pack(
     dt_max: float = DT_MAX,
     max_steps: int = 3_000_000,
     newton: bool = True,
-    ladder: tuple = LADDER,
     polish_tolerance: float = POLISH_FORCE_TOL,
     progress=None,
     progress_seconds: float = 5.0,
     certify: bool = True,
     stress_ratio: float = STRESS_RATIO_DEFAULT,
     minimiser: str = MINIMISER_DEFAULT,
+    ladder: tuple = LADDER,
 ) -> PackResult:
     """Make one blocked packing from ``seed``: :func:`pack_spec` of the :class:`~.spec.DemSpec`
     of the physical keywords (their meaning there), with the run switches below.
@@ -320,7 +320,6 @@ def pack(
     ----------
     seed : seed of the numpy Generator (PCG64) that draws diameters and the deposition.
     newton : polish the final state with Newton iterations (default True).
-    ladder : pressures above the target relaxed first (loose tolerance), if > 3x the target.
     polish_tolerance : max|F|/<f> at which FIRE hands over to the Newton polish (default
         POLISH_FORCE_TOL).
     progress : callable taking one line of text, called every ``progress_seconds`` seconds.
@@ -341,12 +340,12 @@ def pack(
         max_steps,
         stress_ratio,
         minimiser,
+        ladder,
     )
     return pack_spec(
         spec,
         seed,
         newton=newton,
-        ladder=ladder,
         polish_tolerance=polish_tolerance,
         progress=progress,
         progress_seconds=progress_seconds,
@@ -360,7 +359,6 @@ def pack_spec(
     *,
     barostat: Barostat | None = None,
     newton: bool = True,
-    ladder: tuple = LADDER,
     polish_tolerance: float = POLISH_FORCE_TOL,
     progress=None,
     progress_seconds: float = 5.0,
@@ -370,7 +368,8 @@ def pack_spec(
 
     ``barostat`` : the cell's barostat, by default ``spec.barostat()`` (its stress ratio); another
     one (a :class:`~.cell.Barostat` at the spec's pressure) for experiments. The other switches
-    as in :func:`pack`. Stages: deposition into the loading's cell, FIRE down the ladder, FIRE
+    as in :func:`pack`. Stages: deposition into the loading's cell, FIRE down the spec's ladder
+    (its rungs above 3x the target, in order; none: direct compression), FIRE
     to ``polish_tolerance`` and the Newton polish at the target (retried), final units, the
     blocked check, rattlers and the certificate; a saddle (a non-positive lowest eigenvalue)
     is left along its unstable mode and relaxed again, at most :data:`SADDLE_ESCAPES` times,
@@ -399,7 +398,7 @@ def pack_spec(
         say,
         progress_seconds,
     )
-    rungs = [p for p in ladder if p > 3 * spec.pressure] + [spec.pressure]
+    rungs = [p for p in spec.ladder if p > 3 * spec.pressure] + [spec.pressure]
     protocol = (
         barostat.describe()
         + ", ladder "

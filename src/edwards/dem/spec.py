@@ -14,7 +14,14 @@ import dataclasses
 from collections.abc import Callable, Mapping
 
 from .cell import Barostat
-from .limits import DT_MAX, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT, check_parameters
+from .limits import (
+    DT_MAX,
+    LADDER,
+    MINIMISER_DEFAULT,
+    STRESS_RATIO_DEFAULT,
+    check_parameters,
+    normal_ladder,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,6 +40,10 @@ class DemSpec:
     minimiser : the slow phase at the target pressure, one of MINIMISERS: "fire" (FIRE to the
         polish tolerance) or "lbfgs" (FIRE to max|F|/<f> <= 1e-2, then the L-BFGS of
         :mod:`.lbfgs` on the enthalpy; isotropic loading only), both before the Newton polish.
+    ladder : the pressures above the target relaxed first (FIRE at a loose tolerance), in this
+        order, each used only if it exceeds 3x the target; () compresses the random
+        deposition directly to the target (a quench). Default :data:`~.limits.LADDER`; a list
+        is held as a tuple of floats (:func:`~.limits.normal_ladder`).
     """
 
     n_grains: int
@@ -45,6 +56,10 @@ class DemSpec:
     max_steps: int = 3_000_000
     stress_ratio: float = STRESS_RATIO_DEFAULT
     minimiser: str = MINIMISER_DEFAULT
+    ladder: tuple = LADDER
+
+    def __post_init__(self):
+        object.__setattr__(self, "ladder", normal_ladder(self.ladder))
 
     @classmethod
     def from_mapping(cls, m: Mapping) -> "DemSpec":

@@ -19,6 +19,7 @@ from ..dem.limits import (
     DIAMETER_RANGE,  # noqa: F401
     DT_MAX,  # noqa: F401
     DT_STABILITY_LIMIT,  # noqa: F401
+    LADDER,
     MINIMISER_DEFAULT,  # noqa: F401
     MINIMISERS,  # noqa: F401
     PRESSURE_MAX,  # noqa: F401
@@ -26,6 +27,7 @@ from ..dem.limits import (
     STRESS_RATIO_DEFAULT,
     STRESS_RATIO_RANGE,  # noqa: F401
     mean_d2,
+    normal_ladder,
     precision_floor,  # noqa: F401
 )
 from ..dem.spec import DemSpec
@@ -66,9 +68,26 @@ DEM_PARAMETERS = {
     "max_steps": "dem",
     "stress_ratio": "scene",
     "minimiser": "scene",
+    "ladder": "scene",
 }
 #: Scene keys that determine a packing (besides the seed and the shared ``dem:`` settings).
 DEM_KEYS = tuple(k for k, where in DEM_PARAMETERS.items() if where == "scene")
+
+
+def dem_key_value(scene: Mapping, k: str):
+    """The value of DEM key ``k`` of ``scene`` as packings are compared (reuse, generated
+    scenes): ``ladder`` normalised (:func:`edwards.dem.limits.normal_ladder`: a list and a
+    tuple of the same pressures are one ladder) and :data:`LADDER` where the scene has none;
+    every other key as the scene gives it (KeyError if missing)."""
+    if k == "ladder":
+        return normal_ladder(scene.get("ladder", LADDER))
+    return scene[k]
+
+
+def dem_keys_differ(a: Mapping, b: Mapping) -> list[str]:
+    """The DEM keys (:data:`DEM_KEYS`, in order) in which scenes ``a`` and ``b`` differ
+    (:func:`dem_key_value`): packings of one are not packings of the other."""
+    return [k for k in DEM_KEYS if dem_key_value(a, k) != dem_key_value(b, k)]
 
 
 #: Largest number of values (mappings, lists and scalars, counted with repetition) of a
@@ -462,7 +481,7 @@ def reuse_keys(base_name: str, base: Mapping, scene: Mapping) -> dict:
     are equal.
     """
     out = {}
-    if all(scene[k] == base[k] for k in DEM_KEYS) and set(scene["seeds"]) <= set(base["seeds"]):
+    if not dem_keys_differ(scene, base) and set(scene["seeds"]) <= set(base["seeds"]):
         out["packings_from"] = base_name
         if (
             list(scene["seeds"]) == list(base["seeds"])
@@ -516,11 +535,11 @@ def check_reuse(name: str, scenes: Mapping) -> None:
                 f"scenes.{name}.{key} = {src!r}: that scene reuses another "
                 f"scene itself; name the original"
             )
-        bad = [k for k in DEM_KEYS if sc[k] != other[k]]
+        bad = dem_keys_differ(sc, other)
         if bad:
             raise ConfigError(
                 f"scenes.{name}.{key} = {src!r}: {bad[0]} differs "
-                f"({sc[bad[0]]!r} vs {other[bad[0]]!r})"
+                f"({dem_key_value(sc, bad[0])!r} vs {dem_key_value(other, bad[0])!r})"
             )
         if not set(sc["seeds"]) <= set(other["seeds"]):
             raise ConfigError(

@@ -124,17 +124,22 @@ def check_loading(
 def packing_record(spec) -> dict:
     """What the rule ``pack`` records of the DEM's parameters ``spec``
     (:func:`edwards.pipeline.scene.dem_spec`) in a packing's ``parameters`` attribute: all of them,
-    ``stress_ratio`` only when anisotropic and ``minimiser`` only when not FIRE (so the
-    packings of FIRE's isotropic path keep the parameters they always had)."""
-    from ..dem.limits import MINIMISER_DEFAULT
+    ``stress_ratio`` only when anisotropic, ``minimiser`` only when not FIRE and ``ladder``
+    only when not the default :data:`~edwards.dem.limits.LADDER` (a list; so the packings of
+    FIRE's isotropic path down the default ladder keep the parameters they always had)."""
+    from ..dem.limits import LADDER, MINIMISER_DEFAULT, normal_ladder
     from .scene import is_anisotropic
 
-    return {
+    out = {
         k: v
         for k, v in dict(spec).items()
         if (k != "stress_ratio" or is_anisotropic(v))
         and (k != "minimiser" or v != MINIMISER_DEFAULT)
+        and (k != "ladder" or normal_ladder(v) != LADDER)
     }
+    if "ladder" in out and isinstance(normal_ladder(out["ladder"]), tuple):
+        out["ladder"] = list(normal_ladder(out["ladder"]))
+    return out
 
 
 def packing_parameters(scene, dem) -> dict:

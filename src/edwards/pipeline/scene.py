@@ -30,7 +30,7 @@ import dataclasses
 import numbers
 from collections.abc import Mapping, Sequence
 
-from .config import DEM_PARAMETERS, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT
+from .config import DEM_PARAMETERS, LADDER, MINIMISER_DEFAULT, STRESS_RATIO_DEFAULT, normal_ladder
 from ..base.isotropy import ISOTROPIC_RTOL, is_anisotropic  # noqa: F401  (the one predicate)
 from ..transport import modes as _modes
 
@@ -64,7 +64,9 @@ def figure_loading(loadings: Sequence[str]) -> str:
 def dem_spec(scene: Mapping, dem: Mapping) -> dict:
     """The DEM's parameters of a scene, in the order of
     :data:`edwards.pipeline.config.DEM_PARAMETERS`: the scene's keys and the shared ``dem:`` block's
-    (``dem``), ``stress_ratio`` defaulted by :func:`stress_ratio`. KeyError naming a missing key."""
+    (``dem``), ``stress_ratio`` defaulted by :func:`stress_ratio`, ``ladder`` only when it is not
+    the default :data:`LADDER` (as a list of floats; so the mapping of every scene made before
+    the key existed, the ``pack`` rule's params, is unchanged). KeyError naming a missing key."""
     spec = {}
     for k, where in DEM_PARAMETERS.items():
         src = scene if where == "scene" else dem
@@ -72,6 +74,10 @@ def dem_spec(scene: Mapping, dem: Mapping) -> dict:
             spec[k] = stress_ratio(scene)
         elif k == "minimiser":
             spec[k] = scene.get("minimiser", MINIMISER_DEFAULT)
+        elif k == "ladder":
+            ladder = normal_ladder(scene.get("ladder", LADDER))
+            if ladder != LADDER:
+                spec[k] = list(ladder) if isinstance(ladder, tuple) else ladder
         elif k not in src:
             raise KeyError(
                 f"{'scene' if where == 'scene' else 'dem'} key {k!r} is missing (a DEM parameter)"
