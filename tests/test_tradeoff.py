@@ -219,6 +219,83 @@ def test_check_reuse_refuses_other_physics_or_foreign_seeds():
         check_reuse("x", {"paper": paper, "x": bad})
 
 
+def test_a_ladder_knob_makes_its_own_packings_and_passes_validation():
+    """``ladder`` is one more DEM key of a generated scene: ``{ladder: []}`` (a quench) and
+    ``{ladder: [0.01]}`` get scenes of their own (named after it, valid wildcards) that never
+    reuse the base's packings; the default ladder written out is the base; two scenes of one
+    ladder (a list and a tuple) share packings; reuse across ladders is refused."""
+    from edwards.pipeline.config import assign_reuse
+    from edwards.pipeline.scene import Scene
+
+    cfg = shipped_config()
+    tr = {
+        "base": "paper",
+        "loading": "isotropic",
+        "knobs": {
+            "ladder": {
+                "settings": [
+                    {"ladder": []},
+                    {"ladder": [], "n_seeds": 2},
+                    {"ladder": [0.01]},
+                    {"ladder": [0.01, 0.001]},
+                ]
+            }
+        },
+    }
+    new, rows = T.plan(tr, cfg["scenes"])
+    assert [r["scene"] for r in rows] == [
+        "tradeoff_laddernone",
+        "tradeoff_seeds2_laddernone",
+        "tradeoff_ladder1e-02",
+        "paper",
+    ]
+    assert "packings_from" not in new["tradeoff_laddernone"]
+    assert new["tradeoff_seeds2_laddernone"]["packings_from"] == "tradeoff_laddernone"
+    assert "packings_from" not in new["tradeoff_ladder1e-02"]
+    scenes = {**cfg["scenes"], **new}
+    for name, sc in new.items():
+        assert re.fullmatch(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*", name)
+        one = {"scene": name, "scenes": {name: copy.deepcopy(sc)}}
+        validate(one, SCHEMA)
+        assert one["scenes"][name]["ladder"] == sc["ladder"]  # not overwritten by the default
+        check_scene(name, one["scenes"][name], cfg["dem"], cfg["loadings"])
+        check_reuse(name, scenes)
+    full = {**cfg, "scenes": scenes}
+    assert Scene.from_config(full, "tradeoff_laddernone").dem["ladder"] == []
+    assert Scene.from_config(full, "tradeoff_ladder1e-02").dem["ladder"] == [0.01]
+    paper = cfg["scenes"]["paper"]
+    bad = {**copy.deepcopy(paper), "ladder": [], "packings_from": "paper"}
+    with pytest.raises(ConfigError, match=r"ladder differs \(\(\) vs \(0\.01, 0\.001\)\)"):
+        check_reuse("x", {"paper": paper, "x": bad})
+    # normalised values: a tuple and a list of the same pressures are one ladder
+    same = {**copy.deepcopy(paper), "ladder": (0.01, 0.001), "packings_from": "paper"}
+    check_reuse("x", {"paper": paper, "x": same})
+    a = {**copy.deepcopy(paper), "ladder": [0.02]}
+    b = {**copy.deepcopy(paper), "ladder": (0.02,), "seeds": paper["seeds"][:2]}
+    gen = {"a": a, "b": b}
+    assign_reuse("paper", paper, gen)
+    assert "packings_from" not in a and b["packings_from"] == "a"
+
+
+def test_a_pressure_study_with_a_ladder_override_passes_validation():
+    """``pressure.common: {ladder: []}`` reaches every generated scene of the study across
+    pressure, through the schema and the config's checks, and none reuses a default-ladder
+    scene's packings."""
+    from edwards.studies import pressure as P
+
+    cfg = shipped_config()
+    block = {**cfg["pressure"], "common": {**(cfg["pressure"].get("common") or {}), "ladder": []}}
+    new, rows = P.plan(block, cfg["scenes"])
+    assert new and all(r["scene"] in new for r in rows)
+    scenes = {**cfg["scenes"], **new}
+    for name, sc in new.items():
+        assert sc["ladder"] == [] and "packings_from" not in sc, name
+        one = {"scene": name, "scenes": {name: copy.deepcopy(sc)}}
+        validate(one, SCHEMA)
+        check_scene(name, one["scenes"][name], cfg["dem"], cfg["loadings"])
+        check_reuse(name, scenes)
+
+
 # ----------------------------------------------------------------------------- workflow
 @pytest.mark.slow  # runs Snakemake
 def test_dry_run_reuses_paper_packings_for_seed_and_theory_knobs(workflow_dir):

@@ -4,8 +4,8 @@ The study (target ``tradeoff``, outputs under ``results/tradeoff/``) varies one 
 time from a base scene (``tradeoff.base``, the paper scene by default). Each knob has a list
 of *settings*; a setting is a mapping of overrides of the base scene:
 
-- any scene key (``n_grains``, ``pressure``, ``force_tolerance``, ...), ``theory`` and ``fit``
-  merged key by key into the base's sub-mappings;
+- any scene key (``n_grains``, ``pressure``, ``force_tolerance``, ``ladder``, ...), ``theory``
+  and ``fit`` merged key by key into the base's sub-mappings;
 - ``n_seeds: k`` -- the first ``k`` seeds of the base scene (seed subsets, so that the base's
   packings are reused);
 - ``note`` -- free text for the table (e.g. why a tolerance was loosened).
@@ -50,7 +50,7 @@ from collections.abc import Mapping, Sequence
 
 from ..base import paper
 from ..formats.fits_json import DemFits, Estimate
-from ..pipeline.config import DEM_KEYS, ConfigError, assign_reuse
+from ..pipeline.config import DEM_KEYS, ConfigError, assign_reuse, dem_key_value
 from ..stats.distances import dem_densities, density_l1, l1_distance, theory_densities  # noqa: F401
 
 #: Z populations compared (keys of dem_fits.json's ``sigma``/``beta``): the paper's, and all.
@@ -65,6 +65,7 @@ NAME_TOKENS = (
     ("force_tolerance", "ftol"),
     ("pressure_tolerance", "ptol"),
     ("boundary_width", "bw"),
+    ("ladder", "ladder"),
 )
 THEORY_TOKENS = (
     ("mode", "m"),
@@ -86,7 +87,10 @@ class TradeoffError(ConfigError):
 
 # ----------------------------------------------------------------------------- planning
 def _fmt(v) -> str:
-    """Compact, wildcard-safe text of a value: 1000, 1e-06, 1.5."""
+    """Compact, wildcard-safe text of a value: 1000, 1e-06, 1.5; a list (a pressure ladder)
+    its items joined by '-' (``1e-02-1e-03``), ``none`` if empty."""
+    if isinstance(v, (list, tuple)):
+        return "-".join(_fmt(x) for x in v) if v else "none"
     if isinstance(v, bool):
         return str(int(v))
     if isinstance(v, int):
@@ -117,11 +121,16 @@ def scene_name(overrides: Mapping) -> str:
 
 
 def relative_overrides(base: Mapping, scene: Mapping) -> dict:
-    """The keys (and theory keys) in which ``scene`` differs from ``base``; seeds as n_seeds."""
+    """The keys (and theory keys) in which ``scene`` differs from ``base``; seeds as n_seeds;
+    DEM keys compared as packings are (:func:`edwards.pipeline.config.dem_key_value`: a
+    ladder as a list of floats)."""
     out = {}
-    for k in DEM_KEYS + ("boundary_width",):
-        if scene[k] != base[k]:
-            out[k] = scene[k]
+    for k in DEM_KEYS:
+        v = dem_key_value(scene, k)
+        if v != dem_key_value(base, k):
+            out[k] = list(v) if k == "ladder" and isinstance(v, tuple) else v
+    if scene["boundary_width"] != base["boundary_width"]:
+        out["boundary_width"] = scene["boundary_width"]
     if list(scene["seeds"]) != list(base["seeds"]):
         out["n_seeds"] = len(scene["seeds"])
     th = {k: v for k, v in scene.get("theory", {}).items() if base.get("theory", {}).get(k) != v}
@@ -151,7 +160,7 @@ def apply_overrides(base: Mapping, overrides: Mapping, *, where: str = "") -> di
             sc[k] = {**dict(sc.get(k, {})), **dict(v)}
         elif k in ("packings_from", "tables_from", "loadings"):
             raise TradeoffError(f"{where}: {k} cannot be overridden (set by the plan)")
-        elif k not in base:
+        elif k not in base and k not in DEM_KEYS:
             raise TradeoffError(f"{where}: unknown scene key {k!r} (keys: {sorted(base)})")
         else:
             sc[k] = v
