@@ -176,6 +176,13 @@ pressure:
     - 1.0e-4
     - 1.0e-3
     - 1.0e-2
+  # other packings at one of these pressures, each compared with the study's own there
+  variants:
+    # another protocol: compressed straight from the random deposition to 1e-3 (the study's
+    # own packings at 1e-3 are compressed to 1e-2 first, then decompressed)
+    - {name: quench, pressure: 1.0e-3, ladder: []}
+    # another size: the paper scene itself (17,000 grains x 8 seeds at 1e-4)
+    - {name: n17000, pressure: 1.0e-4, scene: paper}
 
 # Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under
 # results/<scene>/sensitivity/; see edwards.sensitivity): every (fabric, closure) is one solve

@@ -752,3 +752,28 @@ def test_an_isostatic_network_has_its_dem_state_as_centre():
     p = _box_grain()
     run = sample_packing(p, 0.0, FNESettings(seed=1))
     np.testing.assert_array_equal(run.centre["w_x"], run.snapshots["w_x"])
+
+
+def test_a_failed_random_completion_is_drawn_again_and_the_first_kept(lattice, monkeypatch):
+    """A completion that misses a null direction (here: rows of zeros, singular) is redrawn;
+    a success on the first draw is the basis the function always gave; COMPLETIONS failures
+    in a row refuse the network, naming every reason."""
+    net = build_network(lattice)
+    first = basis.null_space(net, np.random.default_rng(0))
+    real = basis.completion_rows
+    calls = []
+
+    def flaky(k, m, rng, nnz=basis.ROW_NNZ):
+        calls.append(k)
+        rows = real(k, m, rng, nnz)
+        return rows * 0.0 if len(calls) == 1 else rows
+
+    monkeypatch.setattr(basis, "completion_rows", flaky)
+    B = basis.null_space(net, np.random.default_rng(0))
+    A, _ = net.reduced()
+    assert len(calls) == 2 and B.shape == first.shape and np.abs(A @ B).max() < 1e-12
+    monkeypatch.setattr(basis, "completion_rows", lambda k, m, rng, nnz=4: real(k, m, rng) * 0)
+    with pytest.raises(NetworkError, match=r"floppy modes: 4 random completions .*singular"):
+        basis.null_space(net, np.random.default_rng(0))
+    monkeypatch.setattr(basis, "completion_rows", real)
+    np.testing.assert_array_equal(basis.null_space(net, np.random.default_rng(0)), first)

@@ -254,7 +254,7 @@ def test_correlated_tests_judge_the_dem_and_the_centre_by_the_members():
     zs = (3, 4, 5, 6)
     fne = _fne_members({z: 1 / z for z in zs}, {z: 2 * z - 4 for z in zs}, 0.01, centre_shift=6)
     dem = _dem_fits(4.05, {z: 1 / z for z in zs}, {z: 2 * z - 4 for z in zs})
-    rec = P.rows_at_pressure("s", 1e-3, dem, fne, {}, protocol="default")
+    rec = P.rows_at_pressure("s", 1e-3, dem, fne, {}, variant="default")
     by = {(r["quantity"], r["z"]): r for r in rec}
     assert by[("beta", 4)]["zscore_centre"] > 4  # 6 scales off the mean, in member sds ~ 1
     tests = {t["quantity"]: t for t in P.correlated_tests(rec, {"s": fne})}
@@ -272,14 +272,14 @@ def test_correlated_tests_judge_the_dem_and_the_centre_by_the_members():
             "records": rec,
             "chi2": P.chi_square(rec),
             "typicality": list(tests.values()),
-            "protocols": [],
+            "variants": [],
             "limits": [],
         }
     )
     assert "5% critical D²" in md and "| 0.001 | default | beta | [3, 4, 5, 6] |" in md
 
 
-def test_protocol_comparison_differences_and_their_z():
+def test_variant_comparison_differences_and_their_z():
     zs = (4,)
     base = P.rows_at_pressure(
         "a", 1e-3, _dem_fits(4.1, {4: 0.25}, {4: 4.0}), _fne({4: 0.25}, {4: 4.0}, 0.01), {}
@@ -291,46 +291,72 @@ def test_protocol_comparison_differences_and_their_z():
         _fne({4: 0.25}, {4: 4.0}, 0.01),
         {},
         zs=zs,
-        protocol="quench",
+        variant="quench",
     )
-    cmp = {r["quantity"]: r for r in P.protocol_comparison(base + other)}
+    cmp = {r["quantity"]: r for r in P.variant_comparison(base + other)}
     # sd(s): 0.02 apart, each interval half width 0.01 -> se = 0.01 sqrt(2) / 1.96
     assert cmp["sd_s"]["difference"] == pytest.approx(0.02)
     assert cmp["sd_s"]["z_difference"] == pytest.approx(
         0.02 / (0.01 * np.sqrt(2) / 1.959963984540054)
     )
-    assert cmp["beta"]["difference"] == pytest.approx(0.0) and cmp["beta"]["protocol"] == "quench"
+    assert cmp["beta"]["difference"] == pytest.approx(0.0) and cmp["beta"]["variant"] == "quench"
     assert cmp["sd_s"]["zscore_other"] == pytest.approx(2.0)
-    # the limits and the power law use the default protocol only
+    # the limits and the power law use the study's own scenes only
     assert {(e["quantity"], e["z"]) for e in P.limits(base + other)} == {
         ("sd_s", z) for z in P.Z_POPULATIONS
     } | {("beta", z) for z in P.Z_POPULATIONS}
     assert all(e["n"] <= 1 for e in P.limits(base + other))
 
 
-def test_plan_of_a_protocol_names_its_scene_and_never_shares_packings():
+def test_plan_of_variants_names_their_scenes_and_checks_them():
     cfg = shipped_config()
     scenes = all_scenes(cfg)
-    block = {**cfg["pressure"], "protocols": [{"name": "quench", "pressure": 1e-3, "ladder": []}]}
+    block = {**cfg["pressure"], "variants": [{"name": "quench", "pressure": 1e-3, "ladder": []}]}
     new, rows = P.plan(block, scenes)
     assert rows[-1] == {
         "pressure": 1e-3,
         "scene": "pressure_p1e-03_quench",
         "index": 0,
-        "protocol": "quench",
+        "variant": "quench",
     }
-    assert [r["protocol"] for r in rows[:-1]] == ["default"] * 4
+    assert [r["variant"] for r in rows[:-1]] == ["default"] * 4
     sc = new["pressure_p1e-03_quench"]
     assert sc["ladder"] == [] and sc["n_grains"] == 4000
     assert "packings_from" not in sc and "tables_from" not in sc
     one = {"scene": "pressure_p1e-03_quench", "scenes": {"pressure_p1e-03_quench": sc}}
     validate(one, SCHEMA)
-    with pytest.raises(P.PressureError, match=r"protocols\[0\] \(quench\): pressure = 0.002"):
-        P.plan({**block, "protocols": [{"name": "quench", "pressure": 2e-3}]}, scenes)
+    with pytest.raises(P.PressureError, match=r"variants\[0\] \(quench\): pressure = 0.002"):
+        P.plan({**block, "variants": [{"name": "quench", "pressure": 2e-3}]}, scenes)
     with pytest.raises(P.PressureError, match="the same scene as the study's"):
-        P.plan({**block, "protocols": [{"name": "same", "pressure": 1e-3}]}, scenes)
+        P.plan({**block, "variants": [{"name": "same", "pressure": 1e-3}]}, scenes)
     with pytest.raises(P.PressureError, match="name = 'de fault'"):
-        P.plan({**block, "protocols": [{"name": "de fault", "pressure": 1e-3}]}, scenes)
+        P.plan({**block, "variants": [{"name": "de fault", "pressure": 1e-3}]}, scenes)
+    # an existing scene as a variant: the paper scene, 17,000 grains at 1e-4
+    new2, rows2 = P.plan(
+        {**block, "variants": [{"name": "n17000", "pressure": 1e-4, "scene": "paper"}]}, scenes
+    )
+    assert rows2[-1]["scene"] == "paper" and rows2[-1]["variant"] == "n17000"
+    assert "paper" not in new2 and set(new2) == set(new) - {"pressure_p1e-03_quench"}
+    for bad, msg in (
+        ({"scene": "paper", "pressure": 1e-3}, "is at p = 0.0001, not 0.001"),
+        ({"scene": "nope", "pressure": 1e-4}, "no such scene"),
+        (
+            {"scene": "paper", "pressure": 1e-4, "n_grains": 5},
+            r"takes no overrides \(got \['n_grains'\]\)",
+        ),
+    ):
+        with pytest.raises(P.PressureError, match=msg):
+            P.plan({**block, "variants": [{"name": "v", **bad}]}, scenes)
+    # a generated size variant at 1e-3 reuses nothing of a 4,000-grain scene
+    new3, _ = P.plan(
+        {
+            **block,
+            "variants": [{"name": "n8000", "pressure": 1e-3, "n_grains": 8000, "n_seeds": 2}],
+        },
+        scenes,
+    )
+    assert new3["pressure_p1e-03_n8000"]["n_grains"] == 8000
+    assert new3["pressure_p1e-03_n8000"]["seeds"] == [1, 2]
 
 
 def test_crystal_flags():
@@ -345,13 +371,16 @@ def test_plan_of_the_shipped_config_names_and_reuses():
     cfg = shipped_config()
     scenes = all_scenes(cfg)
     new, rows = P.plan(cfg["pressure"], scenes)
-    assert [r["scene"] for r in rows] == [
-        "pressure_p1e-05",
-        "pressure_p1e-04",
-        "pressure_p1e-03",
-        "pressure_p1e-02",
+    assert [(r["scene"], r["variant"]) for r in rows] == [
+        ("pressure_p1e-05", "default"),
+        ("pressure_p1e-04", "default"),
+        ("pressure_p1e-03", "default"),
+        ("pressure_p1e-02", "default"),
+        ("pressure_p1e-03_quench", "quench"),
+        ("paper", "n17000"),
     ]
-    assert [r["pressure"] for r in rows] == [1e-5, 1e-4, 1e-3, 1e-2]
+    assert [r["pressure"] for r in rows] == [1e-5, 1e-4, 1e-3, 1e-2, 1e-3, 1e-4]
+    assert new["pressure_p1e-03_quench"]["ladder"] == []
     for name, sc in new.items():
         assert sc["n_grains"] == 4000 and sc["seeds"] == [1, 2, 3, 4]
         assert sc["theory"]["modes"] == ["full_by_z", "dem_p_by_z", "fne"]

@@ -284,7 +284,11 @@ def test_a_pressure_study_with_a_ladder_override_passes_validation():
     from edwards.studies import pressure as P
 
     cfg = shipped_config()
-    block = {**cfg["pressure"], "common": {**(cfg["pressure"].get("common") or {}), "ladder": []}}
+    block = {
+        **cfg["pressure"],
+        "variants": [],  # the shipped quench variant would equal every scene here
+        "common": {**(cfg["pressure"].get("common") or {}), "ladder": []},
+    }
     new, rows = P.plan(block, cfg["scenes"])
     assert new and all(r["scene"] in new for r in rows)
     scenes = {**cfg["scenes"], **new}

@@ -97,7 +97,7 @@ properties:
               required: [pressure]
               properties:
                 pressure: {type: number, exclusiveMinimum: 0}
-      protocols:
+      variants:
         type: array
         default: []
         description: "Other packing protocols, each compared with the study's own at one of its pressures: a mapping {name: <letters, digits, _>, pressure: p, <overrides of that scene>} (e.g. `ladder: []`, a direct compression from the random deposition); scene pressure_p<p>_<name>, its own packings; left out of the power law and the p -> 0 limits."

@@ -10,7 +10,10 @@ with ``loadings = [pressure.loading]``; a pressure whose scene equals the base *
 Reuse (:func:`edwards.pipeline.config.assign_reuse`): a generated scene whose DEM keys equal
 those of the base or of another scene that makes its own packings (e.g. a tradeoff scene) and
 whose seeds are a subset of its seeds reuses those packings (and, with equal seeds and
-boundary width, its tables).
+boundary width, its tables). ``variants``: other scenes at one of the study's pressures, each
+compared with the study's own there -- ``{name, pressure, <overrides>}`` makes the scene
+``pressure_p1e-03_<name>`` (another packing protocol: ``ladder: []``; another size:
+``n_grains``), ``{name, pressure, scene}`` takes an existing scene (the paper scene at 1e-4).
 
 Analysis (pure functions; inputs already loaded):
 
@@ -31,6 +34,13 @@ Analysis (pure functions; inputs already loaded):
   network, so forces of neighbouring grains of different Z are correlated; the p-value is
   indicative). sd(s) at Z = 3 is fixed by the fabric (every measure gives the DEM's) and is
   left out.
+- :func:`typicality`, :func:`correlated_tests`: the same question with the correlations
+  between populations measured from the FNE's members: Hotelling's test of one point against
+  the members (:math:`D^2 = d^\top \hat\Sigma^{-1} d`, an F distribution with the members'
+  effective number), for the DEM and for the analytic centre of the same polytopes (another
+  point measure): where the centre is not typical the test tells measures apart.
+- :func:`variant_comparison`: a variant's DEM values against the study's own at the same
+  pressure (difference and its z) and each one's answer against its own FNE.
 - :func:`extrapolate`: per Z and quantity, a weighted linear fit of the DEM's values against
   :math:`x = \langle Z\rangle - 4` (weights from the 95% intervals, half width / 1.96), the
   intercept at x = 0 with a 95% interval (covariance scaled by the reduced chi-square when it
@@ -73,8 +83,9 @@ QUANTITIES = (
 )
 #: Theory modes by coordination number shown beside the DEM and the FNE.
 THEORY_MODES = ("full_by_z", "dem_p_by_z")
-#: The protocol of the scenes of ``pressures`` (the base's packing protocol).
-DEFAULT_PROTOCOL = "default"
+#: The label of the study's own scenes (those of ``pressures``), against which every variant
+#: (another packing protocol, another size) is compared.
+DEFAULT_VARIANT = "default"
 
 
 class PressureError(ConfigError):
@@ -117,37 +128,80 @@ def _scene_at(base: Mapping, common: Mapping, own: Mapping, loading: str, where:
     return sc
 
 
-def _protocol_entry(item, i: int, pressures: Sequence[float]) -> tuple[str, dict]:
-    """(name, overrides with ``pressure``) of one ``protocols`` entry; its pressure must be one
-    of the study's (the comparison is at equal pressure)."""
-    where = f"pressure.protocols[{i}]"
+def _variant_entry(item, i: int, pressures: Sequence[float]) -> tuple[str, dict]:
+    """(name, the rest with ``pressure``) of one ``variants`` entry; its pressure must be one
+    of the study's (a variant is compared at equal pressure)."""
+    where = f"pressure.variants[{i}]"
     if not isinstance(item, Mapping) or not isinstance(item.get("name"), str):
         raise PressureError(f"{where} = {item!r}: need a mapping with a name and a pressure")
     own = dict(item)
     name = own.pop("name")
-    if not name or name == DEFAULT_PROTOCOL or not name.replace("_", "").isalnum():
+    if not name or name == DEFAULT_VARIANT or not name.replace("_", "").isalnum():
         raise PressureError(
-            f"{where}: name = {name!r}: need letters, digits and _ (not {DEFAULT_PROTOCOL!r})"
+            f"{where}: name = {name!r}: need letters, digits and _ (not {DEFAULT_VARIANT!r})"
         )
     own = _entry(own, i)
     if not any(math.isclose(own["pressure"], p, rel_tol=1e-12) for p in pressures):
         raise PressureError(
             f"{where} ({name}): pressure = {own['pressure']:g} is not one of the study's "
-            f"pressures {[float(p) for p in pressures]}: a protocol is compared at equal pressure"
+            f"pressures {[float(p) for p in pressures]}: a variant is compared at equal pressure"
         )
     return name, own
+
+
+def _existing_variant(own: Mapping, scenes: Mapping, loading: str, where: str) -> str:
+    """The scene an entry ``{scene: name, pressure: p}`` names, checked: it exists, is at p,
+    lists the study's loading; no other key."""
+    name = own["scene"]
+    extra = sorted(set(own) - {"scene", "pressure"})
+    if extra:
+        raise PressureError(f"{where}: scene = {name!r} takes no overrides (got {extra})")
+    sc = scenes.get(name)
+    if sc is None:
+        raise PressureError(f"{where}: scene = {name!r}: no such scene (defined: {sorted(scenes)})")
+    if not math.isclose(float(sc["pressure"]), own["pressure"], rel_tol=1e-12):
+        raise PressureError(
+            f"{where}: scene {name!r} is at p = {sc['pressure']:g}, not {own['pressure']:g}"
+        )
+    if loading not in sc.get("loadings", []):
+        raise PressureError(f"{where}: scene {name!r} does not solve the loading {loading!r}")
+    return name
+
+
+def _variants(block, scenes, base, common, at, new) -> list[dict]:
+    """The variants' rows; generated variant scenes are added to ``new`` (module docstring)."""
+    rows = []
+    for i, item in enumerate(block.get("variants") or []):
+        label, own = _variant_entry(item, i, list(at))
+        where = f"pressure.variants[{i}] ({label})"
+        if "scene" in own:
+            name = _existing_variant(own, scenes, block["loading"], where)
+        else:
+            sc = _scene_at(base, common, own, block["loading"], where)
+            sc.pop("packings_from", None)
+            sc.pop("tables_from", None)
+            ref = next(v for p, v in at.items() if math.isclose(p, own["pressure"], rel_tol=1e-12))
+            if sc == ref:
+                raise PressureError(f"{where}: the same scene as the study's at this pressure")
+            name = f"{scene_name(own['pressure'])}_{label}"
+            if name in new:
+                raise PressureError(f"{where}: variant {label!r} is listed twice")
+            new[name] = sc
+        rows.append({"pressure": own["pressure"], "scene": name, "index": i, "variant": label})
+    return rows
 
 
 def plan(block: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
     """Generated scenes and the study's rows (module docstring).
 
     ``block``: the validated ``pressure:`` block (``base``, ``loading``, ``common``,
-    ``pressures``, ``protocols``); ``scenes``: every scene so far (the base and any generated
+    ``pressures``, ``variants``); ``scenes``: every scene so far (the base and any generated
     ones, which may be reused). Returns ``(new_scenes, rows)``: ``new_scenes`` {name: scene}
     to add; ``rows`` one per pressure, sorted by pressure (``pressure``, ``scene``,
-    ``index``, ``protocol`` = :data:`DEFAULT_PROTOCOL`), then one per protocol entry
-    (``protocol`` its name, scene ``pressure_p1e-03_<name>``). Raises :class:`PressureError`
-    naming the entry.
+    ``index``, ``variant`` = :data:`DEFAULT_VARIANT`), then one per ``variants`` entry
+    (``variant`` its name; its scene ``pressure_p1e-03_<name>`` made from the entry's
+    overrides, or the existing scene it names with ``scene:``). Raises
+    :class:`PressureError` naming the entry.
     """
     base_name = block["base"]
     if base_name not in scenes:
@@ -175,23 +229,10 @@ def plan(block: Mapping, scenes: Mapping) -> tuple[dict, list[dict]]:
             new[name] = sc
         at[own["pressure"]] = sc
         rows.append(
-            {"pressure": own["pressure"], "scene": name, "index": i, "protocol": DEFAULT_PROTOCOL}
+            {"pressure": own["pressure"], "scene": name, "index": i, "variant": DEFAULT_VARIANT}
         )
     rows.sort(key=lambda r: r["pressure"])
-    for i, item in enumerate(block.get("protocols") or []):
-        label, own = _protocol_entry(item, i, list(at))
-        where = f"pressure.protocols[{i}] ({label})"
-        sc = _scene_at(base, common, own, block["loading"], where)
-        sc.pop("packings_from", None)
-        sc.pop("tables_from", None)
-        ref = next(v for p, v in at.items() if math.isclose(p, own["pressure"], rel_tol=1e-12))
-        if sc == ref:
-            raise PressureError(f"{where}: the same scene as the study's at this pressure")
-        name = f"{scene_name(own['pressure'])}_{label}"
-        if name in new:
-            raise PressureError(f"{where}: protocol {label!r} is listed twice")
-        new[name] = sc
-        rows.append({"pressure": own["pressure"], "scene": name, "index": i, "protocol": label})
+    rows += _variants(block, scenes, base, common, at, new)
     assign_reuse(base_name, base, new, others=_owners(scenes, base_name))
     return new, rows
 
@@ -315,14 +356,15 @@ def rows_at_pressure(
     fne: Mapping | None,
     theory: Mapping[str, Mapping],
     zs: Sequence[int] = Z_POPULATIONS,
-    protocol: str = DEFAULT_PROTOCOL,
+    variant: str = DEFAULT_VARIANT,
 ) -> list[dict]:
     """One record per (Z, quantity) at one pressure (module docstring).
 
     ``dem_fits``: the scene's ``dem_fits.json`` mapping; ``fne``: its ``fne/summary.json``
-    mapping (None: no FNE); ``theory`` {mode: :func:`mixture_values`}; ``protocol`` the
-    packing protocol's label. ``centre`` and ``zscore_centre``: the analytic centre's value
-    and its z against the FNE (None when the summary has no centre).
+    mapping (None: no FNE); ``theory`` {mode: :func:`mixture_values`}; ``variant`` the
+    label of the scene (:data:`DEFAULT_VARIANT` or a ``variants`` entry's name).
+    ``centre`` and ``zscore_centre``: the analytic centre's value and its z against the
+    FNE (None when the summary has no centre).
     """
     mean_z = float(dem_fits["mean_Z_nonrattler"])
     nums = (fne or {}).get("numbers", {})
@@ -334,7 +376,7 @@ def rows_at_pressure(
             f = nums.get(f"{fkey}_{z}") or {}
             rec = {
                 "scene": scene,
-                "protocol": protocol,
+                "variant": variant,
                 "pressure": float(pressure),
                 "mean_Z": mean_z,
                 "dZ": mean_z - 4.0,
@@ -375,7 +417,7 @@ def chi_square(records: Sequence[Mapping]) -> list[dict]:
             {
                 "pressure": p,
                 "scene": scene,
-                "protocol": rs[0]["protocol"],
+                "variant": rs[0]["variant"],
                 "quantity": q,
                 "chi2": chi2,
                 "dof": len(rs),
@@ -454,7 +496,7 @@ def correlated_tests(records: Sequence[Mapping], fne: Mapping[str, Mapping | Non
         rec = {
             "pressure": p,
             "scene": scene,
-            "protocol": rs[0]["protocol"],
+            "variant": rs[0]["variant"],
             "quantity": q,
             "zs": [r["z"] for r in rs],
             "dem": typicality([r["dem"] - r["fne_mean"] for r in rs], X, n_eff=n_eff),
@@ -469,19 +511,19 @@ def correlated_tests(records: Sequence[Mapping], fne: Mapping[str, Mapping | Non
     return out
 
 
-def protocol_comparison(records: Sequence[Mapping]) -> list[dict]:
-    """Per non-default protocol, Z and quantity: the DEM's value against the default
-    protocol's at the same pressure, the difference and its z (standard errors from the 95%
+def variant_comparison(records: Sequence[Mapping]) -> list[dict]:
+    """Per variant (not :data:`DEFAULT_VARIANT`), Z and quantity: the DEM's value against the
+    study's own scene's at the same pressure, the difference and its z (standard errors from the 95%
     intervals, half width / 1.96, the two sets of packings independent); None where a value
     or an interval is missing."""
     ref = {
         (r["pressure"], r["quantity"], r["z"]): r
         for r in records
-        if r["protocol"] == DEFAULT_PROTOCOL
+        if r["variant"] == DEFAULT_VARIANT
     }
     out = []
     for r in records:
-        if r["protocol"] == DEFAULT_PROTOCOL:
+        if r["variant"] == DEFAULT_VARIANT:
             continue
         b = ref.get((r["pressure"], r["quantity"], r["z"]))
         if b is None:
@@ -497,7 +539,7 @@ def protocol_comparison(records: Sequence[Mapping]) -> list[dict]:
         out.append(
             {
                 "pressure": r["pressure"],
-                "protocol": r["protocol"],
+                "variant": r["variant"],
                 "scene": r["scene"],
                 "default_scene": b["scene"],
                 "quantity": r["quantity"],
@@ -561,11 +603,11 @@ def extrapolate(x, y, lo, hi, *, level: float = 0.95) -> dict:
 
 def limits(records: Sequence[Mapping]) -> list[dict]:
     """Per (Z, quantity): :func:`extrapolate` of the DEM against <Z> - 4 over the pressures
-    (the default protocol's scenes), the paper's value and whether it lies inside the
+    (the study's own scenes, no variant), the paper's value and whether it lies inside the
     interval (None if no interval)."""
     groups: dict = {}
     for r in records:
-        if r["protocol"] == DEFAULT_PROTOCOL:
+        if r["variant"] == DEFAULT_VARIANT:
             groups.setdefault((r["quantity"], r["z"]), []).append(r)
     out = []
     for (q, z), every in sorted(groups.items()):
@@ -627,7 +669,7 @@ def pressure_summary(
     packings: Sequence[Mapping],
     seconds: Mapping[str, float],
 ) -> dict:
-    """One record per pressure: scene, protocol, sizes, <Z>, the crystallisation flags, the
+    """One record per pressure: scene, variant, sizes, <Z>, the crystallisation flags, the
     FNE's estimated and measured null-space dimension and memory, its largest split R-hat
     (every packing's traced scalars) and CPU seconds, and the job seconds by rule."""
     nets = [p["network"] for p in (fne or {}).get("packings", [])]
@@ -641,7 +683,7 @@ def pressure_summary(
     return {
         "pressure": row["pressure"],
         "scene": row["scene"],
-        "protocol": row.get("protocol", DEFAULT_PROTOCOL),
+        "variant": row.get("variant", DEFAULT_VARIANT),
         "n_grains": row["n_grains"],
         "n_seeds": len(row["seeds"]),
         "force_tolerance": row["force_tolerance"],
@@ -682,9 +724,9 @@ def study(
     {"dem_fits": mapping, "fne": mapping or None, "theory": {mode: :func:`mixture_values`},
     "mean_z": {seed: <Z>} (:func:`packing_mean_z`), "packings": [attrs], "seconds":
     {rule: s}}}. Returns ``records`` (per pressure, Z, quantity), ``pressures`` (per
-    pressure), ``chi2``, ``typicality`` (:func:`correlated_tests`), ``protocols``
-    (:func:`protocol_comparison`), ``limits`` and ``power_law`` (both of the default
-    protocol's rows only).
+    pressure), ``chi2``, ``typicality`` (:func:`correlated_tests`), ``variants``
+    (:func:`variant_comparison`), ``limits`` and ``power_law`` (both of the default
+    study's own rows, no variant).
     """
     records, summaries = [], []
     for r in rows:
@@ -695,10 +737,10 @@ def study(
             d["dem_fits"],
             d["fne"],
             d["theory"],
-            protocol=r.get("protocol", DEFAULT_PROTOCOL),
+            variant=r.get("variant", DEFAULT_VARIANT),
         )
         summaries.append(pressure_summary(r, d["dem_fits"], d["fne"], d["packings"], d["seconds"]))
-    main = [r for r in rows if r.get("protocol", DEFAULT_PROTOCOL) == DEFAULT_PROTOCOL]
+    main = [r for r in rows if r.get("variant", DEFAULT_VARIANT) == DEFAULT_VARIANT]
     fit = fit_power_law(
         [r["pressure"] for r in main],
         [list(inputs[r["scene"]]["mean_z"].values()) for r in main],
@@ -712,7 +754,7 @@ def study(
         "typicality": correlated_tests(
             records, {r["scene"]: inputs[r["scene"]]["fne"] for r in rows}
         ),
-        "protocols": protocol_comparison(records),
+        "variants": variant_comparison(records),
         "limits": limits(records),
         "power_law": fit,
     }
@@ -739,13 +781,13 @@ def _md_pressures(result: Mapping) -> list[str]:
         f"{_ci(*f['a_ci'])}; curve_fit ± {f['a_se']:.2g}), A = {f['A']:.3g} "
         f"{_ci(*f['A_ci'])}; O'Hern et al. (2003): a = 1/2.",
         "",
-        "| p | scene | protocol | N × seeds | <Z> | <Z> − 4 | Z=6 fraction | crystallised | "
+        "| p | scene | variant | N × seeds | <Z> | <Z> − 4 | Z=6 fraction | crystallised | "
         "k (est.) | k (measured) | FNE GB (est.) | contact sd/mean | FNE max R̂ | FNE CPU s |",
         "|" + "---|" * 14,
     ]
     for s in result["pressures"]:
         L.append(
-            f"| {s['pressure']:g} | {s['scene']} | {s.get('protocol', DEFAULT_PROTOCOL)} | "
+            f"| {s['pressure']:g} | {s['scene']} | {s.get('variant', DEFAULT_VARIANT)} | "
             f"{s['n_grains']} × {s['n_seeds']} | "
             f"{s['mean_Z']:.4f} | {s['dZ']:.4f} | {_c(s['z6_fraction'])} | "
             f"{_c(s['crystallised'])} | {_c(s['k_estimate'])} | {_c(s['k_measured'])} | "
@@ -763,14 +805,14 @@ def _md_records(result: Mapping) -> list[str]:
         "polytopes and its z, the theory by Z and the paper (sd(s): 1/Z; β (mle): 2Z − 4). "
         "sd(s) at Z = 3 is fixed by the fabric (†).",
         "",
-        "| p | protocol | quantity | Z | DEM | 95% | FNE | MC err | member sd | z | centre | "
+        "| p | variant | quantity | Z | DEM | 95% | FNE | MC err | member sd | z | centre | "
         "z (centre) | full_by_z | dem_p_by_z | paper |",
         "|" + "---|" * 15,
     ]
     for r in result["records"]:
         dagger = " †" if r["fixed_by_fabric"] else ""
         L.append(
-            f"| {r['pressure']:g} | {r.get('protocol', DEFAULT_PROTOCOL)} | {r['quantity']} | "
+            f"| {r['pressure']:g} | {r.get('variant', DEFAULT_VARIANT)} | {r['quantity']} | "
             f"{r['z']}{dagger} | "
             f"{_c(r['dem'], '.4g')} | {_ci(r['dem_lo'], r['dem_hi'])} | "
             f"{_c(r['fne_mean'], '.4g')} | {_c(r['fne_mc_error'], '.2g')} | "
@@ -792,7 +834,7 @@ def _md_combined(result: Mapping) -> list[str]:
         "printed 5% critical value. The analytic centre is tested the same way: where it is "
         "not typical the test tells the flat measure from another measure on the same polytopes.",
         "",
-        "| p | protocol | quantity | Z | Σ z² | p (indep.) | D² DEM | p | D² centre | p | "
+        "| p | variant | quantity | Z | Σ z² | p (indep.) | D² DEM | p | D² centre | p | "
         "5% critical D² | n | max abs corr |",
         "|" + "---|" * 13,
     ]
@@ -801,7 +843,7 @@ def _md_combined(result: Mapping) -> list[str]:
         c = chi.get((t["scene"], t["quantity"])) or {}
         dm, ce = t["dem"], t.get("centre") or {}
         L.append(
-            f"| {t['pressure']:g} | {t['protocol']} | {t['quantity']} | {t['zs']} | "
+            f"| {t['pressure']:g} | {t['variant']} | {t['quantity']} | {t['zs']} | "
             f"{_c(c.get('chi2'))} | {_c(c.get('p_value'))} | {_c(dm['d2'])} | "
             f"{_c(dm['p_value'])} | {_c(ce.get('d2'))} | {_c(ce.get('p_value'))} | "
             f"{_c(dm['critical'])} | {_c(dm['n'], '.0f')} | {_c(dm['max_abs_corr'], '.2f')} |"
@@ -809,23 +851,24 @@ def _md_combined(result: Mapping) -> list[str]:
     return L
 
 
-def _md_protocols(result: Mapping) -> list[str]:
-    rows = [r for r in result.get("protocols", []) if not r["fixed_by_fabric"]]
+def _md_variants(result: Mapping) -> list[str]:
+    rows = [r for r in result.get("variants", []) if not r["fixed_by_fabric"]]
     if not rows:
         return []
     L = [
         "",
-        "Another protocol at the same pressure: the DEM's values of each protocol (95% "
-        "intervals), their difference and its z (standard errors from the intervals, the "
-        "packings independent), and each protocol's z against its own FNE.",
+        "Variants at the same pressure (another packing protocol, another size): the DEM's "
+        "values of the study's scene and of the variant (95% intervals), their difference and "
+        "its z (standard errors from the intervals, the packings independent), and each "
+        "one's z against its own FNE.",
         "",
-        "| p | protocol | quantity | Z | default | 95% | other | 95% | difference | z (diff.) | "
+        "| p | variant | quantity | Z | default | 95% | other | 95% | difference | z (diff.) | "
         "z vs FNE (default) | z vs FNE (other) |",
         "|" + "---|" * 12,
     ]
     for r in rows:
         L.append(
-            f"| {r['pressure']:g} | {r['protocol']} | {r['quantity']} | {r['z']} | "
+            f"| {r['pressure']:g} | {r['variant']} | {r['quantity']} | {r['z']} | "
             f"{_c(r['default'], '.4g')} | {_ci(*r['default_ci'])} | {_c(r['other'], '.4g')} | "
             f"{_ci(*r['other_ci'])} | {_c(r['difference'], '+.3g')} | "
             f"{_c(r['z_difference'], '+.2f')} | {_c(r['zscore_default'], '+.2f')} | "
@@ -856,13 +899,13 @@ def _md_limits(result: Mapping) -> list[str]:
 def markdown(result: Mapping) -> str:
     """The study as Markdown: the power law, per pressure the state, the flags and the FNE's
     convergence, per (pressure, Z) the numbers, the combined tests (independent and with the
-    measured correlations, for the DEM and the analytic centre), the protocol comparison and
+    measured correlations, for the DEM and the analytic centre), the variants and
     the p -> 0 limits."""
     L = (
         _md_pressures(result)
         + _md_records(result)
         + _md_combined(result)
-        + _md_protocols(result)
+        + _md_variants(result)
         + _md_limits(result)
     )
     return "\n".join(L) + "\n"

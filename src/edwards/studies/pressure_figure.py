@@ -6,10 +6,11 @@ stored in ``results/pressure/pressure.json``) into the tidy frame of exactly wha
 beta (maximum likelihood) per Z against :math:`\langle Z\rangle - 4` -- the DEM with its
 95% interval (``yerr`` the half width), the FNE's mean (``yerr`` the member sd), ``full_by_z``,
 ``dem_p_by_z``, the analytic centre of the same polytopes (``centre``), the DEM of another
-packing protocol (``protocol``) and the paper's 1/Z and 2Z - 4 (drawn at x = 0) -- the panel
-:math:`\langle Z\rangle - 4` against p with the fitted power law (source ``fit``), and the
-network's freedom against p: the ensemble's contact force sd over its mean (``freedom``) and
-the null-space dimension per non-rattler k/N (``k_per_grain``). :func:`plot` draws that frame.
+packing protocol or size at the same pressure (``variant``) and the paper's 1/Z and 2Z - 4
+(drawn at x = 0) -- the panel :math:`\langle Z\rangle - 4` against p with the fitted power
+law (source ``fit``), and the network's freedom against p: the ensemble's contact force sd
+over its mean (``freedom``) and the null-space dimension per non-rattler k/N
+(``k_per_grain``). :func:`plot` draws that frame.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from ..figures import plots
+from .pressure import DEFAULT_VARIANT
 
 PANELS = (
     ("sd_s", "sd(s)"),
@@ -27,8 +29,7 @@ PANELS = (
     ("dZ", "<Z> − 4"),
     ("freedom", "the network's freedom"),
 )
-SOURCES = ("dem", "fne", "centre", "protocol", "full_by_z", "dem_p_by_z", "paper")
-DEFAULT_PROTOCOL = "default"
+SOURCES = ("dem", "fne", "centre", "variant", "full_by_z", "dem_p_by_z", "paper")
 
 
 def _row(panel, source, z, x, y, yerr=np.nan):
@@ -51,8 +52,8 @@ def figure_data(result: Mapping) -> pd.DataFrame:
         q, z, x = r["quantity"], r["z"], r["dZ"]
         lo, hi = r["dem_lo"], r["dem_hi"]
         half = 0.5 * (hi - lo) if lo is not None and hi is not None else np.nan
-        if r.get("protocol", DEFAULT_PROTOCOL) != DEFAULT_PROTOCOL:
-            out.append(_row(q, "protocol", z, x, r["dem"], half))
+        if r.get("variant", DEFAULT_VARIANT) != DEFAULT_VARIANT:
+            out.append(_row(q, "variant", z, x, r["dem"], half))
             continue
         out.append(_row(q, "dem", z, x, r["dem"], half))
         out.append(_row(q, "fne", z, x, r["fne_mean"], r["fne_sd"]))
@@ -62,9 +63,7 @@ def figure_data(result: Mapping) -> pd.DataFrame:
     for q, z in sorted({(r["quantity"], r["z"]) for r in result["records"]}):
         paper_v = next(r["paper"] for r in result["records"] if (r["quantity"], r["z"]) == (q, z))
         out.append(_row(q, "paper", z, 0.0, paper_v))
-    main = [
-        s for s in result["pressures"] if s.get("protocol", DEFAULT_PROTOCOL) == DEFAULT_PROTOCOL
-    ]
+    main = [s for s in result["pressures"] if s.get("variant", DEFAULT_VARIANT) == DEFAULT_VARIANT]
     for s in main:
         out.append(_row("dZ", "dem", None, s["pressure"], s["dZ"]))
         out.append(_row("freedom", "freedom", None, s["pressure"], s["contact_sd_over_mean"]))
@@ -80,7 +79,7 @@ _STYLE = {
     "dem": dict(marker="o", ls="-"),
     "fne": dict(marker="s", ls="none", mfc="white"),
     "centre": dict(marker="x", ls="none"),
-    "protocol": dict(marker="D", ls="none", mfc="white"),
+    "variant": dict(marker="D", ls="none", mfc="white"),
     "full_by_z": dict(marker="none", ls="--"),
     "dem_p_by_z": dict(marker="none", ls=":"),
     "paper": dict(marker="*", ls="none", ms=9),
@@ -100,7 +99,7 @@ def plot(fig, data: pd.DataFrame, result: Mapping) -> None:
                     continue
                 kw = dict(_STYLE[src])
                 lab = f"Z = {z}" if src == "dem" else None
-                if src in ("dem", "fne", "protocol"):
+                if src in ("dem", "fne", "variant"):
                     ax.errorbar(
                         g["x"],
                         g["y"],
@@ -136,8 +135,8 @@ def plot(fig, data: pd.DataFrame, result: Mapping) -> None:
     axes[0].legend(fontsize=7)
     fig.suptitle(
         "DEM (filled circles, 95% intervals), FNE (open squares, ± member sd), analytic "
-        "centre (×), another protocol (open diamonds), full_by_z (dashed), dem_p_by_z "
-        "(dotted), paper 1/Z and 2Z − 4 (stars at 0)",
+        "centre (×), variants: another protocol or size (open diamonds), full_by_z "
+        "(dashed), dem_p_by_z (dotted), paper 1/Z and 2Z − 4 (stars at 0)",
         fontsize=8,
     )
 
