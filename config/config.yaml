@@ -170,6 +170,10 @@ pressure:
     n_grains: 4000
     seeds: [1, 2, 3, 4]
     theory: {modes: [full_by_z, dem_p_by_z, fne]}
+    # the billiard's column cache holds every facet of a 4,000-grain network (M ~ 8,000-9,000
+    # contacts, <= 0.65 GB): at 1e-2 (k ~ 1,000) the chains meet more facets than the base's
+    # 1,024 and the uncached reflections would dominate (perf/bench_fne_cache.md)
+    fne: {billiard_cache: 20000}
     fit: {n_bootstrap: 200}
   pressures:
     - {pressure: 1.0e-5, force_tolerance: 1.0e-8}   # 1e-9 is below the float64 floor at 1e-5
@@ -181,8 +185,11 @@ pressure:
     # another protocol: compressed straight from the random deposition to 1e-3 (the study's
     # own packings at 1e-3 are compressed to 1e-2 first, then decompressed)
     - {name: quench, pressure: 1.0e-3, ladder: []}
-    # another size: the paper scene itself (17,000 grains x 8 seeds at 1e-4)
+    # another size: the paper scene itself (17,000 grains x 8 seeds at 1e-4), and 17,000
+    # grains x 2 seeds at 1e-3 (k ~ 1,270: its cache of 8,000 facets, 2.2 GB, keeps the FNE
+    # under fne.max_memory_gb; perf/bench_fne_cache.md)
     - {name: n17000, pressure: 1.0e-4, scene: paper}
+    - {name: n17000, pressure: 1.0e-3, n_grains: 17000, seeds: [1, 2], fne: {billiard_cache: 8000}}
 
 # Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under
 # results/<scene>/sensitivity/; see edwards.sensitivity): every (fabric, closure) is one solve

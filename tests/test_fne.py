@@ -284,6 +284,12 @@ def test_billiard_column_cache_gives_the_same_trajectory():
         ends.append(y)
         assert cache[2][0] == min(columns, np.count_nonzero(cache[0] >= 0)) and refl >= 5
     assert np.allclose(ends[0], ends[1], atol=1e-9) and np.allclose(ends[0], ends[2], atol=1e-9)
+    # a request above the M facets holds M of them: bit for bit the trajectory of a cache of M
+    big = sampler.billiard_cache(r, 10**6)
+    assert big[1].shape == (6, 6)
+    f, y = r.point(y0), y0.copy()
+    sampler.billiard_kernel(f, y, r.Dt, z, np.array([20.0, 20.0, 20.0]), 1000, 2.0, *big)
+    np.testing.assert_array_equal(y, ends[2])
 
 
 def _billiard_final_velocity(r, y0, z, length):

@@ -378,10 +378,19 @@ def test_plan_of_the_shipped_config_names_and_reuses():
         ("pressure_p1e-02", "default"),
         ("pressure_p1e-03_quench", "quench"),
         ("paper", "n17000"),
+        ("pressure_p1e-03_n17000", "n17000"),
     ]
-    assert [r["pressure"] for r in rows] == [1e-5, 1e-4, 1e-3, 1e-2, 1e-3, 1e-4]
+    assert [r["pressure"] for r in rows] == [1e-5, 1e-4, 1e-3, 1e-2, 1e-3, 1e-4, 1e-3]
     assert new["pressure_p1e-03_quench"]["ladder"] == []
+    big = new["pressure_p1e-03_n17000"]
+    assert big["n_grains"] == 17000 and big["seeds"] == [1, 2]
+    # fne merged key by key: the base's chains, the common cache overridden by the entry's
+    assert big["fne"]["billiard_cache"] == 8000 and big["fne"]["n_sweeps"] == 100
+    assert new["pressure_p1e-02"]["fne"]["billiard_cache"] == 20000
+    assert P.fne_estimate(big)["gb"] < P.fne_estimate(big)["max_gb"]
     for name, sc in new.items():
+        if name == "pressure_p1e-03_n17000":
+            continue
         assert sc["n_grains"] == 4000 and sc["seeds"] == [1, 2, 3, 4]
         assert sc["theory"]["modes"] == ["full_by_z", "dem_p_by_z", "fne"]
         assert sc["theory"]["n_fabrics"] == cfg["scenes"]["paper"]["theory"]["n_fabrics"]
@@ -474,7 +483,11 @@ def test_dry_run_plans_every_pressure_and_shares_packings(workflow_dir):
         if "packings_from" in sc:
             assert not [p for p in produced if p.startswith(f"results/{name}/packings/")]
     packs = {p for p in produced if "/packings/" in p}
-    assert len(packs) == 16 and "results/pressure_p1e-02/packings/seed4.h5" in packs
+    # 16 of the study's own, 4 of the quench variant, 8 of the paper scene (the n17000
+    # variant at 1e-4), 2 of the n17000 variant at 1e-3
+    assert len(packs) == 30 and "results/pressure_p1e-02/packings/seed4.h5" in packs
+    assert "results/pressure_p1e-03_quench/packings/seed4.h5" in packs
+    assert "results/paper/fne/seed8.h5" in produced
     assert "results/pressure/pressure.csv" in produced
     assert "results/pressure/fig_pressure.png" in produced
     assert "pressure_table" not in run_snakemake(workflow_dir, "-n", timeout=300).stdout
@@ -503,7 +516,13 @@ def test_tiny_real_run_builds_the_table_and_the_figure(workflow_dir):
     cfg_path = workflow_dir / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["scenes"]["mini"] = MINI
-    cfg["pressure"] = {"base": "mini", "common": {}, "pressures": [1e-3, 1e-2], "n_bootstrap": 50}
+    cfg["pressure"] = {
+        "base": "mini",
+        "common": {},
+        "pressures": [1e-3, 1e-2],
+        "variants": [{"name": "quench", "pressure": 1e-3, "ladder": []}],
+        "n_bootstrap": 50,
+    }
     cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     run_snakemake(workflow_dir, "pressure", timeout=900)
     res = workflow_dir / "results" / "pressure"
@@ -518,18 +537,23 @@ def test_tiny_real_run_builds_the_table_and_the_figure(workflow_dir):
         assert (res / name).stat().st_size > 0, name
     df = pd.read_csv(res / "pressure.csv")
     assert sorted(set(df["pressure"])) == [1e-3, 1e-2]
-    assert set(df["scene"]) == {"mini", "pressure_p1e-02"}
+    assert set(df["scene"]) == {"mini", "pressure_p1e-02", "pressure_p1e-03_quench"}
     z4 = df[(df["z"] == 4)]
-    assert (
-        np.isfinite(z4[["dem", "fne_mean", "fne_sd", "zscore", "full_by_z", "dem_p_by_z"]])
-        .all()
-        .all()
-    )
+    cols = ["dem", "fne_mean", "fne_sd", "zscore", "centre", "zscore_centre", "full_by_z"]
+    assert np.isfinite(z4[cols + ["dem_p_by_z"]]).all().all()
     out = json.loads((res / "pressure.json").read_text())
-    dz = [s["dZ"] for s in out["pressures"]]
+    # the quench was packed without the ladder, and is compared with the study's 1e-3 scene
+    quench = out["variants"]
+    assert quench and {r["variant"] for r in quench} == {"quench"}
+    assert {r["default_scene"] for r in quench} == {"mini"}
+    tests = {(t["scene"], t["quantity"]): t for t in out["typicality"]}
+    assert ("pressure_p1e-02", "beta") in tests
+    assert all(t["dem"]["d2"] is not None for t in tests.values())
+    assert len(out["power_law"]["mean"]) == 2  # the variant is not in the fit
+    dz = [s["dZ"] for s in out["pressures"] if s["variant"] == "default"]
     assert dz[1] > dz[0] > 0  # more contacts at the higher pressure
     assert np.isfinite(out["power_law"]["a"]) and out["power_law"]["a"] > 0
-    k = [s["k_measured"] for s in out["pressures"]]
+    k = [s["k_measured"] for s in out["pressures"] if s["variant"] == "default"]
     assert k[1] > k[0] > 0
     plotted = pd.read_csv(res / "fig_pressure.csv")
     assert {"dem", "fne", "full_by_z", "dem_p_by_z", "paper", "fit"} <= set(plotted["source"])

@@ -303,7 +303,9 @@ def sample_packing(
         )
     timings = {"matrix": clock() - t0}
     need = memory_bytes(net.n_contacts, net.k) + (
-        8 * net.n_contacts * int(settings.billiard_cache) if settings.move == "billiard" else 0
+        8 * net.n_contacts * min(int(settings.billiard_cache), net.n_contacts)
+        if settings.move == "billiard"
+        else 0
     )
     log(
         f"network: {_network_summary(net)}; peak memory ~{need / 2**30:.2f} GB; "

@@ -50,7 +50,7 @@ def estimate(n_grains: int, pressure: float, fne: Mapping | None = None) -> dict
     )
     sampling = int(f["n_chains"]) * int(f["n_sweeps"]) * per * 1e-9 * k * m
     setup = NS_PER_MK2 * 1e-9 * m * k * k * 4 + 1.0
-    cache = 8 * m * int(f["billiard_cache"]) if billiard else 0
+    cache = 8 * m * min(int(f["billiard_cache"]), m) if billiard else 0
     return {
         "k": k,
         "contacts": m,

@@ -436,9 +436,11 @@ def billiard_kernel(  # noqa: PLR0915  (numba kernel: one loop nest)
 
 def billiard_cache(rounding: Rounding, columns: int) -> tuple:
     """An empty column cache of :func:`billiard_kernel` for ``columns`` facets (8 M bytes
-    each) of this frame (shared by every chain in it)."""
+    each) of this frame (shared by every chain in it), at most the M facets there are (a
+    larger request holds every facet met, the same trajectories as a cache of M)."""
     M = rounding.Dt.shape[1]
-    return (np.full(M, -1, np.int64), np.empty((int(columns), M)), np.zeros(1, np.int64))
+    n = min(int(columns), M)
+    return (np.full(M, -1, np.int64), np.empty((n, M)), np.zeros(1, np.int64))
 
 
 def run_billiard(

@@ -117,9 +117,15 @@ def _owners(scenes: Mapping, base_name: str) -> list[tuple[str, Mapping]]:
 
 
 def _scene_at(base: Mapping, common: Mapping, own: Mapping, loading: str, where: str) -> dict:
-    """The base with the common and the entry's overrides (``theory`` and ``fit`` merged key by
-    key, the entry's last) and ``loadings = [loading]``."""
+    """The base with the common and the entry's overrides (``theory``, ``fit`` and ``fne``
+    merged key by key, the entry's last) and ``loadings = [loading]``."""
     merged = {**common, **own}
+    if "fne" in merged:  # the base's fne settings, then the common's, then the entry's
+        merged["fne"] = {
+            **dict(base.get("fne") or {}),
+            **dict(common.get("fne") or {}),
+            **dict(own.get("fne") or {}),
+        }
     for sub in ("theory", "fit"):
         if sub in common and sub in own:
             merged[sub] = {**common[sub], **own[sub]}
