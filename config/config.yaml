@@ -187,9 +187,13 @@ pressure:
     - {name: quench, pressure: 1.0e-3, ladder: []}
     # another size: the paper scene itself (17,000 grains x 8 seeds at 1e-4), and 17,000
     # grains x 2 seeds at 1e-3 (k ~ 1,270: its cache of 8,000 facets, 2.2 GB, keeps the FNE
-    # under fne.max_memory_gb; perf/bench_fne_cache.md)
+    # under fne.max_memory_gb; 300 trajectories per chain: 100 left a split R-hat of 1.16)
     - {name: n17000, pressure: 1.0e-4, scene: paper}
-    - {name: n17000, pressure: 1.0e-3, n_grains: 17000, seeds: [1, 2], fne: {billiard_cache: 8000}}
+    - name: n17000
+      pressure: 1.0e-3
+      n_grains: 17000
+      seeds: [1, 2]
+      fne: {billiard_cache: 8000, n_sweeps: 300}
 
 # Fabric and closure sensitivity of the theory (target `sensitivity`, outputs under
 # results/<scene>/sensitivity/; see edwards.sensitivity): every (fabric, closure) is one solve

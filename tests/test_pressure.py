@@ -385,7 +385,8 @@ def test_plan_of_the_shipped_config_names_and_reuses():
     big = new["pressure_p1e-03_n17000"]
     assert big["n_grains"] == 17000 and big["seeds"] == [1, 2]
     # fne merged key by key: the base's chains, the common cache overridden by the entry's
-    assert big["fne"]["billiard_cache"] == 8000 and big["fne"]["n_sweeps"] == 100
+    assert big["fne"]["billiard_cache"] == 8000 and big["fne"]["n_sweeps"] == 300
+    assert big["fne"]["n_chains"] == 4 and big["fne"]["thin"] == 5
     assert new["pressure_p1e-02"]["fne"]["billiard_cache"] == 20000
     assert P.fne_estimate(big)["gb"] < P.fne_estimate(big)["max_gb"]
     for name, sc in new.items():
