@@ -407,17 +407,22 @@ def rows_at_pressure(
     return out
 
 
+def _tested_groups(records: Sequence[Mapping]) -> list[tuple[tuple, list]]:
+    """((pressure, scene, quantity), records) sorted, of the records with a z that the
+    fabric does not fix: what the combined tests combine."""
+    groups: dict = {}
+    for r in records:
+        if r["zscore"] is not None and not r["fixed_by_fabric"]:
+            groups.setdefault((r["pressure"], r["scene"], r["quantity"]), []).append(r)
+    return sorted(groups.items())
+
+
 def chi_square(records: Sequence[Mapping]) -> list[dict]:
     """Per (scene, quantity): chi2 = sum of z^2 over Z (fixed-by-fabric rows and rows
     without a z left out), dof, the p-value (``scipy.stats.chi2.sf``), the Z's used.
     Assumes the populations' z's independent (module docstring)."""
-    groups: dict = {}
-    for r in records:
-        if r["zscore"] is None or r["fixed_by_fabric"]:
-            continue
-        groups.setdefault((r["pressure"], r["scene"], r["quantity"]), []).append(r)
     out = []
-    for (p, scene, q), rs in sorted(groups.items()):
+    for (p, scene, q), rs in _tested_groups(records):
         chi2 = float(sum(r["zscore"] ** 2 for r in rs))
         out.append(
             {
@@ -484,13 +489,8 @@ def correlated_tests(records: Sequence[Mapping], fne: Mapping[str, Mapping | Non
     ``fne[scene]`` (an ``fne/summary.json`` mapping with ``members``) and n_eff the smallest
     ESS of those populations' numbers. Scenes without members are left out."""
     fkeys = {q[0]: q[3] for q in QUANTITIES}
-    groups: dict = {}
-    for r in records:
-        if r["zscore"] is None or r["fixed_by_fabric"]:
-            continue
-        groups.setdefault((r["pressure"], r["scene"], r["quantity"]), []).append(r)
     out = []
-    for (p, scene, q), rs in sorted(groups.items()):
+    for (p, scene, q), rs in _tested_groups(records):
         summary = fne.get(scene) or {}
         names = [f"{fkeys[q]}_{r['z']}" for r in rs]
         members = summary.get("members") or {}
@@ -778,60 +778,109 @@ def _ci(lo, hi) -> str:
     return "–" if lo is None or hi is None else f"[{lo:.3g}, {hi:.3g}]"
 
 
+def _table(intro: Sequence[str], header: Sequence[str], rows) -> list[str]:
+    """Markdown lines: ``intro`` (lines), a blank line, the table of ``header`` and ``rows``
+    (each a sequence of cell texts)."""
+    return [
+        *intro,
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *("| " + " | ".join(cells) + " |" for cells in rows),
+    ]
+
+
 def _md_pressures(result: Mapping) -> list[str]:
     f = result["power_law"]
-    L = [
+    intro = [
         "# The answer across pressure",
         "",
         f"<Z> − 4 = A p^a: **a = {f['a']:.3f}** (95% bootstrap over packings "
         f"{_ci(*f['a_ci'])}; curve_fit ± {f['a_se']:.2g}), A = {f['A']:.3g} "
         f"{_ci(*f['A_ci'])}; O'Hern et al. (2003): a = 1/2.",
-        "",
-        "| p | scene | variant | N × seeds | <Z> | <Z> − 4 | Z=6 fraction | crystallised | "
-        "k (est.) | k (measured) | FNE GB (est.) | contact sd/mean | FNE max R̂ | FNE CPU s |",
-        "|" + "---|" * 14,
     ]
-    for s in result["pressures"]:
-        L.append(
-            f"| {s['pressure']:g} | {s['scene']} | {s.get('variant', DEFAULT_VARIANT)} | "
-            f"{s['n_grains']} × {s['n_seeds']} | "
-            f"{s['mean_Z']:.4f} | {s['dZ']:.4f} | {_c(s['z6_fraction'])} | "
-            f"{_c(s['crystallised'])} | {_c(s['k_estimate'])} | {_c(s['k_measured'])} | "
-            f"{_c(s['fne_gb_estimate'], '.2f')} | {_c(s['contact_sd_over_mean'])} | "
-            f"{_c(s.get('fne_max_rhat'), '.3f')} | {_c(s.get('fne_cpu_s'), '.0f')} |"
-        )
-    return L
+    header = (
+        "p, scene, variant, N × seeds, <Z>, <Z> − 4, Z=6 fraction, crystallised, k (est.), "
+        "k (measured), FNE GB (est.), contact sd/mean, FNE max R̂, FNE CPU s"
+    ).split(", ")
+    rows = (
+        [
+            f"{s['pressure']:g}",
+            s["scene"],
+            s.get("variant", DEFAULT_VARIANT),
+            f"{s['n_grains']} × {s['n_seeds']}",
+            f"{s['mean_Z']:.4f}",
+            f"{s['dZ']:.4f}",
+            _c(s["z6_fraction"]),
+            _c(s["crystallised"]),
+            _c(s["k_estimate"]),
+            _c(s["k_measured"]),
+            _c(s["fne_gb_estimate"], ".2f"),
+            _c(s["contact_sd_over_mean"]),
+            _c(s.get("fne_max_rhat"), ".3f"),
+            _c(s.get("fne_cpu_s"), ".0f"),
+        ]
+        for s in result["pressures"]
+    )
+    return _table(intro, header, rows)
 
 
 def _md_records(result: Mapping) -> list[str]:
-    L = [
+    intro = [
         "",
         "Per pressure and Z: DEM (95% interval), FNE mean ± Monte Carlo error "
         "(member sd), z = (DEM − FNE) / member sd, the analytic centre of the same "
         "polytopes and its z, the theory by Z and the paper (sd(s): 1/Z; β (mle): 2Z − 4). "
         "sd(s) at Z = 3 is fixed by the fabric (†).",
-        "",
-        "| p | variant | quantity | Z | DEM | 95% | FNE | MC err | member sd | z | centre | "
-        "z (centre) | full_by_z | dem_p_by_z | paper |",
-        "|" + "---|" * 15,
     ]
-    for r in result["records"]:
-        dagger = " †" if r["fixed_by_fabric"] else ""
-        L.append(
-            f"| {r['pressure']:g} | {r.get('variant', DEFAULT_VARIANT)} | {r['quantity']} | "
-            f"{r['z']}{dagger} | "
-            f"{_c(r['dem'], '.4g')} | {_ci(r['dem_lo'], r['dem_hi'])} | "
-            f"{_c(r['fne_mean'], '.4g')} | {_c(r['fne_mc_error'], '.2g')} | "
-            f"{_c(r['fne_sd'], '.2g')} | {_c(r['zscore'], '+.2f')} | "
-            f"{_c(r.get('centre'), '.4g')} | {_c(r.get('zscore_centre'), '+.2f')} | "
-            f"{_c(r['full_by_z'], '.4g')} | {_c(r['dem_p_by_z'], '.4g')} | "
-            f"{r['paper']:.4g} |"
-        )
-    return L
+    header = (
+        "p, variant, quantity, Z, DEM, 95%, FNE, MC err, member sd, z, centre, z (centre), "
+        "full_by_z, dem_p_by_z, paper"
+    ).split(", ")
+    rows = (
+        [
+            f"{r['pressure']:g}",
+            r.get("variant", DEFAULT_VARIANT),
+            r["quantity"],
+            f"{r['z']}{' †' if r['fixed_by_fabric'] else ''}",
+            _c(r["dem"], ".4g"),
+            _ci(r["dem_lo"], r["dem_hi"]),
+            _c(r["fne_mean"], ".4g"),
+            _c(r["fne_mc_error"], ".2g"),
+            _c(r["fne_sd"], ".2g"),
+            _c(r["zscore"], "+.2f"),
+            _c(r.get("centre"), ".4g"),
+            _c(r.get("zscore_centre"), "+.2f"),
+            _c(r["full_by_z"], ".4g"),
+            _c(r["dem_p_by_z"], ".4g"),
+            f"{r['paper']:.4g}",
+        ]
+        for r in result["records"]
+    )
+    return _table(intro, header, rows)
+
+
+def _combined_cells(t: Mapping, c: Mapping) -> list[str]:
+    dm, ce = t["dem"], t.get("centre") or {}
+    return [
+        f"{t['pressure']:g}",
+        t["variant"],
+        t["quantity"],
+        str(t["zs"]),
+        _c(c.get("chi2")),
+        _c(c.get("p_value")),
+        _c(dm["d2"]),
+        _c(dm["p_value"]),
+        _c(ce.get("d2")),
+        _c(ce.get("p_value")),
+        _c(dm["critical"]),
+        _c(dm["n"], ".0f"),
+        _c(dm["max_abs_corr"], ".2f"),
+    ]
 
 
 def _md_combined(result: Mapping) -> list[str]:
-    L = [
+    intro = [
         "",
         "Combined over Z. Σ z²: the populations' z's taken as independent (χ², one degree of "
         "freedom per Z). D²: Hotelling's test of one point against the FNE members with their "
@@ -839,67 +888,75 @@ def _md_combined(result: Mapping) -> list[str]:
         "members; F(q, n − q)); a point is typical when its p ≥ 0.05, i.e. D² below the "
         "printed 5% critical value. The analytic centre is tested the same way: where it is "
         "not typical the test tells the flat measure from another measure on the same polytopes.",
-        "",
-        "| p | variant | quantity | Z | Σ z² | p (indep.) | D² DEM | p | D² centre | p | "
-        "5% critical D² | n | max abs corr |",
-        "|" + "---|" * 13,
     ]
+    header = (
+        "p, variant, quantity, Z, Σ z², p (indep.), D² DEM, p, D² centre, p, "
+        "5% critical D², n, max abs corr"
+    ).split(", ")
     chi = {(c["scene"], c["quantity"]): c for c in result["chi2"]}
-    for t in result.get("typicality", []):
-        c = chi.get((t["scene"], t["quantity"])) or {}
-        dm, ce = t["dem"], t.get("centre") or {}
-        L.append(
-            f"| {t['pressure']:g} | {t['variant']} | {t['quantity']} | {t['zs']} | "
-            f"{_c(c.get('chi2'))} | {_c(c.get('p_value'))} | {_c(dm['d2'])} | "
-            f"{_c(dm['p_value'])} | {_c(ce.get('d2'))} | {_c(ce.get('p_value'))} | "
-            f"{_c(dm['critical'])} | {_c(dm['n'], '.0f')} | {_c(dm['max_abs_corr'], '.2f')} |"
-        )
-    return L
+    rows = (
+        _combined_cells(t, chi.get((t["scene"], t["quantity"])) or {})
+        for t in result.get("typicality", [])
+    )
+    return _table(intro, header, rows)
 
 
 def _md_variants(result: Mapping) -> list[str]:
-    rows = [r for r in result.get("variants", []) if not r["fixed_by_fabric"]]
-    if not rows:
+    found = [r for r in result.get("variants", []) if not r["fixed_by_fabric"]]
+    if not found:
         return []
-    L = [
+    intro = [
         "",
         "Variants at the same pressure (another packing protocol, another size): the DEM's "
         "values of the study's scene and of the variant (95% intervals), their difference and "
         "its z (standard errors from the intervals, the packings independent), and each "
         "one's z against its own FNE.",
-        "",
-        "| p | variant | quantity | Z | default | 95% | other | 95% | difference | z (diff.) | "
-        "z vs FNE (default) | z vs FNE (other) |",
-        "|" + "---|" * 12,
     ]
-    for r in rows:
-        L.append(
-            f"| {r['pressure']:g} | {r['variant']} | {r['quantity']} | {r['z']} | "
-            f"{_c(r['default'], '.4g')} | {_ci(*r['default_ci'])} | {_c(r['other'], '.4g')} | "
-            f"{_ci(*r['other_ci'])} | {_c(r['difference'], '+.3g')} | "
-            f"{_c(r['z_difference'], '+.2f')} | {_c(r['zscore_default'], '+.2f')} | "
-            f"{_c(r['zscore_other'], '+.2f')} |"
-        )
-    return L
+    header = (
+        "p, variant, quantity, Z, default, 95%, other, 95%, difference, z (diff.), "
+        "z vs FNE (default), z vs FNE (other)"
+    ).split(", ")
+    rows = (
+        [
+            f"{r['pressure']:g}",
+            r["variant"],
+            r["quantity"],
+            str(r["z"]),
+            _c(r["default"], ".4g"),
+            _ci(*r["default_ci"]),
+            _c(r["other"], ".4g"),
+            _ci(*r["other_ci"]),
+            _c(r["difference"], "+.3g"),
+            _c(r["z_difference"], "+.2f"),
+            _c(r["zscore_default"], "+.2f"),
+            _c(r["zscore_other"], "+.2f"),
+        ]
+        for r in found
+    )
+    return _table(intro, header, rows)
 
 
 def _md_limits(result: Mapping) -> list[str]:
-    L = [
+    intro = [
         "",
         "The limit p → 0: the DEM's values extrapolated linearly in <Z> − 4 to 0 "
         "(weighted; 95% interval, widened by the reduced χ² when above 1):",
-        "",
-        "| quantity | Z | at <Z> = 4 | 95% | slope | χ²/dof | paper | paper inside |",
-        "|---|---|---|---|---|---|---|---|",
     ]
-    for e in result["limits"]:
-        L.append(
-            f"| {e['quantity']} | {e['z']} | {_c(e['intercept'], '.4g')} | "
-            f"{_ci(*e['ci']) if all(map(math.isfinite, e['ci'])) else '–'} | "
-            f"{_c(e['slope'], '.3g')} | {_c(e['chi2'])}/{e['dof']} | "
-            f"{_c(e['paper'], '.4g')} | {_c(e['paper_inside'])} |"
-        )
-    return L
+    header = "quantity, Z, at <Z> = 4, 95%, slope, χ²/dof, paper, paper inside".split(", ")
+    rows = (
+        [
+            e["quantity"],
+            str(e["z"]),
+            _c(e["intercept"], ".4g"),
+            _ci(*e["ci"]) if all(map(math.isfinite, e["ci"])) else "–",
+            _c(e["slope"], ".3g"),
+            f"{_c(e['chi2'])}/{e['dof']}",
+            _c(e["paper"], ".4g"),
+            _c(e["paper_inside"]),
+        ]
+        for e in result["limits"]
+    )
+    return _table(intro, header, rows)
 
 
 def markdown(result: Mapping) -> str:
