@@ -99,3 +99,7 @@ def test_the_study_is_read_only_for_its_base_scene(tmp_path):
     ref = sections.z_reference(study, {"pressure": 1e-4})
     assert ref["pressures"] == "0.0001, 0.001" and ref["value"] > 4
     assert sections.z_reference(None, {"pressure": 1e-4}) is None
+    # the pressures the fit used, not a variant's (a study's rows at a repeated pressure)
+    study["pressures"].append({"pressure": 1e-3, "variant": "quench"})
+    study["power_law"] = {**study["power_law"], "pressures": [1e-4, 1e-3]}
+    assert sections.z_reference(study, {"pressure": 1e-4})["pressures"] == "0.0001, 0.001"

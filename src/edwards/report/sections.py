@@ -827,14 +827,16 @@ def read_pressure_study(path, scene: str) -> dict | None:
 
 def z_reference(pressure_study: Mapping | None, scene_parameters: Mapping) -> dict | None:
     """The pressure study's reference of <Z> at the scene's pressure
-    (:func:`edwards.stats.scaling.reference` of its ``power_law``; the study's pressures
-    listed), or None when the study has not run (``pressure_study`` None: no
-    ``results/pressure/pressure.json``) or its fit has no replicates."""
+    (:func:`edwards.stats.scaling.reference` of its ``power_law``; the pressures the fit
+    used listed, not the study's variants), or None when the study has not run
+    (``pressure_study`` None: no ``results/pressure/pressure.json``) or its fit has no
+    replicates."""
     if not pressure_study:
         return None
     ref = scaling.reference(pressure_study.get("power_law") or {}, scene_parameters.get("pressure"))
     if ref is not None:
-        ref["pressures"] = ", ".join(
-            f"{r['pressure']:g}" for r in pressure_study.get("pressures") or []
-        )
+        fitted = (pressure_study.get("power_law") or {}).get("pressures")
+        if fitted is None:  # a study written before the fit recorded its pressures
+            fitted = [r["pressure"] for r in pressure_study.get("pressures") or []]
+        ref["pressures"] = ", ".join(f"{p:g}" for p in fitted)
     return ref

@@ -284,7 +284,8 @@ def fit_power_law(
         the seed of its ``numpy.random.Generator``.
 
     Returns ``A``, ``a`` (point fit), ``A_ci``, ``a_ci`` (bootstrap percentile intervals),
-    ``A_se``, ``a_se`` (curve_fit covariance), ``mean``, ``sem`` (P,), ``n_bootstrap`` and
+    ``A_se``, ``a_se`` (curve_fit covariance), ``pressures``, ``mean``, ``sem`` (P,),
+    ``n_bootstrap`` and
     ``replicates`` (the bootstrap ``[A, a]`` pairs: :func:`edwards.stats.scaling.reference`
     turns them into the interval of <Z> at one pressure).
     """
@@ -314,6 +315,7 @@ def fit_power_law(
         "a_ci": [float(v) for v in np.percentile(r[:, 1], q)],
         "A_se": float(math.sqrt(cov[0, 0])),
         "a_se": float(math.sqrt(cov[1, 1])),
+        "pressures": p.tolist(),
         "mean": means.tolist(),
         "sem": sem.tolist(),
         "n_bootstrap": len(reps),
