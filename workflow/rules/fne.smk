@@ -7,7 +7,7 @@ from edwards.figures import fne as _fne_figure
 
 
 rule fne:
-    """The force network ensemble of one packing: chains of hit-and-run on its non-negative balanced contact forces (results/<scene>/fne/seed<k>.h5)."""
+    """The force network ensemble of one packing: chains of the flat measure on its non-negative balanced contact forces (fne.move: billiard or hit_and_run) and the analytic centre of the same polytope (results/<scene>/fne/seed<k>.h5)."""
     input:
         lambda w: paths.path("packing", scene=reuse_scene(w.scene, "packings"), seed=w.seed),
     output:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 #: The package's version (also ``edwards.__version__``; pyproject.toml, CITATION.cff and
 #: CHANGELOG.md name the same, tests/test_release.py checks it), recorded in every output.
-__version__ = "0.7.0"
+__version__ = "0.8.0"
 
 #: Packages whose versions are recorded in every output.
 TRACKED = (
