@@ -59,7 +59,9 @@ def measure(path: str, n: int, caches: list[int]) -> list[dict]:
         )
     ref = ends[max(caches)]
     for row in rows:
-        row["max |y - y(largest cache)|"] = float(np.max(np.abs(ends[row["cache"]] - ref)))
+        row["max abs(y - y with the largest cache)"] = float(
+            np.max(np.abs(ends[row["cache"]] - ref))
+        )
     return rows
 
 
@@ -69,7 +71,8 @@ def markdown(rows: list[dict], n: int, command: str) -> str:
         "# The billiard's column cache (perf/bench_fne_cache.py)",
         "",
         f"One chain of {n} trajectories per cache size, the same random numbers; "
-        "CPU seconds on a shared 2-core machine.",
+        "CPU seconds on a shared 2-core machine. `cache GB` is the array allocated "
+        "(`numpy.empty`: its pages are touched only as facets fill it).",
         "",
         f"    {command}",
         "",
