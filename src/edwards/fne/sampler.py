@@ -169,16 +169,22 @@ def _max_step(f, d):
     return float(np.min(-f[neg] / d[neg])) if neg.any() else np.inf
 
 
-def analytic_centre(f0, B, *, source: str = "<packing>"):
-    r"""(f_c, L): the analytic centre of :math:`\{f_0 + B x \ge 0\}` and the Cholesky factor of
-    its Hessian (damped Newton from the strictly positive f0; the Hessian recomputed in the
-    first :data:`CENTRE_HESSIANS` iterations, then reused)."""
+def _positive_start(f0, source: str) -> np.ndarray:
+    """A float64 copy of the centre's start f0, refused unless strictly positive."""
     f = np.array(f0, np.float64)
     if not np.all(f > 0):
         raise NetworkError(
             f"{source}: the start of the analytic centre is not strictly "
             f"positive (min f = {f.min():.3g}): empty interior"
         )
+    return f
+
+
+def analytic_centre(f0, B, *, source: str = "<packing>"):
+    r"""(f_c, L): the analytic centre of :math:`\{f_0 + B x \ge 0\}` and the Cholesky factor of
+    its Hessian (damped Newton from the strictly positive f0; the Hessian recomputed in the
+    first :data:`CENTRE_HESSIANS` iterations, then reused)."""
+    f = _positive_start(f0, source)
     L = None
     for it in range(CENTRE_ITERATIONS):
         g = B.T @ (1.0 / f)
@@ -202,12 +208,7 @@ def converged_centre(f0, B, *, source: str = "<packing>") -> tuple[np.ndarray, d
     :func:`analytic_centre`, whose reused Hessian leaves a frame centre that need not be
     converged: any interior point rounds the frame, but a point measure needs its own point).
     ``info``: ``iterations``, ``decrement`` (the last), ``converged``. Costs M k^2 per step."""
-    f = np.array(f0, np.float64)
-    if not np.all(f > 0):
-        raise NetworkError(
-            f"{source}: the start of the analytic centre is not strictly "
-            f"positive (min f = {f.min():.3g}): empty interior"
-        )
+    f = _positive_start(f0, source)
     dec, it = np.inf, 0
     for it in range(1, CONVERGED_ITERATIONS + 1):
         g = B.T @ (1.0 / f)

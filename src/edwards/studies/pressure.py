@@ -2,8 +2,8 @@ r"""The answer across pressure: generated scenes, the jamming exponent, DEM agai
 and the limit p -> 0 (target ``pressure``, outputs under ``results/pressure/``).
 
 Planning (:func:`plan`): the ``pressure:`` block names a ``base`` scene (the paper scene by
-default), ``common`` overrides of it (scene keys, ``n_seeds``, ``theory`` and ``fit`` merged
-key by key: :func:`edwards.studies.tradeoff.apply_overrides`) and a list of ``pressures``,
+default), ``common`` overrides of it (scene keys, ``n_seeds``; ``theory``, ``fit``, ``fne``
+merged key by key: :func:`edwards.studies.tradeoff.apply_overrides`) and a list of ``pressures``,
 each a number or a mapping ``{pressure: p, <overrides>}`` (e.g. a looser force tolerance at
 1e-5, the float64 floor). One scene per pressure, named :func:`scene_name` (``pressure_p1e-03``),
 with ``loadings = [pressure.loading]``; a pressure whose scene equals the base *is* the base.
@@ -61,7 +61,7 @@ from ..base.numbers import finite
 from ..pipeline.config import ConfigError, assign_reuse
 from ..report.byz import fixed_by_fabric
 from ..stats import headline as _headline
-from .tradeoff import _fmt, apply_overrides
+from .tradeoff import MERGED_BLOCKS, _fmt, apply_overrides
 
 PREFIX = "pressure_"
 #: Z populations of the table: the paper's (3, 4, 5) and 6 (the mixture modes' default
@@ -120,13 +120,7 @@ def _scene_at(base: Mapping, common: Mapping, own: Mapping, loading: str, where:
     """The base with the common and the entry's overrides (``theory``, ``fit`` and ``fne``
     merged key by key, the entry's last) and ``loadings = [loading]``."""
     merged = {**common, **own}
-    if "fne" in merged:  # the base's fne settings, then the common's, then the entry's
-        merged["fne"] = {
-            **dict(base.get("fne") or {}),
-            **dict(common.get("fne") or {}),
-            **dict(own.get("fne") or {}),
-        }
-    for sub in ("theory", "fit"):
+    for sub in MERGED_BLOCKS:
         if sub in common and sub in own:
             merged[sub] = {**common[sub], **own[sub]}
     sc = apply_overrides(base, merged, where=where)

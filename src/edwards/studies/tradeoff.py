@@ -139,9 +139,14 @@ def relative_overrides(base: Mapping, scene: Mapping) -> dict:
     return out
 
 
+#: Scene blocks an override merges key by key into the base's (any other key replaces).
+MERGED_BLOCKS = ("theory", "fit", "fne")
+
+
 def apply_overrides(base: Mapping, overrides: Mapping, *, where: str = "") -> dict:
-    """A deep copy of ``base`` with ``overrides`` applied (``n_seeds``, ``theory``, ``fit``
-    merged; ``note`` ignored). Raises :class:`TradeoffError` naming ``where`` and the key."""
+    """A deep copy of ``base`` with ``overrides`` applied (``n_seeds``; the blocks of
+    :data:`MERGED_BLOCKS` merged; ``note`` ignored). Raises :class:`TradeoffError` naming
+    ``where`` and the key."""
     sc = copy.deepcopy(dict(base))
     for k, v in overrides.items():
         if k == "note":
@@ -154,7 +159,7 @@ def apply_overrides(base: Mapping, overrides: Mapping, *, where: str = "") -> di
                     f"[1, {len(seeds)}] (the base scene has seeds {seeds})"
                 )
             sc["seeds"] = seeds[:v]
-        elif k in ("theory", "fit"):
+        elif k in MERGED_BLOCKS:
             if not isinstance(v, Mapping):
                 raise TradeoffError(f"{where}: {k} = {v!r}: must be a mapping")
             sc[k] = {**dict(sc.get(k, {})), **dict(v)}
